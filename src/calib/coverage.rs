@@ -1,0 +1,185 @@
+//! Which parameters the segments determine, and which they leave open (method.md §4.1, §5).
+//!
+//! Raw axis `j` enters the model through column `j` of `T`: `k_j` and the two `m_ij`. Those three
+//! are determined only when axis `j` is seen at two or more levels (for the accelerometer, pointing
+//! up and down; for the gyroscope, at rest and turning about it). With a single level on one side,
+//! as with `+z` but no `−z`, they are determined but rest on that one pose alone: any error in it
+//! passes into them unseen, with no residual to show it. `Coverage::Strict` refuses that too.
+
+use super::axis::{SignedAxis, AXIS_NAMES};
+use super::model::PARAM_NAMES;
+use super::plan::Plan;
+use super::segments::{Segment, SegmentKind};
+use std::collections::BTreeSet;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Coverage {
+    /// Every planned pose and rate step present, every axis seen on both sides.
+    #[default]
+    Strict,
+    /// Only what is really undetermined is refused; the rest is a warning.
+    Partial,
+}
+
+/// The outcome of the coverage check for one triad.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct CoverageReport {
+    pub refusals: Vec<String>,
+    pub warnings: Vec<String>,
+}
+
+/// Names of the three parameters of column `j`: `k_j` and the `m_ij`.
+fn column_params(j: usize) -> String {
+    let mut names = vec![PARAM_NAMES[j].to_string()];
+    for i in (0..3).filter(|&i| i != j) {
+        names.push(format!("m_{}{}", AXIS_NAMES[i], AXIS_NAMES[j]));
+    }
+    names.join(", ")
+}
+
+fn list<T: std::fmt::Display>(items: &[T]) -> String {
+    items
+        .iter()
+        .map(|x| x.to_string())
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+pub fn accelerometer(segments: &[Segment], plan: &Plan, mode: Coverage) -> CoverageReport {
+    let mut rep = CoverageReport::default();
+    let seen: BTreeSet<SignedAxis> = segments
+        .iter()
+        .filter_map(|s| match s.kind {
+            SegmentKind::Pose { pose } => Some(pose),
+            _ => None,
+        })
+        .collect();
+    let missing: Vec<SignedAxis> = plan
+        .accelerometer
+        .poses
+        .iter()
+        .copied()
+        .filter(|p| !seen.contains(p))
+        .collect();
+    for j in 0..3 {
+        let (pos, neg) = (SignedAxis::new(j, true), SignedAxis::new(j, false));
+        match (seen.contains(&pos), seen.contains(&neg)) {
+            (false, false) => rep.refusals.push(format!(
+                "accelerometer: poses {pos} and {neg} missing: {} are not determined",
+                column_params(j)
+            )),
+            (true, false) | (false, true) => {
+                let (have, lack) = if seen.contains(&pos) {
+                    (pos, neg)
+                } else {
+                    (neg, pos)
+                };
+                let msg = format!(
+                    "accelerometer: pose {lack} missing: {} rest on pose {have} alone, with no residual to check them",
+                    column_params(j)
+                );
+                match mode {
+                    Coverage::Strict => rep.refusals.push(msg),
+                    Coverage::Partial => rep.warnings.push(msg),
+                }
+            }
+            (true, true) => {}
+        }
+    }
+    if mode == Coverage::Strict && !missing.is_empty() && rep.refusals.is_empty() {
+        rep.refusals.push(format!(
+            "accelerometer: planned poses missing: {}",
+            list(&missing)
+        ));
+    }
+    // Four points are needed to separate offsets from scales (an affine fit in 3-D).
+    if rep.refusals.is_empty() && seen.len() < 4 {
+        rep.refusals.push(format!(
+            "accelerometer: poses {} alone do not separate the offsets c_x, c_y, c_z from the scales",
+            list(&seen.iter().collect::<Vec<_>>())
+        ));
+    }
+    rep
+}
+
+/// Empty when the plan has no gyroscope section (only the bias is estimated then).
+pub fn gyroscope(segments: &[Segment], plan: &Plan, mode: Coverage) -> CoverageReport {
+    let mut rep = CoverageReport::default();
+    let Some(gp) = &plan.gyroscope else {
+        return rep;
+    };
+    let steps: Vec<(SignedAxis, f64)> = segments
+        .iter()
+        .filter_map(|s| match s.kind {
+            SegmentKind::Rate { mounting, rate_dps } => Some((mounting, rate_dps)),
+            _ => None,
+        })
+        .collect();
+    let has_static = segments.iter().any(|s| s.kind.is_pose());
+    let mut missing = Vec::new();
+    for &m in &gp.mountings {
+        for &r in &gp.rates_dps {
+            if !steps.iter().any(|&(sm, sr)| sm == m && sr == r) {
+                missing.push(format!("{m} {r:+} °/s"));
+            }
+        }
+    }
+    for j in 0..3 {
+        let mut levels: Vec<f64> = steps
+            .iter()
+            .filter(|(m, _)| m.index == j)
+            .map(|(m, r)| r * m.sign())
+            .collect();
+        if has_static {
+            levels.push(0.0);
+        }
+        levels.sort_by(f64::total_cmp);
+        levels.dedup();
+        let msg = match levels.len() {
+            0 | 1 => Some((true, format!(
+                "gyroscope: no rate step turns about the {} axis: {} are not determined",
+                AXIS_NAMES[j],
+                column_params(j)
+            ))),
+            2 => Some((false, format!(
+                "gyroscope: the {} axis is seen at only two rates: {} have no residual to check them",
+                AXIS_NAMES[j],
+                column_params(j)
+            ))),
+            _ => None,
+        };
+        match msg {
+            Some((true, m)) => rep.refusals.push(m),
+            Some((false, m)) if mode == Coverage::Strict => rep.refusals.push(m),
+            Some((false, m)) => rep.warnings.push(m),
+            None => {}
+        }
+    }
+    if !missing.is_empty() {
+        let msg = format!(
+            "gyroscope: planned rate steps missing: {}",
+            missing.join(", ")
+        );
+        match mode {
+            Coverage::Strict => rep.refusals.push(msg),
+            Coverage::Partial => rep.warnings.push(msg),
+        }
+    }
+    rep
+}
+
+/// Segments that share a kind: both are used, and the operator is told.
+pub fn repeated(segments: &[Segment]) -> Vec<String> {
+    let mut out = Vec::new();
+    for (a, sa) in segments.iter().enumerate() {
+        if let Some(b) = segments[..a].iter().position(|sb| sb.kind == sa.kind) {
+            out.push(format!(
+                "{} held twice (segments {} and {}): both are used",
+                sa.kind.label(),
+                b + 1,
+                a + 1
+            ));
+        }
+    }
+    out
+}

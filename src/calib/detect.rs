@@ -1,0 +1,298 @@
+//! Automatic segment detection (method.md §3.3).
+//!
+//! A sliding window of four blocks moves one block at a time. A window is steady when the
+//! variance of both triads stays under `noise_factor` times their noise floor; the floor is read
+//! off the recording itself (a low quantile of the window variances, since a calibration session
+//! is mostly still), so no threshold is tied to one sensor. A block is steady when every window
+//! over it is; runs of steady blocks, trimmed at both ends, are classified as a pose or a rate
+//! step, or rejected with the reason.
+
+use super::axis::SignedAxis;
+use super::plan::Plan;
+use super::samples::{duration_s, Sample};
+use super::segments::{Segment, SegmentKind};
+use nalgebra::Vector3;
+
+const BLOCKS_PER_WINDOW: usize = 4;
+/// Quantile of the window variances taken as the noise floor.
+const FLOOR_QUANTILE: f64 = 0.1;
+
+/// A steady interval that was not used, and why.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Rejected {
+    pub start: usize,
+    pub end: usize,
+    pub reason: String,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Detection {
+    pub segments: Vec<Segment>,
+    pub rejected: Vec<Rejected>,
+    /// Variance thresholds used (sum over axes): accelerometer (m/s²)², gyroscope (rad/s)².
+    pub accel_threshold: f64,
+    pub gyro_threshold: f64,
+}
+
+#[derive(Clone, Copy, Default)]
+struct Moments {
+    n: f64,
+    mean: [f64; 6],
+    m2: [f64; 6],
+}
+
+impl Moments {
+    fn of(samples: &[Sample]) -> Moments {
+        let mut m = Moments::default();
+        let Some(first) = samples.first() else {
+            return m;
+        };
+        let shift = channels(first);
+        let mut sum = [0.0; 6];
+        let mut sq = [0.0; 6];
+        for s in samples {
+            let c = channels(s);
+            for k in 0..6 {
+                let d = c[k] - shift[k];
+                sum[k] += d;
+                sq[k] += d * d;
+            }
+        }
+        m.n = samples.len() as f64;
+        for k in 0..6 {
+            let dm = sum[k] / m.n;
+            m.mean[k] = shift[k] + dm;
+            m.m2[k] = (sq[k] - dm * sum[k]).max(0.0);
+        }
+        m
+    }
+
+    /// Chan's parallel combination.
+    fn merge(&self, o: &Moments) -> Moments {
+        if self.n == 0.0 {
+            return *o;
+        }
+        let n = self.n + o.n;
+        let mut r = Moments {
+            n,
+            ..Default::default()
+        };
+        for k in 0..6 {
+            let d = o.mean[k] - self.mean[k];
+            r.mean[k] = self.mean[k] + d * o.n / n;
+            r.m2[k] = self.m2[k] + o.m2[k] + d * d * self.n * o.n / n;
+        }
+        r
+    }
+
+    fn var_sum(&self, from: usize) -> f64 {
+        let d = (self.n - 1.0).max(1.0);
+        (from..from + 3).map(|k| self.m2[k] / d).sum()
+    }
+}
+
+fn channels(s: &Sample) -> [f64; 6] {
+    [
+        s.accel.x, s.accel.y, s.accel.z, s.gyro.x, s.gyro.y, s.gyro.z,
+    ]
+}
+
+fn quantile(values: &[f64], q: f64) -> f64 {
+    let mut v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
+    if v.is_empty() {
+        return 0.0;
+    }
+    v.sort_by(f64::total_cmp);
+    v[((v.len() - 1) as f64 * q).round() as usize]
+}
+
+/// Steady runs as sample ranges, before trimming.
+fn steady_runs(samples: &[Sample], rate_hz: f64, plan: &Plan) -> (Vec<(usize, usize)>, f64, f64) {
+    let d = &plan.detection;
+    let block = ((d.window_s * rate_hz) as usize / BLOCKS_PER_WINDOW).max(2);
+    let blocks: Vec<Moments> = samples.chunks(block).map(Moments::of).collect();
+    if blocks.len() < BLOCKS_PER_WINDOW {
+        return (Vec::new(), 0.0, 0.0);
+    }
+    let windows: Vec<Moments> = blocks
+        .windows(BLOCKS_PER_WINDOW)
+        .map(|w| w.iter().fold(Moments::default(), |a, b| a.merge(b)))
+        .collect();
+    let va: Vec<f64> = windows.iter().map(|w| w.var_sum(0)).collect();
+    let vg: Vec<f64> = windows.iter().map(|w| w.var_sum(3)).collect();
+    // The tiny absolute floors only matter for noise-free data, where the floor is zero.
+    let thr_a = d.noise_factor * quantile(&va, FLOOR_QUANTILE) + 1e-12;
+    let thr_g = d.noise_factor * quantile(&vg, FLOOR_QUANTILE) + 1e-14;
+    let steady_window: Vec<bool> = va
+        .iter()
+        .zip(&vg)
+        .map(|(a, g)| *a <= thr_a && *g <= thr_g)
+        .collect();
+    let nb = blocks.len();
+    let block_steady = |b: usize| {
+        let lo = b.saturating_sub(BLOCKS_PER_WINDOW - 1);
+        let hi = b.min(steady_window.len() - 1);
+        (lo..=hi).all(|w| steady_window[w])
+    };
+    let mut runs = Vec::new();
+    let mut start = None;
+    for b in 0..=nb {
+        let steady = b < nb && block_steady(b);
+        match (steady, start) {
+            (true, None) => start = Some(b),
+            (false, Some(s)) => {
+                runs.push((s * block, (b * block).min(samples.len())));
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    (runs, thr_a, thr_g)
+}
+
+fn mean_of(samples: &[Sample]) -> (Vector3<f64>, Vector3<f64>) {
+    let n = samples.len().max(1) as f64;
+    let (a, g) = samples
+        .iter()
+        .fold((Vector3::zeros(), Vector3::zeros()), |(a, g), s| {
+            (a + s.accel, g + s.gyro)
+        });
+    (a / n, g / n)
+}
+
+/// Find and classify the steady intervals of a recording.
+pub fn detect(samples: &[Sample], rate_hz: f64, plan: &Plan) -> Detection {
+    let (runs, thr_a, thr_g) = steady_runs(samples, rate_hz, plan);
+    let trim = (plan.detection.trim_s * rate_hz).round() as usize;
+    let mut out = Detection {
+        segments: Vec::new(),
+        rejected: Vec::new(),
+        accel_threshold: thr_a,
+        gyro_threshold: thr_g,
+    };
+    for (s, e) in runs {
+        if e <= s + 2 * trim + 2 {
+            continue;
+        }
+        let (start, end) = (s + trim, e - trim);
+        match classify(&samples[start..end], rate_hz, plan, thr_g) {
+            Ok(kind) => out.segments.push(Segment { kind, start, end }),
+            Err(reason) => {
+                // Pauses of a second or two while handling are normal: not worth a word.
+                if duration_s(samples, start, end, rate_hz) >= 0.25 * plan.min_hold_s() {
+                    out.rejected.push(Rejected { start, end, reason });
+                }
+            }
+        }
+    }
+    out
+}
+
+/// What a steady interval is, or why it is not used.
+pub fn classify(
+    seg: &[Sample],
+    rate_hz: f64,
+    plan: &Plan,
+    gyro_threshold: f64,
+) -> Result<SegmentKind, String> {
+    let d = &plan.detection;
+    let g = plan.gravity();
+    let (acc, gyr) = mean_of(seg);
+    let (up, angle) = SignedAxis::nearest(&acc).ok_or("no gravity reading")?;
+    if angle.to_degrees() > d.pose_tolerance_deg {
+        return Err(format!(
+            "still, but tilted {:.1}° from {up} up (tolerance {:.0}°)",
+            angle.to_degrees(),
+            d.pose_tolerance_deg
+        ));
+    }
+    let norm = acc.norm() / g;
+    if !(0.8..=1.2).contains(&norm) {
+        return Err(format!("reads {norm:.3} g: not a static pose"));
+    }
+    check_drift(seg, gyro_threshold)?;
+    let dur = duration_s(seg, 0, seg.len(), rate_hz);
+    let omega = gyr.dot(&up.unit()).to_degrees();
+    let kind = match &plan.gyroscope {
+        None => {
+            if gyr.norm().to_degrees() > 30.0 {
+                return Err(format!(
+                    "turning at {:.1} °/s, and the plan has no rate steps",
+                    gyr.norm().to_degrees()
+                ));
+            }
+            SegmentKind::Pose { pose: up }
+        }
+        Some(gp) => {
+            let min_rate = gp
+                .rates_dps
+                .iter()
+                .map(|r| r.abs())
+                .fold(f64::INFINITY, f64::min);
+            let nearest = gp
+                .rates_dps
+                .iter()
+                .copied()
+                .min_by(|a, b| (a - omega).abs().total_cmp(&(b - omega).abs()));
+            if omega.abs() < 0.4 * min_rate && gyr.norm().to_degrees() < 0.4 * min_rate {
+                SegmentKind::Pose { pose: up }
+            } else {
+                let rate = nearest.unwrap_or(0.0);
+                if (omega - rate).abs() > d.rate_tolerance * rate.abs() {
+                    return Err(format!(
+                        "turning at {omega:+.1} °/s with {up} up: no planned rate within {:.0} %",
+                        d.rate_tolerance * 100.0
+                    ));
+                }
+                if !gp.mountings.contains(&up) {
+                    return Err(format!("turning with {up} up, a mounting not in the plan"));
+                }
+                SegmentKind::Rate {
+                    mounting: up,
+                    rate_dps: rate,
+                }
+            }
+        }
+    };
+    let (hold, what) = match kind {
+        SegmentKind::Pose { pose } => {
+            if !plan.accelerometer.poses.contains(&pose) {
+                return Err(format!("still with {pose} up, a pose not in the plan"));
+            }
+            (plan.accelerometer.hold_s, "pose")
+        }
+        SegmentKind::Rate { .. } => (
+            plan.gyroscope.as_ref().map_or(0.0, |g| g.hold_s),
+            "rate step",
+        ),
+    };
+    let need = d.min_hold_fraction * hold;
+    if dur < need {
+        return Err(format!(
+            "{} held {dur:.1} s, shorter than the {need:.1} s needed for a {what}",
+            kind.label()
+        ));
+    }
+    Ok(kind)
+}
+
+/// A slow ramp can pass the variance test window by window: compare the first and last fifth.
+fn check_drift(seg: &[Sample], gyro_threshold: f64) -> Result<(), String> {
+    let fifth = seg.len() / 5;
+    if fifth < 2 {
+        return Ok(());
+    }
+    let (_, g0) = mean_of(&seg[..fifth]);
+    let (_, g1) = mean_of(&seg[seg.len() - fifth..]);
+    // Noise of a difference of two means of `fifth` samples each, at the threshold level.
+    let allowed =
+        6.0 * (2.0 * gyro_threshold / fifth as f64).sqrt() + 1e-3 * g0.norm().max(g1.norm());
+    let drift = (g1 - g0).norm();
+    if drift > allowed {
+        return Err(format!(
+            "rate drifts by {:.3} °/s across the hold",
+            drift.to_degrees()
+        ));
+    }
+    Ok(())
+}

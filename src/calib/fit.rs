@@ -1,0 +1,312 @@
+//! One calibration run: coverage checks, the three estimators on the same segments, quality.
+
+use super::coverage::{self, Coverage};
+use super::ft::{self, FtResult, FtSettings};
+use super::ls::{self, Estimate, LsError, ModelScope, NoiseModel, Observation};
+use super::model::Triad;
+use super::plan::Plan;
+use super::quality::{self, Limits, SegmentResidual};
+use super::rls::{self, RlsNoise, RlsResult, RlsSettings, Span};
+use super::samples::Sample;
+use super::segments::{Segment, SegmentStats};
+
+/// The estimator whose result goes into the top-level blocks of a calibration file.
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    PartialEq,
+    Eq,
+    Default,
+    clap::ValueEnum,
+    serde::Serialize,
+    serde::Deserialize,
+)]
+#[serde(rename_all = "lowercase")]
+pub enum Method {
+    #[default]
+    Ls,
+    Rls,
+    Ft,
+}
+
+impl Method {
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Ls => "ls",
+            Method::Rls => "rls",
+            Method::Ft => "ft",
+        }
+    }
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct FitSettings {
+    pub coverage: Coverage,
+    pub noise: NoiseModel,
+    pub rls: RlsSettings,
+    pub ft: FtSettings,
+    pub limits: Limits,
+}
+
+/// Everything the three estimators say about one triad.
+#[derive(Clone, Debug)]
+pub struct TriadFit {
+    pub triad: Triad,
+    pub ls: Estimate,
+    pub rls: RlsResult,
+    pub ft: FtResult,
+    /// Indices into the fit's segment list of the segments this triad used.
+    pub used: Vec<usize>,
+    pub residuals: Vec<SegmentResidual>,
+    pub residual_rms: [f64; 3],
+    pub warnings: Vec<String>,
+    /// Broken sanity limits: a non-empty list rejects the result.
+    pub rejections: Vec<String>,
+}
+
+impl TriadFit {
+    pub fn estimate(&self, method: Method) -> &Estimate {
+        match method {
+            Method::Ls => &self.ls,
+            Method::Rls => &self.rls.estimate,
+            Method::Ft => &self.ft.refined,
+        }
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct FitReport {
+    pub accel: TriadFit,
+    pub gyro: TriadFit,
+    pub segments: Vec<Segment>,
+    pub warnings: Vec<String>,
+}
+
+impl FitReport {
+    /// Every reason not to trust the result; empty when it is accepted.
+    pub fn rejections(&self) -> Vec<String> {
+        self.accel
+            .rejections
+            .iter()
+            .chain(&self.gyro.rejections)
+            .cloned()
+            .collect()
+    }
+
+    pub fn accepted(&self) -> bool {
+        self.rejections().is_empty()
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum FitError {
+    /// The segments cannot determine the result; each line names what is missing.
+    #[error("calibration refused:\n  {}", .0.join("\n  "))]
+    Refused(Vec<String>),
+}
+
+fn refuse(triad: Triad, e: LsError) -> FitError {
+    FitError::Refused(vec![format!("{}: {e}", triad.name())])
+}
+
+/// A segment whose gravity points far from its label is an error in the annotation, not data.
+fn pose_checks(samples: &[Sample], segments: &[Segment], limits: &Limits) -> Vec<String> {
+    let mut out = Vec::new();
+    for (k, seg) in segments.iter().enumerate() {
+        let st = SegmentStats::of(&samples[seg.start..seg.end], Triad::Accelerometer);
+        let expected = seg.kind.up();
+        if let Some((read, angle)) = super::axis::SignedAxis::nearest(&st.mean) {
+            let off = st.mean.angle(&expected.unit()).to_degrees();
+            if off > limits.pose_tolerance_deg {
+                let what = if read == expected {
+                    format!("is tilted {angle:.1}°", angle = angle.to_degrees())
+                } else {
+                    format!("reads {read} up")
+                };
+                out.push(format!(
+                    "segment {} ({}) {what}, expected {expected} up ({off:.1}° off, tolerance {:.0}°)",
+                    k + 1,
+                    seg.kind.label(),
+                    limits.pose_tolerance_deg
+                ));
+            }
+        }
+    }
+    out
+}
+
+/// Within-segment spread far above the others: the unit moved during the hold.
+fn motion_checks(samples: &[Sample], segments: &[Segment]) -> Vec<String> {
+    let spreads: Vec<f64> = segments
+        .iter()
+        .map(|s| {
+            SegmentStats::of(&samples[s.start..s.end], Triad::Accelerometer)
+                .std()
+                .norm()
+        })
+        .collect();
+    let mut sorted = spreads.clone();
+    sorted.sort_by(f64::total_cmp);
+    let Some(&median) = sorted.get(sorted.len() / 2) else {
+        return Vec::new();
+    };
+    spreads
+        .iter()
+        .enumerate()
+        .filter(|(_, &s)| s > 5.0 * median && median > 0.0)
+        .map(|(k, s)| {
+            format!(
+                "segment {} ({}): accelerometer spread {s:.4} m/s² is {:.1}× the median: motion during the hold",
+                k + 1,
+                segments[k].kind.label(),
+                s / median
+            )
+        })
+        .collect()
+}
+
+pub fn fit(
+    samples: &[Sample],
+    rate_hz: f64,
+    segments: &[Segment],
+    plan: &Plan,
+    settings: &FitSettings,
+) -> Result<FitReport, FitError> {
+    let bad: Vec<String> = segments
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| s.end > samples.len() || s.start >= s.end)
+        .map(|(k, s)| {
+            format!(
+                "segment {} ({}) spans samples {}..{} of {}",
+                k + 1,
+                s.kind.label(),
+                s.start,
+                s.end,
+                samples.len()
+            )
+        })
+        .collect();
+    if !bad.is_empty() {
+        return Err(FitError::Refused(bad));
+    }
+    let mut refusals = pose_checks(samples, segments, &settings.limits);
+    let acc_cov = coverage::accelerometer(segments, plan, settings.coverage);
+    let gyr_cov = coverage::gyroscope(segments, plan, settings.coverage);
+    refusals.extend(acc_cov.refusals.iter().cloned());
+    refusals.extend(gyr_cov.refusals.iter().cloned());
+    if !refusals.is_empty() {
+        return Err(FitError::Refused(refusals));
+    }
+    let mut warnings = coverage::repeated(segments);
+    warnings.extend(motion_checks(samples, segments));
+    warnings.extend(acc_cov.warnings);
+    warnings.extend(gyr_cov.warnings);
+    let has_rates = segments.iter().any(|s| !s.kind.is_pose());
+    let gyro_scope = if plan.gyroscope.is_some() && has_rates {
+        ModelScope::Full
+    } else {
+        ModelScope::OffsetOnly
+    };
+    let accel = fit_triad(
+        samples,
+        rate_hz,
+        segments,
+        plan,
+        settings,
+        Triad::Accelerometer,
+        ModelScope::Full,
+    )?;
+    let gyro = fit_triad(
+        samples,
+        rate_hz,
+        segments,
+        plan,
+        settings,
+        Triad::Gyroscope,
+        gyro_scope,
+    )?;
+    if gyro_scope == ModelScope::OffsetOnly {
+        warnings.push("gyroscope: no rate steps, only the bias is estimated (scale 1, misalignment 0 assumed)".into());
+    }
+    Ok(FitReport {
+        accel,
+        gyro,
+        segments: segments.to_vec(),
+        warnings,
+    })
+}
+
+fn fit_triad(
+    samples: &[Sample],
+    rate_hz: f64,
+    segments: &[Segment],
+    plan: &Plan,
+    settings: &FitSettings,
+    triad: Triad,
+    scope: ModelScope,
+) -> Result<TriadFit, FitError> {
+    let used: Vec<usize> = (0..segments.len())
+        .filter(|&k| segments[k].used_for(triad))
+        .collect();
+    let items: Vec<(usize, Segment, SegmentStats)> = used
+        .iter()
+        .map(|&k| {
+            let s = segments[k];
+            (k, s, SegmentStats::of(&samples[s.start..s.end], triad))
+        })
+        .collect();
+    let obs: Vec<Observation> = items
+        .iter()
+        .map(|(_, s, st)| Observation {
+            stats: *st,
+            reference: s.reference(triad, plan),
+        })
+        .collect();
+    let ls = ls::fit(&obs, scope, settings.noise).map_err(|e| refuse(triad, e))?;
+    let mut spans: Vec<Span> = items
+        .iter()
+        .map(|(_, s, _)| Span {
+            range: s.start..s.end,
+            reference: s.reference(triad, plan),
+        })
+        .collect();
+    spans.sort_by_key(|s| s.range.start);
+    let noise_var = match settings.rls.noise {
+        RlsNoise::FromData => rls::static_noise_var(&obs),
+        RlsNoise::Fixed(v) => v,
+    };
+    let rls = rls::run(samples, triad, &spans, noise_var, scope, &settings.rls);
+    let ft = ft::fit(samples, triad, &spans, scope, rate_hz, &settings.ft)
+        .map_err(|e| refuse(triad, e))?;
+    let residuals = quality::segment_residuals(&ls.cal, triad, plan, &items);
+    let residual_rms = quality::overall_rms(&residuals);
+    let rejections = quality::check_limits(&ls, triad, &settings.limits, plan.gravity());
+    let mut warnings = Vec::new();
+    for (name, other) in [("RLS", &rls.estimate), ("FT", &ft.refined)] {
+        let agree = quality::agreement(&ls, other);
+        let (k, worst) = agree
+            .iter()
+            .enumerate()
+            .fold((0, 0.0), |a, (k, &v)| if v > a.1 { (k, v) } else { a });
+        if worst > 3.0 {
+            warnings.push(format!(
+                "{}: {name} differs from LS by {worst:.1}σ on {}",
+                triad.name(),
+                super::model::PARAM_NAMES[k]
+            ));
+        }
+    }
+    Ok(TriadFit {
+        triad,
+        ls,
+        rls,
+        ft,
+        used,
+        residuals,
+        residual_rms,
+        warnings,
+        rejections,
+    })
+}

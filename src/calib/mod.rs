@@ -1,0 +1,16 @@
+//! Pure numerics: the error model, the plan, segments, estimators, quality, the simulator.
+//! No GUI, no devices, no threads, no files.
+
+pub mod axis;
+pub mod coverage;
+pub mod detect;
+pub mod fit;
+pub mod ft;
+pub mod ls;
+pub mod model;
+pub mod plan;
+pub mod quality;
+pub mod rls;
+pub mod samples;
+pub mod segments;
+pub mod sim;

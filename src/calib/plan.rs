@@ -1,0 +1,307 @@
+//! The test plan (method.md §3): which poses and rate steps, for how long, under which gravity.
+
+use super::axis::SignedAxis;
+use serde::{Deserialize, Serialize};
+
+/// Standard gravity, the default local gravity.
+pub const STANDARD_GRAVITY: f64 = 9.80665;
+/// Earth's rotation rate, rad/s.
+pub const EARTH_RATE: f64 = 7.292115e-5;
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Plan {
+    pub name: String,
+    /// Local gravity. When absent it follows from `latitude_deg` and `height_m` (WGS-84),
+    /// else standard gravity.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gravity_mps2: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub latitude_deg: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub height_m: Option<f64>,
+    /// Add the vertical component of the Earth's rate to the gyro references (needs a latitude).
+    #[serde(default)]
+    pub earth_rate: bool,
+    pub accelerometer: AccelPlan,
+    /// Without it only the gyro bias is estimated.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gyroscope: Option<GyroPlan>,
+    #[serde(default)]
+    pub detection: Detection,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AccelPlan {
+    pub poses: Vec<SignedAxis>,
+    pub hold_s: f64,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GyroPlan {
+    pub mountings: Vec<SignedAxis>,
+    pub rates_dps: Vec<f64>,
+    pub hold_s: f64,
+}
+
+/// Settings of the automatic segment detector (method.md §3.3).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Detection {
+    /// A steady interval shorter than this fraction of the planned hold is not used.
+    pub min_hold_fraction: f64,
+    /// Trimmed from each end of a steady interval, seconds.
+    pub trim_s: f64,
+    /// Largest angle between the measured gravity direction and the nearest axis, degrees.
+    pub pose_tolerance_deg: f64,
+    /// Largest relative difference between a measured and a planned rate (allows scale errors).
+    pub rate_tolerance: f64,
+    /// Length of the sliding stillness window, seconds.
+    pub window_s: f64,
+    /// A window is steady while its variance stays under this many times the noise floor.
+    pub noise_factor: f64,
+}
+
+impl Default for Detection {
+    fn default() -> Self {
+        Detection {
+            min_hold_fraction: 0.5,
+            trim_s: 0.5,
+            pose_tolerance_deg: 10.0,
+            rate_tolerance: 0.2,
+            window_s: 1.0,
+            noise_factor: 6.0,
+        }
+    }
+}
+
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum PlanError {
+    #[error("unknown plan preset '{0}' (presets: seed, quick) and no such file")]
+    UnknownPreset(String),
+    #[error("plan file: {0}")]
+    Toml(String),
+    #[error("plan: {key} = {value}: {why}")]
+    Invalid {
+        key: &'static str,
+        value: String,
+        why: &'static str,
+    },
+}
+
+const SEED_RATES: [f64; 8] = [-300.0, -200.0, -100.0, -50.0, 50.0, 100.0, 200.0, 300.0];
+
+impl Plan {
+    /// The paper's plan: 10 minutes per pose, 60 s per rate step.
+    pub fn seed() -> Plan {
+        Plan::with_holds("seed", 600.0, 60.0)
+    }
+
+    /// Short holds for a demonstration or a quick check.
+    pub fn quick() -> Plan {
+        Plan::with_holds("quick", 20.0, 10.0)
+    }
+
+    fn with_holds(name: &str, pose_s: f64, rate_s: f64) -> Plan {
+        Plan {
+            name: name.into(),
+            gravity_mps2: Some(STANDARD_GRAVITY),
+            latitude_deg: None,
+            height_m: None,
+            earth_rate: false,
+            accelerometer: AccelPlan {
+                poses: SignedAxis::ALL.to_vec(),
+                hold_s: pose_s,
+            },
+            gyroscope: Some(GyroPlan {
+                mountings: vec![
+                    SignedAxis::new(0, true),
+                    SignedAxis::new(1, true),
+                    SignedAxis::new(2, true),
+                ],
+                rates_dps: SEED_RATES.to_vec(),
+                hold_s: rate_s,
+            }),
+            detection: Detection::default(),
+        }
+    }
+
+    pub fn preset(name: &str) -> Option<Plan> {
+        match name {
+            "seed" => Some(Plan::seed()),
+            "quick" => Some(Plan::quick()),
+            _ => None,
+        }
+    }
+
+    pub fn from_toml(text: &str) -> Result<Plan, PlanError> {
+        let plan: Plan = toml::from_str(text).map_err(|e| PlanError::Toml(e.to_string()))?;
+        plan.validate()?;
+        Ok(plan)
+    }
+
+    pub fn to_toml(&self) -> String {
+        // A plan is plain data: serialising it cannot fail.
+        toml::to_string_pretty(self).unwrap_or_default()
+    }
+
+    /// Local gravity in m/s².
+    pub fn gravity(&self) -> f64 {
+        match (self.gravity_mps2, self.latitude_deg) {
+            (Some(g), _) => g,
+            (None, Some(lat)) => normal_gravity(lat, self.height_m.unwrap_or(0.0)),
+            (None, None) => STANDARD_GRAVITY,
+        }
+    }
+
+    /// Vertical Earth rate in rad/s, zero unless enabled.
+    pub fn earth_rate_vertical(&self) -> f64 {
+        match (self.earth_rate, self.latitude_deg) {
+            (true, Some(lat)) => EARTH_RATE * lat.to_radians().sin(),
+            _ => 0.0,
+        }
+    }
+
+    pub fn validate(&self) -> Result<(), PlanError> {
+        let bad = |key, value: String, why| Err(PlanError::Invalid { key, value, why });
+        let g = self.gravity();
+        if !(g.is_finite() && (9.7..=9.9).contains(&g)) {
+            return bad(
+                "gravity_mps2",
+                g.to_string(),
+                "local gravity must lie in 9.7 … 9.9 m/s²",
+            );
+        }
+        if let Some(lat) = self.latitude_deg {
+            if !(lat.is_finite() && lat.abs() <= 90.0) {
+                return bad("latitude_deg", lat.to_string(), "must lie in −90 … 90");
+            }
+        }
+        if self.earth_rate && self.latitude_deg.is_none() {
+            return bad("earth_rate", "true".into(), "needs latitude_deg");
+        }
+        let acc = &self.accelerometer;
+        if acc.poses.is_empty() {
+            return bad(
+                "accelerometer.poses",
+                "[]".into(),
+                "at least one pose is needed",
+            );
+        }
+        if !(acc.hold_s.is_finite() && acc.hold_s > 0.0) {
+            return bad(
+                "accelerometer.hold_s",
+                acc.hold_s.to_string(),
+                "must be > 0",
+            );
+        }
+        if let Some(gy) = &self.gyroscope {
+            if !(gy.hold_s.is_finite() && gy.hold_s > 0.0) {
+                return bad("gyroscope.hold_s", gy.hold_s.to_string(), "must be > 0");
+            }
+            if gy.mountings.is_empty() {
+                return bad(
+                    "gyroscope.mountings",
+                    "[]".into(),
+                    "at least one mounting is needed",
+                );
+            }
+            if let Some(r) = gy.rates_dps.iter().find(|r| !r.is_finite() || **r == 0.0) {
+                return bad(
+                    "gyroscope.rates_dps",
+                    r.to_string(),
+                    "rates must be finite and non-zero (zero rate is observed in the static poses)",
+                );
+            }
+            if gy.rates_dps.is_empty() {
+                return bad(
+                    "gyroscope.rates_dps",
+                    "[]".into(),
+                    "at least one rate is needed",
+                );
+            }
+        }
+        let d = &self.detection;
+        if !(d.window_s > 0.0 && d.trim_s >= 0.0 && d.noise_factor > 1.0) {
+            return bad(
+                "detection",
+                format!(
+                    "window_s={} trim_s={} noise_factor={}",
+                    d.window_s, d.trim_s, d.noise_factor
+                ),
+                "window_s must be > 0, trim_s ≥ 0, noise_factor > 1",
+            );
+        }
+        Ok(())
+    }
+
+    /// Planned rates in rad/s.
+    pub fn rates_rad_s(&self) -> Vec<f64> {
+        self.gyroscope
+            .as_ref()
+            .map(|g| g.rates_dps.iter().map(|r| r.to_radians()).collect())
+            .unwrap_or_default()
+    }
+
+    /// The shortest planned hold, seconds.
+    pub fn min_hold_s(&self) -> f64 {
+        let gyro = self.gyroscope.as_ref().map_or(f64::INFINITY, |g| g.hold_s);
+        self.accelerometer.hold_s.min(gyro)
+    }
+}
+
+/// WGS-84 normal gravity (Somigliana) at a latitude, with the free-air correction for height.
+pub fn normal_gravity(latitude_deg: f64, height_m: f64) -> f64 {
+    let s2 = latitude_deg.to_radians().sin().powi(2);
+    let g0 = 9.780_325_335_9 * (1.0 + 0.001_931_852_652_41 * s2)
+        / (1.0 - 0.006_694_379_990_13 * s2).sqrt();
+    g0 - 3.086e-6 * height_m
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn issue_example_parses() {
+        let text = r#"
+name = "bench A"
+gravity_mps2 = 9.80665
+[accelerometer]
+poses = ["+x", "-x", "+y", "-y", "+z", "-z"]
+hold_s = 600.0
+[gyroscope]                      # optional section
+mountings = ["+x", "+y", "+z"]
+rates_dps = [-300.0, -200.0, -100.0, -50.0, 50.0, 100.0, 200.0, 300.0]
+hold_s = 60.0
+"#;
+        let plan = Plan::from_toml(text).unwrap();
+        assert_eq!(plan.accelerometer.poses.len(), 6);
+        assert_eq!(plan.gyroscope.as_ref().unwrap().rates_dps[0], -300.0);
+        assert_eq!(Plan::from_toml(&plan.to_toml()).unwrap(), plan);
+        let mut seed = Plan::seed();
+        seed.name = "bench A".into();
+        assert_eq!(plan, seed);
+    }
+
+    #[test]
+    fn gyro_section_is_optional_and_errors_name_the_key() {
+        let text = "name='a'\n[accelerometer]\nposes=['+x']\nhold_s=-1\n";
+        let err = Plan::from_toml(text).unwrap_err();
+        assert!(err.to_string().contains("accelerometer.hold_s"), "{err}");
+        let text = "name='a'\n[accelerometer]\nposes=['+x','+q']\nhold_s=1\n";
+        assert!(Plan::from_toml(text)
+            .unwrap_err()
+            .to_string()
+            .contains("+q"));
+    }
+
+    #[test]
+    fn normal_gravity_matches_known_values() {
+        // WGS-84 normal gravity: 9.7803253359 at the equator, 9.8321849378 at the poles.
+        assert!((normal_gravity(0.0, 0.0) - 9.780_325_335_9).abs() < 1e-9);
+        assert!((normal_gravity(90.0, 0.0) - 9.832_184_937_8).abs() < 1e-8);
+    }
+}

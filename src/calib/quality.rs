@@ -1,0 +1,175 @@
+//! Quality figures shown with every result (method.md §5).
+
+use super::ls::{Estimate, ModelScope};
+use super::model::{Params, Triad, TriadCalibration, PARAM_NAMES};
+use super::plan::Plan;
+use super::segments::{Segment, SegmentKind, SegmentStats};
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+/// Sanity limits on a result (method.md §5); a result outside them is rejected.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Limits {
+    pub scale_min: f64,
+    pub scale_max: f64,
+    pub misalignment_max: f64,
+    /// In g.
+    pub accel_bias_max_g: f64,
+    pub gyro_bias_max_dps: f64,
+    /// Largest angle between a segment's gravity and its expected pose, degrees.
+    pub pose_tolerance_deg: f64,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits {
+            scale_min: 0.8,
+            scale_max: 1.2,
+            misalignment_max: 0.1,
+            accel_bias_max_g: 0.5,
+            gyro_bias_max_dps: 30.0,
+            pose_tolerance_deg: 10.0,
+        }
+    }
+}
+
+/// Residual figures of one segment under one calibration.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SegmentResidual {
+    pub segment: usize,
+    pub label: String,
+    pub samples: usize,
+    /// Mean of `r − (T u + c)`, SI.
+    pub mean: [f64; 3],
+    /// RMS of `r − (T u + c)` over the samples, SI.
+    pub rms: [f64; 3],
+    /// Accelerometer poses: `|T ū + c| − g`, m/s².
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub norm_error: Option<f64>,
+    /// Rate steps: error along the spin axis, °/s, and in ppm of the largest planned rate.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rate_error_dps: Option<f64>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rate_error_ppm_fs: Option<f64>,
+}
+
+/// Residuals of each segment from its statistics alone (exact, no second pass over samples).
+pub fn segment_residuals(
+    cal: &TriadCalibration,
+    triad: Triad,
+    plan: &Plan,
+    items: &[(usize, Segment, SegmentStats)],
+) -> Vec<SegmentResidual> {
+    let full_scale = plan
+        .gyroscope
+        .as_ref()
+        .and_then(|g| g.rates_dps.iter().map(|r| r.abs()).reduce(f64::max))
+        .unwrap_or(1.0);
+    items
+        .iter()
+        .map(|(idx, seg, st)| {
+            let reference = seg.reference(triad, plan);
+            let corrected = cal.apply(&st.mean);
+            let mean = reference - corrected;
+            let n = st.n.max(1) as f64;
+            let t = cal.corrected_from_raw;
+            let spread = (t * st.scatter * t.transpose()).diagonal() / n;
+            let rms = Vector3::from_fn(|i, _| (mean[i] * mean[i] + spread[i].max(0.0)).sqrt());
+            let (mut norm_error, mut rate_error_dps, mut rate_error_ppm_fs) = (None, None, None);
+            match (triad, seg.kind) {
+                (Triad::Accelerometer, _) => norm_error = Some(corrected.norm() - plan.gravity()),
+                (Triad::Gyroscope, SegmentKind::Rate { mounting, .. }) => {
+                    let err = (corrected - reference).dot(&mounting.unit()).to_degrees();
+                    rate_error_dps = Some(err);
+                    rate_error_ppm_fs = Some(err / full_scale * 1e6);
+                }
+                _ => {}
+            }
+            SegmentResidual {
+                segment: *idx,
+                label: seg.kind.label(),
+                samples: st.n,
+                mean: mean.into(),
+                rms: rms.into(),
+                norm_error,
+                rate_error_dps,
+                rate_error_ppm_fs,
+            }
+        })
+        .collect()
+}
+
+/// RMS residual per axis over all samples of the segments.
+pub fn overall_rms(res: &[SegmentResidual]) -> [f64; 3] {
+    let n: f64 = res.iter().map(|r| r.samples as f64).sum::<f64>().max(1.0);
+    std::array::from_fn(|i| {
+        (res.iter()
+            .map(|r| r.rms[i].powi(2) * r.samples as f64)
+            .sum::<f64>()
+            / n)
+            .sqrt()
+    })
+}
+
+/// `|θ_other − θ_LS| / σ_LS` per parameter; zero where σ is zero (a fixed parameter).
+pub fn agreement(ls: &Estimate, other: &Estimate) -> Params {
+    let d = other.cal.params() - ls.cal.params();
+    Params::from_fn(|k, _| {
+        if ls.std[k] > 0.0 {
+            d[k].abs() / ls.std[k]
+        } else {
+            0.0
+        }
+    })
+}
+
+/// Every sanity limit the estimate breaks, named with its value.
+pub fn check_limits(est: &Estimate, triad: Triad, limits: &Limits, g: f64) -> Vec<String> {
+    let mut out = Vec::new();
+    let p = est.cal.params();
+    let name = triad.name();
+    if est.scope == ModelScope::Full {
+        for i in 0..3 {
+            if !(limits.scale_min..=limits.scale_max).contains(&p[i]) {
+                out.push(format!(
+                    "{name}: scale {} = {:.4} outside [{}, {}]",
+                    PARAM_NAMES[i], p[i], limits.scale_min, limits.scale_max
+                ));
+            }
+        }
+        for i in 3..9 {
+            if p[i].abs() >= limits.misalignment_max {
+                out.push(format!(
+                    "{name}: misalignment {} = {:.4}, |m| must stay under {}",
+                    PARAM_NAMES[i], p[i], limits.misalignment_max
+                ));
+            }
+        }
+    }
+    if p.iter().any(|v| !v.is_finite()) {
+        out.push(format!("{name}: the solution is not finite"));
+        return out;
+    }
+    let Some(bias) = est.cal.bias() else {
+        out.push(format!("{name}: the correction matrix is singular"));
+        return out;
+    };
+    let (max, unit, scale) = match triad {
+        Triad::Accelerometer => (limits.accel_bias_max_g, "g", 1.0 / g),
+        Triad::Gyroscope => (
+            limits.gyro_bias_max_dps,
+            "°/s",
+            180.0 / std::f64::consts::PI,
+        ),
+    };
+    for i in 0..3 {
+        let b = bias[i] * scale;
+        if b.abs() >= max {
+            out.push(format!(
+                "{name}: bias b_{} = {b:.4} {unit}, |b| must stay under {max} {unit}",
+                super::axis::AXIS_NAMES[i]
+            ));
+        }
+    }
+    out
+}

@@ -1,0 +1,270 @@
+//! Recursive least squares (method.md §4.2: the seed's eqs. 6–8, corrected).
+//!
+//! The state is a plain value: the three row parameter vectors and one covariance. With
+//! `R = σ² I₃` and `P₀ = p₀ I` every row sees the same regressor `h = [u; 1]` and the same noise,
+//! so the three rows' covariances stay identical and one 4×4 `P` serves them all: the filter
+//! is exactly the 12-state filter of the method at a ninth of the cost.
+
+use super::ls::{Estimate, ModelScope, Normal, Observation};
+use super::model::Triad;
+use super::model::{offset_index, param_index, Params, TriadCalibration};
+use super::samples::Sample;
+use nalgebra::{Matrix3, Matrix4, Vector3, Vector4};
+use std::ops::Range;
+
+/// Where the measurement variance `σ²` of `R = σ² I₃` comes from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum RlsNoise {
+    /// The pooled within-segment variance of the readings (the static noise).
+    FromData,
+    Fixed(f64),
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RlsSettings {
+    /// `P₀ = p₀ I`.
+    pub p0: f64,
+    pub noise: RlsNoise,
+    /// λ ≤ 1; `P` is divided by λ before each update. 1 keeps the exact batch equivalence.
+    pub forgetting: f64,
+    /// How many points of the trajectory to keep (evenly spaced in samples).
+    pub trajectory_points: usize,
+}
+
+impl Default for RlsSettings {
+    fn default() -> Self {
+        RlsSettings {
+            p0: 1e6,
+            noise: RlsNoise::FromData,
+            forgetting: 1.0,
+            trajectory_points: 2000,
+        }
+    }
+}
+
+/// The variance never drops below `p₀` times this: with `R ≪ p₀ ε` the first updates cancel
+/// `P` down to rounding noise and it loses definiteness (noise-free data gives `R = 0`). The
+/// prior's relative weight stays at 1e-12 per sample, far below any figure reported.
+const MIN_NOISE_RATIO: f64 = 1e-12;
+
+fn floored(noise_var: f64, p0: f64) -> f64 {
+    noise_var.max(p0 * MIN_NOISE_RATIO).max(f64::MIN_POSITIVE)
+}
+
+/// The filter state after some number of epochs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RlsState {
+    /// Row `i` holds `[T_i0 T_i1 T_i2 c_i]`.
+    pub rows: [[f64; 4]; 3],
+    /// Shared covariance of each row, symmetric.
+    pub p: [[f64; 4]; 4],
+    pub noise_var: f64,
+    pub forgetting: f64,
+    /// Regressor mask: `[1 1 1 1]` for the full model, `[0 0 0 1]` for the offset alone.
+    pub mask: [f64; 4],
+    pub epochs: usize,
+}
+
+impl RlsState {
+    /// `θ₀ = [1 1 1 | 0 … | 0 0 0]`, `P₀ = p₀ I`.
+    pub fn new(p0: f64, noise_var: f64, forgetting: f64, scope: ModelScope) -> RlsState {
+        let mut p = [[0.0; 4]; 4];
+        for (k, row) in p.iter_mut().enumerate() {
+            row[k] = p0;
+        }
+        let mut rows = [[0.0; 4]; 3];
+        for (i, r) in rows.iter_mut().enumerate() {
+            r[i] = 1.0;
+        }
+        let mask = match scope {
+            ModelScope::Full => [1.0; 4],
+            ModelScope::OffsetOnly => [0.0, 0.0, 0.0, 1.0],
+        };
+        RlsState {
+            rows,
+            p,
+            noise_var: floored(noise_var, p0),
+            forgetting,
+            mask,
+            epochs: 0,
+        }
+    }
+
+    /// One epoch: reading `u`, reference `z`.
+    #[inline]
+    pub fn update(&mut self, u: &Vector3<f64>, z: &Vector3<f64>) {
+        let m = self.mask;
+        let h = [u.x * m[0], u.y * m[1], u.z * m[2], m[3]];
+        // With T fixed at I the measurement of the offset is z − u.
+        let z = if m[0] == 0.0 { z - u } else { *z };
+        let r = self.noise_var;
+        let p = &mut self.p;
+        if self.forgetting != 1.0 {
+            let inv = 1.0 / self.forgetting;
+            p.iter_mut().flatten().for_each(|x| *x *= inv);
+        }
+        let v: [f64; 4] = std::array::from_fn(|a| dot4(&p[a], &h));
+        let s = dot4(&h, &v) + r;
+        let k: [f64; 4] = std::array::from_fn(|a| v[a] / s);
+        // Joseph form P⁺ = (I − k hᵀ) P (I − k hᵀ)ᵀ + k r kᵀ, multiplied out in two steps:
+        // AP = P − k vᵀ (hᵀP = vᵀ since P is symmetric), then AP·Aᵀ = AP − (AP h) kᵀ.
+        let mut ap = [[0.0; 4]; 4];
+        for a in 0..4 {
+            for b in 0..4 {
+                ap[a][b] = p[a][b] - k[a] * v[b];
+            }
+        }
+        let w: [f64; 4] = std::array::from_fn(|a| dot4(&ap[a], &h));
+        for a in 0..4 {
+            for b in a..4 {
+                let x = ap[a][b] - w[a] * k[b] + r * k[a] * k[b];
+                let y = ap[b][a] - w[b] * k[a] + r * k[b] * k[a];
+                // Averaging the two triangles keeps P exactly symmetric: without it the
+                // asymmetry grows over millions of epochs and drags θ away (≈1e-4).
+                let sym = 0.5 * (x + y);
+                p[a][b] = sym;
+                p[b][a] = sym;
+            }
+        }
+        for (i, row) in self.rows.iter_mut().enumerate() {
+            let e = z[i] - dot4(row, &h);
+            for a in 0..4 {
+                row[a] += k[a] * e;
+            }
+        }
+        self.epochs += 1;
+    }
+
+    pub fn calibration(&self) -> TriadCalibration {
+        let t = Matrix3::from_fn(|i, j| self.rows[i][j]);
+        let c = Vector3::from_fn(|i, _| self.rows[i][3]);
+        TriadCalibration {
+            corrected_from_raw: t,
+            offset: c,
+        }
+    }
+
+    /// 1σ of every parameter, `√diag P` (P is the covariance when σ² is the true noise).
+    pub fn std(&self) -> Params {
+        let mut std = Params::zeros();
+        for i in 0..3 {
+            for j in 0..3 {
+                std[param_index(i, j)] = self.p[j][j].max(0.0).sqrt() * self.mask[j];
+            }
+            std[offset_index(i)] = self.p[3][3].max(0.0).sqrt();
+        }
+        std
+    }
+
+    pub fn p_diag(&self) -> Params {
+        let s = self.std();
+        s.component_mul(&s)
+    }
+}
+
+#[inline]
+fn dot4(a: &[f64; 4], b: &[f64; 4]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3]
+}
+
+/// Every `stride`-th state, for the convergence plot.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Trajectory {
+    /// Epoch (samples processed so far) of each point.
+    pub epoch: Vec<usize>,
+    pub theta: Vec<Params>,
+    /// Diagonal of `P` for each parameter (its variance).
+    pub p_diag: Vec<Params>,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct RlsResult {
+    pub estimate: Estimate,
+    pub trajectory: Trajectory,
+    pub final_state: RlsState,
+}
+
+/// A used stretch of samples with its reference.
+#[derive(Clone, Debug)]
+pub struct Span {
+    pub range: Range<usize>,
+    pub reference: Vector3<f64>,
+}
+
+/// The pooled within-segment variance of the readings, per axis averaged over the triad.
+pub fn static_noise_var(obs: &[Observation]) -> f64 {
+    let (sum, dof) = obs.iter().fold((0.0, 0usize), |(s, d), o| {
+        (
+            s + o.stats.scatter.trace(),
+            d + 3 * o.stats.n.saturating_sub(1),
+        )
+    });
+    if dof == 0 {
+        1.0
+    } else {
+        sum / dof as f64
+    }
+}
+
+/// Run the filter over the spans in order.
+pub fn run(
+    samples: &[Sample],
+    triad: Triad,
+    spans: &[Span],
+    noise_var: f64,
+    scope: ModelScope,
+    settings: &RlsSettings,
+) -> RlsResult {
+    let mut state = RlsState::new(settings.p0, noise_var, settings.forgetting, scope);
+    let total: usize = spans.iter().map(|s| s.range.len()).sum();
+    let stride = (total / settings.trajectory_points.max(1)).max(1);
+    let mut traj = Trajectory::default();
+    let mut next_mark = stride;
+    for span in spans {
+        for s in &samples[span.range.clone()] {
+            state.update(&s.reading(triad), &span.reference);
+            if state.epochs == next_mark {
+                traj.epoch.push(state.epochs);
+                traj.theta.push(state.calibration().params());
+                traj.p_diag.push(state.p_diag());
+                next_mark += stride;
+            }
+        }
+    }
+    let estimate = Estimate {
+        cal: state.calibration(),
+        std: state.std(),
+        scope,
+        noise_var: Vector3::repeat(state.noise_var),
+        n: state.epochs,
+    };
+    RlsResult {
+        estimate,
+        trajectory: traj,
+        final_state: state,
+    }
+}
+
+/// The batch minimiser of `Σ |z − Hθ|²/σ² + (θ − θ₀)ᵀ P₀⁻¹ (θ − θ₀)`: what RLS with λ = 1 must
+/// equal (method.md §4.2). Full model only.
+pub fn regularised_batch(obs: &[Observation], noise_var: f64, p0: f64) -> Option<TriadCalibration> {
+    let normal = Normal::from_observations(obs);
+    let r = floored(noise_var, p0);
+    let a: Matrix4<f64> = normal.gram / r + Matrix4::identity() / p0;
+    let inv = a.cholesky()?.inverse();
+    let mut t = Matrix3::zeros();
+    let mut c = Vector3::zeros();
+    for i in 0..3 {
+        let mut theta0 = Vector4::zeros();
+        theta0[i] = 1.0;
+        let x = inv * (normal.cross.column(i) / r + theta0 / p0);
+        for j in 0..3 {
+            t[(i, j)] = x[j];
+        }
+        c[i] = x[3];
+    }
+    Some(TriadCalibration {
+        corrected_from_raw: t,
+        offset: c,
+    })
+}

@@ -1,0 +1,195 @@
+//! Segments: parts of a recording with a known reference (method.md §3.3).
+
+use super::axis::SignedAxis;
+use super::model::Triad;
+use super::plan::Plan;
+use super::samples::Sample;
+use nalgebra::{Matrix3, Vector3};
+use serde::{Deserialize, Serialize};
+
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase")]
+pub enum SegmentKind {
+    /// Static, with this axis pointing up.
+    Pose { pose: SignedAxis },
+    /// On the rate table, this axis up along the spin axis, turning at `rate_dps`
+    /// (positive counter-clockwise seen from above).
+    Rate { mounting: SignedAxis, rate_dps: f64 },
+}
+
+impl SegmentKind {
+    /// The axis that points up.
+    pub fn up(&self) -> SignedAxis {
+        match *self {
+            SegmentKind::Pose { pose } => pose,
+            SegmentKind::Rate { mounting, .. } => mounting,
+        }
+    }
+
+    pub fn label(&self) -> String {
+        match *self {
+            SegmentKind::Pose { pose } => format!("pose {pose}"),
+            SegmentKind::Rate { mounting, rate_dps } => {
+                format!("rate {mounting} {rate_dps:+} °/s")
+            }
+        }
+    }
+
+    pub fn is_pose(&self) -> bool {
+        matches!(self, SegmentKind::Pose { .. })
+    }
+}
+
+/// A used interval of a recording: samples `start..end` (end exclusive).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Segment {
+    #[serde(flatten)]
+    pub kind: SegmentKind,
+    pub start: usize,
+    pub end: usize,
+}
+
+impl Segment {
+    pub fn len(&self) -> usize {
+        self.end.saturating_sub(self.start)
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// What a perfect triad reads in this segment (method.md §3.1, §3.2).
+    pub fn reference(&self, triad: Triad, plan: &Plan) -> Vector3<f64> {
+        let up = self.kind.up().unit();
+        match (triad, self.kind) {
+            (Triad::Accelerometer, _) => up * plan.gravity(),
+            (Triad::Gyroscope, SegmentKind::Pose { .. }) => up * plan.earth_rate_vertical(),
+            (Triad::Gyroscope, SegmentKind::Rate { rate_dps, .. }) => {
+                up * (rate_dps.to_radians() + plan.earth_rate_vertical())
+            }
+        }
+    }
+
+    /// Whether this segment carries information on `triad` under the estimator's rules: the
+    /// accelerometer uses static poses only (a rate step adds centripetal terms when the unit is
+    /// off the axis); the gyroscope uses both.
+    pub fn used_for(&self, triad: Triad) -> bool {
+        match triad {
+            Triad::Accelerometer => self.kind.is_pose(),
+            Triad::Gyroscope => true,
+        }
+    }
+}
+
+/// Sufficient statistics of one triad over one segment: count, mean and scatter
+/// `Σ (u − ū)(u − ū)ᵀ`. Batch least squares and most quality figures need nothing else.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SegmentStats {
+    pub n: usize,
+    pub mean: Vector3<f64>,
+    pub scatter: Matrix3<f64>,
+}
+
+impl SegmentStats {
+    /// One pass over the readings, shifted by the first one so the sums stay small.
+    pub fn of(samples: &[Sample], triad: Triad) -> SegmentStats {
+        let Some(first) = samples.first() else {
+            return SegmentStats {
+                n: 0,
+                mean: Vector3::zeros(),
+                scatter: Matrix3::zeros(),
+            };
+        };
+        let shift = first.reading(triad);
+        let mut sum = [0.0f64; 3];
+        let mut sq = [0.0f64; 6];
+        for s in samples {
+            let d = s.reading(triad) - shift;
+            sum[0] += d.x;
+            sum[1] += d.y;
+            sum[2] += d.z;
+            sq[0] += d.x * d.x;
+            sq[1] += d.x * d.y;
+            sq[2] += d.x * d.z;
+            sq[3] += d.y * d.y;
+            sq[4] += d.y * d.z;
+            sq[5] += d.z * d.z;
+        }
+        let n = samples.len() as f64;
+        let dm = Vector3::new(sum[0], sum[1], sum[2]) / n;
+        let raw = Matrix3::new(
+            sq[0], sq[1], sq[2], sq[1], sq[3], sq[4], sq[2], sq[4], sq[5],
+        );
+        SegmentStats {
+            n: samples.len(),
+            mean: shift + dm,
+            scatter: raw - dm * dm.transpose() * n,
+        }
+    }
+
+    /// Per-axis standard deviation of the readings.
+    pub fn std(&self) -> Vector3<f64> {
+        let d = if self.n > 1 { (self.n - 1) as f64 } else { 1.0 };
+        self.scatter.diagonal().map(|v| (v.max(0.0) / d).sqrt())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample(a: [f64; 3]) -> Sample {
+        Sample {
+            t_s: 0.0,
+            accel: Vector3::from(a),
+            gyro: Vector3::zeros(),
+            temp_c: f64::NAN,
+        }
+    }
+
+    #[test]
+    fn stats_match_two_pass_definition() {
+        let s: Vec<Sample> = (0..7)
+            .map(|i| {
+                let x = i as f64;
+                sample([9.8 + 0.01 * x, -0.02 * x * x, 1e-3 * (x - 3.0)])
+            })
+            .collect();
+        let st = SegmentStats::of(&s, Triad::Accelerometer);
+        let mean: Vector3<f64> = s.iter().map(|x| x.accel).sum::<Vector3<f64>>() / 7.0;
+        let scatter: Matrix3<f64> = s
+            .iter()
+            .map(|x| (x.accel - mean) * (x.accel - mean).transpose())
+            .sum();
+        assert!((st.mean - mean).norm() < 1e-14);
+        assert!((st.scatter - scatter).norm() < 1e-13);
+    }
+
+    #[test]
+    fn references_follow_method_tables() {
+        let plan = Plan::seed();
+        let g = plan.gravity();
+        let seg = Segment {
+            kind: SegmentKind::Pose {
+                pose: "-y".parse().unwrap(),
+            },
+            start: 0,
+            end: 1,
+        };
+        assert_eq!(
+            seg.reference(Triad::Accelerometer, &plan),
+            Vector3::new(0.0, -g, 0.0)
+        );
+        assert_eq!(seg.reference(Triad::Gyroscope, &plan), Vector3::zeros());
+        let rate = Segment {
+            kind: SegmentKind::Rate {
+                mounting: "+z".parse().unwrap(),
+                rate_dps: -100.0,
+            },
+            start: 0,
+            end: 1,
+        };
+        let w = rate.reference(Triad::Gyroscope, &plan);
+        assert!((w - Vector3::new(0.0, 0.0, -100f64.to_radians())).norm() < 1e-15);
+    }
+}

@@ -1,0 +1,468 @@
+//! A virtual IMU: the test oracle and the live demo device.
+//!
+//! The unit has an attitude (body to world, world = east-north-up) that follows commands: place it
+//! in a pose, mount an axis on the rate table, set the table's rate. Each sample is the ideal
+//! specific force and angular rate in the body frame, passed through the true error model
+//! (`u = T⁻¹ (r − c)`), plus bias random walk, white noise, quantisation and saturation.
+//! Deterministic for a seed.
+
+use super::axis::SignedAxis;
+use super::model::{Params, TriadCalibration};
+use super::plan::{Plan, EARTH_RATE, STANDARD_GRAVITY};
+use super::samples::Sample;
+use nalgebra::{UnitQuaternion, Vector3};
+use rand::{Rng, SeedableRng};
+use rand_distr::StandardNormal;
+use rand_pcg::Pcg64Mcg;
+use serde::{Deserialize, Serialize};
+use std::collections::VecDeque;
+use std::f64::consts::PI;
+
+/// Noise and range of one simulated triad, SI units.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TriadSpec {
+    /// White noise density (m/s²/√Hz or rad/s/√Hz); per sample σ = density·√rate (Kalibr's rule).
+    pub noise_density: f64,
+    /// Bias random walk (m/s³/√Hz or rad/s²/√Hz).
+    pub bias_walk: f64,
+    /// Quantisation step of one count; 0 for none.
+    pub lsb: f64,
+    /// Readings saturate at ± this.
+    pub full_scale: f64,
+    /// Bias change per °C away from 25 °C.
+    pub bias_per_deg_c: f64,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SimConfig {
+    pub rate_hz: f64,
+    pub accel: TriadSpec,
+    pub gyro: TriadSpec,
+    pub gravity: f64,
+    /// 1σ of the random tilt of each placement, degrees (an imperfect fixture).
+    pub tilt_deg: f64,
+    /// Duration of a move from one pose to the next, seconds.
+    pub transition_s: f64,
+    /// Table angular acceleration during spin-up, °/s².
+    pub table_accel_dps2: f64,
+    /// Add the full Earth rate (the fit references only its vertical part).
+    pub earth_rate: bool,
+    pub latitude_deg: f64,
+    /// Send a temperature channel (a slow warm-up from 25 °C).
+    pub temperature: bool,
+}
+
+impl Default for SimConfig {
+    fn default() -> Self {
+        SimConfig {
+            rate_hz: 200.0,
+            accel: TriadSpec {
+                noise_density: 150e-6 * STANDARD_GRAVITY,
+                bias_walk: 0.0,
+                lsb: 32.0 * STANDARD_GRAVITY / 65536.0,
+                full_scale: 16.0 * STANDARD_GRAVITY,
+                bias_per_deg_c: 0.0,
+            },
+            gyro: TriadSpec {
+                noise_density: 0.01f64.to_radians(),
+                bias_walk: 0.0,
+                lsb: 4000f64.to_radians() / 65536.0,
+                full_scale: 2000f64.to_radians(),
+                bias_per_deg_c: 0.0,
+            },
+            gravity: STANDARD_GRAVITY,
+            tilt_deg: 0.0,
+            transition_s: 3.0,
+            table_accel_dps2: 200.0,
+            earth_rate: false,
+            latitude_deg: 45.0,
+            temperature: false,
+        }
+    }
+}
+
+impl SimConfig {
+    /// No noise, no quantisation: the readings are the error model exactly.
+    pub fn noise_free(rate_hz: f64) -> SimConfig {
+        let mut c = SimConfig {
+            rate_hz,
+            ..SimConfig::default()
+        };
+        for t in [&mut c.accel, &mut c.gyro] {
+            t.noise_density = 0.0;
+            t.lsb = 0.0;
+        }
+        c
+    }
+}
+
+/// The true error model of both triads, in correction form.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Truth {
+    pub accel: TriadCalibration,
+    pub gyro: TriadCalibration,
+}
+
+impl Truth {
+    /// A random but plausible unit: scale within ±3 %, misalignment within ±0.01,
+    /// bias within ±0.3 m/s² and ±2 °/s.
+    pub fn random(seed: u64) -> Truth {
+        let mut rng = Pcg64Mcg::seed_from_u64(seed ^ 0x7275_7468);
+        let mut triad = |bias: f64| {
+            let mut p = Params::zeros();
+            for i in 0..3 {
+                p[i] = 1.0 + rng.random_range(-0.03..0.03);
+            }
+            for i in 3..9 {
+                p[i] = rng.random_range(-0.01..0.01);
+            }
+            let mut cal = TriadCalibration::from_params(&p);
+            let b = Vector3::from_fn(|_, _| rng.random_range(-bias..bias));
+            cal.offset = -(cal.corrected_from_raw * b);
+            cal
+        };
+        let accel = triad(0.3);
+        let gyro = triad(2f64.to_radians());
+        Truth { accel, gyro }
+    }
+}
+
+/// What the operator (or the wizard, on the simulated unit) does.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Command {
+    /// Put the unit down with this axis up.
+    Pose(SignedAxis),
+    /// Mount the unit on the rate table with this axis up (the table stopped).
+    Mount(SignedAxis),
+    /// Set the table's rate, °/s (positive counter-clockwise seen from above).
+    Rate(f64),
+}
+
+/// A move in progress between two attitudes.
+#[derive(Clone, Copy, Debug)]
+struct Move {
+    from: UnitQuaternion<f64>,
+    to: UnitQuaternion<f64>,
+    elapsed: f64,
+}
+
+/// The live simulated unit.
+#[derive(Clone, Debug)]
+pub struct SimImu {
+    pub config: SimConfig,
+    pub truth: Truth,
+    rng: Pcg64Mcg,
+    n: u64,
+    /// Attitude of the unit on the bench or table top (before the table's turn).
+    placement: UnitQuaternion<f64>,
+    motion: Option<Move>,
+    table_angle: f64,
+    table_rate: f64,
+    target_rate: f64,
+    accel_walk: Vector3<f64>,
+    gyro_walk: Vector3<f64>,
+    prev_attitude: UnitQuaternion<f64>,
+}
+
+/// Attitude (body to world) that puts `up` along world up, turned by `heading` about it.
+pub fn attitude_for(up: SignedAxis, heading: f64) -> UnitQuaternion<f64> {
+    let (axis, angle) = match (up.index, up.positive) {
+        (0, true) => (Vector3::y_axis(), -PI / 2.0),
+        (0, false) => (Vector3::y_axis(), PI / 2.0),
+        (1, true) => (Vector3::x_axis(), PI / 2.0),
+        (1, false) => (Vector3::x_axis(), -PI / 2.0),
+        (_, true) => (Vector3::z_axis(), 0.0),
+        (_, false) => (Vector3::x_axis(), PI),
+    };
+    UnitQuaternion::from_axis_angle(&Vector3::z_axis(), heading)
+        * UnitQuaternion::from_axis_angle(&axis, angle)
+}
+
+fn smoothstep(x: f64) -> f64 {
+    let x = x.clamp(0.0, 1.0);
+    x * x * (3.0 - 2.0 * x)
+}
+
+impl SimImu {
+    pub fn new(config: SimConfig, truth: Truth, seed: u64) -> SimImu {
+        let start = attitude_for(SignedAxis::new(2, true), 0.0);
+        SimImu {
+            config,
+            truth,
+            rng: Pcg64Mcg::seed_from_u64(seed),
+            n: 0,
+            placement: start,
+            motion: None,
+            table_angle: 0.0,
+            table_rate: 0.0,
+            target_rate: 0.0,
+            accel_walk: Vector3::zeros(),
+            gyro_walk: Vector3::zeros(),
+            prev_attitude: start,
+        }
+    }
+
+    pub fn time_s(&self) -> f64 {
+        self.n as f64 / self.config.rate_hz
+    }
+
+    /// No move under way and the table at its set rate.
+    pub fn settled(&self) -> bool {
+        self.motion.is_none() && self.table_rate == self.target_rate
+    }
+
+    /// The axis that points up now (nearest).
+    pub fn up_axis(&self) -> SignedAxis {
+        let up_in_body = self.attitude().inverse() * Vector3::z();
+        SignedAxis::nearest(&up_in_body).map_or(SignedAxis::new(2, true), |(a, _)| a)
+    }
+
+    pub fn table_rate_dps(&self) -> f64 {
+        self.table_rate.to_degrees()
+    }
+
+    pub fn command(&mut self, cmd: Command) {
+        match cmd {
+            Command::Pose(up) | Command::Mount(up) => {
+                // Lifting the unit off the table stops the table first.
+                self.table_rate = 0.0;
+                self.target_rate = 0.0;
+                let from = self.attitude();
+                self.table_angle = 0.0;
+                self.placement = from;
+                let heading = self.rng.random_range(-PI..PI);
+                let tilt_axis = self.rng.random_range(-PI..PI);
+                let tilt: f64 =
+                    self.rng.sample::<f64, _>(StandardNormal) * self.config.tilt_deg.to_radians();
+                let tilt_q = UnitQuaternion::from_axis_angle(
+                    &nalgebra::Unit::new_normalize(Vector3::new(
+                        tilt_axis.cos(),
+                        tilt_axis.sin(),
+                        0.0,
+                    )),
+                    tilt,
+                );
+                let heading = if matches!(cmd, Command::Mount(_)) {
+                    0.0
+                } else {
+                    heading
+                };
+                let to = tilt_q * attitude_for(up, heading);
+                self.motion = Some(Move {
+                    from,
+                    to,
+                    elapsed: 0.0,
+                });
+            }
+            Command::Rate(dps) => self.target_rate = dps.to_radians(),
+        }
+    }
+
+    fn attitude(&self) -> UnitQuaternion<f64> {
+        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), self.table_angle) * self.placement
+    }
+
+    fn advance(&mut self, dt: f64) {
+        if let Some(m) = &mut self.motion {
+            m.elapsed += dt;
+            let x = smoothstep(m.elapsed / self.config.transition_s.max(dt));
+            self.placement = m.from.slerp(&m.to, x);
+            if m.elapsed >= self.config.transition_s {
+                self.placement = m.to;
+                self.motion = None;
+            }
+        } else {
+            let step = self.config.table_accel_dps2.to_radians() * dt;
+            let diff = self.target_rate - self.table_rate;
+            self.table_rate = if diff.abs() <= step {
+                self.target_rate
+            } else {
+                self.table_rate + step * diff.signum()
+            };
+        }
+        self.table_angle = (self.table_angle + self.table_rate * dt) % (2.0 * PI);
+    }
+
+    fn temperature(&self) -> f64 {
+        25.0 + 8.0 * (1.0 - (-self.time_s() / 900.0).exp())
+    }
+
+    /// The next sample.
+    pub fn next_sample(&mut self) -> Sample {
+        let dt = 1.0 / self.config.rate_hz;
+        let t_s = self.time_s();
+        self.advance(dt);
+        let att = self.attitude();
+        // Mean body rate over the interval: R(t+dt) = R(t) exp([ω dt]×).
+        let mut omega = (self.prev_attitude.inverse() * att).scaled_axis() / dt;
+        self.prev_attitude = att;
+        let world_to_body = att.inverse();
+        let mut force = world_to_body * Vector3::new(0.0, 0.0, self.config.gravity);
+        if let Some(m) = &self.motion {
+            // Hand-held moves jostle the unit: a smooth lateral push, zero at both ends.
+            let x = m.elapsed / self.config.transition_s;
+            force += world_to_body
+                * Vector3::new(1.5 * (2.0 * PI * x).sin(), 0.8 * (4.0 * PI * x).sin(), 0.0);
+        }
+        if self.config.earth_rate {
+            let lat = self.config.latitude_deg.to_radians();
+            omega += world_to_body * Vector3::new(0.0, lat.cos(), lat.sin()) * EARTH_RATE;
+        }
+        let temp = self.temperature();
+        let cfg = self.config.clone();
+        let accel = self.sense(&cfg.accel, &self.truth.accel.clone(), force, temp, true, dt);
+        let gyro = self.sense(&cfg.gyro, &self.truth.gyro.clone(), omega, temp, false, dt);
+        self.n += 1;
+        Sample {
+            t_s,
+            accel,
+            gyro,
+            temp_c: if cfg.temperature { temp } else { f64::NAN },
+        }
+    }
+
+    fn sense(
+        &mut self,
+        spec: &TriadSpec,
+        cal: &TriadCalibration,
+        truth: Vector3<f64>,
+        temp: f64,
+        accel: bool,
+        dt: f64,
+    ) -> Vector3<f64> {
+        let ideal = cal.invert(&truth).unwrap_or(truth);
+        let step = spec.bias_walk * dt.sqrt();
+        let sigma = spec.noise_density * (1.0 / dt).sqrt();
+        let walk_noise: Vector3<f64> = Vector3::from_fn(|_, _| self.rng.sample(StandardNormal));
+        let white: Vector3<f64> = Vector3::from_fn(|_, _| self.rng.sample(StandardNormal));
+        let walk = if accel {
+            &mut self.accel_walk
+        } else {
+            &mut self.gyro_walk
+        };
+        *walk += walk_noise * step;
+        let mut u =
+            ideal + *walk + white * sigma + Vector3::repeat(spec.bias_per_deg_c * (temp - 25.0));
+        if spec.lsb > 0.0 {
+            u = u.map(|v| (v / spec.lsb).round() * spec.lsb);
+        }
+        u.map(|v| v.clamp(-spec.full_scale, spec.full_scale))
+    }
+}
+
+/// One step of a scripted session: a command, then this long settled.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Step {
+    pub command: Command,
+    pub hold_s: f64,
+}
+
+/// The script of a whole plan: every pose, then each mounting's rate steps.
+/// `order_seed` shuffles the poses (any order must work) when given.
+pub fn plan_script(plan: &Plan, order_seed: Option<u64>) -> Vec<Step> {
+    let mut poses = plan.accelerometer.poses.clone();
+    if let Some(seed) = order_seed {
+        let mut rng = Pcg64Mcg::seed_from_u64(seed);
+        for i in (1..poses.len()).rev() {
+            poses.swap(i, rng.random_range(0..=i));
+        }
+    }
+    let mut steps: Vec<Step> = poses
+        .iter()
+        .map(|&p| Step {
+            command: Command::Pose(p),
+            hold_s: plan.accelerometer.hold_s,
+        })
+        .collect();
+    if let Some(g) = &plan.gyroscope {
+        for &m in &g.mountings {
+            steps.push(Step {
+                command: Command::Mount(m),
+                hold_s: 0.0,
+            });
+            for &r in &g.rates_dps {
+                steps.push(Step {
+                    command: Command::Rate(r),
+                    hold_s: g.hold_s,
+                });
+            }
+            steps.push(Step {
+                command: Command::Rate(0.0),
+                hold_s: 0.0,
+            });
+        }
+    }
+    steps
+}
+
+/// A scripted session as a stream of samples, generated lazily.
+pub struct Session {
+    imu: SimImu,
+    steps: VecDeque<Step>,
+    hold_left: usize,
+    waiting: bool,
+    tail: usize,
+}
+
+impl Session {
+    pub fn new(imu: SimImu, steps: Vec<Step>) -> Session {
+        let lead = (imu.config.rate_hz * 1.0) as usize;
+        Session {
+            imu,
+            steps: steps.into(),
+            hold_left: lead,
+            waiting: false,
+            tail: 0,
+        }
+    }
+
+    pub fn imu(&self) -> &SimImu {
+        &self.imu
+    }
+}
+
+impl Iterator for Session {
+    type Item = Sample;
+    fn next(&mut self) -> Option<Sample> {
+        loop {
+            if self.waiting {
+                if self.imu.settled() {
+                    self.waiting = false;
+                } else {
+                    return Some(self.imu.next_sample());
+                }
+            }
+            if self.hold_left > 0 {
+                self.hold_left -= 1;
+                return Some(self.imu.next_sample());
+            }
+            match self.steps.pop_front() {
+                Some(step) => {
+                    self.imu.command(step.command);
+                    self.waiting = true;
+                    self.hold_left = (step.hold_s * self.imu.config.rate_hz).round() as usize;
+                }
+                None if self.tail == 0 => {
+                    // A moment of rest at the end, too short to be taken for a pose.
+                    self.tail = 1;
+                    self.hold_left = (self.imu.config.rate_hz * 0.2) as usize;
+                }
+                None => return None,
+            }
+        }
+    }
+}
+
+/// Convenience: the whole scripted session of `plan`, in memory.
+pub fn simulate_plan(
+    plan: &Plan,
+    config: &SimConfig,
+    truth: Truth,
+    seed: u64,
+    order_seed: Option<u64>,
+) -> Vec<Sample> {
+    let mut config = config.clone();
+    config.gravity = plan.gravity();
+    let imu = SimImu::new(config, truth, seed);
+    Session::new(imu, plan_script(plan, order_seed)).collect()
+}
