@@ -4,3 +4,5 @@
 //! files), `gui` (the wizard), and the thin binary.
 
 pub mod calib;
+pub mod cmd;
+pub mod io;

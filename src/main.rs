@@ -1,1 +1,163 @@
-fn main() {}
+//! memscal: parse the command line and dispatch. The work lives in the library.
+
+use clap::{Parser, Subcommand};
+use memscal::calib::fit::Method;
+use memscal::cmd::{self, exit, fit::FitArgs, simulate::SimulateArgs};
+use memscal::io::calfile::Metadata;
+use std::path::PathBuf;
+
+#[derive(Parser)]
+#[command(
+    name = "memscal",
+    version,
+    about = "Calibration of MEMS inertial measurement units"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Record a whole plan from the simulated IMU (a random unit, deterministic for a seed).
+    Simulate {
+        /// A preset (seed, quick) or a plan TOML file.
+        #[arg(long, default_value = "quick")]
+        plan: String,
+        #[arg(long, default_value_t = 200.0)]
+        rate_hz: f64,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// The recording to write (CSV).
+        #[arg(long)]
+        out: PathBuf,
+        /// Also write the true error model (JSON).
+        #[arg(long)]
+        truth: Option<PathBuf>,
+        /// Take the poses in a random order.
+        #[arg(long)]
+        shuffle: bool,
+        /// No noise and no quantisation.
+        #[arg(long)]
+        noise_free: bool,
+        /// 1σ tilt of each placement, degrees (an imperfect fixture).
+        #[arg(long, default_value_t = 0.0)]
+        tilt_deg: f64,
+        /// Add a temperature column.
+        #[arg(long)]
+        temperature: bool,
+        /// Add the Earth's rate (uses the plan's latitude, else 45°).
+        #[arg(long)]
+        earth_rate: bool,
+    },
+    /// Fit a recording and write a calibration file.
+    Fit {
+        /// The recording (CSV, header t_s,ax,ay,az,gx,gy,gz[,temp_c], SI units).
+        recording: PathBuf,
+        /// A preset (seed, quick) or a plan TOML file.
+        #[arg(long, default_value = "seed")]
+        plan: String,
+        /// `auto` to detect the segments, or a JSON file of segments.
+        #[arg(long, default_value = "auto")]
+        segments: String,
+        /// The method whose result fills the file's top-level blocks.
+        #[arg(long, default_value = "ls")]
+        method: Method,
+        /// Local gravity in m/s², overriding the plan's.
+        #[arg(long)]
+        gravity: Option<f64>,
+        /// Sample rate, for a recording without a time column.
+        #[arg(long)]
+        rate_hz: Option<f64>,
+        /// Accept an axis seen on one side only (its parameters then have no residual check).
+        #[arg(long)]
+        allow_partial: bool,
+        /// The calibration file to write (JSON).
+        #[arg(long)]
+        out: PathBuf,
+        /// Also write the segments used (JSON, readable by --segments).
+        #[arg(long)]
+        save_segments: Option<PathBuf>,
+        #[arg(long, default_value = "")]
+        serial: String,
+        #[arg(long, default_value = "")]
+        operator: String,
+        #[arg(long, default_value = "")]
+        notes: String,
+    },
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        None => {
+            eprintln!("memscal: the wizard is not built in this version; see `memscal --help`");
+            Err(cmd::Failure::error("no subcommand"))
+        }
+        Some(Command::Simulate {
+            plan,
+            rate_hz,
+            seed,
+            out,
+            truth,
+            shuffle,
+            noise_free,
+            tilt_deg,
+            temperature,
+            earth_rate,
+        }) => {
+            let args = SimulateArgs {
+                plan,
+                rate_hz,
+                seed,
+                out,
+                truth,
+                shuffle,
+                noise_free,
+                tilt_deg,
+                temperature,
+                earth_rate,
+            };
+            cmd::simulate::run(&args).map(|n| println!("{}: {n} samples", args.out.display()))
+        }
+        Some(Command::Fit {
+            recording,
+            plan,
+            segments,
+            method,
+            gravity,
+            rate_hz,
+            allow_partial,
+            out,
+            save_segments,
+            serial,
+            operator,
+            notes,
+        }) => {
+            let metadata = Metadata {
+                unit_serial: serial,
+                operator,
+                notes,
+                ..Default::default()
+            };
+            let args = FitArgs {
+                recording,
+                plan,
+                segments,
+                method,
+                gravity,
+                rate_hz,
+                allow_partial,
+                out,
+                save_segments,
+                metadata,
+            };
+            cmd::fit::run(&args, &mut std::io::stdout()).map(|_| ())
+        }
+    };
+    if let Err(f) = result {
+        eprintln!("memscal: {}", f.message);
+        std::process::exit(f.code);
+    }
+    std::process::exit(exit::OK);
+}

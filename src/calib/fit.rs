@@ -38,6 +38,18 @@ impl Method {
             Method::Ft => "ft",
         }
     }
+
+    pub const ALL: [Method; 3] = [Method::Ls, Method::Rls, Method::Ft];
+}
+
+impl std::str::FromStr for Method {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Method::ALL
+            .into_iter()
+            .find(|m| m.name() == s)
+            .ok_or_else(|| format!("unknown method '{s}': expected ls, rls or ft"))
+    }
 }
 
 #[derive(Clone, Debug, Default)]
@@ -56,8 +68,8 @@ pub struct TriadFit {
     pub ls: Estimate,
     pub rls: RlsResult,
     pub ft: FtResult,
-    /// Indices into the fit's segment list of the segments this triad used.
-    pub used: Vec<usize>,
+    /// The segments this triad used (index into the fit's list), with their statistics.
+    pub items: Vec<(usize, Segment, SegmentStats)>,
     pub residuals: Vec<SegmentResidual>,
     pub residual_rms: [f64; 3],
     pub warnings: Vec<String>,
@@ -72,6 +84,11 @@ impl TriadFit {
             Method::Rls => &self.rls.estimate,
             Method::Ft => &self.ft.refined,
         }
+    }
+
+    /// Residuals per segment of one method's result.
+    pub fn residuals_of(&self, est: &Estimate, plan: &Plan) -> Vec<SegmentResidual> {
+        quality::segment_residuals(&est.cal, self.triad, plan, &self.items)
     }
 }
 
@@ -247,12 +264,9 @@ fn fit_triad(
     triad: Triad,
     scope: ModelScope,
 ) -> Result<TriadFit, FitError> {
-    let used: Vec<usize> = (0..segments.len())
+    let items: Vec<(usize, Segment, SegmentStats)> = (0..segments.len())
         .filter(|&k| segments[k].used_for(triad))
-        .collect();
-    let items: Vec<(usize, Segment, SegmentStats)> = used
-        .iter()
-        .map(|&k| {
+        .map(|k| {
             let s = segments[k];
             (k, s, SegmentStats::of(&samples[s.start..s.end], triad))
         })
@@ -303,7 +317,7 @@ fn fit_triad(
         ls,
         rls,
         ft,
-        used,
+        items,
         residuals,
         residual_rms,
         warnings,

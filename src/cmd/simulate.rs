@@ -1,0 +1,112 @@
+//! `memscal simulate`: a recording of a whole plan from the virtual IMU, and its truth.
+
+use super::{load_plan, write_file, Failure};
+use crate::calib::model::{TriadCalibration, PARAM_NAMES};
+use crate::calib::sim::{plan_script, Session, SimConfig, SimImu, Truth};
+use crate::io::recording::CsvWriter;
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::io::BufWriter;
+use std::path::PathBuf;
+
+#[derive(Clone, Debug)]
+pub struct SimulateArgs {
+    pub plan: String,
+    pub rate_hz: f64,
+    pub seed: u64,
+    pub out: PathBuf,
+    pub truth: Option<PathBuf>,
+    /// Shuffle the order of the poses.
+    pub shuffle: bool,
+    pub noise_free: bool,
+    pub tilt_deg: f64,
+    pub temperature: bool,
+    pub earth_rate: bool,
+}
+
+#[derive(Serialize)]
+struct TruthTriad {
+    correction_matrix: [[f64; 3]; 3],
+    offset: [f64; 3],
+    bias: [f64; 3],
+    params: BTreeMap<String, f64>,
+}
+
+impl TruthTriad {
+    fn new(c: &TriadCalibration) -> TruthTriad {
+        TruthTriad {
+            correction_matrix: std::array::from_fn(|i| {
+                std::array::from_fn(|j| c.corrected_from_raw[(i, j)])
+            }),
+            offset: c.offset.into(),
+            bias: c.bias().map(Into::into).unwrap_or([f64::NAN; 3]),
+            params: PARAM_NAMES
+                .iter()
+                .zip(c.params().iter())
+                .map(|(n, v)| (n.to_string(), *v))
+                .collect(),
+        }
+    }
+}
+
+#[derive(Serialize)]
+struct TruthFile<'a> {
+    format: &'static str,
+    seed: u64,
+    accelerometer: TruthTriad,
+    gyroscope: TruthTriad,
+    simulator: &'a SimConfig,
+}
+
+/// Returns the number of samples written.
+pub fn run(args: &SimulateArgs) -> Result<usize, Failure> {
+    let plan = load_plan(&args.plan)?;
+    if !(args.rate_hz.is_finite() && args.rate_hz >= 10.0) {
+        return Err(Failure::error(format!(
+            "--rate-hz {}: needs at least 10 Hz",
+            args.rate_hz
+        )));
+    }
+    let mut config = if args.noise_free {
+        SimConfig::noise_free(args.rate_hz)
+    } else {
+        SimConfig {
+            rate_hz: args.rate_hz,
+            ..SimConfig::default()
+        }
+    };
+    config.gravity = plan.gravity();
+    config.tilt_deg = args.tilt_deg;
+    config.temperature = args.temperature;
+    config.earth_rate = args.earth_rate;
+    if let Some(lat) = plan.latitude_deg {
+        config.latitude_deg = lat;
+    }
+    let truth = Truth::random(args.seed);
+    let order = args.shuffle.then_some(args.seed);
+    let imu = SimImu::new(config.clone(), truth, args.seed);
+    let session = Session::new(imu, plan_script(&plan, order));
+    let file = std::fs::File::create(&args.out)
+        .map_err(|e| Failure::error(format!("{}: {e}", args.out.display())))?;
+    let io_err = |e: std::io::Error| Failure::error(format!("writing {}: {e}", args.out.display()));
+    let mut w = CsvWriter::new(BufWriter::with_capacity(1 << 20, file), args.temperature)
+        .map_err(io_err)?;
+    let mut n = 0;
+    for s in session {
+        w.write(&s).map_err(io_err)?;
+        n += 1;
+    }
+    w.flush().map_err(io_err)?;
+    if let Some(path) = &args.truth {
+        let t = TruthFile {
+            format: "memscal-truth",
+            seed: args.seed,
+            accelerometer: TruthTriad::new(&truth.accel),
+            gyroscope: TruthTriad::new(&truth.gyro),
+            simulator: &config,
+        };
+        let text = serde_json::to_string_pretty(&t).map_err(|e| Failure::error(e.to_string()))?;
+        write_file(path, &text)?;
+    }
+    Ok(n)
+}

@@ -1,0 +1,295 @@
+//! The calibration file: JSON, `format: "memscal-calibration"`, `version: 1` (docs/calibration-file.md).
+//!
+//! `corrected = T · reading + c`, reading in SI units. The top-level `accelerometer` and
+//! `gyroscope` blocks hold the chosen method's result; `methods` holds every method's.
+
+use crate::calib::fit::{FitReport, Method, TriadFit};
+use crate::calib::ls::{Estimate, ModelScope};
+use crate::calib::model::{TriadCalibration, PARAM_NAMES};
+use crate::calib::plan::Plan;
+use crate::calib::quality::{self, SegmentResidual};
+use crate::calib::samples::Sample;
+use crate::calib::segments::Segment;
+use nalgebra::{Matrix3, Vector3};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+
+pub const FORMAT: &str = "memscal-calibration";
+pub const VERSION: u32 = 1;
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Misalignment {
+    pub xy: f64,
+    pub xz: f64,
+    pub yx: f64,
+    pub yz: f64,
+    pub zx: f64,
+    pub zy: f64,
+}
+
+/// One triad's result in both forms.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TriadBlock {
+    pub unit: String,
+    pub method: String,
+    /// "full", or "offset_only" when only the offset was estimated (T = I held fixed).
+    pub scope: String,
+    /// `T`, rows of the corrected axes.
+    pub correction_matrix: [[f64; 3]; 3],
+    /// `c`.
+    pub offset: [f64; 3],
+    /// Sensor form: `b = −T⁻¹ c`, the raw reading at zero input.
+    pub bias: [f64; 3],
+    /// Sensor form: `T⁻¹`, the raw reading per unit of true input.
+    pub sensor_matrix: [[f64; 3]; 3],
+    /// Diagonal of `T`.
+    pub scale_factors: [f64; 3],
+    /// Off-diagonal of `T`: `m_ij` = row i, column j.
+    pub misalignment: Misalignment,
+    /// 1σ of each parameter, keyed `k_x … m_xy … c_z`; 0 for a parameter held fixed.
+    pub std: BTreeMap<String, f64>,
+    /// RMS of `r − (T u + c)` per axis over the used samples, SI.
+    pub residual_rms: [f64; 3],
+}
+
+fn rows(m: &Matrix3<f64>) -> [[f64; 3]; 3] {
+    std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)]))
+}
+
+impl TriadBlock {
+    pub fn new(fit: &TriadFit, est: &Estimate, method: Method, plan: &Plan) -> TriadBlock {
+        let cal = &est.cal;
+        let m = cal.misalignment();
+        let residuals = fit.residuals_of(est, plan);
+        TriadBlock {
+            unit: fit.triad.unit().into(),
+            method: method.name().into(),
+            scope: match est.scope {
+                ModelScope::Full => "full",
+                ModelScope::OffsetOnly => "offset_only",
+            }
+            .into(),
+            correction_matrix: rows(&cal.corrected_from_raw),
+            offset: cal.offset.into(),
+            bias: cal
+                .bias()
+                .unwrap_or_else(|| Vector3::repeat(f64::NAN))
+                .into(),
+            sensor_matrix: rows(
+                &cal.raw_from_true()
+                    .unwrap_or_else(|| Matrix3::repeat(f64::NAN)),
+            ),
+            scale_factors: cal.scale_factors().into(),
+            misalignment: Misalignment {
+                xy: m[0],
+                xz: m[1],
+                yx: m[2],
+                yz: m[3],
+                zx: m[4],
+                zy: m[5],
+            },
+            std: PARAM_NAMES
+                .iter()
+                .zip(est.std.iter())
+                .map(|(n, s)| (n.to_string(), *s))
+                .collect(),
+            residual_rms: quality::overall_rms(&residuals),
+        }
+    }
+
+    pub fn calibration(&self) -> TriadCalibration {
+        let t = Matrix3::from_fn(|i, j| self.correction_matrix[i][j]);
+        TriadCalibration {
+            corrected_from_raw: t,
+            offset: Vector3::from(self.offset),
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Pair {
+    pub accelerometer: TriadBlock,
+    pub gyroscope: TriadBlock,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SegmentRecord {
+    #[serde(flatten)]
+    pub segment: Segment,
+    pub start_s: f64,
+    pub end_s: f64,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct TriadQuality {
+    pub segments: Vec<SegmentResidual>,
+    /// `|θ_method − θ_LS| / σ_LS` per parameter.
+    pub agreement_rls: BTreeMap<String, f64>,
+    pub agreement_ft: BTreeMap<String, f64>,
+    /// Frequency bins the FT method used, and the peak bin of each axis.
+    pub ft_bins: Vec<usize>,
+    pub ft_peak_bins: [usize; 3],
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Quality {
+    pub accelerometer: TriadQuality,
+    pub gyroscope: TriadQuality,
+    pub warnings: Vec<String>,
+}
+
+/// Who and what the calibration is of.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Metadata {
+    #[serde(default)]
+    pub unit_serial: String,
+    #[serde(default)]
+    pub operator: String,
+    #[serde(default)]
+    pub notes: String,
+    /// The recording the fit used.
+    #[serde(default)]
+    pub recording: String,
+    /// Mean temperature over the used segments, when the device sends one.
+    #[serde(default)]
+    pub temperature_c: Option<f64>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CalibrationFile {
+    pub format: String,
+    pub version: u32,
+    pub software: String,
+    pub created_utc: String,
+    pub method: String,
+    pub gravity_mps2: f64,
+    pub sample_rate_hz: f64,
+    pub metadata: Metadata,
+    pub plan: Plan,
+    pub accelerometer: TriadBlock,
+    pub gyroscope: TriadBlock,
+    pub methods: BTreeMap<String, Pair>,
+    pub segments: Vec<SegmentRecord>,
+    pub quality: Quality,
+}
+
+fn agreement_map(a: &Estimate, b: &Estimate) -> BTreeMap<String, f64> {
+    let ag = quality::agreement(a, b);
+    PARAM_NAMES
+        .iter()
+        .zip(ag.iter())
+        .map(|(n, v)| (n.to_string(), *v))
+        .collect()
+}
+
+fn triad_quality(f: &TriadFit) -> TriadQuality {
+    TriadQuality {
+        segments: f.residuals.clone(),
+        agreement_rls: agreement_map(&f.ls, &f.rls.estimate),
+        agreement_ft: agreement_map(&f.ls, &f.ft.refined),
+        ft_bins: f.ft.bins.clone(),
+        ft_peak_bins: f.ft.peak_bins,
+    }
+}
+
+fn mean_temperature(samples: &[Sample], segments: &[Segment]) -> Option<f64> {
+    let (sum, n) = segments
+        .iter()
+        .flat_map(|s| &samples[s.start..s.end])
+        .filter(|s| s.temp_c.is_finite())
+        .fold((0.0, 0usize), |(a, n), s| (a + s.temp_c, n + 1));
+    (n > 0).then(|| sum / n as f64)
+}
+
+impl CalibrationFile {
+    pub fn new(
+        report: &FitReport,
+        plan: &Plan,
+        method: Method,
+        rate_hz: f64,
+        samples: &[Sample],
+        mut metadata: Metadata,
+    ) -> Self {
+        let pair = |m: Method| Pair {
+            accelerometer: TriadBlock::new(&report.accel, report.accel.estimate(m), m, plan),
+            gyroscope: TriadBlock::new(&report.gyro, report.gyro.estimate(m), m, plan),
+        };
+        let mut methods: BTreeMap<String, Pair> = Method::ALL
+            .iter()
+            .map(|&m| (m.name().to_string(), pair(m)))
+            .collect();
+        let ft_seed = Pair {
+            accelerometer: TriadBlock::new(&report.accel, &report.accel.ft.seed, Method::Ft, plan),
+            gyroscope: TriadBlock::new(&report.gyro, &report.gyro.ft.seed, Method::Ft, plan),
+        };
+        methods.insert("ft_seed".into(), ft_seed);
+        let chosen = pair(method);
+        metadata.temperature_c = metadata
+            .temperature_c
+            .or(mean_temperature(samples, &report.segments));
+        let time_of = |i: usize| samples.get(i).map_or(f64::NAN, |s| s.t_s);
+        CalibrationFile {
+            format: FORMAT.into(),
+            version: VERSION,
+            software: format!("memscal {}", env!("CARGO_PKG_VERSION")),
+            created_utc: chrono::Utc::now().format("%Y-%m-%dT%H:%M:%SZ").to_string(),
+            method: method.name().into(),
+            gravity_mps2: plan.gravity(),
+            sample_rate_hz: rate_hz,
+            metadata,
+            plan: plan.clone(),
+            accelerometer: chosen.accelerometer,
+            gyroscope: chosen.gyroscope,
+            methods,
+            segments: report
+                .segments
+                .iter()
+                .map(|s| SegmentRecord {
+                    segment: *s,
+                    start_s: time_of(s.start),
+                    end_s: time_of(s.end.saturating_sub(1)),
+                })
+                .collect(),
+            quality: Quality {
+                accelerometer: triad_quality(&report.accel),
+                gyroscope: triad_quality(&report.gyro),
+                warnings: report
+                    .warnings
+                    .iter()
+                    .chain(&report.accel.warnings)
+                    .chain(&report.gyro.warnings)
+                    .cloned()
+                    .collect(),
+            },
+        }
+    }
+
+    pub fn to_json(&self) -> Result<String, serde_json::Error> {
+        serde_json::to_string_pretty(self)
+    }
+
+    /// Read a file this version wrote; wrong format or version, a missing key or a null where a
+    /// number belongs is an error that names it.
+    pub fn from_json(text: &str) -> Result<CalibrationFile, String> {
+        let v: serde_json::Value =
+            serde_json::from_str(text).map_err(|e| format!("calibration file: {e}"))?;
+        match v.get("format").and_then(|f| f.as_str()) {
+            Some(FORMAT) => {}
+            Some(other) => {
+                return Err(format!(
+                    "calibration file: format is '{other}', expected '{FORMAT}'"
+                ))
+            }
+            None => return Err("calibration file: missing key 'format'".into()),
+        }
+        match v.get("version").and_then(|f| f.as_u64()) {
+            Some(1) => {}
+            Some(other) => return Err(format!("calibration file: version {other} is not supported (this memscal reads version {VERSION})")),
+            None => return Err("calibration file: missing key 'version'".into()),
+        }
+        serde_json::from_value(v).map_err(|e| format!("calibration file: {e}"))
+    }
+}

@@ -1,0 +1,5 @@
+//! Bytes to samples and back: recordings, segment annotations, calibration files.
+
+pub mod calfile;
+pub mod recording;
+pub mod segfile;

@@ -1,0 +1,314 @@
+//! Recordings: CSV with a header naming `t_s,ax,ay,az,gx,gy,gz` (optional `temp_c`), SI units.
+//!
+//! Columns may come in any order; `t` is accepted for `t_s`, and other columns are ignored.
+//! A line that does not parse (wrong field count, NaN, a non-number, garbage bytes) is skipped,
+//! counted and reported by line number: one bad line never costs the rest of a recording.
+
+use crate::calib::samples::{rate_from_time, Sample};
+use nalgebra::Vector3;
+use std::io::{BufRead, Write};
+
+/// How many skipped lines are kept verbatim in the report.
+const KEEP_BAD_LINES: usize = 20;
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct BadLine {
+    /// 1-based, counting the header.
+    pub line: usize,
+    pub reason: String,
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct Recording {
+    pub samples: Vec<Sample>,
+    /// Whether the file had a time column.
+    pub has_time: bool,
+    pub has_temperature: bool,
+    /// The first few skipped lines.
+    pub bad_lines: Vec<BadLine>,
+    /// All skipped lines.
+    pub skipped: usize,
+}
+
+impl Recording {
+    /// The sample rate: from the time column, else the one given.
+    pub fn rate_hz(&self, given: Option<f64>) -> Option<f64> {
+        given.or_else(|| {
+            if self.has_time {
+                rate_from_time(&self.samples)
+            } else {
+                None
+            }
+        })
+    }
+
+    /// A sentence on what was skipped, or `None` when nothing was.
+    pub fn skipped_summary(&self) -> Option<String> {
+        if self.skipped == 0 {
+            return None;
+        }
+        let first: Vec<String> = self
+            .bad_lines
+            .iter()
+            .take(5)
+            .map(|b| format!("line {}: {}", b.line, b.reason))
+            .collect();
+        Some(format!(
+            "{} malformed line(s) skipped ({}{})",
+            self.skipped,
+            first.join("; "),
+            if self.skipped > 5 { "; …" } else { "" }
+        ))
+    }
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum RecordingError {
+    #[error("reading the recording: {0}")]
+    Io(#[from] std::io::Error),
+    #[error("recording header (line 1) {0}")]
+    Header(String),
+    #[error("no time column and no sample rate: pass --rate-hz")]
+    NoRate,
+    #[error("no valid sample in the recording ({skipped} line(s) skipped)")]
+    Empty { skipped: usize },
+}
+
+/// Where each quantity sits in a line.
+#[derive(Clone, Copy, Debug)]
+struct Columns {
+    time: Option<usize>,
+    accel: [usize; 3],
+    gyro: [usize; 3],
+    temp: Option<usize>,
+    count: usize,
+}
+
+fn parse_header(line: &str) -> Result<Columns, RecordingError> {
+    let names: Vec<String> = line
+        .split(',')
+        .map(|s| s.trim().trim_start_matches('\u{feff}').to_ascii_lowercase())
+        .collect();
+    let find = |alts: &[&str]| names.iter().position(|n| alts.contains(&n.as_str()));
+    let need = |name: &str| {
+        find(&[name]).ok_or_else(|| {
+            RecordingError::Header(format!(
+                "has no column '{name}' (found: {})",
+                names.join(",")
+            ))
+        })
+    };
+    Ok(Columns {
+        time: find(&["t_s", "t"]),
+        accel: [need("ax")?, need("ay")?, need("az")?],
+        gyro: [need("gx")?, need("gy")?, need("gz")?],
+        temp: find(&["temp_c"]),
+        count: names.len(),
+    })
+}
+
+fn parse_line(line: &[u8], cols: &Columns, fields: &mut Vec<f64>) -> Result<(), String> {
+    fields.clear();
+    for (k, f) in line.split(|&b| b == b',').enumerate() {
+        let f = f.trim_ascii();
+        let v: f64 = fast_float2::parse(f).map_err(|_| {
+            format!(
+                "field {} is not a number: '{}'",
+                k + 1,
+                String::from_utf8_lossy(&f[..f.len().min(24)])
+            )
+        })?;
+        if !v.is_finite() {
+            return Err(format!(
+                "field {} is not finite: '{}'",
+                k + 1,
+                String::from_utf8_lossy(f)
+            ));
+        }
+        fields.push(v);
+    }
+    if fields.len() != cols.count {
+        return Err(format!(
+            "{} fields, the header names {}",
+            fields.len(),
+            cols.count
+        ));
+    }
+    Ok(())
+}
+
+/// Read a recording. Without a time column, timestamps follow from `rate_hz`.
+pub fn read_csv<R: BufRead>(
+    mut reader: R,
+    rate_hz: Option<f64>,
+) -> Result<Recording, RecordingError> {
+    let mut buf = Vec::with_capacity(256);
+    reader.read_until(b'\n', &mut buf)?;
+    let cols = parse_header(String::from_utf8_lossy(&buf).trim())?;
+    let period = match (cols.time, rate_hz) {
+        (None, Some(r)) if r > 0.0 => 1.0 / r,
+        (None, _) => return Err(RecordingError::NoRate),
+        (Some(_), _) => 0.0,
+    };
+    let mut rec = Recording {
+        has_time: cols.time.is_some(),
+        has_temperature: cols.temp.is_some(),
+        ..Default::default()
+    };
+    let mut fields = Vec::with_capacity(cols.count);
+    let mut line_no = 1;
+    loop {
+        buf.clear();
+        if reader.read_until(b'\n', &mut buf)? == 0 {
+            break;
+        }
+        line_no += 1;
+        let line = buf.trim_ascii();
+        if line.is_empty() {
+            continue;
+        }
+        match parse_line(line, &cols, &mut fields) {
+            Ok(()) => {
+                let get = |i: [usize; 3]| Vector3::new(fields[i[0]], fields[i[1]], fields[i[2]]);
+                let t_s = cols
+                    .time
+                    .map_or(rec.samples.len() as f64 * period, |i| fields[i]);
+                rec.samples.push(Sample {
+                    t_s,
+                    accel: get(cols.accel),
+                    gyro: get(cols.gyro),
+                    temp_c: cols.temp.map_or(f64::NAN, |i| fields[i]),
+                });
+            }
+            Err(reason) => {
+                rec.skipped += 1;
+                if rec.bad_lines.len() < KEEP_BAD_LINES {
+                    rec.bad_lines.push(BadLine {
+                        line: line_no,
+                        reason,
+                    });
+                }
+            }
+        }
+    }
+    if rec.samples.is_empty() {
+        return Err(RecordingError::Empty {
+            skipped: rec.skipped,
+        });
+    }
+    Ok(rec)
+}
+
+pub fn read_csv_file(
+    path: &std::path::Path,
+    rate_hz: Option<f64>,
+) -> Result<Recording, RecordingError> {
+    let file = std::fs::File::open(path)?;
+    read_csv(std::io::BufReader::with_capacity(1 << 20, file), rate_hz)
+}
+
+/// Writes samples in the recording format, shortest round-trip decimal for every value.
+pub struct CsvWriter<W: Write> {
+    out: W,
+    temperature: bool,
+    line: Vec<u8>,
+}
+
+impl<W: Write> CsvWriter<W> {
+    pub fn new(mut out: W, temperature: bool) -> std::io::Result<Self> {
+        out.write_all(if temperature {
+            b"t_s,ax,ay,az,gx,gy,gz,temp_c\n"
+        } else {
+            b"t_s,ax,ay,az,gx,gy,gz\n"
+        })?;
+        Ok(CsvWriter {
+            out,
+            temperature,
+            line: Vec::with_capacity(256),
+        })
+    }
+
+    pub fn write(&mut self, s: &Sample) -> std::io::Result<()> {
+        let mut fmt = ryu::Buffer::new();
+        self.line.clear();
+        let values = [
+            s.t_s, s.accel.x, s.accel.y, s.accel.z, s.gyro.x, s.gyro.y, s.gyro.z,
+        ];
+        for (k, v) in values.iter().enumerate() {
+            if k > 0 {
+                self.line.push(b',');
+            }
+            self.line.extend_from_slice(fmt.format(*v).as_bytes());
+        }
+        if self.temperature {
+            self.line.push(b',');
+            self.line.extend_from_slice(fmt.format(s.temp_c).as_bytes());
+        }
+        self.line.push(b'\n');
+        self.out.write_all(&self.line)
+    }
+
+    pub fn flush(&mut self) -> std::io::Result<()> {
+        self.out.flush()
+    }
+
+    pub fn into_inner(self) -> W {
+        self.out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reads_any_column_order_and_skips_bad_lines() {
+        let text = "gx,gy,gz,t,ax,ay,az,extra\n\
+                    0.1,0.2,0.3,0.0,1,2,3,x\n\
+                    0.1,0.2,0.3,0.01,1,2,3,9\n\
+                    0.1,NaN,0.3,0.02,1,2,3,9\n\
+                    0.1,0.2\n\
+                    \u{1}\u{2}garbage\n\
+                    0.4,0.5,0.6,0.03,4,5,6,9\n";
+        let rec = read_csv(text.as_bytes(), None).unwrap();
+        assert_eq!(
+            rec.samples.len(),
+            2,
+            "the line with a non-number 'x' in 'extra' is skipped too"
+        );
+        assert_eq!(rec.samples[1].accel, Vector3::new(4.0, 5.0, 6.0));
+        assert_eq!(rec.samples[1].gyro, Vector3::new(0.4, 0.5, 0.6));
+        assert_eq!(rec.skipped, 4);
+        let lines: Vec<usize> = rec.bad_lines.iter().map(|b| b.line).collect();
+        assert_eq!(lines, vec![2, 4, 5, 6]);
+        assert!(
+            rec.bad_lines[1].reason.contains("not finite"),
+            "{:?}",
+            rec.bad_lines[1]
+        );
+    }
+
+    #[test]
+    fn header_errors_name_the_column() {
+        let err = read_csv("t_s,ax,ay,az,gx,gy\n".as_bytes(), None).unwrap_err();
+        assert!(err.to_string().contains("'gz'"), "{err}");
+        let err = read_csv("ax,ay,az,gx,gy,gz\n1,2,3,4,5,6\n".as_bytes(), None).unwrap_err();
+        assert!(matches!(err, RecordingError::NoRate));
+    }
+
+    #[test]
+    fn writes_and_reads_back_exactly() {
+        let s = Sample {
+            t_s: 0.005,
+            accel: Vector3::new(9.80665, -1e-17, 0.1 + 0.2),
+            gyro: Vector3::new(-3.0e-5, 1.0 / 3.0, 5.0),
+            temp_c: 25.125,
+        };
+        let mut w = CsvWriter::new(Vec::new(), true).unwrap();
+        w.write(&s).unwrap();
+        let bytes = w.into_inner();
+        let rec = read_csv(&bytes[..], None).unwrap();
+        assert_eq!(rec.samples, vec![s]);
+        assert!(rec.has_temperature);
+    }
+}

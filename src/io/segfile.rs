@@ -1,0 +1,148 @@
+//! Segment annotations as JSON, instead of automatic detection.
+//!
+//! ```json
+//! {"segments": [
+//!   {"kind": "pose", "pose": "+x", "start": 1200, "end": 5200},
+//!   {"kind": "rate", "mounting": "+z", "rate_dps": -100, "start_s": 61.5, "end_s": 71.0}
+//! ]}
+//! ```
+//! `start`/`end` are sample indices (end exclusive); `start_s`/`end_s` are times on the
+//! recording's time axis. A bare array of segments is accepted too.
+
+use crate::calib::samples::Sample;
+use crate::calib::segments::{Segment, SegmentKind};
+use serde::{Deserialize, Serialize};
+
+#[derive(Debug, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Entry {
+    #[serde(flatten)]
+    kind: SegmentKind,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    start: Option<usize>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    end: Option<usize>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    start_s: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    end_s: Option<f64>,
+}
+
+#[derive(Debug, Serialize, Deserialize)]
+#[serde(untagged)]
+enum File {
+    Wrapped { segments: Vec<serde_json::Value> },
+    Bare(Vec<serde_json::Value>),
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum SegFileError {
+    #[error("segments file: {0}")]
+    Json(String),
+    #[error("segments file, entry {index}: {why}")]
+    Entry { index: usize, why: String },
+}
+
+/// First sample at or after `t`.
+fn index_at(samples: &[Sample], t: f64) -> usize {
+    samples.partition_point(|s| s.t_s < t)
+}
+
+pub fn parse(text: &str, samples: &[Sample]) -> Result<Vec<Segment>, SegFileError> {
+    let file: File = serde_json::from_str(text).map_err(|e| SegFileError::Json(e.to_string()))?;
+    let values = match file {
+        File::Wrapped { segments } | File::Bare(segments) => segments,
+    };
+    values
+        .into_iter()
+        .enumerate()
+        .map(|(k, v)| {
+            let index = k + 1;
+            let e: Entry = serde_json::from_value(v).map_err(|e| SegFileError::Entry {
+                index,
+                why: e.to_string(),
+            })?;
+            let start = e.start.or(e.start_s.map(|t| index_at(samples, t)));
+            let end = e.end.or(e.end_s.map(|t| index_at(samples, t)));
+            let (Some(start), Some(end)) = (start, end) else {
+                return Err(SegFileError::Entry {
+                    index,
+                    why: "needs start and end (samples) or start_s and end_s (seconds)".into(),
+                });
+            };
+            if start >= end || end > samples.len() {
+                return Err(SegFileError::Entry {
+                    index,
+                    why: format!(
+                        "samples {start}..{end} do not lie in the recording's {} samples",
+                        samples.len()
+                    ),
+                });
+            }
+            Ok(Segment {
+                kind: e.kind,
+                start,
+                end,
+            })
+        })
+        .collect()
+}
+
+/// The segments as a file `parse` reads back, with times for a reader's benefit.
+pub fn to_json(segments: &[Segment], samples: &[Sample]) -> String {
+    let entries: Vec<Entry> = segments
+        .iter()
+        .map(|s| Entry {
+            kind: s.kind,
+            start: Some(s.start),
+            end: Some(s.end),
+            start_s: samples.get(s.start).map(|x| x.t_s),
+            end_s: samples.get(s.end.saturating_sub(1)).map(|x| x.t_s),
+        })
+        .collect();
+    let entries: Vec<serde_json::Value> = entries
+        .iter()
+        .filter_map(|e| serde_json::to_value(e).ok())
+        .collect();
+    serde_json::to_string_pretty(&File::Wrapped { segments: entries }).unwrap_or_default()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Vector3;
+
+    fn samples(n: usize) -> Vec<Sample> {
+        (0..n)
+            .map(|i| Sample {
+                t_s: i as f64 * 0.01,
+                accel: Vector3::zeros(),
+                gyro: Vector3::zeros(),
+                temp_c: f64::NAN,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn reads_indices_and_times() {
+        let s = samples(1000);
+        let text = r#"{"segments":[{"kind":"pose","pose":"-y","start":10,"end":20},
+                      {"kind":"rate","mounting":"+z","rate_dps":-50,"start_s":1.0,"end_s":2.0}]}"#;
+        let segs = parse(text, &s).unwrap();
+        assert_eq!(segs[0].start, 10);
+        assert_eq!((segs[1].start, segs[1].end), (100, 200));
+        assert_eq!(parse(&to_json(&segs, &s), &s).unwrap(), segs);
+    }
+
+    #[test]
+    fn errors_name_the_entry() {
+        let s = samples(100);
+        let err = parse(r#"[{"kind":"pose","pose":"+x","start":10,"end":500}]"#, &s).unwrap_err();
+        assert!(
+            err.to_string().contains("entry 1") && err.to_string().contains("100 samples"),
+            "{err}"
+        );
+        let err = parse(r#"[{"kind":"pose","pose":"+x","start":1,"end":5},{"kind":"pose","pose":"up","start":1,"end":5}]"#, &s).unwrap_err();
+        assert!(err.to_string().contains("entry 2"), "{err}");
+    }
+}
