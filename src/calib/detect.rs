@@ -3,8 +3,8 @@
 //! A sliding window of four blocks moves one block at a time. A window is steady when the
 //! variance of both triads stays under `noise_factor` times their noise floor; the floor is read
 //! off the recording itself (a low quantile of the window variances, since a calibration session
-//! is mostly still), so no threshold is tied to one sensor. A block is steady when every window
-//! over it is; runs of steady blocks, trimmed at both ends, are classified as a pose or a rate
+//! is mostly still), so no threshold is tied to one sensor. A block is steady when it is quiet
+//! itself and some window over it is steady; runs of steady blocks, trimmed at both ends, are classified as a pose or a rate
 //! step, or rejected with the reason.
 
 use super::axis::SignedAxis;
@@ -129,10 +129,13 @@ fn steady_runs(samples: &[Sample], rate_hz: f64, plan: &Plan) -> (Vec<(usize, us
         .map(|(a, g)| *a <= thr_a && *g <= thr_g)
         .collect();
     let nb = blocks.len();
+    // A block is steady when it is quiet itself and some window over it is steady: only the
+    // block where a move ends is lost, not the window's length on each side.
     let block_steady = |b: usize| {
+        let quiet = blocks[b].var_sum(0) <= thr_a && blocks[b].var_sum(3) <= thr_g;
         let lo = b.saturating_sub(BLOCKS_PER_WINDOW - 1);
         let hi = b.min(steady_window.len() - 1);
-        (lo..=hi).all(|w| steady_window[w])
+        quiet && (lo..=hi).any(|w| steady_window[w])
     };
     let mut runs = Vec::new();
     let mut start = None;

@@ -2,7 +2,7 @@
 
 use super::coverage::{self, Coverage};
 use super::ft::{self, FtResult, FtSettings};
-use super::ls::{self, Estimate, LsError, ModelScope, NoiseModel, Observation};
+use super::ls::{self, Estimate, LsError, LsSettings, ModelScope, Observation};
 use super::model::Triad;
 use super::plan::Plan;
 use super::quality::{self, Limits, SegmentResidual};
@@ -55,7 +55,7 @@ impl std::str::FromStr for Method {
 #[derive(Clone, Debug, Default)]
 pub struct FitSettings {
     pub coverage: Coverage,
-    pub noise: NoiseModel,
+    pub ls: LsSettings,
     pub rls: RlsSettings,
     pub ft: FtSettings,
     pub limits: Limits,
@@ -278,7 +278,7 @@ fn fit_triad(
             reference: s.reference(triad, plan),
         })
         .collect();
-    let ls = ls::fit(&obs, scope, settings.noise).map_err(|e| refuse(triad, e))?;
+    let ls = ls::fit(&obs, scope, settings.ls).map_err(|e| refuse(triad, e))?;
     let mut spans: Vec<Span> = items
         .iter()
         .map(|(_, s, _)| Span {
@@ -298,17 +298,41 @@ fn fit_triad(
     let residual_rms = quality::overall_rms(&residuals);
     let rejections = quality::check_limits(&ls, triad, &settings.limits, plan.gravity());
     let mut warnings = Vec::new();
-    for (name, other) in [("RLS", &rls.estimate), ("FT", &ft.refined)] {
+    for (name, other, why) in [
+        (
+            "RLS",
+            &rls.estimate,
+            " (RLS regresses sample by sample as the seed does, so reading noise pulls its scale \
+             factors low by about σ²/|u|²; LS regresses on segment means and is free of that)",
+        ),
+        ("FT", &ft.refined, ""),
+    ] {
         let agree = quality::agreement(&ls, other);
         let (k, worst) = agree
             .iter()
             .enumerate()
             .fold((0, 0.0), |a, (k, &v)| if v > a.1 { (k, v) } else { a });
         if worst > 3.0 {
+            let why = if k < 3 { why } else { "" };
             warnings.push(format!(
-                "{}: {name} differs from LS by {worst:.1}σ on {}",
+                "{}: {name} differs from LS by {worst:.1}σ on {}{why}",
                 triad.name(),
                 super::model::PARAM_NAMES[k]
+            ));
+        }
+    }
+    for (i, m) in ls.misfit.iter().enumerate() {
+        let dof = obs
+            .len()
+            .saturating_sub(if scope == ModelScope::Full { 4 } else { 1 });
+        if dof > 0 && *m * dof as f64 > ls::chi2_q99(dof) {
+            warnings.push(format!(
+                "{}: the segment means of axis {} scatter {:.1}× more than the noise explains \
+                 (pose or fixture errors, or a drifting bias); its 1σ figures are widened by {:.1}×",
+                triad.name(),
+                super::axis::AXIS_NAMES[i],
+                m,
+                m.sqrt()
             ));
         }
     }

@@ -308,6 +308,7 @@ fn finish(
         std,
         scope: ModelScope::Full,
         noise_var: noise * 2.0 / n * s.block_len as f64,
+        misfit: Vector3::zeros(),
         n: s.n_samples,
     }
 }
@@ -340,6 +341,7 @@ fn offset_only(s: &Series, r0: Vector3<f64>, u0: Vector3<f64>) -> Estimate {
         std,
         scope: ModelScope::OffsetOnly,
         noise_var: noise,
+        misfit: Vector3::zeros(),
         n: s.n_samples,
     }
 }

@@ -16,14 +16,37 @@ pub struct Observation {
     pub reference: Vector3<f64>,
 }
 
+/// What the normal equations regress on.
+///
+/// `r = T u + c` puts the noise in the regressor `u`, not in the reference `r`: summed over
+/// samples, `Σ h hᵀ` counts the reading noise as signal (`E[Σ u uᵀ] = Σ ū ūᵀ + n Σ_noise`) and
+/// every scale factor comes out low by about `σ²/|u|²` — 2.3e-5 for a 150 µg/√Hz accelerometer at
+/// 1 kHz, five times its 1σ on the `seed` plan. Within a segment the reference is constant, so
+/// regressing on the segment means (weighted by their counts) removes that scatter from `G`
+/// and the bias with it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Regressor {
+    /// Segment means: unbiased (the default).
+    #[default]
+    SegmentMeans,
+    /// Every sample, as method.md §4.1 writes it (and as RLS does, epoch by epoch).
+    Samples,
+}
+
 /// How the noise level behind the covariance is estimated.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum NoiseModel {
-    /// One variance per corrected axis, `σ̂_i² = RSS_i / (n − 4)`: axes of one triad often differ.
+    /// One variance per corrected axis: axes of one triad often differ.
     #[default]
     PerAxis,
     /// One variance for the triad, `σ̂² = RSS / (3n − 12)`, as method.md §4.1 writes it.
     Pooled,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct LsSettings {
+    pub regressor: Regressor,
+    pub noise: NoiseModel,
 }
 
 /// Which parameters are estimated.
@@ -43,8 +66,12 @@ pub struct Estimate {
     /// 1σ of each parameter; zero for a parameter that was held fixed.
     pub std: Params,
     pub scope: ModelScope,
-    /// Residual variance per corrected axis.
+    /// Per-sample noise variance of each corrected axis.
     pub noise_var: Vector3<f64>,
+    /// Per corrected axis, the scatter of the segment means about the fit over what the noise
+    /// explains (χ²/dof; about 1 when the model and the references hold). `std` is widened by
+    /// its square root where it is significantly above 1. Zero when not assessed.
+    pub misfit: Vector3<f64>,
     /// Samples used.
     pub n: usize,
 }
@@ -61,77 +88,141 @@ pub enum LsError {
 pub struct Normal {
     pub gram: Matrix4<f64>,
     pub cross: Matrix4x3<f64>,
-    /// `Σ r rᵀ` diagonal, for the residual sum of squares.
-    pub rr: Vector3<f64>,
     pub n: usize,
 }
 
 impl Normal {
-    pub fn from_observations(obs: &[Observation]) -> Normal {
+    pub fn from_observations(obs: &[Observation], regressor: Regressor) -> Normal {
         let mut gram = Matrix4::zeros();
         let mut cross = Matrix4x3::zeros();
-        let mut rr = Vector3::zeros();
         let mut n = 0;
         for o in obs {
             let w = o.stats.n as f64;
             let h = o.stats.mean.push(1.0);
             gram += h * h.transpose() * w;
-            let mut uu = gram.fixed_view_mut::<3, 3>(0, 0);
-            uu += o.stats.scatter;
+            if regressor == Regressor::Samples {
+                let mut uu = gram.fixed_view_mut::<3, 3>(0, 0);
+                uu += o.stats.scatter;
+            }
             cross += h * o.reference.transpose() * w;
-            rr += o.reference.component_mul(&o.reference) * w;
             n += o.stats.n;
         }
-        Normal { gram, cross, rr, n }
+        Normal { gram, cross, n }
     }
 }
 
-/// Residual sum of squares of row `i` with row parameters `x` (`[T_i·, c_i]`), from the
-/// statistics: `Σ n (r_i − xᵀh̄)² + x_uᵀ S x_u` per segment.
+/// Residual of row `i` with row parameters `x` (`[T_i·, c_i]`) at each segment's mean.
+fn mean_residuals<'a>(
+    obs: &'a [Observation],
+    i: usize,
+    x: &Vector4<f64>,
+) -> impl Iterator<Item = (f64, f64)> + 'a {
+    let x = *x;
+    obs.iter().map(move |o| {
+        (
+            o.stats.n as f64,
+            o.reference[i] - x.dot(&o.stats.mean.push(1.0)),
+        )
+    })
+}
+
+/// Per-sample residual sum of squares of row `i`: `Σ n (r_i − xᵀh̄)² + x_uᵀ S x_u` per segment.
 fn row_rss(obs: &[Observation], i: usize, x: &Vector4<f64>) -> f64 {
     let xu = Vector3::new(x[0], x[1], x[2]);
-    obs.iter()
-        .map(|o| {
-            let h = o.stats.mean.push(1.0);
-            let e = o.reference[i] - x.dot(&h);
-            o.stats.n as f64 * e * e + (xu.transpose() * o.stats.scatter * xu)[0]
-        })
-        .sum()
+    let within: f64 = obs
+        .iter()
+        .map(|o| (xu.transpose() * o.stats.scatter * xu)[0])
+        .sum();
+    within
+        + mean_residuals(obs, i, x)
+            .map(|(n, e)| n * e * e)
+            .sum::<f64>()
+}
+
+/// Within-segment noise mapped through a row: `x_uᵀ (Σ S) x_u`, and its dof.
+fn row_within(obs: &[Observation], x: &Vector4<f64>) -> (f64, usize) {
+    let xu = Vector3::new(x[0], x[1], x[2]);
+    obs.iter().fold((0.0, 0), |(s, d), o| {
+        (
+            s + (xu.transpose() * o.stats.scatter * xu)[0],
+            d + o.stats.n.saturating_sub(1),
+        )
+    })
+}
+
+/// 99th percentile of χ² with `dof` degrees of freedom (Wilson–Hilferty).
+pub fn chi2_q99(dof: usize) -> f64 {
+    let k = dof as f64;
+    let a = 2.0 / (9.0 * k);
+    k * (1.0 - a + 2.326_348 * a.sqrt()).powi(3)
 }
 
 /// Fit all 12 parameters (or the offset alone) to the observations.
-pub fn fit(obs: &[Observation], scope: ModelScope, noise: NoiseModel) -> Result<Estimate, LsError> {
-    let normal = Normal::from_observations(obs);
+pub fn fit(
+    obs: &[Observation],
+    scope: ModelScope,
+    settings: LsSettings,
+) -> Result<Estimate, LsError> {
+    let normal = Normal::from_observations(obs, settings.regressor);
     if normal.n == 0 {
         return Err(LsError::NoData);
     }
-    match scope {
-        ModelScope::Full => fit_full(obs, &normal, noise),
-        ModelScope::OffsetOnly => Ok(fit_offset(obs, &normal, noise)),
-    }
-}
-
-fn fit_full(obs: &[Observation], normal: &Normal, noise: NoiseModel) -> Result<Estimate, LsError> {
-    if normal.n < 4 {
-        return Err(LsError::RankDeficient {
-            rank: normal.n,
-            detail: format!("only {} samples", normal.n),
-        });
-    }
-    let (solution, gram_inv) = solve_normal(&normal.gram, &normal.cross)?;
-    let rows: Vec<Vector4<f64>> = (0..3).map(|i| solution.column(i).into_owned()).collect();
-    let rss = Vector3::from_fn(|i, _| row_rss(obs, i, &rows[i]).max(0.0));
-    let noise_var = noise_variance(&rss, normal.n, 4, noise);
+    let rows: Vec<Vector4<f64>> = match scope {
+        ModelScope::Full => {
+            if normal.n < 4 {
+                return Err(LsError::RankDeficient {
+                    rank: normal.n,
+                    detail: format!("only {} samples", normal.n),
+                });
+            }
+            let (solution, _) = solve_normal(&normal.gram, &normal.cross)?;
+            (0..3).map(|i| solution.column(i).into_owned()).collect()
+        }
+        ModelScope::OffsetOnly => {
+            // With T = I the offset is the count-weighted mean of r − ū.
+            let c: Vector3<f64> = obs
+                .iter()
+                .map(|o| (o.reference - o.stats.mean) * o.stats.n as f64)
+                .sum::<Vector3<f64>>()
+                / normal.n as f64;
+            (0..3)
+                .map(|i| {
+                    let mut x = Vector4::zeros();
+                    x[i] = 1.0;
+                    x[3] = c[i];
+                    x
+                })
+                .collect()
+        }
+    };
+    let per_row = match scope {
+        ModelScope::Full => 4,
+        ModelScope::OffsetOnly => 1,
+    };
+    // `G⁻¹` of the estimated parameters (the offset alone: 1/n).
+    let gram_inv = match scope {
+        ModelScope::Full => solve_normal(&normal.gram, &normal.cross)?.1,
+        ModelScope::OffsetOnly => {
+            let mut m = Matrix4::zeros();
+            m[(3, 3)] = 1.0 / normal.n as f64;
+            m
+        }
+    };
+    let (noise_var, misfit) = noise_and_misfit(obs, &rows, per_row, settings);
+    let mut std = Params::zeros();
     let mut t = Matrix3::zeros();
     let mut c = Vector3::zeros();
-    let mut std = Params::zeros();
     for (i, x) in rows.iter().enumerate() {
+        let widen = misfit_widening(misfit[i], obs.len().saturating_sub(per_row));
+        let var = noise_var[i] * widen;
         for j in 0..3 {
             t[(i, j)] = x[j];
-            std[param_index(i, j)] = (noise_var[i] * gram_inv[(j, j)]).sqrt();
+            if scope == ModelScope::Full {
+                std[param_index(i, j)] = (var * gram_inv[(j, j)]).sqrt();
+            }
         }
         c[i] = x[3];
-        std[offset_index(i)] = (noise_var[i] * gram_inv[(3, 3)]).sqrt();
+        std[offset_index(i)] = (var * gram_inv[(3, 3)]).sqrt();
     }
     Ok(Estimate {
         cal: TriadCalibration {
@@ -139,51 +230,63 @@ fn fit_full(obs: &[Observation], normal: &Normal, noise: NoiseModel) -> Result<E
             offset: c,
         },
         std,
-        scope: ModelScope::Full,
+        scope,
         noise_var,
+        misfit,
         n: normal.n,
     })
 }
 
-fn fit_offset(obs: &[Observation], normal: &Normal, noise: NoiseModel) -> Estimate {
-    let n = normal.n as f64;
-    // With T = I the offset is the mean of r − u.
-    let c: Vector3<f64> = obs
-        .iter()
-        .map(|o| (o.reference - o.stats.mean) * o.stats.n as f64)
-        .sum::<Vector3<f64>>()
-        / n;
-    let rss = Vector3::from_fn(|i, _| {
-        obs.iter()
-            .map(|o| {
-                let e = o.reference[i] - o.stats.mean[i] - c[i];
-                o.stats.n as f64 * e * e + o.stats.scatter[(i, i)]
-            })
-            .sum::<f64>()
-    });
-    let noise_var = noise_variance(&rss, normal.n, 1, noise);
-    let mut std = Params::zeros();
-    for i in 0..3 {
-        std[offset_index(i)] = (noise_var[i] / n).sqrt();
-    }
-    Estimate {
-        cal: TriadCalibration {
-            corrected_from_raw: Matrix3::identity(),
-            offset: c,
-        },
-        std,
-        scope: ModelScope::OffsetOnly,
-        noise_var,
-        n: normal.n,
+/// The factor on the variance: `χ²/dof` where it is above its 99th percentile, else 1.
+fn misfit_widening(misfit: f64, dof: usize) -> f64 {
+    if dof > 0 && misfit * dof as f64 > chi2_q99(dof) {
+        misfit
+    } else {
+        1.0
     }
 }
 
-fn noise_variance(rss: &Vector3<f64>, n: usize, per_row: usize, model: NoiseModel) -> Vector3<f64> {
-    let dof = n.saturating_sub(per_row).max(1) as f64;
-    match model {
-        NoiseModel::PerAxis => rss / dof,
-        NoiseModel::Pooled => Vector3::repeat(rss.sum() / (3.0 * dof)),
+fn noise_and_misfit(
+    obs: &[Observation],
+    rows: &[Vector4<f64>],
+    per_row: usize,
+    settings: LsSettings,
+) -> (Vector3<f64>, Vector3<f64>) {
+    let n: usize = obs.iter().map(|o| o.stats.n).sum();
+    let mut var = Vector3::zeros();
+    let mut between = Vector3::zeros();
+    for (i, x) in rows.iter().enumerate() {
+        between[i] = mean_residuals(obs, i, x)
+            .map(|(n, e)| n * e * e)
+            .sum::<f64>();
+        match settings.regressor {
+            Regressor::Samples => {
+                let dof = n.saturating_sub(per_row).max(1);
+                var[i] = row_rss(obs, i, x).max(0.0) / dof as f64;
+            }
+            Regressor::SegmentMeans => {
+                let (w, dof) = row_within(obs, x);
+                var[i] = w / dof.max(1) as f64;
+            }
+        }
     }
+    if settings.noise == NoiseModel::Pooled {
+        var = Vector3::repeat(var.sum() / 3.0);
+    }
+    // Only the segment-mean fit separates the two: per sample, the misfit is in the RSS.
+    let seg_dof = obs.len().saturating_sub(per_row);
+    let misfit = if settings.regressor == Regressor::SegmentMeans && seg_dof > 0 {
+        Vector3::from_fn(|i, _| {
+            if var[i] > 0.0 {
+                between[i] / var[i] / seg_dof as f64
+            } else {
+                0.0
+            }
+        })
+    } else {
+        Vector3::zeros()
+    };
+    (var, misfit)
 }
 
 /// Solve `G X = Y` by Cholesky; fall back to SVD only to report the rank.
@@ -250,7 +353,7 @@ mod tests {
         let est = fit(
             &obs_from(&truth, &refs),
             ModelScope::Full,
-            NoiseModel::PerAxis,
+            LsSettings::default(),
         )
         .unwrap();
         assert!((est.cal.params() - truth.params()).amax() < 1e-12);
@@ -268,7 +371,7 @@ mod tests {
         let err = fit(
             &obs_from(&truth, &refs),
             ModelScope::Full,
-            NoiseModel::PerAxis,
+            LsSettings::default(),
         )
         .unwrap_err();
         assert!(
@@ -299,7 +402,15 @@ mod tests {
                 reference: a.unit(),
             });
         }
-        let est = fit(&obs, ModelScope::Full, NoiseModel::PerAxis).unwrap();
+        let est = fit(
+            &obs,
+            ModelScope::Full,
+            LsSettings {
+                regressor: Regressor::Samples,
+                ..Default::default()
+            },
+        )
+        .unwrap();
         // G = diag(2n, 2n, 2n, 6n) in the [u;1] basis, G_uu includes the scatter 3·s²(n−1).
         let g_kk = 2.0 * n as f64 + 6.0 * s2 * (n - 1) as f64;
         let t00 = 2.0 * n as f64 / g_kk;
@@ -308,5 +419,42 @@ mod tests {
         let var = rss_x / (6 * n - 4) as f64;
         assert!((est.std[0] - (var / g_kk).sqrt()).abs() < 1e-12);
         assert!((est.std[9] - (var / (6 * n) as f64).sqrt()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn segment_means_are_unbiased_and_sigma_is_hand_derived() {
+        // Same six poses, noise s² in every reading. Regressing on means: T = I exactly,
+        // σ² = s², var(k) = s²/(2n), var(c) = s²/(6n), and no misfit.
+        let n = 100usize;
+        let s2 = 0.04;
+        let obs: Vec<Observation> = SignedAxis::ALL
+            .iter()
+            .map(|a| Observation {
+                stats: SegmentStats {
+                    n,
+                    mean: a.unit(),
+                    scatter: Matrix3::identity() * s2 * (n - 1) as f64,
+                },
+                reference: a.unit(),
+            })
+            .collect();
+        let est = fit(&obs, ModelScope::Full, LsSettings::default()).unwrap();
+        assert!((est.cal.params() - TriadCalibration::identity().params()).amax() < 1e-14);
+        assert!((est.noise_var[0] - s2).abs() < 1e-14);
+        assert!((est.std[0] - (s2 / (2 * n) as f64).sqrt()).abs() < 1e-14);
+        assert!((est.std[9] - (s2 / (6 * n) as f64).sqrt()).abs() < 1e-14);
+        assert!(est.misfit.amax() < 1e-20);
+    }
+
+    #[test]
+    fn chi2_quantile_is_close_to_tables() {
+        // Tabulated 99th percentiles: dof 2 → 9.210, 10 → 23.209, 30 → 50.892.
+        for (dof, q) in [(2, 9.210), (10, 23.209), (30, 50.892)] {
+            assert!(
+                (chi2_q99(dof) - q).abs() / q < 0.01,
+                "dof {dof}: {}",
+                chi2_q99(dof)
+            );
+        }
     }
 }

@@ -5,7 +5,7 @@
 //! so the three rows' covariances stay identical and one 4×4 `P` serves them all: the filter
 //! is exactly the 12-state filter of the method at a ninth of the cost.
 
-use super::ls::{Estimate, ModelScope, Normal, Observation};
+use super::ls::{Estimate, ModelScope, Normal, Observation, Regressor};
 use super::model::Triad;
 use super::model::{offset_index, param_index, Params, TriadCalibration};
 use super::samples::Sample;
@@ -236,6 +236,7 @@ pub fn run(
         std: state.std(),
         scope,
         noise_var: Vector3::repeat(state.noise_var),
+        misfit: Vector3::zeros(),
         n: state.epochs,
     };
     RlsResult {
@@ -248,7 +249,7 @@ pub fn run(
 /// The batch minimiser of `Σ |z − Hθ|²/σ² + (θ − θ₀)ᵀ P₀⁻¹ (θ − θ₀)`: what RLS with λ = 1 must
 /// equal (method.md §4.2). Full model only.
 pub fn regularised_batch(obs: &[Observation], noise_var: f64, p0: f64) -> Option<TriadCalibration> {
-    let normal = Normal::from_observations(obs);
+    let normal = Normal::from_observations(obs, Regressor::Samples);
     let r = floored(noise_var, p0);
     let a: Matrix4<f64> = normal.gram / r + Matrix4::identity() / p0;
     let inv = a.cholesky()?.inverse();

@@ -13,8 +13,11 @@ use crate::calib::samples::Sample;
 use crate::calib::segments::{Segment, SegmentKind};
 use serde::{Deserialize, Serialize};
 
+const KEYS: [&str; 8] = [
+    "kind", "pose", "mounting", "rate_dps", "start", "end", "start_s", "end_s",
+];
+
 #[derive(Debug, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
 struct Entry {
     #[serde(flatten)]
     kind: SegmentKind,
@@ -58,6 +61,17 @@ pub fn parse(text: &str, samples: &[Sample]) -> Result<Vec<Segment>, SegFileErro
         .enumerate()
         .map(|(k, v)| {
             let index = k + 1;
+            // serde cannot deny unknown fields next to a flattened enum: check by hand, so a
+            // misspelt "end_sec" is an error rather than a silently missing bound.
+            if let Some(key) = v
+                .as_object()
+                .and_then(|o| o.keys().find(|k| !KEYS.contains(&k.as_str())))
+            {
+                return Err(SegFileError::Entry {
+                    index,
+                    why: format!("unknown key '{key}' (keys: {})", KEYS.join(", ")),
+                });
+            }
             let e: Entry = serde_json::from_value(v).map_err(|e| SegFileError::Entry {
                 index,
                 why: e.to_string(),
