@@ -399,9 +399,19 @@ pub fn plan_script(plan: &Plan, order_seed: Option<u64>) -> Vec<Step> {
 pub struct Session {
     imu: SimImu,
     steps: VecDeque<Step>,
+    current: Option<Step>,
     hold_left: usize,
     waiting: bool,
     tail: usize,
+    holds: Vec<Hold>,
+}
+
+/// Where a step's settled hold lies in the stream: samples `start..end`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Hold {
+    pub command: Command,
+    pub start: usize,
+    pub end: usize,
 }
 
 impl Session {
@@ -410,14 +420,21 @@ impl Session {
         Session {
             imu,
             steps: steps.into(),
+            current: None,
             hold_left: lead,
             waiting: false,
             tail: 0,
+            holds: Vec::new(),
         }
     }
 
     pub fn imu(&self) -> &SimImu {
         &self.imu
+    }
+
+    /// The holds so far: the ground truth of where each step was settled.
+    pub fn holds(&self) -> &[Hold] {
+        &self.holds
     }
 }
 
@@ -428,6 +445,14 @@ impl Iterator for Session {
             if self.waiting {
                 if self.imu.settled() {
                     self.waiting = false;
+                    if let Some(step) = self.current {
+                        let start = self.imu.n as usize;
+                        self.holds.push(Hold {
+                            command: step.command,
+                            start,
+                            end: start + self.hold_left,
+                        });
+                    }
                 } else {
                     return Some(self.imu.next_sample());
                 }
@@ -438,6 +463,7 @@ impl Iterator for Session {
             }
             match self.steps.pop_front() {
                 Some(step) => {
+                    self.current = Some(step);
                     self.imu.command(step.command);
                     self.waiting = true;
                     self.hold_left = (step.hold_s * self.imu.config.rate_hz).round() as usize;
@@ -461,8 +487,20 @@ pub fn simulate_plan(
     seed: u64,
     order_seed: Option<u64>,
 ) -> Vec<Sample> {
+    simulate_steps(plan, config, truth, seed, plan_script(plan, order_seed)).0
+}
+
+/// A session of any script, in memory, with the ground truth of its holds.
+pub fn simulate_steps(
+    plan: &Plan,
+    config: &SimConfig,
+    truth: Truth,
+    seed: u64,
+    steps: Vec<Step>,
+) -> (Vec<Sample>, Vec<Hold>) {
     let mut config = config.clone();
     config.gravity = plan.gravity();
-    let imu = SimImu::new(config, truth, seed);
-    Session::new(imu, plan_script(plan, order_seed)).collect()
+    let mut session = Session::new(SimImu::new(config, truth, seed), steps);
+    let samples: Vec<Sample> = session.by_ref().collect();
+    (samples, session.holds)
 }

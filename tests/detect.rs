@@ -1,0 +1,156 @@
+//! Automatic segments against the simulator's ground truth of where each hold was.
+
+use memscal::calib::axis::SignedAxis;
+use memscal::calib::detect::detect;
+use memscal::calib::fit::{fit, FitSettings};
+use memscal::calib::plan::Plan;
+use memscal::calib::segments::SegmentKind;
+use memscal::calib::sim::{plan_script, simulate_steps, Command, Hold, SimConfig, Step, Truth};
+
+fn kind_of(h: &Hold, mounting: &mut SignedAxis) -> Option<SegmentKind> {
+    match h.command {
+        Command::Pose(p) => Some(SegmentKind::Pose { pose: p }),
+        Command::Mount(m) => {
+            *mounting = m;
+            None
+        }
+        Command::Rate(r) if r != 0.0 => Some(SegmentKind::Rate {
+            mounting: *mounting,
+            rate_dps: r,
+        }),
+        Command::Rate(_) => None,
+    }
+}
+
+#[test]
+fn finds_every_hold_of_a_shuffled_moving_session_inside_its_true_interval() {
+    let plan = Plan::quick();
+    for seed in [3u64, 4] {
+        let script = plan_script(&plan, Some(seed));
+        let (samples, holds) = simulate_steps(
+            &plan,
+            &SimConfig::default(),
+            Truth::random(seed),
+            seed,
+            script,
+        );
+        let det = detect(&samples, 200.0, &plan);
+        let mut mounting = SignedAxis::new(2, true);
+        let expected: Vec<(SegmentKind, &Hold)> = holds
+            .iter()
+            .filter_map(|h| kind_of(h, &mut mounting).map(|k| (k, h)))
+            .filter(|(_, h)| h.end > h.start)
+            .collect();
+        assert_eq!(
+            det.segments.len(),
+            expected.len(),
+            "seed {seed}: {:#?}",
+            det.rejected
+        );
+        for (seg, (kind, hold)) in det.segments.iter().zip(&expected) {
+            assert_eq!(seg.kind, *kind, "seed {seed}");
+            // Never motion or spin-up: every used sample lies inside the settled hold.
+            assert!(
+                seg.start >= hold.start && seg.end <= hold.end,
+                "{seg:?} outside {hold:?}"
+            );
+            // And most of the hold is used (0.5 s trimmed at each end, a block at most more).
+            assert!(
+                seg.len() as f64 >= (hold.end - hold.start) as f64 - 1.6 * 200.0,
+                "{seg:?} of {hold:?}"
+            );
+        }
+        // The shuffled order is the order found.
+        let poses: Vec<SignedAxis> = det
+            .segments
+            .iter()
+            .filter_map(|s| {
+                if let SegmentKind::Pose { pose } = s.kind {
+                    Some(pose)
+                } else {
+                    None
+                }
+            })
+            .collect();
+        let planned: Vec<SignedAxis> = expected
+            .iter()
+            .filter_map(|(k, _)| {
+                if let SegmentKind::Pose { pose } = k {
+                    Some(*pose)
+                } else {
+                    None
+                }
+            })
+            .collect();
+        assert_eq!(poses, planned);
+        assert_ne!(
+            poses, plan.accelerometer.poses,
+            "seed {seed} did not shuffle"
+        );
+    }
+}
+
+#[test]
+fn a_pose_held_twice_is_kept_and_flagged_and_short_pauses_and_tilts_are_not_used() {
+    let mut plan = Plan::quick();
+    plan.gyroscope = None;
+    let pose = |s: &str, hold_s: f64| Step {
+        command: Command::Pose(s.parse().unwrap()),
+        hold_s,
+    };
+    let mut script: Vec<Step> = plan_script(&plan, None);
+    script.insert(2, pose("+z", 1.5)); // a short pause while handling: too short to count
+    script.push(pose("+x", 20.0)); // held again
+    let (samples, _) = simulate_steps(&plan, &SimConfig::default(), Truth::random(9), 9, script);
+    let det = detect(&samples, 200.0, &plan);
+    assert_eq!(det.segments.len(), 7, "{:#?}", det.rejected);
+    let report = fit(
+        &samples,
+        200.0,
+        &det.segments,
+        &plan,
+        &FitSettings::default(),
+    )
+    .unwrap();
+    assert!(
+        report
+            .warnings
+            .iter()
+            .any(|w| w.contains("pose +x held twice (segments 1 and 7)")),
+        "{:?}",
+        report.warnings
+    );
+}
+
+#[test]
+fn a_tilted_still_interval_is_rejected_with_its_angle() {
+    let mut plan = Plan::quick();
+    plan.gyroscope = None;
+    let mut config = SimConfig::default();
+    config.tilt_deg = 0.0;
+    // Put the unit still on an edge: +x and +z both 45° from up. The simulator has no such
+    // command, so fake it by a pose on a unit whose accelerometer is rotated 45° about y.
+    let mut truth = Truth::random(2);
+    let c = std::f64::consts::FRAC_1_SQRT_2;
+    truth.accel.corrected_from_raw = nalgebra::Matrix3::new(c, 0.0, c, 0.0, 1.0, 0.0, -c, 0.0, c);
+    truth.accel.offset = nalgebra::Vector3::zeros();
+    let (samples, _) = simulate_steps(
+        &plan,
+        &config,
+        truth,
+        2,
+        vec![Step {
+            command: Command::Pose("+z".parse().unwrap()),
+            hold_s: 20.0,
+        }],
+    );
+    let det = detect(&samples, 200.0, &plan);
+    assert!(det.segments.is_empty());
+    assert!(
+        det.rejected
+            .iter()
+            .any(|r| r.reason.contains("tilted 45.0°")),
+        "{:?}",
+        det.rejected
+    );
+}
