@@ -226,24 +226,21 @@ pub fn fit(
     } else {
         ModelScope::OffsetOnly
     };
-    let accel = fit_triad(
+    let acc = Prepared::new(
         samples,
-        rate_hz,
         segments,
         plan,
-        settings,
         Triad::Accelerometer,
         ModelScope::Full,
-    )?;
-    let gyro = fit_triad(
-        samples,
-        rate_hz,
-        segments,
-        plan,
-        settings,
-        Triad::Gyroscope,
-        gyro_scope,
-    )?;
+    );
+    let gyr = Prepared::new(samples, segments, plan, Triad::Gyroscope, gyro_scope);
+    let jobs = [acc.job(&settings.rls), gyr.job(&settings.rls)];
+    let mut filters = rls::run_many(samples, &jobs, &settings.rls).into_iter();
+    let (Some(acc_rls), Some(gyr_rls)) = (filters.next(), filters.next()) else {
+        unreachable!("run_many returns one result per job")
+    };
+    let accel = fit_triad(samples, rate_hz, plan, settings, acc, acc_rls)?;
+    let gyro = fit_triad(samples, rate_hz, plan, settings, gyr, gyr_rls)?;
     if gyro_scope == ModelScope::OffsetOnly {
         warnings.push("gyroscope: no rate steps, only the bias is estimated (scale 1, misalignment 0 assumed)".into());
     }
@@ -255,43 +252,84 @@ pub fn fit(
     })
 }
 
+/// One triad's segments, statistics and references: computed once, used by every method.
+struct Prepared {
+    triad: Triad,
+    scope: ModelScope,
+    items: Vec<(usize, Segment, SegmentStats)>,
+    obs: Vec<Observation>,
+    spans: Vec<Span>,
+}
+
+impl Prepared {
+    fn new(
+        samples: &[Sample],
+        segments: &[Segment],
+        plan: &Plan,
+        triad: Triad,
+        scope: ModelScope,
+    ) -> Prepared {
+        let items: Vec<(usize, Segment, SegmentStats)> = (0..segments.len())
+            .filter(|&k| segments[k].used_for(triad))
+            .map(|k| {
+                let s = segments[k];
+                (k, s, SegmentStats::of(&samples[s.start..s.end], triad))
+            })
+            .collect();
+        let obs = items
+            .iter()
+            .map(|(_, s, st)| Observation {
+                stats: *st,
+                reference: s.reference(triad, plan),
+            })
+            .collect();
+        let mut spans: Vec<Span> = items
+            .iter()
+            .map(|(_, s, _)| Span {
+                range: s.start..s.end,
+                reference: s.reference(triad, plan),
+            })
+            .collect();
+        spans.sort_by_key(|s| s.range.start);
+        Prepared {
+            triad,
+            scope,
+            items,
+            obs,
+            spans,
+        }
+    }
+
+    fn job(&self, settings: &RlsSettings) -> rls::Job {
+        let noise_var = match settings.noise {
+            RlsNoise::FromData => rls::static_noise_var(&self.obs),
+            RlsNoise::Fixed(v) => v,
+        };
+        rls::Job {
+            triad: self.triad,
+            spans: self.spans.clone(),
+            noise_var,
+            scope: self.scope,
+        }
+    }
+}
+
 fn fit_triad(
     samples: &[Sample],
     rate_hz: f64,
-    segments: &[Segment],
     plan: &Plan,
     settings: &FitSettings,
-    triad: Triad,
-    scope: ModelScope,
+    prepared: Prepared,
+    rls: RlsResult,
 ) -> Result<TriadFit, FitError> {
-    let items: Vec<(usize, Segment, SegmentStats)> = (0..segments.len())
-        .filter(|&k| segments[k].used_for(triad))
-        .map(|k| {
-            let s = segments[k];
-            (k, s, SegmentStats::of(&samples[s.start..s.end], triad))
-        })
-        .collect();
-    let obs: Vec<Observation> = items
-        .iter()
-        .map(|(_, s, st)| Observation {
-            stats: *st,
-            reference: s.reference(triad, plan),
-        })
-        .collect();
+    let Prepared {
+        triad,
+        scope,
+        items,
+        obs,
+        spans,
+    } = prepared;
     let ls = ls::fit(&obs, scope, settings.ls).map_err(|e| refuse(triad, e))?;
-    let mut spans: Vec<Span> = items
-        .iter()
-        .map(|(_, s, _)| Span {
-            range: s.start..s.end,
-            reference: s.reference(triad, plan),
-        })
-        .collect();
-    spans.sort_by_key(|s| s.range.start);
-    let noise_var = match settings.rls.noise {
-        RlsNoise::FromData => rls::static_noise_var(&obs),
-        RlsNoise::Fixed(v) => v,
-    };
-    let rls = rls::run(samples, triad, &spans, noise_var, scope, &settings.rls);
     let ft = ft::fit(samples, triad, &spans, scope, rate_hz, &settings.ft)
         .map_err(|e| refuse(triad, e))?;
     let residuals = quality::segment_residuals(&ls.cal, triad, plan, &items);

@@ -104,26 +104,22 @@ impl RlsState {
             p.iter_mut().flatten().for_each(|x| *x *= inv);
         }
         let v: [f64; 4] = std::array::from_fn(|a| dot4(&p[a], &h));
-        let s = dot4(&h, &v) + r;
-        let k: [f64; 4] = std::array::from_fn(|a| v[a] / s);
+        let s_inv = 1.0 / (dot4(&h, &v) + r);
+        let k: [f64; 4] = std::array::from_fn(|a| v[a] * s_inv);
         // Joseph form P⁺ = (I − k hᵀ) P (I − k hᵀ)ᵀ + k r kᵀ, multiplied out in two steps:
         // AP = P − k vᵀ (hᵀP = vᵀ since P is symmetric), then AP·Aᵀ = AP − (AP h) kᵀ.
-        let mut ap = [[0.0; 4]; 4];
-        for a in 0..4 {
-            for b in 0..4 {
-                ap[a][b] = p[a][b] - k[a] * v[b];
-            }
-        }
-        let w: [f64; 4] = std::array::from_fn(|a| dot4(&ap[a], &h));
+        // In exact arithmetic AP h = r k and the last two terms cancel; computed, they take
+        // out the rounding error AP picked up along h, which is what keeps P positive definite.
+        let ap: [[f64; 4]; 4] =
+            std::array::from_fn(|a| std::array::from_fn(|b| p[a][b] - k[a] * v[b]));
+        let corr: [f64; 4] = std::array::from_fn(|a| r * k[a] - dot4(&ap[a], &h));
+        // Only the upper triangle is formed and mirrored, so P stays exactly symmetric: an
+        // asymmetry left to grow over millions of epochs drags θ away (≈1e-4).
         for a in 0..4 {
             for b in a..4 {
-                let x = ap[a][b] - w[a] * k[b] + r * k[a] * k[b];
-                let y = ap[b][a] - w[b] * k[a] + r * k[b] * k[a];
-                // Averaging the two triangles keeps P exactly symmetric: without it the
-                // asymmetry grows over millions of epochs and drags θ away (≈1e-4).
-                let sym = 0.5 * (x + y);
-                p[a][b] = sym;
-                p[b][a] = sym;
+                let x = ap[a][b] + corr[a] * k[b];
+                p[a][b] = x;
+                p[b][a] = x;
             }
         }
         for (i, row) in self.rows.iter_mut().enumerate() {
@@ -206,7 +202,55 @@ pub fn static_noise_var(obs: &[Observation]) -> f64 {
     }
 }
 
-/// Run the filter over the spans in order.
+/// One filter to run: a triad over its spans.
+#[derive(Clone, Debug)]
+pub struct Job {
+    pub triad: Triad,
+    pub spans: Vec<Span>,
+    pub noise_var: f64,
+    pub scope: ModelScope,
+}
+
+/// A filter under way with its trajectory.
+struct Running {
+    triad: Triad,
+    state: RlsState,
+    traj: Trajectory,
+    stride: usize,
+    next_mark: usize,
+}
+
+impl Running {
+    #[inline]
+    fn step(&mut self, s: &Sample, reference: &Vector3<f64>) {
+        self.state.update(&s.reading(self.triad), reference);
+        if self.state.epochs == self.next_mark {
+            self.traj.epoch.push(self.state.epochs);
+            self.traj.theta.push(self.state.calibration().params());
+            self.traj.p_diag.push(self.state.p_diag());
+            self.next_mark += self.stride;
+        }
+    }
+
+    fn finish(self, scope: ModelScope) -> RlsResult {
+        let state = self.state;
+        let estimate = Estimate {
+            cal: state.calibration(),
+            std: state.std(),
+            scope,
+            noise_var: Vector3::repeat(state.noise_var),
+            misfit: Vector3::zeros(),
+            n: state.epochs,
+        };
+        RlsResult {
+            estimate,
+            trajectory: self.traj,
+            final_state: state,
+        }
+    }
+}
+
+/// Run one filter over its spans (taken in time order).
 pub fn run(
     samples: &[Sample],
     triad: Triad,
@@ -215,35 +259,92 @@ pub fn run(
     scope: ModelScope,
     settings: &RlsSettings,
 ) -> RlsResult {
-    let mut state = RlsState::new(settings.p0, noise_var, settings.forgetting, scope);
-    let total: usize = spans.iter().map(|s| s.range.len()).sum();
-    let stride = (total / settings.trajectory_points.max(1)).max(1);
-    let mut traj = Trajectory::default();
-    let mut next_mark = stride;
-    for span in spans {
-        for s in &samples[span.range.clone()] {
-            state.update(&s.reading(triad), &span.reference);
-            if state.epochs == next_mark {
-                traj.epoch.push(state.epochs);
-                traj.theta.push(state.calibration().params());
-                traj.p_diag.push(state.p_diag());
-                next_mark += stride;
+    let job = Job {
+        triad,
+        spans: spans.to_vec(),
+        noise_var,
+        scope,
+    };
+    let mut out = run_many(samples, std::slice::from_ref(&job), settings);
+    out.remove(0)
+}
+
+/// Run several filters (the two triads) in one pass over the samples.
+///
+/// Each filter is one long chain of dependent arithmetic, so a single one leaves most of the
+/// processor idle waiting on latency; stepping two independent filters on the same sample lets
+/// them overlap, nearly halving the time of the parts they share. Spans of one job must not
+/// overlap; each job sees its samples in time order.
+pub fn run_many(samples: &[Sample], jobs: &[Job], settings: &RlsSettings) -> Vec<RlsResult> {
+    let mut running: Vec<Running> = jobs
+        .iter()
+        .map(|j| {
+            let total: usize = j.spans.iter().map(|s| s.range.len()).sum();
+            let stride = (total / settings.trajectory_points.max(1)).max(1);
+            Running {
+                triad: j.triad,
+                state: RlsState::new(settings.p0, j.noise_var, settings.forgetting, j.scope),
+                traj: Trajectory::default(),
+                stride,
+                next_mark: stride,
+            }
+        })
+        .collect();
+    let mut spans: Vec<Vec<Span>> = jobs.iter().map(|j| j.spans.clone()).collect();
+    for s in &mut spans {
+        s.sort_by_key(|x| x.range.start);
+    }
+    let mut cuts: Vec<usize> = spans
+        .iter()
+        .flatten()
+        .flat_map(|s| [s.range.start, s.range.end])
+        .collect();
+    cuts.sort_unstable();
+    cuts.dedup();
+    let mut cursor = vec![0usize; jobs.len()];
+    for w in cuts.windows(2) {
+        let (lo, hi) = (w[0], w[1]);
+        let mut active: Vec<(usize, Vector3<f64>)> = Vec::with_capacity(jobs.len());
+        for (j, js) in spans.iter().enumerate() {
+            while cursor[j] < js.len() && js[cursor[j]].range.end <= lo {
+                cursor[j] += 1;
+            }
+            if let Some(sp) = js.get(cursor[j]) {
+                if sp.range.start <= lo {
+                    active.push((j, sp.reference));
+                }
+            }
+        }
+        let part = &samples[lo..hi];
+        match active.as_slice() {
+            [] => {}
+            &[(a, ra), (b, rb)] => {
+                let (ja, jb) = two_mut(&mut running, a, b);
+                for s in part {
+                    ja.step(s, &ra);
+                    jb.step(s, &rb);
+                }
+            }
+            many => {
+                for &(j, r) in many {
+                    for s in part {
+                        running[j].step(s, &r);
+                    }
+                }
             }
         }
     }
-    let estimate = Estimate {
-        cal: state.calibration(),
-        std: state.std(),
-        scope,
-        noise_var: Vector3::repeat(state.noise_var),
-        misfit: Vector3::zeros(),
-        n: state.epochs,
-    };
-    RlsResult {
-        estimate,
-        trajectory: traj,
-        final_state: state,
-    }
+    running
+        .into_iter()
+        .zip(jobs)
+        .map(|(r, j)| r.finish(j.scope))
+        .collect()
+}
+
+fn two_mut<T>(v: &mut [T], a: usize, b: usize) -> (&mut T, &mut T) {
+    debug_assert!(a < b);
+    let (lo, hi) = v.split_at_mut(b);
+    (&mut lo[a], &mut hi[0])
 }
 
 /// The batch minimiser of `Σ |z − Hθ|²/σ² + (θ − θ₀)ᵀ P₀⁻¹ (θ − θ₀)`: what RLS with λ = 1 must
