@@ -3,6 +3,9 @@
 //! Layers, lower never importing higher: [`calib`] (pure numerics), [`io`] (bytes to samples,
 //! files), `gui` (the wizard), and the thin binary.
 
+// Numerics index rows and columns by axis number; iterator chains would hide which is which.
+#![allow(clippy::needless_range_loop)]
+
 pub mod calib;
 pub mod cmd;
 pub mod io;

@@ -126,8 +126,7 @@ fn a_pose_held_twice_is_kept_and_flagged_and_short_pauses_and_tilts_are_not_used
 fn a_tilted_still_interval_is_rejected_with_its_angle() {
     let mut plan = Plan::quick();
     plan.gyroscope = None;
-    let mut config = SimConfig::default();
-    config.tilt_deg = 0.0;
+    let config = SimConfig::default();
     // Put the unit still on an edge: +x and +z both 45° from up. The simulator has no such
     // command, so fake it by a pose on a unit whose accelerometer is rotated 45° about y.
     let mut truth = Truth::random(2);

@@ -134,3 +134,54 @@ fn rls_equals_regularised_batch() {
         }
     }
 }
+
+#[test]
+fn rls_stays_exact_over_millions_of_epochs() {
+    // The seed plan's shape at 1 kHz with shorter holds: about 1.6 M epochs per triad.
+    let mut plan = Plan::seed();
+    plan.accelerometer.hold_s = 150.0;
+    plan.gyroscope.as_mut().unwrap().hold_s = 30.0;
+    let config = SimConfig {
+        rate_hz: 1000.0,
+        ..SimConfig::default()
+    };
+    let samples = simulate_plan(&plan, &config, Truth::random(21), 21, None);
+    let det = detect(&samples, 1000.0, &plan);
+    assert_eq!(det.segments.len(), 30);
+    let triad = Triad::Gyroscope;
+    let obs: Vec<Observation> = det
+        .segments
+        .iter()
+        .map(|s| Observation {
+            stats: SegmentStats::of(&samples[s.start..s.end], triad),
+            reference: s.reference(triad, &plan),
+        })
+        .collect();
+    let spans: Vec<rls::Span> = det
+        .segments
+        .iter()
+        .map(|s| rls::Span {
+            range: s.start..s.end,
+            reference: s.reference(triad, &plan),
+        })
+        .collect();
+    assert!(spans.iter().map(|s| s.range.len()).sum::<usize>() > 1_500_000);
+    let var = rls::static_noise_var(&obs);
+    let settings = rls::RlsSettings {
+        noise: RlsNoise::Fixed(var),
+        ..Default::default()
+    };
+    let r = rls::run(
+        &samples,
+        triad,
+        &spans,
+        var,
+        memscal::calib::ls::ModelScope::Full,
+        &settings,
+    );
+    let batch = rls::regularised_batch(&obs, var, settings.p0)
+        .unwrap()
+        .params();
+    let rel = (r.estimate.cal.params() - batch).amax() / batch.amax();
+    assert!(rel < 1e-9, "relative difference {rel:e}");
+}

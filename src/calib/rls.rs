@@ -104,20 +104,17 @@ impl RlsState {
             p.iter_mut().flatten().for_each(|x| *x *= inv);
         }
         let v: [f64; 4] = std::array::from_fn(|a| dot4(&p[a], &h));
-        let s_inv = 1.0 / (dot4(&h, &v) + r);
+        let s = dot4(&h, &v) + r;
+        let s_inv = 1.0 / s;
         let k: [f64; 4] = std::array::from_fn(|a| v[a] * s_inv);
-        // Joseph form P⁺ = (I − k hᵀ) P (I − k hᵀ)ᵀ + k r kᵀ, multiplied out in two steps:
-        // AP = P − k vᵀ (hᵀP = vᵀ since P is symmetric), then AP·Aᵀ = AP − (AP h) kᵀ.
-        // In exact arithmetic AP h = r k and the last two terms cancel; computed, they take
-        // out the rounding error AP picked up along h, which is what keeps P positive definite.
-        let ap: [[f64; 4]; 4] =
-            std::array::from_fn(|a| std::array::from_fn(|b| p[a][b] - k[a] * v[b]));
-        let corr: [f64; 4] = std::array::from_fn(|a| r * k[a] - dot4(&ap[a], &h));
-        // Only the upper triangle is formed and mirrored, so P stays exactly symmetric: an
+        // Joseph form P⁺ = (I − k hᵀ) P (I − k hᵀ)ᵀ + k r kᵀ, multiplied out with P symmetric
+        // (hᵀP = vᵀ): P⁺ = P − k vᵀ − v kᵀ + s k kᵀ. The identity holds for any gain k, so the
+        // rounding in k enters P only to second order, unlike the short form P − k vᵀ; and
+        // forming the upper triangle and mirroring keeps P exactly symmetric, where an
         // asymmetry left to grow over millions of epochs drags θ away (≈1e-4).
         for a in 0..4 {
             for b in a..4 {
-                let x = ap[a][b] + corr[a] * k[b];
+                let x = p[a][b] - k[a] * v[b] - v[a] * k[b] + s * k[a] * k[b];
                 p[a][b] = x;
                 p[b][a] = x;
             }
