@@ -1,0 +1,58 @@
+//! Decoders: bytes in, samples out. Pure (no I/O, no clock), they resynchronise after garbage
+//! and accept frames split across reads anywhere.
+
+pub mod mavlink;
+pub mod text;
+pub mod units;
+pub mod witmotion;
+
+use nalgebra::Vector3;
+
+/// A sample as the device sent it, in SI units, before host timestamps.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DeviceSample {
+    /// The device's own clock, seconds, when the stream carries one.
+    pub device_time_s: Option<f64>,
+    pub accel: Vector3<f64>,
+    pub gyro: Vector3<f64>,
+    /// °C, NaN when absent.
+    pub temp_c: f64,
+}
+
+/// How many malformed frames are kept verbatim for the operator.
+pub const KEEP_EXAMPLES: usize = 5;
+
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct DecodeStats {
+    pub bytes: u64,
+    pub samples: u64,
+    /// Lines or frames that did not decode (bad checksum, wrong field count, …).
+    pub malformed: u64,
+    /// The first few, verbatim (lossy UTF-8 for binary protocols: hex).
+    pub examples: Vec<String>,
+}
+
+impl DecodeStats {
+    fn bad(&mut self, example: impl FnOnce() -> String) {
+        self.malformed += 1;
+        if self.examples.len() < KEEP_EXAMPLES {
+            self.examples.push(example());
+        }
+    }
+}
+
+/// A byte-stream decoder.
+pub trait Decoder: Send {
+    /// Decode what `bytes` completes; keep any partial frame for the next call.
+    fn feed(&mut self, bytes: &[u8], out: &mut Vec<DeviceSample>);
+    fn stats(&self) -> &DecodeStats;
+}
+
+fn hex(bytes: &[u8]) -> String {
+    bytes
+        .iter()
+        .take(32)
+        .map(|b| format!("{b:02x}"))
+        .collect::<Vec<_>>()
+        .join(" ")
+}

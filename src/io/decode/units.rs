@@ -1,0 +1,96 @@
+//! Units a device may send, and their factors to SI.
+
+use crate::calib::plan::STANDARD_GRAVITY;
+use std::str::FromStr;
+
+/// Accelerometer unit: `mps2`, `g`, `mg`, or `counts:<counts per g>`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum AccelUnit {
+    Mps2,
+    G,
+    MilliG,
+    Counts { per_g: f64 },
+}
+
+/// Gyroscope unit: `rads`, `dps`, `mdps`, or `counts:<counts per °/s>`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum GyroUnit {
+    Rads,
+    Dps,
+    MilliDps,
+    Counts { per_dps: f64 },
+}
+
+impl AccelUnit {
+    /// m/s² per unit.
+    pub fn to_si(self) -> f64 {
+        match self {
+            AccelUnit::Mps2 => 1.0,
+            AccelUnit::G => STANDARD_GRAVITY,
+            AccelUnit::MilliG => STANDARD_GRAVITY / 1000.0,
+            AccelUnit::Counts { per_g } => STANDARD_GRAVITY / per_g,
+        }
+    }
+}
+
+impl GyroUnit {
+    /// rad/s per unit.
+    pub fn to_si(self) -> f64 {
+        let dps = 1f64.to_radians();
+        match self {
+            GyroUnit::Rads => 1.0,
+            GyroUnit::Dps => dps,
+            GyroUnit::MilliDps => dps / 1000.0,
+            GyroUnit::Counts { per_dps } => dps / per_dps,
+        }
+    }
+}
+
+fn counts(s: &str, what: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .parse()
+        .map_err(|_| format!("'{s}' is not a number of counts per {what}"))?;
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(format!("counts per {what} must be positive, not {s}"))
+    }
+}
+
+impl FromStr for AccelUnit {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "mps2" | "m/s2" | "m/s^2" => Ok(AccelUnit::Mps2),
+            "g" => Ok(AccelUnit::G),
+            "mg" => Ok(AccelUnit::MilliG),
+            t => match t.strip_prefix("counts:") {
+                Some(c) => Ok(AccelUnit::Counts {
+                    per_g: counts(c, "g")?,
+                }),
+                None => Err(format!(
+                    "accelerometer unit '{s}': expected mps2, g, mg or counts:<counts per g>"
+                )),
+            },
+        }
+    }
+}
+
+impl FromStr for GyroUnit {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "rads" | "rad/s" => Ok(GyroUnit::Rads),
+            "dps" | "deg/s" => Ok(GyroUnit::Dps),
+            "mdps" => Ok(GyroUnit::MilliDps),
+            t => match t.strip_prefix("counts:") {
+                Some(c) => Ok(GyroUnit::Counts {
+                    per_dps: counts(c, "°/s")?,
+                }),
+                None => Err(format!(
+                    "gyroscope unit '{s}': expected rads, dps, mdps or counts:<counts per deg/s>"
+                )),
+            },
+        }
+    }
+}
