@@ -40,9 +40,9 @@ pub struct MavDecoder {
 
 /// Length of the whole frame starting at `b[0]`, once its header is in.
 fn frame_len(b: &[u8]) -> Option<usize> {
-    match b.first()? {
-        &STX_V1 => Some(8 + *b.get(1)? as usize),
-        &STX_V2 => {
+    match *b.first()? {
+        STX_V1 => Some(8 + *b.get(1)? as usize),
+        STX_V2 => {
             let len = *b.get(1)? as usize;
             let signed = b.get(2)? & SIGNED != 0;
             Some(12 + len + if signed { 13 } else { 0 })

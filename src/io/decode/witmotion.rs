@@ -154,7 +154,9 @@ pub fn encode_sample(
 mod tests {
     use super::*;
 
-    fn stream(n: usize) -> (Vec<u8>, Vec<(Vector3<f64>, Vector3<f64>)>) {
+    type Truth = Vec<(Vector3<f64>, Vector3<f64>)>;
+
+    fn stream(n: usize) -> (Vec<u8>, Truth) {
         let cfg = WitConfig::default();
         let mut bytes = Vec::new();
         let mut truth = Vec::new();
