@@ -145,7 +145,7 @@ fn malformed_lines_are_skipped_and_reported_by_line_number() {
     let o = memscal(&["fit", &rec, "--plan", "quick", "--out", &cal]);
     assert!(o.status.success(), "{}", text(&o));
     let out = text(&o);
-    assert!(out.contains("3 malformed line(s) skipped (line 101: 3 fields, the header names 7; line 2001: field 1 is not finite"), "{out}");
+    assert!(out.contains("3 malformed line(s) skipped (line 101: 3 fields, the header names 7; line 2001: field 2 is not finite"), "{out}");
 }
 
 #[test]

@@ -32,6 +32,17 @@ pub struct Detection {
     /// Variance thresholds used (sum over axes): accelerometer (m/s²)², gyroscope (rad/s)².
     pub accel_threshold: f64,
     pub gyro_threshold: f64,
+    /// The steady run that reaches the end of the data: a hold still under way when the data is
+    /// live. It may also stand in `segments` or `rejected`.
+    pub open: Option<OpenHold>,
+}
+
+/// A hold under way: where it starts, what it is so far, and for how long.
+#[derive(Clone, Debug, PartialEq)]
+pub struct OpenHold {
+    pub start: usize,
+    pub kind: Result<SegmentKind, String>,
+    pub held_s: f64,
 }
 
 #[derive(Clone, Copy, Default)]
@@ -172,7 +183,20 @@ pub fn detect(samples: &[Sample], rate_hz: f64, plan: &Plan) -> Detection {
         rejected: Vec::new(),
         accel_threshold: thr_a,
         gyro_threshold: thr_g,
+        open: None,
     };
+    if let Some(&(s, e)) = runs.last() {
+        if e == samples.len() && e > s + trim + 2 {
+            let mut any_length = plan.clone();
+            any_length.detection.min_hold_fraction = 0.0;
+            let start = s + trim;
+            out.open = Some(OpenHold {
+                start,
+                kind: classify(&samples[start..e], rate_hz, &any_length, thr_g),
+                held_s: duration_s(samples, start, e, rate_hz),
+            });
+        }
+    }
     for (s, e) in runs {
         if e <= s + 2 * trim + 2 {
             continue;

@@ -2,5 +2,9 @@
 
 pub mod calfile;
 pub mod decode;
+pub mod protocol;
+pub mod reader;
+pub mod recorder;
 pub mod recording;
 pub mod segfile;
+pub mod timestamps;

@@ -107,10 +107,23 @@ fn parse_header(line: &str) -> Result<Columns, RecordingError> {
     })
 }
 
-fn parse_line(line: &[u8], cols: &Columns, fields: &mut Vec<f64>) -> Result<(), String> {
-    fields.clear();
-    for (k, f) in line.split(|&b| b == b',').enumerate() {
-        let f = f.trim_ascii();
+/// Parse the fields the columns use; others are ignored. `temp_c` may be empty or NaN (none).
+fn parse_line(line: &[u8], cols: &Columns, fields: &mut [f64; 8]) -> Result<(), String> {
+    let parts: Vec<&[u8]> = line.split(|&b| b == b',').collect();
+    if parts.len() != cols.count {
+        return Err(format!(
+            "{} fields, the header names {}",
+            parts.len(),
+            cols.count
+        ));
+    }
+    let wanted = cols
+        .accel
+        .iter()
+        .chain(&cols.gyro)
+        .chain(cols.time.as_ref());
+    for (slot, &k) in wanted.enumerate() {
+        let f = parts[k].trim_ascii();
         let v: f64 = fast_float2::parse(f).map_err(|_| {
             format!(
                 "field {} is not a number: '{}'",
@@ -125,15 +138,13 @@ fn parse_line(line: &[u8], cols: &Columns, fields: &mut Vec<f64>) -> Result<(), 
                 String::from_utf8_lossy(f)
             ));
         }
-        fields.push(v);
+        fields[slot] = v;
     }
-    if fields.len() != cols.count {
-        return Err(format!(
-            "{} fields, the header names {}",
-            fields.len(),
-            cols.count
-        ));
-    }
+    fields[7] = cols
+        .temp
+        .and_then(|k| fast_float2::parse::<f64, _>(parts[k].trim_ascii()).ok())
+        .filter(|v| v.is_finite())
+        .unwrap_or(f64::NAN);
     Ok(())
 }
 
@@ -155,7 +166,7 @@ pub fn read_csv<R: BufRead>(
         has_temperature: cols.temp.is_some(),
         ..Default::default()
     };
-    let mut fields = Vec::with_capacity(cols.count);
+    let mut fields = [0.0f64; 8];
     let mut line_no = 1;
     loop {
         buf.clear();
@@ -169,15 +180,16 @@ pub fn read_csv<R: BufRead>(
         }
         match parse_line(line, &cols, &mut fields) {
             Ok(()) => {
-                let get = |i: [usize; 3]| Vector3::new(fields[i[0]], fields[i[1]], fields[i[2]]);
-                let t_s = cols
-                    .time
-                    .map_or(rec.samples.len() as f64 * period, |i| fields[i]);
+                let t_s = if cols.time.is_some() {
+                    fields[6]
+                } else {
+                    rec.samples.len() as f64 * period
+                };
                 rec.samples.push(Sample {
                     t_s,
-                    accel: get(cols.accel),
-                    gyro: get(cols.gyro),
-                    temp_c: cols.temp.map_or(f64::NAN, |i| fields[i]),
+                    accel: Vector3::new(fields[0], fields[1], fields[2]),
+                    gyro: Vector3::new(fields[3], fields[4], fields[5]),
+                    temp_c: fields[7],
                 });
             }
             Err(reason) => {
@@ -211,6 +223,7 @@ pub fn read_csv_file(
 pub struct CsvWriter<W: Write> {
     out: W,
     temperature: bool,
+    device_time: bool,
     line: Vec<u8>,
 }
 
@@ -224,11 +237,32 @@ impl<W: Write> CsvWriter<W> {
         Ok(CsvWriter {
             out,
             temperature,
+            device_time: false,
+            line: Vec::with_capacity(256),
+        })
+    }
+
+    /// A live recording: `temp_c` (empty when the device sends none) and `device_t_s` (the
+    /// device's own clock, empty when it has none) after the six channels.
+    pub fn with_device_time(mut out: W, temperature: bool) -> std::io::Result<Self> {
+        out.write_all(if temperature {
+            b"t_s,ax,ay,az,gx,gy,gz,temp_c,device_t_s\n"
+        } else {
+            b"t_s,ax,ay,az,gx,gy,gz,device_t_s\n"
+        })?;
+        Ok(CsvWriter {
+            out,
+            temperature,
+            device_time: true,
             line: Vec::with_capacity(256),
         })
     }
 
     pub fn write(&mut self, s: &Sample) -> std::io::Result<()> {
+        self.write_with_device_time(s, f64::NAN)
+    }
+
+    pub fn write_with_device_time(&mut self, s: &Sample, device_t_s: f64) -> std::io::Result<()> {
         let mut fmt = ryu::Buffer::new();
         self.line.clear();
         let values = [
@@ -240,9 +274,17 @@ impl<W: Write> CsvWriter<W> {
             }
             self.line.extend_from_slice(fmt.format(*v).as_bytes());
         }
+        let optional = |line: &mut Vec<u8>, fmt: &mut ryu::Buffer, v: f64| {
+            line.push(b',');
+            if v.is_finite() {
+                line.extend_from_slice(fmt.format(v).as_bytes());
+            }
+        };
         if self.temperature {
-            self.line.push(b',');
-            self.line.extend_from_slice(fmt.format(s.temp_c).as_bytes());
+            optional(&mut self.line, &mut fmt, s.temp_c);
+        }
+        if self.device_time {
+            optional(&mut self.line, &mut fmt, device_t_s);
         }
         self.line.push(b'\n');
         self.out.write_all(&self.line)
@@ -254,6 +296,10 @@ impl<W: Write> CsvWriter<W> {
 
     pub fn into_inner(self) -> W {
         self.out
+    }
+
+    pub fn get_mut(&mut self) -> &mut W {
+        &mut self.out
     }
 }
 
@@ -273,18 +319,18 @@ mod tests {
         let rec = read_csv(text.as_bytes(), None).unwrap();
         assert_eq!(
             rec.samples.len(),
-            2,
-            "the line with a non-number 'x' in 'extra' is skipped too"
+            3,
+            "a non-number in an unused column does not matter"
         );
-        assert_eq!(rec.samples[1].accel, Vector3::new(4.0, 5.0, 6.0));
-        assert_eq!(rec.samples[1].gyro, Vector3::new(0.4, 0.5, 0.6));
-        assert_eq!(rec.skipped, 4);
+        assert_eq!(rec.samples[2].accel, Vector3::new(4.0, 5.0, 6.0));
+        assert_eq!(rec.samples[2].gyro, Vector3::new(0.4, 0.5, 0.6));
+        assert_eq!(rec.skipped, 3);
         let lines: Vec<usize> = rec.bad_lines.iter().map(|b| b.line).collect();
-        assert_eq!(lines, vec![2, 4, 5, 6]);
+        assert_eq!(lines, vec![4, 5, 6]);
         assert!(
-            rec.bad_lines[1].reason.contains("not finite"),
+            rec.bad_lines[0].reason.contains("not finite"),
             "{:?}",
-            rec.bad_lines[1]
+            rec.bad_lines[0]
         );
     }
 
@@ -310,5 +356,25 @@ mod tests {
         let rec = read_csv(&bytes[..], None).unwrap();
         assert_eq!(rec.samples, vec![s]);
         assert!(rec.has_temperature);
+    }
+
+    #[test]
+    fn live_recordings_with_empty_optional_fields_read_back() {
+        let mut w = CsvWriter::with_device_time(Vec::new(), true).unwrap();
+        let s = Sample {
+            t_s: 1.0,
+            accel: Vector3::new(1.0, 2.0, 3.0),
+            gyro: Vector3::zeros(),
+            temp_c: f64::NAN,
+        };
+        w.write_with_device_time(&s, f64::NAN).unwrap();
+        w.write_with_device_time(&Sample { temp_c: 20.5, ..s }, 123.25)
+            .unwrap();
+        let bytes = w.into_inner();
+        assert!(String::from_utf8_lossy(&bytes).contains("1.0,1.0,2.0,3.0,0.0,0.0,0.0,,\n"));
+        let rec = read_csv(&bytes[..], None).unwrap();
+        assert_eq!(rec.samples.len(), 2);
+        assert!(rec.samples[0].temp_c.is_nan());
+        assert_eq!(rec.samples[1].temp_c, 20.5);
     }
 }

@@ -1,0 +1,309 @@
+//! The reader thread of a connection: reads with a short timeout, decodes, stamps, and hands
+//! batches to consumers over a bounded channel. A full channel drops the batch and counts it:
+//! the port is never blocked and memory never grows without bound.
+
+use super::decode::Decoder;
+use super::protocol::Protocol;
+use super::timestamps::Timestamper;
+use crate::calib::samples::Sample;
+use crossbeam_channel::{bounded, Receiver, Sender, TrySendError};
+use std::io::{ErrorKind, Read, Write};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+/// Samples decoded over about 10 ms, with the device's own time of each (NaN where none).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Batch {
+    pub samples: Vec<Sample>,
+    pub device_time_s: Vec<f64>,
+}
+
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Status {
+    pub bytes: u64,
+    pub samples: u64,
+    /// Measured over the last status period, samples per second of host time.
+    pub rate_hz: f64,
+    pub malformed: u64,
+    pub dropped_batches: u64,
+    /// The first malformed lines or frames, verbatim.
+    pub examples: Vec<String>,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum Event {
+    Connected {
+        path: String,
+    },
+    Status(Status),
+    /// The port failed or vanished: what was received is kept; a reconnection follows.
+    Disconnected {
+        error: String,
+    },
+    Reconnecting {
+        attempt: u32,
+        wait_ms: u64,
+    },
+    Stopped,
+}
+
+#[derive(Clone, Debug)]
+pub struct ReaderConfig {
+    pub path: String,
+    pub baud: u32,
+    pub protocol: Protocol,
+    pub batch_interval: Duration,
+    /// Batches the channel holds before it drops: 1000 × 10 ms = 10 s of data.
+    pub capacity: usize,
+    pub reconnect: bool,
+}
+
+impl ReaderConfig {
+    pub fn new(path: &str, baud: u32, protocol: Protocol) -> ReaderConfig {
+        ReaderConfig {
+            path: path.into(),
+            baud,
+            protocol,
+            batch_interval: Duration::from_millis(10),
+            capacity: 1000,
+            reconnect: true,
+        }
+    }
+}
+
+pub struct Reader {
+    pub batches: Receiver<Batch>,
+    pub events: Receiver<Event>,
+    commands: Sender<Vec<u8>>,
+    stop: Arc<AtomicBool>,
+    handle: Option<JoinHandle<()>>,
+}
+
+const READ_TIMEOUT: Duration = Duration::from_millis(20);
+const STATUS_EVERY: Duration = Duration::from_millis(500);
+const BACKOFF_MAX: Duration = Duration::from_secs(2);
+
+impl Reader {
+    pub fn spawn(config: ReaderConfig) -> std::io::Result<Reader> {
+        let (btx, brx) = bounded(config.capacity);
+        let (etx, erx) = bounded(256);
+        let (ctx, crx) = bounded(64);
+        let stop = Arc::new(AtomicBool::new(false));
+        let flag = stop.clone();
+        let name = format!("reader {}", config.path);
+        let handle = std::thread::Builder::new()
+            .name(name)
+            .spawn(move || run(config, btx, etx, crx, flag))?;
+        Ok(Reader {
+            batches: brx,
+            events: erx,
+            commands: ctx,
+            stop,
+            handle: Some(handle),
+        })
+    }
+
+    /// Bytes for the device (a command line for the simulated unit). False when the queue is full.
+    pub fn send(&self, bytes: Vec<u8>) -> bool {
+        self.commands.try_send(bytes).is_ok()
+    }
+
+    pub fn stop(mut self) {
+        self.halt();
+    }
+
+    fn halt(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(h) = self.handle.take() {
+            let _ = h.join();
+        }
+    }
+}
+
+impl Drop for Reader {
+    fn drop(&mut self) {
+        self.halt();
+    }
+}
+
+fn open(config: &ReaderConfig) -> Result<Box<dyn serialport::SerialPort>, String> {
+    serialport::new(&config.path, config.baud)
+        .timeout(READ_TIMEOUT)
+        .open()
+        .map_err(|e| format!("{}: {e}", config.path))
+}
+
+fn run(
+    config: ReaderConfig,
+    batches: Sender<Batch>,
+    events: Sender<Event>,
+    commands: Receiver<Vec<u8>>,
+    stop: Arc<AtomicBool>,
+) {
+    let mut decoder = config.protocol.decoder();
+    let mut stamps = Timestamper::default();
+    let mut status = Status::default();
+    let start = Instant::now();
+    let mut attempt = 0u32;
+    while !stop.load(Ordering::Relaxed) {
+        match open(&config) {
+            Ok(port) => {
+                attempt = 0;
+                let _ = events.try_send(Event::Connected {
+                    path: config.path.clone(),
+                });
+                let error = pump(
+                    port,
+                    decoder.as_mut(),
+                    &mut stamps,
+                    &mut status,
+                    &batches,
+                    &events,
+                    &commands,
+                    &stop,
+                    start,
+                    config.batch_interval,
+                );
+                match error {
+                    Some(e) => {
+                        let _ = events.try_send(Event::Disconnected { error: e });
+                    }
+                    None => break,
+                }
+            }
+            Err(e) if attempt == 0 => {
+                let _ = events.try_send(Event::Disconnected { error: e });
+            }
+            Err(_) => {}
+        }
+        if !config.reconnect {
+            break;
+        }
+        attempt += 1;
+        let wait =
+            (Duration::from_millis(100) * 2u32.saturating_pow(attempt.min(5))).min(BACKOFF_MAX);
+        let _ = events.try_send(Event::Reconnecting {
+            attempt,
+            wait_ms: wait.as_millis() as u64,
+        });
+        sleep_unless_stopped(wait, &stop);
+    }
+    let _ = events.try_send(Event::Stopped);
+}
+
+fn sleep_unless_stopped(d: Duration, stop: &AtomicBool) {
+    let end = Instant::now() + d;
+    while Instant::now() < end && !stop.load(Ordering::Relaxed) {
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
+/// Read until the port fails (its error) or a stop is asked (`None`).
+#[allow(clippy::too_many_arguments)]
+fn pump(
+    mut port: Box<dyn serialport::SerialPort>,
+    decoder: &mut dyn Decoder,
+    stamps: &mut Timestamper,
+    status: &mut Status,
+    batches: &Sender<Batch>,
+    events: &Sender<Event>,
+    commands: &Receiver<Vec<u8>>,
+    stop: &AtomicBool,
+    start: Instant,
+    interval: Duration,
+) -> Option<String> {
+    let mut buf = vec![0u8; 64 * 1024];
+    let mut decoded = Vec::new();
+    let mut pending = Batch::default();
+    let mut last_flush = Instant::now();
+    let mut last_status = Instant::now();
+    let mut samples_at_status = status.samples;
+    while !stop.load(Ordering::Relaxed) {
+        while let Ok(cmd) = commands.try_recv() {
+            if let Err(e) = port.write_all(&cmd) {
+                return Some(format!("writing: {e}"));
+            }
+        }
+        match port.read(&mut buf) {
+            Ok(0) => {}
+            Ok(n) => {
+                let host = start.elapsed().as_secs_f64();
+                decoder.feed(&buf[..n], &mut decoded);
+                for d in decoded.drain(..) {
+                    let t_s = stamps.stamp(d.device_time_s, host);
+                    pending.samples.push(Sample {
+                        t_s,
+                        accel: d.accel,
+                        gyro: d.gyro,
+                        temp_c: d.temp_c,
+                    });
+                    pending
+                        .device_time_s
+                        .push(d.device_time_s.unwrap_or(f64::NAN));
+                }
+            }
+            Err(e) if e.kind() == ErrorKind::TimedOut || e.kind() == ErrorKind::Interrupted => {}
+            Err(e) => {
+                flush(&mut pending, batches, status);
+                return Some(e.to_string());
+            }
+        }
+        if last_flush.elapsed() >= interval {
+            flush(&mut pending, batches, status);
+            last_flush = Instant::now();
+        }
+        if last_status.elapsed() >= STATUS_EVERY {
+            let st = decoder.stats();
+            status.bytes = st.bytes;
+            status.samples = st.samples;
+            status.malformed = st.malformed;
+            status.examples = st.examples.clone();
+            status.rate_hz =
+                (status.samples - samples_at_status) as f64 / last_status.elapsed().as_secs_f64();
+            samples_at_status = status.samples;
+            last_status = Instant::now();
+            let _ = events.try_send(Event::Status(status.clone()));
+        }
+    }
+    flush(&mut pending, batches, status);
+    None
+}
+
+fn flush(pending: &mut Batch, batches: &Sender<Batch>, status: &mut Status) {
+    if pending.samples.is_empty() {
+        return;
+    }
+    match batches.try_send(std::mem::take(pending)) {
+        Ok(()) => {}
+        Err(TrySendError::Full(_)) | Err(TrySendError::Disconnected(_)) => {
+            status.dropped_batches += 1
+        }
+    }
+}
+
+/// Serial ports the OS lists, with what it says of them, for the port chooser.
+pub fn list_ports() -> Vec<(String, String)> {
+    serialport::available_ports()
+        .unwrap_or_default()
+        .into_iter()
+        .map(|p| {
+            let what = match p.port_type {
+                serialport::SerialPortType::UsbPort(u) => format!(
+                    "USB {:04x}:{:04x}{}{}",
+                    u.vid,
+                    u.pid,
+                    u.product.map(|s| format!(" {s}")).unwrap_or_default(),
+                    u.serial_number
+                        .map(|s| format!(" SN {s}"))
+                        .unwrap_or_default()
+                ),
+                serialport::SerialPortType::PciPort => "PCI".into(),
+                serialport::SerialPortType::BluetoothPort => "Bluetooth".into(),
+                serialport::SerialPortType::Unknown => String::new(),
+            };
+            (p.port_name, what)
+        })
+        .collect()
+}
