@@ -2,7 +2,9 @@
 
 use clap::{Parser, Subcommand};
 use memscal::calib::fit::Method;
-use memscal::cmd::{self, exit, fit::FitArgs, simulate::SimulateArgs};
+use memscal::cmd::{
+    self, calibrate::CalibrateArgs, exit, fit::FitArgs, simpty::PtyArgs, simulate::SimulateArgs,
+};
 use memscal::io::calfile::Metadata;
 use std::path::PathBuf;
 
@@ -29,8 +31,8 @@ enum Command {
         #[arg(long, default_value_t = 1)]
         seed: u64,
         /// The recording to write (CSV).
-        #[arg(long)]
-        out: PathBuf,
+        #[arg(long, required_unless_present = "pty")]
+        out: Option<PathBuf>,
         /// Also write the true error model (JSON).
         #[arg(long)]
         truth: Option<PathBuf>,
@@ -49,6 +51,71 @@ enum Command {
         /// Add the Earth's rate (uses the plan's latitude, else 45°).
         #[arg(long)]
         earth_rate: bool,
+        /// Stream live on a new pseudo-terminal instead (prints its path; commands POSE, MOUNT,
+        /// RATE, SCRIPT, QUIT on the same line).
+        #[arg(long)]
+        pty: bool,
+        /// With --pty: text, mavlink or witmotion.
+        #[arg(long, default_value = "text")]
+        protocol: String,
+        /// With --pty: this many times real time.
+        #[arg(long, default_value_t = 1.0)]
+        speed: f64,
+        /// With --pty: run the plan by itself from the start.
+        #[arg(long)]
+        auto: bool,
+        /// With --pty: also make this symlink to the terminal.
+        #[arg(long)]
+        link: Option<PathBuf>,
+        /// With --pty: stop after this much simulated time, seconds.
+        #[arg(long)]
+        duration_s: Option<f64>,
+        /// With --pty: stay silent this long after printing the path (time to connect), seconds.
+        #[arg(long, default_value_t = 0.0)]
+        start_after_s: f64,
+    },
+    /// Calibrate a unit over a serial port: wait for every planned pose and rate step, fit, write.
+    Calibrate {
+        /// The port: /dev/ttyUSB0, /dev/serial/by-id/…, a pseudo-terminal.
+        #[arg(long)]
+        port: String,
+        #[arg(long, default_value_t = 115_200)]
+        baud: u32,
+        /// text, mavlink or witmotion.
+        #[arg(long, default_value = "text")]
+        protocol: String,
+        /// Text: the column map, e.g. gx,gy,gz,ax,ay,az,t (`_` skips a column).
+        #[arg(long)]
+        columns: Option<String>,
+        /// Text: mps2, g, mg or counts:<counts per g>.
+        #[arg(long, default_value = "mps2")]
+        accel_unit: String,
+        /// Text: rads, dps, mdps or counts:<counts per deg/s>.
+        #[arg(long, default_value = "rads")]
+        gyro_unit: String,
+        /// MAVLink: which IMU (0, 1, 2).
+        #[arg(long, default_value_t = 0)]
+        imu: u8,
+        #[arg(long, default_value = "seed")]
+        plan: String,
+        #[arg(long)]
+        out: PathBuf,
+        /// Keep everything received in this recording (CSV, synced every second).
+        #[arg(long)]
+        record: Option<PathBuf>,
+        #[arg(long, default_value_t = 3600.0)]
+        timeout_s: f64,
+        /// How long a lost port may stay away, seconds.
+        #[arg(long, default_value_t = 30.0)]
+        reconnect_s: f64,
+        #[arg(long, default_value = "ls")]
+        method: Method,
+        #[arg(long)]
+        allow_partial: bool,
+        #[arg(long, default_value = "")]
+        serial: String,
+        #[arg(long, default_value = "")]
+        operator: String,
     },
     /// Fit a recording and write a calibration file.
     Fit {
@@ -95,6 +162,34 @@ fn main() {
             Err(cmd::Failure::error("no subcommand"))
         }
         Some(Command::Simulate {
+            pty: true,
+            plan,
+            rate_hz,
+            seed,
+            truth,
+            protocol,
+            speed,
+            auto,
+            link,
+            duration_s,
+            start_after_s,
+            ..
+        }) => {
+            let args = PtyArgs {
+                plan,
+                protocol,
+                rate_hz,
+                seed,
+                speed,
+                auto,
+                link,
+                duration_s,
+                start_after_s,
+                truth,
+            };
+            cmd::simpty::run(&args)
+        }
+        Some(Command::Simulate {
             plan,
             rate_hz,
             seed,
@@ -105,7 +200,9 @@ fn main() {
             tilt_deg,
             temperature,
             earth_rate,
+            ..
         }) => {
+            let out = out.unwrap_or_default();
             let args = SimulateArgs {
                 plan,
                 rate_hz,
@@ -153,6 +250,48 @@ fn main() {
                 metadata,
             };
             cmd::fit::run(&args, &mut std::io::stdout()).map(|_| ())
+        }
+        Some(Command::Calibrate {
+            port,
+            baud,
+            protocol,
+            columns,
+            accel_unit,
+            gyro_unit,
+            imu,
+            plan,
+            out,
+            record,
+            timeout_s,
+            reconnect_s,
+            method,
+            allow_partial,
+            serial,
+            operator,
+        }) => {
+            let metadata = Metadata {
+                unit_serial: serial,
+                operator,
+                ..Default::default()
+            };
+            let args = CalibrateArgs {
+                port,
+                baud,
+                protocol,
+                columns,
+                accel_unit,
+                gyro_unit,
+                imu,
+                plan,
+                out,
+                record,
+                timeout_s,
+                reconnect_s,
+                method,
+                allow_partial,
+                metadata,
+            };
+            cmd::calibrate::run(&args, &mut std::io::stdout())
         }
     };
     if let Err(f) = result {

@@ -32,6 +32,20 @@ proptest! {
     #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
 
     #[test]
+    fn no_decoder_panics_on_arbitrary_bytes(bytes in proptest::collection::vec(any::<u8>(), 0..3000), cut in 0usize..3000) {
+        for name in ["text", "mavlink", "witmotion"] {
+            let mut d = memscal::io::protocol::Protocol::from_name(name).unwrap().decoder();
+            let mut out = Vec::new();
+            let cut = cut.min(bytes.len());
+            d.feed(&bytes[..cut], &mut out);
+            d.feed(&bytes[cut..], &mut out);
+            for s in &out {
+                prop_assert!(s.accel.iter().chain(s.gyro.iter()).all(|v| v.is_finite()), "{name}");
+            }
+        }
+    }
+
+    #[test]
     fn arbitrary_bytes_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..2000)) {
         let _ = read_csv(&bytes[..], Some(100.0));
         let mut with_header = HEADER.as_bytes().to_vec();

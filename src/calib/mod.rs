@@ -9,6 +9,7 @@ pub mod ft;
 pub mod ls;
 pub mod model;
 pub mod plan;
+pub mod progress;
 pub mod quality;
 pub mod rls;
 pub mod samples;

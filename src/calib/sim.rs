@@ -432,6 +432,10 @@ impl Session {
         &self.imu
     }
 
+    pub fn imu_mut(&mut self) -> &mut SimImu {
+        &mut self.imu
+    }
+
     /// The holds so far: the ground truth of where each step was settled.
     pub fn holds(&self) -> &[Hold] {
         &self.holds

@@ -4,12 +4,15 @@ use super::{load_plan, table, write_file, Failure};
 use crate::calib::coverage::Coverage;
 use crate::calib::detect::detect;
 use crate::calib::fit::{fit, FitError, FitSettings, Method};
+use crate::calib::plan::Plan;
 use crate::calib::samples::duration_s;
+use crate::calib::samples::Sample;
+use crate::calib::segments::Segment;
 use crate::io::calfile::{CalibrationFile, Metadata};
 use crate::io::recording::read_csv_file;
 use crate::io::segfile;
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 #[derive(Clone, Debug)]
 pub struct FitArgs {
@@ -101,28 +104,58 @@ pub fn run(args: &FitArgs, out: &mut dyn Write) -> Result<CalibrationFile, Failu
     if let Some(path) = &args.save_segments {
         write_file(path, &segfile::to_json(&segments, samples))?;
     }
+    let mut metadata = args.metadata.clone();
+    metadata.recording = args.recording.display().to_string();
+    let job = FitJob {
+        plan: &plan,
+        method: args.method,
+        allow_partial: args.allow_partial,
+        out: &args.out,
+        metadata,
+    };
+    fit_and_write(samples, rate, &segments, &job, out)
+}
+
+/// What to fit and where to write it: shared by `fit` and `calibrate`.
+pub struct FitJob<'a> {
+    pub plan: &'a Plan,
+    pub method: Method,
+    pub allow_partial: bool,
+    pub out: &'a Path,
+    pub metadata: Metadata,
+}
+
+/// Fit, print the tables, and write the calibration file unless the result is refused.
+pub fn fit_and_write(
+    samples: &[Sample],
+    rate: f64,
+    segments: &[Segment],
+    job: &FitJob,
+    out: &mut dyn Write,
+) -> Result<CalibrationFile, Failure> {
+    let plan = job.plan;
     let settings = FitSettings {
-        coverage: if args.allow_partial {
+        coverage: if job.allow_partial {
             Coverage::Partial
         } else {
             Coverage::Strict
         },
         ..Default::default()
     };
-    let report = fit(samples, rate, &segments, &plan, &settings).map_err(|e| match e {
+    let report = fit(samples, rate, segments, plan, &settings).map_err(|e| match e {
         FitError::Refused(_) => Failure::refused(format!(
             "{e}\n(plan '{}': {} segment(s) found{})",
             plan.name,
             segments.len(),
-            if args.allow_partial {
+            if job.allow_partial {
                 ""
             } else {
                 "; --allow-partial accepts poses on one side of an axis"
             }
         )),
     })?;
-    say(out, String::new());
-    say(out, table::report(&report));
+    let _ = writeln!(out);
+    let _ = writeln!(out, "{}", table::report(&report));
     let rejections = report.rejections();
     if !rejections.is_empty() {
         return Err(Failure::refused(format!(
@@ -130,18 +163,21 @@ pub fn run(args: &FitArgs, out: &mut dyn Write) -> Result<CalibrationFile, Failu
             rejections.join("\n  ")
         )));
     }
-    let mut metadata = args.metadata.clone();
-    metadata.recording = args.recording.display().to_string();
-    let file = CalibrationFile::new(&report, &plan, args.method, rate, samples, metadata);
+    let file = CalibrationFile::new(
+        &report,
+        plan,
+        job.method,
+        rate,
+        samples,
+        job.metadata.clone(),
+    );
     let text = file.to_json().map_err(|e| Failure::error(e.to_string()))?;
-    write_file(&args.out, &text)?;
-    say(
+    write_file(job.out, &text)?;
+    let _ = writeln!(
         out,
-        format!(
-            "accepted: {} written ({} result in the top-level blocks)",
-            args.out.display(),
-            args.method.name()
-        ),
+        "accepted: {} written ({} result in the top-level blocks)",
+        job.out.display(),
+        job.method.name()
     );
     Ok(file)
 }

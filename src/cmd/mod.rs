@@ -1,7 +1,9 @@
 //! Headless commands behind the binary's subcommands. Each returns an [`Outcome`] so the binary
 //! only maps it to an exit code.
 
+pub mod calibrate;
 pub mod fit;
+pub mod simpty;
 pub mod simulate;
 pub mod table;
 

@@ -98,15 +98,25 @@ pub fn run(args: &SimulateArgs) -> Result<usize, Failure> {
     }
     w.flush().map_err(io_err)?;
     if let Some(path) = &args.truth {
-        let t = TruthFile {
-            format: "memscal-truth",
-            seed: args.seed,
-            accelerometer: TruthTriad::new(&truth.accel),
-            gyroscope: TruthTriad::new(&truth.gyro),
-            simulator: &config,
-        };
-        let text = serde_json::to_string_pretty(&t).map_err(|e| Failure::error(e.to_string()))?;
-        write_file(path, &text)?;
+        write_truth(path, args.seed, &truth, &config)?;
     }
     Ok(n)
+}
+
+/// The simulated unit's true error model, for comparison with a fit.
+pub fn write_truth(
+    path: &std::path::Path,
+    seed: u64,
+    truth: &Truth,
+    config: &SimConfig,
+) -> Result<(), Failure> {
+    let t = TruthFile {
+        format: "memscal-truth",
+        seed,
+        accelerometer: TruthTriad::new(&truth.accel),
+        gyroscope: TruthTriad::new(&truth.gyro),
+        simulator: config,
+    };
+    let text = serde_json::to_string_pretty(&t).map_err(|e| Failure::error(e.to_string()))?;
+    write_file(path, &text)
 }

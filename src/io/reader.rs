@@ -81,7 +81,8 @@ pub struct Reader {
     handle: Option<JoinHandle<()>>,
 }
 
-const READ_TIMEOUT: Duration = Duration::from_millis(20);
+/// Short, so a batch waits at most this plus the batch interval before it is handed on.
+const READ_TIMEOUT: Duration = Duration::from_millis(5);
 const STATUS_EVERY: Duration = Duration::from_millis(500);
 const BACKOFF_MAX: Duration = Duration::from_secs(2);
 

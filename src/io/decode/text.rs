@@ -202,6 +202,11 @@ impl TextDecoder {
                 Column::Skip => {}
             }
         }
+        if !s.accel.iter().chain(s.gyro.iter()).all(|v| v.is_finite()) {
+            return self
+                .stats
+                .bad(|| format!("{} (out of range after unit scaling)", verbatim(line)));
+        }
         self.stats.samples += 1;
         out.push(s);
     }

@@ -1,0 +1,192 @@
+//! `memscal calibrate`: a whole calibration over a serial port, headless. It waits for each
+//! planned pose and rate step in any order, prints a line per event, fits when the plan is
+//! complete and writes the calibration file. Exit codes: 0 written, 1 bad arguments, 2 refused,
+//! 3 timed out, 4 port lost; the recording is kept in every case.
+
+use super::fit::{fit_and_write, FitJob};
+use super::{load_plan, Failure};
+use crate::calib::fit::Method;
+use crate::calib::progress::Tracker;
+use crate::calib::samples::{rate_from_time, Sample};
+use crate::io::calfile::Metadata;
+use crate::io::decode::mavlink::MavConfig;
+use crate::io::decode::text::{Column, TextConfig};
+use crate::io::protocol::Protocol;
+use crate::io::reader::{Event, Reader, ReaderConfig};
+use crate::io::recorder::Recorder;
+use std::io::Write;
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+pub const TIMED_OUT: i32 = 3;
+pub const PORT_LOST: i32 = 4;
+
+#[derive(Clone, Debug)]
+pub struct CalibrateArgs {
+    pub port: String,
+    pub baud: u32,
+    pub protocol: String,
+    pub columns: Option<String>,
+    pub accel_unit: String,
+    pub gyro_unit: String,
+    pub imu: u8,
+    pub plan: String,
+    pub out: PathBuf,
+    pub record: Option<PathBuf>,
+    pub timeout_s: f64,
+    /// How long a lost port may stay away before giving up.
+    pub reconnect_s: f64,
+    pub method: Method,
+    pub allow_partial: bool,
+    pub metadata: Metadata,
+}
+
+pub fn protocol_of(args: &CalibrateArgs) -> Result<Protocol, Failure> {
+    let mut p = Protocol::from_name(&args.protocol).map_err(Failure::error)?;
+    match &mut p {
+        Protocol::Text(TextConfig {
+            columns,
+            accel,
+            gyro,
+        }) => {
+            if let Some(spec) = &args.columns {
+                *columns = Some(Column::parse_map(spec).map_err(Failure::error)?);
+            }
+            *accel = args.accel_unit.parse().map_err(Failure::error)?;
+            *gyro = args.gyro_unit.parse().map_err(Failure::error)?;
+        }
+        Protocol::Mavlink(MavConfig { imu, .. }) => *imu = args.imu,
+        Protocol::Witmotion(_) => {}
+    }
+    Ok(p)
+}
+
+pub fn run(args: &CalibrateArgs, out: &mut dyn Write) -> Result<(), Failure> {
+    let plan = load_plan(&args.plan)?;
+    let protocol = protocol_of(args)?;
+    let mut recorder = match &args.record {
+        Some(p) => {
+            Some(Recorder::create(p).map_err(|e| Failure::error(format!("{}: {e}", p.display())))?)
+        }
+        None => None,
+    };
+    let mut cfg = ReaderConfig::new(&args.port, args.baud, protocol);
+    cfg.reconnect = true;
+    let reader =
+        Reader::spawn(cfg).map_err(|e| Failure::error(format!("starting the reader: {e}")))?;
+    let mut tracker = Tracker::new(&plan);
+    let mut samples: Vec<Sample> = Vec::new();
+    let start = Instant::now();
+    let mut lost_since: Option<Instant> = None;
+    let mut last_check = Instant::now();
+    let say = |out: &mut dyn Write, s: String| {
+        let _ = writeln!(out, "[{:7.1} s] {s}", start.elapsed().as_secs_f64());
+        let _ = out.flush();
+    };
+    say(
+        out,
+        format!(
+            "waiting on {} for {} planned pose(s) and rate step(s), plan '{}'",
+            args.port,
+            tracker.planned().len(),
+            plan.name
+        ),
+    );
+    let outcome = loop {
+        while let Ok(ev) = reader.events.try_recv() {
+            match ev {
+                Event::Connected { path } => {
+                    lost_since = None;
+                    say(out, format!("connected to {path}"));
+                }
+                Event::Disconnected { error } => {
+                    lost_since.get_or_insert_with(Instant::now);
+                    say(
+                        out,
+                        format!(
+                            "port lost ({error}); {} samples kept, waiting for it to come back",
+                            samples.len()
+                        ),
+                    );
+                }
+                Event::Status(st) if st.malformed > 0 && st.samples == 0 => {
+                    say(
+                        out,
+                        format!(
+                            "no sample decoded yet, {} malformed (first: {})",
+                            st.malformed,
+                            st.examples.first().cloned().unwrap_or_default()
+                        ),
+                    );
+                }
+                _ => {}
+            }
+        }
+        while let Ok(batch) = reader.batches.try_recv() {
+            if let Some(r) = &mut recorder {
+                r.record(&batch);
+            }
+            samples.extend_from_slice(&batch.samples);
+        }
+        if last_check.elapsed() >= Duration::from_millis(300) {
+            last_check = Instant::now();
+            for e in tracker.update(&samples) {
+                say(out, e.to_string());
+            }
+            if tracker.complete() {
+                break Ok(());
+            }
+        }
+        if lost_since.is_some_and(|t| t.elapsed().as_secs_f64() > args.reconnect_s) {
+            break Err(Failure {
+                code: PORT_LOST,
+                message: format!("port {} lost for over {} s", args.port, args.reconnect_s),
+            });
+        }
+        if start.elapsed().as_secs_f64() > args.timeout_s {
+            let missing: Vec<String> = tracker.missing().iter().map(|k| k.label()).collect();
+            break Err(Failure {
+                code: TIMED_OUT,
+                message: format!(
+                    "timed out after {} s; still missing: {}",
+                    args.timeout_s,
+                    missing.join(", ")
+                ),
+            });
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    reader.stop();
+    if let Some(r) = recorder {
+        let n = r
+            .finish()
+            .map_err(|e| Failure::error(format!("recording: {e}")))?;
+        say(out, format!("recording: {n} samples written"));
+    }
+    outcome?;
+    let rate = rate_from_time(&samples)
+        .ok_or_else(|| Failure::error("too few samples to tell the rate"))?;
+    say(
+        out,
+        format!(
+            "plan complete: {} segments, {} samples at {rate:.1} Hz; fitting",
+            tracker.captured.len(),
+            samples.len()
+        ),
+    );
+    let mut metadata = args.metadata.clone();
+    metadata.recording = args
+        .record
+        .as_ref()
+        .map(|p| p.display().to_string())
+        .unwrap_or_default();
+    let job = FitJob {
+        plan: &plan,
+        method: args.method,
+        allow_partial: args.allow_partial,
+        out: &args.out,
+        metadata,
+    };
+    fit_and_write(&samples, rate, &tracker.captured, &job, out).map(|_| ())?;
+    Ok(())
+}

@@ -1,0 +1,184 @@
+//! `memscal simulate --pty`: the simulated unit on a pseudo-terminal, so the real serial path can
+//! be exercised with no hardware.
+//!
+//! It prints the terminal's path and streams there in real time (× `--speed`), in the chosen
+//! protocol, with the simulator's clock as the device time. It reads commands on the same
+//! terminal, one per line: `POSE <axis>` (put the unit down with that axis up), `MOUNT <axis>`
+//! (mount it on the rate table), `RATE <deg/s>` (set the table), `SCRIPT` (run the plan by itself),
+//! `QUIT`. `--auto` runs the plan's script from the start.
+
+use super::{load_plan, Failure};
+use crate::calib::axis::SignedAxis;
+use crate::calib::plan::Plan;
+use crate::calib::sim::{plan_script, Command, Session, SimConfig, SimImu, Truth};
+use crate::io::protocol::{encode, Protocol};
+use serialport::{SerialPort, TTYPort};
+use std::io::{Read, Write};
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+#[derive(Clone, Debug)]
+pub struct PtyArgs {
+    pub plan: String,
+    pub protocol: String,
+    pub rate_hz: f64,
+    pub seed: u64,
+    pub speed: f64,
+    pub auto: bool,
+    /// Also make this symlink to the terminal (a stable name across runs).
+    pub link: Option<PathBuf>,
+    /// Stop after this much simulated time.
+    pub duration_s: Option<f64>,
+    /// Stay silent this long (wall time) after printing the path, as a unit still booting: time
+    /// for a client to open the terminal before anything is sent.
+    pub start_after_s: f64,
+    pub truth: Option<PathBuf>,
+}
+
+/// A text command from the terminal, or why it is not one.
+pub fn parse_command(line: &str) -> Result<Option<Control>, String> {
+    let mut words = line.split_whitespace();
+    let Some(verb) = words.next() else {
+        return Ok(None);
+    };
+    let arg = words.next().unwrap_or("");
+    let axis = |a: &str| a.parse::<SignedAxis>();
+    Ok(Some(match verb.to_ascii_uppercase().as_str() {
+        "POSE" => Control::Sim(Command::Pose(axis(arg)?)),
+        "MOUNT" => Control::Sim(Command::Mount(axis(arg)?)),
+        "RATE" => Control::Sim(Command::Rate(
+            arg.parse()
+                .map_err(|_| format!("RATE needs a rate in °/s, not '{arg}'"))?,
+        )),
+        "SCRIPT" => Control::Script,
+        "QUIT" => Control::Quit,
+        _ => {
+            return Err(format!(
+                "unknown command '{verb}' (POSE, MOUNT, RATE, SCRIPT, QUIT)"
+            ))
+        }
+    }))
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Control {
+    Sim(Command),
+    Script,
+    Quit,
+}
+
+enum Source {
+    Manual(Box<SimImu>),
+    Script(Box<Session>),
+}
+
+impl Source {
+    fn next(&mut self) -> crate::calib::samples::Sample {
+        match self {
+            Source::Manual(imu) => imu.next_sample(),
+            Source::Script(s) => match s.next() {
+                Some(x) => x,
+                None => s.imu_mut().next_sample(),
+            },
+        }
+    }
+
+    fn imu(&mut self) -> &mut SimImu {
+        match self {
+            Source::Manual(imu) => imu,
+            Source::Script(s) => s.imu_mut(),
+        }
+    }
+}
+
+pub fn run(args: &PtyArgs) -> Result<(), Failure> {
+    let plan = load_plan(&args.plan)?;
+    let protocol = Protocol::from_name(&args.protocol).map_err(Failure::error)?;
+    if !(args.speed > 0.0 && args.speed.is_finite()) {
+        return Err(Failure::error(format!(
+            "--speed {}: must be positive",
+            args.speed
+        )));
+    }
+    let (mut master, slave) =
+        TTYPort::pair().map_err(|e| Failure::error(format!("creating a pseudo-terminal: {e}")))?;
+    let path = slave.name().unwrap_or_default();
+    if let Some(link) = &args.link {
+        let _ = std::fs::remove_file(link);
+        std::os::unix::fs::symlink(&path, link)
+            .map_err(|e| Failure::error(format!("{}: {e}", link.display())))?;
+    }
+    println!("{path}");
+    let _ = std::io::stdout().flush();
+    master
+        .set_timeout(Duration::from_millis(1))
+        .map_err(|e| Failure::error(e.to_string()))?;
+    let mut config = SimConfig {
+        rate_hz: args.rate_hz,
+        ..SimConfig::default()
+    };
+    config.gravity = plan.gravity();
+    let truth = Truth::random(args.seed);
+    if let Some(p) = &args.truth {
+        super::simulate::write_truth(p, args.seed, &truth, &config)?;
+    }
+    let imu = SimImu::new(config, truth, args.seed);
+    let mut source = if args.auto {
+        script(imu, &plan)
+    } else {
+        Source::Manual(Box::new(imu))
+    };
+    stream(&mut master, &mut source, &protocol, &plan, args)?;
+    drop(slave);
+    Ok(())
+}
+
+fn script(imu: SimImu, plan: &Plan) -> Source {
+    Source::Script(Box::new(Session::new(imu, plan_script(plan, None))))
+}
+
+fn stream(
+    master: &mut TTYPort,
+    source: &mut Source,
+    protocol: &Protocol,
+    plan: &Plan,
+    args: &PtyArgs,
+) -> Result<(), Failure> {
+    let start = Instant::now();
+    let mut sent: u64 = 0;
+    let mut line = Vec::new();
+    let mut buf = [0u8; 256];
+    let rate = args.rate_hz * args.speed;
+    loop {
+        let due = (start.elapsed().as_secs_f64() * rate) as u64;
+        let mut out = Vec::new();
+        while sent < due {
+            let s = source.next();
+            if args.duration_s.is_some_and(|d| s.t_s >= d) {
+                return Ok(());
+            }
+            out.extend(encode(protocol, sent, &s));
+            sent += 1;
+        }
+        // Nobody reading: the terminal's buffer fills and the bytes are dropped, as a device would.
+        let _ = master.write_all(&out);
+        if let Ok(n) = master.read(&mut buf) {
+            line.extend_from_slice(&buf[..n]);
+        }
+        while let Some(i) = line.iter().position(|&b| b == b'\n' || b == b'\r') {
+            let text = String::from_utf8_lossy(&line[..i]).into_owned();
+            line.drain(..=i);
+            match parse_command(&text) {
+                Ok(Some(Control::Sim(c))) => source.imu().command(c),
+                Ok(Some(Control::Script)) => {
+                    let imu = source.imu().clone();
+                    *source = script(imu, plan);
+                }
+                Ok(Some(Control::Quit)) => return Ok(()),
+                Ok(None) => {}
+                Err(e) => eprintln!("memscal simulate: {e}"),
+            }
+        }
+        std::thread::sleep(Duration::from_millis(2));
+    }
+}

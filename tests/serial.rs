@@ -1,0 +1,206 @@
+//! The serial path end to end on pseudo-terminals: the simulated unit streams, `calibrate`
+//! listens, and the result is held against the simulator's truth.
+
+use memscal::io::protocol::{encode, Protocol};
+use memscal::io::reader::{Event, Reader, ReaderConfig};
+use serialport::{SerialPort, TTYPort};
+use std::io::Write;
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn bin() -> &'static str {
+    env!("CARGO_BIN_EXE_memscal")
+}
+
+fn json(path: &std::path::Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
+fn calibrate_over_pty(protocol: &str) {
+    let dir = tempfile::tempdir().unwrap();
+    let link = dir.path().join("imu");
+    let truth = dir.path().join("truth.json");
+    let mut sim = Command::new(bin())
+        .args([
+            "simulate",
+            "--pty",
+            "--plan",
+            "quick",
+            "--auto",
+            "--speed",
+            "40",
+            "--start-after-s",
+            "1.5",
+            "--seed",
+            "8",
+        ])
+        .args([
+            "--protocol",
+            protocol,
+            "--link",
+            link.to_str().unwrap(),
+            "--truth",
+            truth.to_str().unwrap(),
+        ])
+        .stdout(Stdio::null())
+        .spawn()
+        .unwrap();
+    let deadline = Instant::now() + Duration::from_secs(5);
+    while !link.exists() && Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let cal = dir.path().join("cal.json");
+    let rec = dir.path().join("rec.csv");
+    let out = Command::new(bin())
+        .args([
+            "calibrate",
+            "--port",
+            link.to_str().unwrap(),
+            "--protocol",
+            protocol,
+            "--plan",
+            "quick",
+            "--timeout-s",
+            "60",
+        ])
+        .args([
+            "--out",
+            cal.to_str().unwrap(),
+            "--record",
+            rec.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    let _ = sim.kill();
+    let _ = sim.wait();
+    let text =
+        String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{protocol}: {text}");
+    assert!(
+        text.contains("pose -z captured") && text.contains("rate +y -50 °/s captured"),
+        "{text}"
+    );
+    let (t, c) = (json(&truth), json(&cal));
+    for triad in ["accelerometer", "gyroscope"] {
+        for i in 0..3 {
+            for j in 0..3 {
+                let got = c[triad]["correction_matrix"][i][j].as_f64().unwrap();
+                let want = t[triad]["correction_matrix"][i][j].as_f64().unwrap();
+                assert!(
+                    (got - want).abs() < 2e-4,
+                    "{protocol} {triad} T[{i}][{j}]: {got} vs {want}"
+                );
+            }
+            let (got, want) = (
+                c[triad]["offset"][i].as_f64().unwrap(),
+                t[triad]["offset"][i].as_f64().unwrap(),
+            );
+            assert!(
+                (got - want).abs() < 2e-3,
+                "{protocol} {triad} c[{i}]: {got} vs {want}"
+            );
+        }
+    }
+    // The recording holds everything and fits again on its own.
+    let again = dir.path().join("again.json");
+    let o = Command::new(bin())
+        .args([
+            "fit",
+            rec.to_str().unwrap(),
+            "--plan",
+            "quick",
+            "--out",
+            again.to_str().unwrap(),
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stdout));
+}
+
+#[test]
+fn calibrate_over_a_pty_text() {
+    calibrate_over_pty("text");
+}
+
+#[test]
+fn calibrate_over_a_pty_mavlink() {
+    calibrate_over_pty("mavlink");
+}
+
+#[test]
+fn calibrate_over_a_pty_witmotion() {
+    calibrate_over_pty("witmotion");
+}
+
+fn sample(k: usize) -> memscal::calib::samples::Sample {
+    memscal::calib::samples::Sample {
+        t_s: k as f64 * 0.01,
+        accel: nalgebra::Vector3::new(0.0, 0.0, 9.8),
+        gyro: nalgebra::Vector3::new(0.01 * k as f64, 0.0, 0.0),
+        temp_c: f64::NAN,
+    }
+}
+
+/// Collect batches until `n` samples or the deadline; events on the side.
+fn collect(
+    reader: &Reader,
+    n: usize,
+    secs: f64,
+) -> (Vec<memscal::calib::samples::Sample>, Vec<Event>) {
+    let mut samples = Vec::new();
+    let mut events = Vec::new();
+    let end = Instant::now() + Duration::from_secs_f64(secs);
+    while samples.len() < n && Instant::now() < end {
+        while let Ok(b) = reader.batches.try_recv() {
+            samples.extend(b.samples);
+        }
+        while let Ok(e) = reader.events.try_recv() {
+            events.push(e);
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    (samples, events)
+}
+
+#[test]
+fn garbage_bad_checksums_and_bursts_over_a_pty_keep_device_time() {
+    for protocol in ["text", "mavlink", "witmotion"] {
+        let (mut master, slave) = TTYPort::pair().unwrap();
+        let path = slave.name().unwrap();
+        let p = Protocol::from_name(protocol).unwrap();
+        let reader = Reader::spawn(ReaderConfig::new(&path, 115_200, p.clone())).unwrap();
+        let mut bytes = Vec::new();
+        for k in 0..400 {
+            bytes.extend(encode(&p, k as u64, &sample(k)));
+            if k % 50 == 7 {
+                bytes.extend_from_slice(b"\xff\x55\xfd\x00garbage\r\n,,1,2\n");
+            }
+            if k % 97 == 3 {
+                // A frame with a wrong checksum (or, for text, a truncated line).
+                let mut bad = encode(&p, k as u64, &sample(k));
+                let last = bad.len() - 2;
+                bad[last] ^= 0x40;
+                bytes.extend(
+                    &bad[..if protocol == "text" {
+                        last / 2
+                    } else {
+                        bad.len()
+                    }],
+                );
+                bytes.push(b'\n');
+            }
+        }
+        // All of it in one burst: 4 s of data written in a moment.
+        master.write_all(&bytes).unwrap();
+        let (got, _) = collect(&reader, 400, 5.0);
+        assert_eq!(got.len(), 400, "{protocol}");
+        // Durations follow the device clock, not the burst's arrival.
+        assert!(
+            (got[399].t_s - got[0].t_s - 3.99).abs() < 1e-3,
+            "{protocol}: {}",
+            got[399].t_s
+        );
+        reader.stop();
+        drop(slave);
+    }
+}
