@@ -1,0 +1,136 @@
+//! The simulated unit as a live source: paced in real time (or faster), following commands,
+//! handing batches over a bounded channel exactly as the serial reader does. With no unit
+//! attached, the wizard runs on it.
+
+use super::reader::Batch;
+use crate::calib::sim::{Command, SimImu};
+use crossbeam_channel::{bounded, Receiver, Sender, TrySendError};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+/// What the simulated unit is doing now, for the wizard's buttons and instructions.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct LiveState {
+    pub up: String,
+    pub table_rate_dps: f64,
+    pub settled: bool,
+    pub dropped_batches: u64,
+}
+
+pub struct LiveSim {
+    pub batches: Receiver<Batch>,
+    commands: Sender<Command>,
+    state: Arc<Mutex<LiveState>>,
+    stop: Arc<AtomicBool>,
+    handle: Option<JoinHandle<()>>,
+}
+
+const TICK: Duration = Duration::from_millis(10);
+
+impl LiveSim {
+    pub fn spawn(imu: SimImu, speed: f64) -> std::io::Result<LiveSim> {
+        let (btx, brx) = bounded(1000);
+        let (ctx, crx) = bounded(64);
+        let state = Arc::new(Mutex::new(LiveState::default()));
+        let stop = Arc::new(AtomicBool::new(false));
+        let (s2, f2) = (state.clone(), stop.clone());
+        let handle = std::thread::Builder::new()
+            .name("simulated imu".into())
+            .spawn(move || run(imu, speed, btx, crx, s2, f2))?;
+        Ok(LiveSim {
+            batches: brx,
+            commands: ctx,
+            state,
+            stop,
+            handle: Some(handle),
+        })
+    }
+
+    /// False when the command queue is full (the unit is far behind).
+    pub fn command(&self, c: Command) -> bool {
+        self.commands.try_send(c).is_ok()
+    }
+
+    pub fn state(&self) -> LiveState {
+        self.state.lock().map(|s| s.clone()).unwrap_or_default()
+    }
+}
+
+impl Drop for LiveSim {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::Relaxed);
+        if let Some(h) = self.handle.take() {
+            let _ = h.join();
+        }
+    }
+}
+
+fn run(
+    mut imu: SimImu,
+    speed: f64,
+    batches: Sender<Batch>,
+    commands: Receiver<Command>,
+    state: Arc<Mutex<LiveState>>,
+    stop: Arc<AtomicBool>,
+) {
+    let start = Instant::now();
+    let rate = imu.config.rate_hz * speed.max(1e-3);
+    let mut sent: u64 = 0;
+    let mut dropped = 0u64;
+    while !stop.load(Ordering::Relaxed) {
+        while let Ok(c) = commands.try_recv() {
+            imu.command(c);
+        }
+        let due = (start.elapsed().as_secs_f64() * rate) as u64;
+        let mut batch = Batch::default();
+        while sent < due {
+            let s = imu.next_sample();
+            batch.device_time_s.push(s.t_s);
+            batch.samples.push(s);
+            sent += 1;
+        }
+        if !batch.samples.is_empty() {
+            if let Err(TrySendError::Full(_)) = batches.try_send(batch) {
+                dropped += 1;
+            }
+        }
+        if let Ok(mut st) = state.lock() {
+            *st = LiveState {
+                up: imu.up_axis().to_string(),
+                table_rate_dps: imu.table_rate_dps(),
+                settled: imu.settled(),
+                dropped_batches: dropped,
+            };
+        }
+        std::thread::sleep(TICK);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::calib::sim::{SimConfig, Truth};
+
+    #[test]
+    fn paced_and_following_commands() {
+        let imu = SimImu::new(SimConfig::noise_free(200.0), Truth::random(1), 1);
+        let sim = LiveSim::spawn(imu, 20.0).unwrap();
+        assert!(sim.command(Command::Pose("-y".parse().unwrap())));
+        let t0 = Instant::now();
+        let mut samples = Vec::new();
+        while t0.elapsed() < Duration::from_millis(1500) {
+            while let Ok(b) = sim.batches.try_recv() {
+                samples.extend(b.samples);
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        // 1.5 s at 20 × 200 Hz: 6000 samples, give or take the scheduler.
+        assert!((4500..=6500).contains(&samples.len()), "{}", samples.len());
+        let last = samples.last().unwrap();
+        assert!(last.accel.y < -9.0, "{:?}", last.accel);
+        assert_eq!(sim.state().up, "-y");
+        assert!(sim.state().settled);
+    }
+}
