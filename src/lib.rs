@@ -8,4 +8,5 @@
 
 pub mod calib;
 pub mod cmd;
+pub mod gui;
 pub mod io;

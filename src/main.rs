@@ -21,6 +21,12 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Open the wizard (the default with no subcommand).
+    Gui {
+        /// Run the simulated unit this many times faster than real time.
+        #[arg(long, default_value_t = 1.0)]
+        speed: f64,
+    },
     /// Record a whole plan from the simulated IMU (a random unit, deterministic for a seed).
     Simulate {
         /// A preset (seed, quick) or a plan TOML file.
@@ -154,13 +160,16 @@ enum Command {
     },
 }
 
+fn gui(speed: f64) -> Result<(), cmd::Failure> {
+    memscal::gui::run(speed)
+        .map_err(|e| cmd::Failure::error(format!("the window could not open: {e}")))
+}
+
 fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
-        None => {
-            eprintln!("memscal: the wizard is not built in this version; see `memscal --help`");
-            Err(cmd::Failure::error("no subcommand"))
-        }
+        None => gui(1.0),
+        Some(Command::Gui { speed }) => gui(speed),
         Some(Command::Simulate {
             pty: true,
             plan,

@@ -15,3 +15,4 @@ pub mod rls;
 pub mod samples;
 pub mod segments;
 pub mod sim;
+pub mod spectra;

@@ -74,6 +74,9 @@ pub struct Tracker {
     scan_from: usize,
     reported: BTreeSet<usize>,
     last_holding: Option<(usize, u32)>,
+    /// A hold was captured while still under way at this sample: the still run that goes on
+    /// from there is the same hold, not a second one.
+    continuation: Option<usize>,
 }
 
 impl Tracker {
@@ -84,6 +87,7 @@ impl Tracker {
             scan_from: 0,
             reported: BTreeSet::new(),
             last_holding: None,
+            continuation: None,
         }
     }
 
@@ -130,10 +134,24 @@ impl Tracker {
         let d = &self.plan.detection;
         // A run ending this close to the newest sample may still be growing.
         let guard = ((d.trim_s + d.window_s) * rate).ceil() as usize + 1;
+        if window.len() <= guard {
+            // Too little since the last capture to tell a pause from a move.
+            return events;
+        }
         let settled = |end: usize| end + guard < window.len();
         let offset = self.scan_from;
         let mut next_scan = self.scan_from;
+        // What starts at the very beginning of the window continues a hold already captured.
+        let continuation = self.continuation;
+        // A run that continues the captured hold starts right at the window's start (plus the
+        // detector's trim); one that starts later began after a move or a new table rate.
+        let trim = (d.trim_s * rate).round() as usize;
+        let continues = |start: usize| continuation.is_some_and(|c| start + offset <= c + trim + 1);
         for seg in det.segments.iter().filter(|s| settled(s.end)) {
+            if continues(seg.start) {
+                next_scan = next_scan.max(seg.end + offset);
+                continue;
+            }
             let seg = Segment {
                 start: seg.start + offset,
                 end: seg.end + offset,
@@ -150,14 +168,14 @@ impl Tracker {
             next_scan = next_scan.max(seg.end);
         }
         for r in det.rejected.iter().filter(|r| settled(r.end)) {
-            if self.reported.insert(r.start + offset) {
+            if !continues(r.start) && self.reported.insert(r.start + offset) {
                 events.push(ProgressEvent::Rejected {
                     reason: r.reason.clone(),
                 });
             }
             next_scan = next_scan.max(r.end + offset);
         }
-        if let Some(open) = &det.open {
+        if let Some(open) = det.open.as_ref().filter(|o| !continues(o.start)) {
             let start = open.start + offset;
             match &open.kind {
                 Ok(kind) => {
@@ -167,6 +185,25 @@ impl Tracker {
                             self.plan.gyroscope.as_ref().map_or(1.0, |g| g.hold_s)
                         }
                     };
+                    if open.held_s >= hold {
+                        // Held for the whole planned time: captured now, while the unit is
+                        // still, so the operator can move on at once.
+                        let seg = Segment {
+                            kind: *kind,
+                            start,
+                            end: samples.len(),
+                        };
+                        let again = self.captured.iter().any(|c| c.kind == seg.kind);
+                        self.captured.push(seg);
+                        events.push(ProgressEvent::Captured {
+                            kind: *kind,
+                            held_s: open.held_s,
+                            again,
+                        });
+                        self.scan_from = samples.len();
+                        self.continuation = Some(samples.len());
+                        return events;
+                    }
                     let fraction = (open.held_s / hold).min(1.0);
                     let bucket = (fraction * 10.0) as u32;
                     if self.last_holding != Some((start, bucket)) {
@@ -189,5 +226,77 @@ impl Tracker {
         }
         self.scan_from = next_scan;
         events
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::calib::sim::{Command, SimConfig, SimImu, Truth};
+
+    /// Feed a live unit's samples in chunks as the wizard would, moving it on command.
+    #[test]
+    fn a_full_hold_is_captured_while_still_and_only_once() {
+        let plan = Plan::quick();
+        let mut imu = SimImu::new(SimConfig::default(), Truth::random(3), 3);
+        let mut t = Tracker::new(&plan);
+        let mut samples = Vec::new();
+        let mut events = Vec::new();
+        imu.command(Command::Pose("+x".parse().unwrap()));
+        // 60 s still in +x, in chunks of a quarter second.
+        for _ in 0..(60 * 4) {
+            samples.extend((0..50).map(|_| imu.next_sample()));
+            events.extend(t.update(&samples).into_iter().map(|e| e.to_string()));
+        }
+        let caps: Vec<&String> = events.iter().filter(|e| e.contains("captured")).collect();
+        assert_eq!(caps.len(), 1, "{events:#?}");
+        assert!(caps[0].starts_with("pose +x captured"));
+        // Move on: the next pose is captured too, and +x is not taken again.
+        imu.command(Command::Pose("-x".parse().unwrap()));
+        for _ in 0..(30 * 4) {
+            samples.extend((0..50).map(|_| imu.next_sample()));
+            events.extend(t.update(&samples).into_iter().map(|e| e.to_string()));
+        }
+        let caps: Vec<&String> = events.iter().filter(|e| e.contains("captured")).collect();
+        assert_eq!(caps.len(), 2, "{events:#?}");
+        assert!(caps[1].starts_with("pose -x captured"));
+    }
+}
+
+#[cfg(test)]
+mod rate_steps {
+    use super::*;
+    use crate::calib::sim::{Command, SimConfig, SimImu, Truth};
+
+    /// The next rate is set as soon as the previous step is captured, as the wizard does.
+    #[test]
+    fn each_rate_step_is_captured_in_turn() {
+        let plan = Plan::quick();
+        let mut imu = SimImu::new(SimConfig::default(), Truth::random(4), 4);
+        let mut t = Tracker::new(&plan);
+        let mut samples = Vec::new();
+        let mut log = Vec::new();
+        imu.command(Command::Mount("+z".parse().unwrap()));
+        for rate in [-300.0, -200.0, -100.0, -50.0, 50.0, 100.0] {
+            imu.command(Command::Rate(rate));
+            let kind = SegmentKind::Rate {
+                mounting: "+z".parse().unwrap(),
+                rate_dps: rate,
+            };
+            let mut got = false;
+            for _ in 0..(60 * 4) {
+                samples.extend((0..50).map(|_| imu.next_sample()));
+                for e in t.update(&samples) {
+                    log.push(e.to_string());
+                    if matches!(e, ProgressEvent::Captured { kind: k, .. } if k == kind) {
+                        got = true;
+                    }
+                }
+                if got {
+                    break;
+                }
+            }
+            assert!(got, "{rate}: {log:#?}");
+        }
     }
 }

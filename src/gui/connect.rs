@@ -1,0 +1,106 @@
+//! Step 1: choose the unit (a serial port or the simulated IMU), say who and what.
+
+use super::app::{App, Step};
+use super::source::Source;
+use crate::calib::sim::{SimConfig, SimImu, Truth};
+use crate::cmd::calibrate::{protocol_of, CalibrateArgs};
+use crate::io::livesim::LiveSim;
+use crate::io::reader::{list_ports, Reader, ReaderConfig};
+
+pub fn show(app: &mut App, ui: &mut egui::Ui) {
+    ui.heading("Connect the unit");
+    let ports = list_ports();
+    ui.radio_value(
+        &mut app.settings.use_sim,
+        true,
+        "Simulated IMU (no hardware)",
+    );
+    ui.radio_value(&mut app.settings.use_sim, false, "Serial port");
+    if !app.settings.use_sim {
+        ui.indent("serial", |ui| {
+            if ports.is_empty() {
+                ui.label("No serial port found. Type a path (a /dev/serial/by-id/… link or a pseudo-terminal works).");
+            }
+            for (name, what) in &ports {
+                ui.radio_value(&mut app.settings.port, name.clone(), format!("{name}  {what}"));
+            }
+            labelled(ui, "Port path", |ui| ui.text_edit_singleline(&mut app.settings.port));
+            labelled(ui, "Baud", |ui| ui.add(egui::DragValue::new(&mut app.settings.baud)));
+            labelled(ui, "Protocol", |ui| {
+                egui::ComboBox::from_id_salt("protocol").selected_text(app.settings.protocol.clone()).show_ui(ui, |ui| {
+                    for p in ["text", "mavlink", "witmotion"] {
+                        ui.selectable_value(&mut app.settings.protocol, p.to_string(), p);
+                    }
+                }).response
+            });
+            labelled(ui, "Column map (text)", |ui| ui.text_edit_singleline(&mut app.settings.columns));
+            labelled(ui, "Accelerometer unit", |ui| ui.text_edit_singleline(&mut app.settings.accel_unit));
+            labelled(ui, "Gyroscope unit", |ui| ui.text_edit_singleline(&mut app.settings.gyro_unit));
+        });
+    }
+    ui.separator();
+    labelled(ui, "Unit serial number", |ui| {
+        ui.text_edit_singleline(&mut app.settings.unit_serial)
+    });
+    labelled(ui, "Operator", |ui| {
+        ui.text_edit_singleline(&mut app.settings.operator)
+    });
+    if ui.button("Connect").clicked() {
+        match open(app) {
+            Ok(src) => {
+                app.source = Some(src);
+                app.error = None;
+                app.step = Step::Plan;
+            }
+            Err(e) => app.error = Some(e),
+        }
+    }
+}
+
+/// A label in front of a widget, tied to it for screen readers (and the UI tests).
+pub fn labelled(ui: &mut egui::Ui, label: &str, add: impl FnOnce(&mut egui::Ui) -> egui::Response) {
+    ui.horizontal(|ui| {
+        let l = ui.label(label);
+        add(ui).labelled_by(l.id);
+    });
+}
+
+fn open(app: &mut App) -> Result<Source, String> {
+    if app.settings.use_sim {
+        let config = SimConfig {
+            rate_hz: 200.0,
+            ..SimConfig::default()
+        };
+        let imu = SimImu::new(config, Truth::random(1), 1);
+        app.connection = "simulated IMU, 200 Hz".into();
+        return LiveSim::spawn(imu, app.speed)
+            .map(Source::Sim)
+            .map_err(|e| e.to_string());
+    }
+    let s = &app.settings;
+    if s.port.trim().is_empty() {
+        return Err("Choose a port or type its path.".into());
+    }
+    let args = CalibrateArgs {
+        port: s.port.clone(),
+        baud: s.baud,
+        protocol: s.protocol.clone(),
+        columns: (!s.columns.trim().is_empty()).then(|| s.columns.clone()),
+        accel_unit: s.accel_unit.clone(),
+        gyro_unit: s.gyro_unit.clone(),
+        imu: 0,
+        plan: "quick".into(),
+        out: Default::default(),
+        record: None,
+        timeout_s: 0.0,
+        reconnect_s: 0.0,
+        method: Default::default(),
+        allow_partial: false,
+        metadata: Default::default(),
+    };
+    let protocol = protocol_of(&args).map_err(|f| f.message)?;
+    app.connection = format!("{} at {} baud, {}", s.port, s.baud, s.protocol);
+    Reader::spawn(ReaderConfig::new(&s.port, s.baud, protocol))
+        .map(Source::Serial)
+        .map_err(|e| e.to_string())
+}

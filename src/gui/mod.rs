@@ -1,0 +1,44 @@
+//! The wizard: an eframe app that walks a technician from connection to an exported calibration.
+//! One file per step; `app.rs` holds the state and the step enum.
+
+pub mod app;
+pub mod connect;
+pub mod export;
+pub mod plan_step;
+pub mod plots;
+pub mod poses;
+pub mod rates;
+pub mod results;
+pub mod source;
+
+pub use app::App;
+
+/// Text for the screen: the built-in fonts have no superscript minus, arrow or superscript T,
+/// which the engine's messages use.
+pub fn plain(s: &str) -> String {
+    s.replace('⁻', "^-").replace('→', "->").replace('ᵀ', "^T")
+}
+
+/// Open the window. `speed` runs the simulated unit faster than real time (1 for a bench).
+pub fn run(speed: f64) -> eframe::Result {
+    let options = eframe::NativeOptions {
+        viewport: egui::ViewportBuilder::default()
+            .with_inner_size([1280.0, 860.0])
+            .with_title("memscal"),
+        ..Default::default()
+    };
+    eframe::run_native(
+        "memscal",
+        options,
+        Box::new(move |cc| {
+            let settings = cc
+                .storage
+                .and_then(|s| eframe::get_value(s, eframe::APP_KEY))
+                .unwrap_or_default();
+            Ok(Box::new(App::new(settings, speed)))
+        }),
+    )
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,77 @@
+//! Step 4: the gyroscope's rate-table steps, one instruction at a time.
+
+use super::app::{App, Step};
+use super::plots;
+use super::poses::live_attitude;
+use crate::calib::segments::SegmentKind;
+use crate::calib::sim::Command;
+
+pub fn show(app: &mut App, ui: &mut egui::Ui) {
+    ui.heading("Gyroscope: rate table");
+    let missing: Vec<SegmentKind> = app
+        .tracker
+        .missing()
+        .into_iter()
+        .filter(|k| !k.is_pose())
+        .collect();
+    let total = app
+        .tracker
+        .planned()
+        .iter()
+        .filter(|k| !k.is_pose())
+        .count();
+    ui.label(format!(
+        "{} of {total} rate steps captured",
+        total - missing.len()
+    ));
+    match missing.first() {
+        Some(&SegmentKind::Rate { mounting, rate_dps }) => {
+            ui.label(egui::RichText::new(format!("Mount the unit with {mounting} up on the table, then set the table to {rate_dps:+} °/s.")).size(18.0));
+            if let Some((label, f, left)) = &app.holding {
+                ui.add(
+                    egui::ProgressBar::new(*f as f32)
+                        .text(format!("{label}: {:.0} %, {left:.0} s left", f * 100.0)),
+                );
+            }
+            // A fixed id: the progress bar above comes and goes, which would renumber the button.
+            let is_sim = app.source.as_ref().is_some_and(|s| s.is_sim());
+            let clicked = ui
+                .push_id("sim table", |ui| {
+                    is_sim && ui.button("Do it on the simulated table").clicked()
+                })
+                .inner;
+            if clicked {
+                let up = app
+                    .samples
+                    .last()
+                    .and_then(|s| crate::calib::axis::SignedAxis::nearest(&s.accel))
+                    .map(|(a, _)| a);
+                let mut commands = Vec::new();
+                if up != Some(mounting) {
+                    commands.push(Command::Mount(mounting));
+                }
+                commands.push(Command::Rate(rate_dps));
+                if let Some(src) = &app.source {
+                    for c in &commands {
+                        src.command(*c);
+                    }
+                }
+                app.say(format!("simulated table: {commands:?}"));
+            }
+        }
+        _ => {
+            ui.label("All rate steps captured.");
+            if ui.button("Next: results").clicked() {
+                app.step = Step::Results;
+                app.start_fit();
+            }
+        }
+    }
+    live_attitude(app, ui);
+    plots::time_series(
+        ui,
+        &app.samples,
+        &mut app.settings.plots,
+        &mut app.frozen_end,
+    );
+}

@@ -1,0 +1,50 @@
+//! Where samples come from: the simulated unit or a serial port, behind one face.
+
+use crate::calib::samples::Sample;
+use crate::calib::sim::Command;
+use crate::io::livesim::LiveSim;
+use crate::io::reader::{Event, Reader};
+
+pub enum Source {
+    Sim(LiveSim),
+    Serial(Reader),
+}
+
+/// What a drain brought besides samples.
+#[derive(Default)]
+pub struct Drained {
+    pub events: Vec<Event>,
+    pub device_time_s: Vec<f64>,
+}
+
+impl Source {
+    pub fn is_sim(&self) -> bool {
+        matches!(self, Source::Sim(_))
+    }
+
+    /// Move every waiting batch into `samples`.
+    pub fn drain(&mut self, samples: &mut Vec<Sample>) -> Drained {
+        let mut out = Drained::default();
+        let batches = match self {
+            Source::Sim(s) => &s.batches,
+            Source::Serial(r) => {
+                while let Ok(e) = r.events.try_recv() {
+                    out.events.push(e);
+                }
+                &r.batches
+            }
+        };
+        while let Ok(b) = batches.try_recv() {
+            samples.extend_from_slice(&b.samples);
+            out.device_time_s.extend_from_slice(&b.device_time_s);
+        }
+        out
+    }
+
+    /// Move the simulated unit; nothing for a real one.
+    pub fn command(&self, c: Command) {
+        if let Source::Sim(s) = self {
+            s.command(c);
+        }
+    }
+}

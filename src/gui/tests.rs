@@ -1,0 +1,208 @@
+//! The wizard driven like a technician would, on the simulated IMU (egui_kittest, no window).
+
+use super::app::{App, FitState, Settings, Step};
+use crate::calib::axis::SignedAxis;
+use crate::calib::segments::SegmentKind;
+use crate::calib::sim::Truth;
+use egui_kittest::kittest::Queryable;
+use egui_kittest::Harness;
+use std::time::{Duration, Instant};
+
+fn harness(speed: f64) -> Harness<'static, App> {
+    let app = App::new(Settings::default(), speed);
+    Harness::builder()
+        .with_size([1280.0, 900.0])
+        .build_ui_state(|ui, app: &mut App| app.show(ui), app)
+}
+
+/// Step the UI until `done` holds, or fail after `secs` of wall time.
+fn until(h: &mut Harness<'static, App>, secs: f64, what: &str, done: impl Fn(&App) -> bool) {
+    let end = Instant::now() + Duration::from_secs_f64(secs);
+    while !done(h.state()) {
+        assert!(
+            Instant::now() < end,
+            "timed out waiting for {what}; log: {:#?}",
+            h.state().log
+        );
+        h.step();
+        std::thread::sleep(Duration::from_millis(15));
+    }
+}
+
+fn click(h: &mut Harness<'static, App>, label: &str) {
+    h.get_by_label(label).click();
+    h.step();
+    h.step();
+}
+
+fn captured(app: &App, kind: SegmentKind) -> bool {
+    app.tracker.captured.iter().any(|s| s.kind == kind)
+}
+
+fn connect_and_plan(h: &mut Harness<'static, App>) {
+    click(h, "Connect");
+    assert_eq!(h.state().step, Step::Plan);
+    click(h, "Start the poses");
+    assert_eq!(h.state().step, Step::Poses);
+}
+
+#[test]
+fn whole_wizard_on_the_simulated_imu_exports_the_truth() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(60.0);
+    connect_and_plan(&mut h);
+    for pose in SignedAxis::ALL {
+        click(&mut h, &format!("Place {pose} up"));
+        until(&mut h, 20.0, &format!("pose {pose}"), |a| {
+            captured(a, SegmentKind::Pose { pose })
+        });
+    }
+    click(&mut h, "Next: gyroscope");
+    assert_eq!(h.state().step, Step::Rates);
+    while h.state().tracker.missing().iter().any(|k| !k.is_pose()) {
+        let next = h
+            .state()
+            .tracker
+            .missing()
+            .into_iter()
+            .find(|k| !k.is_pose())
+            .unwrap();
+        click(&mut h, "Do it on the simulated table");
+        until(&mut h, 20.0, &next.label(), |a| captured(a, next));
+    }
+    click(&mut h, "Next: results");
+    until(&mut h, 60.0, "the fit", |a| {
+        !matches!(a.fit, FitState::Running(_))
+    });
+    assert!(
+        matches!(h.state().fit, FitState::Done(_)),
+        "{:?}",
+        h.state().log
+    );
+    click(&mut h, "Next: export");
+    if let FitState::Done(r) = &h.state().fit {
+        assert!(r.accepted(), "{:?}", r.rejections());
+    }
+    assert_eq!(h.state().step, Step::Export, "{:?}", h.state().log);
+    h.state_mut().settings.export_dir = dir.path().display().to_string();
+    h.state_mut().settings.unit_serial = "SN 7/A".into();
+    h.step();
+    click(&mut h, "Write the files");
+    let exported = h.state().exported.clone();
+    assert_eq!(exported.len(), 2, "{:?}", h.state().error);
+    assert!(exported[0].contains("SN_7_A_"), "{exported:?}");
+    let cal: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&exported[0]).unwrap()).unwrap();
+    let truth = Truth::random(1);
+    for (name, t) in [("accelerometer", truth.accel), ("gyroscope", truth.gyro)] {
+        for i in 0..3 {
+            for j in 0..3 {
+                let got = cal[name]["correction_matrix"][i][j].as_f64().unwrap();
+                assert!(
+                    (got - t.corrected_from_raw[(i, j)]).abs() < 3e-4,
+                    "{name} T[{i}][{j}] {got} vs {}",
+                    t.corrected_from_raw[(i, j)]
+                );
+            }
+            let got = cal[name]["offset"][i].as_f64().unwrap();
+            assert!(
+                (got - t.offset[i]).abs() < 3e-3,
+                "{name} c[{i}] {got} vs {}",
+                t.offset[i]
+            );
+        }
+    }
+    assert_eq!(cal["metadata"]["unit_serial"], "SN 7/A");
+    // The raw recording reads back.
+    let rec =
+        crate::io::recording::read_csv_file(std::path::Path::new(&exported[1]), None).unwrap();
+    // Everything up to the export (the unit streams on after it).
+    assert!(rec.samples.len() > 100_000 && rec.samples.len() <= h.state().samples.len());
+}
+
+#[test]
+fn a_pose_can_be_redone() {
+    let mut h = harness(60.0);
+    connect_and_plan(&mut h);
+    let pose: SignedAxis = "-y".parse().unwrap();
+    click(&mut h, "Place -y up");
+    until(&mut h, 20.0, "pose -y", |a| {
+        captured(a, SegmentKind::Pose { pose })
+    });
+    click(&mut h, "Redo -y");
+    assert!(!captured(h.state(), SegmentKind::Pose { pose }));
+    // The unit is still in −y: holding it again captures it again.
+    click(&mut h, "Place +z up");
+    click(&mut h, "Place -y up");
+    until(&mut h, 20.0, "pose -y again", |a| {
+        captured(a, SegmentKind::Pose { pose })
+    });
+}
+
+#[test]
+fn a_wrong_rate_is_rejected_in_words() {
+    let mut h = harness(60.0);
+    connect_and_plan(&mut h);
+    if let Some(crate::gui::source::Source::Sim(s)) = &h.state().source {
+        s.command(crate::calib::sim::Command::Mount("+x".parse().unwrap()));
+        s.command(crate::calib::sim::Command::Rate(150.0));
+    }
+    until(&mut h, 20.0, "a rejection", |a| {
+        a.last_rejection
+            .as_deref()
+            .is_some_and(|r| r.contains("no planned rate"))
+    });
+}
+
+#[test]
+fn every_input_widget_is_labelled() {
+    let mut h = harness(1.0);
+    h.state_mut().settings.use_sim = false;
+    h.step();
+    for label in [
+        "Port path",
+        "Baud",
+        "Unit serial number",
+        "Operator",
+        "Column map (text)",
+        "Accelerometer unit",
+        "Gyroscope unit",
+    ] {
+        h.get_by_label(label);
+    }
+    h.state_mut().settings.use_sim = true;
+    // Widgets above the button changed: let the tree catch up before clicking.
+    h.step();
+    click(&mut h, "Connect");
+    for label in [
+        "Hold per pose, s",
+        "Hold per rate step, s",
+        "Rates, °/s",
+        "Local gravity, m/s²",
+    ] {
+        h.get_by_label(label);
+    }
+}
+
+#[test]
+fn a_missing_port_is_said_not_crashed() {
+    let mut h = harness(1.0);
+    h.state_mut().settings.use_sim = false;
+    h.state_mut().settings.port = "/dev/nonexistent-imu".into();
+    h.step();
+    click(&mut h, "Connect");
+    // The reader reports the failure as an event; the wizard says it.
+    until(&mut h, 5.0, "the port error", |a| {
+        a.log.iter().any(|l| l.contains("/dev/nonexistent-imu"))
+    });
+}
+
+#[test]
+fn engine_messages_render_with_the_built_in_fonts() {
+    // Every message the engine can send is shown as it is: its symbols must be drawable.
+    let text = super::plain("σ²/|u|² T⁻¹c → Hᵀ ≥ ≤ ≈ χ² √ ± ° µ … −");
+    let mut h = Harness::new_ui(move |ui| {
+        ui.label(text.clone());
+    });
+    h.run();
+}
