@@ -26,6 +26,9 @@ enum Command {
         /// Run the simulated unit this many times faster than real time.
         #[arg(long, default_value_t = 1.0)]
         speed: f64,
+        /// The wizard drives itself on the simulated unit (a demonstration).
+        #[arg(long)]
+        autopilot: bool,
     },
     /// Record a whole plan from the simulated IMU (a random unit, deterministic for a seed).
     Simulate {
@@ -160,16 +163,16 @@ enum Command {
     },
 }
 
-fn gui(speed: f64) -> Result<(), cmd::Failure> {
-    memscal::gui::run(speed)
+fn gui(speed: f64, autopilot: bool) -> Result<(), cmd::Failure> {
+    memscal::gui::run(speed, autopilot)
         .map_err(|e| cmd::Failure::error(format!("the window could not open: {e}")))
 }
 
 fn main() {
     let cli = Cli::parse();
     let result = match cli.command {
-        None => gui(1.0),
-        Some(Command::Gui { speed }) => gui(speed),
+        None => gui(1.0, false),
+        Some(Command::Gui { speed, autopilot }) => gui(speed, autopilot),
         Some(Command::Simulate {
             pty: true,
             plan,

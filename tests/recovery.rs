@@ -185,3 +185,51 @@ fn rls_stays_exact_over_millions_of_epochs() {
     let rel = (r.estimate.cal.params() - batch).amax() / batch.amax();
     assert!(rel < 1e-9, "relative difference {rel:e}");
 }
+
+/// The errors-in-variables bias of a per-sample fit, measured: `cargo test --release --test
+/// recovery -- --ignored --nocapture per_sample_bias`. docs/estimators.md quotes its output.
+#[test]
+#[ignore]
+fn per_sample_bias_on_the_seed_plan_at_1khz() {
+    use memscal::calib::ls::{fit as ls_fit, LsSettings, ModelScope, Regressor};
+    let plan = Plan::seed();
+    let config = SimConfig {
+        rate_hz: 1000.0,
+        ..SimConfig::default()
+    };
+    let truth = Truth::random(1);
+    let samples = simulate_plan(&plan, &config, truth, 1, None);
+    let det = detect(&samples, 1000.0, &plan);
+    for (triad, t) in [
+        (Triad::Accelerometer, truth.accel),
+        (Triad::Gyroscope, truth.gyro),
+    ] {
+        let obs: Vec<Observation> = det
+            .segments
+            .iter()
+            .filter(|s| s.used_for(triad))
+            .map(|s| Observation {
+                stats: SegmentStats::of(&samples[s.start..s.end], triad),
+                reference: s.reference(triad, &plan),
+            })
+            .collect();
+        for regressor in [Regressor::Samples, Regressor::SegmentMeans] {
+            let est = ls_fit(
+                &obs,
+                ModelScope::Full,
+                LsSettings {
+                    regressor,
+                    ..Default::default()
+                },
+            )
+            .unwrap();
+            let z: Vec<String> = (0..3)
+                .map(|k| format!("{:+.1}", (est.cal.params()[k] - t.params()[k]) / est.std[k]))
+                .collect();
+            println!(
+                "{triad:?} {regressor:?}: scale errors in σ: {}",
+                z.join(" ")
+            );
+        }
+    }
+}

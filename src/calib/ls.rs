@@ -20,8 +20,8 @@ pub struct Observation {
 ///
 /// `r = T u + c` puts the noise in the regressor `u`, not in the reference `r`: summed over
 /// samples, `Σ h hᵀ` counts the reading noise as signal (`E[Σ u uᵀ] = Σ ū ūᵀ + n Σ_noise`) and
-/// every scale factor comes out low by about `σ²/|u|²` — 2.3e-5 for a 150 µg/√Hz accelerometer at
-/// 1 kHz, five times its 1σ on the `seed` plan. Within a segment the reference is constant, so
+/// every scale factor comes out low by about `σ²/|u|²` — 1.1e-5 for a 150 µg/√Hz accelerometer at
+/// 1 kHz, about ten times its 1σ on the `seed` plan. Within a segment the reference is constant, so
 /// regressing on the segment means (weighted by their counts) removes that scatter from `G`
 /// and the bias with it.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]

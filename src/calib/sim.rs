@@ -21,7 +21,9 @@ use std::f64::consts::PI;
 /// Noise and range of one simulated triad, SI units.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct TriadSpec {
-    /// White noise density (m/s²/√Hz or rad/s/√Hz); per sample σ = density·√rate (Kalibr's rule).
+    /// White noise density (m/s²/√Hz or rad/s/√Hz), one-sided as datasheets give it: per
+    /// sample σ = density·√(rate/2), so a Welch spectrum of the readings reads this density.
+    /// (Kalibr's `noise_density` is two-sided: σ = density·√rate.)
     pub noise_density: f64,
     /// Bias random walk (m/s³/√Hz or rad/s²/√Hz).
     pub bias_walk: f64,
@@ -332,7 +334,7 @@ impl SimImu {
     ) -> Vector3<f64> {
         let ideal = cal.invert(&truth).unwrap_or(truth);
         let step = spec.bias_walk * dt.sqrt();
-        let sigma = spec.noise_density * (1.0 / dt).sqrt();
+        let sigma = spec.noise_density * (0.5 / dt).sqrt();
         let walk_noise: Vector3<f64> = Vector3::from_fn(|_, _| self.rng.sample(StandardNormal));
         let white: Vector3<f64> = Vector3::from_fn(|_, _| self.rng.sample(StandardNormal));
         let walk = if accel {

@@ -117,6 +117,7 @@ pub struct App {
     pub error: Option<String>,
     pub frozen_end: f64,
     pub welch: Welch,
+    pub autopilot: Option<super::autopilot::Autopilot>,
     last_track: Instant,
 }
 
@@ -140,6 +141,7 @@ impl App {
             error: None,
             frozen_end: 0.0,
             welch: Welch::new(256),
+            autopilot: None,
             last_track: Instant::now(),
         }
     }
@@ -231,6 +233,10 @@ impl App {
     /// The whole window's content (also what the UI tests drive).
     pub fn show(&mut self, ui: &mut egui::Ui) {
         self.tick();
+        if let Some(mut pilot) = self.autopilot.take() {
+            pilot.drive(self);
+            self.autopilot = Some(pilot);
+        }
         egui::Panel::top("steps").show(ui, |ui| {
             ui.horizontal(|ui| {
                 for s in Step::ALL {

@@ -46,14 +46,19 @@ pub fn show(app: &mut App, ui: &mut egui::Ui) {
         ui.text_edit_singleline(&mut app.settings.operator)
     });
     if ui.button("Connect").clicked() {
-        match open(app) {
-            Ok(src) => {
-                app.source = Some(src);
-                app.error = None;
-                app.step = Step::Plan;
-            }
-            Err(e) => app.error = Some(e),
+        connect(app);
+    }
+}
+
+/// Open the chosen source and go on to the plan, or say why not.
+pub fn connect(app: &mut App) {
+    match open(app) {
+        Ok(src) => {
+            app.source = Some(src);
+            app.error = None;
+            app.step = Step::Plan;
         }
+        Err(e) => app.error = Some(e),
     }
 }
 

@@ -2,6 +2,7 @@
 //! One file per step; `app.rs` holds the state and the step enum.
 
 pub mod app;
+pub mod autopilot;
 pub mod connect;
 pub mod export;
 pub mod plan_step;
@@ -19,8 +20,9 @@ pub fn plain(s: &str) -> String {
     s.replace('⁻', "^-").replace('→', "->").replace('ᵀ', "^T")
 }
 
-/// Open the window. `speed` runs the simulated unit faster than real time (1 for a bench).
-pub fn run(speed: f64) -> eframe::Result {
+/// Open the window. `speed` runs the simulated unit faster than real time (1 for a bench);
+/// `autopilot` makes the wizard drive itself on it.
+pub fn run(speed: f64, autopilot: bool) -> eframe::Result {
     let options = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()
             .with_inner_size([1280.0, 860.0])
@@ -35,7 +37,11 @@ pub fn run(speed: f64) -> eframe::Result {
                 .storage
                 .and_then(|s| eframe::get_value(s, eframe::APP_KEY))
                 .unwrap_or_default();
-            Ok(Box::new(App::new(settings, speed)))
+            let mut app = App::new(settings, speed);
+            if autopilot {
+                app.autopilot = Some(autopilot::Autopilot::new(std::time::Duration::from_secs(2)));
+            }
+            Ok(Box::new(app))
         }),
     )
 }

@@ -41,15 +41,20 @@ pub fn show(app: &mut App, ui: &mut egui::Ui) {
         s.gravity = normal_gravity(45.0, 0.0);
     }
     if ui.button("Start the poses").clicked() {
-        match build(app) {
-            Ok(plan) => {
-                app.tracker = Tracker::new(&plan);
-                app.plan = plan;
-                app.error = None;
-                app.step = Step::Poses;
-            }
-            Err(e) => app.error = Some(e),
+        start(app);
+    }
+}
+
+/// Take the plan as set and go on to the poses, or say what is wrong with it.
+pub fn start(app: &mut App) {
+    match build(app) {
+        Ok(plan) => {
+            app.tracker = Tracker::new(&plan);
+            app.plan = plan;
+            app.error = None;
+            app.step = Step::Poses;
         }
+        Err(e) => app.error = Some(e),
     }
 }
 

@@ -11,9 +11,8 @@ pub fn show(app: &mut App, ui: &mut egui::Ui) {
     ui.heading("Results");
     match &app.fit {
         FitState::Idle => {
-            if ui.button("Fit").clicked() {
-                app.start_fit();
-            }
+            // Nothing to decide before the fit: start it on arrival.
+            app.start_fit();
         }
         FitState::Running(_) => {
             ui.horizontal(|ui| {
