@@ -300,3 +300,39 @@ mod rate_steps {
         }
     }
 }
+
+#[cfg(test)]
+mod live_fit {
+    use super::*;
+    use crate::calib::axis::SignedAxis;
+    use crate::calib::fit::{fit, FitSettings};
+    use crate::calib::sim::{Command, SimConfig, SimImu, Truth};
+
+    #[test]
+    fn poses_captured_live_fit_without_misfit() {
+        let mut plan = Plan::quick();
+        plan.gyroscope = None;
+        let mut imu = SimImu::new(SimConfig::default(), Truth::random(1), 1);
+        let mut t = Tracker::new(&plan);
+        let mut samples = Vec::new();
+        for pose in SignedAxis::ALL {
+            imu.command(Command::Pose(pose));
+            let kind = SegmentKind::Pose { pose };
+            for _ in 0..(60 * 8) {
+                samples.extend((0..25).map(|_| imu.next_sample()));
+                t.update(&samples);
+                if t.captured.iter().any(|s| s.kind == kind) {
+                    break;
+                }
+            }
+        }
+        let report = fit(&samples, 200.0, &t.captured, &plan, &FitSettings::default()).unwrap();
+        let segs: Vec<(usize, usize)> = t.captured.iter().map(|s| (s.start, s.end)).collect();
+        assert!(
+            report.accel.ls.misfit.amax() < 5.0,
+            "misfit {:?}, segments {segs:?}, warnings {:?}",
+            report.accel.ls.misfit,
+            report.accel.warnings
+        );
+    }
+}
