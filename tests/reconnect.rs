@@ -5,36 +5,10 @@ use memscal::io::protocol::{encode, Protocol};
 use memscal::io::reader::{Event, Reader, ReaderConfig};
 use serialport::{SerialPort, TTYPort};
 use std::io::Write;
+
+mod common;
+use common::{collect, sample};
 use std::time::{Duration, Instant};
-
-fn sample(k: usize) -> memscal::calib::samples::Sample {
-    memscal::calib::samples::Sample {
-        t_s: k as f64 * 0.01,
-        accel: nalgebra::Vector3::new(0.0, 0.0, 9.8),
-        gyro: nalgebra::Vector3::new(0.01 * k as f64, 0.0, 0.0),
-        temp_c: f64::NAN,
-    }
-}
-
-fn collect(
-    reader: &Reader,
-    n: usize,
-    secs: f64,
-) -> (Vec<memscal::calib::samples::Sample>, Vec<Event>) {
-    let mut samples = Vec::new();
-    let mut events = Vec::new();
-    let end = Instant::now() + Duration::from_secs_f64(secs);
-    while samples.len() < n && Instant::now() < end {
-        while let Ok(b) = reader.batches.try_recv() {
-            samples.extend(b.samples);
-        }
-        while let Ok(e) = reader.events.try_recv() {
-            events.push(e);
-        }
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    (samples, events)
-}
 
 #[test]
 fn a_port_closed_mid_capture_keeps_the_data_reports_and_reconnects() {

@@ -118,6 +118,8 @@ pub struct App {
     pub frozen_end: f64,
     pub welch: Welch,
     pub autopilot: Option<super::autopilot::Autopilot>,
+    /// Serial ports as last listed: (path, what the OS says of it).
+    pub ports: Option<Vec<(String, String)>>,
     last_track: Instant,
 }
 
@@ -142,6 +144,7 @@ impl App {
             frozen_end: 0.0,
             welch: Welch::new(256),
             autopilot: None,
+            ports: None,
             last_track: Instant::now(),
         }
     }

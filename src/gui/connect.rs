@@ -9,7 +9,11 @@ use crate::io::reader::{list_ports, Reader, ReaderConfig};
 
 pub fn show(app: &mut App, ui: &mut egui::Ui) {
     ui.heading("Connect the unit");
-    let ports = list_ports();
+    // The OS is asked on arrival and on Refresh, not every frame.
+    if app.ports.is_none() {
+        app.ports = Some(list_ports());
+    }
+    let ports = app.ports.clone().unwrap_or_default();
     ui.radio_value(
         &mut app.settings.use_sim,
         true,
@@ -18,6 +22,9 @@ pub fn show(app: &mut App, ui: &mut egui::Ui) {
     ui.radio_value(&mut app.settings.use_sim, false, "Serial port");
     if !app.settings.use_sim {
         ui.indent("serial", |ui| {
+            if ui.button("Refresh the port list").clicked() {
+                app.ports = None;
+            }
             if ports.is_empty() {
                 ui.label("No serial port found. Type a path (a /dev/serial/by-id/… link or a pseudo-terminal works).");
             }
