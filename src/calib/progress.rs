@@ -315,11 +315,17 @@ mod live_fit {
         let mut imu = SimImu::new(SimConfig::default(), Truth::random(1), 1);
         let mut t = Tracker::new(&plan);
         let mut samples = Vec::new();
+        // As the wizard at 25× real time: 50 s at rest first, updates every 6.25 s of data.
+        samples.extend((0..10_000).map(|_| imu.next_sample()));
+        t.update(&samples);
         for pose in SignedAxis::ALL {
-            imu.command(Command::Pose(pose));
             let kind = SegmentKind::Pose { pose };
+            if t.captured.iter().any(|s| s.kind == kind) {
+                continue;
+            }
+            imu.command(Command::Pose(pose));
             for _ in 0..(60 * 8) {
-                samples.extend((0..25).map(|_| imu.next_sample()));
+                samples.extend((0..1250).map(|_| imu.next_sample()));
                 t.update(&samples);
                 if t.captured.iter().any(|s| s.kind == kind) {
                     break;

@@ -206,3 +206,39 @@ fn engine_messages_render_with_the_built_in_fonts() {
     });
     h.run();
 }
+
+#[test]
+fn a_plan_saved_and_loaded_keeps_its_values() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("bench.toml");
+    let mut h = harness(1.0);
+    click(&mut h, "Connect");
+    h.state_mut().settings.plan_path = path.display().to_string();
+    h.state_mut().settings.pose_hold_s = 42.0;
+    h.state_mut().settings.rates_dps = "-90 90".into();
+    h.step();
+    click(&mut h, "Save plan");
+    let plan =
+        crate::calib::plan::Plan::from_toml(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    assert_eq!(plan.accelerometer.hold_s, 42.0);
+    assert_eq!(
+        plan.gyroscope.as_ref().unwrap().rates_dps,
+        vec![-90.0, 90.0]
+    );
+    h.state_mut().settings.pose_hold_s = 5.0;
+    h.step();
+    click(&mut h, "Load plan");
+    assert_eq!(h.state().settings.pose_hold_s, 42.0);
+    // A broken file says what is wrong and keeps the fields.
+    std::fs::write(&path, "name = 1").unwrap();
+    click(&mut h, "Load plan");
+    assert!(
+        h.state()
+            .error
+            .as_deref()
+            .is_some_and(|e| e.contains("bench.toml")),
+        "{:?}",
+        h.state().error
+    );
+    assert_eq!(h.state().settings.pose_hold_s, 42.0);
+}
