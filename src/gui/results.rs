@@ -5,7 +5,7 @@ use crate::calib::fit::TriadFit;
 use crate::calib::model::PARAM_NAMES;
 use crate::calib::quality::agreement;
 use egui::Color32;
-use egui_plot::{Bar, BarChart, Plot};
+use egui_plot::{Bar, BarChart, Line, Plot, PlotPoints, Points};
 
 pub fn show(app: &mut App, ui: &mut egui::Ui) {
     ui.heading("Results");
@@ -109,10 +109,81 @@ fn triad(ui: &mut egui::Ui, f: &TriadFit) {
             .name(&r.label)
         })
         .collect();
+    ui.horizontal(|ui| {
+        ui.vertical(|ui| {
+            ui.set_width(ui.available_width() / 2.0);
+            convergence(ui, f);
+        });
+        ui.vertical(|ui| ft_spectrum(ui, f));
+    });
     Plot::new(format!("residuals {}", f.triad.name()))
         .height(120.0)
         .y_axis_label(format!("|mean residual|, {}", f.triad.unit()))
         .show(ui, |p| {
             p.bar_chart(BarChart::new("mean residual per segment", bars))
+        });
+}
+
+/// RLS: each scale factor's distance from its final value against samples, with the ±1σ band
+/// of its covariance.
+fn convergence(ui: &mut egui::Ui, f: &TriadFit) {
+    let tr = &f.rls.trajectory;
+    let Some(last) = tr.theta.last() else { return };
+    ui.label("RLS convergence: scale factors minus their final value, ±1σ band");
+    Plot::new(format!("rls {}", f.triad.name()))
+        .height(140.0)
+        .x_axis_label("samples")
+        .show(ui, |p| {
+            for k in 0..3 {
+                let pts = |sign: f64| -> Vec<[f64; 2]> {
+                    tr.epoch
+                        .iter()
+                        .zip(&tr.theta)
+                        .zip(&tr.p_diag)
+                        .map(|((e, th), pd)| [*e as f64, th[k] - last[k] + sign * pd[k].sqrt()])
+                        .collect()
+                };
+                p.line(Line::new(PARAM_NAMES[k], PlotPoints::new(pts(0.0))));
+                p.line(
+                    Line::new(format!("{} ±σ", PARAM_NAMES[k]), PlotPoints::new(pts(1.0)))
+                        .style(egui_plot::LineStyle::dashed_dense()),
+                );
+                p.line(
+                    Line::new(format!("{} ±σ", PARAM_NAMES[k]), PlotPoints::new(pts(-1.0)))
+                        .style(egui_plot::LineStyle::dashed_dense()),
+                );
+            }
+        });
+}
+
+/// The Fourier method's reference and reading spectra, with the bins it used marked.
+fn ft_spectrum(ui: &mut egui::Ui, f: &TriadFit) {
+    let s = &f.ft.spectrum;
+    ui.label(format!(
+        "FT: spectra of the concatenated segments, {} bins used (dots)",
+        f.ft.bins.len()
+    ));
+    Plot::new(format!("ft {}", f.triad.name()))
+        .height(140.0)
+        .x_axis_label("bin")
+        .show(ui, |p| {
+            for k in 0..3 {
+                let line: Vec<[f64; 2]> = s.reading[k]
+                    .iter()
+                    .enumerate()
+                    .map(|(b, a)| [b as f64, *a])
+                    .collect();
+                p.line(Line::new(
+                    format!("reading {}", ["x", "y", "z"][k]),
+                    PlotPoints::new(line),
+                ));
+            }
+            let height = |b: usize| {
+                (0..3)
+                    .map(|k| s.reading[k].get(b).copied().unwrap_or(0.0))
+                    .fold(0.0, f64::max)
+            };
+            let used: Vec<[f64; 2]> = f.ft.bins.iter().map(|&b| [b as f64, height(b)]).collect();
+            p.points(Points::new("bins used", PlotPoints::new(used)).radius(2.5));
         });
 }
