@@ -126,6 +126,8 @@ pub struct App {
     pub frozen_end: f64,
     pub welch: Welch,
     pub autopilot: Option<super::autopilot::Autopilot>,
+    /// The serial reader's latest status (bytes, rate, malformed lines and the first few).
+    pub status: Option<crate::io::reader::Status>,
     /// Serial ports as last listed: (path, what the OS says of it).
     pub ports: Option<Vec<(String, String)>>,
     last_track: Instant,
@@ -153,6 +155,7 @@ impl App {
             welch: Welch::new(256),
             autopilot: None,
             ports: None,
+            status: None,
             last_track: Instant::now(),
         }
     }
@@ -176,6 +179,10 @@ impl App {
             for e in drained.events {
                 let line = match e {
                     crate::io::reader::Event::Connected { path } => format!("connected to {path}"),
+                    crate::io::reader::Event::Status(st) => {
+                        self.status = Some(st);
+                        continue;
+                    }
                     crate::io::reader::Event::Disconnected { error } => {
                         format!("port lost ({error}): {} samples kept; plug the unit back in, it reconnects by itself", self.samples.len())
                     }

@@ -52,8 +52,74 @@ pub fn show(app: &mut App, ui: &mut egui::Ui) {
     labelled(ui, "Operator", |ui| {
         ui.text_edit_singleline(&mut app.settings.operator)
     });
-    if ui.button("Connect").clicked() {
-        connect(app);
+    if app.settings.use_sim {
+        if ui.button("Connect").clicked() {
+            connect(app);
+        }
+        return;
+    }
+    // A real unit: open it here first, so a wrong column map or unit shows before any capture.
+    match &app.source {
+        None => {
+            if ui.button("Open and preview").clicked() {
+                match open(app) {
+                    Ok(src) => {
+                        app.source = Some(src);
+                        app.error = None;
+                    }
+                    Err(e) => app.error = Some(e),
+                }
+            }
+        }
+        Some(_) => {
+            preview(app, ui);
+            ui.horizontal(|ui| {
+                if ui.button("Continue to the plan").clicked() {
+                    app.step = Step::Plan;
+                }
+                if ui.button("Close and change the settings").clicked() {
+                    app.source = None;
+                    app.samples.clear();
+                    app.status = None;
+                }
+            });
+        }
+    }
+}
+
+/// The last decoded values and what did not decode.
+fn preview(app: &App, ui: &mut egui::Ui) {
+    let g = crate::calib::plan::STANDARD_GRAVITY;
+    match app.samples.last() {
+        Some(s) => {
+            ui.monospace(format!(
+                "{} samples  t {:.3} s   accel [{:+.4} {:+.4} {:+.4}] g   gyro [{:+.3} {:+.3} {:+.3}] °/s",
+                app.samples.len(),
+                s.t_s,
+                s.accel.x / g,
+                s.accel.y / g,
+                s.accel.z / g,
+                s.gyro.x.to_degrees(),
+                s.gyro.y.to_degrees(),
+                s.gyro.z.to_degrees()
+            ));
+            let n = s.accel.norm() / g;
+            if !(0.8..=1.2).contains(&n) {
+                ui.colored_label(egui::Color32::from_rgb(220, 80, 60), format!("|accel| reads {n:.3} g at rest, not 1 g: check the accelerometer unit and the column map"));
+            }
+        }
+        None => {
+            ui.label("no sample decoded yet");
+        }
+    }
+    if let Some(st) = &app.status {
+        ui.label(format!(
+            "{} bytes, {:.1} samples/s, {} malformed",
+            st.bytes, st.rate_hz, st.malformed
+        ));
+        for e in &st.examples {
+            ui.monospace(format!("  not decoded: {e}"));
+        }
     }
 }
 

@@ -185,12 +185,46 @@ fn every_input_widget_is_labelled() {
 }
 
 #[test]
+fn a_bad_column_map_shows_in_the_preview_before_any_capture() {
+    use serialport::SerialPort;
+    use std::io::Write;
+    let (mut master, slave) = serialport::TTYPort::pair().unwrap();
+    let mut h = harness(1.0);
+    h.state_mut().settings.use_sim = false;
+    h.state_mut().settings.port = slave.name().unwrap();
+    // The unit sends g, the settings say m/s².
+    h.state_mut().settings.accel_unit = "mps2".into();
+    h.step();
+    click(&mut h, "Open and preview");
+    std::thread::sleep(Duration::from_millis(300));
+    for k in 0..50 {
+        master
+            .write_all(format!("{},0.0,0.0,1.0,0.0,0.0,0.0\n", k as f64 * 0.01).as_bytes())
+            .unwrap();
+    }
+    master.write_all(b"garbage line\n").unwrap();
+    until(&mut h, 5.0, "the preview", |a| {
+        a.samples.len() >= 50 && a.status.as_ref().is_some_and(|s| s.malformed >= 1)
+    });
+    h.step();
+    h.get_by_label(
+        "|accel| reads 0.102 g at rest, not 1 g: check the accelerometer unit and the column map",
+    );
+    assert_eq!(
+        h.state().step,
+        Step::Connect,
+        "nothing is captured before the operator goes on"
+    );
+    drop(slave);
+}
+
+#[test]
 fn a_missing_port_is_said_not_crashed() {
     let mut h = harness(1.0);
     h.state_mut().settings.use_sim = false;
     h.state_mut().settings.port = "/dev/nonexistent-imu".into();
     h.step();
-    click(&mut h, "Connect");
+    click(&mut h, "Open and preview");
     // The reader reports the failure as an event; the wizard says it.
     until(&mut h, 5.0, "the port error", |a| {
         a.log.iter().any(|l| l.contains("/dev/nonexistent-imu"))
