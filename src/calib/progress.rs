@@ -119,6 +119,18 @@ impl Tracker {
             .collect()
     }
 
+    /// The data stopped (a port lost): a hold under way is broken and must start again; what
+    /// was captured stays. Returns the hold that was under way, if any.
+    pub fn interrupt(&mut self, samples_so_far: usize) -> Option<String> {
+        let broken = self
+            .last_holding
+            .take()
+            .map(|_| "the hold under way".to_string());
+        self.scan_from = samples_so_far;
+        self.continuation = None;
+        broken
+    }
+
     pub fn complete(&self) -> bool {
         self.missing().is_empty()
     }
@@ -260,6 +272,38 @@ mod tests {
         let caps: Vec<&String> = events.iter().filter(|e| e.contains("captured")).collect();
         assert_eq!(caps.len(), 2, "{events:#?}");
         assert!(caps[1].starts_with("pose -x captured"));
+    }
+}
+
+#[cfg(test)]
+mod interrupted {
+    use super::*;
+    use crate::calib::sim::{Command, SimConfig, SimImu, Truth};
+
+    /// A hold cut by an unplug starts again from the data after it, not from before the gap.
+    #[test]
+    fn an_interrupted_hold_starts_again() {
+        let plan = Plan::quick();
+        let mut imu = SimImu::new(SimConfig::default(), Truth::random(5), 5);
+        imu.command(Command::Pose("+y".parse().unwrap()));
+        let mut t = Tracker::new(&plan);
+        let mut samples: Vec<Sample> = Vec::new();
+        // 15 s of a 20 s hold, then the port is lost for 30 s (the device keeps its clock).
+        samples.extend((0..(18 * 200)).map(|_| imu.next_sample()));
+        t.update(&samples);
+        assert!(t.interrupt(samples.len()).is_some());
+        (0..(30 * 200)).for_each(|_| drop(imu.next_sample()));
+        // Back: 10 s more of the same pose is not enough on its own.
+        samples.extend((0..(10 * 200)).map(|_| imu.next_sample()));
+        let ev = t.update(&samples);
+        assert!(t.captured.is_empty(), "{ev:?}");
+        samples.extend((0..(12 * 200)).map(|_| imu.next_sample()));
+        t.update(&samples);
+        assert_eq!(t.captured.len(), 1);
+        assert!(
+            t.captured[0].start >= 18 * 200,
+            "the capture lies after the gap"
+        );
     }
 }
 

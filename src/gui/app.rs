@@ -184,7 +184,13 @@ impl App {
                         continue;
                     }
                     crate::io::reader::Event::Disconnected { error } => {
-                        format!("port lost ({error}): {} samples kept; plug the unit back in, it reconnects by itself", self.samples.len())
+                        let broken = self
+                            .tracker
+                            .interrupt(self.samples.len())
+                            .map(|h| format!(" {h} was interrupted and starts again;"))
+                            .unwrap_or_default();
+                        self.holding = None;
+                        format!("port lost ({error}): {} samples kept;{broken} plug the unit back in, it reconnects by itself", self.samples.len())
                     }
                     _ => continue,
                 };
