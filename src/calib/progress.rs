@@ -292,7 +292,9 @@ mod interrupted {
         samples.extend((0..(18 * 200)).map(|_| imu.next_sample()));
         t.update(&samples);
         assert!(t.interrupt(samples.len()).is_some());
-        (0..(30 * 200)).for_each(|_| drop(imu.next_sample()));
+        for _ in 0..(30 * 200) {
+            imu.next_sample();
+        }
         // Back: 10 s more of the same pose is not enough on its own.
         samples.extend((0..(10 * 200)).map(|_| imu.next_sample()));
         let ev = t.update(&samples);

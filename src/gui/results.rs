@@ -53,8 +53,8 @@ pub fn show(app: &mut App, ui: &mut egui::Ui) {
             let next = ui
                 .add_enabled(rejections.is_empty(), egui::Button::new("Next: export"))
                 .clicked();
-            triad(ui, &report.accel);
-            triad(ui, &report.gyro);
+            triad(ui, &report.accel, &app.samples, &app.plan);
+            triad(ui, &report.gyro, &app.samples, &app.plan);
             if next {
                 app.step = Step::Export;
             }
@@ -62,7 +62,12 @@ pub fn show(app: &mut App, ui: &mut egui::Ui) {
     }
 }
 
-fn triad(ui: &mut egui::Ui, f: &TriadFit) {
+fn triad(
+    ui: &mut egui::Ui,
+    f: &TriadFit,
+    samples: &[crate::calib::samples::Sample],
+    plan: &crate::calib::plan::Plan,
+) {
     ui.separator();
     ui.strong(format!("{} ({} samples)", f.triad.name(), f.ls.n));
     let methods = [&f.ls, &f.rls.estimate, &f.ft.refined];
@@ -116,6 +121,7 @@ fn triad(ui: &mut egui::Ui, f: &TriadFit) {
         });
         ui.vertical(|ui| ft_spectrum(ui, f));
     });
+    per_sample(ui, f, samples, plan);
     Plot::new(format!("residuals {}", f.triad.name()))
         .height(120.0)
         .y_axis_label(format!("|mean residual|, {}", f.triad.unit()))
@@ -185,5 +191,44 @@ fn ft_spectrum(ui: &mut egui::Ui, f: &TriadFit) {
             };
             let used: Vec<[f64; 2]> = f.ft.bins.iter().map(|&b| [b as f64, height(b)]).collect();
             p.points(Points::new("bins used", PlotPoints::new(used)).radius(2.5));
+        });
+}
+
+/// Residual of every used sample under the LS result, `r − (T u + c)` per axis, segment after
+/// segment (at most 4000 points, evenly spaced).
+fn per_sample(
+    ui: &mut egui::Ui,
+    f: &TriadFit,
+    samples: &[crate::calib::samples::Sample],
+    plan: &crate::calib::plan::Plan,
+) {
+    let total: usize = f.items.iter().map(|(_, s, _)| s.len()).sum();
+    let stride = (total / 4000).max(1);
+    let mut lines: [Vec<[f64; 2]>; 3] = Default::default();
+    let mut k = 0usize;
+    for (_, seg, _) in &f.items {
+        let Some(part) = samples.get(seg.start..seg.end) else {
+            continue;
+        };
+        let reference = seg.reference(f.triad, plan);
+        for s in part.iter().step_by(stride) {
+            let e = reference - f.ls.cal.apply(&s.reading(f.triad));
+            for (i, line) in lines.iter_mut().enumerate() {
+                line.push([k as f64, e[i]]);
+            }
+            k += stride;
+        }
+    }
+    ui.label(format!(
+        "residual per sample (LS), {}, used segments one after another",
+        f.triad.unit()
+    ));
+    Plot::new(format!("per-sample {}", f.triad.name()))
+        .height(120.0)
+        .x_axis_label("used sample")
+        .show(ui, |p| {
+            for (i, pts) in lines.into_iter().enumerate() {
+                p.line(Line::new(["x", "y", "z"][i], PlotPoints::new(pts)));
+            }
         });
 }
