@@ -9,8 +9,6 @@ use crate::calib::fit::Method;
 use crate::calib::progress::Tracker;
 use crate::calib::samples::{rate_from_time, Sample};
 use crate::io::calfile::Metadata;
-use crate::io::decode::mavlink::MavConfig;
-use crate::io::decode::text::{Column, TextConfig};
 use crate::io::protocol::Protocol;
 use crate::io::reader::{Event, Reader, ReaderConfig};
 use crate::io::recorder::Recorder;
@@ -42,23 +40,14 @@ pub struct CalibrateArgs {
 }
 
 pub fn protocol_of(args: &CalibrateArgs) -> Result<Protocol, Failure> {
-    let mut p = Protocol::from_name(&args.protocol).map_err(Failure::error)?;
-    match &mut p {
-        Protocol::Text(TextConfig {
-            columns,
-            accel,
-            gyro,
-        }) => {
-            if let Some(spec) = &args.columns {
-                *columns = Some(Column::parse_map(spec).map_err(Failure::error)?);
-            }
-            *accel = args.accel_unit.parse().map_err(Failure::error)?;
-            *gyro = args.gyro_unit.parse().map_err(Failure::error)?;
-        }
-        Protocol::Mavlink(MavConfig { imu, .. }) => *imu = args.imu,
-        Protocol::Witmotion(_) => {}
-    }
-    Ok(p)
+    Protocol::configured(
+        &args.protocol,
+        args.columns.as_deref(),
+        &args.accel_unit,
+        &args.gyro_unit,
+        args.imu,
+    )
+    .map_err(Failure::error)
 }
 
 pub fn run(args: &CalibrateArgs, out: &mut dyn Write) -> Result<(), Failure> {

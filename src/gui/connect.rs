@@ -3,8 +3,8 @@
 use super::app::{App, Step};
 use super::source::Source;
 use crate::calib::sim::{SimConfig, SimImu, Truth};
-use crate::cmd::calibrate::{protocol_of, CalibrateArgs};
 use crate::io::livesim::LiveSim;
+use crate::io::protocol::Protocol;
 use crate::io::reader::{list_ports, Reader, ReaderConfig};
 
 pub fn show(app: &mut App, ui: &mut egui::Ui) {
@@ -159,24 +159,13 @@ fn open(app: &mut App) -> Result<Source, String> {
     if s.port.trim().is_empty() {
         return Err("Choose a port or type its path.".into());
     }
-    let args = CalibrateArgs {
-        port: s.port.clone(),
-        baud: s.baud,
-        protocol: s.protocol.clone(),
-        columns: (!s.columns.trim().is_empty()).then(|| s.columns.clone()),
-        accel_unit: s.accel_unit.clone(),
-        gyro_unit: s.gyro_unit.clone(),
-        imu: 0,
-        plan: "quick".into(),
-        out: Default::default(),
-        record: None,
-        timeout_s: 0.0,
-        reconnect_s: 0.0,
-        method: Default::default(),
-        allow_partial: false,
-        metadata: Default::default(),
-    };
-    let protocol = protocol_of(&args).map_err(|f| f.message)?;
+    let protocol = Protocol::configured(
+        &s.protocol,
+        Some(&s.columns),
+        &s.accel_unit,
+        &s.gyro_unit,
+        0,
+    )?;
     app.connection = format!("{} at {} baud, {}", s.port, s.baud, s.protocol);
     Reader::spawn(ReaderConfig::new(&s.port, s.baud, protocol))
         .map(Source::Serial)

@@ -34,6 +34,30 @@ impl Protocol {
         }
     }
 
+    /// A protocol with the options a technician gives: the text column map and units, the
+    /// MAVLink IMU. Options that do not apply to the protocol are ignored.
+    pub fn configured(
+        name: &str,
+        columns: Option<&str>,
+        accel_unit: &str,
+        gyro_unit: &str,
+        imu: u8,
+    ) -> Result<Protocol, String> {
+        let mut p = Protocol::from_name(name)?;
+        match &mut p {
+            Protocol::Text(c) => {
+                if let Some(spec) = columns.filter(|s| !s.trim().is_empty()) {
+                    c.columns = Some(super::decode::text::Column::parse_map(spec)?);
+                }
+                c.accel = accel_unit.parse()?;
+                c.gyro = gyro_unit.parse()?;
+            }
+            Protocol::Mavlink(c) => c.imu = imu,
+            Protocol::Witmotion(_) => {}
+        }
+        Ok(p)
+    }
+
     pub fn decoder(&self) -> Box<dyn Decoder> {
         match self {
             Protocol::Text(c) => Box::new(TextDecoder::new(c.clone())),
