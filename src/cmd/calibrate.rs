@@ -39,7 +39,7 @@ pub struct CalibrateArgs {
     pub metadata: Metadata,
 }
 
-pub fn protocol_of(args: &CalibrateArgs) -> Result<Protocol, Failure> {
+fn protocol_of(args: &CalibrateArgs) -> Result<Protocol, Failure> {
     Protocol::configured(
         &args.protocol,
         args.columns.as_deref(),
