@@ -3,7 +3,15 @@
 use clap::{Parser, Subcommand};
 use memscal::calib::fit::Method;
 use memscal::cmd::{
-    self, calibrate::CalibrateArgs, exit, fit::FitArgs, simpty::PtyArgs, simulate::SimulateArgs,
+    self,
+    calibrate::CalibrateArgs,
+    exit,
+    export::ExportFormat,
+    fit::FitArgs,
+    input::{self, Input, RecordingFormat},
+    simpty::PtyArgs,
+    simulate::SimulateArgs,
+    verify::{Source, VerifyArgs},
 };
 use memscal::io::calfile::Metadata;
 use std::path::PathBuf;
@@ -128,12 +136,14 @@ enum Command {
     },
     /// Fit a recording and write a calibration file.
     Fit {
-        /// The recording (CSV, header t_s,ax,ay,az,gx,gy,gz[,temp_c], SI units).
-        recording: PathBuf,
-        /// A preset (seed, quick) or a plan TOML file.
-        #[arg(long, default_value = "seed")]
-        plan: String,
-        /// `auto` to detect the segments, or a JSON file of segments.
+        #[command(flatten)]
+        input: InputOpts,
+        /// A preset (seed, quick, poses) or a plan TOML file [default: seed; imucal: poses, and
+        /// with a section list the six poses and a turn about each axis].
+        #[arg(long)]
+        plan: Option<String>,
+        /// `auto` to detect the segments, `parts` for the sections a pre-cut imucal file names,
+        /// or a JSON file: memscal segments or imucal's section list.
         #[arg(long, default_value = "auto")]
         segments: String,
         /// The method whose result fills the file's top-level blocks.
@@ -142,9 +152,6 @@ enum Command {
         /// Local gravity in m/s², overriding the plan's.
         #[arg(long)]
         gravity: Option<f64>,
-        /// Sample rate, for a recording without a time column.
-        #[arg(long)]
-        rate_hz: Option<f64>,
         /// Accept an axis seen on one side only (its parameters then have no residual check).
         #[arg(long)]
         allow_partial: bool,
@@ -161,6 +168,107 @@ enum Command {
         #[arg(long, default_value = "")]
         notes: String,
     },
+    /// Write a memscal calibration file in another format (C header, imucal JSON) or again.
+    Export {
+        /// The memscal calibration file (JSON).
+        calibration: PathBuf,
+        #[arg(long, value_enum)]
+        format: ExportFormat,
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Apply a calibration (memscal or imucal JSON) to a recording: a corrected CSV, SI units.
+    Apply {
+        calibration: PathBuf,
+        #[command(flatten)]
+        input: InputOpts,
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Check a calibration on a fresh capture of the plan (a recording, or live with --port).
+    /// Exit 0 when every check passes, 5 when one fails.
+    Verify {
+        calibration: PathBuf,
+        #[command(flatten)]
+        input: InputOpts,
+        /// Capture live from this port instead of reading a recording.
+        #[arg(long, conflicts_with = "recording")]
+        port: Option<String>,
+        #[arg(long, default_value_t = 115_200)]
+        baud: u32,
+        /// With --port: text, mavlink or witmotion.
+        #[arg(long, default_value = "text")]
+        protocol: String,
+        #[arg(long, default_value = "quick")]
+        plan: String,
+        /// With a recording: `auto`, `parts` or a segments JSON file.
+        #[arg(long, default_value = "auto")]
+        segments: String,
+        #[arg(long)]
+        gravity: Option<f64>,
+        /// Tolerances (TOML); the defaults are in docs/formats.md.
+        #[arg(long)]
+        tolerance: Option<PathBuf>,
+        #[arg(long, default_value_t = 3600.0)]
+        timeout_s: f64,
+    },
+}
+
+/// Where a recording comes from, for fit, apply and verify.
+#[derive(clap::Args, Clone, Debug)]
+struct InputOpts {
+    /// The recording (memscal: CSV t_s,ax,ay,az,gx,gy,gz[,temp_c], SI units; imucal: session CSV).
+    recording: Option<PathBuf>,
+    /// The recording's format.
+    #[arg(long, value_enum, default_value = "memscal")]
+    format: RecordingFormat,
+    /// imu_tk: the accelerometer's count file (t x y z).
+    #[arg(long, requires = "gyro")]
+    accel: Option<PathBuf>,
+    /// imu_tk: the gyroscope's count file (t x y z).
+    #[arg(long, requires = "accel")]
+    gyro: Option<PathBuf>,
+    /// Sample rate, for a recording without a time column (imucal: required).
+    #[arg(long)]
+    rate_hz: Option<f64>,
+    /// imucal: unit of the accelerometer columns (mps2, g, mg, counts:<per g>).
+    #[arg(long, default_value = "mps2")]
+    accel_unit: String,
+    /// imucal: unit of the gyroscope columns (dps, rads, mdps, counts:<per deg/s>).
+    #[arg(long, default_value = "dps")]
+    gyro_unit: String,
+    /// imucal: the angle of each x_rot/y_rot/z_rot turn, degrees (imucal expects −360).
+    #[arg(long, default_value_t = -360.0, allow_negative_numbers = true)]
+    turn_deg: f64,
+    /// imu_tk: accelerometer counts per m/s², x,y,z (fitted from the still poses when absent).
+    #[arg(long)]
+    accel_scale: Option<String>,
+    /// imu_tk: gyroscope counts per rad/s, x,y,z.
+    #[arg(long)]
+    gyro_scale: Option<String>,
+}
+
+impl InputOpts {
+    fn input(self) -> Result<Input, cmd::Failure> {
+        let bad = |e: String| cmd::Failure::error(e);
+        let scale = |s: Option<String>, flag: &str| {
+            s.map(|s| input::parse_scale(&s).map_err(|e| bad(format!("{flag}: {e}"))))
+                .transpose()
+        };
+        Ok(Input {
+            format: self.format,
+            recording: self.recording,
+            accel_file: self.accel,
+            gyro_file: self.gyro,
+            rate_hz: self.rate_hz,
+            accel_unit: self.accel_unit.parse().map_err(bad)?,
+            gyro_unit: self.gyro_unit.parse().map_err(bad)?,
+            turn_deg: self.turn_deg,
+            accel_scale: scale(self.accel_scale, "--accel-scale")?,
+            gyro_scale: scale(self.gyro_scale, "--gyro-scale")?,
+            gravity: memscal::calib::plan::STANDARD_GRAVITY,
+        })
+    }
 }
 
 fn gui(speed: f64, autopilot: bool) -> Result<(), cmd::Failure> {
@@ -230,19 +338,18 @@ fn main() {
             cmd::simulate::run(&args).map(|n| println!("{}: {n} samples", args.out.display()))
         }
         Some(Command::Fit {
-            recording,
+            input,
             plan,
             segments,
             method,
             gravity,
-            rate_hz,
             allow_partial,
             out,
             save_segments,
             serial,
             operator,
             notes,
-        }) => {
+        }) => input.input().and_then(|input| {
             let metadata = Metadata {
                 unit_serial: serial,
                 operator,
@@ -250,19 +357,71 @@ fn main() {
                 ..Default::default()
             };
             let args = FitArgs {
-                recording,
+                input,
                 plan,
                 segments,
                 method,
                 gravity,
-                rate_hz,
                 allow_partial,
                 out,
                 save_segments,
                 metadata,
             };
             cmd::fit::run(&args, &mut std::io::stdout()).map(|_| ())
-        }
+        }),
+        Some(Command::Export {
+            calibration,
+            format,
+            out,
+        }) => cmd::export::run(&calibration, format, &out),
+        Some(Command::Apply {
+            calibration,
+            input,
+            out,
+        }) => input.input().and_then(|i| {
+            cmd::apply::run(&calibration, &i, &out, &mut std::io::stdout()).map(|_| ())
+        }),
+        Some(Command::Verify {
+            calibration,
+            input,
+            port,
+            baud,
+            protocol,
+            plan,
+            segments,
+            gravity,
+            tolerance,
+            timeout_s,
+        }) => input.input().and_then(|input| {
+            let source = match port {
+                Some(port) => Source::Port(CalibrateArgs {
+                    port,
+                    baud,
+                    protocol,
+                    columns: None,
+                    accel_unit: "mps2".into(),
+                    gyro_unit: "rads".into(),
+                    imu: 0,
+                    plan: plan.clone(),
+                    out: PathBuf::new(),
+                    record: None,
+                    timeout_s,
+                    reconnect_s: 30.0,
+                    method: Method::Ls,
+                    allow_partial: false,
+                    metadata: Metadata::default(),
+                }),
+                None => Source::Recording { input, segments },
+            };
+            let args = VerifyArgs {
+                calibration,
+                source,
+                plan,
+                gravity,
+                tolerance,
+            };
+            cmd::verify::run(&args, &mut std::io::stdout()).map(|_| ())
+        }),
         Some(Command::Calibrate {
             port,
             baud,

@@ -108,6 +108,20 @@ impl From<SignedAxis> for String {
     }
 }
 
+impl schemars::JsonSchema for SignedAxis {
+    fn schema_name() -> std::borrow::Cow<'static, str> {
+        "SignedAxis".into()
+    }
+
+    fn json_schema(_: &mut schemars::SchemaGenerator) -> schemars::Schema {
+        schemars::json_schema!({
+            "type": "string",
+            "description": "A signed body axis.",
+            "enum": ["+x", "-x", "+y", "-y", "+z", "-z"]
+        })
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

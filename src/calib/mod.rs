@@ -2,6 +2,7 @@
 //! No GUI, no devices, no threads, no files.
 
 pub mod axis;
+pub mod correction;
 pub mod coverage;
 pub mod detect;
 pub mod fit;
@@ -16,3 +17,4 @@ pub mod samples;
 pub mod segments;
 pub mod sim;
 pub mod spectra;
+pub mod verify;

@@ -8,7 +8,7 @@ pub const STANDARD_GRAVITY: f64 = 9.80665;
 /// Earth's rotation rate, rad/s.
 pub const EARTH_RATE: f64 = 7.292115e-5;
 
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Plan {
     pub name: String,
@@ -31,14 +31,14 @@ pub struct Plan {
     pub detection: Detection,
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct AccelPlan {
     pub poses: Vec<SignedAxis>,
     pub hold_s: f64,
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct GyroPlan {
     pub mountings: Vec<SignedAxis>,
@@ -47,7 +47,7 @@ pub struct GyroPlan {
 }
 
 /// Settings of the automatic segment detector (method.md §3.3).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct Detection {
     /// A steady interval shorter than this fraction of the planned hold is not used.
@@ -128,10 +128,18 @@ impl Plan {
         }
     }
 
+    /// The six poses by hand, 5 s each, no rate table (only the gyro bias is estimated).
+    pub fn poses() -> Plan {
+        let mut plan = Plan::with_holds("poses", 5.0, 0.0);
+        plan.gyroscope = None;
+        plan
+    }
+
     pub fn preset(name: &str) -> Option<Plan> {
         match name {
             "seed" => Some(Plan::seed()),
             "quick" => Some(Plan::quick()),
+            "poses" => Some(Plan::poses()),
             _ => None,
         }
     }

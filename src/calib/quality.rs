@@ -34,7 +34,7 @@ impl Default for Limits {
 }
 
 /// Residual figures of one segment under one calibration.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct SegmentResidual {
     pub segment: usize,
     pub label: String,

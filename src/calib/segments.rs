@@ -7,7 +7,7 @@ use super::samples::Sample;
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(tag = "kind", rename_all = "lowercase")]
 pub enum SegmentKind {
     /// Static, with this axis pointing up.
@@ -41,7 +41,7 @@ impl SegmentKind {
 }
 
 /// A used interval of a recording: samples `start..end` (end exclusive).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Segment {
     #[serde(flatten)]
     pub kind: SegmentKind,

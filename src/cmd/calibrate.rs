@@ -6,6 +6,7 @@
 use super::fit::{fit_and_write, FitJob};
 use super::{load_plan, Failure};
 use crate::calib::fit::Method;
+use crate::calib::plan::Plan;
 use crate::calib::progress::Tracker;
 use crate::calib::samples::{rate_from_time, Sample};
 use crate::io::calfile::Metadata;
@@ -52,6 +53,39 @@ fn protocol_of(args: &CalibrateArgs) -> Result<Protocol, Failure> {
 
 pub fn run(args: &CalibrateArgs, out: &mut dyn Write) -> Result<(), Failure> {
     let plan = load_plan(&args.plan)?;
+    let captured = capture(args, &plan, out)?;
+    let mut metadata = args.metadata.clone();
+    metadata.recording = args
+        .record
+        .as_ref()
+        .map(|p| p.display().to_string())
+        .unwrap_or_default();
+    let job = FitJob {
+        plan: &plan,
+        method: args.method,
+        allow_partial: args.allow_partial,
+        out: &args.out,
+        metadata,
+    };
+    let (samples, segments, rate) = (&captured.samples, &captured.segments, captured.rate_hz);
+    fit_and_write(samples, rate, segments, &job, out).map(|_| ())?;
+    Ok(())
+}
+
+/// What a live capture of a whole plan gives.
+pub struct Captured {
+    pub samples: Vec<Sample>,
+    pub segments: Vec<crate::calib::segments::Segment>,
+    pub rate_hz: f64,
+}
+
+/// Read the port until every planned pose and rate step is held (shared with `verify --port`).
+pub fn capture(
+    args: &CalibrateArgs,
+    plan: &Plan,
+    out: &mut dyn Write,
+) -> Result<Captured, Failure> {
+    let plan = plan.clone();
     let protocol = protocol_of(args)?;
     let mut recorder = match &args.record {
         Some(p) => {
@@ -158,24 +192,14 @@ pub fn run(args: &CalibrateArgs, out: &mut dyn Write) -> Result<(), Failure> {
     say(
         out,
         format!(
-            "plan complete: {} segments, {} samples at {rate:.1} Hz; fitting",
+            "plan complete: {} segments, {} samples at {rate:.1} Hz",
             tracker.captured.len(),
             samples.len()
         ),
     );
-    let mut metadata = args.metadata.clone();
-    metadata.recording = args
-        .record
-        .as_ref()
-        .map(|p| p.display().to_string())
-        .unwrap_or_default();
-    let job = FitJob {
-        plan: &plan,
-        method: args.method,
-        allow_partial: args.allow_partial,
-        out: &args.out,
-        metadata,
-    };
-    fit_and_write(&samples, rate, &tracker.captured, &job, out).map(|_| ())?;
-    Ok(())
+    Ok(Captured {
+        segments: tracker.captured.clone(),
+        samples,
+        rate_hz: rate,
+    })
 }

@@ -1,5 +1,6 @@
 //! `memscal fit`: a recording in, a calibration file out, with the reasons when it is refused.
 
+use super::input::{self, Input, RecordingFormat};
 use super::{load_plan, table, write_file, Failure};
 use crate::calib::coverage::Coverage;
 use crate::calib::detect::detect;
@@ -9,20 +10,22 @@ use crate::calib::samples::duration_s;
 use crate::calib::samples::Sample;
 use crate::calib::segments::Segment;
 use crate::io::calfile::{CalibrationFile, Metadata};
-use crate::io::recording::read_csv_file;
+use crate::io::formats::imucal;
 use crate::io::segfile;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
 #[derive(Clone, Debug)]
 pub struct FitArgs {
-    pub recording: PathBuf,
-    pub plan: String,
-    /// `auto` or a JSON file.
+    pub input: Input,
+    /// A preset or a TOML file; `None` picks by format: `seed`, or for imucal `poses` with the
+    /// six poses and, with a section list, one hand turn about each axis.
+    pub plan: Option<String>,
+    /// `auto`, `parts` (the sections a pre-cut file names), or a JSON file: memscal segments or
+    /// imucal's section list.
     pub segments: String,
     pub method: Method,
     pub gravity: Option<f64>,
-    pub rate_hz: Option<f64>,
     pub allow_partial: bool,
     pub out: PathBuf,
     pub save_segments: Option<PathBuf>,
@@ -30,25 +33,46 @@ pub struct FitArgs {
 }
 
 pub fn run(args: &FitArgs, out: &mut dyn Write) -> Result<CalibrationFile, Failure> {
-    let mut plan = load_plan(&args.plan)?;
+    let turns = args.input.format == RecordingFormat::Imucal && args.segments != "auto";
+    let mut plan = match (&args.plan, args.input.format) {
+        (Some(p), _) => load_plan(p)?,
+        (None, RecordingFormat::Imucal) if turns => imucal_plan(),
+        (None, RecordingFormat::Imucal) => Plan::poses(),
+        (None, _) => Plan::seed(),
+    };
     if let Some(g) = args.gravity {
+        let g_ok = g.is_finite() && (9.7..=9.9).contains(&g);
+        if !g_ok {
+            return Err(Failure::error(format!(
+                "--gravity {g}: local gravity must lie in 9.7 … 9.9 m/s²"
+            )));
+        }
         plan.gravity_mps2 = Some(g);
-        plan.validate()
-            .map_err(|e| Failure::error(format!("--gravity: {e}")))?;
     }
-    let rec = read_csv_file(&args.recording, args.rate_hz)
-        .map_err(|e| Failure::error(format!("{}: {e}", args.recording.display())))?;
+    let mut input = args.input.clone();
+    input.gravity = plan.gravity();
+    let loaded = input::load(&input)?;
+    let rec = &loaded.recording;
+    let name = &loaded.name;
     let say = |out: &mut dyn Write, s: String| {
         // The printout is for the operator; a closed stdout must not stop the fit.
         let _ = writeln!(out, "{s}");
     };
-    if let Some(s) = rec.skipped_summary() {
-        say(out, format!("warning: {}: {s}", args.recording.display()));
+    for n in &loaded.notes {
+        say(out, format!("{name}: {n}"));
     }
-    let rate = rec
-        .rate_hz(if rec.has_time { None } else { args.rate_hz })
-        .ok_or_else(|| Failure::error("cannot tell the sample rate: pass --rate-hz"))?;
-    if let (true, Some(given)) = (rec.has_time, args.rate_hz) {
+    if let Some(s) = rec.skipped_summary() {
+        say(out, format!("warning: {name}: {s}"));
+    }
+    let given_rate = input.rate_hz;
+    let rate = match input.format {
+        RecordingFormat::Memscal => rec.rate_hz(if rec.has_time { None } else { given_rate }),
+        RecordingFormat::Imucal => given_rate,
+        RecordingFormat::ImuTk => rec.rate_hz(None),
+    }
+    .ok_or_else(|| Failure::error("cannot tell the sample rate: pass --rate-hz"))?;
+    if let (true, Some(given), RecordingFormat::Memscal) = (rec.has_time, given_rate, input.format)
+    {
         if (given - rate).abs() > 0.01 * rate {
             say(
                 out,
@@ -60,8 +84,7 @@ pub fn run(args: &FitArgs, out: &mut dyn Write) -> Result<CalibrationFile, Failu
     say(
         out,
         format!(
-            "{}: {} samples at {rate:.2} Hz ({:.1} s), plan '{}', g = {} m/s²",
-            args.recording.display(),
+            "{name}: {} samples at {rate:.2} Hz ({:.1} s), plan '{}', g = {} m/s²",
             samples.len(),
             duration_s(samples, 0, samples.len(), rate),
             plan.name,
@@ -82,12 +105,22 @@ pub fn run(args: &FitArgs, out: &mut dyn Write) -> Result<CalibrationFile, Failu
             );
         }
         det.segments
+    } else if args.segments == "parts" {
+        if loaded.sections.is_empty() {
+            return Err(Failure::error(format!(
+                "--segments parts: {name} names no sections (only imucal's pre-cut files, with a 'part' column, do)"
+            )));
+        }
+        loaded.sections.clone()
     } else {
-        let text = std::fs::read_to_string(&args.segments)
-            .map_err(|e| Failure::error(format!("{}: {e}", args.segments)))?;
-        segfile::parse(&text, samples)
-            .map_err(|e| Failure::error(format!("{}: {e}", args.segments)))?
+        read_segments(&args.segments, samples, rate, input.turn_deg)?
     };
+    if segments.iter().any(|s| !s.kind.is_pose())
+        && args.segments != "auto"
+        && input.format == RecordingFormat::Imucal
+    {
+        say(out, "note: imucal's x_rot y_rot z_rot are hand turns, not constant rates: each is taken at its mean rate (turn angle / duration), which is exact for LS on segment means; RLS and FT assume a constant rate, so their gyroscope figures are not comparable here".into());
+    }
     for (k, s) in segments.iter().enumerate() {
         say(
             out,
@@ -105,11 +138,13 @@ pub fn run(args: &FitArgs, out: &mut dyn Write) -> Result<CalibrationFile, Failu
         write_file(path, &segfile::to_json(&segments, samples))?;
     }
     let mut metadata = args.metadata.clone();
-    metadata.recording = args.recording.display().to_string();
+    metadata.recording = name.clone();
+    // One hand turn per axis sees each gyro axis at two rates only (the turn and rest): the
+    // fit is determined but has no residual to check it, which the report says.
     let job = FitJob {
         plan: &plan,
         method: args.method,
-        allow_partial: args.allow_partial,
+        allow_partial: args.allow_partial || (turns && args.plan.is_none()),
         out: &args.out,
         metadata,
     };
@@ -180,4 +215,38 @@ pub fn fit_and_write(
         job.method.name()
     );
     Ok(file)
+}
+
+/// A segments file: memscal's (`{"segments": [...]}` or a bare array) or imucal's section list
+/// (an object keyed `x_p`, `x_a`, …).
+fn read_segments(
+    path: &str,
+    samples: &[Sample],
+    rate: f64,
+    turn_deg: f64,
+) -> Result<Vec<Segment>, Failure> {
+    let text = std::fs::read_to_string(path).map_err(|e| Failure::error(format!("{path}: {e}")))?;
+    let is_imucal = serde_json::from_str::<serde_json::Value>(&text)
+        .ok()
+        .and_then(|v| v.as_object().map(|o| !o.contains_key("segments")))
+        .unwrap_or(false);
+    if is_imucal {
+        imucal::read_sections(&text, samples.len(), rate, turn_deg)
+            .map_err(|e| Failure::error(format!("{path}: {e}")))
+    } else {
+        segfile::parse(&text, samples).map_err(|e| Failure::error(format!("{path}: {e}")))
+    }
+}
+
+/// imucal's Ferraris procedure: six poses by hand and one turn about each axis, whose rates are
+/// whatever the turns took (so none is planned).
+fn imucal_plan() -> Plan {
+    let mut plan = Plan::poses();
+    plan.name = "imucal-ferraris".into();
+    plan.gyroscope = Some(crate::calib::plan::GyroPlan {
+        mountings: Vec::new(),
+        rates_dps: Vec::new(),
+        hold_s: 3.0,
+    });
+    plan
 }

@@ -1,11 +1,15 @@
 //! Headless commands behind the binary's subcommands. Each returns an [`Outcome`] so the binary
 //! only maps it to an exit code.
 
+pub mod apply;
 pub mod calibrate;
+pub mod export;
 pub mod fit;
+pub mod input;
 pub mod simpty;
 pub mod simulate;
 pub mod table;
+pub mod verify;
 
 use crate::calib::plan::Plan;
 use std::path::Path;
@@ -51,7 +55,7 @@ pub fn load_plan(spec: &str) -> Result<Plan, Failure> {
     let path = Path::new(spec);
     if !path.exists() {
         return Err(Failure::error(format!(
-            "plan '{spec}': not a preset (seed, quick) and no such file"
+            "plan '{spec}': not a preset (seed, quick, poses) and no such file"
         )));
     }
     let text =

@@ -19,16 +19,18 @@ pub enum Step {
     Rates,
     Results,
     Export,
+    Verify,
 }
 
 impl Step {
-    pub const ALL: [Step; 6] = [
+    pub const ALL: [Step; 7] = [
         Step::Connect,
         Step::Plan,
         Step::Poses,
         Step::Rates,
         Step::Results,
         Step::Export,
+        Step::Verify,
     ];
     pub fn title(self) -> &'static str {
         match self {
@@ -38,6 +40,7 @@ impl Step {
             Step::Rates => "4 Gyroscope rate steps",
             Step::Results => "5 Results",
             Step::Export => "6 Export",
+            Step::Verify => "7 Verify",
         }
     }
 }
@@ -130,6 +133,9 @@ pub struct App {
     pub status: Option<crate::io::reader::Status>,
     /// Serial ports as last listed: (path, what the OS says of it).
     pub ports: Option<Vec<(String, String)>>,
+    /// A calibration under verification: the capture steps then lead to Verify, not a fit.
+    pub verify: Option<super::verify::VerifyState>,
+    pub verify_path: String,
     last_track: Instant,
 }
 
@@ -148,6 +154,8 @@ impl App {
             holding: None,
             last_rejection: None,
             connection: String::new(),
+            verify: None,
+            verify_path: String::new(),
             fit: FitState::Idle,
             exported: Vec::new(),
             error: None,
@@ -290,6 +298,7 @@ impl App {
                 Step::Rates => super::rates::show(self, ui),
                 Step::Results => super::results::show(self, ui),
                 Step::Export => super::export::show(self, ui),
+                Step::Verify => super::verify::show(self, ui),
             });
         });
         // New samples arrive continuously: redraw at 20 Hz, not once per packet.

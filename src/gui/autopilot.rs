@@ -45,7 +45,7 @@ impl Autopilot {
                 FitState::Done(r) if r.accepted() => app.step = Step::Export,
                 _ => {}
             },
-            Step::Export => {}
+            Step::Export | Step::Verify => {}
         }
     }
 

@@ -35,7 +35,16 @@ pub fn show(app: &mut App, ui: &mut egui::Ui) {
         dir.join(format!("{stem}.json")),
         dir.join(format!("{stem}_raw.csv")),
     );
+    let (header, imucal) = (
+        dir.join(format!("{stem}.h")),
+        dir.join(format!("{stem}.imucal.json")),
+    );
     ui.label(format!("files: {}  and  {}", cal.display(), rec.display()));
+    ui.label(format!(
+        "also: {} (C header for firmware), {} (imucal)",
+        header.display(),
+        imucal.display()
+    ));
     if ui.button("Write the files").clicked() {
         let method: Method = s.method.parse().unwrap_or_default();
         let metadata = Metadata {
@@ -59,10 +68,19 @@ pub fn show(app: &mut App, ui: &mut egui::Ui) {
             .and_then(|t| std::fs::write(&cal, t).map_err(|e| format!("{}: {e}", cal.display())))
             .and_then(|_| {
                 write_recording(&rec, &app.samples).map_err(|e| format!("{}: {e}", rec.display()))
+            })
+            .and_then(|_| {
+                let text = crate::io::formats::imucal::write(&file)?;
+                std::fs::write(&imucal, text).map_err(|e| format!("{}: {e}", imucal.display()))?;
+                let text = crate::io::formats::cheader::write(&file);
+                std::fs::write(&header, text).map_err(|e| format!("{}: {e}", header.display()))
             });
         match result {
             Ok(()) => {
-                app.exported = vec![cal.display().to_string(), rec.display().to_string()];
+                app.exported = [&cal, &rec, &header, &imucal]
+                    .iter()
+                    .map(|p| p.display().to_string())
+                    .collect();
                 app.error = None;
             }
             Err(e) => app.error = Some(e),
@@ -71,7 +89,18 @@ pub fn show(app: &mut App, ui: &mut egui::Ui) {
     for f in &app.exported {
         ui.label(format!("written: {f}"));
     }
+    if let Some(cal) = app.exported.first().cloned() {
+        if ui.button("Verify this unit").clicked() {
+            app.verify_path = cal.clone();
+            match super::verify::VerifyState::load(&cal) {
+                Ok(state) => super::verify::begin(app, state),
+                Err(e) => app.error = Some(e),
+            }
+            return;
+        }
+    }
     if ui.button("Calibrate the next unit").clicked() {
+        app.verify = None;
         app.samples.clear();
         app.tracker = crate::calib::progress::Tracker::new(&app.plan);
         app.fit = FitState::Idle;

@@ -11,6 +11,7 @@ pub mod poses;
 pub mod rates;
 pub mod results;
 pub mod source;
+pub mod verify;
 
 pub use app::App;
 

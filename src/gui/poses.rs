@@ -43,6 +43,12 @@ fn picture(ui: &mut egui::Ui, pose: SignedAxis, fill: Color32) {
 }
 
 pub fn show(app: &mut App, ui: &mut egui::Ui) {
+    if let Some(v) = &app.verify {
+        ui.colored_label(
+            egui::Color32::from_rgb(40, 110, 200),
+            format!("Verification capture of {}: hold each pose again", v.source),
+        );
+    }
     ui.heading("Accelerometer: hold the unit still in each pose");
     ui.label("Any order. A pose counts once the unit has been still long enough; move it to the next one when its tile turns green.");
     let poses = app.plan.accelerometer.poses.clone();
@@ -118,11 +124,13 @@ pub fn show(app: &mut App, ui: &mut egui::Ui) {
         .add_enabled(all, egui::Button::new("Next: gyroscope"))
         .clicked()
     {
-        app.step = if app.plan.gyroscope.is_some() {
-            Step::Rates
+        if app.plan.gyroscope.is_some() {
+            app.step = Step::Rates;
+        } else if app.verify.is_some() {
+            super::verify::finish(app);
         } else {
-            Step::Results
-        };
+            app.step = Step::Results;
+        }
     }
     plots::time_series(
         ui,

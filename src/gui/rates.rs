@@ -61,9 +61,18 @@ pub fn show(app: &mut App, ui: &mut egui::Ui) {
         }
         _ => {
             ui.label("All rate steps captured.");
-            if ui.button("Next: results").clicked() {
-                app.step = Step::Results;
-                app.start_fit();
+            let next = if app.verify.is_some() {
+                "Next: verification"
+            } else {
+                "Next: results"
+            };
+            if ui.button(next).clicked() {
+                if app.verify.is_some() {
+                    super::verify::finish(app);
+                } else {
+                    app.step = Step::Results;
+                    app.start_fit();
+                }
             }
         }
     }

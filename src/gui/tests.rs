@@ -46,18 +46,15 @@ fn connect_and_plan(h: &mut Harness<'static, App>) {
     assert_eq!(h.state().step, Step::Poses);
 }
 
-#[test]
-fn whole_wizard_on_the_simulated_imu_exports_the_truth() {
-    let dir = tempfile::tempdir().unwrap();
-    let mut h = harness(60.0);
-    connect_and_plan(&mut h);
+/// Every pose and rate step of the plan, by the simulator's buttons.
+fn capture_plan(h: &mut Harness<'static, App>) {
     for pose in SignedAxis::ALL {
-        click(&mut h, &format!("Place {pose} up"));
-        until(&mut h, 20.0, &format!("pose {pose}"), |a| {
+        click(h, &format!("Place {pose} up"));
+        until(h, 20.0, &format!("pose {pose}"), |a| {
             captured(a, SegmentKind::Pose { pose })
         });
     }
-    click(&mut h, "Next: gyroscope");
+    click(h, "Next: gyroscope");
     assert_eq!(h.state().step, Step::Rates);
     while h.state().tracker.missing().iter().any(|k| !k.is_pose()) {
         let next = h
@@ -67,9 +64,17 @@ fn whole_wizard_on_the_simulated_imu_exports_the_truth() {
             .into_iter()
             .find(|k| !k.is_pose())
             .unwrap();
-        click(&mut h, "Do it on the simulated table");
-        until(&mut h, 20.0, &next.label(), |a| captured(a, next));
+        click(h, "Do it on the simulated table");
+        until(h, 20.0, &next.label(), |a| captured(a, next));
     }
+}
+
+#[test]
+fn whole_wizard_on_the_simulated_imu_exports_the_truth() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(60.0);
+    connect_and_plan(&mut h);
+    capture_plan(&mut h);
     click(&mut h, "Next: results");
     until(&mut h, 60.0, "the fit", |a| {
         !matches!(a.fit, FitState::Running(_))
@@ -89,7 +94,7 @@ fn whole_wizard_on_the_simulated_imu_exports_the_truth() {
     h.step();
     click(&mut h, "Write the files");
     let exported = h.state().exported.clone();
-    assert_eq!(exported.len(), 2, "{:?}", h.state().error);
+    assert_eq!(exported.len(), 4, "{:?}", h.state().error);
     assert!(exported[0].contains("SN_7_A_"), "{exported:?}");
     let cal: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&exported[0]).unwrap()).unwrap();
@@ -118,6 +123,23 @@ fn whole_wizard_on_the_simulated_imu_exports_the_truth() {
         crate::io::recording::read_csv_file(std::path::Path::new(&exported[1]), None).unwrap();
     // Everything up to the export (the unit streams on after it).
     assert!(rec.samples.len() > 100_000 && rec.samples.len() <= h.state().samples.len());
+    // The header and the imucal file are written beside it.
+    assert!(exported[2].ends_with(".h") && exported[3].ends_with(".imucal.json"));
+    // Verify: a fresh capture of the plan with the calibration just written passes every check.
+    click(&mut h, "Verify this unit");
+    assert_eq!(h.state().step, Step::Poses);
+    capture_plan(&mut h);
+    click(&mut h, "Next: verification");
+    assert_eq!(h.state().step, Step::Verify);
+    let v = h
+        .state()
+        .verify
+        .as_ref()
+        .and_then(|v| v.result.clone())
+        .unwrap();
+    assert!(v.passed(), "{:#?}", v.failures());
+    assert!(v.checks.len() >= 6 + 24 + 6, "{}", v.checks.len());
+    h.get_by_label_contains("PASS: all");
 }
 
 #[test]

@@ -17,7 +17,7 @@ use std::collections::BTreeMap;
 pub const FORMAT: &str = "memscal-calibration";
 pub const VERSION: u32 = 1;
 
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Misalignment {
     pub xy: f64,
@@ -29,7 +29,7 @@ pub struct Misalignment {
 }
 
 /// One triad's result in both forms.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct TriadBlock {
     pub unit: String,
@@ -108,14 +108,14 @@ impl TriadBlock {
     }
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Pair {
     pub accelerometer: TriadBlock,
     pub gyroscope: TriadBlock,
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct SegmentRecord {
     #[serde(flatten)]
     pub segment: Segment,
@@ -123,7 +123,7 @@ pub struct SegmentRecord {
     pub end_s: f64,
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct TriadQuality {
     pub segments: Vec<SegmentResidual>,
     /// `|θ_method − θ_LS| / σ_LS` per parameter.
@@ -134,7 +134,7 @@ pub struct TriadQuality {
     pub ft_peak_bins: [usize; 3],
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Quality {
     pub accelerometer: TriadQuality,
     pub gyroscope: TriadQuality,
@@ -142,7 +142,7 @@ pub struct Quality {
 }
 
 /// Who and what the calibration is of.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Metadata {
     #[serde(default)]
     pub unit_serial: String,
@@ -158,7 +158,7 @@ pub struct Metadata {
     pub temperature_c: Option<f64>,
 }
 
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct CalibrationFile {
     pub format: String,
     pub version: u32,
@@ -290,6 +290,9 @@ impl CalibrationFile {
             Some(other) => return Err(format!("calibration file: version {other} is not supported (this memscal reads version {VERSION})")),
             None => return Err("calibration file: missing key 'version'".into()),
         }
-        serde_json::from_value(v).map_err(|e| format!("calibration file: {e}"))
+        // The path names the key: `accelerometer.bias[1]: invalid type: null, expected f64`
+        // is what a NaN written as null reads back as.
+        serde_path_to_error::deserialize(v)
+            .map_err(|e| format!("calibration file: {}: {}", e.path(), e.inner()))
     }
 }

@@ -2,6 +2,7 @@
 
 pub mod calfile;
 pub mod decode;
+pub mod formats;
 pub mod livesim;
 pub mod protocol;
 pub mod reader;

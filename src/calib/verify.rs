@@ -1,0 +1,254 @@
+//! Verification: a calibration applied to a fresh capture of the plan, each check against its
+//! tolerance. Gravity-norm error per pose, rate error per step, residual bias of each triad.
+
+use super::correction::Correction;
+use super::model::Triad;
+use super::plan::Plan;
+use super::samples::Sample;
+use super::segments::{Segment, SegmentKind, SegmentStats};
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+/// What a calibrated unit must meet. Defaults suit a consumer MEMS unit on a fixture: about
+/// 2 mg of gravity norm, 0.1 °/s plus 0.5 % of rate, 0.05 °/s of gyro bias.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Tolerances {
+    /// Largest `| |a| − g |` of a pose's mean corrected specific force, m/s².
+    pub gravity_norm_mps2: f64,
+    /// Largest rate error along the spin axis: this many °/s …
+    pub rate_abs_dps: f64,
+    /// … plus this fraction of the step's rate.
+    pub rate_rel: f64,
+    /// Largest residual accelerometer bias per axis (mean of a ± pose pair), m/s².
+    pub accel_bias_mps2: f64,
+    /// Largest residual gyroscope bias per axis over the static poses, °/s.
+    pub gyro_bias_dps: f64,
+}
+
+impl Default for Tolerances {
+    fn default() -> Self {
+        Tolerances {
+            gravity_norm_mps2: 0.02,
+            rate_abs_dps: 0.1,
+            rate_rel: 0.005,
+            accel_bias_mps2: 0.02,
+            gyro_bias_dps: 0.05,
+        }
+    }
+}
+
+impl Tolerances {
+    pub fn from_toml(text: &str) -> Result<Tolerances, String> {
+        let t: Tolerances = toml::from_str(text).map_err(|e| format!("tolerance file: {e}"))?;
+        let fields = [
+            ("gravity_norm_mps2", t.gravity_norm_mps2),
+            ("rate_abs_dps", t.rate_abs_dps),
+            ("rate_rel", t.rate_rel),
+            ("accel_bias_mps2", t.accel_bias_mps2),
+            ("gyro_bias_dps", t.gyro_bias_dps),
+        ];
+        for (k, v) in fields {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(format!(
+                    "tolerance file: {k} = {v} must be a finite number ≥ 0"
+                ));
+            }
+        }
+        Ok(t)
+    }
+
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).unwrap_or_default()
+    }
+}
+
+/// One check: what, the measured value, its limit, in one unit.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Check {
+    pub name: String,
+    pub value: f64,
+    pub limit: f64,
+    pub unit: &'static str,
+    pub pass: bool,
+}
+
+impl std::fmt::Display for Check {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let verdict = if self.pass { "pass" } else { "FAIL" };
+        if self.value.is_finite() {
+            write!(
+                f,
+                "{verdict}  {:<38} {:>+11.5} {} (limit ±{} {})",
+                self.name, self.value, self.unit, self.limit, self.unit
+            )
+        } else {
+            write!(f, "{verdict}  {:<38} not measured", self.name)
+        }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Verification {
+    pub checks: Vec<Check>,
+}
+
+impl Verification {
+    pub fn passed(&self) -> bool {
+        !self.checks.is_empty() && self.checks.iter().all(|c| c.pass)
+    }
+
+    pub fn failures(&self) -> Vec<&Check> {
+        self.checks.iter().filter(|c| !c.pass).collect()
+    }
+}
+
+fn check(name: String, value: f64, limit: f64, unit: &'static str) -> Check {
+    Check {
+        pass: value.is_finite() && value.abs() <= limit,
+        name,
+        value,
+        limit,
+        unit,
+    }
+}
+
+fn mean_corrected(samples: &[Sample], seg: &Segment, c: &Correction, triad: Triad) -> Vector3<f64> {
+    let corrected: Vec<Sample> = samples[seg.start..seg.end]
+        .iter()
+        .map(|s| c.apply(s))
+        .collect();
+    SegmentStats::of(&corrected, triad).mean
+}
+
+/// Verify `correction` on `segments` of `samples` (raw readings) against the plan.
+pub fn verify(
+    samples: &[Sample],
+    segments: &[Segment],
+    plan: &Plan,
+    c: &Correction,
+    tol: &Tolerances,
+) -> Verification {
+    let mut checks = Vec::new();
+    let mut pose_means: Vec<(Segment, Vector3<f64>, Vector3<f64>)> = Vec::new();
+    for seg in segments
+        .iter()
+        .filter(|s| s.end <= samples.len() && s.start < s.end)
+    {
+        let a = mean_corrected(samples, seg, c, Triad::Accelerometer);
+        let w = mean_corrected(samples, seg, c, Triad::Gyroscope);
+        match seg.kind {
+            SegmentKind::Pose { pose } => {
+                let e = a.norm() - plan.gravity();
+                checks.push(check(
+                    format!("pose {pose}: gravity norm error"),
+                    e,
+                    tol.gravity_norm_mps2,
+                    "m/s²",
+                ));
+                pose_means.push((*seg, a, w));
+            }
+            SegmentKind::Rate { mounting, rate_dps } => {
+                let reference = seg.reference(Triad::Gyroscope, plan);
+                let e = (w - reference).dot(&mounting.unit()).to_degrees();
+                let limit = tol.rate_abs_dps + tol.rate_rel * rate_dps.abs();
+                checks.push(check(
+                    format!("rate {mounting} {rate_dps:+} °/s: rate error"),
+                    e,
+                    limit,
+                    "°/s",
+                ));
+            }
+        }
+    }
+    checks.extend(missing(segments, plan));
+    checks.extend(accel_bias(&pose_means, tol));
+    checks.extend(gyro_bias(&pose_means, plan, tol));
+    Verification { checks }
+}
+
+/// A planned pose or step absent from the capture fails.
+fn missing(segments: &[Segment], plan: &Plan) -> Vec<Check> {
+    let has = |k: &SegmentKind| segments.iter().any(|s| &s.kind == k);
+    let mut planned: Vec<SegmentKind> = plan
+        .accelerometer
+        .poses
+        .iter()
+        .map(|&pose| SegmentKind::Pose { pose })
+        .collect();
+    if let Some(g) = &plan.gyroscope {
+        for &mounting in &g.mountings {
+            planned.extend(
+                g.rates_dps
+                    .iter()
+                    .map(|&rate_dps| SegmentKind::Rate { mounting, rate_dps }),
+            );
+        }
+    }
+    planned
+        .iter()
+        .filter(|k| !has(k))
+        .map(|k| Check {
+            name: format!("{}: not in the capture", k.label()),
+            value: f64::NAN,
+            limit: 0.0,
+            unit: "",
+            pass: false,
+        })
+        .collect()
+}
+
+/// Residual accelerometer bias of axis i: the mean of the ± pose pair's i readings.
+fn accel_bias(poses: &[(Segment, Vector3<f64>, Vector3<f64>)], tol: &Tolerances) -> Vec<Check> {
+    let mean_of = |pose: &str| {
+        let found: Vec<Vector3<f64>> = poses
+            .iter()
+            .filter(|(s, _, _)| s.kind.up().to_string() == pose)
+            .map(|p| p.1)
+            .collect();
+        (!found.is_empty()).then(|| found.iter().sum::<Vector3<f64>>() / found.len() as f64)
+    };
+    ["x", "y", "z"]
+        .iter()
+        .enumerate()
+        .filter_map(|(i, a)| {
+            let (p, n) = (mean_of(&format!("+{a}"))?, mean_of(&format!("-{a}"))?);
+            let bias = (p[i] + n[i]) / 2.0;
+            Some(check(
+                format!("accelerometer residual bias {a}"),
+                bias,
+                tol.accel_bias_mps2,
+                "m/s²",
+            ))
+        })
+        .collect()
+}
+
+/// Residual gyroscope bias per axis: the mean corrected rate over the static poses, less the
+/// Earth's rate the plan includes.
+fn gyro_bias(
+    poses: &[(Segment, Vector3<f64>, Vector3<f64>)],
+    plan: &Plan,
+    tol: &Tolerances,
+) -> Vec<Check> {
+    if poses.is_empty() {
+        return Vec::new();
+    }
+    let residual: Vector3<f64> = poses
+        .iter()
+        .map(|(s, _, w)| w - s.reference(Triad::Gyroscope, plan))
+        .sum::<Vector3<f64>>()
+        / poses.len() as f64;
+    ["x", "y", "z"]
+        .iter()
+        .enumerate()
+        .map(|(i, a)| {
+            check(
+                format!("gyroscope residual bias {a}"),
+                residual[i].to_degrees(),
+                tol.gyro_bias_dps,
+                "°/s",
+            )
+        })
+        .collect()
+}

@@ -1,0 +1,49 @@
+//! `memscal apply`: a calibration (memscal or imucal JSON) applied to a recording, written as a
+//! corrected recording in memscal's CSV (SI units).
+
+use super::input::{self, Input};
+use super::Failure;
+use crate::io::formats::load;
+use crate::io::recording::CsvWriter;
+use std::io::Write;
+use std::path::Path;
+
+pub fn run(
+    cal: &Path,
+    input: &Input,
+    out_path: &Path,
+    out: &mut dyn Write,
+) -> Result<usize, Failure> {
+    let loaded = load::from_file(cal).map_err(Failure::error)?;
+    for w in &loaded.warnings {
+        let _ = writeln!(out, "warning: {w}");
+    }
+    if !loaded.correction.is_finite() {
+        return Err(Failure::error(format!(
+            "{}: the correction has a non-finite coefficient",
+            cal.display()
+        )));
+    }
+    let rec = input::load(input)?;
+    if let Some(s) = rec.recording.skipped_summary() {
+        let _ = writeln!(out, "warning: {}: {s}", rec.name);
+    }
+    let file = std::fs::File::create(out_path)
+        .map_err(|e| Failure::error(format!("writing {}: {e}", out_path.display())))?;
+    let io_err = |e: std::io::Error| Failure::error(format!("writing {}: {e}", out_path.display()));
+    let mut w = CsvWriter::new(std::io::BufWriter::new(file), rec.recording.has_temperature)
+        .map_err(io_err)?;
+    for s in &rec.recording.samples {
+        w.write(&loaded.correction.apply(s)).map_err(io_err)?;
+    }
+    w.flush().map_err(io_err)?;
+    let n = rec.recording.samples.len();
+    let _ = writeln!(
+        out,
+        "{}: {n} samples corrected with {} ({})",
+        out_path.display(),
+        cal.display(),
+        loaded.format
+    );
+    Ok(n)
+}

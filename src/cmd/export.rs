@@ -1,0 +1,36 @@
+//! `memscal export`: a memscal calibration file as another format.
+
+use super::{write_file, Failure};
+use crate::io::calfile::CalibrationFile;
+use crate::io::formats::{cheader, imucal};
+use std::path::Path;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum ExportFormat {
+    /// memscal JSON v1 (read strictly, written again: a check and a copy).
+    Memscal,
+    /// A C header: static const float correction matrix and offset per triad.
+    C,
+    /// imucal JSON, format 2.0.0, cal_type Ferraris.
+    Imucal,
+}
+
+pub fn render(file: &CalibrationFile, format: ExportFormat) -> Result<String, Failure> {
+    match format {
+        ExportFormat::Memscal => file.to_json().map_err(|e| Failure::error(e.to_string())),
+        ExportFormat::C => Ok(cheader::write(file)),
+        ExportFormat::Imucal => imucal::write(file).map_err(Failure::error),
+    }
+}
+
+pub fn read_memscal(path: &Path) -> Result<CalibrationFile, Failure> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| Failure::error(format!("{}: {e}", path.display())))?;
+    CalibrationFile::from_json(&text)
+        .map_err(|e| Failure::error(format!("{}: {e}", path.display())))
+}
+
+pub fn run(cal: &Path, format: ExportFormat, out: &Path) -> Result<(), Failure> {
+    let file = read_memscal(cal)?;
+    write_file(out, &render(&file, format)?)
+}

@@ -1,0 +1,173 @@
+//! Recordings in any format we read, for `fit`, `apply` and `verify`.
+
+use super::Failure;
+use crate::calib::segments::Segment;
+use crate::io::decode::units::{AccelUnit, GyroUnit};
+use crate::io::formats::{imu_tk, imucal};
+use crate::io::recording::{read_csv_file, Recording};
+use std::path::{Path, PathBuf};
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum RecordingFormat {
+    /// memscal's CSV: t_s,ax,ay,az,gx,gy,gz[,temp_c], SI units.
+    #[default]
+    Memscal,
+    /// imucal's session CSV: acc_x…gyr_z by name, no time column (needs --rate-hz).
+    Imucal,
+    /// imu_tk's count files, one per triad: --accel FILE --gyro FILE.
+    #[value(name = "imu_tk", alias = "imu-tk")]
+    ImuTk,
+}
+
+/// Where the samples come from and how to read them.
+#[derive(Clone, Debug)]
+pub struct Input {
+    pub format: RecordingFormat,
+    pub recording: Option<PathBuf>,
+    pub accel_file: Option<PathBuf>,
+    pub gyro_file: Option<PathBuf>,
+    pub rate_hz: Option<f64>,
+    /// imucal sessions: units of the numbers in the file.
+    pub accel_unit: AccelUnit,
+    pub gyro_unit: GyroUnit,
+    /// imucal sections `x_rot y_rot z_rot`: the angle of each turn, degrees (imucal's −360).
+    pub turn_deg: f64,
+    /// imu_tk: counts per SI unit, per axis; the accelerometer's fitted when absent.
+    pub accel_scale: Option<[f64; 3]>,
+    pub gyro_scale: Option<[f64; 3]>,
+    /// For a fitted accelerometer scale.
+    pub gravity: f64,
+}
+
+impl Default for Input {
+    fn default() -> Self {
+        Input {
+            format: RecordingFormat::Memscal,
+            recording: None,
+            accel_file: None,
+            gyro_file: None,
+            rate_hz: None,
+            accel_unit: AccelUnit::Mps2,
+            gyro_unit: GyroUnit::Dps,
+            turn_deg: -360.0,
+            accel_scale: None,
+            gyro_scale: None,
+            gravity: crate::calib::plan::STANDARD_GRAVITY,
+        }
+    }
+}
+
+/// A recording, the sections it names itself (imucal's `part` column), and lines to tell the
+/// operator (what was assumed or fitted).
+pub struct Loaded {
+    pub recording: Recording,
+    pub sections: Vec<Segment>,
+    pub name: String,
+    pub notes: Vec<String>,
+}
+
+fn open(path: &Path) -> Result<std::io::BufReader<std::fs::File>, Failure> {
+    std::fs::File::open(path)
+        .map(std::io::BufReader::new)
+        .map_err(|e| Failure::error(format!("{}: {e}", path.display())))
+}
+
+fn need<'a>(p: &'a Option<PathBuf>, what: &str) -> Result<&'a PathBuf, Failure> {
+    p.as_ref()
+        .ok_or_else(|| Failure::error(format!("{what} is required")))
+}
+
+/// Parse `415,413,415` (counts per SI unit, x y z).
+pub fn parse_scale(s: &str) -> Result<[f64; 3], String> {
+    let v: Vec<f64> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| format!("scale '{s}': expected three numbers x,y,z"))?;
+    match v.as_slice() {
+        [x, y, z] if v.iter().all(|c| c.is_finite() && *c > 0.0) => Ok([*x, *y, *z]),
+        _ => Err(format!(
+            "scale '{s}': expected three positive numbers x,y,z"
+        )),
+    }
+}
+
+pub fn load(input: &Input) -> Result<Loaded, Failure> {
+    match input.format {
+        RecordingFormat::Memscal => {
+            let path = need(&input.recording, "the recording")?;
+            let recording = read_csv_file(path, input.rate_hz)
+                .map_err(|e| Failure::error(format!("{}: {e}", path.display())))?;
+            Ok(Loaded {
+                recording,
+                sections: Vec::new(),
+                name: path.display().to_string(),
+                notes: Vec::new(),
+            })
+        }
+        RecordingFormat::Imucal => load_imucal(input),
+        RecordingFormat::ImuTk => load_imu_tk(input),
+    }
+}
+
+fn load_imucal(input: &Input) -> Result<Loaded, Failure> {
+    let path = need(&input.recording, "the recording")?;
+    let rate = input.rate_hz.ok_or_else(|| {
+        Failure::error("--format imucal: the file keeps no sample rate: pass --rate-hz (imucal's example: 102.4)")
+    })?;
+    let units = imucal::SessionUnits {
+        accel: input.accel_unit,
+        gyro: input.gyro_unit,
+    };
+    let (recording, sections) = imucal::read_session(open(path)?, rate, units, input.turn_deg)
+        .map_err(|e| Failure::error(format!("{}: {e}", path.display())))?;
+    Ok(Loaded {
+        recording,
+        sections,
+        name: path.display().to_string(),
+        notes: Vec::new(),
+    })
+}
+
+fn load_imu_tk(input: &Input) -> Result<Loaded, Failure> {
+    let acc_path = need(&input.accel_file, "--format imu_tk: --accel FILE")?;
+    let gyr_path = need(&input.gyro_file, "--format imu_tk: --gyro FILE")?;
+    let read = |p: &Path| {
+        imu_tk::read_counts(open(p)?).map_err(|e| Failure::error(format!("{}: {e}", p.display())))
+    };
+    let (acc, gyr) = (read(acc_path)?, read(gyr_path)?);
+    let mut notes = Vec::new();
+    let zero = [imu_tk::MID_SCALE; 3];
+    let a = match input.accel_scale {
+        Some(per_si) => imu_tk::CountScale { zero, per_si },
+        None => {
+            let window = estimate_window(&acc.t_s);
+            let means = imu_tk::still_means(&acc.counts, window);
+            let s = imu_tk::fit_scale(&means, input.gravity)
+                .map_err(|e| Failure::error(format!("{}: {e}", acc_path.display())))?;
+            notes.push(format!(
+                "accelerometer counts fitted on {} still windows: zero {:.1} {:.1} {:.1}, {:.2} {:.2} {:.2} counts per m/s²",
+                means.len(), s.zero[0], s.zero[1], s.zero[2], s.per_si[0], s.per_si[1], s.per_si[2]
+            ));
+            s
+        }
+    };
+    let per_si = input.gyro_scale.ok_or_else(|| {
+        Failure::error("--format imu_tk: pass --gyro-scale (counts per rad/s, x,y,z): a gyroscope's scale cannot be read off a session without a known rate")
+    })?;
+    let g = imu_tk::CountScale { zero, per_si };
+    let recording = imu_tk::join(&acc, &gyr, &a, &g).map_err(Failure::error)?;
+    Ok(Loaded {
+        recording,
+        sections: Vec::new(),
+        name: acc_path.display().to_string(),
+        notes,
+    })
+}
+
+/// Samples in half a second, from the timestamps (at least 10).
+fn estimate_window(t: &[f64]) -> usize {
+    let span = t.last().copied().unwrap_or(0.0) - t.first().copied().unwrap_or(0.0);
+    let rate = (t.len().saturating_sub(1)) as f64 / span.max(1e-9);
+    ((rate * 0.5) as usize).max(10)
+}

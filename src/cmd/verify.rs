@@ -1,0 +1,114 @@
+//! `memscal verify`: apply a calibration to a fresh capture of the plan (a recording or a live
+//! port) and report every check against its tolerance. Exit 0 when all pass, 5 when one fails.
+
+use super::calibrate::{self, CalibrateArgs};
+use super::input::{self, Input};
+use super::{load_plan, Failure};
+use crate::calib::detect::detect;
+use crate::calib::plan::Plan;
+use crate::calib::samples::Sample;
+use crate::calib::segments::Segment;
+use crate::calib::verify::{verify, Tolerances, Verification};
+use crate::io::formats::load;
+use crate::io::segfile;
+use std::io::Write;
+use std::path::PathBuf;
+
+pub const FAILED: i32 = 5;
+
+#[allow(clippy::large_enum_variant)] // built once per command
+pub enum Source {
+    Recording { input: Input, segments: String },
+    Port(CalibrateArgs),
+}
+
+pub struct VerifyArgs {
+    pub calibration: PathBuf,
+    pub source: Source,
+    pub plan: String,
+    pub gravity: Option<f64>,
+    pub tolerance: Option<PathBuf>,
+}
+
+pub fn load_tolerances(path: &Option<PathBuf>) -> Result<Tolerances, Failure> {
+    let Some(p) = path else {
+        return Ok(Tolerances::default());
+    };
+    let text =
+        std::fs::read_to_string(p).map_err(|e| Failure::error(format!("{}: {e}", p.display())))?;
+    Tolerances::from_toml(&text).map_err(|e| Failure::error(format!("{}: {e}", p.display())))
+}
+
+fn capture(
+    args: &VerifyArgs,
+    plan: &Plan,
+    out: &mut dyn Write,
+) -> Result<(Vec<Sample>, Vec<Segment>), Failure> {
+    match &args.source {
+        Source::Port(c) => {
+            let got = calibrate::capture(c, plan, out)?;
+            Ok((got.samples, got.segments))
+        }
+        Source::Recording { input, segments } => {
+            let loaded = input::load(input)?;
+            let rate = loaded.recording.rate_hz(input.rate_hz);
+            let samples = loaded.recording.samples;
+            let segs = match segments.as_str() {
+                "auto" => {
+                    let rate = rate.ok_or_else(|| {
+                        Failure::error("cannot tell the sample rate: pass --rate-hz")
+                    })?;
+                    detect(&samples, rate, plan).segments
+                }
+                "parts" => loaded.sections,
+                path => {
+                    let text = std::fs::read_to_string(path)
+                        .map_err(|e| Failure::error(format!("{path}: {e}")))?;
+                    segfile::parse(&text, &samples)
+                        .map_err(|e| Failure::error(format!("{path}: {e}")))?
+                }
+            };
+            Ok((samples, segs))
+        }
+    }
+}
+
+pub fn run(args: &VerifyArgs, out: &mut dyn Write) -> Result<Verification, Failure> {
+    let mut plan = load_plan(&args.plan)?;
+    if let Some(g) = args.gravity {
+        plan.gravity_mps2 = Some(g);
+    }
+    let tol = load_tolerances(&args.tolerance)?;
+    let cal = load::from_file(&args.calibration).map_err(Failure::error)?;
+    for w in &cal.warnings {
+        let _ = writeln!(out, "warning: {w}");
+    }
+    let (samples, segments) = capture(args, &plan, out)?;
+    let v = verify(&samples, &segments, &plan, &cal.correction, &tol);
+    let _ = writeln!(
+        out,
+        "verification of {} ({}) on {} segment(s), plan '{}':",
+        args.calibration.display(),
+        cal.format,
+        segments.len(),
+        plan.name
+    );
+    for c in &v.checks {
+        let _ = writeln!(out, "  {c}");
+    }
+    if v.passed() {
+        let _ = writeln!(out, "PASS: all {} checks within tolerance", v.checks.len());
+        Ok(v)
+    } else {
+        let names: Vec<String> = v.failures().iter().map(|c| c.name.clone()).collect();
+        Err(Failure {
+            code: FAILED,
+            message: format!(
+                "verification FAILED: {} of {} checks: {}",
+                names.len(),
+                v.checks.len(),
+                names.join("; ")
+            ),
+        })
+    }
+}

@@ -1,0 +1,93 @@
+//! A C header for firmware: the correction matrix and offset of each triad as `static const float`,
+//! with units and provenance in a comment.
+//!
+//! `corrected = T · raw + c`, per triad; raw and corrected values in SI (m/s², rad/s).
+
+use crate::io::calfile::{CalibrationFile, TriadBlock};
+use std::fmt::Write;
+
+/// Text that may go into a C comment: no `*/`, no control characters.
+fn comment_safe(s: &str) -> String {
+    s.replace("*/", "* /")
+        .chars()
+        .map(|c| if c.is_control() { ' ' } else { c })
+        .collect()
+}
+
+/// An identifier fragment: letters, digits and `_`, upper case.
+fn guard_safe(s: &str) -> String {
+    s.chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() {
+                c.to_ascii_uppercase()
+            } else {
+                '_'
+            }
+        })
+        .collect()
+}
+
+/// A float literal with enough digits for a `float` (9 significant).
+fn literal(v: f64) -> String {
+    format!("{v:.8e}f")
+}
+
+fn triad(out: &mut String, prefix: &str, block: &TriadBlock) {
+    let t = &block.correction_matrix;
+    let _ = writeln!(
+        out,
+        "/* {prefix}: corrected = {prefix}_correction * raw + {prefix}_offset, {} in and out. */",
+        block.unit
+    );
+    let _ = writeln!(out, "static const float {prefix}_correction[3][3] = {{");
+    for row in t {
+        let cells: Vec<String> = row.iter().map(|&v| literal(v)).collect();
+        let _ = writeln!(out, "    {{ {} }},", cells.join(", "));
+    }
+    let _ = writeln!(out, "}};");
+    let offset: Vec<String> = block.offset.iter().map(|&v| literal(v)).collect();
+    let _ = writeln!(
+        out,
+        "static const float {prefix}_offset[3] = {{ {} }}; /* {} */",
+        offset.join(", "),
+        block.unit
+    );
+}
+
+pub fn write(file: &CalibrationFile) -> String {
+    let m = &file.metadata;
+    let guard = format!("MEMSCAL_CALIBRATION_{}_H", guard_safe(&m.unit_serial));
+    let mut out = String::new();
+    let _ = writeln!(out, "/* memscal calibration, generated: do not edit.");
+    for (k, v) in [
+        ("unit", m.unit_serial.as_str()),
+        ("operator", m.operator.as_str()),
+        ("created (UTC)", file.created_utc.as_str()),
+        ("software", file.software.as_str()),
+        ("method", file.method.as_str()),
+        ("plan", file.plan.name.as_str()),
+        ("recording", m.recording.as_str()),
+        ("notes", m.notes.as_str()),
+    ] {
+        let _ = writeln!(out, " * {k}: {}", comment_safe(v));
+    }
+    let _ = writeln!(
+        out,
+        " * gravity: {} m/s^2, sample rate: {} Hz",
+        file.gravity_mps2, file.sample_rate_hz
+    );
+    if let Some(t) = m.temperature_c {
+        let _ = writeln!(out, " * temperature: {t:.1} degC");
+    }
+    let _ = writeln!(
+        out,
+        " * Raw readings in SI units: accelerometer m/s^2, gyroscope rad/s."
+    );
+    let _ = writeln!(out, " */");
+    let _ = writeln!(out, "#ifndef {guard}\n#define {guard}\n");
+    triad(&mut out, "memscal_accel", &file.accelerometer);
+    out.push('\n');
+    triad(&mut out, "memscal_gyro", &file.gyroscope);
+    let _ = writeln!(out, "\n#endif /* {guard} */");
+    out
+}

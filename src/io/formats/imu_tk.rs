@@ -1,0 +1,190 @@
+//! imu_tk's recordings: one whitespace-separated `t x y z` file per triad, raw counts.
+//!
+//! Counts become SI as `(count − zero) / per_si`, per axis. The accelerometer's factors are given
+//! or fitted: the still stretches of a multi-position session all read |g|, so an axis-aligned
+//! ellipsoid through their means gives each axis's zero and counts per m/s². A gyroscope's counts
+//! per rad/s cannot be read off a session without a known rate, so they must be given.
+
+use crate::calib::samples::Sample;
+use crate::io::recording::{BadLine, Recording};
+use nalgebra::{DMatrix, DVector, Vector3};
+use std::io::BufRead;
+
+/// Counts to SI, per axis.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CountScale {
+    pub zero: [f64; 3],
+    pub per_si: [f64; 3],
+}
+
+impl CountScale {
+    fn convert(self, c: &[f64; 3]) -> Vector3<f64> {
+        Vector3::from_fn(|i, _| (c[i] - self.zero[i]) / self.per_si[i])
+    }
+}
+
+/// Mid-scale of an unsigned 16-bit converter.
+pub const MID_SCALE: f64 = 32768.0;
+
+/// One triad's file: timestamps and counts. Bad lines are skipped and reported.
+pub struct CountFile {
+    pub t_s: Vec<f64>,
+    pub counts: Vec<[f64; 3]>,
+    pub lines: Vec<usize>,
+    pub bad_lines: Vec<BadLine>,
+    pub skipped: usize,
+}
+
+pub fn read_counts<R: BufRead>(reader: R) -> Result<CountFile, String> {
+    let mut f = CountFile {
+        t_s: Vec::new(),
+        counts: Vec::new(),
+        lines: Vec::new(),
+        bad_lines: Vec::new(),
+        skipped: 0,
+    };
+    for (k, line) in reader.lines().enumerate() {
+        let line_no = k + 1;
+        let line = line.map_err(|e| format!("line {line_no}: {e}"))?;
+        if line.trim().is_empty() || line.trim_start().starts_with('#') {
+            continue;
+        }
+        let v: Result<Vec<f64>, _> = line.split_whitespace().map(str::parse::<f64>).collect();
+        match v {
+            Ok(v) if v.len() == 4 && v.iter().all(|x| x.is_finite()) => {
+                f.t_s.push(v[0]);
+                f.counts.push([v[1], v[2], v[3]]);
+                f.lines.push(line_no);
+            }
+            _ => {
+                f.skipped += 1;
+                if f.bad_lines.len() < 20 {
+                    let reason = "expected four numbers: t x y z".into();
+                    f.bad_lines.push(BadLine {
+                        line: line_no,
+                        reason,
+                    });
+                }
+            }
+        }
+    }
+    if f.t_s.is_empty() {
+        return Err(format!("no usable lines ({} skipped)", f.skipped));
+    }
+    Ok(f)
+}
+
+/// Means of the still windows of a count stream: windows of `window` samples whose summed variance
+/// is within 4× of the quietest tenth.
+pub fn still_means(counts: &[[f64; 3]], window: usize) -> Vec<Vector3<f64>> {
+    let stats: Vec<(Vector3<f64>, f64)> = counts
+        .chunks_exact(window.max(2))
+        .map(|w| {
+            let n = w.len() as f64;
+            let mean = w
+                .iter()
+                .fold(Vector3::zeros(), |a, c| a + Vector3::from(*c))
+                / n;
+            let var = w
+                .iter()
+                .map(|c| (Vector3::from(*c) - mean).norm_squared())
+                .sum::<f64>()
+                / n;
+            (mean, var)
+        })
+        .collect();
+    let mut vars: Vec<f64> = stats.iter().map(|s| s.1).collect();
+    vars.sort_by(f64::total_cmp);
+    let Some(&quiet) = vars.get(vars.len() / 10) else {
+        return Vec::new();
+    };
+    let limit = 4.0 * quiet.max(1e-12);
+    stats
+        .into_iter()
+        .filter(|s| s.1 <= limit)
+        .map(|s| s.0)
+        .collect()
+}
+
+/// The axis-aligned ellipsoid `Σ ((m_i − zero_i)/per_si_i)² = g²` through still means, by linear
+/// least squares on `Σ A_i m_i² + B_i m_i = 1`. Needs orientations spread over all three axes.
+pub fn fit_scale(means: &[Vector3<f64>], gravity: f64) -> Result<CountScale, String> {
+    if means.len() < 12 {
+        return Err(format!(
+            "only {} still windows found: too few orientations to fit the counts per m/s² (pass --accel-scale)",
+            means.len()
+        ));
+    }
+    // Centre and scale the counts first: raw 16-bit counts squared span nine decades.
+    let centre = means.iter().sum::<Vector3<f64>>() / means.len() as f64;
+    let spread = means
+        .iter()
+        .map(|m| (m - centre).amax())
+        .fold(0.0, f64::max)
+        .max(1e-9);
+    let a = DMatrix::from_fn(means.len(), 6, |r, c| {
+        let m = (means[r][c % 3] - centre[c % 3]) / spread;
+        if c < 3 {
+            m * m
+        } else {
+            m
+        }
+    });
+    let ones = DVector::from_element(means.len(), 1.0);
+    let x = a
+        .svd(true, true)
+        .solve(&ones, 1e-12)
+        .map_err(|e| format!("ellipsoid fit: {e}"))?;
+    // Σ A_i (m_i − z_i)² = 1 + Σ A_i z_i², z_i = −B_i / 2A_i (in scaled units).
+    let z: [f64; 3] = std::array::from_fn(|i| -x[3 + i] / (2.0 * x[i]));
+    let rhs = 1.0 + (0..3).map(|i| x[i] * z[i] * z[i]).sum::<f64>();
+    if (0..3).any(|i| x[i] <= 0.0) || rhs <= 0.0 {
+        return Err("the still orientations do not determine an ellipsoid: too few distinct poses (pass --accel-scale)".into());
+    }
+    let zero = std::array::from_fn(|i| centre[i] + z[i] * spread);
+    // (m − z)² / (per_si g)² sums to one: per_si = spread / (g √(A_i / rhs)).
+    let per_si = std::array::from_fn(|i| spread / (gravity * (x[i] / rhs).sqrt()));
+    Ok(CountScale { zero, per_si })
+}
+
+/// Pair the two files sample by sample into a recording. Their timestamps must agree.
+pub fn join(
+    acc: &CountFile,
+    gyr: &CountFile,
+    a: &CountScale,
+    g: &CountScale,
+) -> Result<Recording, String> {
+    if acc.t_s.len() != gyr.t_s.len() {
+        return Err(format!(
+            "the accelerometer file has {} samples and the gyroscope file {}: they must pair line by line",
+            acc.t_s.len(),
+            gyr.t_s.len()
+        ));
+    }
+    let samples: Vec<Sample> = (0..acc.t_s.len())
+        .map(|k| {
+            let (ta, tg) = (acc.t_s[k], gyr.t_s[k]);
+            if (ta - tg).abs() > 1e-6 * ta.abs().max(1.0) {
+                return Err(format!(
+                    "timestamps differ: accelerometer line {} says {ta} s, gyroscope line {} says {tg} s",
+                    acc.lines[k], gyr.lines[k]
+                ));
+            }
+            Ok(Sample {
+                t_s: ta - acc.t_s[0],
+                accel: a.convert(&acc.counts[k]),
+                gyro: g.convert(&gyr.counts[k]),
+                temp_c: f64::NAN,
+            })
+        })
+        .collect::<Result<_, String>>()?;
+    let mut bad_lines = acc.bad_lines.clone();
+    bad_lines.extend(gyr.bad_lines.iter().cloned());
+    Ok(Recording {
+        samples,
+        has_time: true,
+        has_temperature: false,
+        bad_lines,
+        skipped: acc.skipped + gyr.skipped,
+    })
+}

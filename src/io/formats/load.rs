@@ -1,0 +1,48 @@
+//! Any calibration file we read, as a [`Correction`]: memscal JSON (strict) or imucal JSON.
+
+use crate::calib::correction::Correction;
+use crate::io::calfile::CalibrationFile;
+use std::path::Path;
+
+/// A loaded calibration and what was assumed in loading it.
+pub struct Loaded {
+    pub correction: Correction,
+    /// "memscal" or "imucal".
+    pub format: &'static str,
+    /// The memscal file itself, when it is one.
+    pub memscal: Option<CalibrationFile>,
+    pub warnings: Vec<String>,
+}
+
+pub fn from_text(text: &str) -> Result<Loaded, String> {
+    let v: serde_json::Value =
+        serde_json::from_str(text).map_err(|e| format!("not a calibration file: {e}"))?;
+    if v.get("format").is_some() {
+        let file = CalibrationFile::from_json(text)?;
+        let correction = Correction::new(
+            file.accelerometer.calibration(),
+            file.gyroscope.calibration(),
+        );
+        return Ok(Loaded {
+            correction,
+            format: "memscal",
+            memscal: Some(file),
+            warnings: Vec::new(),
+        });
+    }
+    if v.get("cal_type").is_some() {
+        let (correction, warnings) = super::imucal::read(text)?;
+        return Ok(Loaded {
+            correction,
+            format: "imucal",
+            memscal: None,
+            warnings,
+        });
+    }
+    Err("not a calibration file: no 'format' key (memscal) and no 'cal_type' key (imucal)".into())
+}
+
+pub fn from_file(path: &Path) -> Result<Loaded, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    from_text(&text).map_err(|e| format!("{}: {e}", path.display()))
+}

@@ -1,0 +1,11 @@
+//! Other tools' files, and files for firmware: imucal (calibration JSON, session CSV, section
+//! lists), imu_tk (count files), a C header, and loading any calibration file as a [`Correction`].
+//!
+//! [`Correction`]: crate::calib::correction::Correction
+
+pub mod cheader;
+pub mod imu_tk;
+pub mod imucal;
+pub mod load;
+pub mod schema;
+pub mod table;
