@@ -77,6 +77,9 @@ pub struct Tracker {
     /// A hold was captured while still under way at this sample: the still run that goes on
     /// from there is the same hold, not a second one.
     continuation: Option<usize>,
+    /// The detector's stillness limits at the last update: variance summed over the axes,
+    /// accelerometer (m/s²)² and gyroscope (rad/s)² (for a meter against them).
+    pub thresholds: Option<(f64, f64)>,
 }
 
 impl Tracker {
@@ -88,6 +91,7 @@ impl Tracker {
             reported: BTreeSet::new(),
             last_holding: None,
             continuation: None,
+            thresholds: None,
         }
     }
 
@@ -143,6 +147,7 @@ impl Tracker {
             return events;
         };
         let det = detect(window, rate, &self.plan);
+        self.thresholds = Some((det.accel_threshold, det.gyro_threshold));
         let d = &self.plan.detection;
         // A run ending this close to the newest sample may still be growing.
         let guard = ((d.trim_s + d.window_s) * rate).ceil() as usize + 1;

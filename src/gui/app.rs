@@ -136,6 +136,8 @@ pub struct App {
     /// A calibration under verification: the capture steps then lead to Verify, not a fit.
     pub verify: Option<super::verify::VerifyState>,
     pub verify_path: String,
+    /// The label of the hold a lost port broke, until the next connection or capture.
+    pub interrupted: Option<String>,
     last_track: Instant,
 }
 
@@ -156,6 +158,7 @@ impl App {
             connection: String::new(),
             verify: None,
             verify_path: String::new(),
+            interrupted: None,
             fit: FitState::Idle,
             exported: Vec::new(),
             error: None,
@@ -180,30 +183,36 @@ impl App {
         }
     }
 
+    /// A reader event: connection changes go to the status line and the log once each.
+    pub fn on_event(&mut self, e: crate::io::reader::Event) {
+        let line = match e {
+            crate::io::reader::Event::Connected { path } => format!("connected to {path}"),
+            crate::io::reader::Event::Status(st) => {
+                self.status = Some(st);
+                return;
+            }
+            crate::io::reader::Event::Disconnected { error } => {
+                let under_way = self.holding.take().map(|(label, _, _)| label);
+                let broken = self
+                    .tracker
+                    .interrupt(self.samples.len())
+                    .map(|h| format!(" {h} was interrupted and starts again;"))
+                    .unwrap_or_default();
+                self.interrupted = under_way;
+                format!("port lost ({error}): {} samples kept;{broken} plug the unit back in, it reconnects by itself", self.samples.len())
+            }
+            _ => return,
+        };
+        self.connection = line.clone();
+        self.say(line);
+    }
+
     /// Pull samples, follow the plan, collect a finished fit. Runs every frame; cheap.
     pub fn tick(&mut self) {
         if let Some(src) = &mut self.source {
             let drained = src.drain(&mut self.samples);
             for e in drained.events {
-                let line = match e {
-                    crate::io::reader::Event::Connected { path } => format!("connected to {path}"),
-                    crate::io::reader::Event::Status(st) => {
-                        self.status = Some(st);
-                        continue;
-                    }
-                    crate::io::reader::Event::Disconnected { error } => {
-                        let broken = self
-                            .tracker
-                            .interrupt(self.samples.len())
-                            .map(|h| format!(" {h} was interrupted and starts again;"))
-                            .unwrap_or_default();
-                        self.holding = None;
-                        format!("port lost ({error}): {} samples kept;{broken} plug the unit back in, it reconnects by itself", self.samples.len())
-                    }
-                    _ => continue,
-                };
-                self.connection = line.clone();
-                self.say(line);
+                self.on_event(e);
             }
         }
         if matches!(self.step, Step::Poses | Step::Rates)
@@ -216,8 +225,16 @@ impl App {
                         kind,
                         fraction,
                         left_s,
-                    } => self.holding = Some((kind.label(), *fraction, *left_s)),
-                    ProgressEvent::Captured { .. } => self.holding = None,
+                    } => {
+                        if self.interrupted.as_deref() == Some(kind.label().as_str()) {
+                            self.interrupted = None;
+                        }
+                        self.holding = Some((kind.label(), *fraction, *left_s));
+                    }
+                    ProgressEvent::Captured { .. } => {
+                        self.holding = None;
+                        self.interrupted = None;
+                    }
                     ProgressEvent::Rejected { reason } | ProgressEvent::NotUsable { reason } => {
                         self.last_rejection = Some(super::plain(reason))
                     }

@@ -10,6 +10,14 @@ use egui::{Color32, Stroke};
 pub const DONE: Color32 = Color32::from_rgb(60, 160, 90);
 pub const HOLDING: Color32 = Color32::from_rgb(220, 170, 40);
 pub const TODO: Color32 = Color32::from_rgb(90, 90, 100);
+pub const REJECTED: Color32 = Color32::from_rgb(200, 70, 50);
+pub const INTERRUPTED: Color32 = Color32::from_rgb(200, 120, 40);
+
+/// Whether a detector's reason speaks of this pose ("pose +x held 1.9 s …", "tilted 12° from
+/// +x up").
+fn mentions(reason: &str, pose: SignedAxis) -> bool {
+    reason.contains(&format!("pose {pose} ")) || reason.contains(&format!("from {pose} up"))
+}
 
 /// The unit drawn as a box with its up axis as an arrow.
 fn picture(ui: &mut egui::Ui, pose: SignedAxis, fill: Color32) {
@@ -62,6 +70,8 @@ pub fn show(app: &mut App, ui: &mut egui::Ui) {
                 .filter(|s| s.kind == kind)
                 .count();
             let holding = app.holding.as_ref().filter(|(l, _, _)| *l == kind.label());
+            let interrupted = app.interrupted.as_deref() == Some(kind.label().as_str());
+            let rejected = app.last_rejection.as_deref().filter(|r| mentions(r, *pose));
             let (fill, status) = match (done, holding) {
                 (n, _) if n > 0 => (
                     DONE,
@@ -75,11 +85,15 @@ pub fn show(app: &mut App, ui: &mut egui::Ui) {
                     HOLDING,
                     format!("holding {:.0} %, {left:.0} s left", f * 100.0),
                 ),
-                _ => (TODO, "to do".into()),
+                _ if interrupted => (INTERRUPTED, "interrupted (port lost): hold it again".into()),
+                _ => match rejected {
+                    Some(r) => (REJECTED, format!("rejected: {r}")),
+                    None => (TODO, "to do".into()),
+                },
             };
             ui.vertical(|ui| {
                 picture(ui, *pose, fill);
-                ui.label(status);
+                ui.add(egui::Label::new(status).wrap());
                 // Fixed ids: the tiles' contents change, which would renumber their buttons.
                 let is_sim = app.source.as_ref().is_some_and(|s| s.is_sim());
                 let place = ui
@@ -108,6 +122,9 @@ pub fn show(app: &mut App, ui: &mut egui::Ui) {
         }
     });
     live_attitude(app, ui);
+    if let Some(s) = wrong_pose(app) {
+        ui.colored_label(REJECTED, s);
+    }
     if let Some(r) = &app.last_rejection {
         ui.colored_label(
             Color32::from_rgb(220, 80, 60),
@@ -142,22 +159,36 @@ pub fn show(app: &mut App, ui: &mut egui::Ui) {
     plots::spectrum(ui, &app.samples, rate, &app.welch, &app.settings.plots);
 }
 
+/// Motion over the detector's own window against the detector's own limit: the larger of the
+/// accelerometer's and the gyroscope's summed variance over their thresholds (below 1 is still),
+/// and which triad it is.
+pub fn stillness(app: &App) -> Option<(f64, &'static str)> {
+    let (thr_a, thr_g) = app.tracker.thresholds?;
+    let n = ((app.plan.detection.window_s * app.rate_hz()) as usize).clamp(8, app.samples.len());
+    let tail = app.samples.get(app.samples.len().checked_sub(n)?..)?;
+    let var = |f: &dyn Fn(&crate::calib::samples::Sample) -> nalgebra::Vector3<f64>| {
+        let mean = tail.iter().map(f).sum::<nalgebra::Vector3<f64>>() / n as f64;
+        tail.iter()
+            .map(|s| (f(s) - mean).norm_squared())
+            .sum::<f64>()
+            / n as f64
+    };
+    let a = var(&|s| s.accel) / thr_a.max(1e-30);
+    let g = var(&|s| s.gyro) / thr_g.max(1e-30);
+    Some(if a >= g {
+        (a, "accelerometer")
+    } else {
+        (g, "gyroscope")
+    })
+}
+
 /// The pose the unit is in now, its gravity vector, and how still it is.
 pub fn live_attitude(app: &App, ui: &mut egui::Ui) {
-    let n = app.samples.len().min(200);
-    if n < 10 {
+    let Some(mean) = recent_mean(app, 200) else {
         ui.label("waiting for data…");
         return;
-    }
-    let tail = &app.samples[app.samples.len() - n..];
+    };
     let g = crate::calib::plan::STANDARD_GRAVITY;
-    let mean = tail.iter().map(|s| s.accel).sum::<nalgebra::Vector3<f64>>() / n as f64;
-    let spread = (tail
-        .iter()
-        .map(|s| (s.accel - mean).norm_squared())
-        .sum::<f64>()
-        / n as f64)
-        .sqrt();
     let now = SignedAxis::nearest(&mean)
         .map(|(a, ang)| format!("{a} up ({:.1}° off)", ang.to_degrees()))
         .unwrap_or_default();
@@ -168,12 +199,73 @@ pub fn live_attitude(app: &App, ui: &mut egui::Ui) {
             mean.y / g,
             mean.z / g
         ));
-        // The meter reads spread over 0.2 g: a still unit stays near the left.
-        let still = 1.0 - (spread / (0.2 * g)).min(1.0);
-        ui.add(
-            egui::ProgressBar::new(still as f32)
-                .text(format!("stillness (spread {:.1} mg)", spread / g * 1000.0))
-                .desired_width(260.0),
-        );
+        match stillness(app) {
+            // The bar is the detector's own test: full is its limit, beyond it a hold restarts.
+            Some((ratio, which)) => {
+                let (text, colour) = if ratio < 1.0 {
+                    (format!("still: motion {ratio:.2}× the limit"), DONE)
+                } else {
+                    (
+                        format!("moving ({which}): {ratio:.1}× the still limit, a hold restarts"),
+                        REJECTED,
+                    )
+                };
+                ui.add(
+                    egui::ProgressBar::new(ratio.min(1.0) as f32)
+                        .fill(colour)
+                        .text(text)
+                        .desired_width(340.0),
+                );
+            }
+            None => {
+                ui.label("stillness: measuring the noise floor…");
+            }
+        }
     });
+}
+
+/// Mean specific force of the last `n` samples (at most), or `None` with too few.
+fn recent_mean(app: &App, n: usize) -> Option<nalgebra::Vector3<f64>> {
+    let n = app.samples.len().min(n);
+    (n >= 10).then(|| {
+        app.samples[app.samples.len() - n..]
+            .iter()
+            .map(|s| s.accel)
+            .sum::<nalgebra::Vector3<f64>>()
+            / n as f64
+    })
+}
+
+/// A sentence when the unit rests in a pose that is not what is asked for: one already done
+/// while others remain, or too far from any axis.
+pub fn wrong_pose(app: &App) -> Option<String> {
+    let mean = recent_mean(app, 200)?;
+    let (now, angle) = SignedAxis::nearest(&mean)?;
+    let missing: Vec<SignedAxis> = app
+        .tracker
+        .missing()
+        .iter()
+        .filter_map(|k| match k {
+            SegmentKind::Pose { pose } => Some(*pose),
+            _ => None,
+        })
+        .collect();
+    let still = stillness(app).is_some_and(|(r, _)| r < 1.0);
+    if missing.is_empty() || app.holding.is_some() || !still {
+        return None;
+    }
+    let expected = missing
+        .iter()
+        .map(|p| format!("{p} up"))
+        .collect::<Vec<_>>()
+        .join(" or ");
+    let tolerance = app.plan.detection.pose_tolerance_deg;
+    if angle.to_degrees() > tolerance {
+        return Some(format!(
+            "This reads {:.0}° from {now} up, more than the {tolerance}° a pose allows: expected {expected}",
+            angle.to_degrees()
+        ));
+    }
+    (!missing.contains(&now))
+        .then(|| format!("This reads {now} up (already done), expected {expected}"))
 }

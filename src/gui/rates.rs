@@ -24,6 +24,22 @@ pub fn show(app: &mut App, ui: &mut egui::Ui) {
         "{} of {total} rate steps captured",
         total - missing.len()
     ));
+    // Without a table to hand the operator may still fit: the fit then says what it lacks.
+    let verifying = app.verify.is_some();
+    let label = if verifying {
+        "Verify with what is captured"
+    } else {
+        "Fit with what is captured"
+    };
+    if !missing.is_empty() && ui.button(label).clicked() {
+        if verifying {
+            super::verify::finish(app);
+        } else {
+            app.step = Step::Results;
+            app.start_fit();
+        }
+        return;
+    }
     match missing.first() {
         Some(&SegmentKind::Rate { mounting, rate_dps }) => {
             ui.label(egui::RichText::new(format!("Mount the unit with {mounting} up on the table, then set the table to {rate_dps:+} °/s.")).size(18.0));

@@ -26,8 +26,13 @@ pub fn show(app: &mut App, ui: &mut egui::Ui) {
                 super::plain(&format!("Calibration refused:\n{why}")),
             );
             ui.label("Redo the poses or steps it names, then fit again.");
+            let rates = app.plan.gyroscope.is_some() && why.contains("rate");
             if ui.button("Back to the poses").clicked() {
                 app.step = Step::Poses;
+                app.fit = FitState::Idle;
+            }
+            if rates && ui.button("Back to the rate steps").clicked() {
+                app.step = Step::Rates;
                 app.fit = FitState::Idle;
             }
         }
@@ -93,15 +98,7 @@ fn triad(
                 ui.end_row();
             }
         });
-    if let Some(b) = f.ls.cal.bias() {
-        ui.label(format!(
-            "sensor form: bias b = −T^-1 c = [{:+.5} {:+.5} {:+.5}] {}",
-            b.x,
-            b.y,
-            b.z,
-            f.triad.unit()
-        ));
-    }
+    forms(ui, f);
     let bars: Vec<Bar> = f
         .residuals
         .iter()
@@ -231,4 +228,53 @@ fn per_sample(
                 p.line(Line::new(["x", "y", "z"][i], PlotPoints::new(pts)));
             }
         });
+}
+
+/// Both forms of the LS result as matrices: what firmware applies (correction form) and what
+/// the sensor does (sensor form).
+fn forms(ui: &mut egui::Ui, f: &TriadFit) {
+    let cal = &f.ls.cal;
+    let unit = f.triad.unit();
+    let matrix =
+        |ui: &mut egui::Ui, id: String, m: &nalgebra::Matrix3<f64>, v: &nalgebra::Vector3<f64>| {
+            egui::Grid::new(id).show(ui, |ui| {
+                for i in 0..3 {
+                    for j in 0..3 {
+                        ui.monospace(format!("{:+.6}", m[(i, j)]));
+                    }
+                    ui.monospace(format!("| {:+.6}", v[i]));
+                    ui.end_row();
+                }
+            });
+        };
+    ui.horizontal(|ui| {
+        ui.vertical(|ui| {
+            ui.label(format!(
+                "correction form (LS): corrected = T u + c   [T | c], c in {unit}"
+            ));
+            matrix(
+                ui,
+                format!("T {}", f.triad.name()),
+                &cal.corrected_from_raw,
+                &cal.offset,
+            );
+        });
+        ui.add_space(24.0);
+        ui.vertical(|ui| match (cal.raw_from_true(), cal.bias()) {
+            (Some(m), Some(b)) => {
+                ui.label(format!(
+                    "sensor form: u = T^-1 r + b   [T^-1 | b], b in {unit}"
+                ));
+                let scale = m.diagonal();
+                matrix(ui, format!("S {}", f.triad.name()), &m, &b);
+                ui.label(format!(
+                    "scale factors (raw per true) {:+.6} {:+.6} {:+.6}",
+                    scale.x, scale.y, scale.z
+                ));
+            }
+            _ => {
+                ui.label("sensor form: T is singular");
+            }
+        });
+    });
 }

@@ -298,3 +298,96 @@ fn a_plan_saved_and_loaded_keeps_its_values() {
     );
     assert_eq!(h.state().settings.pose_hold_s, 42.0);
 }
+
+#[test]
+fn a_refused_fit_says_why_and_leads_back_to_the_step_to_redo() {
+    let mut h = harness(60.0);
+    connect_and_plan(&mut h);
+    for pose in SignedAxis::ALL {
+        click(&mut h, &format!("Place {pose} up"));
+        until(&mut h, 20.0, &format!("pose {pose}"), |a| {
+            captured(a, SegmentKind::Pose { pose })
+        });
+    }
+    click(&mut h, "Next: gyroscope");
+    // No rate table today: fit with the poses alone. The gyroscope's scale cannot be known.
+    click(&mut h, "Fit with what is captured");
+    until(&mut h, 60.0, "the fit", |a| {
+        !matches!(a.fit, FitState::Running(_))
+    });
+    let FitState::Refused(why) = &h.state().fit else {
+        panic!("expected a refusal, got {:?}", h.state().log)
+    };
+    assert!(why.contains("no rate step turns about the x axis"), "{why}");
+    h.get_by_label_contains("Calibration refused");
+    click(&mut h, "Back to the rate steps");
+    assert_eq!(h.state().step, Step::Rates);
+    // What was captured is kept.
+    assert_eq!(h.state().tracker.captured.len(), 6);
+}
+
+#[test]
+fn an_unplug_mid_pose_interrupts_the_hold_keeps_the_data_and_it_starts_again() {
+    let mut h = harness(20.0);
+    connect_and_plan(&mut h);
+    let pose: SignedAxis = "+y".parse().unwrap();
+    click(&mut h, "Place +y up");
+    until(&mut h, 20.0, "the +y hold under way", |a| {
+        a.holding
+            .as_ref()
+            .is_some_and(|(l, f, _)| l == "pose +y" && *f > 0.2)
+    });
+    let kept = h.state().samples.len();
+    h.state_mut()
+        .on_event(crate::io::reader::Event::Disconnected {
+            error: "No such device".into(),
+        });
+    h.step();
+    let s = h.state();
+    assert!(
+        s.connection.contains("interrupted")
+            && s.connection.contains(&format!("{kept} samples kept")),
+        "{}",
+        s.connection
+    );
+    assert_eq!(s.interrupted.as_deref(), Some("pose +y"));
+    assert!(s.samples.len() >= kept, "recorded data lost");
+    h.get_by_label_contains("interrupted (port lost)");
+    // The unit comes back (the simulator streams on): the hold starts again from the gap and
+    // is captured whole, after the interruption.
+    until(&mut h, 30.0, "pose +y after the gap", |a| {
+        captured(a, SegmentKind::Pose { pose })
+    });
+    let seg = h.state().tracker.captured[0];
+    assert!(
+        seg.start >= kept,
+        "the capture {}..{} reaches back before the gap at {kept}",
+        seg.start,
+        seg.end
+    );
+}
+
+#[test]
+fn a_pose_already_done_is_named_with_the_one_expected() {
+    let mut h = harness(60.0);
+    connect_and_plan(&mut h);
+    for pose in ["+x", "-x", "+y", "+z", "-z"] {
+        let p: SignedAxis = pose.parse().unwrap();
+        click(&mut h, &format!("Place {pose} up"));
+        until(&mut h, 20.0, pose, |a| {
+            captured(a, SegmentKind::Pose { pose: p })
+        });
+    }
+    // Still in -z, now done: already the sentence. Then back to +x, also done, while -y is
+    // the one left.
+    until(&mut h, 20.0, "the sentence on -z", |a| {
+        super::poses::wrong_pose(a).is_some_and(|s| s.contains("-z up"))
+    });
+    click(&mut h, "Place +x up");
+    until(&mut h, 20.0, "the sentence on +x", |a| {
+        super::poses::wrong_pose(a).is_some_and(|s| s.contains("+x up"))
+    });
+    let s = super::poses::wrong_pose(h.state()).unwrap();
+    assert_eq!(s, "This reads +x up (already done), expected -y up");
+    h.get_by_label(&s);
+}
