@@ -20,5 +20,6 @@ xvfb-run -a -s "-screen 0 1280x900x24" bash -c '
   wait_step Rates && shot 4-rates 5.0
   wait_step Results && shot 5-results 1.5
   wait_step Export && shot 6-export 1.0
+  wait_step Verify && shot 7-verify 1.5
   kill $pid
 '

@@ -138,6 +138,8 @@ pub struct App {
     pub verify_path: String,
     /// The label of the hold a lost port broke, until the next connection or capture.
     pub interrupted: Option<String>,
+    /// The folder dialog's answer, while it is open.
+    pub folder_dialog: Option<crossbeam_channel::Receiver<Option<std::path::PathBuf>>>,
     last_track: Instant,
 }
 
@@ -159,6 +161,7 @@ impl App {
             verify: None,
             verify_path: String::new(),
             interrupted: None,
+            folder_dialog: None,
             fit: FitState::Idle,
             exported: Vec::new(),
             error: None,

@@ -45,6 +45,18 @@ impl Autopilot {
                 FitState::Done(r) if r.accepted() => app.step = Step::Export,
                 _ => {}
             },
+            Step::Export if app.exported.is_empty() => {
+                let dir = std::env::temp_dir().join("memscal-autopilot");
+                let _ = std::fs::create_dir_all(&dir);
+                app.settings.export_dir = dir.display().to_string();
+                super::export::write_files(app);
+            }
+            Step::Export if app.verify.is_none() => {
+                if let Ok(state) = super::verify::VerifyState::load(&app.exported[0]) {
+                    self.sent = None;
+                    super::verify::begin(app, state);
+                }
+            }
             Step::Export | Step::Verify => {}
         }
     }
@@ -53,6 +65,8 @@ impl Autopilot {
         let Some(next) = app.tracker.missing().into_iter().next() else {
             if app.step == Step::Poses && app.plan.gyroscope.is_some() {
                 app.step = Step::Rates;
+            } else if app.verify.is_some() {
+                super::verify::finish(app);
             } else {
                 app.step = Step::Results;
             }

@@ -2,6 +2,7 @@
 //! One file per step; `app.rs` holds the state and the step enum.
 
 pub mod app;
+pub mod assets;
 pub mod autopilot;
 pub mod connect;
 pub mod export;

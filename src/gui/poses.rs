@@ -19,35 +19,27 @@ fn mentions(reason: &str, pose: SignedAxis) -> bool {
     reason.contains(&format!("pose {pose} ")) || reason.contains(&format!("from {pose} up"))
 }
 
-/// The unit drawn as a box with its up axis as an arrow.
+/// The unit in its pose (a drawn picture from assets/), framed in the tile's state colour.
 fn picture(ui: &mut egui::Ui, pose: SignedAxis, fill: Color32) {
-    let (rect, _) = ui.allocate_exact_size(egui::vec2(120.0, 80.0), egui::Sense::hover());
+    let (rect, _) = ui.allocate_exact_size(egui::vec2(168.0, 119.0), egui::Sense::hover());
     let p = ui.painter();
-    let body = egui::Rect::from_center_size(
-        rect.center() + egui::vec2(0.0, 12.0),
-        egui::vec2(70.0, 34.0),
-    );
-    p.rect_filled(body, 4.0, fill);
-    p.text(
-        body.center(),
-        egui::Align2::CENTER_CENTER,
-        "IMU",
-        egui::FontId::proportional(13.0),
-        Color32::WHITE,
-    );
-    let top = egui::pos2(rect.center().x, rect.top() + 4.0);
-    p.arrow(
-        egui::pos2(top.x, body.top() - 2.0),
-        top - egui::pos2(top.x, body.top() - 2.0),
-        Stroke::new(2.5, Color32::WHITE),
-    );
-    p.text(
-        top + egui::vec2(10.0, 6.0),
-        egui::Align2::LEFT_TOP,
-        format!("{pose} up"),
-        egui::FontId::proportional(13.0),
-        Color32::WHITE,
-    );
+    p.rect_filled(rect, 6.0, fill.gamma_multiply(0.35));
+    match super::assets::pose(ui.ctx(), pose) {
+        Some(t) => {
+            let uv = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0));
+            p.image(t.id(), rect.shrink(3.0), uv, Color32::WHITE);
+        }
+        None => {
+            p.text(
+                rect.center(),
+                egui::Align2::CENTER_CENTER,
+                format!("{pose} up"),
+                egui::FontId::proportional(16.0),
+                Color32::WHITE,
+            );
+        }
+    }
+    p.rect_stroke(rect, 6.0, Stroke::new(3.0, fill), egui::StrokeKind::Inside);
 }
 
 pub fn show(app: &mut App, ui: &mut egui::Ui) {

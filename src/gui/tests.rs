@@ -391,3 +391,35 @@ fn a_pose_already_done_is_named_with_the_one_expected() {
     assert_eq!(s, "This reads +x up (already done), expected -y up");
     h.get_by_label(&s);
 }
+
+#[test]
+fn the_folder_dialog_without_a_desktop_answers_and_the_typed_path_stays() {
+    if std::env::var_os("DBUS_SESSION_BUS_ADDRESS").is_some() {
+        eprintln!("skipped: this session has a desktop bus, a real dialog would open");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(60.0);
+    connect_and_plan(&mut h);
+    capture_plan(&mut h);
+    click(&mut h, "Next: results");
+    until(&mut h, 60.0, "the fit", |a| {
+        matches!(a.fit, FitState::Done(_))
+    });
+    click(&mut h, "Next: export");
+    h.state_mut().settings.export_dir = dir.path().display().to_string();
+    h.step();
+    click(&mut h, "Choose…");
+    until(&mut h, 20.0, "the dialog's answer", |a| {
+        a.folder_dialog.is_none()
+    });
+    assert_eq!(
+        h.state().settings.export_dir,
+        dir.path().display().to_string()
+    );
+    assert!(
+        h.state().log.iter().any(|l| l.contains("type the folder")),
+        "{:?}",
+        h.state().log
+    );
+}
