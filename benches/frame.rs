@@ -19,8 +19,8 @@ fn app_with_history() -> App {
     let mut samples = simulate_plan(&plan, &config, Truth::random(2), 2, None);
     samples.truncate(600_000);
     let mut app = App::new(Settings::default(), 1.0);
-    app.samples = samples;
-    app.plan = plan;
+    app.restart_capture(plan);
+    app.push_samples(&samples);
     app.step = Step::Poses;
     app
 }
@@ -34,7 +34,8 @@ fn frame(c: &mut Criterion) {
         .map(|_| {
             let t = Instant::now();
             h.step();
-            // Frames come at 20 Hz: the tracker's 4 Hz update falls on every fifth.
+            // Frames come at 20 Hz; the tracker's thread runs its 4 Hz detection meanwhile, on
+            // the other core.
             std::thread::sleep(std::time::Duration::from_millis(50));
             t.elapsed().as_secs_f64() * 1e3 - 50.0
         })

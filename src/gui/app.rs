@@ -9,7 +9,7 @@ use crate::calib::samples::{rate_from_time, Sample};
 use crate::calib::spectra::Welch;
 use crossbeam_channel::Receiver;
 use serde::{Deserialize, Serialize};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Step {
@@ -138,14 +138,24 @@ pub struct App {
     pub verify_path: String,
     /// The label of the hold a lost port broke, until the next connection or capture.
     pub interrupted: Option<String>,
+    /// The live tracker's thread; `None` only if it could not start (then nothing is tracked
+    /// and the log says so).
+    pub tracking: Option<super::tracking::TrackerWorker>,
+    tracking_active: bool,
     /// The folder dialog's answer, while it is open.
     pub folder_dialog: Option<crossbeam_channel::Receiver<Option<std::path::PathBuf>>>,
-    last_track: Instant,
 }
 
 impl App {
     pub fn new(settings: Settings, speed: f64) -> App {
         let plan = Plan::quick();
+        let tracking = super::tracking::TrackerWorker::spawn(&plan);
+        let mut log = Vec::new();
+        if let Err(e) = &tracking {
+            log.push(format!(
+                "the segment tracker could not start ({e}): nothing will be captured"
+            ));
+        }
         App {
             tracker: Tracker::new(&plan),
             plan,
@@ -154,13 +164,15 @@ impl App {
             speed,
             source: None,
             samples: Vec::new(),
-            log: Vec::new(),
+            log,
             holding: None,
             last_rejection: None,
             connection: String::new(),
             verify: None,
             verify_path: String::new(),
             interrupted: None,
+            tracking: tracking.ok(),
+            tracking_active: false,
             folder_dialog: None,
             fit: FitState::Idle,
             exported: Vec::new(),
@@ -170,7 +182,6 @@ impl App {
             autopilot: None,
             ports: None,
             status: None,
-            last_track: Instant::now(),
         }
     }
 
@@ -201,6 +212,9 @@ impl App {
                     .interrupt(self.samples.len())
                     .map(|h| format!(" {h} was interrupted and starts again;"))
                     .unwrap_or_default();
+                if let Some(w) = &mut self.tracking {
+                    w.interrupt(self.samples.len());
+                }
                 self.interrupted = under_way;
                 format!("port lost ({error}): {} samples kept;{broken} plug the unit back in, it reconnects by itself", self.samples.len())
             }
@@ -213,16 +227,33 @@ impl App {
     /// Pull samples, follow the plan, collect a finished fit. Runs every frame; cheap.
     pub fn tick(&mut self) {
         if let Some(src) = &mut self.source {
+            let before = self.samples.len();
             let drained = src.drain(&mut self.samples);
+            if let Some(w) = &mut self.tracking {
+                w.samples(&self.samples[before..]);
+            }
             for e in drained.events {
                 self.on_event(e);
             }
         }
-        if matches!(self.step, Step::Poses | Step::Rates)
-            && self.last_track.elapsed() >= Duration::from_millis(250)
-        {
-            self.last_track = Instant::now();
-            for e in self.tracker.update(&self.samples) {
+        let active = matches!(self.step, Step::Poses | Step::Rates);
+        if active != self.tracking_active {
+            self.tracking_active = active;
+            if let Some(w) = &mut self.tracking {
+                w.active(active);
+            }
+        }
+        let snapshots: Vec<super::tracking::Snapshot> = match &self.tracking {
+            Some(w) => w.snapshots.try_iter().collect(),
+            None => Vec::new(),
+        };
+        let current = self.tracking.as_ref().map_or(0, |w| w.edits());
+        for snap in snapshots {
+            // A snapshot taken before the latest redo or reset would undo it here.
+            if snap.edits == current {
+                self.tracker = snap.tracker;
+            }
+            for e in snap.events {
                 match &e {
                     ProgressEvent::Holding {
                         kind,
@@ -333,5 +364,35 @@ impl eframe::App for App {
 
     fn save(&mut self, storage: &mut dyn eframe::Storage) {
         eframe::set_value(storage, eframe::APP_KEY, &self.settings);
+    }
+}
+
+impl App {
+    /// Start a new capture on `plan`: no samples, nothing captured, here and in the tracker.
+    pub fn restart_capture(&mut self, plan: Plan) {
+        self.samples.clear();
+        self.tracker = Tracker::new(&plan);
+        if let Some(w) = &mut self.tracking {
+            w.reset(&plan);
+        }
+        self.plan = plan;
+        self.holding = None;
+    }
+
+    /// Append samples from elsewhere than the source (a loaded recording, a benchmark), and let
+    /// the tracker see them too.
+    pub fn push_samples(&mut self, new: &[Sample]) {
+        self.samples.extend_from_slice(new);
+        if let Some(w) = &mut self.tracking {
+            w.samples(new);
+        }
+    }
+
+    /// Forget the captures of `kind` so it is held again.
+    pub fn redo(&mut self, kind: crate::calib::segments::SegmentKind) {
+        self.tracker.captured.retain(|s| s.kind != kind);
+        if let Some(w) = &mut self.tracking {
+            w.redo(kind);
+        }
     }
 }

@@ -79,7 +79,7 @@ pub fn show(app: &mut App, ui: &mut egui::Ui) {
                 }
                 if ui.button("Close and change the settings").clicked() {
                     app.source = None;
-                    app.samples.clear();
+                    app.restart_capture(app.plan.clone());
                     app.status = None;
                 }
             });

@@ -166,8 +166,7 @@ pub fn show(app: &mut App, ui: &mut egui::Ui) {
     }
     if ui.button("Calibrate the next unit").clicked() {
         app.verify = None;
-        app.samples.clear();
-        app.tracker = crate::calib::progress::Tracker::new(&app.plan);
+        app.restart_capture(app.plan.clone());
         app.fit = FitState::Idle;
         app.exported.clear();
         app.step = Step::Poses;

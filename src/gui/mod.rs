@@ -12,6 +12,7 @@ pub mod poses;
 pub mod rates;
 pub mod results;
 pub mod source;
+pub mod tracking;
 pub mod verify;
 
 pub use app::App;

@@ -3,7 +3,6 @@
 use super::app::{App, Step};
 use super::connect::labelled;
 use crate::calib::plan::{normal_gravity, Plan};
-use crate::calib::progress::Tracker;
 
 pub fn show(app: &mut App, ui: &mut egui::Ui) {
     ui.heading("Test plan");
@@ -127,8 +126,7 @@ fn apply(s: &mut super::app::Settings, plan: &Plan) {
 pub fn start(app: &mut App) {
     match build(app) {
         Ok(plan) => {
-            app.tracker = Tracker::new(&plan);
-            app.plan = plan;
+            app.restart_capture(plan);
             app.error = None;
             app.step = Step::Poses;
         }

@@ -105,7 +105,7 @@ pub fn show(app: &mut App, ui: &mut egui::Ui) {
                         })
                         .inner
                 {
-                    app.tracker.captured.retain(|s| s.kind != kind);
+                    app.redo(kind);
                 }
             });
             if k % 3 == 2 {

@@ -35,8 +35,7 @@ pub fn begin(app: &mut App, state: VerifyState) {
         state.source
     ));
     app.verify = Some(state);
-    app.samples.clear();
-    app.tracker = crate::calib::progress::Tracker::new(&app.plan);
+    app.restart_capture(app.plan.clone());
     app.step = Step::Poses;
 }
 

@@ -1,0 +1,182 @@
+//! The live segment tracker on its own thread: detection over a long hold takes milliseconds,
+//! which the UI thread should not spend. The worker keeps its own copy of the samples, fed with
+//! each frame's new ones (index for index the same as the app's), and answers with a snapshot of
+//! the tracker and its events four times a second.
+
+use crate::calib::plan::Plan;
+use crate::calib::progress::{ProgressEvent, Tracker};
+use crate::calib::samples::Sample;
+use crate::calib::segments::SegmentKind;
+use crossbeam_channel::{Receiver, RecvTimeoutError, Sender};
+use std::time::{Duration, Instant};
+
+const PERIOD: Duration = Duration::from_millis(250);
+
+enum Message {
+    Samples(Vec<Sample>),
+    /// A new capture: the samples are cleared too.
+    Reset(Plan),
+    Interrupt(usize),
+    Redo(SegmentKind),
+    /// Whether a capture step is shown (the tracker follows only then).
+    Active(bool),
+}
+
+/// What the worker found, as of the `edits`-th edit from the app.
+pub struct Snapshot {
+    pub tracker: Tracker,
+    pub events: Vec<ProgressEvent>,
+    pub edits: u64,
+}
+
+pub struct TrackerWorker {
+    // Bounded and large: one message per frame, and a sample batch must never be dropped (the
+    // indices would no longer match), so a full channel makes the UI wait rather than lose data.
+    tx: Sender<(u64, Message)>,
+    pub snapshots: Receiver<Snapshot>,
+    edits: u64,
+}
+
+impl TrackerWorker {
+    pub fn spawn(plan: &Plan) -> std::io::Result<TrackerWorker> {
+        let (tx, rx) = crossbeam_channel::bounded(4096);
+        let (snap_tx, snapshots) = crossbeam_channel::bounded(64);
+        let plan = plan.clone();
+        std::thread::Builder::new()
+            .name("segment tracker".into())
+            .spawn(move || run(plan, rx, snap_tx))?;
+        Ok(TrackerWorker {
+            tx,
+            snapshots,
+            edits: 0,
+        })
+    }
+
+    /// The number of edits sent so far: a snapshot from before the latest is stale.
+    pub fn edits(&self) -> u64 {
+        self.edits
+    }
+
+    fn send(&mut self, m: Message, edit: bool) {
+        if edit {
+            self.edits += 1;
+        }
+        // The worker only ends when this handle drops: a send cannot fail before.
+        let _ = self.tx.send((self.edits, m));
+    }
+
+    pub fn samples(&mut self, new: &[Sample]) {
+        if !new.is_empty() {
+            self.send(Message::Samples(new.to_vec()), false);
+        }
+    }
+
+    pub fn reset(&mut self, plan: &Plan) {
+        self.send(Message::Reset(plan.clone()), true);
+    }
+
+    pub fn interrupt(&mut self, samples_so_far: usize) {
+        self.send(Message::Interrupt(samples_so_far), true);
+    }
+
+    pub fn redo(&mut self, kind: SegmentKind) {
+        self.send(Message::Redo(kind), true);
+    }
+
+    pub fn active(&mut self, on: bool) {
+        self.send(Message::Active(on), false);
+    }
+}
+
+fn run(plan: Plan, rx: Receiver<(u64, Message)>, tx: Sender<Snapshot>) {
+    let mut tracker = Tracker::new(&plan);
+    let mut samples: Vec<Sample> = Vec::new();
+    let mut active = false;
+    let mut edits = 0;
+    let mut changed = false;
+    let mut last = Instant::now();
+    loop {
+        match rx.recv_timeout(PERIOD.saturating_sub(last.elapsed())) {
+            Ok((n, m)) => {
+                edits = n;
+                changed = true;
+                match m {
+                    Message::Samples(s) => samples.extend_from_slice(&s),
+                    Message::Reset(p) => {
+                        tracker = Tracker::new(&p);
+                        samples.clear();
+                    }
+                    Message::Interrupt(at) => {
+                        tracker.interrupt(at.min(samples.len()));
+                    }
+                    Message::Redo(kind) => tracker.captured.retain(|s| s.kind != kind),
+                    Message::Active(on) => active = on,
+                }
+            }
+            Err(RecvTimeoutError::Timeout) => {}
+            Err(RecvTimeoutError::Disconnected) => return,
+        }
+        if last.elapsed() < PERIOD {
+            continue;
+        }
+        last = Instant::now();
+        if !(active && changed) {
+            continue;
+        }
+        changed = false;
+        let events = tracker.update(&samples);
+        let snap = Snapshot {
+            tracker: tracker.clone(),
+            events,
+            edits,
+        };
+        if tx.send(snap).is_err() {
+            return;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::calib::sim::{simulate_plan, SimConfig, Truth};
+
+    fn wait(w: &TrackerWorker, done: impl Fn(&Snapshot) -> bool) -> Snapshot {
+        let end = Instant::now() + Duration::from_secs(30);
+        loop {
+            let s = w
+                .snapshots
+                .recv_timeout(Duration::from_secs(5))
+                .expect("a snapshot");
+            if done(&s) {
+                return s;
+            }
+            assert!(Instant::now() < end, "the worker never got there");
+        }
+    }
+
+    #[test]
+    fn the_worker_captures_the_whole_plan_from_batches_and_honours_a_redo() {
+        let plan = Plan::quick();
+        let config = SimConfig {
+            rate_hz: 100.0,
+            ..SimConfig::default()
+        };
+        let samples = simulate_plan(&plan, &config, Truth::random(4), 4, None);
+        let mut w = TrackerWorker::spawn(&plan).unwrap();
+        w.active(true);
+        for chunk in samples.chunks(997) {
+            w.samples(chunk);
+        }
+        let planned = Tracker::new(&plan).planned();
+        let s = wait(&w, |s| s.tracker.missing().is_empty());
+        assert_eq!(s.tracker.captured.len(), planned.len());
+        // Every captured segment lies inside the samples sent, index for index.
+        assert!(s.tracker.captured.iter().all(|c| c.end <= samples.len()));
+        let kind = planned[0];
+        w.redo(kind);
+        w.samples(&samples[..1]); // something new, so the worker looks again
+        let s = wait(&w, |s| s.edits == w.edits());
+        assert!(!s.tracker.captured.iter().any(|c| c.kind == kind));
+    }
+}
