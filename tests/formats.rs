@@ -669,3 +669,58 @@ fn verify_passes_a_calibrated_unit_and_fails_a_perturbed_one_naming_the_check() 
     ]);
     assert!(text(&o).contains("gravity_norm"), "{}", text(&o));
 }
+
+#[test]
+fn verify_reads_imucal_sessions_and_section_lists() {
+    let dir = tempfile::tempdir().unwrap();
+    let sections = format!("{DATA}/imucal/example_ferraris_session_list.json");
+    let session = format!("{DATA}/imucal/example_ferraris_session.csv");
+    fit_example(&dir, &sections, &[]);
+    let cal = p(&dir, "example.json");
+    let said = ok(&[
+        "verify",
+        &cal,
+        &session,
+        "--format",
+        "imucal",
+        "--rate-hz",
+        "102.4",
+        "--segments",
+        &sections,
+        "--plan",
+        "poses",
+        "--gravity",
+        "9.81",
+    ]);
+    // The six poses and the three turns, each checked.
+    assert!(
+        said.contains("pose -z: gravity norm error") && said.contains("rate +x"),
+        "{said}"
+    );
+    // Tightened below what a hand-held session holds (~1e-2 m/s²), the poses fail by name.
+    let tol = p(&dir, "tol.toml");
+    std::fs::write(&tol, "gravity_norm_mps2 = 0.001\n").unwrap();
+    let o = memscal(&[
+        "verify",
+        &cal,
+        &session,
+        "--format",
+        "imucal",
+        "--rate-hz",
+        "102.4",
+        "--segments",
+        &sections,
+        "--plan",
+        "poses",
+        "--gravity",
+        "9.81",
+        "--tolerance",
+        &tol,
+    ]);
+    assert_eq!(o.status.code(), Some(5), "{}", text(&o));
+    assert!(
+        text(&o).contains("FAIL  pose +x: gravity norm error"),
+        "{}",
+        text(&o)
+    );
+}

@@ -177,3 +177,72 @@ fn garbage_bad_checksums_and_bursts_over_a_pty_keep_device_time() {
         drop(slave);
     }
 }
+
+#[test]
+fn verify_over_a_pty_passes_the_unit_its_own_calibration_came_from() {
+    let dir = tempfile::tempdir().unwrap();
+    let (rec, cal) = (dir.path().join("rec.csv"), dir.path().join("cal.json"));
+    let run = |args: &[&str]| {
+        let o = Command::new(bin()).args(args).output().unwrap();
+        let text =
+            String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr);
+        (o.status, text)
+    };
+    // Calibrate unit 8 from a recording, then verify the same unit live on a port.
+    let (ok, text) = run(&[
+        "simulate",
+        "--plan",
+        "quick",
+        "--seed",
+        "8",
+        "--out",
+        rec.to_str().unwrap(),
+    ]);
+    assert!(ok.success(), "{text}");
+    let (ok, text) = run(&[
+        "fit",
+        rec.to_str().unwrap(),
+        "--plan",
+        "quick",
+        "--out",
+        cal.to_str().unwrap(),
+    ]);
+    assert!(ok.success(), "{text}");
+    let link = dir.path().join("imu");
+    let mut sim = Command::new(bin())
+        .args([
+            "simulate",
+            "--pty",
+            "--plan",
+            "quick",
+            "--auto",
+            "--speed",
+            "40",
+            "--start-after-s",
+            "1.5",
+            "--seed",
+            "8",
+        ])
+        .args(["--link", link.to_str().unwrap()])
+        .stdout(Stdio::null())
+        .spawn()
+        .unwrap();
+    let deadline = Instant::now() + Duration::from_secs(5);
+    while !link.exists() && Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let (ok, text) = run(&[
+        "verify",
+        cal.to_str().unwrap(),
+        "--port",
+        link.to_str().unwrap(),
+        "--plan",
+        "quick",
+        "--timeout-s",
+        "60",
+    ]);
+    let _ = sim.kill();
+    let _ = sim.wait();
+    assert!(ok.success(), "{text}");
+    assert!(text.contains("PASS: all 36 checks"), "{text}");
+}

@@ -219,7 +219,7 @@ pub fn fit_and_write(
 
 /// A segments file: memscal's (`{"segments": [...]}` or a bare array) or imucal's section list
 /// (an object keyed `x_p`, `x_a`, …).
-fn read_segments(
+pub fn read_segments(
     path: &str,
     samples: &[Sample],
     rate: f64,

@@ -10,7 +10,6 @@ use crate::calib::samples::Sample;
 use crate::calib::segments::Segment;
 use crate::calib::verify::{verify, Tolerances, Verification};
 use crate::io::formats::load;
-use crate::io::segfile;
 use std::io::Write;
 use std::path::PathBuf;
 
@@ -62,10 +61,10 @@ fn capture(
                 }
                 "parts" => loaded.sections,
                 path => {
-                    let text = std::fs::read_to_string(path)
-                        .map_err(|e| Failure::error(format!("{path}: {e}")))?;
-                    segfile::parse(&text, &samples)
-                        .map_err(|e| Failure::error(format!("{path}: {e}")))?
+                    let rate = rate.ok_or_else(|| {
+                        Failure::error("cannot tell the sample rate: pass --rate-hz")
+                    })?;
+                    super::fit::read_segments(path, &samples, rate, input.turn_deg)?
                 }
             };
             Ok((samples, segs))

@@ -136,6 +136,7 @@ pub struct App {
     /// A calibration under verification: the capture steps then lead to Verify, not a fit.
     pub verify: Option<super::verify::VerifyState>,
     pub verify_path: String,
+    pub tolerance_path: String,
     /// The label of the hold a lost port broke, until the next connection or capture.
     pub interrupted: Option<String>,
     /// The live tracker's thread; `None` only if it could not start (then nothing is tracked
@@ -170,6 +171,7 @@ impl App {
             connection: String::new(),
             verify: None,
             verify_path: String::new(),
+            tolerance_path: String::new(),
             interrupted: None,
             tracking: tracking.ok(),
             tracking_active: false,

@@ -113,6 +113,13 @@ pub fn show(app: &mut App, ui: &mut egui::Ui) {
             }
         }
     });
+    if let Some((label, f, left)) = &app.holding {
+        ui.add(
+            egui::ProgressBar::new(*f as f32)
+                .fill(HOLDING)
+                .text(format!("{label}: {:.0} %, {left:.0} s left", f * 100.0)),
+        );
+    }
     live_attitude(app, ui);
     if let Some(s) = wrong_pose(app) {
         ui.colored_label(REJECTED, s);

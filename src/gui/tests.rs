@@ -204,6 +204,15 @@ fn every_input_widget_is_labelled() {
     ] {
         h.get_by_label(label);
     }
+    h.state_mut().step = Step::Verify;
+    h.step();
+    h.step();
+    for label in [
+        "Calibration file",
+        "Tolerance file (TOML, empty for the defaults)",
+    ] {
+        h.get_by_label(label);
+    }
 }
 
 #[test]

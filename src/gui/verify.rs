@@ -27,6 +27,15 @@ impl VerifyState {
     }
 }
 
+/// The tolerances of a file, or the defaults for an empty path.
+pub fn with_tolerances(mut state: VerifyState, path: &str) -> Result<VerifyState, String> {
+    if !path.trim().is_empty() {
+        let text = std::fs::read_to_string(path).map_err(|e| format!("{path}: {e}"))?;
+        state.tolerances = Tolerances::from_toml(&text).map_err(|e| format!("{path}: {e}"))?;
+    }
+    Ok(state)
+}
+
 /// Start a fresh capture of the plan for `state`: recorded samples of the calibration stay in
 /// the exported raw file; the wizard goes back to the poses.
 pub fn begin(app: &mut App, state: VerifyState) {
@@ -60,8 +69,13 @@ pub fn show(app: &mut App, ui: &mut egui::Ui) {
     labelled(ui, "Calibration file", |ui| {
         ui.text_edit_singleline(&mut app.verify_path)
     });
+    labelled(ui, "Tolerance file (TOML, empty for the defaults)", |ui| {
+        ui.text_edit_singleline(&mut app.tolerance_path)
+    });
     if ui.button("Load and capture the plan again").clicked() {
-        match VerifyState::load(&app.verify_path) {
+        match VerifyState::load(&app.verify_path)
+            .and_then(|s| with_tolerances(s, &app.tolerance_path))
+        {
             Ok(state) => begin(app, state),
             Err(e) => app.error = Some(e),
         }
