@@ -179,6 +179,7 @@ enum Command {
     },
     /// Apply a calibration (memscal or imucal JSON) to a recording: a corrected CSV, SI units.
     Apply {
+        /// The calibration: memscal or imucal JSON.
         calibration: PathBuf,
         #[command(flatten)]
         input: InputOpts,
@@ -188,6 +189,7 @@ enum Command {
     /// Check a calibration on a fresh capture of the plan (a recording, or live with --port).
     /// Exit 0 when every check passes, 5 when one fails.
     Verify {
+        /// The calibration: memscal or imucal JSON.
         calibration: PathBuf,
         #[command(flatten)]
         input: InputOpts,

@@ -724,3 +724,56 @@ fn verify_reads_imucal_sessions_and_section_lists() {
         text(&o)
     );
 }
+
+#[test]
+fn bad_lines_of_foreign_recordings_are_named_and_the_rest_kept() {
+    let dir = tempfile::tempdir().unwrap();
+    let session = p(&dir, "session.csv");
+    let mut csv = String::from("n_samples,gyr_x,gyr_y,gyr_z,acc_x,acc_y,acc_z\n");
+    for k in 0..50 {
+        csv += &format!("{k},0.1,0.2,0.3,0.0,0.0,9.8\n");
+    }
+    csv += "50,0.1,oops,0.3,0.0,0.0,9.8\n51,0.1,0.2\n";
+    std::fs::write(&session, csv).unwrap();
+    let (rec, _) = imucal::read_session(
+        std::io::BufReader::new(std::fs::File::open(&session).unwrap()),
+        100.0,
+        imucal::SessionUnits::default(),
+        -360.0,
+    )
+    .unwrap();
+    assert_eq!(rec.samples.len(), 50);
+    let summary = rec.skipped_summary().unwrap();
+    assert!(
+        summary.contains("line 52: gyr_y 'oops' is not a number")
+            && summary.contains("line 53: 3 fields, header has 7"),
+        "{summary}"
+    );
+    // deg/s in, rad/s inside; the index / rate is the time.
+    assert!((rec.samples[10].gyro.x - 0.1f64.to_radians()).abs() < 1e-15);
+    assert!((rec.samples[10].t_s - 0.1).abs() < 1e-12);
+    // imu_tk files whose timestamps do not pair say where.
+    let (a, g) = (p(&dir, "acc.txt"), p(&dir, "gyr.txt"));
+    std::fs::write(&a, "0.01 1 2 3\n0.02 1 2 3\n").unwrap();
+    std::fs::write(&g, "0.01 1 2 3\n0.03 1 2 3\n").unwrap();
+    let o = memscal(&[
+        "fit",
+        "--format",
+        "imu_tk",
+        "--accel",
+        &a,
+        "--gyro",
+        &g,
+        "--accel-scale",
+        "1,1,1",
+        "--gyro-scale",
+        "1,1,1",
+        "--out",
+        &p(&dir, "c.json"),
+    ]);
+    assert!(
+        text(&o).contains("accelerometer line 2 says 0.02 s, gyroscope line 2 says 0.03 s"),
+        "{}",
+        text(&o)
+    );
+}

@@ -290,6 +290,8 @@ pub fn read_session<R: std::io::BufRead>(
         }
     }
     rec.has_time = true;
+    // Short rows were set aside while reading, bad values after: report in file order.
+    t.bad_lines.sort_by_key(|b| b.line);
     rec.bad_lines = t.bad_lines;
     rec.skipped = t.skipped;
     if rec.samples.is_empty() {
