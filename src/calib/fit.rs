@@ -314,6 +314,24 @@ impl Prepared {
     }
 }
 
+/// Rate segments whose gyro spread is over 20× the median of the static poses': the rate was
+/// not held constant. `None` when every rate segment is steady.
+fn unsteady_rates(items: &[(usize, Segment, SegmentStats)]) -> Option<String> {
+    let mut still: Vec<f64> = items
+        .iter()
+        .filter(|(_, s, _)| s.kind.is_pose())
+        .map(|(_, _, st)| st.std().norm())
+        .collect();
+    still.sort_by(f64::total_cmp);
+    let median = *still.get(still.len() / 2)?;
+    let bad: Vec<String> = items
+        .iter()
+        .filter(|(_, s, st)| !s.kind.is_pose() && st.std().norm() > 20.0 * median)
+        .map(|(k, s, _)| format!("segment {} ({})", k + 1, s.kind.label()))
+        .collect();
+    (!bad.is_empty() && median > 0.0).then(|| bad.join(", "))
+}
+
 fn fit_triad(
     samples: &[Sample],
     rate_hz: f64,
@@ -336,15 +354,25 @@ fn fit_triad(
     let residual_rms = quality::overall_rms(&residuals);
     let rejections = quality::check_limits(&ls, triad, &settings.limits, plan.gravity());
     let mut warnings = Vec::new();
-    for (name, other, why) in [
-        (
-            "RLS",
-            &rls.estimate,
+    let unsteady = match triad {
+        Triad::Gyroscope => unsteady_rates(&items),
+        Triad::Accelerometer => None,
+    };
+    let rls_why = match &unsteady {
+        Some(_) => "",
+        None => {
             " (RLS regresses sample by sample as the seed does, so reading noise pulls its scale \
-             factors low by about σ²/|u|²; LS regresses on segment means and is free of that)",
-        ),
-        ("FT", &ft.refined, ""),
-    ] {
+             factors low by about σ²/|u|²; LS regresses on segment means and is free of that)"
+        }
+    };
+    if let Some(list) = &unsteady {
+        warnings.push(format!(
+            "gyroscope: the rate is not steady in {list} (a hand turn, or a table still \
+             spinning up): LS on segment means needs only each segment's mean rate, but RLS and FT \
+             assume a constant one, so their gyroscope figures are not comparable"
+        ));
+    }
+    for (name, other, why) in [("RLS", &rls.estimate, rls_why), ("FT", &ft.refined, "")] {
         let agree = quality::agreement(&ls, other);
         let (k, worst) = agree
             .iter()

@@ -30,7 +30,7 @@ impl SegmentKind {
         match *self {
             SegmentKind::Pose { pose } => format!("pose {pose}"),
             SegmentKind::Rate { mounting, rate_dps } => {
-                format!("rate {mounting} {rate_dps:+} °/s")
+                format!("rate {mounting} {} °/s", rate_text(rate_dps))
             }
         }
     }
@@ -38,6 +38,14 @@ impl SegmentKind {
     pub fn is_pose(&self) -> bool {
         matches!(self, SegmentKind::Pose { .. })
     }
+}
+
+/// A rate for people: signed, at most three decimals (a planned −100 stays "-100"; a hand turn's
+/// mean rate of −114.130030… reads "-114.13").
+fn rate_text(rate_dps: f64) -> String {
+    let t = format!("{rate_dps:+.3}");
+    let t = t.trim_end_matches('0').trim_end_matches('.');
+    t.to_string()
 }
 
 /// A used interval of a recording: samples `start..end` (end exclusive).
@@ -137,6 +145,21 @@ impl SegmentStats {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn rate_labels_are_short_and_keep_their_sign() {
+        let label = |r: f64| {
+            SegmentKind::Rate {
+                mounting: "+x".parse().unwrap(),
+                rate_dps: r,
+            }
+            .label()
+        };
+        assert_eq!(label(-100.0), "rate +x -100 °/s");
+        assert_eq!(label(50.0), "rate +x +50 °/s");
+        assert_eq!(label(-114.13003095975232), "rate +x -114.13 °/s");
+        assert_eq!(label(0.5), "rate +x +0.5 °/s");
+    }
 
     fn sample(a: [f64; 3]) -> Sample {
         Sample {

@@ -115,12 +115,6 @@ pub fn run(args: &FitArgs, out: &mut dyn Write) -> Result<CalibrationFile, Failu
     } else {
         read_segments(&args.segments, samples, rate, input.turn_deg)?
     };
-    if segments.iter().any(|s| !s.kind.is_pose())
-        && args.segments != "auto"
-        && input.format == RecordingFormat::Imucal
-    {
-        say(out, "note: imucal's x_rot y_rot z_rot are hand turns, not constant rates: each is taken at its mean rate (turn angle / duration), which is exact for LS on segment means; RLS and FT assume a constant rate, so their gyroscope figures are not comparable here".into());
-    }
     for (k, s) in segments.iter().enumerate() {
         say(
             out,
