@@ -4,11 +4,11 @@ use clap::{Parser, Subcommand};
 use memscal::calib::fit::Method;
 use memscal::cmd::{
     self,
-    calibrate::CalibrateArgs,
+    calibrate::{CalibrateArgs, Link},
     exit,
     export::ExportFormat,
     fit::FitArgs,
-    input::{self, Input, RecordingFormat},
+    input::{self, Input, RecordingFormat, Units},
     simpty::PtyArgs,
     simulate::SimulateArgs,
     verify::{Source, VerifyArgs},
@@ -96,35 +96,14 @@ enum Command {
         /// The port: /dev/ttyUSB0, /dev/serial/by-id/…, a pseudo-terminal.
         #[arg(long)]
         port: String,
-        #[arg(long, default_value_t = 115_200)]
-        baud: u32,
-        /// text, mavlink or witmotion.
-        #[arg(long, default_value = "text")]
-        protocol: String,
-        /// Text: the column map, e.g. gx,gy,gz,ax,ay,az,t (`_` skips a column).
-        #[arg(long)]
-        columns: Option<String>,
-        /// Text: mps2, g, mg or counts:<counts per g>.
-        #[arg(long, default_value = "mps2")]
-        accel_unit: String,
-        /// Text: rads, dps, mdps or counts:<counts per deg/s>.
-        #[arg(long, default_value = "rads")]
-        gyro_unit: String,
-        /// MAVLink: which IMU (0, 1, 2).
-        #[arg(long, default_value_t = 0)]
-        imu: u8,
+        #[command(flatten)]
+        link: Link,
+        #[command(flatten)]
+        units: Units,
         #[arg(long, default_value = "seed")]
         plan: String,
         #[arg(long)]
         out: PathBuf,
-        /// Keep everything received in this recording (CSV, synced every second).
-        #[arg(long)]
-        record: Option<PathBuf>,
-        #[arg(long, default_value_t = 3600.0)]
-        timeout_s: f64,
-        /// How long a lost port may stay away, seconds.
-        #[arg(long, default_value_t = 30.0)]
-        reconnect_s: f64,
         #[arg(long, default_value = "ls")]
         method: Method,
         #[arg(long)]
@@ -196,11 +175,8 @@ enum Command {
         /// Capture live from this port instead of reading a recording.
         #[arg(long, conflicts_with = "recording")]
         port: Option<String>,
-        #[arg(long, default_value_t = 115_200)]
-        baud: u32,
-        /// With --port: text, mavlink or witmotion.
-        #[arg(long, default_value = "text")]
-        protocol: String,
+        #[command(flatten)]
+        link: Link,
         #[arg(long, default_value = "quick")]
         plan: String,
         /// With a recording: `auto`, `parts` or a segments JSON file.
@@ -211,8 +187,6 @@ enum Command {
         /// Tolerances (TOML); the defaults are in docs/formats.md.
         #[arg(long)]
         tolerance: Option<PathBuf>,
-        #[arg(long, default_value_t = 3600.0)]
-        timeout_s: f64,
     },
 }
 
@@ -233,12 +207,8 @@ struct InputOpts {
     /// Sample rate, for a recording without a time column (imucal: required).
     #[arg(long)]
     rate_hz: Option<f64>,
-    /// imucal: unit of the accelerometer columns (mps2, g, mg, counts:<per g>).
-    #[arg(long, default_value = "mps2")]
-    accel_unit: String,
-    /// imucal: unit of the gyroscope columns (dps, rads, mdps, counts:<per deg/s>).
-    #[arg(long, default_value = "dps")]
-    gyro_unit: String,
+    #[command(flatten)]
+    units: Units,
     /// imucal: the angle of each x_rot/y_rot/z_rot turn, degrees (imucal expects −360).
     #[arg(long, default_value_t = -360.0, allow_negative_numbers = true)]
     turn_deg: f64,
@@ -263,8 +233,8 @@ impl InputOpts {
             accel_file: self.accel,
             gyro_file: self.gyro,
             rate_hz: self.rate_hz,
-            accel_unit: self.accel_unit.parse().map_err(bad)?,
-            gyro_unit: self.gyro_unit.parse().map_err(bad)?,
+            accel_unit: self.units.accel_or("mps2").parse().map_err(bad)?,
+            gyro_unit: self.units.gyro_or("dps").parse().map_err(bad)?,
             turn_deg: self.turn_deg,
             accel_scale: scale(self.accel_scale, "--accel-scale")?,
             gyro_scale: scale(self.gyro_scale, "--gyro-scale")?,
@@ -387,56 +357,38 @@ fn main() {
             calibration,
             input,
             port,
-            baud,
-            protocol,
+            link,
             plan,
             segments,
             gravity,
             tolerance,
-            timeout_s,
-        }) => input.input().and_then(|input| {
-            let source = match port {
-                Some(port) => Source::Port(CalibrateArgs {
-                    port,
-                    baud,
-                    protocol,
-                    columns: None,
-                    accel_unit: "mps2".into(),
-                    gyro_unit: "rads".into(),
-                    imu: 0,
-                    plan: plan.clone(),
-                    out: PathBuf::new(),
-                    record: None,
-                    timeout_s,
-                    reconnect_s: 30.0,
-                    method: Method::Ls,
-                    allow_partial: false,
-                    metadata: Metadata::default(),
-                }),
-                None => Source::Recording { input, segments },
-            };
-            let args = VerifyArgs {
-                calibration,
-                source,
-                plan,
-                gravity,
-                tolerance,
-            };
-            cmd::verify::run(&args, &mut std::io::stdout()).map(|_| ())
-        }),
+        }) => {
+            let input_units = input.units.clone();
+            input.input().and_then(|input| {
+                let source = match port {
+                    Some(port) => Source::Port {
+                        port,
+                        link,
+                        units: input_units,
+                    },
+                    None => Source::Recording { input, segments },
+                };
+                let args = VerifyArgs {
+                    calibration,
+                    source,
+                    plan,
+                    gravity,
+                    tolerance,
+                };
+                cmd::verify::run(&args, &mut std::io::stdout()).map(|_| ())
+            })
+        }
         Some(Command::Calibrate {
             port,
-            baud,
-            protocol,
-            columns,
-            accel_unit,
-            gyro_unit,
-            imu,
+            link,
+            units,
             plan,
             out,
-            record,
-            timeout_s,
-            reconnect_s,
             method,
             allow_partial,
             serial,
@@ -449,17 +401,10 @@ fn main() {
             };
             let args = CalibrateArgs {
                 port,
-                baud,
-                protocol,
-                columns,
-                accel_unit,
-                gyro_unit,
-                imu,
+                link,
+                units,
                 plan,
                 out,
-                record,
-                timeout_s,
-                reconnect_s,
                 method,
                 allow_partial,
                 metadata,

@@ -1,30 +1,10 @@
 //! The binary, driven as a technician or a script would.
 
 use std::path::Path;
-use std::process::{Command, Output};
 
-fn memscal(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_memscal"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
-
-fn json(path: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
-}
-
-fn p(dir: &tempfile::TempDir, name: &str) -> String {
-    dir.path().join(name).display().to_string()
-}
+#[path = "common/bin.rs"]
+mod bin;
+use bin::{json, memscal, p, text};
 
 #[test]
 fn simulate_then_fit_recovers_the_truth_through_the_files() {

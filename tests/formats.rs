@@ -9,24 +9,13 @@ use memscal::io::calfile::CalibrationFile;
 use memscal::io::formats::{cheader, imucal, load, schema};
 use nalgebra::{Matrix3, Vector3};
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 
 const DATA: &str = "../shared/data";
 
-fn memscal(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_memscal"))
-        .args(args)
-        .output()
-        .expect("the binary runs")
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
+#[path = "common/bin.rs"]
+mod bin;
+use bin::{json, memscal, p, text};
 
 fn ok(args: &[&str]) -> String {
     let o = memscal(args);
@@ -34,16 +23,8 @@ fn ok(args: &[&str]) -> String {
     text(&o)
 }
 
-fn p(dir: &tempfile::TempDir, name: &str) -> String {
-    dir.path().join(name).display().to_string()
-}
-
 fn golden() -> CalibrationFile {
     CalibrationFile::from_json(&std::fs::read_to_string("tests/golden/cal.json").unwrap()).unwrap()
-}
-
-fn json(path: &str) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
 
 fn matrix(v: &serde_json::Value) -> Matrix3<f64> {
@@ -264,7 +245,7 @@ fn export_and_apply_from_the_command_line() {
     ] {
         ok(&["export", &cal, "--format", format, "--out", &p(&dir, name)]);
     }
-    assert_eq!(json(&p(&dir, "again.json")), json(&cal));
+    assert_eq!(json(p(&dir, "again.json")), json(&cal));
     ok(&["apply", &cal, &rec, "--out", &corrected]);
     // The corrected recording of a calibrated unit reads |g| in every pose: fitting it again
     // gives the identity.
@@ -677,7 +658,7 @@ fn verify_reads_imucal_sessions_and_section_lists() {
     let session = format!("{DATA}/imucal/example_ferraris_session.csv");
     fit_example(&dir, &sections, &[]);
     let cal = p(&dir, "example.json");
-    let said = ok(&[
+    let args = [
         "verify",
         &cal,
         &session,
@@ -691,7 +672,8 @@ fn verify_reads_imucal_sessions_and_section_lists() {
         "poses",
         "--gravity",
         "9.81",
-    ]);
+    ];
+    let said = ok(&args);
     // The six poses and the three turns, each checked.
     assert!(
         said.contains("pose -z: gravity norm error") && said.contains("rate +x"),
@@ -700,23 +682,7 @@ fn verify_reads_imucal_sessions_and_section_lists() {
     // Tightened below what a hand-held session holds (~1e-2 m/s²), the poses fail by name.
     let tol = p(&dir, "tol.toml");
     std::fs::write(&tol, "gravity_norm_mps2 = 0.001\n").unwrap();
-    let o = memscal(&[
-        "verify",
-        &cal,
-        &session,
-        "--format",
-        "imucal",
-        "--rate-hz",
-        "102.4",
-        "--segments",
-        &sections,
-        "--plan",
-        "poses",
-        "--gravity",
-        "9.81",
-        "--tolerance",
-        &tol,
-    ]);
+    let o = memscal(&[&args[..], &["--tolerance", &tol]].concat());
     assert_eq!(o.status.code(), Some(5), "{}", text(&o));
     assert!(
         text(&o).contains("FAIL  pose +x: gravity norm error"),

@@ -19,32 +19,22 @@ fn json(path: &std::path::Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
 
-fn calibrate_over_pty(protocol: &str) {
-    let dir = tempfile::tempdir().unwrap();
-    let link = dir.path().join("imu");
-    let truth = dir.path().join("truth.json");
-    let mut sim = Command::new(bin())
+/// The simulated unit 8 on a new pseudo-terminal, running the quick plan by itself at 40× once
+/// `link` exists (waited for here).
+fn spawn_unit(link: &std::path::Path, extra: &[&str]) -> std::process::Child {
+    let sim = Command::new(bin())
         .args([
-            "simulate",
-            "--pty",
-            "--plan",
-            "quick",
-            "--auto",
-            "--speed",
-            "40",
+            "simulate", "--pty", "--plan", "quick", "--auto", "--speed", "40",
+        ])
+        .args([
             "--start-after-s",
             "1.5",
             "--seed",
             "8",
-        ])
-        .args([
-            "--protocol",
-            protocol,
             "--link",
             link.to_str().unwrap(),
-            "--truth",
-            truth.to_str().unwrap(),
         ])
+        .args(extra)
         .stdout(Stdio::null())
         .spawn()
         .unwrap();
@@ -52,6 +42,17 @@ fn calibrate_over_pty(protocol: &str) {
     while !link.exists() && Instant::now() < deadline {
         std::thread::sleep(Duration::from_millis(20));
     }
+    sim
+}
+
+fn calibrate_over_pty(protocol: &str) {
+    let dir = tempfile::tempdir().unwrap();
+    let link = dir.path().join("imu");
+    let truth = dir.path().join("truth.json");
+    let mut sim = spawn_unit(
+        &link,
+        &["--protocol", protocol, "--truth", truth.to_str().unwrap()],
+    );
     let cal = dir.path().join("cal.json");
     let rec = dir.path().join("rec.csv");
     let out = Command::new(bin())
@@ -209,28 +210,7 @@ fn verify_over_a_pty_passes_the_unit_its_own_calibration_came_from() {
     ]);
     assert!(ok.success(), "{text}");
     let link = dir.path().join("imu");
-    let mut sim = Command::new(bin())
-        .args([
-            "simulate",
-            "--pty",
-            "--plan",
-            "quick",
-            "--auto",
-            "--speed",
-            "40",
-            "--start-after-s",
-            "1.5",
-            "--seed",
-            "8",
-        ])
-        .args(["--link", link.to_str().unwrap()])
-        .stdout(Stdio::null())
-        .spawn()
-        .unwrap();
-    let deadline = Instant::now() + Duration::from_secs(5);
-    while !link.exists() && Instant::now() < deadline {
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    let mut sim = spawn_unit(&link, &[]);
     let (ok, text) = run(&[
         "verify",
         cal.to_str().unwrap(),

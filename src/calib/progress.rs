@@ -97,23 +97,7 @@ impl Tracker {
 
     /// Everything the plan asks for, as segment kinds.
     pub fn planned(&self) -> Vec<SegmentKind> {
-        let mut out: Vec<SegmentKind> = self
-            .plan
-            .accelerometer
-            .poses
-            .iter()
-            .map(|&pose| SegmentKind::Pose { pose })
-            .collect();
-        if let Some(g) = &self.plan.gyroscope {
-            for &mounting in &g.mountings {
-                out.extend(
-                    g.rates_dps
-                        .iter()
-                        .map(|&rate_dps| SegmentKind::Rate { mounting, rate_dps }),
-                );
-            }
-        }
-        out
+        super::segments::planned(&self.plan)
     }
 
     pub fn missing(&self) -> Vec<SegmentKind> {

@@ -40,6 +40,26 @@ impl SegmentKind {
     }
 }
 
+/// Everything a plan asks for, as segment kinds: its poses, then each mounting at each rate.
+pub fn planned(plan: &Plan) -> Vec<SegmentKind> {
+    let mut out: Vec<SegmentKind> = plan
+        .accelerometer
+        .poses
+        .iter()
+        .map(|&pose| SegmentKind::Pose { pose })
+        .collect();
+    if let Some(g) = &plan.gyroscope {
+        for &mounting in &g.mountings {
+            out.extend(
+                g.rates_dps
+                    .iter()
+                    .map(|&rate_dps| SegmentKind::Rate { mounting, rate_dps }),
+            );
+        }
+    }
+    out
+}
+
 /// A rate for people: signed, at most three decimals (a planned −100 stays "-100"; a hand turn's
 /// mean rate of −114.130030… reads "-114.13").
 fn rate_text(rate_dps: f64) -> String {

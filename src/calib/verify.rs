@@ -1,11 +1,12 @@
 //! Verification: a calibration applied to a fresh capture of the plan, each check against its
 //! tolerance. Gravity-norm error per pose, rate error per step, residual bias of each triad.
 
+use super::axis::{SignedAxis, AXIS_NAMES};
 use super::correction::Correction;
 use super::model::Triad;
 use super::plan::Plan;
 use super::samples::Sample;
-use super::segments::{Segment, SegmentKind, SegmentStats};
+use super::segments::{planned, Segment, SegmentKind};
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
@@ -113,12 +114,16 @@ fn check(name: String, value: f64, limit: f64, unit: &'static str) -> Check {
     }
 }
 
-fn mean_corrected(samples: &[Sample], seg: &Segment, c: &Correction, triad: Triad) -> Vector3<f64> {
-    let corrected: Vec<Sample> = samples[seg.start..seg.end]
+/// Mean corrected specific force and rate over a segment, in one pass.
+fn mean_corrected(samples: &[Sample], c: &Correction) -> (Vector3<f64>, Vector3<f64>) {
+    let (a, w) = samples
         .iter()
         .map(|s| c.apply(s))
-        .collect();
-    SegmentStats::of(&corrected, triad).mean
+        .fold((Vector3::zeros(), Vector3::zeros()), |(a, w), s| {
+            (a + s.accel, w + s.gyro)
+        });
+    let n = samples.len().max(1) as f64;
+    (a / n, w / n)
 }
 
 /// Verify `correction` on `segments` of `samples` (raw readings) against the plan.
@@ -135,13 +140,12 @@ pub fn verify(
         .iter()
         .filter(|s| s.end <= samples.len() && s.start < s.end)
     {
-        let a = mean_corrected(samples, seg, c, Triad::Accelerometer);
-        let w = mean_corrected(samples, seg, c, Triad::Gyroscope);
+        let (a, w) = mean_corrected(&samples[seg.start..seg.end], c);
         match seg.kind {
-            SegmentKind::Pose { pose } => {
+            SegmentKind::Pose { .. } => {
                 let e = a.norm() - plan.gravity();
                 checks.push(check(
-                    format!("pose {pose}: gravity norm error"),
+                    format!("{}: gravity norm error", seg.kind.label()),
                     e,
                     tol.gravity_norm_mps2,
                     "m/s²",
@@ -153,7 +157,7 @@ pub fn verify(
                 let e = (w - reference).dot(&mounting.unit()).to_degrees();
                 let limit = tol.rate_abs_dps + tol.rate_rel * rate_dps.abs();
                 checks.push(check(
-                    format!("rate {mounting} {rate_dps:+} °/s: rate error"),
+                    format!("{}: rate error", seg.kind.label()),
                     e,
                     limit,
                     "°/s",
@@ -170,22 +174,7 @@ pub fn verify(
 /// A planned pose or step absent from the capture fails.
 fn missing(segments: &[Segment], plan: &Plan) -> Vec<Check> {
     let has = |k: &SegmentKind| segments.iter().any(|s| &s.kind == k);
-    let mut planned: Vec<SegmentKind> = plan
-        .accelerometer
-        .poses
-        .iter()
-        .map(|&pose| SegmentKind::Pose { pose })
-        .collect();
-    if let Some(g) = &plan.gyroscope {
-        for &mounting in &g.mountings {
-            planned.extend(
-                g.rates_dps
-                    .iter()
-                    .map(|&rate_dps| SegmentKind::Rate { mounting, rate_dps }),
-            );
-        }
-    }
-    planned
+    planned(plan)
         .iter()
         .filter(|k| !has(k))
         .map(|k| Check {
@@ -200,19 +189,20 @@ fn missing(segments: &[Segment], plan: &Plan) -> Vec<Check> {
 
 /// Residual accelerometer bias of axis i: the mean of the ± pose pair's i readings.
 fn accel_bias(poses: &[(Segment, Vector3<f64>, Vector3<f64>)], tol: &Tolerances) -> Vec<Check> {
-    let mean_of = |pose: &str| {
+    let mean_of = |pose: SignedAxis| {
         let found: Vec<Vector3<f64>> = poses
             .iter()
-            .filter(|(s, _, _)| s.kind.up().to_string() == pose)
+            .filter(|(s, _, _)| s.kind.up() == pose)
             .map(|p| p.1)
             .collect();
         (!found.is_empty()).then(|| found.iter().sum::<Vector3<f64>>() / found.len() as f64)
     };
-    ["x", "y", "z"]
+    AXIS_NAMES
         .iter()
         .enumerate()
         .filter_map(|(i, a)| {
-            let (p, n) = (mean_of(&format!("+{a}"))?, mean_of(&format!("-{a}"))?);
+            let p = mean_of(SignedAxis::new(i, true))?;
+            let n = mean_of(SignedAxis::new(i, false))?;
             let bias = (p[i] + n[i]) / 2.0;
             Some(check(
                 format!("accelerometer residual bias {a}"),
@@ -239,7 +229,7 @@ fn gyro_bias(
         .map(|(s, _, w)| w - s.reference(Triad::Gyroscope, plan))
         .sum::<Vector3<f64>>()
         / poses.len() as f64;
-    ["x", "y", "z"]
+    AXIS_NAMES
         .iter()
         .enumerate()
         .map(|(i, a)| {

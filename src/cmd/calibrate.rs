@@ -4,6 +4,7 @@
 //! 3 timed out, 4 port lost; the recording is kept in every case.
 
 use super::fit::{fit_and_write, FitJob};
+use super::input::Units;
 use super::{load_plan, Failure};
 use crate::calib::fit::Method;
 use crate::calib::plan::Plan;
@@ -20,42 +21,60 @@ use std::time::{Duration, Instant};
 pub const TIMED_OUT: i32 = 3;
 pub const PORT_LOST: i32 = 4;
 
+/// How to read a unit live and how long to wait for it: shared by `calibrate` and
+/// `verify --port` (the binary flattens it into both, with [`Units`]).
+#[derive(Clone, Debug, clap::Args)]
+pub struct Link {
+    #[arg(long, default_value_t = 115_200)]
+    pub baud: u32,
+    /// text, mavlink or witmotion.
+    #[arg(long, default_value = "text")]
+    pub protocol: String,
+    /// Text: the column map, e.g. gx,gy,gz,ax,ay,az,t (`_` skips a column).
+    #[arg(long)]
+    pub columns: Option<String>,
+    /// MAVLink: which IMU (0, 1, 2).
+    #[arg(long, default_value_t = 0)]
+    pub imu: u8,
+    /// Keep everything received in this recording (CSV, synced every second).
+    #[arg(long)]
+    pub record: Option<PathBuf>,
+    #[arg(long, default_value_t = 3600.0)]
+    pub timeout_s: f64,
+    /// How long a lost port may stay away, seconds.
+    #[arg(long, default_value_t = 30.0)]
+    pub reconnect_s: f64,
+}
+
 #[derive(Clone, Debug)]
 pub struct CalibrateArgs {
     pub port: String,
-    pub baud: u32,
-    pub protocol: String,
-    pub columns: Option<String>,
-    pub accel_unit: String,
-    pub gyro_unit: String,
-    pub imu: u8,
+    pub link: Link,
+    pub units: Units,
     pub plan: String,
     pub out: PathBuf,
-    pub record: Option<PathBuf>,
-    pub timeout_s: f64,
-    /// How long a lost port may stay away before giving up.
-    pub reconnect_s: f64,
     pub method: Method,
     pub allow_partial: bool,
     pub metadata: Metadata,
 }
 
-fn protocol_of(args: &CalibrateArgs) -> Result<Protocol, Failure> {
+fn protocol_of(link: &Link, units: &Units) -> Result<Protocol, Failure> {
     Protocol::configured(
-        &args.protocol,
-        args.columns.as_deref(),
-        &args.accel_unit,
-        &args.gyro_unit,
-        args.imu,
+        &link.protocol,
+        link.columns.as_deref(),
+        units.accel_or("mps2"),
+        units.gyro_or("rads"),
+        link.imu,
     )
     .map_err(Failure::error)
 }
 
 pub fn run(args: &CalibrateArgs, out: &mut dyn Write) -> Result<(), Failure> {
     let plan = load_plan(&args.plan)?;
-    let captured = capture(args, &plan, out)?;
+    let captured = capture(&args.port, &args.link, &args.units, &plan, out)?;
     let mut metadata = args.metadata.clone();
     metadata.recording = args
+        .link
         .record
         .as_ref()
         .map(|p| p.display().to_string())
@@ -81,19 +100,21 @@ pub struct Captured {
 
 /// Read the port until every planned pose and rate step is held (shared with `verify --port`).
 pub fn capture(
-    args: &CalibrateArgs,
+    port: &str,
+    args: &Link,
+    units: &Units,
     plan: &Plan,
     out: &mut dyn Write,
 ) -> Result<Captured, Failure> {
     let plan = plan.clone();
-    let protocol = protocol_of(args)?;
+    let protocol = protocol_of(args, units)?;
     let mut recorder = match &args.record {
         Some(p) => {
             Some(Recorder::create(p).map_err(|e| Failure::error(format!("{}: {e}", p.display())))?)
         }
         None => None,
     };
-    let mut cfg = ReaderConfig::new(&args.port, args.baud, protocol);
+    let mut cfg = ReaderConfig::new(port, args.baud, protocol);
     cfg.reconnect = true;
     let reader =
         Reader::spawn(cfg).map_err(|e| Failure::error(format!("starting the reader: {e}")))?;
@@ -110,7 +131,7 @@ pub fn capture(
         out,
         format!(
             "waiting on {} for {} planned pose(s) and rate step(s), plan '{}'",
-            args.port,
+            port,
             tracker.planned().len(),
             plan.name
         ),
@@ -163,7 +184,7 @@ pub fn capture(
         if lost_since.is_some_and(|t| t.elapsed().as_secs_f64() > args.reconnect_s) {
             break Err(Failure {
                 code: PORT_LOST,
-                message: format!("port {} lost for over {} s", args.port, args.reconnect_s),
+                message: format!("port {port} lost for over {} s", args.reconnect_s),
             });
         }
         if start.elapsed().as_secs_f64() > args.timeout_s {

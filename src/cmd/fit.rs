@@ -65,12 +65,9 @@ pub fn run(args: &FitArgs, out: &mut dyn Write) -> Result<CalibrationFile, Failu
         say(out, format!("warning: {name}: {s}"));
     }
     let given_rate = input.rate_hz;
-    let rate = match input.format {
-        RecordingFormat::Memscal => rec.rate_hz(if rec.has_time { None } else { given_rate }),
-        RecordingFormat::Imucal => given_rate,
-        RecordingFormat::ImuTk => rec.rate_hz(None),
-    }
-    .ok_or_else(|| Failure::error("cannot tell the sample rate: pass --rate-hz"))?;
+    let rate = loaded
+        .rate_hz(&input)
+        .ok_or_else(|| Failure::error("cannot tell the sample rate: pass --rate-hz"))?;
     if let (true, Some(given), RecordingFormat::Memscal) = (rec.has_time, given_rate, input.format)
     {
         if (given - rate).abs() > 0.01 * rate {

@@ -19,6 +19,29 @@ pub enum RecordingFormat {
     ImuTk,
 }
 
+/// Units of the numbers read, for the text protocol and imucal sessions; each source has its
+/// own default.
+#[derive(Clone, Debug, Default, clap::Args)]
+pub struct Units {
+    /// Accelerometer: mps2, g, mg or counts:<counts per g> [default: mps2].
+    #[arg(long)]
+    pub accel_unit: Option<String>,
+    /// Gyroscope: rads, dps, mdps or counts:<counts per deg/s> [default: rads on a port, dps in
+    /// an imucal session].
+    #[arg(long)]
+    pub gyro_unit: Option<String>,
+}
+
+impl Units {
+    pub fn accel_or<'a>(&'a self, default: &'a str) -> &'a str {
+        self.accel_unit.as_deref().unwrap_or(default)
+    }
+
+    pub fn gyro_or<'a>(&'a self, default: &'a str) -> &'a str {
+        self.gyro_unit.as_deref().unwrap_or(default)
+    }
+}
+
 /// Where the samples come from and how to read them.
 #[derive(Clone, Debug)]
 pub struct Input {
@@ -64,6 +87,21 @@ pub struct Loaded {
     pub sections: Vec<Segment>,
     pub name: String,
     pub notes: Vec<String>,
+}
+
+impl Loaded {
+    /// The sample rate: a memscal recording's time column wins over `--rate-hz`, an imucal
+    /// session has only `--rate-hz`, imu_tk's files their timestamps.
+    pub fn rate_hz(&self, input: &Input) -> Option<f64> {
+        let rec = &self.recording;
+        match input.format {
+            RecordingFormat::Memscal => {
+                rec.rate_hz(if rec.has_time { None } else { input.rate_hz })
+            }
+            RecordingFormat::Imucal => input.rate_hz,
+            RecordingFormat::ImuTk => rec.rate_hz(None),
+        }
+    }
 }
 
 fn open(path: &Path) -> Result<std::io::BufReader<std::fs::File>, Failure> {

@@ -1,24 +1,30 @@
 //! `memscal verify`: apply a calibration to a fresh capture of the plan (a recording or a live
 //! port) and report every check against its tolerance. Exit 0 when all pass, 5 when one fails.
 
-use super::calibrate::{self, CalibrateArgs};
-use super::input::{self, Input};
+use super::calibrate::{self, Link};
+use super::input::{self, Input, Units};
 use super::{load_plan, Failure};
 use crate::calib::detect::detect;
 use crate::calib::plan::Plan;
 use crate::calib::samples::Sample;
 use crate::calib::segments::Segment;
-use crate::calib::verify::{verify, Tolerances, Verification};
+use crate::calib::verify::{verify, Verification};
 use crate::io::formats::load;
 use std::io::Write;
 use std::path::PathBuf;
 
 pub const FAILED: i32 = 5;
 
-#[allow(clippy::large_enum_variant)] // built once per command
 pub enum Source {
-    Recording { input: Input, segments: String },
-    Port(CalibrateArgs),
+    Recording {
+        input: Input,
+        segments: String,
+    },
+    Port {
+        port: String,
+        link: Link,
+        units: Units,
+    },
 }
 
 pub struct VerifyArgs {
@@ -29,28 +35,19 @@ pub struct VerifyArgs {
     pub tolerance: Option<PathBuf>,
 }
 
-pub fn load_tolerances(path: &Option<PathBuf>) -> Result<Tolerances, Failure> {
-    let Some(p) = path else {
-        return Ok(Tolerances::default());
-    };
-    let text =
-        std::fs::read_to_string(p).map_err(|e| Failure::error(format!("{}: {e}", p.display())))?;
-    Tolerances::from_toml(&text).map_err(|e| Failure::error(format!("{}: {e}", p.display())))
-}
-
 fn capture(
     args: &VerifyArgs,
     plan: &Plan,
     out: &mut dyn Write,
 ) -> Result<(Vec<Sample>, Vec<Segment>), Failure> {
     match &args.source {
-        Source::Port(c) => {
-            let got = calibrate::capture(c, plan, out)?;
+        Source::Port { port, link, units } => {
+            let got = calibrate::capture(port, link, units, plan, out)?;
             Ok((got.samples, got.segments))
         }
         Source::Recording { input, segments } => {
             let loaded = input::load(input)?;
-            let rate = loaded.recording.rate_hz(input.rate_hz);
+            let rate = loaded.rate_hz(input);
             let samples = loaded.recording.samples;
             let segs = match segments.as_str() {
                 "auto" => {
@@ -77,7 +74,7 @@ pub fn run(args: &VerifyArgs, out: &mut dyn Write) -> Result<Verification, Failu
     if let Some(g) = args.gravity {
         plan.gravity_mps2 = Some(g);
     }
-    let tol = load_tolerances(&args.tolerance)?;
+    let tol = load::tolerances(args.tolerance.as_deref()).map_err(Failure::error)?;
     let cal = load::from_file(&args.calibration).map_err(Failure::error)?;
     for w in &cal.warnings {
         let _ = writeln!(out, "warning: {w}");

@@ -52,7 +52,7 @@ impl Autopilot {
                 super::export::write_files(app);
             }
             Step::Export if app.verify.is_none() => {
-                if let Ok(state) = super::verify::VerifyState::load(&app.exported[0]) {
+                if let Ok(state) = super::verify::VerifyState::load(&app.exported[0], "") {
                     self.sent = None;
                     super::verify::begin(app, state);
                 }
@@ -87,17 +87,7 @@ impl Autopilot {
         let commands = match next {
             crate::calib::segments::SegmentKind::Pose { pose } => vec![Command::Pose(pose)],
             crate::calib::segments::SegmentKind::Rate { mounting, rate_dps } => {
-                let up = app
-                    .samples
-                    .last()
-                    .and_then(|s| crate::calib::axis::SignedAxis::nearest(&s.accel))
-                    .map(|(a, _)| a);
-                let mut c = Vec::new();
-                if up != Some(mounting) || self.sent.is_none() {
-                    c.push(Command::Mount(mounting));
-                }
-                c.push(Command::Rate(rate_dps));
-                c
+                super::rates::table_commands(app, mounting, rate_dps, self.sent.is_none())
             }
         };
         if let Some(src) = &app.source {

@@ -157,9 +157,7 @@ pub fn show(app: &mut App, ui: &mut egui::Ui) {
     if let Some(cal) = app.exported.first().cloned() {
         if ui.button("Verify this unit").clicked() {
             app.verify_path = cal.clone();
-            match super::verify::VerifyState::load(&cal)
-                .and_then(|s| super::verify::with_tolerances(s, &app.tolerance_path))
-            {
+            match super::verify::VerifyState::load(&cal, &app.tolerance_path) {
                 Ok(state) => super::verify::begin(app, state),
                 Err(e) => app.error = Some(e),
             }

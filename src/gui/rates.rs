@@ -57,16 +57,7 @@ pub fn show(app: &mut App, ui: &mut egui::Ui) {
                 })
                 .inner;
             if clicked {
-                let up = app
-                    .samples
-                    .last()
-                    .and_then(|s| crate::calib::axis::SignedAxis::nearest(&s.accel))
-                    .map(|(a, _)| a);
-                let mut commands = Vec::new();
-                if up != Some(mounting) {
-                    commands.push(Command::Mount(mounting));
-                }
-                commands.push(Command::Rate(rate_dps));
+                let commands = table_commands(app, mounting, rate_dps, false);
                 if let Some(src) = &app.source {
                     for c in &commands {
                         src.command(*c);
@@ -99,4 +90,25 @@ pub fn show(app: &mut App, ui: &mut egui::Ui) {
         &mut app.settings.plots,
         &mut app.frozen_end,
     );
+}
+
+/// What the simulated table needs for a step: remount the unit when it is not already up on
+/// that axis (or always, with `remount`), then set the rate.
+pub fn table_commands(
+    app: &App,
+    mounting: crate::calib::axis::SignedAxis,
+    rate_dps: f64,
+    remount: bool,
+) -> Vec<Command> {
+    let up = app
+        .samples
+        .last()
+        .and_then(|s| crate::calib::axis::SignedAxis::nearest(&s.accel))
+        .map(|(a, _)| a);
+    let mut commands = Vec::new();
+    if remount || up != Some(mounting) {
+        commands.push(Command::Mount(mounting));
+    }
+    commands.push(Command::Rate(rate_dps));
+    commands
 }

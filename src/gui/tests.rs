@@ -46,14 +46,19 @@ fn connect_and_plan(h: &mut Harness<'static, App>) {
     assert_eq!(h.state().step, Step::Poses);
 }
 
-/// Every pose and rate step of the plan, by the simulator's buttons.
-fn capture_plan(h: &mut Harness<'static, App>) {
-    for pose in SignedAxis::ALL {
+/// Place the simulated unit in each pose and wait until it is captured.
+fn capture_poses(h: &mut Harness<'static, App>, poses: &[SignedAxis]) {
+    for &pose in poses {
         click(h, &format!("Place {pose} up"));
         until(h, 20.0, &format!("pose {pose}"), |a| {
             captured(a, SegmentKind::Pose { pose })
         });
     }
+}
+
+/// Every pose and rate step of the plan, by the simulator's buttons.
+fn capture_plan(h: &mut Harness<'static, App>) {
+    capture_poses(h, &SignedAxis::ALL);
     click(h, "Next: gyroscope");
     assert_eq!(h.state().step, Step::Rates);
     while h.state().tracker.missing().iter().any(|k| !k.is_pose()) {
@@ -312,12 +317,7 @@ fn a_plan_saved_and_loaded_keeps_its_values() {
 fn a_refused_fit_says_why_and_leads_back_to_the_step_to_redo() {
     let mut h = harness(60.0);
     connect_and_plan(&mut h);
-    for pose in SignedAxis::ALL {
-        click(&mut h, &format!("Place {pose} up"));
-        until(&mut h, 20.0, &format!("pose {pose}"), |a| {
-            captured(a, SegmentKind::Pose { pose })
-        });
-    }
+    capture_poses(&mut h, &SignedAxis::ALL);
     click(&mut h, "Next: gyroscope");
     // No rate table today: fit with the poses alone. The gyroscope's scale cannot be known.
     click(&mut h, "Fit with what is captured");
@@ -380,13 +380,11 @@ fn an_unplug_mid_pose_interrupts_the_hold_keeps_the_data_and_it_starts_again() {
 fn a_pose_already_done_is_named_with_the_one_expected() {
     let mut h = harness(60.0);
     connect_and_plan(&mut h);
-    for pose in ["+x", "-x", "+y", "+z", "-z"] {
-        let p: SignedAxis = pose.parse().unwrap();
-        click(&mut h, &format!("Place {pose} up"));
-        until(&mut h, 20.0, pose, |a| {
-            captured(a, SegmentKind::Pose { pose: p })
-        });
-    }
+    let done: Vec<SignedAxis> = ["+x", "-x", "+y", "+z", "-z"]
+        .iter()
+        .map(|p| p.parse().unwrap())
+        .collect();
+    capture_poses(&mut h, &done);
     // Still in -z, now done: already the sentence. Then back to +x, also done, while -y is
     // the one left.
     until(&mut h, 20.0, "the sentence on -z", |a| {

@@ -16,24 +16,18 @@ pub struct VerifyState {
 }
 
 impl VerifyState {
-    pub fn load(path: &str) -> Result<VerifyState, String> {
+    /// A calibration file (memscal or imucal) and a tolerance file (empty: the defaults).
+    pub fn load(path: &str, tolerance_path: &str) -> Result<VerifyState, String> {
         let loaded = load::from_file(std::path::Path::new(path))?;
+        let t = tolerance_path.trim();
+        let tolerances = load::tolerances((!t.is_empty()).then(|| std::path::Path::new(t)))?;
         Ok(VerifyState {
             correction: loaded.correction,
             source: format!("{path} ({})", loaded.format),
-            tolerances: Tolerances::default(),
+            tolerances,
             result: None,
         })
     }
-}
-
-/// The tolerances of a file, or the defaults for an empty path.
-pub fn with_tolerances(mut state: VerifyState, path: &str) -> Result<VerifyState, String> {
-    if !path.trim().is_empty() {
-        let text = std::fs::read_to_string(path).map_err(|e| format!("{path}: {e}"))?;
-        state.tolerances = Tolerances::from_toml(&text).map_err(|e| format!("{path}: {e}"))?;
-    }
-    Ok(state)
 }
 
 /// Start a fresh capture of the plan for `state`: recorded samples of the calibration stay in
@@ -73,9 +67,7 @@ pub fn show(app: &mut App, ui: &mut egui::Ui) {
         ui.text_edit_singleline(&mut app.tolerance_path)
     });
     if ui.button("Load and capture the plan again").clicked() {
-        match VerifyState::load(&app.verify_path)
-            .and_then(|s| with_tolerances(s, &app.tolerance_path))
-        {
+        match VerifyState::load(&app.verify_path, &app.tolerance_path) {
             Ok(state) => begin(app, state),
             Err(e) => app.error = Some(e),
         }

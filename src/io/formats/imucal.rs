@@ -336,18 +336,10 @@ pub fn section_kind(
     rate_hz: f64,
     turn_deg: f64,
 ) -> Result<SegmentKind, String> {
-    let axis = |c: &str| SignedAxis::from_str(&format!("+{c}")).ok();
-    let parts: Vec<&str> = name.split('_').collect();
-    let (Some(&a), Some(&what)) = (parts.first(), parts.get(1)) else {
-        return Err(format!(
-            "section '{name}' is not one of x_p x_a y_p y_a z_p z_a x_rot y_rot z_rot"
-        ));
-    };
-    let Some(up) = axis(a).filter(|_| parts.len() == 2) else {
-        return Err(format!(
-            "section '{name}' is not one of x_p x_a y_p y_a z_p z_a x_rot y_rot z_rot"
-        ));
-    };
+    let unknown =
+        || format!("section '{name}' is not one of x_p x_a y_p y_a z_p z_a x_rot y_rot z_rot");
+    let (axis, what) = name.split_once('_').ok_or_else(unknown)?;
+    let up = SignedAxis::from_str(&format!("+{axis}")).map_err(|_| unknown())?;
     match what {
         "p" => Ok(SegmentKind::Pose { pose: up }),
         "a" => Ok(SegmentKind::Pose {
@@ -357,9 +349,7 @@ pub fn section_kind(
             mounting: up,
             rate_dps: turn_deg * rate_hz / len as f64,
         }),
-        _ => Err(format!(
-            "section '{name}' is not one of x_p x_a y_p y_a z_p z_a x_rot y_rot z_rot"
-        )),
+        _ => Err(unknown()),
     }
 }
 

@@ -1,6 +1,7 @@
 //! Any calibration file we read, as a [`Correction`]: memscal JSON (strict) or imucal JSON.
 
 use crate::calib::correction::Correction;
+use crate::calib::verify::Tolerances;
 use crate::io::calfile::CalibrationFile;
 use std::path::Path;
 
@@ -45,4 +46,13 @@ pub fn from_text(text: &str) -> Result<Loaded, String> {
 pub fn from_file(path: &Path) -> Result<Loaded, String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
     from_text(&text).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// Verification tolerances from a TOML file; `None` gives the defaults.
+pub fn tolerances(path: Option<&Path>) -> Result<Tolerances, String> {
+    let Some(p) = path else {
+        return Ok(Tolerances::default());
+    };
+    let text = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
+    Tolerances::from_toml(&text).map_err(|e| format!("{}: {e}", p.display()))
 }
