@@ -63,8 +63,9 @@ pub fn load_plan(spec: &str) -> Result<Plan, Failure> {
     Plan::from_toml(&text).map_err(|e| Failure::error(format!("{spec}: {e}")))
 }
 
-/// Write a file whole, or say which file could not be written.
+/// Write a file whole and atomically (the old one stays on failure), or say which file could
+/// not be written.
 pub fn write_file(path: &Path, text: &str) -> Result<(), Failure> {
-    std::fs::write(path, text)
+    crate::io::files::write_bytes(path, text.as_bytes())
         .map_err(|e| Failure::error(format!("writing {}: {e}", path.display())))
 }

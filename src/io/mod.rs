@@ -2,6 +2,7 @@
 
 pub mod calfile;
 pub mod decode;
+pub mod files;
 pub mod formats;
 pub mod livesim;
 pub mod protocol;
