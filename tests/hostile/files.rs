@@ -1,0 +1,1 @@
+//! Files are safe: atomic writes, outputs never replace inputs, recordings never truncated.

@@ -1,0 +1,1 @@
+//! Inputs are bounded and checked: long lines, sizes, plans, calibrations, time columns.
