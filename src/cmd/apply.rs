@@ -8,12 +8,16 @@ use crate::io::recording::CsvWriter;
 use std::io::Write;
 use std::path::Path;
 
+/// Correct every sample of the recording with the calibration; write the result atomically.
 pub fn run(
     cal: &Path,
     input: &Input,
     out_path: &Path,
     out: &mut dyn Write,
 ) -> Result<usize, Failure> {
+    let mut ins = super::input_paths(input);
+    ins.push(("the calibration", cal));
+    crate::io::files::check_distinct(&ins, &[("--out", out_path)])?;
     let loaded = load::from_file(cal).map_err(Failure::error)?;
     for w in &loaded.warnings {
         let _ = writeln!(out, "warning: {w}");
@@ -28,15 +32,15 @@ pub fn run(
     if let Some(s) = rec.recording.skipped_summary() {
         let _ = writeln!(out, "warning: {}: {s}", rec.name);
     }
-    let file = std::fs::File::create(out_path)
-        .map_err(|e| Failure::error(format!("writing {}: {e}", out_path.display())))?;
-    let io_err = |e: std::io::Error| Failure::error(format!("writing {}: {e}", out_path.display()));
-    let mut w = CsvWriter::new(std::io::BufWriter::new(file), rec.recording.has_temperature)
-        .map_err(io_err)?;
-    for s in &rec.recording.samples {
-        w.write(&loaded.correction.apply(s)).map_err(io_err)?;
-    }
-    w.flush().map_err(io_err)?;
+    let has_temperature = rec.recording.has_temperature;
+    crate::io::files::write_with(out_path, |f| {
+        let mut w = CsvWriter::new(f, has_temperature)?;
+        for s in &rec.recording.samples {
+            w.write(&loaded.correction.apply(s))?;
+        }
+        w.flush()
+    })
+    .map_err(|e| Failure::error(format!("writing {}: {e}", out_path.display())))?;
     let n = rec.recording.samples.len();
     let _ = writeln!(
         out,

@@ -5,7 +5,7 @@
 
 use super::fit::{fit_and_write, FitJob};
 use super::input::Units;
-use super::{load_plan, Failure};
+use super::{load_plan, Exit, Failure};
 use crate::calib::fit::Method;
 use crate::calib::plan::Plan;
 use crate::calib::progress::Tracker;
@@ -15,11 +15,8 @@ use crate::io::protocol::Protocol;
 use crate::io::reader::{Event, Reader, ReaderConfig};
 use crate::io::recorder::Recorder;
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
-
-pub const TIMED_OUT: i32 = 3;
-pub const PORT_LOST: i32 = 4;
 
 /// How to read a unit live and how long to wait for it: shared by `calibrate` and
 /// `verify --port` (the binary flattens it into both, with [`Units`]).
@@ -36,13 +33,15 @@ pub struct Link {
     /// MAVLink: which IMU (0, 1, 2).
     #[arg(long, default_value_t = 0)]
     pub imu: u8,
-    /// Keep everything received in this recording (CSV, synced every second).
+    /// Keep everything received in this recording (a new CSV, synced every second; an
+    /// existing file is never replaced).
     #[arg(long)]
     pub record: Option<PathBuf>,
-    #[arg(long, default_value_t = 3600.0)]
+    /// Give up when the plan is not complete after this long, seconds.
+    #[arg(long, default_value_t = 3600.0, value_parser = timeout_s)]
     pub timeout_s: f64,
     /// How long a lost port may stay away, seconds.
-    #[arg(long, default_value_t = 30.0)]
+    #[arg(long, default_value_t = 30.0, value_parser = timeout_s)]
     pub reconnect_s: f64,
 }
 
@@ -71,6 +70,7 @@ fn protocol_of(link: &Link, units: &Units) -> Result<Protocol, Failure> {
 
 pub fn run(args: &CalibrateArgs, out: &mut dyn Write) -> Result<(), Failure> {
     let plan = load_plan(&args.plan)?;
+    check_paths(&args.port, &args.plan, &args.link, &[], Some(&args.out))?;
     let captured = capture(&args.port, &args.link, &args.units, &plan, out)?;
     let mut metadata = args.metadata.clone();
     metadata.recording = args
@@ -91,11 +91,56 @@ pub fn run(args: &CalibrateArgs, out: &mut dyn Write) -> Result<(), Failure> {
     Ok(())
 }
 
+/// Before anything is opened: no output may be the port, the plan, another input, or the other
+/// output (`--port X --record X` once emptied the port's name as a file).
+pub fn check_paths(
+    port: &str,
+    plan: &str,
+    link: &Link,
+    inputs: &[(&str, &Path)],
+    out: Option<&Path>,
+) -> Result<(), Failure> {
+    let mut ins: Vec<(&str, &Path)> = vec![("--port", Path::new(port))];
+    if crate::calib::plan::Plan::preset(plan).is_none() {
+        ins.push(("--plan", Path::new(plan)));
+    }
+    ins.extend_from_slice(inputs);
+    let mut outs: Vec<(&str, &Path)> = Vec::new();
+    outs.extend(out.map(|o| ("--out", o)));
+    outs.extend(link.record.as_deref().map(|r| ("--record", r)));
+    crate::io::files::check_distinct(&ins, &outs)?;
+    Ok(())
+}
+
 /// What a live capture of a whole plan gives.
 pub struct Captured {
     pub samples: Vec<Sample>,
     pub segments: Vec<crate::calib::segments::Segment>,
     pub rate_hz: f64,
+}
+
+/// The port checked and its reader started, then the recording created (a new file only): a
+/// port that cannot open is exit 1 at once, naming why, and leaves no file behind.
+fn open_link(
+    port: &str,
+    args: &Link,
+    units: &Units,
+) -> Result<(Reader, Option<Recorder>), Failure> {
+    let protocol = protocol_of(args, units)?;
+    let opened =
+        crate::io::reader::preflight(port, args.baud).map_err(|e| Failure::error(e.to_string()))?;
+    let recorder = match &args.record {
+        Some(p) => Some(
+            Recorder::create(p)
+                .map_err(|e| Failure::error(format!("--record {}: {e}", p.display())))?,
+        ),
+        None => None,
+    };
+    let mut cfg = ReaderConfig::new(port, args.baud, protocol);
+    cfg.reconnect = true;
+    let reader = Reader::spawn_open(cfg, opened)
+        .map_err(|e| Failure::error(format!("starting the reader: {e}")))?;
+    Ok((reader, recorder))
 }
 
 /// Read the port until every planned pose and rate step is held (shared with `verify --port`).
@@ -106,97 +151,24 @@ pub fn capture(
     plan: &Plan,
     out: &mut dyn Write,
 ) -> Result<Captured, Failure> {
-    let plan = plan.clone();
-    let protocol = protocol_of(args, units)?;
-    let mut recorder = match &args.record {
-        Some(p) => {
-            Some(Recorder::create(p).map_err(|e| Failure::error(format!("{}: {e}", p.display())))?)
-        }
-        None => None,
-    };
-    let mut cfg = ReaderConfig::new(port, args.baud, protocol);
-    cfg.reconnect = true;
-    let reader =
-        Reader::spawn(cfg).map_err(|e| Failure::error(format!("starting the reader: {e}")))?;
-    let mut tracker = Tracker::new(&plan);
-    let mut samples: Vec<Sample> = Vec::new();
-    let start = Instant::now();
-    let mut lost_since: Option<Instant> = None;
-    let mut last_check = Instant::now();
-    let say = |out: &mut dyn Write, s: String| {
-        let _ = writeln!(out, "[{:7.1} s] {s}", start.elapsed().as_secs_f64());
-        let _ = out.flush();
-    };
-    say(
-        out,
-        format!(
-            "waiting on {} for {} planned pose(s) and rate step(s), plan '{}'",
-            port,
-            tracker.planned().len(),
-            plan.name
-        ),
-    );
+    let (reader, mut recorder) = open_link(port, args, units)?;
+    let mut live = Live::new(plan, out);
+    live.say(format!(
+        "waiting on {} for {} planned pose(s) and rate step(s), plan '{}'",
+        port,
+        live.tracker.planned().len(),
+        plan.name
+    ));
     let outcome = loop {
-        while let Ok(ev) = reader.events.try_recv() {
-            match ev {
-                Event::Connected { path } => {
-                    lost_since = None;
-                    say(out, format!("connected to {path}"));
-                }
-                Event::Disconnected { error } => {
-                    lost_since.get_or_insert_with(Instant::now);
-                    say(
-                        out,
-                        format!(
-                            "port lost ({error}); {} samples kept, waiting for it to come back",
-                            samples.len()
-                        ),
-                    );
-                }
-                Event::Status(st) if st.malformed > 0 && st.samples == 0 => {
-                    say(
-                        out,
-                        format!(
-                            "no sample decoded yet, {} malformed (first: {})",
-                            st.malformed,
-                            st.examples.first().cloned().unwrap_or_default()
-                        ),
-                    );
-                }
-                _ => {}
-            }
-        }
+        live.take_events(&reader);
         while let Ok(batch) = reader.batches.try_recv() {
             if let Some(r) = &mut recorder {
                 r.record(&batch);
             }
-            samples.extend_from_slice(&batch.samples);
+            live.samples.extend_from_slice(&batch.samples);
         }
-        if last_check.elapsed() >= Duration::from_millis(300) {
-            last_check = Instant::now();
-            for e in tracker.update(&samples) {
-                say(out, e.to_string());
-            }
-            if tracker.complete() {
-                break Ok(());
-            }
-        }
-        if lost_since.is_some_and(|t| t.elapsed().as_secs_f64() > args.reconnect_s) {
-            break Err(Failure {
-                code: PORT_LOST,
-                message: format!("port {port} lost for over {} s", args.reconnect_s),
-            });
-        }
-        if start.elapsed().as_secs_f64() > args.timeout_s {
-            let missing: Vec<String> = tracker.missing().iter().map(|k| k.label()).collect();
-            break Err(Failure {
-                code: TIMED_OUT,
-                message: format!(
-                    "timed out after {} s; still missing: {}",
-                    args.timeout_s,
-                    missing.join(", ")
-                ),
-            });
+        if let Some(end) = live.check(port, args) {
+            break end;
         }
         std::thread::sleep(Duration::from_millis(20));
     };
@@ -205,22 +177,117 @@ pub fn capture(
         let n = r
             .finish()
             .map_err(|e| Failure::error(format!("recording: {e}")))?;
-        say(out, format!("recording: {n} samples written"));
+        live.say(format!("recording: {n} samples written"));
     }
     outcome?;
-    let rate = rate_from_time(&samples)
-        .ok_or_else(|| Failure::error("too few samples to tell the rate"))?;
-    say(
-        out,
-        format!(
+    live.finish()
+}
+
+/// A live capture under way: what was received, the tracker, and the clocks of its limits.
+struct Live<'a> {
+    out: &'a mut dyn Write,
+    tracker: Tracker,
+    samples: Vec<Sample>,
+    start: Instant,
+    lost_since: Option<Instant>,
+    last_check: Instant,
+}
+
+impl<'a> Live<'a> {
+    fn new(plan: &Plan, out: &'a mut dyn Write) -> Live<'a> {
+        Live {
+            out,
+            tracker: Tracker::new(plan),
+            samples: Vec::new(),
+            start: Instant::now(),
+            lost_since: None,
+            last_check: Instant::now(),
+        }
+    }
+
+    fn say(&mut self, s: String) {
+        let _ = writeln!(
+            self.out,
+            "[{:7.1} s] {s}",
+            self.start.elapsed().as_secs_f64()
+        );
+        let _ = self.out.flush();
+    }
+
+    fn take_events(&mut self, reader: &Reader) {
+        while let Ok(ev) = reader.events.try_recv() {
+            match ev {
+                Event::Connected { path } => {
+                    self.lost_since = None;
+                    self.say(format!("connected to {path}"));
+                }
+                Event::Disconnected { error } => {
+                    self.lost_since.get_or_insert_with(Instant::now);
+                    let n = self.samples.len();
+                    self.say(format!(
+                        "port lost ({error}); {n} samples kept, waiting for it to come back"
+                    ));
+                }
+                Event::Status(st) if st.malformed > 0 && st.samples == 0 => {
+                    let first = st.examples.first().cloned().unwrap_or_default();
+                    self.say(format!(
+                        "no sample decoded yet, {} malformed (first: {first})",
+                        st.malformed
+                    ));
+                }
+                _ => {}
+            }
+        }
+    }
+
+    /// `Some` when the capture ends: the plan complete, the port gone too long, or the time up.
+    fn check(&mut self, port: &str, args: &Link) -> Option<Result<(), Failure>> {
+        if self.last_check.elapsed() >= Duration::from_millis(300) {
+            self.last_check = Instant::now();
+            for e in self.tracker.update(&self.samples) {
+                self.say(e.to_string());
+            }
+            if self.tracker.complete() {
+                return Some(Ok(()));
+            }
+        }
+        if self
+            .lost_since
+            .is_some_and(|t| t.elapsed().as_secs_f64() > args.reconnect_s)
+        {
+            let why = format!("port {port} lost for over {} s", args.reconnect_s);
+            return Some(Err(Failure::new(Exit::PortLost, why)));
+        }
+        if self.start.elapsed().as_secs_f64() > args.timeout_s {
+            let missing: Vec<String> = self.tracker.missing().iter().map(|k| k.label()).collect();
+            let why = format!(
+                "timed out after {} s; still missing: {}",
+                args.timeout_s,
+                missing.join(", ")
+            );
+            return Some(Err(Failure::new(Exit::TimedOut, why)));
+        }
+        None
+    }
+
+    fn finish(mut self) -> Result<Captured, Failure> {
+        let rate = rate_from_time(&self.samples)
+            .ok_or_else(|| Failure::error("too few samples to tell the rate"))?;
+        self.say(format!(
             "plan complete: {} segments, {} samples at {rate:.1} Hz",
-            tracker.captured.len(),
-            samples.len()
-        ),
-    );
-    Ok(Captured {
-        segments: tracker.captured.clone(),
-        samples,
-        rate_hz: rate,
-    })
+            self.tracker.captured.len(),
+            self.samples.len()
+        ));
+        Ok(Captured {
+            segments: self.tracker.captured.clone(),
+            samples: self.samples,
+            rate_hz: rate,
+        })
+    }
+}
+
+/// A wait in seconds: finite, at least a tenth of a second, at most a week (`nan` would never
+/// time out).
+fn timeout_s(s: &str) -> Result<f64, String> {
+    super::args::number_in(s, 0.1, 7.0 * 86_400.0, "seconds")
 }

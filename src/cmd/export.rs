@@ -30,7 +30,9 @@ pub fn read_memscal(path: &Path) -> Result<CalibrationFile, Failure> {
         .map_err(|e| Failure::error(format!("{}: {e}", path.display())))
 }
 
+/// Read a memscal calibration and write it in `format` to `out` (never over the input).
 pub fn run(cal: &Path, format: ExportFormat, out: &Path) -> Result<(), Failure> {
+    crate::io::files::check_distinct(&[("the calibration", cal)], &[("--out", out)])?;
     let file = read_memscal(cal)?;
     write_file(out, &render(&file, format)?)
 }

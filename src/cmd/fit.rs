@@ -32,7 +32,26 @@ pub struct FitArgs {
     pub metadata: Metadata,
 }
 
+/// Every output against every input, before anything is read or written.
+fn check_paths(args: &FitArgs) -> Result<(), Failure> {
+    let mut ins = super::input_paths(&args.input);
+    ins.extend(args.plan.as_deref().and_then(super::plan_path));
+    if !matches!(args.segments.as_str(), "auto" | "parts") {
+        ins.push(("--segments", Path::new(&args.segments)));
+    }
+    let mut outs = vec![("--out", args.out.as_path())];
+    outs.extend(
+        args.save_segments
+            .as_deref()
+            .map(|p| ("--save-segments", p)),
+    );
+    crate::io::files::check_distinct(&ins, &outs)?;
+    Ok(())
+}
+
+/// Fit a recording, print the report, and write the calibration (and the segments if asked).
 pub fn run(args: &FitArgs, out: &mut dyn Write) -> Result<CalibrationFile, Failure> {
+    check_paths(args)?;
     let turns = args.input.format == RecordingFormat::Imucal && args.segments != "auto";
     let mut plan = match (&args.plan, args.input.format) {
         (Some(p), _) => load_plan(p)?,
@@ -40,13 +59,8 @@ pub fn run(args: &FitArgs, out: &mut dyn Write) -> Result<CalibrationFile, Failu
         (None, RecordingFormat::Imucal) => Plan::poses(),
         (None, _) => Plan::seed(),
     };
+    // The command line has checked its range (9.7–9.9 m/s²).
     if let Some(g) = args.gravity {
-        let g_ok = g.is_finite() && (9.7..=9.9).contains(&g);
-        if !g_ok {
-            return Err(Failure::error(format!(
-                "--gravity {g}: local gravity must lie in 9.7 … 9.9 m/s²"
-            )));
-        }
         plan.gravity_mps2 = Some(g);
     }
     let mut input = args.input.clone();

@@ -2,6 +2,7 @@
 //! only maps it to an exit code.
 
 pub mod apply;
+pub mod args;
 pub mod calibrate;
 pub mod export;
 pub mod fit;
@@ -14,37 +15,86 @@ pub mod verify;
 use crate::calib::plan::Plan;
 use std::path::Path;
 
-/// Exit codes of the binary (README, "Exit codes").
-pub mod exit {
-    /// Success.
-    pub const OK: i32 = 0;
-    /// Bad arguments or input that cannot be read.
-    pub const ERROR: i32 = 1;
+/// The binary's exit codes, the one table (README, "Exit codes").
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Exit {
+    /// Done: the output was written (or verify passed).
+    Ok = 0,
+    /// Bad arguments (clap's usage errors too) or input that cannot be read.
+    Error = 1,
     /// The calibration was refused: the data cannot determine it, or it breaks a sanity limit.
-    pub const REFUSED: i32 = 2;
+    Refused = 2,
+    /// `calibrate`/`verify --port`: the plan was not complete before `--timeout-s`.
+    TimedOut = 3,
+    /// `calibrate`/`verify --port`: the port was lost after it had opened, for too long.
+    PortLost = 4,
+    /// `verify`: a check failed its tolerance.
+    VerifyFailed = 5,
+}
+
+impl Exit {
+    /// The number the process exits with.
+    pub fn code(self) -> i32 {
+        self as i32
+    }
 }
 
 /// Why a command did not succeed, with its exit code.
 #[derive(Debug, thiserror::Error)]
 #[error("{message}")]
 pub struct Failure {
-    pub code: i32,
+    /// How the process ends.
+    pub code: Exit,
+    /// What went wrong, in words, for standard error.
     pub message: String,
 }
 
 impl Failure {
+    /// Bad arguments or unreadable input (exit 1).
     pub fn error(message: impl Into<String>) -> Failure {
-        Failure {
-            code: exit::ERROR,
-            message: message.into(),
-        }
+        Failure::new(Exit::Error, message)
     }
+    /// A refused calibration (exit 2).
     pub fn refused(message: impl Into<String>) -> Failure {
+        Failure::new(Exit::Refused, message)
+    }
+    /// Any other outcome of the table.
+    pub fn new(code: Exit, message: impl Into<String>) -> Failure {
         Failure {
-            code: exit::REFUSED,
+            code,
             message: message.into(),
         }
     }
+}
+
+impl From<crate::io::files::SamePath> for Failure {
+    fn from(e: crate::io::files::SamePath) -> Failure {
+        Failure::error(e.to_string())
+    }
+}
+
+/// Once at the start of the process: a write past a file-size limit (`ulimit -f`) fails with an
+/// error the command reports, and its temporary file is removed, instead of the signal that
+/// would kill the process half-way through a file.
+pub fn prepare_process() {
+    let flag = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let _ = signal_hook::flag::register(signal_hook::consts::SIGXFSZ, flag);
+}
+
+/// The files an input reads, each with the role it plays in messages.
+pub fn input_paths(input: &input::Input) -> Vec<(&'static str, &Path)> {
+    let mut v: Vec<(&'static str, &Path)> = Vec::new();
+    v.extend(input.recording.as_deref().map(|p| ("the recording", p)));
+    v.extend(input.accel_file.as_deref().map(|p| ("--accel", p)));
+    v.extend(input.gyro_file.as_deref().map(|p| ("--gyro", p)));
+    v
+}
+
+/// A plan given as a file (not a preset), as an input path.
+pub fn plan_path(spec: &str) -> Option<(&'static str, &Path)> {
+    Plan::preset(spec)
+        .is_none()
+        .then(|| ("--plan", Path::new(spec)))
 }
 
 /// A preset name (`seed`, `quick`) or a TOML file.

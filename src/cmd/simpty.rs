@@ -13,8 +13,11 @@ use crate::calib::plan::Plan;
 use crate::calib::sim::{plan_script, Command, Session, SimConfig, SimImu, Truth};
 use crate::io::protocol::{encode, Protocol};
 use serialport::{SerialPort, TTYPort};
+use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
 use std::io::{Read, Write};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 #[derive(Clone, Debug)]
@@ -91,7 +94,14 @@ impl Source {
     }
 }
 
+/// Stream the simulated unit on a new pseudo-terminal until `QUIT`, `--duration-s`, or a
+/// SIGINT/SIGTERM/SIGHUP; the `--link` made for it is removed in every one of those cases.
 pub fn run(args: &PtyArgs) -> Result<(), Failure> {
+    let ins: Vec<_> = super::plan_path(&args.plan).into_iter().collect();
+    let mut outs = Vec::new();
+    outs.extend(args.truth.as_deref().map(|p| ("--truth", p)));
+    outs.extend(args.link.as_deref().map(|p| ("--link", p)));
+    crate::io::files::check_distinct(&ins, &outs)?;
     let plan = load_plan(&args.plan)?;
     let protocol = Protocol::from_name(&args.protocol).map_err(Failure::error)?;
     if !(args.speed > 0.0 && args.speed.is_finite()) {
@@ -103,11 +113,11 @@ pub fn run(args: &PtyArgs) -> Result<(), Failure> {
     let (mut master, slave) =
         TTYPort::pair().map_err(|e| Failure::error(format!("creating a pseudo-terminal: {e}")))?;
     let path = slave.name().unwrap_or_default();
-    if let Some(link) = &args.link {
-        let _ = std::fs::remove_file(link);
-        std::os::unix::fs::symlink(&path, link)
-            .map_err(|e| Failure::error(format!("{}: {e}", link.display())))?;
-    }
+    let _link = match &args.link {
+        Some(link) => Some(PtyLink::make(link, &path)?),
+        None => None,
+    };
+    let stop = stop_on_signals();
     println!("{path}");
     let _ = std::io::stdout().flush();
     master
@@ -128,7 +138,7 @@ pub fn run(args: &PtyArgs) -> Result<(), Failure> {
     } else {
         Source::Manual(Box::new(imu))
     };
-    stream(&mut master, &mut source, &protocol, &plan, args)?;
+    stream(&mut master, &mut source, &protocol, &plan, args, &stop)?;
     drop(slave);
     Ok(())
 }
@@ -143,13 +153,14 @@ fn stream(
     protocol: &Protocol,
     plan: &Plan,
     args: &PtyArgs,
+    stop: &AtomicBool,
 ) -> Result<(), Failure> {
     let start = Instant::now();
     let mut sent: u64 = 0;
     let mut line = Vec::new();
     let mut buf = [0u8; 256];
     let rate = args.rate_hz * args.speed;
-    loop {
+    while !stop.load(Ordering::Relaxed) {
         let due = (start.elapsed().as_secs_f64() * rate) as u64;
         let mut out = Vec::new();
         while sent < due {
@@ -180,5 +191,61 @@ fn stream(
             }
         }
         std::thread::sleep(Duration::from_millis(2));
+    }
+    Ok(())
+}
+
+/// A flag raised by SIGINT, SIGTERM or SIGHUP, so the stream ends and the link is removed.
+fn stop_on_signals() -> Arc<AtomicBool> {
+    let flag = Arc::new(AtomicBool::new(false));
+    for sig in [SIGINT, SIGTERM, SIGHUP] {
+        let _ = signal_hook::flag::register(sig, flag.clone());
+    }
+    flag
+}
+
+/// The `--link` symlink to the terminal, removed when the simulator ends (if it still points
+/// there), so a later run cannot be connected to another simulator's terminal by a stale name.
+struct PtyLink {
+    link: PathBuf,
+    target: PathBuf,
+}
+
+impl PtyLink {
+    /// Only a symlink to a terminal (or to nothing) is replaced; anything else is refused and
+    /// left as it is.
+    fn make(link: &Path, target: &str) -> Result<PtyLink, Failure> {
+        let shown = link.display();
+        if let Ok(meta) = std::fs::symlink_metadata(link) {
+            if !meta.file_type().is_symlink() {
+                return Err(Failure::error(format!(
+                    "--link {shown}: exists and is not a link: nothing removed (choose another name)"
+                )));
+            }
+            let old = std::fs::read_link(link).unwrap_or_default();
+            let stale = old.starts_with("/dev/pts") || !link.exists();
+            if !stale {
+                return Err(Failure::error(format!(
+                    "--link {shown}: is a link to {}, not to a terminal: not replaced",
+                    old.display()
+                )));
+            }
+            std::fs::remove_file(link)
+                .map_err(|e| Failure::error(format!("--link {shown}: {e}")))?;
+        }
+        std::os::unix::fs::symlink(target, link)
+            .map_err(|e| Failure::error(format!("--link {shown}: {e}")))?;
+        Ok(PtyLink {
+            link: link.to_path_buf(),
+            target: PathBuf::from(target),
+        })
+    }
+}
+
+impl Drop for PtyLink {
+    fn drop(&mut self) {
+        if std::fs::read_link(&self.link).is_ok_and(|t| t == self.target) {
+            let _ = std::fs::remove_file(&self.link);
+        }
     }
 }

@@ -6,7 +6,6 @@ use crate::calib::sim::{plan_script, Session, SimConfig, SimImu, Truth};
 use crate::io::recording::CsvWriter;
 use serde::Serialize;
 use std::collections::BTreeMap;
-use std::io::BufWriter;
 use std::path::PathBuf;
 
 #[derive(Clone, Debug)]
@@ -60,13 +59,12 @@ struct TruthFile<'a> {
 
 /// Returns the number of samples written.
 pub fn run(args: &SimulateArgs) -> Result<usize, Failure> {
+    let ins: Vec<_> = super::plan_path(&args.plan).into_iter().collect();
+    let mut outs = vec![("--out", args.out.as_path())];
+    outs.extend(args.truth.as_deref().map(|p| ("--truth", p)));
+    crate::io::files::check_distinct(&ins, &outs)?;
     let plan = load_plan(&args.plan)?;
-    if !(args.rate_hz.is_finite() && args.rate_hz >= 10.0) {
-        return Err(Failure::error(format!(
-            "--rate-hz {}: needs at least 10 Hz",
-            args.rate_hz
-        )));
-    }
+    check_size(&plan, args.rate_hz)?;
     let mut config = if args.noise_free {
         SimConfig::noise_free(args.rate_hz)
     } else {
@@ -86,17 +84,16 @@ pub fn run(args: &SimulateArgs) -> Result<usize, Failure> {
     let order = args.shuffle.then_some(args.seed);
     let imu = SimImu::new(config.clone(), truth, args.seed);
     let session = Session::new(imu, plan_script(&plan, order));
-    let file = std::fs::File::create(&args.out)
-        .map_err(|e| Failure::error(format!("{}: {e}", args.out.display())))?;
-    let io_err = |e: std::io::Error| Failure::error(format!("writing {}: {e}", args.out.display()));
-    let mut w = CsvWriter::new(BufWriter::with_capacity(1 << 20, file), args.temperature)
-        .map_err(io_err)?;
     let mut n = 0;
-    for s in session {
-        w.write(&s).map_err(io_err)?;
-        n += 1;
-    }
-    w.flush().map_err(io_err)?;
+    crate::io::files::write_with(&args.out, |f| {
+        let mut w = CsvWriter::new(f, args.temperature)?;
+        for s in session {
+            w.write(&s)?;
+            n += 1;
+        }
+        w.flush()
+    })
+    .map_err(|e| Failure::error(format!("writing {}: {e}", args.out.display())))?;
     if let Some(path) = &args.truth {
         write_truth(path, args.seed, &truth, &config)?;
     }
@@ -119,4 +116,30 @@ pub fn write_truth(
     };
     let text = serde_json::to_string_pretty(&t).map_err(|e| Failure::error(e.to_string()))?;
     write_file(path, &text)
+}
+
+/// The most samples one simulated recording may hold: about 12 GB of CSV.
+pub const MAX_SAMPLES: f64 = 1e8;
+
+/// At least 10 Hz (the detector needs a few samples per second), and no recording larger than
+/// [`MAX_SAMPLES`]: `--rate-hz 1e9` once began writing some 50 TB.
+fn check_size(plan: &crate::calib::plan::Plan, rate_hz: f64) -> Result<(), Failure> {
+    if !(rate_hz.is_finite() && rate_hz >= 10.0) {
+        return Err(Failure::error(format!(
+            "--rate-hz {rate_hz}: needs at least 10 Hz"
+        )));
+    }
+    // Each step's hold plus a generous allowance for the move and settling before it.
+    let seconds: f64 = plan_script(plan, None).iter().map(|s| s.hold_s + 5.0).sum();
+    let n = seconds * rate_hz;
+    if n > MAX_SAMPLES {
+        return Err(Failure::error(format!(
+            "--rate-hz {rate_hz}: plan '{}' would be {:.2e} samples (~{:.0} GB), over the {:.0e} a recording may hold; lower the rate or shorten the plan",
+            plan.name,
+            n,
+            n * 120e-9,
+            MAX_SAMPLES
+        )));
+    }
+    Ok(())
 }

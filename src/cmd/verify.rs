@@ -13,8 +13,6 @@ use crate::io::formats::load;
 use std::io::Write;
 use std::path::PathBuf;
 
-pub const FAILED: i32 = 5;
-
 pub enum Source {
     Recording {
         input: Input,
@@ -42,6 +40,9 @@ fn capture(
 ) -> Result<(Vec<Sample>, Vec<Segment>), Failure> {
     match &args.source {
         Source::Port { port, link, units } => {
+            let mut ins = vec![("the calibration", args.calibration.as_path())];
+            ins.extend(args.tolerance.as_deref().map(|t| ("--tolerance", t)));
+            calibrate::check_paths(port, &args.plan, link, &ins, None)?;
             let got = calibrate::capture(port, link, units, plan, out)?;
             Ok((got.samples, got.segments))
         }
@@ -97,14 +98,14 @@ pub fn run(args: &VerifyArgs, out: &mut dyn Write) -> Result<Verification, Failu
         Ok(v)
     } else {
         let names: Vec<String> = v.failures().iter().map(|c| c.name.clone()).collect();
-        Err(Failure {
-            code: FAILED,
-            message: format!(
+        Err(Failure::new(
+            super::Exit::VerifyFailed,
+            format!(
                 "verification FAILED: {} of {} checks: {}",
                 names.len(),
                 v.checks.len(),
                 names.join("; ")
             ),
-        })
+        ))
     }
 }

@@ -87,7 +87,21 @@ const STATUS_EVERY: Duration = Duration::from_millis(500);
 const BACKOFF_MAX: Duration = Duration::from_secs(2);
 
 impl Reader {
+    /// Start reading `config.path`, opening it on the reader's thread (and again after a loss).
     pub fn spawn(config: ReaderConfig) -> std::io::Result<Reader> {
+        Reader::spawn_with(config, None)
+    }
+
+    /// Start reading a port already opened by [`preflight`] (so a unit that resets on open is
+    /// opened once); it is reopened by path after a loss.
+    pub fn spawn_open(config: ReaderConfig, port: OpenPort) -> std::io::Result<Reader> {
+        Reader::spawn_with(config, Some(port.0))
+    }
+
+    fn spawn_with(
+        config: ReaderConfig,
+        first: Option<Box<dyn serialport::SerialPort>>,
+    ) -> std::io::Result<Reader> {
         let (btx, brx) = bounded(config.capacity);
         let (etx, erx) = bounded(256);
         let (ctx, crx) = bounded(64);
@@ -96,7 +110,7 @@ impl Reader {
         let name = format!("reader {}", config.path);
         let handle = std::thread::Builder::new()
             .name(name)
-            .spawn(move || run(config, btx, etx, crx, flag))?;
+            .spawn(move || run(config, first, btx, etx, crx, flag))?;
         Ok(Reader {
             batches: brx,
             events: erx,
@@ -129,6 +143,71 @@ impl Drop for Reader {
     }
 }
 
+/// A port that opened as a serial port, for [`Reader::spawn_open`].
+pub struct OpenPort(Box<dyn serialport::SerialPort>);
+
+/// Why a port could not be opened at all: each is the user's to fix, so it ends a command at once
+/// instead of being retried as a lost connection.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum OpenError {
+    /// Nothing at that path.
+    #[error("{path}: no such port (is the unit plugged in? `ls /dev/serial/by-id/` lists USB serial units)")]
+    Missing { path: String },
+    /// A file or folder, not a device.
+    #[error("{path}: is a {kind}, not a serial port")]
+    NotADevice { path: String, kind: &'static str },
+    /// The device exists but this user may not open it.
+    #[error("{path}: permission denied (add the user to the `dialout` group and log in again)")]
+    Permission { path: String },
+    /// A device that is not a terminal (`/dev/null`), or one the OS refuses to configure.
+    #[error("{path}: not a serial port ({reason})")]
+    NotSerial { path: String, reason: String },
+}
+
+/// Open `path` once as a serial port, or say why it cannot be one.
+pub fn preflight(path: &str, baud: u32) -> Result<OpenPort, OpenError> {
+    use std::os::unix::fs::FileTypeExt;
+    let p = path.to_string();
+    let meta = match std::fs::metadata(path) {
+        Ok(m) => m,
+        Err(e) if e.kind() == ErrorKind::PermissionDenied => {
+            return Err(OpenError::Permission { path: p })
+        }
+        Err(_) => return Err(OpenError::Missing { path: p }),
+    };
+    let kind = meta.file_type();
+    if kind.is_file() || kind.is_dir() {
+        let kind = if kind.is_dir() {
+            "folder"
+        } else {
+            "regular file"
+        };
+        return Err(OpenError::NotADevice { path: p, kind });
+    }
+    if !kind.is_char_device() {
+        let kind = "special file (not a character device)";
+        return Err(OpenError::NotADevice { path: p, kind });
+    }
+    serialport::new(path, baud)
+        .timeout(READ_TIMEOUT)
+        .open()
+        .map(OpenPort)
+        .map_err(|e| match e.kind() {
+            serialport::ErrorKind::Io(ErrorKind::PermissionDenied) => {
+                OpenError::Permission { path: p }
+            }
+            // ENOTTY's own words ("Not a typewriter") mean nothing to a technician.
+            _ if e.description.contains("typewriter") => OpenError::NotSerial {
+                path: p,
+                reason: "the device is not a terminal".into(),
+            },
+            _ => OpenError::NotSerial {
+                path: p,
+                reason: e.description,
+            },
+        })
+}
+
 fn open(config: &ReaderConfig) -> Result<Box<dyn serialport::SerialPort>, String> {
     serialport::new(&config.path, config.baud)
         .timeout(READ_TIMEOUT)
@@ -138,6 +217,7 @@ fn open(config: &ReaderConfig) -> Result<Box<dyn serialport::SerialPort>, String
 
 fn run(
     config: ReaderConfig,
+    mut first: Option<Box<dyn serialport::SerialPort>>,
     batches: Sender<Batch>,
     events: Sender<Event>,
     commands: Receiver<Vec<u8>>,
@@ -149,7 +229,11 @@ fn run(
     let start = Instant::now();
     let mut attempt = 0u32;
     while !stop.load(Ordering::Relaxed) {
-        match open(&config) {
+        let opened = match first.take() {
+            Some(port) => Ok(port),
+            None => open(&config),
+        };
+        match opened {
             Ok(port) => {
                 attempt = 0;
                 let _ = events.try_send(Event::Connected {

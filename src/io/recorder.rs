@@ -11,6 +11,7 @@ use std::path::Path;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
+/// The writer of one recording, fed batches by the reader's consumer.
 pub struct Recorder {
     tx: Option<Sender<Batch>>,
     handle: Option<JoinHandle<std::io::Result<u64>>>,
@@ -20,8 +21,19 @@ pub struct Recorder {
 const SYNC_EVERY: Duration = Duration::from_millis(500);
 
 impl Recorder {
+    /// Start a new recording at `path`; an existing file is refused, never truncated (it may be
+    /// the only copy of an earlier unit's data).
     pub fn create(path: &Path) -> std::io::Result<Recorder> {
-        let file = File::create(path)?;
+        let file = super::files::create_new(path).map_err(|e| {
+            if e.kind() == std::io::ErrorKind::AlreadyExists {
+                std::io::Error::new(
+                    e.kind(),
+                    "already exists, and a recording is never replaced: give a new name",
+                )
+            } else {
+                e
+            }
+        })?;
         let writer = CsvWriter::with_device_time(BufWriter::with_capacity(1 << 16, file), true)?;
         // 6000 batches of 10 ms: a minute of slack for a slow disk.
         let (tx, rx) = bounded(6000);

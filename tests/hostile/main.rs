@@ -3,6 +3,7 @@
 //! is lost, the message names the problem, and the exit code is the documented one.
 
 #[path = "../common/bin.rs"]
+#[allow(dead_code)]
 mod bin;
 
 mod files;

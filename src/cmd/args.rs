@@ -1,0 +1,495 @@
+//! The command line: every subcommand's arguments (clap), their checks, and the dispatch to the
+//! commands. Every way the process ends goes through [`main`], so the exit codes are those of
+//! [`Exit`] — clap's own usage errors included (exit 1, not clap's 2, which means "refused").
+
+use super::calibrate::{CalibrateArgs, Link};
+use super::export::ExportFormat;
+use super::fit::FitArgs;
+use super::input::{self, Input, RecordingFormat, Units};
+use super::simpty::PtyArgs;
+use super::simulate::SimulateArgs;
+use super::verify::{Source, VerifyArgs};
+use super::{Exit, Failure};
+use crate::calib::fit::Method;
+use crate::io::calfile::Metadata;
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+
+/// The wizard's entry point, handed in by the binary (the commands do not depend on the GUI).
+pub type Gui = fn(speed: f64, autopilot: bool) -> Result<(), Failure>;
+
+/// Parse the command line, run the command, say what went wrong once, and return the exit code.
+pub fn main(gui: Gui) -> i32 {
+    super::prepare_process();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => return usage_error(e),
+    };
+    match dispatch(cli, gui) {
+        Ok(()) => Exit::Ok.code(),
+        Err(f) => {
+            eprintln!("memscal: {}", f.message);
+            f.code.code()
+        }
+    }
+}
+
+/// `--help` and `--version` are answers (exit 0); anything else clap rejects is a bad argument.
+fn usage_error(e: clap::Error) -> i32 {
+    let _ = e.print();
+    match e.kind() {
+        clap::error::ErrorKind::DisplayHelp | clap::error::ErrorKind::DisplayVersion => {
+            Exit::Ok.code()
+        }
+        _ => Exit::Error.code(),
+    }
+}
+
+fn dispatch(cli: Cli, gui: Gui) -> Result<(), Failure> {
+    let stdout = &mut std::io::stdout();
+    match cli.command {
+        None => gui(1.0, false),
+        Some(Command::Gui(g)) => gui(g.speed, g.autopilot),
+        Some(Command::Simulate(s)) if s.pty => super::simpty::run(&s.pty_args()),
+        Some(Command::Simulate(s)) => {
+            let args = s.file_args()?;
+            super::simulate::run(&args).map(|n| println!("{}: {n} samples", args.out.display()))
+        }
+        Some(Command::Fit(f)) => super::fit::run(&f.args()?, stdout).map(|_| ()),
+        Some(Command::Export(e)) => super::export::run(&e.calibration, e.format, &e.out),
+        Some(Command::Apply(a)) => {
+            let input = a.input.input()?;
+            super::apply::run(&a.calibration, &input, &a.out, stdout).map(|_| ())
+        }
+        Some(Command::Verify(v)) => super::verify::run(&v.args()?, stdout).map(|_| ()),
+        Some(Command::Calibrate(c)) => super::calibrate::run(&c.args(), stdout),
+    }
+}
+
+#[derive(Parser)]
+#[command(
+    name = "memscal",
+    version,
+    about = "Calibration of MEMS inertial measurement units"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Open the wizard (the default with no subcommand).
+    Gui(GuiCmd),
+    /// Record a whole plan from the simulated IMU (a random unit, deterministic for a seed).
+    Simulate(Box<SimulateCmd>),
+    /// Calibrate a unit over a serial port: wait for every planned pose and rate step, fit, write.
+    Calibrate(Box<CalibrateCmd>),
+    /// Fit a recording and write a calibration file.
+    Fit(Box<FitCmd>),
+    /// Write a memscal calibration file in another format (C header, imucal JSON) or again.
+    Export(ExportCmd),
+    /// Apply a calibration (memscal or imucal JSON) to a recording: a corrected CSV, SI units.
+    Apply(Box<ApplyCmd>),
+    /// Check a calibration on a fresh capture of the plan (a recording, or live with --port).
+    /// Exit 0 when every check passes, 5 when one fails.
+    Verify(Box<VerifyCmd>),
+}
+
+#[derive(clap::Args)]
+struct GuiCmd {
+    /// Run the simulated unit this many times faster than real time.
+    #[arg(long, default_value_t = 1.0, value_parser = speed)]
+    speed: f64,
+    /// The wizard drives itself on the simulated unit (a demonstration).
+    #[arg(long)]
+    autopilot: bool,
+}
+
+#[derive(clap::Args)]
+struct SimulateCmd {
+    /// A preset (seed, quick, poses) or a plan TOML file.
+    #[arg(long, default_value = "quick")]
+    plan: String,
+    /// Samples per second (at most 100 kHz).
+    #[arg(long, default_value_t = 200.0, value_parser = rate_hz)]
+    rate_hz: f64,
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// The recording to write (CSV).
+    #[arg(long, required_unless_present = "pty")]
+    out: Option<PathBuf>,
+    /// Also write the true error model (JSON).
+    #[arg(long)]
+    truth: Option<PathBuf>,
+    /// Take the poses in a random order.
+    #[arg(long)]
+    shuffle: bool,
+    /// No noise and no quantisation.
+    #[arg(long)]
+    noise_free: bool,
+    /// 1σ tilt of each placement, degrees (an imperfect fixture; 0 to 45).
+    #[arg(long, default_value_t = 0.0, value_parser = tilt_deg)]
+    tilt_deg: f64,
+    /// Add a temperature column.
+    #[arg(long)]
+    temperature: bool,
+    /// Add the Earth's rate (uses the plan's latitude, else 45°).
+    #[arg(long)]
+    earth_rate: bool,
+    /// Stream live on a new pseudo-terminal instead (prints its path; commands POSE, MOUNT,
+    /// RATE, SCRIPT, QUIT on the same line).
+    #[arg(long)]
+    pty: bool,
+    /// With --pty: text, mavlink or witmotion.
+    #[arg(long, default_value = "text")]
+    protocol: String,
+    /// With --pty: this many times real time.
+    #[arg(long, default_value_t = 1.0, value_parser = speed)]
+    speed: f64,
+    /// With --pty: run the plan by itself from the start.
+    #[arg(long)]
+    auto: bool,
+    /// With --pty: also make this symlink to the terminal (an existing file is never replaced;
+    /// the link is removed when the simulator ends).
+    #[arg(long)]
+    link: Option<PathBuf>,
+    /// With --pty: stop after this much simulated time, seconds.
+    #[arg(long, value_parser = positive)]
+    duration_s: Option<f64>,
+    /// With --pty: stay silent this long after printing the path (time to connect), seconds.
+    #[arg(long, default_value_t = 0.0, value_parser = wait_s)]
+    start_after_s: f64,
+}
+
+impl SimulateCmd {
+    fn pty_args(&self) -> PtyArgs {
+        PtyArgs {
+            plan: self.plan.clone(),
+            protocol: self.protocol.clone(),
+            rate_hz: self.rate_hz,
+            seed: self.seed,
+            speed: self.speed,
+            auto: self.auto,
+            link: self.link.clone(),
+            duration_s: self.duration_s,
+            start_after_s: self.start_after_s,
+            truth: self.truth.clone(),
+        }
+    }
+
+    fn file_args(&self) -> Result<SimulateArgs, Failure> {
+        let out = self
+            .out
+            .clone()
+            .ok_or_else(|| Failure::error("simulate: --out is needed (or --pty)"))?;
+        Ok(SimulateArgs {
+            plan: self.plan.clone(),
+            rate_hz: self.rate_hz,
+            seed: self.seed,
+            out,
+            truth: self.truth.clone(),
+            shuffle: self.shuffle,
+            noise_free: self.noise_free,
+            tilt_deg: self.tilt_deg,
+            temperature: self.temperature,
+            earth_rate: self.earth_rate,
+        })
+    }
+}
+
+#[derive(clap::Args)]
+struct CalibrateCmd {
+    /// The port: /dev/ttyUSB0, /dev/serial/by-id/…, a pseudo-terminal.
+    #[arg(long)]
+    port: String,
+    #[command(flatten)]
+    link: Link,
+    #[command(flatten)]
+    units: Units,
+    /// A preset (seed, quick, poses) or a plan TOML file.
+    #[arg(long, default_value = "seed")]
+    plan: String,
+    /// The calibration file to write (JSON).
+    #[arg(long)]
+    out: PathBuf,
+    #[arg(long, default_value = "ls")]
+    method: Method,
+    /// Accept an axis seen on one side only (its parameters then have no residual check).
+    #[arg(long)]
+    allow_partial: bool,
+    #[arg(long, default_value = "")]
+    serial: String,
+    #[arg(long, default_value = "")]
+    operator: String,
+}
+
+impl CalibrateCmd {
+    fn args(self) -> CalibrateArgs {
+        CalibrateArgs {
+            port: self.port,
+            link: self.link,
+            units: self.units,
+            plan: self.plan,
+            out: self.out,
+            method: self.method,
+            allow_partial: self.allow_partial,
+            metadata: Metadata {
+                unit_serial: self.serial,
+                operator: self.operator,
+                ..Default::default()
+            },
+        }
+    }
+}
+
+#[derive(clap::Args)]
+struct FitCmd {
+    #[command(flatten)]
+    input: InputOpts,
+    /// A preset (seed, quick, poses) or a plan TOML file [default: seed; imucal: poses, and
+    /// with a section list the six poses and a turn about each axis].
+    #[arg(long)]
+    plan: Option<String>,
+    /// `auto` to detect the segments, `parts` for the sections a pre-cut imucal file names,
+    /// or a JSON file: memscal segments or imucal's section list.
+    #[arg(long, default_value = "auto")]
+    segments: String,
+    /// The method whose result fills the file's top-level blocks.
+    #[arg(long, default_value = "ls")]
+    method: Method,
+    /// Local gravity in m/s² (9.7 to 9.9), overriding the plan's.
+    #[arg(long, value_parser = gravity, allow_negative_numbers = true)]
+    gravity: Option<f64>,
+    /// Accept an axis seen on one side only (its parameters then have no residual check).
+    #[arg(long)]
+    allow_partial: bool,
+    /// The calibration file to write (JSON).
+    #[arg(long)]
+    out: PathBuf,
+    /// Also write the segments used (JSON, readable by --segments).
+    #[arg(long)]
+    save_segments: Option<PathBuf>,
+    #[arg(long, default_value = "")]
+    serial: String,
+    #[arg(long, default_value = "")]
+    operator: String,
+    #[arg(long, default_value = "")]
+    notes: String,
+}
+
+impl FitCmd {
+    fn args(self) -> Result<FitArgs, Failure> {
+        Ok(FitArgs {
+            input: self.input.input()?,
+            plan: self.plan,
+            segments: self.segments,
+            method: self.method,
+            gravity: self.gravity,
+            allow_partial: self.allow_partial,
+            out: self.out,
+            save_segments: self.save_segments,
+            metadata: Metadata {
+                unit_serial: self.serial,
+                operator: self.operator,
+                notes: self.notes,
+                ..Default::default()
+            },
+        })
+    }
+}
+
+#[derive(clap::Args)]
+struct ExportCmd {
+    /// The memscal calibration file (JSON).
+    calibration: PathBuf,
+    #[arg(long, value_enum)]
+    format: ExportFormat,
+    #[arg(long)]
+    out: PathBuf,
+}
+
+#[derive(clap::Args)]
+struct ApplyCmd {
+    /// The calibration: memscal or imucal JSON.
+    calibration: PathBuf,
+    #[command(flatten)]
+    input: InputOpts,
+    #[arg(long)]
+    out: PathBuf,
+}
+
+#[derive(clap::Args)]
+struct VerifyCmd {
+    /// The calibration: memscal or imucal JSON.
+    calibration: PathBuf,
+    #[command(flatten)]
+    input: InputOpts,
+    /// Capture live from this port instead of reading a recording.
+    #[arg(long, conflicts_with = "recording")]
+    port: Option<String>,
+    #[command(flatten)]
+    link: Link,
+    /// A preset (seed, quick, poses) or a plan TOML file.
+    #[arg(long, default_value = "quick")]
+    plan: String,
+    /// With a recording: `auto`, `parts` or a segments JSON file.
+    #[arg(long, default_value = "auto")]
+    segments: String,
+    /// Local gravity in m/s² (9.7 to 9.9), overriding the plan's.
+    #[arg(long, value_parser = gravity, allow_negative_numbers = true)]
+    gravity: Option<f64>,
+    /// Tolerances (TOML); the defaults are in docs/formats.md.
+    #[arg(long)]
+    tolerance: Option<PathBuf>,
+}
+
+impl VerifyCmd {
+    fn args(self) -> Result<VerifyArgs, Failure> {
+        let units = self.input.units.clone();
+        let input = self.input.input()?;
+        let source = match self.port {
+            Some(port) => Source::Port {
+                port,
+                link: self.link,
+                units,
+            },
+            None => Source::Recording {
+                input,
+                segments: self.segments,
+            },
+        };
+        Ok(VerifyArgs {
+            calibration: self.calibration,
+            source,
+            plan: self.plan,
+            gravity: self.gravity,
+            tolerance: self.tolerance,
+        })
+    }
+}
+
+/// Where a recording comes from, for fit, apply and verify.
+#[derive(clap::Args, Clone, Debug)]
+struct InputOpts {
+    /// The recording (memscal: CSV t_s,ax,ay,az,gx,gy,gz[,temp_c], SI units; imucal: session CSV).
+    recording: Option<PathBuf>,
+    /// The recording's format.
+    #[arg(long, value_enum, default_value = "memscal")]
+    format: RecordingFormat,
+    /// imu_tk: the accelerometer's count file (t x y z).
+    #[arg(long, requires = "gyro")]
+    accel: Option<PathBuf>,
+    /// imu_tk: the gyroscope's count file (t x y z).
+    #[arg(long, requires = "accel")]
+    gyro: Option<PathBuf>,
+    /// Sample rate in Hz: for a recording without a time column (imucal: required), or to
+    /// override a time column that cannot be trusted.
+    #[arg(long, value_parser = rate_hz)]
+    rate_hz: Option<f64>,
+    #[command(flatten)]
+    units: Units,
+    /// imucal: the angle of each x_rot/y_rot/z_rot turn, degrees (imucal expects −360).
+    #[arg(long, default_value_t = -360.0, allow_negative_numbers = true, value_parser = turn_deg)]
+    turn_deg: f64,
+    /// imu_tk: accelerometer counts per m/s², x,y,z (fitted from the still poses when absent).
+    #[arg(long)]
+    accel_scale: Option<String>,
+    /// imu_tk: gyroscope counts per rad/s, x,y,z.
+    #[arg(long)]
+    gyro_scale: Option<String>,
+}
+
+impl InputOpts {
+    fn input(self) -> Result<Input, Failure> {
+        let bad = |e: String| Failure::error(e);
+        let scale = |s: Option<String>, flag: &str| {
+            s.map(|s| input::parse_scale(&s).map_err(|e| bad(format!("{flag}: {e}"))))
+                .transpose()
+        };
+        Ok(Input {
+            format: self.format,
+            recording: self.recording,
+            accel_file: self.accel,
+            gyro_file: self.gyro,
+            rate_hz: self.rate_hz,
+            accel_unit: self.units.accel_or("mps2").parse().map_err(bad)?,
+            gyro_unit: self.units.gyro_or("dps").parse().map_err(bad)?,
+            turn_deg: self.turn_deg,
+            accel_scale: scale(self.accel_scale, "--accel-scale")?,
+            gyro_scale: scale(self.gyro_scale, "--gyro-scale")?,
+            gravity: crate::calib::plan::STANDARD_GRAVITY,
+        })
+    }
+}
+
+/// A number within `[lo, hi]` (finite), or a sentence saying which range it must be in.
+pub fn number_in(s: &str, lo: f64, hi: f64, what: &str) -> Result<f64, String> {
+    let v: f64 = s.trim().parse().map_err(|_| {
+        let shown: String = s.chars().take(40).collect();
+        format!("'{}' is not a number", shown.escape_debug())
+    })?;
+    if v.is_finite() && (lo..=hi).contains(&v) {
+        Ok(v)
+    } else {
+        Err(format!("{v} is outside {lo} to {hi} {what}"))
+    }
+}
+
+fn rate_hz(s: &str) -> Result<f64, String> {
+    number_in(s, 1e-3, 100_000.0, "Hz").and_then(|v| {
+        if v > 0.0 {
+            Ok(v)
+        } else {
+            Err("a rate must be positive".into())
+        }
+    })
+}
+
+fn speed(s: &str) -> Result<f64, String> {
+    number_in(s, 1e-3, 1000.0, "× real time")
+}
+
+fn positive(s: &str) -> Result<f64, String> {
+    number_in(s, 1e-9, 1e7, "seconds")
+}
+
+fn wait_s(s: &str) -> Result<f64, String> {
+    number_in(s, 0.0, 3600.0, "seconds")
+}
+
+fn tilt_deg(s: &str) -> Result<f64, String> {
+    number_in(s, 0.0, 45.0, "degrees")
+}
+
+fn turn_deg(s: &str) -> Result<f64, String> {
+    number_in(s, -3600.0, 3600.0, "degrees")
+}
+
+/// Gravity on the Earth's surface is 9.78–9.83 m/s²; a value outside 9.7–9.9 is a typo or
+/// another unit (1 for g), and would silently skew every scale factor.
+fn gravity(s: &str) -> Result<f64, String> {
+    number_in(s, 9.7, 9.9, "m/s² (local gravity on the Earth)")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::CommandFactory;
+
+    #[test]
+    fn the_command_line_is_consistent() {
+        Cli::command().debug_assert();
+    }
+
+    #[test]
+    fn numbers_are_checked_with_their_range() {
+        assert_eq!(gravity("9.81"), Ok(9.81));
+        assert!(gravity("-1").unwrap_err().contains("9.7 to 9.9"));
+        assert!(gravity("nan").unwrap_err().contains("outside"));
+        assert!(rate_hz("1e9").unwrap_err().contains("100000"));
+        assert!(rate_hz("0").is_err());
+        assert!(positive("inf").is_err());
+        assert!(speed("abc").unwrap_err().contains("not a number"));
+    }
+}
