@@ -2,9 +2,7 @@
 
 use std::path::Path;
 
-#[path = "common/bin.rs"]
-mod bin;
-use bin::{json, memscal, p, text};
+use crate::bin::{json, memscal, p, text};
 
 #[test]
 fn simulate_then_fit_recovers_the_truth_through_the_files() {

@@ -13,9 +13,7 @@ use std::process::Command;
 
 const DATA: &str = "../shared/data";
 
-#[path = "common/bin.rs"]
-mod bin;
-use bin::{json, memscal, p, text};
+use crate::bin::{json, memscal, p, text};
 
 fn ok(args: &[&str]) -> String {
     let o = memscal(args);

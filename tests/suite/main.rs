@@ -1,0 +1,15 @@
+//! Most integration tests, in one binary so that a cold `cargo test` links one large executable
+//! instead of six. Each module is the file of the same name. The pseudo-terminal tests stay in
+//! binaries of their own (`serial`, `reconnect`): serialport's pty pair is not close-on-exec, so
+//! a master fd would leak into the processes other tests here spawn.
+
+#[path = "../common/bin.rs"]
+#[allow(dead_code)]
+mod bin;
+
+mod cli;
+mod detect;
+mod formats;
+mod fuzz;
+mod recovery;
+mod refusal;
