@@ -7,6 +7,7 @@ pub mod coverage;
 pub mod detect;
 pub mod fit;
 pub mod ft;
+pub mod handedness;
 pub mod ls;
 pub mod model;
 pub mod plan;

@@ -21,6 +21,10 @@ where
     let mut prefix = std::ffi::OsString::from(".");
     prefix.push(name);
     prefix.push(".");
+    if !dir.is_dir() {
+        let why = format!("the folder {} does not exist", dir.display());
+        return Err(io::Error::new(io::ErrorKind::NotFound, why));
+    }
     let tmp = tempfile::Builder::new()
         .prefix(&prefix)
         .suffix(".tmp")

@@ -11,5 +11,6 @@ mod cli;
 mod detect;
 mod formats;
 mod fuzz;
+mod handedness;
 mod recovery;
 mod refusal;

@@ -1,0 +1,320 @@
+//! Handedness: does each gyroscope axis turn the way the accelerometer says the unit turned?
+//!
+//! Between two still segments the unit is moved by hand or by the fixture. The accelerometer
+//! sees gravity's direction before and after; the gyroscope, integrated through the move, predicts
+//! the after from the before. An axis wired reversed (or a mirrored triad) predicts the turn the
+//! wrong way round, by tens of degrees, which no scale error of a few per cent can explain. The
+//! rate steps cannot see this: they are labelled by the sign the gyroscope itself measures, so a
+//! reversed axis fits there with k ≈ +1. Each move votes, per axis, for the sign that predicts it
+//! best, where the data can tell the two signs apart; an axis outvoted as reversed is refused.
+
+use super::samples::Sample;
+use super::segments::Segment;
+use nalgebra::{UnitQuaternion, Vector3};
+
+/// A move shorter than this (seconds) is integrated; a longer gap may be a pause or a
+/// reconnection, over which the gyro's offset error would have grown too large to trust.
+pub const MAX_MOVE_S: f64 = 15.0;
+/// A move that tilts gravity less than this says nothing about the tilting axes.
+const MIN_TURN_DEG: f64 = 20.0;
+/// The other sign of an axis must predict worse by this much before the move votes on it.
+const DISCRIMINATES_DEG: f64 = 20.0;
+
+/// What one move between two still segments says.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MoveCheck {
+    /// The windows before and after the move (indices into the list checked).
+    pub from: usize,
+    /// See `from`.
+    pub to: usize,
+    /// How far gravity's direction turned, degrees (from the accelerometer).
+    pub turned_deg: f64,
+    /// The angle between the measured and the predicted direction with the axes as wired.
+    pub error_deg: f64,
+    /// The sign pattern that predicts best: `true` = that axis reversed.
+    pub best_reversed: [bool; 3],
+    /// The angle with that pattern, degrees.
+    pub best_error_deg: f64,
+    /// Whether the move tells the two signs of each axis apart.
+    pub decides: [bool; 3],
+}
+
+/// Votes for one axis over the moves that decide it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Votes {
+    /// Moves that read this axis reversed.
+    pub reversed: usize,
+    /// Moves that decide this axis at all.
+    pub of: usize,
+}
+
+/// Every move's check and the votes per gyroscope axis.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Handedness {
+    /// Each move between consecutive windows that was short enough and turned enough.
+    pub moves: Vec<MoveCheck>,
+    /// Per axis x, y, z.
+    pub votes: [Votes; 3],
+}
+
+/// A gyroscope axis that turns the other way from what the accelerometer saw.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+#[error(
+    "gyroscope {axis} reads reversed relative to the accelerometer over {reversed} of {of} moves \
+     (an axis wired or configured with the wrong sign, or a mirrored triad): fix the sign, then \
+     calibrate again"
+)]
+pub struct Reversed {
+    /// `x`, `y` or `z`.
+    pub axis: char,
+    /// Moves that read it reversed.
+    pub reversed: usize,
+    /// Moves that decide it.
+    pub of: usize,
+}
+
+impl Handedness {
+    /// The axes read reversed: four in five of the moves that decide them (at least one; a move
+    /// decides only with a margin of tens of degrees, which no scale error explains).
+    pub fn reversed(&self) -> Vec<Reversed> {
+        (0..3)
+            .filter_map(|k| {
+                let v = self.votes[k];
+                (v.reversed >= 1 && 5 * v.reversed >= 4 * v.of).then_some(Reversed {
+                    axis: ['x', 'y', 'z'][k],
+                    reversed: v.reversed,
+                    of: v.of,
+                })
+            })
+            .collect()
+    }
+}
+
+/// A stretch of a recording where gravity's direction in the body is steady: samples
+/// `start..end`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Window {
+    /// First sample.
+    pub start: usize,
+    /// One past the last sample.
+    pub end: usize,
+    /// The unit lies still (a pose), as opposed to spinning about the vertical on a table:
+    /// only still windows tell the gyroscope's offset.
+    pub still: bool,
+}
+
+/// The windows of a session's segments: its poses (still) and rate steps (steady about the
+/// vertical).
+pub fn windows_of(segments: &[Segment]) -> Vec<Window> {
+    segments
+        .iter()
+        .map(|s| Window {
+            start: s.start,
+            end: s.end,
+            still: s.kind.is_pose(),
+        })
+        .collect()
+}
+
+/// Check every move between consecutive `windows` (in any order) of `samples`.
+pub fn check(samples: &[Sample], windows: &[Window], rate_hz: f64) -> Handedness {
+    let offset = still_gyro_offset(samples, windows);
+    let mut order: Vec<usize> = (0..windows.len())
+        .filter(|&i| windows[i].start < windows[i].end && windows[i].end <= samples.len())
+        .collect();
+    order.sort_by_key(|&i| windows[i].start);
+    let mut out = Handedness::default();
+    for w in order.windows(2) {
+        let (a, b) = (&windows[w[0]], &windows[w[1]]);
+        if b.start < a.end {
+            continue;
+        }
+        let gap_s = (b.start - a.end) as f64 / rate_hz;
+        if gap_s > MAX_MOVE_S {
+            continue;
+        }
+        let Some(m) = check_move(samples, a, b, &offset, rate_hz) else {
+            continue;
+        };
+        for k in 0..3 {
+            if m.decides[k] {
+                out.votes[k].of += 1;
+                out.votes[k].reversed += usize::from(m.best_reversed[k]);
+            }
+        }
+        out.moves.push(MoveCheck {
+            from: w[0],
+            to: w[1],
+            ..m
+        });
+    }
+    out
+}
+
+/// The gyroscope's reading while the unit lies still (the static poses), as its offset for the
+/// integration; zero when there are none (an error of a few °/s over a move of a few seconds
+/// is a few degrees, far below a reversed axis's tens).
+fn still_gyro_offset(samples: &[Sample], windows: &[Window]) -> Vector3<f64> {
+    let (sum, n) = windows
+        .iter()
+        .filter(|w| w.still && w.end <= samples.len())
+        .flat_map(|w| &samples[w.start..w.end])
+        .fold((Vector3::zeros(), 0usize), |(acc, n), s| {
+            (acc + s.gyro, n + 1)
+        });
+    if n == 0 {
+        Vector3::zeros()
+    } else {
+        sum / n as f64
+    }
+}
+
+fn mean_direction(samples: &[Sample]) -> Option<Vector3<f64>> {
+    let sum: Vector3<f64> = samples.iter().map(|s| s.accel).sum();
+    let n = sum.norm();
+    (n.is_finite() && n > 0.0).then(|| sum / n)
+}
+
+/// The rotation from the body at the move's end to the body at its start, integrating
+/// `signs ⊙ (gyro − offset)` sample by sample (each sample's rate holds until the next one).
+fn integrate(
+    samples: &[Sample],
+    offset: &Vector3<f64>,
+    signs: &Vector3<f64>,
+    rate_hz: f64,
+) -> UnitQuaternion<f64> {
+    let nominal = 1.0 / rate_hz;
+    let mut q = UnitQuaternion::identity();
+    for (k, s) in samples.iter().enumerate() {
+        let dt = samples
+            .get(k + 1)
+            .map(|n| n.t_s - s.t_s)
+            .filter(|d| d.is_finite() && *d > 0.0 && *d < 10.0 * nominal)
+            .unwrap_or(nominal);
+        let w = (s.gyro - offset).component_mul(signs);
+        q *= UnitQuaternion::from_scaled_axis(w * dt);
+    }
+    q
+}
+
+/// The angle between gravity after the move and the one predicted through it, for each of the
+/// eight sign patterns (bit k set = axis k reversed).
+fn errors(
+    move_samples: &[Sample],
+    before: &Vector3<f64>,
+    after: &Vector3<f64>,
+    offset: &Vector3<f64>,
+    rate_hz: f64,
+) -> [f64; 8] {
+    std::array::from_fn(|bits| {
+        let signs = Vector3::from_fn(|k, _| if bits & (1 << k) != 0 { -1.0 } else { 1.0 });
+        let q = integrate(move_samples, offset, &signs, rate_hz);
+        let predicted = q.inverse() * before;
+        predicted.angle(after).to_degrees()
+    })
+}
+
+fn check_move(
+    samples: &[Sample],
+    a: &Window,
+    b: &Window,
+    offset: &Vector3<f64>,
+    rate_hz: f64,
+) -> Option<MoveCheck> {
+    let before = mean_direction(&samples[a.start..a.end])?;
+    let after = mean_direction(&samples[b.start..b.end])?;
+    let turned_deg = before.angle(&after).to_degrees();
+    if turned_deg < MIN_TURN_DEG {
+        return None;
+    }
+    // From the last still sample through the move to the first still one after it.
+    let e = errors(
+        &samples[a.end - 1..b.start],
+        &before,
+        &after,
+        offset,
+        rate_hz,
+    );
+    let best = (0..8).min_by(|&i, &j| e[i].total_cmp(&e[j]))?;
+    // Gravity's direction has two degrees of freedom and a turn three, so two sign patterns can
+    // predict a move equally well: an axis is decided only if every pattern with its other sign
+    // predicts worse.
+    let decides = std::array::from_fn(|k| {
+        let other = (0..8)
+            .filter(|p| (p ^ best) & (1 << k) != 0)
+            .map(|p| e[p])
+            .fold(f64::INFINITY, f64::min);
+        other - e[best] > DISCRIMINATES_DEG
+    });
+    Some(MoveCheck {
+        from: 0,
+        to: 0,
+        turned_deg,
+        error_deg: e[0],
+        best_reversed: std::array::from_fn(|k| best & (1 << k) != 0),
+        best_error_deg: e[best],
+        decides,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::calib::detect::detect;
+    use crate::calib::plan::Plan;
+    use crate::calib::sim::{simulate_plan, SimConfig, Truth};
+
+    /// The quick plan on a realistic unit (noise, bias drift, tilted placements), with the given
+    /// gyroscope rows reversed as wired.
+    fn session(seed: u64, reversed: &[usize]) -> Handedness {
+        let plan = Plan::quick();
+        let mut truth = Truth::random(seed);
+        for &k in reversed {
+            truth.gyro.corrected_from_raw.row_mut(k).neg_mut();
+        }
+        let config = SimConfig {
+            rate_hz: 100.0,
+            tilt_deg: 2.0,
+            ..SimConfig::default()
+        };
+        let samples = simulate_plan(&plan, &config, truth, seed, Some(seed));
+        let segments = detect(&samples, 100.0, &plan).segments;
+        check(&samples, &windows_of(&segments), 100.0)
+    }
+
+    #[test]
+    fn a_unit_as_wired_is_never_called_reversed() {
+        for seed in 1..=6 {
+            let h = session(seed, &[]);
+            assert!(h.reversed().is_empty(), "seed {seed}: {:?}", h.votes);
+            assert!(h.moves.len() >= 4, "seed {seed}: {} moves", h.moves.len());
+            for m in &h.moves {
+                assert!(m.error_deg < 8.0, "seed {seed}: {m:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn each_reversed_axis_is_named() {
+        for k in 0..3 {
+            for seed in [10, 11, 12] {
+                let h = session(seed + 7 * k as u64, &[k]);
+                let r = h.reversed();
+                assert_eq!(r.len(), 1, "axis {k} seed {seed}: {:?}", h.votes);
+                assert_eq!(r[0].axis, ['x', 'y', 'z'][k]);
+                assert_eq!(r[0].reversed, r[0].of, "{:#?}", h.moves);
+                assert!(r[0].to_string().contains("reads reversed"), "{}", r[0]);
+            }
+        }
+    }
+
+    #[test]
+    fn a_mirrored_triad_names_every_axis() {
+        let h = session(5, &[0, 1, 2]);
+        let axes: Vec<char> = h.reversed().iter().map(|r| r.axis).collect();
+        assert_eq!(axes, ['x', 'y', 'z'], "{:?}", h.votes);
+        let h = session(6, &[0, 2]);
+        let axes: Vec<char> = h.reversed().iter().map(|r| r.axis).collect();
+        assert_eq!(axes, ['x', 'z'], "{:?}", h.votes);
+    }
+}

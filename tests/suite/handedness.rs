@@ -1,0 +1,171 @@
+//! The handedness check on real hand-held sessions: each gyroscope axis as wired agrees with the
+//! accelerometer over every move, and one axis mirrored in the data is named.
+
+use memscal::calib::handedness::{check, Window};
+use memscal::calib::samples::Sample;
+use nalgebra::Vector3;
+
+const DATA: &str = "../shared/data";
+
+/// imu_tk's Xsens session in SI units from its nominal sensitivities (README of the data).
+fn imu_tk() -> Vec<Sample> {
+    let read = |name: &str| -> Vec<[f64; 4]> {
+        std::fs::read_to_string(format!("{DATA}/imu_tk/{name}"))
+            .unwrap()
+            .lines()
+            .filter_map(|l| {
+                let v: Vec<f64> = l.split_whitespace().map(|x| x.parse().unwrap()).collect();
+                (v.len() == 4).then(|| [v[0], v[1], v[2], v[3]])
+            })
+            .collect()
+    };
+    let (acc, gyr) = (read("xsens_acc.mat"), read("xsens_gyro.mat"));
+    let si = |r: &[f64; 4], per: [f64; 3]| Vector3::from_fn(|k, _| (r[k + 1] - 32768.0) / per[k]);
+    acc.iter()
+        .zip(&gyr)
+        .map(|(a, g)| Sample {
+            t_s: a[0],
+            accel: si(a, [415.0, 413.0, 415.0]),
+            gyro: si(g, [4778.0, 4758.0, 4766.0]),
+            temp_c: f64::NAN,
+        })
+        .collect()
+}
+
+/// Still windows found independently of memscal's detector: at least a second in which the
+/// gyro, less its median over the first 40 s (the unit lies still there), stays under
+/// 0.03 rad/s (1.7 °/s) within a quarter second either side.
+fn still_windows(samples: &[Sample], rate_hz: f64) -> Vec<Window> {
+    let half = (0.25 * rate_hz) as usize;
+    let first = &samples[..(40.0 * rate_hz) as usize];
+    let bias = Vector3::from_fn(|k, _| {
+        let mut v: Vec<f64> = first.iter().map(|s| s.gyro[k]).collect();
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    });
+    let quiet: Vec<bool> = (0..samples.len())
+        .map(|i| {
+            let lo = i.saturating_sub(half);
+            let hi = (i + half).min(samples.len());
+            samples[lo..hi]
+                .iter()
+                .all(|s| (s.gyro - bias).norm() < 0.03)
+        })
+        .collect();
+    let mut out = Vec::new();
+    let mut start = None;
+    for (i, &q) in quiet.iter().chain([false].iter()).enumerate() {
+        match (q, start) {
+            (true, None) => start = Some(i),
+            (false, Some(s)) => {
+                if (i - s) as f64 >= rate_hz {
+                    out.push(Window {
+                        start: s,
+                        end: i,
+                        still: true,
+                    });
+                }
+                start = None;
+            }
+            _ => {}
+        }
+    }
+    out
+}
+
+fn median_error(h: &memscal::calib::handedness::Handedness) -> f64 {
+    let mut e: Vec<f64> = h.moves.iter().map(|m| m.error_deg).collect();
+    e.sort_by(f64::total_cmp);
+    e[e.len() / 2]
+}
+
+fn mirrored(samples: &[Sample], axis: usize) -> Vec<Sample> {
+    samples
+        .iter()
+        .map(|s| {
+            let mut s = *s;
+            s.gyro[axis] = -s.gyro[axis];
+            s
+        })
+        .collect()
+}
+
+#[test]
+fn imu_tk_session_as_wired_agrees_and_a_mirrored_axis_is_named() {
+    let samples = imu_tk();
+    let windows = still_windows(&samples, 100.0);
+    assert!(windows.len() >= 25, "{} still windows", windows.len());
+    let h = check(&samples, &windows, 100.0);
+    assert!(h.moves.len() >= 20, "{} moves", h.moves.len());
+    assert!(h.reversed().is_empty(), "{:?}", h.votes);
+    // With nominal sensitivities only (raw counts, no calibration) a move is predicted to about
+    // 12° (median); a mirrored axis makes it several times worse.
+    let wired = median_error(&h);
+    assert!(wired < 15.0, "median move error {wired:.1}°");
+    for k in 0..3 {
+        let h = check(&mirrored(&samples, k), &windows, 100.0);
+        assert!(
+            median_error(&h) > 3.0 * wired,
+            "axis {k}: {:.1}°",
+            median_error(&h)
+        );
+        let r = h.reversed();
+        assert_eq!(r.len(), 1, "axis {k}: {:?}", h.votes);
+        assert_eq!(r[0].axis, ['x', 'y', 'z'][k]);
+        assert!(r[0].of >= 5, "{:?}", r[0]);
+    }
+}
+
+/// imucal's example session, its six poses from its own section list (102.4 Hz).
+#[test]
+fn imucal_session_poses_agree_and_a_mirrored_axis_is_named() {
+    let text =
+        std::fs::read_to_string(format!("{DATA}/imucal/example_ferraris_session.csv")).unwrap();
+    let samples: Vec<Sample> = text
+        .lines()
+        .skip(1)
+        .enumerate()
+        .map(|(i, l)| {
+            let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+            Sample {
+                t_s: i as f64 / 102.4,
+                accel: Vector3::new(v[4], v[5], v[6]),
+                gyro: Vector3::new(v[1], v[2], v[3]).map(f64::to_radians),
+                temp_c: f64::NAN,
+            }
+        })
+        .collect();
+    let list: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(format!("{DATA}/imucal/example_ferraris_session_list.json"))
+            .unwrap(),
+    )
+    .unwrap();
+    let windows: Vec<Window> = ["x_p", "x_a", "y_p", "y_a", "z_p", "z_a"]
+        .iter()
+        .map(|k| Window {
+            start: list[k]["start"].as_u64().unwrap() as usize,
+            end: list[k]["end"].as_u64().unwrap() as usize,
+            still: true,
+        })
+        .collect();
+    let h = check(&samples, &windows, 102.4);
+    assert_eq!(h.moves.len(), 5, "{:#?}", h.moves);
+    assert!(h.reversed().is_empty(), "{:?}", h.votes);
+    // x_p→x_a, y_p→y_a and z_p→z_a are half turns, which every sign predicts alike; the two
+    // quarter turns between them decide one axis each.
+    let decided: usize = h.votes.iter().map(|v| v.of).sum();
+    assert!(decided >= 2, "{:?}", h.votes);
+    for k in 0..3 {
+        let h2 = check(&mirrored(&samples, k), &windows, 102.4);
+        let named: Vec<char> = h2.reversed().iter().map(|r| r.axis).collect();
+        if h.votes[k].of > 0 {
+            assert_eq!(named, [['x', 'y', 'z'][k]], "axis {k}: {:?}", h2.votes);
+        } else {
+            assert!(
+                named.is_empty(),
+                "axis {k} is decided by no move: {:?}",
+                h2.votes
+            );
+        }
+    }
+}
