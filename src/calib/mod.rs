@@ -17,4 +17,5 @@ pub mod samples;
 pub mod segments;
 pub mod sim;
 pub mod spectra;
+pub mod text;
 pub mod verify;

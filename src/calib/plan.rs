@@ -1,6 +1,7 @@
 //! The test plan (method.md §3): which poses and rate steps, for how long, under which gravity.
 
 use super::axis::SignedAxis;
+use super::text::{clip, quote_str};
 use serde::{Deserialize, Serialize};
 
 /// Standard gravity, the default local gravity.
@@ -91,6 +92,19 @@ pub enum PlanError {
     },
 }
 
+/// The most poses a plan may list.
+pub const MAX_POSES: usize = 1000;
+/// The most rate steps (mountings × rates) a plan may have.
+pub const MAX_RATE_STEPS: usize = 1000;
+/// The longest hold, seconds (24 h).
+pub const MAX_HOLD_S: f64 = 86_400.0;
+/// The longest plan, all holds together, seconds (7 days).
+pub const MAX_PLAN_S: f64 = 7.0 * 86_400.0;
+/// The fastest planned rate, °/s (well past any rate table).
+pub const MAX_RATE_DPS: f64 = 50_000.0;
+/// The longest plan name, characters.
+pub const MAX_NAME_CHARS: usize = 200;
+
 const SEED_RATES: [f64; 8] = [-300.0, -200.0, -100.0, -50.0, 50.0, 100.0, 200.0, 300.0];
 
 impl Plan {
@@ -145,7 +159,8 @@ impl Plan {
     }
 
     pub fn from_toml(text: &str) -> Result<Plan, PlanError> {
-        let plan: Plan = toml::from_str(text).map_err(|e| PlanError::Toml(e.to_string()))?;
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+        let plan: Plan = toml::from_str(text).map_err(|e| PlanError::Toml(clip(&e.to_string())))?;
         plan.validate()?;
         Ok(plan)
     }
@@ -190,6 +205,19 @@ impl Plan {
         if self.earth_rate && self.latitude_deg.is_none() {
             return bad("earth_rate", "true".into(), "needs latitude_deg");
         }
+        if self.name.chars().count() > MAX_NAME_CHARS {
+            return bad(
+                "name",
+                quote_str(&self.name),
+                "a plan name has at most 200 characters",
+            );
+        }
+        if let Some(h) = self.height_m {
+            if !(h.is_finite() && h.abs() <= 100_000.0) {
+                return bad("height_m", h.to_string(), "must lie in −100 … 100 km");
+            }
+        }
+        self.validate_sizes()?;
         let acc = &self.accelerometer;
         if acc.poses.is_empty() {
             return bad(
@@ -232,14 +260,83 @@ impl Plan {
             }
         }
         let d = &self.detection;
-        if !(d.window_s > 0.0 && d.trim_s >= 0.0 && d.noise_factor > 1.0) {
+        let finite = [
+            d.min_hold_fraction,
+            d.trim_s,
+            d.pose_tolerance_deg,
+            d.rate_tolerance,
+            d.window_s,
+            d.noise_factor,
+        ]
+        .iter()
+        .all(|v| v.is_finite());
+        if !(finite && d.window_s > 0.0 && d.trim_s >= 0.0 && d.noise_factor > 1.0) {
             return bad(
                 "detection",
                 format!(
                     "window_s={} trim_s={} noise_factor={}",
                     d.window_s, d.trim_s, d.noise_factor
                 ),
-                "window_s must be > 0, trim_s ≥ 0, noise_factor > 1",
+                "all finite, window_s must be > 0, trim_s ≥ 0, noise_factor > 1",
+            );
+        }
+        Ok(())
+    }
+
+    /// Counts and durations within bounds: a plan is read from a file, and a 10,000-step or
+    /// 100-year plan is a typing error, not a bench session.
+    fn validate_sizes(&self) -> Result<(), PlanError> {
+        let bad = |key, value: String, why| Err(PlanError::Invalid { key, value, why });
+        let acc = &self.accelerometer;
+        if acc.poses.len() > MAX_POSES {
+            return bad(
+                "accelerometer.poses",
+                format!("{} poses", acc.poses.len()),
+                "at most 1000 poses",
+            );
+        }
+        if acc.hold_s > MAX_HOLD_S {
+            return bad(
+                "accelerometer.hold_s",
+                acc.hold_s.to_string(),
+                "a hold is at most 86400 s (24 h)",
+            );
+        }
+        let mut total = acc.poses.len() as f64 * acc.hold_s;
+        if let Some(gy) = &self.gyroscope {
+            let steps = gy.mountings.len().saturating_mul(gy.rates_dps.len());
+            if steps > MAX_RATE_STEPS {
+                return bad(
+                    "gyroscope.rates_dps",
+                    format!(
+                        "{} rates × {} mountings = {steps} steps",
+                        gy.rates_dps.len(),
+                        gy.mountings.len()
+                    ),
+                    "at most 1000 rate steps",
+                );
+            }
+            if let Some(r) = gy.rates_dps.iter().find(|r| r.abs() > MAX_RATE_DPS) {
+                return bad(
+                    "gyroscope.rates_dps",
+                    r.to_string(),
+                    "a rate is at most 50000 °/s",
+                );
+            }
+            if gy.hold_s > MAX_HOLD_S {
+                return bad(
+                    "gyroscope.hold_s",
+                    gy.hold_s.to_string(),
+                    "a hold is at most 86400 s (24 h)",
+                );
+            }
+            total += steps as f64 * gy.hold_s;
+        }
+        if total > MAX_PLAN_S {
+            return bad(
+                "accelerometer.hold_s, gyroscope.hold_s",
+                format!("{total} s in all"),
+                "a plan lasts at most 604800 s (7 days)",
             );
         }
         Ok(())
@@ -304,6 +401,37 @@ hold_s = 60.0
             .unwrap_err()
             .to_string()
             .contains("+q"));
+    }
+
+    #[test]
+    fn plans_are_bounded_and_the_refusal_is_short() {
+        let rates: Vec<String> = (1..=10_000).map(|r| format!("{r}.0")).collect();
+        let text = format!(
+            "name='big'\n[accelerometer]\nposes=['+x']\nhold_s=1\n[gyroscope]\nmountings=['+z']\nrates_dps=[{}]\nhold_s=1\n",
+            rates.join(",")
+        );
+        let err = Plan::from_toml(&text).unwrap_err().to_string();
+        assert!(
+            err.contains("gyroscope.rates_dps") && err.contains("10000"),
+            "{err}"
+        );
+        assert!(err.len() < 300, "{}", err.len());
+        let text = "name='a'\n[accelerometer]\nposes=['+x']\nhold_s=90000\n";
+        let err = Plan::from_toml(text).unwrap_err().to_string();
+        assert!(
+            err.contains("accelerometer.hold_s") && err.contains("86400"),
+            "{err}"
+        );
+        let text = "name='a'\n[accelerometer]\nposes=['+x','-x','+y','-y','+z','-z','+x','-x']\nhold_s=86000\n";
+        let err = Plan::from_toml(text).unwrap_err().to_string();
+        assert!(err.contains("7 days"), "{err}");
+        let text = format!(
+            "name='{}'\n[accelerometer]\nposes=['+x']\nhold_s=[{}]\n",
+            "n",
+            "1,".repeat(50_000)
+        );
+        let err = Plan::from_toml(&text).unwrap_err().to_string();
+        assert!(err.len() < 1000, "{}", err.len());
     }
 
     #[test]

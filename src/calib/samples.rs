@@ -55,3 +55,145 @@ pub fn rate_from_time(samples: &[Sample]) -> Option<f64> {
     let median = dts[dts.len() / 2];
     (median > 0.0).then(|| 1.0 / median)
 }
+
+/// A gap is a step longer than this many median periods.
+pub const GAP_FACTOR: f64 = 10.0;
+/// A step back by more than this, seconds, is a clock reset rather than jitter.
+pub const RESET_S: f64 = 1.0;
+/// How many occurrences of each finding are kept with their place.
+const KEEP_OCCURRENCES: usize = 5;
+
+/// One step of the time column: sample `sample` at `t_s`, after `prev_s`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TimeStep {
+    /// Index of the later sample.
+    pub sample: usize,
+    /// Its time, seconds.
+    pub t_s: f64,
+    /// The time of the sample before it, seconds.
+    pub prev_s: f64,
+}
+
+/// How often a finding occurs, and its first few places.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Occurrences {
+    /// All of them.
+    pub count: usize,
+    /// The first few.
+    pub first: Vec<TimeStep>,
+}
+
+impl Occurrences {
+    fn add(&mut self, step: TimeStep) {
+        self.count += 1;
+        if self.first.len() < KEEP_OCCURRENCES {
+            self.first.push(step);
+        }
+    }
+}
+
+/// What is wrong with a time column.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct TimeIssues {
+    /// The median period, seconds, when the column increases.
+    pub period_s: Option<f64>,
+    /// Steps back by up to [`RESET_S`].
+    pub backwards: Occurrences,
+    /// Steps of exactly zero.
+    pub duplicates: Occurrences,
+    /// Steps back by more than [`RESET_S`].
+    pub resets: Occurrences,
+    /// Steps over [`GAP_FACTOR`] median periods.
+    pub gaps: Occurrences,
+}
+
+impl TimeIssues {
+    /// Whether nothing was found.
+    pub fn is_clean(&self) -> bool {
+        self.backwards.count + self.duplicates.count + self.resets.count + self.gaps.count == 0
+    }
+}
+
+/// Every backward step, duplicate, reset and gap of the time column, in one pass.
+pub fn check_time(samples: &[Sample]) -> TimeIssues {
+    let period_s = rate_from_time(samples).map(|r| 1.0 / r);
+    let gap = period_s.map_or(f64::INFINITY, |p| GAP_FACTOR * p);
+    let mut out = TimeIssues {
+        period_s,
+        ..Default::default()
+    };
+    for (k, w) in samples.windows(2).enumerate() {
+        let step = TimeStep {
+            sample: k + 1,
+            t_s: w[1].t_s,
+            prev_s: w[0].t_s,
+        };
+        let dt = w[1].t_s - w[0].t_s;
+        if dt < -RESET_S {
+            out.resets.add(step);
+        } else if dt < 0.0 {
+            out.backwards.add(step);
+        } else if dt == 0.0 {
+            out.duplicates.add(step);
+        } else if dt > gap {
+            out.gaps.add(step);
+        }
+    }
+    out
+}
+
+/// The samples re-timed by their order at `rate_hz`: sample `n` at `n / rate`.
+pub fn retime(samples: &mut [Sample], rate_hz: f64) {
+    for (n, s) in samples.iter_mut().enumerate() {
+        s.t_s = n as f64 / rate_hz;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn at(times: &[f64]) -> Vec<Sample> {
+        times
+            .iter()
+            .map(|&t_s| Sample {
+                t_s,
+                accel: Vector3::zeros(),
+                gyro: Vector3::zeros(),
+                temp_c: f64::NAN,
+            })
+            .collect()
+    }
+
+    #[test]
+    fn finds_backward_steps_duplicates_resets_and_gaps() {
+        let mut t: Vec<f64> = (0..100).map(|k| k as f64 * 0.01).collect();
+        t[10] = t[9]; // duplicate at 10
+        t[20] = t[19] - 0.005; // back at 20
+        for v in t.iter_mut().skip(70) {
+            *v += 7200.0; // a two-hour gap at 70
+        }
+        for (k, v) in t.iter_mut().enumerate().skip(90) {
+            *v = (k - 90) as f64 * 0.01; // the clock restarts at 90
+        }
+        let issues = check_time(&at(&t));
+        assert_eq!(issues.duplicates.count, 1);
+        assert_eq!(issues.duplicates.first[0].sample, 10);
+        assert_eq!(issues.backwards.count, 1);
+        assert_eq!(issues.backwards.first[0].sample, 20);
+        assert_eq!(issues.gaps.count, 1);
+        assert_eq!(issues.gaps.first[0].sample, 70);
+        assert_eq!(issues.resets.count, 1);
+        assert_eq!(issues.resets.first[0].sample, 90);
+        assert!((issues.period_s.unwrap() - 0.01).abs() < 1e-9);
+    }
+
+    #[test]
+    fn a_clean_column_is_clean_and_retime_is_exact() {
+        let mut s = at(&[5.0, 5.0, 5.0]);
+        assert!(rate_from_time(&s).is_none());
+        retime(&mut s, 100.0);
+        assert_eq!(s[2].t_s, 0.02);
+        assert!(check_time(&s).is_clean());
+    }
+}

@@ -25,6 +25,9 @@ pub fn run(
         )));
     }
     let rec = input::load(input)?;
+    for n in &rec.notes {
+        let _ = writeln!(out, "{}: {n}", rec.name);
+    }
     if let Some(s) = rec.recording.skipped_summary() {
         let _ = writeln!(out, "warning: {}: {s}", rec.name);
     }

@@ -59,11 +59,11 @@ pub struct CalibrateArgs {
 }
 
 fn protocol_of(link: &Link, units: &Units) -> Result<Protocol, Failure> {
-    Protocol::configured(
+    Protocol::with_units(
         &link.protocol,
         link.columns.as_deref(),
-        units.accel_or("mps2"),
-        units.gyro_or("rads"),
+        units.accel_unit.as_deref(),
+        units.gyro_unit.as_deref(),
         link.imu,
     )
     .map_err(Failure::error)

@@ -24,7 +24,7 @@ pub fn render(file: &CalibrationFile, format: ExportFormat) -> Result<String, Fa
 }
 
 pub fn read_memscal(path: &Path) -> Result<CalibrationFile, Failure> {
-    let text = std::fs::read_to_string(path)
+    let text = crate::io::limits::read_document(path, "calibration file")
         .map_err(|e| Failure::error(format!("{}: {e}", path.display())))?;
     CalibrationFile::from_json(&text)
         .map_err(|e| Failure::error(format!("{}: {e}", path.display())))

@@ -65,9 +65,7 @@ pub fn run(args: &FitArgs, out: &mut dyn Write) -> Result<CalibrationFile, Failu
         say(out, format!("warning: {name}: {s}"));
     }
     let given_rate = input.rate_hz;
-    let rate = loaded
-        .rate_hz(&input)
-        .ok_or_else(|| Failure::error("cannot tell the sample rate: pass --rate-hz"))?;
+    let rate = loaded.rate_or_error(&input)?;
     if let (true, Some(given), RecordingFormat::Memscal) = (rec.has_time, given_rate, input.format)
     {
         if (given - rate).abs() > 0.01 * rate {
@@ -216,7 +214,8 @@ pub fn read_segments(
     rate: f64,
     turn_deg: f64,
 ) -> Result<Vec<Segment>, Failure> {
-    let text = std::fs::read_to_string(path).map_err(|e| Failure::error(format!("{path}: {e}")))?;
+    let text = crate::io::limits::read_document(Path::new(path), "segments file")
+        .map_err(|e| Failure::error(format!("{path}: {e}")))?;
     let is_imucal = serde_json::from_str::<serde_json::Value>(&text)
         .ok()
         .and_then(|v| v.as_object().map(|o| !o.contains_key("segments")))

@@ -1,6 +1,7 @@
 //! Recordings in any format we read, for `fit`, `apply` and `verify`.
 
 use super::Failure;
+use crate::calib::samples::{rate_from_time, retime};
 use crate::calib::segments::Segment;
 use crate::io::decode::units::{AccelUnit, GyroUnit};
 use crate::io::formats::{imu_tk, imucal};
@@ -90,16 +91,50 @@ pub struct Loaded {
 }
 
 impl Loaded {
-    /// The sample rate: a memscal recording's time column wins over `--rate-hz`, an imucal
-    /// session has only `--rate-hz`, imu_tk's files their timestamps.
+    /// The sample rate: the time column's (memscal recordings, imu_tk's files) when it increases,
+    /// else `--rate-hz`; an imucal session has only `--rate-hz`.
     pub fn rate_hz(&self, input: &Input) -> Option<f64> {
-        let rec = &self.recording;
         match input.format {
-            RecordingFormat::Memscal => {
-                rec.rate_hz(if rec.has_time { None } else { input.rate_hz })
+            RecordingFormat::Memscal | RecordingFormat::ImuTk => {
+                self.recording.rate_hz(input.rate_hz)
             }
             RecordingFormat::Imucal => input.rate_hz,
-            RecordingFormat::ImuTk => rec.rate_hz(None),
+        }
+    }
+
+    /// [`Loaded::rate_hz`], or an error saying why there is none.
+    pub fn rate_or_error(&self, input: &Input) -> Result<f64, Failure> {
+        self.rate_hz(input).ok_or_else(|| {
+            let why = if self.recording.has_time {
+                "its time column does not increase (every step zero or backwards), so it gives no sample rate"
+            } else {
+                "it has no time column"
+            };
+            Failure::error(format!(
+                "{}: {why}: pass --rate-hz to time the samples by their order",
+                self.name
+            ))
+        })
+    }
+}
+
+/// Check a time column: warnings by line number, and with `--rate-hz` a column that gives no
+/// rate (all duplicated, running backwards) is replaced by the samples' order at that rate.
+fn check_time(rec: &mut Recording, rate_hz: Option<f64>, notes: &mut Vec<String>) {
+    if !rec.has_time {
+        return;
+    }
+    notes.extend(
+        rec.time_warnings()
+            .into_iter()
+            .map(|w| format!("warning: {w}")),
+    );
+    if rate_from_time(&rec.samples).is_none() {
+        if let Some(r) = rate_hz.filter(|r| r.is_finite() && *r > 0.0) {
+            retime(&mut rec.samples, r);
+            notes.push(format!(
+                "warning: the time column does not increase: the samples are timed by their order at --rate-hz {r}"
+            ));
         }
     }
 }
@@ -134,13 +169,15 @@ pub fn load(input: &Input) -> Result<Loaded, Failure> {
     match input.format {
         RecordingFormat::Memscal => {
             let path = need(&input.recording, "the recording")?;
-            let recording = read_csv_file(path, input.rate_hz)
+            let mut recording = read_csv_file(path, input.rate_hz)
                 .map_err(|e| Failure::error(format!("{}: {e}", path.display())))?;
+            let mut notes = Vec::new();
+            check_time(&mut recording, input.rate_hz, &mut notes);
             Ok(Loaded {
                 recording,
                 sections: Vec::new(),
                 name: path.display().to_string(),
-                notes: Vec::new(),
+                notes,
             })
         }
         RecordingFormat::Imucal => load_imucal(input),
@@ -194,7 +231,8 @@ fn load_imu_tk(input: &Input) -> Result<Loaded, Failure> {
         Failure::error("--format imu_tk: pass --gyro-scale (counts per rad/s, x,y,z): a gyroscope's scale cannot be read off a session without a known rate")
     })?;
     let g = imu_tk::CountScale { zero, per_si };
-    let recording = imu_tk::join(&acc, &gyr, &a, &g).map_err(Failure::error)?;
+    let mut recording = imu_tk::join(&acc, &gyr, &a, &g).map_err(Failure::error)?;
+    check_time(&mut recording, input.rate_hz, &mut notes);
     Ok(Loaded {
         recording,
         sections: Vec::new(),

@@ -58,8 +58,8 @@ pub fn load_plan(spec: &str) -> Result<Plan, Failure> {
             "plan '{spec}': not a preset (seed, quick, poses) and no such file"
         )));
     }
-    let text =
-        std::fs::read_to_string(path).map_err(|e| Failure::error(format!("plan {spec}: {e}")))?;
+    let text = crate::io::limits::read_document(path, "plan")
+        .map_err(|e| Failure::error(format!("plan {spec}: {e}")))?;
     Plan::from_toml(&text).map_err(|e| Failure::error(format!("{spec}: {e}")))
 }
 

@@ -47,20 +47,19 @@ fn capture(
         }
         Source::Recording { input, segments } => {
             let loaded = input::load(input)?;
-            let rate = loaded.rate_hz(input);
+            for n in &loaded.notes {
+                let _ = writeln!(out, "{}: {n}", loaded.name);
+            }
+            let rate = loaded.rate_or_error(input);
             let samples = loaded.recording.samples;
             let segs = match segments.as_str() {
                 "auto" => {
-                    let rate = rate.ok_or_else(|| {
-                        Failure::error("cannot tell the sample rate: pass --rate-hz")
-                    })?;
+                    let rate = rate?;
                     detect(&samples, rate, plan).segments
                 }
                 "parts" => loaded.sections,
                 path => {
-                    let rate = rate.ok_or_else(|| {
-                        Failure::error("cannot tell the sample rate: pass --rate-hz")
-                    })?;
+                    let rate = rate?;
                     super::fit::read_segments(path, &samples, rate, input.turn_deg)?
                 }
             };

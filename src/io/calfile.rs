@@ -3,6 +3,7 @@
 //! `corrected = T · reading + c`, reading in SI units. The top-level `accelerometer` and
 //! `gyroscope` blocks hold the chosen method's result; `methods` holds every method's.
 
+use crate::calib::correction::Correction;
 use crate::calib::fit::{FitReport, Method, TriadFit};
 use crate::calib::ls::{Estimate, ModelScope};
 use crate::calib::model::{TriadCalibration, PARAM_NAMES};
@@ -16,6 +17,8 @@ use std::collections::BTreeMap;
 
 pub const FORMAT: &str = "memscal-calibration";
 pub const VERSION: u32 = 1;
+/// The highest sample rate a calibration file may state, Hz.
+pub const MAX_SAMPLE_RATE_HZ: f64 = 1e6;
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
@@ -274,6 +277,7 @@ impl CalibrationFile {
     /// Read a file this version wrote; wrong format or version, a missing key or a null where a
     /// number belongs is an error that names it.
     pub fn from_json(text: &str) -> Result<CalibrationFile, String> {
+        let text = crate::io::limits::strip_bom(text);
         let v: serde_json::Value =
             serde_json::from_str(text).map_err(|e| format!("calibration file: {e}"))?;
         match v.get("format").and_then(|f| f.as_str()) {
@@ -292,7 +296,41 @@ impl CalibrationFile {
         }
         // The path names the key: `accelerometer.bias[1]: invalid type: null, expected f64`
         // is what a NaN written as null reads back as.
-        serde_path_to_error::deserialize(v)
-            .map_err(|e| format!("calibration file: {}: {}", e.path(), e.inner()))
+        let file: CalibrationFile = serde_path_to_error::deserialize(v)
+            .map_err(|e| format!("calibration file: {}: {}", e.path(), e.inner()))?;
+        file.check()
+            .map_err(|e| format!("calibration file refused: {e}"))?;
+        Ok(file)
+    }
+
+    /// The semantic checks of a file read: the plan valid, gravity, rate and temperature
+    /// plausible, and the top-level calibration finite, non-singular and within the sanity limits
+    /// (what `apply`, `verify` and every export use).
+    pub fn check(&self) -> Result<(), String> {
+        self.plan.validate().map_err(|e| e.to_string())?;
+        let g = self.gravity_mps2;
+        if !(9.7..=9.9).contains(&g) {
+            return Err(format!(
+                "gravity_mps2 = {g:e}: local gravity must lie in 9.7 … 9.9 m/s²"
+            ));
+        }
+        let r = self.sample_rate_hz;
+        if !(r > 0.0 && r <= MAX_SAMPLE_RATE_HZ) {
+            return Err(format!(
+                "sample_rate_hz = {r:e}: must lie in (0, {MAX_SAMPLE_RATE_HZ:e}] Hz"
+            ));
+        }
+        if let Some(t) = self.metadata.temperature_c {
+            if !(-273.15..=1000.0).contains(&t) {
+                return Err(format!(
+                    "metadata.temperature_c = {t:e}: not a temperature (−273.15 … 1000 °C)"
+                ));
+            }
+        }
+        let correction = Correction::new(
+            self.accelerometer.calibration(),
+            self.gyroscope.calibration(),
+        );
+        crate::io::calcheck::check(&correction, g).map_err(|e| e.to_string())
     }
 }

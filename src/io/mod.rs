@@ -1,9 +1,11 @@
 //! Bytes to samples and back: recordings, segment annotations, calibration files.
 
+pub mod calcheck;
 pub mod calfile;
 pub mod decode;
 pub mod files;
 pub mod formats;
+pub mod limits;
 pub mod livesim;
 pub mod protocol;
 pub mod reader;

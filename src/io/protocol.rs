@@ -2,6 +2,7 @@
 
 use super::decode::mavlink::{encode_highres, MavConfig, MavDecoder};
 use super::decode::text::{TextConfig, TextDecoder};
+use super::decode::units::{AccelUnit, GyroUnit};
 use super::decode::witmotion::{self, WitConfig, WitDecoder};
 use super::decode::Decoder;
 use crate::calib::samples::Sample;
@@ -35,7 +36,7 @@ impl Protocol {
     }
 
     /// A protocol with the options a technician gives: the text column map and units, the
-    /// MAVLink IMU. Options that do not apply to the protocol are ignored.
+    /// MAVLink IMU. The units are the text protocol's (MAVLink keeps its own for RAW_IMU).
     pub fn configured(
         name: &str,
         columns: Option<&str>,
@@ -44,16 +45,53 @@ impl Protocol {
         imu: u8,
     ) -> Result<Protocol, String> {
         let mut p = Protocol::from_name(name)?;
+        if let Protocol::Text(_) = p {
+            p = Protocol::with_units(name, columns, Some(accel_unit), Some(gyro_unit), imu)?;
+        } else if let Protocol::Mavlink(c) = &mut p {
+            c.imu = imu;
+        }
+        Ok(p)
+    }
+
+    /// A protocol with the command line's options. `--accel-unit`/`--gyro-unit` set the text
+    /// protocol's units (default m/s² and rad/s) and MAVLink RAW_IMU's counts (default `mg` and
+    /// `mrads`, ArduPilot's); WitMotion's frames have fixed units, so a unit given for it is refused.
+    pub fn with_units(
+        name: &str,
+        columns: Option<&str>,
+        accel_unit: Option<&str>,
+        gyro_unit: Option<&str>,
+        imu: u8,
+    ) -> Result<Protocol, String> {
+        let mut p = Protocol::from_name(name)?;
+        let accel: Option<AccelUnit> = accel_unit.map(str::parse).transpose()?;
+        let gyro: Option<GyroUnit> = gyro_unit.map(str::parse).transpose()?;
         match &mut p {
             Protocol::Text(c) => {
                 if let Some(spec) = columns.filter(|s| !s.trim().is_empty()) {
                     c.columns = Some(super::decode::text::Column::parse_map(spec)?);
                 }
-                c.accel = accel_unit.parse()?;
-                c.gyro = gyro_unit.parse()?;
+                c.accel = accel.unwrap_or(c.accel);
+                c.gyro = gyro.unwrap_or(c.gyro);
             }
-            Protocol::Mavlink(c) => c.imu = imu,
-            Protocol::Witmotion(_) => {}
+            Protocol::Mavlink(c) => {
+                c.imu = imu;
+                if let Some(a) = accel {
+                    c.raw_accel_per_g = a.per_g();
+                }
+                if let Some(g) = gyro {
+                    c.raw_gyro_per_rads = g.per_rads();
+                }
+            }
+            Protocol::Witmotion(_) => {
+                for (flag, given) in [("--accel-unit", accel_unit), ("--gyro-unit", gyro_unit)] {
+                    if let Some(u) = given {
+                        return Err(format!(
+                            "{flag} {u}: WitMotion frames have fixed units (±16 g, ±2000 °/s full scale); the option does not apply"
+                        ));
+                    }
+                }
+            }
         }
         Ok(p)
     }
@@ -121,5 +159,30 @@ pub fn encode(protocol: &Protocol, seq: u64, s: &Sample) -> Vec<u8> {
             out.extend(witmotion::encode_sample(&s.accel, &s.gyro, s.temp_c, c));
             out
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mavlink_raw_imu_takes_the_units_given() {
+        let Protocol::Mavlink(c) =
+            Protocol::with_units("mavlink", None, Some("counts:4096"), Some("mrads"), 0).unwrap()
+        else {
+            panic!("not mavlink")
+        };
+        assert!((c.raw_accel_per_g - 4096.0).abs() < 1e-9);
+        assert!((c.raw_gyro_per_rads - 1000.0).abs() < 1e-9);
+        let Protocol::Mavlink(c) =
+            Protocol::with_units("mavlink", None, None, Some("counts:16.4"), 0).unwrap()
+        else {
+            panic!("not mavlink")
+        };
+        assert_eq!(c.raw_accel_per_g, 1000.0, "the default stays");
+        assert!((c.raw_gyro_per_rads - 16.4 * 180.0 / std::f64::consts::PI).abs() < 1e-9);
+        let e = Protocol::with_units("witmotion", None, Some("g"), None, 0).unwrap_err();
+        assert!(e.contains("--accel-unit g"), "{e}");
     }
 }

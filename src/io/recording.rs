@@ -4,42 +4,82 @@
 //! A line that does not parse (wrong field count, NaN, a non-number, garbage bytes) is skipped,
 //! counted and reported by line number: one bad line never costs the rest of a recording.
 
-use crate::calib::samples::{rate_from_time, Sample};
+use super::limits::{quote, quote_str, strip_bom, too_long, Line, LineReader};
+use crate::calib::samples::{
+    check_time, rate_from_time, Occurrences, Sample, TimeIssues, GAP_FACTOR,
+};
 use nalgebra::Vector3;
 use std::io::{BufRead, Write};
 
 /// How many skipped lines are kept verbatim in the report.
 const KEEP_BAD_LINES: usize = 20;
 
+/// The largest specific force any MEMS accelerometer reads, m/s² (about 1000 g): a value beyond
+/// it is a corrupt field, not a reading.
+pub const MAX_ACCEL_MPS2: f64 = 1.0e4;
+/// The largest angular rate any MEMS gyroscope reads, rad/s (about 57 000 °/s).
+pub const MAX_GYRO_RADS: f64 = 1.0e3;
+
+/// A line that was skipped, and why.
 #[derive(Clone, Debug, PartialEq)]
 pub struct BadLine {
     /// 1-based, counting the header.
     pub line: usize,
+    /// Why it was skipped, quoting at most a few dozen characters of it.
     pub reason: String,
 }
 
+/// Samples read from a file, with what was skipped.
 #[derive(Clone, Debug, Default)]
 pub struct Recording {
+    /// The samples, in file order.
     pub samples: Vec<Sample>,
     /// Whether the file had a time column.
     pub has_time: bool,
+    /// Whether the file had a temperature column.
     pub has_temperature: bool,
     /// The first few skipped lines.
     pub bad_lines: Vec<BadLine>,
     /// All skipped lines.
     pub skipped: usize,
+    /// `(sample, line)` wherever the line numbers of the samples stop running one apart (after
+    /// a skipped or blank line): the line of any sample, without a number stored per sample.
+    pub line_anchors: Vec<(usize, usize)>,
 }
 
 impl Recording {
     /// The sample rate: from the time column, else the one given.
     pub fn rate_hz(&self, given: Option<f64>) -> Option<f64> {
-        given.or_else(|| {
-            if self.has_time {
-                rate_from_time(&self.samples)
-            } else {
-                None
-            }
-        })
+        let from_time = if self.has_time {
+            rate_from_time(&self.samples)
+        } else {
+            None
+        };
+        from_time.or(given)
+    }
+
+    /// The file line of sample `k` (1-based, the header is line 1).
+    pub fn line_of(&self, k: usize) -> usize {
+        let i = self.line_anchors.partition_point(|a| a.0 <= k);
+        match i.checked_sub(1).map(|i| self.line_anchors[i]) {
+            Some((sample, line)) => line + (k - sample),
+            None => k + 2,
+        }
+    }
+
+    /// Note that sample `k` comes from `line`, when that breaks the run.
+    pub fn note_line(&mut self, k: usize, line: usize) {
+        if self.line_of(k) != line {
+            self.line_anchors.push((k, line));
+        }
+    }
+
+    /// Count a skipped line, keeping the first few.
+    pub fn skip(&mut self, line: usize, reason: String) {
+        self.skipped += 1;
+        if self.bad_lines.len() < KEEP_BAD_LINES {
+            self.bad_lines.push(BadLine { line, reason });
+        }
     }
 
     /// A sentence on what was skipped, or `None` when nothing was.
@@ -57,44 +97,123 @@ impl Recording {
             "{} malformed line(s) skipped ({}{})",
             self.skipped,
             first.join("; "),
-            if self.skipped > 5 { "; …" } else { "" }
+            if self.skipped > 5 {
+                format!("; and {} more", self.skipped - first.len())
+            } else {
+                String::new()
+            }
         ))
+    }
+
+    /// Warnings on the time column (backward steps, duplicates, resets, gaps), by line number.
+    pub fn time_warnings(&self) -> Vec<String> {
+        if !self.has_time {
+            return Vec::new();
+        }
+        let issues = check_time(&self.samples);
+        time_sentences(&issues, |k| self.line_of(k))
     }
 }
 
+/// Time-column findings in words, `line` mapping a sample index to its file line.
+pub fn time_sentences(issues: &TimeIssues, line: impl Fn(usize) -> usize) -> Vec<String> {
+    let at = |o: &Occurrences, what: &str| -> Option<String> {
+        (o.count > 0).then(|| {
+            let lines: Vec<String> = o
+                .first
+                .iter()
+                .map(|e| format!("line {} ({} s after {} s)", line(e.sample), e.t_s, e.prev_s))
+                .collect();
+            let more = o.count - o.first.len();
+            format!(
+                "time column: {} {what} ({}{})",
+                o.count,
+                lines.join(", "),
+                if more > 0 {
+                    format!(", and {more} more")
+                } else {
+                    String::new()
+                }
+            )
+        })
+    };
+    let mut out = Vec::new();
+    out.extend(at(&issues.backwards, "backward step(s)"));
+    out.extend(at(&issues.duplicates, "duplicated timestamp(s)"));
+    out.extend(at(&issues.resets, "clock reset(s) (back by more than 1 s)"));
+    if let Some(p) = issues.period_s {
+        out.extend(at(
+            &issues.gaps,
+            &format!("gap(s) over {GAP_FACTOR}× the median period of {p} s"),
+        ));
+    }
+    out
+}
+
+/// Why a recording could not be read.
 #[derive(Debug, thiserror::Error)]
 pub enum RecordingError {
+    /// The file could not be read.
     #[error("reading the recording: {0}")]
     Io(#[from] std::io::Error),
+    /// The file has no bytes, or only blank lines.
+    #[error("the file is empty: no header and no samples")]
+    EmptyFile,
+    /// The header lacks a column, or is not a header.
     #[error("recording header (line 1) {0}")]
     Header(String),
+    /// No time column and no rate given.
     #[error("no time column and no sample rate: pass --rate-hz")]
     NoRate,
-    #[error("no valid sample in the recording ({skipped} line(s) skipped)")]
-    Empty { skipped: usize },
+    /// Not one line held a sample.
+    #[error("no valid sample in the recording ({skipped} line(s) skipped{})", first_reason(.first))]
+    Empty {
+        /// Lines skipped.
+        skipped: usize,
+        /// The first of them.
+        first: Option<BadLine>,
+    },
+}
+
+fn first_reason(first: &Option<BadLine>) -> String {
+    first.as_ref().map_or(String::new(), |b| {
+        format!("; line {}: {}", b.line, b.reason)
+    })
 }
 
 /// Where each quantity sits in a line.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 struct Columns {
     time: Option<usize>,
     accel: [usize; 3],
     gyro: [usize; 3],
     temp: Option<usize>,
     count: usize,
+    separator: u8,
+    names: Vec<String>,
+}
+
+/// The separator a header uses: `,`, else `;` or tab when they split it into enough names.
+fn separator_of(line: &str) -> u8 {
+    [b',', b';', b'\t']
+        .into_iter()
+        .find(|&s| line.bytes().filter(|&b| b == s).count() >= 5)
+        .unwrap_or(b',')
 }
 
 fn parse_header(line: &str) -> Result<Columns, RecordingError> {
+    let line = strip_bom(line);
+    let separator = separator_of(line);
     let names: Vec<String> = line
-        .split(',')
-        .map(|s| s.trim().trim_start_matches('\u{feff}').to_ascii_lowercase())
+        .split(separator as char)
+        .map(|s| s.trim().to_ascii_lowercase())
         .collect();
     let find = |alts: &[&str]| names.iter().position(|n| alts.contains(&n.as_str()));
     let need = |name: &str| {
         find(&[name]).ok_or_else(|| {
             RecordingError::Header(format!(
-                "has no column '{name}' (found: {})",
-                names.join(",")
+                "has no column '{name}' (found: {}; expected t_s,ax,ay,az,gx,gy,gz separated by ',', ';' or tabs)",
+                quote_str(&names.join(","))
             ))
         })
     };
@@ -104,41 +223,71 @@ fn parse_header(line: &str) -> Result<Columns, RecordingError> {
         gyro: [need("gx")?, need("gy")?, need("gz")?],
         temp: find(&["temp_c"]),
         count: names.len(),
+        separator,
+        names,
     })
+}
+
+/// One field as a finite number within the range of the quantity it holds.
+fn field(
+    parts: &[&[u8]],
+    k: usize,
+    cols: &Columns,
+    limit: Option<(f64, &str)>,
+) -> Result<f64, String> {
+    let f = parts[k].trim_ascii();
+    let name = &cols.names[k];
+    let v: f64 = fast_float2::parse(f).map_err(|_| {
+        let hint = if cols.separator != b',' && f.contains(&b',') {
+            " (a decimal comma? memscal reads '.' decimals)"
+        } else {
+            ""
+        };
+        format!(
+            "field {} ({name}) is not a number: {}{hint}",
+            k + 1,
+            quote(f)
+        )
+    })?;
+    if !v.is_finite() {
+        return Err(format!(
+            "field {} ({name}) is not finite: {}",
+            k + 1,
+            quote(f)
+        ));
+    }
+    if let Some((max, unit)) = limit {
+        if v.abs() > max {
+            return Err(format!(
+                "field {} ({name}) = {v:e} is beyond any sensor's range (|{name}| ≤ {max:e} {unit})",
+                k + 1
+            ));
+        }
+    }
+    Ok(v)
 }
 
 /// Parse the fields the columns use; others are ignored. `temp_c` may be empty or NaN (none).
 fn parse_line(line: &[u8], cols: &Columns, fields: &mut [f64; 8]) -> Result<(), String> {
-    let parts: Vec<&[u8]> = line.split(|&b| b == b',').collect();
+    let parts: Vec<&[u8]> = line.split(|&b| b == cols.separator).collect();
     if parts.len() != cols.count {
         return Err(format!(
-            "{} fields, the header names {}",
+            "{} fields, the header names {}: {}",
             parts.len(),
-            cols.count
+            cols.count,
+            quote(line)
         ));
     }
-    let wanted = cols
-        .accel
-        .iter()
-        .chain(&cols.gyro)
-        .chain(cols.time.as_ref());
-    for (slot, &k) in wanted.enumerate() {
-        let f = parts[k].trim_ascii();
-        let v: f64 = fast_float2::parse(f).map_err(|_| {
-            format!(
-                "field {} is not a number: '{}'",
-                k + 1,
-                String::from_utf8_lossy(&f[..f.len().min(24)])
-            )
-        })?;
-        if !v.is_finite() {
-            return Err(format!(
-                "field {} is not finite: '{}'",
-                k + 1,
-                String::from_utf8_lossy(f)
-            ));
-        }
-        fields[slot] = v;
+    let accel = Some((MAX_ACCEL_MPS2, "m/s²"));
+    let gyro = Some((MAX_GYRO_RADS, "rad/s"));
+    for (slot, &k) in cols.accel.iter().enumerate() {
+        fields[slot] = field(&parts, k, cols, accel)?;
+    }
+    for (slot, &k) in cols.gyro.iter().enumerate() {
+        fields[3 + slot] = field(&parts, k, cols, gyro)?;
+    }
+    if let Some(k) = cols.time {
+        fields[6] = field(&parts, k, cols, None)?;
     }
     fields[7] = cols
         .temp
@@ -148,16 +297,32 @@ fn parse_line(line: &[u8], cols: &Columns, fields: &mut [f64; 8]) -> Result<(), 
     Ok(())
 }
 
-/// Read a recording. Without a time column, timestamps follow from `rate_hz`.
-pub fn read_csv<R: BufRead>(
-    mut reader: R,
-    rate_hz: Option<f64>,
-) -> Result<Recording, RecordingError> {
-    let mut buf = Vec::with_capacity(256);
-    reader.read_until(b'\n', &mut buf)?;
-    let cols = parse_header(String::from_utf8_lossy(&buf).trim())?;
+/// The header: the first line that is not blank.
+fn read_header<R: BufRead>(lines: &mut LineReader<R>) -> Result<Columns, RecordingError> {
+    loop {
+        match lines.next_line()? {
+            None => return Err(RecordingError::EmptyFile),
+            Some((_, Line::TooLong { start, len })) => {
+                return Err(RecordingError::Header(format!(
+                    "is not a header: {}",
+                    too_long(start, len)
+                )))
+            }
+            Some((_, Line::Text(t))) if t.trim_ascii().is_empty() => continue,
+            Some((_, Line::Text(t))) => {
+                return parse_header(String::from_utf8_lossy(t).trim());
+            }
+        }
+    }
+}
+
+/// Read a recording. Without a time column, timestamps follow from `rate_hz`. Memory is the
+/// samples plus one line of at most [`MAX_LINE_BYTES`].
+pub fn read_csv<R: BufRead>(reader: R, rate_hz: Option<f64>) -> Result<Recording, RecordingError> {
+    let mut lines = LineReader::new(reader);
+    let cols = read_header(&mut lines)?;
     let period = match (cols.time, rate_hz) {
-        (None, Some(r)) if r > 0.0 => 1.0 / r,
+        (None, Some(r)) if r > 0.0 && r.is_finite() => 1.0 / r,
         (None, _) => return Err(RecordingError::NoRate),
         (Some(_), _) => 0.0,
     };
@@ -167,24 +332,26 @@ pub fn read_csv<R: BufRead>(
         ..Default::default()
     };
     let mut fields = [0.0f64; 8];
-    let mut line_no = 1;
-    loop {
-        buf.clear();
-        if reader.read_until(b'\n', &mut buf)? == 0 {
-            break;
-        }
-        line_no += 1;
-        let line = buf.trim_ascii();
+    while let Some((line_no, line)) = lines.next_line()? {
+        let line = match line {
+            Line::Text(t) => t.trim_ascii(),
+            Line::TooLong { start, len } => {
+                rec.skip(line_no, too_long(start, len));
+                continue;
+            }
+        };
         if line.is_empty() {
             continue;
         }
         match parse_line(line, &cols, &mut fields) {
             Ok(()) => {
+                let k = rec.samples.len();
                 let t_s = if cols.time.is_some() {
                     fields[6]
                 } else {
-                    rec.samples.len() as f64 * period
+                    k as f64 * period
                 };
+                rec.note_line(k, line_no);
                 rec.samples.push(Sample {
                     t_s,
                     accel: Vector3::new(fields[0], fields[1], fields[2]),
@@ -192,25 +359,19 @@ pub fn read_csv<R: BufRead>(
                     temp_c: fields[7],
                 });
             }
-            Err(reason) => {
-                rec.skipped += 1;
-                if rec.bad_lines.len() < KEEP_BAD_LINES {
-                    rec.bad_lines.push(BadLine {
-                        line: line_no,
-                        reason,
-                    });
-                }
-            }
+            Err(reason) => rec.skip(line_no, reason),
         }
     }
     if rec.samples.is_empty() {
         return Err(RecordingError::Empty {
             skipped: rec.skipped,
+            first: rec.bad_lines.first().cloned(),
         });
     }
     Ok(rec)
 }
 
+/// Read a recording file (see [`read_csv`]).
 pub fn read_csv_file(
     path: &std::path::Path,
     rate_hz: Option<f64>,

@@ -3,6 +3,8 @@
 
 use super::units::{AccelUnit, GyroUnit};
 use super::{DecodeStats, Decoder, DeviceSample};
+use crate::io::limits::{quote, too_long, QUOTE_CHARS};
+use crate::io::recording::{MAX_ACCEL_MPS2, MAX_GYRO_RADS};
 use nalgebra::Vector3;
 
 /// What a field holds.
@@ -94,17 +96,22 @@ impl Default for TextConfig {
     }
 }
 
+/// Decodes text lines into samples; a line that does not parse is counted and quoted.
 pub struct TextDecoder {
     config: TextConfig,
     columns: Option<Vec<Column>>,
     partial: Vec<u8>,
+    /// Inside a line over the limit: its bytes are dropped up to the next line end.
+    discarding: bool,
+    /// Non-empty lines seen, for the line numbers of messages.
+    lines: u64,
     fields: Vec<f64>,
     stats: DecodeStats,
 }
 
 const SEPARATORS: [u8; 4] = [b',', b';', b'\t', b' '];
-/// A line longer than this is garbage, not a sample.
-const MAX_LINE: usize = 1024;
+/// A line longer than this is garbage, not a sample (the limit of every line reader).
+const MAX_LINE: usize = crate::io::limits::MAX_LINE_BYTES;
 
 impl TextDecoder {
     pub fn new(config: TextConfig) -> TextDecoder {
@@ -112,6 +119,8 @@ impl TextDecoder {
             columns: config.columns.clone(),
             config,
             partial: Vec::new(),
+            discarding: false,
+            lines: 0,
             fields: Vec::with_capacity(16),
             stats: DecodeStats::default(),
         }
@@ -122,10 +131,20 @@ impl TextDecoder {
         self.columns.as_deref()
     }
 
+    /// Count a malformed line, its number first.
+    fn bad(&mut self, why: impl FnOnce() -> String) {
+        let n = self.lines;
+        self.stats.bad(|| format!("line {n}: {}", why()));
+    }
+
     fn line(&mut self, line: &[u8], out: &mut Vec<DeviceSample>) {
         let line = line.trim_ascii();
         if line.is_empty() {
             return;
+        }
+        self.lines += 1;
+        if line.len() > MAX_LINE {
+            return self.bad(|| too_long(&line[..QUOTE_CHARS], line.len() as u64));
         }
         // A tag glued with ':' ("Raw:1,2,3") goes first.
         let body = match line.iter().position(|&b| b == b':') {
@@ -156,21 +175,16 @@ impl TextDecoder {
         for f in parts.take(take) {
             match fast_float2::parse::<f64, _>(f) {
                 Ok(v) if v.is_finite() => self.fields.push(v),
-                _ => return self.stats.bad(|| verbatim(line)),
+                _ => return self.bad(|| verbatim(line)),
             }
         }
+        let n = self.fields.len();
         let cols = match &self.columns {
             Some(c) => c,
-            None => match default_columns(self.fields.len()) {
+            None => match default_columns(n) {
                 Some(c) => self.columns.insert(c),
                 None => {
-                    return self.stats.bad(|| {
-                        format!(
-                            "{} ({} fields: give --columns)",
-                            verbatim(line),
-                            self.fields.len()
-                        )
-                    })
+                    return self.bad(|| format!("{} ({n} fields: give --columns)", verbatim(line)))
                 }
             },
         };
@@ -178,9 +192,7 @@ impl TextDecoder {
             || (self.config.columns.is_none() && self.fields.len() != cols.len())
         {
             let (n, want) = (self.fields.len(), cols.len());
-            return self
-                .stats
-                .bad(|| format!("{} ({n} fields, expected {want})", verbatim(line)));
+            return self.bad(|| format!("{} ({n} fields, expected {want})", verbatim(line)));
         }
         let mut s = DeviceSample {
             device_time_s: None,
@@ -202,10 +214,15 @@ impl TextDecoder {
                 Column::Skip => {}
             }
         }
-        if !s.accel.iter().chain(s.gyro.iter()).all(|v| v.is_finite()) {
-            return self
-                .stats
-                .bad(|| format!("{} (out of range after unit scaling)", verbatim(line)));
+        let in_range = s.accel.iter().all(|v| v.abs() <= MAX_ACCEL_MPS2)
+            && s.gyro.iter().all(|v| v.abs() <= MAX_GYRO_RADS);
+        if !in_range {
+            return self.bad(|| {
+                format!(
+                    "{} (beyond any sensor's range after unit scaling: |a| ≤ {MAX_ACCEL_MPS2:e} m/s², |ω| ≤ {MAX_GYRO_RADS:e} rad/s)",
+                    verbatim(line)
+                )
+            });
         }
         self.stats.samples += 1;
         out.push(s);
@@ -248,15 +265,17 @@ fn default_columns(n: usize) -> Option<Vec<Column>> {
 }
 
 fn verbatim(line: &[u8]) -> String {
-    let s = String::from_utf8_lossy(&line[..line.len().min(80)]).into_owned();
-    format!("'{}'", s.escape_debug())
+    quote(line)
 }
 
 impl Decoder for TextDecoder {
     fn feed(&mut self, mut bytes: &[u8], out: &mut Vec<DeviceSample>) {
         self.stats.bytes += bytes.len() as u64;
         while let Some(i) = bytes.iter().position(|&b| b == b'\n' || b == b'\r') {
-            if self.partial.is_empty() {
+            if self.discarding {
+                // The end of a line already counted as too long.
+                self.discarding = false;
+            } else if self.partial.is_empty() {
                 self.line(&bytes[..i], out);
             } else {
                 let mut line = std::mem::take(&mut self.partial);
@@ -267,11 +286,21 @@ impl Decoder for TextDecoder {
             }
             bytes = &bytes[i + 1..];
         }
+        if self.discarding {
+            return;
+        }
         self.partial.extend_from_slice(bytes);
         if self.partial.len() > MAX_LINE {
+            // Count it once, drop it, and drop the rest of it as it comes: memory stays bounded.
+            self.lines += 1;
             let long = std::mem::take(&mut self.partial);
-            self.stats
-                .bad(|| format!("{}… (a line over {MAX_LINE} bytes)", verbatim(&long[..40])));
+            self.bad(|| {
+                format!(
+                    "{} (a line over {MAX_LINE} bytes)",
+                    verbatim(&long[..QUOTE_CHARS])
+                )
+            });
+            self.discarding = true;
         }
     }
 
@@ -347,6 +376,35 @@ mod tests {
             assert_eq!(format!("{out:?}"), format!("{whole:?}"), "cut at {cut}");
             assert_eq!(st.malformed, 3);
         }
+    }
+
+    #[test]
+    fn a_long_line_is_one_malformed_line_and_memory_stays_bounded() {
+        let mut d = TextDecoder::new(TextConfig::default());
+        let mut out = Vec::new();
+        d.feed(b"1,2,3,4,5,6\n", &mut out);
+        let junk = vec![0u8; 4096];
+        for _ in 0..100 {
+            d.feed(&junk, &mut out);
+            assert!(d.partial.len() <= MAX_LINE + junk.len());
+        }
+        d.feed(b"\n1,2,3,4,5,6\n", &mut out);
+        assert_eq!(out.len(), 2);
+        let st = d.stats();
+        assert_eq!(st.malformed, 1, "{st:?}");
+        assert!(
+            st.examples[0].starts_with("line 2: '\\u{0}"),
+            "{:?}",
+            st.examples
+        );
+        assert!(st.examples[0].len() < 600, "{}", st.examples[0].len());
+    }
+
+    #[test]
+    fn a_value_beyond_any_sensor_is_malformed() {
+        let (out, st) = decode(TextConfig::default(), &[b"1e308,2,3,4,5,6\n1,2,3,4,5,6\n"]);
+        assert_eq!(out.len(), 1);
+        assert!(st.examples[0].contains("1e308"), "{:?}", st.examples);
     }
 
     #[test]

@@ -12,16 +12,25 @@ pub enum AccelUnit {
     Counts { per_g: f64 },
 }
 
-/// Gyroscope unit: `rads`, `dps`, `mdps`, or `counts:<counts per °/s>`.
+/// Gyroscope unit: `rads`, `mrads`, `dps`, `mdps`, or `counts:<counts per °/s>`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum GyroUnit {
     Rads,
+    /// mrad/s (ArduPilot's RAW_IMU).
+    MilliRads,
     Dps,
     MilliDps,
-    Counts { per_dps: f64 },
+    Counts {
+        per_dps: f64,
+    },
 }
 
 impl AccelUnit {
+    /// Counts per g of a raw integer reading in this unit (`mg`: 1000).
+    pub fn per_g(self) -> f64 {
+        STANDARD_GRAVITY / self.to_si()
+    }
+
     /// m/s² per unit.
     pub fn to_si(self) -> f64 {
         match self {
@@ -34,11 +43,17 @@ impl AccelUnit {
 }
 
 impl GyroUnit {
+    /// Counts per rad/s of a raw integer reading in this unit (`mrads`: 1000).
+    pub fn per_rads(self) -> f64 {
+        1.0 / self.to_si()
+    }
+
     /// rad/s per unit.
     pub fn to_si(self) -> f64 {
         let dps = 1f64.to_radians();
         match self {
             GyroUnit::Rads => 1.0,
+            GyroUnit::MilliRads => 1e-3,
             GyroUnit::Dps => dps,
             GyroUnit::MilliDps => dps / 1000.0,
             GyroUnit::Counts { per_dps } => dps / per_dps,
@@ -81,6 +96,7 @@ impl FromStr for GyroUnit {
     fn from_str(s: &str) -> Result<Self, String> {
         match s.trim().to_ascii_lowercase().as_str() {
             "rads" | "rad/s" => Ok(GyroUnit::Rads),
+            "mrads" | "mrad/s" => Ok(GyroUnit::MilliRads),
             "dps" | "deg/s" => Ok(GyroUnit::Dps),
             "mdps" => Ok(GyroUnit::MilliDps),
             t => match t.strip_prefix("counts:") {
@@ -88,7 +104,7 @@ impl FromStr for GyroUnit {
                     per_dps: counts(c, "°/s")?,
                 }),
                 None => Err(format!(
-                    "gyroscope unit '{s}': expected rads, dps, mdps or counts:<counts per deg/s>"
+                    "gyroscope unit '{s}': expected rads, mrads, dps, mdps or counts:<counts per deg/s>"
                 )),
             },
         }

@@ -6,6 +6,7 @@
 //! per rad/s cannot be read off a session without a known rate, so they must be given.
 
 use crate::calib::samples::Sample;
+use crate::io::limits::{quote, strip_bom, too_long, Line, LineReader};
 use crate::io::recording::{BadLine, Recording};
 use nalgebra::{DMatrix, DVector, Vector3};
 use std::io::BufRead;
@@ -35,6 +36,7 @@ pub struct CountFile {
     pub skipped: usize,
 }
 
+/// Read one count file; a line that is not four numbers (or is over the line limit) is skipped.
 pub fn read_counts<R: BufRead>(reader: R) -> Result<CountFile, String> {
     let mut f = CountFile {
         t_s: Vec::new(),
@@ -43,33 +45,49 @@ pub fn read_counts<R: BufRead>(reader: R) -> Result<CountFile, String> {
         bad_lines: Vec::new(),
         skipped: 0,
     };
-    for (k, line) in reader.lines().enumerate() {
-        let line_no = k + 1;
-        let line = line.map_err(|e| format!("line {line_no}: {e}"))?;
-        if line.trim().is_empty() || line.trim_start().starts_with('#') {
-            continue;
-        }
-        let v: Result<Vec<f64>, _> = line.split_whitespace().map(str::parse::<f64>).collect();
-        match v {
-            Ok(v) if v.len() == 4 && v.iter().all(|x| x.is_finite()) => {
-                f.t_s.push(v[0]);
-                f.counts.push([v[1], v[2], v[3]]);
-                f.lines.push(line_no);
-            }
-            _ => {
-                f.skipped += 1;
-                if f.bad_lines.len() < 20 {
-                    let reason = "expected four numbers: t x y z".into();
-                    f.bad_lines.push(BadLine {
-                        line: line_no,
-                        reason,
-                    });
+    let mut lines = LineReader::new(reader);
+    let mut any = false;
+    while let Some((line_no, line)) = lines.next_line().map_err(|e| e.to_string())? {
+        any = true;
+        let reason = match line {
+            Line::TooLong { start, len } => Some(too_long(start, len)),
+            Line::Text(t) => {
+                let text = String::from_utf8_lossy(t);
+                let text = strip_bom(text.trim());
+                if text.is_empty() || text.starts_with('#') {
+                    continue;
                 }
+                let v: Result<Vec<f64>, _> =
+                    text.split_whitespace().map(str::parse::<f64>).collect();
+                match v {
+                    Ok(v) if v.len() == 4 && v.iter().all(|x| x.is_finite()) => {
+                        f.t_s.push(v[0]);
+                        f.counts.push([v[1], v[2], v[3]]);
+                        f.lines.push(line_no);
+                        None
+                    }
+                    _ => Some(format!("expected four numbers t x y z: {}", quote(t))),
+                }
+            }
+        };
+        if let Some(reason) = reason {
+            f.skipped += 1;
+            if f.bad_lines.len() < 20 {
+                f.bad_lines.push(BadLine {
+                    line: line_no,
+                    reason,
+                });
             }
         }
     }
+    if !any {
+        return Err("the file is empty: no samples".into());
+    }
     if f.t_s.is_empty() {
-        return Err(format!("no usable lines ({} skipped)", f.skipped));
+        let first = f.bad_lines.first().map_or(String::new(), |b| {
+            format!("; line {}: {}", b.line, b.reason)
+        });
+        return Err(format!("no usable lines ({} skipped{first})", f.skipped));
     }
     Ok(f)
 }
@@ -180,11 +198,17 @@ pub fn join(
         .collect::<Result<_, String>>()?;
     let mut bad_lines = acc.bad_lines.clone();
     bad_lines.extend(gyr.bad_lines.iter().cloned());
-    Ok(Recording {
+    let mut rec = Recording {
         samples,
         has_time: true,
         has_temperature: false,
         bad_lines,
         skipped: acc.skipped + gyr.skipped,
-    })
+        line_anchors: Vec::new(),
+    };
+    // Lines are the accelerometer file's.
+    for (k, &line) in acc.lines.iter().enumerate() {
+        rec.note_line(k, line);
+    }
+    Ok(rec)
 }

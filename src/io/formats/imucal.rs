@@ -13,7 +13,7 @@ use crate::calib::samples::Sample;
 use crate::calib::segments::{Segment, SegmentKind};
 use crate::io::calfile::CalibrationFile;
 use crate::io::decode::units::{AccelUnit, GyroUnit};
-use crate::io::recording::Recording;
+use crate::io::recording::{Recording, MAX_ACCEL_MPS2, MAX_GYRO_RADS};
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 use std::str::FromStr;
@@ -76,8 +76,9 @@ pub fn write(file: &CalibrationFile) -> Result<String, String> {
     let gyro = file.gyroscope.calibration();
     let (k_a, r_a, b_a) = triad(&accel, 1.0, "accelerometer")?;
     let (k_g, r_g, b_g) = triad(&gyro, 1.0 / 1f64.to_radians(), "gyroscope")?;
+    // `software` already reads "memscal 0.1.0".
     let comment = format!(
-        "memscal {} calibration of unit '{}' ({}, {}), method {}",
+        "{} calibration of unit '{}' ({}, {}), method {}",
         file.software,
         file.metadata.unit_serial,
         file.created_utc,
@@ -127,6 +128,7 @@ fn finite(name: &str, values: &[f64]) -> Result<(), String> {
 /// correction on SI readings. An input unit the file does not name is taken as its output unit;
 /// each such assumption comes back as a warning.
 pub fn read(text: &str) -> Result<(Correction, Vec<String>), String> {
+    let text = crate::io::limits::strip_bom(text);
     let mut v: serde_json::Value =
         serde_json::from_str(text).map_err(|e| format!("imucal file: {e}"))?;
     let Some(obj) = v.as_object_mut() else {
@@ -237,6 +239,8 @@ pub fn read(text: &str) -> Result<(Correction, Vec<String>), String> {
         gyro,
         gyro_from_accel: -(mg * matrix(&f.K_ga)) * (g_out / a_out),
     };
+    crate::io::calcheck::check(&correction, crate::calib::plan::STANDARD_GRAVITY)
+        .map_err(|e| format!("imucal file refused: {e}"))?;
     Ok((correction, warnings))
 }
 
@@ -281,6 +285,8 @@ pub fn read_session<R: std::io::BufRead>(
     for (row, line) in rows.iter().zip(lines) {
         match session_row(row, &cols, &names, index, rec.samples.len(), rate_hz, a, g) {
             Ok(s) => {
+                let k = rec.samples.len();
+                rec.note_line(k, line);
                 rec.samples.push(s);
                 if let Some(p) = part {
                     labels.push(row[p].clone());
@@ -320,12 +326,33 @@ fn session_row(
         Some(i) => table::number(&row[i], "the sample index")?,
         None => position as f64,
     };
-    Ok(Sample {
+    let s = Sample {
         t_s: n / rate_hz,
         accel: Vector3::new(v[0], v[1], v[2]) * a,
         gyro: Vector3::new(v[3], v[4], v[5]) * g,
         temp_c: f64::NAN,
-    })
+    };
+    in_range(&s, names, &v)?;
+    Ok(s)
+}
+
+/// A value beyond any sensor's range is a corrupt field, named with its value.
+fn in_range(s: &Sample, names: &[&str], v: &[f64; 6]) -> Result<(), String> {
+    let si = s.accel.iter().chain(s.gyro.iter());
+    for (k, x) in si.enumerate() {
+        let (max, unit) = if k < 3 {
+            (MAX_ACCEL_MPS2, "m/s²")
+        } else {
+            (MAX_GYRO_RADS, "rad/s")
+        };
+        if x.abs() > max {
+            return Err(format!(
+                "{} = {:e} is beyond any sensor's range ({:e} {unit} in SI, the limit is {max:e})",
+                names[k], v[k], x
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// The segment a section name stands for: `x_p` (+x up), `x_a` (−x up), `x_rot` (a turn of

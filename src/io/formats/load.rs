@@ -3,6 +3,7 @@
 use crate::calib::correction::Correction;
 use crate::calib::verify::Tolerances;
 use crate::io::calfile::CalibrationFile;
+use crate::io::limits::{read_document, DocumentError};
 use std::path::Path;
 
 /// A loaded calibration and what was assumed in loading it.
@@ -15,7 +16,9 @@ pub struct Loaded {
     pub warnings: Vec<String>,
 }
 
+/// A calibration from its JSON text (a leading byte-order mark is dropped), checked.
 pub fn from_text(text: &str) -> Result<Loaded, String> {
+    let text = crate::io::limits::strip_bom(text);
     let v: serde_json::Value =
         serde_json::from_str(text).map_err(|e| format!("not a calibration file: {e}"))?;
     if v.get("format").is_some() {
@@ -43,8 +46,10 @@ pub fn from_text(text: &str) -> Result<Loaded, String> {
     Err("not a calibration file: no 'format' key (memscal) and no 'cal_type' key (imucal)".into())
 }
 
+/// A calibration file, at most [`MAX_DOCUMENT_BYTES`](crate::io::limits::MAX_DOCUMENT_BYTES).
 pub fn from_file(path: &Path) -> Result<Loaded, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let text =
+        read_document(path, "calibration file").map_err(|e| format!("{}: {e}", path.display()))?;
     from_text(&text).map_err(|e| format!("{}: {e}", path.display()))
 }
 
@@ -53,6 +58,11 @@ pub fn tolerances(path: Option<&Path>) -> Result<Tolerances, String> {
     let Some(p) = path else {
         return Ok(Tolerances::default());
     };
-    let text = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
+    let text = match read_document(p, "tolerance file") {
+        Ok(t) => t,
+        // An empty tolerance file sets nothing: the defaults.
+        Err(DocumentError::Empty { .. }) => String::new(),
+        Err(e) => return Err(format!("{}: {e}", p.display())),
+    };
     Tolerances::from_toml(&text).map_err(|e| format!("{}: {e}", p.display()))
 }

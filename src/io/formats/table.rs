@@ -1,6 +1,7 @@
 //! A small reader for delimited numeric tables with a header, shared by the foreign formats.
 //! A row that does not parse is skipped and reported by line number, as in our own recordings.
 
+use crate::io::limits::{quote, quote_str, strip_bom, too_long, Line, LineReader};
 use crate::io::recording::BadLine;
 use std::io::BufRead;
 
@@ -29,7 +30,7 @@ impl Table {
                 self.column(n).ok_or_else(|| {
                     format!(
                         "header (line 1) has no column '{n}' (it has: {})",
-                        self.header.join(", ")
+                        quote_str(&self.header.join(", "))
                     )
                 })
             })
@@ -44,16 +45,27 @@ impl Table {
     }
 }
 
-/// Read a comma-separated table with a header line. Rows with the wrong number of fields are
-/// skipped; the caller checks the values.
+/// Read a table with a header line, fields separated by `,` (or `;` or tabs, when the header
+/// uses them). Rows with the wrong number of fields, or over the line limit, are skipped; the
+/// caller checks the values. An empty file is an error saying so.
 pub fn read_csv<R: BufRead>(reader: R) -> Result<Table, String> {
-    let mut lines = reader.lines();
-    let header = match lines.next() {
-        Some(Ok(h)) => h,
-        Some(Err(e)) => return Err(e.to_string()),
-        None => return Err("the file is empty".into()),
+    let mut lines = LineReader::new(reader);
+    let header = loop {
+        match lines.next_line().map_err(|e| e.to_string())? {
+            None => return Err("the file is empty: no header and no samples".into()),
+            Some((_, Line::TooLong { start, len })) => {
+                return Err(format!("line 1 is not a header: {}", too_long(start, len)))
+            }
+            Some((_, Line::Text(t))) if t.trim_ascii().is_empty() => continue,
+            Some((_, Line::Text(t))) => break String::from_utf8_lossy(t).into_owned(),
+        }
     };
-    let header: Vec<String> = header.split(',').map(|h| h.trim().to_string()).collect();
+    let header = strip_bom(header.trim());
+    let sep = [',', ';', '\t']
+        .into_iter()
+        .max_by_key(|&c| header.matches(c).count())
+        .unwrap_or(',');
+    let header: Vec<String> = header.split(sep).map(|h| h.trim().to_string()).collect();
     let mut table = Table {
         header,
         rows: Vec::new(),
@@ -61,21 +73,29 @@ pub fn read_csv<R: BufRead>(reader: R) -> Result<Table, String> {
         bad_lines: Vec::new(),
         skipped: 0,
     };
-    for (k, line) in lines.enumerate() {
-        let line_no = k + 2;
+    while let Some((line_no, line)) = lines.next_line().map_err(|e| e.to_string())? {
         let line = match line {
-            Ok(l) => l,
-            Err(e) => {
-                table.skip(line_no, format!("not text: {e}"));
+            Line::Text(t) => t.trim_ascii(),
+            Line::TooLong { start, len } => {
+                table.skip(line_no, too_long(start, len));
                 continue;
             }
         };
-        if line.trim().is_empty() {
+        if line.is_empty() {
             continue;
         }
-        let fields: Vec<String> = line.split(',').map(|f| f.trim().to_string()).collect();
+        let Ok(line) = std::str::from_utf8(line) else {
+            table.skip(line_no, format!("not text: {}", quote(line)));
+            continue;
+        };
+        let fields: Vec<String> = line.split(sep).map(|f| f.trim().to_string()).collect();
         if fields.len() != table.header.len() {
-            let why = format!("{} fields, header has {}", fields.len(), table.header.len());
+            let why = format!(
+                "{} fields, header has {}: {}",
+                fields.len(),
+                table.header.len(),
+                quote_str(line)
+            );
             table.skip(line_no, why);
             continue;
         }
@@ -89,7 +109,7 @@ pub fn read_csv<R: BufRead>(reader: R) -> Result<Table, String> {
 pub fn number(field: &str, column: &str) -> Result<f64, String> {
     match field.parse::<f64>() {
         Ok(v) if v.is_finite() => Ok(v),
-        Ok(_) => Err(format!("{column} is not finite ({field})")),
-        Err(_) => Err(format!("{column} '{field}' is not a number")),
+        Ok(_) => Err(format!("{column} is not finite ({})", quote_str(field))),
+        Err(_) => Err(format!("{column} {} is not a number", quote_str(field))),
     }
 }

@@ -1,0 +1,96 @@
+//! Quoting input in messages: short, control bytes escaped, long lists summarised. Pure string
+//! functions, here so that every layer words its messages alike.
+
+/// The most characters of an input a message quotes.
+pub const QUOTE_CHARS: usize = 80;
+/// The most items of a list a message spells out before "and N more".
+pub const LIST_ITEMS: usize = 5;
+
+/// `'text'` of at most [`QUOTE_CHARS`] characters, control characters and invalid UTF-8 escaped,
+/// `…` when cut.
+pub fn quote(bytes: &[u8]) -> String {
+    let text = String::from_utf8_lossy(&bytes[..bytes.len().min(4 * QUOTE_CHARS)]);
+    let mut out = String::with_capacity(QUOTE_CHARS + 8);
+    out.push('\'');
+    let mut cut = bytes.len() > 4 * QUOTE_CHARS;
+    for (n, c) in text.chars().enumerate() {
+        if n == QUOTE_CHARS {
+            cut = true;
+            break;
+        }
+        if c.is_control() || c == '\u{fffd}' {
+            out.extend(c.escape_default());
+        } else {
+            out.push(c);
+        }
+    }
+    if cut {
+        out.push('…');
+    }
+    out.push('\'');
+    out
+}
+
+/// [`quote`] of a string.
+pub fn quote_str(s: &str) -> String {
+    quote(s.as_bytes())
+}
+
+/// The first [`LIST_ITEMS`] items joined by `sep`, then "and N more" when there are more.
+pub fn summarise<T: std::fmt::Display>(items: &[T], sep: &str) -> String {
+    let shown: Vec<String> = items
+        .iter()
+        .take(LIST_ITEMS)
+        .map(|i| i.to_string())
+        .collect();
+    let mut out = shown.join(sep);
+    if items.len() > LIST_ITEMS {
+        out.push_str(&format!("{sep}and {} more", items.len() - LIST_ITEMS));
+    }
+    out
+}
+
+/// Another library's error message (a parser's, which may echo the input) made safe to print:
+/// control characters escaped, each line cut to [`QUOTE_CHARS`] characters, at most 8 lines.
+pub fn clip(message: &str) -> String {
+    let lines: Vec<String> = message
+        .lines()
+        .take(8)
+        .map(|l| {
+            let q = quote_str(l);
+            q[1..q.len() - 1].to_string()
+        })
+        .collect();
+    lines.join("\n")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn quote_is_short_and_escapes_control_bytes() {
+        assert_eq!(quote(b"a,b"), "'a,b'");
+        assert_eq!(quote(b"\x00\x01x\x1b"), "'\\u{0}\\u{1}x\\u{1b}'");
+        let long = vec![b'7'; 10_000];
+        let q = quote(&long);
+        assert!(q.chars().count() <= QUOTE_CHARS + 3, "{q}");
+        assert!(q.ends_with("…'"));
+        assert!(quote(b"\xff\xfe").contains("\\u{fffd}"));
+    }
+
+    #[test]
+    fn clip_cuts_every_line() {
+        let long = format!("invalid type: string \"{}\"\n\x1b[2J", "x".repeat(100_000));
+        let c = clip(&long);
+        assert!(c.len() < 300, "{}", c.len());
+        assert!(c.contains("\\u{1b}"), "{c}");
+    }
+
+    #[test]
+    fn summarise_names_the_first_few() {
+        let v: Vec<usize> = (1..=12).collect();
+        assert_eq!(summarise(&v, ", "), "1, 2, 3, 4, 5, and 7 more");
+        assert_eq!(summarise(&v[..2], ", "), "1, 2");
+    }
+}
