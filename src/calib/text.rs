@@ -12,17 +12,22 @@ pub fn quote(bytes: &[u8]) -> String {
     let text = String::from_utf8_lossy(&bytes[..bytes.len().min(4 * QUOTE_CHARS)]);
     let mut out = String::with_capacity(QUOTE_CHARS + 8);
     out.push('\'');
+    let mut shown = 0;
     let mut cut = bytes.len() > 4 * QUOTE_CHARS;
-    for (n, c) in text.chars().enumerate() {
-        if n == QUOTE_CHARS {
+    for c in text.chars() {
+        // Count what is printed: an escaped byte is several characters.
+        let piece: String = if c.is_control() || c == '\u{fffd}' {
+            c.escape_default().collect()
+        } else {
+            c.to_string()
+        };
+        let n = piece.chars().count();
+        if shown + n > QUOTE_CHARS {
             cut = true;
             break;
         }
-        if c.is_control() || c == '\u{fffd}' {
-            out.extend(c.escape_default());
-        } else {
-            out.push(c);
-        }
+        shown += n;
+        out.push_str(&piece);
     }
     if cut {
         out.push('…');
@@ -74,6 +79,8 @@ mod tests {
         assert_eq!(quote(b"\x00\x01x\x1b"), "'\\u{0}\\u{1}x\\u{1b}'");
         let long = vec![b'7'; 10_000];
         let q = quote(&long);
+        assert!(q.chars().count() <= QUOTE_CHARS + 3, "{q}");
+        let q = quote(&[0u8; 1000]);
         assert!(q.chars().count() <= QUOTE_CHARS + 3, "{q}");
         assert!(q.ends_with("…'"));
         assert!(quote(b"\xff\xfe").contains("\\u{fffd}"));

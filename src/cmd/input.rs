@@ -5,7 +5,7 @@ use crate::calib::samples::{rate_from_time, retime};
 use crate::calib::segments::Segment;
 use crate::io::decode::units::{AccelUnit, GyroUnit};
 use crate::io::formats::{imu_tk, imucal};
-use crate::io::recording::{read_csv_file, Recording};
+use crate::io::recording::{read_csv_file, Recording, RecordingError};
 use std::path::{Path, PathBuf};
 
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
@@ -169,8 +169,13 @@ pub fn load(input: &Input) -> Result<Loaded, Failure> {
     match input.format {
         RecordingFormat::Memscal => {
             let path = need(&input.recording, "the recording")?;
-            let mut recording = read_csv_file(path, input.rate_hz)
-                .map_err(|e| Failure::error(format!("{}: {e}", path.display())))?;
+            let mut recording = read_csv_file(path, input.rate_hz).map_err(|e| match e {
+                RecordingError::EmptyFile => Failure::error(format!(
+                    "{} is empty: no header and no samples",
+                    path.display()
+                )),
+                e => Failure::error(format!("{}: {e}", path.display())),
+            })?;
             let mut notes = Vec::new();
             check_time(&mut recording, input.rate_hz, &mut notes);
             Ok(Loaded {

@@ -86,7 +86,7 @@ pub fn triad_problems(cal: &TriadCalibration, triad: Triad, gravity: f64) -> Vec
     );
     // Within the limits a matrix is well conditioned; this guards the rule, should they widen.
     let cond = condition(t);
-    if out.is_empty() && !(cond <= MAX_CONDITION) {
+    if out.is_empty() && (cond.is_nan() || cond > MAX_CONDITION) {
         out.push(format!(
             "{name}: the correction matrix is singular (condition number {cond:e}, limit {MAX_CONDITION:e})"
         ));
@@ -111,7 +111,7 @@ pub fn check(c: &Correction, gravity: f64) -> Result<(), CalibrationCheck> {
     problems.extend(triad_problems(&c.gyro, Triad::Gyroscope, gravity));
     problems.extend(
         cells(&c.gyro_from_accel)
-            .filter(|(_, v)| !(v.abs() <= MAX_G_SENSITIVITY))
+            .filter(|(_, v)| v.is_nan() || v.abs() > MAX_G_SENSITIVITY)
             .map(|((i, j), v)| {
                 format!(
                     "gyroscope: sensitivity to specific force [{i}][{j}] = {v:e} (rad/s)/(m/s²), |G| must stay under {MAX_G_SENSITIVITY}"

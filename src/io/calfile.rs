@@ -11,6 +11,7 @@ use crate::calib::plan::Plan;
 use crate::calib::quality::{self, SegmentResidual};
 use crate::calib::samples::Sample;
 use crate::calib::segments::Segment;
+use crate::calib::text::{clip, quote_str};
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -278,13 +279,14 @@ impl CalibrationFile {
     /// number belongs is an error that names it.
     pub fn from_json(text: &str) -> Result<CalibrationFile, String> {
         let text = crate::io::limits::strip_bom(text);
-        let v: serde_json::Value =
-            serde_json::from_str(text).map_err(|e| format!("calibration file: {e}"))?;
+        let v: serde_json::Value = serde_json::from_str(text)
+            .map_err(|e| format!("calibration file: {}", clip(&e.to_string())))?;
         match v.get("format").and_then(|f| f.as_str()) {
             Some(FORMAT) => {}
             Some(other) => {
                 return Err(format!(
-                    "calibration file: format is '{other}', expected '{FORMAT}'"
+                    "calibration file: format is {}, expected '{FORMAT}'",
+                    quote_str(other)
                 ))
             }
             None => return Err("calibration file: missing key 'format'".into()),
@@ -296,8 +298,10 @@ impl CalibrationFile {
         }
         // The path names the key: `accelerometer.bias[1]: invalid type: null, expected f64`
         // is what a NaN written as null reads back as.
-        let file: CalibrationFile = serde_path_to_error::deserialize(v)
-            .map_err(|e| format!("calibration file: {}: {}", e.path(), e.inner()))?;
+        let file: CalibrationFile = serde_path_to_error::deserialize(v).map_err(|e| {
+            let (path, inner) = (e.path().to_string(), e.inner().to_string());
+            format!("calibration file: {}: {}", clip(&path), clip(&inner))
+        })?;
         file.check()
             .map_err(|e| format!("calibration file refused: {e}"))?;
         Ok(file)

@@ -144,7 +144,7 @@ pub fn time_sentences(issues: &TimeIssues, line: impl Fn(usize) -> usize) -> Vec
     if let Some(p) = issues.period_s {
         out.extend(at(
             &issues.gaps,
-            &format!("gap(s) over {GAP_FACTOR}× the median period of {p} s"),
+            &format!("gap(s) over {GAP_FACTOR}× the median period of {p:.6} s"),
         ));
     }
     out

@@ -11,6 +11,8 @@
 
 use crate::calib::samples::Sample;
 use crate::calib::segments::{Segment, SegmentKind};
+use crate::calib::text::{clip, quote_str};
+use crate::io::limits::strip_bom;
 use serde::{Deserialize, Serialize};
 
 const KEYS: [&str; 8] = [
@@ -44,6 +46,34 @@ pub enum SegFileError {
     Json(String),
     #[error("segments file, entry {index}: {why}")]
     Entry { index: usize, why: String },
+    /// Two entries share samples: those samples would count twice (and shrink the 1σ).
+    #[error("segments file: entries {} and {} overlap (samples {}..{} {} and {}..{} {}): each sample may be used once", .first.0, .second.0, .first.1.start, .first.1.end, .first.1.kind.label(), .second.1.start, .second.1.end, .second.1.kind.label())]
+    Overlap {
+        /// The earlier entry (1-based) and its segment.
+        first: (usize, Segment),
+        /// The entry overlapping it.
+        second: (usize, Segment),
+    },
+}
+
+/// The first two segments that share a sample, as `(index, segment)` with 0-based indices into
+/// `segments`, or `None` when they are disjoint.
+pub fn first_overlap(segments: &[Segment]) -> Option<((usize, Segment), (usize, Segment))> {
+    let mut order: Vec<usize> = (0..segments.len()).collect();
+    order.sort_by_key(|&k| (segments[k].start, segments[k].end));
+    let mut reach: Option<usize> = None; // the entry reaching furthest so far
+    for &k in &order {
+        if let Some(r) = reach {
+            if segments[k].start < segments[r].end {
+                let (a, b) = if r < k { (r, k) } else { (k, r) };
+                return Some(((a, segments[a]), (b, segments[b])));
+            }
+        }
+        if reach.is_none_or(|r| segments[k].end > segments[r].end) {
+            reach = Some(k);
+        }
+    }
+    None
 }
 
 /// First sample at or after `t`.
@@ -51,8 +81,21 @@ fn index_at(samples: &[Sample], t: f64) -> usize {
     samples.partition_point(|s| s.t_s < t)
 }
 
+/// Segments from a file's text, each inside the recording, no two sharing a sample.
 pub fn parse(text: &str, samples: &[Sample]) -> Result<Vec<Segment>, SegFileError> {
-    let file: File = serde_json::from_str(text).map_err(|e| SegFileError::Json(e.to_string()))?;
+    let segments = parse_entries(strip_bom(text), samples)?;
+    match first_overlap(&segments) {
+        Some(((a, sa), (b, sb))) => Err(SegFileError::Overlap {
+            first: (a + 1, sa),
+            second: (b + 1, sb),
+        }),
+        None => Ok(segments),
+    }
+}
+
+fn parse_entries(text: &str, samples: &[Sample]) -> Result<Vec<Segment>, SegFileError> {
+    let file: File =
+        serde_json::from_str(text).map_err(|e| SegFileError::Json(clip(&e.to_string())))?;
     let values = match file {
         File::Wrapped { segments } | File::Bare(segments) => segments,
     };
@@ -69,12 +112,12 @@ pub fn parse(text: &str, samples: &[Sample]) -> Result<Vec<Segment>, SegFileErro
             {
                 return Err(SegFileError::Entry {
                     index,
-                    why: format!("unknown key '{key}' (keys: {})", KEYS.join(", ")),
+                    why: format!("unknown key {} (keys: {})", quote_str(key), KEYS.join(", ")),
                 });
             }
             let e: Entry = serde_json::from_value(v).map_err(|e| SegFileError::Entry {
                 index,
-                why: e.to_string(),
+                why: clip(&e.to_string()),
             })?;
             let start = e.start.or(e.start_s.map(|t| index_at(samples, t)));
             let end = e.end.or(e.end_s.map(|t| index_at(samples, t)));
@@ -158,5 +201,18 @@ mod tests {
         );
         let err = parse(r#"[{"kind":"pose","pose":"+x","start":1,"end":5},{"kind":"pose","pose":"up","start":1,"end":5}]"#, &s).unwrap_err();
         assert!(err.to_string().contains("entry 2"), "{err}");
+    }
+
+    #[test]
+    fn the_same_segment_twice_is_refused_naming_both() {
+        let s = samples(1000);
+        let one = r#"{"kind":"pose","pose":"+x","start":10,"end":20}"#;
+        let other = r#"{"kind":"pose","pose":"-x","start":30,"end":40}"#;
+        let err = parse(&format!("[{one},{other},{one}]"), &s)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("entries 1 and 3 overlap"), "{err}");
+        let near = r#"{"kind":"pose","pose":"-x","start":20,"end":30}"#;
+        assert_eq!(parse(&format!("[{one},{near}]"), &s).unwrap().len(), 2);
     }
 }

@@ -11,6 +11,7 @@ use crate::calib::correction::Correction;
 use crate::calib::model::TriadCalibration;
 use crate::calib::samples::Sample;
 use crate::calib::segments::{Segment, SegmentKind};
+use crate::calib::text::{clip, quote_str};
 use crate::io::calfile::CalibrationFile;
 use crate::io::decode::units::{AccelUnit, GyroUnit};
 use crate::io::recording::{Recording, MAX_ACCEL_MPS2, MAX_GYRO_RADS};
@@ -130,14 +131,19 @@ fn finite(name: &str, values: &[f64]) -> Result<(), String> {
 pub fn read(text: &str) -> Result<(Correction, Vec<String>), String> {
     let text = crate::io::limits::strip_bom(text);
     let mut v: serde_json::Value =
-        serde_json::from_str(text).map_err(|e| format!("imucal file: {e}"))?;
+        serde_json::from_str(text).map_err(|e| format!("imucal file: {}", clip(&e.to_string())))?;
     let Some(obj) = v.as_object_mut() else {
         return Err("imucal file: not a JSON object".into());
     };
     let mut warnings = Vec::new();
     match obj.get("_format_version").and_then(|f| f.as_str()) {
         Some(FORMAT_VERSION) => {}
-        Some(other) => return Err(format!("imucal file: _format_version {other} is not supported (2.0.0 and the unversioned form are)")),
+        Some(other) => {
+            return Err(format!(
+            "imucal file: _format_version {} is not supported (2.0.0 and the unversioned form are)",
+            quote_str(other)
+        ))
+        }
         None => {
             // The form before 2.0 spelt gyr_unit "gyro_unit" and had no input units.
             if let Some(u) = obj.remove("gyro_unit") {
@@ -160,12 +166,14 @@ pub fn read(text: &str) -> Result<(Correction, Vec<String>), String> {
         Some("Ferraris") | Some("Turntable") => {}
         Some(other) => {
             return Err(format!(
-                "imucal file: cal_type '{other}' is not supported (Ferraris, Turntable)"
+                "imucal file: cal_type {} is not supported (Ferraris, Turntable)",
+                quote_str(other)
             ))
         }
         None => return Err("imucal file: missing key 'cal_type'".into()),
     }
-    let f: ImucalFile = serde_json::from_value(v).map_err(|e| format!("imucal file: {e}"))?;
+    let f: ImucalFile =
+        serde_json::from_value(v).map_err(|e| format!("imucal file: {}", clip(&e.to_string())))?;
     for (name, m) in [
         ("K_a", &f.K_a),
         ("R_a", &f.R_a),
@@ -179,14 +187,14 @@ pub fn read(text: &str) -> Result<(Correction, Vec<String>), String> {
     finite("b_g", &f.b_g)?;
     let a_out = accel_si(&f.acc_unit).ok_or_else(|| {
         format!(
-            "imucal file: acc_unit {:?} is not a unit memscal knows (m/s^2, g, mg)",
-            f.acc_unit
+            "imucal file: acc_unit {} is not a unit memscal knows (m/s^2, g, mg)",
+            quote_str(f.acc_unit.as_deref().unwrap_or("(missing)"))
         )
     })?;
     let g_out = gyro_si(&f.gyr_unit).ok_or_else(|| {
         format!(
-            "imucal file: gyr_unit {:?} is not a unit memscal knows (deg/s, rad/s)",
-            f.gyr_unit
+            "imucal file: gyr_unit {} is not a unit memscal knows (deg/s, rad/s)",
+            quote_str(f.gyr_unit.as_deref().unwrap_or("(missing)"))
         )
     })?;
     // A file before 2.0 names no input unit: take it as the output unit, as imucal does when it
@@ -196,9 +204,7 @@ pub fn read(text: &str) -> Result<(Correction, Vec<String>), String> {
             si.unwrap_or_else(|| {
                 warnings.push(format!(
                     "imucal file: {key} is {}: taken as {}, the file's output unit",
-                    value
-                        .as_deref()
-                        .map_or("missing".to_string(), |u| format!("'{u}'")),
+                    value.as_deref().map_or("missing".to_string(), quote_str),
                     out.as_deref().unwrap_or("?")
                 ));
                 out_si
@@ -363,8 +369,12 @@ pub fn section_kind(
     rate_hz: f64,
     turn_deg: f64,
 ) -> Result<SegmentKind, String> {
-    let unknown =
-        || format!("section '{name}' is not one of x_p x_a y_p y_a z_p z_a x_rot y_rot z_rot");
+    let unknown = || {
+        format!(
+            "section {} is not one of x_p x_a y_p y_a z_p z_a x_rot y_rot z_rot",
+            quote_str(name)
+        )
+    };
     let (axis, what) = name.split_once('_').ok_or_else(unknown)?;
     let up = SignedAxis::from_str(&format!("+{axis}")).map_err(|_| unknown())?;
     match what {
@@ -395,7 +405,8 @@ pub fn read_sections(
         end: usize,
     }
     let list: std::collections::BTreeMap<String, Bounds> =
-        serde_json::from_str(text).map_err(|e| format!("imucal section list: {e}"))?;
+        serde_json::from_str(crate::io::limits::strip_bom(text))
+            .map_err(|e| format!("imucal section list: {}", clip(&e.to_string())))?;
     let mut out = Vec::new();
     for (name, b) in &list {
         if b.start >= b.end || b.end > n_samples {
@@ -413,6 +424,17 @@ pub fn read_sections(
         });
     }
     out.sort_by_key(|s| s.start);
+    if let Some(((_, a), (_, b))) = crate::io::segfile::first_overlap(&out) {
+        let name = |s: &Segment| {
+            list.iter()
+                .find(|(_, x)| x.start == s.start && x.end == s.end)
+                .map_or(String::from("?"), |(n, _)| n.clone())
+        };
+        return Err(format!(
+            "imucal section list: '{}' ({}..{}) and '{}' ({}..{}) overlap: each sample may be used once",
+            name(&a), a.start, a.end, name(&b), b.start, b.end
+        ));
+    }
     Ok(out)
 }
 

@@ -1,9 +1,10 @@
 //! Any calibration file we read, as a [`Correction`]: memscal JSON (strict) or imucal JSON.
 
 use crate::calib::correction::Correction;
+use crate::calib::text::clip;
 use crate::calib::verify::Tolerances;
 use crate::io::calfile::CalibrationFile;
-use crate::io::limits::{read_document, DocumentError};
+use crate::io::limits::{read_document, strip_bom, DocumentError};
 use std::path::Path;
 
 /// A loaded calibration and what was assumed in loading it.
@@ -19,8 +20,8 @@ pub struct Loaded {
 /// A calibration from its JSON text (a leading byte-order mark is dropped), checked.
 pub fn from_text(text: &str) -> Result<Loaded, String> {
     let text = crate::io::limits::strip_bom(text);
-    let v: serde_json::Value =
-        serde_json::from_str(text).map_err(|e| format!("not a calibration file: {e}"))?;
+    let v: serde_json::Value = serde_json::from_str(text)
+        .map_err(|e| format!("not a calibration file: {}", clip(&e.to_string())))?;
     if v.get("format").is_some() {
         let file = CalibrationFile::from_json(text)?;
         let correction = Correction::new(
@@ -64,5 +65,5 @@ pub fn tolerances(path: Option<&Path>) -> Result<Tolerances, String> {
         Err(DocumentError::Empty { .. }) => String::new(),
         Err(e) => return Err(format!("{}: {e}", p.display())),
     };
-    Tolerances::from_toml(&text).map_err(|e| format!("{}: {e}", p.display()))
+    Tolerances::from_toml(strip_bom(&text)).map_err(|e| format!("{}: {}", p.display(), clip(&e)))
 }
