@@ -284,8 +284,10 @@ impl Plan {
     }
 
     /// Counts and durations within bounds: a plan is read from a file, and a 10,000-step or
-    /// 100-year plan is a typing error, not a bench session.
-    fn validate_sizes(&self) -> Result<(), PlanError> {
+    /// 100-year plan is a typing error, not a bench session. Part of [`Plan::validate`]; alone,
+    /// for the plan recorded in a calibration file (which may be one `fit` built, such as imucal's
+    /// turns with no planned rate).
+    pub fn validate_sizes(&self) -> Result<(), PlanError> {
         let bad = |key, value: String, why| Err(PlanError::Invalid { key, value, why });
         let acc = &self.accelerometer;
         if acc.poses.len() > MAX_POSES {

@@ -24,11 +24,11 @@ pub enum RecordingFormat {
 /// own default.
 #[derive(Clone, Debug, Default, clap::Args)]
 pub struct Units {
-    /// Accelerometer: mps2, g, mg or counts:<counts per g> [default: mps2].
+    /// Accelerometer: mps2, g, mg or counts:<counts per g> [default: mps2; MAVLink RAW_IMU: mg].
     #[arg(long)]
     pub accel_unit: Option<String>,
-    /// Gyroscope: rads, dps, mdps or counts:<counts per deg/s> [default: rads on a port, dps in
-    /// an imucal session].
+    /// Gyroscope: rads, mrads, dps, mdps or counts:<counts per deg/s> [default: rads on a port
+    /// (MAVLink RAW_IMU: mrads), dps in an imucal session].
     #[arg(long)]
     pub gyro_unit: Option<String>,
 }
@@ -199,13 +199,16 @@ fn load_imucal(input: &Input) -> Result<Loaded, Failure> {
         accel: input.accel_unit,
         gyro: input.gyro_unit,
     };
-    let (recording, sections) = imucal::read_session(open(path)?, rate, units, input.turn_deg)
+    let (mut recording, sections) = imucal::read_session(open(path)?, rate, units, input.turn_deg)
         .map_err(|e| Failure::error(format!("{}: {e}", path.display())))?;
+    // The time is the sample index column (or the row order) over the rate: check it alike.
+    let mut notes = Vec::new();
+    check_time(&mut recording, input.rate_hz, &mut notes);
     Ok(Loaded {
         recording,
         sections,
         name: path.display().to_string(),
-        notes: Vec::new(),
+        notes,
     })
 }
 

@@ -311,7 +311,7 @@ impl CalibrationFile {
     /// plausible, and the top-level calibration finite, non-singular and within the sanity limits
     /// (what `apply`, `verify` and every export use).
     pub fn check(&self) -> Result<(), String> {
-        self.plan.validate().map_err(|e| e.to_string())?;
+        self.plan.validate_sizes().map_err(|e| e.to_string())?;
         let g = self.gravity_mps2;
         if !(9.7..=9.9).contains(&g) {
             return Err(format!(

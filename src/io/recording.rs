@@ -244,14 +244,14 @@ fn field(
             ""
         };
         format!(
-            "field {} ({name}) is not a number: {}{hint}",
+            "field {} is not a number ({name} = {}){hint}",
             k + 1,
             quote(f)
         )
     })?;
     if !v.is_finite() {
         return Err(format!(
-            "field {} ({name}) is not finite: {}",
+            "field {} is not finite ({name} = {})",
             k + 1,
             quote(f)
         ));
@@ -271,11 +271,11 @@ fn field(
 fn parse_line(line: &[u8], cols: &Columns, fields: &mut [f64; 8]) -> Result<(), String> {
     let parts: Vec<&[u8]> = line.split(|&b| b == cols.separator).collect();
     if parts.len() != cols.count {
+        // The count says it; the line itself may be anything (binary), so it is not quoted.
         return Err(format!(
-            "{} fields, the header names {}: {}",
+            "{} fields, the header names {}",
             parts.len(),
-            cols.count,
-            quote(line)
+            cols.count
         ));
     }
     let accel = Some((MAX_ACCEL_MPS2, "m/s²"));

@@ -411,8 +411,10 @@ pub fn read_sections(
     for (name, b) in &list {
         if b.start >= b.end || b.end > n_samples {
             return Err(format!(
-                "imucal section list: '{name}' spans samples {}..{}, outside the recording's {n_samples}",
-                b.start, b.end
+                "imucal section list: {} spans samples {}..{}, outside the recording's {n_samples}",
+                quote_str(name),
+                b.start,
+                b.end
             ));
         }
         let kind = section_kind(name, b.end - b.start, rate_hz, turn_deg)
