@@ -166,7 +166,7 @@ pub enum RecordingError {
     #[error("no time column and no sample rate: pass --rate-hz")]
     NoRate,
     /// Not one line held a sample.
-    #[error("no valid sample in the recording ({skipped} line(s) skipped{})", first_reason(.first))]
+    #[error("{}", empty_message(*.skipped, .first))]
     Empty {
         /// Lines skipped.
         skipped: usize,
@@ -175,10 +175,15 @@ pub enum RecordingError {
     },
 }
 
-fn first_reason(first: &Option<BadLine>) -> String {
-    first.as_ref().map_or(String::new(), |b| {
-        format!("; line {}: {}", b.line, b.reason)
-    })
+fn empty_message(skipped: usize, first: &Option<BadLine>) -> String {
+    match first {
+        None if skipped == 0 => "a header (line 1) and no sample lines after it".into(),
+        None => format!("no valid sample in the recording ({skipped} line(s) skipped)"),
+        Some(b) => format!(
+            "no valid sample in the recording ({skipped} line(s) skipped; line {}: {})",
+            b.line, b.reason
+        ),
+    }
 }
 
 /// Where each quantity sits in a line.

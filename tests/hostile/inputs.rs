@@ -137,6 +137,20 @@ fn an_empty_file_says_so() {
 }
 
 #[test]
+fn a_header_alone_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let rec = p(&dir, "header.csv");
+    std::fs::write(&rec, "t_s,ax,ay,az,gx,gy,gz\n\n").unwrap();
+    let o = fit(&rec, &dir, &[]);
+    let t = text(&o);
+    assert_eq!(o.status.code(), Some(1), "{t}");
+    assert!(
+        t.contains("a header (line 1) and no sample lines after it"),
+        "{t}"
+    );
+}
+
+#[test]
 fn binary_input_prints_no_control_bytes() {
     let dir = tempfile::tempdir().unwrap();
     let rec = p(&dir, "bin.csv");
@@ -463,7 +477,10 @@ fn a_segment_listed_twice_is_refused_naming_both() {
     let mut v = super::bin::json(&segs);
     let first = v["segments"][0].clone();
     v["segments"].as_array_mut().unwrap().push(first);
-    std::fs::write(&segs, serde_json::to_string(&v).unwrap()).unwrap();
+    // With a byte-order mark, which is read past as in a CSV.
+    let mut bytes = b"\xef\xbb\xbf".to_vec();
+    bytes.extend(serde_json::to_string(&v).unwrap().into_bytes());
+    std::fs::write(&segs, bytes).unwrap();
     let o = fit(&rec, &dir, &["--segments", &segs]);
     let t = text(&o);
     assert_eq!(o.status.code(), Some(1), "{t}");
