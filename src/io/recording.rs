@@ -501,6 +501,41 @@ mod tests {
     }
 
     #[test]
+    fn semicolons_tabs_ranges_and_line_numbers() {
+        let text = "\u{feff}t_s;ax;ay;az;gx;gy;gz\n0;1;2;3;4;5;6\n\n0.01;1e308;2;3;4;5;6\n0.02;1;2;3;4;5;6\n";
+        let rec = read_csv(text.as_bytes(), None).unwrap();
+        assert_eq!(rec.samples.len(), 2);
+        assert_eq!(rec.bad_lines[0].line, 4);
+        assert!(
+            rec.bad_lines[0].reason.contains("field 2 (ax) = 1e308"),
+            "{:?}",
+            rec.bad_lines
+        );
+        // Sample 1 comes from line 5, after a blank and a skipped line.
+        assert_eq!((rec.line_of(0), rec.line_of(1)), (2, 5));
+        let tabs = text.replace(';', "\t");
+        assert_eq!(read_csv(tabs.as_bytes(), None).unwrap().samples.len(), 2);
+        let err = read_csv(&b""[..], None).unwrap_err();
+        assert!(matches!(err, RecordingError::EmptyFile), "{err}");
+    }
+
+    #[test]
+    fn time_warnings_name_lines() {
+        let mut text = String::from("t_s,ax,ay,az,gx,gy,gz\n");
+        for k in 0..100 {
+            let t = if k == 50 { 0.49 } else { k as f64 * 0.01 };
+            text.push_str(&format!("{t},0,0,9.8,0,0,0\n"));
+        }
+        let rec = read_csv(text.as_bytes(), None).unwrap();
+        let w = rec.time_warnings();
+        assert_eq!(w.len(), 1, "{w:?}");
+        assert!(
+            w[0].contains("1 duplicated timestamp(s) (line 52 (0.49 s after 0.49 s))"),
+            "{w:?}"
+        );
+    }
+
+    #[test]
     fn header_errors_name_the_column() {
         let err = read_csv("t_s,ax,ay,az,gx,gy\n".as_bytes(), None).unwrap_err();
         assert!(err.to_string().contains("'gz'"), "{err}");
