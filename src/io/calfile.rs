@@ -3,6 +3,7 @@
 //! `corrected = T · reading + c`, reading in SI units. The top-level `accelerometer` and
 //! `gyroscope` blocks hold the chosen method's result; `methods` holds every method's.
 
+use crate::calib::correction::Correction;
 use crate::calib::fit::{FitReport, Method, TriadFit};
 use crate::calib::ls::{Estimate, ModelScope};
 use crate::calib::model::{TriadCalibration, PARAM_NAMES};
@@ -10,12 +11,15 @@ use crate::calib::plan::Plan;
 use crate::calib::quality::{self, SegmentResidual};
 use crate::calib::samples::Sample;
 use crate::calib::segments::Segment;
+use crate::calib::text::{clip, quote_str};
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
 pub const FORMAT: &str = "memscal-calibration";
 pub const VERSION: u32 = 1;
+/// The highest sample rate a calibration file may state, Hz.
+pub const MAX_SAMPLE_RATE_HZ: f64 = 1e6;
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
@@ -274,13 +278,15 @@ impl CalibrationFile {
     /// Read a file this version wrote; wrong format or version, a missing key or a null where a
     /// number belongs is an error that names it.
     pub fn from_json(text: &str) -> Result<CalibrationFile, String> {
-        let v: serde_json::Value =
-            serde_json::from_str(text).map_err(|e| format!("calibration file: {e}"))?;
+        let text = crate::io::limits::strip_bom(text);
+        let v: serde_json::Value = serde_json::from_str(text)
+            .map_err(|e| format!("calibration file: {}", clip(&e.to_string())))?;
         match v.get("format").and_then(|f| f.as_str()) {
             Some(FORMAT) => {}
             Some(other) => {
                 return Err(format!(
-                    "calibration file: format is '{other}', expected '{FORMAT}'"
+                    "calibration file: format is {}, expected '{FORMAT}'",
+                    quote_str(other)
                 ))
             }
             None => return Err("calibration file: missing key 'format'".into()),
@@ -292,7 +298,43 @@ impl CalibrationFile {
         }
         // The path names the key: `accelerometer.bias[1]: invalid type: null, expected f64`
         // is what a NaN written as null reads back as.
-        serde_path_to_error::deserialize(v)
-            .map_err(|e| format!("calibration file: {}: {}", e.path(), e.inner()))
+        let file: CalibrationFile = serde_path_to_error::deserialize(v).map_err(|e| {
+            let (path, inner) = (e.path().to_string(), e.inner().to_string());
+            format!("calibration file: {}: {}", clip(&path), clip(&inner))
+        })?;
+        file.check()
+            .map_err(|e| format!("calibration file refused: {e}"))?;
+        Ok(file)
+    }
+
+    /// The semantic checks of a file read: the plan valid, gravity, rate and temperature
+    /// plausible, and the top-level calibration finite, non-singular and within the sanity limits
+    /// (what `apply`, `verify` and every export use).
+    pub fn check(&self) -> Result<(), String> {
+        self.plan.validate_sizes().map_err(|e| e.to_string())?;
+        let g = self.gravity_mps2;
+        if !(9.7..=9.9).contains(&g) {
+            return Err(format!(
+                "gravity_mps2 = {g:e}: local gravity must lie in 9.7 … 9.9 m/s²"
+            ));
+        }
+        let r = self.sample_rate_hz;
+        if !(r > 0.0 && r <= MAX_SAMPLE_RATE_HZ) {
+            return Err(format!(
+                "sample_rate_hz = {r:e}: must lie in (0, {MAX_SAMPLE_RATE_HZ:e}] Hz"
+            ));
+        }
+        if let Some(t) = self.metadata.temperature_c {
+            if !(-273.15..=1000.0).contains(&t) {
+                return Err(format!(
+                    "metadata.temperature_c = {t:e}: not a temperature (−273.15 … 1000 °C)"
+                ));
+            }
+        }
+        let correction = Correction::new(
+            self.accelerometer.calibration(),
+            self.gyroscope.calibration(),
+        );
+        crate::io::calcheck::check(&correction, g).map_err(|e| e.to_string())
     }
 }

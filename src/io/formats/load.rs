@@ -1,8 +1,10 @@
 //! Any calibration file we read, as a [`Correction`]: memscal JSON (strict) or imucal JSON.
 
 use crate::calib::correction::Correction;
+use crate::calib::text::clip;
 use crate::calib::verify::Tolerances;
 use crate::io::calfile::CalibrationFile;
+use crate::io::limits::{read_document, strip_bom, DocumentError};
 use std::path::Path;
 
 /// A loaded calibration and what was assumed in loading it.
@@ -15,9 +17,11 @@ pub struct Loaded {
     pub warnings: Vec<String>,
 }
 
+/// A calibration from its JSON text (a leading byte-order mark is dropped), checked.
 pub fn from_text(text: &str) -> Result<Loaded, String> {
-    let v: serde_json::Value =
-        serde_json::from_str(text).map_err(|e| format!("not a calibration file: {e}"))?;
+    let text = crate::io::limits::strip_bom(text);
+    let v: serde_json::Value = serde_json::from_str(text)
+        .map_err(|e| format!("not a calibration file: {}", clip(&e.to_string())))?;
     if v.get("format").is_some() {
         let file = CalibrationFile::from_json(text)?;
         let correction = Correction::new(
@@ -43,8 +47,10 @@ pub fn from_text(text: &str) -> Result<Loaded, String> {
     Err("not a calibration file: no 'format' key (memscal) and no 'cal_type' key (imucal)".into())
 }
 
+/// A calibration file, at most [`MAX_DOCUMENT_BYTES`](crate::io::limits::MAX_DOCUMENT_BYTES).
 pub fn from_file(path: &Path) -> Result<Loaded, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let text =
+        read_document(path, "calibration file").map_err(|e| format!("{}: {e}", path.display()))?;
     from_text(&text).map_err(|e| format!("{}: {e}", path.display()))
 }
 
@@ -53,6 +59,11 @@ pub fn tolerances(path: Option<&Path>) -> Result<Tolerances, String> {
     let Some(p) = path else {
         return Ok(Tolerances::default());
     };
-    let text = std::fs::read_to_string(p).map_err(|e| format!("{}: {e}", p.display()))?;
-    Tolerances::from_toml(&text).map_err(|e| format!("{}: {e}", p.display()))
+    let text = match read_document(p, "tolerance file") {
+        Ok(t) => t,
+        // An empty tolerance file sets nothing: the defaults.
+        Err(DocumentError::Empty { .. }) => String::new(),
+        Err(e) => return Err(format!("{}: {e}", p.display())),
+    };
+    Tolerances::from_toml(strip_bom(&text)).map_err(|e| format!("{}: {}", p.display(), clip(&e)))
 }
