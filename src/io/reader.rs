@@ -30,6 +30,8 @@ pub struct Status {
     pub dropped_batches: u64,
     /// The first malformed lines or frames, verbatim.
     pub examples: Vec<String>,
+    /// Resets, steps back and repeats of the device's clock (when the stream carries one).
+    pub clock: super::timestamps::ClockEvents,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -261,6 +263,7 @@ fn pump(
             status.samples = st.samples;
             status.malformed = st.malformed;
             status.examples = st.examples.clone();
+            status.clock = stamps.events();
             status.rate_hz =
                 (status.samples - samples_at_status) as f64 / last_status.elapsed().as_secs_f64();
             samples_at_status = status.samples;

@@ -7,12 +7,26 @@
 //! rate: samples in one read are spread at the measured period, and the estimate leans 5 % per
 //! sample toward the receive time, so a burst of buffered bytes cannot compress time.
 
+/// Irregularities of a device clock, counted as they are met (the time given stays as the rule
+/// says: a reset is re-based, a small step back or a repeat is kept).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ClockEvents {
+    /// Steps back by more than a second: resets or wraps, re-based.
+    pub resets: u64,
+    /// Steps back by up to a second.
+    pub backwards: u64,
+    /// Samples with the same device time as the one before.
+    pub repeats: u64,
+}
+
+/// Gives each live sample its time (see the module's rule).
 #[derive(Clone, Debug, Default)]
 pub struct Timestamper {
     device_zero: Option<f64>,
     host_zero: Option<f64>,
     last: Option<f64>,
     n: u64,
+    events: ClockEvents,
 }
 
 impl Timestamper {
@@ -25,11 +39,20 @@ impl Timestamper {
                 match self.last {
                     Some(last) if t < last - 1.0 => {
                         // Reset or wrap: carry on one period after the last sample.
+                        self.events.resets += 1;
                         let period = last / (self.n.max(2) - 1) as f64;
                         self.device_zero = Some(d - (last + period));
                         last + period
                     }
-                    _ => t,
+                    Some(last) => {
+                        if t < last {
+                            self.events.backwards += 1;
+                        } else if t == last {
+                            self.events.repeats += 1;
+                        }
+                        t
+                    }
+                    None => t,
                 }
             }
             None => {
@@ -55,9 +78,27 @@ impl Timestamper {
     }
 }
 
+impl Timestamper {
+    /// What the device clock did so far.
+    pub fn events(&self) -> ClockEvents {
+        self.events
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn clock_irregularities_are_counted() {
+        let mut ts = Timestamper::default();
+        for d in [0.0, 0.01, 0.01, 0.005, 0.02, 0.0, 0.01] {
+            ts.stamp(Some(10.0 + d), 0.0);
+        }
+        ts.stamp(Some(1.0), 0.0);
+        let e = ts.events();
+        assert_eq!((e.repeats, e.backwards, e.resets), (1, 2, 1), "{e:?}");
+    }
 
     #[test]
     fn device_time_wins_even_in_bursts_and_survives_a_reset() {
