@@ -6,7 +6,9 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use egui_kittest::Harness;
 use memscal::calib::plan::Plan;
 use memscal::calib::sim::{simulate_plan, SimConfig, Truth};
-use memscal::gui::app::{App, Settings, Step};
+use memscal::gui::app::App;
+use memscal::gui::settings::Settings;
+use memscal::gui::wizard::Step;
 use std::time::Instant;
 
 fn app_with_history() -> App {
@@ -19,8 +21,8 @@ fn app_with_history() -> App {
     let mut samples = simulate_plan(&plan, &config, Truth::random(2), 2, None);
     samples.truncate(600_000);
     let mut app = App::new(Settings::default(), 1.0);
-    app.restart_capture(plan);
-    app.push_samples(&samples);
+    app.session.restart_capture(plan);
+    app.session.push_samples(&samples);
     app.step = Step::Poses;
     app
 }
@@ -28,7 +30,13 @@ fn app_with_history() -> App {
 fn frame(c: &mut Criterion) {
     let mut h = Harness::builder()
         .with_size([1280.0, 900.0])
-        .build_ui_state(|ui, app: &mut App| app.show(ui), app_with_history());
+        .build_ui_state(
+            |ui, app: &mut App| {
+                app.background(ui.ctx());
+                app.show(ui)
+            },
+            app_with_history(),
+        );
     h.step();
     let mut times: Vec<f64> = (0..200)
         .map(|_| {

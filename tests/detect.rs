@@ -148,7 +148,7 @@ fn a_tilted_still_interval_is_rejected_with_its_angle() {
     assert!(
         det.rejected
             .iter()
-            .any(|r| r.reason.contains("tilted 45.0°")),
+            .any(|r| r.reason.to_string().contains("tilted 45.0°")),
         "{:?}",
         det.rejected
     );

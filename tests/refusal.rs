@@ -176,7 +176,7 @@ fn a_result_outside_the_sanity_limits_is_rejected_with_the_value() {
         &FitSettings::default(),
     )
     .unwrap();
-    let rej = report.rejections();
+    let rej: Vec<String> = report.rejections().iter().map(|r| r.to_string()).collect();
     assert!(!report.accepted());
     assert!(
         rej.iter().any(

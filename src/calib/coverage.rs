@@ -24,8 +24,86 @@ pub enum Coverage {
 /// The outcome of the coverage check for one triad.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct CoverageReport {
-    pub refusals: Vec<String>,
-    pub warnings: Vec<String>,
+    pub refusals: Vec<Gap>,
+    pub warnings: Vec<Gap>,
+}
+
+/// What the captured segments lack, with what it leaves undetermined or unchecked.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Gap {
+    /// Neither pose of an accelerometer axis: its column is not determined.
+    AccelAxisMissing {
+        axis: usize,
+        pos: SignedAxis,
+        neg: SignedAxis,
+    },
+    /// One pose of an accelerometer axis: its column rests on the other alone.
+    AccelOneSide {
+        axis: usize,
+        have: SignedAxis,
+        lack: SignedAxis,
+    },
+    /// Planned poses not captured.
+    PosesMissing(Vec<SignedAxis>),
+    /// Too few poses to separate offsets from scales.
+    TooFewPoses(Vec<SignedAxis>),
+    /// No rate step turns about a gyroscope axis.
+    GyroAxisMissing { axis: usize },
+    /// A gyroscope axis seen at only two rates: no residual checks its column.
+    GyroTwoRates { axis: usize },
+    /// Planned rate steps not captured: (mounting, °/s).
+    StepsMissing(Vec<(SignedAxis, f64)>),
+}
+
+impl Gap {
+    /// Whether redoing rate-table steps (rather than poses) fills it.
+    pub fn needs_rate_steps(&self) -> bool {
+        matches!(
+            self,
+            Gap::GyroAxisMissing { .. } | Gap::GyroTwoRates { .. } | Gap::StepsMissing(_)
+        )
+    }
+}
+
+impl std::fmt::Display for Gap {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Gap::AccelAxisMissing { axis, pos, neg } => write!(
+                f,
+                "accelerometer: poses {pos} and {neg} missing: {} are not determined",
+                column_params(*axis)
+            ),
+            Gap::AccelOneSide { axis, have, lack } => write!(
+                f,
+                "accelerometer: pose {lack} missing: {} rest on pose {have} alone, with no residual to check them",
+                column_params(*axis)
+            ),
+            Gap::PosesMissing(missing) => {
+                write!(f, "accelerometer: planned poses missing: {}", list(missing))
+            }
+            Gap::TooFewPoses(seen) => write!(
+                f,
+                "accelerometer: poses {} alone do not separate the offsets c_x, c_y, c_z from the scales",
+                list(seen)
+            ),
+            Gap::GyroAxisMissing { axis } => write!(
+                f,
+                "gyroscope: no rate step turns about the {} axis: {} are not determined",
+                AXIS_NAMES[*axis],
+                column_params(*axis)
+            ),
+            Gap::GyroTwoRates { axis } => write!(
+                f,
+                "gyroscope: the {} axis is seen at only two rates: {} have no residual to check them",
+                AXIS_NAMES[*axis],
+                column_params(*axis)
+            ),
+            Gap::StepsMissing(steps) => {
+                let names: Vec<String> = steps.iter().map(|(m, r)| format!("{m} {r:+} °/s")).collect();
+                write!(f, "gyroscope: planned rate steps missing: {}", names.join(", "))
+            }
+        }
+    }
 }
 
 /// Names of the three parameters of column `j`: `k_j` and the `m_ij`.
@@ -64,20 +142,20 @@ pub fn accelerometer(segments: &[Segment], plan: &Plan, mode: Coverage) -> Cover
     for j in 0..3 {
         let (pos, neg) = (SignedAxis::new(j, true), SignedAxis::new(j, false));
         match (seen.contains(&pos), seen.contains(&neg)) {
-            (false, false) => rep.refusals.push(format!(
-                "accelerometer: poses {pos} and {neg} missing: {} are not determined",
-                column_params(j)
-            )),
+            (false, false) => rep
+                .refusals
+                .push(Gap::AccelAxisMissing { axis: j, pos, neg }),
             (true, false) | (false, true) => {
                 let (have, lack) = if seen.contains(&pos) {
                     (pos, neg)
                 } else {
                     (neg, pos)
                 };
-                let msg = format!(
-                    "accelerometer: pose {lack} missing: {} rest on pose {have} alone, with no residual to check them",
-                    column_params(j)
-                );
+                let msg = Gap::AccelOneSide {
+                    axis: j,
+                    have,
+                    lack,
+                };
                 match mode {
                     Coverage::Strict => rep.refusals.push(msg),
                     Coverage::Partial => rep.warnings.push(msg),
@@ -87,17 +165,12 @@ pub fn accelerometer(segments: &[Segment], plan: &Plan, mode: Coverage) -> Cover
         }
     }
     if mode == Coverage::Strict && !missing.is_empty() && rep.refusals.is_empty() {
-        rep.refusals.push(format!(
-            "accelerometer: planned poses missing: {}",
-            list(&missing)
-        ));
+        rep.refusals.push(Gap::PosesMissing(missing));
     }
     // Four points are needed to separate offsets from scales (an affine fit in 3-D).
     if rep.refusals.is_empty() && seen.len() < 4 {
-        rep.refusals.push(format!(
-            "accelerometer: poses {} alone do not separate the offsets c_x, c_y, c_z from the scales",
-            list(&seen.iter().collect::<Vec<_>>())
-        ));
+        rep.refusals
+            .push(Gap::TooFewPoses(seen.iter().copied().collect()));
     }
     rep
 }
@@ -120,7 +193,7 @@ pub fn gyroscope(segments: &[Segment], plan: &Plan, mode: Coverage) -> CoverageR
     for &m in &gp.mountings {
         for &r in &gp.rates_dps {
             if !steps.iter().any(|&(sm, sr)| sm == m && sr == r) {
-                missing.push(format!("{m} {r:+} °/s"));
+                missing.push((m, r));
             }
         }
     }
@@ -136,16 +209,8 @@ pub fn gyroscope(segments: &[Segment], plan: &Plan, mode: Coverage) -> CoverageR
         levels.sort_by(f64::total_cmp);
         levels.dedup();
         let msg = match levels.len() {
-            0 | 1 => Some((true, format!(
-                "gyroscope: no rate step turns about the {} axis: {} are not determined",
-                AXIS_NAMES[j],
-                column_params(j)
-            ))),
-            2 => Some((false, format!(
-                "gyroscope: the {} axis is seen at only two rates: {} have no residual to check them",
-                AXIS_NAMES[j],
-                column_params(j)
-            ))),
+            0 | 1 => Some((true, Gap::GyroAxisMissing { axis: j })),
+            2 => Some((false, Gap::GyroTwoRates { axis: j })),
             _ => None,
         };
         match msg {
@@ -156,10 +221,7 @@ pub fn gyroscope(segments: &[Segment], plan: &Plan, mode: Coverage) -> CoverageR
         }
     }
     if !missing.is_empty() {
-        let msg = format!(
-            "gyroscope: planned rate steps missing: {}",
-            missing.join(", ")
-        );
+        let msg = Gap::StepsMissing(missing);
         match mode {
             Coverage::Strict => rep.refusals.push(msg),
             Coverage::Partial => rep.warnings.push(msg),

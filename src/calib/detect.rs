@@ -22,7 +22,115 @@ const FLOOR_QUANTILE: f64 = 0.1;
 pub struct Rejected {
     pub start: usize,
     pub end: usize,
-    pub reason: String,
+    pub reason: Unusable,
+}
+
+/// Why a steady interval is not a planned pose or rate step, with the figures that say so.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Unusable {
+    /// The accelerometer reads nothing to take a direction from.
+    NoGravity,
+    /// Still, but further from the nearest axis than a pose allows.
+    Tilted {
+        up: SignedAxis,
+        angle_deg: f64,
+        tolerance_deg: f64,
+    },
+    /// The specific force is far from 1 g: not resting.
+    NotStatic { norm_g: f64 },
+    /// The rate changes across the hold (a table spinning up or down).
+    Drifts { drift_dps: f64 },
+    /// Turning, but the plan has no rate steps.
+    TurningWithoutRates { rate_dps: f64 },
+    /// Turning at a rate no planned step is near.
+    UnplannedRate {
+        rate_dps: f64,
+        up: SignedAxis,
+        tolerance: f64,
+    },
+    /// Turning with an axis up that the plan does not mount.
+    UnplannedMounting { up: SignedAxis },
+    /// Still with an axis up that the plan does not ask for.
+    UnplannedPose { pose: SignedAxis },
+    /// A planned pose or step, held for less than the detector needs.
+    TooShort {
+        kind: SegmentKind,
+        held_s: f64,
+        needed_s: f64,
+    },
+}
+
+impl Unusable {
+    /// The pose or mounting the reason is about, where it names one.
+    pub fn axis(&self) -> Option<SignedAxis> {
+        match *self {
+            Unusable::Tilted { up, .. }
+            | Unusable::UnplannedRate { up, .. }
+            | Unusable::UnplannedMounting { up } => Some(up),
+            Unusable::UnplannedPose { pose } => Some(pose),
+            Unusable::TooShort { kind, .. } => Some(kind.up()),
+            _ => None,
+        }
+    }
+
+    /// The planned pose or step the reason is about, where it is one.
+    pub fn kind(&self) -> Option<SegmentKind> {
+        match *self {
+            Unusable::TooShort { kind, .. } => Some(kind),
+            _ => None,
+        }
+    }
+}
+
+impl std::fmt::Display for Unusable {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            Unusable::NoGravity => write!(f, "no gravity reading"),
+            Unusable::Tilted {
+                up,
+                angle_deg,
+                tolerance_deg,
+            } => write!(
+                f,
+                "still, but tilted {angle_deg:.1}° from {up} up (tolerance {tolerance_deg:.0}°)"
+            ),
+            Unusable::NotStatic { norm_g } => write!(f, "reads {norm_g:.3} g: not a static pose"),
+            Unusable::Drifts { drift_dps } => {
+                write!(f, "rate drifts by {drift_dps:.3} °/s across the hold")
+            }
+            Unusable::TurningWithoutRates { rate_dps } => write!(
+                f,
+                "turning at {rate_dps:.1} °/s, and the plan has no rate steps"
+            ),
+            Unusable::UnplannedRate {
+                rate_dps,
+                up,
+                tolerance,
+            } => write!(
+                f,
+                "turning at {rate_dps:+.1} °/s with {up} up: no planned rate within {:.0} %",
+                tolerance * 100.0
+            ),
+            Unusable::UnplannedMounting { up } => {
+                write!(f, "turning with {up} up, a mounting not in the plan")
+            }
+            Unusable::UnplannedPose { pose } => {
+                write!(f, "still with {pose} up, a pose not in the plan")
+            }
+            Unusable::TooShort {
+                kind,
+                held_s,
+                needed_s,
+            } => {
+                let what = if kind.is_pose() { "pose" } else { "rate step" };
+                write!(
+                    f,
+                    "{} held {held_s:.1} s, shorter than the {needed_s:.1} s needed for a {what}",
+                    kind.label()
+                )
+            }
+        }
+    }
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -41,7 +149,7 @@ pub struct Detection {
 #[derive(Clone, Debug, PartialEq)]
 pub struct OpenHold {
     pub start: usize,
-    pub kind: Result<SegmentKind, String>,
+    pub kind: Result<SegmentKind, Unusable>,
     pub held_s: f64,
 }
 
@@ -221,21 +329,21 @@ pub fn classify(
     rate_hz: f64,
     plan: &Plan,
     gyro_threshold: f64,
-) -> Result<SegmentKind, String> {
+) -> Result<SegmentKind, Unusable> {
     let d = &plan.detection;
     let g = plan.gravity();
     let (acc, gyr) = mean_of(seg);
-    let (up, angle) = SignedAxis::nearest(&acc).ok_or("no gravity reading")?;
+    let (up, angle) = SignedAxis::nearest(&acc).ok_or(Unusable::NoGravity)?;
     if angle.to_degrees() > d.pose_tolerance_deg {
-        return Err(format!(
-            "still, but tilted {:.1}° from {up} up (tolerance {:.0}°)",
-            angle.to_degrees(),
-            d.pose_tolerance_deg
-        ));
+        return Err(Unusable::Tilted {
+            up,
+            angle_deg: angle.to_degrees(),
+            tolerance_deg: d.pose_tolerance_deg,
+        });
     }
     let norm = acc.norm() / g;
     if !(0.8..=1.2).contains(&norm) {
-        return Err(format!("reads {norm:.3} g: not a static pose"));
+        return Err(Unusable::NotStatic { norm_g: norm });
     }
     check_drift(seg, gyro_threshold)?;
     let dur = duration_s(seg, 0, seg.len(), rate_hz);
@@ -243,10 +351,9 @@ pub fn classify(
     let kind = match &plan.gyroscope {
         None => {
             if gyr.norm().to_degrees() > 30.0 {
-                return Err(format!(
-                    "turning at {:.1} °/s, and the plan has no rate steps",
-                    gyr.norm().to_degrees()
-                ));
+                return Err(Unusable::TurningWithoutRates {
+                    rate_dps: gyr.norm().to_degrees(),
+                });
             }
             SegmentKind::Pose { pose: up }
         }
@@ -266,13 +373,14 @@ pub fn classify(
             } else {
                 let rate = nearest.unwrap_or(0.0);
                 if (omega - rate).abs() > d.rate_tolerance * rate.abs() {
-                    return Err(format!(
-                        "turning at {omega:+.1} °/s with {up} up: no planned rate within {:.0} %",
-                        d.rate_tolerance * 100.0
-                    ));
+                    return Err(Unusable::UnplannedRate {
+                        rate_dps: omega,
+                        up,
+                        tolerance: d.rate_tolerance,
+                    });
                 }
                 if !gp.mountings.contains(&up) {
-                    return Err(format!("turning with {up} up, a mounting not in the plan"));
+                    return Err(Unusable::UnplannedMounting { up });
                 }
                 SegmentKind::Rate {
                     mounting: up,
@@ -281,30 +389,28 @@ pub fn classify(
             }
         }
     };
-    let (hold, what) = match kind {
+    let hold = match kind {
         SegmentKind::Pose { pose } => {
             if !plan.accelerometer.poses.contains(&pose) {
-                return Err(format!("still with {pose} up, a pose not in the plan"));
+                return Err(Unusable::UnplannedPose { pose });
             }
-            (plan.accelerometer.hold_s, "pose")
+            plan.accelerometer.hold_s
         }
-        SegmentKind::Rate { .. } => (
-            plan.gyroscope.as_ref().map_or(0.0, |g| g.hold_s),
-            "rate step",
-        ),
+        SegmentKind::Rate { .. } => plan.gyroscope.as_ref().map_or(0.0, |g| g.hold_s),
     };
     let need = d.min_hold_fraction * hold;
     if dur < need {
-        return Err(format!(
-            "{} held {dur:.1} s, shorter than the {need:.1} s needed for a {what}",
-            kind.label()
-        ));
+        return Err(Unusable::TooShort {
+            kind,
+            held_s: dur,
+            needed_s: need,
+        });
     }
     Ok(kind)
 }
 
 /// A slow ramp can pass the variance test window by window: compare the first and last fifth.
-fn check_drift(seg: &[Sample], gyro_threshold: f64) -> Result<(), String> {
+fn check_drift(seg: &[Sample], gyro_threshold: f64) -> Result<(), Unusable> {
     let fifth = seg.len() / 5;
     if fifth < 2 {
         return Ok(());
@@ -316,10 +422,9 @@ fn check_drift(seg: &[Sample], gyro_threshold: f64) -> Result<(), String> {
         6.0 * (2.0 * gyro_threshold / fifth as f64).sqrt() + 1e-3 * g0.norm().max(g1.norm());
     let drift = (g1 - g0).norm();
     if drift > allowed {
-        return Err(format!(
-            "rate drifts by {:.3} °/s across the hold",
-            drift.to_degrees()
-        ));
+        return Err(Unusable::Drifts {
+            drift_dps: drift.to_degrees(),
+        });
     }
     Ok(())
 }

@@ -1,14 +1,15 @@
 //! One calibration run: coverage checks, the three estimators on the same segments, quality.
 
-use super::coverage::{self, Coverage};
+use super::axis::SignedAxis;
+use super::coverage::{self, Coverage, Gap};
 use super::ft::{self, FtResult, FtSettings};
 use super::ls::{self, Estimate, LsError, LsSettings, ModelScope, Observation};
 use super::model::Triad;
 use super::plan::Plan;
-use super::quality::{self, Limits, SegmentResidual};
+use super::quality::{self, LimitBreak, Limits, SegmentResidual};
 use super::rls::{self, RlsNoise, RlsResult, RlsSettings, Span};
 use super::samples::Sample;
-use super::segments::{Segment, SegmentStats};
+use super::segments::{Segment, SegmentKind, SegmentStats};
 
 /// The estimator whose result goes into the top-level blocks of a calibration file.
 #[derive(
@@ -74,7 +75,7 @@ pub struct TriadFit {
     pub residual_rms: [f64; 3],
     pub warnings: Vec<String>,
     /// Broken sanity limits: a non-empty list rejects the result.
-    pub rejections: Vec<String>,
+    pub rejections: Vec<LimitBreak>,
 }
 
 impl TriadFit {
@@ -102,7 +103,7 @@ pub struct FitReport {
 
 impl FitReport {
     /// Every reason not to trust the result; empty when it is accepted.
-    pub fn rejections(&self) -> Vec<String> {
+    pub fn rejections(&self) -> Vec<LimitBreak> {
         self.accel
             .rejections
             .iter()
@@ -118,17 +119,106 @@ impl FitReport {
 
 #[derive(Debug, thiserror::Error)]
 pub enum FitError {
-    /// The segments cannot determine the result; each line names what is missing.
-    #[error("calibration refused:\n  {}", .0.join("\n  "))]
-    Refused(Vec<String>),
+    /// The segments cannot determine the result; each names what is missing.
+    #[error("calibration refused:\n  {}", lines(.0))]
+    Refused(Vec<Refusal>),
+}
+
+fn lines(r: &[Refusal]) -> String {
+    r.iter()
+        .map(|x| x.to_string())
+        .collect::<Vec<_>>()
+        .join("\n  ")
+}
+
+/// One reason the segments cannot give a calibration.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Refusal {
+    /// A segment's sample range lies outside the recording.
+    BadSpan {
+        segment: usize,
+        kind: SegmentKind,
+        start: usize,
+        end: usize,
+        samples: usize,
+    },
+    /// A segment's gravity points away from its label.
+    PoseMismatch {
+        segment: usize,
+        kind: SegmentKind,
+        read: SignedAxis,
+        angle_deg: f64,
+        off_deg: f64,
+        tolerance_deg: f64,
+    },
+    /// The segments leave parameters undetermined or unchecked.
+    Coverage(Gap),
+    /// An estimator could not solve.
+    Solver { triad: Triad, error: String },
+}
+
+impl Refusal {
+    /// Whether redoing rate-table steps (rather than poses) answers it.
+    pub fn needs_rate_steps(&self) -> bool {
+        match self {
+            Refusal::Coverage(g) => g.needs_rate_steps(),
+            Refusal::Solver { triad, .. } => *triad == Triad::Gyroscope,
+            Refusal::BadSpan { kind, .. } | Refusal::PoseMismatch { kind, .. } => !kind.is_pose(),
+        }
+    }
+}
+
+impl std::fmt::Display for Refusal {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Refusal::BadSpan {
+                segment,
+                kind,
+                start,
+                end,
+                samples,
+            } => write!(
+                f,
+                "segment {} ({}) spans samples {start}..{end} of {samples}",
+                segment + 1,
+                kind.label()
+            ),
+            Refusal::PoseMismatch {
+                segment,
+                kind,
+                read,
+                angle_deg,
+                off_deg,
+                tolerance_deg,
+            } => {
+                let expected = kind.up();
+                let what = if *read == expected {
+                    format!("is tilted {angle_deg:.1}°")
+                } else {
+                    format!("reads {read} up")
+                };
+                write!(
+                    f,
+                    "segment {} ({}) {what}, expected {expected} up ({off_deg:.1}° off, tolerance {tolerance_deg:.0}°)",
+                    segment + 1,
+                    kind.label()
+                )
+            }
+            Refusal::Coverage(g) => write!(f, "{g}"),
+            Refusal::Solver { triad, error } => write!(f, "{}: {error}", triad.name()),
+        }
+    }
 }
 
 fn refuse(triad: Triad, e: LsError) -> FitError {
-    FitError::Refused(vec![format!("{}: {e}", triad.name())])
+    FitError::Refused(vec![Refusal::Solver {
+        triad,
+        error: e.to_string(),
+    }])
 }
 
 /// A segment whose gravity points far from its label is an error in the annotation, not data.
-fn pose_checks(samples: &[Sample], segments: &[Segment], limits: &Limits) -> Vec<String> {
+fn pose_checks(samples: &[Sample], segments: &[Segment], limits: &Limits) -> Vec<Refusal> {
     let mut out = Vec::new();
     for (k, seg) in segments.iter().enumerate() {
         let st = SegmentStats::of(&samples[seg.start..seg.end], Triad::Accelerometer);
@@ -136,17 +226,14 @@ fn pose_checks(samples: &[Sample], segments: &[Segment], limits: &Limits) -> Vec
         if let Some((read, angle)) = super::axis::SignedAxis::nearest(&st.mean) {
             let off = st.mean.angle(&expected.unit()).to_degrees();
             if off > limits.pose_tolerance_deg {
-                let what = if read == expected {
-                    format!("is tilted {angle:.1}°", angle = angle.to_degrees())
-                } else {
-                    format!("reads {read} up")
-                };
-                out.push(format!(
-                    "segment {} ({}) {what}, expected {expected} up ({off:.1}° off, tolerance {:.0}°)",
-                    k + 1,
-                    seg.kind.label(),
-                    limits.pose_tolerance_deg
-                ));
+                out.push(Refusal::PoseMismatch {
+                    segment: k,
+                    kind: seg.kind,
+                    read,
+                    angle_deg: angle.to_degrees(),
+                    off_deg: off,
+                    tolerance_deg: limits.pose_tolerance_deg,
+                });
             }
         }
     }
@@ -190,19 +277,16 @@ pub fn fit(
     plan: &Plan,
     settings: &FitSettings,
 ) -> Result<FitReport, FitError> {
-    let bad: Vec<String> = segments
+    let bad: Vec<Refusal> = segments
         .iter()
         .enumerate()
         .filter(|(_, s)| s.end > samples.len() || s.start >= s.end)
-        .map(|(k, s)| {
-            format!(
-                "segment {} ({}) spans samples {}..{} of {}",
-                k + 1,
-                s.kind.label(),
-                s.start,
-                s.end,
-                samples.len()
-            )
+        .map(|(k, s)| Refusal::BadSpan {
+            segment: k,
+            kind: s.kind,
+            start: s.start,
+            end: s.end,
+            samples: samples.len(),
         })
         .collect();
     if !bad.is_empty() {
@@ -211,15 +295,15 @@ pub fn fit(
     let mut refusals = pose_checks(samples, segments, &settings.limits);
     let acc_cov = coverage::accelerometer(segments, plan, settings.coverage);
     let gyr_cov = coverage::gyroscope(segments, plan, settings.coverage);
-    refusals.extend(acc_cov.refusals.iter().cloned());
-    refusals.extend(gyr_cov.refusals.iter().cloned());
+    refusals.extend(acc_cov.refusals.iter().cloned().map(Refusal::Coverage));
+    refusals.extend(gyr_cov.refusals.iter().cloned().map(Refusal::Coverage));
     if !refusals.is_empty() {
         return Err(FitError::Refused(refusals));
     }
     let mut warnings = coverage::repeated(segments);
     warnings.extend(motion_checks(samples, segments));
-    warnings.extend(acc_cov.warnings);
-    warnings.extend(gyr_cov.warnings);
+    warnings.extend(acc_cov.warnings.iter().map(|g| g.to_string()));
+    warnings.extend(gyr_cov.warnings.iter().map(|g| g.to_string()));
     let has_rates = segments.iter().any(|s| !s.kind.is_pose());
     let gyro_scope = if plan.gyroscope.is_some() && has_rates {
         ModelScope::Full

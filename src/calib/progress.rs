@@ -2,7 +2,7 @@
 //! rejected and why. Pure: samples in, events out; the headless `calibrate` and the wizard both
 //! use it.
 
-use super::detect::detect;
+use super::detect::{detect, Unusable};
 use super::plan::Plan;
 use super::samples::{rate_from_time, Sample};
 use super::segments::{Segment, SegmentKind};
@@ -22,11 +22,16 @@ pub enum ProgressEvent {
         again: bool,
     },
     Rejected {
-        reason: String,
+        reason: Unusable,
     },
     /// Steady, but not in a way the plan asks for (tilted, a rate not planned, …).
     NotUsable {
-        reason: String,
+        reason: Unusable,
+    },
+    /// A pose or step already captured is held again; with [`Tracker::ask_again`] it is not
+    /// captured a second time unless [`Tracker::allow_again`] says so.
+    HeldAgain {
+        kind: SegmentKind,
     },
 }
 
@@ -63,6 +68,13 @@ impl std::fmt::Display for ProgressEvent {
             }
             ProgressEvent::Rejected { reason } => write!(f, "rejected: {reason}"),
             ProgressEvent::NotUsable { reason } => write!(f, "not usable: {reason}"),
+            ProgressEvent::HeldAgain { kind } => {
+                write!(
+                    f,
+                    "{} is held again, and it is captured already",
+                    kind.label()
+                )
+            }
         }
     }
 }
@@ -80,6 +92,11 @@ pub struct Tracker {
     /// The detector's stillness limits at the last update: variance summed over the axes,
     /// accelerometer (m/s²)² and gyroscope (rad/s)² (for a meter against them).
     pub thresholds: Option<(f64, f64)>,
+    /// Ask before capturing a kind a second time (the wizard); otherwise both are kept (the
+    /// headless capture, which cannot ask).
+    pub ask_again: bool,
+    /// Kinds the operator agreed to capture again, until they are.
+    allowed_again: Vec<SegmentKind>,
 }
 
 impl Tracker {
@@ -92,7 +109,31 @@ impl Tracker {
             last_holding: None,
             continuation: None,
             thresholds: None,
+            ask_again: false,
+            allowed_again: Vec::new(),
         }
+    }
+
+    /// The operator agreed that `kind`, captured already, is captured once more.
+    pub fn allow_again(&mut self, kind: SegmentKind) {
+        if !self.allowed_again.contains(&kind) {
+            self.allowed_again.push(kind);
+        }
+    }
+
+    /// Whether a hold of `kind` must wait for the operator's word before it is captured.
+    fn waits_for_word(&self, kind: SegmentKind) -> bool {
+        self.ask_again
+            && self.captured.iter().any(|c| c.kind == kind)
+            && !self.allowed_again.contains(&kind)
+    }
+
+    /// Record a capture of `kind`, returning whether it was captured before.
+    fn record(&mut self, seg: Segment) -> bool {
+        let again = self.captured.iter().any(|c| c.kind == seg.kind);
+        self.allowed_again.retain(|k| *k != seg.kind);
+        self.captured.push(seg);
+        again
     }
 
     /// Everything the plan asks for, as segment kinds.
@@ -158,27 +199,35 @@ impl Tracker {
                 end: seg.end + offset,
                 ..*seg
             };
-            let again = self.captured.iter().any(|c| c.kind == seg.kind);
+            next_scan = next_scan.max(seg.end);
+            if self.waits_for_word(seg.kind) {
+                if self.reported.insert(seg.start) {
+                    events.push(ProgressEvent::HeldAgain { kind: seg.kind });
+                }
+                continue;
+            }
             let held_s = samples[seg.end - 1].t_s - samples[seg.start].t_s;
-            self.captured.push(seg);
+            let again = self.record(seg);
             events.push(ProgressEvent::Captured {
                 kind: seg.kind,
                 held_s,
                 again,
             });
-            next_scan = next_scan.max(seg.end);
         }
         for r in det.rejected.iter().filter(|r| settled(r.end)) {
             if !continues(r.start) && self.reported.insert(r.start + offset) {
-                events.push(ProgressEvent::Rejected {
-                    reason: r.reason.clone(),
-                });
+                events.push(ProgressEvent::Rejected { reason: r.reason });
             }
             next_scan = next_scan.max(r.end + offset);
         }
         if let Some(open) = det.open.as_ref().filter(|o| !continues(o.start)) {
             let start = open.start + offset;
             match &open.kind {
+                Ok(kind) if self.waits_for_word(*kind) => {
+                    if self.reported.insert(start) {
+                        events.push(ProgressEvent::HeldAgain { kind: *kind });
+                    }
+                }
                 Ok(kind) => {
                     let hold = match kind {
                         SegmentKind::Pose { .. } => self.plan.accelerometer.hold_s,
@@ -194,8 +243,7 @@ impl Tracker {
                             start,
                             end: samples.len(),
                         };
-                        let again = self.captured.iter().any(|c| c.kind == seg.kind);
-                        self.captured.push(seg);
+                        let again = self.record(seg);
                         events.push(ProgressEvent::Captured {
                             kind: *kind,
                             held_s: open.held_s,
@@ -218,9 +266,7 @@ impl Tracker {
                 }
                 Err(reason) => {
                     if open.held_s > 2.0 && self.reported.insert(start) {
-                        events.push(ProgressEvent::NotUsable {
-                            reason: reason.clone(),
-                        });
+                        events.push(ProgressEvent::NotUsable { reason: *reason });
                     }
                 }
             }

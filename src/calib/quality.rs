@@ -123,35 +123,119 @@ pub fn agreement(ls: &Estimate, other: &Estimate) -> Params {
     })
 }
 
-/// Every sanity limit the estimate breaks, named with its value.
-pub fn check_limits(est: &Estimate, triad: Triad, limits: &Limits, g: f64) -> Vec<String> {
+/// A sanity limit a result breaks, with the value and the limit.
+#[derive(Clone, Debug, PartialEq)]
+pub enum LimitBreak {
+    /// A scale factor outside `[min, max]`; `param` indexes [`PARAM_NAMES`].
+    Scale {
+        triad: Triad,
+        param: usize,
+        value: f64,
+        min: f64,
+        max: f64,
+    },
+    /// A misalignment at or over its limit.
+    Misalignment {
+        triad: Triad,
+        param: usize,
+        value: f64,
+        max: f64,
+    },
+    /// Some parameter is NaN or infinite.
+    NotFinite { triad: Triad },
+    /// `T` cannot be inverted, so there is no sensor-form bias.
+    Singular { triad: Triad },
+    /// A bias at or over its limit, in g or °/s (`unit`).
+    Bias {
+        triad: Triad,
+        axis: usize,
+        value: f64,
+        max: f64,
+        unit: &'static str,
+    },
+}
+
+impl std::fmt::Display for LimitBreak {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match *self {
+            LimitBreak::Scale {
+                triad,
+                param,
+                value,
+                min,
+                max,
+            } => write!(
+                f,
+                "{}: scale {} = {value:.4} outside [{min}, {max}]",
+                triad.name(),
+                PARAM_NAMES[param]
+            ),
+            LimitBreak::Misalignment {
+                triad,
+                param,
+                value,
+                max,
+            } => write!(
+                f,
+                "{}: misalignment {} = {value:.4}, |m| must stay under {max}",
+                triad.name(),
+                PARAM_NAMES[param]
+            ),
+            LimitBreak::NotFinite { triad } => {
+                write!(f, "{}: the solution is not finite", triad.name())
+            }
+            LimitBreak::Singular { triad } => {
+                write!(f, "{}: the correction matrix is singular", triad.name())
+            }
+            LimitBreak::Bias {
+                triad,
+                axis,
+                value,
+                max,
+                unit,
+            } => write!(
+                f,
+                "{}: bias b_{} = {value:.4} {unit}, |b| must stay under {max} {unit}",
+                triad.name(),
+                super::axis::AXIS_NAMES[axis]
+            ),
+        }
+    }
+}
+
+/// Every sanity limit the estimate breaks, with its value.
+pub fn check_limits(est: &Estimate, triad: Triad, limits: &Limits, g: f64) -> Vec<LimitBreak> {
     let mut out = Vec::new();
     let p = est.cal.params();
-    let name = triad.name();
     if est.scope == ModelScope::Full {
         for i in 0..3 {
             if !(limits.scale_min..=limits.scale_max).contains(&p[i]) {
-                out.push(format!(
-                    "{name}: scale {} = {:.4} outside [{}, {}]",
-                    PARAM_NAMES[i], p[i], limits.scale_min, limits.scale_max
-                ));
+                out.push(LimitBreak::Scale {
+                    triad,
+                    param: i,
+                    value: p[i],
+                    min: limits.scale_min,
+                    max: limits.scale_max,
+                });
             }
         }
         for i in 3..9 {
             if p[i].abs() >= limits.misalignment_max {
-                out.push(format!(
-                    "{name}: misalignment {} = {:.4}, |m| must stay under {}",
-                    PARAM_NAMES[i], p[i], limits.misalignment_max
-                ));
+                out.push(LimitBreak::Misalignment {
+                    triad,
+                    param: i,
+                    value: p[i],
+                    max: limits.misalignment_max,
+                });
             }
         }
     }
     if p.iter().any(|v| !v.is_finite()) {
-        out.push(format!("{name}: the solution is not finite"));
+        out.push(LimitBreak::NotFinite { triad });
         return out;
     }
     let Some(bias) = est.cal.bias() else {
-        out.push(format!("{name}: the correction matrix is singular"));
+        out.push(LimitBreak::Singular { triad });
         return out;
     };
     let (max, unit, scale) = match triad {
@@ -165,10 +249,13 @@ pub fn check_limits(est: &Estimate, triad: Triad, limits: &Limits, g: f64) -> Ve
     for i in 0..3 {
         let b = bias[i] * scale;
         if b.abs() >= max {
-            out.push(format!(
-                "{name}: bias b_{} = {b:.4} {unit}, |b| must stay under {max} {unit}",
-                super::axis::AXIS_NAMES[i]
-            ));
+            out.push(LimitBreak::Bias {
+                triad,
+                axis: i,
+                value: b,
+                max,
+                unit,
+            });
         }
     }
     out

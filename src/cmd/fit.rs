@@ -186,7 +186,11 @@ pub fn fit_and_write(
     if !rejections.is_empty() {
         return Err(Failure::refused(format!(
             "calibration rejected:\n  {}",
-            rejections.join("\n  ")
+            rejections
+                .iter()
+                .map(|r| r.to_string())
+                .collect::<Vec<_>>()
+                .join("\n  ")
         )));
     }
     let file = CalibrationFile::new(

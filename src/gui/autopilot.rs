@@ -1,100 +1,89 @@
 //! The wizard driving itself on the simulated IMU: for demonstrations and for the script that
-//! takes the README's screenshots (`memscal gui --autopilot`). It does what an operator would,
-//! a moment after each step appears, and says which step it is on.
+//! takes the README's screenshots (`memscal gui --autopilot`). It sends the same actions the
+//! pages do, a moment after each step appears, and says which step it is on.
 
-use super::app::{App, FitState, Step};
-use crate::calib::sim::Command;
+use super::session::{FitState, Session};
+use super::wizard::{Action, Step};
+use crate::calib::segments::SegmentKind;
 use std::time::{Duration, Instant};
 
+/// The wizard's own operator.
 pub struct Autopilot {
     step: Option<Step>,
     since: Instant,
     /// How long each step is shown before acting.
     pub dwell: Duration,
-    sent: Option<String>,
+    sent: Option<SegmentKind>,
+    verified: bool,
 }
 
 impl Autopilot {
+    /// An autopilot that shows each step for `dwell` first.
     pub fn new(dwell: Duration) -> Autopilot {
         Autopilot {
             step: None,
             since: Instant::now(),
             dwell,
             sent: None,
+            verified: false,
         }
     }
 
-    pub fn drive(&mut self, app: &mut App) {
-        if self.step != Some(app.step) {
-            self.step = Some(app.step);
+    /// What to do now on `step`, if anything.
+    pub fn drive(&mut self, step: Step, s: &Session) -> Option<Action> {
+        if self.step != Some(step) {
+            self.step = Some(step);
             self.since = Instant::now();
-            println!("step: {:?}", app.step);
+            println!("step: {}", step.title());
         }
         if self.since.elapsed() < self.dwell {
-            return;
+            return None;
         }
-        match app.step {
-            Step::Connect => {
-                app.settings.use_sim = true;
-                super::connect::connect(app);
-            }
-            Step::Plan => super::plan_step::start(app),
-            Step::Poses | Step::Rates => self.next_move(app),
-            Step::Results => match &app.fit {
-                FitState::Idle => app.start_fit(),
-                FitState::Done(r) if r.accepted() => app.step = Step::Export,
-                _ => {}
+        match step {
+            Step::Connect if s.source.is_none() => Some(Action::Open),
+            Step::Connect => Some(Action::Continue),
+            Step::Plan => Some(Action::StartPoses(Box::new(s.plan.clone()))),
+            Step::Poses => self.pose(s),
+            Step::Rates => self.rate(s),
+            Step::Results => match &s.fit {
+                FitState::Done(r) if r.accepted() => Some(Action::ToExport),
+                _ => None,
             },
-            Step::Export if app.exported.is_empty() => {
-                let dir = std::env::temp_dir().join("memscal-autopilot");
-                let _ = std::fs::create_dir_all(&dir);
-                app.settings.export_dir = dir.display().to_string();
-                super::export::write_files(app);
+            Step::Export if s.exported.is_empty() => Some(Action::Write),
+            Step::Export if !self.verified => {
+                self.verified = true;
+                self.sent = None;
+                Some(Action::StartVerify {
+                    calibration: s.exported[0].clone(),
+                    tolerance: String::new(),
+                })
             }
-            Step::Export if app.verify.is_none() => {
-                if let Ok(state) = super::verify::VerifyState::load(&app.exported[0], "") {
-                    self.sent = None;
-                    super::verify::begin(app, state);
-                }
-            }
-            Step::Export | Step::Verify => {}
+            Step::Export | Step::Verify => None,
         }
     }
 
-    fn next_move(&mut self, app: &mut App) {
-        let Some(next) = app.tracker.missing().into_iter().next() else {
-            if app.step == Step::Poses && app.plan.gyroscope.is_some() {
-                app.step = Step::Rates;
-            } else if app.verify.is_some() {
-                super::verify::finish(app);
-            } else {
-                app.step = Step::Results;
-            }
-            return;
+    fn pose(&mut self, s: &Session) -> Option<Action> {
+        let Some(next) = s.tracker.missing().into_iter().find(|k| k.is_pose()) else {
+            return Some(Action::PosesDone);
         };
-        let key = next.label();
-        if self.sent.as_deref() == Some(key.as_str()) {
-            return;
-        }
-        if next.is_pose() && app.step == Step::Rates {
-            app.step = Step::Poses;
-            return;
-        }
-        if !next.is_pose() && app.step == Step::Poses {
-            app.step = Step::Rates;
-            return;
-        }
-        let commands = match next {
-            crate::calib::segments::SegmentKind::Pose { pose } => vec![Command::Pose(pose)],
-            crate::calib::segments::SegmentKind::Rate { mounting, rate_dps } => {
-                super::rates::table_commands(app, mounting, rate_dps, self.sent.is_none())
-            }
+        let SegmentKind::Pose { pose } = next else {
+            return None;
         };
-        if let Some(src) = &app.source {
-            for c in commands {
-                src.command(c);
-            }
+        if self.sent == Some(next) {
+            return None;
         }
-        self.sent = Some(key);
+        self.sent = Some(next);
+        Some(Action::Place(pose))
+    }
+
+    fn rate(&mut self, s: &Session) -> Option<Action> {
+        if s.rates_complete() {
+            if s.table_turning() {
+                // The table runner stops it after the last step; wait for it to spin down.
+                return None;
+            }
+            return Some(Action::RatesDone);
+        }
+        (!s.table_auto).then_some(Action::RunTable)
     }
 }

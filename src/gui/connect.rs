@@ -1,118 +1,171 @@
 //! Step 1: choose the unit (a serial port or the simulated IMU), say who and what.
 
-use super::app::{App, Step};
-use super::source::Source;
-use crate::calib::sim::{SimConfig, SimImu, Truth};
-use crate::io::livesim::LiveSim;
-use crate::io::protocol::Protocol;
-use crate::io::reader::{list_ports, Reader, ReaderConfig};
+use super::session::Session;
+use super::settings::{AccelChoice, GyroChoice, ProtocolChoice, Settings};
+use super::wizard::Action;
+use crate::io::reader::list_ports;
 
-pub fn show(app: &mut App, ui: &mut egui::Ui) {
+/// The Connect page's own state.
+#[derive(Default)]
+pub struct Form {
+    /// Serial ports as last listed: (path, what the OS says of it).
+    pub ports: Option<Vec<(String, String)>>,
+}
+
+/// The Connect page.
+pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) -> Option<Action> {
     ui.heading("Connect the unit");
-    // The OS is asked on arrival and on Refresh, not every frame.
-    if app.ports.is_none() {
-        app.ports = Some(list_ports());
-    }
-    let ports = app.ports.clone().unwrap_or_default();
-    ui.radio_value(
-        &mut app.settings.use_sim,
-        true,
-        "Simulated IMU (no hardware)",
-    );
-    ui.radio_value(&mut app.settings.use_sim, false, "Serial port");
-    if !app.settings.use_sim {
-        ui.indent("serial", |ui| {
-            if ui.button("Refresh the port list").clicked() {
-                app.ports = None;
-            }
-            if ports.is_empty() {
-                ui.label("No serial port found. Type a path (a /dev/serial/by-id/… link or a pseudo-terminal works).");
-            }
-            for (name, what) in &ports {
-                ui.radio_value(&mut app.settings.port, name.clone(), format!("{name}  {what}"));
-            }
-            labelled(ui, "Port path", |ui| ui.text_edit_singleline(&mut app.settings.port));
-            labelled(ui, "Baud", |ui| ui.add(egui::DragValue::new(&mut app.settings.baud)));
-            labelled(ui, "Protocol", |ui| {
-                egui::ComboBox::from_id_salt("protocol").selected_text(app.settings.protocol.clone()).show_ui(ui, |ui| {
-                    for p in ["text", "mavlink", "witmotion"] {
-                        ui.selectable_value(&mut app.settings.protocol, p.to_string(), p);
-                    }
-                }).response
-            });
-            labelled(ui, "Column map (text)", |ui| ui.text_edit_singleline(&mut app.settings.columns));
-            labelled(ui, "Accelerometer unit", |ui| ui.text_edit_singleline(&mut app.settings.accel_unit));
-            labelled(ui, "Gyroscope unit", |ui| ui.text_edit_singleline(&mut app.settings.gyro_unit));
-        });
-    }
+    let open = s.source.is_some();
+    ui.add_enabled_ui(!open, |ui| {
+        ui.radio_value(&mut st.use_sim, true, "Simulated IMU (no hardware)");
+        ui.radio_value(&mut st.use_sim, false, "Serial port");
+        if !st.use_sim {
+            serial_fields(ui, st, form);
+        }
+    });
     ui.separator();
     labelled(ui, "Unit serial number", |ui| {
-        ui.text_edit_singleline(&mut app.settings.unit_serial)
+        ui.text_edit_singleline(&mut st.unit_serial)
     });
     labelled(ui, "Operator", |ui| {
-        ui.text_edit_singleline(&mut app.settings.operator)
+        ui.text_edit_singleline(&mut st.operator)
     });
-    if app.settings.use_sim {
-        if ui.button("Connect").clicked() {
-            connect(app);
-        }
-        return;
+    if !open {
+        let label = if st.use_sim {
+            "Connect"
+        } else {
+            "Open and preview"
+        };
+        return ui.button(label).clicked().then_some(Action::Open);
     }
-    // A real unit: open it here first, so a wrong column map or unit shows before any capture.
-    match &app.source {
-        None => {
-            if ui.button("Open and preview").clicked() {
-                match open(app) {
-                    Ok(src) => {
-                        app.source = Some(src);
-                        app.error = None;
+    if s.is_sim() {
+        return ui
+            .button("Continue to the plan")
+            .clicked()
+            .then_some(Action::Continue);
+    }
+    // A real unit: its data is shown here first, so a wrong column map or unit shows before
+    // any capture, and a silent port says so.
+    preview(ui, s);
+    let mut out = None;
+    ui.horizontal(|ui| {
+        let go = ui
+            .add_enabled(s.decoding(), egui::Button::new("Continue to the plan"))
+            .on_disabled_hover_text("waits for decoded samples");
+        if go.clicked() {
+            out = Some(Action::Continue);
+        }
+        if ui.button("Close and change the settings").clicked() {
+            out = Some(Action::Disconnect { keep: false });
+        }
+    });
+    out
+}
+
+/// Port, baud, protocol and units of a serial unit.
+fn serial_fields(ui: &mut egui::Ui, st: &mut Settings, form: &mut Form) {
+    // The OS is asked on arrival and on Refresh, not every frame.
+    let ports = form.ports.get_or_insert_with(list_ports).clone();
+    ui.indent("serial", |ui| {
+        if ui.button("Refresh the port list").clicked() {
+            form.ports = None;
+        }
+        if ports.is_empty() {
+            ui.label("No serial port found. Type a path (a /dev/serial/by-id/… link or a pseudo-terminal works).");
+        }
+        for (name, what) in &ports {
+            ui.radio_value(&mut st.port, name.clone(), format!("{name}  {what}"));
+        }
+        labelled(ui, "Port path", |ui| ui.text_edit_singleline(&mut st.port));
+        labelled(ui, "Baud", |ui| ui.add(egui::DragValue::new(&mut st.baud)));
+        labelled(ui, "Protocol", |ui| {
+            egui::ComboBox::from_id_salt("protocol")
+                .selected_text(st.protocol.label())
+                .show_ui(ui, |ui| {
+                    for p in ProtocolChoice::ALL {
+                        ui.selectable_value(&mut st.protocol, p, p.label());
                     }
-                    Err(e) => app.error = Some(e),
-                }
-            }
+                })
+                .response
+        });
+        if st.protocol == ProtocolChoice::Text {
+            text_fields(ui, st);
         }
-        Some(_) => {
-            preview(app, ui);
-            ui.horizontal(|ui| {
-                if ui.button("Continue to the plan").clicked() {
-                    app.step = Step::Plan;
+    });
+}
+
+/// The text protocol's column map and units.
+fn text_fields(ui: &mut egui::Ui, st: &mut Settings) {
+    labelled(ui, "Column map (text)", |ui| {
+        ui.text_edit_singleline(&mut st.columns)
+            .on_hover_text("e.g. t,ax,ay,az,gx,gy,gz; empty for that standard order")
+    });
+    labelled(ui, "Accelerometer unit", |ui| {
+        egui::ComboBox::from_id_salt("accel unit")
+            .selected_text(st.accel_unit.label())
+            .show_ui(ui, |ui| {
+                for u in AccelChoice::ALL {
+                    ui.selectable_value(&mut st.accel_unit, u, u.label());
                 }
-                if ui.button("Close and change the settings").clicked() {
-                    app.source = None;
-                    app.restart_capture(app.plan.clone());
-                    app.status = None;
+            })
+            .response
+            .on_hover_text("what the unit sends; memscal works in m/s² inside and g on screen")
+    });
+    if st.accel_unit == AccelChoice::Counts {
+        labelled(ui, "Counts per g", |ui| {
+            ui.add(egui::DragValue::new(&mut st.accel_counts_per_g).range(1.0..=1e7))
+        });
+    }
+    labelled(ui, "Gyroscope unit", |ui| {
+        egui::ComboBox::from_id_salt("gyro unit")
+            .selected_text(st.gyro_unit.label())
+            .show_ui(ui, |ui| {
+                for u in GyroChoice::ALL {
+                    ui.selectable_value(&mut st.gyro_unit, u, u.label());
                 }
-            });
-        }
+            })
+            .response
+            .on_hover_text("what the unit sends; the screen shows °/s")
+    });
+    if st.gyro_unit == GyroChoice::Counts {
+        labelled(ui, "Counts per °/s", |ui| {
+            ui.add(egui::DragValue::new(&mut st.gyro_counts_per_dps).range(1e-3..=1e7))
+        });
     }
 }
 
-/// The last decoded values and what did not decode.
-fn preview(app: &App, ui: &mut egui::Ui) {
+/// The last decoded values, what did not decode, and a silent port named.
+fn preview(ui: &mut egui::Ui, s: &Session) {
     let g = crate::calib::plan::STANDARD_GRAVITY;
-    match app.samples.last() {
-        Some(s) => {
+    // Fixed rows: the text changes, the layout does not.
+    match s.samples.last() {
+        Some(x) => {
             ui.monospace(format!(
                 "{} samples  t {:.3} s   accel [{:+.4} {:+.4} {:+.4}] g   gyro [{:+.3} {:+.3} {:+.3}] °/s",
-                app.samples.len(),
-                s.t_s,
-                s.accel.x / g,
-                s.accel.y / g,
-                s.accel.z / g,
-                s.gyro.x.to_degrees(),
-                s.gyro.y.to_degrees(),
-                s.gyro.z.to_degrees()
+                s.samples.len(),
+                x.t_s,
+                x.accel.x / g,
+                x.accel.y / g,
+                x.accel.z / g,
+                x.gyro.x.to_degrees(),
+                x.gyro.y.to_degrees(),
+                x.gyro.z.to_degrees()
             ));
-            let n = s.accel.norm() / g;
+            let n = x.accel.norm() / g;
             if !(0.8..=1.2).contains(&n) {
-                ui.colored_label(egui::Color32::from_rgb(220, 80, 60), format!("|accel| reads {n:.3} g at rest, not 1 g: check the accelerometer unit and the column map"));
+                ui.colored_label(super::poses::REJECTED, format!("|accel| reads {n:.3} g at rest, not 1 g: check the accelerometer unit and the column map"));
             }
         }
-        None => {
-            ui.label("no sample decoded yet");
-        }
+        None => match s.silent() {
+            Some(why) => {
+                ui.colored_label(super::poses::REJECTED, why);
+            }
+            None => {
+                ui.label("no sample decoded yet");
+            }
+        },
     }
-    if let Some(st) = &app.status {
+    if let Some(st) = s.link.as_ref().and_then(|l| l.status.as_ref()) {
         ui.label(format!(
             "{} bytes, {:.1} samples/s, {} malformed",
             st.bytes, st.rate_hz, st.malformed
@@ -123,51 +176,10 @@ fn preview(app: &App, ui: &mut egui::Ui) {
     }
 }
 
-/// Open the chosen source and go on to the plan, or say why not.
-pub fn connect(app: &mut App) {
-    match open(app) {
-        Ok(src) => {
-            app.source = Some(src);
-            app.error = None;
-            app.step = Step::Plan;
-        }
-        Err(e) => app.error = Some(e),
-    }
-}
-
 /// A label in front of a widget, tied to it for screen readers (and the UI tests).
 pub fn labelled(ui: &mut egui::Ui, label: &str, add: impl FnOnce(&mut egui::Ui) -> egui::Response) {
     ui.horizontal(|ui| {
         let l = ui.label(label);
         add(ui).labelled_by(l.id);
     });
-}
-
-fn open(app: &mut App) -> Result<Source, String> {
-    if app.settings.use_sim {
-        let config = SimConfig {
-            rate_hz: 200.0,
-            ..SimConfig::default()
-        };
-        let imu = SimImu::new(config, Truth::random(1), 1);
-        app.connection = "simulated IMU, 200 Hz".into();
-        return LiveSim::spawn(imu, app.speed)
-            .map(Source::Sim)
-            .map_err(|e| e.to_string());
-    }
-    let s = &app.settings;
-    if s.port.trim().is_empty() {
-        return Err("Choose a port or type its path.".into());
-    }
-    let protocol = Protocol::configured(
-        &s.protocol,
-        Some(&s.columns),
-        &s.accel_unit,
-        &s.gyro_unit,
-        0,
-    )?;
-    app.connection = format!("{} at {} baud, {}", s.port, s.baud, s.protocol);
-    Reader::spawn(ReaderConfig::new(&s.port, s.baud, protocol))
-        .map(Source::Serial)
-        .map_err(|e| e.to_string())
 }

@@ -1,11 +1,31 @@
-//! Step 6: the calibration file and the raw recording, named from the serial number and date.
+//! Step 6: the calibration file and the raw recording, named from the serial number and date,
+//! written atomically into a folder that is created if need be.
 
-use super::app::{App, FitState, Step};
 use super::connect::labelled;
+use super::session::{FitState, Session};
+use super::settings::Settings;
+use super::wizard::Action;
 use crate::calib::fit::Method;
 use crate::io::calfile::{CalibrationFile, Metadata};
 use crate::io::recording::CsvWriter;
-use std::path::PathBuf;
+use crossbeam_channel::Receiver;
+use std::path::{Path, PathBuf};
+
+/// The Export page's own state.
+#[derive(Default)]
+pub struct Form {
+    /// The folder dialog's answer, while it is open.
+    pub folder_dialog: Option<Receiver<Option<PathBuf>>>,
+    /// What the dialog said when it had nothing to give.
+    pub note: Option<String>,
+}
+
+impl Form {
+    /// Whether the folder dialog is open.
+    pub fn dialog_open(&self) -> bool {
+        self.folder_dialog.is_some()
+    }
+}
 
 /// The files of one export, named from the serial number and the date.
 pub struct Paths {
@@ -15,14 +35,14 @@ pub struct Paths {
     pub imucal: PathBuf,
 }
 
-pub fn paths(app: &App) -> Paths {
-    let s = &app.settings;
+/// Where the files of an export with these settings go.
+pub fn paths(st: &Settings) -> Paths {
     let stem = format!(
         "{}_{}",
-        sanitize(&s.unit_serial),
+        sanitize(&st.unit_serial),
         chrono::Utc::now().format("%Y%m%d")
     );
-    let dir = PathBuf::from(&s.export_dir);
+    let dir = PathBuf::from(&st.export_dir);
     Paths {
         cal: dir.join(format!("{stem}.json")),
         rec: dir.join(format!("{stem}_raw.csv")),
@@ -31,59 +51,66 @@ pub fn paths(app: &App) -> Paths {
     }
 }
 
-/// Write the calibration (JSON, C header, imucal) and the raw recording; the outcome goes to
-/// `app.exported` or `app.error`, once.
-pub fn write_files(app: &mut App) {
-    let FitState::Done(report) = &app.fit else {
-        return;
+/// The notes written into the file: the technician's, and that the unit was simulated.
+fn notes(s: &Session, st: &Settings) -> String {
+    match (s.is_sim(), st.notes.trim().is_empty()) {
+        (true, true) => "Simulated unit (memscal's built-in simulator)".into(),
+        (true, false) => format!(
+            "Simulated unit (memscal's built-in simulator). {}",
+            st.notes
+        ),
+        (false, _) => st.notes.clone(),
+    }
+}
+
+/// Write the calibration (JSON, C header, imucal) and the raw recording, creating the folder.
+/// Returns the paths written.
+pub fn write_files(s: &Session, st: &Settings) -> Result<Vec<String>, String> {
+    let FitState::Done(report) = &s.fit else {
+        return Err("nothing to export: no accepted fit".into());
     };
-    let p = paths(app);
-    let s = &app.settings;
-    let method: Method = s.method.parse().unwrap_or_default();
+    let p = paths(st);
+    std::fs::create_dir_all(&st.export_dir).map_err(|e| format!("{}: {e}", st.export_dir))?;
     let metadata = Metadata {
-        unit_serial: s.unit_serial.clone(),
-        operator: s.operator.clone(),
-        notes: s.notes.clone(),
+        unit_serial: st.unit_serial.clone(),
+        operator: st.operator.clone(),
+        notes: notes(s, st),
         recording: p.rec.display().to_string(),
         temperature_c: None,
     };
     let file = CalibrationFile::new(
         report,
-        &app.plan,
-        method,
-        app.rate_hz(),
-        &app.samples,
+        &s.plan,
+        st.method,
+        s.rate_hz(),
+        &s.samples,
         metadata,
     );
-    let write = |path: &PathBuf, text: String| {
-        std::fs::write(path, text).map_err(|e| format!("{}: {e}", path.display()))
-    };
-    let result = file
-        .to_json()
-        .map_err(|e| e.to_string())
-        .and_then(|t| write(&p.cal, t))
-        .and_then(|_| {
-            write_recording(&p.rec, &app.samples).map_err(|e| format!("{}: {e}", p.rec.display()))
-        })
-        .and_then(|_| write(&p.imucal, crate::io::formats::imucal::write(&file)?))
-        .and_then(|_| write(&p.header, crate::io::formats::cheader::write(&file)));
-    match result {
-        Ok(()) => {
-            app.exported = [&p.cal, &p.rec, &p.header, &p.imucal]
-                .iter()
-                .map(|x| x.display().to_string())
-                .collect();
-            app.error = None;
-        }
-        Err(e) => app.error = Some(e),
-    }
+    let json = file.to_json().map_err(|e| e.to_string())?;
+    write(&p.cal, json.as_bytes())?;
+    write_recording(&p.rec, &s.samples).map_err(|e| format!("{}: {e}", p.rec.display()))?;
+    write(
+        &p.imucal,
+        crate::io::formats::imucal::write(&file)?.as_bytes(),
+    )?;
+    write(
+        &p.header,
+        crate::io::formats::cheader::write(&file).as_bytes(),
+    )?;
+    Ok([&p.cal, &p.rec, &p.header, &p.imucal]
+        .iter()
+        .map(|x| x.display().to_string())
+        .collect())
+}
+
+fn write(path: &Path, bytes: &[u8]) -> Result<(), String> {
+    crate::io::files::write_bytes(path, bytes).map_err(|e| format!("{}: {e}", path.display()))
 }
 
 /// The desktop's folder dialog, on its own thread (it blocks); where there is no desktop portal
 /// it answers `None` and the typed path stays.
-fn pick_folder(app: &mut App) {
+fn pick_folder(form: &mut Form, start: String) {
     let (tx, rx) = crossbeam_channel::bounded(1);
-    let start = app.settings.export_dir.clone();
     let spawned = std::thread::Builder::new()
         .name("folder dialog".into())
         .spawn(move || {
@@ -91,53 +118,45 @@ fn pick_folder(app: &mut App) {
             let _ = tx.send(picked);
         });
     match spawned {
-        Ok(_) => app.folder_dialog = Some(rx),
-        Err(e) => app.error = Some(format!("no folder dialog: {e}")),
+        Ok(_) => form.folder_dialog = Some(rx),
+        Err(e) => form.note = Some(format!("no folder dialog: {e}")),
     }
 }
 
-fn poll_folder(app: &mut App) {
-    let Some(rx) = &app.folder_dialog else { return };
+fn poll_folder(form: &mut Form, st: &mut Settings) {
+    let Some(rx) = &form.folder_dialog else {
+        return;
+    };
     match rx.try_recv() {
         Ok(Some(dir)) => {
-            app.settings.export_dir = dir.display().to_string();
-            app.folder_dialog = None;
+            st.export_dir = dir.display().to_string();
+            form.folder_dialog = None;
         }
         Ok(None) | Err(crossbeam_channel::TryRecvError::Disconnected) => {
-            app.say("no folder chosen (or no desktop file dialog here): type the folder".into());
-            app.folder_dialog = None;
+            form.note =
+                Some("no folder chosen (or no desktop file dialog here): type the folder".into());
+            form.folder_dialog = None;
         }
         Err(crossbeam_channel::TryRecvError::Empty) => {}
     }
 }
 
-pub fn show(app: &mut App, ui: &mut egui::Ui) {
+/// The Export page.
+pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) -> Option<Action> {
     ui.heading("Export");
-    poll_folder(app);
-    if !matches!(app.fit, FitState::Done(_)) {
+    poll_folder(form, st);
+    if !s.fit_accepted() {
         ui.label("Nothing to export yet.");
-        return;
+        return None;
     }
-    let s = &mut app.settings;
-    egui::ComboBox::from_label("Method for the top-level blocks")
-        .selected_text(s.method.clone())
-        .show_ui(ui, |ui| {
-            for m in Method::ALL {
-                ui.selectable_value(&mut s.method, m.name().to_string(), m.name());
-            }
-        });
-    let mut choose = false;
-    ui.horizontal(|ui| {
-        labelled(ui, "Folder", |ui| {
-            ui.text_edit_singleline(&mut s.export_dir)
-        });
-        choose = ui.button("Choose…").clicked();
-    });
-    labelled(ui, "Notes", |ui| ui.text_edit_singleline(&mut s.notes));
-    if choose && app.folder_dialog.is_none() {
-        pick_folder(app);
+    if s.is_sim() {
+        ui.colored_label(
+            super::results::SIMULATED,
+            "Simulated unit: the files say so in their notes.",
+        );
     }
-    let p = paths(app);
+    fields(ui, st, form);
+    let p = paths(st);
     ui.label(format!(
         "files: {}  and  {}",
         p.cal.display(),
@@ -148,29 +167,64 @@ pub fn show(app: &mut App, ui: &mut egui::Ui) {
         p.header.display(),
         p.imucal.display()
     ));
+    let mut out = None;
     if ui.button("Write the files").clicked() {
-        write_files(app);
+        out = Some(Action::Write);
     }
-    for f in &app.exported {
+    for f in &s.exported {
         ui.label(format!("written: {f}"));
     }
-    if let Some(cal) = app.exported.first().cloned() {
-        if ui.button("Verify this unit").clicked() {
-            app.verify_path = cal.clone();
-            match super::verify::VerifyState::load(&cal, &app.tolerance_path) {
-                Ok(state) => super::verify::begin(app, state),
-                Err(e) => app.error = Some(e),
+    ui.horizontal(|ui| {
+        if let Some(cal) = s.exported.first() {
+            if ui.button("Verify this unit").clicked() {
+                out = Some(Action::StartVerify {
+                    calibration: cal.clone(),
+                    tolerance: st.tolerance_path.clone(),
+                });
             }
-            return;
         }
+        if ui.button("Calibrate the next unit").clicked() {
+            out = Some(Action::NextUnit);
+        }
+    });
+    out
+}
+
+/// Method, folder, serial number, operator and notes.
+fn fields(ui: &mut egui::Ui, st: &mut Settings, form: &mut Form) {
+    labelled(ui, "Method for the top-level blocks", |ui| {
+        egui::ComboBox::from_id_salt("method")
+            .selected_text(super::results::method_words(st.method))
+            .show_ui(ui, |ui| {
+                for m in Method::ALL {
+                    ui.selectable_value(&mut st.method, m, super::results::method_words(m));
+                }
+            })
+            .response
+            .on_hover_text(
+                "the file keeps all three; this one goes into the top-level blocks firmware reads",
+            )
+    });
+    let mut choose = false;
+    ui.horizontal(|ui| {
+        labelled(ui, "Folder", |ui| {
+            ui.text_edit_singleline(&mut st.export_dir)
+        });
+        choose = ui.button("Choose…").clicked();
+    });
+    if choose && form.folder_dialog.is_none() {
+        pick_folder(form, st.export_dir.clone());
     }
-    if ui.button("Calibrate the next unit").clicked() {
-        app.verify = None;
-        app.restart_capture(app.plan.clone());
-        app.fit = FitState::Idle;
-        app.exported.clear();
-        app.step = Step::Poses;
+    if let Some(n) = &form.note {
+        ui.label(n);
     }
+    labelled(ui, "Unit serial number", |ui| {
+        ui.text_edit_singleline(&mut st.unit_serial)
+    });
+    labelled(ui, "Operator", |ui| {
+        ui.text_edit_singleline(&mut st.operator)
+    });
+    labelled(ui, "Notes", |ui| ui.text_edit_singleline(&mut st.notes));
 }
 
 fn sanitize(s: &str) -> String {
@@ -191,14 +245,12 @@ fn sanitize(s: &str) -> String {
     }
 }
 
-fn write_recording(
-    path: &std::path::Path,
-    samples: &[crate::calib::samples::Sample],
-) -> std::io::Result<()> {
-    let f = std::io::BufWriter::new(std::fs::File::create(path)?);
-    let mut w = CsvWriter::new(f, samples.iter().any(|s| s.temp_c.is_finite()))?;
-    for s in samples {
-        w.write(s)?;
-    }
-    w.flush()
+fn write_recording(path: &Path, samples: &[crate::calib::samples::Sample]) -> std::io::Result<()> {
+    crate::io::files::write_with(path, |w| {
+        let mut csv = CsvWriter::new(w, samples.iter().any(|s| s.temp_c.is_finite()))?;
+        for s in samples {
+            csv.write(s)?;
+        }
+        csv.flush()
+    })
 }

@@ -1,5 +1,6 @@
 //! The wizard: an eframe app that walks a technician from connection to an exported calibration.
-//! One file per step; `app.rs` holds the state and the step enum.
+//! One file per step, each a page that reads the [`session::Session`] and returns an action;
+//! `wizard.rs` decides the steps, `app.rs` carries the actions out.
 
 pub mod app;
 pub mod assets;
@@ -11,9 +12,12 @@ pub mod plots;
 pub mod poses;
 pub mod rates;
 pub mod results;
+pub mod session;
+pub mod settings;
 pub mod source;
 pub mod tracking;
 pub mod verify;
+pub mod wizard;
 
 pub use app::App;
 

@@ -1,96 +1,123 @@
 //! Step 2: the test plan: preset, hold times, rates, gravity.
 
-use super::app::{App, Step};
 use super::connect::labelled;
+use super::session::Session;
+use super::settings::{duration_text, hold_time_s, Preset, Settings};
+use super::wizard::Action;
 use crate::calib::plan::{normal_gravity, Plan};
 
-pub fn show(app: &mut App, ui: &mut egui::Ui) {
+/// The Plan page's own state.
+#[derive(Default)]
+pub struct Form {
+    /// What went wrong with the last load or save, until the next one.
+    pub error: Option<String>,
+}
+
+/// The Plan page.
+pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) -> Option<Action> {
     ui.heading("Test plan");
-    let s = &mut app.settings;
+    if s.capture_started && !s.tracker.captured.is_empty() {
+        ui.label(format!(
+            "{} captures on the current plan: starting the poses again discards them.",
+            s.tracker.captured.len()
+        ));
+    }
+    for preset in Preset::OFFERED {
+        if ui.radio(st.preset == preset, preset.label()).clicked() {
+            st.choose_preset(preset);
+        }
+    }
+    if st.preset == Preset::Custom {
+        ui.label("Custom plan (loaded or changed by hand).");
+    }
+    holds(ui, st);
+    gravity(ui, st);
+    ui.separator();
+    labelled(ui, "Plan file", |ui| {
+        ui.text_edit_singleline(&mut st.plan_path)
+    });
     ui.horizontal(|ui| {
-        for (name, label) in [
-            ("seed", "seed (10 min per pose, as the paper)"),
-            ("quick", "quick (20 s per pose)"),
-        ] {
-            if ui.radio(s.preset == name, label).clicked() {
-                s.preset = name.into();
-                let p = Plan::preset(name).unwrap_or_else(Plan::quick);
-                s.pose_hold_s = p.accelerometer.hold_s;
-                s.rate_hold_s = p.gyroscope.as_ref().map_or(10.0, |g| g.hold_s);
-            }
+        if ui.button("Load plan").clicked() {
+            form.error = load(&st.plan_path).map(|p| st.apply_plan(&p)).err();
+        }
+        if ui.button("Save plan").clicked() {
+            let path = st.plan_path.clone();
+            form.error = st.plan().and_then(|p| save(&path, &p)).err();
         }
     });
+    let plan = st.plan();
+    match (&plan, &form.error) {
+        (_, Some(e)) | (Err(e), None) => {
+            ui.colored_label(super::poses::REJECTED, super::plain(e));
+        }
+        (Ok(p), None) => {
+            ui.label(format!(
+                "Total hold time: {} (moving the unit between holds not counted).",
+                duration_text(hold_time_s(p))
+            ));
+        }
+    }
+    let start = ui
+        .add_enabled(plan.is_ok(), egui::Button::new("Start the poses"))
+        .clicked();
+    plan.ok()
+        .filter(|_| start)
+        .map(|p| Action::StartPoses(Box::new(p)))
+}
+
+fn holds(ui: &mut egui::Ui, st: &mut Settings) {
+    let before = (st.pose_hold_s, st.rate_hold_s, st.rates_dps.clone());
     labelled(ui, "Hold per pose, s", |ui| {
-        ui.add(egui::DragValue::new(&mut s.pose_hold_s).range(1.0..=3600.0))
+        ui.add(egui::DragValue::new(&mut st.pose_hold_s).range(1.0..=3600.0))
+            .on_hover_text("how long the unit stays still in each of the six poses")
     });
     labelled(ui, "Hold per rate step, s", |ui| {
-        ui.add(egui::DragValue::new(&mut s.rate_hold_s).range(1.0..=3600.0))
+        ui.add(egui::DragValue::new(&mut st.rate_hold_s).range(1.0..=3600.0))
+            .on_hover_text("how long the table turns steadily at each rate")
     });
     labelled(ui, "Rates, °/s", |ui| {
-        ui.text_edit_singleline(&mut s.rates_dps)
+        ui.text_edit_singleline(&mut st.rates_dps)
+            .on_hover_text("table rates in degrees per second, separated by spaces; each is done with x, y and z up")
     });
+    if before != (st.pose_hold_s, st.rate_hold_s, st.rates_dps.clone()) {
+        st.preset = Preset::Custom;
+    }
+}
+
+fn gravity(ui: &mut egui::Ui, st: &mut Settings) {
     labelled(ui, "Local gravity, m/s²", |ui| {
         ui.add(
-            egui::DragValue::new(&mut s.gravity)
+            egui::DragValue::new(&mut st.gravity)
                 .speed(1e-4)
                 .range(9.7..=9.9),
         )
+        .on_hover_text("the reference |g| for the poses; 9.80665 is standard gravity")
     });
     ui.horizontal(|ui| {
         labelled(ui, "Latitude, °", |ui| {
             ui.add(
-                egui::DragValue::new(&mut s.latitude_deg)
+                egui::DragValue::new(&mut st.latitude_deg)
                     .speed(0.01)
                     .range(-90.0..=90.0),
             )
         });
         labelled(ui, "Height, m", |ui| {
             ui.add(
-                egui::DragValue::new(&mut s.height_m)
+                egui::DragValue::new(&mut st.height_m)
                     .speed(1.0)
                     .range(-500.0..=9000.0),
             )
         });
-        if ui.button("Gravity from latitude and height").clicked() {
-            s.gravity = normal_gravity(s.latitude_deg, s.height_m);
+        if ui
+            .button("Gravity from latitude and height")
+            .on_hover_text("WGS-84 normal gravity at this latitude and height")
+            .clicked()
+        {
+            st.gravity = normal_gravity(st.latitude_deg, st.height_m);
         }
     });
-    ui.checkbox(
-        &mut s.earth_rate,
-        "Earth rate in the gyro references (vertical part, from the latitude)",
-    );
-    ui.separator();
-    labelled(ui, "Plan file", |ui| {
-        ui.text_edit_singleline(&mut s.plan_path)
-    });
-    let (load_clicked, save_clicked) = ui
-        .horizontal(|ui| {
-            (
-                ui.button("Load plan").clicked(),
-                ui.button("Save plan").clicked(),
-            )
-        })
-        .inner;
-    if load_clicked {
-        match load(&app.settings.plan_path) {
-            Ok(plan) => {
-                apply(&mut app.settings, &plan);
-                app.error = None;
-            }
-            Err(e) => app.error = Some(e),
-        }
-    }
-    if save_clicked {
-        let path = app.settings.plan_path.clone();
-        app.error = build(app)
-            .and_then(|plan| {
-                std::fs::write(&path, plan.to_toml()).map_err(|e| format!("{path}: {e}"))
-            })
-            .err();
-    }
-    if ui.button("Start the poses").clicked() {
-        start(app);
-    }
+    ui.checkbox(&mut st.earth_rate, "Include the Earth's rotation in the rate references")
+        .on_hover_text("adds the vertical part of the Earth's rate (15 °/h × sin latitude) to each rate step's reference; matters only for very good gyroscopes");
 }
 
 fn load(path: &str) -> Result<Plan, String> {
@@ -98,62 +125,7 @@ fn load(path: &str) -> Result<Plan, String> {
     Plan::from_toml(&text).map_err(|e| format!("{path}: {e}"))
 }
 
-/// Put a loaded plan's values into the fields.
-fn apply(s: &mut super::app::Settings, plan: &Plan) {
-    s.preset = if plan.name == "seed" {
-        "seed".into()
-    } else {
-        "quick".into()
-    };
-    s.pose_hold_s = plan.accelerometer.hold_s;
-    s.gravity = plan.gravity();
-    s.earth_rate = plan.earth_rate;
-    if let Some(lat) = plan.latitude_deg {
-        s.latitude_deg = lat;
-    }
-    if let Some(g) = &plan.gyroscope {
-        s.rate_hold_s = g.hold_s;
-        s.rates_dps = g
-            .rates_dps
-            .iter()
-            .map(|r| r.to_string())
-            .collect::<Vec<_>>()
-            .join(" ");
-    }
-}
-
-/// Take the plan as set and go on to the poses, or say what is wrong with it.
-pub fn start(app: &mut App) {
-    match build(app) {
-        Ok(plan) => {
-            app.restart_capture(plan);
-            app.error = None;
-            app.step = Step::Poses;
-        }
-        Err(e) => app.error = Some(e),
-    }
-}
-
-fn build(app: &App) -> Result<Plan, String> {
-    let s = &app.settings;
-    let mut plan = Plan::preset(&s.preset).unwrap_or_else(Plan::quick);
-    plan.accelerometer.hold_s = s.pose_hold_s;
-    plan.gravity_mps2 = Some(s.gravity);
-    plan.latitude_deg = Some(s.latitude_deg);
-    plan.height_m = Some(s.height_m);
-    plan.earth_rate = s.earth_rate;
-    if let Some(g) = &mut plan.gyroscope {
-        g.hold_s = s.rate_hold_s;
-        g.rates_dps = s
-            .rates_dps
-            .split([' ', ','])
-            .filter(|t| !t.is_empty())
-            .map(|t| {
-                t.parse::<f64>()
-                    .map_err(|_| format!("rates: '{t}' is not a number"))
-            })
-            .collect::<Result<_, _>>()?;
-    }
-    plan.validate().map_err(|e| e.to_string())?;
-    Ok(plan)
+fn save(path: &str, plan: &Plan) -> Result<(), String> {
+    crate::io::files::write_bytes(std::path::Path::new(path), plan.to_toml().as_bytes())
+        .map_err(|e| format!("{path}: {e}"))
 }

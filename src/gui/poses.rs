@@ -1,10 +1,14 @@
 //! Step 3: the six accelerometer poses, in any order, with the unit's live attitude.
 
-use super::app::{App, Step};
 use super::plots;
+use super::session::{Session, Stillness};
+use super::settings::Settings;
+use super::wizard::Action;
 use crate::calib::axis::SignedAxis;
+use crate::calib::detect::Unusable;
+use crate::calib::plan::Plan;
 use crate::calib::segments::SegmentKind;
-use crate::calib::sim::Command;
+use crate::calib::spectra::Welch;
 use egui::{Color32, Stroke};
 
 pub const DONE: Color32 = Color32::from_rgb(60, 160, 90);
@@ -12,11 +16,23 @@ pub const HOLDING: Color32 = Color32::from_rgb(220, 170, 40);
 pub const TODO: Color32 = Color32::from_rgb(90, 90, 100);
 pub const REJECTED: Color32 = Color32::from_rgb(200, 70, 50);
 pub const INTERRUPTED: Color32 = Color32::from_rgb(200, 120, 40);
+/// Height of one message row: rows keep it whether they hold text or not, so nothing jumps.
+pub const ROW: f32 = 22.0;
 
-/// Whether a detector's reason speaks of this pose ("pose +x held 1.9 s …", "tilted 12° from
-/// +x up").
-fn mentions(reason: &str, pose: SignedAxis) -> bool {
-    reason.contains(&format!("pose {pose} ")) || reason.contains(&format!("from {pose} up"))
+/// The capture pages' own state (poses and rate steps share the plots).
+pub struct Form {
+    /// The end of the time plots while paused.
+    pub frozen_end: f64,
+    pub welch: Welch,
+}
+
+impl Default for Form {
+    fn default() -> Self {
+        Form {
+            frozen_end: 0.0,
+            welch: Welch::new(256),
+        }
+    }
 }
 
 /// The unit in its pose (a drawn picture from assets/), framed in the tile's state colour.
@@ -42,178 +58,201 @@ fn picture(ui: &mut egui::Ui, pose: SignedAxis, fill: Color32) {
     p.rect_stroke(rect, 6.0, Stroke::new(3.0, fill), egui::StrokeKind::Inside);
 }
 
-pub fn show(app: &mut App, ui: &mut egui::Ui) {
-    if let Some(v) = &app.verify {
+/// A reason in the wizard's words: the planned hold time, not only the detector's minimum.
+pub fn words(r: &Unusable, plan: &Plan) -> String {
+    match *r {
+        Unusable::TooShort { kind, held_s, .. } => {
+            let planned = match kind {
+                SegmentKind::Pose { .. } => plan.accelerometer.hold_s,
+                SegmentKind::Rate { .. } => plan.gyroscope.as_ref().map_or(0.0, |g| g.hold_s),
+            };
+            format!(
+                "{} held {held_s:.1} s of the {planned:.0} s planned: hold it again, longer",
+                kind.label()
+            )
+        }
+        _ => r.to_string(),
+    }
+}
+
+/// The state of one pose's tile: its colour and its one line of status.
+fn tile_state(s: &Session, pose: SignedAxis) -> (Color32, String) {
+    let kind = SegmentKind::Pose { pose };
+    let done = s.tracker.captured.iter().filter(|c| c.kind == kind).count();
+    let holding = s.holding.filter(|h| h.kind == kind);
+    let rejected = s
+        .rejection
+        .filter(|r| r.axis() == Some(pose) && r.kind().is_none_or(|k| k == kind));
+    if s.held_again == Some(kind) {
+        (HOLDING, "held again: capture it again?".into())
+    } else if let Some(h) = holding {
+        let status = format!(
+            "holding {:.0} %, {:.0} s left",
+            h.fraction * 100.0,
+            h.left_s
+        );
+        (HOLDING, status)
+    } else if done > 1 {
+        (DONE, format!("done ({done}×)"))
+    } else if done == 1 {
+        (DONE, "done".into())
+    } else if s.interrupted == Some(kind) {
+        (INTERRUPTED, "interrupted (port lost): hold it again".into())
+    } else if let Some(r) = rejected {
+        (REJECTED, format!("rejected: {}", words(&r, &s.plan)))
+    } else {
+        (TODO, "to do".into())
+    }
+}
+
+/// One pose's tile: picture, status, and its buttons in a row that is always there.
+fn tile(ui: &mut egui::Ui, s: &Session, k: usize, pose: SignedAxis) -> Option<Action> {
+    let kind = SegmentKind::Pose { pose };
+    let (fill, status) = tile_state(s, pose);
+    let done = s.tracker.captured.iter().any(|c| c.kind == kind);
+    let mut out = None;
+    ui.vertical(|ui| {
+        ui.set_width(168.0);
+        picture(ui, pose, fill);
+        // One line, cut short if need be: a long reason must not push the buttons down.
+        ui.add_sized([168.0, ROW], egui::Label::new(status.clone()).truncate())
+            .on_hover_text(status);
+        // Fixed ids: the tiles' contents change, which would renumber their buttons.
+        ui.push_id(("buttons", k), |ui| {
+            ui.horizontal(|ui| {
+                if s.is_sim() && ui.button(format!("Place {pose} up")).clicked() {
+                    out = Some(Action::Place(pose));
+                }
+                let redo = ui
+                    .add_enabled(done, egui::Button::new(format!("Redo {pose}")))
+                    .on_hover_text(
+                        "discard this pose's capture and hold it again (Undo brings it back)",
+                    );
+                if redo.clicked() {
+                    out = Some(Action::Redo(kind));
+                }
+            });
+        });
+    });
+    out
+}
+
+/// The Accelerometer page.
+pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) -> Option<Action> {
+    let mut out = None;
+    if let Some(v) = &s.verify {
         ui.colored_label(
-            egui::Color32::from_rgb(40, 110, 200),
+            Color32::from_rgb(40, 110, 200),
             format!("Verification capture of {}: hold each pose again", v.source),
         );
     }
     ui.heading("Accelerometer: hold the unit still in each pose");
     ui.label("Any order. A pose counts once the unit has been still long enough; move it to the next one when its tile turns green.");
-    let poses = app.plan.accelerometer.poses.clone();
+    let poses = s.plan.accelerometer.poses.clone();
     egui::Grid::new("pose tiles").show(ui, |ui| {
         for (k, pose) in poses.iter().enumerate() {
-            let kind = SegmentKind::Pose { pose: *pose };
-            let done = app
-                .tracker
-                .captured
-                .iter()
-                .filter(|s| s.kind == kind)
-                .count();
-            let holding = app.holding.as_ref().filter(|(l, _, _)| *l == kind.label());
-            let interrupted = app.interrupted.as_deref() == Some(kind.label().as_str());
-            let rejected = app.last_rejection.as_deref().filter(|r| mentions(r, *pose));
-            let (fill, status) = match (done, holding) {
-                (n, _) if n > 0 => (
-                    DONE,
-                    if n > 1 {
-                        format!("done ({n}×)")
-                    } else {
-                        "done".into()
-                    },
-                ),
-                (_, Some((_, f, left))) => (
-                    HOLDING,
-                    format!("holding {:.0} %, {left:.0} s left", f * 100.0),
-                ),
-                _ if interrupted => (INTERRUPTED, "interrupted (port lost): hold it again".into()),
-                _ => match rejected {
-                    Some(r) => (REJECTED, format!("rejected: {r}")),
-                    None => (TODO, "to do".into()),
-                },
-            };
-            ui.vertical(|ui| {
-                picture(ui, *pose, fill);
-                ui.add(egui::Label::new(status).wrap());
-                // Fixed ids: the tiles' contents change, which would renumber their buttons.
-                let is_sim = app.source.as_ref().is_some_and(|s| s.is_sim());
-                let place = ui
-                    .push_id(("place", k), |ui| {
-                        is_sim && ui.button(format!("Place {pose} up")).clicked()
-                    })
-                    .inner;
-                if place {
-                    if let Some(s) = &app.source {
-                        s.command(Command::Pose(*pose));
-                    }
-                }
-                if done > 0
-                    && ui
-                        .push_id(("redo", k), |ui| {
-                            ui.button(format!("Redo {pose}")).clicked()
-                        })
-                        .inner
-                {
-                    app.redo(kind);
-                }
-            });
+            out = tile(ui, s, k, *pose).or(out.take());
             if k % 3 == 2 {
                 ui.end_row();
             }
         }
     });
-    if let Some((label, f, left)) = &app.holding {
-        ui.add(
-            egui::ProgressBar::new(*f as f32)
-                .fill(HOLDING)
-                .text(format!("{label}: {:.0} %, {left:.0} s left", f * 100.0)),
-        );
-    }
-    live_attitude(app, ui);
-    if let Some(s) = wrong_pose(app) {
-        ui.colored_label(REJECTED, s);
-    }
-    if let Some(r) = &app.last_rejection {
-        ui.colored_label(
-            Color32::from_rgb(220, 80, 60),
-            format!("last rejected: {r}"),
-        );
-    }
-    let all = poses.iter().all(|p| {
-        app.tracker
-            .captured
-            .iter()
-            .any(|s| s.kind == SegmentKind::Pose { pose: *p })
-    });
+    progress_row(ui, s);
+    live_attitude(ui, s);
+    out = message_row(ui, s).or(out);
+    out = undo_row(ui, s).or(out);
+    let next = if s.plan.gyroscope.is_some() {
+        "Next: gyroscope"
+    } else if s.verify.is_some() {
+        "Next: verification"
+    } else {
+        "Next: results"
+    };
     if ui
-        .add_enabled(all, egui::Button::new("Next: gyroscope"))
+        .add_enabled(s.poses_complete(), egui::Button::new(next))
+        .on_disabled_hover_text("every pose first")
         .clicked()
     {
-        if app.plan.gyroscope.is_some() {
-            app.step = Step::Rates;
-        } else if app.verify.is_some() {
-            super::verify::finish(app);
-        } else {
-            app.step = Step::Results;
-        }
+        out = Some(Action::PosesDone);
     }
-    plots::time_series(
-        ui,
-        &app.samples,
-        &mut app.settings.plots,
-        &mut app.frozen_end,
-    );
-    let rate = app.rate_hz();
-    plots::spectrum(ui, &app.samples, rate, &app.welch, &app.settings.plots);
+    plots::time_series(ui, &s.samples, &mut st.plots, &mut form.frozen_end);
+    plots::spectrum(ui, &s.samples, s.rate_hz(), &form.welch, &st.plots);
+    out
 }
 
-/// Motion over the detector's own window against the detector's own limit: the larger of the
-/// accelerometer's and the gyroscope's summed variance over their thresholds (below 1 is still),
-/// and which triad it is.
-pub fn stillness(app: &App) -> Option<(f64, &'static str)> {
-    let (thr_a, thr_g) = app.tracker.thresholds?;
-    let n = ((app.plan.detection.window_s * app.rate_hz()) as usize).clamp(8, app.samples.len());
-    let tail = app.samples.get(app.samples.len().checked_sub(n)?..)?;
-    let var = |f: &dyn Fn(&crate::calib::samples::Sample) -> nalgebra::Vector3<f64>| {
-        let mean = tail.iter().map(f).sum::<nalgebra::Vector3<f64>>() / n as f64;
-        tail.iter()
-            .map(|s| (f(s) - mean).norm_squared())
-            .sum::<f64>()
-            / n as f64
+/// The hold under way as a bar, or an empty bar: the row is always there.
+pub fn progress_row(ui: &mut egui::Ui, s: &Session) {
+    let (f, text) = match &s.holding {
+        Some(h) => (
+            h.fraction as f32,
+            format!(
+                "{}: {:.0} %, {:.0} s left",
+                h.kind.label(),
+                h.fraction * 100.0,
+                h.left_s
+            ),
+        ),
+        None => (0.0, "no planned pose or step held now".to_string()),
     };
-    let a = var(&|s| s.accel) / thr_a.max(1e-30);
-    let g = var(&|s| s.gyro) / thr_g.max(1e-30);
-    Some(if a >= g {
-        (a, "accelerometer")
+    ui.add(egui::ProgressBar::new(f).fill(HOLDING).text(text));
+}
+
+/// The stillness meter's words and colour: bounded, and about the steady rate on a rate step.
+pub fn stillness_text(st: &Stillness) -> (String, Color32) {
+    let times = if st.ratio >= Stillness::MAX {
+        format!("over {:.0}×", Stillness::MAX)
     } else {
-        (g, "gyroscope")
-    })
+        format!("{:.1}×", st.ratio)
+    };
+    let which = if st.accelerometer {
+        "accelerometer"
+    } else {
+        "gyroscope"
+    };
+    match st.turning_dps {
+        Some(w) if st.ratio < 1.0 => (format!("turning steadily at {w:+.0} °/s"), DONE),
+        Some(w) => (
+            format!("turning at {w:+.0} °/s, not steady ({which} {times} the limit)"),
+            REJECTED,
+        ),
+        None if st.ratio < 1.0 => (format!("still: motion {:.2}× the limit", st.ratio), DONE),
+        None => (
+            format!("moving ({which}): {times} the still limit, a hold restarts"),
+            REJECTED,
+        ),
+    }
 }
 
-/// The pose the unit is in now, its gravity vector, and how still it is.
-pub fn live_attitude(app: &App, ui: &mut egui::Ui) {
-    let Some(mean) = recent_mean(app, 200) else {
-        ui.label("waiting for data…");
-        return;
-    };
-    let g = crate::calib::plan::STANDARD_GRAVITY;
-    let now = SignedAxis::nearest(&mean)
-        .map(|(a, ang)| format!("{a} up ({:.1}° off)", ang.to_degrees()))
-        .unwrap_or_default();
+/// The pose the unit is in now, its gravity vector, and how still it is, in one row.
+pub fn live_attitude(ui: &mut egui::Ui, s: &Session) {
     ui.horizontal(|ui| {
-        ui.label(format!(
-            "now: {now}   gravity [{:+.3} {:+.3} {:+.3}] g",
-            mean.x / g,
-            mean.y / g,
-            mean.z / g
-        ));
-        match stillness(app) {
+        ui.set_min_height(ROW);
+        let Some(mean) = s.recent_mean(200) else {
+            ui.label("waiting for data…");
+            return;
+        };
+        let g = crate::calib::plan::STANDARD_GRAVITY;
+        let now = SignedAxis::nearest(&mean)
+            .map(|(a, ang)| format!("{a} up ({:.1}° off)", ang.to_degrees()))
+            .unwrap_or_default();
+        ui.add_sized(
+            [330.0, ROW],
+            egui::Label::new(format!(
+                "now: {now}   gravity [{:+.3} {:+.3} {:+.3}] g",
+                mean.x / g,
+                mean.y / g,
+                mean.z / g
+            )),
+        );
+        match s.stillness() {
             // The bar is the detector's own test: full is its limit, beyond it a hold restarts.
-            Some((ratio, which)) => {
-                let (text, colour) = if ratio < 1.0 {
-                    (format!("still: motion {ratio:.2}× the limit"), DONE)
-                } else {
-                    (
-                        format!("moving ({which}): {ratio:.1}× the still limit, a hold restarts"),
-                        REJECTED,
-                    )
-                };
+            Some(st) => {
+                let (text, colour) = stillness_text(&st);
                 ui.add(
-                    egui::ProgressBar::new(ratio.min(1.0) as f32)
+                    egui::ProgressBar::new(st.ratio.min(1.0) as f32)
                         .fill(colour)
                         .text(text)
-                        .desired_width(340.0),
+                        .desired_width(420.0),
                 );
             }
             None => {
@@ -223,24 +262,73 @@ pub fn live_attitude(app: &App, ui: &mut egui::Ui) {
     });
 }
 
-/// Mean specific force of the last `n` samples (at most), or `None` with too few.
-fn recent_mean(app: &App, n: usize) -> Option<nalgebra::Vector3<f64>> {
-    let n = app.samples.len().min(n);
-    (n >= 10).then(|| {
-        app.samples[app.samples.len() - n..]
-            .iter()
-            .map(|s| s.accel)
-            .sum::<nalgebra::Vector3<f64>>()
-            / n as f64
-    })
+/// One row for the one message that matters now: a question about a pose held again, a
+/// tilt, what is next after a pose is done, or the last rejection.
+fn message_row(ui: &mut egui::Ui, s: &Session) -> Option<Action> {
+    let mut out = None;
+    ui.horizontal(|ui| {
+        ui.set_min_height(ROW);
+        if let Some(kind) = s.held_again {
+            ui.colored_label(
+                HOLDING,
+                format!("{} is captured already: capture it again?", kind.label()),
+            );
+            if ui.button(format!("Capture {} again", kind.up())).clicked() {
+                out = Some(Action::CaptureAgain(kind));
+            }
+            return;
+        }
+        match pose_hint(s) {
+            Some(Hint::Tilted(t)) => {
+                ui.colored_label(REJECTED, t);
+            }
+            Some(Hint::Next(t)) => {
+                ui.label(t);
+            }
+            None => {
+                if let Some(r) = &s.rejection {
+                    ui.colored_label(REJECTED, format!("last rejected: {}", words(r, &s.plan)));
+                }
+            }
+        }
+    });
+    out
 }
 
-/// A sentence when the unit rests in a pose that is not what is asked for: one already done
-/// while others remain, or too far from any axis.
-pub fn wrong_pose(app: &App) -> Option<String> {
-    let mean = recent_mean(app, 200)?;
+/// Undo for the last Redo, in a row of its own.
+fn undo_row(ui: &mut egui::Ui, s: &Session) -> Option<Action> {
+    let what = s
+        .undo
+        .as_ref()
+        .and_then(|u| u.first())
+        .map(|seg| seg.kind.label());
+    let mut out = None;
+    ui.horizontal(|ui| {
+        ui.set_min_height(ROW);
+        if let Some(w) = what {
+            if ui.button(format!("Undo: bring back {w}")).clicked() {
+                out = Some(Action::UndoRedo);
+            }
+        }
+    });
+    out
+}
+
+/// What the live attitude says about the poses.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Hint {
+    /// Too far from any axis for a pose (a warning).
+    Tilted(String),
+    /// Resting in a pose that is done: which ones are left (neutral).
+    Next(String),
+}
+
+/// A sentence when the unit rests still in a pose that is not a new one: too far from any axis,
+/// or one already done while others remain.
+pub fn pose_hint(s: &Session) -> Option<Hint> {
+    let mean = s.recent_mean(200)?;
     let (now, angle) = SignedAxis::nearest(&mean)?;
-    let missing: Vec<SignedAxis> = app
+    let missing: Vec<SignedAxis> = s
         .tracker
         .missing()
         .iter()
@@ -249,22 +337,24 @@ pub fn wrong_pose(app: &App) -> Option<String> {
             _ => None,
         })
         .collect();
-    let still = stillness(app).is_some_and(|(r, _)| r < 1.0);
-    if missing.is_empty() || app.holding.is_some() || !still {
+    let still = s
+        .stillness()
+        .is_some_and(|st| st.ratio < 1.0 && st.turning_dps.is_none());
+    if missing.is_empty() || s.holding.is_some() || !still {
         return None;
     }
-    let expected = missing
-        .iter()
-        .map(|p| format!("{p} up"))
-        .collect::<Vec<_>>()
-        .join(" or ");
-    let tolerance = app.plan.detection.pose_tolerance_deg;
+    let names: Vec<String> = missing.iter().map(|p| p.to_string()).collect();
+    let expected = match names.split_last() {
+        Some((last, [])) => last.clone(),
+        Some((last, rest)) => format!("{} or {last}", rest.join(", ")),
+        None => String::new(),
+    };
+    let tolerance = s.plan.detection.pose_tolerance_deg;
     if angle.to_degrees() > tolerance {
-        return Some(format!(
-            "This reads {:.0}° from {now} up, more than the {tolerance}° a pose allows: expected {expected}",
+        return Some(Hint::Tilted(format!(
+            "This reads {:.0}° from {now} up, more than the {tolerance}° a pose allows: expected {expected} up",
             angle.to_degrees()
-        ));
+        )));
     }
-    (!missing.contains(&now))
-        .then(|| format!("This reads {now} up (already done), expected {expected}"))
+    (!missing.contains(&now)).then(|| Hint::Next(format!("Done: next {expected}")))
 }

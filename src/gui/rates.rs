@@ -1,114 +1,153 @@
-//! Step 4: the gyroscope's rate-table steps, one instruction at a time.
+//! Step 4: the gyroscope's rate-table steps: a grid of mounting × rate, one instruction at a
+//! time, and the table stopped before leaving.
 
-use super::app::{App, Step};
 use super::plots;
-use super::poses::live_attitude;
+use super::poses::{live_attitude, progress_row, Form, DONE, HOLDING, REJECTED, ROW, TODO};
+use super::session::Session;
+use super::settings::{duration_text, Settings};
+use super::wizard::Action;
 use crate::calib::segments::SegmentKind;
-use crate::calib::sim::Command;
 
-pub fn show(app: &mut App, ui: &mut egui::Ui) {
+/// A rate in °/s with its sign and at most three decimals.
+fn rate_text(rate_dps: f64) -> String {
+    let t = format!("{rate_dps:+.3}");
+    t.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
+/// The Gyroscope page.
+pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) -> Option<Action> {
+    let mut out = None;
     ui.heading("Gyroscope: rate table");
-    let missing: Vec<SegmentKind> = app
+    let Some(gp) = s.plan.gyroscope.clone() else {
+        ui.label("This plan has no rate steps.");
+        return ui.button("Next").clicked().then_some(Action::RatesDone);
+    };
+    let missing: Vec<SegmentKind> = s
         .tracker
         .missing()
         .into_iter()
         .filter(|k| !k.is_pose())
         .collect();
-    let total = app
-        .tracker
-        .planned()
-        .iter()
-        .filter(|k| !k.is_pose())
-        .count();
+    let total = gp.mountings.len() * gp.rates_dps.len();
     ui.label(format!(
-        "{} of {total} rate steps captured",
-        total - missing.len()
+        "{} of {total} rate steps captured; about {} of turning left ({} s per step).",
+        total - missing.len(),
+        duration_text(missing.len() as f64 * gp.hold_s),
+        gp.hold_s
     ));
-    // Without a table to hand the operator may still fit: the fit then says what it lacks.
-    let verifying = app.verify.is_some();
-    let label = if verifying {
-        "Verify with what is captured"
-    } else {
-        "Fit with what is captured"
-    };
-    if !missing.is_empty() && ui.button(label).clicked() {
-        if verifying {
-            super::verify::finish(app);
-        } else {
-            app.step = Step::Results;
-            app.start_fit();
-        }
-        return;
-    }
-    match missing.first() {
-        Some(&SegmentKind::Rate { mounting, rate_dps }) => {
-            ui.label(egui::RichText::new(format!("Mount the unit with {mounting} up on the table, then set the table to {rate_dps:+} °/s.")).size(18.0));
-            if let Some((label, f, left)) = &app.holding {
-                ui.add(
-                    egui::ProgressBar::new(*f as f32)
-                        .text(format!("{label}: {:.0} %, {left:.0} s left", f * 100.0)),
-                );
-            }
-            // A fixed id: the progress bar above comes and goes, which would renumber the button.
-            let is_sim = app.source.as_ref().is_some_and(|s| s.is_sim());
-            let clicked = ui
-                .push_id("sim table", |ui| {
-                    is_sim && ui.button("Do it on the simulated table").clicked()
-                })
-                .inner;
-            if clicked {
-                let commands = table_commands(app, mounting, rate_dps, false);
-                if let Some(src) = &app.source {
-                    for c in &commands {
-                        src.command(*c);
-                    }
-                }
-                app.say(format!("simulated table: {commands:?}"));
-            }
-        }
-        _ => {
-            ui.label("All rate steps captured.");
-            let next = if app.verify.is_some() {
-                "Next: verification"
-            } else {
-                "Next: results"
-            };
-            if ui.button(next).clicked() {
-                if app.verify.is_some() {
-                    super::verify::finish(app);
-                } else {
-                    app.step = Step::Results;
-                    app.start_fit();
-                }
-            }
-        }
-    }
-    live_attitude(app, ui);
-    plots::time_series(
-        ui,
-        &app.samples,
-        &mut app.settings.plots,
-        &mut app.frozen_end,
-    );
+    grid(ui, s, &gp.mountings, &gp.rates_dps);
+    out = instruction(ui, s, missing.first().copied()).or(out);
+    progress_row(ui, s);
+    live_attitude(ui, s);
+    out = leave_row(ui, s, missing.is_empty()).or(out);
+    plots::time_series(ui, &s.samples, &mut st.plots, &mut form.frozen_end);
+    out
 }
 
-/// What the simulated table needs for a step: remount the unit when it is not already up on
-/// that axis (or always, with `remount`), then set the rate.
-pub fn table_commands(
-    app: &App,
-    mounting: crate::calib::axis::SignedAxis,
-    rate_dps: f64,
-    remount: bool,
-) -> Vec<Command> {
-    let up = app
-        .samples
-        .last()
-        .and_then(|s| crate::calib::axis::SignedAxis::nearest(&s.accel))
-        .map(|(a, _)| a);
-    let mut commands = Vec::new();
-    if remount || up != Some(mounting) {
-        commands.push(Command::Mount(mounting));
-    }
-    commands.push(Command::Rate(rate_dps));
-    commands
+/// Mounting × rate, each cell done / now / to do.
+fn grid(
+    ui: &mut egui::Ui,
+    s: &Session,
+    mountings: &[crate::calib::axis::SignedAxis],
+    rates: &[f64],
+) {
+    let now = s.holding.map(|h| h.kind);
+    let next = s.next_rate_step();
+    egui::Grid::new("rate grid").striped(true).show(ui, |ui| {
+        ui.strong("mounting \\ °/s");
+        for r in rates {
+            ui.strong(rate_text(*r));
+        }
+        ui.end_row();
+        for &m in mountings {
+            ui.strong(format!("{m} up"));
+            for &r in rates {
+                let kind = SegmentKind::Rate {
+                    mounting: m,
+                    rate_dps: r,
+                };
+                let (text, colour) = if s.tracker.captured.iter().any(|c| c.kind == kind) {
+                    ("done", DONE)
+                } else if now == Some(kind) {
+                    ("now", HOLDING)
+                } else if next == Some(kind) {
+                    ("next", HOLDING)
+                } else {
+                    ("to do", TODO)
+                };
+                ui.colored_label(colour, text);
+            }
+            ui.end_row();
+        }
+    });
+}
+
+/// What to do for the next step, and the simulated table's buttons.
+fn instruction(ui: &mut egui::Ui, s: &Session, next: Option<SegmentKind>) -> Option<Action> {
+    let mut out = None;
+    let text = match next {
+        Some(SegmentKind::Rate { mounting, rate_dps }) => format!(
+            "Mount the unit with {mounting} up on the table, then set the table to {} °/s.",
+            rate_text(rate_dps)
+        ),
+        _ => "All rate steps captured.".to_string(),
+    };
+    ui.add_sized(
+        [ui.available_width(), 28.0],
+        egui::Label::new(egui::RichText::new(text).size(18.0)),
+    );
+    // The row is there even for a real unit, empty, so the rows below stay put.
+    ui.horizontal(|ui| {
+        ui.set_min_height(ROW);
+        if !s.is_sim() || next.is_none() {
+            return;
+        }
+        if ui.button("Do it on the simulated table").clicked() {
+            out = Some(Action::TableStep);
+        }
+        let auto = ui
+            .add_enabled(!s.table_auto, egui::Button::new("Run the remaining steps"))
+            .on_hover_text("the simulated table sets each remaining step in turn, by itself");
+        if auto.clicked() {
+            out = Some(Action::RunTable);
+        }
+        if s.table_auto {
+            ui.label("the simulated table runs the remaining steps…");
+        }
+    });
+    out
+}
+
+/// Leaving the step: the table must be stopped first.
+fn leave_row(ui: &mut egui::Ui, s: &Session, complete: bool) -> Option<Action> {
+    let mut out = None;
+    let verifying = s.verify.is_some();
+    ui.horizontal(|ui| {
+        ui.set_min_height(ROW);
+        let turning = s.table_turning();
+        let label = match (complete, verifying) {
+            (true, true) => "Next: verification",
+            (true, false) => "Next: results",
+            (false, true) => "Verify with what is captured",
+            (false, false) => "Fit with what is captured",
+        };
+        if ui
+            .add_enabled(!turning, egui::Button::new(label))
+            .on_disabled_hover_text("stop the table first")
+            .clicked()
+        {
+            out = Some(Action::RatesDone);
+        }
+        if turning {
+            let rate = s.recent_rate_dps().unwrap_or(0.0);
+            ui.colored_label(
+                REJECTED,
+                format!("The table still turns ({rate:.0} °/s): stop it before going on."),
+            );
+            if s.is_sim() && ui.button("Stop the table").clicked() {
+                out = Some(Action::StopTable);
+            }
+        }
+    });
+    out
 }

@@ -1,70 +1,320 @@
-//! Step 5: every parameter by LS, RLS and FT side by side, the residuals, and the verdict.
+//! Step 5: first whether the unit meets its tolerance (PASS/FAIL on the calibration data),
+//! then its parameters in the units technicians use; the three methods, both forms and the
+//! estimators' plots under "Details".
 
-use super::app::{App, FitState, Step};
-use crate::calib::fit::TriadFit;
-use crate::calib::model::PARAM_NAMES;
+use super::poses::{DONE, REJECTED};
+use super::session::{FitState, Session};
+use super::settings::Settings;
+use super::wizard::{Action, Step};
+use crate::calib::correction::Correction;
+use crate::calib::fit::{FitReport, TriadFit};
+use crate::calib::model::{Triad, PARAM_NAMES};
 use crate::calib::quality::agreement;
+use crate::calib::verify::{verify, Verification};
 use egui::Color32;
 use egui_plot::{Bar, BarChart, Line, Plot, PlotPoints, Points};
 
-pub fn show(app: &mut App, ui: &mut egui::Ui) {
+/// The Results page's own state: the PASS/FAIL checks, computed once per fit and tolerance.
+#[derive(Default)]
+pub struct Form {
+    card: Option<(
+        usize,
+        String,
+        crate::calib::fit::Method,
+        Result<Verification, String>,
+    )>,
+}
+
+/// Blue for what is about the simulated unit.
+pub const SIMULATED: Color32 = Color32::from_rgb(40, 110, 200);
+
+/// The Results page.
+pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) -> Option<Action> {
     ui.heading("Results");
-    match &app.fit {
-        FitState::Idle => {
-            // Nothing to decide before the fit: start it on arrival.
-            app.start_fit();
-        }
-        FitState::Running(_) => {
+    if s.is_sim() {
+        ui.colored_label(
+            SIMULATED,
+            "Simulated unit: these figures are the built-in simulator's, not a real IMU's.",
+        );
+    }
+    match &s.fit {
+        FitState::Idle | FitState::Running(_) => {
             ui.horizontal(|ui| {
                 ui.spinner();
                 ui.label("fitting…");
             });
+            None
         }
-        FitState::Refused(why) => {
-            ui.colored_label(
-                Color32::from_rgb(220, 80, 60),
-                super::plain(&format!("Calibration refused:\n{why}")),
-            );
-            ui.label("Redo the poses or steps it names, then fit again.");
-            let rates = app.plan.gyroscope.is_some() && why.contains("rate");
-            if ui.button("Back to the poses").clicked() {
-                app.step = Step::Poses;
-                app.fit = FitState::Idle;
-            }
-            if rates && ui.button("Back to the rate steps").clicked() {
-                app.step = Step::Rates;
-                app.fit = FitState::Idle;
-            }
+        FitState::Failed(why) => {
+            ui.colored_label(REJECTED, why);
+            ui.button("Fit again").clicked().then_some(Action::Refit)
         }
-        FitState::Done(report) => {
-            let rejections = report.rejections();
-            if rejections.is_empty() {
-                ui.colored_label(super::poses::DONE, "Accepted: every sanity limit holds.");
-            } else {
-                ui.colored_label(
-                    Color32::from_rgb(220, 80, 60),
-                    super::plain(&format!("Rejected:\n{}", rejections.join("\n"))),
-                );
-            }
-            for w in report
-                .warnings
-                .iter()
-                .chain(&report.accel.warnings)
-                .chain(&report.gyro.warnings)
-            {
-                ui.label(super::plain(&format!("warning: {w}")));
-            }
-            // The next step sits above the long tables, where it is always in view.
-            let next = ui
-                .add_enabled(rejections.is_empty(), egui::Button::new("Next: export"))
-                .clicked();
-            triad(ui, &report.accel, &app.samples, &app.plan);
-            triad(ui, &report.gyro, &app.samples, &app.plan);
-            if next {
-                app.step = Step::Export;
-            }
-        }
+        FitState::Refused(why) => refused(ui, s, why),
+        FitState::Done(report) => done(ui, s, st, form, report),
     }
+}
+
+fn refused(ui: &mut egui::Ui, s: &Session, why: &[crate::calib::fit::Refusal]) -> Option<Action> {
+    let lines: Vec<String> = why.iter().map(|r| super::plain(&r.to_string())).collect();
+    ui.colored_label(
+        REJECTED,
+        format!("Calibration refused:\n{}", lines.join("\n")),
+    );
+    ui.label("Redo the poses or steps it names, then fit again.");
+    let mut out = None;
+    ui.horizontal(|ui| {
+        if ui.button("Back to the poses").clicked() {
+            out = Some(Action::GoTo(Step::Poses));
+        }
+        let rates = s.plan.gyroscope.is_some() && why.iter().any(|r| r.needs_rate_steps());
+        if rates && ui.button("Back to the rate steps").clicked() {
+            out = Some(Action::GoTo(Step::Rates));
+        }
+    });
+    out
+}
+
+/// The checks Verify makes, on the calibration's own data.
+fn in_sample(s: &Session, st: &Settings, report: &FitReport) -> Result<Verification, String> {
+    let t = st.tolerance_path.trim();
+    let tolerances =
+        crate::io::formats::load::tolerances((!t.is_empty()).then(|| std::path::Path::new(t)))?;
+    let correction = Correction::new(
+        report.accel.estimate(st.method).cal,
+        report.gyro.estimate(st.method).cal,
+    );
+    Ok(verify(
+        &s.samples,
+        &report.segments,
+        &s.plan,
+        &correction,
+        &tolerances,
+    ))
+}
+
+fn done(
+    ui: &mut egui::Ui,
+    s: &Session,
+    st: &mut Settings,
+    form: &mut Form,
+    report: &FitReport,
+) -> Option<Action> {
+    let key = report as *const FitReport as usize;
+    let stale = form
+        .card
+        .as_ref()
+        .is_none_or(|(k, t, m, _)| *k != key || *t != st.tolerance_path || *m != st.method);
+    if stale {
+        let card = in_sample(s, st, report);
+        form.card = Some((key, st.tolerance_path.clone(), st.method, card));
+    }
+    let mut out = None;
+    if let Some((_, _, _, card)) = &form.card {
+        out = verdict(ui, report, card);
+    }
+    for w in report
+        .warnings
+        .iter()
+        .chain(&report.accel.warnings)
+        .chain(&report.gyro.warnings)
+    {
+        ui.label(super::plain(&format!("warning: {w}")));
+    }
+    ui.separator();
+    ui.strong(format!("Parameters ({}, ± 1σ)", method_words(st.method)));
+    parameters(ui, &report.accel, st.method);
+    parameters(ui, &report.gyro, st.method);
+    residual_bars(ui, &report.accel);
+    residual_bars(ui, &report.gyro);
+    egui::CollapsingHeader::new("Details: the three methods, both forms, convergence and FT")
+        .default_open(false)
+        .show(ui, |ui| {
+            triad(ui, &report.accel, &s.samples, &s.plan);
+            triad(ui, &report.gyro, &s.samples, &s.plan);
+        });
+    out
+}
+
+/// A method in words.
+pub fn method_words(m: crate::calib::fit::Method) -> &'static str {
+    match m {
+        crate::calib::fit::Method::Ls => "least squares on segment means",
+        crate::calib::fit::Method::Rls => "recursive least squares, sample by sample",
+        crate::calib::fit::Method::Ft => "Fourier-transform method",
+    }
+}
+
+/// PASS or FAIL first, in large type, with what it rests on and the way to the independent check.
+fn verdict(
+    ui: &mut egui::Ui,
+    report: &FitReport,
+    card: &Result<Verification, String>,
+) -> Option<Action> {
+    let breaks = report.rejections();
+    let (title, colour, lines): (String, Color32, Vec<String>) = if !breaks.is_empty() {
+        (
+            "FAIL: the result breaks a sanity limit".into(),
+            REJECTED,
+            breaks
+                .iter()
+                .map(|b| super::plain(&b.to_string()))
+                .collect(),
+        )
+    } else {
+        match card {
+            Err(e) => (format!("No verdict: {e}"), REJECTED, Vec::new()),
+            Ok(v) if v.passed() => (
+                format!("PASS: all {} checks within tolerance", v.checks.len()),
+                DONE,
+                Vec::new(),
+            ),
+            Ok(v) => (
+                format!(
+                    "FAIL: {} of {} checks out of tolerance",
+                    v.failures().len(),
+                    v.checks.len()
+                ),
+                REJECTED,
+                v.failures()
+                    .iter()
+                    .map(|c| super::plain(&check_words(c)))
+                    .collect(),
+            ),
+        }
+    };
+    let mut out = None;
+    egui::Frame::group(ui.style())
+        .stroke(egui::Stroke::new(2.0, colour))
+        .show(ui, |ui| {
+            ui.set_width(ui.available_width());
+            ui.label(egui::RichText::new(title).size(22.0).strong().color(colour));
+            for l in &lines {
+                ui.label(l);
+            }
+            ui.label("In-sample: these checks (|g| error per pose in mg, rate error per step in °/s and ppm of full scale, residual biases) use the same data the calibration was fitted to. Verify on a fresh capture is the independent check.");
+            ui.horizontal(|ui| {
+                if ui
+                    .add_enabled(breaks.is_empty(), egui::Button::new("Next: export"))
+                    .clicked()
+                {
+                    out = Some(Action::ToExport);
+                }
+                if ui
+                    .add_enabled(breaks.is_empty(), egui::Button::new("Export and verify on a fresh capture"))
+                    .on_hover_text("writes the files, then captures the plan again with the calibration applied")
+                    .clicked()
+                {
+                    out = Some(Action::ExportAndVerify);
+                }
+            });
+        });
+    out
+}
+
+/// A check in the units of the card: mg for gravity, °/s for rates.
+pub fn check_words(c: &crate::calib::verify::Check) -> String {
+    let g = crate::calib::plan::STANDARD_GRAVITY;
+    let (v, l, unit) = if c.unit.starts_with("m/s") {
+        (c.value / g * 1e3, c.limit / g * 1e3, "mg")
+    } else {
+        (c.value, c.limit, c.unit)
+    };
+    let mark = if c.pass { "pass" } else { "FAIL" };
+    if v.is_finite() {
+        format!("{mark}  {}: {v:+.3} {unit} (limit ±{l:.3} {unit})", c.name)
+    } else {
+        format!("{mark}  {}: not measured", c.name)
+    }
+}
+
+/// One parameter in technician units: its value and 1σ, and the unit's name.
+pub fn technician(triad: Triad, k: usize, value: f64, sigma: f64) -> (f64, f64, &'static str) {
+    let g = crate::calib::plan::STANDARD_GRAVITY;
+    match (k, triad) {
+        (0..=2, _) => ((value - 1.0) * 1e6, sigma * 1e6, "ppm"),
+        (3..=8, _) => (value * 1e3, sigma * 1e3, "mrad"),
+        (_, Triad::Accelerometer) => (value / g * 1e3, sigma / g * 1e3, "mg"),
+        (_, Triad::Gyroscope) => (value.to_degrees(), sigma.to_degrees(), "°/s"),
+    }
+}
+
+/// Digits that show the 1σ to two significant figures, at most six.
+fn digits(sigma: f64) -> usize {
+    if !(sigma.is_finite() && sigma > 0.0) {
+        return 3;
+    }
+    (1.0 - sigma.log10().floor()).clamp(0.0, 6.0) as usize
+}
+
+/// Scale error, misalignment and offset of one triad, chosen method, with 1σ.
+fn parameters(ui: &mut egui::Ui, f: &TriadFit, method: crate::calib::fit::Method) {
+    let est = f.estimate(method);
+    let p = est.cal.params();
+    ui.label(egui::RichText::new(f.triad.name()).strong());
+    egui::Grid::new(format!("technician {}", f.triad.name()))
+        .striped(true)
+        .show(ui, |ui| {
+            for (title, range, tip) in [
+                ("scale error", 0..3, "k − 1 in parts per million: 1000 ppm is 0.1 %"),
+                ("misalignment", 3..9, "cross-axis terms in milliradians: 1 mrad is 0.057°"),
+                ("offset", 9..12, "what is added after the matrix: mg for the accelerometer, °/s for the gyroscope"),
+            ] {
+                ui.label(title).on_hover_text(tip);
+                for k in range {
+                    let (v, sd, unit) = technician(f.triad, k, p[k], est.std[k]);
+                    let d = digits(sd);
+                    ui.monospace(format!("{} {v:+.d$} ± {sd:.d$} {unit}", PARAM_NAMES[k]));
+                }
+                ui.end_row();
+            }
+        });
+}
+
+/// Mean residual per segment, each bar named by its pose or step.
+fn residual_bars(ui: &mut egui::Ui, f: &TriadFit) {
+    let (scale, unit) = match f.triad {
+        Triad::Accelerometer => (1e3 / crate::calib::plan::STANDARD_GRAVITY, "mg"),
+        Triad::Gyroscope => (180.0 / std::f64::consts::PI, "°/s"),
+    };
+    let labels: Vec<String> = f.residuals.iter().map(|r| short_label(&r.label)).collect();
+    let bars: Vec<Bar> = f
+        .residuals
+        .iter()
+        .enumerate()
+        .map(|(i, r)| {
+            let m = (r.mean[0].powi(2) + r.mean[1].powi(2) + r.mean[2].powi(2)).sqrt();
+            Bar::new(i as f64, m * scale).name(&r.label).width(0.6)
+        })
+        .collect();
+    ui.label(format!(
+        "{}: mean residual per pose and step, {unit}",
+        f.triad.name()
+    ));
+    let names = labels.clone();
+    Plot::new(format!("residuals {}", f.triad.name()))
+        .height(130.0)
+        .y_axis_label(unit)
+        .allow_scroll(false)
+        .allow_zoom(false)
+        .allow_drag(false)
+        .x_grid_spacer(egui_plot::uniform_grid_spacer(|_| [1.0, 1.0, 1.0]))
+        .x_axis_formatter(move |m, _| {
+            let i = m.value.round();
+            if (m.value - i).abs() > 1e-6 || i < 0.0 {
+                return String::new();
+            }
+            names.get(i as usize).cloned().unwrap_or_default()
+        })
+        .show(ui, |p| p.bar_chart(BarChart::new("mean residual", bars)));
+}
+
+/// "pose +x" as "+x", "rate +z -300 °/s" as "+z −300".
+fn short_label(label: &str) -> String {
+    label
+        .trim_start_matches("pose ")
+        .trim_start_matches("rate ")
+        .trim_end_matches(" °/s")
+        .to_string()
 }
 
 fn triad(
@@ -90,7 +340,9 @@ fn triad(
             for k in 0..12 {
                 ui.label(PARAM_NAMES[k]);
                 for m in methods {
-                    ui.monospace(format!("{:+.7} ± {:.1e}", m.cal.params()[k], m.std[k]));
+                    let (v, sd, unit) = technician(f.triad, k, m.cal.params()[k], m.std[k]);
+                    let d = digits(sd);
+                    ui.monospace(format!("{v:+.d$} ± {sd:.d$} {unit}"));
                 }
                 let worst = ag[0][k].max(ag[1][k]);
                 let mark = if worst <= 3.0 { "agrees" } else { "DIFFERS" };
@@ -99,18 +351,6 @@ fn triad(
             }
         });
     forms(ui, f);
-    let bars: Vec<Bar> = f
-        .residuals
-        .iter()
-        .enumerate()
-        .map(|(i, r)| {
-            Bar::new(
-                i as f64,
-                (r.mean[0].powi(2) + r.mean[1].powi(2) + r.mean[2].powi(2)).sqrt(),
-            )
-            .name(&r.label)
-        })
-        .collect();
     ui.horizontal(|ui| {
         ui.vertical(|ui| {
             ui.set_width(ui.available_width() / 2.0);
@@ -119,12 +359,6 @@ fn triad(
         ui.vertical(|ui| ft_spectrum(ui, f));
     });
     per_sample(ui, f, samples, plan);
-    Plot::new(format!("residuals {}", f.triad.name()))
-        .height(120.0)
-        .y_axis_label(format!("|mean residual|, {}", f.triad.unit()))
-        .show(ui, |p| {
-            p.bar_chart(BarChart::new("mean residual per segment", bars))
-        });
 }
 
 /// RLS: each scale factor's distance from its final value against samples, with the ±1σ band

@@ -1,9 +1,12 @@
 //! The wizard driven like a technician would, on the simulated IMU (egui_kittest, no window).
 
-use super::app::{App, FitState, Settings, Step};
+use super::app::App;
+use super::session::FitState;
+use super::settings::Settings;
+use super::wizard::Step;
 use crate::calib::axis::SignedAxis;
 use crate::calib::segments::SegmentKind;
-use crate::calib::sim::Truth;
+use crate::calib::sim::{Command, Truth};
 use egui_kittest::kittest::Queryable;
 use egui_kittest::Harness;
 use std::time::{Duration, Instant};
@@ -12,7 +15,14 @@ fn harness(speed: f64) -> Harness<'static, App> {
     let app = App::new(Settings::default(), speed);
     Harness::builder()
         .with_size([1280.0, 900.0])
-        .build_ui_state(|ui, app: &mut App| app.show(ui), app)
+        .build_ui_state(
+            |ui, app: &mut App| {
+                // As eframe does: the background work, then the page.
+                app.background(ui.ctx());
+                app.show(ui)
+            },
+            app,
+        )
 }
 
 /// Step the UI until `done` holds, or fail after `secs` of wall time.
@@ -22,7 +32,7 @@ fn until(h: &mut Harness<'static, App>, secs: f64, what: &str, done: impl Fn(&Ap
         assert!(
             Instant::now() < end,
             "timed out waiting for {what}; log: {:#?}",
-            h.state().log
+            h.state().session.log
         );
         h.step();
         std::thread::sleep(Duration::from_millis(15));
@@ -35,8 +45,25 @@ fn click(h: &mut Harness<'static, App>, label: &str) {
     h.step();
 }
 
+fn count(app: &App, kind: SegmentKind) -> usize {
+    app.session
+        .tracker
+        .captured
+        .iter()
+        .filter(|s| s.kind == kind)
+        .count()
+}
+
 fn captured(app: &App, kind: SegmentKind) -> bool {
-    app.tracker.captured.iter().any(|s| s.kind == kind)
+    count(app, kind) > 0
+}
+
+fn pose(name: &str) -> SignedAxis {
+    name.parse().expect("a pose name")
+}
+
+fn sim(h: &Harness<'static, App>, c: Command) {
+    h.state().session.command(c);
 }
 
 fn connect_and_plan(h: &mut Harness<'static, App>) {
@@ -48,59 +75,62 @@ fn connect_and_plan(h: &mut Harness<'static, App>) {
 
 /// Place the simulated unit in each pose and wait until it is captured.
 fn capture_poses(h: &mut Harness<'static, App>, poses: &[SignedAxis]) {
-    for &pose in poses {
-        click(h, &format!("Place {pose} up"));
-        until(h, 20.0, &format!("pose {pose}"), |a| {
-            captured(a, SegmentKind::Pose { pose })
+    for &p in poses {
+        click(h, &format!("Place {p} up"));
+        until(h, 20.0, &format!("pose {p}"), |a| {
+            captured(a, SegmentKind::Pose { pose: p })
         });
     }
 }
 
-/// Every pose and rate step of the plan, by the simulator's buttons.
+/// Every pose, then every rate step by the simulated table on its own.
 fn capture_plan(h: &mut Harness<'static, App>) {
     capture_poses(h, &SignedAxis::ALL);
     click(h, "Next: gyroscope");
     assert_eq!(h.state().step, Step::Rates);
-    while h.state().tracker.missing().iter().any(|k| !k.is_pose()) {
-        let next = h
-            .state()
-            .tracker
-            .missing()
-            .into_iter()
-            .find(|k| !k.is_pose())
-            .unwrap();
-        click(h, "Do it on the simulated table");
-        until(h, 20.0, &next.label(), |a| captured(a, next));
-    }
+    click(h, "Run the remaining steps");
+    until(h, 90.0, "every rate step", |a| a.session.rates_complete());
+    // The runner stops the table after the last step; the way on opens once it is still.
+    until(h, 20.0, "the table stopped", |a| !a.session.table_turning());
+    h.step();
+}
+
+fn fit(h: &mut Harness<'static, App>) {
+    until(h, 60.0, "the fit", |a| {
+        !matches!(a.session.fit, FitState::Running(_) | FitState::Idle)
+    });
+    h.step();
+    h.step();
 }
 
 #[test]
-fn whole_wizard_on_the_simulated_imu_exports_the_truth() {
+fn whole_wizard_on_the_simulated_imu_exports_the_truth_and_verifies() {
     let dir = tempfile::tempdir().unwrap();
     let mut h = harness(60.0);
     connect_and_plan(&mut h);
     capture_plan(&mut h);
     click(&mut h, "Next: results");
-    until(&mut h, 60.0, "the fit", |a| {
-        !matches!(a.fit, FitState::Running(_))
-    });
+    fit(&mut h);
     assert!(
-        matches!(h.state().fit, FitState::Done(_)),
+        h.state().session.fit_accepted(),
         "{:?}",
-        h.state().log
+        h.state().session.log
     );
+    // The card comes first: the defaults suit the simulated unit, in-sample.
+    h.get_by_label_contains("PASS: all");
+    h.get_by_label_contains("Simulated unit");
     click(&mut h, "Next: export");
-    if let FitState::Done(r) = &h.state().fit {
-        assert!(r.accepted(), "{:?}", r.rejections());
-    }
-    assert_eq!(h.state().step, Step::Export, "{:?}", h.state().log);
-    h.state_mut().settings.export_dir = dir.path().display().to_string();
+    assert_eq!(h.state().step, Step::Export);
+    // A folder that does not exist yet is created.
+    let out = dir.path().join("new").join("folder");
+    h.state_mut().settings.export_dir = out.display().to_string();
     h.state_mut().settings.unit_serial = "SN 7/A".into();
     h.step();
     click(&mut h, "Write the files");
-    let exported = h.state().exported.clone();
-    assert_eq!(exported.len(), 4, "{:?}", h.state().error);
+    let exported = h.state().session.exported.clone();
+    assert_eq!(exported.len(), 4, "{:?}", h.state().session.error);
     assert!(exported[0].contains("SN_7_A_"), "{exported:?}");
+    h.get_by_label(&format!("written: {}", exported[0]));
     let cal: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&exported[0]).unwrap()).unwrap();
     let truth = Truth::random(1);
@@ -108,10 +138,10 @@ fn whole_wizard_on_the_simulated_imu_exports_the_truth() {
         for i in 0..3 {
             for j in 0..3 {
                 let got = cal[name]["correction_matrix"][i][j].as_f64().unwrap();
+                let want = t.corrected_from_raw[(i, j)];
                 assert!(
-                    (got - t.corrected_from_raw[(i, j)]).abs() < 3e-4,
-                    "{name} T[{i}][{j}] {got} vs {}",
-                    t.corrected_from_raw[(i, j)]
+                    (got - want).abs() < 3e-4,
+                    "{name} T[{i}][{j}] {got} vs {want}"
                 );
             }
             let got = cal[name]["offset"][i].as_f64().unwrap();
@@ -123,62 +153,277 @@ fn whole_wizard_on_the_simulated_imu_exports_the_truth() {
         }
     }
     assert_eq!(cal["metadata"]["unit_serial"], "SN 7/A");
-    // The raw recording reads back.
+    assert!(cal["metadata"]["notes"]
+        .as_str()
+        .is_some_and(|n| n.starts_with("Simulated unit")));
     let rec =
         crate::io::recording::read_csv_file(std::path::Path::new(&exported[1]), None).unwrap();
-    // Everything up to the export (the unit streams on after it).
-    assert!(rec.samples.len() > 100_000 && rec.samples.len() <= h.state().samples.len());
-    // The header and the imucal file are written beside it.
+    assert!(rec.samples.len() > 50_000 && rec.samples.len() <= h.state().session.samples.len());
     assert!(exported[2].ends_with(".h") && exported[3].ends_with(".imucal.json"));
-    // Verify: a fresh capture of the plan with the calibration just written passes every check.
+    // Verify: a fresh capture of the plan with the calibration just written passes.
     click(&mut h, "Verify this unit");
     assert_eq!(h.state().step, Step::Poses);
     capture_plan(&mut h);
     click(&mut h, "Next: verification");
     assert_eq!(h.state().step, Step::Verify);
-    let v = h
-        .state()
-        .verify
-        .as_ref()
-        .and_then(|v| v.result.clone())
-        .unwrap();
-    assert!(v.passed(), "{:#?}", v.failures());
-    assert!(v.checks.len() >= 6 + 24 + 6, "{}", v.checks.len());
+    let v = h.state().session.verify.as_ref().unwrap();
+    let result = v.result.clone().unwrap();
+    assert!(result.passed(), "{:#?}", result.failures());
+    assert!(result.checks.len() >= 6 + 24 + 6, "{}", result.checks.len());
+    h.get_by_label_contains("PASS: all");
+    // Saved beside the calibration, and it reads back.
+    let saved = super::verify::result_path(std::path::Path::new(&exported[0]));
+    let back: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&saved).unwrap()).unwrap();
+    assert_eq!(
+        back["checks"].as_array().map(|c| c.len()),
+        Some(result.checks.len())
+    );
+    click(&mut h, "Calibrate the next unit");
+    assert_eq!(h.state().step, Step::Poses);
+    assert!(h.state().session.tracker.captured.is_empty());
+}
+
+#[test]
+fn the_card_says_fail_when_the_unit_misses_its_tolerance() {
+    let dir = tempfile::tempdir().unwrap();
+    // Limits far below the simulated unit's noise: no fit can meet them.
+    let tight = dir.path().join("tight.toml");
+    std::fs::write(
+        &tight,
+        "gravity_norm_mps2 = 1e-9\nrate_abs_dps = 1e-9\nrate_rel = 0.0\naccel_bias_mps2 = 1e-9\ngyro_bias_dps = 1e-9\n",
+    )
+    .unwrap();
+    let mut h = harness(60.0);
+    h.state_mut().settings.tolerance_path = tight.display().to_string();
+    connect_and_plan(&mut h);
+    capture_plan(&mut h);
+    click(&mut h, "Next: results");
+    fit(&mut h);
+    assert!(h.state().session.fit_accepted());
+    h.get_by_label_contains("FAIL:");
+    h.get_by_label_contains("checks out of tolerance");
+    h.get_by_label_contains("In-sample");
+    // The default tolerances pass the same fit.
+    h.state_mut().settings.tolerance_path.clear();
+    h.step();
+    h.step();
     h.get_by_label_contains("PASS: all");
 }
 
 #[test]
-fn a_pose_can_be_redone() {
+fn a_pose_redone_can_be_undone() {
     let mut h = harness(60.0);
     connect_and_plan(&mut h);
-    let pose: SignedAxis = "-y".parse().unwrap();
-    click(&mut h, "Place -y up");
-    until(&mut h, 20.0, "pose -y", |a| {
-        captured(a, SegmentKind::Pose { pose })
-    });
+    let kind = SegmentKind::Pose { pose: pose("-y") };
+    capture_poses(&mut h, &[pose("-y")]);
     click(&mut h, "Redo -y");
-    assert!(!captured(h.state(), SegmentKind::Pose { pose }));
-    // The unit is still in −y: holding it again captures it again.
+    assert!(!captured(h.state(), kind));
+    click(&mut h, "Undo: bring back pose -y");
+    assert_eq!(count(h.state(), kind), 1);
+    // What the worker holds agrees: the next snapshot does not drop it again.
     click(&mut h, "Place +z up");
-    click(&mut h, "Place -y up");
-    until(&mut h, 20.0, "pose -y again", |a| {
-        captured(a, SegmentKind::Pose { pose })
+    until(&mut h, 20.0, "pose +z", |a| {
+        captured(a, SegmentKind::Pose { pose: pose("+z") })
     });
+    assert_eq!(count(h.state(), kind), 1);
+}
+
+#[test]
+fn a_finished_pose_held_again_asks_first() {
+    let mut h = harness(60.0);
+    connect_and_plan(&mut h);
+    let plus_x = SegmentKind::Pose { pose: pose("+x") };
+    capture_poses(&mut h, &[pose("+x")]);
+    // Right after the capture, still in +x: a neutral word on what is next, no alarm.
+    until(&mut h, 20.0, "the next-pose hint", |a| {
+        matches!(
+            super::poses::pose_hint(&a.session),
+            Some(super::poses::Hint::Next(_))
+        )
+    });
+    h.step();
+    h.get_by_label("Done: next -x, +y, -y, +z or -z");
+    capture_poses(&mut h, &[pose("+z")]);
+    click(&mut h, "Place +x up");
+    until(&mut h, 20.0, "the question", |a| {
+        a.session.held_again == Some(plus_x)
+    });
+    h.get_by_label("pose +x is captured already: capture it again?");
+    // Held well past its 20 s (at 60× real time), it is not captured a second time unasked.
+    let t0 = h.state().session.samples.last().map_or(0.0, |s| s.t_s);
+    until(&mut h, 20.0, "40 s more in +x", |a| {
+        a.session.samples.last().is_some_and(|s| s.t_s > t0 + 40.0)
+    });
+    assert_eq!(count(h.state(), plus_x), 1);
+    click(&mut h, "Capture +x again");
+    until(&mut h, 30.0, "the second capture of +x", |a| {
+        count(a, plus_x) == 2
+    });
+}
+
+#[test]
+fn the_stillness_meter_on_a_rate_step_speaks_of_the_steady_rate() {
+    let mut h = harness(30.0);
+    connect_and_plan(&mut h);
+    capture_poses(&mut h, &[pose("+x")]);
+    sim(&h, Command::Mount(pose("+z")));
+    sim(&h, Command::Rate(300.0));
+    until(&mut h, 30.0, "a steady 300 °/s", |a| {
+        a.session.stillness().is_some_and(|s| {
+            s.ratio < 1.0 && s.turning_dps.is_some_and(|w| (w - 300.0).abs() < 10.0)
+        })
+    });
+    h.step();
+    h.get_by_label_contains("turning steadily at +30");
+    // Bounded and formatted, always: never the raw ratio.
+    for _ in 0..100 {
+        if let Some(s) = h.state().session.stillness() {
+            assert!(s.ratio.is_finite() && s.ratio <= super::session::Stillness::MAX);
+            let (text, _) = super::poses::stillness_text(&s);
+            assert!(text.len() < 80, "{text}");
+        }
+        h.step();
+    }
+}
+
+#[test]
+fn the_table_is_stopped_before_leaving_the_rate_steps() {
+    let mut h = harness(60.0);
+    connect_and_plan(&mut h);
+    capture_poses(&mut h, &SignedAxis::ALL);
+    click(&mut h, "Next: gyroscope");
+    sim(&h, Command::Mount(pose("+x")));
+    sim(&h, Command::Rate(200.0));
+    until(&mut h, 20.0, "the table turning", |a| {
+        a.session.table_turning()
+    });
+    h.step();
+    h.get_by_label_contains("The table still turns");
+    click(&mut h, "Fit with what is captured");
+    assert_eq!(h.state().step, Step::Rates, "left with the table turning");
+    click(&mut h, "Stop the table");
+    until(&mut h, 20.0, "the table stopped", |a| {
+        !a.session.table_turning()
+    });
+    h.step();
+    click(&mut h, "Fit with what is captured");
+    assert_eq!(h.state().step, Step::Results);
+}
+
+#[test]
+fn finished_steps_tabs_go_back_and_captures_stay() {
+    let mut h = harness(60.0);
+    connect_and_plan(&mut h);
+    let kind = SegmentKind::Pose { pose: pose("-z") };
+    capture_poses(&mut h, &[pose("-z")]);
+    // Results is not reached: its tab does nothing.
+    click(&mut h, "5 Results");
+    assert_eq!(h.state().step, Step::Poses);
+    click(&mut h, "2 Plan");
+    assert_eq!(h.state().step, Step::Plan);
+    click(&mut h, "1 Connect");
+    assert_eq!(h.state().step, Step::Connect);
+    click(&mut h, "3 Accelerometer poses");
+    assert_eq!(h.state().step, Step::Poses);
+    assert!(captured(h.state(), kind));
+    click(&mut h, "Back");
+    assert_eq!(h.state().step, Step::Plan);
+    // Cancel asks, then drops the captures.
+    click(&mut h, "3 Accelerometer poses");
+    click(&mut h, "Cancel");
+    click(&mut h, "No, go on");
+    assert!(captured(h.state(), kind));
+    click(&mut h, "Cancel");
+    click(&mut h, "Yes, discard");
+    assert_eq!(h.state().step, Step::Plan);
+    assert!(h.state().session.tracker.captured.is_empty());
+}
+
+#[test]
+fn disconnect_asks_whether_to_keep_what_was_captured() {
+    let mut h = harness(60.0);
+    connect_and_plan(&mut h);
+    let kind = SegmentKind::Pose { pose: pose("+y") };
+    capture_poses(&mut h, &[pose("+y")]);
+    click(&mut h, "Disconnect");
+    h.get_by_label_contains("keep or discard what was captured");
+    click(&mut h, "Keep and disconnect");
+    assert_eq!(h.state().step, Step::Connect);
+    assert!(h.state().session.source.is_none());
+    assert!(captured(h.state(), kind), "kept");
+    click(&mut h, "Connect");
+    click(&mut h, "3 Accelerometer poses");
+    assert_eq!(h.state().step, Step::Poses);
+    assert!(captured(h.state(), kind));
+    click(&mut h, "Disconnect");
+    click(&mut h, "Discard and disconnect");
+    assert!(h.state().session.tracker.captured.is_empty());
+}
+
+#[test]
+fn a_dead_port_says_so_and_continue_waits_for_samples() {
+    use serialport::SerialPort;
+    use std::io::Write;
+    let (mut master, slave) = serialport::TTYPort::pair().unwrap();
+    let name = slave.name().unwrap();
+    let mut h = harness(1.0);
+    h.state_mut().session.silence = Duration::from_secs(1);
+    h.state_mut().settings.use_sim = false;
+    h.state_mut().settings.port = name.clone();
+    h.step();
+    click(&mut h, "Open and preview");
+    until(&mut h, 5.0, "the silence", |a| a.session.silent().is_some());
+    h.step();
+    h.get_by_label(&format!(
+        "no bytes from {name} in 1 s: check the cable and the baud rate"
+    ));
+    click(&mut h, "Continue to the plan");
+    assert_eq!(h.state().step, Step::Connect, "went on without a sample");
+    for k in 0..50 {
+        master
+            .write_all(format!("{},0.0,0.0,9.81,0.0,0.0,0.0\n", k as f64 * 0.01).as_bytes())
+            .unwrap();
+    }
+    until(&mut h, 5.0, "samples", |a| a.session.samples.len() >= 50);
+    h.step();
+    click(&mut h, "Continue to the plan");
+    assert_eq!(h.state().step, Step::Plan);
+    drop(slave);
+}
+
+#[test]
+fn a_hidden_window_keeps_draining_and_tracking() {
+    let mut h = harness(60.0);
+    connect_and_plan(&mut h);
+    sim(&h, Command::Pose(pose("-x")));
+    // No ui pass from here: only what eframe's `logic` does while the window is minimised.
+    let ctx = h.ctx.clone();
+    let before = h.state().session.samples.len();
+    let end = Instant::now() + Duration::from_secs(20);
+    let kind = SegmentKind::Pose { pose: pose("-x") };
+    while !captured(h.state(), kind) {
+        assert!(Instant::now() < end, "{:#?}", h.state().session.log);
+        h.state_mut().background(&ctx);
+        std::thread::sleep(Duration::from_millis(30));
+    }
+    assert!(h.state().session.samples.len() > before + 20 * 200 / 2);
 }
 
 #[test]
 fn a_wrong_rate_is_rejected_in_words() {
     let mut h = harness(60.0);
     connect_and_plan(&mut h);
-    if let Some(crate::gui::source::Source::Sim(s)) = &h.state().source {
-        s.command(crate::calib::sim::Command::Mount("+x".parse().unwrap()));
-        s.command(crate::calib::sim::Command::Rate(150.0));
-    }
+    sim(&h, Command::Mount(pose("+x")));
+    sim(&h, Command::Rate(150.0));
     until(&mut h, 20.0, "a rejection", |a| {
-        a.last_rejection
-            .as_deref()
-            .is_some_and(|r| r.contains("no planned rate"))
+        matches!(
+            a.session.rejection,
+            Some(crate::calib::detect::Unusable::UnplannedRate { .. })
+        )
     });
+    h.step();
+    h.get_by_label_contains("no planned rate within");
 }
 
 #[test]
@@ -189,6 +434,7 @@ fn every_input_widget_is_labelled() {
     for label in [
         "Port path",
         "Baud",
+        "Protocol",
         "Unit serial number",
         "Operator",
         "Column map (text)",
@@ -198,7 +444,6 @@ fn every_input_widget_is_labelled() {
         h.get_by_label(label);
     }
     h.state_mut().settings.use_sim = true;
-    // Widgets above the button changed: let the tree catch up before clicking.
     h.step();
     click(&mut h, "Connect");
     for label in [
@@ -229,7 +474,7 @@ fn a_bad_column_map_shows_in_the_preview_before_any_capture() {
     h.state_mut().settings.use_sim = false;
     h.state_mut().settings.port = slave.name().unwrap();
     // The unit sends g, the settings say m/s².
-    h.state_mut().settings.accel_unit = "mps2".into();
+    h.state_mut().settings.accel_unit = super::settings::AccelChoice::Mps2;
     h.step();
     click(&mut h, "Open and preview");
     std::thread::sleep(Duration::from_millis(300));
@@ -240,7 +485,12 @@ fn a_bad_column_map_shows_in_the_preview_before_any_capture() {
     }
     master.write_all(b"garbage line\n").unwrap();
     until(&mut h, 5.0, "the preview", |a| {
-        a.samples.len() >= 50 && a.status.as_ref().is_some_and(|s| s.malformed >= 1)
+        a.session.samples.len() >= 50
+            && a.session
+                .link
+                .as_ref()
+                .and_then(|l| l.status.as_ref())
+                .is_some_and(|s| s.malformed >= 1)
     });
     h.step();
     h.get_by_label(
@@ -261,9 +511,15 @@ fn a_missing_port_is_said_not_crashed() {
     h.state_mut().settings.port = "/dev/nonexistent-imu".into();
     h.step();
     click(&mut h, "Open and preview");
-    // The reader reports the failure as an event; the wizard says it.
     until(&mut h, 5.0, "the port error", |a| {
-        a.log.iter().any(|l| l.contains("/dev/nonexistent-imu"))
+        a.session
+            .log
+            .iter()
+            .any(|l| l.contains("/dev/nonexistent-imu"))
+            || a.session
+                .error
+                .as_deref()
+                .is_some_and(|e| e.contains("/dev/nonexistent-imu"))
     });
 }
 
@@ -302,13 +558,10 @@ fn a_plan_saved_and_loaded_keeps_its_values() {
     // A broken file says what is wrong and keeps the fields.
     std::fs::write(&path, "name = 1").unwrap();
     click(&mut h, "Load plan");
+    let error = h.state().forms.plan.error.clone();
     assert!(
-        h.state()
-            .error
-            .as_deref()
-            .is_some_and(|e| e.contains("bench.toml")),
-        "{:?}",
-        h.state().error
+        error.as_deref().is_some_and(|e| e.contains("bench.toml")),
+        "{error:?}"
     );
     assert_eq!(h.state().settings.pose_hold_s, 42.0);
 }
@@ -321,82 +574,68 @@ fn a_refused_fit_says_why_and_leads_back_to_the_step_to_redo() {
     click(&mut h, "Next: gyroscope");
     // No rate table today: fit with the poses alone. The gyroscope's scale cannot be known.
     click(&mut h, "Fit with what is captured");
-    until(&mut h, 60.0, "the fit", |a| {
-        !matches!(a.fit, FitState::Running(_))
-    });
-    let FitState::Refused(why) = &h.state().fit else {
-        panic!("expected a refusal, got {:?}", h.state().log)
+    fit(&mut h);
+    let FitState::Refused(why) = &h.state().session.fit else {
+        panic!("expected a refusal, got {:?}", h.state().session.log)
     };
-    assert!(why.contains("no rate step turns about the x axis"), "{why}");
+    assert!(why.iter().any(|r| matches!(
+        r,
+        crate::calib::fit::Refusal::Coverage(crate::calib::coverage::Gap::GyroAxisMissing {
+            axis: 0
+        })
+    )));
     h.get_by_label_contains("Calibration refused");
+    h.get_by_label_contains("no rate step turns about the x axis");
     click(&mut h, "Back to the rate steps");
     assert_eq!(h.state().step, Step::Rates);
-    // What was captured is kept.
-    assert_eq!(h.state().tracker.captured.len(), 6);
+    assert_eq!(h.state().session.tracker.captured.len(), 6);
+}
+
+#[test]
+fn an_accelerometer_refusal_does_not_offer_the_rate_steps() {
+    // "separate" contains "rate": a reason matched by text would offer the rate steps here.
+    let gap = crate::calib::coverage::Gap::TooFewPoses(vec![pose("+x"), pose("-x"), pose("+y")]);
+    assert!(gap.to_string().contains("separate"));
+    assert!(!crate::calib::fit::Refusal::Coverage(gap).needs_rate_steps());
 }
 
 #[test]
 fn an_unplug_mid_pose_interrupts_the_hold_keeps_the_data_and_it_starts_again() {
     let mut h = harness(20.0);
     connect_and_plan(&mut h);
-    let pose: SignedAxis = "+y".parse().unwrap();
+    let p = pose("+y");
+    let kind = SegmentKind::Pose { pose: p };
     click(&mut h, "Place +y up");
     until(&mut h, 20.0, "the +y hold under way", |a| {
-        a.holding
-            .as_ref()
-            .is_some_and(|(l, f, _)| l == "pose +y" && *f > 0.2)
+        a.session
+            .holding
+            .is_some_and(|x| x.kind == kind && x.fraction > 0.2)
     });
-    let kept = h.state().samples.len();
+    let kept = h.state().session.samples.len();
     h.state_mut()
+        .session
         .on_event(crate::io::reader::Event::Disconnected {
             error: "No such device".into(),
         });
     h.step();
-    let s = h.state();
+    let s = &h.state().session;
     assert!(
         s.connection.contains("interrupted")
             && s.connection.contains(&format!("{kept} samples kept")),
         "{}",
         s.connection
     );
-    assert_eq!(s.interrupted.as_deref(), Some("pose +y"));
+    assert_eq!(s.interrupted, Some(kind));
     assert!(s.samples.len() >= kept, "recorded data lost");
     h.get_by_label_contains("interrupted (port lost)");
-    // The unit comes back (the simulator streams on): the hold starts again from the gap and
-    // is captured whole, after the interruption.
-    until(&mut h, 30.0, "pose +y after the gap", |a| {
-        captured(a, SegmentKind::Pose { pose })
-    });
-    let seg = h.state().tracker.captured[0];
+    until(&mut h, 30.0, "pose +y after the gap", |a| captured(a, kind));
+    let seg = h.state().session.tracker.captured[0];
     assert!(
         seg.start >= kept,
         "the capture {}..{} reaches back before the gap at {kept}",
         seg.start,
         seg.end
     );
-}
-
-#[test]
-fn a_pose_already_done_is_named_with_the_one_expected() {
-    let mut h = harness(60.0);
-    connect_and_plan(&mut h);
-    let done: Vec<SignedAxis> = ["+x", "-x", "+y", "+z", "-z"]
-        .iter()
-        .map(|p| p.parse().unwrap())
-        .collect();
-    capture_poses(&mut h, &done);
-    // Still in -z, now done: already the sentence. Then back to +x, also done, while -y is
-    // the one left.
-    until(&mut h, 20.0, "the sentence on -z", |a| {
-        super::poses::wrong_pose(a).is_some_and(|s| s.contains("-z up"))
-    });
-    click(&mut h, "Place +x up");
-    until(&mut h, 20.0, "the sentence on +x", |a| {
-        super::poses::wrong_pose(a).is_some_and(|s| s.contains("+x up"))
-    });
-    let s = super::poses::wrong_pose(h.state()).unwrap();
-    assert_eq!(s, "This reads +x up (already done), expected -y up");
-    h.get_by_label(&s);
 }
 
 #[test]
@@ -410,23 +649,18 @@ fn the_folder_dialog_without_a_desktop_answers_and_the_typed_path_stays() {
     connect_and_plan(&mut h);
     capture_plan(&mut h);
     click(&mut h, "Next: results");
-    until(&mut h, 60.0, "the fit", |a| {
-        matches!(a.fit, FitState::Done(_))
-    });
+    fit(&mut h);
     click(&mut h, "Next: export");
     h.state_mut().settings.export_dir = dir.path().display().to_string();
     h.step();
     click(&mut h, "Choose…");
     until(&mut h, 20.0, "the dialog's answer", |a| {
-        a.folder_dialog.is_none()
+        !a.forms.export.dialog_open()
     });
     assert_eq!(
         h.state().settings.export_dir,
         dir.path().display().to_string()
     );
-    assert!(
-        h.state().log.iter().any(|l| l.contains("type the folder")),
-        "{:?}",
-        h.state().log
-    );
+    h.step();
+    h.get_by_label_contains("type the folder");
 }

@@ -18,6 +18,10 @@ enum Message {
     Reset(Plan),
     Interrupt(usize),
     Redo(SegmentKind),
+    /// Captures a redo threw away, brought back.
+    Restore(Vec<crate::calib::segments::Segment>),
+    /// A captured kind may be captured once more.
+    AllowAgain(SegmentKind),
     /// Whether a capture step is shown (the tracker follows only then).
     Active(bool),
 }
@@ -38,6 +42,7 @@ pub struct TrackerWorker {
 }
 
 impl TrackerWorker {
+    /// Start the worker on `plan`.
     pub fn spawn(plan: &Plan) -> std::io::Result<TrackerWorker> {
         let (tx, rx) = crossbeam_channel::bounded(4096);
         let (snap_tx, snapshots) = crossbeam_channel::bounded(64);
@@ -83,13 +88,30 @@ impl TrackerWorker {
         self.send(Message::Redo(kind), true);
     }
 
+    /// Bring back captures a redo discarded.
+    pub fn restore(&mut self, segments: Vec<crate::calib::segments::Segment>) {
+        self.send(Message::Restore(segments), true);
+    }
+
+    /// Let a captured kind be captured once more.
+    pub fn allow_again(&mut self, kind: SegmentKind) {
+        self.send(Message::AllowAgain(kind), true);
+    }
+
     pub fn active(&mut self, on: bool) {
         self.send(Message::Active(on), false);
     }
 }
 
+/// The wizard's tracker: it asks before a second capture of the same pose or step.
+fn asking(plan: &Plan) -> Tracker {
+    let mut t = Tracker::new(plan);
+    t.ask_again = true;
+    t
+}
+
 fn run(plan: Plan, rx: Receiver<(u64, Message)>, tx: Sender<Snapshot>) {
-    let mut tracker = Tracker::new(&plan);
+    let mut tracker = asking(&plan);
     let mut samples: Vec<Sample> = Vec::new();
     let mut active = false;
     let mut edits = 0;
@@ -103,13 +125,15 @@ fn run(plan: Plan, rx: Receiver<(u64, Message)>, tx: Sender<Snapshot>) {
                 match m {
                     Message::Samples(s) => samples.extend_from_slice(&s),
                     Message::Reset(p) => {
-                        tracker = Tracker::new(&p);
+                        tracker = asking(&p);
                         samples.clear();
                     }
                     Message::Interrupt(at) => {
                         tracker.interrupt(at.min(samples.len()));
                     }
                     Message::Redo(kind) => tracker.captured.retain(|s| s.kind != kind),
+                    Message::Restore(segs) => tracker.captured.extend(segs),
+                    Message::AllowAgain(kind) => tracker.allow_again(kind),
                     Message::Active(on) => active = on,
                 }
             }

@@ -1,90 +1,139 @@
-//! Step 7: verify a calibration on a fresh capture of the plan: each check against its tolerance,
-//! pass or fail, and overall.
+//! Step 7: verify a calibration on a fresh capture of the plan (or of the poses alone): each
+//! check against its tolerance, pass or fail, and overall, saved beside the calibration.
 
-use super::app::{App, Step};
 use super::connect::labelled;
+use super::session::Session;
+use super::settings::Settings;
+use super::wizard::Action;
 use crate::calib::correction::Correction;
+use crate::calib::plan::Plan;
 use crate::calib::verify::{verify, Tolerances, Verification};
 use crate::io::formats::load;
+use std::path::{Path, PathBuf};
 
 /// A calibration under test and, once the capture is complete, its checks.
 pub struct VerifyState {
     pub correction: Correction,
+    /// The file and its format, in words.
     pub source: String,
+    /// The calibration file.
+    pub path: PathBuf,
     pub tolerances: Tolerances,
     pub result: Option<Verification>,
+    /// Where the result was saved, or why it could not be.
+    pub saved: Option<Result<PathBuf, String>>,
+    /// The plan the unit was calibrated on, to go back to for the next unit.
+    pub calibration_plan: Option<Plan>,
 }
 
 impl VerifyState {
     /// A calibration file (memscal or imucal) and a tolerance file (empty: the defaults).
     pub fn load(path: &str, tolerance_path: &str) -> Result<VerifyState, String> {
-        let loaded = load::from_file(std::path::Path::new(path))?;
+        let loaded = load::from_file(Path::new(path))?;
         let t = tolerance_path.trim();
-        let tolerances = load::tolerances((!t.is_empty()).then(|| std::path::Path::new(t)))?;
+        let tolerances = load::tolerances((!t.is_empty()).then(|| Path::new(t)))?;
         Ok(VerifyState {
             correction: loaded.correction,
             source: format!("{path} ({})", loaded.format),
+            path: PathBuf::from(path),
             tolerances,
             result: None,
+            saved: None,
+            calibration_plan: None,
         })
     }
 }
 
-/// Start a fresh capture of the plan for `state`: recorded samples of the calibration stay in
-/// the exported raw file; the wizard goes back to the poses.
-pub fn begin(app: &mut App, state: VerifyState) {
-    app.say(format!(
-        "verification of {}: capture the plan again",
-        state.source
-    ));
-    app.verify = Some(state);
-    app.restart_capture(app.plan.clone());
-    app.step = Step::Poses;
+/// Where a verification of `cal` is saved: beside it, `NAME.verify.json`.
+pub fn result_path(cal: &Path) -> PathBuf {
+    let stem = cal
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "calibration".into());
+    cal.with_file_name(format!("{stem}.verify.json"))
 }
 
-/// The capture is complete: run the checks.
-pub fn finish(app: &mut App) {
-    let (samples, segments, plan) = (&app.samples, &app.tracker.captured, &app.plan);
-    if let Some(v) = &mut app.verify {
-        v.result = Some(verify(
-            samples,
-            segments,
-            plan,
-            &v.correction,
-            &v.tolerances,
-        ));
-    }
-    app.step = Step::Verify;
+/// The capture is complete: run the checks and save them beside the calibration.
+pub fn finish(s: &mut Session) {
+    let (samples, segments, plan) = (&s.samples, &s.tracker.captured, &s.plan);
+    let Some(v) = &mut s.verify else { return };
+    let result = verify(samples, segments, plan, &v.correction, &v.tolerances);
+    let path = result_path(&v.path);
+    let saved = serde_json::to_string_pretty(&result)
+        .map_err(|e| e.to_string())
+        .and_then(|text| {
+            crate::io::files::write_bytes(&path, text.as_bytes())
+                .map_err(|e| format!("{}: {e}", path.display()))
+        })
+        .map(|_| path);
+    let line = match &saved {
+        Ok(p) => format!(
+            "verification {}: saved to {}",
+            if result.passed() { "PASS" } else { "FAIL" },
+            p.display()
+        ),
+        Err(e) => format!("verification result not saved: {e}"),
+    };
+    v.result = Some(result);
+    v.saved = Some(saved);
+    s.say(line);
 }
 
-pub fn show(app: &mut App, ui: &mut egui::Ui) {
+/// The Verify page.
+pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings) -> Option<Action> {
     ui.heading("Verify");
-    ui.label("Apply a calibration to a fresh capture of the poses and rate steps and check each against its tolerance.");
+    ui.label("Apply a calibration to a fresh capture and check each pose and step against its tolerance.");
     labelled(ui, "Calibration file", |ui| {
-        ui.text_edit_singleline(&mut app.verify_path)
+        ui.text_edit_singleline(&mut st.verify_path)
     });
     labelled(ui, "Tolerance file (TOML, empty for the defaults)", |ui| {
-        ui.text_edit_singleline(&mut app.tolerance_path)
+        ui.text_edit_singleline(&mut st.tolerance_path)
     });
-    if ui.button("Load and capture the plan again").clicked() {
-        match VerifyState::load(&app.verify_path, &app.tolerance_path) {
-            Ok(state) => begin(app, state),
-            Err(e) => app.error = Some(e),
+    if st.verify_path.is_empty() {
+        if let Some(cal) = s.exported.first() {
+            st.verify_path = cal.clone();
         }
     }
-    let Some(v) = &app.verify else {
+    let mut out = None;
+    ui.horizontal(|ui| {
+        if ui.button("Load and capture the plan again").clicked() {
+            out = Some(Action::StartVerify {
+                calibration: st.verify_path.clone(),
+                tolerance: st.tolerance_path.clone(),
+            });
+        }
+        if ui.button("Calibrate the next unit").clicked() {
+            out = Some(Action::NextUnit);
+        }
+    });
+    let Some(v) = &s.verify else {
         ui.label("No calibration under test.");
-        return;
+        return out;
     };
     ui.label(format!("under test: {}", v.source));
     let Some(result) = &v.result else {
         ui.label("Capturing: hold each pose and rate step again.");
-        return;
+        return out;
     };
+    verdict(ui, result);
+    match &v.saved {
+        Some(Ok(p)) => {
+            ui.label(format!("saved: {}", p.display()));
+        }
+        Some(Err(e)) => {
+            ui.colored_label(super::poses::REJECTED, format!("not saved: {e}"));
+        }
+        None => {}
+    }
+    table(ui, result);
+    out
+}
+
+fn verdict(ui: &mut egui::Ui, result: &Verification) {
     let (text, colour) = if result.passed() {
         (
             format!("PASS: all {} checks within tolerance", result.checks.len()),
-            egui::Color32::from_rgb(40, 160, 70),
+            super::poses::DONE,
         )
     } else {
         (
@@ -93,34 +142,54 @@ pub fn show(app: &mut App, ui: &mut egui::Ui) {
                 result.failures().len(),
                 result.checks.len()
             ),
-            egui::Color32::from_rgb(200, 50, 40),
+            super::poses::REJECTED,
         )
     };
-    ui.colored_label(colour, egui::RichText::new(text).strong());
-    egui::ScrollArea::vertical().show(ui, |ui| {
-        egui::Grid::new("verify-checks")
-            .striped(true)
-            .show(ui, |ui| {
-                for h in ["", "check", "value", "limit"] {
-                    ui.strong(h);
-                }
-                ui.end_row();
-                for c in &result.checks {
-                    let mark = if c.pass {
-                        ("pass", egui::Color32::from_rgb(40, 160, 70))
-                    } else {
-                        ("FAIL", egui::Color32::from_rgb(200, 50, 40))
-                    };
-                    ui.colored_label(mark.1, mark.0);
-                    ui.label(&c.name);
-                    ui.label(if c.value.is_finite() {
-                        format!("{:+.5} {}", c.value, c.unit)
-                    } else {
-                        "not measured".into()
-                    });
-                    ui.label(format!("±{} {}", c.limit, c.unit));
+    ui.label(egui::RichText::new(text).size(22.0).strong().color(colour));
+}
+
+/// Every check, in a scrolled table whose bar is always shown.
+fn table(ui: &mut egui::Ui, result: &Verification) {
+    egui::ScrollArea::vertical()
+        .id_salt("verify checks")
+        .max_height(360.0)
+        .scroll_bar_visibility(egui::scroll_area::ScrollBarVisibility::AlwaysVisible)
+        .show(ui, |ui| {
+            egui::Grid::new("verify-checks")
+                .striped(true)
+                .num_columns(4)
+                .show(ui, |ui| {
+                    for h in ["", "check", "value", "limit"] {
+                        ui.strong(h);
+                    }
                     ui.end_row();
-                }
-            });
-    });
+                    for c in &result.checks {
+                        let (mark, colour) = if c.pass {
+                            ("pass", super::poses::DONE)
+                        } else {
+                            ("FAIL", super::poses::REJECTED)
+                        };
+                        ui.colored_label(colour, mark);
+                        ui.label(&c.name);
+                        let (v, l, unit) = display_units(c);
+                        ui.monospace(if v.is_finite() {
+                            format!("{v:+.4} {unit}")
+                        } else {
+                            "not measured".into()
+                        });
+                        ui.monospace(format!("±{l:.4} {unit}"));
+                        ui.end_row();
+                    }
+                });
+        });
+}
+
+/// A check's value and limit in screen units: mg for the accelerometer, °/s for the gyroscope.
+fn display_units(c: &crate::calib::verify::Check) -> (f64, f64, &'static str) {
+    if c.unit.starts_with("m/s") {
+        let k = 1e3 / crate::calib::plan::STANDARD_GRAVITY;
+        (c.value * k, c.limit * k, "mg")
+    } else {
+        (c.value, c.limit, c.unit)
+    }
 }

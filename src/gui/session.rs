@@ -1,0 +1,698 @@
+//! One unit's calibration as the wizard holds it: the source, the samples, the plan and its
+//! tracker (on its own thread), the fit, the verification and the files written. The pages only
+//! read it; the app changes it, on an action or in the background work of every pass.
+
+use super::settings::Settings;
+use super::source::Source;
+use super::tracking::{Snapshot, TrackerWorker};
+use super::verify::VerifyState;
+use crate::calib::axis::SignedAxis;
+use crate::calib::detect::Unusable;
+use crate::calib::fit::{FitReport, FitSettings, Refusal};
+use crate::calib::plan::Plan;
+use crate::calib::progress::{ProgressEvent, Tracker};
+use crate::calib::samples::{rate_from_time, Sample};
+use crate::calib::segments::{Segment, SegmentKind};
+use crate::calib::sim::{Command, SimConfig, SimImu, Truth};
+use crate::io::livesim::LiveSim;
+use crate::io::reader::{Reader, ReaderConfig, Status};
+use crossbeam_channel::Receiver;
+use std::time::{Duration, Instant};
+
+/// How long a serial port may stay silent before the wizard says so.
+pub const SILENCE: Duration = Duration::from_secs(5);
+
+/// Where the fit stands.
+pub enum FitState {
+    /// Not started (or thrown away after the captures changed).
+    Idle,
+    /// On its own thread.
+    Running(Receiver<Result<Box<FitReport>, Vec<Refusal>>>),
+    /// Finished with a result (which may still break a sanity limit).
+    Done(Box<FitReport>),
+    /// The segments cannot give a calibration; each reason names what is missing.
+    Refused(Vec<Refusal>),
+    /// The fit could not run at all (no thread).
+    Failed(String),
+}
+
+/// A planned pose or step being held now.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Holding {
+    pub kind: SegmentKind,
+    pub fraction: f64,
+    pub left_s: f64,
+}
+
+/// How still the unit is against the detector's own limit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Stillness {
+    /// Motion over the limit: below 1 is steady. Finite and at most [`Stillness::MAX`].
+    pub ratio: f64,
+    /// Which triad moves most.
+    pub accelerometer: bool,
+    /// The mean rate about the up axis, °/s, when the unit turns (a rate step).
+    pub turning_dps: Option<f64>,
+}
+
+impl Stillness {
+    /// The largest ratio shown: beyond it "far over the limit" says enough.
+    pub const MAX: f64 = 99.0;
+}
+
+/// The open connection: what it is and what the reader last said of it.
+pub struct Link {
+    /// The port path, or "simulated IMU".
+    pub name: String,
+    pub opened: Instant,
+    pub status: Option<Status>,
+}
+
+pub struct Session {
+    /// The plan being captured.
+    pub plan: Plan,
+    /// Every sample since the capture began.
+    pub samples: Vec<Sample>,
+    /// The latest snapshot of the live tracker.
+    pub tracker: Tracker,
+    tracking: Option<TrackerWorker>,
+    tracking_active: bool,
+    /// The unit, when connected.
+    pub source: Option<Source>,
+    /// What is connected (set with the source).
+    pub link: Option<Link>,
+    /// The connection's status line (connected, lost, …).
+    pub connection: String,
+    /// The planned pose or step held now.
+    pub holding: Option<Holding>,
+    /// The latest steady interval that was not used, until what it concerns is captured.
+    pub rejection: Option<Unusable>,
+    /// A captured pose or step held again, waiting for the technician's word.
+    pub held_again: Option<SegmentKind>,
+    /// The hold a lost port broke, until it is held again.
+    pub interrupted: Option<SegmentKind>,
+    pub fit: FitState,
+    /// Whether a capture has started on the current plan.
+    pub capture_started: bool,
+    /// Whether the fit was asked for on the current captures.
+    pub fit_started: bool,
+    /// A calibration under verification: the capture steps then lead to Verify.
+    pub verify: Option<VerifyState>,
+    /// The files the last export wrote.
+    pub exported: Vec<String>,
+    /// What happened, in sentences (at most 200).
+    pub log: Vec<String>,
+    /// The captures the last Redo threw away, for an undo.
+    pub undo: Option<Vec<Segment>>,
+    /// The simulated table runs the remaining rate steps by itself.
+    pub table_auto: bool,
+    table_sent: Option<SegmentKind>,
+    /// How long a port may stay silent before the wizard says so.
+    pub silence: Duration,
+    /// The simulated unit's speed over real time.
+    pub speed: f64,
+    /// The latest error to show at the top, if any.
+    pub error: Option<String>,
+}
+
+impl Session {
+    /// A session with nothing connected, on the quick plan.
+    pub fn new(speed: f64) -> Session {
+        let plan = Plan::quick();
+        let tracking = TrackerWorker::spawn(&plan);
+        let mut log = Vec::new();
+        if let Err(e) = &tracking {
+            log.push(format!(
+                "the segment tracker could not start ({e}): nothing will be captured"
+            ));
+        }
+        Session {
+            tracker: tracker_for(&plan),
+            plan,
+            samples: Vec::new(),
+            tracking: tracking.ok(),
+            tracking_active: false,
+            source: None,
+            link: None,
+            connection: String::new(),
+            holding: None,
+            rejection: None,
+            held_again: None,
+            interrupted: None,
+            fit: FitState::Idle,
+            capture_started: false,
+            fit_started: false,
+            verify: None,
+            exported: Vec::new(),
+            log,
+            undo: None,
+            table_auto: false,
+            table_sent: None,
+            silence: SILENCE,
+            speed,
+            error: None,
+        }
+    }
+
+    /// Add a sentence to the log.
+    pub fn say(&mut self, s: String) {
+        self.log.push(super::plain(&s));
+        if self.log.len() > 200 {
+            self.log.remove(0);
+        }
+    }
+
+    /// Whether the unit is the built-in simulator.
+    pub fn is_sim(&self) -> bool {
+        self.source.as_ref().is_some_and(|s| s.is_sim())
+    }
+
+    /// Whether samples decode from the source.
+    pub fn decoding(&self) -> bool {
+        self.source.is_some() && !self.samples.is_empty()
+    }
+
+    /// A sentence when a serial port has sent nothing usable for [`Session::silence`].
+    pub fn silent(&self) -> Option<String> {
+        let link = self.link.as_ref()?;
+        if self.is_sim() || !self.samples.is_empty() || link.opened.elapsed() < self.silence {
+            return None;
+        }
+        let secs = self.silence.as_secs_f64();
+        let bytes = link.status.as_ref().map_or(0, |s| s.bytes);
+        Some(if bytes == 0 {
+            format!(
+                "no bytes from {} in {secs:.0} s: check the cable and the baud rate",
+                link.name
+            )
+        } else {
+            format!(
+                "{bytes} bytes from {} but no sample decoded: check the protocol, the column map and the baud rate",
+                link.name
+            )
+        })
+    }
+
+    /// The sample rate over the last samples (200 Hz before there are any).
+    pub fn rate_hz(&self) -> f64 {
+        let n = self.samples.len().min(4000);
+        rate_from_time(&self.samples[self.samples.len() - n..]).unwrap_or(200.0)
+    }
+
+    /// Whether every planned pose is captured.
+    pub fn poses_complete(&self) -> bool {
+        !self.tracker.missing().iter().any(|k| k.is_pose())
+    }
+
+    /// Whether every planned rate step is captured.
+    pub fn rates_complete(&self) -> bool {
+        self.tracker.missing().iter().all(|k| k.is_pose())
+    }
+
+    /// Whether the fit gave a result within the sanity limits.
+    pub fn fit_accepted(&self) -> bool {
+        matches!(&self.fit, FitState::Done(r) if r.accepted())
+    }
+
+    /// The unit's mean rate over the last half second, °/s.
+    pub fn recent_rate_dps(&self) -> Option<f64> {
+        let n = ((0.5 * self.rate_hz()) as usize).clamp(1, self.samples.len().max(1));
+        let tail = self.samples.get(self.samples.len().checked_sub(n)?..)?;
+        if tail.is_empty() {
+            return None;
+        }
+        let mean = tail.iter().map(|s| s.gyro).sum::<nalgebra::Vector3<f64>>() / n as f64;
+        Some(mean.norm().to_degrees())
+    }
+
+    /// Whether the table still turns: faster than 40 % of the slowest planned rate.
+    pub fn table_turning(&self) -> bool {
+        let slowest = self
+            .plan
+            .gyroscope
+            .as_ref()
+            .and_then(|g| g.rates_dps.iter().map(|r| r.abs()).reduce(f64::min))
+            .unwrap_or(12.5);
+        self.recent_rate_dps().is_some_and(|r| r > 0.4 * slowest)
+    }
+
+    /// Mean specific force of the last `n` samples (at most), or `None` with too few.
+    pub fn recent_mean(&self, n: usize) -> Option<nalgebra::Vector3<f64>> {
+        let n = self.samples.len().min(n);
+        (n >= 10).then(|| {
+            self.samples[self.samples.len() - n..]
+                .iter()
+                .map(|s| s.accel)
+                .sum::<nalgebra::Vector3<f64>>()
+                / n as f64
+        })
+    }
+
+    /// Motion over the detector's window against the detector's own limits. On a rate step
+    /// the gyroscope is judged about its steady rate (its variance, not its mean), and the
+    /// rate is given.
+    pub fn stillness(&self) -> Option<Stillness> {
+        let (thr_a, thr_g) = self.tracker.thresholds?;
+        // Limits at the detector's tiny floors mean it has seen no noise yet: nothing to judge.
+        if thr_a <= 2e-12 || thr_g <= 2e-14 {
+            return None;
+        }
+        let n =
+            ((self.plan.detection.window_s * self.rate_hz()) as usize).clamp(8, self.samples.len());
+        let tail = self.samples.get(self.samples.len().checked_sub(n)?..)?;
+        let (a, mean_a) = variance(tail, |s| s.accel);
+        let (g, mean_g) = variance(tail, |s| s.gyro);
+        let (ra, rg) = (a / thr_a, g / thr_g);
+        let ratio = ra.max(rg);
+        let ratio = if ratio.is_finite() {
+            ratio.min(Stillness::MAX)
+        } else {
+            Stillness::MAX
+        };
+        let turning = SignedAxis::nearest(&mean_a)
+            .map(|(up, _)| mean_g.dot(&up.unit()).to_degrees())
+            .filter(|w| w.abs() > 0.4 * self.slowest_rate());
+        Some(Stillness {
+            ratio,
+            accelerometer: ra >= rg,
+            turning_dps: turning,
+        })
+    }
+
+    fn slowest_rate(&self) -> f64 {
+        self.plan
+            .gyroscope
+            .as_ref()
+            .and_then(|g| g.rates_dps.iter().map(|r| r.abs()).reduce(f64::min))
+            .unwrap_or(12.5)
+    }
+
+    /// Open the source the settings describe. The simulated unit starts streaming at once.
+    pub fn open(&mut self, settings: &Settings) -> Result<(), String> {
+        let (source, name) = if settings.use_sim {
+            let config = SimConfig {
+                rate_hz: 200.0,
+                ..SimConfig::default()
+            };
+            let imu = SimImu::new(config, Truth::random(1), 1);
+            let sim = LiveSim::spawn(imu, self.speed).map_err(|e| e.to_string())?;
+            self.connection = "simulated IMU, 200 Hz".into();
+            (Source::Sim(sim), "simulated IMU".to_string())
+        } else {
+            let port = settings.port.trim();
+            if port.is_empty() {
+                return Err("Choose a port or type its path.".into());
+            }
+            let protocol = settings.protocol()?;
+            self.connection = format!(
+                "{port} at {} baud, {}",
+                settings.baud,
+                settings.protocol.name()
+            );
+            let reader = Reader::spawn(ReaderConfig::new(port, settings.baud, protocol))
+                .map_err(|e| format!("{port}: {e}"))?;
+            (Source::Serial(reader), port.to_string())
+        };
+        self.source = Some(source);
+        self.link = Some(Link {
+            name,
+            opened: Instant::now(),
+            status: None,
+        });
+        let connection = self.connection.clone();
+        self.say(format!("connected: {connection}"));
+        Ok(())
+    }
+
+    /// Close the source. Without `keep`, everything captured goes too.
+    pub fn close(&mut self, keep: bool) {
+        if let Some(Source::Serial(r)) = self.source.take() {
+            r.stop();
+        }
+        self.link = None;
+        self.table_auto = false;
+        if keep {
+            // The next source's samples must not be glued onto a hold of this one.
+            self.interrupt();
+            self.say(format!(
+                "disconnected: {} samples and {} captures kept",
+                self.samples.len(),
+                self.tracker.captured.len()
+            ));
+        } else {
+            let plan = self.plan.clone();
+            self.restart_capture(plan);
+            self.capture_started = false;
+            self.say("disconnected: the captures were discarded".into());
+        }
+        self.connection = "not connected".into();
+    }
+
+    /// Start a new capture on `plan`: no samples, nothing captured, no fit.
+    pub fn restart_capture(&mut self, plan: Plan) {
+        self.samples.clear();
+        self.tracker = tracker_for(&plan);
+        if let Some(w) = &mut self.tracking {
+            w.reset(&plan);
+        }
+        self.plan = plan;
+        self.holding = None;
+        self.rejection = None;
+        self.held_again = None;
+        self.interrupted = None;
+        self.undo = None;
+        self.table_auto = false;
+        self.table_sent = None;
+        self.fit = FitState::Idle;
+        self.fit_started = false;
+        self.capture_started = true;
+    }
+
+    /// Append samples from elsewhere than the source (a loaded recording, a benchmark), and let
+    /// the tracker see them too.
+    pub fn push_samples(&mut self, new: &[Sample]) {
+        self.samples.extend_from_slice(new);
+        if let Some(w) = &mut self.tracking {
+            w.samples(new);
+        }
+    }
+
+    /// Forget the captures of `kind` so it is held again; they can be brought back.
+    pub fn redo(&mut self, kind: SegmentKind) {
+        let gone: Vec<Segment> = self
+            .tracker
+            .captured
+            .iter()
+            .filter(|s| s.kind == kind)
+            .copied()
+            .collect();
+        self.tracker.captured.retain(|s| s.kind != kind);
+        if let Some(w) = &mut self.tracking {
+            w.redo(kind);
+        }
+        self.say(format!("{} discarded: hold it again", kind.label()));
+        self.undo = Some(gone);
+        self.captures_changed();
+    }
+
+    /// Bring back what the last Redo discarded.
+    pub fn undo_redo(&mut self) {
+        let Some(back) = self.undo.take() else { return };
+        for seg in &back {
+            self.tracker.captured.push(*seg);
+        }
+        if let Some(w) = &mut self.tracking {
+            w.restore(back.clone());
+        }
+        if let Some(s) = back.first() {
+            self.say(format!("{} restored", s.kind.label()));
+        }
+        self.captures_changed();
+    }
+
+    /// The technician agreed that a captured kind, held again, is captured once more.
+    pub fn capture_again(&mut self, kind: SegmentKind) {
+        self.tracker.allow_again(kind);
+        if let Some(w) = &mut self.tracking {
+            w.allow_again(kind);
+        }
+        self.held_again = None;
+        self.captures_changed();
+    }
+
+    fn captures_changed(&mut self) {
+        self.fit = FitState::Idle;
+        self.fit_started = false;
+    }
+
+    /// Move the simulated unit (nothing for a real one).
+    pub fn command(&self, c: Command) {
+        if let Some(s) = &self.source {
+            s.command(c);
+        }
+    }
+
+    /// Set the simulated table for the first rate step still missing.
+    pub fn table_step(&mut self) {
+        let Some(kind) = self.next_rate_step() else {
+            return;
+        };
+        self.send_table(kind, false);
+    }
+
+    /// The first planned rate step not captured yet.
+    pub fn next_rate_step(&self) -> Option<SegmentKind> {
+        self.tracker.missing().into_iter().find(|k| !k.is_pose())
+    }
+
+    fn send_table(&mut self, kind: SegmentKind, remount: bool) {
+        let SegmentKind::Rate { mounting, rate_dps } = kind else {
+            return;
+        };
+        let commands = self.table_commands(mounting, rate_dps, remount);
+        for c in &commands {
+            self.command(*c);
+        }
+        self.table_sent = Some(kind);
+        let words: Vec<String> = commands.iter().map(command_text).collect();
+        self.say(format!("simulated table: {}", words.join(", then ")));
+    }
+
+    /// What the simulated table needs for a step: remount the unit when it is not already up on
+    /// that axis (or always, with `remount`), then set the rate.
+    pub fn table_commands(
+        &self,
+        mounting: SignedAxis,
+        rate_dps: f64,
+        remount: bool,
+    ) -> Vec<Command> {
+        let up = self
+            .samples
+            .last()
+            .and_then(|s| SignedAxis::nearest(&s.accel))
+            .map(|(a, _)| a);
+        let mut commands = Vec::new();
+        if remount || up != Some(mounting) {
+            commands.push(Command::Mount(mounting));
+        }
+        commands.push(Command::Rate(rate_dps));
+        commands
+    }
+
+    /// Stop the table (the simulated one turns no more; a real one the technician stops).
+    pub fn stop_table(&mut self) {
+        self.table_auto = false;
+        self.table_sent = None;
+        if self.is_sim() {
+            self.command(Command::Rate(0.0));
+            self.say("simulated table: stopped".into());
+        }
+    }
+
+    /// Start the fit in the background on what is captured.
+    pub fn start_fit(&mut self) {
+        let samples = self.samples.clone();
+        let segments = self.tracker.captured.clone();
+        let plan = self.plan.clone();
+        let rate = rate_from_time(&samples).unwrap_or(200.0);
+        let (tx, rx) = crossbeam_channel::bounded(1);
+        let spawned = std::thread::Builder::new()
+            .name("fit".into())
+            .spawn(move || {
+                let r = crate::calib::fit::fit(
+                    &samples,
+                    rate,
+                    &segments,
+                    &plan,
+                    &FitSettings::default(),
+                )
+                .map(Box::new)
+                .map_err(|crate::calib::fit::FitError::Refused(why)| why);
+                let _ = tx.send(r);
+            });
+        self.fit_started = true;
+        self.fit = match spawned {
+            Ok(_) => FitState::Running(rx),
+            Err(e) => FitState::Failed(format!("could not start the fit: {e}")),
+        };
+    }
+
+    /// The work of every pass, shown or not: pull samples, follow the plan, run the simulated
+    /// table, collect a finished fit. `capturing` says whether a capture step is on.
+    pub fn background(&mut self, capturing: bool) {
+        self.drain();
+        if capturing != self.tracking_active {
+            self.tracking_active = capturing;
+            if let Some(w) = &mut self.tracking {
+                w.active(capturing);
+            }
+        }
+        let snapshots: Vec<Snapshot> = match &self.tracking {
+            Some(w) => w.snapshots.try_iter().collect(),
+            None => Vec::new(),
+        };
+        for snap in snapshots {
+            self.take_snapshot(snap);
+        }
+        self.run_table();
+        if let FitState::Running(rx) = &self.fit {
+            if let Ok(r) = rx.try_recv() {
+                self.fit = match r {
+                    Ok(report) => FitState::Done(report),
+                    Err(why) => FitState::Refused(why),
+                };
+            }
+        }
+    }
+
+    fn drain(&mut self) {
+        let Some(src) = &mut self.source else { return };
+        let before = self.samples.len();
+        let drained = src.drain(&mut self.samples);
+        if let Some(w) = &mut self.tracking {
+            w.samples(&self.samples[before..]);
+        }
+        for e in drained.events {
+            self.on_event(e);
+        }
+    }
+
+    /// A reader event: connection changes go to the status line and the log once each.
+    pub fn on_event(&mut self, e: crate::io::reader::Event) {
+        use crate::io::reader::Event;
+        let line = match e {
+            Event::Connected { path } => format!("connected to {path}"),
+            Event::Status(st) => {
+                if let Some(l) = &mut self.link {
+                    l.status = Some(st);
+                }
+                return;
+            }
+            Event::Disconnected { error } => {
+                let broken = self.interrupt();
+                format!(
+                    "port lost ({error}): {} samples kept;{broken} plug the unit back in, it reconnects by itself",
+                    self.samples.len()
+                )
+            }
+            _ => return,
+        };
+        self.connection = line.clone();
+        self.say(line);
+    }
+
+    /// The data stopped: a hold under way is broken and starts again. Returns the words for it.
+    fn interrupt(&mut self) -> String {
+        let under_way = self.holding.take().map(|h| h.kind);
+        let broken = self
+            .tracker
+            .interrupt(self.samples.len())
+            .map(|h| format!(" {h} was interrupted and starts again;"))
+            .unwrap_or_default();
+        if let Some(w) = &mut self.tracking {
+            w.interrupt(self.samples.len());
+        }
+        self.interrupted = under_way;
+        broken
+    }
+
+    fn take_snapshot(&mut self, snap: Snapshot) {
+        let current = self.tracking.as_ref().map_or(0, |w| w.edits());
+        // A snapshot taken before the latest redo or reset would undo it here.
+        if snap.edits == current {
+            self.tracker = snap.tracker;
+        }
+        for e in snap.events {
+            self.on_progress(&e);
+            self.say(e.to_string());
+        }
+    }
+
+    fn on_progress(&mut self, e: &ProgressEvent) {
+        match e {
+            ProgressEvent::Holding {
+                kind,
+                fraction,
+                left_s,
+            } => {
+                if self.interrupted == Some(*kind) {
+                    self.interrupted = None;
+                }
+                self.holding = Some(Holding {
+                    kind: *kind,
+                    fraction: *fraction,
+                    left_s: *left_s,
+                });
+            }
+            ProgressEvent::Captured { kind, .. } => {
+                self.holding = None;
+                self.interrupted = None;
+                self.held_again = None;
+                // A rejection about what is now captured is no longer news.
+                if self.rejection.is_some_and(|r| concerns(&r, *kind)) {
+                    self.rejection = None;
+                }
+                self.captures_changed();
+            }
+            ProgressEvent::Rejected { reason } | ProgressEvent::NotUsable { reason } => {
+                self.rejection = Some(*reason)
+            }
+            ProgressEvent::HeldAgain { kind } => {
+                self.holding = None;
+                self.held_again = Some(*kind);
+            }
+        }
+    }
+
+    /// The simulated table running the remaining steps: the next one once the last is in.
+    fn run_table(&mut self) {
+        if !self.table_auto || !self.is_sim() {
+            return;
+        }
+        match self.next_rate_step() {
+            Some(kind) if self.table_sent != Some(kind) => {
+                let first = self.table_sent.is_none();
+                self.send_table(kind, first);
+            }
+            Some(_) => {}
+            None => self.stop_table(),
+        }
+    }
+}
+
+/// A tracker that asks before capturing a pose or step a second time.
+fn tracker_for(plan: &Plan) -> Tracker {
+    let mut t = Tracker::new(plan);
+    t.ask_again = true;
+    t
+}
+
+/// Whether a rejection speaks of the pose or step `kind` (the same kind, or its axis up).
+fn concerns(r: &Unusable, kind: SegmentKind) -> bool {
+    r.kind() == Some(kind) || r.axis() == Some(kind.up())
+}
+
+/// Variance summed over the axes and the mean of one triad over `tail`.
+fn variance(
+    tail: &[Sample],
+    f: impl Fn(&Sample) -> nalgebra::Vector3<f64>,
+) -> (f64, nalgebra::Vector3<f64>) {
+    let n = tail.len().max(1) as f64;
+    let mean = tail.iter().map(&f).sum::<nalgebra::Vector3<f64>>() / n;
+    let var = tail
+        .iter()
+        .map(|s| (f(s) - mean).norm_squared())
+        .sum::<f64>()
+        / n;
+    (var, mean)
+}
+
+/// A table command in words.
+pub fn command_text(c: &Command) -> String {
+    match c {
+        Command::Pose(p) => format!("place {p} up"),
+        Command::Mount(m) => format!("mount with {m} up"),
+        Command::Rate(r) if *r == 0.0 => "stop".into(),
+        Command::Rate(r) => format!("turn at {r:+} °/s"),
+    }
+}

@@ -1,0 +1,376 @@
+//! What the wizard keeps between runs, typed. Every field has a default and a value that no
+//! longer parses falls back to it, so settings written by an older version still load.
+
+use super::plots::PlotSettings;
+use crate::calib::fit::Method;
+use crate::calib::plan::Plan;
+use crate::io::protocol::Protocol;
+use serde::{Deserialize, Deserializer, Serialize};
+
+/// The value if it reads as a `T`, else `T`'s default (an old or hand-edited setting).
+fn lenient<'de, D, T>(d: D) -> Result<T, D::Error>
+where
+    D: Deserializer<'de>,
+    T: Deserialize<'de> + Default,
+{
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum Or<T> {
+        Value(T),
+        Other(serde::de::IgnoredAny),
+    }
+    Ok(match Or::<T>::deserialize(d)? {
+        Or::Value(t) => t,
+        Or::Other(_) => T::default(),
+    })
+}
+
+/// The serial protocol a unit speaks.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ProtocolChoice {
+    /// Comma-separated text lines.
+    #[default]
+    Text,
+    /// MAVLink HIGHRES_IMU.
+    Mavlink,
+    /// WitMotion binary frames.
+    Witmotion,
+}
+
+impl ProtocolChoice {
+    /// Every protocol, in menu order.
+    pub const ALL: [ProtocolChoice; 3] = [Self::Text, Self::Mavlink, Self::Witmotion];
+
+    /// The protocol's name on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Text => "text",
+            Self::Mavlink => "mavlink",
+            Self::Witmotion => "witmotion",
+        }
+    }
+
+    /// The menu's words.
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::Text => "Text lines (t, ax, ay, az, gx, gy, gz)",
+            Self::Mavlink => "MAVLink (HIGHRES_IMU)",
+            Self::Witmotion => "WitMotion binary",
+        }
+    }
+}
+
+/// The unit a text-protocol accelerometer sends.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum AccelChoice {
+    #[default]
+    Mps2,
+    G,
+    Mg,
+    /// Raw counts, with [`Settings::accel_counts_per_g`].
+    Counts,
+}
+
+impl AccelChoice {
+    /// Every choice, in menu order.
+    pub const ALL: [AccelChoice; 4] = [Self::Mps2, Self::G, Self::Mg, Self::Counts];
+
+    /// The menu's words.
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::Mps2 => "m/s²",
+            Self::G => "g",
+            Self::Mg => "mg (thousandths of g)",
+            Self::Counts => "raw counts",
+        }
+    }
+}
+
+/// The unit a text-protocol gyroscope sends.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum GyroChoice {
+    #[default]
+    Rads,
+    Dps,
+    Mdps,
+    /// Raw counts, with [`Settings::gyro_counts_per_dps`].
+    Counts,
+}
+
+impl GyroChoice {
+    /// Every choice, in menu order.
+    pub const ALL: [GyroChoice; 4] = [Self::Rads, Self::Dps, Self::Mdps, Self::Counts];
+
+    /// The menu's words.
+    pub fn label(self) -> &'static str {
+        match self {
+            Self::Rads => "rad/s",
+            Self::Dps => "°/s",
+            Self::Mdps => "m°/s (thousandths of °/s)",
+            Self::Counts => "raw counts",
+        }
+    }
+}
+
+/// A plan to start from.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Preset {
+    /// The paper's plan: 10 min per pose, 1 min per rate step.
+    #[serde(rename = "seed")]
+    Full,
+    /// 20 s per pose, 10 s per rate step.
+    #[default]
+    Quick,
+    /// The six poses by hand, no rate table.
+    Poses,
+    /// Loaded from a file or changed by hand.
+    Custom,
+}
+
+impl Preset {
+    /// The presets offered as buttons.
+    pub const OFFERED: [Preset; 3] = [Self::Full, Self::Quick, Self::Poses];
+
+    /// The preset's plan (the quick one for a custom plan, whose values are in the fields).
+    pub fn plan(self) -> Plan {
+        match self {
+            Self::Full => Plan::seed(),
+            Self::Quick | Self::Custom => Plan::quick(),
+            Self::Poses => Plan::poses(),
+        }
+    }
+
+    /// The preset a plan's name says, or custom.
+    pub fn of(plan: &Plan) -> Preset {
+        match plan.name.as_str() {
+            "seed" => Self::Full,
+            "quick" => Self::Quick,
+            "poses" => Self::Poses,
+            _ => Self::Custom,
+        }
+    }
+
+    /// What it is, in words, with its total hold time.
+    pub fn label(self) -> String {
+        let what = match self {
+            Self::Full => "Full: 10 min per pose, 1 min per rate step",
+            Self::Quick => "Quick: 20 s per pose, 10 s per rate step",
+            Self::Poses => "Poses only: 5 s per pose, no rate table",
+            Self::Custom => "Custom",
+        };
+        format!("{what} — {}", duration_text(hold_time_s(&self.plan())))
+    }
+}
+
+/// The plan's total hold time, seconds (handling between holds not counted).
+pub fn hold_time_s(plan: &Plan) -> f64 {
+    let poses = plan.accelerometer.poses.len() as f64 * plan.accelerometer.hold_s;
+    let rates = plan.gyroscope.as_ref().map_or(0.0, |g| {
+        (g.mountings.len() * g.rates_dps.len()) as f64 * g.hold_s
+    });
+    poses + rates
+}
+
+/// "1 h 24 min", "6 min", "30 s".
+pub fn duration_text(s: f64) -> String {
+    let s = s.max(0.0).round() as u64;
+    match s {
+        0..=119 => format!("{s} s"),
+        120..=3599 => format!("{} min", (s + 30) / 60),
+        _ => format!("{} h {} min", s / 3600, (s % 3600 + 30) / 60),
+    }
+}
+
+/// What is kept between runs.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct Settings {
+    pub use_sim: bool,
+    pub port: String,
+    pub baud: u32,
+    #[serde(deserialize_with = "lenient")]
+    pub protocol: ProtocolChoice,
+    /// The text protocol's column map (empty: the standard order).
+    pub columns: String,
+    #[serde(deserialize_with = "lenient")]
+    pub accel_unit: AccelChoice,
+    pub accel_counts_per_g: f64,
+    #[serde(deserialize_with = "lenient")]
+    pub gyro_unit: GyroChoice,
+    pub gyro_counts_per_dps: f64,
+    pub unit_serial: String,
+    pub operator: String,
+    pub notes: String,
+    #[serde(deserialize_with = "lenient")]
+    pub preset: Preset,
+    pub pose_hold_s: f64,
+    pub rate_hold_s: f64,
+    /// The rate steps, °/s, as typed.
+    pub rates_dps: String,
+    pub gravity: f64,
+    pub latitude_deg: f64,
+    pub height_m: f64,
+    pub earth_rate: bool,
+    pub plan_path: String,
+    pub export_dir: String,
+    #[serde(deserialize_with = "lenient")]
+    pub method: Method,
+    pub tolerance_path: String,
+    pub verify_path: String,
+    pub plots: PlotSettings,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        let q = Plan::quick();
+        Settings {
+            use_sim: true,
+            port: String::new(),
+            baud: 115_200,
+            protocol: ProtocolChoice::Text,
+            columns: String::new(),
+            accel_unit: AccelChoice::Mps2,
+            accel_counts_per_g: 1000.0,
+            gyro_unit: GyroChoice::Rads,
+            gyro_counts_per_dps: 100.0,
+            unit_serial: "SN-0001".into(),
+            operator: String::new(),
+            notes: String::new(),
+            preset: Preset::Quick,
+            pose_hold_s: q.accelerometer.hold_s,
+            rate_hold_s: q.gyroscope.as_ref().map_or(10.0, |g| g.hold_s),
+            rates_dps: "-300 -200 -100 -50 50 100 200 300".into(),
+            gravity: q.gravity(),
+            latitude_deg: 45.0,
+            height_m: 0.0,
+            earth_rate: false,
+            plan_path: "plan.toml".into(),
+            export_dir: ".".into(),
+            method: Method::Ls,
+            tolerance_path: String::new(),
+            verify_path: String::new(),
+            plots: PlotSettings::default(),
+        }
+    }
+}
+
+impl Settings {
+    /// The decoder the connection settings describe.
+    pub fn protocol(&self) -> Result<Protocol, String> {
+        let accel = match self.accel_unit {
+            AccelChoice::Mps2 => "mps2".to_string(),
+            AccelChoice::G => "g".into(),
+            AccelChoice::Mg => "mg".into(),
+            AccelChoice::Counts => format!("counts:{}", self.accel_counts_per_g),
+        };
+        let gyro = match self.gyro_unit {
+            GyroChoice::Rads => "rads".to_string(),
+            GyroChoice::Dps => "dps".into(),
+            GyroChoice::Mdps => "mdps".into(),
+            GyroChoice::Counts => format!("counts:{}", self.gyro_counts_per_dps),
+        };
+        Protocol::configured(self.protocol.name(), Some(&self.columns), &accel, &gyro, 0)
+    }
+
+    /// Put a preset's hold times into the fields.
+    pub fn choose_preset(&mut self, preset: Preset) {
+        self.preset = preset;
+        let p = preset.plan();
+        self.pose_hold_s = p.accelerometer.hold_s;
+        if let Some(g) = &p.gyroscope {
+            self.rate_hold_s = g.hold_s;
+        }
+    }
+
+    /// Put a loaded plan's values into the fields.
+    pub fn apply_plan(&mut self, plan: &Plan) {
+        self.preset = Preset::of(plan);
+        self.pose_hold_s = plan.accelerometer.hold_s;
+        self.gravity = plan.gravity();
+        self.earth_rate = plan.earth_rate;
+        if let Some(lat) = plan.latitude_deg {
+            self.latitude_deg = lat;
+        }
+        if let Some(g) = &plan.gyroscope {
+            self.rate_hold_s = g.hold_s;
+            self.rates_dps = g
+                .rates_dps
+                .iter()
+                .map(|r| r.to_string())
+                .collect::<Vec<_>>()
+                .join(" ");
+        }
+    }
+
+    /// The plan as the fields set it, or what is wrong with them.
+    pub fn plan(&self) -> Result<Plan, String> {
+        let mut plan = self.preset.plan();
+        plan.accelerometer.hold_s = self.pose_hold_s;
+        plan.gravity_mps2 = Some(self.gravity);
+        plan.latitude_deg = Some(self.latitude_deg);
+        plan.height_m = Some(self.height_m);
+        plan.earth_rate = self.earth_rate;
+        if let Some(g) = &mut plan.gyroscope {
+            g.hold_s = self.rate_hold_s;
+            g.rates_dps = self
+                .rates_dps
+                .split([' ', ','])
+                .filter(|t| !t.is_empty())
+                .map(|t| {
+                    t.parse::<f64>()
+                        .map_err(|_| format!("rates: '{t}' is not a number"))
+                })
+                .collect::<Result<_, _>>()?;
+        }
+        plan.validate().map_err(|e| e.to_string())?;
+        Ok(plan)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn old_string_settings_still_load_and_a_bad_value_falls_back() {
+        // As version 0.x wrote them: strings for the protocol, units, preset and method.
+        let old = r#"{"use_sim": false, "port": "/dev/ttyUSB0", "protocol": "mavlink",
+            "accel_unit": "g", "gyro_unit": "dps", "preset": "seed", "method": "rls"}"#;
+        let s: Settings = serde_json::from_str(old).unwrap();
+        assert_eq!(s.protocol, ProtocolChoice::Mavlink);
+        assert_eq!(s.accel_unit, AccelChoice::G);
+        assert_eq!(s.gyro_unit, GyroChoice::Dps);
+        assert_eq!(s.preset, Preset::Full);
+        assert_eq!(s.method, Method::Rls);
+        assert_eq!(s.port, "/dev/ttyUSB0");
+        let bad: Settings =
+            serde_json::from_str(r#"{"method": "kalman", "preset": "huge"}"#).unwrap();
+        assert_eq!(bad.method, Method::Ls);
+        assert_eq!(bad.preset, Preset::Quick);
+    }
+
+    #[test]
+    fn preset_labels_say_the_total_time() {
+        assert_eq!(
+            Preset::Full.label(),
+            "Full: 10 min per pose, 1 min per rate step — 1 h 24 min"
+        );
+        assert_eq!(
+            Preset::Quick.label(),
+            "Quick: 20 s per pose, 10 s per rate step — 6 min"
+        );
+    }
+
+    #[test]
+    fn a_plan_not_named_seed_is_custom_not_quick() {
+        let mut s = Settings::default();
+        let mut p = Plan::quick();
+        p.name = "bench 3".into();
+        s.apply_plan(&p);
+        assert_eq!(s.preset, Preset::Custom);
+    }
+}

@@ -1,0 +1,329 @@
+//! The wizard's steps and the one place that decides which step follows which: a pure function
+//! of the step, what the session holds, and what the technician (or the autopilot) did.
+
+use super::session::Session;
+use crate::calib::axis::SignedAxis;
+use crate::calib::plan::Plan;
+use crate::calib::segments::SegmentKind;
+use serde::{Deserialize, Serialize};
+
+/// A page of the wizard.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+pub enum Step {
+    Connect,
+    Plan,
+    Poses,
+    Rates,
+    Results,
+    Export,
+    Verify,
+}
+
+impl Step {
+    /// Every step, in the order of the tabs.
+    pub const ALL: [Step; 7] = [
+        Step::Connect,
+        Step::Plan,
+        Step::Poses,
+        Step::Rates,
+        Step::Results,
+        Step::Export,
+        Step::Verify,
+    ];
+
+    /// The tab's text.
+    pub fn title(self) -> &'static str {
+        match self {
+            Step::Connect => "1 Connect",
+            Step::Plan => "2 Plan",
+            Step::Poses => "3 Accelerometer poses",
+            Step::Rates => "4 Gyroscope rate steps",
+            Step::Results => "5 Results",
+            Step::Export => "6 Export",
+            Step::Verify => "7 Verify",
+        }
+    }
+}
+
+/// Something the technician asked for. The steps' pages return these; the app carries out the
+/// effect on the session, then asks [`next`] where to go.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Action {
+    /// A tab: go to that step if it was reached before.
+    GoTo(Step),
+    /// The previous step.
+    Back,
+    /// Drop this unit's captures and start again from the plan.
+    Cancel,
+    /// Open the source chosen on the Connect page (the simulated unit goes straight on).
+    Open,
+    /// From Connect: on to the plan, once samples decode.
+    Continue,
+    /// Close the source; `keep` keeps the samples and captures for a later reconnection.
+    Disconnect { keep: bool },
+    /// Start the capture of this plan.
+    StartPoses(Box<Plan>),
+    /// Move the simulated unit into a pose.
+    Place(SignedAxis),
+    /// Forget the captures of a pose or step so it is held again.
+    Redo(SegmentKind),
+    /// Bring back what the last Redo discarded.
+    UndoRedo,
+    /// A captured pose or step is held again: capture it a second time.
+    CaptureAgain(SegmentKind),
+    /// The poses are done: on to the rate steps (or past them).
+    PosesDone,
+    /// Set the simulated table for the next rate step.
+    TableStep,
+    /// Let the simulated table run every remaining rate step by itself.
+    RunTable,
+    /// Stop the (simulated) table.
+    StopTable,
+    /// The rate steps are done (or skipped): on to the fit or the verification.
+    RatesDone,
+    /// Fit again (after a refusal the technician fixed).
+    Refit,
+    /// From Results: on to the export.
+    ToExport,
+    /// Write the calibration files.
+    Write,
+    /// Write the files, then start verifying them on a fresh capture.
+    ExportAndVerify,
+    /// Start verifying the calibration in this file against this tolerance file.
+    StartVerify {
+        calibration: String,
+        tolerance: String,
+    },
+    /// A new unit on the same plan and connection.
+    NextUnit,
+}
+
+/// Whether `target` is a step the technician has already reached and may go back to.
+pub fn reachable(target: Step, s: &Session) -> bool {
+    let connected = s.source.is_some();
+    let has_gyro = s.plan.gyroscope.is_some();
+    match target {
+        Step::Connect => true,
+        Step::Plan => connected,
+        Step::Poses => connected && s.capture_started,
+        Step::Rates => connected && s.capture_started && has_gyro && s.poses_complete(),
+        Step::Results => s.fit_started,
+        Step::Export => s.fit_accepted(),
+        Step::Verify => s.verify.is_some() || !s.exported.is_empty(),
+    }
+}
+
+/// The step before `step` on the way the wizard went.
+fn previous(step: Step, s: &Session) -> Step {
+    match step {
+        Step::Connect | Step::Plan => Step::Connect,
+        Step::Poses => Step::Plan,
+        Step::Rates => Step::Poses,
+        Step::Results if s.plan.gyroscope.is_some() => Step::Rates,
+        Step::Results => Step::Poses,
+        Step::Export => Step::Results,
+        Step::Verify if s.verify.as_ref().is_some_and(|v| v.result.is_some()) => {
+            if s.plan.gyroscope.is_some() {
+                Step::Rates
+            } else {
+                Step::Poses
+            }
+        }
+        Step::Verify => Step::Export,
+    }
+}
+
+/// Where the capture leads once it is complete: the checks of a verification, or the fit.
+fn after_capture(s: &Session) -> Step {
+    if s.verify.is_some() {
+        Step::Verify
+    } else {
+        Step::Results
+    }
+}
+
+/// The step after `action` on `step`, given what the session holds once its effect is done.
+/// Pure: the same inputs give the same step, and nothing is changed.
+pub fn next(step: Step, s: &Session, action: &Action) -> Step {
+    match action {
+        Action::GoTo(t) if reachable(*t, s) => *t,
+        Action::GoTo(_) => step,
+        Action::Back => previous(step, s),
+        Action::Cancel => {
+            if s.source.is_some() {
+                Step::Plan
+            } else {
+                Step::Connect
+            }
+        }
+        Action::Open if s.source.as_ref().is_some_and(|x| x.is_sim()) => Step::Plan,
+        Action::Open => step,
+        Action::Continue if step == Step::Connect && s.decoding() => Step::Plan,
+        Action::Continue => step,
+        Action::Disconnect { .. } => Step::Connect,
+        Action::StartPoses(_) if s.capture_started => Step::Poses,
+        Action::StartPoses(_) => step,
+        Action::PosesDone if !s.poses_complete() => step,
+        Action::PosesDone if s.plan.gyroscope.is_some() => Step::Rates,
+        Action::PosesDone => after_capture(s),
+        Action::RatesDone if s.table_turning() => step,
+        Action::RatesDone => after_capture(s),
+        Action::Refit => Step::Results,
+        Action::ToExport if s.fit_accepted() => Step::Export,
+        Action::ToExport => step,
+        Action::StartVerify { .. } | Action::ExportAndVerify if s.verify.is_some() => Step::Poses,
+        Action::StartVerify { .. } | Action::ExportAndVerify => step,
+        Action::NextUnit => Step::Poses,
+        Action::Place(_)
+        | Action::Redo(_)
+        | Action::UndoRedo
+        | Action::CaptureAgain(_)
+        | Action::TableStep
+        | Action::RunTable
+        | Action::StopTable
+        | Action::Write => step,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::calib::segments::Segment;
+    use crate::calib::verify::Tolerances;
+    use nalgebra::Vector3;
+
+    fn session() -> Session {
+        let mut s = Session::new(1.0);
+        s.restart_capture(Plan::quick());
+        s
+    }
+
+    /// Every planned pose captured (as if held), with samples at rest behind them.
+    fn with_poses(s: &mut Session) {
+        rest(s, 0.0);
+        for pose in SignedAxis::ALL {
+            s.tracker.captured.push(Segment {
+                kind: SegmentKind::Pose { pose },
+                start: 0,
+                end: 10,
+            });
+        }
+    }
+
+    /// Half a second of samples turning at `dps` about z.
+    fn rest(s: &mut Session, dps: f64) {
+        let g = Vector3::new(0.0, 0.0, 9.81);
+        let w = Vector3::new(0.0, 0.0, dps.to_radians());
+        let t0 = s.samples.last().map_or(0.0, |x| x.t_s);
+        let new: Vec<Sample> = (1..=200)
+            .map(|k| Sample {
+                t_s: t0 + k as f64 * 0.005,
+                accel: g,
+                gyro: w,
+                temp_c: f64::NAN,
+            })
+            .collect();
+        s.samples.extend(new);
+    }
+
+    use crate::calib::samples::Sample;
+
+    #[test]
+    fn a_tab_goes_only_to_a_step_reached_before() {
+        let s = session();
+        // Nothing connected: the plan and later steps are not reached.
+        assert_eq!(
+            next(Step::Connect, &s, &Action::GoTo(Step::Results)),
+            Step::Connect
+        );
+        assert_eq!(
+            next(Step::Connect, &s, &Action::GoTo(Step::Plan)),
+            Step::Connect
+        );
+        assert_eq!(
+            next(Step::Poses, &s, &Action::GoTo(Step::Connect)),
+            Step::Connect
+        );
+    }
+
+    #[test]
+    fn the_poses_lead_to_the_rates_only_when_all_are_captured() {
+        let mut s = session();
+        assert_eq!(next(Step::Poses, &s, &Action::PosesDone), Step::Poses);
+        with_poses(&mut s);
+        assert_eq!(next(Step::Poses, &s, &Action::PosesDone), Step::Rates);
+        s.plan.gyroscope = None;
+        assert_eq!(next(Step::Poses, &s, &Action::PosesDone), Step::Results);
+    }
+
+    #[test]
+    fn a_verification_capture_leads_to_verify_not_to_a_fit() {
+        let mut s = session();
+        with_poses(&mut s);
+        s.verify = Some(crate::gui::verify::VerifyState {
+            correction: crate::calib::correction::Correction::new(
+                crate::calib::model::TriadCalibration::identity(),
+                crate::calib::model::TriadCalibration::identity(),
+            ),
+            source: "x.json".into(),
+            path: "x.json".into(),
+            tolerances: Tolerances::default(),
+            result: None,
+            saved: None,
+            calibration_plan: None,
+        });
+        assert_eq!(next(Step::Rates, &s, &Action::RatesDone), Step::Verify);
+        s.plan.gyroscope = None;
+        assert_eq!(next(Step::Poses, &s, &Action::PosesDone), Step::Verify);
+    }
+
+    #[test]
+    fn the_rates_are_not_left_while_the_table_turns() {
+        let mut s = session();
+        with_poses(&mut s);
+        rest(&mut s, 300.0);
+        assert!(s.table_turning());
+        assert_eq!(next(Step::Rates, &s, &Action::RatesDone), Step::Rates);
+        rest(&mut s, 0.0);
+        assert!(!s.table_turning());
+        assert_eq!(next(Step::Rates, &s, &Action::RatesDone), Step::Results);
+    }
+
+    #[test]
+    fn back_retraces_the_way_the_wizard_went() {
+        let mut s = session();
+        assert_eq!(next(Step::Rates, &s, &Action::Back), Step::Poses);
+        assert_eq!(next(Step::Poses, &s, &Action::Back), Step::Plan);
+        assert_eq!(next(Step::Plan, &s, &Action::Back), Step::Connect);
+        assert_eq!(next(Step::Results, &s, &Action::Back), Step::Rates);
+        s.plan.gyroscope = None;
+        assert_eq!(next(Step::Results, &s, &Action::Back), Step::Poses);
+        assert_eq!(next(Step::Export, &s, &Action::Back), Step::Results);
+    }
+
+    #[test]
+    fn disconnect_and_cancel_without_a_unit_lead_to_connect() {
+        let s = session();
+        assert_eq!(
+            next(Step::Rates, &s, &Action::Disconnect { keep: true }),
+            Step::Connect
+        );
+        assert_eq!(next(Step::Poses, &s, &Action::Cancel), Step::Connect);
+        // Continue waits for decoded samples.
+        assert_eq!(next(Step::Connect, &s, &Action::Continue), Step::Connect);
+    }
+
+    #[test]
+    fn export_needs_an_accepted_fit_and_local_actions_stay() {
+        let s = session();
+        assert_eq!(next(Step::Results, &s, &Action::ToExport), Step::Results);
+        for a in [
+            Action::UndoRedo,
+            Action::TableStep,
+            Action::StopTable,
+            Action::Write,
+        ] {
+            assert_eq!(next(Step::Rates, &s, &a), Step::Rates, "{a:?}");
+        }
+    }
+}
