@@ -80,9 +80,13 @@ fn tile_state(s: &Session, pose: SignedAxis) -> (Color32, String) {
     let kind = SegmentKind::Pose { pose };
     let done = s.tracker.captured.iter().filter(|c| c.kind == kind).count();
     let holding = s.holding.filter(|h| h.kind == kind);
-    let rejected = s
-        .rejection
-        .filter(|r| r.axis() == Some(pose) && r.kind().is_none_or(|k| k == kind));
+    // Only reasons about a pose go on a pose's tile (not a turn with that axis up).
+    let rejected = s.rejection.filter(|r| match *r {
+        Unusable::Tilted { up, .. } => up == pose,
+        Unusable::TooShort { kind: k, .. } => k == kind,
+        Unusable::UnplannedPose { .. } | Unusable::NotStatic { .. } => false,
+        _ => false,
+    });
     if s.held_again == Some(kind) {
         (HOLDING, "held again: capture it again?".into())
     } else if let Some(h) = holding {

@@ -7,7 +7,7 @@ use super::wizard::Step;
 use crate::calib::axis::SignedAxis;
 use crate::calib::segments::SegmentKind;
 use crate::calib::sim::{Command, Truth};
-use egui_kittest::kittest::Queryable;
+use egui_kittest::kittest::{NodeT, Queryable};
 use egui_kittest::Harness;
 use std::time::{Duration, Instant};
 
@@ -275,7 +275,15 @@ fn the_stillness_meter_on_a_rate_step_speaks_of_the_steady_rate() {
         })
     });
     h.step();
-    h.get_by_label_contains("turning steadily at +30");
+    // The simulated gyroscope's own scale error shows in the raw rate (a few °/s off 300).
+    let shown = h.get_by_label_contains("turning steadily at +");
+    let label = shown.accesskit_node().label().unwrap_or_default();
+    let rate: f64 = label
+        .trim_start_matches("turning steadily at +")
+        .trim_end_matches(" °/s")
+        .parse()
+        .unwrap();
+    assert!((rate - 300.0).abs() < 10.0, "{label}");
     // Bounded and formatted, always: never the raw ratio.
     for _ in 0..100 {
         if let Some(s) = h.state().session.stillness() {
@@ -295,8 +303,11 @@ fn the_table_is_stopped_before_leaving_the_rate_steps() {
     click(&mut h, "Next: gyroscope");
     sim(&h, Command::Mount(pose("+x")));
     sim(&h, Command::Rate(200.0));
+    // Past the remount (itself a turn): the table at its rate.
     until(&mut h, 20.0, "the table turning", |a| {
-        a.session.table_turning()
+        a.session
+            .recent_rate_dps()
+            .is_some_and(|r| (r - 200.0).abs() < 20.0)
     });
     h.step();
     h.get_by_label_contains("The table still turns");
@@ -308,7 +319,13 @@ fn the_table_is_stopped_before_leaving_the_rate_steps() {
     });
     h.step();
     click(&mut h, "Fit with what is captured");
-    assert_eq!(h.state().step, Step::Results);
+    assert_eq!(
+        h.state().step,
+        Step::Results,
+        "{:?} {:?}",
+        h.state().session.recent_rate_dps(),
+        h.state().session.log
+    );
 }
 
 #[test]
@@ -423,7 +440,7 @@ fn a_wrong_rate_is_rejected_in_words() {
         )
     });
     h.step();
-    h.get_by_label_contains("no planned rate within");
+    h.get_by_label_contains("last rejected: turning at +");
 }
 
 #[test]
