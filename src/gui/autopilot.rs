@@ -34,7 +34,7 @@ impl Autopilot {
         if self.step != Some(step) {
             self.step = Some(step);
             self.since = Instant::now();
-            println!("step: {}", step.title());
+            println!("step: {step:?}");
         }
         if self.since.elapsed() < self.dwell {
             return None;

@@ -82,23 +82,60 @@ impl Default for PlotSettings {
     }
 }
 
-/// Channel toggles, pause and the two time-series plots.
+/// One colour per axis, the same in every plot: x red, y green, z blue.
+pub const AXIS_COLOURS: [egui::Color32; 3] = [
+    egui::Color32::from_rgb(220, 80, 70),
+    egui::Color32::from_rgb(70, 170, 80),
+    egui::Color32::from_rgb(70, 120, 230),
+];
+
+/// The colour of channel `k` (its axis's).
+pub fn colour(k: usize) -> egui::Color32 {
+    AXIS_COLOURS[k % 3]
+}
+
+/// A plot as the capture pages want it: the mouse wheel scrolls the page (Ctrl+wheel zooms),
+/// dragging pans, and `reset` brings back the automatic view.
+fn plot(id: &str, height: f32, reset: bool) -> Plot<'_> {
+    let p = Plot::new(id)
+        .height(height)
+        .legend(Legend::default())
+        .allow_scroll(false)
+        .allow_zoom(true)
+        .allow_double_click_reset(true);
+    if reset {
+        p.reset()
+    } else {
+        p
+    }
+}
+
+/// Channel toggles, pause, the view's reset and the two time-series plots. The accelerometer
+/// is shown about its mean over the window, in mg, so its noise is visible next to 1 g.
 pub fn time_series(
     ui: &mut egui::Ui,
     samples: &[Sample],
     settings: &mut PlotSettings,
     frozen_end: &mut f64,
 ) {
+    let mut reset = false;
     ui.horizontal(|ui| {
         ui.checkbox(&mut settings.paused, "Pause");
         for (k, name) in CHANNELS.iter().enumerate() {
-            ui.checkbox(&mut settings.show[k], *name);
+            ui.checkbox(
+                &mut settings.show[k],
+                egui::RichText::new(*name).color(colour(k)),
+            );
         }
         ui.add(
             egui::Slider::new(&mut settings.window_s, 1.0..=120.0)
                 .text("window, s")
                 .logarithmic(true),
         );
+        reset = ui
+            .button("Reset the view")
+            .on_hover_text("back to the automatic view (after dragging or Ctrl+wheel zooming)")
+            .clicked();
     });
     let end = if settings.paused {
         *frozen_end
@@ -108,24 +145,60 @@ pub fn time_series(
     *frozen_end = end;
     let start = end - settings.window_s;
     let columns = ui.available_width().max(100.0) as usize;
-    for (title, range, unit) in [("accelerometer", 0..3, "g"), ("gyroscope", 3..6, "°/s")] {
-        Plot::new(title)
-            .height(150.0)
-            .legend(Legend::default())
-            .y_axis_label(unit)
-            .allow_scroll(false)
-            .show(ui, |p| {
-                for k in range {
-                    if settings.show[k] {
-                        let pts = minmax_decimate(samples, |s| channel(s, k), start, end, columns);
-                        p.line(Line::new(CHANNELS[k], PlotPoints::new(pts)));
-                    }
+    let lo = samples.partition_point(|s| s.t_s < start);
+    let hi = samples.partition_point(|s| s.t_s <= end);
+    let visible = &samples[lo..hi];
+    let n = visible.len().max(1) as f64;
+    let means: Vec<f64> = (0..3)
+        .map(|k| visible.iter().map(|s| channel(s, k)).sum::<f64>() / n)
+        .collect();
+    plot("accelerometer", 150.0, reset)
+        .y_axis_label("accelerometer about its mean, mg")
+        .x_axis_label("time, s")
+        .show(ui, |p| {
+            for k in 0..3 {
+                if settings.show[k] {
+                    let m = means[k];
+                    let pts = minmax_decimate(
+                        samples,
+                        |s| (channel(s, k) - m) * 1e3,
+                        start,
+                        end,
+                        columns,
+                    );
+                    let name = format!("{} (mean {m:+.4} g)", CHANNELS[k]);
+                    p.line(Line::new(name, PlotPoints::new(pts)).color(colour(k)));
                 }
-            });
+            }
+        });
+    plot("gyroscope", 150.0, reset)
+        .y_axis_label("gyroscope, °/s")
+        .x_axis_label("time, s")
+        .show(ui, |p| {
+            for k in 3..6 {
+                if settings.show[k] {
+                    let pts = minmax_decimate(samples, |s| channel(s, k), start, end, columns);
+                    p.line(Line::new(CHANNELS[k], PlotPoints::new(pts)).color(colour(k)));
+                }
+            }
+        });
+}
+
+/// A log-axis tick as a plain number: 0.01, 1, 100 (or 1e-6 when small).
+fn log_tick(m: GridMark, _: &std::ops::RangeInclusive<f64>) -> String {
+    let v = 10f64.powf(m.value);
+    if (m.value - m.value.round()).abs() > 1e-6 {
+        return String::new();
+    }
+    if (1e-3..1e4).contains(&v) {
+        format!("{v}")
+    } else {
+        format!("{v:.0e}")
     }
 }
 
-/// Welch amplitude spectral density of the shown channels over the last `window_s`, log-log.
+/// Welch amplitude spectral density of the shown channels over the last 20 s, log-log, one
+/// plot per triad in its own unit, each with its noise floor as a dashed line.
 pub fn spectrum(
     ui: &mut egui::Ui,
     samples: &[Sample],
@@ -140,7 +213,9 @@ pub fn spectrum(
     let lines: Vec<(usize, Vec<[f64; 2]>)> = (0..6)
         .filter(|&k| settings.show[k])
         .filter_map(|k| {
-            let x: Vec<f64> = tail.iter().map(|s| channel(s, k)).collect();
+            // The accelerometer in µg, so both spectra read in the units of the floor line.
+            let scale = if k < 3 { 1e6 } else { 1.0 };
+            let x: Vec<f64> = tail.iter().map(|s| channel(s, k) * scale).collect();
             let asd = welch.asd(&x, rate_hz)?;
             floors.push((k, noise_floor(&asd)));
             Some((
@@ -159,27 +234,47 @@ pub fn spectrum(
         ui.label("noise floor:");
         for (k, f) in &floors {
             let unit = if *k < 3 { "µg/√Hz" } else { "°/s/√Hz" };
-            let v = if *k < 3 { f * 1e6 } else { *f };
-            ui.label(format!("{} {v:.3} {unit}", CHANNELS[*k]));
+            ui.colored_label(colour(*k), format!("{} {f:.3} {unit}", CHANNELS[*k]));
         }
         if lines.is_empty() {
             ui.label(format!("(needs {} samples)", welch.len()));
         }
     });
-    let log_fmt =
-        |m: GridMark, _: &std::ops::RangeInclusive<f64>| format!("{:.3e}", 10f64.powf(m.value));
-    Plot::new("spectrum")
-        .height(170.0)
-        .legend(Legend::default())
-        .x_axis_label("Hz")
-        .y_axis_label("g/√Hz, °/s/√Hz")
-        .x_axis_formatter(log_fmt)
-        .y_axis_formatter(log_fmt)
-        .show(ui, |p| {
-            for (k, pts) in lines {
-                p.line(Line::new(CHANNELS[k], PlotPoints::new(pts)));
-            }
-        });
+    let f_max = freqs.last().copied().unwrap_or(1.0).max(1e-3);
+    let f_min = freqs.get(1).copied().unwrap_or(1e-3).max(1e-3);
+    ui.columns(2, |cols| {
+        for (col, (title, range, unit)) in cols.iter_mut().zip([
+            ("accel spectrum", 0..3, "µg/√Hz"),
+            ("gyro spectrum", 3..6, "°/s/√Hz"),
+        ]) {
+            plot(title, 170.0, false)
+                .x_axis_label("frequency, Hz")
+                .y_axis_label(unit)
+                .x_axis_formatter(log_tick)
+                .y_axis_formatter(log_tick)
+                .show(col, |p| {
+                    for (k, pts) in lines.iter().filter(|(k, _)| range.contains(k)) {
+                        p.line(
+                            Line::new(CHANNELS[*k], PlotPoints::new(pts.clone())).color(colour(*k)),
+                        );
+                    }
+                    for (k, f) in floors.iter().filter(|(k, _)| range.contains(k)) {
+                        if *f > 0.0 {
+                            let y = f.log10();
+                            let floor = vec![[f_min.log10(), y], [f_max.log10(), y]];
+                            p.line(
+                                Line::new(
+                                    format!("{} floor", CHANNELS[*k]),
+                                    PlotPoints::new(floor),
+                                )
+                                .color(colour(*k))
+                                .style(egui_plot::LineStyle::dashed_loose()),
+                            );
+                        }
+                    }
+                });
+        }
+    });
 }
 
 #[cfg(test)]
