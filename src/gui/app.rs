@@ -109,28 +109,50 @@ impl App {
                     self.effect(&Action::StartVerify {
                         calibration: cal,
                         tolerance,
+                        poses_only: false,
                     });
                 }
             }
             Action::StartVerify {
                 calibration,
                 tolerance,
+                poses_only,
             } => match super::verify::VerifyState::load(calibration, tolerance) {
-                Ok(state) => {
+                Ok(mut state) => {
+                    // The plan the unit was calibrated on, whatever an earlier check used.
+                    let plan = s
+                        .verify
+                        .as_ref()
+                        .and_then(|v| v.calibration_plan.clone())
+                        .unwrap_or_else(|| s.plan.clone());
+                    let mut check = plan.clone();
+                    if *poses_only {
+                        check.gyroscope = None;
+                    }
+                    state.calibration_plan = Some(plan);
+                    let what = if *poses_only {
+                        "the six poses"
+                    } else {
+                        "the plan"
+                    };
                     s.say(format!(
-                        "verification of {}: capture the plan again",
+                        "verification of {}: capture {what} again",
                         state.source
                     ));
                     s.verify = Some(state);
-                    s.restart_capture(s.plan.clone());
+                    s.restart_capture(check);
                     s.error = None;
                 }
                 Err(e) => s.error = Some(e),
             },
             Action::NextUnit => {
-                s.verify = None;
+                let plan = s
+                    .verify
+                    .take()
+                    .and_then(|v| v.calibration_plan)
+                    .unwrap_or_else(|| s.plan.clone());
                 s.exported.clear();
-                s.restart_capture(s.plan.clone());
+                s.restart_capture(plan);
                 s.say("next unit: same plan, same connection".into());
             }
             Action::GoTo(_)

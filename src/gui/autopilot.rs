@@ -56,6 +56,7 @@ impl Autopilot {
                 Some(Action::StartVerify {
                     calibration: s.exported[0].clone(),
                     tolerance: String::new(),
+                    poses_only: false,
                 })
             }
             Step::Export | Step::Verify => None,

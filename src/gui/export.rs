@@ -180,6 +180,7 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
                 out = Some(Action::StartVerify {
                     calibration: cal.clone(),
                     tolerance: st.tolerance_path.clone(),
+                    poses_only: false,
                 });
             }
         }

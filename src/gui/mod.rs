@@ -46,6 +46,9 @@ pub fn run(speed: f64, autopilot: bool) -> eframe::Result {
                 .unwrap_or_default();
             let mut app = App::new(settings, speed);
             if autopilot {
+                // The demonstration writes its files out of the way, not into the working folder.
+                let dir = std::env::temp_dir().join("memscal-autopilot");
+                app.settings.export_dir = dir.display().to_string();
                 app.autopilot = Some(autopilot::Autopilot::new(std::time::Duration::from_secs(2)));
             }
             Ok(Box::new(app))

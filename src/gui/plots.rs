@@ -153,7 +153,7 @@ pub fn time_series(
         .map(|k| visible.iter().map(|s| channel(s, k)).sum::<f64>() / n)
         .collect();
     plot("accelerometer", 150.0, reset)
-        .y_axis_label("accelerometer about its mean, mg")
+        .y_axis_label("accel − mean, mg")
         .x_axis_label("time, s")
         .show(ui, |p| {
             for k in 0..3 {
@@ -172,7 +172,7 @@ pub fn time_series(
             }
         });
     plot("gyroscope", 150.0, reset)
-        .y_axis_label("gyroscope, °/s")
+        .y_axis_label("gyro, °/s")
         .x_axis_label("time, s")
         .show(ui, |p| {
             for k in 3..6 {

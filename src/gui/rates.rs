@@ -140,10 +140,13 @@ fn leave_row(ui: &mut egui::Ui, s: &Session, complete: bool) -> Option<Action> {
         }
         if turning {
             let rate = s.recent_rate_dps().unwrap_or(0.0);
-            ui.colored_label(
-                REJECTED,
-                format!("The table still turns ({rate:.0} °/s): stop it before going on."),
-            );
+            let text = format!("The table still turns ({rate:.0} °/s): stop it before going on.");
+            // A warning once every step is in; while steps remain it is only the state.
+            if complete {
+                ui.colored_label(REJECTED, text);
+            } else {
+                ui.label(text);
+            }
             if s.is_sim() && ui.button("Stop the table").clicked() {
                 out = Some(Action::StopTable);
             }

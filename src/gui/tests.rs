@@ -179,9 +179,27 @@ fn whole_wizard_on_the_simulated_imu_exports_the_truth_and_verifies() {
         back["checks"].as_array().map(|c| c.len()),
         Some(result.checks.len())
     );
+    // The quick check: the poses alone, no rate table.
+    click(&mut h, "Quick check: the six poses only");
+    assert_eq!(h.state().step, Step::Poses);
+    assert!(h.state().session.plan.gyroscope.is_none());
+    capture_poses(&mut h, &SignedAxis::ALL);
+    click(&mut h, "Next: verification");
+    assert_eq!(h.state().step, Step::Verify);
+    let quick = h
+        .state()
+        .session
+        .verify
+        .as_ref()
+        .and_then(|v| v.result.clone())
+        .unwrap();
+    assert!(quick.passed(), "{:#?}", quick.failures());
+    assert!(quick.checks.iter().all(|c| !c.name.contains("rate error")));
+    // The next unit is calibrated on the whole plan again.
     click(&mut h, "Calibrate the next unit");
     assert_eq!(h.state().step, Step::Poses);
     assert!(h.state().session.tracker.captured.is_empty());
+    assert!(h.state().session.plan.gyroscope.is_some());
 }
 
 #[test]

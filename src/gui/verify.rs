@@ -100,6 +100,20 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings) -> Option<Action> {
             out = Some(Action::StartVerify {
                 calibration: st.verify_path.clone(),
                 tolerance: st.tolerance_path.clone(),
+                poses_only: false,
+            });
+        }
+        if ui
+            .button("Quick check: the six poses only")
+            .on_hover_text(
+                "no rate table: checks the accelerometer and the gyroscope's bias at rest",
+            )
+            .clicked()
+        {
+            out = Some(Action::StartVerify {
+                calibration: st.verify_path.clone(),
+                tolerance: st.tolerance_path.clone(),
+                poses_only: true,
             });
         }
         if ui.button("Calibrate the next unit").clicked() {
@@ -150,6 +164,8 @@ fn verdict(ui: &mut egui::Ui, result: &Verification) {
 
 /// Every check, in a scrolled table whose bar is always shown.
 fn table(ui: &mut egui::Ui, result: &Verification) {
+    // A solid bar, not egui's thin floating one that shows only on hover.
+    ui.style_mut().spacing.scroll = egui::style::ScrollStyle::solid();
     egui::ScrollArea::vertical()
         .id_salt("verify checks")
         .max_height(360.0)

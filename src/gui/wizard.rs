@@ -89,10 +89,12 @@ pub enum Action {
     Write,
     /// Write the files, then start verifying them on a fresh capture.
     ExportAndVerify,
-    /// Start verifying the calibration in this file against this tolerance file.
+    /// Start verifying the calibration in this file against this tolerance file, on the
+    /// whole plan or on its poses alone.
     StartVerify {
         calibration: String,
         tolerance: String,
+        poses_only: bool,
     },
     /// A new unit on the same plan and connection.
     NextUnit,
