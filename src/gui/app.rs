@@ -181,8 +181,13 @@ impl App {
         }
         let busy =
             matches!(self.session.fit, FitState::Running(_)) || self.forms.export.dialog_open();
-        if self.session.source.is_some() {
+        // Live pages follow the unit at 30 frames a second; the others only need the samples
+        // drained (the reader holds 10 s), which four passes a second do.
+        let live = matches!(self.step, Step::Connect | Step::Poses | Step::Rates);
+        if self.session.source.is_some() && live {
             ctx.request_repaint_after(STREAMING);
+        } else if self.session.source.is_some() {
+            ctx.request_repaint_after(Duration::from_millis(250));
         } else if busy || self.autopilot.is_some() {
             ctx.request_repaint_after(Duration::from_millis(100));
         }

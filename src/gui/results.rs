@@ -246,17 +246,20 @@ fn digits(sigma: f64) -> usize {
     (1.0 - sigma.log10().floor()).clamp(0.0, 6.0) as usize
 }
 
-/// Scale error, misalignment and offset of one triad, chosen method, with 1σ.
+/// Scale error, misalignment and offset of one triad, chosen method, with 1σ: one row per
+/// group of three, so the table fits the window.
 fn parameters(ui: &mut egui::Ui, f: &TriadFit, method: crate::calib::fit::Method) {
     let est = f.estimate(method);
     let p = est.cal.params();
     ui.label(egui::RichText::new(f.triad.name()).strong());
     egui::Grid::new(format!("technician {}", f.triad.name()))
         .striped(true)
+        .min_col_width(90.0)
         .show(ui, |ui| {
             for (title, range, tip) in [
                 ("scale error", 0..3, "k − 1 in parts per million: 1000 ppm is 0.1 %"),
-                ("misalignment", 3..9, "cross-axis terms in milliradians: 1 mrad is 0.057°"),
+                ("misalignment", 3..6, "cross-axis terms in milliradians: 1 mrad is 0.057°"),
+                ("", 6..9, "cross-axis terms in milliradians: 1 mrad is 0.057°"),
                 ("offset", 9..12, "what is added after the matrix: mg for the accelerometer, °/s for the gyroscope"),
             ] {
                 ui.label(title).on_hover_text(tip);
@@ -308,13 +311,15 @@ fn residual_bars(ui: &mut egui::Ui, f: &TriadFit) {
         .show(ui, |p| p.bar_chart(BarChart::new("mean residual", bars)));
 }
 
-/// "pose +x" as "+x", "rate +z -300 °/s" as "+z −300".
+/// "pose +x" as "+x", "rate +z -300 °/s" as "z-300": short enough for 30 bars side by side.
 fn short_label(label: &str) -> String {
-    label
-        .trim_start_matches("pose ")
-        .trim_start_matches("rate ")
-        .trim_end_matches(" °/s")
-        .to_string()
+    match label.strip_prefix("rate ") {
+        Some(rate) => rate
+            .trim_end_matches(" °/s")
+            .trim_start_matches('+')
+            .replace(' ', ""),
+        None => label.trim_start_matches("pose ").to_string(),
+    }
 }
 
 fn triad(
