@@ -124,8 +124,11 @@ fn done(
     ui.strong(format!("Parameters ({}, ± 1σ)", method_words(st.method)));
     parameters(ui, &report.accel, st.method);
     parameters(ui, &report.gyro, st.method);
-    residual_bars(ui, &report.accel);
-    residual_bars(ui, &report.gyro);
+    // Side by side, one bar per pose or step, named on the axis.
+    ui.columns(2, |cols| {
+        residual_bars(&mut cols[0], &report.accel);
+        residual_bars(&mut cols[1], &report.gyro);
+    });
     egui::CollapsingHeader::new("Details: the three methods, both forms, convergence and FT")
         .default_open(false)
         .show(ui, |ui| {
@@ -279,36 +282,45 @@ fn residual_bars(ui: &mut egui::Ui, f: &TriadFit) {
         Triad::Accelerometer => (1e3 / crate::calib::plan::STANDARD_GRAVITY, "mg"),
         Triad::Gyroscope => (180.0 / std::f64::consts::PI, "°/s"),
     };
-    let labels: Vec<String> = f.residuals.iter().map(|r| short_label(&r.label)).collect();
+    let names: Vec<String> = f.residuals.iter().map(|r| short_label(&r.label)).collect();
+    let n = names.len();
+    // Top to bottom in capture order.
     let bars: Vec<Bar> = f
         .residuals
         .iter()
         .enumerate()
         .map(|(i, r)| {
             let m = (r.mean[0].powi(2) + r.mean[1].powi(2) + r.mean[2].powi(2)).sqrt();
-            Bar::new(i as f64, m * scale).name(&r.label).width(0.6)
+            Bar::new((n - 1 - i) as f64, m * scale)
+                .name(&r.label)
+                .width(0.7)
         })
         .collect();
     ui.label(format!(
         "{}: mean residual per pose and step, {unit}",
         f.triad.name()
     ));
-    let names = labels.clone();
     Plot::new(format!("residuals {}", f.triad.name()))
-        .height(130.0)
-        .y_axis_label(unit)
+        .height(18.0 * n as f32 + 40.0)
+        .x_axis_label(unit)
         .allow_scroll(false)
         .allow_zoom(false)
         .allow_drag(false)
-        .x_grid_spacer(egui_plot::uniform_grid_spacer(|_| [1.0, 1.0, 1.0]))
-        .x_axis_formatter(move |m, _| {
-            let i = m.value.round();
-            if (m.value - i).abs() > 1e-6 || i < 0.0 {
-                return String::new();
-            }
-            names.get(i as usize).cloned().unwrap_or_default()
-        })
-        .show(ui, |p| p.bar_chart(BarChart::new("mean residual", bars)));
+        .y_grid_spacer(egui_plot::uniform_grid_spacer(|_| [1.0, 1.0, 1.0]))
+        .custom_y_axes(vec![egui_plot::AxisHints::new_y()
+            // One label per bar, rows of 18 points: closer than egui_plot's default spacing.
+            .label_spacing(10.0..=14.0)
+            .min_thickness(48.0)
+            .formatter(move |m, _| {
+                let i = m.value.round();
+                if (m.value - i).abs() > 1e-6 || i < 0.0 || i as usize >= n {
+                    return String::new();
+                }
+                names.get(n - 1 - i as usize).cloned().unwrap_or_default()
+            })])
+        .show(ui, |p| {
+            p.bar_chart(BarChart::new("mean residual", bars).horizontal())
+        });
 }
 
 /// "pose +x" as "+x", "rate +z -300 °/s" as "z-300": short enough for 30 bars side by side.
