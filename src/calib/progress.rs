@@ -423,3 +423,47 @@ mod live_fit {
         );
     }
 }
+
+#[cfg(test)]
+mod held_again {
+    use super::*;
+    use crate::calib::sim::{Command, SimConfig, SimImu, Truth};
+
+    fn hold(
+        imu: &mut SimImu,
+        t: &mut Tracker,
+        samples: &mut Vec<Sample>,
+        secs: usize,
+    ) -> Vec<ProgressEvent> {
+        let mut events = Vec::new();
+        for _ in 0..(secs * 4) {
+            samples.extend((0..50).map(|_| imu.next_sample()));
+            events.extend(t.update(samples));
+        }
+        events
+    }
+
+    /// Asked to, the tracker does not capture a finished pose a second time until allowed.
+    #[test]
+    fn a_pose_held_again_waits_for_the_word() {
+        let plan = Plan::quick();
+        let mut imu = SimImu::new(SimConfig::default(), Truth::random(6), 6);
+        let mut t = Tracker::new(&plan);
+        t.ask_again = true;
+        let mut samples = Vec::new();
+        let x: crate::calib::axis::SignedAxis = "+x".parse().unwrap();
+        let kind = SegmentKind::Pose { pose: x };
+        imu.command(Command::Pose(x));
+        hold(&mut imu, &mut t, &mut samples, 40);
+        imu.command(Command::Pose("-y".parse().unwrap()));
+        hold(&mut imu, &mut t, &mut samples, 40);
+        imu.command(Command::Pose(x));
+        let ev = hold(&mut imu, &mut t, &mut samples, 60);
+        let count = |t: &Tracker| t.captured.iter().filter(|c| c.kind == kind).count();
+        assert_eq!(count(&t), 1, "{ev:?}");
+        assert!(ev.contains(&ProgressEvent::HeldAgain { kind }), "{ev:?}");
+        t.allow_again(kind);
+        hold(&mut imu, &mut t, &mut samples, 5);
+        assert_eq!(count(&t), 2);
+    }
+}
