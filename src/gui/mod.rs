@@ -1,5 +1,6 @@
 //! The wizard: an eframe app that walks a technician from connection to an exported calibration.
-//! One file per step; `app.rs` holds the state and the step enum.
+//! One file per step, each a page that reads the [`session::Session`] and returns an action;
+//! `wizard.rs` decides the steps, `app.rs` carries the actions out.
 
 pub mod app;
 pub mod assets;
@@ -11,9 +12,12 @@ pub mod plots;
 pub mod poses;
 pub mod rates;
 pub mod results;
+pub mod session;
+pub mod settings;
 pub mod source;
 pub mod tracking;
 pub mod verify;
+pub mod wizard;
 
 pub use app::App;
 
@@ -42,6 +46,9 @@ pub fn run(speed: f64, autopilot: bool) -> eframe::Result {
                 .unwrap_or_default();
             let mut app = App::new(settings, speed);
             if autopilot {
+                // The demonstration writes its files out of the way, not into the working folder.
+                let dir = std::env::temp_dir().join("memscal-autopilot");
+                app.settings.export_dir = dir.display().to_string();
                 app.autopilot = Some(autopilot::Autopilot::new(std::time::Duration::from_secs(2)));
             }
             Ok(Box::new(app))
