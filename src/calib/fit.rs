@@ -3,6 +3,7 @@
 use super::axis::SignedAxis;
 use super::coverage::{self, Coverage, Gap};
 use super::ft::{self, FtResult, FtSettings};
+use super::handedness::{self, Handedness, Reversed};
 use super::ls::{self, Estimate, LsError, LsSettings, ModelScope, Observation};
 use super::model::Triad;
 use super::plan::Plan;
@@ -99,6 +100,8 @@ pub struct FitReport {
     pub gyro: TriadFit,
     pub segments: Vec<Segment>,
     pub warnings: Vec<String>,
+    /// Each move between segments, integrated, against the accelerometer's gravity direction.
+    pub handedness: Handedness,
 }
 
 impl FitReport {
@@ -155,6 +158,8 @@ pub enum Refusal {
     Coverage(Gap),
     /// An estimator could not solve.
     Solver { triad: Triad, error: String },
+    /// A gyroscope axis turns the other way from what the accelerometer saw.
+    GyroReversed(Reversed),
 }
 
 impl Refusal {
@@ -163,6 +168,8 @@ impl Refusal {
         match self {
             Refusal::Coverage(g) => g.needs_rate_steps(),
             Refusal::Solver { triad, .. } => *triad == Triad::Gyroscope,
+            // The wiring or the protocol's axis signs, not the data: redo nothing before fixing.
+            Refusal::GyroReversed(_) => false,
             Refusal::BadSpan { kind, .. } | Refusal::PoseMismatch { kind, .. } => !kind.is_pose(),
         }
     }
@@ -206,6 +213,7 @@ impl std::fmt::Display for Refusal {
             }
             Refusal::Coverage(g) => write!(f, "{g}"),
             Refusal::Solver { triad, error } => write!(f, "{}: {error}", triad.name()),
+            Refusal::GyroReversed(r) => write!(f, "{r}"),
         }
     }
 }
@@ -293,6 +301,10 @@ pub fn fit(
         return Err(FitError::Refused(bad));
     }
     let mut refusals = pose_checks(samples, segments, &settings.limits);
+    // Before the rate steps are trusted: they are labelled by the sign the gyro itself reads,
+    // so only the moves can tell a reversed axis (k ≈ +1 there) from a right one.
+    let handedness = handedness::check(samples, &handedness::windows_of(segments), rate_hz);
+    refusals.extend(handedness.reversed().into_iter().map(Refusal::GyroReversed));
     let acc_cov = coverage::accelerometer(segments, plan, settings.coverage);
     let gyr_cov = coverage::gyroscope(segments, plan, settings.coverage);
     refusals.extend(acc_cov.refusals.iter().cloned().map(Refusal::Coverage));
@@ -333,6 +345,7 @@ pub fn fit(
         gyro,
         segments: segments.to_vec(),
         warnings,
+        handedness,
     })
 }
 

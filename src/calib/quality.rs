@@ -164,12 +164,23 @@ impl std::fmt::Display for LimitBreak {
                 value,
                 min,
                 max,
-            } => write!(
-                f,
-                "{}: scale {} = {value:.4} outside [{min}, {max}]",
-                triad.name(),
-                PARAM_NAMES[param]
-            ),
+            } => {
+                write!(
+                    f,
+                    "{}: scale {} = {value:.4} outside [{min}, {max}]",
+                    triad.name(),
+                    PARAM_NAMES[param]
+                )?;
+                // A scale of about −1 is a sign, not a sensitivity: say what flips it.
+                if (-max..=-min).contains(&value) {
+                    let why = match triad {
+                        Triad::Gyroscope => "the turns or rate steps were made the other way from the plan (imucal's sections: --turn-deg 360 for counter-clockwise turns), or the axis is mirrored",
+                        Triad::Accelerometer => "the poses were labelled the other way up, or the axis is mirrored",
+                    };
+                    write!(f, ": it reads reversed — {why}")?;
+                }
+                Ok(())
+            }
             LimitBreak::Misalignment {
                 triad,
                 param,

@@ -169,3 +169,89 @@ fn imucal_session_poses_agree_and_a_mirrored_axis_is_named() {
         }
     }
 }
+
+/// A unit whose gyroscope x is wired reversed (the recording's gx negated): before the check,
+/// the rate steps labelled it by its own sign and it fitted with k_x ≈ +1.
+#[test]
+fn fit_refuses_a_reversed_gyro_axis_naming_it() {
+    use crate::bin::{memscal, p, text};
+    let dir = tempfile::tempdir().unwrap();
+    let (rec, flipped, cal) = (
+        p(&dir, "rec.csv"),
+        p(&dir, "flipped.csv"),
+        p(&dir, "cal.json"),
+    );
+    let o = memscal(&[
+        "simulate",
+        "--plan",
+        "quick",
+        "--tilt-deg",
+        "1",
+        "--out",
+        &rec,
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let o = memscal(&["fit", &rec, "--plan", "quick", "--out", &cal]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("x as wired"), "{}", text(&o));
+    let body: String = std::fs::read_to_string(&rec)
+        .unwrap()
+        .lines()
+        .enumerate()
+        .map(|(i, l)| {
+            let mut f: Vec<String> = l.split(',').map(str::to_string).collect();
+            if i > 0 {
+                f[4] = format!("{}", -f[4].parse::<f64>().unwrap());
+            }
+            f.join(",") + "\n"
+        })
+        .collect();
+    std::fs::write(&flipped, body).unwrap();
+    std::fs::remove_file(&cal).unwrap();
+    let o = memscal(&["fit", &flipped, "--plan", "quick", "--out", &cal]);
+    let said = text(&o);
+    assert_eq!(o.status.code(), Some(2), "{said}");
+    assert!(said.contains("gyroscope x reads reversed"), "{said}");
+    assert!(!said.contains("gyroscope y reads reversed"), "{said}");
+    assert!(!std::path::Path::new(&cal).exists());
+}
+
+/// imucal's pre-cut session was turned counter-clockwise; with imucal's default −360° every
+/// turn reads the other way, and the refusal says what to change.
+#[test]
+fn turns_made_the_other_way_are_named_with_the_fix() {
+    use crate::bin::{memscal, p, text};
+    let dir = tempfile::tempdir().unwrap();
+    let out = p(&dir, "cal.json");
+    let session = format!("{DATA}/imucal/annotated_session.csv");
+    let o = memscal(&[
+        "fit",
+        &session,
+        "--format",
+        "imucal",
+        "--rate-hz",
+        "204.8",
+        "--segments",
+        "parts",
+        "--accel-unit",
+        "counts:2048",
+        "--gyro-unit",
+        "counts:16.4",
+        "--gravity",
+        "9.81",
+        "--out",
+        &out,
+    ]);
+    let said = text(&o);
+    assert_eq!(o.status.code(), Some(2), "{said}");
+    for k in ["k_x", "k_y", "k_z"] {
+        let line = said
+            .lines()
+            .find(|l| l.contains(&format!("scale {k} = -")))
+            .unwrap_or("");
+        assert!(
+            line.contains("reads reversed") && line.contains("--turn-deg 360"),
+            "{said}"
+        );
+    }
+}
