@@ -33,8 +33,24 @@ fn cells(m: &Matrix3<f64>) -> impl Iterator<Item = ((usize, usize), f64)> + '_ {
     (0..3).flat_map(move |i| (0..3).map(move |j| ((i, j), m[(i, j)])))
 }
 
+/// How much of a calibration can be judged.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Scope {
+    /// Its input is in the units of its output (memscal's files; imucal's that name their input
+    /// unit): every rule, the sanity limits of `fit` included.
+    Sanity,
+    /// Its input unit is not known (imucal's files before 2.0 map raw counts, with a scale of
+    /// about 1/208 that is right there): only finite, not absurd, not singular.
+    Structural,
+}
+
 /// Problems of one triad: non-finite coefficients, a singular matrix, broken sanity limits.
-pub fn triad_problems(cal: &TriadCalibration, triad: Triad, gravity: f64) -> Vec<String> {
+pub fn triad_problems(
+    cal: &TriadCalibration,
+    triad: Triad,
+    gravity: f64,
+    scope: Scope,
+) -> Vec<String> {
     let name = triad.name();
     let t = &cal.corrected_from_raw;
     let mut out: Vec<String> = cells(t)
@@ -69,6 +85,9 @@ pub fn triad_problems(cal: &TriadCalibration, triad: Triad, gravity: f64) -> Vec
     if !out.is_empty() {
         return out;
     }
+    if scope == Scope::Structural {
+        return singular(t, name).into_iter().collect();
+    }
     // The file's matrix is checked as a full model whatever its `scope` says: a file claiming
     // "offset_only" must still hold a matrix near the identity.
     let est = Estimate {
@@ -85,13 +104,20 @@ pub fn triad_problems(cal: &TriadCalibration, triad: Triad, gravity: f64) -> Vec
             .map(|p| p.to_string()),
     );
     // Within the limits a matrix is well conditioned; this guards the rule, should they widen.
-    let cond = condition(t);
-    if out.is_empty() && (cond.is_nan() || cond > MAX_CONDITION) {
-        out.push(format!(
-            "{name}: the correction matrix is singular (condition number {cond:e}, limit {MAX_CONDITION:e})"
-        ));
+    if out.is_empty() {
+        out.extend(singular(t, name));
     }
     out
+}
+
+/// A matrix whose condition number is over [`MAX_CONDITION`] (or NaN), named.
+fn singular(t: &Matrix3<f64>, name: &str) -> Option<String> {
+    let cond = condition(t);
+    (cond.is_nan() || cond > MAX_CONDITION).then(|| {
+        format!(
+            "{name}: the correction matrix is singular (condition number {cond:e}, limit {MAX_CONDITION:e})"
+        )
+    })
 }
 
 /// The ratio of the largest to the smallest singular value; infinite when singular.
@@ -106,12 +132,17 @@ fn condition(t: &Matrix3<f64>) -> f64 {
 }
 
 /// Check a whole correction; `gravity` turns the accelerometer bias into g.
-pub fn check(c: &Correction, gravity: f64) -> Result<(), CalibrationCheck> {
-    let mut problems = triad_problems(&c.accel, Triad::Accelerometer, gravity);
-    problems.extend(triad_problems(&c.gyro, Triad::Gyroscope, gravity));
+pub fn check(c: &Correction, gravity: f64, scope: Scope) -> Result<(), CalibrationCheck> {
+    let mut problems = triad_problems(&c.accel, Triad::Accelerometer, gravity, scope);
+    problems.extend(triad_problems(&c.gyro, Triad::Gyroscope, gravity, scope));
+    // In unknown input units the sensitivity's size says nothing; finite it must be.
+    let max_g = match scope {
+        Scope::Sanity => MAX_G_SENSITIVITY,
+        Scope::Structural => f64::INFINITY,
+    };
     problems.extend(
         cells(&c.gyro_from_accel)
-            .filter(|(_, v)| v.is_nan() || v.abs() > MAX_G_SENSITIVITY)
+            .filter(|(_, v)| !v.is_finite() || v.abs() > max_g)
             .map(|((i, j), v)| {
                 format!(
                     "gyroscope: sensitivity to specific force [{i}][{j}] = {v:e} (rad/s)/(m/s²), |G| must stay under {MAX_G_SENSITIVITY}"
@@ -139,15 +170,36 @@ mod tests {
     }
 
     #[test]
+    fn a_counts_calibration_passes_only_the_structural_checks() {
+        let g = STANDARD_GRAVITY;
+        let counts = with(Matrix3::identity() / 208.0, Vector3::new(-0.5, 0.6, -0.4));
+        assert_eq!(check(&counts, g, Scope::Structural), Ok(()));
+        let e = check(&counts, g, Scope::Sanity).unwrap_err();
+        assert!(e.to_string().contains("scale k_x"), "{e}");
+        let zero = with(Matrix3::zeros(), Vector3::zeros());
+        let e = check(&zero, g, Scope::Structural).unwrap_err();
+        assert!(e.to_string().contains("singular"), "{e}");
+    }
+
+    #[test]
     fn identity_passes_and_each_rule_is_named() {
         let g = STANDARD_GRAVITY;
         assert_eq!(
-            check(&with(Matrix3::identity(), Vector3::zeros()), g),
+            check(
+                &with(Matrix3::identity(), Vector3::zeros()),
+                g,
+                Scope::Sanity
+            ),
             Ok(())
         );
-        let e = check(&with(Matrix3::zeros(), Vector3::zeros()), g).unwrap_err();
+        let e = check(&with(Matrix3::zeros(), Vector3::zeros()), g, Scope::Sanity).unwrap_err();
         assert!(e.to_string().contains("singular"), "{e}");
-        let e = check(&with(Matrix3::identity() * 1e300, Vector3::zeros()), g).unwrap_err();
+        let e = check(
+            &with(Matrix3::identity() * 1e300, Vector3::zeros()),
+            g,
+            Scope::Sanity,
+        )
+        .unwrap_err();
         assert!(
             e.to_string().contains("correction_matrix[0][0] = 1e300"),
             "{e}"
@@ -155,13 +207,19 @@ mod tests {
         assert!(e.to_string().len() < 400, "{e}");
         let mut t = Matrix3::identity();
         t[(0, 1)] = 0.2;
-        let e = check(&with(t, Vector3::zeros()), g).unwrap_err();
+        let e = check(&with(t, Vector3::zeros()), g, Scope::Sanity).unwrap_err();
         assert!(e.to_string().contains("misalignment"), "{e}");
-        let e = check(&with(Matrix3::identity(), Vector3::new(0.0, 6.0, 0.0)), g).unwrap_err();
+        let e = check(
+            &with(Matrix3::identity(), Vector3::new(0.0, 6.0, 0.0)),
+            g,
+            Scope::Sanity,
+        )
+        .unwrap_err();
         assert!(e.to_string().contains("bias b_y"), "{e}");
         let e = check(
             &with(Matrix3::identity(), Vector3::new(f64::NAN, 0.0, 0.0)),
             g,
+            Scope::Sanity,
         )
         .unwrap_err();
         assert!(e.to_string().contains("offset[0] = NaN"), "{e}");

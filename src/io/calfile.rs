@@ -335,6 +335,7 @@ impl CalibrationFile {
             self.accelerometer.calibration(),
             self.gyroscope.calibration(),
         );
-        crate::io::calcheck::check(&correction, g).map_err(|e| e.to_string())
+        crate::io::calcheck::check(&correction, g, crate::io::calcheck::Scope::Sanity)
+            .map_err(|e| e.to_string())
     }
 }

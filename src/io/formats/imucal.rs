@@ -199,9 +199,11 @@ pub fn read(text: &str) -> Result<(Correction, Vec<String>), String> {
     })?;
     // A file before 2.0 names no input unit: take it as the output unit, as imucal does when it
     // is asked for no unit check, and say so.
+    let mut units_known = true;
     let mut input_unit =
         |si: Option<f64>, key: &str, value: &Option<String>, out_si: f64, out: &Option<String>| {
             si.unwrap_or_else(|| {
+                units_known = false;
                 warnings.push(format!(
                     "imucal file: {key} is {}: taken as {}, the file's output unit",
                     value.as_deref().map_or("missing".to_string(), quote_str),
@@ -245,7 +247,14 @@ pub fn read(text: &str) -> Result<(Correction, Vec<String>), String> {
         gyro,
         gyro_from_accel: -(mg * matrix(&f.K_ga)) * (g_out / a_out),
     };
-    crate::io::calcheck::check(&correction, crate::calib::plan::STANDARD_GRAVITY)
+    // With its input unit unknown (counts, most often) a scale of 1/208 is right: only the
+    // structure is checked then, and the warnings say the unit was assumed.
+    let scope = if units_known {
+        crate::io::calcheck::Scope::Sanity
+    } else {
+        crate::io::calcheck::Scope::Structural
+    };
+    crate::io::calcheck::check(&correction, crate::calib::plan::STANDARD_GRAVITY, scope)
         .map_err(|e| format!("imucal file refused: {e}"))?;
     Ok((correction, warnings))
 }
