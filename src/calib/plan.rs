@@ -297,11 +297,11 @@ impl Plan {
                 "at most 1000 poses",
             );
         }
-        if acc.hold_s > MAX_HOLD_S {
+        if !(acc.hold_s > 0.0 && acc.hold_s <= MAX_HOLD_S) {
             return bad(
                 "accelerometer.hold_s",
                 acc.hold_s.to_string(),
-                "a hold is at most 86400 s (24 h)",
+                "a hold is more than 0 s and at most 86400 s (24 h)",
             );
         }
         let mut total = acc.poses.len() as f64 * acc.hold_s;
@@ -325,11 +325,11 @@ impl Plan {
                     "a rate is at most 50000 °/s",
                 );
             }
-            if gy.hold_s > MAX_HOLD_S {
+            if !(gy.hold_s > 0.0 && gy.hold_s <= MAX_HOLD_S) {
                 return bad(
                     "gyroscope.hold_s",
                     gy.hold_s.to_string(),
-                    "a hold is at most 86400 s (24 h)",
+                    "a hold is more than 0 s and at most 86400 s (24 h)",
                 );
             }
             total += steps as f64 * gy.hold_s;

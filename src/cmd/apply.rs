@@ -43,7 +43,7 @@ pub fn run(
         }
         w.flush()
     })
-    .map_err(|e| Failure::error(format!("writing {}: {e}", out_path.display())))?;
+    .map_err(|e| Failure::writing(out_path, e))?;
     let n = rec.recording.samples.len();
     let _ = writeln!(
         out,

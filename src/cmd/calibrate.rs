@@ -85,6 +85,7 @@ pub fn run(args: &CalibrateArgs, out: &mut dyn Write) -> Result<(), Failure> {
         allow_partial: args.allow_partial,
         out: &args.out,
         metadata,
+        also: None,
     };
     let (samples, segments, rate) = (&captured.samples, &captured.segments, captured.rate_hz);
     fit_and_write(samples, rate, segments, &job, out).map(|_| ())?;

@@ -1,7 +1,7 @@
 //! `memscal fit`: a recording in, a calibration file out, with the reasons when it is refused.
 
 use super::input::{self, Input, RecordingFormat};
-use super::{load_plan, table, write_file, Failure};
+use super::{load_plan, table, Failure};
 use crate::calib::coverage::Coverage;
 use crate::calib::detect::detect;
 use crate::calib::fit::{fit, FitError, FitSettings, Method};
@@ -137,9 +137,6 @@ pub fn run(args: &FitArgs, out: &mut dyn Write) -> Result<CalibrationFile, Failu
             ),
         );
     }
-    if let Some(path) = &args.save_segments {
-        write_file(path, &segfile::to_json(&segments, samples))?;
-    }
     let mut metadata = args.metadata.clone();
     metadata.recording = name.clone();
     // One hand turn per axis sees each gyro axis at two rates only (the turn and rest): the
@@ -150,6 +147,11 @@ pub fn run(args: &FitArgs, out: &mut dyn Write) -> Result<CalibrationFile, Failu
         allow_partial: args.allow_partial || (turns && args.plan.is_none()),
         out: &args.out,
         metadata,
+        // Written with the calibration, all or none: a refused fit leaves an old file as it was.
+        also: args
+            .save_segments
+            .as_deref()
+            .map(|p| (p, segfile::to_json(&segments, samples))),
     };
     fit_and_write(samples, rate, &segments, &job, out)
 }
@@ -161,6 +163,8 @@ pub struct FitJob<'a> {
     pub allow_partial: bool,
     pub out: &'a Path,
     pub metadata: Metadata,
+    /// Another file written with the calibration, all or none (`--save-segments`).
+    pub also: Option<(&'a Path, String)>,
 }
 
 /// Fit, print the tables, and write the calibration file unless the result is refused.
@@ -214,7 +218,9 @@ pub fn fit_and_write(
         job.metadata.clone(),
     );
     let text = file.to_json().map_err(|e| Failure::error(e.to_string()))?;
-    write_file(job.out, &text)?;
+    let mut files: Vec<(&Path, &[u8])> = vec![(job.out, text.as_bytes())];
+    files.extend(job.also.as_ref().map(|(p, t)| (*p, t.as_bytes())));
+    crate::io::files::write_all_or_none(&files).map_err(|e| Failure::writing(job.out, e))?;
     let _ = writeln!(
         out,
         "accepted: {} written ({} result in the top-level blocks)",

@@ -30,6 +30,9 @@ pub enum Exit {
     PortLost = 4,
     /// `verify`: a check failed its tolerance.
     VerifyFailed = 5,
+    /// Stopped by SIGINT (Ctrl-C), SIGTERM or SIGHUP during a write: nothing half-written is
+    /// left, the old file stays (128 + SIGINT, as a shell reports it).
+    Interrupted = 130,
 }
 
 impl Exit {
@@ -58,6 +61,15 @@ impl Failure {
     pub fn refused(message: impl Into<String>) -> Failure {
         Failure::new(Exit::Refused, message)
     }
+    /// A write that failed: which file and why; a stop signal is [`Exit::Interrupted`].
+    pub fn writing(path: &Path, e: std::io::Error) -> Failure {
+        let code = if e.kind() == std::io::ErrorKind::Interrupted {
+            Exit::Interrupted
+        } else {
+            Exit::Error
+        };
+        Failure::new(code, format!("writing {}: {e}", path.display()))
+    }
     /// Any other outcome of the table.
     pub fn new(code: Exit, message: impl Into<String>) -> Failure {
         Failure {
@@ -79,6 +91,7 @@ impl From<crate::io::files::SamePath> for Failure {
 pub fn prepare_process() {
     let flag = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     let _ = signal_hook::flag::register(signal_hook::consts::SIGXFSZ, flag);
+    crate::io::files::handle_stop_signals();
 }
 
 /// The files an input reads, each with the role it plays in messages.
@@ -116,6 +129,5 @@ pub fn load_plan(spec: &str) -> Result<Plan, Failure> {
 /// Write a file whole and atomically (the old one stays on failure), or say which file could
 /// not be written.
 pub fn write_file(path: &Path, text: &str) -> Result<(), Failure> {
-    crate::io::files::write_bytes(path, text.as_bytes())
-        .map_err(|e| Failure::error(format!("writing {}: {e}", path.display())))
+    crate::io::files::write_bytes(path, text.as_bytes()).map_err(|e| Failure::writing(path, e))
 }

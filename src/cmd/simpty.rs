@@ -13,11 +13,8 @@ use crate::calib::plan::Plan;
 use crate::calib::sim::{plan_script, Command, Session, SimConfig, SimImu, Truth};
 use crate::io::protocol::{encode, Protocol};
 use serialport::{SerialPort, TTYPort};
-use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
 use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 #[derive(Clone, Debug)]
@@ -117,7 +114,8 @@ pub fn run(args: &PtyArgs) -> Result<(), Failure> {
         Some(link) => Some(PtyLink::make(link, &path)?),
         None => None,
     };
-    let stop = stop_on_signals();
+    // SIGINT/SIGTERM/SIGHUP end the stream, not the process, so the link is removed.
+    let _signals = crate::io::files::Interruptible::new();
     println!("{path}");
     let _ = std::io::stdout().flush();
     master
@@ -138,7 +136,8 @@ pub fn run(args: &PtyArgs) -> Result<(), Failure> {
     } else {
         Source::Manual(Box::new(imu))
     };
-    stream(&mut master, &mut source, &protocol, &plan, args, &stop)?;
+    wait_before_sending(args.start_after_s);
+    stream(&mut master, &mut source, &protocol, &plan, args)?;
     drop(slave);
     Ok(())
 }
@@ -153,14 +152,13 @@ fn stream(
     protocol: &Protocol,
     plan: &Plan,
     args: &PtyArgs,
-    stop: &AtomicBool,
 ) -> Result<(), Failure> {
     let start = Instant::now();
     let mut sent: u64 = 0;
     let mut line = Vec::new();
     let mut buf = [0u8; 256];
     let rate = args.rate_hz * args.speed;
-    while !stop.load(Ordering::Relaxed) {
+    while !crate::io::files::interrupted() {
         let due = (start.elapsed().as_secs_f64() * rate) as u64;
         let mut out = Vec::new();
         while sent < due {
@@ -195,13 +193,13 @@ fn stream(
     Ok(())
 }
 
-/// A flag raised by SIGINT, SIGTERM or SIGHUP, so the stream ends and the link is removed.
-fn stop_on_signals() -> Arc<AtomicBool> {
-    let flag = Arc::new(AtomicBool::new(false));
-    for sig in [SIGINT, SIGTERM, SIGHUP] {
-        let _ = signal_hook::flag::register(sig, flag.clone());
+/// `--start-after-s`: silent this long after the path is printed (a unit still booting), so a
+/// client can open the terminal before the plan starts; a stop signal cuts it short.
+fn wait_before_sending(seconds: f64) {
+    let end = Instant::now() + Duration::from_secs_f64(seconds.max(0.0));
+    while Instant::now() < end && !crate::io::files::interrupted() {
+        std::thread::sleep(Duration::from_millis(10));
     }
-    flag
 }
 
 /// The `--link` symlink to the terminal, removed when the simulator ends (if it still points

@@ -93,7 +93,7 @@ pub fn run(args: &SimulateArgs) -> Result<usize, Failure> {
         }
         w.flush()
     })
-    .map_err(|e| Failure::error(format!("writing {}: {e}", args.out.display())))?;
+    .map_err(|e| Failure::writing(&args.out, e))?;
     if let Some(path) = &args.truth {
         write_truth(path, args.seed, &truth, &config)?;
     }

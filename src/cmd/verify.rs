@@ -51,12 +51,21 @@ fn capture(
             for n in &loaded.notes {
                 let _ = writeln!(out, "{}: {n}", loaded.name);
             }
+            if let Some(s) = loaded.recording.skipped_summary() {
+                let _ = writeln!(out, "warning: {}: {s}", loaded.name);
+            }
             let rate = loaded.rate_or_error(input);
             let samples = loaded.recording.samples;
             let segs = match segments.as_str() {
                 "auto" => {
                     let rate = rate?;
                     detect(&samples, rate, plan).segments
+                }
+                "parts" if loaded.sections.is_empty() => {
+                    return Err(Failure::error(format!(
+                        "--segments parts: {} names no sections (only imucal's pre-cut files, with a 'part' column, do)",
+                        loaded.name
+                    )))
                 }
                 "parts" => loaded.sections,
                 path => {

@@ -6,7 +6,7 @@
 use crate::calib::correction::Correction;
 use crate::calib::fit::{FitReport, Method, TriadFit};
 use crate::calib::ls::{Estimate, ModelScope};
-use crate::calib::model::{TriadCalibration, PARAM_NAMES};
+use crate::calib::model::{Triad, TriadCalibration, PARAM_NAMES};
 use crate::calib::plan::Plan;
 use crate::calib::quality::{self, SegmentResidual};
 use crate::calib::samples::Sample;
@@ -331,11 +331,102 @@ impl CalibrationFile {
                 ));
             }
         }
+        if self.method.parse::<Method>().is_err() {
+            return Err(format!(
+                "method = {}: expected ls, rls or ft",
+                quote_str(&self.method)
+            ));
+        }
+        let mut problems = self.accelerometer.problems("accelerometer", Triad::Accelerometer);
+        problems.extend(self.gyroscope.problems("gyroscope", Triad::Gyroscope));
+        for (name, pair) in &self.methods {
+            problems.extend(pair.accelerometer.problems(
+                &format!("methods.{name}.accelerometer"),
+                Triad::Accelerometer,
+            ));
+            problems.extend(
+                pair.gyroscope
+                    .problems(&format!("methods.{name}.gyroscope"), Triad::Gyroscope),
+            );
+        }
+        if !problems.is_empty() {
+            return Err(crate::io::limits::summarise(&problems, "; "));
+        }
         let correction = Correction::new(
             self.accelerometer.calibration(),
             self.gyroscope.calibration(),
         );
         crate::io::calcheck::check(&correction, g, crate::io::calcheck::Scope::Sanity)
             .map_err(|e| e.to_string())
+    }
+}
+
+/// Larger than any calibration number can be (a scale, an offset, a 1σ); the C header and every
+/// export must never carry one.
+const ABSURD: f64 = 1e6;
+
+impl TriadBlock {
+    /// What is wrong with a block read from a file: its unit, method and scope words, numbers
+    /// beyond [`ABSURD`] (NaN is allowed, for a parameter a method could not determine), a
+    /// negative 1σ, and derived fields that do not follow from `T` and `c` (a hand edit that
+    /// changed one but not the other).
+    fn problems(&self, at: &str, triad: Triad) -> Vec<String> {
+        let mut out = Vec::new();
+        if self.unit != triad.unit() {
+            out.push(format!(
+                "{at}.unit = {}: expected {}",
+                quote_str(&self.unit),
+                triad.unit()
+            ));
+        }
+        if self.method.parse::<Method>().is_err() {
+            let m = quote_str(&self.method);
+            out.push(format!("{at}.method = {m}: expected ls, rls or ft"));
+        }
+        if !matches!(self.scope.as_str(), "full" | "offset_only") {
+            let sc = quote_str(&self.scope);
+            out.push(format!("{at}.scope = {sc}: expected full or offset_only"));
+        }
+        let numbers = self
+            .correction_matrix
+            .iter()
+            .flatten()
+            .chain(&self.offset)
+            .chain(self.std.values())
+            .chain(&self.residual_rms);
+        if let Some(v) = numbers.into_iter().find(|v| v.abs() > ABSURD) {
+            out.push(format!("{at}: a value of {v:e} is beyond any calibration (|x| ≤ {ABSURD:e})"));
+        }
+        if let Some((k, v)) = self.std.iter().find(|(_, v)| **v < 0.0) {
+            out.push(format!("{at}.std.{k} = {v}: a 1σ is never negative"));
+        }
+        out.extend(self.derived_problems(at));
+        out
+    }
+
+    /// The sensor form, scale factors and misalignments must follow from `T` and `c`.
+    fn derived_problems(&self, at: &str) -> Vec<String> {
+        let cal = self.calibration();
+        let t = &cal.corrected_from_raw;
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * (1.0 + a.abs().max(b.abs()));
+        let mut out = Vec::new();
+        if (0..3).any(|i| !close(self.scale_factors[i], t[(i, i)])) {
+            out.push(format!("{at}.scale_factors do not match the correction_matrix diagonal"));
+        }
+        let m = &self.misalignment;
+        let off = [m.xy, m.xz, m.yx, m.yz, m.zx, m.zy];
+        let cells = [(0, 1), (0, 2), (1, 0), (1, 2), (2, 0), (2, 1)];
+        if off.iter().zip(cells).any(|(v, ij)| !close(*v, t[ij])) {
+            out.push(format!("{at}.misalignment does not match the correction_matrix"));
+        }
+        if let (Some(sensor), Some(bias)) = (cal.raw_from_true(), cal.bias()) {
+            if (0..9).any(|k| !close(self.sensor_matrix[k / 3][k % 3], sensor[(k / 3, k % 3)])) {
+                out.push(format!("{at}.sensor_matrix is not the inverse of the correction_matrix"));
+            }
+            if (0..3).any(|i| !close(self.bias[i], bias[i])) {
+                out.push(format!("{at}.bias does not follow from the correction_matrix and offset"));
+            }
+        }
+        out
     }
 }

@@ -1,53 +1,261 @@
 //! The one way memscal writes a file: beside the target, synced, then renamed over it. A write
-//! that fails (disk full, a file-size limit, a bug half-way) leaves the old file as it was and no
-//! temporary file behind; a reader never sees half a file. Also: refusing to write over an input.
+//! that fails (disk full, a file-size limit, a bug half-way, Ctrl-C) leaves the old file as it was
+//! and no temporary file behind; a reader never sees half a file. A symlink is written through
+//! (the file it names is replaced, the link stays); a device or FIFO (`/dev/null`, a pipe) is
+//! written directly, never replaced; a read-only file or a folder is refused. Also: refusing to
+//! write over an input.
 
 use std::fs::File;
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::{Arc, OnceLock};
 
 /// Write `path` whole from what `fill` writes, atomically: the old file (if any) stays until the
 /// new one is complete and synced. `fill` gets a buffered writer; its error aborts the write.
 pub fn write_with<F>(path: &Path, fill: F) -> io::Result<()>
 where
-    F: FnOnce(&mut BufWriter<&File>) -> io::Result<()>,
+    F: FnOnce(&mut dyn Write) -> io::Result<()>,
 {
-    let dir = parent_dir(path);
-    let name = path
-        .file_name()
-        .ok_or_else(|| io::Error::new(io::ErrorKind::InvalidInput, "not a file name"))?;
-    // A dot-name beside the target: the rename stays on one file system, and a crash leaves
-    // only a hidden `.NAME.*.tmp` that nothing reads.
-    let mut prefix = std::ffi::OsString::from(".");
-    prefix.push(name);
-    prefix.push(".");
-    if !dir.is_dir() {
-        let why = format!("the folder {} does not exist", dir.display());
-        return Err(io::Error::new(io::ErrorKind::NotFound, why));
+    match Target::of(path)? {
+        Target::File(real) => stage(&real, fill)?.commit(),
+        Target::Special(real) => write_special(&real, fill),
     }
-    let tmp = tempfile::Builder::new()
-        .prefix(&prefix)
-        .suffix(".tmp")
-        .tempfile_in(&dir)?;
-    {
-        let mut w = BufWriter::with_capacity(1 << 20, tmp.as_file());
-        fill(&mut w)?;
-        w.flush()?;
-    }
-    keep_permissions(path, tmp.as_file())?;
-    tmp.as_file().sync_all()?;
-    // On failure the temporary file is removed by its guard; the target is untouched.
-    tmp.persist(path).map_err(|e| e.error)?;
-    // The rename itself is durable only once the folder is synced.
-    if let Ok(d) = File::open(&dir) {
-        let _ = d.sync_all();
-    }
-    Ok(())
 }
 
 /// Write `path` whole from `bytes`, atomically (see [`write_with`]).
 pub fn write_bytes(path: &Path, bytes: &[u8]) -> io::Result<()> {
     write_with(path, |w| w.write_all(bytes))
+}
+
+/// Several files, all or none: each is written and synced beside its target first, and only
+/// when every one is complete are they renamed into place (a calibration and its segments).
+pub fn write_all_or_none(files: &[(&Path, &[u8])]) -> io::Result<()> {
+    let mut staged = Vec::new();
+    let mut special = Vec::new();
+    for (path, bytes) in files {
+        match Target::of(path)? {
+            Target::File(real) => staged.push(stage(&real, |w| w.write_all(bytes))?),
+            Target::Special(real) => special.push((real, *bytes)),
+        }
+    }
+    for s in staged {
+        s.commit()?;
+    }
+    for (real, bytes) in special {
+        write_special(&real, |w| w.write_all(bytes))?;
+    }
+    Ok(())
+}
+
+/// Where a write to `path` really goes.
+enum Target {
+    /// A regular file, existing or not (after following links): written beside and renamed.
+    File(PathBuf),
+    /// A device or FIFO: written in place, as a shell's `>` would, never replaced.
+    Special(PathBuf),
+}
+
+impl Target {
+    fn of(path: &Path) -> io::Result<Target> {
+        let real = resolve_links(path)?;
+        let Ok(meta) = std::fs::metadata(&real) else {
+            return Ok(Target::File(real));
+        };
+        let kind = meta.file_type();
+        if kind.is_dir() {
+            return Err(refused(path, "is a folder"));
+        }
+        if !kind.is_file() {
+            return Ok(Target::Special(real));
+        }
+        // A rename needs only the folder's permission; the user's read-only mark is respected.
+        if let Err(e) = std::fs::OpenOptions::new().write(true).open(&real) {
+            if e.kind() == io::ErrorKind::PermissionDenied {
+                return Err(refused(path, "is read-only (its permissions forbid writing)"));
+            }
+        }
+        Ok(Target::File(real))
+    }
+}
+
+fn refused(path: &Path, why: &str) -> io::Error {
+    io::Error::new(
+        io::ErrorKind::PermissionDenied,
+        format!("{} {why}: nothing written", path.display()),
+    )
+}
+
+/// Follow symlinks to the path they end at (which may not exist yet), so that the link itself
+/// is never replaced by a regular file.
+fn resolve_links(path: &Path) -> io::Result<PathBuf> {
+    let mut p = path.to_path_buf();
+    for _ in 0..40 {
+        match std::fs::symlink_metadata(&p) {
+            Ok(m) if m.file_type().is_symlink() => {
+                let target = std::fs::read_link(&p)?;
+                p = if target.is_absolute() {
+                    target
+                } else {
+                    parent_dir(&p).join(target)
+                };
+            }
+            _ => return Ok(p),
+        }
+    }
+    Err(io::Error::other(format!(
+        "{}: too many levels of symbolic links",
+        path.display()
+    )))
+}
+
+/// A file written and synced beside its target, not yet in place; dropped, it is removed.
+struct Staged {
+    tmp: tempfile::NamedTempFile,
+    path: PathBuf,
+    _guard: Interruptible,
+}
+
+impl Staged {
+    /// Rename it over the target, and sync the folder so the rename itself is durable.
+    fn commit(self) -> io::Result<()> {
+        self.tmp.persist(&self.path).map_err(|e| e.error)?;
+        if let Ok(d) = File::open(parent_dir(&self.path)) {
+            let _ = d.sync_all();
+        }
+        Ok(())
+    }
+}
+
+fn stage<F>(path: &Path, fill: F) -> io::Result<Staged>
+where
+    F: FnOnce(&mut dyn Write) -> io::Result<()>,
+{
+    let dir = parent_dir(path);
+    let name = path
+        .file_name()
+        .ok_or_else(|| io::Error::new(io::ErrorKind::InvalidInput, "not a file name"))?;
+    if !dir.is_dir() {
+        let why = format!("the folder {} does not exist", dir.display());
+        return Err(io::Error::new(io::ErrorKind::NotFound, why));
+    }
+    // A dot-name beside the target: the rename stays on one file system, and a crash leaves
+    // only a hidden `.NAME.*.tmp` that nothing reads.
+    let mut prefix = std::ffi::OsString::from(".");
+    prefix.push(name);
+    prefix.push(".");
+    let guard = Interruptible::new();
+    let tmp = tempfile::Builder::new()
+        .prefix(&prefix)
+        .suffix(".tmp")
+        .tempfile_in(&dir)?;
+    {
+        let mut w = BufWriter::with_capacity(1 << 20, Checked(tmp.as_file()));
+        fill(&mut w)?;
+        w.flush()?;
+    }
+    keep_permissions(path, tmp.as_file())?;
+    tmp.as_file().sync_all()?;
+    Ok(Staged {
+        tmp,
+        path: path.to_path_buf(),
+        _guard: guard,
+    })
+}
+
+fn write_special<F>(path: &Path, fill: F) -> io::Result<()>
+where
+    F: FnOnce(&mut dyn Write) -> io::Result<()>,
+{
+    let _guard = Interruptible::new();
+    let file = std::fs::OpenOptions::new().write(true).open(path)?;
+    let mut w = BufWriter::with_capacity(1 << 20, Checked(&file));
+    fill(&mut w)?;
+    w.flush()
+}
+
+/// The file under a write, failing the write once a stop was asked (SIGINT, SIGTERM, SIGHUP):
+/// the write then unwinds as any failed write does, and its temporary file is removed.
+struct Checked<'a>(&'a File);
+
+impl Write for Checked<'_> {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        if interrupted() {
+            return Err(io::Error::new(
+                io::ErrorKind::Interrupted,
+                "stopped by a signal before the file was complete: nothing written",
+            ));
+        }
+        let mut f: &File = self.0;
+        f.write(buf)
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        let mut f: &File = self.0;
+        f.flush()
+    }
+}
+
+/// Raised by SIGINT, SIGTERM or SIGHUP while an [`Interruptible`] is alive.
+fn stop_asked() -> &'static Arc<AtomicBool> {
+    static FLAG: OnceLock<Arc<AtomicBool>> = OnceLock::new();
+    FLAG.get_or_init(|| Arc::new(AtomicBool::new(false)))
+}
+
+/// True while no [`Interruptible`] is alive: a stop signal then ends the process at once.
+fn idle() -> &'static Arc<AtomicBool> {
+    static FLAG: OnceLock<Arc<AtomicBool>> = OnceLock::new();
+    FLAG.get_or_init(|| Arc::new(AtomicBool::new(true)))
+}
+
+/// How many [`Interruptible`] guards are alive.
+static BUSY: AtomicUsize = AtomicUsize::new(0);
+
+/// Whether a stop was asked while an [`Interruptible`] guard was alive.
+pub fn interrupted() -> bool {
+    stop_asked().load(Ordering::SeqCst)
+}
+
+/// While one lives, SIGINT/SIGTERM/SIGHUP do not end the process at once: they set
+/// [`interrupted`], so the holder can finish cleanly (remove a temporary file, a link). With
+/// none alive the process ends at once, as by default. Needs [`handle_stop_signals`] first.
+pub struct Interruptible(());
+
+impl Interruptible {
+    /// Hold the signals off until dropped.
+    pub fn new() -> Interruptible {
+        BUSY.fetch_add(1, Ordering::SeqCst);
+        idle().store(false, Ordering::SeqCst);
+        Interruptible(())
+    }
+}
+
+impl Default for Interruptible {
+    fn default() -> Self {
+        Interruptible::new()
+    }
+}
+
+impl Drop for Interruptible {
+    fn drop(&mut self) {
+        if BUSY.fetch_sub(1, Ordering::SeqCst) == 1 {
+            idle().store(true, Ordering::SeqCst);
+        }
+    }
+}
+
+/// Once per process: SIGINT, SIGTERM and SIGHUP end it at once (exit 128 + the signal) unless
+/// an [`Interruptible`] is alive, which then sees [`interrupted`]; a second signal ends it.
+pub fn handle_stop_signals() {
+    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+    use signal_hook::flag;
+    for sig in [SIGINT, SIGTERM, SIGHUP] {
+        // In registration order: end the process when idle or when a stop was asked already
+        // (a second Ctrl-C forces it, should the holder be stuck), else only raise the flag.
+        let _ = flag::register_conditional_shutdown(sig, 128 + sig, idle().clone());
+        let _ = flag::register_conditional_shutdown(sig, 128 + sig, stop_asked().clone());
+        let _ = flag::register(sig, stop_asked().clone());
+    }
 }
 
 /// A new file that must not exist yet (a recording): never truncates what is there.

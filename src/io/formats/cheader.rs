@@ -6,9 +6,11 @@
 use crate::io::calfile::{CalibrationFile, TriadBlock};
 use std::fmt::Write;
 
-/// Text that may go into a C comment: no `*/`, no control characters.
+/// Text that may go into a C comment: no `*/` (it would end it), no `/*` (`-Wcomment` warns of a
+/// comment within a comment), no control characters.
 fn comment_safe(s: &str) -> String {
     s.replace("*/", "* /")
+        .replace("/*", "/ *")
         .chars()
         .map(|c| if c.is_control() { ' ' } else { c })
         .collect()
@@ -90,4 +92,18 @@ pub fn write(file: &CalibrationFile) -> String {
     triad(&mut out, "memscal_gyro", &file.gyroscope);
     let _ = writeln!(out, "\n#endif /* {guard} */");
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::comment_safe;
+
+    #[test]
+    fn comment_text_neither_opens_nor_closes_a_comment() {
+        for s in ["bench/*2", "a*/b", "x/*/y", "/**/", "*//*", "a\n*/\x1b"] {
+            let c = comment_safe(s);
+            assert!(!c.contains("/*") && !c.contains("*/"), "{s:?} → {c:?}");
+            assert!(!c.chars().any(char::is_control), "{c:?}");
+        }
+    }
 }
