@@ -199,10 +199,12 @@ impl App {
         egui::Panel::top("steps").show(ui, |ui| {
             actions.extend(self.tabs(ui));
             actions.extend(self.disconnect_bar(ui));
-            let error = self.session.error.clone();
-            if let Some(e) = error {
-                ui.colored_label(super::poses::REJECTED, super::plain(&e));
-            }
+            // Always one row, empty or not, so the page below does not jump under the mouse.
+            let error = self.session.error.clone().unwrap_or_default();
+            ui.horizontal(|ui| {
+                ui.set_min_height(super::poses::ROW);
+                ui.colored_label(super::poses::REJECTED, super::plain(&error));
+            });
         });
         egui::Panel::bottom("log").show(ui, |ui| {
             actions.extend(self.nav_bar(ui));

@@ -66,6 +66,8 @@ pub struct Link {
     pub name: String,
     pub opened: Instant,
     pub status: Option<Status>,
+    /// How many samples there were when it opened (kept ones from an earlier connection).
+    pub start: usize,
 }
 
 pub struct Session {
@@ -167,15 +169,17 @@ impl Session {
         self.source.as_ref().is_some_and(|s| s.is_sim())
     }
 
-    /// Whether samples decode from the source.
+    /// Whether samples decode from the source opened last (not only kept from an earlier one).
     pub fn decoding(&self) -> bool {
-        self.source.is_some() && !self.samples.is_empty()
+        self.link
+            .as_ref()
+            .is_some_and(|l| self.source.is_some() && self.samples.len() > l.start)
     }
 
     /// A sentence when a serial port has sent nothing usable for [`Session::silence`].
     pub fn silent(&self) -> Option<String> {
         let link = self.link.as_ref()?;
-        if self.is_sim() || !self.samples.is_empty() || link.opened.elapsed() < self.silence {
+        if self.is_sim() || self.decoding() || link.opened.elapsed() < self.silence {
             return None;
         }
         let secs = self.silence.as_secs_f64();
@@ -318,6 +322,7 @@ impl Session {
             name,
             opened: Instant::now(),
             status: None,
+            start: self.samples.len(),
         });
         let connection = self.connection.clone();
         self.say(format!("connected: {connection}"));
@@ -694,5 +699,65 @@ pub fn command_text(c: &Command) -> String {
         Command::Mount(m) => format!("mount with {m} up"),
         Command::Rate(r) if *r == 0.0 => "stop".into(),
         Command::Rate(r) => format!("turn at {r:+} °/s"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn too_short(pose: &str) -> Unusable {
+        Unusable::TooShort {
+            kind: SegmentKind::Pose {
+                pose: pose.parse().unwrap(),
+            },
+            held_s: 5.2,
+            needed_s: 10.0,
+        }
+    }
+
+    fn captured(pose: &str) -> ProgressEvent {
+        ProgressEvent::Captured {
+            kind: SegmentKind::Pose {
+                pose: pose.parse().unwrap(),
+            },
+            held_s: 20.0,
+            again: false,
+        }
+    }
+
+    #[test]
+    fn a_rejection_clears_when_its_pose_is_captured_and_not_before() {
+        let mut s = Session::new(1.0);
+        s.on_progress(&ProgressEvent::Rejected {
+            reason: too_short("+x"),
+        });
+        // Another pose captured: the +x rejection still stands.
+        s.on_progress(&captured("-y"));
+        assert_eq!(s.rejection, Some(too_short("+x")));
+        s.on_progress(&captured("+x"));
+        assert_eq!(s.rejection, None);
+        // A new capture starts clean, rejection and all.
+        s.rejection = Some(too_short("+z"));
+        s.restart_capture(Plan::quick());
+        assert_eq!(s.rejection, None);
+    }
+
+    #[test]
+    fn a_silent_port_is_named_after_the_silence_only() {
+        let mut s = Session::new(1.0);
+        s.silence = Duration::from_millis(50);
+        s.link = Some(Link {
+            name: "/dev/ttyUSB0".into(),
+            opened: Instant::now(),
+            status: None,
+            start: 0,
+        });
+        assert_eq!(s.silent(), None, "too soon to say");
+        std::thread::sleep(Duration::from_millis(80));
+        assert_eq!(
+            s.silent().as_deref(),
+            Some("no bytes from /dev/ttyUSB0 in 0 s: check the cable and the baud rate")
+        );
     }
 }

@@ -388,6 +388,9 @@ fn disconnect_asks_whether_to_keep_what_was_captured() {
     assert!(h.state().session.source.is_none());
     assert!(captured(h.state(), kind), "kept");
     click(&mut h, "Connect");
+    // The tabs past Connect open once the new connection decodes samples.
+    until(&mut h, 5.0, "samples again", |a| a.session.decoding());
+    h.step();
     click(&mut h, "3 Accelerometer poses");
     assert_eq!(h.state().step, Step::Poses);
     assert!(captured(h.state(), kind));
@@ -415,6 +418,12 @@ fn a_dead_port_says_so_and_continue_waits_for_samples() {
     ));
     click(&mut h, "Continue to the plan");
     assert_eq!(h.state().step, Step::Connect, "went on without a sample");
+    click(&mut h, "2 Plan");
+    assert_eq!(
+        h.state().step,
+        Step::Connect,
+        "the plan's tab led past a silent port"
+    );
     for k in 0..50 {
         master
             .write_all(format!("{},0.0,0.0,9.81,0.0,0.0,0.0\n", k as f64 * 0.01).as_bytes())

@@ -102,7 +102,8 @@ pub enum Action {
 
 /// Whether `target` is a step the technician has already reached and may go back to.
 pub fn reachable(target: Step, s: &Session) -> bool {
-    let connected = s.source.is_some();
+    // Connected means samples decode: a silent port leads nowhere past Connect.
+    let connected = s.decoding();
     let has_gyro = s.plan.gyroscope.is_some();
     match target {
         Step::Connect => true,
