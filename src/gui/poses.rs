@@ -186,6 +186,7 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
 
 /// The hold under way as a bar, or an empty bar: the row is always there.
 pub fn progress_row(ui: &mut egui::Ui, s: &Session) {
+    let fill = if s.holding.is_some() { HOLDING } else { TODO };
     let (f, text) = match &s.holding {
         Some(h) => (
             h.fraction as f32,
@@ -198,7 +199,7 @@ pub fn progress_row(ui: &mut egui::Ui, s: &Session) {
         ),
         None => (0.0, "no planned pose or step held now".to_string()),
     };
-    ui.add(egui::ProgressBar::new(f).fill(HOLDING).text(text));
+    ui.add(egui::ProgressBar::new(f).fill(fill).text(text));
 }
 
 /// The stillness meter's words and colour: bounded, and about the steady rate on a rate step.

@@ -83,11 +83,12 @@ pub fn finish(s: &mut Session) {
 pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings) -> Option<Action> {
     ui.heading("Verify");
     ui.label("Apply a calibration to a fresh capture and check each pose and step against its tolerance.");
+    // Wide enough for a whole path.
     labelled(ui, "Calibration file", |ui| {
-        ui.text_edit_singleline(&mut st.verify_path)
+        ui.add(egui::TextEdit::singleline(&mut st.verify_path).desired_width(560.0))
     });
     labelled(ui, "Tolerance file (TOML, empty for the defaults)", |ui| {
-        ui.text_edit_singleline(&mut st.tolerance_path)
+        ui.add(egui::TextEdit::singleline(&mut st.tolerance_path).desired_width(400.0))
     });
     if st.verify_path.is_empty() {
         if let Some(cal) = s.exported.first() {
