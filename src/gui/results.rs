@@ -350,8 +350,23 @@ fn triad(
     egui::Grid::new(format!("params {}", f.triad.name()))
         .striped(true)
         .show(ui, |ui| {
-            for h in ["parameter", "LS ± 1σ", "RLS ± 1σ", "FT ± 1σ", "agree"] {
-                ui.strong(h);
+            for (h, tip) in [
+                (
+                    "parameter",
+                    "k: scale (ppm off 1), m: misalignment (mrad), c: offset",
+                ),
+                ("LS ± 1σ", "batch least squares on the segment means"),
+                (
+                    "RLS ± 1σ",
+                    "recursive least squares, sample by sample, as the seed paper",
+                ),
+                ("FT ± 1σ", "the seed paper's Fourier-transform method"),
+                (
+                    "agree",
+                    "the larger of |RLS − LS| and |FT − LS| in LS standard deviations",
+                ),
+            ] {
+                ui.strong(h).on_hover_text(tip);
             }
             ui.end_row();
             for k in 0..12 {
