@@ -24,13 +24,15 @@ pub fn render(file: &CalibrationFile, format: ExportFormat) -> Result<String, Fa
 }
 
 pub fn read_memscal(path: &Path) -> Result<CalibrationFile, Failure> {
-    let text = std::fs::read_to_string(path)
+    let text = crate::io::limits::read_document(path, "calibration file")
         .map_err(|e| Failure::error(format!("{}: {e}", path.display())))?;
     CalibrationFile::from_json(&text)
         .map_err(|e| Failure::error(format!("{}: {e}", path.display())))
 }
 
+/// Read a memscal calibration and write it in `format` to `out` (never over the input).
 pub fn run(cal: &Path, format: ExportFormat, out: &Path) -> Result<(), Failure> {
+    crate::io::files::check_distinct(&[("the calibration", cal)], &[("--out", out)])?;
     let file = read_memscal(cal)?;
     write_file(out, &render(&file, format)?)
 }
