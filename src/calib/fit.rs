@@ -160,6 +160,13 @@ pub enum Refusal {
     Solver { triad: Triad, error: String },
     /// A gyroscope axis turns the other way from what the accelerometer saw.
     GyroReversed(Reversed),
+    /// A rate segment's gyro reads a rate about its mounting axis far from its label.
+    RateMismatch {
+        segment: usize,
+        kind: SegmentKind,
+        read_dps: f64,
+        tolerance_dps: f64,
+    },
 }
 
 impl Refusal {
@@ -170,6 +177,7 @@ impl Refusal {
             Refusal::Solver { triad, .. } => *triad == Triad::Gyroscope,
             // The wiring or the protocol's axis signs, not the data: redo nothing before fixing.
             Refusal::GyroReversed(_) => false,
+            Refusal::RateMismatch { .. } => true,
             Refusal::BadSpan { kind, .. } | Refusal::PoseMismatch { kind, .. } => !kind.is_pose(),
         }
     }
@@ -214,6 +222,26 @@ impl std::fmt::Display for Refusal {
             Refusal::Coverage(g) => write!(f, "{g}"),
             Refusal::Solver { triad, error } => write!(f, "{}: {error}", triad.name()),
             Refusal::GyroReversed(r) => write!(f, "{r}"),
+            Refusal::RateMismatch {
+                segment,
+                kind,
+                read_dps,
+                tolerance_dps,
+            } => {
+                let SegmentKind::Rate { mounting, rate_dps } = *kind else {
+                    return write!(f, "segment {} is not a rate step", segment + 1);
+                };
+                write!(
+                    f,
+                    "segment {} ({}) reads {read_dps:+.1} °/s about {mounting} (±{tolerance_dps:.0} °/s allowed)",
+                    segment + 1,
+                    kind.label()
+                )?;
+                if read_dps * rate_dps < 0.0 {
+                    write!(f, ": it turned the other way — imucal's sections: --turn-deg 360 for counter-clockwise turns; a rate table: the sign of its rate; or the axis is mirrored")?;
+                }
+                Ok(())
+            }
         }
     }
 }
@@ -243,6 +271,30 @@ fn pose_checks(samples: &[Sample], segments: &[Segment], limits: &Limits) -> Vec
                     tolerance_deg: limits.pose_tolerance_deg,
                 });
             }
+        }
+    }
+    out
+}
+
+/// A rate step's label must be what its gyro reads about the mounting axis, to within the raw
+/// gyro's own errors (a few per cent of scale and a few °/s of offset): a segments file with two
+/// labels swapped is an error in the annotation, not data (its fit once passed with k = 0.97).
+fn rate_checks(samples: &[Sample], segments: &[Segment]) -> Vec<Refusal> {
+    let mut out = Vec::new();
+    for (k, seg) in segments.iter().enumerate() {
+        let SegmentKind::Rate { mounting, rate_dps } = seg.kind else {
+            continue;
+        };
+        let st = SegmentStats::of(&samples[seg.start..seg.end], Triad::Gyroscope);
+        let read_dps = st.mean.dot(&mounting.unit()).to_degrees();
+        let tolerance_dps = 10.0 + 0.1 * rate_dps.abs();
+        if (read_dps - rate_dps).abs() > tolerance_dps {
+            out.push(Refusal::RateMismatch {
+                segment: k,
+                kind: seg.kind,
+                read_dps,
+                tolerance_dps,
+            });
         }
     }
     out
@@ -301,6 +353,7 @@ pub fn fit(
         return Err(FitError::Refused(bad));
     }
     let mut refusals = pose_checks(samples, segments, &settings.limits);
+    refusals.extend(rate_checks(samples, segments));
     // Before the rate steps are trusted: they are labelled by the sign the gyro itself reads,
     // so only the moves can tell a reversed axis (k ≈ +1 there) from a right one.
     let handedness = handedness::check(samples, &handedness::windows_of(segments), rate_hz);

@@ -63,7 +63,7 @@ impl Failure {
     }
     /// A write that failed: which file and why; a stop signal is [`Exit::Interrupted`].
     pub fn writing(path: &Path, e: std::io::Error) -> Failure {
-        let code = if e.kind() == std::io::ErrorKind::Interrupted {
+        let code = if crate::io::files::is_stop(&e) {
             Exit::Interrupted
         } else {
             Exit::Error

@@ -337,7 +337,17 @@ impl CalibrationFile {
                 quote_str(&self.method)
             ));
         }
-        let mut problems = self.accelerometer.problems("accelerometer", Triad::Accelerometer);
+        // The numbers that correct samples first: a singular or absurd `T` is named as such,
+        // before the derived fields that then cannot match it.
+        let correction = Correction::new(
+            self.accelerometer.calibration(),
+            self.gyroscope.calibration(),
+        );
+        crate::io::calcheck::check(&correction, g, crate::io::calcheck::Scope::Sanity)
+            .map_err(|e| e.to_string())?;
+        let mut problems = self
+            .accelerometer
+            .problems("accelerometer", Triad::Accelerometer);
         problems.extend(self.gyroscope.problems("gyroscope", Triad::Gyroscope));
         for (name, pair) in &self.methods {
             problems.extend(pair.accelerometer.problems(
@@ -349,15 +359,11 @@ impl CalibrationFile {
                     .problems(&format!("methods.{name}.gyroscope"), Triad::Gyroscope),
             );
         }
-        if !problems.is_empty() {
-            return Err(crate::io::limits::summarise(&problems, "; "));
+        if problems.is_empty() {
+            Ok(())
+        } else {
+            Err(crate::io::limits::summarise(&problems, "; "))
         }
-        let correction = Correction::new(
-            self.accelerometer.calibration(),
-            self.gyroscope.calibration(),
-        );
-        crate::io::calcheck::check(&correction, g, crate::io::calcheck::Scope::Sanity)
-            .map_err(|e| e.to_string())
     }
 }
 
@@ -395,7 +401,9 @@ impl TriadBlock {
             .chain(self.std.values())
             .chain(&self.residual_rms);
         if let Some(v) = numbers.into_iter().find(|v| v.abs() > ABSURD) {
-            out.push(format!("{at}: a value of {v:e} is beyond any calibration (|x| ≤ {ABSURD:e})"));
+            out.push(format!(
+                "{at}: a value of {v:e} is beyond any calibration (|x| ≤ {ABSURD:e})"
+            ));
         }
         if let Some((k, v)) = self.std.iter().find(|(_, v)| **v < 0.0) {
             out.push(format!("{at}.std.{k} = {v}: a 1σ is never negative"));
@@ -411,20 +419,28 @@ impl TriadBlock {
         let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * (1.0 + a.abs().max(b.abs()));
         let mut out = Vec::new();
         if (0..3).any(|i| !close(self.scale_factors[i], t[(i, i)])) {
-            out.push(format!("{at}.scale_factors do not match the correction_matrix diagonal"));
+            out.push(format!(
+                "{at}.scale_factors do not match the correction_matrix diagonal"
+            ));
         }
         let m = &self.misalignment;
         let off = [m.xy, m.xz, m.yx, m.yz, m.zx, m.zy];
         let cells = [(0, 1), (0, 2), (1, 0), (1, 2), (2, 0), (2, 1)];
         if off.iter().zip(cells).any(|(v, ij)| !close(*v, t[ij])) {
-            out.push(format!("{at}.misalignment does not match the correction_matrix"));
+            out.push(format!(
+                "{at}.misalignment does not match the correction_matrix"
+            ));
         }
         if let (Some(sensor), Some(bias)) = (cal.raw_from_true(), cal.bias()) {
             if (0..9).any(|k| !close(self.sensor_matrix[k / 3][k % 3], sensor[(k / 3, k % 3)])) {
-                out.push(format!("{at}.sensor_matrix is not the inverse of the correction_matrix"));
+                out.push(format!(
+                    "{at}.sensor_matrix is not the inverse of the correction_matrix"
+                ));
             }
             if (0..3).any(|i| !close(self.bias[i], bias[i])) {
-                out.push(format!("{at}.bias does not follow from the correction_matrix and offset"));
+                out.push(format!(
+                    "{at}.bias does not follow from the correction_matrix and offset"
+                ));
             }
         }
         out

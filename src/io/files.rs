@@ -72,7 +72,10 @@ impl Target {
         // A rename needs only the folder's permission; the user's read-only mark is respected.
         if let Err(e) = std::fs::OpenOptions::new().write(true).open(&real) {
             if e.kind() == io::ErrorKind::PermissionDenied {
-                return Err(refused(path, "is read-only (its permissions forbid writing)"));
+                return Err(refused(
+                    path,
+                    "is read-only (its permissions forbid writing)",
+                ));
             }
         }
         Ok(Target::File(real))
@@ -181,10 +184,8 @@ struct Checked<'a>(&'a File);
 impl Write for Checked<'_> {
     fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
         if interrupted() {
-            return Err(io::Error::new(
-                io::ErrorKind::Interrupted,
-                "stopped by a signal before the file was complete: nothing written",
-            ));
+            // Not `ErrorKind::Interrupted`: `write_all` retries on that, forever.
+            return Err(io::Error::other(StoppedBySignal));
         }
         let mut f: &File = self.0;
         f.write(buf)
@@ -194,6 +195,17 @@ impl Write for Checked<'_> {
         let mut f: &File = self.0;
         f.flush()
     }
+}
+
+/// The error of a write cut short by a stop signal (see [`is_stop`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("stopped by a signal before the file was complete: nothing written")]
+pub struct StoppedBySignal;
+
+/// Whether an I/O error is a write cut short by a stop signal.
+pub fn is_stop(e: &io::Error) -> bool {
+    e.get_ref()
+        .is_some_and(|inner| inner.is::<StoppedBySignal>())
 }
 
 /// Raised by SIGINT, SIGTERM or SIGHUP while an [`Interruptible`] is alive.

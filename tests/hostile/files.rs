@@ -308,3 +308,225 @@ fn bad_arguments_exit_1_with_the_reason_and_write_nothing() {
     let o = memscal(&["--help"]);
     assert_eq!(code(&o), Some(0), "{}", text(&o));
 }
+
+#[test]
+fn a_link_is_written_through_and_a_fifo_in_place_never_replaced() {
+    let dir = tempfile::tempdir().unwrap();
+    let (_, cal) = session(&dir);
+    let target = p(&dir, "target.h");
+    std::fs::write(&target, "old").unwrap();
+    let link = p(&dir, "link.h");
+    std::os::unix::fs::symlink(&target, &link).unwrap();
+    let o = memscal(&["export", &cal, "--format", "c", "--out", &link]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(std::fs::symlink_metadata(&link)
+        .unwrap()
+        .file_type()
+        .is_symlink());
+    assert!(std::fs::read_to_string(&target)
+        .unwrap()
+        .contains("memscal_accel"));
+
+    let fifo = p(&dir, "pipe");
+    assert!(Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
+    let reader = {
+        let fifo = fifo.clone();
+        std::thread::spawn(move || std::fs::read_to_string(fifo).unwrap())
+    };
+    let o = memscal(&["export", &cal, "--format", "c", "--out", &fifo]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(reader.join().unwrap().contains("memscal_accel"));
+    use std::os::unix::fs::FileTypeExt;
+    assert!(
+        std::fs::metadata(&fifo).unwrap().file_type().is_fifo(),
+        "still a FIFO"
+    );
+    let o = memscal(&[
+        "export",
+        &cal,
+        "--format",
+        "c",
+        "--out",
+        dir.path().to_str().unwrap(),
+    ]);
+    assert_eq!(code(&o), Some(1), "{}", text(&o));
+    assert!(text(&o).contains("is a folder"), "{}", text(&o));
+}
+
+/// As an unprivileged user (root may write anything): a read-only file is refused, as a shell's
+/// `>` would refuse it, though its folder would allow the rename.
+#[test]
+fn a_read_only_output_is_refused() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = tempfile::tempdir().unwrap();
+    let (_, cal) = session(&dir);
+    std::fs::set_permissions(dir.path(), std::fs::Permissions::from_mode(0o777)).unwrap();
+    std::fs::set_permissions(&cal, std::fs::Permissions::from_mode(0o644)).unwrap();
+    let out = p(&dir, "final.h");
+    std::fs::write(&out, "keep").unwrap();
+    std::fs::set_permissions(&out, std::fs::Permissions::from_mode(0o444)).unwrap();
+    let as_nobody = |args: &[&str]| {
+        let mut c = Command::new("setpriv");
+        if unsafe_is_root() {
+            c.args(["--reuid=nobody", "--regid=nogroup", "--clear-groups", "--"]);
+        }
+        c.arg(EXE).args(args).output().unwrap()
+    };
+    let o = as_nobody(&["export", &cal, "--format", "c", "--out", &out]);
+    assert_eq!(code(&o), Some(1), "{}", text(&o));
+    assert!(text(&o).contains("read-only"), "{}", text(&o));
+    assert_eq!(std::fs::read_to_string(&out).unwrap(), "keep");
+}
+
+fn unsafe_is_root() -> bool {
+    Command::new("id")
+        .arg("-u")
+        .output()
+        .map(|o| o.stdout == b"0\n")
+        .unwrap_or(false)
+}
+
+#[test]
+fn ctrl_c_in_the_middle_of_a_write_leaves_nothing_behind() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = p(&dir, "big.csv");
+    std::fs::write(&out, "previous").unwrap();
+    for sig in ["-INT", "-TERM"] {
+        let child = Command::new(EXE)
+            .args([
+                "simulate",
+                "--plan",
+                "seed",
+                "--rate-hz",
+                "1000",
+                "--out",
+                &out,
+            ])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let tmp_seen = || names(dir.path()).iter().any(|n| n.ends_with(".tmp"));
+        wait_for("the temporary file", tmp_seen);
+        std::thread::sleep(Duration::from_millis(300));
+        let pid = child.id().to_string();
+        assert!(Command::new("kill")
+            .args([sig, &pid])
+            .status()
+            .unwrap()
+            .success());
+        let o = child.wait_with_output().unwrap();
+        assert_eq!(code(&o), Some(130), "{sig}: {}", text(&o));
+        assert!(text(&o).contains("stopped by a signal"), "{}", text(&o));
+        assert_eq!(names(dir.path()), ["big.csv"], "{sig}");
+        assert_eq!(std::fs::read_to_string(&out).unwrap(), "previous");
+    }
+}
+
+#[test]
+fn a_refused_fit_writes_no_segments_file_either() {
+    let dir = tempfile::tempdir().unwrap();
+    let (rec, cal) = session(&dir);
+    let segs = p(&dir, "segs.json");
+    let o = memscal(&[
+        "fit",
+        &rec,
+        "--plan",
+        "quick",
+        "--out",
+        &cal,
+        "--save-segments",
+        &segs,
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    // Two rate labels swapped by hand: refused, naming the segment and what it reads.
+    let mut v = super::bin::json(&segs);
+    let list = v["segments"].as_array_mut().unwrap();
+    let rates: Vec<usize> = (0..list.len())
+        .filter(|&i| list[i]["kind"] == "rate")
+        .collect();
+    let (a, b) = (rates[0], rates[1]);
+    let (ra, rb) = (list[a]["rate_dps"].clone(), list[b]["rate_dps"].clone());
+    list[a]["rate_dps"] = rb;
+    list[b]["rate_dps"] = ra;
+    let swapped = p(&dir, "swapped.json");
+    std::fs::write(&swapped, serde_json::to_string(&v).unwrap()).unwrap();
+    let keep = p(&dir, "keep.json");
+    std::fs::write(&keep, "OLDSEG").unwrap();
+    let before = std::fs::read(&cal).unwrap();
+    let o = memscal(&[
+        "fit",
+        &rec,
+        "--plan",
+        "quick",
+        "--segments",
+        &swapped,
+        "--out",
+        &cal,
+        "--save-segments",
+        &keep,
+    ]);
+    let said = text(&o);
+    assert_eq!(code(&o), Some(2), "{said}");
+    assert!(
+        said.contains(&format!("segment {} (rate", a + 1)) && said.contains("reads"),
+        "{said}"
+    );
+    assert_eq!(std::fs::read_to_string(&keep).unwrap(), "OLDSEG");
+    assert_eq!(std::fs::read(&cal).unwrap(), before);
+}
+
+#[test]
+fn the_simulator_stays_silent_for_start_after_s() {
+    let dir = tempfile::tempdir().unwrap();
+    let link = p(&dir, "imu");
+    let mut child = pty_sim(&link, &["--auto", "--start-after-s", "1.5", "--speed", "5"]);
+    wait_for("the link", || Path::new(&link).exists());
+    let opened = Instant::now();
+    let mut port = serialport::new(&link, 115_200)
+        .timeout(Duration::from_millis(100))
+        .open()
+        .unwrap();
+    let mut buf = [0u8; 4096];
+    let first_byte = loop {
+        if let Ok(n) = std::io::Read::read(&mut port, &mut buf) {
+            if n > 0 {
+                break opened.elapsed();
+            }
+        }
+        assert!(
+            opened.elapsed() < Duration::from_secs(10),
+            "no bytes at all"
+        );
+    };
+    let _ = child.kill();
+    let _ = child.wait();
+    assert!(first_byte > Duration::from_millis(1000), "{first_byte:?}");
+}
+
+#[test]
+fn verify_names_skipped_lines_and_needs_sections_for_parts() {
+    let dir = tempfile::tempdir().unwrap();
+    let (rec, cal) = session(&dir);
+    let mut body = std::fs::read_to_string(&rec).unwrap();
+    body.push_str("1e9,not,a,sample\n");
+    let bad = p(&dir, "bad.csv");
+    std::fs::write(&bad, body).unwrap();
+    let o = memscal(&["verify", &cal, &bad, "--plan", "quick"]);
+    assert!(text(&o).contains("skipped"), "{}", text(&o));
+    let o = memscal(&[
+        "verify",
+        &cal,
+        &rec,
+        "--plan",
+        "quick",
+        "--segments",
+        "parts",
+    ]);
+    assert_eq!(code(&o), Some(1), "{}", text(&o));
+    assert!(text(&o).contains("names no sections"), "{}", text(&o));
+}

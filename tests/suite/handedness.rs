@@ -244,13 +244,13 @@ fn turns_made_the_other_way_are_named_with_the_fix() {
     ]);
     let said = text(&o);
     assert_eq!(o.status.code(), Some(2), "{said}");
-    for k in ["k_x", "k_y", "k_z"] {
+    for axis in ["+x", "+y", "+z"] {
         let line = said
             .lines()
-            .find(|l| l.contains(&format!("scale {k} = -")))
+            .find(|l| l.contains(&format!("(rate {axis} -")) && l.contains("reads +"))
             .unwrap_or("");
         assert!(
-            line.contains("reads reversed") && line.contains("--turn-deg 360"),
+            line.contains("turned the other way") && line.contains("--turn-deg 360"),
             "{said}"
         );
     }
