@@ -1,6 +1,7 @@
 //! Pure numerics: the error model, the plan, segments, estimators, quality, the simulator.
 //! No GUI, no devices, no threads, no files.
 
+pub mod allan;
 pub mod axis;
 pub mod correction;
 pub mod coverage;
