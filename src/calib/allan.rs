@@ -19,6 +19,8 @@ use thiserror::Error;
 pub struct AllanPoint {
     /// Samples per cluster.
     pub m: usize,
+    /// Samples in the record (for the edf of another noise type at this point).
+    pub samples: usize,
     /// Cluster time, seconds (`m / rate`).
     pub tau_s: f64,
     /// Overlapping Allan deviation, in the unit of the samples.
@@ -56,7 +58,11 @@ pub enum AllanError {
     NotFinite { index: usize, value: f64 },
     /// A cluster size the record cannot hold (it needs 2m + 1 phase points).
     #[error("cluster of {m} samples: the record of {samples} samples holds at most {max}")]
-    ClusterTooLong { m: usize, samples: usize, max: usize },
+    ClusterTooLong {
+        m: usize,
+        samples: usize,
+        max: usize,
+    },
 }
 
 /// Fewest samples a curve is computed from: ten, so that a tenth of the record is one sample.
@@ -120,6 +126,7 @@ pub fn allan_deviation_at(
             let edf = edf(n + 1, ms[k], noise);
             AllanPoint {
                 m: ms[k],
+                samples: n,
                 tau_s: taus[k],
                 adev: adev[k],
                 edf,
@@ -231,7 +238,8 @@ pub fn edf(n_phase: usize, m: usize, noise: NoiseType) -> f64 {
     let m = m as f64;
     let v = match noise {
         NoiseType::White => {
-            (3.0 * (n - 1.0) / (2.0 * m) - 2.0 * (n - 2.0) / n) * (4.0 * m * m / (4.0 * m * m + 5.0))
+            (3.0 * (n - 1.0) / (2.0 * m) - 2.0 * (n - 2.0) / n)
+                * (4.0 * m * m / (4.0 * m * m + 5.0))
         }
         NoiseType::Flicker if m == 1.0 => 2.0 * (n - 2.0) / (2.3 * n - 4.9),
         NoiseType::Flicker => 5.0 * n * n / (4.0 * m * (n + 3.0 * m)),
@@ -401,7 +409,11 @@ mod tests {
             })
             .count();
         // 95 % each: with ~40 points, at most a few may fall outside.
-        assert!(inside as f64 >= 0.9 * c.len() as f64, "{inside} of {}", c.len());
+        assert!(
+            inside as f64 >= 0.9 * c.len() as f64,
+            "{inside} of {}",
+            c.len()
+        );
         assert!(c.iter().all(|p| p.noise != NoiseType::RandomWalk));
         assert!((c[0].adev / sigma - 1.0).abs() < 0.01);
     }
@@ -436,7 +448,10 @@ mod tests {
             (0.975, 100.0, 129.561_2),
         ] {
             let got = chi2_quantile(p, k);
-            assert!((got / q - 1.0).abs() < 1e-5, "χ²({p}, {k}) = {got}, table {q}");
+            assert!(
+                (got / q - 1.0).abs() < 1e-5,
+                "χ²({p}, {k}) = {got}, table {q}"
+            );
         }
     }
 

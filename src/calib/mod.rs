@@ -10,6 +10,7 @@ pub mod fit;
 pub mod ft;
 pub mod ls;
 pub mod model;
+pub mod noise;
 pub mod plan;
 pub mod progress;
 pub mod quality;

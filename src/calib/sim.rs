@@ -23,9 +23,13 @@ use std::f64::consts::PI;
 pub struct TriadSpec {
     /// White noise density (m/s²/√Hz or rad/s/√Hz), one-sided as datasheets give it: per
     /// sample σ = density·√(rate/2), so a Welch spectrum of the readings reads this density.
-    /// (Kalibr's `noise_density` is two-sided: σ = density·√rate.)
+    /// (Kalibr's `noise_density` and the Allan deviation's N, σ(1 s), are two-sided:
+    /// σ = density·√rate, so they read `noise_density / √2`.)
     pub noise_density: f64,
-    /// Bias random walk (m/s³/√Hz or rad/s²/√Hz).
+    /// Bias random walk (m/s³/√Hz or rad/s²/√Hz): the bias is a Wiener process whose
+    /// variance grows by `bias_walk²` per second (per-sample step σ = bias_walk·√(1/rate)).
+    /// That is the Allan deviation's K (σ²(τ) = K²τ/3, read at τ = 3 s) and Kalibr's
+    /// `random_walk`; unlike `noise_density` there is no one-/two-sided factor to mind.
     pub bias_walk: f64,
     /// Quantisation step of one count; 0 for none.
     pub lsb: f64,
@@ -33,6 +37,23 @@ pub struct TriadSpec {
     pub full_scale: f64,
     /// Bias change per °C away from 25 °C.
     pub bias_per_deg_c: f64,
+    /// A first-order Gauss–Markov bias on each axis (off when `None`, the default, so every
+    /// record made without it is unchanged sample for sample).
+    #[serde(default)]
+    pub gauss_markov: Option<GaussMarkov>,
+}
+
+/// A stationary first-order Gauss–Markov process, `ḃ = −b/τc + w`: exponentially correlated,
+/// `E[b(t) b(t+Δ)] = σ² e^{−|Δ|/τc}`. Simulated exactly at the sample times
+/// (`b ← φ b + σ √(1 − φ²) w`, `φ = e^{−dt/τc}`), starting from its stationary distribution.
+/// Its Allan deviation rises as a random walk well below τc, peaks near 1.9 τc at about
+/// 0.62 σ, and falls as white noise of density `σ √(2 τc)` well above.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GaussMarkov {
+    /// Standard deviation of the bias (m/s² or rad/s).
+    pub sigma: f64,
+    /// Correlation time τc, seconds.
+    pub correlation_s: f64,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -64,6 +85,7 @@ impl Default for SimConfig {
                 lsb: 32.0 * STANDARD_GRAVITY / 65536.0,
                 full_scale: 16.0 * STANDARD_GRAVITY,
                 bias_per_deg_c: 0.0,
+                gauss_markov: None,
             },
             gyro: TriadSpec {
                 noise_density: 0.01f64.to_radians(),
@@ -71,6 +93,7 @@ impl Default for SimConfig {
                 lsb: 4000f64.to_radians() / 65536.0,
                 full_scale: 2000f64.to_radians(),
                 bias_per_deg_c: 0.0,
+                gauss_markov: None,
             },
             gravity: STANDARD_GRAVITY,
             tilt_deg: 0.0,
@@ -163,6 +186,9 @@ pub struct SimImu {
     target_rate: f64,
     accel_walk: Vector3<f64>,
     gyro_walk: Vector3<f64>,
+    /// The Gauss–Markov biases' states (zero while the model is off).
+    accel_gm: Vector3<f64>,
+    gyro_gm: Vector3<f64>,
     prev_attitude: UnitQuaternion<f64>,
 }
 
@@ -188,10 +214,18 @@ fn smoothstep(x: f64) -> f64 {
 impl SimImu {
     pub fn new(config: SimConfig, truth: Truth, seed: u64) -> SimImu {
         let start = attitude_for(SignedAxis::new(2, true), 0.0);
+        let mut rng = Pcg64Mcg::seed_from_u64(seed);
+        // Draw only for a model that is on: the random sequence of every other record stays.
+        let mut stationary = |spec: &TriadSpec| match spec.gauss_markov {
+            Some(gm) => Vector3::from_fn(|_, _| rng.sample::<f64, _>(StandardNormal) * gm.sigma),
+            None => Vector3::zeros(),
+        };
+        let accel_gm = stationary(&config.accel);
+        let gyro_gm = stationary(&config.gyro);
         SimImu {
             config,
             truth,
-            rng: Pcg64Mcg::seed_from_u64(seed),
+            rng,
             n: 0,
             placement: start,
             motion: None,
@@ -200,6 +234,8 @@ impl SimImu {
             target_rate: 0.0,
             accel_walk: Vector3::zeros(),
             gyro_walk: Vector3::zeros(),
+            accel_gm,
+            gyro_gm,
             prev_attitude: start,
         }
     }
@@ -343,12 +379,42 @@ impl SimImu {
             &mut self.gyro_walk
         };
         *walk += walk_noise * step;
-        let mut u =
-            ideal + *walk + white * sigma + Vector3::repeat(spec.bias_per_deg_c * (temp - 25.0));
+        let walk = *walk;
+        let gm = self.gauss_markov_step(spec, accel, dt);
+        let mut u = ideal
+            + walk
+            + gm
+            + white * sigma
+            + Vector3::repeat(spec.bias_per_deg_c * (temp - 25.0));
         if spec.lsb > 0.0 {
             u = u.map(|v| (v / spec.lsb).round() * spec.lsb);
         }
         u.map(|v| v.clamp(-spec.full_scale, spec.full_scale))
+    }
+}
+
+impl SimImu {
+    /// Advance one triad's Gauss–Markov bias by `dt` and return it (zero when it is off).
+    fn gauss_markov_step(&mut self, spec: &TriadSpec, accel: bool, dt: f64) -> Vector3<f64> {
+        let Some(gm) = spec.gauss_markov else {
+            return Vector3::zeros();
+        };
+        let phi = (-dt / gm.correlation_s.max(f64::MIN_POSITIVE)).exp();
+        let drive = gm.sigma * (1.0 - phi * phi).sqrt();
+        let w: Vector3<f64> = Vector3::from_fn(|_, _| self.rng.sample(StandardNormal));
+        let state = if accel {
+            &mut self.accel_gm
+        } else {
+            &mut self.gyro_gm
+        };
+        *state = *state * phi + w * drive;
+        *state
+    }
+
+    /// A still record: `seconds` of samples with the unit lying z up, the table stopped.
+    pub fn still(&mut self, seconds: f64) -> Vec<Sample> {
+        let n = (seconds * self.config.rate_hz).round() as usize;
+        (0..n).map(|_| self.next_sample()).collect()
     }
 }
 

@@ -6,6 +6,7 @@ use super::calibrate::{CalibrateArgs, Link};
 use super::export::ExportFormat;
 use super::fit::FitArgs;
 use super::input::{self, Input, RecordingFormat, Units};
+use super::noise::NoiseArgs;
 use super::simpty::PtyArgs;
 use super::simulate::SimulateArgs;
 use super::verify::{Source, VerifyArgs};
@@ -63,6 +64,7 @@ fn dispatch(cli: Cli, gui: Gui) -> Result<(), Failure> {
         }
         Some(Command::Verify(v)) => super::verify::run(&v.args()?, stdout).map(|_| ()),
         Some(Command::Calibrate(c)) => super::calibrate::run(&c.args(), stdout),
+        Some(Command::Noise(n)) => super::noise::run(&n.args()?, stdout).map(|_| ()),
     }
 }
 
@@ -94,6 +96,35 @@ enum Command {
     /// Check a calibration on a fresh capture of the plan (a recording, or live with --port).
     /// Exit 0 when every check passes, 5 when one fails.
     Verify(Box<VerifyCmd>),
+    /// Noise figures of a long still recording: Allan deviation, white noise N, bias
+    /// instability B, random walk K per axis; noise.json and Kalibr's imu.yaml.
+    Noise(Box<NoiseCmd>),
+}
+
+#[derive(clap::Args)]
+struct NoiseCmd {
+    #[command(flatten)]
+    input: InputOpts,
+    /// Write every figure, its 95 % interval and the curves here (JSON, docs/noise.schema.json).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Write Kalibr's imu.yaml here (each triad's largest axis).
+    #[arg(long)]
+    kalibr: Option<PathBuf>,
+    /// The IMU topic the Kalibr file names.
+    #[arg(long, default_value = "/imu0")]
+    rostopic: String,
+}
+
+impl NoiseCmd {
+    fn args(self) -> Result<NoiseArgs, Failure> {
+        Ok(NoiseArgs {
+            input: self.input.input()?,
+            out: self.out,
+            kalibr: self.kalibr,
+            rostopic: self.rostopic,
+        })
+    }
 }
 
 #[derive(clap::Args)]

@@ -7,6 +7,7 @@ pub mod calibrate;
 pub mod export;
 pub mod fit;
 pub mod input;
+pub mod noise;
 pub mod simpty;
 pub mod simulate;
 pub mod table;

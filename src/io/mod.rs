@@ -5,6 +5,7 @@ pub mod decode;
 pub mod files;
 pub mod formats;
 pub mod livesim;
+pub mod noisefile;
 pub mod protocol;
 pub mod reader;
 pub mod recorder;
