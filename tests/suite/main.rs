@@ -11,5 +11,6 @@ mod cli;
 mod detect;
 mod formats;
 mod fuzz;
+mod noise;
 mod recovery;
 mod refusal;
