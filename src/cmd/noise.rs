@@ -144,6 +144,9 @@ fn one_channel(samples: &[Sample], rate: f64, ch: usize) -> Result<Channel, Fail
     Ok((curve, figures))
 }
 
+/// Which figure of a channel a table row shows.
+type FigureOf = fn(&ChannelNoise) -> Result<Figure, NoFigure>;
+
 /// The table of one triad: each figure per axis, SI and datasheet units, interval and region.
 fn table(sensor: Sensor, figures: &[&ChannelNoise]) -> String {
     let title = match sensor {
@@ -151,18 +154,14 @@ fn table(sensor: Sensor, figures: &[&ChannelNoise]) -> String {
         Sensor::Gyroscope => "gyroscope",
     };
     let mut s = format!("\n{title}\n");
-    let rows: [(
-        &str,
-        Quantity,
-        &dyn Fn(&ChannelNoise) -> Result<Figure, NoFigure>,
-    ); 3] = [
-        ("N  (τ^−½ line at 1 s)", Quantity::NoiseDensity, &|c| {
+    let rows: [(&str, Quantity, FigureOf); 3] = [
+        ("N  (τ^−½ line at 1 s)", Quantity::NoiseDensity, |c| {
             c.white.clone()
         }),
-        ("B  (minimum / 0.664)", Quantity::BiasInstability, &|c| {
+        ("B  (minimum / 0.664)", Quantity::BiasInstability, |c| {
             Ok(c.bias_instability)
         }),
-        ("K  (τ^+½ line at 3 s)", Quantity::RandomWalk, &|c| {
+        ("K  (τ^+½ line at 3 s)", Quantity::RandomWalk, |c| {
             c.random_walk.clone()
         }),
     ];
