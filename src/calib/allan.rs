@@ -179,22 +179,44 @@ impl Phase {
         Phase { hi, lo }
     }
 
-    /// `x_{i+2m} − 2x_{i+m} + x_i`, from the hi parts by exact two-sums and the lo parts.
-    fn second_difference(&self, i: usize, m: usize) -> f64 {
-        let (a, b, c) = (i + 2 * m, i + m, i);
-        let (d1, e1) = two_sum(self.hi[a], -self.hi[b]);
-        let (d2, e2) = two_sum(self.hi[c], -self.hi[b]);
-        (d1 + d2) + ((e1 + e2) + (self.lo[a] - 2.0 * self.lo[b] + self.lo[c]))
-    }
-
-    /// Allan deviation at cluster size `m`, in the samples' unit. The sum of squares needs no
-    /// compensation: its terms are all positive, so its relative error is at most n·ε (2·10⁻¹⁰
-    /// for 2 M samples), far below the 10⁻⁶ asked of it.
+    /// Allan deviation at cluster size `m`, in the samples' unit.
+    ///
+    /// Each term is `x_{i+2m} − 2x_{i+m} + x_i`, from the hi parts and the lo parts. The sum of squares needs no compensation: its terms are all positive, so its
+    /// relative error is at most n·ε (2·10⁻¹⁰ for 2 M samples), far below the 10⁻⁶ asked of
+    /// it. It runs in four lanes over aligned slices so the compiler can vectorise it: the pass
+    /// is most of the time `memscal noise` takes.
     fn adev(&self, m: usize) -> f64 {
         let count = self.hi.len() - 2 * m;
-        let sum: f64 = (0..count)
-            .map(|i| self.second_difference(i, m).powi(2))
-            .sum();
+        fn lanes(v: &[f64], from: usize, count: usize) -> &[f64] {
+            &v[from..from + count]
+        }
+        let (hi, lo) = (&self.hi, &self.lo);
+        let (ha, hb, hc) = (
+            lanes(hi, 2 * m, count),
+            lanes(hi, m, count),
+            lanes(hi, 0, count),
+        );
+        let (la, lb, lc) = (
+            lanes(lo, 2 * m, count),
+            lanes(lo, m, count),
+            lanes(lo, 0, count),
+        );
+        // A difference of two doubles is exact to ε of its own size (not of the prefixes'),
+        // and each is a block sum of offset-free samples, ~√m σ: the whole term is good to
+        // ~ε√m of itself with no further two-sums.
+        let term = |k: usize| {
+            let d = ((ha[k] - hb[k]) - (hb[k] - hc[k])) + (la[k] - 2.0 * lb[k] + lc[k]);
+            d * d
+        };
+        let mut acc = [0.0f64; 4];
+        let whole = count / 4 * 4;
+        for k in (0..whole).step_by(4) {
+            for (l, a) in acc.iter_mut().enumerate() {
+                *a += term(k + l);
+            }
+        }
+        let tail: f64 = (whole..count).map(term).sum();
+        let sum = (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail;
         (sum / (2.0 * count as f64)).sqrt() / m as f64
     }
 }
