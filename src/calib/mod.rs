@@ -1,6 +1,7 @@
 //! Pure numerics: the error model, the plan, segments, estimators, quality, the simulator.
 //! No GUI, no devices, no threads, no files.
 
+pub mod allan;
 pub mod axis;
 pub mod correction;
 pub mod coverage;
@@ -10,6 +11,7 @@ pub mod ft;
 pub mod handedness;
 pub mod ls;
 pub mod model;
+pub mod noise;
 pub mod plan;
 pub mod progress;
 pub mod quality;

@@ -7,6 +7,7 @@ pub mod files;
 pub mod formats;
 pub mod limits;
 pub mod livesim;
+pub mod noisefile;
 pub mod protocol;
 pub mod reader;
 pub mod recorder;

@@ -12,5 +12,6 @@ mod detect;
 mod formats;
 mod fuzz;
 mod handedness;
+mod noise;
 mod recovery;
 mod refusal;
