@@ -374,8 +374,8 @@ const ABSURD: f64 = 1e6;
 impl TriadBlock {
     /// What is wrong with a block read from a file: its unit, method and scope words, numbers
     /// beyond [`ABSURD`] (NaN is allowed, for a parameter a method could not determine), a
-    /// negative 1σ, and derived fields that do not follow from `T` and `c` (a hand edit that
-    /// changed one but not the other).
+    /// negative 1σ. The derived fields (sensor form, scale factors) are informational: `T` and `c`
+    /// are what is applied, and a hand edit of `T` alone is a legitimate "what if".
     fn problems(&self, at: &str, triad: Triad) -> Vec<String> {
         let mut out = Vec::new();
         if self.unit != triad.unit() {
@@ -407,41 +407,6 @@ impl TriadBlock {
         }
         if let Some((k, v)) = self.std.iter().find(|(_, v)| **v < 0.0) {
             out.push(format!("{at}.std.{k} = {v}: a 1σ is never negative"));
-        }
-        out.extend(self.derived_problems(at));
-        out
-    }
-
-    /// The sensor form, scale factors and misalignments must follow from `T` and `c`.
-    fn derived_problems(&self, at: &str) -> Vec<String> {
-        let cal = self.calibration();
-        let t = &cal.corrected_from_raw;
-        let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * (1.0 + a.abs().max(b.abs()));
-        let mut out = Vec::new();
-        if (0..3).any(|i| !close(self.scale_factors[i], t[(i, i)])) {
-            out.push(format!(
-                "{at}.scale_factors do not match the correction_matrix diagonal"
-            ));
-        }
-        let m = &self.misalignment;
-        let off = [m.xy, m.xz, m.yx, m.yz, m.zx, m.zy];
-        let cells = [(0, 1), (0, 2), (1, 0), (1, 2), (2, 0), (2, 1)];
-        if off.iter().zip(cells).any(|(v, ij)| !close(*v, t[ij])) {
-            out.push(format!(
-                "{at}.misalignment does not match the correction_matrix"
-            ));
-        }
-        if let (Some(sensor), Some(bias)) = (cal.raw_from_true(), cal.bias()) {
-            if (0..9).any(|k| !close(self.sensor_matrix[k / 3][k % 3], sensor[(k / 3, k % 3)])) {
-                out.push(format!(
-                    "{at}.sensor_matrix is not the inverse of the correction_matrix"
-                ));
-            }
-            if (0..3).any(|i| !close(self.bias[i], bias[i])) {
-                out.push(format!(
-                    "{at}.bias does not follow from the correction_matrix and offset"
-                ));
-            }
         }
         out
     }
