@@ -39,9 +39,22 @@ impl Default for Tolerances {
     }
 }
 
+/// Why a tolerance file cannot be used.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum ToleranceError {
+    /// Not TOML of the expected keys (the parser's own words).
+    #[error("tolerance file: {0}")]
+    Syntax(String),
+    /// A tolerance that is negative, infinite or NaN.
+    #[error("tolerance file: {key} = {value} must be a finite number ≥ 0")]
+    Invalid { key: &'static str, value: f64 },
+}
+
 impl Tolerances {
-    pub fn from_toml(text: &str) -> Result<Tolerances, String> {
-        let t: Tolerances = toml::from_str(text).map_err(|e| format!("tolerance file: {e}"))?;
+    /// Read a tolerance file; every tolerance must be a finite number ≥ 0.
+    pub fn from_toml(text: &str) -> Result<Tolerances, ToleranceError> {
+        let t: Tolerances =
+            toml::from_str(text).map_err(|e| ToleranceError::Syntax(e.to_string()))?;
         let fields = [
             ("gravity_norm_mps2", t.gravity_norm_mps2),
             ("rate_abs_dps", t.rate_abs_dps),
@@ -49,12 +62,11 @@ impl Tolerances {
             ("accel_bias_mps2", t.accel_bias_mps2),
             ("gyro_bias_dps", t.gyro_bias_dps),
         ];
-        for (k, v) in fields {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(format!(
-                    "tolerance file: {k} = {v} must be a finite number ≥ 0"
-                ));
-            }
+        if let Some((key, value)) = fields
+            .into_iter()
+            .find(|(_, v)| !(v.is_finite() && *v >= 0.0))
+        {
+            return Err(ToleranceError::Invalid { key, value });
         }
         Ok(t)
     }

@@ -278,8 +278,13 @@ impl App {
                 return;
             }
             let n = self.session.tracker.captured.len();
+            let what = if n == 1 {
+                "1 capture".to_string()
+            } else {
+                format!("{n} captures")
+            };
             ui.label(format!(
-                "Disconnect: keep or discard what was captured ({n} captures)?"
+                "Disconnect: keep or discard what was captured ({what})?"
             ));
             if ui.button("Keep and disconnect").clicked() {
                 out = Some(Action::Disconnect { keep: true });

@@ -8,7 +8,7 @@
 use memscal::io::calfile::CalibrationFile;
 use memscal::io::formats::{cheader, imucal, load, schema};
 use nalgebra::{Matrix3, Vector3};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
 const DATA: &str = "../shared/data";
@@ -31,30 +31,6 @@ fn matrix(v: &serde_json::Value) -> Matrix3<f64> {
 
 fn vector(v: &serde_json::Value) -> Vector3<f64> {
     Vector3::from_fn(|i, _| v[i].as_f64().unwrap())
-}
-
-/// The Python that has imucal, or `None` (after saying why) when this machine has none.
-fn imucal_python() -> Option<PathBuf> {
-    let candidates = [
-        std::env::var("MEMSCAL_IMUCAL_PYTHON")
-            .ok()
-            .map(PathBuf::from),
-        Some(PathBuf::from("target/imucal-venv/bin/python")),
-    ];
-    let found = candidates.into_iter().flatten().find(|p| {
-        Command::new(p)
-            .args(["-c", "import imucal"])
-            .output()
-            .is_ok_and(|o| o.status.success())
-    });
-    if found.is_none() {
-        assert!(
-            std::env::var_os("MEMSCAL_REQUIRE_IMUCAL").is_none(),
-            "MEMSCAL_REQUIRE_IMUCAL is set but no Python with imucal was found (bash .ci/imucal-venv)"
-        );
-        eprintln!("skipped: no Python with imucal (bash .ci/imucal-venv makes one)");
-    }
-    found
 }
 
 fn python(py: &Path, args: &[&str]) -> String {
@@ -329,7 +305,9 @@ fn against_imucal(ours: &serde_json::Value, reference: &serde_json::Value, t: &s
 
 #[test]
 fn imucal_example_session_agrees_with_imucal_itself() {
-    let Some(py) = imucal_python() else { return };
+    let Some(py) = crate::bin::python_with("imucal") else {
+        return;
+    };
     let dir = tempfile::tempdir().unwrap();
     let reference = p(&dir, "imucal.json");
     let sections = format!("{DATA}/imucal/example_ferraris_session_list.json");
@@ -417,7 +395,9 @@ fn imucal_example_session_agrees_with_imucal_itself() {
 
 #[test]
 fn imucal_applies_our_export_and_we_apply_imucal_files_as_imucal_does() {
-    let Some(py) = imucal_python() else { return };
+    let Some(py) = crate::bin::python_with("imucal") else {
+        return;
+    };
     let dir = tempfile::tempdir().unwrap();
     let sections = format!("{DATA}/imucal/example_ferraris_session_list.json");
     let session = format!("{DATA}/imucal/example_ferraris_session.csv");

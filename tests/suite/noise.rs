@@ -11,7 +11,7 @@ use memscal::calib::samples::Sample;
 use memscal::calib::sim::{GaussMarkov, SimConfig, SimImu, Truth};
 use memscal::io::recording::CsvWriter;
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
 /// True random walks, m/s³/√Hz and rad/s²/√Hz.
@@ -119,30 +119,6 @@ fn a_record_too_short_for_k_says_so() {
     assert!(e.to_string().contains("record longer"), "{e}");
 }
 
-/// The Python that has allantools, or `None` (after saying why) when this machine has none.
-fn allantools_python() -> Option<PathBuf> {
-    let candidates = [
-        std::env::var("MEMSCAL_IMUCAL_PYTHON")
-            .ok()
-            .map(PathBuf::from),
-        Some(PathBuf::from("target/imucal-venv/bin/python")),
-    ];
-    let found = candidates.into_iter().flatten().find(|p| {
-        Command::new(p)
-            .args(["-c", "import allantools"])
-            .output()
-            .is_ok_and(|o| o.status.success())
-    });
-    if found.is_none() {
-        assert!(
-            std::env::var_os("MEMSCAL_REQUIRE_IMUCAL").is_none(),
-            "MEMSCAL_REQUIRE_IMUCAL is set but no Python with allantools was found (bash .ci/imucal-venv)"
-        );
-        eprintln!("skipped: no Python with allantools (bash .ci/imucal-venv makes one)");
-    }
-    found
-}
-
 /// allantools' `oadev` of each column of a memscal CSV, at the given rate and cluster times.
 const OADEV: &str = r#"
 import json, sys
@@ -159,7 +135,7 @@ print(json.dumps(out))
 
 #[test]
 fn the_curve_equals_allantools_oadev() {
-    let Some(py) = allantools_python() else {
+    let Some(py) = crate::bin::python_with("allantools") else {
         return;
     };
     let dir = tempfile::tempdir().unwrap();

@@ -65,5 +65,6 @@ pub fn tolerances(path: Option<&Path>) -> Result<Tolerances, String> {
         Err(DocumentError::Empty { .. }) => String::new(),
         Err(e) => return Err(format!("{}: {e}", p.display())),
     };
-    Tolerances::from_toml(strip_bom(&text)).map_err(|e| format!("{}: {}", p.display(), clip(&e)))
+    Tolerances::from_toml(strip_bom(&text))
+        .map_err(|e| format!("{}: {}", p.display(), clip(&e.to_string())))
 }
