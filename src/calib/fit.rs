@@ -80,6 +80,8 @@ pub struct TriadFit {
     pub warnings: Vec<String>,
     /// Broken sanity limits: a non-empty list rejects the result.
     pub rejections: Vec<LimitBreak>,
+    /// Where the LS 1σ's noise model came from, and the readings' quantisation.
+    pub noise: super::uncertainty::NoiseSummary,
 }
 
 impl TriadFit {
@@ -524,6 +526,7 @@ fn fit_triad(
     let outcome =
         super::uncertainty::fit_ls(&obs, &items, &context).map_err(|e| refuse(triad, e))?;
     let ls = outcome.estimate;
+    let noise = outcome.summary;
     let ft = ft::fit(samples, triad, &spans, scope, rate_hz, &settings.ft)
         .map_err(|e| refuse(triad, e))?;
     let residuals = quality::segment_residuals(&ls.cal, triad, plan, &items);
@@ -588,5 +591,6 @@ fn fit_triad(
         residual_rms,
         warnings,
         rejections,
+        noise,
     })
 }

@@ -365,13 +365,8 @@ pub fn fit_with_drift(
                 acc + &d[j] * ti[j]
             })
         });
-        // For χ² only: a mean's correlated part about the session's mean, ½ ⟨D_kl⟩_l.
-        let var_chi: Vec<f64> = var
-            .iter()
-            .enumerate()
-            .map(|(k, v)| v + row_drift.as_ref().map_or(0.0, |d| d.row(k).mean() / 2.0))
-            .collect();
         let (x, mut cov, coef) = weighted_row(obs, &weights, &var, i, scope)?;
+        let var_chi = residual_variances(obs, &coef, &var, row_drift.as_ref(), scope);
         if let Some(d) = &row_drift {
             let total: f64 = obs.iter().map(|o| o.stats.n as f64).sum();
             let mut c = coef;
@@ -380,14 +375,17 @@ pub fn fit_with_drift(
             }
             cov -= &c * d * c.transpose() * 0.5;
         }
-        let var = var_chi;
-        let chi2: f64 = obs
+        let scaled: Vec<f64> = obs
             .iter()
-            .zip(&var)
+            .zip(&var_chi)
             .filter(|(_, v)| **v > 0.0)
             .map(|(o, v)| (o.reference[i] - x.dot(&o.stats.mean.push(1.0))).powi(2) / v)
-            .sum();
-        out.misfit[i] = if dof > 0 { chi2 / dof as f64 } else { 0.0 };
+            .collect();
+        out.misfit[i] = if dof > 0 && !scaled.is_empty() {
+            scaled.iter().sum::<f64>() / scaled.len() as f64
+        } else {
+            0.0
+        };
         let widen = misfit_widening(out.misfit[i], dof);
         for j in 0..3 {
             out.cal.corrected_from_raw[(i, j)] = x[j];
@@ -399,6 +397,44 @@ pub fn fit_with_drift(
         out.std[offset_index(i)] = (cov[(3, 3)] * widen).max(0.0).sqrt();
     }
     Ok(out)
+}
+
+/// Each residual's variance under the error model, for the misfit: the residuals are
+/// `R y` with `R = I − X·coef` (the fit's hat matrix taken away), so their covariance is
+/// `R V Rᵀ − ½ R D Rᵀ` (`R` removes a constant, so the variogram `D` stands in for a covariance).
+/// A mean the fit leans on hard (one long hold among short ones) has a small residual, and the
+/// others carry the drift from it; dividing each squared residual by its own variance, not by
+/// its mean's, keeps that from reading as a misfit. A residual the fit pins (no variance left)
+/// is left out (`0.0`).
+fn residual_variances(
+    obs: &[Observation],
+    coef: &DMatrix<f64>,
+    var: &[f64],
+    drift: Option<&DMatrix<f64>>,
+    scope: ModelScope,
+) -> Vec<f64> {
+    let m = obs.len();
+    let x = DMatrix::from_fn(m, 4, |k, p| match scope {
+        ModelScope::Full => obs[k].stats.mean.push(1.0)[p],
+        ModelScope::OffsetOnly => f64::from(u8::from(p == 3)),
+    });
+    let r = DMatrix::identity(m, m) - x * coef;
+    let rd = drift.map(|d| &r * d);
+    let top = var.iter().copied().fold(0.0, f64::max);
+    (0..m)
+        .map(|k| {
+            let white: f64 = (0..m).map(|l| r[(k, l)].powi(2) * var[l]).sum();
+            let drifting = rd
+                .as_ref()
+                .map_or(0.0, |rd| -0.5 * rd.row(k).dot(&r.row(k)));
+            let v = white + drifting;
+            if v > 1e-9 * top {
+                v
+            } else {
+                0.0
+            }
+        })
+        .collect()
 }
 
 /// One row's solution `[T_i·, c_i]`, its sandwich covariance, and each parameter's coefficient

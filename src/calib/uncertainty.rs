@@ -605,12 +605,17 @@ impl DriftModel {
     pub fn from_curve(curve: &AllanCurve) -> Option<DriftModel> {
         let taus: Vec<f64> = curve.tau_s.iter().copied().filter(|t| *t > 0.0).collect();
         let (lo, hi) = (*taus.first()?, *taus.last()?);
+        // Correlation times the curve can tell apart (up to its longest τ), and one far beyond
+        // it for whatever still rises at the curve's end: a curve cannot say whether that
+        // levels off past its reach, so the drift between segments further apart than it is
+        // extrapolated as a random walk, not as a bias that settles (the conservative reading).
         let mut tcs = Vec::new();
         let mut tc = lo;
-        while tc < 100.0 * hi {
+        while tc <= hi {
             tcs.push(tc);
             tc *= 10f64.powf(1.0 / 3.0);
         }
+        tcs.push(100.0 * hi);
         let mut white = [0.0; 3];
         let mut markov: [Vec<(f64, f64)>; 3] = Default::default();
         for j in 0..3 {

@@ -205,11 +205,7 @@ fn noise_block(
     noise: Option<&NoiseFile>,
 ) -> Option<NoiseBlock> {
     if let Some(n) = noise {
-        return Some(NoiseBlock {
-            source: n.recording.clone(),
-            accelerometer: n.accelerometer.clone(),
-            gyroscope: n.gyroscope.clone(),
-        });
+        return Some(NoiseBlock::of_file(n));
     }
     let mut lens: Vec<usize> = segments.iter().map(|s| s.len()).collect();
     lens.sort_unstable();

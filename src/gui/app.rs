@@ -167,8 +167,19 @@ impl App {
                     .unwrap_or_else(|| s.plan.clone());
                 s.exported.clear();
                 s.calibrated = None;
+                s.noise = None;
                 s.restart_capture(plan);
                 s.say("next unit: same plan, same connection".into());
+            }
+            Action::UseNoise(n) => {
+                if s.noise.is_none() {
+                    s.say(format!(
+                        "noise: the calibration's 1σ will read each segment mean's noise from \
+                         the curves of {}",
+                        n.recording
+                    ));
+                }
+                s.noise = Some(n.clone());
             }
             Action::GoTo(_)
             | Action::Back

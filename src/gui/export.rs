@@ -96,6 +96,10 @@ pub fn write_files(s: &Session, st: &Settings) -> Result<Vec<String>, String> {
     if let Some((model, _)) = &s.thermal.model {
         file.thermal = Some(crate::io::thermalblock::ThermalBlock::new(model));
     }
+    // The Noise step's curves the fit read its 1σ from, as `fit --noise` writes them.
+    if let Some(n) = &s.noise {
+        file.noise = Some(crate::io::calfile::NoiseBlock::of_file(n));
+    }
     let json = file.to_json().map_err(|e| e.to_string())?;
     write(&p.cal, json.as_bytes())?;
     write(

@@ -97,8 +97,14 @@ impl Form {
 pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) -> Option<Action> {
     ui.heading("Noise: a long still hold and its Allan deviation (optional)");
     ui.label("Leave the unit still and untouched, on a steady surface, away from fans and footsteps, for the whole hold. The longer the hold, the further the curves reach: the white noise N shows within minutes, bias instability B needs about 30 min, the random walk K an hour or more.");
-    let out = controls(ui, s, form);
-    poll(form);
+    let mut out = controls(ui, s, form);
+    if poll(form) && out.is_none() {
+        out = form
+            .result
+            .as_ref()
+            .and_then(|c| noise_file(c).ok())
+            .map(|n| Action::UseNoise(Box::new(n)));
+    }
     schedule(s, form);
     if form.busy() {
         ui.ctx().request_repaint_after(Duration::from_millis(250));
@@ -111,6 +117,13 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
         plots(ui, c);
         figures(ui, c);
         write_row(ui, s, st, form);
+    }
+    if let Some(n) = &s.noise {
+        ui.label(format!(
+            "This unit's calibration takes each segment mean's 1σ from the curves of {} (white \
+             noise, and the drift between segments), and its file carries them.",
+            n.recording
+        ));
     }
     out
 }
@@ -243,17 +256,20 @@ fn schedule(s: &Session, form: &mut Form) {
 }
 
 /// Take the worker's curves when they are ready.
-fn poll(form: &mut Form) {
-    let Some(rx) = &form.worker else { return };
+/// Take the worker's curves when they are ready; true when new ones arrived.
+fn poll(form: &mut Form) -> bool {
+    let Some(rx) = &form.worker else { return false };
     match rx.try_recv() {
         Ok(c) => {
             form.result = Some(c);
             form.worker = None;
+            true
         }
-        Err(crossbeam_channel::TryRecvError::Empty) => {}
+        Err(crossbeam_channel::TryRecvError::Empty) => false,
         Err(crossbeam_channel::TryRecvError::Disconnected) => {
             form.worker = None;
             form.error = Some("the Allan deviation stopped without a result".into());
+            false
         }
     }
 }

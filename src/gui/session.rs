@@ -155,6 +155,9 @@ pub struct Session {
     pub thermal: super::thermal_step::ThermalRun,
     /// The oscillating table's result, when the plan has `[dynamic]` and the fit found it.
     pub dynamic: Option<crate::calib::dynamic::DynamicResult>,
+    /// This unit's noise from the Noise step, for the fit's 1σ and the file (kept over a
+    /// cancelled capture of the same unit; dropped with the unit).
+    pub noise: Option<Box<crate::io::noisefile::NoiseFile>>,
 }
 
 impl Session {
@@ -196,6 +199,7 @@ impl Session {
             error: None,
             thermal: Default::default(),
             dynamic: None,
+            noise: None,
         }
     }
 
@@ -397,6 +401,7 @@ impl Session {
             let plan = self.plan.clone();
             self.restart_capture(plan);
             self.capture_started = false;
+            self.noise = None;
             self.say("disconnected: the captures were discarded".into());
         }
         self.connection = "not connected".into();
@@ -616,19 +621,17 @@ impl Session {
         let segments = self.tracker.captured.clone();
         let plan = self.plan.clone();
         let rate = rate_from_time(&samples).unwrap_or(200.0);
+        let settings = FitSettings {
+            noise: self.noise.as_ref().map(|n| n.record()),
+            ..FitSettings::default()
+        };
         let (tx, rx) = crossbeam_channel::bounded(1);
         let spawned = std::thread::Builder::new()
             .name("fit".into())
             .spawn(move || {
-                let r = crate::calib::fit::fit(
-                    &samples,
-                    rate,
-                    &segments,
-                    &plan,
-                    &FitSettings::default(),
-                )
-                .map(Box::new)
-                .map_err(|crate::calib::fit::FitError::Refused(why)| why);
+                let r = crate::calib::fit::fit(&samples, rate, &segments, &plan, &settings)
+                    .map(Box::new)
+                    .map_err(|crate::calib::fit::FitError::Refused(why)| why);
                 let _ = tx.send(r);
             });
         self.fit_started = true;

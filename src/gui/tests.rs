@@ -908,3 +908,72 @@ fn the_noise_step_characterises_a_recording_with_a_random_walk_for_kalibr() {
     click(&mut h, "Characterise it");
     h.get_by_label_contains("nope.csv");
 }
+
+#[test]
+fn the_noise_steps_curves_set_the_calibrations_one_sigma_and_go_into_its_file() {
+    use crate::calib::uncertainty::NoiseSource;
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(60.0);
+    h.state_mut().settings.export_dir = dir.path().join("out").display().to_string();
+    click(&mut h, "Connect");
+    click(&mut h, "Noise first: a long still hold");
+    h.state_mut().forms.noise.target_min = 3.0;
+    click(&mut h, "Start the hold");
+    until(&mut h, 60.0, "the curves over 3 min", |a| {
+        a.session
+            .noise
+            .as_ref()
+            .is_some_and(|n| n.duration_s > 170.0)
+    });
+    click(&mut h, "Stop the hold");
+    h.get_by_label_contains("This unit's calibration takes each segment mean's 1σ");
+    click(&mut h, "2 Plan");
+    click(&mut h, "Start the poses");
+    // A new capture of the same unit keeps its noise.
+    assert!(h.state().session.noise.is_some());
+    capture_plan(&mut h);
+    click(&mut h, "Next: results");
+    fit(&mut h);
+    let FitState::Done(report) = &h.state().session.fit else {
+        panic!("{:?}", h.state().session.log);
+    };
+    assert_eq!(report.accel.noise.source, NoiseSource::Record);
+    assert_eq!(report.gyro.noise.source, NoiseSource::Record);
+    // Said for each triad.
+    assert_eq!(
+        h.get_all_by_label_contains(
+            "each segment mean's 1σ is from the noise record's Allan curves"
+        )
+        .count(),
+        2
+    );
+    click(&mut h, "Next: export");
+    click(&mut h, "Write the files");
+    let exported = h.state().session.exported.clone();
+    assert_eq!(exported.len(), 4, "{:?}", h.state().session.error);
+    let cal: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&exported[0]).unwrap()).unwrap();
+    // The block is the hold's: its white noise is the simulator's (one-sided density / √2).
+    let spec = crate::calib::sim::SimConfig::default();
+    for (t, density) in [
+        ("accelerometer", spec.accel.noise_density),
+        ("gyroscope", spec.gyro.noise_density),
+    ] {
+        for i in 0..3 {
+            let n = cal["noise"][t]["noise_density"][i].as_f64().unwrap();
+            let want = density / 2f64.sqrt();
+            assert!((n / want - 1.0).abs() < 0.1, "{t} {i}: {n:e} vs {want:e}");
+        }
+    }
+    assert_eq!(
+        cal["noise"]["source"].as_str(),
+        h.state()
+            .session
+            .noise
+            .as_ref()
+            .map(|n| n.recording.as_str())
+    );
+    // The next unit does not inherit it.
+    click(&mut h, "Calibrate the next unit");
+    assert!(h.state().session.noise.is_none());
+}

@@ -102,6 +102,9 @@ pub enum Action {
     },
     /// A new unit on the same plan and connection.
     NextUnit,
+    /// The Noise step's curves of this unit: the calibration's 1σ read each segment mean's
+    /// noise from them, and its file carries them.
+    UseNoise(Box<crate::io::noisefile::NoiseFile>),
     /// Write the certificate of this calibration file (`None`: write the files first).
     Certificate(Option<String>),
     /// Set the simulated temperature chamber, °C.
@@ -191,6 +194,7 @@ pub fn next(step: Step, s: &Session, action: &Action) -> Step {
         Action::StartVerify { .. } | Action::ExportAndVerify if s.verify.is_some() => Step::Poses,
         Action::StartVerify { .. } | Action::ExportAndVerify => step,
         Action::NextUnit => Step::Poses,
+        Action::UseNoise(_) => step,
         Action::Place(_)
         | Action::Redo(_)
         | Action::UndoRedo

@@ -237,6 +237,17 @@ pub struct NoiseBlock {
     pub gyroscope: TriadNoise,
 }
 
+impl NoiseBlock {
+    /// A noise file's blocks, its recording as the source.
+    pub fn of_file(n: &crate::io::noisefile::NoiseFile) -> NoiseBlock {
+        NoiseBlock {
+            source: n.recording.clone(),
+            accelerometer: n.accelerometer.clone(),
+            gyroscope: n.gyroscope.clone(),
+        }
+    }
+}
+
 /// The frame of a calibration's corrected axes (docs/estimators.md, "Frames").
 #[derive(
     Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema,

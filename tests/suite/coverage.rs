@@ -18,7 +18,7 @@ use memscal::calib::segments::{Segment, SegmentKind};
 use memscal::calib::sim::{
     plan_script, Command, GaussMarkov, Session, SimConfig, SimImu, TriadSpec, Truth,
 };
-use memscal::calib::uncertainty::{AllanCurve, NoiseRecord};
+use memscal::calib::uncertainty::{AllanCurve, NoiseRecord, NoiseSource};
 use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
@@ -89,10 +89,17 @@ fn session(
     truth: Truth,
     seed: u64,
 ) -> (Vec<Sample>, Vec<Segment>, Vec<Drift>) {
-    let mut s = Session::new(
-        SimImu::new(cfg.clone(), truth, seed),
-        plan_script(plan, Some(seed)),
-    );
+    session_of(plan_script(plan, Some(seed)), cfg, truth, seed)
+}
+
+/// [`session`] of a given script.
+fn session_of(
+    script: Vec<memscal::calib::sim::Step>,
+    cfg: &SimConfig,
+    truth: Truth,
+    seed: u64,
+) -> (Vec<Sample>, Vec<Segment>, Vec<Drift>) {
+    let mut s = Session::new(SimImu::new(cfg.clone(), truth, seed), script);
     let mut samples = Vec::new();
     let mut drift = Vec::new();
     while let Some(x) = s.next() {
@@ -149,18 +156,50 @@ fn effective(truth: &TriadCalibration, mean_drift: Vector3<f64>) -> TriadCalibra
     t
 }
 
-fn unit(index: u64, with_record: bool, out: &mut Ratios) {
+/// Where a unit's fit reads its noise from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Noise {
+    /// A 20-minute still record of its own.
+    Record,
+    /// The session's first pose held [`LONG_HOLD_S`] (the plan's "noise first"), no record.
+    LongFirstHold,
+    /// The segments alone.
+    Segments,
+}
+
+/// The first pose's hold in [`Noise::LongFirstHold`] sessions, s.
+const LONG_HOLD_S: f64 = 300.0;
+
+fn unit(index: u64, noise: Noise, out: &mut Ratios) {
     let mut rng = Pcg64Mcg::seed_from_u64(0xC0FE ^ index);
     let cfg = config(&mut rng);
     let truth = Truth::random(1000 + index);
     let plan = plan();
-    let (samples, segments, drift) = session(&plan, &cfg, truth, 2000 + index);
+    let mut script = plan_script(&plan, Some(2000 + index));
+    if noise == Noise::LongFirstHold {
+        script[0].hold_s = LONG_HOLD_S;
+    }
+    let (samples, segments, drift) = session_of(script, &cfg, truth, 2000 + index);
     let settings = FitSettings {
-        noise: with_record.then(|| noise_record(&cfg, truth, 3000 + index)),
+        noise: (noise == Noise::Record).then(|| noise_record(&cfg, truth, 3000 + index)),
         ..FitSettings::default()
     };
     let report = fit(&samples, RATE_HZ, &segments, &plan, &settings)
         .unwrap_or_else(|e| panic!("unit {index}: {e}"));
+    if noise == Noise::LongFirstHold {
+        // The accelerometer reads its curves from the long pose; so does the gyroscope, still in
+        // it too.
+        for f in [&report.accel, &report.gyro] {
+            assert!(
+                matches!(
+                    f.noise.source,
+                    NoiseSource::LongHold { seconds, .. } if seconds > 0.9 * LONG_HOLD_S
+                ),
+                "unit {index}: {:?}",
+                f.noise.source
+            );
+        }
+    }
     for (t, fitted, true_cal) in [
         (0, &report.accel, truth.accel),
         (1, &report.gyro, truth.gyro),
@@ -190,14 +229,14 @@ fn unit(index: u64, with_record: bool, out: &mut Ratios) {
 }
 
 /// Every unit, on two threads.
-fn run(units: u64, with_record: bool) -> Ratios {
+fn run(units: u64, noise: Noise) -> Ratios {
     let halves: Vec<Ratios> = std::thread::scope(|s| {
         let jobs: Vec<_> = (0..2u64)
             .map(|h| {
                 s.spawn(move || {
                     let mut r: Ratios = Default::default();
                     for i in (h..units).step_by(2) {
-                        unit(i, with_record, &mut r);
+                        unit(i, noise, &mut r);
                     }
                     r
                 })
@@ -248,18 +287,29 @@ fn check(r: &Ratios, what: &str) -> Vec<String> {
 
 #[test]
 fn ls_one_sigma_covers_over_200_units_with_a_noise_record() {
-    let bad = check(&run(200, true), "noise record");
+    let bad = check(&run(200, Noise::Record), "noise record");
     assert!(bad.is_empty(), "{bad:#?}");
 }
 
-/// The same over 1000 units, and (printed, not asserted) the 1σ from the segments alone: their
+/// Without a noise record, a session whose first pose is held five minutes (the wizard's
+/// "noise first") reads its Allan curves from that hold, and its 1σ cover as a record's do.
+#[test]
+fn ls_one_sigma_covers_over_200_units_with_a_long_first_hold() {
+    let bad = check(&run(200, Noise::LongFirstHold), "long first hold");
+    assert!(bad.is_empty(), "{bad:#?}");
+}
+
+/// The same over 1000 units with a record, and (printed, not asserted) with a long first hold and
+/// the 1σ from the segments alone: their
 /// block means cannot see a bias that drifts between segments, so without a noise record the
 /// accelerometer's 1σ are too small on these units (docs/estimators.md gives the figures).
 #[test]
 #[ignore = "1000 units: cargo test --test suite -- --ignored --nocapture one_sigma"]
 fn ls_one_sigma_covers_over_1000_units_with_a_noise_record() {
-    let bad = check(&run(1000, true), "noise record");
-    check(&run(1000, false), "segments alone");
+    let bad = check(&run(1000, Noise::Record), "noise record");
+    // Printed: docs/estimators.md gives the long hold's accelerometer offsets just short.
+    check(&run(1000, Noise::LongFirstHold), "long first hold");
+    check(&run(1000, Noise::Segments), "segments alone");
     assert!(bad.is_empty(), "{bad:#?}");
 }
 
