@@ -175,7 +175,7 @@ impl App {
                 if s.noise.is_none() {
                     s.say(format!(
                         "noise: the calibration's 1σ will read each segment mean's noise from \
-                         the curves of {}",
+                         the curves of {} (kept for this unit)",
                         n.recording
                     ));
                 }

@@ -120,9 +120,10 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
     }
     if let Some(n) = &s.noise {
         ui.label(format!(
-            "This unit's calibration takes each segment mean's 1σ from the curves of {} (white \
-             noise, and the drift between segments), and its file carries them.",
-            n.recording
+            "This unit's calibration takes each segment mean's 1σ from the curves of {} ({:.0} \
+             min: white noise, and the drift between segments), and its file carries them.",
+            n.recording,
+            n.duration_s / 60.0
         ));
     }
     out
