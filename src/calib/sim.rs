@@ -153,6 +153,11 @@ impl Truth {
     }
 }
 
+/// A hand-held move's typical duration, seconds ([`Command::FreeMove`]).
+pub const FREE_MOVE_S: f64 = 3.0;
+/// The hand's shake on the way, degrees ([`Command::FreeMove`]).
+pub const FREE_SHAKE_DEG: f64 = 3.0;
+
 /// What the operator (or the wizard, on the simulated unit) does.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Command {
@@ -164,6 +169,10 @@ pub enum Command {
     Rate(f64),
     /// Set the temperature chamber, °C (a unit made [`SimImu::with_thermal`]; else nothing).
     Chamber(f64),
+    /// Turn the unit by hand to a random new attitude (a free session's next orientation),
+    /// through an intermediate one with the hand shaking; with `clip_gyro`, a flip fast enough
+    /// to clip the gyroscope instead.
+    FreeMove { clip_gyro: bool },
 }
 
 /// A move in progress between two attitudes.
@@ -198,6 +207,9 @@ pub struct SimImu {
     last_drift: [Vector3<f64>; 2],
     /// The temperature chamber and the drift with temperature (issue 13), when on.
     thermal: Option<(Chamber, ThermalTruth)>,
+    /// The legs still to go of a [`Command::FreeMove`], and the transition time to restore
+    /// after them.
+    free_legs: Option<(VecDeque<super::free::sim::Leg>, f64)>,
 }
 
 /// Attitude (body to world) that puts `up` along world up, turned by `heading` about it.
@@ -247,6 +259,7 @@ impl SimImu {
             prev_attitude: start,
             last_drift: [Vector3::zeros(); 2],
             thermal: None,
+            free_legs: None,
         }
     }
 
@@ -274,6 +287,7 @@ impl SimImu {
     /// No move under way and the table at its set rate.
     pub fn settled(&self) -> bool {
         self.motion.is_none()
+            && self.free_legs.is_none()
             && self.table_rate == self.target_rate
             && self.chamber().is_none_or(|c| c.settled())
     }
@@ -327,6 +341,57 @@ impl SimImu {
                     c.setpoint_c = t;
                 }
             }
+            Command::FreeMove { clip_gyro } => self.free_move(clip_gyro),
+        }
+    }
+
+    /// Queue the legs of a hand-held move from where the unit will be once any move under
+    /// way is over; they run one after the other from the next sample.
+    fn free_move(&mut self, clip_gyro: bool) {
+        use super::free::sim::{plan_move, MoveKind};
+        let queued = self
+            .free_legs
+            .as_ref()
+            .and_then(|(l, _)| l.back())
+            .map(|l| l.to);
+        let from = queued
+            .or(self.motion.map(|m| m.to))
+            .unwrap_or_else(|| self.attitude());
+        let how = if clip_gyro {
+            MoveKind::Clip {
+                full_scale: self.config.gyro.full_scale,
+            }
+        } else {
+            MoveKind::Hand {
+                move_s: FREE_MOVE_S,
+                shake_deg: FREE_SHAKE_DEG,
+            }
+        };
+        let legs = plan_move(&mut self.rng, from, how);
+        let base = self.config.transition_s;
+        let (queue, _) = self
+            .free_legs
+            .get_or_insert_with(|| (VecDeque::new(), base));
+        queue.extend(legs);
+    }
+
+    /// Start the next leg of a free move once the last one is over.
+    fn next_free_leg(&mut self) {
+        if self.motion.is_some() {
+            return;
+        }
+        let Some((legs, base)) = &mut self.free_legs else {
+            return;
+        };
+        match legs.pop_front() {
+            Some(leg) => {
+                self.config.transition_s = leg.seconds;
+                self.move_to(leg.to);
+            }
+            None => {
+                self.config.transition_s = *base;
+                self.free_legs = None;
+            }
         }
     }
 
@@ -355,6 +420,7 @@ impl SimImu {
     }
 
     fn advance(&mut self, dt: f64) {
+        self.next_free_leg();
         if let Some(m) = &mut self.motion {
             m.elapsed += dt;
             let x = smoothstep(m.elapsed / self.config.transition_s.max(dt));

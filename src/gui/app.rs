@@ -16,6 +16,7 @@ pub struct Forms {
     pub results: super::results::Form,
     pub export: super::export::Form,
     pub noise: super::noise_step::Form,
+    pub free: super::free_step::Form,
 }
 
 /// The whole wizard.
@@ -106,6 +107,7 @@ impl App {
             Action::Refit => s.start_fit(),
             Action::SetChamber(t) => s.command(crate::calib::sim::Command::Chamber(*t)),
             Action::NextPlateau => s.next_plateau(),
+            Action::TurnFree { clip_gyro } => super::free_step::turn(s, *clip_gyro),
             Action::Write => write(s, &self.settings),
             Action::Certificate(cal) => {
                 if cal.is_none() {
@@ -182,7 +184,9 @@ impl App {
     /// The work of every pass, whether the window is shown or not: samples, tracking, fits,
     /// the autopilot. Asks for the next pass only when something is under way.
     pub fn background(&mut self, ctx: &egui::Context) {
-        let capturing = matches!(self.step, Step::Poses | Step::Rates);
+        // A free plan has no poses for the segment tracker: its page follows the windows.
+        let capturing =
+            matches!(self.step, Step::Poses | Step::Rates) && !self.session.plan.is_free();
         self.session.background(capturing);
         if self.step == Step::Results
             && !self.session.results_kept()
@@ -251,6 +255,7 @@ impl App {
         match self.step {
             Step::Connect => super::connect::ui(ui, s, st, &mut f.connect),
             Step::Plan => super::plan_step::ui(ui, s, st, &mut f.plan),
+            Step::Poses if s.plan.is_free() => super::free_step::ui(ui, s, &mut f.free),
             Step::Poses => super::poses::ui(ui, s, st, &mut f.capture),
             Step::Rates => {
                 let out = super::rates::ui(ui, s, st, &mut f.capture);

@@ -66,13 +66,18 @@ fn notes(s: &Session, st: &Settings) -> String {
 /// Write the calibration (JSON, C header, imucal) and the raw recording, creating the folder.
 /// Returns the paths written.
 pub fn write_files(s: &Session, st: &Settings) -> Result<Vec<String>, String> {
-    let FitState::Done(report) = &s.fit else {
+    if !s.fit_accepted() {
         return Err("nothing to export: no accepted fit".into());
-    };
+    }
     let p = paths(st);
     std::fs::create_dir_all(&st.export_dir).map_err(|e| format!("{}: {e}", st.export_dir))?;
+    // A free fit's recording is what it was fitted on (the stream went on after).
+    let samples = match super::free_results::fitted_samples(&s.fit) {
+        Some(n) => &s.samples[..n.min(s.samples.len())],
+        None => &s.samples[..],
+    };
     // The recording first: the calibration names its hash.
-    write_recording(&p.rec, &s.samples).map_err(|e| format!("{}: {e}", p.rec.display()))?;
+    write_recording(&p.rec, samples).map_err(|e| format!("{}: {e}", p.rec.display()))?;
     let metadata = Metadata {
         unit_serial: st.unit_serial.clone(),
         operator: st.operator.clone(),
@@ -84,14 +89,19 @@ pub fn write_files(s: &Session, st: &Settings) -> Result<Vec<String>, String> {
         recording_sha256: crate::io::sha::of_file(&p.rec).ok(),
         simulated: s.is_sim(),
     };
-    let mut file = CalibrationFile::new(
-        report,
-        &s.plan,
-        st.method,
-        s.rate_hz(),
-        &s.samples,
-        metadata,
-    );
+    let mut file = match &s.fit {
+        FitState::Done(report) => CalibrationFile::new(
+            report,
+            &s.plan,
+            st.method,
+            s.rate_hz(),
+            &s.samples,
+            metadata,
+        ),
+        // As `memscal fit --plan free` writes it (frame: accelerometer).
+        fit => super::free_results::file(fit, &s.plan, samples, metadata)
+            .ok_or("nothing to export: no accepted fit")?,
+    };
     // A chamber session's temperature model goes into the file, as `fit` writes it.
     if let Some((model, _)) = &s.thermal.model {
         file.thermal = Some(crate::io::thermalblock::ThermalBlock::new(model));
@@ -185,7 +195,8 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
     }
     ui.horizontal(|ui| {
         if let Some(cal) = s.exported.first() {
-            if ui.button("Verify this unit").clicked() {
+            // A free calibration is judged by its own figures on Results, not by the poses.
+            if !s.plan.is_free() && ui.button("Verify this unit").clicked() {
                 out = Some(Action::StartVerify {
                     calibration: cal.clone(),
                     tolerance: st.tolerance_path.clone(),

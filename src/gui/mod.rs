@@ -9,6 +9,10 @@ pub mod bode;
 pub mod connect;
 pub mod dynamic_step;
 pub mod export;
+pub mod free_live;
+pub mod free_results;
+pub mod free_step;
+pub mod globe;
 pub mod noise_step;
 pub mod plan_step;
 pub mod plots;
@@ -66,6 +70,8 @@ pub fn run(speed: f64, autopilot: bool) -> eframe::Result {
 mod tests;
 #[cfg(test)]
 mod tests_dynamic;
+#[cfg(test)]
+mod tests_free;
 #[cfg(test)]
 mod tests_records;
 #[cfg(test)]

@@ -23,14 +23,23 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
         ));
     }
     for preset in Preset::OFFERED {
-        if ui.radio(st.preset == preset, preset.label()).clicked() {
+        let radio = ui.radio(st.preset == preset, preset.label());
+        let radio = match preset {
+            Preset::Free => radio.on_hover_text(super::free_step::PRESET_TIP),
+            _ => radio,
+        };
+        if radio.clicked() {
             st.choose_preset(preset);
         }
     }
     if st.preset == Preset::Custom {
         ui.label("Custom plan (loaded or changed by hand).");
     }
-    holds(ui, st);
+    if st.preset == Preset::Free {
+        super::free_step::plan_fields(ui, st);
+    } else {
+        holds(ui, st);
+    }
     gravity(ui, st);
     ui.separator();
     labelled(ui, "Plan file", |ui| {

@@ -56,6 +56,7 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
             ui.button("Fit again").clicked().then_some(Action::Refit)
         }
         FitState::Refused(why) => refused(ui, &view, why),
+        FitState::Free(fit) => super::free_results::ui(ui, &view, fit),
         FitState::Done(report) => {
             super::thermal_step::results(ui, s);
             done(ui, &view, st, form, report)

@@ -35,6 +35,8 @@ pub enum FitState {
     Refused(Vec<Refusal>),
     /// The fit could not run at all (no thread).
     Failed(String),
+    /// The fit of a free plan (no fixture): its own report.
+    Free(super::free_results::FreeFit),
 }
 
 /// A calibration's fit and the data it rests on, kept aside while a verification capture
@@ -259,6 +261,7 @@ impl Session {
     /// Whether the fit gave a result within the sanity limits.
     pub fn fit_accepted(&self) -> bool {
         matches!(&self.fit, FitState::Done(r) if r.accepted())
+            || super::free_results::accepted(&self.fit)
     }
 
     /// The unit's mean rate over the last half second, °/s.
@@ -609,6 +612,9 @@ impl Session {
 
     /// Start the fit in the background on what is captured.
     pub fn start_fit(&mut self) {
+        if self.plan.is_free() {
+            return super::free_results::start(self);
+        }
         if self.plan.thermal.is_some() {
             return self.start_thermal_fit();
         }
@@ -724,6 +730,7 @@ impl Session {
                 self.dynamic = super::dynamic_step::estimate(&self.plan, &self.samples);
             }
         }
+        super::free_results::poll(&mut self.fit);
     }
 
     fn drain(&mut self) {
@@ -876,6 +883,8 @@ pub fn command_text(c: &Command) -> String {
         Command::Rate(r) if *r == 0.0 => "stop".into(),
         Command::Rate(r) => format!("turn at {r:+} °/s"),
         Command::Chamber(t) => format!("set the chamber to {t} °C"),
+        Command::FreeMove { clip_gyro: false } => "turn it by hand to a new face".into(),
+        Command::FreeMove { clip_gyro: true } => "flip it fast enough to clip the gyroscope".into(),
     }
 }
 

@@ -129,11 +129,13 @@ pub enum Preset {
     Poses,
     /// Loaded from a file or changed by hand.
     Custom,
+    /// By hand, no fixture and no rate table (plan kind `free`).
+    Free,
 }
 
 impl Preset {
     /// The presets offered as buttons.
-    pub const OFFERED: [Preset; 3] = [Self::Full, Self::Quick, Self::Poses];
+    pub const OFFERED: [Preset; 4] = [Self::Full, Self::Quick, Self::Poses, Self::Free];
 
     /// The preset's plan (the quick one for a custom plan, whose values are in the fields).
     pub fn plan(self) -> Plan {
@@ -141,6 +143,7 @@ impl Preset {
             Self::Full => Plan::seed(),
             Self::Quick | Self::Custom => Plan::quick(),
             Self::Poses => Plan::poses(),
+            Self::Free => Plan::free(),
         }
     }
 
@@ -150,6 +153,7 @@ impl Preset {
             "seed" => Self::Full,
             "quick" => Self::Quick,
             "poses" => Self::Poses,
+            "free" => Self::Free,
             _ => Self::Custom,
         }
     }
@@ -161,6 +165,7 @@ impl Preset {
             Self::Quick => "Quick: 20 s per pose, 10 s per rate step",
             Self::Poses => "Poses only: 5 s per pose, no rate table",
             Self::Custom => "Custom",
+            Self::Free => "By hand (no fixture, no rate table): a still start, then 24 faces",
         };
         format!("{what} — {}", duration_text(hold_time_s(&self.plan())))
     }
@@ -172,7 +177,11 @@ pub fn hold_time_s(plan: &Plan) -> f64 {
     let rates = plan.gyroscope.as_ref().map_or(0.0, |g| {
         (g.mountings.len() * g.rates_dps.len()) as f64 * g.hold_s
     });
-    poses + rates
+    let free = plan
+        .free
+        .as_ref()
+        .map_or(0.0, |f| f.init_s + f.poses as f64 * f.hold_s);
+    poses + rates + free
 }
 
 /// "1 h 24 min", "6 min", "30 s".
@@ -336,6 +345,10 @@ impl Settings {
         plan.latitude_deg = Some(self.latitude_deg);
         plan.height_m = Some(self.height_m);
         plan.earth_rate = self.earth_rate;
+        if let Some(f) = &mut plan.free {
+            // On a free plan the pose hold is each still window's.
+            f.hold_s = self.pose_hold_s;
+        }
         if let Some(g) = &mut plan.gyroscope {
             g.hold_s = self.rate_hold_s;
             g.rates_dps = self

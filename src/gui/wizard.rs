@@ -108,6 +108,9 @@ pub enum Action {
     SetChamber(f64),
     /// The plateau under way is captured: keep it and go on to the next.
     NextPlateau,
+    /// Turn the simulated unit by hand to a new face (a free plan); with `clip_gyro`, fast
+    /// enough to clip its gyroscope.
+    TurnFree { clip_gyro: bool },
 }
 
 /// Whether `target` is a step the technician has already reached and may go back to.
@@ -200,7 +203,8 @@ pub fn next(step: Step, s: &Session, action: &Action) -> Step {
         | Action::StopTable
         | Action::Write
         | Action::Certificate(_)
-        | Action::SetChamber(_) => step,
+        | Action::SetChamber(_)
+        | Action::TurnFree { .. } => step,
         // The next plateau starts with its poses again.
         Action::NextPlateau => Step::Poses,
     }

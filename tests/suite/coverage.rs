@@ -108,8 +108,8 @@ fn session(
                 mounting = m;
                 continue;
             }
-            // No chamber in these sessions.
-            Command::Chamber(_) => continue,
+            // No chamber nor free move in these sessions.
+            Command::Chamber(_) | Command::FreeMove { .. } => continue,
             Command::Rate(r) => SegmentKind::Rate {
                 mounting,
                 rate_dps: r,

@@ -107,6 +107,77 @@ fn jolt(rng: &mut Pcg64Mcg, deg: f64) -> UnitQuaternion<f64> {
     }
 }
 
+/// One leg of a move: turn to `to` in `seconds` (a smooth start and stop).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Leg {
+    /// Attitude at the end of the leg (body to world).
+    pub to: UnitQuaternion<f64>,
+    /// How long the leg lasts.
+    pub seconds: f64,
+}
+
+/// How the operator moves the unit to its next orientation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum MoveKind {
+    /// To a random attitude through an intermediate one, the hand shaking on the way.
+    Hand {
+        /// The move's typical duration, seconds (0.7–1.3× this).
+        move_s: f64,
+        /// Amplitude of the shake, degrees.
+        shake_deg: f64,
+    },
+    /// A fast 170° flip in half a second (it clips a gyroscope of a few hundred °/s).
+    Flip {
+        /// Amplitude of the shake, degrees.
+        shake_deg: f64,
+    },
+    /// A flip of about 170° quick enough to clip a gyroscope of this full scale (rad/s) on
+    /// at least one axis: its peak rate about that axis is 1.5× the full scale.
+    Clip {
+        /// The gyroscope's full scale, rad/s.
+        full_scale: f64,
+    },
+}
+
+/// The legs of one move from `from`, drawn from `rng` (the same draws for the same seed).
+pub fn plan_move(rng: &mut Pcg64Mcg, from: UnitQuaternion<f64>, how: MoveKind) -> Vec<Leg> {
+    let (to, move_s, shake_deg) = match how {
+        MoveKind::Hand { move_s, shake_deg } => (random_attitude(rng), Some(move_s), shake_deg),
+        MoveKind::Flip { shake_deg } => (jolt(rng, 170.0) * from, None, shake_deg),
+        MoveKind::Clip { full_scale } => return vec![clip_flip(rng, from, full_scale)],
+    };
+    // Through an attitude off the direct way, the hand shaking on each leg.
+    let via = jolt(rng, 35.0) * from.slerp(&to, 0.5);
+    let total = move_s.map_or(0.5, |s| s * rng.random_range(0.7..1.3));
+    let mut legs = Vec::with_capacity(4);
+    for (a, b) in [(from, via), (via, to)] {
+        let wobble = jolt(rng, shake_deg) * a.slerp(&b, 0.5);
+        legs.push(Leg {
+            to: wobble,
+            seconds: total / 4.0,
+        });
+        legs.push(Leg {
+            to: b,
+            seconds: total / 4.0,
+        });
+    }
+    legs
+}
+
+/// One direct flip whose smooth-step rate peaks at 1.5× `full_scale` on its largest body axis.
+fn clip_flip(rng: &mut Pcg64Mcg, from: UnitQuaternion<f64>, full_scale: f64) -> Leg {
+    let turn = jolt(rng, 170.0);
+    let to = turn * from;
+    // The body rate's axis: the world-frame turn seen from the body.
+    let axis_body = (from.inverse() * to)
+        .axis()
+        .map_or(Vector3::z(), |a| a.into_inner());
+    let largest = axis_body.amax();
+    // Smooth step: the peak rate is 1.5 × angle / duration.
+    let seconds = (turn.angle() * largest / full_scale.max(1e-6)).max(1e-3);
+    Leg { to, seconds }
+}
+
 struct Run {
     imu: SimImu,
     samples: Vec<Sample>,
@@ -140,23 +211,18 @@ pub fn simulate_free(sim: &FreeSim, truth: Truth, seed: u64) -> FreeSession {
     let mut holds = vec![run.hold(sim.init_s)];
     for k in 0..sim.poses {
         let from = run.imu.attitude_now();
-        let fast = sim.fast_move == Some(k);
-        let to = if fast {
-            jolt(&mut rng, 170.0) * from
+        let how = if sim.fast_move == Some(k) {
+            MoveKind::Flip {
+                shake_deg: sim.shake_deg,
+            }
         } else {
-            random_attitude(&mut rng)
+            MoveKind::Hand {
+                move_s: sim.move_s,
+                shake_deg: sim.shake_deg,
+            }
         };
-        // Through an attitude off the direct way, the hand shaking on each leg.
-        let via = jolt(&mut rng, 35.0) * from.slerp(&to, 0.5);
-        let total = if fast {
-            0.5
-        } else {
-            sim.move_s * rng.random_range(0.7..1.3)
-        };
-        for (a, b) in [(from, via), (via, to)] {
-            let wobble = jolt(&mut rng, sim.shake_deg) * a.slerp(&b, 0.5);
-            run.leg(wobble, total / 4.0);
-            run.leg(b, total / 4.0);
+        for leg in plan_move(&mut rng, from, how) {
+            run.leg(leg.to, leg.seconds);
         }
         holds.push(run.hold(sim.hold_s * rng.random_range(1.2..2.0)));
     }

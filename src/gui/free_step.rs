@@ -1,0 +1,276 @@
+//! Step 3 of a free plan (no fixture, no rate table): hold the unit still, then turn it by hand
+//! to one new face after another. The page shows the faces captured on a globe, the count
+//! against the plan, how well they determine the accelerometer (the worst parameter named),
+//! the norm residual, what to do now, and a warning when a move clipped the gyroscope.
+
+use super::free_live::{FreeWorker, Live};
+use super::globe::{self, Dot};
+use super::poses::{DONE, HOLDING, REJECTED, TODO};
+use super::session::Session;
+use super::settings::Settings;
+use super::wizard::Action;
+use crate::calib::plan::{FreePlan, Plan, MIN_FREE_POSES};
+use crate::calib::sim::Command;
+
+/// The plan choice's tooltip.
+pub const PRESET_TIP: &str = "No fixture and no rate table: hold the unit still for the still \
+    start, then turn it by hand to many different faces (any attitude, not only an axis up), \
+    holding each still for a moment. The accelerometer is fitted from the still faces, the \
+    gyroscope from the turns between them; the parameters come in the accelerometer's own frame.";
+
+/// The free page's own state: the live worker and what it last said.
+#[derive(Default)]
+pub struct Form {
+    worker: Option<FreeWorker>,
+    /// Samples sent to the worker so far.
+    fed: usize,
+    /// The first sample's time and the plan when the worker was last reset: a change means a
+    /// new capture.
+    capture: Option<(f64, Plan)>,
+    /// The worker's latest answer.
+    pub live: Option<Live>,
+    /// Why there is no worker.
+    error: Option<String>,
+}
+
+impl Form {
+    /// Send the worker the samples it has not seen, starting over on a new capture, and keep
+    /// its latest answer.
+    fn feed(&mut self, s: &Session) {
+        let first = s.samples.first().map_or(f64::NAN, |x| x.t_s);
+        let same = self
+            .capture
+            .as_ref()
+            .is_some_and(|(t, p)| (*t == first || t.is_nan()) && *p == s.plan);
+        if !same || s.samples.len() < self.fed {
+            self.fed = 0;
+            self.live = None;
+            match &self.worker {
+                Some(w) => w.reset(&s.plan),
+                None => match FreeWorker::spawn(&s.plan) {
+                    Ok(w) => self.worker = Some(w),
+                    Err(e) => self.error = Some(format!("the live detector could not start: {e}")),
+                },
+            }
+        }
+        self.capture = Some((first, s.plan.clone()));
+        let Some(w) = &self.worker else { return };
+        w.samples(&s.samples[self.fed..]);
+        self.fed = s.samples.len();
+        if let Some(live) = w.latest() {
+            self.live = Some(live);
+        }
+    }
+}
+
+/// The Plan page's fields for a free plan: what will be asked, and each hold's length.
+pub fn plan_fields(ui: &mut egui::Ui, st: &mut Settings) {
+    let free = FreePlan::default();
+    ui.label(format!(
+        "Hold the unit still for {:.0} s first, then turn it by hand to {} different faces, \
+         holding each still for {:.0} s or more (at least {MIN_FREE_POSES} faces are needed).",
+        free.init_s, free.poses, st.pose_hold_s
+    ));
+    super::connect::labelled(ui, "Hold per face, s", |ui| {
+        ui.add(egui::DragValue::new(&mut st.pose_hold_s).range(1.0..=60.0))
+            .on_hover_text("how long the unit stays still in each face")
+    });
+}
+
+/// Turn the simulated unit to a new face (nothing for a real one).
+pub fn turn(s: &mut Session, clip_gyro: bool) {
+    if !s.is_sim() {
+        return;
+    }
+    let c = Command::FreeMove { clip_gyro };
+    s.command(c);
+    s.say(format!(
+        "simulated unit: {}",
+        super::session::command_text(&c)
+    ));
+}
+
+/// What to do now, and its colour.
+fn prompt(live: &Live, free: &FreePlan) -> (String, egui::Color32) {
+    if live.duration_s < free.init_s {
+        if live.still_since_start {
+            return (
+                format!(
+                    "Keep it still for the still start: {:.1} s of {:.0} s (the gyroscope's offset and the noise floor)",
+                    live.duration_s, free.init_s
+                ),
+                HOLDING,
+            );
+        }
+        return (
+            "It moved during the still start: put it down, keep it still and press \"Start the still start again\"".into(),
+            REJECTED,
+        );
+    }
+    match live.hold {
+        Some(h) if h.same_as.is_some() => (
+            format!(
+                "This face was held before (window {}): turn it to a new face, then hold still",
+                h.same_as.unwrap_or(0)
+            ),
+            REJECTED,
+        ),
+        Some(h) if h.held_s < free.hold_s => (
+            format!("Hold still: {:.1} s of {:.1} s", h.held_s, free.hold_s),
+            HOLDING,
+        ),
+        Some(_) => (
+            "Captured: turn it to a new face, then hold still".into(),
+            DONE,
+        ),
+        None => ("Turn it to a new face, then hold still".into(), TODO),
+    }
+}
+
+/// Distinct orientations (the still start among them), against what the plan wants.
+fn count_line(live: &Live, free: &FreePlan) -> String {
+    format!(
+        "Distinct orientations: {} of {} wanted (the still start and {} faces); at least {MIN_FREE_POSES} for a fit. {} still windows.",
+        live.status.orientations,
+        free.poses + 1,
+        free.poses,
+        live.status.windows
+    )
+}
+
+fn determination_line(live: &Live) -> (String, egui::Color32) {
+    let st = &live.status;
+    match st.worst {
+        None => (
+            "Not all 9 accelerometer parameters are determined yet: more faces".into(),
+            TODO,
+        ),
+        Some((name, sigma)) => (
+            format!(
+                "Worst-determined accelerometer parameter: {name} (1σ {sigma:.1e}{}){}",
+                if name.starts_with('b') || name.starts_with('c') {
+                    " of g"
+                } else {
+                    ""
+                },
+                if st.determined {
+                    ": every parameter determined"
+                } else {
+                    ": turn it to faces unlike those so far"
+                }
+            ),
+            if st.determined { DONE } else { HOLDING },
+        ),
+    }
+}
+
+fn clip_lines(live: &Live) -> Vec<String> {
+    live.clips
+        .iter()
+        .map(|c| {
+            format!(
+                "Gyroscope {} saturated at {:.1} s ({} samples at its full scale): that move is not used for the gyroscope; turn more slowly",
+                ['x', 'y', 'z'][c.axis],
+                c.t_s,
+                c.samples
+            )
+        })
+        .collect()
+}
+
+fn dots(live: &Live) -> Vec<Dot> {
+    let mut out: Vec<Dot> = live
+        .windows
+        .iter()
+        .map(|w| Dot {
+            direction: w.direction,
+            colour: if w.distinct { DONE } else { TODO },
+            ring: false,
+        })
+        .collect();
+    if let Some(d) = live.now {
+        let colour = if live.hold.is_some() {
+            HOLDING
+        } else {
+            REJECTED
+        };
+        out.push(Dot {
+            direction: d,
+            colour,
+            ring: true,
+        });
+    }
+    out
+}
+
+/// Whether the captured faces allow a fit.
+fn enough(live: &Live) -> bool {
+    live.status.orientations >= MIN_FREE_POSES && live.status.determined
+}
+
+/// The page.
+pub fn ui(ui: &mut egui::Ui, s: &Session, form: &mut Form) -> Option<Action> {
+    ui.heading("Orientations by hand (no fixture)");
+    form.feed(s);
+    if let Some(e) = &form.error {
+        ui.colored_label(REJECTED, e);
+    }
+    let free = s.plan.free.as_deref()?;
+    let mut out = None;
+    if s.is_sim() {
+        ui.horizontal(|ui| {
+            if ui.button("Turn the simulated unit to a new face").clicked() {
+                out = Some(Action::TurnFree { clip_gyro: false });
+            }
+            if ui
+                .button("Flip it too fast")
+                .on_hover_text("a flip fast enough to saturate the simulated gyroscope: the move is dropped and the page warns")
+                .clicked()
+            {
+                out = Some(Action::TurnFree { clip_gyro: true });
+            }
+        });
+    }
+    let Some(live) = &form.live else {
+        ui.label("Waiting for samples…");
+        return out;
+    };
+    let (text, colour) = prompt(live, free);
+    ui.colored_label(colour, egui::RichText::new(text).size(18.0));
+    ui.label(count_line(live, free));
+    let (text, colour) = determination_line(live);
+    ui.colored_label(colour, super::plain(&text));
+    match live.status.norm_rms_mps2 {
+        Some(r) => ui.label(format!(
+            "Norm residual so far: {r:.5} m/s² rms over {} windows",
+            live.status.windows
+        )),
+        None => ui.label("Norm residual: once the 9 parameters can be fitted"),
+    };
+    for line in clip_lines(live) {
+        ui.colored_label(REJECTED, line);
+    }
+    globe::ui(ui, 130.0, &dots(live)).on_hover_text(
+        "where the still accelerometer pointed (up, in the sensor frame): green a new face, grey one held before, the ring where it points now",
+    );
+    ui.horizontal(|ui| {
+        let go = ui
+            .add_enabled(enough(live), egui::Button::new("Next: results"))
+            .on_disabled_hover_text(format!(
+                "at least {MIN_FREE_POSES} distinct orientations that determine every parameter"
+            ));
+        if go.clicked() {
+            out = Some(Action::PosesDone);
+        }
+        if ui.button("Start the still start again").clicked() {
+            out = Some(Action::StartPoses(Box::new(s.plan.clone())));
+        }
+    });
+    if live.status.orientations > free.poses {
+        ui.colored_label(
+            DONE,
+            "Every planned orientation is captured: go on to the results.",
+        );
+    }
+    out
+}
