@@ -279,11 +279,12 @@ impl App {
             for step in Step::ALL {
                 let current = step == self.step;
                 let open = wizard::reachable(step, &self.session);
+                let title = match step {
+                    Step::Poses if self.session.plan.is_free() => super::free_step::TAB,
+                    _ => step.title(),
+                };
                 let b = ui
-                    .add_enabled(
-                        open || current,
-                        egui::Button::new(step.title()).selected(current),
-                    )
+                    .add_enabled(open || current, egui::Button::new(title).selected(current))
                     .on_disabled_hover_text("not reached yet");
                 if b.clicked() && !current {
                     out = Some(Action::GoTo(step));

@@ -174,7 +174,7 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
             "Simulated unit: the files say so in their notes.",
         );
     }
-    fields(ui, st, form);
+    fields(ui, st, form, s.plan.is_free());
     let p = paths(st);
     ui.label(format!(
         "files: {}  and  {}",
@@ -219,9 +219,11 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
 }
 
 /// Method, folder, serial number, operator and notes.
-fn fields(ui: &mut egui::Ui, st: &mut Settings, form: &mut Form) {
-    labelled(ui, "Method for the top-level blocks", |ui| {
-        egui::ComboBox::from_id_salt("method")
+fn fields(ui: &mut egui::Ui, st: &mut Settings, form: &mut Form, free: bool) {
+    // A free fit has one method: nothing to choose.
+    if !free {
+        labelled(ui, "Method for the top-level blocks", |ui| {
+            egui::ComboBox::from_id_salt("method")
             .selected_text(super::results::method_words(st.method))
             .show_ui(ui, |ui| {
                 for m in Method::ALL {
@@ -232,7 +234,8 @@ fn fields(ui: &mut egui::Ui, st: &mut Settings, form: &mut Form) {
             .on_hover_text(
                 "the file keeps all three; this one goes into the top-level blocks firmware reads",
             )
-    });
+        });
+    }
     let mut choose = false;
     ui.horizontal(|ui| {
         labelled(ui, "Folder", |ui| {

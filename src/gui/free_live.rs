@@ -13,6 +13,7 @@ use crate::calib::plan::{FreePlan, Plan};
 use crate::calib::samples::{duration_s, rate_from_time, Sample};
 use crossbeam_channel::{Receiver, RecvTimeoutError, Sender};
 use nalgebra::Vector3;
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 const PERIOD: Duration = Duration::from_millis(200);
@@ -49,7 +50,7 @@ pub struct HoldNow {
 pub struct Clip {
     /// 0, 1, 2 for x, y, z.
     pub axis: usize,
-    /// When it started, seconds of the stream.
+    /// When it started, seconds into the capture.
     pub t_s: f64,
     /// How many samples.
     pub samples: usize,
@@ -144,7 +145,7 @@ fn clips(samples: &[Sample]) -> Vec<Clip> {
         .into_iter()
         .map(|r| Clip {
             axis: r.axis,
-            t_s: samples[r.start].t_s,
+            t_s: samples[r.start].t_s - samples[0].t_s,
             samples: r.end - r.start,
         })
         .collect()
@@ -180,10 +181,13 @@ enum Message {
     Reset(Box<Plan>),
 }
 
+/// The worker's latest answer, taken by the page: only the newest matters.
+type Slot = Arc<Mutex<Option<Live>>>;
+
 /// The worker's handle: feed it samples, read its latest [`Live`].
 pub struct FreeWorker {
     tx: Sender<Message>,
-    answers: Receiver<Live>,
+    answer: Slot,
 }
 
 impl FreeWorker {
@@ -191,12 +195,12 @@ impl FreeWorker {
     pub fn spawn(plan: &Plan) -> std::io::Result<FreeWorker> {
         // Unbounded: a sample batch must never be dropped (the copy would have holes).
         let (tx, rx) = crossbeam_channel::unbounded();
-        let (answer_tx, answers) = crossbeam_channel::bounded(4);
-        let plan = plan.clone();
+        let answer: Slot = Arc::default();
+        let (plan, slot) = (plan.clone(), answer.clone());
         std::thread::Builder::new()
             .name("free capture".into())
-            .spawn(move || run(plan, rx, answer_tx))?;
-        Ok(FreeWorker { tx, answers })
+            .spawn(move || run(plan, rx, slot))?;
+        Ok(FreeWorker { tx, answer })
     }
 
     /// New samples of the capture.
@@ -214,11 +218,11 @@ impl FreeWorker {
 
     /// The newest answer since the last call, if any.
     pub fn latest(&self) -> Option<Live> {
-        self.answers.try_iter().last()
+        self.answer.lock().ok().and_then(|mut a| a.take())
     }
 }
 
-fn run(mut plan: Plan, rx: Receiver<Message>, tx: Sender<Live>) {
+fn run(mut plan: Plan, rx: Receiver<Message>, slot: Slot) {
     let mut samples: Vec<Sample> = Vec::new();
     let mut changed = false;
     let mut last = Instant::now();
@@ -231,6 +235,10 @@ fn run(mut plan: Plan, rx: Receiver<Message>, tx: Sender<Live>) {
             Ok(Message::Reset(p)) => {
                 plan = *p;
                 samples.clear();
+                // An answer about the capture before is no news.
+                if let Ok(mut a) = slot.lock() {
+                    *a = None;
+                }
                 changed = true;
             }
             Err(RecvTimeoutError::Timeout) => {}
@@ -240,9 +248,10 @@ fn run(mut plan: Plan, rx: Receiver<Message>, tx: Sender<Live>) {
             last = Instant::now();
             changed = false;
             if let Some(live) = analyse(&samples, &plan) {
-                // A full channel means the page has not read the last ones: this one waits
-                // for the next pass.
-                let _ = tx.try_send(live);
+                // An answer the page has not read yet is stale: replaced.
+                if let Ok(mut a) = slot.lock() {
+                    *a = Some(live);
+                }
             }
         }
     }
@@ -302,7 +311,8 @@ mod tests {
         let live = analyse(&s.samples, &plan(&sim)).unwrap();
         assert!(!live.clips.is_empty());
         // The flip is the move into the fourth orientation: after hold 3, before hold 4.
-        let (t0, t1) = (s.samples[s.holds[3].1].t_s, s.samples[s.holds[4].0].t_s);
+        let at = |i: usize| s.samples[i].t_s - s.samples[0].t_s;
+        let (t0, t1) = (at(s.holds[3].1), at(s.holds[4].0));
         for c in &live.clips {
             assert!(c.t_s >= t0 && c.t_s <= t1, "{c:?} outside {t0}–{t1}");
         }

@@ -268,7 +268,11 @@ fn bars(values: &[f64]) -> Vec<Bar> {
     values
         .iter()
         .enumerate()
-        .map(|(k, v)| Bar::new((k + 1) as f64, *v).width(0.7))
+        .map(|(k, v)| {
+            Bar::new((k + 1) as f64, *v)
+                .width(0.7)
+                .fill(super::plots::colour(0))
+        })
         .collect()
 }
 

@@ -12,6 +12,9 @@ use super::wizard::Action;
 use crate::calib::plan::{FreePlan, Plan, MIN_FREE_POSES};
 use crate::calib::sim::Command;
 
+/// The capture step's tab on a free plan.
+pub const TAB: &str = "3 Orientations by hand";
+
 /// The plan choice's tooltip.
 pub const PRESET_TIP: &str = "No fixture and no rate table: hold the unit still for the still \
     start, then turn it by hand to many different faces (any attitude, not only an axis up), \
@@ -130,11 +133,12 @@ fn prompt(live: &Live, free: &FreePlan) -> (String, egui::Color32) {
 /// Distinct orientations (the still start among them), against what the plan wants.
 fn count_line(live: &Live, free: &FreePlan) -> String {
     format!(
-        "Distinct orientations: {} of {} wanted (the still start and {} faces); at least {MIN_FREE_POSES} for a fit. {} still windows.",
+        "Distinct orientations: {} of {} wanted (the still start and {} faces); at least {MIN_FREE_POSES} for a fit. {} still window{}.",
         live.status.orientations,
         free.poses + 1,
         free.poses,
-        live.status.windows
+        live.status.windows,
+        if live.status.windows == 1 { "" } else { "s" }
     )
 }
 
@@ -153,10 +157,10 @@ fn determination_line(live: &Live) -> (String, egui::Color32) {
                 } else {
                     ""
                 },
-                if st.determined {
-                    ": every parameter determined"
-                } else {
-                    ": turn it to faces unlike those so far"
+                match (st.determined, st.norm_rms_mps2) {
+                    (true, _) => ": every parameter determined",
+                    (false, None) => ": more faces before a fit",
+                    (false, Some(_)) => ": turn it to faces unlike those so far",
                 }
             ),
             if st.determined { DONE } else { HOLDING },
@@ -169,7 +173,7 @@ fn clip_lines(live: &Live) -> Vec<String> {
         .iter()
         .map(|c| {
             format!(
-                "Gyroscope {} saturated at {:.1} s ({} samples at its full scale): that move is not used for the gyroscope; turn more slowly",
+                "Gyroscope {} saturated {:.1} s into the capture ({} samples at its full scale): that move is not used for the gyroscope; turn more slowly",
                 ['x', 'y', 'z'][c.axis],
                 c.t_s,
                 c.samples

@@ -5,8 +5,8 @@
 
 use super::app::App;
 use super::session::FitState;
-use super::settings::Settings;
 use super::source::Source;
+use super::tests::{click, harness, until};
 use super::wizard::Step;
 use crate::calib::model::TriadCalibration;
 use crate::calib::sim::{SimConfig, SimImu, Truth};
@@ -14,45 +14,11 @@ use crate::io::livesim::LiveSim;
 use egui_kittest::kittest::Queryable;
 use egui_kittest::Harness;
 use nalgebra::{Matrix3, Vector3};
-use std::time::{Duration, Instant};
 
 const SPEED: f64 = 60.0;
 /// The simulated unit's bias random walks (m/s³/√Hz, rad/s²/√Hz).
 const ACCEL_WALK: f64 = 5e-5;
 const GYRO_WALK: f64 = 2e-5;
-
-fn harness() -> Harness<'static, App> {
-    let app = App::new(Settings::default(), SPEED);
-    Harness::builder()
-        .with_size([1280.0, 1400.0])
-        .build_ui_state(
-            |ui, app: &mut App| {
-                app.background(ui.ctx());
-                app.show(ui)
-            },
-            app,
-        )
-}
-
-fn until(h: &mut Harness<'static, App>, secs: f64, what: &str, done: impl Fn(&App) -> bool) {
-    let end = Instant::now() + Duration::from_secs_f64(secs);
-    while !done(h.state()) {
-        assert!(
-            Instant::now() < end,
-            "timed out waiting for {what}; log: {:#?}\nlive: {:#?}",
-            h.state().session.log,
-            h.state().forms.free.live
-        );
-        h.step();
-        std::thread::sleep(Duration::from_millis(15));
-    }
-}
-
-fn click(h: &mut Harness<'static, App>, label: &str) {
-    h.get_by_label(label).click();
-    h.step();
-    h.step();
-}
 
 /// A realistic unit: noise, 16-bit quantisation, bias random walk on both triads, 200 Hz.
 fn unit(truth: Truth, seed: u64) -> SimImu {
@@ -128,7 +94,7 @@ fn capture_faces(h: &mut Harness<'static, App>, clip: bool) {
                     .is_some_and(|l| !l.clips.is_empty())
             });
             h.step();
-            let named = h.query_all_by_label_contains("saturated at");
+            let named = h.query_all_by_label_contains("saturated");
             assert!(named.count() >= 1, "the clip is not said");
         }
     }
@@ -193,7 +159,7 @@ fn check_against_truth(cal: &serde_json::Value, truth: &Truth, seconds: f64) {
 fn the_free_flow_on_the_simulated_unit_exports_the_truth() {
     let dir = tempfile::tempdir().unwrap();
     let truth = Truth::random(31);
-    let mut h = harness();
+    let mut h = harness(SPEED);
     connect_free(&mut h, unit(truth, 31));
     capture_faces(&mut h, true);
     click(&mut h, "Next: results");
@@ -248,7 +214,7 @@ fn the_free_flow_on_the_simulated_unit_exports_the_truth() {
 fn a_reversed_gyroscope_axis_is_refused_on_results_naming_it() {
     let mut truth = Truth::random(32);
     truth.gyro.corrected_from_raw.row_mut(1).neg_mut();
-    let mut h = harness();
+    let mut h = harness(SPEED);
     connect_free(&mut h, unit(truth, 32));
     capture_faces(&mut h, false);
     click(&mut h, "Next: results");
