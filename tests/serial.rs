@@ -126,6 +126,79 @@ fn calibrate_over_a_pty_text() {
     calibrate_over_pty("text");
 }
 
+/// `calibrate --plan free` on the simulated unit turned by hand to one face after another
+/// (`simulate --pty --plan free --auto`): the still windows found live, the fit against the
+/// unit's truth in frame-free form, and the recording fitting again to the same calibration.
+#[test]
+fn calibrate_a_free_plan_over_a_pty() {
+    let dir = tempfile::tempdir().unwrap();
+    let link = dir.path().join("imu");
+    let truth = dir.path().join("truth.json");
+    let mut sim = Command::new(bin())
+        .args([
+            "simulate", "--pty", "--plan", "free", "--auto", "--speed", "40",
+        ])
+        .args(["--start-after-s", "1.5", "--seed", "9", "--link"])
+        .args([link.to_str().unwrap(), "--truth", truth.to_str().unwrap()])
+        .stdout(Stdio::null())
+        .spawn()
+        .unwrap();
+    let deadline = Instant::now() + Duration::from_secs(5);
+    while !link.exists() && Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let (cal, rec) = (dir.path().join("cal.json"), dir.path().join("rec.csv"));
+    let out = Command::new(bin())
+        .args([
+            "calibrate",
+            "--port",
+            link.to_str().unwrap(),
+            "--plan",
+            "free",
+        ])
+        .args(["--timeout-s", "90", "--out", cal.to_str().unwrap()])
+        .args(["--record", rec.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let _ = sim.kill();
+    let _ = sim.wait();
+    let text =
+        String::from_utf8_lossy(&out.stdout).into_owned() + &String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{text}");
+    assert!(
+        text.contains("turn it to a new face") && text.contains("(frame: accelerometer)"),
+        "{text}"
+    );
+    let (t, c) = (json(&truth), json(&cal));
+    assert_eq!(c["frame"], "accelerometer");
+    let m = |v: &serde_json::Value| nalgebra::Matrix3::from_fn(|i, j| v[i][j].as_f64().unwrap());
+    let v = |v: &serde_json::Value| nalgebra::Vector3::from_fn(|i, _| v[i].as_f64().unwrap());
+    let block = |f: &serde_json::Value, triad: &str| {
+        (m(&f[triad]["correction_matrix"]), v(&f[triad]["offset"]))
+    };
+    let ((ta, ca), (tg, cg)) = (block(&c, "accelerometer"), block(&c, "gyroscope"));
+    let ((xa, xca), (xg, xcg)) = (block(&t, "accelerometer"), block(&t, "gyroscope"));
+    let inv = |x: &nalgebra::Matrix3<f64>| x.try_inverse().unwrap();
+    let metric = (ta.transpose() * ta - xa.transpose() * xa).amax();
+    assert!(metric < 1e-3, "accel TᵀT off by {metric:.2e}");
+    let db = (inv(&ta) * ca - inv(&xa) * xca).amax();
+    assert!(db < 3e-3, "accel T⁻¹c off by {db:.2e} m/s²");
+    let rel = (inv(&ta) * tg - inv(&xa) * xg).amax();
+    assert!(rel < 5e-3, "gyro T_a⁻¹T_g off by {rel:.2e}");
+    let dg = (inv(&tg) * cg - inv(&xg) * xcg).amax();
+    assert!(dg < 3e-4, "gyro T⁻¹c off by {dg:.2e} rad/s");
+    // The recording holds the whole capture and fits again on its own.
+    let again = dir.path().join("again.json");
+    let o = Command::new(bin())
+        .args(["fit", rec.to_str().unwrap(), "--plan", "free"])
+        .args(["--out", again.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stdout));
+    let (ta_again, _) = block(&json(&again), "accelerometer");
+    assert!((ta_again - ta).amax() < 1e-9, "{ta_again} vs {ta}");
+}
+
 #[test]
 fn calibrate_over_a_pty_mavlink() {
     calibrate_over_pty("mavlink");

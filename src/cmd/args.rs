@@ -262,7 +262,7 @@ struct SimulateCmd {
     #[arg(long)]
     unit_seed: Option<u64>,
     /// Stream live on a new pseudo-terminal instead (prints its path; commands POSE, MOUNT,
-    /// RATE, SCRIPT, QUIT on the same line).
+    /// RATE, FACE, FLIP, SCRIPT, QUIT on the same line).
     #[arg(long)]
     pty: bool,
     /// With --pty: text, mavlink or witmotion.

@@ -4,8 +4,10 @@
 //! It prints the terminal's path and streams there in real time (× `--speed`), in the chosen
 //! protocol, with the simulator's clock as the device time. It reads commands on the same
 //! terminal, one per line: `POSE <axis>` (put the unit down with that axis up), `MOUNT <axis>`
-//! (mount it on the rate table), `RATE <deg/s>` (set the table), `SCRIPT` (run the plan by itself),
-//! `QUIT`. `--auto` runs the plan's script from the start.
+//! (mount it on the rate table), `RATE <deg/s>` (set the table), `FACE` (turn it by hand to a
+//! random new face, a free plan's move), `FLIP` (a flip fast enough to clip the gyroscope),
+//! `SCRIPT` (run the plan by itself), `QUIT`. `--auto` runs the plan's script from the start (a
+//! free plan's: the still start, then one face after another).
 
 use super::{load_plan, Failure};
 use crate::calib::axis::SignedAxis;
@@ -50,11 +52,13 @@ pub fn parse_command(line: &str) -> Result<Option<Control>, String> {
             arg.parse()
                 .map_err(|_| format!("RATE needs a rate in °/s, not '{arg}'"))?,
         )),
+        "FACE" => Control::Sim(Command::FreeMove { clip_gyro: false }),
+        "FLIP" => Control::Sim(Command::FreeMove { clip_gyro: true }),
         "SCRIPT" => Control::Script,
         "QUIT" => Control::Quit,
         _ => {
             return Err(format!(
-                "unknown command '{verb}' (POSE, MOUNT, RATE, SCRIPT, QUIT)"
+                "unknown command '{verb}' (POSE, MOUNT, RATE, FACE, FLIP, SCRIPT, QUIT)"
             ))
         }
     }))
@@ -143,7 +147,11 @@ pub fn run(args: &PtyArgs) -> Result<(), Failure> {
 }
 
 fn script(imu: SimImu, plan: &Plan) -> Source {
-    Source::Script(Box::new(Session::new(imu, plan_script(plan, None))))
+    let steps = match plan.free.as_deref() {
+        Some(free) => crate::calib::free::sim::free_script(free),
+        None => plan_script(plan, None),
+    };
+    Source::Script(Box::new(Session::new(imu, steps)))
 }
 
 fn stream(

@@ -4,7 +4,7 @@
 
 use crate::calib::plan::FreePlan;
 use crate::calib::samples::Sample;
-use crate::calib::sim::{SimConfig, SimImu, Truth};
+use crate::calib::sim::{Command, SimConfig, SimImu, Step, Truth};
 use nalgebra::{Unit, UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
@@ -176,6 +176,24 @@ fn clip_flip(rng: &mut Pcg64Mcg, from: UnitQuaternion<f64>, full_scale: f64) -> 
     // Smooth step: the peak rate is 1.5 × angle / duration.
     let seconds = (turn.angle() * largest / full_scale.max(1e-6)).max(1e-3);
     Leg { to, seconds }
+}
+
+/// A free session as a script of the live simulated unit (`memscal simulate --pty --auto` on a
+/// free plan): still for the still start, then half as many faces again as the plan wants,
+/// each turned to by hand ([`Command::FreeMove`]) and held 1.5× the plan's hold, since a
+/// random face now and then lands within 10° of an earlier one and does not count.
+pub fn free_script(free: &FreePlan) -> Vec<Step> {
+    // The table is stopped already: a command that changes nothing, then the still start.
+    let mut steps = vec![Step {
+        command: Command::Rate(0.0),
+        hold_s: free.init_s,
+    }];
+    let faces = free.poses + free.poses.div_ceil(2);
+    steps.extend((0..faces).map(|_| Step {
+        command: Command::FreeMove { clip_gyro: false },
+        hold_s: 1.5 * free.hold_s,
+    }));
+    steps
 }
 
 struct Run {
