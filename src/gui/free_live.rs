@@ -71,6 +71,8 @@ pub struct Live {
     pub hold: Option<HoldNow>,
     /// The unit has been still since the first sample.
     pub still_since_start: bool,
+    /// How long the still start was held (the first window, when it begins with the capture).
+    pub start_held_s: f64,
     /// Where the gyroscope clipped.
     pub clips: Vec<Clip>,
     /// Where the accelerometer points now (the last tenth of a second), unit length.
@@ -160,6 +162,11 @@ pub fn analyse(samples: &[Sample], plan: &Plan) -> Option<Live> {
     let found = still_windows(samples, rate, free, &plan.detection);
     let st = status(&found, plan.gravity());
     let (hold, still_since_start) = hold_now(samples, rate, plan, free, &windows);
+    // The detector trims at most a quarter second off the start of a run.
+    let start_held_s = windows
+        .first()
+        .filter(|w| w.start_s - samples[0].t_s < 0.5)
+        .map_or(0.0, |w| w.held_s);
     let n = ((NOW_S * rate) as usize).clamp(1, samples.len());
     let tail = &samples[samples.len() - n..];
     let mean = tail.iter().map(|s| s.accel).sum::<Vector3<f64>>() / n as f64;
@@ -170,6 +177,7 @@ pub fn analyse(samples: &[Sample], plan: &Plan) -> Option<Live> {
         status: st,
         hold,
         still_since_start,
+        start_held_s,
         clips: clips(samples),
         now: mean.try_normalize(1e-9),
     })
@@ -297,6 +305,9 @@ mod tests {
         // The still start alone.
         let first = analyse(&s.samples[..500], &plan).unwrap();
         assert!(first.still_since_start && first.hold.is_some());
+        // Its whole still start, less the trims.
+        let held = live.start_held_s;
+        assert!((held - sim.init_s).abs() < 0.6, "{held}");
     }
 
     #[test]

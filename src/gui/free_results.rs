@@ -271,7 +271,7 @@ fn bars(values: &[f64]) -> Vec<Bar> {
         .map(|(k, v)| {
             Bar::new((k + 1) as f64, *v)
                 .width(0.7)
-                .fill(super::plots::colour(0))
+                .fill(egui::Color32::LIGHT_BLUE)
         })
         .collect()
 }

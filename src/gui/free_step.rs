@@ -21,6 +21,9 @@ pub const PRESET_TIP: &str = "No fixture and no rate table: hold the unit still 
     holding each still for a moment. The accelerometer is fitted from the still faces, the \
     gyroscope from the turns between them; the parameters come in the accelerometer's own frame.";
 
+/// A still start held for less than this fraction of the plan's is said to be cut short.
+const START_KEPT: f64 = 0.8;
+
 /// The free page's own state: the live worker and what it last said.
 #[derive(Default)]
 pub struct Form {
@@ -251,6 +254,15 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, form: &mut Form) -> Option<Action> {
         )),
         None => ui.label("Norm residual: once the 9 parameters can be fitted"),
     };
+    if live.duration_s >= free.init_s && live.start_held_s < START_KEPT * free.init_s {
+        ui.colored_label(
+            HOLDING,
+            format!(
+                "The still start was cut short: held {:.1} s of {:.0} s. The gyroscope's offset and the noise floor rest on less; \"Start the still start again\" for the whole of it.",
+                live.start_held_s, free.init_s
+            ),
+        );
+    }
     for line in clip_lines(live) {
         ui.colored_label(REJECTED, line);
     }
