@@ -22,15 +22,26 @@ fn json(path: &std::path::Path) -> serde_json::Value {
 /// The simulated unit 8 on a new pseudo-terminal, running the quick plan by itself at 40× once
 /// `link` exists (waited for here).
 fn spawn_unit(link: &std::path::Path, extra: &[&str]) -> std::process::Child {
+    spawn_unit_on(link, "quick", "8", extra)
+}
+
+/// The simulated unit `seed` on a new pseudo-terminal, running `plan` by itself at 40× once
+/// `link` exists (waited for here).
+fn spawn_unit_on(
+    link: &std::path::Path,
+    plan: &str,
+    seed: &str,
+    extra: &[&str],
+) -> std::process::Child {
     let sim = Command::new(bin())
         .args([
-            "simulate", "--pty", "--plan", "quick", "--auto", "--speed", "40",
+            "simulate", "--pty", "--plan", plan, "--auto", "--speed", "40",
         ])
         .args([
             "--start-after-s",
             "1.5",
             "--seed",
-            "8",
+            seed,
             "--link",
             link.to_str().unwrap(),
         ])
@@ -134,19 +145,7 @@ fn calibrate_a_free_plan_over_a_pty() {
     let dir = tempfile::tempdir().unwrap();
     let link = dir.path().join("imu");
     let truth = dir.path().join("truth.json");
-    let mut sim = Command::new(bin())
-        .args([
-            "simulate", "--pty", "--plan", "free", "--auto", "--speed", "40",
-        ])
-        .args(["--start-after-s", "1.5", "--seed", "9", "--link"])
-        .args([link.to_str().unwrap(), "--truth", truth.to_str().unwrap()])
-        .stdout(Stdio::null())
-        .spawn()
-        .unwrap();
-    let deadline = Instant::now() + Duration::from_secs(5);
-    while !link.exists() && Instant::now() < deadline {
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    let mut sim = spawn_unit_on(&link, "free", "9", &["--truth", truth.to_str().unwrap()]);
     let (cal, rec) = (dir.path().join("cal.json"), dir.path().join("rec.csv"));
     let out = Command::new(bin())
         .args([
