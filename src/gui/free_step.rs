@@ -215,33 +215,26 @@ fn enough(live: &Live) -> bool {
     live.status.orientations >= MIN_FREE_POSES && live.status.determined
 }
 
-/// The page.
-pub fn ui(ui: &mut egui::Ui, s: &Session, form: &mut Form) -> Option<Action> {
-    ui.heading("Orientations by hand (no fixture)");
-    form.feed(s);
-    if let Some(e) = &form.error {
-        ui.colored_label(REJECTED, e);
-    }
-    let free = s.plan.free.as_deref()?;
+/// The simulated unit's buttons.
+fn sim_buttons(ui: &mut egui::Ui) -> Option<Action> {
     let mut out = None;
-    if s.is_sim() {
-        ui.horizontal(|ui| {
-            if ui.button("Turn the simulated unit to a new face").clicked() {
-                out = Some(Action::TurnFree { clip_gyro: false });
-            }
-            if ui
-                .button("Flip it too fast")
-                .on_hover_text("a flip fast enough to saturate the simulated gyroscope: the move is dropped and the page warns")
-                .clicked()
-            {
-                out = Some(Action::TurnFree { clip_gyro: true });
-            }
-        });
-    }
-    let Some(live) = &form.live else {
-        ui.label("Waiting for samples…");
-        return out;
-    };
+    ui.horizontal(|ui| {
+        if ui.button("Turn the simulated unit to a new face").clicked() {
+            out = Some(Action::TurnFree { clip_gyro: false });
+        }
+        if ui
+            .button("Flip it too fast")
+            .on_hover_text("a flip fast enough to saturate the simulated gyroscope: the move is dropped and the page warns")
+            .clicked()
+        {
+            out = Some(Action::TurnFree { clip_gyro: true });
+        }
+    });
+    out
+}
+
+/// What to do now, the count, the determination, the residual and the warnings.
+fn status_lines(ui: &mut egui::Ui, live: &Live, free: &FreePlan) {
     let (text, colour) = prompt(live, free);
     ui.colored_label(colour, egui::RichText::new(text).size(18.0));
     ui.label(count_line(live, free));
@@ -266,9 +259,11 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, form: &mut Form) -> Option<Action> {
     for line in clip_lines(live) {
         ui.colored_label(REJECTED, line);
     }
-    globe::ui(ui, 130.0, &dots(live)).on_hover_text(
-        "where the still accelerometer pointed (up, in the sensor frame): green a new face, grey one held before, the ring where it points now",
-    );
+}
+
+/// On to the results once the faces allow a fit, or the still start again.
+fn way_on(ui: &mut egui::Ui, live: &Live, plan: &Plan) -> Option<Action> {
+    let mut out = None;
     ui.horizontal(|ui| {
         let go = ui
             .add_enabled(enough(live), egui::Button::new("Next: results"))
@@ -279,14 +274,38 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, form: &mut Form) -> Option<Action> {
             out = Some(Action::PosesDone);
         }
         if ui.button("Start the still start again").clicked() {
-            out = Some(Action::StartPoses(Box::new(s.plan.clone())));
+            out = Some(Action::StartPoses(Box::new(plan.clone())));
         }
     });
-    if live.status.orientations > free.poses {
+    if plan
+        .free
+        .as_ref()
+        .is_some_and(|f| live.status.orientations > f.poses)
+    {
         ui.colored_label(
             DONE,
             "Every planned orientation is captured: go on to the results.",
         );
     }
     out
+}
+
+/// The page.
+pub fn ui(ui: &mut egui::Ui, s: &Session, form: &mut Form) -> Option<Action> {
+    ui.heading("Orientations by hand (no fixture)");
+    form.feed(s);
+    if let Some(e) = &form.error {
+        ui.colored_label(REJECTED, e);
+    }
+    let free = s.plan.free.as_deref()?;
+    let sim = if s.is_sim() { sim_buttons(ui) } else { None };
+    let Some(live) = &form.live else {
+        ui.label("Waiting for samples…");
+        return sim;
+    };
+    status_lines(ui, live, free);
+    globe::ui(ui, 130.0, &dots(live)).on_hover_text(
+        "where the still accelerometer pointed (up, in the sensor frame): green a new face, grey one held before, the ring where it points now",
+    );
+    way_on(ui, live, &s.plan).or(sim)
 }
