@@ -71,12 +71,19 @@ impl Form {
 
 /// The Plan page's fields for a free plan: what will be asked, and each hold's length.
 pub fn plan_fields(ui: &mut egui::Ui, st: &mut Settings) {
-    let free = FreePlan::default();
     ui.label(format!(
         "Hold the unit still for {:.0} s first, then turn it by hand to {} different faces, \
          holding each still for {:.0} s or more (at least {MIN_FREE_POSES} faces are needed).",
-        free.init_s, free.poses, st.pose_hold_s
+        st.free_init_s, st.free_poses, st.pose_hold_s
     ));
+    super::connect::labelled(ui, "Still start, s", |ui| {
+        ui.add(egui::DragValue::new(&mut st.free_init_s).range(5.0..=600.0))
+            .on_hover_text("still at the start: the gyroscope's offset and the noise floor")
+    });
+    super::connect::labelled(ui, "Faces", |ui| {
+        ui.add(egui::DragValue::new(&mut st.free_poses).range(MIN_FREE_POSES..=200))
+            .on_hover_text("distinct still orientations wanted after the still start")
+    });
     super::connect::labelled(ui, "Hold per face, s", |ui| {
         ui.add(egui::DragValue::new(&mut st.pose_hold_s).range(1.0..=60.0))
             .on_hover_text("how long the unit stays still in each face")

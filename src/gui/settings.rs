@@ -3,7 +3,7 @@
 
 use super::plots::PlotSettings;
 use crate::calib::fit::Method;
-use crate::calib::plan::Plan;
+use crate::calib::plan::{FreePlan, Plan};
 use crate::io::protocol::Protocol;
 use serde::{Deserialize, Deserializer, Serialize};
 
@@ -153,7 +153,8 @@ impl Preset {
             "seed" => Self::Full,
             "quick" => Self::Quick,
             "poses" => Self::Poses,
-            "free" => Self::Free,
+            // Any plan with a [free] section: its values go into the free fields.
+            _ if plan.is_free() => Self::Free,
             _ => Self::Custom,
         }
     }
@@ -243,6 +244,10 @@ pub struct Settings {
     pub history_db: String,
     /// Temperature-chamber plateaus, °C, as typed (empty: no chamber).
     pub plateaus_c: String,
+    /// A free plan's still start, seconds.
+    pub free_init_s: f64,
+    /// A free plan's faces after the still start.
+    pub free_poses: usize,
 }
 
 impl Default for Settings {
@@ -281,6 +286,8 @@ impl Default for Settings {
             record_history: true,
             history_db: String::new(),
             plateaus_c: String::new(),
+            free_init_s: FreePlan::default().init_s,
+            free_poses: FreePlan::default().poses,
         }
     }
 }
@@ -311,6 +318,9 @@ impl Settings {
         if let Some(g) = &p.gyroscope {
             self.rate_hold_s = g.hold_s;
         }
+        if let Some(f) = &p.free {
+            (self.free_init_s, self.free_poses) = (f.init_s, f.poses);
+        }
     }
 
     /// Put a loaded plan's values into the fields.
@@ -321,6 +331,9 @@ impl Settings {
         self.earth_rate = plan.earth_rate;
         if let Some(lat) = plan.latitude_deg {
             self.latitude_deg = lat;
+        }
+        if let Some(f) = &plan.free {
+            (self.free_init_s, self.free_poses) = (f.init_s, f.poses);
         }
         self.plateaus_c = plan.thermal.as_ref().map_or(String::new(), |t| {
             let v: Vec<String> = t.temperatures_c.iter().map(|c| c.to_string()).collect();
@@ -348,6 +361,8 @@ impl Settings {
         if let Some(f) = &mut plan.free {
             // On a free plan the pose hold is each still window's.
             f.hold_s = self.pose_hold_s;
+            f.init_s = self.free_init_s;
+            f.poses = self.free_poses;
         }
         if let Some(g) = &mut plan.gyroscope {
             g.hold_s = self.rate_hold_s;
@@ -411,6 +426,17 @@ mod tests {
             Preset::Quick.label(),
             "Quick: 20 s per pose, 10 s per rate step — 6 min"
         );
+    }
+
+    #[test]
+    fn a_loaded_free_plan_keeps_its_values() {
+        let text = "name = 'bench by hand'\n[free]\ninit_s = 45.0\nposes = 40\nhold_s = 3.0\nmax_move_s = 10.0\n";
+        let loaded = Plan::from_toml(text).unwrap();
+        let mut s = Settings::default();
+        s.apply_plan(&loaded);
+        assert_eq!(s.preset, Preset::Free);
+        let free = s.plan().unwrap().free.unwrap();
+        assert_eq!((free.init_s, free.poses, free.hold_s), (45.0, 40, 3.0));
     }
 
     #[test]
