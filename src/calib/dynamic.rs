@@ -25,6 +25,10 @@ use rustfft::num_complex::Complex64;
 
 /// The most frequencies a dynamic plan may list.
 pub const MAX_FREQUENCIES: usize = 100;
+/// Samples per cycle a planned frequency needs in the wizard: the zero-crossing detector
+/// interpolates linearly between samples, and at 8 per cycle its periods are good to a few per
+/// cent before the fine search (`dynsim`'s test of the highest supported frequency).
+pub const MIN_SAMPLES_PER_CYCLE: f64 = 8.0;
 /// Hysteresis of the zero-crossing detector, as a fraction of the planned amplitude: a gyro
 /// axis attenuated to a tenth of the table's rate still counts, a cross axis (a misalignment of
 /// a few per cent) never does.
@@ -49,6 +53,21 @@ impl DynamicPlan {
     /// All oscillations, seconds (without the moves and rests).
     pub fn duration_s(&self) -> f64 {
         (self.mountings.len() * self.frequencies_hz.len()) as f64 * self.hold_s
+    }
+
+    /// Whether a unit sending `rate_hz` samples a second supports every planned frequency with
+    /// [`MIN_SAMPLES_PER_CYCLE`] samples per cycle; the first one it does not, refused.
+    pub fn check_rate(&self, rate_hz: f64) -> Result<(), DynamicError> {
+        let too_fast = self
+            .frequencies_hz
+            .iter()
+            .copied()
+            .filter(|f| f * MIN_SAMPLES_PER_CYCLE > rate_hz)
+            .reduce(f64::max);
+        match too_fast {
+            Some(freq_hz) => Err(DynamicError::TooFewSamplesPerCycle { freq_hz, rate_hz }),
+            None => Ok(()),
+        }
     }
 
     /// Counts, frequencies, amplitude and hold within bounds.
@@ -170,6 +189,9 @@ pub enum DynamicError {
     /// A planned frequency is above the Nyquist frequency of the recording.
     #[error("{freq_hz} Hz is above half the sample rate ({rate_hz} Hz)")]
     AboveNyquist { freq_hz: f64, rate_hz: f64 },
+    /// Too few samples per cycle at a planned frequency for a live capture.
+    #[error("{freq_hz} Hz needs at least {needed_hz} Hz samples ({MIN_SAMPLES_PER_CYCLE} per cycle), and the unit sends {rate_hz:.0} Hz: plan frequencies up to {max_hz:.1} Hz", needed_hz = freq_hz * MIN_SAMPLES_PER_CYCLE, max_hz = rate_hz / MIN_SAMPLES_PER_CYCLE)]
+    TooFewSamplesPerCycle { freq_hz: f64, rate_hz: f64 },
     /// A response computation failed.
     #[error("axis {}: {error}", AXIS_NAMES[*.axis])]
     Response { axis: usize, error: FreqRespError },
@@ -563,8 +585,18 @@ fn segment_ratios(
 
 /// Estimate everything from the found oscillations and the still parts.
 pub fn estimate(input: &DynamicInput, plan: &Plan) -> Result<DynamicResult, DynamicError> {
-    let dy = plan.dynamic.as_ref().ok_or(DynamicError::NotPlanned)?;
     let detection = detect_oscillations(input, plan)?;
+    estimate_detected(input, plan, detection)
+}
+
+/// Estimate everything from oscillations already found (e.g. captured one by one from a live
+/// stream by [`detect_oscillations`] on its parts) and the still parts of `input`.
+pub fn estimate_detected(
+    input: &DynamicInput,
+    plan: &Plan,
+    detection: OscillationDetection,
+) -> Result<DynamicResult, DynamicError> {
+    let dy = plan.dynamic.as_ref().ok_or(DynamicError::NotPlanned)?;
     if detection.segments.is_empty() {
         return Err(DynamicError::NoOscillation);
     }

@@ -164,6 +164,15 @@ pub enum Command {
     Rate(f64),
     /// Set the temperature chamber, °C (a unit made [`SimImu::with_thermal`]; else nothing).
     Chamber(f64),
+    /// Oscillate the table about its spin axis, `ω(t) = A sin(2π f t)` °/s, for a whole number
+    /// of cycles after a short rest (issue 15); a rate step or a move ends it sooner, a rate
+    /// step at the end of the cycle under way. The gyro sees it through
+    /// [`SimImu::with_dynamics`]'s delay and low-pass.
+    Oscillate {
+        freq_hz: f64,
+        amplitude_dps: f64,
+        cycles: u32,
+    },
 }
 
 /// A move in progress between two attitudes.
@@ -198,6 +207,8 @@ pub struct SimImu {
     last_drift: [Vector3<f64>; 2],
     /// The temperature chamber and the drift with temperature (issue 13), when on.
     thermal: Option<(Chamber, ThermalTruth)>,
+    /// The oscillating table (issue 15).
+    live_table: super::dynsim::LiveTable,
 }
 
 /// Attitude (body to world) that puts `up` along world up, turned by `heading` about it.
@@ -247,6 +258,7 @@ impl SimImu {
             prev_attitude: start,
             last_drift: [Vector3::zeros(); 2],
             thermal: None,
+            live_table: Default::default(),
         }
     }
 
@@ -255,6 +267,23 @@ impl SimImu {
     pub fn with_thermal(mut self, chamber: Chamber, drift: ThermalTruth) -> SimImu {
         self.thermal = Some((chamber, drift));
         self
+    }
+
+    /// Give the gyro a delay and a low-pass per axis, seen by [`Command::Oscillate`].
+    pub fn with_dynamics(mut self, dynamics: super::dynsim::GyroDynamics) -> SimImu {
+        self.live_table.dynamics = Some(dynamics);
+        self
+    }
+
+    /// The table's rate about its spin axis at sample time `t_s`, °/s: the steady rate and
+    /// the oscillation (what a table's encoder column reads).
+    pub fn table_dps_at(&self, t_s: f64) -> f64 {
+        self.table_rate.to_degrees() + self.live_table.table_dps(t_s)
+    }
+
+    /// Whether the table oscillates now or is about to ([`Command::Oscillate`]).
+    pub fn oscillating(&self) -> bool {
+        self.live_table.active(self.time_s())
     }
 
     /// The chamber, when the unit is in one.
@@ -291,6 +320,7 @@ impl SimImu {
     pub fn command(&mut self, cmd: Command) {
         match cmd {
             Command::Pose(up) | Command::Mount(up) => {
+                self.live_table.lift();
                 // Lifting the unit off the table stops the table first.
                 self.table_rate = 0.0;
                 self.target_rate = 0.0;
@@ -321,7 +351,20 @@ impl SimImu {
                     elapsed: 0.0,
                 });
             }
-            Command::Rate(dps) => self.target_rate = dps.to_radians(),
+            Command::Rate(dps) => {
+                self.live_table.stop(self.time_s());
+                self.target_rate = dps.to_radians();
+            }
+            Command::Oscillate {
+                freq_hz,
+                amplitude_dps,
+                cycles,
+            } => {
+                self.target_rate = 0.0;
+                self.table_rate = 0.0;
+                self.live_table
+                    .request(self.time_s(), freq_hz, amplitude_dps, cycles);
+            }
             Command::Chamber(t) => {
                 if let Some((c, _)) = &mut self.thermal {
                     c.setpoint_c = t;
@@ -398,6 +441,7 @@ impl SimImu {
     pub fn next_sample_with(&mut self, gyro_raw_extra: Vector3<f64>) -> Sample {
         let dt = 1.0 / self.config.rate_hz;
         let t_s = self.time_s();
+        let gyro_raw_extra = gyro_raw_extra + self.table_oscillation(t_s);
         self.advance(dt);
         if let Some((c, _)) = &mut self.thermal {
             c.advance(dt);
@@ -487,6 +531,17 @@ impl SimImu {
 }
 
 impl SimImu {
+    /// The oscillating table's share of the raw gyro reading at `t_s` (zero unless commanded).
+    fn table_oscillation(&mut self, t_s: f64) -> Vector3<f64> {
+        if self.live_table.idle() {
+            return Vector3::zeros();
+        }
+        let spin = self.spin_axis_body();
+        let share = self.truth.gyro.raw_from_true().map_or(spin, |g| g * spin);
+        self.live_table.step(t_s, self.motion.is_none(), share);
+        self.live_table.gyro_extra(t_s)
+    }
+
     /// Advance one triad's Gauss–Markov bias by `dt` and return it (zero when it is off).
     fn gauss_markov_step(&mut self, spec: &TriadSpec, accel: bool, dt: f64) -> Vector3<f64> {
         let Some(gm) = spec.gauss_markov else {

@@ -1,12 +1,11 @@
 //! The oscillating-table part of `memscal fit` and `memscal simulate` (issue 15): the dynamic
-//! estimate, its printout, and its block in the calibration file.
+//! estimate and its printout (its block in the calibration file:
+//! [`crate::io::calfile::CalibrationFile::attach_dynamic`]).
 
 use crate::calib::dynamic::{estimate, DynamicInput, DynamicResult};
 use crate::calib::model::PARAM_NAMES;
 use crate::calib::plan::Plan;
 use crate::calib::samples::Sample;
-use crate::io::calfile::{CalibrationFile, FrequencyResponse, Misalignment};
-use nalgebra::{Matrix3, Vector3};
 use std::fmt::Write as _;
 use std::io::Write;
 
@@ -104,45 +103,4 @@ pub fn report(r: &DynamicResult, samples: &[Sample]) -> String {
         let _ = writeln!(s, "  gyro from the table: {}", line.join(", "));
     }
     s
-}
-
-/// Put the dynamic result into a calibration file: `gyroscope.frequency_response`, and where
-/// the rate-table fit estimated the gyro's offset only (no `[gyroscope]` steps), the 12
-/// parameters from the oscillations in the top-level gyroscope block.
-pub fn attach(file: &mut CalibrationFile, r: &DynamicResult) {
-    let g = &mut file.gyroscope;
-    g.frequency_response = Some(FrequencyResponse::new(r));
-    let Some(cal) = r.calibration else { return };
-    if g.scope != "offset_only" {
-        return;
-    }
-    let t = cal.corrected_from_raw;
-    let rows = |m: &Matrix3<f64>| std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)]));
-    g.scope = "full".into();
-    g.method = "ft".into();
-    g.correction_matrix = rows(&t);
-    g.offset = cal.offset.into();
-    g.bias = cal
-        .bias()
-        .unwrap_or_else(|| Vector3::repeat(f64::NAN))
-        .into();
-    g.sensor_matrix = rows(
-        &cal.raw_from_true()
-            .unwrap_or_else(|| Matrix3::repeat(f64::NAN)),
-    );
-    g.scale_factors = cal.scale_factors().into();
-    let m = cal.misalignment();
-    g.misalignment = Misalignment {
-        xy: m[0],
-        xz: m[1],
-        yx: m[2],
-        yz: m[3],
-        zx: m[4],
-        zy: m[5],
-    };
-    g.std = PARAM_NAMES
-        .iter()
-        .zip(r.std.iter())
-        .map(|(n, s)| (n.to_string(), if s.is_finite() { *s } else { 0.0 }))
-        .collect();
 }

@@ -332,7 +332,7 @@ pub fn fit_and_write_with(
     );
     file.noise = noise_block(samples, rate, segments, noise);
     if let Some(d) = &job.dynamic {
-        super::dynamic::attach(&mut file, d);
+        file.attach_dynamic(d);
     }
     let text = file.to_json().map_err(|e| Failure::error(e.to_string()))?;
     let mut files: Vec<(&Path, &[u8])> = vec![(job.out, text.as_bytes())];

@@ -93,14 +93,22 @@ impl App {
             Action::Redo(k) => s.redo(*k),
             Action::UndoRedo => s.undo_redo(),
             Action::CaptureAgain(k) => s.capture_again(*k),
+            Action::PosesDone if super::dynamic_step::planned(s) => {}
             Action::PosesDone if s.poses_complete() && s.plan.gyroscope.is_none() => {
                 finish_capture(s, &self.settings)
             }
             Action::TableStep => s.table_step(),
             Action::RunTable => s.table_auto = true,
             Action::StopTable => s.stop_table(),
+            Action::RatesDone if super::dynamic_step::planned(s) => s.table_auto = false,
             Action::RatesDone if !s.table_turning() => {
                 s.table_auto = false;
+                finish_capture(s, &self.settings);
+            }
+            Action::Oscillate => super::dynamic_step::oscillate(s),
+            Action::RunOscillations => s.dynstep.auto = true,
+            Action::DynamicDone if !super::dynamic_step::oscillating(s) => {
+                s.dynstep.auto = false;
                 finish_capture(s, &self.settings);
             }
             Action::Refit => s.start_fit(),
@@ -175,6 +183,7 @@ impl App {
             | Action::Continue
             | Action::PosesDone
             | Action::RatesDone
+            | Action::DynamicDone
             | Action::ToExport => {}
         }
     }
@@ -184,6 +193,9 @@ impl App {
     pub fn background(&mut self, ctx: &egui::Context) {
         let capturing = matches!(self.step, Step::Poses | Step::Rates);
         self.session.background(capturing);
+        if self.step == Step::Dynamic {
+            super::dynamic_step::background(&mut self.session);
+        }
         if self.step == Step::Results
             && !self.session.results_kept()
             && matches!(self.session.fit, FitState::Idle)
@@ -201,7 +213,10 @@ impl App {
             matches!(self.session.fit, FitState::Running(_)) || self.forms.export.dialog_open();
         // Live pages follow the unit at 30 frames a second; the others only need the samples
         // drained (the reader holds 10 s), which four passes a second do.
-        let live = matches!(self.step, Step::Connect | Step::Poses | Step::Rates);
+        let live = matches!(
+            self.step,
+            Step::Connect | Step::Poses | Step::Rates | Step::Dynamic
+        );
         if self.session.source.is_some() && live {
             ctx.request_repaint_after(STREAMING);
         } else if self.session.source.is_some() {
@@ -252,14 +267,8 @@ impl App {
             Step::Connect => super::connect::ui(ui, s, st, &mut f.connect),
             Step::Plan => super::plan_step::ui(ui, s, st, &mut f.plan),
             Step::Poses => super::poses::ui(ui, s, st, &mut f.capture),
-            Step::Rates => {
-                let out = super::rates::ui(ui, s, st, &mut f.capture);
-                if s.plan.dynamic.is_some() {
-                    ui.separator();
-                    super::dynamic_step::ui(ui, s);
-                }
-                out
-            }
+            Step::Rates => super::rates::ui(ui, s, st, &mut f.capture),
+            Step::Dynamic => super::dynamic_step::ui(ui, s),
             Step::Results => super::results::ui(ui, s, st, &mut f.results),
             Step::Export => super::export::ui(ui, s, st, &mut f.export),
             Step::Verify => super::verify::ui(ui, s, st),
@@ -271,7 +280,7 @@ impl App {
     fn tabs(&self, ui: &mut egui::Ui) -> Option<Action> {
         let mut out = None;
         ui.horizontal(|ui| {
-            for step in Step::ALL {
+            for step in Step::ALL.into_iter().filter(|t| t.shown(&self.session)) {
                 let current = step == self.step;
                 let open = wizard::reachable(step, &self.session);
                 let b = ui

@@ -45,6 +45,7 @@ impl Autopilot {
             Step::Plan => Some(Action::StartPoses(Box::new(s.plan.clone()))),
             Step::Poses => self.pose(s),
             Step::Rates => self.rate(s),
+            Step::Dynamic => super::dynamic_step::autopilot(s),
             Step::Results => match &s.fit {
                 FitState::Done(r) if r.accepted() => Some(Action::ToExport),
                 _ => None,

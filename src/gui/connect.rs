@@ -18,6 +18,9 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
     let open = s.source.is_some();
     ui.add_enabled_ui(!open, |ui| {
         ui.radio_value(&mut st.use_sim, true, "Simulated IMU (no hardware)");
+        if st.use_sim {
+            super::dynamic_step::sim_rate_field(ui, st);
+        }
         ui.radio_value(&mut st.use_sim, false, "Serial port");
         if !st.use_sim {
             serial_fields(ui, st, form);

@@ -1,33 +1,378 @@
-//! The oscillating-table part of the wizard (issue 15): the instruction for each planned
-//! frequency, a live view of the gyro's oscillation, and the estimate once the fit has run.
+//! Step 4b: the oscillating table (issue 15), for plans with `[dynamic]`. One instruction at a
+//! time per mounting and frequency, a live view of the gyro and the table's own rate over the
+//! last cycles, each oscillation captured from the live stream (whole cycles after the
+//! settling, found by [`detect_oscillations`] on the stream since the last rest), and the
+//! estimate from the captured oscillations for Results' Bode plot and the export.
 //!
-//! The live stream carries no `table_dps` column yet, so the wizard's result is the gain-only
-//! one and says so; `memscal fit` on a recording with the column measures the phase too.
+//! The table's rate comes with the samples (`table_dps`: the simulated table, or a text
+//! unit's `table` column); without it only the gain is measured, and the result says so.
 
+use super::poses::{DONE, HOLDING, REJECTED, ROW, TODO};
 use super::session::Session;
-use crate::calib::axis::AXIS_NAMES;
-use crate::calib::dynamic::{estimate as estimate_dynamic, DynamicInput, DynamicResult};
-use crate::calib::plan::Plan;
-use crate::calib::samples::{rate_from_time, Sample};
-use egui_plot::{Line, Plot, PlotPoints};
+use super::settings::{duration_text, Settings};
+use super::wizard::Action;
+use crate::calib::axis::{SignedAxis, AXIS_NAMES};
+use crate::calib::dynamic::{
+    detect_oscillations, estimate_detected, DynamicInput, DynamicResult, OscillationDetection,
+    OscillationSegment,
+};
+use crate::calib::dynsim::GyroDynamics;
+use crate::calib::plan::{DynamicPlan, Plan};
+use crate::calib::samples::rate_from_time;
+use crate::calib::sim::Command;
+use egui_plot::{Legend, Line, Plot, PlotPoints};
 
-/// Seconds of gyro shown live.
-const LIVE_S: f64 = 2.0;
+/// Cycles of the oscillation shown live.
+const LIVE_CYCLES: f64 = 4.0;
+/// The live view spans at most this, seconds (and at least a tenth of a second).
+const LIVE_MAX_S: f64 = 4.0;
+/// New data between two scans of the stream, seconds.
+const SCAN_EVERY_S: f64 = 0.25;
+/// The table counts as stopped when its rate stayed under the detector's hysteresis (a tenth
+/// of the amplitude) this long, seconds.
+const QUIET_S: f64 = 0.3;
+/// The longest stretch scanned at once, seconds: a table left oscillating costs no more.
+const SCAN_MAX_S: f64 = 120.0;
+/// The simulated unit's sample rates offered on the Connect page, Hz.
+pub const SIM_RATES_HZ: [f64; 4] = [200.0, 400.0, 1000.0, 2000.0];
 
-/// The dynamic estimate of a capture, when the plan has `[dynamic]` and the capture holds an
-/// oscillation (no table column: gain only).
-pub fn estimate(plan: &Plan, samples: &[Sample]) -> Option<DynamicResult> {
-    plan.dynamic.as_ref()?;
-    let rate_hz = rate_from_time(samples)?;
-    let input = DynamicInput {
-        samples,
-        table_dps: None,
-        rate_hz,
-    };
-    estimate_dynamic(&input, plan).ok()
+/// An oscillation seen under way: what, and how long so far.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct UnderWay {
+    pub mounting: SignedAxis,
+    pub planned_hz: f64,
+    pub held_s: f64,
 }
 
-/// The instructions, one line per mounting and frequency.
+/// The oscillating table's live capture: the table column beside the session's samples, the
+/// oscillations captured so far, and where the next scan starts.
+#[derive(Clone, Debug, Default)]
+pub struct DynamicRun {
+    /// The table's rate per sample of the session, °/s (NaN where the stream had none).
+    pub table_dps: Vec<f64>,
+    /// The captured oscillations (indices into the session's samples), one per mounting and
+    /// planned frequency.
+    pub captured: Vec<OscillationSegment>,
+    /// The oscillation the last scan saw under way.
+    pub under_way: Option<UnderWay>,
+    /// Whether the table was at rest at the end of the last scan.
+    pub quiet: bool,
+    /// Why the last oscillation was not captured, in words.
+    pub rejection: Option<String>,
+    /// The simulated table runs the remaining oscillations by itself.
+    pub auto: bool,
+    /// The oscillation last sent to the simulated table, and how many samples there were.
+    sent: Option<(SignedAxis, f64, usize)>,
+    started: bool,
+    scan_from: usize,
+    scanned_to: usize,
+}
+
+impl DynamicRun {
+    /// Keep the table column beside the samples: `before` samples were there before a drain
+    /// brought `new` table values (shorter than the drained samples where they had none), and
+    /// there are `len` now.
+    pub fn sync_table(&mut self, before: usize, new: &[f64], len: usize) {
+        self.table_dps.resize(before, f64::NAN);
+        self.table_dps.extend_from_slice(new);
+        self.table_dps.resize(len, f64::NAN);
+    }
+}
+
+/// The simulated unit's sample rate from the settings, Hz.
+pub fn sim_rate_hz(st: &Settings) -> f64 {
+    if st.sim_rate_hz.is_finite() {
+        st.sim_rate_hz.clamp(50.0, 4000.0)
+    } else {
+        200.0
+    }
+}
+
+/// The simulated unit's gyro dynamics (delay and low-pass per axis): the test's known truth.
+pub fn sim_dynamics() -> GyroDynamics {
+    GyroDynamics::random(1)
+}
+
+/// Whether the capture goes through the oscillating table: the plan has one and this is a
+/// calibration (a verification captures the poses and rate steps only).
+pub fn planned(s: &Session) -> bool {
+    s.plan.dynamic.is_some() && s.verify.is_none()
+}
+
+/// Whether the table oscillates now (as the last scan saw it).
+pub fn oscillating(s: &Session) -> bool {
+    s.dynstep.started && !s.dynstep.quiet
+}
+
+/// The first planned oscillation not captured yet: mounting and frequency.
+pub fn next_missing(s: &Session) -> Option<(SignedAxis, f64)> {
+    let d = s.plan.dynamic.as_ref()?;
+    d.mountings.iter().find_map(|&m| {
+        d.frequencies_hz
+            .iter()
+            .find(|&&f| !captured(s, m, f))
+            .map(|&f| (m, f))
+    })
+}
+
+fn captured(s: &Session, m: SignedAxis, f: f64) -> bool {
+    s.dynstep
+        .captured
+        .iter()
+        .any(|c| c.mounting == m && c.planned_hz == f)
+}
+
+/// The table column for the estimate and the recording: only on a plan with `[dynamic]`,
+/// whole, and when the stream carried it.
+pub fn table_column(s: &Session) -> Option<&[f64]> {
+    s.plan.dynamic.as_ref()?;
+    let t = &s.dynstep.table_dps;
+    (t.len() == s.samples.len() && t.iter().any(|v| v.is_finite())).then_some(&t[..])
+}
+
+/// The dynamic estimate from the captured oscillations (none captured: `None`).
+pub fn estimate(s: &Session) -> Option<DynamicResult> {
+    if s.dynstep.captured.is_empty() {
+        return None;
+    }
+    let input = DynamicInput {
+        samples: &s.samples,
+        table_dps: table_column(s),
+        rate_hz: rate_from_time(&s.samples)?,
+    };
+    let detection = OscillationDetection {
+        segments: s.dynstep.captured.clone(),
+        rejected: Vec::new(),
+    };
+    estimate_detected(&input, &s.plan, detection).ok()
+}
+
+/// Cycles the simulated table runs for one oscillation: the hold and both trims, whole.
+fn cycles_for(plan: &Plan, d: &DynamicPlan, freq_hz: f64) -> u32 {
+    let seconds = d.hold_s + 2.0 * plan.detection.trim_s;
+    (seconds * freq_hz).ceil().max(3.0) as u32 + 1
+}
+
+/// Oscillate the simulated table for the next oscillation still missing (remounting first
+/// when another axis is up).
+pub fn oscillate(s: &mut Session) {
+    let (Some((m, f)), Some(d)) = (next_missing(s), s.plan.dynamic.clone()) else {
+        return;
+    };
+    let up = s
+        .samples
+        .last()
+        .and_then(|x| SignedAxis::nearest(&x.accel))
+        .map(|(a, _)| a);
+    let mut commands = Vec::new();
+    if up != Some(m) {
+        commands.push(Command::Mount(m));
+    }
+    commands.push(Command::Oscillate {
+        freq_hz: f,
+        amplitude_dps: d.amplitude_dps,
+        cycles: cycles_for(&s.plan, &d, f),
+    });
+    for c in &commands {
+        s.command(*c);
+    }
+    s.dynstep.sent = Some((m, f, s.samples.len()));
+    let words: Vec<String> = commands.iter().map(super::session::command_text).collect();
+    s.say(format!("simulated table: {}", words.join(", then ")));
+}
+
+/// The work of every pass on the Dynamic page: scan the stream, run the simulated table.
+pub fn background(s: &mut Session) {
+    let Some(d) = s.plan.dynamic.clone() else {
+        return;
+    };
+    for line in scan(s, &d) {
+        s.say(line);
+    }
+    if !(s.dynstep.auto && s.is_sim()) {
+        return;
+    }
+    let Some((m, f)) = next_missing(s) else {
+        s.dynstep.auto = false;
+        return;
+    };
+    // A new oscillation once the last is in; the same again if it came to nothing.
+    let rate = s.rate_hz();
+    let stale = |at: usize| {
+        let waited = (s.samples.len() - at.min(s.samples.len())) as f64 / rate;
+        waited > d.hold_s + 2.0 * s.plan.detection.trim_s + 10.0
+    };
+    let resend = match s.dynstep.sent {
+        Some((sm, sf, at)) => (sm, sf) != (m, f) || (s.dynstep.quiet && stale(at)),
+        None => true,
+    };
+    if resend && !oscillating(s) {
+        oscillate(s);
+    }
+}
+
+/// Look for oscillations in the stream since the last rest; capture each one that is long
+/// enough once it has stopped (or once it has lasted the planned hold). Returns log lines.
+fn scan(s: &mut Session, d: &DynamicPlan) -> Vec<String> {
+    let n = s.samples.len();
+    let rate = s.rate_hz();
+    let run = &mut s.dynstep;
+    if !run.started {
+        // The oscillations start on this page: what came before is the poses and rate steps.
+        run.started = true;
+        run.quiet = true;
+        run.scan_from = n.saturating_sub(rate as usize);
+    }
+    if n < run.scanned_to + (SCAN_EVERY_S * rate) as usize {
+        return Vec::new();
+    }
+    run.scanned_to = n;
+    let from = run
+        .scan_from
+        .max(n.saturating_sub((SCAN_MAX_S * rate) as usize));
+    let part = &s.samples[from..n];
+    let table = run
+        .table_dps
+        .get(from..n)
+        .filter(|t| t.iter().any(|v| v.is_finite()));
+    let input = DynamicInput {
+        samples: part,
+        table_dps: table,
+        rate_hz: rate,
+    };
+    let quiet = tail_quiet(&input, d);
+    run.quiet = quiet;
+    let detection = match detect_oscillations(&input, &s.plan) {
+        Ok(x) => x,
+        Err(e) => {
+            run.rejection = Some(e.to_string());
+            return Vec::new();
+        }
+    };
+    let mut said = Vec::new();
+    run.under_way = None;
+    for mut seg in detection.segments {
+        seg.start += from;
+        seg.end += from;
+        let held_s = (seg.end - seg.start) as f64 / rate;
+        let key = (seg.mounting, seg.planned_hz);
+        if run
+            .captured
+            .iter()
+            .any(|c| (c.mounting, c.planned_hz) == key)
+        {
+            continue;
+        }
+        if held_s >= d.hold_s || (quiet && held_s >= d.hold_s * s.plan.detection.min_hold_fraction)
+        {
+            said.push(format!(
+                "captured: {} Hz with {} up, {} whole cycles ({held_s:.1} s) at {:.4} Hz, ±{:.1} °/s",
+                seg.planned_hz, seg.mounting, seg.cycles, seg.freq_hz, seg.amplitude_dps
+            ));
+            run.captured.push(seg);
+            run.rejection = None;
+        } else if quiet {
+            run.rejection = Some(format!(
+                "{} Hz with {} up lasted {held_s:.1} s of whole cycles, {} s needed: oscillate again",
+                seg.planned_hz, seg.mounting, d.hold_s
+            ));
+        } else {
+            run.under_way = Some(UnderWay {
+                mounting: seg.mounting,
+                planned_hz: seg.planned_hz,
+                held_s,
+            });
+        }
+    }
+    if quiet {
+        if let Some(r) = detection.rejected.last() {
+            run.rejection = Some(r.issue.to_string());
+        }
+        // The next oscillation is looked for after this rest, half a second of it kept.
+        run.scan_from = n.saturating_sub((0.5 * rate) as usize).max(run.scan_from);
+    }
+    said
+}
+
+/// Whether the table (or, without its column, the gyro) stayed under a tenth of the planned
+/// amplitude over the last [`QUIET_S`].
+fn tail_quiet(input: &DynamicInput, d: &DynamicPlan) -> bool {
+    let k = ((QUIET_S * input.rate_hz) as usize).max(4);
+    let n = input.samples.len();
+    if n < k {
+        return false;
+    }
+    let limit = 0.1 * d.amplitude_dps;
+    match input.table_dps {
+        Some(t) => t[n - k..].iter().all(|v| v.is_nan() || v.abs() < limit),
+        None => input.samples[n - k..]
+            .iter()
+            .all(|x| x.gyro.norm().to_degrees() < limit),
+    }
+}
+
+/// The plan refused when the unit's sample rate cannot carry its highest frequency.
+pub fn check_rate(plan: Plan, s: &Session) -> Result<Plan, String> {
+    let Some(d) = &plan.dynamic else {
+        return Ok(plan);
+    };
+    if !s.decoding() {
+        return Ok(plan);
+    }
+    match d.check_rate(s.rate_hz()) {
+        Ok(()) => Ok(plan),
+        Err(e) if s.is_sim() => Err(format!(
+            "oscillating table: {e}; or Disconnect and choose a faster simulated sample rate on the Connect page"
+        )),
+        Err(e) => Err(format!("oscillating table: {e}")),
+    }
+}
+
+/// The Plan page's line on the oscillating table: what it holds, and a way to drop it.
+pub fn plan_row(ui: &mut egui::Ui, st: &mut Settings) {
+    let Some(d) = &st.dynamic else {
+        return;
+    };
+    let mounts: Vec<String> = d.mountings.iter().map(|m| m.to_string()).collect();
+    let freqs: Vec<String> = d.frequencies_hz.iter().map(|f| f.to_string()).collect();
+    let text = format!(
+        "Oscillating table: {} up; {} Hz; ±{} °/s, {} s each — {} of oscillating",
+        mounts.join(", "),
+        freqs.join(", "),
+        d.amplitude_dps,
+        d.hold_s,
+        duration_text(d.duration_s())
+    );
+    let mut drop = false;
+    ui.horizontal(|ui| {
+        ui.label(text);
+        drop = ui.button("Drop the oscillating table").clicked();
+    });
+    if drop {
+        st.dynamic = None;
+        st.preset = super::settings::Preset::Custom;
+    }
+}
+
+/// The Connect page's sample rate of the simulated unit.
+pub fn sim_rate_field(ui: &mut egui::Ui, st: &mut Settings) {
+    super::connect::labelled(ui, "Simulated sample rate", |ui| {
+        egui::ComboBox::from_id_salt("sim rate")
+            .selected_text(format!("{} Hz", sim_rate_hz(st)))
+            .show_ui(ui, |ui| {
+                for r in SIM_RATES_HZ {
+                    ui.selectable_value(&mut st.sim_rate_hz, r, format!("{r} Hz"));
+                }
+            })
+            .response
+            .on_hover_text(format!(
+                "an oscillating table needs {} samples per cycle: 80 Hz needs 640 Hz",
+                crate::calib::dynamic::MIN_SAMPLES_PER_CYCLE
+            ))
+    });
+}
+
+/// The whole sequence, one line per mounting and frequency.
 pub fn instructions(plan: &Plan) -> Vec<String> {
     let Some(d) = &plan.dynamic else {
         return Vec::new();
@@ -48,32 +393,205 @@ pub fn instructions(plan: &Plan) -> Vec<String> {
     out
 }
 
-/// The page: what to do, the gyro over the last seconds, and the result when there is one.
-pub fn ui(ui: &mut egui::Ui, s: &Session) {
-    ui.heading("Dynamic (oscillating table)");
-    for line in instructions(&s.plan) {
-        ui.label(line);
-    }
-    let rate = rate_from_time(&s.samples).unwrap_or(1.0);
-    let n = ((LIVE_S * rate) as usize).min(s.samples.len());
-    let recent = &s.samples[s.samples.len() - n..];
+/// The Dynamic page.
+pub fn ui(ui: &mut egui::Ui, s: &Session) -> Option<Action> {
+    ui.heading("Dynamic: the oscillating table");
+    let Some(d) = s.plan.dynamic.clone() else {
+        ui.label("This plan has no oscillating table.");
+        return ui.button("Next").clicked().then_some(Action::DynamicDone);
+    };
+    let total = d.mountings.len() * d.frequencies_hz.len();
+    let done = s.dynstep.captured.len();
+    ui.label(format!(
+        "{done} of {total} oscillations captured; about {} of oscillating left ({} s each, ±{} °/s).",
+        duration_text((total - done.min(total)) as f64 * d.hold_s),
+        d.hold_s,
+        d.amplitude_dps
+    ));
+    grid(ui, s, &d);
+    let mut out = instruction(ui, s, &d);
+    status_row(ui, s);
+    live_plot(ui, s, &d);
+    out = leave_row(ui, s, done >= total).or(out);
+    egui::CollapsingHeader::new("The whole sequence")
+        .default_open(false)
+        .show(ui, |ui| {
+            for line in instructions(&s.plan) {
+                ui.label(line);
+            }
+        });
+    out
+}
+
+/// Mounting × frequency, each cell done / now / next / to do.
+fn grid(ui: &mut egui::Ui, s: &Session, d: &DynamicPlan) {
+    let now = s.dynstep.under_way.map(|u| (u.mounting, u.planned_hz));
+    let next = next_missing(s);
+    egui::Grid::new("oscillation grid")
+        .striped(true)
+        .show(ui, |ui| {
+            ui.strong("mounting \\ Hz");
+            for f in &d.frequencies_hz {
+                ui.strong(f.to_string());
+            }
+            ui.end_row();
+            for &m in &d.mountings {
+                ui.strong(format!("{m} up"));
+                for &f in &d.frequencies_hz {
+                    let (text, colour) = if captured(s, m, f) {
+                        ("done", DONE)
+                    } else if now == Some((m, f)) {
+                        ("now", HOLDING)
+                    } else if next == Some((m, f)) {
+                        ("next", HOLDING)
+                    } else {
+                        ("to do", TODO)
+                    };
+                    ui.colored_label(colour, text);
+                }
+                ui.end_row();
+            }
+        });
+}
+
+/// What to do next, in large type, and the simulated table's buttons.
+fn instruction(ui: &mut egui::Ui, s: &Session, d: &DynamicPlan) -> Option<Action> {
+    let next = next_missing(s);
+    let text = match next {
+        Some((m, f)) => format!(
+            "Mount the unit with {m} up, oscillate at {f} Hz, ±{} °/s, for {} s, then stop.",
+            d.amplitude_dps, d.hold_s
+        ),
+        None => "All oscillations captured.".to_string(),
+    };
+    ui.add_sized(
+        [ui.available_width(), 28.0],
+        egui::Label::new(egui::RichText::new(text).size(18.0)),
+    );
+    let mut out = None;
+    // The row is there for a real unit too, empty, so the rows below stay put.
+    ui.horizontal(|ui| {
+        ui.set_min_height(ROW);
+        if !s.is_sim() || next.is_none() {
+            return;
+        }
+        if ui.button("Oscillate the simulated table").clicked() {
+            out = Some(Action::Oscillate);
+        }
+        let auto = ui
+            .add_enabled(
+                !s.dynstep.auto,
+                egui::Button::new("Run the remaining oscillations"),
+            )
+            .on_hover_text("the simulated table runs each remaining oscillation in turn");
+        if auto.clicked() {
+            out = Some(Action::RunOscillations);
+        }
+        if s.dynstep.auto {
+            ui.label("the simulated table runs the remaining oscillations…");
+        }
+    });
+    out
+}
+
+/// The oscillation under way, or why the last one was not captured.
+fn status_row(ui: &mut egui::Ui, s: &Session) {
+    ui.horizontal(|ui| {
+        ui.set_min_height(ROW);
+        let hold = s.plan.dynamic.as_ref().map_or(0.0, |d| d.hold_s);
+        if let Some(u) = s.dynstep.under_way {
+            ui.colored_label(
+                HOLDING,
+                format!(
+                    "oscillating at {} Hz with {} up: {:.1} of {hold} s",
+                    u.planned_hz, u.mounting, u.held_s
+                ),
+            );
+        } else if oscillating(s) {
+            ui.colored_label(HOLDING, "the table moves: waiting for whole cycles…");
+        } else if let Some(r) = &s.dynstep.rejection {
+            ui.colored_label(REJECTED, super::plain(r));
+        }
+    });
+}
+
+/// The gyro's three axes and the table's rate over the last few cycles, °/s.
+fn live_plot(ui: &mut egui::Ui, s: &Session, d: &DynamicPlan) {
+    let freq = s
+        .dynstep
+        .under_way
+        .map(|u| u.planned_hz)
+        .or(next_missing(s).map(|(_, f)| f))
+        .or(d.frequencies_hz.first().copied())
+        .unwrap_or(1.0);
+    let span = (LIVE_CYCLES / freq).clamp(0.1, LIVE_MAX_S);
+    let n = ((span * s.rate_hz()) as usize).min(s.samples.len());
+    let from = s.samples.len() - n;
+    let recent = &s.samples[from..];
     Plot::new("dynamic live")
-        .height(160.0)
+        .height(220.0)
+        .legend(Legend::default())
         .x_axis_label("time, s")
         .y_axis_label("°/s")
+        .allow_scroll(false)
         .show(ui, |p| {
+            if let Some(t) = s.dynstep.table_dps.get(from..from + n) {
+                let pts: Vec<[f64; 2]> = recent
+                    .iter()
+                    .zip(t)
+                    .filter(|(_, v)| v.is_finite())
+                    .map(|(x, v)| [x.t_s, *v])
+                    .collect();
+                if !pts.is_empty() {
+                    p.line(
+                        Line::new("table", PlotPoints::new(pts))
+                            .color(super::plots::colour(0))
+                            .width(2.5),
+                    );
+                }
+            }
             for k in 0..3 {
                 let pts: Vec<[f64; 2]> = recent
                     .iter()
                     .map(|x| [x.t_s, x.gyro[k].to_degrees()])
                     .collect();
                 p.line(
-                    Line::new(format!("g{}", AXIS_NAMES[k]), PlotPoints::new(pts))
+                    Line::new(format!("gyro {}", AXIS_NAMES[k]), PlotPoints::new(pts))
                         .color(super::plots::colour(3 + k)),
                 );
             }
         });
-    if let Some(d) = &s.dynamic {
-        super::bode::ui(ui, d);
+}
+
+/// Leaving the step: the table must be at rest first.
+fn leave_row(ui: &mut egui::Ui, s: &Session, complete: bool) -> Option<Action> {
+    let mut out = None;
+    ui.horizontal(|ui| {
+        ui.set_min_height(ROW);
+        let moving = oscillating(s);
+        let label = match (complete, s.dynstep.captured.is_empty()) {
+            (true, _) => "Next: results",
+            (false, false) => "Fit with what is captured",
+            (false, true) => "Skip the oscillating table",
+        };
+        if ui
+            .add_enabled(!moving, egui::Button::new(label))
+            .on_disabled_hover_text("the table still oscillates")
+            .clicked()
+        {
+            out = Some(Action::DynamicDone);
+        }
+        if moving {
+            ui.label("The table oscillates: wait for it to stop before going on.");
+        }
+    });
+    out
+}
+
+/// The autopilot on this page: run the oscillations, then on to the fit.
+pub fn autopilot(s: &Session) -> Option<Action> {
+    if next_missing(s).is_none() {
+        return (!oscillating(s)).then_some(Action::DynamicDone);
     }
+    (!s.dynstep.auto).then_some(Action::RunOscillations)
 }

@@ -72,7 +72,8 @@ pub fn write_files(s: &Session, st: &Settings) -> Result<Vec<String>, String> {
     let p = paths(st);
     std::fs::create_dir_all(&st.export_dir).map_err(|e| format!("{}: {e}", st.export_dir))?;
     // The recording first: the calibration names its hash.
-    write_recording(&p.rec, &s.samples).map_err(|e| format!("{}: {e}", p.rec.display()))?;
+    let table = super::dynamic_step::table_column(s);
+    write_recording(&p.rec, &s.samples, table).map_err(|e| format!("{}: {e}", p.rec.display()))?;
     let metadata = Metadata {
         unit_serial: st.unit_serial.clone(),
         operator: st.operator.clone(),
@@ -95,6 +96,10 @@ pub fn write_files(s: &Session, st: &Settings) -> Result<Vec<String>, String> {
     // A chamber session's temperature model goes into the file, as `fit` writes it.
     if let Some((model, _)) = &s.thermal.model {
         file.thermal = Some(crate::io::thermalblock::ThermalBlock::new(model));
+    }
+    // The oscillating table's response, as `fit` writes it.
+    if let Some(d) = &s.dynamic {
+        file.attach_dynamic(d);
     }
     let json = file.to_json().map_err(|e| e.to_string())?;
     write(&p.cal, json.as_bytes())?;
@@ -263,11 +268,24 @@ fn sanitize(s: &str) -> String {
     }
 }
 
-fn write_recording(path: &Path, samples: &[crate::calib::samples::Sample]) -> std::io::Result<()> {
+/// The recording, with the table's column (`table_dps`) when the stream carried one.
+fn write_recording(
+    path: &Path,
+    samples: &[crate::calib::samples::Sample],
+    table: Option<&[f64]>,
+) -> std::io::Result<()> {
     crate::io::files::write_with(path, |w| {
-        let mut csv = CsvWriter::new(w, samples.iter().any(|s| s.temp_c.is_finite()))?;
-        for s in samples {
-            csv.write(s)?;
+        let temperature = samples.iter().any(|s| s.temp_c.is_finite());
+        let Some(table) = table else {
+            let mut csv = CsvWriter::new(w, temperature)?;
+            for s in samples {
+                csv.write(s)?;
+            }
+            return csv.flush();
+        };
+        let mut csv = CsvWriter::with_table(w, temperature)?;
+        for (s, t) in samples.iter().zip(table) {
+            csv.write_with_table(s, *t)?;
         }
         csv.flush()
     })

@@ -67,6 +67,8 @@ mod tests;
 #[cfg(test)]
 mod tests_dynamic;
 #[cfg(test)]
+mod tests_dynstep;
+#[cfg(test)]
 mod tests_records;
 #[cfg(test)]
 mod tests_thermal;

@@ -45,7 +45,10 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
             form.error = st.plan().and_then(|p| save(&path, &p)).err();
         }
     });
-    let plan = st.plan();
+    super::dynamic_step::plan_row(ui, st);
+    let plan = st
+        .plan()
+        .and_then(|p| super::dynamic_step::check_rate(p, s));
     match (&plan, &form.error) {
         (_, Some(e)) | (Err(e), None) => {
             ui.colored_label(super::poses::REJECTED, super::plain(e));

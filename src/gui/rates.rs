@@ -131,6 +131,12 @@ fn leave_row(ui: &mut egui::Ui, s: &Session, complete: bool) -> Option<Action> {
             (false, true) => "Verify with what is captured",
             (false, false) => "Fit with what is captured",
         };
+        // With an oscillating table the rate steps lead to it, not to the fit.
+        let label = if super::dynamic_step::planned(s) {
+            "Next: oscillating table"
+        } else {
+            label
+        };
         if ui
             .add_enabled(!turning, egui::Button::new(label))
             .on_disabled_hover_text("stop the table first")

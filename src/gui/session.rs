@@ -155,6 +155,8 @@ pub struct Session {
     pub thermal: super::thermal_step::ThermalRun,
     /// The oscillating table's result, when the plan has `[dynamic]` and the fit found it.
     pub dynamic: Option<crate::calib::dynamic::DynamicResult>,
+    /// The oscillating table's live capture (a plan with `[dynamic]`) and the table column.
+    pub dynstep: super::dynamic_step::DynamicRun,
 }
 
 impl Session {
@@ -196,6 +198,7 @@ impl Session {
             error: None,
             thermal: Default::default(),
             dynamic: None,
+            dynstep: Default::default(),
         }
     }
 
@@ -337,8 +340,9 @@ impl Session {
     /// Open the source the settings describe. The simulated unit starts streaming at once.
     pub fn open(&mut self, settings: &Settings) -> Result<(), String> {
         let (source, name) = if settings.use_sim {
+            let rate_hz = super::dynamic_step::sim_rate_hz(settings);
             let config = SimConfig {
-                rate_hz: 200.0,
+                rate_hz,
                 ..SimConfig::default()
             };
             // In a temperature chamber at room temperature: the same readings until it is set.
@@ -347,9 +351,10 @@ impl Session {
                 ..ChamberSpec::default()
             };
             let imu = SimImu::new(config, Truth::random(1), 1)
-                .with_thermal(Chamber::new(spec, 25.0), ThermalTruth::random(1));
+                .with_thermal(Chamber::new(spec, 25.0), ThermalTruth::random(1))
+                .with_dynamics(super::dynamic_step::sim_dynamics());
             let sim = LiveSim::spawn(imu, self.speed).map_err(|e| e.to_string())?;
-            self.connection = "simulated IMU, 200 Hz".into();
+            self.connection = format!("simulated IMU, {rate_hz} Hz");
             (Source::Sim(sim), "simulated IMU".to_string())
         } else {
             let port = settings.port.trim();
@@ -458,6 +463,7 @@ impl Session {
         self.fit_started = false;
         self.capture_started = true;
         self.thermal = Default::default();
+        self.dynstep = Default::default();
     }
 
     /// The plateau under way is captured: keep its captures and start the next one.
@@ -721,7 +727,7 @@ impl Session {
                     Ok(report) => FitState::Done(report),
                     Err(why) => FitState::Refused(why),
                 };
-                self.dynamic = super::dynamic_step::estimate(&self.plan, &self.samples);
+                self.dynamic = super::dynamic_step::estimate(self);
             }
         }
     }
@@ -730,6 +736,8 @@ impl Session {
         let Some(src) = &mut self.source else { return };
         let before = self.samples.len();
         let drained = src.drain(&mut self.samples);
+        self.dynstep
+            .sync_table(before, &drained.table_dps, self.samples.len());
         if let Some(w) = &mut self.tracking {
             w.samples(&self.samples[before..]);
         }
@@ -876,6 +884,11 @@ pub fn command_text(c: &Command) -> String {
         Command::Rate(r) if *r == 0.0 => "stop".into(),
         Command::Rate(r) => format!("turn at {r:+} °/s"),
         Command::Chamber(t) => format!("set the chamber to {t} °C"),
+        Command::Oscillate {
+            freq_hz,
+            amplitude_dps,
+            cycles,
+        } => format!("oscillate ±{amplitude_dps} °/s at {freq_hz} Hz for {cycles} cycles"),
     }
 }
 

@@ -234,6 +234,10 @@ pub struct Settings {
     pub history_db: String,
     /// Temperature-chamber plateaus, °C, as typed (empty: no chamber).
     pub plateaus_c: String,
+    /// The simulated unit's sample rate, Hz (an oscillating table at 80 Hz needs 640 Hz).
+    pub sim_rate_hz: f64,
+    /// The oscillating table's part of the plan, as loaded (none: no oscillations).
+    pub dynamic: Option<Box<crate::calib::plan::DynamicPlan>>,
 }
 
 impl Default for Settings {
@@ -272,6 +276,8 @@ impl Default for Settings {
             record_history: true,
             history_db: String::new(),
             plateaus_c: String::new(),
+            sim_rate_hz: 200.0,
+            dynamic: None,
         }
     }
 }
@@ -307,6 +313,7 @@ impl Settings {
     /// Put a loaded plan's values into the fields.
     pub fn apply_plan(&mut self, plan: &Plan) {
         self.preset = Preset::of(plan);
+        self.dynamic = plan.dynamic.clone();
         self.pose_hold_s = plan.accelerometer.hold_s;
         self.gravity = plan.gravity();
         self.earth_rate = plan.earth_rate;
@@ -361,6 +368,7 @@ impl Settings {
             let tp = crate::calib::thermal::ThermalPlan::new(plateaus);
             plan.thermal = Some(Box::new(tp));
         }
+        plan.dynamic = self.dynamic.clone();
         plan.validate().map_err(|e| e.to_string())?;
         Ok(plan)
     }

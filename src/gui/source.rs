@@ -15,6 +15,8 @@ pub enum Source {
 pub struct Drained {
     pub events: Vec<Event>,
     pub device_time_s: Vec<f64>,
+    /// The table's rate per drained sample, °/s, as [`crate::io::reader::Batch::table_dps`].
+    pub table_dps: Vec<f64>,
 }
 
 impl Source {
@@ -34,7 +36,12 @@ impl Source {
                 &r.batches
             }
         };
+        let start = samples.len();
         while let Ok(b) = batches.try_recv() {
+            if !b.table_dps.is_empty() {
+                out.table_dps.resize(samples.len() - start, f64::NAN);
+                out.table_dps.extend_from_slice(&b.table_dps);
+            }
             samples.extend_from_slice(&b.samples);
             out.device_time_s.extend_from_slice(&b.device_time_s);
         }

@@ -19,15 +19,18 @@ pub enum Step {
     Verify,
     /// Optional: a long still hold and its Allan deviation.
     Noise,
+    /// The oscillating table (plans with `[dynamic]`), after the rate steps.
+    Dynamic,
 }
 
 impl Step {
     /// Every step, in the order of the tabs.
-    pub const ALL: [Step; 8] = [
+    pub const ALL: [Step; 9] = [
         Step::Connect,
         Step::Plan,
         Step::Poses,
         Step::Rates,
+        Step::Dynamic,
         Step::Results,
         Step::Export,
         Step::Verify,
@@ -45,7 +48,13 @@ impl Step {
             Step::Export => "6 Export",
             Step::Verify => "7 Verify",
             Step::Noise => "Noise (optional)",
+            Step::Dynamic => "4b Dynamic (oscillating table)",
         }
+    }
+
+    /// Whether the step has a tab: the oscillating table's only when the plan has one.
+    pub fn shown(self, s: &Session) -> bool {
+        self != Step::Dynamic || s.plan.dynamic.is_some()
     }
 }
 
@@ -108,6 +117,12 @@ pub enum Action {
     SetChamber(f64),
     /// The plateau under way is captured: keep it and go on to the next.
     NextPlateau,
+    /// Oscillate the simulated table for the next oscillation still missing.
+    Oscillate,
+    /// Let the simulated table run every remaining oscillation by itself.
+    RunOscillations,
+    /// The oscillations are done (or skipped): on to the fit.
+    DynamicDone,
 }
 
 /// Whether `target` is a step the technician has already reached and may go back to.
@@ -125,6 +140,9 @@ pub fn reachable(target: Step, s: &Session) -> bool {
         Step::Verify => s.verify.is_some() || !s.exported.is_empty(),
         // A recording can be characterised without a unit.
         Step::Noise => true,
+        Step::Dynamic => {
+            connected && s.capture_started && s.plan.dynamic.is_some() && s.poses_complete()
+        }
     }
 }
 
@@ -136,8 +154,9 @@ fn previous(step: Step, s: &Session) -> Step {
         Step::Noise => Step::Connect,
         Step::Poses => Step::Plan,
         Step::Rates => Step::Poses,
-        Step::Results if s.plan.gyroscope.is_some() => Step::Rates,
-        Step::Results => Step::Poses,
+        Step::Results if s.plan.dynamic.is_some() => Step::Dynamic,
+        Step::Results | Step::Dynamic if s.plan.gyroscope.is_some() => Step::Rates,
+        Step::Results | Step::Dynamic => Step::Poses,
         Step::Export => Step::Results,
         Step::Verify if s.verify.as_ref().is_some_and(|v| v.result.is_some()) => {
             if s.plan.gyroscope.is_some() {
@@ -182,8 +201,13 @@ pub fn next(step: Step, s: &Session, action: &Action) -> Step {
         Action::StartPoses(_) => step,
         Action::PosesDone if !s.poses_complete() => step,
         Action::PosesDone if s.plan.gyroscope.is_some() => Step::Rates,
+        Action::PosesDone if super::dynamic_step::planned(s) => Step::Dynamic,
         Action::PosesDone => after_capture(s),
         Action::RatesDone if s.table_turning() => step,
+        Action::RatesDone if super::dynamic_step::planned(s) => Step::Dynamic,
+        Action::DynamicDone if super::dynamic_step::oscillating(s) => step,
+        Action::DynamicDone => after_capture(s),
+        Action::Oscillate | Action::RunOscillations => step,
         Action::RatesDone => after_capture(s),
         Action::Refit => Step::Results,
         Action::ToExport if s.fit_accepted() => Step::Export,

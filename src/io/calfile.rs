@@ -593,6 +593,49 @@ pub struct ResponseModel {
     pub chi2_dof: f64,
 }
 
+impl CalibrationFile {
+    /// Put the dynamic result into the file: `gyroscope.frequency_response`, and where the
+    /// rate-table fit estimated the gyro's offset only (no `[gyroscope]` steps), the 12
+    /// parameters from the oscillations in the top-level gyroscope block (`memscal fit` and
+    /// the wizard's export alike).
+    pub fn attach_dynamic(&mut self, r: &DynamicResult) {
+        let g = &mut self.gyroscope;
+        g.frequency_response = Some(FrequencyResponse::new(r));
+        let Some(cal) = r.calibration else { return };
+        if g.scope != "offset_only" {
+            return;
+        }
+        let t = cal.corrected_from_raw;
+        g.scope = "full".into();
+        g.method = "ft".into();
+        g.correction_matrix = rows(&t);
+        g.offset = cal.offset.into();
+        g.bias = cal
+            .bias()
+            .unwrap_or_else(|| Vector3::repeat(f64::NAN))
+            .into();
+        g.sensor_matrix = rows(
+            &cal.raw_from_true()
+                .unwrap_or_else(|| Matrix3::repeat(f64::NAN)),
+        );
+        g.scale_factors = cal.scale_factors().into();
+        let m = cal.misalignment();
+        g.misalignment = Misalignment {
+            xy: m[0],
+            xz: m[1],
+            yx: m[2],
+            yz: m[3],
+            zx: m[4],
+            zy: m[5],
+        };
+        g.std = PARAM_NAMES
+            .iter()
+            .zip(r.std.iter())
+            .map(|(n, s)| (n.to_string(), if s.is_finite() { *s } else { 0.0 }))
+            .collect();
+    }
+}
+
 impl FrequencyResponse {
     /// The block for a dynamic result.
     pub fn new(r: &DynamicResult) -> FrequencyResponse {

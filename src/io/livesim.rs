@@ -88,6 +88,7 @@ fn run(
         while sent < due {
             let s = imu.next_sample();
             batch.device_time_s.push(s.t_s);
+            batch.table_dps.push(imu.table_dps_at(s.t_s));
             batch.samples.push(s);
             sent += 1;
         }

@@ -18,6 +18,10 @@ use std::time::{Duration, Instant};
 pub struct Batch {
     pub samples: Vec<Sample>,
     pub device_time_s: Vec<f64>,
+    /// The rate table's rate about its spin axis per sample, °/s (a `table` column; the
+    /// simulated table), NaN where none; shorter than `samples` when the last ones have none
+    /// (empty when none has).
+    pub table_dps: Vec<f64>,
 }
 
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -329,6 +333,11 @@ fn pump(
                     pending
                         .device_time_s
                         .push(d.device_time_s.unwrap_or(f64::NAN));
+                    if let Some(v) = d.table_dps {
+                        let n = pending.samples.len() - 1;
+                        pending.table_dps.resize(n, f64::NAN);
+                        pending.table_dps.push(v);
+                    }
                 }
             }
             Err(e) if e.kind() == ErrorKind::TimedOut || e.kind() == ErrorKind::Interrupted => {}

@@ -108,8 +108,8 @@ fn session(
                 mounting = m;
                 continue;
             }
-            // No chamber in these sessions.
-            Command::Chamber(_) => continue,
+            // No chamber nor oscillating table in these sessions.
+            Command::Chamber(_) | Command::Oscillate { .. } => continue,
             Command::Rate(r) => SegmentKind::Rate {
                 mounting,
                 rate_dps: r,

@@ -18,7 +18,7 @@ fn kind_of(h: &Hold, mounting: &mut SignedAxis) -> Option<SegmentKind> {
             mounting: *mounting,
             rate_dps: r,
         }),
-        Command::Rate(_) | Command::Chamber(_) => None,
+        Command::Rate(_) | Command::Chamber(_) | Command::Oscillate { .. } => None,
     }
 }
 

@@ -1,0 +1,333 @@
+//! The oscillating table's step driven like a technician would (egui_kittest, no window), on the
+//! live simulated unit (seeded, white noise and quantisation on, 1000 Hz): the poses, the rate
+//! steps, each oscillation by the page's own button, Results' Bode plot, the export, and the
+//! exported frequency response against the simulated gyro's known dynamics, worked out here by
+//! hand from its delay, natural frequency and damping.
+//!
+//! For time the live plan has four frequencies (2, 10, 40 and 80 Hz) of 4 s each per mounting,
+//! not the eight of 8 s; the two ends of the band are among them.
+
+use super::app::App;
+use super::session::FitState;
+use super::settings::{Preset, Settings};
+use super::wizard::Step;
+use crate::calib::axis::SignedAxis;
+use crate::calib::plan::DynamicPlan;
+use crate::calib::segments::SegmentKind;
+use crate::calib::sim::Truth;
+use egui_kittest::kittest::Queryable;
+use egui_kittest::Harness;
+use std::f64::consts::PI;
+use std::time::{Duration, Instant};
+
+fn settings(rate_hz: f64) -> Settings {
+    Settings {
+        sim_rate_hz: rate_hz,
+        preset: Preset::Custom,
+        pose_hold_s: 4.0,
+        rate_hold_s: 3.0,
+        rates_dps: "-200 -50 50 200".into(),
+        dynamic: Some(Box::new(DynamicPlan {
+            frequencies_hz: vec![2.0, 10.0, 40.0, 80.0],
+            amplitude_dps: 100.0,
+            hold_s: 4.0,
+            ..DynamicPlan::example()
+        })),
+        ..Settings::default()
+    }
+}
+
+fn harness(st: Settings, speed: f64) -> Harness<'static, App> {
+    let app = App::new(st, speed);
+    Harness::builder()
+        .with_size([1280.0, 1000.0])
+        .build_ui_state(
+            |ui, app: &mut App| {
+                app.background(ui.ctx());
+                app.show(ui)
+            },
+            app,
+        )
+}
+
+fn until(h: &mut Harness<'static, App>, secs: f64, what: &str, done: impl Fn(&App) -> bool) {
+    let end = Instant::now() + Duration::from_secs_f64(secs);
+    while !done(h.state()) {
+        assert!(
+            Instant::now() < end,
+            "timed out waiting for {what}; log: {:#?}",
+            h.state().session.log
+        );
+        h.step();
+        std::thread::sleep(Duration::from_millis(15));
+    }
+}
+
+fn click(h: &mut Harness<'static, App>, label: &str) {
+    h.get_by_label(label).click();
+    h.step();
+    h.step();
+}
+
+fn pose_captured(app: &App, pose: SignedAxis) -> bool {
+    let kind = SegmentKind::Pose { pose };
+    app.session.tracker.captured.iter().any(|s| s.kind == kind)
+}
+
+/// |H| of the gyro's `e^{−sτ} ωn²/(s² + 2ζωn s + ωn²)` at `f`.
+fn truth_gain(fn_hz: f64, zeta: f64, f: f64) -> f64 {
+    let r = f / fn_hz;
+    ((1.0 - r * r).powi(2) + (2.0 * zeta * r).powi(2))
+        .sqrt()
+        .recip()
+}
+
+/// Its phase in degrees, continuous from 0.
+fn truth_phase_deg(tau: f64, fn_hz: f64, zeta: f64, f: f64) -> f64 {
+    let r = f / fn_hz;
+    -360.0 * f * tau - (2.0 * zeta * r).atan2(1.0 - r * r) * 180.0 / PI
+}
+
+/// The −3 dB frequency, by bisection on the gain.
+fn truth_bandwidth(fn_hz: f64, zeta: f64) -> f64 {
+    let (mut lo, mut hi) = (1e-3, 50.0 * fn_hz);
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if truth_gain(fn_hz, zeta, mid) > 0.5f64.sqrt() {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    lo
+}
+
+/// Connect, start, every pose and every rate step, on to the oscillating table.
+fn to_the_table(h: &mut Harness<'static, App>) {
+    click(h, "Connect");
+    assert_eq!(h.state().step, Step::Plan);
+    h.get_by_label_contains("Oscillating table: +x, +y, +z up; 2, 10, 40, 80 Hz");
+    click(h, "Start the poses");
+    assert_eq!(h.state().step, Step::Poses);
+    assert!(h.state().session.plan.dynamic.is_some());
+    for p in SignedAxis::ALL {
+        click(h, &format!("Place {p} up"));
+        until(h, 30.0, &format!("pose {p}"), |a| pose_captured(a, p));
+    }
+    click(h, "Next: gyroscope");
+    click(h, "Run the remaining steps");
+    until(h, 90.0, "every rate step", |a| a.session.rates_complete());
+    until(h, 20.0, "the table stopped", |a| !a.session.table_turning());
+    h.step();
+    click(h, "Next: oscillating table");
+    assert_eq!(h.state().step, Step::Dynamic);
+}
+
+#[test]
+fn the_oscillating_table_on_the_live_unit_exports_the_simulated_response() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness(settings(1000.0), 40.0);
+    to_the_table(&mut h);
+    h.get_by_label("4b Dynamic (oscillating table)");
+    h.get_by_label_contains("0 of 12 oscillations captured");
+    h.get_by_label_contains("Mount the unit with +x up, oscillate at 2 Hz, ±100 °/s, for 4 s");
+    // Each oscillation by the page's button, one at a time, in the plan's order.
+    let mut saw_under_way = false;
+    for k in 1..=12 {
+        click(&mut h, "Oscillate the simulated table");
+        let end = Instant::now() + Duration::from_secs(60);
+        while h.state().session.dynstep.captured.len() < k {
+            assert!(
+                Instant::now() < end,
+                "oscillation {k}: {:#?}",
+                h.state().session.log
+            );
+            saw_under_way |= h.state().session.dynstep.under_way.is_some();
+            h.step();
+            std::thread::sleep(Duration::from_millis(15));
+        }
+        let last = h.state().session.dynstep.captured[k - 1];
+        let d = h.state().session.plan.dynamic.clone().unwrap();
+        let (m, f) = (d.mountings[(k - 1) / 4], d.frequencies_hz[(k - 1) % 4]);
+        assert_eq!((last.mounting, last.planned_hz), (m, f), "oscillation {k}");
+        // Whole cycles, at least the planned hold.
+        assert!(last.cycles as f64 >= 4.0 * f - 1e-9, "{last:?}");
+    }
+    assert!(
+        saw_under_way,
+        "the page never showed an oscillation under way"
+    );
+    h.get_by_label_contains("12 of 12 oscillations captured");
+    h.get_by_label("All oscillations captured.");
+    until(&mut h, 20.0, "the table at rest", |a| {
+        !super::dynamic_step::oscillating(&a.session)
+    });
+    click(&mut h, "Next: results");
+    assert_eq!(h.state().step, Step::Results);
+    until(&mut h, 60.0, "the fit", |a| {
+        !matches!(a.session.fit, FitState::Running(_) | FitState::Idle)
+    });
+    h.step();
+    h.step();
+    assert!(
+        h.state().session.fit_accepted(),
+        "{:?}",
+        h.state().session.log
+    );
+    h.get_by_label_contains("Frequency response (oscillating table)");
+    h.get_by_label_contains("gain and phase against the table's recorded rate");
+    for axis in ["x", "y", "z"] {
+        h.get_by_label_contains(&format!("gyro {axis}: −3 dB at"));
+    }
+    click(&mut h, "Next: export");
+    h.state_mut().settings.export_dir = dir.path().display().to_string();
+    h.step();
+    click(&mut h, "Write the files");
+    let exported = h.state().session.exported.clone();
+    assert_eq!(exported.len(), 4, "{:?}", h.state().session.error);
+    let cal: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&exported[0]).unwrap()).unwrap();
+    check_response(&cal);
+    check_static(&cal);
+    // The recording carries the table's column, so `memscal fit` can measure the phase again.
+    let rec =
+        crate::io::recording::read_csv_file(std::path::Path::new(&exported[1]), None).unwrap();
+    assert!(rec
+        .table_dps
+        .is_some_and(|t| t.iter().any(|v| v.abs() > 90.0)));
+}
+
+/// The exported `gyroscope.frequency_response` against the simulated gyro's dynamics, with the
+/// issue's tolerances: gain 0.5 %, phase 0.5°, delay 0.1 ms, bandwidth 3 %.
+fn check_response(cal: &serde_json::Value) {
+    let fr = &cal["gyroscope"]["frequency_response"];
+    assert_eq!(fr["reference"], "table_dps");
+    let freqs: Vec<f64> = fr["frequency_hz"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    assert_eq!(freqs, vec![2.0, 10.0, 40.0, 80.0]);
+    let truth = super::dynamic_step::sim_dynamics();
+    // Worst |error| of gain (relative), phase (°), delay (ms), bandwidth (relative).
+    let mut worst = [0.0f64; 4];
+    for (i, m) in truth.axes.iter().enumerate() {
+        for (k, f) in freqs.iter().enumerate() {
+            let gain = fr["gain"][i][k].as_f64().unwrap();
+            let want = truth_gain(m.natural_hz, m.damping, *f);
+            worst[0] = worst[0].max((gain / want - 1.0).abs());
+            assert!(
+                (gain / want - 1.0).abs() < 0.005,
+                "axis {i} {f} Hz: gain {gain} vs {want}"
+            );
+            let phase = fr["phase_deg"][i][k].as_f64().unwrap();
+            let want = truth_phase_deg(m.delay_s, m.natural_hz, m.damping, *f);
+            worst[1] = worst[1].max((phase - want).abs());
+            assert!(
+                (phase - want).abs() < 0.5,
+                "axis {i} {f} Hz: phase {phase}° vs {want}°"
+            );
+        }
+        let delay = fr["delay_ms"][i].as_f64().unwrap();
+        worst[2] = worst[2].max((delay - m.delay_s * 1e3).abs());
+        assert!(
+            (delay - m.delay_s * 1e3).abs() < 0.1,
+            "axis {i}: delay {delay} ms vs {m:?}"
+        );
+        let bw = fr["bandwidth_hz"][i].as_f64().unwrap();
+        let want = truth_bandwidth(m.natural_hz, m.damping);
+        worst[3] = worst[3].max((bw / want - 1.0).abs());
+        assert!(
+            (bw / want - 1.0).abs() < 0.03,
+            "axis {i}: bandwidth {bw} Hz vs {want}"
+        );
+    }
+    eprintln!(
+        "live table, worst: gain {:.2e}, phase {:.3}°, delay {:.4} ms, bandwidth {:.2e}",
+        worst[0], worst[1], worst[2], worst[3]
+    );
+}
+
+/// The rate steps' gyroscope (and the poses' accelerometer) against the unit's truth.
+fn check_static(cal: &serde_json::Value) {
+    let truth = Truth::random(1);
+    for (name, t) in [("accelerometer", truth.accel), ("gyroscope", truth.gyro)] {
+        for i in 0..3 {
+            for j in 0..3 {
+                let got = cal[name]["correction_matrix"][i][j].as_f64().unwrap();
+                let want = t.corrected_from_raw[(i, j)];
+                assert!(
+                    (got - want).abs() < 1e-3,
+                    "{name} T[{i}][{j}] {got} vs {want}"
+                );
+            }
+            let got = cal[name]["offset"][i].as_f64().unwrap();
+            assert!((got - t.offset[i]).abs() < 3e-3, "{name} c[{i}] {got}");
+        }
+    }
+}
+
+#[test]
+fn a_plan_faster_than_the_unit_samples_is_refused_on_the_plan_page() {
+    let mut h = harness(settings(200.0), 20.0);
+    click(&mut h, "Connect");
+    assert_eq!(h.state().step, Step::Plan);
+    until(&mut h, 10.0, "samples", |a| a.session.samples.len() > 100);
+    h.step();
+    h.get_by_label_contains("80 Hz needs at least 640 Hz samples (8 per cycle)");
+    h.get_by_label_contains("plan frequencies up to 25.0 Hz");
+    h.get_by_label_contains("faster simulated sample rate on the Connect page");
+    click(&mut h, "Start the poses");
+    assert_eq!(h.state().step, Step::Plan, "a refused plan starts nothing");
+    // Nothing started: the session has no oscillating table yet, so no tab for it.
+    assert!(h.query_by_label("4b Dynamic (oscillating table)").is_none());
+    click(&mut h, "Drop the oscillating table");
+    click(&mut h, "Start the poses");
+    assert_eq!(h.state().step, Step::Poses);
+    assert!(h.state().session.plan.dynamic.is_none());
+}
+
+#[test]
+fn the_oscillating_table_comes_after_the_rates_and_before_the_results() {
+    use super::session::Session;
+    use super::wizard::{next, Action};
+    let mut s = Session::new(1.0);
+    let mut plan = settings(1000.0).plan().unwrap();
+    s.restart_capture(plan.clone());
+    assert!(Step::Dynamic.shown(&s));
+    assert_eq!(next(Step::Rates, &s, &Action::RatesDone), Step::Dynamic);
+    assert_eq!(next(Step::Dynamic, &s, &Action::Oscillate), Step::Dynamic);
+    assert_eq!(next(Step::Dynamic, &s, &Action::DynamicDone), Step::Results);
+    assert_eq!(next(Step::Results, &s, &Action::Back), Step::Dynamic);
+    assert_eq!(next(Step::Dynamic, &s, &Action::Back), Step::Rates);
+    // Without rate steps the poses lead to the table.
+    plan.gyroscope = None;
+    s.restart_capture(plan.clone());
+    assert_eq!(next(Step::Dynamic, &s, &Action::Back), Step::Poses);
+    // Without [dynamic]: no tab, and the rate steps lead to the fit as before.
+    plan = settings(1000.0).plan().unwrap();
+    plan.dynamic = None;
+    s.restart_capture(plan);
+    assert!(!Step::Dynamic.shown(&s));
+    assert_eq!(next(Step::Rates, &s, &Action::RatesDone), Step::Results);
+    assert_eq!(next(Step::Results, &s, &Action::Back), Step::Rates);
+}
+
+#[test]
+fn the_table_column_stays_beside_the_samples() {
+    let mut run = super::dynamic_step::DynamicRun::default();
+    // 3 samples with a table value each, then 2 without, then 2 of which only the first has one.
+    run.sync_table(0, &[1.0, 2.0, 3.0], 3);
+    run.sync_table(3, &[], 5);
+    run.sync_table(5, &[7.0], 7);
+    let t = &run.table_dps;
+    assert_eq!(t.len(), 7);
+    assert_eq!(&t[..3], &[1.0, 2.0, 3.0]);
+    assert!(t[3].is_nan() && t[4].is_nan() && t[6].is_nan());
+    assert_eq!(t[5], 7.0);
+    // The samples were replaced (a new capture): the column follows.
+    run.sync_table(0, &[], 2);
+    assert_eq!(run.table_dps.len(), 2);
+    assert!(run.table_dps.iter().all(|v| v.is_nan()));
+}
