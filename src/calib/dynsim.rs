@@ -440,7 +440,10 @@ mod tests {
         );
         let peak = table.iter().fold(0.0f64, |a, v| a.max(v.abs()));
         // The nearest sample to a crest at 50 samples per cycle is within half a sample.
-        assert!(peak <= 100.0 && peak > 100.0 * (PI / 50.0).cos() - 1e-9, "{peak}");
+        assert!(
+            peak <= 100.0 && peak > 100.0 * (PI / 50.0).cos() - 1e-9,
+            "{peak}"
+        );
         // Over 30 whole cycles after the transient: gyro z over the table rate is the raw
         // channel's share of the spin axis times the low-pass and the delay.
         let (a, b) = (first + 500, first + 2000);
