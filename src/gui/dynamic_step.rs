@@ -22,6 +22,8 @@ use crate::calib::samples::rate_from_time;
 use crate::calib::sim::Command;
 use egui_plot::{Legend, Line, Plot, PlotPoints};
 
+/// The table's line in the live view: apart from the three gyro axes' colours.
+const TABLE: egui::Color32 = egui::Color32::from_gray(225);
 /// Cycles of the oscillation shown live.
 const LIVE_CYCLES: f64 = 4.0;
 /// The live view spans at most this, seconds (and at least a tenth of a second).
@@ -545,7 +547,7 @@ fn live_plot(ui: &mut egui::Ui, s: &Session, d: &DynamicPlan) {
                 if !pts.is_empty() {
                     p.line(
                         Line::new("table", PlotPoints::new(pts))
-                            .color(super::plots::colour(0))
+                            .color(TABLE)
                             .width(2.5),
                     );
                 }

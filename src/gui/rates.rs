@@ -132,10 +132,10 @@ fn leave_row(ui: &mut egui::Ui, s: &Session, complete: bool) -> Option<Action> {
             (false, false) => "Fit with what is captured",
         };
         // With an oscillating table the rate steps lead to it, not to the fit.
-        let label = if super::dynamic_step::planned(s) {
-            "Next: oscillating table"
-        } else {
-            label
+        let label = match (super::dynamic_step::planned(s), complete) {
+            (true, true) => "Next: oscillating table",
+            (true, false) => "Skip to the oscillating table",
+            (false, _) => label,
         };
         if ui
             .add_enabled(!turning, egui::Button::new(label))

@@ -172,7 +172,8 @@ pub fn hold_time_s(plan: &Plan) -> f64 {
     let rates = plan.gyroscope.as_ref().map_or(0.0, |g| {
         (g.mountings.len() * g.rates_dps.len()) as f64 * g.hold_s
     });
-    poses + rates
+    let oscillations = plan.dynamic.as_ref().map_or(0.0, |d| d.duration_s());
+    poses + rates + oscillations
 }
 
 /// "1 h 24 min", "6 min", "30 s".
