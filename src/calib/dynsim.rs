@@ -340,7 +340,7 @@ pub fn simulate_plan_dynamic(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     #[test]
@@ -389,8 +389,9 @@ mod tests {
     use crate::calib::plan::AccelPlan;
     use rustfft::num_complex::Complex64;
 
-    /// `e^{−iωτ} / (1 − r² + 2iζr)`, `r = f/fn`, written out by hand.
-    fn truth_response(m: &LowPassModel, f: f64) -> Complex64 {
+    /// `e^{−iωτ} / (1 − r² + 2iζr)`, `r = f/fn`, written out by hand (the tests' truth of a
+    /// simulated gyro's response).
+    pub(crate) fn truth_response(m: &LowPassModel, f: f64) -> Complex64 {
         let r = f / m.natural_hz;
         Complex64::from_polar(1.0, -2.0 * PI * f * m.delay_s)
             / Complex64::new(1.0 - r * r, 2.0 * m.damping * r)

@@ -11,7 +11,7 @@ use egui_kittest::kittest::{NodeT, Queryable};
 use egui_kittest::Harness;
 use std::time::{Duration, Instant};
 
-fn harness(speed: f64) -> Harness<'static, App> {
+pub(super) fn harness(speed: f64) -> Harness<'static, App> {
     let app = App::new(Settings::default(), speed);
     Harness::builder()
         .with_size([1280.0, 900.0])
@@ -26,7 +26,12 @@ fn harness(speed: f64) -> Harness<'static, App> {
 }
 
 /// Step the UI until `done` holds, or fail after `secs` of wall time.
-fn until(h: &mut Harness<'static, App>, secs: f64, what: &str, done: impl Fn(&App) -> bool) {
+pub(super) fn until(
+    h: &mut Harness<'static, App>,
+    secs: f64,
+    what: &str,
+    done: impl Fn(&App) -> bool,
+) {
     let end = Instant::now() + Duration::from_secs_f64(secs);
     while !done(h.state()) {
         assert!(
@@ -39,7 +44,7 @@ fn until(h: &mut Harness<'static, App>, secs: f64, what: &str, done: impl Fn(&Ap
     }
 }
 
-fn click(h: &mut Harness<'static, App>, label: &str) {
+pub(super) fn click(h: &mut Harness<'static, App>, label: &str) {
     h.get_by_label(label).click();
     h.step();
     h.step();

@@ -10,14 +10,16 @@
 use super::app::App;
 use super::session::FitState;
 use super::settings::{Preset, Settings};
+use super::tests::{click, until};
 use super::wizard::Step;
 use crate::calib::axis::SignedAxis;
+use crate::calib::dynsim::tests::truth_response;
+use crate::calib::freqresp::LowPassModel;
 use crate::calib::plan::DynamicPlan;
 use crate::calib::segments::SegmentKind;
 use crate::calib::sim::Truth;
 use egui_kittest::kittest::Queryable;
 use egui_kittest::Harness;
-use std::f64::consts::PI;
 use std::time::{Duration, Instant};
 
 fn settings(rate_hz: f64) -> Settings {
@@ -38,35 +40,9 @@ fn settings(rate_hz: f64) -> Settings {
 }
 
 fn harness(st: Settings, speed: f64) -> Harness<'static, App> {
-    let app = App::new(st, speed);
-    Harness::builder()
-        .with_size([1280.0, 1000.0])
-        .build_ui_state(
-            |ui, app: &mut App| {
-                app.background(ui.ctx());
-                app.show(ui)
-            },
-            app,
-        )
-}
-
-fn until(h: &mut Harness<'static, App>, secs: f64, what: &str, done: impl Fn(&App) -> bool) {
-    let end = Instant::now() + Duration::from_secs_f64(secs);
-    while !done(h.state()) {
-        assert!(
-            Instant::now() < end,
-            "timed out waiting for {what}; log: {:#?}",
-            h.state().session.log
-        );
-        h.step();
-        std::thread::sleep(Duration::from_millis(15));
-    }
-}
-
-fn click(h: &mut Harness<'static, App>, label: &str) {
-    h.get_by_label(label).click();
-    h.step();
-    h.step();
+    let mut h = super::tests::harness(speed);
+    h.state_mut().settings = st;
+    h
 }
 
 fn pose_captured(app: &App, pose: SignedAxis) -> bool {
@@ -74,26 +50,12 @@ fn pose_captured(app: &App, pose: SignedAxis) -> bool {
     app.session.tracker.captured.iter().any(|s| s.kind == kind)
 }
 
-/// |H| of the gyro's `e^{−sτ} ωn²/(s² + 2ζωn s + ωn²)` at `f`.
-fn truth_gain(fn_hz: f64, zeta: f64, f: f64) -> f64 {
-    let r = f / fn_hz;
-    ((1.0 - r * r).powi(2) + (2.0 * zeta * r).powi(2))
-        .sqrt()
-        .recip()
-}
-
-/// Its phase in degrees, continuous from 0.
-fn truth_phase_deg(tau: f64, fn_hz: f64, zeta: f64, f: f64) -> f64 {
-    let r = f / fn_hz;
-    -360.0 * f * tau - (2.0 * zeta * r).atan2(1.0 - r * r) * 180.0 / PI
-}
-
-/// The −3 dB frequency, by bisection on the gain.
-fn truth_bandwidth(fn_hz: f64, zeta: f64) -> f64 {
-    let (mut lo, mut hi) = (1e-3, 50.0 * fn_hz);
+/// The −3 dB frequency of a simulated gyro axis, by bisection on its true gain.
+fn truth_bandwidth(m: &LowPassModel) -> f64 {
+    let (mut lo, mut hi) = (1e-3, 50.0 * m.natural_hz);
     for _ in 0..200 {
         let mid = 0.5 * (lo + hi);
-        if truth_gain(fn_hz, zeta, mid) > 0.5f64.sqrt() {
+        if truth_response(m, mid).norm() > 0.5f64.sqrt() {
             lo = mid;
         } else {
             hi = mid;
@@ -215,14 +177,17 @@ fn check_response(cal: &serde_json::Value) {
     for (i, m) in truth.axes.iter().enumerate() {
         for (k, f) in freqs.iter().enumerate() {
             let gain = fr["gain"][i][k].as_f64().unwrap();
-            let want = truth_gain(m.natural_hz, m.damping, *f);
+            let h = truth_response(m, *f);
+            let want = h.norm();
             worst[0] = worst[0].max((gain / want - 1.0).abs());
             assert!(
                 (gain / want - 1.0).abs() < 0.005,
                 "axis {i} {f} Hz: gain {gain} vs {want}"
             );
             let phase = fr["phase_deg"][i][k].as_f64().unwrap();
-            let want = truth_phase_deg(m.delay_s, m.natural_hz, m.damping, *f);
+            // Continuous from 0: the low-pass's own phase lies in (−180°, 0], the delay's adds on.
+            let lag = LowPassModel { delay_s: 0.0, ..*m };
+            let want = truth_response(&lag, *f).arg().to_degrees() - 360.0 * f * m.delay_s;
             worst[1] = worst[1].max((phase - want).abs());
             assert!(
                 (phase - want).abs() < 0.5,
@@ -236,7 +201,7 @@ fn check_response(cal: &serde_json::Value) {
             "axis {i}: delay {delay} ms vs {m:?}"
         );
         let bw = fr["bandwidth_hz"][i].as_f64().unwrap();
-        let want = truth_bandwidth(m.natural_hz, m.damping);
+        let want = truth_bandwidth(m);
         worst[3] = worst[3].max((bw / want - 1.0).abs());
         assert!(
             (bw / want - 1.0).abs() < 0.03,
@@ -249,23 +214,18 @@ fn check_response(cal: &serde_json::Value) {
     );
 }
 
-/// The rate steps' gyroscope (and the poses' accelerometer) against the unit's truth.
+/// The rate steps' gyroscope against the unit's truth: the oscillations take nothing from it.
 fn check_static(cal: &serde_json::Value) {
-    let truth = Truth::random(1);
-    for (name, t) in [("accelerometer", truth.accel), ("gyroscope", truth.gyro)] {
-        for i in 0..3 {
-            for j in 0..3 {
-                let got = cal[name]["correction_matrix"][i][j].as_f64().unwrap();
-                let want = t.corrected_from_raw[(i, j)];
-                assert!(
-                    (got - want).abs() < 1e-3,
-                    "{name} T[{i}][{j}] {got} vs {want}"
-                );
-            }
-            let got = cal[name]["offset"][i].as_f64().unwrap();
-            assert!((got - t.offset[i]).abs() < 3e-3, "{name} c[{i}] {got}");
-        }
-    }
+    let g = &cal["gyroscope"];
+    let t = nalgebra::Matrix3::from_fn(|i, j| g["correction_matrix"][i][j].as_f64().unwrap());
+    let c = nalgebra::Vector3::from_fn(|i, _| g["offset"][i].as_f64().unwrap());
+    let truth = Truth::random(1).gyro;
+    assert!(
+        (t - truth.corrected_from_raw).amax() < 1e-3,
+        "{t} vs {truth:?}"
+    );
+    assert!((c - truth.offset).amax() < 2e-3, "{c} vs {truth:?}");
+    assert_eq!(g["scope"], "full");
 }
 
 #[test]

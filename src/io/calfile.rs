@@ -605,34 +605,18 @@ impl CalibrationFile {
         if g.scope != "offset_only" {
             return;
         }
-        let t = cal.corrected_from_raw;
-        g.scope = "full".into();
-        g.method = "ft".into();
-        g.correction_matrix = rows(&t);
-        g.offset = cal.offset.into();
-        g.bias = cal
-            .bias()
-            .unwrap_or_else(|| Vector3::repeat(f64::NAN))
-            .into();
-        g.sensor_matrix = rows(
-            &cal.raw_from_true()
-                .unwrap_or_else(|| Matrix3::repeat(f64::NAN)),
-        );
-        g.scale_factors = cal.scale_factors().into();
-        let m = cal.misalignment();
-        g.misalignment = Misalignment {
-            xy: m[0],
-            xz: m[1],
-            yx: m[2],
-            yz: m[3],
-            zx: m[4],
-            zy: m[5],
+        let est = Estimate {
+            cal,
+            std: r.std.map(|s| if s.is_finite() { s } else { 0.0 }),
+            scope: ModelScope::Full,
+            noise_var: Vector3::zeros(),
+            misfit: Vector3::zeros(),
+            n: r.still_samples,
         };
-        g.std = PARAM_NAMES
-            .iter()
-            .zip(r.std.iter())
-            .map(|(n, s)| (n.to_string(), if s.is_finite() { *s } else { 0.0 }))
-            .collect();
+        let mut block = TriadBlock::from_estimate(Triad::Gyroscope, &est, g.residual_rms);
+        block.method = Method::Ft.name().into();
+        block.frequency_response = g.frequency_response.take();
+        *g = block;
     }
 }
 
