@@ -291,3 +291,93 @@ fn the_table_column_stays_beside_the_samples() {
     assert_eq!(run.table_dps.len(), 2);
     assert!(run.table_dps.iter().all(|v| v.is_nan()));
 }
+
+/// Feed `seconds` of the unit into the session as the stream would, with its table column or
+/// without, and let the Dynamic page's background work see it pass by pass (every 0.1 s).
+fn feed(
+    s: &mut super::session::Session,
+    imu: &mut crate::calib::sim::SimImu,
+    seconds: f64,
+    table: bool,
+) {
+    let per_pass = (0.1 * imu.config.rate_hz) as usize;
+    for _ in 0..(seconds / 0.1).round() as usize {
+        let samples: Vec<_> = (0..per_pass).map(|_| imu.next_sample()).collect();
+        let column: Vec<f64> = samples.iter().map(|x| imu.table_dps_at(x.t_s)).collect();
+        let before = s.samples.len();
+        s.push_samples(&samples);
+        let column = if table { &column[..] } else { &[] };
+        s.dynstep.sync_table(before, column, s.samples.len());
+        super::dynamic_step::background(s);
+    }
+}
+
+fn oscillate(imu: &mut crate::calib::sim::SimImu, freq_hz: f64, cycles: u32) {
+    imu.command(crate::calib::sim::Command::Oscillate {
+        freq_hz,
+        amplitude_dps: 100.0,
+        cycles,
+    });
+}
+
+/// A short oscillation is not captured and the page says why; whole ones are, each a whole
+/// number of cycles after the settling; with the table's column the phase is measured, without
+/// it the gain alone, and the result says which.
+fn live_capture(table: bool) {
+    use crate::calib::dynsim::GyroDynamics;
+    use crate::calib::sim::{SimConfig, SimImu};
+    let mut plan = settings(500.0).plan().unwrap();
+    plan.dynamic = Some(Box::new(DynamicPlan {
+        mountings: vec!["+z".parse().unwrap()],
+        frequencies_hz: vec![5.0, 20.0],
+        amplitude_dps: 100.0,
+        hold_s: 2.0,
+    }));
+    let mut s = super::session::Session::new(1.0);
+    s.restart_capture(plan);
+    let config = SimConfig {
+        rate_hz: 500.0,
+        ..SimConfig::default()
+    };
+    let mut imu = SimImu::new(config, Truth::random(3), 3).with_dynamics(GyroDynamics::random(3));
+    feed(&mut s, &mut imu, 1.0, table);
+    // 1.2 s of cycles: 0.2 s after trimming 0.5 s at each end, 2 s planned.
+    oscillate(&mut imu, 5.0, 6);
+    feed(&mut s, &mut imu, 3.5, table);
+    assert!(s.dynstep.captured.is_empty(), "{:?}", s.dynstep.captured);
+    let why = s.dynstep.rejection.clone().expect("a reason");
+    assert!(why.contains("5 Hz"), "{why}");
+    assert!(!super::dynamic_step::oscillating(&s));
+    for (f, cycles) in [(5.0, 16), (20.0, 61)] {
+        oscillate(&mut imu, f, cycles);
+        feed(&mut s, &mut imu, 1.2 + f64::from(cycles) / f + 1.0, table);
+    }
+    let got = &s.dynstep.captured;
+    assert_eq!(got.len(), 2, "{:?} {:?}", got, s.dynstep.rejection);
+    for (seg, f) in got.iter().zip([5.0, 20.0]) {
+        assert_eq!((seg.planned_hz, seg.mounting.to_string()), (f, "+z".into()));
+        assert!((seg.freq_hz / f - 1.0).abs() < 1e-4, "{seg:?}");
+        // Whole cycles: the segment spans its cycle count at the measured frequency.
+        let span = (seg.end - seg.start) as f64 / 500.0;
+        assert!(
+            (span * seg.freq_hz - seg.cycles as f64).abs() < 0.05,
+            "{seg:?}"
+        );
+        assert!(seg.cycles as f64 >= 2.0 * f, "{seg:?}");
+    }
+    let result = super::dynamic_step::estimate(&s).expect("an estimate");
+    assert_eq!(result.with_reference, table);
+    let z = result.axes[2].as_ref().unwrap();
+    assert_eq!(z.samples.len(), 2);
+    assert_eq!(z.samples[0].phase_deg.is_some(), table);
+}
+
+#[test]
+fn each_oscillation_is_captured_live_with_the_table_column() {
+    live_capture(true);
+}
+
+#[test]
+fn without_the_table_column_the_live_capture_measures_the_gain_only() {
+    live_capture(false);
+}
