@@ -36,22 +36,30 @@ fn model_curve(a: &AxisResponse) -> Vec<[f64; 3]> {
         .collect()
 }
 
+/// `value ± σ` with σ to two significant figures and the value to the same decimals (at
+/// least `min`, at most 6): a σ far below the last printed decimal would read as ± 0.
+pub(crate) fn with_std(value: f64, std: f64, min: usize) -> String {
+    let decimals = if std.is_finite() && std > 0.0 {
+        (1.0 - std.log10().floor()).clamp(min as f64, 6.0) as usize
+    } else {
+        min
+    };
+    format!("{value:.decimals$} ± {std:.decimals$}")
+}
+
 /// One sentence per axis: bandwidth and delays with 1σ.
 pub fn summary(a: &AxisResponse) -> String {
     let name = AXIS_NAMES[a.axis];
     match a.model {
         Some(m) if m.with_phase => format!(
-            "gyro {name}: −3 dB at {:.2} ± {:.2} Hz, delay {:.3} ± {:.3} ms, group delay {:.3} ms",
-            m.model.bandwidth_hz(),
-            m.bandwidth_std_hz,
-            m.model.delay_s * 1e3,
-            m.std[1] * 1e3,
+            "gyro {name}: −3 dB at {} Hz, delay {} ms, group delay {:.3} ms",
+            with_std(m.model.bandwidth_hz(), m.bandwidth_std_hz, 2),
+            with_std(m.model.delay_s * 1e3, m.std[1] * 1e3, 3),
             m.model.group_delay_s() * 1e3
         ),
         Some(m) => format!(
-            "gyro {name}: −3 dB at {:.2} ± {:.2} Hz (gain only: no table_dps, no delay)",
-            m.model.bandwidth_hz(),
-            m.bandwidth_std_hz
+            "gyro {name}: −3 dB at {} Hz (gain only: no table_dps, no delay)",
+            with_std(m.model.bandwidth_hz(), m.bandwidth_std_hz, 2)
         ),
         None => format!("gyro {name}: too few frequencies for a model"),
     }

@@ -188,7 +188,13 @@ pub fn background(s: &mut Session) {
     let Some(d) = s.plan.dynamic.clone() else {
         return;
     };
-    for line in scan(s, &d) {
+    let captured = scan(s, &d);
+    if !captured.is_empty() {
+        // As for a pose or a rate step: a new capture makes the last fit stale.
+        s.fit = super::session::FitState::Idle;
+        s.fit_started = false;
+    }
+    for line in captured {
         s.say(line);
     }
     if !(s.dynstep.auto && s.is_sim()) {

@@ -381,3 +381,12 @@ fn each_oscillation_is_captured_live_with_the_table_column() {
 fn without_the_table_column_the_live_capture_measures_the_gain_only() {
     live_capture(false);
 }
+
+#[test]
+fn a_tiny_1_sigma_is_printed_to_its_own_digits_not_as_zero() {
+    use super::bode::with_std;
+    assert_eq!(with_std(72.123_456, 0.001_23, 2), "72.1235 ± 0.0012");
+    assert_eq!(with_std(2.0, 0.5, 3), "2.000 ± 0.500");
+    assert_eq!(with_std(1.0, f64::NAN, 2), "1.00 ± NaN");
+    assert_eq!(with_std(1.0, 1e-12, 2), "1.000000 ± 0.000000");
+}
