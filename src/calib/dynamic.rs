@@ -25,9 +25,10 @@ use rustfft::num_complex::Complex64;
 
 /// The most frequencies a dynamic plan may list.
 pub const MAX_FREQUENCIES: usize = 100;
-/// Samples per cycle a planned frequency needs in the wizard: the zero-crossing detector
-/// interpolates linearly between samples, and at 8 per cycle its periods are good to a few per
-/// cent before the fine search (`dynsim`'s test of the highest supported frequency).
+/// Samples per cycle a planned frequency needs in the wizard ([`DynamicPlan::check_rate`];
+/// `fit` refuses only above Nyquist): the zero-crossing detector interpolates linearly between
+/// samples, and 8 per cycle is the fewest at which the estimate is tested against the issue's
+/// tolerances (`dynsim`'s `the_highest_frequency_the_wizard_allows_meets_the_tolerances`).
 pub const MIN_SAMPLES_PER_CYCLE: f64 = 8.0;
 /// Hysteresis of the zero-crossing detector, as a fraction of the planned amplitude: a gyro
 /// axis attenuated to a tenth of the table's rate still counts, a cross axis (a misalignment of
