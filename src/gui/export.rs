@@ -77,7 +77,8 @@ pub fn write_files(s: &Session, st: &Settings) -> Result<Vec<String>, String> {
         None => &s.samples[..],
     };
     // The recording first: the calibration names its hash.
-    write_recording(&p.rec, samples).map_err(|e| format!("{}: {e}", p.rec.display()))?;
+    let table = super::dynamic_step::table_column(s).map(|t| &t[..samples.len()]);
+    write_recording(&p.rec, samples, table).map_err(|e| format!("{}: {e}", p.rec.display()))?;
     let metadata = Metadata {
         unit_serial: st.unit_serial.clone(),
         operator: st.operator.clone(),
@@ -109,6 +110,10 @@ pub fn write_files(s: &Session, st: &Settings) -> Result<Vec<String>, String> {
     // The Noise step's curves the fit read its 1σ from, as `fit --noise` writes them.
     if let Some(n) = &s.noise {
         file.noise = Some(crate::io::calfile::NoiseBlock::of_file(n));
+    }
+    // The oscillating table's response, as `fit` writes it.
+    if let Some(d) = &s.dynamic {
+        file.attach_dynamic(d);
     }
     let json = file.to_json().map_err(|e| e.to_string())?;
     write(&p.cal, json.as_bytes())?;
@@ -281,11 +286,24 @@ fn sanitize(s: &str) -> String {
     }
 }
 
-fn write_recording(path: &Path, samples: &[crate::calib::samples::Sample]) -> std::io::Result<()> {
+/// The recording, with the table's column (`table_dps`) when the stream carried one.
+fn write_recording(
+    path: &Path,
+    samples: &[crate::calib::samples::Sample],
+    table: Option<&[f64]>,
+) -> std::io::Result<()> {
     crate::io::files::write_with(path, |w| {
-        let mut csv = CsvWriter::new(w, samples.iter().any(|s| s.temp_c.is_finite()))?;
-        for s in samples {
-            csv.write(s)?;
+        let temperature = samples.iter().any(|s| s.temp_c.is_finite());
+        let Some(table) = table else {
+            let mut csv = CsvWriter::new(w, temperature)?;
+            for s in samples {
+                csv.write(s)?;
+            }
+            return csv.flush();
+        };
+        let mut csv = CsvWriter::with_table(w, temperature)?;
+        for (s, t) in samples.iter().zip(table) {
+            csv.write_with_table(s, *t)?;
         }
         csv.flush()
     })

@@ -71,6 +71,8 @@ mod tests;
 #[cfg(test)]
 mod tests_dynamic;
 #[cfg(test)]
+mod tests_dynstep;
+#[cfg(test)]
 mod tests_free;
 #[cfg(test)]
 mod tests_records;

@@ -160,6 +160,8 @@ pub struct Session {
     /// This unit's noise from the Noise step, for the fit's 1σ and the file (kept over a
     /// cancelled capture of the same unit; dropped with the unit).
     pub noise: Option<Box<crate::io::noisefile::NoiseFile>>,
+    /// The oscillating table's live capture (a plan with `[dynamic]`) and the table column.
+    pub dynstep: super::dynamic_step::DynamicRun,
 }
 
 impl Session {
@@ -202,6 +204,7 @@ impl Session {
             thermal: Default::default(),
             dynamic: None,
             noise: None,
+            dynstep: Default::default(),
         }
     }
 
@@ -344,8 +347,9 @@ impl Session {
     /// Open the source the settings describe. The simulated unit starts streaming at once.
     pub fn open(&mut self, settings: &Settings) -> Result<(), String> {
         let (source, name) = if settings.use_sim {
+            let rate_hz = super::dynamic_step::sim_rate_hz(settings);
             let config = SimConfig {
-                rate_hz: 200.0,
+                rate_hz,
                 ..SimConfig::default()
             };
             // In a temperature chamber at room temperature: the same readings until it is set.
@@ -354,9 +358,10 @@ impl Session {
                 ..ChamberSpec::default()
             };
             let imu = SimImu::new(config, Truth::random(1), 1)
-                .with_thermal(Chamber::new(spec, 25.0), ThermalTruth::random(1));
+                .with_thermal(Chamber::new(spec, 25.0), ThermalTruth::random(1))
+                .with_dynamics(super::dynamic_step::sim_dynamics());
             let sim = LiveSim::spawn(imu, self.speed).map_err(|e| e.to_string())?;
-            self.connection = "simulated IMU, 200 Hz".into();
+            self.connection = format!("simulated IMU, {rate_hz} Hz");
             (Source::Sim(sim), "simulated IMU".to_string())
         } else {
             let port = settings.port.trim();
@@ -466,6 +471,7 @@ impl Session {
         self.fit_started = false;
         self.capture_started = true;
         self.thermal = Default::default();
+        self.dynstep = Default::default();
     }
 
     /// The plateau under way is captured: keep its captures and start the next one.
@@ -730,7 +736,7 @@ impl Session {
                     Ok(report) => FitState::Done(report),
                     Err(why) => FitState::Refused(why),
                 };
-                self.dynamic = super::dynamic_step::estimate(&self.plan, &self.samples);
+                self.dynamic = super::dynamic_step::estimate(self);
             }
         }
         super::free_results::poll(&mut self.fit);
@@ -740,6 +746,8 @@ impl Session {
         let Some(src) = &mut self.source else { return };
         let before = self.samples.len();
         let drained = src.drain(&mut self.samples);
+        self.dynstep
+            .sync_table(before, &drained.table_dps, self.samples.len());
         if let Some(w) = &mut self.tracking {
             w.samples(&self.samples[before..]);
         }
@@ -888,6 +896,11 @@ pub fn command_text(c: &Command) -> String {
         Command::Chamber(t) => format!("set the chamber to {t} °C"),
         Command::FreeMove { clip_gyro: false } => "turn it by hand to a new face".into(),
         Command::FreeMove { clip_gyro: true } => "flip it fast enough to clip the gyroscope".into(),
+        Command::Oscillate {
+            freq_hz,
+            amplitude_dps,
+            cycles,
+        } => format!("oscillate ±{amplitude_dps} °/s at {freq_hz} Hz for {cycles} cycles"),
     }
 }
 

@@ -182,7 +182,8 @@ pub fn hold_time_s(plan: &Plan) -> f64 {
         .free
         .as_ref()
         .map_or(0.0, |f| f.init_s + f.poses as f64 * f.hold_s);
-    poses + rates + free
+    let oscillations = plan.dynamic.as_ref().map_or(0.0, |d| d.duration_s());
+    poses + rates + free + oscillations
 }
 
 /// "1 h 24 min", "6 min", "30 s".
@@ -248,6 +249,10 @@ pub struct Settings {
     pub free_init_s: f64,
     /// A free plan's faces after the still start.
     pub free_poses: usize,
+    /// The simulated unit's sample rate, Hz (an oscillating table at 80 Hz needs 640 Hz).
+    pub sim_rate_hz: f64,
+    /// The oscillating table's part of the plan, as loaded (none: no oscillations).
+    pub dynamic: Option<Box<crate::calib::plan::DynamicPlan>>,
 }
 
 impl Default for Settings {
@@ -288,6 +293,8 @@ impl Default for Settings {
             plateaus_c: String::new(),
             free_init_s: FreePlan::default().init_s,
             free_poses: FreePlan::default().poses,
+            sim_rate_hz: 200.0,
+            dynamic: None,
         }
     }
 }
@@ -326,6 +333,7 @@ impl Settings {
     /// Put a loaded plan's values into the fields.
     pub fn apply_plan(&mut self, plan: &Plan) {
         self.preset = Preset::of(plan);
+        self.dynamic = plan.dynamic.clone();
         self.pose_hold_s = plan.accelerometer.hold_s;
         self.gravity = plan.gravity();
         self.earth_rate = plan.earth_rate;
@@ -389,6 +397,7 @@ impl Settings {
             let tp = crate::calib::thermal::ThermalPlan::new(plateaus);
             plan.thermal = Some(Box::new(tp));
         }
+        plan.dynamic = self.dynamic.clone();
         plan.validate().map_err(|e| e.to_string())?;
         Ok(plan)
     }

@@ -604,6 +604,33 @@ pub struct ResponseModel {
     pub chi2_dof: f64,
 }
 
+impl CalibrationFile {
+    /// Put the dynamic result into the file: `gyroscope.frequency_response`, and where the
+    /// rate-table fit estimated the gyro's offset only (no `[gyroscope]` steps), the 12
+    /// parameters from the oscillations in the top-level gyroscope block (`memscal fit` and
+    /// the wizard's export alike).
+    pub fn attach_dynamic(&mut self, r: &DynamicResult) {
+        let g = &mut self.gyroscope;
+        g.frequency_response = Some(FrequencyResponse::new(r));
+        let Some(cal) = r.calibration else { return };
+        if g.scope != "offset_only" {
+            return;
+        }
+        let est = Estimate {
+            cal,
+            std: r.std.map(|s| if s.is_finite() { s } else { 0.0 }),
+            scope: ModelScope::Full,
+            noise_var: Vector3::zeros(),
+            misfit: Vector3::zeros(),
+            n: r.still_samples,
+        };
+        let mut block = TriadBlock::from_estimate(Triad::Gyroscope, &est, g.residual_rms);
+        block.method = Method::Ft.name().into();
+        block.frequency_response = g.frequency_response.take();
+        *g = block;
+    }
+}
+
 impl FrequencyResponse {
     /// The block for a dynamic result.
     pub fn new(r: &DynamicResult) -> FrequencyResponse {

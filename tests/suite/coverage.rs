@@ -115,8 +115,8 @@ fn session_of(
                 mounting = m;
                 continue;
             }
-            // No chamber nor free move in these sessions.
-            Command::Chamber(_) | Command::FreeMove { .. } => continue,
+            // No chamber, free move nor oscillating table in these sessions.
+            Command::Chamber(_) | Command::FreeMove { .. } | Command::Oscillate { .. } => continue,
             Command::Rate(r) => SegmentKind::Rate {
                 mounting,
                 rate_dps: r,

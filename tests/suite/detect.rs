@@ -18,7 +18,10 @@ fn kind_of(h: &Hold, mounting: &mut SignedAxis) -> Option<SegmentKind> {
             mounting: *mounting,
             rate_dps: r,
         }),
-        Command::Rate(_) | Command::Chamber(_) | Command::FreeMove { .. } => None,
+        Command::Rate(_)
+        | Command::Chamber(_)
+        | Command::FreeMove { .. }
+        | Command::Oscillate { .. } => None,
     }
 }
 
