@@ -278,17 +278,21 @@ fn bars(values: &[f64]) -> Vec<Bar> {
 
 fn residual_plots(ui: &mut egui::Ui, r: &FreeReport) {
     ui.columns(2, |cols| {
-        cols[0].label("Residual per still window, |T a + c| - g, m/s²");
+        // In mm/s²: a good fit's residuals are tenths of one, which m/s² labels print as "0.00".
+        cols[0].label("Residual per still window, |T a + c| - g, mm/s²");
+        let mm: Vec<f64> = r.accel.norm_errors.iter().map(|v| v * 1e3).collect();
         Plot::new("free window residuals")
             .height(150.0)
             .x_axis_label("window")
+            .y_grid_spacer(super::plots::nice_grid)
             .show(&mut cols[0], |p| {
-                p.bar_chart(BarChart::new("m/s²", bars(&r.accel.norm_errors)));
+                p.bar_chart(BarChart::new("mm/s²", bars(&mm)));
             });
         cols[1].label("Residual per move: gravity after it against the gyroscope, degrees");
         Plot::new("free move residuals")
             .height(150.0)
             .x_axis_label("move")
+            .y_grid_spacer(super::plots::nice_grid)
             .show(&mut cols[1], |p| {
                 p.bar_chart(BarChart::new("°", bars(&r.gyro.move_errors_deg)));
             });

@@ -189,7 +189,7 @@ pub fn time_series(
 /// Grid lines at 1-2-5 steps, about four labelled ones over the visible range: egui_plot's
 /// default powers of ten leave a ±3 mg noise band with one label ("0"), since a label needs
 /// 20 px and 1 mg is less than that at this height.
-fn nice_grid(input: egui_plot::GridInput) -> Vec<GridMark> {
+pub(super) fn nice_grid(input: egui_plot::GridInput) -> Vec<GridMark> {
     let (lo, hi) = input.bounds;
     let span = hi - lo;
     if !(span.is_finite() && span > 0.0) {
