@@ -26,6 +26,7 @@ pub mod sim;
 pub mod spectra;
 pub mod text;
 pub mod thermal;
+pub mod thermal_noise;
 pub mod thermal_sim;
 pub mod uncertainty;
 pub mod verify;

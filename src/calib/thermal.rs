@@ -23,6 +23,8 @@ use super::model::{Triad, TriadCalibration, PARAM_NAMES};
 use super::plan::{Plan, PlanError};
 use super::samples::Sample;
 use super::segments::{Segment, SegmentKind};
+use super::thermal_noise::{self, RowErrors};
+use super::uncertainty::DriftModel;
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -482,6 +484,8 @@ pub struct ThermalObs {
     /// `Σ (u − ū)(u − ū)ᵀ`.
     pub scatter: Matrix3<f64>,
     pub reference: Vector3<f64>,
+    /// Start and end of its samples, s (what the drift between two means depends on).
+    pub span_s: (f64, f64),
 }
 
 impl ThermalObs {
@@ -524,7 +528,20 @@ impl ThermalObs {
             dt_pow: dt_pow.map(|p| p / n),
             scatter,
             reference: Vector3::zeros(),
+            span_s: span_of(samples),
         }
+    }
+}
+
+/// The time a run of samples covers, s: first sample to one period past the last.
+fn span_of(samples: &[Sample]) -> (f64, f64) {
+    match (samples.first(), samples.last()) {
+        (Some(a), Some(b)) if samples.len() > 1 => {
+            let dt = (b.t_s - a.t_s) / (samples.len() - 1) as f64;
+            (a.t_s, b.t_s + dt)
+        }
+        (Some(a), _) => (a.t_s, a.t_s),
+        _ => (0.0, 0.0),
     }
 }
 
@@ -687,11 +704,16 @@ fn solve_row(
 /// curves alone (the unit does not move, so they say nothing of `T`: their `T(ΔT) ū` is taken
 /// from the plateaus), the accelerometer's along gravity only; where the model's order cannot
 /// follow them, a variance estimated from their residuals weighs them down.
+///
+/// The 1σ are those of the resulting linear estimator under the whole error model
+/// ([`super::thermal_noise`]): with `drift` (the noise record's model) the bias drift between
+/// the means, and for the gyroscope the tilt of each rate-table mounting.
 pub fn fit_triad(
     obs: &[ThermalObs],
     triad: Triad,
     orders: Orders,
     full: bool,
+    drift: Option<&DriftModel>,
 ) -> Result<ThermalTriad, ThermalError> {
     let mut m = ThermalTriad {
         orders,
@@ -704,17 +726,139 @@ pub fn fit_triad(
         std_offset: [Vector3::zeros(); 4],
         misfit: Vector3::zeros(),
     };
-    for i in 0..3 {
-        fit_row(obs, triad, orders, full, i, &mut m)?;
+    let variogram = drift.map(|d| {
+        let spans: Vec<(f64, f64)> = obs.iter().map(|o| o.span_s).collect();
+        thermal_noise::sparse(d).variogram(&spans)
+    });
+    let rows: Vec<RowFit> = (0..3)
+        .map(|i| fit_row(obs, triad, orders, full, i, variogram.as_ref()))
+        .collect::<Result<_, _>>()?;
+    // One fixture: the mountings' tilt variance is the same on every axis.
+    let parts: Vec<(f64, f64)> = rows
+        .iter()
+        .map(|row| {
+            let r = row.errors.residual_maker();
+            thermal_noise::moment(
+                &row.residuals(),
+                &r,
+                &row.errors.sigma(0.0),
+                &row.errors.tilt,
+            )
+        })
+        .collect();
+    let tilt_var = thermal_noise::pooled(&parts);
+    for (i, row) in rows.iter().enumerate() {
+        let cov = row.errors.covariance(tilt_var);
+        let (chi2, expected) = row.errors.chi2(&row.residuals(), &row.w, tilt_var);
+        let dof = row.w.len().saturating_sub(row.ts.len());
+        let misfit = if expected > 0.0 { chi2 / expected } else { 0.0 };
+        let widen = if dof > 0 && misfit * dof as f64 > super::ls::chi2_q99(dof) {
+            misfit
+        } else {
+            1.0
+        };
+        m.misfit[i] = misfit;
+        for (b, term) in row.ts.iter().enumerate() {
+            let (x, s) = (row.x[b], (widen * cov[(b, b)]).max(0.0).sqrt());
+            match *term {
+                Term::Matrix(j) => (m.t0[(i, j)], m.std_t0[(i, j)]) = (x, s),
+                Term::Slope(j) => (m.t1[(i, j)], m.std_t1[(i, j)]) = (x, s),
+                Term::Offset(k) => (m.offset[k][i], m.std_offset[k][i]) = (x, s),
+            }
+        }
     }
     Ok(m)
 }
 
-/// One row's design: regressors, targets and each observation's base variance.
-struct Design {
-    h: DMatrix<f64>,
+/// One row's solution, its weights and its estimator with the errors' make-up.
+struct RowFit {
+    ts: Vec<Term>,
+    x: DVector<f64>,
+    /// The targets of the observations used (the ramp windows' before `T(ΔT) ū` is taken off).
     r: DVector<f64>,
-    base: Vec<f64>,
+    w: DVector<f64>,
+    errors: RowErrors,
+}
+
+impl RowFit {
+    fn residuals(&self) -> DVector<f64> {
+        &self.r - &self.errors.h * &self.x
+    }
+}
+
+/// The solution of a weighted design and its estimator `L` (`x = L r`).
+fn solve_l(
+    h: &DMatrix<f64>,
+    w: &DVector<f64>,
+    r: &DVector<f64>,
+) -> Result<(DVector<f64>, DMatrix<f64>), usize> {
+    let (x, inv) = solve_row(h, w, r)?;
+    let htw = DMatrix::from_fn(h.ncols(), h.nrows(), |b, a| h[(a, b)] * w[a]);
+    Ok((x, inv * htw))
+}
+
+/// The observations row `i` uses: the plateau segments, then the ramp windows (the
+/// accelerometer's along gravity only).
+fn row_observations(obs: &[ThermalObs], triad: Triad, i: usize) -> (Vec<usize>, usize) {
+    let plateau = (0..obs.len()).filter(|&k| obs[k].plateau.is_some());
+    let ramp = (0..obs.len()).filter(|&k| {
+        obs[k].plateau.is_none() && (triad == Triad::Gyroscope || obs[k].kind.up().index == i)
+    });
+    let used: Vec<usize> = plateau.collect();
+    let np = used.len();
+    (used.into_iter().chain(ramp).collect(), np)
+}
+
+/// Per rate-table mounting at a plateau, the loading of its tilt on row `i`: each rate step
+/// on a mounting across `i` reads `ω θ_i` more than its reference.
+fn tilt_loading(obs: &[ThermalObs], used: &[usize], triad: Triad, i: usize) -> DMatrix<f64> {
+    let mut groups: Vec<(Option<usize>, SignedAxis)> = Vec::new();
+    let mut cells: Vec<(usize, usize, f64)> = Vec::new();
+    for (a, &k) in used.iter().enumerate() {
+        let o = &obs[k];
+        let SegmentKind::Rate { mounting, rate_dps } = o.kind else {
+            continue;
+        };
+        if triad != Triad::Gyroscope || mounting.index == i {
+            continue;
+        }
+        let key = (o.plateau, mounting);
+        let g = groups.iter().position(|x| *x == key).unwrap_or_else(|| {
+            groups.push(key);
+            groups.len() - 1
+        });
+        cells.push((a, g, rate_dps.to_radians()));
+    }
+    let mut z = DMatrix::zeros(used.len(), groups.len());
+    for (a, g, w) in cells {
+        z[(a, g)] = w;
+    }
+    z
+}
+
+/// The drift's variogram of row `i` over the observations used: each axis's weighted by the
+/// square of the row's matrix coefficient on it.
+fn row_drift(variogram: &[DMatrix<f64>; 3], used: &[usize], t_row: Vector3<f64>) -> DMatrix<f64> {
+    DMatrix::from_fn(used.len(), used.len(), |a, b| {
+        (0..3)
+            .map(|j| t_row[j] * t_row[j] * variogram[j][(used[a], used[b])])
+            .sum()
+    })
+}
+
+/// The selection columns of the observations flagged.
+fn selection(flags: &[bool]) -> DMatrix<f64> {
+    let picked: Vec<usize> = (0..flags.len()).filter(|&a| flags[a]).collect();
+    DMatrix::from_fn(flags.len(), picked.len(), |a, c| {
+        f64::from(u8::from(picked[c] == a))
+    })
+}
+
+/// The variance of the flagged observations beyond the rest of the error model, by moments.
+fn excess(errors: &RowErrors, e: &DVector<f64>, flags: &[bool]) -> f64 {
+    let r = errors.residual_maker();
+    let part = thermal_noise::moment(e, &r, &errors.sigma(0.0), &selection(flags));
+    thermal_noise::pooled(&[part])
 }
 
 fn fit_row(
@@ -723,8 +867,8 @@ fn fit_row(
     orders: Orders,
     full: bool,
     i: usize,
-    m: &mut ThermalTriad,
-) -> Result<(), ThermalError> {
+    variogram: Option<&[DMatrix<f64>; 3]>,
+) -> Result<RowFit, ThermalError> {
     let ts = terms(i, orders, full);
     let singular = |rank| ThermalError::Singular {
         triad,
@@ -732,78 +876,147 @@ fn fit_row(
         rank,
         params: ts.len(),
     };
-    let plateau: Vec<&ThermalObs> = obs.iter().filter(|o| o.plateau.is_some()).collect();
-    let ramp: Vec<&ThermalObs> = obs
-        .iter()
-        .filter(|o| o.plateau.is_none() && (triad == Triad::Gyroscope || o.kind.up().index == i))
-        .collect();
+    let (used, np) = row_observations(obs, triad, i);
+    let n = used.len();
     // Without a fitted T the reading itself is moved to the left: r − u = c(ΔT).
     let target = |o: &ThermalObs| o.reference[i] - if full { 0.0 } else { o.u[i] };
-    let h = DMatrix::from_fn(plateau.len(), ts.len(), |a, b| regressor(plateau[a], ts[b]));
-    let r = DVector::from_iterator(plateau.len(), plateau.iter().map(|o| target(o)));
-    let var = row_variance(&plateau, &h, &r, i, full, &ts).max(f64::MIN_POSITIVE);
-    let cross = |o: &ThermalObs| triad == Triad::Accelerometer && o.kind.up().index != i;
-    let base: Vec<f64> = plateau.iter().map(|o| var / o.n.max(1) as f64).collect();
-    let is_cross: Vec<bool> = plateau.iter().map(|o| cross(o)).collect();
-    let mut d = Design { h, r, base };
-    let (mut x, mut inv) = solve_row(&d.h, &weights(&d.base, &[]), &d.r).map_err(singular)?;
-    let mut extra = vec![0.0; d.base.len()];
-    if triad == Triad::Accelerometer {
-        let v = excess(&d, &x, &is_cross);
-        if v > 0.0 {
-            extra = is_cross.iter().map(|c| if *c { v } else { 0.0 }).collect();
-            (x, inv) = solve_row(&d.h, &weights(&d.base, &extra), &d.r).map_err(singular)?;
-        }
-    }
-    if !ramp.is_empty() {
-        // T(ΔT) ū of each window from the plateaus' solve; only the offset terms are free.
-        let n0 = d.base.len();
-        let mut h = d.h.clone().resize_vertically(n0 + ramp.len(), 0.0);
-        let mut r = d.r.clone().resize_vertically(n0 + ramp.len(), 0.0);
-        for (a, o) in ramp.iter().enumerate() {
-            let mut known = 0.0;
-            for (b, t) in ts.iter().enumerate() {
-                match t {
-                    Term::Offset(_) => h[(n0 + a, b)] = regressor(o, *t),
-                    _ => known += x[b] * regressor(o, *t),
-                }
-            }
-            r[n0 + a] = target(o) - known;
-        }
-        d.h = h;
-        d.r = r;
-        d.base.extend(ramp.iter().map(|o| var / o.n.max(1) as f64));
-        extra.resize(d.base.len(), 0.0);
-        (x, inv) = solve_row(&d.h, &weights(&d.base, &extra), &d.r).map_err(singular)?;
-        let is_ramp: Vec<bool> = (0..d.base.len()).map(|a| a >= n0).collect();
-        let v = excess(&d, &x, &is_ramp);
-        if v > 0.0 {
-            for e in extra.iter_mut().skip(n0) {
-                *e = v;
-            }
-            (x, inv) = solve_row(&d.h, &weights(&d.base, &extra), &d.r).map_err(singular)?;
-        }
-    }
-    let w = weights(&d.base, &extra);
-    let e = &d.r - &d.h * &x;
-    let chi2: f64 = e.iter().zip(w.iter()).map(|(e, w)| w * e * e).sum();
-    let dof = d.base.len().saturating_sub(ts.len());
-    let misfit = if dof > 0 { chi2 / dof as f64 } else { 0.0 };
-    let widen = if dof > 0 && chi2 > super::ls::chi2_q99(dof) {
-        misfit
-    } else {
-        1.0
+    let h = DMatrix::from_fn(n, ts.len(), |a, b| regressor(&obs[used[a]], ts[b]));
+    let r = DVector::from_iterator(n, used.iter().map(|&k| target(&obs[k])));
+    let plateau: Vec<&ThermalObs> = used[..np].iter().map(|&k| &obs[k]).collect();
+    let hp = h.rows(0, np).into_owned();
+    let rp = r.rows(0, np).into_owned();
+    let var = row_variance(&plateau, &hp, &rp, i, full, &ts).max(f64::MIN_POSITIVE);
+    let base: Vec<f64> = used.iter().map(|&k| var / obs[k].n.max(1) as f64).collect();
+    let total: f64 = used.iter().map(|&k| obs[k].n as f64).sum();
+    let c0 = ts.iter().position(|t| *t == Term::Offset(0)).unwrap_or(0);
+    let mut errors = RowErrors {
+        h: hp.clone(),
+        l: DMatrix::zeros(ts.len(), np),
+        white: DVector::from_column_slice(&base[..np]),
+        drift: None,
+        tilt: DMatrix::zeros(np, 0),
+        share: DVector::from_iterator(np, used[..np].iter().map(|&k| obs[k].n as f64 / total)),
+        c0,
     };
-    m.misfit[i] = misfit;
-    for (b, term) in ts.iter().enumerate() {
-        let s = (widen * inv[(b, b)]).max(0.0).sqrt();
-        match *term {
-            Term::Matrix(j) => (m.t0[(i, j)], m.std_t0[(i, j)]) = (x[b], s),
-            Term::Slope(j) => (m.t1[(i, j)], m.std_t1[(i, j)]) = (x[b], s),
-            Term::Offset(k) => (m.offset[k][i], m.std_offset[k][i]) = (x[b], s),
+    let mut extra = vec![0.0; n];
+    let (mut x1, mut l1) = solve_l(&hp, &weights(&base[..np], &[]), &rp).map_err(singular)?;
+    let t_row = Vector3::from_fn(|j, _| {
+        ts.iter()
+            .position(|t| *t == Term::Matrix(j))
+            .map_or(f64::from(u8::from(j == i)), |b| x1[b])
+    });
+    let drift_all = variogram.map(|v| row_drift(v, &used, t_row));
+    errors.drift = drift_all
+        .as_ref()
+        .map(|d| d.view((0, 0), (np, np)).into_owned());
+    errors.l = l1.clone();
+    if triad == Triad::Accelerometer {
+        let is_cross: Vec<bool> = plateau.iter().map(|o| o.kind.up().index != i).collect();
+        let v = excess(&errors, &(&rp - &hp * &x1), &is_cross);
+        if v > 0.0 {
+            for (e, c) in extra.iter_mut().zip(&is_cross) {
+                *e = if *c { v } else { 0.0 };
+            }
+            (x1, l1) = solve_l(&hp, &weights(&base[..np], &extra[..np]), &rp).map_err(singular)?;
         }
     }
-    Ok(())
+    let (x, l, w) = if n == np {
+        let w = weights(&base, &extra);
+        (x1, l1, w)
+    } else {
+        ramp_solve(
+            &h,
+            &r,
+            &ts,
+            np,
+            &base,
+            &mut extra,
+            (&x1, &l1),
+            drift_all.as_ref(),
+        )
+        .map_err(singular)?
+    };
+    errors.h = h;
+    errors.l = l;
+    errors.white = DVector::from_iterator(n, base.iter().zip(&extra).map(|(b, e)| b + e));
+    errors.drift = drift_all;
+    errors.tilt = tilt_loading(obs, &used, triad, i);
+    errors.share = DVector::from_iterator(n, used.iter().map(|&k| obs[k].n as f64 / total));
+    Ok(RowFit {
+        ts,
+        x,
+        r,
+        w,
+        errors,
+    })
+}
+
+/// A row's solution, its estimator `x = L r` and its weights.
+type Solved = (DVector<f64>, DMatrix<f64>, DVector<f64>);
+
+/// The second solve, with the ramp windows: their `T(ΔT) ū` from the plateaus' solve `x1`, the
+/// offset terms free; then their excess variance, and again. Returns the solution, the whole
+/// estimator `x = L r` over every observation (through `x1 = L1 r_plateau`), and the weights.
+#[allow(clippy::too_many_arguments)]
+fn ramp_solve(
+    h: &DMatrix<f64>,
+    r: &DVector<f64>,
+    ts: &[Term],
+    np: usize,
+    base: &[f64],
+    extra: &mut [f64],
+    (x1, l1): (&DVector<f64>, &DMatrix<f64>),
+    drift: Option<&DMatrix<f64>>,
+) -> Result<Solved, usize> {
+    let (n, p) = (h.nrows(), ts.len());
+    // K: the ramp rows' T terms; the stacked design keeps only their offset terms.
+    let k = DMatrix::from_fn(n - np, p, |a, b| match ts[b] {
+        Term::Offset(_) => 0.0,
+        _ => h[(np + a, b)],
+    });
+    let mut h2 = h.clone();
+    for a in np..n {
+        for (b, t) in ts.iter().enumerate() {
+            if !matches!(t, Term::Offset(_)) {
+                h2[(a, b)] = 0.0;
+            }
+        }
+    }
+    let mut r2 = r.clone();
+    let known = &k * x1;
+    for a in np..n {
+        r2[a] -= known[a - np];
+    }
+    let whole = |l2: DMatrix<f64>| {
+        let correction = l2.columns(np, n - np) * &k * l1;
+        let mut l = l2;
+        let mut left = l.columns_mut(0, np);
+        left -= correction;
+        l
+    };
+    let w = weights(base, extra);
+    let (mut x, l2) = solve_l(&h2, &w, &r2)?;
+    let mut l = whole(l2);
+    let errors = RowErrors {
+        h: h.clone(),
+        l: l.clone(),
+        white: DVector::from_iterator(n, base.iter().zip(extra.iter()).map(|(b, e)| b + e)),
+        drift: drift.cloned(),
+        tilt: DMatrix::zeros(n, 0),
+        share: DVector::zeros(n),
+        c0: 0,
+    };
+    let is_ramp: Vec<bool> = (0..n).map(|a| a >= np).collect();
+    let v = excess(&errors, &(r - h * &x), &is_ramp);
+    if v > 0.0 {
+        for e in extra.iter_mut().skip(np) {
+            *e = v;
+        }
+        let l2;
+        (x, l2) = solve_l(&h2, &weights(base, extra), &r2)?;
+        l = whole(l2);
+    }
+    Ok((x, l, weights(base, extra)))
 }
 
 /// Inverse variances: each observation's base variance plus its extra (none when shorter).
@@ -814,17 +1027,6 @@ fn weights(base: &[f64], extra: &[f64]) -> DVector<f64> {
             .enumerate()
             .map(|(a, b)| 1.0 / (b + extra.get(a).copied().unwrap_or(0.0))),
     )
-}
-
-/// The variance of the selected observations' residuals beyond their noise (≥ 0).
-fn excess(d: &Design, x: &DVector<f64>, selected: &[bool]) -> f64 {
-    let e = &d.r - &d.h * x;
-    let (sum, count) = (0..d.base.len())
-        .filter(|&a| selected[a])
-        .fold((0.0, 0usize), |(s, c), a| {
-            (s + e[a] * e[a] - d.base[a], c + 1)
-        });
-    (sum / count.max(1) as f64).max(0.0)
 }
 
 /// The per-sample noise variance of row `i`: the within-segment scatter mapped through the
@@ -1160,8 +1362,27 @@ pub fn calibrate(
     let acc_obs = observations(samples, &a, plan, Triad::Accelerometer, t_ref);
     let gyr_obs = observations(samples, &a, plan, Triad::Gyroscope, t_ref);
     let refuse = |e| ThermalRefusal::Thermal(vec![e]);
-    let accel = fit_triad(&acc_obs, Triad::Accelerometer, orders, true).map_err(refuse)?;
-    let gyro = fit_triad(&gyr_obs, Triad::Gyroscope, orders, gyro_full).map_err(refuse)?;
+    let drift = |t: Triad| {
+        let record = settings.noise.as_ref()?;
+        DriftModel::from_curve(record.of(t))
+    };
+    let (acc_drift, gyr_drift) = (drift(Triad::Accelerometer), drift(Triad::Gyroscope));
+    let accel = fit_triad(
+        &acc_obs,
+        Triad::Accelerometer,
+        orders,
+        true,
+        acc_drift.as_ref(),
+    )
+    .map_err(refuse)?;
+    let gyro = fit_triad(
+        &gyr_obs,
+        Triad::Gyroscope,
+        orders,
+        gyro_full,
+        gyr_drift.as_ref(),
+    )
+    .map_err(refuse)?;
     let measured: Vec<f64> = a.plateaus.iter().filter_map(|p| p.measured_c).collect();
     let lo = measured.iter().copied().fold(f64::INFINITY, f64::min);
     let hi = measured.iter().copied().fold(f64::NEG_INFINITY, f64::max);
@@ -1332,10 +1553,9 @@ mod tests {
         assert_eq!(ThermalPlan::new(vec![-10.0, 10.0, 40.0]).reference(), 10.0);
     }
 
-    /// Noise-free observations of a known model are fitted exactly, by hand-built means.
-    #[test]
-    fn a_known_model_is_recovered_exactly_from_its_means() {
-        let truth = ThermalTriad {
+    /// A simulated unit's true thermal model (correction form, reference 25 °C).
+    fn truth() -> ThermalTriad {
+        ThermalTriad {
             orders: Orders::determined(5),
             full: true,
             t0: Matrix3::new(1.01, 0.002, -0.003, 0.001, 0.99, 0.004, -0.002, 0.003, 1.02),
@@ -1350,9 +1570,14 @@ mod tests {
             std_t1: Matrix3::zeros(),
             std_offset: [Vector3::zeros(); 4],
             misfit: Vector3::zeros(),
-        };
+        }
+    }
+
+    /// The six poses' exact segment means of `truth` at each of the plateaus `dts` (°C from
+    /// the reference).
+    fn exact_obs(truth: &ThermalTriad, dts: &[f64]) -> Vec<ThermalObs> {
         let mut obs = Vec::new();
-        for (p, dt) in [-35.0, -15.0, 0.0, 15.0, 35.0].into_iter().enumerate() {
+        for (p, &dt) in dts.iter().enumerate() {
             let cal = truth.at(dt);
             for pose in SignedAxis::ALL {
                 let r = pose.unit() * 9.8;
@@ -1367,10 +1592,80 @@ mod tests {
                     dt_pow: [1.0, dt, dt * dt, dt * dt * dt],
                     scatter: Matrix3::identity() * 1e-6,
                     reference: r,
+                    span_s: (0.0, 0.0),
                 });
             }
         }
-        let m = fit_triad(&obs, Triad::Accelerometer, Orders::determined(5), true).unwrap();
+        obs
+    }
+
+    /// The orders the plateaus are said to determine are exactly those they do: against a
+    /// simulated unit whose offsets are polynomials of that order, the stated orders recover
+    /// it exactly, and an offset order one higher is not determined (the solve is singular) —
+    /// and is refused by name before any solve.
+    #[test]
+    fn the_stated_orders_are_what_the_plateaus_determine() {
+        let all = [-35.0, -15.0, 0.0, 15.0, 35.0];
+        for plateaus in 1..=4 {
+            let dts = &all[..plateaus];
+            let orders = Orders::determined(plateaus);
+            let mut unit = truth();
+            unit.orders = orders;
+            for k in orders.offset + 1..4 {
+                unit.offset[k] = Vector3::zeros();
+            }
+            if orders.scale == 0 {
+                unit.t1 = Matrix3::zeros();
+            } else if orders.misalignment == 0 {
+                unit.t1 = Matrix3::from_diagonal(&unit.t1.diagonal());
+            }
+            let obs = exact_obs(&unit, dts);
+            let m = fit_triad(&obs, Triad::Accelerometer, orders, true, None).unwrap();
+            let err = (m.t0 - unit.t0).amax().max((m.t1 - unit.t1).amax());
+            let off = (0..4)
+                .map(|k| (m.offset[k] - unit.offset[k]).amax())
+                .fold(0.0, f64::max);
+            assert!(
+                err < 1e-9 && off < 1e-8,
+                "{plateaus} plateaus: {err:e} {off:e}"
+            );
+            let higher = Orders {
+                offset: orders.offset + 1,
+                ..orders
+            };
+            if higher.offset <= MAX_OFFSET_ORDER {
+                let e = fit_triad(&obs, Triad::Accelerometer, higher, true, None).unwrap_err();
+                assert!(
+                    matches!(e, ThermalError::Singular { .. }),
+                    "{plateaus}: {e}"
+                );
+            }
+            let captured: Vec<f64> = dts.iter().map(|d| 25.0 + d).collect();
+            let tp = ThermalPlan {
+                offset_order: Some(higher.offset),
+                ..ThermalPlan::new(captured.clone())
+            };
+            let refused = choose_orders(&tp, &captured).unwrap_err();
+            assert!(
+                matches!(refused[..], [ThermalError::OrderTooHigh { curve: Curve::Offset, asked, max, .. }] if asked == higher.offset && max == orders.offset),
+                "{refused:?}"
+            );
+        }
+    }
+
+    /// Noise-free observations of a known model are fitted exactly, by hand-built means.
+    #[test]
+    fn a_known_model_is_recovered_exactly_from_its_means() {
+        let truth = truth();
+        let obs = exact_obs(&truth, &[-35.0, -15.0, 0.0, 15.0, 35.0]);
+        let m = fit_triad(
+            &obs,
+            Triad::Accelerometer,
+            Orders::determined(5),
+            true,
+            None,
+        )
+        .unwrap();
         assert!((m.t0 - truth.t0).amax() < 1e-10, "{}", m.t0 - truth.t0);
         assert!((m.t1 - truth.t1).amax() < 1e-12);
         for k in 0..4 {

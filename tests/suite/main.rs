@@ -21,3 +21,4 @@ mod records;
 mod recovery;
 mod refusal;
 mod thermal;
+mod thermal_coverage;

@@ -414,11 +414,10 @@ fn truth_coefficients(truth: &Truth, drift: &ThermalTruth, accel: bool) -> Vec<(
     out
 }
 
-/// The 1σ of every coefficient against the truth, where the model's noise assumptions hold:
-/// white noise, quantisation and saturation on; no bias random walk and no placement tilt (a
-/// walk that follows the plateaus in time, and the tilt of each rate-table mounting, look to
-/// the fit like drift with temperature and like misalignment: no residual shows them, so no
-/// 1σ can include them — docs/estimators.md says so).
+/// The 1σ of every coefficient against the truth without a noise record: white noise,
+/// quantisation and saturation on, no bias random walk and no placement tilt (a walk that
+/// follows the plateaus in time needs the noise record to be seen; `thermal_coverage.rs` covers
+/// walk and tilt with one, over 200 units).
 #[test]
 fn the_1_sigma_of_the_coefficients_covers_the_truth() {
     let plan = Plan::from_toml(&format!("{PLAN}{TRAIN_C}")).unwrap();
