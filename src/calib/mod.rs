@@ -28,5 +28,6 @@ pub mod text;
 pub mod thermal;
 pub mod thermal_noise;
 pub mod thermal_sim;
+pub mod thermal_verify;
 pub mod uncertainty;
 pub mod verify;

@@ -107,6 +107,34 @@ pub struct Check {
     pub limit: f64,
     pub unit: &'static str,
     pub pass: bool,
+    /// The chamber plateau or temperature it was made at (a plan with `[thermal]`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub at: Option<At>,
+}
+
+/// Where on the temperature scale a check was made: the plateau of a thermal plan its segments
+/// lie on (`None`: on none), and their measured mean temperature.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct At {
+    /// The planned plateau, °C.
+    pub plateau_c: Option<f64>,
+    /// Mean `temp_c` of its samples, °C (`None`: nothing captured there).
+    pub temp_c: Option<f64>,
+}
+
+impl At {
+    /// How a check's name says it: " at 50 °C" (a plateau), " at 37.2 °C" (measured).
+    fn suffix(at: Option<At>) -> String {
+        match at {
+            Some(At {
+                plateau_c: Some(p), ..
+            }) => format!(" at {p} °C"),
+            Some(At {
+                temp_c: Some(t), ..
+            }) => format!(" at {t:.1} °C"),
+            _ => String::new(),
+        }
+    }
 }
 
 impl std::fmt::Display for Check {
@@ -147,6 +175,7 @@ fn check(kind: CheckKind, name: String, value: f64, limit: f64, unit: &'static s
         value,
         limit,
         unit,
+        at: None,
     }
 }
 
@@ -170,8 +199,49 @@ pub fn verify(
     c: &Correction,
     tol: &Tolerances,
 ) -> Verification {
+    if let Some(tp) = &plan.thermal {
+        return super::thermal_verify::verify_plateaus(samples, segments, plan, tp, c, tol);
+    }
+    Verification {
+        checks: checks_at(samples, segments, plan, c, tol, None),
+    }
+}
+
+/// The mean corrected readings of a pose: the segment, specific force and rate.
+pub(super) type PoseMean = (Segment, Vector3<f64>, Vector3<f64>);
+
+/// Every check of one group of segments (all of them, or one plateau's), named with `at`.
+pub(super) fn checks_at(
+    samples: &[Sample],
+    segments: &[Segment],
+    plan: &Plan,
+    c: &Correction,
+    tol: &Tolerances,
+    at: Option<At>,
+) -> Vec<Check> {
+    let (mut checks, pose_means) = segment_checks(samples, segments, plan, c, tol, at);
+    let sfx = At::suffix(at);
+    checks.extend(missing(segments, plan, &sfx));
+    checks.extend(accel_bias(&pose_means, tol, &sfx));
+    checks.extend(gyro_bias(&pose_means, plan, tol, &sfx));
+    for c in &mut checks {
+        c.at = at;
+    }
+    checks
+}
+
+/// The check of each pose and rate step, and the poses' mean corrected readings.
+pub(super) fn segment_checks(
+    samples: &[Sample],
+    segments: &[Segment],
+    plan: &Plan,
+    c: &Correction,
+    tol: &Tolerances,
+    at: Option<At>,
+) -> (Vec<Check>, Vec<PoseMean>) {
+    let sfx = At::suffix(at);
     let mut checks = Vec::new();
-    let mut pose_means: Vec<(Segment, Vector3<f64>, Vector3<f64>)> = Vec::new();
+    let mut pose_means: Vec<PoseMean> = Vec::new();
     for seg in segments
         .iter()
         .filter(|s| s.end <= samples.len() && s.start < s.end)
@@ -182,7 +252,7 @@ pub fn verify(
                 let e = a.norm() - plan.gravity();
                 checks.push(check(
                     CheckKind::GravityNorm,
-                    format!("{}: gravity norm error", seg.kind.label()),
+                    format!("{}{sfx}: gravity norm error", seg.kind.label()),
                     e,
                     tol.gravity_norm_mps2,
                     "m/s²",
@@ -195,7 +265,7 @@ pub fn verify(
                 let limit = tol.rate_abs_dps + tol.rate_rel * rate_dps.abs();
                 checks.push(check(
                     CheckKind::RateError { rate_dps },
-                    format!("{}: rate error", seg.kind.label()),
+                    format!("{}{sfx}: rate error", seg.kind.label()),
                     e,
                     limit,
                     "°/s",
@@ -203,31 +273,32 @@ pub fn verify(
             }
         }
     }
-    checks.extend(missing(segments, plan));
-    checks.extend(accel_bias(&pose_means, tol));
-    checks.extend(gyro_bias(&pose_means, plan, tol));
-    Verification { checks }
+    for c in &mut checks {
+        c.at = at;
+    }
+    (checks, pose_means)
 }
 
 /// A planned pose or step absent from the capture fails.
-fn missing(segments: &[Segment], plan: &Plan) -> Vec<Check> {
+fn missing(segments: &[Segment], plan: &Plan, sfx: &str) -> Vec<Check> {
     let has = |k: &SegmentKind| segments.iter().any(|s| &s.kind == k);
     planned(plan)
         .iter()
         .filter(|k| !has(k))
         .map(|k| Check {
             kind: CheckKind::Missing,
-            name: format!("{}: not in the capture", k.label()),
+            name: format!("{}{sfx}: not in the capture", k.label()),
             value: f64::NAN,
             limit: 0.0,
             unit: "",
             pass: false,
+            at: None,
         })
         .collect()
 }
 
 /// Residual accelerometer bias of axis i: the mean of the ± pose pair's i readings.
-fn accel_bias(poses: &[(Segment, Vector3<f64>, Vector3<f64>)], tol: &Tolerances) -> Vec<Check> {
+fn accel_bias(poses: &[PoseMean], tol: &Tolerances, sfx: &str) -> Vec<Check> {
     let mean_of = |pose: SignedAxis| {
         let found: Vec<Vector3<f64>> = poses
             .iter()
@@ -245,7 +316,7 @@ fn accel_bias(poses: &[(Segment, Vector3<f64>, Vector3<f64>)], tol: &Tolerances)
             let bias = (p[i] + n[i]) / 2.0;
             Some(check(
                 CheckKind::AccelBias,
-                format!("accelerometer residual bias {a}"),
+                format!("accelerometer residual bias {a}{sfx}"),
                 bias,
                 tol.accel_bias_mps2,
                 "m/s²",
@@ -256,11 +327,7 @@ fn accel_bias(poses: &[(Segment, Vector3<f64>, Vector3<f64>)], tol: &Tolerances)
 
 /// Residual gyroscope bias per axis: the mean corrected rate over the static poses, less the
 /// Earth's rate the plan includes.
-fn gyro_bias(
-    poses: &[(Segment, Vector3<f64>, Vector3<f64>)],
-    plan: &Plan,
-    tol: &Tolerances,
-) -> Vec<Check> {
+fn gyro_bias(poses: &[PoseMean], plan: &Plan, tol: &Tolerances, sfx: &str) -> Vec<Check> {
     if poses.is_empty() {
         return Vec::new();
     }
@@ -275,7 +342,7 @@ fn gyro_bias(
         .map(|(i, a)| {
             check(
                 CheckKind::GyroBias,
-                format!("gyroscope residual bias {a}"),
+                format!("gyroscope residual bias {a}{sfx}"),
                 residual[i].to_degrees(),
                 tol.gyro_bias_dps,
                 "°/s",

@@ -156,6 +156,7 @@ fn verify_corrects_a_session_at_other_temperatures() {
         "gravity_norm_mps2 = 0.005\nrate_abs_dps = 0.05\nrate_rel = 0.0\n",
     )
     .unwrap();
+    let out = p(&dir, "verify.json");
     let said = ok(&[
         "verify",
         &cal,
@@ -164,8 +165,33 @@ fn verify_corrects_a_session_at_other_temperatures() {
         &test_plan,
         "--tolerance",
         &tol,
+        "--out",
+        &out,
     ]);
-    assert!(said.contains("PASS: all 42 checks"), "{said}");
+    // Per plateau: 6 poses, 12 rate steps, 3 + 3 residual biases.
+    assert!(said.contains("PASS: all 48 checks"), "{said}");
+    for name in [
+        "pose +y at 50 °C: gravity norm error",
+        "pose -x at 0 °C: gravity norm error",
+        "rate +z -300 °/s at 50 °C: rate error",
+        "accelerometer residual bias x at 0 °C",
+        "gyroscope residual bias z at 50 °C",
+    ] {
+        assert!(said.contains(name), "{name}: {said}");
+    }
+    let v = json(&out);
+    let checks = v["checks"].as_array().unwrap();
+    for plateau in [0.0, 50.0] {
+        let at: Vec<&serde_json::Value> = checks
+            .iter()
+            .filter(|c| c["at"]["plateau_c"] == plateau)
+            .collect();
+        assert_eq!(at.len(), 24, "{plateau} °C");
+        for c in at {
+            let t = c["at"]["temp_c"].as_f64().unwrap();
+            assert!((t - plateau).abs() < 0.5, "{c}");
+        }
+    }
 }
 
 #[test]

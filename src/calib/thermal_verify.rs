@@ -1,0 +1,138 @@
+//! `verify` on a chamber session (issue 13): the checks of each plateau of the plan's
+//! `[thermal]` section on their own — each pose and rate step named with the plateau it lies on,
+//! the residual biases from that plateau's poses, what is missing there — and a segment on no
+//! plateau checked alone, named with its measured temperature.
+
+use super::correction::Correction;
+use super::plan::Plan;
+use super::samples::Sample;
+use super::segments::Segment;
+use super::thermal::ThermalPlan;
+use super::verify::{checks_at, segment_checks, At, Tolerances, Verification};
+
+/// Mean finite `temp_c` of a segment's samples.
+fn mean_temperature(samples: &[Sample]) -> Option<f64> {
+    let (sum, n) = samples
+        .iter()
+        .filter(|s| s.temp_c.is_finite())
+        .fold((0.0, 0usize), |(s, n), x| (s + x.temp_c, n + 1));
+    (n > 0).then(|| sum / n as f64)
+}
+
+/// The checks of every plateau in turn, then of the segments on none. A recording without
+/// temperatures cannot be placed: it is checked as one group, as without `[thermal]`.
+pub fn verify_plateaus(
+    samples: &[Sample],
+    segments: &[Segment],
+    plan: &Plan,
+    tp: &ThermalPlan,
+    c: &Correction,
+    tol: &Tolerances,
+) -> Verification {
+    let placed: Vec<(Segment, Option<f64>)> = segments
+        .iter()
+        .map(|s| (*s, samples.get(s.start..s.end).and_then(mean_temperature)))
+        .collect();
+    if placed.iter().all(|(_, t)| t.is_none()) {
+        return Verification {
+            checks: checks_at(samples, segments, plan, c, tol, None),
+        };
+    }
+    let plateau_of = |t: Option<f64>| {
+        t.and_then(|t| tp.nearest(t))
+            .filter(|(_, d)| *d <= tp.tolerance_c)
+            .map(|(k, _)| k)
+    };
+    let mut checks = Vec::new();
+    for (k, &plateau_c) in tp.temperatures_c.iter().enumerate() {
+        let group: Vec<(Segment, Option<f64>)> = placed
+            .iter()
+            .filter(|(_, t)| plateau_of(*t) == Some(k))
+            .copied()
+            .collect();
+        let segs: Vec<Segment> = group.iter().map(|g| g.0).collect();
+        let temps: Vec<f64> = group.iter().filter_map(|g| g.1).collect();
+        let temp_c = (!temps.is_empty()).then(|| temps.iter().sum::<f64>() / temps.len() as f64);
+        let at = At {
+            plateau_c: Some(plateau_c),
+            temp_c,
+        };
+        checks.extend(checks_at(samples, &segs, plan, c, tol, Some(at)));
+    }
+    for (seg, t) in placed.iter().filter(|(_, t)| plateau_of(*t).is_none()) {
+        let at = At {
+            plateau_c: None,
+            temp_c: *t,
+        };
+        checks.extend(segment_checks(samples, &[*seg], plan, c, tol, Some(at)).0);
+    }
+    Verification { checks }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::calib::axis::SignedAxis;
+    use crate::calib::model::TriadCalibration;
+    use crate::calib::segments::SegmentKind;
+    use crate::calib::verify::{verify, CheckKind};
+    use nalgebra::Vector3;
+
+    /// Exact readings of a perfect unit: poses `+z`, `-z` at 0 °C, `+z` only at 50 °C, and one
+    /// pose at 30 °C on no plateau.
+    #[test]
+    fn each_check_names_its_plateau_and_what_is_missing_there() {
+        let mut plan = Plan::quick();
+        plan.gyroscope = None;
+        plan.accelerometer.poses = vec![SignedAxis::new(2, true), SignedAxis::new(2, false)];
+        plan.thermal = Some(Box::new(ThermalPlan::new(vec![0.0, 50.0])));
+        let g = plan.gravity();
+        let mut samples = Vec::new();
+        let mut segments = Vec::new();
+        for (up, temp_c) in [(true, 0.0), (false, 0.2), (true, 50.0), (true, 30.0)] {
+            let pose = SignedAxis::new(2, up);
+            let start = samples.len();
+            samples.extend((0..20).map(|k| Sample {
+                t_s: (start + k) as f64 * 0.01,
+                accel: pose.unit() * g,
+                gyro: Vector3::zeros(),
+                temp_c,
+            }));
+            segments.push(Segment {
+                kind: SegmentKind::Pose { pose },
+                start,
+                end: samples.len(),
+            });
+        }
+        let id = TriadCalibration::identity();
+        let v = verify(
+            &samples,
+            &segments,
+            &plan,
+            &Correction::new(id, id),
+            &Tolerances::default(),
+        );
+        let named = |name: &str| v.checks.iter().find(|c| c.name == name);
+        let hot = named("pose +z at 50 °C: gravity norm error").expect("named by plateau");
+        assert_eq!(hot.at.and_then(|a| a.plateau_c), Some(50.0));
+        assert!(hot.pass);
+        let cold = named("pose -z at 0 °C: gravity norm error").unwrap();
+        assert!((cold.at.unwrap().temp_c.unwrap() - 0.1).abs() < 1e-9);
+        // -z was not held at 50 °C: missing there, and only there.
+        let gone: Vec<_> = v
+            .checks
+            .iter()
+            .filter(|c| c.kind == CheckKind::Missing)
+            .map(|c| (c.name.as_str(), c.at.and_then(|a| a.plateau_c)))
+            .collect();
+        assert_eq!(gone, [("pose -z at 50 °C: not in the capture", Some(50.0))]);
+        // The ± pair at 0 °C gives a bias check there; 50 °C has no pair.
+        assert!(named("accelerometer residual bias z at 0 °C").is_some());
+        assert!(named("accelerometer residual bias z at 50 °C").is_none());
+        let off = named("pose +z at 30.0 °C: gravity norm error").expect("on no plateau");
+        assert_eq!(off.at.unwrap().plateau_c, None);
+        let json = serde_json::to_value(&v).unwrap();
+        assert_eq!(json["checks"][0]["at"]["plateau_c"], 0.0);
+        assert_eq!(json["checks"][0]["kind"], "gravity_norm");
+    }
+}
