@@ -96,10 +96,23 @@ fn in_sample(s: &ResultsView, st: &Settings, report: &FitReport) -> Result<Verif
         report.accel.estimate(st.method).cal,
         report.gyro.estimate(st.method).cal,
     );
+    // A chamber session's card is the reference plateau's fit on that plateau's own segments:
+    // checked as a plan without plateaus (the thermal model shows its residual per plateau).
+    let flat;
+    let plan = match &s.plan.thermal {
+        Some(_) => {
+            flat = crate::calib::plan::Plan {
+                thermal: None,
+                ..s.plan.clone()
+            };
+            &flat
+        }
+        None => s.plan,
+    };
     Ok(verify(
         s.samples,
         &report.segments,
-        s.plan,
+        plan,
         &correction,
         &tolerances,
     ))
