@@ -51,10 +51,12 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
             ui.colored_label(super::poses::REJECTED, super::plain(e));
         }
         (Ok(p), None) => {
-            ui.label(format!(
-                "Total hold time: {} (moving the unit between holds not counted).",
-                duration_text(hold_time_s(p))
-            ));
+            ui.label(super::thermal_step::hold_time_text(p).unwrap_or_else(|| {
+                format!(
+                    "Total hold time: {} (moving the unit between holds not counted).",
+                    duration_text(hold_time_s(p))
+                )
+            }));
         }
     }
     let (start, noise) = ui

@@ -114,6 +114,17 @@ pub fn status_text(s: &Session) -> String {
     }
 }
 
+/// The plan page's total for a chamber plan: the plan is held at every plateau.
+pub fn hold_time_text(plan: &Plan) -> Option<String> {
+    let n = plan.thermal.as_ref()?.temperatures_c.len();
+    let once = super::settings::hold_time_s(plan);
+    Some(format!(
+        "Total hold time: {}: {} at each of {n} chamber plateaus (moving the unit, the chamber's ramps and settling not counted).",
+        super::settings::duration_text(once * n as f64),
+        super::settings::duration_text(once)
+    ))
+}
+
 /// The chamber panel at the top of the capture pages (nothing without a `[thermal]` plan).
 pub fn panel(ui: &mut egui::Ui, s: &Session) -> Option<Action> {
     let tp = s.plan.thermal.as_ref()?;
