@@ -296,6 +296,60 @@ pub struct Assignment {
     pub ramp: Vec<Segment>,
     /// Rate steps on no plateau (not used): segment index, kind, mean temperature.
     pub off_plateau: Vec<(usize, SegmentKind, f64)>,
+    /// Poses that began (or ended) on a ramp, their plateau part kept: segment index, kind,
+    /// samples left to the ramp.
+    pub trimmed: Vec<(usize, SegmentKind, usize)>,
+}
+
+/// The part of a pose on a plateau when the rest of it lies on a ramp (a unit already lying in
+/// the pose while the chamber settles, or left lying as the next ramp starts): the longest head
+/// or tail, at least a window long, within [`PLATEAU_SPREAD_C`] and the tolerance of one
+/// plateau; with that plateau's index and the rest.
+fn plateau_part(
+    samples: &[Sample],
+    seg: &Segment,
+    tp: &ThermalPlan,
+    window: usize,
+) -> Option<(usize, Segment, Vec<Segment>)> {
+    let temps: Vec<f64> = samples
+        .get(seg.start..seg.end)?
+        .iter()
+        .map(|s| s.temp_c)
+        .collect();
+    let n = temps.len();
+    // The longest run from one end within the spread (one pass: the spread only grows), and
+    // the plateau its mean lies on.
+    let longest = |order: &mut dyn Iterator<Item = usize>| {
+        let (mut lo, mut hi, mut sum, mut count) = (f64::INFINITY, f64::NEG_INFINITY, 0.0, 0);
+        for k in order {
+            let t = temps[k];
+            if t.is_finite() {
+                let (l, h) = (lo.min(t), hi.max(t));
+                if h - l > PLATEAU_SPREAD_C {
+                    break;
+                }
+                (lo, hi, sum) = (l, h, sum + t);
+            }
+            count += 1;
+        }
+        let mean = sum / count.max(1) as f64;
+        tp.nearest(mean)
+            .filter(|(_, d)| count >= window && *d <= tp.tolerance_c)
+            .map(|(p, _)| (count, p))
+    };
+    let tail = longest(&mut (0..n).rev()).map(|(c, p)| (n - c, p));
+    let head = longest(&mut (0..n));
+    let cut = |a: usize, b: usize| Segment {
+        kind: seg.kind,
+        start: seg.start + a,
+        end: seg.start + b,
+    };
+    match (tail, head) {
+        (Some((k, p)), Some((j, _))) if n - k >= j => Some((p, cut(k, n), vec![cut(0, k)])),
+        (Some((k, p)), None) => Some((p, cut(k, n), vec![cut(0, k)])),
+        (_, Some((j, p))) => Some((p, cut(0, j), vec![cut(j, n)])),
+        (None, None) => None,
+    }
 }
 
 /// Mean, minimum and maximum of the finite temperatures of `samples`.
@@ -331,6 +385,7 @@ pub fn assign(
             .collect(),
         ramp: Vec::new(),
         off_plateau: Vec::new(),
+        trimmed: Vec::new(),
     };
     let window = window_len(rate_hz);
     for (k, seg) in segments.iter().enumerate() {
@@ -344,10 +399,19 @@ pub fn assign(
         let on = tp
             .nearest(mean)
             .filter(|(_, d)| *d <= tp.tolerance_c && hi - lo <= PLATEAU_SPREAD_C);
-        match (on, seg.kind) {
-            (Some((p, _)), _) => out.plateaus[p].segments.push((k, *seg)),
-            (None, SegmentKind::Pose { .. }) => out.ramp.extend(split(seg, window)),
-            (None, kind) => out.off_plateau.push((k, kind, mean)),
+        let part = match (on, seg.kind) {
+            (None, SegmentKind::Pose { .. }) => plateau_part(samples, seg, tp, window),
+            _ => None,
+        };
+        match (on, seg.kind, part) {
+            (Some((p, _)), _, _) => out.plateaus[p].segments.push((k, *seg)),
+            (None, SegmentKind::Pose { .. }, Some((p, held, rest))) => {
+                out.plateaus[p].segments.push((k, held));
+                out.ramp.extend(rest.iter().flat_map(|r| split(r, window)));
+                out.trimmed.push((k, seg.kind, seg.len() - held.len()));
+            }
+            (None, SegmentKind::Pose { .. }, None) => out.ramp.extend(split(seg, window)),
+            (None, kind, _) => out.off_plateau.push((k, kind, mean)),
         }
     }
     for p in &mut out.plateaus {
@@ -1394,6 +1458,14 @@ pub fn calibrate(
         residuals: Vec::new(),
     };
     model.residuals = residuals(&model, samples, &a, plan);
+    for (k, kind, cut) in &a.trimmed {
+        warnings.push(format!(
+            "segment {} ({}): {:.1} s of it lie on a ramp; the part on the plateau is used",
+            k + 1,
+            kind.label(),
+            *cut as f64 / rate_hz
+        ));
+    }
     for (k, kind, t) in &a.off_plateau {
         warnings.push(format!(
             "segment {} ({}) at {t:.1} °C lies on no plateau: not used",
@@ -1651,6 +1723,38 @@ mod tests {
                 "{refused:?}"
             );
         }
+    }
+
+    /// A pose the unit was already lying in while the chamber settled: its ramp part goes to
+    /// the ramp windows, its plateau part to the plateau (not the whole pose to the ramp, which
+    /// left the plateau without it).
+    #[test]
+    fn a_pose_that_began_on_the_ramp_keeps_its_plateau_part() {
+        let tp = ThermalPlan::new(vec![10.0, 25.0]);
+        let rate = 50.0;
+        // 10 s rising from 20 to 25 °C, then 20 s at 25 °C, in one pose.
+        let samples: Vec<Sample> = (0..1500)
+            .map(|k| Sample {
+                t_s: k as f64 / rate,
+                accel: Vector3::new(0.0, 0.0, 9.8),
+                gyro: Vector3::zeros(),
+                temp_c: (20.0 + k as f64 / 100.0).min(25.0),
+            })
+            .collect();
+        let seg = Segment {
+            kind: SegmentKind::Pose {
+                pose: SignedAxis::new(2, true),
+            },
+            start: 0,
+            end: 1500,
+        };
+        let a = assign(&samples, &[seg], &tp, rate).unwrap();
+        let held = a.plateaus[1].segments[0].1;
+        assert_eq!((held.start, held.end), (400, 1500));
+        assert!(a.plateaus[0].segments.is_empty());
+        assert_eq!(a.ramp.len(), 4, "{:?}", a.ramp);
+        assert!(a.ramp.iter().all(|w| w.end <= 400));
+        assert_eq!(a.trimmed, [(0, seg.kind, 400)]);
     }
 
     /// Noise-free observations of a known model are fitted exactly, by hand-built means.
