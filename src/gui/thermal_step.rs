@@ -12,7 +12,7 @@ use crate::calib::segments::Segment;
 use crate::calib::thermal::{PlateauPoint, ThermalModel};
 use crossbeam_channel::Receiver;
 use egui::Color32;
-use egui_plot::{Line, Plot, PlotPoints, Points};
+use egui_plot::{Legend, Line, Plot, PlotPoints, Points};
 
 /// Highlight of the plateau under way.
 pub const CURRENT: Color32 = Color32::from_rgb(255, 200, 60);
@@ -205,12 +205,17 @@ pub fn results(ui: &mut egui::Ui, s: &Session) {
         m.reference_c, m.range_c[0], m.range_c[1]
     ));
     for r in &m.residuals {
-        let name = r
-            .plateau_c
-            .map_or("ramps".to_string(), |p| format!("{p} °C"));
+        let name = match r.plateau_c {
+            Some(p) => format!("{p} °C: {} segments", r.segments),
+            None => format!(
+                "ramps and still stretches: {} windows of {} s",
+                r.segments,
+                crate::calib::thermal::RAMP_WINDOW_S
+            ),
+        };
         ui.label(format!(
-            "{name}: {} segments, accelerometer residual up to {:.4} m/s², gyroscope up to {:.4} °/s",
-            r.segments, r.accelerometer_max, r.gyroscope_max_dps
+            "{name}, accelerometer residual up to {:.4} m/s², gyroscope up to {:.4} °/s",
+            r.accelerometer_max, r.gyroscope_max_dps
         ));
     }
     let curves: [(&str, f64, Curve); 4] = [
@@ -260,6 +265,7 @@ fn plot(
     ];
     Plot::new(format!("thermal {title}"))
         .height(180.0)
+        .legend(Legend::default())
         .x_axis_label("°C")
         .show(ui, |p| {
             for i in 0..3 {
