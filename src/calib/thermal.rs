@@ -301,6 +301,9 @@ pub struct Assignment {
     pub trimmed: Vec<(usize, SegmentKind, usize)>,
 }
 
+/// The parts of a pose on plateaus (plateau index, part), and the rest.
+type PlateauParts = (Vec<(usize, Segment)>, Vec<Segment>);
+
 /// The part of a pose on a plateau when the rest of it lies on a ramp (a unit already lying in
 /// the pose while the chamber settles, or left lying as the next ramp starts): the longest head
 /// or tail, at least a window long, within [`PLATEAU_SPREAD_C`] and the tolerance of one
@@ -310,7 +313,7 @@ fn plateau_part(
     seg: &Segment,
     tp: &ThermalPlan,
     window: usize,
-) -> Option<(usize, Segment, Vec<Segment>)> {
+) -> Option<PlateauParts> {
     let temps: Vec<f64> = samples
         .get(seg.start..seg.end)?
         .iter()
@@ -344,10 +347,14 @@ fn plateau_part(
         start: seg.start + a,
         end: seg.start + b,
     };
-    match (tail, head) {
-        (Some((k, p)), Some((j, _))) if n - k >= j => Some((p, cut(k, n), vec![cut(0, k)])),
-        (Some((k, p)), None) => Some((p, cut(k, n), vec![cut(0, k)])),
-        (_, Some((j, p))) => Some((p, cut(0, j), vec![cut(j, n)])),
+    // Both ends on plateaus (a hold that went on through a whole ramp): each end to its own.
+    match (head, tail) {
+        (Some((j, ph)), Some((k, pt))) if j <= k && ph != pt => {
+            Some((vec![(ph, cut(0, j)), (pt, cut(k, n))], vec![cut(j, k)]))
+        }
+        (Some((j, p)), Some((k, _))) if j > n - k => Some((vec![(p, cut(0, j))], vec![cut(j, n)])),
+        (_, Some((k, p))) => Some((vec![(p, cut(k, n))], vec![cut(0, k)])),
+        (Some((j, p)), None) => Some((vec![(p, cut(0, j))], vec![cut(j, n)])),
         (None, None) => None,
     }
 }
@@ -405,10 +412,13 @@ pub fn assign(
         };
         match (on, seg.kind, part) {
             (Some((p, _)), _, _) => out.plateaus[p].segments.push((k, *seg)),
-            (None, SegmentKind::Pose { .. }, Some((p, held, rest))) => {
-                out.plateaus[p].segments.push((k, held));
+            (None, SegmentKind::Pose { .. }, Some((held, rest))) => {
+                for (p, part) in &held {
+                    out.plateaus[*p].segments.push((k, *part));
+                }
                 out.ramp.extend(rest.iter().flat_map(|r| split(r, window)));
-                out.trimmed.push((k, seg.kind, seg.len() - held.len()));
+                out.trimmed
+                    .push((k, seg.kind, rest.iter().map(|r| r.len()).sum()));
             }
             (None, SegmentKind::Pose { .. }, None) => out.ramp.extend(split(seg, window)),
             (None, kind, _) => out.off_plateau.push((k, kind, mean)),
@@ -1755,6 +1765,25 @@ mod tests {
         assert_eq!(a.ramp.len(), 4, "{:?}", a.ramp);
         assert!(a.ramp.iter().all(|w| w.end <= 400));
         assert_eq!(a.trimmed, [(0, seg.kind, 400)]);
+        // Left lying from the 10 °C plateau through the ramp to 25 °C: one part to each.
+        let through: Vec<Sample> = (0..2500)
+            .map(|k| Sample {
+                temp_c: (10.0 + (k as f64 - 1000.0).max(0.0) / 33.3).min(25.0),
+                ..samples[0]
+            })
+            .collect();
+        let seg = Segment { end: 2500, ..seg };
+        let a = assign(&through, &[seg], &tp, rate).unwrap();
+        let ends: Vec<(usize, usize)> = a
+            .plateaus
+            .iter()
+            .map(|p| (p.segments[0].1.start, p.segments[0].1.end))
+            .collect();
+        assert_eq!(ends[0].0, 0);
+        assert!(
+            ends[0].1 >= 1000 && ends[1].1 == 2500 && ends[1].0 < 2000,
+            "{ends:?}"
+        );
     }
 
     /// Noise-free observations of a known model are fitted exactly, by hand-built means.
