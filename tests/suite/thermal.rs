@@ -156,6 +156,7 @@ fn verify_corrects_a_session_at_other_temperatures() {
         "gravity_norm_mps2 = 0.005\nrate_abs_dps = 0.05\nrate_rel = 0.0\n",
     )
     .unwrap();
+    let out = p(&dir, "verify.json");
     let said = ok(&[
         "verify",
         &cal,
@@ -164,8 +165,33 @@ fn verify_corrects_a_session_at_other_temperatures() {
         &test_plan,
         "--tolerance",
         &tol,
+        "--out",
+        &out,
     ]);
-    assert!(said.contains("PASS: all 42 checks"), "{said}");
+    // Per plateau: 6 poses, 12 rate steps, 3 + 3 residual biases.
+    assert!(said.contains("PASS: all 48 checks"), "{said}");
+    for name in [
+        "pose +y at 50 °C: gravity norm error",
+        "pose -x at 0 °C: gravity norm error",
+        "rate +z -300 °/s at 50 °C: rate error",
+        "accelerometer residual bias x at 0 °C",
+        "gyroscope residual bias z at 50 °C",
+    ] {
+        assert!(said.contains(name), "{name}: {said}");
+    }
+    let v = json(&out);
+    let checks = v["checks"].as_array().unwrap();
+    for plateau in [0.0, 50.0] {
+        let at: Vec<&serde_json::Value> = checks
+            .iter()
+            .filter(|c| c["at"]["plateau_c"] == plateau)
+            .collect();
+        assert_eq!(at.len(), 24, "{plateau} °C");
+        for c in at {
+            let t = c["at"]["temp_c"].as_f64().unwrap();
+            assert!((t - plateau).abs() < 0.5, "{c}");
+        }
+    }
 }
 
 #[test]
@@ -414,11 +440,10 @@ fn truth_coefficients(truth: &Truth, drift: &ThermalTruth, accel: bool) -> Vec<(
     out
 }
 
-/// The 1σ of every coefficient against the truth, where the model's noise assumptions hold:
-/// white noise, quantisation and saturation on; no bias random walk and no placement tilt (a
-/// walk that follows the plateaus in time, and the tilt of each rate-table mounting, look to
-/// the fit like drift with temperature and like misalignment: no residual shows them, so no
-/// 1σ can include them — docs/estimators.md says so).
+/// The 1σ of every coefficient against the truth without a noise record: white noise,
+/// quantisation and saturation on, no bias random walk and no placement tilt (a walk that
+/// follows the plateaus in time needs the noise record to be seen; `thermal_coverage.rs` covers
+/// walk and tilt with one, over 200 units).
 #[test]
 fn the_1_sigma_of_the_coefficients_covers_the_truth() {
     let plan = Plan::from_toml(&format!("{PLAN}{TRAIN_C}")).unwrap();
