@@ -169,7 +169,10 @@ fn held_out_session(plan: &Plan, plateaus: &[f64]) -> (Vec<Sample>, Vec<Segment>
                 mounting = m;
                 continue;
             }
-            Command::Chamber(_) | Command::Rate(0.0) => continue,
+            Command::Chamber(_)
+            | Command::Rate(0.0)
+            | Command::FreeMove { .. }
+            | Command::Oscillate { .. } => continue,
             Command::Rate(rate_dps) => SegmentKind::Rate { mounting, rate_dps },
         };
         if hold.end > hold.start {
