@@ -82,7 +82,7 @@ fn session(plan: &Plan, truth: Truth, drift: ThermalTruth, seed: u64) -> Chamber
                 mounting = m;
                 continue;
             }
-            Command::Chamber(_) => continue,
+            Command::Chamber(_) | Command::FreeMove { .. } | Command::Oscillate { .. } => continue,
             Command::Rate(0.0) => continue,
             Command::Rate(r) => SegmentKind::Rate {
                 mounting,
