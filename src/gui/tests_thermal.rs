@@ -323,3 +323,53 @@ fn a_chamber_session_through_export_corrects_a_held_out_session_at_0_and_50_c() 
         "every pose and step at 0 and 50 °C"
     );
 }
+
+/// A chamber plan without rate steps: six poses at each of two plateaus, the unit left lying in
+/// the last pose while the chamber moves on (as a technician leaves it).
+#[test]
+fn a_poses_only_chamber_session_is_fitted() {
+    let plateaus = [10.0, 25.0, 40.0];
+    let mut h = harness_sized(100.0, 2000.0);
+    click(&mut h, "Connect");
+    click(&mut h, "Start the poses");
+    let mut plan = judged_plan(&plateaus);
+    plan.gyroscope = None;
+    h.state_mut().session.restart_capture(plan);
+    h.step();
+    h.step();
+    click(&mut h, "Set the simulated chamber to 10 °C");
+    until(&mut h, 30.0, "the chamber falling", |a| {
+        super::thermal_step::chamber_reading(&a.session.samples).is_some_and(|(t, _)| t < 24.0)
+    });
+    for (k, &t) in plateaus.iter().enumerate() {
+        until(&mut h, 120.0, &format!("the chamber at {t} °C"), |a| {
+            super::thermal_step::settled(&a.session)
+        });
+        h.step();
+        for p in SignedAxis::ALL {
+            click(&mut h, &format!("Place {p} up"));
+            until(&mut h, 30.0, &format!("pose {p} at {t} °C"), |a| {
+                captured(a, SegmentKind::Pose { pose: p })
+            });
+        }
+        if let Some(next) = plateaus.get(k + 1) {
+            click(&mut h, &format!("Next plateau: {next} °C"));
+            click(&mut h, &format!("Set the simulated chamber to {next} °C"));
+        }
+    }
+    click(&mut h, "Next: results");
+    until(&mut h, 120.0, "the thermal fit", |a| {
+        !matches!(
+            a.session.fit,
+            super::session::FitState::Running(_) | super::session::FitState::Idle
+        )
+    });
+    assert!(
+        h.state().session.fit_accepted(),
+        "{:?}",
+        h.state().session.log
+    );
+    until(&mut h, 30.0, "the thermal model", |a| {
+        a.session.thermal.model.is_some()
+    });
+}
