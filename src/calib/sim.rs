@@ -702,6 +702,47 @@ pub struct Hold {
     pub end: usize,
 }
 
+impl Hold {
+    /// The segment this hold is, given the mounting the table had then: poses and non-zero
+    /// rate steps; `None` for a mounting, a stopped table, the chamber, a free move or an
+    /// oscillation (none of them a segment of the six-pose and rate-table fit).
+    pub fn kind(&self, mounting: SignedAxis) -> Option<super::segments::SegmentKind> {
+        use super::segments::SegmentKind;
+        match self.command {
+            Command::Pose(pose) => Some(SegmentKind::Pose { pose }),
+            Command::Rate(rate_dps) if rate_dps != 0.0 => {
+                Some(SegmentKind::Rate { mounting, rate_dps })
+            }
+            Command::Mount(_)
+            | Command::Rate(_)
+            | Command::Chamber(_)
+            | Command::FreeMove { .. }
+            | Command::Oscillate { .. } => None,
+        }
+    }
+}
+
+/// The simulator's own holds as segments (the test oracle of where each pose and rate step
+/// lies): each non-empty hold with a [`Hold::kind`], the mounting followed through the
+/// `Mount` commands (`+z` up before the first).
+pub fn hold_segments(holds: &[Hold]) -> Vec<super::segments::Segment> {
+    let mut mounting = SignedAxis::new(2, true);
+    let mut out = Vec::new();
+    for h in holds {
+        if let Command::Mount(m) = h.command {
+            mounting = m;
+        }
+        if let Some(kind) = h.kind(mounting).filter(|_| h.end > h.start) {
+            out.push(super::segments::Segment {
+                kind,
+                start: h.start,
+                end: h.end,
+            });
+        }
+    }
+    out
+}
+
 impl Session {
     pub fn new(imu: SimImu, steps: Vec<Step>) -> Session {
         let lead = (imu.config.rate_hz * 1.0) as usize;

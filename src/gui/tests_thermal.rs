@@ -9,7 +9,7 @@ use crate::calib::axis::SignedAxis;
 use crate::calib::plan::Plan;
 use crate::calib::samples::Sample;
 use crate::calib::segments::{Segment, SegmentKind};
-use crate::calib::sim::{Command, Session as SimSession, SimConfig, SimImu, Truth};
+use crate::calib::sim::{Session as SimSession, SimConfig, SimImu, Truth};
 use crate::calib::thermal::ThermalPlan;
 use crate::calib::thermal_sim::{chamber_script, Chamber, ChamberSpec, ThermalTruth, SOAK_S};
 use crate::cmd::input::Input;
@@ -160,29 +160,7 @@ fn held_out_session(plan: &Plan, plateaus: &[f64]) -> (Vec<Sample>, Vec<Segment>
         .with_thermal(Chamber::new(spec, 25.0), ThermalTruth::random(1));
     let mut s = SimSession::new(imu, chamber_script(plan, plateaus, SOAK_S, None));
     let samples: Vec<Sample> = s.by_ref().collect();
-    let mut mounting = SignedAxis::new(2, true);
-    let mut segments = Vec::new();
-    for hold in s.holds() {
-        let kind = match hold.command {
-            Command::Pose(pose) => SegmentKind::Pose { pose },
-            Command::Mount(m) => {
-                mounting = m;
-                continue;
-            }
-            Command::Chamber(_)
-            | Command::Rate(0.0)
-            | Command::FreeMove { .. }
-            | Command::Oscillate { .. } => continue,
-            Command::Rate(rate_dps) => SegmentKind::Rate { mounting, rate_dps },
-        };
-        if hold.end > hold.start {
-            segments.push(Segment {
-                kind,
-                start: hold.start,
-                end: hold.end,
-            });
-        }
-    }
+    let segments = crate::calib::sim::hold_segments(s.holds());
     (samples, segments)
 }
 

@@ -9,15 +9,12 @@
 //! the fit used (what any calibration made then can know).
 
 use memscal::calib::allan::allan_deviation;
-use memscal::calib::axis::SignedAxis;
 use memscal::calib::fit::{fit, FitSettings};
 use memscal::calib::model::{param_index, Triad, TriadCalibration};
 use memscal::calib::plan::Plan;
 use memscal::calib::samples::Sample;
-use memscal::calib::segments::{Segment, SegmentKind};
-use memscal::calib::sim::{
-    plan_script, Command, GaussMarkov, Session, SimConfig, SimImu, TriadSpec, Truth,
-};
+use memscal::calib::segments::Segment;
+use memscal::calib::sim::{plan_script, GaussMarkov, Session, SimConfig, SimImu, TriadSpec, Truth};
 use memscal::calib::uncertainty::{AllanCurve, NoiseRecord, NoiseSource};
 use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
@@ -106,30 +103,7 @@ fn session_of(
         samples.push(x);
         drift.push(s.imu().last_drift());
     }
-    let mut mounting = SignedAxis::new(2, true);
-    let mut segments = Vec::new();
-    for h in s.holds() {
-        let kind = match h.command {
-            Command::Pose(pose) => SegmentKind::Pose { pose },
-            Command::Mount(m) => {
-                mounting = m;
-                continue;
-            }
-            // No chamber, free move nor oscillating table in these sessions.
-            Command::Chamber(_) | Command::FreeMove { .. } | Command::Oscillate { .. } => continue,
-            Command::Rate(r) => SegmentKind::Rate {
-                mounting,
-                rate_dps: r,
-            },
-        };
-        if h.end > h.start {
-            segments.push(Segment {
-                kind,
-                start: h.start,
-                end: h.end,
-            });
-        }
-    }
+    let segments = memscal::calib::sim::hold_segments(s.holds());
     (samples, segments, drift)
 }
 

@@ -5,25 +5,9 @@ use memscal::calib::detect::detect;
 use memscal::calib::fit::{fit, FitSettings};
 use memscal::calib::plan::Plan;
 use memscal::calib::segments::SegmentKind;
-use memscal::calib::sim::{plan_script, simulate_steps, Command, Hold, SimConfig, Step, Truth};
-
-fn kind_of(h: &Hold, mounting: &mut SignedAxis) -> Option<SegmentKind> {
-    match h.command {
-        Command::Pose(p) => Some(SegmentKind::Pose { pose: p }),
-        Command::Mount(m) => {
-            *mounting = m;
-            None
-        }
-        Command::Rate(r) if r != 0.0 => Some(SegmentKind::Rate {
-            mounting: *mounting,
-            rate_dps: r,
-        }),
-        Command::Rate(_)
-        | Command::Chamber(_)
-        | Command::FreeMove { .. }
-        | Command::Oscillate { .. } => None,
-    }
-}
+use memscal::calib::sim::{
+    hold_segments, plan_script, simulate_steps, Command, SimConfig, Step, Truth,
+};
 
 #[test]
 fn finds_every_hold_of_a_shuffled_moving_session_inside_its_true_interval() {
@@ -38,20 +22,15 @@ fn finds_every_hold_of_a_shuffled_moving_session_inside_its_true_interval() {
             script,
         );
         let det = detect(&samples, 200.0, &plan);
-        let mut mounting = SignedAxis::new(2, true);
-        let expected: Vec<(SegmentKind, &Hold)> = holds
-            .iter()
-            .filter_map(|h| kind_of(h, &mut mounting).map(|k| (k, h)))
-            .filter(|(_, h)| h.end > h.start)
-            .collect();
+        let expected = hold_segments(&holds);
         assert_eq!(
             det.segments.len(),
             expected.len(),
             "seed {seed}: {:#?}",
             det.rejected
         );
-        for (seg, (kind, hold)) in det.segments.iter().zip(&expected) {
-            assert_eq!(seg.kind, *kind, "seed {seed}");
+        for (seg, hold) in det.segments.iter().zip(&expected) {
+            assert_eq!(seg.kind, hold.kind, "seed {seed}");
             // Never motion or spin-up: every used sample lies inside the settled hold.
             assert!(
                 seg.start >= hold.start && seg.end <= hold.end,
@@ -77,9 +56,9 @@ fn finds_every_hold_of_a_shuffled_moving_session_inside_its_true_interval() {
             .collect();
         let planned: Vec<SignedAxis> = expected
             .iter()
-            .filter_map(|(k, _)| {
-                if let SegmentKind::Pose { pose } = k {
-                    Some(*pose)
+            .filter_map(|h| {
+                if let SegmentKind::Pose { pose } = h.kind {
+                    Some(pose)
                 } else {
                     None
                 }

@@ -12,13 +12,12 @@
 //! (`memscal noise`'s job); the chamber session is 20 Hz with short holds, to stay cheap.
 
 use memscal::calib::allan::allan_deviation;
-use memscal::calib::axis::SignedAxis;
 use memscal::calib::fit::FitSettings;
 use memscal::calib::model::{Triad, MISALIGNMENT_CELLS};
 use memscal::calib::plan::Plan;
 use memscal::calib::samples::Sample;
-use memscal::calib::segments::{Segment, SegmentKind};
-use memscal::calib::sim::{Command, Session, SimConfig, SimImu, Truth};
+use memscal::calib::segments::Segment;
+use memscal::calib::sim::{Session, SimConfig, SimImu, Truth};
 use memscal::calib::thermal::{calibrate, ThermalReport, ThermalTriad};
 use memscal::calib::thermal_sim::{
     chamber_script, Chamber, ChamberSpec, ThermalTruth, CHAMBER_ACCEL_WALK, CHAMBER_GYRO_WALK,
@@ -73,30 +72,7 @@ fn session(plan: &Plan, truth: Truth, drift: ThermalTruth, seed: u64) -> Chamber
         samples.push(x);
         walk.push(s.imu().last_drift());
     }
-    let mut mounting = SignedAxis::new(2, true);
-    let mut segments = Vec::new();
-    for h in s.holds() {
-        let kind = match h.command {
-            Command::Pose(pose) => SegmentKind::Pose { pose },
-            Command::Mount(m) => {
-                mounting = m;
-                continue;
-            }
-            Command::Chamber(_) | Command::FreeMove { .. } | Command::Oscillate { .. } => continue,
-            Command::Rate(0.0) => continue,
-            Command::Rate(r) => SegmentKind::Rate {
-                mounting,
-                rate_dps: r,
-            },
-        };
-        if h.end > h.start {
-            segments.push(Segment {
-                kind,
-                start: h.start,
-                end: h.end,
-            });
-        }
-    }
+    let segments = memscal::calib::sim::hold_segments(s.holds());
     ChamberRun {
         samples,
         segments,
