@@ -162,7 +162,7 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
             }
         }
     });
-    progress_row(ui, s);
+    progress_row(ui, s, true);
     live_attitude(ui, s);
     out = message_row(ui, s).or(out);
     out = undo_row(ui, s).or(out);
@@ -186,7 +186,10 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
 }
 
 /// The hold under way as a bar, or an empty bar: the row is always there.
-pub fn progress_row(ui: &mut egui::Ui, s: &Session) {
+pub fn progress_row(ui: &mut egui::Ui, s: &Session, poses_page: bool) {
+    // Only a hold of this page's kind is asked about (its question and button are on the
+    // page): on the rate table, a pose lying still is no question.
+    let held_again = s.held_again.filter(|k| k.is_pose() == poses_page);
     let fill = if s.holding.is_some() { HOLDING } else { TODO };
     let (f, text) = match &s.holding {
         Some(h) => (
@@ -198,7 +201,7 @@ pub fn progress_row(ui: &mut egui::Ui, s: &Session) {
                 h.left_s
             ),
         ),
-        None => match s.held_again {
+        None => match held_again {
             Some(kind) => (
                 0.0,
                 format!(
@@ -277,22 +280,36 @@ pub fn live_attitude(ui: &mut egui::Ui, s: &Session) {
     });
 }
 
-/// One row for the one message that matters now: a question about a pose held again, a
-/// tilt, what is next after a pose is done, or the last rejection.
-fn message_row(ui: &mut egui::Ui, s: &Session) -> Option<Action> {
+/// The question about a captured pose or step held again, and its button.
+pub fn held_again_row(ui: &mut egui::Ui, s: &Session) -> Option<Action> {
+    let kind = s.held_again?;
     let mut out = None;
     ui.horizontal(|ui| {
         ui.set_min_height(ROW);
-        if let Some(kind) = s.held_again {
-            ui.colored_label(
-                HOLDING,
-                format!("{} is captured already: capture it again?", kind.label()),
-            );
-            if ui.button(format!("Capture {} again", kind.up())).clicked() {
-                out = Some(Action::CaptureAgain(kind));
-            }
-            return;
+        ui.colored_label(
+            HOLDING,
+            format!("{} is captured already: capture it again?", kind.label()),
+        );
+        let what = if kind.is_pose() {
+            kind.up().to_string()
+        } else {
+            kind.label()
+        };
+        if ui.button(format!("Capture {what} again")).clicked() {
+            out = Some(Action::CaptureAgain(kind));
         }
+    });
+    out
+}
+
+/// One row for the one message that matters now: a question about a pose held again, a
+/// tilt, what is next after a pose is done, or the last rejection.
+fn message_row(ui: &mut egui::Ui, s: &Session) -> Option<Action> {
+    if s.held_again.is_some_and(|k| k.is_pose()) {
+        return held_again_row(ui, s);
+    }
+    ui.horizontal(|ui| {
+        ui.set_min_height(ROW);
         match pose_hint(s) {
             Some(Hint::Tilted(t)) => {
                 ui.colored_label(REJECTED, t);
@@ -307,7 +324,7 @@ fn message_row(ui: &mut egui::Ui, s: &Session) -> Option<Action> {
             }
         }
     });
-    out
+    None
 }
 
 /// Undo for the last Redo, in a row of its own.

@@ -37,7 +37,10 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
     ));
     grid(ui, s, &gp.mountings, &gp.rates_dps);
     out = instruction(ui, s, missing.first().copied()).or(out);
-    progress_row(ui, s);
+    progress_row(ui, s, false);
+    if s.held_again.is_some_and(|k| !k.is_pose()) {
+        out = super::poses::held_again_row(ui, s).or(out);
+    }
     live_attitude(ui, s);
     out = leave_row(ui, s, missing.is_empty()).or(out);
     plots::time_series(ui, &s.samples, &mut st.plots, &mut form.frozen_end);
