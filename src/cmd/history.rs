@@ -259,7 +259,10 @@ fn write_table(records: &[CalibrationRecord], out: &mut dyn Write) -> std::io::R
         };
         match &previous {
             None => writeln!(out, "  first calibration recorded")?,
-            Some(before) => write_changes(&compare::changes(before, &file), out)?,
+            Some(before) => match compare::changes(before, &file) {
+                Ok(changes) => write_changes(&changes, out)?,
+                Err(other) => writeln!(out, "  {other}")?,
+            },
         }
         previous = Some(file);
     }

@@ -20,7 +20,7 @@ pub struct Previous {
     pub id: i64,
     pub created_utc: String,
     pub database: String,
-    pub changes: Vec<Change>,
+    pub changes: Result<Vec<Change>, compare::OtherFrame>,
 }
 
 /// Look the previous calibration of `serial` up and compare it with `new`.
@@ -92,7 +92,17 @@ pub fn section(
 }
 
 fn table(ui: &mut egui::Ui, serial: &str, p: &Previous) {
-    let moved = p.changes.iter().filter(|c| c.moved()).count();
+    let changes = match &p.changes {
+        Ok(c) => c,
+        Err(other) => {
+            ui.label(format!(
+                "Previous calibration of {serial}: {} (#{}): {other}.",
+                p.created_utc, p.id
+            ));
+            return;
+        }
+    };
+    let moved = changes.iter().filter(|c| c.moved()).count();
     let title = format!(
         "Previous calibration of {serial}: {} (#{}), {moved} parameter(s) moved by more than {MOVED_SIGMA} σ",
         p.created_utc, p.id
@@ -109,7 +119,7 @@ fn table(ui: &mut egui::Ui, serial: &str, p: &Previous) {
                         ui.strong(h);
                     }
                     ui.end_row();
-                    for c in &p.changes {
+                    for c in changes {
                         row(ui, c);
                     }
                 });

@@ -87,9 +87,45 @@ impl Change {
     }
 }
 
-/// Every parameter's change from `before` to `after`.
-pub fn changes(before: &CalibrationFile, after: &CalibrationFile) -> Vec<Change> {
-    all_params(before)
+/// Two calibrations in different frames (a free calibration's accelerometer frame against a
+/// fixture's): their misalignments and offsets differ by the frame, not by the unit, so they
+/// are not compared parameter by parameter.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct OtherFrame {
+    /// The earlier calibration's frame.
+    pub before: crate::io::calfile::Frame,
+    /// The later one's.
+    pub after: crate::io::calfile::Frame,
+}
+
+impl std::fmt::Display for OtherFrame {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let name = |fr: crate::io::calfile::Frame| match fr {
+            crate::io::calfile::Frame::Fixture => "the fixture's",
+            crate::io::calfile::Frame::Accelerometer => "the accelerometer's",
+        };
+        write!(
+            f,
+            "the earlier calibration is in {} frame, this one in {}: their parameters are not \
+             compared one by one",
+            name(self.before),
+            name(self.after)
+        )
+    }
+}
+
+/// Every parameter's change from `before` to `after`, when both are in the same frame.
+pub fn changes(
+    before: &CalibrationFile,
+    after: &CalibrationFile,
+) -> Result<Vec<Change>, OtherFrame> {
+    if before.frame != after.frame {
+        return Err(OtherFrame {
+            before: before.frame,
+            after: after.frame,
+        });
+    }
+    Ok(all_params(before)
         .into_iter()
         .zip(all_params(after))
         .map(|(b, a)| {
@@ -108,12 +144,24 @@ pub fn changes(before: &CalibrationFile, after: &CalibrationFile) -> Vec<Change>
                 ratio,
             }
         })
-        .collect()
+        .collect())
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn calibrations_in_other_frames_are_not_compared_one_by_one() {
+        let json = include_str!("../../../tests/golden/cal.json");
+        let fixture = CalibrationFile::from_json(json).unwrap();
+        let mut free = fixture.clone();
+        free.frame = crate::io::calfile::Frame::Accelerometer;
+        assert_eq!(changes(&fixture, &fixture).unwrap().len(), 24);
+        let other = changes(&fixture, &free).unwrap_err();
+        assert_eq!(other.before, crate::io::calfile::Frame::Fixture);
+        assert!(other.to_string().contains("the accelerometer's"), "{other}");
+    }
 
     #[test]
     fn people_units_by_hand() {
