@@ -175,7 +175,15 @@ fn whole_wizard_on_the_simulated_imu_exports_the_truth_and_verifies() {
     h.get_by_label_contains("The calibration under verification");
     h.get_by_label_contains("PASS: all");
     assert!(matches!(h.state().session.fit, FitState::Idle));
-    click(&mut h, "3 Accelerometer poses");
+    // A tab click right after a page change is now and then lost in the harness (seen once in
+    // CI, as with Back after a capture): settle the frame first, and ask at most three times.
+    for _ in 0..3 {
+        h.step();
+        click(&mut h, "3 Accelerometer poses");
+        if h.state().step == Step::Poses {
+            break;
+        }
+    }
     assert_eq!(h.state().step, Step::Poses);
     capture_plan(&mut h);
     click(&mut h, "Next: verification");
