@@ -398,15 +398,41 @@ pub fn fit(
         plan,
         Triad::Accelerometer,
         ModelScope::Full,
+        None,
     );
-    let gyr = Prepared::new(samples, segments, plan, Triad::Gyroscope, gyro_scope);
+    // Read before the gyroscope's references are set: the plain fit of the poses is enough to
+    // point each mounting's axis (the full fit's 1σ are added to the gyroscope's below).
+    let mountings = (gyro_scope == ModelScope::Full)
+        .then(|| ls::fit(&acc.obs, ModelScope::Full, LsSettings::default()).ok())
+        .flatten()
+        .map(|e| super::mounting::read(samples, segments, &e.cal, plan.gravity()))
+        .map(|m| {
+            let record = settings.noise.as_ref().map(|r| r.of(Triad::Accelerometer));
+            super::mounting::with_mean_errors(m, samples, rate_hz, &acc.items, record)
+        });
+    if let Some(m) = &mountings {
+        warnings.extend(m.warnings.iter().cloned());
+    }
+    let gyr = Prepared::new(
+        samples,
+        segments,
+        plan,
+        Triad::Gyroscope,
+        gyro_scope,
+        mountings.as_ref(),
+    );
     let jobs = [acc.job(&settings.rls), gyr.job(&settings.rls)];
     let mut filters = rls::run_many(samples, &jobs, &settings.rls).into_iter();
     let (Some(acc_rls), Some(gyr_rls)) = (filters.next(), filters.next()) else {
         unreachable!("run_many returns one result per job")
     };
-    let accel = fit_triad(samples, rate_hz, plan, settings, acc, acc_rls)?;
-    let gyro = fit_triad(samples, rate_hz, plan, settings, gyr, gyr_rls)?;
+    let accel = fit_triad(samples, rate_hz, plan, settings, acc, acc_rls, None)?;
+    let shared = mountings.as_ref().map(|m| {
+        let kinds: Vec<SegmentKind> = gyr.items.iter().map(|(_, s, _)| s.kind).collect();
+        super::mounting::shared_errors(&kinds, &gyr.obs, m, &accel.ls, plan.gravity())
+    });
+    let read = mountings.as_ref().zip(shared.as_ref());
+    let gyro = fit_triad(samples, rate_hz, plan, settings, gyr, gyr_rls, read)?;
     if gyro_scope == ModelScope::OffsetOnly {
         warnings.push("gyroscope: no rate steps, only the bias is estimated (scale 1, misalignment 0 assumed)".into());
     }
@@ -435,7 +461,10 @@ impl Prepared {
         plan: &Plan,
         triad: Triad,
         scope: ModelScope,
+        mountings: Option<&super::mounting::Mountings>,
     ) -> Prepared {
+        let reference =
+            |s: &Segment| super::mounting::reference(s, s.reference(triad, plan), mountings);
         let items: Vec<(usize, Segment, SegmentStats)> = (0..segments.len())
             .filter(|&k| segments[k].used_for(triad))
             .map(|k| {
@@ -447,14 +476,14 @@ impl Prepared {
             .iter()
             .map(|(_, s, st)| Observation {
                 stats: *st,
-                reference: s.reference(triad, plan),
+                reference: reference(s),
             })
             .collect();
         let mut spans: Vec<Span> = items
             .iter()
             .map(|(_, s, _)| Span {
                 range: s.start..s.end,
-                reference: s.reference(triad, plan),
+                reference: reference(s),
             })
             .collect();
         spans.sort_by_key(|s| s.range.start);
@@ -506,6 +535,7 @@ fn fit_triad(
     settings: &FitSettings,
     prepared: Prepared,
     mut rls: RlsResult,
+    mountings: Option<(&super::mounting::Mountings, &ls::SharedErrors)>,
 ) -> Result<TriadFit, FitError> {
     let Prepared {
         triad,
@@ -522,6 +552,7 @@ fn fit_triad(
         settings: settings.ls,
         record: settings.noise.as_ref(),
         gravity: plan.gravity(),
+        mountings,
     };
     let outcome =
         super::uncertainty::fit_ls(&obs, &items, &context).map_err(|e| refuse(triad, e))?;

@@ -7,7 +7,7 @@
 
 use super::model::{offset_index, param_index, Params, TriadCalibration};
 use super::segments::SegmentStats;
-use nalgebra::{DMatrix, Matrix3, Matrix4, Matrix4x3, Vector3, Vector4};
+use nalgebra::{DMatrix, DVector, Matrix3, Matrix4, Matrix4x3, Vector3, Vector4};
 
 /// One segment's statistics with its reference value.
 #[derive(Clone, Copy, Debug)]
@@ -342,6 +342,40 @@ pub fn fit_with_drift(
     scope: ModelScope,
     weighting: Weighting,
 ) -> Result<Estimate, LsError> {
+    fit_with_shared(obs, errors, drift, None, scope, weighting)
+}
+
+/// Errors that several references share: each source, of unit variance, moves observation
+/// `k`'s reference by `sources[s][k]` (a rate-table mounting's axis read from the
+/// accelerometer moves every rate step of that mounting together).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SharedErrors {
+    /// Per source, the reference error of each observation per unit of the source.
+    pub sources: Vec<Vec<Vector3<f64>>>,
+}
+
+impl SharedErrors {
+    /// Row `i`'s reference errors: per source, its component `i` over the observations.
+    fn loadings(&self, obs: &[Observation], i: usize) -> Vec<DVector<f64>> {
+        self.sources
+            .iter()
+            .map(|s| DVector::from_fn(obs.len(), |k, _| s.get(k).map_or(0.0, |v| v[i])))
+            .collect()
+    }
+}
+
+/// [`fit_with_drift`] with reference errors that several observations share ([`SharedErrors`]):
+/// each source moves the estimate by `coef · u` for its loading `u`, whether or not the
+/// residuals show it (one mounting per axis: an error in its axis goes whole into that axis's
+/// misalignments, and only what measured the axis can say how large it is).
+pub fn fit_with_shared(
+    obs: &[Observation],
+    errors: &[MeanError],
+    drift: Option<&Variogram>,
+    shared: Option<&SharedErrors>,
+    scope: ModelScope,
+    weighting: Weighting,
+) -> Result<Estimate, LsError> {
     let plain = fit(obs, scope, LsSettings::default())?;
     let t = plain.cal.corrected_from_raw;
     let per_row = match scope {
@@ -366,7 +400,12 @@ pub fn fit_with_drift(
             })
         });
         let (x, mut cov, coef) = weighted_row(obs, &weights, &var, i, scope)?;
-        let var_chi = residual_variances(obs, &coef, &var, row_drift.as_ref(), scope);
+        let loadings = shared.map_or_else(Vec::new, |t| t.loadings(obs, i));
+        for u in &loadings {
+            let moved = Vector4::from_iterator((&coef * u).iter().copied());
+            cov += moved * moved.transpose();
+        }
+        let var_chi = residual_variances(obs, &coef, &var, row_drift.as_ref(), &loadings, scope);
         if let Some(d) = &row_drift {
             let total: f64 = obs.iter().map(|o| o.stats.n as f64).sum();
             let mut c = coef;
@@ -411,6 +450,7 @@ fn residual_variances(
     coef: &DMatrix<f64>,
     var: &[f64],
     drift: Option<&DMatrix<f64>>,
+    loadings: &[DVector<f64>],
     scope: ModelScope,
 ) -> Vec<f64> {
     let m = obs.len();
@@ -420,6 +460,7 @@ fn residual_variances(
     });
     let r = DMatrix::identity(m, m) - x * coef;
     let rd = drift.map(|d| &r * d);
+    let shared: Vec<DVector<f64>> = loadings.iter().map(|u| &r * u).collect();
     let top = var.iter().copied().fold(0.0, f64::max);
     (0..m)
         .map(|k| {
@@ -427,7 +468,8 @@ fn residual_variances(
             let drifting = rd
                 .as_ref()
                 .map_or(0.0, |rd| -0.5 * rd.row(k).dot(&r.row(k)));
-            let v = white + drifting;
+            let tilting: f64 = shared.iter().map(|ru| ru[k].powi(2)).sum();
+            let v = white + drifting + tilting;
             if v > 1e-9 * top {
                 v
             } else {

@@ -15,6 +15,7 @@ pub mod ft;
 pub mod handedness;
 pub mod ls;
 pub mod model;
+pub mod mounting;
 pub mod noise;
 pub mod plan;
 pub mod progress;

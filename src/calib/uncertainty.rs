@@ -456,10 +456,13 @@ fn fixture_tilt(
 }
 
 /// The degrees of freedom of the tilt's estimate from six poses (see [`fixture_tilt`]): about
-/// 4 by the count above; 3, one fewer, is what kept every one of 40 simulated units' 480
-/// accelerometer parameters within 4.5σ (`tests/suite/coverage.rs`) where 4 left one
-/// misalignment at 4.8σ: the count is rough where the noise is not negligible beside the tilt.
-const TILT_DOF: f64 = 3.0;
+/// 4 by the count above, but the count is rough where the noise is not negligible beside the
+/// tilt, and a unit whose tilt is read low puts its misalignments far out (a scale mixture has
+/// heavy tails). 2.5 keeps every one of 40 simulated units' 960 parameters within 4.5σ at a
+/// tilt of 0.02° and 0.2° (`tests/suite/coverage.rs`, both triads: the gyroscope's through the
+/// mountings' axes); 3 left one accelerometer misalignment at 5.0σ at 0.2°, 4 one at 4.8σ at
+/// 0.02°. The price: on an exact fixture about 78 % of the misalignments fall within 1σ.
+const TILT_DOF: f64 = 2.5;
 
 /// The hand-held tilt's 1σ (radians): [`fixture_tilt`] on the references as they stand, at
 /// least 0.01°. (The cross residuals' excess over `count − 6` degrees of freedom, as before,
@@ -505,6 +508,14 @@ pub enum Note {
     FixtureTilt {
         /// The tilt's 1σ, degrees.
         tilt_deg: f64,
+    },
+    /// The rate table's mountings' axes were read from the accelerometer: the gyroscope's
+    /// references use them, and its 1σ carry the accelerometer's.
+    MountingAxes {
+        /// Mountings read.
+        count: usize,
+        /// The largest angle between a read axis and its nominal one, degrees.
+        worst_off_deg: f64,
     },
 }
 
@@ -573,6 +584,15 @@ impl std::fmt::Display for Note {
                 "accelerometer: the fixture's poses are tilted by about {tilt_deg:.3}° (1σ, from \
                  the cross components, more than the noise): the tilt is in every parameter's 1σ"
             ),
+            Note::MountingAxes {
+                count,
+                worst_off_deg,
+            } => write!(
+                f,
+                "gyroscope: the table's axis at each of {count} mountings is read from the \
+                 accelerometer (at most {worst_off_deg:.3}° from nominal): the misalignments are \
+                 relative to the accelerometer's frame, and their 1σ include its"
+            ),
         }
     }
 }
@@ -611,6 +631,9 @@ pub struct LsContext<'a> {
     pub record: Option<&'a NoiseRecord>,
     /// Local gravity, m/s².
     pub gravity: f64,
+    /// The gyroscope's rate-table mountings as the accelerometer read them, with the errors
+    /// that reading shares among each mounting's steps (`None`: nominal axes, exact).
+    pub mountings: Option<(&'a super::mounting::Mountings, &'a ls::SharedErrors)>,
 }
 
 /// The LS fit of one triad with each segment mean's error from the noise model: the plain
@@ -703,6 +726,21 @@ pub fn fit_ls(
                 counts_std = Some(estimate.std);
             }
         }
+    }
+    if let Some((read, shared)) = cx.mountings.filter(|(m, _)| !m.axes.is_empty()) {
+        estimate = ls::fit_with_shared(
+            obs,
+            &errors,
+            variogram.as_ref(),
+            Some(shared),
+            cx.scope,
+            Weighting::Counts,
+        )?;
+        counts_std = Some(estimate.std);
+        notes.push(Note::MountingAxes {
+            count: read.axes.len(),
+            worst_off_deg: read.worst_off_deg(),
+        });
     }
     if summary.source != NoiseSource::BlockMeans {
         notes.push(Note::Source {

@@ -313,24 +313,21 @@ fn a_fifo_nobody_reads_does_not_hang_and_sigterm_exits_130() {
     assert!(text(&o).contains("no program reads"), "{}", text(&o));
     assert!(t.elapsed() < Duration::from_secs(10), "{:?}", t.elapsed());
 
-    // SIGTERM while fitting (not writing): 130, as the exit table says.
-    let big = p(&dir, "big.csv");
-    let o = memscal(&[
-        "simulate",
-        "--plan",
-        "seed",
-        "--rate-hz",
-        "100",
-        "--out",
-        &big,
-    ]);
-    assert!(o.status.success(), "{}", text(&o));
-    let child = Command::new(EXE)
+    // SIGTERM while fitting (not writing): 130, as the exit table says. The recording comes
+    // through a pipe that this test holds open, so the fit is surely under way when the
+    // signal comes, however fast the machine.
+    let input = p(&dir, "in.csv");
+    assert!(Command::new("mkfifo")
+        .arg(&input)
+        .status()
+        .unwrap()
+        .success());
+    let mut child = Command::new(EXE)
         .args([
             "fit",
-            &big,
+            &input,
             "--plan",
-            "seed",
+            "quick",
             "--out",
             &p(&dir, "b.json"),
             "--no-history",
@@ -339,7 +336,22 @@ fn a_fifo_nobody_reads_does_not_hang_and_sigterm_exits_130() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    std::thread::sleep(Duration::from_millis(700));
+    // Opening blocks until the fit opens its end; the first lines then show it reading.
+    let head: String = std::fs::read_to_string(&rec)
+        .unwrap()
+        .lines()
+        .take(50)
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let mut writer = std::fs::OpenOptions::new()
+        .write(true)
+        .open(&input)
+        .unwrap();
+    std::io::Write::write_all(&mut writer, head.as_bytes()).unwrap();
+    assert!(
+        child.try_wait().unwrap().is_none(),
+        "the fit ended on 50 lines of a held pipe"
+    );
     let pid = child.id().to_string();
     assert!(Command::new("kill")
         .args(["-TERM", &pid])
@@ -347,6 +359,7 @@ fn a_fifo_nobody_reads_does_not_hang_and_sigterm_exits_130() {
         .unwrap()
         .success());
     let o = child.wait_with_output().unwrap();
+    drop(writer);
     assert_eq!(code(&o), Some(130), "{}", text(&o));
     assert!(!dir.path().join("b.json").exists());
 }

@@ -257,10 +257,14 @@ fn check(r: &Ratios, what: &str) -> Vec<String> {
         );
         // The accelerometer's misalignments and offsets carry a fixture tilt's posterior
         // variance (docs/estimators.md, "A fixture tilts too"): on an exact fixture the tilt
-        // read from the noise makes them a little conservative (about 77 % and 98 %).
+        // read from the noise makes them a little conservative (about 78 % and 98 %). The
+        // gyroscope's misalignments and offsets inherit that through the mountings' axes,
+        // which the accelerometer reads ("The rate table's axis"): up to about 86 % and 99 %.
         let (top1, top2) =
             if name.starts_with("accelerometer m") || name.starts_with("accelerometer o") {
-                (0.80, 0.985)
+                (0.82, 0.985)
+            } else if name.starts_with("gyroscope m") || name.starts_with("gyroscope o") {
+                (0.88, 0.99)
             } else {
                 (0.76, 0.97)
             };
@@ -276,8 +280,8 @@ fn check(r: &Ratios, what: &str) -> Vec<String> {
 }
 
 /// Per triad (its three classes together): the fractions within 1σ and 2σ and the worst
-/// ratio, printed; the accelerometer's failures of issue 21's bar (at least 62 % and 93 %, none
-/// beyond `worst_max` σ) named.
+/// ratio, printed; each triad's failures of issue 21's bar (at least 62 % and 93 %, none beyond
+/// `worst_max` σ) named.
 fn check_triads(r: &Ratios, what: &str, worst_max: f64) -> Vec<String> {
     let mut bad = Vec::new();
     for (t, name) in ["accelerometer", "gyroscope"].iter().enumerate() {
@@ -299,7 +303,7 @@ fn check_triads(r: &Ratios, what: &str, worst_max: f64) -> Vec<String> {
             100.0 * f(1.0),
             100.0 * f(2.0)
         );
-        if *name == "accelerometer" && (f(1.0) < 0.62 || f(2.0) < 0.93 || worst > worst_max) {
+        if f(1.0) < 0.62 || f(2.0) < 0.93 || worst > worst_max {
             bad.push(format!(
                 "{what}: {name}: {:.1} % within 1σ, {:.1} % within 2σ, worst {worst:.1}σ",
                 100.0 * f(1.0),
@@ -317,7 +321,7 @@ fn check_triads(r: &Ratios, what: &str, worst_max: f64) -> Vec<String> {
 #[test]
 fn ls_one_sigma_covers_on_a_tilting_fixture() {
     let mut bad = Vec::new();
-    for (tilt, worst_max) in [(0.02, 4.5), (0.2, 5.5)] {
+    for (tilt, worst_max) in [(0.02, 4.5), (0.2, 4.5)] {
         bad.extend(check_triads(
             &run_tilted(40, Noise::Record, tilt),
             &format!("tilt {tilt}°"),

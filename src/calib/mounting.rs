@@ -1,0 +1,250 @@
+//! Each rate-table mounting's axis, read from the accelerometer.
+//!
+//! A mounting is placed as the poses are, and tilts as they do: by a few hundredths of a degree
+//! on a good fixture. The gyroscope cannot see it (one mounting per axis: the tilt goes whole
+//! into that axis's misalignments), but the accelerometer can. On a table whose axis is
+//! vertical, gravity lies along the spin axis in the unit's frame whatever the table's angle,
+//! so the corrected accelerometer mean over a mounting's slowest step is the axis the table
+//! turned about, in the accelerometer's frame. The gyroscope's references then use that axis,
+//! and its misalignments are relative to the accelerometer's frame (which is what a user of both
+//! needs); their 1σ carry the accelerometer's own (see [`shared_errors`]).
+
+use super::axis::SignedAxis;
+use super::ls::{Estimate, Observation, SharedErrors};
+use super::model::{offset_index, param_index, Triad};
+use super::samples::Sample;
+use super::segments::{Segment, SegmentKind, SegmentStats};
+use nalgebra::Vector3;
+
+/// Farther than this from the nominal axis, the reading is not a tilt but a wrong mounting or
+/// a table that is not level: the nominal axis is kept and a warning says why.
+const MAX_OFF_DEG: f64 = 2.0;
+
+/// The corrected magnitude must be gravity's within this fraction: a smaller one means the table's
+/// axis is not vertical (gravity turns in the unit's frame), a larger one a lever arm's
+/// centripetal term.
+const MAGNITUDE_TOLERANCE: f64 = 0.02;
+
+/// One mounting's axis as the accelerometer read it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MountingAxis {
+    /// The mounting (the axis the plan puts up).
+    pub mounting: SignedAxis,
+    /// The up direction in the accelerometer's corrected frame (unit vector).
+    pub axis: Vector3<f64>,
+    /// The samples averaged.
+    pub segment: Segment,
+    /// Variance of the corrected mean's error on each axis beside the calibration's (m/s²)²:
+    /// its noise, and how far a drifting bias moved between the poses and this step. Zero until
+    /// [`with_mean_errors`] sets it.
+    pub mean_var: Vector3<f64>,
+    /// Angle from the nominal axis, degrees.
+    pub off_deg: f64,
+}
+
+/// The mountings whose axes were read, and why others were not.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Mountings {
+    /// The axes read.
+    pub axes: Vec<MountingAxis>,
+    /// One line per mounting whose nominal axis was kept, saying why.
+    pub warnings: Vec<String>,
+}
+
+impl Mountings {
+    /// The axis read for `mounting`, if any.
+    pub fn axis(&self, mounting: SignedAxis) -> Option<&MountingAxis> {
+        self.axes.iter().find(|a| a.mounting == mounting)
+    }
+
+    /// The largest angle between a read axis and its nominal one, degrees.
+    pub fn worst_off_deg(&self) -> f64 {
+        self.axes.iter().map(|a| a.off_deg).fold(0.0, f64::max)
+    }
+}
+
+/// Read each mounting's axis from the accelerometer samples of its slowest rate step (the least
+/// centripetal term), corrected by `accel` (`corrected = T raw + c`), against `gravity` (m/s²).
+pub fn read(
+    samples: &[Sample],
+    segments: &[Segment],
+    accel: &super::model::TriadCalibration,
+    gravity: f64,
+) -> Mountings {
+    let mut out = Mountings::default();
+    let mut mountings: Vec<SignedAxis> = Vec::new();
+    for s in segments {
+        if let SegmentKind::Rate { mounting, .. } = s.kind {
+            if !mountings.contains(&mounting) {
+                mountings.push(mounting);
+            }
+        }
+    }
+    for mounting in mountings {
+        let slowest = segments
+            .iter()
+            .filter(|s| matches!(s.kind, SegmentKind::Rate { mounting: m, .. } if m == mounting))
+            .filter(|s| !s.is_empty() && s.end <= samples.len())
+            .min_by(|a, b| rate_of(a).abs().total_cmp(&rate_of(b).abs()));
+        let Some(seg) = slowest else { continue };
+        let stats = SegmentStats::of(&samples[seg.start..seg.end], Triad::Accelerometer);
+        let corrected = accel.corrected_from_raw * stats.mean + accel.offset;
+        let norm = corrected.norm();
+        if !norm.is_finite() || (norm / gravity - 1.0).abs() > MAGNITUDE_TOLERANCE {
+            out.warnings.push(format!(
+                "gyroscope: mounting {mounting}: the accelerometer reads {norm:.3} m/s² at {} \
+                 °/s, not gravity's {gravity:.3}: the table's axis is taken as nominal (is it \
+                 vertical?)",
+                rate_of(seg)
+            ));
+            continue;
+        }
+        let axis = corrected / norm;
+        let off_deg = axis
+            .dot(&mounting.unit())
+            .clamp(-1.0, 1.0)
+            .acos()
+            .to_degrees();
+        if off_deg > MAX_OFF_DEG {
+            out.warnings.push(format!(
+                "gyroscope: mounting {mounting}: the accelerometer puts the table's axis \
+                 {off_deg:.2}° from {mounting}: the nominal axis is kept (is the unit mounted \
+                 as the plan says?)"
+            ));
+            continue;
+        }
+        out.axes.push(MountingAxis {
+            mounting,
+            axis,
+            segment: *seg,
+            mean_var: Vector3::zeros(),
+            off_deg,
+        });
+    }
+    out
+}
+
+fn rate_of(s: &Segment) -> f64 {
+    match s.kind {
+        SegmentKind::Rate { rate_dps, .. } => rate_dps,
+        SegmentKind::Pose { .. } => 0.0,
+    }
+}
+
+/// The gyroscope's reference for a segment: the plan's, with a rate step's axis replaced by
+/// its mounting's axis where it was read.
+pub fn reference(
+    segment: &Segment,
+    nominal: Vector3<f64>,
+    mountings: Option<&Mountings>,
+) -> Vector3<f64> {
+    match (segment.kind, mountings) {
+        (SegmentKind::Rate { mounting, .. }, Some(m)) => match m.axis(mounting) {
+            Some(a) => a.axis * nominal.dot(&mounting.unit()),
+            None => nominal,
+        },
+        _ => nominal,
+    }
+}
+
+/// The errors the read axes carry into the gyroscope's references, one source per cause: for
+/// axis `a` and each cross component `j`, the accelerometer's misalignment `T_ja` (shared by the
+/// `+a` and `−a` mountings, which it tilts the same way about the fixed frame), and per mounting
+/// its offset `c_j` and the noise of the mean, over gravity (which tilt the two mountings
+/// opposite ways). `kinds[k]` is observation `k`'s segment kind.
+pub fn shared_errors(
+    kinds: &[SegmentKind],
+    obs: &[Observation],
+    mountings: &Mountings,
+    accel: &Estimate,
+    gravity: f64,
+) -> SharedErrors {
+    let mut sources = Vec::new();
+    let mounting_of = |k: usize| match kinds.get(k) {
+        Some(SegmentKind::Rate { mounting, .. }) => mountings.axis(*mounting).copied(),
+        _ => None,
+    };
+    for a in 0..3 {
+        for j in (0..3).filter(|&j| j != a) {
+            let sd = accel.std[param_index(j, a)];
+            let source: Vec<Vector3<f64>> = (0..obs.len())
+                .map(|k| match mounting_of(k) {
+                    Some(m) if m.mounting.index == a => {
+                        unit(j) * obs[k].reference.dot(&unit(a)) * sd
+                    }
+                    _ => Vector3::zeros(),
+                })
+                .collect();
+            sources.push(source);
+        }
+    }
+    for m in &mountings.axes {
+        let a = m.mounting.index;
+        for j in (0..3).filter(|&j| j != a) {
+            let var = accel.std[offset_index(j)].powi(2) + m.mean_var[j];
+            let sd = var.sqrt() / gravity;
+            let source: Vec<Vector3<f64>> = (0..obs.len())
+                .map(|k| match mounting_of(k) {
+                    Some(x) if x.mounting == m.mounting => {
+                        unit(j) * obs[k].reference.dot(&m.axis) * sd
+                    }
+                    _ => Vector3::zeros(),
+                })
+                .collect();
+            sources.push(source);
+        }
+    }
+    SharedErrors { sources }
+}
+
+/// Set each axis's [`MountingAxis::mean_var`] from the accelerometer's noise model, as its fit
+/// reads it (`record`, or a long hold among `poses`, or the segments' own scatter): the white
+/// part of the step's mean, and the drift between it and the poses' mean
+/// (`Var(ε_m − ε̄) = Σ_p D_mp / P − Σ_pq D_pq / 2P²` from the variogram `D`).
+pub fn with_mean_errors(
+    mut mountings: Mountings,
+    samples: &[Sample],
+    rate_hz: f64,
+    poses: &[(usize, Segment, SegmentStats)],
+    record: Option<&super::uncertainty::AllanCurve>,
+) -> Mountings {
+    let p = poses.len();
+    if p == 0 {
+        return mountings;
+    }
+    let mut items = poses.to_vec();
+    for m in &mountings.axes {
+        let s = m.segment;
+        items.push((
+            usize::MAX,
+            s,
+            SegmentStats::of(&samples[s.start..s.end], Triad::Accelerometer),
+        ));
+    }
+    let (errors, variogram, _) =
+        super::uncertainty::segment_errors(samples, rate_hz, &items, Triad::Accelerometer, record);
+    for (k, m) in mountings.axes.iter_mut().enumerate() {
+        let row = p + k;
+        m.mean_var = Vector3::from_fn(|j, _| {
+            let white = errors.get(row).map_or(0.0, |e| e.reading_var[j]);
+            let drift = variogram.as_ref().map_or(0.0, |v| {
+                let d = &v[j];
+                let to_poses: f64 = (0..p).map(|q| d[(row, q)]).sum::<f64>() / p as f64;
+                let among: f64 = (0..p)
+                    .flat_map(|a| (0..p).map(move |b| (a, b)))
+                    .map(|(a, b)| d[(a, b)])
+                    .sum::<f64>()
+                    / (2.0 * (p * p) as f64);
+                (to_poses - among).max(0.0)
+            });
+            white + drift
+        });
+    }
+    mountings
+}
+
+fn unit(i: usize) -> Vector3<f64> {
+    let mut v = Vector3::zeros();
+    v[i] = 1.0;
+    v
+}
