@@ -229,6 +229,9 @@ fn pooled_block_variance(
 /// Distinct values [`quantisation_step`] looks at, at most: every one of a 16-bit sensor's.
 const DISTINCT: usize = 1 << 16;
 
+/// At most this many readings are looked at for the grid.
+const GRID_SAMPLES: usize = 1 << 20;
+
 /// The step of readings that are whole multiples of one (the smallest gap between distinct
 /// values, when at least 99 % of the values lie on its grid); `None` for unquantised data.
 /// The distinct values are collected in one pass, up to [`DISTINCT`] of them (the first ones
@@ -236,7 +239,9 @@ const DISTINCT: usize = 1 << 16;
 /// millions of readings to find them was a fifth of a 1 kHz session's fit.
 pub fn quantisation_step(values: impl Iterator<Item = f64>) -> Option<f64> {
     let mut seen: std::collections::HashSet<u64, BitsHash> = Default::default();
-    for x in values.filter(|x| x.is_finite()) {
+    // A grid shows in a million readings as well as in all of them: a long session's tens of
+    // millions were a tenth of the fit's time.
+    for x in values.filter(|x| x.is_finite()).take(GRID_SAMPLES) {
         // One key for 0.0 and −0.0, as `dedup` had.
         seen.insert((x + 0.0).to_bits());
         if seen.len() >= DISTINCT {

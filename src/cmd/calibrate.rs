@@ -108,6 +108,7 @@ pub fn run(args: &CalibrateArgs, out: &mut dyn Write) -> Result<(), Failure> {
         also: None,
         history: std::cell::RefCell::new(ready.history),
         dynamic: None,
+        pending_sha: std::cell::RefCell::new(None),
     };
     let (samples, segments, rate) = (&captured.samples, &captured.segments, captured.rate_hz);
     fit_and_write(samples, rate, segments, &job, out)

@@ -173,13 +173,17 @@ pub fn run(args: &FitArgs, out: &mut dyn Write) -> Result<CalibrationFile, Failu
     let dynamic = super::dynamic::run(samples, rec.table_dps.as_deref(), rate, &plan, out);
     let mut metadata = args.metadata.clone();
     metadata.recording = name.clone();
-    // A memscal CSV was hashed as it was parsed; the other formats are read again for it.
-    metadata.recording_sha256 = rec.sha256.clone().or_else(|| {
-        input
-            .recording
-            .as_deref()
-            .and_then(|p| crate::io::sha::of_file(p).ok())
-    });
+    // A memscal CSV read in one pass was hashed as it was parsed; one read in parallel (and the
+    // other formats) is hashed again, on a thread of its own while the fit runs on the other
+    // core (the fit itself is one thread): the hash waits for the file to be written.
+    metadata.recording_sha256 = rec.sha256.clone();
+    let pending_sha = match (&metadata.recording_sha256, input.recording.clone()) {
+        (None, Some(path)) => std::thread::Builder::new()
+            .name("recording-sha256".into())
+            .spawn(move || crate::io::sha::of_file(&path).ok())
+            .ok(),
+        _ => None,
+    };
     // One hand turn per axis sees each gyro axis at two rates only (the turn and rest): the
     // fit is determined but has no residual to check it, which the report says.
     let job = FitJob {
@@ -195,6 +199,7 @@ pub fn run(args: &FitArgs, out: &mut dyn Write) -> Result<CalibrationFile, Failu
             .map(|p| (p, segfile::to_json(&segments, samples))),
         history: std::cell::RefCell::new(ready.history),
         dynamic,
+        pending_sha: std::cell::RefCell::new(pending_sha),
     };
     fit_and_write_with(samples, rate, &segments, &job, noise.as_ref(), out)
 }
@@ -284,6 +289,12 @@ fn noise_block(
         let figures: [ChannelNoise; 3] = figures.try_into().ok()?;
         Some(TriadNoise::new(&curves, &figures))
     };
+    // The two triads' curves on both cores: each is a pass over the whole hold per cluster time.
+    let (accelerometer, gyroscope) = std::thread::scope(|scope| {
+        let acc = scope.spawn(|| triad(Triad::Accelerometer));
+        let gyr = triad(Triad::Gyroscope);
+        (acc.join().ok().flatten(), gyr)
+    });
     Some(NoiseBlock {
         source: format!(
             "session hold: segment {} ({}, {:.0} s)",
@@ -291,8 +302,8 @@ fn noise_block(
             hold.kind.label(),
             hold.len() as f64 / rate
         ),
-        accelerometer: triad(Triad::Accelerometer)?,
-        gyroscope: triad(Triad::Gyroscope)?,
+        accelerometer: accelerometer?,
+        gyroscope: gyroscope?,
     })
 }
 
@@ -310,6 +321,8 @@ pub struct FitJob<'a> {
     pub history: std::cell::RefCell<Option<crate::io::history::Store>>,
     /// The oscillating table's result (plans with `[dynamic]`), put into the file.
     pub dynamic: Option<crate::calib::dynamic::DynamicResult>,
+    /// The recording's SHA-256 still being computed, for `metadata.recording_sha256`.
+    pub pending_sha: std::cell::RefCell<Option<std::thread::JoinHandle<Option<String>>>>,
 }
 
 /// Fit, print the tables, and write the calibration file unless the result is refused.
@@ -371,14 +384,11 @@ pub fn fit_and_write_with(
                 .join("\n  ")
         )));
     }
-    let mut file = CalibrationFile::new(
-        &report,
-        plan,
-        job.method,
-        rate,
-        samples,
-        job.metadata.clone(),
-    );
+    let mut metadata = job.metadata.clone();
+    if let Some(pending) = job.pending_sha.borrow_mut().take() {
+        metadata.recording_sha256 = pending.join().ok().flatten();
+    }
+    let mut file = CalibrationFile::new(&report, plan, job.method, rate, samples, metadata);
     file.noise = noise_block(samples, rate, segments, noise);
     if let Some(d) = &job.dynamic {
         file.attach_dynamic(d);

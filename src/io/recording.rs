@@ -478,47 +478,69 @@ fn read_csv_parallel(
     path: &std::path::Path,
     file: std::fs::File,
     size: u64,
-    parts: usize,
+    cores: usize,
     rate_hz: Option<f64>,
 ) -> Result<Recording, RecordingError> {
     let mut first = LineReader::new(std::io::BufReader::with_capacity(1 << 20, file));
     let cols = read_header(&mut first)?;
     let period = period_of(&cols, rate_hz)?;
+    let body = first.position();
+    // More chunks than cores, taken in turn: a core whose chunk parses faster (other digits,
+    // another program on the machine) takes the next one instead of waiting.
+    let parts = (cores * CHUNKS_PER_CORE).max(1);
     let bounds: Vec<u64> = (0..=parts)
-        .map(|i| size * i as u64 / parts as u64)
+        .map(|i| body + (size - body) * i as u64 / parts as u64)
         .collect();
-    let chunks: Vec<Result<Chunk, RecordingError>> = std::thread::scope(|scope| {
-        let cols = &cols;
-        let later: Vec<_> = (1..parts)
-            .map(|i| {
-                let (start, end) = (bounds[i], bounds[i + 1]);
-                scope.spawn(move || read_chunk(path, cols, period, start, end))
-            })
-            .collect();
-        let mut rec = empty_like(cols);
-        let head = read_rows(&mut first, cols, period, bounds[1], &mut rec).map(|()| Chunk {
-            rec,
-            lines: first.lines_read(),
-        });
-        std::iter::once(head)
-            .chain(later.into_iter().map(|h| {
-                h.join().unwrap_or_else(|_| {
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let work = || {
+        let mut done = Vec::new();
+        loop {
+            let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+            if i >= parts {
+                return done;
+            }
+            done.push((i, read_chunk(path, &cols, period, bounds[i], bounds[i + 1])));
+        }
+    };
+    let mut chunks: Vec<(usize, Result<Chunk, RecordingError>)> = std::thread::scope(|scope| {
+        let helpers: Vec<_> = (1..cores).map(|_| scope.spawn(work)).collect();
+        let mut all = work();
+        for h in helpers {
+            match h.join() {
+                Ok(done) => all.extend(done),
+                Err(_) => all.push((
+                    usize::MAX,
                     Err(RecordingError::Io(std::io::Error::other(
                         "a reading thread panicked",
-                    )))
-                })
-            }))
-            .collect()
+                    ))),
+                )),
+            }
+        }
+        all
     });
+    chunks.sort_by_key(|(i, _)| *i);
     let mut rec = empty_like(&cols);
-    let mut line_off = 0;
-    for chunk in chunks {
+    // Room for every sample at once: each chunk is freed as it is moved in, so the peak is the
+    // recording and one chunk, not the recording twice.
+    let total: usize = chunks
+        .iter()
+        .map(|(_, c)| c.as_ref().map_or(0, |c| c.rec.samples.len()))
+        .sum();
+    rec.samples.reserve_exact(total);
+    if let Some(t) = &mut rec.table_dps {
+        t.reserve_exact(total);
+    }
+    let mut line_off = first.lines_read();
+    for (_, chunk) in chunks {
         let chunk = chunk?;
         join(&mut rec, chunk.rec, line_off, period, cols.time.is_none());
         line_off += chunk.lines;
     }
     finish(rec)
 }
+
+/// Chunks per core of a parallel read.
+const CHUNKS_PER_CORE: usize = 4;
 
 /// The rows of the lines that start in `[start, end)` of the file.
 fn read_chunk(
