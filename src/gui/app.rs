@@ -250,7 +250,11 @@ impl App {
     /// The whole window's content (also what the UI tests drive).
     pub fn show(&mut self, ui: &mut egui::Ui) {
         let mut actions = Vec::new();
-        egui::Panel::top("steps").show(ui, |ui| {
+        // The panels leave their fill to the frame's clear ([`App::clear_color`]): under
+        // software OpenGL a fill is a pass of the rasteriser over the whole window, every frame.
+        let style = ui.style().clone();
+        let bare = egui::Frame::side_top_panel(&style).fill(egui::Color32::TRANSPARENT);
+        egui::Panel::top("steps").frame(bare).show(ui, |ui| {
             actions.extend(self.tabs(ui));
             actions.extend(self.disconnect_bar(ui));
             // Always one row, empty or not, so the page below does not jump under the mouse.
@@ -260,7 +264,7 @@ impl App {
                 ui.colored_label(super::poses::REJECTED, super::plain(&error));
             });
         });
-        egui::Panel::bottom("log").show(ui, |ui| {
+        egui::Panel::bottom("log").frame(bare).show(ui, |ui| {
             actions.extend(self.nav_bar(ui));
             ui.separator();
             egui::ScrollArea::vertical()
@@ -272,7 +276,8 @@ impl App {
                     }
                 });
         });
-        egui::CentralPanel::default().show(ui, |ui| {
+        let central = egui::Frame::central_panel(&style).fill(egui::Color32::TRANSPARENT);
+        egui::CentralPanel::default().frame(central).show(ui, |ui| {
             egui::ScrollArea::vertical().show(ui, |ui| {
                 actions.extend(self.page(ui));
             });
@@ -463,5 +468,10 @@ impl eframe::App for App {
 
     fn save(&mut self, storage: &mut dyn eframe::Storage) {
         eframe::set_value(storage, eframe::APP_KEY, &self.settings);
+    }
+
+    /// The panels' colour, cleared once per frame instead of filled by each panel.
+    fn clear_color(&self, visuals: &egui::Visuals) -> [f32; 4] {
+        visuals.panel_fill.to_normalized_gamma_f32()
     }
 }

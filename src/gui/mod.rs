@@ -44,6 +44,10 @@ pub fn run(speed: f64, autopilot: bool) -> eframe::Result {
         viewport: egui::ViewportBuilder::default()
             .with_inner_size([1280.0, 860.0])
             .with_title("memscal"),
+        // Dithering costs the fragment shader a noise function per pixel, which under software
+        // OpenGL (a lab PC without a GPU, a remote desktop) is most of a streaming page's cost;
+        // the window has no gradients for it to smooth.
+        dithering: false,
         ..Default::default()
     };
     eframe::run_native(
@@ -54,6 +58,13 @@ pub fn run(speed: f64, autopilot: bool) -> eframe::Result {
                 .storage
                 .and_then(|s| eframe::get_value(s, eframe::APP_KEY))
                 .unwrap_or_default();
+            if software_renderer(cc) {
+                // Under software OpenGL every triangle costs the rasteriser's setup: the
+                // feathering's extra ring of thin triangles around every line and shape was
+                // the larger part of a streaming page's frame. A GPU keeps it.
+                cc.egui_ctx
+                    .tessellation_options_mut(|o| o.feathering = false);
+            }
             let mut app = App::new(settings, speed);
             if autopilot {
                 // The demonstration writes its files out of the way, not into the working folder.
@@ -64,6 +75,20 @@ pub fn run(speed: f64, autopilot: bool) -> eframe::Result {
             Ok(Box::new(app))
         }),
     )
+}
+
+/// Whether the window is drawn by a software rasteriser (Mesa's llvmpipe or softpipe, as on a
+/// lab PC without a GPU or over a remote desktop), as OpenGL names its renderer.
+fn software_renderer(cc: &eframe::CreationContext) -> bool {
+    use eframe::glow::HasContext;
+    cc.gl.as_ref().is_some_and(|gl| {
+        // SAFETY: a plain query of a string on the context eframe made current for this call.
+        let name = unsafe { gl.get_parameter_string(eframe::glow::RENDERER) };
+        let name = name.to_ascii_lowercase();
+        ["llvmpipe", "softpipe", "swrast", "software"]
+            .iter()
+            .any(|s| name.contains(s))
+    })
 }
 
 #[cfg(test)]

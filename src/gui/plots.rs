@@ -170,7 +170,7 @@ pub fn time_series(
     let start = end - settings.window_s;
     // A min and a max every two points: every peak still shows, with half the vertices to lay
     // out and rasterise of one column per point (under software OpenGL the frame's cost
-    // follows the vertices).
+    // follows the triangles).
     let columns = (ui.available_width() / 2.0).max(100.0) as usize;
     let lo = samples.partition_point(|s| s.t_s < start);
     let hi = samples.partition_point(|s| s.t_s <= end);
