@@ -596,7 +596,8 @@ impl std::fmt::Display for Note {
                 f,
                 "gyroscope: the table's axis at each of {count} mountings is read from the \
                  accelerometer (at most {worst_off_deg:.3}° from nominal): the misalignments are \
-                 relative to the accelerometer's frame, and their 1σ include its"
+                 relative to the accelerometer's frame, and their 1σ include the \
+                 accelerometer's"
             ),
         }
     }
