@@ -19,6 +19,16 @@ const STACK_FIELDS: usize = 32;
 /// A file at least this large is read in parallel chunks.
 const PARALLEL_BYTES: u64 = 16 << 20;
 
+/// A time stamp as written (`0.49`), or in exponent form when it is too large or too small to
+/// read that way (a `1e308` is one number, not 309 digits).
+fn seconds(t: f64) -> String {
+    if t == 0.0 || (1e-3..1e9).contains(&t.abs()) {
+        format!("{t}")
+    } else {
+        format!("{t:.6e}")
+    }
+}
+
 /// How many skipped lines are kept verbatim in the report.
 const KEEP_BAD_LINES: usize = 20;
 
@@ -135,7 +145,10 @@ pub fn time_sentences(issues: &TimeIssues, line: impl Fn(usize) -> usize) -> Vec
             let lines: Vec<String> = o
                 .first
                 .iter()
-                .map(|e| format!("line {} ({} s after {} s)", line(e.sample), e.t_s, e.prev_s))
+                .map(|e| {
+                    let (t, prev) = (seconds(e.t_s), seconds(e.prev_s));
+                    format!("line {} ({t} s after {prev} s)", line(e.sample))
+                })
                 .collect();
             let more = o.count - o.first.len();
             format!(
@@ -876,6 +889,20 @@ mod tests {
             w[0].contains("1 duplicated timestamp(s) (line 52 (0.49 s after 0.49 s))"),
             "{w:?}"
         );
+    }
+
+    /// A time of 1e308 is named as one number, not as its 309 digits.
+    #[test]
+    fn a_huge_time_is_printed_in_exponent_form() {
+        let mut text = String::from("t_s,ax,ay,az,gx,gy,gz\n");
+        for k in 0..100 {
+            let t = if k == 50 { 1e308 } else { k as f64 * 0.01 };
+            text.push_str(&format!("{t:e},0,0,9.8,0,0,0\n"));
+        }
+        let rec = read_csv(text.as_bytes(), None).unwrap();
+        let w = rec.time_warnings().join("\n");
+        assert!(w.contains("1.000000e308 s"), "{w}");
+        assert!(w.len() < 600, "{w}");
     }
 
     #[test]
