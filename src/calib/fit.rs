@@ -64,6 +64,10 @@ pub struct FitSettings {
     /// A noise record (`fit --noise noise.json`): each segment mean's 1σ is its Allan deviation
     /// at the segment's length (`calib::uncertainty`).
     pub noise: Option<super::uncertainty::NoiseRecord>,
+    /// Keep the plan's nominal axes for the rate steps instead of reading each mounting's from
+    /// the accelerometer ([`super::mounting`]): a hand turn is not a mounting (the unit is held,
+    /// so its axis during the turn is not the one it rests on).
+    pub nominal_axes: bool,
 }
 
 /// Everything the three estimators say about one triad.
@@ -402,7 +406,7 @@ pub fn fit(
     );
     // Read before the gyroscope's references are set: the plain fit of the poses is enough to
     // point each mounting's axis (the full fit's 1σ are added to the gyroscope's below).
-    let mountings = (gyro_scope == ModelScope::Full)
+    let mountings = (gyro_scope == ModelScope::Full && !settings.nominal_axes)
         .then(|| ls::fit(&acc.obs, ModelScope::Full, LsSettings::default()).ok())
         .flatten()
         .map(|e| super::mounting::read(samples, segments, &e.cal, plan.gravity()))

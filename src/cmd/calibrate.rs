@@ -109,6 +109,7 @@ pub fn run(args: &CalibrateArgs, out: &mut dyn Write) -> Result<(), Failure> {
         history: std::cell::RefCell::new(ready.history),
         dynamic: None,
         pending_sha: std::cell::RefCell::new(None),
+        hand_turns: false,
     };
     let (samples, segments, rate) = (&captured.samples, &captured.segments, captured.rate_hz);
     fit_and_write(samples, rate, segments, &job, out)

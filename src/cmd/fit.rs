@@ -200,6 +200,7 @@ pub fn run(args: &FitArgs, out: &mut dyn Write) -> Result<CalibrationFile, Failu
         history: std::cell::RefCell::new(ready.history),
         dynamic,
         pending_sha: std::cell::RefCell::new(pending_sha),
+        hand_turns: turns,
     };
     fit_and_write_with(samples, rate, &segments, &job, noise.as_ref(), out)
 }
@@ -323,6 +324,8 @@ pub struct FitJob<'a> {
     pub dynamic: Option<crate::calib::dynamic::DynamicResult>,
     /// The recording's SHA-256 still being computed, for `metadata.recording_sha256`.
     pub pending_sha: std::cell::RefCell<Option<std::thread::JoinHandle<Option<String>>>>,
+    /// The rate steps are hand turns (imucal's sessions): their nominal axes are kept.
+    pub hand_turns: bool,
 }
 
 /// Fit, print the tables, and write the calibration file unless the result is refused.
@@ -357,6 +360,7 @@ pub fn fit_and_write_with(
             Coverage::Strict
         },
         noise: noise.map(NoiseFile::record),
+        nominal_axes: job.hand_turns,
         ..Default::default()
     };
     let report = fit(samples, rate, segments, plan, &settings).map_err(|e| match e {
