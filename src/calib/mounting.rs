@@ -170,7 +170,7 @@ pub fn shared_errors(
             let source: Vec<Vector3<f64>> = (0..obs.len())
                 .map(|k| match mounting_of(k) {
                     Some(m) if m.mounting.index == a => {
-                        unit(j) * obs[k].reference.dot(&unit(a)) * sd
+                        Vector3::ith(j, 1.0) * obs[k].reference[a] * sd
                     }
                     _ => Vector3::zeros(),
                 })
@@ -186,7 +186,7 @@ pub fn shared_errors(
             let source: Vec<Vector3<f64>> = (0..obs.len())
                 .map(|k| match mounting_of(k) {
                     Some(x) if x.mounting == m.mounting => {
-                        unit(j) * obs[k].reference.dot(&m.axis) * sd
+                        Vector3::ith(j, 1.0) * obs[k].reference.dot(&m.axis) * sd
                     }
                     _ => Vector3::zeros(),
                 })
@@ -241,10 +241,4 @@ pub fn with_mean_errors(
         });
     }
     mountings
-}
-
-fn unit(i: usize) -> Vector3<f64> {
-    let mut v = Vector3::zeros();
-    v[i] = 1.0;
-    v
 }
