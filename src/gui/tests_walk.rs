@@ -251,34 +251,61 @@ fn tooltips(h: &Harness<'static, App>) -> Vec<String> {
         .collect()
 }
 
-/// Hover every disabled button and check a tooltip says why.
-fn disabled_say_why(h: &mut Harness<'static, App>, page: &str) -> usize {
-    let rects: Vec<(String, egui::Rect)> = h
-        .query_all(by().role(Role::Button))
+/// The disabled buttons now, each by its label and its place among those of that label.
+fn disabled_buttons(h: &Harness<'static, App>) -> Vec<(String, egui::Rect)> {
+    h.query_all(by().role(Role::Button))
         .filter(|n| n.accesskit_node().is_disabled())
         .map(|n| {
             let a = n.accesskit_node();
             (a.label().or(a.value()).unwrap_or_default(), n.rect())
         })
-        .collect();
-    for (name, rect) in &rects {
-        h.remove_cursor();
-        for _ in 0..30 {
-            h.step();
+        .collect()
+}
+
+/// Hover every disabled button and check a tooltip says why; the number checked.
+///
+/// Each button is found again just before it is hovered: on a streaming page the simulated
+/// unit, resting on +z, has its pose captured while the others are hovered, which enables
+/// that pose's Redo and may grow a line above the rest. A button enabled meanwhile is no
+/// longer a disabled control and is not counted.
+fn disabled_say_why(h: &mut Harness<'static, App>, page: &str) -> usize {
+    let names: Vec<String> = disabled_buttons(h).into_iter().map(|(n, _)| n).collect();
+    let mut checked = 0;
+    for (i, name) in names.iter().enumerate() {
+        let nth = names[..i].iter().filter(|n| *n == name).count();
+        let mut said = None;
+        for _ in 0..3 {
+            h.remove_cursor();
+            for _ in 0..30 {
+                h.step();
+            }
+            let Some((_, rect)) = disabled_buttons(h)
+                .into_iter()
+                .filter(|(n, _)| n == name)
+                .nth(nth)
+            else {
+                said = None;
+                break;
+            };
+            h.hover_at(rect.center());
+            for _ in 0..60 {
+                h.step();
+            }
+            said = Some(tooltips(h));
+            if said.iter().flatten().any(|t| t != name) {
+                break;
+            }
         }
-        h.hover_at(rect.center());
-        for _ in 0..60 {
-            h.step();
-        }
-        let said = tooltips(h);
+        let Some(said) = said else { continue };
         assert!(
             said.iter().any(|t| t != name),
             "{page}: the disabled '{name}' says nothing on hover ({said:?})"
         );
+        checked += 1;
     }
     h.remove_cursor();
     h.step();
-    rects.len()
+    checked
 }
 
 #[test]
