@@ -3,8 +3,8 @@
 
 use memscal::cmd::{args, Failure};
 
-fn gui(speed: f64, autopilot: bool) -> Result<(), Failure> {
-    memscal::gui::run(speed, autopilot)
+fn gui(start: args::GuiStart) -> Result<(), Failure> {
+    memscal::gui::run(start.speed, start.autopilot, start.plan)
         .map_err(|e| Failure::error(format!("the window could not open: {e}")))
 }
 

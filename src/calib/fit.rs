@@ -111,6 +111,8 @@ pub struct FitReport {
     pub warnings: Vec<String>,
     /// Each move between segments, integrated, against the accelerometer's gravity direction.
     pub handedness: Handedness,
+    /// The long holds' Allan curves the fit read (the noise block reuses them).
+    pub hold_curves: Vec<super::uncertainty::HoldCurve>,
 }
 
 impl FitReport {
@@ -396,6 +398,7 @@ pub fn fit(
     } else {
         ModelScope::OffsetOnly
     };
+    let holds = super::uncertainty::HoldCurves::default();
     let acc = Prepared::new(
         samples,
         segments,
@@ -412,7 +415,7 @@ pub fn fit(
         .map(|e| super::mounting::read(samples, segments, &e.cal, plan.gravity()))
         .map(|m| {
             let record = settings.noise.as_ref().map(|r| r.of(Triad::Accelerometer));
-            super::mounting::with_mean_errors(m, samples, rate_hz, &acc.items, record)
+            super::mounting::with_mean_errors(m, samples, rate_hz, &acc.items, record, &holds)
         });
     if let Some(m) = &mountings {
         warnings.extend(m.warnings.iter().cloned());
@@ -430,13 +433,20 @@ pub fn fit(
     let (Some(acc_rls), Some(gyr_rls)) = (filters.next(), filters.next()) else {
         unreachable!("run_many returns one result per job")
     };
-    let accel = fit_triad(samples, rate_hz, plan, settings, acc, acc_rls, None)?;
+    let cx = Context {
+        samples,
+        rate_hz,
+        plan,
+        settings,
+        holds: &holds,
+    };
+    let accel = fit_triad(&cx, acc, acc_rls, None)?;
     let shared = mountings.as_ref().map(|m| {
         let kinds: Vec<SegmentKind> = gyr.items.iter().map(|(_, s, _)| s.kind).collect();
         super::mounting::shared_errors(&kinds, &gyr.obs, m, &accel.ls, plan.gravity())
     });
     let read = mountings.as_ref().zip(shared.as_ref());
-    let gyro = fit_triad(samples, rate_hz, plan, settings, gyr, gyr_rls, read)?;
+    let gyro = fit_triad(&cx, gyr, gyr_rls, read)?;
     if gyro_scope == ModelScope::OffsetOnly {
         warnings.push("gyroscope: no rate steps, only the bias is estimated (scale 1, misalignment 0 assumed)".into());
     }
@@ -446,7 +456,17 @@ pub fn fit(
         segments: segments.to_vec(),
         warnings,
         handedness,
+        hold_curves: holds.into_curves(),
     })
+}
+
+/// What every triad's fit reads.
+struct Context<'a> {
+    samples: &'a [Sample],
+    rate_hz: f64,
+    plan: &'a Plan,
+    settings: &'a FitSettings,
+    holds: &'a super::uncertainty::HoldCurves,
 }
 
 /// One triad's segments, statistics and references: computed once, used by every method.
@@ -533,14 +553,18 @@ fn unsteady_rates(items: &[(usize, Segment, SegmentStats)]) -> Option<String> {
 }
 
 fn fit_triad(
-    samples: &[Sample],
-    rate_hz: f64,
-    plan: &Plan,
-    settings: &FitSettings,
+    cx: &Context,
     prepared: Prepared,
     mut rls: RlsResult,
     mountings: Option<(&super::mounting::Mountings, &ls::SharedErrors)>,
 ) -> Result<TriadFit, FitError> {
+    let Context {
+        samples,
+        rate_hz,
+        plan,
+        settings,
+        holds,
+    } = *cx;
     let Prepared {
         triad,
         scope,
@@ -557,6 +581,7 @@ fn fit_triad(
         record: settings.noise.as_ref(),
         gravity: plan.gravity(),
         mountings,
+        holds,
     };
     let outcome =
         super::uncertainty::fit_ls(&obs, &items, &context).map_err(|e| refuse(triad, e))?;

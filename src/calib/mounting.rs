@@ -207,6 +207,7 @@ pub fn with_mean_errors(
     rate_hz: f64,
     poses: &[(usize, Segment, SegmentStats)],
     record: Option<&super::uncertainty::AllanCurve>,
+    holds: &super::uncertainty::HoldCurves,
 ) -> Mountings {
     let p = poses.len();
     if p == 0 {
@@ -221,8 +222,14 @@ pub fn with_mean_errors(
             SegmentStats::of(&samples[s.start..s.end], Triad::Accelerometer),
         ));
     }
-    let (errors, variogram, _) =
-        super::uncertainty::segment_errors(samples, rate_hz, &items, Triad::Accelerometer, record);
+    let (errors, variogram, _) = super::uncertainty::segment_errors(
+        samples,
+        rate_hz,
+        &items,
+        Triad::Accelerometer,
+        record,
+        holds,
+    );
     for (k, m) in mountings.axes.iter_mut().enumerate() {
         let row = p + k;
         m.mean_var = Vector3::from_fn(|j, _| {

@@ -103,10 +103,11 @@ pub fn segment_errors(
     items: &[(usize, Segment, SegmentStats)],
     triad: Triad,
     record: Option<&AllanCurve>,
+    holds: &HoldCurves,
 ) -> (Vec<MeanError>, Option<ls::Variogram>, NoiseSummary) {
     let (curve, source) = match record {
         Some(c) if !c.tau_s.is_empty() => (Some(c.clone()), NoiseSource::Record),
-        _ => match long_hold(samples, rate_hz, items, triad) {
+        _ => match long_hold(samples, rate_hz, items, triad, holds) {
             Some((c, segment, seconds)) => (Some(c), NoiseSource::LongHold { segment, seconds }),
             None => (None, NoiseSource::BlockMeans),
         },
@@ -160,6 +161,66 @@ pub fn segment_errors(
     (errors, variogram, summary)
 }
 
+/// One still hold's Allan curves, one per axis of a triad.
+#[derive(Clone, Debug, PartialEq)]
+pub struct HoldCurve {
+    /// The triad read.
+    pub triad: Triad,
+    /// The hold's first sample.
+    pub start: usize,
+    /// One past its last.
+    pub end: usize,
+    /// Each axis's curve (`None`: the hold is too short for one).
+    pub axes: Option<[Vec<allan::AllanPoint>; 3]>,
+}
+
+/// The Allan curves of the long holds a fit read, each computed once.
+///
+/// A session's long first hold is read by the accelerometer's and the gyroscope's fits, by
+/// the mountings' errors and by the calibration file's noise block: each curve is a pass over
+/// the whole hold per cluster time (a fifth of a seed-plan fit when it was done four times).
+#[derive(Debug, Default)]
+pub struct HoldCurves {
+    done: std::cell::RefCell<Vec<HoldCurve>>,
+}
+
+impl HoldCurves {
+    /// The curves of `samples[start..end]` on `triad`'s axes, computed the first time asked.
+    pub fn get(
+        &self,
+        samples: &[Sample],
+        rate_hz: f64,
+        triad: Triad,
+        (start, end): (usize, usize),
+    ) -> Option<[Vec<allan::AllanPoint>; 3]> {
+        let known = |c: &&HoldCurve| c.triad == triad && c.start == start && c.end == end;
+        if let Some(c) = self.done.borrow().iter().find(known) {
+            return c.axes.clone();
+        }
+        let hold = samples.get(start..end)?;
+        let curve = |j: usize| {
+            let y: Vec<f64> = hold.iter().map(|s| s.reading(triad)[j]).collect();
+            allan::allan_deviation(&y, rate_hz).ok()
+        };
+        let axes = match (curve(0), curve(1), curve(2)) {
+            (Some(x), Some(y), Some(z)) => Some([x, y, z]),
+            _ => None,
+        };
+        self.done.borrow_mut().push(HoldCurve {
+            triad,
+            start,
+            end,
+            axes: axes.clone(),
+        });
+        axes
+    }
+
+    /// Every curve computed.
+    pub fn into_curves(self) -> Vec<HoldCurve> {
+        self.done.into_inner()
+    }
+}
+
 /// The longest used segment, when it is at least [`LONG_HOLD_FACTOR`] times the median: its
 /// Allan curve.
 fn long_hold(
@@ -167,6 +228,7 @@ fn long_hold(
     rate_hz: f64,
     items: &[(usize, Segment, SegmentStats)],
     triad: Triad,
+    holds: &HoldCurves,
 ) -> Option<(AllanCurve, usize, f64)> {
     let mut lens: Vec<usize> = items.iter().map(|(_, s, _)| s.len()).collect();
     lens.sort_unstable();
@@ -175,12 +237,7 @@ fn long_hold(
     if seg.len() < LONG_HOLD_FACTOR * median.max(1) || !seg.kind.is_pose() {
         return None;
     }
-    let hold = &samples[seg.start..seg.end];
-    let mut axes: [Vec<allan::AllanPoint>; 3] = Default::default();
-    for (j, axis) in axes.iter_mut().enumerate() {
-        let y: Vec<f64> = hold.iter().map(|s| s.reading(triad)[j]).collect();
-        *axis = allan::allan_deviation(&y, rate_hz).ok()?;
-    }
+    let axes = holds.get(samples, rate_hz, triad, (seg.start, seg.end))?;
     Some((
         AllanCurve::from_points(&axes),
         *k,
@@ -640,6 +697,8 @@ pub struct LsContext<'a> {
     /// The gyroscope's rate-table mountings as the accelerometer read them, with the errors
     /// that reading shares among each mounting's steps (`None`: nominal axes, exact).
     pub mountings: Option<(&'a super::mounting::Mountings, &'a ls::SharedErrors)>,
+    /// The long holds' Allan curves, shared with the fit's other readers.
+    pub holds: &'a HoldCurves,
 }
 
 /// The LS fit of one triad with each segment mean's error from the noise model: the plain
@@ -657,6 +716,7 @@ pub fn fit_ls(
         items,
         cx.triad,
         cx.record.map(|r| r.of(cx.triad)),
+        cx.holds,
     );
     let mut notes = Vec::new();
     if cx.settings != ls::LsSettings::default() {

@@ -12,12 +12,25 @@ use super::simulate::SimulateArgs;
 use super::verify::{Source, VerifyArgs};
 use super::{Exit, Failure};
 use crate::calib::fit::Method;
+use crate::calib::plan::Plan;
 use crate::io::calfile::Metadata;
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 
 /// The wizard's entry point, handed in by the binary (the commands do not depend on the GUI).
-pub type Gui = fn(speed: f64, autopilot: bool) -> Result<(), Failure>;
+pub type Gui = fn(GuiStart) -> Result<(), Failure>;
+
+/// How the wizard starts.
+#[derive(Clone, Debug)]
+pub struct GuiStart {
+    /// The simulated unit's speed over real time.
+    pub speed: f64,
+    /// The wizard drives itself on the simulated unit.
+    pub autopilot: bool,
+    /// A plan on the Plan page from the start (`--plan`): its spec and the plan, read and
+    /// checked before the window opens.
+    pub plan: Option<(String, Plan)>,
+}
 
 /// Parse the command line, run the command, say what went wrong once, and return the exit code.
 pub fn main(gui: Gui) -> i32 {
@@ -49,8 +62,19 @@ fn usage_error(e: clap::Error) -> i32 {
 fn dispatch(cli: Cli, gui: Gui) -> Result<(), Failure> {
     let stdout = &mut std::io::stdout();
     match cli.command {
-        None => gui(1.0, false),
-        Some(Command::Gui(g)) => gui(g.speed, g.autopilot),
+        None => gui(GuiStart {
+            speed: 1.0,
+            autopilot: false,
+            plan: None,
+        }),
+        Some(Command::Gui(g)) => gui(GuiStart {
+            speed: g.speed,
+            autopilot: g.autopilot,
+            plan: g
+                .plan
+                .map(|spec| super::load_plan(&spec).map(|p| (spec, p)))
+                .transpose()?,
+        }),
         Some(Command::Simulate(s)) if s.pty => super::simpty::run(&s.pty_args()),
         Some(Command::Simulate(s)) => {
             let args = s.file_args()?;
@@ -221,6 +245,10 @@ struct GuiCmd {
     /// The wizard drives itself on the simulated unit (a demonstration).
     #[arg(long)]
     autopilot: bool,
+    /// A preset (seed, quick, poses, free) or a plan TOML file on the Plan page from the start
+    /// (the autopilot runs it).
+    #[arg(long)]
+    plan: Option<String>,
 }
 
 #[derive(clap::Args)]

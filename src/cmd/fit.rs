@@ -2,7 +2,6 @@
 
 use super::input::{self, Input, RecordingFormat};
 use super::{load_plan, table, Failure};
-use crate::calib::allan::{allan_deviation, AllanPoint};
 use crate::calib::coverage::Coverage;
 use crate::calib::detect::detect;
 use crate::calib::fit::{fit, FitError, FitSettings, Method};
@@ -12,6 +11,7 @@ use crate::calib::plan::Plan;
 use crate::calib::samples::duration_s;
 use crate::calib::samples::Sample;
 use crate::calib::segments::Segment;
+use crate::calib::uncertainty::{HoldCurve, HoldCurves};
 use crate::io::calfile::{CalibrationFile, Metadata, NoiseBlock};
 use crate::io::formats::imucal;
 use crate::io::noisefile::{NoiseFile, TriadNoise};
@@ -257,12 +257,13 @@ fn read_noise(path: &Path) -> Result<NoiseFile, Failure> {
 
 /// The noise block of the calibration file: the noise file's, or else that of the session's
 /// longest still hold when it is at least ten times the median segment (the same hold the fit
-/// then reads the segment means' noise from).
+/// then reads the segment means' noise from, whose curves `known` holds).
 fn noise_block(
     samples: &[Sample],
     rate: f64,
     segments: &[Segment],
     noise: Option<&NoiseFile>,
+    known: &[HoldCurve],
 ) -> Option<NoiseBlock> {
     if let Some(n) = noise {
         return Some(NoiseBlock::of_file(n));
@@ -278,19 +279,23 @@ fn noise_block(
     if hold.len() < 10 * median.max(1) {
         return None;
     }
-    let part = &samples[hold.start..hold.end];
     let triad = |t: Triad| -> Option<TriadNoise> {
-        let mut curves: [Vec<AllanPoint>; 3] = Default::default();
-        let mut figures = Vec::new();
-        for (j, c) in curves.iter_mut().enumerate() {
-            let y: Vec<f64> = part.iter().map(|s| s.reading(t)[j]).collect();
-            *c = allan_deviation(&y, rate).ok()?;
-            figures.push(characterise(c).ok()?);
-        }
+        let curves = match known
+            .iter()
+            .find(|c| c.triad == t && (c.start, c.end) == (hold.start, hold.end))
+        {
+            Some(c) => c.axes.clone()?,
+            None => HoldCurves::default().get(samples, rate, t, (hold.start, hold.end))?,
+        };
+        let figures: Vec<ChannelNoise> = curves
+            .iter()
+            .map(|c| characterise(c).ok())
+            .collect::<Option<_>>()?;
         let figures: [ChannelNoise; 3] = figures.try_into().ok()?;
         Some(TriadNoise::new(&curves, &figures))
     };
-    // The two triads' curves on both cores: each is a pass over the whole hold per cluster time.
+    // A curve the fit did not read (a hold it did not use) is computed here, the two triads
+    // on both cores: each is a pass over the whole hold per cluster time.
     let (accelerometer, gyroscope) = std::thread::scope(|scope| {
         let acc = scope.spawn(|| triad(Triad::Accelerometer));
         let gyr = triad(Triad::Gyroscope);
@@ -393,7 +398,7 @@ pub fn fit_and_write_with(
         metadata.recording_sha256 = pending.join().ok().flatten();
     }
     let mut file = CalibrationFile::new(&report, plan, job.method, rate, samples, metadata);
-    file.noise = noise_block(samples, rate, segments, noise);
+    file.noise = noise_block(samples, rate, segments, noise, &report.hold_curves);
     if let Some(d) = &job.dynamic {
         file.attach_dynamic(d);
     }

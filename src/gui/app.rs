@@ -225,7 +225,7 @@ impl App {
             self.session.start_fit();
         }
         if let Some(mut pilot) = self.autopilot.take() {
-            if let Some(a) = pilot.drive(self.step, &self.session) {
+            if let Some(a) = pilot.drive(self.step, &self.session, &self.settings) {
                 self.apply(a);
             }
             self.autopilot = Some(pilot);
@@ -467,6 +467,10 @@ impl eframe::App for App {
     }
 
     fn save(&mut self, storage: &mut dyn eframe::Storage) {
+        // The demonstration's settings (its temporary folder) are not the bench's.
+        if self.autopilot.is_some() {
+            return;
+        }
         eframe::set_value(storage, eframe::APP_KEY, &self.settings);
     }
 

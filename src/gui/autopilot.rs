@@ -3,6 +3,7 @@
 //! pages do, a moment after each step appears, and says which step it is on.
 
 use super::session::{FitState, Session};
+use super::settings::Settings;
 use super::wizard::{Action, Step};
 use crate::calib::segments::SegmentKind;
 use std::time::{Duration, Instant};
@@ -29,20 +30,25 @@ impl Autopilot {
         }
     }
 
-    /// What to do now on `step`, if anything.
-    pub fn drive(&mut self, step: Step, s: &Session) -> Option<Action> {
+    /// What to do now on `step`, if anything; on the Plan page, start the plan it shows.
+    pub fn drive(&mut self, step: Step, s: &Session, st: &Settings) -> Option<Action> {
         if self.step != Some(step) {
             self.step = Some(step);
             self.since = Instant::now();
             println!("step: {step:?}");
         }
-        if self.since.elapsed() < self.dwell {
+        // The results are what a demonstration's audience reads: three times as long.
+        let dwell = match step {
+            Step::Results => self.dwell * 3,
+            _ => self.dwell,
+        };
+        if self.since.elapsed() < dwell {
             return None;
         }
         match step {
             Step::Connect if s.source.is_none() => Some(Action::Open),
             Step::Connect => Some(Action::Continue),
-            Step::Plan => Some(Action::StartPoses(Box::new(s.plan.clone()))),
+            Step::Plan => st.plan().ok().map(|p| Action::StartPoses(Box::new(p))),
             Step::Poses => self.pose(s),
             Step::Rates => self.rate(s),
             Step::Dynamic => super::dynamic_step::autopilot(s),

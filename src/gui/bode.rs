@@ -52,8 +52,11 @@ pub(crate) fn with_std(value: f64, std: f64, min: usize) -> String {
 pub fn beyond(a: &AxisResponse, bandwidth_hz: f64) -> Option<String> {
     let top = a.samples.iter().map(|s| s.freq_hz).fold(f64::NAN, f64::max);
     (bandwidth_hz > top).then(|| {
+        // The frequency as the table's own estimate of it, to four significant figures (the
+        // estimate carries digits nothing else supports).
+        let decimals = (3.0 - top.abs().log10().floor()).clamp(0.0, 6.0) as usize;
         format!(
-            " (extrapolated: beyond the highest frequency measured, {top} Hz, by {:.1}×)",
+            " (extrapolated: beyond the highest frequency measured, {top:.decimals$} Hz, by {:.1}×)",
             bandwidth_hz / top
         )
     })
@@ -129,5 +132,45 @@ pub fn ui(ui: &mut egui::Ui, r: &DynamicResult) {
                     });
             }
         });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::calib::dynamic::ResponseSample;
+
+    fn measured_at(freqs: &[f64]) -> AxisResponse {
+        let samples = freqs
+            .iter()
+            .enumerate()
+            .map(|(k, &f)| ResponseSample {
+                planned_hz: f.round(),
+                freq_hz: f,
+                gain: 1.0,
+                gain_std: 1e-4,
+                phase_deg: Some(0.0),
+                phase_std_deg: 0.01,
+                segment: k,
+            })
+            .collect();
+        AxisResponse {
+            axis: 0,
+            samples,
+            model: None,
+        }
+    }
+
+    #[test]
+    fn an_extrapolated_bandwidth_names_the_highest_frequency_to_four_figures() {
+        // The table's frequency as estimated from the data: digits nothing supports.
+        let a = measured_at(&[1.0000000001, 5.00000000033, 20.00000000202384]);
+        let said = beyond(&a, 72.63).unwrap();
+        assert!(said.contains(" 20.00 Hz, by 3.6×"), "{said}");
+        assert!(!said.contains("0000000"), "{said}");
+        let low = beyond(&measured_at(&[0.1, 0.5000000123]), 2.0).unwrap();
+        assert!(low.contains(" 0.5000 Hz, by 4.0×"), "{low}");
+        // Within the measured range there is nothing to say.
+        assert_eq!(beyond(&a, 15.0), None);
     }
 }

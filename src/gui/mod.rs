@@ -29,6 +29,7 @@ pub mod tracking;
 pub mod verify;
 pub mod wizard;
 
+use crate::calib::plan::Plan;
 pub use app::App;
 
 /// Text for the screen: the built-in fonts have no superscript minus, arrow or superscript T,
@@ -38,8 +39,9 @@ pub fn plain(s: &str) -> String {
 }
 
 /// Open the window. `speed` runs the simulated unit faster than real time (1 for a bench);
-/// `autopilot` makes the wizard drive itself on it.
-pub fn run(speed: f64, autopilot: bool) -> eframe::Result {
+/// `autopilot` makes the wizard drive itself on it; `plan` (its spec and the plan, checked) is
+/// on the Plan page from the start.
+pub fn run(speed: f64, autopilot: bool, plan: Option<(String, Plan)>) -> eframe::Result {
     let options = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()
             .with_inner_size([1280.0, 860.0])
@@ -54,8 +56,10 @@ pub fn run(speed: f64, autopilot: bool) -> eframe::Result {
         "memscal",
         options,
         Box::new(move |cc| {
+            // The demonstration starts from the defaults, whatever the last technician left.
             let settings = cc
                 .storage
+                .filter(|_| !autopilot)
                 .and_then(|s| eframe::get_value(s, eframe::APP_KEY))
                 .unwrap_or_default();
             if software_renderer(cc) {
@@ -66,10 +70,19 @@ pub fn run(speed: f64, autopilot: bool) -> eframe::Result {
                     .tessellation_options_mut(|o| o.feathering = false);
             }
             let mut app = App::new(settings, speed);
+            if let Some((spec, plan)) = &plan {
+                // As the Plan page's Load does; a preset's name is not a path to show there.
+                if !plan_step::is_preset(spec) {
+                    app.settings.plan_path = spec.clone();
+                }
+                app.settings.apply_plan(plan);
+            }
             if autopilot {
-                // The demonstration writes its files out of the way, not into the working folder.
+                // The demonstration writes its files and its history out of the way, not into
+                // the working folder or the bench's history of real units.
                 let dir = std::env::temp_dir().join("memscal-autopilot");
                 app.settings.export_dir = dir.display().to_string();
+                app.settings.history_db = dir.join("history.sqlite").display().to_string();
                 app.autopilot = Some(autopilot::Autopilot::new(std::time::Duration::from_secs(2)));
             }
             Ok(Box::new(app))

@@ -17,9 +17,10 @@ pub struct Form {
 pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) -> Option<Action> {
     ui.heading("Test plan");
     if s.capture_started && !s.tracker.captured.is_empty() {
+        let n = s.tracker.captured.len();
+        let what = if n == 1 { "capture" } else { "captures" };
         ui.label(format!(
-            "{} captures on the current plan: starting the poses again discards them.",
-            s.tracker.captured.len()
+            "{n} {what} on the current plan: starting the poses again discards them."
         ));
     }
     for preset in Preset::OFFERED {
@@ -152,6 +153,11 @@ fn gravity(ui: &mut egui::Ui, st: &mut Settings) {
     });
     ui.checkbox(&mut st.earth_rate, "Include the Earth's rotation in the rate references")
         .on_hover_text("adds the vertical part of the Earth's rate (15 °/h × sin latitude) to each rate step's reference; matters only for very good gyroscopes");
+}
+
+/// Whether a `--plan` spec names a preset rather than a file.
+pub fn is_preset(spec: &str) -> bool {
+    Plan::preset(spec).is_some()
 }
 
 fn load(path: &str) -> Result<Plan, String> {

@@ -8,6 +8,7 @@ use super::settings::Settings;
 use super::wizard::{Action, Step};
 use crate::calib::correction::Correction;
 use crate::calib::fit::{FitReport, TriadFit};
+use crate::calib::ls::ModelScope;
 use crate::calib::model::{Triad, PARAM_NAMES};
 use crate::calib::quality::agreement;
 use crate::calib::verify::{verify, Check, Verification};
@@ -414,7 +415,21 @@ fn parameters(ui: &mut egui::Ui, f: &TriadFit, method: crate::calib::fit::Method
                 ("", 6..9, "cross-axis terms in milliradians: 1 mrad is 0.057°"),
                 ("offset", 9..12, "what is added after the matrix: mg for the accelerometer, °/s for the gyroscope"),
             ] {
+                // A parameter held fixed has no 1σ to show: "+0.000 ± 0.000" would read as
+                // measured exactly.
+                let fixed = est.scope == ModelScope::OffsetOnly && range.start < 9;
+                if fixed && range.start == 6 {
+                    continue;
+                }
                 ui.label(title).on_hover_text(tip);
+                if fixed {
+                    ui.label(match range.start {
+                        0 => "not estimated: no rate steps (scale factor 1 assumed)",
+                        _ => "not estimated: no rate steps (no misalignment assumed)",
+                    });
+                    ui.end_row();
+                    continue;
+                }
                 for k in range {
                     let (v, sd, unit) = technician(f.triad, k, p[k], est.std[k]);
                     let d = digits(sd);

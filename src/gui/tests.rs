@@ -1001,3 +1001,36 @@ fn the_noise_steps_curves_set_the_calibrations_one_sigma_and_go_into_its_file() 
     click(&mut h, "Calibrate the next unit");
     assert!(h.state().session.noise.is_none());
 }
+
+#[test]
+fn a_poses_only_result_says_the_gyro_scale_and_misalignment_were_not_estimated() {
+    let mut h = harness(40.0);
+    h.state_mut()
+        .settings
+        .choose_preset(super::settings::Preset::Poses);
+    h.step();
+    connect_and_plan(&mut h);
+    capture_poses(&mut h, &SignedAxis::ALL);
+    click(&mut h, "Next: results");
+    fit(&mut h);
+    assert_eq!(h.state().step, Step::Results);
+    let FitState::Done(r) = &h.state().session.fit else {
+        panic!("no fit: {:?}", h.state().session.log);
+    };
+    // The engine held them fixed: no 1σ, and the page must not show one.
+    assert!(r.gyro.ls.std.iter().take(9).all(|s| *s == 0.0));
+    h.get_by_label_contains("not estimated: no rate steps (scale factor 1 assumed)");
+    h.get_by_label_contains("not estimated: no rate steps (no misalignment assumed)");
+    assert!(
+        h.query_all_by_label_contains("k_x +0.000 ± 0.000")
+            .next()
+            .is_none(),
+        "the gyro's fixed scale shown as measured"
+    );
+    // The accelerometer's were estimated, with their 1σ.
+    h.get_by_label_contains("k_x +");
+    // Back on the way: the steps before are open, the rate steps closed.
+    for tab in ["2 Plan", "3 Accelerometer poses"] {
+        assert!(!h.get_by_label(tab).accesskit_node().is_disabled(), "{tab}");
+    }
+}

@@ -553,7 +553,7 @@ fn read_csv_parallel(
 }
 
 /// Chunks per core of a parallel read.
-const CHUNKS_PER_CORE: usize = 4;
+const CHUNKS_PER_CORE: usize = 16;
 
 /// The rows of the lines that start in `[start, end)` of the file.
 fn read_chunk(
