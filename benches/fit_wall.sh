@@ -9,5 +9,5 @@ trap 'rm -rf "$dir"' EXIT
 ./target/release/memscal simulate --plan seed --rate-hz 1000 --seed 1 --out "$dir/seed.csv" --truth "$dir/truth.json"
 echo "recording: $(du -m "$dir/seed.csv" | cut -f1) MB"
 /usr/bin/time -f 'fit: %e s wall, %M kB peak RSS' \
-  ./target/release/memscal fit "$dir/seed.csv" --plan seed --out "$dir/cal.json" > "$dir/fit.txt"
+  ./target/release/memscal fit "$dir/seed.csv" --plan seed --out "$dir/cal.json" --no-history > "$dir/fit.txt"
 tail -n 1 "$dir/fit.txt"
