@@ -1,7 +1,7 @@
 //! Decoder throughput and port-to-consumer latency: `cargo bench --bench decoders`.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use memscal::calib::samples::Sample;
+use memscal::calib::core::samples::Sample;
 use memscal::io::protocol::{encode, Protocol};
 use memscal::io::reader::{Reader, ReaderConfig};
 use serialport::{SerialPort, TTYPort};

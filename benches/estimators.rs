@@ -1,15 +1,15 @@
 //! The estimators on the `seed` plan at 1 kHz (about 5 M samples): `cargo bench --bench estimators`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use memscal::calib::detect::detect;
-use memscal::calib::fit::{fit, FitSettings};
-use memscal::calib::ft::{self, FtSettings};
-use memscal::calib::ls::{self, LsSettings, ModelScope, Observation};
-use memscal::calib::model::Triad;
+use memscal::calib::core::model::Triad;
+use memscal::calib::core::samples::Sample;
+use memscal::calib::estimate::fit::{fit, FitSettings};
+use memscal::calib::estimate::ft::{self, FtSettings};
+use memscal::calib::estimate::ls::{self, LsSettings, ModelScope, Observation};
+use memscal::calib::estimate::rls::{self, RlsSettings, Span};
+use memscal::calib::plan::detect::detect;
+use memscal::calib::plan::segments::{Segment, SegmentStats};
 use memscal::calib::plan::Plan;
-use memscal::calib::rls::{self, RlsSettings, Span};
-use memscal::calib::samples::Sample;
-use memscal::calib::segments::{Segment, SegmentStats};
 use memscal::calib::sim::{simulate_plan, SimConfig, Truth};
 use std::hint::black_box;
 

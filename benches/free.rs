@@ -3,11 +3,11 @@
 //! `cargo bench --bench free`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
+use memscal::calib::estimate::quality::Limits;
 use memscal::calib::free::sim::{simulate_free, FreeSim};
 use memscal::calib::free::still::still_windows;
 use memscal::calib::free::{self};
 use memscal::calib::plan::Detection;
-use memscal::calib::quality::Limits;
 use memscal::calib::sim::Truth;
 use std::hint::black_box;
 

@@ -3,7 +3,7 @@
 //! The whole command against allantools is `bash benches/noise_vs_allantools.sh`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use memscal::calib::allan::allan_deviation;
+use memscal::calib::noise::allan::allan_deviation;
 use memscal::calib::noise::characterise;
 use memscal::calib::sim::{GaussMarkov, SimConfig, SimImu, Truth};
 use std::hint::black_box;

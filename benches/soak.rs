@@ -2,7 +2,7 @@
 //! as the terminal carries it, printing the process's resident memory along the way:
 //! `cargo bench --bench soak`. Flat memory means nothing accumulates per sample.
 
-use memscal::calib::samples::Sample;
+use memscal::calib::core::samples::Sample;
 use memscal::io::protocol::{encode, Protocol};
 use memscal::io::reader::{Reader, ReaderConfig};
 use serialport::{SerialPort, TTYPort};

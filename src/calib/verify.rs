@@ -1,12 +1,12 @@
 //! Verification: a calibration applied to a fresh capture of the plan, each check against its
 //! tolerance. Gravity-norm error per pose, rate error per step, residual bias of each triad.
 
-use super::axis::{SignedAxis, AXIS_NAMES};
-use super::correction::Correction;
-use super::model::Triad;
-use super::plan::Plan;
-use super::samples::Sample;
-use super::segments::{planned, Segment, SegmentKind};
+use crate::calib::core::axis::{SignedAxis, AXIS_NAMES};
+use crate::calib::core::correction::Correction;
+use crate::calib::core::model::Triad;
+use crate::calib::core::samples::Sample;
+use crate::calib::plan::segments::{planned, Segment, SegmentKind};
+use crate::calib::plan::Plan;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
@@ -387,7 +387,7 @@ pub fn verify(
     tol: &Tolerances,
 ) -> Verification {
     if let Some(tp) = &plan.thermal {
-        return super::thermal_verify::verify_plateaus(samples, segments, plan, tp, c, tol);
+        return crate::calib::thermal::verify::verify_plateaus(samples, segments, plan, tp, c, tol);
     }
     Verification {
         checks: checks_at(samples, segments, plan, c, tol, None),
@@ -548,9 +548,9 @@ fn gyro_bias(poses: &[PoseMean], plan: &Plan, tol: &Tolerances, sfx: &str) -> Ve
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::calib::axis::SignedAxis;
-    use crate::calib::model::TriadCalibration;
-    use crate::calib::samples::Sample;
+    use crate::calib::core::axis::SignedAxis;
+    use crate::calib::core::model::TriadCalibration;
+    use crate::calib::core::samples::Sample;
 
     /// The six poses of a perfect unit, each 50 samples of exactly g along its axis: every
     /// check of a pose passes by construction, and the quick plan's rate steps are absent.

@@ -11,7 +11,7 @@ use super::simpty::PtyArgs;
 use super::simulate::SimulateArgs;
 use super::verify::{Source, VerifyArgs};
 use super::{Exit, Failure};
-use crate::calib::fit::Method;
+use crate::calib::estimate::fit::Method;
 use crate::calib::plan::Plan;
 use crate::io::calfile::Metadata;
 use clap::{Parser, Subcommand};

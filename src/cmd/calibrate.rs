@@ -6,10 +6,10 @@
 use super::fit::{fit_and_write, FitJob};
 use super::input::Units;
 use super::{load_plan, Exit, Failure};
-use crate::calib::fit::Method;
+use crate::calib::core::samples::{rate_from_time, Sample};
+use crate::calib::estimate::fit::Method;
+use crate::calib::plan::progress::Tracker;
 use crate::calib::plan::Plan;
-use crate::calib::progress::Tracker;
-use crate::calib::samples::{rate_from_time, Sample};
 use crate::io::calfile::Metadata;
 use crate::io::protocol::Protocol;
 use crate::io::reader::{Event, Reader, ReaderConfig};
@@ -158,7 +158,7 @@ pub fn check_paths(
 /// What a live capture of a whole plan gives.
 pub struct Captured {
     pub samples: Vec<Sample>,
-    pub segments: Vec<crate::calib::segments::Segment>,
+    pub segments: Vec<crate::calib::plan::segments::Segment>,
     pub rate_hz: f64,
 }
 

@@ -3,10 +3,10 @@
 //! [`crate::io::calfile::CalibrationFile::attach_dynamic`]).
 
 use super::Failure;
+use crate::calib::core::model::PARAM_NAMES;
+use crate::calib::core::samples::Sample;
 use crate::calib::dynamic::{estimate, DynamicInput, DynamicResult};
-use crate::calib::model::PARAM_NAMES;
 use crate::calib::plan::Plan;
-use crate::calib::samples::Sample;
 use crate::io::calfile::{CalibrationFile, Metadata, NoiseBlock, NOT_CALIBRATED_NOTE};
 use std::fmt::Write as _;
 use std::io::Write;
@@ -86,7 +86,7 @@ pub fn fit_and_write(
         .ok_or_else(|| {
             let driven: Vec<&str> = (0..3)
                 .filter(|&i| r.axes[i].is_some())
-                .map(|i| crate::calib::axis::AXIS_NAMES[i])
+                .map(|i| crate::calib::core::axis::AXIS_NAMES[i])
                 .collect();
             Failure::refused(format!(
                 "calibration rejected: the 12 gyro parameters need an oscillation about each of x, y and z; found about {}",
@@ -155,7 +155,7 @@ pub fn report(r: &DynamicResult, samples: &[Sample]) -> String {
     }
     for (i, axis) in r.axes.iter().enumerate() {
         let Some(a) = axis else { continue };
-        let name = crate::calib::axis::AXIS_NAMES[i];
+        let name = crate::calib::core::axis::AXIS_NAMES[i];
         let _ = writeln!(s, "  gyro {name}:   f/Hz     gain      gain/dB   phase/°");
         for p in &a.samples {
             let phase = p.phase_deg.map_or("—".to_string(), |v| format!("{v:9.3}"));

@@ -2,16 +2,16 @@
 
 use super::input::{self, Input, RecordingFormat};
 use super::{load_plan, table, Failure};
-use crate::calib::coverage::Coverage;
-use crate::calib::detect::detect;
-use crate::calib::fit::{fit, FitError, FitSettings, Method};
-use crate::calib::model::Triad;
+use crate::calib::core::model::Triad;
+use crate::calib::core::samples::duration_s;
+use crate::calib::core::samples::Sample;
+use crate::calib::estimate::fit::{fit, FitError, FitSettings, Method};
+use crate::calib::estimate::uncertainty::{HoldCurve, HoldCurves};
 use crate::calib::noise::{characterise, ChannelNoise};
+use crate::calib::plan::coverage::Coverage;
+use crate::calib::plan::detect::detect;
+use crate::calib::plan::segments::Segment;
 use crate::calib::plan::Plan;
-use crate::calib::samples::duration_s;
-use crate::calib::samples::Sample;
-use crate::calib::segments::Segment;
-use crate::calib::uncertainty::{HoldCurve, HoldCurves};
 use crate::io::calfile::{CalibrationFile, Metadata, NoiseBlock};
 use crate::io::formats::imucal;
 use crate::io::noisefile::{NoiseFile, TriadNoise};

@@ -2,13 +2,13 @@
 //! windows found in the recording, the 9 + 12 parameter fit, the judging figures, the file.
 
 use super::Failure;
+use crate::calib::core::model::{Triad, PARAM_NAMES};
+use crate::calib::core::samples::Sample;
+use crate::calib::estimate::ls::Estimate;
+use crate::calib::estimate::quality::Limits;
 use crate::calib::free::still::{still_windows, StillWindow};
 use crate::calib::free::{self, FreeRefusal, FreeReport};
-use crate::calib::ls::Estimate;
-use crate::calib::model::{Triad, PARAM_NAMES};
 use crate::calib::plan::{FreePlan, Plan};
-use crate::calib::quality::Limits;
-use crate::calib::samples::Sample;
 use crate::io::calfile::{CalibrationFile, Metadata};
 use std::fmt::Write as _;
 use std::io::Write;
@@ -264,7 +264,7 @@ impl Capture {
 
     /// Say each new window; `true` once the plan's orientations are held and determine the fit.
     fn check(&mut self, plan: &Plan, free: &FreePlan, out: &mut dyn Write) -> bool {
-        let Some(rate) = crate::calib::samples::rate_from_time(&self.samples) else {
+        let Some(rate) = crate::calib::core::samples::rate_from_time(&self.samples) else {
             return false;
         };
         let windows = still_windows(&self.samples, rate, free, &plan.detection);
@@ -363,7 +363,7 @@ pub fn calibrate(
         }
     }
     outcome?;
-    let rate = crate::calib::samples::rate_from_time(&cap.samples)
+    let rate = crate::calib::core::samples::rate_from_time(&cap.samples)
         .ok_or_else(|| Failure::error("too few samples to tell the rate"))?;
     let mut metadata = args.metadata.clone();
     metadata.recording = args

@@ -205,11 +205,11 @@ fn csv_header() -> String {
     .collect();
     for (triad, short) in [("accelerometer", "acc"), ("gyroscope", "gyr")] {
         let t = if triad == "accelerometer" {
-            crate::calib::model::Triad::Accelerometer
+            crate::calib::core::model::Triad::Accelerometer
         } else {
-            crate::calib::model::Triad::Gyroscope
+            crate::calib::core::model::Triad::Gyroscope
         };
-        for (k, name) in crate::calib::model::PARAM_NAMES.iter().enumerate() {
+        for (k, name) in crate::calib::core::model::PARAM_NAMES.iter().enumerate() {
             let unit = csv_unit(compare::people_unit(t, k).name);
             cols.push(format!("{short}_{name}_{unit}"));
             cols.push(format!("{short}_{name}_sigma_{unit}"));
@@ -231,7 +231,7 @@ fn csv_unit(u: &str) -> &str {
 /// prefixed with `'`, and quoted when it holds a separator or a quote. Only text goes through
 /// here: the parameter columns are numbers written by memscal, and stay numbers.
 fn field(s: &str) -> String {
-    let mut s = crate::calib::text::visible(s);
+    let mut s = crate::calib::core::text::visible(s);
     if s.starts_with(['=', '+', '-', '@', '\t', '\r']) {
         s.insert(0, '\'');
     }
@@ -277,13 +277,13 @@ fn write_csv(records: &[CalibrationRecord], out: &mut dyn Write) -> std::io::Res
 }
 
 /// Each calibration, and its change since the same unit's calibration before it (`earlier`, by
-/// id). Every text from the database is shown escaped ([`crate::calib::text::visible`]).
+/// id). Every text from the database is shown escaped ([`crate::calib::core::text::visible`]).
 fn write_table(
     records: &[CalibrationRecord],
     earlier: &std::collections::HashMap<i64, CalibrationRecord>,
     out: &mut dyn Write,
 ) -> std::io::Result<()> {
-    use crate::calib::text::visible;
+    use crate::calib::core::text::visible;
     if records.is_empty() {
         return writeln!(out, "no calibrations recorded");
     }

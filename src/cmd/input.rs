@@ -1,8 +1,8 @@
 //! Recordings in any format we read, for `fit`, `apply` and `verify`.
 
 use super::Failure;
-use crate::calib::samples::{rate_from_time, retime};
-use crate::calib::segments::Segment;
+use crate::calib::core::samples::{rate_from_time, retime};
+use crate::calib::plan::segments::Segment;
 use crate::io::decode::units::{AccelUnit, GyroUnit};
 use crate::io::formats::{imu_tk, imucal};
 use crate::io::recording::{read_csv_file, Recording, RecordingError};
@@ -138,7 +138,7 @@ impl Loaded {
                 "its time column repeats: line {} has the time of line {} (t = {} s), and {zero} of its {steps} steps are zero (rows written twice?), so it gives no sample rate",
                 rec.line_of(k + 1),
                 rec.line_of(k),
-                crate::calib::text::seconds(t[k])
+                crate::calib::core::text::seconds(t[k])
             ),
             _ => format!(
                 "its time column does not increase ({back} of its {steps} steps backwards, {zero} zero), so it gives no sample rate"

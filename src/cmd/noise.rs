@@ -3,10 +3,10 @@
 
 use super::input::{self, Input};
 use super::{write_file, Failure};
-use crate::calib::allan::AllanPoint;
+use crate::calib::core::samples::{duration_s, Sample};
+use crate::calib::noise::allan::AllanPoint;
+use crate::calib::noise::still_span::{self, StillSpan, Unsteady};
 use crate::calib::noise::{ChannelNoise, Figure, NoFigure, Quantity, Sensor};
-use crate::calib::samples::{duration_s, Sample};
-use crate::calib::still_span::{self, StillSpan, Unsteady};
 use crate::io::noisefile::{kalibr_yaml, NoiseFile, TriadNoise};
 use std::io::Write;
 use std::path::PathBuf;

@@ -10,7 +10,7 @@
 //! free plan's: the still start, then one face after another).
 
 use super::{load_plan, Failure};
-use crate::calib::axis::SignedAxis;
+use crate::calib::core::axis::SignedAxis;
 use crate::calib::plan::Plan;
 use crate::calib::sim::{plan_script, Command, Session, SimConfig, SimImu, Truth};
 use crate::io::protocol::{encode, Protocol};
@@ -77,7 +77,7 @@ enum Source {
 }
 
 impl Source {
-    fn next(&mut self) -> crate::calib::samples::Sample {
+    fn next(&mut self) -> crate::calib::core::samples::Sample {
         match self {
             Source::Manual(imu) => imu.next_sample(),
             Source::Script(s) => match s.next() {

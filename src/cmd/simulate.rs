@@ -1,10 +1,10 @@
 //! `memscal simulate`: a recording of a whole plan from the virtual IMU, and its truth.
 
 use super::{load_plan, write_file, Failure};
-use crate::calib::dynsim::{simulate_plan_dynamic, GyroDynamics};
-use crate::calib::model::{TriadCalibration, PARAM_NAMES};
+use crate::calib::core::model::{TriadCalibration, PARAM_NAMES};
+use crate::calib::sim::dynamic::{simulate_plan_dynamic, GyroDynamics};
+use crate::calib::sim::thermal::{self as thermal_sim, Chamber, ChamberSpec, ThermalTruth};
 use crate::calib::sim::{plan_script, Session, SimConfig, SimImu, Truth};
-use crate::calib::thermal_sim::{self, Chamber, ChamberSpec, ThermalTruth};
 use crate::io::recording::CsvWriter;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -215,7 +215,8 @@ fn check_size(plan: &crate::calib::plan::Plan, rate_hz: f64) -> Result<(), Failu
             .map(|s| s.hold_s + 5.0)
             .sum::<f64>();
     if let Some(d) = &plan.dynamic {
-        let rests = (d.frequencies_hz.len() as f64 + 1.0) * crate::calib::dynsim::STILL_S + 5.0;
+        let rests =
+            (d.frequencies_hz.len() as f64 + 1.0) * crate::calib::sim::dynamic::STILL_S + 5.0;
         seconds += d.duration_s() + d.mountings.len() as f64 * rests;
     }
     let n = seconds * rate_hz;

@@ -1,9 +1,9 @@
 //! The readable tables `memscal fit` prints.
 
-use crate::calib::fit::{FitReport, TriadFit};
-use crate::calib::ls::ModelScope;
-use crate::calib::model::{Triad, PARAM_NAMES};
-use crate::calib::quality::agreement;
+use crate::calib::core::model::{Triad, PARAM_NAMES};
+use crate::calib::estimate::fit::{FitReport, TriadFit};
+use crate::calib::estimate::ls::ModelScope;
+use crate::calib::estimate::quality::agreement;
 use std::fmt::Write;
 
 /// Value and 1σ in a unit that reads well: scales and misalignments as numbers, offsets in
@@ -121,6 +121,6 @@ pub fn report(r: &FitReport) -> String {
 }
 
 /// One line: how many moves checked the gyroscope's axis signs, and what each axis got.
-pub fn handedness(h: &crate::calib::handedness::Handedness) -> String {
+pub fn handedness(h: &crate::calib::estimate::handedness::Handedness) -> String {
     h.to_string()
 }

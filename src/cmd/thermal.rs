@@ -3,11 +3,11 @@
 
 use super::fit::FitJob;
 use super::{table, Failure};
-use crate::calib::coverage::Coverage;
-use crate::calib::fit::FitSettings;
-use crate::calib::model::Triad;
-use crate::calib::samples::Sample;
-use crate::calib::segments::Segment;
+use crate::calib::core::model::Triad;
+use crate::calib::core::samples::Sample;
+use crate::calib::estimate::fit::FitSettings;
+use crate::calib::plan::coverage::Coverage;
+use crate::calib::plan::segments::Segment;
 use crate::calib::thermal::{
     self, Clamp, ThermalModel, ThermalPlan, ThermalTriad, EXTRAPOLATION_C,
 };

@@ -4,12 +4,12 @@
 use super::calibrate::{self, Link};
 use super::input::{self, Input, Units};
 use super::{load_plan, Failure};
-use crate::calib::correction::Correction;
-use crate::calib::detect::detect;
-use crate::calib::model::TriadCalibration;
+use crate::calib::core::correction::Correction;
+use crate::calib::core::model::TriadCalibration;
+use crate::calib::core::samples::Sample;
+use crate::calib::plan::detect::detect;
+use crate::calib::plan::segments::Segment;
 use crate::calib::plan::Plan;
-use crate::calib::samples::Sample;
-use crate::calib::segments::Segment;
 use crate::calib::verify::{verify, Verification};
 use crate::io::formats::load;
 use std::io::Write;

@@ -1,7 +1,7 @@
 //! Pictures drawn for the wizard (assets/, made by assets/poses/draw.py), embedded in the binary
 //! so a fresh machine needs no files beside it.
 
-use crate::calib::axis::SignedAxis;
+use crate::calib::core::axis::SignedAxis;
 
 const POSES: [&[u8]; 6] = [
     include_bytes!("../../assets/poses/pose_px.png"),

@@ -5,7 +5,7 @@
 use super::session::{FitState, Session};
 use super::settings::Settings;
 use super::wizard::{Action, Step};
-use crate::calib::segments::SegmentKind;
+use crate::calib::plan::segments::SegmentKind;
 use std::time::{Duration, Instant};
 
 /// The wizard's own operator.

@@ -1,7 +1,7 @@
 //! The Bode plot of the oscillating table's result (issue 15): per gyro axis, the measured gain
 //! (dB) and phase (°) against log frequency, with the fitted delay-plus-low-pass model.
 
-use crate::calib::axis::AXIS_NAMES;
+use crate::calib::core::axis::AXIS_NAMES;
 use crate::calib::dynamic::{AxisResponse, DynamicResult};
 use egui_plot::{GridMark, Line, PlotPoints, Points};
 

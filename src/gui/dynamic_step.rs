@@ -11,14 +11,14 @@ use super::poses::{DONE, HOLDING, REJECTED, ROW, TODO};
 use super::session::Session;
 use super::settings::{duration_text, Settings};
 use super::wizard::Action;
-use crate::calib::axis::{SignedAxis, AXIS_NAMES};
+use crate::calib::core::axis::{SignedAxis, AXIS_NAMES};
+use crate::calib::core::samples::rate_from_time;
 use crate::calib::dynamic::{
     detect_oscillations, estimate_detected, DynamicInput, DynamicResult, OscillationDetection,
     OscillationSegment,
 };
-use crate::calib::dynsim::GyroDynamics;
 use crate::calib::plan::{DynamicPlan, Plan};
-use crate::calib::samples::rate_from_time;
+use crate::calib::sim::dynamic::GyroDynamics;
 use crate::calib::sim::Command;
 use egui_plot::{Line, PlotPoints};
 
@@ -389,7 +389,7 @@ pub fn instructions(plan: &Plan) -> Vec<String> {
     for m in &d.mountings {
         out.push(format!(
             "Mount the unit with {m} up on the table's axis, let it rest {:.0} s, then:",
-            crate::calib::dynsim::STILL_S
+            crate::calib::sim::dynamic::STILL_S
         ));
         for f in &d.frequencies_hz {
             out.push(format!(

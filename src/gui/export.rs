@@ -5,7 +5,7 @@ use super::connect::labelled;
 use super::session::{FitState, Session};
 use super::settings::Settings;
 use super::wizard::Action;
-use crate::calib::fit::Method;
+use crate::calib::estimate::fit::Method;
 use crate::io::calfile::{CalibrationFile, Metadata};
 use crate::io::recording::CsvWriter;
 use crossbeam_channel::Receiver;
@@ -289,7 +289,7 @@ fn sanitize(s: &str) -> String {
 /// The recording, with the table's column (`table_dps`) when the stream carried one.
 fn write_recording(
     path: &Path,
-    samples: &[crate::calib::samples::Sample],
+    samples: &[crate::calib::core::samples::Sample],
     table: Option<&[f64]>,
 ) -> std::io::Result<()> {
     crate::io::files::write_with(path, |w| {

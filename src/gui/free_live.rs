@@ -5,12 +5,12 @@
 //! keeps its own copy of the samples, fed with each frame's new ones, and answers with a
 //! [`Live`] at most five times a second.
 
+use crate::calib::core::samples::{duration_s, rate_from_time, Sample};
 use crate::calib::free::gyro::clip_runs;
 use crate::calib::free::live::{status, LiveStatus};
 use crate::calib::free::still::still_windows;
 use crate::calib::free::DISTINCT_DEG;
 use crate::calib::plan::{FreePlan, Plan};
-use crate::calib::samples::{duration_s, rate_from_time, Sample};
 use crossbeam_channel::{Receiver, RecvTimeoutError, Sender};
 use nalgebra::Vector3;
 use std::sync::{Arc, Mutex};

@@ -6,13 +6,13 @@
 use super::poses::{DONE, REJECTED};
 use super::session::{FitState, ResultsView, Session};
 use super::wizard::{Action, Step};
+use crate::calib::core::model::{Triad, PARAM_NAMES};
+use crate::calib::core::samples::{rate_from_time, Sample};
+use crate::calib::estimate::ls::Estimate;
+use crate::calib::estimate::quality::Limits;
 use crate::calib::free::still::{still_windows, StillWindow};
 use crate::calib::free::{self, FreeRefusal, FreeReport};
-use crate::calib::ls::Estimate;
-use crate::calib::model::{Triad, PARAM_NAMES};
 use crate::calib::plan::Plan;
-use crate::calib::quality::Limits;
-use crate::calib::samples::{rate_from_time, Sample};
 use crate::io::calfile::{CalibrationFile, Metadata};
 use crossbeam_channel::Receiver;
 use egui_plot::{Bar, BarChart};

@@ -12,11 +12,11 @@ use super::poses::{DONE, REJECTED};
 use super::session::Session;
 use super::settings::Settings;
 use super::wizard::Action;
-use crate::calib::allan::AllanPoint;
+use crate::calib::core::samples::{rate_from_time, Sample};
+use crate::calib::noise::allan::AllanPoint;
 use crate::calib::noise::{
     channel, fit_model, model_adev, ChannelError, ChannelNoise, Figure, NoFigure, Quantity, Sensor,
 };
-use crate::calib::samples::{rate_from_time, Sample};
 use crate::io::noisefile::{kalibr_yaml, NoiseFile, TriadNoise};
 use crossbeam_channel::Receiver;
 use egui_plot::{Line, LineStyle, PlotPoints, Points};

@@ -1,8 +1,8 @@
 //! Live plots: channels over a rolling window with min/max decimation per pixel column, and
 //! Welch spectra on log-log axes.
 
-use crate::calib::samples::Sample;
-use crate::calib::spectra::{noise_floor, Welch};
+use crate::calib::core::samples::Sample;
+use crate::calib::noise::spectra::{noise_floor, Welch};
 use egui_plot::{GridMark, Legend, Line, Plot, PlotPoints};
 
 /// Min and max of `y` in each of `columns` equal slices of `[t0, t1]`, in time order: every peak

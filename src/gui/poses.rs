@@ -4,10 +4,10 @@ use super::plots;
 use super::session::{Session, Stillness};
 use super::settings::Settings;
 use super::wizard::Action;
-use crate::calib::axis::SignedAxis;
-use crate::calib::detect::Unusable;
+use crate::calib::core::axis::SignedAxis;
+use crate::calib::plan::detect::Unusable;
+use crate::calib::plan::segments::SegmentKind;
 use crate::calib::plan::Plan;
-use crate::calib::segments::SegmentKind;
 use egui::{Color32, Stroke};
 
 pub const DONE: Color32 = Color32::from_rgb(60, 160, 90);

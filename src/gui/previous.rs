@@ -3,7 +3,7 @@
 
 use super::session::ResultsView;
 use super::settings::Settings;
-use crate::calib::fit::FitReport;
+use crate::calib::estimate::fit::FitReport;
 use crate::io::calfile::{CalibrationFile, Metadata};
 use crate::io::history::compare::{self, Change, MOVED_SIGMA};
 use crate::io::history::Filter;
@@ -11,7 +11,13 @@ use crate::io::history::Filter;
 /// The previous calibration and the changes, looked up once per fit, serial and database.
 #[derive(Default)]
 pub struct Cache {
-    key: Option<(usize, String, String, bool, crate::calib::fit::Method)>,
+    key: Option<(
+        usize,
+        String,
+        String,
+        bool,
+        crate::calib::estimate::fit::Method,
+    )>,
     found: Option<Result<Option<Previous>, String>>,
 }
 

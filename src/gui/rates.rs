@@ -6,7 +6,7 @@ use super::poses::{live_attitude, progress_row, Form, DONE, HOLDING, REJECTED, R
 use super::session::Session;
 use super::settings::{duration_text, Settings};
 use super::wizard::Action;
-use crate::calib::segments::SegmentKind;
+use crate::calib::plan::segments::SegmentKind;
 
 /// A rate in °/s with its sign and at most three decimals.
 fn rate_text(rate_dps: f64) -> String {
@@ -51,7 +51,7 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
 fn grid(
     ui: &mut egui::Ui,
     s: &Session,
-    mountings: &[crate::calib::axis::SignedAxis],
+    mountings: &[crate::calib::core::axis::SignedAxis],
     rates: &[f64],
 ) {
     let now = s.holding.map(|h| h.kind);

@@ -6,11 +6,11 @@ use super::poses::{DONE, REJECTED};
 use super::session::{FitState, ResultsView, Session};
 use super::settings::Settings;
 use super::wizard::{Action, Step};
-use crate::calib::correction::Correction;
-use crate::calib::fit::{FitReport, TriadFit};
-use crate::calib::ls::ModelScope;
-use crate::calib::model::{Triad, PARAM_NAMES};
-use crate::calib::quality::agreement;
+use crate::calib::core::correction::Correction;
+use crate::calib::core::model::{Triad, PARAM_NAMES};
+use crate::calib::estimate::fit::{FitReport, TriadFit};
+use crate::calib::estimate::ls::ModelScope;
+use crate::calib::estimate::quality::agreement;
 use crate::calib::verify::{verify, Check, Verification};
 use egui::Color32;
 use egui_plot::{Bar, BarChart, Line, PlotPoints, Points};
@@ -21,7 +21,7 @@ pub struct Form {
     card: Option<(
         usize,
         String,
-        crate::calib::fit::Method,
+        crate::calib::estimate::fit::Method,
         Result<Verification, String>,
     )>,
     /// The unit's previous calibration from the history.
@@ -68,7 +68,7 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
 fn refused(
     ui: &mut egui::Ui,
     s: &ResultsView,
-    why: &[crate::calib::fit::Refusal],
+    why: &[crate::calib::estimate::fit::Refusal],
 ) -> Option<Action> {
     let lines: Vec<String> = why.iter().map(|r| super::plain(&r.to_string())).collect();
     ui.colored_label(
@@ -179,11 +179,11 @@ fn done(
 }
 
 /// A method in words.
-pub fn method_words(m: crate::calib::fit::Method) -> &'static str {
+pub fn method_words(m: crate::calib::estimate::fit::Method) -> &'static str {
     match m {
-        crate::calib::fit::Method::Ls => "least squares on segment means",
-        crate::calib::fit::Method::Rls => "recursive least squares, sample by sample",
-        crate::calib::fit::Method::Ft => "Fourier-transform method",
+        crate::calib::estimate::fit::Method::Ls => "least squares on segment means",
+        crate::calib::estimate::fit::Method::Rls => "recursive least squares, sample by sample",
+        crate::calib::estimate::fit::Method::Ft => "Fourier-transform method",
     }
 }
 
@@ -401,7 +401,7 @@ pub fn against(value: f64, limit: f64, unit: &str) -> String {
 
 /// Scale error, misalignment and offset of one triad, chosen method, with 1σ: one row per
 /// group of three, so the table fits the window.
-fn parameters(ui: &mut egui::Ui, f: &TriadFit, method: crate::calib::fit::Method) {
+fn parameters(ui: &mut egui::Ui, f: &TriadFit, method: crate::calib::estimate::fit::Method) {
     let est = f.estimate(method);
     let p = est.cal.params();
     ui.label(egui::RichText::new(f.triad.name()).strong());
@@ -503,7 +503,7 @@ fn short_label(label: &str) -> String {
 fn triad(
     ui: &mut egui::Ui,
     f: &TriadFit,
-    samples: &[crate::calib::samples::Sample],
+    samples: &[crate::calib::core::samples::Sample],
     plan: &crate::calib::plan::Plan,
 ) {
     ui.separator();
@@ -632,7 +632,7 @@ fn ft_spectrum(ui: &mut egui::Ui, f: &TriadFit) {
 fn per_sample(
     ui: &mut egui::Ui,
     f: &TriadFit,
-    samples: &[crate::calib::samples::Sample],
+    samples: &[crate::calib::core::samples::Sample],
     plan: &crate::calib::plan::Plan,
 ) {
     let total: usize = f.items.iter().map(|(_, s, _)| s.len()).sum();

@@ -6,15 +6,15 @@ use super::settings::Settings;
 use super::source::Source;
 use super::tracking::{Snapshot, TrackerWorker};
 use super::verify::VerifyState;
-use crate::calib::axis::SignedAxis;
-use crate::calib::detect::Unusable;
-use crate::calib::fit::{FitReport, FitSettings, Refusal};
+use crate::calib::core::axis::SignedAxis;
+use crate::calib::core::samples::{rate_from_time, Sample};
+use crate::calib::estimate::fit::{FitReport, FitSettings, Refusal};
+use crate::calib::plan::detect::Unusable;
+use crate::calib::plan::progress::{ProgressEvent, Tracker};
+use crate::calib::plan::segments::{Segment, SegmentKind};
 use crate::calib::plan::Plan;
-use crate::calib::progress::{ProgressEvent, Tracker};
-use crate::calib::samples::{rate_from_time, Sample};
-use crate::calib::segments::{Segment, SegmentKind};
+use crate::calib::sim::thermal::{Chamber, ChamberSpec, ThermalTruth};
 use crate::calib::sim::{Command, SimConfig, SimImu, Truth};
-use crate::calib::thermal_sim::{Chamber, ChamberSpec, ThermalTruth};
 use crate::io::livesim::LiveSim;
 use crate::io::reader::{Reader, ReaderConfig, Status};
 use crossbeam_channel::Receiver;
@@ -657,9 +657,10 @@ impl Session {
         let spawned = std::thread::Builder::new()
             .name("fit".into())
             .spawn(move || {
-                let r = crate::calib::fit::fit(&samples, rate, &segments, &plan, &settings)
-                    .map(Box::new)
-                    .map_err(|crate::calib::fit::FitError::Refused(why)| why);
+                let r =
+                    crate::calib::estimate::fit::fit(&samples, rate, &segments, &plan, &settings)
+                        .map(Box::new)
+                        .map_err(|crate::calib::estimate::fit::FitError::Refused(why)| why);
                 let _ = tx.send(r);
             });
         self.fit_started = true;
@@ -702,7 +703,9 @@ impl Session {
                     Err(ThermalRefusal::Thermal(e)) => {
                         Err(e.into_iter().map(Refusal::Thermal).collect())
                     }
-                    Err(ThermalRefusal::Fit(crate::calib::fit::FitError::Refused(r))) => Err(r),
+                    Err(ThermalRefusal::Fit(crate::calib::estimate::fit::FitError::Refused(r))) => {
+                        Err(r)
+                    }
                 };
                 let _ = tx.send(r);
             });

@@ -2,7 +2,7 @@
 //! longer parses falls back to it, so settings written by an older version still load.
 
 use super::plots::PlotSettings;
-use crate::calib::fit::Method;
+use crate::calib::estimate::fit::Method;
 use crate::calib::plan::{FreePlan, Plan};
 use crate::io::protocol::Protocol;
 use serde::{Deserialize, Deserializer, Serialize};

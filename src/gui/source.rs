@@ -1,6 +1,6 @@
 //! Where samples come from: the simulated unit or a serial port, behind one face.
 
-use crate::calib::samples::Sample;
+use crate::calib::core::samples::Sample;
 use crate::calib::sim::Command;
 use crate::io::livesim::LiveSim;
 use crate::io::reader::{Event, Reader};

@@ -4,8 +4,8 @@ use super::app::App;
 use super::session::FitState;
 use super::settings::Settings;
 use super::wizard::Step;
-use crate::calib::axis::SignedAxis;
-use crate::calib::segments::SegmentKind;
+use crate::calib::core::axis::SignedAxis;
+use crate::calib::plan::segments::SegmentKind;
 use crate::calib::sim::{Command, Truth};
 use egui_kittest::kittest::{NodeT, Queryable};
 use egui_kittest::Harness;
@@ -264,7 +264,7 @@ fn the_card_gives_the_worst_of_each_check_and_rate_errors_in_ppm_of_full_scale()
     };
     // The worst rate check by hand, from the same checks Verify makes.
     let correction =
-        crate::calib::correction::Correction::new(report.accel.ls.cal, report.gyro.ls.cal);
+        crate::calib::core::correction::Correction::new(report.accel.ls.cal, report.gyro.ls.cal);
     let v = crate::calib::verify::verify(
         &h.state().session.samples,
         &report.segments,
@@ -561,7 +561,7 @@ fn a_wrong_rate_is_rejected_in_words() {
     until(&mut h, 20.0, "a rejection", |a| {
         matches!(
             a.session.rejection,
-            Some(crate::calib::detect::Unusable::UnplannedRate { .. })
+            Some(crate::calib::plan::detect::Unusable::UnplannedRate { .. })
         )
     });
     h.step();
@@ -722,9 +722,9 @@ fn a_refused_fit_says_why_and_leads_back_to_the_step_to_redo() {
     };
     assert!(why.iter().any(|r| matches!(
         r,
-        crate::calib::fit::Refusal::Coverage(crate::calib::coverage::Gap::GyroAxisMissing {
-            axis: 0
-        })
+        crate::calib::estimate::fit::Refusal::Coverage(
+            crate::calib::plan::coverage::Gap::GyroAxisMissing { axis: 0 }
+        )
     )));
     h.get_by_label_contains("Calibration refused");
     h.get_by_label_contains("no rate step turns about the x axis");
@@ -736,9 +736,10 @@ fn a_refused_fit_says_why_and_leads_back_to_the_step_to_redo() {
 #[test]
 fn an_accelerometer_refusal_does_not_offer_the_rate_steps() {
     // "separate" contains "rate": a reason matched by text would offer the rate steps here.
-    let gap = crate::calib::coverage::Gap::TooFewPoses(vec![pose("+x"), pose("-x"), pose("+y")]);
+    let gap =
+        crate::calib::plan::coverage::Gap::TooFewPoses(vec![pose("+x"), pose("-x"), pose("+y")]);
     assert!(gap.to_string().contains("separate"));
-    assert!(!crate::calib::fit::Refusal::Coverage(gap).needs_rate_steps());
+    assert!(!crate::calib::estimate::fit::Refusal::Coverage(gap).needs_rate_steps());
 }
 
 #[test]
@@ -932,7 +933,7 @@ fn the_noise_step_characterises_a_recording_with_a_random_walk_for_kalibr() {
 
 #[test]
 fn the_noise_steps_curves_set_the_calibrations_one_sigma_and_go_into_its_file() {
-    use crate::calib::uncertainty::NoiseSource;
+    use crate::calib::estimate::uncertainty::NoiseSource;
     let dir = tempfile::tempdir().unwrap();
     let mut h = harness(60.0);
     h.state_mut().settings.export_dir = dir.path().join("out").display().to_string();

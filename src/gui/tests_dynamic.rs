@@ -2,8 +2,8 @@
 //! on a simulated unit's result, and the instructions of the dynamic step.
 
 use crate::calib::dynamic::{estimate, DynamicInput};
-use crate::calib::dynsim::{simulate_plan_dynamic, GyroDynamics};
 use crate::calib::plan::{AccelPlan, DynamicPlan, Plan};
+use crate::calib::sim::dynamic::{simulate_plan_dynamic, GyroDynamics};
 use crate::calib::sim::{SimConfig, Truth};
 use egui_kittest::kittest::Queryable;
 use egui_kittest::Harness;

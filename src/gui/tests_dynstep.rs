@@ -12,11 +12,11 @@ use super::session::FitState;
 use super::settings::{Preset, Settings};
 use super::tests::{click, until};
 use super::wizard::Step;
-use crate::calib::axis::SignedAxis;
-use crate::calib::dynsim::tests::truth_response;
-use crate::calib::freqresp::LowPassModel;
+use crate::calib::core::axis::SignedAxis;
+use crate::calib::dynamic::freqresp::LowPassModel;
+use crate::calib::plan::segments::SegmentKind;
 use crate::calib::plan::DynamicPlan;
-use crate::calib::segments::SegmentKind;
+use crate::calib::sim::dynamic::tests::truth_response;
 use crate::calib::sim::Truth;
 use egui_kittest::kittest::Queryable;
 use egui_kittest::Harness;
@@ -326,7 +326,7 @@ fn oscillate(imu: &mut crate::calib::sim::SimImu, freq_hz: f64, cycles: u32) {
 /// number of cycles after the settling; with the table's column the phase is measured, without
 /// it the gain alone, and the result says which.
 fn live_capture(table: bool) {
-    use crate::calib::dynsim::GyroDynamics;
+    use crate::calib::sim::dynamic::GyroDynamics;
     use crate::calib::sim::{SimConfig, SimImu};
     let mut plan = settings(500.0).plan().unwrap();
     plan.dynamic = Some(Box::new(DynamicPlan {

@@ -8,7 +8,7 @@ use super::session::FitState;
 use super::source::Source;
 use super::tests::{click, harness, until};
 use super::wizard::Step;
-use crate::calib::model::TriadCalibration;
+use crate::calib::core::model::TriadCalibration;
 use crate::calib::sim::{SimConfig, SimImu, Truth};
 use crate::io::livesim::LiveSim;
 use egui_kittest::kittest::NodeT;

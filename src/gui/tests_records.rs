@@ -7,8 +7,8 @@ use super::app::App;
 use super::session::FitState;
 use super::settings::Settings;
 use super::wizard::Step;
-use crate::calib::axis::SignedAxis;
-use crate::calib::segments::SegmentKind;
+use crate::calib::core::axis::SignedAxis;
+use crate::calib::plan::segments::SegmentKind;
 use crate::io::history::{CalibrationRecord, Filter, Store, Target};
 use egui_kittest::kittest::Queryable;
 use egui_kittest::Harness;
@@ -122,8 +122,8 @@ fn certificate_from_results_and_the_previous_calibration_with_a_moved_parameter(
 /// A memscal calibration file holding the simulated unit's true correction (the wizard's
 /// simulator is `Truth::random(1)`), serial `serial`: every check on a fresh capture passes.
 fn true_calibration(dir: &std::path::Path, serial: &str) -> std::path::PathBuf {
-    use crate::calib::ls::{Estimate, ModelScope};
-    use crate::calib::model::{Params, Triad};
+    use crate::calib::core::model::{Params, Triad};
+    use crate::calib::estimate::ls::{Estimate, ModelScope};
     use crate::io::calfile::TriadBlock;
     let truth = crate::calib::sim::Truth::random(1);
     let mut cal: serde_json::Value =

@@ -5,13 +5,13 @@
 use super::app::App;
 use super::settings::Settings;
 use super::wizard::Step;
-use crate::calib::axis::SignedAxis;
+use crate::calib::core::axis::SignedAxis;
+use crate::calib::core::samples::Sample;
+use crate::calib::plan::segments::{Segment, SegmentKind};
 use crate::calib::plan::Plan;
-use crate::calib::samples::Sample;
-use crate::calib::segments::{Segment, SegmentKind};
+use crate::calib::sim::thermal::{chamber_script, Chamber, ChamberSpec, ThermalTruth, SOAK_S};
 use crate::calib::sim::{Session as SimSession, SimConfig, SimImu, Truth};
 use crate::calib::thermal::ThermalPlan;
-use crate::calib::thermal_sim::{chamber_script, Chamber, ChamberSpec, ThermalTruth, SOAK_S};
 use crate::cmd::input::Input;
 use crate::io::recording::{read_csv_file, CsvWriter};
 use egui_kittest::kittest::{NodeT, Queryable};

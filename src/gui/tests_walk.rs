@@ -179,14 +179,14 @@ fn the_rate_page_keeps_the_sign_and_a_pose_held_again_is_logged_once() {
     let mut h = harness(20.0);
     click(&mut h, "Connect");
     click(&mut h, "Start the poses");
-    for p in crate::calib::axis::SignedAxis::ALL {
+    for p in crate::calib::core::axis::SignedAxis::ALL {
         click(&mut h, &format!("Place {p} up"));
         until(&mut h, 30.0, &format!("pose {p}"), |a| {
             a.session
                 .tracker
                 .captured
                 .iter()
-                .any(|c| c.kind == crate::calib::segments::SegmentKind::Pose { pose: p })
+                .any(|c| c.kind == crate::calib::plan::segments::SegmentKind::Pose { pose: p })
         });
     }
     click(&mut h, "Next: gyroscope");

@@ -6,9 +6,9 @@
 use super::poses::{DONE, TODO};
 use super::session::Session;
 use super::wizard::Action;
+use crate::calib::core::samples::Sample;
+use crate::calib::plan::segments::Segment;
 use crate::calib::plan::Plan;
-use crate::calib::samples::Sample;
-use crate::calib::segments::Segment;
 use crate::calib::thermal::{PlateauPoint, ThermalModel};
 use crossbeam_channel::Receiver;
 use egui::Color32;
@@ -248,8 +248,8 @@ pub fn results(ui: &mut egui::Ui, s: &Session) {
 
 type Curve = fn(
     &(
-        crate::calib::model::TriadCalibration,
-        crate::calib::model::TriadCalibration,
+        crate::calib::core::model::TriadCalibration,
+        crate::calib::core::model::TriadCalibration,
     ),
     usize,
 ) -> f64;

@@ -3,10 +3,10 @@
 //! each frame's new ones (index for index the same as the app's), and answers with a snapshot of
 //! the tracker and its events four times a second.
 
+use crate::calib::core::samples::Sample;
+use crate::calib::plan::progress::{ProgressEvent, Tracker};
+use crate::calib::plan::segments::SegmentKind;
 use crate::calib::plan::Plan;
-use crate::calib::progress::{ProgressEvent, Tracker};
-use crate::calib::samples::Sample;
-use crate::calib::segments::SegmentKind;
 use crossbeam_channel::{Receiver, RecvTimeoutError, Sender};
 use std::time::{Duration, Instant};
 
@@ -19,7 +19,7 @@ enum Message {
     Interrupt(usize),
     Redo(SegmentKind),
     /// Captures a redo threw away, brought back.
-    Restore(Vec<crate::calib::segments::Segment>),
+    Restore(Vec<crate::calib::plan::segments::Segment>),
     /// A captured kind may be captured once more.
     AllowAgain(SegmentKind),
     /// Whether a capture step is shown (the tracker follows only then).
@@ -89,7 +89,7 @@ impl TrackerWorker {
     }
 
     /// Bring back captures a redo discarded.
-    pub fn restore(&mut self, segments: Vec<crate::calib::segments::Segment>) {
+    pub fn restore(&mut self, segments: Vec<crate::calib::plan::segments::Segment>) {
         self.send(Message::Restore(segments), true);
     }
 

@@ -5,7 +5,7 @@ use super::connect::labelled;
 use super::session::Session;
 use super::settings::Settings;
 use super::wizard::Action;
-use crate::calib::correction::Correction;
+use crate::calib::core::correction::Correction;
 use crate::calib::plan::Plan;
 use crate::calib::verify::{verify, Outcome, Tolerances, Verification};
 use crate::io::formats::load;

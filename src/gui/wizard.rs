@@ -2,9 +2,9 @@
 //! of the step, what the session holds, and what the technician (or the autopilot) did.
 
 use super::session::Session;
-use crate::calib::axis::SignedAxis;
+use crate::calib::core::axis::SignedAxis;
+use crate::calib::plan::segments::SegmentKind;
 use crate::calib::plan::Plan;
-use crate::calib::segments::SegmentKind;
 use serde::{Deserialize, Serialize};
 
 /// A page of the wizard.
@@ -267,7 +267,7 @@ pub fn next(step: Step, s: &Session, action: &Action) -> Step {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::calib::segments::Segment;
+    use crate::calib::plan::segments::Segment;
     use crate::calib::verify::Tolerances;
     use nalgebra::Vector3;
 
@@ -305,7 +305,7 @@ mod tests {
         s.samples.extend(new);
     }
 
-    use crate::calib::samples::Sample;
+    use crate::calib::core::samples::Sample;
 
     #[test]
     fn a_tab_goes_only_to_a_step_reached_before() {
@@ -340,9 +340,9 @@ mod tests {
         let mut s = session();
         with_poses(&mut s);
         s.verify = Some(crate::gui::verify::VerifyState {
-            correction: crate::calib::correction::Correction::new(
-                crate::calib::model::TriadCalibration::identity(),
-                crate::calib::model::TriadCalibration::identity(),
+            correction: crate::calib::core::correction::Correction::new(
+                crate::calib::core::model::TriadCalibration::identity(),
+                crate::calib::core::model::TriadCalibration::identity(),
             ),
             source: "x.json".into(),
             path: "x.json".into(),

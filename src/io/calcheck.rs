@@ -4,10 +4,10 @@
 //! the parameter and its value, so a hand-edited or foreign file cannot put an all-zero matrix or a
 //! 1e300 scale into corrected data or a C header.
 
-use crate::calib::correction::Correction;
-use crate::calib::ls::{Estimate, ModelScope};
-use crate::calib::model::{Params, Triad, TriadCalibration};
-use crate::calib::quality::{check_limits, Limits};
+use crate::calib::core::correction::Correction;
+use crate::calib::core::model::{Params, Triad, TriadCalibration};
+use crate::calib::estimate::ls::{Estimate, ModelScope};
+use crate::calib::estimate::quality::{check_limits, Limits};
 use crate::calib::thermal::{ThermalModel, EXTRAPOLATION_C};
 use crate::io::limits::summarise;
 use nalgebra::{Matrix3, Vector3};

@@ -3,17 +3,17 @@
 //! `corrected = T · reading + c`, reading in SI units. The top-level `accelerometer` and
 //! `gyroscope` blocks hold the chosen method's result; `methods` holds every method's.
 
-use crate::calib::correction::Correction;
+use crate::calib::core::correction::Correction;
+use crate::calib::core::model::{Triad, TriadCalibration, PARAM_NAMES};
+use crate::calib::core::samples::Sample;
+use crate::calib::core::text::{clip, quote_str};
+use crate::calib::dynamic::freqresp::ModelFit;
 use crate::calib::dynamic::{DynamicResult, ResponseSample};
-use crate::calib::fit::{FitReport, Method, TriadFit};
-use crate::calib::freqresp::ModelFit;
-use crate::calib::ls::{Estimate, ModelScope};
-use crate::calib::model::{Triad, TriadCalibration, PARAM_NAMES};
+use crate::calib::estimate::fit::{FitReport, Method, TriadFit};
+use crate::calib::estimate::ls::{Estimate, ModelScope};
+use crate::calib::estimate::quality::{self, SegmentResidual};
+use crate::calib::plan::segments::Segment;
 use crate::calib::plan::Plan;
-use crate::calib::quality::{self, SegmentResidual};
-use crate::calib::samples::Sample;
-use crate::calib::segments::Segment;
-use crate::calib::text::{clip, quote_str};
 use crate::io::noisefile::TriadNoise;
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};

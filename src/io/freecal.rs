@@ -3,11 +3,11 @@
 //! Levenberg–Marquardt least squares of the free fit), no segments, and `quality.free` holding
 //! the judging figures, each window and each move.
 
-use crate::calib::fit::Method;
+use crate::calib::core::model::Triad;
+use crate::calib::core::samples::Sample;
+use crate::calib::estimate::fit::Method;
 use crate::calib::free::FreeReport;
-use crate::calib::model::Triad;
 use crate::calib::plan::Plan;
-use crate::calib::samples::Sample;
 use crate::io::calfile::{
     CalibrationFile, Frame, FreeQuality, Metadata, MoveRecord, Pair, Quality, TriadBlock,
     TriadQuality, WindowRecord, FORMAT, VERSION,

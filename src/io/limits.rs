@@ -13,7 +13,7 @@ use std::path::Path;
 pub const MAX_LINE_BYTES: usize = 64 * 1024;
 /// The largest JSON or TOML file read whole, bytes (a calibration file is about 30 KB).
 pub const MAX_DOCUMENT_BYTES: u64 = 16 * 1024 * 1024;
-pub use crate::calib::text::{quote, quote_str, summarise, LIST_ITEMS, QUOTE_CHARS};
+pub use crate::calib::core::text::{quote, quote_str, summarise, LIST_ITEMS, QUOTE_CHARS};
 
 /// Why a whole-file input could not be read.
 #[derive(Debug, thiserror::Error)]

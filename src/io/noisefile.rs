@@ -1,7 +1,7 @@
 //! The files `memscal noise` writes: `noise.json` (every figure, its interval and region, and
 //! the curves) and Kalibr's `imu.yaml`.
 
-use crate::calib::allan::AllanPoint;
+use crate::calib::noise::allan::AllanPoint;
 use crate::calib::noise::{ChannelNoise, Figure, NoFigure};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
@@ -263,12 +263,12 @@ impl NoiseFile {
         let mut de = serde_json::Deserializer::from_str(text);
         let file: NoiseFile =
             serde_path_to_error::deserialize(&mut de).map_err(|e| NoiseFileError::Shape {
-                at: crate::calib::text::clip(&e.path().to_string()),
-                what: crate::calib::text::clip(&e.inner().to_string()),
+                at: crate::calib::core::text::clip(&e.path().to_string()),
+                what: crate::calib::core::text::clip(&e.inner().to_string()),
             })?;
         if file.format != "memscal-noise" || file.version != 1 {
             return Err(NoiseFileError::Format {
-                format: crate::calib::text::clip(&file.format),
+                format: crate::calib::core::text::clip(&file.format),
                 version: file.version,
             });
         }
@@ -295,8 +295,8 @@ impl NoiseFile {
     }
 
     /// The curves the fit reads each segment mean's noise from (`calib::uncertainty`).
-    pub fn record(&self) -> crate::calib::uncertainty::NoiseRecord {
-        crate::calib::uncertainty::NoiseRecord {
+    pub fn record(&self) -> crate::calib::estimate::uncertainty::NoiseRecord {
+        crate::calib::estimate::uncertainty::NoiseRecord {
             accelerometer: self.accelerometer.curve(),
             gyroscope: self.gyroscope.curve(),
         }
@@ -305,8 +305,8 @@ impl NoiseFile {
 
 impl TriadNoise {
     /// This triad's Allan curves.
-    pub fn curve(&self) -> crate::calib::uncertainty::AllanCurve {
-        crate::calib::uncertainty::AllanCurve {
+    pub fn curve(&self) -> crate::calib::estimate::uncertainty::AllanCurve {
+        crate::calib::estimate::uncertainty::AllanCurve {
             tau_s: self.allan.tau_s.clone(),
             adev: self.allan.adev.clone(),
         }

@@ -5,7 +5,7 @@ use super::decode::text::{TextConfig, TextDecoder};
 use super::decode::units::{AccelUnit, GyroUnit};
 use super::decode::witmotion::{self, WitConfig, WitDecoder};
 use super::decode::Decoder;
-use crate::calib::samples::Sample;
+use crate::calib::core::samples::Sample;
 
 #[derive(Clone, Debug, PartialEq)]
 pub enum Protocol {

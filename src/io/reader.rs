@@ -5,7 +5,7 @@
 use super::decode::Decoder;
 use super::protocol::Protocol;
 use super::timestamps::Timestamper;
-use crate::calib::samples::Sample;
+use crate::calib::core::samples::Sample;
 use crossbeam_channel::{bounded, Receiver, Sender, TrySendError};
 use std::io::{ErrorKind, Read, Write};
 use std::sync::atomic::{AtomicBool, Ordering};

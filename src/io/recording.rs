@@ -7,7 +7,7 @@
 
 use super::limits::{quote, quote_str, strip_bom, too_long, Line, LineReader};
 use super::sha::HashingReader;
-use crate::calib::samples::{
+use crate::calib::core::samples::{
     check_time, rate_from_time, Occurrences, Sample, TimeIssues, GAP_FACTOR,
 };
 use nalgebra::Vector3;

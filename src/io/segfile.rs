@@ -9,9 +9,9 @@
 //! `start`/`end` are sample indices (end exclusive); `start_s`/`end_s` are times on the
 //! recording's time axis. A bare array of segments is accepted too.
 
-use crate::calib::samples::Sample;
-use crate::calib::segments::{Segment, SegmentKind};
-use crate::calib::text::{clip, quote_str};
+use crate::calib::core::samples::Sample;
+use crate::calib::core::text::{clip, quote_str};
+use crate::calib::plan::segments::{Segment, SegmentKind};
 use crate::io::limits::strip_bom;
 use serde::{Deserialize, Serialize};
 

@@ -2,7 +2,7 @@
 //! calibrated range and, per triad, the polynomial coefficients of every parameter in ascending
 //! powers of `ΔT = T − reference_c` (°C), each with its 1σ, and the residual per plateau.
 
-use crate::calib::model::{Triad, PARAM_NAMES};
+use crate::calib::core::model::{Triad, PARAM_NAMES};
 use crate::calib::thermal::{
     Orders, PlateauResidual, ThermalModel, ThermalTriad, MAX_OFFSET_ORDER, MAX_SLOPE_ORDER,
 };
@@ -193,7 +193,7 @@ fn set(m: &mut ThermalTriad, p: usize, v: &[f64], s: &[f64]) {
     let (i, j) = if p < 3 {
         (p, p)
     } else {
-        crate::calib::model::MISALIGNMENT_CELLS[p - 3]
+        crate::calib::core::model::MISALIGNMENT_CELLS[p - 3]
     };
     m.t0[(i, j)] = v[0];
     m.std_t0[(i, j)] = s[0];

@@ -1,6 +1,6 @@
 //! Helpers shared by the pseudo-terminal tests.
 
-use memscal::calib::samples::Sample;
+use memscal::calib::core::samples::Sample;
 use memscal::io::reader::{Event, Reader};
 use std::time::{Duration, Instant};
 

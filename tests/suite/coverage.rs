@@ -8,14 +8,14 @@
 //! value; the truth of an offset is the unit's offset with the drift averaged over the samples
 //! the fit used (what any calibration made then can know).
 
-use memscal::calib::allan::allan_deviation;
-use memscal::calib::fit::{fit, FitSettings};
-use memscal::calib::model::{param_index, Triad, TriadCalibration};
+use memscal::calib::core::model::{param_index, Triad, TriadCalibration};
+use memscal::calib::core::samples::Sample;
+use memscal::calib::estimate::fit::{fit, FitSettings};
+use memscal::calib::estimate::uncertainty::{AllanCurve, NoiseRecord, NoiseSource};
+use memscal::calib::noise::allan::allan_deviation;
+use memscal::calib::plan::segments::Segment;
 use memscal::calib::plan::Plan;
-use memscal::calib::samples::Sample;
-use memscal::calib::segments::Segment;
 use memscal::calib::sim::{plan_script, GaussMarkov, Session, SimConfig, SimImu, TriadSpec, Truth};
-use memscal::calib::uncertainty::{AllanCurve, NoiseRecord, NoiseSource};
 use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
@@ -442,7 +442,7 @@ fn fit_with_a_noise_file_carries_its_blocks() {
 /// on the quantisation grid, a bias that drifts (random walk, Gauss–Markov, temperature).
 #[test]
 fn every_effect_is_on_in_the_coverage_units() {
-    use memscal::calib::uncertainty::quantisation_step;
+    use memscal::calib::estimate::uncertainty::quantisation_step;
     let mut rng = Pcg64Mcg::seed_from_u64(0xC0FE ^ 5);
     let cfg = config(&mut rng);
     let plan = plan();

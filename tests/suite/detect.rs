@@ -1,10 +1,10 @@
 //! Automatic segments against the simulator's ground truth of where each hold was.
 
-use memscal::calib::axis::SignedAxis;
-use memscal::calib::detect::detect;
-use memscal::calib::fit::{fit, FitSettings};
+use memscal::calib::core::axis::SignedAxis;
+use memscal::calib::estimate::fit::{fit, FitSettings};
+use memscal::calib::plan::detect::detect;
+use memscal::calib::plan::segments::SegmentKind;
 use memscal::calib::plan::Plan;
-use memscal::calib::segments::SegmentKind;
 use memscal::calib::sim::{
     hold_segments, plan_script, simulate_steps, Command, SimConfig, Step, Truth,
 };
@@ -141,9 +141,9 @@ fn a_tilted_still_interval_is_rejected_with_its_angle() {
 /// the chamber moves on. The step and the still are two holds, and the session is fitted.
 #[test]
 fn a_dead_stop_on_a_block_boundary_before_the_chamber_soak_keeps_the_step() {
+    use memscal::calib::sim::thermal::{chamber_script, Chamber, ChamberSpec, ThermalTruth};
     use memscal::calib::sim::{Session, SimImu};
     use memscal::calib::thermal::calibrate;
-    use memscal::calib::thermal_sim::{chamber_script, Chamber, ChamberSpec, ThermalTruth};
     let plan = Plan::from_toml(
         "name = 'chamber'\n[accelerometer]\nposes = ['+x','-x','+y','-y','+z','-z']\nhold_s = 4.0\n\
          [gyroscope]\nmountings = ['+x','+y','+z']\nrates_dps = [-300.0, -100.0, 100.0, 300.0]\n\
@@ -163,7 +163,7 @@ fn a_dead_stop_on_a_block_boundary_before_the_chamber_soak_keeps_the_step() {
         ThermalTruth::random(unit),
     );
     let steps = chamber_script(&plan, &tp.temperatures_c, 150.0, None);
-    let all: Vec<memscal::calib::samples::Sample> = Session::new(imu, steps).collect();
+    let all: Vec<memscal::calib::core::samples::Sample> = Session::new(imu, steps).collect();
     // The stops: a sample still turning at 300 °/s, the next one still.
     let stops: Vec<usize> = (1..all.len())
         .filter(|&k| all[k - 1].gyro.norm().to_degrees() > 250.0 && all[k].gyro.norm() < 0.09)
@@ -192,7 +192,7 @@ fn a_dead_stop_on_a_block_boundary_before_the_chamber_soak_keeps_the_step() {
     assert!(
         !det.rejected.iter().any(|r| matches!(
             r.reason,
-            memscal::calib::detect::Unusable::Drifts { drift_dps } if drift_dps > 10.0
+            memscal::calib::plan::detect::Unusable::Drifts { drift_dps } if drift_dps > 10.0
         )),
         "{:#?}",
         det.rejected

@@ -4,8 +4,8 @@
 //! (`truth_gain`, `truth_phase_deg`), not taken from the estimator's model type.
 
 use memscal::calib::dynamic::{estimate, DynamicInput, DynamicResult};
-use memscal::calib::dynsim::{simulate_plan_dynamic, DynamicRecord, GyroDynamics};
 use memscal::calib::plan::{AccelPlan, DynamicPlan, Plan};
+use memscal::calib::sim::dynamic::{simulate_plan_dynamic, DynamicRecord, GyroDynamics};
 use memscal::calib::sim::{SimConfig, Truth};
 use std::f64::consts::PI;
 

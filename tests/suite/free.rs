@@ -2,15 +2,15 @@
 //! recovered in frame-free form, a reversed gyroscope axis refused, and imu_tk's hand-held
 //! session fitted, judged by an independent still-window detector.
 
+use memscal::calib::core::model::TriadCalibration;
+use memscal::calib::core::samples::Sample;
+use memscal::calib::estimate::quality::Limits;
 use memscal::calib::free::accel::{self, MeanReading};
 use memscal::calib::free::gyro::{self, Dropped};
 use memscal::calib::free::sim::{simulate_free, FreeSim};
 use memscal::calib::free::still::{still_windows, StillWindow};
 use memscal::calib::free::{self, FreeRefusal, FreeReport};
-use memscal::calib::model::TriadCalibration;
 use memscal::calib::plan::{Detection, FreePlan};
-use memscal::calib::quality::Limits;
-use memscal::calib::samples::Sample;
 use memscal::calib::sim::Truth;
 use nalgebra::{Matrix3, Vector3};
 

@@ -1,8 +1,8 @@
 //! Fuzzed recordings never panic: the reader skips what it cannot read, and the fit either
 //! refuses or returns finite numbers.
 
-use memscal::calib::detect::detect;
-use memscal::calib::fit::{fit, FitSettings};
+use memscal::calib::estimate::fit::{fit, FitSettings};
+use memscal::calib::plan::detect::detect;
 use memscal::calib::plan::Plan;
 use memscal::io::recording::read_csv;
 use proptest::prelude::*;
@@ -84,7 +84,7 @@ proptest! {
             .map(|i| {
                 let k = if still > 0 { (i / 400) * 6 % (values.len() - 6) } else { i * 6 };
                 let v = &values[k..k + 6];
-                memscal::calib::samples::Sample {
+                memscal::calib::core::samples::Sample {
                     t_s: i as f64 * 0.01,
                     accel: nalgebra::Vector3::new(v[0], v[1], v[2]),
                     gyro: nalgebra::Vector3::new(v[3], v[4], v[5]) * 0.1,

@@ -1,8 +1,8 @@
 //! The handedness check on real hand-held sessions: each gyroscope axis as wired agrees with the
 //! accelerometer over every move, and one axis mirrored in the data is named.
 
-use memscal::calib::handedness::{check, Window};
-use memscal::calib::samples::Sample;
+use memscal::calib::core::samples::Sample;
+use memscal::calib::estimate::handedness::{check, Window};
 use nalgebra::Vector3;
 
 const DATA: &str = "../shared/data";
@@ -73,7 +73,7 @@ fn still_windows(samples: &[Sample], rate_hz: f64) -> Vec<Window> {
     out
 }
 
-fn median_error(h: &memscal::calib::handedness::Handedness) -> f64 {
+fn median_error(h: &memscal::calib::estimate::handedness::Handedness) -> f64 {
     let mut e: Vec<f64> = h.moves.iter().map(|m| m.error_deg).collect();
     e.sort_by(f64::total_cmp);
     e[e.len() / 2]

@@ -3,10 +3,10 @@
 //! poses are tilted (and, on an exact fixture, by the plain LS result being kept).
 
 use crate::bin::{json, memscal, p, text};
-use memscal::calib::detect::detect;
-use memscal::calib::fit::{fit, FitSettings};
-use memscal::calib::ls::{self, LsSettings, ModelScope, Observation};
-use memscal::calib::model::{Triad, PARAM_NAMES};
+use memscal::calib::core::model::{Triad, PARAM_NAMES};
+use memscal::calib::estimate::fit::{fit, FitSettings};
+use memscal::calib::estimate::ls::{self, LsSettings, ModelScope, Observation};
+use memscal::calib::plan::detect::detect;
 use memscal::calib::plan::Plan;
 use memscal::calib::sim::{simulate_plan, SimConfig, Truth};
 use nalgebra::Matrix3;
@@ -200,7 +200,7 @@ fn tilted_poses_keep_scales_offsets_and_norms() {
             })
             .collect();
         let plain = ls::fit(&obs, ModelScope::Full, LsSettings::default()).unwrap();
-        let worst = |cal: &memscal::calib::model::TriadCalibration| {
+        let worst = |cal: &memscal::calib::core::model::TriadCalibration| {
             obs.iter()
                 .map(|o| (cal.apply(&o.stats.mean).norm() - g).abs())
                 .fold(0.0, f64::max)

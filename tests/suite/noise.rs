@@ -5,9 +5,9 @@
 //! `target/imucal-venv`); without one it says so and passes, unless MEMSCAL_REQUIRE_IMUCAL is set.
 
 use crate::bin::{json, memscal, p, text};
-use memscal::calib::allan::allan_deviation;
+use memscal::calib::core::samples::Sample;
+use memscal::calib::noise::allan::allan_deviation;
 use memscal::calib::noise::characterise;
-use memscal::calib::samples::Sample;
 use memscal::calib::sim::{GaussMarkov, SimConfig, SimImu, Truth};
 use memscal::io::recording::CsvWriter;
 use std::collections::BTreeMap;

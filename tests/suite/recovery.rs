@@ -1,13 +1,13 @@
 //! Parameter recovery against the simulator's known truth (the independent oracle).
 
-use memscal::calib::detect::detect;
-use memscal::calib::fit::{fit, FitSettings};
-use memscal::calib::ls::Observation;
-use memscal::calib::model::Triad;
-use memscal::calib::model::PARAM_NAMES;
+use memscal::calib::core::model::Triad;
+use memscal::calib::core::model::PARAM_NAMES;
+use memscal::calib::estimate::fit::{fit, FitSettings};
+use memscal::calib::estimate::ls::Observation;
+use memscal::calib::estimate::rls::{self, RlsNoise};
+use memscal::calib::plan::detect::detect;
+use memscal::calib::plan::segments::SegmentStats;
 use memscal::calib::plan::Plan;
-use memscal::calib::rls::{self, RlsNoise};
-use memscal::calib::segments::SegmentStats;
 use memscal::calib::sim::{simulate_plan, SimConfig, Truth};
 
 #[test]
@@ -121,7 +121,7 @@ fn rls_equals_regularised_batch() {
                 triad,
                 &spans,
                 var,
-                memscal::calib::ls::ModelScope::Full,
+                memscal::calib::estimate::ls::ModelScope::Full,
                 &settings,
             );
             let batch = rls::regularised_batch(&obs, var, p0).unwrap().params();
@@ -176,7 +176,7 @@ fn rls_stays_exact_over_millions_of_epochs() {
         triad,
         &spans,
         var,
-        memscal::calib::ls::ModelScope::Full,
+        memscal::calib::estimate::ls::ModelScope::Full,
         &settings,
     );
     let batch = rls::regularised_batch(&obs, var, settings.p0)
@@ -191,7 +191,7 @@ fn rls_stays_exact_over_millions_of_epochs() {
 #[test]
 #[ignore]
 fn per_sample_bias_on_the_seed_plan_at_1khz() {
-    use memscal::calib::ls::{fit as ls_fit, LsSettings, ModelScope, Regressor};
+    use memscal::calib::estimate::ls::{fit as ls_fit, LsSettings, ModelScope, Regressor};
     let plan = Plan::seed();
     let config = SimConfig {
         rate_hz: 1000.0,

@@ -1,12 +1,12 @@
 //! Every degenerate plan is refused, naming what is missing and what it leaves undetermined.
 
-use memscal::calib::axis::SignedAxis;
-use memscal::calib::coverage::Coverage;
-use memscal::calib::detect::detect;
-use memscal::calib::fit::{fit, FitError, FitReport, FitSettings};
-use memscal::calib::ls::ModelScope;
+use memscal::calib::core::axis::SignedAxis;
+use memscal::calib::core::samples::Sample;
+use memscal::calib::estimate::fit::{fit, FitError, FitReport, FitSettings};
+use memscal::calib::estimate::ls::ModelScope;
+use memscal::calib::plan::coverage::Coverage;
+use memscal::calib::plan::detect::detect;
 use memscal::calib::plan::Plan;
-use memscal::calib::samples::Sample;
 use memscal::calib::sim::{simulate_plan, SimConfig, Truth};
 
 fn session(plan: &Plan) -> Vec<Sample> {
@@ -146,7 +146,7 @@ fn a_mislabelled_segment_in_a_file_is_refused() {
         .iter()
         .position(|s| s.kind.up().to_string() == "+y")
         .unwrap();
-    segs[k].kind = memscal::calib::segments::SegmentKind::Pose {
+    segs[k].kind = memscal::calib::plan::segments::SegmentKind::Pose {
         pose: "-y".parse().unwrap(),
     };
     let msg = refusal(fit(&samples, 200.0, &segs, &plan, &FitSettings::default()));

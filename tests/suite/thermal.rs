@@ -6,15 +6,15 @@
 //! cheap.
 
 use crate::bin::{json, memscal, p, text};
-use memscal::calib::detect::detect;
-use memscal::calib::fit::FitSettings;
-use memscal::calib::model::{MISALIGNMENT_CELLS, PARAM_NAMES};
+use memscal::calib::core::model::{MISALIGNMENT_CELLS, PARAM_NAMES};
+use memscal::calib::core::samples::Sample;
+use memscal::calib::estimate::fit::FitSettings;
+use memscal::calib::plan::detect::detect;
+use memscal::calib::plan::segments::{Segment, SegmentKind};
 use memscal::calib::plan::Plan;
-use memscal::calib::samples::Sample;
-use memscal::calib::segments::{Segment, SegmentKind};
+use memscal::calib::sim::thermal::{chamber_script, Chamber, ChamberSpec, ThermalTruth};
 use memscal::calib::sim::{Session, SimConfig, SimImu, Truth};
 use memscal::calib::thermal::{calibrate, ThermalModel};
-use memscal::calib::thermal_sim::{chamber_script, Chamber, ChamberSpec, ThermalTruth};
 use memscal::io::calfile::CalibrationFile;
 use memscal::io::recording::{read_csv_file, CsvWriter};
 use std::path::Path;

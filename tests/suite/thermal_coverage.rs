@@ -11,19 +11,19 @@
 //! Each unit's noise record is a 40-minute still record of its own at room temperature
 //! (`memscal noise`'s job); the chamber session is 20 Hz with short holds, to stay cheap.
 
-use memscal::calib::allan::allan_deviation;
-use memscal::calib::fit::FitSettings;
-use memscal::calib::model::{Triad, MISALIGNMENT_CELLS};
+use memscal::calib::core::model::{Triad, MISALIGNMENT_CELLS};
+use memscal::calib::core::samples::Sample;
+use memscal::calib::estimate::fit::FitSettings;
+use memscal::calib::estimate::uncertainty::{AllanCurve, NoiseRecord};
+use memscal::calib::noise::allan::allan_deviation;
+use memscal::calib::plan::segments::Segment;
 use memscal::calib::plan::Plan;
-use memscal::calib::samples::Sample;
-use memscal::calib::segments::Segment;
-use memscal::calib::sim::{Session, SimConfig, SimImu, Truth};
-use memscal::calib::thermal::{calibrate, ThermalReport, ThermalTriad};
-use memscal::calib::thermal_sim::{
+use memscal::calib::sim::thermal::{
     chamber_script, Chamber, ChamberSpec, ThermalTruth, CHAMBER_ACCEL_WALK, CHAMBER_GYRO_WALK,
     DRIFT_REFERENCE_C,
 };
-use memscal::calib::uncertainty::{AllanCurve, NoiseRecord};
+use memscal::calib::sim::{Session, SimConfig, SimImu, Truth};
+use memscal::calib::thermal::{calibrate, ThermalReport, ThermalTriad};
 use nalgebra::{Matrix3, Vector3};
 
 const RATE_HZ: f64 = 20.0;
@@ -138,7 +138,7 @@ fn ratios_of(
     out: &mut [Vec<f64>; 6],
     fitted: &ThermalTriad,
     t0: &Matrix3<f64>,
-    drift: &memscal::calib::thermal_sim::TriadDrift,
+    drift: &memscal::calib::sim::thermal::TriadDrift,
     offset0: Vector3<f64>,
 ) {
     let z = |v: f64, want: f64, s: f64| (v - want).abs() / s;

@@ -14,7 +14,7 @@
 //! `(JᵀJ)⁻¹` of the Jacobian weighted by `1/√(σ_w² + s²)`.
 
 use super::still::StillWindow;
-use crate::calib::model::TriadCalibration;
+use crate::calib::core::model::TriadCalibration;
 use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
 use nalgebra::storage::Owned;
 use nalgebra::{DMatrix, DVector, Dyn, Matrix3, OMatrix, SMatrix, SVector, Vector3, U9};

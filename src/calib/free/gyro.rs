@@ -11,8 +11,8 @@
 //! counts needs no nominal sensitivity.
 
 use super::still::StillWindow;
-use crate::calib::model::TriadCalibration;
-use crate::calib::samples::Sample;
+use crate::calib::core::model::TriadCalibration;
+use crate::calib::core::samples::Sample;
 use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
 use nalgebra::storage::Owned;
 use nalgebra::{DVector, Dyn, Matrix3, OMatrix, SMatrix, UnitQuaternion, Vector3, U9};

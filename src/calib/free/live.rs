@@ -4,7 +4,7 @@
 
 use super::accel::{self, MeanReading, ACCEL_PARAM_NAMES};
 use super::still::StillWindow;
-use crate::calib::model::TriadCalibration;
+use crate::calib::core::model::TriadCalibration;
 use nalgebra::{Dyn, OMatrix, U9};
 
 /// The state of a free capture so far.

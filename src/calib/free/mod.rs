@@ -12,12 +12,12 @@ pub mod still;
 use self::accel::{AccelError, AccelFit, MeanReading};
 use self::gyro::{Dropped, GyroError, GyroFit, GyroInput, MoveSpan};
 use self::still::StillWindow;
-use crate::calib::handedness::{self, Handedness, Reversed, Window};
-use crate::calib::ls::{Estimate, ModelScope};
-use crate::calib::model::{Params, Triad, TriadCalibration};
+use crate::calib::core::model::{Params, Triad, TriadCalibration};
+use crate::calib::core::samples::Sample;
+use crate::calib::estimate::handedness::{self, Handedness, Reversed, Window};
+use crate::calib::estimate::ls::{Estimate, ModelScope};
+use crate::calib::estimate::quality::{self, LimitBreak, Limits};
 use crate::calib::plan::{FreePlan, MIN_FREE_POSES};
-use crate::calib::quality::{self, LimitBreak, Limits};
-use crate::calib::samples::Sample;
 use nalgebra::Vector3;
 
 /// Two windows whose gravity directions are closer than this are one orientation held twice.
@@ -150,7 +150,7 @@ fn accel_estimate(fit: &AccelFit, windows: &[StillWindow]) -> Estimate {
         .iter()
         .enumerate()
     {
-        std[crate::calib::model::param_index(i, j)] = fit.std[k];
+        std[crate::calib::core::model::param_index(i, j)] = fit.std[k];
     }
     for i in 0..3 {
         std[9 + i] = fit.std[6 + i];
@@ -169,7 +169,7 @@ fn gyro_estimate(fit: &GyroFit, windows: &[StillWindow]) -> Estimate {
     let mut std = Params::zeros();
     for i in 0..3 {
         for j in 0..3 {
-            std[crate::calib::model::param_index(i, j)] = fit.t_std[(i, j)];
+            std[crate::calib::core::model::param_index(i, j)] = fit.t_std[(i, j)];
         }
         std[9 + i] = fit.offset_std[i];
     }

@@ -2,8 +2,8 @@
 //! through an intermediate attitude with the hand shaking on the way (the test oracle of the
 //! free fit, and `memscal simulate --plan free`).
 
+use crate::calib::core::samples::Sample;
 use crate::calib::plan::FreePlan;
-use crate::calib::samples::Sample;
 use crate::calib::sim::{Command, SimConfig, SimImu, Step, Truth};
 use nalgebra::{Unit, UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};

@@ -7,10 +7,10 @@
 //! shorter than that falls back to a low quantile of all blocks. Runs of still blocks, trimmed
 //! at both ends, are windows when they last at least `min_hold_fraction × hold_s`.
 
-use crate::calib::model::Triad;
+use crate::calib::core::model::Triad;
+use crate::calib::core::samples::{duration_s, Sample};
+use crate::calib::plan::segments::SegmentStats;
 use crate::calib::plan::{Detection, FreePlan};
-use crate::calib::samples::{duration_s, Sample};
-use crate::calib::segments::SegmentStats;
 use nalgebra::Vector3;
 
 /// One still window: samples `start..end` and both triads' statistics over it.

@@ -5,7 +5,7 @@
 //! ellipsoid through their means gives each axis's zero and counts per m/s². A gyroscope's counts
 //! per rad/s cannot be read off a session without a known rate, so they must be given.
 
-use crate::calib::samples::Sample;
+use crate::calib::core::samples::Sample;
 use crate::io::limits::{quote, strip_bom, too_long, Line, LineReader};
 use crate::io::recording::{BadLine, Recording};
 use nalgebra::{DMatrix, DVector, Vector3};

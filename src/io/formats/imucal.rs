@@ -6,12 +6,12 @@
 //! sensor matrix): `K` holds its row norms and `R` the rows divided by them; `b = −T⁻¹ c`.
 
 use super::table;
-use crate::calib::axis::SignedAxis;
-use crate::calib::correction::Correction;
-use crate::calib::model::TriadCalibration;
-use crate::calib::samples::Sample;
-use crate::calib::segments::{Segment, SegmentKind};
-use crate::calib::text::{clip, quote_str};
+use crate::calib::core::axis::SignedAxis;
+use crate::calib::core::correction::Correction;
+use crate::calib::core::model::TriadCalibration;
+use crate::calib::core::samples::Sample;
+use crate::calib::core::text::{clip, quote_str};
+use crate::calib::plan::segments::{Segment, SegmentKind};
 use crate::io::calfile::CalibrationFile;
 use crate::io::decode::units::{AccelUnit, GyroUnit};
 use crate::io::recording::{Recording, MAX_ACCEL_MPS2, MAX_GYRO_RADS};
@@ -76,7 +76,7 @@ pub fn write(file: &CalibrationFile) -> Result<String, String> {
     if !file.accelerometer.is_calibrated() {
         return Err(format!(
             "imucal's file holds both triads, and this calibration's accelerometer is not calibrated (plan {} has no poses): export --format c or memscal, which mark it",
-            crate::calib::text::quote_str(&file.plan.name)
+            crate::calib::core::text::quote_str(&file.plan.name)
         ));
     }
     let accel = file.accelerometer.calibration();

@@ -1,7 +1,7 @@
 //! Any calibration file we read, as a [`Correction`]: memscal JSON (strict) or imucal JSON.
 
-use crate::calib::correction::Correction;
-use crate::calib::text::clip;
+use crate::calib::core::correction::Correction;
+use crate::calib::core::text::clip;
 use crate::calib::verify::Tolerances;
 use crate::io::calfile::CalibrationFile;
 use crate::io::limits::{read_document, strip_bom, DocumentError};
@@ -32,7 +32,7 @@ pub fn from_text(text: &str) -> Result<Loaded, String> {
         if !file.accelerometer.is_calibrated() {
             warnings.push(format!(
                 "the accelerometer is not calibrated by this file (plan {} has no poses): its readings are passed through as read",
-                crate::calib::text::quote_str(&file.plan.name)
+                crate::calib::core::text::quote_str(&file.plan.name)
             ));
         }
         return Ok(Loaded {

@@ -1,7 +1,7 @@
 //! Other tools' files, and files for firmware: imucal (calibration JSON, session CSV, section
 //! lists), imu_tk (count files), a C header, and loading any calibration file as a [`Correction`].
 //!
-//! [`Correction`]: crate::calib::correction::Correction
+//! [`Correction`]: crate::calib::core::correction::Correction
 
 pub mod cheader;
 pub mod cheader_thermal;

@@ -2,7 +2,7 @@
 //! that change (the two calibrations' 1σ combined), in the units people read — scale error in
 //! ppm, misalignment in mrad, offsets in mg and °/s.
 
-use crate::calib::model::{Triad, PARAM_NAMES};
+use crate::calib::core::model::{Triad, PARAM_NAMES};
 use crate::calib::plan::STANDARD_GRAVITY;
 use crate::io::calfile::{CalibrationFile, TriadBlock};
 

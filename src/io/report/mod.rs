@@ -6,9 +6,9 @@ pub mod load;
 pub mod svg;
 pub mod verification;
 
-use crate::calib::model::{Triad, PARAM_NAMES};
+use crate::calib::core::model::{Triad, PARAM_NAMES};
+use crate::calib::plan::segments::SegmentKind;
 use crate::calib::plan::STANDARD_GRAVITY;
-use crate::calib::segments::SegmentKind;
 use crate::calib::verify::{CheckKind, Outcome, Tolerances};
 use crate::io::calfile::{CalibrationFile, TriadBlock};
 use crate::io::history::compare;
@@ -51,7 +51,7 @@ pub struct Verdict {
 /// shown as `\u{202e}` (a serial holding U+202E would read backwards, as another unit's);
 /// line breaks and tabs stay.
 pub fn escape(s: &str) -> String {
-    let s = crate::calib::text::visible_keeping(s, &['\n', '\t']);
+    let s = crate::calib::core::text::visible_keeping(s, &['\n', '\t']);
     let mut out = String::with_capacity(s.len());
     for c in s.chars() {
         match c {

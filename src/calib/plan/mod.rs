@@ -1,7 +1,12 @@
 //! The test plan (method.md §3): which poses and rate steps, for how long, under which gravity.
 
-use super::axis::SignedAxis;
-use super::text::{clip, quote_str};
+pub mod coverage;
+pub mod detect;
+pub mod progress;
+pub mod segments;
+
+use crate::calib::core::axis::SignedAxis;
+use crate::calib::core::text::{clip, quote_str};
 use serde::{Deserialize, Serialize};
 
 /// Standard gravity, the default local gravity.
@@ -34,7 +39,7 @@ pub struct Plan {
     pub detection: Detection,
     /// Chamber plateaus: the poses and rate steps are repeated at each (issue 13).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub thermal: Option<Box<super::thermal::ThermalPlan>>,
+    pub thermal: Option<Box<crate::calib::thermal::ThermalPlan>>,
     /// Sinusoidal rate-table excitation for the gyro's frequency response (optional).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dynamic: Option<Box<DynamicPlan>>,

@@ -7,10 +7,10 @@
 //! multi-million-point transform into a few hundred points. `blocks_per_segment = None` keeps
 //! every sample.
 
-use super::ls::{Estimate, LsError, ModelScope};
-use super::model::{offset_index, param_index, Params, Triad, TriadCalibration};
-use super::rls::Span;
-use super::samples::Sample;
+use crate::calib::core::model::{offset_index, param_index, Params, Triad, TriadCalibration};
+use crate::calib::core::samples::Sample;
+use crate::calib::estimate::ls::{Estimate, LsError, ModelScope};
+use crate::calib::estimate::rls::Span;
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use rustfft::num_complex::Complex64;
 use rustfft::FftPlanner;
@@ -274,7 +274,7 @@ fn singular(row: usize) -> LsError {
         rank: 0,
         detail: format!(
             "the spectra give no solution for row {}",
-            super::axis::AXIS_NAMES[row]
+            crate::calib::core::axis::AXIS_NAMES[row]
         ),
     }
 }

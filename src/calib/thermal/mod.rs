@@ -15,17 +15,20 @@
 //! same solve: the gyroscope's reading there and the accelerometer's along gravity change only
 //! by the drift, so they pin the offset curves between the plateaus.
 
-use super::axis::{SignedAxis, AXIS_NAMES};
-use super::correction::Correction;
-use super::coverage::{self, Coverage, Gap};
-use super::fit::{self, FitError, FitReport, FitSettings};
-use super::model::{Triad, TriadCalibration, PARAM_NAMES};
-use super::plan::{Plan, PlanError};
-use super::samples::Sample;
-use super::segments::{Segment, SegmentKind};
-use super::thermal_noise::{self, RowErrors};
-use super::uncertainty::DriftModel;
+pub mod noise;
+pub mod verify;
+
+use crate::calib::core::axis::{SignedAxis, AXIS_NAMES};
+use crate::calib::core::correction::Correction;
+use crate::calib::core::model::{Triad, TriadCalibration, PARAM_NAMES};
+use crate::calib::core::samples::Sample;
+use crate::calib::estimate::fit::{self, FitError, FitReport, FitSettings};
+use crate::calib::estimate::uncertainty::DriftModel;
+use crate::calib::plan::coverage::{self, Coverage, Gap};
+use crate::calib::plan::segments::{Segment, SegmentKind};
+use crate::calib::plan::{Plan, PlanError};
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
+use noise::RowErrors;
 use serde::{Deserialize, Serialize};
 
 /// The most plateaus a plan may list.
@@ -690,7 +693,7 @@ fn param_cell(p: usize) -> (usize, usize) {
     if p < 3 {
         (p, p)
     } else {
-        super::model::MISALIGNMENT_CELLS[p - 3]
+        crate::calib::core::model::MISALIGNMENT_CELLS[p - 3]
     }
 }
 
@@ -780,7 +783,7 @@ fn solve_row(
 /// follow them, a variance estimated from their residuals weighs them down.
 ///
 /// The 1σ are those of the resulting linear estimator under the whole error model
-/// ([`super::thermal_noise`]): with `drift` (the noise record's model) the bias drift between
+/// ([`crate::calib::thermal::noise`]): with `drift` (the noise record's model) the bias drift between
 /// the means, and for the gyroscope the tilt of each rate-table mounting.
 pub fn fit_triad(
     obs: &[ThermalObs],
@@ -802,7 +805,7 @@ pub fn fit_triad(
     };
     let variogram = drift.map(|d| {
         let spans: Vec<(f64, f64)> = obs.iter().map(|o| o.span_s).collect();
-        thermal_noise::sparse(d).variogram(&spans)
+        noise::sparse(d).variogram(&spans)
     });
     let rows: Vec<RowFit> = (0..3)
         .map(|i| fit_row(obs, triad, orders, full, i, variogram.as_ref()))
@@ -812,7 +815,7 @@ pub fn fit_triad(
         .iter()
         .map(|row| {
             let r = row.errors.residual_maker();
-            thermal_noise::moment(
+            noise::moment(
                 &row.residuals(),
                 &r,
                 &row.errors.sigma(0.0),
@@ -820,13 +823,13 @@ pub fn fit_triad(
             )
         })
         .collect();
-    let tilt_var = thermal_noise::pooled(&parts);
+    let tilt_var = noise::pooled(&parts);
     for (i, row) in rows.iter().enumerate() {
         let cov = row.errors.covariance(tilt_var);
         let (chi2, expected) = row.errors.chi2(&row.residuals(), &row.w, tilt_var);
         let dof = row.w.len().saturating_sub(row.ts.len());
         let misfit = if expected > 0.0 { chi2 / expected } else { 0.0 };
-        let widen = if dof > 0 && misfit * dof as f64 > super::ls::chi2_q99(dof) {
+        let widen = if dof > 0 && misfit * dof as f64 > crate::calib::estimate::ls::chi2_q99(dof) {
             misfit
         } else {
             1.0
@@ -931,8 +934,8 @@ fn selection(flags: &[bool]) -> DMatrix<f64> {
 /// The variance of the flagged observations beyond the rest of the error model, by moments.
 fn excess(errors: &RowErrors, e: &DVector<f64>, flags: &[bool]) -> f64 {
     let r = errors.residual_maker();
-    let part = thermal_noise::moment(e, &r, &errors.sigma(0.0), &selection(flags));
-    thermal_noise::pooled(&[part])
+    let part = noise::moment(e, &r, &errors.sigma(0.0), &selection(flags));
+    noise::pooled(&[part])
 }
 
 fn fit_row(
@@ -1533,8 +1536,8 @@ pub struct PlateauPoint {
 
 /// Each plateau's own ordinary LS fit (where its segments determine one).
 pub fn plateau_points(samples: &[Sample], a: &Assignment, plan: &Plan) -> Vec<PlateauPoint> {
-    use super::ls::{self, LsSettings, ModelScope, Observation};
-    use super::segments::SegmentStats;
+    use crate::calib::estimate::ls::{self, LsSettings, ModelScope, Observation};
+    use crate::calib::plan::segments::SegmentStats;
     let triad_fit = |segs: &[Segment], triad: Triad, scope: ModelScope| {
         let obs: Vec<Observation> = segs
             .iter()

@@ -9,11 +9,13 @@
 //! that does not average away (up to `q/√12`); it is added. A hand-held pose's reference is off
 //! by its tilt; [`handheld`] models it.
 
-use super::allan;
-use super::ls::{self, Estimate, LsError, MeanError, ModelScope, Observation, Weighting};
-use super::model::Triad;
-use super::samples::Sample;
-use super::segments::{Segment, SegmentStats};
+use crate::calib::core::model::Triad;
+use crate::calib::core::samples::Sample;
+use crate::calib::estimate::ls::{
+    self, Estimate, LsError, MeanError, ModelScope, Observation, Weighting,
+};
+use crate::calib::noise::allan;
+use crate::calib::plan::segments::{Segment, SegmentStats};
 use nalgebra::Vector3;
 use std::f64::consts::PI;
 
@@ -598,7 +600,7 @@ impl std::fmt::Display for Note {
                         (floor_share[j] > FLOOR_NOTE).then(|| {
                             format!(
                                 "{} in steps of {q:.3e} {} ({:.0} % of a mean's variance)",
-                                super::axis::AXIS_NAMES[j],
+                                crate::calib::core::axis::AXIS_NAMES[j],
                                 triad.unit(),
                                 100.0 * floor_share[j]
                             )
@@ -673,7 +675,7 @@ pub struct LsOutcome {
     pub fixture_tilt_deg: Option<f64>,
     /// With a tilt in the error model (either), the 1σ under it of a count-weighted fit that
     /// takes the poses as exact: what RLS and FT do, so their 1σ under the same error model.
-    pub counts_std: Option<super::model::Params>,
+    pub counts_std: Option<crate::calib::core::model::Params>,
     /// What the report should say.
     pub notes: Vec<Note>,
 }
@@ -696,7 +698,10 @@ pub struct LsContext<'a> {
     pub gravity: f64,
     /// The gyroscope's rate-table mountings as the accelerometer read them, with the errors
     /// that reading shares among each mounting's steps (`None`: nominal axes, exact).
-    pub mountings: Option<(&'a super::mounting::Mountings, &'a ls::SharedErrors)>,
+    pub mountings: Option<(
+        &'a crate::calib::estimate::mounting::Mountings,
+        &'a ls::SharedErrors,
+    )>,
     /// The long holds' Allan curves, shared with the fit's other readers.
     pub holds: &'a HoldCurves,
 }

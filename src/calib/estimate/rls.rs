@@ -5,10 +5,10 @@
 //! so the three rows' covariances stay identical and one 4×4 `P` serves them all: the filter
 //! is exactly the 12-state filter of the method at a ninth of the cost.
 
-use super::ls::{Estimate, ModelScope, Normal, Observation, Regressor};
-use super::model::Triad;
-use super::model::{offset_index, param_index, Params, TriadCalibration};
-use super::samples::Sample;
+use crate::calib::core::model::Triad;
+use crate::calib::core::model::{offset_index, param_index, Params, TriadCalibration};
+use crate::calib::core::samples::Sample;
+use crate::calib::estimate::ls::{Estimate, ModelScope, Normal, Observation, Regressor};
 use nalgebra::{Matrix3, Matrix4, Vector3, Vector4};
 use std::ops::Range;
 

@@ -16,7 +16,7 @@
 //! The white part, the cross-axis tilt of each accelerometer pose and the ramp windows' excess
 //! stay in the weights (`thermal::fit_triad`); everything here only widens the covariance.
 
-use super::uncertainty::DriftModel;
+use crate::calib::estimate::uncertainty::DriftModel;
 use nalgebra::{DMatrix, DVector};
 
 /// The drift model with its zero terms dropped (the non-negative fit leaves most at zero; a

@@ -3,12 +3,12 @@
 //! the residual biases from that plateau's poses, what is missing there — and a segment on no
 //! plateau checked alone, named with its measured temperature.
 
-use super::correction::Correction;
-use super::plan::Plan;
-use super::samples::Sample;
-use super::segments::Segment;
-use super::thermal::ThermalPlan;
-use super::verify::{checks_at, segment_checks, At, Tolerances, Verification};
+use crate::calib::core::correction::Correction;
+use crate::calib::core::samples::Sample;
+use crate::calib::plan::segments::Segment;
+use crate::calib::plan::Plan;
+use crate::calib::thermal::ThermalPlan;
+use crate::calib::verify::{checks_at, segment_checks, At, Tolerances, Verification};
 
 /// Mean finite `temp_c` of a segment's samples.
 fn mean_temperature(samples: &[Sample]) -> Option<f64> {
@@ -72,9 +72,9 @@ pub fn verify_plateaus(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::calib::axis::SignedAxis;
-    use crate::calib::model::TriadCalibration;
-    use crate::calib::segments::SegmentKind;
+    use crate::calib::core::axis::SignedAxis;
+    use crate::calib::core::model::TriadCalibration;
+    use crate::calib::plan::segments::SegmentKind;
     use crate::calib::verify::{verify, CheckKind};
     use nalgebra::Vector3;
 

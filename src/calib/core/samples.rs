@@ -1,6 +1,6 @@
 //! Samples as the engine sees them: SI units, one timestamp, both triads.
 
-use super::model::Triad;
+use crate::calib::core::model::Triad;
 use nalgebra::Vector3;
 
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -1,16 +1,16 @@
 //! One calibration run: coverage checks, the three estimators on the same segments, quality.
 
-use super::axis::SignedAxis;
-use super::coverage::{self, Coverage, Gap};
-use super::ft::{self, FtResult, FtSettings};
-use super::handedness::{self, Handedness, Reversed};
-use super::ls::{self, Estimate, LsError, LsSettings, ModelScope, Observation};
-use super::model::Triad;
-use super::plan::Plan;
-use super::quality::{self, LimitBreak, Limits, SegmentResidual};
-use super::rls::{self, RlsNoise, RlsResult, RlsSettings, Span};
-use super::samples::Sample;
-use super::segments::{Segment, SegmentKind, SegmentStats};
+use crate::calib::core::axis::SignedAxis;
+use crate::calib::core::model::Triad;
+use crate::calib::core::samples::Sample;
+use crate::calib::estimate::ft::{self, FtResult, FtSettings};
+use crate::calib::estimate::handedness::{self, Handedness, Reversed};
+use crate::calib::estimate::ls::{self, Estimate, LsError, LsSettings, ModelScope, Observation};
+use crate::calib::estimate::quality::{self, LimitBreak, Limits, SegmentResidual};
+use crate::calib::estimate::rls::{self, RlsNoise, RlsResult, RlsSettings, Span};
+use crate::calib::plan::coverage::{self, Coverage, Gap};
+use crate::calib::plan::segments::{Segment, SegmentKind, SegmentStats};
+use crate::calib::plan::Plan;
 
 /// The estimator whose result goes into the top-level blocks of a calibration file.
 #[derive(
@@ -63,9 +63,9 @@ pub struct FitSettings {
     pub limits: Limits,
     /// A noise record (`fit --noise noise.json`): each segment mean's 1σ is its Allan deviation
     /// at the segment's length (`calib::uncertainty`).
-    pub noise: Option<super::uncertainty::NoiseRecord>,
+    pub noise: Option<crate::calib::estimate::uncertainty::NoiseRecord>,
     /// Keep the plan's nominal axes for the rate steps instead of reading each mounting's from
-    /// the accelerometer ([`super::mounting`]): a hand turn is not a mounting (the unit is held,
+    /// the accelerometer ([`crate::calib::estimate::mounting`]): a hand turn is not a mounting (the unit is held,
     /// so its axis during the turn is not the one it rests on).
     pub nominal_axes: bool,
 }
@@ -85,7 +85,7 @@ pub struct TriadFit {
     /// Broken sanity limits: a non-empty list rejects the result.
     pub rejections: Vec<LimitBreak>,
     /// Where the LS 1σ's noise model came from, and the readings' quantisation.
-    pub noise: super::uncertainty::NoiseSummary,
+    pub noise: crate::calib::estimate::uncertainty::NoiseSummary,
 }
 
 impl TriadFit {
@@ -112,7 +112,7 @@ pub struct FitReport {
     /// Each move between segments, integrated, against the accelerometer's gravity direction.
     pub handedness: Handedness,
     /// The long holds' Allan curves the fit read (the noise block reuses them).
-    pub hold_curves: Vec<super::uncertainty::HoldCurve>,
+    pub hold_curves: Vec<crate::calib::estimate::uncertainty::HoldCurve>,
 }
 
 impl FitReport {
@@ -172,7 +172,7 @@ pub enum Refusal {
     /// A gyroscope axis turns the other way from what the accelerometer saw.
     GyroReversed(Reversed),
     /// A chamber session's plateaus cannot give a thermal model (issue 13).
-    Thermal(super::thermal::ThermalError),
+    Thermal(crate::calib::thermal::ThermalError),
     /// A rate segment's gyro reads a rate about its mounting axis far from its label.
     RateMismatch {
         segment: usize,
@@ -274,7 +274,7 @@ fn pose_checks(samples: &[Sample], segments: &[Segment], limits: &Limits) -> Vec
     for (k, seg) in segments.iter().enumerate() {
         let st = SegmentStats::of(&samples[seg.start..seg.end], Triad::Accelerometer);
         let expected = seg.kind.up();
-        if let Some((read, angle)) = super::axis::SignedAxis::nearest(&st.mean) {
+        if let Some((read, angle)) = crate::calib::core::axis::SignedAxis::nearest(&st.mean) {
             let off = st.mean.angle(&expected.unit()).to_degrees();
             if off > limits.pose_tolerance_deg {
                 out.push(Refusal::PoseMismatch {
@@ -398,7 +398,7 @@ pub fn fit(
     } else {
         ModelScope::OffsetOnly
     };
-    let holds = super::uncertainty::HoldCurves::default();
+    let holds = crate::calib::estimate::uncertainty::HoldCurves::default();
     let acc = Prepared::new(
         samples,
         segments,
@@ -412,10 +412,12 @@ pub fn fit(
     let mountings = (gyro_scope == ModelScope::Full && !settings.nominal_axes)
         .then(|| ls::fit(&acc.obs, ModelScope::Full, LsSettings::default()).ok())
         .flatten()
-        .map(|e| super::mounting::read(samples, segments, &e.cal, plan.gravity()))
+        .map(|e| crate::calib::estimate::mounting::read(samples, segments, &e.cal, plan.gravity()))
         .map(|m| {
             let record = settings.noise.as_ref().map(|r| r.of(Triad::Accelerometer));
-            super::mounting::with_mean_errors(m, samples, rate_hz, &acc.items, record, &holds)
+            crate::calib::estimate::mounting::with_mean_errors(
+                m, samples, rate_hz, &acc.items, record, &holds,
+            )
         });
     if let Some(m) = &mountings {
         warnings.extend(m.warnings.iter().cloned());
@@ -443,7 +445,13 @@ pub fn fit(
     let accel = fit_triad(&cx, acc, acc_rls, None)?;
     let shared = mountings.as_ref().map(|m| {
         let kinds: Vec<SegmentKind> = gyr.items.iter().map(|(_, s, _)| s.kind).collect();
-        super::mounting::shared_errors(&kinds, &gyr.obs, m, &accel.ls, plan.gravity())
+        crate::calib::estimate::mounting::shared_errors(
+            &kinds,
+            &gyr.obs,
+            m,
+            &accel.ls,
+            plan.gravity(),
+        )
     });
     let read = mountings.as_ref().zip(shared.as_ref());
     let gyro = fit_triad(&cx, gyr, gyr_rls, read)?;
@@ -466,7 +474,7 @@ struct Context<'a> {
     rate_hz: f64,
     plan: &'a Plan,
     settings: &'a FitSettings,
-    holds: &'a super::uncertainty::HoldCurves,
+    holds: &'a crate::calib::estimate::uncertainty::HoldCurves,
 }
 
 /// One triad's segments, statistics and references: computed once, used by every method.
@@ -485,10 +493,11 @@ impl Prepared {
         plan: &Plan,
         triad: Triad,
         scope: ModelScope,
-        mountings: Option<&super::mounting::Mountings>,
+        mountings: Option<&crate::calib::estimate::mounting::Mountings>,
     ) -> Prepared {
-        let reference =
-            |s: &Segment| super::mounting::reference(s, s.reference(triad, plan), mountings);
+        let reference = |s: &Segment| {
+            crate::calib::estimate::mounting::reference(s, s.reference(triad, plan), mountings)
+        };
         let items: Vec<(usize, Segment, SegmentStats)> = (0..segments.len())
             .filter(|&k| segments[k].used_for(triad))
             .map(|k| {
@@ -556,7 +565,10 @@ fn fit_triad(
     cx: &Context,
     prepared: Prepared,
     mut rls: RlsResult,
-    mountings: Option<(&super::mounting::Mountings, &ls::SharedErrors)>,
+    mountings: Option<(
+        &crate::calib::estimate::mounting::Mountings,
+        &ls::SharedErrors,
+    )>,
 ) -> Result<TriadFit, FitError> {
     let Context {
         samples,
@@ -572,7 +584,7 @@ fn fit_triad(
         obs,
         spans,
     } = prepared;
-    let context = super::uncertainty::LsContext {
+    let context = crate::calib::estimate::uncertainty::LsContext {
         samples,
         rate_hz,
         triad,
@@ -583,8 +595,8 @@ fn fit_triad(
         mountings,
         holds,
     };
-    let outcome =
-        super::uncertainty::fit_ls(&obs, &items, &context).map_err(|e| refuse(triad, e))?;
+    let outcome = crate::calib::estimate::uncertainty::fit_ls(&obs, &items, &context)
+        .map_err(|e| refuse(triad, e))?;
     let ls = outcome.estimate;
     let noise = outcome.summary;
     let mut ft = ft::fit(samples, triad, &spans, scope, rate_hz, &settings.ft)
@@ -629,7 +641,7 @@ fn fit_triad(
             warnings.push(format!(
                 "{}: {name} differs from LS by {worst:.1}σ on {}{why}",
                 triad.name(),
-                super::model::PARAM_NAMES[k]
+                crate::calib::core::model::PARAM_NAMES[k]
             ));
         }
     }
@@ -642,7 +654,7 @@ fn fit_triad(
                 "{}: the segment means of axis {} scatter {:.1}× more than the noise explains \
                  (pose or fixture errors, or a drifting bias); its 1σ figures are widened by {:.1}×",
                 triad.name(),
-                super::axis::AXIS_NAMES[i],
+                crate::calib::core::axis::AXIS_NAMES[i],
                 m,
                 m.sqrt()
             ));

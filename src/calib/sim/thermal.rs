@@ -2,9 +2,9 @@
 //! a known drift of the error model with temperature (offset cubic, scales and misalignments
 //! linear, in correction form), so a thermal calibration can be judged against the truth.
 
-use super::model::{TriadCalibration, MISALIGNMENT_CELLS};
-use super::plan::Plan;
-use super::sim::{plan_script, Command, Step, Truth};
+use crate::calib::core::model::{TriadCalibration, MISALIGNMENT_CELLS};
+use crate::calib::plan::Plan;
+use crate::calib::sim::{plan_script, Command, Step, Truth};
 use nalgebra::{Matrix3, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;

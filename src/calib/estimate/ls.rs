@@ -5,8 +5,8 @@
 //! 12-parameter problem is exactly three 4-parameter ones (§2). `G` and `Σ h rᵀ` follow from each
 //! segment's count, mean and scatter, so the fit costs nothing per sample beyond those statistics.
 
-use super::model::{offset_index, param_index, Params, TriadCalibration};
-use super::segments::SegmentStats;
+use crate::calib::core::model::{offset_index, param_index, Params, TriadCalibration};
+use crate::calib::plan::segments::SegmentStats;
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix4, Matrix4x3, Vector3, Vector4};
 
 /// One segment's statistics with its reference value.
@@ -584,7 +584,7 @@ pub fn solve_normal(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::calib::axis::SignedAxis;
+    use crate::calib::core::axis::SignedAxis;
 
     fn obs_from(truth: &TriadCalibration, refs: &[Vector3<f64>]) -> Vec<Observation> {
         refs.iter()

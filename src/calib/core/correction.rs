@@ -5,8 +5,8 @@
 //! estimate it (zero), imucal files may carry one (`K_ga`), and applying such a file must give
 //! what imucal gives.
 
-use super::model::TriadCalibration;
-use super::samples::Sample;
+use crate::calib::core::model::TriadCalibration;
+use crate::calib::core::samples::Sample;
 use nalgebra::Matrix3;
 
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -6,11 +6,14 @@
 //! (`u = T⁻¹ (r − c)`), plus bias random walk, white noise, quantisation and saturation.
 //! Deterministic for a seed.
 
-use super::axis::SignedAxis;
-use super::model::{Params, TriadCalibration};
-use super::plan::{Plan, EARTH_RATE, STANDARD_GRAVITY};
-use super::samples::Sample;
-use super::thermal_sim::{Chamber, ThermalTruth};
+pub mod dynamic;
+pub mod thermal;
+
+use crate::calib::core::axis::SignedAxis;
+use crate::calib::core::model::{Params, TriadCalibration};
+use crate::calib::core::samples::Sample;
+use crate::calib::plan::{Plan, EARTH_RATE, STANDARD_GRAVITY};
+use crate::calib::sim::thermal::{Chamber, ThermalTruth};
 use nalgebra::{UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_distr::StandardNormal;
@@ -218,9 +221,9 @@ pub struct SimImu {
     thermal: Option<(Chamber, ThermalTruth)>,
     /// The legs still to go of a [`Command::FreeMove`], and the transition time to restore
     /// after them.
-    free_legs: Option<(VecDeque<super::free::sim::Leg>, f64)>,
+    free_legs: Option<(VecDeque<crate::calib::free::sim::Leg>, f64)>,
     /// The oscillating table (issue 15).
-    live_table: super::dynsim::LiveTable,
+    live_table: crate::calib::sim::dynamic::LiveTable,
 }
 
 /// Attitude (body to world) that puts `up` along world up, turned by `heading` about it.
@@ -283,7 +286,7 @@ impl SimImu {
     }
 
     /// Give the gyro a delay and a low-pass per axis, seen by [`Command::Oscillate`].
-    pub fn with_dynamics(mut self, dynamics: super::dynsim::GyroDynamics) -> SimImu {
+    pub fn with_dynamics(mut self, dynamics: crate::calib::sim::dynamic::GyroDynamics) -> SimImu {
         self.live_table.dynamics = Some(dynamics);
         self
     }
@@ -391,7 +394,7 @@ impl SimImu {
     /// Queue the legs of a hand-held move from where the unit will be once any move under
     /// way is over; they run one after the other from the next sample.
     fn free_move(&mut self, clip_gyro: bool) {
-        use super::free::sim::{plan_move, MoveKind};
+        use crate::calib::free::sim::{plan_move, MoveKind};
         let queued = self
             .free_legs
             .as_ref()
@@ -706,8 +709,8 @@ impl Hold {
     /// The segment this hold is, given the mounting the table had then: poses and non-zero
     /// rate steps; `None` for a mounting, a stopped table, the chamber, a free move or an
     /// oscillation (none of them a segment of the six-pose and rate-table fit).
-    pub fn kind(&self, mounting: SignedAxis) -> Option<super::segments::SegmentKind> {
-        use super::segments::SegmentKind;
+    pub fn kind(&self, mounting: SignedAxis) -> Option<crate::calib::plan::segments::SegmentKind> {
+        use crate::calib::plan::segments::SegmentKind;
         match self.command {
             Command::Pose(pose) => Some(SegmentKind::Pose { pose }),
             Command::Rate(rate_dps) if rate_dps != 0.0 => {
@@ -725,7 +728,7 @@ impl Hold {
 /// The simulator's own holds as segments (the test oracle of where each pose and rate step
 /// lies): each non-empty hold with a [`Hold::kind`], the mounting followed through the
 /// `Mount` commands (`+z` up before the first).
-pub fn hold_segments(holds: &[Hold]) -> Vec<super::segments::Segment> {
+pub fn hold_segments(holds: &[Hold]) -> Vec<crate::calib::plan::segments::Segment> {
     let mut mounting = SignedAxis::new(2, true);
     let mut out = Vec::new();
     for h in holds {
@@ -733,7 +736,7 @@ pub fn hold_segments(holds: &[Hold]) -> Vec<super::segments::Segment> {
             mounting = m;
         }
         if let Some(kind) = h.kind(mounting).filter(|_| h.end > h.start) {
-            out.push(super::segments::Segment {
+            out.push(crate::calib::plan::segments::Segment {
                 kind,
                 start: h.start,
                 end: h.end,

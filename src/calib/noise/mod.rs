@@ -16,7 +16,11 @@
 //! whatever the correlation between its points (see `line`), with each point's edf that of the
 //! term's own noise type (white for N, random walk for K, flicker for B).
 
-use super::allan::{edf, interval, AllanPoint, NoiseType};
+pub mod allan;
+pub mod spectra;
+pub mod still_span;
+
+use crate::calib::noise::allan::{edf, interval, AllanPoint, NoiseType};
 use nalgebra::{DMatrix, DVector};
 use thiserror::Error;
 
@@ -182,12 +186,12 @@ fn tail_walk(curve: &[AllanPoint]) -> Result<Figure, NoFigure> {
     let tail = &curve[curve.len().saturating_sub(TAIL_POINTS)..];
     let taus: Vec<f64> = tail.iter().map(|p| p.tau_s).collect();
     let adev: Vec<f64> = tail.iter().map(|p| p.adev).collect();
-    let slope = super::allan::log_slope(&taus, &adev).unwrap_or(f64::NEG_INFINITY);
+    let slope = crate::calib::noise::allan::log_slope(&taus, &adev).unwrap_or(f64::NEG_INFINITY);
     if tail.len() < 3 || slope < TAIL_RISE {
         let e = dof(&last);
         let upper = last.adev
             * (3.0 / last.tau_s).sqrt()
-            * (e / super::allan::chi2_quantile(0.05, e)).sqrt();
+            * (e / crate::calib::noise::allan::chi2_quantile(0.05, e)).sqrt();
         return Err(NoFigure::TooShortForRandomWalk {
             longest_tau_s: last.tau_s,
             upper_95: upper,
@@ -399,7 +403,7 @@ impl Sensor {
 pub enum ChannelError {
     /// The Allan deviation cannot be computed.
     #[error(transparent)]
-    Allan(#[from] super::allan::AllanError),
+    Allan(#[from] crate::calib::noise::allan::AllanError),
     /// The curve gives no figures.
     #[error(transparent)]
     Noise(#[from] NoiseError),
@@ -411,7 +415,7 @@ pub const CHANNELS: [&str; 6] = ["ax", "ay", "az", "gx", "gy", "gz"];
 /// Channel `ch` (0–2 accelerometer x y z, 3–5 gyroscope) of `samples`: its Allan curve and
 /// figures. Each channel is independent, so callers may run the six on threads.
 pub fn channel(
-    samples: &[super::samples::Sample],
+    samples: &[crate::calib::core::samples::Sample],
     rate_hz: f64,
     ch: usize,
 ) -> Result<(Vec<AllanPoint>, ChannelNoise), ChannelError> {
@@ -425,7 +429,7 @@ pub fn channel(
             }
         })
         .collect();
-    let curve = super::allan::allan_deviation(&y, rate_hz)?;
+    let curve = crate::calib::noise::allan::allan_deviation(&y, rate_hz)?;
     let figures = characterise(&curve)?;
     Ok((curve, figures))
 }
@@ -454,13 +458,13 @@ pub struct Contradiction {
 /// record's cluster time nearest 0.1 s that the segments hold eight times over: every axis
 /// apart by more than [`AGREE_FACTOR`]. Nothing is compared without still segments.
 pub fn contradictions(
-    samples: &[super::samples::Sample],
+    samples: &[crate::calib::core::samples::Sample],
     rate_hz: f64,
-    segments: &[super::segments::Segment],
-    record: &super::uncertainty::NoiseRecord,
+    segments: &[crate::calib::plan::segments::Segment],
+    record: &crate::calib::estimate::uncertainty::NoiseRecord,
 ) -> Vec<Contradiction> {
-    use super::model::Triad;
-    let still: Vec<&super::segments::Segment> =
+    use crate::calib::core::model::Triad;
+    let still: Vec<&crate::calib::plan::segments::Segment> =
         segments.iter().filter(|s| s.kind.is_pose()).collect();
     let mut lens: Vec<usize> = still.iter().map(|s| s.len()).collect();
     lens.sort_unstable();
@@ -494,7 +498,7 @@ pub fn contradictions(
                     .iter()
                     .map(|s| s.reading(triad)[axis])
                     .collect();
-                if let Ok(p) = super::allan::allan_deviation_at(&y, rate_hz, &[m]) {
+                if let Ok(p) = crate::calib::noise::allan::allan_deviation_at(&y, rate_hz, &[m]) {
                     let w = (y.len() - 2 * m) as f64;
                     var += w * p[0].adev * p[0].adev;
                     weight += w;
@@ -530,12 +534,12 @@ pub fn model_adev(model: &Model, tau_s: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::calib::allan::{edf, NoiseType};
+    use crate::calib::noise::allan::{edf, NoiseType};
 
     /// A noiseless curve of the three-term model, with white-noise edf for 10⁶ samples at 100 Hz.
     fn model_curve(n2: f64, flat: f64, k2: f64) -> Vec<AllanPoint> {
         let rate = 100.0;
-        crate::calib::allan::cluster_sizes(1_000_000, 10)
+        crate::calib::noise::allan::cluster_sizes(1_000_000, 10)
             .into_iter()
             .map(|m| {
                 let tau = m as f64 / rate;

@@ -11,11 +11,11 @@
 //! sample rate. The still parts, bias drift, noise, quantisation and saturation come from
 //! [`SimImu`].
 
-use super::axis::SignedAxis;
-use super::freqresp::LowPassModel;
-use super::plan::{DynamicPlan, Plan};
-use super::samples::Sample;
-use super::sim::{plan_script, Command, Session, SimConfig, SimImu, Truth};
+use crate::calib::core::axis::SignedAxis;
+use crate::calib::core::samples::Sample;
+use crate::calib::dynamic::freqresp::LowPassModel;
+use crate::calib::plan::{DynamicPlan, Plan};
+use crate::calib::sim::{plan_script, Command, Session, SimConfig, SimImu, Truth};
 use nalgebra::Vector3;
 use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
@@ -384,8 +384,8 @@ pub(crate) mod tests {
         assert!((y[0] - switched_sine(&m, f, t)).abs() < 1e-9, "{y:?}");
     }
 
+    use crate::calib::dynamic::freqresp::sine_fit;
     use crate::calib::dynamic::{estimate, DynamicInput};
-    use crate::calib::freqresp::sine_fit;
     use crate::calib::plan::AccelPlan;
     use rustfft::num_complex::Complex64;
 

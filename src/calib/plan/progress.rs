@@ -2,10 +2,10 @@
 //! rejected and why. Pure: samples in, events out; the headless `calibrate` and the wizard both
 //! use it.
 
-use super::detect::{detect, Unusable};
-use super::plan::Plan;
-use super::samples::{rate_from_time, Sample};
-use super::segments::{Segment, SegmentKind};
+use crate::calib::core::samples::{rate_from_time, Sample};
+use crate::calib::plan::detect::{detect, Unusable};
+use crate::calib::plan::segments::{Segment, SegmentKind};
+use crate::calib::plan::Plan;
 use std::collections::BTreeSet;
 
 #[derive(Clone, Debug, PartialEq)]
@@ -138,7 +138,7 @@ impl Tracker {
 
     /// Everything the plan asks for, as segment kinds.
     pub fn planned(&self) -> Vec<SegmentKind> {
-        super::segments::planned(&self.plan)
+        crate::calib::plan::segments::planned(&self.plan)
     }
 
     pub fn missing(&self) -> Vec<SegmentKind> {
@@ -385,8 +385,8 @@ mod rate_steps {
 #[cfg(test)]
 mod live_fit {
     use super::*;
-    use crate::calib::axis::SignedAxis;
-    use crate::calib::fit::{fit, FitSettings};
+    use crate::calib::core::axis::SignedAxis;
+    use crate::calib::estimate::fit::{fit, FitSettings};
     use crate::calib::sim::{Command, SimConfig, SimImu, Truth};
 
     #[test]
@@ -451,7 +451,7 @@ mod held_again {
         let mut t = Tracker::new(&plan);
         t.ask_again = true;
         let mut samples = Vec::new();
-        let x: crate::calib::axis::SignedAxis = "+x".parse().unwrap();
+        let x: crate::calib::core::axis::SignedAxis = "+x".parse().unwrap();
         let kind = SegmentKind::Pose { pose: x };
         imu.command(Command::Pose(x));
         hold(&mut imu, &mut t, &mut samples, 40);

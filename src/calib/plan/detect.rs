@@ -7,10 +7,10 @@
 //! itself and some window over it is steady; runs of steady blocks, trimmed at both ends, are classified as a pose or a rate
 //! step, or rejected with the reason.
 
-use super::axis::SignedAxis;
-use super::plan::Plan;
-use super::samples::{duration_s, Sample};
-use super::segments::{Segment, SegmentKind};
+use crate::calib::core::axis::SignedAxis;
+use crate::calib::core::samples::{duration_s, Sample};
+use crate::calib::plan::segments::{Segment, SegmentKind};
+use crate::calib::plan::Plan;
 use nalgebra::Vector3;
 
 const BLOCKS_PER_WINDOW: usize = 4;

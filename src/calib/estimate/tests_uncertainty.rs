@@ -1,7 +1,7 @@
 //! Tests of `calib::uncertainty` (apart, to keep the module under 1,000 lines).
 
 use super::*;
-use crate::calib::axis::SignedAxis;
+use crate::calib::core::axis::SignedAxis;
 use nalgebra::{DMatrix, Matrix3};
 use rand::{Rng, SeedableRng};
 use rand_distr::StandardNormal;

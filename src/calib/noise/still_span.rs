@@ -13,7 +13,7 @@
 //! the bias (random walk, temperature) change neither a block's variance nor its step to the
 //! next beyond those bounds, so a still record stays whole.
 
-use super::samples::{Sample, GAP_FACTOR, RESET_S};
+use crate::calib::core::samples::{Sample, GAP_FACTOR, RESET_S};
 
 /// A block moves when a channel's variance in it exceeds this many times the median block's.
 const VARIANCE_FACTOR: f64 = 4.0;

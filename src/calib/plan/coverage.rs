@@ -6,10 +6,10 @@
 //! as with `+z` but no `−z`, they are determined but rest on that one pose alone: any error in it
 //! passes into them unseen, with no residual to show it. `Coverage::Strict` refuses that too.
 
-use super::axis::{SignedAxis, AXIS_NAMES};
-use super::model::PARAM_NAMES;
-use super::plan::Plan;
-use super::segments::{Segment, SegmentKind};
+use crate::calib::core::axis::{SignedAxis, AXIS_NAMES};
+use crate::calib::core::model::PARAM_NAMES;
+use crate::calib::plan::segments::{Segment, SegmentKind};
+use crate::calib::plan::Plan;
 use std::collections::BTreeSet;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]

@@ -8,8 +8,8 @@
 //! reversed axis fits there with k ≈ +1. Each move votes, per axis, for the sign that predicts it
 //! best, where the data can tell the two signs apart; an axis outvoted as reversed is refused.
 
-use super::samples::Sample;
-use super::segments::Segment;
+use crate::calib::core::samples::Sample;
+use crate::calib::plan::segments::Segment;
 use nalgebra::{UnitQuaternion, Vector3};
 
 /// A move shorter than this (seconds) is integrated; a longer gap may be a pause or a
@@ -290,7 +290,7 @@ impl std::fmt::Display for Handedness {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::calib::detect::detect;
+    use crate::calib::plan::detect::detect;
     use crate::calib::plan::Plan;
     use crate::calib::sim::{simulate_plan, SimConfig, Truth};
 

@@ -1,9 +1,9 @@
 //! Quality figures shown with every result (method.md §5).
 
-use super::ls::{Estimate, ModelScope};
-use super::model::{Params, Triad, TriadCalibration, PARAM_NAMES};
-use super::plan::Plan;
-use super::segments::{Segment, SegmentKind, SegmentStats};
+use crate::calib::core::model::{Params, Triad, TriadCalibration, PARAM_NAMES};
+use crate::calib::estimate::ls::{Estimate, ModelScope};
+use crate::calib::plan::segments::{Segment, SegmentKind, SegmentStats};
+use crate::calib::plan::Plan;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
@@ -213,7 +213,7 @@ impl std::fmt::Display for LimitBreak {
                 f,
                 "{}: bias b_{} = {value:.4} {unit}, |b| must stay under {max} {unit}",
                 triad.name(),
-                super::axis::AXIS_NAMES[axis]
+                crate::calib::core::axis::AXIS_NAMES[axis]
             ),
         }
     }

@@ -1,9 +1,9 @@
 //! Segments: parts of a recording with a known reference (method.md §3.3).
 
-use super::axis::SignedAxis;
-use super::model::Triad;
-use super::plan::Plan;
-use super::samples::Sample;
+use crate::calib::core::axis::SignedAxis;
+use crate::calib::core::model::Triad;
+use crate::calib::core::samples::Sample;
+use crate::calib::plan::Plan;
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 

@@ -16,11 +16,13 @@
 //! `T = G⁻¹`, and the offsets `c = r − T ū` from the still parts and the oscillations (whose
 //! whole cycles have a zero-mean table rate), combined by inverse variance.
 
-use super::axis::{SignedAxis, AXIS_NAMES};
-use super::freqresp::{self, FreqRespError, ModelFit, ResponsePoint};
-use super::model::{offset_index, param_index, Params, TriadCalibration};
-use super::plan::{DynamicPlan, Plan, PlanError, MAX_HOLD_S};
-use super::samples::Sample;
+pub mod freqresp;
+
+use crate::calib::core::axis::{SignedAxis, AXIS_NAMES};
+use crate::calib::core::model::{offset_index, param_index, Params, TriadCalibration};
+use crate::calib::core::samples::Sample;
+use crate::calib::plan::{DynamicPlan, Plan, PlanError, MAX_HOLD_S};
+use freqresp::{FreqRespError, ModelFit, ResponsePoint};
 use nalgebra::{Matrix3, Vector3};
 use rustfft::num_complex::Complex64;
 
@@ -98,7 +100,7 @@ impl DynamicPlan {
             );
         }
         let a = self.amplitude_dps;
-        if !(a.is_finite() && a > 0.0 && a <= super::plan::MAX_RATE_DPS) {
+        if !(a.is_finite() && a > 0.0 && a <= crate::calib::plan::MAX_RATE_DPS) {
             return bad(
                 "dynamic.amplitude_dps",
                 a.to_string(),
@@ -988,5 +990,4 @@ pub fn combine(readings: &[(f64, f64)]) -> Option<(f64, f64)> {
 }
 
 #[cfg(test)]
-#[path = "tests_dynamic.rs"]
 mod tests;

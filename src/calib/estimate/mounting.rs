@@ -9,11 +9,11 @@
 //! and its misalignments are relative to the accelerometer's frame (which is what a user of both
 //! needs); their 1σ carry the accelerometer's own (see [`shared_errors`]).
 
-use super::axis::SignedAxis;
-use super::ls::{Estimate, Observation, SharedErrors};
-use super::model::{offset_index, param_index, Triad};
-use super::samples::Sample;
-use super::segments::{Segment, SegmentKind, SegmentStats};
+use crate::calib::core::axis::SignedAxis;
+use crate::calib::core::model::{offset_index, param_index, Triad};
+use crate::calib::core::samples::Sample;
+use crate::calib::estimate::ls::{Estimate, Observation, SharedErrors};
+use crate::calib::plan::segments::{Segment, SegmentKind, SegmentStats};
 use nalgebra::Vector3;
 
 /// Farther than this from the nominal axis, the reading is not a tilt but a wrong mounting or
@@ -68,7 +68,7 @@ impl Mountings {
 pub fn read(
     samples: &[Sample],
     segments: &[Segment],
-    accel: &super::model::TriadCalibration,
+    accel: &crate::calib::core::model::TriadCalibration,
     gravity: f64,
 ) -> Mountings {
     let mut out = Mountings::default();
@@ -206,8 +206,8 @@ pub fn with_mean_errors(
     samples: &[Sample],
     rate_hz: f64,
     poses: &[(usize, Segment, SegmentStats)],
-    record: Option<&super::uncertainty::AllanCurve>,
-    holds: &super::uncertainty::HoldCurves,
+    record: Option<&crate::calib::estimate::uncertainty::AllanCurve>,
+    holds: &crate::calib::estimate::uncertainty::HoldCurves,
 ) -> Mountings {
     let p = poses.len();
     if p == 0 {
@@ -222,7 +222,7 @@ pub fn with_mean_errors(
             SegmentStats::of(&samples[s.start..s.end], Triad::Accelerometer),
         ));
     }
-    let (errors, variogram, _) = super::uncertainty::segment_errors(
+    let (errors, variogram, _) = crate::calib::estimate::uncertainty::segment_errors(
         samples,
         rate_hz,
         &items,
