@@ -185,7 +185,13 @@ impl App {
                 s.calibrated = None;
                 s.noise = None;
                 s.restart_capture(plan);
-                s.say("next unit: same plan, same connection".into());
+                // Another unit: its files and history must not be filed under the last one's
+                // serial, so the field is emptied and Export asks for it.
+                let last = std::mem::take(&mut self.settings.unit_serial);
+                s.say(format!(
+                    "next unit: same plan, same connection; type its serial number on Export                      (the last unit was {})",
+                    if last.trim().is_empty() { "unnamed" } else { last.trim() }
+                ));
             }
             Action::UseNoise(n) => {
                 if s.noise.is_none() {
@@ -350,11 +356,14 @@ impl App {
             ui.label(super::plain(&self.session.connection));
             if !self.asking_disconnect {
                 if ui.button("Disconnect").clicked() {
+                    // One question at a time.
                     self.asking_disconnect = true;
+                    self.asking_cancel = false;
                 }
                 return;
             }
-            let n = self.session.tracker.captured.len();
+            // Poses and rate steps, and the oscillations beside them.
+            let n = self.session.tracker.captured.len() + self.session.dynstep.captured.len();
             let what = if n == 1 {
                 "1 capture".to_string()
             } else {
@@ -406,6 +415,7 @@ impl App {
                     .clicked()
                 {
                     self.asking_cancel = true;
+                    self.asking_disconnect = false;
                 }
                 return;
             }

@@ -62,16 +62,18 @@ pub fn beyond(a: &AxisResponse, bandwidth_hz: f64) -> Option<String> {
     })
 }
 
-/// One sentence per axis: bandwidth and delays with 1σ.
+/// One sentence per axis: the bandwidth and the pure delay with their 1σ, and the total
+/// low-frequency lag (the group delay, with its 1σ) said in words: a technician reads it as a lag.
 pub fn summary(a: &AxisResponse) -> String {
     let name = AXIS_NAMES[a.axis];
     match a.model {
         Some(m) if m.with_phase => format!(
-            "gyro {name}: −3 dB at {} Hz{}, delay {} ms, group delay {:.3} ms",
+            "gyro {name}: −3 dB at {} Hz{}, pure delay {} ms; at low frequencies the output lags \
+             the table by {} ms in all (the delay plus the low-pass filter's own lag)",
             with_std(m.model.bandwidth_hz(), m.bandwidth_std_hz, 2),
             beyond(a, m.model.bandwidth_hz()).unwrap_or_default(),
             with_std(m.model.delay_s * 1e3, m.std[1] * 1e3, 3),
-            m.model.group_delay_s() * 1e3
+            with_std(m.model.group_delay_s() * 1e3, m.group_delay_std_s * 1e3, 3)
         ),
         Some(m) => format!(
             "gyro {name}: −3 dB at {} Hz{} (gain only: no table_dps, no delay)",

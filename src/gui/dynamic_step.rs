@@ -410,12 +410,16 @@ pub fn ui(ui: &mut egui::Ui, s: &Session) -> Option<Action> {
     };
     let total = d.mountings.len() * d.frequencies_hz.len();
     let done = s.dynstep.captured.len();
-    ui.label(format!(
-        "{done} of {total} oscillations captured; about {} of oscillating left ({} s each, ±{} °/s).",
-        duration_text((total - done.min(total)) as f64 * d.hold_s),
-        d.hold_s,
-        d.amplitude_dps
-    ));
+    ui.label(if done >= total {
+        format!("{total} of {total} oscillations captured (±{} °/s).", d.amplitude_dps)
+    } else {
+        format!(
+            "{done} of {total} oscillations captured; about {} of oscillating left ({} s each, ±{} °/s).",
+            duration_text((total - done) as f64 * d.hold_s),
+            d.hold_s,
+            d.amplitude_dps
+        )
+    });
     grid(ui, s, &d);
     let mut out = instruction(ui, s, &d);
     status_row(ui, s);

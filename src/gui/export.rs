@@ -69,6 +69,9 @@ pub fn write_files(s: &Session, st: &Settings) -> Result<Vec<String>, String> {
     if !s.fit_accepted() {
         return Err("nothing to export: no accepted fit".into());
     }
+    if st.unit_serial.trim().is_empty() {
+        return Err("nothing written: the unit serial number is empty (type the serial printed on this unit)".into());
+    }
     let p = paths(st);
     std::fs::create_dir_all(&st.export_dir).map_err(|e| format!("{}: {e}", st.export_dir))?;
     // A free fit's recording is what it was fitted on (the stream went on after).
@@ -196,8 +199,21 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
         p.imucal.display()
     ));
     let mut out = None;
-    if ui.button("Write the files").clicked() {
+    let named = !st.unit_serial.trim().is_empty();
+    if ui
+        .add_enabled(named, egui::Button::new("Write the files"))
+        .on_disabled_hover_text(
+            "type the unit's serial number first: the files, the certificate and the history              are filed under it",
+        )
+        .clicked()
+    {
         out = Some(Action::Write);
+    }
+    if !named {
+        ui.colored_label(
+            super::poses::REJECTED,
+            "Unit serial number is empty: type the serial printed on this unit.",
+        );
     }
     for f in &s.exported {
         ui.label(format!("written: {f}"));

@@ -132,6 +132,11 @@ fn prompt(live: &Live, free: &FreePlan) -> (String, egui::Color32) {
             format!("Hold still: {:.1} s of {:.1} s", h.held_s, free.hold_s),
             HOLDING,
         ),
+        // Every planned face in (the still start is one of the orientations counted).
+        Some(_) if live.status.orientations > free.poses => (
+            "Captured: every planned orientation is in, go on to the results".into(),
+            DONE,
+        ),
         Some(_) => (
             "Captured: turn it to a new face, then hold still".into(),
             DONE,
@@ -152,6 +157,18 @@ fn count_line(live: &Live, free: &FreePlan) -> String {
     )
 }
 
+/// A parameter's relative 1σ in the units the fixture results use: ppm for a scale error,
+/// mrad for a misalignment, mg for an offset (a fraction of g), to two figures.
+fn relative_sigma_text(name: &str, sigma: f64) -> String {
+    let (value, unit) = match name.chars().next() {
+        Some('k') => (sigma * 1e6, "ppm"),
+        Some('m') => (sigma * 1e3, "mrad"),
+        _ => (sigma * 1e3, "mg"),
+    };
+    let decimals = (1.0 - value.abs().log10().floor()).clamp(0.0, 6.0) as usize;
+    format!("{value:.decimals$} {unit}")
+}
+
 fn determination_line(live: &Live) -> (String, egui::Color32) {
     let st = &live.status;
     match st.worst {
@@ -161,12 +178,8 @@ fn determination_line(live: &Live) -> (String, egui::Color32) {
         ),
         Some((name, sigma)) => (
             format!(
-                "Worst-determined accelerometer parameter: {name} (1σ {sigma:.1e}{}){}",
-                if name.starts_with('b') || name.starts_with('c') {
-                    " of g"
-                } else {
-                    ""
-                },
+                "Worst-determined accelerometer parameter: {name} (1σ {}){}",
+                relative_sigma_text(name, sigma),
                 match (st.determined, st.norm_rms_mps2) {
                     (true, _) => ": every parameter determined",
                     (false, None) => ": more faces before a fit",
@@ -249,7 +262,8 @@ fn status_lines(ui: &mut egui::Ui, live: &Live, free: &FreePlan) {
     ui.colored_label(colour, super::plain(&text));
     match live.status.norm_rms_mps2 {
         Some(r) => ui.label(format!(
-            "Norm residual so far: {r:.5} m/s² rms over {} windows",
+            "Norm residual so far: {:.3} mg rms over {} windows",
+            r / crate::calib::plan::STANDARD_GRAVITY * 1e3,
             live.status.windows
         )),
         None => ui.label("Norm residual: once the 9 parameters can be fitted"),
@@ -315,4 +329,17 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, form: &mut Form) -> Option<Action> {
         "where the still accelerometer pointed (up, in the sensor frame): green a new face, grey one held before, the ring where it points now",
     );
     way_on(ui, live, &s.plan).or(sim)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::relative_sigma_text;
+
+    #[test]
+    fn a_relative_sigma_reads_in_the_fixture_results_units() {
+        // m_xy 4.8e-5 rad is 0.048 mrad; k 3e-5 is 30 ppm; an offset 2.1e-4 of g is 0.21 mg.
+        assert_eq!(relative_sigma_text("m_xy", 4.8e-5), "0.048 mrad");
+        assert_eq!(relative_sigma_text("k_x", 3.0e-5), "30 ppm");
+        assert_eq!(relative_sigma_text("c_z", 2.1e-4), "0.21 mg");
+    }
 }

@@ -16,13 +16,6 @@ pub struct Form {
 /// The Plan page.
 pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) -> Option<Action> {
     ui.heading("Test plan");
-    if s.capture_started && !s.tracker.captured.is_empty() {
-        let n = s.tracker.captured.len();
-        let what = if n == 1 { "capture" } else { "captures" };
-        ui.label(format!(
-            "{n} {what} on the current plan: starting the poses again discards them."
-        ));
-    }
     for preset in Preset::OFFERED {
         let radio = ui.radio(st.preset == preset, preset.label());
         let radio = match preset {
@@ -71,6 +64,14 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
                 )
             }));
         }
+    }
+    // Below the choices, so that it appearing does not move them under the pointer.
+    if s.capture_started && !s.tracker.captured.is_empty() {
+        let n = s.tracker.captured.len();
+        let what = if n == 1 { "capture" } else { "captures" };
+        ui.label(format!(
+            "{n} {what} on the current plan: starting the poses again discards them."
+        ));
     }
     let (start, noise) = ui
         .horizontal(|ui| {

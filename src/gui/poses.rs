@@ -229,7 +229,11 @@ pub fn stillness_text(st: &Stillness) -> (String, Color32) {
         "gyroscope"
     };
     match st.turning_dps {
-        Some(w) if st.ratio < 1.0 => (format!("turning steadily at {w:+.0} °/s"), DONE),
+        // The uncalibrated gyro's reading (its scale error is in it), not the table's rate.
+        Some(w) if st.ratio < 1.0 => (
+            format!("turning steadily: the gyro reads {w:+.0} °/s (uncalibrated)"),
+            DONE,
+        ),
         Some(w) => (
             format!("turning at {w:+.0} °/s, not steady ({which} {times} the limit)"),
             REJECTED,

@@ -29,12 +29,16 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
         .filter(|k| !k.is_pose())
         .collect();
     let total = gp.mountings.len() * gp.rates_dps.len();
-    ui.label(format!(
-        "{} of {total} rate steps captured; about {} of turning left ({} s per step).",
-        total - missing.len(),
-        duration_text(missing.len() as f64 * gp.hold_s),
-        gp.hold_s
-    ));
+    ui.label(if missing.is_empty() {
+        format!("All {total} rate steps captured.")
+    } else {
+        format!(
+            "{} of {total} rate steps captured; about {} of turning left ({} s per step).",
+            total - missing.len(),
+            duration_text(missing.len() as f64 * gp.hold_s),
+            gp.hold_s
+        )
+    });
     grid(ui, s, &gp.mountings, &gp.rates_dps);
     out = instruction(ui, s, missing.first().copied()).or(out);
     progress_row(ui, s, false);
@@ -151,7 +155,7 @@ fn leave_row(ui: &mut egui::Ui, s: &Session, complete: bool) -> Option<Action> {
         if turning {
             let text = match s.recent_turn() {
                 Some((up, w)) => format!(
-                    "The table still turns ({} °/s about {up} up): stop it before going on.",
+                    "The table still turns (the gyro reads {} °/s about {up} up): stop it before going on.",
                     rate_text(w.round())
                 ),
                 None => "The table still turns: stop it before going on.".to_string(),

@@ -147,6 +147,9 @@ pub struct Session {
     pub log: Vec<String>,
     /// The captures the last Redo threw away, for an undo.
     pub undo: Option<Vec<Segment>>,
+    /// The fit the last Redo set aside (and whether it had started), brought back by the undo
+    /// when nothing else was captured in between.
+    undo_fit: Option<(FitState, bool)>,
     /// The simulated table runs the remaining rate steps by itself.
     pub table_auto: bool,
     table_sent: Option<SegmentKind>,
@@ -200,6 +203,7 @@ impl Session {
             exported: Vec::new(),
             log,
             undo: None,
+            undo_fit: None,
             table_auto: false,
             table_sent: None,
             silence: SILENCE,
@@ -540,12 +544,18 @@ impl Session {
         }
         self.say(format!("{} discarded: hold it again", kind.label()));
         self.undo = Some(gone);
+        let fit = (
+            std::mem::replace(&mut self.fit, FitState::Idle),
+            self.fit_started,
+        );
         self.captures_changed();
+        self.undo_fit = Some(fit);
     }
 
     /// Bring back what the last Redo discarded.
     pub fn undo_redo(&mut self) {
         let Some(back) = self.undo.take() else { return };
+        let fit = self.undo_fit.take();
         for seg in &back {
             self.tracker.captured.push(*seg);
         }
@@ -556,6 +566,12 @@ impl Session {
             self.say(format!("{} restored", s.kind.label()));
         }
         self.captures_changed();
+        // The captures are as they were when that fit was made: it stands again (and with it
+        // the Results tab it opened).
+        if let Some((fit, started)) = fit {
+            self.fit = fit;
+            self.fit_started = started;
+        }
     }
 
     /// The technician agreed that a captured kind, held again, is captured once more.
@@ -571,6 +587,7 @@ impl Session {
     fn captures_changed(&mut self) {
         self.fit = FitState::Idle;
         self.fit_started = false;
+        self.undo_fit = None;
     }
 
     /// Move the simulated unit (nothing for a real one).

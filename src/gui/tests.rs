@@ -3,7 +3,7 @@
 use super::app::App;
 use super::session::FitState;
 use super::settings::Settings;
-use super::wizard::Step;
+use super::wizard::{Action, Step};
 use crate::calib::core::axis::SignedAxis;
 use crate::calib::plan::segments::SegmentKind;
 use crate::calib::sim::{Command, Truth};
@@ -129,6 +129,18 @@ fn whole_wizard_on_the_simulated_imu_exports_the_truth_and_verifies() {
     // A folder that does not exist yet is created.
     let out = dir.path().join("new").join("folder");
     h.state_mut().settings.export_dir = out.display().to_string();
+    // Without a serial nothing is written, the button says why, and so does a direct action.
+    h.state_mut().settings.unit_serial = "  ".into();
+    h.step();
+    assert!(h
+        .get_by_label("Write the files")
+        .accesskit_node()
+        .is_disabled());
+    h.state_mut().apply(Action::Write);
+    assert!(h.state().session.exported.is_empty());
+    assert!(!out.exists(), "a folder made for files never written");
+    let said = h.state().session.error.clone().unwrap_or_default();
+    assert!(said.contains("serial number is empty"), "{said}");
     h.state_mut().settings.unit_serial = "SN 7/A".into();
     h.step();
     click(&mut h, "Write the files");
@@ -218,11 +230,21 @@ fn whole_wizard_on_the_simulated_imu_exports_the_truth_and_verifies() {
         .unwrap();
     assert!(quick.passed(), "{:#?}", quick.failures());
     assert!(quick.checks.iter().all(|c| !c.name.contains("rate error")));
-    // The next unit is calibrated on the whole plan again.
+    // The next unit is calibrated on the whole plan again, and not under the last serial.
     click(&mut h, "Calibrate the next unit");
     assert_eq!(h.state().step, Step::Poses);
     assert!(h.state().session.tracker.captured.is_empty());
     assert!(h.state().session.plan.gyroscope.is_some());
+    assert_eq!(h.state().settings.unit_serial, "");
+    assert!(
+        h.state()
+            .session
+            .log
+            .iter()
+            .any(|l| l.contains("the last unit was SN 7/A")),
+        "{:?}",
+        h.state().session.log
+    );
 }
 
 #[test]
@@ -392,11 +414,11 @@ fn the_stillness_meter_on_a_rate_step_speaks_of_the_steady_rate() {
     });
     h.step();
     // The simulated gyroscope's own scale error shows in the raw rate (a few °/s off 300).
-    let shown = h.get_by_label_contains("turning steadily at +");
+    let shown = h.get_by_label_contains("turning steadily: the gyro reads +");
     let label = shown.accesskit_node().label().unwrap_or_default();
     let rate: f64 = label
-        .trim_start_matches("turning steadily at +")
-        .trim_end_matches(" °/s")
+        .trim_start_matches("turning steadily: the gyro reads +")
+        .trim_end_matches(" °/s (uncalibrated)")
         .parse()
         .unwrap();
     assert!((rate - 300.0).abs() < 10.0, "{label}");
@@ -1034,4 +1056,17 @@ fn a_poses_only_result_says_the_gyro_scale_and_misalignment_were_not_estimated()
     for tab in ["2 Plan", "3 Accelerometer poses"] {
         assert!(!h.get_by_label(tab).accesskit_node().is_disabled(), "{tab}");
     }
+    // A Redo sets the fit aside and closes Results; its Undo brings both back as they were.
+    let fitted = r.accel.ls.cal;
+    click(&mut h, "3 Accelerometer poses");
+    click(&mut h, "Redo +x");
+    assert!(h.get_by_label("5 Results").accesskit_node().is_disabled());
+    click(&mut h, "Undo: bring back pose +x");
+    assert!(!h.get_by_label("5 Results").accesskit_node().is_disabled());
+    click(&mut h, "5 Results");
+    assert_eq!(h.state().step, Step::Results);
+    let FitState::Done(again) = &h.state().session.fit else {
+        panic!("the fit did not come back: {:?}", h.state().session.log);
+    };
+    assert_eq!(again.accel.ls.cal, fitted);
 }

@@ -230,7 +230,10 @@ fn the_rate_page_keeps_the_sign_and_a_pose_held_again_is_logged_once() {
     // About −200 °/s as the simulated gyro reads it (its scale error is in it), sign kept.
     let shown: f64 = line
         .split_once('(')
-        .and_then(|(_, r)| r.split_once(" °/s about"))
+        .and_then(|(_, r)| {
+            r.trim_start_matches("the gyro reads ")
+                .split_once(" °/s about")
+        })
         .and_then(|(v, _)| v.parse().ok())
         .unwrap_or(f64::NAN);
     assert!((shown + 200.0).abs() < 10.0, "{line}");
