@@ -3,17 +3,10 @@
 
 use crate::calib::core::axis::AXIS_NAMES;
 use crate::calib::dynamic::{AxisResponse, DynamicResult};
-use egui_plot::{GridMark, Line, PlotPoints, Points};
+use egui_plot::{Line, PlotPoints, Points};
 
 /// Points of the model curve per decade.
 const PER_DECADE: usize = 40;
-
-fn log_tick(m: GridMark, _: &std::ops::RangeInclusive<f64>) -> String {
-    if (m.value - m.value.round()).abs() > 1e-6 {
-        return String::new();
-    }
-    format!("{}", 10f64.powf(m.value))
-}
 
 /// The model over the measured band and a little beyond, as `(log10 f, gain dB, phase °)`.
 fn model_curve(a: &AxisResponse) -> Vec<[f64; 3]> {
@@ -116,12 +109,10 @@ pub fn ui(ui: &mut egui::Ui, r: &DynamicResult) {
                         .collect()
                 };
                 let reset = super::plots::reset_row(col, format!("gyro {name} {what}"));
-                super::plots::plot(format!("bode {name} {what}"), 150.0, reset)
+                let p = super::plots::plot(format!("bode {name} {what}"), 150.0, reset);
+                super::plots::log_axis(p, false)
                     .x_axis_label("frequency, Hz")
                     .y_axis_label(unit)
-                    .x_axis_formatter(log_tick)
-                    .y_grid_spacer(super::plots::nice_grid)
-                    .y_axis_formatter(super::plots::tick)
                     .show(col, |p| {
                         p.line(Line::new("model", PlotPoints::new(pick(&curve))));
                         p.points(

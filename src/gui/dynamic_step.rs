@@ -273,8 +273,11 @@ fn scan(s: &mut Session, d: &DynamicPlan) -> Vec<String> {
         }
         if held_s >= d.hold_s || (quiet && held_s >= d.hold_s * s.plan.detection.min_hold_fraction)
         {
+            // The table's measured frequency to four significant figures ("20.00 Hz"): the
+            // fourth already reads the table's own drift, not the estimate's.
+            let d = (3.0 - seg.freq_hz.abs().max(1e-3).log10().floor()).clamp(0.0, 6.0) as usize;
             said.push(format!(
-                "captured: {} Hz with {} up, {} whole cycles ({held_s:.1} s) at {:.4} Hz, ±{:.1} °/s",
+                "captured: {} Hz with {} up, {} whole cycles ({held_s:.1} s) at {:.d$} Hz, ±{:.1} °/s",
                 seg.planned_hz, seg.mounting, seg.cycles, seg.freq_hz, seg.amplitude_dps
             ));
             run.captured.push(seg);

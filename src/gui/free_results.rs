@@ -384,7 +384,6 @@ fn residual_plots(ui: &mut egui::Ui, r: &FreeReport) {
         let mm: Vec<f64> = r.accel.norm_errors.iter().map(|v| v * mg).collect();
         super::plots::plot("free window residuals", 150.0, reset)
             .x_axis_label("window")
-            .y_grid_spacer(super::plots::nice_grid)
             .show(&mut cols[0], |p| {
                 p.bar_chart(BarChart::new("mg", bars(&mm)));
             });
@@ -400,7 +399,6 @@ fn residual_plots(ui: &mut egui::Ui, r: &FreeReport) {
             .collect();
         super::plots::plot("free move residuals", 150.0, reset)
             .x_axis_label("move")
-            .y_grid_spacer(super::plots::nice_grid)
             .show(&mut cols[1], |p| {
                 p.bar_chart(BarChart::new("mrad", bars(&mrad)));
             });
@@ -416,6 +414,15 @@ fn tables(ui: &mut egui::Ui, samples: &[Sample], r: &FreeReport) {
             egui::Grid::new("free windows")
                 .striped(true)
                 .show(ui, |ui| {
+                    for h in [
+                        "window",
+                        "time",
+                        "gravity's direction (corrected)",
+                        "|g| error",
+                    ] {
+                        ui.strong(h);
+                    }
+                    ui.end_row();
                     for (k, (w, e)) in r.windows.iter().zip(&r.accel.norm_errors).enumerate() {
                         let d = r.accel.cal.apply(&w.accel.mean).normalize();
                         ui.label(format!("{}", k + 1));
@@ -430,6 +437,10 @@ fn tables(ui: &mut egui::Ui, samples: &[Sample], r: &FreeReport) {
     );
     egui::CollapsingHeader::new(format!("Each move ({})", r.gyro.moves.len())).show(ui, |ui| {
         egui::Grid::new("free moves").striped(true).show(ui, |ui| {
+            for h in ["windows", "time", "turn", "gyro against gravity's turn"] {
+                ui.strong(h);
+            }
+            ui.end_row();
             for (m, e) in r.gyro.moves.iter().zip(&r.gyro.move_errors_deg) {
                 ui.label(format!("{} -> {}", m.from + 1, m.to + 1));
                 ui.label(format!("{:.1}–{:.1} s", time(m.start), time(m.end)));

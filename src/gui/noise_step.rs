@@ -121,10 +121,10 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
     }
     if let Some(n) = &s.noise {
         ui.label(format!(
-            "This unit's calibration takes each segment mean's 1σ from the curves of {} ({:.0} \
-             min: white noise, and the drift between segments), and its file carries them.",
+            "This unit's calibration takes each segment mean's 1σ from the curves of {} ({} \
+             long: white noise, and the drift between segments), and its file carries them.",
             n.recording,
-            n.duration_s / 60.0
+            minutes(n.duration_s)
         ));
     }
     out
@@ -326,7 +326,7 @@ fn progress(ui: &mut egui::Ui, s: &Session, form: &Form) {
             minutes((target - span).max(0.0))
         ),
         Run::Live { .. } if span >= target - 1.0 => format!(
-            "hold complete: {} (its set length); the curves are of it",
+            "hold complete: {}, its set length; the figures below are of this hold",
             minutes(span)
         ),
         Run::Live { .. } => format!("hold stopped after {}", minutes(span)),
@@ -362,19 +362,6 @@ fn minutes(secs: f64) -> String {
     }
 }
 
-/// A log-axis tick as a plain number.
-fn log_tick(m: egui_plot::GridMark, _: &std::ops::RangeInclusive<f64>) -> String {
-    if (m.value - m.value.round()).abs() > 1e-6 {
-        return String::new();
-    }
-    let v = 10f64.powf(m.value);
-    if (1e-3..1e5).contains(&v) {
-        format!("{v}")
-    } else {
-        format!("{v:.0e}")
-    }
-}
-
 /// Display scale of a triad's Allan deviation: µg for the accelerometer, °/h for the gyro.
 fn display(sensor: Sensor) -> (f64, &'static str) {
     match sensor {
@@ -396,11 +383,10 @@ fn plots(ui: &mut egui::Ui, c: &Computed) {
                 Sensor::Gyroscope => "gyroscope",
             };
             let reset = super::plots::reset_row(col, format!("{title}: Allan deviation, {unit}"));
-            super::plots::plot(format!("allan {title}"), 240.0, reset)
+            let p = super::plots::plot(format!("allan {title}"), 240.0, reset);
+            super::plots::log_axis(p, true)
                 .x_axis_label("cluster time τ, s")
                 .y_axis_label(format!("σ(τ), {unit}"))
-                .x_axis_formatter(log_tick)
-                .y_axis_formatter(log_tick)
                 .show(col, |p| {
                     for ch in 3 * k..3 * k + 3 {
                         let Ok((curve, _)) = &c.channels[ch] else {
@@ -483,20 +469,14 @@ fn figure(sensor: Sensor, q: Quantity, f: &Result<Figure, NoFigure>) -> String {
             let (v, unit) = sensor.datasheet(q, f.value);
             let (lo, _) = sensor.datasheet(q, f.ci95[0]);
             let (hi, _) = sensor.datasheet(q, f.ci95[1]);
-            format!("{} {unit} [{}, {}]", sig(v), sig(lo), sig(hi))
+            // As many decimals as the interval's half-width supports (two of its digits): N =
+            // 107 [64, 150], not 106.998 [63.8, 150.3].
+            let d = super::results::digits((hi - lo).abs() / 2.0);
+            format!("{v:.d$} {unit} [{lo:.d$}, {hi:.d$}]")
         }
         Err(NoFigure::TooShortForRandomWalk { .. }) => "not yet: hold longer".into(),
         Err(NoFigure::NoWhiteRegion { .. }) => "no white-noise region".into(),
     }
-}
-
-/// Three significant figures.
-fn sig(v: f64) -> String {
-    if v == 0.0 || !v.is_finite() {
-        return format!("{v}");
-    }
-    let digits = (2 - v.abs().log10().floor() as i32).clamp(0, 8) as usize;
-    format!("{v:.digits$}")
 }
 
 /// The noise file of a computation whose six channels all have figures.
@@ -602,8 +582,23 @@ mod tests {
         assert_eq!(minutes(40.4), "40 s");
         assert_eq!(minutes(750.0), "12 min 30 s");
         assert_eq!(minutes(3900.0), "1 h 05 min");
-        assert_eq!(sig(0.012345), "0.0123");
-        assert_eq!(sig(123.45), "123");
-        assert_eq!(sig(4.5678), "4.57");
+    }
+
+    #[test]
+    fn a_figure_has_the_decimals_its_interval_supports() {
+        let g = 9.80665e-6; // 1 µg in m/s²
+        let at = |v: f64, lo: f64, hi: f64| {
+            let f = Figure {
+                value: v * g,
+                ci95: [lo * g, hi * g],
+                tau_s: [1.0, 10.0],
+                points: 5,
+            };
+            figure(Sensor::Accelerometer, Quantity::NoiseDensity, &Ok(f))
+        };
+        // ±40 %: whole µg/√Hz (the half-width's two digits).
+        assert_eq!(at(106.998, 63.8, 150.3), "107 µg/√Hz [64, 150]");
+        // ±1 %: a decimal more than three figures would give.
+        assert_eq!(at(106.998, 105.9, 108.1), "107.0 µg/√Hz [105.9, 108.1]");
     }
 }

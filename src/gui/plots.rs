@@ -98,7 +98,8 @@ pub fn colour(k: usize) -> egui::Color32 {
     AXIS_COLOURS[k % 3]
 }
 
-/// A plot as every page wants it: the mouse wheel scrolls the page (Ctrl+wheel zooms about
+/// A plot as every page wants it: about four labelled 1-2-5 ticks per axis (see
+/// [`nice_grid`]; a log axis asks for [`log_axis`]), the mouse wheel scrolls the page (Ctrl+wheel zooms about
 /// the pointer), dragging pans, a double-click or the reset button beside it (see
 /// [`reset_row`]) brings back the automatic view, and `reset` does so now. Boxed zoom is off: a
 /// right-drag that changed the view without a word was one more way to lose a curve.
@@ -109,7 +110,11 @@ pub fn plot<'a>(id: impl egui::AsIdSalt, height: f32, reset: bool) -> Plot<'a> {
         .allow_scroll(false)
         .allow_zoom(true)
         .allow_boxed_zoom(false)
-        .allow_double_click_reset(true);
+        .allow_double_click_reset(true)
+        .x_grid_spacer(nice_grid)
+        .y_grid_spacer(nice_grid)
+        .x_axis_formatter(tick)
+        .y_axis_formatter(tick);
     if reset {
         p.reset()
     } else {
@@ -179,12 +184,10 @@ pub fn time_series(
     let means: Vec<f64> = (0..3)
         .map(|k| visible.iter().map(|s| channel(s, k)).sum::<f64>() / n)
         .collect();
-    plot("accelerometer", 150.0, reset)
+    let accel = plot("accelerometer", 150.0, reset)
         .id(egui::Id::unique(ACCEL_PLOT))
         .y_axis_label("accel − mean, mg")
         .x_axis_label("time, s")
-        .y_grid_spacer(nice_grid)
-        .y_axis_formatter(tick)
         .show(ui, |p| {
             for k in 0..3 {
                 if settings.show[k] {
@@ -200,12 +203,11 @@ pub fn time_series(
                     p.line(Line::new(name, PlotPoints::new(pts)).color(colour(k)));
                 }
             }
+            p.auto_bounds().all()
         });
-    plot("gyroscope", 150.0, reset)
+    let gyro = plot("gyroscope", 150.0, reset)
         .y_axis_label("gyro, °/s")
         .x_axis_label("time, s")
-        .y_grid_spacer(nice_grid)
-        .y_axis_formatter(tick)
         .show(ui, |p| {
             for k in 3..6 {
                 if settings.show[k] {
@@ -213,7 +215,17 @@ pub fn time_series(
                     p.line(Line::new(CHANNELS[k], PlotPoints::new(pts)).color(colour(k)));
                 }
             }
+            p.auto_bounds().all()
         });
+    // A dragged or zoomed view stays where it was put while the stream runs on: say so, or the
+    // chart looks frozen.
+    if !(accel.inner && gyro.inner) {
+        ui.colored_label(
+            super::poses::HOLDING,
+            "A chart was moved or zoomed, so it no longer follows the stream: \
+             Reset the view (or double-click it) to follow it again.",
+        );
+    }
 }
 
 /// Grid lines at 1-2-5 steps, about four labelled ones over the visible range: egui_plot's
@@ -281,16 +293,91 @@ pub fn three(v: f64) -> String {
     format!("{v:.d$}")
 }
 
-/// A log-axis tick as a plain number: 0.01, 1, 100 (or 1e-6 when small).
-fn log_tick(m: GridMark, _: &std::ops::RangeInclusive<f64>) -> String {
-    let v = 10f64.powf(m.value);
-    if (m.value - m.value.round()).abs() > 1e-6 {
-        return String::new();
+/// The marks of a log10 axis over `lo..hi` (in decades) as `(log10 value, step, labelled)`,
+/// `step` being the distance to the next labelled mark in decades (egui paints a label only
+/// where that leaves room). Over three decades or more only the decades are labelled; over one
+/// to three, 2 and 5 too; under one decade the marks are a linear 1-2-5 grid of the values, so
+/// a floor read between 140 and 160 µg/√Hz still gets numbers on its axis (egui's decades left
+/// such a plot with none).
+fn log_marks(lo: f64, hi: f64) -> Vec<(f64, f64, bool)> {
+    let span = hi - lo;
+    if !(span.is_finite() && span > 0.0) || span > 60.0 {
+        return Vec::new();
     }
-    if (1e-3..1e4).contains(&v) {
-        format!("{v}")
+    if span < 1.0 {
+        let (a, b) = (10f64.powf(lo), 10f64.powf(hi));
+        let major = nice_step((b - a) / 4.0);
+        let minor = major / 5.0;
+        // A hair of slack: 10^log10(140) comes back as 139.99999999999997.
+        let first = (a / minor - 1e-9).ceil() as i64;
+        let last = (b / minor + 1e-9).floor() as i64;
+        return (first..=last)
+            .filter(|i| *i > 0)
+            .map(|i| {
+                let v = i as f64 * minor;
+                let labelled = i % 5 == 0;
+                let next = if labelled { major } else { minor };
+                (v.log10(), ((v + next) / v).log10(), labelled)
+            })
+            .collect();
+    }
+    let some = span < 3.0;
+    let mut out = Vec::new();
+    for n in lo.floor() as i64..=hi.ceil() as i64 {
+        for m in 1..=9 {
+            let x = n as f64 + (m as f64).log10();
+            if x < lo - 1e-12 || x > hi + 1e-12 {
+                continue;
+            }
+            let labelled = m == 1 || (some && (m == 2 || m == 5));
+            let step = match (labelled, some) {
+                (true, true) => 2f64.log10(),
+                (true, false) => 1.0,
+                (false, _) => 0.05,
+            };
+            out.push((x, step, labelled));
+        }
+    }
+    out
+}
+
+/// The grid of a log10 axis: see [`log_marks`].
+pub fn log_grid(input: egui_plot::GridInput) -> Vec<GridMark> {
+    let (lo, hi) = input.bounds;
+    log_marks(lo, hi)
+        .into_iter()
+        .map(|(value, step_size, _)| GridMark { value, step_size })
+        .collect()
+}
+
+/// A log10 axis's tick as a plain number (0.01, 1, 150, or 1e-6 when far from 1), on the
+/// labelled marks of [`log_marks`] only.
+pub fn log_tick(m: GridMark, range: &std::ops::RangeInclusive<f64>) -> String {
+    let marks = log_marks(*range.start(), *range.end());
+    let Some(&(x, _, true)) = marks.iter().find(|(x, _, _)| (x - m.value).abs() < 1e-9) else {
+        return String::new();
+    };
+    let v = 10f64.powf(x);
+    if !(1e-3..1e5).contains(&v) {
+        return format!("{v:.0e}");
+    }
+    // Enough decimals for the value's own leading digits (a 1-2-5 grid has two at most).
+    let d = (1 - v.log10().floor() as i32).clamp(0, 6) as usize;
+    let t = format!("{v:.d$}");
+    if t.contains('.') {
+        t.trim_end_matches('0').trim_end_matches('.').to_string()
     } else {
-        format!("{v:.0e}")
+        t
+    }
+}
+
+/// A plot whose x axis (and y axis when `both`) is log10: [`log_grid`] and [`log_tick`].
+pub fn log_axis(p: Plot<'_>, both: bool) -> Plot<'_> {
+    let p = p.x_grid_spacer(log_grid).x_axis_formatter(log_tick);
+    if both {
+        p.y_grid_spacer(log_grid).y_axis_formatter(log_tick)
+    } else {
+        p
     }
 }
 
@@ -420,11 +507,9 @@ pub fn spectrum(
             ("gyro spectrum", 3..6, "N, °/√h"),
         ]) {
             let reset = reset_row(col, title);
-            plot(title, 170.0, reset)
+            log_axis(plot(title, 170.0, reset), true)
                 .x_axis_label("frequency, Hz")
                 .y_axis_label(unit)
-                .x_axis_formatter(log_tick)
-                .y_axis_formatter(log_tick)
                 .show(col, |p| {
                     for (k, pts) in lines.iter().filter(|(k, _)| range.contains(k)) {
                         p.line(
@@ -481,6 +566,32 @@ mod tests {
             .collect();
         assert_eq!(labelled, vec![-2.0, 0.0, 2.0]);
         assert!(marks.iter().all(|m| (-3.2..=3.1).contains(&m.value)));
+    }
+
+    fn labels(lo: f64, hi: f64) -> Vec<String> {
+        log_marks(lo, hi)
+            .into_iter()
+            .map(|(value, step_size, _)| log_tick(GridMark { value, step_size }, &(lo..=hi)))
+            .filter(|t| !t.is_empty())
+            .collect()
+    }
+
+    #[test]
+    fn a_log_axis_has_numbers_however_narrow_or_wide_its_range() {
+        // Five decades: the decades alone.
+        assert_eq!(labels(-2.5, 2.5), ["0.01", "0.1", "1", "10", "100"]);
+        // Two decades: 1, 2, 5 in each.
+        assert_eq!(labels(0.0, 2.0), ["1", "2", "5", "10", "20", "50", "100"]);
+        // 140 to 160 (a noise floor read on the poses page): a linear grid, 5 apart.
+        let (lo, hi) = (140f64.log10(), 160f64.log10());
+        assert_eq!(labels(lo, hi), ["140", "145", "150", "155", "160"]);
+        // Small values keep their decimals; tiny ones go to exponents.
+        assert_eq!(
+            labels(0.02f64.log10(), 0.03f64.log10()),
+            ["0.02", "0.025", "0.03"]
+        );
+        assert_eq!(labels(-7.0, -5.0).first().map(String::as_str), Some("1e-7"));
+        assert!(labels(0.0, 0.0).is_empty() && labels(f64::NAN, 1.0).is_empty());
     }
 
     #[test]

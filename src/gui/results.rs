@@ -149,11 +149,14 @@ fn done(
         ui.label(super::plain(&format!("warning: {w}")));
     }
     let h = &report.handedness;
-    let wired = h.reversed().is_empty();
-    ui.colored_label(
-        if wired { DONE } else { REJECTED },
-        super::plain(&h.to_string()),
-    )
+    // Green only for what was shown: an axis no move decided is not "as wired".
+    let decided = !h.moves.is_empty() && h.votes.iter().all(|v| v.of > 0);
+    let colour = match (h.reversed().is_empty(), decided) {
+        (false, _) => REJECTED,
+        (true, true) => DONE,
+        (true, false) => ui.visuals().weak_text_color(),
+    };
+    ui.colored_label(colour, super::plain(&h.to_string()))
     .on_hover_text("each move between two still poses, integrated by the gyroscope, against the turn of gravity the accelerometer saw: an axis wired reversed turns the wrong way");
     ui.separator();
     ui.strong(format!("Parameters ({}, ± 1σ)", method_words(st.method)));
@@ -234,8 +237,8 @@ fn verdict(
             }
             if let Ok(v) = card {
                 summary(ui, v, full_scale_dps);
+                ui.label(in_sample_words(v));
             }
-            ui.label("In-sample: these checks (|g| error per pose in mg, rate error per step in °/s and ppm of full scale, residual biases) use the same data the calibration was fitted to. Verify on a fresh capture is the independent check.");
             if kept {
                 return;
             }
@@ -266,6 +269,27 @@ fn verdict(
             });
         });
     out
+}
+
+/// The card's caveat, naming only the checks it holds (a poses-only card has no rate step).
+fn in_sample_words(v: &Verification) -> String {
+    use crate::calib::verify::CheckKind;
+    let has = |is: fn(&CheckKind) -> bool| v.checks.iter().any(|c| is(&c.kind));
+    let mut kinds = Vec::new();
+    if has(|k| matches!(k, CheckKind::GravityNorm)) {
+        kinds.push("|g| error per pose in mg");
+    }
+    if has(|k| matches!(k, CheckKind::RateError { .. })) {
+        kinds.push("rate error per step in °/s and ppm of full scale");
+    }
+    if has(|k| matches!(k, CheckKind::AccelBias | CheckKind::GyroBias)) {
+        kinds.push("residual biases");
+    }
+    format!(
+        "In-sample: these checks ({}) use the same data the calibration was fitted to. Verify on \
+         a fresh capture is the independent check.",
+        kinds.join(", ")
+    )
 }
 
 /// The worst check of each kind, with how many of that kind pass: the figures a technician
@@ -302,9 +326,9 @@ fn summary(ui: &mut egui::Ui, v: &Verification, full_scale_dps: &mut f64) {
                 let passing = of.iter().filter(|c| c.pass).count();
                 let (value, limit, unit) = super::verify::display_units(worst);
                 ui.label(title);
-                let d = digits(value.abs()).max(digits(limit.abs()));
                 ui.monospace(format!(
-                    "worst {value:+.d$} {unit} (limit ±{} {unit})",
+                    "nearest its limit: {} {unit} (±{} {unit})",
+                    signed_against(value, limit),
                     to_two(limit)
                 ));
                 if matches!(worst.kind, CheckKind::RateError { .. }) {
@@ -346,12 +370,7 @@ fn summary(ui: &mut egui::Ui, v: &Verification, full_scale_dps: &mut f64) {
 
 /// A check in the units of the card: mg for gravity, °/s for rates.
 pub fn check_words(c: &crate::calib::verify::Check) -> String {
-    let g = crate::calib::plan::STANDARD_GRAVITY;
-    let (v, l, unit) = if c.unit.starts_with("m/s") {
-        (c.value / g * 1e3, c.limit / g * 1e3, "mg")
-    } else {
-        (c.value, c.limit, c.unit)
-    };
+    let (v, l, unit) = super::verify::display_units(c);
     let mark = match c.outcome() {
         crate::calib::verify::Outcome::Pass => "pass",
         crate::calib::verify::Outcome::Fail => "FAIL",
@@ -360,7 +379,12 @@ pub fn check_words(c: &crate::calib::verify::Check) -> String {
         }
     };
     if v.is_finite() {
-        format!("{mark}  {}: {v:+.3} {unit} (limit ±{l:.3} {unit})", c.name)
+        format!(
+            "{mark}  {}: {} {unit} (limit ±{} {unit})",
+            c.name,
+            signed_against(v, l),
+            to_two(l)
+        )
     } else {
         format!("{mark}  {}: not measured", c.name)
     }
@@ -397,6 +421,17 @@ pub fn to_two(x: f64) -> String {
 pub fn against(value: f64, limit: f64, unit: &str) -> String {
     let d = digits(value.abs()).max(digits(limit.abs()));
     format!("{value:.d$} {unit}")
+}
+
+/// A signed measured figure beside its limit, as [`against`] counts its digits, and never
+/// "-0.000" (a value a rounding below zero): "+0.000".
+pub fn signed_against(value: f64, limit: f64) -> String {
+    let d = digits(value.abs()).max(digits(limit.abs()));
+    let t = format!("{value:+.d$}");
+    match t.strip_prefix('-') {
+        Some(rest) if rest.chars().all(|c| c == '0' || c == '.') => format!("+{rest}"),
+        _ => t,
+    }
 }
 
 /// Scale error, misalignment and offset of one triad, chosen method, with 1σ: one row per
@@ -468,6 +503,8 @@ fn residual_bars(ui: &mut egui::Ui, f: &TriadFit) {
     egui_plot::Plot::new(format!("residuals {}", f.triad.name()))
         .height(18.0 * n as f32 + 40.0)
         .x_axis_label(unit)
+        .x_grid_spacer(super::plots::nice_grid)
+        .x_axis_formatter(super::plots::tick)
         .allow_scroll(false)
         .allow_zoom(false)
         .allow_drag(false)

@@ -1052,6 +1052,15 @@ fn a_poses_only_result_says_the_gyro_scale_and_misalignment_were_not_estimated()
     );
     // The accelerometer's were estimated, with their 1σ.
     h.get_by_label_contains("k_x +");
+    // The card's caveat names the checks it has, and no rate step.
+    let node = h.get_by_label_contains("In-sample");
+    let caveat = node
+        .accesskit_node()
+        .value()
+        .or(node.accesskit_node().label());
+    let caveat = caveat.unwrap_or_default();
+    assert!(caveat.contains("|g| error per pose"), "{caveat}");
+    assert!(!caveat.contains("rate error"), "{caveat}");
     // Back on the way: the steps before are open, the rate steps closed.
     for tab in ["2 Plan", "3 Accelerometer poses"] {
         assert!(!h.get_by_label(tab).accesskit_node().is_disabled(), "{tab}");

@@ -206,11 +206,11 @@ fn table(ui: &mut egui::Ui, result: &Verification) {
                             ui.monospace("");
                         } else {
                             ui.monospace(if v.is_finite() {
-                                format!("{v:+.4} {unit}")
+                                format!("{} {unit}", super::results::signed_against(v, l))
                             } else {
                                 "not a number".into()
                             });
-                            ui.monospace(format!("±{l:.4} {unit}"));
+                            ui.monospace(format!("±{} {unit}", super::results::to_two(l)));
                         }
                         ui.end_row();
                     }
