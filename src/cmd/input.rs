@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
 pub enum RecordingFormat {
-    /// memscal's CSV: t_s,ax,ay,az,gx,gy,gz[,temp_c], SI units.
+    /// memscal's CSV: `t_s,ax,ay,az,gx,gy,gz[,temp_c]`, SI units.
     #[default]
     Memscal,
     /// imucal's session CSV: acc_x…gyr_z by name, no time column (needs --rate-hz).
@@ -24,7 +24,7 @@ pub enum RecordingFormat {
 /// own default.
 #[derive(Clone, Debug, Default, clap::Args)]
 pub struct Units {
-    /// Accelerometer: mps2, g, mg or counts:<counts per g> [default: mps2; MAVLink RAW_IMU: mg].
+    /// Accelerometer: mps2, g, mg or `counts:<counts per g>` [default: mps2; MAVLink RAW_IMU: mg].
     #[arg(long)]
     pub accel_unit: Option<String>,
     /// Gyroscope: rads, mrads, dps, mdps or counts:<counts per deg/s> [default: rads on a port

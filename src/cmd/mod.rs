@@ -1,5 +1,5 @@
-//! Headless commands behind the binary's subcommands. Each returns an [`Outcome`] so the binary
-//! only maps it to an exit code.
+//! Headless commands behind the binary's subcommands. Each returns `Result<_, Failure>` (a [`Failure`]
+//! carries its [`Exit`]), so the binary only maps it to an exit code: one table, [`Exit`].
 
 pub mod apply;
 pub mod args;

@@ -99,7 +99,7 @@ pub fn colour(k: usize) -> egui::Color32 {
 }
 
 /// A plot as every page wants it: about four labelled 1-2-5 ticks per axis (see
-/// [`nice_grid`]; a log axis asks for [`log_axis`]), the mouse wheel scrolls the page (Ctrl+wheel zooms about
+/// `nice_grid`; a log axis asks for [`log_axis`]), the mouse wheel scrolls the page (Ctrl+wheel zooms about
 /// the pointer), dragging pans, a double-click or the reset button beside it (see
 /// [`reset_row`]) brings back the automatic view, and `reset` does so now. Boxed zoom is off: a
 /// right-drag that changed the view without a word was one more way to lose a curve.
@@ -341,7 +341,7 @@ fn log_marks(lo: f64, hi: f64) -> Vec<(f64, f64, bool)> {
     out
 }
 
-/// The grid of a log10 axis: see [`log_marks`].
+/// The grid of a log10 axis: see `log_marks`.
 pub fn log_grid(input: egui_plot::GridInput) -> Vec<GridMark> {
     let (lo, hi) = input.bounds;
     log_marks(lo, hi)
@@ -351,7 +351,7 @@ pub fn log_grid(input: egui_plot::GridInput) -> Vec<GridMark> {
 }
 
 /// A log10 axis's tick as a plain number (0.01, 1, 150, or 1e-6 when far from 1), on the
-/// labelled marks of [`log_marks`] only.
+/// labelled marks of `log_marks` only.
 pub fn log_tick(m: GridMark, range: &std::ops::RangeInclusive<f64>) -> String {
     let marks = log_marks(*range.start(), *range.end());
     let Some(&(x, _, true)) = marks.iter().find(|(x, _, _)| (x - m.value).abs() < 1e-9) else {

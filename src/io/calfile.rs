@@ -1,4 +1,4 @@
-//! The calibration file: JSON, `format: "memscal-calibration"`, `version: 1` (docs/calibration-file.md).
+//! The calibration file: JSON, `format: "memscal-calibration"`, `version: 1` (docs/formats.md, "Calibration file (JSON)"; its schema docs/calibration.schema.json).
 //!
 //! `corrected = T · reading + c`, reading in SI units. The top-level `accelerometer` and
 //! `gyroscope` blocks hold the chosen method's result; `methods` holds every method's.

@@ -374,7 +374,7 @@ fn read_header<R: BufRead>(lines: &mut LineReader<R>) -> Result<Columns, Recordi
 }
 
 /// Read a recording. Without a time column, timestamps follow from `rate_hz`. Memory is the
-/// samples plus one line of at most [`MAX_LINE_BYTES`].
+/// samples plus one line of at most [`crate::io::limits::MAX_LINE_BYTES`].
 pub fn read_csv<R: BufRead>(reader: R, rate_hz: Option<f64>) -> Result<Recording, RecordingError> {
     let mut lines = LineReader::new(reader);
     let cols = read_header(&mut lines)?;

@@ -293,7 +293,7 @@ const GRID_SAMPLES: usize = 1 << 20;
 
 /// The step of readings that are whole multiples of one (the smallest gap between distinct
 /// values, when at least 99 % of the values lie on its grid); `None` for unquantised data.
-/// The distinct values are collected in one pass, up to [`DISTINCT`] of them (the first ones
+/// The distinct values are collected in one pass, up to `DISTINCT` of them (the first ones
 /// met): a quantised sensor has few, and an unquantised one shows it in that many. Sorting
 /// millions of readings to find them was a fifth of a 1 kHz session's fit.
 pub fn quantisation_step(values: impl Iterator<Item = f64>) -> Option<f64> {

@@ -45,7 +45,7 @@ fn sqlite_busy(count: i32) -> bool {
     true
 }
 
-/// An open history, migrated to [`LATEST`].
+/// An open history, migrated to the latest schema (`LATEST`).
 pub enum Store {
     /// A SQLite file.
     Sqlite {
