@@ -113,6 +113,8 @@ mod tests_dynstep;
 #[cfg(test)]
 mod tests_free;
 #[cfg(test)]
+mod tests_noise;
+#[cfg(test)]
 mod tests_records;
 #[cfg(test)]
 mod tests_thermal;

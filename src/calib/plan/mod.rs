@@ -4,6 +4,7 @@ pub mod coverage;
 pub mod detect;
 pub mod progress;
 pub mod segments;
+pub mod thermal;
 
 use crate::calib::core::axis::SignedAxis;
 use crate::calib::core::text::{clip, quote_str};
@@ -39,7 +40,7 @@ pub struct Plan {
     pub detection: Detection,
     /// Chamber plateaus: the poses and rate steps are repeated at each (issue 13).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub thermal: Option<Box<crate::calib::thermal::ThermalPlan>>,
+    pub thermal: Option<Box<thermal::ThermalPlan>>,
     /// Sinusoidal rate-table excitation for the gyro's frequency response (optional).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub dynamic: Option<Box<DynamicPlan>>,

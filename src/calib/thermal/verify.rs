@@ -6,8 +6,8 @@
 use crate::calib::core::correction::Correction;
 use crate::calib::core::samples::Sample;
 use crate::calib::plan::segments::Segment;
+use crate::calib::plan::thermal::ThermalPlan;
 use crate::calib::plan::Plan;
-use crate::calib::thermal::ThermalPlan;
 use crate::calib::verify::{checks_at, segment_checks, At, Tolerances, Verification};
 
 /// Mean finite `temp_c` of a segment's samples.
