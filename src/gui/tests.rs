@@ -689,12 +689,31 @@ fn a_missing_port_is_said_not_crashed() {
 
 #[test]
 fn engine_messages_render_with_the_built_in_fonts() {
-    // Every message the engine can send is shown as it is: its symbols must be drawable.
-    let text = super::plain("σ²/|u|² T⁻¹c → Hᵀ ≥ ≤ ≈ χ² √ ± ° µ … −");
+    // Every message the engine can send is shown as it is: its symbols must be in the fonts
+    // (egui draws a placeholder box for a missing glyph, so rendering alone proves nothing).
+    let text = super::plain("σ²/|u|² T⁻¹c → Hᵀ ≥ ≤ ≈ χ² √ ± ° µ … − ×");
+    let shown = text.clone();
     let mut h = Harness::new_ui(move |ui| {
-        ui.label(text.clone());
+        ui.label(shown.clone());
     });
     h.run();
+    let ctx = h.ctx.clone();
+    let missing = |family: egui::FontId| -> Vec<char> {
+        ctx.fonts_mut(|f| {
+            text.chars()
+                .filter(|c| !c.is_whitespace() && !f.has_glyph(&family, *c))
+                .collect()
+        })
+    };
+    for family in [
+        egui::FontId::proportional(14.0),
+        egui::FontId::monospace(14.0),
+    ] {
+        assert_eq!(missing(family.clone()), Vec::<char>::new(), "{family:?}");
+    }
+    // The check itself can fail: a letter no built-in font has is reported missing.
+    let has = ctx.fonts_mut(|f| f.has_glyph(&egui::FontId::proportional(14.0), '𝔸'));
+    assert!(!has, "the fonts claim a glyph they do not have");
 }
 
 #[test]
@@ -805,7 +824,13 @@ fn an_unplug_mid_pose_interrupts_the_hold_keeps_the_data_and_it_starts_again() {
 
 #[test]
 fn the_folder_dialog_without_a_desktop_answers_and_the_typed_path_stays() {
+    // With a desktop bus a real dialog would open and wait for a person: skipped with a word
+    // then, but never in CI, which runs without one and sets MEMSCAL_REQUIRE_NO_DESKTOP.
     if std::env::var_os("DBUS_SESSION_BUS_ADDRESS").is_some() {
+        assert!(
+            std::env::var_os("MEMSCAL_REQUIRE_NO_DESKTOP").is_none(),
+            "MEMSCAL_REQUIRE_NO_DESKTOP is set but DBUS_SESSION_BUS_ADDRESS is too: unset it"
+        );
         eprintln!("skipped: this session has a desktop bus, a real dialog would open");
         return;
     }
