@@ -84,7 +84,7 @@ pub fn run(args: &CalibrateArgs, out: &mut dyn Write) -> Result<(), Failure> {
     let ready = paths.history(&args.history)?.check()?;
     let kept = |f: Failure| kept_recording(f, args);
     if plan.is_free() {
-        return super::free::calibrate(args, &plan, out).map_err(kept);
+        return calibrate_free(args, &plan, out).map_err(kept);
     }
     let captured = capture(&args.port, &args.link, &args.units, &plan, out).map_err(kept)?;
     let mut metadata = args.metadata.clone();
@@ -392,5 +392,163 @@ impl<'a> Live<'a> {
 /// A wait in seconds: finite, at least a tenth of a second, at most a week (`nan` would never
 /// time out).
 fn timeout_s(s: &str) -> Result<f64, String> {
-    super::args::number_in(s, 0.1, 7.0 * 86_400.0, "seconds")
+    super::parse::number_in(s, 0.1, 7.0 * 86_400.0, "seconds")
+}
+
+/// A free capture (`calibrate --plan free`) under way: the samples so far and what was last said about them.
+struct Capture {
+    samples: Vec<Sample>,
+    said_windows: usize,
+    lost_since: Option<std::time::Instant>,
+}
+
+impl Capture {
+    /// Take what the reader sent: events (connection kept track of) and samples (recorded).
+    fn take(
+        &mut self,
+        reader: &crate::io::reader::Reader,
+        recorder: &mut Option<crate::io::recorder::Recorder>,
+        out: &mut dyn Write,
+    ) {
+        use crate::io::reader::Event;
+        while let Ok(ev) = reader.events.try_recv() {
+            match ev {
+                Event::Connected { path } => {
+                    self.lost_since = None;
+                    let _ = writeln!(out, "connected to {path}");
+                }
+                Event::Disconnected { error } => {
+                    self.lost_since.get_or_insert_with(std::time::Instant::now);
+                    let _ = writeln!(out, "port lost ({error}); waiting for it to come back");
+                }
+                _ => {}
+            }
+        }
+        while let Ok(batch) = reader.batches.try_recv() {
+            if let Some(r) = recorder {
+                r.record(&batch);
+            }
+            self.samples.extend_from_slice(&batch.samples);
+        }
+    }
+
+    /// Say each new window; `true` once the plan's orientations are held and determine the fit.
+    fn check(
+        &mut self,
+        plan: &Plan,
+        free: &crate::calib::plan::FreePlan,
+        out: &mut dyn Write,
+    ) -> bool {
+        let Some(rate) = crate::calib::core::samples::rate_from_time(&self.samples) else {
+            return false;
+        };
+        let windows =
+            crate::calib::free::still::still_windows(&self.samples, rate, free, &plan.detection);
+        if windows.len() <= self.said_windows {
+            return false;
+        }
+        self.said_windows = windows.len();
+        let st = crate::calib::free::live::status(&windows, plan.gravity());
+        let worst = st.worst.map_or("not yet determined".to_string(), |(p, s)| {
+            format!("worst determined: {p} (1σ {s:.1e})")
+        });
+        let _ = writeln!(
+            out,
+            "still window {}: {} distinct orientation(s) of {} wanted, {worst}; turn it to a new face, then hold still",
+            st.windows,
+            st.orientations,
+            free.poses + 1
+        );
+        st.orientations > free.poses && st.determined
+    }
+}
+
+/// `memscal calibrate --plan free`: read the port until the plan's orientations are held, then
+/// fit and write as `fit` does.
+fn calibrate_free(args: &CalibrateArgs, plan: &Plan, out: &mut dyn Write) -> Result<(), Failure> {
+    use std::time::{Duration, Instant};
+    let free = super::free::free_of(plan)?;
+    let (reader, mut recorder) = open_link(&args.port, &args.link, &args.units)?;
+    // A stop signal ends the capture, not the process: the recording is finished whole.
+    let _signals = crate::io::files::Interruptible::new();
+    let _ = writeln!(
+        out,
+        "waiting on {}: hold the unit still for {:.0} s, then in {} orientations of at least {:.1} s each",
+        args.port, free.init_s, free.poses, free.hold_s
+    );
+    let mut cap = Capture {
+        samples: Vec::new(),
+        said_windows: 0,
+        lost_since: None,
+    };
+    let start = Instant::now();
+    let mut last = Instant::now();
+    let outcome = loop {
+        cap.take(&reader, &mut recorder, out);
+        if let (Some(r), Some(path)) = (&recorder, &args.link.record) {
+            if let Some(why) = r.failure() {
+                let held = r.written();
+                break Err(Failure::error(format!(
+                    "recording {p}: a write failed ({why}): the capture is stopped.\n{p} holds {n} samples ({s:.1} s, whole lines), {w} still window(s).\nFree some space or record on another disk and run the session again; `memscal fit {p} --plan {plan} --out CAL.json` fits what it holds",
+                    p = path.display(),
+                    n = held.samples,
+                    s = held.seconds(),
+                    w = cap.said_windows,
+                    plan = plan.name
+                )));
+            }
+        }
+        if crate::io::files::interrupted() {
+            let why = "stopped by a signal during the capture";
+            break Err(Failure::new(super::Exit::Interrupted, why));
+        }
+        if last.elapsed() >= Duration::from_millis(500) {
+            last = Instant::now();
+            if cap.check(plan, free, out) {
+                break Ok(());
+            }
+        }
+        if cap
+            .lost_since
+            .is_some_and(|t| t.elapsed().as_secs_f64() > args.link.reconnect_s)
+        {
+            let why = format!(
+                "port {} lost for over {} s",
+                args.port, args.link.reconnect_s
+            );
+            break Err(Failure::new(super::Exit::PortLost, why));
+        }
+        if start.elapsed().as_secs_f64() > args.link.timeout_s {
+            let why = format!(
+                "timed out after {} s with {} still window(s)",
+                args.link.timeout_s, cap.said_windows
+            );
+            break Err(Failure::new(super::Exit::TimedOut, why));
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    reader.stop();
+    if let (Some(r), Some(path)) = (recorder, &args.link.record) {
+        let finished = r.finish();
+        if outcome.is_ok() {
+            finished.map_err(|e| Failure::error(format!("recording {}: {e}", path.display())))?;
+        }
+    }
+    outcome?;
+    let rate = crate::calib::core::samples::rate_from_time(&cap.samples)
+        .ok_or_else(|| Failure::error("too few samples to tell the rate"))?;
+    let mut metadata = args.metadata.clone();
+    metadata.recording = args
+        .link
+        .record
+        .as_ref()
+        .map(|p| p.display().to_string())
+        .unwrap_or_default();
+    let job = super::free::FreeJob {
+        plan,
+        out: &args.out,
+        metadata,
+        gyro_in_counts: false,
+    };
+    super::free::fit_recording(&cap.samples, rate, "auto", &job, out).map(|_| ())
 }

@@ -11,6 +11,7 @@ pub mod free;
 pub mod history;
 pub mod input;
 pub mod noise;
+mod parse;
 pub mod paths;
 pub mod report;
 pub mod simpty;

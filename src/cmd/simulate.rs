@@ -99,7 +99,7 @@ pub fn run(args: &SimulateArgs) -> Result<usize, Failure> {
         return run_dynamic(args, &plan, &config, truth);
     }
     if let Some(free) = &plan.free {
-        let n = super::free::simulate(&args.out, free, config.clone(), truth, args)?;
+        let n = simulate_free(&args.out, free, config.clone(), truth, args)?;
         if let Some(path) = &args.truth {
             write_truth(path, args.seed, &truth, &config, None)?;
         }
@@ -230,4 +230,37 @@ fn check_size(plan: &crate::calib::plan::Plan, rate_hz: f64) -> Result<(), Failu
         )));
     }
     Ok(())
+}
+
+/// `memscal simulate --plan free`: a free session of the simulated unit `truth`, written as a
+/// memscal recording; returns the number of samples.
+pub(super) fn simulate_free(
+    path: &std::path::Path,
+    free: &crate::calib::plan::FreePlan,
+    config: crate::calib::sim::SimConfig,
+    truth: crate::calib::sim::Truth,
+    args: &SimulateArgs,
+) -> Result<usize, Failure> {
+    use crate::calib::free::sim::{simulate_free, FreeSim};
+    let sim = FreeSim::for_plan(free, config);
+    // Holds are at most 2× hold_s, moves at most 1.3× move_s: bounded before anything is made.
+    let seconds = free.init_s + free.poses as f64 * (2.0 * free.hold_s + 1.3 * sim.move_s + 1.0);
+    let n = seconds * args.rate_hz;
+    if n > MAX_SAMPLES {
+        return Err(Failure::error(format!(
+            "--rate-hz {}: the free plan would be {n:.2e} samples, over the {:.0e} a recording may hold",
+            args.rate_hz,
+            MAX_SAMPLES
+        )));
+    }
+    let session = simulate_free(&sim, truth, args.seed);
+    crate::io::files::write_with(path, |f| {
+        let mut w = crate::io::recording::CsvWriter::new(f, args.temperature)?;
+        for s in &session.samples {
+            w.write(s)?;
+        }
+        w.flush()
+    })
+    .map_err(|e| Failure::writing(path, e))?;
+    Ok(session.samples.len())
 }
