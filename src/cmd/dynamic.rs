@@ -25,7 +25,7 @@ pub struct DynamicJob<'a> {
 /// `memscal fit` of a gyro-only oscillating-table plan ([`Plan::is_dynamic_only`]): no
 /// segments, the gyroscope from the oscillations.
 pub fn fit_recording(
-    args: &super::fit::FitArgs,
+    args: &super::job::FitArgs,
     loaded: &super::input::Loaded,
     input: &super::input::Input,
     plan: &Plan,

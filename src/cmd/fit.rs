@@ -1,11 +1,11 @@
 //! `memscal fit`: a recording in, a calibration file out, with the reasons when it is refused.
 
-use super::input::{self, Input, RecordingFormat};
+use super::input::{self, RecordingFormat};
 use super::{load_plan, table, Failure};
 use crate::calib::core::model::Triad;
 use crate::calib::core::samples::duration_s;
 use crate::calib::core::samples::Sample;
-use crate::calib::estimate::fit::{fit, FitError, FitSettings, Method};
+use crate::calib::estimate::fit::{fit, FitError, FitSettings};
 use crate::calib::estimate::uncertainty::{HoldCurve, HoldCurves};
 use crate::calib::noise::{characterise, ChannelNoise};
 use crate::calib::plan::coverage::Coverage;
@@ -17,29 +17,9 @@ use crate::io::formats::imucal;
 use crate::io::noisefile::{NoiseFile, TriadNoise};
 use crate::io::segfile;
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-#[derive(Clone, Debug)]
-pub struct FitArgs {
-    pub input: Input,
-    /// A preset or a TOML file; `None` picks by format: `seed`, or for imucal `poses` with the
-    /// six poses and, with a section list, one hand turn about each axis.
-    pub plan: Option<String>,
-    /// `auto`, `parts` (the sections a pre-cut file names), or a JSON file: memscal segments or
-    /// imucal's section list.
-    pub segments: String,
-    pub method: Method,
-    pub gravity: Option<f64>,
-    pub allow_partial: bool,
-    pub out: PathBuf,
-    pub save_segments: Option<PathBuf>,
-    pub metadata: Metadata,
-    /// A `noise.json` (`memscal noise --out`): each segment mean's 1σ from its Allan curves,
-    /// and its blocks copied into the calibration file.
-    pub noise: Option<PathBuf>,
-    /// Whether and where the calibration is recorded in the history.
-    pub history: super::history::Recording,
-}
+pub use super::job::{FitArgs, FitJob};
 
 /// Every path the fit reads and writes, the history database included, checked before
 /// anything is read or written; the history, opened.
@@ -311,26 +291,6 @@ fn noise_block(
         accelerometer: accelerometer?,
         gyroscope: gyroscope?,
     })
-}
-
-/// What to fit and where to write it: shared by `fit` and `calibrate`.
-pub struct FitJob<'a> {
-    pub plan: &'a Plan,
-    pub method: Method,
-    pub allow_partial: bool,
-    pub out: &'a Path,
-    pub metadata: Metadata,
-    /// Another file written with the calibration, all or none (`--save-segments`).
-    pub also: Option<(&'a Path, String)>,
-    /// The history the calibration is recorded in (opened and checked before anything was
-    /// read), or `None`.
-    pub history: std::cell::RefCell<Option<crate::io::history::Store>>,
-    /// The oscillating table's result (plans with `[dynamic]`), put into the file.
-    pub dynamic: Option<crate::calib::dynamic::DynamicResult>,
-    /// The recording's SHA-256 still being computed, for `metadata.recording_sha256`.
-    pub pending_sha: std::cell::RefCell<Option<std::thread::JoinHandle<Option<String>>>>,
-    /// The rate steps are hand turns (imucal's sessions): their nominal axes are kept.
-    pub hand_turns: bool,
 }
 
 /// Fit, print the tables, and write the calibration file unless the result is refused.

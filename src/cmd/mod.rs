@@ -10,6 +10,7 @@ pub mod fit;
 pub mod free;
 pub mod history;
 pub mod input;
+pub mod job;
 pub mod noise;
 mod parse;
 pub mod paths;

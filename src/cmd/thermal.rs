@@ -1,7 +1,7 @@
 //! The thermal parts of `fit`, `apply` and `verify` (issue 13): a chamber session fitted into a
 //! calibration file with a `thermal` block, and every sample corrected at its own temperature.
 
-use super::fit::FitJob;
+use super::job::FitJob;
 use super::{table, Failure};
 use crate::calib::core::model::Triad;
 use crate::calib::core::samples::Sample;

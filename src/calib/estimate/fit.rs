@@ -415,9 +415,7 @@ pub fn fit(
         .map(|e| crate::calib::estimate::mounting::read(samples, segments, &e.cal, plan.gravity()))
         .map(|m| {
             let record = settings.noise.as_ref().map(|r| r.of(Triad::Accelerometer));
-            crate::calib::estimate::mounting::with_mean_errors(
-                m, samples, rate_hz, &acc.items, record, &holds,
-            )
+            with_mean_errors(m, samples, rate_hz, &acc.items, record, &holds)
         });
     if let Some(m) = &mountings {
         warnings.extend(m.warnings.iter().cloned());
@@ -672,4 +670,57 @@ fn fit_triad(
         rejections,
         noise,
     })
+}
+
+/// Set each axis's `MountingAxis::mean_var` from the accelerometer's noise model, as its fit
+/// reads it (`record`, or a long hold among `poses`, or the segments' own scatter): the white
+/// part of the step's mean, and the drift between it and the poses' mean
+/// (`Var(ε_m − ε̄) = Σ_p D_mp / P − Σ_pq D_pq / 2P²` from the variogram `D`).
+fn with_mean_errors(
+    mut mountings: crate::calib::estimate::mounting::Mountings,
+    samples: &[Sample],
+    rate_hz: f64,
+    poses: &[(usize, Segment, SegmentStats)],
+    record: Option<&crate::calib::estimate::uncertainty::AllanCurve>,
+    holds: &crate::calib::estimate::uncertainty::HoldCurves,
+) -> crate::calib::estimate::mounting::Mountings {
+    let p = poses.len();
+    if p == 0 {
+        return mountings;
+    }
+    let mut items = poses.to_vec();
+    for m in &mountings.axes {
+        let s = m.segment;
+        items.push((
+            usize::MAX,
+            s,
+            SegmentStats::of(&samples[s.start..s.end], Triad::Accelerometer),
+        ));
+    }
+    let (errors, variogram, _) = crate::calib::estimate::uncertainty::segment_errors(
+        samples,
+        rate_hz,
+        &items,
+        Triad::Accelerometer,
+        record,
+        holds,
+    );
+    for (k, m) in mountings.axes.iter_mut().enumerate() {
+        let row = p + k;
+        m.mean_var = nalgebra::Vector3::from_fn(|j, _| {
+            let white = errors.get(row).map_or(0.0, |e| e.reading_var[j]);
+            let drift = variogram.as_ref().map_or(0.0, |v| {
+                let d = &v[j];
+                let to_poses: f64 = (0..p).map(|q| d[(row, q)]).sum::<f64>() / p as f64;
+                let among: f64 = (0..p)
+                    .flat_map(|a| (0..p).map(move |b| (a, b)))
+                    .map(|(a, b)| d[(a, b)])
+                    .sum::<f64>()
+                    / (2.0 * (p * p) as f64);
+                (to_poses - among).max(0.0)
+            });
+            white + drift
+        });
+    }
+    mountings
 }

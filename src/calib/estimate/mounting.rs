@@ -36,7 +36,7 @@ pub struct MountingAxis {
     pub segment: Segment,
     /// Variance of the corrected mean's error on each axis beside the calibration's (m/s²)²:
     /// its noise, and how far a drifting bias moved between the poses and this step. Zero until
-    /// [`with_mean_errors`] sets it.
+    /// the fit sets it (`calib::estimate::fit`, from the accelerometer's noise model).
     pub mean_var: Vector3<f64>,
     /// Angle from the nominal axis, degrees.
     pub off_deg: f64,
@@ -195,57 +195,4 @@ pub fn shared_errors(
         }
     }
     SharedErrors { sources }
-}
-
-/// Set each axis's [`MountingAxis::mean_var`] from the accelerometer's noise model, as its fit
-/// reads it (`record`, or a long hold among `poses`, or the segments' own scatter): the white
-/// part of the step's mean, and the drift between it and the poses' mean
-/// (`Var(ε_m − ε̄) = Σ_p D_mp / P − Σ_pq D_pq / 2P²` from the variogram `D`).
-pub fn with_mean_errors(
-    mut mountings: Mountings,
-    samples: &[Sample],
-    rate_hz: f64,
-    poses: &[(usize, Segment, SegmentStats)],
-    record: Option<&crate::calib::estimate::uncertainty::AllanCurve>,
-    holds: &crate::calib::estimate::uncertainty::HoldCurves,
-) -> Mountings {
-    let p = poses.len();
-    if p == 0 {
-        return mountings;
-    }
-    let mut items = poses.to_vec();
-    for m in &mountings.axes {
-        let s = m.segment;
-        items.push((
-            usize::MAX,
-            s,
-            SegmentStats::of(&samples[s.start..s.end], Triad::Accelerometer),
-        ));
-    }
-    let (errors, variogram, _) = crate::calib::estimate::uncertainty::segment_errors(
-        samples,
-        rate_hz,
-        &items,
-        Triad::Accelerometer,
-        record,
-        holds,
-    );
-    for (k, m) in mountings.axes.iter_mut().enumerate() {
-        let row = p + k;
-        m.mean_var = Vector3::from_fn(|j, _| {
-            let white = errors.get(row).map_or(0.0, |e| e.reading_var[j]);
-            let drift = variogram.as_ref().map_or(0.0, |v| {
-                let d = &v[j];
-                let to_poses: f64 = (0..p).map(|q| d[(row, q)]).sum::<f64>() / p as f64;
-                let among: f64 = (0..p)
-                    .flat_map(|a| (0..p).map(move |b| (a, b)))
-                    .map(|(a, b)| d[(a, b)])
-                    .sum::<f64>()
-                    / (2.0 * (p * p) as f64);
-                (to_poses - among).max(0.0)
-            });
-            white + drift
-        });
-    }
-    mountings
 }

@@ -3,6 +3,7 @@
 //!
 //! `corrected = T · raw + c`, per triad; raw and corrected values in SI (m/s², rad/s).
 
+use super::literal;
 use crate::io::calfile::{CalibrationFile, FrequencyResponse, TriadBlock};
 use std::fmt::Write;
 
@@ -27,11 +28,6 @@ fn guard_safe(s: &str) -> String {
             }
         })
         .collect()
-}
-
-/// A float literal with enough digits for a `float` (9 significant).
-pub(super) fn literal(v: f64) -> String {
-    format!("{v:.8e}f")
 }
 
 fn triad(out: &mut String, prefix: &str, block: &TriadBlock) {

@@ -3,7 +3,7 @@
 //! exactly as `memscal apply` does (the same clamping to the calibrated range ± 5 °C, the
 //! reference temperature for a NaN).
 
-use super::cheader::literal;
+use super::literal;
 use crate::calib::thermal::{ThermalModel, ThermalTriad, EXTRAPOLATION_C};
 use nalgebra::Matrix3;
 use std::fmt::Write;

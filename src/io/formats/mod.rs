@@ -10,3 +10,8 @@ pub mod imucal;
 pub mod load;
 pub mod schema;
 pub mod table;
+
+/// A float literal with enough digits for a `float` (9 significant).
+pub(crate) fn literal(v: f64) -> String {
+    format!("{v:.8e}f")
+}

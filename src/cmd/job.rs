@@ -1,0 +1,52 @@
+//! What a fit is asked to do, shared by `fit`, `calibrate` and the plan features' parts of
+//! `fit` (`dynamic`, `thermal`): the command's arguments and the job it becomes. A leaf: it
+//! imports no subcommand, so the feature parts need not import `fit`.
+
+use super::input::Input;
+use crate::calib::estimate::fit::Method;
+use crate::calib::plan::Plan;
+use crate::io::calfile::Metadata;
+use std::path::{Path, PathBuf};
+
+/// `memscal fit`'s arguments, checked.
+#[derive(Clone, Debug)]
+pub struct FitArgs {
+    pub input: Input,
+    /// A preset or a TOML file; `None` picks by format: `seed`, or for imucal `poses` with the
+    /// six poses and, with a section list, one hand turn about each axis.
+    pub plan: Option<String>,
+    /// `auto`, `parts` (the sections a pre-cut file names), or a JSON file: memscal segments or
+    /// imucal's section list.
+    pub segments: String,
+    pub method: Method,
+    pub gravity: Option<f64>,
+    pub allow_partial: bool,
+    pub out: PathBuf,
+    pub save_segments: Option<PathBuf>,
+    pub metadata: Metadata,
+    /// A `noise.json` (`memscal noise --out`): each segment mean's 1σ from its Allan curves,
+    /// and its blocks copied into the calibration file.
+    pub noise: Option<PathBuf>,
+    /// Whether and where the calibration is recorded in the history.
+    pub history: super::history::Recording,
+}
+
+/// What to fit and where to write it: shared by `fit` and `calibrate`.
+pub struct FitJob<'a> {
+    pub plan: &'a Plan,
+    pub method: Method,
+    pub allow_partial: bool,
+    pub out: &'a Path,
+    pub metadata: Metadata,
+    /// Another file written with the calibration, all or none (`--save-segments`).
+    pub also: Option<(&'a Path, String)>,
+    /// The history the calibration is recorded in (opened and checked before anything was
+    /// read), or `None`.
+    pub history: std::cell::RefCell<Option<crate::io::history::Store>>,
+    /// The oscillating table's result (plans with `[dynamic]`), put into the file.
+    pub dynamic: Option<crate::calib::dynamic::DynamicResult>,
+    /// The recording's SHA-256 still being computed, for `metadata.recording_sha256`.
+    pub pending_sha: std::cell::RefCell<Option<std::thread::JoinHandle<Option<String>>>>,
+    /// The rate steps are hand turns (imucal's sessions): their nominal axes are kept.
+    pub hand_turns: bool,
+}
