@@ -1,0 +1,137 @@
+//! Verification: a calibration applied to a fresh capture of the plan, each check against its
+//! tolerance. Gravity-norm error per pose, rate error per step, residual bias of each triad.
+
+pub mod checks;
+#[cfg(test)]
+mod tests_thermal;
+
+pub use checks::*;
+
+use crate::calib::core::correction::Correction;
+use crate::calib::core::samples::Sample;
+use crate::calib::plan::segments::Segment;
+use crate::calib::plan::Plan;
+
+/// What a calibrated unit must meet. Defaults suit a consumer MEMS unit on a fixture: about
+/// Verify `correction` on `segments` of `samples` (raw readings) against the plan.
+pub fn verify(
+    samples: &[Sample],
+    segments: &[Segment],
+    plan: &Plan,
+    c: &Correction,
+    tol: &Tolerances,
+) -> Verification {
+    if let Some(tp) = &plan.thermal {
+        return crate::calib::thermal::verify::verify_plateaus(samples, segments, plan, tp, c, tol);
+    }
+    Verification {
+        checks: checks_at(samples, segments, plan, c, tol, None),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::calib::core::axis::SignedAxis;
+    use crate::calib::core::model::TriadCalibration;
+    use crate::calib::core::samples::Sample;
+    use crate::calib::plan::segments::{planned, SegmentKind};
+    use nalgebra::Vector3;
+
+    /// The six poses of a perfect unit, each 50 samples of exactly g along its axis: every
+    /// check of a pose passes by construction, and the quick plan's rate steps are absent.
+    fn six_poses(plan: &Plan) -> (Vec<Sample>, Vec<Segment>) {
+        let mut samples = Vec::new();
+        let mut segments = Vec::new();
+        for pose in SignedAxis::ALL {
+            let start = samples.len();
+            for k in 0..50 {
+                samples.push(Sample {
+                    t_s: (start + k) as f64 * 0.01,
+                    accel: pose.unit() * plan.gravity(),
+                    gyro: Vector3::zeros(),
+                    temp_c: f64::NAN,
+                });
+            }
+            segments.push(Segment {
+                kind: SegmentKind::Pose { pose },
+                start,
+                end: samples.len(),
+            });
+        }
+        (samples, segments)
+    }
+
+    #[test]
+    fn steps_not_captured_are_not_measured_and_the_verdict_says_so() {
+        let plan = Plan::quick();
+        let (samples, segments) = six_poses(&plan);
+        let id = TriadCalibration::identity();
+        let v = verify(
+            &samples,
+            &segments,
+            &plan,
+            &Correction::new(id, id),
+            &Tolerances::default(),
+        );
+        let steps = planned(&plan).iter().filter(|k| !k.is_pose()).count();
+        assert_eq!(v.not_measured().len(), steps);
+        assert!(v.failures().is_empty(), "{:?}", v.failures());
+        assert!(v.passed() && !v.complete());
+        // 6 gravity norms, 3 accelerometer and 3 gyroscope biases.
+        assert_eq!(
+            v.verdict(),
+            "PASS on 12 of 12 measured checks; rate steps not measured"
+        );
+        let missing = v.not_measured()[0].to_string();
+        assert!(
+            missing.contains("not measured") && !missing.contains("FAIL"),
+            "{missing}"
+        );
+        // One pose gone too: counted against the poses planned.
+        let (samples, mut segments) = six_poses(&plan);
+        segments.pop();
+        let v = verify(
+            &samples,
+            &segments,
+            &plan,
+            &Correction::new(id, id),
+            &Tolerances::default(),
+        );
+        assert!(v
+            .verdict()
+            .ends_with("1 of 6 poses not measured, rate steps not measured"));
+        let json = serde_json::to_value(&v).unwrap();
+        let gone = json["checks"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|c| c["kind"] == "missing")
+            .unwrap();
+        assert_eq!(gone["of"], "pose");
+        assert!(gone["value"].is_null() && gone["pass"] == false);
+    }
+
+    #[test]
+    fn tally_words_by_hand() {
+        let mut t = Tally::default();
+        assert_eq!(t.text(), "NOT MEASURED: no check could be made");
+        assert!(!t.passed());
+        t.add(CheckKind::GravityNorm, Outcome::Pass);
+        t.add(CheckKind::RateError { rate_dps: 50.0 }, Outcome::Fail);
+        assert_eq!(t.text(), "FAIL: 1 of 2 checks out of tolerance");
+        t.add(
+            CheckKind::Missing {
+                of: Planned::RateStep,
+            },
+            Outcome::NotMeasured,
+        );
+        assert_eq!(
+            t.text(),
+            "FAIL: 1 of 2 measured checks out of tolerance; 1 of 2 rate steps not measured"
+        );
+        assert_eq!(Outcome::of(Some(f64::NAN), 1.0), Outcome::Fail);
+        assert_eq!(Outcome::of(Some(-1.0), 1.0), Outcome::Pass);
+        assert_eq!(Outcome::of(None, 1.0), Outcome::NotMeasured);
+    }
+}
