@@ -6,6 +6,7 @@ use super::calibrate::{CalibrateArgs, Link};
 use super::export::ExportFormat;
 use super::fit::FitArgs;
 use super::input::{self, Input, RecordingFormat, Units};
+use super::job::Segments;
 use super::noise::NoiseArgs;
 use super::parse::{gravity, positive, rate_hz, speed, tilt_deg, turn_deg, wait_s};
 use super::simpty::PtyArgs;
@@ -15,6 +16,7 @@ use super::{Exit, Failure};
 use crate::calib::estimate::fit::Method;
 use crate::calib::plan::Plan;
 use crate::io::calfile::Metadata;
+use crate::io::decode::config::ConfigError;
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 
@@ -430,8 +432,8 @@ struct FitCmd {
     plan: Option<String>,
     /// `auto` to detect the segments, `parts` for the sections a pre-cut imucal file names,
     /// or a JSON file: memscal segments or imucal's section list.
-    #[arg(long, default_value = "auto")]
-    segments: String,
+    #[arg(long, default_value = "auto", value_parser = Segments::parse)]
+    segments: Segments,
     /// The method whose result fills the file's top-level blocks.
     #[arg(long, default_value = "ls")]
     method: Method,
@@ -524,8 +526,8 @@ struct VerifyCmd {
     #[arg(long, default_value = "quick")]
     plan: String,
     /// With a recording: `auto`, `parts` or a segments JSON file.
-    #[arg(long, default_value = "auto")]
-    segments: String,
+    #[arg(long, default_value = "auto", value_parser = Segments::parse)]
+    segments: Segments,
     /// Local gravity in m/s² (9.7 to 9.9), overriding the plan's.
     #[arg(long, value_parser = gravity, allow_negative_numbers = true)]
     gravity: Option<f64>,
@@ -610,8 +612,16 @@ impl InputOpts {
             accel_file: self.accel,
             gyro_file: self.gyro,
             rate_hz: self.rate_hz,
-            accel_unit: self.units.accel_or("mps2").parse().map_err(bad)?,
-            gyro_unit: self.units.gyro_or("dps").parse().map_err(bad)?,
+            accel_unit: self
+                .units
+                .accel_or("mps2")
+                .parse()
+                .map_err(|e: ConfigError| bad(e.to_string()))?,
+            gyro_unit: self
+                .units
+                .gyro_or("dps")
+                .parse()
+                .map_err(|e: ConfigError| bad(e.to_string()))?,
             turn_deg: self.turn_deg,
             accel_scale: scale(self.accel_scale, "--accel-scale")?,
             gyro_scale: scale(self.gyro_scale, "--gyro-scale")?,

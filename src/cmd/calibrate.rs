@@ -67,7 +67,7 @@ fn protocol_of(link: &Link, units: &Units) -> Result<Protocol, Failure> {
         units.gyro_unit.as_deref(),
         link.imu,
     )
-    .map_err(Failure::error)
+    .map_err(|e| Failure::error(e.to_string()))
 }
 
 pub fn run(args: &CalibrateArgs, out: &mut dyn Write) -> Result<(), Failure> {
@@ -550,5 +550,6 @@ fn calibrate_free(args: &CalibrateArgs, plan: &Plan, out: &mut dyn Write) -> Res
         metadata,
         gyro_in_counts: false,
     };
-    super::free::fit_recording(&cap.samples, rate, "auto", &job, out).map(|_| ())
+    super::free::fit_recording(&cap.samples, rate, &super::job::Segments::Auto, &job, out)
+        .map(|_| ())
 }

@@ -32,7 +32,7 @@ pub fn fit_recording(
     noise: Option<&crate::io::noisefile::NoiseFile>,
     out: &mut dyn Write,
 ) -> Result<CalibrationFile, Failure> {
-    if args.segments != "auto" || args.save_segments.is_some() {
+    if args.segments != super::job::Segments::Auto || args.save_segments.is_some() {
         let _ = writeln!(
             out,
             "warning: --segments and --save-segments ignored: plan '{}' has no poses nor rate steps, only oscillations (found in the recording)",

@@ -19,7 +19,7 @@ use crate::io::segfile;
 use std::io::Write;
 use std::path::Path;
 
-pub use super::job::{FitArgs, FitJob};
+pub use super::job::{FitArgs, FitJob, Segments};
 
 /// Every path the fit reads and writes, the history database included, checked before
 /// anything is read or written; the history, opened.
@@ -32,8 +32,8 @@ fn check_paths(args: &FitArgs) -> Result<super::paths::Ready, Failure> {
     if let Some(n) = &args.noise {
         paths.input("--noise", n);
     }
-    if !matches!(args.segments.as_str(), "auto" | "parts") {
-        paths.input("--segments", Path::new(&args.segments));
+    if let Some(f) = args.segments.file() {
+        paths.input("--segments", f);
     }
     paths.output("--out", &args.out);
     if let Some(s) = &args.save_segments {
@@ -45,7 +45,7 @@ fn check_paths(args: &FitArgs) -> Result<super::paths::Ready, Failure> {
 /// Fit a recording, print the report, and write the calibration (and the segments if asked).
 pub fn run(args: &FitArgs, out: &mut dyn Write) -> Result<CalibrationFile, Failure> {
     let ready = check_paths(args)?;
-    let turns = args.input.format == RecordingFormat::Imucal && args.segments != "auto";
+    let turns = args.input.format == RecordingFormat::Imucal && args.segments != Segments::Auto;
     let mut plan = match (&args.plan, args.input.format) {
         (Some(p), _) => load_plan(p)?,
         (None, RecordingFormat::Imucal) if turns => imucal_plan(),
@@ -110,29 +110,31 @@ pub fn run(args: &FitArgs, out: &mut dyn Write) -> Result<CalibrationFile, Failu
     if plan.is_dynamic_only() {
         return super::dynamic::fit_recording(args, &loaded, &input, &plan, noise.as_ref(), out);
     }
-    let segments = if args.segments == "auto" {
-        let det = detect(samples, rate, &plan);
-        for r in &det.rejected {
-            say(
-                out,
-                format!(
-                    "  ignored {:.1}–{:.1} s: {}",
-                    samples[r.start].t_s,
-                    samples[r.end - 1].t_s,
-                    r.reason
-                ),
-            );
+    let segments = match &args.segments {
+        Segments::Auto => {
+            let det = detect(samples, rate, &plan);
+            for r in &det.rejected {
+                say(
+                    out,
+                    format!(
+                        "  ignored {:.1}–{:.1} s: {}",
+                        samples[r.start].t_s,
+                        samples[r.end - 1].t_s,
+                        r.reason
+                    ),
+                );
+            }
+            det.segments
         }
-        det.segments
-    } else if args.segments == "parts" {
-        if loaded.sections.is_empty() {
-            return Err(Failure::error(format!(
+        Segments::Parts => {
+            if loaded.sections.is_empty() {
+                return Err(Failure::error(format!(
                 "--segments parts: {name} names no sections (only imucal's pre-cut files, with a 'part' column, do)"
             )));
+            }
+            loaded.sections.clone()
         }
-        loaded.sections.clone()
-    } else {
-        read_segments(&args.segments, samples, rate, input.turn_deg)?
+        Segments::File(path) => read_segments(path, samples, rate, input.turn_deg)?,
     };
     for (k, s) in segments.iter().enumerate() {
         say(
@@ -380,22 +382,23 @@ pub fn fit_and_write_with(
 /// A segments file: memscal's (`{"segments": [...]}` or a bare array) or imucal's section list
 /// (an object keyed `x_p`, `x_a`, …).
 pub fn read_segments(
-    path: &str,
+    path: &Path,
     samples: &[Sample],
     rate: f64,
     turn_deg: f64,
 ) -> Result<Vec<Segment>, Failure> {
-    let text = crate::io::limits::read_document(Path::new(path), "segments file")
-        .map_err(|e| Failure::error(format!("{path}: {e}")))?;
+    let text = crate::io::limits::read_document(path, "segments file")
+        .map_err(|e| Failure::error(format!("{}: {e}", path.display())))?;
     let is_imucal = serde_json::from_str::<serde_json::Value>(&text)
         .ok()
         .and_then(|v| v.as_object().map(|o| !o.contains_key("segments")))
         .unwrap_or(false);
     if is_imucal {
         imucal::read_sections(&text, samples.len(), rate, turn_deg)
-            .map_err(|e| Failure::error(format!("{path}: {e}")))
+            .map_err(|e| Failure::error(format!("{}: {e}", path.display())))
     } else {
-        segfile::parse(&text, samples).map_err(|e| Failure::error(format!("{path}: {e}")))
+        segfile::parse(&text, samples)
+            .map_err(|e| Failure::error(format!("{}: {e}", path.display())))
     }
 }
 

@@ -46,11 +46,11 @@ fn refused(r: Vec<FreeRefusal>, windows: usize) -> Failure {
 pub fn fit_recording(
     samples: &[Sample],
     rate: f64,
-    segments: &str,
+    segments: &super::job::Segments,
     job: &FreeJob,
     out: &mut dyn Write,
 ) -> Result<CalibrationFile, Failure> {
-    if segments != "auto" {
+    if *segments != super::job::Segments::Auto {
         return Err(Failure::error(format!(
             "--segments {segments}: a free plan finds its still windows in the data: use --segments auto"
         )));

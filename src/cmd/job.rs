@@ -15,9 +15,8 @@ pub struct FitArgs {
     /// A preset or a TOML file; `None` picks by format: `seed`, or for imucal `poses` with the
     /// six poses and, with a section list, one hand turn about each axis.
     pub plan: Option<String>,
-    /// `auto`, `parts` (the sections a pre-cut file names), or a JSON file: memscal segments or
-    /// imucal's section list.
-    pub segments: String,
+    /// Where the segments come from.
+    pub segments: Segments,
     pub method: Method,
     pub gravity: Option<f64>,
     pub allow_partial: bool,
@@ -49,4 +48,46 @@ pub struct FitJob<'a> {
     pub pending_sha: std::cell::RefCell<Option<std::thread::JoinHandle<Option<String>>>>,
     /// The rate steps are hand turns (imucal's sessions): their nominal axes are kept.
     pub hand_turns: bool,
+}
+
+/// Where a fit's segments come from (`--segments`): found in the data, the sections a pre-cut
+/// imucal file names, or a segments file (memscal's JSON or imucal's section list).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Segments {
+    /// Detected in the recording (`auto`, the default).
+    Auto,
+    /// The sections of an imucal file's `part` column (`parts`).
+    Parts,
+    /// A segments file.
+    File(PathBuf),
+}
+
+impl Segments {
+    /// `auto`, `parts`, or any other text as the path of a segments file (clap's parser: the
+    /// file itself is checked with every other input, before anything is read).
+    pub fn parse(s: &str) -> Result<Segments, std::convert::Infallible> {
+        Ok(match s {
+            "auto" => Segments::Auto,
+            "parts" => Segments::Parts,
+            path => Segments::File(PathBuf::from(path)),
+        })
+    }
+
+    /// The segments file, when one is named.
+    pub fn file(&self) -> Option<&Path> {
+        match self {
+            Segments::File(p) => Some(p),
+            _ => None,
+        }
+    }
+}
+
+impl std::fmt::Display for Segments {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Segments::Auto => write!(f, "auto"),
+            Segments::Parts => write!(f, "parts"),
+            Segments::File(p) => write!(f, "{}", p.display()),
+        }
+    }
 }

@@ -104,7 +104,8 @@ pub fn run(args: &PtyArgs) -> Result<(), Failure> {
     outs.extend(args.link.as_deref().map(|p| ("--link", p)));
     crate::io::files::check_distinct(&ins, &outs)?;
     let plan = load_plan(&args.plan)?;
-    let protocol = Protocol::from_name(&args.protocol).map_err(Failure::error)?;
+    let protocol =
+        Protocol::from_name(&args.protocol).map_err(|e| Failure::error(e.to_string()))?;
     if !(args.speed > 0.0 && args.speed.is_finite()) {
         return Err(Failure::error(format!(
             "--speed {}: must be positive",

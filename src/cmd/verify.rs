@@ -18,7 +18,7 @@ use std::path::PathBuf;
 pub enum Source {
     Recording {
         input: Input,
-        segments: String,
+        segments: super::job::Segments,
     },
     Port {
         port: String,
@@ -62,19 +62,20 @@ fn capture(
             }
             let rate = loaded.rate_or_error(input);
             let samples = loaded.recording.samples;
-            let segs = match segments.as_str() {
-                "auto" => {
+            use super::job::Segments;
+            let segs = match segments {
+                Segments::Auto => {
                     let rate = rate?;
                     detect(&samples, rate, plan).segments
                 }
-                "parts" if loaded.sections.is_empty() => {
+                Segments::Parts if loaded.sections.is_empty() => {
                     return Err(Failure::error(format!(
                         "--segments parts: {} names no sections (only imucal's pre-cut files, with a 'part' column, do)",
                         loaded.name
                     )))
                 }
-                "parts" => loaded.sections,
-                path => {
+                Segments::Parts => loaded.sections,
+                Segments::File(path) => {
                     let rate = rate?;
                     super::fit::read_segments(path, &samples, rate, input.turn_deg)?
                 }
@@ -99,8 +100,8 @@ fn check_paths(args: &VerifyArgs) -> Result<super::paths::Ready, Failure> {
             for (role, p) in super::input_paths(input) {
                 paths.input(role, p);
             }
-            if !matches!(segments.as_str(), "auto" | "parts") {
-                paths.input("--segments", std::path::Path::new(segments));
+            if let Some(f) = segments.file() {
+                paths.input("--segments", f);
             }
         }
         Source::Port { port, link, .. } => {

@@ -179,7 +179,7 @@ pub fn oscillate(s: &mut Session) {
         s.command(*c);
     }
     s.dynstep.sent = Some((m, f, s.samples.len()));
-    let words: Vec<String> = commands.iter().map(super::session::command_text).collect();
+    let words: Vec<String> = commands.iter().map(Command::to_string).collect();
     s.say(format!("simulated table: {}", words.join(", then ")));
 }
 

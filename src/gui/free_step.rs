@@ -97,10 +97,7 @@ pub fn turn(s: &mut Session, clip_gyro: bool) {
     }
     let c = Command::FreeMove { clip_gyro };
     s.command(c);
-    s.say(format!(
-        "simulated unit: {}",
-        super::session::command_text(&c)
-    ));
+    s.say(format!("simulated unit: {}", c));
 }
 
 /// What to do now, and its colour.

@@ -67,7 +67,7 @@ pub struct Form {
     /// The latest problem, in words.
     pub error: Option<String>,
     /// The files the last write made.
-    pub written: Vec<String>,
+    pub written: Option<Written>,
 }
 
 impl Default for Form {
@@ -81,7 +81,7 @@ impl Default for Form {
             computed_at: 0,
             result: None,
             error: None,
-            written: Vec::new(),
+            written: None,
         }
     }
 }
@@ -197,7 +197,7 @@ fn controls(ui: &mut egui::Ui, s: &Session, form: &mut Form) -> Option<Action> {
                 });
                 form.result = None;
                 form.error = None;
-                form.written.clear();
+                form.written = None;
                 form.computed_at = 0;
                 form.last = None;
                 if s.is_sim() {
@@ -230,7 +230,7 @@ fn load_recording(form: &mut Form) {
             });
             form.result = None;
             form.error = None;
-            form.written.clear();
+            form.written = None;
             form.computed_at = 0;
             form.last = None;
         }
@@ -524,7 +524,7 @@ fn write_row(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form)
             if let Some(c) = &form.result {
                 match write_files(c, s, st) {
                     Ok(files) => {
-                        form.written = files;
+                        form.written = Some(files);
                         form.error = None;
                     }
                     Err(e) => form.error = Some(e),
@@ -532,18 +532,27 @@ fn write_row(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form)
             }
         }
     });
-    for f in &form.written {
-        if f.starts_with("no Kalibr") {
-            ui.colored_label(REJECTED, super::plain(f));
-        } else {
-            ui.colored_label(DONE, format!("written: {f}"));
-        }
+    if let Some(w) = &form.written {
+        ui.colored_label(DONE, format!("written: {}", w.noise_json.display()));
+        match &w.kalibr {
+            Ok(p) => ui.colored_label(DONE, format!("written: {}", p.display())),
+            Err(e) => ui.colored_label(REJECTED, super::plain(&format!("no Kalibr file: {e}"))),
+        };
     }
 }
 
+/// What the last write put on disk: `noise.json` always, Kalibr's file or why not.
+#[derive(Clone, Debug)]
+pub struct Written {
+    /// The noise file.
+    pub noise_json: PathBuf,
+    /// Kalibr's `imu.yaml`, or why it could not be written (hold longer, usually).
+    pub kalibr: Result<PathBuf, crate::io::noisefile::KalibrError>,
+}
+
 /// `noise.json`, and Kalibr's `imu.yaml` when every figure Kalibr needs is there (else the
-/// reason, so the technician knows to hold longer). Returns what was written, in words.
-fn write_files(c: &Computed, s: &Session, st: &Settings) -> Result<Vec<String>, String> {
+/// reason, so the technician knows to hold longer).
+fn write_files(c: &Computed, s: &Session, st: &Settings) -> Result<Written, String> {
     let mut file = noise_file(c)?;
     if s.is_sim() && matches!(file.recording.as_str(), "the still hold") {
         file.recording = "the still hold of a simulated unit".into();
@@ -565,12 +574,10 @@ fn write_files(c: &Computed, s: &Session, st: &Settings) -> Result<Vec<String>, 
         files.push((&yp, y.as_bytes()));
     }
     crate::io::files::write_all_or_none(&files).map_err(|e| format!("{}: {e}", jp.display()))?;
-    let mut said = vec![jp.display().to_string()];
-    match yaml {
-        Ok(_) => said.push(yp.display().to_string()),
-        Err(e) => said.push(format!("no Kalibr file: {e}")),
-    }
-    Ok(said)
+    Ok(Written {
+        noise_json: jp,
+        kalibr: yaml.map(|_| yp),
+    })
 }
 
 #[cfg(test)]

@@ -388,7 +388,7 @@ impl Session {
             if port.is_empty() {
                 return Err("Choose a port or type its path.".into());
             }
-            let protocol = settings.protocol()?;
+            let protocol = settings.protocol().map_err(|e| e.to_string())?;
             self.connection = format!(
                 "{port} at {} baud, {}",
                 settings.baud,
@@ -619,7 +619,7 @@ impl Session {
             self.command(*c);
         }
         self.table_sent = Some(kind);
-        let words: Vec<String> = commands.iter().map(command_text).collect();
+        let words: Vec<String> = commands.iter().map(Command::to_string).collect();
         self.say(format!("simulated table: {}", words.join(", then ")));
     }
 
@@ -929,24 +929,6 @@ fn variance(
         .sum::<f64>()
         / n;
     (var, mean)
-}
-
-/// A table command in words.
-pub fn command_text(c: &Command) -> String {
-    match c {
-        Command::Pose(p) => format!("place {p} up"),
-        Command::Mount(m) => format!("mount with {m} up"),
-        Command::Rate(r) if *r == 0.0 => "stop".into(),
-        Command::Rate(r) => format!("turn at {r:+} °/s"),
-        Command::Chamber(t) => format!("set the chamber to {t} °C"),
-        Command::FreeMove { clip_gyro: false } => "turn it by hand to a new face".into(),
-        Command::FreeMove { clip_gyro: true } => "flip it fast enough to clip the gyroscope".into(),
-        Command::Oscillate {
-            freq_hz,
-            amplitude_dps,
-            cycles,
-        } => format!("oscillate ±{amplitude_dps} °/s at {freq_hz} Hz for {cycles} cycles"),
-    }
 }
 
 #[cfg(test)]

@@ -301,7 +301,7 @@ impl Default for Settings {
 
 impl Settings {
     /// The decoder the connection settings describe.
-    pub fn protocol(&self) -> Result<Protocol, String> {
+    pub fn protocol(&self) -> Result<Protocol, crate::io::decode::config::ConfigError> {
         let accel = match self.accel_unit {
             AccelChoice::Mps2 => "mps2".to_string(),
             AccelChoice::G => "g".into(),

@@ -50,18 +50,22 @@ fn the_noise_step_reads_the_simulated_units_white_noise_and_writes_both_files() 
     h.get_by_label("N");
     click(&mut h, "Write noise.json and Kalibr's imu.yaml");
     let written = h.state().forms.noise.written.clone();
-    assert_eq!(written.len(), 2, "{:?}", h.state().forms.noise.error);
+    let written = written.unwrap_or_else(|| panic!("{:?}", h.state().forms.noise.error));
+    let kalibr = written.kalibr.clone().expect("Kalibr's file");
     // The simulated unit has no bias random walk: in 3 min the curves never rise as τ^½, so
     // Kalibr's file takes each triad's 95 % upper bound in place of K and says so (issue 21
     // item 5: never nothing).
-    assert!(written[1].ends_with("imu.yaml"), "{written:?}");
-    let yaml = std::fs::read_to_string(&written[1]).unwrap();
+    assert!(
+        kalibr.to_string_lossy().ends_with("imu.yaml"),
+        "{written:?}"
+    );
+    let yaml = std::fs::read_to_string(&kalibr).unwrap();
     assert!(
         yaml.contains("95 % upper bound, not a measurement"),
         "{yaml}"
     );
     let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&written[0]).unwrap()).unwrap();
+        serde_json::from_str(&std::fs::read_to_string(&written.noise_json).unwrap()).unwrap();
     let n = json["gyroscope"]["noise_density"][2].as_f64().unwrap();
     assert!((n / (spec.gyro.noise_density / 2f64.sqrt()) - 1.0).abs() < 0.1);
     // No K was measured, so the record carries none: only the bound.
@@ -121,9 +125,19 @@ fn the_noise_step_characterises_a_recording_with_a_random_walk_for_kalibr() {
     }
     h.step();
     click(&mut h, "Write noise.json and Kalibr's imu.yaml");
-    let written = h.state().forms.noise.written.clone();
-    assert!(written[1].ends_with("_imu.yaml"), "{written:?}");
-    let yaml = std::fs::read_to_string(&written[1]).unwrap();
+    let written = h
+        .state()
+        .forms
+        .noise
+        .written
+        .clone()
+        .expect("the files written");
+    let kalibr = written.kalibr.clone().expect("Kalibr's file");
+    assert!(
+        kalibr.to_string_lossy().ends_with("_imu.yaml"),
+        "{written:?}"
+    );
+    let yaml = std::fs::read_to_string(&kalibr).unwrap();
     assert!(yaml.contains("gyroscope_random_walk:"), "{yaml}");
     // A file that is not there says so, and the curves shown stay.
     h.state_mut().forms.noise.recording_path = dir.path().join("nope.csv").display().to_string();

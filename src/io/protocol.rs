@@ -1,5 +1,6 @@
 //! Which decoder a connection uses, and how the simulated device encodes for it.
 
+use super::decode::config::ConfigError;
 use super::decode::mavlink::{encode_highres, MavConfig, MavDecoder};
 use super::decode::text::{TextConfig, TextDecoder};
 use super::decode::units::{AccelUnit, GyroUnit};
@@ -24,14 +25,12 @@ impl Protocol {
     }
 
     /// The default configuration of a protocol named on the command line.
-    pub fn from_name(name: &str) -> Result<Protocol, String> {
+    pub fn from_name(name: &str) -> Result<Protocol, ConfigError> {
         match name {
             "text" => Ok(Protocol::Text(TextConfig::default())),
             "mavlink" => Ok(Protocol::Mavlink(MavConfig::default())),
             "witmotion" => Ok(Protocol::Witmotion(WitConfig::default())),
-            _ => Err(format!(
-                "unknown protocol '{name}': expected text, mavlink or witmotion"
-            )),
+            _ => Err(ConfigError::UnknownProtocol(name.to_string())),
         }
     }
 
@@ -43,7 +42,7 @@ impl Protocol {
         accel_unit: &str,
         gyro_unit: &str,
         imu: u8,
-    ) -> Result<Protocol, String> {
+    ) -> Result<Protocol, ConfigError> {
         let mut p = Protocol::from_name(name)?;
         if let Protocol::Text(_) = p {
             p = Protocol::with_units(name, columns, Some(accel_unit), Some(gyro_unit), imu)?;
@@ -62,7 +61,7 @@ impl Protocol {
         accel_unit: Option<&str>,
         gyro_unit: Option<&str>,
         imu: u8,
-    ) -> Result<Protocol, String> {
+    ) -> Result<Protocol, ConfigError> {
         let mut p = Protocol::from_name(name)?;
         let accel: Option<AccelUnit> = accel_unit.map(str::parse).transpose()?;
         let gyro: Option<GyroUnit> = gyro_unit.map(str::parse).transpose()?;
@@ -86,9 +85,10 @@ impl Protocol {
             Protocol::Witmotion(_) => {
                 for (flag, given) in [("--accel-unit", accel_unit), ("--gyro-unit", gyro_unit)] {
                     if let Some(u) = given {
-                        return Err(format!(
-                            "{flag} {u}: WitMotion frames have fixed units (±16 g, ±2000 °/s full scale); the option does not apply"
-                        ));
+                        return Err(ConfigError::FixedUnits {
+                            flag,
+                            unit: u.to_string(),
+                        });
                     }
                 }
             }
@@ -183,6 +183,13 @@ mod tests {
         assert_eq!(c.raw_accel_per_g, 1000.0, "the default stays");
         assert!((c.raw_gyro_per_rads - 16.4 * 180.0 / std::f64::consts::PI).abs() < 1e-9);
         let e = Protocol::with_units("witmotion", None, Some("g"), None, 0).unwrap_err();
-        assert!(e.contains("--accel-unit g"), "{e}");
+        assert_eq!(
+            e,
+            ConfigError::FixedUnits {
+                flag: "--accel-unit",
+                unit: "g".into()
+            }
+        );
+        assert!(e.to_string().contains("--accel-unit g"), "{e}");
     }
 }

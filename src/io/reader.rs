@@ -194,6 +194,20 @@ pub fn preflight(path: &str, baud: u32) -> Result<OpenPort, OpenError> {
         let kind = "special file (not a character device)";
         return Err(OpenError::NotADevice { path: p, kind });
     }
+    // Asked of the device itself, not read from serialport's words for ENOTTY ("Not a
+    // typewriter", which means nothing to a technician and differs between C libraries).
+    if !is_terminal(path).map_err(|e| match e.kind() {
+        ErrorKind::PermissionDenied => OpenError::Permission { path: p.clone() },
+        _ => OpenError::NotSerial {
+            path: p.clone(),
+            reason: e.to_string(),
+        },
+    })? {
+        return Err(OpenError::NotSerial {
+            path: p,
+            reason: "the device is not a terminal".into(),
+        });
+    }
     serialport::new(path, baud)
         .timeout(READ_TIMEOUT)
         .open()
@@ -202,16 +216,24 @@ pub fn preflight(path: &str, baud: u32) -> Result<OpenPort, OpenError> {
             serialport::ErrorKind::Io(ErrorKind::PermissionDenied) => {
                 OpenError::Permission { path: p }
             }
-            // ENOTTY's own words ("Not a typewriter") mean nothing to a technician.
-            _ if e.description.contains("typewriter") => OpenError::NotSerial {
-                path: p,
-                reason: "the device is not a terminal".into(),
-            },
             _ => OpenError::NotSerial {
                 path: p,
                 reason: e.description,
             },
         })
+}
+
+/// Whether the character device at `path` is a terminal, opened without waiting for a carrier
+/// (`O_NONBLOCK`) and without becoming the process's controlling terminal (`O_NOCTTY`).
+fn is_terminal(path: &str) -> std::io::Result<bool> {
+    use std::io::IsTerminal;
+    use std::os::unix::fs::OpenOptionsExt;
+    let f = std::fs::OpenOptions::new()
+        .read(true)
+        .write(true)
+        .custom_flags(libc::O_NONBLOCK | libc::O_NOCTTY)
+        .open(path)?;
+    Ok(f.is_terminal())
 }
 
 fn open(config: &ReaderConfig) -> Result<Box<dyn serialport::SerialPort>, String> {
@@ -403,4 +425,21 @@ pub fn list_ports() -> Vec<(String, String)> {
             (p.port_name, what)
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_character_device_that_is_no_terminal_is_refused_in_words() {
+        // /dev/null is a character device on every Unix, and no terminal.
+        match preflight("/dev/null", 115_200) {
+            Err(OpenError::NotSerial { reason, .. }) => {
+                assert_eq!(reason, "the device is not a terminal")
+            }
+            Err(e) => panic!("another refusal: {e}"),
+            Ok(_) => panic!("/dev/null opened as a serial port"),
+        }
+    }
 }

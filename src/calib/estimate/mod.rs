@@ -3,6 +3,7 @@
 pub mod fit;
 pub mod ft;
 pub mod handedness;
+pub mod holds;
 pub mod ls;
 pub mod mounting;
 pub mod quality;

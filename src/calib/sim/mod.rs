@@ -187,6 +187,29 @@ pub enum Command {
     },
 }
 
+/// A command in the words the wizard logs it with ("turn at +100 °/s").
+impl std::fmt::Display for Command {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let words: String = match self {
+            Command::Pose(p) => format!("place {p} up"),
+            Command::Mount(m) => format!("mount with {m} up"),
+            Command::Rate(r) if *r == 0.0 => "stop".into(),
+            Command::Rate(r) => format!("turn at {r:+} °/s"),
+            Command::Chamber(t) => format!("set the chamber to {t} °C"),
+            Command::FreeMove { clip_gyro: false } => "turn it by hand to a new face".into(),
+            Command::FreeMove { clip_gyro: true } => {
+                "flip it fast enough to clip the gyroscope".into()
+            }
+            Command::Oscillate {
+                freq_hz,
+                amplitude_dps,
+                cycles,
+            } => format!("oscillate ±{amplitude_dps} °/s at {freq_hz} Hz for {cycles} cycles"),
+        };
+        f.write_str(&words)
+    }
+}
+
 /// A move in progress between two attitudes.
 #[derive(Clone, Copy, Debug)]
 struct Move {

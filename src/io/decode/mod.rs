@@ -1,6 +1,7 @@
 //! Decoders: bytes in, samples out. Pure (no I/O, no clock), they resynchronise after garbage
 //! and accept frames split across reads anywhere.
 
+pub mod config;
 pub mod mavlink;
 pub mod text;
 pub mod units;

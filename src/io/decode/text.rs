@@ -1,6 +1,7 @@
 //! Text lines: `1.0,2.0,…` with CR, LF or CRLF endings; `,` `;` tab or spaces between fields; an
 //! optional tag before the numbers (`Raw:`, `IMU,`); an optional header line naming the columns.
 
+use super::config::ConfigError;
 use super::units::{AccelUnit, GyroUnit};
 use super::{DecodeStats, Decoder, DeviceSample};
 use crate::io::limits::{quote, too_long, QUOTE_CHARS};
@@ -50,16 +51,18 @@ impl Column {
     }
 
     /// Parse `--columns gx,gy,gz,ax,ay,az,t`: every name known, all six channels present.
-    pub fn parse_map(spec: &str) -> Result<Vec<Column>, String> {
+    pub fn parse_map(spec: &str) -> Result<Vec<Column>, ConfigError> {
         let cols = spec
             .split(',')
-            .map(|n| Column::from_name(n).ok_or_else(|| format!("--columns: unknown column '{}' (known: ax ay az gx gy gz t t_ms t_us temp table _)", n.trim())))
+            .map(|n| {
+                Column::from_name(n).ok_or_else(|| ConfigError::UnknownColumn(n.trim().to_string()))
+            })
             .collect::<Result<Vec<_>, _>>()?;
         check_complete(&cols).map(|_| cols)
     }
 }
 
-fn check_complete(cols: &[Column]) -> Result<(), String> {
+fn check_complete(cols: &[Column]) -> Result<(), ConfigError> {
     let need = [
         Column::Ax,
         Column::Ay,
@@ -68,7 +71,7 @@ fn check_complete(cols: &[Column]) -> Result<(), String> {
         Column::Gy,
         Column::Gz,
     ];
-    let missing: Vec<&str> = need
+    let missing: Vec<&'static str> = need
         .iter()
         .zip(["ax", "ay", "az", "gx", "gy", "gz"])
         .filter(|(c, _)| !cols.contains(c))
@@ -77,7 +80,7 @@ fn check_complete(cols: &[Column]) -> Result<(), String> {
     if missing.is_empty() {
         Ok(())
     } else {
-        Err(format!("the column map lacks {}", missing.join(", ")))
+        Err(ConfigError::MissingColumns(missing))
     }
 }
 
@@ -357,12 +360,13 @@ mod tests {
         assert!((out[0].accel - Vector3::new(g, 0.0, -g / 2.0)).norm() < 1e-12);
         assert!((out[0].gyro.x - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
         assert_eq!(out[0].device_time_s, Some(2.5));
-        assert!(Column::parse_map("ax,ay,az,gx,gy")
-            .unwrap_err()
-            .contains("gz"));
-        assert!(Column::parse_map("ax,ay,az,gx,gy,gq")
-            .unwrap_err()
-            .contains("'gq'"));
+        assert_eq!(
+            Column::parse_map("ax,ay,az,gx,gy"),
+            Err(ConfigError::MissingColumns(vec!["gz"]))
+        );
+        let e = Column::parse_map("ax,ay,az,gx,gy,gq").unwrap_err();
+        assert_eq!(e, ConfigError::UnknownColumn("gq".into()));
+        assert!(e.to_string().contains("'gq'"), "{e}");
     }
 
     #[test]

@@ -1,5 +1,6 @@
 //! Units a device may send, and their factors to SI.
 
+use super::config::ConfigError;
 use crate::calib::plan::STANDARD_GRAVITY;
 use std::str::FromStr;
 
@@ -61,20 +62,24 @@ impl GyroUnit {
     }
 }
 
-fn counts(s: &str, what: &str) -> Result<f64, String> {
-    let v: f64 = s
-        .parse()
-        .map_err(|_| format!("'{s}' is not a number of counts per {what}"))?;
+fn counts(s: &str, per: &'static str) -> Result<f64, ConfigError> {
+    let v: f64 = s.parse().map_err(|_| ConfigError::CountsNotANumber {
+        value: s.to_string(),
+        per,
+    })?;
     if v.is_finite() && v > 0.0 {
         Ok(v)
     } else {
-        Err(format!("counts per {what} must be positive, not {s}"))
+        Err(ConfigError::CountsNotPositive {
+            value: s.to_string(),
+            per,
+        })
     }
 }
 
 impl FromStr for AccelUnit {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = ConfigError;
+    fn from_str(s: &str) -> Result<Self, ConfigError> {
         match s.trim().to_ascii_lowercase().as_str() {
             "mps2" | "m/s2" | "m/s^2" => Ok(AccelUnit::Mps2),
             "g" => Ok(AccelUnit::G),
@@ -83,17 +88,15 @@ impl FromStr for AccelUnit {
                 Some(c) => Ok(AccelUnit::Counts {
                     per_g: counts(c, "g")?,
                 }),
-                None => Err(format!(
-                    "accelerometer unit '{s}': expected mps2, g, mg or counts:<counts per g>"
-                )),
+                None => Err(ConfigError::UnknownAccelUnit(s.to_string())),
             },
         }
     }
 }
 
 impl FromStr for GyroUnit {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = ConfigError;
+    fn from_str(s: &str) -> Result<Self, ConfigError> {
         match s.trim().to_ascii_lowercase().as_str() {
             "rads" | "rad/s" => Ok(GyroUnit::Rads),
             "mrads" | "mrad/s" => Ok(GyroUnit::MilliRads),
@@ -103,9 +106,7 @@ impl FromStr for GyroUnit {
                 Some(c) => Ok(GyroUnit::Counts {
                     per_dps: counts(c, "°/s")?,
                 }),
-                None => Err(format!(
-                    "gyroscope unit '{s}': expected rads, mrads, dps, mdps or counts:<counts per deg/s>"
-                )),
+                None => Err(ConfigError::UnknownGyroUnit(s.to_string())),
             },
         }
     }
