@@ -46,16 +46,7 @@ fn check_paths(args: &FitArgs) -> Result<super::paths::Ready, Failure> {
 pub fn run(args: &FitArgs, out: &mut dyn Write) -> Result<CalibrationFile, Failure> {
     let ready = check_paths(args)?;
     let turns = args.input.format == RecordingFormat::Imucal && args.segments != Segments::Auto;
-    let mut plan = match (&args.plan, args.input.format) {
-        (Some(p), _) => load_plan(p)?,
-        (None, RecordingFormat::Imucal) if turns => imucal_plan(),
-        (None, RecordingFormat::Imucal) => Plan::poses(),
-        (None, _) => Plan::seed(),
-    };
-    // The command line has checked its range (9.7–9.9 m/s²).
-    if let Some(g) = args.gravity {
-        plan.gravity_mps2 = Some(g);
-    }
+    let plan = plan_for(args, turns)?;
     let noise = args.noise.as_deref().map(read_noise).transpose()?;
     let mut input = args.input.clone();
     input.gravity = plan.gravity();
@@ -63,38 +54,8 @@ pub fn run(args: &FitArgs, out: &mut dyn Write) -> Result<CalibrationFile, Failu
     let loaded = input::load(&input)?;
     let rec = &loaded.recording;
     let name = &loaded.name;
-    let say = |out: &mut dyn Write, s: String| {
-        // The printout is for the operator; a closed stdout must not stop the fit.
-        let _ = writeln!(out, "{s}");
-    };
-    for n in &loaded.notes {
-        say(out, format!("{name}: {n}"));
-    }
-    if let Some(s) = rec.skipped_summary() {
-        say(out, format!("warning: {name}: {s}"));
-    }
-    let given_rate = input.rate_hz;
-    let rate = loaded.rate_or_error(&input)?;
-    if let (true, Some(given), RecordingFormat::Memscal) = (rec.has_time, given_rate, input.format)
-    {
-        if (given - rate).abs() > 0.01 * rate {
-            say(
-                out,
-                format!("warning: --rate-hz {given} ignored: the time column says {rate:.3} Hz"),
-            );
-        }
-    }
+    let rate = announce(&loaded, &input, &plan, out)?;
     let samples = &rec.samples;
-    say(
-        out,
-        format!(
-            "{name}: {} samples at {rate:.2} Hz ({:.1} s), plan '{}', g = {} m/s²",
-            samples.len(),
-            duration_s(samples, 0, samples.len(), rate),
-            plan.name,
-            plan.gravity()
-        ),
-    );
     if plan.is_free() {
         let job = super::free::FreeJob {
             plan: &plan,
@@ -110,45 +71,8 @@ pub fn run(args: &FitArgs, out: &mut dyn Write) -> Result<CalibrationFile, Failu
     if plan.is_dynamic_only() {
         return super::dynamic::fit_recording(args, &loaded, &input, &plan, noise.as_ref(), out);
     }
-    let segments = match &args.segments {
-        Segments::Auto => {
-            let det = detect(samples, rate, &plan);
-            for r in &det.rejected {
-                say(
-                    out,
-                    format!(
-                        "  ignored {:.1}–{:.1} s: {}",
-                        samples[r.start].t_s,
-                        samples[r.end - 1].t_s,
-                        r.reason
-                    ),
-                );
-            }
-            det.segments
-        }
-        Segments::Parts => {
-            if loaded.sections.is_empty() {
-                return Err(Failure::error(format!(
-                "--segments parts: {name} names no sections (only imucal's pre-cut files, with a 'part' column, do)"
-            )));
-            }
-            loaded.sections.clone()
-        }
-        Segments::File(path) => read_segments(path, samples, rate, input.turn_deg)?,
-    };
-    for (k, s) in segments.iter().enumerate() {
-        say(
-            out,
-            format!(
-                "  segment {:>2}: {:<22} {:>9.1}–{:<9.1} s ({} samples)",
-                k + 1,
-                s.kind.label(),
-                samples[s.start].t_s,
-                samples[s.end - 1].t_s,
-                s.len()
-            ),
-        );
-    }
+    let segments = segments_for(args, &loaded, rate, &plan, out)?;
+    list_segments(&segments, samples, out);
     if let (Some(n), Some(path)) = (&noise, &args.noise) {
         check_noise(n, path, samples, rate, &segments)?;
     }
@@ -160,10 +84,7 @@ pub fn run(args: &FitArgs, out: &mut dyn Write) -> Result<CalibrationFile, Failu
     // core (the fit itself is one thread): the hash waits for the file to be written.
     metadata.recording_sha256 = rec.sha256.clone();
     let pending_sha = match (&metadata.recording_sha256, input.recording.clone()) {
-        (None, Some(path)) => std::thread::Builder::new()
-            .name("recording-sha256".into())
-            .spawn(move || crate::io::sha::of_file(&path).ok())
-            .ok(),
+        (None, Some(path)) => hash_meanwhile(path),
         _ => None,
     };
     // One hand turn per axis sees each gyro axis at two rates only (the turn and rest): the
@@ -185,6 +106,121 @@ pub fn run(args: &FitArgs, out: &mut dyn Write) -> Result<CalibrationFile, Failu
         hand_turns: turns,
     };
     fit_and_write_with(samples, rate, &segments, &job, noise.as_ref(), out)
+}
+
+/// The plan asked for, or the one a format implies: imucal's sessions are its six poses (and
+/// one hand turn about each axis when their sections are named), memscal's the seed plan.
+fn plan_for(args: &FitArgs, turns: bool) -> Result<Plan, Failure> {
+    let mut plan = match (&args.plan, args.input.format) {
+        (Some(p), _) => load_plan(p)?,
+        (None, RecordingFormat::Imucal) if turns => imucal_plan(),
+        (None, RecordingFormat::Imucal) => Plan::poses(),
+        (None, _) => Plan::seed(),
+    };
+    // The command line has checked its range (9.7–9.9 m/s²).
+    if let Some(g) = args.gravity {
+        plan.gravity_mps2 = Some(g);
+    }
+    Ok(plan)
+}
+
+/// What was read, said to the operator (notes, skipped lines, a `--rate-hz` the time column
+/// overrules), and the rate.
+fn announce(
+    loaded: &input::Loaded,
+    input: &input::Input,
+    plan: &Plan,
+    out: &mut dyn Write,
+) -> Result<f64, Failure> {
+    // The printout is for the operator; a closed stdout must not stop the fit.
+    let (rec, name) = (&loaded.recording, &loaded.name);
+    for n in &loaded.notes {
+        let _ = writeln!(out, "{name}: {n}");
+    }
+    if let Some(s) = rec.skipped_summary() {
+        let _ = writeln!(out, "warning: {name}: {s}");
+    }
+    let rate = loaded.rate_or_error(input)?;
+    if let (true, Some(given), RecordingFormat::Memscal) =
+        (rec.has_time, input.rate_hz, input.format)
+    {
+        if (given - rate).abs() > 0.01 * rate {
+            let _ = writeln!(
+                out,
+                "warning: --rate-hz {given} ignored: the time column says {rate:.3} Hz"
+            );
+        }
+    }
+    let samples = &rec.samples;
+    let _ = writeln!(
+        out,
+        "{name}: {} samples at {rate:.2} Hz ({:.1} s), plan '{}', g = {} m/s²",
+        samples.len(),
+        duration_s(samples, 0, samples.len(), rate),
+        plan.name,
+        plan.gravity()
+    );
+    Ok(rate)
+}
+
+/// The segments `--segments` asks for: detected (saying what was ignored), the file's own
+/// sections, or a segments file.
+fn segments_for(
+    args: &FitArgs,
+    loaded: &input::Loaded,
+    rate: f64,
+    plan: &Plan,
+    out: &mut dyn Write,
+) -> Result<Vec<Segment>, Failure> {
+    let samples = &loaded.recording.samples;
+    let name = &loaded.name;
+    Ok(match &args.segments {
+        Segments::Auto => {
+            let det = detect(samples, rate, plan);
+            for r in &det.rejected {
+                let _ = writeln!(
+                    out,
+                    "  ignored {:.1}–{:.1} s: {}",
+                    samples[r.start].t_s,
+                    samples[r.end - 1].t_s,
+                    r.reason
+                );
+            }
+            det.segments
+        }
+        Segments::Parts => {
+            if loaded.sections.is_empty() {
+                return Err(Failure::error(format!(
+                "--segments parts: {name} names no sections (only imucal's pre-cut files, with a 'part' column, do)"
+            )));
+            }
+            loaded.sections.clone()
+        }
+        Segments::File(path) => read_segments(path, samples, rate, args.input.turn_deg)?,
+    })
+}
+
+/// Each segment on a line: its label, times and length.
+fn list_segments(segments: &[Segment], samples: &[Sample], out: &mut dyn Write) {
+    for (k, s) in segments.iter().enumerate() {
+        let _ = writeln!(
+            out,
+            "  segment {:>2}: {:<22} {:>9.1}–{:<9.1} s ({} samples)",
+            k + 1,
+            s.kind.label(),
+            samples[s.start].t_s,
+            samples[s.end - 1].t_s,
+            s.len()
+        );
+    }
+}
+
+/// The recording's SHA-256 on a thread of its own while the fit runs on the other core.
+fn hash_meanwhile(path: std::path::PathBuf) -> Option<std::thread::JoinHandle<Option<String>>> {
+    std::thread::Builder::new()
+        .name("recording-sha256".into())
+        .spawn(move || crate::io::sha::of_file(&path).ok())
+        .ok()
 }
 
 /// A noise record the session's own still segments contradict is refused: it would set every

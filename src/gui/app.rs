@@ -146,53 +146,8 @@ impl App {
                 calibration,
                 tolerance,
                 poses_only,
-            } => match super::verify::VerifyState::load(calibration, tolerance) {
-                Ok(mut state) => {
-                    // The plan the unit was calibrated on, whatever an earlier check used.
-                    let plan = s
-                        .verify
-                        .as_ref()
-                        .and_then(|v| v.calibration_plan.clone())
-                        .unwrap_or_else(|| s.plan.clone());
-                    let mut check = plan.clone();
-                    if *poses_only {
-                        check.gyroscope = None;
-                    }
-                    state.calibration_plan = Some(plan);
-                    let what = if *poses_only {
-                        "the six poses"
-                    } else {
-                        "the plan"
-                    };
-                    s.say(format!(
-                        "verification of {}: capture {what} again",
-                        state.source
-                    ));
-                    s.keep_calibration();
-                    s.verify = Some(state);
-                    s.restart_capture(check);
-                    s.error = None;
-                }
-                Err(e) => s.error = Some(e),
-            },
-            Action::NextUnit => {
-                let plan = s
-                    .verify
-                    .take()
-                    .and_then(|v| v.calibration_plan)
-                    .unwrap_or_else(|| s.plan.clone());
-                s.exported.clear();
-                s.calibrated = None;
-                s.noise = None;
-                s.restart_capture(plan);
-                // Another unit: its files and history must not be filed under the last one's
-                // serial, so the field is emptied and Export asks for it.
-                let last = std::mem::take(&mut self.settings.unit_serial);
-                s.say(format!(
-                    "next unit: same plan, same connection; type its serial number on Export                      (the last unit was {})",
-                    if last.trim().is_empty() { "unnamed" } else { last.trim() }
-                ));
-            }
+            } => start_verify(s, calibration, tolerance, *poses_only),
+            Action::NextUnit => next_unit(s, &mut self.settings),
             Action::UseNoise(n) => {
                 if s.noise.is_none() {
                     s.say(format!(
@@ -488,4 +443,64 @@ impl eframe::App for App {
     fn clear_color(&self, visuals: &egui::Visuals) -> [f32; 4] {
         visuals.panel_fill.to_normalized_gamma_f32()
     }
+}
+
+/// Load the calibration to verify and capture the plan it was made on again (its six poses
+/// alone when `poses_only`), keeping the calibration's own results apart.
+fn start_verify(s: &mut Session, calibration: &str, tolerance: &str, poses_only: bool) {
+    match super::verify::VerifyState::load(calibration, tolerance) {
+        Ok(mut state) => {
+            // The plan the unit was calibrated on, whatever an earlier check used.
+            let plan = s
+                .verify
+                .as_ref()
+                .and_then(|v| v.calibration_plan.clone())
+                .unwrap_or_else(|| s.plan.clone());
+            let mut check = plan.clone();
+            if poses_only {
+                check.gyroscope = None;
+            }
+            state.calibration_plan = Some(plan);
+            let what = if poses_only {
+                "the six poses"
+            } else {
+                "the plan"
+            };
+            s.say(format!(
+                "verification of {}: capture {what} again",
+                state.source
+            ));
+            s.keep_calibration();
+            s.verify = Some(state);
+            s.restart_capture(check);
+            s.error = None;
+        }
+        Err(e) => s.error = Some(e),
+    }
+}
+
+/// Another unit on the same plan and connection: the last one's captures, files, noise record
+/// and serial number set aside.
+fn next_unit(s: &mut Session, settings: &mut Settings) {
+    let plan = s
+        .verify
+        .take()
+        .and_then(|v| v.calibration_plan)
+        .unwrap_or_else(|| s.plan.clone());
+    s.exported.clear();
+    s.calibrated = None;
+    s.noise = None;
+    s.restart_capture(plan);
+    // Another unit: its files and history must not be filed under the last one's
+    // serial, so the field is emptied and Export asks for it.
+    let last = std::mem::take(&mut settings.unit_serial);
+    s.say(format!(
+        "next unit: same plan, same connection; type its serial number on Export (the last unit \
+         was {})",
+        if last.trim().is_empty() {
+            "unnamed"
+        } else {
+            last.trim()
+        }
+    ));
 }

@@ -300,6 +300,18 @@ pub fn calibrate(
         residuals: Vec::new(),
     };
     model.residuals = residuals(&model, samples, &a, plan);
+    warnings.extend(assignment_warnings(&a, rate_hz, t_ref, ref_plateau));
+    Ok(ThermalReport {
+        model,
+        reference,
+        assignment: a,
+        warnings,
+    })
+}
+
+/// What the assignment set aside or cut, and which plateau the top-level blocks are, in words.
+fn assignment_warnings(a: &Assignment, rate_hz: f64, t_ref: f64, ref_plateau: f64) -> Vec<String> {
+    let mut warnings = Vec::new();
     for (k, kind, cut) in &a.trimmed {
         warnings.push(format!(
             "segment {} ({}): {:.1} s of it lie on a ramp; the part on the plateau is used",
@@ -319,12 +331,7 @@ pub fn calibrate(
         "thermal: reference {t_ref} °C (the top-level blocks are the fit at the {ref_plateau} °C plateau); {} still window(s) off the holds feed the offset curves",
         a.ramp.len()
     ));
-    Ok(ThermalReport {
-        model,
-        reference,
-        assignment: a,
-        warnings,
-    })
+    warnings
 }
 
 /// The ordinary fit of the plateau nearest `t_ref`: what a calibration without temperature

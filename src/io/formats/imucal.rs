@@ -142,6 +142,39 @@ pub fn read(text: &str) -> Result<(Correction, Vec<String>), String> {
         return Err("imucal file: not a JSON object".into());
     };
     let mut warnings = Vec::new();
+    normalise(obj, &mut warnings)?;
+    let f: ImucalFile =
+        serde_json::from_value(v).map_err(|e| format!("imucal file: {}", clip(&e.to_string())))?;
+    for (name, m) in [
+        ("K_a", &f.K_a),
+        ("R_a", &f.R_a),
+        ("K_g", &f.K_g),
+        ("R_g", &f.R_g),
+        ("K_ga", &f.K_ga),
+    ] {
+        finite(name, m.as_flattened())?;
+    }
+    finite("b_a", &f.b_a)?;
+    finite("b_g", &f.b_g)?;
+    let (correction, units_known) = correction_of(&f, &mut warnings)?;
+    // With its input unit unknown (counts, most often) a scale of 1/208 is right: only the
+    // structure is checked then, and the warnings say the unit was assumed.
+    let scope = if units_known {
+        crate::io::calcheck::Scope::Sanity
+    } else {
+        crate::io::calcheck::Scope::Structural
+    };
+    crate::io::calcheck::check(&correction, crate::calib::plan::STANDARD_GRAVITY, scope)
+        .map_err(|e| format!("imucal file refused: {e}"))?;
+    Ok((correction, warnings))
+}
+
+/// The file brought to the 2.0.0 form (the form before it renamed `gyro_unit` and had no input
+/// units, said in `warnings`), and its calibration type checked.
+fn normalise(
+    obj: &mut serde_json::Map<String, serde_json::Value>,
+    warnings: &mut Vec<String>,
+) -> Result<(), String> {
     match obj.get("_format_version").and_then(|f| f.as_str()) {
         Some(FORMAT_VERSION) => {}
         Some(other) => {
@@ -178,19 +211,12 @@ pub fn read(text: &str) -> Result<(Correction, Vec<String>), String> {
         }
         None => return Err("imucal file: missing key 'cal_type'".into()),
     }
-    let f: ImucalFile =
-        serde_json::from_value(v).map_err(|e| format!("imucal file: {}", clip(&e.to_string())))?;
-    for (name, m) in [
-        ("K_a", &f.K_a),
-        ("R_a", &f.R_a),
-        ("K_g", &f.K_g),
-        ("R_g", &f.R_g),
-        ("K_ga", &f.K_ga),
-    ] {
-        finite(name, m.as_flattened())?;
-    }
-    finite("b_a", &f.b_a)?;
-    finite("b_g", &f.b_g)?;
+    Ok(())
+}
+
+/// The correction an imucal file describes, in SI, and whether its input units were named
+/// (an unnamed one is taken as the output unit, said in `warnings`).
+fn correction_of(f: &ImucalFile, warnings: &mut Vec<String>) -> Result<(Correction, bool), String> {
     let a_out = accel_si(&f.acc_unit).ok_or_else(|| {
         format!(
             "imucal file: acc_unit {} is not a unit memscal knows (m/s^2, g, mg)",
@@ -253,16 +279,7 @@ pub fn read(text: &str) -> Result<(Correction, Vec<String>), String> {
         gyro,
         gyro_from_accel: -(mg * matrix(&f.K_ga)) * (g_out / a_out),
     };
-    // With its input unit unknown (counts, most often) a scale of 1/208 is right: only the
-    // structure is checked then, and the warnings say the unit was assumed.
-    let scope = if units_known {
-        crate::io::calcheck::Scope::Sanity
-    } else {
-        crate::io::calcheck::Scope::Structural
-    };
-    crate::io::calcheck::check(&correction, crate::calib::plan::STANDARD_GRAVITY, scope)
-        .map_err(|e| format!("imucal file refused: {e}"))?;
-    Ok((correction, warnings))
+    Ok((correction, units_known))
 }
 
 /// Units of an imucal session CSV (imucal's example has m/s² and deg/s; raw sessions counts).
