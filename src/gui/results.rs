@@ -495,10 +495,16 @@ fn residual_bars(ui: &mut egui::Ui, f: &TriadFit) {
                 .width(0.7)
         })
         .collect();
+    // Not the card's figure: a pose whose |g| is right can still lean (its residual is the
+    // whole vector), so the chart says which it shows.
     ui.label(format!(
-        "{}: mean residual per pose and step, {unit}",
+        "{}: length of the mean residual vector per pose and step, {unit}",
         f.triad.name()
-    ));
+    ))
+    .on_hover_text(
+        "|corrected mean − reference| of each segment, all three axes: the card's |g| error is \
+         the error of the length alone, so a bar can be longer than the card's figure",
+    );
     // Nothing on it moves (no wheel, zoom or pan), so it needs no reset.
     egui_plot::Plot::new(format!("residuals {}", f.triad.name()))
         .height(18.0 * n as f32 + 40.0)

@@ -3,7 +3,7 @@
 //! use it.
 
 use crate::calib::core::samples::{rate_from_time, Sample};
-use crate::calib::plan::detect::{detect, Unusable};
+use crate::calib::plan::detect::{detect, OpenHold, Unusable};
 use crate::calib::plan::segments::{Segment, SegmentKind};
 use crate::calib::plan::Plan;
 use std::collections::BTreeSet;
@@ -221,58 +221,74 @@ impl Tracker {
             next_scan = next_scan.max(r.end + offset);
         }
         if let Some(open) = det.open.as_ref().filter(|o| !continues(o.start)) {
-            let start = open.start + offset;
-            match &open.kind {
-                Ok(kind) if self.waits_for_word(*kind) => {
-                    if self.reported.insert(start) {
-                        events.push(ProgressEvent::HeldAgain { kind: *kind });
-                    }
-                }
-                Ok(kind) => {
-                    let hold = match kind {
-                        SegmentKind::Pose { .. } => self.plan.accelerometer.hold_s,
-                        SegmentKind::Rate { .. } => {
-                            self.plan.gyroscope.as_ref().map_or(1.0, |g| g.hold_s)
-                        }
-                    };
-                    if open.held_s >= hold {
-                        // Held for the whole planned time: captured now, while the unit is
-                        // still, so the operator can move on at once.
-                        let seg = Segment {
-                            kind: *kind,
-                            start,
-                            end: samples.len(),
-                        };
-                        let again = self.record(seg);
-                        events.push(ProgressEvent::Captured {
-                            kind: *kind,
-                            held_s: open.held_s,
-                            again,
-                        });
-                        self.scan_from = samples.len();
-                        self.continuation = Some(samples.len());
-                        return events;
-                    }
-                    let fraction = (open.held_s / hold).min(1.0);
-                    let bucket = (fraction * 10.0) as u32;
-                    if self.last_holding != Some((start, bucket)) {
-                        self.last_holding = Some((start, bucket));
-                        events.push(ProgressEvent::Holding {
-                            kind: *kind,
-                            fraction,
-                            left_s: (hold - open.held_s).max(0.0),
-                        });
-                    }
-                }
-                Err(reason) => {
-                    if open.held_s > 2.0 && self.reported.insert(start) {
-                        events.push(ProgressEvent::NotUsable { reason: *reason });
-                    }
-                }
+            if self.on_open(open, offset, samples.len(), &mut events) {
+                return events;
             }
         }
         self.scan_from = next_scan;
         events
+    }
+
+    /// The run still under way at the end of the data (`len` samples so far, the window from
+    /// `offset`): held again, held long enough (captured now, while the unit is still: true), its
+    /// progress, or why it cannot be used.
+    fn on_open(
+        &mut self,
+        open: &OpenHold,
+        offset: usize,
+        len: usize,
+        events: &mut Vec<ProgressEvent>,
+    ) -> bool {
+        let start = open.start + offset;
+        match &open.kind {
+            Ok(kind) if self.waits_for_word(*kind) => {
+                if self.reported.insert(start) {
+                    events.push(ProgressEvent::HeldAgain { kind: *kind });
+                }
+            }
+            Ok(kind) => {
+                let hold = match kind {
+                    SegmentKind::Pose { .. } => self.plan.accelerometer.hold_s,
+                    SegmentKind::Rate { .. } => {
+                        self.plan.gyroscope.as_ref().map_or(1.0, |g| g.hold_s)
+                    }
+                };
+                if open.held_s >= hold {
+                    // Held for the whole planned time: captured now, while the unit is
+                    // still, so the operator can move on at once.
+                    let seg = Segment {
+                        kind: *kind,
+                        start,
+                        end: len,
+                    };
+                    let again = self.record(seg);
+                    events.push(ProgressEvent::Captured {
+                        kind: *kind,
+                        held_s: open.held_s,
+                        again,
+                    });
+                    self.scan_from = len;
+                    self.continuation = Some(len);
+                    return true;
+                }
+                let fraction = (open.held_s / hold).min(1.0);
+                let bucket = (fraction * 10.0) as u32;
+                if self.last_holding != Some((start, bucket)) {
+                    self.last_holding = Some((start, bucket));
+                    events.push(ProgressEvent::Holding {
+                        kind: *kind,
+                        fraction,
+                        left_s: (hold - open.held_s).max(0.0),
+                    });
+                }
+            }
+            Err(reason) => {
+                if open.held_s > 2.0 && self.reported.insert(start) {
+                    events.push(ProgressEvent::NotUsable { reason: *reason });
+                }
+            }
+        }
+        false
     }
 }
 
