@@ -360,38 +360,7 @@ pub fn fit(
     plan: &Plan,
     settings: &FitSettings,
 ) -> Result<FitReport, FitError> {
-    let bad: Vec<Refusal> = segments
-        .iter()
-        .enumerate()
-        .filter(|(_, s)| s.end > samples.len() || s.start >= s.end)
-        .map(|(k, s)| Refusal::BadSpan {
-            segment: k,
-            kind: s.kind,
-            start: s.start,
-            end: s.end,
-            samples: samples.len(),
-        })
-        .collect();
-    if !bad.is_empty() {
-        return Err(FitError::Refused(bad));
-    }
-    let mut refusals = pose_checks(samples, segments, &settings.limits);
-    refusals.extend(rate_checks(samples, segments));
-    // Before the rate steps are trusted: they are labelled by the sign the gyro itself reads,
-    // so only the moves can tell a reversed axis (k ≈ +1 there) from a right one.
-    let handedness = handedness::check(samples, &handedness::windows_of(segments), rate_hz);
-    refusals.extend(handedness.reversed().into_iter().map(Refusal::GyroReversed));
-    let acc_cov = coverage::accelerometer(segments, plan, settings.coverage);
-    let gyr_cov = coverage::gyroscope(segments, plan, settings.coverage);
-    refusals.extend(acc_cov.refusals.iter().cloned().map(Refusal::Coverage));
-    refusals.extend(gyr_cov.refusals.iter().cloned().map(Refusal::Coverage));
-    if !refusals.is_empty() {
-        return Err(FitError::Refused(refusals));
-    }
-    let mut warnings = coverage::repeated(segments);
-    warnings.extend(motion_checks(samples, segments));
-    warnings.extend(acc_cov.warnings.iter().map(|g| g.to_string()));
-    warnings.extend(gyr_cov.warnings.iter().map(|g| g.to_string()));
+    let (mut warnings, handedness) = checks(samples, rate_hz, segments, plan, settings)?;
     let has_rates = segments.iter().any(|s| !s.kind.is_pose());
     let gyro_scope = if plan.gyroscope.is_some() && has_rates {
         ModelScope::Full
@@ -410,13 +379,8 @@ pub fn fit(
     // Read before the gyroscope's references are set: the plain fit of the poses is enough to
     // point each mounting's axis (the full fit's 1σ are added to the gyroscope's below).
     let mountings = (gyro_scope == ModelScope::Full && !settings.nominal_axes)
-        .then(|| ls::fit(&acc.obs, ModelScope::Full, LsSettings::default()).ok())
-        .flatten()
-        .map(|e| crate::calib::estimate::mounting::read(samples, segments, &e.cal, plan.gravity()))
-        .map(|m| {
-            let record = settings.noise.as_ref().map(|r| r.of(Triad::Accelerometer));
-            with_mean_errors(m, samples, rate_hz, &acc.items, record, &holds)
-        });
+        .then(|| read_mountings(samples, rate_hz, segments, plan, settings, &acc, &holds))
+        .flatten();
     if let Some(m) = &mountings {
         warnings.extend(m.warnings.iter().cloned());
     }
@@ -464,6 +428,71 @@ pub fn fit(
         handedness,
         hold_curves: holds.into_curves(),
     })
+}
+
+/// Every check before the fit: spans inside the recording, the poses' and rates' labels, the
+/// gyroscope's handedness, the plan's coverage. A refusal names each problem; what passes
+/// returns the warnings so far and the handedness verdict.
+fn checks(
+    samples: &[Sample],
+    rate_hz: f64,
+    segments: &[Segment],
+    plan: &Plan,
+    settings: &FitSettings,
+) -> Result<(Vec<String>, handedness::Handedness), FitError> {
+    let bad: Vec<Refusal> = segments
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| s.end > samples.len() || s.start >= s.end)
+        .map(|(k, s)| Refusal::BadSpan {
+            segment: k,
+            kind: s.kind,
+            start: s.start,
+            end: s.end,
+            samples: samples.len(),
+        })
+        .collect();
+    if !bad.is_empty() {
+        return Err(FitError::Refused(bad));
+    }
+    let mut refusals = pose_checks(samples, segments, &settings.limits);
+    refusals.extend(rate_checks(samples, segments));
+    // Before the rate steps are trusted: they are labelled by the sign the gyro itself reads,
+    // so only the moves can tell a reversed axis (k ≈ +1 there) from a right one.
+    let handedness = handedness::check(samples, &handedness::windows_of(segments), rate_hz);
+    refusals.extend(handedness.reversed().into_iter().map(Refusal::GyroReversed));
+    let acc_cov = coverage::accelerometer(segments, plan, settings.coverage);
+    let gyr_cov = coverage::gyroscope(segments, plan, settings.coverage);
+    refusals.extend(acc_cov.refusals.iter().cloned().map(Refusal::Coverage));
+    refusals.extend(gyr_cov.refusals.iter().cloned().map(Refusal::Coverage));
+    if !refusals.is_empty() {
+        return Err(FitError::Refused(refusals));
+    }
+    let mut warnings = coverage::repeated(segments);
+    warnings.extend(motion_checks(samples, segments));
+    warnings.extend(acc_cov.warnings.iter().map(|g| g.to_string()));
+    warnings.extend(gyr_cov.warnings.iter().map(|g| g.to_string()));
+    Ok((warnings, handedness))
+}
+
+/// Each rate-table mounting's axis read from the accelerometer's plain fit of the poses (enough
+/// to point it; the full fit's 1σ reach the gyroscope through the shared errors), with the
+/// error of that reading; `None` when the poses cannot be fitted.
+fn read_mountings(
+    samples: &[Sample],
+    rate_hz: f64,
+    segments: &[Segment],
+    plan: &Plan,
+    settings: &FitSettings,
+    acc: &Prepared,
+    holds: &crate::calib::estimate::uncertainty::HoldCurves,
+) -> Option<crate::calib::estimate::mounting::Mountings> {
+    let e = ls::fit(&acc.obs, ModelScope::Full, LsSettings::default()).ok()?;
+    let m = crate::calib::estimate::mounting::read(samples, segments, &e.cal, plan.gravity());
+    let record = settings.noise.as_ref().map(|r| r.of(Triad::Accelerometer));
+    Some(with_mean_errors(
+        m, samples, rate_hz, &acc.items, record, holds,
+    ))
 }
 
 /// What every triad's fit reads.
@@ -610,8 +639,42 @@ fn fit_triad(
     let residual_rms = quality::overall_rms(&residuals);
     let rejections = quality::check_limits(&ls, triad, &settings.limits, plan.gravity());
     let mut warnings: Vec<String> = outcome.notes.iter().map(|n| n.to_string()).collect();
+    warnings.extend(method_warnings(
+        triad,
+        scope,
+        &ls,
+        [&rls.estimate, &ft.refined],
+        &items,
+        obs.len(),
+    ));
+    Ok(TriadFit {
+        triad,
+        ls,
+        rls,
+        ft,
+        items,
+        residuals,
+        residual_rms,
+        warnings,
+        rejections,
+        noise,
+    })
+}
+
+/// What a triad's result needs said: rates that were not steady (RLS and FT assume them), a
+/// method that differs from LS by over 3σ (and why, where known), axes whose segment means
+/// scatter beyond their noise.
+fn method_warnings(
+    triad: Triad,
+    scope: ModelScope,
+    ls: &ls::Estimate,
+    others: [&ls::Estimate; 2],
+    items: &[(usize, Segment, SegmentStats)],
+    n_obs: usize,
+) -> Vec<String> {
+    let mut warnings = Vec::new();
     let unsteady = match triad {
-        Triad::Gyroscope => unsteady_rates(&items),
+        Triad::Gyroscope => unsteady_rates(items),
         Triad::Accelerometer => None,
     };
     let rls_why = match &unsteady {
@@ -628,8 +691,8 @@ fn fit_triad(
              assume a constant one, so their gyroscope figures are not comparable"
         ));
     }
-    for (name, other, why) in [("RLS", &rls.estimate, rls_why), ("FT", &ft.refined, "")] {
-        let agree = quality::agreement(&ls, other);
+    for (name, other, why) in [("RLS", others[0], rls_why), ("FT", others[1], "")] {
+        let agree = quality::agreement(ls, other);
         let (k, worst) = agree
             .iter()
             .enumerate()
@@ -644,9 +707,7 @@ fn fit_triad(
         }
     }
     for (i, m) in ls.misfit.iter().enumerate() {
-        let dof = obs
-            .len()
-            .saturating_sub(if scope == ModelScope::Full { 4 } else { 1 });
+        let dof = n_obs.saturating_sub(if scope == ModelScope::Full { 4 } else { 1 });
         if dof > 0 && *m * dof as f64 > ls::chi2_q99(dof) {
             warnings.push(format!(
                 "{}: the segment means of axis {} scatter {:.1}× more than the noise explains \
@@ -658,18 +719,7 @@ fn fit_triad(
             ));
         }
     }
-    Ok(TriadFit {
-        triad,
-        ls,
-        rls,
-        ft,
-        items,
-        residuals,
-        residual_rms,
-        warnings,
-        rejections,
-        noise,
-    })
+    warnings
 }
 
 /// Set each axis's `MountingAxis::mean_var` from the accelerometer's noise model, as its fit

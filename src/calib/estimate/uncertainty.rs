@@ -715,25 +715,10 @@ pub fn fit_ls(
         if hand.is_none() {
             // A fixture tilts too, a little: at every level its tilt is in the error model of
             // every parameter, not only in the axis whose scatter happened to show it.
-            let tilt = fixture_tilt(obs, &axial, &errors, variogram.as_ref(), cx.gravity)?;
-            if tilt > 0.0 {
-                let tilted = tilted_errors(&errors, &axial, tilt, cx.gravity);
-                estimate = ls::fit_with_drift(
-                    obs,
-                    &tilted,
-                    variogram.as_ref(),
-                    cx.scope,
-                    Weighting::Counts,
-                )?;
-                let noisiest = errors
-                    .iter()
-                    .map(|e| e.reading_var.max())
-                    .fold(0.0, f64::max);
-                if (cx.gravity * tilt).powi(2) > noisiest {
-                    notes.push(Note::FixtureTilt {
-                        tilt_deg: tilt.to_degrees(),
-                    });
-                }
+            let drift = variogram.as_ref();
+            if let Some((tilted, tilt)) = fixture_fit(obs, &axial, &errors, drift, cx, &mut notes)?
+            {
+                estimate = tilted;
                 fixture_tilt_deg = Some(tilt.to_degrees());
                 counts_std = Some(estimate.std);
             }
@@ -754,19 +739,7 @@ pub fn fit_ls(
             worst_off_deg: read.worst_off_deg(),
         });
     }
-    if summary.source != NoiseSource::BlockMeans {
-        notes.push(Note::Source {
-            triad: cx.triad,
-            source: summary.source,
-        });
-    }
-    if summary.floor_share.iter().any(|s| *s > FLOOR_NOTE) {
-        notes.push(Note::Quantised {
-            triad: cx.triad,
-            step: summary.step,
-            floor_share: summary.floor_share,
-        });
-    }
+    notes.extend(noise_notes(cx.triad, &summary));
     Ok(LsOutcome {
         estimate,
         summary,
@@ -775,6 +748,55 @@ pub fn fit_ls(
         counts_std,
         notes,
     })
+}
+
+/// The fixture's own tilt, estimated from the poses' cross components, in the error model: the
+/// fit with it and the tilt (rad), or `None` when the poses show none. Noted when the tilt
+/// exceeds the noisiest reading's own scatter.
+fn fixture_fit(
+    obs: &[Observation],
+    axial: &[(usize, f64)],
+    errors: &[MeanError],
+    drift: Option<&ls::Variogram>,
+    cx: &LsContext,
+    notes: &mut Vec<Note>,
+) -> Result<Option<(ls::Estimate, f64)>, LsError> {
+    let tilt = fixture_tilt(obs, axial, errors, drift, cx.gravity)?;
+    if tilt <= 0.0 {
+        return Ok(None);
+    }
+    let tilted = tilted_errors(errors, axial, tilt, cx.gravity);
+    let estimate = ls::fit_with_drift(obs, &tilted, drift, cx.scope, Weighting::Counts)?;
+    let noisiest = errors
+        .iter()
+        .map(|e| e.reading_var.max())
+        .fold(0.0, f64::max);
+    if (cx.gravity * tilt).powi(2) > noisiest {
+        notes.push(Note::FixtureTilt {
+            tilt_deg: tilt.to_degrees(),
+        });
+    }
+    Ok(Some((estimate, tilt)))
+}
+
+/// What the noise model behind the 1σ needs said: where it came from when not the segments'
+/// block means, and a quantisation floor that dominates an axis.
+fn noise_notes(triad: Triad, summary: &NoiseSummary) -> Vec<Note> {
+    let mut out = Vec::new();
+    if summary.source != NoiseSource::BlockMeans {
+        out.push(Note::Source {
+            triad,
+            source: summary.source,
+        });
+    }
+    if summary.floor_share.iter().any(|s| *s > FLOOR_NOTE) {
+        out.push(Note::Quantised {
+            triad,
+            step: summary.step,
+            floor_share: summary.floor_share,
+        });
+    }
+    out
 }
 
 /// A noise model read from an Allan curve: white noise plus a sum of Gauss–Markov processes
