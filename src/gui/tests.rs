@@ -124,10 +124,17 @@ fn whole_wizard_on_the_simulated_imu_exports_the_truth_and_verifies() {
     // The card comes first: the defaults suit the simulated unit, in-sample.
     h.get_by_label_contains("PASS: all");
     h.get_by_label_contains("Simulated unit");
-    click(&mut h, "Next: export");
+    let exported = export_and_check_the_truth(&mut h, dir.path());
+    verify_quick_check_and_next_unit(&mut h, &exported);
+}
+
+/// Export (after a refusal without a serial number) into a folder made for it, and check the
+/// files against the simulated unit's truth; the files written, in the order Export lists them.
+fn export_and_check_the_truth(h: &mut Harness<'static, App>, dir: &std::path::Path) -> Vec<String> {
+    click(h, "Next: export");
     assert_eq!(h.state().step, Step::Export);
     // A folder that does not exist yet is created.
-    let out = dir.path().join("new").join("folder");
+    let out = dir.join("new").join("folder");
     h.state_mut().settings.export_dir = out.display().to_string();
     // Without a serial nothing is written, the button says why, and so does a direct action.
     h.state_mut().settings.unit_serial = "  ".into();
@@ -143,7 +150,7 @@ fn whole_wizard_on_the_simulated_imu_exports_the_truth_and_verifies() {
     assert!(said.contains("serial number is empty"), "{said}");
     h.state_mut().settings.unit_serial = "SN 7/A".into();
     h.step();
-    click(&mut h, "Write the files");
+    click(h, "Write the files");
     let exported = h.state().session.exported.clone();
     assert_eq!(exported.len(), 4, "{:?}", h.state().session.error);
     assert!(exported[0].contains("SN_7_A_"), "{exported:?}");
@@ -177,12 +184,18 @@ fn whole_wizard_on_the_simulated_imu_exports_the_truth_and_verifies() {
         crate::io::recording::read_csv_file(std::path::Path::new(&exported[1]), None).unwrap();
     assert!(rec.samples.len() > 50_000 && rec.samples.len() <= h.state().session.samples.len());
     assert!(exported[2].ends_with(".h") && exported[3].ends_with(".imucal.json"));
+    exported
+}
+
+/// Verify with the calibration just written (the plan, then the six poses only), then start
+/// the next unit on the whole plan under no serial.
+fn verify_quick_check_and_next_unit(h: &mut Harness<'static, App>, exported: &[String]) {
     // Verify: a fresh capture of the plan with the calibration just written passes.
-    click(&mut h, "Verify this unit");
+    click(h, "Verify this unit");
     assert_eq!(h.state().step, Step::Poses);
     // While the verification captures, the calibration's Results can still be read, and
     // visiting them starts no fit on the new capture.
-    click(&mut h, "5 Results");
+    click(h, "5 Results");
     assert_eq!(h.state().step, Step::Results);
     h.get_by_label_contains("The calibration under verification");
     h.get_by_label_contains("PASS: all");
@@ -192,14 +205,14 @@ fn whole_wizard_on_the_simulated_imu_exports_the_truth_and_verifies() {
     // During a verification the capture tabs say so (issue 22 item 7).
     for _ in 0..3 {
         h.step();
-        click(&mut h, "3 Accelerometer poses (verification)");
+        click(h, "3 Accelerometer poses (verification)");
         if h.state().step == Step::Poses {
             break;
         }
     }
     assert_eq!(h.state().step, Step::Poses);
-    capture_plan(&mut h);
-    click(&mut h, "Next: verification");
+    capture_plan(h);
+    click(h, "Next: verification");
     assert_eq!(h.state().step, Step::Verify);
     let v = h.state().session.verify.as_ref().unwrap();
     let result = v.result.clone().unwrap();
@@ -215,11 +228,11 @@ fn whole_wizard_on_the_simulated_imu_exports_the_truth_and_verifies() {
         Some(result.checks.len())
     );
     // The quick check: the poses alone, no rate table.
-    click(&mut h, "Quick check: the six poses only");
+    click(h, "Quick check: the six poses only");
     assert_eq!(h.state().step, Step::Poses);
     assert!(h.state().session.plan.gyroscope.is_none());
-    capture_poses(&mut h, &SignedAxis::ALL);
-    click(&mut h, "Next: verification");
+    capture_poses(h, &SignedAxis::ALL);
+    click(h, "Next: verification");
     assert_eq!(h.state().step, Step::Verify);
     let quick = h
         .state()
@@ -231,7 +244,7 @@ fn whole_wizard_on_the_simulated_imu_exports_the_truth_and_verifies() {
     assert!(quick.passed(), "{:#?}", quick.failures());
     assert!(quick.checks.iter().all(|c| !c.name.contains("rate error")));
     // The next unit is calibrated on the whole plan again, and not under the last serial.
-    click(&mut h, "Calibrate the next unit");
+    click(h, "Calibrate the next unit");
     assert_eq!(h.state().step, Step::Poses);
     assert!(h.state().session.tracker.captured.is_empty());
     assert!(h.state().session.plan.gyroscope.is_some());

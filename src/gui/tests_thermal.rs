@@ -240,24 +240,29 @@ fn a_chamber_session_through_export_corrects_a_held_out_session_at_0_and_50_c() 
     let file: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&cal).unwrap()).unwrap();
     assert!(file.get("thermal").is_some(), "a thermal block");
-    // The judged criterion: a separate session at 0 and 50 °C, corrected by `memscal apply`.
+    held_out_at_0_and_50_c_is_corrected(&cal, dir.path());
+}
+
+/// The judged criterion: a separate session at 0 and 50 °C, corrected by `memscal apply` with
+/// the calibration `cal`, within 5 mm/s² on every pose and 0.05 °/s on every rate step.
+fn held_out_at_0_and_50_c_is_corrected(cal: &std::path::Path, dir: &std::path::Path) {
     let held_out = [0.0, 50.0];
     let plan = judged_plan(&held_out);
     let (raw, segments) = held_out_session(&plan, &held_out);
-    let rec = dir.path().join("held_out.csv");
+    let rec = dir.join("held_out.csv");
     crate::io::files::write_with(&rec, |f| {
         let mut w = CsvWriter::new(f, true)?;
         raw.iter().try_for_each(|s| w.write(s))?;
         w.flush()
     })
     .unwrap();
-    let out = dir.path().join("corrected.csv");
+    let out = dir.join("corrected.csv");
     let input = Input {
         recording: Some(rec),
         ..Input::default()
     };
     let mut said = Vec::new();
-    crate::cmd::apply::run(&cal, &input, &out, &mut said).unwrap();
+    crate::cmd::apply::run(cal, &input, &out, &mut said).unwrap();
     let said = String::from_utf8_lossy(&said);
     assert!(!said.contains("warning"), "{said}");
     let corrected = read_csv_file(&out, None).unwrap().samples;
