@@ -166,6 +166,21 @@ pub fn time_series(
             .on_hover_text(RESET_TIP)
             .clicked();
     });
+    // A dragged or zoomed view stays where it was put while the stream runs on: say so, or the
+    // chart looks frozen.
+    let moved_id = egui::Id::unique("live charts moved");
+    if !reset
+        && ui
+            .ctx()
+            .data(|d| d.get_temp::<bool>(moved_id))
+            .unwrap_or(false)
+    {
+        ui.colored_label(
+            super::poses::HOLDING,
+            "A chart was moved or zoomed, so it no longer follows the stream: \
+             Reset the view (or double-click it) to follow it again.",
+        );
+    }
     let end = if settings.paused {
         *frozen_end
     } else {
@@ -217,15 +232,10 @@ pub fn time_series(
             }
             p.auto_bounds().all()
         });
-    // A dragged or zoomed view stays where it was put while the stream runs on: say so, or the
-    // chart looks frozen.
-    if !(accel.inner && gyro.inner) {
-        ui.colored_label(
-            super::poses::HOLDING,
-            "A chart was moved or zoomed, so it no longer follows the stream: \
-             Reset the view (or double-click it) to follow it again.",
-        );
-    }
+    // Said above the charts on the next frame (below them it was off the page, under the
+    // gyroscope's chart), from what this frame's charts report.
+    let moved = !(accel.inner && gyro.inner);
+    ui.ctx().data_mut(|d| d.insert_temp(moved_id, moved));
 }
 
 /// Grid lines at 1-2-5 steps, about four labelled ones over the visible range: egui_plot's
