@@ -87,13 +87,7 @@ pub fn run(args: &CalibrateArgs, out: &mut dyn Write) -> Result<(), Failure> {
         return calibrate_free(args, &plan, out).map_err(kept);
     }
     let captured = capture(&args.port, &args.link, &args.units, &plan, out).map_err(kept)?;
-    let mut metadata = args.metadata.clone();
-    metadata.recording = args
-        .link
-        .record
-        .as_ref()
-        .map(|p| p.display().to_string())
-        .unwrap_or_default();
+    let mut metadata = with_recording(args);
     metadata.recording_sha256 = args
         .link
         .record
@@ -537,13 +531,7 @@ fn calibrate_free(args: &CalibrateArgs, plan: &Plan, out: &mut dyn Write) -> Res
     outcome?;
     let rate = crate::calib::core::samples::rate_from_time(&cap.samples)
         .ok_or_else(|| Failure::error("too few samples to tell the rate"))?;
-    let mut metadata = args.metadata.clone();
-    metadata.recording = args
-        .link
-        .record
-        .as_ref()
-        .map(|p| p.display().to_string())
-        .unwrap_or_default();
+    let metadata = with_recording(args);
     let job = super::free::FreeJob {
         plan,
         out: &args.out,
@@ -552,4 +540,16 @@ fn calibrate_free(args: &CalibrateArgs, plan: &Plan, out: &mut dyn Write) -> Res
     };
     super::free::fit_recording(&cap.samples, rate, &super::job::Segments::Auto, &job, out)
         .map(|_| ())
+}
+
+/// The session's metadata naming the recording `--record` wrote (empty without one).
+fn with_recording(args: &CalibrateArgs) -> crate::io::calfile::Metadata {
+    let mut metadata = args.metadata.clone();
+    metadata.recording = args
+        .link
+        .record
+        .as_ref()
+        .map(|p| p.display().to_string())
+        .unwrap_or_default();
+    metadata
 }
