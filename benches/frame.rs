@@ -7,8 +7,8 @@ use egui_kittest::Harness;
 use memscal::calib::plan::Plan;
 use memscal::calib::sim::{simulate_plan, SimConfig, Truth};
 use memscal::gui::app::App;
-use memscal::gui::settings::Settings;
-use memscal::gui::wizard::Step;
+use memscal::gui::state::settings::Settings;
+use memscal::gui::state::wizard::Step;
 use std::time::Instant;
 
 fn app_with_history() -> App {

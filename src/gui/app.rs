@@ -2,21 +2,21 @@
 //! log. Pages only read the session and return an [`Action`]; this file carries it out and asks
 //! [`wizard::next`] for the step that follows.
 
-use super::session::{FitState, Session};
-use super::settings::Settings;
-use super::wizard::{self, Action, Step};
+use crate::gui::state::session::{FitState, Session};
+use crate::gui::state::settings::Settings;
+use crate::gui::state::wizard::{self, Action, Step};
 use std::time::Duration;
 
 /// Each page's own state that is not kept between runs.
 #[derive(Default)]
 pub struct Forms {
-    pub connect: super::connect::Form,
-    pub plan: super::plan_step::Form,
-    pub capture: super::poses::Form,
-    pub results: super::results::Form,
-    pub export: super::export::Form,
-    pub noise: super::noise_step::Form,
-    pub free: super::free_step::Form,
+    pub connect: crate::gui::pages::connect::Form,
+    pub plan: crate::gui::pages::plan_step::Form,
+    pub capture: crate::gui::pages::poses::Form,
+    pub results: crate::gui::pages::results::Form,
+    pub export: crate::gui::pages::export::Form,
+    pub noise: crate::gui::pages::noise_step::Form,
+    pub free: crate::gui::pages::free_step::Form,
 }
 
 /// The whole wizard.
@@ -29,7 +29,7 @@ pub struct App {
     pub session: Session,
     pub forms: Forms,
     /// Drives the wizard by itself (demonstrations, screenshots).
-    pub autopilot: Option<super::autopilot::Autopilot>,
+    pub autopilot: Option<crate::gui::autopilot::Autopilot>,
     /// The Disconnect button was pressed: keep or discard what was captured?
     asking_disconnect: bool,
     /// Cancel was pressed: really drop the captures?
@@ -100,35 +100,37 @@ impl App {
             Action::Redo(k) => s.redo(*k),
             Action::UndoRedo => s.undo_redo(),
             Action::CaptureAgain(k) => s.capture_again(*k),
-            Action::PosesDone if super::dynamic_step::planned(s) => {}
+            Action::PosesDone if crate::gui::pages::dynamic_step::planned(s) => {}
             Action::PosesDone if s.poses_complete() && s.plan.gyroscope.is_none() => {
                 finish_capture(s, &self.settings)
             }
             Action::TableStep => s.table_step(),
             Action::RunTable => s.table_auto = true,
             Action::StopTable => s.stop_table(),
-            Action::RatesDone if super::dynamic_step::planned(s) => s.table_auto = false,
+            Action::RatesDone if crate::gui::pages::dynamic_step::planned(s) => {
+                s.table_auto = false
+            }
             Action::RatesDone if !s.table_turning() => {
                 s.table_auto = false;
                 finish_capture(s, &self.settings);
             }
-            Action::Oscillate => super::dynamic_step::oscillate(s),
+            Action::Oscillate => crate::gui::pages::dynamic_step::oscillate(s),
             Action::RunOscillations => s.dynstep.auto = true,
-            Action::DynamicDone if !super::dynamic_step::oscillating(s) => {
+            Action::DynamicDone if !crate::gui::pages::dynamic_step::oscillating(s) => {
                 s.dynstep.auto = false;
                 finish_capture(s, &self.settings);
             }
             Action::Refit => s.start_fit(),
             Action::SetChamber(t) => s.command(crate::calib::sim::Command::Chamber(*t)),
             Action::NextPlateau => s.next_plateau(),
-            Action::TurnFree { clip_gyro } => super::free_step::turn(s, *clip_gyro),
+            Action::TurnFree { clip_gyro } => crate::gui::pages::free_step::turn(s, *clip_gyro),
             Action::Write => write(s, &self.settings),
             Action::Certificate(cal) => {
                 if cal.is_none() {
                     write(s, &self.settings);
                 }
                 if let Some(c) = cal.clone().or_else(|| s.exported.first().cloned()) {
-                    super::records::certificate(s, &self.settings, &c);
+                    crate::gui::pages::records::certificate(s, &self.settings, &c);
                 }
             }
             Action::ExportAndVerify => {
@@ -176,7 +178,7 @@ impl App {
             matches!(self.step, Step::Poses | Step::Rates) && !self.session.plan.is_free();
         self.session.background(capturing);
         if self.step == Step::Dynamic {
-            super::dynamic_step::background(&mut self.session);
+            crate::gui::pages::dynamic_step::background(&mut self.session);
         }
         if self.step == Step::Results
             && !self.session.results_kept()
@@ -221,8 +223,11 @@ impl App {
             // Always one row, empty or not, so the page below does not jump under the mouse.
             let error = self.session.error.clone().unwrap_or_default();
             ui.horizontal(|ui| {
-                ui.set_min_height(super::poses::ROW);
-                ui.colored_label(super::poses::REJECTED, super::plain(&error));
+                ui.set_min_height(crate::gui::pages::poses::ROW);
+                ui.colored_label(
+                    crate::gui::pages::poses::REJECTED,
+                    crate::gui::plain(&error),
+                );
             });
         });
         egui::Panel::bottom("log").frame(bare).show(ui, |ui| {
@@ -251,16 +256,16 @@ impl App {
     fn page(&mut self, ui: &mut egui::Ui) -> Option<Action> {
         let (s, st, f) = (&self.session, &mut self.settings, &mut self.forms);
         match self.step {
-            Step::Connect => super::connect::ui(ui, s, st, &mut f.connect),
-            Step::Plan => super::plan_step::ui(ui, s, st, &mut f.plan),
-            Step::Poses if s.plan.is_free() => super::free_step::ui(ui, s, &mut f.free),
-            Step::Poses => super::poses::ui(ui, s, st, &mut f.capture),
-            Step::Rates => super::rates::ui(ui, s, st, &mut f.capture),
-            Step::Dynamic => super::dynamic_step::ui(ui, s),
-            Step::Results => super::results::ui(ui, s, st, &mut f.results),
-            Step::Export => super::export::ui(ui, s, st, &mut f.export),
-            Step::Verify => super::verify::ui(ui, s, st),
-            Step::Noise => super::noise_step::ui(ui, s, st, &mut f.noise),
+            Step::Connect => crate::gui::pages::connect::ui(ui, s, st, &mut f.connect),
+            Step::Plan => crate::gui::pages::plan_step::ui(ui, s, st, &mut f.plan),
+            Step::Poses if s.plan.is_free() => crate::gui::pages::free_step::ui(ui, s, &mut f.free),
+            Step::Poses => crate::gui::pages::poses::ui(ui, s, st, &mut f.capture),
+            Step::Rates => crate::gui::pages::rates::ui(ui, s, st, &mut f.capture),
+            Step::Dynamic => crate::gui::pages::dynamic_step::ui(ui, s),
+            Step::Results => crate::gui::pages::results::ui(ui, s, st, &mut f.results),
+            Step::Export => crate::gui::pages::export::ui(ui, s, st, &mut f.export),
+            Step::Verify => crate::gui::pages::verify::ui(ui, s, st),
+            Step::Noise => crate::gui::pages::noise_step::ui(ui, s, st, &mut f.noise),
         }
     }
 
@@ -283,7 +288,9 @@ impl App {
                 let current = step == self.step;
                 let open = wizard::reachable(step, s);
                 let title = match step {
-                    Step::Poses if s.plan.is_free() => super::free_step::TAB.to_string(),
+                    Step::Poses if s.plan.is_free() => {
+                        crate::gui::pages::free_step::TAB.to_string()
+                    }
                     Step::Poses | Step::Rates | Step::Dynamic if s.verify.is_some() => {
                         format!("{} (verification)", step.title())
                     }
@@ -308,7 +315,7 @@ impl App {
         }
         let mut out = None;
         ui.horizontal(|ui| {
-            ui.label(super::plain(&self.session.connection));
+            ui.label(crate::gui::plain(&self.session.connection));
             if !self.asking_disconnect {
                 if ui.button("Disconnect").clicked() {
                     // One question at a time.
@@ -400,12 +407,12 @@ pub fn cancel_question(s: &Session) -> String {
 
 /// Write the files and keep their names, or the error.
 fn write(s: &mut Session, settings: &Settings) {
-    match super::export::write_files(s, settings) {
+    match crate::gui::pages::export::write_files(s, settings) {
         Ok(files) => {
             s.say(format!("written: {}", files.join(", ")));
             s.exported = files;
             s.error = None;
-            super::records::record_export(s, settings);
+            crate::gui::pages::records::record_export(s, settings);
         }
         Err(e) => s.error = Some(e),
     }
@@ -415,8 +422,8 @@ fn write(s: &mut Session, settings: &Settings) {
 /// verification, or the fit.
 fn finish_capture(s: &mut Session, settings: &Settings) {
     if s.verify.is_some() {
-        super::verify::finish(s);
-        super::records::record_verification(s, settings);
+        crate::gui::pages::verify::finish(s);
+        crate::gui::pages::records::record_verification(s, settings);
     } else {
         s.start_fit();
     }
@@ -448,7 +455,7 @@ impl eframe::App for App {
 /// Load the calibration to verify and capture the plan it was made on again (its six poses
 /// alone when `poses_only`), keeping the calibration's own results apart.
 fn start_verify(s: &mut Session, calibration: &str, tolerance: &str, poses_only: bool) {
-    match super::verify::VerifyState::load(calibration, tolerance) {
+    match crate::gui::pages::verify::VerifyState::load(calibration, tolerance) {
         Ok(mut state) => {
             // The plan the unit was calibrated on, whatever an earlier check used.
             let plan = s

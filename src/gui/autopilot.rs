@@ -2,10 +2,10 @@
 //! takes the README's screenshots (`memscal gui --autopilot`). It sends the same actions the
 //! pages do, a moment after each step appears, and says which step it is on.
 
-use super::session::{FitState, Session};
-use super::settings::Settings;
-use super::wizard::{Action, Step};
 use crate::calib::plan::segments::SegmentKind;
+use crate::gui::state::session::{FitState, Session};
+use crate::gui::state::settings::Settings;
+use crate::gui::state::wizard::{Action, Step};
 use std::time::{Duration, Instant};
 
 /// The wizard's own operator.
@@ -51,7 +51,7 @@ impl Autopilot {
             Step::Plan => st.plan().ok().map(|p| Action::StartPoses(Box::new(p))),
             Step::Poses => self.pose(s),
             Step::Rates => self.rate(s),
-            Step::Dynamic => super::dynamic_step::autopilot(s),
+            Step::Dynamic => crate::gui::pages::dynamic_step::autopilot(s),
             Step::Results => match &s.fit {
                 FitState::Done(r) if r.accepted() => Some(Action::ToExport),
                 _ => None,

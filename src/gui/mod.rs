@@ -3,31 +3,10 @@
 //! `wizard.rs` decides the steps, `app.rs` carries the actions out.
 
 pub mod app;
-pub mod assets;
 pub mod autopilot;
-pub mod bode;
-pub mod connect;
-pub mod dynamic_step;
-pub mod export;
-pub mod free_live;
-pub mod free_results;
-pub mod free_step;
-pub mod globe;
-pub mod noise_step;
-pub mod plan_step;
-pub mod plots;
-pub mod poses;
-pub mod previous;
-pub mod rates;
-pub mod records;
-pub mod results;
-pub mod session;
-pub mod settings;
-pub mod source;
-pub mod thermal_step;
-pub mod tracking;
-pub mod verify;
-pub mod wizard;
+pub mod pages;
+pub mod state;
+pub mod widgets;
 
 use crate::calib::plan::Plan;
 pub use app::App;
@@ -72,7 +51,7 @@ pub fn run(speed: f64, autopilot: bool, plan: Option<(String, Plan)>) -> eframe:
             let mut app = App::new(settings, speed);
             if let Some((spec, plan)) = &plan {
                 // As the Plan page's Load does; a preset's name is not a path to show there.
-                if !plan_step::is_preset(spec) {
+                if !pages::plan_step::is_preset(spec) {
                     app.settings.plan_path = spec.clone();
                 }
                 app.settings.apply_plan(plan);
@@ -106,17 +85,3 @@ fn software_renderer(cc: &eframe::CreationContext) -> bool {
 
 #[cfg(test)]
 mod tests;
-#[cfg(test)]
-mod tests_dynamic;
-#[cfg(test)]
-mod tests_dynstep;
-#[cfg(test)]
-mod tests_free;
-#[cfg(test)]
-mod tests_noise;
-#[cfg(test)]
-mod tests_records;
-#[cfg(test)]
-mod tests_thermal;
-#[cfg(test)]
-mod tests_walk;

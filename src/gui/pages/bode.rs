@@ -80,9 +80,9 @@ pub fn summary(a: &AxisResponse) -> String {
 /// The Bode plots, one pair per driven axis, under the result's reference note.
 pub fn ui(ui: &mut egui::Ui, r: &DynamicResult) {
     ui.strong("Frequency response (oscillating table)");
-    ui.label(super::plain(r.reference_note()));
+    ui.label(crate::gui::plain(r.reference_note()));
     for a in r.axes.iter().flatten() {
-        ui.label(super::plain(&summary(a)));
+        ui.label(crate::gui::plain(&summary(a)));
         let name = AXIS_NAMES[a.axis];
         let curve = model_curve(a);
         let measured: Vec<[f64; 3]> = a
@@ -108,9 +108,11 @@ pub fn ui(ui: &mut egui::Ui, r: &DynamicResult) {
                         .map(|p| [p[0], p[k + 1]])
                         .collect()
                 };
-                let reset = super::plots::reset_row(col, format!("gyro {name} {what}"));
-                let p = super::plots::plot(format!("bode {name} {what}"), 150.0, reset);
-                super::plots::log_axis(p, false)
+                let reset =
+                    crate::gui::widgets::plots::reset_row(col, format!("gyro {name} {what}"));
+                let p =
+                    crate::gui::widgets::plots::plot(format!("bode {name} {what}"), 150.0, reset);
+                crate::gui::widgets::plots::log_axis(p, false)
                     .x_axis_label("frequency, Hz")
                     .y_axis_label(unit)
                     .show(col, |p| {

@@ -1,8 +1,8 @@
 //! Step 1: choose the unit (a serial port or the simulated IMU), say who and what.
 
-use super::session::Session;
-use super::settings::{AccelChoice, GyroChoice, ProtocolChoice, Settings};
-use super::wizard::Action;
+use crate::gui::state::session::Session;
+use crate::gui::state::settings::{AccelChoice, GyroChoice, ProtocolChoice, Settings};
+use crate::gui::state::wizard::Action;
 use crate::io::reader::list_ports;
 
 /// The Connect page's own state.
@@ -19,7 +19,7 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
     ui.add_enabled_ui(!open, |ui| {
         ui.radio_value(&mut st.use_sim, true, "Simulated IMU (no hardware)");
         if st.use_sim {
-            super::dynamic_step::sim_rate_field(ui, st);
+            crate::gui::pages::dynamic_step::sim_rate_field(ui, st);
         }
         ui.radio_value(&mut st.use_sim, false, "Serial port");
         if !st.use_sim {
@@ -156,12 +156,12 @@ fn preview(ui: &mut egui::Ui, s: &Session) {
             ));
             let n = x.accel.norm() / g;
             if !(0.8..=1.2).contains(&n) {
-                ui.colored_label(super::poses::REJECTED, format!("|accel| reads {n:.3} g at rest, not 1 g: check the accelerometer unit and the column map"));
+                ui.colored_label(crate::gui::pages::poses::REJECTED, format!("|accel| reads {n:.3} g at rest, not 1 g: check the accelerometer unit and the column map"));
             }
         }
         None => match s.silent() {
             Some(why) => {
-                ui.colored_label(super::poses::REJECTED, why);
+                ui.colored_label(crate::gui::pages::poses::REJECTED, why);
             }
             None => {
                 ui.label("no sample decoded yet");

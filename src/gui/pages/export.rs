@@ -1,11 +1,11 @@
 //! Step 6: the calibration file and the raw recording, named from the serial number and date,
 //! written atomically into a folder that is created if need be.
 
-use super::connect::labelled;
-use super::session::{FitState, Session};
-use super::settings::Settings;
-use super::wizard::Action;
 use crate::calib::estimate::fit::Method;
+use crate::gui::pages::connect::labelled;
+use crate::gui::state::session::{FitState, Session};
+use crate::gui::state::settings::Settings;
+use crate::gui::state::wizard::Action;
 use crate::io::calfile::{CalibrationFile, Metadata};
 use crate::io::recording::CsvWriter;
 use crossbeam_channel::Receiver;
@@ -75,12 +75,12 @@ pub fn write_files(s: &Session, st: &Settings) -> Result<Vec<String>, String> {
     let p = paths(st);
     std::fs::create_dir_all(&st.export_dir).map_err(|e| format!("{}: {e}", st.export_dir))?;
     // A free fit's recording is what it was fitted on (the stream went on after).
-    let samples = match super::free_results::fitted_samples(&s.fit) {
+    let samples = match crate::gui::pages::free_results::fitted_samples(&s.fit) {
         Some(n) => &s.samples[..n.min(s.samples.len())],
         None => &s.samples[..],
     };
     // The recording first: the calibration names its hash.
-    let table = super::dynamic_step::table_column(s).map(|t| &t[..samples.len()]);
+    let table = crate::gui::pages::dynamic_step::table_column(s).map(|t| &t[..samples.len()]);
     write_recording(&p.rec, samples, table).map_err(|e| format!("{}: {e}", p.rec.display()))?;
     let metadata = Metadata {
         unit_serial: st.unit_serial.clone(),
@@ -103,7 +103,7 @@ pub fn write_files(s: &Session, st: &Settings) -> Result<Vec<String>, String> {
             metadata,
         ),
         // As `memscal fit --plan free` writes it (frame: accelerometer).
-        fit => super::free_results::file(fit, &s.plan, samples, metadata)
+        fit => crate::gui::pages::free_results::file(fit, &s.plan, samples, metadata)
             .ok_or("nothing to export: no accepted fit")?,
     };
     // A chamber session's temperature model goes into the file, as `fit` writes it.
@@ -182,7 +182,7 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
     }
     if s.is_sim() {
         ui.colored_label(
-            super::results::SIMULATED,
+            crate::gui::pages::results::SIMULATED,
             "Simulated unit: the files say so in their notes.",
         );
     }
@@ -211,7 +211,7 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
     }
     if !named {
         ui.colored_label(
-            super::poses::REJECTED,
+            crate::gui::pages::poses::REJECTED,
             "Unit serial number is empty: type the serial printed on this unit.",
         );
     }
@@ -249,10 +249,10 @@ fn fields(ui: &mut egui::Ui, st: &mut Settings, form: &mut Form, free: bool) {
     if !free {
         labelled(ui, "Method for the top-level blocks", |ui| {
             egui::ComboBox::from_id_salt("method")
-            .selected_text(super::results::method_words(st.method))
+            .selected_text(crate::gui::pages::results::method_words(st.method))
             .show_ui(ui, |ui| {
                 for m in Method::ALL {
-                    ui.selectable_value(&mut st.method, m, super::results::method_words(m));
+                    ui.selectable_value(&mut st.method, m, crate::gui::pages::results::method_words(m));
                 }
             })
             .response
@@ -281,7 +281,7 @@ fn fields(ui: &mut egui::Ui, st: &mut Settings, form: &mut Form, free: bool) {
         ui.text_edit_singleline(&mut st.operator)
     });
     labelled(ui, "Notes", |ui| ui.text_edit_singleline(&mut st.notes));
-    super::records::fields(ui, st);
+    crate::gui::pages::records::fields(ui, st);
 }
 
 fn sanitize(s: &str) -> String {

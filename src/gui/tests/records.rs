@@ -3,12 +3,12 @@
 //! the previous calibration of the same serial is shown beside the new one, a parameter moved
 //! by more than 3σ marked.
 
-use super::app::App;
-use super::session::FitState;
-use super::settings::Settings;
-use super::wizard::Step;
 use crate::calib::core::axis::SignedAxis;
 use crate::calib::plan::segments::SegmentKind;
+use crate::gui::app::App;
+use crate::gui::state::session::FitState;
+use crate::gui::state::settings::Settings;
+use crate::gui::state::wizard::Step;
 use crate::io::history::{CalibrationRecord, Filter, Store, Target};
 use egui_kittest::kittest::Queryable;
 use egui_kittest::Harness;
@@ -93,7 +93,7 @@ fn certificate_from_results_and_the_previous_calibration_with_a_moved_parameter(
     h.step();
     h.get_by_label_contains("No earlier calibration of SN-REC-1");
     let s = &h.state().session;
-    let cert = super::records::certificate_path(std::path::Path::new(&s.exported[0]));
+    let cert = crate::gui::pages::records::certificate_path(std::path::Path::new(&s.exported[0]));
     let page = std::fs::read_to_string(&cert).unwrap();
     assert!(page.contains("SN-REC-1") && page.contains("SIMULATED UNIT"));
     assert!(page.contains("table 3"));
@@ -127,7 +127,7 @@ fn true_calibration(dir: &std::path::Path, serial: &str) -> std::path::PathBuf {
     use crate::io::calfile::TriadBlock;
     let truth = crate::calib::sim::Truth::random(1);
     let mut cal: serde_json::Value =
-        serde_json::from_str(include_str!("../../tests/golden/cal.json")).unwrap();
+        serde_json::from_str(include_str!("../../../tests/golden/cal.json")).unwrap();
     for (name, triad, t) in [
         ("accelerometer", Triad::Accelerometer, truth.accel),
         ("gyroscope", Triad::Gyroscope, truth.gyro),
@@ -160,11 +160,12 @@ fn verify_with_what_is_captured_counts_the_missing_rate_steps_as_not_measured() 
     };
     let mut h = harness(settings);
     click(&mut h, "Connect");
-    h.state_mut().apply(super::wizard::Action::StartVerify {
-        calibration: cal.display().to_string(),
-        tolerance: String::new(),
-        poses_only: false,
-    });
+    h.state_mut()
+        .apply(crate::gui::state::wizard::Action::StartVerify {
+            calibration: cal.display().to_string(),
+            tolerance: String::new(),
+            poses_only: false,
+        });
     h.step();
     assert_eq!(h.state().step, Step::Poses, "{:?}", h.state().session.error);
     for p in SignedAxis::ALL {
@@ -188,7 +189,7 @@ fn verify_with_what_is_captured_counts_the_missing_rate_steps_as_not_measured() 
     assert_eq!(h.query_all_by_label("FAIL").count(), 0);
     assert!(h.query_by_label_contains("±0.0000").is_none());
     // The same in the file beside the calibration, bound to it …
-    let saved = super::verify::result_path(&cal);
+    let saved = crate::gui::pages::verify::result_path(&cal);
     let file: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&saved).unwrap()).unwrap();
     assert_eq!(file["verdict"], said);
@@ -215,7 +216,8 @@ fn verify_with_what_is_captured_counts_the_missing_rate_steps_as_not_measured() 
     assert_eq!((v[0].entry.checks, v[0].entry.failures), (12, 0));
     // … and on the certificate.
     click(&mut h, "Certificate");
-    let page = std::fs::read_to_string(super::records::certificate_path(&cal)).unwrap_or_default();
+    let page = std::fs::read_to_string(crate::gui::pages::records::certificate_path(&cal))
+        .unwrap_or_default();
     assert!(page.contains(said), "{:?}", h.state().session.error);
     assert!(page.contains("class=\"verdict pass\""));
     assert_eq!(

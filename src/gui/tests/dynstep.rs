@@ -7,17 +7,17 @@
 //! For time the live plan has four frequencies (2, 10, 40 and 80 Hz) of 4 s each per mounting,
 //! not the eight of 8 s; the two ends of the band are among them.
 
-use super::app::App;
-use super::session::FitState;
-use super::settings::{Preset, Settings};
-use super::tests::{click, until};
-use super::wizard::Step;
 use crate::calib::core::axis::SignedAxis;
 use crate::calib::dynamic::freqresp::LowPassModel;
 use crate::calib::plan::segments::SegmentKind;
 use crate::calib::plan::DynamicPlan;
 use crate::calib::sim::dynamic::tests::truth_response;
 use crate::calib::sim::Truth;
+use crate::gui::app::App;
+use crate::gui::state::session::FitState;
+use crate::gui::state::settings::{Preset, Settings};
+use crate::gui::state::wizard::Step;
+use crate::gui::tests::{click, until};
 use egui_kittest::kittest::Queryable;
 use egui_kittest::Harness;
 use std::time::{Duration, Instant};
@@ -40,7 +40,7 @@ fn settings(rate_hz: f64) -> Settings {
 }
 
 fn harness(st: Settings, speed: f64) -> Harness<'static, App> {
-    let mut h = super::tests::harness(speed);
+    let mut h = crate::gui::tests::harness(speed);
     h.state_mut().settings = st;
     h
 }
@@ -122,7 +122,7 @@ fn the_oscillating_table_on_the_live_unit_exports_the_simulated_response() {
     h.get_by_label_contains("12 of 12 oscillations captured");
     h.get_by_label("All oscillations captured.");
     until(&mut h, 20.0, "the table at rest", |a| {
-        !super::dynamic_step::oscillating(&a.session)
+        !crate::gui::pages::dynamic_step::oscillating(&a.session)
     });
     click(&mut h, "Next: results");
     assert_eq!(h.state().step, Step::Results);
@@ -171,7 +171,7 @@ fn check_response(cal: &serde_json::Value) {
         .map(|v| v.as_f64().unwrap())
         .collect();
     assert_eq!(freqs, vec![2.0, 10.0, 40.0, 80.0]);
-    let truth = super::dynamic_step::sim_dynamics();
+    let truth = crate::gui::pages::dynamic_step::sim_dynamics();
     // Worst |error| of gain (relative), phase (°), delay (ms), bandwidth (relative).
     let mut worst = [0.0f64; 4];
     for (i, m) in truth.axes.iter().enumerate() {
@@ -252,8 +252,8 @@ fn a_plan_faster_than_the_unit_samples_is_refused_on_the_plan_page() {
 
 #[test]
 fn the_oscillating_table_comes_after_the_rates_and_before_the_results() {
-    use super::session::Session;
-    use super::wizard::{next, Action};
+    use crate::gui::state::session::Session;
+    use crate::gui::state::wizard::{next, Action};
     let mut s = Session::new(1.0);
     let mut plan = settings(1000.0).plan().unwrap();
     s.restart_capture(plan.clone());
@@ -278,7 +278,7 @@ fn the_oscillating_table_comes_after_the_rates_and_before_the_results() {
 
 #[test]
 fn the_table_column_stays_beside_the_samples() {
-    let mut run = super::dynamic_step::DynamicRun::default();
+    let mut run = crate::gui::pages::dynamic_step::DynamicRun::default();
     // 3 samples with a table value each, then 2 without, then 2 of which only the first has one.
     run.sync_table(0, &[1.0, 2.0, 3.0], 3);
     run.sync_table(3, &[], 5);
@@ -297,7 +297,7 @@ fn the_table_column_stays_beside_the_samples() {
 /// Feed `seconds` of the unit into the session as the stream would, with its table column or
 /// without, and let the Dynamic page's background work see it pass by pass (every 0.1 s).
 fn feed(
-    s: &mut super::session::Session,
+    s: &mut crate::gui::state::session::Session,
     imu: &mut crate::calib::sim::SimImu,
     seconds: f64,
     table: bool,
@@ -310,7 +310,7 @@ fn feed(
         s.push_samples(&samples);
         let column = if table { &column[..] } else { &[] };
         s.dynstep.sync_table(before, column, s.samples.len());
-        super::dynamic_step::background(s);
+        crate::gui::pages::dynamic_step::background(s);
     }
 }
 
@@ -335,7 +335,7 @@ fn live_capture(table: bool) {
         amplitude_dps: 100.0,
         hold_s: 2.0,
     }));
-    let mut s = super::session::Session::new(1.0);
+    let mut s = crate::gui::state::session::Session::new(1.0);
     s.restart_capture(plan);
     let config = SimConfig {
         rate_hz: 500.0,
@@ -349,7 +349,7 @@ fn live_capture(table: bool) {
     assert!(s.dynstep.captured.is_empty(), "{:?}", s.dynstep.captured);
     let why = s.dynstep.rejection.clone().expect("a reason");
     assert!(why.contains("5 Hz"), "{why}");
-    assert!(!super::dynamic_step::oscillating(&s));
+    assert!(!crate::gui::pages::dynamic_step::oscillating(&s));
     for (f, cycles) in [(5.0, 16), (20.0, 61)] {
         oscillate(&mut imu, f, cycles);
         feed(&mut s, &mut imu, 1.2 + f64::from(cycles) / f + 1.0, table);
@@ -367,7 +367,7 @@ fn live_capture(table: bool) {
         );
         assert!(seg.cycles as f64 >= 2.0 * f, "{seg:?}");
     }
-    let result = super::dynamic_step::estimate(&s).expect("an estimate");
+    let result = crate::gui::pages::dynamic_step::estimate(&s).expect("an estimate");
     assert_eq!(result.with_reference, table);
     let z = result.axes[2].as_ref().unwrap();
     assert_eq!(z.samples.len(), 2);
@@ -386,7 +386,7 @@ fn without_the_table_column_the_live_capture_measures_the_gain_only() {
 
 #[test]
 fn a_tiny_1_sigma_is_printed_to_its_own_digits_not_as_zero() {
-    use super::bode::with_std;
+    use crate::gui::pages::bode::with_std;
     assert_eq!(with_std(72.123_456, 0.001_23, 2), "72.1235 ± 0.0012");
     assert_eq!(with_std(2.0, 0.5, 3), "2.000 ± 0.500");
     assert_eq!(with_std(1.0, f64::NAN, 2), "1.00 ± NaN");

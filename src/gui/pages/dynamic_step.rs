@@ -7,10 +7,6 @@
 //! The table's rate comes with the samples (`table_dps`: the simulated table, or a text
 //! unit's `table` column); without it only the gain is measured, and the result says so.
 
-use super::poses::{DONE, HOLDING, REJECTED, ROW, TODO};
-use super::session::Session;
-use super::settings::{duration_text, Settings};
-use super::wizard::Action;
 use crate::calib::core::axis::{SignedAxis, AXIS_NAMES};
 use crate::calib::core::samples::rate_from_time;
 use crate::calib::dynamic::{
@@ -20,6 +16,10 @@ use crate::calib::dynamic::{
 use crate::calib::plan::{DynamicPlan, Plan};
 use crate::calib::sim::dynamic::GyroDynamics;
 use crate::calib::sim::Command;
+use crate::gui::pages::poses::{DONE, HOLDING, REJECTED, ROW, TODO};
+use crate::gui::state::session::Session;
+use crate::gui::state::settings::{duration_text, Settings};
+use crate::gui::state::wizard::Action;
 use egui_plot::{Line, PlotPoints};
 
 /// The table's line in the live view: apart from the three gyro axes' colours.
@@ -191,7 +191,7 @@ pub fn background(s: &mut Session) {
     let captured = scan(s, &d);
     if !captured.is_empty() {
         // As for a pose or a rate step: a new capture makes the last fit stale.
-        s.fit = super::session::FitState::Idle;
+        s.fit = crate::gui::state::session::FitState::Idle;
         s.fit_started = false;
     }
     for line in captured {
@@ -361,13 +361,13 @@ pub fn plan_row(ui: &mut egui::Ui, st: &mut Settings) {
     });
     if drop {
         st.dynamic = None;
-        st.preset = super::settings::Preset::Custom;
+        st.preset = crate::gui::state::settings::Preset::Custom;
     }
 }
 
 /// The Connect page's sample rate of the simulated unit.
 pub fn sim_rate_field(ui: &mut egui::Ui, st: &mut Settings) {
-    super::connect::labelled(ui, "Simulated sample rate", |ui| {
+    crate::gui::pages::connect::labelled(ui, "Simulated sample rate", |ui| {
         egui::ComboBox::from_id_salt("sim rate")
             .selected_text(format!("{} Hz", sim_rate_hz(st)))
             .show_ui(ui, |ui| {
@@ -526,7 +526,7 @@ fn status_row(ui: &mut egui::Ui, s: &Session) {
         } else if oscillating(s) {
             ui.colored_label(HOLDING, "the table moves: waiting for whole cycles…");
         } else if let Some(r) = &s.dynstep.rejection {
-            ui.colored_label(REJECTED, super::plain(r));
+            ui.colored_label(REJECTED, crate::gui::plain(r));
         }
     });
 }
@@ -544,8 +544,8 @@ fn live_plot(ui: &mut egui::Ui, s: &Session, d: &DynamicPlan) {
     let n = ((span * s.rate_hz()) as usize).min(s.samples.len());
     let from = s.samples.len() - n;
     let recent = &s.samples[from..];
-    let reset = super::plots::reset_row(ui, "gyro and table over the last cycles");
-    super::plots::plot("dynamic live", 220.0, reset)
+    let reset = crate::gui::widgets::plots::reset_row(ui, "gyro and table over the last cycles");
+    crate::gui::widgets::plots::plot("dynamic live", 220.0, reset)
         .x_axis_label("time, s")
         .y_axis_label("°/s")
         .show(ui, |p| {
@@ -571,7 +571,7 @@ fn live_plot(ui: &mut egui::Ui, s: &Session, d: &DynamicPlan) {
                     .collect();
                 p.line(
                     Line::new(format!("gyro {}", AXIS_NAMES[k]), PlotPoints::new(pts))
-                        .color(super::plots::colour(3 + k)),
+                        .color(crate::gui::widgets::plots::colour(3 + k)),
                 );
             }
         });

@@ -2,13 +2,13 @@
 //! the signs and words, and every disabled control saying why (egui_kittest: the harness steps
 //! frames; nothing here waits on wall time but the simulated unit's samples).
 
-use super::app::App;
-use super::session::FitState;
-use super::tests::{click, harness, until};
-use super::wizard::Step;
 use crate::calib::free::sim::{simulate_free, FreeSim};
 use crate::calib::plan::Plan;
 use crate::calib::sim::{Command, Truth};
+use crate::gui::app::App;
+use crate::gui::state::session::FitState;
+use crate::gui::state::wizard::Step;
+use crate::gui::tests::{click, harness, until};
 use egui::accesskit::Role;
 use egui_kittest::kittest::{by, NodeT, Queryable};
 use egui_kittest::Harness;
@@ -64,7 +64,10 @@ fn the_wheel_over_a_plot_scrolls_the_page_and_ctrl_wheel_zooms_the_plot() {
         a.session.samples.len() > 400
     });
     h.step();
-    assert!(auto_bounds(&h, super::plots::ACCEL_PLOT), "no live plot");
+    assert!(
+        auto_bounds(&h, crate::gui::widgets::plots::ACCEL_PLOT),
+        "no live plot"
+    );
     let heading = "Accelerometer: hold the unit still in each pose";
     let top = h.get_by_label(heading).rect().top();
     // The accelerometer plot lies under the row of channel toggles and its reset button.
@@ -74,7 +77,7 @@ fn the_wheel_over_a_plot_scrolls_the_page_and_ctrl_wheel_zooms_the_plot() {
     let moved = top - h.get_by_label(heading).rect().top();
     assert!(moved > 30.0, "the page scrolled by {moved} points");
     assert!(
-        auto_bounds(&h, super::plots::ACCEL_PLOT),
+        auto_bounds(&h, crate::gui::widgets::plots::ACCEL_PLOT),
         "the wheel moved the plot"
     );
     // Ctrl+wheel zooms the plot under the pointer; the reset brings its automatic view back.
@@ -83,7 +86,7 @@ fn the_wheel_over_a_plot_scrolls_the_page_and_ctrl_wheel_zooms_the_plot() {
     let top = h.get_by_label(heading).rect().top();
     wheel(&mut h, over_plot, -120.0, true);
     assert!(
-        !auto_bounds(&h, super::plots::ACCEL_PLOT),
+        !auto_bounds(&h, crate::gui::widgets::plots::ACCEL_PLOT),
         "Ctrl+wheel did not zoom"
     );
     assert_eq!(
@@ -94,7 +97,10 @@ fn the_wheel_over_a_plot_scrolls_the_page_and_ctrl_wheel_zooms_the_plot() {
     h.get_all_by_label("Reset the view").next().unwrap().click();
     h.step();
     h.step();
-    assert!(auto_bounds(&h, super::plots::ACCEL_PLOT), "not reset");
+    assert!(
+        auto_bounds(&h, crate::gui::widgets::plots::ACCEL_PLOT),
+        "not reset"
+    );
 }
 
 /// A free session's Results from a simulated session fitted offline (the live flow has its
@@ -104,13 +110,15 @@ fn free_results(h: &mut Harness<'static, App>) -> crate::calib::free::FreeReport
     let session = simulate_free(&sim, Truth::random(7), 7);
     let mut plan = Plan::free();
     plan.free = Some(Box::new(sim.plan()));
-    let outcome = super::free_results::fit_free(&session.samples, &plan).unwrap();
+    let outcome = crate::gui::pages::free_results::fit_free(&session.samples, &plan).unwrap();
     let report = (**outcome.result.as_ref().unwrap()).clone();
     let app = h.state_mut();
     app.session.restart_capture(plan);
     app.session.push_samples(&session.samples);
     app.session.fit_started = true;
-    app.session.fit = FitState::Free(super::free_results::FreeFit::Done(Box::new(outcome)));
+    app.session.fit = FitState::Free(crate::gui::pages::free_results::FreeFit::Done(Box::new(
+        outcome,
+    )));
     app.step = Step::Results;
     h.step();
     h.step();
@@ -127,14 +135,14 @@ fn free_results_get_the_pass_card_with_both_figures_in_the_fixture_units() {
     let mg = r.figures.norm_rms_mps2 * 1e3 / crate::calib::plan::STANDARD_GRAVITY;
     let mrad = r.figures.move_rms_deg.to_radians() * 1e3;
     let shown = texts(&h);
-    let norm = super::results::against(mg, 2.039, "mg");
+    let norm = crate::gui::pages::results::against(mg, 2.039, "mg");
     assert!(
         shown
             .iter()
             .any(|t| t.starts_with(&norm) && t.ends_with("(limit 2.0 mg)")),
         "{norm} not in {shown:?}"
     );
-    let moved = super::results::against(mrad, 17.45, "mrad");
+    let moved = crate::gui::pages::results::against(mrad, 17.45, "mrad");
     assert!(
         shown
             .iter()
@@ -159,17 +167,17 @@ fn free_results_get_the_pass_card_with_both_figures_in_the_fixture_units() {
 fn a_free_figure_over_its_limit_fails_the_card() {
     let mut h = harness(1.0);
     let r = free_results(&mut h);
-    let tight = super::free_results::FreeLimits {
+    let tight = crate::gui::pages::free_results::FreeLimits {
         norm_rms_mps2: r.figures.norm_rms_mps2 / 2.0,
         move_rms_deg: 10.0,
     };
-    let f = super::free_results::figures(&r, &tight);
+    let f = crate::gui::pages::free_results::figures(&r, &tight);
     assert!(!f[0].pass() && f[1].pass());
-    let exact = super::free_results::FreeLimits {
+    let exact = crate::gui::pages::free_results::FreeLimits {
         norm_rms_mps2: r.figures.norm_rms_mps2,
         move_rms_deg: r.figures.move_rms_deg,
     };
-    assert!(super::free_results::figures(&r, &exact)
+    assert!(crate::gui::pages::free_results::figures(&r, &exact)
         .iter()
         .all(|f| f.pass()));
 }

@@ -3,13 +3,13 @@
 //! chamber has settled — and, on Results, each offset and scale against temperature with the
 //! fitted curve and each plateau's own fit as a point.
 
-use super::poses::{DONE, TODO};
-use super::session::Session;
-use super::wizard::Action;
 use crate::calib::core::samples::Sample;
 use crate::calib::plan::segments::Segment;
 use crate::calib::plan::Plan;
 use crate::calib::thermal::{PlateauPoint, ThermalModel};
+use crate::gui::pages::poses::{DONE, TODO};
+use crate::gui::state::session::Session;
+use crate::gui::state::wizard::Action;
 use crossbeam_channel::Receiver;
 use egui::Color32;
 use egui_plot::{Line, PlotPoints, Points};
@@ -122,11 +122,11 @@ pub fn status_text(s: &Session) -> String {
 /// The plan page's total for a chamber plan: the plan is held at every plateau.
 pub fn hold_time_text(plan: &Plan) -> Option<String> {
     let n = plan.thermal.as_ref()?.temperatures_c.len();
-    let once = super::settings::hold_time_s(plan);
+    let once = crate::gui::state::settings::hold_time_s(plan);
     Some(format!(
         "Total hold time: {}: {} at each of {n} chamber plateaus (moving the unit, the chamber's ramps and settling not counted).",
-        super::settings::duration_text(once * n as f64),
-        super::settings::duration_text(once)
+        crate::gui::state::settings::duration_text(once * n as f64),
+        crate::gui::state::settings::duration_text(once)
     ))
 }
 
@@ -240,7 +240,7 @@ pub fn results(ui: &mut egui::Ui, s: &Session) {
     ui.columns(2, |cols| {
         for (k, (title, f, get)) in curves.iter().enumerate() {
             let ui = &mut cols[k % 2];
-            let reset = super::plots::reset_row(ui, *title);
+            let reset = crate::gui::widgets::plots::reset_row(ui, *title);
             plot(ui, m, points, title, *f, *get, reset);
         }
     });
@@ -269,7 +269,7 @@ fn plot(
         Color32::from_rgb(0, 160, 0),
         Color32::from_rgb(40, 110, 220),
     ];
-    super::plots::plot(format!("thermal {title}"), 180.0, reset)
+    crate::gui::widgets::plots::plot(format!("thermal {title}"), 180.0, reset)
         .x_axis_label("°C")
         .show(ui, |p| {
             for i in 0..3 {

@@ -1,12 +1,12 @@
 //! The wizard driven like a technician would, on the simulated IMU (egui_kittest, no window).
 
-use super::app::App;
-use super::session::FitState;
-use super::settings::Settings;
-use super::wizard::{Action, Step};
 use crate::calib::core::axis::SignedAxis;
 use crate::calib::plan::segments::SegmentKind;
 use crate::calib::sim::{Command, Truth};
+use crate::gui::app::App;
+use crate::gui::state::session::FitState;
+use crate::gui::state::settings::Settings;
+use crate::gui::state::wizard::{Action, Step};
 use egui_kittest::kittest::{NodeT, Queryable};
 use egui_kittest::Harness;
 use std::time::{Duration, Instant};
@@ -220,7 +220,7 @@ fn verify_quick_check_and_next_unit(h: &mut Harness<'static, App>, exported: &[S
     assert!(result.checks.len() >= 6 + 24 + 6, "{}", result.checks.len());
     h.get_by_label_contains("PASS: all");
     // Saved beside the calibration, and it reads back.
-    let saved = super::verify::result_path(std::path::Path::new(&exported[0]));
+    let saved = crate::gui::pages::verify::result_path(std::path::Path::new(&exported[0]));
     let back: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&saved).unwrap()).unwrap();
     assert_eq!(
@@ -389,8 +389,8 @@ fn a_finished_pose_held_again_asks_first() {
     // Right after the capture, still in +x: a neutral word on what is next, no alarm.
     until(&mut h, 20.0, "the next-pose hint", |a| {
         matches!(
-            super::poses::pose_hint(&a.session),
-            Some(super::poses::Hint::Next(_))
+            crate::gui::pages::poses::pose_hint(&a.session),
+            Some(crate::gui::pages::poses::Hint::Next(_))
         )
     });
     h.step();
@@ -438,8 +438,8 @@ fn the_stillness_meter_on_a_rate_step_speaks_of_the_steady_rate() {
     // Bounded and formatted, always: never the raw ratio.
     for _ in 0..100 {
         if let Some(s) = h.state().session.stillness() {
-            assert!(s.ratio.is_finite() && s.ratio <= super::session::Stillness::MAX);
-            let (text, _) = super::poses::stillness_text(&s);
+            assert!(s.ratio.is_finite() && s.ratio <= crate::gui::state::session::Stillness::MAX);
+            let (text, _) = crate::gui::pages::poses::stillness_text(&s);
             assert!(text.len() < 80, "{text}");
         }
         h.step();
@@ -651,7 +651,7 @@ fn a_bad_column_map_shows_in_the_preview_before_any_capture() {
     h.state_mut().settings.use_sim = false;
     h.state_mut().settings.port = slave.name().unwrap();
     // The unit sends g, the settings say m/s².
-    h.state_mut().settings.accel_unit = super::settings::AccelChoice::Mps2;
+    h.state_mut().settings.accel_unit = crate::gui::state::settings::AccelChoice::Mps2;
     h.step();
     click(&mut h, "Open and preview");
     std::thread::sleep(Duration::from_millis(300));
@@ -704,7 +704,7 @@ fn a_missing_port_is_said_not_crashed() {
 fn engine_messages_render_with_the_built_in_fonts() {
     // Every message the engine can send is shown as it is: its symbols must be in the fonts
     // (egui draws a placeholder box for a missing glyph, so rendering alone proves nothing).
-    let text = super::plain("σ²/|u|² T⁻¹c → Hᵀ ≥ ≤ ≈ χ² √ ± ° µ … − ×");
+    let text = crate::gui::plain("σ²/|u|² T⁻¹c → Hᵀ ≥ ≤ ≈ χ² √ ± ° µ … − ×");
     let shown = text.clone();
     let mut h = Harness::new_ui(move |ui| {
         ui.label(shown.clone());
@@ -873,7 +873,7 @@ fn a_poses_only_result_says_the_gyro_scale_and_misalignment_were_not_estimated()
     let mut h = harness(40.0);
     h.state_mut()
         .settings
-        .choose_preset(super::settings::Preset::Poses);
+        .choose_preset(crate::gui::state::settings::Preset::Poses);
     h.step();
     connect_and_plan(&mut h);
     capture_poses(&mut h, &SignedAxis::ALL);
@@ -922,3 +922,11 @@ fn a_poses_only_result_says_the_gyro_scale_and_misalignment_were_not_estimated()
     };
     assert_eq!(again.accel.ls.cal, fitted);
 }
+
+mod dynamic;
+mod dynstep;
+mod free;
+mod noise;
+mod records;
+mod thermal;
+mod walk;

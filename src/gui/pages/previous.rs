@@ -1,9 +1,9 @@
 //! A section of the Results page: the unit's previous calibration from the history beside the
 //! new one, each parameter's change against its 1σ, those that moved by more than 3σ marked.
 
-use super::session::ResultsView;
-use super::settings::Settings;
 use crate::calib::estimate::fit::FitReport;
+use crate::gui::state::session::ResultsView;
+use crate::gui::state::settings::Settings;
 use crate::io::calfile::{CalibrationFile, Metadata};
 use crate::io::history::compare::{self, Change, MOVED_SIGMA};
 use crate::io::history::Filter;
@@ -51,7 +51,7 @@ fn same_calibration(a: &CalibrationFile, b: &CalibrationFile) -> bool {
 
 /// Look the previous calibration of `serial` up and compare it with `new`.
 pub fn look_up(st: &Settings, new: &CalibrationFile) -> Option<Result<Option<Previous>, String>> {
-    let store = super::records::open(st)?;
+    let store = crate::gui::pages::records::open(st)?;
     Some(store.and_then(|mut store| {
         let filter = Filter {
             serial: Some(new.metadata.unit_serial.clone()),
@@ -109,8 +109,8 @@ pub fn section(
         }
         Some(Err(e)) => {
             ui.colored_label(
-                super::poses::REJECTED,
-                format!("History not read: {}", super::plain(e)),
+                crate::gui::pages::poses::REJECTED,
+                format!("History not read: {}", crate::gui::plain(e)),
             );
         }
         Some(Ok(None)) => {
@@ -186,7 +186,7 @@ fn row(ui: &mut egui::Ui, c: &Change) {
     ui.monospace(format!("{:+.d$} ± {:.d$} {unit}", a.value, a.sigma));
     ui.monospace(format!("{:+.d$} {unit} ({:.1} σ)", c.delta, c.ratio));
     if c.moved() {
-        ui.colored_label(super::poses::REJECTED, "MOVED");
+        ui.colored_label(crate::gui::pages::poses::REJECTED, "MOVED");
     } else {
         ui.label("");
     }

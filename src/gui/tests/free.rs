@@ -3,13 +3,13 @@
 //! after another with the simulated unit's button, a move that clips the gyroscope, Results,
 //! Export; the exported calibration against the unit's truth, frame-free.
 
-use super::app::App;
-use super::session::FitState;
-use super::source::Source;
-use super::tests::{click, harness, until};
-use super::wizard::Step;
 use crate::calib::core::model::TriadCalibration;
 use crate::calib::sim::{SimConfig, SimImu, Truth};
+use crate::gui::app::App;
+use crate::gui::state::session::FitState;
+use crate::gui::state::source::Source;
+use crate::gui::state::wizard::Step;
+use crate::gui::tests::{click, harness, until};
 use crate::io::livesim::LiveSim;
 use egui_kittest::kittest::NodeT;
 use egui_kittest::kittest::Queryable;
@@ -107,7 +107,7 @@ fn capture_faces(h: &mut Harness<'static, App>, clip: bool) {
 fn fit_done(a: &App) -> bool {
     matches!(
         &a.session.fit,
-        FitState::Free(super::free_results::FreeFit::Done(_))
+        FitState::Free(crate::gui::pages::free_results::FreeFit::Done(_))
     )
 }
 
@@ -212,7 +212,7 @@ fn the_free_flow_on_the_simulated_unit_exports_the_truth() {
     check_against_truth(&cal, &truth, seconds);
     // The same file `memscal fit --plan free` writes from the recording exported beside it.
     let plan = h.state().session.plan.clone();
-    let refit = super::free_results::fit_free(&rec.samples, &plan).unwrap();
+    let refit = crate::gui::pages::free_results::fit_free(&rec.samples, &plan).unwrap();
     let report = refit.result.unwrap();
     assert_eq!(rec.samples.len(), refit.samples);
     let t = report.accel.cal.corrected_from_raw;

@@ -3,9 +3,6 @@
 //! move, the handedness verdict and the two figures a free calibration is judged by; and the
 //! file Export writes, the one `memscal fit --plan free` writes.
 
-use super::poses::{DONE, REJECTED};
-use super::session::{FitState, ResultsView, Session};
-use super::wizard::{Action, Step};
 use crate::calib::core::model::{Triad, PARAM_NAMES};
 use crate::calib::core::samples::{rate_from_time, Sample};
 use crate::calib::estimate::ls::Estimate;
@@ -13,6 +10,9 @@ use crate::calib::estimate::quality::Limits;
 use crate::calib::free::still::{still_windows, StillWindow};
 use crate::calib::free::{self, FreeRefusal, FreeReport};
 use crate::calib::plan::Plan;
+use crate::gui::pages::poses::{DONE, REJECTED};
+use crate::gui::state::session::{FitState, ResultsView, Session};
+use crate::gui::state::wizard::{Action, Step};
 use crate::io::calfile::{CalibrationFile, Metadata};
 use crossbeam_channel::Receiver;
 use egui_plot::{Bar, BarChart};
@@ -159,7 +159,10 @@ pub fn ui(ui: &mut egui::Ui, view: &ResultsView, fit: &FreeFit) -> Option<Action
 }
 
 fn refused(ui: &mut egui::Ui, why: &[FreeRefusal], windows: usize) -> Option<Action> {
-    let lines: Vec<String> = why.iter().map(|r| super::plain(&r.to_string())).collect();
+    let lines: Vec<String> = why
+        .iter()
+        .map(|r| crate::gui::plain(&r.to_string()))
+        .collect();
     ui.colored_label(
         REJECTED,
         format!(
@@ -192,10 +195,10 @@ fn done(ui: &mut egui::Ui, view: &ResultsView, r: &FreeReport) -> Option<Action>
     let wired = r.handedness.reversed().is_empty();
     ui.colored_label(
         if wired { DONE } else { REJECTED },
-        super::plain(&r.handedness.to_string()),
+        crate::gui::plain(&r.handedness.to_string()),
     );
     for w in &r.warnings {
-        ui.label(super::plain(&format!("warning: {w}")));
+        ui.label(crate::gui::plain(&format!("warning: {w}")));
     }
     ui.separator();
     ui.strong("Parameters (± 1σ, in the accelerometer's frame)");
@@ -283,7 +286,7 @@ fn card(ui: &mut egui::Ui, r: &FreeReport, limits: &FreeLimits) -> Option<Action
             REJECTED,
             r.rejections
                 .iter()
-                .map(|x| super::plain(&x.to_string()))
+                .map(|x| crate::gui::plain(&x.to_string()))
                 .collect(),
         )
     } else if failing == 0 {
@@ -313,8 +316,8 @@ fn card(ui: &mut egui::Ui, r: &FreeReport, limits: &FreeLimits) -> Option<Action
                     ui.label(&f.title);
                     ui.monospace(format!(
                         "{} (limit {} {})",
-                        super::results::against(f.value, f.limit, f.unit),
-                        super::results::to_two(f.limit),
+                        crate::gui::pages::results::against(f.value, f.limit, f.unit),
+                        crate::gui::pages::results::to_two(f.limit),
                         f.unit
                     ));
                     let (mark, c) = if f.pass() {
@@ -348,13 +351,14 @@ fn params(ui: &mut egui::Ui, triad: Triad, est: &Estimate) {
         .striped(true)
         .show(ui, |ui| {
             for k in 0..12 {
-                let (v, sd, unit) = super::results::technician(triad, k, p[k], est.std[k]);
+                let (v, sd, unit) =
+                    crate::gui::pages::results::technician(triad, k, p[k], est.std[k]);
                 ui.label(PARAM_NAMES[k]);
                 if est.std[k] == 0.0 {
                     ui.monospace(format!("{v:+.0} {unit}"));
                     ui.label("(0 by the frame)");
                 } else {
-                    let d = super::results::digits(sd);
+                    let d = crate::gui::pages::results::digits(sd);
                     ui.monospace(format!("{v:+.d$} ± {sd:.d$} {unit}"));
                     ui.label("");
                 }
@@ -378,16 +382,18 @@ fn bars(values: &[f64]) -> Vec<Bar> {
 fn residual_plots(ui: &mut egui::Ui, r: &FreeReport) {
     ui.columns(2, |cols| {
         // In mg, as the fixture's residuals (the 1-2-5 grid labels hundredths of one).
-        let reset =
-            super::plots::reset_row(&mut cols[0], "Residual per still window, |T a + c| - g, mg");
+        let reset = crate::gui::widgets::plots::reset_row(
+            &mut cols[0],
+            "Residual per still window, |T a + c| - g, mg",
+        );
         let mg = 1e3 / crate::calib::plan::STANDARD_GRAVITY;
         let mm: Vec<f64> = r.accel.norm_errors.iter().map(|v| v * mg).collect();
-        super::plots::plot("free window residuals", 150.0, reset)
+        crate::gui::widgets::plots::plot("free window residuals", 150.0, reset)
             .x_axis_label("window")
             .show(&mut cols[0], |p| {
                 p.bar_chart(BarChart::new("mg", bars(&mm)));
             });
-        let reset = super::plots::reset_row(
+        let reset = crate::gui::widgets::plots::reset_row(
             &mut cols[1],
             "Residual per move: gravity after it against the gyroscope, mrad",
         );
@@ -397,7 +403,7 @@ fn residual_plots(ui: &mut egui::Ui, r: &FreeReport) {
             .iter()
             .map(|v| v.to_radians() * 1e3)
             .collect();
-        super::plots::plot("free move residuals", 150.0, reset)
+        crate::gui::widgets::plots::plot("free move residuals", 150.0, reset)
             .x_axis_label("move")
             .show(&mut cols[1], |p| {
                 p.bar_chart(BarChart::new("mrad", bars(&mrad)));

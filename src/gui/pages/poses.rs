@@ -1,13 +1,13 @@
 //! Step 3: the six accelerometer poses, in any order, with the unit's live attitude.
 
-use super::plots;
-use super::session::{Session, Stillness};
-use super::settings::Settings;
-use super::wizard::Action;
 use crate::calib::core::axis::SignedAxis;
 use crate::calib::plan::detect::Unusable;
 use crate::calib::plan::segments::SegmentKind;
 use crate::calib::plan::Plan;
+use crate::gui::state::session::{Session, Stillness};
+use crate::gui::state::settings::Settings;
+use crate::gui::state::wizard::Action;
+use crate::gui::widgets::plots;
 use egui::{Color32, Stroke};
 
 pub const DONE: Color32 = Color32::from_rgb(60, 160, 90);
@@ -40,7 +40,7 @@ fn picture(ui: &mut egui::Ui, pose: SignedAxis, fill: Color32) {
     let (rect, _) = ui.allocate_exact_size(egui::vec2(168.0, 119.0), egui::Sense::hover());
     let p = ui.painter();
     p.rect_filled(rect, 6.0, fill.gamma_multiply(0.35));
-    match super::assets::pose(ui.ctx(), pose) {
+    match crate::gui::widgets::assets::pose(ui.ctx(), pose) {
         Some(t) => {
             let uv = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0));
             p.image(t.id(), rect.shrink(3.0), uv, Color32::WHITE);
@@ -151,7 +151,7 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
             format!("Verification capture of {}: hold each pose again", v.source),
         );
     }
-    out = super::thermal_step::panel(ui, s).or(out);
+    out = crate::gui::pages::thermal_step::panel(ui, s).or(out);
     ui.heading("Accelerometer: hold the unit still in each pose");
     ui.label("Any order. A pose counts once the unit has been still long enough; move it to the next one when its tile turns green.");
     let poses = s.plan.accelerometer.poses.clone();

@@ -176,7 +176,7 @@ pub fn time_series(
             .unwrap_or(false)
     {
         ui.colored_label(
-            super::poses::HOLDING,
+            crate::gui::pages::poses::HOLDING,
             "A chart was moved or zoomed, so it no longer follows the stream: \
              Reset the view (or double-click it) to follow it again.",
         );
@@ -241,7 +241,7 @@ pub fn time_series(
 /// Grid lines at 1-2-5 steps, about four labelled ones over the visible range: egui_plot's
 /// default powers of ten leave a ±3 mg noise band with one label ("0"), since a label needs
 /// 20 px and 1 mg is less than that at this height.
-pub(super) fn nice_grid(input: egui_plot::GridInput) -> Vec<GridMark> {
+pub fn nice_grid(input: egui_plot::GridInput) -> Vec<GridMark> {
     let (lo, hi) = input.bounds;
     let span = hi - lo;
     if !(span.is_finite() && span > 0.0) {

@@ -2,9 +2,6 @@
 //! chamber panel, waiting for the chamber to settle, plateaus as tiles, the next plateau; and
 //! the whole chamber session through Export, judged on a held-out session.
 
-use super::app::App;
-use super::settings::Settings;
-use super::wizard::Step;
 use crate::calib::core::axis::SignedAxis;
 use crate::calib::core::samples::Sample;
 use crate::calib::plan::segments::{Segment, SegmentKind};
@@ -13,6 +10,9 @@ use crate::calib::sim::thermal::{chamber_script, Chamber, ChamberSpec, ThermalTr
 use crate::calib::sim::{Session as SimSession, SimConfig, SimImu, Truth};
 use crate::calib::thermal::ThermalPlan;
 use crate::cmd::input::Input;
+use crate::gui::app::App;
+use crate::gui::state::settings::Settings;
+use crate::gui::state::wizard::Step;
 use crate::io::recording::{read_csv_file, CsvWriter};
 use egui_kittest::kittest::{NodeT, Queryable};
 use egui_kittest::Harness;
@@ -71,7 +71,7 @@ fn the_chamber_panel_waits_for_the_plateau_and_drives_the_simulated_chamber() {
     h.step();
     // At 25 °C already: settled, the first plateau highlighted as the one under way.
     until(&mut h, 20.0, "the settled line", |a| {
-        super::thermal_step::settled(&a.session)
+        crate::gui::pages::thermal_step::settled(&a.session)
     });
     h.step();
     h.get_by_label_contains("at the 25 °C plateau");
@@ -80,7 +80,7 @@ fn the_chamber_panel_waits_for_the_plateau_and_drives_the_simulated_chamber() {
     // The simulated chamber set to the next plateau: it ramps, and nothing is captured meanwhile.
     h.state_mut().session.next_plateau();
     until(&mut h, 20.0, "the ramp", |a| {
-        super::thermal_step::chamber_reading(&a.session.samples)
+        crate::gui::pages::thermal_step::chamber_reading(&a.session.samples)
             .is_some_and(|(t, r)| t > 27.0 && r > 1.0)
     });
     h.step();
@@ -91,7 +91,7 @@ fn the_chamber_panel_waits_for_the_plateau_and_drives_the_simulated_chamber() {
         "nothing captured on the ramp"
     );
     until(&mut h, 60.0, "40 °C settled", |a| {
-        super::thermal_step::settled(&a.session)
+        crate::gui::pages::thermal_step::settled(&a.session)
     });
     h.step();
     h.get_by_label_contains("at the 40 °C plateau");
@@ -122,7 +122,7 @@ fn captured(a: &App, kind: SegmentKind) -> bool {
 fn capture_plateau(h: &mut Harness<'static, App>, plateau_c: f64) {
     assert_eq!(h.state().step, Step::Poses);
     until(h, 120.0, &format!("the chamber at {plateau_c} °C"), |a| {
-        super::thermal_step::settled(&a.session)
+        crate::gui::pages::thermal_step::settled(&a.session)
     });
     h.step();
     h.get_by_label_contains(&format!("at the {plateau_c} °C plateau"));
@@ -187,7 +187,8 @@ fn a_chamber_session_through_export_corrects_a_held_out_session_at_0_and_50_c() 
     assert_eq!(h.get_all_by_label_contains("to come").count(), 4);
     click(&mut h, "Set the simulated chamber to -10 °C");
     until(&mut h, 30.0, "the chamber falling", |a| {
-        super::thermal_step::chamber_reading(&a.session.samples).is_some_and(|(t, _)| t < 24.0)
+        crate::gui::pages::thermal_step::chamber_reading(&a.session.samples)
+            .is_some_and(|(t, _)| t < 24.0)
     });
     h.step();
     h.get_by_label_contains("waiting for the chamber to reach -10 °C");
@@ -322,11 +323,12 @@ fn a_poses_only_chamber_session_is_fitted() {
     h.step();
     click(&mut h, "Set the simulated chamber to 10 °C");
     until(&mut h, 30.0, "the chamber falling", |a| {
-        super::thermal_step::chamber_reading(&a.session.samples).is_some_and(|(t, _)| t < 24.0)
+        crate::gui::pages::thermal_step::chamber_reading(&a.session.samples)
+            .is_some_and(|(t, _)| t < 24.0)
     });
     for (k, &t) in plateaus.iter().enumerate() {
         until(&mut h, 120.0, &format!("the chamber at {t} °C"), |a| {
-            super::thermal_step::settled(&a.session)
+            crate::gui::pages::thermal_step::settled(&a.session)
         });
         h.step();
         for p in SignedAxis::ALL {
@@ -344,7 +346,8 @@ fn a_poses_only_chamber_session_is_fitted() {
     until(&mut h, 120.0, "the thermal fit", |a| {
         !matches!(
             a.session.fit,
-            super::session::FitState::Running(_) | super::session::FitState::Idle
+            crate::gui::state::session::FitState::Running(_)
+                | crate::gui::state::session::FitState::Idle
         )
     });
     assert!(

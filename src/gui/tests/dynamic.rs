@@ -41,7 +41,7 @@ fn bode_plot_shows_each_axis_with_its_model() {
     let result = estimate(&input, &plan).unwrap();
     let mut h = Harness::builder()
         .with_size([1000.0, 1200.0])
-        .build_ui(move |ui| super::bode::ui(ui, &result));
+        .build_ui(move |ui| crate::gui::pages::bode::ui(ui, &result));
     h.run();
     h.get_by_label_contains("gain and phase against the table");
     for axis in ["x", "y", "z"] {
@@ -54,13 +54,13 @@ fn bode_plot_shows_each_axis_with_its_model() {
 
 #[test]
 fn dynamic_step_lists_every_frequency_per_mounting() {
-    let lines = super::dynamic_step::instructions(&plan());
+    let lines = crate::gui::pages::dynamic_step::instructions(&plan());
     assert_eq!(lines.len(), 3 * (1 + 4));
     assert!(lines[0].contains("+x up"), "{lines:?}");
     assert!(lines[4].contains("60 Hz"), "{lines:?}");
     let plan = plan();
     let mut h = Harness::new_ui(move |ui| {
-        for l in super::dynamic_step::instructions(&plan) {
+        for l in crate::gui::pages::dynamic_step::instructions(&plan) {
             ui.label(l);
         }
     });

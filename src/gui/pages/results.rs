@@ -2,16 +2,16 @@
 //! then its parameters in the units technicians use; the three methods, both forms and the
 //! estimators' plots under "Details".
 
-use super::poses::{DONE, REJECTED};
-use super::session::{FitState, ResultsView, Session};
-use super::settings::Settings;
-use super::wizard::{Action, Step};
 use crate::calib::core::correction::Correction;
 use crate::calib::core::model::{Triad, PARAM_NAMES};
 use crate::calib::estimate::fit::{FitReport, TriadFit};
 use crate::calib::estimate::ls::ModelScope;
 use crate::calib::estimate::quality::agreement;
 use crate::calib::verify::{verify, Check, Verification};
+use crate::gui::pages::poses::{DONE, REJECTED};
+use crate::gui::state::session::{FitState, ResultsView, Session};
+use crate::gui::state::settings::Settings;
+use crate::gui::state::wizard::{Action, Step};
 use egui::Color32;
 use egui_plot::{Bar, BarChart, Line, PlotPoints, Points};
 
@@ -25,7 +25,7 @@ pub struct Form {
         Result<Verification, String>,
     )>,
     /// The unit's previous calibration from the history.
-    previous: super::previous::Cache,
+    previous: crate::gui::pages::previous::Cache,
 }
 
 /// Blue for what is about the simulated unit.
@@ -57,9 +57,9 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
             ui.button("Fit again").clicked().then_some(Action::Refit)
         }
         FitState::Refused(why) => refused(ui, &view, why),
-        FitState::Free(fit) => super::free_results::ui(ui, &view, fit),
+        FitState::Free(fit) => crate::gui::pages::free_results::ui(ui, &view, fit),
         FitState::Done(report) => {
-            super::thermal_step::results(ui, s);
+            crate::gui::pages::thermal_step::results(ui, s);
             done(ui, &view, st, form, report)
         }
     }
@@ -70,7 +70,10 @@ fn refused(
     s: &ResultsView,
     why: &[crate::calib::estimate::fit::Refusal],
 ) -> Option<Action> {
-    let lines: Vec<String> = why.iter().map(|r| super::plain(&r.to_string())).collect();
+    let lines: Vec<String> = why
+        .iter()
+        .map(|r| crate::gui::plain(&r.to_string()))
+        .collect();
     ui.colored_label(
         REJECTED,
         format!("Calibration refused:\n{}", lines.join("\n")),
@@ -146,7 +149,7 @@ fn done(
         .chain(&report.accel.warnings)
         .chain(&report.gyro.warnings)
     {
-        ui.label(super::plain(&format!("warning: {w}")));
+        ui.label(crate::gui::plain(&format!("warning: {w}")));
     }
     let h = &report.handedness;
     // Green only for what was shown: an axis no move decided is not "as wired".
@@ -156,13 +159,13 @@ fn done(
         (true, true) => DONE,
         (true, false) => ui.visuals().weak_text_color(),
     };
-    ui.colored_label(colour, super::plain(&h.to_string()))
+    ui.colored_label(colour, crate::gui::plain(&h.to_string()))
     .on_hover_text("each move between two still poses, integrated by the gyroscope, against the turn of gravity the accelerometer saw: an axis wired reversed turns the wrong way");
     ui.separator();
     ui.strong(format!("Parameters ({}, ± 1σ)", method_words(st.method)));
     parameters(ui, &report.accel, st.method);
     parameters(ui, &report.gyro, st.method);
-    super::previous::section(ui, s, st, &mut form.previous, report);
+    crate::gui::pages::previous::section(ui, s, st, &mut form.previous, report);
     // Side by side, one bar per pose or step, named on the axis.
     ui.columns(2, |cols| {
         residual_bars(&mut cols[0], &report.accel);
@@ -170,7 +173,7 @@ fn done(
     });
     if let Some(d) = s.dynamic {
         ui.separator();
-        super::bode::ui(ui, d);
+        crate::gui::pages::bode::ui(ui, d);
     }
     egui::CollapsingHeader::new("Details: the three methods, both forms, convergence and FT")
         .default_open(false)
@@ -209,7 +212,7 @@ fn verdict(
             REJECTED,
             breaks
                 .iter()
-                .map(|b| super::plain(&b.to_string()))
+                .map(|b| crate::gui::plain(&b.to_string()))
                 .collect(),
         )
     } else {
@@ -221,7 +224,7 @@ fn verdict(
                 REJECTED,
                 v.failures()
                     .iter()
-                    .map(|c| super::plain(&check_words(c)))
+                    .map(|c| crate::gui::plain(&check_words(c)))
                     .collect(),
             ),
         }
@@ -324,7 +327,7 @@ fn summary(ui: &mut egui::Ui, v: &Verification, full_scale_dps: &mut f64) {
                     continue;
                 };
                 let passing = of.iter().filter(|c| c.pass).count();
-                let (value, limit, unit) = super::verify::display_units(worst);
+                let (value, limit, unit) = crate::gui::pages::verify::display_units(worst);
                 ui.label(title);
                 ui.monospace(format!(
                     "nearest its limit: {} {unit} (±{} {unit})",
@@ -370,7 +373,7 @@ fn summary(ui: &mut egui::Ui, v: &Verification, full_scale_dps: &mut f64) {
 
 /// A check in the units of the card: mg for gravity, °/s for rates.
 pub fn check_words(c: &crate::calib::verify::Check) -> String {
-    let (v, l, unit) = super::verify::display_units(c);
+    let (v, l, unit) = crate::gui::pages::verify::display_units(c);
     let mark = match c.outcome() {
         crate::calib::verify::Outcome::Pass => "pass",
         crate::calib::verify::Outcome::Fail => "FAIL",
@@ -509,8 +512,8 @@ fn residual_bars(ui: &mut egui::Ui, f: &TriadFit) {
     egui_plot::Plot::new(format!("residuals {}", f.triad.name()))
         .height(18.0 * n as f32 + 40.0)
         .x_axis_label(unit)
-        .x_grid_spacer(super::plots::nice_grid)
-        .x_axis_formatter(super::plots::tick)
+        .x_grid_spacer(crate::gui::widgets::plots::nice_grid)
+        .x_axis_formatter(crate::gui::widgets::plots::tick)
         .allow_scroll(false)
         .allow_zoom(false)
         .allow_drag(false)
@@ -607,11 +610,11 @@ fn triad(
 fn convergence(ui: &mut egui::Ui, f: &TriadFit) {
     let tr = &f.rls.trajectory;
     let Some(last) = tr.theta.last() else { return };
-    let reset = super::plots::reset_row(
+    let reset = crate::gui::widgets::plots::reset_row(
         ui,
         "RLS convergence: scale factors minus their final value, ±1σ band",
     );
-    super::plots::plot(format!("rls {}", f.triad.name()), 140.0, reset)
+    crate::gui::widgets::plots::plot(format!("rls {}", f.triad.name()), 140.0, reset)
         .x_axis_label("samples")
         .show(ui, |p| {
             for k in 0..3 {
@@ -639,14 +642,14 @@ fn convergence(ui: &mut egui::Ui, f: &TriadFit) {
 /// The Fourier method's reference and reading spectra, with the bins it used marked.
 fn ft_spectrum(ui: &mut egui::Ui, f: &TriadFit) {
     let s = &f.ft.spectrum;
-    let reset = super::plots::reset_row(
+    let reset = crate::gui::widgets::plots::reset_row(
         ui,
         format!(
             "FT: spectra of the concatenated segments, {} bins used (dots)",
             f.ft.bins.len()
         ),
     );
-    super::plots::plot(format!("ft {}", f.triad.name()), 140.0, reset)
+    crate::gui::widgets::plots::plot(format!("ft {}", f.triad.name()), 140.0, reset)
         .x_axis_label("bin")
         .show(ui, |p| {
             for k in 0..3 {
@@ -695,14 +698,14 @@ fn per_sample(
             k += stride;
         }
     }
-    let reset = super::plots::reset_row(
+    let reset = crate::gui::widgets::plots::reset_row(
         ui,
         format!(
             "residual per sample (LS), {}, used segments one after another",
             f.triad.unit()
         ),
     );
-    super::plots::plot(format!("per-sample {}", f.triad.name()), 120.0, reset)
+    crate::gui::widgets::plots::plot(format!("per-sample {}", f.triad.name()), 120.0, reset)
         .x_axis_label("used sample")
         .show(ui, |p| {
             for (i, pts) in lines.into_iter().enumerate() {

@@ -1,9 +1,9 @@
 //! What the wizard keeps between runs, typed. Every field has a default and a value that no
 //! longer parses falls back to it, so settings written by an older version still load.
 
-use super::plots::PlotSettings;
 use crate::calib::estimate::fit::Method;
 use crate::calib::plan::{FreePlan, Plan};
+use crate::gui::widgets::plots::PlotSettings;
 use crate::io::protocol::Protocol;
 use serde::{Deserialize, Deserializer, Serialize};
 

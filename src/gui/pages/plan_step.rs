@@ -1,10 +1,10 @@
 //! Step 2: the test plan: preset, hold times, rates, gravity.
 
-use super::connect::labelled;
-use super::session::Session;
-use super::settings::{duration_text, hold_time_s, Preset, Settings};
-use super::wizard::Action;
 use crate::calib::plan::{normal_gravity, Plan};
+use crate::gui::pages::connect::labelled;
+use crate::gui::state::session::Session;
+use crate::gui::state::settings::{duration_text, hold_time_s, Preset, Settings};
+use crate::gui::state::wizard::Action;
 
 /// The Plan page's own state.
 #[derive(Default)]
@@ -19,7 +19,7 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
     for preset in Preset::OFFERED {
         let radio = ui.radio(st.preset == preset, preset.label());
         let radio = match preset {
-            Preset::Free => radio.on_hover_text(super::free_step::PRESET_TIP),
+            Preset::Free => radio.on_hover_text(crate::gui::pages::free_step::PRESET_TIP),
             _ => radio,
         };
         if radio.clicked() {
@@ -30,7 +30,7 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
         ui.label("Custom plan (loaded or changed by hand).");
     }
     if st.preset == Preset::Free {
-        super::free_step::plan_fields(ui, st);
+        crate::gui::pages::free_step::plan_fields(ui, st);
     } else {
         holds(ui, st);
     }
@@ -48,21 +48,23 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
             form.error = st.plan().and_then(|p| save(&path, &p)).err();
         }
     });
-    super::dynamic_step::plan_row(ui, st);
+    crate::gui::pages::dynamic_step::plan_row(ui, st);
     let plan = st
         .plan()
-        .and_then(|p| super::dynamic_step::check_rate(p, s));
+        .and_then(|p| crate::gui::pages::dynamic_step::check_rate(p, s));
     match (&plan, &form.error) {
         (_, Some(e)) | (Err(e), None) => {
-            ui.colored_label(super::poses::REJECTED, super::plain(e));
+            ui.colored_label(crate::gui::pages::poses::REJECTED, crate::gui::plain(e));
         }
         (Ok(p), None) => {
-            ui.label(super::thermal_step::hold_time_text(p).unwrap_or_else(|| {
-                format!(
-                    "Total hold time: {} (moving the unit between holds not counted).",
-                    duration_text(hold_time_s(p))
-                )
-            }));
+            ui.label(
+                crate::gui::pages::thermal_step::hold_time_text(p).unwrap_or_else(|| {
+                    format!(
+                        "Total hold time: {} (moving the unit between holds not counted).",
+                        duration_text(hold_time_s(p))
+                    )
+                }),
+            );
         }
     }
     // Below the choices, so that it appearing does not move them under the pointer.
@@ -90,7 +92,7 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
         })
         .inner;
     if noise {
-        return Some(Action::GoTo(super::wizard::Step::Noise));
+        return Some(Action::GoTo(crate::gui::state::wizard::Step::Noise));
     }
     plan.ok()
         .filter(|_| start)

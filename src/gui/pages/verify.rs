@@ -1,13 +1,13 @@
 //! Step 7: verify a calibration on a fresh capture of the plan (or of the poses alone): each
 //! check against its tolerance, pass or fail, and overall, saved beside the calibration.
 
-use super::connect::labelled;
-use super::session::Session;
-use super::settings::Settings;
-use super::wizard::Action;
 use crate::calib::core::correction::Correction;
 use crate::calib::plan::Plan;
 use crate::calib::verify::{verify, Outcome, Tolerances, Verification};
+use crate::gui::pages::connect::labelled;
+use crate::gui::state::session::Session;
+use crate::gui::state::settings::Settings;
+use crate::gui::state::wizard::Action;
 use crate::io::formats::load;
 use crate::io::report::verification::{self, Binding};
 use std::path::{Path, PathBuf};
@@ -149,7 +149,10 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings) -> Option<Action> {
             ui.label(format!("saved: {}", p.display()));
         }
         Some(Err(e)) => {
-            ui.colored_label(super::poses::REJECTED, format!("not saved: {e}"));
+            ui.colored_label(
+                crate::gui::pages::poses::REJECTED,
+                format!("not saved: {e}"),
+            );
         }
         None => {}
     }
@@ -161,9 +164,9 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings) -> Option<Action> {
 /// measured"): what was not captured is not measured, never failed.
 fn verdict(ui: &mut egui::Ui, result: &Verification) {
     let colour = if result.passed() {
-        super::poses::DONE
+        crate::gui::pages::poses::DONE
     } else {
-        super::poses::REJECTED
+        crate::gui::pages::poses::REJECTED
     };
     ui.label(
         egui::RichText::new(result.verdict())
@@ -193,12 +196,12 @@ fn table(ui: &mut egui::Ui, result: &Verification) {
                     for c in &result.checks {
                         let outcome = c.outcome();
                         let (mark, colour) = match outcome {
-                            Outcome::Pass => ("pass", super::poses::DONE),
-                            Outcome::Fail => ("FAIL", super::poses::REJECTED),
+                            Outcome::Pass => ("pass", crate::gui::pages::poses::DONE),
+                            Outcome::Fail => ("FAIL", crate::gui::pages::poses::REJECTED),
                             Outcome::NotMeasured => ("—", ui.visuals().weak_text_color()),
                         };
                         ui.colored_label(colour, mark);
-                        ui.label(super::plain(&c.name));
+                        ui.label(crate::gui::plain(&c.name));
                         let (v, l, unit) = display_units(c);
                         if outcome == Outcome::NotMeasured {
                             // No value and no limit: "±0.0000" would read as one.
@@ -206,11 +209,17 @@ fn table(ui: &mut egui::Ui, result: &Verification) {
                             ui.monospace("");
                         } else {
                             ui.monospace(if v.is_finite() {
-                                format!("{} {unit}", super::results::signed_against(v, l))
+                                format!(
+                                    "{} {unit}",
+                                    crate::gui::pages::results::signed_against(v, l)
+                                )
                             } else {
                                 "not a number".into()
                             });
-                            ui.monospace(format!("±{} {unit}", super::results::to_two(l)));
+                            ui.monospace(format!(
+                                "±{} {unit}",
+                                crate::gui::pages::results::to_two(l)
+                            ));
                         }
                         ui.end_row();
                     }

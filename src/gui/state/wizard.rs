@@ -1,10 +1,10 @@
 //! The wizard's steps and the one place that decides which step follows which: a pure function
 //! of the step, what the session holds, and what the technician (or the autopilot) did.
 
-use super::session::Session;
 use crate::calib::core::axis::SignedAxis;
 use crate::calib::plan::segments::SegmentKind;
 use crate::calib::plan::Plan;
+use crate::gui::state::session::Session;
 use serde::{Deserialize, Serialize};
 
 /// A page of the wizard.
@@ -233,11 +233,11 @@ pub fn next(step: Step, s: &Session, action: &Action) -> Step {
         Action::StartPoses(_) => step,
         Action::PosesDone if !s.poses_complete() => step,
         Action::PosesDone if s.plan.gyroscope.is_some() => Step::Rates,
-        Action::PosesDone if super::dynamic_step::planned(s) => Step::Dynamic,
+        Action::PosesDone if crate::gui::pages::dynamic_step::planned(s) => Step::Dynamic,
         Action::PosesDone => after_capture(s),
         Action::RatesDone if s.table_turning() => step,
-        Action::RatesDone if super::dynamic_step::planned(s) => Step::Dynamic,
-        Action::DynamicDone if super::dynamic_step::oscillating(s) => step,
+        Action::RatesDone if crate::gui::pages::dynamic_step::planned(s) => Step::Dynamic,
+        Action::DynamicDone if crate::gui::pages::dynamic_step::oscillating(s) => step,
         Action::DynamicDone => after_capture(s),
         Action::Oscillate | Action::RunOscillations => step,
         Action::RatesDone => after_capture(s),
@@ -339,7 +339,7 @@ mod tests {
     fn a_verification_capture_leads_to_verify_not_to_a_fit() {
         let mut s = session();
         with_poses(&mut s);
-        s.verify = Some(crate::gui::verify::VerifyState {
+        s.verify = Some(crate::gui::pages::verify::VerifyState {
             correction: crate::calib::core::correction::Correction::new(
                 crate::calib::core::model::TriadCalibration::identity(),
                 crate::calib::core::model::TriadCalibration::identity(),

@@ -1,12 +1,14 @@
 //! Step 4: the gyroscope's rate-table steps: a grid of mounting × rate, one instruction at a
 //! time, and the table stopped before leaving.
 
-use super::plots;
-use super::poses::{live_attitude, progress_row, Form, DONE, HOLDING, REJECTED, ROW, TODO};
-use super::session::Session;
-use super::settings::{duration_text, Settings};
-use super::wizard::Action;
 use crate::calib::plan::segments::SegmentKind;
+use crate::gui::pages::poses::{
+    live_attitude, progress_row, Form, DONE, HOLDING, REJECTED, ROW, TODO,
+};
+use crate::gui::state::session::Session;
+use crate::gui::state::settings::{duration_text, Settings};
+use crate::gui::state::wizard::Action;
+use crate::gui::widgets::plots;
 
 /// A rate in °/s with its sign and at most three decimals.
 fn rate_text(rate_dps: f64) -> String {
@@ -16,7 +18,7 @@ fn rate_text(rate_dps: f64) -> String {
 
 /// The Gyroscope page.
 pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) -> Option<Action> {
-    let mut out = super::thermal_step::panel(ui, s);
+    let mut out = crate::gui::pages::thermal_step::panel(ui, s);
     ui.heading("Gyroscope: rate table");
     let Some(gp) = s.plan.gyroscope.clone() else {
         ui.label("This plan has no rate steps.");
@@ -43,7 +45,7 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
     out = instruction(ui, s, missing.first().copied()).or(out);
     progress_row(ui, s, false);
     if s.held_again.is_some_and(|k| !k.is_pose()) {
-        out = super::poses::held_again_row(ui, s).or(out);
+        out = crate::gui::pages::poses::held_again_row(ui, s).or(out);
     }
     live_attitude(ui, s);
     out = leave_row(ui, s, missing.is_empty()).or(out);
@@ -140,7 +142,7 @@ fn leave_row(ui: &mut egui::Ui, s: &Session, complete: bool) -> Option<Action> {
             (false, false) => "Fit with what is captured",
         };
         // With an oscillating table the rate steps lead to it, not to the fit.
-        let label = match (super::dynamic_step::planned(s), complete) {
+        let label = match (crate::gui::pages::dynamic_step::planned(s), complete) {
             (true, true) => "Next: oscillating table",
             (true, false) => "Skip to the oscillating table",
             (false, _) => label,

@@ -4,12 +4,12 @@
 use crate::calib::core::axis::SignedAxis;
 
 const POSES: [&[u8]; 6] = [
-    include_bytes!("../../assets/poses/pose_px.png"),
-    include_bytes!("../../assets/poses/pose_mx.png"),
-    include_bytes!("../../assets/poses/pose_py.png"),
-    include_bytes!("../../assets/poses/pose_my.png"),
-    include_bytes!("../../assets/poses/pose_pz.png"),
-    include_bytes!("../../assets/poses/pose_mz.png"),
+    include_bytes!("../../../assets/poses/pose_px.png"),
+    include_bytes!("../../../assets/poses/pose_mx.png"),
+    include_bytes!("../../../assets/poses/pose_py.png"),
+    include_bytes!("../../../assets/poses/pose_my.png"),
+    include_bytes!("../../../assets/poses/pose_pz.png"),
+    include_bytes!("../../../assets/poses/pose_mz.png"),
 ];
 
 fn index(pose: SignedAxis) -> usize {

@@ -2,10 +2,10 @@
 //! on the simulated unit, a recording with a random walk, and the curves set as the
 //! calibration's 1σ. Apart from `tests.rs`, to keep each file under 1,000 lines.
 
-use super::session::FitState;
-use super::tests::*;
-use super::wizard::Step;
 use crate::calib::sim::Truth;
+use crate::gui::state::session::FitState;
+use crate::gui::state::wizard::Step;
+use crate::gui::tests::*;
 use egui_kittest::kittest::Queryable;
 
 #[test]

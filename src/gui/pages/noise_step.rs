@@ -6,17 +6,17 @@
 //! The curves are recomputed on a worker thread every few seconds over the whole hold so far:
 //! O(n) per cluster time, a second or so for an hour at 200 Hz, and the page never waits.
 
-use super::connect::labelled;
-use super::plots::{colour, CHANNELS};
-use super::poses::{DONE, REJECTED};
-use super::session::Session;
-use super::settings::Settings;
-use super::wizard::Action;
 use crate::calib::core::samples::{rate_from_time, Sample};
 use crate::calib::noise::allan::AllanPoint;
 use crate::calib::noise::{
     channel, fit_model, model_adev, ChannelError, ChannelNoise, Figure, NoFigure, Quantity, Sensor,
 };
+use crate::gui::pages::connect::labelled;
+use crate::gui::pages::poses::{DONE, REJECTED};
+use crate::gui::state::session::Session;
+use crate::gui::state::settings::Settings;
+use crate::gui::state::wizard::Action;
+use crate::gui::widgets::plots::{colour, CHANNELS};
 use crate::io::noisefile::{kalibr_yaml, NoiseFile, TriadNoise};
 use crossbeam_channel::Receiver;
 use egui_plot::{Line, LineStyle, PlotPoints, Points};
@@ -112,7 +112,7 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
     }
     progress(ui, s, form);
     if let Some(e) = &form.error {
-        ui.colored_label(REJECTED, super::plain(e));
+        ui.colored_label(REJECTED, crate::gui::plain(e));
     }
     if let Some(c) = &form.result {
         plots(ui, c);
@@ -382,9 +382,12 @@ fn plots(ui: &mut egui::Ui, c: &Computed) {
                 Sensor::Accelerometer => "accelerometer",
                 Sensor::Gyroscope => "gyroscope",
             };
-            let reset = super::plots::reset_row(col, format!("{title}: Allan deviation, {unit}"));
-            let p = super::plots::plot(format!("allan {title}"), 240.0, reset);
-            super::plots::log_axis(p, true)
+            let reset = crate::gui::widgets::plots::reset_row(
+                col,
+                format!("{title}: Allan deviation, {unit}"),
+            );
+            let p = crate::gui::widgets::plots::plot(format!("allan {title}"), 240.0, reset);
+            crate::gui::widgets::plots::log_axis(p, true)
                 .x_axis_label("cluster time τ, s")
                 .y_axis_label(format!("σ(τ), {unit}"))
                 .show(col, |p| {
@@ -454,7 +457,7 @@ fn figures(ui: &mut egui::Ui, c: &Computed) {
                     ui.monospace(figure(sensor, Quantity::RandomWalk, &f.random_walk));
                 }
                 Err(e) => {
-                    ui.colored_label(REJECTED, super::plain(&e.to_string()));
+                    ui.colored_label(REJECTED, crate::gui::plain(&e.to_string()));
                 }
             }
             ui.end_row();
@@ -471,7 +474,7 @@ fn figure(sensor: Sensor, q: Quantity, f: &Result<Figure, NoFigure>) -> String {
             let (hi, _) = sensor.datasheet(q, f.ci95[1]);
             // As many decimals as the interval's half-width supports (two of its digits): N =
             // 107 [64, 150], not 106.998 [63.8, 150.3].
-            let d = super::results::digits((hi - lo).abs() / 2.0);
+            let d = crate::gui::pages::results::digits((hi - lo).abs() / 2.0);
             format!("{v:.d$} {unit} [{lo:.d$}, {hi:.d$}]")
         }
         Err(NoFigure::TooShortForRandomWalk { .. }) => "not yet: hold longer".into(),
@@ -536,7 +539,9 @@ fn write_row(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form)
         ui.colored_label(DONE, format!("written: {}", w.noise_json.display()));
         match &w.kalibr {
             Ok(p) => ui.colored_label(DONE, format!("written: {}", p.display())),
-            Err(e) => ui.colored_label(REJECTED, super::plain(&format!("no Kalibr file: {e}"))),
+            Err(e) => {
+                ui.colored_label(REJECTED, crate::gui::plain(&format!("no Kalibr file: {e}")))
+            }
         };
     }
 }
@@ -559,7 +564,7 @@ fn write_files(c: &Computed, s: &Session, st: &Settings) -> Result<Written, Stri
     }
     let json = file.to_json().map_err(|e| e.to_string())?;
     let yaml = kalibr_yaml(&file, "/imu0");
-    let stem = super::export::paths(st)
+    let stem = crate::gui::pages::export::paths(st)
         .cal
         .with_extension("")
         .display()

@@ -1,0 +1,8 @@
+//! The wizard's model: the session, its steps and their workers, with no egui and no page.
+
+pub mod free_live;
+pub mod session;
+pub mod settings;
+pub mod source;
+pub mod tracking;
+pub mod wizard;
