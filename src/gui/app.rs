@@ -100,23 +100,21 @@ impl App {
             Action::Redo(k) => s.redo(*k),
             Action::UndoRedo => s.undo_redo(),
             Action::CaptureAgain(k) => s.capture_again(*k),
-            Action::PosesDone if crate::gui::pages::dynamic_step::planned(s) => {}
+            Action::PosesDone if crate::gui::state::dynamic::planned(s) => {}
             Action::PosesDone if s.poses_complete() && s.plan.gyroscope.is_none() => {
                 finish_capture(s, &self.settings)
             }
             Action::TableStep => s.table_step(),
             Action::RunTable => s.table_auto = true,
             Action::StopTable => s.stop_table(),
-            Action::RatesDone if crate::gui::pages::dynamic_step::planned(s) => {
-                s.table_auto = false
-            }
+            Action::RatesDone if crate::gui::state::dynamic::planned(s) => s.table_auto = false,
             Action::RatesDone if !s.table_turning() => {
                 s.table_auto = false;
                 finish_capture(s, &self.settings);
             }
-            Action::Oscillate => crate::gui::pages::dynamic_step::oscillate(s),
+            Action::Oscillate => crate::gui::state::dynamic::oscillate(s),
             Action::RunOscillations => s.dynstep.auto = true,
-            Action::DynamicDone if !crate::gui::pages::dynamic_step::oscillating(s) => {
+            Action::DynamicDone if !crate::gui::state::dynamic::oscillating(s) => {
                 s.dynstep.auto = false;
                 finish_capture(s, &self.settings);
             }
@@ -178,7 +176,7 @@ impl App {
             matches!(self.step, Step::Poses | Step::Rates) && !self.session.plan.is_free();
         self.session.background(capturing);
         if self.step == Step::Dynamic {
-            crate::gui::pages::dynamic_step::background(&mut self.session);
+            crate::gui::state::dynamic::background(&mut self.session);
         }
         if self.step == Step::Results
             && !self.session.results_kept()
@@ -223,9 +221,9 @@ impl App {
             // Always one row, empty or not, so the page below does not jump under the mouse.
             let error = self.session.error.clone().unwrap_or_default();
             ui.horizontal(|ui| {
-                ui.set_min_height(crate::gui::pages::poses::ROW);
+                ui.set_min_height(crate::gui::widgets::palette::ROW);
                 ui.colored_label(
-                    crate::gui::pages::poses::REJECTED,
+                    crate::gui::widgets::palette::REJECTED,
                     crate::gui::plain(&error),
                 );
             });
@@ -422,7 +420,7 @@ fn write(s: &mut Session, settings: &Settings) {
 /// verification, or the fit.
 fn finish_capture(s: &mut Session, settings: &Settings) {
     if s.verify.is_some() {
-        crate::gui::pages::verify::finish(s);
+        crate::gui::state::verify::finish(s);
         crate::gui::pages::records::record_verification(s, settings);
     } else {
         s.start_fit();
@@ -455,7 +453,7 @@ impl eframe::App for App {
 /// Load the calibration to verify and capture the plan it was made on again (its six poses
 /// alone when `poses_only`), keeping the calibration's own results apart.
 fn start_verify(s: &mut Session, calibration: &str, tolerance: &str, poses_only: bool) {
-    match crate::gui::pages::verify::VerifyState::load(calibration, tolerance) {
+    match crate::gui::state::verify::VerifyState::load(calibration, tolerance) {
         Ok(mut state) => {
             // The plan the unit was calibrated on, whatever an earlier check used.
             let plan = s

@@ -3,6 +3,7 @@
 use crate::gui::state::session::Session;
 use crate::gui::state::settings::{AccelChoice, GyroChoice, ProtocolChoice, Settings};
 use crate::gui::state::wizard::Action;
+use crate::gui::widgets::form::labelled;
 use crate::io::reader::list_ports;
 
 /// The Connect page's own state.
@@ -156,12 +157,12 @@ fn preview(ui: &mut egui::Ui, s: &Session) {
             ));
             let n = x.accel.norm() / g;
             if !(0.8..=1.2).contains(&n) {
-                ui.colored_label(crate::gui::pages::poses::REJECTED, format!("|accel| reads {n:.3} g at rest, not 1 g: check the accelerometer unit and the column map"));
+                ui.colored_label(crate::gui::widgets::palette::REJECTED, format!("|accel| reads {n:.3} g at rest, not 1 g: check the accelerometer unit and the column map"));
             }
         }
         None => match s.silent() {
             Some(why) => {
-                ui.colored_label(crate::gui::pages::poses::REJECTED, why);
+                ui.colored_label(crate::gui::widgets::palette::REJECTED, why);
             }
             None => {
                 ui.label("no sample decoded yet");
@@ -177,12 +178,4 @@ fn preview(ui: &mut egui::Ui, s: &Session) {
             ui.monospace(format!("  not decoded: {e}"));
         }
     }
-}
-
-/// A label in front of a widget, tied to it for screen readers (and the UI tests).
-pub fn labelled(ui: &mut egui::Ui, label: &str, add: impl FnOnce(&mut egui::Ui) -> egui::Response) {
-    ui.horizontal(|ui| {
-        let l = ui.label(label);
-        add(ui).labelled_by(l.id);
-    });
 }

@@ -2,10 +2,10 @@
 //! written atomically into a folder that is created if need be.
 
 use crate::calib::estimate::fit::Method;
-use crate::gui::pages::connect::labelled;
 use crate::gui::state::session::{FitState, Session};
 use crate::gui::state::settings::Settings;
 use crate::gui::state::wizard::Action;
+use crate::gui::widgets::form::labelled;
 use crate::io::calfile::{CalibrationFile, Metadata};
 use crate::io::recording::CsvWriter;
 use crossbeam_channel::Receiver;
@@ -75,12 +75,12 @@ pub fn write_files(s: &Session, st: &Settings) -> Result<Vec<String>, String> {
     let p = paths(st);
     std::fs::create_dir_all(&st.export_dir).map_err(|e| format!("{}: {e}", st.export_dir))?;
     // A free fit's recording is what it was fitted on (the stream went on after).
-    let samples = match crate::gui::pages::free_results::fitted_samples(&s.fit) {
+    let samples = match crate::gui::state::free::fitted_samples(&s.fit) {
         Some(n) => &s.samples[..n.min(s.samples.len())],
         None => &s.samples[..],
     };
     // The recording first: the calibration names its hash.
-    let table = crate::gui::pages::dynamic_step::table_column(s).map(|t| &t[..samples.len()]);
+    let table = crate::gui::state::dynamic::table_column(s).map(|t| &t[..samples.len()]);
     write_recording(&p.rec, samples, table).map_err(|e| format!("{}: {e}", p.rec.display()))?;
     let metadata = Metadata {
         unit_serial: st.unit_serial.clone(),
@@ -103,7 +103,7 @@ pub fn write_files(s: &Session, st: &Settings) -> Result<Vec<String>, String> {
             metadata,
         ),
         // As `memscal fit --plan free` writes it (frame: accelerometer).
-        fit => crate::gui::pages::free_results::file(fit, &s.plan, samples, metadata)
+        fit => crate::gui::state::free::file(fit, &s.plan, samples, metadata)
             .ok_or("nothing to export: no accepted fit")?,
     };
     // A chamber session's temperature model goes into the file, as `fit` writes it.
@@ -211,7 +211,7 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
     }
     if !named {
         ui.colored_label(
-            crate::gui::pages::poses::REJECTED,
+            crate::gui::widgets::palette::REJECTED,
             "Unit serial number is empty: type the serial printed on this unit.",
         );
     }

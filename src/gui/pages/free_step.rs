@@ -5,12 +5,12 @@
 
 use crate::calib::plan::{FreePlan, Plan, MIN_FREE_POSES};
 use crate::calib::sim::Command;
-use crate::gui::pages::poses::{DONE, HOLDING, REJECTED, TODO};
 use crate::gui::state::free_live::{FreeWorker, Live};
 use crate::gui::state::session::Session;
 use crate::gui::state::settings::Settings;
 use crate::gui::state::wizard::Action;
 use crate::gui::widgets::globe::{self, Dot};
+use crate::gui::widgets::palette::{DONE, HOLDING, REJECTED, TODO};
 
 /// The capture step's tab on a free plan.
 pub const TAB: &str = "3 Orientations by hand";
@@ -76,15 +76,15 @@ pub fn plan_fields(ui: &mut egui::Ui, st: &mut Settings) {
          holding each still for {:.0} s or more (at least {MIN_FREE_POSES} faces are needed).",
         st.free_init_s, st.free_poses, st.pose_hold_s
     ));
-    crate::gui::pages::connect::labelled(ui, "Still start, s", |ui| {
+    crate::gui::widgets::form::labelled(ui, "Still start, s", |ui| {
         ui.add(egui::DragValue::new(&mut st.free_init_s).range(5.0..=600.0))
             .on_hover_text("still at the start: the gyroscope's offset and the noise floor")
     });
-    crate::gui::pages::connect::labelled(ui, "Faces", |ui| {
+    crate::gui::widgets::form::labelled(ui, "Faces", |ui| {
         ui.add(egui::DragValue::new(&mut st.free_poses).range(MIN_FREE_POSES..=200))
             .on_hover_text("distinct still orientations wanted after the still start")
     });
-    crate::gui::pages::connect::labelled(ui, "Hold per face, s", |ui| {
+    crate::gui::widgets::form::labelled(ui, "Hold per face, s", |ui| {
         ui.add(egui::DragValue::new(&mut st.pose_hold_s).range(1.0..=60.0))
             .on_hover_text("how long the unit stays still in each face")
     });

@@ -11,11 +11,11 @@ use crate::calib::noise::allan::AllanPoint;
 use crate::calib::noise::{
     channel, fit_model, model_adev, ChannelError, ChannelNoise, Figure, NoFigure, Quantity, Sensor,
 };
-use crate::gui::pages::connect::labelled;
-use crate::gui::pages::poses::{DONE, REJECTED};
 use crate::gui::state::session::Session;
 use crate::gui::state::settings::Settings;
 use crate::gui::state::wizard::Action;
+use crate::gui::widgets::form::labelled;
+use crate::gui::widgets::palette::{DONE, REJECTED};
 use crate::gui::widgets::plots::{colour, CHANNELS};
 use crate::io::noisefile::{kalibr_yaml, NoiseFile, TriadNoise};
 use crossbeam_channel::Receiver;

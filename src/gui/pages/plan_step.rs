@@ -1,10 +1,10 @@
 //! Step 2: the test plan: preset, hold times, rates, gravity.
 
 use crate::calib::plan::{normal_gravity, Plan};
-use crate::gui::pages::connect::labelled;
 use crate::gui::state::session::Session;
 use crate::gui::state::settings::{duration_text, hold_time_s, Preset, Settings};
 use crate::gui::state::wizard::Action;
+use crate::gui::widgets::form::labelled;
 
 /// The Plan page's own state.
 #[derive(Default)]
@@ -51,14 +51,14 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
     crate::gui::pages::dynamic_step::plan_row(ui, st);
     let plan = st
         .plan()
-        .and_then(|p| crate::gui::pages::dynamic_step::check_rate(p, s));
+        .and_then(|p| crate::gui::state::dynamic::check_rate(p, s));
     match (&plan, &form.error) {
         (_, Some(e)) | (Err(e), None) => {
-            ui.colored_label(crate::gui::pages::poses::REJECTED, crate::gui::plain(e));
+            ui.colored_label(crate::gui::widgets::palette::REJECTED, crate::gui::plain(e));
         }
         (Ok(p), None) => {
             ui.label(
-                crate::gui::pages::thermal_step::hold_time_text(p).unwrap_or_else(|| {
+                crate::gui::state::thermal::hold_time_text(p).unwrap_or_else(|| {
                     format!(
                         "Total hold time: {} (moving the unit between holds not counted).",
                         duration_text(hold_time_s(p))

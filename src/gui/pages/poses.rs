@@ -7,16 +7,9 @@ use crate::calib::plan::Plan;
 use crate::gui::state::session::{Session, Stillness};
 use crate::gui::state::settings::Settings;
 use crate::gui::state::wizard::Action;
+use crate::gui::widgets::palette::{DONE, HOLDING, INTERRUPTED, REJECTED, ROW, TODO};
 use crate::gui::widgets::plots;
 use egui::{Color32, Stroke};
-
-pub const DONE: Color32 = Color32::from_rgb(60, 160, 90);
-pub const HOLDING: Color32 = Color32::from_rgb(220, 170, 40);
-pub const TODO: Color32 = Color32::from_rgb(90, 90, 100);
-pub const REJECTED: Color32 = Color32::from_rgb(200, 70, 50);
-pub const INTERRUPTED: Color32 = Color32::from_rgb(200, 120, 40);
-/// Height of one message row: rows keep it whether they hold text or not, so nothing jumps.
-pub const ROW: f32 = 22.0;
 
 /// The capture pages' own state (poses and rate steps share the plots).
 pub struct Form {

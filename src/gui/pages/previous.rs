@@ -109,7 +109,7 @@ pub fn section(
         }
         Some(Err(e)) => {
             ui.colored_label(
-                crate::gui::pages::poses::REJECTED,
+                crate::gui::widgets::palette::REJECTED,
                 format!("History not read: {}", crate::gui::plain(e)),
             );
         }
@@ -186,7 +186,7 @@ fn row(ui: &mut egui::Ui, c: &Change) {
     ui.monospace(format!("{:+.d$} ± {:.d$} {unit}", a.value, a.sigma));
     ui.monospace(format!("{:+.d$} {unit} ({:.1} σ)", c.delta, c.ratio));
     if c.moved() {
-        ui.colored_label(crate::gui::pages::poses::REJECTED, "MOVED");
+        ui.colored_label(crate::gui::widgets::palette::REJECTED, "MOVED");
     } else {
         ui.label("");
     }

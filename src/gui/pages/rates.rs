@@ -2,12 +2,11 @@
 //! time, and the table stopped before leaving.
 
 use crate::calib::plan::segments::SegmentKind;
-use crate::gui::pages::poses::{
-    live_attitude, progress_row, Form, DONE, HOLDING, REJECTED, ROW, TODO,
-};
+use crate::gui::pages::poses::{live_attitude, progress_row, Form};
 use crate::gui::state::session::Session;
 use crate::gui::state::settings::{duration_text, Settings};
 use crate::gui::state::wizard::Action;
+use crate::gui::widgets::palette::{DONE, HOLDING, REJECTED, ROW, TODO};
 use crate::gui::widgets::plots;
 
 /// A rate in °/s with its sign and at most three decimals.
@@ -142,7 +141,7 @@ fn leave_row(ui: &mut egui::Ui, s: &Session, complete: bool) -> Option<Action> {
             (false, false) => "Fit with what is captured",
         };
         // With an oscillating table the rate steps lead to it, not to the fit.
-        let label = match (crate::gui::pages::dynamic_step::planned(s), complete) {
+        let label = match (crate::gui::state::dynamic::planned(s), complete) {
             (true, true) => "Next: oscillating table",
             (true, false) => "Skip to the oscillating table",
             (false, _) => label,

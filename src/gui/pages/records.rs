@@ -2,9 +2,9 @@
 //! saves also goes into the history (unless switched off), and a unit's certificate is written
 //! beside its calibration file (`NAME.certificate.html`, with `NAME.verify.json` when there).
 
-use crate::gui::pages::connect::labelled;
 use crate::gui::state::session::Session;
 use crate::gui::state::settings::Settings;
+use crate::gui::widgets::form::labelled;
 use crate::io::calfile::CalibrationFile;
 use crate::io::history::{CalibrationEntry, Store, Target, VerificationEntry};
 use std::path::{Path, PathBuf};
@@ -89,7 +89,7 @@ pub fn certificate_path(cal: &Path) -> PathBuf {
 pub fn write_certificate(cal: &str, tolerance: &str) -> Result<(PathBuf, Option<String>), String> {
     use crate::io::report::{load::ReportError, verification::BindingError};
     let cal = Path::new(cal);
-    let verify = crate::gui::pages::verify::result_path(cal);
+    let verify = crate::gui::state::verify::result_path(cal);
     let t = tolerance.trim();
     let tolerance = (!t.is_empty()).then(|| Path::new(t));
     let page = |v: Option<&Path>| crate::io::report::load::page(cal, v, tolerance);

@@ -8,10 +8,10 @@ use crate::calib::estimate::fit::{FitReport, TriadFit};
 use crate::calib::estimate::ls::ModelScope;
 use crate::calib::estimate::quality::agreement;
 use crate::calib::verify::{verify, Check, Verification};
-use crate::gui::pages::poses::{DONE, REJECTED};
 use crate::gui::state::session::{FitState, ResultsView, Session};
 use crate::gui::state::settings::Settings;
 use crate::gui::state::wizard::{Action, Step};
+use crate::gui::widgets::palette::{DONE, REJECTED};
 use egui::Color32;
 use egui_plot::{Bar, BarChart, Line, PlotPoints, Points};
 

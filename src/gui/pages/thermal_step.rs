@@ -3,132 +3,14 @@
 //! chamber has settled — and, on Results, each offset and scale against temperature with the
 //! fitted curve and each plateau's own fit as a point.
 
-use crate::calib::core::samples::Sample;
-use crate::calib::plan::segments::Segment;
-use crate::calib::plan::Plan;
 use crate::calib::thermal::{PlateauPoint, ThermalModel};
-use crate::gui::pages::poses::{DONE, TODO};
 use crate::gui::state::session::Session;
+use crate::gui::state::thermal::status_text;
 use crate::gui::state::wizard::Action;
-use crossbeam_channel::Receiver;
+use crate::gui::widgets::palette::CURRENT;
+use crate::gui::widgets::palette::{DONE, TODO};
 use egui::Color32;
 use egui_plot::{Line, PlotPoints, Points};
-
-/// Highlight of the plateau under way.
-pub const CURRENT: Color32 = Color32::from_rgb(255, 200, 60);
-/// Within this of its plateau, °C, and changing slower than [`SETTLED_C_PER_MIN`], the
-/// chamber has settled.
-pub const SETTLED_WITHIN_C: f64 = 0.5;
-/// The largest rate of change of a settled chamber, °C/min.
-pub const SETTLED_C_PER_MIN: f64 = 1.0;
-/// The temperature rate is taken over this much of the newest data, seconds.
-const RATE_WINDOW_S: f64 = 20.0;
-
-/// A chamber session in the wizard: the plateaus done, the one under way, the fitted model.
-#[derive(Default)]
-pub struct ThermalRun {
-    /// The captures of each finished plateau.
-    pub done: Vec<(f64, Vec<Segment>)>,
-    /// The index of the plateau under way.
-    pub current: usize,
-    /// The fitted model and each plateau's own fit, once the fit is done.
-    pub model: Option<(ThermalModel, Vec<PlateauPoint>)>,
-    /// The fit thread's answer, while it runs.
-    pub pending: Option<Receiver<(ThermalModel, Vec<PlateauPoint>)>>,
-    /// The sample count up to which the tracker was held back while the chamber moved.
-    pub held_back_at: usize,
-}
-
-impl ThermalRun {
-    /// Every capture: the finished plateaus' and the current one's.
-    pub fn all_segments(&self, current: &[Segment]) -> Vec<Segment> {
-        let mut all: Vec<Segment> = self.done.iter().flat_map(|d| d.1.clone()).collect();
-        all.extend_from_slice(current);
-        all
-    }
-
-    /// Take a finished fit's model.
-    pub fn poll(&mut self) {
-        if let Some(m) = self.pending.as_ref().and_then(|rx| rx.try_recv().ok()) {
-            self.model = Some(m);
-            self.pending = None;
-        }
-    }
-
-    /// The plateau under way, °C.
-    pub fn plateau_c(&self, plan: &Plan) -> Option<f64> {
-        plan.thermal
-            .as_ref()?
-            .temperatures_c
-            .get(self.current)
-            .copied()
-    }
-}
-
-/// The newest temperature and its rate of change (°C/min), from the samples' temp_c.
-pub fn chamber_reading(samples: &[Sample]) -> Option<(f64, f64)> {
-    let last = samples.iter().rev().find(|s| s.temp_c.is_finite())?;
-    let from = samples
-        .iter()
-        .rev()
-        .take_while(|s| last.t_s - s.t_s <= RATE_WINDOW_S)
-        .filter(|s| s.temp_c.is_finite())
-        .last()?;
-    let dt = last.t_s - from.t_s;
-    let rate = if dt > 1.0 {
-        (last.temp_c - from.temp_c) / dt * 60.0
-    } else {
-        0.0
-    };
-    Some((last.temp_c, rate))
-}
-
-/// Whether the chamber has settled at the plateau under way.
-pub fn settled(s: &Session) -> bool {
-    let (Some(target), Some((t, rate))) =
-        (s.thermal.plateau_c(&s.plan), chamber_reading(&s.samples))
-    else {
-        return false;
-    };
-    (t - target).abs() <= SETTLED_WITHIN_C && rate.abs() <= SETTLED_C_PER_MIN
-}
-
-/// The chamber line: where it is and whether it has settled.
-pub fn status_text(s: &Session) -> String {
-    let Some((t, rate)) = chamber_reading(&s.samples) else {
-        return "no temperature from the unit (the temp_c channel): a chamber plan needs it".into();
-    };
-    let motion = if rate.abs() < 0.05 {
-        "steady".to_string()
-    } else if rate > 0.0 {
-        format!("rising {rate:.1} °C/min")
-    } else {
-        format!("falling {:.1} °C/min", -rate)
-    };
-    match s.thermal.plateau_c(&s.plan) {
-        Some(p) if settled(s) => {
-            format!("at the {p} °C plateau: {t:.1} °C, {motion}: hold the poses and rate steps")
-        }
-        // Far from the plateau it is on its way there, steady or not; near it, settling.
-        Some(p) if (t - p).abs() > SETTLED_WITHIN_C => format!(
-            "waiting for the chamber to reach {p} °C: now {t:.1} °C ({:.1} °C to go), {motion}",
-            (t - p).abs()
-        ),
-        Some(p) => format!("waiting for the chamber to settle at {p} °C: now {t:.1} °C, {motion}"),
-        None => format!("chamber: {t:.1} °C, {motion}; every plateau is done"),
-    }
-}
-
-/// The plan page's total for a chamber plan: the plan is held at every plateau.
-pub fn hold_time_text(plan: &Plan) -> Option<String> {
-    let n = plan.thermal.as_ref()?.temperatures_c.len();
-    let once = crate::gui::state::settings::hold_time_s(plan);
-    Some(format!(
-        "Total hold time: {}: {} at each of {n} chamber plateaus (moving the unit, the chamber's ramps and settling not counted).",
-        crate::gui::state::settings::duration_text(once * n as f64),
-        crate::gui::state::settings::duration_text(once)
-    ))
-}
 
 /// The chamber panel at the top of the capture pages (nothing without a `[thermal]` plan).
 pub fn panel(ui: &mut egui::Ui, s: &Session) -> Option<Action> {

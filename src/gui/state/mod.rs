@@ -1,8 +1,12 @@
 //! The wizard's model: the session, its steps and their workers, with no egui and no page.
 
+pub mod dynamic;
+pub mod free;
 pub mod free_live;
 pub mod session;
 pub mod settings;
 pub mod source;
+pub mod thermal;
 pub mod tracking;
+pub mod verify;
 pub mod wizard;

@@ -11,10 +11,10 @@ use crate::calib::plan::segments::{Segment, SegmentKind};
 use crate::calib::plan::Plan;
 use crate::calib::sim::thermal::{Chamber, ChamberSpec, ThermalTruth};
 use crate::calib::sim::{Command, SimConfig, SimImu, Truth};
-use crate::gui::pages::verify::VerifyState;
 use crate::gui::state::settings::Settings;
 use crate::gui::state::source::Source;
 use crate::gui::state::tracking::{Snapshot, TrackerWorker};
+use crate::gui::state::verify::VerifyState;
 use crate::io::livesim::LiveSim;
 use crate::io::reader::{Reader, ReaderConfig, Status};
 use crossbeam_channel::Receiver;
@@ -36,7 +36,7 @@ pub enum FitState {
     /// The fit could not run at all (no thread).
     Failed(String),
     /// The fit of a free plan (no fixture): its own report.
-    Free(crate::gui::pages::free_results::FreeFit),
+    Free(crate::gui::state::free::FreeFit),
 }
 
 /// A calibration's fit and the data it rests on, kept aside while a verification capture
@@ -160,14 +160,14 @@ pub struct Session {
     /// The latest error to show at the top, if any.
     pub error: Option<String>,
     /// A chamber session's plateaus (a plan with `[thermal]`).
-    pub thermal: crate::gui::pages::thermal_step::ThermalRun,
+    pub thermal: crate::gui::state::thermal::ThermalRun,
     /// The oscillating table's result, when the plan has `[dynamic]` and the fit found it.
     pub dynamic: Option<crate::calib::dynamic::DynamicResult>,
     /// This unit's noise from the Noise step, for the fit's 1σ and the file (kept over a
     /// cancelled capture of the same unit; dropped with the unit).
     pub noise: Option<Box<crate::io::noisefile::NoiseFile>>,
     /// The oscillating table's live capture (a plan with `[dynamic]`) and the table column.
-    pub dynstep: crate::gui::pages::dynamic_step::DynamicRun,
+    pub dynstep: crate::gui::state::dynamic::DynamicRun,
 }
 
 impl Session {
@@ -276,7 +276,7 @@ impl Session {
     /// Whether the fit gave a result within the sanity limits.
     pub fn fit_accepted(&self) -> bool {
         matches!(&self.fit, FitState::Done(r) if r.accepted())
-            || crate::gui::pages::free_results::accepted(&self.fit)
+            || crate::gui::state::free::accepted(&self.fit)
     }
 
     /// The unit's mean rate over the last half second, °/s.
@@ -367,7 +367,7 @@ impl Session {
     /// Open the source the settings describe. The simulated unit starts streaming at once.
     pub fn open(&mut self, settings: &Settings) -> Result<(), String> {
         let (source, name) = if settings.use_sim {
-            let rate_hz = crate::gui::pages::dynamic_step::sim_rate_hz(settings);
+            let rate_hz = crate::gui::state::dynamic::sim_rate_hz(settings);
             let config = SimConfig {
                 rate_hz,
                 ..SimConfig::default()
@@ -379,7 +379,7 @@ impl Session {
             };
             let imu = SimImu::new(config, Truth::random(1), 1)
                 .with_thermal(Chamber::new(spec, 25.0), ThermalTruth::random(1))
-                .with_dynamics(crate::gui::pages::dynamic_step::sim_dynamics());
+                .with_dynamics(crate::gui::state::dynamic::sim_dynamics());
             let sim = LiveSim::spawn(imu, self.speed).map_err(|e| e.to_string())?;
             self.connection = format!("simulated IMU, {rate_hz} Hz");
             (Source::Sim(sim), "simulated IMU".to_string())
@@ -657,7 +657,7 @@ impl Session {
     /// Start the fit in the background on what is captured.
     pub fn start_fit(&mut self) {
         if self.plan.is_free() {
-            return crate::gui::pages::free_results::start(self);
+            return crate::gui::state::free::start(self);
         }
         if self.plan.thermal.is_some() {
             return self.start_thermal_fit();
@@ -755,10 +755,7 @@ impl Session {
         self.run_table();
         self.thermal.poll();
         // While the chamber moves nothing is captured: the tracker starts after the ramp.
-        if self.plan.thermal.is_some()
-            && capturing
-            && !crate::gui::pages::thermal_step::settled(self)
-        {
+        if self.plan.thermal.is_some() && capturing && !crate::gui::state::thermal::settled(self) {
             let n = self.samples.len();
             if n > self.thermal.held_back_at {
                 self.thermal.held_back_at = n;
@@ -775,10 +772,10 @@ impl Session {
                     Ok(report) => FitState::Done(report),
                     Err(why) => FitState::Refused(why),
                 };
-                self.dynamic = crate::gui::pages::dynamic_step::estimate(self);
+                self.dynamic = crate::gui::state::dynamic::estimate(self);
             }
         }
-        crate::gui::pages::free_results::poll(&mut self.fit);
+        crate::gui::state::free::poll(&mut self.fit);
     }
 
     fn drain(&mut self) {

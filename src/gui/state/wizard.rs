@@ -233,11 +233,11 @@ pub fn next(step: Step, s: &Session, action: &Action) -> Step {
         Action::StartPoses(_) => step,
         Action::PosesDone if !s.poses_complete() => step,
         Action::PosesDone if s.plan.gyroscope.is_some() => Step::Rates,
-        Action::PosesDone if crate::gui::pages::dynamic_step::planned(s) => Step::Dynamic,
+        Action::PosesDone if crate::gui::state::dynamic::planned(s) => Step::Dynamic,
         Action::PosesDone => after_capture(s),
         Action::RatesDone if s.table_turning() => step,
-        Action::RatesDone if crate::gui::pages::dynamic_step::planned(s) => Step::Dynamic,
-        Action::DynamicDone if crate::gui::pages::dynamic_step::oscillating(s) => step,
+        Action::RatesDone if crate::gui::state::dynamic::planned(s) => Step::Dynamic,
+        Action::DynamicDone if crate::gui::state::dynamic::oscillating(s) => step,
         Action::DynamicDone => after_capture(s),
         Action::Oscillate | Action::RunOscillations => step,
         Action::RatesDone => after_capture(s),
@@ -339,7 +339,7 @@ mod tests {
     fn a_verification_capture_leads_to_verify_not_to_a_fit() {
         let mut s = session();
         with_poses(&mut s);
-        s.verify = Some(crate::gui::pages::verify::VerifyState {
+        s.verify = Some(crate::gui::state::verify::VerifyState {
             correction: crate::calib::core::correction::Correction::new(
                 crate::calib::core::model::TriadCalibration::identity(),
                 crate::calib::core::model::TriadCalibration::identity(),

@@ -54,13 +54,13 @@ fn bode_plot_shows_each_axis_with_its_model() {
 
 #[test]
 fn dynamic_step_lists_every_frequency_per_mounting() {
-    let lines = crate::gui::pages::dynamic_step::instructions(&plan());
+    let lines = crate::gui::state::dynamic::instructions(&plan());
     assert_eq!(lines.len(), 3 * (1 + 4));
     assert!(lines[0].contains("+x up"), "{lines:?}");
     assert!(lines[4].contains("60 Hz"), "{lines:?}");
     let plan = plan();
     let mut h = Harness::new_ui(move |ui| {
-        for l in crate::gui::pages::dynamic_step::instructions(&plan) {
+        for l in crate::gui::state::dynamic::instructions(&plan) {
             ui.label(l);
         }
     });

@@ -122,7 +122,7 @@ fn the_oscillating_table_on_the_live_unit_exports_the_simulated_response() {
     h.get_by_label_contains("12 of 12 oscillations captured");
     h.get_by_label("All oscillations captured.");
     until(&mut h, 20.0, "the table at rest", |a| {
-        !crate::gui::pages::dynamic_step::oscillating(&a.session)
+        !crate::gui::state::dynamic::oscillating(&a.session)
     });
     click(&mut h, "Next: results");
     assert_eq!(h.state().step, Step::Results);
@@ -171,7 +171,7 @@ fn check_response(cal: &serde_json::Value) {
         .map(|v| v.as_f64().unwrap())
         .collect();
     assert_eq!(freqs, vec![2.0, 10.0, 40.0, 80.0]);
-    let truth = crate::gui::pages::dynamic_step::sim_dynamics();
+    let truth = crate::gui::state::dynamic::sim_dynamics();
     // Worst |error| of gain (relative), phase (°), delay (ms), bandwidth (relative).
     let mut worst = [0.0f64; 4];
     for (i, m) in truth.axes.iter().enumerate() {
@@ -278,7 +278,7 @@ fn the_oscillating_table_comes_after_the_rates_and_before_the_results() {
 
 #[test]
 fn the_table_column_stays_beside_the_samples() {
-    let mut run = crate::gui::pages::dynamic_step::DynamicRun::default();
+    let mut run = crate::gui::state::dynamic::DynamicRun::default();
     // 3 samples with a table value each, then 2 without, then 2 of which only the first has one.
     run.sync_table(0, &[1.0, 2.0, 3.0], 3);
     run.sync_table(3, &[], 5);
@@ -310,7 +310,7 @@ fn feed(
         s.push_samples(&samples);
         let column = if table { &column[..] } else { &[] };
         s.dynstep.sync_table(before, column, s.samples.len());
-        crate::gui::pages::dynamic_step::background(s);
+        crate::gui::state::dynamic::background(s);
     }
 }
 
@@ -349,7 +349,7 @@ fn live_capture(table: bool) {
     assert!(s.dynstep.captured.is_empty(), "{:?}", s.dynstep.captured);
     let why = s.dynstep.rejection.clone().expect("a reason");
     assert!(why.contains("5 Hz"), "{why}");
-    assert!(!crate::gui::pages::dynamic_step::oscillating(&s));
+    assert!(!crate::gui::state::dynamic::oscillating(&s));
     for (f, cycles) in [(5.0, 16), (20.0, 61)] {
         oscillate(&mut imu, f, cycles);
         feed(&mut s, &mut imu, 1.2 + f64::from(cycles) / f + 1.0, table);
@@ -367,7 +367,7 @@ fn live_capture(table: bool) {
         );
         assert!(seg.cycles as f64 >= 2.0 * f, "{seg:?}");
     }
-    let result = crate::gui::pages::dynamic_step::estimate(&s).expect("an estimate");
+    let result = crate::gui::state::dynamic::estimate(&s).expect("an estimate");
     assert_eq!(result.with_reference, table);
     let z = result.axes[2].as_ref().unwrap();
     assert_eq!(z.samples.len(), 2);

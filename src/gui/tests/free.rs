@@ -107,7 +107,7 @@ fn capture_faces(h: &mut Harness<'static, App>, clip: bool) {
 fn fit_done(a: &App) -> bool {
     matches!(
         &a.session.fit,
-        FitState::Free(crate::gui::pages::free_results::FreeFit::Done(_))
+        FitState::Free(crate::gui::state::free::FreeFit::Done(_))
     )
 }
 
@@ -212,7 +212,7 @@ fn the_free_flow_on_the_simulated_unit_exports_the_truth() {
     check_against_truth(&cal, &truth, seconds);
     // The same file `memscal fit --plan free` writes from the recording exported beside it.
     let plan = h.state().session.plan.clone();
-    let refit = crate::gui::pages::free_results::fit_free(&rec.samples, &plan).unwrap();
+    let refit = crate::gui::state::free::fit_free(&rec.samples, &plan).unwrap();
     let report = refit.result.unwrap();
     assert_eq!(rec.samples.len(), refit.samples);
     let t = report.accel.cal.corrected_from_raw;

@@ -220,7 +220,7 @@ fn verify_quick_check_and_next_unit(h: &mut Harness<'static, App>, exported: &[S
     assert!(result.checks.len() >= 6 + 24 + 6, "{}", result.checks.len());
     h.get_by_label_contains("PASS: all");
     // Saved beside the calibration, and it reads back.
-    let saved = crate::gui::pages::verify::result_path(std::path::Path::new(&exported[0]));
+    let saved = crate::gui::state::verify::result_path(std::path::Path::new(&exported[0]));
     let back: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&saved).unwrap()).unwrap();
     assert_eq!(

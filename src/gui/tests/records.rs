@@ -189,7 +189,7 @@ fn verify_with_what_is_captured_counts_the_missing_rate_steps_as_not_measured() 
     assert_eq!(h.query_all_by_label("FAIL").count(), 0);
     assert!(h.query_by_label_contains("±0.0000").is_none());
     // The same in the file beside the calibration, bound to it …
-    let saved = crate::gui::pages::verify::result_path(&cal);
+    let saved = crate::gui::state::verify::result_path(&cal);
     let file: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&saved).unwrap()).unwrap();
     assert_eq!(file["verdict"], said);

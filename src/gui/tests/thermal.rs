@@ -71,7 +71,7 @@ fn the_chamber_panel_waits_for_the_plateau_and_drives_the_simulated_chamber() {
     h.step();
     // At 25 °C already: settled, the first plateau highlighted as the one under way.
     until(&mut h, 20.0, "the settled line", |a| {
-        crate::gui::pages::thermal_step::settled(&a.session)
+        crate::gui::state::thermal::settled(&a.session)
     });
     h.step();
     h.get_by_label_contains("at the 25 °C plateau");
@@ -80,7 +80,7 @@ fn the_chamber_panel_waits_for_the_plateau_and_drives_the_simulated_chamber() {
     // The simulated chamber set to the next plateau: it ramps, and nothing is captured meanwhile.
     h.state_mut().session.next_plateau();
     until(&mut h, 20.0, "the ramp", |a| {
-        crate::gui::pages::thermal_step::chamber_reading(&a.session.samples)
+        crate::gui::state::thermal::chamber_reading(&a.session.samples)
             .is_some_and(|(t, r)| t > 27.0 && r > 1.0)
     });
     h.step();
@@ -91,7 +91,7 @@ fn the_chamber_panel_waits_for_the_plateau_and_drives_the_simulated_chamber() {
         "nothing captured on the ramp"
     );
     until(&mut h, 60.0, "40 °C settled", |a| {
-        crate::gui::pages::thermal_step::settled(&a.session)
+        crate::gui::state::thermal::settled(&a.session)
     });
     h.step();
     h.get_by_label_contains("at the 40 °C plateau");
@@ -122,7 +122,7 @@ fn captured(a: &App, kind: SegmentKind) -> bool {
 fn capture_plateau(h: &mut Harness<'static, App>, plateau_c: f64) {
     assert_eq!(h.state().step, Step::Poses);
     until(h, 120.0, &format!("the chamber at {plateau_c} °C"), |a| {
-        crate::gui::pages::thermal_step::settled(&a.session)
+        crate::gui::state::thermal::settled(&a.session)
     });
     h.step();
     h.get_by_label_contains(&format!("at the {plateau_c} °C plateau"));
@@ -187,7 +187,7 @@ fn a_chamber_session_through_export_corrects_a_held_out_session_at_0_and_50_c() 
     assert_eq!(h.get_all_by_label_contains("to come").count(), 4);
     click(&mut h, "Set the simulated chamber to -10 °C");
     until(&mut h, 30.0, "the chamber falling", |a| {
-        crate::gui::pages::thermal_step::chamber_reading(&a.session.samples)
+        crate::gui::state::thermal::chamber_reading(&a.session.samples)
             .is_some_and(|(t, _)| t < 24.0)
     });
     h.step();
@@ -323,12 +323,12 @@ fn a_poses_only_chamber_session_is_fitted() {
     h.step();
     click(&mut h, "Set the simulated chamber to 10 °C");
     until(&mut h, 30.0, "the chamber falling", |a| {
-        crate::gui::pages::thermal_step::chamber_reading(&a.session.samples)
+        crate::gui::state::thermal::chamber_reading(&a.session.samples)
             .is_some_and(|(t, _)| t < 24.0)
     });
     for (k, &t) in plateaus.iter().enumerate() {
         until(&mut h, 120.0, &format!("the chamber at {t} °C"), |a| {
-            crate::gui::pages::thermal_step::settled(&a.session)
+            crate::gui::state::thermal::settled(&a.session)
         });
         h.step();
         for p in SignedAxis::ALL {

@@ -110,15 +110,13 @@ fn free_results(h: &mut Harness<'static, App>) -> crate::calib::free::FreeReport
     let session = simulate_free(&sim, Truth::random(7), 7);
     let mut plan = Plan::free();
     plan.free = Some(Box::new(sim.plan()));
-    let outcome = crate::gui::pages::free_results::fit_free(&session.samples, &plan).unwrap();
+    let outcome = crate::gui::state::free::fit_free(&session.samples, &plan).unwrap();
     let report = (**outcome.result.as_ref().unwrap()).clone();
     let app = h.state_mut();
     app.session.restart_capture(plan);
     app.session.push_samples(&session.samples);
     app.session.fit_started = true;
-    app.session.fit = FitState::Free(crate::gui::pages::free_results::FreeFit::Done(Box::new(
-        outcome,
-    )));
+    app.session.fit = FitState::Free(crate::gui::state::free::FreeFit::Done(Box::new(outcome)));
     app.step = Step::Results;
     h.step();
     h.step();
@@ -167,17 +165,17 @@ fn free_results_get_the_pass_card_with_both_figures_in_the_fixture_units() {
 fn a_free_figure_over_its_limit_fails_the_card() {
     let mut h = harness(1.0);
     let r = free_results(&mut h);
-    let tight = crate::gui::pages::free_results::FreeLimits {
+    let tight = crate::gui::state::free::FreeLimits {
         norm_rms_mps2: r.figures.norm_rms_mps2 / 2.0,
         move_rms_deg: 10.0,
     };
-    let f = crate::gui::pages::free_results::figures(&r, &tight);
+    let f = crate::gui::state::free::figures(&r, &tight);
     assert!(!f[0].pass() && f[1].pass());
-    let exact = crate::gui::pages::free_results::FreeLimits {
+    let exact = crate::gui::state::free::FreeLimits {
         norm_rms_mps2: r.figures.norm_rms_mps2,
         move_rms_deg: r.figures.move_rms_deg,
     };
-    assert!(crate::gui::pages::free_results::figures(&r, &exact)
+    assert!(crate::gui::state::free::figures(&r, &exact)
         .iter()
         .all(|f| f.pass()));
 }

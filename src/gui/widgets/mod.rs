@@ -1,5 +1,7 @@
 //! What several pages draw with: plots, the globe, the fonts and images.
 
 pub mod assets;
+pub mod form;
 pub mod globe;
+pub mod palette;
 pub mod plots;

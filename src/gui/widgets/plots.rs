@@ -176,7 +176,7 @@ pub fn time_series(
             .unwrap_or(false)
     {
         ui.colored_label(
-            crate::gui::pages::poses::HOLDING,
+            crate::gui::widgets::palette::HOLDING,
             "A chart was moved or zoomed, so it no longer follows the stream: \
              Reset the view (or double-click it) to follow it again.",
         );

@@ -1,0 +1,196 @@
+//! The fit of a free plan (no fixture): its report, the limits its card judges and the file it
+//! writes. The page is [`crate::gui::pages::free_results`].
+
+use crate::calib::core::samples::{rate_from_time, Sample};
+use crate::calib::estimate::quality::Limits;
+use crate::calib::free::still::{still_windows, StillWindow};
+use crate::calib::free::{self, FreeRefusal, FreeReport};
+use crate::calib::plan::Plan;
+use crate::gui::state::session::{FitState, Session};
+use crate::io::calfile::{CalibrationFile, Metadata};
+use crossbeam_channel::Receiver;
+
+/// What a free fit gave.
+pub struct FreeOutcome {
+    /// The samples it ran on (the first so many of the session's: the stream goes on).
+    pub samples: usize,
+    /// The sample rate it ran at.
+    pub rate_hz: f64,
+    /// The still windows found.
+    pub windows: Vec<StillWindow>,
+    /// The fit, or why there is none.
+    pub result: Result<Box<FreeReport>, Vec<FreeRefusal>>,
+}
+
+/// A free fit under way or done.
+pub enum FreeFit {
+    /// On its own thread.
+    Running(Receiver<FreeOutcome>),
+    /// Finished.
+    Done(Box<FreeOutcome>),
+}
+
+/// Fit a free capture as `memscal fit --plan free` does: the still windows found in the
+/// samples, then the 9 + 12 parameter fit.
+pub fn fit_free(samples: &[Sample], plan: &Plan) -> Option<FreeOutcome> {
+    let free = plan.free.as_deref()?;
+    let rate_hz = rate_from_time(samples)?;
+    let windows = still_windows(samples, rate_hz, free, &plan.detection);
+    let result = free::fit(
+        samples,
+        rate_hz,
+        &windows,
+        free,
+        plan.gravity(),
+        &Limits::default(),
+    )
+    .map(Box::new);
+    Some(FreeOutcome {
+        samples: samples.len(),
+        rate_hz,
+        windows,
+        result,
+    })
+}
+
+/// Start the fit of the session's free capture in the background.
+pub fn start(s: &mut Session) {
+    let samples = s.samples.clone();
+    let plan = s.plan.clone();
+    let (tx, rx) = crossbeam_channel::bounded(1);
+    let spawned = std::thread::Builder::new()
+        .name("free fit".into())
+        .spawn(move || {
+            let outcome = fit_free(&samples, &plan).unwrap_or(FreeOutcome {
+                samples: samples.len(),
+                rate_hz: f64::NAN,
+                windows: Vec::new(),
+                result: Err(vec![FreeRefusal::TooFewOrientations {
+                    found: 0,
+                    needed: crate::calib::plan::MIN_FREE_POSES,
+                    distinct_deg: free::DISTINCT_DEG,
+                }]),
+            });
+            let _ = tx.send(outcome);
+        });
+    s.fit_started = true;
+    s.fit = match spawned {
+        Ok(_) => FitState::Free(FreeFit::Running(rx)),
+        Err(e) => FitState::Failed(format!("could not start the fit: {e}")),
+    };
+}
+
+/// Collect a finished free fit.
+pub fn poll(fit: &mut FitState) {
+    if let FitState::Free(FreeFit::Running(rx)) = fit {
+        if let Ok(outcome) = rx.try_recv() {
+            *fit = FitState::Free(FreeFit::Done(Box::new(outcome)));
+        }
+    }
+}
+
+/// The report of a finished free fit that breaks no sanity limit.
+fn accepted_report(fit: &FitState) -> Option<(&FreeOutcome, &FreeReport)> {
+    match fit {
+        FitState::Free(FreeFit::Done(o)) => match &o.result {
+            Ok(r) if r.rejections.is_empty() => Some((o, r)),
+            _ => None,
+        },
+        _ => None,
+    }
+}
+
+/// How many of the session's samples a finished free fit used: the recording exported with
+/// it is those, so that `memscal fit --plan free` on it gives the same calibration.
+pub fn fitted_samples(fit: &FitState) -> Option<usize> {
+    match fit {
+        FitState::Free(FreeFit::Done(o)) => Some(o.samples),
+        _ => None,
+    }
+}
+
+/// Whether `fit` is a free fit that gave an accepted calibration.
+pub fn accepted(fit: &FitState) -> bool {
+    accepted_report(fit).is_some()
+}
+
+/// The calibration file of an accepted free fit, as `memscal fit --plan free` writes it.
+pub fn file(
+    fit: &FitState,
+    plan: &Plan,
+    samples: &[Sample],
+    metadata: Metadata,
+) -> Option<CalibrationFile> {
+    let (outcome, report) = accepted_report(fit)?;
+    Some(CalibrationFile::new_free(
+        report,
+        plan,
+        outcome.rate_hz,
+        samples,
+        metadata,
+    ))
+}
+
+/// The limits of the two figures a free calibration is judged by. The one place they are set
+/// in the wizard (the defaults the tolerance file takes for them, `free_norm_rms_mps2` and
+/// `free_move_rms_deg`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FreeLimits {
+    /// Largest RMS over the still windows of `|T ū + c| − g`, m/s².
+    pub norm_rms_mps2: f64,
+    /// Largest RMS over the moves of the gravity-direction error, degrees.
+    pub move_rms_deg: f64,
+}
+
+impl Default for FreeLimits {
+    fn default() -> Self {
+        FreeLimits {
+            norm_rms_mps2: 0.02,
+            move_rms_deg: 1.0,
+        }
+    }
+}
+
+/// One judged figure as the card shows it, in the fixture card's units: mg for the gravity
+/// norm, mrad for an angle (as misalignments are given).
+pub struct Figure {
+    /// What it is, in words.
+    pub title: String,
+    pub value: f64,
+    pub limit: f64,
+    pub unit: &'static str,
+}
+
+impl Figure {
+    /// Within its limit (a figure that is not a number is not).
+    pub fn pass(&self) -> bool {
+        self.value.is_finite() && self.value <= self.limit
+    }
+}
+
+/// The two figures against their limits.
+pub fn figures(r: &FreeReport, limits: &FreeLimits) -> [Figure; 2] {
+    let f = &r.figures;
+    let mg = 1e3 / crate::calib::plan::STANDARD_GRAVITY;
+    let mrad = std::f64::consts::PI / 180.0 * 1e3;
+    [
+        Figure {
+            title: format!(
+                "norm residual (rms |g| error over {} still windows)",
+                f.windows
+            ),
+            value: f.norm_rms_mps2 * mg,
+            limit: limits.norm_rms_mps2 * mg,
+            unit: "mg",
+        },
+        Figure {
+            title: format!(
+                "move residual (rms gravity-direction error over {} moves)",
+                f.moves
+            ),
+            value: f.move_rms_deg * mrad,
+            limit: limits.move_rms_deg * mrad,
+            unit: "mrad",
+        },
+    ]
+}

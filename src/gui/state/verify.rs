@@ -1,0 +1,83 @@
+//! A calibration under verification: the file and its tolerances, and where the result goes.
+//! The page is [`crate::gui::pages::verify`].
+
+use crate::calib::core::correction::Correction;
+use crate::calib::plan::Plan;
+use crate::calib::verify::{verify, Tolerances, Verification};
+use crate::gui::state::session::Session;
+use crate::io::formats::load;
+use crate::io::report::verification::{self, Binding};
+use std::path::{Path, PathBuf};
+
+/// A calibration under test and, once the capture is complete, its checks.
+pub struct VerifyState {
+    pub correction: Correction,
+    /// The file and its format, in words.
+    pub source: String,
+    /// The calibration file.
+    pub path: PathBuf,
+    /// Its SHA-256 and serial, as loaded: the verification file names them.
+    pub binding: Binding,
+    pub tolerances: Tolerances,
+    pub result: Option<Verification>,
+    /// Where the result was saved, or why it could not be.
+    pub saved: Option<Result<PathBuf, String>>,
+    /// The plan the unit was calibrated on, to go back to for the next unit.
+    pub calibration_plan: Option<Plan>,
+}
+
+impl VerifyState {
+    /// A calibration file (memscal or imucal) and a tolerance file (empty: the defaults).
+    pub fn load(path: &str, tolerance_path: &str) -> Result<VerifyState, String> {
+        let (loaded, binding) = verification::load_calibration(Path::new(path))?;
+        let t = tolerance_path.trim();
+        let tolerances = load::tolerances((!t.is_empty()).then(|| Path::new(t)))?;
+        Ok(VerifyState {
+            correction: loaded.correction,
+            source: format!("{path} ({})", loaded.format),
+            path: PathBuf::from(path),
+            binding,
+            tolerances,
+            result: None,
+            saved: None,
+            calibration_plan: None,
+        })
+    }
+}
+
+/// Where a verification of `cal` is saved: beside it, `NAME.verify.json`.
+pub fn result_path(cal: &Path) -> PathBuf {
+    let stem = cal
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "calibration".into());
+    cal.with_file_name(format!("{stem}.verify.json"))
+}
+
+/// The capture is complete: run the checks and save them beside the calibration.
+pub fn finish(s: &mut Session) {
+    let (samples, segments, plan) = (&s.samples, &s.tracker.captured, &s.plan);
+    let Some(v) = &mut s.verify else { return };
+    let result = verify(samples, segments, plan, &v.correction, &v.tolerances);
+    let path = result_path(&v.path);
+    let text = verification::to_json(&result, &v.binding);
+    let saved = crate::io::files::write_bytes(&path, text.as_bytes())
+        .map_err(|e| format!("{}: {e}", path.display()))
+        .map(|_| path);
+    let line = match &saved {
+        // The verdict's first word: the page shows it whole (twice would be one too many).
+        Ok(p) => format!(
+            "verification {}: saved to {}",
+            result
+                .verdict()
+                .split([':', ' '])
+                .next()
+                .unwrap_or_default(),
+            p.display()
+        ),
+        Err(e) => format!("verification result not saved: {e}"),
+    };
+    v.result = Some(result);
+    v.saved = Some(saved);
+    s.say(line);
+}
