@@ -23,7 +23,7 @@ fn app_with_history() -> App {
     let mut app = App::new(Settings::default(), 1.0);
     app.session.restart_capture(plan);
     app.session.push_samples(&samples);
-    app.step = Step::Poses;
+    app.show_page(Step::Poses);
     app
 }
 

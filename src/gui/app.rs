@@ -4,7 +4,7 @@
 
 use crate::gui::state::session::{FitState, Session};
 use crate::gui::state::settings::Settings;
-use crate::gui::state::wizard::{self, Action, Step};
+use crate::gui::state::wizard::{self, Action, Effect, Step};
 use std::time::Duration;
 
 /// Each page's own state that is not kept between runs.
@@ -23,8 +23,8 @@ pub struct Forms {
 pub struct App {
     /// Kept between runs.
     pub settings: Settings,
-    /// The page shown.
-    pub step: Step,
+    /// The page shown: changed only by [`App::apply`], as [`wizard::next`] says.
+    step: Step,
     /// The unit being calibrated.
     pub session: Session,
     pub forms: Forms,
@@ -59,12 +59,39 @@ impl App {
         }
     }
 
+    /// The page shown.
+    pub fn step(&self) -> Step {
+        self.step
+    }
+
+    /// Show `step` directly, past the wizard's checks: for benches and UI tests that build a
+    /// session by hand (the wizard itself moves only through [`App::apply`]).
+    pub fn show_page(&mut self, step: Step) {
+        self.step = step;
+    }
+
     /// Carry out `action`, then go where [`wizard::next`] says.
     pub fn apply(&mut self, action: Action) {
         self.effect(&action);
-        let to = wizard::next(self.step, &self.session, &action);
-        if to != self.step {
-            self.step = to;
+        let t = wizard::next(self.step, &self.session, &action);
+        self.step = t.to;
+        for e in t.effects {
+            self.carry_out(e);
+        }
+    }
+
+    /// The work a step change carries (decided by [`wizard::next`], so its guard is there).
+    fn carry_out(&mut self, effect: Effect) {
+        let s = &mut self.session;
+        match effect {
+            Effect::FinishCapture => finish_capture(s, &self.settings),
+            Effect::StopTableAuto => s.table_auto = false,
+            Effect::StopOscillationsAuto => s.dynstep.auto = false,
+            Effect::FitOnArrival => {
+                if !s.results_kept() && matches!(s.fit, FitState::Idle) {
+                    s.start_fit();
+                }
+            }
         }
     }
 
@@ -100,24 +127,11 @@ impl App {
             Action::Redo(k) => s.redo(*k),
             Action::UndoRedo => s.undo_redo(),
             Action::CaptureAgain(k) => s.capture_again(*k),
-            Action::PosesDone if crate::gui::state::dynamic::planned(s) => {}
-            Action::PosesDone if s.poses_complete() && s.plan.gyroscope.is_none() => {
-                finish_capture(s, &self.settings)
-            }
             Action::TableStep => s.table_step(),
             Action::RunTable => s.table_auto = true,
             Action::StopTable => s.stop_table(),
-            Action::RatesDone if crate::gui::state::dynamic::planned(s) => s.table_auto = false,
-            Action::RatesDone if !s.table_turning() => {
-                s.table_auto = false;
-                finish_capture(s, &self.settings);
-            }
-            Action::Oscillate => crate::gui::state::dynamic::oscillate(s),
+            Action::Oscillate => s.oscillate(),
             Action::RunOscillations => s.dynstep.auto = true,
-            Action::DynamicDone if !crate::gui::state::dynamic::oscillating(s) => {
-                s.dynstep.auto = false;
-                finish_capture(s, &self.settings);
-            }
             Action::Refit => s.start_fit(),
             Action::SetChamber(t) => s.command(crate::calib::sim::Command::Chamber(*t)),
             Action::NextPlateau => s.next_plateau(),
@@ -176,14 +190,7 @@ impl App {
             matches!(self.step, Step::Poses | Step::Rates) && !self.session.plan.is_free();
         self.session.background(capturing);
         if self.step == Step::Dynamic {
-            crate::gui::state::dynamic::background(&mut self.session);
-        }
-        if self.step == Step::Results
-            && !self.session.results_kept()
-            && matches!(self.session.fit, FitState::Idle)
-        {
-            // Nothing to decide before the fit: it starts on arrival.
-            self.session.start_fit();
+            self.session.dynamic_background();
         }
         if let Some(mut pilot) = self.autopilot.take() {
             if let Some(a) = pilot.drive(self.step, &self.session, &self.settings) {
@@ -420,7 +427,7 @@ fn write(s: &mut Session, settings: &Settings) {
 /// verification, or the fit.
 fn finish_capture(s: &mut Session, settings: &Settings) {
     if s.verify.is_some() {
-        crate::gui::state::verify::finish(s);
+        s.finish_verify();
         crate::gui::pages::records::record_verification(s, settings);
     } else {
         s.start_fit();

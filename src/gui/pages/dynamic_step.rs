@@ -9,9 +9,7 @@
 
 use crate::calib::core::axis::AXIS_NAMES;
 use crate::calib::plan::DynamicPlan;
-use crate::gui::state::dynamic::{
-    captured, instructions, next_missing, oscillating, sim_rate_hz, SIM_RATES_HZ,
-};
+use crate::gui::state::dynamic::{instructions, sim_rate_hz, SIM_RATES_HZ};
 use crate::gui::state::session::Session;
 use crate::gui::state::settings::{duration_text, Settings};
 use crate::gui::state::wizard::Action;
@@ -106,7 +104,7 @@ pub fn ui(ui: &mut egui::Ui, s: &Session) -> Option<Action> {
 /// Mounting × frequency, each cell done / now / next / to do.
 fn grid(ui: &mut egui::Ui, s: &Session, d: &DynamicPlan) {
     let now = s.dynstep.under_way.map(|u| (u.mounting, u.planned_hz));
-    let next = next_missing(s);
+    let next = s.next_oscillation();
     egui::Grid::new("oscillation grid")
         .striped(true)
         .show(ui, |ui| {
@@ -118,7 +116,7 @@ fn grid(ui: &mut egui::Ui, s: &Session, d: &DynamicPlan) {
             for &m in &d.mountings {
                 ui.strong(format!("{m} up"));
                 for &f in &d.frequencies_hz {
-                    let (text, colour) = if captured(s, m, f) {
+                    let (text, colour) = if s.oscillation_captured(m, f) {
                         ("done", DONE)
                     } else if now == Some((m, f)) {
                         ("now", HOLDING)
@@ -136,7 +134,7 @@ fn grid(ui: &mut egui::Ui, s: &Session, d: &DynamicPlan) {
 
 /// What to do next, in large type, and the simulated table's buttons.
 fn instruction(ui: &mut egui::Ui, s: &Session, d: &DynamicPlan) -> Option<Action> {
-    let next = next_missing(s);
+    let next = s.next_oscillation();
     let text = match next {
         Some((m, f)) => format!(
             "Mount the unit with {m} up, oscillate at {f} Hz, ±{} °/s, for {} s, then stop.",
@@ -188,7 +186,7 @@ fn status_row(ui: &mut egui::Ui, s: &Session) {
                     u.planned_hz, u.mounting, u.held_s
                 ),
             );
-        } else if oscillating(s) {
+        } else if s.table_oscillating() {
             ui.colored_label(HOLDING, "the table moves: waiting for whole cycles…");
         } else if let Some(r) = &s.dynstep.rejection {
             ui.colored_label(REJECTED, crate::gui::plain(r));
@@ -202,7 +200,7 @@ fn live_plot(ui: &mut egui::Ui, s: &Session, d: &DynamicPlan) {
         .dynstep
         .under_way
         .map(|u| u.planned_hz)
-        .or(next_missing(s).map(|(_, f)| f))
+        .or(s.next_oscillation().map(|(_, f)| f))
         .or(d.frequencies_hz.first().copied())
         .unwrap_or(1.0);
     let span = (LIVE_CYCLES / freq).clamp(0.1, LIVE_MAX_S);
@@ -247,7 +245,7 @@ fn leave_row(ui: &mut egui::Ui, s: &Session, complete: bool) -> Option<Action> {
     let mut out = None;
     ui.horizontal(|ui| {
         ui.set_min_height(ROW);
-        let moving = oscillating(s);
+        let moving = s.table_oscillating();
         let label = match (complete, s.dynstep.captured.is_empty()) {
             (true, _) => "Next: results",
             (false, false) => "Fit with what is captured",
@@ -269,8 +267,8 @@ fn leave_row(ui: &mut egui::Ui, s: &Session, complete: bool) -> Option<Action> {
 
 /// The autopilot on this page: run the oscillations, then on to the fit.
 pub fn autopilot(s: &Session) -> Option<Action> {
-    if next_missing(s).is_none() {
-        return (!oscillating(s)).then_some(Action::DynamicDone);
+    if s.next_oscillation().is_none() {
+        return (!s.table_oscillating()).then_some(Action::DynamicDone);
     }
     (!s.dynstep.auto).then_some(Action::RunOscillations)
 }

@@ -75,12 +75,12 @@ pub fn write_files(s: &Session, st: &Settings) -> Result<Vec<String>, String> {
     let p = paths(st);
     std::fs::create_dir_all(&st.export_dir).map_err(|e| format!("{}: {e}", st.export_dir))?;
     // A free fit's recording is what it was fitted on (the stream went on after).
-    let samples = match crate::gui::state::free::fitted_samples(&s.fit) {
+    let samples = match s.fit.free().and_then(|f| f.fitted_samples()) {
         Some(n) => &s.samples[..n.min(s.samples.len())],
         None => &s.samples[..],
     };
     // The recording first: the calibration names its hash.
-    let table = crate::gui::state::dynamic::table_column(s).map(|t| &t[..samples.len()]);
+    let table = s.table_column().map(|t| &t[..samples.len()]);
     write_recording(&p.rec, samples, table).map_err(|e| format!("{}: {e}", p.rec.display()))?;
     let metadata = Metadata {
         unit_serial: st.unit_serial.clone(),
@@ -103,7 +103,9 @@ pub fn write_files(s: &Session, st: &Settings) -> Result<Vec<String>, String> {
             metadata,
         ),
         // As `memscal fit --plan free` writes it (frame: accelerometer).
-        fit => crate::gui::state::free::file(fit, &s.plan, samples, metadata)
+        fit => fit
+            .free()
+            .and_then(|f| f.file(&s.plan, samples, metadata))
             .ok_or("nothing to export: no accepted fit")?,
     };
     // A chamber session's temperature model goes into the file, as `fit` writes it.

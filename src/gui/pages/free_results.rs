@@ -127,8 +127,8 @@ fn card(ui: &mut egui::Ui, r: &FreeReport, limits: &FreeLimits) -> Option<Action
                     ui.label(&f.title);
                     ui.monospace(format!(
                         "{} (limit {} {})",
-                        crate::gui::pages::results::against(f.value, f.limit, f.unit),
-                        crate::gui::pages::results::to_two(f.limit),
+                        crate::gui::widgets::numbers::against(f.value, f.limit, f.unit),
+                        crate::gui::widgets::numbers::to_two(f.limit),
                         f.unit
                     ));
                     let (mark, c) = if f.pass() {
@@ -163,13 +163,13 @@ fn params(ui: &mut egui::Ui, triad: Triad, est: &Estimate) {
         .show(ui, |ui| {
             for k in 0..12 {
                 let (v, sd, unit) =
-                    crate::gui::pages::results::technician(triad, k, p[k], est.std[k]);
+                    crate::gui::widgets::numbers::technician(triad, k, p[k], est.std[k]);
                 ui.label(PARAM_NAMES[k]);
                 if est.std[k] == 0.0 {
                     ui.monospace(format!("{v:+.0} {unit}"));
                     ui.label("(0 by the frame)");
                 } else {
-                    let d = crate::gui::pages::results::digits(sd);
+                    let d = crate::gui::widgets::numbers::digits(sd);
                     ui.monospace(format!("{v:+.d$} ± {sd:.d$} {unit}"));
                     ui.label("");
                 }

@@ -474,7 +474,7 @@ fn figure(sensor: Sensor, q: Quantity, f: &Result<Figure, NoFigure>) -> String {
             let (hi, _) = sensor.datasheet(q, f.ci95[1]);
             // As many decimals as the interval's half-width supports (two of its digits): N =
             // 107 [64, 150], not 106.998 [63.8, 150.3].
-            let d = crate::gui::pages::results::digits((hi - lo).abs() / 2.0);
+            let d = crate::gui::widgets::numbers::digits((hi - lo).abs() / 2.0);
             format!("{v:.d$} {unit} [{lo:.d$}, {hi:.d$}]")
         }
         Err(NoFigure::TooShortForRandomWalk { .. }) => "not yet: hold longer".into(),

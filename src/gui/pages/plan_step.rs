@@ -49,9 +49,7 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
         }
     });
     crate::gui::pages::dynamic_step::plan_row(ui, st);
-    let plan = st
-        .plan()
-        .and_then(|p| crate::gui::state::dynamic::check_rate(p, s));
+    let plan = st.plan().and_then(|p| s.check_dynamic_rate(p));
     match (&plan, &form.error) {
         (_, Some(e)) | (Err(e), None) => {
             ui.colored_label(crate::gui::widgets::palette::REJECTED, crate::gui::plain(e));

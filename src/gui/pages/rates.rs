@@ -141,7 +141,7 @@ fn leave_row(ui: &mut egui::Ui, s: &Session, complete: bool) -> Option<Action> {
             (false, false) => "Fit with what is captured",
         };
         // With an oscillating table the rate steps lead to it, not to the fit.
-        let label = match (crate::gui::state::dynamic::planned(s), complete) {
+        let label = match (s.dynamic_planned(), complete) {
             (true, true) => "Next: oscillating table",
             (true, false) => "Skip to the oscillating table",
             (false, _) => label,

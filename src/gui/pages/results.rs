@@ -11,6 +11,7 @@ use crate::calib::verify::{verify, Check, Verification};
 use crate::gui::state::session::{FitState, ResultsView, Session};
 use crate::gui::state::settings::Settings;
 use crate::gui::state::wizard::{Action, Step};
+use crate::gui::widgets::numbers::{digits, signed_against, technician, to_two};
 use crate::gui::widgets::palette::{DONE, REJECTED};
 use egui::Color32;
 use egui_plot::{Bar, BarChart, Line, PlotPoints, Points};
@@ -327,7 +328,7 @@ fn summary(ui: &mut egui::Ui, v: &Verification, full_scale_dps: &mut f64) {
                     continue;
                 };
                 let passing = of.iter().filter(|c| c.pass).count();
-                let (value, limit, unit) = crate::gui::pages::verify::display_units(worst);
+                let (value, limit, unit) = crate::gui::widgets::numbers::display_units(worst);
                 ui.label(title);
                 ui.monospace(format!(
                     "nearest its limit: {} {unit} (±{} {unit})",
@@ -373,7 +374,7 @@ fn summary(ui: &mut egui::Ui, v: &Verification, full_scale_dps: &mut f64) {
 
 /// A check in the units of the card: mg for gravity, °/s for rates.
 pub fn check_words(c: &crate::calib::verify::Check) -> String {
-    let (v, l, unit) = crate::gui::pages::verify::display_units(c);
+    let (v, l, unit) = crate::gui::widgets::numbers::display_units(c);
     let mark = match c.outcome() {
         crate::calib::verify::Outcome::Pass => "pass",
         crate::calib::verify::Outcome::Fail => "FAIL",
@@ -390,50 +391,6 @@ pub fn check_words(c: &crate::calib::verify::Check) -> String {
         )
     } else {
         format!("{mark}  {}: not measured", c.name)
-    }
-}
-
-/// One parameter in technician units: its value and 1σ, and the unit's name.
-pub fn technician(triad: Triad, k: usize, value: f64, sigma: f64) -> (f64, f64, &'static str) {
-    let g = crate::calib::plan::STANDARD_GRAVITY;
-    match (k, triad) {
-        (0..=2, _) => ((value - 1.0) * 1e6, sigma * 1e6, "ppm"),
-        (3..=8, _) => (value * 1e3, sigma * 1e3, "mrad"),
-        (_, Triad::Accelerometer) => (value / g * 1e3, sigma / g * 1e3, "mg"),
-        (_, Triad::Gyroscope) => (value.to_degrees(), sigma.to_degrees(), "°/s"),
-    }
-}
-
-/// Digits that show the 1σ to two significant figures, at most six.
-pub fn digits(sigma: f64) -> usize {
-    if !(sigma.is_finite() && sigma > 0.0) {
-        return 3;
-    }
-    (1.0 - sigma.abs().log10().floor()).clamp(0.0, 6.0) as usize
-}
-
-/// A figure to two significant digits: what a limit set as "0.02 m/s²" or "1°" supports once
-/// in mg or mrad ("2.0", "17"), not "2.0394".
-pub fn to_two(x: f64) -> String {
-    let d = digits(x.abs());
-    format!("{x:.d$}")
-}
-
-/// A measured figure beside its limit: two significant digits of its own, and at least the
-/// limit's, so that a value well within it does not read "0.0".
-pub fn against(value: f64, limit: f64, unit: &str) -> String {
-    let d = digits(value.abs()).max(digits(limit.abs()));
-    format!("{value:.d$} {unit}")
-}
-
-/// A signed measured figure beside its limit, as [`against`] counts its digits, and never
-/// "-0.000" (a value a rounding below zero): "+0.000".
-pub fn signed_against(value: f64, limit: f64) -> String {
-    let d = digits(value.abs()).max(digits(limit.abs()));
-    let t = format!("{value:+.d$}");
-    match t.strip_prefix('-') {
-        Some(rest) if rest.chars().all(|c| c == '0' || c == '.') => format!("+{rest}"),
-        _ => t,
     }
 }
 

@@ -5,7 +5,6 @@
 
 use crate::calib::thermal::{PlateauPoint, ThermalModel};
 use crate::gui::state::session::Session;
-use crate::gui::state::thermal::status_text;
 use crate::gui::state::wizard::Action;
 use crate::gui::widgets::palette::CURRENT;
 use crate::gui::widgets::palette::{DONE, TODO};
@@ -17,7 +16,7 @@ pub fn panel(ui: &mut egui::Ui, s: &Session) -> Option<Action> {
     let tp = s.plan.thermal.as_ref()?;
     let mut out = None;
     ui.group(|ui| {
-        ui.strong(status_text(s));
+        ui.strong(s.thermal_status());
         ui.horizontal(|ui| {
             for (k, &t) in tp.temperatures_c.iter().enumerate() {
                 column(ui, s, k, t);

@@ -6,6 +6,7 @@ use crate::gui::state::session::Session;
 use crate::gui::state::settings::Settings;
 use crate::gui::state::wizard::Action;
 use crate::gui::widgets::form::labelled;
+use crate::gui::widgets::numbers::display_units;
 
 /// The Verify page.
 pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings) -> Option<Action> {
@@ -133,28 +134,18 @@ fn table(ui: &mut egui::Ui, result: &Verification) {
                             ui.monospace(if v.is_finite() {
                                 format!(
                                     "{} {unit}",
-                                    crate::gui::pages::results::signed_against(v, l)
+                                    crate::gui::widgets::numbers::signed_against(v, l)
                                 )
                             } else {
                                 "not a number".into()
                             });
                             ui.monospace(format!(
                                 "±{} {unit}",
-                                crate::gui::pages::results::to_two(l)
+                                crate::gui::widgets::numbers::to_two(l)
                             ));
                         }
                         ui.end_row();
                     }
                 });
         });
-}
-
-/// A check's value and limit in screen units: mg for the accelerometer, °/s for the gyroscope.
-pub fn display_units(c: &crate::calib::verify::Check) -> (f64, f64, &'static str) {
-    if c.unit.starts_with("m/s") {
-        let k = 1e3 / crate::calib::plan::STANDARD_GRAVITY;
-        (c.value * k, c.limit * k, "mg")
-    } else {
-        (c.value, c.limit, c.unit)
-    }
 }

@@ -6,7 +6,6 @@ use crate::calib::estimate::quality::Limits;
 use crate::calib::free::still::{still_windows, StillWindow};
 use crate::calib::free::{self, FreeRefusal, FreeReport};
 use crate::calib::plan::Plan;
-use crate::gui::state::session::{FitState, Session};
 use crate::io::calfile::{CalibrationFile, Metadata};
 use crossbeam_channel::Receiver;
 
@@ -53,82 +52,57 @@ pub fn fit_free(samples: &[Sample], plan: &Plan) -> Option<FreeOutcome> {
     })
 }
 
-/// Start the fit of the session's free capture in the background.
-pub fn start(s: &mut Session) {
-    let samples = s.samples.clone();
-    let plan = s.plan.clone();
-    let (tx, rx) = crossbeam_channel::bounded(1);
-    let spawned = std::thread::Builder::new()
-        .name("free fit".into())
-        .spawn(move || {
-            let outcome = fit_free(&samples, &plan).unwrap_or(FreeOutcome {
-                samples: samples.len(),
-                rate_hz: f64::NAN,
-                windows: Vec::new(),
-                result: Err(vec![FreeRefusal::TooFewOrientations {
-                    found: 0,
-                    needed: crate::calib::plan::MIN_FREE_POSES,
-                    distinct_deg: free::DISTINCT_DEG,
-                }]),
-            });
-            let _ = tx.send(outcome);
-        });
-    s.fit_started = true;
-    s.fit = match spawned {
-        Ok(_) => FitState::Free(FreeFit::Running(rx)),
-        Err(e) => FitState::Failed(format!("could not start the fit: {e}")),
-    };
-}
-
-/// Collect a finished free fit.
-pub fn poll(fit: &mut FitState) {
-    if let FitState::Free(FreeFit::Running(rx)) = fit {
-        if let Ok(outcome) = rx.try_recv() {
-            *fit = FitState::Free(FreeFit::Done(Box::new(outcome)));
+impl FreeFit {
+    /// Collect the fit when its thread has finished.
+    pub fn poll(&mut self) {
+        if let FreeFit::Running(rx) = self {
+            if let Ok(outcome) = rx.try_recv() {
+                *self = FreeFit::Done(Box::new(outcome));
+            }
         }
     }
-}
 
-/// The report of a finished free fit that breaks no sanity limit.
-fn accepted_report(fit: &FitState) -> Option<(&FreeOutcome, &FreeReport)> {
-    match fit {
-        FitState::Free(FreeFit::Done(o)) => match &o.result {
-            Ok(r) if r.rejections.is_empty() => Some((o, r)),
-            _ => None,
-        },
-        _ => None,
+    /// The report of a finished fit that breaks no sanity limit.
+    fn accepted_report(&self) -> Option<(&FreeOutcome, &FreeReport)> {
+        match self {
+            FreeFit::Done(o) => match &o.result {
+                Ok(r) if r.rejections.is_empty() => Some((o, r)),
+                _ => None,
+            },
+            FreeFit::Running(_) => None,
+        }
     }
-}
 
-/// How many of the session's samples a finished free fit used: the recording exported with
-/// it is those, so that `memscal fit --plan free` on it gives the same calibration.
-pub fn fitted_samples(fit: &FitState) -> Option<usize> {
-    match fit {
-        FitState::Free(FreeFit::Done(o)) => Some(o.samples),
-        _ => None,
+    /// How many of the session's samples a finished fit used: the recording exported with it
+    /// is those, so that `memscal fit --plan free` on it gives the same calibration.
+    pub fn fitted_samples(&self) -> Option<usize> {
+        match self {
+            FreeFit::Done(o) => Some(o.samples),
+            FreeFit::Running(_) => None,
+        }
     }
-}
 
-/// Whether `fit` is a free fit that gave an accepted calibration.
-pub fn accepted(fit: &FitState) -> bool {
-    accepted_report(fit).is_some()
-}
+    /// Whether the fit gave an accepted calibration.
+    pub fn accepted(&self) -> bool {
+        self.accepted_report().is_some()
+    }
 
-/// The calibration file of an accepted free fit, as `memscal fit --plan free` writes it.
-pub fn file(
-    fit: &FitState,
-    plan: &Plan,
-    samples: &[Sample],
-    metadata: Metadata,
-) -> Option<CalibrationFile> {
-    let (outcome, report) = accepted_report(fit)?;
-    Some(CalibrationFile::new_free(
-        report,
-        plan,
-        outcome.rate_hz,
-        samples,
-        metadata,
-    ))
+    /// The calibration file of an accepted fit, as `memscal fit --plan free` writes it.
+    pub fn file(
+        &self,
+        plan: &Plan,
+        samples: &[Sample],
+        metadata: Metadata,
+    ) -> Option<CalibrationFile> {
+        let (outcome, report) = self.accepted_report()?;
+        Some(CalibrationFile::new_free(
+            report,
+            plan,
+            outcome.rate_hz,
+            samples,
+            metadata,
+        ))
+    }
 }
 
 /// The limits of the two figures a free calibration is judged by. The one place they are set

@@ -3,7 +3,6 @@
 
 use crate::calib::estimate::fit::Method;
 use crate::calib::plan::{FreePlan, Plan};
-use crate::gui::widgets::plots::PlotSettings;
 use crate::io::protocol::Protocol;
 use serde::{Deserialize, Deserializer, Serialize};
 
@@ -400,6 +399,28 @@ impl Settings {
         plan.dynamic = self.dynamic.clone();
         plan.validate().map_err(|e| e.to_string())?;
         Ok(plan)
+    }
+}
+
+/// The live plots' view: kept with the settings so that it survives a restart.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
+pub struct PlotSettings {
+    /// The time span shown, s.
+    pub window_s: f64,
+    /// Whether the plots stand still while the stream goes on.
+    pub paused: bool,
+    /// Which channels are drawn: ax, ay, az, gx, gy, gz.
+    pub show: [bool; 6],
+}
+
+impl Default for PlotSettings {
+    fn default() -> Self {
+        PlotSettings {
+            window_s: 10.0,
+            paused: false,
+            show: [true; 6],
+        }
     }
 }
 

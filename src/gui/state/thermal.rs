@@ -5,7 +5,6 @@ use crate::calib::core::samples::Sample;
 use crate::calib::plan::segments::Segment;
 use crate::calib::plan::Plan;
 use crate::calib::thermal::{PlateauPoint, ThermalModel};
-use crate::gui::state::session::Session;
 use crossbeam_channel::Receiver;
 
 /// Within this of its plateau, °C, and changing slower than [`SETTLED_C_PER_MIN`], the
@@ -75,42 +74,6 @@ pub fn chamber_reading(samples: &[Sample]) -> Option<(f64, f64)> {
         0.0
     };
     Some((last.temp_c, rate))
-}
-
-/// Whether the chamber has settled at the plateau under way.
-pub fn settled(s: &Session) -> bool {
-    let (Some(target), Some((t, rate))) =
-        (s.thermal.plateau_c(&s.plan), chamber_reading(&s.samples))
-    else {
-        return false;
-    };
-    (t - target).abs() <= SETTLED_WITHIN_C && rate.abs() <= SETTLED_C_PER_MIN
-}
-
-/// The chamber line: where it is and whether it has settled.
-pub fn status_text(s: &Session) -> String {
-    let Some((t, rate)) = chamber_reading(&s.samples) else {
-        return "no temperature from the unit (the temp_c channel): a chamber plan needs it".into();
-    };
-    let motion = if rate.abs() < 0.05 {
-        "steady".to_string()
-    } else if rate > 0.0 {
-        format!("rising {rate:.1} °C/min")
-    } else {
-        format!("falling {:.1} °C/min", -rate)
-    };
-    match s.thermal.plateau_c(&s.plan) {
-        Some(p) if settled(s) => {
-            format!("at the {p} °C plateau: {t:.1} °C, {motion}: hold the poses and rate steps")
-        }
-        // Far from the plateau it is on its way there, steady or not; near it, settling.
-        Some(p) if (t - p).abs() > SETTLED_WITHIN_C => format!(
-            "waiting for the chamber to reach {p} °C: now {t:.1} °C ({:.1} °C to go), {motion}",
-            (t - p).abs()
-        ),
-        Some(p) => format!("waiting for the chamber to settle at {p} °C: now {t:.1} °C, {motion}"),
-        None => format!("chamber: {t:.1} °C, {motion}; every plateau is done"),
-    }
 }
 
 /// The plan page's total for a chamber plan: the plan is held at every plateau.

@@ -3,8 +3,7 @@
 
 use crate::calib::core::correction::Correction;
 use crate::calib::plan::Plan;
-use crate::calib::verify::{verify, Tolerances, Verification};
-use crate::gui::state::session::Session;
+use crate::calib::verify::{Tolerances, Verification};
 use crate::io::formats::load;
 use crate::io::report::verification::{self, Binding};
 use std::path::{Path, PathBuf};
@@ -52,32 +51,4 @@ pub fn result_path(cal: &Path) -> PathBuf {
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "calibration".into());
     cal.with_file_name(format!("{stem}.verify.json"))
-}
-
-/// The capture is complete: run the checks and save them beside the calibration.
-pub fn finish(s: &mut Session) {
-    let (samples, segments, plan) = (&s.samples, &s.tracker.captured, &s.plan);
-    let Some(v) = &mut s.verify else { return };
-    let result = verify(samples, segments, plan, &v.correction, &v.tolerances);
-    let path = result_path(&v.path);
-    let text = verification::to_json(&result, &v.binding);
-    let saved = crate::io::files::write_bytes(&path, text.as_bytes())
-        .map_err(|e| format!("{}: {e}", path.display()))
-        .map(|_| path);
-    let line = match &saved {
-        // The verdict's first word: the page shows it whole (twice would be one too many).
-        Ok(p) => format!(
-            "verification {}: saved to {}",
-            result
-                .verdict()
-                .split([':', ' '])
-                .next()
-                .unwrap_or_default(),
-            p.display()
-        ),
-        Err(e) => format!("verification result not saved: {e}"),
-    };
-    v.result = Some(result);
-    v.saved = Some(saved);
-    s.say(line);
 }

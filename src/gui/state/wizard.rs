@@ -201,19 +201,73 @@ fn previous(step: Step, s: &Session) -> Step {
     }
 }
 
-/// Where the capture leads once it is complete: the checks of a verification, or the fit.
-fn after_capture(s: &Session) -> Step {
-    if s.verify.is_some() {
+/// Where the capture leads once it is complete (the checks of a verification, or the fit), and
+/// the work that completes it.
+fn after_capture(s: &Session) -> Transition {
+    let to = if s.verify.is_some() {
         Step::Verify
     } else {
         Step::Results
+    };
+    Transition {
+        to,
+        effects: vec![Effect::FinishCapture],
     }
 }
 
-/// The step after `action` on `step`, given what the session holds once its effect is done.
-/// Pure: the same inputs give the same step, and nothing is changed.
-pub fn next(step: Step, s: &Session, action: &Action) -> Step {
-    match action {
+/// What a transition asks of the session besides the page: the work that belongs to the step
+/// change itself, so that its guard is the transition's and is written once.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Effect {
+    /// The capture is complete: check the verification, or start the fit.
+    FinishCapture,
+    /// The simulated table stops running the rate steps by itself.
+    StopTableAuto,
+    /// The simulated table stops running the oscillations by itself.
+    StopOscillationsAuto,
+    /// Results is shown: its fit starts if the current captures have none (nothing to decide
+    /// before it), unless Results shows the calibration kept during a verification.
+    FitOnArrival,
+}
+
+/// The step after an action, and the work the step change carries.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Transition {
+    /// The step shown next (the same step when the action does not move the wizard).
+    pub to: Step,
+    /// In order, what the session does for the change.
+    pub effects: Vec<Effect>,
+}
+
+impl Transition {
+    /// A change of step with no work of its own.
+    fn to(step: Step) -> Transition {
+        Transition {
+            to: step,
+            effects: Vec::new(),
+        }
+    }
+
+    fn with(mut self, e: Effect) -> Transition {
+        self.effects.insert(0, e);
+        self
+    }
+}
+
+/// The step after `action` on `step`, given what the session holds once the action's own effect
+/// is done, and the work of the change. Pure: the same inputs give the same transition, and
+/// nothing is changed.
+pub fn next(step: Step, s: &Session, action: &Action) -> Transition {
+    let mut t = move_to(step, s, action);
+    if t.to == Step::Results {
+        t.effects.push(Effect::FitOnArrival);
+    }
+    t
+}
+
+fn move_to(step: Step, s: &Session, action: &Action) -> Transition {
+    let stay = Transition::to(step);
+    let to = match action {
         Action::GoTo(t) if reachable(*t, s) => *t,
         Action::GoTo(_) => step,
         Action::Back => previous(step, s),
@@ -233,14 +287,21 @@ pub fn next(step: Step, s: &Session, action: &Action) -> Step {
         Action::StartPoses(_) => step,
         Action::PosesDone if !s.poses_complete() => step,
         Action::PosesDone if s.plan.gyroscope.is_some() => Step::Rates,
-        Action::PosesDone if crate::gui::state::dynamic::planned(s) => Step::Dynamic,
-        Action::PosesDone => after_capture(s),
+        Action::PosesDone if s.dynamic_planned() => Step::Dynamic,
+        Action::PosesDone => return after_capture(s),
+        // The table still turns: not done. (On a plan with an oscillating table, its rate
+        // steps stop running by themselves once asked.)
+        Action::RatesDone if s.table_turning() && s.dynamic_planned() => {
+            return stay.with(Effect::StopTableAuto)
+        }
         Action::RatesDone if s.table_turning() => step,
-        Action::RatesDone if crate::gui::state::dynamic::planned(s) => Step::Dynamic,
-        Action::DynamicDone if crate::gui::state::dynamic::oscillating(s) => step,
-        Action::DynamicDone => after_capture(s),
+        Action::RatesDone if s.dynamic_planned() => {
+            return Transition::to(Step::Dynamic).with(Effect::StopTableAuto)
+        }
+        Action::RatesDone => return after_capture(s).with(Effect::StopTableAuto),
+        Action::DynamicDone if s.table_oscillating() => step,
+        Action::DynamicDone => return after_capture(s).with(Effect::StopOscillationsAuto),
         Action::Oscillate | Action::RunOscillations => step,
-        Action::RatesDone => after_capture(s),
         Action::Refit => Step::Results,
         Action::ToExport if s.fit_accepted() => Step::Export,
         Action::ToExport => step,
@@ -261,11 +322,16 @@ pub fn next(step: Step, s: &Session, action: &Action) -> Step {
         | Action::TurnFree { .. } => step,
         // The next plateau starts with its poses again.
         Action::NextPlateau => Step::Poses,
-    }
+    };
+    Transition::to(to)
 }
 
 #[cfg(test)]
 mod tests {
+    /// The step alone of [`super::next`]: most tests ask only where the wizard goes.
+    fn next(step: Step, s: &Session, action: &Action) -> Step {
+        super::next(step, s, action).to
+    }
     use super::*;
     use crate::calib::plan::segments::Segment;
     use crate::calib::verify::Tolerances;
@@ -333,6 +399,41 @@ mod tests {
         assert_eq!(next(Step::Poses, &s, &Action::PosesDone), Step::Rates);
         s.plan.gyroscope = None;
         assert_eq!(next(Step::Poses, &s, &Action::PosesDone), Step::Results);
+    }
+
+    #[test]
+    fn only_a_complete_capture_is_finished_and_results_fit_on_arrival() {
+        let mut s = session();
+        s.plan.gyroscope = None;
+        // Poses missing: nothing moves, nothing is finished.
+        let t = super::next(Step::Poses, &s, &Action::PosesDone);
+        assert_eq!((t.to, t.effects), (Step::Poses, vec![]));
+        with_poses(&mut s);
+        let t = super::next(Step::Poses, &s, &Action::PosesDone);
+        assert_eq!(t.to, Step::Results);
+        assert_eq!(t.effects, [Effect::FinishCapture, Effect::FitOnArrival]);
+        // With rate steps still to come the poses only lead on.
+        s.plan.gyroscope = Plan::quick().gyroscope;
+        let t = super::next(Step::Poses, &s, &Action::PosesDone);
+        assert_eq!((t.to, t.effects), (Step::Rates, vec![]));
+        // The rate table still turning: the steps are not done.
+        rest(&mut s, 90.0);
+        let t = super::next(Step::Rates, &s, &Action::RatesDone);
+        assert_eq!((t.to, t.effects), (Step::Rates, vec![]));
+        rest(&mut s, 0.0);
+        let t = super::next(Step::Rates, &s, &Action::RatesDone);
+        assert_eq!(
+            t.effects,
+            [
+                Effect::StopTableAuto,
+                Effect::FinishCapture,
+                Effect::FitOnArrival
+            ]
+        );
+        // A tab back to Results asks for the fit too (the session decides if one is needed).
+        s.fit_started = true;
+        let t = super::next(Step::Export, &s, &Action::GoTo(Step::Results));
+        assert_eq!(t.effects, [Effect::FitOnArrival]);
     }
 
     #[test]

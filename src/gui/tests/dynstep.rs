@@ -67,10 +67,10 @@ fn truth_bandwidth(m: &LowPassModel) -> f64 {
 /// Connect, start, every pose and every rate step, on to the oscillating table.
 fn to_the_table(h: &mut Harness<'static, App>) {
     click(h, "Connect");
-    assert_eq!(h.state().step, Step::Plan);
+    assert_eq!(h.state().step(), Step::Plan);
     h.get_by_label_contains("Oscillating table: +x, +y, +z up; 2, 10, 40, 80 Hz");
     click(h, "Start the poses");
-    assert_eq!(h.state().step, Step::Poses);
+    assert_eq!(h.state().step(), Step::Poses);
     assert!(h.state().session.plan.dynamic.is_some());
     for p in SignedAxis::ALL {
         click(h, &format!("Place {p} up"));
@@ -82,7 +82,7 @@ fn to_the_table(h: &mut Harness<'static, App>) {
     until(h, 20.0, "the table stopped", |a| !a.session.table_turning());
     h.step();
     click(h, "Next: oscillating table");
-    assert_eq!(h.state().step, Step::Dynamic);
+    assert_eq!(h.state().step(), Step::Dynamic);
 }
 
 #[test]
@@ -122,10 +122,10 @@ fn the_oscillating_table_on_the_live_unit_exports_the_simulated_response() {
     h.get_by_label_contains("12 of 12 oscillations captured");
     h.get_by_label("All oscillations captured.");
     until(&mut h, 20.0, "the table at rest", |a| {
-        !crate::gui::state::dynamic::oscillating(&a.session)
+        !a.session.table_oscillating()
     });
     click(&mut h, "Next: results");
-    assert_eq!(h.state().step, Step::Results);
+    assert_eq!(h.state().step(), Step::Results);
     until(&mut h, 60.0, "the fit", |a| {
         !matches!(a.session.fit, FitState::Running(_) | FitState::Idle)
     });
@@ -232,48 +232,75 @@ fn check_static(cal: &serde_json::Value) {
 fn a_plan_faster_than_the_unit_samples_is_refused_on_the_plan_page() {
     let mut h = harness(settings(200.0), 20.0);
     click(&mut h, "Connect");
-    assert_eq!(h.state().step, Step::Plan);
+    assert_eq!(h.state().step(), Step::Plan);
     until(&mut h, 10.0, "samples", |a| a.session.samples.len() > 100);
     h.step();
     h.get_by_label_contains("80 Hz needs at least 640 Hz samples (8 per cycle)");
     h.get_by_label_contains("plan frequencies up to 25.0 Hz");
     h.get_by_label_contains("faster simulated sample rate on the Connect page");
     click(&mut h, "Start the poses");
-    assert_eq!(h.state().step, Step::Plan, "a refused plan starts nothing");
+    assert_eq!(
+        h.state().step(),
+        Step::Plan,
+        "a refused plan starts nothing"
+    );
     // The tab follows the plan chosen on the Plan page (issue 22 item 7), refused or not;
     // dropping the table drops it.
     assert!(h.query_by_label("4b Dynamic (oscillating table)").is_some());
     click(&mut h, "Drop the oscillating table");
     assert!(h.query_by_label("4b Dynamic (oscillating table)").is_none());
     click(&mut h, "Start the poses");
-    assert_eq!(h.state().step, Step::Poses);
+    assert_eq!(h.state().step(), Step::Poses);
     assert!(h.state().session.plan.dynamic.is_none());
 }
 
 #[test]
 fn the_oscillating_table_comes_after_the_rates_and_before_the_results() {
     use crate::gui::state::session::Session;
-    use crate::gui::state::wizard::{next, Action};
+    use crate::gui::state::wizard::{next, Action, Effect};
     let mut s = Session::new(1.0);
     let mut plan = settings(1000.0).plan().unwrap();
     s.restart_capture(plan.clone());
     assert!(Step::Dynamic.shown(&s));
-    assert_eq!(next(Step::Rates, &s, &Action::RatesDone), Step::Dynamic);
-    assert_eq!(next(Step::Dynamic, &s, &Action::Oscillate), Step::Dynamic);
-    assert_eq!(next(Step::Dynamic, &s, &Action::DynamicDone), Step::Results);
-    assert_eq!(next(Step::Results, &s, &Action::Back), Step::Dynamic);
-    assert_eq!(next(Step::Dynamic, &s, &Action::Back), Step::Rates);
+    assert_eq!(next(Step::Rates, &s, &Action::RatesDone).to, Step::Dynamic);
+    assert_eq!(
+        next(Step::Dynamic, &s, &Action::Oscillate).to,
+        Step::Dynamic
+    );
+    assert_eq!(
+        next(Step::Dynamic, &s, &Action::DynamicDone).to,
+        Step::Results
+    );
+    // Each way out of a capture step carries its work: the table's own run stops, the capture
+    // is finished (the fit starts), and Results fits on arrival if it still has none.
+    assert_eq!(
+        next(Step::Rates, &s, &Action::RatesDone).effects,
+        [Effect::StopTableAuto]
+    );
+    assert_eq!(
+        next(Step::Dynamic, &s, &Action::DynamicDone).effects,
+        [
+            Effect::StopOscillationsAuto,
+            Effect::FinishCapture,
+            Effect::FitOnArrival
+        ]
+    );
+    assert!(next(Step::Dynamic, &s, &Action::Oscillate)
+        .effects
+        .is_empty());
+    assert_eq!(next(Step::Results, &s, &Action::Back).to, Step::Dynamic);
+    assert_eq!(next(Step::Dynamic, &s, &Action::Back).to, Step::Rates);
     // Without rate steps the poses lead to the table.
     plan.gyroscope = None;
     s.restart_capture(plan.clone());
-    assert_eq!(next(Step::Dynamic, &s, &Action::Back), Step::Poses);
+    assert_eq!(next(Step::Dynamic, &s, &Action::Back).to, Step::Poses);
     // Without [dynamic]: no tab, and the rate steps lead to the fit as before.
     plan = settings(1000.0).plan().unwrap();
     plan.dynamic = None;
     s.restart_capture(plan);
     assert!(!Step::Dynamic.shown(&s));
-    assert_eq!(next(Step::Rates, &s, &Action::RatesDone), Step::Results);
-    assert_eq!(next(Step::Results, &s, &Action::Back), Step::Rates);
+    assert_eq!(next(Step::Rates, &s, &Action::RatesDone).to, Step::Results);
+    assert_eq!(next(Step::Results, &s, &Action::Back).to, Step::Rates);
 }
 
 #[test]
@@ -310,7 +337,7 @@ fn feed(
         s.push_samples(&samples);
         let column = if table { &column[..] } else { &[] };
         s.dynstep.sync_table(before, column, s.samples.len());
-        crate::gui::state::dynamic::background(s);
+        s.dynamic_background();
     }
 }
 
@@ -349,7 +376,7 @@ fn live_capture(table: bool) {
     assert!(s.dynstep.captured.is_empty(), "{:?}", s.dynstep.captured);
     let why = s.dynstep.rejection.clone().expect("a reason");
     assert!(why.contains("5 Hz"), "{why}");
-    assert!(!crate::gui::state::dynamic::oscillating(&s));
+    assert!(!s.table_oscillating());
     for (f, cycles) in [(5.0, 16), (20.0, 61)] {
         oscillate(&mut imu, f, cycles);
         feed(&mut s, &mut imu, 1.2 + f64::from(cycles) / f + 1.0, table);
@@ -367,7 +394,7 @@ fn live_capture(table: bool) {
         );
         assert!(seg.cycles as f64 >= 2.0 * f, "{seg:?}");
     }
-    let result = crate::gui::state::dynamic::estimate(&s).expect("an estimate");
+    let result = s.dynamic_estimate().expect("an estimate");
     assert_eq!(result.with_reference, table);
     let z = result.axes[2].as_ref().unwrap();
     assert_eq!(z.samples.len(), 2);

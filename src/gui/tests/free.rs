@@ -32,7 +32,7 @@ fn unit(truth: Truth, seed: u64) -> SimImu {
 /// Connect (the simulated unit), put `imu` in its place, choose the free plan, start it.
 fn connect_free(h: &mut Harness<'static, App>, imu: SimImu) {
     click(h, "Connect");
-    assert_eq!(h.state().step, Step::Plan);
+    assert_eq!(h.state().step(), Step::Plan);
     let sim = LiveSim::spawn(imu, SPEED).unwrap();
     h.state_mut().session.source = Some(Source::Sim(sim));
     h.get_by_label_contains("By hand (no fixture, no rate table)")
@@ -41,7 +41,7 @@ fn connect_free(h: &mut Harness<'static, App>, imu: SimImu) {
     h.step();
     assert!(h.state().settings.plan().unwrap().is_free());
     click(h, "Start the poses");
-    assert_eq!(h.state().step, Step::Poses);
+    assert_eq!(h.state().step(), Step::Poses);
     assert!(h.state().session.plan.is_free());
 }
 
@@ -164,7 +164,7 @@ fn the_free_flow_on_the_simulated_unit_exports_the_truth() {
     connect_free(&mut h, unit(truth, 31));
     capture_faces(&mut h, true);
     click(&mut h, "Next: results");
-    assert_eq!(h.state().step, Step::Results);
+    assert_eq!(h.state().step(), Step::Results);
     until(&mut h, 60.0, "the free fit", fit_done);
     h.step();
     h.step();
@@ -191,7 +191,7 @@ fn the_free_flow_on_the_simulated_unit_exports_the_truth() {
     // The clipped flip is dropped and named.
     h.get_by_label_contains("clips (sits at its full-scale value");
     click(&mut h, "Next: export");
-    assert_eq!(h.state().step, Step::Export);
+    assert_eq!(h.state().step(), Step::Export);
     h.state_mut().settings.export_dir = dir.path().display().to_string();
     h.step();
     click(&mut h, "Write the files");

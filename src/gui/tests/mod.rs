@@ -73,9 +73,9 @@ pub(super) fn sim(h: &Harness<'static, App>, c: Command) {
 
 pub(super) fn connect_and_plan(h: &mut Harness<'static, App>) {
     click(h, "Connect");
-    assert_eq!(h.state().step, Step::Plan);
+    assert_eq!(h.state().step(), Step::Plan);
     click(h, "Start the poses");
-    assert_eq!(h.state().step, Step::Poses);
+    assert_eq!(h.state().step(), Step::Poses);
 }
 
 /// Place the simulated unit in each pose and wait until it is captured.
@@ -92,7 +92,7 @@ pub(super) fn capture_poses(h: &mut Harness<'static, App>, poses: &[SignedAxis])
 pub(super) fn capture_plan(h: &mut Harness<'static, App>) {
     capture_poses(h, &SignedAxis::ALL);
     click(h, "Next: gyroscope");
-    assert_eq!(h.state().step, Step::Rates);
+    assert_eq!(h.state().step(), Step::Rates);
     click(h, "Run the remaining steps");
     until(h, 90.0, "every rate step", |a| a.session.rates_complete());
     // The runner stops the table after the last step; the way on opens once it is still.
@@ -132,7 +132,7 @@ fn whole_wizard_on_the_simulated_imu_exports_the_truth_and_verifies() {
 /// files against the simulated unit's truth; the files written, in the order Export lists them.
 fn export_and_check_the_truth(h: &mut Harness<'static, App>, dir: &std::path::Path) -> Vec<String> {
     click(h, "Next: export");
-    assert_eq!(h.state().step, Step::Export);
+    assert_eq!(h.state().step(), Step::Export);
     // A folder that does not exist yet is created.
     let out = dir.join("new").join("folder");
     h.state_mut().settings.export_dir = out.display().to_string();
@@ -192,11 +192,11 @@ fn export_and_check_the_truth(h: &mut Harness<'static, App>, dir: &std::path::Pa
 fn verify_quick_check_and_next_unit(h: &mut Harness<'static, App>, exported: &[String]) {
     // Verify: a fresh capture of the plan with the calibration just written passes.
     click(h, "Verify this unit");
-    assert_eq!(h.state().step, Step::Poses);
+    assert_eq!(h.state().step(), Step::Poses);
     // While the verification captures, the calibration's Results can still be read, and
     // visiting them starts no fit on the new capture.
     click(h, "5 Results");
-    assert_eq!(h.state().step, Step::Results);
+    assert_eq!(h.state().step(), Step::Results);
     h.get_by_label_contains("The calibration under verification");
     h.get_by_label_contains("PASS: all");
     assert!(matches!(h.state().session.fit, FitState::Idle));
@@ -206,14 +206,14 @@ fn verify_quick_check_and_next_unit(h: &mut Harness<'static, App>, exported: &[S
     for _ in 0..3 {
         h.step();
         click(h, "3 Accelerometer poses (verification)");
-        if h.state().step == Step::Poses {
+        if h.state().step() == Step::Poses {
             break;
         }
     }
-    assert_eq!(h.state().step, Step::Poses);
+    assert_eq!(h.state().step(), Step::Poses);
     capture_plan(h);
     click(h, "Next: verification");
-    assert_eq!(h.state().step, Step::Verify);
+    assert_eq!(h.state().step(), Step::Verify);
     let v = h.state().session.verify.as_ref().unwrap();
     let result = v.result.clone().unwrap();
     assert!(result.passed(), "{:#?}", result.failures());
@@ -229,11 +229,11 @@ fn verify_quick_check_and_next_unit(h: &mut Harness<'static, App>, exported: &[S
     );
     // The quick check: the poses alone, no rate table.
     click(h, "Quick check: the six poses only");
-    assert_eq!(h.state().step, Step::Poses);
+    assert_eq!(h.state().step(), Step::Poses);
     assert!(h.state().session.plan.gyroscope.is_none());
     capture_poses(h, &SignedAxis::ALL);
     click(h, "Next: verification");
-    assert_eq!(h.state().step, Step::Verify);
+    assert_eq!(h.state().step(), Step::Verify);
     let quick = h
         .state()
         .session
@@ -245,7 +245,7 @@ fn verify_quick_check_and_next_unit(h: &mut Harness<'static, App>, exported: &[S
     assert!(quick.checks.iter().all(|c| !c.name.contains("rate error")));
     // The next unit is calibrated on the whole plan again, and not under the last serial.
     click(h, "Calibrate the next unit");
-    assert_eq!(h.state().step, Step::Poses);
+    assert_eq!(h.state().step(), Step::Poses);
     assert!(h.state().session.tracker.captured.is_empty());
     assert!(h.state().session.plan.gyroscope.is_some());
     assert_eq!(h.state().settings.unit_serial, "");
@@ -340,7 +340,7 @@ fn a_pose_left_lying_during_the_plan_step_is_not_captured_on_return() {
     connect_and_plan(&mut h);
     capture_poses(&mut h, &[pose("+x")]);
     click(&mut h, "2 Plan");
-    assert_eq!(h.state().step, Step::Plan);
+    assert_eq!(h.state().step(), Step::Plan);
     sim(&h, Command::Pose(pose("+z")));
     // Far longer than the 20 s hold, on the Plan page.
     let t0 = h.state().session.samples.last().map_or(0.0, |s| s.t_s);
@@ -348,7 +348,7 @@ fn a_pose_left_lying_during_the_plan_step_is_not_captured_on_return() {
         a.session.samples.last().is_some_and(|s| s.t_s > t0 + 40.0)
     });
     click(&mut h, "3 Accelerometer poses");
-    assert_eq!(h.state().step, Step::Poses);
+    assert_eq!(h.state().step(), Step::Poses);
     let plus_z = SegmentKind::Pose { pose: pose("+z") };
     let back = h.state().session.samples.last().map_or(0.0, |s| s.t_s);
     until(&mut h, 30.0, "pose +z", |a| captured(a, plus_z));
@@ -463,7 +463,7 @@ fn the_table_is_stopped_before_leaving_the_rate_steps() {
     h.step();
     h.get_by_label_contains("The table still turns");
     click(&mut h, "Fit with what is captured");
-    assert_eq!(h.state().step, Step::Rates, "left with the table turning");
+    assert_eq!(h.state().step(), Step::Rates, "left with the table turning");
     click(&mut h, "Stop the table");
     until(&mut h, 20.0, "the table stopped", |a| {
         !a.session.table_turning()
@@ -471,7 +471,7 @@ fn the_table_is_stopped_before_leaving_the_rate_steps() {
     h.step();
     click(&mut h, "Fit with what is captured");
     assert_eq!(
-        h.state().step,
+        h.state().step(),
         Step::Results,
         "{:?} {:?}",
         h.state().session.recent_rate_dps(),
@@ -487,16 +487,16 @@ fn finished_steps_tabs_go_back_and_captures_stay() {
     capture_poses(&mut h, &[pose("-z")]);
     // Results is not reached: its tab does nothing.
     click(&mut h, "5 Results");
-    assert_eq!(h.state().step, Step::Poses);
+    assert_eq!(h.state().step(), Step::Poses);
     click(&mut h, "2 Plan");
-    assert_eq!(h.state().step, Step::Plan);
+    assert_eq!(h.state().step(), Step::Plan);
     click(&mut h, "1 Connect");
-    assert_eq!(h.state().step, Step::Connect);
+    assert_eq!(h.state().step(), Step::Connect);
     click(&mut h, "3 Accelerometer poses");
-    assert_eq!(h.state().step, Step::Poses);
+    assert_eq!(h.state().step(), Step::Poses);
     assert!(captured(h.state(), kind));
     click(&mut h, "Back");
-    assert_eq!(h.state().step, Step::Plan);
+    assert_eq!(h.state().step(), Step::Plan);
     // Cancel asks, then drops the captures.
     click(&mut h, "3 Accelerometer poses");
     click(&mut h, "Cancel");
@@ -504,7 +504,7 @@ fn finished_steps_tabs_go_back_and_captures_stay() {
     assert!(captured(h.state(), kind));
     click(&mut h, "Cancel");
     click(&mut h, "Yes, discard");
-    assert_eq!(h.state().step, Step::Plan);
+    assert_eq!(h.state().step(), Step::Plan);
     assert!(h.state().session.tracker.captured.is_empty());
 }
 
@@ -517,7 +517,7 @@ fn disconnect_asks_whether_to_keep_what_was_captured() {
     click(&mut h, "Disconnect");
     h.get_by_label_contains("keep or discard the calibration capture");
     click(&mut h, "Keep and disconnect");
-    assert_eq!(h.state().step, Step::Connect);
+    assert_eq!(h.state().step(), Step::Connect);
     assert!(h.state().session.source.is_none());
     assert!(captured(h.state(), kind), "kept");
     click(&mut h, "Connect");
@@ -525,7 +525,7 @@ fn disconnect_asks_whether_to_keep_what_was_captured() {
     until(&mut h, 5.0, "samples again", |a| a.session.decoding());
     h.step();
     click(&mut h, "3 Accelerometer poses");
-    assert_eq!(h.state().step, Step::Poses);
+    assert_eq!(h.state().step(), Step::Poses);
     assert!(captured(h.state(), kind));
     click(&mut h, "Disconnect");
     click(&mut h, "Discard and disconnect");
@@ -550,10 +550,10 @@ fn a_dead_port_says_so_and_continue_waits_for_samples() {
         "no bytes from {name} in 1 s: check the cable and the baud rate"
     ));
     click(&mut h, "Continue to the plan");
-    assert_eq!(h.state().step, Step::Connect, "went on without a sample");
+    assert_eq!(h.state().step(), Step::Connect, "went on without a sample");
     click(&mut h, "2 Plan");
     assert_eq!(
-        h.state().step,
+        h.state().step(),
         Step::Connect,
         "the plan's tab led past a silent port"
     );
@@ -565,7 +565,7 @@ fn a_dead_port_says_so_and_continue_waits_for_samples() {
     until(&mut h, 5.0, "samples", |a| a.session.samples.len() >= 50);
     h.step();
     click(&mut h, "Continue to the plan");
-    assert_eq!(h.state().step, Step::Plan);
+    assert_eq!(h.state().step(), Step::Plan);
     drop(slave);
 }
 
@@ -631,7 +631,7 @@ fn every_input_widget_is_labelled() {
     ] {
         h.get_by_label(label);
     }
-    h.state_mut().step = Step::Verify;
+    h.state_mut().show_page(Step::Verify);
     h.step();
     h.step();
     for label in [
@@ -674,7 +674,7 @@ fn a_bad_column_map_shows_in_the_preview_before_any_capture() {
         "|accel| reads 0.102 g at rest, not 1 g: check the accelerometer unit and the column map",
     );
     assert_eq!(
-        h.state().step,
+        h.state().step(),
         Step::Connect,
         "nothing is captured before the operator goes on"
     );
@@ -783,7 +783,7 @@ fn a_refused_fit_says_why_and_leads_back_to_the_step_to_redo() {
     h.get_by_label_contains("Calibration refused");
     h.get_by_label_contains("no rate step turns about the x axis");
     click(&mut h, "Back to the rate steps");
-    assert_eq!(h.state().step, Step::Rates);
+    assert_eq!(h.state().step(), Step::Rates);
     assert_eq!(h.state().session.tracker.captured.len(), 6);
 }
 
@@ -879,7 +879,7 @@ fn a_poses_only_result_says_the_gyro_scale_and_misalignment_were_not_estimated()
     capture_poses(&mut h, &SignedAxis::ALL);
     click(&mut h, "Next: results");
     fit(&mut h);
-    assert_eq!(h.state().step, Step::Results);
+    assert_eq!(h.state().step(), Step::Results);
     let FitState::Done(r) = &h.state().session.fit else {
         panic!("no fit: {:?}", h.state().session.log);
     };
@@ -916,7 +916,7 @@ fn a_poses_only_result_says_the_gyro_scale_and_misalignment_were_not_estimated()
     click(&mut h, "Undo: bring back pose +x");
     assert!(!h.get_by_label("5 Results").accesskit_node().is_disabled());
     click(&mut h, "5 Results");
-    assert_eq!(h.state().step, Step::Results);
+    assert_eq!(h.state().step(), Step::Results);
     let FitState::Done(again) = &h.state().session.fit else {
         panic!("the fit did not come back: {:?}", h.state().session.log);
     };

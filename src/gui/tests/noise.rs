@@ -15,7 +15,7 @@ fn the_noise_step_reads_the_simulated_units_white_noise_and_writes_both_files() 
     h.state_mut().settings.export_dir = dir.path().join("noise").display().to_string();
     click(&mut h, "Connect");
     click(&mut h, "Noise first: a long still hold");
-    assert_eq!(h.state().step, Step::Noise);
+    assert_eq!(h.state().step(), Step::Noise);
     h.state_mut().forms.noise.target_min = 3.0;
     click(&mut h, "Start the hold");
     // Three simulated minutes, then curves computed over (nearly) all of them.
@@ -100,7 +100,7 @@ fn the_noise_step_characterises_a_recording_with_a_random_walk_for_kalibr() {
     let mut h = harness(1.0);
     h.state_mut().settings.export_dir = dir.path().display().to_string();
     click(&mut h, "Noise (optional)");
-    assert_eq!(h.state().step, Step::Noise);
+    assert_eq!(h.state().step(), Step::Noise);
     h.state_mut().forms.noise.recording_path = rec.display().to_string();
     click(&mut h, "Characterise it");
     until(&mut h, 60.0, "the recording's curves", |a| {

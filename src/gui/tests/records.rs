@@ -66,7 +66,7 @@ fn to_results(h: &mut Harness<'static, App>) {
     });
     h.step();
     h.step();
-    assert_eq!(h.state().step, Step::Results);
+    assert_eq!(h.state().step(), Step::Results);
 }
 
 #[test]
@@ -167,7 +167,12 @@ fn verify_with_what_is_captured_counts_the_missing_rate_steps_as_not_measured() 
             poses_only: false,
         });
     h.step();
-    assert_eq!(h.state().step, Step::Poses, "{:?}", h.state().session.error);
+    assert_eq!(
+        h.state().step(),
+        Step::Poses,
+        "{:?}",
+        h.state().session.error
+    );
     for p in SignedAxis::ALL {
         click(&mut h, &format!("Place {p} up"));
         until(&mut h, 20.0, "a pose", |a| {
@@ -179,9 +184,9 @@ fn verify_with_what_is_captured_counts_the_missing_rate_steps_as_not_measured() 
         });
     }
     click(&mut h, "Next: gyroscope");
-    assert_eq!(h.state().step, Step::Rates);
+    assert_eq!(h.state().step(), Step::Rates);
     click(&mut h, "Verify with what is captured");
-    assert_eq!(h.state().step, Step::Verify);
+    assert_eq!(h.state().step(), Step::Verify);
     // 6 gravity norms and 3 + 3 residual biases measured; the 24 rate steps not.
     let said = "PASS on 12 of 12 measured checks; rate steps not measured";
     h.get_by_label(said);

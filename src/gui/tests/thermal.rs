@@ -66,12 +66,12 @@ fn the_chamber_panel_waits_for_the_plateau_and_drives_the_simulated_chamber() {
     let mut h = harness(20.0);
     click(&mut h, "Connect");
     click(&mut h, "Start the poses");
-    assert_eq!(h.state().step, Step::Poses);
+    assert_eq!(h.state().step(), Step::Poses);
     h.state_mut().session.restart_capture(chamber_plan());
     h.step();
     // At 25 °C already: settled, the first plateau highlighted as the one under way.
     until(&mut h, 20.0, "the settled line", |a| {
-        crate::gui::state::thermal::settled(&a.session)
+        a.session.chamber_settled()
     });
     h.step();
     h.get_by_label_contains("at the 25 °C plateau");
@@ -91,7 +91,7 @@ fn the_chamber_panel_waits_for_the_plateau_and_drives_the_simulated_chamber() {
         "nothing captured on the ramp"
     );
     until(&mut h, 60.0, "40 °C settled", |a| {
-        crate::gui::state::thermal::settled(&a.session)
+        a.session.chamber_settled()
     });
     h.step();
     h.get_by_label_contains("at the 40 °C plateau");
@@ -120,9 +120,9 @@ fn captured(a: &App, kind: SegmentKind) -> bool {
 /// One plateau on the live simulated unit: wait for the chamber, each pose by its button, the
 /// rate steps by the simulated table.
 fn capture_plateau(h: &mut Harness<'static, App>, plateau_c: f64) {
-    assert_eq!(h.state().step, Step::Poses);
+    assert_eq!(h.state().step(), Step::Poses);
     until(h, 120.0, &format!("the chamber at {plateau_c} °C"), |a| {
-        crate::gui::state::thermal::settled(&a.session)
+        a.session.chamber_settled()
     });
     h.step();
     h.get_by_label_contains(&format!("at the {plateau_c} °C plateau"));
@@ -133,7 +133,7 @@ fn capture_plateau(h: &mut Harness<'static, App>, plateau_c: f64) {
         });
     }
     click(h, "Next: gyroscope");
-    assert_eq!(h.state().step, Step::Rates);
+    assert_eq!(h.state().step(), Step::Rates);
     click(h, "Run the remaining steps");
     until(
         h,
@@ -202,7 +202,7 @@ fn a_chamber_session_through_export_corrects_a_held_out_session_at_0_and_50_c() 
         }
     }
     click(&mut h, "Next: results");
-    assert_eq!(h.state().step, Step::Results);
+    assert_eq!(h.state().step(), Step::Results);
     until(&mut h, 120.0, "the thermal fit", |a| {
         a.session.thermal.model.is_some() && a.session.fit_accepted()
     });
@@ -231,7 +231,7 @@ fn a_chamber_session_through_export_corrects_a_held_out_session_at_0_and_50_c() 
     // The card: the reference plateau's fit, in-sample, on its own plateau.
     h.get_by_label_contains("PASS: all");
     click(&mut h, "Next: export");
-    assert_eq!(h.state().step, Step::Export);
+    assert_eq!(h.state().step(), Step::Export);
     h.state_mut().settings.export_dir = dir.path().display().to_string();
     h.step();
     click(&mut h, "Write the files");
@@ -328,7 +328,7 @@ fn a_poses_only_chamber_session_is_fitted() {
     });
     for (k, &t) in plateaus.iter().enumerate() {
         until(&mut h, 120.0, &format!("the chamber at {t} °C"), |a| {
-            crate::gui::state::thermal::settled(&a.session)
+            a.session.chamber_settled()
         });
         h.step();
         for p in SignedAxis::ALL {

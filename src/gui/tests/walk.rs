@@ -7,7 +7,7 @@ use crate::calib::plan::Plan;
 use crate::calib::sim::{Command, Truth};
 use crate::gui::app::App;
 use crate::gui::state::session::FitState;
-use crate::gui::state::wizard::Step;
+use crate::gui::state::wizard::{Action, Step};
 use crate::gui::tests::{click, harness, until};
 use egui::accesskit::Role;
 use egui_kittest::kittest::{by, NodeT, Queryable};
@@ -59,7 +59,7 @@ fn the_wheel_over_a_plot_scrolls_the_page_and_ctrl_wheel_zooms_the_plot() {
     let mut h = harness(1.0);
     click(&mut h, "Connect");
     click(&mut h, "Start the poses");
-    assert_eq!(h.state().step, Step::Poses);
+    assert_eq!(h.state().step(), Step::Poses);
     until(&mut h, 20.0, "a few seconds of samples", |a| {
         a.session.samples.len() > 400
     });
@@ -117,7 +117,7 @@ fn free_results(h: &mut Harness<'static, App>) -> crate::calib::free::FreeReport
     app.session.push_samples(&session.samples);
     app.session.fit_started = true;
     app.session.fit = FitState::Free(crate::gui::state::free::FreeFit::Done(Box::new(outcome)));
-    app.step = Step::Results;
+    app.apply(Action::GoTo(Step::Results));
     h.step();
     h.step();
     report
@@ -133,14 +133,14 @@ fn free_results_get_the_pass_card_with_both_figures_in_the_fixture_units() {
     let mg = r.figures.norm_rms_mps2 * 1e3 / crate::calib::plan::STANDARD_GRAVITY;
     let mrad = r.figures.move_rms_deg.to_radians() * 1e3;
     let shown = texts(&h);
-    let norm = crate::gui::pages::results::against(mg, 2.039, "mg");
+    let norm = crate::gui::widgets::numbers::against(mg, 2.039, "mg");
     assert!(
         shown
             .iter()
             .any(|t| t.starts_with(&norm) && t.ends_with("(limit 2.0 mg)")),
         "{norm} not in {shown:?}"
     );
-    let moved = crate::gui::pages::results::against(mrad, 17.45, "mrad");
+    let moved = crate::gui::widgets::numbers::against(mrad, 17.45, "mrad");
     assert!(
         shown
             .iter()
@@ -196,7 +196,7 @@ fn the_rate_page_keeps_the_sign_and_a_pose_held_again_is_logged_once() {
         });
     }
     click(&mut h, "Next: gyroscope");
-    assert_eq!(h.state().step, Step::Rates);
+    assert_eq!(h.state().step(), Step::Rates);
     // The table turns a moment and stops: the unit lies still in its last pose again, a pose
     // captured already, and stays there.
     h.state().session.command(Command::Rate(100.0));
@@ -324,7 +324,7 @@ fn every_disabled_control_says_why_on_hover() {
     // Connect, nothing connected: the tabs ahead, Back and Cancel.
     assert!(disabled_say_why(&mut h, "Connect") >= 5);
     click(&mut h, "Noise (optional)");
-    assert_eq!(h.state().step, Step::Noise);
+    assert_eq!(h.state().step(), Step::Noise);
     h.get_by_label_contains("connect a unit first");
     assert!(disabled_say_why(&mut h, "Noise") >= 1);
     click(&mut h, "1 Connect");

@@ -3,5 +3,6 @@
 pub mod assets;
 pub mod form;
 pub mod globe;
+pub mod numbers;
 pub mod palette;
 pub mod plots;

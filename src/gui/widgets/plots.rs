@@ -3,6 +3,7 @@
 
 use crate::calib::core::samples::Sample;
 use crate::calib::noise::spectra::{noise_floor, Welch};
+use crate::gui::state::settings::PlotSettings;
 use egui_plot::{GridMark, Legend, Line, Plot, PlotPoints};
 
 /// Min and max of `y` in each of `columns` equal slices of `[t0, t1]`, in time order: every peak
@@ -65,24 +66,6 @@ pub fn channel(s: &Sample, k: usize) -> f64 {
     match k {
         0..=2 => s.accel[k] / g,
         _ => s.gyro[k - 3].to_degrees(),
-    }
-}
-
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(default)]
-pub struct PlotSettings {
-    pub window_s: f64,
-    pub paused: bool,
-    pub show: [bool; 6],
-}
-
-impl Default for PlotSettings {
-    fn default() -> Self {
-        PlotSettings {
-            window_s: 10.0,
-            paused: false,
-            show: [true; 6],
-        }
     }
 }
 

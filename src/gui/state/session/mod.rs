@@ -2,6 +2,11 @@
 //! tracker (on its own thread), the fit, the verification and the files written. The pages only
 //! read it; the app changes it, on an action or in the background work of every pass.
 
+mod dynamic;
+mod free;
+mod thermal;
+mod verify;
+
 use crate::calib::core::axis::SignedAxis;
 use crate::calib::core::samples::{rate_from_time, Sample};
 use crate::calib::estimate::fit::{FitReport, FitSettings, Refusal};
@@ -37,6 +42,16 @@ pub enum FitState {
     Failed(String),
     /// The fit of a free plan (no fixture): its own report.
     Free(crate::gui::state::free::FreeFit),
+}
+
+impl FitState {
+    /// The fit of a free plan, if this is one.
+    pub fn free(&self) -> Option<&crate::gui::state::free::FreeFit> {
+        match self {
+            FitState::Free(f) => Some(f),
+            _ => None,
+        }
+    }
 }
 
 /// A calibration's fit and the data it rests on, kept aside while a verification capture
@@ -276,7 +291,7 @@ impl Session {
     /// Whether the fit gave a result within the sanity limits.
     pub fn fit_accepted(&self) -> bool {
         matches!(&self.fit, FitState::Done(r) if r.accepted())
-            || crate::gui::state::free::accepted(&self.fit)
+            || self.fit.free().is_some_and(|f| f.accepted())
     }
 
     /// The unit's mean rate over the last half second, °/s.
@@ -657,7 +672,7 @@ impl Session {
     /// Start the fit in the background on what is captured.
     pub fn start_fit(&mut self) {
         if self.plan.is_free() {
-            return crate::gui::state::free::start(self);
+            return self.start_free_fit();
         }
         if self.plan.thermal.is_some() {
             return self.start_thermal_fit();
@@ -755,7 +770,7 @@ impl Session {
         self.run_table();
         self.thermal.poll();
         // While the chamber moves nothing is captured: the tracker starts after the ramp.
-        if self.plan.thermal.is_some() && capturing && !crate::gui::state::thermal::settled(self) {
+        if self.plan.thermal.is_some() && capturing && !self.chamber_settled() {
             let n = self.samples.len();
             if n > self.thermal.held_back_at {
                 self.thermal.held_back_at = n;
@@ -772,10 +787,12 @@ impl Session {
                     Ok(report) => FitState::Done(report),
                     Err(why) => FitState::Refused(why),
                 };
-                self.dynamic = crate::gui::state::dynamic::estimate(self);
+                self.dynamic = self.dynamic_estimate();
             }
         }
-        crate::gui::state::free::poll(&mut self.fit);
+        if let FitState::Free(f) = &mut self.fit {
+            f.poll();
+        }
     }
 
     fn drain(&mut self) {

@@ -1,0 +1,34 @@
+//! The free plan's fit started on its own thread.
+
+use crate::calib::free::{self, FreeRefusal};
+use crate::gui::state::free::*;
+use crate::gui::state::session::{FitState, Session};
+
+impl Session {
+    /// Start the fit of the session's free capture in the background.
+    pub fn start_free_fit(&mut self) {
+        let samples = self.samples.clone();
+        let plan = self.plan.clone();
+        let (tx, rx) = crossbeam_channel::bounded(1);
+        let spawned = std::thread::Builder::new()
+            .name("free fit".into())
+            .spawn(move || {
+                let outcome = fit_free(&samples, &plan).unwrap_or(FreeOutcome {
+                    samples: samples.len(),
+                    rate_hz: f64::NAN,
+                    windows: Vec::new(),
+                    result: Err(vec![FreeRefusal::TooFewOrientations {
+                        found: 0,
+                        needed: crate::calib::plan::MIN_FREE_POSES,
+                        distinct_deg: free::DISTINCT_DEG,
+                    }]),
+                });
+                let _ = tx.send(outcome);
+            });
+        self.fit_started = true;
+        self.fit = match spawned {
+            Ok(_) => FitState::Free(FreeFit::Running(rx)),
+            Err(e) => FitState::Failed(format!("could not start the fit: {e}")),
+        };
+    }
+}

@@ -1,0 +1,36 @@
+//! The end of a verification capture: the check and its result file.
+
+use crate::calib::verify::verify;
+use crate::gui::state::session::Session;
+use crate::gui::state::verify::*;
+use crate::io::report::verification::{self};
+
+impl Session {
+    /// The capture is complete: run the checks and save them beside the calibration.
+    pub fn finish_verify(&mut self) {
+        let (samples, segments, plan) = (&self.samples, &self.tracker.captured, &self.plan);
+        let Some(v) = &mut self.verify else { return };
+        let result = verify(samples, segments, plan, &v.correction, &v.tolerances);
+        let path = result_path(&v.path);
+        let text = verification::to_json(&result, &v.binding);
+        let saved = crate::io::files::write_bytes(&path, text.as_bytes())
+            .map_err(|e| format!("{}: {e}", path.display()))
+            .map(|_| path);
+        let line = match &saved {
+            // The verdict's first word: the page shows it whole (twice would be one too many).
+            Ok(p) => format!(
+                "verification {}: saved to {}",
+                result
+                    .verdict()
+                    .split([':', ' '])
+                    .next()
+                    .unwrap_or_default(),
+                p.display()
+            ),
+            Err(e) => format!("verification result not saved: {e}"),
+        };
+        v.result = Some(result);
+        v.saved = Some(saved);
+        self.say(line);
+    }
+}
