@@ -296,7 +296,7 @@ impl App {
                     Step::Poses if s.plan.is_free() => {
                         crate::gui::pages::free_step::TAB.to_string()
                     }
-                    Step::Poses | Step::Rates | Step::Dynamic if s.verify.is_some() => {
+                    Step::Poses | Step::Rates | Step::Dynamic if s.verifying() => {
                         format!("{} (verification)", step.title())
                     }
                     _ => step.title().to_string(),
@@ -336,7 +336,7 @@ impl App {
             } else {
                 format!("{n} captures")
             };
-            let whose = if self.session.verify.is_some() {
+            let whose = if self.session.verifying() {
                 "the verification capture"
             } else {
                 "the calibration capture"
@@ -426,7 +426,7 @@ fn write(s: &mut Session, settings: &Settings) {
 /// The capture is complete (or the technician goes on with what there is): the checks of a
 /// verification, or the fit.
 fn finish_capture(s: &mut Session, settings: &Settings) {
-    if s.verify.is_some() {
+    if s.verifying() {
         s.finish_verify();
         crate::gui::pages::records::record_verification(s, settings);
     } else {

@@ -2,7 +2,7 @@
 //! written atomically into a folder that is created if need be.
 
 use crate::calib::estimate::fit::Method;
-use crate::gui::state::session::{FitState, Session};
+use crate::gui::state::session::{FitState, Mode, Session};
 use crate::gui::state::settings::Settings;
 use crate::gui::state::wizard::Action;
 use crate::gui::widgets::form::labelled;
@@ -188,7 +188,7 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
             "Simulated unit: the files say so in their notes.",
         );
     }
-    fields(ui, st, form, s.plan.is_free());
+    fields(ui, st, form, s.mode() == Mode::Free);
     let p = paths(st);
     ui.label(format!(
         "files: {}  and  {}",
@@ -223,7 +223,7 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
     ui.horizontal(|ui| {
         if let Some(cal) = s.exported.first() {
             // A free calibration is judged by its own figures on Results, not by the poses.
-            if !s.plan.is_free() && ui.button("Verify this unit").clicked() {
+            if s.mode() == Mode::Fixture && ui.button("Verify this unit").clicked() {
                 out = Some(Action::StartVerify {
                     calibration: cal.clone(),
                     tolerance: st.tolerance_path.clone(),

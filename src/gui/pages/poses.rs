@@ -162,7 +162,7 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
     out = undo_row(ui, s).or(out);
     let next = if s.plan.gyroscope.is_some() {
         "Next: gyroscope"
-    } else if s.verify.is_some() {
+    } else if s.verifying() {
         "Next: verification"
     } else {
         "Next: results"

@@ -130,7 +130,7 @@ fn instruction(ui: &mut egui::Ui, s: &Session, next: Option<SegmentKind>) -> Opt
 /// Leaving the step: the table must be stopped first.
 fn leave_row(ui: &mut egui::Ui, s: &Session, complete: bool) -> Option<Action> {
     let mut out = None;
-    let verifying = s.verify.is_some();
+    let verifying = s.verifying();
     ui.horizontal(|ui| {
         ui.set_min_height(ROW);
         let turning = s.table_turning();

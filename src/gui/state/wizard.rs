@@ -143,7 +143,7 @@ pub fn reachable(target: Step, s: &Session) -> bool {
         Step::Rates => connected && s.capture_started && has_gyro && s.poses_complete(),
         Step::Results => s.fit_started || s.results_kept(),
         Step::Export => s.fit_accepted(),
-        Step::Verify => s.verify.is_some() || !s.exported.is_empty(),
+        Step::Verify => s.verifying() || !s.exported.is_empty(),
         // A recording can be characterised without a unit.
         Step::Noise => true,
         Step::Dynamic => {
@@ -169,7 +169,7 @@ pub fn why_closed(target: Step, s: &Session) -> &'static str {
         Step::Rates | Step::Dynamic => "every accelerometer pose first (3)",
         Step::Poses => "",
         Step::Results => "capture the plan first: Results open with its fit",
-        Step::Export if s.verify.is_some() => {
+        Step::Export if s.verifying() => {
             "a verification is under way: the calibration's files are written already (7 Verify, then Next unit)"
         }
         Step::Export if s.fit_started => "an accepted calibration first (5 Results)",
@@ -204,7 +204,7 @@ fn previous(step: Step, s: &Session) -> Step {
 /// Where the capture leads once it is complete (the checks of a verification, or the fit), and
 /// the work that completes it.
 fn after_capture(s: &Session) -> Transition {
-    let to = if s.verify.is_some() {
+    let to = if s.verifying() {
         Step::Verify
     } else {
         Step::Results
@@ -305,7 +305,7 @@ fn move_to(step: Step, s: &Session, action: &Action) -> Transition {
         Action::Refit => Step::Results,
         Action::ToExport if s.fit_accepted() => Step::Export,
         Action::ToExport => step,
-        Action::StartVerify { .. } | Action::ExportAndVerify if s.verify.is_some() => Step::Poses,
+        Action::StartVerify { .. } | Action::ExportAndVerify if s.verifying() => Step::Poses,
         Action::StartVerify { .. } | Action::ExportAndVerify => step,
         Action::NextUnit => Step::Poses,
         Action::UseNoise(_) => step,

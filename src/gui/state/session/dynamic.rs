@@ -14,7 +14,7 @@ impl Session {
     /// Whether the capture goes through the oscillating table: the plan has one and this is a
     /// calibration (a verification captures the poses and rate steps only).
     pub fn dynamic_planned(&self) -> bool {
-        self.plan.dynamic.is_some() && self.verify.is_none()
+        self.plan.dynamic.is_some() && !self.verifying()
     }
 
     /// Whether the table oscillates now (as the last scan saw it).

@@ -54,6 +54,19 @@ impl FitState {
     }
 }
 
+/// What the capture on the current plan is for: asked by name wherever a page or a transition
+/// depends on it, decided here alone. The plan's optional parts (a chamber's plateaus, an
+/// oscillating table) are features of the plan, not modes: [`Plan::thermal`], [`Plan::dynamic`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Mode {
+    /// A calibration on a fixture: poses and rate steps, then the fit.
+    Fixture,
+    /// A calibration by hand, with no fixture (a free plan): still windows, then its own fit.
+    Free,
+    /// A check of an exported calibration on a fresh capture: leads to Verify, not to a fit.
+    Verification,
+}
+
 /// A calibration's fit and the data it rests on, kept aside while a verification capture
 /// replaces the samples, so that Results can still be read.
 pub struct Calibrated {
@@ -462,9 +475,25 @@ impl Session {
         }
     }
 
+    /// What the capture is for (see [`Mode`]).
+    pub fn mode(&self) -> Mode {
+        if self.verify.is_some() {
+            Mode::Verification
+        } else if self.plan.is_free() {
+            Mode::Free
+        } else {
+            Mode::Fixture
+        }
+    }
+
+    /// Whether the capture checks an exported calibration ([`Mode::Verification`]).
+    pub fn verifying(&self) -> bool {
+        self.mode() == Mode::Verification
+    }
+
     /// Whether Results shows the kept calibration (a verification capture is under way).
     pub fn results_kept(&self) -> bool {
-        self.verify.is_some() && self.calibrated.is_some()
+        self.verifying() && self.calibrated.is_some()
     }
 
     /// The fit Results shows: the kept calibration during a verification, else the current one.
@@ -671,7 +700,7 @@ impl Session {
 
     /// Start the fit in the background on what is captured.
     pub fn start_fit(&mut self) {
-        if self.plan.is_free() {
+        if self.mode() == Mode::Free {
             return self.start_free_fit();
         }
         if self.plan.thermal.is_some() {
@@ -951,6 +980,30 @@ fn variance(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_mode_follows_the_plan_and_the_verification() {
+        let mut s = Session::new(1.0);
+        assert_eq!(s.mode(), Mode::Fixture);
+        s.restart_capture(Plan::free());
+        assert_eq!(s.mode(), Mode::Free);
+        s.verify = Some(crate::gui::state::verify::VerifyState {
+            correction: crate::calib::core::correction::Correction::new(
+                crate::calib::core::model::TriadCalibration::identity(),
+                crate::calib::core::model::TriadCalibration::identity(),
+            ),
+            source: "x.json".into(),
+            path: "x.json".into(),
+            binding: Default::default(),
+            tolerances: Default::default(),
+            result: None,
+            saved: None,
+            calibration_plan: None,
+        });
+        // A verification is one whatever the plan: its capture leads to Verify.
+        assert_eq!(s.mode(), Mode::Verification);
+        assert!(s.verifying());
+    }
 
     fn too_short(pose: &str) -> Unusable {
         Unusable::TooShort {
