@@ -10,12 +10,19 @@ use std::time::Duration;
 /// Each page's own state that is not kept between runs.
 #[derive(Default)]
 pub struct Forms {
+    /// The Connect page's list of serial ports, as last listed.
     pub connect: crate::gui::pages::connect::Form,
+    /// The Plan page's last load or save error.
     pub plan: crate::gui::pages::plan_step::Form,
+    /// The capture pages' paused time plots and their spectra.
     pub capture: crate::gui::pages::poses::Form,
+    /// The Results page's in-sample card and the unit's previous calibration, cached.
     pub results: crate::gui::pages::results::Form,
+    /// The Export page's folder dialog and what it said.
     pub export: crate::gui::pages::export::Form,
+    /// The Noise step's hold or recording, its worker and its curves.
     pub noise: crate::gui::pages::noise_step::Form,
+    /// The free plan's capture page: its worker and what it was fed.
     pub free: crate::gui::pages::free_step::Form,
 }
 
@@ -27,6 +34,7 @@ pub struct App {
     step: Step,
     /// The unit being calibrated.
     pub session: Session,
+    /// Each page's own form state, apart from the session.
     pub forms: Forms,
     /// Drives the wizard by itself (demonstrations, screenshots).
     pub autopilot: Option<crate::gui::autopilot::Autopilot>,

@@ -29,9 +29,13 @@ impl Form {
 
 /// The files of one export, named from the serial number and the date.
 pub struct Paths {
+    /// The calibration JSON.
     pub cal: PathBuf,
+    /// The recording CSV the calibration was fitted on (its SHA-256 is in the calibration).
     pub rec: PathBuf,
+    /// The C header with the correction's constants.
     pub header: PathBuf,
+    /// The calibration in imucal's format, for its users.
     pub imucal: PathBuf,
 }
 

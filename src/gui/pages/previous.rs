@@ -23,9 +23,13 @@ pub struct Cache {
 
 /// The unit's latest recorded calibration and what changed since.
 pub struct Previous {
+    /// The record's id in the history database.
     pub id: i64,
+    /// When it was recorded, UTC (RFC 3339).
     pub created_utc: String,
+    /// The history database it came from (a path or a PostgreSQL URL without its password).
     pub database: String,
+    /// Each compared parameter's change, or why the two cannot be compared (another frame).
     pub changes: Result<Vec<Change>, compare::OtherFrame>,
     /// Parameters one of the two did not estimate (a poses-only calibration's gyroscope `T`).
     pub not_compared: Vec<compare::Param>,

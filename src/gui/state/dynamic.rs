@@ -24,8 +24,11 @@ pub const SIM_RATES_HZ: [f64; 4] = [200.0, 400.0, 1000.0, 2000.0];
 /// An oscillation seen under way: what, and how long so far.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct UnderWay {
+    /// The axis up on the table.
     pub mounting: SignedAxis,
+    /// The planned frequency it is nearest, Hz.
     pub planned_hz: f64,
+    /// Whole cycles so far, in seconds.
     pub held_s: f64,
 }
 

@@ -130,8 +130,11 @@ impl Default for FreeLimits {
 pub struct Figure {
     /// What it is, in words.
     pub title: String,
+    /// The figure, in `unit`.
     pub value: f64,
+    /// Its limit, in `unit`: above it the card says FAIL.
     pub limit: f64,
+    /// "mg" or "mrad".
     pub unit: &'static str,
 }
 

@@ -65,8 +65,11 @@ impl ProtocolChoice {
 #[serde(rename_all = "lowercase")]
 pub enum AccelChoice {
     #[default]
+    /// m/s².
     Mps2,
+    /// Units of g (the plan's local gravity).
     G,
+    /// mg.
     Mg,
     /// Raw counts, with [`Settings::accel_counts_per_g`].
     Counts,
@@ -92,8 +95,11 @@ impl AccelChoice {
 #[serde(rename_all = "lowercase")]
 pub enum GyroChoice {
     #[default]
+    /// rad/s.
     Rads,
+    /// °/s.
     Dps,
+    /// m°/s (millidegrees per second).
     Mdps,
     /// Raw counts, with [`Settings::gyro_counts_per_dps`].
     Counts,
@@ -199,38 +205,62 @@ pub fn duration_text(s: f64) -> String {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct Settings {
+    /// Connect to the built-in simulated unit rather than a serial port.
     pub use_sim: bool,
+    /// The serial port's path (`/dev/ttyUSB0`, `COM3`).
     pub port: String,
+    /// Its baud rate.
     pub baud: u32,
     #[serde(deserialize_with = "lenient")]
+    /// How the port's bytes are decoded.
     pub protocol: ProtocolChoice,
     /// The text protocol's column map (empty: the standard order).
     pub columns: String,
     #[serde(deserialize_with = "lenient")]
+    /// The unit of the text protocol's accelerometer columns.
     pub accel_unit: AccelChoice,
+    /// Counts per g when the accelerometer gives raw counts.
     pub accel_counts_per_g: f64,
     #[serde(deserialize_with = "lenient")]
+    /// The unit of the text protocol's gyroscope columns.
     pub gyro_unit: GyroChoice,
+    /// Counts per °/s when the gyroscope gives raw counts.
     pub gyro_counts_per_dps: f64,
+    /// The unit's serial number: every file, record and certificate names it.
     pub unit_serial: String,
+    /// Who calibrates (in the file and the history).
     pub operator: String,
+    /// Free notes for the file and the history.
     pub notes: String,
     #[serde(deserialize_with = "lenient")]
+    /// The plan preset chosen on the Plan page.
     pub preset: Preset,
+    /// Hold per pose, s.
     pub pose_hold_s: f64,
+    /// Hold per rate step, s.
     pub rate_hold_s: f64,
     /// The rate steps, °/s, as typed.
     pub rates_dps: String,
+    /// Local gravity, m/s² (the plan's reference for the norm of the specific force).
     pub gravity: f64,
+    /// Latitude for the gravity model and the Earth's rate, degrees.
     pub latitude_deg: f64,
+    /// Height above sea level for the gravity model, m.
     pub height_m: f64,
+    /// Whether the rate steps' reference includes the Earth's rotation.
     pub earth_rate: bool,
+    /// The plan file last loaded or saved (empty: a preset).
     pub plan_path: String,
+    /// Where Export writes the files.
     pub export_dir: String,
     #[serde(deserialize_with = "lenient")]
+    /// The estimator whose result is exported (LS, RLS or FT).
     pub method: Method,
+    /// The tolerance file the verification and the certificate judge by (empty: the defaults).
     pub tolerance_path: String,
+    /// The calibration file last verified.
     pub verify_path: String,
+    /// The live plots' view.
     pub plots: PlotSettings,
     /// The gyroscope's full-scale range, °/s: rate errors are also given in ppm of it.
     pub gyro_full_scale_dps: f64,

@@ -5,21 +5,27 @@ use crate::calib::sim::Command;
 use crate::io::livesim::LiveSim;
 use crate::io::reader::{Event, Reader};
 
+/// Where samples come from: the built-in simulated unit or a serial port's reader thread.
 pub enum Source {
+    /// The simulated unit, on its own thread, driven by [`Command`]s.
     Sim(LiveSim),
+    /// A serial port decoded on the reader's thread.
     Serial(Reader),
 }
 
 /// What a drain brought besides samples.
 #[derive(Default)]
 pub struct Drained {
+    /// What the reader said (lost, reconnected, gaps, decode errors), in order.
     pub events: Vec<Event>,
+    /// The device's own time stamp per drained sample, s (NaN where it sent none).
     pub device_time_s: Vec<f64>,
     /// The table's rate per drained sample, °/s, as [`crate::io::reader::Batch::table_dps`].
     pub table_dps: Vec<f64>,
 }
 
 impl Source {
+    /// Whether this is the simulated unit.
     pub fn is_sim(&self) -> bool {
         matches!(self, Source::Sim(_))
     }

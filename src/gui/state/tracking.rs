@@ -28,15 +28,20 @@ enum Message {
 
 /// What the worker found, as of the `edits`-th edit from the app.
 pub struct Snapshot {
+    /// The tracker as the worker left it: the captures, the hold under way.
     pub tracker: Tracker,
+    /// What happened since the last snapshot (captured, rejected, held again).
     pub events: Vec<ProgressEvent>,
+    /// How many of the app's edits it has seen ([`TrackerWorker::edits`]).
     pub edits: u64,
 }
 
+/// The live segment tracker on its own thread: samples and edits in, snapshots out.
 pub struct TrackerWorker {
     // Bounded and large: one message per frame, and a sample batch must never be dropped (the
     // indices would no longer match), so a full channel makes the UI wait rather than lose data.
     tx: Sender<(u64, Message)>,
+    /// The worker's snapshots, latest last.
     pub snapshots: Receiver<Snapshot>,
     edits: u64,
 }
@@ -70,20 +75,24 @@ impl TrackerWorker {
         let _ = self.tx.send((self.edits, m));
     }
 
+    /// Send the newly drained samples.
     pub fn samples(&mut self, new: &[Sample]) {
         if !new.is_empty() {
             self.send(Message::Samples(new.to_vec()), false);
         }
     }
 
+    /// Start again on `plan`, with no captures.
     pub fn reset(&mut self, plan: &Plan) {
         self.send(Message::Reset(Box::new(plan.clone())), true);
     }
 
+    /// The port was lost after `samples_so_far` samples: the hold under way is broken.
     pub fn interrupt(&mut self, samples_so_far: usize) {
         self.send(Message::Interrupt(samples_so_far), true);
     }
 
+    /// Forget the captures of `kind`, so it is held again.
     pub fn redo(&mut self, kind: SegmentKind) {
         self.send(Message::Redo(kind), true);
     }
@@ -98,6 +107,7 @@ impl TrackerWorker {
         self.send(Message::AllowAgain(kind), true);
     }
 
+    /// Whether a capture step is shown: the tracker follows only then.
     pub fn active(&mut self, on: bool) {
         self.send(Message::Active(on), false);
     }

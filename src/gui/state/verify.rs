@@ -10,6 +10,7 @@ use std::path::{Path, PathBuf};
 
 /// A calibration under test and, once the capture is complete, its checks.
 pub struct VerifyState {
+    /// The calibration's correction, applied to the new capture.
     pub correction: Correction,
     /// The file and its format, in words.
     pub source: String,
@@ -17,7 +18,9 @@ pub struct VerifyState {
     pub path: PathBuf,
     /// Its SHA-256 and serial, as loaded: the verification file names them.
     pub binding: Binding,
+    /// The limits each check is judged by.
     pub tolerances: Tolerances,
+    /// The checks, once the capture is complete.
     pub result: Option<Verification>,
     /// Where the result was saved, or why it could not be.
     pub saved: Option<Result<PathBuf, String>>,

@@ -10,12 +10,19 @@ use serde::{Deserialize, Serialize};
 /// A page of the wizard.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
 pub enum Step {
+    /// Choose and open the unit's source.
     Connect,
+    /// Choose, load or edit the plan.
     Plan,
+    /// The accelerometer's static poses (or a free plan's turns by hand).
     Poses,
+    /// The gyroscope's rate-table steps.
     Rates,
+    /// The fit, its uncertainty and its checks.
     Results,
+    /// Write the calibration files and the history record.
     Export,
+    /// Check an exported calibration on a fresh capture.
     Verify,
     /// Optional: a long still hold and its Allan deviation.
     Noise,
@@ -73,7 +80,10 @@ pub enum Action {
     /// From Connect: on to the plan, once samples decode.
     Continue,
     /// Close the source; `keep` keeps the samples and captures for a later reconnection.
-    Disconnect { keep: bool },
+    Disconnect {
+        /// Keep the samples and captures for a later reconnection.
+        keep: bool,
+    },
     /// Start the capture of this plan.
     StartPoses(Box<Plan>),
     /// Move the simulated unit into a pose.
@@ -105,8 +115,11 @@ pub enum Action {
     /// Start verifying the calibration in this file against this tolerance file, on the
     /// whole plan or on its poses alone.
     StartVerify {
+        /// The calibration file to check.
         calibration: String,
+        /// The tolerance file (empty: the defaults).
         tolerance: String,
+        /// Check on the six poses alone (no rate table at hand).
         poses_only: bool,
     },
     /// A new unit on the same plan and connection.
@@ -122,7 +135,10 @@ pub enum Action {
     NextPlateau,
     /// Turn the simulated unit by hand to a new face (a free plan); with `clip_gyro`, fast
     /// enough to clip its gyroscope.
-    TurnFree { clip_gyro: bool },
+    TurnFree {
+        /// Turn fast enough to clip the gyroscope (to show the refusal).
+        clip_gyro: bool,
+    },
     /// Oscillate the simulated table for the next oscillation still missing.
     Oscillate,
     /// Let the simulated table run every remaining oscillation by itself.

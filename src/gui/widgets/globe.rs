@@ -11,6 +11,7 @@ use nalgebra::Vector3;
 pub struct Dot {
     /// Unit direction in the sensor frame.
     pub direction: Vector3<f64>,
+    /// Its colour (captured, holding, refused).
     pub colour: Color32,
     /// Drawn as a ring (the live direction) rather than a filled dot.
     pub ring: bool,

@@ -103,8 +103,11 @@ impl ResultsView<'_> {
 /// A planned pose or step being held now.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Holding {
+    /// The planned pose or rate step.
     pub kind: SegmentKind,
+    /// How much of the planned hold is done, 0 to 1.
     pub fraction: f64,
+    /// Seconds of the hold left.
     pub left_s: f64,
 }
 
@@ -128,12 +131,15 @@ impl Stillness {
 pub struct Link {
     /// The port path, or "simulated IMU".
     pub name: String,
+    /// When it was opened: a serial port silent for [`Session::silence`] after it is named.
     pub opened: Instant,
+    /// The reader's last status (bytes, lines, decode errors); none for the simulated unit.
     pub status: Option<Status>,
     /// How many samples there were when it opened (kept ones from an earlier connection).
     pub start: usize,
 }
 
+/// One unit's calibration as the wizard holds it (see the module's text); no egui and no page in it.
 pub struct Session {
     /// The plan being captured.
     pub plan: Plan,
@@ -160,6 +166,7 @@ pub struct Session {
     said_again: Option<SegmentKind>,
     /// The hold a lost port broke, until it is held again.
     pub interrupted: Option<SegmentKind>,
+    /// The fit of the current captures.
     pub fit: FitState,
     /// Whether a capture has started on the current plan.
     pub capture_started: bool,
