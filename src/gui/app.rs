@@ -110,7 +110,7 @@ impl App {
                 if s.source.is_some() {
                     s.close(false);
                 }
-                s.error = s.open(&self.settings).err();
+                s.error = s.open(&self.settings).err().map(|e| e.to_string());
             }
             Action::Disconnect { keep } => s.close(*keep),
             Action::Cancel => {
@@ -427,7 +427,7 @@ fn write(s: &mut Session, settings: &Settings) {
             s.error = None;
             crate::gui::pages::records::record_export(s, settings);
         }
-        Err(e) => s.error = Some(e),
+        Err(e) => s.error = Some(e.to_string()),
     }
 }
 
@@ -495,7 +495,7 @@ fn start_verify(s: &mut Session, calibration: &str, tolerance: &str, poses_only:
             s.restart_capture(check);
             s.error = None;
         }
-        Err(e) => s.error = Some(e),
+        Err(e) => s.error = Some(e.to_string()),
     }
 }
 

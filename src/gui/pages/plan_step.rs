@@ -1,6 +1,7 @@
 //! Step 2: the test plan: preset, hold times, rates, gravity.
 
 use crate::calib::plan::{normal_gravity, Plan};
+use crate::gui::state::errors::PlanFormError;
 use crate::gui::state::session::Session;
 use crate::gui::state::settings::{duration_text, hold_time_s, Preset, Settings};
 use crate::gui::state::wizard::Action;
@@ -10,7 +11,7 @@ use crate::gui::widgets::form::labelled;
 #[derive(Default)]
 pub struct Form {
     /// What went wrong with the last load or save, until the next one.
-    pub error: Option<String>,
+    pub error: Option<PlanFormError>,
 }
 
 /// The Plan page.
@@ -52,7 +53,10 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
     let plan = st.plan().and_then(|p| s.check_dynamic_rate(p));
     match (&plan, &form.error) {
         (_, Some(e)) | (Err(e), None) => {
-            ui.colored_label(crate::gui::widgets::palette::REJECTED, crate::gui::plain(e));
+            ui.colored_label(
+                crate::gui::widgets::palette::REJECTED,
+                crate::gui::plain(&e.to_string()),
+            );
         }
         (Ok(p), None) => {
             ui.label(
@@ -161,12 +165,22 @@ pub fn is_preset(spec: &str) -> bool {
     Plan::preset(spec).is_some()
 }
 
-fn load(path: &str) -> Result<Plan, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{path}: {e}"))?;
-    Plan::from_toml(&text).map_err(|e| format!("{path}: {e}"))
+fn load(path: &str) -> Result<Plan, PlanFormError> {
+    let text = std::fs::read_to_string(path).map_err(|source| PlanFormError::Read {
+        path: path.to_string(),
+        source,
+    })?;
+    Plan::from_toml(&text).map_err(|source| PlanFormError::Parse {
+        path: path.to_string(),
+        source,
+    })
 }
 
-fn save(path: &str, plan: &Plan) -> Result<(), String> {
-    crate::io::files::write_bytes(std::path::Path::new(path), plan.to_toml().as_bytes())
-        .map_err(|e| format!("{path}: {e}"))
+fn save(path: &str, plan: &Plan) -> Result<(), PlanFormError> {
+    crate::io::files::write_bytes(std::path::Path::new(path), plan.to_toml().as_bytes()).map_err(
+        |source| PlanFormError::Write {
+            path: path.to_string(),
+            source,
+        },
+    )
 }

@@ -1,6 +1,7 @@
 //! The wizard's model: the session, its steps and their workers, with no egui and no page.
 
 pub mod dynamic;
+pub mod errors;
 pub mod free;
 pub mod free_live;
 pub mod session;

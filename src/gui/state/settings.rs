@@ -3,6 +3,7 @@
 
 use crate::calib::estimate::fit::Method;
 use crate::calib::plan::{FreePlan, Plan};
+use crate::gui::state::errors::PlanFormError;
 use crate::io::protocol::Protocol;
 use serde::{Deserialize, Deserializer, Serialize};
 
@@ -388,7 +389,7 @@ impl Settings {
     }
 
     /// The plan as the fields set it, or what is wrong with them.
-    pub fn plan(&self) -> Result<Plan, String> {
+    pub fn plan(&self) -> Result<Plan, PlanFormError> {
         let mut plan = self.preset.plan();
         plan.accelerometer.hold_s = self.pose_hold_s;
         plan.gravity_mps2 = Some(self.gravity);
@@ -409,7 +410,7 @@ impl Settings {
                 .filter(|t| !t.is_empty())
                 .map(|t| {
                     t.parse::<f64>()
-                        .map_err(|_| format!("rates: '{t}' is not a number"))
+                        .map_err(|_| PlanFormError::Rate(t.to_string()))
                 })
                 .collect::<Result<_, _>>()?;
         }
@@ -419,7 +420,7 @@ impl Settings {
             .filter(|t| !t.is_empty())
             .map(|t| {
                 t.parse::<f64>()
-                    .map_err(|_| format!("plateaus: '{t}' is not a number"))
+                    .map_err(|_| PlanFormError::Plateau(t.to_string()))
             })
             .collect::<Result<_, _>>()?;
         if !plateaus.is_empty() {
@@ -427,7 +428,7 @@ impl Settings {
             plan.thermal = Some(Box::new(tp));
         }
         plan.dynamic = self.dynamic.clone();
-        plan.validate().map_err(|e| e.to_string())?;
+        plan.validate()?;
         Ok(plan)
     }
 }

@@ -4,6 +4,7 @@
 use crate::calib::core::correction::Correction;
 use crate::calib::plan::Plan;
 use crate::calib::verify::{Tolerances, Verification};
+use crate::gui::state::errors::{SaveError, VerifyLoadError};
 use crate::io::formats::load;
 use crate::io::report::verification::{self, Binding};
 use std::path::{Path, PathBuf};
@@ -23,17 +24,27 @@ pub struct VerifyState {
     /// The checks, once the capture is complete.
     pub result: Option<Verification>,
     /// Where the result was saved, or why it could not be.
-    pub saved: Option<Result<PathBuf, String>>,
+    pub saved: Option<Result<PathBuf, SaveError>>,
     /// The plan the unit was calibrated on, to go back to for the next unit.
     pub calibration_plan: Option<Plan>,
 }
 
 impl VerifyState {
     /// A calibration file (memscal or imucal) and a tolerance file (empty: the defaults).
-    pub fn load(path: &str, tolerance_path: &str) -> Result<VerifyState, String> {
-        let (loaded, binding) = verification::load_calibration(Path::new(path))?;
+    pub fn load(path: &str, tolerance_path: &str) -> Result<VerifyState, VerifyLoadError> {
+        let (loaded, binding) = verification::load_calibration(Path::new(path)).map_err(|e| {
+            VerifyLoadError::Calibration {
+                path: PathBuf::from(path),
+                reason: e.to_string(),
+            }
+        })?;
         let t = tolerance_path.trim();
-        let tolerances = load::tolerances((!t.is_empty()).then(|| Path::new(t)))?;
+        let tolerances = load::tolerances((!t.is_empty()).then(|| Path::new(t))).map_err(|e| {
+            VerifyLoadError::Tolerances {
+                path: PathBuf::from(t),
+                reason: e.to_string(),
+            }
+        })?;
         Ok(VerifyState {
             correction: loaded.correction,
             source: format!("{path} ({})", loaded.format),

@@ -754,11 +754,18 @@ fn a_plan_saved_and_loaded_keeps_its_values() {
     // A broken file says what is wrong and keeps the fields.
     std::fs::write(&path, "name = 1").unwrap();
     click(&mut h, "Load plan");
-    let error = h.state().forms.plan.error.clone();
+    // Typed: a parse error of that file (the words are its Display's, checked where it is made).
+    let error = &h.state().forms.plan.error;
     assert!(
-        error.as_deref().is_some_and(|e| e.contains("bench.toml")),
+        matches!(
+            error,
+            Some(crate::gui::state::errors::PlanFormError::Parse { path, .. }) if path.ends_with("bench.toml")
+        ),
         "{error:?}"
     );
+    assert!(error
+        .as_ref()
+        .is_some_and(|e| e.to_string().contains("bench.toml")));
     assert_eq!(h.state().settings.pose_hold_s, 42.0);
 }
 

@@ -8,6 +8,7 @@ use crate::calib::dynamic::{
 use crate::calib::plan::{DynamicPlan, Plan};
 use crate::calib::sim::Command;
 use crate::gui::state::dynamic::*;
+use crate::gui::state::errors::PlanFormError;
 use crate::gui::state::session::Session;
 
 impl Session {
@@ -219,7 +220,7 @@ impl Session {
     }
 
     /// The plan refused when the unit's sample rate cannot carry its highest frequency.
-    pub fn check_dynamic_rate(&self, plan: Plan) -> Result<Plan, String> {
+    pub fn check_dynamic_rate(&self, plan: Plan) -> Result<Plan, PlanFormError> {
         let Some(d) = &plan.dynamic else {
             return Ok(plan);
         };
@@ -228,10 +229,10 @@ impl Session {
         }
         match d.check_rate(self.rate_hz()) {
             Ok(()) => Ok(plan),
-            Err(e) if self.is_sim() => Err(format!(
-                "oscillating table: {e}; or Disconnect and choose a faster simulated sample rate on the Connect page"
-            )),
-            Err(e) => Err(format!("oscillating table: {e}")),
+            Err(source) => Err(PlanFormError::TooSlow {
+                source,
+                simulated: self.is_sim(),
+            }),
         }
     }
 }

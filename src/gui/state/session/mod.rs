@@ -16,6 +16,7 @@ use crate::calib::plan::segments::{Segment, SegmentKind};
 use crate::calib::plan::Plan;
 use crate::calib::sim::thermal::{Chamber, ChamberSpec, ThermalTruth};
 use crate::calib::sim::{Command, SimConfig, SimImu, Truth};
+use crate::gui::state::errors::OpenError;
 use crate::gui::state::settings::Settings;
 use crate::gui::state::source::Source;
 use crate::gui::state::tracking::{Snapshot, TrackerWorker};
@@ -400,39 +401,43 @@ impl Session {
     }
 
     /// Open the source the settings describe. The simulated unit starts streaming at once.
-    pub fn open(&mut self, settings: &Settings) -> Result<(), String> {
-        let (source, name) = if settings.use_sim {
-            let rate_hz = crate::gui::state::dynamic::sim_rate_hz(settings);
-            let config = SimConfig {
-                rate_hz,
-                ..SimConfig::default()
+    pub fn open(&mut self, settings: &Settings) -> Result<(), OpenError> {
+        let (source, name) =
+            if settings.use_sim {
+                let rate_hz = crate::gui::state::dynamic::sim_rate_hz(settings);
+                let config = SimConfig {
+                    rate_hz,
+                    ..SimConfig::default()
+                };
+                // In a temperature chamber at room temperature: the same readings until it is set.
+                let spec = ChamberSpec {
+                    sensor_noise_c: 0.0,
+                    ..ChamberSpec::default()
+                };
+                let imu = SimImu::new(config, Truth::random(1), 1)
+                    .with_thermal(Chamber::new(spec, 25.0), ThermalTruth::random(1))
+                    .with_dynamics(crate::gui::state::dynamic::sim_dynamics());
+                let sim = LiveSim::spawn(imu, self.speed).map_err(OpenError::Simulator)?;
+                self.connection = format!("simulated IMU, {rate_hz} Hz");
+                (Source::Sim(sim), "simulated IMU".to_string())
+            } else {
+                let port = settings.port.trim();
+                if port.is_empty() {
+                    return Err(OpenError::NoPort);
+                }
+                let protocol = settings.protocol()?;
+                self.connection = format!(
+                    "{port} at {} baud, {}",
+                    settings.baud,
+                    settings.protocol.name()
+                );
+                let reader = Reader::spawn(ReaderConfig::new(port, settings.baud, protocol))
+                    .map_err(|e| OpenError::Port {
+                        port: port.to_string(),
+                        reason: e.to_string(),
+                    })?;
+                (Source::Serial(reader), port.to_string())
             };
-            // In a temperature chamber at room temperature: the same readings until it is set.
-            let spec = ChamberSpec {
-                sensor_noise_c: 0.0,
-                ..ChamberSpec::default()
-            };
-            let imu = SimImu::new(config, Truth::random(1), 1)
-                .with_thermal(Chamber::new(spec, 25.0), ThermalTruth::random(1))
-                .with_dynamics(crate::gui::state::dynamic::sim_dynamics());
-            let sim = LiveSim::spawn(imu, self.speed).map_err(|e| e.to_string())?;
-            self.connection = format!("simulated IMU, {rate_hz} Hz");
-            (Source::Sim(sim), "simulated IMU".to_string())
-        } else {
-            let port = settings.port.trim();
-            if port.is_empty() {
-                return Err("Choose a port or type its path.".into());
-            }
-            let protocol = settings.protocol().map_err(|e| e.to_string())?;
-            self.connection = format!(
-                "{port} at {} baud, {}",
-                settings.baud,
-                settings.protocol.name()
-            );
-            let reader = Reader::spawn(ReaderConfig::new(port, settings.baud, protocol))
-                .map_err(|e| format!("{port}: {e}"))?;
-            (Source::Serial(reader), port.to_string())
-        };
         self.source = Some(source);
         self.link = Some(Link {
             name,

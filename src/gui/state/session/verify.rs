@@ -1,6 +1,7 @@
 //! The end of a verification capture: the check and its result file.
 
 use crate::calib::verify::verify;
+use crate::gui::state::errors::SaveError;
 use crate::gui::state::session::Session;
 use crate::gui::state::verify::*;
 use crate::io::report::verification::{self};
@@ -14,7 +15,10 @@ impl Session {
         let path = result_path(&v.path);
         let text = verification::to_json(&result, &v.binding);
         let saved = crate::io::files::write_bytes(&path, text.as_bytes())
-            .map_err(|e| format!("{}: {e}", path.display()))
+            .map_err(|source| SaveError {
+                path: path.clone(),
+                source,
+            })
             .map(|_| path);
         let line = match &saved {
             // The verdict's first word: the page shows it whole (twice would be one too many).
