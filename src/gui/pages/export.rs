@@ -67,17 +67,52 @@ fn notes(s: &Session, st: &Settings) -> String {
     }
 }
 
+/// Why the export wrote nothing, or not every file.
+#[derive(Debug, thiserror::Error)]
+pub enum ExportError {
+    /// There is no accepted fit to export.
+    #[error("nothing to export: no accepted fit")]
+    NoFit,
+    /// The serial number is empty: every file and record must name the unit.
+    #[error(
+        "nothing written: the unit serial number is empty (type the serial printed on this unit)"
+    )]
+    NoSerial,
+    /// The export folder could not be made.
+    #[error("{dir}: {source}")]
+    Folder {
+        /// The folder, as typed.
+        dir: String,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// A file could not be written (those before it were).
+    #[error("{}: {reason}", path.display())]
+    Write {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        reason: String,
+    },
+    /// A file's content could not be made (the calibration's JSON, the imucal file).
+    #[error("{0}")]
+    Content(String),
+}
+
 /// Write the calibration (JSON, C header, imucal) and the raw recording, creating the folder.
 /// Returns the paths written.
-pub fn write_files(s: &Session, st: &Settings) -> Result<Vec<String>, String> {
+pub fn write_files(s: &Session, st: &Settings) -> Result<Vec<String>, ExportError> {
     if !s.fit_accepted() {
-        return Err("nothing to export: no accepted fit".into());
+        return Err(ExportError::NoFit);
     }
     if st.unit_serial.trim().is_empty() {
-        return Err("nothing written: the unit serial number is empty (type the serial printed on this unit)".into());
+        return Err(ExportError::NoSerial);
     }
     let p = paths(st);
-    std::fs::create_dir_all(&st.export_dir).map_err(|e| format!("{}: {e}", st.export_dir))?;
+    std::fs::create_dir_all(&st.export_dir).map_err(|source| ExportError::Folder {
+        dir: st.export_dir.clone(),
+        source,
+    })?;
     // A free fit's recording is what it was fitted on (the stream went on after).
     let samples = match s.fit.free().and_then(|f| f.fitted_samples()) {
         Some(n) => &s.samples[..n.min(s.samples.len())],
@@ -85,7 +120,10 @@ pub fn write_files(s: &Session, st: &Settings) -> Result<Vec<String>, String> {
     };
     // The recording first: the calibration names its hash.
     let table = s.table_column().map(|t| &t[..samples.len()]);
-    write_recording(&p.rec, samples, table).map_err(|e| format!("{}: {e}", p.rec.display()))?;
+    write_recording(&p.rec, samples, table).map_err(|e| ExportError::Write {
+        path: p.rec.clone(),
+        reason: e.to_string(),
+    })?;
     let metadata = Metadata {
         unit_serial: st.unit_serial.clone(),
         operator: st.operator.clone(),
@@ -110,7 +148,7 @@ pub fn write_files(s: &Session, st: &Settings) -> Result<Vec<String>, String> {
         fit => fit
             .free()
             .and_then(|f| f.file(&s.plan, samples, metadata))
-            .ok_or("nothing to export: no accepted fit")?,
+            .ok_or(ExportError::NoFit)?,
     };
     // A chamber session's temperature model goes into the file, as `fit` writes it.
     if let Some((model, _)) = &s.thermal.model {
@@ -124,11 +162,15 @@ pub fn write_files(s: &Session, st: &Settings) -> Result<Vec<String>, String> {
     if let Some(d) = &s.dynamic {
         file.attach_dynamic(d);
     }
-    let json = file.to_json().map_err(|e| e.to_string())?;
+    let json = file
+        .to_json()
+        .map_err(|e| ExportError::Content(e.to_string()))?;
     write(&p.cal, json.as_bytes())?;
     write(
         &p.imucal,
-        crate::io::formats::imucal::write(&file)?.as_bytes(),
+        crate::io::formats::imucal::write(&file)
+            .map_err(|e| ExportError::Content(e.to_string()))?
+            .as_bytes(),
     )?;
     write(
         &p.header,
@@ -140,8 +182,11 @@ pub fn write_files(s: &Session, st: &Settings) -> Result<Vec<String>, String> {
         .collect())
 }
 
-fn write(path: &Path, bytes: &[u8]) -> Result<(), String> {
-    crate::io::files::write_bytes(path, bytes).map_err(|e| format!("{}: {e}", path.display()))
+fn write(path: &Path, bytes: &[u8]) -> Result<(), ExportError> {
+    crate::io::files::write_bytes(path, bytes).map_err(|e| ExportError::Write {
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    })
 }
 
 /// The desktop's folder dialog, on its own thread (it blocks); where there is no desktop portal

@@ -483,12 +483,17 @@ fn figure(sensor: Sensor, q: Quantity, f: &Result<Figure, NoFigure>) -> String {
 }
 
 /// The noise file of a computation whose six channels all have figures.
-pub fn noise_file(c: &Computed) -> Result<NoiseFile, String> {
+pub fn noise_file(c: &Computed) -> Result<NoiseFile, NoiseWriteError> {
     let mut ok = Vec::new();
     for (ch, r) in c.channels.iter().enumerate() {
         match r {
             Ok(x) => ok.push(x.clone()),
-            Err(e) => return Err(format!("{}: {e}", CHANNELS[ch])),
+            Err(e) => {
+                return Err(NoiseWriteError::Channel {
+                    channel: CHANNELS[ch],
+                    reason: e.to_string(),
+                })
+            }
         }
     }
     let triad = |k: usize| -> TriadNoise {
@@ -530,7 +535,7 @@ fn write_row(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form)
                         form.written = Some(files);
                         form.error = None;
                     }
-                    Err(e) => form.error = Some(e),
+                    Err(e) => form.error = Some(e.to_string()),
                 }
             }
         }
@@ -557,12 +562,46 @@ pub struct Written {
 
 /// `noise.json`, and Kalibr's `imu.yaml` when every figure Kalibr needs is there (else the
 /// reason, so the technician knows to hold longer).
-fn write_files(c: &Computed, s: &Session, st: &Settings) -> Result<Written, String> {
+/// Why the noise files were not written.
+#[derive(Debug, thiserror::Error)]
+pub enum NoiseWriteError {
+    /// A channel has no curve to write.
+    #[error("{channel}: {reason}")]
+    Channel {
+        /// Which: ax … gz.
+        channel: &'static str,
+        /// Why it has none.
+        reason: String,
+    },
+    /// The noise file's JSON could not be made.
+    #[error("{0}")]
+    Json(String),
+    /// The export folder could not be made.
+    #[error("{dir}: {source}")]
+    Folder {
+        /// The folder, as typed.
+        dir: String,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// The files could not be written (neither was: both or none).
+    #[error("{}: {reason}", path.display())]
+    Write {
+        /// The noise file.
+        path: PathBuf,
+        /// Why.
+        reason: String,
+    },
+}
+
+fn write_files(c: &Computed, s: &Session, st: &Settings) -> Result<Written, NoiseWriteError> {
     let mut file = noise_file(c)?;
     if s.is_sim() && matches!(file.recording.as_str(), "the still hold") {
         file.recording = "the still hold of a simulated unit".into();
     }
-    let json = file.to_json().map_err(|e| e.to_string())?;
+    let json = file
+        .to_json()
+        .map_err(|e| NoiseWriteError::Json(e.to_string()))?;
     let yaml = kalibr_yaml(&file, "/imu0");
     let stem = crate::gui::pages::export::paths(st)
         .cal
@@ -573,12 +612,18 @@ fn write_files(c: &Computed, s: &Session, st: &Settings) -> Result<Written, Stri
         PathBuf::from(format!("{stem}_noise.json")),
         PathBuf::from(format!("{stem}_imu.yaml")),
     );
-    std::fs::create_dir_all(&st.export_dir).map_err(|e| format!("{}: {e}", st.export_dir))?;
+    std::fs::create_dir_all(&st.export_dir).map_err(|source| NoiseWriteError::Folder {
+        dir: st.export_dir.clone(),
+        source,
+    })?;
     let mut files: Vec<(&std::path::Path, &[u8])> = vec![(&jp, json.as_bytes())];
     if let Ok(y) = &yaml {
         files.push((&yp, y.as_bytes()));
     }
-    crate::io::files::write_all_or_none(&files).map_err(|e| format!("{}: {e}", jp.display()))?;
+    crate::io::files::write_all_or_none(&files).map_err(|e| NoiseWriteError::Write {
+        path: jp.clone(),
+        reason: e.to_string(),
+    })?;
     Ok(Written {
         noise_json: jp,
         kalibr: yaml.map(|_| yp),

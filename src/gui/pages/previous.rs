@@ -2,6 +2,7 @@
 //! new one, each parameter's change against its 1σ, those that moved by more than 3σ marked.
 
 use crate::calib::estimate::fit::FitReport;
+use crate::gui::pages::records::RecordError;
 use crate::gui::state::session::ResultsView;
 use crate::gui::state::settings::Settings;
 use crate::io::calfile::{CalibrationFile, Metadata};
@@ -18,7 +19,7 @@ pub struct Cache {
         bool,
         crate::calib::estimate::fit::Method,
     )>,
-    found: Option<Result<Option<Previous>, String>>,
+    found: Option<Result<Option<Previous>, RecordError>>,
 }
 
 /// The unit's latest recorded calibration and what changed since.
@@ -54,19 +55,25 @@ fn same_calibration(a: &CalibrationFile, b: &CalibrationFile) -> bool {
 }
 
 /// Look the previous calibration of `serial` up and compare it with `new`.
-pub fn look_up(st: &Settings, new: &CalibrationFile) -> Option<Result<Option<Previous>, String>> {
+pub fn look_up(
+    st: &Settings,
+    new: &CalibrationFile,
+) -> Option<Result<Option<Previous>, RecordError>> {
     let store = crate::gui::pages::records::open(st)?;
     Some(store.and_then(|mut store| {
         let filter = Filter {
             serial: Some(new.metadata.unit_serial.clone()),
             since: None,
         };
-        let records = store.calibrations(&filter).map_err(|e| e.to_string())?;
+        let records = store.calibrations(&filter)?;
         // The latest record that is not this very calibration (Export and Certificate record
         // it: compared with itself, nothing would ever have moved).
         for last in records.iter().rev() {
             let before: CalibrationFile = serde_json::from_str(&last.entry.calibration_json)
-                .map_err(|e| format!("history #{}: its calibration does not read: {e}", last.id))?;
+                .map_err(|e| RecordError::Unreadable {
+                    id: last.id,
+                    reason: e.to_string(),
+                })?;
             if same_calibration(&before, new) {
                 continue;
             }
@@ -114,7 +121,7 @@ pub fn section(
         Some(Err(e)) => {
             ui.colored_label(
                 crate::gui::widgets::palette::REJECTED,
-                format!("History not read: {}", crate::gui::plain(e)),
+                format!("History not read: {}", crate::gui::plain(&e.to_string())),
             );
         }
         Some(Ok(None)) => {

@@ -6,21 +6,65 @@ use crate::gui::state::session::Session;
 use crate::gui::state::settings::Settings;
 use crate::gui::widgets::form::labelled;
 use crate::io::calfile::CalibrationFile;
-use crate::io::history::{CalibrationEntry, Store, Target, VerificationEntry};
+use crate::io::history::{CalibrationEntry, HistoryError, Store, Target, VerificationEntry};
+use crate::io::report::{load::ReportError, verification::BindingError};
 use std::path::{Path, PathBuf};
 
+/// Why a record was not made in the history, or a certificate not written.
+#[derive(Debug, thiserror::Error)]
+pub enum RecordError {
+    /// The history could not be chosen, opened or written.
+    #[error("{0}")]
+    History(#[from] HistoryError),
+    /// The calibration file just written could not be read back.
+    #[error("{path}: {source}")]
+    Read {
+        /// The file.
+        path: String,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// What was read back is not a calibration file.
+    #[error("{path}: {reason}")]
+    NotCalibration {
+        /// The file.
+        path: String,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// A calibration in the history does not read (the database was written by something else).
+    #[error("history #{id}: its calibration does not read: {reason}")]
+    Unreadable {
+        /// The record's id.
+        id: i64,
+        /// What the JSON reader said.
+        reason: String,
+    },
+    /// The certificate's page could not be made (its calibration, verification or tolerances).
+    #[error("{0}")]
+    Page(#[from] ReportError),
+    /// The certificate could not be written.
+    #[error("{}: {source}", path.display())]
+    Write {
+        /// The certificate's file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+}
+
 /// The history the settings name, or `None` when recording is off.
-pub fn target(st: &Settings) -> Option<Result<Target, String>> {
+pub fn target(st: &Settings) -> Option<Result<Target, RecordError>> {
     if !st.record_history {
         return None;
     }
     let spec = st.history_db.trim();
-    Some(Target::choose((!spec.is_empty()).then_some(spec)).map_err(|e| e.to_string()))
+    Some(Target::choose((!spec.is_empty()).then_some(spec)).map_err(RecordError::from))
 }
 
 /// Open the history the settings name.
-pub fn open(st: &Settings) -> Option<Result<Store, String>> {
-    target(st).map(|t| t.and_then(|t| Store::open(&t).map_err(|e| e.to_string())))
+pub fn open(st: &Settings) -> Option<Result<Store, RecordError>> {
+    target(st).map(|t| t.and_then(|t| Ok(Store::open(&t)?)))
 }
 
 /// After an export: record the calibration file just written (read back, so the history holds
@@ -31,10 +75,16 @@ pub fn record_export(s: &mut Session, st: &Settings) {
     };
     let Some(store) = open(st) else { return };
     let done = store.and_then(|mut store| {
-        let json = std::fs::read_to_string(&path).map_err(|e| format!("{path}: {e}"))?;
-        let file = CalibrationFile::from_json(&json).map_err(|e| format!("{path}: {e}"))?;
+        let json = std::fs::read_to_string(&path).map_err(|source| RecordError::Read {
+            path: path.clone(),
+            source,
+        })?;
+        let file = CalibrationFile::from_json(&json).map_err(|e| RecordError::NotCalibration {
+            path: path.clone(),
+            reason: e.to_string(),
+        })?;
         let entry = CalibrationEntry::of(&file, &json, Path::new(&path));
-        let id = store.add_calibration(&entry).map_err(|e| e.to_string())?;
+        let id = store.add_calibration(&entry)?;
         Ok(format!(
             "recorded in the history {} (#{id})",
             store.target()
@@ -62,7 +112,7 @@ pub fn record_verification(s: &mut Session, st: &Settings) {
     let Some(store) = open(st) else { return };
     let done = store.and_then(|mut store| {
         let entry = VerificationEntry::of(&result, &path);
-        let id = store.add_verification(&entry).map_err(|e| e.to_string())?;
+        let id = store.add_verification(&entry)?;
         Ok(format!(
             "verification recorded in the history {} (#{id})",
             store.target()
@@ -86,8 +136,10 @@ pub fn certificate_path(cal: &Path) -> PathBuf {
 /// Write the certificate of the calibration file `cal`, with its verification when one was
 /// saved beside it. A `.verify.json` there of another calibration file (the unit exported again
 /// since) is left out, and the second value says why.
-pub fn write_certificate(cal: &str, tolerance: &str) -> Result<(PathBuf, Option<String>), String> {
-    use crate::io::report::{load::ReportError, verification::BindingError};
+pub fn write_certificate(
+    cal: &str,
+    tolerance: &str,
+) -> Result<(PathBuf, Option<BindingError>), RecordError> {
     let cal = Path::new(cal);
     let verify = crate::gui::state::verify::result_path(cal);
     let t = tolerance.trim();
@@ -96,13 +148,15 @@ pub fn write_certificate(cal: &str, tolerance: &str) -> Result<(PathBuf, Option<
     let (page, left_out) = match page(verify.exists().then_some(verify.as_path())) {
         Err(ReportError::Binding(
             e @ (BindingError::OtherCalibration(_) | BindingError::Unbound { .. }),
-        )) => (page(None), Some(e.to_string())),
+        )) => (page(None), Some(e)),
         other => (other, None),
     };
-    let page = page.map_err(|e| e.to_string())?;
+    let page = page?;
     let out = certificate_path(cal);
-    crate::io::files::write_bytes(&out, page.as_bytes())
-        .map_err(|e| format!("{}: {e}", out.display()))?;
+    crate::io::files::write_bytes(&out, page.as_bytes()).map_err(|source| RecordError::Write {
+        path: out.clone(),
+        source,
+    })?;
     Ok((out, left_out))
 }
 

@@ -8,6 +8,7 @@ use crate::calib::estimate::fit::{FitReport, TriadFit};
 use crate::calib::estimate::ls::ModelScope;
 use crate::calib::estimate::quality::agreement;
 use crate::calib::verify::{verify, Check, Verification};
+use crate::gui::state::errors::VerifyLoadError;
 use crate::gui::state::session::{FitState, ResultsView, Session};
 use crate::gui::state::settings::Settings;
 use crate::gui::state::wizard::{Action, Step};
@@ -23,7 +24,7 @@ pub struct Form {
         usize,
         String,
         crate::calib::estimate::fit::Method,
-        Result<Verification, String>,
+        Result<Verification, VerifyLoadError>,
     )>,
     /// The unit's previous calibration from the history.
     previous: crate::gui::pages::previous::Cache,
@@ -94,10 +95,18 @@ fn refused(
 }
 
 /// The checks Verify makes, on the calibration's own data.
-fn in_sample(s: &ResultsView, st: &Settings, report: &FitReport) -> Result<Verification, String> {
+fn in_sample(
+    s: &ResultsView,
+    st: &Settings,
+    report: &FitReport,
+) -> Result<Verification, VerifyLoadError> {
     let t = st.tolerance_path.trim();
     let tolerances =
-        crate::io::formats::load::tolerances((!t.is_empty()).then(|| std::path::Path::new(t)))?;
+        crate::io::formats::load::tolerances((!t.is_empty()).then(|| std::path::Path::new(t)))
+            .map_err(|e| VerifyLoadError::Tolerances {
+                path: t.into(),
+                reason: e.to_string(),
+            })?;
     let correction = Correction::new(
         report.accel.estimate(st.method).cal,
         report.gyro.estimate(st.method).cal,
@@ -202,7 +211,7 @@ const BROKEN: &str =
 fn verdict(
     ui: &mut egui::Ui,
     report: &FitReport,
-    card: &Result<Verification, String>,
+    card: &Result<Verification, VerifyLoadError>,
     full_scale_dps: &mut f64,
     kept: bool,
 ) -> Option<Action> {
