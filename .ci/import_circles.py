@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 # The import circles among src/ files: each strongly connected set of files that name each other
 # through crate:: or super:: paths (Tarjan). `python3 .ci/import_circles.py` prints what is left;
-# the goal (issue 23) is that it prints nothing.
+# it exits 1 when there is one (CI runs it: issue 23 asks for none).
 import os,re,sys
 root=sys.argv[1] if len(sys.argv)>1 else 'src'
 mods={}  # module path tuple -> file
@@ -58,6 +58,7 @@ def sc(v):
         sccs.append(comp)
 for v in edges:
     if v not in idx: sc(v)
-for comp in sccs:
-    if len(comp)>1:
-        print(len(comp), sorted('/'.join(x) or 'lib' for x in comp))
+circles=[c for c in sccs if len(c)>1]
+for comp in circles:
+    print(len(comp), sorted('/'.join(x) or 'lib' for x in comp))
+sys.exit(1 if circles else 0)
