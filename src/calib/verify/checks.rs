@@ -1,6 +1,7 @@
 //! The checks of a verification: tolerances, each check and its outcome, and the primitives
 //! that make them from a capture (shared with the chamber plan's per-plateau verification).
 
+use super::CheckUnit;
 use crate::calib::core::axis::{SignedAxis, AXIS_NAMES};
 use crate::calib::core::correction::Correction;
 use crate::calib::core::model::Triad;
@@ -241,7 +242,7 @@ pub struct Check {
     pub name: String,
     pub value: f64,
     pub limit: f64,
-    pub unit: &'static str,
+    pub unit: CheckUnit,
     pub pass: bool,
     /// The chamber plateau or temperature it was made at (a plan with `[thermal]`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -359,7 +360,7 @@ pub(crate) fn check(
     name: String,
     value: f64,
     limit: f64,
-    unit: &'static str,
+    unit: CheckUnit,
 ) -> Check {
     Check {
         kind,
@@ -432,7 +433,7 @@ pub(crate) fn segment_checks(
                     format!("{}{sfx}: gravity norm error", seg.kind.label()),
                     e,
                     tol.gravity_norm_mps2,
-                    "m/s²",
+                    CheckUnit::Mps2,
                 ));
                 pose_means.push((*seg, a, w));
             }
@@ -445,7 +446,7 @@ pub(crate) fn segment_checks(
                     format!("{}{sfx}: rate error", seg.kind.label()),
                     e,
                     limit,
-                    "°/s",
+                    CheckUnit::Dps,
                 ));
             }
         }
@@ -474,7 +475,7 @@ pub(crate) fn missing(segments: &[Segment], plan: &Plan, sfx: &str) -> Vec<Check
             name: format!("{}{sfx}: not in the capture", k.label()),
             value: f64::NAN,
             limit: 0.0,
-            unit: "",
+            unit: CheckUnit::NotMeasured,
             pass: false,
             at: None,
         })
@@ -503,7 +504,7 @@ pub(crate) fn accel_bias(poses: &[PoseMean], tol: &Tolerances, sfx: &str) -> Vec
                 format!("accelerometer residual bias {a}{sfx}"),
                 bias,
                 tol.accel_bias_mps2,
-                "m/s²",
+                CheckUnit::Mps2,
             ))
         })
         .collect()
@@ -534,7 +535,7 @@ pub(crate) fn gyro_bias(
                 format!("gyroscope residual bias {a}{sfx}"),
                 residual[i].to_degrees(),
                 tol.gyro_bias_dps,
-                "°/s",
+                CheckUnit::Dps,
             )
         })
         .collect()

@@ -4,8 +4,10 @@
 pub mod checks;
 #[cfg(test)]
 mod tests_thermal;
+pub mod unit;
 
 pub use checks::*;
+pub use unit::CheckUnit;
 
 use crate::calib::core::correction::Correction;
 use crate::calib::core::samples::Sample;

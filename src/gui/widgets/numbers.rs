@@ -48,10 +48,6 @@ pub fn signed_against(value: f64, limit: f64) -> String {
 
 /// A check's value and limit in screen units: mg for the accelerometer, °/s for the gyroscope.
 pub fn display_units(c: &crate::calib::verify::Check) -> (f64, f64, &'static str) {
-    if c.unit.starts_with("m/s") {
-        let k = 1e3 / crate::calib::plan::STANDARD_GRAVITY;
-        (c.value * k, c.limit * k, "mg")
-    } else {
-        (c.value, c.limit, c.unit)
-    }
+    let (value, unit) = c.unit.shown(c.value);
+    (value, c.unit.shown(c.limit).0, unit)
 }

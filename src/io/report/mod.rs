@@ -9,6 +9,7 @@ pub mod verification;
 use crate::calib::core::model::{Triad, PARAM_NAMES};
 use crate::calib::plan::segments::SegmentKind;
 use crate::calib::plan::STANDARD_GRAVITY;
+use crate::calib::verify::CheckUnit;
 use crate::calib::verify::{CheckKind, Outcome, Tolerances};
 use crate::io::calfile::{CalibrationFile, TriadBlock};
 use crate::io::history::compare;
@@ -83,7 +84,7 @@ pub fn in_sample_checks(cal: &CalibrationFile, tol: &Tolerances) -> Vec<CheckRow
                 name: format!("{}: gravity norm error", r.label),
                 value: Some(e),
                 limit: tol.gravity_norm_mps2,
-                unit: "m/s²".into(),
+                unit: CheckUnit::Mps2,
                 pass: e.is_finite() && e.abs() <= tol.gravity_norm_mps2,
             });
         }
@@ -97,7 +98,7 @@ pub fn in_sample_checks(cal: &CalibrationFile, tol: &Tolerances) -> Vec<CheckRow
                 name: format!("{}: rate error", r.label),
                 value: Some(e),
                 limit,
-                unit: "°/s".into(),
+                unit: CheckUnit::Dps,
                 pass: e.is_finite() && e.abs() <= limit,
             });
         }
@@ -120,7 +121,7 @@ fn free_checks(cal: &CalibrationFile, tol: &Tolerances) -> Vec<CheckRow> {
             name: format!("RMS gravity norm error over {} still windows", f.windows),
             value: Some(f.norm_rms_mps2),
             limit: tol.free_norm_rms_mps2,
-            unit: "m/s²".into(),
+            unit: CheckUnit::Mps2,
             pass: Outcome::of(Some(f.norm_rms_mps2), tol.free_norm_rms_mps2) == Outcome::Pass,
         });
     }
@@ -130,7 +131,7 @@ fn free_checks(cal: &CalibrationFile, tol: &Tolerances) -> Vec<CheckRow> {
             name: format!("RMS gravity direction error over {} moves", f.moves),
             value: Some(f.move_rms_deg),
             limit: tol.free_move_rms_deg,
-            unit: "°".into(),
+            unit: CheckUnit::Deg,
             pass: Outcome::of(Some(f.move_rms_deg), tol.free_move_rms_deg) == Outcome::Pass,
         });
     }
@@ -372,12 +373,8 @@ fn triad_table(h: &mut String, triad: Triad, block: &TriadBlock) {
 
 /// A check's value and limit in people's units: mg for m/s².
 fn shown(c: &CheckRow) -> (Option<f64>, f64, String) {
-    if c.unit.starts_with("m/s") {
-        let k = 1e3 / STANDARD_GRAVITY;
-        (c.value.map(|v| v * k), c.limit * k, "mg".into())
-    } else {
-        (c.value, c.limit, c.unit.clone())
-    }
+    let (limit, unit) = c.unit.shown(c.limit);
+    (c.value.map(|v| c.unit.shown(v).0), limit, unit.into())
 }
 
 fn check_table(h: &mut String, rows: &[CheckRow]) {

@@ -4,6 +4,7 @@
 //! against the check's own value and limit. A file that names no calibration, names another, or
 //! whose `pass` flags disagree with its numbers is refused, never shown.
 
+use crate::calib::verify::CheckUnit;
 use crate::calib::verify::{Check, CheckKind, Outcome, Tally, Verification};
 use crate::io::formats::load::{self, Loaded};
 use crate::io::limits::{document_text, MAX_DOCUMENT_BYTES};
@@ -99,7 +100,7 @@ pub struct CheckRow {
     /// `null`: not measured (a planned segment not captured) or, measured, not a number.
     pub value: Option<f64>,
     pub limit: f64,
-    pub unit: String,
+    pub unit: CheckUnit,
     pub pass: bool,
 }
 
