@@ -20,7 +20,6 @@ use crate::gui::state::wizard::Step;
 use crate::gui::tests::{click, until};
 use egui_kittest::kittest::Queryable;
 use egui_kittest::Harness;
-use std::time::{Duration, Instant};
 
 fn settings(rate_hz: f64) -> Settings {
     Settings {
@@ -40,9 +39,7 @@ fn settings(rate_hz: f64) -> Settings {
 }
 
 fn harness(st: Settings, speed: f64) -> Harness<'static, App> {
-    let mut h = crate::gui::tests::harness(speed);
-    h.state_mut().settings = st;
-    h
+    crate::gui::tests::harness_with(st, speed)
 }
 
 fn pose_captured(app: &App, pose: SignedAxis) -> bool {
@@ -97,17 +94,10 @@ fn the_oscillating_table_on_the_live_unit_exports_the_simulated_response() {
     let mut saw_under_way = false;
     for k in 1..=12 {
         click(&mut h, "Oscillate the simulated table");
-        let end = Instant::now() + Duration::from_secs(60);
-        while h.state().session.dynstep.captured.len() < k {
-            assert!(
-                Instant::now() < end,
-                "oscillation {k}: {:#?}",
-                h.state().session.log
-            );
-            saw_under_way |= h.state().session.dynstep.under_way.is_some();
-            h.step();
-            std::thread::sleep(Duration::from_millis(15));
-        }
+        until(&mut h, 60.0, &format!("oscillation {k}"), |a| {
+            saw_under_way |= a.session.dynstep.under_way.is_some();
+            a.session.dynstep.captured.len() >= k
+        });
         let last = h.state().session.dynstep.captured[k - 1];
         let d = h.state().session.plan.dynamic.clone().unwrap();
         let (m, f) = (d.mountings[(k - 1) / 4], d.frequencies_hz[(k - 1) % 4]);

@@ -11,8 +11,10 @@ use egui_kittest::kittest::{NodeT, Queryable};
 use egui_kittest::Harness;
 use std::time::{Duration, Instant};
 
-pub(super) fn harness(speed: f64) -> Harness<'static, App> {
-    let app = App::new(Settings::default(), speed);
+/// The one harness of the UI tests: the window at its default size on `App::new(settings,
+/// speed)`, each frame as eframe runs it.
+pub(super) fn harness_with(settings: Settings, speed: f64) -> Harness<'static, App> {
+    let app = App::new(settings, speed);
     Harness::builder()
         .with_size([1280.0, 900.0])
         .build_ui_state(
@@ -25,12 +27,17 @@ pub(super) fn harness(speed: f64) -> Harness<'static, App> {
         )
 }
 
+/// [`harness_with`] the default settings.
+pub(super) fn harness(speed: f64) -> Harness<'static, App> {
+    harness_with(Settings::default(), speed)
+}
+
 /// Step the UI until `done` holds, or fail after `secs` of wall time.
 pub(super) fn until(
     h: &mut Harness<'static, App>,
     secs: f64,
     what: &str,
-    done: impl Fn(&App) -> bool,
+    mut done: impl FnMut(&App) -> bool,
 ) {
     let end = Instant::now() + Duration::from_secs_f64(secs);
     while !done(h.state()) {

@@ -9,36 +9,13 @@ use crate::gui::app::App;
 use crate::gui::state::session::FitState;
 use crate::gui::state::settings::Settings;
 use crate::gui::state::wizard::Step;
+use crate::gui::tests::{click, until};
 use crate::io::history::{CalibrationRecord, Filter, Store, Target};
 use egui_kittest::kittest::Queryable;
 use egui_kittest::Harness;
-use std::time::{Duration, Instant};
 
 fn harness(settings: Settings) -> Harness<'static, App> {
-    Harness::builder()
-        .with_size([1280.0, 900.0])
-        .build_ui_state(
-            |ui, app: &mut App| {
-                app.background(ui.ctx());
-                app.show(ui)
-            },
-            App::new(settings, 60.0),
-        )
-}
-
-fn until(h: &mut Harness<'static, App>, secs: f64, what: &str, done: impl Fn(&App) -> bool) {
-    let end = Instant::now() + Duration::from_secs_f64(secs);
-    while !done(h.state()) {
-        assert!(Instant::now() < end, "timed out waiting for {what}");
-        h.step();
-        std::thread::sleep(Duration::from_millis(15));
-    }
-}
-
-fn click(h: &mut Harness<'static, App>, label: &str) {
-    h.get_by_label(label).click();
-    h.step();
-    h.step();
+    crate::gui::tests::harness_with(settings, 60.0)
 }
 
 /// Connect the simulated unit, hold every pose and rate step, and fit.
