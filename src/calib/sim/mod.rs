@@ -7,208 +7,32 @@
 //! Deterministic for a seed.
 
 pub mod dynamic;
+pub mod hand;
+pub mod table;
 pub mod thermal;
+pub mod truth;
+
+pub use truth::{plan_script, Command, GaussMarkov, SimConfig, Step, TriadSpec, Truth};
 
 use crate::calib::core::axis::SignedAxis;
-use crate::calib::core::model::{Params, TriadCalibration};
+use crate::calib::core::model::TriadCalibration;
 use crate::calib::core::samples::Sample;
-use crate::calib::plan::{Plan, EARTH_RATE, STANDARD_GRAVITY};
-use crate::calib::sim::thermal::{Chamber, ThermalTruth};
+use crate::calib::plan::{Plan, EARTH_RATE};
+use crate::calib::sim::hand::{plan_move, Leg, MoveKind};
+use crate::calib::sim::table::LiveTable;
+use crate::calib::sim::thermal::Chamber;
+use crate::calib::sim::truth::{GyroDynamics, ThermalTruth};
 use nalgebra::{UnitQuaternion, Vector3};
 use rand::{Rng, SeedableRng};
 use rand_distr::StandardNormal;
 use rand_pcg::Pcg64Mcg;
-use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 use std::f64::consts::PI;
-
-/// Noise and range of one simulated triad, SI units.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct TriadSpec {
-    /// White noise density (m/s²/√Hz or rad/s/√Hz), one-sided as datasheets give it: per
-    /// sample σ = density·√(rate/2), so a Welch spectrum of the readings reads this density.
-    /// (Kalibr's `noise_density` and the Allan deviation's N, σ(1 s), are two-sided:
-    /// σ = density·√rate, so they read `noise_density / √2`.)
-    pub noise_density: f64,
-    /// Bias random walk (m/s³/√Hz or rad/s²/√Hz): the bias is a Wiener process whose
-    /// variance grows by `bias_walk²` per second (per-sample step σ = bias_walk·√(1/rate)).
-    /// That is the Allan deviation's K (σ²(τ) = K²τ/3, read at τ = 3 s) and Kalibr's
-    /// `random_walk`; unlike `noise_density` there is no one-/two-sided factor to mind.
-    pub bias_walk: f64,
-    /// Quantisation step of one count; 0 for none.
-    pub lsb: f64,
-    /// Readings saturate at ± this.
-    pub full_scale: f64,
-    /// Bias change per °C away from 25 °C.
-    pub bias_per_deg_c: f64,
-    /// A first-order Gauss–Markov bias on each axis (off when `None`, the default, so every
-    /// record made without it is unchanged sample for sample).
-    #[serde(default)]
-    pub gauss_markov: Option<GaussMarkov>,
-}
-
-/// A stationary first-order Gauss–Markov process, `ḃ = −b/τc + w`: exponentially correlated,
-/// `E[b(t) b(t+Δ)] = σ² e^{−|Δ|/τc}`. Simulated exactly at the sample times
-/// (`b ← φ b + σ √(1 − φ²) w`, `φ = e^{−dt/τc}`), starting from its stationary distribution.
-/// Its Allan deviation rises as a random walk well below τc, peaks near 1.9 τc at about
-/// 0.62 σ, and falls as white noise of density `σ √(2 τc)` well above.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct GaussMarkov {
-    /// Standard deviation of the bias (m/s² or rad/s).
-    pub sigma: f64,
-    /// Correlation time τc, seconds.
-    pub correlation_s: f64,
-}
-
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct SimConfig {
-    pub rate_hz: f64,
-    pub accel: TriadSpec,
-    pub gyro: TriadSpec,
-    pub gravity: f64,
-    /// 1σ of the random tilt of each placement, degrees (an imperfect fixture).
-    pub tilt_deg: f64,
-    /// Duration of a move from one pose to the next, seconds.
-    pub transition_s: f64,
-    /// Table angular acceleration during spin-up, °/s².
-    pub table_accel_dps2: f64,
-    /// Add the full Earth rate (the fit references only its vertical part).
-    pub earth_rate: bool,
-    pub latitude_deg: f64,
-    /// Send a temperature channel (a slow warm-up from 25 °C).
-    pub temperature: bool,
-}
-
-impl Default for SimConfig {
-    fn default() -> Self {
-        SimConfig {
-            rate_hz: 200.0,
-            accel: TriadSpec {
-                noise_density: 150e-6 * STANDARD_GRAVITY,
-                bias_walk: 0.0,
-                lsb: 32.0 * STANDARD_GRAVITY / 65536.0,
-                full_scale: 16.0 * STANDARD_GRAVITY,
-                bias_per_deg_c: 0.0,
-                gauss_markov: None,
-            },
-            gyro: TriadSpec {
-                noise_density: 0.01f64.to_radians(),
-                bias_walk: 0.0,
-                lsb: 4000f64.to_radians() / 65536.0,
-                full_scale: 2000f64.to_radians(),
-                bias_per_deg_c: 0.0,
-                gauss_markov: None,
-            },
-            gravity: STANDARD_GRAVITY,
-            tilt_deg: 0.0,
-            transition_s: 3.0,
-            table_accel_dps2: 200.0,
-            earth_rate: false,
-            latitude_deg: 45.0,
-            temperature: false,
-        }
-    }
-}
-
-impl SimConfig {
-    /// No noise, no quantisation: the readings are the error model exactly.
-    pub fn noise_free(rate_hz: f64) -> SimConfig {
-        let mut c = SimConfig {
-            rate_hz,
-            ..SimConfig::default()
-        };
-        for t in [&mut c.accel, &mut c.gyro] {
-            t.noise_density = 0.0;
-            t.lsb = 0.0;
-        }
-        c
-    }
-}
-
-/// The true error model of both triads, in correction form.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Truth {
-    pub accel: TriadCalibration,
-    pub gyro: TriadCalibration,
-}
-
-impl Truth {
-    /// A random but plausible unit: scale within ±3 %, misalignment within ±0.01,
-    /// bias within ±0.3 m/s² and ±2 °/s.
-    pub fn random(seed: u64) -> Truth {
-        let mut rng = Pcg64Mcg::seed_from_u64(seed ^ 0x7275_7468);
-        let mut triad = |bias: f64| {
-            let mut p = Params::zeros();
-            for i in 0..3 {
-                p[i] = 1.0 + rng.random_range(-0.03..0.03);
-            }
-            for i in 3..9 {
-                p[i] = rng.random_range(-0.01..0.01);
-            }
-            let mut cal = TriadCalibration::from_params(&p);
-            let b = Vector3::from_fn(|_, _| rng.random_range(-bias..bias));
-            cal.offset = -(cal.corrected_from_raw * b);
-            cal
-        };
-        let accel = triad(0.3);
-        let gyro = triad(2f64.to_radians());
-        Truth { accel, gyro }
-    }
-}
 
 /// A hand-held move's typical duration, seconds ([`Command::FreeMove`]).
 pub const FREE_MOVE_S: f64 = 3.0;
 /// The hand's shake on the way, degrees ([`Command::FreeMove`]).
 pub const FREE_SHAKE_DEG: f64 = 3.0;
-
-/// What the operator (or the wizard, on the simulated unit) does.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Command {
-    /// Put the unit down with this axis up.
-    Pose(SignedAxis),
-    /// Mount the unit on the rate table with this axis up (the table stopped).
-    Mount(SignedAxis),
-    /// Set the table's rate, °/s (positive counter-clockwise seen from above).
-    Rate(f64),
-    /// Set the temperature chamber, °C (a unit made [`SimImu::with_thermal`]; else nothing).
-    Chamber(f64),
-    /// Turn the unit by hand to a random new attitude (a free session's next orientation),
-    /// through an intermediate one with the hand shaking; with `clip_gyro`, a flip fast enough
-    /// to clip the gyroscope instead.
-    FreeMove { clip_gyro: bool },
-    /// Oscillate the table about its spin axis, `ω(t) = A sin(2π f t)` °/s, for a whole number
-    /// of cycles after a short rest (issue 15); a rate step or a move ends it sooner, a rate
-    /// step at the end of the cycle under way. The gyro sees it through
-    /// [`SimImu::with_dynamics`]'s delay and low-pass.
-    Oscillate {
-        freq_hz: f64,
-        amplitude_dps: f64,
-        cycles: u32,
-    },
-}
-
-/// A command in the words the wizard logs it with ("turn at +100 °/s").
-impl std::fmt::Display for Command {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let words: String = match self {
-            Command::Pose(p) => format!("place {p} up"),
-            Command::Mount(m) => format!("mount with {m} up"),
-            Command::Rate(r) if *r == 0.0 => "stop".into(),
-            Command::Rate(r) => format!("turn at {r:+} °/s"),
-            Command::Chamber(t) => format!("set the chamber to {t} °C"),
-            Command::FreeMove { clip_gyro: false } => "turn it by hand to a new face".into(),
-            Command::FreeMove { clip_gyro: true } => {
-                "flip it fast enough to clip the gyroscope".into()
-            }
-            Command::Oscillate {
-                freq_hz,
-                amplitude_dps,
-                cycles,
-            } => format!("oscillate ±{amplitude_dps} °/s at {freq_hz} Hz for {cycles} cycles"),
-        };
-        f.write_str(&words)
-    }
-}
 
 /// A move in progress between two attitudes.
 #[derive(Clone, Copy, Debug)]
@@ -244,9 +68,9 @@ pub struct SimImu {
     thermal: Option<(Chamber, ThermalTruth)>,
     /// The legs still to go of a [`Command::FreeMove`], and the transition time to restore
     /// after them.
-    free_legs: Option<(VecDeque<crate::calib::free::sim::Leg>, f64)>,
+    free_legs: Option<(VecDeque<Leg>, f64)>,
     /// The oscillating table (issue 15).
-    live_table: crate::calib::sim::dynamic::LiveTable,
+    live_table: LiveTable,
 }
 
 /// Attitude (body to world) that puts `up` along world up, turned by `heading` about it.
@@ -309,7 +133,7 @@ impl SimImu {
     }
 
     /// Give the gyro a delay and a low-pass per axis, seen by [`Command::Oscillate`].
-    pub fn with_dynamics(mut self, dynamics: crate::calib::sim::dynamic::GyroDynamics) -> SimImu {
+    pub fn with_dynamics(mut self, dynamics: GyroDynamics) -> SimImu {
         self.live_table.dynamics = Some(dynamics);
         self
     }
@@ -417,7 +241,6 @@ impl SimImu {
     /// Queue the legs of a hand-held move from where the unit will be once any move under
     /// way is over; they run one after the other from the next sample.
     fn free_move(&mut self, clip_gyro: bool) {
-        use crate::calib::free::sim::{plan_move, MoveKind};
         let queued = self
             .free_legs
             .as_ref()
@@ -662,51 +485,6 @@ impl SimImu {
         let n = (seconds * self.config.rate_hz).round() as usize;
         (0..n).map(|_| self.next_sample()).collect()
     }
-}
-
-/// One step of a scripted session: a command, then this long settled.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Step {
-    pub command: Command,
-    pub hold_s: f64,
-}
-
-/// The script of a whole plan: every pose, then each mounting's rate steps.
-/// `order_seed` shuffles the poses (any order must work) when given.
-pub fn plan_script(plan: &Plan, order_seed: Option<u64>) -> Vec<Step> {
-    let mut poses = plan.accelerometer.poses.clone();
-    if let Some(seed) = order_seed {
-        let mut rng = Pcg64Mcg::seed_from_u64(seed);
-        for i in (1..poses.len()).rev() {
-            poses.swap(i, rng.random_range(0..=i));
-        }
-    }
-    let mut steps: Vec<Step> = poses
-        .iter()
-        .map(|&p| Step {
-            command: Command::Pose(p),
-            hold_s: plan.accelerometer.hold_s,
-        })
-        .collect();
-    if let Some(g) = &plan.gyroscope {
-        for &m in &g.mountings {
-            steps.push(Step {
-                command: Command::Mount(m),
-                hold_s: 0.0,
-            });
-            for &r in &g.rates_dps {
-                steps.push(Step {
-                    command: Command::Rate(r),
-                    hold_s: g.hold_s,
-                });
-            }
-            steps.push(Step {
-                command: Command::Rate(0.0),
-                hold_s: 0.0,
-            });
-        }
-    }
-    steps
 }
 
 /// A scripted session as a stream of samples, generated lazily.

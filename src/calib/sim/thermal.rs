@@ -2,12 +2,10 @@
 //! a known drift of the error model with temperature (offset cubic, scales and misalignments
 //! linear, in correction form), so a thermal calibration can be judged against the truth.
 
-use crate::calib::core::model::{TriadCalibration, MISALIGNMENT_CELLS};
+pub use crate::calib::sim::truth::{ThermalTruth, TriadDrift, DRIFT_REFERENCE_C};
+
 use crate::calib::plan::Plan;
-use crate::calib::sim::{plan_script, Command, Step, Truth};
-use nalgebra::{Matrix3, Vector3};
-use rand::{Rng, SeedableRng};
-use rand_pcg::Pcg64Mcg;
+use crate::calib::sim::truth::{plan_script, Command, Step};
 use serde::{Deserialize, Serialize};
 
 /// The plateaus `simulate --thermal` uses when the plan names none.
@@ -21,83 +19,6 @@ pub const SOAK_S: f64 = 2.0;
 pub const CHAMBER_ACCEL_WALK: f64 = 2e-5;
 /// The gyroscope's bias random walk in a chamber session, rad/s²/√Hz (Kalibr's example IMU).
 pub const CHAMBER_GYRO_WALK: f64 = 4e-6;
-
-/// The temperature at which the drift is zero (the unit's `Truth` holds there).
-pub const DRIFT_REFERENCE_C: f64 = 25.0;
-
-/// How one triad's correction changes with `ΔT = T − 25 °C`.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct TriadDrift {
-    /// `c(ΔT) = c₀ + offset[0] ΔT + offset[1] ΔT² + offset[2] ΔT³` (SI per °C^k).
-    pub offset: [[f64; 3]; 3],
-    /// `k_i(ΔT) = k_i + scale[i] ΔT` (per °C).
-    pub scale: [f64; 3],
-    /// `m_ij(ΔT) = m_ij + misalignment[n] ΔT`, in the order `xy xz yx yz zx zy` (per °C).
-    pub misalignment: [f64; 6],
-}
-
-impl TriadDrift {
-    /// The calibration at `delta_c` away from 25 °C, starting from `base` (the one at 25 °C).
-    pub fn at(&self, base: &TriadCalibration, delta_c: f64) -> TriadCalibration {
-        let mut t: Matrix3<f64> = base.corrected_from_raw;
-        for i in 0..3 {
-            t[(i, i)] += self.scale[i] * delta_c;
-        }
-        for (n, &(i, j)) in MISALIGNMENT_CELLS.iter().enumerate() {
-            t[(i, j)] += self.misalignment[n] * delta_c;
-        }
-        let mut c = base.offset;
-        for (k, coef) in self.offset.iter().enumerate() {
-            c += Vector3::from(*coef) * delta_c.powi(k as i32 + 1);
-        }
-        TriadCalibration {
-            corrected_from_raw: t,
-            offset: c,
-        }
-    }
-}
-
-/// The drift of both triads.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct ThermalTruth {
-    pub accel: TriadDrift,
-    pub gyro: TriadDrift,
-}
-
-impl ThermalTruth {
-    /// A random but realistic drift: the accelerometer offset moves by up to about 1 m/s² and
-    /// the gyroscope's by about 1 °/s over 35 °C, scales by up to 150 ppm/°C, misalignments
-    /// by up to 5 ppm/°C (the magnitudes of issue 13's user report).
-    pub fn random(seed: u64) -> ThermalTruth {
-        let mut rng = Pcg64Mcg::seed_from_u64(seed ^ 0x0074_6865_726d_616c);
-        let mut triad = |c: [f64; 3]| {
-            let mut offset = [[0.0; 3]; 3];
-            for (k, row) in offset.iter_mut().enumerate() {
-                for v in row.iter_mut() {
-                    *v = rng.random_range(-c[k]..c[k]);
-                }
-            }
-            TriadDrift {
-                offset,
-                scale: std::array::from_fn(|_| rng.random_range(-150e-6..150e-6)),
-                misalignment: std::array::from_fn(|_| rng.random_range(-5e-6..5e-6)),
-            }
-        };
-        let accel = triad([0.015, 2e-4, 5e-6]);
-        let d = 1f64.to_radians();
-        let gyro = triad([0.02 * d, 3e-4 * d, 5e-6 * d]);
-        ThermalTruth { accel, gyro }
-    }
-
-    /// The unit's true correction at `temp_c`.
-    pub fn at(&self, truth: &Truth, temp_c: f64) -> Truth {
-        let dt = temp_c - DRIFT_REFERENCE_C;
-        Truth {
-            accel: self.accel.at(&truth.accel, dt),
-            gyro: self.gyro.at(&truth.gyro, dt),
-        }
-    }
-}
 
 /// How the simulated chamber moves the unit's temperature.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -189,22 +110,6 @@ pub fn chamber_script(
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn drift_is_zero_at_the_reference_and_as_specified_elsewhere() {
-        let truth = Truth::random(3);
-        let d = ThermalTruth::random(3);
-        assert_eq!(d.at(&truth, DRIFT_REFERENCE_C), truth);
-        let hot = d.at(&truth, 35.0);
-        // By hand: ΔT = 10, offset moves by 10 c1 + 100 c2 + 1000 c3, k_x by 10 s_x.
-        let c = d.accel.offset;
-        let want = truth.accel.offset[1] + 10.0 * c[0][1] + 100.0 * c[1][1] + 1000.0 * c[2][1];
-        assert!((hot.accel.offset[1] - want).abs() < 1e-15);
-        let k = truth.gyro.corrected_from_raw[(2, 2)] + 10.0 * d.gyro.scale[2];
-        assert!((hot.gyro.corrected_from_raw[(2, 2)] - k).abs() < 1e-15);
-        let m = truth.accel.corrected_from_raw[(1, 2)] + 10.0 * d.accel.misalignment[3];
-        assert!((hot.accel.corrected_from_raw[(1, 2)] - m).abs() < 1e-15);
-    }
 
     #[test]
     fn the_chamber_ramps_at_its_rate_then_settles() {
