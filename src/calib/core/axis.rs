@@ -11,12 +11,16 @@ use std::str::FromStr;
 pub struct SignedAxis {
     /// 0 = x, 1 = y, 2 = z.
     pub index: usize,
+    /// `true` for the axis itself (`+x`), `false` for its opposite (`-x`).
     pub positive: bool,
 }
 
+/// The axes' letters by index (0 = x, 1 = y, 2 = z), as printed in `+x` and in the figures.
 pub const AXIS_NAMES: [&str; 3] = ["x", "y", "z"];
 
 impl SignedAxis {
+    /// The six signed axes in the order `+x -x +y -y +z -z`: the six poses of the standard
+    /// accelerometer plan (method.md §3.1).
     pub const ALL: [SignedAxis; 6] = [
         SignedAxis::new(0, true),
         SignedAxis::new(0, false),
@@ -26,10 +30,13 @@ impl SignedAxis {
         SignedAxis::new(2, false),
     ];
 
+    /// The axis `index` (0 = x, 1 = y, 2 = z; not checked, and anything above 2 panics when the
+    /// axis is printed or turned into a vector), pointing along it when `positive`.
     pub const fn new(index: usize, positive: bool) -> Self {
         SignedAxis { index, positive }
     }
 
+    /// `+1.0` for a positive axis, `−1.0` for a negative one.
     pub fn sign(self) -> f64 {
         if self.positive {
             1.0
@@ -45,6 +52,7 @@ impl SignedAxis {
         v
     }
 
+    /// The same axis pointing the other way (`+x` ↔ `-x`): the pose upside down.
     pub fn opposite(self) -> Self {
         SignedAxis::new(self.index, !self.positive)
     }

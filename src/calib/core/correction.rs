@@ -9,15 +9,20 @@ use crate::calib::core::model::TriadCalibration;
 use crate::calib::core::samples::Sample;
 use nalgebra::Matrix3;
 
+/// A whole unit's correction: both triads' affine corrections and the gyroscope's sensitivity
+/// to specific force `G` (formula in the module docs); what [`Correction::apply`] does to a sample.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Correction {
+    /// The accelerometer's correction, `a = T_a u_a + c_a` (m/s²).
     pub accel: TriadCalibration,
+    /// The gyroscope's correction, `T_g u_g + c_g` (rad/s), before `G a` is added.
     pub gyro: TriadCalibration,
     /// `G`, added to the corrected rate per unit of corrected specific force.
     pub gyro_from_accel: Matrix3<f64>,
 }
 
 impl Correction {
+    /// Both triads' corrections with no sensitivity to specific force (`G = 0`, as memscal fits).
     pub fn new(accel: TriadCalibration, gyro: TriadCalibration) -> Self {
         Correction {
             accel,

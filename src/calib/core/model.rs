@@ -22,11 +22,15 @@ pub const MISALIGNMENT_CELLS: [(usize, usize); 6] =
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Triad {
+    /// The accelerometer: specific force, m/s².
     Accelerometer,
+    /// The gyroscope: angular rate, rad/s.
     Gyroscope,
 }
 
 impl Triad {
+    /// The triad's lower-case name as files, reports and messages spell it (`accelerometer`,
+    /// `gyroscope`; serde writes the same).
     pub fn name(self) -> &'static str {
         match self {
             Triad::Accelerometer => "accelerometer",
@@ -76,6 +80,7 @@ impl Default for TriadCalibration {
 }
 
 impl TriadCalibration {
+    /// The correction that changes nothing, `T = I` and `c = 0` (also the [`Default`]).
     pub fn identity() -> Self {
         TriadCalibration {
             corrected_from_raw: Matrix3::identity(),
@@ -83,6 +88,8 @@ impl TriadCalibration {
         }
     }
 
+    /// The correction a parameter vector θ describes, in [`Params`] order: `k_i` on the diagonal of
+    /// `T`, `m_ij` at row i, column j, then `c`.
     pub fn from_params(p: &Params) -> Self {
         let mut t = Matrix3::from_diagonal(&Vector3::new(p[0], p[1], p[2]));
         for (n, &(i, j)) in MISALIGNMENT_CELLS.iter().enumerate() {
@@ -94,6 +101,8 @@ impl TriadCalibration {
         }
     }
 
+    /// The parameter vector θ of this correction, in [`Params`] order (the inverse of
+    /// [`TriadCalibration::from_params`]).
     pub fn params(&self) -> Params {
         let t = &self.corrected_from_raw;
         let mut p = Params::zeros();
@@ -127,6 +136,7 @@ impl TriadCalibration {
         Some(-(self.raw_from_true()? * self.offset))
     }
 
+    /// The scale factors `k_x k_y k_z`: the diagonal of `T` (dimensionless, 1 for a perfect axis).
     pub fn scale_factors(&self) -> Vector3<f64> {
         self.corrected_from_raw.diagonal()
     }

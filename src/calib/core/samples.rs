@@ -3,6 +3,9 @@
 use crate::calib::core::model::Triad;
 use nalgebra::Vector3;
 
+/// One reading of both triads at one instant, on the sensor's own axes in SI units: raw as a
+/// decoder gives it, or corrected by
+/// [`Correction::apply`](crate::calib::core::correction::Correction::apply).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Sample {
     /// Seconds since the start of the recording (device time when it has one).
@@ -16,6 +19,7 @@ pub struct Sample {
 }
 
 impl Sample {
+    /// This sample's reading of `triad`: [`Sample::accel`] (m/s²) or [`Sample::gyro`] (rad/s).
     pub fn reading(&self, triad: Triad) -> Vector3<f64> {
         match triad {
             Triad::Accelerometer => self.accel,
