@@ -12,6 +12,7 @@ use crate::calib::plan::segments::{Segment, SegmentKind};
 use crate::calib::plan::Plan;
 use std::collections::BTreeSet;
 
+/// How strict the coverage check is: which gaps refuse the fit and which are only warned about.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum Coverage {
     /// Every planned pose and rate step present, every axis seen on both sides.
@@ -24,7 +25,10 @@ pub enum Coverage {
 /// The outcome of the coverage check for one triad.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct CoverageReport {
+    /// Gaps that leave parameters undetermined (or, with [`Coverage::Strict`], unchecked): the fit
+    /// is refused while there is one.
     pub refusals: Vec<Gap>,
+    /// Gaps the operator is told about with the result, which is still given.
     pub warnings: Vec<Gap>,
 }
 
@@ -33,14 +37,20 @@ pub struct CoverageReport {
 pub enum Gap {
     /// Neither pose of an accelerometer axis: its column is not determined.
     AccelAxisMissing {
+        /// The raw axis (0 = x, 1 = y, 2 = z) whose column `k_j`, `m_ij` is not determined.
         axis: usize,
+        /// The axis's up pose (`+x`).
         pos: SignedAxis,
+        /// The axis's down pose (`-x`).
         neg: SignedAxis,
     },
     /// One pose of an accelerometer axis: its column rests on the other alone.
     AccelOneSide {
+        /// The raw axis (0 = x, 1 = y, 2 = z) whose column rests on one pose.
         axis: usize,
+        /// The pose captured.
         have: SignedAxis,
+        /// The opposite pose, missing.
         lack: SignedAxis,
     },
     /// Planned poses not captured.
@@ -48,9 +58,15 @@ pub enum Gap {
     /// Too few poses to separate offsets from scales.
     TooFewPoses(Vec<SignedAxis>),
     /// No rate step turns about a gyroscope axis.
-    GyroAxisMissing { axis: usize },
+    GyroAxisMissing {
+        /// The gyroscope axis (0 = x, 1 = y, 2 = z) that no rate step turns about.
+        axis: usize,
+    },
     /// A gyroscope axis seen at only two rates: no residual checks its column.
-    GyroTwoRates { axis: usize },
+    GyroTwoRates {
+        /// The gyroscope axis (0 = x, 1 = y, 2 = z) seen at two rates only (rest counting as one).
+        axis: usize,
+    },
     /// Planned rate steps not captured: (mounting, °/s).
     StepsMissing(Vec<(SignedAxis, f64)>),
 }
@@ -123,6 +139,9 @@ fn list<T: std::fmt::Display>(items: &[T]) -> String {
         .join(" ")
 }
 
+/// Which accelerometer parameters the static poses among `segments` determine: an axis with
+/// neither pose is refused, one with a single pose refused in [`Coverage::Strict`] (else warned
+/// about), as are the plan's missing poses; fewer than four distinct poses are always refused.
 pub fn accelerometer(segments: &[Segment], plan: &Plan, mode: Coverage) -> CoverageReport {
     let mut rep = CoverageReport::default();
     let seen: BTreeSet<SignedAxis> = segments

@@ -20,8 +20,11 @@ const FLOOR_QUANTILE: f64 = 0.1;
 /// A steady interval that was not used, and why.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Rejected {
+    /// First sample of the interval (after the trim), an index into the recording.
     pub start: usize,
+    /// One past its last sample.
     pub end: usize,
+    /// Why it is not used.
     pub reason: Unusable,
 }
 
@@ -32,30 +35,56 @@ pub enum Unusable {
     NoGravity,
     /// Still, but further from the nearest axis than a pose allows.
     Tilted {
+        /// The axis nearest to the measured gravity direction.
         up: SignedAxis,
+        /// The angle between them, degrees.
         angle_deg: f64,
+        /// The plan's `pose_tolerance_deg`, degrees.
         tolerance_deg: f64,
     },
     /// The specific force is far from 1 g: not resting.
-    NotStatic { norm_g: f64 },
+    NotStatic {
+        /// The mean specific force's magnitude over the plan's gravity, g (outside 0.8 … 1.2).
+        norm_g: f64,
+    },
     /// The rate changes across the hold (a table spinning up or down).
-    Drifts { drift_dps: f64 },
+    Drifts {
+        /// How far the mean rate moves between the hold's first and last fifth, °/s (the norm
+        /// of the difference).
+        drift_dps: f64,
+    },
     /// Turning, but the plan has no rate steps.
-    TurningWithoutRates { rate_dps: f64 },
+    TurningWithoutRates {
+        /// The mean rate's magnitude, °/s (over 30 °/s).
+        rate_dps: f64,
+    },
     /// Turning at a rate no planned step is near.
     UnplannedRate {
+        /// The mean rate about the up axis, °/s, signed as the plan's rates.
         rate_dps: f64,
+        /// The axis up (the mounting it would be).
         up: SignedAxis,
+        /// The plan's `rate_tolerance`: the largest relative difference to a planned rate
+        /// (0.2 = 20 %).
         tolerance: f64,
     },
     /// Turning with an axis up that the plan does not mount.
-    UnplannedMounting { up: SignedAxis },
+    UnplannedMounting {
+        /// The axis up along the spin axis.
+        up: SignedAxis,
+    },
     /// Still with an axis up that the plan does not ask for.
-    UnplannedPose { pose: SignedAxis },
+    UnplannedPose {
+        /// The axis up.
+        pose: SignedAxis,
+    },
     /// A planned pose or step, held for less than the detector needs.
     TooShort {
+        /// The pose or rate step it would be.
         kind: SegmentKind,
+        /// How long it was held, s (after the trim).
         held_s: f64,
+        /// The shortest hold used: the planned hold times `min_hold_fraction`, s.
         needed_s: f64,
     },
 }
@@ -133,12 +162,18 @@ impl std::fmt::Display for Unusable {
     }
 }
 
+/// What [`detect`] found in a recording: the poses and rate steps, the steady intervals it did
+/// not use and why, the stillness limits it derived, and the hold still under way at the end.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Detection {
+    /// The poses and rate steps found, in recording order, as sample indices into the recording.
     pub segments: Vec<Segment>,
+    /// The steady intervals not used, with why (pauses shorter than a quarter of the shortest
+    /// planned hold are left out: handling is not worth a word).
     pub rejected: Vec<Rejected>,
     /// Variance thresholds used (sum over axes): accelerometer (m/s²)², gyroscope (rad/s)².
     pub accel_threshold: f64,
+    /// The gyroscope's variance threshold, (rad/s)² summed over the three axes.
     pub gyro_threshold: f64,
     /// The steady run that reaches the end of the data: a hold still under way when the data is
     /// live. It may also stand in `segments` or `rejected`.
@@ -148,8 +183,11 @@ pub struct Detection {
 /// A hold under way: where it starts, what it is so far, and for how long.
 #[derive(Clone, Debug, PartialEq)]
 pub struct OpenHold {
+    /// First sample of the hold (after the trim), an index into the recording.
     pub start: usize,
+    /// What the hold is so far, judged whatever its length, or why it cannot be used.
     pub kind: Result<SegmentKind, Unusable>,
+    /// How long it has been held so far, s.
     pub held_s: f64,
 }
 

@@ -15,16 +15,32 @@ pub const STANDARD_GRAVITY: f64 = 9.80665;
 /// Earth's rotation rate, rad/s.
 pub const EARTH_RATE: f64 = 7.292115e-5;
 
+/// A test plan (method.md §3): the poses and rate steps to hold and for how long, the local
+/// gravity, and the optional thermal, dynamic and free sections. Read from TOML
+/// ([`Plan::from_toml`]) or a preset ([`Plan::preset`]), checked by [`Plan::validate`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
+// `schemars(description = "")` on an item documented for issue 23 keeps its doc out of the
+// calibration file's JSON Schema (docs/calibration.schema.json, tested against these types): the
+// schema stays as it was.
+#[schemars(description = "")]
 pub struct Plan {
+    /// The plan's name, as files and the wizard show it (a preset's, or the file's own; at most
+    /// [`MAX_NAME_CHARS`] characters).
+    #[schemars(description = "")]
     pub name: String,
     /// Local gravity. When absent it follows from `latitude_deg` and `height_m` (WGS-84),
     /// else standard gravity.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gravity_mps2: Option<f64>,
+    /// Latitude, degrees north (−90 … 90), for the WGS-84 gravity when `gravity_mps2` is absent
+    /// and for the Earth rate's vertical part; `None` when unknown (`earth_rate` then refused).
+    #[schemars(description = "")]
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub latitude_deg: Option<f64>,
+    /// Height above the WGS-84 ellipsoid, m (|h| ≤ 100 km), for the normal gravity; `None`: 0 m.
+    /// Used only with `latitude_deg` and without `gravity_mps2`.
+    #[schemars(description = "")]
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub height_m: Option<f64>,
     /// Add the vertical component of the Earth's rate to the gyro references (needs a latitude).
@@ -36,6 +52,8 @@ pub struct Plan {
     /// Without it only the gyro bias is estimated.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub gyroscope: Option<GyroPlan>,
+    /// The automatic segment detector's settings; the defaults when the file has no `[detection]`.
+    #[schemars(description = "")]
     #[serde(default)]
     pub detection: Detection,
     /// Chamber plateaus: the poses and rate steps are repeated at each (issue 13).
@@ -94,10 +112,18 @@ impl Default for FreePlan {
     }
 }
 
+/// The `[accelerometer]` section: the static poses to hold (method.md §3.1).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
+#[schemars(description = "")]
 pub struct AccelPlan {
+    /// The axes to put up, one static pose each, held in any order (the standard plans: all six,
+    /// [`SignedAxis::ALL`]); empty in a free plan or a dynamic-only one.
+    #[schemars(description = "")]
     pub poses: Vec<SignedAxis>,
+    /// How long each pose is held still, s (more than 0, at most [`MAX_HOLD_S`]); the detector
+    /// takes a hold of `min_hold_fraction` of this or more.
+    #[schemars(description = "")]
     pub hold_s: f64,
 }
 
@@ -112,11 +138,21 @@ impl AccelPlan {
     }
 }
 
+/// The `[gyroscope]` section: the rate-table steps (method.md §3.2), every rate at every mounting.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
+#[schemars(description = "")]
 pub struct GyroPlan {
+    /// The axes put up along the table's spin axis, one mounting each (the standard plans: `+x`,
+    /// `+y`, `+z`); at least one.
+    #[schemars(description = "")]
     pub mountings: Vec<SignedAxis>,
+    /// The table rates held at each mounting, °/s, positive counter-clockwise seen from above;
+    /// finite and non-zero (the zero rate is observed in the static poses), at least one.
+    #[schemars(description = "")]
     pub rates_dps: Vec<f64>,
+    /// How long each rate step is held at its rate, s (more than 0).
+    #[schemars(description = "")]
     pub hold_s: f64,
 }
 
@@ -151,16 +187,24 @@ impl Default for Detection {
     }
 }
 
+/// Why a plan cannot be used; the message names the key, the value and what is allowed.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum PlanError {
+    /// A plan name that is neither a preset (`seed`, `quick`, `poses`, `free`) nor a file: the
+    /// name.
     #[error("unknown plan preset '{0}' (presets: seed, quick, poses, free) and no such file")]
     UnknownPreset(String),
+    /// Not a plan in TOML (syntax, an unknown key, a wrong type): the parser's message, clipped.
     #[error("plan file: {0}")]
     Toml(String),
+    /// A value the method does not allow.
     #[error("plan: {key} = {value}: {why}")]
     Invalid {
+        /// The key as the file spells it (`gyroscope.rates_dps`).
         key: &'static str,
+        /// The value as read, or a summary of it (`1200 poses`).
         value: String,
+        /// What is allowed instead (`must be > 0`).
         why: &'static str,
     },
 }
@@ -251,6 +295,7 @@ impl Plan {
         self.free.is_some()
     }
 
+    /// The preset of this name (`seed`, `quick`, `poses` or `free`); `None` for any other name.
     pub fn preset(name: &str) -> Option<Plan> {
         match name {
             "seed" => Some(Plan::seed()),
@@ -261,6 +306,8 @@ impl Plan {
         }
     }
 
+    /// Read and validate a plan from TOML text (a leading byte-order mark is skipped). A free plan
+    /// without poses takes its pose hold from its `[free]` section.
     pub fn from_toml(text: &str) -> Result<Plan, PlanError> {
         let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         let mut plan: Plan =
@@ -272,6 +319,7 @@ impl Plan {
         Ok(plan)
     }
 
+    /// The plan as TOML, which [`Plan::from_toml`] reads back to the same plan.
     pub fn to_toml(&self) -> String {
         // A plan is plain data: serialising it cannot fail.
         toml::to_string_pretty(self).unwrap_or_default()
@@ -294,6 +342,9 @@ impl Plan {
         }
     }
 
+    /// Check every value against the method's limits (gravity 9.7 … 9.9 m/s², holds more than 0,
+    /// rates finite and non-zero, the sizes of [`Plan::validate_sizes`], the detector's settings,
+    /// the thermal, dynamic and free sections). The first problem found is the error.
     pub fn validate(&self) -> Result<(), PlanError> {
         let bad = |key, value: String, why| Err(PlanError::Invalid { key, value, why });
         let g = self.gravity();

@@ -8,29 +8,42 @@ use crate::calib::plan::segments::{Segment, SegmentKind};
 use crate::calib::plan::Plan;
 use std::collections::BTreeSet;
 
+/// What [`Tracker::update`] reports about a live capture: a hold's progress, a capture, a
+/// rejection, a hold that cannot be used, or a kind held a second time.
 #[derive(Clone, Debug, PartialEq)]
 pub enum ProgressEvent {
     /// A planned pose or step is being held; `fraction` of its hold so far.
     Holding {
+        /// The pose or rate step held.
         kind: SegmentKind,
+        /// Share of the planned hold held so far, 0 … 1.
         fraction: f64,
+        /// Time still to hold, s.
         left_s: f64,
     },
+    /// A planned pose or step held long enough: it is in [`Tracker::captured`] now.
     Captured {
+        /// What was captured.
         kind: SegmentKind,
+        /// How long it was held, s.
         held_s: f64,
+        /// Whether this kind was captured before (both captures are kept).
         again: bool,
     },
+    /// A steady interval that ended without being usable (reported once).
     Rejected {
+        /// Why it is not used.
         reason: Unusable,
     },
     /// Steady, but not in a way the plan asks for (tilted, a rate not planned, …).
     NotUsable {
+        /// Why it cannot be used.
         reason: Unusable,
     },
     /// A pose or step already captured is held again; with [`Tracker::ask_again`] it is not
     /// captured a second time unless [`Tracker::allow_again`] says so.
     HeldAgain {
+        /// The kind held again.
         kind: SegmentKind,
     },
 }
@@ -79,9 +92,12 @@ impl std::fmt::Display for ProgressEvent {
     }
 }
 
+/// Follows a live capture against a plan: fed the growing recording ([`Tracker::update`]), it
+/// reports holds, captures and rejections; what it captured is the fit's segments.
 #[derive(Clone, Debug)]
 pub struct Tracker {
     plan: Plan,
+    /// The segments captured so far, in capture order, as sample indices into the whole capture.
     pub captured: Vec<Segment>,
     scan_from: usize,
     reported: BTreeSet<usize>,
@@ -100,6 +116,7 @@ pub struct Tracker {
 }
 
 impl Tracker {
+    /// A tracker of `plan` with nothing captured and [`Tracker::ask_again`] off.
     pub fn new(plan: &Plan) -> Tracker {
         Tracker {
             plan: plan.clone(),
@@ -141,6 +158,7 @@ impl Tracker {
         crate::calib::plan::segments::planned(&self.plan)
     }
 
+    /// What the plan asks for and is not captured yet, in plan order.
     pub fn missing(&self) -> Vec<SegmentKind> {
         self.planned()
             .into_iter()
@@ -160,6 +178,7 @@ impl Tracker {
         broken
     }
 
+    /// Whether every planned pose and rate step is captured.
     pub fn complete(&self) -> bool {
         self.missing().is_empty()
     }

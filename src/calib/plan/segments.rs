@@ -7,14 +7,29 @@ use crate::calib::plan::Plan;
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
+/// What a segment is, and so its reference: a static pose or a rate-table step.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(tag = "kind", rename_all = "lowercase")]
+// `schemars(description = "")`: these docs stay out of the calibration file's schema (see
+// the note on `Plan`).
+#[schemars(description = "")]
 pub enum SegmentKind {
     /// Static, with this axis pointing up.
-    Pose { pose: SignedAxis },
+    Pose {
+        /// The axis pointing up.
+        #[schemars(description = "")]
+        pose: SignedAxis,
+    },
     /// On the rate table, this axis up along the spin axis, turning at `rate_dps`
     /// (positive counter-clockwise seen from above).
-    Rate { mounting: SignedAxis, rate_dps: f64 },
+    Rate {
+        /// The axis up along the table's spin axis.
+        #[schemars(description = "")]
+        mounting: SignedAxis,
+        /// The table's rate, °/s, positive counter-clockwise seen from above.
+        #[schemars(description = "")]
+        rate_dps: f64,
+    },
 }
 
 impl SegmentKind {
@@ -26,6 +41,7 @@ impl SegmentKind {
         }
     }
 
+    /// The kind as the operator reads it: `pose +x`, `rate +z -100 °/s` (at most three decimals).
     pub fn label(&self) -> String {
         match *self {
             SegmentKind::Pose { pose } => format!("pose {pose}"),
@@ -35,6 +51,7 @@ impl SegmentKind {
         }
     }
 
+    /// Whether it is a static pose (not a rate step).
     pub fn is_pose(&self) -> bool {
         matches!(self, SegmentKind::Pose { .. })
     }
@@ -71,17 +88,25 @@ fn rate_text(rate_dps: f64) -> String {
 /// A used interval of a recording: samples `start..end` (end exclusive).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Segment {
+    /// What the segment is (its reference).
+    #[schemars(description = "")]
     #[serde(flatten)]
     pub kind: SegmentKind,
+    /// First sample, an index into the recording.
+    #[schemars(description = "")]
     pub start: usize,
+    /// One past the last sample.
+    #[schemars(description = "")]
     pub end: usize,
 }
 
 impl Segment {
+    /// Number of samples, `end − start` (0 when `end ≤ start`).
     pub fn len(&self) -> usize {
         self.end.saturating_sub(self.start)
     }
 
+    /// Whether the segment holds no sample.
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
@@ -113,8 +138,11 @@ impl Segment {
 /// `Σ (u − ū)(u − ū)ᵀ`. Batch least squares and most quality figures need nothing else.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct SegmentStats {
+    /// Number of readings.
     pub n: usize,
+    /// Their mean `ū` on the raw axes, reading units (m/s² or rad/s); zero when there is none.
     pub mean: Vector3<f64>,
+    /// `Σ (u − ū)(u − ū)ᵀ`, (reading units)²: symmetric, rows and columns the raw axes.
     pub scatter: Matrix3<f64>,
 }
 

@@ -186,8 +186,11 @@ impl Orders {
 /// Which polynomial an order refusal is about.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Curve {
+    /// The offset polynomials `c_i(ΔT)` (`thermal.offset_order`).
     Offset,
+    /// The scale factors `k_i(ΔT)` (`thermal.scale_order`).
     Scale,
+    /// The misalignments `m_ij(ΔT)` (`thermal.misalignment_order`).
     Misalignment,
 }
 
@@ -206,32 +209,52 @@ impl Curve {
 pub enum ThermalError {
     /// A segment has no temperature: the recording sends no `temp_c`.
     #[error("segment {} ({}) has no temperature: a thermal plan needs the temp_c column", .segment + 1, .kind.label())]
-    NoTemperature { segment: usize, kind: SegmentKind },
+    NoTemperature {
+        /// Index of the segment among the fit's (from 0; the message counts from 1).
+        segment: usize,
+        /// What the segment is.
+        kind: SegmentKind,
+    },
     /// No segment lies near a planned plateau.
     #[error("plateau {plateau_c} °C: nothing captured within {tolerance_c} °C of it{}", nearest_text(*.nearest_c))]
     PlateauEmpty {
+        /// The planned plateau, °C.
         plateau_c: f64,
+        /// The plan's `tolerance_c`, °C.
         tolerance_c: f64,
         /// The mean temperature of the nearest segment, if any.
         nearest_c: Option<f64>,
     },
     /// A plateau lacks poses or rate steps.
     #[error("plateau {plateau_c} °C: {gap}")]
-    Coverage { plateau_c: f64, gap: Gap },
+    Coverage {
+        /// The plateau, °C.
+        plateau_c: f64,
+        /// What its segments lack.
+        gap: Gap,
+    },
     /// An order asked for is beyond what the captured plateaus determine.
     #[error("thermal.{} = {asked}: {} plateau(s) ({}) determine at most order {max}", .curve.key(), .plateaus_c.len(), list_c(.plateaus_c))]
     OrderTooHigh {
+        /// The polynomial.
         curve: Curve,
+        /// The order the plan asks for.
         asked: usize,
+        /// The highest order the captured plateaus determine ([`Orders::determined`]).
         max: usize,
+        /// The plateaus captured, °C.
         plateaus_c: Vec<f64>,
     },
     /// The normal equations of one corrected axis are singular.
     #[error("{}: the thermal model of axis {} is not determined (rank {rank} of {params})", .triad.name(), AXIS_NAMES[*.axis])]
     Singular {
+        /// The triad whose thermal model it is.
         triad: Triad,
+        /// The corrected axis (0 = x, 1 = y, 2 = z): one row of the model.
         axis: usize,
+        /// The rank of its normal equations.
         rank: usize,
+        /// Its number of parameters (the rank a determined row has).
         params: usize,
     },
 }
