@@ -26,13 +26,23 @@ use crate::calib::plan::Plan;
 )]
 #[serde(rename_all = "lowercase")]
 pub enum Method {
+    /// Batch least squares on the segment means (method.md §4.1): the reference result, whose 1σ
+    /// are tested for coverage.
+    // `value(help = None)` on each variant: these docs are for the code, and `--method`'s help
+    // keeps listing the bare names.
+    #[value(help = None::<&str>)]
     #[default]
     Ls,
+    /// Recursive least squares, sample by sample (method.md §4.2).
+    #[value(help = None::<&str>)]
     Rls,
+    /// The Fourier-transform method's refined variant (method.md §4.3).
+    #[value(help = None::<&str>)]
     Ft,
 }
 
 impl Method {
+    /// The method's name on the command line and in files: `ls`, `rls`, `ft`.
     pub fn name(self) -> &'static str {
         match self {
             Method::Ls => "ls",
@@ -41,6 +51,7 @@ impl Method {
         }
     }
 
+    /// The three methods, in the order results show them.
     pub const ALL: [Method; 3] = [Method::Ls, Method::Rls, Method::Ft];
 }
 
@@ -54,12 +65,19 @@ impl std::str::FromStr for Method {
     }
 }
 
+/// How [`fit`] runs: the coverage rule, each estimator's settings, the sanity limits, the noise
+/// record and how the rate table's mountings are read.
 #[derive(Clone, Debug, Default)]
 pub struct FitSettings {
+    /// Which gaps in the segments refuse the fit and which are only warned about.
     pub coverage: Coverage,
+    /// Batch least squares: what it regresses on and how it estimates the noise.
     pub ls: LsSettings,
+    /// Recursive least squares: prior, measurement noise, forgetting, trajectory length.
     pub rls: RlsSettings,
+    /// The Fourier method: block averaging and which bins are used.
     pub ft: FtSettings,
+    /// Sanity limits: a result outside them is rejected ([`FitReport::accepted`]), not refused.
     pub limits: Limits,
     /// A noise record (`fit --noise noise.json`): each segment mean's 1σ is its Allan deviation
     /// at the segment's length (`calib::uncertainty`).
@@ -73,14 +91,24 @@ pub struct FitSettings {
 /// Everything the three estimators say about one triad.
 #[derive(Clone, Debug)]
 pub struct TriadFit {
+    /// The triad these results are of.
     pub triad: Triad,
+    /// The batch least-squares estimate: the reference result, with the 1σ that are tested.
     pub ls: Estimate,
+    /// The recursive least-squares result, with its convergence trajectory.
     pub rls: RlsResult,
+    /// The Fourier method's result (both variants), with its spectrum.
     pub ft: FtResult,
     /// The segments this triad used (index into the fit's list), with their statistics.
     pub items: Vec<(usize, Segment, SegmentStats)>,
+    /// Each used segment's residual figures under the LS calibration, in `items` order.
     pub residuals: Vec<SegmentResidual>,
+    /// RMS residual of each corrected axis (x, y, z) over every sample of the used segments under
+    /// the LS calibration, m/s² or rad/s.
     pub residual_rms: [f64; 3],
+    /// What the operator should know about this triad's result, one sentence each (noise notes,
+    /// rates not steady, a method off LS by over 3σ, segment means scattering beyond their
+    /// noise); none of it rejects the result.
     pub warnings: Vec<String>,
     /// Broken sanity limits: a non-empty list rejects the result.
     pub rejections: Vec<LimitBreak>,
@@ -89,6 +117,7 @@ pub struct TriadFit {
 }
 
 impl TriadFit {
+    /// The estimate of `method`: LS's, RLS's final one, or the Fourier method's refined variant.
     pub fn estimate(&self, method: Method) -> &Estimate {
         match method {
             Method::Ls => &self.ls,
@@ -103,11 +132,18 @@ impl TriadFit {
     }
 }
 
+/// What one calibration run gives: both triads' results, the segments, the run's warnings, the
+/// handedness check and the long holds' Allan curves.
 #[derive(Clone, Debug)]
 pub struct FitReport {
+    /// The accelerometer's results.
     pub accel: TriadFit,
+    /// The gyroscope's results (its offset alone when the plan has no rate steps).
     pub gyro: TriadFit,
+    /// The segments the fit was given, in order: what every `segment` index refers to.
     pub segments: Vec<Segment>,
+    /// What the operator should know about the whole run, one sentence each (a kind held twice,
+    /// motion during a hold, coverage warnings, the mountings read); none of it rejects the result.
     pub warnings: Vec<String>,
     /// Each move between segments, integrated, against the accelerometer's gravity direction.
     pub handedness: Handedness,
@@ -126,11 +162,13 @@ impl FitReport {
             .collect()
     }
 
+    /// Whether the result breaks no sanity limit ([`FitReport::rejections`] is empty).
     pub fn accepted(&self) -> bool {
         self.rejections().is_empty()
     }
 }
 
+/// Why [`fit`] gives no result at all (as opposed to a rejected one).
 #[derive(Debug, thiserror::Error)]
 pub enum FitError {
     /// The segments cannot determine the result; each names what is missing.
@@ -150,34 +188,54 @@ fn lines(r: &[Refusal]) -> String {
 pub enum Refusal {
     /// A segment's sample range lies outside the recording.
     BadSpan {
+        /// The segment's index in the list given to the fit (from 0; the message counts from 1).
         segment: usize,
+        /// What the segment is labelled.
         kind: SegmentKind,
+        /// Its first sample.
         start: usize,
+        /// One past its last sample.
         end: usize,
+        /// How many samples the recording has.
         samples: usize,
     },
     /// A segment's gravity points away from its label.
     PoseMismatch {
+        /// The segment's index in the list given to the fit (from 0; the message counts from 1).
         segment: usize,
+        /// What the segment is labelled.
         kind: SegmentKind,
+        /// The axis nearest to the segment's mean specific force (the axis that is up).
         read: SignedAxis,
+        /// The angle between the mean specific force and `read`, degrees.
         angle_deg: f64,
+        /// The angle between it and the labelled pose's axis, degrees (over the tolerance).
         off_deg: f64,
+        /// The limit, [`Limits::pose_tolerance_deg`], degrees.
         tolerance_deg: f64,
     },
     /// The segments leave parameters undetermined or unchecked.
     Coverage(Gap),
     /// An estimator could not solve.
-    Solver { triad: Triad, error: String },
+    Solver {
+        /// The triad whose estimator failed.
+        triad: Triad,
+        /// The estimator's message (an [`LsError`]).
+        error: String,
+    },
     /// A gyroscope axis turns the other way from what the accelerometer saw.
     GyroReversed(Reversed),
     /// A chamber session's plateaus cannot give a thermal model (issue 13).
     Thermal(crate::calib::plan::thermal::ThermalError),
     /// A rate segment's gyro reads a rate about its mounting axis far from its label.
     RateMismatch {
+        /// The segment's index in the list given to the fit (from 0; the message counts from 1).
         segment: usize,
+        /// What the segment is labelled (a rate step).
         kind: SegmentKind,
+        /// The mean raw gyro reading about the mounting axis, °/s.
         read_dps: f64,
+        /// The difference from the label allowed: 10 °/s plus 10 % of the labelled rate.
         tolerance_dps: f64,
     },
 }
@@ -353,6 +411,9 @@ fn motion_checks(samples: &[Sample], segments: &[Segment]) -> Vec<String> {
         .collect()
 }
 
+/// Calibrate both triads from `samples` (at `rate_hz`) cut into `segments` under `plan`: first
+/// every check (spans, labels, handedness, coverage), then LS, RLS and FT on the same segments,
+/// their 1σ and the quality figures. A refusal lists every problem the checks found.
 pub fn fit(
     samples: &[Sample],
     rate_hz: f64,
@@ -773,4 +834,19 @@ fn with_mean_errors(
         });
     }
     mountings
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::ValueEnum;
+
+    #[test]
+    fn the_methods_docs_stay_out_of_the_command_lines_help() {
+        for m in Method::ALL {
+            let v = m.to_possible_value().unwrap();
+            assert_eq!(v.get_name(), m.name());
+            assert!(v.get_help().is_none(), "{}", m.name());
+        }
+    }
 }

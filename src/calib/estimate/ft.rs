@@ -15,8 +15,11 @@ use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use rustfft::num_complex::Complex64;
 use rustfft::FftPlanner;
 
+/// Settings of the Fourier method.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FtSettings {
+    /// Block means each segment is averaged into before the DFT (the default 64 keeps the transform
+    /// small and changes no parameter on noise-free data); `None`: every sample.
     pub blocks_per_segment: Option<usize>,
     /// A bin is used when its reference power is at least this fraction of the strongest bin's.
     pub power_threshold: f64,
@@ -36,10 +39,15 @@ impl Default for FtSettings {
 pub struct FtSpectrum {
     /// Frequency of each bin in Hz of the concatenated (block-mean) record.
     pub freq_hz: Vec<f64>,
+    /// Amplitude `|F_f(r_i)| / N` of the reference on each corrected axis (index 0 = x), one value
+    /// per bin, reading units.
     pub reference: [Vec<f64>; 3],
+    /// Amplitude `|F_f(u_i)| / N` of the readings on each raw axis, one value per bin.
     pub reading: [Vec<f64>; 3],
 }
 
+/// What the Fourier method gives: the seed's single pass and the refined variant, the bins they
+/// used, and the spectrum to plot.
 #[derive(Clone, Debug, PartialEq)]
 pub struct FtResult {
     /// The single pass of the seed: scale from the peak bin, then misalignment.
@@ -50,9 +58,11 @@ pub struct FtResult {
     pub bins: Vec<usize>,
     /// The bin where the reference of each axis has the most power (scale, eq. 9).
     pub peak_bins: [usize; 3],
+    /// The amplitude spectra of the concatenated record (plotted with the used bins marked).
     pub spectrum: FtSpectrum,
     /// Samples per segment actually used, and the block length they were averaged over.
     pub segment_len: usize,
+    /// Samples averaged into each block mean (1 when every sample is kept).
     pub block_len: usize,
 }
 

@@ -12,7 +12,9 @@ use nalgebra::{DMatrix, DVector, Matrix3, Matrix4, Matrix4x3, Vector3, Vector4};
 /// One segment's statistics with its reference value.
 #[derive(Clone, Copy, Debug)]
 pub struct Observation {
+    /// The segment's readings: count, mean and scatter on the raw axes.
     pub stats: SegmentStats,
+    /// What a perfect triad reads there, on the corrected axes (m/s² or rad/s).
     pub reference: Vector3<f64>,
 }
 
@@ -43,9 +45,12 @@ pub enum NoiseModel {
     Pooled,
 }
 
+/// Settings of the batch least squares.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub struct LsSettings {
+    /// What the normal equations regress on (segment means by default: no bias from the noise).
     pub regressor: Regressor,
+    /// How the noise behind the 1σ is estimated (per corrected axis by default).
     pub noise: NoiseModel,
 }
 
@@ -62,9 +67,11 @@ pub enum ModelScope {
 /// A fitted triad with its uncertainty.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Estimate {
+    /// The fitted correction, `r = T u + c`.
     pub cal: TriadCalibration,
     /// 1σ of each parameter; zero for a parameter that was held fixed.
     pub std: Params,
+    /// Which parameters were estimated (with [`ModelScope::OffsetOnly`], `T = I` is held).
     pub scope: ModelScope,
     /// Per-sample noise variance of each corrected axis.
     pub noise_var: Vector3<f64>,
@@ -76,22 +83,36 @@ pub struct Estimate {
     pub n: usize,
 }
 
+/// Why an estimator gives no solution.
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum LsError {
+    /// No sample to fit.
     #[error("no samples to fit")]
     NoData,
+    /// The data do not determine every parameter of a row.
     #[error("the normal equations are singular (rank {rank} of 4): {detail}")]
-    RankDeficient { rank: usize, detail: String },
+    RankDeficient {
+        /// How many of a row's 4 parameters the data determine (the rank found, or what bounds
+        /// it: the sample count, the frequency bins with power).
+        rank: usize,
+        /// What falls short, for the operator: the sample count, the singular values.
+        detail: String,
+    },
 }
 
 /// Normal matrix and right-hand sides accumulated from segment statistics.
 pub struct Normal {
+    /// `G = Σ n h̄ h̄ᵀ` over the observations, `h̄ = [ū; 1]` (plus each segment's scatter with
+    /// [`Regressor::Samples`]): one 4×4 matrix shared by the three rows.
     pub gram: Matrix4<f64>,
+    /// `Σ n h̄ rᵀ`: column `i` is row `i`'s right-hand side.
     pub cross: Matrix4x3<f64>,
+    /// Samples summed.
     pub n: usize,
 }
 
 impl Normal {
+    /// Accumulate the normal equations of `obs`, regressing as `regressor` says.
     pub fn from_observations(obs: &[Observation], regressor: Regressor) -> Normal {
         let mut gram = Matrix4::zeros();
         let mut cross = Matrix4x3::zeros();

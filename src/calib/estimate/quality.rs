@@ -10,11 +10,16 @@ use serde::{Deserialize, Serialize};
 /// Sanity limits on a result (method.md §5); a result outside them is rejected.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Limits {
+    /// The smallest scale factor `k_i` accepted (default 0.8).
     pub scale_min: f64,
+    /// The largest scale factor `k_i` accepted (default 1.2).
     pub scale_max: f64,
+    /// Each misalignment's `|m_ij|` must stay under this (default 0.1).
     pub misalignment_max: f64,
     /// In g.
     pub accel_bias_max_g: f64,
+    /// Each gyroscope bias `|b_i|` (sensor form, `b = −T⁻¹ c`) must stay under this, °/s
+    /// (default 30).
     pub gyro_bias_max_dps: f64,
     /// Largest angle between a segment's gravity and its expected pose, degrees.
     pub pose_tolerance_deg: f64,
@@ -36,8 +41,16 @@ impl Default for Limits {
 /// Residual figures of one segment under one calibration.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct SegmentResidual {
+    /// The segment's index in the fit's list (from 0).
+    // `schemars(description = "")`: the docs added for issue 23 stay out of the calibration
+    // file's schema (see the note on `Plan`).
+    #[schemars(description = "")]
     pub segment: usize,
+    /// The segment's kind as the operator reads it (`pose +x`, `rate +z -100 °/s`).
+    #[schemars(description = "")]
     pub label: String,
+    /// How many samples the segment has.
+    #[schemars(description = "")]
     pub samples: usize,
     /// Mean of `r − (T u + c)`, SI.
     pub mean: [f64; 3],
@@ -49,6 +62,8 @@ pub struct SegmentResidual {
     /// Rate steps: error along the spin axis, °/s, and in ppm of the largest planned rate.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub rate_error_dps: Option<f64>,
+    /// Rate steps: that error in ppm of the largest planned rate (the plan's full scale).
+    #[schemars(description = "")]
     #[serde(skip_serializing_if = "Option::is_none")]
     pub rate_error_ppm_fs: Option<f64>,
 }
@@ -133,29 +148,49 @@ pub fn agreement(ls: &Estimate, other: &Estimate) -> Params {
 pub enum LimitBreak {
     /// A scale factor outside `[min, max]`; `param` indexes [`PARAM_NAMES`].
     Scale {
+        /// Which triad's result.
         triad: Triad,
+        /// Index in [`PARAM_NAMES`] (0 … 2: `k_x k_y k_z`).
         param: usize,
+        /// The scale factor found.
         value: f64,
+        /// The lower limit, [`Limits::scale_min`].
         min: f64,
+        /// The upper limit, [`Limits::scale_max`].
         max: f64,
     },
     /// A misalignment at or over its limit.
     Misalignment {
+        /// Which triad's result.
         triad: Triad,
+        /// Index in [`PARAM_NAMES`] (3 … 8: `m_xy` … `m_zy`).
         param: usize,
+        /// The misalignment found.
         value: f64,
+        /// The limit, [`Limits::misalignment_max`].
         max: f64,
     },
     /// Some parameter is NaN or infinite.
-    NotFinite { triad: Triad },
+    NotFinite {
+        /// Which triad's result.
+        triad: Triad,
+    },
     /// `T` cannot be inverted, so there is no sensor-form bias.
-    Singular { triad: Triad },
+    Singular {
+        /// Which triad's result.
+        triad: Triad,
+    },
     /// A bias at or over its limit, in g or °/s (`unit`).
     Bias {
+        /// Which triad's result.
         triad: Triad,
+        /// The raw axis (0 = x, 1 = y, 2 = z) of the sensor-form bias `b = −T⁻¹ c`.
         axis: usize,
+        /// The bias, in `unit`.
         value: f64,
+        /// The limit, in `unit`.
         max: f64,
+        /// `g` for the accelerometer, `°/s` for the gyroscope.
         unit: &'static str,
     },
 }

@@ -17,13 +17,16 @@ use std::ops::Range;
 pub enum RlsNoise {
     /// The pooled within-segment variance of the readings (the static noise).
     FromData,
+    /// This σ², (reading units)²: (m/s²)² or (rad/s)².
     Fixed(f64),
 }
 
+/// Settings of the recursive least squares.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RlsSettings {
     /// `P₀ = p₀ I`.
     pub p0: f64,
+    /// Where `σ²` of `R = σ² I₃` comes from (the readings' static noise by default).
     pub noise: RlsNoise,
     /// λ ≤ 1; `P` is divided by λ before each update. 1 keeps the exact batch equivalence.
     pub forgetting: f64,
@@ -58,10 +61,13 @@ pub struct RlsState {
     pub rows: [[f64; 4]; 3],
     /// Shared covariance of each row, symmetric.
     pub p: [[f64; 4]; 4],
+    /// `σ²` of `R = σ² I₃`, (reading units)², floored at `p₀ · 1e-12` so that `P` stays definite.
     pub noise_var: f64,
+    /// λ ≤ 1: `P` is divided by λ before each update (1: no forgetting).
     pub forgetting: f64,
     /// Regressor mask: `[1 1 1 1]` for the full model, `[0 0 0 1]` for the offset alone.
     pub mask: [f64; 4],
+    /// Samples processed so far.
     pub epochs: usize,
 }
 
@@ -128,6 +134,7 @@ impl RlsState {
         self.epochs += 1;
     }
 
+    /// The correction the rows hold now.
     pub fn calibration(&self) -> TriadCalibration {
         let t = Matrix3::from_fn(|i, j| self.rows[i][j]);
         let c = Vector3::from_fn(|i, _| self.rows[i][3]);
@@ -149,6 +156,8 @@ impl RlsState {
         std
     }
 
+    /// Each parameter's variance, [`RlsState::std`] squared, in [`Params`] order (zero where the
+    /// mask holds `T` fixed).
     pub fn p_diag(&self) -> Params {
         let s = self.std();
         s.component_mul(&s)
@@ -165,22 +174,29 @@ fn dot4(a: &[f64; 4], b: &[f64; 4]) -> f64 {
 pub struct Trajectory {
     /// Epoch (samples processed so far) of each point.
     pub epoch: Vec<usize>,
+    /// The parameters θ at each point, in [`Params`] order.
     pub theta: Vec<Params>,
     /// Diagonal of `P` for each parameter (its variance).
     pub p_diag: Vec<Params>,
 }
 
+/// What one filter run gives: the final estimate, the trajectory and the final state.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RlsResult {
+    /// The final estimate: 1σ `√diag P`, `misfit` not assessed (zero), `n` the samples processed.
     pub estimate: Estimate,
+    /// θ and `diag P` along the run, for the convergence plot.
     pub trajectory: Trajectory,
+    /// The filter's state after the last sample.
     pub final_state: RlsState,
 }
 
 /// A used stretch of samples with its reference.
 #[derive(Clone, Debug)]
 pub struct Span {
+    /// The samples, indices into the recording (end exclusive).
     pub range: Range<usize>,
+    /// The reference over them, on the corrected axes (m/s² or rad/s).
     pub reference: Vector3<f64>,
 }
 
@@ -202,9 +218,13 @@ pub fn static_noise_var(obs: &[Observation]) -> f64 {
 /// One filter to run: a triad over its spans.
 #[derive(Clone, Debug)]
 pub struct Job {
+    /// The triad the filter fits.
     pub triad: Triad,
+    /// Its spans; they must not overlap (they are taken in time order).
     pub spans: Vec<Span>,
+    /// `σ²` of `R = σ² I₃`, (reading units)².
     pub noise_var: f64,
+    /// Which parameters it estimates.
     pub scope: ModelScope,
 }
 
