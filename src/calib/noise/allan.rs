@@ -49,18 +49,31 @@ pub enum NoiseType {
 pub enum AllanError {
     /// Too few samples for even one cluster time (a tenth of the record must hold a sample).
     #[error("{samples} samples: at least {needed} are needed for an Allan deviation")]
-    TooShort { samples: usize, needed: usize },
+    TooShort {
+        /// Samples in the record.
+        samples: usize,
+        /// The fewest a curve is computed from ([`MIN_SAMPLES`]).
+        needed: usize,
+    },
     /// The sample rate is not a positive finite number.
     #[error("sample rate {0} Hz: must be positive and finite")]
     BadRate(f64),
     /// A sample is NaN or infinite.
     #[error("sample {index} is not a finite number ({value})")]
-    NotFinite { index: usize, value: f64 },
+    NotFinite {
+        /// Index of the first sample that is not finite.
+        index: usize,
+        /// Its value (NaN or ±∞).
+        value: f64,
+    },
     /// A cluster size the record cannot hold (it needs 2m + 1 phase points).
     #[error("cluster of {m} samples: the record of {samples} samples holds at most {max}")]
     ClusterTooLong {
+        /// The cluster size asked for, samples (0, or more than half the record).
         m: usize,
+        /// Samples in the record.
         samples: usize,
+        /// The longest cluster the record holds, `samples / 2`.
         max: usize,
     },
 }

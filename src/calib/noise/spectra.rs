@@ -6,6 +6,8 @@ use rustfft::num_complex::Complex64;
 use rustfft::{Fft, FftPlanner};
 use std::sync::Arc;
 
+/// A Welch estimator for segments of one length: the Hann window and the transform, planned once
+/// and reused for every channel (the scaling is the module's).
 pub struct Welch {
     n: usize,
     fft: Arc<dyn Fft<f64>>,
@@ -30,10 +32,12 @@ impl Welch {
         }
     }
 
+    /// Samples per segment: the `n` of [`Welch::new`], at least 8.
     pub fn len(&self) -> usize {
         self.n
     }
 
+    /// Always `false`: a segment has at least 8 samples.
     pub fn is_empty(&self) -> bool {
         false
     }

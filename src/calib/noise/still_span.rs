@@ -41,11 +41,19 @@ pub struct Gap {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Unsteady {
     /// The unit moved (a channel's variance or mean jumped), from–to seconds.
-    Moved { from_s: f64, to_s: f64 },
+    Moved {
+        /// Time of the first sample that moved, s (the time column's).
+        from_s: f64,
+        /// Time of the last, s.
+        to_s: f64,
+    },
     /// The unit turned steadily (a rate step), from–to seconds, at this rate (rad/s).
     Turned {
+        /// Time of the run's first sample, s (the time column's).
         from_s: f64,
+        /// Time of its last sample, s.
         to_s: f64,
+        /// The magnitude of its mean gyro reading, rad/s (raw: the bias included).
         rate_rads: f64,
     },
 }
