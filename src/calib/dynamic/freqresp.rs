@@ -25,10 +25,20 @@ pub struct Phasor {
 pub enum FreqRespError {
     /// Fewer samples than the sine fit has unknowns, or a singular fit.
     #[error("{samples} samples cannot carry a sine fit at {freq_hz} Hz")]
-    TooShort { samples: usize, freq_hz: f64 },
+    TooShort {
+        /// Samples in the record.
+        samples: usize,
+        /// The frequency fitted, Hz.
+        freq_hz: f64,
+    },
     /// Fewer frequencies than the model has parameters.
     #[error("{have} frequencies, the model needs at least {need}")]
-    TooFewFrequencies { have: usize, need: usize },
+    TooFewFrequencies {
+        /// Frequencies measured.
+        have: usize,
+        /// Frequencies the model needs: 2 with the phase, 3 with the gain alone.
+        need: usize,
+    },
     /// The model fit did not reach a finite minimum.
     #[error("the response model does not converge")]
     NoConvergence,
@@ -173,19 +183,25 @@ impl LowPassModel {
 /// One measured point of a response: the complex ratio at a frequency and its 1σ per component.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ResponsePoint {
+    /// The excitation frequency, Hz.
     pub freq_hz: f64,
+    /// The output's phasor over the input's: for the table, a gyro channel's over the table
+    /// rate's, `H_j(f) G_ji` (dimensionless).
     pub ratio: Complex64,
+    /// 1σ of its real and of its imaginary part.
     pub std: f64,
 }
 
 /// A fitted model and the 1σ of each parameter.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ModelFit {
+    /// The fitted delay-plus-low-pass model.
     pub model: LowPassModel,
     /// 1σ of gain, delay (s), natural frequency (Hz), damping.
     pub std: [f64; 4],
     /// 1σ of the bandwidth (Hz) and of the low-frequency group delay (s).
     pub bandwidth_std_hz: f64,
+    /// 1σ of the low-frequency group delay ([`LowPassModel::group_delay_s`]), s.
     pub group_delay_std_s: f64,
     /// Whether the phase was fitted (a reference was recorded); else gain only, delay unknown.
     pub with_phase: bool,

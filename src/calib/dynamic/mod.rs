@@ -123,6 +123,7 @@ impl DynamicPlan {
 pub struct OscillationSegment {
     /// The axis up along the table's spin axis (from gravity).
     pub mounting: SignedAxis,
+    /// The planned frequency it was found as, Hz.
     pub planned_hz: f64,
     /// The excitation's exact frequency, read from the data.
     pub freq_hz: f64,
@@ -130,7 +131,9 @@ pub struct OscillationSegment {
     pub amplitude_dps: f64,
     /// Samples `start..end`, whole cycles after the settling.
     pub start: usize,
+    /// One past its last sample.
     pub end: usize,
+    /// Whole cycles in `start..end` (at least 2).
     pub cycles: usize,
 }
 
@@ -138,13 +141,29 @@ pub struct OscillationSegment {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum OscillationIssue {
     /// Fewer whole cycles after the settling than a response needs.
-    TooShort { planned_hz: f64, cycles: usize },
+    TooShort {
+        /// The planned frequency, Hz.
+        planned_hz: f64,
+        /// Whole cycles after the settling (fewer than 2).
+        cycles: usize,
+    },
     /// The oscillating gyro axis is not the one gravity says is up.
-    AxisMismatch { driven: usize, up: SignedAxis },
+    AxisMismatch {
+        /// The gyro axis (0 = x, 1 = y, 2 = z) that oscillates most.
+        driven: usize,
+        /// The axis gravity says is up.
+        up: SignedAxis,
+    },
     /// Gravity is not along one axis: the unit is not mounted on an axis.
-    NoMounting { planned_hz: f64 },
+    NoMounting {
+        /// The planned frequency, Hz.
+        planned_hz: f64,
+    },
     /// A mounting the plan does not list.
-    UnplannedMounting { up: SignedAxis },
+    UnplannedMounting {
+        /// The axis up.
+        up: SignedAxis,
+    },
 }
 
 impl std::fmt::Display for OscillationIssue {
@@ -173,8 +192,11 @@ impl std::fmt::Display for OscillationIssue {
 /// A rejected oscillation: samples `start..end` and why.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RejectedOscillation {
+    /// First sample of the oscillation found (before the trim), an index into the recording.
     pub start: usize,
+    /// One past its last sample.
     pub end: usize,
+    /// Why it is not used.
     pub issue: OscillationIssue,
 }
 
@@ -186,34 +208,58 @@ pub enum DynamicError {
     NotPlanned,
     /// The table column and the samples differ in length.
     #[error("table_dps has {table} values for {samples} samples")]
-    TableLength { table: usize, samples: usize },
+    TableLength {
+        /// Values in the table column.
+        table: usize,
+        /// Samples in the recording.
+        samples: usize,
+    },
     /// No usable oscillation in the recording.
     #[error("no oscillation of a planned frequency found")]
     NoOscillation,
     /// A planned frequency is above the Nyquist frequency of the recording.
     #[error("{freq_hz} Hz is above half the sample rate ({rate_hz} Hz)")]
-    AboveNyquist { freq_hz: f64, rate_hz: f64 },
+    AboveNyquist {
+        /// The planned frequency, Hz.
+        freq_hz: f64,
+        /// The recording's sample rate, Hz.
+        rate_hz: f64,
+    },
     /// Too few samples per cycle at a planned frequency for a live capture.
     #[error("{freq_hz} Hz needs at least {needed_hz} Hz samples ({MIN_SAMPLES_PER_CYCLE} per cycle), and the unit sends {rate_hz:.0} Hz: plan frequencies up to {max_hz:.1} Hz", needed_hz = freq_hz * MIN_SAMPLES_PER_CYCLE, max_hz = rate_hz / MIN_SAMPLES_PER_CYCLE)]
-    TooFewSamplesPerCycle { freq_hz: f64, rate_hz: f64 },
+    TooFewSamplesPerCycle {
+        /// The highest planned frequency the rate does not support, Hz.
+        freq_hz: f64,
+        /// The unit's sample rate, Hz.
+        rate_hz: f64,
+    },
     /// A response computation failed.
     #[error("axis {}: {error}", AXIS_NAMES[*.axis])]
-    Response { axis: usize, error: FreqRespError },
+    Response {
+        /// The driven axis (0 = x, 1 = y, 2 = z).
+        axis: usize,
+        /// What failed.
+        error: FreqRespError,
+    },
 }
 
 /// The recording as the dynamic estimate reads it.
 #[derive(Clone, Copy, Debug)]
 pub struct DynamicInput<'a> {
+    /// The recording: the oscillations and the still parts between them.
     pub samples: &'a [Sample],
     /// The table's rate about its spin axis, °/s, one per sample; `None` when not recorded.
     pub table_dps: Option<&'a [f64]>,
+    /// The recording's sample rate, Hz.
     pub rate_hz: f64,
 }
 
 /// The found oscillations and the rejected ones.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct OscillationDetection {
+    /// The oscillations used, each trimmed to whole cycles.
     pub segments: Vec<OscillationSegment>,
+    /// The oscillations not used, with why.
     pub rejected: Vec<RejectedOscillation>,
 }
 
@@ -503,13 +549,17 @@ fn cycles_between(first: f64, last: f64, planned: f64) -> usize {
 /// One frequency of one driven axis.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ResponseSample {
+    /// The planned frequency the oscillation was found as, Hz.
     pub planned_hz: f64,
+    /// The excitation's exact frequency, read from the data, Hz.
     pub freq_hz: f64,
     /// `|H|`, the gain relative to the static gain.
     pub gain: f64,
+    /// 1σ of `gain`.
     pub gain_std: f64,
     /// Phase of `H` in degrees (continuous from 0 at low frequency); `None` without the table.
     pub phase_deg: Option<f64>,
+    /// 1σ of the phase, degrees.
     pub phase_std_deg: f64,
     /// Index of the segment.
     pub segment: usize,
@@ -518,7 +568,9 @@ pub struct ResponseSample {
 /// The response of one driven axis over frequency and its fitted model.
 #[derive(Clone, Debug, PartialEq)]
 pub struct AxisResponse {
+    /// The driven axis (0 = x, 1 = y, 2 = z): its mounting's, and the gyro channel read.
     pub axis: usize,
+    /// Its response at each oscillation of that mounting, in the order they were found.
     pub samples: Vec<ResponseSample>,
     /// `None` when too few frequencies were found.
     pub model: Option<ModelFit>,
@@ -527,9 +579,11 @@ pub struct AxisResponse {
 /// Everything the oscillating table says about the gyro.
 #[derive(Clone, Debug, PartialEq)]
 pub struct DynamicResult {
+    /// The oscillations found and the ones not used.
     pub detection: OscillationDetection,
     /// Whether the table's rate was recorded: without it only the gain is measured.
     pub with_reference: bool,
+    /// Each axis's response (index 0 = x); `None` for an axis no usable oscillation drove.
     pub axes: [Option<AxisResponse>; 3],
     /// The 12 gyro parameters, when all three axes were driven.
     pub calibration: Option<TriadCalibration>,
@@ -782,8 +836,11 @@ pub struct OffsetPart {
     pub still: bool,
     /// Samples `start..end`.
     pub start: usize,
+    /// One past its last sample.
     pub end: usize,
+    /// This part's offsets `c = r − T ū` on the corrected axes, rad/s.
     pub offset: Vector3<f64>,
+    /// The variance of each offset, (rad/s)² (of the part's estimate, not per sample).
     pub var: Vector3<f64>,
 }
 
