@@ -21,6 +21,7 @@ pub struct PlateauSet {
 /// The segments sorted by plateau, and the still windows off the plateaus.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Assignment {
+    /// One set per planned plateau, in the plan's order (a plateau may have no segment).
     pub plateaus: Vec<PlateauSet>,
     /// Still windows (pose kind) on the ramps and between the holds.
     pub ramp: Vec<Segment>,

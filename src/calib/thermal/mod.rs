@@ -40,8 +40,11 @@ use nalgebra::Vector3;
 /// Why a thermal calibration is refused: the thermal rules, or the fit at the reference plateau.
 #[derive(Debug, thiserror::Error)]
 pub enum ThermalRefusal {
+    /// The plateaus cannot give a model: every reason found (none listed when no plateau holds a
+    /// segment to fit at the reference).
     #[error("calibration refused:\n  {}", .0.iter().map(|e| e.to_string()).collect::<Vec<_>>().join("\n  "))]
     Thermal(Vec<ThermalError>),
+    /// The ordinary fit at the plateau nearest the reference refuses.
     #[error(transparent)]
     Fit(#[from] FitError),
 }
@@ -366,7 +369,9 @@ fn reference_fit(
 pub struct PlateauPoint {
     /// Mean temperature of its segments, °C.
     pub temp_c: f64,
+    /// The accelerometer's correction fitted on this plateau's segments alone.
     pub accel: TriadCalibration,
+    /// The gyroscope's, likewise (its offset alone when the plateau has no rate step).
     pub gyro: TriadCalibration,
 }
 

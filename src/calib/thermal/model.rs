@@ -20,9 +20,15 @@ pub struct PlateauResidual {
     pub segments: usize,
     /// RMS over its segments of the mean residual `r − (T(ΔT) ū + c(ΔT))`, per axis, SI.
     pub accelerometer_rms: [f64; 3],
+    /// The same for the gyroscope, rad/s.
+    // `schemars(description = "")`: the docs added for issue 23 stay out of the calibration
+    // file's schema (see the note on `Plan`).
+    #[schemars(description = "")]
     pub gyroscope_rms: [f64; 3],
     /// Largest segment-mean residual of any axis: m/s² and °/s.
     pub accelerometer_max: f64,
+    /// The gyroscope's largest segment-mean residual of any axis, °/s.
+    #[schemars(description = "")]
     pub gyroscope_max_dps: f64,
 }
 
@@ -33,7 +39,9 @@ pub struct ThermalModel {
     pub reference_c: f64,
     /// The plateaus' measured temperatures, lowest and highest, °C.
     pub range_c: [f64; 2],
+    /// The accelerometer's model: `T(ΔT)` and `c(ΔT)` with their 1σ.
     pub accel: ThermalTriad,
+    /// The gyroscope's model (`T = I` held when the session has no rate steps).
     pub gyro: ThermalTriad,
     /// Per plateau, then the ramps (when any window was used).
     pub residuals: Vec<PlateauResidual>,
@@ -83,8 +91,14 @@ impl ThermalModel {
 /// top-level blocks), and how the segments fell on the plateaus.
 #[derive(Clone, Debug)]
 pub struct ThermalReport {
+    /// The fitted thermal model.
     pub model: ThermalModel,
+    /// The ordinary fit at the plateau nearest `T_ref`: the calibration file's top-level blocks,
+    /// for every reader that knows no thermal block.
     pub reference: FitReport,
+    /// How the segments fell on the plateaus and the ramps.
     pub assignment: Assignment,
+    /// What the operator should know, one sentence each (each plateau's coverage warnings, poses
+    /// trimmed at a ramp, steps on no plateau, the reference used); none of it refuses the model.
     pub warnings: Vec<String>,
 }

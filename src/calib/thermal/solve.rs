@@ -13,9 +13,11 @@ use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 /// One segment's means for the thermal regression of one triad.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ThermalObs {
+    /// The segment's kind (a ramp window is a pose).
     pub kind: SegmentKind,
     /// The plateau it belongs to; `None` for a ramp window.
     pub plateau: Option<usize>,
+    /// Samples averaged.
     pub n: usize,
     /// Mean temperature, °C.
     pub temp_c: f64,
@@ -27,6 +29,7 @@ pub struct ThermalObs {
     pub dt_pow: [f64; 4],
     /// `Σ (u − ū)(u − ū)ᵀ`.
     pub scatter: Matrix3<f64>,
+    /// What a perfect triad reads there, on the corrected axes (m/s² or rad/s).
     pub reference: Vector3<f64>,
     /// Start and end of its samples, s (what the drift between two means depends on).
     pub span_s: (f64, f64),
@@ -92,14 +95,21 @@ pub(super) fn span_of(samples: &[Sample]) -> (f64, f64) {
 /// One triad's model: `T(ΔT) = t0 + t1 ΔT`, `c(ΔT) = Σ offset[k] ΔT^k`, each with its 1σ.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ThermalTriad {
+    /// The polynomial orders fitted.
     pub orders: Orders,
     /// Whether `T` was fitted (else `T = I`: a gyroscope without rate steps).
     pub full: bool,
+    /// `T` at the reference temperature (`ΔT = 0`), rows the corrected axes, columns the raw ones.
     pub t0: Matrix3<f64>,
+    /// `dT/dΔT`, per °C: the scale and misalignment slopes (zero beyond the orders).
     pub t1: Matrix3<f64>,
+    /// `c_k` of `c(ΔT) = Σ c_k ΔT^k`, k = 0 … 3, reading units per °C^k (zero beyond the order).
     pub offset: [Vector3<f64>; 4],
+    /// 1σ of each entry of `t0` (zero where it is held fixed).
     pub std_t0: Matrix3<f64>,
+    /// 1σ of each entry of `t1` (zero where it is held fixed).
     pub std_t1: Matrix3<f64>,
+    /// 1σ of each `c_k` (zero where it is held fixed).
     pub std_offset: [Vector3<f64>; 4],
     /// Per corrected axis, χ²/dof of the segment means about the model (1σ widened by its
     /// root where significant).
