@@ -1,6 +1,7 @@
 //! The wizard: an eframe app that walks a technician from connection to an exported calibration.
-//! One file per step, each a page that reads the [`session::Session`] and returns an action;
-//! `wizard.rs` decides the steps, `app.rs` carries the actions out.
+//! One file per step in `pages/`, each a page that reads the [`state::session::Session`] and
+//! returns an action; [`state::wizard::next`] decides the steps and their effects, `app.rs`
+//! carries them out. `state/` has no egui; `widgets/` is what the pages share.
 
 pub mod app;
 pub mod autopilot;

@@ -1,5 +1,6 @@
 //! Tests of `calib::dynamic` (apart, to keep the module under 1,000 lines).
 
+use super::detect::up_crossings;
 use super::*;
 
 #[test]

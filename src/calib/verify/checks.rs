@@ -1,13 +1,13 @@
 //! The checks of a verification: tolerances, each check and its outcome, and the primitives
 //! that make them from a capture (shared with the chamber plan's per-plateau verification).
 
-use super::CheckUnit;
 use crate::calib::core::axis::{SignedAxis, AXIS_NAMES};
 use crate::calib::core::correction::Correction;
 use crate::calib::core::model::Triad;
 use crate::calib::core::samples::Sample;
 use crate::calib::plan::segments::{planned, Segment, SegmentKind};
 use crate::calib::plan::Plan;
+use crate::calib::verify::unit::CheckUnit;
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 

@@ -1,7 +1,7 @@
 //! Step 4b: the oscillating table (issue 15), for plans with `[dynamic]`. One instruction at a
 //! time per mounting and frequency, a live view of the gyro and the table's own rate over the
 //! last cycles, each oscillation captured from the live stream (whole cycles after the
-//! settling, found by [`detect_oscillations`] on the stream since the last rest), and the
+//! settling, found by [`crate::calib::dynamic::detect_oscillations`] on the stream since the last rest), and the
 //! estimate from the captured oscillations for Results' Bode plot and the export.
 //!
 //! The table's rate comes with the samples (`table_dps`: the simulated table, or a text
