@@ -20,19 +20,26 @@ use std::f64::consts::PI;
 /// One oscillation as simulated: where it is in the stream and what the table did.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Oscillation {
+    /// The axis up along the spin axis.
     pub mounting: SignedAxis,
+    /// The oscillation's frequency, Hz.
     pub freq_hz: f64,
+    /// The table rate's amplitude `A`, °/s.
     pub amplitude_dps: f64,
     /// Samples `start..end` of the stream.
     pub start: usize,
+    /// One past its last sample (its whole cycles; the rest after it is not included).
     pub end: usize,
 }
 
 /// A simulated recording with the table's rate (°/s, sampled with the IMU).
 #[derive(Clone, Debug, Default)]
 pub struct DynamicRecord {
+    /// Every sample, in order.
     pub samples: Vec<Sample>,
+    /// The table's rate at each sample, °/s (what an encoder column reads); as long as `samples`.
     pub table_dps: Vec<f64>,
+    /// Where each oscillation lies, in order.
     pub oscillations: Vec<Oscillation>,
 }
 

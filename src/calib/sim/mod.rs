@@ -45,7 +45,9 @@ struct Move {
 /// The live simulated unit.
 #[derive(Clone, Debug)]
 pub struct SimImu {
+    /// Its noise, range and timing; `transition_s` is changed move by move during a hand-held move.
     pub config: SimConfig,
+    /// Its true error model at 25 °C, in correction form (the readings are `T⁻¹ (r − c)`).
     pub truth: Truth,
     rng: Pcg64Mcg,
     n: u64,
@@ -93,6 +95,8 @@ fn smoothstep(x: f64) -> f64 {
 }
 
 impl SimImu {
+    /// A unit lying `+z` up, the table stopped, no chamber and an ideal gyro, deterministic for
+    /// `seed` (the Gauss–Markov biases, when on, start from their stationary distribution).
     pub fn new(config: SimConfig, truth: Truth, seed: u64) -> SimImu {
         let start = attitude_for(SignedAxis::new(2, true), 0.0);
         let mut rng = Pcg64Mcg::seed_from_u64(seed);
@@ -159,6 +163,7 @@ impl SimImu {
         self.thermal.as_ref().map(|(_, d)| d)
     }
 
+    /// The next sample's time, s: the samples so far over the rate.
     pub fn time_s(&self) -> f64 {
         self.n as f64 / self.config.rate_hz
     }
@@ -177,10 +182,13 @@ impl SimImu {
         SignedAxis::nearest(&up_in_body).map_or(SignedAxis::new(2, true), |(a, _)| a)
     }
 
+    /// The table's steady rate now, °/s (on its way to the set rate; without an oscillation, which
+    /// [`SimImu::table_dps_at`] adds).
     pub fn table_rate_dps(&self) -> f64 {
         self.table_rate.to_degrees()
     }
 
+    /// Carry out `cmd` from the next sample on; [`SimImu::settled`] says when it is done.
     pub fn command(&mut self, cmd: Command) {
         match cmd {
             Command::Pose(up) | Command::Mount(up) => {
@@ -501,8 +509,11 @@ pub struct Session {
 /// Where a step's settled hold lies in the stream: samples `start..end`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Hold {
+    /// The step's command.
     pub command: Command,
+    /// First sample of the hold, an index into the session's stream.
     pub start: usize,
+    /// One past its last sample.
     pub end: usize,
 }
 
@@ -548,6 +559,8 @@ pub fn hold_segments(holds: &[Hold]) -> Vec<crate::calib::plan::segments::Segmen
 }
 
 impl Session {
+    /// The session of `steps` on `imu`: a second at rest, each step's command once the unit is
+    /// settled followed by its hold, and a fifth of a second at rest at the end.
     pub fn new(imu: SimImu, steps: Vec<Step>) -> Session {
         let lead = (imu.config.rate_hz * 1.0) as usize;
         Session {
@@ -561,10 +574,12 @@ impl Session {
         }
     }
 
+    /// The unit, with its truth and its state now.
     pub fn imu(&self) -> &SimImu {
         &self.imu
     }
 
+    /// The unit, to command it between samples.
     pub fn imu_mut(&mut self) -> &mut SimImu {
         &mut self.imu
     }

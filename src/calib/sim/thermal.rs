@@ -48,9 +48,11 @@ impl Default for ChamberSpec {
 /// then settles exponentially.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Chamber {
+    /// How the chamber ramps and settles.
     pub spec: ChamberSpec,
     /// The unit's (true) temperature, °C.
     pub temp_c: f64,
+    /// The temperature it is set to, °C ([`Command::Chamber`]).
     pub setpoint_c: f64,
     /// The current rate of change, °C/s.
     pub rate_c_per_s: f64,

@@ -51,11 +51,18 @@ pub struct GaussMarkov {
     pub correlation_s: f64,
 }
 
+/// How the simulated unit samples and moves: its rate, both triads' noise and range, gravity,
+/// the fixture's tilt, how long moves and the table's spin-up take, the Earth rate and the
+/// temperature channel.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SimConfig {
+    /// Samples per second, Hz.
     pub rate_hz: f64,
+    /// The accelerometer's noise and range, m/s² units.
     pub accel: TriadSpec,
+    /// The gyroscope's noise and range, rad/s units.
     pub gyro: TriadSpec,
+    /// Local gravity, m/s² (a scripted session takes the plan's).
     pub gravity: f64,
     /// 1σ of the random tilt of each placement, degrees (an imperfect fixture).
     pub tilt_deg: f64,
@@ -65,6 +72,7 @@ pub struct SimConfig {
     pub table_accel_dps2: f64,
     /// Add the full Earth rate (the fit references only its vertical part).
     pub earth_rate: bool,
+    /// Latitude, degrees north: the Earth rate's direction (used only with `earth_rate`).
     pub latitude_deg: f64,
     /// Send a temperature channel (a slow warm-up from 25 °C).
     pub temperature: bool,
@@ -119,7 +127,9 @@ impl SimConfig {
 /// The true error model of both triads, in correction form.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Truth {
+    /// The accelerometer's true correction, `r = T u + c`.
     pub accel: TriadCalibration,
+    /// The gyroscope's true correction, `r = T u + c`.
     pub gyro: TriadCalibration,
 }
 
@@ -185,7 +195,9 @@ impl TriadDrift {
 /// The drift of both triads.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ThermalTruth {
+    /// How the accelerometer's correction drifts.
     pub accel: TriadDrift,
+    /// How the gyroscope's correction drifts.
     pub gyro: TriadDrift,
 }
 
@@ -228,6 +240,7 @@ impl ThermalTruth {
 /// unit's [`Truth`]).
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct GyroDynamics {
+    /// Each raw channel's delay and low-pass, index 0 = x (gain 1).
     pub axes: [LowPassModel; 3],
 }
 
@@ -267,14 +280,20 @@ pub enum Command {
     /// Turn the unit by hand to a random new attitude (a free session's next orientation),
     /// through an intermediate one with the hand shaking; with `clip_gyro`, a flip fast enough
     /// to clip the gyroscope instead.
-    FreeMove { clip_gyro: bool },
+    FreeMove {
+        /// A flip fast enough to clip the gyroscope, instead of a hand's turn.
+        clip_gyro: bool,
+    },
     /// Oscillate the table about its spin axis, `ω(t) = A sin(2π f t)` °/s, for a whole number
     /// of cycles after a short rest (issue 15); a rate step or a move ends it sooner, a rate
     /// step at the end of the cycle under way. The gyro sees it through
     /// [`SimImu::with_dynamics`](super::SimImu::with_dynamics)'s delay and low-pass.
     Oscillate {
+        /// Frequency `f`, Hz.
         freq_hz: f64,
+        /// Amplitude `A`, °/s.
         amplitude_dps: f64,
+        /// Whole cycles to run (none at all when 0).
         cycles: u32,
     },
 }
@@ -305,7 +324,9 @@ impl std::fmt::Display for Command {
 /// One step of a scripted session: a command, then this long settled.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Step {
+    /// What the operator does.
     pub command: Command,
+    /// How long the unit is then held settled, s (0: the next step at once).
     pub hold_s: f64,
 }
 
