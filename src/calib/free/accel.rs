@@ -37,13 +37,25 @@ pub const MIN_WINDOWS: usize = 12;
 pub enum AccelError {
     /// Too few still windows.
     #[error("only {found} still window(s) found, at least {needed} are needed: hold the unit still in more orientations")]
-    TooFew { found: usize, needed: usize },
+    TooFew {
+        /// Still windows found.
+        found: usize,
+        /// The fewest the fit accepts, [`MIN_WINDOWS`].
+        needed: usize,
+    },
     /// The window means do not lie on an ellipsoid (all in a plane or along a line).
     #[error("the still orientations do not span all three axes (the linear ellipsoid fit has no solution): turn the unit onto more faces")]
     NoEllipsoid,
     /// A parameter is too poorly determined by the orientations held.
     #[error("the still orientations do not determine {param} (1σ {sigma:.2e}): hold the unit with that axis nearer up and down")]
-    Undetermined { param: &'static str, sigma: f64 },
+    Undetermined {
+        /// The worst-determined parameter's name ([`ACCEL_PARAM_NAMES`]), or `all parameters`
+        /// when the fit's matrix is singular.
+        param: &'static str,
+        /// Its 1σ, over [`UNDETERMINED`]: dimensionless for a scale or a non-orthogonality, in
+        /// g for an offset; infinite when the matrix is singular.
+        sigma: f64,
+    },
     /// Levenberg–Marquardt did not converge.
     #[error("the accelerometer fit did not converge ({0})")]
     NotConverged(String),

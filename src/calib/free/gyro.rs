@@ -39,23 +39,37 @@ pub enum Dropped {
     /// Longer than the plan's `max_move_s`.
     #[error("move {number} (windows {from}→{to}, {start_s:.1}–{end_s:.1} s) lasts {seconds:.1} s, over the {max_s:.1} s allowed: not used for the gyroscope")]
     TooLong {
+        /// The move's number, counting from 1 (move k joins windows k and k + 1).
         number: usize,
+        /// The window before it, counting from 1.
         from: usize,
+        /// The window after it, counting from 1.
         to: usize,
+        /// Time of the last sample of the window before, s.
         start_s: f64,
+        /// Time of the first sample of the window after, s.
         end_s: f64,
+        /// How long the move took, `end_s − start_s`, s.
         seconds: f64,
+        /// The plan's `max_move_s`, s.
         max_s: f64,
     },
     /// A gyroscope channel sits at its largest (or smallest) value during it.
     #[error("move {number} (windows {from}→{to}, {start_s:.1}–{end_s:.1} s): gyroscope {axis} clips (sits at its full-scale value for {samples} sample(s)): dropped")]
     Clipped {
+        /// The move's number, counting from 1 (move k joins windows k and k + 1).
         number: usize,
+        /// The window before it, counting from 1.
         from: usize,
+        /// The window after it, counting from 1.
         to: usize,
+        /// Time of the last sample of the window before, s.
         start_s: f64,
+        /// Time of the first sample of the window after, s.
         end_s: f64,
+        /// The gyroscope axis that clips: `x`, `y` or `z`.
         axis: char,
+        /// How many of the move's samples it sits at its full-scale value for.
         samples: usize,
     },
 }
@@ -86,7 +100,12 @@ pub struct GyroFit {
 pub enum GyroError {
     /// Too few usable moves that turn gravity.
     #[error("only {found} usable move(s) between still windows, at least {needed} are needed for the gyroscope's 9 scale and misalignment terms")]
-    TooFewMoves { found: usize, needed: usize },
+    TooFewMoves {
+        /// Usable moves found.
+        found: usize,
+        /// The fewest the fit takes, [`MIN_MOVES`].
+        needed: usize,
+    },
     /// The moves do not determine `T`.
     #[error(
         "the moves do not determine the gyroscope's matrix (turn the unit about all three axes)"

@@ -29,8 +29,12 @@ pub enum FreeRefusal {
     /// Too few distinct still orientations.
     #[error("only {found} distinct still orientation(s) (windows at least {distinct_deg:.0}° apart), at least {needed} are needed")]
     TooFewOrientations {
+        /// Distinct still orientations found.
         found: usize,
+        /// The fewest accepted, [`MIN_FREE_POSES`].
         needed: usize,
+        /// How far apart two windows' gravity directions must be to count twice, degrees
+        /// ([`DISTINCT_DEG`]).
         distinct_deg: f64,
     },
     /// The accelerometer fit.
@@ -44,7 +48,12 @@ pub enum FreeRefusal {
     Reversed(Reversed),
     /// A mirrored result: no rotation of a right-handed unit gives it.
     #[error("{}: det T = {det:.4} < 0: the triad reads mirrored (an axis wired with the wrong sign); a calibration with a negative determinant is never accepted", .triad.name())]
-    Mirrored { triad: Triad, det: f64 },
+    Mirrored {
+        /// The triad whose `T` is mirrored.
+        triad: Triad,
+        /// `det T`: zero or negative (or NaN).
+        det: f64,
+    },
 }
 
 /// The two figures a free calibration is judged by.
