@@ -55,7 +55,12 @@ pub enum ToleranceError {
     Syntax(String),
     /// A tolerance that is negative, infinite or NaN.
     #[error("tolerance file: {key} = {value} must be a finite number ≥ 0")]
-    Invalid { key: &'static str, value: f64 },
+    Invalid {
+        /// The key as the file spells it (`rate_abs_dps`).
+        key: &'static str,
+        /// Its value.
+        value: f64,
+    },
 }
 
 impl Tolerances {
@@ -81,6 +86,7 @@ impl Tolerances {
         Ok(t)
     }
 
+    /// The tolerances as a tolerance file, which [`Tolerances::from_toml`] reads back.
     pub fn to_toml(&self) -> String {
         toml::to_string(self).unwrap_or_default()
     }
@@ -116,14 +122,18 @@ pub enum CheckKind {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Planned {
+    /// A static pose.
     Pose,
+    /// A rate-table step.
     RateStep,
 }
 
 /// A check's outcome, from its numbers.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Outcome {
+    /// Within `±limit`.
     Pass,
+    /// Outside it, or not a number.
     Fail,
     /// Its pose or step was not captured.
     NotMeasured,
@@ -155,12 +165,15 @@ impl Outcome {
 pub struct Tally {
     /// Checks made (on captured segments), and of those, how many failed.
     pub measured: usize,
+    /// How many of the measured checks failed.
     pub failing: usize,
     /// Pose checks made and planned poses not captured.
     pub poses_measured: usize,
+    /// Planned poses not in the capture.
     pub poses_missing: usize,
     /// Rate-step checks made and planned rate steps not captured.
     pub rates_measured: usize,
+    /// Planned rate steps not in the capture.
     pub rates_missing: usize,
 }
 
@@ -238,10 +251,17 @@ pub struct Check {
     /// What the check is about.
     #[serde(flatten)]
     pub kind: CheckKind,
+    /// What was checked, for people: the segment's label, the check, the plateau
+    /// (`pose +x at 50 °C: gravity norm error`).
     pub name: String,
+    /// The measured value, in `unit`; NaN when not measured.
     pub value: f64,
+    /// The tolerance, in `unit`: the check passes when `|value| ≤ limit`.
     pub limit: f64,
+    /// `m/s²` or `°/s` (empty for a segment not captured).
     pub unit: &'static str,
+    /// Whether the value is a number within the limit (false when not measured: see
+    /// [`Check::outcome`]).
     pub pass: bool,
     /// The chamber plateau or temperature it was made at (a plan with `[thermal]`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -308,6 +328,8 @@ impl Check {
 /// The checks of one verification.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Verification {
+    /// Every check made: each captured segment's, the planned poses and steps not captured,
+    /// the biases; for a thermal plan those of each plateau in turn, then the segments on none.
     pub checks: Vec<Check>,
 }
 
