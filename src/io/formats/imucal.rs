@@ -310,9 +310,9 @@ pub fn read_session<R: std::io::BufRead>(
     if !(rate_hz.is_finite() && rate_hz > 0.0) {
         return Err("an imucal session has no time column: --rate-hz is required".into());
     }
-    let mut t = table::read_csv(reader)?;
+    let mut t = table::read_csv(reader).map_err(|e| e.to_string())?;
     let names = ["acc_x", "acc_y", "acc_z", "gyr_x", "gyr_y", "gyr_z"];
-    let cols = t.columns(&names)?;
+    let cols = t.columns(&names).map_err(|e| e.to_string())?;
     let index = t.column("n_samples").or_else(|| t.column("samples"));
     let part = t.column("part");
     let (a, g) = (units.accel.to_si(), units.gyro.to_si());
@@ -358,10 +358,10 @@ fn session_row(
 ) -> Result<Sample, String> {
     let mut v = [0.0; 6];
     for (k, (&c, n)) in cols.iter().zip(names).enumerate() {
-        v[k] = table::number(&row[c], n)?;
+        v[k] = table::number(&row[c], n).map_err(|e| e.to_string())?;
     }
     let n = match index {
-        Some(i) => table::number(&row[i], "the sample index")?,
+        Some(i) => table::number(&row[i], "the sample index").map_err(|e| e.to_string())?,
         None => position as f64,
     };
     let s = Sample {
