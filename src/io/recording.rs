@@ -185,9 +185,25 @@ pub enum RecordingError {
     /// The file has no bytes, or only blank lines.
     #[error("the file is empty: no header and no samples")]
     EmptyFile,
-    /// The header lacks a column, or is not a header.
-    #[error("recording header (line 1) {0}")]
-    Header(String),
+    /// The header lacks one of the six columns of a sample.
+    #[error(
+        "recording header (line 1) has no column '{column}' (found: {}; expected t_s,ax,ay,az,gx,gy,gz separated by ',', ';' or tabs)",
+        quote_str(&.found.join(","))
+    )]
+    MissingColumn {
+        /// The column looked for (`ax` … `gz`).
+        column: &'static str,
+        /// The header's names, trimmed and lower-cased, in file order.
+        found: Vec<String>,
+    },
+    /// The first line that is not blank is over [`MAX_LINE_BYTES`](super::limits::MAX_LINE_BYTES).
+    #[error("recording header (line 1) is not a header: {}", too_long(.start, *.len))]
+    HeaderTooLong {
+        /// The line's first bytes, as read (quoted in the message).
+        start: Vec<u8>,
+        /// The line's whole length, bytes.
+        len: u64,
+    },
     /// No time column and no rate given.
     #[error("no time column and no sample rate: pass --rate-hz")]
     NoRate,
@@ -199,6 +215,66 @@ pub enum RecordingError {
         /// The first of them.
         first: Option<BadLine>,
     },
+}
+
+/// Why one line of a recording is skipped: worded, it is the line's [`BadLine::reason`].
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum LineError {
+    /// The line splits into another number of fields than the header names. The line itself
+    /// may be anything (binary), so it is not quoted.
+    #[error("{found} fields, the header names {expected}")]
+    FieldCount {
+        /// Fields on the line.
+        found: usize,
+        /// Columns in the header.
+        expected: usize,
+    },
+    /// A field the sample needs is not a number.
+    #[error("field {field} is not a number ({name} = {}){}", quote(.value), comma_hint(*.decimal_comma))]
+    NotANumber {
+        /// The field's position on the line, 1-based.
+        field: usize,
+        /// Its column's name in the header.
+        name: String,
+        /// The field as read, trimmed.
+        value: Vec<u8>,
+        /// Whether it holds a `,` in a file separated by `;` or tabs: a decimal comma.
+        decimal_comma: bool,
+    },
+    /// A field the sample needs is an infinity or NaN.
+    #[error("field {field} is not finite ({name} = {})", quote(.value))]
+    NotFinite {
+        /// The field's position on the line, 1-based.
+        field: usize,
+        /// Its column's name in the header.
+        name: String,
+        /// The field as read, trimmed.
+        value: Vec<u8>,
+    },
+    /// A reading beyond any sensor's range ([`MAX_ACCEL_MPS2`], [`MAX_GYRO_RADS`]): a corrupt
+    /// field, not a reading.
+    #[error("field {field} ({name}) = {value:e} is beyond any sensor's range (|{name}| ≤ {max:e} {unit})")]
+    OutOfRange {
+        /// The field's position on the line, 1-based.
+        field: usize,
+        /// Its column's name in the header.
+        name: String,
+        /// The value read, in the file's unit (SI).
+        value: f64,
+        /// The largest magnitude accepted, in `unit`.
+        max: f64,
+        /// `m/s²` or `rad/s`.
+        unit: &'static str,
+    },
+}
+
+/// The hint a non-number with a comma gets in a file whose fields are not separated by commas.
+fn comma_hint(decimal_comma: bool) -> &'static str {
+    if decimal_comma {
+        " (a decimal comma? memscal reads '.' decimals)"
+    } else {
+        ""
+    }
 }
 
 fn empty_message(skipped: usize, first: &Option<BadLine>) -> String {
@@ -241,12 +317,10 @@ fn parse_header(line: &str) -> Result<Columns, RecordingError> {
         .map(|s| s.trim().to_ascii_lowercase())
         .collect();
     let find = |alts: &[&str]| names.iter().position(|n| alts.contains(&n.as_str()));
-    let need = |name: &str| {
-        find(&[name]).ok_or_else(|| {
-            RecordingError::Header(format!(
-                "has no column '{name}' (found: {}; expected t_s,ax,ay,az,gx,gy,gz separated by ',', ';' or tabs)",
-                quote_str(&names.join(","))
-            ))
+    let need = |column: &'static str| {
+        find(&[column]).ok_or_else(|| RecordingError::MissingColumn {
+            column,
+            found: names.clone(),
         })
     };
     Ok(Columns {
@@ -266,42 +340,39 @@ fn field(
     parts: &[&[u8]],
     k: usize,
     cols: &Columns,
-    limit: Option<(f64, &str)>,
-) -> Result<f64, String> {
+    limit: Option<(f64, &'static str)>,
+) -> Result<f64, LineError> {
     let f = parts[k].trim_ascii();
-    let name = &cols.names[k];
-    let v: f64 = fast_float2::parse(f).map_err(|_| {
-        let hint = if cols.separator != b',' && f.contains(&b',') {
-            " (a decimal comma? memscal reads '.' decimals)"
-        } else {
-            ""
-        };
-        format!(
-            "field {} is not a number ({name} = {}){hint}",
-            k + 1,
-            quote(f)
-        )
+    let name = || cols.names[k].clone();
+    let v: f64 = fast_float2::parse(f).map_err(|_| LineError::NotANumber {
+        field: k + 1,
+        name: name(),
+        value: f.to_vec(),
+        decimal_comma: cols.separator != b',' && f.contains(&b','),
     })?;
     if !v.is_finite() {
-        return Err(format!(
-            "field {} is not finite ({name} = {})",
-            k + 1,
-            quote(f)
-        ));
+        return Err(LineError::NotFinite {
+            field: k + 1,
+            name: name(),
+            value: f.to_vec(),
+        });
     }
     if let Some((max, unit)) = limit {
         if v.abs() > max {
-            return Err(format!(
-                "field {} ({name}) = {v:e} is beyond any sensor's range (|{name}| ≤ {max:e} {unit})",
-                k + 1
-            ));
+            return Err(LineError::OutOfRange {
+                field: k + 1,
+                name: name(),
+                value: v,
+                max,
+                unit,
+            });
         }
     }
     Ok(v)
 }
 
 /// Parse the fields the columns use; others are ignored. `temp_c` may be empty or NaN (none).
-fn parse_line(line: &[u8], cols: &Columns, fields: &mut [f64; 9]) -> Result<(), String> {
+fn parse_line(line: &[u8], cols: &Columns, fields: &mut [f64; 9]) -> Result<(), LineError> {
     // The fields on the stack: a heap vector per line was a fifth of the reading time.
     let mut stack: [&[u8]; STACK_FIELDS] = [&[]; STACK_FIELDS];
     let mut heap: Vec<&[u8]> = Vec::new();
@@ -324,11 +395,10 @@ fn parse_line(line: &[u8], cols: &Columns, fields: &mut [f64; 9]) -> Result<(), 
     };
     if parts.len() != cols.count {
         // The count says it; the line itself may be anything (binary), so it is not quoted.
-        return Err(format!(
-            "{} fields, the header names {}",
-            parts.len(),
-            cols.count
-        ));
+        return Err(LineError::FieldCount {
+            found: parts.len(),
+            expected: cols.count,
+        });
     }
     let accel = Some((MAX_ACCEL_MPS2, "m/s²"));
     let gyro = Some((MAX_GYRO_RADS, "rad/s"));
@@ -360,10 +430,10 @@ fn read_header<R: BufRead>(lines: &mut LineReader<R>) -> Result<Columns, Recordi
         match lines.next_line()? {
             None => return Err(RecordingError::EmptyFile),
             Some((_, Line::TooLong { start, len })) => {
-                return Err(RecordingError::Header(format!(
-                    "is not a header: {}",
-                    too_long(start, len)
-                )))
+                return Err(RecordingError::HeaderTooLong {
+                    start: start.to_vec(),
+                    len,
+                })
             }
             Some((_, Line::Text(t))) if t.trim_ascii().is_empty() => continue,
             Some((_, Line::Text(t))) => {
@@ -456,7 +526,7 @@ fn read_rows<R: BufRead>(
                     t.push(fields[8]);
                 }
             }
-            Err(reason) => rec.skip(line_no, reason),
+            Err(reason) => rec.skip(line_no, reason.to_string()),
         }
     }
     Ok(())
@@ -862,10 +932,9 @@ mod tests {
         let rec = read_csv(text.as_bytes(), None).unwrap();
         assert_eq!(rec.samples.len(), 2);
         assert_eq!(rec.bad_lines[0].line, 4);
-        assert!(
-            rec.bad_lines[0].reason.contains("field 2 (ax) = 1e308"),
-            "{:?}",
-            rec.bad_lines
+        assert_eq!(
+            rec.bad_lines[0].reason,
+            "field 2 (ax) = 1e308 is beyond any sensor's range (|ax| ≤ 1e4 m/s²)"
         );
         // Sample 1 comes from line 5, after a blank and a skipped line.
         assert_eq!((rec.line_of(0), rec.line_of(1)), (2, 5));
@@ -908,7 +977,15 @@ mod tests {
     #[test]
     fn header_errors_name_the_column() {
         let err = read_csv("t_s,ax,ay,az,gx,gy\n".as_bytes(), None).unwrap_err();
-        assert!(err.to_string().contains("'gz'"), "{err}");
+        assert!(
+            matches!(err, RecordingError::MissingColumn { column: "gz", .. }),
+            "{err}"
+        );
+        // The words a user reads.
+        assert_eq!(
+            err.to_string(),
+            "recording header (line 1) has no column 'gz' (found: 't_s,ax,ay,az,gx,gy'; expected t_s,ax,ay,az,gx,gy,gz separated by ',', ';' or tabs)"
+        );
         let err = read_csv("ax,ay,az,gx,gy,gz\n1,2,3,4,5,6\n".as_bytes(), None).unwrap_err();
         assert!(matches!(err, RecordingError::NoRate));
     }
