@@ -270,7 +270,7 @@ fn load_imu_tk(input: &Input) -> Result<Loaded, Failure> {
         (None, false) => return Err(Failure::error("--format imu_tk: pass --gyro-scale (counts per rad/s, x,y,z): a gyroscope's scale cannot be read off a session without a known rate (or fit it from the moves: --plan free)")),
     };
     let g = imu_tk::CountScale { zero, per_si };
-    let mut recording = imu_tk::join(&acc, &gyr, &a, &g).map_err(Failure::error)?;
+    let mut recording = imu_tk::join(&acc, &gyr, &a, &g)?;
     check_time(&mut recording, input.rate_hz, &mut notes);
     Ok(Loaded {
         recording,

@@ -89,6 +89,20 @@ impl Failure {
     }
 }
 
+/// io's refusals of an input, reported in their own words as bad input (exit 1,
+/// [`Exit::Error`]). A refusal that is a refused calibration (exit 2) is mapped where it is made.
+macro_rules! input_errors {
+    ($($t:ty),* $(,)?) => {$(
+        impl From<$t> for Failure {
+            fn from(e: $t) -> Failure {
+                Failure::error(e.to_string())
+            }
+        }
+    )*};
+}
+
+input_errors!(crate::io::formats::imu_tk::ImuTkError);
+
 impl From<crate::io::files::SamePath> for Failure {
     fn from(e: crate::io::files::SamePath) -> Failure {
         Failure::error(e.to_string())

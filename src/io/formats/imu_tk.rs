@@ -11,6 +11,69 @@ use crate::io::recording::{BadLine, Recording};
 use nalgebra::{DMatrix, DVector, Vector3};
 use std::io::BufRead;
 
+/// The fewest still windows [`fit_scale`] fits an ellipsoid through.
+pub const MIN_STILL_WINDOWS: usize = 12;
+
+/// Why imu_tk's files could not be read, their counts scaled, or the two paired.
+#[derive(Debug, thiserror::Error)]
+pub enum ImuTkError {
+    /// The file could not be read.
+    #[error("{0}")]
+    Io(#[from] std::io::Error),
+    /// The file has no bytes.
+    #[error("the file is empty: no samples")]
+    Empty,
+    /// Not one line held four numbers.
+    #[error("no usable lines ({skipped} skipped{})", first_skipped(.first))]
+    NoUsableLines {
+        /// Lines skipped (comments and blank lines are not counted).
+        skipped: usize,
+        /// The first of them, with why.
+        first: Option<BadLine>,
+    },
+    /// Too few still windows to fit the accelerometer's counts per m/s².
+    #[error("only {found} still windows found: too few orientations to fit the counts per m/s² (pass --accel-scale)")]
+    TooFewWindows {
+        /// Still windows found.
+        found: usize,
+        /// The fewest the fit takes ([`MIN_STILL_WINDOWS`]).
+        needed: usize,
+    },
+    /// The least-squares solve of the ellipsoid failed (nalgebra's words).
+    #[error("ellipsoid fit: {0}")]
+    Solve(&'static str),
+    /// The fitted quadric is no ellipsoid: the orientations do not span the three axes.
+    #[error("the still orientations do not determine an ellipsoid: too few distinct poses (pass --accel-scale)")]
+    NoEllipsoid,
+    /// The two files hold different numbers of samples.
+    #[error("the accelerometer file has {accel} samples and the gyroscope file {gyro}: they must pair line by line")]
+    Lengths {
+        /// Samples in the accelerometer's file.
+        accel: usize,
+        /// Samples in the gyroscope's file.
+        gyro: usize,
+    },
+    /// A pair of samples whose timestamps disagree (by more than 1 ppm, or 1 µs near zero).
+    #[error("timestamps differ: accelerometer line {accel_line} says {accel_t_s} s, gyroscope line {gyro_line} says {gyro_t_s} s")]
+    Timestamps {
+        /// The line in the accelerometer's file, 1-based.
+        accel_line: usize,
+        /// Its timestamp, s.
+        accel_t_s: f64,
+        /// The line in the gyroscope's file, 1-based.
+        gyro_line: usize,
+        /// Its timestamp, s.
+        gyro_t_s: f64,
+    },
+}
+
+/// `; line N: why` of the first skipped line, or nothing.
+fn first_skipped(first: &Option<BadLine>) -> String {
+    first.as_ref().map_or(String::new(), |b| {
+        format!("; line {}: {}", b.line, b.reason)
+    })
+}
+
 /// Counts to SI, per axis.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CountScale {
@@ -28,6 +91,7 @@ impl CountScale {
 pub const MID_SCALE: f64 = 32768.0;
 
 /// One triad's file: timestamps and counts. Bad lines are skipped and reported.
+#[derive(Clone, Debug)]
 pub struct CountFile {
     pub t_s: Vec<f64>,
     pub counts: Vec<[f64; 3]>,
@@ -37,7 +101,7 @@ pub struct CountFile {
 }
 
 /// Read one count file; a line that is not four numbers (or is over the line limit) is skipped.
-pub fn read_counts<R: BufRead>(reader: R) -> Result<CountFile, String> {
+pub fn read_counts<R: BufRead>(reader: R) -> Result<CountFile, ImuTkError> {
     let mut f = CountFile {
         t_s: Vec::new(),
         counts: Vec::new(),
@@ -47,7 +111,7 @@ pub fn read_counts<R: BufRead>(reader: R) -> Result<CountFile, String> {
     };
     let mut lines = LineReader::new(reader);
     let mut any = false;
-    while let Some((line_no, line)) = lines.next_line().map_err(|e| e.to_string())? {
+    while let Some((line_no, line)) = lines.next_line()? {
         any = true;
         let reason = match line {
             Line::TooLong { start, len } => Some(too_long(start, len)),
@@ -81,13 +145,13 @@ pub fn read_counts<R: BufRead>(reader: R) -> Result<CountFile, String> {
         }
     }
     if !any {
-        return Err("the file is empty: no samples".into());
+        return Err(ImuTkError::Empty);
     }
     if f.t_s.is_empty() {
-        let first = f.bad_lines.first().map_or(String::new(), |b| {
-            format!("; line {}: {}", b.line, b.reason)
+        return Err(ImuTkError::NoUsableLines {
+            skipped: f.skipped,
+            first: f.bad_lines.first().cloned(),
         });
-        return Err(format!("no usable lines ({} skipped{first})", f.skipped));
     }
     Ok(f)
 }
@@ -126,12 +190,12 @@ pub fn still_means(counts: &[[f64; 3]], window: usize) -> Vec<Vector3<f64>> {
 
 /// The axis-aligned ellipsoid `Σ ((m_i − zero_i)/per_si_i)² = g²` through still means, by linear
 /// least squares on `Σ A_i m_i² + B_i m_i = 1`. Needs orientations spread over all three axes.
-pub fn fit_scale(means: &[Vector3<f64>], gravity: f64) -> Result<CountScale, String> {
-    if means.len() < 12 {
-        return Err(format!(
-            "only {} still windows found: too few orientations to fit the counts per m/s² (pass --accel-scale)",
-            means.len()
-        ));
+pub fn fit_scale(means: &[Vector3<f64>], gravity: f64) -> Result<CountScale, ImuTkError> {
+    if means.len() < MIN_STILL_WINDOWS {
+        return Err(ImuTkError::TooFewWindows {
+            found: means.len(),
+            needed: MIN_STILL_WINDOWS,
+        });
     }
     // Centre and scale the counts first: raw 16-bit counts squared span nine decades.
     let centre = means.iter().sum::<Vector3<f64>>() / means.len() as f64;
@@ -152,12 +216,12 @@ pub fn fit_scale(means: &[Vector3<f64>], gravity: f64) -> Result<CountScale, Str
     let x = a
         .svd(true, true)
         .solve(&ones, 1e-12)
-        .map_err(|e| format!("ellipsoid fit: {e}"))?;
+        .map_err(ImuTkError::Solve)?;
     // Σ A_i (m_i − z_i)² = 1 + Σ A_i z_i², z_i = −B_i / 2A_i (in scaled units).
     let z: [f64; 3] = std::array::from_fn(|i| -x[3 + i] / (2.0 * x[i]));
     let rhs = 1.0 + (0..3).map(|i| x[i] * z[i] * z[i]).sum::<f64>();
     if (0..3).any(|i| x[i] <= 0.0) || rhs <= 0.0 {
-        return Err("the still orientations do not determine an ellipsoid: too few distinct poses (pass --accel-scale)".into());
+        return Err(ImuTkError::NoEllipsoid);
     }
     let zero = std::array::from_fn(|i| centre[i] + z[i] * spread);
     // (m − z)² / (per_si g)² sums to one: per_si = spread / (g √(A_i / rhs)).
@@ -171,22 +235,23 @@ pub fn join(
     gyr: &CountFile,
     a: &CountScale,
     g: &CountScale,
-) -> Result<Recording, String> {
+) -> Result<Recording, ImuTkError> {
     if acc.t_s.len() != gyr.t_s.len() {
-        return Err(format!(
-            "the accelerometer file has {} samples and the gyroscope file {}: they must pair line by line",
-            acc.t_s.len(),
-            gyr.t_s.len()
-        ));
+        return Err(ImuTkError::Lengths {
+            accel: acc.t_s.len(),
+            gyro: gyr.t_s.len(),
+        });
     }
     let samples: Vec<Sample> = (0..acc.t_s.len())
         .map(|k| {
             let (ta, tg) = (acc.t_s[k], gyr.t_s[k]);
             if (ta - tg).abs() > 1e-6 * ta.abs().max(1.0) {
-                return Err(format!(
-                    "timestamps differ: accelerometer line {} says {ta} s, gyroscope line {} says {tg} s",
-                    acc.lines[k], gyr.lines[k]
-                ));
+                return Err(ImuTkError::Timestamps {
+                    accel_line: acc.lines[k],
+                    accel_t_s: ta,
+                    gyro_line: gyr.lines[k],
+                    gyro_t_s: tg,
+                });
             }
             Ok(Sample {
                 t_s: ta - acc.t_s[0],
@@ -195,7 +260,7 @@ pub fn join(
                 temp_c: f64::NAN,
             })
         })
-        .collect::<Result<_, String>>()?;
+        .collect::<Result<_, ImuTkError>>()?;
     let mut bad_lines = acc.bad_lines.clone();
     bad_lines.extend(gyr.bad_lines.iter().cloned());
     let mut rec = Recording {
@@ -213,4 +278,31 @@ pub fn join(
         rec.note_line(k, line);
     }
     Ok(rec)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn refusals_carry_their_numbers_and_read_as_before() {
+        let e = read_counts("# only a comment\n1 2 x 4\n".as_bytes()).unwrap_err();
+        assert!(matches!(
+            &e,
+            ImuTkError::NoUsableLines { skipped: 1, first: Some(b) } if b.line == 2
+        ));
+        assert_eq!(
+            e.to_string(),
+            "no usable lines (1 skipped; line 2: expected four numbers t x y z: '1 2 x 4')"
+        );
+        assert!(matches!(read_counts(&b""[..]), Err(ImuTkError::Empty)));
+        let e = fit_scale(&[Vector3::zeros(); 3], 9.81).unwrap_err();
+        assert!(matches!(
+            e,
+            ImuTkError::TooFewWindows {
+                found: 3,
+                needed: 12
+            }
+        ));
+    }
 }
