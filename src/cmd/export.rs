@@ -19,7 +19,7 @@ pub fn render(file: &CalibrationFile, format: ExportFormat) -> Result<String, Fa
     match format {
         ExportFormat::Memscal => file.to_json().map_err(|e| Failure::error(e.to_string())),
         ExportFormat::C => Ok(cheader::write(file)),
-        ExportFormat::Imucal => imucal::write(file).map_err(Failure::error),
+        ExportFormat::Imucal => Ok(imucal::write(file)?),
     }
 }
 

@@ -101,7 +101,10 @@ macro_rules! input_errors {
     )*};
 }
 
-input_errors!(crate::io::formats::imu_tk::ImuTkError);
+input_errors!(
+    crate::io::formats::imu_tk::ImuTkError,
+    crate::io::formats::imucal::ImucalError,
+);
 
 impl From<crate::io::files::SamePath> for Failure {
     fn from(e: crate::io::files::SamePath) -> Failure {

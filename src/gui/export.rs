@@ -122,7 +122,9 @@ pub fn write_files(s: &Session, st: &Settings) -> Result<Vec<String>, String> {
     write(&p.cal, json.as_bytes())?;
     write(
         &p.imucal,
-        crate::io::formats::imucal::write(&file)?.as_bytes(),
+        crate::io::formats::imucal::write(&file)
+            .map_err(|e| e.to_string())?
+            .as_bytes(),
     )?;
     write(
         &p.header,

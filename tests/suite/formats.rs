@@ -493,10 +493,20 @@ fn imucal_precut_session_fits_from_its_parts() {
 fn imucal_section_list_errors_name_the_section() {
     let e = imucal::read_sections(r#"{"x_p": {"start": 10, "end": 5}}"#, 100, 100.0, -360.0)
         .unwrap_err();
-    assert!(e.contains("x_p") && e.contains("10..5"), "{e}");
+    assert!(
+        matches!(&e, imucal::ImucalError::SectionSpan { name, start: 10, end: 5, n_samples: 100 } if name == "x_p"),
+        "{e}"
+    );
+    assert_eq!(
+        e.to_string(),
+        "imucal section list: 'x_p' spans samples 10..5, outside the recording's 100"
+    );
     let e = imucal::read_sections(r#"{"w_p": {"start": 1, "end": 5}}"#, 100, 100.0, -360.0)
         .unwrap_err();
-    assert!(e.contains("w_p"), "{e}");
+    assert!(
+        matches!(&e, imucal::ImucalError::SectionName(s) if s.name == "w_p"),
+        "{e}"
+    );
 }
 
 #[test]

@@ -24,6 +24,159 @@ pub const FORMAT_VERSION: &str = "2.0.0";
 
 type M3 = [[f64; 3]; 3];
 
+/// Why an imucal file could not be written, or read as a calibration, a session or a section
+/// list. Every refusal of a file read names the file's kind ("imucal file", "imucal section
+/// list") and the key or section at fault.
+#[derive(Debug, thiserror::Error)]
+pub enum ImucalError {
+    /// Writing: imucal's file holds both triads, and this calibration's accelerometer is
+    /// marked not calibrated (a gyroscope-only plan).
+    #[error(
+        "imucal's file holds both triads, and this calibration's accelerometer is not calibrated (plan {} has no poses): export --format c or memscal, which mark it",
+        quote_str(.plan)
+    )]
+    AccelNotCalibrated {
+        /// The calibration's plan name.
+        plan: String,
+    },
+    /// Writing: a triad's correction matrix `T` has no inverse, so it has no sensor form `K R`.
+    #[error("the {triad} correction matrix is singular")]
+    SingularCorrection {
+        /// `accelerometer` or `gyroscope`.
+        triad: &'static str,
+    },
+    /// Writing: serde_json could not serialise the file.
+    #[error("{0}")]
+    Serialise(#[source] serde_json::Error),
+    /// Reading: the text is not JSON, or not of imucal's shape (a key missing, a wrong type).
+    #[error("imucal file: {}", clip(&.0.to_string()))]
+    Json(#[source] serde_json::Error),
+    /// Reading: the JSON is an array or a value, not an object.
+    #[error("imucal file: not a JSON object")]
+    NotAnObject,
+    /// Reading: a `_format_version` other than 2.0.0.
+    #[error("imucal file: _format_version {} is not supported (2.0.0 and the unversioned form are)", quote_str(.0))]
+    Version(String),
+    /// Reading: a `cal_type` memscal does not read.
+    #[error("imucal file: cal_type {} is not supported (Ferraris, Turntable)", quote_str(.0))]
+    CalType(String),
+    /// Reading: no `cal_type` key.
+    #[error("imucal file: missing key 'cal_type'")]
+    NoCalType,
+    /// Reading: an element of a matrix or bias that is an infinity or NaN.
+    #[error("imucal file: {key}[{index}] is not finite")]
+    NotFinite {
+        /// The key: `K_a`, `R_a`, `b_a`, `K_g`, `R_g`, `K_ga` or `b_g`.
+        key: &'static str,
+        /// The element's index, row-major for a matrix.
+        index: usize,
+    },
+    /// Reading: an output unit (`acc_unit`, `gyr_unit`) memscal cannot convert to SI.
+    #[error(
+        "imucal file: {key} {} is not a unit memscal knows ({known})",
+        quote_str(.unit.as_deref().unwrap_or("(missing)"))
+    )]
+    UnknownUnit {
+        /// `acc_unit` or `gyr_unit`.
+        key: &'static str,
+        /// The unit the file names; `None` when the key is missing or null.
+        unit: Option<String>,
+        /// The units that key may name.
+        known: &'static str,
+    },
+    /// Reading: `K R` of a triad has no inverse.
+    #[error("imucal file: K_{triad} R_{triad} is singular")]
+    Singular {
+        /// `a` (accelerometer) or `g` (gyroscope), as in the key names.
+        triad: &'static str,
+    },
+    /// Reading: the correction is not a plausible calibration (memscal's sanity limits, or
+    /// only its structure when an input unit had to be assumed).
+    #[error("imucal file refused: {0}")]
+    Refused(#[source] crate::io::calcheck::CalibrationCheck),
+    /// A session: its time is the sample index over the rate, and no rate was given.
+    #[error("an imucal session has no time column: --rate-hz is required")]
+    NoRate,
+    /// A session's table could not be read, or lacks a column.
+    #[error(transparent)]
+    Table(#[from] table::TableError),
+    /// A session where no row held six finite readings within range.
+    #[error("no usable rows ({skipped} skipped)")]
+    NoUsableRows {
+        /// Rows skipped.
+        skipped: usize,
+    },
+    /// A session's `part` column names no section memscal knows.
+    #[error("column 'part', row {row}: {source}")]
+    Part {
+        /// The first row of the run of that name, 1-based, counting rows (not lines).
+        row: usize,
+        /// The name.
+        #[source]
+        source: UnknownSection,
+    },
+    /// A section list that is not JSON of `{"name": {"start": …, "end": …}}`.
+    #[error("imucal section list: {}", clip(&.0.to_string()))]
+    SectionJson(#[source] serde_json::Error),
+    /// A section list naming a section memscal does not know.
+    #[error("imucal section list: {0}")]
+    SectionName(#[source] UnknownSection),
+    /// A section that is empty, reversed, or past the recording's end.
+    #[error("imucal section list: {} spans samples {start}..{end}, outside the recording's {n_samples}", quote_str(.name))]
+    SectionSpan {
+        /// The section's name.
+        name: String,
+        /// Its first sample.
+        start: usize,
+        /// One past its last sample.
+        end: usize,
+        /// Samples in the recording.
+        n_samples: usize,
+    },
+    /// Two sections share samples.
+    #[error("imucal section list: '{first}' ({}..{}) and '{second}' ({}..{}) overlap: each sample may be used once", .first_span.0, .first_span.1, .second_span.0, .second_span.1)]
+    Overlap {
+        /// The section that starts first.
+        first: String,
+        /// Its samples, `start..end`.
+        first_span: (usize, usize),
+        /// The one that starts inside it.
+        second: String,
+        /// Its samples, `start..end`.
+        second_span: (usize, usize),
+    },
+}
+
+/// A section name that is none of imucal's (`x_p` … `z_rot`).
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("section {} is not one of x_p x_a y_p y_a z_p z_a x_rot y_rot z_rot", quote_str(.name))]
+pub struct UnknownSection {
+    /// The name as the file gives it.
+    pub name: String,
+}
+
+/// Why a row of a session is skipped: the reason its [`BadLine`](crate::io::recording::BadLine) gives.
+#[derive(Debug, thiserror::Error)]
+enum RowError {
+    /// A reading or the index is not a finite number.
+    #[error(transparent)]
+    Number(#[from] table::NumberError),
+    /// A reading beyond any sensor's range once in SI: a corrupt field.
+    #[error("{column} = {value:e} is beyond any sensor's range ({si:e} {unit} in SI, the limit is {max:e})")]
+    OutOfRange {
+        /// The column (`acc_x` … `gyr_z`).
+        column: &'static str,
+        /// The value in the file's unit.
+        value: f64,
+        /// The value in SI.
+        si: f64,
+        /// `m/s²` or `rad/s`.
+        unit: &'static str,
+        /// The largest magnitude accepted, in `unit`.
+        max: f64,
+    },
+}
+
 #[allow(non_snake_case)]
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ImucalFile {
@@ -60,10 +213,14 @@ pub fn scale_and_rotation(sensor: &Matrix3<f64>) -> (Matrix3<f64>, Matrix3<f64>)
 }
 
 /// One triad in imucal's terms, the input in `from` units per SI unit (`1/to_si`).
-fn triad(cal: &TriadCalibration, per_si: f64, what: &str) -> Result<(M3, M3, [f64; 3]), String> {
+fn triad(
+    cal: &TriadCalibration,
+    per_si: f64,
+    what: &'static str,
+) -> Result<(M3, M3, [f64; 3]), ImucalError> {
     let sensor = cal
         .raw_from_true()
-        .ok_or_else(|| format!("the {what} correction matrix is singular"))?;
+        .ok_or(ImucalError::SingularCorrection { triad: what })?;
     let bias = -(sensor * cal.offset) * per_si;
     let (k, r) = scale_and_rotation(&sensor);
     Ok((rows(&k), rows(&r), bias.into()))
@@ -72,12 +229,11 @@ fn triad(cal: &TriadCalibration, per_si: f64, what: &str) -> Result<(M3, M3, [f6
 /// imucal JSON for the chosen method of a memscal calibration: accelerometer in and out in m/s²,
 /// gyroscope in and out in deg/s (the units of imucal's own example session). `K_ga` is zero:
 /// memscal does not estimate the gyroscope's sensitivity to specific force.
-pub fn write(file: &CalibrationFile) -> Result<String, String> {
+pub fn write(file: &CalibrationFile) -> Result<String, ImucalError> {
     if !file.accelerometer.is_calibrated() {
-        return Err(format!(
-            "imucal's file holds both triads, and this calibration's accelerometer is not calibrated (plan {} has no poses): export --format c or memscal, which mark it",
-            crate::calib::core::text::quote_str(&file.plan.name)
-        ));
+        return Err(ImucalError::AccelNotCalibrated {
+            plan: file.plan.name.clone(),
+        });
     }
     let accel = file.accelerometer.calibration();
     let gyro = file.gyroscope.calibration();
@@ -108,7 +264,7 @@ pub fn write(file: &CalibrationFile) -> Result<String, String> {
         cal_type: "Ferraris".into(),
         _format_version: FORMAT_VERSION.into(),
     };
-    serde_json::to_string_pretty(&out).map_err(|e| e.to_string())
+    serde_json::to_string_pretty(&out).map_err(ImucalError::Serialise)
 }
 
 /// SI per file unit, or `None` (with the reason) when the file names no unit we know.
@@ -124,9 +280,9 @@ fn gyro_si(unit: &Option<String>) -> Option<f64> {
         .map(GyroUnit::to_si)
 }
 
-fn finite(name: &str, values: &[f64]) -> Result<(), String> {
+fn finite(key: &'static str, values: &[f64]) -> Result<(), ImucalError> {
     match values.iter().position(|v| !v.is_finite()) {
-        Some(k) => Err(format!("imucal file: {name}[{k}] is not finite")),
+        Some(index) => Err(ImucalError::NotFinite { key, index }),
         None => Ok(()),
     }
 }
@@ -134,17 +290,15 @@ fn finite(name: &str, values: &[f64]) -> Result<(), String> {
 /// Read an imucal Ferraris calibration (2.0.0, or the unversioned form with `gyro_unit`) as a
 /// correction on SI readings. An input unit the file does not name is taken as its output unit;
 /// each such assumption comes back as a warning.
-pub fn read(text: &str) -> Result<(Correction, Vec<String>), String> {
+pub fn read(text: &str) -> Result<(Correction, Vec<String>), ImucalError> {
     let text = crate::io::limits::strip_bom(text);
-    let mut v: serde_json::Value =
-        serde_json::from_str(text).map_err(|e| format!("imucal file: {}", clip(&e.to_string())))?;
+    let mut v: serde_json::Value = serde_json::from_str(text).map_err(ImucalError::Json)?;
     let Some(obj) = v.as_object_mut() else {
-        return Err("imucal file: not a JSON object".into());
+        return Err(ImucalError::NotAnObject);
     };
     let mut warnings = Vec::new();
     normalise(obj, &mut warnings)?;
-    let f: ImucalFile =
-        serde_json::from_value(v).map_err(|e| format!("imucal file: {}", clip(&e.to_string())))?;
+    let f: ImucalFile = serde_json::from_value(v).map_err(ImucalError::Json)?;
     for (name, m) in [
         ("K_a", &f.K_a),
         ("R_a", &f.R_a),
@@ -165,7 +319,7 @@ pub fn read(text: &str) -> Result<(Correction, Vec<String>), String> {
         crate::io::calcheck::Scope::Structural
     };
     crate::io::calcheck::check(&correction, crate::calib::plan::STANDARD_GRAVITY, scope)
-        .map_err(|e| format!("imucal file refused: {e}"))?;
+        .map_err(ImucalError::Refused)?;
     Ok((correction, warnings))
 }
 
@@ -174,15 +328,10 @@ pub fn read(text: &str) -> Result<(Correction, Vec<String>), String> {
 fn normalise(
     obj: &mut serde_json::Map<String, serde_json::Value>,
     warnings: &mut Vec<String>,
-) -> Result<(), String> {
+) -> Result<(), ImucalError> {
     match obj.get("_format_version").and_then(|f| f.as_str()) {
         Some(FORMAT_VERSION) => {}
-        Some(other) => {
-            return Err(format!(
-            "imucal file: _format_version {} is not supported (2.0.0 and the unversioned form are)",
-            quote_str(other)
-        ))
-        }
+        Some(other) => return Err(ImucalError::Version(other.to_string())),
         None => {
             // The form before 2.0 spelt gyr_unit "gyro_unit" and had no input units.
             if let Some(u) = obj.remove("gyro_unit") {
@@ -203,31 +352,27 @@ fn normalise(
     }
     match obj.get("cal_type").and_then(|c| c.as_str()) {
         Some("Ferraris") | Some("Turntable") => {}
-        Some(other) => {
-            return Err(format!(
-                "imucal file: cal_type {} is not supported (Ferraris, Turntable)",
-                quote_str(other)
-            ))
-        }
-        None => return Err("imucal file: missing key 'cal_type'".into()),
+        Some(other) => return Err(ImucalError::CalType(other.to_string())),
+        None => return Err(ImucalError::NoCalType),
     }
     Ok(())
 }
 
 /// The correction an imucal file describes, in SI, and whether its input units were named
 /// (an unnamed one is taken as the output unit, said in `warnings`).
-fn correction_of(f: &ImucalFile, warnings: &mut Vec<String>) -> Result<(Correction, bool), String> {
-    let a_out = accel_si(&f.acc_unit).ok_or_else(|| {
-        format!(
-            "imucal file: acc_unit {} is not a unit memscal knows (m/s^2, g, mg)",
-            quote_str(f.acc_unit.as_deref().unwrap_or("(missing)"))
-        )
+fn correction_of(
+    f: &ImucalFile,
+    warnings: &mut Vec<String>,
+) -> Result<(Correction, bool), ImucalError> {
+    let a_out = accel_si(&f.acc_unit).ok_or_else(|| ImucalError::UnknownUnit {
+        key: "acc_unit",
+        unit: f.acc_unit.clone(),
+        known: "m/s^2, g, mg",
     })?;
-    let g_out = gyro_si(&f.gyr_unit).ok_or_else(|| {
-        format!(
-            "imucal file: gyr_unit {} is not a unit memscal knows (deg/s, rad/s)",
-            quote_str(f.gyr_unit.as_deref().unwrap_or("(missing)"))
-        )
+    let g_out = gyro_si(&f.gyr_unit).ok_or_else(|| ImucalError::UnknownUnit {
+        key: "gyr_unit",
+        unit: f.gyr_unit.clone(),
+        known: "deg/s, rad/s",
     })?;
     // A file before 2.0 names no input unit: take it as the output unit, as imucal does when it
     // is asked for no unit check, and say so.
@@ -258,10 +403,10 @@ fn correction_of(f: &ImucalFile, warnings: &mut Vec<String>) -> Result<(Correcti
         g_out,
         &f.gyr_unit,
     );
-    let inverse = |k: &M3, r: &M3, what: &str| {
+    let inverse = |k: &M3, r: &M3, triad: &'static str| {
         (matrix(k) * matrix(r))
             .try_inverse()
-            .ok_or_else(|| format!("imucal file: K_{what} R_{what} is singular"))
+            .ok_or(ImucalError::Singular { triad })
     };
     let ma = inverse(&f.K_a, &f.R_a, "a")?;
     let mg = inverse(&f.K_g, &f.R_g, "g")?;
@@ -306,13 +451,13 @@ pub fn read_session<R: std::io::BufRead>(
     rate_hz: f64,
     units: SessionUnits,
     turn_deg: f64,
-) -> Result<(Recording, Vec<Segment>), String> {
+) -> Result<(Recording, Vec<Segment>), ImucalError> {
     if !(rate_hz.is_finite() && rate_hz > 0.0) {
-        return Err("an imucal session has no time column: --rate-hz is required".into());
+        return Err(ImucalError::NoRate);
     }
-    let mut t = table::read_csv(reader).map_err(|e| e.to_string())?;
+    let mut t = table::read_csv(reader)?;
     let names = ["acc_x", "acc_y", "acc_z", "gyr_x", "gyr_y", "gyr_z"];
-    let cols = t.columns(&names).map_err(|e| e.to_string())?;
+    let cols = t.columns(&names)?;
     let index = t.column("n_samples").or_else(|| t.column("samples"));
     let part = t.column("part");
     let (a, g) = (units.accel.to_si(), units.gyro.to_si());
@@ -330,7 +475,7 @@ pub fn read_session<R: std::io::BufRead>(
                     labels.push(row[p].clone());
                 }
             }
-            Err(why) => t.skip(line, why),
+            Err(why) => t.skip(line, why.to_string()),
         }
     }
     rec.has_time = true;
@@ -339,7 +484,9 @@ pub fn read_session<R: std::io::BufRead>(
     rec.bad_lines = t.bad_lines;
     rec.skipped = t.skipped;
     if rec.samples.is_empty() {
-        return Err(format!("no usable rows ({} skipped)", rec.skipped));
+        return Err(ImucalError::NoUsableRows {
+            skipped: rec.skipped,
+        });
     }
     let sections = sections_from_parts(&labels, rate_hz, turn_deg)?;
     Ok((rec, sections))
@@ -349,19 +496,19 @@ pub fn read_session<R: std::io::BufRead>(
 fn session_row(
     row: &[String],
     cols: &[usize],
-    names: &[&str],
+    names: &[&'static str],
     index: Option<usize>,
     position: usize,
     rate_hz: f64,
     a: f64,
     g: f64,
-) -> Result<Sample, String> {
+) -> Result<Sample, RowError> {
     let mut v = [0.0; 6];
     for (k, (&c, n)) in cols.iter().zip(names).enumerate() {
-        v[k] = table::number(&row[c], n).map_err(|e| e.to_string())?;
+        v[k] = table::number(&row[c], n)?;
     }
     let n = match index {
-        Some(i) => table::number(&row[i], "the sample index").map_err(|e| e.to_string())?,
+        Some(i) => table::number(&row[i], "the sample index")?,
         None => position as f64,
     };
     let s = Sample {
@@ -375,7 +522,7 @@ fn session_row(
 }
 
 /// A value beyond any sensor's range is a corrupt field, named with its value.
-fn in_range(s: &Sample, names: &[&str], v: &[f64; 6]) -> Result<(), String> {
+fn in_range(s: &Sample, names: &[&'static str], v: &[f64; 6]) -> Result<(), RowError> {
     let si = s.accel.iter().chain(s.gyro.iter());
     for (k, x) in si.enumerate() {
         let (max, unit) = if k < 3 {
@@ -384,10 +531,13 @@ fn in_range(s: &Sample, names: &[&str], v: &[f64; 6]) -> Result<(), String> {
             (MAX_GYRO_RADS, "rad/s")
         };
         if x.abs() > max {
-            return Err(format!(
-                "{} = {:e} is beyond any sensor's range ({:e} {unit} in SI, the limit is {max:e})",
-                names[k], v[k], x
-            ));
+            return Err(RowError::OutOfRange {
+                column: names[k],
+                value: v[k],
+                si: *x,
+                unit,
+                max,
+            });
         }
     }
     Ok(())
@@ -400,12 +550,9 @@ pub fn section_kind(
     len: usize,
     rate_hz: f64,
     turn_deg: f64,
-) -> Result<SegmentKind, String> {
-    let unknown = || {
-        format!(
-            "section {} is not one of x_p x_a y_p y_a z_p z_a x_rot y_rot z_rot",
-            quote_str(name)
-        )
+) -> Result<SegmentKind, UnknownSection> {
+    let unknown = || UnknownSection {
+        name: name.to_string(),
     };
     let (axis, what) = name.split_once('_').ok_or_else(unknown)?;
     let up = SignedAxis::from_str(&format!("+{axis}")).map_err(|_| unknown())?;
@@ -429,7 +576,7 @@ pub fn read_sections(
     n_samples: usize,
     rate_hz: f64,
     turn_deg: f64,
-) -> Result<Vec<Segment>, String> {
+) -> Result<Vec<Segment>, ImucalError> {
     #[derive(Deserialize)]
     #[serde(deny_unknown_fields)]
     struct Bounds {
@@ -438,19 +585,19 @@ pub fn read_sections(
     }
     let list: std::collections::BTreeMap<String, Bounds> =
         serde_json::from_str(crate::io::limits::strip_bom(text))
-            .map_err(|e| format!("imucal section list: {}", clip(&e.to_string())))?;
+            .map_err(ImucalError::SectionJson)?;
     let mut out = Vec::new();
     for (name, b) in &list {
         if b.start >= b.end || b.end > n_samples {
-            return Err(format!(
-                "imucal section list: {} spans samples {}..{}, outside the recording's {n_samples}",
-                quote_str(name),
-                b.start,
-                b.end
-            ));
+            return Err(ImucalError::SectionSpan {
+                name: name.clone(),
+                start: b.start,
+                end: b.end,
+                n_samples,
+            });
         }
         let kind = section_kind(name, b.end - b.start, rate_hz, turn_deg)
-            .map_err(|e| format!("imucal section list: {e}"))?;
+            .map_err(ImucalError::SectionName)?;
         out.push(Segment {
             kind,
             start: b.start,
@@ -464,10 +611,12 @@ pub fn read_sections(
                 .find(|(_, x)| x.start == s.start && x.end == s.end)
                 .map_or(String::from("?"), |(n, _)| n.clone())
         };
-        return Err(format!(
-            "imucal section list: '{}' ({}..{}) and '{}' ({}..{}) overlap: each sample may be used once",
-            name(&a), a.start, a.end, name(&b), b.start, b.end
-        ));
+        return Err(ImucalError::Overlap {
+            first: name(&a),
+            first_span: (a.start, a.end),
+            second: name(&b),
+            second_span: (b.start, b.end),
+        });
     }
     Ok(out)
 }
@@ -477,13 +626,18 @@ fn sections_from_parts(
     labels: &[String],
     rate_hz: f64,
     turn_deg: f64,
-) -> Result<Vec<Segment>, String> {
+) -> Result<Vec<Segment>, ImucalError> {
     let mut out = Vec::new();
     let mut start = 0;
     for k in 1..=labels.len() {
         if k == labels.len() || labels[k] != labels[start] {
-            let kind = section_kind(&labels[start], k - start, rate_hz, turn_deg)
-                .map_err(|e| format!("column 'part', row {}: {e}", start + 1))?;
+            let kind =
+                section_kind(&labels[start], k - start, rate_hz, turn_deg).map_err(|source| {
+                    ImucalError::Part {
+                        row: start + 1,
+                        source,
+                    }
+                })?;
             out.push(Segment {
                 kind,
                 start,
@@ -493,4 +647,26 @@ fn sections_from_parts(
         }
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn refusals_name_the_key_and_read_as_before() {
+        let e = read(r#"{"cal_type": "Ferraris", "_format_version": "9.9"}"#).unwrap_err();
+        assert!(matches!(&e, ImucalError::Version(v) if v == "9.9"));
+        assert_eq!(
+            e.to_string(),
+            "imucal file: _format_version '9.9' is not supported (2.0.0 and the unversioned form are)"
+        );
+        assert!(matches!(read("[1]"), Err(ImucalError::NotAnObject)));
+        assert!(matches!(read("{}"), Err(ImucalError::NoCalType)));
+        let e = section_kind("w_p", 10, 100.0, 360.0).unwrap_err();
+        assert_eq!(e.name, "w_p");
+        let parts = ["x_p".to_string(), "q".to_string()];
+        let e = sections_from_parts(&parts, 100.0, 360.0).unwrap_err();
+        assert!(matches!(e, ImucalError::Part { row: 2, .. }), "{e}");
+    }
 }

@@ -43,7 +43,7 @@ pub fn from_text(text: &str) -> Result<Loaded, String> {
         });
     }
     if v.get("cal_type").is_some() {
-        let (correction, warnings) = super::imucal::read(text)?;
+        let (correction, warnings) = super::imucal::read(text).map_err(|e| e.to_string())?;
         return Ok(Loaded {
             correction,
             format: "imucal",
