@@ -104,6 +104,7 @@ macro_rules! input_errors {
 input_errors!(
     crate::io::formats::imu_tk::ImuTkError,
     crate::io::formats::imucal::ImucalError,
+    crate::io::thermalblock::ThermalBlockError,
 );
 
 impl From<crate::io::files::SamePath> for Failure {

@@ -138,7 +138,7 @@ fn triad_table(out: &mut String, t: &ThermalTriad, triad: Triad) {
 /// The thermal model of a loaded memscal file, if it has one.
 pub fn model_of(file: Option<&CalibrationFile>) -> Result<Option<ThermalModel>, Failure> {
     file.and_then(|f| f.thermal.as_ref())
-        .map(|t| t.model().map_err(Failure::error))
+        .map(|t| t.model().map_err(Failure::from))
         .transpose()
 }
 

@@ -434,7 +434,7 @@ impl CalibrationFile {
         crate::io::calcheck::check(&correction, g, crate::io::calcheck::Scope::Sanity)
             .map_err(|e| e.to_string())?;
         if let Some(t) = &self.thermal {
-            let model = t.model()?;
+            let model = t.model().map_err(|e| e.to_string())?;
             crate::io::calcheck::check_thermal(&model, g).map_err(|e| e.to_string())?;
         }
         let mut problems = self

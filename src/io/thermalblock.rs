@@ -13,6 +13,102 @@ use std::collections::BTreeMap;
 /// Larger than any coefficient can be, in SI per °C^k.
 const ABSURD: f64 = 1e6;
 
+/// What is wrong with a `thermal` block read from a file, naming its key (`thermal.gyroscope.std.c_x`).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum ThermalBlockError {
+    /// `range_c` is not a range of temperatures: not finite, reversed, or outside −273.15 … 1000 °C.
+    #[error(
+        "thermal.range_c = [{low}, {high}]: not a temperature range (−273.15 … 1000 °C, low first)"
+    )]
+    Range {
+        /// The first element, °C.
+        low: f64,
+        /// The second element, °C.
+        high: f64,
+    },
+    /// `reference_c` is not finite, or outside −273.15 … 1000 °C.
+    #[error("thermal.reference_c = {0}: not a temperature")]
+    Reference(f64),
+    /// A triad's `unit` is not its SI unit.
+    #[error("{at}.unit = '{unit}': expected {expected}")]
+    Unit {
+        /// The triad's key: `thermal.accelerometer` or `thermal.gyroscope`.
+        at: &'static str,
+        /// The unit the file gives.
+        unit: String,
+        /// The triad's unit: `m/s^2` or `rad/s`.
+        expected: &'static str,
+    },
+    /// A triad's `scope` is neither `full` nor `offset_only`.
+    #[error("{at}.scope = '{scope}': expected full or offset_only")]
+    Scope {
+        /// The triad's key.
+        at: &'static str,
+        /// The scope the file gives.
+        scope: String,
+    },
+    /// An order above what the chamber fit estimates.
+    #[error(
+        "{at}.orders = {}/{}/{}: at most {} (offset), {} (scale), {} (misalignment)",
+        .orders.offset, .orders.scale, .orders.misalignment,
+        MAX_OFFSET_ORDER, MAX_SLOPE_ORDER, MAX_SLOPE_ORDER
+    )]
+    Orders {
+        /// The triad's key.
+        at: &'static str,
+        /// The orders the file gives.
+        orders: Orders,
+    },
+    /// A parameter with no list under `coefficients` or `std`.
+    #[error("{at}.{key}: missing {name}")]
+    Missing {
+        /// The triad's key.
+        at: &'static str,
+        /// `coefficients` or `std`.
+        key: &'static str,
+        /// The parameter (`k_x` … `c_z`).
+        name: &'static str,
+    },
+    /// A list whose length is not its order plus one.
+    #[error("{at}.{key}.{name}: {found} coefficient(s), order {order} needs {}", .order + 1)]
+    Length {
+        /// The triad's key.
+        at: &'static str,
+        /// `coefficients` or `std`.
+        key: &'static str,
+        /// The parameter.
+        name: &'static str,
+        /// Values in the list.
+        found: usize,
+        /// The polynomial order `orders` gives that parameter.
+        order: usize,
+    },
+    /// A value that is not finite or beyond any coefficient (`limit`, SI per °C^k).
+    #[error("{at}.{key}.{name} holds {value:e}: not a coefficient")]
+    Absurd {
+        /// The triad's key.
+        at: &'static str,
+        /// `coefficients` or `std`.
+        key: &'static str,
+        /// The parameter.
+        name: &'static str,
+        /// The first such value.
+        value: f64,
+        /// The largest magnitude accepted.
+        limit: f64,
+    },
+    /// A negative 1σ.
+    #[error("{at}.std.{name} holds {value}: a 1σ is never negative")]
+    NegativeStd {
+        /// The triad's key.
+        at: &'static str,
+        /// The parameter.
+        name: &'static str,
+        /// The first negative value.
+        value: f64,
+    },
+}
+
 /// One triad's thermal model.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
@@ -73,16 +169,14 @@ impl ThermalBlock {
     }
 
     /// The model the block describes, or what is wrong with it (naming the key).
-    pub fn model(&self) -> Result<ThermalModel, String> {
+    pub fn model(&self) -> Result<ThermalModel, ThermalBlockError> {
         let [lo, hi] = self.range_c;
         if !(lo.is_finite() && hi.is_finite() && lo <= hi && lo >= -273.15 && hi <= 1000.0) {
-            return Err(format!(
-                "thermal.range_c = [{lo}, {hi}]: not a temperature range (−273.15 … 1000 °C, low first)"
-            ));
+            return Err(ThermalBlockError::Range { low: lo, high: hi });
         }
         let r = self.reference_c;
         if !(r.is_finite() && (-273.15..=1000.0).contains(&r)) {
-            return Err(format!("thermal.reference_c = {r}: not a temperature"));
+            return Err(ThermalBlockError::Reference(r));
         }
         Ok(ThermalModel {
             reference_c: r,
@@ -101,21 +195,22 @@ impl ThermalBlock {
 impl ThermalTriadBlock {
     /// The coefficients as a model, every list the length its order says, every value finite
     /// and not absurd.
-    fn triad(&self, at: &str, triad: Triad) -> Result<ThermalTriad, String> {
+    fn triad(&self, at: &'static str, triad: Triad) -> Result<ThermalTriad, ThermalBlockError> {
         if self.unit != triad.unit() {
-            return Err(format!(
-                "{at}.unit = '{}': expected {}",
-                self.unit,
-                triad.unit()
-            ));
+            return Err(ThermalBlockError::Unit {
+                at,
+                unit: self.unit.clone(),
+                expected: triad.unit(),
+            });
         }
         let full = match self.scope.as_str() {
             "full" => true,
             "offset_only" => false,
             other => {
-                return Err(format!(
-                    "{at}.scope = '{other}': expected full or offset_only"
-                ))
+                return Err(ThermalBlockError::Scope {
+                    at,
+                    scope: other.to_string(),
+                })
             }
         };
         let o = self.orders;
@@ -123,10 +218,7 @@ impl ThermalTriadBlock {
             || o.scale > MAX_SLOPE_ORDER
             || o.misalignment > MAX_SLOPE_ORDER
         {
-            return Err(format!(
-                "{at}.orders = {}/{}/{}: at most 3 (offset), 1 (scale), 1 (misalignment)",
-                o.offset, o.scale, o.misalignment
-            ));
+            return Err(ThermalBlockError::Orders { at, orders: o });
         }
         let mut m = ThermalTriad {
             orders: o,
@@ -147,8 +239,8 @@ impl ThermalTriadBlock {
             };
             let v = list(&self.coefficients, at, "coefficients", name, order)?;
             let s = list(&self.std, at, "std", name, order)?;
-            if let Some(x) = s.iter().find(|x| **x < 0.0) {
-                return Err(format!("{at}.std.{name} holds {x}: a 1σ is never negative"));
+            if let Some(&value) = s.iter().find(|x| **x < 0.0) {
+                return Err(ThermalBlockError::NegativeStd { at, name, value });
             }
             set(&mut m, p, &v, &s);
         }
@@ -159,23 +251,31 @@ impl ThermalTriadBlock {
 /// The list of `name`, of `order + 1` finite values within [`ABSURD`].
 fn list(
     map: &BTreeMap<String, Vec<f64>>,
-    at: &str,
-    key: &str,
-    name: &str,
+    at: &'static str,
+    key: &'static str,
+    name: &'static str,
     order: usize,
-) -> Result<Vec<f64>, String> {
+) -> Result<Vec<f64>, ThermalBlockError> {
     let v = map
         .get(name)
-        .ok_or_else(|| format!("{at}.{key}: missing {name}"))?;
+        .ok_or(ThermalBlockError::Missing { at, key, name })?;
     if v.len() != order + 1 {
-        return Err(format!(
-            "{at}.{key}.{name}: {} coefficient(s), order {order} needs {}",
-            v.len(),
-            order + 1
-        ));
+        return Err(ThermalBlockError::Length {
+            at,
+            key,
+            name,
+            found: v.len(),
+            order,
+        });
     }
-    if let Some(x) = v.iter().find(|x| !(x.is_finite() && x.abs() <= ABSURD)) {
-        return Err(format!("{at}.{key}.{name} holds {x:e}: not a coefficient"));
+    if let Some(&value) = v.iter().find(|x| !(x.is_finite() && x.abs() <= ABSURD)) {
+        return Err(ThermalBlockError::Absurd {
+            at,
+            key,
+            name,
+            value,
+            limit: ABSURD,
+        });
     }
     Ok(v.clone())
 }
@@ -200,5 +300,63 @@ fn set(m: &mut ThermalTriad, p: usize, v: &[f64], s: &[f64]) {
     if v.len() > 1 {
         m.t1[(i, j)] = v[1];
         m.std_t1[(i, j)] = s[1];
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn triad_block(unit: &str) -> ThermalTriadBlock {
+        ThermalTriadBlock {
+            unit: unit.into(),
+            scope: "full".into(),
+            orders: Orders {
+                offset: 1,
+                scale: 1,
+                misalignment: 0,
+            },
+            coefficients: BTreeMap::new(),
+            std: BTreeMap::new(),
+        }
+    }
+
+    #[test]
+    fn refusals_name_the_key() {
+        let mut b = ThermalBlock {
+            reference_c: 25.0,
+            range_c: [30.0, 10.0],
+            accelerometer: triad_block("m/s^2"),
+            gyroscope: triad_block("rad/s"),
+            residuals: Vec::new(),
+        };
+        let e = b.model().unwrap_err();
+        assert_eq!(
+            e,
+            ThermalBlockError::Range {
+                low: 30.0,
+                high: 10.0
+            }
+        );
+        // The words a user reads.
+        assert_eq!(
+            e.to_string(),
+            "thermal.range_c = [30, 10]: not a temperature range (−273.15 … 1000 °C, low first)"
+        );
+        b.range_c = [10.0, 30.0];
+        assert_eq!(
+            b.model().unwrap_err(),
+            ThermalBlockError::Missing {
+                at: "thermal.accelerometer",
+                key: "coefficients",
+                name: "k_x"
+            }
+        );
+        b.accelerometer.orders.offset = 4;
+        let e = b.model().unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "thermal.accelerometer.orders = 4/1/0: at most 3 (offset), 1 (scale), 1 (misalignment)"
+        );
     }
 }
