@@ -24,6 +24,78 @@ pub const VERSION: u32 = 1;
 /// The highest sample rate a calibration file may state, Hz.
 pub const MAX_SAMPLE_RATE_HZ: f64 = 1e6;
 
+/// Why a calibration file's text is not a file this version reads, naming the key.
+#[derive(Debug, thiserror::Error)]
+pub enum CalfileError {
+    /// Not JSON (serde_json's words, clipped).
+    #[error("calibration file: {}", clip(&.0.to_string()))]
+    Json(#[source] serde_json::Error),
+    /// A `format` other than [`FORMAT`].
+    #[error("calibration file: format is {}, expected '{FORMAT}'", quote_str(.0))]
+    Format(String),
+    /// No `format` key (or not a string).
+    #[error("calibration file: missing key 'format'")]
+    NoFormat,
+    /// A `version` other than [`VERSION`].
+    #[error(
+        "calibration file: version {0} is not supported (this memscal reads version {VERSION})"
+    )]
+    Version(u64),
+    /// No `version` key (or not a whole number).
+    #[error("calibration file: missing key 'version'")]
+    NoVersion,
+    /// A key missing, unknown or of the wrong type; a NaN written as `null` where a number
+    /// belongs reads as `accelerometer.bias[1]: invalid type: null, expected f64`.
+    #[error("calibration file: {}: {}", clip(.path), clip(&.source.to_string()))]
+    Key {
+        /// Where in the document, as `gyroscope.std.k_x` (`.` for the top level).
+        path: String,
+        /// serde_json's words for what is wrong there.
+        #[source]
+        source: serde_json::Error,
+    },
+    /// Well-formed, but its numbers fail [`CalibrationFile::check`].
+    #[error("calibration file refused: {0}")]
+    Refused(#[source] CheckError),
+}
+
+/// What [`CalibrationFile::check`] refuses in a well-formed file, naming the key.
+#[derive(Debug, thiserror::Error)]
+pub enum CheckError {
+    /// The plan's sizes are beyond its limits.
+    #[error("{0}")]
+    Plan(#[from] crate::calib::plan::PlanError),
+    /// `gravity_mps2` outside 9.7 … 9.9 m/s².
+    #[error("gravity_mps2 = {0:e}: local gravity must lie in 9.7 … 9.9 m/s²")]
+    Gravity(f64),
+    /// `sample_rate_hz` not positive, or above `max` ([`MAX_SAMPLE_RATE_HZ`]).
+    #[error("sample_rate_hz = {value:e}: must lie in (0, {max:e}] Hz")]
+    SampleRate {
+        /// The rate the file gives, Hz.
+        value: f64,
+        /// The highest accepted, Hz.
+        max: f64,
+    },
+    /// `metadata.temperature_c` outside −273.15 … 1000 °C.
+    #[error("metadata.temperature_c = {0:e}: not a temperature (−273.15 … 1000 °C)")]
+    Temperature(f64),
+    /// A `method` other than `ls`, `rls` or `ft`.
+    #[error("method = {}: expected ls, rls or ft", quote_str(.0))]
+    Method(String),
+    /// The top-level correction is singular, not finite or beyond the sanity limits.
+    #[error("{0}")]
+    Correction(#[source] crate::io::calcheck::CalibrationCheck),
+    /// The `thermal` block is malformed.
+    #[error("{0}")]
+    Thermal(#[from] crate::io::thermalblock::ThermalBlockError),
+    /// The `thermal` block's model breaks the sanity limits somewhere in its range.
+    #[error("{0}")]
+    ThermalModel(#[source] crate::io::calcheck::CalibrationCheck),
+    /// What is wrong with the triad blocks (top level and `methods`), each naming its key.
+    #[error("{}", crate::io::limits::summarise(.0, "; "))]
+    Blocks(Vec<String>),
+}
+
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Misalignment {
@@ -365,65 +437,55 @@ impl CalibrationFile {
 
     /// Read a file this version wrote; wrong format or version, a missing key or a null where a
     /// number belongs is an error that names it.
-    pub fn from_json(text: &str) -> Result<CalibrationFile, String> {
+    pub fn from_json(text: &str) -> Result<CalibrationFile, CalfileError> {
         let text = crate::io::limits::strip_bom(text);
-        let v: serde_json::Value = serde_json::from_str(text)
-            .map_err(|e| format!("calibration file: {}", clip(&e.to_string())))?;
+        let v: serde_json::Value = serde_json::from_str(text).map_err(CalfileError::Json)?;
         match v.get("format").and_then(|f| f.as_str()) {
             Some(FORMAT) => {}
-            Some(other) => {
-                return Err(format!(
-                    "calibration file: format is {}, expected '{FORMAT}'",
-                    quote_str(other)
-                ))
-            }
-            None => return Err("calibration file: missing key 'format'".into()),
+            Some(other) => return Err(CalfileError::Format(other.to_string())),
+            None => return Err(CalfileError::NoFormat),
         }
         match v.get("version").and_then(|f| f.as_u64()) {
             Some(1) => {}
-            Some(other) => return Err(format!("calibration file: version {other} is not supported (this memscal reads version {VERSION})")),
-            None => return Err("calibration file: missing key 'version'".into()),
+            Some(other) => return Err(CalfileError::Version(other)),
+            None => return Err(CalfileError::NoVersion),
         }
         // The path names the key: `accelerometer.bias[1]: invalid type: null, expected f64`
         // is what a NaN written as null reads back as.
         let file: CalibrationFile = serde_path_to_error::deserialize(v).map_err(|e| {
-            let (path, inner) = (e.path().to_string(), e.inner().to_string());
-            format!("calibration file: {}: {}", clip(&path), clip(&inner))
+            let path = e.path().to_string();
+            CalfileError::Key {
+                path,
+                source: e.into_inner(),
+            }
         })?;
-        file.check()
-            .map_err(|e| format!("calibration file refused: {e}"))?;
+        file.check().map_err(CalfileError::Refused)?;
         Ok(file)
     }
 
     /// The semantic checks of a file read: the plan valid, gravity, rate and temperature
     /// plausible, and the top-level calibration finite, non-singular and within the sanity limits
     /// (what `apply`, `verify` and every export use).
-    pub fn check(&self) -> Result<(), String> {
-        self.plan.validate_sizes().map_err(|e| e.to_string())?;
+    pub fn check(&self) -> Result<(), CheckError> {
+        self.plan.validate_sizes()?;
         let g = self.gravity_mps2;
         if !(9.7..=9.9).contains(&g) {
-            return Err(format!(
-                "gravity_mps2 = {g:e}: local gravity must lie in 9.7 … 9.9 m/s²"
-            ));
+            return Err(CheckError::Gravity(g));
         }
         let r = self.sample_rate_hz;
         if !(r > 0.0 && r <= MAX_SAMPLE_RATE_HZ) {
-            return Err(format!(
-                "sample_rate_hz = {r:e}: must lie in (0, {MAX_SAMPLE_RATE_HZ:e}] Hz"
-            ));
+            return Err(CheckError::SampleRate {
+                value: r,
+                max: MAX_SAMPLE_RATE_HZ,
+            });
         }
         if let Some(t) = self.metadata.temperature_c {
             if !(-273.15..=1000.0).contains(&t) {
-                return Err(format!(
-                    "metadata.temperature_c = {t:e}: not a temperature (−273.15 … 1000 °C)"
-                ));
+                return Err(CheckError::Temperature(t));
             }
         }
         if self.method.parse::<Method>().is_err() {
-            return Err(format!(
-                "method = {}: expected ls, rls or ft",
-                quote_str(&self.method)
-            ));
+            return Err(CheckError::Method(self.method.clone()));
         }
         // The numbers that correct samples first: a singular or absurd `T` is named as such,
         // before the derived fields that then cannot match it.
@@ -432,10 +494,10 @@ impl CalibrationFile {
             self.gyroscope.calibration(),
         );
         crate::io::calcheck::check(&correction, g, crate::io::calcheck::Scope::Sanity)
-            .map_err(|e| e.to_string())?;
+            .map_err(CheckError::Correction)?;
         if let Some(t) = &self.thermal {
-            let model = t.model().map_err(|e| e.to_string())?;
-            crate::io::calcheck::check_thermal(&model, g).map_err(|e| e.to_string())?;
+            let model = t.model()?;
+            crate::io::calcheck::check_thermal(&model, g).map_err(CheckError::ThermalModel)?;
         }
         let mut problems = self
             .accelerometer
@@ -454,7 +516,7 @@ impl CalibrationFile {
         if problems.is_empty() {
             Ok(())
         } else {
-            Err(crate::io::limits::summarise(&problems, "; "))
+            Err(CheckError::Blocks(problems))
         }
     }
 }
@@ -810,5 +872,27 @@ impl ResponseModel {
             std,
             chi2_dof: f.chi2_dof,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_refused_number_is_named_with_its_value() {
+        let text = std::fs::read_to_string("tests/golden/cal.json").unwrap();
+        let mut file = CalibrationFile::from_json(&text).unwrap();
+        file.gravity_mps2 = 1.0;
+        let e = file.check().unwrap_err();
+        assert!(matches!(e, CheckError::Gravity(g) if g == 1.0), "{e}");
+        // The words a user reads.
+        assert_eq!(
+            e.to_string(),
+            "gravity_mps2 = 1e0: local gravity must lie in 9.7 … 9.9 m/s²"
+        );
+        file.gravity_mps2 = 9.81;
+        file.method = "best".into();
+        assert!(matches!(file.check(), Err(CheckError::Method(m)) if m == "best"));
     }
 }

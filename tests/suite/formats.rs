@@ -5,7 +5,7 @@
 //! `target/imucal-venv`); without it they say so and pass, unless MEMSCAL_REQUIRE_IMUCAL is set,
 //! as `.ci/run` sets it.
 
-use memscal::io::calfile::CalibrationFile;
+use memscal::io::calfile::{CalfileError, CalibrationFile};
 use memscal::io::formats::{cheader, imucal, load, schema};
 use nalgebra::{Matrix3, Vector3};
 use std::path::Path;
@@ -80,15 +80,26 @@ fn memscal_json_round_trips_and_is_read_strictly() {
     let mut v: serde_json::Value = serde_json::from_str(&file.to_json().unwrap()).unwrap();
     v["version"] = 2.into();
     let e = CalibrationFile::from_json(&v.to_string()).unwrap_err();
-    assert!(e.contains("version 2"), "{e}");
+    assert!(matches!(e, CalfileError::Version(2)), "{e}");
+    // The words a user reads.
+    assert_eq!(
+        e.to_string(),
+        "calibration file: version 2 is not supported (this memscal reads version 1)"
+    );
     v["version"] = 1.into();
     v["accelerometer"]["bias"][1] = serde_json::Value::Null; // a NaN as serde_json writes it
     let e = CalibrationFile::from_json(&v.to_string()).unwrap_err();
-    assert!(e.contains("accelerometer.bias[1]"), "{e}");
+    assert!(
+        matches!(&e, CalfileError::Key { path, .. } if path == "accelerometer.bias[1]"),
+        "{e}"
+    );
     v["accelerometer"]["bias"][1] = 0.0.into();
     v["gyroscope"].as_object_mut().unwrap().remove("offset");
     let e = CalibrationFile::from_json(&v.to_string()).unwrap_err();
-    assert!(e.contains("gyroscope") && e.contains("offset"), "{e}");
+    assert!(
+        matches!(&e, CalfileError::Key { path, source } if path == "gyroscope" && source.to_string().contains("offset")),
+        "{e}"
+    );
 }
 
 #[test]

@@ -23,7 +23,7 @@ pub fn from_text(text: &str) -> Result<Loaded, String> {
     let v: serde_json::Value = serde_json::from_str(text)
         .map_err(|e| format!("not a calibration file: {}", clip(&e.to_string())))?;
     if v.get("format").is_some() {
-        let file = CalibrationFile::from_json(text)?;
+        let file = CalibrationFile::from_json(text).map_err(|e| e.to_string())?;
         let correction = Correction::new(
             file.accelerometer.calibration(),
             file.gyroscope.calibration(),

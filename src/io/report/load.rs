@@ -15,9 +15,14 @@ pub enum ReportError {
         path: String,
         source: std::io::Error,
     },
-    /// It is not a memscal calibration this version reads (the reader's own words).
-    #[error("{path}: {message}")]
-    Calibration { path: String, message: String },
+    /// It is not a memscal calibration this version reads.
+    #[error("{path}: {source}")]
+    Calibration {
+        /// The calibration file, as given.
+        path: String,
+        /// What the reader refused.
+        source: crate::io::calfile::CalfileError,
+    },
     /// The verification file could not be read.
     #[error("{path}: {source}")]
     Document { path: String, source: DocumentError },
@@ -62,9 +67,9 @@ pub fn page(
         source,
     })?;
     let text = String::from_utf8_lossy(&bytes);
-    let cal = CalibrationFile::from_json(&text).map_err(|message| ReportError::Calibration {
+    let cal = CalibrationFile::from_json(&text).map_err(|source| ReportError::Calibration {
         path: shown.clone(),
-        message,
+        source,
     })?;
     let raw: serde_json::Value =
         serde_json::from_str(crate::io::limits::strip_bom(&text)).unwrap_or_default();
