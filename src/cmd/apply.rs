@@ -18,7 +18,7 @@ pub fn run(
     let mut ins = super::input_paths(input);
     ins.push(("the calibration", cal));
     crate::io::files::check_distinct(&ins, &[("--out", out_path)])?;
-    let loaded = load::from_file(cal).map_err(Failure::error)?;
+    let loaded = load::from_file(cal)?;
     for w in &loaded.warnings {
         let _ = writeln!(out, "warning: {w}");
     }

@@ -105,6 +105,7 @@ input_errors!(
     crate::io::formats::imu_tk::ImuTkError,
     crate::io::formats::imucal::ImucalError,
     crate::io::thermalblock::ThermalBlockError,
+    crate::io::formats::load::LoadFileError,
 );
 
 impl From<crate::io::files::SamePath> for Failure {

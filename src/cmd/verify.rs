@@ -122,7 +122,7 @@ pub fn run(args: &VerifyArgs, out: &mut dyn Write) -> Result<Verification, Failu
     if let Some(g) = args.gravity {
         plan.gravity_mps2 = Some(g);
     }
-    let tol = load::tolerances(args.tolerance.as_deref()).map_err(Failure::error)?;
+    let tol = load::tolerances(args.tolerance.as_deref())?;
     let mut history = check_paths(args)?.history;
     // Read once: what is applied is what the verification file's SHA-256 names.
     let (cal, binding) = crate::io::report::verification::load_calibration(&args.calibration)

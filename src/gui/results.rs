@@ -93,7 +93,8 @@ fn refused(
 fn in_sample(s: &ResultsView, st: &Settings, report: &FitReport) -> Result<Verification, String> {
     let t = st.tolerance_path.trim();
     let tolerances =
-        crate::io::formats::load::tolerances((!t.is_empty()).then(|| std::path::Path::new(t)))?;
+        crate::io::formats::load::tolerances((!t.is_empty()).then(|| std::path::Path::new(t)))
+            .map_err(|e| e.to_string())?;
     let correction = Correction::new(
         report.accel.estimate(st.method).cal,
         report.gyro.estimate(st.method).cal,

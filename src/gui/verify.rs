@@ -34,7 +34,8 @@ impl VerifyState {
     pub fn load(path: &str, tolerance_path: &str) -> Result<VerifyState, String> {
         let (loaded, binding) = verification::load_calibration(Path::new(path))?;
         let t = tolerance_path.trim();
-        let tolerances = load::tolerances((!t.is_empty()).then(|| Path::new(t)))?;
+        let tolerances =
+            load::tolerances((!t.is_empty()).then(|| Path::new(t))).map_err(|e| e.to_string())?;
         Ok(VerifyState {
             correction: loaded.correction,
             source: format!("{path} ({})", loaded.format),

@@ -29,9 +29,9 @@ pub enum ReportError {
     /// It is not a verification of this calibration, or its flags disagree with its numbers.
     #[error(transparent)]
     Binding(#[from] super::verification::BindingError),
-    /// The tolerance file (the loader's words).
+    /// The tolerance file could not be used.
     #[error("{0}")]
-    Tolerance(String),
+    Tolerance(#[source] crate::io::formats::load::LoadFileError),
 }
 
 /// A verification result file (`memscal verify --out`, the wizard's `.verify.json`), bound to
