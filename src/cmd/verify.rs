@@ -125,8 +125,7 @@ pub fn run(args: &VerifyArgs, out: &mut dyn Write) -> Result<Verification, Failu
     let tol = load::tolerances(args.tolerance.as_deref())?;
     let mut history = check_paths(args)?.history;
     // Read once: what is applied is what the verification file's SHA-256 names.
-    let (cal, binding) = crate::io::report::verification::load_calibration(&args.calibration)
-        .map_err(Failure::error)?;
+    let (cal, binding) = crate::io::report::verification::load_calibration(&args.calibration)?;
     for w in &cal.warnings {
         let _ = writeln!(out, "warning: {w}");
     }

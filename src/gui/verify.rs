@@ -32,7 +32,8 @@ pub struct VerifyState {
 impl VerifyState {
     /// A calibration file (memscal or imucal) and a tolerance file (empty: the defaults).
     pub fn load(path: &str, tolerance_path: &str) -> Result<VerifyState, String> {
-        let (loaded, binding) = verification::load_calibration(Path::new(path))?;
+        let (loaded, binding) =
+            verification::load_calibration(Path::new(path)).map_err(|e| e.to_string())?;
         let t = tolerance_path.trim();
         let tolerances =
             load::tolerances((!t.is_empty()).then(|| Path::new(t))).map_err(|e| e.to_string())?;

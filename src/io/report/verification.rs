@@ -5,7 +5,7 @@
 //! whose `pass` flags disagree with its numbers is refused, never shown.
 
 use crate::calib::verify::{Check, CheckKind, Outcome, Tally, Verification};
-use crate::io::formats::load::{self, Loaded};
+use crate::io::formats::load::{self, LoadFileError, Loaded};
 use crate::io::limits::{document_text, MAX_DOCUMENT_BYTES};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -28,20 +28,30 @@ pub struct Binding {
 }
 
 /// A calibration file read once: what is applied and the binding of its very bytes.
-pub fn load_calibration(path: &Path) -> Result<(Loaded, Binding), String> {
-    let shown = path.display();
-    let size = std::fs::metadata(path)
-        .map_err(|e| format!("{shown}: {e}"))?
-        .len();
+pub fn load_calibration(path: &Path) -> Result<(Loaded, Binding), LoadFileError> {
+    let io = |source| LoadFileError::Io {
+        path: path.to_path_buf(),
+        source,
+    };
+    let size = std::fs::metadata(path).map_err(io)?.len();
     if size > MAX_DOCUMENT_BYTES {
-        return Err(format!(
-            "{shown}: {size} bytes, more than a calibration file ({MAX_DOCUMENT_BYTES} at most)"
-        ));
+        return Err(LoadFileError::TooLarge {
+            path: path.to_path_buf(),
+            size,
+            limit: MAX_DOCUMENT_BYTES,
+        });
     }
-    let bytes = std::fs::read(path).map_err(|e| format!("{shown}: {e}"))?;
+    let bytes = std::fs::read(path).map_err(io)?;
     let sha = crate::io::sha::of_bytes(&bytes);
-    let text = document_text(bytes, "calibration file").map_err(|e| format!("{shown}: {e}"))?;
-    let loaded = load::from_text(&text).map_err(|e| format!("{shown}: {e}"))?;
+    let text =
+        document_text(bytes, "calibration file").map_err(|source| LoadFileError::Document {
+            path: path.to_path_buf(),
+            source,
+        })?;
+    let loaded = load::from_text(&text).map_err(|source| LoadFileError::Calibration {
+        path: path.to_path_buf(),
+        source,
+    })?;
     let serial = loaded
         .memscal
         .as_ref()
@@ -282,6 +292,27 @@ fn disagreement(c: &CheckRow) -> Option<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_calibration_too_large_is_refused_before_it_is_read() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("big.json");
+        let size = MAX_DOCUMENT_BYTES + 1;
+        std::fs::File::create(&p).unwrap().set_len(size).unwrap();
+        let e = load_calibration(&p).unwrap_err();
+        assert!(
+            matches!(e, LoadFileError::TooLarge { size: s, limit: MAX_DOCUMENT_BYTES, .. } if s == size),
+            "{e}"
+        );
+        // The words a user reads.
+        assert_eq!(
+            e.to_string(),
+            format!(
+                "{}: 16777217 bytes, more than a calibration file (16777216 at most)",
+                p.display()
+            )
+        );
+    }
 
     fn doc(checks: &str) -> String {
         format!(
