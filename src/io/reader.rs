@@ -170,6 +170,27 @@ pub enum OpenError {
     NotSerial { path: String, reason: String },
 }
 
+/// Why a connection that had opened was lost, or could not be opened again: worded, the
+/// `error` of [`Event::Disconnected`].
+#[derive(Debug, thiserror::Error)]
+pub enum LinkError {
+    /// Opening the port again (at the start on the reader's thread, or after a loss) failed.
+    #[error("{path}: {source}")]
+    Reopen {
+        /// The port's path.
+        path: String,
+        /// serialport's error.
+        #[source]
+        source: serialport::Error,
+    },
+    /// A command for the device could not be written.
+    #[error("writing: {0}")]
+    Write(#[source] std::io::Error),
+    /// A read failed (other than the short timeout): the device vanished, most often.
+    #[error("{0}")]
+    Read(#[source] std::io::Error),
+}
+
 /// Open `path` once as a serial port, or say why it cannot be one.
 pub fn preflight(path: &str, baud: u32) -> Result<OpenPort, OpenError> {
     use std::os::unix::fs::FileTypeExt;
@@ -236,11 +257,14 @@ fn is_terminal(path: &str) -> std::io::Result<bool> {
     Ok(f.is_terminal())
 }
 
-fn open(config: &ReaderConfig) -> Result<Box<dyn serialport::SerialPort>, String> {
+fn open(config: &ReaderConfig) -> Result<Box<dyn serialport::SerialPort>, LinkError> {
     serialport::new(&config.path, config.baud)
         .timeout(READ_TIMEOUT)
         .open()
-        .map_err(|e| format!("{}: {e}", config.path))
+        .map_err(|source| LinkError::Reopen {
+            path: config.path.clone(),
+            source,
+        })
 }
 
 fn run(
@@ -281,13 +305,15 @@ fn run(
                 );
                 match error {
                     Some(e) => {
-                        let _ = events.try_send(Event::Disconnected { error: e });
+                        let error = e.to_string();
+                        let _ = events.try_send(Event::Disconnected { error });
                     }
                     None => break,
                 }
             }
             Err(e) if attempt == 0 => {
-                let _ = events.try_send(Event::Disconnected { error: e });
+                let error = e.to_string();
+                let _ = events.try_send(Event::Disconnected { error });
             }
             Err(_) => {}
         }
@@ -326,7 +352,7 @@ fn pump(
     stop: &AtomicBool,
     start: Instant,
     interval: Duration,
-) -> Option<String> {
+) -> Option<LinkError> {
     let mut buf = vec![0u8; 64 * 1024];
     let mut decoded = Vec::new();
     let mut pending = Batch::default();
@@ -336,7 +362,7 @@ fn pump(
     while !stop.load(Ordering::Relaxed) {
         while let Ok(cmd) = commands.try_recv() {
             if let Err(e) = port.write_all(&cmd) {
-                return Some(format!("writing: {e}"));
+                return Some(LinkError::Write(e));
             }
         }
         match port.read(&mut buf) {
@@ -365,7 +391,7 @@ fn pump(
             Err(e) if e.kind() == ErrorKind::TimedOut || e.kind() == ErrorKind::Interrupted => {}
             Err(e) => {
                 flush(&mut pending, batches, status);
-                return Some(e.to_string());
+                return Some(LinkError::Read(e));
             }
         }
         if last_flush.elapsed() >= interval {
@@ -430,6 +456,25 @@ pub fn list_ports() -> Vec<(String, String)> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_lost_link_reads_as_before() {
+        let e = LinkError::Write(std::io::Error::other("broken pipe"));
+        assert_eq!(e.to_string(), "writing: broken pipe");
+        let config = ReaderConfig::new(
+            "/nonexistent/ttyX",
+            115_200,
+            Protocol::Text(Default::default()),
+        );
+        let Err(e) = open(&config) else {
+            panic!("a port at /nonexistent/ttyX opened")
+        };
+        assert!(
+            matches!(&e, LinkError::Reopen { path, .. } if path == "/nonexistent/ttyX"),
+            "{e}"
+        );
+        assert!(e.to_string().starts_with("/nonexistent/ttyX: "), "{e}");
+    }
 
     #[test]
     fn a_character_device_that_is_no_terminal_is_refused_in_words() {
