@@ -210,7 +210,7 @@ impl HistoryCmd {
     }
 }
 
-fn since(s: &str) -> Result<String, String> {
+fn since(s: &str) -> Result<String, super::ValueError> {
     super::history::parse_since(s)
 }
 

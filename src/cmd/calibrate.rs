@@ -385,7 +385,7 @@ impl<'a> Live<'a> {
 
 /// A wait in seconds: finite, at least a tenth of a second, at most a week (`nan` would never
 /// time out).
-fn timeout_s(s: &str) -> Result<f64, String> {
+fn timeout_s(s: &str) -> Result<f64, super::ValueError> {
     super::parse::number_in(s, 0.1, 7.0 * 86_400.0, "seconds")
 }
 

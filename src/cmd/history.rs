@@ -97,7 +97,7 @@ pub struct HistoryArgs {
 }
 
 /// `2026-01-01` or `2026-01-01T08:00:00Z` (any offset) as the history's UTC text.
-pub fn parse_since(s: &str) -> Result<String, String> {
+pub fn parse_since(s: &str) -> Result<String, super::ValueError> {
     let t = s.trim();
     if let Ok(d) = chrono::NaiveDate::parse_from_str(t, "%Y-%m-%d") {
         return Ok(format!("{}T00:00:00Z", d.format("%Y-%m-%d")));
@@ -108,13 +108,7 @@ pub fn parse_since(s: &str) -> Result<String, String> {
                 .format("%Y-%m-%dT%H:%M:%SZ")
                 .to_string()
         })
-        .map_err(|_| {
-            let shown: String = t.chars().take(40).collect();
-            format!(
-                "'{}' is not a date (YYYY-MM-DD) or an RFC 3339 time",
-                shown.escape_debug()
-            )
-        })
+        .map_err(|_| super::ValueError::NotADate(s.to_string()))
 }
 
 /// A history error of `memscal history` (exit 1): it only reads, so no `--no-history` advice.
@@ -385,7 +379,10 @@ mod tests {
             parse_since("2026-01-01T09:00:00+01:00").unwrap(),
             "2026-01-01T08:00:00Z"
         );
-        assert!(parse_since("yesterday").unwrap_err().contains("not a date"));
+        assert_eq!(
+            parse_since(" yesterday").unwrap_err(),
+            crate::cmd::ValueError::NotADate(" yesterday".into())
+        );
     }
 
     #[test]

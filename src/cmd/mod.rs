@@ -22,6 +22,7 @@ pub mod thermal;
 pub mod verify;
 
 use crate::calib::plan::Plan;
+pub use parse::ValueError;
 use std::path::Path;
 
 /// The binary's exit codes, the one table (README, "Exit codes").
