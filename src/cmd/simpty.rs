@@ -37,30 +37,40 @@ pub struct PtyArgs {
     pub truth: Option<PathBuf>,
 }
 
-/// A text command from the terminal, or why it is not one.
-pub fn parse_command(line: &str) -> Result<Option<Control>, String> {
+/// Why a line from the terminal is no command (printed, and the line ignored).
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum CommandError {
+    /// `POSE` or `MOUNT` with no signed axis after it (the axis parser's words).
+    #[error("{0}")]
+    Axis(String),
+    /// `RATE` with no number of °/s after it.
+    #[error("RATE needs a rate in °/s, not '{0}'")]
+    Rate(String),
+    /// A verb that is none of the commands.
+    #[error("unknown command '{0}' (POSE, MOUNT, RATE, FACE, FLIP, SCRIPT, QUIT)")]
+    Unknown(String),
+}
+
+/// A text command from the terminal (`None` for a blank line), or why it is not one.
+pub fn parse_command(line: &str) -> Result<Option<Control>, CommandError> {
     let mut words = line.split_whitespace();
     let Some(verb) = words.next() else {
         return Ok(None);
     };
     let arg = words.next().unwrap_or("");
-    let axis = |a: &str| a.parse::<SignedAxis>();
+    let axis = |a: &str| a.parse::<SignedAxis>().map_err(CommandError::Axis);
     Ok(Some(match verb.to_ascii_uppercase().as_str() {
         "POSE" => Control::Sim(Command::Pose(axis(arg)?)),
         "MOUNT" => Control::Sim(Command::Mount(axis(arg)?)),
         "RATE" => Control::Sim(Command::Rate(
             arg.parse()
-                .map_err(|_| format!("RATE needs a rate in °/s, not '{arg}'"))?,
+                .map_err(|_| CommandError::Rate(arg.to_string()))?,
         )),
         "FACE" => Control::Sim(Command::FreeMove { clip_gyro: false }),
         "FLIP" => Control::Sim(Command::FreeMove { clip_gyro: true }),
         "SCRIPT" => Control::Script,
         "QUIT" => Control::Quit,
-        _ => {
-            return Err(format!(
-                "unknown command '{verb}' (POSE, MOUNT, RATE, FACE, FLIP, SCRIPT, QUIT)"
-            ))
-        }
+        _ => return Err(CommandError::Unknown(verb.to_string())),
     }))
 }
 
@@ -255,5 +265,28 @@ impl Drop for PtyLink {
         if std::fs::read_link(&self.link).is_ok_and(|t| t == self.target) {
             let _ = std::fs::remove_file(&self.link);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn commands_and_why_a_line_is_none() {
+        assert_eq!(parse_command("  "), Ok(None));
+        assert_eq!(parse_command("quit"), Ok(Some(Control::Quit)));
+        let e = parse_command("RATE fast").unwrap_err();
+        assert_eq!(e, CommandError::Rate("fast".into()));
+        // The words a user reads.
+        assert_eq!(e.to_string(), "RATE needs a rate in °/s, not 'fast'");
+        assert!(matches!(
+            parse_command("POSE w"),
+            Err(CommandError::Axis(_))
+        ));
+        assert_eq!(
+            parse_command("JUMP 3"),
+            Err(CommandError::Unknown("JUMP".into()))
+        );
     }
 }
