@@ -116,7 +116,7 @@ fn kept_recording(mut f: Failure, args: &CalibrateArgs) -> Failure {
     let Some(rec) = &args.link.record else {
         return f;
     };
-    if f.message.contains("a write failed") || !rec.exists() {
+    if f.tells_recording || !rec.exists() {
         return f;
     }
     f.message.push_str(&format!(
@@ -208,7 +208,7 @@ pub fn capture(
         }
         if let (Some(r), Some(path)) = (&recorder, &args.record) {
             if let Some(why) = r.failure() {
-                break Err(Failure::error(recording_failed(
+                break Err(Failure::recording_failed(recording_failed(
                     path,
                     &r.written(),
                     &why,
@@ -233,7 +233,7 @@ pub fn capture(
             Ok(n) => live.say(format!("recording {}: {n} samples written", path.display())),
             Err(e) if outcome.is_ok() => {
                 let why = e.to_string();
-                return Err(Failure::error(recording_failed(
+                return Err(Failure::recording_failed(recording_failed(
                     path, &held, &why, &live, plan,
                 )));
             }
@@ -482,7 +482,7 @@ fn calibrate_free(args: &CalibrateArgs, plan: &Plan, out: &mut dyn Write) -> Res
         if let (Some(r), Some(path)) = (&recorder, &args.link.record) {
             if let Some(why) = r.failure() {
                 let held = r.written();
-                break Err(Failure::error(format!(
+                break Err(Failure::recording_failed(format!(
                     "recording {p}: a write failed ({why}): the capture is stopped.\n{p} holds {n} samples ({s:.1} s, whole lines), {w} still window(s).\nFree some space or record on another disk and run the session again; `memscal fit {p} --plan {plan} --out CAL.json` fits what it holds",
                     p = path.display(),
                     n = held.samples,

@@ -61,6 +61,9 @@ pub struct Failure {
     pub code: Exit,
     /// What went wrong, in words, for standard error.
     pub message: String,
+    /// The message already says what the session's recording holds and how to fit it (a
+    /// write to it failed): `calibrate` adds nothing on the recording kept.
+    pub tells_recording: bool,
 }
 
 impl Failure {
@@ -81,11 +84,20 @@ impl Failure {
         };
         Failure::new(code, format!("writing {}: {e}", path.display()))
     }
+    /// A write to the session's recording that failed mid-capture (exit 1): `message` says
+    /// what the file holds and how to go on.
+    pub fn recording_failed(message: impl Into<String>) -> Failure {
+        Failure {
+            tells_recording: true,
+            ..Failure::error(message)
+        }
+    }
     /// Any other outcome of the table.
     pub fn new(code: Exit, message: impl Into<String>) -> Failure {
         Failure {
             code,
             message: message.into(),
+            tells_recording: false,
         }
     }
 }
