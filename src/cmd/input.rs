@@ -180,17 +180,15 @@ fn need<'a>(p: &'a Option<PathBuf>, what: &str) -> Result<&'a PathBuf, Failure> 
 }
 
 /// Parse `415,413,415` (counts per SI unit, x y z).
-pub fn parse_scale(s: &str) -> Result<[f64; 3], String> {
+pub fn parse_scale(s: &str) -> Result<[f64; 3], super::ValueError> {
     let v: Vec<f64> = s
         .split(',')
         .map(|p| p.trim().parse::<f64>())
         .collect::<Result<_, _>>()
-        .map_err(|_| format!("scale '{s}': expected three numbers x,y,z"))?;
+        .map_err(|_| super::ValueError::ScaleNotNumbers(s.to_string()))?;
     match v.as_slice() {
         [x, y, z] if v.iter().all(|c| c.is_finite() && *c > 0.0) => Ok([*x, *y, *z]),
-        _ => Err(format!(
-            "scale '{s}': expected three positive numbers x,y,z"
-        )),
+        _ => Err(super::ValueError::ScaleNotThree(s.to_string())),
     }
 }
 
@@ -285,4 +283,29 @@ fn estimate_window(t: &[f64]) -> usize {
     let span = t.last().copied().unwrap_or(0.0) - t.first().copied().unwrap_or(0.0);
     let rate = (t.len().saturating_sub(1)) as f64 / span.max(1e-9);
     ((rate * 0.5) as usize).max(10)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_scale_is_three_positive_numbers() {
+        assert_eq!(parse_scale("415, 413,415"), Ok([415.0, 413.0, 415.0]));
+        let e = parse_scale("415,x,415").unwrap_err();
+        assert_eq!(
+            e,
+            crate::cmd::ValueError::ScaleNotNumbers("415,x,415".into())
+        );
+        // The words a user reads (after the option's name).
+        assert_eq!(
+            e.to_string(),
+            "scale '415,x,415': expected three numbers x,y,z"
+        );
+        assert!(matches!(
+            parse_scale("1,2"),
+            Err(crate::cmd::ValueError::ScaleNotThree(_))
+        ));
+        assert!(parse_scale("1,-2,3").is_err());
+    }
 }

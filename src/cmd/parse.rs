@@ -25,6 +25,12 @@ pub enum ValueError {
     /// A rate of zero or below.
     #[error("a rate must be positive")]
     NotPositive(f64),
+    /// A per-axis scale (`--accel-scale`, `--gyro-scale`) that is not numbers between commas.
+    #[error("scale '{0}': expected three numbers x,y,z")]
+    ScaleNotNumbers(String),
+    /// A per-axis scale of another count than three, or with one not finite and positive.
+    #[error("scale '{0}': expected three positive numbers x,y,z")]
+    ScaleNotThree(String),
     /// `--since` that is neither a date nor an RFC 3339 time.
     #[error("'{}' is not a date (YYYY-MM-DD) or an RFC 3339 time", shown(.0.trim()))]
     NotADate(String),
