@@ -22,6 +22,7 @@ pub mod thermal;
 pub mod verify;
 
 use crate::calib::plan::Plan;
+pub use parse::ValueError;
 use std::path::Path;
 
 /// The binary's exit codes, the one table (README, "Exit codes").
@@ -60,6 +61,9 @@ pub struct Failure {
     pub code: Exit,
     /// What went wrong, in words, for standard error.
     pub message: String,
+    /// The message already says what the session's recording holds and how to fit it (a
+    /// write to it failed): `calibrate` adds nothing on the recording kept.
+    pub tells_recording: bool,
 }
 
 impl Failure {
@@ -80,14 +84,42 @@ impl Failure {
         };
         Failure::new(code, format!("writing {}: {e}", path.display()))
     }
+    /// A write to the session's recording that failed mid-capture (exit 1): `message` says
+    /// what the file holds and how to go on.
+    pub fn recording_failed(message: impl Into<String>) -> Failure {
+        Failure {
+            tells_recording: true,
+            ..Failure::error(message)
+        }
+    }
     /// Any other outcome of the table.
     pub fn new(code: Exit, message: impl Into<String>) -> Failure {
         Failure {
             code,
             message: message.into(),
+            tells_recording: false,
         }
     }
 }
+
+/// io's refusals of an input, reported in their own words as bad input (exit 1,
+/// [`Exit::Error`]). A refusal that is a refused calibration (exit 2) is mapped where it is made.
+macro_rules! input_errors {
+    ($($t:ty),* $(,)?) => {$(
+        impl From<$t> for Failure {
+            fn from(e: $t) -> Failure {
+                Failure::error(e.to_string())
+            }
+        }
+    )*};
+}
+
+input_errors!(
+    crate::io::formats::imu_tk::ImuTkError,
+    crate::io::formats::imucal::ImucalError,
+    crate::io::thermalblock::ThermalBlockError,
+    crate::io::formats::load::LoadFileError,
+);
 
 impl From<crate::io::files::SamePath> for Failure {
     fn from(e: crate::io::files::SamePath) -> Failure {
