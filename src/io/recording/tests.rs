@@ -1,0 +1,202 @@
+//! The recording reader and writer against hand-made files.
+
+/// A recording with every kind of line a file can hold: timed or not, blank lines, garbage,
+/// a line over the length limit, a wrong field count.
+fn awkward_file(dir: &std::path::Path, timed: bool) -> std::path::PathBuf {
+    let mut text = String::from(if timed {
+        "t_s,ax,ay,az,gx,gy,gz,temp_c,table_dps\n"
+    } else {
+        "ax;ay;az;gx;gy;gz\n"
+    });
+    for k in 0..6000 {
+        let v = k as f64 * 1e-3;
+        if timed {
+            text += &format!(
+                "{},{v},{},{},0.1,0.2,{},25.5,{}\n",
+                k as f64 * 0.01,
+                -v,
+                9.8,
+                v,
+                k % 7
+            );
+        } else {
+            text += &format!("{v};{};9.8;0.1;0.2;{v}\n", -v);
+        }
+        match k % 997 {
+            13 => text += "\n\n",
+            101 => text += "garbage,1,2\n",
+            555 => text += &"x".repeat(70_000),
+            556 => text += "\n",
+            _ => {}
+        }
+    }
+    let path = dir.join(if timed { "timed.csv" } else { "untimed.csv" });
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+#[test]
+fn a_file_read_in_parallel_chunks_equals_one_pass() {
+    let dir = tempfile::tempdir().unwrap();
+    for timed in [true, false] {
+        let path = awkward_file(dir.path(), timed);
+        let rate = (!timed).then_some(100.0);
+        let one = read_csv(
+            std::io::BufReader::new(std::fs::File::open(&path).unwrap()),
+            rate,
+        )
+        .unwrap();
+        assert!(one.skipped > 10, "{}", one.skipped);
+        let size = std::fs::metadata(&path).unwrap().len();
+        for parts in 2..=7 {
+            let file = std::fs::File::open(&path).unwrap();
+            let many = read_csv_parallel(&path, file, size, parts, rate).unwrap();
+            assert_eq!(many.samples.len(), one.samples.len(), "{parts} parts");
+            let bits = |s: &Sample| {
+                [
+                    s.t_s, s.accel.x, s.accel.y, s.accel.z, s.gyro.x, s.gyro.y, s.gyro.z, s.temp_c,
+                ]
+                .map(f64::to_bits)
+            };
+            let differ =
+                (0..one.samples.len()).find(|&k| bits(&many.samples[k]) != bits(&one.samples[k]));
+            assert_eq!(differ, None, "first different sample, {parts} parts");
+            assert_eq!(many.skipped, one.skipped);
+            assert_eq!(many.table_dps, one.table_dps);
+            assert_eq!(many.bad_lines, one.bad_lines);
+            for k in 0..one.samples.len() {
+                assert_eq!(many.line_of(k), one.line_of(k), "sample {k}, {parts} parts");
+            }
+        }
+    }
+}
+
+use super::*;
+
+#[test]
+fn reads_any_column_order_and_skips_bad_lines() {
+    let text = "gx,gy,gz,t,ax,ay,az,extra\n\
+                0.1,0.2,0.3,0.0,1,2,3,x\n\
+                0.1,0.2,0.3,0.01,1,2,3,9\n\
+                0.1,NaN,0.3,0.02,1,2,3,9\n\
+                0.1,0.2\n\
+                \u{1}\u{2}garbage\n\
+                0.4,0.5,0.6,0.03,4,5,6,9\n";
+    let rec = read_csv(text.as_bytes(), None).unwrap();
+    assert_eq!(
+        rec.samples.len(),
+        3,
+        "a non-number in an unused column does not matter"
+    );
+    assert_eq!(rec.samples[2].accel, Vector3::new(4.0, 5.0, 6.0));
+    assert_eq!(rec.samples[2].gyro, Vector3::new(0.4, 0.5, 0.6));
+    assert_eq!(rec.skipped, 3);
+    let lines: Vec<usize> = rec.bad_lines.iter().map(|b| b.line).collect();
+    assert_eq!(lines, vec![4, 5, 6]);
+    assert!(
+        rec.bad_lines[0].reason.contains("not finite"),
+        "{:?}",
+        rec.bad_lines[0]
+    );
+}
+
+#[test]
+fn semicolons_tabs_ranges_and_line_numbers() {
+    let text =
+        "\u{feff}t_s;ax;ay;az;gx;gy;gz\n0;1;2;3;4;5;6\n\n0.01;1e308;2;3;4;5;6\n0.02;1;2;3;4;5;6\n";
+    let rec = read_csv(text.as_bytes(), None).unwrap();
+    assert_eq!(rec.samples.len(), 2);
+    assert_eq!(rec.bad_lines[0].line, 4);
+    assert_eq!(
+        rec.bad_lines[0].reason,
+        "field 2 (ax) = 1e308 is beyond any sensor's range (|ax| ≤ 1e4 m/s²)"
+    );
+    // Sample 1 comes from line 5, after a blank and a skipped line.
+    assert_eq!((rec.line_of(0), rec.line_of(1)), (2, 5));
+    let tabs = text.replace(';', "\t");
+    assert_eq!(read_csv(tabs.as_bytes(), None).unwrap().samples.len(), 2);
+    let err = read_csv(&b""[..], None).unwrap_err();
+    assert!(matches!(err, RecordingError::EmptyFile), "{err}");
+}
+
+#[test]
+fn time_warnings_name_lines() {
+    let mut text = String::from("t_s,ax,ay,az,gx,gy,gz\n");
+    for k in 0..100 {
+        let t = if k == 50 { 0.49 } else { k as f64 * 0.01 };
+        text.push_str(&format!("{t},0,0,9.8,0,0,0\n"));
+    }
+    let rec = read_csv(text.as_bytes(), None).unwrap();
+    let w = rec.time_warnings();
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!(
+        w[0].contains("1 duplicated timestamp(s) (line 52 (0.49 s after 0.49 s))"),
+        "{w:?}"
+    );
+}
+
+/// A time of 1e308 is named as one number, not as its 309 digits.
+#[test]
+fn a_huge_time_is_printed_in_exponent_form() {
+    let mut text = String::from("t_s,ax,ay,az,gx,gy,gz\n");
+    for k in 0..100 {
+        let t = if k == 50 { 1e308 } else { k as f64 * 0.01 };
+        text.push_str(&format!("{t:e},0,0,9.8,0,0,0\n"));
+    }
+    let rec = read_csv(text.as_bytes(), None).unwrap();
+    let w = rec.time_warnings().join("\n");
+    assert!(w.contains("1.000000e308 s"), "{w}");
+    assert!(w.len() < 600, "{w}");
+}
+
+#[test]
+fn header_errors_name_the_column() {
+    let err = read_csv("t_s,ax,ay,az,gx,gy\n".as_bytes(), None).unwrap_err();
+    assert!(
+        matches!(err, RecordingError::MissingColumn { column: "gz", .. }),
+        "{err}"
+    );
+    // The words a user reads.
+    assert_eq!(
+        err.to_string(),
+        "recording header (line 1) has no column 'gz' (found: 't_s,ax,ay,az,gx,gy'; expected t_s,ax,ay,az,gx,gy,gz separated by ',', ';' or tabs)"
+    );
+    let err = read_csv("ax,ay,az,gx,gy,gz\n1,2,3,4,5,6\n".as_bytes(), None).unwrap_err();
+    assert!(matches!(err, RecordingError::NoRate));
+}
+
+#[test]
+fn writes_and_reads_back_exactly() {
+    let s = Sample {
+        t_s: 0.005,
+        accel: Vector3::new(9.80665, -1e-17, 0.1 + 0.2),
+        gyro: Vector3::new(-3.0e-5, 1.0 / 3.0, 5.0),
+        temp_c: 25.125,
+    };
+    let mut w = CsvWriter::new(Vec::new(), true).unwrap();
+    w.write(&s).unwrap();
+    let bytes = w.into_inner();
+    let rec = read_csv(&bytes[..], None).unwrap();
+    assert_eq!(rec.samples, vec![s]);
+    assert!(rec.has_temperature);
+}
+
+#[test]
+fn live_recordings_with_empty_optional_fields_read_back() {
+    let mut w = CsvWriter::with_device_time(Vec::new(), true).unwrap();
+    let s = Sample {
+        t_s: 1.0,
+        accel: Vector3::new(1.0, 2.0, 3.0),
+        gyro: Vector3::zeros(),
+        temp_c: f64::NAN,
+    };
+    w.write_with_device_time(&s, f64::NAN).unwrap();
+    w.write_with_device_time(&Sample { temp_c: 20.5, ..s }, 123.25)
+        .unwrap();
+    let bytes = w.into_inner();
+    assert!(String::from_utf8_lossy(&bytes).contains("1.0,1.0,2.0,3.0,0.0,0.0,0.0,,\n"));
+    let rec = read_csv(&bytes[..], None).unwrap();
+    assert_eq!(rec.samples.len(), 2);
+    assert!(rec.samples[0].temp_c.is_nan());
+    assert_eq!(rec.samples[1].temp_c, 20.5);
+}
