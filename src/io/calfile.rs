@@ -19,7 +19,10 @@ use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 
+/// The `format` key of every calibration file: what tells a memscal file from imucal's
+/// (`cal_type`) or any other JSON.
 pub const FORMAT: &str = "memscal-calibration";
+/// The `version` this memscal writes and reads; another is refused naming it.
 pub const VERSION: u32 = 1;
 /// The highest sample rate a calibration file may state, Hz.
 pub const MAX_SAMPLE_RATE_HZ: f64 = 1e6;
@@ -96,14 +99,22 @@ pub enum CheckError {
     Blocks(Vec<String>),
 }
 
+/// The six off-diagonal entries of a triad's `T`, keyed `m_ij` = row i (corrected axis), column j
+/// (raw axis): how much of raw axis j leaks into corrected axis i, dimensionless.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Misalignment {
+    /// `T[0][1]`: raw y in corrected x.
     pub xy: f64,
+    /// `T[0][2]`: raw z in corrected x.
     pub xz: f64,
+    /// `T[1][0]`: raw x in corrected y.
     pub yx: f64,
+    /// `T[1][2]`: raw z in corrected y.
     pub yz: f64,
+    /// `T[2][0]`: raw x in corrected z.
     pub zx: f64,
+    /// `T[2][1]`: raw y in corrected z.
     pub zy: f64,
 }
 
@@ -111,7 +122,9 @@ pub struct Misalignment {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct TriadBlock {
+    /// The SI unit of the readings and of `c`: `"m/s^2"` (accelerometer) or `"rad/s"` (gyroscope).
     pub unit: String,
+    /// The method that estimated this block: `ls`, `rls` or `ft`.
     pub method: String,
     /// "full", "offset_only" when only the offset was estimated (T = I held fixed), or
     /// "not_calibrated" for a triad the plan does not calibrate (the accelerometer of a gyro-only
@@ -143,6 +156,8 @@ fn rows(m: &Matrix3<f64>) -> [[f64; 3]; 3] {
 }
 
 impl TriadBlock {
+    /// The block of one method's estimate of a fitted triad, its residual RMS over the plan's
+    /// segments.
     pub fn new(fit: &TriadFit, est: &Estimate, method: Method, plan: &Plan) -> TriadBlock {
         let residuals = fit.residuals_of(est, plan);
         let mut block = TriadBlock::from_estimate(fit.triad, est, quality::overall_rms(&residuals));
@@ -150,6 +165,7 @@ impl TriadBlock {
         block
     }
 
+    /// `T` and `c` as the correction applied to samples (the derived sensor-form fields are not read).
     pub fn calibration(&self) -> TriadCalibration {
         let t = Matrix3::from_fn(|i, j| self.correction_matrix[i][j]);
         TriadCalibration {
@@ -159,36 +175,53 @@ impl TriadBlock {
     }
 }
 
+/// One method's result for both triads: an entry of `methods`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Pair {
+    /// The accelerometer's block.
     pub accelerometer: TriadBlock,
+    /// The gyroscope's block.
     pub gyroscope: TriadBlock,
 }
 
+/// A segment the fit used, with its time span in the recording.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct SegmentRecord {
+    /// What the segment is (a pose, or a rate step with its mounting and rate) and its samples
+    /// `start..end` (indices into the recording, end exclusive).
     #[serde(flatten)]
     pub segment: Segment,
+    /// Time of its first sample, s (the recording's clock); NaN when the samples are not at hand.
     pub start_s: f64,
+    /// Time of its last sample, s.
     pub end_s: f64,
 }
 
+/// How well one triad's fit explains its segments, and how the methods agree.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct TriadQuality {
+    /// Each segment's residual: mean and RMS per axis, the norm error of a pose, the rate error of
+    /// a rate step.
     pub segments: Vec<SegmentResidual>,
     /// `|θ_method − θ_LS| / σ_LS` per parameter.
     pub agreement_rls: BTreeMap<String, f64>,
+    /// `|θ_FT − θ_LS| / σ_LS` per parameter, keyed `k_x … c_z`.
     pub agreement_ft: BTreeMap<String, f64>,
     /// Frequency bins the FT method used, and the peak bin of each axis.
     pub ft_bins: Vec<usize>,
+    /// The peak bin of each axis (x, y, z) among `ft_bins`.
     pub ft_peak_bins: [usize; 3],
 }
 
+/// The fit's quality figures (`quality` in the file).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Quality {
+    /// The accelerometer's segment residuals and method agreement.
     pub accelerometer: TriadQuality,
+    /// The gyroscope's.
     pub gyroscope: TriadQuality,
+    /// Every warning the fit printed, in words.
     pub warnings: Vec<String>,
     /// A free session's figures, windows and moves (absent for the six-pose plans).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -219,9 +252,13 @@ pub struct FreeQuality {
 /// One still window of a free session.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct WindowRecord {
+    /// Its first sample, an index into the recording.
     pub start: usize,
+    /// One past its last sample.
     pub end: usize,
+    /// Time of its first sample, s.
     pub start_s: f64,
+    /// Time of its last sample, s.
     pub end_s: f64,
     /// `|T ū + c| − g`, m/s².
     pub norm_error: f64,
@@ -230,9 +267,13 @@ pub struct WindowRecord {
 /// One move of a free session between windows `from` and `to` (1-based).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct MoveRecord {
+    /// The window before the move, 1-based.
     pub from: usize,
+    /// The window after it, 1-based.
     pub to: usize,
+    /// Time the move starts (the end of window `from`), s.
     pub start_s: f64,
+    /// Time it ends (the start of window `to`), s.
     pub end_s: f64,
     /// Gravity turned this much, degrees.
     pub turned_deg: f64,
@@ -243,10 +284,14 @@ pub struct MoveRecord {
 /// Who and what the calibration is of.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct Metadata {
+    /// The unit's serial number as the technician typed it (empty when none was given); the
+    /// history's key and what a verification must name.
     #[serde(default)]
     pub unit_serial: String,
+    /// Who calibrated the unit.
     #[serde(default)]
     pub operator: String,
+    /// Free text: what the technician wants kept with the calibration.
     #[serde(default)]
     pub notes: String,
     /// The recording the fit used.
@@ -269,21 +314,38 @@ pub struct Metadata {
     pub simulated: bool,
 }
 
+/// A memscal calibration file (`format: "memscal-calibration"`, `version: 1`; docs/formats.md),
+/// as `fit`, `calibrate` and the wizard write it; read strictly, every key named.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct CalibrationFile {
+    /// Always `memscal-calibration`.
     pub format: String,
+    /// Always 1.
     pub version: u32,
+    /// What wrote the file: `memscal` and its version.
     pub software: String,
+    /// When it was written, UTC, `YYYY-MM-DDTHH:MM:SSZ`.
     pub created_utc: String,
+    /// The method of the top-level blocks: `ls`, `rls` or `ft`.
     pub method: String,
+    /// Local gravity the fit used, m/s² (9.7 … 9.9).
     pub gravity_mps2: f64,
+    /// The recording's sample rate, Hz.
     pub sample_rate_hz: f64,
+    /// Who and what the calibration is of.
     pub metadata: Metadata,
+    /// The plan the session followed, as in its TOML form.
     pub plan: Plan,
+    /// The chosen method's accelerometer result: what `apply`, `verify` and every export use.
     pub accelerometer: TriadBlock,
+    /// The chosen method's gyroscope result.
     pub gyroscope: TriadBlock,
+    /// Every method's result, keyed `ls`, `rls`, `ft` and `ft_seed` (the Fourier method's single
+    /// pass); a free session's file has `ls` alone.
     pub methods: BTreeMap<String, Pair>,
+    /// The segments the fit used (none for a free session or a gyro-only table plan).
     pub segments: Vec<SegmentRecord>,
+    /// Residuals, method agreement and the fit's warnings.
     pub quality: Quality,
     /// The correction as a function of temperature (a chamber session, issue 13).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -365,6 +427,8 @@ fn mean_temperature(samples: &[Sample], segments: &[Segment]) -> Option<f64> {
 }
 
 impl CalibrationFile {
+    /// The file of a fit: `method`'s blocks on top, every method's in `methods`, each segment's time
+    /// span from `samples`, and the metadata's temperature, when not given, the mean over the segments.
     pub fn new(
         report: &FitReport,
         plan: &Plan,
@@ -431,6 +495,8 @@ impl CalibrationFile {
         }
     }
 
+    /// The file's text: pretty-printed JSON (a NaN is written `null`, which [`CalibrationFile::from_json`]
+    /// refuses naming the key).
     pub fn to_json(&self) -> Result<String, serde_json::Error> {
         serde_json::to_string_pretty(self)
     }

@@ -13,13 +13,21 @@ use std::time::{Duration, Instant};
 /// What the simulated unit is doing now, for the wizard's buttons and instructions.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct LiveState {
+    /// The unit's axis nearest to up, signed (`+z`, `-y`).
     pub up: String,
+    /// The rate table's rate now, °/s (ramping towards the one set).
     pub table_rate_dps: f64,
+    /// No move under way and the table at its set rate: a hold may start.
     pub settled: bool,
+    /// Batches dropped because the channel was full (the wizard far behind).
     pub dropped_batches: u64,
 }
 
+/// The simulated unit running on its own thread, paced at `speed` × real time: its batches come
+/// as the serial reader's do. Dropping it stops the thread and waits for it.
 pub struct LiveSim {
+    /// Samples, about one batch per 10 ms of wall time (the simulated time and table rate as the
+    /// device's); when full, new batches are dropped and counted.
     pub batches: Receiver<Batch>,
     commands: Sender<Command>,
     state: Arc<Mutex<LiveState>>,
@@ -30,6 +38,8 @@ pub struct LiveSim {
 const TICK: Duration = Duration::from_millis(10);
 
 impl LiveSim {
+    /// Start the unit `imu` at `speed` × real time (at least 0.001); an error when the thread
+    /// cannot be started.
     pub fn spawn(imu: SimImu, speed: f64) -> std::io::Result<LiveSim> {
         let (btx, brx) = bounded(1000);
         let (ctx, crx) = bounded(64);
@@ -53,6 +63,7 @@ impl LiveSim {
         self.commands.try_send(c).is_ok()
     }
 
+    /// What the unit is doing, as of its last tick (10 ms).
     pub fn state(&self) -> LiveState {
         self.state.lock().map(|s| s.clone()).unwrap_or_default()
     }

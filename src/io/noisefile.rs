@@ -243,15 +243,28 @@ pub fn kalibr_yaml(file: &NoiseFile, rostopic: &str) -> Result<String, KalibrErr
 pub enum NoiseFileError {
     /// Not JSON, or not this shape; the path names the key.
     #[error("{at}: {what}")]
-    Shape { at: String, what: String },
+    Shape {
+        /// Where in the document, as `gyroscope.allan.tau_s` (clipped).
+        at: String,
+        /// serde_json's words for what is wrong there (clipped).
+        what: String,
+    },
     /// Another file's `format`, or a version this memscal does not read.
     #[error("format '{format}' version {version}: expected memscal-noise version 1")]
-    Format { format: String, version: u32 },
+    Format {
+        /// The file's `format` (clipped).
+        format: String,
+        /// Its `version`.
+        version: u32,
+    },
     /// A curve whose lists do not match its cluster times.
     #[error("{triad}.allan: {axes} deviation lists for {taus} cluster times")]
     Curve {
+        /// `accelerometer` or `gyroscope`.
         triad: &'static str,
+        /// Cluster times in `tau_s`.
         taus: usize,
+        /// The length of each axis's deviation list, listed.
         axes: String,
     },
 }

@@ -8,14 +8,19 @@ use super::decode::witmotion::{self, WitConfig, WitDecoder};
 use super::decode::Decoder;
 use crate::calib::core::samples::Sample;
 
+/// What a connection's bytes are, with the settings of its decoder (`--protocol`).
 #[derive(Clone, Debug, PartialEq)]
 pub enum Protocol {
+    /// Lines of numbers (`text`): the column map and units.
     Text(TextConfig),
+    /// MAVLink v1/v2 (`mavlink`): which IMU, and RAW_IMU's counts.
     Mavlink(MavConfig),
+    /// WitMotion's 11-byte frames (`witmotion`): fixed full scales.
     Witmotion(WitConfig),
 }
 
 impl Protocol {
+    /// The name the command line and the Connect page use: `text`, `mavlink` or `witmotion`.
     pub fn name(&self) -> &'static str {
         match self {
             Protocol::Text(_) => "text",
@@ -96,6 +101,7 @@ impl Protocol {
         Ok(p)
     }
 
+    /// A new decoder of this protocol (each connection's own, with its own counts).
     pub fn decoder(&self) -> Box<dyn Decoder> {
         match self {
             Protocol::Text(c) => Box::new(TextDecoder::new(c.clone())),

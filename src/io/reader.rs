@@ -16,7 +16,10 @@ use std::time::{Duration, Instant};
 /// Samples decoded over about 10 ms, with the device's own time of each (NaN where none).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Batch {
+    /// The samples, stamped ([`Timestamper`]: the device's clock when it has one, else the host's,
+    /// smoothed), SI units.
     pub samples: Vec<Sample>,
+    /// The device's own time of each sample as decoded, s; NaN where the stream carries none.
     pub device_time_s: Vec<f64>,
     /// The rate table's rate about its spin axis per sample, °/s (a `table` column; the
     /// simulated table), NaN where none; shorter than `samples` when the last ones have none
@@ -24,13 +27,19 @@ pub struct Batch {
     pub table_dps: Vec<f64>,
 }
 
+/// What the reader has seen since it started (over every reconnection), sent every 500 ms as
+/// [`Event::Status`].
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Status {
+    /// Bytes read from the port.
     pub bytes: u64,
+    /// Samples decoded.
     pub samples: u64,
     /// Measured over the last status period, samples per second of host time.
     pub rate_hz: f64,
+    /// Lines or frames the decoder could not read: counted and skipped.
     pub malformed: u64,
+    /// Batches dropped because the channel was full (its consumer too slow): their samples are lost.
     pub dropped_batches: u64,
     /// The first malformed lines or frames, verbatim.
     pub examples: Vec<String>,
@@ -38,35 +47,53 @@ pub struct Status {
     pub clock: super::timestamps::ClockEvents,
 }
 
+/// What the reader's thread reports besides samples, over [`Reader::events`].
 #[derive(Clone, Debug, PartialEq)]
 pub enum Event {
+    /// The port opened: at the start, or again after a loss.
     Connected {
+        /// The port's path.
         path: String,
     },
+    /// The counts so far, every 500 ms while connected.
     Status(Status),
     /// The port failed or vanished: what was received is kept; a reconnection follows.
     Disconnected {
+        /// Why, in words (a [`LinkError`]'s): the read or write that failed, or the first opening
+        /// on the reader's thread; a reopening that fails again sends none.
         error: String,
     },
+    /// The reader waits, then tries to open the port again.
     Reconnecting {
+        /// The attempt's number since the port was lost, from 1.
         attempt: u32,
+        /// The wait before it, ms: 100 ms × 2^attempt, at most 2 s.
         wait_ms: u64,
     },
+    /// The reader's thread ended: stopped by its owner, or the port lost with `reconnect` off.
     Stopped,
 }
 
+/// How a [`Reader`] opens and reads its port.
 #[derive(Clone, Debug)]
 pub struct ReaderConfig {
+    /// The serial device, as `/dev/ttyUSB0` or `/dev/serial/by-id/…`.
     pub path: String,
+    /// Its baud rate (a pseudo-terminal ignores it).
     pub baud: u32,
+    /// What the bytes are: the decoder and its settings.
     pub protocol: Protocol,
+    /// How often decoded samples are handed on as a [`Batch`] (10 ms by [`ReaderConfig::new`]).
     pub batch_interval: Duration,
     /// Batches the channel holds before it drops: 1000 × 10 ms = 10 s of data.
     pub capacity: usize,
+    /// Whether a lost port is opened again (backing off up to 2 s) instead of ending the reader.
     pub reconnect: bool,
 }
 
 impl ReaderConfig {
+    /// A configuration with the defaults: batches every 10 ms, 1000 of them buffered (10 s of data),
+    /// reconnecting after a loss.
     pub fn new(path: &str, baud: u32, protocol: Protocol) -> ReaderConfig {
         ReaderConfig {
             path: path.into(),
@@ -79,8 +106,13 @@ impl ReaderConfig {
     }
 }
 
+/// A running reader: its thread owns the port and sends samples and events over bounded channels.
+/// Dropping it stops the thread and waits for it.
 pub struct Reader {
+    /// Decoded samples, a batch about every `batch_interval`; when full, new batches are dropped and
+    /// counted ([`Status::dropped_batches`]).
     pub batches: Receiver<Batch>,
+    /// Connection changes and status; at most 256 wait (more are dropped).
     pub events: Receiver<Event>,
     commands: Sender<Vec<u8>>,
     stop: Arc<AtomicBool>,
@@ -131,6 +163,7 @@ impl Reader {
         self.commands.try_send(bytes).is_ok()
     }
 
+    /// Stop the thread and wait for it to end (as dropping the reader does).
     pub fn stop(mut self) {
         self.halt();
     }
@@ -158,16 +191,32 @@ pub struct OpenPort(Box<dyn serialport::SerialPort>);
 pub enum OpenError {
     /// Nothing at that path.
     #[error("{path}: no such port (is the unit plugged in? `ls /dev/serial/by-id/` lists USB serial units)")]
-    Missing { path: String },
+    Missing {
+        /// The port's path, as given.
+        path: String,
+    },
     /// A file or folder, not a device.
     #[error("{path}: is a {kind}, not a serial port")]
-    NotADevice { path: String, kind: &'static str },
+    NotADevice {
+        /// The path, as given.
+        path: String,
+        /// What it is: `regular file`, `folder`, or a special file that is no character device.
+        kind: &'static str,
+    },
     /// The device exists but this user may not open it.
     #[error("{path}: permission denied (add the user to the `dialout` group and log in again)")]
-    Permission { path: String },
+    Permission {
+        /// The port's path, as given.
+        path: String,
+    },
     /// A device that is not a terminal (`/dev/null`), or one the OS refuses to configure.
     #[error("{path}: not a serial port ({reason})")]
-    NotSerial { path: String, reason: String },
+    NotSerial {
+        /// The device's path, as given.
+        path: String,
+        /// Why: not a terminal, or the system's (or serialport's) words.
+        reason: String,
+    },
 }
 
 /// Why a connection that had opened was lost, or could not be opened again: worded, the

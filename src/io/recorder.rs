@@ -20,8 +20,9 @@ use std::time::{Duration, Instant};
 pub struct Written {
     /// Samples in the file, each a whole line.
     pub samples: u64,
-    /// The time of the first and the last of them, s (NaN before the first).
+    /// The time of the first of them, s (NaN before the first).
     pub first_t_s: f64,
+    /// The time of the last of them, s (NaN before the first).
     pub last_t_s: f64,
     /// Why the recording stopped, when a write failed (the file keeps its whole lines).
     pub failure: Option<String>,
@@ -95,6 +96,8 @@ impl Recorder {
         ok
     }
 
+    /// Batches not queued because the writer was behind (a minute of slack used up) or had
+    /// stopped: their samples are not in the file.
     pub fn dropped(&self) -> u64 {
         self.dropped
     }

@@ -724,6 +724,8 @@ pub struct CsvWriter<W: Write> {
 }
 
 impl<W: Write> CsvWriter<W> {
+    /// A recording with the header written: `t_s,ax,ay,az,gx,gy,gz`, and `temp_c` when
+    /// `temperature` (empty where a sample has none).
     pub fn new(mut out: W, temperature: bool) -> std::io::Result<Self> {
         out.write_all(if temperature {
             b"t_s,ax,ay,az,gx,gy,gz,temp_c\n"
@@ -756,6 +758,8 @@ impl<W: Write> CsvWriter<W> {
         })
     }
 
+    /// One sample as a line (a writer with a last column, device time or table rate, leaves it
+    /// empty).
     pub fn write(&mut self, s: &Sample) -> std::io::Result<()> {
         self.write_with_device_time(s, f64::NAN)
     }
@@ -781,6 +785,8 @@ impl<W: Write> CsvWriter<W> {
         self.write_with_device_time(s, table_dps)
     }
 
+    /// One sample and the last column's value, `device_t_s` (s) or `table_dps` (°/s) as the writer
+    /// was made; empty where not finite, and nothing for a writer with neither column.
     pub fn write_with_device_time(&mut self, s: &Sample, device_t_s: f64) -> std::io::Result<()> {
         let mut fmt = ryu::Buffer::new();
         self.line.clear();
@@ -810,14 +816,17 @@ impl<W: Write> CsvWriter<W> {
         self.out.write_all(&self.line)
     }
 
+    /// Flush the underlying writer (the file's durability is its owner's: [`crate::io::files`]).
     pub fn flush(&mut self) -> std::io::Result<()> {
         self.out.flush()
     }
 
+    /// The underlying writer, every line written to it.
     pub fn into_inner(self) -> W {
         self.out
     }
 
+    /// The underlying writer, to sync or inspect it between lines.
     pub fn get_mut(&mut self) -> &mut W {
         &mut self.out
     }

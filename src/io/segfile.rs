@@ -40,12 +40,21 @@ enum File {
     Bare(Vec<serde_json::Value>),
 }
 
+/// Why a segments file cannot be used.
 #[derive(Debug, thiserror::Error)]
 pub enum SegFileError {
+    /// Not JSON, or neither `{"segments": [...]}` nor a bare list (serde_json's words, clipped).
     #[error("segments file: {0}")]
     Json(String),
+    /// An entry that is not a segment of this recording.
     #[error("segments file, entry {index}: {why}")]
-    Entry { index: usize, why: String },
+    Entry {
+        /// The entry's place in the list, 1-based.
+        index: usize,
+        /// What is wrong with it: an unknown key, a missing bound, samples outside the
+        /// recording, or serde_json's words.
+        why: String,
+    },
     /// Two entries share samples: those samples would count twice (and shrink the 1σ).
     #[error("segments file: entries {} and {} overlap (samples {}..{} {} and {}..{} {}): each sample may be used once", .first.0, .second.0, .first.1.start, .first.1.end, .first.1.kind.label(), .second.1.start, .second.1.end, .second.1.kind.label())]
     Overlap {

@@ -133,7 +133,9 @@ pub struct ThermalBlock {
     pub reference_c: f64,
     /// The calibrated range, °C: the lowest and highest plateau as measured.
     pub range_c: [f64; 2],
+    /// The accelerometer's polynomials, m/s² per °C^k.
     pub accelerometer: ThermalTriadBlock,
+    /// The gyroscope's polynomials, rad/s per °C^k.
     pub gyroscope: ThermalTriadBlock,
     /// The model's residual per plateau, then over the ramp windows.
     pub residuals: Vec<PlateauResidual>,

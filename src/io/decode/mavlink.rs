@@ -13,12 +13,14 @@ const STX_V1: u8 = 0xFE;
 const STX_V2: u8 = 0xFD;
 const SIGNED: u8 = 0x01;
 
+/// Which of a MAVLink stream's IMU messages to read, and RAW_IMU's counts.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MavConfig {
     /// 0 for HIGHRES_IMU id 0, SCALED_IMU and RAW_IMU id 0; 1 for SCALED_IMU2; 2 for SCALED_IMU3.
     pub imu: u8,
-    /// RAW_IMU counts: accelerometer counts per g and gyroscope counts per rad/s.
+    /// RAW_IMU counts: accelerometer counts per g (1000: ArduPilot's mg).
     pub raw_accel_per_g: f64,
+    /// RAW_IMU counts: gyroscope counts per rad/s (1000: ArduPilot's mrad/s).
     pub raw_gyro_per_rads: f64,
 }
 
@@ -32,6 +34,9 @@ impl Default for MavConfig {
     }
 }
 
+/// Decodes MAVLink v1 and v2 frames (signed or not): HIGHRES_IMU, SCALED_IMU, SCALED_IMU2/3 and
+/// RAW_IMU of the configured IMU become samples; other messages are skipped, frames whose
+/// checksum fails are counted as malformed.
 pub struct MavDecoder {
     config: MavConfig,
     buf: Vec<u8>,
@@ -73,6 +78,7 @@ fn check(f: &[u8]) -> Option<(MavlinkVersion, u32, &[u8])> {
 }
 
 impl MavDecoder {
+    /// A decoder of the IMU `config` names.
     pub fn new(config: MavConfig) -> MavDecoder {
         MavDecoder {
             config,

@@ -14,7 +14,9 @@ use nalgebra::Vector3;
 pub struct DeviceSample {
     /// The device's own clock, seconds, when the stream carries one.
     pub device_time_s: Option<f64>,
+    /// Specific force, m/s², in the device's axes.
     pub accel: Vector3<f64>,
+    /// Angular rate, rad/s, in the device's axes.
     pub gyro: Vector3<f64>,
     /// °C, NaN when absent.
     pub temp_c: f64,
@@ -26,9 +28,12 @@ pub struct DeviceSample {
 /// How many malformed frames are kept verbatim for the operator.
 pub const KEEP_EXAMPLES: usize = 5;
 
+/// What a decoder has seen since it was made.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct DecodeStats {
+    /// Bytes fed.
     pub bytes: u64,
+    /// Samples decoded.
     pub samples: u64,
     /// Lines or frames that did not decode (bad checksum, wrong field count, …).
     pub malformed: u64,
@@ -49,6 +54,7 @@ impl DecodeStats {
 pub trait Decoder: Send {
     /// Decode what `bytes` completes; keep any partial frame for the next call.
     fn feed(&mut self, bytes: &[u8], out: &mut Vec<DeviceSample>);
+    /// The counts so far.
     fn stats(&self) -> &DecodeStats;
 }
 

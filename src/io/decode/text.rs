@@ -11,19 +11,28 @@ use nalgebra::Vector3;
 /// What a field holds.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Column {
+    /// Accelerometer x, in the configured accelerometer unit.
     Ax,
+    /// Accelerometer y.
     Ay,
+    /// Accelerometer z.
     Az,
+    /// Gyroscope x, in the configured gyroscope unit.
     Gx,
+    /// Gyroscope y.
     Gy,
+    /// Gyroscope z.
     Gz,
     /// Device time in seconds (`t`, `t_s`), milliseconds (`t_ms`) or microseconds (`t_us`).
     Time {
+        /// Ticks per second: 1, 1000 or 1 000 000.
         per_second: u32,
     },
+    /// Temperature, °C (`temp`, `temp_c`, `temperature`).
     Temp,
     /// The rate table's rate about its spin axis, °/s (`table`, `table_dps`).
     Table,
+    /// A field read and ignored (`_`).
     Skip,
 }
 
@@ -84,11 +93,14 @@ fn check_complete(cols: &[Column]) -> Result<(), ConfigError> {
     }
 }
 
+/// How the text protocol reads its lines: which field is what, and the units of the readings.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TextConfig {
     /// `None`: from a header line, else by field count (6: accel, gyro; 7: time first; 8: + temp).
     pub columns: Option<Vec<Column>>,
+    /// The unit of the accelerometer fields (m/s² by default).
     pub accel: AccelUnit,
+    /// The unit of the gyroscope fields (rad/s by default).
     pub gyro: GyroUnit,
 }
 
@@ -120,6 +132,8 @@ const SEPARATORS: [u8; 4] = [b',', b';', b'\t', b' '];
 const MAX_LINE: usize = crate::io::limits::MAX_LINE_BYTES;
 
 impl TextDecoder {
+    /// A decoder for lines laid out as `config` says; with no column map, the first line decides
+    /// (a header naming the columns, else the field count).
     pub fn new(config: TextConfig) -> TextDecoder {
         TextDecoder {
             columns: config.columns.clone(),

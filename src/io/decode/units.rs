@@ -7,21 +7,33 @@ use std::str::FromStr;
 /// Accelerometer unit: `mps2`, `g`, `mg`, or `counts:<counts per g>`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum AccelUnit {
+    /// m/s² (`mps2`): SI already.
     Mps2,
+    /// Standard gravities (`g`), 9.80665 m/s² each.
     G,
+    /// Thousandths of a standard gravity (`mg`): MAVLink RAW_IMU's, ArduPilot's.
     MilliG,
-    Counts { per_g: f64 },
+    /// Raw converter counts (`counts:N`).
+    Counts {
+        /// Counts per standard gravity (a ±2 g 16-bit part: 16384).
+        per_g: f64,
+    },
 }
 
 /// Gyroscope unit: `rads`, `mrads`, `dps`, `mdps`, or `counts:<counts per °/s>`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum GyroUnit {
+    /// rad/s (`rads`): SI already.
     Rads,
     /// mrad/s (ArduPilot's RAW_IMU).
     MilliRads,
+    /// Degrees per second (`dps`).
     Dps,
+    /// Thousandths of a degree per second (`mdps`).
     MilliDps,
+    /// Raw converter counts (`counts:N`).
     Counts {
+        /// Counts per °/s (a ±250 °/s 16-bit part: 131).
         per_dps: f64,
     },
 }

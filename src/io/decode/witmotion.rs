@@ -7,12 +7,18 @@ use super::{hex, DecodeStats, Decoder, DeviceSample};
 use crate::calib::plan::STANDARD_GRAVITY;
 use nalgebra::Vector3;
 
+/// Bytes in a frame, its header and checksum included.
 pub const FRAME: usize = 11;
+/// The first byte of every frame.
 pub const HEAD: u8 = 0x55;
 
+/// The full scales a WitMotion unit's signed 16-bit readings span (fixed by the unit: the
+/// `--accel-unit` and `--gyro-unit` options do not apply).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct WitConfig {
+    /// The acceleration that reads ±32768, g (16).
     pub accel_full_scale_g: f64,
+    /// The angular rate that reads ±32768, °/s (2000).
     pub gyro_full_scale_dps: f64,
 }
 
@@ -25,6 +31,9 @@ impl Default for WitConfig {
     }
 }
 
+/// Decodes WitMotion frames: resynchronises on `0x55` after garbage, counts a frame whose
+/// checksum fails as malformed, and emits a sample on each angular-rate frame that follows an
+/// acceleration frame.
 pub struct WitDecoder {
     config: WitConfig,
     buf: Vec<u8>,
@@ -33,6 +42,7 @@ pub struct WitDecoder {
     stats: DecodeStats,
 }
 
+/// The checksum a frame's last byte must hold: the low byte of the sum of its first ten.
 pub fn checksum(frame: &[u8]) -> u8 {
     frame[..FRAME - 1]
         .iter()
@@ -45,6 +55,7 @@ fn triple(d: &[u8], scale: f64) -> Vector3<f64> {
 }
 
 impl WitDecoder {
+    /// A decoder for a unit of `config`'s full scales.
     pub fn new(config: WitConfig) -> WitDecoder {
         WitDecoder {
             config,

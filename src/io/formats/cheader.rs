@@ -59,6 +59,10 @@ fn triad(out: &mut String, prefix: &str, block: &TriadBlock) {
     );
 }
 
+/// The header of a calibration: its provenance in a comment, then per triad the correction
+/// matrix and offset (`memscal_accel_…`, `memscal_gyro_…`), a thermal model's coefficients when
+/// the file has one, and the gyroscope's dynamics when it has a frequency response; the include
+/// guard is named after the serial.
 pub fn write(file: &CalibrationFile) -> String {
     let m = &file.metadata;
     let guard = format!("MEMSCAL_CALIBRATION_{}_H", guard_safe(&m.unit_serial));

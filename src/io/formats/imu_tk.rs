@@ -77,7 +77,9 @@ fn first_skipped(first: &Option<BadLine>) -> String {
 /// Counts to SI, per axis.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CountScale {
+    /// The count at zero input, per axis ([`MID_SCALE`] when given, fitted by [`fit_scale`]).
     pub zero: [f64; 3],
+    /// Counts per SI unit (per m/s² or per rad/s), per axis.
     pub per_si: [f64; 3],
 }
 
@@ -93,10 +95,15 @@ pub const MID_SCALE: f64 = 32768.0;
 /// One triad's file: timestamps and counts. Bad lines are skipped and reported.
 #[derive(Clone, Debug)]
 pub struct CountFile {
+    /// Each good line's timestamp, s, as written (the first is not subtracted).
     pub t_s: Vec<f64>,
+    /// Each good line's counts, x y z.
     pub counts: Vec<[f64; 3]>,
+    /// Each good line's number in the file, 1-based.
     pub lines: Vec<usize>,
+    /// The first skipped lines (at most 20), with why.
     pub bad_lines: Vec<BadLine>,
+    /// Lines skipped in all (comments and blank lines are not counted).
     pub skipped: usize,
 }
 

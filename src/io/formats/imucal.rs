@@ -177,22 +177,41 @@ enum RowError {
     },
 }
 
+/// imucal's Ferraris calibration JSON (format 2.0.0), key for key: the model of the module's
+/// heading, `a = R_a⁻¹ K_a⁻¹ (u_a − b_a)`, `ω = R_g⁻¹ K_g⁻¹ (u_g − b_g − K_ga a)`.
 #[allow(non_snake_case)]
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ImucalFile {
+    /// The unit of the corrected accelerometer output (`m/s^2`, `g`, `mg`); `None` when the key is null.
     pub acc_unit: Option<String>,
+    /// The unit of the corrected gyroscope output (`deg/s`, `rad/s`); the unversioned form spelt
+    /// the key `gyro_unit`.
     pub gyr_unit: Option<String>,
+    /// The unit of the raw accelerometer readings `u_a`; `None` (files before 2.0) is taken as
+    /// `acc_unit`, with a warning.
     pub from_acc_unit: Option<String>,
+    /// The unit of the raw gyroscope readings `u_g`; `None` is taken as `gyr_unit`, with a warning.
     pub from_gyr_unit: Option<String>,
+    /// Free text; memscal writes the serial, time, operator and method there.
     pub comment: Option<String>,
+    /// `K_a`: the accelerometer's scale, diagonal, raw units per output unit.
     pub K_a: M3,
+    /// `R_a`: its misalignment, rows of unit norm.
     pub R_a: M3,
+    /// `b_a`: its bias, in raw units.
     pub b_a: [f64; 3],
+    /// `K_g`: the gyroscope's scale, diagonal, raw units per output unit.
     pub K_g: M3,
+    /// `R_g`: its misalignment, rows of unit norm.
     pub R_g: M3,
+    /// `K_ga`: the gyroscope's sensitivity to specific force, raw gyroscope units per accelerometer
+    /// output unit (memscal writes zero: it does not estimate it).
     pub K_ga: M3,
+    /// `b_g`: the gyroscope's bias, in raw units.
     pub b_g: [f64; 3],
+    /// `Ferraris` (what memscal writes) or `Turntable`; another is refused.
     pub cal_type: String,
+    /// `2.0.0`; a file without the key is the form before it, normalised on reading.
     pub _format_version: String,
 }
 
@@ -430,7 +449,9 @@ fn correction_of(
 /// Units of an imucal session CSV (imucal's example has m/s² and deg/s; raw sessions counts).
 #[derive(Clone, Copy, Debug)]
 pub struct SessionUnits {
+    /// The accelerometer columns' unit.
     pub accel: AccelUnit,
+    /// The gyroscope columns' unit.
     pub gyro: GyroUnit,
 }
 

@@ -78,11 +78,14 @@ pub enum LoadFileError {
 /// A loaded calibration and what was assumed in loading it.
 #[derive(Debug)]
 pub struct Loaded {
+    /// The correction applied to SI readings (imucal's converted from its units).
     pub correction: Correction,
     /// "memscal" or "imucal".
     pub format: &'static str,
     /// The memscal file itself, when it is one.
     pub memscal: Option<CalibrationFile>,
+    /// What was assumed in loading it (an imucal unit taken as its output unit, an accelerometer
+    /// passed through), for the operator.
     pub warnings: Vec<String>,
 }
 

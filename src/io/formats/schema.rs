@@ -3,6 +3,8 @@
 
 use crate::io::calfile::CalibrationFile;
 
+/// The JSON Schema of [`CalibrationFile`], pretty-printed with a final newline: the text of
+/// `docs/calibration.schema.json`.
 pub fn calibration_file() -> String {
     let schema = schemars::schema_for!(CalibrationFile);
     // The schema is built from our own types: serialising it cannot fail.

@@ -12,8 +12,11 @@ pub const MOVED_SIGMA: f64 = 3.0;
 /// A parameter in the units people read: `shown = (value − zero) × scale`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PeopleUnit {
+    /// The parameter's nominal value, subtracted first: 1 for a scale, 0 otherwise.
     pub zero: f64,
+    /// People's units per SI unit (1e6 for ppm, 1e3 for mrad, …).
     pub scale: f64,
+    /// The unit's name: `ppm`, `mrad`, `mg` or `°/s`.
     pub name: &'static str,
 }
 
@@ -32,10 +35,15 @@ pub fn people_unit(triad: Triad, k: usize) -> PeopleUnit {
 /// One parameter of one triad, in people's units: value and 1σ.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Param {
+    /// Its triad.
     pub triad: Triad,
+    /// Its name, as in [`PARAM_NAMES`] (`k_x` … `c_z`).
     pub name: &'static str,
+    /// The value in `unit`: a scale's error off 1, a misalignment, an offset.
     pub value: f64,
+    /// Its 1σ in `unit`; NaN when the file gives none (an uncalibrated triad).
     pub sigma: f64,
+    /// [`PeopleUnit::name`] of the parameter.
     pub unit: &'static str,
 }
 
@@ -69,7 +77,9 @@ pub fn all_params(file: &CalibrationFile) -> Vec<Param> {
 /// A parameter's change from one calibration to the next.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Change {
+    /// The parameter in the earlier calibration.
     pub before: Param,
+    /// In the later one.
     pub after: Param,
     /// `after − before`, people's units.
     pub delta: f64,

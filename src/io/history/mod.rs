@@ -108,41 +108,75 @@ pub enum HistoryError {
     /// The folder of a SQLite file could not be made.
     #[error("history database {path}: cannot create its folder: {source}")]
     Folder {
+        /// The folder, as the path of the file in it.
         path: String,
+        /// The system's error.
         source: std::io::Error,
     },
     /// SQLite said no.
     #[error("history database {target}: {source}")]
     Sqlite {
+        /// The database: the SQLite file's path, or the PostgreSQL URL with its password hidden.
         target: String,
+        /// SQLite's error.
         source: rusqlite::Error,
     },
     /// PostgreSQL said no (or could not be reached): the cause in words.
     #[error("history database {target}: {}", pg_cause(.source))]
     Postgres {
+        /// The database: the SQLite file's path, or the PostgreSQL URL with its password hidden.
         target: String,
+        /// The client's error (a server's own, with its SQLSTATE code, when it answered).
         source: postgres::Error,
     },
     /// A PostgreSQL server that took the connection and did not answer in time.
     #[error("history database {target}: the server did not answer within {secs} s (is it a PostgreSQL server, and is it up?): nothing written")]
-    Timeout { target: String, secs: u64 },
+    Timeout {
+        /// The database: the SQLite file's path, or the PostgreSQL URL with its password hidden.
+        target: String,
+        /// How long it waited, s (0: the connecting thread could not be started).
+        secs: u64,
+    },
     /// `--db` with a scheme memscal does not speak.
     #[error("history database {spec}: {}", scheme_advice(.scheme))]
-    Scheme { spec: String, scheme: String },
+    Scheme {
+        /// `--db` as given, its password hidden.
+        spec: String,
+        /// What came before `://`.
+        scheme: String,
+    },
     /// A SQLite file that holds another program's tables and no memscal schema.
     #[error("history database {target}: holds tables of another program ({tables}) and no memscal history: not touched (give a new file or memscal's own history)")]
-    Foreign { target: String, tables: String },
+    Foreign {
+        /// The database: the SQLite file's path, or the PostgreSQL URL with its password hidden.
+        target: String,
+        /// The tables found, listed.
+        tables: String,
+    },
     /// A database memscal may read but not write.
     #[error("history database {target}: {why}: nothing written")]
-    ReadOnly { target: String, why: String },
+    ReadOnly {
+        /// The database: the SQLite file's path, or the PostgreSQL URL with its password hidden.
+        target: String,
+        /// What refused the probe write: the file's permissions, or the backend's words.
+        why: String,
+    },
     /// Another writer held SQLite's lock past the bound.
     #[error("history database {target}: still locked by another program after {secs} s (another bench writing, or a program holding it open): nothing written")]
-    Locked { target: String, secs: u64 },
+    Locked {
+        /// The database: the SQLite file's path, or the PostgreSQL URL with its password hidden.
+        target: String,
+        /// How long it waited for the lock, s.
+        secs: u64,
+    },
     /// The database was made by a newer memscal.
     #[error("history database {target}: schema version {found} is newer than this memscal's {known}: upgrade memscal")]
     TooNew {
+        /// The database: the SQLite file's path, or the PostgreSQL URL with its password hidden.
         target: String,
+        /// The database's schema version.
         found: i64,
+        /// The newest this memscal knows.
         known: i64,
     },
 }
@@ -200,18 +234,27 @@ pub fn pg_cause(e: &postgres::Error) -> String {
 /// A calibration as written to the history.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CalibrationEntry {
+    /// The unit's serial number (`metadata.unit_serial`): the key a unit's calibrations are listed by.
     pub serial: String,
     /// The calibration's own time, `YYYY-MM-DDTHH:MM:SSZ`.
     pub created_utc: String,
+    /// Who calibrated it (`metadata.operator`).
     pub operator: String,
+    /// The bench it was calibrated on (`metadata.bench`; empty when not given).
     pub bench: String,
+    /// Where (`metadata.site`; empty when not given).
     pub site: String,
+    /// The plan's name.
     pub plan: String,
+    /// The method of the file's top-level blocks: `ls`, `rls` or `ft`.
     pub method: String,
+    /// What wrote the file (`memscal 0.1.0`).
     pub software: String,
+    /// The unit was memscal's simulator (`metadata.simulated`), not a real IMU.
     pub simulated: bool,
     /// The calibration file, as written.
     pub calibration_json: String,
+    /// SHA-256 of `calibration_json`'s bytes, lower-case hex: what a verification names its calibration by.
     pub calibration_sha256: String,
     /// Empty when the calibration names no recording file.
     pub recording_sha256: String,
@@ -248,24 +291,32 @@ pub struct CalibrationRecord {
     pub id: i64,
     /// When the history got it, `YYYY-MM-DDTHH:MM:SSZ`.
     pub recorded_utc: String,
+    /// What was written.
     pub entry: CalibrationEntry,
 }
 
 /// A verification as written to the history.
 #[derive(Clone, Debug, PartialEq)]
 pub struct VerificationEntry {
+    /// The unit's serial, from the calibration's metadata (empty for an imucal file).
     pub serial: String,
+    /// When the verification was made, `YYYY-MM-DDTHH:MM:SSZ`.
     pub created_utc: String,
+    /// The calibration's operator (empty for an imucal file).
     pub operator: String,
+    /// The calibration's bench (empty when not given).
     pub bench: String,
     /// The calibration verified, by its file's hash.
     pub calibration_sha256: String,
+    /// Every measured check within its tolerance.
     pub passed: bool,
-    /// How many checks were made (not counting what was not captured), how many failed.
+    /// How many checks were measured (a planned segment not captured is not counted).
     pub checks: i64,
+    /// How many of them failed their tolerance.
     pub failures: i64,
     /// The checks, as JSON (the `checks` of a `.verify.json`).
     pub result_json: String,
+    /// The calibration file as given to `verify` (or opened in the wizard).
     pub calibration_path: String,
 }
 
@@ -298,8 +349,11 @@ impl VerificationEntry {
 /// A verification read back.
 #[derive(Clone, Debug, PartialEq)]
 pub struct VerificationRecord {
+    /// The database's own number, in the order of writing.
     pub id: i64,
+    /// When the history got it, `YYYY-MM-DDTHH:MM:SSZ`.
     pub recorded_utc: String,
+    /// What was written.
     pub entry: VerificationEntry,
 }
 

@@ -49,12 +49,16 @@ fn sqlite_busy(count: i32) -> bool {
 pub enum Store {
     /// A SQLite file.
     Sqlite {
+        /// The open connection (its busy handler waits for another writer's lock).
         conn: rusqlite::Connection,
+        /// The file's path, for messages.
         target: String,
     },
     /// A PostgreSQL server.
     Postgres {
+        /// The connected client.
         client: Box<postgres::Client>,
+        /// The URL with its password hidden, for messages.
         target: String,
     },
 }

@@ -12,7 +12,9 @@ pub enum ReportError {
     /// The calibration file could not be read.
     #[error("{path}: {source}")]
     Read {
+        /// The calibration file, as given.
         path: String,
+        /// The system's error.
         source: std::io::Error,
     },
     /// It is not a memscal calibration this version reads.
@@ -25,7 +27,12 @@ pub enum ReportError {
     },
     /// The verification file could not be read.
     #[error("{path}: {source}")]
-    Document { path: String, source: DocumentError },
+    Document {
+        /// The verification file, as given.
+        path: String,
+        /// Why: missing, too large, empty, not UTF-8.
+        source: DocumentError,
+    },
     /// It is not a verification of this calibration, or its flags disagree with its numbers.
     #[error(transparent)]
     Binding(#[from] super::verification::BindingError),

@@ -22,18 +22,23 @@ pub use verification::{CheckRow, VerifyFile};
 pub struct NoiseCurves {
     /// Cluster time, s, and σ per axis, SI (m/s², rad/s).
     pub accelerometer: Option<(Vec<f64>, [Vec<f64>; 3])>,
+    /// The gyroscope's, likewise; `None` when the noise block has no curve for it.
     pub gyroscope: Option<(Vec<f64>, [Vec<f64>; 3])>,
 }
 
 /// Everything the page shows.
 pub struct Certificate<'a> {
+    /// The calibration the certificate is of.
     pub cal: &'a CalibrationFile,
-    /// The calibration file as given, and the SHA-256 of its bytes.
+    /// The calibration file as given.
     pub calibration_path: String,
+    /// The SHA-256 of its bytes, lower-case hex.
     pub calibration_sha256: String,
     /// A verification on a fresh capture, and the file it came from.
     pub verification: Option<(String, VerifyFile)>,
+    /// The tolerances the in-sample checks are judged by.
     pub tolerances: Tolerances,
+    /// The Allan curves of the file's noise block, drawn when present.
     pub noise: Option<NoiseCurves>,
     /// The memscal that rendered the page.
     pub renderer: String,
@@ -44,6 +49,7 @@ pub struct Certificate<'a> {
 pub struct Verdict {
     /// `None`: nothing to judge by (no check in-sample, no verification).
     pub pass: Option<bool>,
+    /// What the verdict rests on, in words (which checks, in-sample or on a fresh capture).
     pub basis: String,
 }
 

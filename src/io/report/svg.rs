@@ -12,7 +12,9 @@ pub const AXIS_COLOURS: [&str; 3] = ["#c0392b", "#27ae60", "#2c6fbb"];
 
 /// One bar: its label and value (≥ 0 drawn from 0; NaN is "not measured").
 pub struct Bar {
+    /// The text under the bar.
     pub label: String,
+    /// Its height, in the chart's unit.
     pub value: f64,
 }
 
@@ -125,8 +127,11 @@ fn format_tick(v: f64) -> String {
 
 /// One curve: a name and points (x, y), both > 0 to be drawn on log axes.
 pub struct Curve {
+    /// The legend's text.
     pub name: String,
+    /// Its colour, CSS (`#c0392b`; [`AXIS_COLOURS`] per axis).
     pub colour: &'static str,
+    /// The points, in order of x.
     pub points: Vec<(f64, f64)>,
 }
 

@@ -103,13 +103,19 @@ pub fn to_json(v: &Verification, binding: &Binding) -> String {
 /// One check as read from a file.
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 pub struct CheckRow {
+    /// What is checked (a pose's gravity norm, a rate step's rate error, a bias left, a free
+    /// session's figure; or a planned segment not captured), from the row's `kind` and its fields.
     #[serde(flatten)]
     pub kind: CheckKind,
+    /// The check in words, as the verification printed it.
     pub name: String,
     /// `null`: not measured (a planned segment not captured) or, measured, not a number.
     pub value: Option<f64>,
+    /// Its tolerance: the check passes when `|value| ≤ limit`, in `unit`.
     pub limit: f64,
+    /// The unit of `value` and `limit`.
     pub unit: String,
+    /// The writer's verdict, checked against `value` and `limit` on reading.
     pub pass: bool,
 }
 
@@ -126,8 +132,10 @@ impl CheckRow {
 /// A verification file read back, its binding and its checks.
 #[derive(Clone, Debug, PartialEq, Deserialize)]
 pub struct VerifyFile {
+    /// The calibration it was made with.
     #[serde(flatten)]
     pub binding: Binding,
+    /// Every check, in the order written.
     pub checks: Vec<CheckRow>,
     /// The writer's overall flag, checked against the checks.
     #[serde(default)]
@@ -155,7 +163,12 @@ impl VerifyFile {
 pub enum BindingError {
     /// Not JSON of a verification (the parser's words).
     #[error("{path}: not a memscal verification file: {message}")]
-    Syntax { path: String, message: String },
+    Syntax {
+        /// The verification file, as given.
+        path: String,
+        /// serde_json's words, or the shape expected.
+        message: String,
+    },
     /// Written before verification files named their calibration.
     #[error(
         "{path} names no calibration file (no calibration_sha256: written by a memscal before \
@@ -163,7 +176,12 @@ pub enum BindingError {
          verify again to make one that does: memscal verify {cal} REC --out {path} (or the \
          wizard's Verify)"
     )]
-    Unbound { path: String, cal: String },
+    Unbound {
+        /// The verification file, as given.
+        path: String,
+        /// The calibration file it was given with.
+        cal: String,
+    },
     /// Bound to another calibration file (or another unit).
     #[error("{0}")]
     OtherCalibration(Box<Mismatch>),
@@ -173,9 +191,13 @@ pub enum BindingError {
          damaged; verify again"
     )]
     Disagrees {
+        /// The verification file, as given.
         path: String,
+        /// The check's name, or `passed (the overall verdict)`.
         check: String,
+        /// The `pass` flag the file gives it.
         flag: bool,
+        /// What its numbers say instead.
         why: String,
     },
 }
@@ -189,12 +211,19 @@ pub enum BindingError {
      memscal verify {cal} REC --out FILE"
 )]
 pub struct Mismatch {
+    /// The verification file, as given.
     pub path: String,
+    /// The calibration file it names (`calibration_path`), as it was given then.
     pub their_path: String,
+    /// The SHA-256 it names.
     pub their_sha: String,
+    /// The unit's serial it names.
     pub their_serial: String,
+    /// The calibration file given now.
     pub cal: String,
+    /// Its SHA-256.
     pub our_sha: String,
+    /// Its unit's serial (empty for an imucal file).
     pub our_serial: String,
 }
 
