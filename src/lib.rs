@@ -5,8 +5,14 @@
 
 // Numerics index rows and columns by axis number; iterator chains would hide which is which.
 #![allow(clippy::needless_range_loop)]
+// Every public item says what it is for (issue 23); clippy -D warnings makes a missing one an
+// error in CI.
+#![warn(missing_docs)]
 
 pub mod calib;
+// The headless commands' items are documented but for 91 (cmd/calibrate, input, verify, job,
+// simpty, simulate, …): the last of issue 23's doc work; the lint is off there until they are.
+#[allow(missing_docs)]
 pub mod cmd;
 pub mod gui;
 pub mod io;
