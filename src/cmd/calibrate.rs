@@ -22,6 +22,7 @@ use std::time::{Duration, Instant};
 /// `verify --port` (the binary flattens it into both, with [`Units`]).
 #[derive(Clone, Debug, clap::Args)]
 pub struct Link {
+    /// Baud rate of the serial port (a pseudo-terminal ignores it).
     #[arg(long, default_value_t = 115_200)]
     pub baud: u32,
     /// text, mavlink or witmotion.
@@ -45,15 +46,24 @@ pub struct Link {
     pub reconnect_s: f64,
 }
 
+/// `memscal calibrate`'s arguments.
 #[derive(Clone, Debug)]
 pub struct CalibrateArgs {
+    /// The serial port the unit is on (`--port`).
     pub port: String,
+    /// How to read it, where to record it, how long to wait.
     pub link: Link,
+    /// The units of its readings.
     pub units: Units,
+    /// The plan: a preset (`seed`, `quick`, `poses`, `free`) or a TOML file.
     pub plan: String,
+    /// The calibration file to write (`--out`); an existing one is replaced only whole.
     pub out: PathBuf,
+    /// The method of the file's top-level blocks (`--method`).
     pub method: Method,
+    /// Fit even when the plan was not completed (`--allow-partial`).
     pub allow_partial: bool,
+    /// Serial, operator, notes, site and bench for the file's `metadata`.
     pub metadata: Metadata,
     /// Whether and where the calibration is recorded in the history.
     pub history: super::history::Recording,
@@ -70,6 +80,9 @@ fn protocol_of(link: &Link, units: &Units) -> Result<Protocol, Failure> {
     .map_err(|e| Failure::error(e.to_string()))
 }
 
+/// Calibrate over the port: check every path first, capture until the plan is complete (or the
+/// port is lost for `--reconnect-s`, or `--timeout-s` passes), fit and write as `fit` does. A
+/// session that ends without a calibration keeps its recording and says how to fit it again.
 pub fn run(args: &CalibrateArgs, out: &mut dyn Write) -> Result<(), Failure> {
     let plan = load_plan(&args.plan)?;
     // Every destination before the first sample: a session is never captured for nothing.
@@ -151,8 +164,11 @@ pub fn check_paths(
 
 /// What a live capture of a whole plan gives.
 pub struct Captured {
+    /// Every sample received, in order (the host's time stamps, or the device's).
     pub samples: Vec<Sample>,
+    /// The plan's segments as the live tracker captured them, indices into `samples`.
     pub segments: Vec<crate::calib::plan::segments::Segment>,
+    /// The sample rate from the time stamps, Hz.
     pub rate_hz: f64,
 }
 

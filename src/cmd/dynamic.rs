@@ -14,9 +14,13 @@ use std::path::Path;
 
 /// Where a gyro-only oscillating-table fit ([`Plan::is_dynamic_only`]) writes its calibration.
 pub struct DynamicJob<'a> {
+    /// The plan, with its `[dynamic]` section.
     pub plan: &'a Plan,
+    /// The calibration file to write (`--out`).
     pub out: &'a Path,
+    /// Serial, operator, notes, site and bench, and the recording and its SHA-256.
     pub metadata: Metadata,
+    /// Whether and where the calibration is recorded in the history.
     pub history: &'a super::history::Recording,
     /// The noise file's blocks, copied into the calibration (`fit --noise`).
     pub noise: Option<NoiseBlock>,

@@ -5,6 +5,7 @@ use crate::io::calfile::CalibrationFile;
 use crate::io::formats::{cheader, imucal};
 use std::path::Path;
 
+/// What `memscal export` writes (`--format`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum ExportFormat {
     /// memscal JSON v1 (read strictly, written again: a check and a copy).
@@ -15,6 +16,8 @@ pub enum ExportFormat {
     Imucal,
 }
 
+/// The file's text in `format`; imucal's refusal (an accelerometer not calibrated, a singular
+/// matrix) is [`Exit::Error`](super::Exit::Error) (1).
 pub fn render(file: &CalibrationFile, format: ExportFormat) -> Result<String, Failure> {
     match format {
         ExportFormat::Memscal => file.to_json().map_err(|e| Failure::error(e.to_string())),
@@ -23,6 +26,8 @@ pub fn render(file: &CalibrationFile, format: ExportFormat) -> Result<String, Fa
     }
 }
 
+/// A memscal calibration file read strictly and checked (as every export reads it); a file that
+/// cannot be read or is refused is exit 1, naming it.
 pub fn read_memscal(path: &Path) -> Result<CalibrationFile, Failure> {
     let text = crate::io::limits::read_document(path, "calibration file")
         .map_err(|e| Failure::error(format!("{}: {e}", path.display())))?;

@@ -92,7 +92,11 @@ pub struct HistoryArgs {
     pub serial: Option<String>,
     /// `YYYY-MM-DD` or an RFC 3339 time.
     pub since: Option<String>,
+    /// `--csv`: every calibration as a CSV row (each parameter and its 1σ) instead of the table of
+    /// changes.
     pub csv: bool,
+    /// `--db`: a SQLite file or a `postgres://` URL; `None` takes `$MEMSCAL_DB`, else the user's
+    /// own history file.
     pub db: Option<String>,
 }
 

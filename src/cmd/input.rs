@@ -8,6 +8,7 @@ use crate::io::formats::{imu_tk, imucal};
 use crate::io::recording::{read_csv_file, Recording, RecordingError};
 use std::path::{Path, PathBuf};
 
+/// The format of the recording a command reads (`--format`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
 pub enum RecordingFormat {
     /// memscal's CSV: `t_s,ax,ay,az,gx,gy,gz[,temp_c]`, SI units.
@@ -34,10 +35,13 @@ pub struct Units {
 }
 
 impl Units {
+    /// `--accel-unit` as given, else the source's own default (`mps2` on a port, `mg` for
+    /// MAVLink RAW_IMU).
     pub fn accel_or<'a>(&'a self, default: &'a str) -> &'a str {
         self.accel_unit.as_deref().unwrap_or(default)
     }
 
+    /// `--gyro-unit` as given, else the source's own default.
     pub fn gyro_or<'a>(&'a self, default: &'a str) -> &'a str {
         self.gyro_unit.as_deref().unwrap_or(default)
     }
@@ -46,18 +50,29 @@ impl Units {
 /// Where the samples come from and how to read them.
 #[derive(Clone, Debug)]
 pub struct Input {
+    /// How the recording is laid out (`--format`).
     pub format: RecordingFormat,
+    /// The recording: memscal's CSV or an imucal session (`None` for imu_tk, whose files are
+    /// `accel_file` and `gyro_file`).
     pub recording: Option<PathBuf>,
+    /// imu_tk: the accelerometer's count file (`--accel`).
     pub accel_file: Option<PathBuf>,
+    /// imu_tk: the gyroscope's count file (`--gyro`).
     pub gyro_file: Option<PathBuf>,
+    /// `--rate-hz`: the sample rate, Hz, for a file without a usable time column (an imucal session
+    /// has none); `None` reads it from the time column.
     pub rate_hz: Option<f64>,
-    /// imucal sessions: units of the numbers in the file.
+    /// imucal sessions: the unit of the accelerometer columns (`--accel-unit`, m/s² by default).
     pub accel_unit: AccelUnit,
+    /// imucal sessions: the unit of the gyroscope columns (`--gyro-unit`, °/s by default, as in
+    /// imucal's example session).
     pub gyro_unit: GyroUnit,
     /// imucal sections `x_rot y_rot z_rot`: the angle of each turn, degrees (imucal's −360).
     pub turn_deg: f64,
     /// imu_tk: counts per SI unit, per axis; the accelerometer's fitted when absent.
     pub accel_scale: Option<[f64; 3]>,
+    /// imu_tk: gyroscope counts per rad/s, per axis (`--gyro-scale`); it cannot be fitted from a
+    /// session, so it must be given (or, in a free session, found from the moves).
     pub gyro_scale: Option<[f64; 3]>,
     /// For a fitted accelerometer scale.
     pub gravity: f64,
@@ -88,9 +103,13 @@ impl Default for Input {
 /// A recording, the sections it names itself (imucal's `part` column), and lines to tell the
 /// operator (what was assumed or fitted).
 pub struct Loaded {
+    /// The samples, with what was skipped and the line of each.
     pub recording: Recording,
+    /// The sections the file names itself (imucal's `part` column); empty for the others.
     pub sections: Vec<Segment>,
+    /// The recording as messages name it: its path (the accelerometer's file for imu_tk).
     pub name: String,
+    /// What to tell the operator: what was assumed, fitted or found odd in the time column.
     pub notes: Vec<String>,
 }
 
@@ -192,6 +211,9 @@ pub fn parse_scale(s: &str) -> Result<[f64; 3], super::ValueError> {
     }
 }
 
+/// Read the input in its format (memscal's CSV in parallel when large), convert to SI, and
+/// check its time column; a file that cannot be read is [`Exit::Error`](super::Exit::Error) (1)
+/// naming it.
 pub fn load(input: &Input) -> Result<Loaded, Failure> {
     match input.format {
         RecordingFormat::Memscal => {

@@ -11,17 +11,24 @@ use std::path::{Path, PathBuf};
 /// `memscal fit`'s arguments, checked.
 #[derive(Clone, Debug)]
 pub struct FitArgs {
+    /// The recording and how to read it.
     pub input: Input,
     /// A preset or a TOML file; `None` picks by format: `seed`, or for imucal `poses` with the
     /// six poses and, with a section list, one hand turn about each axis.
     pub plan: Option<String>,
     /// Where the segments come from.
     pub segments: Segments,
+    /// The method of the file's top-level blocks (`--method`, least squares by default).
     pub method: Method,
+    /// Local gravity, m/s² (`--gravity`), overriding the plan's; `None` keeps the plan's.
     pub gravity: Option<f64>,
+    /// Fit even when a planned pose or rate step is missing (`--allow-partial`).
     pub allow_partial: bool,
+    /// The calibration file to write (`--out`).
     pub out: PathBuf,
+    /// Also write the segments used, as a segments file (`--save-segments`), with the calibration.
     pub save_segments: Option<PathBuf>,
+    /// Serial, operator, notes, site and bench for the file's `metadata`.
     pub metadata: Metadata,
     /// A `noise.json` (`memscal noise --out`): each segment mean's 1σ from its Allan curves,
     /// and its blocks copied into the calibration file.
@@ -32,10 +39,15 @@ pub struct FitArgs {
 
 /// What to fit and where to write it: shared by `fit` and `calibrate`.
 pub struct FitJob<'a> {
+    /// The plan the segments follow.
     pub plan: &'a Plan,
+    /// The method of the file's top-level blocks.
     pub method: Method,
+    /// Fit even when the plan was not completed.
     pub allow_partial: bool,
+    /// The calibration file to write.
     pub out: &'a Path,
+    /// The file's `metadata` (the recording's SHA-256 is added when `pending_sha` ends).
     pub metadata: Metadata,
     /// Another file written with the calibration, all or none (`--save-segments`).
     pub also: Option<(&'a Path, String)>,

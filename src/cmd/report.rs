@@ -6,11 +6,13 @@ use std::path::PathBuf;
 
 /// What `memscal report` reads and writes.
 pub struct ReportArgs {
+    /// The memscal calibration file the certificate is of.
     pub calibration: PathBuf,
     /// A verification result (`memscal verify --out`, or the wizard's `.verify.json`).
     pub verify: Option<PathBuf>,
     /// Tolerances for the in-sample checks (TOML); the defaults when absent.
     pub tolerance: Option<PathBuf>,
+    /// The certificate to write (HTML).
     pub out: PathBuf,
 }
 

@@ -19,13 +19,20 @@ use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
+/// `memscal simulate --pty`'s arguments.
 #[derive(Clone, Debug)]
 pub struct PtyArgs {
+    /// The plan whose poses and rate steps the unit can be put through: a preset or a TOML file.
     pub plan: String,
+    /// What the unit speaks: `text`, `mavlink` or `witmotion`.
     pub protocol: String,
+    /// Samples per second of simulated time.
     pub rate_hz: f64,
+    /// The simulated unit's seed: the same seed, the same unit and noise.
     pub seed: u64,
+    /// Simulated seconds per wall-clock second (`--speed`).
     pub speed: f64,
+    /// Run the plan's script from the start (`--auto`) instead of waiting for commands.
     pub auto: bool,
     /// Also make this symlink to the terminal (a stable name across runs).
     pub link: Option<PathBuf>,
@@ -34,6 +41,7 @@ pub struct PtyArgs {
     /// Stay silent this long (wall time) after printing the path, as a unit still booting: time
     /// for a client to open the terminal before anything is sent.
     pub start_after_s: f64,
+    /// Also write the true error model (JSON) here, to check a calibration against.
     pub truth: Option<PathBuf>,
 }
 
@@ -74,10 +82,14 @@ pub fn parse_command(line: &str) -> Result<Option<Control>, CommandError> {
     }))
 }
 
+/// What a line from the terminal asks.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Control {
+    /// A command for the simulated unit (a pose, a mounting, a rate, a move).
     Sim(Command),
+    /// Run the plan by itself from here (`SCRIPT`).
     Script,
+    /// End the session (`QUIT`).
     Quit,
 }
 

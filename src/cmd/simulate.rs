@@ -10,18 +10,28 @@ use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
+/// `memscal simulate`'s arguments (to a file; `--pty` streams live instead, [`PtyArgs`](super::simpty::PtyArgs)).
 #[derive(Clone, Debug)]
 pub struct SimulateArgs {
+    /// The plan to record: a preset (`seed`, `quick`, `poses`, `free`) or a TOML file.
     pub plan: String,
+    /// Samples per second.
     pub rate_hz: f64,
+    /// The seed of the unit and of the session's noise: the same seed, the same recording.
     pub seed: u64,
+    /// The recording to write (CSV).
     pub out: PathBuf,
+    /// Also write the true error model here (JSON).
     pub truth: Option<PathBuf>,
     /// Shuffle the order of the poses.
     pub shuffle: bool,
+    /// No noise and no quantisation: the samples are the model's exact readings.
     pub noise_free: bool,
+    /// 1σ tilt of each placement, degrees: an imperfect fixture.
     pub tilt_deg: f64,
+    /// Add a `temp_c` column.
     pub temperature: bool,
+    /// Add the Earth's rotation to the gyroscope (the plan's latitude, else 45°).
     pub earth_rate: bool,
     /// A chamber session (also when the plan has a `[thermal]` section): the plan at each
     /// plateau, ramps between, a unit drifting with temperature.

@@ -19,6 +19,9 @@ fn show(triad: Triad, k: usize, v: f64, s: f64) -> String {
     format!("{:>+10.5}{unit:<3}±{:<8.2e}", v * f, s * f)
 }
 
+/// One triad's fit as the terminal shows it: each parameter by LS, RLS and FT with its 1σ
+/// (scales and misalignments as numbers, offsets in mg or °/s), their agreement in σ, the sensor-form
+/// bias, and each segment's residual.
 pub fn triad(fit: &TriadFit) -> String {
     let mut out = String::new();
     let t = fit.triad;
@@ -100,6 +103,7 @@ pub fn triad(fit: &TriadFit) -> String {
     out
 }
 
+/// Both triads' tables, the accelerometer's first.
 pub fn report(r: &FitReport) -> String {
     let mut out = triad(&r.accel);
     out.push('\n');

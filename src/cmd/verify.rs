@@ -15,23 +15,37 @@ use crate::io::formats::load;
 use std::io::Write;
 use std::path::PathBuf;
 
+/// Where the capture to verify comes from.
 pub enum Source {
+    /// A recording (any `--format`), segmented as `fit` segments it.
     Recording {
+        /// The recording and how to read it.
         input: Input,
+        /// Where its segments come from (`--segments`).
         segments: super::job::Segments,
     },
+    /// A live unit on a serial port (`--port`), captured until the plan is complete.
     Port {
+        /// The port's path.
         port: String,
+        /// How to read it and how long to wait.
         link: Link,
+        /// The units of its readings.
         units: Units,
     },
 }
 
+/// `memscal verify`'s arguments.
 pub struct VerifyArgs {
+    /// The calibration to verify: memscal's JSON or imucal's.
     pub calibration: PathBuf,
+    /// The capture it is applied to.
     pub source: Source,
+    /// The plan the capture follows: a preset (`seed`, `quick`, `poses`, `free`) or a TOML file.
     pub plan: String,
+    /// Local gravity, m/s² (`--gravity`), overriding the plan's; `None` keeps the plan's.
     pub gravity: Option<f64>,
+    /// A tolerance file (TOML, `--tolerance`); `None` takes the defaults.
     pub tolerance: Option<PathBuf>,
     /// Where to write the checks (JSON), if anywhere.
     pub out: Option<PathBuf>,
@@ -117,6 +131,10 @@ fn check_paths(args: &VerifyArgs) -> Result<super::paths::Ready, Failure> {
     paths.history(&args.history)?.check()
 }
 
+/// Verify: load the plan, tolerances and calibration (read once, so the verification file's
+/// SHA-256 names the very bytes applied), capture, apply (a thermal calibration at each sample's
+/// temperature), check, write `--out` and the history. A failed or incomplete verification is
+/// [`Exit::VerifyFailed`](super::Exit::VerifyFailed) (5).
 pub fn run(args: &VerifyArgs, out: &mut dyn Write) -> Result<Verification, Failure> {
     let mut plan = load_plan(&args.plan)?;
     if let Some(g) = args.gravity {
