@@ -10,9 +10,6 @@
 #![warn(missing_docs)]
 
 pub mod calib;
-// The headless commands' items are documented but for 91 (cmd/calibrate, input, verify, job,
-// simpty, simulate, …): the last of issue 23's doc work; the lint is off there until they are.
-#[allow(missing_docs)]
 pub mod cmd;
 pub mod gui;
 pub mod io;
