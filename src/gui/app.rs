@@ -190,6 +190,15 @@ impl App {
         }
     }
 
+    /// Wait until the background work has caught up with what the last frame sent: the UI
+    /// tests step frames with it, so their pace is the frame's and not the machine's.
+    #[cfg(test)]
+    pub(crate) fn settle(&mut self) {
+        self.session.settle();
+        self.forms.free.settle();
+        crate::gui::pages::noise_step::settle(&self.forms.noise);
+    }
+
     /// The work of every pass, whether the window is shown or not: samples, tracking, fits,
     /// the autopilot. Asks for the next pass only when something is under way.
     pub fn background(&mut self, ctx: &egui::Context) {

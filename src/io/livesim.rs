@@ -33,6 +33,30 @@ pub struct LiveSim {
     state: Arc<Mutex<LiveState>>,
     stop: Arc<AtomicBool>,
     handle: Option<JoinHandle<()>>,
+    /// The unit itself when it is stepped by [`LiveSim::poll`] instead of a thread.
+    stepped: Option<Box<Stepped>>,
+}
+
+/// How the simulated unit's time goes on.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Pacing {
+    /// On its own thread, `speed` × real time: what a technician sees.
+    RealTime,
+    /// No thread: each [`LiveSim::poll`] (one per frame of the wizard) moves the unit on by this
+    /// many simulated seconds. The UI tests step frames with it, so their pace is the frame's
+    /// and not the machine's: a loaded machine runs them slower, never differently.
+    PerPoll(f64),
+}
+
+/// The stepped unit's own state: the thread's loop variables, kept between polls.
+struct Stepped {
+    imu: SimImu,
+    per_poll_s: f64,
+    sent: u64,
+    dropped: u64,
+    polls: u64,
+    tx: Sender<Batch>,
+    rx: Receiver<Command>,
 }
 
 const TICK: Duration = Duration::from_millis(10);
@@ -55,7 +79,59 @@ impl LiveSim {
             state,
             stop,
             handle: Some(handle),
+            stepped: None,
         })
+    }
+
+    /// The unit `imu` paced as `pacing` says (at `speed` × real time when on its thread).
+    pub fn start(imu: SimImu, speed: f64, pacing: Pacing) -> std::io::Result<LiveSim> {
+        match pacing {
+            Pacing::RealTime => LiveSim::spawn(imu, speed),
+            Pacing::PerPoll(s) => Ok(LiveSim::stepped(imu, s)),
+        }
+    }
+
+    /// The unit `imu` with no thread, moved on by `per_poll_s` simulated seconds at each
+    /// [`LiveSim::poll`].
+    pub fn stepped(imu: SimImu, per_poll_s: f64) -> LiveSim {
+        let (btx, brx) = bounded(1000);
+        let (ctx, crx) = bounded(64);
+        LiveSim {
+            batches: brx,
+            commands: ctx,
+            state: Arc::new(Mutex::new(LiveState::default())),
+            stop: Arc::new(AtomicBool::new(false)),
+            handle: None,
+            stepped: Some(Box::new(Stepped {
+                imu,
+                per_poll_s: per_poll_s.max(0.0),
+                sent: 0,
+                dropped: 0,
+                polls: 0,
+                tx: btx,
+                rx: crx,
+            })),
+        }
+    }
+
+    /// A stepped unit's next step: its commands followed, `per_poll_s` more of its samples in
+    /// [`LiveSim::batches`]. Nothing for a unit on its own thread.
+    pub fn poll(&mut self) {
+        let Some(st) = self.stepped.as_deref_mut() else {
+            return;
+        };
+        st.polls += 1;
+        // Counted from the start, as the thread does, so that rounding never drifts.
+        let due = (st.polls as f64 * st.per_poll_s * st.imu.config.rate_hz) as u64;
+        tick(
+            &mut st.imu,
+            &st.rx,
+            &st.tx,
+            &self.state,
+            due,
+            &mut st.sent,
+            &mut st.dropped,
+        );
     }
 
     /// False when the command queue is full (the unit is far behind).
@@ -91,32 +167,54 @@ fn run(
     let mut sent: u64 = 0;
     let mut dropped = 0u64;
     while !stop.load(Ordering::Relaxed) {
-        while let Ok(c) = commands.try_recv() {
-            imu.command(c);
-        }
         let due = (start.elapsed().as_secs_f64() * rate) as u64;
-        let mut batch = Batch::default();
-        while sent < due {
-            let s = imu.next_sample();
-            batch.device_time_s.push(s.t_s);
-            batch.table_dps.push(imu.table_dps_at(s.t_s));
-            batch.samples.push(s);
-            sent += 1;
-        }
-        if !batch.samples.is_empty() {
-            if let Err(TrySendError::Full(_)) = batches.try_send(batch) {
-                dropped += 1;
-            }
-        }
-        if let Ok(mut st) = state.lock() {
-            *st = LiveState {
-                up: imu.up_axis().to_string(),
-                table_rate_dps: imu.table_rate_dps(),
-                settled: imu.settled(),
-                dropped_batches: dropped,
-            };
-        }
+        tick(
+            &mut imu,
+            &commands,
+            &batches,
+            &state,
+            due,
+            &mut sent,
+            &mut dropped,
+        );
         std::thread::sleep(TICK);
+    }
+}
+
+/// One step of the unit, on its thread or polled: follow the commands, send the samples up to
+/// the `due`-th as one batch (dropped and counted when the channel is full), publish the state.
+fn tick(
+    imu: &mut SimImu,
+    commands: &Receiver<Command>,
+    batches: &Sender<Batch>,
+    state: &Mutex<LiveState>,
+    due: u64,
+    sent: &mut u64,
+    dropped: &mut u64,
+) {
+    while let Ok(c) = commands.try_recv() {
+        imu.command(c);
+    }
+    let mut batch = Batch::default();
+    while *sent < due {
+        let s = imu.next_sample();
+        batch.device_time_s.push(s.t_s);
+        batch.table_dps.push(imu.table_dps_at(s.t_s));
+        batch.samples.push(s);
+        *sent += 1;
+    }
+    if !batch.samples.is_empty() {
+        if let Err(TrySendError::Full(_)) = batches.try_send(batch) {
+            *dropped += 1;
+        }
+    }
+    if let Ok(mut st) = state.lock() {
+        *st = LiveState {
+            up: imu.up_axis().to_string(),
+            table_rate_dps: imu.table_rate_dps(),
+            settled: imu.settled(),
+            dropped_batches: *dropped,
+        };
     }
 }
 
@@ -144,5 +242,25 @@ mod tests {
         assert!(last.accel.y < -9.0, "{:?}", last.accel);
         assert_eq!(sim.state().up, "-y");
         assert!(sim.state().settled);
+    }
+
+    #[test]
+    fn stepped_goes_on_by_its_polls_alone() {
+        let imu = SimImu::new(SimConfig::noise_free(200.0), Truth::random(1), 1);
+        let mut sim = LiveSim::stepped(imu, 0.25);
+        assert!(sim.command(Command::Pose("-y".parse().unwrap())));
+        let mut samples = Vec::new();
+        for _ in 0..40 {
+            sim.poll();
+            while let Ok(b) = sim.batches.try_recv() {
+                samples.extend(b.samples);
+            }
+        }
+        // 40 polls of a quarter second at 200 Hz: exactly 2000 samples, 10 s of the unit's time.
+        assert_eq!(samples.len(), 2000);
+        let dt = samples[1999].t_s - samples[0].t_s;
+        assert!((dt - 1999.0 / 200.0).abs() < 1e-9, "{dt}");
+        assert!(samples[1999].accel.y < -9.0, "{:?}", samples[1999].accel);
+        assert_eq!(sim.state().up, "-y");
     }
 }

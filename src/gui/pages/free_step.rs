@@ -40,6 +40,18 @@ pub struct Form {
 }
 
 impl Form {
+    /// Wait until the live worker has analysed every sample it was sent (the UI tests' pace).
+    #[cfg(test)]
+    pub(crate) fn settle(&self) {
+        let limit = crate::gui::state::session::HANG;
+        if let Some(w) = &self.worker {
+            assert!(
+                w.sync(limit),
+                "the free capture's worker did not answer in {limit:?}"
+            );
+        }
+    }
+
     /// Send the worker the samples it has not seen, starting over on a new capture, and keep
     /// its latest answer.
     fn feed(&mut self, s: &Session) {

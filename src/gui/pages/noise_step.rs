@@ -287,7 +287,20 @@ fn schedule(s: &Session, form: &mut Form) {
     }
 }
 
-/// Take the worker's curves when they are ready.
+/// Wait until a computation under way has answered (the UI tests' pace).
+#[cfg(test)]
+pub(crate) fn settle(form: &Form) {
+    let limit = crate::gui::state::session::HANG;
+    let end = std::time::Instant::now() + limit;
+    while form.worker.as_ref().is_some_and(|rx| rx.is_empty()) {
+        assert!(
+            std::time::Instant::now() < end,
+            "the Allan deviation did not answer in {limit:?}"
+        );
+        std::thread::sleep(Duration::from_millis(2));
+    }
+}
+
 /// Take the worker's curves when they are ready; true when new ones arrived.
 fn poll(form: &mut Form) -> bool {
     let Some(rx) = &form.worker else { return false };

@@ -187,6 +187,8 @@ enum Message {
     Samples(Vec<Sample>),
     /// A new capture on this plan: the samples are cleared too.
     Reset(Box<Plan>),
+    /// Analyse everything sent now, whatever the time since the last answer, then say so.
+    Sync(Sender<()>),
 }
 
 /// The worker's latest answer, taken by the page: only the newest matters.
@@ -224,6 +226,14 @@ impl FreeWorker {
         let _ = self.tx.send(Message::Reset(Box::new(plan.clone())));
     }
 
+    /// Wait until the worker has analysed everything sent so far (at most `limit`; false when it
+    /// did not answer in time): the UI tests step frames with it.
+    pub fn sync(&self, limit: Duration) -> bool {
+        let (ack, done) = crossbeam_channel::bounded(1);
+        let _ = self.tx.send(Message::Sync(ack));
+        done.recv_timeout(limit).is_ok()
+    }
+
     /// The newest answer since the last call, if any.
     pub fn latest(&self) -> Option<Live> {
         self.answer.lock().ok().and_then(|mut a| a.take())
@@ -235,6 +245,7 @@ fn run(mut plan: Plan, rx: Receiver<Message>, slot: Slot) {
     let mut changed = false;
     let mut last = Instant::now();
     loop {
+        let mut sync = None;
         match rx.recv_timeout(PERIOD) {
             Ok(Message::Samples(s)) => {
                 samples.extend(s);
@@ -249,10 +260,11 @@ fn run(mut plan: Plan, rx: Receiver<Message>, slot: Slot) {
                 }
                 changed = true;
             }
+            Ok(Message::Sync(ack)) => sync = Some(ack),
             Err(RecvTimeoutError::Timeout) => {}
             Err(RecvTimeoutError::Disconnected) => return,
         }
-        if changed && last.elapsed() >= PERIOD {
+        if changed && (last.elapsed() >= PERIOD || sync.is_some()) {
             last = Instant::now();
             changed = false;
             if let Some(live) = analyse(&samples, &plan) {
@@ -261,6 +273,9 @@ fn run(mut plan: Plan, rx: Receiver<Message>, slot: Slot) {
                     *a = Some(live);
                 }
             }
+        }
+        if let Some(ack) = sync {
+            let _ = ack.send(());
         }
     }
 }

@@ -34,7 +34,10 @@ impl Source {
     pub fn drain(&mut self, samples: &mut Vec<Sample>) -> Drained {
         let mut out = Drained::default();
         let batches = match self {
-            Source::Sim(s) => &s.batches,
+            Source::Sim(s) => {
+                s.poll();
+                &s.batches
+            }
             Source::Serial(r) => {
                 while let Ok(e) = r.events.try_recv() {
                     out.events.push(e);

@@ -24,6 +24,8 @@ enum Message {
     AllowAgain(SegmentKind),
     /// Whether a capture step is shown (the tracker follows only then).
     Active(bool),
+    /// Look at everything sent now, whatever the time since the last look, then say so.
+    Sync(Sender<()>),
 }
 
 /// What the worker found, as of the `edits`-th edit from the app.
@@ -111,6 +113,16 @@ impl TrackerWorker {
     pub fn active(&mut self, on: bool) {
         self.send(Message::Active(on), false);
     }
+
+    /// Wait until the worker has looked at everything sent so far and put its snapshot in
+    /// [`TrackerWorker::snapshots`] (at most `limit`; false when it did not answer in time). The
+    /// UI tests step frames with it, so that what the tracker saw never depends on the
+    /// machine's speed.
+    pub fn sync(&mut self, limit: Duration) -> bool {
+        let (ack, done) = crossbeam_channel::bounded(1);
+        self.send(Message::Sync(ack), false);
+        done.recv_timeout(limit).is_ok()
+    }
 }
 
 /// The wizard's tracker: it asks before a second capture of the same pose or step.
@@ -128,52 +140,66 @@ fn run(plan: Plan, rx: Receiver<(u64, Message)>, tx: Sender<Snapshot>) {
     let mut changed = false;
     let mut last = Instant::now();
     loop {
+        let mut sync = None;
         match rx.recv_timeout(PERIOD.saturating_sub(last.elapsed())) {
+            Ok((n, Message::Sync(ack))) => {
+                edits = n;
+                sync = Some(ack);
+            }
             Ok((n, m)) => {
                 edits = n;
                 changed = true;
-                match m {
-                    Message::Samples(s) => samples.extend_from_slice(&s),
-                    Message::Reset(p) => {
-                        tracker = asking(&p);
-                        samples.clear();
-                    }
-                    Message::Interrupt(at) => {
-                        tracker.interrupt(at.min(samples.len()));
-                    }
-                    Message::Redo(kind) => tracker.captured.retain(|s| s.kind != kind),
-                    Message::Restore(segs) => tracker.captured.extend(segs),
-                    Message::AllowAgain(kind) => tracker.allow_again(kind),
-                    Message::Active(on) => {
-                        // Back on a capture step: a hold starts now, not while the
-                        // technician was on another page (a pose left lying during the Plan
-                        // step must not be captured the moment the poses open).
-                        if on && !active {
-                            tracker.interrupt(samples.len());
-                        }
-                        active = on;
-                    }
-                }
+                apply(&mut tracker, &mut samples, &mut active, m);
             }
             Err(RecvTimeoutError::Timeout) => {}
             Err(RecvTimeoutError::Disconnected) => return,
         }
-        if last.elapsed() < PERIOD {
-            continue;
+        if last.elapsed() >= PERIOD || sync.is_some() {
+            last = Instant::now();
+            if active && changed {
+                changed = false;
+                let events = tracker.update(&samples);
+                let snap = Snapshot {
+                    tracker: tracker.clone(),
+                    events,
+                    edits,
+                };
+                if tx.send(snap).is_err() {
+                    return;
+                }
+            }
         }
-        last = Instant::now();
-        if !(active && changed) {
-            continue;
+        if let Some(ack) = sync {
+            let _ = ack.send(());
         }
-        changed = false;
-        let events = tracker.update(&samples);
-        let snap = Snapshot {
-            tracker: tracker.clone(),
-            events,
-            edits,
-        };
-        if tx.send(snap).is_err() {
-            return;
+    }
+}
+
+/// One message from the app, carried out on the worker's copy.
+fn apply(tracker: &mut Tracker, samples: &mut Vec<Sample>, active: &mut bool, m: Message) {
+    match m {
+        Message::Samples(s) => samples.extend_from_slice(&s),
+        Message::Reset(p) => {
+            *tracker = asking(&p);
+            samples.clear();
+        }
+        Message::Interrupt(at) => {
+            tracker.interrupt(at.min(samples.len()));
+        }
+        Message::Redo(kind) => tracker.captured.retain(|s| s.kind != kind),
+        Message::Restore(segs) => tracker.captured.extend(segs),
+        Message::AllowAgain(kind) => tracker.allow_again(kind),
+        Message::Active(on) => {
+            // Back on a capture step: a hold starts now, not while the technician was on
+            // another page (a pose left lying during the Plan step must not be captured the
+            // moment the poses open).
+            if on && !*active {
+                tracker.interrupt(samples.len());
+            }
+            *active = on;
+        }
+        Message::Sync(ack) => {
+            let _ = ack.send(());
         }
     }
 }

@@ -33,7 +33,7 @@ fn unit(truth: Truth, seed: u64) -> SimImu {
 fn connect_free(h: &mut Harness<'static, App>, imu: SimImu) {
     click(h, "Connect");
     assert_eq!(h.state().step(), Step::Plan);
-    let sim = LiveSim::spawn(imu, SPEED).unwrap();
+    let sim = LiveSim::stepped(imu, SPEED / crate::gui::tests::FPS);
     h.state_mut().session.source = Some(Source::Sim(sim));
     h.get_by_label_contains("By hand (no fixture, no rate table)")
         .click();

@@ -7,16 +7,27 @@ use crate::gui::app::App;
 use crate::gui::state::session::FitState;
 use crate::gui::state::settings::Settings;
 use crate::gui::state::wizard::{Action, Step};
+use crate::io::livesim::Pacing;
 use egui_kittest::kittest::{NodeT, Queryable};
 use egui_kittest::Harness;
-use std::time::{Duration, Instant};
+use std::time::Duration;
+
+/// Frames a second the tests stand for: the simulated unit moves on by `speed / FPS` seconds a
+/// frame, and [`until`]'s `secs` are `secs × FPS` frames.
+pub(super) const FPS: f64 = 60.0;
 
 /// The one harness of the UI tests: the window at its default size on `App::new(settings,
-/// speed)`, each frame as eframe runs it.
+/// speed)`, each frame as eframe runs it, the simulated unit stepped by the frames.
 pub(super) fn harness_with(settings: Settings, speed: f64) -> Harness<'static, App> {
-    let app = App::new(settings, speed);
+    harness_sized(settings, speed, 900.0)
+}
+
+/// [`harness_with`] a window `height` points tall.
+pub(super) fn harness_sized(settings: Settings, speed: f64, height: f32) -> Harness<'static, App> {
+    let mut app = App::new(settings, speed);
+    app.session.pacing = Pacing::PerPoll(speed / FPS);
     Harness::builder()
-        .with_size([1280.0, 900.0])
+        .with_size([1280.0, height])
         .build_ui_state(
             |ui, app: &mut App| {
                 // As eframe does: the background work, then the page.
@@ -32,29 +43,41 @@ pub(super) fn harness(speed: f64) -> Harness<'static, App> {
     harness_with(Settings::default(), speed)
 }
 
-/// Step the UI until `done` holds, or fail after `secs` of wall time.
+/// Step the UI until `done` holds, or fail after `secs × FPS` frames. After each frame the
+/// background work catches up ([`App::settle`]), so what a test sees depends on the frames it
+/// stepped, not on the machine's speed.
 pub(super) fn until(
     h: &mut Harness<'static, App>,
     secs: f64,
     what: &str,
     mut done: impl FnMut(&App) -> bool,
 ) {
-    let end = Instant::now() + Duration::from_secs_f64(secs);
+    let frames = (secs * FPS).ceil() as u64;
+    let mut stepped = 0;
     while !done(h.state()) {
         assert!(
-            Instant::now() < end,
-            "timed out waiting for {what}; log: {:#?}",
+            stepped < frames,
+            "no {what} after {frames} frames; log: {:#?}",
             h.state().session.log
         );
-        h.step();
-        std::thread::sleep(Duration::from_millis(15));
+        frame(h);
+        stepped += 1;
     }
 }
 
+/// One frame, then the background work caught up with it. A short pause too: the Noise page
+/// computes at most every few seconds of wall time.
+pub(super) fn frame(h: &mut Harness<'static, App>) {
+    h.step();
+    h.state_mut().settle();
+    std::thread::sleep(Duration::from_millis(2));
+}
+
+/// Click the widget labelled `label`, and two frames.
 pub(super) fn click(h: &mut Harness<'static, App>, label: &str) {
     h.get_by_label(label).click();
-    h.step();
-    h.step();
+    frame(h);
+    frame(h);
 }
 
 pub(super) fn count(app: &App, kind: SegmentKind) -> usize {
@@ -584,13 +607,15 @@ fn a_hidden_window_keeps_draining_and_tracking() {
     // No ui pass from here: only what eframe's `logic` does while the window is minimised.
     let ctx = h.ctx.clone();
     let before = h.state().session.samples.len();
-    let end = Instant::now() + Duration::from_secs(20);
     let kind = SegmentKind::Pose { pose: pose("-x") };
-    while !captured(h.state(), kind) {
-        assert!(Instant::now() < end, "{:#?}", h.state().session.log);
+    for _ in 0..(20.0 * FPS) as usize {
+        if captured(h.state(), kind) {
+            break;
+        }
         h.state_mut().background(&ctx);
-        std::thread::sleep(Duration::from_millis(30));
+        h.state_mut().settle();
     }
+    assert!(captured(h.state(), kind), "{:#?}", h.state().session.log);
     assert!(h.state().session.samples.len() > before + 20 * 200 / 2);
 }
 

@@ -13,52 +13,32 @@ use crate::cmd::input::Input;
 use crate::gui::app::App;
 use crate::gui::state::settings::Settings;
 use crate::gui::state::wizard::Step;
+use crate::gui::tests::{click, until};
 use crate::io::recording::{read_csv_file, CsvWriter};
 use egui_kittest::kittest::{NodeT, Queryable};
 use egui_kittest::Harness;
 use nalgebra::Vector3;
-use std::time::{Duration, Instant};
 
 fn harness(speed: f64) -> Harness<'static, App> {
     harness_sized(speed, 900.0)
 }
 
 fn harness_sized(speed: f64, height: f32) -> Harness<'static, App> {
-    let app = App::new(Settings::default(), speed);
-    Harness::builder()
-        .with_size([1280.0, height])
-        .build_ui_state(
-            |ui, app: &mut App| {
-                app.background(ui.ctx());
-                app.show(ui)
-            },
-            app,
-        )
+    let mut h = crate::gui::tests::harness_sized(Settings::default(), speed, height);
+    // The wizard holds a pose back until the chamber has settled, judged once a frame: a frame
+    // of seconds lets a hold start up to a frame before the settle (in the window, at 12 frames
+    // a second, a twelfth of a second). Half a second a frame keeps the holds on the plateau.
+    h.state_mut().session.pacing = crate::io::livesim::Pacing::PerPoll(SIM_S_PER_FRAME);
+    h
 }
 
-fn until(h: &mut Harness<'static, App>, secs: f64, what: &str, done: impl Fn(&App) -> bool) {
-    let end = Instant::now() + Duration::from_secs_f64(secs);
-    while !done(h.state()) {
-        assert!(
-            Instant::now() < end,
-            "timed out waiting for {what}; log: {:#?}",
-            h.state().session.log
-        );
-        h.step();
-        std::thread::sleep(Duration::from_millis(15));
-    }
-}
+/// The simulated seconds a frame of the chamber tests.
+const SIM_S_PER_FRAME: f64 = 0.5;
 
 fn chamber_plan() -> Plan {
     let mut plan = Plan::quick();
     plan.thermal = Some(Box::new(ThermalPlan::new(vec![25.0, 40.0])));
     plan
-}
-
-fn click(h: &mut Harness<'static, App>, label: &str) {
-    h.get_by_label(label).click();
-    h.step();
-    h.step();
 }
 
 #[test]

@@ -208,8 +208,7 @@ fn the_rate_page_keeps_the_sign_and_a_pose_held_again_is_logged_once() {
         a.session.held_again.is_some()
     });
     for _ in 0..200 {
-        h.step();
-        std::thread::sleep(std::time::Duration::from_millis(5));
+        crate::gui::tests::frame(&mut h);
     }
     let again = |a: &App| {
         a.session

@@ -4,6 +4,10 @@
 
 mod dynamic;
 mod free;
+#[cfg(test)]
+mod settle;
+#[cfg(test)]
+pub(crate) use settle::HANG;
 mod table;
 mod thermal;
 mod verify;
@@ -22,7 +26,7 @@ use crate::gui::state::settings::Settings;
 use crate::gui::state::source::Source;
 use crate::gui::state::tracking::{Snapshot, TrackerWorker};
 use crate::gui::state::verify::VerifyState;
-use crate::io::livesim::LiveSim;
+use crate::io::livesim::{LiveSim, Pacing};
 use crate::io::reader::{Reader, ReaderConfig, Status};
 use crossbeam_channel::Receiver;
 use std::time::{Duration, Instant};
@@ -194,6 +198,9 @@ pub struct Session {
     pub silence: Duration,
     /// The simulated unit's speed over real time.
     pub speed: f64,
+    /// How the simulated unit's time goes on: real time for a technician, by frames in the UI
+    /// tests.
+    pub pacing: Pacing,
     /// The latest error to show at the top, if any.
     pub error: Option<String>,
     /// A chamber session's plateaus (a plan with `[thermal]`).
@@ -245,6 +252,7 @@ impl Session {
             table_sent: None,
             silence: SILENCE,
             speed,
+            pacing: Pacing::RealTime,
             error: None,
             thermal: Default::default(),
             dynamic: None,
@@ -361,42 +369,43 @@ impl Session {
 
     /// Open the source the settings describe. The simulated unit starts streaming at once.
     pub fn open(&mut self, settings: &Settings) -> Result<(), OpenError> {
-        let (source, name) =
-            if settings.use_sim {
-                let rate_hz = crate::gui::state::dynamic::sim_rate_hz(settings);
-                let config = SimConfig {
-                    rate_hz,
-                    ..SimConfig::default()
-                };
-                // In a temperature chamber at room temperature: the same readings until it is set.
-                let spec = ChamberSpec {
-                    sensor_noise_c: 0.0,
-                    ..ChamberSpec::default()
-                };
-                let imu = SimImu::new(config, Truth::random(1), 1)
-                    .with_thermal(Chamber::new(spec, 25.0), ThermalTruth::random(1))
-                    .with_dynamics(crate::gui::state::dynamic::sim_dynamics());
-                let sim = LiveSim::spawn(imu, self.speed).map_err(OpenError::Simulator)?;
-                self.connection = format!("simulated IMU, {rate_hz} Hz");
-                (Source::Sim(sim), "simulated IMU".to_string())
-            } else {
-                let port = settings.port.trim();
-                if port.is_empty() {
-                    return Err(OpenError::NoPort);
-                }
-                let protocol = settings.protocol()?;
-                self.connection = format!(
-                    "{port} at {} baud, {}",
-                    settings.baud,
-                    settings.protocol.name()
-                );
-                let reader = Reader::spawn(ReaderConfig::new(port, settings.baud, protocol))
-                    .map_err(|e| OpenError::Port {
+        let (source, name) = if settings.use_sim {
+            let rate_hz = crate::gui::state::dynamic::sim_rate_hz(settings);
+            let config = SimConfig {
+                rate_hz,
+                ..SimConfig::default()
+            };
+            // In a temperature chamber at room temperature: the same readings until it is set.
+            let spec = ChamberSpec {
+                sensor_noise_c: 0.0,
+                ..ChamberSpec::default()
+            };
+            let imu = SimImu::new(config, Truth::random(1), 1)
+                .with_thermal(Chamber::new(spec, 25.0), ThermalTruth::random(1))
+                .with_dynamics(crate::gui::state::dynamic::sim_dynamics());
+            let sim = LiveSim::start(imu, self.speed, self.pacing).map_err(OpenError::Simulator)?;
+            self.connection = format!("simulated IMU, {rate_hz} Hz");
+            (Source::Sim(sim), "simulated IMU".to_string())
+        } else {
+            let port = settings.port.trim();
+            if port.is_empty() {
+                return Err(OpenError::NoPort);
+            }
+            let protocol = settings.protocol()?;
+            self.connection = format!(
+                "{port} at {} baud, {}",
+                settings.baud,
+                settings.protocol.name()
+            );
+            let reader =
+                Reader::spawn(ReaderConfig::new(port, settings.baud, protocol)).map_err(|e| {
+                    OpenError::Port {
                         port: port.to_string(),
                         reason: e.to_string(),
-                    })?;
-                (Source::Serial(reader), port.to_string())
-            };
+                    }
+                })?;
+            (Source::Serial(reader), port.to_string())
+        };
         self.source = Some(source);
         self.link = Some(Link {
             name,
