@@ -238,7 +238,9 @@ const GRID_SAMPLES: usize = 1 << 20;
 /// met): a quantised sensor has few, and an unquantised one shows it in that many. Sorting
 /// millions of readings to find them was a fifth of a 1 kHz session's fit.
 pub fn quantisation_step(values: impl Iterator<Item = f64>) -> Option<f64> {
-    let mut seen: std::collections::HashSet<u64, BitsHash> = Default::default();
+    // Sized for all it may hold: grown from nothing, the set was rehashed a dozen times a call.
+    let mut seen: std::collections::HashSet<u64, BitsHash> =
+        std::collections::HashSet::with_capacity_and_hasher(DISTINCT, BitsHash);
     // A grid shows in a million readings as well as in all of them: a long session's tens of
     // millions were a tenth of the fit's time.
     for x in values.filter(|x| x.is_finite()).take(GRID_SAMPLES) {

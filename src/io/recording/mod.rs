@@ -299,6 +299,32 @@ struct Columns {
     count: usize,
     separator: u8,
     names: Vec<String>,
+    /// What each column holds, for [`parse_fast`]; `None` when one column would hold two things.
+    roles: Option<Vec<Role>>,
+}
+
+/// What a column holds: nothing the sample needs, or the slot of `parse_line`'s fields (0–2 the
+/// accelerometer, 3–5 the gyroscope, 6 the time, 7 the temperature, 8 the table's rate).
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Role {
+    Skip,
+    Slot(usize),
+}
+
+/// Each column's role, from where the header put each quantity.
+fn roles_of(cols: &Columns) -> Option<Vec<Role>> {
+    let mut roles = vec![Role::Skip; cols.count];
+    let slots = cols.accel.iter().chain(&cols.gyro).map(|&k| Some(k));
+    let slots = slots.chain([cols.time, cols.temp, cols.table]);
+    for (slot, k) in slots.enumerate() {
+        if let Some(k) = k {
+            if roles[k] != Role::Skip {
+                return None;
+            }
+            roles[k] = Role::Slot(slot);
+        }
+    }
+    Some(roles)
 }
 
 /// The separator a header uses: `,`, else `;` or tab when they split it into enough names.
@@ -323,7 +349,7 @@ fn parse_header(line: &str) -> Result<Columns, RecordingError> {
             found: names.clone(),
         })
     };
-    Ok(Columns {
+    let mut cols = Columns {
         time: find(&["t_s", "t"]),
         accel: [need("ax")?, need("ay")?, need("az")?],
         gyro: [need("gx")?, need("gy")?, need("gz")?],
@@ -332,7 +358,10 @@ fn parse_header(line: &str) -> Result<Columns, RecordingError> {
         count: names.len(),
         separator,
         names,
-    })
+        roles: None,
+    };
+    cols.roles = roles_of(&cols);
+    Ok(cols)
 }
 
 /// One field as a finite number within the range of the quantity it holds.
@@ -373,6 +402,62 @@ fn field(
 
 /// Parse the fields the columns use; others are ignored. `temp_c` may be empty or NaN (none).
 fn parse_line(line: &[u8], cols: &Columns, fields: &mut [f64; 9]) -> Result<(), LineError> {
+    match parse_fast(line, cols, fields) {
+        Some(()) => Ok(()),
+        None => parse_fields(line, cols, fields),
+    }
+}
+
+/// A well-formed line in one pass, each number read where it starts (the split, the trims and
+/// the second look at every byte were half of the reading time). `None` for anything else (a
+/// space, an empty or bad field, another field count, a value out of range): [`parse_fields`]
+/// then reads it or words why not. What it accepts, it reads to the same values, since
+/// `fast_float2::parse` is `parse_partial` that consumed the whole field.
+fn parse_fast(line: &[u8], cols: &Columns, fields: &mut [f64; 9]) -> Option<()> {
+    let roles = cols.roles.as_deref()?;
+    let sep = cols.separator;
+    let mut pos = 0;
+    fields[7] = f64::NAN;
+    fields[8] = f64::NAN;
+    for (j, &role) in roles.iter().enumerate() {
+        if j > 0 {
+            if line.get(pos) != Some(&sep) {
+                return None;
+            }
+            pos += 1;
+        }
+        let rest = &line[pos..];
+        let Role::Slot(k) = role else {
+            pos += memchr::memchr(sep, rest).unwrap_or(rest.len());
+            continue;
+        };
+        // The temperature and the table's rate may be empty (none).
+        let optional = k >= 7;
+        if optional && rest.first().is_none_or(|&b| b == sep) {
+            continue;
+        }
+        let (v, n) = fast_float2::parse_partial::<f64, _>(rest).ok()?;
+        pos += n;
+        if line.get(pos).is_some_and(|&b| b != sep) {
+            return None;
+        }
+        let in_range = v.is_finite()
+            && match k {
+                0..=2 => v.abs() <= MAX_ACCEL_MPS2,
+                3..=5 => v.abs() <= MAX_GYRO_RADS,
+                _ => true,
+            };
+        match (in_range, optional) {
+            (true, _) => fields[k] = v,
+            (false, true) => {}
+            (false, false) => return None,
+        }
+    }
+    (pos == line.len()).then_some(())
+}
+
+/// [`parse_line`] field by field, each trimmed, with the reason when a field is not usable.
+fn parse_fields(line: &[u8], cols: &Columns, fields: &mut [f64; 9]) -> Result<(), LineError> {
     // The fields on the stack: a heap vector per line was a fifth of the reading time.
     let mut stack: [&[u8]; STACK_FIELDS] = [&[]; STACK_FIELDS];
     let mut heap: Vec<&[u8]> = Vec::new();
@@ -532,8 +617,9 @@ fn read_rows<R: BufRead>(
     Ok(())
 }
 
-/// Read a recording file (see [`read_csv`]). A large file is parsed in parallel, one chunk of
-/// lines per core, and the chunks joined: the same samples, line numbers and skips as one pass.
+/// Read a recording file (see [`read_csv`]). A large file is read once, in order, and hashed
+/// as it is read, while its blocks of lines are parsed on every core and joined in order: the
+/// same samples, line numbers and skips as one pass, and the SHA-256 of the same bytes.
 pub fn read_csv_file(
     path: &std::path::Path,
     rate_hz: Option<f64>,
@@ -548,170 +634,7 @@ pub fn read_csv_file(
         rec.sha256 = Some(src.finish());
         return Ok(rec);
     }
-    read_csv_parallel(path, file, size, cores, rate_hz)
-}
-
-/// One chunk's rows with chunk-local sample indices and line numbers, and its line count.
-struct Chunk {
-    rec: Recording,
-    lines: usize,
-}
-
-fn read_csv_parallel(
-    path: &std::path::Path,
-    file: std::fs::File,
-    size: u64,
-    cores: usize,
-    rate_hz: Option<f64>,
-) -> Result<Recording, RecordingError> {
-    let mut first = LineReader::new(std::io::BufReader::with_capacity(1 << 20, file));
-    let cols = read_header(&mut first)?;
-    let period = period_of(&cols, rate_hz)?;
-    let body = first.position();
-    // More chunks than cores, taken in turn: a core whose chunk parses faster (other digits,
-    // another program on the machine) takes the next one instead of waiting.
-    let parts = (cores * CHUNKS_PER_CORE).max(1);
-    let bounds: Vec<u64> = (0..=parts)
-        .map(|i| body + (size - body) * i as u64 / parts as u64)
-        .collect();
-    let next = std::sync::atomic::AtomicUsize::new(0);
-    let work = || {
-        let mut done = Vec::new();
-        loop {
-            let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-            if i >= parts {
-                return done;
-            }
-            done.push((i, read_chunk(path, &cols, period, bounds[i], bounds[i + 1])));
-        }
-    };
-    let mut chunks: Vec<(usize, Result<Chunk, RecordingError>)> = std::thread::scope(|scope| {
-        let helpers: Vec<_> = (1..cores).map(|_| scope.spawn(work)).collect();
-        let mut all = work();
-        for h in helpers {
-            match h.join() {
-                Ok(done) => all.extend(done),
-                Err(_) => all.push((
-                    usize::MAX,
-                    Err(RecordingError::Io(std::io::Error::other(
-                        "a reading thread panicked",
-                    ))),
-                )),
-            }
-        }
-        all
-    });
-    chunks.sort_by_key(|(i, _)| *i);
-    let mut rec = empty_like(&cols);
-    // Room for every sample at once: each chunk is freed as it is moved in, so the peak is the
-    // recording and one chunk, not the recording twice.
-    let total: usize = chunks
-        .iter()
-        .map(|(_, c)| c.as_ref().map_or(0, |c| c.rec.samples.len()))
-        .sum();
-    rec.samples.reserve_exact(total);
-    if let Some(t) = &mut rec.table_dps {
-        t.reserve_exact(total);
-    }
-    let mut line_off = first.lines_read();
-    for (_, chunk) in chunks {
-        let chunk = chunk?;
-        join(&mut rec, chunk.rec, line_off, period, cols.time.is_none());
-        line_off += chunk.lines;
-    }
-    finish(rec)
-}
-
-/// Chunks per core of a parallel read.
-const CHUNKS_PER_CORE: usize = 16;
-
-/// The rows of the lines that start in `[start, end)` of the file.
-fn read_chunk(
-    path: &std::path::Path,
-    cols: &Columns,
-    period: f64,
-    start: u64,
-    end: u64,
-) -> Result<Chunk, RecordingError> {
-    use std::io::{Seek, SeekFrom};
-    let mut file = std::fs::File::open(path)?;
-    // From the byte before `start`, skip through its line's end: a line that begins at
-    // `start` exactly is then this chunk's, one that began earlier the previous chunk's.
-    file.seek(SeekFrom::Start(start - 1))?;
-    let mut reader = std::io::BufReader::with_capacity(1 << 20, file);
-    let dropped = skip_line(&mut reader)?;
-    let mut lines = LineReader::new(reader);
-    let mut rec = empty_like(cols);
-    let left = end.saturating_sub(start - 1 + dropped);
-    read_rows(&mut lines, cols, period, left, &mut rec)?;
-    Ok(Chunk {
-        lines: lines.lines_read(),
-        rec,
-    })
-}
-
-/// Consume through the next newline (or the end), storing nothing: the bytes consumed.
-fn skip_line<R: BufRead>(reader: &mut R) -> std::io::Result<u64> {
-    let mut n = 0u64;
-    loop {
-        let buf = match reader.fill_buf() {
-            Ok(b) => b,
-            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
-            Err(e) => return Err(e),
-        };
-        if buf.is_empty() {
-            return Ok(n);
-        }
-        match buf.iter().position(|&b| b == b'\n') {
-            Some(i) => {
-                reader.consume(i + 1);
-                return Ok(n + i as u64 + 1);
-            }
-            None => {
-                let len = buf.len();
-                reader.consume(len);
-                n += len as u64;
-            }
-        }
-    }
-}
-
-/// Append a chunk read on its own: its samples, skips and line anchors shifted by what came
-/// before (`line_off` lines, `rec.samples.len()` samples).
-fn join(rec: &mut Recording, chunk: Recording, line_off: usize, period: f64, untimed: bool) {
-    let k_off = rec.samples.len();
-    let line_of_first = chunk.line_of(0) + line_off;
-    let anchors: Vec<(usize, usize)> = chunk
-        .line_anchors
-        .iter()
-        .map(|&(k, l)| (k + k_off, l + line_off))
-        .collect();
-    rec.samples
-        .extend(chunk.samples.into_iter().enumerate().map(|(k, mut s)| {
-            if untimed {
-                // As one pass numbers them: the global index times the period.
-                s.t_s = (k + k_off) as f64 * period;
-            }
-            s
-        }));
-    if let (Some(all), Some(part)) = (&mut rec.table_dps, chunk.table_dps) {
-        all.extend(part);
-    }
-    if k_off < rec.samples.len() {
-        rec.note_line(k_off, line_of_first);
-    }
-    for (k, l) in anchors {
-        rec.note_line(k, l);
-    }
-    for b in chunk.bad_lines {
-        if rec.bad_lines.len() < KEEP_BAD_LINES {
-            rec.bad_lines.push(BadLine {
-                line: b.line + line_off,
-                reason: b.reason,
-            });
-        }
-    }
-    rec.skipped += chunk.skipped;
+    parallel::read(file, size, cores, parallel::BLOCK_BYTES, rate_hz)
 }
 
 /// Writes samples in the recording format, shortest round-trip decimal for every value.
@@ -831,6 +754,8 @@ impl<W: Write> CsvWriter<W> {
         &mut self.out
     }
 }
+
+mod parallel;
 
 #[cfg(test)]
 mod tests;

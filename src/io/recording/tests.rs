@@ -25,6 +25,8 @@ fn awkward_file(dir: &std::path::Path, timed: bool) -> std::path::PathBuf {
         match k % 997 {
             13 => text += "\n\n",
             101 => text += "garbage,1,2\n",
+            300 if timed => text += "0.5,1,2,3,0.4,0.5,0.6,25,1\r\n",
+            300 => text += "1;2;3;0.4;0.5;0.6\r\n",
             555 => text += &"x".repeat(70_000),
             556 => text += "\n",
             _ => {}
@@ -48,9 +50,17 @@ fn a_file_read_in_parallel_chunks_equals_one_pass() {
         .unwrap();
         assert!(one.skipped > 10, "{}", one.skipped);
         let size = std::fs::metadata(&path).unwrap().len();
-        for parts in 2..=7 {
+        // Blocks smaller and larger than the long line (70 000 bytes), one thread or many.
+        for (parts, block) in [
+            (2, 1000),
+            (3, 4096),
+            (2, 65_537),
+            (7, 100_000),
+            (1, 1 << 22),
+        ] {
             let file = std::fs::File::open(&path).unwrap();
-            let many = read_csv_parallel(&path, file, size, parts, rate).unwrap();
+            let many = parallel::read(file, size, parts, block, rate).unwrap();
+            assert_eq!(many.sha256, Some(crate::io::sha::of_file(&path).unwrap()));
             assert_eq!(many.samples.len(), one.samples.len(), "{parts} parts");
             let bits = |s: &Sample| {
                 [
@@ -199,4 +209,80 @@ fn live_recordings_with_empty_optional_fields_read_back() {
     assert_eq!(rec.samples.len(), 2);
     assert!(rec.samples[0].temp_c.is_nan());
     assert_eq!(rec.samples[1].temp_c, 20.5);
+}
+
+/// A field as a recording may hold it: a number as the simulator or a person writes it, an
+/// edge case of the float grammar, garbage, or nothing.
+fn any_field() -> impl proptest::strategy::Strategy<Value = String> {
+    use proptest::prelude::*;
+    prop_oneof![
+        1 => any::<f64>().prop_map(|v| ryu::Buffer::new().format(v).to_string()),
+        12 => (-1e4f64..1e4).prop_map(|v| ryu::Buffer::new().format(v).to_string()),
+        2 => (-1e3f64..1e3).prop_map(|v| format!("{v}")),
+        2 => (-1e3f64..1e3, 0usize..20).prop_map(|(v, d)| format!("{v:.d$}")),
+        1 => any::<f64>().prop_map(|v| format!("{v:e}")),
+        2 => proptest::sample::select(vec![
+            "", " 1", "1 ", "+1", "-0", ".5", "5.", "1e", "1e+", "1e-400", "1e400", "inf", "-inf",
+            "NaN", "nan", "infinity", "0x10", "1,5", "--1", "1.2.3", "9999.9", "1e4", "10000.1",
+            "\t2", "1e-5", "00012", "1_000", "١",
+        ])
+        .prop_map(str::to_string),
+        1 => "[-+0-9.eE]{0,12}",
+    ]
+}
+
+proptest::proptest! {
+    /// The one-pass reading of a line gives what the field-by-field one gives whenever it
+    /// accepts the line, bit for bit; a line it declines is the field-by-field one's to read.
+    #[test]
+    fn the_fast_line_parse_agrees_with_the_full_one(
+        fields in proptest::collection::vec(any_field(), 9..11),
+        exact in proptest::bool::weighted(0.8),
+        sep in proptest::sample::select(vec![b',', b';', b'\t']),
+        order in 0usize..3,
+    ) {
+        let names: &[&str] = match order {
+            0 => &["t_s", "ax", "ay", "az", "gx", "gy", "gz", "temp_c", "table_dps"],
+            1 => &["gz", "x", "ax", "gy", "temp_c", "ay", "gx", "az"],
+            _ => &["ax", "ay", "az", "gx", "gy", "gz"],
+        };
+        let s = (sep as char).to_string();
+        let cols = parse_header(&names.join(&s)).unwrap();
+        // Mostly as many fields as the header names, else one or more too many.
+        let line = if exact { fields[..names.len()].join(&s) } else { fields.join(&s) };
+        let line = line.as_bytes().trim_ascii();
+        let mut fast = [0.0f64; 9];
+        let mut full = [0.0f64; 9];
+        let by_fields = parse_fields(line, &cols, &mut full);
+        if parse_fast(line, &cols, &mut fast).is_some() {
+            proptest::prop_assert!(by_fields.is_ok(), "{:?}: {by_fields:?}", String::from_utf8_lossy(line));
+            let bits = |f: &[f64; 9]| {
+                let mut b: Vec<u64> = f[..6].iter().map(|v| v.to_bits()).collect();
+                if cols.time.is_some() {
+                    b.push(f[6].to_bits());
+                }
+                // The optional fields: NaN for none, whatever NaN's bits.
+                b.extend(f[7..].iter().map(|v| if v.is_nan() { 0 } else { v.to_bits() }));
+                b
+            };
+            proptest::prop_assert_eq!(bits(&fast), bits(&full), "{:?}", String::from_utf8_lossy(line));
+        }
+        // Every fast-readable line is also read by `parse_line` to the same values.
+        let mut via = [0.0f64; 9];
+        proptest::prop_assert_eq!(parse_line(line, &cols, &mut via).is_ok(), by_fields.is_ok());
+    }
+
+    /// Lines of numbers as the simulator writes them are all taken by the one-pass reading, to
+    /// exactly what `str::parse` makes of each field.
+    #[test]
+    fn simulator_lines_are_read_in_one_pass_exactly(values in proptest::collection::vec(-999.0f64..999.0, 7)) {
+        let cols = parse_header("t_s,ax,ay,az,gx,gy,gz").unwrap();
+        let text: Vec<String> = values.iter().map(|v| ryu::Buffer::new().format(*v).to_string()).collect();
+        let line = text.join(",");
+        let mut fast = [0.0f64; 9];
+        proptest::prop_assert!(parse_fast(line.as_bytes(), &cols, &mut fast).is_some(), "{line}");
+        let want: Vec<f64> = text.iter().map(|t| t.parse::<f64>().unwrap()).collect();
+        let got = [fast[6], fast[0], fast[1], fast[2], fast[3], fast[4], fast[5]];
+        proptest::prop_assert_eq!(got.map(f64::to_bits).to_vec(), want.iter().map(|v| v.to_bits()).collect::<Vec<_>>());
+    }
 }
