@@ -79,9 +79,9 @@ pub fn run(args: &FitArgs, out: &mut dyn Write) -> Result<CalibrationFile, Failu
     let dynamic = super::dynamic::run(samples, rec.table_dps.as_deref(), rate, &plan, out);
     let mut metadata = args.metadata.clone();
     metadata.recording = name.clone();
-    // A memscal CSV read in one pass was hashed as it was parsed; one read in parallel (and the
-    // other formats) is hashed again, on a thread of its own while the fit runs on the other
-    // core (the fit itself is one thread): the hash waits for the file to be written.
+    // A memscal CSV was hashed as it was read (in one pass or in parallel blocks); the other
+    // formats are hashed again, on a thread of its own while the fit runs on the other core
+    // (the fit itself is one thread): the hash waits for the file to be written.
     metadata.recording_sha256 = rec.sha256.clone();
     let pending_sha = match (&metadata.recording_sha256, input.recording.clone()) {
         (None, Some(path)) => hash_meanwhile(path),
