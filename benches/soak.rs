@@ -39,6 +39,7 @@ fn main() {
                 accel: nalgebra::Vector3::new(0.01, -9.80665, 0.02),
                 gyro: nalgebra::Vector3::new(0.001, 0.002, (k % 1000) as f64 * 1e-3),
                 temp_c: f64::NAN,
+                mag: None,
             };
             chunk.extend(encode(&p, k, &s));
             if chunk.len() > 60_000 {

@@ -5,6 +5,7 @@ pub mod core;
 pub mod dynamic;
 pub mod estimate;
 pub mod free;
+pub mod mag;
 pub mod noise;
 pub mod plan;
 pub mod sim;

@@ -46,13 +46,43 @@ pub fn run(
         }
         corrected
     });
+    // The magnetometer (issue 25): corrected `mx,my,mz` when the file has its block and the
+    // recording its columns; raw readings pass through when the file has no block (said).
+    let mag = loaded
+        .memscal
+        .as_ref()
+        .and_then(|m| m.magnetometer.as_ref());
+    let has_mag = rec.recording.has_mag;
+    if has_mag && mag.is_none() {
+        let _ = writeln!(
+            out,
+            "warning: {}: the calibration has no magnetometer block: mx,my,mz are written as read",
+            cal.display()
+        );
+    }
+    let fix_mag = |mut s: crate::calib::core::samples::Sample| {
+        if let (Some(m), Some(b)) = (s.mag, mag) {
+            s.mag = Some(b.apply(&m));
+        }
+        s
+    };
     crate::io::files::write_with(out_path, |f| {
-        let mut w = CsvWriter::new(f, has_temperature)?;
+        if rec.recording.mag_only {
+            let mut w = std::io::BufWriter::new(f);
+            let fixed: Vec<_> = rec.recording.samples.iter().map(|s| fix_mag(*s)).collect();
+            crate::io::magrec::write_mag_csv(&mut w, &fixed)?;
+            return w.flush();
+        }
+        let mut w = if has_mag {
+            CsvWriter::with_mag(f, has_temperature)?
+        } else {
+            CsvWriter::new(f, has_temperature)?
+        };
         match &thermal {
-            Some(corrected) => corrected.iter().try_for_each(|s| w.write(s))?,
+            Some(corrected) => corrected.iter().try_for_each(|s| w.write(&fix_mag(*s)))?,
             None => {
                 for s in &rec.recording.samples {
-                    w.write(&loaded.correction.apply(s))?;
+                    w.write(&fix_mag(loaded.correction.apply(s)))?;
                 }
             }
         }

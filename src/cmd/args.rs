@@ -256,7 +256,7 @@ struct GuiCmd {
 
 #[derive(clap::Args)]
 struct SimulateCmd {
-    /// A preset (seed, quick, poses, free) or a plan TOML file.
+    /// A preset (seed, quick, poses, free, mag) or a plan TOML file.
     #[arg(long, default_value = "quick")]
     plan: String,
     /// Samples per second (at most 100 kHz).
@@ -292,6 +292,14 @@ struct SimulateCmd {
     /// The unit's parameters from this seed (default --seed): the same unit, a new session.
     #[arg(long)]
     unit_seed: Option<u64>,
+    /// Add a magnetometer (mx,my,mz in µT): hard iron up to 30 µT, soft iron up to 8 %/4 %, the
+    /// chip turned 2° against the accelerometer, 0.15 µT of noise, 48 µT at 62° of dip
+    /// (`--plan free`; `--plan mag` always has it, alone).
+    #[arg(long)]
+    mag: bool,
+    /// With a magnetometer: a magnet passes the unit once during the session.
+    #[arg(long)]
+    magnet: bool,
     /// Stream live on a new pseudo-terminal instead (prints its path; commands POSE, MOUNT,
     /// RATE, FACE, FLIP, SCRIPT, QUIT on the same line).
     #[arg(long)]
@@ -351,6 +359,8 @@ impl SimulateCmd {
             earth_rate: self.earth_rate,
             thermal: self.thermal,
             unit_seed: self.unit_seed,
+            mag: self.mag,
+            magnet: self.magnet,
         })
     }
 }
@@ -426,7 +436,7 @@ impl CalibrateCmd {
 struct FitCmd {
     #[command(flatten)]
     input: InputOpts,
-    /// A preset (seed, quick, poses, free) or a plan TOML file [default: seed; imucal: poses, and
+    /// A preset (seed, quick, poses, free, mag) or a plan TOML file [default: seed; imucal: poses, and
     /// with a section list the six poses and a turn about each axis].
     #[arg(long)]
     plan: Option<String>,
@@ -453,6 +463,11 @@ struct FitCmd {
     /// mean's 1σ from its Allan curves (a drifting bias), and its figures copied into the file.
     #[arg(long)]
     noise: Option<PathBuf>,
+    /// The local field in µT (the World Magnetic Model's, 1 to 1000): the corrected
+    /// magnetometer norm is then this; without it the sensor's own mean scale is kept and the
+    /// field it reads is reported (issue 25).
+    #[arg(long, value_parser = super::mag::field_ut)]
+    field_ut: Option<f64>,
     #[arg(long, default_value = "")]
     serial: String,
     #[arg(long, default_value = "")]
@@ -486,6 +501,7 @@ impl FitCmd {
                 ..Default::default()
             },
             noise: self.noise,
+            field_ut: self.field_ut,
             history: self.history.recording(),
         })
     }

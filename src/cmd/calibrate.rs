@@ -553,6 +553,7 @@ fn calibrate_free(args: &CalibrateArgs, plan: &Plan, out: &mut dyn Write) -> Res
         out: &args.out,
         metadata,
         gyro_in_counts: false,
+        field_ut: None,
     };
     super::free::fit_recording(&cap.samples, rate, &super::job::Segments::Auto, &job, out)
         .map(|_| ())

@@ -56,6 +56,20 @@ pub fn run(args: &FitArgs, out: &mut dyn Write) -> Result<CalibrationFile, Failu
     let name = &loaded.name;
     let rate = announce(&loaded, &input, &plan, out)?;
     let samples = &rec.samples;
+    if plan.is_mag_only() {
+        let metadata = Metadata {
+            recording: name.clone(),
+            recording_sha256: rec.sha256.clone(),
+            ..args.metadata.clone()
+        };
+        let to = (args.out.as_path(), metadata);
+        return super::mag::fit_recording(samples, rate, &plan, args.field_ut, to, out);
+    }
+    if rec.mag_only {
+        return Err(Failure::error(format!(
+            "{name}: a mag-only recording (t_s,mx,my,mz) has no accelerometer or gyroscope: fit it with --plan mag"
+        )));
+    }
     if plan.is_free() {
         let job = super::free::FreeJob {
             plan: &plan,
@@ -65,8 +79,12 @@ pub fn run(args: &FitArgs, out: &mut dyn Write) -> Result<CalibrationFile, Failu
                 ..args.metadata.clone()
             },
             gyro_in_counts: input.format == RecordingFormat::ImuTk && input.gyro_scale.is_none(),
+            field_ut: args.field_ut,
         };
         return super::free::fit_recording(samples, rate, &args.segments, &job, out);
+    }
+    if super::mag::has_mag(samples) {
+        let _ = writeln!(out, "note: {}", super::mag::SIX_POSE_NOTE);
     }
     if plan.is_dynamic_only() {
         return super::dynamic::fit_recording(args, &loaded, &input, &plan, noise.as_ref(), out);

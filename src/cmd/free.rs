@@ -25,6 +25,8 @@ pub struct FreeJob<'a> {
     /// The gyroscope was read in raw counts without a scale (imu_tk without `--gyro-scale`):
     /// its scale is found from the moves and the readings rescaled before the final fit.
     pub gyro_in_counts: bool,
+    /// The local field, µT, for the magnetometer when the recording has one (issue 25).
+    pub field_ut: Option<f64>,
 }
 
 pub(super) fn free_of(plan: &Plan) -> Result<&FreePlan, Failure> {
@@ -84,7 +86,14 @@ pub fn fit_recording(
             lines.join("\n  ")
         )));
     }
-    let file = CalibrationFile::new_free(&report, job.plan, rate, &samples, job.metadata.clone());
+    let mut file =
+        CalibrationFile::new_free(&report, job.plan, rate, &samples, job.metadata.clone());
+    if super::mag::has_mag(&samples) {
+        let settings = super::mag::settings(job.plan, job.field_ut);
+        let fit = super::mag::fit_free(&samples, &report, &settings, out)?;
+        file.quality.warnings.extend(fit.warnings.iter().cloned());
+        file.magnetometer = Some(crate::io::magblock::MagBlock::of(&fit));
+    }
     let text = file.to_json().map_err(|e| Failure::error(e.to_string()))?;
     crate::io::files::write_all_or_none(&[(job.out, text.as_bytes())])
         .map_err(|e| Failure::writing(job.out, e))?;

@@ -218,7 +218,13 @@ pub fn load(input: &Input) -> Result<Loaded, Failure> {
     match input.format {
         RecordingFormat::Memscal => {
             let path = need(&input.recording, "the recording")?;
-            let mut recording = read_csv_file(path, input.rate_hz).map_err(|e| match e {
+            // A mag-only recording (issue 25): `t_s,mx,my,mz`, no accelerometer or gyroscope.
+            let read = if crate::io::magrec::is_mag_only_file(path) {
+                crate::io::magrec::read_mag_csv(open(path)?, input.rate_hz)
+            } else {
+                read_csv_file(path, input.rate_hz)
+            };
+            let mut recording = read.map_err(|e| match e {
                 RecordingError::EmptyFile => Failure::error(format!(
                     "{} is empty: no header and no samples",
                     path.display()

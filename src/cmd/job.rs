@@ -35,6 +35,8 @@ pub struct FitArgs {
     pub noise: Option<PathBuf>,
     /// Whether and where the calibration is recorded in the history.
     pub history: super::history::Recording,
+    /// The local field, µT (`--field-ut`): the magnetometer's corrected norm (issue 25).
+    pub field_ut: Option<f64>,
 }
 
 /// What to fit and where to write it: shared by `fit` and `calibrate`.

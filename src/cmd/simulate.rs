@@ -38,6 +38,10 @@ pub struct SimulateArgs {
     pub thermal: bool,
     /// The unit's parameters from this seed (default `seed`): the same unit in a new session.
     pub unit_seed: Option<u64>,
+    /// Add a magnetometer ([`crate::calib::sim::mag::MagSim::random`], issue 25).
+    pub mag: bool,
+    /// A magnet passes the unit once.
+    pub magnet: bool,
 }
 
 #[derive(Serialize)]
@@ -78,6 +82,9 @@ struct TruthFile<'a> {
     /// Each raw gyro channel's delay (s), natural frequency (Hz) and damping.
     #[serde(skip_serializing_if = "Option::is_none")]
     gyroscope_dynamics: Option<&'a GyroDynamics>,
+    /// The magnetometer's true correction into the body (the accelerometer's true) frame.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    magnetometer: Option<super::simmag::MagTruthFile>,
 }
 
 /// Returns the number of samples written.
@@ -105,6 +112,20 @@ pub fn run(args: &SimulateArgs) -> Result<usize, Failure> {
     }
     let unit_seed = args.unit_seed.unwrap_or(args.seed);
     let truth = Truth::random(unit_seed);
+    let ask = super::simmag::MagAsk {
+        mag: args.mag,
+        magnet: args.magnet,
+        noise_free: args.noise_free,
+    };
+    super::simmag::configure(&mut config, &plan, ask, unit_seed);
+    if plan.is_mag_only() {
+        let with = (config.clone(), truth, args.seed);
+        let n = super::simmag::simulate_mag_only(&plan, with, &args.out, MAX_SAMPLES)?;
+        if let Some(path) = &args.truth {
+            write_truth(path, unit_seed, &truth, &config, None)?;
+        }
+        return Ok(n);
+    }
     if plan.dynamic.is_some() {
         return run_dynamic(args, &plan, &config, truth);
     }
@@ -201,6 +222,7 @@ fn write_truth_with(
         simulator: config,
         thermal,
         gyroscope_dynamics: dynamics,
+        magnetometer: config.mag.as_ref().map(super::simmag::MagTruthFile::new),
     };
     let text = serde_json::to_string_pretty(&t).map_err(|e| Failure::error(e.to_string()))?;
     write_file(path, &text)
@@ -265,7 +287,11 @@ pub(super) fn simulate_free(
     }
     let session = simulate_free(&sim, truth, args.seed);
     crate::io::files::write_with(path, |f| {
-        let mut w = crate::io::recording::CsvWriter::new(f, args.temperature)?;
+        let mut w = if sim.config.mag.is_some() {
+            crate::io::recording::CsvWriter::with_mag(f, args.temperature)?
+        } else {
+            crate::io::recording::CsvWriter::new(f, args.temperature)?
+        };
         for s in &session.samples {
             w.write(s)?;
         }

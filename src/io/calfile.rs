@@ -91,6 +91,9 @@ pub enum CheckError {
     /// The `thermal` block is malformed.
     #[error("{0}")]
     Thermal(#[from] crate::io::thermalblock::ThermalBlockError),
+    /// The `magnetometer` block is malformed.
+    #[error("{0}")]
+    Magnetometer(#[from] crate::io::magblock::MagBlockError),
     /// The `thermal` block's model breaks the sanity limits somewhere in its range.
     #[error("{0}")]
     ThermalModel(#[source] crate::io::calcheck::CalibrationCheck),
@@ -359,6 +362,10 @@ pub struct CalibrationFile {
     /// plane). Files before it are `fixture`.
     #[serde(default)]
     pub frame: Frame,
+    /// The magnetometer (issue 25): hard and soft iron, the field and its inclination, when the
+    /// session had one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub magnetometer: Option<crate::io::magblock::MagBlock>,
 }
 
 /// The noise figures and Allan curves of both triads, the shape of `noise.json`'s blocks.
@@ -492,6 +499,7 @@ impl CalibrationFile {
             noise: None,
             thermal: None,
             frame: Frame::Fixture,
+            magnetometer: None,
         }
     }
 
@@ -561,6 +569,9 @@ impl CalibrationFile {
         );
         crate::io::calcheck::check(&correction, g, crate::io::calcheck::Scope::Sanity)
             .map_err(CheckError::Correction)?;
+        if let Some(m) = &self.magnetometer {
+            m.check()?;
+        }
         if let Some(t) = &self.thermal {
             let model = t.model()?;
             crate::io::calcheck::check_thermal(&model, g).map_err(CheckError::ThermalModel)?;
@@ -803,6 +814,7 @@ impl CalibrationFile {
             thermal: None,
             noise: None,
             frame: Frame::Fixture,
+            magnetometer: None,
         })
     }
 }

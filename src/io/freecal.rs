@@ -110,6 +110,7 @@ impl CalibrationFile {
                 free: Some(free_quality(report, samples)),
             },
             frame: Frame::Accelerometer,
+            magnetometer: None,
             noise: None,
             thermal: None,
         }

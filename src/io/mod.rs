@@ -9,6 +9,8 @@ pub mod freecal;
 pub mod history;
 pub mod limits;
 pub mod livesim;
+pub mod magblock;
+pub mod magrec;
 pub mod noisefile;
 pub mod protocol;
 pub mod reader;

@@ -426,6 +426,7 @@ fn pump(
                         accel: d.accel,
                         gyro: d.gyro,
                         temp_c: d.temp_c,
+                        mag: None,
                     });
                     pending
                         .device_time_s

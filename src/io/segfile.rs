@@ -185,6 +185,7 @@ mod tests {
                 accel: Vector3::zeros(),
                 gyro: Vector3::zeros(),
                 temp_c: f64::NAN,
+                mag: None,
             })
             .collect()
     }

@@ -11,6 +11,7 @@ pub fn sample(k: usize) -> Sample {
         accel: nalgebra::Vector3::new(0.0, 0.0, 9.8),
         gyro: nalgebra::Vector3::new(0.01 * k as f64, 0.0, 0.0),
         temp_c: f64::NAN,
+        mag: None,
     }
 }
 

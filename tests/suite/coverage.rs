@@ -69,6 +69,7 @@ fn config(rng: &mut Pcg64Mcg) -> SimConfig {
         transition_s: 1.0,
         table_accel_dps2: 400.0,
         temperature: true,
+        mag: None,
         ..SimConfig::default()
     }
 }

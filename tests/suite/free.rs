@@ -170,6 +170,7 @@ fn imu_tk() -> Vec<Sample> {
             accel: si(a, [415.0, 413.0, 415.0]),
             gyro: si(g, [4778.0, 4758.0, 4766.0]),
             temp_c: f64::NAN,
+            mag: None,
         })
         .collect()
 }

@@ -89,6 +89,7 @@ proptest! {
                     accel: nalgebra::Vector3::new(v[0], v[1], v[2]),
                     gyro: nalgebra::Vector3::new(v[3], v[4], v[5]) * 0.1,
                     temp_c: f64::NAN,
+                    mag: None,
                 }
             })
             .collect();

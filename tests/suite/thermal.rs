@@ -389,6 +389,7 @@ fn the_c_header_compiles_and_evaluates_as_memscal_does() {
         accel: raw_a.into(),
         gyro: raw_g.into(),
         temp_c: f64::NAN,
+        mag: None,
     };
     assert_eq!(lines.len(), temps.len());
     for (t, line) in temps.iter().zip(&lines) {

@@ -16,6 +16,9 @@ pub struct Sample {
     pub gyro: Vector3<f64>,
     /// Temperature in °C, NaN when the device sends none.
     pub temp_c: f64,
+    /// The magnetic field in µT on the magnetometer's own axes, `None` when the device has
+    /// none (issue 25; µT rather than tesla, as every magnetometer tool gives it).
+    pub mag: Option<Vector3<f64>>,
 }
 
 impl Sample {
@@ -165,6 +168,7 @@ mod tests {
                 accel: Vector3::zeros(),
                 gyro: Vector3::zeros(),
                 temp_c: f64::NAN,
+                mag: None,
             })
             .collect()
     }

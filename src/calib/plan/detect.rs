@@ -503,6 +503,7 @@ mod tests {
                 rate_dps.to_radians() + 1e-3 * n(5),
             ),
             temp_c: f64::NAN,
+            mag: None,
         }
     }
 

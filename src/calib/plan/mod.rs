@@ -2,6 +2,7 @@
 
 pub mod coverage;
 pub mod detect;
+pub mod mag;
 pub mod progress;
 pub mod segments;
 pub mod thermal;
@@ -66,6 +67,9 @@ pub struct Plan {
     /// from the moves between them. Absent for the six-pose plans.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub free: Option<Box<FreePlan>>,
+    /// The magnetometer alone (the preset `mag`, issue 25): turned through every attitude.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub magnetometer: Option<Box<mag::MagPlan>>,
 }
 
 /// The oscillating table (issue 15): about each mounting's (vertical) axis the table turns at
@@ -259,6 +263,7 @@ impl Plan {
             thermal: None,
             dynamic: None,
             free: None,
+            magnetometer: None,
         }
     }
 
@@ -290,18 +295,38 @@ impl Plan {
             && self.free.is_none()
     }
 
+    /// The magnetometer alone, turned through every attitude (preset `mag`, issue 25): a
+    /// `[magnetometer]` section and no poses, rate steps, `[free]` or `[dynamic]` session.
+    pub fn mag() -> Plan {
+        let mut plan = Plan::with_holds("mag", FreePlan::default().hold_s, 0.0);
+        plan.gyroscope = None;
+        plan.accelerometer.poses = Vec::new();
+        plan.magnetometer = Some(Box::default());
+        plan
+    }
+
+    /// Whether the plan fits the magnetometer alone ([`Plan::mag`]).
+    pub fn is_mag_only(&self) -> bool {
+        self.magnetometer.is_some()
+            && self.accelerometer.poses.is_empty()
+            && self.gyroscope.is_none()
+            && self.free.is_none()
+            && self.dynamic.is_none()
+    }
+
     /// Whether this is a fixture-free plan (kind `free`).
     pub fn is_free(&self) -> bool {
         self.free.is_some()
     }
 
-    /// The preset of this name (`seed`, `quick`, `poses` or `free`); `None` for any other name.
+    /// The preset of this name (`seed`, `quick`, `poses`, `free` or `mag`); `None` for any other name.
     pub fn preset(name: &str) -> Option<Plan> {
         match name {
             "seed" => Some(Plan::seed()),
             "quick" => Some(Plan::quick()),
             "poses" => Some(Plan::poses()),
             "free" => Some(Plan::free()),
+            "mag" => Some(Plan::mag()),
             _ => None,
         }
     }
@@ -377,6 +402,9 @@ impl Plan {
         }
         if let Some(free) = &self.free {
             validate_free(free, self)?;
+        }
+        if let Some((key, value, why)) = self.magnetometer.as_ref().and_then(|m| m.invalid()) {
+            return bad(key, value, why);
         }
         self.validate_sizes()?;
         if let Some(t) = &self.thermal {
@@ -539,6 +567,9 @@ impl Plan {
 /// read there.
 fn validate_without_poses(plan: &Plan) -> Result<(), PlanError> {
     let bad = |key, value: String, why| Err(PlanError::Invalid { key, value, why });
+    if plan.is_mag_only() {
+        return Ok(());
+    }
     if plan.dynamic.is_none() {
         return bad(
             "accelerometer.poses",

@@ -215,6 +215,7 @@ mod tests {
             accel: Vector3::from(a),
             gyro: Vector3::zeros(),
             temp_c: f64::NAN,
+            mag: None,
         }
     }
 

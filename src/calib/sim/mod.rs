@@ -8,6 +8,7 @@
 
 pub mod dynamic;
 pub mod hand;
+pub mod mag;
 pub mod table;
 pub mod thermal;
 pub mod truth;
@@ -73,6 +74,8 @@ pub struct SimImu {
     free_legs: Option<(VecDeque<Leg>, f64)>,
     /// The oscillating table (issue 15).
     live_table: LiveTable,
+    /// The magnetometer's own noise stream (issue 25): turning it on changes no other reading.
+    mag_rng: Pcg64Mcg,
 }
 
 /// Attitude (body to world) that puts `up` along world up, turned by `heading` about it.
@@ -126,6 +129,7 @@ impl SimImu {
             thermal: None,
             free_legs: None,
             live_table: Default::default(),
+            mag_rng: Pcg64Mcg::seed_from_u64(seed ^ 0x6d61_6731),
         }
     }
 
@@ -413,11 +417,16 @@ impl SimImu {
             None if cfg.temperature => temp,
             None => f64::NAN,
         };
+        let mag = cfg
+            .mag
+            .as_ref()
+            .map(|m| m.reading(&att, t_s, &mut self.mag_rng));
         Sample {
             t_s,
             accel,
             gyro,
             temp_c,
+            mag,
         }
     }
 

@@ -76,6 +76,9 @@ pub struct SimConfig {
     pub latitude_deg: f64,
     /// Send a temperature channel (a slow warm-up from 25 °C).
     pub temperature: bool,
+    /// A magnetometer and the field it reads (issue 25); none when `None`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mag: Option<super::mag::MagSim>,
 }
 
 impl Default for SimConfig {
@@ -105,6 +108,7 @@ impl Default for SimConfig {
             earth_rate: false,
             latitude_deg: 45.0,
             temperature: false,
+            mag: None,
         }
     }
 }

@@ -183,6 +183,7 @@ fn a_pose_that_began_on_the_ramp_keeps_its_plateau_part() {
             accel: Vector3::new(0.0, 0.0, 9.8),
             gyro: Vector3::zeros(),
             temp_c: (20.0 + k as f64 / 100.0).min(25.0),
+            mag: None,
         })
         .collect();
     let seg = Segment {

@@ -53,6 +53,7 @@ mod tests {
                     accel: pose.unit() * plan.gravity(),
                     gyro: Vector3::zeros(),
                     temp_c: f64::NAN,
+                    mag: None,
                 });
             }
             segments.push(Segment {

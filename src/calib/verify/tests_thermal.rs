@@ -32,6 +32,7 @@ fn each_check_names_its_plateau_and_what_is_missing_there() {
             accel: pose.unit() * g,
             gyro: Vector3::zeros(),
             temp_c,
+            mag: None,
         }));
         segments.push(Segment {
             kind: SegmentKind::Pose { pose },

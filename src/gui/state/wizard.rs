@@ -382,6 +382,7 @@ mod tests {
                 accel: g,
                 gyro: w,
                 temp_c: f64::NAN,
+                mag: None,
             })
             .collect();
         s.samples.extend(new);

@@ -539,6 +539,7 @@ mod tests {
             accel: Vector3::new(y, 0.0, 0.0),
             gyro: Vector3::zeros(),
             temp_c: f64::NAN,
+            mag: None,
         }
     }
 

@@ -104,8 +104,48 @@ pub fn write(file: &CalibrationFile) -> String {
     if let Some(fr) = &file.gyroscope.frequency_response {
         dynamics(&mut out, fr);
     }
+    if let Some(m) = &file.magnetometer {
+        magnetometer(&mut out, m);
+    }
     let _ = writeln!(out, "\n#endif /* {guard} */");
     out
+}
+
+/// The magnetometer (issue 25): `corrected = soft_iron * (raw - hard_iron)` in µT, the field and
+/// its inclination.
+fn magnetometer(out: &mut String, m: &crate::io::magblock::MagBlock) {
+    let frame = match m.frame {
+        crate::calib::mag::MagFrame::Accelerometer => "the accelerometer's frame",
+        crate::calib::mag::MagFrame::Magnetometer => "the magnetometer's own axes",
+    };
+    let _ = writeln!(
+        out,
+        "\n/* memscal_mag: corrected = memscal_mag_soft_iron * (raw - memscal_mag_hard_iron), uT in and out, in {frame}. */"
+    );
+    let _ = writeln!(out, "static const float memscal_mag_soft_iron[3][3] = {{");
+    for row in &m.soft_iron {
+        let cells: Vec<String> = row.iter().map(|&v| literal(v)).collect();
+        let _ = writeln!(out, "    {{ {} }},", cells.join(", "));
+    }
+    let _ = writeln!(out, "}};");
+    let b: Vec<String> = m.hard_iron.iter().map(|&v| literal(v)).collect();
+    let _ = writeln!(
+        out,
+        "static const float memscal_mag_hard_iron[3] = {{ {} }}; /* uT */",
+        b.join(", ")
+    );
+    let _ = writeln!(
+        out,
+        "static const float memscal_mag_field_ut = {}; /* uT, the corrected norm */",
+        literal(m.field_ut)
+    );
+    if let Some(i) = m.inclination_deg {
+        let _ = writeln!(
+            out,
+            "static const float memscal_mag_inclination_deg = {}; /* below the horizontal */",
+            literal(i)
+        );
+    }
 }
 
 /// The oscillating table's figures per raw gyro axis (x, y, z): −3 dB bandwidth, pure delay

@@ -265,6 +265,7 @@ pub fn join(
                 accel: a.convert(&acc.counts[k]),
                 gyro: g.convert(&gyr.counts[k]),
                 temp_c: f64::NAN,
+                mag: None,
             })
         })
         .collect::<Result<_, ImuTkError>>()?;
@@ -279,6 +280,7 @@ pub fn join(
         line_anchors: Vec::new(),
         table_dps: None,
         sha256: None,
+        ..Default::default()
     };
     // Lines are the accelerometer file's.
     for (k, &line) in acc.lines.iter().enumerate() {

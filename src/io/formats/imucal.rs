@@ -537,6 +537,7 @@ fn session_row(
         accel: Vector3::new(v[0], v[1], v[2]) * a,
         gyro: Vector3::new(v[3], v[4], v[5]) * g,
         temp_c: f64::NAN,
+        mag: None,
     };
     in_range(&s, names, &v)?;
     Ok(s)

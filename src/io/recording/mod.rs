@@ -68,6 +68,11 @@ pub struct Recording {
     pub table_dps: Option<Vec<f64>>,
     /// The SHA-256 of the file's bytes, hex, when the same read that parsed it computed it.
     pub sha256: Option<String>,
+    /// Whether the file had the magnetometer's `mx,my,mz` columns (issue 25).
+    pub has_mag: bool,
+    /// Whether it had them alone, without accelerometer or gyroscope columns (a mag-only
+    /// recording: their readings are zero).
+    pub mag_only: bool,
 }
 
 impl Recording {
@@ -296,6 +301,8 @@ struct Columns {
     gyro: [usize; 3],
     temp: Option<usize>,
     table: Option<usize>,
+    /// `mx,my,mz` (µT), when all three are there (issue 25).
+    mag: Option<[usize; 3]>,
     count: usize,
     separator: u8,
     names: Vec<String>,
@@ -329,6 +336,7 @@ fn parse_header(line: &str) -> Result<Columns, RecordingError> {
         gyro: [need("gx")?, need("gy")?, need("gz")?],
         temp: find(&["temp_c"]),
         table: find(&["table_dps"]),
+        mag: crate::io::magrec::mag_columns(&names),
         count: names.len(),
         separator,
         names,
@@ -372,7 +380,7 @@ fn field(
 }
 
 /// Parse the fields the columns use; others are ignored. `temp_c` may be empty or NaN (none).
-fn parse_line(line: &[u8], cols: &Columns, fields: &mut [f64; 9]) -> Result<(), LineError> {
+fn parse_line(line: &[u8], cols: &Columns, fields: &mut [f64; 12]) -> Result<(), LineError> {
     // The fields on the stack: a heap vector per line was a fifth of the reading time.
     let mut stack: [&[u8]; STACK_FIELDS] = [&[]; STACK_FIELDS];
     let mut heap: Vec<&[u8]> = Vec::new();
@@ -421,6 +429,7 @@ fn parse_line(line: &[u8], cols: &Columns, fields: &mut [f64; 9]) -> Result<(), 
         .and_then(|k| fast_float2::parse::<f64, _>(parts[k].trim_ascii()).ok())
         .filter(|v| v.is_finite())
         .unwrap_or(f64::NAN);
+    crate::io::magrec::parse_mag(parts, cols.mag, &mut fields[9..12]);
     Ok(())
 }
 
@@ -467,6 +476,7 @@ fn empty_like(cols: &Columns) -> Recording {
     Recording {
         has_time: cols.time.is_some(),
         has_temperature: cols.temp.is_some(),
+        has_mag: cols.mag.is_some(),
         table_dps: cols.table.map(|_| Vec::new()),
         ..Default::default()
     }
@@ -492,7 +502,7 @@ fn read_rows<R: BufRead>(
     end: u64,
     rec: &mut Recording,
 ) -> Result<(), RecordingError> {
-    let mut fields = [0.0f64; 9];
+    let mut fields = [0.0f64; 12];
     while lines.position() < end {
         let Some((line_no, line)) = lines.next_line()? else {
             break;
@@ -521,6 +531,7 @@ fn read_rows<R: BufRead>(
                     accel: Vector3::new(fields[0], fields[1], fields[2]),
                     gyro: Vector3::new(fields[3], fields[4], fields[5]),
                     temp_c: fields[7],
+                    mag: crate::io::magrec::mag_of(&fields[9..12]),
                 });
                 if let Some(t) = &mut rec.table_dps {
                     t.push(fields[8]);
@@ -720,6 +731,8 @@ pub struct CsvWriter<W: Write> {
     temperature: bool,
     device_time: bool,
     table: bool,
+    /// `mx,my,mz` after `temp_c` (issue 25).
+    mag: bool,
     line: Vec<u8>,
 }
 
@@ -737,6 +750,25 @@ impl<W: Write> CsvWriter<W> {
             temperature,
             device_time: false,
             table: false,
+            mag: false,
+            line: Vec::with_capacity(256),
+        })
+    }
+
+    /// A recording with the magnetometer's columns: `t_s,ax,ay,az,gx,gy,gz`, `temp_c` when
+    /// `temperature`, then `mx,my,mz` in µT (empty where a sample has no field).
+    pub fn with_mag(mut out: W, temperature: bool) -> std::io::Result<Self> {
+        out.write_all(if temperature {
+            b"t_s,ax,ay,az,gx,gy,gz,temp_c,mx,my,mz\n"
+        } else {
+            b"t_s,ax,ay,az,gx,gy,gz,mx,my,mz\n"
+        })?;
+        Ok(CsvWriter {
+            out,
+            temperature,
+            device_time: false,
+            table: false,
+            mag: true,
             line: Vec::with_capacity(256),
         })
     }
@@ -754,6 +786,7 @@ impl<W: Write> CsvWriter<W> {
             temperature,
             device_time: true,
             table: false,
+            mag: false,
             line: Vec::with_capacity(256),
         })
     }
@@ -776,6 +809,7 @@ impl<W: Write> CsvWriter<W> {
             temperature,
             device_time: false,
             table: true,
+            mag: false,
             line: Vec::with_capacity(256),
         })
     }
@@ -807,6 +841,11 @@ impl<W: Write> CsvWriter<W> {
         };
         if self.temperature {
             optional(&mut self.line, &mut fmt, s.temp_c);
+        }
+        if self.mag {
+            let m = s.mag.unwrap_or(Vector3::repeat(f64::NAN));
+            m.iter()
+                .for_each(|v| optional(&mut self.line, &mut fmt, *v));
         }
         // The last column: the device's clock, or the table's rate (never both).
         if self.device_time || self.table {

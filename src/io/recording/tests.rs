@@ -172,6 +172,7 @@ fn writes_and_reads_back_exactly() {
         accel: Vector3::new(9.80665, -1e-17, 0.1 + 0.2),
         gyro: Vector3::new(-3.0e-5, 1.0 / 3.0, 5.0),
         temp_c: 25.125,
+        mag: None,
     };
     let mut w = CsvWriter::new(Vec::new(), true).unwrap();
     w.write(&s).unwrap();
@@ -189,6 +190,7 @@ fn live_recordings_with_empty_optional_fields_read_back() {
         accel: Vector3::new(1.0, 2.0, 3.0),
         gyro: Vector3::zeros(),
         temp_c: f64::NAN,
+        mag: None,
     };
     w.write_with_device_time(&s, f64::NAN).unwrap();
     w.write_with_device_time(&Sample { temp_c: 20.5, ..s }, 123.25)

@@ -1,0 +1,255 @@
+//! The least-squares problem of the magnetometer, minimised by Levenberg–Marquardt (the
+//! `levenberg-marquardt` crate, MINPACK's algorithm, as the free accelerometer fit uses).
+//!
+//! Parameters: the soft iron `W` (symmetric, 6 numbers, or general, 9), the hard iron `b` (µT)
+//! and, with still windows, `s = ĝ·m̂`, the sine of minus the inclination. Residuals:
+//! - for every sample used, `(|W (x − b)| − F) / σ`: the corrected field's norm against the
+//!   field `F`, over the norm's noise `σ`;
+//! - for every still window, `(ĝ · W (x̄ − b)/|W (x̄ − b)| − s) / σ_w`: the cosine of the angle
+//!   between gravity (up, from the calibrated accelerometer) and the field is the same in every
+//!   attitude, over the noise of that cosine in the window.
+//!
+//! The norm residuals fix `WᵀW` and `b` (9 numbers); a rotation `R` of `W` leaves them unchanged,
+//! and only the windows' dip residuals see it: that is why `W` is symmetric without windows (the
+//! one symmetric `W` with that `WᵀW`) and general with them (`W = R W_sym`).
+
+use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
+use nalgebra::storage::Owned;
+use nalgebra::{DMatrix, DVector, Dyn, Matrix3, Vector3};
+
+/// `(row, column)` of the six numbers of a symmetric `W`, in parameter order.
+pub const SYM_CELLS: [(usize, usize); 6] = [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)];
+
+/// One still window as the dip residual sees it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DipObs {
+    /// The window's mean raw field, µT.
+    pub mean: Vector3<f64>,
+    /// Gravity's direction (up, unit), in the accelerometer's frame.
+    pub up: Vector3<f64>,
+    /// The 1σ of `ĝ · m̂` over the window.
+    pub sigma: f64,
+}
+
+/// The problem at one parameter vector.
+pub struct Problem<'a> {
+    /// The samples used (outliers left out), raw µT.
+    pub points: &'a [Vector3<f64>],
+    /// The norm residual's 1σ, µT.
+    pub sigma: f64,
+    /// The field the corrected norm should read, µT.
+    pub target: f64,
+    /// The still windows (none: no dip parameter).
+    pub dips: &'a [DipObs],
+    /// `W` general (9 numbers) rather than symmetric (6).
+    pub general: bool,
+    /// The parameters: `W`'s, then `b`, then `s` when there are windows.
+    pub p: DVector<f64>,
+}
+
+/// How many numbers `W` has.
+pub fn w_len(general: bool) -> usize {
+    if general {
+        9
+    } else {
+        6
+    }
+}
+
+/// The parameter vector of `W`, `b` and (with windows) `s`.
+pub fn pack(w: &Matrix3<f64>, b: &Vector3<f64>, s: Option<f64>, general: bool) -> DVector<f64> {
+    let mut v: Vec<f64> = if general {
+        (0..9).map(|k| w[(k / 3, k % 3)]).collect()
+    } else {
+        SYM_CELLS.iter().map(|&c| w[c]).collect()
+    };
+    v.extend(b.iter());
+    v.extend(s);
+    DVector::from_vec(v)
+}
+
+/// `W`, `b` and `s` (NaN without windows) of a parameter vector.
+pub fn unpack(p: &DVector<f64>, general: bool) -> (Matrix3<f64>, Vector3<f64>, f64) {
+    let mut w = Matrix3::zeros();
+    if general {
+        for k in 0..9 {
+            w[(k / 3, k % 3)] = p[k];
+        }
+    } else {
+        for (k, &(i, j)) in SYM_CELLS.iter().enumerate() {
+            w[(i, j)] = p[k];
+            w[(j, i)] = p[k];
+        }
+    }
+    let n = w_len(general);
+    let b = Vector3::new(p[n], p[n + 1], p[n + 2]);
+    let s = if p.len() > n + 3 { p[n + 3] } else { f64::NAN };
+    (w, b, s)
+}
+
+/// The derivative by `W`'s parameters of a function whose derivative by each cell of `W` is `g`.
+fn w_grad(g: &Matrix3<f64>, general: bool, row: &mut [f64]) {
+    if general {
+        for k in 0..9 {
+            row[k] = g[(k / 3, k % 3)];
+        }
+    } else {
+        for (k, &(i, j)) in SYM_CELLS.iter().enumerate() {
+            row[k] = if i == j {
+                g[(i, i)]
+            } else {
+                g[(i, j)] + g[(j, i)]
+            };
+        }
+    }
+}
+
+impl Problem<'_> {
+    fn rows(&self) -> usize {
+        self.points.len() + self.dips.len()
+    }
+
+    /// The residuals, unweighted: the norm's in µT, then the dip's cosines.
+    pub fn raw_residuals(&self) -> (Vec<f64>, Vec<f64>) {
+        let (w, b, s) = unpack(&self.p, self.general);
+        let norms = self
+            .points
+            .iter()
+            .map(|x| (w * (x - b)).norm() - self.target)
+            .collect();
+        let dips = self
+            .dips
+            .iter()
+            .map(|d| d.up.dot(&(w * (d.mean - b)).normalize()) - s)
+            .collect();
+        (norms, dips)
+    }
+}
+
+impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
+    type ResidualStorage = Owned<f64, Dyn>;
+    type JacobianStorage = Owned<f64, Dyn, Dyn>;
+    type ParameterStorage = Owned<f64, Dyn>;
+
+    fn set_params(&mut self, x: &DVector<f64>) {
+        self.p.copy_from(x);
+    }
+
+    fn params(&self) -> DVector<f64> {
+        self.p.clone()
+    }
+
+    fn residuals(&self) -> Option<DVector<f64>> {
+        let (norms, dips) = self.raw_residuals();
+        let mut r = DVector::zeros(self.rows());
+        for (k, v) in norms.iter().enumerate() {
+            r[k] = v / self.sigma;
+        }
+        for (k, (v, d)) in dips.iter().zip(self.dips).enumerate() {
+            r[self.points.len() + k] = v / d.sigma;
+        }
+        Some(r)
+    }
+
+    fn jacobian(&self) -> Option<DMatrix<f64>> {
+        let (w, b, _) = unpack(&self.p, self.general);
+        let nw = w_len(self.general);
+        let mut j = DMatrix::zeros(self.rows(), self.p.len());
+        let mut row = vec![0.0; self.p.len()];
+        for (k, x) in self.points.iter().enumerate() {
+            // n = |W y|, y = x − b: ∂n/∂W_jk = u_j y_k, ∂n/∂b = −Wᵀ u (u = W y / n).
+            let y = x - b;
+            let u = (w * y).normalize();
+            w_grad(&(u * y.transpose()), self.general, &mut row[..nw]);
+            let db = -(w.transpose() * u);
+            row[nw..nw + 3].copy_from_slice(db.as_slice());
+            for (c, v) in row.iter().enumerate() {
+                j[(k, c)] = v / self.sigma;
+            }
+        }
+        for (k, d) in self.dips.iter().enumerate() {
+            // c = ĝ · v/|v|, v = W y: ∂c/∂v = p = (I − m̂ m̂ᵀ) ĝ / |v|.
+            let y = d.mean - b;
+            let v = w * y;
+            let m = v.normalize();
+            let p = (d.up - m * m.dot(&d.up)) / v.norm();
+            w_grad(&(p * y.transpose()), self.general, &mut row[..nw]);
+            let db = -(w.transpose() * p);
+            row[nw..nw + 3].copy_from_slice(db.as_slice());
+            row[nw + 3] = -1.0;
+            let r = self.points.len() + k;
+            for (c, v) in row.iter().enumerate() {
+                j[(r, c)] = v / d.sigma;
+            }
+        }
+        Some(j)
+    }
+}
+
+/// Minimise `problem` from its parameters; the problem at the minimum, or why it stopped.
+pub fn minimise(problem: Problem<'_>) -> Result<Problem<'_>, String> {
+    let (problem, report) = LevenbergMarquardt::new().minimize(problem);
+    if !report.termination.was_successful() {
+        return Err(format!("{:?}", report.termination));
+    }
+    Ok(problem)
+}
+
+/// `(JᵀJ)⁻¹` of the weighted Jacobian at the problem's parameters: the covariance of the
+/// parameters when the residuals' 1σ are right. `None` when singular.
+pub fn covariance(problem: &Problem<'_>) -> Option<DMatrix<f64>> {
+    let j = problem.jacobian()?;
+    (j.transpose() * j).try_inverse()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_jacobian_is_the_residuals_derivative() {
+        let points = vec![
+            Vector3::new(30.0, 10.0, -20.0),
+            Vector3::new(-5.0, 40.0, 8.0),
+        ];
+        let dips = vec![DipObs {
+            mean: Vector3::new(12.0, -30.0, 25.0),
+            up: Vector3::new(0.3, 0.4, 0.866).normalize(),
+            sigma: 1e-3,
+        }];
+        for general in [false, true] {
+            let w = Matrix3::new(1.05, 0.02, 0.01, 0.03, 0.97, -0.02, 0.0, 0.01, 1.01);
+            let w = if general {
+                w
+            } else {
+                (w + w.transpose()) / 2.0
+            };
+            let p = pack(&w, &Vector3::new(3.0, -2.0, 1.0), Some(-0.8), general);
+            let mut prob = Problem {
+                points: &points,
+                sigma: 0.15,
+                target: 48.0,
+                dips: &dips,
+                general,
+                p: p.clone(),
+            };
+            let j = prob.jacobian().unwrap();
+            for c in 0..p.len() {
+                let h = 1e-6;
+                let mut q = p.clone();
+                q[c] += h;
+                prob.set_params(&q);
+                let up = prob.residuals().unwrap();
+                q[c] -= 2.0 * h;
+                prob.set_params(&q);
+                let down = prob.residuals().unwrap();
+                prob.set_params(&p);
+                let num = (up - down) / (2.0 * h);
+                for r in 0..num.len() {
+                    let tol = 1e-5 * (1.0 + num[r].abs());
+                    assert!((num[r] - j[(r, c)]).abs() < tol, "{general} ({r},{c})");
+                }
+            }
+        }
+    }
+}

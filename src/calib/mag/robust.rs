@@ -1,0 +1,111 @@
+//! Outliers of the field norm: a tool or a magnet passing by bends the field for a second or two,
+//! far more than the noise. A sample whose norm residual is over [`SEED_SIGMAS`] robust 1σ starts
+//! a span; the span grows on each side while the residual, averaged over [`SMOOTH`] samples,
+//! stays over [`GROW_SIGMAS`] of that average's 1σ (the magnet's approach and departure, under the
+//! seed's threshold); spans closer than [`MERGE_S`] are one. Five sigmas leave a Gaussian
+//! recording of 10⁵ samples about one false seed in twenty recordings.
+
+/// A residual over this many robust 1σ starts an outlier span.
+pub const SEED_SIGMAS: f64 = 5.0;
+/// A span grows while its smoothed residual is over this many of the average's 1σ.
+pub const GROW_SIGMAS: f64 = 3.0;
+/// Samples in the moving average a span grows by.
+pub const SMOOTH: usize = 11;
+/// Spans closer than this, seconds, are merged.
+pub const MERGE_S: f64 = 0.25;
+
+/// The median of `v` (NaN when empty).
+pub fn median(v: &mut [f64]) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+/// The robust 1σ of residuals: 1.4826 × the median absolute deviation from their median.
+pub fn robust_sigma(r: &[f64]) -> f64 {
+    let mut v = r.to_vec();
+    let m = median(&mut v);
+    let mut d: Vec<f64> = r.iter().map(|x| (x - m).abs()).collect();
+    1.4826 * median(&mut d)
+}
+
+/// Which samples are outliers, from their norm residuals `r` (µT), their robust 1σ `sigma` and
+/// their times `t_s`, as runs `start..end` of indices into `r`.
+pub fn outlier_runs(r: &[f64], sigma: f64, t_s: &[f64]) -> Vec<(usize, usize)> {
+    let n = r.len();
+    let h = SMOOTH / 2;
+    let mut prefix = vec![0.0; n + 1];
+    for (k, v) in r.iter().enumerate() {
+        prefix[k + 1] = prefix[k] + v;
+    }
+    let smoothed = |k: usize| {
+        let (a, b) = (k.saturating_sub(h), (k + h + 1).min(n));
+        (prefix[b] - prefix[a]) / (b - a) as f64
+    };
+    let grow = GROW_SIGMAS * sigma / (SMOOTH as f64).sqrt();
+    let mut runs: Vec<(usize, usize)> = Vec::new();
+    let mut k = 0;
+    while k < n {
+        if r[k].abs() <= SEED_SIGMAS * sigma {
+            k += 1;
+            continue;
+        }
+        let mut start = k;
+        while start > 0 && smoothed(start - 1).abs() > grow {
+            start -= 1;
+        }
+        let mut end = k + 1;
+        while end < n && (r[end].abs() > SEED_SIGMAS * sigma || smoothed(end).abs() > grow) {
+            end += 1;
+        }
+        match runs.last_mut() {
+            Some(last) if start <= last.1 || t_s[start] - t_s[last.1 - 1] < MERGE_S => last.1 = end,
+            _ => runs.push((start, end)),
+        }
+        k = end;
+    }
+    runs
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_bump_is_one_span_from_its_approach_to_its_departure() {
+        // Gaussian residuals of 0.15 µT and a smooth 30 µT bump over samples 500–700.
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(1);
+        let t: Vec<f64> = (0..2000).map(|k| k as f64 / 100.0).collect();
+        let r: Vec<f64> = (0..2000)
+            .map(|k| {
+                let noise = 0.15 * rng.sample::<f64, _>(rand_distr::StandardNormal);
+                let x = (k as f64 - 500.0) / 200.0;
+                let bump = if (0.0..1.0).contains(&x) {
+                    30.0 * (std::f64::consts::PI * x).sin().powi(2)
+                } else {
+                    0.0
+                };
+                noise + bump
+            })
+            .collect();
+        let sigma = robust_sigma(&r);
+        // The bump is a tenth of the samples: the median absolute deviation moves a little.
+        assert!((0.14..0.19).contains(&sigma), "{sigma}");
+        let runs = outlier_runs(&r, sigma, &t);
+        assert_eq!(runs.len(), 1, "{runs:?}");
+        let (a, b) = runs[0];
+        // The bump is over 0.45 µT (3σ) from about sample 507 to 693.
+        assert!(
+            (495..=515).contains(&a) && (685..=705).contains(&b),
+            "{runs:?}"
+        );
+    }
+}

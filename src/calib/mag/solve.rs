@@ -1,0 +1,506 @@
+//! The fit itself ([`fit`]): the algebraic start, the robust norm fit, the alignment from the
+//! still windows, the 1σ figures and what is said.
+
+use super::ellipsoid::{self, sqrt_spd, Ellipsoid};
+use super::lm::{self, DipObs, Problem};
+use super::robust::{outlier_runs, robust_sigma};
+use super::*;
+use crate::calib::core::samples::Sample;
+use nalgebra::DVector;
+
+/// Rounds of outlier rejection and refitting, at most.
+const ROUNDS: usize = 6;
+/// Rounds of the windows' misfit estimate.
+const MISFIT_ROUNDS: usize = 3;
+
+/// The samples with a field: their indices, times and raw readings.
+struct Points {
+    index: Vec<usize>,
+    t_s: Vec<f64>,
+    raw: Vec<Vector3<f64>>,
+}
+
+fn points_of(samples: &[Sample]) -> Points {
+    let mut p = Points {
+        index: Vec::new(),
+        t_s: Vec::new(),
+        raw: Vec::new(),
+    };
+    for (k, s) in samples.iter().enumerate() {
+        if let Some(m) = s.mag.filter(|m| m.iter().all(|v| v.is_finite())) {
+            p.index.push(k);
+            p.t_s.push(s.t_s);
+            p.raw.push(m);
+        }
+    }
+    p
+}
+
+/// The robust norm fit (`W` symmetric): the fit on the inliers, the inlier mask, the spans.
+struct NormFit {
+    w: Matrix3<f64>,
+    b: Vector3<f64>,
+    sigma: f64,
+    inlier: Vec<bool>,
+    runs: Vec<(usize, usize)>,
+}
+
+fn norm_residuals(w: &Matrix3<f64>, b: &Vector3<f64>, pts: &[Vector3<f64>], f: f64) -> Vec<f64> {
+    pts.iter().map(|x| (w * (x - b)).norm() - f).collect()
+}
+
+fn robust_norm_fit(pts: &Points, start: &Ellipsoid, target: f64) -> Result<NormFit, MagError> {
+    let (mut w, mut b) = (start.w * target, start.b);
+    let mut inlier = vec![true; pts.raw.len()];
+    let mut runs = Vec::new();
+    let mut sigma = robust_sigma(&norm_residuals(&w, &b, &pts.raw, target)).max(1e-9);
+    for _ in 0..ROUNDS {
+        let used: Vec<Vector3<f64>> = used_points(&pts.raw, &inlier);
+        let problem = Problem {
+            points: &used,
+            sigma,
+            target,
+            dips: &[],
+            general: false,
+            p: lm::pack(&w, &b, None, false),
+        };
+        let solved = lm::minimise(problem).map_err(MagError::NotConverged)?;
+        (w, b, _) = lm::unpack(&solved.p, false);
+        let r = norm_residuals(&w, &b, &pts.raw, target);
+        let kept: Vec<f64> = r
+            .iter()
+            .zip(&inlier)
+            .filter(|(_, &i)| i)
+            .map(|(v, _)| *v)
+            .collect();
+        sigma = robust_sigma(&kept).max(1e-9);
+        runs = outlier_runs(&r, sigma, &pts.t_s);
+        let mut next = vec![true; r.len()];
+        for &(a, e) in &runs {
+            next[a..e].iter_mut().for_each(|v| *v = false);
+        }
+        if next == inlier {
+            break;
+        }
+        inlier = next;
+    }
+    Ok(NormFit {
+        w,
+        b,
+        sigma,
+        inlier,
+        runs,
+    })
+}
+
+fn used_points(raw: &[Vector3<f64>], inlier: &[bool]) -> Vec<Vector3<f64>> {
+    raw.iter()
+        .zip(inlier)
+        .filter(|(_, &i)| i)
+        .map(|(x, _)| *x)
+        .collect()
+}
+
+/// Each window's mean raw field over its inlier samples and gravity, with the dip cosine's 1σ
+/// from the norm's noise `sigma` at field `f` and gravity's own noise (`cos² dip` of each: only
+/// the components across the field and across gravity move the cosine).
+fn dip_observations(
+    windows: &[MagWindow],
+    samples: &[Sample],
+    mask: &[Option<bool>],
+    sigma: f64,
+    f: f64,
+    cos2: f64,
+) -> Vec<(usize, DipObs)> {
+    windows
+        .iter()
+        .enumerate()
+        .filter_map(|(k, w)| {
+            let xs: Vec<Vector3<f64>> = (w.start..w.end.min(samples.len()))
+                .filter(|&i| mask[i] == Some(true))
+                .filter_map(|i| samples[i].mag)
+                .collect();
+            if xs.len() < 2 || 2 * xs.len() < w.end - w.start {
+                return None;
+            }
+            let n = xs.len() as f64;
+            let var = cos2 * ((sigma / f).powi(2) / n + w.up_var);
+            Some((
+                k,
+                DipObs {
+                    mean: xs.iter().sum::<Vector3<f64>>() / n,
+                    up: w.up,
+                    sigma: var.sqrt().max(1e-12),
+                },
+            ))
+        })
+        .collect()
+}
+
+/// The start of the alignment: `M` (`≈ α R`) and `s` from `ĝᵀ M v = s` over the windows, by the
+/// smallest singular vector; `R` the nearest rotation, `s` its mean over the windows.
+fn rotation_start(dips: &[DipObs], w: &Matrix3<f64>, b: &Vector3<f64>) -> Option<Matrix3<f64>> {
+    let mut a = DMatrix::zeros(dips.len(), 10);
+    for (k, d) in dips.iter().enumerate() {
+        let v = (w * (d.mean - b)).normalize();
+        for i in 0..3 {
+            for j in 0..3 {
+                a[(k, 3 * i + j)] = d.up[i] * v[j];
+            }
+        }
+        a[(k, 9)] = -1.0;
+    }
+    let svd = (a.transpose() * &a).symmetric_eigen();
+    let (k, _) = svd
+        .eigenvalues
+        .iter()
+        .enumerate()
+        .min_by(|x, y| x.1.total_cmp(y.1))?;
+    let v = svd.eigenvectors.column(k);
+    let m = Matrix3::from_fn(|i, j| v[3 * i + j]);
+    let s = m.svd(true, true);
+    let (u, vt) = (s.u?, s.v_t?);
+    let mut r = u * vt;
+    if r.determinant() < 0.0 {
+        // −M is the same solution: a right-handed magnetometer is a rotation, not a mirror.
+        let neg = (-m).svd(true, true);
+        r = neg.u? * neg.v_t?;
+    }
+    (r.determinant() > 0.0).then_some(r)
+}
+
+/// The joint fit with the windows: general `W`, `b`, `s`, the windows' misfit estimated by the
+/// method of moments (their χ² made their degrees of freedom). The problem at the minimum, the
+/// misfit variance and χ² per degree of freedom against the noise alone.
+fn aligned_fit<'a>(
+    used: &'a [Vector3<f64>],
+    dips: &'a mut Vec<DipObs>,
+    start: (Matrix3<f64>, Vector3<f64>),
+    sigma: f64,
+    target: f64,
+) -> Result<(DVector<f64>, f64), MagError> {
+    let r = rotation_start(dips, &start.0, &start.1).ok_or(MagError::Singular)?;
+    let w = r * start.0;
+    let s0 = dips
+        .iter()
+        .map(|d| d.up.dot(&(w * (d.mean - start.1)).normalize()))
+        .sum::<f64>()
+        / dips.len() as f64;
+    let noise: Vec<f64> = dips.iter().map(|d| d.sigma).collect();
+    let mut p = lm::pack(&w, &start.1, Some(s0), true);
+    let dof = dips.len().saturating_sub(4).max(1) as f64;
+    let mut chi2_noise = f64::NAN;
+    for round in 0..MISFIT_ROUNDS {
+        let problem = Problem {
+            points: used,
+            sigma,
+            target,
+            dips,
+            general: true,
+            p: p.clone(),
+        };
+        let solved = lm::minimise(problem).map_err(MagError::NotConverged)?;
+        p = solved.p.clone();
+        let (_, res) = solved.raw_residuals();
+        let chi2 = |tau2: f64| -> f64 {
+            res.iter()
+                .zip(&noise)
+                .map(|(r, s)| r * r / (s * s + tau2))
+                .sum::<f64>()
+                / dof
+        };
+        if round == 0 {
+            chi2_noise = chi2(0.0);
+        }
+        let tau2 = if chi2(0.0) <= 1.0 {
+            0.0
+        } else {
+            let (mut lo, mut hi) = (0.0, res.iter().map(|r| r * r).fold(0.0, f64::max));
+            for _ in 0..60 {
+                let mid = 0.5 * (lo + hi);
+                if chi2(mid) > 1.0 {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            hi
+        };
+        for (d, s) in dips.iter_mut().zip(&noise) {
+            d.sigma = (s * s + tau2).sqrt();
+        }
+    }
+    Ok((p, chi2_noise))
+}
+
+/// Fit the magnetometer of `samples` (those with `mag`), aligned to the accelerometer's frame
+/// when at least [`MIN_DIP_WINDOWS`] still `windows` keep enough samples.
+pub fn fit(
+    samples: &[Sample],
+    windows: &[MagWindow],
+    settings: &MagSettings,
+) -> Result<MagFit, MagError> {
+    let pts = points_of(samples);
+    if pts.raw.len() < MIN_SAMPLES {
+        return Err(MagError::TooFew {
+            found: pts.raw.len(),
+            needed: MIN_SAMPLES,
+        });
+    }
+    let start = ellipsoid::fit(&pts.raw).ok_or(MagError::NoEllipsoid)?;
+    // Without a given field, `det W = 1`: the sensor's own mean scale.
+    let target = settings
+        .field_ut
+        .unwrap_or_else(|| start.w.determinant().cbrt().recip());
+    let norm = robust_norm_fit(&pts, &start, target)?;
+    let mut mask: Vec<Option<bool>> = vec![None; samples.len()];
+    for (k, &i) in pts.index.iter().enumerate() {
+        mask[i] = Some(norm.inlier[k]);
+    }
+    let used = used_points(&pts.raw, &norm.inlier);
+    // The inclination's cosine² for the windows' noise, from gravity and the field as fitted.
+    let mut dips = Vec::new();
+    let mut kept = Vec::new();
+    if windows.len() >= MIN_DIP_WINDOWS {
+        let pre = dip_observations(windows, samples, &mask, norm.sigma, target, 1.0);
+        let s = pre
+            .iter()
+            .map(|(_, d)| d.up.dot(&(norm.w * (d.mean - norm.b)).normalize()))
+            .sum::<f64>()
+            / pre.len().max(1) as f64;
+        let obs = dip_observations(windows, samples, &mask, norm.sigma, target, 1.0 - s * s);
+        kept = obs.iter().map(|(k, _)| *k).collect();
+        dips = obs.into_iter().map(|(_, d)| d).collect();
+    }
+    let aligned = dips.len() >= MIN_DIP_WINDOWS;
+    let (p, dip_chi2) = if aligned {
+        aligned_fit(&used, &mut dips, (norm.w, norm.b), norm.sigma, target)?
+    } else {
+        (lm::pack(&norm.w, &norm.b, None, false), f64::NAN)
+    };
+    let dips = if aligned { dips } else { Vec::new() };
+    let _ = kept;
+    let ctx = Finish {
+        pts: &pts,
+        samples,
+        norm: &norm,
+        used: &used,
+        dips: &dips,
+        target,
+        settings,
+        start: &start,
+    };
+    ctx.finish(p, dip_chi2)
+}
+
+/// What the result is made from.
+struct Finish<'a> {
+    pts: &'a Points,
+    samples: &'a [Sample],
+    norm: &'a NormFit,
+    used: &'a [Vector3<f64>],
+    dips: &'a [DipObs],
+    target: f64,
+    settings: &'a MagSettings,
+    start: &'a Ellipsoid,
+}
+
+fn rms(v: impl Iterator<Item = f64>) -> f64 {
+    let (s, n) = v.fold((0.0, 0usize), |(s, n), x| (s + x * x, n + 1));
+    (s / n.max(1) as f64).sqrt()
+}
+
+impl Finish<'_> {
+    fn finish(&self, p: DVector<f64>, dip_chi2: f64) -> Result<MagFit, MagError> {
+        let general = !self.dips.is_empty();
+        let (w0, b, s) = lm::unpack(&p, general);
+        let problem = Problem {
+            points: self.used,
+            sigma: self.norm.sigma,
+            target: self.target,
+            dips: self.dips,
+            general,
+            p: p.clone(),
+        };
+        let (norms, dip_res) = problem.raw_residuals();
+        // The norm's 1σ as the residuals say it: the covariance then has χ² = its dof.
+        let sigma = rms(norms.iter().copied());
+        let problem = Problem { sigma, ..problem };
+        let mut cov = lm::covariance(&problem).ok_or(MagError::Singular)?;
+        if cov.iter().any(|v| !v.is_finite()) {
+            return Err(MagError::Singular);
+        }
+        // Without a given field: W to det 1, the field it reads reported.
+        let k = if self.settings.field_ut.is_some() {
+            1.0
+        } else {
+            w0.determinant().cbrt().recip()
+        };
+        let nw = lm::w_len(general);
+        let mut jac = DMatrix::identity(p.len(), p.len());
+        for i in 0..nw {
+            jac[(i, i)] = k;
+        }
+        let field_std = self.field_std(&w0, &cov, general) * self.target * k;
+        cov = &jac * cov * jac.transpose();
+        let w = w0 * k;
+        let field = self.target * k;
+        let std = cov.diagonal().map(|v| v.max(0.0).sqrt());
+        let (soft_iron_std, hard_iron_std, s_std) = {
+            let (ws, bs, ss) = lm::unpack(&std, general);
+            (ws, bs, ss)
+        };
+        let rotation = polar_rotation(&w);
+        let incl = general.then(|| (-s).clamp(-1.0, 1.0).asin().to_degrees());
+        let incl_std = general.then(|| (s_std / (1.0 - s * s).max(1e-12).sqrt()).to_degrees());
+        let window_dips: Vec<f64> = self
+            .dips
+            .iter()
+            .zip(&dip_res)
+            .map(|(_, r)| (-(r + s)).clamp(-1.0, 1.0).asin().to_degrees())
+            .collect();
+        let dip_rms = incl.map_or(f64::NAN, |i| rms(window_dips.iter().map(|d| d - i)));
+        let corrected: Vec<Vector3<f64>> = self.used.iter().map(|x| w * (x - b)).collect();
+        let motioncal = figures::figures(&corrected, field);
+        let algebraic = self.algebraic_rms(field);
+        let outliers = self.spans(&w, &b, field);
+        let mut fit = MagFit {
+            soft_iron: w,
+            hard_iron: b,
+            field_ut: field,
+            field_given: self.settings.field_ut.is_some(),
+            inclination_deg: incl,
+            frame: if general {
+                MagFrame::Accelerometer
+            } else {
+                MagFrame::Magnetometer
+            },
+            soft_iron_std,
+            hard_iron_std,
+            field_std: if self.settings.field_ut.is_some() {
+                0.0
+            } else {
+                field_std
+            },
+            inclination_std: incl_std,
+            covariance: cov,
+            rotation_deg: rotation_angle_deg(&rotation),
+            rotation,
+            samples: self.pts.raw.len(),
+            used: self.used.len(),
+            norm_rms_ut: sigma * k,
+            algebraic_norm_rms_ut: algebraic,
+            motioncal,
+            window_dips_deg: window_dips,
+            dip_rms_deg: dip_rms,
+            dip_chi2_dof: dip_chi2,
+            outliers,
+            warnings: Vec::new(),
+        };
+        fit.warnings = warnings(&fit, self.start);
+        Ok(fit)
+    }
+
+    /// 1σ of `ln det W / 3`, the relative 1σ of the field the sensor's own scale reads:
+    /// `∂ ln det W / ∂W = W⁻ᵀ`.
+    fn field_std(&self, w: &Matrix3<f64>, cov: &DMatrix<f64>, general: bool) -> f64 {
+        let Some(inv) = w.try_inverse() else {
+            return f64::NAN;
+        };
+        let g = lm::pack(&inv.transpose(), &Vector3::zeros(), None, general);
+        let mut g = DVector::from_iterator(
+            cov.nrows(),
+            g.iter()
+                .copied()
+                .chain(std::iter::repeat(0.0))
+                .take(cov.nrows()),
+        );
+        if !general {
+            // The symmetric parameters' off-diagonal numbers are two cells each.
+            for (k, &(i, j)) in lm::SYM_CELLS.iter().enumerate() {
+                if i != j {
+                    g[k] = inv[(i, j)] + inv[(j, i)];
+                }
+            }
+        }
+        ((g.transpose() * cov * &g)[0].max(0.0)).sqrt() / 3.0
+    }
+
+    /// The Li & Griffiths fit of the samples used, its norm rms at the field `field`.
+    fn algebraic_rms(&self, field: f64) -> f64 {
+        let e = ellipsoid::fit(self.used).unwrap_or(*self.start);
+        field * rms(self.used.iter().map(|x| (e.w * (x - e.b)).norm() - 1.0))
+    }
+
+    fn spans(&self, w: &Matrix3<f64>, b: &Vector3<f64>, field: f64) -> Vec<OutlierSpan> {
+        self.norm
+            .runs
+            .iter()
+            .map(|&(a, e)| {
+                let peak = self.pts.raw[a..e]
+                    .iter()
+                    .map(|x| (w * (x - b)).norm() - field)
+                    .fold(0.0f64, |m, r| if r.abs() > m.abs() { r } else { m });
+                OutlierSpan {
+                    start: self.pts.index[a],
+                    end: self.pts.index[e - 1] + 1,
+                    start_s: self.samples[self.pts.index[a]].t_s,
+                    end_s: self.samples[self.pts.index[e - 1]].t_s,
+                    peak_ut: peak,
+                }
+            })
+            .collect()
+    }
+}
+
+/// The rotation of `W`'s polar decomposition `W = R P` (`P` symmetric positive definite).
+pub fn polar_rotation(w: &Matrix3<f64>) -> Matrix3<f64> {
+    match sqrt_spd(&(w.transpose() * w)).and_then(|p| p.try_inverse()) {
+        Some(p_inv) => w * p_inv,
+        None => Matrix3::identity(),
+    }
+}
+
+/// The angle of a rotation matrix, degrees.
+pub fn rotation_angle_deg(r: &Matrix3<f64>) -> f64 {
+    ((r.trace() - 1.0) / 2.0)
+        .clamp(-1.0, 1.0)
+        .acos()
+        .to_degrees()
+}
+
+fn warnings(fit: &MagFit, start: &Ellipsoid) -> Vec<String> {
+    let mut out: Vec<String> = fit.outliers.iter().map(|o| o.to_string()).collect();
+    let (lo, hi) = FIELD_RANGE_UT;
+    if !fit.field_given && !(lo..=hi).contains(&fit.field_ut) {
+        out.push(format!(
+            "magnetometer: the field reads {:.1} µT, outside the Earth's {lo}–{hi} µT: a magnet or iron near, or the readings in another unit (--mag-unit)",
+            fit.field_ut
+        ));
+    }
+    if fit.field_given {
+        // The raw readings' own scale against the field given: a factor far from 1 is a unit.
+        let raw_scale = start.w.determinant().cbrt().recip();
+        let ratio = raw_scale / fit.field_ut;
+        if !(0.5..=2.0).contains(&ratio) {
+            out.push(format!(
+                "magnetometer: the raw readings' field is {raw_scale:.1} in their unit, {ratio:.2}× the {:.1} µT given: readings in another unit (--mag-unit), or a magnet near",
+                fit.field_ut
+            ));
+        }
+    }
+    if fit.dip_chi2_dof > DIP_SCATTER_MAX {
+        out.push(format!(
+            "magnetometer: the dip between gravity and the field scatters over the still windows {:.1}× beyond its noise (rms {:.3}°): a magnetised fixture, iron moving with the unit, or a window not still; the alignment's 1σ is widened for it",
+            fit.dip_chi2_dof.sqrt(),
+            fit.dip_rms_deg
+        ));
+    }
+    out.extend(
+        fit.motioncal
+            .breaks()
+            .into_iter()
+            .map(|b| format!("magnetometer: {b}")),
+    );
+    out
+}

@@ -1,0 +1,124 @@
+//! The simulated magnetometer (issue 25): the Earth's field of a chosen magnitude and dip, seen
+//! in the body (the accelerometer's true frame) and read through a chip turned against it, soft
+//! iron, hard iron and white noise, with a magnet passing by now and then.
+//!
+//! `raw = D C_bw h_w + b + n`: `h_w` the field in the world (east-north-up: north horizontal,
+//! down by the dip), `C_bw` world to body, `D = (I + S) Q` the soft iron `S` (symmetric) after the
+//! chip's turn `Q`, `b` the hard iron, `n` white noise of `noise_ut` per axis. The true correction
+//! into the body frame is `W = D⁻¹`, `corrected = W (raw − b)`.
+
+use nalgebra::{Matrix3, Unit, UnitQuaternion, Vector3};
+use rand::{Rng, SeedableRng};
+use rand_distr::StandardNormal;
+use rand_pcg::Pcg64Mcg;
+use serde::{Deserialize, Serialize};
+
+/// A magnet passing the unit: a field added in the world frame, rising and falling as `sin²`.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Magnet {
+    /// When it starts, s.
+    pub start_s: f64,
+    /// How long it lasts, s.
+    pub duration_s: f64,
+    /// Its largest field, µT, in the world frame.
+    pub peak_ut: Vector3<f64>,
+}
+
+/// The simulated magnetometer and the field it sits in.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MagSim {
+    /// The field's magnitude, µT.
+    pub field_ut: f64,
+    /// Its inclination below the horizontal, degrees.
+    pub dip_deg: f64,
+    /// White noise per axis, µT.
+    pub noise_ut: f64,
+    /// `D`: raw from the body's field (soft iron after the chip's turn).
+    pub distortion: Matrix3<f64>,
+    /// The hard iron `b`, µT.
+    pub hard_iron: Vector3<f64>,
+    /// Magnets passing by.
+    #[serde(default)]
+    pub magnets: Vec<Magnet>,
+}
+
+impl Default for MagSim {
+    /// The judged field (48 µT at 62°), 0.15 µT of noise, no iron, no magnet.
+    fn default() -> Self {
+        MagSim {
+            field_ut: 48.0,
+            dip_deg: 62.0,
+            noise_ut: 0.15,
+            distortion: Matrix3::identity(),
+            hard_iron: Vector3::zeros(),
+            magnets: Vec::new(),
+        }
+    }
+}
+
+impl MagSim {
+    /// A random magnetometer as the issue judges it: hard iron up to 30 µT per axis, soft iron
+    /// up to 8 % on the diagonal and 4 % off it, the chip turned `turn_deg` about a random axis.
+    pub fn random(seed: u64, turn_deg: f64) -> MagSim {
+        let mut rng = Pcg64Mcg::seed_from_u64(seed ^ 0x6d61_676e);
+        let mut s = Matrix3::identity();
+        for i in 0..3 {
+            s[(i, i)] += rng.random_range(-0.08..0.08);
+            for j in i + 1..3 {
+                let v = rng.random_range(-0.04..0.04);
+                s[(i, j)] = v;
+                s[(j, i)] = v;
+            }
+        }
+        let axis = Vector3::from_fn(|_, _| rng.sample::<f64, _>(StandardNormal));
+        let q = UnitQuaternion::from_axis_angle(&Unit::new_normalize(axis), turn_deg.to_radians());
+        MagSim {
+            distortion: s * q.to_rotation_matrix().into_inner(),
+            hard_iron: Vector3::from_fn(|_, _| rng.random_range(-30.0..30.0)),
+            ..MagSim::default()
+        }
+    }
+
+    /// The true correction into the body frame: `W = D⁻¹` and `b`.
+    pub fn correction(&self) -> (Matrix3<f64>, Vector3<f64>) {
+        (
+            self.distortion
+                .try_inverse()
+                .unwrap_or_else(Matrix3::identity),
+            self.hard_iron,
+        )
+    }
+
+    /// The Earth's field in the world frame (east-north-up), µT.
+    pub fn world_field(&self) -> Vector3<f64> {
+        let d = self.dip_deg.to_radians();
+        Vector3::new(0.0, d.cos(), -d.sin()) * self.field_ut
+    }
+
+    /// The magnets' field at `t_s` in the world frame, µT.
+    pub fn magnets_at(&self, t_s: f64) -> Vector3<f64> {
+        self.magnets
+            .iter()
+            .map(|m| {
+                let x = (t_s - m.start_s) / m.duration_s.max(1e-9);
+                if (0.0..1.0).contains(&x) {
+                    m.peak_ut * (std::f64::consts::PI * x).sin().powi(2)
+                } else {
+                    Vector3::zeros()
+                }
+            })
+            .sum()
+    }
+
+    /// The reading at `t_s` of a unit at `attitude` (body to world), noise drawn from `rng`.
+    pub fn reading(
+        &self,
+        attitude: &UnitQuaternion<f64>,
+        t_s: f64,
+        rng: &mut impl Rng,
+    ) -> Vector3<f64> {
+        let body = attitude.inverse() * (self.world_field() + self.magnets_at(t_s));
+        let noise: Vector3<f64> = Vector3::from_fn(|_, _| rng.sample(StandardNormal));
+        self.distortion * body + self.hard_iron + noise * self.noise_ut
+    }
+}

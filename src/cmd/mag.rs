@@ -1,0 +1,204 @@
+//! The magnetometer in `fit` (issue 25): a mag-only plan (`--plan mag`) fits it alone; a free
+//! plan fits it beside the accelerometer and gyroscope whenever the recording has `mx,my,mz`,
+//! aligned to the accelerometer's frame by the still windows.
+
+use super::Failure;
+use crate::calib::core::model::Triad;
+use crate::calib::core::samples::Sample;
+use crate::calib::free::FreeReport;
+use crate::calib::mag::{self, MagFit, MagSettings};
+use crate::calib::plan::Plan;
+use crate::io::calfile::{
+    CalibrationFile, Frame, Metadata, Pair, Quality, TriadBlock, TriadQuality, FORMAT, VERSION,
+};
+use crate::io::magblock::MagBlock;
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::io::Write;
+use std::path::Path;
+
+/// What the six-pose plans say of a recording with a magnetometer: they do not fit it.
+pub const SIX_POSE_NOTE: &str = "the recording has a magnetometer (mx,my,mz), which a six-pose or \
+     rate-table plan does not calibrate: six attitudes a quarter-turn apart leave the soft iron's \
+     cross terms and the hard iron poorly determined, and a fixture's own iron bends the field. \
+     Fit it with --plan free (the still windows align it to the accelerometer) or --plan mag";
+
+/// Whether any sample has a field.
+pub fn has_mag(samples: &[Sample]) -> bool {
+    samples.iter().any(|s| s.mag.is_some())
+}
+
+/// The field the fit is told: `--field-ut`, else the plan's `[magnetometer] field_ut`.
+pub fn settings(plan: &Plan, field_ut: Option<f64>) -> MagSettings {
+    MagSettings {
+        field_ut: field_ut.or(plan.magnetometer.as_ref().and_then(|m| m.field_ut)),
+    }
+}
+
+/// The magnetometer of a free session, aligned by its still windows; printed.
+pub fn fit_free(
+    samples: &[Sample],
+    report: &FreeReport,
+    settings: &MagSettings,
+    out: &mut dyn Write,
+) -> Result<MagFit, Failure> {
+    let windows = mag::windows::from_still(&report.windows, &report.accel.cal);
+    let fit = mag::fit(samples, &windows, settings)
+        .map_err(|e| Failure::refused(format!("calibration refused:\n  {e}")))?;
+    let _ = writeln!(out, "{}", report_text(&fit));
+    Ok(fit)
+}
+
+fn matrix(s: &mut String, name: &str, m: &nalgebra::Matrix3<f64>, std: &nalgebra::Matrix3<f64>) {
+    for i in 0..3 {
+        let lead = if i == 0 { name } else { "" };
+        let _ = writeln!(
+            s,
+            "  {lead:<10} [{:+.6} {:+.6} {:+.6}]  ±[{:.1e} {:.1e} {:.1e}]",
+            m[(i, 0)],
+            m[(i, 1)],
+            m[(i, 2)],
+            std[(i, 0)],
+            std[(i, 1)],
+            std[(i, 2)]
+        );
+    }
+}
+
+/// The magnetometer's result for the operator.
+pub fn report_text(f: &MagFit) -> String {
+    let mut s = String::new();
+    let frame = match f.frame {
+        mag::MagFrame::Accelerometer => "accelerometer",
+        mag::MagFrame::Magnetometer => "magnetometer (symmetric soft iron)",
+    };
+    let _ = writeln!(
+        s,
+        "magnetometer (frame: {frame}), corrected = W (raw − b), µT"
+    );
+    matrix(&mut s, "W", &f.soft_iron, &f.soft_iron_std);
+    let (b, bs) = (f.hard_iron, f.hard_iron_std);
+    let _ = writeln!(
+        s,
+        "  b          ({:+.3} {:+.3} {:+.3}) µT ±({:.3} {:.3} {:.3})",
+        b.x, b.y, b.z, bs.x, bs.y, bs.z
+    );
+    let given = if f.field_given { " (given)" } else { "" };
+    let _ = writeln!(
+        s,
+        "  field      {:.3} µT ±{:.3}{given}",
+        f.field_ut, f.field_std
+    );
+    if let (Some(i), Some(is)) = (f.inclination_deg, f.inclination_std) {
+        let _ = writeln!(
+            s,
+            "  inclination {i:.3}° ±{is:.3}; the chip turned {:.2}° against the accelerometer; dip over {} still windows: rms {:.3}° (χ²/dof {:.2})",
+            f.rotation_deg,
+            f.window_dips_deg.len(),
+            f.dip_rms_deg,
+            f.dip_chi2_dof
+        );
+    }
+    let m = &f.motioncal;
+    let _ = writeln!(
+        s,
+        "  norm rms {:.3} µT over {} of {} samples (Li & Griffiths alone: {:.3} µT); MotionCal: gaps {:.1} %, variance {:.2} %, wobble {:.2} %, fit error {:.2} %",
+        f.norm_rms_ut, f.used, f.samples, f.algebraic_norm_rms_ut, m.gaps_pct, m.variance_pct, m.wobble_pct, m.fit_error_pct
+    );
+    for w in &f.warnings {
+        let _ = writeln!(s, "warning: {w}");
+    }
+    s.trim_end().to_string()
+}
+
+fn empty_quality() -> TriadQuality {
+    TriadQuality {
+        segments: Vec::new(),
+        agreement_rls: BTreeMap::new(),
+        agreement_ft: BTreeMap::new(),
+        ft_bins: Vec::new(),
+        ft_peak_bins: [0; 3],
+    }
+}
+
+/// What a mag-only plan's file says about the accelerometer and gyroscope.
+pub const MAG_ONLY_NOTE: &str = "accelerometer and gyroscope not calibrated: a mag-only plan \
+     (--plan mag); their blocks are the identity, marked not_calibrated";
+
+/// The file of a mag-only plan: both triads [`TriadBlock::not_calibrated`], the
+/// `magnetometer` block.
+pub fn mag_only_file(
+    fit: &MagFit,
+    plan: &Plan,
+    rate_hz: f64,
+    metadata: Metadata,
+) -> CalibrationFile {
+    let accelerometer = TriadBlock::not_calibrated(Triad::Accelerometer);
+    let gyroscope = TriadBlock::not_calibrated(Triad::Gyroscope);
+    let pair = Pair {
+        accelerometer: accelerometer.clone(),
+        gyroscope: gyroscope.clone(),
+    };
+    let method = crate::calib::estimate::fit::Method::Ls.name();
+    CalibrationFile {
+        format: FORMAT.into(),
+        version: VERSION,
+        software: format!("memscal {}", env!("CARGO_PKG_VERSION")),
+        created_utc: chrono::Utc::now().format("%Y-%m-%dT%H:%M:%SZ").to_string(),
+        method: method.into(),
+        gravity_mps2: plan.gravity(),
+        sample_rate_hz: rate_hz,
+        metadata,
+        plan: plan.clone(),
+        accelerometer,
+        gyroscope,
+        methods: BTreeMap::from([(method.to_string(), pair)]),
+        segments: Vec::new(),
+        quality: Quality {
+            accelerometer: empty_quality(),
+            gyroscope: empty_quality(),
+            warnings: std::iter::once(MAG_ONLY_NOTE.to_string())
+                .chain(fit.warnings.iter().cloned())
+                .collect(),
+            free: None,
+        },
+        thermal: None,
+        noise: None,
+        frame: Frame::Fixture,
+        magnetometer: Some(MagBlock::of(fit)),
+    }
+}
+
+/// Fit a mag-only plan's recording and write the file.
+pub fn fit_recording(
+    samples: &[Sample],
+    rate_hz: f64,
+    plan: &Plan,
+    field_ut: Option<f64>,
+    (path, metadata): (&Path, Metadata),
+    out: &mut dyn Write,
+) -> Result<CalibrationFile, Failure> {
+    let fit = mag::fit(samples, &[], &settings(plan, field_ut))
+        .map_err(|e| Failure::refused(format!("calibration refused:\n  {e}")))?;
+    let _ = writeln!(out, "{}", report_text(&fit));
+    let file = mag_only_file(&fit, plan, rate_hz, metadata);
+    let text = file.to_json().map_err(|e| Failure::error(e.to_string()))?;
+    crate::io::files::write_all_or_none(&[(path, text.as_bytes())])
+        .map_err(|e| Failure::writing(path, e))?;
+    let _ = writeln!(
+        out,
+        "accepted: {} written (magnetometer alone)",
+        path.display()
+    );
+    Ok(file)
+}
+
+/// `--field-ut`: a field of 1 to 1000 µT.
+pub fn field_ut(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && (1.0..=1000.0).contains(&v) => Ok(v),
+        _ => Err(format!(
+            "'{s}': the local field in µT, 1 to 1000 (the Earth's is 20 to 70)"
+        )),
+    }
+}
