@@ -326,6 +326,31 @@ fn write_table(
             }
             Err(other) => writeln!(out, "  {other}")?,
         }
+        if let Some(m) = crate::io::history::magcompare::changes(&before_file, &file) {
+            write_mag_changes(&m, out)?;
+        }
+    }
+    Ok(())
+}
+
+/// The magnetometer's changes (issue 25), the moved ones marked.
+fn write_mag_changes(
+    changes: &[crate::io::history::magcompare::MagChange],
+    out: &mut dyn Write,
+) -> std::io::Result<()> {
+    for c in changes {
+        let mark = if c.moved() { "MOVED" } else { "     " };
+        writeln!(
+            out,
+            "  {mark} magnetometer  {:<5} {:>+12.4} → {:>+12.4} {:<4}  Δ {:>+10.4} ± {:<8.4} ({:.1} σ)",
+            c.name,
+            c.before,
+            c.after,
+            c.unit,
+            c.after - c.before,
+            c.sigma,
+            c.ratio()
+        )?;
     }
     Ok(())
 }

@@ -162,6 +162,14 @@ pub fn run(args: &VerifyArgs, out: &mut dyn Write) -> Result<Verification, Failu
         }
         None => verify(&samples, &segments, &plan, &cal.correction, &tol),
     };
+    let mut v = v;
+    v.checks.extend(super::mag::verify_checks(
+        &samples,
+        cal.memscal.as_ref(),
+        &plan,
+        &tol,
+        out,
+    ));
     let v = without_uncalibrated(v, cal.memscal.as_ref(), out)?;
     let _ = writeln!(
         out,

@@ -16,6 +16,7 @@ mod free;
 mod fuzz;
 mod handedness;
 mod handheld;
+mod mag;
 mod noise;
 mod records;
 mod recovery;

@@ -23,6 +23,7 @@ pub mod figures;
 pub mod lm;
 pub mod robust;
 mod solve;
+pub mod verify;
 pub mod windows;
 
 pub use solve::fit;

@@ -32,6 +32,11 @@ pub struct Tolerances {
     /// A free calibration: largest RMS over its moves of the angle between gravity after the
     /// move and where the corrected gyroscope carried it, degrees.
     pub free_move_rms_deg: f64,
+    /// The magnetometer (issue 25): largest rms of `|W (raw − b)| − F` over the capture, µT.
+    pub mag_norm_rms_ut: f64,
+    /// The magnetometer aligned to the accelerometer: largest rms over the still windows of
+    /// each window's inclination about the file's, degrees.
+    pub mag_dip_rms_deg: f64,
 }
 
 impl Default for Tolerances {
@@ -44,6 +49,8 @@ impl Default for Tolerances {
             gyro_bias_dps: 0.05,
             free_norm_rms_mps2: 0.02,
             free_move_rms_deg: 1.0,
+            mag_norm_rms_ut: 1.0,
+            mag_dip_rms_deg: 0.5,
         }
     }
 }
@@ -77,6 +84,8 @@ impl Tolerances {
             ("gyro_bias_dps", t.gyro_bias_dps),
             ("free_norm_rms_mps2", t.free_norm_rms_mps2),
             ("free_move_rms_deg", t.free_move_rms_deg),
+            ("mag_norm_rms_ut", t.mag_norm_rms_ut),
+            ("mag_dip_rms_deg", t.mag_dip_rms_deg),
         ];
         if let Some((key, value)) = fields
             .into_iter()
@@ -112,6 +121,10 @@ pub enum CheckKind {
     FreeNormRms,
     /// A free calibration's RMS gravity-direction error over its moves.
     FreeMoveRms,
+    /// The magnetometer's rms norm error over the capture (issue 25).
+    MagNormRms,
+    /// The rms of the still windows' inclination about the file's (issue 25).
+    MagDipRms,
     /// A planned pose or step absent from the capture: not measured, never a failure.
     Missing {
         /// What was planned: a pose or a rate step.
@@ -191,7 +204,9 @@ impl Tally {
             CheckKind::AccelBias
             | CheckKind::GyroBias
             | CheckKind::FreeNormRms
-            | CheckKind::FreeMoveRms => {}
+            | CheckKind::FreeMoveRms
+            | CheckKind::MagNormRms
+            | CheckKind::MagDipRms => {}
         }
         if outcome != Outcome::NotMeasured {
             self.measured += 1;
@@ -377,13 +392,8 @@ impl Verification {
     }
 }
 
-pub(crate) fn check(
-    kind: CheckKind,
-    name: String,
-    value: f64,
-    limit: f64,
-    unit: CheckUnit,
-) -> Check {
+/// A check of `value` against `limit`.
+pub fn check(kind: CheckKind, name: String, value: f64, limit: f64, unit: CheckUnit) -> Check {
     Check {
         kind,
         pass: value.is_finite() && value.abs() <= limit,

@@ -15,6 +15,9 @@ pub enum CheckUnit {
     /// Degrees: an angle (a free calibration's gravity-direction error).
     #[serde(rename = "°")]
     Deg,
+    /// µT: the magnetometer's norm (issue 25).
+    #[serde(rename = "µT")]
+    Ut,
     /// No unit: a planned segment that was not captured, so nothing was measured.
     #[serde(rename = "")]
     NotMeasured,
@@ -27,6 +30,7 @@ impl CheckUnit {
             CheckUnit::Mps2 => "m/s²",
             CheckUnit::Dps => "°/s",
             CheckUnit::Deg => "°",
+            CheckUnit::Ut => "µT",
             CheckUnit::NotMeasured => "",
         }
     }

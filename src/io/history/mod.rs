@@ -5,6 +5,7 @@
 //! write lock, PostgreSQL's rows never collide).
 
 pub mod compare;
+pub mod magcompare;
 mod migrations;
 mod store;
 

@@ -3,6 +3,7 @@
 //! text out; `cmd::report` gathers the inputs and writes the file.
 
 pub mod load;
+pub mod mag;
 pub mod svg;
 pub mod verification;
 
@@ -83,6 +84,9 @@ pub fn simulated(cal: &CalibrationFile) -> bool {
 /// `calib::verify`, on the fit's own segments), and a free calibration's two judging figures.
 pub fn in_sample_checks(cal: &CalibrationFile, tol: &Tolerances) -> Vec<CheckRow> {
     let mut rows = free_checks(cal, tol);
+    if let Some(m) = &cal.magnetometer {
+        rows.extend(mag::checks(m, tol));
+    }
     for r in &cal.quality.accelerometer.segments {
         if let Some(e) = r.norm_error {
             rows.push(CheckRow {
@@ -201,6 +205,9 @@ pub fn render(c: &Certificate) -> String {
     verdict_box(&mut h, &v);
     identity(&mut h, c);
     parameters(&mut h, c.cal);
+    if let Some(m) = &c.cal.magnetometer {
+        mag::section(&mut h, m);
+    }
     checks_section(&mut h, c, &in_sample);
     residual_plots(&mut h, c.cal);
     if let Some(n) = &c.noise {
