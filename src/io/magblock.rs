@@ -183,7 +183,7 @@ impl MagBlock {
             return Err(e);
         }
         let det = self.soft_iron().determinant();
-        if !(det > 0.0) {
+        if det.is_nan() || det <= 0.0 {
             return Err(MagBlockError::Singular(det));
         }
         Ok(())

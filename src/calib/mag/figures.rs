@@ -78,7 +78,7 @@ impl MotionCalFigures {
             ),
         ]
         .into_iter()
-        .filter(|(_, v, max, _)| !(*v < *max))
+        .filter(|(_, v, max, _)| v.is_nan() || *v >= *max)
         .map(|(name, v, max, why)| {
             format!("MotionCal's {name} is {v:.1} % (its limit {max} %): {why}")
         })

@@ -87,6 +87,10 @@ fn heavy_soft_iron_the_norm_fit_beats_the_algebraic_one() {
     mag.distortion = Matrix3::new(1.3, 0.15, 0.0, 0.15, 0.85, -0.1, 0.0, -0.1, 1.0);
     mag.noise_ut = 1.0;
     let fit = fit(&cloud(&mag, 3000, 5), &[], &MagSettings::default()).unwrap();
+    println!(
+        "heavy soft iron: norm rms {:.4} µT, Li & Griffiths {:.4} µT",
+        fit.norm_rms_ut, fit.algebraic_norm_rms_ut
+    );
     assert!(
         fit.norm_rms_ut < fit.algebraic_norm_rms_ut,
         "norm fit {} µT, algebraic {} µT",
@@ -166,4 +170,41 @@ fn a_hand_session_aligns_the_magnetometer_to_the_accelerometer() {
         fit.norm_rms_ut
     );
     assert!((fit.rotation_deg - 2.0).abs() < 1.5, "{}", fit.rotation_deg);
+}
+
+#[test]
+fn an_ellipsoid_fit_alone_leaves_the_dip_scattered_by_the_chips_turn() {
+    // The same session's magnetometer without its windows: the symmetric soft iron of the norm
+    // fit, taken as if it were in the accelerometer's frame.
+    let (mag, truth, report, aligned) = session(12);
+    let mut sim = FreeSim::default();
+    sim.config.mag = Some(mag.clone());
+    let s = simulate_free(&sim, truth, 12);
+    let alone = fit(&s.samples, &[], &MagSettings::default()).unwrap();
+    let windows = windows::from_still(&report.windows, &report.accel.cal);
+    let dips: Vec<f64> = windows
+        .iter()
+        .map(|w| {
+            let n = (w.end - w.start) as f64;
+            let m: Vector3<f64> = s.samples[w.start..w.end]
+                .iter()
+                .filter_map(|x| x.mag)
+                .sum::<Vector3<f64>>()
+                / n;
+            (-w.up.dot(&alone.apply(&m).normalize()))
+                .asin()
+                .to_degrees()
+        })
+        .collect();
+    let worst = dips.iter().map(|d| (d - 62.0).abs()).fold(0.0, f64::max);
+    let aligned_worst = aligned
+        .window_dips_deg
+        .iter()
+        .map(|d| (d - 62.0).abs())
+        .fold(0.0, f64::max);
+    println!("worst window dip error: ellipsoid alone {worst:.2}°, aligned {aligned_worst:.3}°");
+    assert!(
+        worst > 0.5 && aligned_worst < 0.15,
+        "{worst} {aligned_worst}"
+    );
 }
