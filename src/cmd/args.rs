@@ -643,6 +643,13 @@ impl InputOpts {
             gyro_scale: scale(self.gyro_scale, "--gyro-scale")?,
             gravity: crate::calib::plan::STANDARD_GRAVITY,
             gyro_scale_from_moves: false,
+            mag_unit: self
+                .units
+                .mag_unit
+                .as_deref()
+                .unwrap_or("uT")
+                .parse()
+                .map_err(|e: ConfigError| bad(e.to_string()))?,
         })
     }
 }

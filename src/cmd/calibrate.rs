@@ -70,14 +70,21 @@ pub struct CalibrateArgs {
 }
 
 fn protocol_of(link: &Link, units: &Units) -> Result<Protocol, Failure> {
-    Protocol::with_units(
+    let mut p = Protocol::with_units(
         &link.protocol,
         link.columns.as_deref(),
         units.accel_unit.as_deref(),
         units.gyro_unit.as_deref(),
         link.imu,
     )
-    .map_err(|e| Failure::error(e.to_string()))
+    .map_err(|e| Failure::error(e.to_string()))?;
+    // The magnetometer's unit (issue 25): the text protocol's mx,my,mz columns.
+    if let (Protocol::Text(c), Some(u)) = (&mut p, units.mag_unit.as_deref()) {
+        c.mag = u
+            .parse()
+            .map_err(|e: crate::io::decode::config::ConfigError| Failure::error(e.to_string()))?;
+    }
+    Ok(p)
 }
 
 /// Calibrate over the port: check every path first, capture until the plan is complete (or the

@@ -32,6 +32,9 @@ pub struct Units {
     /// (MAVLink RAW_IMU: mrads), dps in an imucal session].
     #[arg(long)]
     pub gyro_unit: Option<String>,
+    /// Magnetometer (the text protocol's mx,my,mz columns): uT, mG, G or nT [default: uT].
+    #[arg(long)]
+    pub mag_unit: Option<String>,
 }
 
 impl Units {
@@ -79,6 +82,8 @@ pub struct Input {
     /// imu_tk without `--gyro-scale` in a free session: the gyroscope stays in counts, its scale
     /// is found from the moves.
     pub gyro_scale_from_moves: bool,
+    /// The unit of a memscal recording's `mx,my,mz` (`--mag-unit`; µT by default, issue 25).
+    pub mag_unit: crate::io::decode::units::MagUnit,
 }
 
 impl Default for Input {
@@ -96,6 +101,7 @@ impl Default for Input {
             gyro_scale: None,
             gravity: crate::calib::plan::STANDARD_GRAVITY,
             gyro_scale_from_moves: false,
+            mag_unit: crate::io::decode::units::MagUnit::MicroTesla,
         }
     }
 }
@@ -232,6 +238,13 @@ pub fn load(input: &Input) -> Result<Loaded, Failure> {
                 e => Failure::error(format!("{}: {e}", path.display())),
             })?;
             let mut notes = Vec::new();
+            let k = input.mag_unit.to_ut();
+            if k != 1.0 {
+                // `--mag-unit`: the file's mx,my,mz in another unit than µT.
+                for s in &mut recording.samples {
+                    s.mag = s.mag.map(|m| m * k);
+                }
+            }
             check_time(&mut recording, input.rate_hz, &mut notes);
             Ok(Loaded {
                 recording,

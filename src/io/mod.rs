@@ -10,6 +10,7 @@ pub mod history;
 pub mod limits;
 pub mod livesim;
 pub mod magblock;
+pub mod magcols;
 pub mod magrec;
 pub mod noisefile;
 pub mod protocol;

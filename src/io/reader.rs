@@ -426,7 +426,7 @@ fn pump(
                         accel: d.accel,
                         gyro: d.gyro,
                         temp_c: d.temp_c,
-                        mag: None,
+                        mag: d.mag,
                     });
                     pending
                         .device_time_s

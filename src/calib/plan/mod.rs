@@ -400,12 +400,8 @@ impl Plan {
                 return bad("height_m", h.to_string(), "must lie in −100 … 100 km");
             }
         }
-        if let Some(free) = &self.free {
-            validate_free(free, self)?;
-        }
-        if let Some((key, value, why)) = self.magnetometer.as_ref().and_then(|m| m.invalid()) {
-            return bad(key, value, why);
-        }
+        (self.free.as_deref()).map_or(Ok(()), |f| validate_free(f, self))?;
+        validate_mag(self)?;
         self.validate_sizes()?;
         if let Some(t) = &self.thermal {
             t.validate()?;
@@ -565,6 +561,14 @@ impl Plan {
 /// calibrates the gyroscope alone (its 12 parameters and frequency response from `[dynamic]`).
 /// Rate steps or chamber plateaus need the poses: the gyro offsets and the plateaus' soaks are
 /// read there.
+/// The `[magnetometer]` section's values (issue 25).
+fn validate_mag(plan: &Plan) -> Result<(), PlanError> {
+    match plan.magnetometer.as_ref().and_then(|m| m.invalid()) {
+        Some((key, value, why)) => Err(PlanError::Invalid { key, value, why }),
+        None => Ok(()),
+    }
+}
+
 fn validate_without_poses(plan: &Plan) -> Result<(), PlanError> {
     let bad = |key, value: String, why| Err(PlanError::Invalid { key, value, why });
     if plan.is_mag_only() {

@@ -90,7 +90,9 @@ impl MavDecoder {
     fn sample(&self, msg: &MavMessage) -> Option<DeviceSample> {
         let imu = self.config.imu;
         let g = STANDARD_GRAVITY;
-        let scaled = |t: u32, a: [i16; 3], w: [i16; 3], temp: i16| DeviceSample {
+        // A field of exactly zero on every axis is a message without a magnetometer.
+        let field = |v: Vector3<f64>| (v != Vector3::zeros()).then_some(v);
+        let scaled = |t: u32, a: [i16; 3], w: [i16; 3], temp: i16, mag: [i16; 3]| DeviceSample {
             device_time_s: Some(t as f64 / 1000.0),
             accel: Vector3::new(a[0] as f64, a[1] as f64, a[2] as f64) * g / 1000.0,
             gyro: Vector3::new(w[0] as f64, w[1] as f64, w[2] as f64) / 1000.0,
@@ -101,6 +103,8 @@ impl MavDecoder {
                 temp as f64 / 100.0
             },
             table_dps: None,
+            // SCALED_IMU*: milligauss.
+            mag: field(Vector3::new(mag[0] as f64, mag[1] as f64, mag[2] as f64) * 0.1),
         };
         match msg {
             MavMessage::HIGHRES_IMU(m) if m.id == imu => Some(DeviceSample {
@@ -109,24 +113,29 @@ impl MavDecoder {
                 gyro: Vector3::new(m.xgyro, m.ygyro, m.zgyro).cast(),
                 temp_c: m.temperature as f64,
                 table_dps: None,
+                // HIGHRES_IMU: gauss.
+                mag: field(Vector3::new(m.xmag, m.ymag, m.zmag).cast::<f64>() * 100.0),
             }),
             MavMessage::SCALED_IMU(m) if imu == 0 => Some(scaled(
                 m.time_boot_ms,
                 [m.xacc, m.yacc, m.zacc],
                 [m.xgyro, m.ygyro, m.zgyro],
                 m.temperature,
+                [m.xmag, m.ymag, m.zmag],
             )),
             MavMessage::SCALED_IMU2(m) if imu == 1 => Some(scaled(
                 m.time_boot_ms,
                 [m.xacc, m.yacc, m.zacc],
                 [m.xgyro, m.ygyro, m.zgyro],
                 m.temperature,
+                [m.xmag, m.ymag, m.zmag],
             )),
             MavMessage::SCALED_IMU3(m) if imu == 2 => Some(scaled(
                 m.time_boot_ms,
                 [m.xacc, m.yacc, m.zacc],
                 [m.xgyro, m.ygyro, m.zgyro],
                 m.temperature,
+                [m.xmag, m.ymag, m.zmag],
             )),
             MavMessage::RAW_IMU(m) if m.id == imu => Some(DeviceSample {
                 device_time_s: Some(m.time_usec as f64 / 1e6),
@@ -140,6 +149,8 @@ impl MavDecoder {
                     m.temperature as f64 / 100.0
                 },
                 table_dps: None,
+                // RAW_IMU's field is the sensor's raw reading; ArduPilot sends milligauss.
+                mag: field(Vector3::new(m.xmag as f64, m.ymag as f64, m.zmag as f64) * 0.1),
             }),
             _ => None,
         }
@@ -285,6 +296,9 @@ mod tests {
             time_boot_ms: 1500,
             zacc: 1000,
             xgyro: -500,
+            // Milligauss (issue 25): 0.1 µT each.
+            xmag: 200,
+            zmag: -450,
             ..Default::default()
         });
         let raw = MavMessage::RAW_IMU(RAW_IMU_DATA {
@@ -306,7 +320,9 @@ mod tests {
         assert!((out[0].accel.z - STANDARD_GRAVITY).abs() < 1e-12);
         assert!((out[0].gyro.x + 0.5).abs() < 1e-12);
         assert_eq!(out[0].device_time_s, Some(1.5));
+        assert_eq!(out[0].mag, Some(Vector3::new(20.0, 0.0, -45.0)));
         assert!((out[1].accel.z - STANDARD_GRAVITY).abs() < 1e-12);
+        assert_eq!(out[1].mag, None, "a field of zero on every axis is none");
         let (none, _) = decode(MavConfig::default(), &[&bytes]);
         assert!(none.is_empty(), "IMU 0 sends nothing here");
     }

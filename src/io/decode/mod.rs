@@ -23,6 +23,8 @@ pub struct DeviceSample {
     /// The rate table's own rate about its spin axis, °/s (the text protocol's `table`
     /// column), when the stream carries it.
     pub table_dps: Option<f64>,
+    /// The magnetic field, µT, in the magnetometer's axes, when the stream carries it (issue 25).
+    pub mag: Option<Vector3<f64>>,
 }
 
 /// How many malformed frames are kept verbatim for the operator.

@@ -32,6 +32,12 @@ pub enum Column {
     Temp,
     /// The rate table's rate about its spin axis, °/s (`table`, `table_dps`).
     Table,
+    /// Magnetometer x (`mx`, `mag_x`, `xmag`), in the configured unit (issue 25).
+    Mx,
+    /// Magnetometer y.
+    My,
+    /// Magnetometer z.
+    Mz,
     /// A field read and ignored (`_`).
     Skip,
 }
@@ -54,6 +60,9 @@ impl Column {
             },
             "temp" | "temp_c" | "temperature" => Column::Temp,
             "table" | "table_dps" => Column::Table,
+            "mx" | "mag_x" | "magx" | "xmag" => Column::Mx,
+            "my" | "mag_y" | "magy" | "ymag" => Column::My,
+            "mz" | "mag_z" | "magz" | "zmag" => Column::Mz,
             "_" => Column::Skip,
             _ => return None,
         })
@@ -102,6 +111,8 @@ pub struct TextConfig {
     pub accel: AccelUnit,
     /// The unit of the gyroscope fields (rad/s by default).
     pub gyro: GyroUnit,
+    /// The unit of the magnetometer fields (µT by default; `--mag-unit`).
+    pub mag: super::units::MagUnit,
 }
 
 impl Default for TextConfig {
@@ -110,6 +121,7 @@ impl Default for TextConfig {
             columns: None,
             accel: AccelUnit::Mps2,
             gyro: GyroUnit::Rads,
+            mag: super::units::MagUnit::MicroTesla,
         }
     }
 }
@@ -220,7 +232,9 @@ impl TextDecoder {
             gyro: Vector3::zeros(),
             temp_c: f64::NAN,
             table_dps: None,
+            mag: None,
         };
+        let km = self.config.mag.to_ut();
         let (ka, kg) = (self.config.accel.to_si(), self.config.gyro.to_si());
         for (c, &v) in cols.iter().zip(&self.fields) {
             match *c {
@@ -233,6 +247,9 @@ impl TextDecoder {
                 Column::Time { per_second } => s.device_time_s = Some(v / per_second as f64),
                 Column::Temp => s.temp_c = v,
                 Column::Table => s.table_dps = Some(v),
+                Column::Mx => s.mag.get_or_insert_with(Vector3::zeros).x = v * km,
+                Column::My => s.mag.get_or_insert_with(Vector3::zeros).y = v * km,
+                Column::Mz => s.mag.get_or_insert_with(Vector3::zeros).z = v * km,
                 Column::Skip => {}
             }
         }
@@ -368,8 +385,19 @@ mod tests {
             columns: Some(Column::parse_map("_,gx,gy,gz,ax,ay,az,t").unwrap()),
             accel: "counts:1000".parse().unwrap(),
             gyro: "dps".parse().unwrap(),
+            mag: "mG".parse().unwrap(),
         };
         let (out, _) = decode(cfg, &[b"7,90,0,-90,1000,0,-500,2.5,extra\n"]);
+        assert_eq!(out[0].mag, None);
+        // The magnetometer's columns (issue 25), in milligauss: 0.1 µT each.
+        let cfg = TextConfig {
+            columns: Some(Column::parse_map("t,ax,ay,az,gx,gy,gz,mx,my,mz").unwrap()),
+            mag: "mG".parse().unwrap(),
+            ..TextConfig::default()
+        };
+        let (with_mag, _) = decode(cfg, &[b"0,0,0,9.8,0,0,0,200,-100,450\n"]);
+        let m = with_mag[0].mag.unwrap();
+        assert!((m - Vector3::new(20.0, -10.0, 45.0)).norm() < 1e-12, "{m}");
         let g = crate::calib::plan::STANDARD_GRAVITY;
         assert!((out[0].accel - Vector3::new(g, 0.0, -g / 2.0)).norm() < 1e-12);
         assert!((out[0].gyro.x - std::f64::consts::FRAC_PI_2).abs() < 1e-12);

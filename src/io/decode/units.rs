@@ -74,6 +74,47 @@ impl GyroUnit {
     }
 }
 
+/// Magnetometer unit (issue 25): `uT`, `mG` (milligauss, 0.1 µT), `G` (gauss, 100 µT) or `nT`.
+/// memscal's magnetometer readings are in µT.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum MagUnit {
+    /// Microtesla (`uT`, `µT`).
+    #[default]
+    MicroTesla,
+    /// Milligauss (`mG`): MAVLink SCALED_IMU's.
+    MilliGauss,
+    /// Gauss (`G`): MAVLink HIGHRES_IMU's.
+    Gauss,
+    /// Nanotesla (`nT`): the World Magnetic Model's.
+    NanoTesla,
+}
+
+impl MagUnit {
+    /// µT per unit.
+    pub fn to_ut(self) -> f64 {
+        match self {
+            MagUnit::MicroTesla => 1.0,
+            MagUnit::MilliGauss => 0.1,
+            MagUnit::Gauss => 100.0,
+            MagUnit::NanoTesla => 1e-3,
+        }
+    }
+}
+
+impl FromStr for MagUnit {
+    type Err = ConfigError;
+    fn from_str(s: &str) -> Result<Self, ConfigError> {
+        // Case matters between mG and MG only in theory: mG is the one in use.
+        match s.trim() {
+            "uT" | "ut" | "µT" | "microtesla" => Ok(MagUnit::MicroTesla),
+            "mG" | "mg" | "mgauss" | "milligauss" => Ok(MagUnit::MilliGauss),
+            "G" | "g" | "gauss" => Ok(MagUnit::Gauss),
+            "nT" | "nt" | "nanotesla" => Ok(MagUnit::NanoTesla),
+            _ => Err(ConfigError::UnknownMagUnit(s.to_string())),
+        }
+    }
+}
+
 fn counts(s: &str, per: &'static str) -> Result<f64, ConfigError> {
     let v: f64 = s.parse().map_err(|_| ConfigError::CountsNotANumber {
         value: s.to_string(),

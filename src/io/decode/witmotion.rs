@@ -1,7 +1,10 @@
 //! WitMotion binary: 11-byte frames `0x55, type, 8 data bytes, checksum` (the low byte of the sum
 //! of the first ten). `0x51` acceleration (±16 g full scale, then temperature in 0.01 °C),
-//! `0x52` angular rate (±2000 °/s), `0x50` time of day; other types are valid and ignored.
-//! A sample is emitted on each angular-rate frame that follows an acceleration frame.
+//! `0x52` angular rate (±2000 °/s), `0x50` time of day, `0x54` the magnetic field (three signed
+//! 16-bit readings in the unit's counts, [`WitConfig::mag_ut_per_count`] µT each; issue 25);
+//! other types are valid and ignored. A sample is emitted on each angular-rate frame that
+//! follows an acceleration frame, with the last field read (the unit sends `0x54` after `0x52`:
+//! the field is one frame set behind, which a calibration turning by hand does not see).
 
 use super::{hex, DecodeStats, Decoder, DeviceSample};
 use crate::calib::plan::STANDARD_GRAVITY;
@@ -20,6 +23,9 @@ pub struct WitConfig {
     pub accel_full_scale_g: f64,
     /// The angular rate that reads ±32768, °/s (2000).
     pub gyro_full_scale_dps: f64,
+    /// µT per count of the magnetic field frame (`0x54`): the unit's own scale, 1 by default
+    /// (the field is then in counts: give `--field-ut` for µT).
+    pub mag_ut_per_count: f64,
 }
 
 impl Default for WitConfig {
@@ -27,6 +33,7 @@ impl Default for WitConfig {
         WitConfig {
             accel_full_scale_g: 16.0,
             gyro_full_scale_dps: 2000.0,
+            mag_ut_per_count: 1.0,
         }
     }
 }
@@ -39,6 +46,7 @@ pub struct WitDecoder {
     buf: Vec<u8>,
     accel: Option<(Vector3<f64>, f64)>,
     time_s: Option<f64>,
+    mag: Option<Vector3<f64>>,
     stats: DecodeStats,
 }
 
@@ -62,6 +70,7 @@ impl WitDecoder {
             buf: Vec::new(),
             accel: None,
             time_s: None,
+            mag: None,
             stats: DecodeStats::default(),
         }
     }
@@ -88,10 +97,12 @@ impl WitDecoder {
                         gyro,
                         temp_c,
                         table_dps: None,
+                        mag: self.mag,
                     });
                     self.stats.samples += 1;
                 }
             }
+            0x54 => self.mag = Some(triple(d, 32768.0 * self.config.mag_ut_per_count)),
             _ => {}
         }
     }
@@ -197,6 +208,27 @@ mod tests {
             assert_eq!(s.temp_c, 25.0);
         }
         assert_eq!(d.stats().malformed, 0);
+    }
+
+    #[test]
+    fn the_magnetic_field_frame_rides_with_the_next_sample() {
+        // 0x51, 0x52: a sample without a field; then 0x54 and the next pair: with it.
+        let mut bytes = Vec::new();
+        for f in [
+            encode(0x51, [0, 0, 2048], 2500),
+            encode(0x52, [0, 0, 0], 0),
+            encode(0x54, [120, -340, 560], 2500),
+            encode(0x51, [0, 0, 2048], 2500),
+            encode(0x52, [0, 0, 0], 0),
+        ] {
+            bytes.extend_from_slice(&f);
+        }
+        let mut d = WitDecoder::new(WitConfig::default());
+        let mut out = Vec::new();
+        d.feed(&bytes, &mut out);
+        assert_eq!(out.len(), 2);
+        assert_eq!(out[0].mag, None);
+        assert_eq!(out[1].mag, Some(Vector3::new(120.0, -340.0, 560.0)));
     }
 
     #[test]

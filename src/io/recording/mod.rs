@@ -336,7 +336,7 @@ fn parse_header(line: &str) -> Result<Columns, RecordingError> {
         gyro: [need("gx")?, need("gy")?, need("gz")?],
         temp: find(&["temp_c"]),
         table: find(&["table_dps"]),
-        mag: crate::io::magrec::mag_columns(&names),
+        mag: crate::io::magcols::mag_columns(&names),
         count: names.len(),
         separator,
         names,
@@ -429,7 +429,7 @@ fn parse_line(line: &[u8], cols: &Columns, fields: &mut [f64; 12]) -> Result<(),
         .and_then(|k| fast_float2::parse::<f64, _>(parts[k].trim_ascii()).ok())
         .filter(|v| v.is_finite())
         .unwrap_or(f64::NAN);
-    crate::io::magrec::parse_mag(parts, cols.mag, &mut fields[9..12]);
+    crate::io::magcols::parse_mag(parts, cols.mag, &mut fields[9..12]);
     Ok(())
 }
 
@@ -531,7 +531,7 @@ fn read_rows<R: BufRead>(
                     accel: Vector3::new(fields[0], fields[1], fields[2]),
                     gyro: Vector3::new(fields[3], fields[4], fields[5]),
                     temp_c: fields[7],
-                    mag: crate::io::magrec::mag_of(&fields[9..12]),
+                    mag: crate::io::magcols::mag_of(&fields[9..12]),
                 });
                 if let Some(t) = &mut rec.table_dps {
                     t.push(fields[8]);
