@@ -32,6 +32,9 @@ pub struct Units {
     /// (MAVLink RAW_IMU: mrads), dps in an imucal session].
     #[arg(long)]
     pub gyro_unit: Option<String>,
+    /// Magnetometer (the text protocol's mx,my,mz columns): uT, mG, G or nT [default: uT].
+    #[arg(long)]
+    pub mag_unit: Option<String>,
 }
 
 impl Units {
@@ -79,6 +82,8 @@ pub struct Input {
     /// imu_tk without `--gyro-scale` in a free session: the gyroscope stays in counts, its scale
     /// is found from the moves.
     pub gyro_scale_from_moves: bool,
+    /// The unit of a memscal recording's `mx,my,mz` (`--mag-unit`; µT by default, issue 25).
+    pub mag_unit: crate::io::decode::units::MagUnit,
 }
 
 impl Default for Input {
@@ -96,6 +101,7 @@ impl Default for Input {
             gyro_scale: None,
             gravity: crate::calib::plan::STANDARD_GRAVITY,
             gyro_scale_from_moves: false,
+            mag_unit: crate::io::decode::units::MagUnit::MicroTesla,
         }
     }
 }
@@ -218,7 +224,13 @@ pub fn load(input: &Input) -> Result<Loaded, Failure> {
     match input.format {
         RecordingFormat::Memscal => {
             let path = need(&input.recording, "the recording")?;
-            let mut recording = read_csv_file(path, input.rate_hz).map_err(|e| match e {
+            // A mag-only recording (issue 25): `t_s,mx,my,mz`, no accelerometer or gyroscope.
+            let read = if crate::io::magrec::is_mag_only_file(path) {
+                crate::io::magrec::read_mag_csv(open(path)?, input.rate_hz)
+            } else {
+                read_csv_file(path, input.rate_hz)
+            };
+            let mut recording = read.map_err(|e| match e {
                 RecordingError::EmptyFile => Failure::error(format!(
                     "{} is empty: no header and no samples",
                     path.display()
@@ -226,6 +238,13 @@ pub fn load(input: &Input) -> Result<Loaded, Failure> {
                 e => Failure::error(format!("{}: {e}", path.display())),
             })?;
             let mut notes = Vec::new();
+            let k = input.mag_unit.to_ut();
+            if k != 1.0 {
+                // `--mag-unit`: the file's mx,my,mz in another unit than µT.
+                for s in &mut recording.samples {
+                    s.mag = s.mag.map(|m| m * k);
+                }
+            }
             check_time(&mut recording, input.rate_hz, &mut notes);
             Ok(Loaded {
                 recording,

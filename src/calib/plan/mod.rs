@@ -2,6 +2,7 @@
 
 pub mod coverage;
 pub mod detect;
+pub mod mag;
 pub mod progress;
 pub mod segments;
 pub mod thermal;
@@ -66,6 +67,9 @@ pub struct Plan {
     /// from the moves between them. Absent for the six-pose plans.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub free: Option<Box<FreePlan>>,
+    /// The magnetometer alone (the preset `mag`, issue 25): turned through every attitude.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub magnetometer: Option<Box<mag::MagPlan>>,
 }
 
 /// The oscillating table (issue 15): about each mounting's (vertical) axis the table turns at
@@ -259,6 +263,7 @@ impl Plan {
             thermal: None,
             dynamic: None,
             free: None,
+            magnetometer: None,
         }
     }
 
@@ -290,18 +295,38 @@ impl Plan {
             && self.free.is_none()
     }
 
+    /// The magnetometer alone, turned through every attitude (preset `mag`, issue 25): a
+    /// `[magnetometer]` section and no poses, rate steps, `[free]` or `[dynamic]` session.
+    pub fn mag() -> Plan {
+        let mut plan = Plan::with_holds("mag", FreePlan::default().hold_s, 0.0);
+        plan.gyroscope = None;
+        plan.accelerometer.poses = Vec::new();
+        plan.magnetometer = Some(Box::default());
+        plan
+    }
+
+    /// Whether the plan fits the magnetometer alone ([`Plan::mag`]).
+    pub fn is_mag_only(&self) -> bool {
+        self.magnetometer.is_some()
+            && self.accelerometer.poses.is_empty()
+            && self.gyroscope.is_none()
+            && self.free.is_none()
+            && self.dynamic.is_none()
+    }
+
     /// Whether this is a fixture-free plan (kind `free`).
     pub fn is_free(&self) -> bool {
         self.free.is_some()
     }
 
-    /// The preset of this name (`seed`, `quick`, `poses` or `free`); `None` for any other name.
+    /// The preset of this name (`seed`, `quick`, `poses`, `free` or `mag`); `None` for any other name.
     pub fn preset(name: &str) -> Option<Plan> {
         match name {
             "seed" => Some(Plan::seed()),
             "quick" => Some(Plan::quick()),
             "poses" => Some(Plan::poses()),
             "free" => Some(Plan::free()),
+            "mag" => Some(Plan::mag()),
             _ => None,
         }
     }
@@ -375,9 +400,8 @@ impl Plan {
                 return bad("height_m", h.to_string(), "must lie in −100 … 100 km");
             }
         }
-        if let Some(free) = &self.free {
-            validate_free(free, self)?;
-        }
+        (self.free.as_deref()).map_or(Ok(()), |f| validate_free(f, self))?;
+        validate_mag(self)?;
         self.validate_sizes()?;
         if let Some(t) = &self.thermal {
             t.validate()?;
@@ -537,8 +561,19 @@ impl Plan {
 /// calibrates the gyroscope alone (its 12 parameters and frequency response from `[dynamic]`).
 /// Rate steps or chamber plateaus need the poses: the gyro offsets and the plateaus' soaks are
 /// read there.
+/// The `[magnetometer]` section's values (issue 25).
+fn validate_mag(plan: &Plan) -> Result<(), PlanError> {
+    match plan.magnetometer.as_ref().and_then(|m| m.invalid()) {
+        Some((key, value, why)) => Err(PlanError::Invalid { key, value, why }),
+        None => Ok(()),
+    }
+}
+
 fn validate_without_poses(plan: &Plan) -> Result<(), PlanError> {
     let bad = |key, value: String, why| Err(PlanError::Invalid { key, value, why });
+    if plan.is_mag_only() {
+        return Ok(());
+    }
     if plan.dynamic.is_none() {
         return bad(
             "accelerometer.poses",

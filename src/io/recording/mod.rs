@@ -68,6 +68,11 @@ pub struct Recording {
     pub table_dps: Option<Vec<f64>>,
     /// The SHA-256 of the file's bytes, hex, when the same read that parsed it computed it.
     pub sha256: Option<String>,
+    /// Whether the file had the magnetometer's `mx,my,mz` columns (issue 25).
+    pub has_mag: bool,
+    /// Whether it had them alone, without accelerometer or gyroscope columns (a mag-only
+    /// recording: their readings are zero).
+    pub mag_only: bool,
 }
 
 impl Recording {
@@ -296,6 +301,8 @@ struct Columns {
     gyro: [usize; 3],
     temp: Option<usize>,
     table: Option<usize>,
+    /// `mx,my,mz` (µT), when all three are there (issue 25).
+    mag: Option<[usize; 3]>,
     count: usize,
     separator: u8,
     names: Vec<String>,
@@ -304,7 +311,8 @@ struct Columns {
 }
 
 /// What a column holds: nothing the sample needs, or the slot of `parse_line`'s fields (0–2 the
-/// accelerometer, 3–5 the gyroscope, 6 the time, 7 the temperature, 8 the table's rate).
+/// accelerometer, 3–5 the gyroscope, 6 the time, 7 the temperature, 8 the table's rate, 9–11
+/// the magnetometer).
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Role {
     Skip,
@@ -316,6 +324,8 @@ fn roles_of(cols: &Columns) -> Option<Vec<Role>> {
     let mut roles = vec![Role::Skip; cols.count];
     let slots = cols.accel.iter().chain(&cols.gyro).map(|&k| Some(k));
     let slots = slots.chain([cols.time, cols.temp, cols.table]);
+    let mag = cols.mag.map_or([None; 3], |m| m.map(Some));
+    let slots = slots.chain(mag);
     for (slot, k) in slots.enumerate() {
         if let Some(k) = k {
             if roles[k] != Role::Skip {
@@ -355,6 +365,7 @@ fn parse_header(line: &str) -> Result<Columns, RecordingError> {
         gyro: [need("gx")?, need("gy")?, need("gz")?],
         temp: find(&["temp_c"]),
         table: find(&["table_dps"]),
+        mag: crate::io::magcols::mag_columns(&names),
         count: names.len(),
         separator,
         names,
@@ -401,7 +412,7 @@ fn field(
 }
 
 /// Parse the fields the columns use; others are ignored. `temp_c` may be empty or NaN (none).
-fn parse_line(line: &[u8], cols: &Columns, fields: &mut [f64; 9]) -> Result<(), LineError> {
+fn parse_line(line: &[u8], cols: &Columns, fields: &mut [f64; 12]) -> Result<(), LineError> {
     match parse_fast(line, cols, fields) {
         Some(()) => Ok(()),
         None => parse_fields(line, cols, fields),
@@ -413,12 +424,11 @@ fn parse_line(line: &[u8], cols: &Columns, fields: &mut [f64; 9]) -> Result<(), 
 /// space, an empty or bad field, another field count, a value out of range): [`parse_fields`]
 /// then reads it or words why not. What it accepts, it reads to the same values, since
 /// `fast_float2::parse` is `parse_partial` that consumed the whole field.
-fn parse_fast(line: &[u8], cols: &Columns, fields: &mut [f64; 9]) -> Option<()> {
+fn parse_fast(line: &[u8], cols: &Columns, fields: &mut [f64; 12]) -> Option<()> {
     let roles = cols.roles.as_deref()?;
     let sep = cols.separator;
     let mut pos = 0;
-    fields[7] = f64::NAN;
-    fields[8] = f64::NAN;
+    fields[7..12].fill(f64::NAN);
     for (j, &role) in roles.iter().enumerate() {
         if j > 0 {
             if line.get(pos) != Some(&sep) {
@@ -431,7 +441,7 @@ fn parse_fast(line: &[u8], cols: &Columns, fields: &mut [f64; 9]) -> Option<()> 
             pos += memchr::memchr(sep, rest).unwrap_or(rest.len());
             continue;
         };
-        // The temperature and the table's rate may be empty (none).
+        // The temperature, the table's rate and the field may be empty (none).
         let optional = k >= 7;
         if optional && rest.first().is_none_or(|&b| b == sep) {
             continue;
@@ -445,6 +455,7 @@ fn parse_fast(line: &[u8], cols: &Columns, fields: &mut [f64; 9]) -> Option<()> 
             && match k {
                 0..=2 => v.abs() <= MAX_ACCEL_MPS2,
                 3..=5 => v.abs() <= MAX_GYRO_RADS,
+                9..=11 => v.abs() <= crate::io::magcols::MAX_MAG_UT,
                 _ => true,
             };
         match (in_range, optional) {
@@ -457,7 +468,7 @@ fn parse_fast(line: &[u8], cols: &Columns, fields: &mut [f64; 9]) -> Option<()> 
 }
 
 /// [`parse_line`] field by field, each trimmed, with the reason when a field is not usable.
-fn parse_fields(line: &[u8], cols: &Columns, fields: &mut [f64; 9]) -> Result<(), LineError> {
+fn parse_fields(line: &[u8], cols: &Columns, fields: &mut [f64; 12]) -> Result<(), LineError> {
     // The fields on the stack: a heap vector per line was a fifth of the reading time.
     let mut stack: [&[u8]; STACK_FIELDS] = [&[]; STACK_FIELDS];
     let mut heap: Vec<&[u8]> = Vec::new();
@@ -506,6 +517,7 @@ fn parse_fields(line: &[u8], cols: &Columns, fields: &mut [f64; 9]) -> Result<()
         .and_then(|k| fast_float2::parse::<f64, _>(parts[k].trim_ascii()).ok())
         .filter(|v| v.is_finite())
         .unwrap_or(f64::NAN);
+    crate::io::magcols::parse_mag(parts, cols.mag, &mut fields[9..12]);
     Ok(())
 }
 
@@ -552,6 +564,7 @@ fn empty_like(cols: &Columns) -> Recording {
     Recording {
         has_time: cols.time.is_some(),
         has_temperature: cols.temp.is_some(),
+        has_mag: cols.mag.is_some(),
         table_dps: cols.table.map(|_| Vec::new()),
         ..Default::default()
     }
@@ -577,7 +590,7 @@ fn read_rows<R: BufRead>(
     end: u64,
     rec: &mut Recording,
 ) -> Result<(), RecordingError> {
-    let mut fields = [0.0f64; 9];
+    let mut fields = [0.0f64; 12];
     while lines.position() < end {
         let Some((line_no, line)) = lines.next_line()? else {
             break;
@@ -606,6 +619,7 @@ fn read_rows<R: BufRead>(
                     accel: Vector3::new(fields[0], fields[1], fields[2]),
                     gyro: Vector3::new(fields[3], fields[4], fields[5]),
                     temp_c: fields[7],
+                    mag: crate::io::magcols::mag_of(&fields[9..12]),
                 });
                 if let Some(t) = &mut rec.table_dps {
                     t.push(fields[8]);
@@ -643,6 +657,8 @@ pub struct CsvWriter<W: Write> {
     temperature: bool,
     device_time: bool,
     table: bool,
+    /// `mx,my,mz` after `temp_c` (issue 25).
+    mag: bool,
     line: Vec<u8>,
 }
 
@@ -660,6 +676,25 @@ impl<W: Write> CsvWriter<W> {
             temperature,
             device_time: false,
             table: false,
+            mag: false,
+            line: Vec::with_capacity(256),
+        })
+    }
+
+    /// A recording with the magnetometer's columns: `t_s,ax,ay,az,gx,gy,gz`, `temp_c` when
+    /// `temperature`, then `mx,my,mz` in µT (empty where a sample has no field).
+    pub fn with_mag(mut out: W, temperature: bool) -> std::io::Result<Self> {
+        out.write_all(if temperature {
+            b"t_s,ax,ay,az,gx,gy,gz,temp_c,mx,my,mz\n"
+        } else {
+            b"t_s,ax,ay,az,gx,gy,gz,mx,my,mz\n"
+        })?;
+        Ok(CsvWriter {
+            out,
+            temperature,
+            device_time: false,
+            table: false,
+            mag: true,
             line: Vec::with_capacity(256),
         })
     }
@@ -677,6 +712,7 @@ impl<W: Write> CsvWriter<W> {
             temperature,
             device_time: true,
             table: false,
+            mag: false,
             line: Vec::with_capacity(256),
         })
     }
@@ -699,6 +735,7 @@ impl<W: Write> CsvWriter<W> {
             temperature,
             device_time: false,
             table: true,
+            mag: false,
             line: Vec::with_capacity(256),
         })
     }
@@ -730,6 +767,11 @@ impl<W: Write> CsvWriter<W> {
         };
         if self.temperature {
             optional(&mut self.line, &mut fmt, s.temp_c);
+        }
+        if self.mag {
+            let m = s.mag.unwrap_or(Vector3::repeat(f64::NAN));
+            m.iter()
+                .for_each(|v| optional(&mut self.line, &mut fmt, *v));
         }
         // The last column: the device's clock, or the table's rate (never both).
         if self.device_time || self.table {

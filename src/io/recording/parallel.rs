@@ -233,7 +233,7 @@ fn parse_block(block: &[u8], cols: &Columns, period: f64) -> Chunk {
     // Room for the block's samples at 100 bytes a line: a vector doubled from nothing was
     // copied a dozen times per block.
     rec.samples.reserve(block.len() / 100);
-    let mut fields = [0.0f64; 9];
+    let mut fields = [0.0f64; 12];
     let mut from = 0;
     let mut line_no = 0;
     while from < block.len() {
@@ -263,6 +263,7 @@ fn parse_block(block: &[u8], cols: &Columns, period: f64) -> Chunk {
                     accel: Vector3::new(fields[0], fields[1], fields[2]),
                     gyro: Vector3::new(fields[3], fields[4], fields[5]),
                     temp_c: fields[7],
+                    mag: crate::io::magcols::mag_of(&fields[9..12]),
                 });
                 if let Some(t) = &mut rec.table_dps {
                     t.push(fields[8]);

@@ -182,6 +182,7 @@ fn writes_and_reads_back_exactly() {
         accel: Vector3::new(9.80665, -1e-17, 0.1 + 0.2),
         gyro: Vector3::new(-3.0e-5, 1.0 / 3.0, 5.0),
         temp_c: 25.125,
+        mag: None,
     };
     let mut w = CsvWriter::new(Vec::new(), true).unwrap();
     w.write(&s).unwrap();
@@ -199,6 +200,7 @@ fn live_recordings_with_empty_optional_fields_read_back() {
         accel: Vector3::new(1.0, 2.0, 3.0),
         gyro: Vector3::zeros(),
         temp_c: f64::NAN,
+        mag: None,
     };
     w.write_with_device_time(&s, f64::NAN).unwrap();
     w.write_with_device_time(&Sample { temp_c: 20.5, ..s }, 123.25)
@@ -236,14 +238,15 @@ proptest::proptest! {
     /// accepts the line, bit for bit; a line it declines is the field-by-field one's to read.
     #[test]
     fn the_fast_line_parse_agrees_with_the_full_one(
-        fields in proptest::collection::vec(any_field(), 9..11),
+        fields in proptest::collection::vec(any_field(), 10..13),
         exact in proptest::bool::weighted(0.8),
         sep in proptest::sample::select(vec![b',', b';', b'\t']),
-        order in 0usize..3,
+        order in 0usize..4,
     ) {
         let names: &[&str] = match order {
             0 => &["t_s", "ax", "ay", "az", "gx", "gy", "gz", "temp_c", "table_dps"],
             1 => &["gz", "x", "ax", "gy", "temp_c", "ay", "gx", "az"],
+            2 => &["t_s", "mx", "ax", "ay", "az", "my", "gx", "gy", "gz", "mz"],
             _ => &["ax", "ay", "az", "gx", "gy", "gz"],
         };
         let s = (sep as char).to_string();
@@ -251,12 +254,12 @@ proptest::proptest! {
         // Mostly as many fields as the header names, else one or more too many.
         let line = if exact { fields[..names.len()].join(&s) } else { fields.join(&s) };
         let line = line.as_bytes().trim_ascii();
-        let mut fast = [0.0f64; 9];
-        let mut full = [0.0f64; 9];
+        let mut fast = [0.0f64; 12];
+        let mut full = [0.0f64; 12];
         let by_fields = parse_fields(line, &cols, &mut full);
         if parse_fast(line, &cols, &mut fast).is_some() {
             proptest::prop_assert!(by_fields.is_ok(), "{:?}: {by_fields:?}", String::from_utf8_lossy(line));
-            let bits = |f: &[f64; 9]| {
+            let bits = |f: &[f64; 12]| {
                 let mut b: Vec<u64> = f[..6].iter().map(|v| v.to_bits()).collect();
                 if cols.time.is_some() {
                     b.push(f[6].to_bits());
@@ -268,7 +271,7 @@ proptest::proptest! {
             proptest::prop_assert_eq!(bits(&fast), bits(&full), "{:?}", String::from_utf8_lossy(line));
         }
         // Every fast-readable line is also read by `parse_line` to the same values.
-        let mut via = [0.0f64; 9];
+        let mut via = [0.0f64; 12];
         proptest::prop_assert_eq!(parse_line(line, &cols, &mut via).is_ok(), by_fields.is_ok());
     }
 
@@ -279,7 +282,7 @@ proptest::proptest! {
         let cols = parse_header("t_s,ax,ay,az,gx,gy,gz").unwrap();
         let text: Vec<String> = values.iter().map(|v| ryu::Buffer::new().format(*v).to_string()).collect();
         let line = text.join(",");
-        let mut fast = [0.0f64; 9];
+        let mut fast = [0.0f64; 12];
         proptest::prop_assert!(parse_fast(line.as_bytes(), &cols, &mut fast).is_some(), "{line}");
         let want: Vec<f64> = text.iter().map(|t| t.parse::<f64>().unwrap()).collect();
         let got = [fast[6], fast[0], fast[1], fast[2], fast[3], fast[4], fast[5]];
