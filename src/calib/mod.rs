@@ -2,6 +2,7 @@
 //! No GUI, no devices, no threads, no files.
 
 pub mod core;
+pub mod device;
 pub mod dynamic;
 pub mod estimate;
 pub mod free;

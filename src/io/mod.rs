@@ -3,6 +3,7 @@
 pub mod calcheck;
 pub mod calfile;
 pub mod decode;
+pub mod device;
 pub mod files;
 pub mod formats;
 pub mod freecal;

@@ -1,0 +1,188 @@
+//! Writing a calibration into a unit and reading it back (issue 24): the transports
+//! ([`link`]), MAVLink's parameter protocol ([`mavparam`], for ArduPilot and PX4, whose
+//! parameter layouts are [`flightstack`]), WitMotion's offset registers ([`witmotion`]),
+//! memscal's own serial command set ([`memscal_cmd`], [`memscal_fw`]), and the one write
+//! procedure all of them go through ([`engine`]: backup first, echo compared, read back,
+//! restored on a failure half-way). The pure part — what each firmware can hold, the reduced
+//! model's fit and its cost — is `calib::device`. docs/device.md has the mapping and its sources.
+
+pub mod engine;
+pub mod flightstack;
+pub mod link;
+pub mod mavframe;
+pub mod mavparam;
+pub mod memscal_cmd;
+pub mod memscal_fw;
+pub mod session;
+pub mod witmotion;
+
+use crate::calib::device::Holds;
+use std::time::Duration;
+
+/// Which firmware the unit runs: what it can hold and how it is spoken to (`--firmware`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Firmware {
+    /// ArduPilot: MAVLink parameters `INS_*`, integers by value (C cast).
+    Ardupilot,
+    /// PX4: MAVLink parameters `CAL_*`, integers byte-wise.
+    Px4,
+    /// A WitMotion module: its offset registers over its own binary protocol.
+    Witmotion,
+    /// A unit with memscal's serial command set: the full 12 parameters per triad.
+    Memscal,
+}
+
+impl Firmware {
+    /// The name `--firmware` takes and the history stores.
+    pub fn name(self) -> &'static str {
+        match self {
+            Firmware::Ardupilot => "ardupilot",
+            Firmware::Px4 => "px4",
+            Firmware::Witmotion => "witmotion",
+            Firmware::Memscal => "memscal",
+        }
+    }
+
+    /// The firmware `--firmware` names, or `None`.
+    pub fn parse(s: &str) -> Option<Firmware> {
+        [
+            Firmware::Ardupilot,
+            Firmware::Px4,
+            Firmware::Witmotion,
+            Firmware::Memscal,
+        ]
+        .into_iter()
+        .find(|f| f.name().eq_ignore_ascii_case(s.trim()))
+    }
+
+    /// What it keeps of the accelerometer's and of the gyroscope's correction.
+    pub fn holds(self) -> (Holds, Holds) {
+        match self {
+            Firmware::Ardupilot | Firmware::Px4 => (Holds::OffsetScale, Holds::OffsetOnly),
+            Firmware::Witmotion => (Holds::OffsetOnly, Holds::OffsetOnly),
+            Firmware::Memscal => (Holds::Full, Holds::Full),
+        }
+    }
+}
+
+/// How long to wait for each reply and how often to ask again.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Patience {
+    /// One attempt's wait for its reply.
+    pub reply: Duration,
+    /// Attempts per request (the first included) before the reply is given up as lost.
+    pub tries: u32,
+    /// How long to listen for the board's first HEARTBEAT (MAVLink).
+    pub heartbeat: Duration,
+}
+
+impl Default for Patience {
+    fn default() -> Self {
+        Patience {
+            reply: Duration::from_millis(400),
+            tries: 10,
+            heartbeat: Duration::from_secs(4),
+        }
+    }
+}
+
+/// Why talking to the unit failed, naming the parameter or register.
+#[derive(Debug, thiserror::Error)]
+pub enum DeviceError {
+    /// The port could not be opened.
+    #[error("{port}: cannot open: {reason}")]
+    Open {
+        /// The port as given.
+        port: String,
+        /// The system's words.
+        reason: String,
+    },
+    /// Reading or writing the port failed (unplugged?).
+    #[error("{port}: {source}")]
+    Io {
+        /// The port.
+        port: String,
+        /// The system's error.
+        #[source]
+        source: std::io::Error,
+    },
+    /// Every attempt went unanswered.
+    #[error("{what}: no reply after {tries} tries of {wait_ms} ms each (is the board connected and is this its firmware? a parameter the board does not have is never answered)")]
+    NoReply {
+        /// What was asked (`PARAM_VALUE for INS_ACCOFFS_X`).
+        what: String,
+        /// Attempts made.
+        tries: u32,
+        /// Each attempt's wait, ms.
+        wait_ms: u64,
+    },
+    /// The unit answered with another value than the one written.
+    #[error("{name}: asked {asked}, the unit holds {held} after {tries} tries")]
+    Mismatch {
+        /// The parameter or register.
+        name: String,
+        /// The value sent.
+        asked: f64,
+        /// The value the unit echoed or read back.
+        held: f64,
+        /// Attempts made.
+        tries: u32,
+    },
+    /// The unit refused the command (memscal firmware's `ERR`).
+    #[error("{name}: the unit refused: {reason}")]
+    Refused {
+        /// The parameter or triad.
+        name: String,
+        /// The unit's words.
+        reason: String,
+    },
+    /// PX4: no calibration slot holds the unit's device ID.
+    #[error("{kind}: no calibration slot is the unit's ({found}); give --imu N for the Nth sensor, or check that the board has run its sensors once")]
+    NoSlot {
+        /// `CAL_ACC` or `CAL_GYRO`.
+        kind: String,
+        /// The IDs found, slot by slot.
+        found: String,
+    },
+    /// The board says it is another firmware than `--firmware`.
+    #[error(
+        "the board's HEARTBEAT says autopilot {found}, not {expected}: give --firmware {found}"
+    )]
+    WrongFirmware {
+        /// What `--firmware` said.
+        expected: String,
+        /// What the board says.
+        found: String,
+    },
+    /// `--imu N` beyond what the firmware's parameters name.
+    #[error("--imu {0}: this firmware names IMU instances 0 to {1}")]
+    Instance(u8, u8),
+}
+
+/// A unit's calibration storage, one named value at a time: each firmware's protocol behind one
+/// face, so that the backup, the write, the read-back and the restore are one procedure.
+pub trait ParamDevice {
+    /// The unit in words (port, firmware, system id) for messages and the record.
+    fn describe(&self) -> String;
+    /// The value the unit holds now.
+    fn read(&mut self, name: &str) -> Result<f64, DeviceError>;
+    /// Write `value` and return what the unit echoes it holds (retrying a lost reply).
+    fn write(&mut self, name: &str, value: f64) -> Result<f64, DeviceError>;
+    /// Make what was written survive a power cycle (a no-op where every write is stored).
+    fn save(&mut self) -> Result<(), DeviceError>;
+    /// The value the unit holds, or `None` when it does not answer for it (a parameter it
+    /// may not have: asked fewer times than [`ParamDevice::read`]).
+    fn probe(&mut self, name: &str) -> Result<Option<f64>, DeviceError> {
+        match self.read(name) {
+            Ok(v) => Ok(Some(v)),
+            Err(DeviceError::NoReply { .. }) => Ok(None),
+            Err(e) => Err(e),
+        }
+    }
+    /// The value the unit would hold for `value` (its own rounding: f32, or register counts).
+    fn representable(&self, name: &str, value: f64) -> f64 {
+        let _ = name;
+        value as f32 as f64
+    }
+}
