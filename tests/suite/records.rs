@@ -280,7 +280,8 @@ fn two_writers_lose_nothing(db: &str, _dir: &tempfile::TempDir) {
         h.join().unwrap();
     }
     let mut store = Store::open(&Target::parse(db)).unwrap();
-    assert_eq!(store.schema_version().unwrap(), 1);
+    // Migration 2 (issue 24) added the device writes.
+    assert_eq!(store.schema_version().unwrap(), 2);
     let all = store.calibrations(&Filter::default()).unwrap();
     assert_eq!(all.len(), writers * each);
     for w in 0..writers {

@@ -3,7 +3,7 @@
 //! the same tables (an auto-numbered key, 64-bit integers).
 
 /// The schema version this memscal writes and reads.
-pub const LATEST: i64 = 1;
+pub const LATEST: i64 = 2;
 
 /// The bookkeeping table, created before any migration.
 pub const SCHEMA_TABLE: &str =
@@ -45,7 +45,7 @@ CREATE TABLE verifications (
     calibration_path TEXT NOT NULL
 );
 CREATE INDEX verifications_serial ON verifications (serial, created_utc)
-"];
+", super::devices::SQLITE_TABLE];
 
 /// PostgreSQL: the same tables.
 pub const POSTGRES: [&str; LATEST as usize] = [r"
@@ -83,7 +83,7 @@ CREATE TABLE verifications (
     calibration_path TEXT NOT NULL
 );
 CREATE INDEX verifications_serial ON verifications (serial, created_utc)
-"];
+", super::devices::POSTGRES_TABLE];
 
 /// A key for PostgreSQL's advisory lock: two benches migrating one server at once take turns.
 pub const PG_LOCK: i64 = 0x6d656d7363616c; // "memscal"

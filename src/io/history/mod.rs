@@ -5,6 +5,7 @@
 //! write lock, PostgreSQL's rows never collide).
 
 pub mod compare;
+pub mod devices;
 mod migrations;
 mod store;
 
