@@ -94,6 +94,7 @@ fn dispatch(cli: Cli, gui: Gui) -> Result<(), Failure> {
         Some(Command::Noise(n)) => super::noise::run(&n.args()?, stdout).map(|_| ()),
         Some(Command::Report(r)) => super::report::run(&r.args()),
         Some(Command::History(h)) => super::history::run(&h.args()?, stdout),
+        Some(Command::Device(d)) => d.run(stdout),
     }
 }
 
@@ -132,6 +133,8 @@ enum Command {
     Report(ReportCmd),
     /// A unit's calibrations from the history and what changed between them (or CSV).
     History(HistoryCmd),
+    /// The calibration held in the unit itself: read it, write one into it (issue 24).
+    Device(Box<super::device_args::DeviceCmd>),
 }
 
 /// Where `fit`, `calibrate` and `verify` record what they write.

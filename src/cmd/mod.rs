@@ -4,6 +4,8 @@
 pub mod apply;
 pub mod args;
 pub mod calibrate;
+pub mod device;
+pub mod device_args;
 pub mod dynamic;
 pub mod export;
 pub mod fit;
@@ -40,6 +42,10 @@ pub enum Exit {
     PortLost = 4,
     /// `verify`: a check failed its tolerance.
     VerifyFailed = 5,
+    /// `device write`: the unit did not take the calibration (a value echoed or read back
+    /// otherwise, a command refused); what had been changed was put back where it could be, and
+    /// the message says each parameter's state.
+    DeviceFailed = 6,
     /// Stopped by SIGINT (Ctrl-C), SIGTERM or SIGHUP, whenever it comes: nothing half-written
     /// is left, the old file stays, a `calibrate` recording is kept whole (128 + SIGINT, as a
     /// shell reports it, for all three).

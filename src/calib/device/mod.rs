@@ -3,8 +3,10 @@
 //! fit to the full 12-parameter model or to a recording's segments, and what leaving the rest
 //! out costs at the plan's poses and rates. The protocols that write it are `io::device`.
 
+pub mod mapping;
 pub mod reduced;
 
+pub use mapping::{map, Mapping, Source};
 pub use reduced::{
     cost, fit_pairs, from_full, plan_references, Cost, Holds, Pair, PlanReferences, Reduced,
 };

@@ -10,7 +10,8 @@ pub const SCHEMA_TABLE: &str =
     "CREATE TABLE IF NOT EXISTS memscal_schema (version BIGINT NOT NULL, applied_utc TEXT NOT NULL)";
 
 /// SQLite: migration `n` is `SQLITE[n - 1]`, statements separated by `;`.
-pub const SQLITE: [&str; LATEST as usize] = [r"
+pub const SQLITE: [&str; LATEST as usize] = [
+    r"
 CREATE TABLE calibrations (
     id INTEGER PRIMARY KEY AUTOINCREMENT,
     recorded_utc TEXT NOT NULL,
@@ -45,10 +46,13 @@ CREATE TABLE verifications (
     calibration_path TEXT NOT NULL
 );
 CREATE INDEX verifications_serial ON verifications (serial, created_utc)
-", super::devices::SQLITE_TABLE];
+",
+    super::devices::SQLITE_TABLE,
+];
 
 /// PostgreSQL: the same tables.
-pub const POSTGRES: [&str; LATEST as usize] = [r"
+pub const POSTGRES: [&str; LATEST as usize] = [
+    r"
 CREATE TABLE calibrations (
     id BIGSERIAL PRIMARY KEY,
     recorded_utc TEXT NOT NULL,
@@ -83,7 +87,9 @@ CREATE TABLE verifications (
     calibration_path TEXT NOT NULL
 );
 CREATE INDEX verifications_serial ON verifications (serial, created_utc)
-", super::devices::POSTGRES_TABLE];
+",
+    super::devices::POSTGRES_TABLE,
+];
 
 /// A key for PostgreSQL's advisory lock: two benches migrating one server at once take turns.
 pub const PG_LOCK: i64 = 0x6d656d7363616c; // "memscal"

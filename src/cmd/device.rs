@@ -1,0 +1,591 @@
+//! `memscal device read` and `memscal device write` (issue 24): the calibration a unit holds, and
+//! a calibration written into it — what the firmware cannot hold and what that costs said
+//! before anything is written, out-of-range values refused before the first write, the values
+//! found saved to a backup first, each write echoed and compared, everything read back, a
+//! failure half-way undone parameter by parameter, and the write recorded in the history.
+//! The procedure is `io::device::session`'s (the wizard calls the same); this is its command
+//! line face. docs/device.md.
+
+use super::history::Recording;
+use super::paths::Paths;
+use super::{Exit, Failure};
+use crate::calib::core::model::Triad;
+use crate::calib::device::{map, Mapping, Pair, Source};
+use crate::calib::plan::segments::SegmentStats;
+use crate::io::calfile::CalibrationFile;
+use crate::io::device::engine::{self, Backup, Progress, Row, State, WritePlan};
+use crate::io::device::session::{self, Options, SessionError, Target};
+use crate::io::device::{link, DeviceError, Firmware, ParamDevice, Patience};
+use crate::io::history::devices::DeviceWriteEntry;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// Which unit, on which port, and how patiently.
+#[derive(Clone, Debug)]
+pub struct UnitArgs {
+    /// `--port` (only `--dry-run` goes without).
+    pub port: Option<String>,
+    /// `--firmware`.
+    pub firmware: Firmware,
+    /// `--imu N`.
+    pub imu: u8,
+    /// `--accel-id` (PX4).
+    pub accel_id: Option<i64>,
+    /// `--gyro-id` (PX4).
+    pub gyro_id: Option<i64>,
+    /// `--baud`.
+    pub baud: u32,
+    /// `--reply-ms`, `--tries`.
+    pub patience: Patience,
+}
+
+/// `memscal device read`'s arguments.
+#[derive(Clone, Debug)]
+pub struct ReadArgs {
+    /// The unit.
+    pub unit: UnitArgs,
+    /// `--out`: what was read, as JSON.
+    pub out: Option<PathBuf>,
+}
+
+/// `memscal device write`'s arguments.
+#[derive(Clone, Debug)]
+pub struct WriteArgs {
+    /// The unit.
+    pub unit: UnitArgs,
+    /// The calibration file (absent with `--restore`).
+    pub calibration: Option<PathBuf>,
+    /// `--dry-run`.
+    pub dry_run: bool,
+    /// `--recording`: re-fit the reduced model on its segments.
+    pub recording: Option<PathBuf>,
+    /// `--restore BACKUP`.
+    pub restore: Option<PathBuf>,
+    /// `--backup`: where the values found are saved.
+    pub backup: Option<PathBuf>,
+    /// The history.
+    pub history: Recording,
+}
+
+fn options(u: &UnitArgs) -> Options {
+    Options {
+        firmware: u.firmware,
+        instance: u.imu,
+        accel_id: u.accel_id,
+        gyro_id: u.gyro_id,
+        patience: u.patience,
+    }
+}
+
+/// A device's error as the command's failure, with its place in the exit table.
+pub fn device_failure(e: &DeviceError) -> Failure {
+    let code = match e {
+        DeviceError::NoReply { .. } => Exit::TimedOut,
+        DeviceError::Io { .. } => Exit::PortLost,
+        DeviceError::Mismatch { .. } | DeviceError::Refused { .. } => Exit::DeviceFailed,
+        _ => Exit::Error,
+    };
+    Failure::new(code, e.to_string())
+}
+
+fn session_failure(e: SessionError) -> Failure {
+    match e {
+        SessionError::Device(d) => device_failure(&d),
+        SessionError::Backup { .. } => Failure::error(e.to_string()),
+        SessionError::Write(_) => Failure::new(Exit::DeviceFailed, e.to_string()),
+    }
+}
+
+fn connect(u: &UnitArgs) -> Result<Box<dyn ParamDevice>, Failure> {
+    let port = u
+        .port
+        .as_deref()
+        .ok_or_else(|| Failure::error("--port is needed (only --dry-run goes without)"))?;
+    let l = link::open_serial(port, u.baud).map_err(|e| device_failure(&e))?;
+    session::open(u.firmware, Box::new(l), u.patience).map_err(|e| device_failure(&e))
+}
+
+/// `memscal device read`: print the calibration the unit holds (and write it with `--out`).
+pub fn read(args: &ReadArgs, out: &mut dyn Write) -> Result<(), Failure> {
+    let mut paths = Paths::new();
+    if let Some(p) = &args.out {
+        paths.output("--out", p);
+    }
+    paths.check()?;
+    let mut dev = connect(&args.unit)?;
+    let held =
+        session::read_held(dev.as_mut(), &options(&args.unit)).map_err(|e| device_failure(&e))?;
+    let _ = writeln!(out, "{}: {}", dev.describe(), held.slots);
+    for h in held.values.iter().chain(&held.ids) {
+        let _ = writeln!(out, "  {} = {}", h.name, h.value);
+    }
+    let c = &held.correction;
+    for (name, t) in [("accelerometer", &c.accel), ("gyroscope", &c.gyro)] {
+        let _ = writeln!(
+            out,
+            "{name}: T diagonal {:?}, offset c {:?} (corrected = T · raw + c, SI)",
+            <[f64; 3]>::from(t.scale_factors()),
+            <[f64; 3]>::from(t.offset)
+        );
+    }
+    if let Some(p) = &args.out {
+        let doc = held_json(&args.unit, dev.describe(), &held);
+        super::write_file(p, &format!("{doc:#}\n"))?;
+        let _ = writeln!(out, "{}: written", p.display());
+    }
+    Ok(())
+}
+
+fn held_json(u: &UnitArgs, device: String, held: &session::HeldCalibration) -> serde_json::Value {
+    let triad = |t: &crate::calib::core::model::TriadCalibration| {
+        let m = t.corrected_from_raw;
+        serde_json::json!({
+            "correction_matrix": [[m[(0,0)], m[(0,1)], m[(0,2)]], [m[(1,0)], m[(1,1)], m[(1,2)]], [m[(2,0)], m[(2,1)], m[(2,2)]]],
+            "offset": <[f64; 3]>::from(t.offset),
+            "bias": t.bias().map(<[f64; 3]>::from),
+            "scale_factors": <[f64; 3]>::from(t.scale_factors()),
+        })
+    };
+    let list = |v: &[engine::Held]| {
+        v.iter()
+            .map(|h| serde_json::json!({"name": h.name, "value": h.value}))
+            .collect::<Vec<_>>()
+    };
+    serde_json::json!({
+        "format": "memscal-device-calibration",
+        "version": 1,
+        "firmware": u.firmware.name(),
+        "instance": u.imu,
+        "slots": held.slots,
+        "device": device,
+        "read_utc": crate::io::history::now_utc(),
+        "accelerometer": triad(&held.correction.accel),
+        "gyroscope": triad(&held.correction.gyro),
+        "values": list(&held.values),
+        "ids": list(&held.ids),
+    })
+}
+
+/// `memscal device write`: a calibration into the unit, or `--restore` a backup.
+pub fn write(args: &WriteArgs, out: &mut dyn Write) -> Result<(), Failure> {
+    if let Some(b) = &args.restore {
+        return restore(args, b, out);
+    }
+    let cal_path = args.calibration.as_deref().ok_or_else(|| {
+        Failure::error("device write: give the calibration file (or --restore BACKUP)")
+    })?;
+    let backup_path = args
+        .backup
+        .clone()
+        .unwrap_or_else(|| default_backup(cal_path, args.unit.firmware, args.unit.imu));
+    let mut paths = Paths::new();
+    paths.input("the calibration", cal_path);
+    if let Some(r) = &args.recording {
+        paths.input("--recording", r);
+    }
+    if !args.dry_run {
+        paths.new_file("the backup", &backup_path);
+        paths.history(&args.history)?;
+    }
+    let ready = paths.check()?;
+    let loaded = crate::io::formats::load::from_file(cal_path)?;
+    let file = loaded.memscal.ok_or_else(|| {
+        Failure::error(format!(
+            "{}: an imucal file has no plan to judge the mapping on: export it from memscal first",
+            cal_path.display()
+        ))
+    })?;
+    let m = mapping(&file, &loaded.correction, args)?;
+    say_mapping(&m, args.unit.firmware, out);
+    let target = Target {
+        accel: m.accel,
+        gyro: m.gyro,
+        full: loaded.correction,
+    };
+    if args.dry_run && args.unit.port.is_none() {
+        return dry_run_offline(args, &target, out);
+    }
+    let mut dev = connect(&args.unit)?;
+    let plan = session::plan(dev.as_mut(), &options(&args.unit), &target)
+        .map_err(|e| device_failure(&e))?;
+    say_plan(&plan, dev.describe(), out);
+    let refused = engine::refusals(&plan);
+    if !refused.is_empty() {
+        return Err(Failure::refused(refused.join("\n")));
+    }
+    if args.dry_run {
+        let before = engine::read_backup(dev.as_mut(), &plan, &mut |_| {})
+            .map_err(|e| device_failure(&e))?;
+        say_values(&plan, Some(&before), out);
+        let _ = writeln!(out, "--dry-run: nothing written");
+        return Ok(());
+    }
+    let _ = writeln!(
+        out,
+        "backup: {} (the values found, saved before anything is written)",
+        backup_path.display()
+    );
+    let result = {
+        let mut progress = progress_line(out);
+        session::write_with_backup(dev.as_mut(), &plan, &backup_path, &mut progress)
+    };
+    let sha = crate::io::sha::of_file(cal_path).unwrap_or_default();
+    let mut store = ready.history;
+    match result {
+        Ok(w) => {
+            say_rows(&w.rows, &w.backup, out);
+            let e = entry(
+                &file.metadata.unit_serial,
+                &w.backup,
+                &w.rows,
+                "written",
+                &sha,
+                &backup_path,
+            );
+            record(store.as_mut(), &e, out)?;
+            let _ = writeln!(out, "{}", unit_note(args.unit.firmware));
+            Ok(())
+        }
+        Err(SessionError::Write(f)) => {
+            if let Ok(text) = std::fs::read_to_string(&backup_path) {
+                if let Ok(b) = serde_json::from_str::<Backup>(&text) {
+                    let e = entry(
+                        &file.metadata.unit_serial,
+                        &b,
+                        &f.rows,
+                        &format!("failed: {}", f.cause),
+                        &sha,
+                        &backup_path,
+                    );
+                    let _ = record(store.as_mut(), &e, out);
+                }
+            }
+            Err(session_failure(SessionError::Write(f)))
+        }
+        Err(e) => Err(session_failure(e)),
+    }
+}
+
+fn progress_line(out: &mut dyn Write) -> impl FnMut(Progress) + '_ {
+    move |p| {
+        if let Progress::Restoring { name } = p {
+            let _ = writeln!(out, "restoring {name} after the failure");
+        }
+    }
+}
+
+fn unit_note(f: Firmware) -> &'static str {
+    match f {
+        Firmware::Ardupilot => "INS_GYR_CAL = 0: the board keeps these gyro offsets at boot; reboot it and check its SCALED_IMU in the six poses (memscal verify --port)",
+        Firmware::Px4 => "PX4 applies the new values at once; check HIGHRES_IMU in the six poses (memscal verify --port)",
+        Firmware::Witmotion => "saved to the module's flash (FF AA 00 00 00)",
+        Firmware::Memscal => "saved (MC SAVE): the unit now streams corrected readings",
+    }
+}
+
+/// `NAME.FIRMWARE-imuN-backup-TIME.json` beside the calibration.
+fn default_backup(cal: &Path, f: Firmware, imu: u8) -> PathBuf {
+    let stem = cal
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "calibration".into());
+    let time = chrono::Utc::now().format("%Y%m%dT%H%M%SZ");
+    cal.with_file_name(format!("{stem}.{}-imu{imu}-backup-{time}.json", f.name()))
+}
+
+fn mapping(
+    file: &CalibrationFile,
+    full: &crate::calib::core::correction::Correction,
+    args: &WriteArgs,
+) -> Result<Mapping, Failure> {
+    let pairs = match &args.recording {
+        Some(r) => Some(recording_pairs(file, r)?),
+        None => None,
+    };
+    let holds = args.unit.firmware.holds();
+    map(full, &file.plan, holds, pairs.as_ref().map(|(a, g)| (a.as_slice(), g.as_slice())))
+        .ok_or_else(|| Failure::refused("the calibration's matrix is singular or its plan has no poses: nothing to map onto the unit"))
+}
+
+/// Each segment of the calibration's recording as a pair (its raw mean, its reference).
+fn recording_pairs(file: &CalibrationFile, path: &Path) -> Result<(Vec<Pair>, Vec<Pair>), Failure> {
+    let rec = crate::io::recording::read_csv_file(path, Some(file.sample_rate_hz))
+        .map_err(|e| Failure::error(format!("{}: {e}", path.display())))?;
+    if let (Some(want), Some(got)) = (&file.metadata.recording_sha256, &rec.sha256) {
+        if want != got {
+            return Err(Failure::error(format!(
+                "--recording {}: not the calibration's recording (SHA-256 {got}, the calibration names {want}): its segments would not be the same",
+                path.display()
+            )));
+        }
+    }
+    if file.segments.is_empty() {
+        return Err(Failure::error("--recording: the calibration lists no segments (a free or table-only session): write it without --recording"));
+    }
+    let mut accel = Vec::new();
+    let mut gyro = Vec::new();
+    for s in &file.segments {
+        let seg = s.segment;
+        let Some(samples) = rec.samples.get(seg.start..seg.end) else {
+            return Err(Failure::error(format!(
+                "--recording {}: segment {} ends at sample {}, the recording has {}",
+                path.display(),
+                seg.kind.label(),
+                seg.end,
+                rec.samples.len()
+            )));
+        };
+        for (triad, v) in [
+            (Triad::Accelerometer, &mut accel),
+            (Triad::Gyroscope, &mut gyro),
+        ] {
+            if !seg.used_for(triad) {
+                continue;
+            }
+            let st = SegmentStats::of(samples, triad);
+            v.push(Pair {
+                raw: st.mean,
+                reference: seg.reference(triad, &file.plan),
+                weight: st.n as f64,
+                still: seg.kind.is_pose(),
+            });
+        }
+    }
+    Ok((accel, gyro))
+}
+
+fn say_mapping(m: &Mapping, f: Firmware, out: &mut dyn Write) {
+    let _ = writeln!(out, "{}", mapping_words(f));
+    let (ha, hg) = m.holds;
+    let at = |v: nalgebra::Vector3<f64>, unit: f64, u: &str| {
+        format!(
+            "[{:.1}, {:.1}, {:.1}] {u}",
+            v.x / unit,
+            v.y / unit,
+            v.z / unit
+        )
+    };
+    let _ = writeln!(
+        out,
+        "left out, accelerometer: {}: worst {:.2} mg at the plan's poses (at {})",
+        ha.left_out(),
+        m.accel_cost.worst / crate::calib::plan::STANDARD_GRAVITY * 1000.0,
+        at(m.accel_cost.at, crate::calib::plan::STANDARD_GRAVITY, "g")
+    );
+    let rates = if m.nominal_rates {
+        "±100 °/s about each axis (the plan has no rate steps)"
+    } else {
+        "the plan's rates"
+    };
+    let _ = writeln!(
+        out,
+        "left out, gyroscope: {}: worst {:.3} °/s at {rates} (at {})",
+        hg.left_out(),
+        m.gyro_cost.worst.to_degrees(),
+        at(m.gyro_cost.at, 1f64.to_radians(), "°/s")
+    );
+    let _ = writeln!(out, "values: {}", match m.source {
+        Source::Full => "the calibration's 12 parameters per triad, whole",
+        Source::PlanReferences => "least squares of the reduced model on the full model at the plan's poses (gyro offset: the reading at rest); --recording re-fits them on the recording's segments",
+        Source::Recording => "least squares of the reduced model on the recording's segments (the fit's own; gyro offset on the still ones)",
+    });
+}
+
+fn mapping_words(f: Firmware) -> &'static str {
+    match f {
+        Firmware::Ardupilot => "mapping (ArduPilot): accel corrected = (raw − INS_ACC*OFFS_*) ⊙ INS_ACC*SCAL_*, gyro = raw − INS_GYR*OFFS_*, INS_GYR_CAL = 0",
+        Firmware::Px4 => "mapping (PX4): accel corrected = (raw − CAL_ACCn_*OFF) ⊙ CAL_ACCn_*SCALE, gyro = raw − CAL_GYROn_*OFF, slot n the one whose CAL_*n_ID is the unit's",
+        Firmware::Witmotion => "mapping (WitMotion): output = measured − AXOFFSET … GZOFFSET, in counts (16 g, 2000 °/s over 32768)",
+        Firmware::Memscal => "mapping (memscal firmware): corrected = T · raw + c, all 12 parameters per triad",
+    }
+}
+
+fn say_plan(plan: &WritePlan, device: String, out: &mut dyn Write) {
+    let _ = writeln!(out, "unit: {device}; writing {}", plan.slots);
+    if !plan.ids.is_empty() {
+        let _ = writeln!(
+            out,
+            "never written (read before and after): {}",
+            plan.ids.join(", ")
+        );
+    }
+}
+
+fn say_values(plan: &WritePlan, before: Option<&Backup>, out: &mut dyn Write) {
+    for (k, s) in plan.writes.iter().enumerate() {
+        let was = before
+            .and_then(|b| b.params.get(k))
+            .map(|h| format!(" (now {})", h.value))
+            .unwrap_or_default();
+        let _ = writeln!(out, "  {} = {}{was}  {}", s.name, s.value, s.what);
+    }
+    for h in before.map(|b| b.ids.as_slice()).unwrap_or(&[]) {
+        let _ = writeln!(out, "  {} = {} (kept)", h.name, h.value);
+    }
+}
+
+fn dry_run_offline(args: &WriteArgs, target: &Target, out: &mut dyn Write) -> Result<(), Failure> {
+    let opts = options(&args.unit);
+    let plan = match args.unit.firmware {
+        Firmware::Px4 => crate::io::device::flightstack::px4_plan(
+            (args.unit.imu, args.unit.imu),
+            Vec::new(),
+            args.unit.imu,
+            &target.accel,
+            &target.gyro,
+        ),
+        _ => {
+            // Every other firmware's names are fixed: no unit needed to list them.
+            struct Offline;
+            impl ParamDevice for Offline {
+                fn describe(&self) -> String {
+                    "no unit".into()
+                }
+                fn read(&mut self, n: &str) -> Result<f64, DeviceError> {
+                    Err(DeviceError::Refused {
+                        name: n.into(),
+                        reason: "offline".into(),
+                    })
+                }
+                fn write(&mut self, n: &str, _: f64) -> Result<f64, DeviceError> {
+                    self.read(n)
+                }
+                fn save(&mut self) -> Result<(), DeviceError> {
+                    Ok(())
+                }
+            }
+            session::plan(&mut Offline, &opts, target).map_err(|e| device_failure(&e))?
+        }
+    };
+    if args.unit.firmware == Firmware::Px4 {
+        let _ = writeln!(out, "PX4: the slot is chosen on the board by its CAL_ACCn_ID/CAL_GYROn_ID (shown for slot {})", args.unit.imu);
+    }
+    say_values(&plan, None, out);
+    for r in engine::refusals(&plan) {
+        let _ = writeln!(out, "refused: {r}");
+    }
+    let _ = writeln!(
+        out,
+        "--dry-run: nothing written (no --port: the unit was not asked)"
+    );
+    Ok(())
+}
+
+fn say_rows(rows: &[Row], backup: &Backup, out: &mut dyn Write) {
+    for r in rows {
+        let state = match &r.state {
+            State::Written => "written, echoed, read back".to_string(),
+            other => format!("{other:?}"),
+        };
+        let _ = writeln!(
+            out,
+            "  {} = {} (was {}): {state}",
+            r.name, r.asked, r.before
+        );
+    }
+    for h in &backup.ids {
+        let _ = writeln!(out, "  {} = {}: unchanged", h.name, h.value);
+    }
+    let _ = writeln!(
+        out,
+        "written: {} values, every one read back as written",
+        rows.len()
+    );
+}
+
+fn entry(
+    serial: &str,
+    b: &Backup,
+    rows: &[Row],
+    outcome: &str,
+    sha: &str,
+    backup: &Path,
+) -> DeviceWriteEntry {
+    let ids: serde_json::Map<String, serde_json::Value> = b
+        .ids
+        .iter()
+        .map(|h| (h.name.clone(), serde_json::json!(h.value)))
+        .collect();
+    let values: Vec<serde_json::Value> = rows
+        .iter()
+        .map(|r| serde_json::json!({"name": r.name, "before": r.before, "asked": r.asked, "state": format!("{:?}", r.state)}))
+        .collect();
+    DeviceWriteEntry {
+        serial: serial.to_string(),
+        firmware: b.firmware.name().into(),
+        instance: b.instance as i64,
+        slots: b.slots.clone(),
+        device: b.device.clone(),
+        ids_json: serde_json::Value::Object(ids).to_string(),
+        values_json: serde_json::Value::Array(values).to_string(),
+        outcome: outcome.to_string(),
+        calibration_sha256: sha.to_string(),
+        backup_path: backup.display().to_string(),
+    }
+}
+
+fn record(
+    store: Option<&mut crate::io::history::Store>,
+    e: &DeviceWriteEntry,
+    out: &mut dyn Write,
+) -> Result<(), Failure> {
+    if let Some(s) = store {
+        let id = s
+            .add_device_write(e)
+            .map_err(super::history::history_failure)?;
+        let _ = writeln!(
+            out,
+            "recorded in the history ({}, device write {id})",
+            s.target()
+        );
+    }
+    Ok(())
+}
+
+fn restore(args: &WriteArgs, backup_path: &Path, out: &mut dyn Write) -> Result<(), Failure> {
+    let mut paths = Paths::new();
+    paths.input("--restore", backup_path);
+    if !args.dry_run {
+        paths.history(&args.history)?;
+    }
+    let ready = paths.check()?;
+    let text = crate::io::limits::read_document(backup_path, "backup")
+        .map_err(|e| Failure::error(format!("--restore {}: {e}", backup_path.display())))?;
+    let backup: Backup = serde_json::from_str(&text).map_err(|e| {
+        Failure::error(format!(
+            "--restore {}: not a memscal device backup: {e}",
+            backup_path.display()
+        ))
+    })?;
+    if backup.format != engine::BACKUP_FORMAT || backup.firmware != args.unit.firmware {
+        return Err(Failure::error(format!(
+            "--restore {}: a backup of {} ({}), not of --firmware {}",
+            backup_path.display(),
+            backup.firmware.name(),
+            backup.format,
+            args.unit.firmware.name()
+        )));
+    }
+    let mut dev = connect(&args.unit)?;
+    let _ = writeln!(
+        out,
+        "unit: {}; restoring {} ({} values from {})",
+        dev.describe(),
+        backup.slots,
+        backup.params.len(),
+        backup.created_utc
+    );
+    if args.dry_run {
+        say_values(&engine::restore_plan(&backup), Some(&backup), out);
+        let _ = writeln!(out, "--dry-run: nothing written");
+        return Ok(());
+    }
+    let rows = {
+        let mut progress = progress_line(out);
+        session::restore(dev.as_mut(), &backup, &mut progress).map_err(session_failure)?
+    };
+    say_rows(&rows, &backup, out);
+    let mut store = ready.history;
+    let e = entry("", &backup, &rows, "restored", "", backup_path);
+    record(store.as_mut(), &e, out)
+}
