@@ -44,10 +44,10 @@ struct UnitOpts {
     #[arg(long, default_value_t = 115_200)]
     baud: u32,
     /// Each reply's timeout, ms (a lost reply is asked for again).
-    #[arg(long, default_value_t = 400)]
+    #[arg(long, default_value_t = 300)]
     reply_ms: u64,
     /// Attempts per request before the reply is given up (1 … 50).
-    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u32).range(1..=50))]
+    #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..=50))]
     tries: u32,
 }
 

@@ -7,7 +7,9 @@
 //! (mount it on the rate table), `RATE <deg/s>` (set the table), `FACE` (turn it by hand to a
 //! random new face, a free plan's move), `FLIP` (a flip fast enough to clip the gyroscope),
 //! `SCRIPT` (run the plan by itself), `QUIT`. `--auto` runs the plan's script from the start (a
-//! free plan's: the still start, then one face after another).
+//! free plan's: the still start, then one face after another). Lines beginning `MC` are memscal's
+//! firmware command set (`io::device::memscal_cmd`, docs/device.md): the unit answers them and
+//! streams its readings corrected by the calibration written to it (none at first: raw).
 
 use super::{load_plan, Failure};
 use crate::calib::core::axis::SignedAxis;
@@ -186,6 +188,7 @@ fn stream(
     args: &PtyArgs,
 ) -> Result<(), Failure> {
     let start = Instant::now();
+    let mut unit = crate::io::device::memscal_cmd::Unit::new(&format!("SIM-{}", args.seed));
     let mut sent: u64 = 0;
     let mut line = Vec::new();
     let mut buf = [0u8; 256];
@@ -198,7 +201,7 @@ fn stream(
             if args.duration_s.is_some_and(|d| s.t_s >= d) {
                 return Ok(());
             }
-            out.extend(encode(protocol, sent, &s));
+            out.extend(encode(protocol, sent, &unit.output(&s)));
             sent += 1;
         }
         // Nobody reading: the terminal's buffer fills and the bytes are dropped, as a device would.
@@ -209,6 +212,10 @@ fn stream(
         while let Some(i) = line.iter().position(|&b| b == b'\n' || b == b'\r') {
             let text = String::from_utf8_lossy(&line[..i]).into_owned();
             line.drain(..=i);
+            if let Some(reply) = unit.handle(text.trim()) {
+                let _ = master.write_all(format!("{reply}\n").as_bytes());
+                continue;
+            }
             match parse_command(&text) {
                 Ok(Some(Control::Sim(c))) => source.imu().command(c),
                 Ok(Some(Control::Script)) => {

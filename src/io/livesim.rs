@@ -1,7 +1,10 @@
 //! The simulated unit as a live source: paced in real time (or faster), following commands,
 //! handing batches over a bounded channel exactly as the serial reader does. With no unit
-//! attached, the wizard runs on it.
+//! attached, the wizard runs on it. It speaks memscal's firmware command set
+//! ([`LiveSim::firmware`]) and streams its readings corrected by what was written to it.
 
+use super::device::memscal_cmd::Unit;
+use super::device::memscal_fw::UnitLink;
 use super::reader::Batch;
 use crate::calib::sim::{Command, SimImu};
 use crossbeam_channel::{bounded, Receiver, Sender, TrySendError};
@@ -33,6 +36,7 @@ pub struct LiveSim {
     state: Arc<Mutex<LiveState>>,
     stop: Arc<AtomicBool>,
     handle: Option<JoinHandle<()>>,
+    unit: Arc<Mutex<Unit>>,
 }
 
 const TICK: Duration = Duration::from_millis(10);
@@ -46,16 +50,25 @@ impl LiveSim {
         let state = Arc::new(Mutex::new(LiveState::default()));
         let stop = Arc::new(AtomicBool::new(false));
         let (s2, f2) = (state.clone(), stop.clone());
+        let unit = Arc::new(Mutex::new(Unit::new("SIM")));
+        let u2 = unit.clone();
         let handle = std::thread::Builder::new()
             .name("simulated imu".into())
-            .spawn(move || run(imu, speed, btx, crx, s2, f2))?;
+            .spawn(move || run(imu, speed, btx, crx, (s2, f2, u2)))?;
         Ok(LiveSim {
             batches: brx,
             commands: ctx,
             state,
             stop,
             handle: Some(handle),
+            unit,
         })
+    }
+
+    /// A link to the unit's firmware (memscal's command set): what `device write` and the wizard
+    /// write a calibration through; the stream is corrected by it from the next batch on.
+    pub fn firmware(&self) -> UnitLink {
+        UnitLink::new(self.unit.clone())
     }
 
     /// False when the command queue is full (the unit is far behind).
@@ -83,8 +96,7 @@ fn run(
     speed: f64,
     batches: Sender<Batch>,
     commands: Receiver<Command>,
-    state: Arc<Mutex<LiveState>>,
-    stop: Arc<AtomicBool>,
+    (state, stop, unit): (Arc<Mutex<LiveState>>, Arc<AtomicBool>, Arc<Mutex<Unit>>),
 ) {
     let start = Instant::now();
     let rate = imu.config.rate_hz * speed.max(1e-3);
@@ -96,8 +108,10 @@ fn run(
         }
         let due = (start.elapsed().as_secs_f64() * rate) as u64;
         let mut batch = Batch::default();
+        let correction = unit.lock().map(|u| u.correction()).ok();
         while sent < due {
-            let s = imu.next_sample();
+            let raw = imu.next_sample();
+            let s = correction.map_or(raw, |c| c.apply(&raw));
             batch.device_time_s.push(s.t_s);
             batch.table_dps.push(imu.table_dps_at(s.t_s));
             batch.samples.push(s);

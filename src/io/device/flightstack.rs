@@ -134,37 +134,42 @@ pub fn px4_slots(
         .into_iter()
         .enumerate()
     {
-        let mut found = Vec::new();
+        let mut found: Vec<(u8, i64, String)> = Vec::new();
+        let mut hit = None;
         for slot in 0..PX4_SLOTS {
             let name = format!("{kind}{slot}_ID");
-            // A slot the board does not have is not answered: the slots end there.
-            match dev.probe(&name)? {
-                Some(v) => found.push((slot, v.round() as i64, name)),
-                None if slot > 0 => break,
-                None => {
-                    return Err(DeviceError::NoSlot {
-                        kind: kind.into(),
-                        found: format!("{name} is not answered"),
-                    })
-                }
+            // Asked until answered (a lossy link loses replies); a slot the board does not
+            // have is never answered, which ends the search. The slots after the unit's are
+            // not asked for.
+            let Some(v) = dev.probe(&name)? else { break };
+            let id = v.round() as i64;
+            found.push((slot, id, name));
+            let nonzero = found.iter().filter(|(_, v, _)| *v != 0).count();
+            let is_it = match want {
+                Some(w) => id == w,
+                None => id != 0 && nonzero == n as usize + 1,
+            };
+            if is_it {
+                hit = Some(slot);
+                break;
             }
         }
-        let hit = match want {
-            Some(id) => found.iter().find(|(_, v, _)| *v == id),
-            None => found.iter().filter(|(_, v, _)| *v != 0).nth(n as usize),
-        };
-        let Some((slot, _, _)) = hit else {
+        let Some(slot) = hit else {
             let list: Vec<String> = found
                 .iter()
                 .map(|(_, v, name)| format!("{name} = {v}"))
                 .collect();
+            let wanted = match want {
+                Some(w) => format!("ID {w}"),
+                None => format!("sensor {n}, the {}th non-zero ID", n + 1),
+            };
             return Err(DeviceError::NoSlot {
                 kind: kind.into(),
-                found: list.join(", "),
+                found: format!("{wanted} not among {}", list.join(", ")),
             });
         };
-        chosen[k] = *slot;
         id_names.extend(found.into_iter().map(|(_, _, name)| name));
+        chosen[k] = slot;
     }
     Ok((chosen[0], chosen[1], id_names))
 }

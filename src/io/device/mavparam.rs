@@ -372,18 +372,6 @@ impl ParamDevice for MavParams {
         }
     }
 
-    fn probe(&mut self, name: &str) -> Result<Option<f64>, DeviceError> {
-        let all = self.patience.tries;
-        self.patience.tries = all.min(3);
-        let r = self.read(name);
-        self.patience.tries = all;
-        match r {
-            Ok(v) => Ok(Some(v)),
-            Err(DeviceError::NoReply { .. }) => Ok(None),
-            Err(e) => Err(e),
-        }
-    }
-
     fn save(&mut self) -> Result<(), DeviceError> {
         // ArduPilot and PX4 store every PARAM_SET in their parameter storage at once.
         Ok(())

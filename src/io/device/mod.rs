@@ -80,8 +80,8 @@ pub struct Patience {
 impl Default for Patience {
     fn default() -> Self {
         Patience {
-            reply: Duration::from_millis(400),
-            tries: 10,
+            reply: Duration::from_millis(300),
+            tries: 20,
             heartbeat: Duration::from_secs(4),
         }
     }
