@@ -1,7 +1,10 @@
 //! The simulated unit as a live source: paced in real time (or faster), following commands,
 //! handing batches over a bounded channel exactly as the serial reader does. With no unit
-//! attached, the wizard runs on it.
+//! attached, the wizard runs on it. It speaks memscal's firmware command set
+//! ([`LiveSim::firmware`]) and streams its readings corrected by what was written to it.
 
+use super::device::memscal_cmd::Unit;
+use super::device::memscal_fw::UnitLink;
 use super::reader::Batch;
 use crate::calib::sim::{Command, SimImu};
 use crossbeam_channel::{bounded, Receiver, Sender, TrySendError};
@@ -35,6 +38,8 @@ pub struct LiveSim {
     handle: Option<JoinHandle<()>>,
     /// The unit itself when it is stepped by [`LiveSim::poll`] instead of a thread.
     stepped: Option<Box<Stepped>>,
+    /// The unit's firmware: the calibration written to it, applied to what it streams.
+    unit: Arc<Mutex<Unit>>,
 }
 
 /// How the simulated unit's time goes on.
@@ -70,9 +75,11 @@ impl LiveSim {
         let state = Arc::new(Mutex::new(LiveState::default()));
         let stop = Arc::new(AtomicBool::new(false));
         let (s2, f2) = (state.clone(), stop.clone());
+        let unit = new_unit();
+        let u2 = unit.clone();
         let handle = std::thread::Builder::new()
             .name("simulated imu".into())
-            .spawn(move || run(imu, speed, btx, crx, s2, f2))?;
+            .spawn(move || run(imu, speed, btx, crx, (s2, f2, u2)))?;
         Ok(LiveSim {
             batches: brx,
             commands: ctx,
@@ -80,6 +87,7 @@ impl LiveSim {
             stop,
             handle: Some(handle),
             stepped: None,
+            unit,
         })
     }
 
@@ -111,6 +119,7 @@ impl LiveSim {
                 tx: btx,
                 rx: crx,
             })),
+            unit: new_unit(),
         }
     }
 
@@ -127,11 +136,17 @@ impl LiveSim {
             &mut st.imu,
             &st.rx,
             &st.tx,
-            &self.state,
+            (&self.state, &self.unit),
             due,
             &mut st.sent,
             &mut st.dropped,
         );
+    }
+
+    /// A link to the unit's firmware (memscal's command set): what `device write` and the wizard
+    /// write a calibration through; the stream is corrected by it from the next batch on.
+    pub fn firmware(&self) -> UnitLink {
+        UnitLink::new(self.unit.clone())
     }
 
     /// False when the command queue is full (the unit is far behind).
@@ -154,13 +169,17 @@ impl Drop for LiveSim {
     }
 }
 
+/// The simulated unit's firmware, as it leaves the factory (no calibration).
+fn new_unit() -> Arc<Mutex<Unit>> {
+    Arc::new(Mutex::new(Unit::new("SIM")))
+}
+
 fn run(
     mut imu: SimImu,
     speed: f64,
     batches: Sender<Batch>,
     commands: Receiver<Command>,
-    state: Arc<Mutex<LiveState>>,
-    stop: Arc<AtomicBool>,
+    (state, stop, unit): (Arc<Mutex<LiveState>>, Arc<AtomicBool>, Arc<Mutex<Unit>>),
 ) {
     let start = Instant::now();
     let rate = imu.config.rate_hz * speed.max(1e-3);
@@ -172,7 +191,7 @@ fn run(
             &mut imu,
             &commands,
             &batches,
-            &state,
+            (&state, &unit),
             due,
             &mut sent,
             &mut dropped,
@@ -187,7 +206,7 @@ fn tick(
     imu: &mut SimImu,
     commands: &Receiver<Command>,
     batches: &Sender<Batch>,
-    state: &Mutex<LiveState>,
+    (state, unit): (&Mutex<LiveState>, &Mutex<Unit>),
     due: u64,
     sent: &mut u64,
     dropped: &mut u64,
@@ -196,8 +215,10 @@ fn tick(
         imu.command(c);
     }
     let mut batch = Batch::default();
+    let correction = unit.lock().map(|u| u.correction()).ok();
     while *sent < due {
-        let s = imu.next_sample();
+        let raw = imu.next_sample();
+        let s = correction.map_or(raw, |c| c.apply(&raw));
         batch.device_time_s.push(s.t_s);
         batch.table_dps.push(imu.table_dps_at(s.t_s));
         batch.samples.push(s);

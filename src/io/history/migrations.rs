@@ -3,14 +3,15 @@
 //! the same tables (an auto-numbered key, 64-bit integers).
 
 /// The schema version this memscal writes and reads.
-pub const LATEST: i64 = 1;
+pub const LATEST: i64 = 2;
 
 /// The bookkeeping table, created before any migration.
 pub const SCHEMA_TABLE: &str =
     "CREATE TABLE IF NOT EXISTS memscal_schema (version BIGINT NOT NULL, applied_utc TEXT NOT NULL)";
 
 /// SQLite: migration `n` is `SQLITE[n - 1]`, statements separated by `;`.
-pub const SQLITE: [&str; LATEST as usize] = [r"
+pub const SQLITE: [&str; LATEST as usize] = [
+    r"
 CREATE TABLE calibrations (
     id INTEGER PRIMARY KEY AUTOINCREMENT,
     recorded_utc TEXT NOT NULL,
@@ -45,10 +46,13 @@ CREATE TABLE verifications (
     calibration_path TEXT NOT NULL
 );
 CREATE INDEX verifications_serial ON verifications (serial, created_utc)
-"];
+",
+    super::devices::SQLITE_TABLE,
+];
 
 /// PostgreSQL: the same tables.
-pub const POSTGRES: [&str; LATEST as usize] = [r"
+pub const POSTGRES: [&str; LATEST as usize] = [
+    r"
 CREATE TABLE calibrations (
     id BIGSERIAL PRIMARY KEY,
     recorded_utc TEXT NOT NULL,
@@ -83,7 +87,9 @@ CREATE TABLE verifications (
     calibration_path TEXT NOT NULL
 );
 CREATE INDEX verifications_serial ON verifications (serial, created_utc)
-"];
+",
+    super::devices::POSTGRES_TABLE,
+];
 
 /// A key for PostgreSQL's advisory lock: two benches migrating one server at once take turns.
 pub const PG_LOCK: i64 = 0x6d656d7363616c; // "memscal"
