@@ -11,7 +11,14 @@ fn compile() -> (tempfile::TempDir, std::path::PathBuf) {
     let exe = dir.path().join("memscal_cmd_test");
     let root = env!("CARGO_MANIFEST_DIR");
     let o = Command::new("gcc")
-        .args(["-std=c99", "-Wall", "-Wextra", "-Werror", "-pedantic", "-O1"])
+        .args([
+            "-std=c99",
+            "-Wall",
+            "-Wextra",
+            "-Werror",
+            "-pedantic",
+            "-O1",
+        ])
         .arg(format!("{root}/docs/firmware/memscal_cmd.c"))
         .arg(format!("{root}/docs/firmware/test_main.c"))
         .arg("-o")
@@ -19,7 +26,11 @@ fn compile() -> (tempfile::TempDir, std::path::PathBuf) {
         .arg("-lm")
         .output()
         .expect("gcc runs (.ci/setup installs it)");
-    assert!(o.status.success(), "gcc: {}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        o.status.success(),
+        "gcc: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     (dir, exe)
 }
 
@@ -27,7 +38,12 @@ fn compile() -> (tempfile::TempDir, std::path::PathBuf) {
 fn the_c_parser_compiles_without_warnings_and_passes_its_tests() {
     let (_dir, exe) = compile();
     let o = Command::new(&exe).output().unwrap();
-    assert!(o.status.success(), "{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+    assert!(
+        o.status.success(),
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
 }
 
 #[test]
@@ -60,17 +76,26 @@ fn the_c_parser_answers_every_line_as_the_simulated_unit_does() {
         }
     }
     let out = child.wait_with_output().unwrap();
-    let c_lines: Vec<String> = String::from_utf8_lossy(&out.stdout).lines().map(String::from).collect();
+    let c_lines: Vec<String> = String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .map(String::from)
+        .collect();
     assert_eq!(c_lines.len(), lines.len(), "{c_lines:?}");
     let mut unit = Unit::new("SN5");
     for (l, c) in lines.iter().zip(&c_lines) {
         match unit.handle(l) {
-            None => assert_eq!(c, "-", "{l}: the C parser answered a line that is no command"),
+            None => assert_eq!(
+                c, "-",
+                "{l}: the C parser answered a line that is no command"
+            ),
             Some(rust) => {
                 let (r, cc) = (parse_reply(&rust), parse_reply(c));
                 match (&r, &cc) {
                     // Both refuse; their words may differ.
-                    (Some(memscal::io::device::memscal_cmd::Reply::Err(a)), Some(memscal::io::device::memscal_cmd::Reply::Err(b))) => {
+                    (
+                        Some(memscal::io::device::memscal_cmd::Reply::Err(a)),
+                        Some(memscal::io::device::memscal_cmd::Reply::Err(b)),
+                    ) => {
                         if a.starts_with("range") || b.starts_with("range") {
                             assert_eq!(a, b, "{l}");
                         }

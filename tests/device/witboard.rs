@@ -60,7 +60,7 @@ impl Module {
                 (self.rng.random::<f64>() >= self.loss).then_some(f)
             }
             reg if (reg as usize) < self.regs.len() => {
-                if !self.unlocked_until.is_some_and(|t| Instant::now() < t) {
+                if self.unlocked_until.is_none_or(|t| Instant::now() >= t) {
                     self.locked_writes += 1;
                     return None;
                 }

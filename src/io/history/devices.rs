@@ -5,44 +5,6 @@
 use super::store::Store;
 use super::HistoryError;
 
-/// Migration 2 for SQLite.
-pub const SQLITE_TABLE: &str = r"
-CREATE TABLE device_writes (
-    id INTEGER PRIMARY KEY AUTOINCREMENT,
-    recorded_utc TEXT NOT NULL,
-    serial TEXT NOT NULL,
-    firmware TEXT NOT NULL,
-    instance BIGINT NOT NULL,
-    slots TEXT NOT NULL,
-    device TEXT NOT NULL,
-    ids_json TEXT NOT NULL,
-    values_json TEXT NOT NULL,
-    outcome TEXT NOT NULL,
-    calibration_sha256 TEXT NOT NULL,
-    backup_path TEXT NOT NULL
-);
-CREATE INDEX device_writes_serial ON device_writes (serial, recorded_utc)
-";
-
-/// Migration 2 for PostgreSQL.
-pub const POSTGRES_TABLE: &str = r"
-CREATE TABLE device_writes (
-    id BIGSERIAL PRIMARY KEY,
-    recorded_utc TEXT NOT NULL,
-    serial TEXT NOT NULL,
-    firmware TEXT NOT NULL,
-    instance BIGINT NOT NULL,
-    slots TEXT NOT NULL,
-    device TEXT NOT NULL,
-    ids_json TEXT NOT NULL,
-    values_json TEXT NOT NULL,
-    outcome TEXT NOT NULL,
-    calibration_sha256 TEXT NOT NULL,
-    backup_path TEXT NOT NULL
-);
-CREATE INDEX device_writes_serial ON device_writes (serial, recorded_utc)
-";
-
 const INSERT: &str = "INSERT INTO device_writes (recorded_utc, serial, firmware, instance, slots, \
     device, ids_json, values_json, outcome, calibration_sha256, backup_path) \
     VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11) RETURNING id";

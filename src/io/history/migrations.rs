@@ -47,7 +47,7 @@ CREATE TABLE verifications (
 );
 CREATE INDEX verifications_serial ON verifications (serial, created_utc)
 ",
-    super::devices::SQLITE_TABLE,
+    DEVICE_WRITES_SQLITE,
 ];
 
 /// PostgreSQL: the same tables.
@@ -88,8 +88,46 @@ CREATE TABLE verifications (
 );
 CREATE INDEX verifications_serial ON verifications (serial, created_utc)
 ",
-    super::devices::POSTGRES_TABLE,
+    DEVICE_WRITES_POSTGRES,
 ];
+
+/// Migration 2 for SQLite: what was written into which unit (`devices.rs`).
+const DEVICE_WRITES_SQLITE: &str = r"
+CREATE TABLE device_writes (
+    id INTEGER PRIMARY KEY AUTOINCREMENT,
+    recorded_utc TEXT NOT NULL,
+    serial TEXT NOT NULL,
+    firmware TEXT NOT NULL,
+    instance BIGINT NOT NULL,
+    slots TEXT NOT NULL,
+    device TEXT NOT NULL,
+    ids_json TEXT NOT NULL,
+    values_json TEXT NOT NULL,
+    outcome TEXT NOT NULL,
+    calibration_sha256 TEXT NOT NULL,
+    backup_path TEXT NOT NULL
+);
+CREATE INDEX device_writes_serial ON device_writes (serial, recorded_utc)
+";
+
+/// Migration 2 for PostgreSQL.
+const DEVICE_WRITES_POSTGRES: &str = r"
+CREATE TABLE device_writes (
+    id BIGSERIAL PRIMARY KEY,
+    recorded_utc TEXT NOT NULL,
+    serial TEXT NOT NULL,
+    firmware TEXT NOT NULL,
+    instance BIGINT NOT NULL,
+    slots TEXT NOT NULL,
+    device TEXT NOT NULL,
+    ids_json TEXT NOT NULL,
+    values_json TEXT NOT NULL,
+    outcome TEXT NOT NULL,
+    calibration_sha256 TEXT NOT NULL,
+    backup_path TEXT NOT NULL
+);
+CREATE INDEX device_writes_serial ON device_writes (serial, recorded_utc)
+";
 
 /// A key for PostgreSQL's advisory lock: two benches migrating one server at once take turns.
 pub const PG_LOCK: i64 = 0x6d656d7363616c; // "memscal"
