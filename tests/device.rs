@@ -452,10 +452,12 @@ fn the_simulated_unit_takes_the_whole_calibration_and_streams_within_accuracy() 
     // Unit 11 is the one calibrated; the wizard's simulated IMU runs it.
     let loaded = memscal::io::formats::load::from_file(&calibration().0).unwrap();
     let config = SimConfig::noise_free(200.0);
-    let sim = LiveSim::spawn(SimImu::new(config, Truth::random(11), 11), 20.0).unwrap();
+    // Stepped by the test (half a second of the unit's time a poll), not by the wall clock.
+    let mut sim = LiveSim::stepped(SimImu::new(config, Truth::random(11), 11), 0.5);
     let opts = session::Options {
         firmware: Firmware::Memscal,
         instance: 0,
+        compass: 0,
         accel_id: None,
         gyro_id: None,
         patience: Patience::default(),
@@ -466,6 +468,7 @@ fn the_simulated_unit_takes_the_whole_calibration_and_streams_within_accuracy() 
         accel: memscal::calib::device::Reduced::identity(),
         gyro: memscal::calib::device::Reduced::identity(),
         full: loaded.correction,
+        mag: None,
     };
     let plan = session::plan(dev.as_mut(), &opts, &target).unwrap();
     assert!(engine::refusals(&plan).is_empty());
@@ -477,9 +480,14 @@ fn the_simulated_unit_takes_the_whole_calibration_and_streams_within_accuracy() 
     // The six poses, each averaged once still: corrected specific force against g along the axis.
     for pose in ["+x", "-x", "+y", "-y", "+z", "-z"] {
         assert!(sim.command(Sim::Pose(pose.parse().unwrap())));
-        std::thread::sleep(std::time::Duration::from_millis(400));
+        // 8 s to turn and settle, then 6 s averaged.
+        for _ in 0..16 {
+            sim.poll();
+        }
         while sim.batches.try_recv().is_ok() {}
-        std::thread::sleep(std::time::Duration::from_millis(300));
+        for _ in 0..12 {
+            sim.poll();
+        }
         let mut sum = nalgebra::Vector3::zeros();
         let mut gsum = nalgebra::Vector3::zeros();
         let mut n = 0.0;
@@ -502,4 +510,265 @@ fn the_simulated_unit_takes_the_whole_calibration_and_streams_within_accuracy() 
             gsum / n
         );
     }
+}
+
+#[test]
+fn on_top_composes_with_what_the_board_holds_and_the_certificate_shows_the_write() {
+    // The board holds offsets 0.01 m/s², scales 1.01 and gyro offsets −0.001 rad/s (instance 0):
+    // a calibration fitted on its corrected output goes on top of them.
+    let served = mavboard::serve(Board::ardupilot((0.1, 0.2)));
+    let dir = tempfile::tempdir().unwrap();
+    let cal = cal_copy(&dir);
+    let db = dir.path().join("h.sqlite");
+    let (link, cal_s) = (served.link.to_str().unwrap(), cal.to_str().unwrap());
+    let o = run(&[
+        "device",
+        "write",
+        cal_s,
+        "--port",
+        link,
+        "--firmware",
+        "ardupilot",
+        "--on-top",
+        "--db",
+        db.to_str().unwrap(),
+        "--reply-ms",
+        "150",
+        "--tries",
+        "12",
+    ]);
+    let out = text(&o);
+    assert!(o.status.success(), "{out}");
+    assert!(
+        out.contains("--on-top: the calibration is composed"),
+        "{out}"
+    );
+    let (ab, asc, gb) = implied(&cal);
+    let b = served.board.lock().unwrap();
+    for (i, a) in ["X", "Y", "Z"].iter().enumerate() {
+        // (raw − o_h) s_h, then (· − o_f) s_f: o = o_h + o_f / s_h, s = s_h s_f.
+        let offs = b.value(&format!("INS_ACCOFFS_{a}"));
+        check_within(&format!("INS_ACCOFFS_{a}"), offs, 0.01 + ab[i] / 1.01, 5e-3);
+        let scal = b.value(&format!("INS_ACCSCAL_{a}"));
+        check_within(&format!("INS_ACCSCAL_{a}"), scal, 1.01 * asc[i], 2e-3);
+        let g = b.value(&format!("INS_GYROFFS_{a}"));
+        check_within(&format!("INS_GYROFFS_{a}"), g, -0.001 + gb[i], 1e-4);
+    }
+    drop(b);
+    // The certificate of this file shows the write; one of another file of the same unit not.
+    let html = dir.path().join("c.html");
+    let o = run(&[
+        "report",
+        cal_s,
+        "--db",
+        db.to_str().unwrap(),
+        "--out",
+        html.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let page = std::fs::read_to_string(&html).unwrap();
+    assert!(
+        page.contains("Written into the unit") && page.contains("INS_ACCOFFS_X"),
+        "{page}"
+    );
+    let other = dir.path().join("other.json");
+    let mut j = json(&cal);
+    j["metadata"]["notes"] = serde_json::json!("another calibration of the same unit");
+    std::fs::write(&other, j.to_string()).unwrap();
+    let html2 = dir.path().join("c2.html");
+    let o = run(&[
+        "report",
+        other.to_str().unwrap(),
+        "--db",
+        db.to_str().unwrap(),
+        "--out",
+        html2.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(!std::fs::read_to_string(&html2)
+        .unwrap()
+        .contains("Written into the unit"));
+}
+
+#[test]
+fn a_backup_of_another_board_is_refused_before_anything_is_written() {
+    let served = mavboard::serve(Board::px4(
+        (0.0, 0.0),
+        [(1_310_988, 2_359_306), (0, 0), (0, 0)],
+    ));
+    let dir = tempfile::tempdir().unwrap();
+    let backup = dir.path().join("b.json");
+    let other = serde_json::json!({
+        "format": "memscal-device-backup", "version": 1, "firmware": "px4", "instance": 0,
+        "slots": "CAL_ACC0, CAL_GYRO0", "device": "another board", "created_utc": "2026-12-01T00:00:00Z",
+        "params": [{"name": "CAL_ACC0_XOFF", "value": 0.5}],
+        "ids": [{"name": "CAL_ACC0_ID", "value": 999.0}]
+    });
+    std::fs::write(&backup, other.to_string()).unwrap();
+    let o = run(&[
+        "device",
+        "write",
+        "--restore",
+        backup.to_str().unwrap(),
+        "--port",
+        served.link.to_str().unwrap(),
+        "--firmware",
+        "px4",
+        "--no-history",
+    ]);
+    let out = text(&o);
+    assert_eq!(o.status.code(), Some(1), "{out}");
+    assert!(
+        out.contains("CAL_ACC0_ID is 1310988 on the unit, 999 in the backup"),
+        "{out}"
+    );
+    assert!(
+        served.board.lock().unwrap().sets.is_empty(),
+        "something was written"
+    );
+}
+
+/// The quick calibration with the magnetometer block of a free 9-axis session (chip turned
+/// against the accelerometer) added, in `dir`.
+fn cal_with_mag(dir: &tempfile::TempDir) -> (PathBuf, serde_json::Value) {
+    let rec = dir.path().join("m.csv");
+    let free = dir.path().join("free.json");
+    let o = run(&[
+        "simulate",
+        "--plan",
+        "free",
+        "--mag",
+        "--rate-hz",
+        "100",
+        "--seed",
+        "4",
+        "--out",
+        rec.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let o = run(&[
+        "fit",
+        rec.to_str().unwrap(),
+        "--plan",
+        "free",
+        "--segments",
+        "auto",
+        "--out",
+        free.to_str().unwrap(),
+        "--no-history",
+    ]);
+    assert!(o.status.success(), "{}", text(&o));
+    let block = json(&free)["magnetometer"].clone();
+    assert!(block.is_object(), "no magnetometer block");
+    let mut j = json(&calibration().0);
+    j["magnetometer"] = block.clone();
+    let cal = dir.path().join("cal9.json");
+    std::fs::write(&cal, j.to_string()).unwrap();
+    (cal, block)
+}
+
+/// `M (raw + o)` (ArduPilot) or `M (raw − o)` (PX4) against the block's `W (raw − b)`: the board
+/// holds the soft iron without the turn, so the two agree in norm (a rotation keeps it), and `M`
+/// is symmetric.
+fn check_compass(
+    m: [[f64; 3]; 3],
+    raw_plus_or_minus: impl Fn([f64; 3]) -> [f64; 3],
+    block: &serde_json::Value,
+) {
+    let w: Vec<[f64; 3]> = (0..3).map(|i| v3(&block["soft_iron"][i])).collect();
+    let b = v3(&block["hard_iron"]);
+    for i in 0..3 {
+        for j in 0..3 {
+            assert!((m[i][j] - m[j][i]).abs() < 1e-9, "not symmetric: {m:?}");
+        }
+    }
+    for raw in [[30.0, -12.0, 41.0], [-22.0, 35.0, -8.0], [5.0, 5.0, -50.0]] {
+        let mul = |a: &[[f64; 3]], v: [f64; 3]| {
+            [0, 1, 2].map(|i| (0..3).map(|k| a[i][k] * v[k]).sum::<f64>())
+        };
+        let norm = |v: [f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+        let want = norm(mul(&w, [0, 1, 2].map(|k| raw[k] - b[k])));
+        let got = norm(mul(&m, raw_plus_or_minus(raw)));
+        assert!(
+            (got - want).abs() < 2e-3 * want,
+            "|M(raw…)| {got} µT, |W(raw − b)| {want} µT"
+        );
+    }
+}
+
+#[test]
+fn the_magnetometer_goes_into_ardupilots_compass_and_px4s_cal_mag() {
+    let dir = tempfile::tempdir().unwrap();
+    let (cal, block) = cal_with_mag(&dir);
+    let cal_s = cal.to_str().unwrap();
+    let served = mavboard::serve(Board::ardupilot((0.1, 0.2)));
+    let link = served.link.to_str().unwrap();
+    let o = run(&write_args(cal_s, link, "ardupilot", &[]));
+    let out = text(&o);
+    assert!(o.status.success(), "{out}");
+    assert!(
+        out.contains("magnetometer: hard iron and symmetric soft iron written; left out: its"),
+        "{out}"
+    );
+    let b = served.board.lock().unwrap();
+    let get = |n: &str| b.value(n);
+    // mGauss, added: M (raw_mG + OFS) = 10 · M (raw_µT + OFS/10).
+    let ofs = ["X", "Y", "Z"].map(|a| get(&format!("COMPASS_OFS_{a}")) / 10.0);
+    let (dx, dy, dz) = (
+        get("COMPASS_DIA_X"),
+        get("COMPASS_DIA_Y"),
+        get("COMPASS_DIA_Z"),
+    );
+    let (ox, oy, oz) = (
+        get("COMPASS_ODI_X"),
+        get("COMPASS_ODI_Y"),
+        get("COMPASS_ODI_Z"),
+    );
+    let m = [[dx, ox, oy], [ox, dy, oz], [oy, oz, dz]];
+    check_compass(m, |r| [0, 1, 2].map(|k| r[k] + ofs[k]), &block);
+    assert_eq!(get("COMPASS_DEV_ID"), 97_539.0);
+    drop(b);
+    // A compass the board has not: said, and the rest written.
+    let o = run(&write_args(
+        cal_s,
+        link,
+        "ardupilot",
+        &[
+            "--compass",
+            "1",
+            "--backup",
+            dir.path().join("b1.json").to_str().unwrap(),
+        ],
+    ));
+    let out = text(&o);
+    assert!(o.status.success(), "{out}");
+    assert!(
+        out.contains("not compass 1: the board has none to write"),
+        "{out}"
+    );
+    // PX4: gauss, subtracted, the slot of CAL_MAG0_ID.
+    let served = mavboard::serve(Board::px4(
+        (0.1, 0.2),
+        [(1_310_988, 2_490_378), (0, 0), (0, 0)],
+    ));
+    let o = run(&write_args(
+        cal_s,
+        served.link.to_str().unwrap(),
+        "px4",
+        &["--backup", dir.path().join("b2.json").to_str().unwrap()],
+    ));
+    let out = text(&o);
+    assert!(o.status.success(), "{out}");
+    let b = served.board.lock().unwrap();
+    let get = |n: &str| b.value(n);
+    let off = ["X", "Y", "Z"].map(|a| get(&format!("CAL_MAG0_{a}OFF")) * 100.0);
+    let s = ["X", "Y", "Z"].map(|a| get(&format!("CAL_MAG0_{a}SCALE")));
+    let (x, y, z) = (
+        get("CAL_MAG0_XODIAG"),
+        get("CAL_MAG0_YODIAG"),
+        get("CAL_MAG0_ZODIAG"),
+    );
+    let m = [[s[0], x, y], [x, s[1], z], [y, z, s[2]]];
+    check_compass(m, |r| [0, 1, 2].map(|k| r[k] - off[k]), &block);
+    assert_eq!(get("CAL_MAG0_ID"), 396_809.0);
 }

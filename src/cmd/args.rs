@@ -173,6 +173,9 @@ struct ReportCmd {
     /// The certificate to write (HTML).
     #[arg(long)]
     out: PathBuf,
+    /// The calibration history: its writes of this calibration into a unit are shown.
+    #[arg(long)]
+    db: Option<String>,
 }
 
 impl ReportCmd {
@@ -182,6 +185,7 @@ impl ReportCmd {
             verify: self.verify,
             tolerance: self.tolerance,
             out: self.out,
+            db: self.db,
         }
     }
 }

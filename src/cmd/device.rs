@@ -13,6 +13,7 @@ use crate::calib::core::model::Triad;
 use crate::calib::device::{map, Mapping, Pair, Source};
 use crate::calib::plan::segments::SegmentStats;
 use crate::io::calfile::CalibrationFile;
+use crate::io::device::compass::MagTarget;
 use crate::io::device::engine::{self, Backup, Progress, Row, State, WritePlan};
 use crate::io::device::session::{self, Options, SessionError, Target};
 use crate::io::device::{link, DeviceError, Firmware, ParamDevice, Patience};
@@ -29,6 +30,8 @@ pub struct UnitArgs {
     pub firmware: Firmware,
     /// `--imu N`.
     pub imu: u8,
+    /// `--compass N`.
+    pub compass: u8,
     /// `--accel-id` (PX4).
     pub accel_id: Option<i64>,
     /// `--gyro-id` (PX4).
@@ -63,6 +66,9 @@ pub struct WriteArgs {
     pub restore: Option<PathBuf>,
     /// `--backup`: where the values found are saved.
     pub backup: Option<PathBuf>,
+    /// `--on-top`: the calibration was fitted on the unit's corrected output, so it is
+    /// composed with what the unit holds.
+    pub on_top: bool,
     /// The history.
     pub history: Recording,
 }
@@ -71,6 +77,7 @@ fn options(u: &UnitArgs) -> Options {
     Options {
         firmware: u.firmware,
         instance: u.imu,
+        compass: u.compass,
         accel_id: u.accel_id,
         gyro_id: u.gyro_id,
         patience: u.patience,
@@ -91,7 +98,7 @@ pub fn device_failure(e: &DeviceError) -> Failure {
 fn session_failure(e: SessionError) -> Failure {
     match e {
         SessionError::Device(d) => device_failure(&d),
-        SessionError::Backup { .. } => Failure::error(e.to_string()),
+        SessionError::Backup { .. } | SessionError::OtherUnit(_) => Failure::error(e.to_string()),
         SessionError::Write(_) => Failure::new(Exit::DeviceFailed, e.to_string()),
     }
 }
@@ -201,11 +208,13 @@ pub fn write(args: &WriteArgs, out: &mut dyn Write) -> Result<(), Failure> {
         accel: m.accel,
         gyro: m.gyro,
         full: loaded.correction,
+        mag: mag_target(&file, args, out),
     };
     if args.dry_run && args.unit.port.is_none() {
         return dry_run_offline(args, &target, out);
     }
     let mut dev = connect(&args.unit)?;
+    let target = on_top(dev.as_mut(), args, target, out)?;
     let plan = session::plan(dev.as_mut(), &options(&args.unit), &target)
         .map_err(|e| device_failure(&e))?;
     say_plan(&plan, dev.describe(), out);
@@ -266,6 +275,38 @@ pub fn write(args: &WriteArgs, out: &mut dyn Write) -> Result<(), Failure> {
     }
 }
 
+/// What the unit holds now, under the calibration: composed with it (`--on-top`), or named
+/// when it is not the identity (then the calibration replaces it, which is right only when it
+/// was fitted on the unit's raw readings).
+fn on_top(
+    dev: &mut dyn ParamDevice,
+    args: &WriteArgs,
+    target: Target,
+    out: &mut dyn Write,
+) -> Result<Target, Failure> {
+    let held = session::read_held(dev, &options(&args.unit)).map_err(|e| device_failure(&e))?;
+    let identity = |t: &crate::calib::core::model::TriadCalibration| {
+        (t.params() - crate::calib::core::model::TriadCalibration::identity().params()).amax()
+            < 1e-9
+    };
+    let holds = !(identity(&held.correction.accel) && identity(&held.correction.gyro));
+    if args.on_top {
+        let _ = writeln!(
+            out,
+            "--on-top: the calibration is composed with what the unit holds ({}), as it was fitted on its corrected output",
+            if holds { "a correction" } else { "nothing yet" }
+        );
+        return Ok(session::compose(&target, &held.correction));
+    }
+    if holds {
+        let _ = writeln!(
+            out,
+            "note: the unit holds a correction already; the values below replace it. That is right when the calibration was fitted on the unit's raw readings; if it was fitted on this unit's corrected output (a flight controller's SCALED_IMU or RAW_IMU, a WitMotion module's output, memscal firmware after a write), write with --on-top"
+        );
+    }
+    Ok(target)
+}
+
 fn progress_line(out: &mut dyn Write) -> impl FnMut(Progress) + '_ {
     move |p| {
         if let Progress::Restoring { name } = p {
@@ -277,10 +318,33 @@ fn progress_line(out: &mut dyn Write) -> impl FnMut(Progress) + '_ {
 fn unit_note(f: Firmware) -> &'static str {
     match f {
         Firmware::Ardupilot => "INS_GYR_CAL = 0: the board keeps these gyro offsets at boot; reboot it and check its SCALED_IMU in the six poses (memscal verify --port)",
-        Firmware::Px4 => "PX4 applies the new values at once; check HIGHRES_IMU in the six poses (memscal verify --port)",
+        Firmware::Px4 => "PX4 applies a change of more than 0.01 (accelerometer) or 0.001 rad/s (gyro) at once, a smaller one at the next boot; its gyro calibration at boot (IMU_GYRO_CAL_EN, SENS_IMU_AUTOCAL) may adjust the offsets: reboot, then check SCALED_IMU in the six poses (memscal verify --port)",
         Firmware::Witmotion => "saved to the module's flash (FF AA 00 00 00)",
         Firmware::Memscal => "saved (MC SAVE): the unit now streams corrected readings",
     }
+}
+
+/// What the board takes of the calibration's magnetometer, said: its hard iron and symmetric
+/// soft iron for a flight stack (the turn against the accelerometer left out); nothing for the
+/// others, nor with `--on-top` (a soft iron fitted on a corrected output does not compose).
+fn mag_target(file: &CalibrationFile, args: &WriteArgs, out: &mut dyn Write) -> Option<MagTarget> {
+    let block = file.magnetometer.as_ref()?;
+    let flight = matches!(args.unit.firmware, Firmware::Ardupilot | Firmware::Px4);
+    if !flight || args.on_top {
+        let why = match flight {
+            true => "--on-top: a soft iron fitted on the corrected output does not compose with the board's",
+            false => "this firmware holds no magnetometer calibration memscal can write",
+        };
+        let _ = writeln!(out, "magnetometer: not written ({why})");
+        return None;
+    }
+    let m = MagTarget::of(block);
+    let _ = writeln!(
+        out,
+        "magnetometer: hard iron and symmetric soft iron written; left out: its {:.2}° turn against the accelerometer (headings off by up to that)",
+        m.left_out_deg
+    );
+    Some(m)
 }
 
 /// `NAME.FIRMWARE-imuN-backup-TIME.json` beside the calibration.
@@ -461,14 +525,15 @@ fn dry_run_offline(args: &WriteArgs, target: &Target, out: &mut dyn Write) -> Re
         let _ = writeln!(out, "PX4: the slot is chosen on the board by its CAL_ACCn_ID/CAL_GYROn_ID (shown for slot {})", args.unit.imu);
     }
     say_values(&plan, None, out);
-    for r in engine::refusals(&plan) {
-        let _ = writeln!(out, "refused: {r}");
-    }
+    let refused = engine::refusals(&plan);
     let _ = writeln!(
         out,
         "--dry-run: nothing written (no --port: the unit was not asked)"
     );
-    Ok(())
+    match refused.is_empty() {
+        true => Ok(()),
+        false => Err(Failure::refused(refused.join("\n"))),
+    }
 }
 
 fn say_rows(rows: &[Row], backup: &Backup, out: &mut dyn Write) {

@@ -35,6 +35,10 @@ struct UnitOpts {
     /// The IMU: ArduPilot's instance (INS_ACC2* for 1), PX4's Nth sensor.
     #[arg(long, default_value_t = 0)]
     imu: u8,
+    /// The compass a calibration's magnetometer goes into: ArduPilot's COMPASS_OFS{N+1}, PX4's
+    /// Nth sensor (CAL_MAGk_ID).
+    #[arg(long, default_value_t = 0)]
+    compass: u8,
     /// PX4: the accelerometer's device ID (the slot whose CAL_ACCk_ID holds it is written).
     #[arg(long)]
     accel_id: Option<i64>,
@@ -57,6 +61,7 @@ impl UnitOpts {
             port: self.port.clone(),
             firmware: self.firmware,
             imu: self.imu,
+            compass: self.compass,
             accel_id: self.accel_id,
             gyro_id: self.gyro_id,
             baud: self.baud,
@@ -103,6 +108,10 @@ struct WriteCmd {
     /// NAME.FIRMWARE-imuN-backup-TIME.json].
     #[arg(long)]
     backup: Option<PathBuf>,
+    /// The calibration was fitted on this unit's corrected output (a flight controller's
+    /// SCALED_IMU, a module's output): compose it with what the unit holds.
+    #[arg(long, conflicts_with = "restore")]
+    on_top: bool,
     /// Do not record the write in the calibration history.
     #[arg(long, conflicts_with = "db")]
     no_history: bool,
@@ -136,6 +145,7 @@ impl DeviceCmd {
                         recording: w.recording,
                         restore: w.restore,
                         backup: w.backup,
+                        on_top: w.on_top,
                         history,
                     },
                     out,

@@ -14,6 +14,37 @@ pub struct ReportArgs {
     pub tolerance: Option<PathBuf>,
     /// The certificate to write (HTML).
     pub out: PathBuf,
+    /// `--db`: the history whose writes of this calibration into a unit are shown.
+    pub db: Option<String>,
+}
+
+/// Every write into a unit the history `db` holds for the calibration's serial (the page keeps
+/// those of this very file).
+fn device_writes(
+    db: &str,
+    cal: &std::path::Path,
+) -> Result<Vec<crate::io::history::devices::DeviceWriteRecord>, Failure> {
+    use crate::io::history::{Store, Target};
+    let file = crate::io::calfile::CalibrationFile::from_json(
+        &std::fs::read_to_string(cal)
+            .map_err(|e| Failure::error(format!("{}: {e}", cal.display())))?,
+    )
+    .map_err(|e| Failure::error(format!("{}: {e}", cal.display())))?;
+    let failure = |e: crate::io::history::HistoryError| Failure::error(format!("--db: {e}"));
+    let target = Target::choose(Some(db)).map_err(failure)?;
+    if let Target::Sqlite(p) = &target {
+        // Reading must not create an empty database where the user mistyped a path.
+        if !p.exists() {
+            return Err(Failure::error(format!(
+                "--db {}: no such file (nothing recorded yet?)",
+                p.display()
+            )));
+        }
+    }
+    let mut store = Store::open(&target).map_err(failure)?;
+    store
+        .device_writes(&file.metadata.unit_serial)
+        .map_err(failure)
 }
 
 /// Render and write the certificate (never over an input).
@@ -21,11 +52,25 @@ pub fn run(args: &ReportArgs) -> Result<(), Failure> {
     let mut ins = vec![("the calibration", args.calibration.as_path())];
     ins.extend(args.verify.as_deref().map(|p| ("--verify", p)));
     ins.extend(args.tolerance.as_deref().map(|p| ("--tolerance", p)));
+    // The database is an input too: the certificate must never be written over it.
+    let db = args
+        .db
+        .as_deref()
+        .and_then(|d| match crate::io::history::Target::choose(Some(d)) {
+            Ok(crate::io::history::Target::Sqlite(p)) => Some(p),
+            _ => None,
+        });
+    ins.extend(db.as_deref().map(|p| ("--db", p)));
     crate::io::files::check_distinct(&ins, &[("--out", args.out.as_path())])?;
-    let page = crate::io::report::load::page(
+    let writes = match &args.db {
+        Some(db) => device_writes(db, &args.calibration)?,
+        None => Vec::new(),
+    };
+    let page = crate::io::report::load::page_with(
         &args.calibration,
         args.verify.as_deref(),
         args.tolerance.as_deref(),
+        writes,
     )
     .map_err(|e| Failure::error(e.to_string()))?;
     super::write_file(&args.out, &page)

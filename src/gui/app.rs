@@ -170,6 +170,16 @@ impl App {
                 poses_only,
             } => start_verify(s, calibration, tolerance, *poses_only),
             Action::NextUnit => next_unit(s, &mut self.settings),
+            Action::DevicePreview => s.device_preview(),
+            Action::DeviceWrite => s.device_write(),
+            Action::DeviceCancel => s.device = None,
+            Action::VerifyOnUnit => {
+                if let Some(cal) = s.exported.first().cloned() {
+                    let tolerance = self.settings.tolerance_path.clone();
+                    start_verify(s, &cal, &tolerance, true);
+                    on_unit(s);
+                }
+            }
             Action::UseNoise(n) => {
                 if s.noise.is_none() {
                     s.say(format!(
@@ -433,6 +443,7 @@ fn write(s: &mut Session, settings: &Settings) {
         Ok(files) => {
             s.say(format!("written: {}", files.join(", ")));
             s.exported = files;
+            s.device = None;
             s.error = None;
             crate::gui::pages::records::record_export(s, settings);
         }
@@ -508,6 +519,23 @@ fn start_verify(s: &mut Session, calibration: &str, tolerance: &str, poses_only:
     }
 }
 
+/// The verification just started judges the unit's own output: the unit applies the
+/// calibration written into it, so nothing more is applied.
+fn on_unit(s: &mut Session) {
+    let Some(v) = &mut s.verify else { return };
+    v.on_unit = true;
+    v.correction = crate::calib::core::correction::Correction::new(
+        crate::calib::core::model::TriadCalibration::identity(),
+        crate::calib::core::model::TriadCalibration::identity(),
+    );
+    v.source = format!(
+        "the unit's own output after {} was written into it",
+        v.source
+    );
+    let line = format!("verification of {}: six poses", v.source);
+    s.say(line);
+}
+
 /// Another unit on the same plan and connection: the last one's captures, files, noise record
 /// and serial number set aside.
 fn next_unit(s: &mut Session, settings: &mut Settings) {
@@ -517,6 +545,12 @@ fn next_unit(s: &mut Session, settings: &mut Settings) {
         .and_then(|v| v.calibration_plan)
         .unwrap_or_else(|| s.plan.clone());
     s.exported.clear();
+    if s.device.take().is_some() {
+        if let Some(src) = &s.source {
+            // The simulated unit is the next unit: nothing written into it yet.
+            src.factory_reset();
+        }
+    }
     s.calibrated = None;
     s.noise = None;
     s.restart_capture(plan);

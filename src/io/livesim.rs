@@ -149,6 +149,14 @@ impl LiveSim {
         UnitLink::new(self.unit.clone())
     }
 
+    /// The unit's firmware as it left the factory again, what was written into it forgotten:
+    /// the wizard's next unit is another unit.
+    pub fn factory_reset(&self) {
+        if let Ok(mut u) = self.unit.lock() {
+            *u = Unit::new("SIM");
+        }
+    }
+
     /// False when the command queue is full (the unit is far behind).
     pub fn command(&self, c: Command) -> bool {
         self.commands.try_send(c).is_ok()

@@ -76,6 +76,13 @@ impl Board {
         p.push(("INS_GYR2_ID".into(), I32, 2_752_780.0));
         p.push(("INS_GYR_CAL".into(), I8, 1.0));
         p.push(("AHRS_ORIENTATION".into(), I8, 0.0));
+        // One compass, as it leaves the factory (AP_Compass: offsets added, mGauss).
+        for a in ["X", "Y", "Z"] {
+            p.push((format!("COMPASS_OFS_{a}"), F, 0.0));
+            p.push((format!("COMPASS_DIA_{a}"), F, 1.0));
+            p.push((format!("COMPASS_ODI_{a}"), F, 0.0));
+        }
+        p.push(("COMPASS_DEV_ID".into(), I32, 97_539.0));
         Board::new(Stack::ArduPilot, p, loss)
     }
 
@@ -91,6 +98,13 @@ impl Board {
                 p.push((format!("CAL_ACC{k}_{ax}SCALE"), F, 1.0));
                 p.push((format!("CAL_GYRO{k}_{ax}OFF"), F, 0.0));
             }
+        }
+        // One magnetometer slot, in use.
+        p.push(("CAL_MAG0_ID".into(), I32, 396_809.0));
+        for ax in ["X", "Y", "Z"] {
+            p.push((format!("CAL_MAG0_{ax}OFF"), F, 0.0));
+            p.push((format!("CAL_MAG0_{ax}SCALE"), F, 1.0));
+            p.push((format!("CAL_MAG0_{ax}ODIAG"), F, 0.0));
         }
         Board::new(Stack::Px4, p, loss)
     }

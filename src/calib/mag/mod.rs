@@ -26,7 +26,7 @@ mod solve;
 pub mod verify;
 pub mod windows;
 
-pub use solve::fit;
+pub use solve::{fit, polar_rotation, rotation_angle_deg};
 
 use self::figures::MotionCalFigures;
 use nalgebra::{DMatrix, Matrix3, Vector3};

@@ -272,7 +272,13 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
     ui.horizontal(|ui| {
         if let Some(cal) = s.exported.first() {
             // A free calibration is judged by its own figures on Results, not by the poses.
-            if s.mode() == Mode::Fixture && ui.button("Verify this unit").clicked() {
+            // Once written into the unit its output is corrected: the file applied to it again
+            // would correct it twice (the unit's own check is under "The unit").
+            let written = matches!(
+                s.device,
+                Some(crate::gui::state::device::DeviceStage::Written(_))
+            );
+            if s.mode() == Mode::Fixture && !written && ui.button("Verify this unit").clicked() {
                 out = Some(Action::StartVerify {
                     calibration: cal.clone(),
                     tolerance: st.tolerance_path.clone(),
@@ -291,6 +297,9 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
             out = Some(Action::NextUnit);
         }
     });
+    if let Some(a) = crate::gui::pages::device_write::ui(ui, s) {
+        out = Some(a);
+    }
     out
 }
 

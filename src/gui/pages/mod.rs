@@ -2,6 +2,7 @@
 
 pub mod bode;
 pub mod connect;
+pub mod device_write;
 pub mod dynamic_step;
 pub mod export;
 pub mod free_results;

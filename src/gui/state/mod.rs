@@ -1,5 +1,6 @@
 //! The wizard's model: the session, its steps and their workers, with no egui and no page.
 
+pub mod device;
 pub mod dynamic;
 pub mod errors;
 pub mod free;

@@ -30,6 +30,22 @@ impl Source {
         matches!(self, Source::Sim(_))
     }
 
+    /// A link to the simulated unit's firmware (memscal's command set); `None` for a port.
+    pub fn firmware(&self) -> Option<crate::io::device::memscal_fw::UnitLink> {
+        match self {
+            Source::Sim(s) => Some(s.firmware()),
+            Source::Serial(_) => None,
+        }
+    }
+
+    /// The simulated unit's firmware back as it left the factory (the next unit); nothing for
+    /// a port.
+    pub fn factory_reset(&self) {
+        if let Source::Sim(s) = self {
+            s.factory_reset();
+        }
+    }
+
     /// Move every waiting batch into `samples`.
     pub fn drain(&mut self, samples: &mut Vec<Sample>) -> Drained {
         let mut out = Drained::default();

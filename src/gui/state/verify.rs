@@ -27,6 +27,9 @@ pub struct VerifyState {
     pub saved: Option<Result<PathBuf, SaveError>>,
     /// The plan the unit was calibrated on, to go back to for the next unit.
     pub calibration_plan: Option<Plan>,
+    /// The capture is of the unit's own output, which applies the calibration written into
+    /// it: nothing more is applied, and the result is saved apart (`NAME.on-unit.verify.json`).
+    pub on_unit: bool,
 }
 
 impl VerifyState {
@@ -54,8 +57,31 @@ impl VerifyState {
             result: None,
             saved: None,
             calibration_plan: None,
+            on_unit: false,
         })
     }
+}
+
+impl VerifyState {
+    /// Where this verification is saved: [`result_path`], or [`on_unit_path`] for the unit's
+    /// own output.
+    pub fn saved_to(&self) -> PathBuf {
+        match self.on_unit {
+            true => on_unit_path(&self.path),
+            false => result_path(&self.path),
+        }
+    }
+}
+
+/// Where a verification of the unit's own output after `cal` was written into it is saved:
+/// beside it, `NAME.on-unit.verify.json` (the certificate reads `NAME.verify.json`, the check of
+/// the file itself).
+pub fn on_unit_path(cal: &Path) -> PathBuf {
+    let stem = cal
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "calibration".into());
+    cal.with_file_name(format!("{stem}.on-unit.verify.json"))
 }
 
 /// Where a verification of `cal` is saved: beside it, `NAME.verify.json`.

@@ -124,6 +124,14 @@ pub enum Action {
     },
     /// A new unit on the same plan and connection.
     NextUnit,
+    /// Export: show what writing the exported calibration into the unit would do.
+    DevicePreview,
+    /// Export: write it (the technician confirmed the preview).
+    DeviceWrite,
+    /// Export: put the preview away, nothing written.
+    DeviceCancel,
+    /// Capture the six poses from the unit's own (corrected) output and judge them against g.
+    VerifyOnUnit,
     /// The Noise step's curves of this unit: the calibration's 1σ read each segment mean's
     /// noise from them, and its file carries them.
     UseNoise(Box<crate::io::noisefile::NoiseFile>),
@@ -321,8 +329,13 @@ fn move_to(step: Step, s: &Session, action: &Action) -> Transition {
         Action::Refit => Step::Results,
         Action::ToExport if s.fit_accepted() => Step::Export,
         Action::ToExport => step,
-        Action::StartVerify { .. } | Action::ExportAndVerify if s.verifying() => Step::Poses,
-        Action::StartVerify { .. } | Action::ExportAndVerify => step,
+        Action::StartVerify { .. } | Action::ExportAndVerify | Action::VerifyOnUnit
+            if s.verifying() =>
+        {
+            Step::Poses
+        }
+        Action::StartVerify { .. } | Action::ExportAndVerify | Action::VerifyOnUnit => step,
+        Action::DevicePreview | Action::DeviceWrite | Action::DeviceCancel => step,
         Action::NextUnit => Step::Poses,
         Action::UseNoise(_) => step,
         Action::Place(_)
@@ -469,6 +482,7 @@ mod tests {
             result: None,
             saved: None,
             calibration_plan: None,
+            on_unit: false,
         });
         assert_eq!(next(Step::Rates, &s, &Action::RatesDone), Step::Verify);
         s.plan.gyroscope = None;

@@ -574,7 +574,11 @@ fn a_dead_port_says_so_and_continue_waits_for_samples() {
     h.state_mut().settings.port = name.clone();
     h.step();
     click(&mut h, "Open and preview");
-    until(&mut h, 5.0, "the silence", |a| a.session.silent().is_some());
+    // The port's silence is the wall clock's (1 s): 1200 frames of at least 2 ms each outlast it
+    // on any machine.
+    until(&mut h, 20.0, "the silence", |a| {
+        a.session.silent().is_some()
+    });
     h.step();
     h.get_by_label(&format!(
         "no bytes from {name} in 1 s: check the cable and the baud rate"
@@ -962,6 +966,7 @@ fn a_poses_only_result_says_the_gyro_scale_and_misalignment_were_not_estimated()
     assert_eq!(again.accel.ls.cal, fitted);
 }
 
+mod device;
 mod dynamic;
 mod dynstep;
 mod free;

@@ -183,7 +183,7 @@ pub fn px4_plan(
     gyro: &Reduced,
 ) -> WritePlan {
     let (ao, asc, go) = px4_names(acc, gyro_slot);
-    let src = "memscal's sanity limit (PX4 documents none; it needs a scale > 0)";
+    let src = "memscal's sanity limit (PX4's module.yaml allows 0.1 to 3.0)";
     let mut writes = triple(
         &ao,
         accel.offset.into(),

@@ -6,6 +6,7 @@
 //! restored on a failure half-way). The pure part — what each firmware can hold, the reduced
 //! model's fit and its cost — is `calib::device`. docs/device.md has the mapping and its sources.
 
+pub mod compass;
 pub mod engine;
 pub mod flightstack;
 pub mod link;
@@ -108,7 +109,7 @@ pub enum DeviceError {
         source: std::io::Error,
     },
     /// Every attempt went unanswered.
-    #[error("{what}: no reply after {tries} tries of {wait_ms} ms each (is the board connected and is this its firmware? a parameter the board does not have is never answered)")]
+    #[error("{what}: no reply after {tries} tries of {wait_ms} ms each (is the board connected and is this its firmware? ArduPilot leaves a parameter it does not have unanswered)")]
     NoReply {
         /// What was asked (`PARAM_VALUE for INS_ACCOFFS_X`).
         what: String,
@@ -138,7 +139,7 @@ pub enum DeviceError {
         reason: String,
     },
     /// PX4: no calibration slot holds the unit's device ID.
-    #[error("{kind}: no calibration slot is the unit's ({found}); give --imu N for the Nth sensor, or check that the board has run its sensors once")]
+    #[error("{kind}: no calibration slot is the unit's ({found}); give --imu N for the Nth sensor, or --accel-id/--gyro-id (PX4 fills CAL_*_ID only when a calibration is saved: calibrate once in QGroundControl)")]
     NoSlot {
         /// `CAL_ACC` or `CAL_GYRO`.
         kind: String,
@@ -172,7 +173,7 @@ pub trait ParamDevice {
     /// Make what was written survive a power cycle (a no-op where every write is stored).
     fn save(&mut self) -> Result<(), DeviceError>;
     /// The value the unit holds, or `None` when it does not answer for it (a parameter it
-    /// may not have: asked fewer times than [`ParamDevice::read`]).
+    /// may not have).
     fn probe(&mut self, name: &str) -> Result<Option<f64>, DeviceError> {
         match self.read(name) {
             Ok(v) => Ok(Some(v)),

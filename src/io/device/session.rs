@@ -2,6 +2,7 @@
 //! by firmware, plan what to write for a calibration, read what it holds, and write with the
 //! backup saved first (through `io::files`) and a progress callback.
 
+use super::compass::{self, MagTarget};
 use super::engine::{self, Backup, Held, ParamSpec, Progress, Row, WriteFailed, WritePlan};
 use super::flightstack;
 use super::link::Link;
@@ -24,6 +25,8 @@ pub struct Options {
     pub firmware: Firmware,
     /// `--imu N`: ArduPilot's instance, PX4's Nth sensor (0 for the others).
     pub instance: u8,
+    /// The compass instance (ArduPilot's `COMPASS_OFS{n}`, PX4's Nth non-zero `CAL_MAGk_ID`).
+    pub compass: u8,
     /// PX4: the accelerometer's device ID, when given (else the Nth non-zero `CAL_ACCk_ID`).
     pub accel_id: Option<i64>,
     /// PX4: the gyroscope's device ID, when given.
@@ -42,6 +45,8 @@ pub struct Target {
     pub gyro: Reduced,
     /// The full correction (memscal's firmware takes it whole).
     pub full: Correction,
+    /// The magnetometer a flight stack takes, when the calibration has one.
+    pub mag: Option<MagTarget>,
 }
 
 /// Open the unit's storage on `link` (MAVLink: its heartbeat and encoding; memscal: `MC INFO`).
@@ -67,18 +72,17 @@ pub fn plan(
 ) -> Result<WritePlan, DeviceError> {
     match opts.firmware {
         Firmware::Ardupilot => {
-            flightstack::ardupilot_plan(opts.instance, &target.accel, &target.gyro)
+            let mut p = flightstack::ardupilot_plan(opts.instance, &target.accel, &target.gyro)?;
+            with_compass(dev, opts, target.mag.as_ref(), &mut p)?;
+            Ok(p)
         }
         Firmware::Px4 => {
             let (a, g, ids) =
                 flightstack::px4_slots(dev, opts.instance, opts.accel_id, opts.gyro_id)?;
-            Ok(flightstack::px4_plan(
-                (a, g),
-                ids,
-                opts.instance,
-                &target.accel,
-                &target.gyro,
-            ))
+            let mut p =
+                flightstack::px4_plan((a, g), ids, opts.instance, &target.accel, &target.gyro);
+            with_compass(dev, opts, target.mag.as_ref(), &mut p)?;
+            Ok(p)
         }
         Firmware::Witmotion => {
             if opts.instance != 0 {
@@ -112,6 +116,38 @@ pub fn plan(
             Ok(memscal_plan(&target.full))
         }
     }
+}
+
+/// A flight stack's compass values added to `plan` when the board has the compass; when it has
+/// not, the plan's slots say so and nothing of the magnetometer is written.
+fn with_compass(
+    dev: &mut dyn ParamDevice,
+    opts: &Options,
+    mag: Option<&MagTarget>,
+    plan: &mut WritePlan,
+) -> Result<(), DeviceError> {
+    let Some(m) = mag else { return Ok(()) };
+    let n = opts.compass;
+    let found = match opts.firmware {
+        Firmware::Ardupilot => {
+            let (writes, id) = compass::ardupilot(n, m);
+            dev.probe(&writes[0].name)?.map(|_| (writes, vec![id]))
+        }
+        Firmware::Px4 => compass::px4_slot(dev, n)?.map(|(k, ids)| (compass::px4(k, m), ids)),
+        _ => None,
+    };
+    match found {
+        Some((writes, ids)) => {
+            plan.slots += &format!(
+                ", compass {n} (its {:.2}° turn against the accelerometer left out)",
+                m.left_out_deg
+            );
+            plan.writes.extend(writes);
+            plan.ids.extend(ids);
+        }
+        None => plan.slots += &format!(", not compass {n}: the board has none to write"),
+    }
+    Ok(())
 }
 
 fn memscal_plan(full: &Correction) -> WritePlan {
@@ -175,6 +211,7 @@ pub fn read_held(
         accel: Reduced::identity(),
         gyro: Reduced::identity(),
         full: Correction::new(TriadCalibration::identity(), TriadCalibration::identity()),
+        mag: None,
     };
     let p = plan(dev, opts, &identity)?;
     let backup = engine::read_backup(dev, &p, &mut |_| {})?;
@@ -214,6 +251,35 @@ pub fn read_held(
     })
 }
 
+/// `target` as fitted on what the unit outputs while it applies `held` (a flight controller's
+/// SCALED_IMU, a WitMotion module's output): the one correction that does both, from the raw
+/// reading. The reduced forms compose exactly (offsets and per-axis scales stay that), the full
+/// one as matrices: `T = T_f T_h`, `c = T_f c_h + c_f`.
+pub fn compose(target: &Target, held: &Correction) -> Target {
+    let reduced = |f: &Reduced, h: &TriadCalibration| {
+        let h = Reduced::from_triad(h);
+        Reduced {
+            offset: h.offset + f.offset.component_div(&h.scale),
+            scale: h.scale.component_mul(&f.scale),
+        }
+    };
+    let full = |f: &TriadCalibration, h: &TriadCalibration| TriadCalibration {
+        corrected_from_raw: f.corrected_from_raw * h.corrected_from_raw,
+        offset: f.corrected_from_raw * h.offset + f.offset,
+    };
+    Target {
+        accel: reduced(&target.accel, &held.accel),
+        gyro: reduced(&target.gyro, &held.gyro),
+        full: Correction::new(
+            full(&target.full.accel, &held.accel),
+            full(&target.full.gyro, &held.gyro),
+        ),
+        // A magnetometer fitted on a corrected output does not compose into a symmetric soft
+        // iron: `--on-top` leaves it out (cmd::device says so).
+        mag: None,
+    }
+}
+
 /// Why a write session stopped.
 #[derive(Debug, thiserror::Error)]
 pub enum SessionError {
@@ -229,6 +295,9 @@ pub enum SessionError {
         #[source]
         source: std::io::Error,
     },
+    /// A backup's device IDs are not the unit's: it was read from another board or slot.
+    #[error("the backup is of another unit or slot: {0}; nothing was written")]
+    OtherUnit(String),
     /// The write stopped half-way (what was changed has been put back where it could be).
     #[error("the write stopped: {0}")]
     Write(#[from] WriteFailed),
@@ -279,12 +348,54 @@ pub fn restore(
 ) -> Result<Vec<Row>, SessionError> {
     let plan = engine::restore_plan(backup);
     let now = engine::read_backup(dev, &plan, progress)?;
+    let differ: Vec<String> = backup
+        .ids
+        .iter()
+        .zip(&now.ids)
+        .filter(|(b, n)| b.name != n.name || b.value != n.value)
+        .map(|(b, n)| {
+            format!(
+                "{} is {} on the unit, {} in the backup",
+                n.name, n.value, b.value
+            )
+        })
+        .collect();
+    if !differ.is_empty() {
+        return Err(SessionError::OtherUnit(differ.join("; ")));
+    }
     Ok(engine::write(dev, &plan, &now, progress)?)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_composed_target_corrects_the_raw_reading_as_both_in_turn() {
+        let t = crate::calib::sim::Truth::random(5);
+        let h = crate::calib::sim::Truth::random(6);
+        let held = Correction::new(
+            Reduced::from_triad(&h.accel).as_triad(),
+            Reduced::from_triad(&h.gyro).as_triad(),
+        );
+        let target = Target {
+            accel: Reduced::from_triad(&t.accel),
+            gyro: Reduced::from_triad(&t.gyro),
+            full: Correction::new(t.accel, t.gyro),
+            mag: None,
+        };
+        let c = compose(&target, &held);
+        let full_held = Correction::new(h.accel, h.gyro);
+        let cf = compose(&target, &full_held);
+        for u in [Vector3::new(9.7, -0.3, 0.2), Vector3::new(-1.0, 4.0, -8.9)] {
+            let twice = target.accel.apply(&held.accel.apply(&u));
+            assert!((c.accel.apply(&u) - twice).amax() < 1e-12, "{twice}");
+            let g = target.gyro.apply(&held.gyro.apply(&u));
+            assert!((c.gyro.apply(&u) - g).amax() < 1e-12);
+            let f = target.full.accel.apply(&h.accel.apply(&u));
+            assert!((cf.full.accel.apply(&u) - f).amax() < 1e-12);
+        }
+    }
     use crate::io::device::memscal_cmd::Unit;
     use crate::io::device::memscal_fw::UnitLink;
     use std::sync::{Arc, Mutex};
@@ -295,6 +406,7 @@ mod tests {
         let opts = Options {
             firmware: Firmware::Memscal,
             instance: 0,
+            compass: 0,
             accel_id: None,
             gyro_id: None,
             patience: Patience::default(),
@@ -311,6 +423,7 @@ mod tests {
             accel: Reduced::identity(),
             gyro: Reduced::identity(),
             full,
+            mag: None,
         };
         let p = plan(dev.as_mut(), &opts, &target).unwrap();
         assert!(engine::refusals(&p).is_empty());

@@ -68,6 +68,17 @@ pub fn page(
     verify: Option<&Path>,
     tolerance: Option<&Path>,
 ) -> Result<String, ReportError> {
+    page_with(cal_path, verify, tolerance, Vec::new())
+}
+
+/// [`page`], with the history's writes of this calibration into a unit: those whose SHA-256
+/// is the file's are shown, the others left out.
+pub fn page_with(
+    cal_path: &Path,
+    verify: Option<&Path>,
+    tolerance: Option<&Path>,
+    writes: Vec<crate::io::history::devices::DeviceWriteRecord>,
+) -> Result<String, ReportError> {
     let shown = cal_path.display().to_string();
     let bytes = std::fs::read(cal_path).map_err(|source| ReportError::Read {
         path: shown.clone(),
@@ -93,11 +104,15 @@ pub fn page(
     let c = Certificate {
         cal: &cal,
         calibration_path: shown,
-        calibration_sha256: sha,
+        calibration_sha256: sha.clone(),
         verification,
         tolerances,
         noise: super::noise_of(&raw),
         renderer: format!("memscal {}", env!("CARGO_PKG_VERSION")),
+        device_writes: writes
+            .into_iter()
+            .filter(|w| w.entry.calibration_sha256 == sha)
+            .collect(),
     };
     Ok(super::render(&c))
 }

@@ -2,6 +2,7 @@
 //! system fonts, plots as inline SVG), printable on A4. Pure: a [`Certificate`] in, the page's
 //! text out; `cmd::report` gathers the inputs and writes the file.
 
+pub mod device;
 pub mod load;
 pub mod mag;
 pub mod svg;
@@ -44,6 +45,8 @@ pub struct Certificate<'a> {
     pub noise: Option<NoiseCurves>,
     /// The memscal that rendered the page.
     pub renderer: String,
+    /// The history's writes of this calibration file into a unit (its SHA-256), oldest first.
+    pub device_writes: Vec<crate::io::history::devices::DeviceWriteRecord>,
 }
 
 /// The overall verdict and what it rests on.
@@ -209,6 +212,7 @@ pub fn render(c: &Certificate) -> String {
         mag::section(&mut h, m);
     }
     checks_section(&mut h, c, &in_sample);
+    device::section(&mut h, &c.device_writes);
     residual_plots(&mut h, c.cal);
     if let Some(n) = &c.noise {
         noise_plots(&mut h, n);

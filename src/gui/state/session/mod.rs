@@ -2,6 +2,7 @@
 //! tracker (on its own thread), the fit, the verification and the files written. The pages only
 //! read it; the app changes it, on an action or in the background work of every pass.
 
+mod device;
 mod dynamic;
 mod free;
 #[cfg(test)]
@@ -184,6 +185,8 @@ pub struct Session {
     pub calibrated: Option<Box<Calibrated>>,
     /// The files the last export wrote.
     pub exported: Vec<String>,
+    /// Export's write of the calibration into the unit, once asked for.
+    pub device: Option<crate::gui::state::device::DeviceStage>,
     /// What happened, in sentences (at most 200).
     pub log: Vec<String>,
     /// The captures the last Redo threw away, for an undo.
@@ -245,6 +248,7 @@ impl Session {
             verify: None,
             calibrated: None,
             exported: Vec::new(),
+            device: None,
             log,
             undo: None,
             undo_fit: None,
@@ -907,6 +911,7 @@ mod tests {
             result: None,
             saved: None,
             calibration_plan: None,
+            on_unit: false,
         });
         // A verification is one whatever the plan: its capture leads to Verify.
         assert_eq!(s.mode(), Mode::Verification);

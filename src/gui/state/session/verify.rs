@@ -3,7 +3,6 @@
 use crate::calib::verify::verify;
 use crate::gui::state::errors::SaveError;
 use crate::gui::state::session::Session;
-use crate::gui::state::verify::*;
 use crate::io::report::verification::{self};
 
 impl Session {
@@ -12,7 +11,7 @@ impl Session {
         let (samples, segments, plan) = (&self.samples, &self.tracker.captured, &self.plan);
         let Some(v) = &mut self.verify else { return };
         let result = verify(samples, segments, plan, &v.correction, &v.tolerances);
-        let path = result_path(&v.path);
+        let path = v.saved_to();
         let text = verification::to_json(&result, &v.binding);
         let saved = crate::io::files::write_bytes(&path, text.as_bytes())
             .map_err(|source| SaveError {

@@ -1,0 +1,123 @@
+//! Export's "Write to the unit" (issue 24): the mapping and what it leaves out, the values the
+//! unit holds beside those to be written, a confirmation, the read-back, then the check of what
+//! the unit itself now outputs.
+
+use crate::gui::state::device::{all_read_back, DeviceStage, Preview};
+use crate::gui::state::session::Session;
+use crate::gui::state::wizard::Action;
+use crate::gui::widgets::palette::{DONE, REJECTED};
+use crate::io::device::engine::{Row, State};
+
+/// The section under Export's files: `None` until the files are written.
+pub fn ui(ui: &mut egui::Ui, s: &Session) -> Option<Action> {
+    s.exported.first()?;
+    ui.separator();
+    ui.strong("The unit");
+    if !s.can_write_device() {
+        ui.label(
+            "This unit is on a serial port: write its calibration with \
+             `memscal device write CAL.json --port P --firmware ardupilot|px4|witmotion|memscal` \
+             (docs/device.md), then verify it with the six poses.",
+        );
+        return None;
+    }
+    match &s.device {
+        None => offer(ui),
+        Some(DeviceStage::Preview(p)) => preview(ui, p),
+        Some(DeviceStage::Written(w)) => {
+            rows(ui, &w.rows);
+            let ok = all_read_back(&w.rows);
+            let (colour, words) = match ok {
+                true => (
+                    DONE,
+                    "written into the unit, every value read back as written",
+                ),
+                false => (
+                    REJECTED,
+                    "written, but not every value reads back as written",
+                ),
+            };
+            ui.colored_label(colour, words);
+            ui.label(format!("the values it held before: {}", w.backup.display()));
+            ui.label(
+                "The unit now corrects its own output: check it with the button below (the \
+                 file's own check would apply the calibration to that output a second time).",
+            );
+            verify_button(ui)
+        }
+        Some(DeviceStage::Failed(f)) => {
+            ui.colored_label(REJECTED, format!("not written: {}", f.cause));
+            rows(ui, &f.rows);
+            offer(ui)
+        }
+    }
+}
+
+fn offer(ui: &mut egui::Ui) -> Option<Action> {
+    ui.button("Write to the unit…")
+        .on_hover_text("shows what the unit can hold and the values it holds now; nothing is written before you confirm")
+        .clicked()
+        .then_some(Action::DevicePreview)
+}
+
+fn preview(ui: &mut egui::Ui, p: &Preview) -> Option<Action> {
+    for l in &p.lines {
+        ui.label(l);
+    }
+    egui::Grid::new("device values")
+        .striped(true)
+        .show(ui, |ui| {
+            ui.strong("value");
+            ui.strong("the unit holds");
+            ui.strong("to be written");
+            ui.end_row();
+            for (name, now, new) in &p.values {
+                ui.monospace(name);
+                ui.monospace(format!("{now:+.6}"));
+                ui.monospace(format!("{new:+.6}"));
+                ui.end_row();
+            }
+        });
+    for r in &p.refused {
+        ui.colored_label(REJECTED, format!("refused: {r}"));
+    }
+    let mut out = None;
+    ui.horizontal(|ui| {
+        let ok = p.refused.is_empty();
+        if ui
+            .add_enabled(ok, egui::Button::new("Write these values into the unit"))
+            .on_hover_text("the values it holds now are saved first, beside the calibration")
+            .clicked()
+        {
+            out = Some(Action::DeviceWrite);
+        }
+        if ui.button("Do not write").clicked() {
+            out = Some(Action::DeviceCancel);
+        }
+    });
+    out
+}
+
+fn rows(ui: &mut egui::Ui, rows: &[Row]) {
+    egui::Grid::new("device rows").striped(true).show(ui, |ui| {
+        for r in rows {
+            ui.monospace(&r.name);
+            ui.monospace(format!("{:+.6} → {:+.6}", r.before, r.asked));
+            let (colour, words) = match &r.state {
+                State::Written => (DONE, "written, read back".to_string()),
+                State::Untouched => (ui.visuals().text_color(), "untouched".to_string()),
+                State::Restored => (REJECTED, "put back to its old value".to_string()),
+                State::NotRestored(why) => (REJECTED, format!("NOT put back: {why}")),
+            };
+            ui.colored_label(colour, words);
+            ui.end_row();
+        }
+    });
+}
+
+fn verify_button(ui: &mut egui::Ui) -> Option<Action> {
+    ui.button("Verify on the unit's own output")
+        .on_hover_text("captures the six poses from what the unit now reports, with nothing applied by memscal, and judges them against g")
+        .clicked()
+        .then_some(Action::VerifyOnUnit)
+}

@@ -1,0 +1,209 @@
+//! The Export step's write of the calibration into the unit (issue 24), with no egui: what the
+//! unit can hold of the calibration and what leaving the rest out costs, the values it holds
+//! now beside those to be written, and the write's outcome parameter by parameter. The write
+//! itself is `io::device::session`'s, the one `memscal device write` goes through.
+
+use crate::calib::device::mapping::{map, Mapping};
+use crate::calib::plan::STANDARD_GRAVITY;
+use crate::io::device::engine::{self, Row, State};
+use crate::io::device::session::{self, Target};
+use crate::io::device::{DeviceError, Firmware, ParamDevice, Patience};
+use std::path::{Path, PathBuf};
+
+/// Where the wizard's write into the unit stands.
+#[derive(Clone, Debug)]
+pub enum DeviceStage {
+    /// What would be written, waiting for the technician's word.
+    Preview(Box<Preview>),
+    /// Written, stored and read back.
+    Written(Written),
+    /// Refused before anything was written, or stopped (with what each parameter is now).
+    Failed(Failed),
+}
+
+/// What a write would do, shown before anything is sent.
+#[derive(Clone, Debug)]
+pub struct Preview {
+    /// The calibration file it comes from.
+    pub calibration: PathBuf,
+    /// The unit's firmware.
+    pub firmware: Firmware,
+    /// The mapping in words: the formula, what is left out and its worst cost.
+    pub lines: Vec<String>,
+    /// Each value: its name, what the unit holds now, what would be written.
+    pub values: Vec<(String, f64, f64)>,
+    /// Values outside what the firmware takes, named (the write is then refused).
+    pub refused: Vec<String>,
+    /// What is written.
+    pub target: Target,
+}
+
+/// A write that went through.
+#[derive(Clone, Debug)]
+pub struct Written {
+    /// Each parameter: before, written, its state.
+    pub rows: Vec<Row>,
+    /// Where the values found before were saved.
+    pub backup: PathBuf,
+}
+
+/// A write that did not go through.
+#[derive(Clone, Debug)]
+pub struct Failed {
+    /// Why, in words.
+    pub cause: String,
+    /// Each parameter's state where the write had started (empty when nothing was written).
+    pub rows: Vec<Row>,
+}
+
+/// Why there is nothing to preview.
+#[derive(Debug, thiserror::Error)]
+pub enum PreviewError {
+    /// The calibration file could not be read.
+    #[error(transparent)]
+    Load(#[from] crate::io::formats::load::LoadFileError),
+    /// An imucal file: no plan to judge the mapping on.
+    #[error("{}: an imucal file has no plan to judge the mapping on: export it from memscal", .0.display())]
+    NoPlan(PathBuf),
+    /// Nothing the firmware holds follows from the calibration.
+    #[error("the calibration's matrix is singular or its plan has no poses: nothing to map onto the unit")]
+    Unmappable,
+    /// The unit did not answer as its firmware should.
+    #[error(transparent)]
+    Device(#[from] DeviceError),
+}
+
+/// Where the unit's values are saved before a write of `cal`: beside it, with the time.
+pub fn backup_path(cal: &Path, firmware: Firmware) -> PathBuf {
+    let stem = cal
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "calibration".into());
+    let time = chrono::Utc::now().format("%Y%m%dT%H%M%SZ");
+    cal.with_file_name(format!(
+        "{stem}.{}-imu0-backup-{time}.json",
+        firmware.name()
+    ))
+}
+
+/// The preview of writing the calibration file `cal` into `dev`: its mapping for the firmware,
+/// the values the unit holds now and those to be written, and any value it would refuse.
+pub fn preview(
+    dev: &mut dyn ParamDevice,
+    firmware: Firmware,
+    cal: &Path,
+) -> Result<Preview, PreviewError> {
+    let loaded = crate::io::formats::load::from_file(cal)?;
+    let file = loaded
+        .memscal
+        .ok_or_else(|| PreviewError::NoPlan(cal.to_path_buf()))?;
+    let m = map(&loaded.correction, &file.plan, firmware.holds(), None)
+        .ok_or(PreviewError::Unmappable)?;
+    let target = Target {
+        accel: m.accel,
+        gyro: m.gyro,
+        full: loaded.correction,
+        // memscal's command set (v1) has no magnetometer.
+        mag: None,
+    };
+    let opts = options(firmware);
+    let plan = session::plan(dev, &opts, &target)?;
+    let before = engine::read_backup(dev, &plan, &mut |_| {})?;
+    let values = plan
+        .writes
+        .iter()
+        .zip(&before.params)
+        .map(|(w, h)| (w.name.clone(), h.value, w.value))
+        .collect();
+    Ok(Preview {
+        calibration: cal.to_path_buf(),
+        firmware,
+        lines: mapping_lines(&m, firmware),
+        values,
+        refused: engine::refusals(&plan),
+        target,
+    })
+}
+
+/// Write what `p` previews into `dev`: the backup saved first beside the calibration, every
+/// value echoed and read back; on a failure half-way, what was changed put back.
+pub fn write(dev: &mut dyn ParamDevice, p: &Preview) -> DeviceStage {
+    if !p.refused.is_empty() {
+        return DeviceStage::Failed(Failed {
+            cause: format!("refused, nothing written: {}", p.refused.join("; ")),
+            rows: Vec::new(),
+        });
+    }
+    let backup = backup_path(&p.calibration, p.firmware);
+    let plan = match session::plan(dev, &options(p.firmware), &p.target) {
+        Ok(plan) => plan,
+        Err(e) => return failed(&e),
+    };
+    match session::write_with_backup(dev, &plan, &backup, &mut |_| {}) {
+        Ok(w) => DeviceStage::Written(Written {
+            rows: w.rows,
+            backup,
+        }),
+        Err(session::SessionError::Write(f)) => DeviceStage::Failed(Failed {
+            cause: f.cause.to_string(),
+            rows: f.rows,
+        }),
+        Err(e) => DeviceStage::Failed(Failed {
+            cause: e.to_string(),
+            rows: Vec::new(),
+        }),
+    }
+}
+
+fn failed(e: &DeviceError) -> DeviceStage {
+    DeviceStage::Failed(Failed {
+        cause: e.to_string(),
+        rows: Vec::new(),
+    })
+}
+
+fn options(firmware: Firmware) -> session::Options {
+    session::Options {
+        firmware,
+        instance: 0,
+        compass: 0,
+        accel_id: None,
+        gyro_id: None,
+        patience: Patience::default(),
+    }
+}
+
+/// Whether every row was written and read back as asked.
+pub fn all_read_back(rows: &[Row]) -> bool {
+    !rows.is_empty() && rows.iter().all(|r| r.state == State::Written)
+}
+
+/// The mapping in words: the firmware's formula, then what each triad leaves out and its worst
+/// error at the plan's poses (mg) and rates (°/s).
+pub fn mapping_lines(m: &Mapping, firmware: Firmware) -> Vec<String> {
+    let formula = match firmware {
+        Firmware::Ardupilot => "ArduPilot holds accel (raw − INS_ACCOFFS) ⊙ INS_ACCSCAL and gyro raw − INS_GYROFFS",
+        Firmware::Px4 => "PX4 holds accel (raw − CAL_ACCn_OFF) ⊙ CAL_ACCn_SCALE and gyro raw − CAL_GYROn_OFF",
+        Firmware::Witmotion => "the WitMotion module holds offsets only (its offset registers)",
+        Firmware::Memscal => "memscal firmware holds the whole model: corrected = T · raw + c, 12 parameters per triad",
+    };
+    let (ha, hg) = m.holds;
+    vec![
+        formula.to_string(),
+        format!(
+            "accelerometer, left out: {}: worst {:.2} mg at the plan's poses",
+            ha.left_out(),
+            m.accel_cost.worst / STANDARD_GRAVITY * 1000.0
+        ),
+        format!(
+            "gyroscope, left out: {}: worst {:.3} °/s at {}",
+            hg.left_out(),
+            m.gyro_cost.worst.to_degrees(),
+            if m.nominal_rates {
+                "±100 °/s (the plan has no rate steps)"
+            } else {
+                "the plan's rates"
+            }
+        ),
+    ]
+}
