@@ -193,6 +193,23 @@ fn check_time(rec: &mut Recording, rate_hz: Option<f64>, notes: &mut Vec<String>
     }
 }
 
+/// A recording that is not a regular file, read once as it streams, hashed as it is read; a
+/// mag-only one (issue 25) known by the first line in the reader's buffer.
+fn read_stream(path: &Path, rate_hz: Option<f64>) -> Result<Recording, RecordingError> {
+    use std::io::BufRead;
+    let file = std::fs::File::open(path)?;
+    let mut src =
+        crate::io::sha::HashingReader::new(std::io::BufReader::with_capacity(1 << 20, file));
+    let head = src.fill_buf()?;
+    let first = head.split(|&b| b == b'\n').next().unwrap_or_default();
+    if crate::io::magrec::is_mag_only_header(&String::from_utf8_lossy(first)) {
+        return crate::io::magrec::read_mag_csv(src, rate_hz);
+    }
+    let mut rec = crate::io::recording::read_csv(&mut src, rate_hz)?;
+    rec.sha256 = Some(src.finish());
+    Ok(rec)
+}
+
 fn open(path: &Path) -> Result<std::io::BufReader<std::fs::File>, Failure> {
     std::fs::File::open(path)
         .map(std::io::BufReader::new)
@@ -225,7 +242,12 @@ pub fn load(input: &Input) -> Result<Loaded, Failure> {
         RecordingFormat::Memscal => {
             let path = need(&input.recording, "the recording")?;
             // A mag-only recording (issue 25): `t_s,mx,my,mz`, no accelerometer or gyroscope.
-            let read = if crate::io::magrec::is_mag_only_file(path) {
+            // A pipe (or /dev/stdin) can be read once only: its first line is looked at in
+            // the reader's buffer, not by opening it a second time.
+            let regular = std::fs::metadata(path).is_ok_and(|m| m.is_file());
+            let read = if !regular {
+                read_stream(path, input.rate_hz)
+            } else if crate::io::magrec::is_mag_only_file(path) {
                 crate::io::magrec::read_mag_csv(open(path)?, input.rate_hz)
             } else {
                 read_csv_file(path, input.rate_hz)
