@@ -86,8 +86,13 @@ impl MotionCalFigures {
     }
 }
 
-/// The region (0–99) of a direction, and its centre on the unit sphere.
-fn region(v: &Vector3<f64>) -> usize {
+/// The number of MotionCal's regions of the sphere.
+pub const REGIONS: usize = 100;
+
+/// The region (0 to [`REGIONS`] − 1) of a direction: 0 the north cap, 1–15 the northern
+/// temperate band, 16–49 and 50–83 the tropical bands north and south, 84–98 the southern
+/// temperate band, 99 the south cap.
+pub fn region(v: &Vector3<f64>) -> usize {
     let lon = v.y.atan2(v.x) + std::f64::consts::PI;
     let lat = std::f64::consts::FRAC_PI_2 - (v.x.hypot(v.y)).atan2(v.z);
     let slot = |n: f64| ((lon * n / std::f64::consts::TAU).floor()).clamp(0.0, n - 1.0) as usize;
@@ -107,7 +112,7 @@ fn region(v: &Vector3<f64>) -> usize {
 }
 
 /// The centre of region `k` on the unit sphere.
-fn centre(k: usize) -> Vector3<f64> {
+pub fn centre(k: usize) -> Vector3<f64> {
     let at = |lat: f64, i: usize, n: f64| {
         // Region longitudes start at −π (atan2 + π = 0).
         let lon = (i as f64 + 0.5) * std::f64::consts::TAU / n - std::f64::consts::PI;

@@ -362,7 +362,12 @@ fn write_recording(
     crate::io::files::write_with(path, |w| {
         let temperature = samples.iter().any(|s| s.temp_c.is_finite());
         let Some(table) = table else {
-            let mut csv = CsvWriter::new(w, temperature)?;
+            // With `mx,my,mz` when the unit has a magnetometer (issue 25), as `simulate --mag`.
+            let mut csv = if crate::gui::state::free_mag::has_mag(samples) {
+                CsvWriter::with_mag(w, temperature)?
+            } else {
+                CsvWriter::new(w, temperature)?
+            };
             for s in samples {
                 csv.write(s)?;
             }

@@ -7,7 +7,9 @@ use crate::calib::core::model::{Triad, PARAM_NAMES};
 use crate::calib::core::samples::Sample;
 use crate::calib::estimate::ls::Estimate;
 use crate::calib::free::{FreeRefusal, FreeReport};
+use crate::calib::mag::MagError;
 use crate::gui::state::free::{figures, FreeFit, FreeLimits};
+use crate::gui::state::free_mag::MagOutcome;
 use crate::gui::state::session::ResultsView;
 use crate::gui::state::wizard::{Action, Step};
 use crate::gui::widgets::palette::{DONE, REJECTED};
@@ -29,7 +31,7 @@ pub fn ui(ui: &mut egui::Ui, view: &ResultsView, fit: &FreeFit) -> Option<Action
     );
     match &outcome.result {
         Err(why) => refused(ui, why, outcome.windows.len()),
-        Ok(report) => done(ui, view, report),
+        Ok(report) => done(ui, view, report, outcome.mag.as_ref()),
     }
 }
 
@@ -65,8 +67,14 @@ fn back_buttons(ui: &mut egui::Ui, accepted: bool) -> Option<Action> {
     out
 }
 
-fn done(ui: &mut egui::Ui, view: &ResultsView, r: &FreeReport) -> Option<Action> {
-    let out = card(ui, r, &FreeLimits::default());
+fn done(
+    ui: &mut egui::Ui,
+    view: &ResultsView,
+    r: &FreeReport,
+    mag: Option<&MagOutcome>,
+) -> Option<Action> {
+    let mag_refused = mag.and_then(|m| m.fit.as_ref().err());
+    let out = card(ui, r, &FreeLimits::default(), mag_refused);
     let wired = r.handedness.reversed().is_empty();
     ui.colored_label(
         if wired { DONE } else { REJECTED },
@@ -83,15 +91,31 @@ fn done(ui: &mut egui::Ui, view: &ResultsView, r: &FreeReport) -> Option<Action>
     });
     residual_plots(ui, r);
     tables(ui, view.samples, r);
+    if let Some(m) = mag {
+        crate::gui::pages::free_mag::results(ui, m);
+    }
     out
 }
 
 /// PASS or FAIL first, in large type, as the fixture's Results: the two judged figures against
-/// their limits (or the sanity limit broken), what they rest on, and the way on.
-fn card(ui: &mut egui::Ui, r: &FreeReport, limits: &FreeLimits) -> Option<Action> {
+/// their limits (or the sanity limit broken, or the magnetometer refused), what they rest on,
+/// and the way on.
+fn card(
+    ui: &mut egui::Ui,
+    r: &FreeReport,
+    limits: &FreeLimits,
+    mag_refused: Option<&MagError>,
+) -> Option<Action> {
     let figs = figures(r, limits);
     let failing = figs.iter().filter(|f| !f.pass()).count();
-    let (title, colour, lines): (String, egui::Color32, Vec<String>) = if !r.rejections.is_empty() {
+    let (title, colour, lines): (String, egui::Color32, Vec<String>) = if let Some(e) = mag_refused
+    {
+        (
+            "FAIL: the magnetometer could not be calibrated".into(),
+            REJECTED,
+            vec![crate::gui::plain(&e.to_string())],
+        )
+    } else if !r.rejections.is_empty() {
         (
             "FAIL: the result breaks a sanity limit".into(),
             REJECTED,
@@ -148,7 +172,7 @@ fn card(ui: &mut egui::Ui, r: &FreeReport, limits: &FreeLimits) -> Option<Action
                 r.dropped.len()
             ));
             ui.label("In-sample: both figures come from the session the calibration was fitted to. A second session by hand, fitted with this calibration applied, is the independent check.");
-            out = back_buttons(ui, r.rejections.is_empty());
+            out = back_buttons(ui, r.rejections.is_empty() && mag_refused.is_none());
         });
     out
 }

@@ -337,6 +337,9 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, form: &mut Form) -> Option<Action> {
     globe::ui(ui, 130.0, &dots(live)).on_hover_text(
         "where the still accelerometer pointed (up, in the sensor frame): green a new face, grey one held before, the ring where it points now",
     );
+    if let Some(m) = &live.mag {
+        crate::gui::pages::free_mag::live_panel(ui, m);
+    }
     way_on(ui, live, &s.plan).or(sim)
 }
 

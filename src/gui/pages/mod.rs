@@ -4,6 +4,7 @@ pub mod bode;
 pub mod connect;
 pub mod dynamic_step;
 pub mod export;
+pub mod free_mag;
 pub mod free_results;
 pub mod free_step;
 pub mod noise_step;

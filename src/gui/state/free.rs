@@ -7,6 +7,8 @@ use crate::calib::free::still::{still_windows, StillWindow};
 use crate::calib::free::{self, FreeRefusal, FreeReport};
 use crate::calib::plan::Plan;
 use crate::io::calfile::{CalibrationFile, Metadata};
+use crate::gui::state::free_mag::{fit_mag, MagOutcome};
+use crate::io::magblock::MagBlock;
 use crossbeam_channel::Receiver;
 
 /// What a free fit gave.
@@ -19,6 +21,8 @@ pub struct FreeOutcome {
     pub windows: Vec<StillWindow>,
     /// The fit, or why there is none.
     pub result: Result<Box<FreeReport>, Vec<FreeRefusal>>,
+    /// The magnetometer's fit, when the samples have a field and the free fit succeeded.
+    pub mag: Option<MagOutcome>,
 }
 
 /// A free fit under way or done.
@@ -44,11 +48,16 @@ pub fn fit_free(samples: &[Sample], plan: &Plan) -> Option<FreeOutcome> {
         &Limits::default(),
     )
     .map(Box::new);
+    let mag = result
+        .as_ref()
+        .ok()
+        .and_then(|r| fit_mag(samples, r, plan));
     Some(FreeOutcome {
         samples: samples.len(),
         rate_hz,
         windows,
         result,
+        mag,
     })
 }
 
@@ -62,11 +71,14 @@ impl FreeFit {
         }
     }
 
-    /// The report of a finished fit that breaks no sanity limit.
+    /// The report of a finished fit that breaks no sanity limit and whose magnetometer, if it
+    /// has one, was fitted (its refusal refuses the calibration, as `memscal fit` does).
     fn accepted_report(&self) -> Option<(&FreeOutcome, &FreeReport)> {
         match self {
             FreeFit::Done(o) => match &o.result {
-                Ok(r) if r.rejections.is_empty() => Some((o, r)),
+                Ok(r) if r.rejections.is_empty() && o.mag.as_ref().is_none_or(|m| m.fit.is_ok()) => {
+                    Some((o, r))
+                }
                 _ => None,
             },
             FreeFit::Running(_) => None,
@@ -95,13 +107,14 @@ impl FreeFit {
         metadata: Metadata,
     ) -> Option<CalibrationFile> {
         let (outcome, report) = self.accepted_report()?;
-        Some(CalibrationFile::new_free(
-            report,
-            plan,
-            outcome.rate_hz,
-            samples,
-            metadata,
-        ))
+        let mut file =
+            CalibrationFile::new_free(report, plan, outcome.rate_hz, samples, metadata);
+        // The magnetometer as `memscal fit --plan free` adds it: its warnings, its block.
+        if let Some(Ok(fit)) = outcome.mag.as_ref().map(|m| &m.fit) {
+            file.quality.warnings.extend(fit.warnings.iter().cloned());
+            file.magnetometer = Some(MagBlock::of(fit));
+        }
+        Some(file)
     }
 }
 

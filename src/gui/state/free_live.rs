@@ -77,6 +77,8 @@ pub struct Live {
     pub clips: Vec<Clip>,
     /// Where the accelerometer points now (the last tenth of a second), unit length.
     pub now: Option<Vector3<f64>>,
+    /// The magnetometer's coverage and live figures, when the samples have a field.
+    pub mag: Option<crate::gui::state::free_mag::MagLive>,
 }
 
 /// The index of the first earlier direction within [`DISTINCT_DEG`] of `d`.
@@ -180,6 +182,7 @@ pub fn analyse(samples: &[Sample], plan: &Plan) -> Option<Live> {
         start_held_s,
         clips: clips(samples),
         now: mean.try_normalize(1e-9),
+        mag: crate::gui::state::free_mag::live(samples, plan),
     })
 }
 

@@ -4,6 +4,7 @@ pub mod dynamic;
 pub mod errors;
 pub mod free;
 pub mod free_live;
+pub mod free_mag;
 pub mod session;
 pub mod settings;
 pub mod source;

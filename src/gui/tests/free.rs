@@ -188,6 +188,8 @@ fn the_free_flow_on_the_simulated_unit_exports_the_truth() {
         "{verdict:?}"
     );
     h.get_by_label_contains("Parameters (± 1σ, in the accelerometer's frame)");
+    // This unit has no magnetometer: nothing of one is shown.
+    assert!(h.query_by_label_contains("Magnetometer").is_none());
     // The clipped flip is dropped and named.
     h.get_by_label_contains("clips (sits at its full-scale value");
     click(&mut h, "Next: export");
@@ -200,6 +202,7 @@ fn the_free_flow_on_the_simulated_unit_exports_the_truth() {
     let cal: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&exported[0]).unwrap()).unwrap();
     assert_eq!(cal["frame"], "accelerometer");
+    assert!(cal.get("magnetometer").is_none_or(|m| m.is_null()), "{}", cal["magnetometer"]);
     let figures = &cal["quality"]["free"]["figures"];
     assert!(
         figures["norm_rms_mps2"].as_f64().unwrap() < 5e-3,

@@ -965,6 +965,7 @@ fn a_poses_only_result_says_the_gyro_scale_and_misalignment_were_not_estimated()
 mod dynamic;
 mod dynstep;
 mod free;
+mod mag;
 mod noise;
 mod records;
 mod thermal;

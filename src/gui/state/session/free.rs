@@ -22,6 +22,7 @@ impl Session {
                         needed: crate::calib::plan::MIN_FREE_POSES,
                         distinct_deg: free::DISTINCT_DEG,
                     }]),
+                    mag: None,
                 });
                 let _ = tx.send(outcome);
             });

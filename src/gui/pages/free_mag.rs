@@ -1,0 +1,303 @@
+//! The magnetometer's part of the free pages (issue 25): on the capture page, MotionCal's
+//! coverage sphere filling as the unit turns and its four figures live against their
+//! thresholds; on Results, the fit (field, inclination, hard and soft iron with 1σ), the raw and
+//! corrected clouds in two projections with the fitted field's circle, the norm residual over
+//! the session, the dip of each still window and what the fit warns of.
+
+use crate::calib::mag::figures::{centre, REGIONS};
+use crate::calib::mag::{MagFit, MagFrame};
+use crate::gui::state::free_mag::{judged, Judged, MagLive, MagOutcome};
+use crate::gui::widgets::globe::{self, Dot};
+use crate::gui::widgets::palette::{DONE, HOLDING, REJECTED, TODO};
+use egui_plot::{Bar, BarChart, Line, PlotPoints, Points};
+use nalgebra::Vector3;
+
+/// A region with this many samples or more counts as covered (MotionCal: gaps add nothing).
+const COVERED: usize = 3;
+
+/// The raw cloud's colour on the Results plots.
+const RAW: egui::Color32 = egui::Color32::from_rgb(150, 150, 160);
+
+/// MotionCal's four figures against their thresholds: the name, the number and the limit, and
+/// pass or FAIL in its colour.
+fn figures_grid(ui: &mut egui::Ui, id: &str, rows: &[Judged]) {
+    egui::Grid::new(id).striped(true).show(ui, |ui| {
+        for j in rows {
+            ui.label(format!("MotionCal {}", j.name));
+            let value = if j.value.is_finite() {
+                format!("{:.1} %", j.value)
+            } else {
+                "—".into()
+            };
+            let (mark, c) = if j.pass() {
+                ("pass", DONE)
+            } else {
+                ("FAIL", REJECTED)
+            };
+            ui.colored_label(c, format!("{value} (limit {} %)", j.limit));
+            ui.colored_label(c, mark);
+            ui.end_row();
+        }
+    });
+}
+
+fn coverage_dots(live: &MagLive) -> Vec<Dot> {
+    let mut dots: Vec<Dot> = (0..REGIONS)
+        .map(|k| {
+            let n = live.regions.get(k).copied().unwrap_or(0);
+            Dot {
+                direction: centre(k),
+                colour: match n {
+                    0 => TODO.gamma_multiply(0.5),
+                    n if n < COVERED => HOLDING,
+                    _ => DONE,
+                },
+                ring: false,
+            }
+        })
+        .collect();
+    if let Some(d) = live.now {
+        dots.push(Dot {
+            direction: d,
+            colour: REJECTED,
+            ring: true,
+        });
+    }
+    dots
+}
+
+/// The capture page's magnetometer panel: the coverage sphere and the live figures.
+pub fn live_panel(ui: &mut egui::Ui, live: &MagLive) {
+    ui.separator();
+    ui.strong("Magnetometer: turn the unit through every attitude until the sphere is green");
+    let covered = live.regions.iter().filter(|&&n| n >= COVERED).count();
+    ui.horizontal(|ui| {
+        let how = if live.corrected {
+            "corrected by the live fit"
+        } else {
+            "raw, before a live fit"
+        };
+        globe::ui(ui, 95.0, &coverage_dots(live)).on_hover_text(format!(
+            "MotionCal's 100 regions of the sphere by the field's direction ({how}): green with {COVERED} samples or more, amber with one or two, grey none; the ring where the field points now"
+        ));
+        ui.vertical(|ui| {
+            ui.label(format!(
+                "{covered} of {REGIONS} regions covered; {} samples with a field",
+                live.samples
+            ));
+            match (&live.figures, &live.why) {
+                (Some(f), _) => {
+                    let rows = judged(f);
+                    let failing = rows.iter().filter(|j| !j.pass()).count();
+                    if failing == 0 {
+                        ui.colored_label(DONE, "All four figures within MotionCal's limits");
+                    } else {
+                        ui.colored_label(
+                            HOLDING,
+                            format!("{failing} of 4 figures not yet within MotionCal's limits"),
+                        );
+                    }
+                    figures_grid(ui, "mag live figures", &rows);
+                    if let Some(field) = live.field_ut {
+                        ui.label(format!(
+                            "Field so far: {field:.1} µT (the sensor's own scale; the still windows align it on Results)"
+                        ));
+                    }
+                }
+                (None, why) => {
+                    ui.colored_label(
+                        TODO,
+                        format!(
+                            "MotionCal's figures: once the field can be fitted ({})",
+                            why.as_deref().unwrap_or("more attitudes")
+                        ),
+                    );
+                }
+            }
+        });
+    });
+}
+
+fn vec3(v: &Vector3<f64>, d: usize) -> String {
+    format!("({:+.d$} {:+.d$} {:+.d$})", v.x, v.y, v.z)
+}
+
+/// The fitted numbers with their 1σ.
+fn numbers(ui: &mut egui::Ui, f: &MagFit) {
+    let frame = match f.frame {
+        MagFrame::Accelerometer => "the accelerometer's frame (aligned by the still windows)",
+        MagFrame::Magnetometer => {
+            "the magnetometer's own axes (symmetric soft iron: too few still windows to align it)"
+        }
+    };
+    ui.label(format!("corrected = W (raw − b), µT, in {frame}"));
+    egui::Grid::new("mag numbers").striped(true).show(ui, |ui| {
+        let how = if f.field_given {
+            "given by the plan"
+        } else {
+            "read by the sensor's own scale"
+        };
+        ui.label("field");
+        ui.monospace(format!("{:.2} ± {:.2} µT ({how})", f.field_ut, f.field_std));
+        ui.end_row();
+        if let (Some(i), Some(s)) = (f.inclination_deg, f.inclination_std) {
+            ui.label("inclination (dip)");
+            ui.monospace(format!("{i:.2} ± {s:.2}°"));
+            ui.end_row();
+            ui.label("chip turned against the accelerometer");
+            ui.monospace(format!("{:.2}°", f.rotation_deg));
+            ui.end_row();
+        }
+        ui.label("hard iron b");
+        ui.monospace(format!(
+            "{} ± {} µT",
+            vec3(&f.hard_iron, 2),
+            vec3(&f.hard_iron_std, 2)
+        ));
+        ui.end_row();
+        for i in 0..3 {
+            ui.label(if i == 0 { "soft iron W" } else { "" });
+            let row = f.soft_iron.row(i).transpose();
+            let sd = f.soft_iron_std.row(i).transpose();
+            ui.monospace(format!("{} ± {}", vec3(&row, 4), vec3(&sd, 4)));
+            ui.end_row();
+        }
+        ui.label("norm residual");
+        ui.monospace(format!(
+            "{:.3} µT rms over {} of {} samples (Li & Griffiths alone: {:.3} µT)",
+            f.norm_rms_ut, f.used, f.samples, f.algebraic_norm_rms_ut
+        ));
+        ui.end_row();
+    });
+}
+
+/// The points of one projection (`a`, `b` the axes) of a cloud.
+fn projection(cloud: &[Vector3<f64>], a: usize, b: usize) -> PlotPoints<'static> {
+    PlotPoints::new(cloud.iter().map(|v| [v[a], v[b]]).collect())
+}
+
+fn circle(r: f64) -> PlotPoints<'static> {
+    PlotPoints::new(
+        (0..=120)
+            .map(|k| {
+                let t = k as f64 / 120.0 * std::f64::consts::TAU;
+                [r * t.cos(), r * t.sin()]
+            })
+            .collect(),
+    )
+}
+
+/// The raw and corrected clouds in the x–y and x–z projections, the fitted field's circle.
+fn clouds(ui: &mut egui::Ui, m: &MagOutcome, field: f64) {
+    ui.columns(2, |cols| {
+        for (col, (b, name)) in cols.iter_mut().zip([(1, "y"), (2, "z")]) {
+            let reset = crate::gui::widgets::plots::reset_row(
+                col,
+                format!("Field x–{name}, µT: raw (grey) and corrected (green), the fitted field's circle"),
+            );
+            crate::gui::widgets::plots::plot(("mag cloud", name), 260.0, reset)
+                .data_aspect(1.0)
+                .x_axis_label("x, µT")
+                .y_axis_label(format!("{name}, µT"))
+                .show(col, |p| {
+                    p.points(
+                        Points::new("raw", projection(&m.raw, 0, b))
+                            .color(RAW)
+                            .radius(1.5),
+                    );
+                    p.points(
+                        Points::new("corrected", projection(&m.corrected, 0, b))
+                            .color(DONE)
+                            .radius(1.5),
+                    );
+                    p.line(Line::new(format!("{field:.1} µT"), circle(field)).color(HOLDING));
+                });
+        }
+    });
+}
+
+/// The norm residual over the session and the dip of each still window about the fitted one.
+fn residuals(ui: &mut egui::Ui, m: &MagOutcome, f: &MagFit) {
+    ui.columns(2, |cols| {
+        let reset = crate::gui::widgets::plots::reset_row(
+            &mut cols[0],
+            "Norm residual |W (raw − b)| − field over the session, µT",
+        );
+        crate::gui::widgets::plots::plot("mag norm residual", 160.0, reset)
+            .x_axis_label("time, s")
+            .show(&mut cols[0], |p| {
+                p.points(
+                    Points::new("µT", PlotPoints::new(m.residual.clone()))
+                        .color(egui::Color32::LIGHT_BLUE)
+                        .radius(1.2),
+                );
+            });
+        let Some(incl) = f.inclination_deg else {
+            cols[1].label("No dip per still window: the fit is not aligned by them.");
+            return;
+        };
+        let reset = crate::gui::widgets::plots::reset_row(
+            &mut cols[1],
+            format!("Dip per still window about the fitted {incl:.2}°, °"),
+        );
+        let bars: Vec<Bar> = f
+            .window_dips_deg
+            .iter()
+            .enumerate()
+            .map(|(k, d)| {
+                Bar::new((k + 1) as f64, d - incl)
+                    .width(0.7)
+                    .fill(egui::Color32::LIGHT_BLUE)
+            })
+            .collect();
+        crate::gui::widgets::plots::plot("mag window dips", 160.0, reset)
+            .x_axis_label("window")
+            .show(&mut cols[1], |p| {
+                p.bar_chart(BarChart::new("°", bars));
+            });
+    });
+}
+
+/// The Results page's magnetometer section.
+pub fn results(ui: &mut egui::Ui, m: &MagOutcome) {
+    ui.separator();
+    ui.strong("Magnetometer");
+    let f = match &m.fit {
+        Ok(f) => f,
+        Err(e) => {
+            ui.colored_label(
+                REJECTED,
+                format!("Calibration refused: {}", crate::gui::plain(&e.to_string())),
+            );
+            ui.label("Back to the orientations: turn the unit through more attitudes (every face, and about each face's vertical), then fit again.");
+            return;
+        }
+    };
+    let rows = judged(&f.motioncal);
+    let failing = rows.iter().filter(|j| !j.pass()).count();
+    if failing == 0 {
+        ui.colored_label(DONE, "Magnetometer: MotionCal's four figures within their limits");
+    } else {
+        ui.colored_label(
+            REJECTED,
+            format!("Magnetometer: {failing} of MotionCal's 4 figures out of their limits"),
+        );
+    }
+    ui.columns(2, |cols| {
+        numbers(&mut cols[0], f);
+        figures_grid(&mut cols[1], "mag results figures", &rows);
+        if !f.window_dips_deg.is_empty() {
+            cols[1].label(format!(
+                "dip over {} still windows: rms {:.3}° about the fit (χ²/dof {:.2})",
+                f.window_dips_deg.len(),
+                f.dip_rms_deg,
+                f.dip_chi2_dof
+            ));
+        }
+    });
+    for w in &f.warnings {
+        ui.colored_label(HOLDING, crate::gui::plain(&format!("warning: {w}")));
+    }
+    clouds(ui, m, f.field_ut);
+    residuals(ui, m, f);
+}

@@ -1,0 +1,292 @@
+//! The magnetometer of a free session (issue 25), no egui: the simulated unit's magnetometer,
+//! the live coverage and MotionCal's four figures while the unit is turned ([`live`], on the
+//! free capture's worker), and the fit of the session as `memscal fit --plan free` runs it
+//! ([`fit_mag`]), with the clouds and the norm residual the Results page draws.
+
+use crate::calib::core::samples::Sample;
+use crate::calib::free::FreeReport;
+use crate::calib::mag::figures::{
+    self, MotionCalFigures, FIT_ERROR_MAX_PCT, GAPS_MAX_PCT, VARIANCE_MAX_PCT, WOBBLE_MAX_PCT,
+};
+use crate::calib::mag::{self, MagError, MagFit, MagSettings};
+use crate::calib::plan::Plan;
+use crate::calib::sim::mag::MagSim;
+use nalgebra::{Matrix3, Unit, UnitQuaternion, Vector3};
+
+/// The live fit runs on at most this many samples (taken evenly over the session), so that a
+/// pass costs the same after ten minutes as after one: MotionCal keeps 650.
+pub const LIVE_POINTS: usize = 800;
+/// The Results page draws at most this many points of each cloud.
+pub const CLOUD_POINTS: usize = 1500;
+/// The norm residual's trace has at most this many points.
+pub const TRACE_POINTS: usize = 2000;
+
+/// The wizard's simulated unit's magnetometer: 20 µT or so of hard iron, a few per cent of soft
+/// iron, the chip turned 1.5° against the accelerometer, in a 50 µT field dipping 60°, with
+/// 0.15 µT of noise per axis. The truth its tests check the exported calibration against.
+pub fn sim_mag() -> MagSim {
+    let soft = Matrix3::new(
+        1.030, 0.020, -0.012, //
+        0.020, 0.965, 0.015, //
+        -0.012, 0.015, 1.010,
+    );
+    let axis = Unit::new_normalize(Vector3::new(0.3, -0.5, 0.8));
+    let turn = UnitQuaternion::from_axis_angle(&axis, 1.5f64.to_radians());
+    MagSim {
+        field_ut: 50.0,
+        dip_deg: 60.0,
+        noise_ut: 0.15,
+        distortion: soft * turn.to_rotation_matrix().into_inner(),
+        hard_iron: Vector3::new(18.0, -22.0, 14.0),
+        magnets: Vec::new(),
+    }
+}
+
+/// The field the fit is told, as `memscal fit` takes it: the plan's `[magnetometer] field_ut`.
+pub fn settings(plan: &Plan) -> MagSettings {
+    MagSettings {
+        field_ut: plan.magnetometer.as_ref().and_then(|m| m.field_ut),
+    }
+}
+
+/// Whether any sample has a field.
+pub fn has_mag(samples: &[Sample]) -> bool {
+    samples.iter().any(|s| s.mag.is_some())
+}
+
+/// One of MotionCal's figures against its threshold.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Judged {
+    /// Its name.
+    pub name: &'static str,
+    /// The figure, %.
+    pub value: f64,
+    /// MotionCal's threshold, %: the figure passes below it.
+    pub limit: f64,
+}
+
+impl Judged {
+    /// Below its threshold (a figure that is not a number is not).
+    pub fn pass(&self) -> bool {
+        self.value.is_finite() && self.value < self.limit
+    }
+}
+
+/// The four figures against their thresholds, in MotionCal's order.
+pub fn judged(f: &MotionCalFigures) -> [Judged; 4] {
+    [
+        ("gaps", f.gaps_pct, GAPS_MAX_PCT),
+        ("magnitude variance", f.variance_pct, VARIANCE_MAX_PCT),
+        ("wobble", f.wobble_pct, WOBBLE_MAX_PCT),
+        ("fit error", f.fit_error_pct, FIT_ERROR_MAX_PCT),
+    ]
+    .map(|(name, value, limit)| Judged { name, value, limit })
+}
+
+/// The magnetometer followed live: which of MotionCal's 100 regions of the sphere the field
+/// has pointed into, and the four figures of a fit so far.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MagLive {
+    /// Samples with a field so far.
+    pub samples: usize,
+    /// Samples in each region ([`figures::region`]) of the field's direction: corrected by the
+    /// live fit when there is one, raw before.
+    pub regions: Vec<usize>,
+    /// Whether `regions` are of the corrected field.
+    pub corrected: bool,
+    /// The field's direction now (the last sample's, as `regions`), unit length.
+    pub now: Option<Vector3<f64>>,
+    /// The four figures of the live fit over every sample so far, once there is one.
+    pub figures: Option<MotionCalFigures>,
+    /// The field the live fit reads, µT.
+    pub field_ut: Option<f64>,
+    /// Why there is no live fit yet.
+    pub why: Option<String>,
+}
+
+/// The finite fields of `samples`.
+fn fields(samples: &[Sample]) -> Vec<Vector3<f64>> {
+    samples
+        .iter()
+        .filter_map(|s| s.mag)
+        .filter(|m| m.iter().all(|v| v.is_finite()))
+        .collect()
+}
+
+/// Every `k`-th sample with a field, at most `n` of them.
+fn evenly(samples: &[Sample], n: usize) -> Vec<Sample> {
+    let with: Vec<&Sample> = samples.iter().filter(|s| s.mag.is_some()).collect();
+    let step = with.len().div_ceil(n.max(1)).max(1);
+    with.into_iter().step_by(step).cloned().collect()
+}
+
+fn count_regions(directions: impl Iterator<Item = Vector3<f64>>) -> Vec<usize> {
+    let mut count = vec![0usize; figures::REGIONS];
+    for d in directions {
+        if let Some(u) = d.try_normalize(1e-12) {
+            count[figures::region(&u)] += 1;
+        }
+    }
+    count
+}
+
+/// The live state of the magnetometer from every sample so far (`None` without a field). The
+/// fit runs on [`LIVE_POINTS`] samples at most; the regions and figures are over all of them.
+pub fn live(samples: &[Sample], plan: &Plan) -> Option<MagLive> {
+    let raw = fields(samples);
+    if raw.is_empty() {
+        return None;
+    }
+    let fit = mag::fit(&evenly(samples, LIVE_POINTS), &[], &settings(plan))
+        .ok()
+        .filter(|f| f.field_ut.is_finite() && f.field_ut > 0.0);
+    let Some(fit) = fit else {
+        let why = if raw.len() < mag::MIN_SAMPLES {
+            format!("{} samples with a field so far", raw.len())
+        } else {
+            "the field has not turned through enough attitudes for a fit yet".into()
+        };
+        return Some(MagLive {
+            samples: raw.len(),
+            regions: count_regions(raw.iter().copied()),
+            corrected: false,
+            now: raw.last().and_then(|m| m.try_normalize(1e-12)),
+            figures: None,
+            field_ut: None,
+            why: Some(why),
+        });
+    };
+    let corrected: Vec<Vector3<f64>> = raw.iter().map(|x| fit.apply(x)).collect();
+    Some(MagLive {
+        samples: raw.len(),
+        regions: count_regions(corrected.iter().copied()),
+        corrected: true,
+        now: corrected.last().and_then(|m| m.try_normalize(1e-12)),
+        figures: Some(figures::figures(&corrected, fit.field_ut)),
+        field_ut: Some(fit.field_ut),
+        why: None,
+    })
+}
+
+/// The magnetometer's fit of a free session and what the Results page draws of it.
+pub struct MagOutcome {
+    /// The fit, aligned to the accelerometer by the still windows, or why there is none: a
+    /// refusal refuses the calibration, as `memscal fit` does.
+    pub fit: Result<MagFit, MagError>,
+    /// Raw readings, µT, at most [`CLOUD_POINTS`] of them, evenly over the session.
+    pub raw: Vec<Vector3<f64>>,
+    /// The same readings corrected (empty without a fit), µT.
+    pub corrected: Vec<Vector3<f64>>,
+    /// `[t, |corrected| − field]`, s from the first sample and µT, at most [`TRACE_POINTS`].
+    pub residual: Vec<[f64; 2]>,
+}
+
+/// The magnetometer of a free session, when its samples have a field: the fit of `memscal fit
+/// --plan free` (the still windows of `report` through its accelerometer calibration).
+pub fn fit_mag(samples: &[Sample], report: &FreeReport, plan: &Plan) -> Option<MagOutcome> {
+    if !has_mag(samples) {
+        return None;
+    }
+    let windows = mag::windows::from_still(&report.windows, &report.accel.cal);
+    let fit = mag::fit(samples, &windows, &settings(plan));
+    let cloud = evenly(samples, CLOUD_POINTS);
+    let raw: Vec<Vector3<f64>> = cloud.iter().filter_map(|s| s.mag).collect();
+    let (corrected, residual) = match &fit {
+        Ok(f) => {
+            let t0 = samples.first().map_or(0.0, |s| s.t_s);
+            let residual = evenly(samples, TRACE_POINTS)
+                .iter()
+                .filter_map(|s| s.mag.map(|m| [s.t_s - t0, f.apply(&m).norm() - f.field_ut]))
+                .collect();
+            (raw.iter().map(|x| f.apply(x)).collect(), residual)
+        }
+        Err(_) => (Vec::new(), Vec::new()),
+    };
+    Some(MagOutcome {
+        fit,
+        raw,
+        corrected,
+        residual,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::calib::free::sim::{simulate_free, FreeSim};
+    use crate::calib::sim::Truth;
+
+    fn session(poses: usize) -> (Vec<Sample>, Plan) {
+        session_with(poses, sim_mag())
+    }
+
+    fn session_with(poses: usize, mag: MagSim) -> (Vec<Sample>, Plan) {
+        let mut sim = FreeSim {
+            poses,
+            ..FreeSim::default()
+        };
+        sim.config.rate_hz = 100.0;
+        sim.config.mag = Some(mag);
+        let s = simulate_free(&sim, Truth::random(3), 3);
+        let mut plan = Plan::free();
+        plan.free = Some(Box::new(sim.plan()));
+        (s.samples, plan)
+    }
+
+    #[test]
+    fn the_live_figures_pass_on_a_covered_session_and_gaps_fall_as_it_grows() {
+        let (samples, plan) = session(40);
+        let whole = live(&samples, &plan).expect("a field");
+        let f = whole.figures.expect("a live fit");
+        assert!(judged(&f).iter().all(Judged::pass), "{f:?}");
+        assert!(whole.corrected && whole.samples == samples.len());
+        assert_eq!(whole.regions.iter().sum::<usize>(), samples.len());
+        let field = whole.field_ut.unwrap_or(f64::NAN);
+        assert!((30.0..70.0).contains(&field), "{field}");
+        // A sixth of the session covers less of the sphere.
+        let part = live(&samples[..samples.len() / 6], &plan).expect("a field");
+        let gaps = part.figures.map_or(100.0, |f| f.gaps_pct);
+        assert!(gaps > f.gaps_pct + 10.0, "{gaps} vs {}", f.gaps_pct);
+        // No field: nothing to say.
+        let bare: Vec<Sample> = samples
+            .iter()
+            .map(|s| Sample { mag: None, ..*s })
+            .collect();
+        assert!(live(&bare, &plan).is_none());
+    }
+
+    #[test]
+    fn a_magnet_passing_is_named_with_its_time_and_the_fit_finds_the_truth() {
+        let mut m = sim_mag();
+        m.magnets.push(crate::calib::sim::mag::Magnet {
+            start_s: 35.0,
+            duration_s: 1.5,
+            peak_ut: Vector3::new(18.0, -12.0, 20.0),
+        });
+        let (samples, plan) = session_with(24, m.clone());
+        let free = crate::gui::state::free::fit_free(&samples, &plan).expect("a free plan");
+        let out = free.mag.expect("a field");
+        let fit = out.fit.expect("a fit");
+        let span = fit.outliers.first().expect("the magnet's span");
+        assert!((34.9..36.5).contains(&span.start_s), "{span:?}");
+        assert!(
+            fit.warnings
+                .iter()
+                .any(|w| w.contains("magnet or a tool passing") && w.contains(&format!("{:.2}", span.start_s))),
+            "{:?}",
+            fit.warnings
+        );
+        let db = (fit.hard_iron - m.hard_iron).amax();
+        assert!(db < 0.3, "hard iron off by {db} µT");
+        assert_eq!(out.corrected.len(), out.raw.len());
+        assert!(out.raw.len() <= CLOUD_POINTS && out.residual.len() <= TRACE_POINTS);
+        // The field the corrected cloud lies on, away from the magnet.
+        let off = out
+            .residual
+            .iter()
+            .filter(|[t, _]| !(30.0..40.0).contains(t))
+            .map(|[_, r]| r.abs())
+            .fold(0.0, f64::max);
+        assert!(off < 1.5, "{off} µT");
+    }
+}
