@@ -68,54 +68,46 @@ fn coverage_dots(live: &MagLive) -> Vec<Dot> {
 
 /// The capture page's magnetometer panel: the coverage sphere and the live figures.
 pub fn live_panel(ui: &mut egui::Ui, live: &MagLive) {
-    ui.separator();
     ui.strong("Magnetometer: turn the unit through every attitude until the sphere is green");
     let covered = live.regions.iter().filter(|&&n| n >= COVERED).count();
-    ui.horizontal(|ui| {
-        let how = if live.corrected {
-            "corrected by the live fit"
-        } else {
-            "raw, before a live fit"
-        };
-        globe::ui(ui, 95.0, &coverage_dots(live)).on_hover_text(format!(
-            "MotionCal's 100 regions of the sphere by the field's direction ({how}): green with {COVERED} samples or more, amber with one or two, grey none; the ring where the field points now"
+    let how = if live.corrected {
+        "corrected by the live fit"
+    } else {
+        "raw, before a live fit"
+    };
+    globe::ui(ui, 75.0, &coverage_dots(live)).on_hover_text(format!(
+        "MotionCal's 100 regions of the sphere by the field's direction ({how}): green with {COVERED} samples or more, amber with one or two, grey none; the ring where the field points now"
+    ));
+    ui.label(format!(
+        "{covered} of {REGIONS} regions covered; {} samples with a field",
+        live.samples
+    ));
+    let Some(f) = &live.figures else {
+        ui.colored_label(
+            TODO,
+            format!(
+                "MotionCal's figures: once the field can be fitted ({})",
+                live.why.as_deref().unwrap_or("more attitudes")
+            ),
+        );
+        return;
+    };
+    let rows = judged(f);
+    let failing = rows.iter().filter(|j| !j.pass()).count();
+    if failing == 0 {
+        ui.colored_label(DONE, "All four figures within MotionCal's limits");
+    } else {
+        ui.colored_label(
+            HOLDING,
+            format!("{failing} of 4 figures not yet within MotionCal's limits"),
+        );
+    }
+    figures_grid(ui, "mag live figures", &rows);
+    if let Some(field) = live.field_ut {
+        ui.label(format!(
+            "Field so far: {field:.1} µT (the sensor's own scale; the still windows align it on Results)"
         ));
-        ui.vertical(|ui| {
-            ui.label(format!(
-                "{covered} of {REGIONS} regions covered; {} samples with a field",
-                live.samples
-            ));
-            match (&live.figures, &live.why) {
-                (Some(f), _) => {
-                    let rows = judged(f);
-                    let failing = rows.iter().filter(|j| !j.pass()).count();
-                    if failing == 0 {
-                        ui.colored_label(DONE, "All four figures within MotionCal's limits");
-                    } else {
-                        ui.colored_label(
-                            HOLDING,
-                            format!("{failing} of 4 figures not yet within MotionCal's limits"),
-                        );
-                    }
-                    figures_grid(ui, "mag live figures", &rows);
-                    if let Some(field) = live.field_ut {
-                        ui.label(format!(
-                            "Field so far: {field:.1} µT (the sensor's own scale; the still windows align it on Results)"
-                        ));
-                    }
-                }
-                (None, why) => {
-                    ui.colored_label(
-                        TODO,
-                        format!(
-                            "MotionCal's figures: once the field can be fitted ({})",
-                            why.as_deref().unwrap_or("more attitudes")
-                        ),
-                    );
-                }
-            }
-        });
-    });
+    }
 }
 
 fn vec3(v: &Vector3<f64>, d: usize) -> String {
@@ -276,7 +268,10 @@ pub fn results(ui: &mut egui::Ui, m: &MagOutcome) {
     let rows = judged(&f.motioncal);
     let failing = rows.iter().filter(|j| !j.pass()).count();
     if failing == 0 {
-        ui.colored_label(DONE, "Magnetometer: MotionCal's four figures within their limits");
+        ui.colored_label(
+            DONE,
+            "Magnetometer: MotionCal's four figures within their limits",
+        );
     } else {
         ui.colored_label(
             REJECTED,

@@ -334,13 +334,19 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, form: &mut Form) -> Option<Action> {
         return sim;
     };
     status_lines(ui, live, free);
-    globe::ui(ui, 130.0, &dots(live)).on_hover_text(
-        "where the still accelerometer pointed (up, in the sensor frame): green a new face, grey one held before, the ring where it points now",
-    );
-    if let Some(m) = &live.mag {
-        crate::gui::pages::free_mag::live_panel(ui, m);
-    }
-    way_on(ui, live, &s.plan).or(sim)
+    // The way on above the spheres: in view whatever their height.
+    let on = way_on(ui, live, &s.plan);
+    // The magnetometer's sphere beside the accelerometer's, when the unit has one.
+    ui.horizontal_top(|ui| {
+        globe::ui(ui, 130.0, &dots(live)).on_hover_text(
+            "where the still accelerometer pointed (up, in the sensor frame): green a new face, grey one held before, the ring where it points now",
+        );
+        if let Some(m) = &live.mag {
+            ui.separator();
+            ui.vertical(|ui| crate::gui::pages::free_mag::live_panel(ui, m));
+        }
+    });
+    on.or(sim)
 }
 
 #[cfg(test)]

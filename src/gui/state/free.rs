@@ -6,8 +6,8 @@ use crate::calib::estimate::quality::Limits;
 use crate::calib::free::still::{still_windows, StillWindow};
 use crate::calib::free::{self, FreeRefusal, FreeReport};
 use crate::calib::plan::Plan;
-use crate::io::calfile::{CalibrationFile, Metadata};
 use crate::gui::state::free_mag::{fit_mag, MagOutcome};
+use crate::io::calfile::{CalibrationFile, Metadata};
 use crate::io::magblock::MagBlock;
 use crossbeam_channel::Receiver;
 
@@ -48,10 +48,7 @@ pub fn fit_free(samples: &[Sample], plan: &Plan) -> Option<FreeOutcome> {
         &Limits::default(),
     )
     .map(Box::new);
-    let mag = result
-        .as_ref()
-        .ok()
-        .and_then(|r| fit_mag(samples, r, plan));
+    let mag = result.as_ref().ok().and_then(|r| fit_mag(samples, r, plan));
     Some(FreeOutcome {
         samples: samples.len(),
         rate_hz,
@@ -76,7 +73,9 @@ impl FreeFit {
     fn accepted_report(&self) -> Option<(&FreeOutcome, &FreeReport)> {
         match self {
             FreeFit::Done(o) => match &o.result {
-                Ok(r) if r.rejections.is_empty() && o.mag.as_ref().is_none_or(|m| m.fit.is_ok()) => {
+                Ok(r)
+                    if r.rejections.is_empty() && o.mag.as_ref().is_none_or(|m| m.fit.is_ok()) =>
+                {
                     Some((o, r))
                 }
                 _ => None,
@@ -107,8 +106,7 @@ impl FreeFit {
         metadata: Metadata,
     ) -> Option<CalibrationFile> {
         let (outcome, report) = self.accepted_report()?;
-        let mut file =
-            CalibrationFile::new_free(report, plan, outcome.rate_hz, samples, metadata);
+        let mut file = CalibrationFile::new_free(report, plan, outcome.rate_hz, samples, metadata);
         // The magnetometer as `memscal fit --plan free` adds it: its warnings, its block.
         if let Some(Ok(fit)) = outcome.mag.as_ref().map(|m| &m.fit) {
             file.quality.warnings.extend(fit.warnings.iter().cloned());

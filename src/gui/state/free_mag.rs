@@ -248,10 +248,7 @@ mod tests {
         let gaps = part.figures.map_or(100.0, |f| f.gaps_pct);
         assert!(gaps > f.gaps_pct + 10.0, "{gaps} vs {}", f.gaps_pct);
         // No field: nothing to say.
-        let bare: Vec<Sample> = samples
-            .iter()
-            .map(|s| Sample { mag: None, ..*s })
-            .collect();
+        let bare: Vec<Sample> = samples.iter().map(|s| Sample { mag: None, ..*s }).collect();
         assert!(live(&bare, &plan).is_none());
     }
 
@@ -272,7 +269,8 @@ mod tests {
         assert!(
             fit.warnings
                 .iter()
-                .any(|w| w.contains("magnet or a tool passing") && w.contains(&format!("{:.2}", span.start_s))),
+                .any(|w| w.contains("magnet or a tool passing")
+                    && w.contains(&format!("{:.2}", span.start_s))),
             "{:?}",
             fit.warnings
         );

@@ -202,7 +202,11 @@ fn the_free_flow_on_the_simulated_unit_exports_the_truth() {
     let cal: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&exported[0]).unwrap()).unwrap();
     assert_eq!(cal["frame"], "accelerometer");
-    assert!(cal.get("magnetometer").is_none_or(|m| m.is_null()), "{}", cal["magnetometer"]);
+    assert!(
+        cal.get("magnetometer").is_none_or(|m| m.is_null()),
+        "{}",
+        cal["magnetometer"]
+    );
     let figures = &cal["quality"]["free"]["figures"];
     assert!(
         figures["norm_rms_mps2"].as_f64().unwrap() < 5e-3,

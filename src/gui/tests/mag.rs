@@ -83,7 +83,13 @@ fn turn_faces(h: &mut Harness<'static, App>) -> Vec<f64> {
     let mut trail = vec![gaps(h.state())];
     while orientations(h.state()) <= 24 {
         assert!(trail.len() < 45, "{} turns", trail.len());
-        let before = h.state().forms.free.live.as_ref().map_or(0, |l| l.windows.len());
+        let before = h
+            .state()
+            .forms
+            .free
+            .live
+            .as_ref()
+            .map_or(0, |l| l.windows.len());
         click(h, "Turn the simulated unit to a new face");
         until(h, 20.0, "the face held", |a| held(a, before));
         trail.push(gaps(h.state()));
@@ -117,8 +123,18 @@ fn check_block(cal: &serde_json::Value, truth: &Truth) {
     // det W = 1: the field the truth's W reads, over its mean scale.
     let field = sim.field_ut / w.determinant().cbrt();
     let got = m["field_ut"].as_f64().unwrap_or(f64::NAN);
-    assert!((got / field - 1.0).abs() < 5e-3, "field {got} vs {field} µT");
-    let dips = m["quality"]["window_dips_deg"].as_array().map_or(0, Vec::len);
+    assert!(
+        (got / field - 1.0).abs() < 5e-3,
+        "field {got} vs {field} µT"
+    );
+    println!(
+        "magnetometer against the truth: T_a⁻¹W {dw:.2e}, b {db:.3} µT, inclination {:.3}°, field {:.3} µT",
+        incl - sim.dip_deg,
+        got - field
+    );
+    let dips = m["quality"]["window_dips_deg"]
+        .as_array()
+        .map_or(0, Vec::len);
     assert!(dips >= 20, "{dips} windows' dips");
 }
 
@@ -138,17 +154,23 @@ fn the_magnetometer_fills_its_sphere_passes_and_exports_the_truth() {
         trail[quarter] > trail[3 * quarter],
         "gaps do not fall: {trail:?}"
     );
+    println!("live gaps after each face, %: {trail:?}");
     let rows = live_judged(h.state()).expect("the live figures");
     assert!(rows.iter().all(Judged::pass), "{rows:?} (gaps {trail:?})");
     h.get_by_label_contains("All four figures within MotionCal's limits");
     h.get_by_label_contains("MotionCal magnitude variance");
     click(&mut h, "Next: results");
+    assert_eq!(h.state().step(), Step::Results);
     until(&mut h, 60.0, "the free fit", |a| {
         matches!(&a.session.fit, FitState::Free(FreeFit::Done(_)))
     });
     h.step();
     h.step();
-    assert!(h.state().session.fit_accepted(), "{:?}", h.state().session.log);
+    assert!(
+        h.state().session.fit_accepted(),
+        "{:?}",
+        h.state().session.log
+    );
     h.get_by_label_contains("Magnetometer: MotionCal's four figures within their limits");
     h.get_by_label_contains("inclination (dip)");
     h.get_by_label_contains("Dip per still window about the fitted");
