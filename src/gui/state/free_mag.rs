@@ -16,6 +16,9 @@ use nalgebra::{Matrix3, Unit, UnitQuaternion, Vector3};
 /// The live fit runs on at most this many samples (taken evenly over the session), so that a
 /// pass costs the same after ten minutes as after one: MotionCal keeps 650.
 pub const LIVE_POINTS: usize = 800;
+/// The live regions and figures are over at most this many samples (evenly over the session):
+/// a pass's work stays bounded however long the session runs.
+pub const LIVE_FIGURE_POINTS: usize = 20_000;
 /// The Results page draws at most this many points of each cloud.
 pub const CLOUD_POINTS: usize = 1500;
 /// The norm residual's trace has at most this many points.
@@ -89,14 +92,15 @@ pub fn judged(f: &MotionCalFigures) -> [Judged; 4] {
 pub struct MagLive {
     /// Samples with a field so far.
     pub samples: usize,
-    /// Samples in each region ([`figures::region`]) of the field's direction: corrected by the
-    /// live fit when there is one, raw before.
+    /// Samples in each region ([`figures::region`]) of the field's direction, of at most
+    /// [`LIVE_FIGURE_POINTS`] taken evenly: corrected by the live fit when there is one, raw
+    /// before.
     pub regions: Vec<usize>,
     /// Whether `regions` are of the corrected field.
     pub corrected: bool,
     /// The field's direction now (the last sample's, as `regions`), unit length.
     pub now: Option<Vector3<f64>>,
-    /// The four figures of the live fit over every sample so far, once there is one.
+    /// The four figures of the live fit over the samples of `regions`, once there is one.
     pub figures: Option<MotionCalFigures>,
     /// The field the live fit reads, µT.
     pub field_ut: Option<f64>,
@@ -130,24 +134,26 @@ fn count_regions(directions: impl Iterator<Item = Vector3<f64>>) -> Vec<usize> {
     count
 }
 
-/// The live state of the magnetometer from every sample so far (`None` without a field). The
-/// fit runs on [`LIVE_POINTS`] samples at most; the regions and figures are over all of them.
+/// The live state of the magnetometer from the samples so far (`None` without a field). The
+/// fit runs on [`LIVE_POINTS`] samples at most, the regions and figures on
+/// [`LIVE_FIGURE_POINTS`]: bounded work, whatever the session's length.
 pub fn live(samples: &[Sample], plan: &Plan) -> Option<MagLive> {
-    let raw = fields(samples);
-    if raw.is_empty() {
+    let count = samples.iter().filter(|s| s.mag.is_some()).count();
+    if count == 0 {
         return None;
     }
+    let raw = fields(&evenly(samples, LIVE_FIGURE_POINTS));
     let fit = mag::fit(&evenly(samples, LIVE_POINTS), &[], &settings(plan))
         .ok()
         .filter(|f| f.field_ut.is_finite() && f.field_ut > 0.0);
     let Some(fit) = fit else {
-        let why = if raw.len() < mag::MIN_SAMPLES {
-            format!("{} samples with a field so far", raw.len())
+        let why = if count < mag::MIN_SAMPLES {
+            format!("{count} samples with a field so far")
         } else {
             "the field has not turned through enough attitudes for a fit yet".into()
         };
         return Some(MagLive {
-            samples: raw.len(),
+            samples: count,
             regions: count_regions(raw.iter().copied()),
             corrected: false,
             now: raw.last().and_then(|m| m.try_normalize(1e-12)),
@@ -158,7 +164,7 @@ pub fn live(samples: &[Sample], plan: &Plan) -> Option<MagLive> {
     };
     let corrected: Vec<Vector3<f64>> = raw.iter().map(|x| fit.apply(x)).collect();
     Some(MagLive {
-        samples: raw.len(),
+        samples: count,
         regions: count_regions(corrected.iter().copied()),
         corrected: true,
         now: corrected.last().and_then(|m| m.try_normalize(1e-12)),
@@ -214,6 +220,7 @@ pub fn fit_mag(samples: &[Sample], report: &FreeReport, plan: &Plan) -> Option<M
 mod tests {
     use super::*;
     use crate::calib::free::sim::{simulate_free, FreeSim};
+    use crate::calib::free::still::still_windows;
     use crate::calib::sim::Truth;
 
     fn session(poses: usize) -> (Vec<Sample>, Plan) {
@@ -240,7 +247,11 @@ mod tests {
         let f = whole.figures.expect("a live fit");
         assert!(judged(&f).iter().all(Judged::pass), "{f:?}");
         assert!(whole.corrected && whole.samples == samples.len());
-        assert_eq!(whole.regions.iter().sum::<usize>(), samples.len());
+        let binned = whole.regions.iter().sum::<usize>();
+        assert!(
+            binned <= LIVE_FIGURE_POINTS && binned * 2 > LIVE_FIGURE_POINTS,
+            "{binned}"
+        );
         let field = whole.field_ut.unwrap_or(f64::NAN);
         assert!((30.0..70.0).contains(&field), "{field}");
         // A sixth of the session covers less of the sphere.
@@ -261,8 +272,18 @@ mod tests {
             peak_ut: Vector3::new(18.0, -12.0, 20.0),
         });
         let (samples, plan) = session_with(24, m.clone());
-        let free = crate::gui::state::free::fit_free(&samples, &plan).expect("a free plan");
-        let out = free.mag.expect("a field");
+        let free = plan.free.as_deref().expect("a free plan");
+        let windows = still_windows(&samples, 100.0, free, &plan.detection);
+        let report = crate::calib::free::fit(
+            &samples,
+            100.0,
+            &windows,
+            free,
+            plan.gravity(),
+            &crate::calib::estimate::quality::Limits::default(),
+        )
+        .expect("a free fit");
+        let out = fit_mag(&samples, &report, &plan).expect("a field");
         let fit = out.fit.expect("a fit");
         let span = fit.outliers.first().expect("the magnet's span");
         assert!((34.9..36.5).contains(&span.start_s), "{span:?}");
