@@ -342,7 +342,7 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, form: &mut Form) -> Option<Action> {
             "where the still accelerometer pointed (up, in the sensor frame): green a new face, grey one held before, the ring where it points now",
         );
         if let Some(m) = &live.mag {
-            ui.separator();
+            ui.add_space(24.0);
             ui.vertical(|ui| crate::gui::pages::free_mag::live_panel(ui, m));
         }
     });

@@ -17,6 +17,8 @@ use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 const PERIOD: Duration = Duration::from_millis(200);
+/// The magnetometer's live fit runs at most this often (its answer kept in between).
+const MAG_PERIOD: Duration = Duration::from_secs(1);
 
 /// Seconds averaged for the live direction dot.
 const NOW_S: f64 = 0.1;
@@ -156,8 +158,15 @@ fn clips(samples: &[Sample]) -> Vec<Clip> {
 }
 
 /// The live state of a free capture of `plan` from `samples` (`None` for a plan that is not
-/// free, or too few samples to tell the rate).
+/// free, or too few samples to tell the rate), the magnetometer's included.
 pub fn analyse(samples: &[Sample], plan: &Plan) -> Option<Live> {
+    let mut live = analyse_motion(samples, plan)?;
+    live.mag = crate::gui::state::free_mag::live(samples, plan);
+    Some(live)
+}
+
+/// [`analyse`] without the magnetometer.
+fn analyse_motion(samples: &[Sample], plan: &Plan) -> Option<Live> {
     let free = plan.free.as_deref()?;
     let rate = rate_from_time(samples)?;
     let windows = dots(samples, rate, free, plan);
@@ -182,7 +191,7 @@ pub fn analyse(samples: &[Sample], plan: &Plan) -> Option<Live> {
         start_held_s,
         clips: clips(samples),
         now: mean.try_normalize(1e-9),
-        mag: crate::gui::state::free_mag::live(samples, plan),
+        mag: None,
     })
 }
 
@@ -247,6 +256,8 @@ fn run(mut plan: Plan, rx: Receiver<Message>, slot: Slot) {
     let mut samples: Vec<Sample> = Vec::new();
     let mut changed = false;
     let mut last = Instant::now();
+    // The magnetometer's last answer and when it was made.
+    let mut mag: Option<(Instant, Option<crate::gui::state::free_mag::MagLive>)> = None;
     loop {
         let mut sync = None;
         match rx.recv_timeout(PERIOD) {
@@ -257,6 +268,7 @@ fn run(mut plan: Plan, rx: Receiver<Message>, slot: Slot) {
             Ok(Message::Reset(p)) => {
                 plan = *p;
                 samples.clear();
+                mag = None;
                 // An answer about the capture before is no news.
                 if let Ok(mut a) = slot.lock() {
                     *a = None;
@@ -270,7 +282,14 @@ fn run(mut plan: Plan, rx: Receiver<Message>, slot: Slot) {
         if changed && (last.elapsed() >= PERIOD || sync.is_some()) {
             last = Instant::now();
             changed = false;
-            if let Some(live) = analyse(&samples, &plan) {
+            if let Some(mut live) = analyse_motion(&samples, &plan) {
+                if sync.is_some() || mag.as_ref().is_none_or(|(t, _)| t.elapsed() >= MAG_PERIOD) {
+                    mag = Some((
+                        Instant::now(),
+                        crate::gui::state::free_mag::live(&samples, &plan),
+                    ));
+                }
+                live.mag = mag.as_ref().and_then(|(_, m)| m.clone());
                 // An answer the page has not read yet is stale: replaced.
                 if let Ok(mut a) = slot.lock() {
                     *a = Some(live);

@@ -19,6 +19,10 @@ pub const LIVE_POINTS: usize = 800;
 /// The live regions and figures are over at most this many samples (evenly over the session):
 /// a pass's work stays bounded however long the session runs.
 pub const LIVE_FIGURE_POINTS: usize = 20_000;
+/// The live fit is not tried before the field's readings spread this far (µT, the smallest
+/// standard deviation across any direction): a fit of readings on a point or a circle finds no
+/// ellipsoid, after a long search that would hold the worker up.
+pub const MIN_SPREAD_UT: f64 = 5.0;
 /// The Results page draws at most this many points of each cloud.
 pub const CLOUD_POINTS: usize = 1500;
 /// The norm residual's trace has at most this many points.
@@ -124,6 +128,18 @@ fn evenly(samples: &[Sample], n: usize) -> Vec<Sample> {
     with.into_iter().step_by(step).cloned().collect()
 }
 
+/// The smallest standard deviation of the points across any direction, µT.
+fn spread(points: &[Vector3<f64>]) -> f64 {
+    let n = points.len().max(1) as f64;
+    let mean = points.iter().sum::<Vector3<f64>>() / n;
+    let cov = points
+        .iter()
+        .map(|p| (p - mean) * (p - mean).transpose())
+        .sum::<Matrix3<f64>>()
+        / n;
+    cov.symmetric_eigenvalues().min().max(0.0).sqrt()
+}
+
 fn count_regions(directions: impl Iterator<Item = Vector3<f64>>) -> Vec<usize> {
     let mut count = vec![0usize; figures::REGIONS];
     for d in directions {
@@ -143,8 +159,10 @@ pub fn live(samples: &[Sample], plan: &Plan) -> Option<MagLive> {
         return None;
     }
     let raw = fields(&evenly(samples, LIVE_FIGURE_POINTS));
-    let fit = mag::fit(&evenly(samples, LIVE_POINTS), &[], &settings(plan))
-        .ok()
+    let sub = evenly(samples, LIVE_POINTS);
+    let fit = (spread(&fields(&sub)) >= MIN_SPREAD_UT)
+        .then(|| mag::fit(&sub, &[], &settings(plan)).ok())
+        .flatten()
         .filter(|f| f.field_ut.is_finite() && f.field_ut > 0.0);
     let Some(fit) = fit else {
         let why = if count < mag::MIN_SAMPLES {
