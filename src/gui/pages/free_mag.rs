@@ -8,6 +8,7 @@ use crate::calib::mag::figures::{centre, REGIONS};
 use crate::calib::mag::{MagFit, MagFrame};
 use crate::gui::state::free_mag::{judged, Judged, MagLive, MagOutcome};
 use crate::gui::widgets::globe::{self, Dot};
+use crate::gui::widgets::numbers::digits;
 use crate::gui::widgets::palette::{DONE, HOLDING, REJECTED, TODO};
 use egui_plot::{Bar, BarChart, Line, PlotPoints, Points};
 use nalgebra::Vector3;
@@ -110,8 +111,13 @@ pub fn live_panel(ui: &mut egui::Ui, live: &MagLive) {
     }
 }
 
-fn vec3(v: &Vector3<f64>, d: usize) -> String {
-    format!("({:+.d$} {:+.d$} {:+.d$})", v.x, v.y, v.z)
+/// A vector and its 1σ to the digits the largest 1σ supports.
+fn vec3(v: &Vector3<f64>, sd: &Vector3<f64>) -> String {
+    let d = digits(sd.amax());
+    format!(
+        "({:+.d$} {:+.d$} {:+.d$}) ± ({:.d$} {:.d$} {:.d$})",
+        v.x, v.y, v.z, sd.x, sd.y, sd.z
+    )
 }
 
 /// The fitted numbers with their 1σ.
@@ -130,28 +136,33 @@ fn numbers(ui: &mut egui::Ui, f: &MagFit) {
             "read by the sensor's own scale"
         };
         ui.label("field");
-        ui.monospace(format!("{:.2} ± {:.2} µT ({how})", f.field_ut, f.field_std));
+        let d = if f.field_given {
+            1
+        } else {
+            digits(f.field_std)
+        };
+        ui.monospace(format!(
+            "{:.d$} ± {:.d$} µT ({how})",
+            f.field_ut, f.field_std
+        ));
         ui.end_row();
         if let (Some(i), Some(s)) = (f.inclination_deg, f.inclination_std) {
             ui.label("inclination (dip)");
-            ui.monospace(format!("{i:.2} ± {s:.2}°"));
+            let d = digits(s);
+            ui.monospace(format!("{i:.d$} ± {s:.d$}°"));
             ui.end_row();
             ui.label("chip turned against the accelerometer");
             ui.monospace(format!("{:.2}°", f.rotation_deg));
             ui.end_row();
         }
         ui.label("hard iron b");
-        ui.monospace(format!(
-            "{} ± {} µT",
-            vec3(&f.hard_iron, 2),
-            vec3(&f.hard_iron_std, 2)
-        ));
+        ui.monospace(format!("{} µT", vec3(&f.hard_iron, &f.hard_iron_std)));
         ui.end_row();
         for i in 0..3 {
             ui.label(if i == 0 { "soft iron W" } else { "" });
             let row = f.soft_iron.row(i).transpose();
             let sd = f.soft_iron_std.row(i).transpose();
-            ui.monospace(format!("{} ± {}", vec3(&row, 4), vec3(&sd, 4)));
+            ui.monospace(vec3(&row, &sd));
             ui.end_row();
         }
         ui.label("norm residual");
@@ -250,6 +261,26 @@ fn residuals(ui: &mut egui::Ui, m: &MagOutcome, f: &MagFit) {
     });
 }
 
+/// One line under the Results card: the magnetometer fitted, its field and dip, its figures.
+pub fn summary(ui: &mut egui::Ui, f: &MagFit) {
+    let failing = judged(&f.motioncal).iter().filter(|j| !j.pass()).count();
+    let dip = f
+        .inclination_deg
+        .map_or(String::new(), |i| format!(", dip {i:.2}°"));
+    let (verdict, c) = if failing == 0 {
+        ("MotionCal's four figures pass".to_string(), DONE)
+    } else {
+        (format!("{failing} of MotionCal's 4 figures fail"), REJECTED)
+    };
+    ui.colored_label(
+        c,
+        format!(
+            "Magnetometer fitted: field {:.2} µT{dip}; {verdict} (its section below, after the tables)",
+            f.field_ut
+        ),
+    );
+}
+
 /// The Results page's magnetometer section.
 pub fn results(ui: &mut egui::Ui, m: &MagOutcome) {
     ui.separator();
@@ -278,18 +309,17 @@ pub fn results(ui: &mut egui::Ui, m: &MagOutcome) {
             format!("Magnetometer: {failing} of MotionCal's 4 figures out of their limits"),
         );
     }
-    ui.columns(2, |cols| {
-        numbers(&mut cols[0], f);
-        figures_grid(&mut cols[1], "mag results figures", &rows);
-        if !f.window_dips_deg.is_empty() {
-            cols[1].label(format!(
-                "dip over {} still windows: rms {:.3}° about the fit (χ²/dof {:.2})",
-                f.window_dips_deg.len(),
-                f.dip_rms_deg,
-                f.dip_chi2_dof
-            ));
-        }
-    });
+    // Full width, one after the other: a column too narrow for a row would widen the page.
+    figures_grid(ui, "mag results figures", &rows);
+    if !f.window_dips_deg.is_empty() {
+        ui.label(format!(
+            "dip over {} still windows: rms {:.3}° about the fit (χ²/dof {:.2})",
+            f.window_dips_deg.len(),
+            f.dip_rms_deg,
+            f.dip_chi2_dof
+        ));
+    }
+    numbers(ui, f);
     for w in &f.warnings {
         ui.colored_label(HOLDING, crate::gui::plain(&format!("warning: {w}")));
     }

@@ -75,6 +75,9 @@ fn done(
 ) -> Option<Action> {
     let mag_refused = mag.and_then(|m| m.fit.as_ref().err());
     let out = card(ui, r, &FreeLimits::default(), mag_refused);
+    if let Some(Ok(f)) = mag.map(|m| &m.fit) {
+        crate::gui::pages::free_mag::summary(ui, f);
+    }
     let wired = r.handedness.reversed().is_empty();
     ui.colored_label(
         if wired { DONE } else { REJECTED },
