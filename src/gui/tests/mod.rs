@@ -574,7 +574,10 @@ fn a_dead_port_says_so_and_continue_waits_for_samples() {
     h.state_mut().settings.port = name.clone();
     h.step();
     click(&mut h, "Open and preview");
-    until(&mut h, 5.0, "the silence", |a| a.session.silent().is_some());
+    // The silence is a port's, in wall time (1 s): frames enough for it on an idle machine too.
+    until(&mut h, 30.0, "the silence", |a| {
+        a.session.silent().is_some()
+    });
     h.step();
     h.get_by_label(&format!(
         "no bytes from {name} in 1 s: check the cable and the baud rate"
