@@ -5,6 +5,7 @@ pub mod connect;
 pub mod device_write;
 pub mod dynamic_step;
 pub mod export;
+pub mod free_mag;
 pub mod free_results;
 pub mod free_step;
 pub mod noise_step;

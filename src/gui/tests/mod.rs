@@ -970,6 +970,7 @@ mod device;
 mod dynamic;
 mod dynstep;
 mod free;
+mod mag;
 mod noise;
 mod records;
 mod thermal;
