@@ -25,7 +25,6 @@ pub fn ui(ui: &mut egui::Ui, s: &Session) -> Option<Action> {
         None => offer(ui),
         Some(DeviceStage::Preview(p)) => preview(ui, p),
         Some(DeviceStage::Written(w)) => {
-            rows(ui, &w.rows);
             let ok = all_read_back(&w.rows);
             let (colour, words) = match ok {
                 true => (
@@ -43,7 +42,9 @@ pub fn ui(ui: &mut egui::Ui, s: &Session) -> Option<Action> {
                 "The unit now corrects its own output: check it with the button below (the \
                  file's own check would apply the calibration to that output a second time).",
             );
-            verify_button(ui)
+            let out = verify_button(ui);
+            rows(ui, &w.rows);
+            out
         }
         Some(DeviceStage::Failed(f)) => {
             ui.colored_label(REJECTED, format!("not written: {}", f.cause));
@@ -64,23 +65,38 @@ fn preview(ui: &mut egui::Ui, p: &Preview) -> Option<Action> {
     for l in &p.lines {
         ui.label(l);
     }
-    egui::Grid::new("device values")
-        .striped(true)
-        .show(ui, |ui| {
-            ui.strong("value");
-            ui.strong("the unit holds");
-            ui.strong("to be written");
-            ui.end_row();
-            for (name, now, new) in &p.values {
-                ui.monospace(name);
-                ui.monospace(format!("{now:+.6}"));
-                ui.monospace(format!("{new:+.6}"));
-                ui.end_row();
-            }
-        });
     for r in &p.refused {
         ui.colored_label(REJECTED, format!("refused: {r}"));
     }
+    // The decision first, then the values it is about, in two columns of rows (in view at
+    // 900 px).
+    let out = confirm(ui, p);
+    let half = p.values.len().div_ceil(2);
+    egui::Grid::new("device values")
+        .striped(true)
+        .show(ui, |ui| {
+            for _ in 0..2 {
+                ui.strong("value");
+                ui.strong("the unit holds");
+                ui.strong("to be written");
+            }
+            ui.end_row();
+            for k in 0..half {
+                for (name, now, new) in [p.values.get(k), p.values.get(k + half)]
+                    .into_iter()
+                    .flatten()
+                {
+                    ui.monospace(name);
+                    ui.monospace(format!("{now:+.6}"));
+                    ui.monospace(format!("{new:+.6}"));
+                }
+                ui.end_row();
+            }
+        });
+    out
+}
+
+fn confirm(ui: &mut egui::Ui, p: &Preview) -> Option<Action> {
     let mut out = None;
     ui.horizontal(|ui| {
         let ok = p.refused.is_empty();
@@ -98,18 +114,22 @@ fn preview(ui: &mut egui::Ui, p: &Preview) -> Option<Action> {
     out
 }
 
+/// Each parameter's before → written and its state, in two columns of rows.
 fn rows(ui: &mut egui::Ui, rows: &[Row]) {
+    let half = rows.len().div_ceil(2);
     egui::Grid::new("device rows").striped(true).show(ui, |ui| {
-        for r in rows {
-            ui.monospace(&r.name);
-            ui.monospace(format!("{:+.6} → {:+.6}", r.before, r.asked));
-            let (colour, words) = match &r.state {
-                State::Written => (DONE, "written, read back".to_string()),
-                State::Untouched => (ui.visuals().text_color(), "untouched".to_string()),
-                State::Restored => (REJECTED, "put back to its old value".to_string()),
-                State::NotRestored(why) => (REJECTED, format!("NOT put back: {why}")),
-            };
-            ui.colored_label(colour, words);
+        for k in 0..half {
+            for r in [rows.get(k), rows.get(k + half)].into_iter().flatten() {
+                ui.monospace(&r.name);
+                ui.monospace(format!("{:+.6} → {:+.6}", r.before, r.asked));
+                let (colour, words) = match &r.state {
+                    State::Written => (DONE, "written, read back".to_string()),
+                    State::Untouched => (ui.visuals().text_color(), "untouched".to_string()),
+                    State::Restored => (REJECTED, "put back to its old value".to_string()),
+                    State::NotRestored(why) => (REJECTED, format!("NOT put back: {why}")),
+                };
+                ui.colored_label(colour, words);
+            }
             ui.end_row();
         }
     });

@@ -4,6 +4,7 @@
 //! itself is `io::device::session`'s, the one `memscal device write` goes through.
 
 use crate::calib::device::mapping::{map, Mapping};
+use crate::calib::device::Holds;
 use crate::calib::plan::STANDARD_GRAVITY;
 use crate::io::device::engine::{self, Row, State};
 use crate::io::device::session::{self, Target};
@@ -188,6 +189,12 @@ pub fn mapping_lines(m: &Mapping, firmware: Firmware) -> Vec<String> {
         Firmware::Memscal => "memscal firmware holds the whole model: corrected = T · raw + c, 12 parameters per triad",
     };
     let (ha, hg) = m.holds;
+    if (ha, hg) == (Holds::Full, Holds::Full) {
+        return vec![
+            formula.to_string(),
+            "nothing left out: the unit corrects as the file does".into(),
+        ];
+    }
     vec![
         formula.to_string(),
         format!(
