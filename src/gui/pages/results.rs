@@ -161,6 +161,14 @@ fn done(
     {
         ui.label(crate::gui::plain(&format!("warning: {w}")));
     }
+    // As `fit` says it: a magnetometer in the stream is not calibrated by this plan.
+    if s.samples.last().is_some_and(|x| x.mag.is_some()) {
+        ui.label(
+            "note: the unit has a magnetometer, which the six poses and rate steps do not \
+             calibrate (a quarter-turn apart they leave its soft iron poorly determined, and a \
+             fixture's own iron bends the field): calibrate it on the \"By hand\" plan.",
+        );
+    }
     let h = &report.handedness;
     // Green only for what was shown: an axis no move decided is not "as wired".
     let decided = !h.moves.is_empty() && h.votes.iter().all(|v| v.of > 0);

@@ -25,6 +25,8 @@ fn the_calibration_goes_into_the_simulated_unit_and_its_own_output_then_passes()
     capture_plan(&mut h);
     click(&mut h, "Next: results");
     fit(&mut h);
+    // The simulated unit has a magnetometer, which this plan does not calibrate: said.
+    h.get_by_label_contains("the unit has a magnetometer, which the six poses");
     click(&mut h, "Next: export");
     assert_eq!(h.state().step(), Step::Export);
     click(&mut h, "Write the files");
