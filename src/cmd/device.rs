@@ -178,6 +178,11 @@ pub fn write(args: &WriteArgs, out: &mut dyn Write) -> Result<(), Failure> {
     if let Some(b) = &args.restore {
         return restore(args, b, out);
     }
+    if args.on_top && args.unit.port.is_none() {
+        return Err(Failure::error(
+            "--on-top composes with what the unit holds: give --port to read it",
+        ));
+    }
     let cal_path = args.calibration.as_deref().ok_or_else(|| {
         Failure::error("device write: give the calibration file (or --restore BACKUP)")
     })?;

@@ -185,6 +185,13 @@ impl Drop for Reader {
 /// A port that opened as a serial port, for [`Reader::spawn_open`].
 pub struct OpenPort(Box<dyn serialport::SerialPort>);
 
+impl OpenPort {
+    /// The port itself, for another user of it than the reader (`device write`).
+    pub fn into_inner(self) -> Box<dyn serialport::SerialPort> {
+        self.0
+    }
+}
+
 /// Why a port could not be opened at all: each is the user's to fix, so it ends a command at once
 /// instead of being retried as a lost connection.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]

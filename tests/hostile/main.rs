@@ -6,6 +6,7 @@
 #[allow(dead_code)]
 mod bin;
 
+mod device;
 mod files;
 mod inputs;
 mod records;

@@ -24,9 +24,11 @@ pub struct SerialLink {
 
 /// Open `path` at `baud`.
 pub fn open_serial(path: &str, baud: u32) -> Result<SerialLink, DeviceError> {
-    let port = serialport::new(path, baud)
-        .timeout(Duration::from_millis(20))
-        .open()
+    // The reader's checks first (missing, a file, permission, not a terminal), in its words.
+    let mut port = crate::io::reader::preflight(path, baud)
+        .map_err(DeviceError::Port)?
+        .into_inner();
+    port.set_timeout(Duration::from_millis(20))
         .map_err(|e| DeviceError::Open {
             port: path.to_string(),
             reason: e.description,

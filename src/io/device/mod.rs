@@ -99,6 +99,9 @@ pub enum DeviceError {
         /// The system's words.
         reason: String,
     },
+    /// The port is not one (missing, a file, not a terminal, no permission).
+    #[error(transparent)]
+    Port(crate::io::reader::OpenError),
     /// Reading or writing the port failed (unplugged?).
     #[error("{port}: {source}")]
     Io {
