@@ -173,19 +173,11 @@ fn held_json(u: &UnitArgs, device: String, held: &session::HeldCalibration) -> s
     })
 }
 
-/// `memscal device write`: a calibration into the unit, or `--restore` a backup.
-pub fn write(args: &WriteArgs, out: &mut dyn Write) -> Result<(), Failure> {
-    if let Some(b) = &args.restore {
-        return restore(args, b, out);
-    }
-    if args.on_top && args.unit.port.is_none() {
-        return Err(Failure::error(
-            "--on-top composes with what the unit holds: give --port to read it",
-        ));
-    }
-    let cal_path = args.calibration.as_deref().ok_or_else(|| {
-        Failure::error("device write: give the calibration file (or --restore BACKUP)")
-    })?;
+/// The backup's path, and every path of a write checked before the unit is asked anything.
+fn write_paths(
+    args: &WriteArgs,
+    cal_path: &Path,
+) -> Result<(PathBuf, super::paths::Ready), Failure> {
     let backup_path = args
         .backup
         .clone()
@@ -199,7 +191,23 @@ pub fn write(args: &WriteArgs, out: &mut dyn Write) -> Result<(), Failure> {
         paths.new_file("the backup", &backup_path);
         paths.history(&args.history)?;
     }
-    let ready = paths.check()?;
+    Ok((backup_path, paths.check()?))
+}
+
+/// `memscal device write`: a calibration into the unit, or `--restore` a backup.
+pub fn write(args: &WriteArgs, out: &mut dyn Write) -> Result<(), Failure> {
+    if let Some(b) = &args.restore {
+        return restore(args, b, out);
+    }
+    if args.on_top && args.unit.port.is_none() {
+        return Err(Failure::error(
+            "--on-top composes with what the unit holds: give --port to read it",
+        ));
+    }
+    let cal_path = args.calibration.as_deref().ok_or_else(|| {
+        Failure::error("device write: give the calibration file (or --restore BACKUP)")
+    })?;
+    let (backup_path, ready) = write_paths(args, cal_path)?;
     let loaded = crate::io::formats::load::from_file(cal_path)?;
     let file = loaded.memscal.ok_or_else(|| {
         Failure::error(format!(
