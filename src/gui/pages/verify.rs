@@ -24,6 +24,17 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings) -> Option<Action> {
             st.verify_path = cal.clone();
         }
     }
+    if matches!(
+        s.device,
+        Some(crate::gui::state::device::DeviceStage::Written(_))
+    ) {
+        ui.colored_label(
+            crate::gui::widgets::palette::INTERRUPTED,
+            "The unit corrects its own output since the calibration was written into it: a check \
+             of the file here applies it a second time. Export's \"Verify on the unit's own \
+             output\" checks what the unit does.",
+        );
+    }
     let mut out = None;
     ui.horizontal(|ui| {
         if ui.button("Load and capture the plan again").clicked() {

@@ -95,6 +95,8 @@ fn the_calibration_goes_into_the_simulated_unit_and_its_own_output_then_passes()
         .and_then(|v| v.result.clone())
         .unwrap();
     assert!(result.passed(), "{:#?}", result.failures());
+    // Checking the file on that output would correct it twice: the page says so.
+    h.get_by_label_contains("applies it a second time");
     let saved = crate::gui::state::verify::on_unit_path(std::path::Path::new(&cal));
     assert!(saved.exists(), "{}", saved.display());
     // The file's own check, NAME.verify.json, is not this one.
