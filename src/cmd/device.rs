@@ -178,10 +178,9 @@ fn write_paths(
     args: &WriteArgs,
     cal_path: &Path,
 ) -> Result<(PathBuf, super::paths::Ready), Failure> {
-    let backup_path = args
-        .backup
-        .clone()
-        .unwrap_or_else(|| default_backup(cal_path, args.unit.firmware, args.unit.imu));
+    let backup_path = args.backup.clone().unwrap_or_else(|| {
+        crate::io::device::backup_path(cal_path, args.unit.firmware, args.unit.imu)
+    });
     let mut paths = Paths::new();
     paths.input("the calibration", cal_path);
     if let Some(r) = &args.recording {
@@ -360,16 +359,6 @@ fn mag_target(file: &CalibrationFile, args: &WriteArgs, out: &mut dyn Write) -> 
     Some(m)
 }
 
-/// `NAME.FIRMWARE-imuN-backup-TIME.json` beside the calibration.
-fn default_backup(cal: &Path, f: Firmware, imu: u8) -> PathBuf {
-    let stem = cal
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "calibration".into());
-    let time = chrono::Utc::now().format("%Y%m%dT%H%M%SZ");
-    cal.with_file_name(format!("{stem}.{}-imu{imu}-backup-{time}.json", f.name()))
-}
-
 fn mapping(
     file: &CalibrationFile,
     full: &crate::calib::core::correction::Correction,
@@ -432,7 +421,7 @@ fn recording_pairs(file: &CalibrationFile, path: &Path) -> Result<(Vec<Pair>, Ve
 }
 
 fn say_mapping(m: &Mapping, f: Firmware, out: &mut dyn Write) {
-    let _ = writeln!(out, "{}", mapping_words(f));
+    let _ = writeln!(out, "mapping ({}): {}", f.title(), f.mapping_words());
     let (ha, hg) = m.holds;
     let at = |v: nalgebra::Vector3<f64>, unit: f64, u: &str| {
         format!(
@@ -466,15 +455,6 @@ fn say_mapping(m: &Mapping, f: Firmware, out: &mut dyn Write) {
         Source::PlanReferences => "least squares of the reduced model on the full model at the plan's poses (gyro offset: the reading at rest); --recording re-fits them on the recording's segments",
         Source::Recording => "least squares of the reduced model on the recording's segments (the fit's own; gyro offset on the still ones)",
     });
-}
-
-fn mapping_words(f: Firmware) -> &'static str {
-    match f {
-        Firmware::Ardupilot => "mapping (ArduPilot): accel corrected = (raw − INS_ACC*OFFS_*) ⊙ INS_ACC*SCAL_*, gyro = raw − INS_GYR*OFFS_*, INS_GYR_CAL = 0",
-        Firmware::Px4 => "mapping (PX4): accel corrected = (raw − CAL_ACCn_*OFF) ⊙ CAL_ACCn_*SCALE, gyro = raw − CAL_GYROn_*OFF, slot n the one whose CAL_*n_ID is the unit's",
-        Firmware::Witmotion => "mapping (WitMotion): output = measured − AXOFFSET … GZOFFSET, in counts (16 g, 2000 °/s over 32768)",
-        Firmware::Memscal => "mapping (memscal firmware): corrected = T · raw + c, all 12 parameters per triad",
-    }
 }
 
 fn say_plan(plan: &WritePlan, device: String, out: &mut dyn Write) {

@@ -197,17 +197,13 @@ fn check_time(rec: &mut Recording, rate_hz: Option<f64>, notes: &mut Vec<String>
 /// mag-only one (issue 25) known by the first line in the reader's buffer.
 fn read_stream(path: &Path, rate_hz: Option<f64>) -> Result<Recording, RecordingError> {
     use std::io::BufRead;
-    let file = std::fs::File::open(path)?;
-    let mut src =
-        crate::io::sha::HashingReader::new(std::io::BufReader::with_capacity(1 << 20, file));
+    let mut src = std::io::BufReader::with_capacity(1 << 20, std::fs::File::open(path)?);
     let head = src.fill_buf()?;
     let first = head.split(|&b| b == b'\n').next().unwrap_or_default();
     if crate::io::magrec::is_mag_only_header(&String::from_utf8_lossy(first)) {
         return crate::io::magrec::read_mag_csv(src, rate_hz);
     }
-    let mut rec = crate::io::recording::read_csv(&mut src, rate_hz)?;
-    rec.sha256 = Some(src.finish());
-    Ok(rec)
+    crate::io::recording::read_csv_hashed(src, rate_hz)
 }
 
 fn open(path: &Path) -> Result<std::io::BufReader<std::fs::File>, Failure> {

@@ -38,11 +38,25 @@ pub fn ui(ui: &mut egui::Ui, s: &Session) -> Option<Action> {
             };
             ui.colored_label(colour, words);
             ui.label(format!("the values it held before: {}", w.backup.display()));
-            ui.label(
-                "The unit now corrects its own output: check it with the button below (the \
-                 file's own check would apply the calibration to that output a second time).",
-            );
-            let out = verify_button(ui);
+            // The six poses against g need the fixture; a hand-held calibration has none.
+            let out = match s.mode() {
+                crate::gui::state::session::Mode::Free => {
+                    ui.label(
+                        "The unit now corrects its own output. A hand-held calibration is checked \
+                         by a second hand-held session on that output, not by the six poses: \
+                         there is no fixture to hold them.",
+                    );
+                    None
+                }
+                _ => {
+                    ui.label(
+                        "The unit now corrects its own output: check it with the button below \
+                         (the file's own check would apply the calibration to that output a \
+                         second time).",
+                    );
+                    verify_button(ui)
+                }
+            };
             rows(ui, &w.rows);
             out
         }
@@ -71,7 +85,6 @@ fn preview(ui: &mut egui::Ui, p: &Preview) -> Option<Action> {
     // The decision first, then the values it is about, in two columns of rows (in view at
     // 900 px).
     let out = confirm(ui, p);
-    let half = p.values.len().div_ceil(2);
     egui::Grid::new("device values")
         .striped(true)
         .show(ui, |ui| {
@@ -81,11 +94,8 @@ fn preview(ui: &mut egui::Ui, p: &Preview) -> Option<Action> {
                 ui.strong("to be written");
             }
             ui.end_row();
-            for k in 0..half {
-                for (name, now, new) in [p.values.get(k), p.values.get(k + half)]
-                    .into_iter()
-                    .flatten()
-                {
+            for row in two_columns(&p.values) {
+                for (name, now, new) in row {
                     ui.monospace(name);
                     ui.monospace(format!("{now:+.6}"));
                     ui.monospace(format!("{new:+.6}"));
@@ -116,10 +126,9 @@ fn confirm(ui: &mut egui::Ui, p: &Preview) -> Option<Action> {
 
 /// Each parameter's before → written and its state, in two columns of rows.
 fn rows(ui: &mut egui::Ui, rows: &[Row]) {
-    let half = rows.len().div_ceil(2);
     egui::Grid::new("device rows").striped(true).show(ui, |ui| {
-        for k in 0..half {
-            for r in [rows.get(k), rows.get(k + half)].into_iter().flatten() {
+        for row in two_columns(rows) {
+            for r in row {
                 ui.monospace(&r.name);
                 ui.monospace(format!("{:+.6} → {:+.6}", r.before, r.asked));
                 let (colour, words) = match &r.state {
@@ -140,4 +149,10 @@ fn verify_button(ui: &mut egui::Ui) -> Option<Action> {
         .on_hover_text("captures the six poses from what the unit now reports, with nothing applied by memscal, and judges them against g")
         .clicked()
         .then_some(Action::VerifyOnUnit)
+}
+
+/// `items` as rows of two: the first half down the left column, the rest down the right.
+fn two_columns<T>(items: &[T]) -> impl Iterator<Item = impl Iterator<Item = &T>> {
+    let half = items.len().div_ceil(2);
+    (0..half).map(move |k| [items.get(k), items.get(k + half)].into_iter().flatten())
 }

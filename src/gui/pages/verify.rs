@@ -28,11 +28,16 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings) -> Option<Action> {
         s.device,
         Some(crate::gui::state::device::DeviceStage::Written(_))
     ) {
+        let then = match s.mode() {
+            crate::gui::state::session::Mode::Free => "",
+            _ => " Export's \"Verify on the unit's own output\" checks what the unit does.",
+        };
         ui.colored_label(
             crate::gui::widgets::palette::INTERRUPTED,
-            "The unit corrects its own output since the calibration was written into it: a check \
-             of the file here applies it a second time. Export's \"Verify on the unit's own \
-             output\" checks what the unit does.",
+            format!(
+                "The unit corrects its own output since the calibration was written into it: a \
+                 check of the file here applies it a second time.{then}"
+            ),
         );
     }
     let mut out = None;

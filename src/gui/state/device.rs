@@ -74,19 +74,6 @@ pub enum PreviewError {
     Device(#[from] DeviceError),
 }
 
-/// Where the unit's values are saved before a write of `cal`: beside it, with the time.
-pub fn backup_path(cal: &Path, firmware: Firmware) -> PathBuf {
-    let stem = cal
-        .file_stem()
-        .map(|s| s.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "calibration".into());
-    let time = chrono::Utc::now().format("%Y%m%dT%H%M%SZ");
-    cal.with_file_name(format!(
-        "{stem}.{}-imu0-backup-{time}.json",
-        firmware.name()
-    ))
-}
-
 /// The preview of writing the calibration file `cal` into `dev`: its mapping for the firmware,
 /// the values the unit holds now and those to be written, and any value it would refuse.
 pub fn preview(
@@ -119,7 +106,7 @@ pub fn preview(
     Ok(Preview {
         calibration: cal.to_path_buf(),
         firmware,
-        lines: mapping_lines(&m, firmware),
+        lines: mapping_lines(&m, firmware, file.magnetometer.is_some()),
         values,
         refused: engine::refusals(&plan),
         target,
@@ -135,7 +122,7 @@ pub fn write(dev: &mut dyn ParamDevice, p: &Preview) -> DeviceStage {
             rows: Vec::new(),
         });
     }
-    let backup = backup_path(&p.calibration, p.firmware);
+    let backup = crate::io::device::backup_path(&p.calibration, p.firmware, 0);
     let plan = match session::plan(dev, &options(p.firmware), &p.target) {
         Ok(plan) => plan,
         Err(e) => return failed(&e),
@@ -181,22 +168,27 @@ pub fn all_read_back(rows: &[Row]) -> bool {
 
 /// The mapping in words: the firmware's formula, then what each triad leaves out and its worst
 /// error at the plan's poses (mg) and rates (°/s).
-pub fn mapping_lines(m: &Mapping, firmware: Firmware) -> Vec<String> {
-    let formula = match firmware {
-        Firmware::Ardupilot => "ArduPilot holds accel (raw − INS_ACCOFFS) ⊙ INS_ACCSCAL and gyro raw − INS_GYROFFS",
-        Firmware::Px4 => "PX4 holds accel (raw − CAL_ACCn_OFF) ⊙ CAL_ACCn_SCALE and gyro raw − CAL_GYROn_OFF",
-        Firmware::Witmotion => "the WitMotion module holds offsets only (its offset registers)",
-        Firmware::Memscal => "memscal firmware holds the whole model: corrected = T · raw + c, 12 parameters per triad",
-    };
+pub fn mapping_lines(m: &Mapping, firmware: Firmware, mag: bool) -> Vec<String> {
+    let mut lines = triad_lines(m, firmware);
+    if mag {
+        // Only the flight stacks hold a compass calibration (`memscal device write`).
+        lines.push("the magnetometer is not written: memscal's command set (version 1) holds the accelerometer and the gyroscope only".into());
+    }
+    lines
+}
+
+fn triad_lines(m: &Mapping, firmware: Firmware) -> Vec<String> {
+    let (title, words) = (firmware.title(), firmware.mapping_words());
     let (ha, hg) = m.holds;
     if (ha, hg) == (Holds::Full, Holds::Full) {
         return vec![
-            formula.to_string(),
+            format!("{title} holds the whole model: {words}"),
             "nothing left out: the unit corrects as the file does".into(),
         ];
     }
+    let formula = format!("{title} holds {words}");
     vec![
-        formula.to_string(),
+        formula,
         format!(
             "accelerometer, left out: {}: worst {:.2} mg at the plan's poses",
             ha.left_out(),

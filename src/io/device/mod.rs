@@ -34,7 +34,38 @@ pub enum Firmware {
     Memscal,
 }
 
+/// Where the values a unit holds are saved before a write of the calibration `cal`: beside it,
+/// `NAME.FIRMWARE-imuN-backup-TIME.json` (UTC), for the command line and the wizard alike.
+pub fn backup_path(cal: &std::path::Path, f: Firmware, imu: u8) -> std::path::PathBuf {
+    let stem = cal
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "calibration".into());
+    let time = chrono::Utc::now().format("%Y%m%dT%H%M%SZ");
+    cal.with_file_name(format!("{stem}.{}-imu{imu}-backup-{time}.json", f.name()))
+}
+
 impl Firmware {
+    /// The firmware's name in a sentence.
+    pub fn title(self) -> &'static str {
+        match self {
+            Firmware::Ardupilot => "ArduPilot",
+            Firmware::Px4 => "PX4",
+            Firmware::Witmotion => "WitMotion",
+            Firmware::Memscal => "memscal firmware",
+        }
+    }
+
+    /// What the firmware holds of a calibration, as a formula (docs/device.md, section 2).
+    pub fn mapping_words(self) -> &'static str {
+        match self {
+            Firmware::Ardupilot => "accel corrected = (raw − INS_ACC*OFFS_*) ⊙ INS_ACC*SCAL_*, gyro = raw − INS_GYR*OFFS_*, INS_GYR_CAL = 0",
+            Firmware::Px4 => "accel corrected = (raw − CAL_ACCn_*OFF) ⊙ CAL_ACCn_*SCALE, gyro = raw − CAL_GYROn_*OFF, slot n the one whose CAL_*n_ID is the unit's",
+            Firmware::Witmotion => "output = measured − AXOFFSET … GZOFFSET, in counts (16 g, 2000 °/s over 32768)",
+            Firmware::Memscal => "corrected = T · raw + c, all 12 parameters per triad",
+        }
+    }
+
     /// The name `--firmware` takes and the history stores.
     pub fn name(self) -> &'static str {
         match self {

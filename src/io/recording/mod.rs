@@ -643,12 +643,20 @@ pub fn read_csv_file(
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get().min(8));
     let regular = file.metadata().is_ok_and(|m| m.is_file());
     if size < PARALLEL_BYTES || cores < 2 || !regular {
-        let mut src = HashingReader::new(std::io::BufReader::with_capacity(1 << 20, file));
-        let mut rec = read_csv(&mut src, rate_hz)?;
-        rec.sha256 = Some(src.finish());
-        return Ok(rec);
+        return read_csv_hashed(std::io::BufReader::with_capacity(1 << 20, file), rate_hz);
     }
     parallel::read(file, size, cores, parallel::BLOCK_BYTES, rate_hz)
+}
+
+/// [`read_csv`] in one pass, with the SHA-256 of the bytes read (a pipe, a small file).
+pub fn read_csv_hashed<R: BufRead>(
+    reader: R,
+    rate_hz: Option<f64>,
+) -> Result<Recording, RecordingError> {
+    let mut src = HashingReader::new(reader);
+    let mut rec = read_csv(&mut src, rate_hz)?;
+    rec.sha256 = Some(src.finish());
+    Ok(rec)
 }
 
 /// Writes samples in the recording format, shortest round-trip decimal for every value.
