@@ -17,7 +17,7 @@ fn stream(p: &Protocol, n: usize) -> Vec<u8> {
                 accel: nalgebra::Vector3::new(0.0123 * k as f64 % 3.0, -9.80665, 0.25),
                 gyro: nalgebra::Vector3::new(0.001, -0.0123 * k as f64 % 2.0, 5.1),
                 temp_c: 25.5,
-                mag: None,
+                mag: memscal::calib::core::samples::Mag::NONE,
             };
             encode(p, k as u64, &s)
         })

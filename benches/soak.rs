@@ -38,8 +38,8 @@ fn main() {
                 t_s: k as f64 * 0.001,
                 accel: nalgebra::Vector3::new(0.01, -9.80665, 0.02),
                 gyro: nalgebra::Vector3::new(0.001, 0.002, (k % 1000) as f64 * 1e-3),
-                temp_c: f64::NAN,
-                mag: None,
+                temp_c: f32::NAN,
+                mag: memscal::calib::core::samples::Mag::NONE,
             };
             chunk.extend(encode(&p, k, &s));
             if chunk.len() > 60_000 {

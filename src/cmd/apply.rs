@@ -3,6 +3,7 @@
 
 use super::input::{self, Input};
 use super::Failure;
+use crate::calib::core::samples::Mag;
 use crate::io::formats::load;
 use crate::io::recording::CsvWriter;
 use std::io::Write;
@@ -61,8 +62,8 @@ pub fn run(
         );
     }
     let fix_mag = |mut s: crate::calib::core::samples::Sample| {
-        if let (Some(m), Some(b)) = (s.mag, mag) {
-            s.mag = Some(b.apply(&m));
+        if let (Some(m), Some(b)) = (s.mag.get(), mag) {
+            s.mag = Mag::new(b.apply(&m));
         }
         s
     };

@@ -5,7 +5,7 @@ use super::{load_plan, table, Failure};
 use crate::calib::core::model::Triad;
 use crate::calib::core::samples::duration_s;
 use crate::calib::core::samples::Sample;
-use crate::calib::estimate::fit::{fit, FitError, FitSettings};
+use crate::calib::estimate::fit::{fit_with, FitError, FitSettings, Join};
 use crate::calib::estimate::uncertainty::{HoldCurve, HoldCurves};
 use crate::calib::noise::{characterise, ChannelNoise};
 use crate::calib::plan::coverage::Coverage;
@@ -384,18 +384,19 @@ pub fn fit_and_write_with(
         nominal_axes: job.hand_turns,
         ..Default::default()
     };
-    let report = fit(samples, rate, segments, plan, &settings).map_err(|e| match e {
-        FitError::Refused(_) => Failure::refused(format!(
-            "{e}\n(plan '{}': {} segment(s) found{})",
-            plan.name,
-            segments.len(),
-            if job.allow_partial {
-                ""
-            } else {
-                "; --allow-partial accepts poses on one side of an axis"
-            }
-        )),
-    })?;
+    let report =
+        fit_with(samples, rate, segments, plan, &settings, &Threads).map_err(|e| match e {
+            FitError::Refused(_) => Failure::refused(format!(
+                "{e}\n(plan '{}': {} segment(s) found{})",
+                plan.name,
+                segments.len(),
+                if job.allow_partial {
+                    ""
+                } else {
+                    "; --allow-partial accepts poses on one side of an axis"
+                }
+            )),
+        })?;
     let _ = writeln!(out);
     let _ = writeln!(out, "{}", table::report(&report));
     let rejections = report.rejections();
@@ -467,4 +468,35 @@ fn imucal_plan() -> Plan {
         hold_s: 3.0,
     });
     plan
+}
+
+/// The fit's RLS on a thread of its own beside LS and FT, so that both cores work on a large
+/// session (the rest of `fit` is one thread). A thread that cannot be started leaves the work
+/// to this one.
+struct Threads;
+
+impl Join for Threads {
+    fn join<A: Send, B>(
+        &self,
+        side: impl FnOnce() -> A + Send,
+        main: impl FnOnce() -> B,
+    ) -> (A, B) {
+        // Kept here, not moved into the thread: if the thread is refused it is run in turn.
+        let slot = std::sync::Mutex::new(Some(side));
+        let run = || slot.lock().ok().and_then(|mut s| s.take()).map(|f| f());
+        std::thread::scope(|scope| {
+            let spawned = std::thread::Builder::new()
+                .name("memscal-rls".into())
+                .spawn_scoped(scope, run);
+            let b = main();
+            let a = match spawned {
+                Ok(h) => h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)),
+                Err(_) => None,
+            };
+            let a = a
+                .or_else(run)
+                .expect("the side half ran on one thread or the other");
+            (a, b)
+        })
+    }
 }

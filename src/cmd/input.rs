@@ -1,6 +1,7 @@
 //! Recordings in any format we read, for `fit`, `apply` and `verify`.
 
 use super::Failure;
+use crate::calib::core::samples::Mag;
 use crate::calib::core::samples::{rate_from_time, retime};
 use crate::calib::plan::segments::Segment;
 use crate::io::decode::units::{AccelUnit, GyroUnit};
@@ -260,7 +261,7 @@ pub fn load(input: &Input) -> Result<Loaded, Failure> {
             if k != 1.0 {
                 // `--mag-unit`: the file's mx,my,mz in another unit than µT.
                 for s in &mut recording.samples {
-                    s.mag = s.mag.map(|m| m * k);
+                    s.mag = Mag::from(s.mag.get().map(|m| m * k));
                 }
             }
             check_time(&mut recording, input.rate_hz, &mut notes);

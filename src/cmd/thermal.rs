@@ -157,7 +157,7 @@ pub fn correct_all(
         .iter()
         .enumerate()
         .map(|(k, s)| {
-            match m.valid_temperature(s.temp_c).1 {
+            match m.valid_temperature(f64::from(s.temp_c)).1 {
                 Clamp::Inside => {}
                 Clamp::Missing => {
                     missing.0 += 1;
@@ -166,8 +166,8 @@ pub fn correct_all(
                 Clamp::Outside => {
                     outside.0 += 1;
                     outside.1 = outside.1.or(Some(k));
-                    outside.2 = outside.2.min(s.temp_c);
-                    outside.3 = outside.3.max(s.temp_c);
+                    outside.2 = outside.2.min(f64::from(s.temp_c));
+                    outside.3 = outside.3.max(f64::from(s.temp_c));
                 }
             }
             m.apply(s)

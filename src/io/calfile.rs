@@ -429,7 +429,7 @@ fn mean_temperature(samples: &[Sample], segments: &[Segment]) -> Option<f64> {
         .iter()
         .flat_map(|s| &samples[s.start..s.end])
         .filter(|s| s.temp_c.is_finite())
-        .fold((0.0, 0usize), |(a, n), s| (a + s.temp_c, n + 1));
+        .fold((0.0, 0usize), |(a, n), s| (a + f64::from(s.temp_c), n + 1));
     (n > 0).then(|| sum / n as f64)
 }
 

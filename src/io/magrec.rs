@@ -5,6 +5,7 @@
 
 pub use super::magcols::{mag_columns, mag_of, parse_mag, MAX_MAG_UT};
 use super::recording::{Recording, RecordingError};
+use crate::calib::core::samples::Mag;
 use crate::calib::core::samples::Sample;
 use nalgebra::Vector3;
 use std::io::{BufRead, Read};
@@ -119,8 +120,8 @@ pub fn read_mag_csv<R: BufRead>(
             t_s,
             accel: Vector3::zeros(),
             gyro: Vector3::zeros(),
-            temp_c: f64::NAN,
-            mag: Some(mag),
+            temp_c: f32::NAN,
+            mag: Mag::new(mag),
         });
     }
     if rec.samples.is_empty() {
@@ -137,7 +138,7 @@ pub fn write_mag_csv<W: std::io::Write>(out: &mut W, samples: &[Sample]) -> std:
     out.write_all(b"t_s,mx,my,mz\n")?;
     let mut fmt = ryu::Buffer::new();
     for s in samples {
-        let Some(m) = s.mag else { continue };
+        let Some(m) = s.mag.axes() else { continue };
         let mut line = String::new();
         line.push_str(fmt.format(s.t_s));
         for v in m.iter() {
@@ -162,12 +163,20 @@ mod tests {
         assert_eq!(rec.samples.len(), 2);
         assert_eq!(rec.skipped, 1);
         assert_eq!(rec.bad_lines[0].line, 3);
-        assert_eq!(rec.samples[1].mag, Some(Vector3::new(12.0, 22.0, 32.0)));
+        assert_eq!(
+            rec.samples[1].mag.get(),
+            Some(Vector3::new(12.0, 22.0, 32.0))
+        );
         assert_eq!(rec.samples[1].t_s, 0.04);
         let mut out = Vec::new();
         write_mag_csv(&mut out, &rec.samples).unwrap();
         let back = read_mag_csv(&out[..], None).unwrap();
-        let key = |r: &Recording| r.samples.iter().map(|s| (s.t_s, s.mag)).collect::<Vec<_>>();
+        let key = |r: &Recording| {
+            r.samples
+                .iter()
+                .map(|s| (s.t_s, s.mag.get()))
+                .collect::<Vec<_>>()
+        };
         assert_eq!(key(&back), key(&rec));
     }
 
@@ -177,14 +186,22 @@ mod tests {
             "t_s,ax,ay,az,gx,gy,gz,mx,my,mz\n0,0,0,9.8,0,0,0,1.5,-2,40\n0.01,0,0,9.8,0,0,0,,,\n";
         let rec = crate::io::recording::read_csv(text.as_bytes(), None).unwrap();
         assert!(rec.has_mag);
-        assert_eq!(rec.samples[0].mag, Some(Vector3::new(1.5, -2.0, 40.0)));
-        assert_eq!(rec.samples[1].mag, None);
+        assert_eq!(
+            rec.samples[0].mag.get(),
+            Some(Vector3::new(1.5, -2.0, 40.0))
+        );
+        assert!(rec.samples[1].mag.is_none());
         let mut w = crate::io::recording::CsvWriter::with_mag(Vec::new(), false).unwrap();
         for s in &rec.samples {
             w.write(s).unwrap();
         }
         let back = crate::io::recording::read_csv(&w.into_inner()[..], None).unwrap();
-        let key = |r: &Recording| r.samples.iter().map(|s| (s.t_s, s.mag)).collect::<Vec<_>>();
+        let key = |r: &Recording| {
+            r.samples
+                .iter()
+                .map(|s| (s.t_s, s.mag.get()))
+                .collect::<Vec<_>>()
+        };
         assert_eq!(key(&back), key(&rec));
     }
 }

@@ -143,7 +143,7 @@ pub fn encode(protocol: &Protocol, seq: u64, s: &Sample) -> Vec<u8> {
             s.t_s,
             &s.accel,
             &s.gyro,
-            s.temp_c,
+            f64::from(s.temp_c),
         ),
         Protocol::Witmotion(c) => {
             let ms = (s.t_s * 1000.0).round() as u64;
@@ -162,7 +162,12 @@ pub fn encode(protocol: &Protocol, seq: u64, s: &Sample) -> Vec<u8> {
             f[8..10].copy_from_slice(&(milli as u16).to_le_bytes());
             f[10] = witmotion::checksum(&f);
             let mut out = f.to_vec();
-            out.extend(witmotion::encode_sample(&s.accel, &s.gyro, s.temp_c, c));
+            out.extend(witmotion::encode_sample(
+                &s.accel,
+                &s.gyro,
+                f64::from(s.temp_c),
+                c,
+            ));
             out
         }
     }

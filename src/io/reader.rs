@@ -5,6 +5,7 @@
 use super::decode::Decoder;
 use super::protocol::Protocol;
 use super::timestamps::Timestamper;
+use crate::calib::core::samples::Mag;
 use crate::calib::core::samples::Sample;
 use crossbeam_channel::{bounded, Receiver, Sender, TrySendError};
 use std::io::{ErrorKind, Read, Write};
@@ -432,8 +433,8 @@ fn pump(
                         t_s,
                         accel: d.accel,
                         gyro: d.gyro,
-                        temp_c: d.temp_c,
-                        mag: d.mag,
+                        temp_c: d.temp_c as f32,
+                        mag: Mag::from(d.mag),
                     });
                     pending
                         .device_time_s

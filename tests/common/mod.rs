@@ -10,8 +10,8 @@ pub fn sample(k: usize) -> Sample {
         t_s: k as f64 * 0.01,
         accel: nalgebra::Vector3::new(0.0, 0.0, 9.8),
         gyro: nalgebra::Vector3::new(0.01 * k as f64, 0.0, 0.0),
-        temp_c: f64::NAN,
-        mag: None,
+        temp_c: f32::NAN,
+        mag: memscal::calib::core::samples::Mag::NONE,
     }
 }
 

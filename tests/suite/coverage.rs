@@ -476,8 +476,11 @@ fn every_effect_is_on_in_the_coverage_units() {
     let rise = samples[samples.len() - 1].temp_c - samples[0].temp_c;
     assert!(rise > 0.3, "{rise}");
     for ((d, d0), s) in drift.iter().zip(&drift0).zip(&samples) {
-        let want = cfg.accel.bias_per_deg_c * (s.temp_c - 25.0);
-        assert!((d.0.x - d0.0.x - want).abs() < 1e-12);
+        // The sample carries its temperature in single precision (within 4e-6 °C below
+        // 100 °C); the drift was computed from the simulator's own.
+        let want = cfg.accel.bias_per_deg_c * (f64::from(s.temp_c) - 25.0);
+        let rounding = cfg.accel.bias_per_deg_c.abs() * 4e-6;
+        assert!((d.0.x - d0.0.x - want).abs() <= rounding + 1e-12);
     }
     // And the random walk and Gauss–Markov parts move it besides.
     let (lo, hi) = drift0.iter().fold((f64::MAX, f64::MIN), |(lo, hi), d| {

@@ -286,7 +286,7 @@ fn rewrite(src: &str, dst: &str, f: Option<&dyn Fn(usize, f64) -> f64>) {
     let file = std::fs::File::create(dst).unwrap();
     let mut w = CsvWriter::new(file, f.is_some()).unwrap();
     for (k, x) in s.iter().enumerate() {
-        let temp_c = f.map_or(f64::NAN, |f| f(k, x.temp_c));
+        let temp_c = f.map_or(f32::NAN, |f| f(k, f64::from(x.temp_c)) as f32);
         w.write(&Sample { temp_c, ..*x }).unwrap();
     }
     w.flush().unwrap();
@@ -388,13 +388,13 @@ fn the_c_header_compiles_and_evaluates_as_memscal_does() {
         t_s: 0.0,
         accel: raw_a.into(),
         gyro: raw_g.into(),
-        temp_c: f64::NAN,
-        mag: None,
+        temp_c: f32::NAN,
+        mag: memscal::calib::core::samples::Mag::NONE,
     };
     assert_eq!(lines.len(), temps.len());
     for (t, line) in temps.iter().zip(&lines) {
         let want = m.apply(&Sample {
-            temp_c: *t,
+            temp_c: *t as f32,
             ..sample
         });
         for i in 0..3 {

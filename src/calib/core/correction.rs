@@ -53,6 +53,7 @@ impl Correction {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::calib::core::samples::Mag;
     use nalgebra::Vector3;
 
     #[test]
@@ -68,7 +69,7 @@ mod tests {
             accel: Vector3::new(1.0, 0.0, 0.0),
             gyro: Vector3::zeros(),
             temp_c: 20.0,
-            mag: None,
+            mag: Mag::NONE,
         };
         let out = c.apply(&s);
         // a_x = 2·1 + 1 = 3, so ω_z = 0.5 · 3 by hand.

@@ -14,12 +14,76 @@ pub struct Sample {
     pub accel: Vector3<f64>,
     /// Angular rate, rad/s.
     pub gyro: Vector3<f64>,
-    /// Temperature in °C, NaN when the device sends none.
-    pub temp_c: f64,
-    /// The magnetic field in µT on the magnetometer's own axes, `None` when the device has
+    /// Temperature in °C, NaN when the device sends none. Single precision (a sensor's
+    /// thermometer resolves 1/256 °C at best, f32 a millionth of that at 100 °C): with
+    /// [`Mag`] it keeps a sample at 72 bytes, which is most of a long fit's memory.
+    pub temp_c: f32,
+    /// The magnetic field in µT on the magnetometer's own axes, none when the device has
     /// none (issue 25; µT rather than tesla, as every magnetometer tool gives it).
-    pub mag: Option<Vector3<f64>>,
+    pub mag: Mag,
 }
+
+/// A magnetometer reading in µT, or none, in 12 bytes: three `f32`, NaN for none.
+///
+/// Why not `Option<Vector3<f64>>`: that made every sample 96 bytes, magnetometer or not, and
+/// a 1 kHz seed session 466 MiB instead of 350 (issue 21). Single precision holds any
+/// magnetometer's reading (their finest step, 0.006 µT, is 4 000 times f32's at 100 µT).
+#[derive(Clone, Copy, Debug)]
+pub struct Mag([f32; 3]);
+
+impl Mag {
+    /// No magnetometer reading.
+    pub const NONE: Mag = Mag([f32::NAN; 3]);
+
+    /// A reading of `v` µT (rounded to single precision; a non-finite axis makes it none).
+    pub fn new(v: Vector3<f64>) -> Mag {
+        let m = Mag([v.x as f32, v.y as f32, v.z as f32]);
+        if m.0.iter().all(|x| x.is_finite()) {
+            m
+        } else {
+            Mag::NONE
+        }
+    }
+
+    /// The reading in µT, `None` when there is none.
+    pub fn get(&self) -> Option<Vector3<f64>> {
+        let [x, y, z] = self.0;
+        x.is_finite()
+            .then(|| Vector3::new(f64::from(x), f64::from(y), f64::from(z)))
+    }
+
+    /// Whether there is a reading.
+    pub fn is_some(&self) -> bool {
+        self.0[0].is_finite()
+    }
+
+    /// Whether there is none.
+    pub fn is_none(&self) -> bool {
+        !self.is_some()
+    }
+
+    /// The three axes as stored (NaN for none), for writing them at their own precision.
+    pub fn axes(&self) -> Option<[f32; 3]> {
+        self.is_some().then_some(self.0)
+    }
+}
+
+impl From<Option<Vector3<f64>>> for Mag {
+    fn from(v: Option<Vector3<f64>>) -> Mag {
+        v.map_or(Mag::NONE, Mag::new)
+    }
+}
+
+impl PartialEq for Mag {
+    /// Two readings alike, or both none (NaN is not equal to itself, a missing field is).
+    fn eq(&self, other: &Mag) -> bool {
+        self.axes() == other.axes()
+    }
+}
+
+// A long session's memory is mostly its samples: 72 bytes each, so that a 1 kHz seed session
+// (5.09 M samples) is 350 MiB of them (issue 21; 96 bytes with the field an `Option` of f64).
+const _: () = assert!(std::mem::size_of::<Sample>() == 72);
 
 impl Sample {
     /// This sample's reading of `triad`: [`Sample::accel`] (m/s²) or [`Sample::gyro`] (rad/s).
@@ -167,8 +231,8 @@ mod tests {
                 t_s,
                 accel: Vector3::zeros(),
                 gyro: Vector3::zeros(),
-                temp_c: f64::NAN,
-                mag: None,
+                temp_c: f32::NAN,
+                mag: Mag::NONE,
             })
             .collect()
     }

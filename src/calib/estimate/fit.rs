@@ -327,10 +327,10 @@ fn refuse(triad: Triad, e: LsError) -> FitError {
 }
 
 /// A segment whose gravity points far from its label is an error in the annotation, not data.
-fn pose_checks(samples: &[Sample], segments: &[Segment], limits: &Limits) -> Vec<Refusal> {
+fn pose_checks(table: &Table, segments: &[Segment], limits: &Limits) -> Vec<Refusal> {
     let mut out = Vec::new();
     for (k, seg) in segments.iter().enumerate() {
-        let st = SegmentStats::of(&samples[seg.start..seg.end], Triad::Accelerometer);
+        let st = table.get(k, Triad::Accelerometer);
         let expected = seg.kind.up();
         if let Some((read, angle)) = crate::calib::core::axis::SignedAxis::nearest(&st.mean) {
             let off = st.mean.angle(&expected.unit()).to_degrees();
@@ -352,13 +352,13 @@ fn pose_checks(samples: &[Sample], segments: &[Segment], limits: &Limits) -> Vec
 /// A rate step's label must be what its gyro reads about the mounting axis, to within the raw
 /// gyro's own errors (a few per cent of scale and a few °/s of offset): a segments file with two
 /// labels swapped is an error in the annotation, not data (its fit once passed with k = 0.97).
-fn rate_checks(samples: &[Sample], segments: &[Segment]) -> Vec<Refusal> {
+fn rate_checks(table: &Table, segments: &[Segment]) -> Vec<Refusal> {
     let mut out = Vec::new();
     for (k, seg) in segments.iter().enumerate() {
         let SegmentKind::Rate { mounting, rate_dps } = seg.kind else {
             continue;
         };
-        let st = SegmentStats::of(&samples[seg.start..seg.end], Triad::Gyroscope);
+        let st = table.get(k, Triad::Gyroscope);
         let read_dps = st.mean.dot(&mounting.unit()).to_degrees();
         let tolerance_dps = 10.0 + 0.1 * rate_dps.abs();
         if (read_dps - rate_dps).abs() > tolerance_dps {
@@ -376,20 +376,51 @@ fn rate_checks(samples: &[Sample], segments: &[Segment]) -> Vec<Refusal> {
 /// The checks of each segment's label against its data (gravity along the pose, the gyro's
 /// rate about the mounting): for a caller that fits segments other than through [`fit`].
 pub fn label_checks(samples: &[Sample], segments: &[Segment], limits: &Limits) -> Vec<Refusal> {
-    let mut out = pose_checks(samples, segments, limits);
-    out.extend(rate_checks(samples, segments));
+    let inside: Vec<Segment> = segments
+        .iter()
+        .map(|s| Segment {
+            end: s.end.min(samples.len()),
+            start: s.start.min(s.end).min(samples.len()),
+            ..*s
+        })
+        .collect();
+    let table = Table::of(samples, &inside);
+    let mut out = pose_checks(&table, segments, limits);
+    out.extend(rate_checks(&table, segments));
     out
 }
 
+/// Each segment's statistics on both triads, in `segments` order, from one pass over its
+/// span: the label checks, the motion check and both triads' fits read them (they were five
+/// passes over every sample of a session).
+struct Table {
+    stats: Vec<[SegmentStats; 2]>,
+}
+
+impl Table {
+    /// The statistics of `segments`, whose spans must lie inside `samples`.
+    fn of(samples: &[Sample], segments: &[Segment]) -> Table {
+        Table {
+            stats: segments
+                .iter()
+                .map(|s| SegmentStats::both(&samples[s.start..s.end]))
+                .collect(),
+        }
+    }
+
+    /// Segment `k`'s statistics on `triad`.
+    fn get(&self, k: usize, triad: Triad) -> SegmentStats {
+        self.stats[k][match triad {
+            Triad::Accelerometer => 0,
+            Triad::Gyroscope => 1,
+        }]
+    }
+}
+
 /// Within-segment spread far above the others: the unit moved during the hold.
-fn motion_checks(samples: &[Sample], segments: &[Segment]) -> Vec<String> {
-    let spreads: Vec<f64> = segments
-        .iter()
-        .map(|s| {
-            SegmentStats::of(&samples[s.start..s.end], Triad::Accelerometer)
-                .std()
-                .norm()
-        })
+fn motion_checks(table: &Table, segments: &[Segment]) -> Vec<String> {
+    let spreads: Vec<f64> = (0..segments.len())
+        .map(|k| table.get(k, Triad::Accelerometer).std().norm())
         .collect();
     let mut sorted = spreads.clone();
     sorted.sort_by(f64::total_cmp);
@@ -411,6 +442,30 @@ fn motion_checks(samples: &[Sample], segments: &[Segment]) -> Vec<String> {
         .collect()
 }
 
+/// How [`fit_with`] runs its two independent halves, RLS on one side and LS with FT on the
+/// other. calib starts no thread: a caller with a core to spare passes a `Join` that does.
+pub trait Join {
+    /// Run `side` and `main` and return both results; `side` may run on another thread
+    /// while `main` runs on this one.
+    fn join<A: Send, B>(&self, side: impl FnOnce() -> A + Send, main: impl FnOnce() -> B)
+        -> (A, B);
+}
+
+/// The halves one after the other, on the caller's thread.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct InTurn;
+
+impl Join for InTurn {
+    fn join<A: Send, B>(
+        &self,
+        side: impl FnOnce() -> A + Send,
+        main: impl FnOnce() -> B,
+    ) -> (A, B) {
+        let a = side();
+        (a, main())
+    }
+}
+
 /// Calibrate both triads from `samples` (at `rate_hz`) cut into `segments` under `plan`: first
 /// every check (spans, labels, handedness, coverage), then LS, RLS and FT on the same segments,
 /// their 1σ and the quality figures. A refusal lists every problem the checks found.
@@ -421,7 +476,21 @@ pub fn fit(
     plan: &Plan,
     settings: &FitSettings,
 ) -> Result<FitReport, FitError> {
-    let (mut warnings, handedness) = checks(samples, rate_hz, segments, plan, settings)?;
+    fit_with(samples, rate_hz, segments, plan, settings, &InTurn)
+}
+
+/// [`fit`] with RLS run through `join` beside LS and FT (the same result either way: the
+/// halves share nothing but their inputs). RLS is a pass over every sample of the
+/// segments, a third of a large session's fit.
+pub fn fit_with(
+    samples: &[Sample],
+    rate_hz: f64,
+    segments: &[Segment],
+    plan: &Plan,
+    settings: &FitSettings,
+    join: &impl Join,
+) -> Result<FitReport, FitError> {
+    let (mut warnings, handedness, table) = checks(samples, rate_hz, segments, plan, settings)?;
     let has_rates = segments.iter().any(|s| !s.kind.is_pose());
     let gyro_scope = if plan.gyroscope.is_some() && has_rates {
         ModelScope::Full
@@ -430,7 +499,7 @@ pub fn fit(
     };
     let holds = crate::calib::estimate::uncertainty::HoldCurves::default();
     let acc = Prepared::new(
-        samples,
+        &table,
         segments,
         plan,
         Triad::Accelerometer,
@@ -446,7 +515,7 @@ pub fn fit(
         warnings.extend(m.warnings.iter().cloned());
     }
     let gyr = Prepared::new(
-        samples,
+        &table,
         segments,
         plan,
         Triad::Gyroscope,
@@ -454,10 +523,6 @@ pub fn fit(
         mountings.as_ref(),
     );
     let jobs = [acc.job(&settings.rls), gyr.job(&settings.rls)];
-    let mut filters = rls::run_many(samples, &jobs, &settings.rls).into_iter();
-    let (Some(acc_rls), Some(gyr_rls)) = (filters.next(), filters.next()) else {
-        unreachable!("run_many returns one result per job")
-    };
     let cx = Context {
         samples,
         rate_hz,
@@ -465,19 +530,30 @@ pub fn fit(
         settings,
         holds: &holds,
     };
-    let accel = fit_triad(&cx, acc, acc_rls, None)?;
-    let shared = mountings.as_ref().map(|m| {
-        let kinds: Vec<SegmentKind> = gyr.items.iter().map(|(_, s, _)| s.kind).collect();
-        crate::calib::estimate::mounting::shared_errors(
-            &kinds,
-            &gyr.obs,
-            m,
-            &accel.ls,
-            plan.gravity(),
-        )
-    });
-    let read = mountings.as_ref().zip(shared.as_ref());
-    let gyro = fit_triad(&cx, gyr, gyr_rls, read)?;
+    let (filters, fits) = join.join(
+        || rls::run_many(samples, &jobs, &settings.rls),
+        || -> Result<_, FitError> {
+            let accel = fit_triad(&cx, acc, None)?;
+            let shared = mountings.as_ref().map(|m| {
+                let kinds: Vec<SegmentKind> = gyr.items.iter().map(|(_, s, _)| s.kind).collect();
+                crate::calib::estimate::mounting::shared_errors(
+                    &kinds,
+                    &gyr.obs,
+                    m,
+                    &accel.ls,
+                    plan.gravity(),
+                )
+            });
+            let read = mountings.as_ref().zip(shared.as_ref());
+            Ok((accel, fit_triad(&cx, gyr, read)?))
+        },
+    );
+    let (accel, gyro) = fits?;
+    let mut filters = filters.into_iter();
+    let (Some(acc_rls), Some(gyr_rls)) = (filters.next(), filters.next()) else {
+        unreachable!("run_many returns one result per job")
+    };
+    let (accel, gyro) = (accel.with_rls(acc_rls), gyro.with_rls(gyr_rls));
     if gyro_scope == ModelScope::OffsetOnly {
         warnings.push("gyroscope: no rate steps, only the bias is estimated (scale 1, misalignment 0 assumed)".into());
     }
@@ -500,7 +576,7 @@ fn checks(
     segments: &[Segment],
     plan: &Plan,
     settings: &FitSettings,
-) -> Result<(Vec<String>, handedness::Handedness), FitError> {
+) -> Result<(Vec<String>, handedness::Handedness, Table), FitError> {
     let bad: Vec<Refusal> = segments
         .iter()
         .enumerate()
@@ -516,8 +592,9 @@ fn checks(
     if !bad.is_empty() {
         return Err(FitError::Refused(bad));
     }
-    let mut refusals = pose_checks(samples, segments, &settings.limits);
-    refusals.extend(rate_checks(samples, segments));
+    let table = Table::of(samples, segments);
+    let mut refusals = pose_checks(&table, segments, &settings.limits);
+    refusals.extend(rate_checks(&table, segments));
     // Before the rate steps are trusted: they are labelled by the sign the gyro itself reads,
     // so only the moves can tell a reversed axis (k ≈ +1 there) from a right one.
     let handedness = handedness::check(samples, &handedness::windows_of(segments), rate_hz);
@@ -530,10 +607,10 @@ fn checks(
         return Err(FitError::Refused(refusals));
     }
     let mut warnings = coverage::repeated(segments);
-    warnings.extend(motion_checks(samples, segments));
+    warnings.extend(motion_checks(&table, segments));
     warnings.extend(acc_cov.warnings.iter().map(|g| g.to_string()));
     warnings.extend(gyr_cov.warnings.iter().map(|g| g.to_string()));
-    Ok((warnings, handedness))
+    Ok((warnings, handedness, table))
 }
 
 /// Each rate-table mounting's axis read from the accelerometer's plain fit of the poses (enough
@@ -576,7 +653,7 @@ struct Prepared {
 
 impl Prepared {
     fn new(
-        samples: &[Sample],
+        table: &Table,
         segments: &[Segment],
         plan: &Plan,
         triad: Triad,
@@ -588,10 +665,7 @@ impl Prepared {
         };
         let items: Vec<(usize, Segment, SegmentStats)> = (0..segments.len())
             .filter(|&k| segments[k].used_for(triad))
-            .map(|k| {
-                let s = segments[k];
-                (k, s, SegmentStats::of(&samples[s.start..s.end], triad))
-            })
+            .map(|k| (k, segments[k], table.get(k, triad)))
             .collect();
         let obs = items
             .iter()
@@ -649,15 +723,62 @@ fn unsteady_rates(items: &[(usize, Segment, SegmentStats)]) -> Option<String> {
     (!bad.is_empty() && median > 0.0).then(|| bad.join(", "))
 }
 
+/// A triad's LS and FT results and what follows from them, waiting for its RLS result.
+struct LsFt {
+    triad: Triad,
+    scope: ModelScope,
+    ls: Estimate,
+    ft: FtResult,
+    items: Vec<(usize, Segment, SegmentStats)>,
+    n_obs: usize,
+    residuals: Vec<SegmentResidual>,
+    residual_rms: [f64; 3],
+    notes: Vec<String>,
+    rejections: Vec<LimitBreak>,
+    noise: crate::calib::estimate::uncertainty::NoiseSummary,
+    counts_std: Option<crate::calib::core::model::Params>,
+}
+
+impl LsFt {
+    /// The triad's whole result once its RLS filter is done.
+    fn with_rls(self, mut rls: RlsResult) -> TriadFit {
+        // Poses that tilt (a hand, a fixture): RLS takes them as exact, as a count-weighted
+        // LS does, so its 1σ are that fit's under LS's error model, not white-noise figures.
+        if let Some(std) = &self.counts_std {
+            rls.estimate.std = rls.estimate.std.zip_map(std, f64::max);
+        }
+        let mut warnings = self.notes;
+        warnings.extend(method_warnings(
+            self.triad,
+            self.scope,
+            &self.ls,
+            [&rls.estimate, &self.ft.refined],
+            &self.items,
+            self.n_obs,
+        ));
+        TriadFit {
+            triad: self.triad,
+            ls: self.ls,
+            rls,
+            ft: self.ft,
+            items: self.items,
+            residuals: self.residuals,
+            residual_rms: self.residual_rms,
+            warnings,
+            rejections: self.rejections,
+            noise: self.noise,
+        }
+    }
+}
+
 fn fit_triad(
     cx: &Context,
     prepared: Prepared,
-    mut rls: RlsResult,
     mountings: Option<(
         &crate::calib::estimate::mounting::Mountings,
         &ls::SharedErrors,
     )>,
-) -> Result<TriadFit, FitError> {
+) -> Result<LsFt, FitError> {
     let Context {
         samples,
         rate_hz,
@@ -689,36 +810,27 @@ fn fit_triad(
     let noise = outcome.summary;
     let mut ft = ft::fit(samples, triad, &spans, scope, rate_hz, &settings.ft)
         .map_err(|e| refuse(triad, e))?;
-    // Poses that tilt (a hand, a fixture): RLS and FT take them as exact, as a count-weighted
-    // LS does, so their 1σ are that fit's under LS's error model, not white-noise figures.
+    // Poses that tilt (a hand, a fixture): FT takes them as exact, as a count-weighted LS
+    // does, so its 1σ are that fit's under LS's error model (RLS's likewise, in `with_rls`).
     if let Some(std) = &outcome.counts_std {
-        for e in [&mut rls.estimate, &mut ft.refined] {
-            e.std = e.std.zip_map(std, f64::max);
-        }
+        ft.refined.std = ft.refined.std.zip_map(std, f64::max);
     }
     let residuals = quality::segment_residuals(&ls.cal, triad, plan, &items);
     let residual_rms = quality::overall_rms(&residuals);
     let rejections = quality::check_limits(&ls, triad, &settings.limits, plan.gravity());
-    let mut warnings: Vec<String> = outcome.notes.iter().map(|n| n.to_string()).collect();
-    warnings.extend(method_warnings(
+    Ok(LsFt {
         triad,
         scope,
-        &ls,
-        [&rls.estimate, &ft.refined],
-        &items,
-        obs.len(),
-    ));
-    Ok(TriadFit {
-        triad,
         ls,
-        rls,
         ft,
+        n_obs: obs.len(),
         items,
         residuals,
         residual_rms,
-        warnings,
+        notes: outcome.notes.iter().map(|n| n.to_string()).collect(),
         rejections,
         noise,
+        counts_std: outcome.counts_std,
     })
 }
 

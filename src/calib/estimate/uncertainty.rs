@@ -230,7 +230,7 @@ fn pooled_block_variance(
 const DISTINCT: usize = 1 << 16;
 
 /// At most this many readings are looked at for the grid.
-const GRID_SAMPLES: usize = 1 << 20;
+const GRID_SAMPLES: usize = 1 << 18;
 
 /// The step of readings that are whole multiples of one (the smallest gap between distinct
 /// values, when at least 99 % of the values lie on its grid); `None` for unquantised data.

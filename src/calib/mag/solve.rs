@@ -27,7 +27,7 @@ fn points_of(samples: &[Sample]) -> Points {
         raw: Vec::new(),
     };
     for (k, s) in samples.iter().enumerate() {
-        if let Some(m) = s.mag.filter(|m| m.iter().all(|v| v.is_finite())) {
+        if let Some(m) = s.mag.get().filter(|m| m.iter().all(|v| v.is_finite())) {
             p.index.push(k);
             p.t_s.push(s.t_s);
             p.raw.push(m);
@@ -118,7 +118,7 @@ fn dip_observations(
         .filter_map(|(k, w)| {
             let xs: Vec<Vector3<f64>> = (w.start..w.end.min(samples.len()))
                 .filter(|&i| mask[i] == Some(true))
-                .filter_map(|i| samples[i].mag)
+                .filter_map(|i| samples[i].mag.get())
                 .collect();
             if xs.len() < 2 || 2 * xs.len() < w.end - w.start {
                 return None;

@@ -1,6 +1,7 @@
 //! The magnetometer fit against the simulator's truth.
 
 use super::*;
+use crate::calib::core::samples::Mag;
 use crate::calib::core::samples::Sample;
 use crate::calib::free::sim::{simulate_free, FreeSim};
 use crate::calib::free::still::still_windows;
@@ -28,8 +29,8 @@ pub(super) fn cloud(mag: &MagSim, n: usize, seed: u64) -> Vec<Sample> {
                 t_s,
                 accel: Vector3::zeros(),
                 gyro: Vector3::zeros(),
-                temp_c: f64::NAN,
-                mag: Some(mag.reading(&att, t_s, &mut rng)),
+                temp_c: f32::NAN,
+                mag: Mag::new(mag.reading(&att, t_s, &mut rng)),
             }
         })
         .collect()
@@ -188,7 +189,7 @@ fn an_ellipsoid_fit_alone_leaves_the_dip_scattered_by_the_chips_turn() {
             let n = (w.end - w.start) as f64;
             let m: Vector3<f64> = s.samples[w.start..w.end]
                 .iter()
-                .filter_map(|x| x.mag)
+                .filter_map(|x| x.mag.get())
                 .sum::<Vector3<f64>>()
                 / n;
             (-w.up.dot(&alone.apply(&m).normalize()))

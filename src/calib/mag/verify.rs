@@ -31,7 +31,11 @@ pub fn checks(
 ) -> (Vec<Check>, Vec<String>) {
     let with: Vec<(f64, Vector3<f64>)> = samples
         .iter()
-        .filter_map(|s| s.mag.map(|m| (s.t_s, c.soft_iron * (m - c.hard_iron))))
+        .filter_map(|s| {
+            s.mag
+                .get()
+                .map(|m| (s.t_s, c.soft_iron * (m - c.hard_iron)))
+        })
         .collect();
     if with.is_empty() {
         return (Vec::new(), Vec::new());
@@ -74,7 +78,7 @@ pub fn checks(
             .filter_map(|w| {
                 let ms: Vec<Vector3<f64>> = samples[w.start..w.end.min(samples.len())]
                     .iter()
-                    .filter_map(|s| s.mag)
+                    .filter_map(|s| s.mag.get())
                     .collect();
                 (!ms.is_empty()).then(|| {
                     let mean = ms.iter().sum::<Vector3<f64>>() / ms.len() as f64;

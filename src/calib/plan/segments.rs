@@ -150,36 +150,34 @@ impl SegmentStats {
     /// One pass over the readings, shifted by the first one so the sums stay small.
     pub fn of(samples: &[Sample], triad: Triad) -> SegmentStats {
         let Some(first) = samples.first() else {
-            return SegmentStats {
-                n: 0,
-                mean: Vector3::zeros(),
-                scatter: Matrix3::zeros(),
-            };
+            return SegmentStats::empty();
         };
-        let shift = first.reading(triad);
-        let mut sum = [0.0f64; 3];
-        let mut sq = [0.0f64; 6];
+        let mut acc = Sums::new(first.reading(triad));
         for s in samples {
-            let d = s.reading(triad) - shift;
-            sum[0] += d.x;
-            sum[1] += d.y;
-            sum[2] += d.z;
-            sq[0] += d.x * d.x;
-            sq[1] += d.x * d.y;
-            sq[2] += d.x * d.z;
-            sq[3] += d.y * d.y;
-            sq[4] += d.y * d.z;
-            sq[5] += d.z * d.z;
+            acc.add(s.reading(triad));
         }
-        let n = samples.len() as f64;
-        let dm = Vector3::new(sum[0], sum[1], sum[2]) / n;
-        let raw = Matrix3::new(
-            sq[0], sq[1], sq[2], sq[1], sq[3], sq[4], sq[2], sq[4], sq[5],
-        );
+        acc.stats(samples.len())
+    }
+
+    /// The accelerometer's and the gyroscope's statistics in one pass: on a long session the
+    /// passes are memory-bound, so reading each sample once for both halves the time.
+    pub fn both(samples: &[Sample]) -> [SegmentStats; 2] {
+        let Some(first) = samples.first() else {
+            return [SegmentStats::empty(); 2];
+        };
+        let (mut acc, mut gyr) = (Sums::new(first.accel), Sums::new(first.gyro));
+        for s in samples {
+            acc.add(s.accel);
+            gyr.add(s.gyro);
+        }
+        [acc.stats(samples.len()), gyr.stats(samples.len())]
+    }
+
+    fn empty() -> SegmentStats {
         SegmentStats {
-            n: samples.len(),
-            mean: shift + dm,
-            scatter: raw - dm * dm.transpose() * n,
+            n: 0,
+            mean: Vector3::zeros(),
+            scatter: Matrix3::zeros(),
         }
     }
 
@@ -190,9 +188,54 @@ impl SegmentStats {
     }
 }
 
+/// The running sums behind [`SegmentStats`], about a shift (the first reading).
+struct Sums {
+    shift: Vector3<f64>,
+    sum: [f64; 3],
+    sq: [f64; 6],
+}
+
+impl Sums {
+    fn new(shift: Vector3<f64>) -> Sums {
+        Sums {
+            shift,
+            sum: [0.0; 3],
+            sq: [0.0; 6],
+        }
+    }
+
+    fn add(&mut self, r: Vector3<f64>) {
+        let d = r - self.shift;
+        self.sum[0] += d.x;
+        self.sum[1] += d.y;
+        self.sum[2] += d.z;
+        self.sq[0] += d.x * d.x;
+        self.sq[1] += d.x * d.y;
+        self.sq[2] += d.x * d.z;
+        self.sq[3] += d.y * d.y;
+        self.sq[4] += d.y * d.z;
+        self.sq[5] += d.z * d.z;
+    }
+
+    fn stats(&self, count: usize) -> SegmentStats {
+        let (sum, sq) = (&self.sum, &self.sq);
+        let n = count as f64;
+        let dm = Vector3::new(sum[0], sum[1], sum[2]) / n;
+        let raw = Matrix3::new(
+            sq[0], sq[1], sq[2], sq[1], sq[3], sq[4], sq[2], sq[4], sq[5],
+        );
+        SegmentStats {
+            n: count,
+            mean: self.shift + dm,
+            scatter: raw - dm * dm.transpose() * n,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::calib::core::samples::Mag;
 
     #[test]
     fn rate_labels_are_short_and_keep_their_sign() {
@@ -214,8 +257,8 @@ mod tests {
             t_s: 0.0,
             accel: Vector3::from(a),
             gyro: Vector3::zeros(),
-            temp_c: f64::NAN,
-            mag: None,
+            temp_c: f32::NAN,
+            mag: Mag::NONE,
         }
     }
 

@@ -17,6 +17,7 @@ pub use truth::{plan_script, Command, GaussMarkov, SimConfig, Step, TriadSpec, T
 
 use crate::calib::core::axis::SignedAxis;
 use crate::calib::core::model::TriadCalibration;
+use crate::calib::core::samples::Mag;
 use crate::calib::core::samples::Sample;
 use crate::calib::plan::{Plan, EARTH_RATE};
 use crate::calib::sim::hand::{plan_move, Leg, MoveKind};
@@ -425,8 +426,8 @@ impl SimImu {
             t_s,
             accel,
             gyro,
-            temp_c,
-            mag,
+            temp_c: temp_c as f32,
+            mag: Mag::from(mag),
         }
     }
 

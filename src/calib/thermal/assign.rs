@@ -48,7 +48,7 @@ pub(super) fn plateau_part(
     let temps: Vec<f64> = samples
         .get(seg.start..seg.end)?
         .iter()
-        .map(|s| s.temp_c)
+        .map(|s| f64::from(s.temp_c))
         .collect();
     let n = temps.len();
     // The longest run from one end within the spread (one pass: the spread only grows), and
@@ -94,7 +94,7 @@ pub(super) fn plateau_part(
 pub(super) fn temperature_span(samples: &[Sample]) -> Option<(f64, f64, f64)> {
     let (sum, n, lo, hi) = samples
         .iter()
-        .map(|s| s.temp_c)
+        .map(|s| f64::from(s.temp_c))
         .filter(|t| t.is_finite())
         .fold(
             (0.0, 0usize, f64::INFINITY, f64::NEG_INFINITY),

@@ -83,7 +83,7 @@ impl ThermalModel {
 
     /// One sample corrected at its own temperature (time and temperature pass through).
     pub fn apply(&self, s: &Sample) -> Sample {
-        self.correction_at(s.temp_c).apply(s)
+        self.correction_at(f64::from(s.temp_c)).apply(s)
     }
 }
 

@@ -45,7 +45,7 @@ impl ThermalObs {
         let mut temp = 0.0;
         for s in samples {
             let t = if s.temp_c.is_finite() {
-                s.temp_c
+                f64::from(s.temp_c)
             } else {
                 t_ref
             };

@@ -2,6 +2,7 @@
 
 use super::*;
 use crate::calib::core::axis::SignedAxis;
+use crate::calib::core::samples::Mag;
 use crate::calib::plan::segments::SegmentKind;
 use nalgebra::{Matrix3, Vector3};
 
@@ -182,8 +183,8 @@ fn a_pose_that_began_on_the_ramp_keeps_its_plateau_part() {
             t_s: k as f64 / rate,
             accel: Vector3::new(0.0, 0.0, 9.8),
             gyro: Vector3::zeros(),
-            temp_c: (20.0 + k as f64 / 100.0).min(25.0),
-            mag: None,
+            temp_c: (20.0 + k as f32 / 100.0).min(25.0),
+            mag: Mag::NONE,
         })
         .collect();
     let seg = Segment {
@@ -203,7 +204,7 @@ fn a_pose_that_began_on_the_ramp_keeps_its_plateau_part() {
     // Left lying from the 10 °C plateau through the ramp to 25 °C: one part to each.
     let through: Vec<Sample> = (0..2500)
         .map(|k| Sample {
-            temp_c: (10.0 + (k as f64 - 1000.0).max(0.0) / 33.3).min(25.0),
+            temp_c: (10.0 + (k as f32 - 1000.0).max(0.0) / 33.3).min(25.0),
             ..samples[0]
         })
         .collect();

@@ -15,7 +15,7 @@ fn mean_temperature(samples: &[Sample]) -> Option<f64> {
     let (sum, n) = samples
         .iter()
         .filter(|s| s.temp_c.is_finite())
-        .fold((0.0, 0usize), |(s, n), x| (s + x.temp_c, n + 1));
+        .fold((0.0, 0usize), |(s, n), x| (s + f64::from(x.temp_c), n + 1));
     (n > 0).then(|| sum / n as f64)
 }
 

@@ -36,6 +36,7 @@ mod tests {
     use super::*;
     use crate::calib::core::axis::SignedAxis;
     use crate::calib::core::model::TriadCalibration;
+    use crate::calib::core::samples::Mag;
     use crate::calib::core::samples::Sample;
     use crate::calib::plan::segments::{planned, SegmentKind};
     use nalgebra::Vector3;
@@ -52,8 +53,8 @@ mod tests {
                     t_s: (start + k) as f64 * 0.01,
                     accel: pose.unit() * plan.gravity(),
                     gyro: Vector3::zeros(),
-                    temp_c: f64::NAN,
-                    mag: None,
+                    temp_c: f32::NAN,
+                    mag: Mag::NONE,
                 });
             }
             segments.push(Segment {

@@ -4,6 +4,7 @@
 use crate::calib::core::axis::SignedAxis;
 use crate::calib::core::correction::Correction;
 use crate::calib::core::model::TriadCalibration;
+use crate::calib::core::samples::Mag;
 use crate::calib::core::samples::Sample;
 use crate::calib::plan::segments::Segment;
 use crate::calib::plan::segments::SegmentKind;
@@ -32,7 +33,7 @@ fn each_check_names_its_plateau_and_what_is_missing_there() {
             accel: pose.unit() * g,
             gyro: Vector3::zeros(),
             temp_c,
-            mag: None,
+            mag: Mag::NONE,
         }));
         segments.push(Segment {
             kind: SegmentKind::Pose { pose },
@@ -53,7 +54,8 @@ fn each_check_names_its_plateau_and_what_is_missing_there() {
     assert_eq!(hot.at.and_then(|a| a.plateau_c), Some(50.0));
     assert!(hot.pass);
     let cold = named("pose -z at 0 °C: gravity norm error").unwrap();
-    assert!((cold.at.unwrap().temp_c.unwrap() - 0.1).abs() < 1e-9);
+    // The mean of 0 °C and 0.2 °C, each carried in single precision (0.2f32 is 3e-9 off).
+    assert!((cold.at.unwrap().temp_c.unwrap() - 0.1).abs() < 1e-8);
     // -z was not held at 50 °C: missing there, and only there.
     let gone: Vec<_> = v
         .checks

@@ -116,7 +116,7 @@ pub struct MagLive {
 fn fields(samples: &[Sample]) -> Vec<Vector3<f64>> {
     samples
         .iter()
-        .filter_map(|s| s.mag)
+        .filter_map(|s| s.mag.get())
         .filter(|m| m.iter().all(|v| v.is_finite()))
         .collect()
 }
@@ -214,13 +214,17 @@ pub fn fit_mag(samples: &[Sample], report: &FreeReport, plan: &Plan) -> Option<M
     let windows = mag::windows::from_still(&report.windows, &report.accel.cal);
     let fit = mag::fit(samples, &windows, &settings(plan));
     let cloud = evenly(samples, CLOUD_POINTS);
-    let raw: Vec<Vector3<f64>> = cloud.iter().filter_map(|s| s.mag).collect();
+    let raw: Vec<Vector3<f64>> = cloud.iter().filter_map(|s| s.mag.get()).collect();
     let (corrected, residual) = match &fit {
         Ok(f) => {
             let t0 = samples.first().map_or(0.0, |s| s.t_s);
             let residual = evenly(samples, TRACE_POINTS)
                 .iter()
-                .filter_map(|s| s.mag.map(|m| [s.t_s - t0, f.apply(&m).norm() - f.field_ut]))
+                .filter_map(|s| {
+                    s.mag
+                        .get()
+                        .map(|m| [s.t_s - t0, f.apply(&m).norm() - f.field_ut])
+                })
                 .collect();
             (raw.iter().map(|x| f.apply(x)).collect(), residual)
         }
@@ -237,6 +241,7 @@ pub fn fit_mag(samples: &[Sample], report: &FreeReport, plan: &Plan) -> Option<M
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::calib::core::samples::Mag;
     use crate::calib::free::sim::{simulate_free, FreeSim};
     use crate::calib::free::still::still_windows;
     use crate::calib::sim::Truth;
@@ -277,7 +282,13 @@ mod tests {
         let gaps = part.figures.map_or(100.0, |f| f.gaps_pct);
         assert!(gaps > f.gaps_pct + 10.0, "{gaps} vs {}", f.gaps_pct);
         // No field: nothing to say.
-        let bare: Vec<Sample> = samples.iter().map(|s| Sample { mag: None, ..*s }).collect();
+        let bare: Vec<Sample> = samples
+            .iter()
+            .map(|s| Sample {
+                mag: Mag::NONE,
+                ..*s
+            })
+            .collect();
         assert!(live(&bare, &plan).is_none());
     }
 

@@ -69,11 +69,11 @@ pub fn chamber_reading(samples: &[Sample]) -> Option<(f64, f64)> {
         .last()?;
     let dt = last.t_s - from.t_s;
     let rate = if dt > 1.0 {
-        (last.temp_c - from.temp_c) / dt * 60.0
+        f64::from(last.temp_c - from.temp_c) / dt * 60.0
     } else {
         0.0
     };
-    Some((last.temp_c, rate))
+    Some((f64::from(last.temp_c), rate))
 }
 
 /// The plan page's total for a chamber plan: the plan is held at every plateau.

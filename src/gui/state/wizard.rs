@@ -357,6 +357,7 @@ fn move_to(step: Step, s: &Session, action: &Action) -> Transition {
 
 #[cfg(test)]
 mod tests {
+    use crate::calib::core::samples::Mag;
     /// The step alone of [`super::next`]: most tests ask only where the wizard goes.
     fn next(step: Step, s: &Session, action: &Action) -> Step {
         super::next(step, s, action).to
@@ -394,8 +395,8 @@ mod tests {
                 t_s: t0 + k as f64 * 0.005,
                 accel: g,
                 gyro: w,
-                temp_c: f64::NAN,
-                mag: None,
+                temp_c: f32::NAN,
+                mag: Mag::NONE,
             })
             .collect();
         s.samples.extend(new);

@@ -255,7 +255,7 @@ fn held_out_at_0_and_50_c_is_corrected(cal: &std::path::Path, dir: &std::path::P
         let n = part.len() as f64;
         let a = part.iter().map(|x| x.accel).sum::<Vector3<f64>>() / n;
         let w = part.iter().map(|x| x.gyro).sum::<Vector3<f64>>() / n;
-        let temp = part.iter().map(|x| x.temp_c).sum::<f64>() / n;
+        let temp = part.iter().map(|x| f64::from(x.temp_c)).sum::<f64>() / n;
         match s.kind {
             SegmentKind::Pose { pose } => {
                 let e = a.dot(&pose.unit()) - g;

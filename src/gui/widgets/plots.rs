@@ -531,6 +531,7 @@ pub fn spectrum(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::calib::core::samples::Mag;
     use nalgebra::Vector3;
 
     fn at(t: f64, y: f64) -> Sample {
@@ -538,8 +539,8 @@ mod tests {
             t_s: t,
             accel: Vector3::new(y, 0.0, 0.0),
             gyro: Vector3::zeros(),
-            temp_c: f64::NAN,
-            mag: None,
+            temp_c: f32::NAN,
+            mag: Mag::NONE,
         }
     }
 

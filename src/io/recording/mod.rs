@@ -618,8 +618,10 @@ fn read_rows<R: BufRead>(
                     t_s,
                     accel: Vector3::new(fields[0], fields[1], fields[2]),
                     gyro: Vector3::new(fields[3], fields[4], fields[5]),
-                    temp_c: fields[7],
-                    mag: crate::io::magcols::mag_of(&fields[9..12]),
+                    temp_c: fields[7] as f32,
+                    mag: crate::calib::core::samples::Mag::from(crate::io::magcols::mag_of(
+                        &fields[9..12],
+                    )),
                 });
                 if let Some(t) = &mut rec.table_dps {
                     t.push(fields[8]);
@@ -767,23 +769,30 @@ impl<W: Write> CsvWriter<W> {
             }
             self.line.extend_from_slice(fmt.format(*v).as_bytes());
         }
-        let optional = |line: &mut Vec<u8>, fmt: &mut ryu::Buffer, v: f64| {
+        // The temperature and the field are single precision in a sample: written as such,
+        // they read back to the same value in fewer digits.
+        fn optional<F: ryu::Float + Copy>(
+            line: &mut Vec<u8>,
+            fmt: &mut ryu::Buffer,
+            v: F,
+            finite: bool,
+        ) {
             line.push(b',');
-            if v.is_finite() {
+            if finite {
                 line.extend_from_slice(fmt.format(v).as_bytes());
             }
-        };
+        }
         if self.temperature {
-            optional(&mut self.line, &mut fmt, s.temp_c);
+            optional(&mut self.line, &mut fmt, s.temp_c, s.temp_c.is_finite());
         }
         if self.mag {
-            let m = s.mag.unwrap_or(Vector3::repeat(f64::NAN));
+            let m = s.mag.axes().unwrap_or([f32::NAN; 3]);
             m.iter()
-                .for_each(|v| optional(&mut self.line, &mut fmt, *v));
+                .for_each(|v| optional(&mut self.line, &mut fmt, *v, v.is_finite()));
         }
         // The last column: the device's clock, or the table's rate (never both).
         if self.device_time || self.table {
-            optional(&mut self.line, &mut fmt, device_t_s);
+            optional(&mut self.line, &mut fmt, device_t_s, device_t_s.is_finite());
         }
         self.line.push(b'\n');
         self.out.write_all(&self.line)

@@ -84,21 +84,27 @@ pub(super) fn read(
         drop((job_rx, done_tx));
         // Only the parsers give buffers back: one that stops cannot leave the reader waiting.
         drop(pool_tx);
-        let sent = feed(&mut src, block, &pool_rx, &job_tx, || {
-            while let Ok((i, chunk)) = done_rx.try_recv() {
-                joined.add(i, chunk);
-            }
+        // The read and the hash on a thread of their own: on this one they waited for each
+        // join, and the parsers for them (the hash is a third of the read's work).
+        let src = &mut src;
+        let reader = scope.spawn(move || {
+            let sent = feed(src, block, &pool_rx, &job_tx);
+            drop(job_tx);
+            sent
         });
-        drop(job_tx);
         // Every parsed block, in whatever order they finish; a closed channel before the last
         // one is a parser that panicked.
-        let mut panicked = false;
         for (i, chunk) in done_rx.iter() {
             joined.add(i, chunk);
         }
+        let mut panicked = false;
         for p in parsers {
             panicked |= p.join().is_err();
         }
+        let sent = match reader.join() {
+            Ok(sent) => sent,
+            Err(_) => Err(std::io::Error::other("the reading thread panicked")),
+        };
         match sent {
             Ok(n) if !panicked && joined.next == n => Ok(()),
             Ok(_) => Err(RecordingError::Io(std::io::Error::other(
@@ -113,8 +119,8 @@ pub(super) fn read(
     finish(rec)
 }
 
-/// Read `src` to its end in blocks of whole lines, sending each to the parsers (`between` runs
-/// after each send, to join what is parsed meanwhile): the number of jobs sent.
+/// Read `src` to its end in blocks of whole lines, sending each to the parsers: the number of
+/// jobs sent.
 ///
 /// A buffer's length is the part of it ever written (zeroed once, when it first grows that
 /// far): zeroing every block before reading into it was a fiftieth of the fit.
@@ -123,7 +129,6 @@ fn feed(
     block: usize,
     pool: &crossbeam_channel::Receiver<Vec<u8>>,
     jobs: &crossbeam_channel::Sender<(usize, Job)>,
-    mut between: impl FnMut(),
 ) -> std::io::Result<usize> {
     let stopped = || std::io::Error::other("the parsing threads stopped");
     let mut carry: Vec<u8> = Vec::new();
@@ -173,7 +178,6 @@ fn feed(
         };
         jobs.send((sent, job)).map_err(|_| stopped())?;
         sent += 1;
-        between();
         if eof && carry.is_empty() {
             break;
         }
@@ -262,8 +266,10 @@ fn parse_block(block: &[u8], cols: &Columns, period: f64) -> Chunk {
                     },
                     accel: Vector3::new(fields[0], fields[1], fields[2]),
                     gyro: Vector3::new(fields[3], fields[4], fields[5]),
-                    temp_c: fields[7],
-                    mag: crate::io::magcols::mag_of(&fields[9..12]),
+                    temp_c: fields[7] as f32,
+                    mag: crate::calib::core::samples::Mag::from(crate::io::magcols::mag_of(
+                        &fields[9..12],
+                    )),
                 });
                 if let Some(t) = &mut rec.table_dps {
                     t.push(fields[8]);
@@ -340,14 +346,14 @@ fn join(rec: &mut Recording, chunk: Recording, line_off: usize, period: f64, unt
         .iter()
         .map(|&(k, l)| (k + k_off, l + line_off))
         .collect();
-    rec.samples
-        .extend(chunk.samples.into_iter().enumerate().map(|(k, mut s)| {
-            if untimed {
-                // As one pass numbers them: the global index times the period.
-                s.t_s = (k + k_off) as f64 * period;
-            }
-            s
-        }));
+    let mut samples = chunk.samples;
+    if untimed {
+        // As one pass numbers them: the global index times the period.
+        for (k, s) in samples.iter_mut().enumerate() {
+            s.t_s = (k + k_off) as f64 * period;
+        }
+    }
+    rec.samples.append(&mut samples);
     if let (Some(all), Some(part)) = (&mut rec.table_dps, chunk.table_dps) {
         all.extend(part);
     }

@@ -64,7 +64,14 @@ fn a_file_read_in_parallel_chunks_equals_one_pass() {
             assert_eq!(many.samples.len(), one.samples.len(), "{parts} parts");
             let bits = |s: &Sample| {
                 [
-                    s.t_s, s.accel.x, s.accel.y, s.accel.z, s.gyro.x, s.gyro.y, s.gyro.z, s.temp_c,
+                    s.t_s,
+                    s.accel.x,
+                    s.accel.y,
+                    s.accel.z,
+                    s.gyro.x,
+                    s.gyro.y,
+                    s.gyro.z,
+                    f64::from(s.temp_c),
                 ]
                 .map(f64::to_bits)
             };
@@ -82,6 +89,7 @@ fn a_file_read_in_parallel_chunks_equals_one_pass() {
 }
 
 use super::*;
+use crate::calib::core::samples::Mag;
 
 #[test]
 fn reads_any_column_order_and_skips_bad_lines() {
@@ -182,7 +190,7 @@ fn writes_and_reads_back_exactly() {
         accel: Vector3::new(9.80665, -1e-17, 0.1 + 0.2),
         gyro: Vector3::new(-3.0e-5, 1.0 / 3.0, 5.0),
         temp_c: 25.125,
-        mag: None,
+        mag: Mag::NONE,
     };
     let mut w = CsvWriter::new(Vec::new(), true).unwrap();
     w.write(&s).unwrap();
@@ -199,8 +207,8 @@ fn live_recordings_with_empty_optional_fields_read_back() {
         t_s: 1.0,
         accel: Vector3::new(1.0, 2.0, 3.0),
         gyro: Vector3::zeros(),
-        temp_c: f64::NAN,
-        mag: None,
+        temp_c: f32::NAN,
+        mag: Mag::NONE,
     };
     w.write_with_device_time(&s, f64::NAN).unwrap();
     w.write_with_device_time(&Sample { temp_c: 20.5, ..s }, 123.25)
