@@ -6,7 +6,7 @@ use crate::calib::core::model::Triad;
 use crate::calib::core::samples::duration_s;
 use crate::calib::core::samples::Sample;
 use crate::calib::estimate::fit::{fit_with, FitError, FitSettings, Join};
-use crate::calib::estimate::uncertainty::{HoldCurve, HoldCurves};
+use crate::calib::estimate::uncertainty::HoldCurves;
 use crate::calib::noise::{characterise, ChannelNoise};
 use crate::calib::plan::coverage::Coverage;
 use crate::calib::plan::detect::detect;
@@ -291,19 +291,10 @@ fn read_noise(path: &Path) -> Result<NoiseFile, Failure> {
         .map_err(|e| Failure::error(format!("--noise {}: {e}", path.display())))
 }
 
-/// The noise block of the calibration file: the noise file's, or else that of the session's
-/// longest still hold when it is at least ten times the median segment (the same hold the fit
-/// then reads the segment means' noise from, whose curves `known` holds).
-fn noise_block(
-    samples: &[Sample],
-    rate: f64,
-    segments: &[Segment],
-    noise: Option<&NoiseFile>,
-    known: &[HoldCurve],
-) -> Option<NoiseBlock> {
-    if let Some(n) = noise {
-        return Some(NoiseBlock::of_file(n));
-    }
+/// The session hold the calibration file's noise block is read from: its longest still
+/// hold, when it is at least ten times the median segment (the fit reads the segment means'
+/// noise from the same hold when it is the longest of a triad's).
+fn noise_hold(segments: &[Segment]) -> Option<(usize, &Segment)> {
     let mut lens: Vec<usize> = segments.iter().map(|s| s.len()).collect();
     lens.sort_unstable();
     let median = *lens.get(lens.len() / 2)?;
@@ -312,17 +303,24 @@ fn noise_block(
         .enumerate()
         .filter(|(_, s)| s.kind.is_pose())
         .max_by_key(|(_, s)| s.len())?;
-    if hold.len() < 10 * median.max(1) {
-        return None;
+    (hold.len() >= 10 * median.max(1)).then_some((k, hold))
+}
+
+/// The noise block of the calibration file: the noise file's, or else that of the
+/// [`noise_hold`], from its curves in `holds` (computed there if the fit did not read them).
+fn noise_block(
+    samples: &[Sample],
+    rate: f64,
+    segments: &[Segment],
+    noise: Option<&NoiseFile>,
+    holds: &HoldCurves,
+) -> Option<NoiseBlock> {
+    if let Some(n) = noise {
+        return Some(NoiseBlock::of_file(n));
     }
+    let (k, hold) = noise_hold(segments)?;
     let triad = |t: Triad| -> Option<TriadNoise> {
-        let curves = match known
-            .iter()
-            .find(|c| c.triad == t && (c.start, c.end) == (hold.start, hold.end))
-        {
-            Some(c) => c.axes.clone()?,
-            None => HoldCurves::default().get(samples, rate, t, (hold.start, hold.end))?,
-        };
+        let curves = holds.get(samples, rate, t, (hold.start, hold.end))?;
         let figures: Vec<ChannelNoise> = curves
             .iter()
             .map(|c| characterise(c).ok())
@@ -330,13 +328,7 @@ fn noise_block(
         let figures: [ChannelNoise; 3] = figures.try_into().ok()?;
         Some(TriadNoise::new(&curves, &figures))
     };
-    // A curve the fit did not read (a hold it did not use) is computed here, the two triads
-    // on both cores: each is a pass over the whole hold per cluster time.
-    let (accelerometer, gyroscope) = std::thread::scope(|scope| {
-        let acc = scope.spawn(|| triad(Triad::Accelerometer));
-        let gyr = triad(Triad::Gyroscope);
-        (acc.join().ok().flatten(), gyr)
-    });
+    let (accelerometer, gyroscope) = (triad(Triad::Accelerometer), triad(Triad::Gyroscope));
     Some(NoiseBlock {
         source: format!(
             "session hold: segment {} ({}, {:.0} s)",
@@ -384,19 +376,25 @@ pub fn fit_and_write_with(
         nominal_axes: job.hand_turns,
         ..Default::default()
     };
-    let report =
-        fit_with(samples, rate, segments, plan, &settings, &Threads).map_err(|e| match e {
-            FitError::Refused(_) => Failure::refused(format!(
-                "{e}\n(plan '{}': {} segment(s) found{})",
-                plan.name,
-                segments.len(),
-                if job.allow_partial {
-                    ""
-                } else {
-                    "; --allow-partial accepts poses on one side of an axis"
-                }
-            )),
-        })?;
+    let holds = HoldCurves::default();
+    let report = std::thread::scope(|scope| {
+        if noise.is_none() {
+            curves_meanwhile(scope, samples, rate, segments, &holds);
+        }
+        fit_with(samples, rate, segments, plan, &settings, &holds, &Threads)
+    })
+    .map_err(|e| match e {
+        FitError::Refused(_) => Failure::refused(format!(
+            "{e}\n(plan '{}': {} segment(s) found{})",
+            plan.name,
+            segments.len(),
+            if job.allow_partial {
+                ""
+            } else {
+                "; --allow-partial accepts poses on one side of an axis"
+            }
+        )),
+    })?;
     let _ = writeln!(out);
     let _ = writeln!(out, "{}", table::report(&report));
     let rejections = report.rejections();
@@ -415,7 +413,7 @@ pub fn fit_and_write_with(
         metadata.recording_sha256 = pending.join().ok().flatten();
     }
     let mut file = CalibrationFile::new(&report, plan, job.method, rate, samples, metadata);
-    file.noise = noise_block(samples, rate, segments, noise, &report.hold_curves);
+    file.noise = noise_block(samples, rate, segments, noise, &holds);
     if let Some(d) = &job.dynamic {
         file.attach_dynamic(d);
     }
@@ -470,6 +468,31 @@ fn imucal_plan() -> Plan {
     plan
 }
 
+/// The noise hold's Allan curves, both triads, on a thread of their own while the fit runs:
+/// the fit reads one or both of them (and waits for a curve under way rather than computing
+/// it twice), the noise block the rest. Each is a pass over the hold per cluster time, and the
+/// fit keeps the other core busy only while RLS runs. If no thread can be started, the fit
+/// and the noise block compute them as they need them.
+fn curves_meanwhile<'s>(
+    scope: &'s std::thread::Scope<'s, '_>,
+    samples: &'s [Sample],
+    rate: f64,
+    segments: &'s [Segment],
+    holds: &'s HoldCurves,
+) {
+    let Some((_, hold)) = noise_hold(segments) else {
+        return;
+    };
+    let span = (hold.start, hold.end);
+    let _ = std::thread::Builder::new()
+        .name("memscal-allan".into())
+        .spawn_scoped(scope, move || {
+            for t in [Triad::Gyroscope, Triad::Accelerometer] {
+                holds.get(samples, rate, t, span);
+            }
+        });
+}
+
 /// The fit's RLS on a thread of its own beside LS and FT, so that both cores work on a large
 /// session (the rest of `fit` is one thread). A thread that cannot be started leaves the work
 /// to this one.
@@ -498,5 +521,51 @@ impl Join for Threads {
                 .expect("the side half ran on one thread or the other");
             (a, b)
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::calib::estimate::fit::fit;
+    use crate::calib::sim::{simulate_plan, SimConfig, Truth};
+
+    #[test]
+    fn the_fit_on_its_threads_is_the_fit_in_turn_bit_for_bit() {
+        let plan = Plan::seed();
+        let rate = 50.0;
+        let config = SimConfig {
+            rate_hz: rate,
+            ..SimConfig::default()
+        };
+        let samples = simulate_plan(&plan, &config, Truth::random(7), 7, None);
+        let segments = detect(&samples, rate, &plan).segments;
+        assert!(segments.len() >= 20, "{} segments", segments.len());
+        let settings = FitSettings::default();
+        let alone = fit(&samples, rate, &segments, &plan, &settings).unwrap();
+        let holds = HoldCurves::default();
+        let threaded = std::thread::scope(|scope| {
+            curves_meanwhile(scope, &samples, rate, &segments, &holds);
+            fit_with(
+                &samples, rate, &segments, &plan, &settings, &holds, &Threads,
+            )
+        })
+        .unwrap();
+        // Every number of both triads' results, to the last bit (Debug prints f64 exactly).
+        assert_eq!(
+            format!("{:?}", alone.accel),
+            format!("{:?}", threaded.accel)
+        );
+        assert_eq!(format!("{:?}", alone.gyro), format!("{:?}", threaded.gyro));
+        assert_eq!(alone.handedness, threaded.handedness);
+        assert_eq!(alone.warnings, threaded.warnings);
+        // The noise block from the curves computed beside the fit is the one computed after.
+        let after = noise_block(&samples, rate, &segments, None, &HoldCurves::default());
+        let beside = noise_block(&samples, rate, &segments, None, &holds);
+        assert!(
+            after.is_some(),
+            "the seed plan's 600 s hold gives a noise block"
+        );
+        assert_eq!(after, beside);
     }
 }

@@ -476,11 +476,13 @@ pub fn fit(
     plan: &Plan,
     settings: &FitSettings,
 ) -> Result<FitReport, FitError> {
-    fit_with(samples, rate_hz, segments, plan, settings, &InTurn)
+    let holds = crate::calib::estimate::uncertainty::HoldCurves::default();
+    fit_with(samples, rate_hz, segments, plan, settings, &holds, &InTurn)
 }
 
 /// [`fit`] with RLS run through `join` beside LS and FT (the same result either way: the
-/// halves share nothing but their inputs). RLS is a pass over every sample of the
+/// halves share nothing but their inputs), reading the long holds' Allan curves from `holds`
+/// (those not there yet are computed into it). RLS is a pass over every sample of the
 /// segments, a third of a large session's fit.
 pub fn fit_with(
     samples: &[Sample],
@@ -488,7 +490,8 @@ pub fn fit_with(
     segments: &[Segment],
     plan: &Plan,
     settings: &FitSettings,
-    join: &impl Join,
+    holds: &crate::calib::estimate::uncertainty::HoldCurves,
+    join: &(impl Join + Sync),
 ) -> Result<FitReport, FitError> {
     let (mut warnings, handedness, table) = checks(samples, rate_hz, segments, plan, settings)?;
     let has_rates = segments.iter().any(|s| !s.kind.is_pose());
@@ -497,7 +500,6 @@ pub fn fit_with(
     } else {
         ModelScope::OffsetOnly
     };
-    let holds = crate::calib::estimate::uncertainty::HoldCurves::default();
     let acc = Prepared::new(
         &table,
         segments,
@@ -509,7 +511,7 @@ pub fn fit_with(
     // Read before the gyroscope's references are set: the plain fit of the poses is enough to
     // point each mounting's axis (the full fit's 1σ are added to the gyroscope's below).
     let mountings = (gyro_scope == ModelScope::Full && !settings.nominal_axes)
-        .then(|| read_mountings(samples, rate_hz, segments, plan, settings, &acc, &holds))
+        .then(|| read_mountings(samples, rate_hz, segments, plan, settings, &acc, holds))
         .flatten();
     if let Some(m) = &mountings {
         warnings.extend(m.warnings.iter().cloned());
@@ -528,10 +530,18 @@ pub fn fit_with(
         rate_hz,
         plan,
         settings,
-        holds: &holds,
+        holds,
     };
+    // Each triad's filter is a pass of its own, the two side by side: the same results as one
+    // pass for both (the filters share nothing), in half the time where cores are free.
     let (filters, fits) = join.join(
-        || rls::run_many(samples, &jobs, &settings.rls),
+        || {
+            let (acc, gyr) = join.join(
+                || rls::run_many(samples, &jobs[..1], &settings.rls),
+                || rls::run_many(samples, &jobs[1..], &settings.rls),
+            );
+            acc.into_iter().chain(gyr).collect::<Vec<_>>()
+        },
         || -> Result<_, FitError> {
             let accel = fit_triad(&cx, acc, None)?;
             let shared = mountings.as_ref().map(|m| {
@@ -563,7 +573,7 @@ pub fn fit_with(
         segments: segments.to_vec(),
         warnings,
         handedness,
-        hold_curves: holds.into_curves(),
+        hold_curves: holds.curves(),
     })
 }
 

@@ -58,17 +58,22 @@ pub(super) fn read(
     }
     let (job_tx, job_rx) = crossbeam_channel::bounded::<(usize, Job)>(threads);
     let (done_tx, done_rx) = crossbeam_channel::unbounded::<(usize, Chunk)>();
-    let mut joined = Joined::new(&cols, header_lines, period, size);
+    // A block's sample vector, once joined, goes back to the parsers: a fresh one per block
+    // was faulted in page by page (a tenth of the parsers' time).
+    let (spare_tx, spare_rx) = crossbeam_channel::unbounded::<Vec<Sample>>();
+    let mut joined = Joined::new(&cols, header_lines, period, size, spare_tx);
     let outcome = std::thread::scope(|scope| {
         let parsers: Vec<_> = (0..threads)
             .map(|_| {
                 let (jobs, done, pool) = (job_rx.clone(), done_tx.clone(), pool_tx.clone());
+                let spare = spare_rx.clone();
                 let cols = &cols;
                 scope.spawn(move || {
                     for (i, job) in jobs {
                         let chunk = match job {
                             Job::Lines(buf, len) => {
-                                let chunk = parse_block(&buf[..len], cols, period);
+                                let into = spare.try_recv().unwrap_or_default();
+                                let chunk = parse_block(&buf[..len], cols, period, into);
                                 let _ = pool.send(buf);
                                 chunk
                             }
@@ -232,11 +237,14 @@ fn skip_long_line(
 }
 
 /// The rows of a block of whole lines (the last one may lack its newline at the file's end).
-fn parse_block(block: &[u8], cols: &Columns, period: f64) -> Chunk {
+/// The rows go into `into` (emptied, its room kept).
+fn parse_block(block: &[u8], cols: &Columns, period: f64, mut into: Vec<Sample>) -> Chunk {
     let mut rec = empty_like(cols);
+    into.clear();
     // Room for the block's samples at 100 bytes a line: a vector doubled from nothing was
     // copied a dozen times per block.
-    rec.samples.reserve(block.len() / 100);
+    into.reserve(block.len() / 100);
+    rec.samples = into;
     let mut fields = [0.0f64; 12];
     let mut from = 0;
     let mut line_no = 0;
@@ -299,10 +307,18 @@ struct Joined {
     line_off: usize,
     period: f64,
     untimed: bool,
+    /// Where a joined block's emptied sample vector goes back to the parsers.
+    spare: crossbeam_channel::Sender<Vec<Sample>>,
 }
 
 impl Joined {
-    fn new(cols: &Columns, header_lines: usize, period: f64, size: u64) -> Joined {
+    fn new(
+        cols: &Columns,
+        header_lines: usize,
+        period: f64,
+        size: u64,
+        spare: crossbeam_channel::Sender<Vec<Sample>>,
+    ) -> Joined {
         let mut rec = empty_like(cols);
         // Room for the samples a file of this size holds at 100 bytes a line (the simulator's
         // lines are 120–130): untouched room costs address space, not memory, and the vector
@@ -316,6 +332,7 @@ impl Joined {
             line_off: header_lines,
             period,
             untimed: cols.time.is_none(),
+            spare,
         }
     }
 
@@ -323,13 +340,15 @@ impl Joined {
         self.waiting.insert(i, chunk);
         while let Some(chunk) = self.waiting.remove(&self.next) {
             let lines = chunk.lines;
-            join(
+            let emptied = join(
                 &mut self.rec,
                 chunk.rec,
                 self.line_off,
                 self.period,
                 self.untimed,
             );
+            // None left to take it once the parsers are done: it is then simply dropped.
+            let _ = self.spare.send(emptied);
             self.line_off += lines;
             self.next += 1;
         }
@@ -337,8 +356,15 @@ impl Joined {
 }
 
 /// Append a block read on its own: its samples, skips and line anchors shifted by what came
-/// before (`line_off` lines, `rec.samples.len()` samples).
-fn join(rec: &mut Recording, chunk: Recording, line_off: usize, period: f64, untimed: bool) {
+/// before (`line_off` lines, `rec.samples.len()` samples). The block's sample vector comes
+/// back empty, its room kept for another block.
+fn join(
+    rec: &mut Recording,
+    chunk: Recording,
+    line_off: usize,
+    period: f64,
+    untimed: bool,
+) -> Vec<Sample> {
     let k_off = rec.samples.len();
     let line_of_first = chunk.line_of(0) + line_off;
     let anchors: Vec<(usize, usize)> = chunk
@@ -372,4 +398,5 @@ fn join(rec: &mut Recording, chunk: Recording, line_off: usize, period: f64, unt
         }
     }
     rec.skipped += chunk.skipped;
+    samples
 }

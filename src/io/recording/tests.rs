@@ -201,6 +201,38 @@ fn writes_and_reads_back_exactly() {
 }
 
 #[test]
+fn the_temperature_and_the_field_read_back_exactly_in_their_own_digits() {
+    // Values no f32 holds exactly: each is written as the shortest decimal of its f32, not
+    // of the f64 it widens to (23.45, not 23.450000762939453), and reads back to it.
+    let s = Sample {
+        t_s: 0.01,
+        accel: Vector3::new(0.0, 0.0, 9.80665),
+        gyro: Vector3::zeros(),
+        temp_c: 36.6,
+        mag: Mag::new(Vector3::new(23.45, -0.1, 1e-3)),
+    };
+    let mut w = CsvWriter::with_mag(Vec::new(), true).unwrap();
+    w.write(&s).unwrap();
+    let bytes = w.into_inner();
+    let text = String::from_utf8(bytes.clone()).unwrap();
+    let row = text.lines().nth(1).unwrap();
+    assert!(row.ends_with(",36.6,23.45,-0.1,0.001"), "{row}");
+    let rec = read_csv(&bytes[..], None).unwrap();
+    assert_eq!(rec.samples, vec![s]);
+    assert_eq!(rec.samples[0].temp_c, 36.6f32);
+    let m = rec.samples[0].mag.get().unwrap();
+    assert!((m - Vector3::new(23.45, -0.1, 1e-3)).amax() < 1e-6, "{m}");
+}
+
+#[test]
+fn a_field_with_a_missing_axis_is_no_field() {
+    assert!(Mag::new(Vector3::new(1.0, f64::NAN, 2.0)).is_none());
+    assert!(Mag::from(None).is_none());
+    assert_eq!(Mag::NONE, Mag::from(None));
+    assert_ne!(Mag::NONE, Mag::new(Vector3::zeros()));
+}
+
+#[test]
 fn live_recordings_with_empty_optional_fields_read_back() {
     let mut w = CsvWriter::with_device_time(Vec::new(), true).unwrap();
     let s = Sample {
