@@ -118,7 +118,8 @@ pub fn windows_of(segments: &[Segment]) -> Vec<Window> {
 
 /// Check every move between consecutive `windows` (in any order) of `samples`.
 pub fn check(samples: &[Sample], windows: &[Window], rate_hz: f64) -> Handedness {
-    let offset = still_gyro_offset(samples, windows);
+    let sums = Sums::of(samples, windows);
+    let offset = sums.still_gyro_offset(windows);
     let mut order: Vec<usize> = (0..windows.len())
         .filter(|&i| windows[i].start < windows[i].end && windows[i].end <= samples.len())
         .collect();
@@ -133,7 +134,8 @@ pub fn check(samples: &[Sample], windows: &[Window], rate_hz: f64) -> Handedness
         if gap_s > MAX_MOVE_S {
             continue;
         }
-        let Some(m) = check_move(samples, a, b, &offset, rate_hz) else {
+        let ends = (sums.direction(w[0]), sums.direction(w[1]));
+        let Some(m) = check_move(samples, (a, b), ends, &offset, rate_hz) else {
             continue;
         };
         for k in 0..3 {
@@ -151,28 +153,53 @@ pub fn check(samples: &[Sample], windows: &[Window], rate_hz: f64) -> Handedness
     out
 }
 
-/// The gyroscope's reading while the unit lies still (the static poses), as its offset for the
-/// integration; zero when there are none (an error of a few °/s over a move of a few seconds
-/// is a few degrees, far below a reversed axis's tens).
-fn still_gyro_offset(samples: &[Sample], windows: &[Window]) -> Vector3<f64> {
-    let (sum, n) = windows
-        .iter()
-        .filter(|w| w.still && w.end <= samples.len())
-        .flat_map(|w| &samples[w.start..w.end])
-        .fold((Vector3::zeros(), 0usize), |(acc, n), s| {
-            (acc + s.gyro, n + 1)
-        });
-    if n == 0 {
-        Vector3::zeros()
-    } else {
-        sum / n as f64
-    }
+/// Each window's sums of the accelerometer's and the gyroscope's readings, from one pass over
+/// it: the moves' end directions and the still offset read them (three passes over every
+/// still sample before, a tenth of a long session's checks).
+struct Sums {
+    /// Per window: Σ accel, Σ gyro, count (zero for a window outside the samples).
+    of: Vec<(Vector3<f64>, Vector3<f64>, usize)>,
 }
 
-fn mean_direction(samples: &[Sample]) -> Option<Vector3<f64>> {
-    let sum: Vector3<f64> = samples.iter().map(|s| s.accel).sum();
-    let n = sum.norm();
-    (n.is_finite() && n > 0.0).then(|| sum / n)
+impl Sums {
+    fn of(samples: &[Sample], windows: &[Window]) -> Sums {
+        let of = windows
+            .iter()
+            .map(|w| match samples.get(w.start..w.end) {
+                Some(part) => part.iter().fold(
+                    (Vector3::zeros(), Vector3::zeros(), 0usize),
+                    |(a, g, n), s| (a + s.accel, g + s.gyro, n + 1),
+                ),
+                None => (Vector3::zeros(), Vector3::zeros(), 0),
+            })
+            .collect();
+        Sums { of }
+    }
+
+    /// The gyroscope's reading while the unit lies still (the static poses), as its offset for
+    /// the integration; zero when there are none (an error of a few °/s over a move of a few
+    /// seconds is a few degrees, far below a reversed axis's tens).
+    fn still_gyro_offset(&self, windows: &[Window]) -> Vector3<f64> {
+        let (sum, n) = windows
+            .iter()
+            .zip(&self.of)
+            .filter(|(w, _)| w.still)
+            .fold((Vector3::zeros(), 0usize), |(acc, n), (_, (_, g, k))| {
+                (acc + g, n + k)
+            });
+        if n == 0 {
+            Vector3::zeros()
+        } else {
+            sum / n as f64
+        }
+    }
+
+    /// Gravity's direction over window `k`: its mean specific force, normalised.
+    fn direction(&self, k: usize) -> Option<Vector3<f64>> {
+        let sum = self.of.get(k)?.0;
+        let n = sum.norm();
+        (n.is_finite() && n > 0.0).then(|| sum / n)
+    }
 }
 
 /// The rotation from the body at the move's end to the body at its start, integrating
@@ -214,15 +241,15 @@ fn errors(
     })
 }
 
+/// The move from window `a` to `b`, whose gravity directions are `ends`.
 fn check_move(
     samples: &[Sample],
-    a: &Window,
-    b: &Window,
+    (a, b): (&Window, &Window),
+    ends: (Option<Vector3<f64>>, Option<Vector3<f64>>),
     offset: &Vector3<f64>,
     rate_hz: f64,
 ) -> Option<MoveCheck> {
-    let before = mean_direction(&samples[a.start..a.end])?;
-    let after = mean_direction(&samples[b.start..b.end])?;
+    let (before, after) = (ends.0?, ends.1?);
     let turned_deg = before.angle(&after).to_degrees();
     if turned_deg < MIN_TURN_DEG {
         return None;
