@@ -522,6 +522,10 @@ impl Join for Threads {
             (a, b)
         })
     }
+
+    fn side_by_side(&self) -> bool {
+        true
+    }
 }
 
 #[cfg(test)]

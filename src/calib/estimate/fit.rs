@@ -449,6 +449,11 @@ pub trait Join {
     /// while `main` runs on this one.
     fn join<A: Send, B>(&self, side: impl FnOnce() -> A + Send, main: impl FnOnce() -> B)
         -> (A, B);
+
+    /// Whether the halves really run side by side: a pass worth splitting in two for that is
+    /// otherwise done whole (one pass over the samples for both RLS filters is quicker than
+    /// two in turn).
+    fn side_by_side(&self) -> bool;
 }
 
 /// The halves one after the other, on the caller's thread.
@@ -463,6 +468,10 @@ impl Join for InTurn {
     ) -> (A, B) {
         let a = side();
         (a, main())
+    }
+
+    fn side_by_side(&self) -> bool {
+        false
     }
 }
 
@@ -532,15 +541,18 @@ pub fn fit_with(
         settings,
         holds,
     };
-    // Each triad's filter is a pass of its own, the two side by side: the same results as one
-    // pass for both (the filters share nothing), in half the time where cores are free.
+    // Side by side, each triad's filter is a pass of its own: the same results as one pass for
+    // both (the filters share nothing), in half the time where cores are free.
     let (filters, fits) = join.join(
-        || {
-            let (acc, gyr) = join.join(
-                || rls::run_many(samples, &jobs[..1], &settings.rls),
-                || rls::run_many(samples, &jobs[1..], &settings.rls),
-            );
-            acc.into_iter().chain(gyr).collect::<Vec<_>>()
+        || match join.side_by_side() {
+            true => {
+                let (acc, gyr) = join.join(
+                    || rls::run_many(samples, &jobs[..1], &settings.rls),
+                    || rls::run_many(samples, &jobs[1..], &settings.rls),
+                );
+                acc.into_iter().chain(gyr).collect::<Vec<_>>()
+            }
+            false => rls::run_many(samples, &jobs, &settings.rls),
         },
         || -> Result<_, FitError> {
             let accel = fit_triad(&cx, acc, None)?;
