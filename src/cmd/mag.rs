@@ -203,10 +203,8 @@ pub fn field_ut(s: &str) -> Result<f64, String> {
     }
 }
 
-/// The magnetometer's checks of `memscal verify` on a capture, when the file has the block and
-/// the capture a field: the norm, and the still windows' dip for an aligned file (the windows
-/// found as a free plan finds them, gravity through the file's accelerometer); spans left out
-/// are said.
+/// The magnetometer's checks of `memscal verify` on a capture ([`crate::io::magverify`]),
+/// the spans left out said as warnings.
 pub fn verify_checks(
     samples: &[Sample],
     file: Option<&CalibrationFile>,
@@ -214,27 +212,10 @@ pub fn verify_checks(
     tol: &crate::calib::verify::Tolerances,
     out: &mut dyn Write,
 ) -> Vec<crate::calib::verify::Check> {
-    let Some(block) = file.and_then(|f| f.magnetometer.as_ref()) else {
+    let Some(file) = file else {
         return Vec::new();
     };
-    let c = mag::verify::MagCorrection {
-        soft_iron: block.soft_iron(),
-        hard_iron: block.hard_iron(),
-        field_ut: block.field_ut,
-        inclination_deg: block.inclination_deg,
-    };
-    let aligned = block.frame == mag::MagFrame::Accelerometer;
-    let rate = crate::calib::core::samples::rate_from_time(samples);
-    let windows = match (aligned, rate, file) {
-        (true, Some(rate), Some(f)) => {
-            let free = plan.free.as_deref().cloned().unwrap_or_default();
-            let ws =
-                crate::calib::free::still::still_windows(samples, rate, &free, &plan.detection);
-            mag::windows::from_still(&ws, &f.accelerometer.calibration())
-        }
-        _ => Vec::new(),
-    };
-    let (checks, said) = mag::verify::checks(samples, &c, &windows, tol);
+    let (checks, said) = crate::io::magverify::checks(samples, file, plan, tol);
     for s in said {
         let _ = writeln!(out, "warning: {s}");
     }

@@ -13,6 +13,7 @@ pub mod livesim;
 pub mod magblock;
 pub mod magcols;
 pub mod magrec;
+pub mod magverify;
 pub mod noisefile;
 pub mod protocol;
 pub mod reader;

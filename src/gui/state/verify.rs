@@ -30,6 +30,9 @@ pub struct VerifyState {
     /// The capture is of the unit's own output, which applies the calibration written into
     /// it: nothing more is applied, and the result is saved apart (`NAME.on-unit.verify.json`).
     pub on_unit: bool,
+    /// The memscal file itself (an imucal file has none): its magnetometer block, when it has
+    /// one, is checked on the capture's field as `memscal verify` checks it.
+    pub file: Option<Box<crate::io::calfile::CalibrationFile>>,
 }
 
 impl VerifyState {
@@ -58,6 +61,7 @@ impl VerifyState {
             saved: None,
             calibration_plan: None,
             on_unit: false,
+            file: loaded.memscal.map(Box::new),
         })
     }
 }

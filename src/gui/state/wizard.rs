@@ -484,6 +484,7 @@ mod tests {
             saved: None,
             calibration_plan: None,
             on_unit: false,
+            file: None,
         });
         assert_eq!(next(Step::Rates, &s, &Action::RatesDone), Step::Verify);
         s.plan.gyroscope = None;

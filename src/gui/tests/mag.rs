@@ -192,4 +192,58 @@ fn the_magnetometer_fills_its_sphere_passes_and_exports_the_truth() {
     let mag = refit.mag.expect("a magnetometer").fit.expect("its fit");
     let d = (mag.soft_iron - matrix(&cal["magnetometer"]["soft_iron"])).amax();
     assert!(d < 1e-9, "refit of the exported recording off by {d:.2e}");
+    verify_six_poses_checks_the_field(&mut h, &exported[0]);
+}
+
+/// The Verify step on six poses of the same simulated unit checks the file's magnetometer
+/// block on the capture's field, as `memscal verify` does: its norm (and, the block aligned to
+/// the accelerometer, its dip) within tolerance, written with the other checks.
+fn verify_six_poses_checks_the_field(h: &mut Harness<'static, App>, calibration: &str) {
+    use crate::calib::verify::CheckKind;
+    // The technician checks the hand-held calibration on the six-pose fixture: the plan is
+    // the fixture's (as chosen on the Plan page), the calibration the file just written.
+    h.state_mut()
+        .session
+        .restart_capture(crate::calib::plan::Plan::quick());
+    h.step();
+    h.state_mut()
+        .apply(crate::gui::state::wizard::Action::StartVerify {
+            calibration: calibration.to_string(),
+            tolerance: String::new(),
+            poses_only: true,
+        });
+    h.step();
+    assert_eq!(
+        h.state().step(),
+        Step::Poses,
+        "{:?}",
+        h.state().session.error
+    );
+    crate::gui::tests::capture_poses(h, &crate::calib::core::axis::SignedAxis::ALL);
+    click(h, "Next: verification");
+    assert_eq!(h.state().step(), Step::Verify);
+    let v = h.state().session.verify.as_ref().expect("a verification");
+    let result = v.result.clone().expect("its result");
+    let field: Vec<_> = result
+        .checks
+        .iter()
+        .filter(|c| matches!(c.kind, CheckKind::MagNormRms | CheckKind::MagDipRms))
+        .collect();
+    assert!(
+        field
+            .iter()
+            .any(|c| matches!(c.kind, CheckKind::MagNormRms)),
+        "no magnetometer check in {:#?}",
+        result.checks
+    );
+    assert!(field.iter().all(|c| c.pass), "{field:#?}");
+    assert!(result.passed(), "{:#?}", result.failures());
+    let saved: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(v.saved_to()).expect("the verification file"),
+    )
+    .expect("its JSON");
+    assert_eq!(
+        saved["checks"].as_array().map(|c| c.len()),
+        Some(result.checks.len())
+    );
 }

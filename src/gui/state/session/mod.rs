@@ -914,6 +914,7 @@ mod tests {
             saved: None,
             calibration_plan: None,
             on_unit: false,
+            file: None,
         });
         // A verification is one whatever the plan: its capture leads to Verify.
         assert_eq!(s.mode(), Mode::Verification);

@@ -3,6 +3,7 @@
 use crate::calib::verify::verify;
 use crate::gui::state::errors::SaveError;
 use crate::gui::state::session::Session;
+use crate::io::magverify;
 use crate::io::report::verification::{self};
 
 impl Session {
@@ -10,7 +11,15 @@ impl Session {
     pub fn finish_verify(&mut self) {
         let (samples, segments, plan) = (&self.samples, &self.tracker.captured, &self.plan);
         let Some(v) = &mut self.verify else { return };
-        let result = verify(samples, segments, plan, &v.correction, &v.tolerances);
+        let mut result = verify(samples, segments, plan, &v.correction, &v.tolerances);
+        // The magnetometer's block, as `memscal verify` checks it; not on the unit's own output,
+        // whose field the unit may already correct (checking it again would correct it twice).
+        let mut said = Vec::new();
+        if let (Some(file), false) = (&v.file, v.on_unit) {
+            let (checks, left_out) = magverify::checks(samples, file, plan, &v.tolerances);
+            result.checks.extend(checks);
+            said = left_out;
+        }
         let path = v.saved_to();
         let text = verification::to_json(&result, &v.binding);
         let saved = crate::io::files::write_bytes(&path, text.as_bytes())
@@ -34,6 +43,9 @@ impl Session {
         };
         v.result = Some(result);
         v.saved = Some(saved);
+        for s in said {
+            self.say(format!("magnetometer: {s}"));
+        }
         self.say(line);
     }
 }
