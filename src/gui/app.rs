@@ -499,6 +499,14 @@ fn start_verify(s: &mut Session, calibration: &str, tolerance: &str, poses_only:
             let mut check = plan.clone();
             if poses_only {
                 check.gyroscope = None;
+                // A calibration by hand has no poses of its own: its quick check is the
+                // fixture's six (at the plan's gravity), as the button says.
+                if check.is_free() {
+                    let mut six = crate::calib::plan::Plan::quick();
+                    six.gyroscope = None;
+                    six.gravity_mps2 = Some(check.gravity());
+                    check = six;
+                }
             }
             state.calibration_plan = Some(plan);
             let what = if poses_only {

@@ -200,19 +200,13 @@ fn the_magnetometer_fills_its_sphere_passes_and_exports_the_truth() {
 /// the accelerometer, its dip) within tolerance, written with the other checks.
 fn verify_six_poses_checks_the_field(h: &mut Harness<'static, App>, calibration: &str) {
     use crate::calib::verify::CheckKind;
-    // The technician checks the hand-held calibration on the six-pose fixture: the plan is
-    // the fixture's (as chosen on the Plan page), the calibration the file just written.
-    h.state_mut()
-        .session
-        .restart_capture(crate::calib::plan::Plan::quick());
+    // The technician checks the calibration by hand on the six-pose fixture: Verify's quick
+    // check, which for a calibration by hand is the fixture's six poses.
+    click(h, "7 Verify");
+    assert_eq!(h.state().step(), Step::Verify);
+    h.state_mut().settings.verify_path = calibration.to_string();
     h.step();
-    h.state_mut()
-        .apply(crate::gui::state::wizard::Action::StartVerify {
-            calibration: calibration.to_string(),
-            tolerance: String::new(),
-            poses_only: true,
-        });
-    h.step();
+    click(h, "Quick check: the six poses only");
     assert_eq!(
         h.state().step(),
         Step::Poses,
