@@ -516,6 +516,9 @@ impl Join for Threads {
                 Ok(h) => h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)),
                 Err(_) => None,
             };
+            // The slot gives `side` out once: to the thread, or here if the thread was never
+            // started (or ran nothing), so one of the two has its result; nothing a user or a
+            // device does reaches the `expect`.
             let a = a
                 .or_else(run)
                 .expect("the side half ran on one thread or the other");

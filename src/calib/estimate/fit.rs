@@ -133,7 +133,7 @@ impl TriadFit {
 }
 
 /// What one calibration run gives: both triads' results, the segments, the run's warnings, the
-/// handedness check and the long holds' Allan curves.
+/// handedness check (the long holds' Allan curves are in the `HoldCurves` it was given).
 #[derive(Clone, Debug)]
 pub struct FitReport {
     /// The accelerometer's results.
@@ -147,8 +147,6 @@ pub struct FitReport {
     pub warnings: Vec<String>,
     /// Each move between segments, integrated, against the accelerometer's gravity direction.
     pub handedness: Handedness,
-    /// The long holds' Allan curves the fit read (the noise block reuses them).
-    pub hold_curves: Vec<crate::calib::estimate::uncertainty::HoldCurve>,
 }
 
 impl FitReport {
@@ -585,7 +583,6 @@ pub fn fit_with(
         segments: segments.to_vec(),
         warnings,
         handedness,
-        hold_curves: holds.curves(),
     })
 }
 

@@ -57,6 +57,55 @@ fn spec(name: String, value: f64, (lo, hi): (f64, f64), what: &str, src: &str) -
     }
 }
 
+/// Which of a compass correction's nine values a parameter holds.
+#[derive(Clone, Copy)]
+enum Part {
+    Offset,
+    Diagonal,
+    OffDiagonal,
+}
+
+/// The nine values of a compass correction as `name(part, axis)` parameters: the three
+/// offsets, then the soft iron's diagonal and its upper off-diagonal (x–y, x–z, y–z on
+/// axes X, Y, Z), bounded by `bounds` (offset, diagonal, off-diagonal).
+fn nine(
+    offsets: Vector3<f64>,
+    soft_iron: &Matrix3<f64>,
+    name: impl Fn(Part, char) -> String,
+    bounds: [(f64, f64); 3],
+    offset_what: &str,
+    src: &str,
+) -> Vec<ParamSpec> {
+    let offsets = AXES
+        .iter()
+        .zip(offsets.iter())
+        .map(|(&a, &v)| spec(name(Part::Offset, a), v, bounds[0], offset_what, src));
+    let diagonal = AXES.iter().enumerate().map(|(i, &a)| {
+        let what = "compass soft iron, diagonal";
+        spec(
+            name(Part::Diagonal, a),
+            soft_iron[(i, i)],
+            bounds[1],
+            what,
+            src,
+        )
+    });
+    let off = AXES
+        .iter()
+        .zip([(0, 1), (0, 2), (1, 2)])
+        .map(|(&a, (i, j))| {
+            let what = "compass soft iron, off-diagonal";
+            spec(
+                name(Part::OffDiagonal, a),
+                soft_iron[(i, j)],
+                bounds[2],
+                what,
+                src,
+            )
+        });
+    offsets.chain(diagonal).chain(off).collect()
+}
+
 /// ArduPilot's compass `n` (0 → `COMPASS_OFS_*`, 1 → `COMPASS_OFS2_*`, …): its values and its
 /// device ID's name.
 pub fn ardupilot(n: u8, m: &MagTarget) -> (Vec<ParamSpec>, String) {
@@ -66,40 +115,22 @@ pub fn ardupilot(n: u8, m: &MagTarget) -> (Vec<ParamSpec>, String) {
         (n + 1).to_string()
     };
     let src = "ArduPilot's compass calibrator's limits (|offset| < COMPASS_OFFS_MAX 1800, diagonal 0.2–5, |off-diagonal| < 1)";
-    let p = &m.soft_iron;
-    let mut w: Vec<ParamSpec> = AXES
-        .iter()
-        .enumerate()
-        .map(|(i, a)| {
-            // Added by the board: the negative hard iron, µT → mGauss.
-            let v = -m.hard_iron_ut[i] * 10.0;
-            spec(
-                format!("COMPASS_OFS{s}_{a}"),
-                v,
-                (-1800.0, 1800.0),
-                "compass offset (mGauss, added)",
-                src,
-            )
-        })
-        .collect();
-    w.extend(AXES.iter().enumerate().map(|(i, a)| {
-        spec(
-            format!("COMPASS_DIA{s}_{a}"),
-            p[(i, i)],
-            (0.2, 5.0),
-            "compass soft iron, diagonal",
-            src,
-        )
-    }));
-    for (a, (i, j)) in AXES.iter().zip([(0, 1), (0, 2), (1, 2)]) {
-        w.push(spec(
-            format!("COMPASS_ODI{s}_{a}"),
-            p[(i, j)],
-            (-1.0, 1.0),
-            "compass soft iron, off-diagonal",
-            src,
-        ));
-    }
+    // Added by the board: the negative hard iron, µT → mGauss.
+    let offsets = m.hard_iron_ut.map(|b| -b * 10.0);
+    let name = |p: Part, a: char| match p {
+        Part::Offset => format!("COMPASS_OFS{s}_{a}"),
+        Part::Diagonal => format!("COMPASS_DIA{s}_{a}"),
+        Part::OffDiagonal => format!("COMPASS_ODI{s}_{a}"),
+    };
+    let bounds = [(-1800.0, 1800.0), (0.2, 5.0), (-1.0, 1.0)];
+    let w = nine(
+        offsets,
+        &m.soft_iron,
+        name,
+        bounds,
+        "compass offset (mGauss, added)",
+        src,
+    );
     (w, format!("COMPASS_DEV_ID{s}"))
 }
 
@@ -107,39 +138,22 @@ pub fn ardupilot(n: u8, m: &MagTarget) -> (Vec<ParamSpec>, String) {
 /// off-diagonals.
 pub fn px4(k: u8, m: &MagTarget) -> Vec<ParamSpec> {
     let src = "PX4's module.yaml (scale 0.1–3.0); memscal's sanity limit on the offset (±2 gauss) and off-diagonal (±1)";
-    let p = &m.soft_iron;
-    let mut w: Vec<ParamSpec> = AXES
-        .iter()
-        .enumerate()
-        .map(|(i, a)| {
-            spec(
-                format!("CAL_MAG{k}_{a}OFF"),
-                m.hard_iron_ut[i] / 100.0,
-                (-2.0, 2.0),
-                "compass offset (gauss)",
-                src,
-            )
-        })
-        .collect();
-    w.extend(AXES.iter().enumerate().map(|(i, a)| {
-        spec(
-            format!("CAL_MAG{k}_{a}SCALE"),
-            p[(i, i)],
-            (0.1, 3.0),
-            "compass soft iron, diagonal",
-            src,
-        )
-    }));
-    for (a, (i, j)) in AXES.iter().zip([(0, 1), (0, 2), (1, 2)]) {
-        w.push(spec(
-            format!("CAL_MAG{k}_{a}ODIAG"),
-            p[(i, j)],
-            (-1.0, 1.0),
-            "compass soft iron, off-diagonal",
-            src,
-        ));
-    }
-    w
+    let name = |p: Part, a: char| match p {
+        Part::Offset => format!("CAL_MAG{k}_{a}OFF"),
+        Part::Diagonal => format!("CAL_MAG{k}_{a}SCALE"),
+        Part::OffDiagonal => format!("CAL_MAG{k}_{a}ODIAG"),
+    };
+    let bounds = [(-2.0, 2.0), (0.1, 3.0), (-1.0, 1.0)];
+    // µT → gauss.
+    let offsets = m.hard_iron_ut.map(|b| b / 100.0);
+    nine(
+        offsets,
+        &m.soft_iron,
+        name,
+        bounds,
+        "compass offset (gauss)",
+        src,
+    )
 }
 
 /// PX4: the magnetometer slot of the `n`th non-zero `CAL_MAGk_ID`, and every ID name read;
