@@ -1,4 +1,4 @@
-//! `memscal device write|read` against pretend units on pseudo-terminals (issue 24): an
+//! `memscal device write|read` against pretend units on pseudo-terminals: an
 //! ArduPilot-like and a PX4-like MAVLink parameter service that lose requests and replies, a
 //! WitMotion module, and memscal's own firmware in the simulated unit. Each written value is
 //! held against what the calibration file implies (the mapping of docs/device.md): accelerometer

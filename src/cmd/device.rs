@@ -1,4 +1,4 @@
-//! `memscal device read` and `memscal device write` (issue 24): the calibration a unit holds, and
+//! `memscal device read` and `memscal device write`: the calibration a unit holds, and
 //! a calibration written into it — what the firmware cannot hold and what that costs said
 //! before anything is written, out-of-range values refused before the first write, the values
 //! found saved to a backup first, each write echoed and compared, everything read back, a
@@ -8,9 +8,10 @@
 
 use super::history::Recording;
 use super::paths::Paths;
+use super::device_guard as guard;
 use super::{Exit, Failure};
 use crate::calib::core::model::Triad;
-use crate::calib::device::{map, Mapping, Pair, Source};
+use crate::calib::device::{map_parts, Mapping, Pair, Poses, Source};
 use crate::calib::plan::segments::SegmentStats;
 use crate::io::calfile::CalibrationFile;
 use crate::io::device::compass::MagTarget;
@@ -30,6 +31,8 @@ pub struct UnitArgs {
     pub firmware: Firmware,
     /// `--imu N`.
     pub imu: u8,
+    /// Whether `--imu` was given (a restore takes the backup's instance otherwise).
+    pub imu_given: bool,
     /// `--compass N`.
     pub compass: u8,
     /// `--accel-id` (PX4).
@@ -69,6 +72,8 @@ pub struct WriteArgs {
     /// `--on-top`: the calibration was fitted on the unit's corrected output, so it is
     /// composed with what the unit holds.
     pub on_top: bool,
+    /// `--force-unit`: write although the unit says it is another than the file's.
+    pub force_unit: bool,
     /// The history.
     pub history: Recording,
 }
@@ -89,7 +94,9 @@ pub fn device_failure(e: &DeviceError) -> Failure {
     let code = match e {
         DeviceError::NoReply { .. } => Exit::TimedOut,
         DeviceError::Io { .. } => Exit::PortLost,
-        DeviceError::Mismatch { .. } | DeviceError::Refused { .. } => Exit::DeviceFailed,
+        DeviceError::Mismatch { .. }
+        | DeviceError::Refused { .. }
+        | DeviceError::IdChanged { .. } => Exit::DeviceFailed,
         _ => Exit::Error,
     };
     Failure::new(code, e.to_string())
@@ -187,6 +194,12 @@ fn write_paths(
         paths.input("--recording", r);
     }
     if !args.dry_run {
+        if std::fs::symlink_metadata(&backup_path).is_ok() {
+            return Err(Failure::error(format!(
+                "--backup {}: exists already, and a backup is never written over: give a new name, or leave --backup out (the default name carries the time)",
+                backup_path.display()
+            )));
+        }
         paths.new_file("the backup", &backup_path);
         paths.history(&args.history)?;
     }
@@ -207,6 +220,62 @@ pub fn write(args: &WriteArgs, out: &mut dyn Write) -> Result<(), Failure> {
         Failure::error("device write: give the calibration file (or --restore BACKUP)")
     })?;
     let (backup_path, ready) = write_paths(args, cal_path)?;
+    let (file, target, calibrated) = prepare(args, cal_path, out)?;
+    if args.dry_run && args.unit.port.is_none() {
+        return dry_run_offline(args, &target, calibrated, out);
+    }
+    let mut dev = connect(&args.unit)?;
+    let unit = guard::check_unit(
+        dev.as_ref(),
+        &file.metadata.unit_serial,
+        args.force_unit,
+        out,
+    )?;
+    let target = on_top(dev.as_mut(), args, target, out)?;
+    let plan = session::plan(dev.as_mut(), &options(&args.unit), &target)
+        .map_err(|e| device_failure(&e))?;
+    let plan = guard::only_calibrated(plan, calibrated)?;
+    say_plan(&plan, dev.describe(), out);
+    let refused = engine::refusals(&plan);
+    if !refused.is_empty() {
+        return Err(Failure::refused(refused.join("\n")));
+    }
+    let before = engine::read_backup(dev.as_mut(), &plan, &mut |_| {})
+        .map_err(|e| device_failure(&e))?;
+    if args.dry_run {
+        say_values(&plan, Some(&before), out);
+        let _ = writeln!(out, "--dry-run: nothing written");
+        return Ok(());
+    }
+    let sha = crate::io::sha::of_file(cal_path).unwrap_or_default();
+    let mut store = ready.history;
+    let ids = guard::ids_json(&before);
+    let serial = &file.metadata.unit_serial;
+    guard::check_composed_once(store.as_mut(), args, serial, &sha, &ids, out)?;
+    if !args.on_top && guard::holds_already(dev.as_ref(), &plan, &before) {
+        say_values(&plan, Some(&before), out);
+        let _ = writeln!(
+            out,
+            "the unit holds these values already: nothing written (no backup, no history row)"
+        );
+        return Ok(());
+    }
+    let done = Done {
+        serial,
+        sha: &sha,
+        backup_path: &backup_path,
+        forced: unit.forced.as_deref(),
+    };
+    write_and_record(dev.as_mut(), args, &plan, before, &done, store.as_mut(), out)
+}
+
+/// The calibration file read and mapped onto the firmware, the mapping said: the file, what
+/// is to be written, and which triads it calibrated.
+fn prepare(
+    args: &WriteArgs,
+    cal_path: &Path,
+    out: &mut dyn Write,
+) -> Result<(CalibrationFile, Target, (bool, bool)), Failure> {
     let loaded = crate::io::formats::load::from_file(cal_path)?;
     let file = loaded.memscal.ok_or_else(|| {
         Failure::error(format!(
@@ -214,7 +283,11 @@ pub fn write(args: &WriteArgs, out: &mut dyn Write) -> Result<(), Failure> {
             cal_path.display()
         ))
     })?;
-    let m = mapping(&file, &loaded.correction, args)?;
+    let calibrated = (
+        file.accelerometer.is_calibrated(),
+        file.gyroscope.is_calibrated(),
+    );
+    let m = mapping(&file, &loaded.correction, args, calibrated)?;
     say_mapping(&m, args.unit.firmware, out);
     let target = Target {
         accel: m.accel,
@@ -222,66 +295,65 @@ pub fn write(args: &WriteArgs, out: &mut dyn Write) -> Result<(), Failure> {
         full: loaded.correction,
         mag: mag_target(&file, args, out),
     };
-    if args.dry_run && args.unit.port.is_none() {
-        return dry_run_offline(args, &target, out);
-    }
-    let mut dev = connect(&args.unit)?;
-    let target = on_top(dev.as_mut(), args, target, out)?;
-    let plan = session::plan(dev.as_mut(), &options(&args.unit), &target)
-        .map_err(|e| device_failure(&e))?;
-    say_plan(&plan, dev.describe(), out);
-    let refused = engine::refusals(&plan);
-    if !refused.is_empty() {
-        return Err(Failure::refused(refused.join("\n")));
-    }
-    if args.dry_run {
-        let before = engine::read_backup(dev.as_mut(), &plan, &mut |_| {})
-            .map_err(|e| device_failure(&e))?;
-        say_values(&plan, Some(&before), out);
-        let _ = writeln!(out, "--dry-run: nothing written");
-        return Ok(());
-    }
+    Ok((file, target, calibrated))
+}
+
+/// What a write is recorded with.
+struct Done<'a> {
+    serial: &'a str,
+    sha: &'a str,
+    backup_path: &'a Path,
+    forced: Option<&'a str>,
+}
+
+/// The backup saved, the plan written, the outcome said and recorded; after a failure, the
+/// backup and the command that puts it back named.
+fn write_and_record(
+    dev: &mut dyn ParamDevice,
+    args: &WriteArgs,
+    plan: &WritePlan,
+    before: Backup,
+    d: &Done,
+    mut store: Option<&mut crate::io::history::Store>,
+    out: &mut dyn Write,
+) -> Result<(), Failure> {
     let _ = writeln!(
         out,
         "backup: {} (the values found, saved before anything is written)",
-        backup_path.display()
+        d.backup_path.display()
     );
     let result = {
         let mut progress = progress_line(out);
-        session::write_with_backup(dev.as_mut(), &plan, &backup_path, &mut progress)
+        session::write_backup_then(dev, plan, before, d.backup_path, &mut progress)
     };
-    let sha = crate::io::sha::of_file(cal_path).unwrap_or_default();
-    let mut store = ready.history;
+    let outcome = |o: &str| match d.forced {
+        Some(w) => format!("{o} (--force-unit: {w})"),
+        None => o.to_string(),
+    };
     match result {
         Ok(w) => {
             say_rows(&w.rows, &w.backup, out);
-            let e = entry(
-                &file.metadata.unit_serial,
-                &w.backup,
-                &w.rows,
-                "written",
-                &sha,
-                &backup_path,
-            );
-            record(store.as_mut(), &e, out)?;
+            let o = outcome("written");
+            let e = entry(d.serial, &w.backup, &w.rows, &o, d.sha, d.backup_path);
+            record(store.as_deref_mut(), &e, out)?;
             let _ = writeln!(out, "{}", unit_note(args.unit.firmware));
             Ok(())
         }
         Err(SessionError::Write(f)) => {
-            if let Ok(text) = std::fs::read_to_string(&backup_path) {
+            if let Ok(text) = std::fs::read_to_string(d.backup_path) {
                 if let Ok(b) = serde_json::from_str::<Backup>(&text) {
-                    let e = entry(
-                        &file.metadata.unit_serial,
-                        &b,
-                        &f.rows,
-                        &format!("failed: {}", f.cause),
-                        &sha,
-                        &backup_path,
-                    );
-                    let _ = record(store.as_mut(), &e, out);
+                    let o = outcome(&format!("failed: {}", f.cause));
+                    let e = entry(d.serial, &b, &f.rows, &o, d.sha, d.backup_path);
+                    let _ = record(store.as_deref_mut(), &e, out);
                 }
             }
-            Err(session_failure(SessionError::Write(f)))
+            let mut failure = session_failure(SessionError::Write(f));
+            failure.message += &format!(
+                "\nthe values found before are in the backup {}; to put them back: {}",
+                d.backup_path.display(),
+                guard::restore_command(args, d.backup_path)
+            );
+            Err(failure)
         }
         Err(e) => Err(session_failure(e)),
     }
@@ -363,18 +435,24 @@ fn mapping(
     file: &CalibrationFile,
     full: &crate::calib::core::correction::Correction,
     args: &WriteArgs,
+    calibrated: (bool, bool),
 ) -> Result<Mapping, Failure> {
     let pairs = match &args.recording {
-        Some(r) => Some(recording_pairs(file, r)?),
+        Some(r) => Some(recording_pairs(file, full, r)?),
         None => None,
     };
     let holds = args.unit.firmware.holds();
-    map(full, &file.plan, holds, pairs.as_ref().map(|(a, g)| (a.as_slice(), g.as_slice())))
-        .ok_or_else(|| Failure::refused("the calibration's matrix is singular or its plan has no poses: nothing to map onto the unit"))
+    let pairs = pairs.as_ref().map(|(a, g)| (a.as_slice(), g.as_slice()));
+    map_parts(full, &file.plan, holds, pairs, calibrated)
+        .ok_or_else(|| Failure::refused("the calibration's matrix is singular: nothing to map onto the unit (check the file with memscal verify)"))
 }
 
 /// Each segment of the calibration's recording as a pair (its raw mean, its reference).
-fn recording_pairs(file: &CalibrationFile, path: &Path) -> Result<(Vec<Pair>, Vec<Pair>), Failure> {
+fn recording_pairs(
+    file: &CalibrationFile,
+    full: &crate::calib::core::correction::Correction,
+    path: &Path,
+) -> Result<(Vec<Pair>, Vec<Pair>), Failure> {
     let rec = crate::io::recording::read_csv_file(path, Some(file.sample_rate_hz))
         .map_err(|e| Failure::error(format!("{}: {e}", path.display())))?;
     if let (Some(want), Some(got)) = (&file.metadata.recording_sha256, &rec.sha256) {
@@ -385,8 +463,11 @@ fn recording_pairs(file: &CalibrationFile, path: &Path) -> Result<(Vec<Pair>, Ve
             )));
         }
     }
+    if let (true, Some(free)) = (file.segments.is_empty(), &file.quality.free) {
+        return free_pairs(&free.windows, &rec.samples, full, file.plan.gravity(), path);
+    }
     if file.segments.is_empty() {
-        return Err(Failure::error("--recording: the calibration lists no segments (a free or table-only session): write it without --recording"));
+        return Err(Failure::error("--recording: the calibration lists no segments (a table-only session): write it without --recording"));
     }
     let mut accel = Vec::new();
     let mut gyro = Vec::new();
@@ -420,36 +501,95 @@ fn recording_pairs(file: &CalibrationFile, path: &Path) -> Result<(Vec<Pair>, Ve
     Ok((accel, gyro))
 }
 
+/// A free session's still windows as pairs: each window's raw mean, and for the accelerometer
+/// gravity along the direction the full model corrects it to (its attitude), for the gyroscope
+/// zero rate.
+fn free_pairs(
+    windows: &[crate::io::calfile::WindowRecord],
+    samples: &[crate::calib::core::samples::Sample],
+    full: &crate::calib::core::correction::Correction,
+    g: f64,
+    path: &Path,
+) -> Result<(Vec<Pair>, Vec<Pair>), Failure> {
+    let mut accel = Vec::new();
+    let mut gyro = Vec::new();
+    for (k, w) in windows.iter().enumerate() {
+        let Some(win) = samples.get(w.start..w.end).filter(|s| !s.is_empty()) else {
+            return Err(Failure::error(format!(
+                "--recording {}: still window {} ends at sample {}, the recording has {}",
+                path.display(),
+                k + 1,
+                w.end,
+                samples.len()
+            )));
+        };
+        let a = SegmentStats::of(win, Triad::Accelerometer);
+        let r = full.accel.apply(&a.mean);
+        if r.norm() > 0.0 {
+            accel.push(Pair {
+                raw: a.mean,
+                reference: r.normalize() * g,
+                weight: a.n as f64,
+                still: true,
+            });
+        }
+        let gs = SegmentStats::of(win, Triad::Gyroscope);
+        gyro.push(Pair {
+            raw: gs.mean,
+            reference: nalgebra::Vector3::zeros(),
+            weight: gs.n as f64,
+            still: true,
+        });
+    }
+    Ok((accel, gyro))
+}
+
 fn say_mapping(m: &Mapping, f: Firmware, out: &mut dyn Write) {
     let _ = writeln!(out, "mapping ({}): {}", f.title(), f.mapping_words());
     let (ha, hg) = m.holds;
     let at = |v: nalgebra::Vector3<f64>, unit: f64, u: &str| {
-        format!(
-            "[{:.1}, {:.1}, {:.1}] {u}",
-            v.x / unit,
-            v.y / unit,
-            v.z / unit
-        )
+        let c = |x: f64| crate::io::device::shown((x / unit * 10.0).round() / 10.0);
+        format!("[{}, {}, {}] {u}", c(v.x), c(v.y), c(v.z))
     };
-    let _ = writeln!(
-        out,
-        "left out, accelerometer: {}: worst {:.2} mg at the plan's poses (at {})",
-        ha.left_out(),
-        m.accel_cost.worst / crate::calib::plan::STANDARD_GRAVITY * 1000.0,
-        at(m.accel_cost.at, crate::calib::plan::STANDARD_GRAVITY, "g")
-    );
+    let not = "not calibrated by this file (not_calibrated): none of its parameters is written; the unit keeps what it holds";
+    let poses = match m.poses {
+        Poses::Plan => "the plan's poses",
+        Poses::Windows => "the still windows' attitudes",
+        Poses::Nominal => "±1 g along each axis (the plan has no poses; --recording fits them at the still windows' attitudes)",
+    };
+    match m.calibrated.0 {
+        false => {
+            let _ = writeln!(out, "accelerometer: {not}");
+        }
+        true => {
+            let _ = writeln!(
+                out,
+                "left out, accelerometer: {}: worst {:.2} mg at {poses} (at {})",
+                ha.left_out(),
+                m.accel_cost.worst / crate::calib::plan::STANDARD_GRAVITY * 1000.0,
+                at(m.accel_cost.at, crate::calib::plan::STANDARD_GRAVITY, "g")
+            );
+        }
+    }
     let rates = if m.nominal_rates {
         "±100 °/s about each axis (the plan has no rate steps)"
     } else {
         "the plan's rates"
     };
-    let _ = writeln!(
-        out,
-        "left out, gyroscope: {}: worst {:.3} °/s at {rates} (at {})",
-        hg.left_out(),
-        m.gyro_cost.worst.to_degrees(),
-        at(m.gyro_cost.at, 1f64.to_radians(), "°/s")
-    );
+    match m.calibrated.1 {
+        false => {
+            let _ = writeln!(out, "gyroscope: {not}");
+        }
+        true => {
+            let _ = writeln!(
+                out,
+                "left out, gyroscope: {}: worst {:.3} °/s at {rates} (at {})",
+                hg.left_out(),
+                m.gyro_cost.worst.to_degrees(),
+                at(m.gyro_cost.at, 1f64.to_radians(), "°/s")
+            );
+        }
+    }
     let _ = writeln!(out, "values: {}", match m.source {
         Source::Full => "the calibration's 12 parameters per triad, whole",
         Source::PlanReferences => "least squares of the reduced model on the full model at the plan's poses (gyro offset: the reading at rest); --recording re-fits them on the recording's segments",
@@ -481,7 +621,12 @@ fn say_values(plan: &WritePlan, before: Option<&Backup>, out: &mut dyn Write) {
     }
 }
 
-fn dry_run_offline(args: &WriteArgs, target: &Target, out: &mut dyn Write) -> Result<(), Failure> {
+fn dry_run_offline(
+    args: &WriteArgs,
+    target: &Target,
+    calibrated: (bool, bool),
+    out: &mut dyn Write,
+) -> Result<(), Failure> {
     let opts = options(&args.unit);
     let plan = match args.unit.firmware {
         Firmware::Px4 => crate::io::device::flightstack::px4_plan(
@@ -514,6 +659,7 @@ fn dry_run_offline(args: &WriteArgs, target: &Target, out: &mut dyn Write) -> Re
             session::plan(&mut Offline, &opts, target).map_err(|e| device_failure(&e))?
         }
     };
+    let plan = guard::only_calibrated(plan, calibrated)?;
     if args.unit.firmware == Firmware::Px4 {
         let _ = writeln!(out, "PX4: the slot is chosen on the board by its CAL_ACCn_ID/CAL_GYROn_ID (shown for slot {})", args.unit.imu);
     }
@@ -559,11 +705,6 @@ fn entry(
     sha: &str,
     backup: &Path,
 ) -> DeviceWriteEntry {
-    let ids: serde_json::Map<String, serde_json::Value> = b
-        .ids
-        .iter()
-        .map(|h| (h.name.clone(), serde_json::json!(h.value)))
-        .collect();
     let values: Vec<serde_json::Value> = rows
         .iter()
         .map(|r| serde_json::json!({"name": r.name, "before": r.before, "asked": r.asked, "state": format!("{:?}", r.state)}))
@@ -574,7 +715,7 @@ fn entry(
         instance: b.instance as i64,
         slots: b.slots.clone(),
         device: b.device.clone(),
-        ids_json: serde_json::Value::Object(ids).to_string(),
+        ids_json: guard::ids_json(b),
         values_json: serde_json::Value::Array(values).to_string(),
         outcome: outcome.to_string(),
         calibration_sha256: sha.to_string(),
@@ -624,6 +765,17 @@ fn restore(args: &WriteArgs, backup_path: &Path, out: &mut dyn Write) -> Result<
             args.unit.firmware.name()
         )));
     }
+    if args.unit.imu_given && args.unit.imu != backup.instance {
+        return Err(Failure::error(format!(
+            "--restore {}: the backup is of IMU {}, not --imu {}: nothing was written (leave --imu out, or give --imu {})",
+            backup_path.display(),
+            backup.instance,
+            args.unit.imu,
+            backup.instance
+        )));
+    }
+    let plan = crate::io::device::restore::checked_plan(&backup)
+        .map_err(|e| guard::backup_refused(backup_path, e))?;
     let mut dev = connect(&args.unit)?;
     let _ = writeln!(
         out,
@@ -634,13 +786,13 @@ fn restore(args: &WriteArgs, backup_path: &Path, out: &mut dyn Write) -> Result<
         backup.created_utc
     );
     if args.dry_run {
-        say_values(&engine::restore_plan(&backup), Some(&backup), out);
+        say_values(&plan, Some(&backup), out);
         let _ = writeln!(out, "--dry-run: nothing written");
         return Ok(());
     }
     let rows = {
         let mut progress = progress_line(out);
-        session::restore(dev.as_mut(), &backup, &mut progress).map_err(session_failure)?
+        session::restore(dev.as_mut(), &plan, &backup, &mut progress).map_err(session_failure)?
     };
     say_rows(&rows, &backup, out);
     let mut store = ready.history;

@@ -32,9 +32,10 @@ struct UnitOpts {
     /// ardupilot, px4, witmotion or memscal.
     #[arg(long, value_parser = firmware)]
     firmware: Firmware,
-    /// The IMU: ArduPilot's instance (INS_ACC2* for 1), PX4's Nth sensor.
-    #[arg(long, default_value_t = 0)]
-    imu: u8,
+    /// The IMU: ArduPilot's instance (INS_ACC2* for 1), PX4's Nth sensor [default: 0; a
+    /// restore: the backup's].
+    #[arg(long)]
+    imu: Option<u8>,
     /// The compass a calibration's magnetometer goes into: ArduPilot's COMPASS_OFS{N+1}, PX4's
     /// Nth sensor (CAL_MAGk_ID).
     #[arg(long, default_value_t = 0)]
@@ -60,7 +61,8 @@ impl UnitOpts {
         UnitArgs {
             port: self.port.clone(),
             firmware: self.firmware,
-            imu: self.imu,
+            imu: self.imu.unwrap_or(0),
+            imu_given: self.imu.is_some(),
             compass: self.compass,
             accel_id: self.accel_id,
             gyro_id: self.gyro_id,
@@ -112,6 +114,10 @@ struct WriteCmd {
     /// SCALED_IMU, a module's output): compose it with what the unit holds.
     #[arg(long, conflicts_with = "restore")]
     on_top: bool,
+    /// Write although the unit says it is another than the calibration's unit_serial (its
+    /// memscal firmware serial, its board UID): on purpose, and recorded so in the history.
+    #[arg(long, conflicts_with = "restore")]
+    force_unit: bool,
     /// Do not record the write in the calibration history.
     #[arg(long, conflicts_with = "db")]
     no_history: bool,
@@ -146,6 +152,7 @@ impl DeviceCmd {
                         restore: w.restore,
                         backup: w.backup,
                         on_top: w.on_top,
+                        force_unit: w.force_unit,
                         history,
                     },
                     out,

@@ -6,6 +6,7 @@ pub mod args;
 pub mod calibrate;
 pub mod device;
 pub mod device_args;
+pub mod device_guard;
 pub mod dynamic;
 pub mod export;
 pub mod fit;

@@ -35,6 +35,8 @@ pub struct Board {
     /// Every PARAM_SET taken, in order.
     pub sets: Vec<String>,
     pub lost_replies: u32,
+    /// AUTOPILOT_VERSION's `uid`, the board's unique ID (0: the board tells none).
+    pub uid: u64,
     rng: rand_pcg::Pcg64,
 }
 
@@ -56,6 +58,7 @@ impl Board {
             refuse: Vec::new(),
             sets: Vec::new(),
             lost_replies: 0,
+            uid: 0,
             rng: rand_pcg::Pcg64::seed_from_u64(7),
         }
     }
@@ -191,6 +194,7 @@ impl Board {
                 };
                 vec![MavMessage::AUTOPILOT_VERSION(AUTOPILOT_VERSION_DATA {
                     capabilities: MavProtocolCapability::from_bits_truncate(bits),
+                    uid: self.uid,
                     ..Default::default()
                 })]
             }

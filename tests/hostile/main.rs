@@ -10,3 +10,5 @@ mod device;
 mod files;
 mod inputs;
 mod records;
+mod trust;
+mod unit;

@@ -34,6 +34,22 @@ pub struct Mapping {
     pub nominal_rates: bool,
     /// Where the values come from.
     pub source: Source,
+    /// The attitudes the accelerometer's values are fitted and costed at.
+    pub poses: Poses,
+    /// Whether the file calibrated the accelerometer and the gyroscope: a triad it did not
+    /// (`not_calibrated`) is mapped to nothing and never written.
+    pub calibrated: (bool, bool),
+}
+
+/// The attitudes the accelerometer's reduced model is fitted and costed at.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Poses {
+    /// The plan's poses.
+    Plan,
+    /// The still windows' attitudes of a free session, from its recording.
+    Windows,
+    /// A plan with no poses (a free session without its recording): ±1 g along each axis.
+    Nominal,
 }
 
 /// The mapping of `full` for a firmware holding `holds`, at `plan`'s references; with
@@ -45,32 +61,83 @@ pub fn map(
     holds: (Holds, Holds),
     recording: Option<(&[Pair], &[Pair])>,
 ) -> Option<Mapping> {
-    let refs = plan_references(plan);
+    map_parts(full, plan, holds, recording, (true, true))
+}
+
+/// [`map`] for a file that calibrated only some triads (`calibrated`: the accelerometer's and
+/// the gyroscope's): a triad it did not is the identity at no cost, and never written. A plan
+/// without poses (a free session) is fitted at its still windows' attitudes when `recording`
+/// gives them, else at ±1 g along each axis ([`Poses`]).
+pub fn map_parts(
+    full: &Correction,
+    plan: &Plan,
+    holds: (Holds, Holds),
+    recording: Option<(&[Pair], &[Pair])>,
+    calibrated: (bool, bool),
+) -> Option<Mapping> {
+    let mut refs = plan_references(plan);
+    let mut poses = Poses::Plan;
+    if refs.accel.is_empty() {
+        let windows: Vec<_> = recording
+            .map(|r| r.0.iter().map(|p| p.reference).collect())
+            .unwrap_or_default();
+        poses = if windows.is_empty() { Poses::Nominal } else { Poses::Windows };
+        refs.accel = if windows.is_empty() {
+            let g = plan.gravity();
+            (0..6)
+                .map(|k| {
+                    let mut v = nalgebra::Vector3::zeros();
+                    v[k / 2] = if k % 2 == 0 { g } else { -g };
+                    v
+                })
+                .collect()
+        } else {
+            windows
+        };
+    }
     let accel_refs: Vec<_> = refs.accel.iter().map(|r| (*r, true)).collect();
-    let reduce = |h: Holds, cal, refs: &[_], pairs: Option<&[Pair]>| -> Option<(Reduced, bool)> {
+    let reduce = |h: Holds, cal, refs: &[_], pairs: Option<&[Pair]>, on: bool| {
+        if !on {
+            return Some((Reduced::identity(), false));
+        }
         if h == Holds::Full {
-            return Some((super::reduced::Reduced::from_triad(cal), false));
+            return Some((Reduced::from_triad(cal), false));
         }
         if let Some(r) = pairs.and_then(|p| fit_pairs(p, h)) {
             return Some((r, true));
         }
         Some((from_full(cal, refs, h)?, false))
     };
-    let (accel, a_rec) = reduce(holds.0, &full.accel, &accel_refs, recording.map(|r| r.0))?;
-    let (gyro, g_rec) = reduce(holds.1, &full.gyro, &refs.gyro, recording.map(|r| r.1))?;
-    let cost_of = |h: Holds, cal, red: &Reduced, r: Vec<_>| match h {
-        Holds::Full => Cost {
-            worst: 0.0,
-            at: nalgebra::Vector3::zeros(),
-        },
+    let (accel, a_rec) = reduce(
+        holds.0,
+        &full.accel,
+        &accel_refs,
+        recording.map(|r| r.0),
+        calibrated.0,
+    )?;
+    let (gyro, g_rec) = reduce(
+        holds.1,
+        &full.gyro,
+        &refs.gyro,
+        recording.map(|r| r.1),
+        calibrated.1,
+    )?;
+    let none = Cost {
+        worst: 0.0,
+        at: nalgebra::Vector3::zeros(),
+    };
+    let cost_of = |h: Holds, cal, red: &Reduced, r: Vec<_>, on: bool| match h {
+        _ if !on => none,
+        Holds::Full => none,
         _ => cost(cal, red, &r),
     };
-    let accel_cost = cost_of(holds.0, &full.accel, &accel, refs.accel.clone());
+    let accel_cost = cost_of(holds.0, &full.accel, &accel, refs.accel.clone(), calibrated.0);
     let gyro_cost = cost_of(
         holds.1,
         &full.gyro,
         &gyro,
         refs.gyro.iter().map(|r| r.0).collect(),
+        calibrated.1,
     );
     let source = match (holds.0, a_rec || g_rec) {
         (Holds::Full, _) => Source::Full,
@@ -85,6 +152,8 @@ pub fn map(
         gyro_cost,
         nominal_rates: refs.nominal_rates,
         source,
+        poses,
+        calibrated,
     })
 }
 
@@ -106,5 +175,36 @@ mod tests {
         assert!(m.gyro_cost.worst.to_degrees() > 1.0, "{:?}", m.gyro_cost);
         let whole = map(&full, &plan, (Holds::Full, Holds::Full), None).unwrap();
         assert_eq!((whole.accel_cost.worst, whole.source), (0.0, Source::Full));
+    }
+
+    #[test]
+    fn a_plan_without_poses_is_fitted_at_its_windows_or_along_the_axes() {
+        let t = Truth::random(8);
+        let full = Correction::new(t.accel, t.gyro);
+        let plan = Plan::preset("free").unwrap();
+        assert!(plan.accelerometer.poses.is_empty());
+        let holds = (Holds::OffsetScale, Holds::OffsetOnly);
+        let m = map(&full, &plan, holds, None).unwrap();
+        assert_eq!(m.poses, Poses::Nominal);
+        // Over ±g on each axis the LS offset is the bias, as for the six poses.
+        assert!((m.accel.offset - t.accel.bias().unwrap()).amax() < 1e-12);
+        // Windows in tilted attitudes: the pairs a recording gives, read through the full model.
+        let g = plan.gravity();
+        let dirs = [[0.3, 0.2, 0.93], [-0.7, 0.1, 0.7], [0.1, -0.9, 0.4], [0.5, 0.6, -0.6], [-0.2, -0.3, -0.93], [0.9, -0.3, 0.3]];
+        let pairs: Vec<Pair> = dirs
+            .iter()
+            .map(|d| {
+                let r = nalgebra::Vector3::from(*d).normalize() * g;
+                Pair { raw: t.accel.invert(&r).unwrap(), reference: r, weight: 100.0, still: true }
+            })
+            .collect();
+        let gp = [Pair { raw: t.gyro.bias().unwrap(), reference: nalgebra::Vector3::zeros(), weight: 100.0, still: true }];
+        let m = map(&full, &plan, holds, Some((&pairs, &gp))).unwrap();
+        assert_eq!((m.poses, m.source), (Poses::Windows, Source::Recording));
+        assert!((m.gyro.offset - t.gyro.bias().unwrap()).amax() < 1e-12);
+        assert!(m.accel_cost.worst > 0.0 && m.accel_cost.worst < 0.2, "{:?}", m.accel_cost);
+        // A triad the file did not calibrate is the identity, at no cost.
+        let m = map_parts(&full, &plan, holds, None, (false, true)).unwrap();
+        assert_eq!((m.accel, m.accel_cost.worst), (Reduced::identity(), 0.0));
     }
 }

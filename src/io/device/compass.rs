@@ -1,4 +1,4 @@
-//! The magnetometer into a flight stack (issue 25, with issue 24): ArduPilot's
+//! The magnetometer into a flight stack: ArduPilot's
 //! `COMPASS_OFS/DIA/ODI` and PX4's `CAL_MAGn_*` (docs/device.md, section 2.6, has the sources).
 //!
 //! Both hold a hard iron and a symmetric soft iron. ArduPilot corrects

@@ -69,6 +69,10 @@ pub struct Backup {
     pub device: String,
     /// When it was read, UTC.
     pub created_utc: String,
+    /// The unit's own identity when it tells one (memscal firmware's serial, a flight
+    /// controller's board UID); a restore onto a unit that tells another is refused.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub unit: Option<String>,
     /// Every parameter the write changes, as it was.
     pub params: Vec<Held>,
     /// The device IDs, as they were (never written).
@@ -174,11 +178,14 @@ pub fn same(held: f64, wanted: f64) -> bool {
 pub fn refusals(plan: &WritePlan) -> Vec<String> {
     plan.writes
         .iter()
-        .filter(|s| !(s.value.is_finite() && s.value >= s.lo && s.value <= s.hi))
+        .filter(|s| {
+            let whole = super::restore::whole_only(&s.name) && s.value.fract() != 0.0;
+            !(s.value.is_finite() && s.value >= s.lo && s.value <= s.hi) || whole
+        })
         .map(|s| {
             format!(
                 "{} = {} ({}): outside {} … {} ({}): nothing is written; check the calibration (memscal verify) or the instance",
-                s.name, s.value, s.what, s.lo, s.hi, s.limit_source
+                s.name, crate::io::device::shown(s.value), s.what, s.lo, s.hi, s.limit_source
             )
         })
         .collect()
@@ -218,6 +225,7 @@ pub fn read_backup(
         slots: plan.slots.clone(),
         device: dev.describe(),
         created_utc: crate::io::history::now_utc(),
+        unit: dev.identity(),
         params: held,
         ids,
     })
@@ -283,27 +291,35 @@ fn check(
     backup: &Backup,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<(), DeviceError> {
-    let wanted: Vec<(&str, f64)> = rows
+    let wanted: Vec<(&str, f64, bool)> = rows
         .iter()
-        .map(|r| (r.name.as_str(), r.asked))
-        .chain(backup.ids.iter().map(|h| (h.name.as_str(), h.value)))
+        .map(|r| (r.name.as_str(), r.asked, false))
+        .chain(backup.ids.iter().map(|h| (h.name.as_str(), h.value, true)))
         .collect();
     let n = wanted.len();
-    for (k, (name, want)) in wanted.into_iter().enumerate() {
+    for (k, (name, want, id)) in wanted.into_iter().enumerate() {
         progress(Progress::Checking {
             name: name.to_string(),
             k: k + 1,
             n,
         });
         let got = dev.read(name)?;
-        if !same(got, want) {
-            return Err(DeviceError::Mismatch {
+        if same(got, want) {
+            continue;
+        }
+        return Err(match id {
+            true => DeviceError::IdChanged {
+                name: name.to_string(),
+                before: want,
+                now: got,
+            },
+            false => DeviceError::Mismatch {
                 name: name.to_string(),
                 asked: want,
                 held: got,
                 tries: 1,
-            });
-        }
+            },
+        });
     }
     Ok(())
 }
@@ -331,28 +347,6 @@ fn roll_back(
         }
     }
     WriteFailed { cause, rows }
-}
-
-/// The write that puts a backup back: its parameters with their old values (IDs never).
-pub fn restore_plan(backup: &Backup) -> WritePlan {
-    WritePlan {
-        firmware: backup.firmware,
-        instance: backup.instance,
-        slots: backup.slots.clone(),
-        writes: backup
-            .params
-            .iter()
-            .map(|h| ParamSpec {
-                name: h.name.clone(),
-                value: h.value,
-                lo: f64::NEG_INFINITY,
-                hi: f64::INFINITY,
-                what: "the value before the write".into(),
-                limit_source: "the backup".into(),
-            })
-            .collect(),
-        ids: backup.ids.iter().map(|h| h.name.clone()).collect(),
-    }
 }
 
 #[cfg(test)]

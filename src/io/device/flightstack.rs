@@ -161,7 +161,10 @@ pub fn px4_slots(
                 .collect();
             let wanted = match want {
                 Some(w) => format!("ID {w}"),
-                None => format!("sensor {n}, the {}th non-zero ID", n + 1),
+                None => format!(
+                    "sensor {n}, the {} non-zero ID",
+                    super::ordinal(n as usize + 1)
+                ),
             };
             return Err(DeviceError::NoSlot {
                 kind: kind.into(),

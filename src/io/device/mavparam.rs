@@ -114,6 +114,19 @@ pub struct MavParams {
     patience: Patience,
     /// Requests sent again because their reply did not come.
     pub resent: u32,
+    /// The board's UID from AUTOPILOT_VERSION (`uid`, else `uid2`), hex, when it gave one.
+    pub uid: Option<String>,
+}
+
+/// AUTOPILOT_VERSION's board identity in hex: `uid` (16 digits) when not zero, else `uid2`'s
+/// bytes when not all zero.
+pub fn board_uid(uid: u64, uid2: &[u8]) -> Option<String> {
+    if uid != 0 {
+        return Some(format!("{uid:016X}"));
+    }
+    uid2.iter()
+        .any(|b| *b != 0)
+        .then(|| uid2.iter().map(|b| format!("{b:02X}")).collect())
 }
 
 impl MavParams {
@@ -141,6 +154,7 @@ impl MavParams {
             seq: 0,
             patience,
             resent: 0,
+            uid: None,
         };
         p.heartbeat()?;
         p.learn_encoding(default)?;
@@ -208,6 +222,7 @@ impl MavParams {
             }) = got
             {
                 let caps = v.capabilities.bits();
+                self.uid = board_uid(v.uid, &v.uid2);
                 match IntEncoding::announced(caps) {
                     Some(e) => {
                         self.encoding = e;
@@ -303,9 +318,17 @@ impl MavParams {
 }
 
 impl ParamDevice for MavParams {
+    fn identity(&self) -> Option<String> {
+        self.uid.clone()
+    }
+
     fn describe(&self) -> String {
+        let uid = match &self.uid {
+            Some(u) => format!("; board UID {u}"),
+            None => String::new(),
+        };
         format!(
-            "{} on {} (system {}, component {}; integers {})",
+            "{} on {} (system {}, component {}; integers {}{uid})",
             self.firmware.name(),
             self.link.name(),
             self.target.0,

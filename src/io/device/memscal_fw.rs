@@ -176,6 +176,10 @@ impl ParamDevice for MemscalFw {
         )
     }
 
+    fn identity(&self) -> Option<String> {
+        Some(self.serial.clone()).filter(|s| !s.is_empty())
+    }
+
     fn read(&mut self, name: &str) -> Result<f64, DeviceError> {
         let (t, i) = split(name).ok_or_else(|| unknown(name))?;
         Ok(self.get(t)?[i])

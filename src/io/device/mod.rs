@@ -1,4 +1,4 @@
-//! Writing a calibration into a unit and reading it back (issue 24): the transports
+//! Writing a calibration into a unit and reading it back: the transports
 //! ([`link`]), MAVLink's parameter protocol ([`mavparam`], for ArduPilot and PX4, whose
 //! parameter layouts are [`flightstack`]), WitMotion's offset registers ([`witmotion`]),
 //! memscal's own serial command set ([`memscal_cmd`], [`memscal_fw`]), and the one write
@@ -14,6 +14,7 @@ pub mod mavframe;
 pub mod mavparam;
 pub mod memscal_cmd;
 pub mod memscal_fw;
+pub mod restore;
 pub mod session;
 pub mod witmotion;
 
@@ -34,15 +35,53 @@ pub enum Firmware {
     Memscal,
 }
 
+/// The instances a firmware names, in words.
+fn instances(last: u8) -> String {
+    match last {
+        0 => "this firmware has one IMU: give --imu 0 (or leave it out)".into(),
+        n => format!("this firmware names IMU instances 0 to {n}"),
+    }
+}
+
+/// `1st`, `2nd`, `3rd`, `4th`, … `11th`, `21st`.
+pub fn ordinal(n: usize) -> String {
+    let suffix = match (n % 10, n % 100) {
+        (_, 11..=13) => "th",
+        (1, _) => "st",
+        (2, _) => "nd",
+        (3, _) => "rd",
+        _ => "th",
+    };
+    format!("{n}{suffix}")
+}
+
+/// A value for a message: shortest form, and never "-0" (a negative zero is shown as 0).
+pub fn shown(v: f64) -> String {
+    if v == 0.0 {
+        "0".into()
+    } else {
+        format!("{v}")
+    }
+}
+
 /// Where the values a unit holds are saved before a write of the calibration `cal`: beside it,
-/// `NAME.FIRMWARE-imuN-backup-TIME.json` (UTC), for the command line and the wizard alike.
+/// `NAME.FIRMWARE-imuN-backup-TIME.json` (UTC; `-2`, `-3`, … added when that name is taken),
+/// for the command line and the wizard alike.
 pub fn backup_path(cal: &std::path::Path, f: Firmware, imu: u8) -> std::path::PathBuf {
     let stem = cal
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
         .unwrap_or_else(|| "calibration".into());
     let time = chrono::Utc::now().format("%Y%m%dT%H%M%SZ");
-    cal.with_file_name(format!("{stem}.{}-imu{imu}-backup-{time}.json", f.name()))
+    let name = |k: u32| match k {
+        1 => format!("{stem}.{}-imu{imu}-backup-{time}.json", f.name()),
+        k => format!("{stem}.{}-imu{imu}-backup-{time}-{k}.json", f.name()),
+    };
+    // Two writes within a second: the second backup gets a number, never the first's name.
+    (1..1000)
+        .map(|k| cal.with_file_name(name(k)))
+        .find(|p| std::fs::symlink_metadata(p).is_err())
+        .unwrap_or_else(|| cal.with_file_name(name(1000)))
 }
 
 impl Firmware {
@@ -143,7 +182,7 @@ pub enum DeviceError {
         source: std::io::Error,
     },
     /// Every attempt went unanswered.
-    #[error("{what}: no reply after {tries} tries of {wait_ms} ms each (is the board connected and is this its firmware? ArduPilot leaves a parameter it does not have unanswered)")]
+    #[error("{what}: no reply after {tries} tries of {wait_ms} ms each (is the unit connected, at this --baud, and is --firmware its firmware?)")]
     NoReply {
         /// What was asked (`PARAM_VALUE for INS_ACCOFFS_X`).
         what: String,
@@ -182,7 +221,7 @@ pub enum DeviceError {
     },
     /// The board says it is another firmware than `--firmware`.
     #[error(
-        "the board's HEARTBEAT says autopilot {found}, not {expected}: give --firmware {found}"
+        "the board's HEARTBEAT says it runs {found}, not {expected}: give --firmware {found}"
     )]
     WrongFirmware {
         /// What `--firmware` said.
@@ -191,8 +230,18 @@ pub enum DeviceError {
         found: String,
     },
     /// `--imu N` beyond what the firmware's parameters name.
-    #[error("--imu {0}: this firmware names IMU instances 0 to {1}")]
+    #[error("--imu {0}: {words}", words = instances(*.1))]
     Instance(u8, u8),
+    /// A device ID changed while the unit was written (it is never written by memscal).
+    #[error("{name} changed during the write: it was {before} before, the unit now holds {now} (an ID memscal never writes: another program, or the board re-detected its sensor)")]
+    IdChanged {
+        /// The ID parameter.
+        name: String,
+        /// Its value before the write.
+        before: f64,
+        /// Its value read after.
+        now: f64,
+    },
 }
 
 /// A unit's calibration storage, one named value at a time: each firmware's protocol behind one
@@ -214,6 +263,11 @@ pub trait ParamDevice {
             Err(DeviceError::NoReply { .. }) => Ok(None),
             Err(e) => Err(e),
         }
+    }
+    /// The unit's own identity when it tells one: memscal firmware's `MC INFO` serial, a flight
+    /// controller's board UID (AUTOPILOT_VERSION `uid`, else `uid2`). `None` when it tells none.
+    fn identity(&self) -> Option<String> {
+        None
     }
     /// The value the unit would hold for `value` (its own rounding: f32, or register counts).
     fn representable(&self, name: &str, value: f64) -> f64 {

@@ -89,25 +89,7 @@ pub fn plan(
                 return Err(DeviceError::Instance(opts.instance, 0));
             }
             let counts = offsets_in_counts(&target.accel, &target.gyro, &WitConfig::default());
-            let writes = OFFSET_REGISTERS
-                .iter()
-                .zip(counts)
-                .map(|((name, reg), v)| ParamSpec {
-                    name: name.to_string(),
-                    value: v,
-                    lo: i16::MIN as f64,
-                    hi: i16::MAX as f64,
-                    what: format!("register 0x{reg:02X}, counts"),
-                    limit_source: "the register's 16 bits".into(),
-                })
-                .collect();
-            Ok(WritePlan {
-                firmware: Firmware::Witmotion,
-                instance: 0,
-                slots: "AXOFFSET … GZOFFSET".into(),
-                writes,
-                ids: Vec::new(),
-            })
+            Ok(witmotion_plan(counts))
         }
         Firmware::Memscal => {
             if opts.instance != 0 {
@@ -150,7 +132,32 @@ fn with_compass(
     Ok(())
 }
 
-fn memscal_plan(full: &Correction) -> WritePlan {
+/// WitMotion's write: the six offset registers, in counts, each within its 16 bits.
+pub fn witmotion_plan(counts: [f64; 6]) -> WritePlan {
+    let writes = OFFSET_REGISTERS
+        .iter()
+        .zip(counts)
+        .map(|((name, reg), v)| ParamSpec {
+            name: name.to_string(),
+            // Whole counts: what the register holds.
+            value: v.round(),
+            lo: i16::MIN as f64,
+            hi: i16::MAX as f64,
+            what: format!("register 0x{reg:02X}, counts"),
+            limit_source: "the register's 16 bits".into(),
+        })
+        .collect();
+    WritePlan {
+        firmware: Firmware::Witmotion,
+        instance: 0,
+        slots: "AXOFFSET … GZOFFSET".into(),
+        writes,
+        ids: Vec::new(),
+    }
+}
+
+/// memscal firmware's write: both triads' 12 parameters, each within the command set's limits.
+pub fn memscal_plan(full: &Correction) -> WritePlan {
     let mut writes = Vec::new();
     for (t, cal) in [
         (Triad::Accelerometer, full.accel),
@@ -322,6 +329,18 @@ pub fn write_with_backup(
     progress: &mut dyn FnMut(Progress),
 ) -> Result<Written, SessionError> {
     let backup = engine::read_backup(dev, plan, progress)?;
+    write_backup_then(dev, plan, backup, backup_path, progress)
+}
+
+/// Save `backup` (read from the unit for `plan`) to `backup_path`, then write `plan`: nothing
+/// is sent when the backup cannot be saved.
+pub fn write_backup_then(
+    dev: &mut dyn ParamDevice,
+    plan: &WritePlan,
+    backup: Backup,
+    backup_path: &Path,
+    progress: &mut dyn FnMut(Progress),
+) -> Result<Written, SessionError> {
     let text = serde_json::to_string_pretty(&backup).map_err(|e| SessionError::Backup {
         path: backup_path.to_path_buf(),
         source: std::io::Error::other(e),
@@ -340,30 +359,38 @@ pub fn write_with_backup(
     })
 }
 
-/// Put a backup back: its values written, echoed and read back, its IDs compared.
+/// Put a backup back through `plan` (its [`super::restore::checked_plan`]): its IDs and the
+/// unit's identity compared with the unit's before anything is written, then its values
+/// written, echoed and read back.
 pub fn restore(
     dev: &mut dyn ParamDevice,
+    plan: &WritePlan,
     backup: &Backup,
     progress: &mut dyn FnMut(Progress),
 ) -> Result<Vec<Row>, SessionError> {
-    let plan = engine::restore_plan(backup);
-    let now = engine::read_backup(dev, &plan, progress)?;
-    let differ: Vec<String> = backup
+    let now = engine::read_backup(dev, plan, progress)?;
+    let mut differ: Vec<String> = backup
         .ids
         .iter()
-        .zip(&now.ids)
-        .filter(|(b, n)| b.name != n.name || b.value != n.value)
-        .map(|(b, n)| {
-            format!(
-                "{} is {} on the unit, {} in the backup",
-                n.name, n.value, b.value
-            )
+        .filter_map(|b| {
+            let n = now.ids.iter().find(|n| n.name == b.name)?;
+            (n.value != b.value).then(|| {
+                format!(
+                    "{} is {} on the unit, {} in the backup",
+                    n.name, n.value, b.value
+                )
+            })
         })
         .collect();
+    if let (Some(want), Some(got)) = (&backup.unit, &now.unit) {
+        if want != got {
+            differ.push(format!("the unit is {got}, the backup is of {want}"));
+        }
+    }
     if !differ.is_empty() {
         return Err(SessionError::OtherUnit(differ.join("; ")));
     }
-    Ok(engine::write(dev, &plan, &now, progress)?)
+    Ok(engine::write(dev, plan, &now, progress)?)
 }
 
 #[cfg(test)]
@@ -438,7 +465,8 @@ mod tests {
         assert!(
             (unit.lock().unwrap().correction().gyro.params() - full.gyro.params()).amax() < 1e-15
         );
-        restore(dev.as_mut(), &w.backup, &mut |_| {}).unwrap();
+        let rp = crate::io::device::restore::checked_plan(&w.backup).unwrap();
+        restore(dev.as_mut(), &rp, &w.backup, &mut |_| {}).unwrap();
         assert_eq!(
             unit.lock().unwrap().correction().accel,
             TriadCalibration::identity()

@@ -68,6 +68,8 @@ pub struct WitModule {
     link: Box<dyn Link>,
     pending: Vec<u8>,
     patience: Patience,
+    /// The first bytes heard, kept to tell a MAVLink board answering in its own protocol.
+    heard: Vec<u8>,
 }
 
 fn register(name: &str) -> Result<u8, DeviceError> {
@@ -88,6 +90,7 @@ impl WitModule {
             link,
             pending: Vec::new(),
             patience,
+            heard: Vec::new(),
         }
     }
 
@@ -117,6 +120,9 @@ impl WitModule {
                 return Ok(None);
             }
             let bytes = self.link.recv(deadline - now)?;
+            if self.heard.len() < 1 << 14 {
+                self.heard.extend_from_slice(&bytes);
+            }
             self.pending.extend(bytes);
         }
     }
@@ -131,8 +137,15 @@ impl WitModule {
                 return Ok(v);
             }
         }
+        // The heartbeats on the wire say what the board is, better than a guess.
+        if let Some(f) = super::mavframe::heartbeat_in(&self.heard) {
+            return Err(DeviceError::WrongFirmware {
+                expected: "witmotion".into(),
+                found: f.name().into(),
+            });
+        }
         Err(DeviceError::NoReply {
-            what: format!("register {name} (0x{reg:02X})"),
+            what: format!("register {name} (0x{reg:02X}; is this a WitMotion module?)"),
             tries: self.patience.tries,
             wait_ms: self.patience.reply.as_millis() as u64,
         })
