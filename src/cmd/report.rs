@@ -18,12 +18,9 @@ pub struct ReportArgs {
     pub db: Option<String>,
 }
 
-/// Every write into a unit the history `db` holds for the calibration's serial (the page keeps
-/// those of this very file).
-fn device_writes(
-    db: &str,
-    cal: &std::path::Path,
-) -> Result<Vec<crate::io::history::devices::DeviceWriteRecord>, Failure> {
+/// What the history `db` holds of the calibration's serial: its writes into a unit (the page
+/// keeps those of this very file) and its verifications (a verification file must be one).
+fn recorded(db: &str, cal: &std::path::Path) -> Result<crate::io::report::load::Recorded, Failure> {
     use crate::io::history::{Store, Target};
     let file = crate::io::calfile::CalibrationFile::from_json(
         &std::fs::read_to_string(cal)
@@ -42,13 +39,16 @@ fn device_writes(
         }
     }
     let mut store = Store::open(&target).map_err(failure)?;
-    store
-        .device_writes(&file.metadata.unit_serial)
-        .map_err(failure)
+    let serial = &file.metadata.unit_serial;
+    Ok(crate::io::report::load::Recorded {
+        target: store.target().to_string(),
+        writes: store.device_writes(serial).map_err(failure)?,
+        verifications: store.verifications(serial).map_err(failure)?,
+    })
 }
 
-/// Render and write the certificate (never over an input).
-pub fn run(args: &ReportArgs) -> Result<(), Failure> {
+/// Render and write the certificate (never over an input), and say what was written.
+pub fn run(args: &ReportArgs, out: &mut dyn std::io::Write) -> Result<(), Failure> {
     let mut ins = vec![("the calibration", args.calibration.as_path())];
     ins.extend(args.verify.as_deref().map(|p| ("--verify", p)));
     ins.extend(args.tolerance.as_deref().map(|p| ("--tolerance", p)));
@@ -62,16 +62,51 @@ pub fn run(args: &ReportArgs) -> Result<(), Failure> {
         });
     ins.extend(db.as_deref().map(|p| ("--db", p)));
     crate::io::files::check_distinct(&ins, &[("--out", args.out.as_path())])?;
-    let writes = match &args.db {
-        Some(db) => device_writes(db, &args.calibration)?,
-        None => Vec::new(),
+    let history = match &args.db {
+        Some(db) => Some(recorded(db, &args.calibration)?),
+        None => None,
     };
     let page = crate::io::report::load::page_with(
         &args.calibration,
         args.verify.as_deref(),
         args.tolerance.as_deref(),
-        writes,
+        history,
     )
     .map_err(|e| Failure::error(e.to_string()))?;
-    super::write_file(&args.out, &page)
+    super::write_file(&args.out, &page)?;
+    let span = |class: &str| {
+        let start = format!("<span class=\"{class}\">");
+        let rest = page.split_once(&start)?.1;
+        Some(strip_tags(rest.split("</span>").next().unwrap_or("")))
+    };
+    let verdict = match (span("word"), span("basis")) {
+        (Some(w), Some(b)) => format!(": {w} — {b}"),
+        _ => String::new(),
+    };
+    let _ = writeln!(
+        out,
+        "{}: the certificate of {} written{verdict}",
+        args.out.display(),
+        args.calibration.display()
+    );
+    Ok(())
+}
+
+/// Text without its HTML tags and the usual entities, for a line of output.
+fn strip_tags(h: &str) -> String {
+    let mut out = String::new();
+    let mut inside = false;
+    for c in h.chars() {
+        match c {
+            '<' => inside = true,
+            '>' => inside = false,
+            c if !inside => out.push(c),
+            _ => {}
+        }
+    }
+    out.replace("&amp;", "&")
+        .replace("&lt;", "<")
+        .replace("&gt;", ">")
+        .replace("&quot;", "\"")
+        .replace("&#39;", "'")
 }

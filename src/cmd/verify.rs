@@ -53,18 +53,22 @@ pub struct VerifyArgs {
     pub history: super::history::Recording,
 }
 
-fn capture(
-    args: &VerifyArgs,
-    plan: &Plan,
-    out: &mut dyn Write,
-) -> Result<(Vec<Sample>, Vec<Segment>), Failure> {
+/// The capture: its samples, its segments, and the SHA-256 of the recording it came from (a
+/// live capture's only when it was recorded).
+type Captured = (Vec<Sample>, Vec<Segment>, Option<String>);
+
+fn capture(args: &VerifyArgs, plan: &Plan, out: &mut dyn Write) -> Result<Captured, Failure> {
     match &args.source {
         Source::Port { port, link, units } => {
             let mut ins = vec![("the calibration", args.calibration.as_path())];
             ins.extend(args.tolerance.as_deref().map(|t| ("--tolerance", t)));
             calibrate::check_paths(port, &args.plan, link, &ins, None)?;
             let got = calibrate::capture(port, link, units, plan, out)?;
-            Ok((got.samples, got.segments))
+            let sha = link
+                .record
+                .as_deref()
+                .and_then(|r| crate::io::sha::of_file(r).ok());
+            Ok((got.samples, got.segments, sha))
         }
         Source::Recording { input, segments } => {
             let loaded = input::load(input)?;
@@ -75,6 +79,7 @@ fn capture(
                 let _ = writeln!(out, "warning: {}: {s}", loaded.name);
             }
             let rate = loaded.rate_or_error(input);
+            let sha = loaded.recording.sha256.clone();
             let samples = loaded.recording.samples;
             use super::job::Segments;
             let segs = match segments {
@@ -94,7 +99,7 @@ fn capture(
                     super::fit::read_segments(path, &samples, rate, input.turn_deg)?
                 }
             };
-            Ok((samples, segs))
+            Ok((samples, segs, sha))
         }
     }
 }
@@ -147,7 +152,7 @@ pub fn run(args: &VerifyArgs, out: &mut dyn Write) -> Result<Verification, Failu
     for w in &cal.warnings {
         let _ = writeln!(out, "warning: {w}");
     }
-    let (samples, segments) = capture(args, &plan, out)?;
+    let (samples, segments, recording_sha) = capture(args, &plan, out)?;
     // A thermal calibration: each sample corrected at its own temperature, then checked as is.
     let v = match super::thermal::model_of(cal.memscal.as_ref())? {
         Some(m) => {
@@ -182,11 +187,35 @@ pub fn run(args: &VerifyArgs, out: &mut dyn Write) -> Result<Verification, Failu
     for c in &v.checks {
         let _ = writeln!(out, "  {c}");
     }
-    if let Some(o) = &args.out {
-        let text = crate::io::report::verification::to_json(&v, &binding);
-        super::write_file(o, &text)?;
+    let in_sample = recording_sha.is_some()
+        && recording_sha.as_ref() == cal.memscal.as_ref().and_then(|f| f.metadata.recording_sha256.as_ref());
+    if in_sample {
+        let _ = writeln!(
+            out,
+            "note: this is the calibration's own recording (its SHA-256 is the file's recording_sha256): the verification is in-sample, a check of the data it was fitted to"
+        );
     }
-    super::history::record_verification(history.as_mut(), &v, &args.calibration, out)?;
+    let sources = crate::io::report::verification::Sources {
+        plan: args.plan.clone(),
+        recording_sha256: recording_sha,
+        tolerance_sha256: args
+            .tolerance
+            .as_deref()
+            .and_then(|t| crate::io::sha::of_file(t).ok()),
+    };
+    let mut entry = crate::io::history::VerificationEntry::of(&v, &args.calibration);
+    if let Some(o) = &args.out {
+        let text = crate::io::report::verification::to_json_with(&v, &binding, &sources);
+        super::write_file(o, &text)?;
+        entry.verification_sha256 = crate::io::sha::of_bytes(text.as_bytes());
+        let _ = writeln!(out, "{}: written", o.display());
+    }
+    if let Some(store) = history.as_mut() {
+        let id = store.add_verification(&entry).map_err(|e| {
+            Failure::error(format!("verification not recorded in the history: {e}"))
+        })?;
+        let _ = writeln!(out, "recorded in the history {} (#{id})", store.target());
+    }
     conclude(v, out)
 }
 

@@ -280,8 +280,8 @@ fn two_writers_lose_nothing(db: &str, _dir: &tempfile::TempDir) {
         h.join().unwrap();
     }
     let mut store = Store::open(&Target::parse(db)).unwrap();
-    // Migration 2 (issue 24) added the device writes.
-    assert_eq!(store.schema_version().unwrap(), 2);
+    // Migration 2 added the device writes, 3 the verification file's SHA-256.
+    assert_eq!(store.schema_version().unwrap(), 3);
     let all = store.calibrations(&Filter::default()).unwrap();
     assert_eq!(all.len(), writers * each);
     for w in 0..writers {

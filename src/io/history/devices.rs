@@ -1,4 +1,4 @@
-//! What was written into which unit (issue 24): one row per `device write` or restore, with the
+//! What was written into which unit: one row per `device write` or restore, with the
 //! firmware, the instance and slots, the device IDs, every value before and after, and the
 //! time. A table of its own (migration 2), so the calibrations' tables are unchanged.
 
@@ -182,7 +182,7 @@ mod tests {
     fn a_write_is_kept_and_listed_by_serial() {
         let dir = tempfile::tempdir().unwrap();
         let mut s = Store::open(&Target::Sqlite(dir.path().join("h.sqlite"))).unwrap();
-        assert_eq!(s.schema_version().unwrap(), 2);
+        assert_eq!(s.schema_version().unwrap(), super::super::migrations::LATEST);
         let e = DeviceWriteEntry {
             serial: "SN1".into(),
             firmware: "px4".into(),

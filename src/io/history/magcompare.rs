@@ -1,4 +1,4 @@
-//! What changed in a unit's magnetometer between two calibrations (issue 25): the hard iron
+//! What changed in a unit's magnetometer between two calibrations: the hard iron
 //! (µT) always, the soft iron's cells when both are in the same frame, each change against the
 //! 1σ of that change. (The rotation of a free session's frame is not the magnetometer's: two
 //! calibrations aligned to their accelerometers are compared as they stand.)

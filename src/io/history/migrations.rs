@@ -3,7 +3,7 @@
 //! the same tables (an auto-numbered key, 64-bit integers).
 
 /// The schema version this memscal writes and reads.
-pub const LATEST: i64 = 2;
+pub const LATEST: i64 = 3;
 
 /// The bookkeeping table, created before any migration.
 pub const SCHEMA_TABLE: &str =
@@ -48,6 +48,7 @@ CREATE TABLE verifications (
 CREATE INDEX verifications_serial ON verifications (serial, created_utc)
 ",
     DEVICE_WRITES_SQLITE,
+    VERIFICATION_SHA,
 ];
 
 /// PostgreSQL: the same tables.
@@ -89,6 +90,7 @@ CREATE TABLE verifications (
 CREATE INDEX verifications_serial ON verifications (serial, created_utc)
 ",
     DEVICE_WRITES_POSTGRES,
+    VERIFICATION_SHA,
 ];
 
 /// Migration 2 for SQLite: what was written into which unit (`devices.rs`).
@@ -128,6 +130,11 @@ CREATE TABLE device_writes (
 );
 CREATE INDEX device_writes_serial ON device_writes (serial, recorded_utc)
 ";
+
+/// Migration 3, both backends: the SHA-256 of the verification file `verify` wrote (empty when
+/// it wrote none), so that `report --db` can tell an edited file from the one recorded.
+const VERIFICATION_SHA: &str =
+    "ALTER TABLE verifications ADD COLUMN verification_sha256 TEXT NOT NULL DEFAULT ''";
 
 /// A key for PostgreSQL's advisory lock: two benches migrating one server at once take turns.
 pub const PG_LOCK: i64 = 0x6d656d7363616c; // "memscal"

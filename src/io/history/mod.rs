@@ -320,6 +320,8 @@ pub struct VerificationEntry {
     pub result_json: String,
     /// The calibration file as given to `verify` (or opened in the wizard).
     pub calibration_path: String,
+    /// SHA-256 of the verification file written (`verify --out`); empty when none was.
+    pub verification_sha256: String,
 }
 
 impl VerificationEntry {
@@ -344,6 +346,7 @@ impl VerificationEntry {
             failures: v.failures().len() as i64,
             result_json: serde_json::to_string(v).unwrap_or_default(),
             calibration_path: cal_path.display().to_string(),
+            verification_sha256: String::new(),
         }
     }
 }

@@ -77,11 +77,12 @@ const SELECT_CALIBRATIONS: &str = "SELECT id, recorded_utc, serial, created_utc,
 
 const INSERT_VERIFICATION: &str = "INSERT INTO verifications (recorded_utc, serial, created_utc, \
     operator, bench, calibration_sha256, passed, checks, failures, result_json, \
-    calibration_path) VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11) RETURNING id";
+    calibration_path, verification_sha256) \
+    VALUES (?1, ?2, ?3, ?4, ?5, ?6, ?7, ?8, ?9, ?10, ?11, ?12) RETURNING id";
 
 const SELECT_VERIFICATIONS: &str = "SELECT id, recorded_utc, serial, created_utc, operator, \
-    bench, calibration_sha256, passed, checks, failures, result_json, calibration_path \
-    FROM verifications WHERE serial = ?1 ORDER BY created_utc, id";
+    bench, calibration_sha256, passed, checks, failures, result_json, calibration_path, \
+    verification_sha256 FROM verifications WHERE serial = ?1 ORDER BY created_utc, id";
 
 /// Either backend's own error, before it is named.
 enum Raw {
@@ -266,7 +267,7 @@ impl Store {
     pub fn add_verification(&mut self, e: &VerificationEntry) -> Result<i64, HistoryError> {
         let now = super::now_utc();
         let passed = i64::from(e.passed);
-        let p: [&dyn ToBoth; 11] = [
+        let p: [&dyn ToBoth; 12] = [
             &now,
             &e.serial,
             &e.created_utc,
@@ -278,6 +279,7 @@ impl Store {
             &e.failures,
             &e.result_json,
             &e.calibration_path,
+            &e.verification_sha256,
         ];
         let result = match self {
             Store::Sqlite { conn, .. } => sqlite_insert(conn, INSERT_VERIFICATION, &p),
@@ -531,6 +533,7 @@ fn verification_row<E>(s: Get<String, E>, n: Get<i64, E>) -> Result<Verification
             failures: n(9)?,
             result_json: s(10)?,
             calibration_path: s(11)?,
+            verification_sha256: s(12)?,
         },
     })
 }

@@ -1,4 +1,4 @@
-//! The certificate's "Written into the unit" (issue 24): each write of this very calibration
+//! The certificate's "Written into the unit": each write of this very calibration
 //! file (matched by its SHA-256) the history holds, with the firmware, the instance and slots,
 //! the device IDs, every value and how the write ended.
 

@@ -39,6 +39,44 @@ pub enum ReportError {
     /// The tolerance file could not be used.
     #[error("{0}")]
     Tolerance(#[source] crate::io::formats::load::LoadFileError),
+    /// `--db` given, and the history holds no verification of this calibration whose file has
+    /// this SHA-256: the file was edited, or was never written by `verify` with this history.
+    #[error("{path} (SHA-256 {sha}) is not a verification the history {target} holds for {cal}: the file was edited after memscal verify wrote it, or was verified without this history; verify again with --db {target}: memscal verify {cal} REC --out {path} --db {target}")]
+    NotRecorded {
+        /// The verification file, as given.
+        path: String,
+        /// Its SHA-256.
+        sha: String,
+        /// The calibration file, as given.
+        cal: String,
+        /// The history, in words.
+        target: String,
+    },
+    /// The verification holds fewer checks than its plan has poses or rate steps.
+    #[error("{path}: {found} {what} checks (made or not captured), the plan '{plan}' has {planned}: checks were deleted from the file; verify again")]
+    Count {
+        /// The verification file, as given.
+        path: String,
+        /// Pose or rate-step.
+        what: String,
+        /// How many the file holds.
+        found: usize,
+        /// How many the plan has.
+        planned: usize,
+        /// The plan's name.
+        plan: String,
+    },
+}
+
+/// What the history holds for a certificate (`report --db`): the writes into a unit and the
+/// verifications of the calibration's unit, with the history's name.
+pub struct Recorded {
+    /// The history, in words.
+    pub target: String,
+    /// Every write into a unit of the calibration's serial.
+    pub writes: Vec<crate::io::history::devices::DeviceWriteRecord>,
+    /// Every verification of the calibration's serial.
+    pub verifications: Vec<crate::io::history::VerificationRecord>,
 }
 
 /// A verification result file (`memscal verify --out`, the wizard's `.verify.json`), bound to
@@ -68,16 +106,17 @@ pub fn page(
     verify: Option<&Path>,
     tolerance: Option<&Path>,
 ) -> Result<String, ReportError> {
-    page_with(cal_path, verify, tolerance, Vec::new())
+    page_with(cal_path, verify, tolerance, None)
 }
 
-/// [`page`], with the history's writes of this calibration into a unit: those whose SHA-256
-/// is the file's are shown, the others left out.
+/// [`page`], with the history's writes of this calibration into a unit (those whose SHA-256 is
+/// the file's are shown, the others left out) and its verifications: a verification file the
+/// history does not hold for this calibration is refused.
 pub fn page_with(
     cal_path: &Path,
     verify: Option<&Path>,
     tolerance: Option<&Path>,
-    writes: Vec<crate::io::history::devices::DeviceWriteRecord>,
+    recorded: Option<Recorded>,
 ) -> Result<String, ReportError> {
     let shown = cal_path.display().to_string();
     let bytes = std::fs::read(cal_path).map_err(|source| ReportError::Read {
@@ -95,17 +134,39 @@ pub fn page_with(
         crate::io::formats::load::tolerances(tolerance).map_err(ReportError::Tolerance)?;
     let sha = crate::io::sha::of_bytes(&bytes);
     let verification = match verify {
-        Some(p) => Some((
-            p.display().to_string(),
-            read_verify(p, &shown, &sha, &cal.metadata.unit_serial)?,
-        )),
+        Some(p) => {
+            let mut v = read_verify(p, &shown, &sha, &cal.metadata.unit_serial)?;
+            let vpath = p.display().to_string();
+            let confirmed = match &recorded {
+                Some(r) => {
+                    confirm(p, &vpath, &shown, &sha, r)?;
+                    Some(r.target.clone())
+                }
+                None => None,
+            };
+            super::trust::check_count(&v, &cal, &vpath)?;
+            let tol_note = match tolerance {
+                Some(t) => Some(super::trust::rejudge(&mut v, &tolerances, t)),
+                None => None,
+            };
+            let in_sample = v.sources.recording_sha256.is_some()
+                && v.sources.recording_sha256 == cal.metadata.recording_sha256;
+            let notes = super::trust::Notes {
+                in_sample,
+                confirmed,
+                tolerance: tol_note,
+            };
+            Some((vpath, v, notes))
+        }
         None => None,
     };
+    let writes = recorded.map(|r| r.writes).unwrap_or_default();
     let c = Certificate {
         cal: &cal,
         calibration_path: shown,
         calibration_sha256: sha.clone(),
-        verification,
+        verification: verification.as_ref().map(|(p, v, _)| (p.clone(), v.clone())),
+        verification_notes: verification.map(|(_, _, n)| n).unwrap_or_default(),
         tolerances,
         noise: super::noise_of(&raw),
         renderer: format!("memscal {}", env!("CARGO_PKG_VERSION")),
@@ -115,4 +176,46 @@ pub fn page_with(
             .collect(),
     };
     Ok(super::render(&c))
+}
+
+/// The verification file `p` is one the history holds for the calibration of SHA-256
+/// `cal_sha`: by the SHA-256 `verify` recorded, or (a row from before it recorded one) by its
+/// checks being the row's.
+fn confirm(
+    p: &Path,
+    vpath: &str,
+    cal: &str,
+    cal_sha: &str,
+    r: &Recorded,
+) -> Result<(), ReportError> {
+    let bytes = std::fs::read(p).map_err(|source| ReportError::Read {
+        path: vpath.to_string(),
+        source,
+    })?;
+    let vsha = crate::io::sha::of_bytes(&bytes);
+    let checks = serde_json::from_slice::<serde_json::Value>(&bytes)
+        .ok()
+        .and_then(|j| j.get("checks").cloned());
+    let held = r.verifications.iter().any(|row| {
+        let e = &row.entry;
+        if !e.calibration_sha256.eq_ignore_ascii_case(cal_sha) {
+            return false;
+        }
+        if !e.verification_sha256.is_empty() {
+            return e.verification_sha256.eq_ignore_ascii_case(&vsha);
+        }
+        let theirs = serde_json::from_str::<serde_json::Value>(&e.result_json)
+            .ok()
+            .and_then(|j| j.get("checks").cloned());
+        theirs.is_some() && theirs == checks
+    });
+    if held {
+        return Ok(());
+    }
+    Err(ReportError::NotRecorded {
+        path: vpath.to_string(),
+        sha: vsha,
+        cal: cal.to_string(),
+        target: r.target.clone(),
+    })
 }

@@ -1,4 +1,4 @@
-//! The certificate's magnetometer (issue 25): its correction with 1σ, the field and its
+//! The certificate's magnetometer: its correction with 1σ, the field and its
 //! inclination, MotionCal's four figures against their thresholds, and its in-sample checks.
 
 use super::escape;

@@ -6,6 +6,7 @@ pub mod device;
 pub mod load;
 pub mod mag;
 pub mod svg;
+pub mod trust;
 pub mod verification;
 
 use crate::calib::core::model::{Triad, PARAM_NAMES};
@@ -37,8 +38,10 @@ pub struct Certificate<'a> {
     pub calibration_path: String,
     /// The SHA-256 of its bytes, lower-case hex.
     pub calibration_sha256: String,
-    /// A verification on a fresh capture, and the file it came from.
+    /// A verification (on a fresh capture, or in-sample), and the file it came from.
     pub verification: Option<(String, VerifyFile)>,
+    /// What the verification is and how far it is believed (in-sample, recorded, limits).
+    pub verification_notes: trust::Notes,
     /// The tolerances the in-sample checks are judged by.
     pub tolerances: Tolerances,
     /// The Allan curves of the file's noise block, drawn when present.
@@ -158,7 +161,8 @@ pub fn verdict(c: &Certificate, in_sample: &[CheckRow]) -> Verdict {
         Some((path, v)) => Verdict {
             pass: Some(v.passed()),
             basis: format!(
-                "verification on a fresh capture ({path}): {}",
+                "{} ({path}): {}",
+                c.verification_notes.words(),
                 v.tally().text()
             ),
         },
@@ -428,10 +432,16 @@ fn check_table(h: &mut String, rows: &[CheckRow]) {
 
 fn checks_section(h: &mut String, c: &Certificate, in_sample: &[CheckRow]) {
     if let Some((path, v)) = &c.verification {
+        let n = &c.verification_notes;
+        let title = match n.in_sample {
+            true => "Verification on the calibration's own recording (in-sample)",
+            false => "Verification on a fresh capture",
+        };
         let _ = write!(
             h,
-            "<h2>Verification on a fresh capture</h2><p class=\"small\">{}</p>",
-            escape(path)
+            "<h2>{title}</h2><p class=\"small\">{}: {}</p>",
+            escape(path),
+            escape(&n.words())
         );
         check_table(h, &v.checks);
     }

@@ -66,6 +66,21 @@ pub fn load_calibration(path: &Path) -> Result<(Loaded, Binding), LoadFileError>
     Ok((loaded, binding))
 }
 
+/// What a verification was made on, beside its calibration: the capture and the tolerances.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Sources {
+    /// The plan the capture followed, as given to `verify` (a preset's name or a TOML file).
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub plan: String,
+    /// SHA-256 of the recording verified (or of the `--record` of a live capture); when it is
+    /// the calibration's own `recording_sha256`, the verification is in-sample.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub recording_sha256: Option<String>,
+    /// SHA-256 of the tolerance file used; absent for memscal's defaults.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tolerance_sha256: Option<String>,
+}
+
 #[derive(Serialize)]
 struct Document<'a> {
     format: &'static str,
@@ -74,6 +89,8 @@ struct Document<'a> {
     created_utc: String,
     #[serde(flatten)]
     binding: &'a Binding,
+    #[serde(flatten)]
+    sources: &'a Sources,
     /// The verdict in words, saying what it covers.
     verdict: String,
     /// Every measured check within tolerance.
@@ -85,6 +102,11 @@ struct Document<'a> {
 
 /// The verification file's text.
 pub fn to_json(v: &Verification, binding: &Binding) -> String {
+    to_json_with(v, binding, &Sources::default())
+}
+
+/// The verification file's text, naming what it was made on.
+pub fn to_json_with(v: &Verification, binding: &Binding, sources: &Sources) -> String {
     let t = v.tally();
     let doc = Document {
         format: FORMAT,
@@ -92,6 +114,7 @@ pub fn to_json(v: &Verification, binding: &Binding) -> String {
         software: format!("memscal {}", env!("CARGO_PKG_VERSION")),
         created_utc: crate::io::history::now_utc(),
         binding,
+        sources,
         verdict: t.text(),
         passed: t.passed(),
         complete: t.complete(),
@@ -136,6 +159,9 @@ pub struct VerifyFile {
     /// The calibration it was made with.
     #[serde(flatten)]
     pub binding: Binding,
+    /// The capture and the tolerances it was made on.
+    #[serde(flatten)]
+    pub sources: Sources,
     /// Every check, in the order written.
     pub checks: Vec<CheckRow>,
     /// The writer's overall flag, checked against the checks.
