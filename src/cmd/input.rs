@@ -83,7 +83,7 @@ pub struct Input {
     /// imu_tk without `--gyro-scale` in a free session: the gyroscope stays in counts, its scale
     /// is found from the moves.
     pub gyro_scale_from_moves: bool,
-    /// The unit of a memscal recording's `mx,my,mz` (`--mag-unit`; µT by default, issue 25).
+    /// The unit of a memscal recording's `mx,my,mz` (`--mag-unit`; µT by default).
     pub mag_unit: crate::io::decode::units::MagUnit,
 }
 
@@ -195,10 +195,10 @@ fn check_time(rec: &mut Recording, rate_hz: Option<f64>, notes: &mut Vec<String>
 }
 
 /// A recording that is not a regular file, read once as it streams, hashed as it is read; a
-/// mag-only one (issue 25) known by the first line in the reader's buffer.
+/// mag-only one known by the first line in the reader's buffer.
 fn read_stream(path: &Path, rate_hz: Option<f64>) -> Result<Recording, RecordingError> {
     use std::io::BufRead;
-    let mut src = std::io::BufReader::with_capacity(1 << 20, std::fs::File::open(path)?);
+    let mut src = std::io::BufReader::with_capacity(1 << 20, crate::io::files::open_input(path)?);
     let head = src.fill_buf()?;
     let first = head.split(|&b| b == b'\n').next().unwrap_or_default();
     if crate::io::magrec::is_mag_only_header(&String::from_utf8_lossy(first)) {
@@ -238,7 +238,7 @@ pub fn load(input: &Input) -> Result<Loaded, Failure> {
     match input.format {
         RecordingFormat::Memscal => {
             let path = need(&input.recording, "the recording")?;
-            // A mag-only recording (issue 25): `t_s,mx,my,mz`, no accelerometer or gyroscope.
+            // A mag-only recording: `t_s,mx,my,mz`, no accelerometer or gyroscope.
             // A pipe (or /dev/stdin) can be read once only: its first line is looked at in
             // the reader's buffer, not by opening it a second time.
             let regular = std::fs::metadata(path).is_ok_and(|m| m.is_file());

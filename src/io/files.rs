@@ -114,15 +114,75 @@ fn resolve_links(path: &Path) -> io::Result<PathBuf> {
 
 /// A file written and synced beside its target, not yet in place; dropped, it is removed.
 struct Staged {
-    tmp: tempfile::NamedTempFile,
+    tmp: Option<tempfile::NamedTempFile>,
     path: PathBuf,
+    slot: Option<usize>,
     _guard: Interruptible,
+}
+
+impl Drop for Staged {
+    fn drop(&mut self) {
+        // The temporary file removed first, then its path forgotten: a forced exit in between
+        // finds a path that is gone.
+        drop(self.tmp.take());
+        if let Some(k) = self.slot.take() {
+            forget_temporary(k);
+        }
+    }
+}
+
+/// Temporary files being written, as C strings a signal handler can `unlink` before a forced
+/// exit (a second stop signal while a write is under way): a fixed table of atomics, so the
+/// handler takes no lock and allocates nothing.
+const TEMP_SLOTS: usize = 32;
+static TEMPORARIES: [std::sync::atomic::AtomicPtr<libc::c_char>; TEMP_SLOTS] =
+    [const { std::sync::atomic::AtomicPtr::new(std::ptr::null_mut()) }; TEMP_SLOTS];
+
+/// Note a temporary file's path for [`remove_temporaries`]; its slot (none when all are taken,
+/// or the path holds a NUL).
+fn note_temporary(path: &Path) -> Option<usize> {
+    use std::os::unix::ffi::OsStrExt;
+    let c = std::ffi::CString::new(path.as_os_str().as_bytes()).ok()?;
+    // Leaked on purpose: a handler may still hold the pointer after the slot is cleared.
+    let ptr = c.into_raw();
+    for (k, slot) in TEMPORARIES.iter().enumerate() {
+        let free = slot.compare_exchange(
+            std::ptr::null_mut(),
+            ptr,
+            Ordering::SeqCst,
+            Ordering::SeqCst,
+        );
+        if free.is_ok() {
+            return Some(k);
+        }
+    }
+    None
+}
+
+fn forget_temporary(k: usize) {
+    TEMPORARIES[k].store(std::ptr::null_mut(), Ordering::SeqCst);
+}
+
+/// Remove every temporary file under way (async-signal-safe: atomics and `unlink` only).
+fn remove_temporaries() {
+    for slot in &TEMPORARIES {
+        let p = slot.load(Ordering::SeqCst);
+        if !p.is_null() {
+            // SAFETY: `p` came from `CString::into_raw` and is never freed; unlink is
+            // async-signal-safe.
+            unsafe { libc::unlink(p) };
+        }
+    }
 }
 
 impl Staged {
     /// Rename it over the target, and sync the folder so the rename itself is durable.
-    fn commit(self) -> io::Result<()> {
-        self.tmp.persist(&self.path).map_err(|e| e.error)?;
+    fn commit(mut self) -> io::Result<()> {
+        if let Some(tmp) = self.tmp.take() {
+            // Persisted, or removed when the rename fails; either way its slot is cleared by
+            // the drop that follows.
+            tmp.persist(&self.path).map_err(|e| e.error)?;
+        }
         if let Ok(d) = File::open(parent_dir(&self.path)) {
             let _ = d.sync_all();
         }
@@ -152,6 +212,15 @@ where
         .prefix(&prefix)
         .suffix(".tmp")
         .tempfile_in(&dir)?;
+    let staged = Staged {
+        slot: note_temporary(tmp.path()),
+        tmp: Some(tmp),
+        path: path.to_path_buf(),
+        _guard: guard,
+    };
+    let Some(tmp) = staged.tmp.as_ref() else {
+        return Err(io::Error::other("the temporary file is gone"));
+    };
     {
         let mut w = BufWriter::with_capacity(1 << 20, Checked(tmp.as_file()));
         fill(&mut w)?;
@@ -159,11 +228,7 @@ where
     }
     keep_permissions(path, tmp.as_file())?;
     tmp.as_file().sync_all()?;
-    Ok(Staged {
-        tmp,
-        path: path.to_path_buf(),
-        _guard: guard,
-    })
+    Ok(staged)
 }
 
 fn write_special<F>(path: &Path, fill: F) -> io::Result<()>
@@ -214,6 +279,60 @@ fn open_special(path: &Path) -> io::Result<File> {
     };
     // SAFETY: fcntl on a descriptor this function owns, with flags it has just read.
     let fd = file.as_raw_fd();
+    let flags = unsafe { libc::fcntl(fd, libc::F_GETFL) };
+    if flags < 0 || unsafe { libc::fcntl(fd, libc::F_SETFL, flags & !libc::O_NONBLOCK) } < 0 {
+        return Err(io::Error::last_os_error());
+    }
+    Ok(file)
+}
+
+/// How long an input FIFO's writer may take to send its first byte (or close) before the read
+/// is given up: it may be started at the same moment, but a pipe nobody writes is not waited
+/// for forever.
+pub const FIFO_WRITER_WAIT: std::time::Duration = std::time::Duration::from_secs(4);
+
+/// Open `path` to read. A FIFO (named pipe) is opened without blocking in `open()` and its
+/// writer given [`FIFO_WRITER_WAIT`] to send something or close; a stop signal cuts the wait
+/// short. Anything else is opened as usual.
+pub fn open_input(path: &Path) -> io::Result<File> {
+    use std::os::unix::fs::{FileTypeExt, OpenOptionsExt};
+    use std::os::unix::io::AsRawFd;
+    let fifo = std::fs::metadata(path).is_ok_and(|m| m.file_type().is_fifo());
+    if !fifo {
+        return File::open(path);
+    }
+    let file = std::fs::OpenOptions::new()
+        .read(true)
+        .custom_flags(libc::O_NONBLOCK)
+        .open(path)?;
+    let fd = file.as_raw_fd();
+    let start = std::time::Instant::now();
+    loop {
+        let mut p = libc::pollfd {
+            fd,
+            events: libc::POLLIN,
+            revents: 0,
+        };
+        // SAFETY: one pollfd this function owns, for a descriptor it owns.
+        let n = unsafe { libc::poll(&mut p, 1, 50) };
+        if n > 0 && p.revents & (libc::POLLIN | libc::POLLHUP | libc::POLLERR) != 0 {
+            break;
+        }
+        if interrupted() {
+            return Err(io::Error::other(StoppedBySignal));
+        }
+        if start.elapsed() >= FIFO_WRITER_WAIT {
+            return Err(io::Error::new(
+                io::ErrorKind::TimedOut,
+                format!(
+                    "{} is a FIFO (named pipe) that no program writes: nothing came in {} s, nothing read (start its writer first, or give a regular file)",
+                    path.display(),
+                    FIFO_WRITER_WAIT.as_secs()
+                ),
+            ));
+        }
+    }
+    // SAFETY: fcntl on a descriptor this function owns, with flags it has just read.
     let flags = unsafe { libc::fcntl(fd, libc::F_GETFL) };
     if flags < 0 || unsafe { libc::fcntl(fd, libc::F_SETFL, flags & !libc::O_NONBLOCK) } < 0 {
         return Err(io::Error::last_os_error());
@@ -377,6 +496,8 @@ pub fn handle_stop_signals() {
             // A second signal forces the exit, should the holder be stuck.
             let forced = asked.load(Ordering::SeqCst) && UNFORCED.load(Ordering::SeqCst) == 0;
             if idle.load(Ordering::SeqCst) || forced {
+                // A write under way leaves no `.NAME.*.tmp` behind.
+                remove_temporaries();
                 signal_hook::low_level::exit(STOPPED_EXIT);
             }
             asked.store(true, Ordering::SeqCst);
