@@ -92,7 +92,7 @@ fn dispatch(cli: Cli, gui: Gui) -> Result<(), Failure> {
         Some(Command::Verify(v)) => super::verify::run(&v.args()?, stdout).map(|_| ()),
         Some(Command::Calibrate(c)) => super::calibrate::run(&c.args(), stdout),
         Some(Command::Noise(n)) => super::noise::run(&n.args()?, stdout).map(|_| ()),
-        Some(Command::Report(r)) => super::report::run(&r.args()),
+        Some(Command::Report(r)) => super::report::run(&r.args(), stdout),
         Some(Command::History(h)) => super::history::run(&h.args()?, stdout),
         Some(Command::Device(d)) => d.run(stdout),
     }
@@ -133,7 +133,7 @@ enum Command {
     Report(ReportCmd),
     /// A unit's calibrations from the history and what changed between them (or CSV).
     History(HistoryCmd),
-    /// The calibration held in the unit itself: read it, write one into it (issue 24).
+    /// The calibration held in the unit itself: read it, write one into it.
     Device(Box<super::device_args::DeviceCmd>),
 }
 
@@ -472,7 +472,7 @@ struct FitCmd {
     noise: Option<PathBuf>,
     /// The local field in µT (the World Magnetic Model's, 1 to 1000): the corrected
     /// magnetometer norm is then this; without it the sensor's own mean scale is kept and the
-    /// field it reads is reported (issue 25).
+    /// field it reads is reported.
     #[arg(long, value_parser = super::mag::field_ut)]
     field_ut: Option<f64>,
     #[arg(long, default_value = "")]

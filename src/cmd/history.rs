@@ -288,14 +288,21 @@ fn write_table(
     for r in records {
         let e = &r.entry;
         let sim = if e.simulated { " SIMULATED" } else { "" };
+        let named = |what: &str, v: &str| match v.trim() {
+            "" => format!("no {what}"),
+            v => format!("{what} '{}'", visible(v)),
+        };
+        let serial = match e.serial.trim() {
+            "" => "(no serial)".to_string(),
+            s => visible(s),
+        };
         writeln!(
             out,
-            "#{} {} {} operator '{}' bench '{}' plan '{}' ({}){sim}",
+            "#{} {serial} {} {}, {}, plan '{}' ({}){sim}",
             r.id,
-            visible(&e.serial),
             visible(&e.created_utc),
-            visible(&e.operator),
-            visible(&e.bench),
+            named("operator", &e.operator),
+            named("bench", &e.bench),
             visible(&e.plan),
             visible(&e.method)
         )?;
@@ -304,11 +311,11 @@ fn write_table(
             continue;
         };
         let Some(before) = earlier.get(&r.id) else {
-            writeln!(
-                out,
-                "  first calibration of {} recorded",
-                visible(&e.serial)
-            )?;
+            let of = match e.serial.trim() {
+                "" => "of this unit (no serial: units without one are not told apart)".to_string(),
+                s => format!("of {}", visible(s)),
+            };
+            writeln!(out, "  first calibration {of} recorded")?;
             continue;
         };
         let Some(before_file) = parsed(before) else {

@@ -27,6 +27,17 @@ pub const VERSION: u32 = 1;
 /// The highest sample rate a calibration file may state, Hz.
 pub const MAX_SAMPLE_RATE_HZ: f64 = 1e6;
 
+/// What a `version` that is not a whole number is, in words.
+fn version_words(found: Option<&str>) -> String {
+    match found {
+        None => "missing key 'version' (expected \"version\": 1)".into(),
+        Some(f) => format!(
+            "'version' is {}, not a whole number (expected \"version\": 1, without quotes)",
+            clip(f)
+        ),
+    }
+}
+
 /// Why a calibration file's text is not a file this version reads, naming the key.
 #[derive(Debug, thiserror::Error)]
 pub enum CalfileError {
@@ -44,9 +55,9 @@ pub enum CalfileError {
         "calibration file: version {0} is not supported (this memscal reads version {VERSION})"
     )]
     Version(u64),
-    /// No `version` key (or not a whole number).
-    #[error("calibration file: missing key 'version'")]
-    NoVersion,
+    /// No `version` key, or one that is not a whole number (what it is then, as JSON).
+    #[error("calibration file: {}", version_words(.0.as_deref()))]
+    NoVersion(Option<String>),
     /// A key missing, unknown or of the wrong type; a NaN written as `null` where a number
     /// belongs reads as `accelerometer.bias[1]: invalid type: null, expected f64`.
     #[error("calibration file: {}: {}", clip(.path), clip(&.source.to_string()))]
@@ -522,7 +533,10 @@ impl CalibrationFile {
         match v.get("version").and_then(|f| f.as_u64()) {
             Some(1) => {}
             Some(other) => return Err(CalfileError::Version(other)),
-            None => return Err(CalfileError::NoVersion),
+            None => {
+                let found = v.get("version").map(|f| f.to_string());
+                return Err(CalfileError::NoVersion(found));
+            }
         }
         // The path names the key: `accelerometer.bias[1]: invalid type: null, expected f64`
         // is what a NaN written as null reads back as.

@@ -420,7 +420,7 @@ fn a_time_column_of_duplicates_or_running_backwards_uses_rate_hz() {
         let o = fit(&rec, &dir, &[]);
         let t = text(&o);
         assert_eq!(o.status.code(), Some(1), "{name}: {t}");
-        // Rows written twice are named as such (issue 20 item 12), a time running backwards
+        // Rows written twice are named as such, a time running backwards
         // as not increasing.
         let said = if name == "dup.csv" {
             t.contains("its time column repeats: line 3 has the time of line 2")
