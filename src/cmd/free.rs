@@ -90,9 +90,13 @@ pub fn fit_recording(
         CalibrationFile::new_free(&report, job.plan, rate, &samples, job.metadata.clone());
     if super::mag::has_mag(&samples) {
         let settings = super::mag::settings(job.plan, job.field_ut);
-        let fit = super::mag::fit_free(&samples, &report, &settings, out)?;
-        file.quality.warnings.extend(fit.warnings.iter().cloned());
-        file.magnetometer = Some(crate::io::magblock::MagBlock::of(&fit));
+        match super::mag::fit_free(&samples, &report, &settings, out) {
+            Ok(fit) => {
+                file.quality.warnings.extend(fit.warnings.iter().cloned());
+                file.magnetometer = Some(crate::io::magblock::MagBlock::of(&fit));
+            }
+            Err(why) => file.quality.warnings.push(why),
+        }
     }
     let text = file.to_json().map_err(|e| Failure::error(e.to_string()))?;
     crate::io::files::write_all_or_none(&[(job.out, text.as_bytes())])

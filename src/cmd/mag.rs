@@ -35,18 +35,27 @@ pub fn settings(plan: &Plan, field_ut: Option<f64>) -> MagSettings {
     }
 }
 
-/// The magnetometer of a free session, aligned by its still windows; printed.
+/// The magnetometer of a free session, aligned by its still windows and checked on heading by
+/// the gyroscope between them; printed. `Err` is why the magnetometer is not calibrated (the
+/// accelerometer and gyroscope still are), said already.
 pub fn fit_free(
     samples: &[Sample],
     report: &FreeReport,
     settings: &MagSettings,
     out: &mut dyn Write,
-) -> Result<MagFit, Failure> {
+) -> Result<MagFit, String> {
     let windows = mag::windows::from_still(&report.windows, &report.accel.cal);
-    let fit = mag::fit(samples, &windows, settings)
-        .map_err(|e| Failure::refused(format!("calibration refused:\n  {e}")))?;
-    let _ = writeln!(out, "{}", report_text(&fit));
-    Ok(fit)
+    match mag::fit_checked(samples, &windows, settings, &report.gyro.cal) {
+        Ok(fit) => {
+            let _ = writeln!(out, "{}", report_text(&fit));
+            Ok(fit)
+        }
+        Err(e) => {
+            let said = format!("{e} (the accelerometer and gyroscope are calibrated without it)");
+            let _ = writeln!(out, "{said}");
+            Err(said)
+        }
+    }
 }
 
 fn matrix(s: &mut String, name: &str, m: &nalgebra::Matrix3<f64>, std: &nalgebra::Matrix3<f64>) {
@@ -83,11 +92,16 @@ pub fn report_text(f: &MagFit) -> String {
         "  b          ({:+.3} {:+.3} {:+.3}) µT ±({:.3} {:.3} {:.3})",
         b.x, b.y, b.z, bs.x, bs.y, bs.z
     );
-    let given = if f.field_given { " (given)" } else { "" };
+    let scale = if f.field_given {
+        crate::io::magblock::MagScale::GivenField
+    } else {
+        crate::io::magblock::MagScale::UnitDeterminant
+    };
     let _ = writeln!(
         s,
-        "  field      {:.3} µT ±{:.3}{given}",
-        f.field_ut, f.field_std
+        "  field      {:.3} µT ({})",
+        f.field_ut,
+        scale.note()
     );
     if let (Some(i), Some(is)) = (f.inclination_deg, f.inclination_std) {
         let _ = writeln!(
@@ -97,6 +111,16 @@ pub fn report_text(f: &MagFit) -> String {
             f.window_dips_deg.len(),
             f.dip_rms_deg,
             f.dip_chi2_dof
+        );
+    }
+    if let Some(h) = &f.heading {
+        let _ = writeln!(
+            s,
+            "  heading against the gyroscope over {} moves between still windows, each fitted without its part: {:.3}° rms ({}), the raw readings {:.3}°",
+            h.moves,
+            h.held_out_deg,
+            h.shape.name(),
+            h.raw_deg
         );
     }
     let m = &f.motioncal;

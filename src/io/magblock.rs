@@ -3,7 +3,8 @@
 //! and the figures the fit was judged by (docs/formats.md, "The magnetometer block").
 
 use crate::calib::mag::figures::MotionCalFigures;
-use crate::calib::mag::{MagFit, MagFrame, OutlierSpan};
+use crate::calib::mag::heading::HeadingCheck;
+use crate::calib::mag::{MagFit, MagFrame, OutlierSpan, Shape};
 use nalgebra::{Matrix3, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -36,8 +37,11 @@ pub struct MagStd {
     pub soft_iron: [[f64; 3]; 3],
     /// Of `hard_iron`, µT.
     pub hard_iron: [f64; 3],
-    /// Of `field_ut` (0 when given).
-    pub field_ut: f64,
+    /// Of `field_ut`: absent, since the data do not determine the field's magnitude (it is
+    /// given, or fixed by the convention `det W = 1`; see `MagBlock::scale`). Files that carry
+    /// a number here (older memscal) gave the 1σ of that convention's number.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub field_ut: Option<f64>,
     /// Of `inclination_deg`, degrees.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub inclination_deg: Option<f64>,
@@ -68,6 +72,16 @@ pub struct MagQuality {
     /// The spans left out (a magnet or a tool passing).
     #[serde(default)]
     pub outliers: Vec<OutlierSpan>,
+    /// What `soft_iron` was fitted as (`scalar`: the hard iron alone, `diagonal`, `symmetric`,
+    /// `general`: aligned).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shape: Option<Shape>,
+    /// The heading check against the gyroscope on moves the fit did not see.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub heading: Option<HeadingCheck>,
+    /// Samples at the chip's full scale, left out.
+    #[serde(default)]
+    pub clipped: usize,
     /// What the fit said.
     #[serde(default)]
     pub warnings: Vec<String>,
@@ -90,6 +104,10 @@ pub struct MagBlock {
     /// Whether `field_ut` was given (`--field-ut`, the plan) rather than read by the sensor's own
     /// scale.
     pub field_given: bool,
+    /// What fixes the scale of `soft_iron` and so `field_ut`: the data do not (`k W` and `k F`
+    /// fit alike).
+    #[serde(default)]
+    pub scale: MagScale,
     /// The field's inclination below the horizontal, degrees (aligned fits).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub inclination_deg: Option<f64>,
@@ -100,6 +118,32 @@ pub struct MagBlock {
     pub std: MagStd,
     /// The figures.
     pub quality: MagQuality,
+}
+
+/// What fixes a magnetometer calibration's scale.
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema, Default,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum MagScale {
+    /// `det W = 1`: the sensor's own mean gain; `field_ut` is what it then reads, not the site's
+    /// field.
+    #[default]
+    UnitDeterminant,
+    /// The site's field given (`--field-ut`, the plan): the corrected norm is it.
+    GivenField,
+}
+
+impl MagScale {
+    /// Said with the field: what the number is.
+    pub fn note(self) -> &'static str {
+        match self {
+            MagScale::UnitDeterminant => {
+                "not measured: the scale is fixed by det W = 1 (the sensor's mean gain); give the site's field with --field-ut"
+            }
+            MagScale::GivenField => "given",
+        }
+    }
 }
 
 fn rows(m: &Matrix3<f64>) -> [[f64; 3]; 3] {
@@ -120,6 +164,11 @@ impl MagBlock {
             hard_iron: fit.hard_iron.into(),
             field_ut: fit.field_ut,
             field_given: fit.field_given,
+            scale: if fit.field_given {
+                MagScale::GivenField
+            } else {
+                MagScale::UnitDeterminant
+            },
             inclination_deg: fit.inclination_deg,
             rotation_deg: fit.rotation_deg,
             std: MagStd {
@@ -138,6 +187,9 @@ impl MagBlock {
                 dip_chi2_dof: finite_or(fit.dip_chi2_dof),
                 window_dips_deg: fit.window_dips_deg.clone(),
                 outliers: fit.outliers.clone(),
+                shape: Some(fit.shape),
+                heading: fit.heading.clone(),
+                clipped: fit.clipped,
                 warnings: fit.warnings.clone(),
             },
         }

@@ -8,7 +8,8 @@ use memscal::calib::free::still::still_windows;
 use memscal::calib::free::{self, FreeReport};
 use memscal::calib::mag::{self, MagFit, MagSettings};
 use memscal::calib::plan::Detection;
-use memscal::calib::sim::mag::MagSim;
+use memscal::calib::core::samples::Sample;
+use memscal::calib::sim::mag::{clip_readings, MagSim};
 use memscal::calib::sim::Truth;
 use nalgebra::Matrix3;
 
@@ -16,20 +17,80 @@ fn unit_det(w: &Matrix3<f64>) -> Matrix3<f64> {
     w / w.determinant().cbrt()
 }
 
-/// A judged session of `seed` at `rate_hz`, fitted: the free fit, then the magnetometer.
-fn session(seed: u64, rate_hz: f64) -> (MagSim, Truth, FreeReport, MagFit) {
+/// A simulated 9-axis hand session of `seed` at `rate_hz`, its operator and magnetometer as
+/// `shape` makes them, and its free fit: the magnetometer's truth, the unit's, the samples and
+/// the free fit.
+pub fn hand_session(
+    seed: u64,
+    rate_hz: f64,
+    shape: impl Fn(&mut FreeSim, &mut MagSim),
+) -> (MagSim, Truth, Vec<Sample>, FreeReport) {
+    let (m, truth, samples, sim) = simulate(seed, rate_hz, shape);
+    let plan = sim.plan();
+    let w = still_windows(&samples, rate_hz, &plan, &Detection::default());
+    let r = free::fit(&samples, rate_hz, &w, &plan, 9.80665, &Limits::default()).unwrap();
+    (m, truth, samples, r)
+}
+
+/// The samples of [`hand_session`] without its fit, and the operator.
+fn simulate(
+    seed: u64,
+    rate_hz: f64,
+    shape: impl Fn(&mut FreeSim, &mut MagSim),
+) -> (MagSim, Truth, Vec<Sample>, FreeSim) {
     let mut sim = FreeSim::default();
     sim.config.rate_hz = rate_hz;
-    let m = MagSim::random(seed, 2.0);
+    let mut m = MagSim::random(seed, 2.0);
+    shape(&mut sim, &mut m);
     sim.config.mag = Some(m.clone());
     let truth = Truth::random(seed);
     let s = simulate_free(&sim, truth, seed);
-    let plan = sim.plan();
-    let w = still_windows(&s.samples, rate_hz, &plan, &Detection::default());
-    let r = free::fit(&s.samples, rate_hz, &w, &plan, 9.80665, &Limits::default()).unwrap();
+    (m, truth, s.samples, sim)
+}
+
+/// A judged session of `seed` at `rate_hz`, fitted: the free fit, then the magnetometer.
+fn session(seed: u64, rate_hz: f64) -> (MagSim, Truth, FreeReport, MagFit) {
+    let (m, truth, samples, r) = hand_session(seed, rate_hz, |_, _| ());
     let mw = mag::windows::from_still(&r.windows, &r.accel.cal);
-    let fit = mag::fit(&s.samples, &mw, &MagSettings::default()).unwrap();
+    let fit = mag::fit(&samples, &mw, &MagSettings::default()).unwrap();
     (m, truth, r, fit)
+}
+
+/// A 48 µT field on a chip clipped at ±30 µT: each axis sits at the range's end in a good part
+/// of the attitudes. The fit leaves those samples out and either refuses the magnetometer, naming
+/// the levels, or gets the hard iron right within 3σ (and its 1σ honest).
+#[test]
+fn a_clipped_magnetometer_is_refused_or_right_within_three_sigma() {
+    let (mut refused, mut fitted) = (0, 0);
+    for (seed, full_scale) in [(41u64, 30.0), (42, 30.0), (43, 30.0), (44, 55.0), (45, 55.0), (46, 55.0)] {
+        let (m, _, mut samples, r) = hand_session(seed, 50.0, |_, _| ());
+        let n = clip_readings(&mut samples, full_scale);
+        assert!(n > samples.len() / 20, "seed {seed}: only {n} clipped");
+        let mw = mag::windows::from_still(&r.windows, &r.accel.cal);
+        match mag::fit(&samples, &mw, &MagSettings::default()) {
+            Err(e) => {
+                let said = e.to_string();
+                println!("seed {seed}: refused: {said}");
+                assert!(said.contains("full scale"), "{said}");
+                refused += 1;
+            }
+            Ok(fit) => {
+                let z = (fit.hard_iron - m.hard_iron).component_div(&fit.hard_iron_std);
+                println!(
+                    "seed {seed}: b off by {:.3} µT, {:.2}σ; {} clipped",
+                    (fit.hard_iron - m.hard_iron).amax(),
+                    z.amax(),
+                    fit.clipped
+                );
+                assert!(z.amax() < 3.0, "seed {seed}: b off by {z} σ");
+                assert!(!fit.clip_levels.is_empty() && fit.clipped > 0);
+                assert!(fit.warnings.iter().any(|w| w.contains("full scale")));
+                fitted += 1;
+            }
+        }
+    }
+    println!("clipped: {refused} refused, {fitted} fitted");
+    assert!(fitted > 0, "every clipped session refused: the fitting branch is not tested");
 }
 
 /// The truth of `W` in the fit's accelerometer frame (`T_a = Q R`: the fit's frame is `Qᵀ` of
@@ -77,13 +138,14 @@ fn hand_sessions_meet_the_judged_figures() {
     }
 }
 
-/// Each parameter's 1σ is a promise: over many simulated units, `|error| / 1σ` of `W`'s cells
-/// (the truth in the fit's frame), of `b` and of the inclination is ≤ 1 and ≤ 2 about as often
-/// as a normal error's.
+/// Each parameter's 1σ is a promise: over many simulated units (36), `|error| / 1σ` of `W`'s
+/// cells (the truth in the fit's frame, at the convention's scale `det W = 1`), of `b` and of
+/// the inclination is ≤ 1 and ≤ 2 about as often as a normal error's (68 %, 95 %). The field's
+/// magnitude has no 1σ: the data do not determine it.
 #[test]
 fn magnetometer_one_sigma_covers_the_truth() {
     let mut z: [Vec<f64>; 3] = Default::default();
-    for seed in 200..224u64 {
+    for seed in 200..236u64 {
         let (m, truth, _, fit) = session(seed, 50.0);
         let want = truth_in_fit_frame(&m, &truth, &fit);
         for i in 0..3 {
@@ -94,14 +156,16 @@ fn magnetometer_one_sigma_covers_the_truth() {
         }
         let incl = fit.inclination_deg.unwrap() - m.dip_deg;
         z[2].push(incl / fit.inclination_std.unwrap());
+        assert_eq!(fit.field_std, None, "seed {seed}: a 1σ for the field");
     }
     for (name, zs) in ["soft iron", "hard iron", "inclination"].iter().zip(&z) {
         let n = zs.len() as f64;
         let f1 = zs.iter().filter(|v| v.abs() <= 1.0).count() as f64 / n;
         let f2 = zs.iter().filter(|v| v.abs() <= 2.0).count() as f64 / n;
-        println!("{name}: within 1σ {f1:.3}, within 2σ {f2:.3} of {n}");
-        assert!((0.5..=0.88).contains(&f1), "{name}: within 1σ {f1:.3}");
-        assert!((0.85..=1.0).contains(&f2), "{name}: within 2σ {f2:.3}");
+        let worst = zs.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        println!("{name}: within 1σ {f1:.3}, within 2σ {f2:.3} of {n}, worst {worst:.2}σ");
+        assert!((0.58..=0.80).contains(&f1), "{name}: within 1σ {f1:.3}");
+        assert!((0.91..=1.0).contains(&f2), "{name}: within 2σ {f2:.3}");
     }
 }
 
@@ -158,6 +222,10 @@ fn simulate_and_fit_a_nine_axis_session_from_the_command_line() {
     let mat = |v: &serde_json::Value| Matrix3::from_fn(|i, j| v[i][j].as_f64().unwrap());
     let m = &c["magnetometer"];
     assert_eq!(m["frame"], "accelerometer");
+    // No --field-ut: the scale is the convention's, and the field carries no 1σ.
+    assert_eq!(m["scale"], "unit_determinant");
+    assert!(m["std"].get("field_ut").is_none(), "{}", m["std"]);
+    assert!(text(&o).contains("det W = 1"), "{}", text(&o));
     let got = unit_det(
         &(mat(&c["accelerometer"]["correction_matrix"])
             .try_inverse()
@@ -253,6 +321,8 @@ fn a_mag_only_recording_fits_with_plan_mag() {
     let m = &c["magnetometer"];
     assert_eq!(m["frame"], "magnetometer");
     assert_eq!(m["field_ut"].as_f64(), Some(48.0));
+    assert_eq!(m["scale"], "given_field");
+    assert!(m["std"].get("field_ut").is_none(), "{}", m["std"]);
     assert_eq!(c["accelerometer"]["scope"], "not_calibrated");
     let (rms, alg) = (
         m["quality"]["norm_rms_ut"].as_f64().unwrap(),
@@ -264,4 +334,142 @@ fn a_mag_only_recording_fits_with_plan_mag() {
     let o = memscal(&["fit", &rec, "--plan", "free", "--out", &cal]);
     assert_eq!(o.status.code(), Some(1), "{}", text(&o));
     assert!(text(&o).contains("--plan mag"), "{}", text(&o));
+}
+
+/// The true heading error of a correction over a session's still windows: each window's
+/// corrected field, in the unit's body, against true north about true up (both from noise-free
+/// runs of the same session with a field pointing north, then down), its rms about the mean.
+/// `to_body` takes the corrected field into the body (the fit's frame is the truth's turned).
+fn true_heading_rms(
+    samples: &[Sample],
+    r: &FreeReport,
+    (north, down): (&[Sample], &[Sample]),
+    corr: &dyn Fn(&nalgebra::Vector3<f64>) -> nalgebra::Vector3<f64>,
+) -> f64 {
+    let mean = |s: &[Sample], a: usize, b: usize| {
+        let xs: Vec<_> = s[a..b].iter().filter_map(|x| x.mag.get()).collect();
+        xs.iter().sum::<nalgebra::Vector3<f64>>() / xs.len().max(1) as f64
+    };
+    let errs: Vec<f64> = r
+        .windows
+        .iter()
+        .map(|w| {
+            let (n, d) = (mean(north, w.start, w.end), mean(down, w.start, w.end));
+            let up = -d.normalize();
+            let n = (n - up * up.dot(&n)).normalize();
+            let e = n.cross(&up);
+            let v = corr(&mean(samples, w.start, w.end));
+            v.dot(&e).atan2(v.dot(&n)).to_degrees()
+        })
+        .collect();
+    let m = errs.iter().sum::<f64>() / errs.len() as f64;
+    (errs.iter().map(|x| (x - m).powi(2)).sum::<f64>() / errs.len() as f64).sqrt()
+}
+
+/// A fit's correction into the body: its accelerometer frame is the truth's turned by `Qᵀ`.
+fn body_of(
+    f: &MagFit,
+    q: nalgebra::Matrix3<f64>,
+) -> Box<dyn Fn(&nalgebra::Vector3<f64>) -> nalgebra::Vector3<f64> + '_> {
+    match f.frame {
+        mag::MagFrame::Accelerometer => Box::new(move |x| q * f.apply(x)),
+        mag::MagFrame::Magnetometer => Box::new(move |x| f.apply(x)),
+    }
+}
+
+/// A noise-free, iron-free magnetometer whose field points along `dip_deg` below north: its
+/// readings are the body's north (0°) or down (90°) exactly.
+fn probe(field_dip_deg: f64) -> MagSim {
+    MagSim {
+        field_ut: 1.0,
+        dip_deg: field_dip_deg,
+        noise_ut: 0.0,
+        ..MagSim::default()
+    }
+}
+
+/// Hand sessions memscal's judged ones are not: a cloud with gaps (few faces), fast moves, a chip
+/// its maker calibrated already, and a magnet standing near (the field bent by a few µT that
+/// changes as the unit turns in the hand). Checked on heading against the gyroscope on moves it
+/// was not fitted on, the calibration is never worse than the raw readings on the true heading
+/// and no worse than the ellipsoid fit alone, or it is declined with the reason.
+#[test]
+fn a_magnetometer_calibration_never_makes_the_heading_worse() {
+    use memscal::calib::sim::mag::Magnet;
+    use nalgebra::{Matrix3, Vector3};
+    type Shape = fn(&mut FreeSim, &mut MagSim);
+    let kinds: [(&str, Shape); 5] = [
+        ("gaps (12 faces)", |f, _| f.poses = 12),
+        ("fast moves", |f, _| {
+            f.poses = 14;
+            f.move_s = 0.8;
+        }),
+        ("factory calibrated, 12 faces", |f, m| {
+            f.poses = 12;
+            m.hard_iron = Vector3::new(0.4, -0.3, 0.2);
+            m.distortion =
+                Matrix3::new(1.004, 0.002, 0.0, 0.002, 0.997, -0.001, 0.0, -0.001, 1.002);
+        }),
+        ("a magnet standing near", |f, m| {
+            f.poses = 16;
+            for k in 0..12 {
+                let t = 20.0 + 6.0 * k as f64;
+                let s = if k % 2 == 0 { 1.0 } else { -1.0 };
+                m.magnets.push(Magnet {
+                    start_s: t,
+                    duration_s: 9.0,
+                    peak_ut: Vector3::new(4.0 * s, -3.0, 2.5 * s),
+                });
+            }
+        }),
+        ("judged", |_, _| ()),
+    ];
+    for (name, shape) in kinds {
+        for seed in [61u64, 62] {
+            let (_, truth, samples, r) = hand_session(seed, 50.0, shape);
+            let probe_run = |dip: f64| {
+                simulate(seed, 50.0, |f, g| {
+                    shape(f, g);
+                    *g = probe(dip);
+                })
+                .2
+            };
+            let (north, down) = (probe_run(0.0), probe_run(90.0));
+            let qr = truth.accel.corrected_from_raw.qr();
+            let signs = Matrix3::from_diagonal(&qr.r().diagonal().map(f64::signum));
+            let q = qr.q() * signs;
+            let probes = (north.as_slice(), down.as_slice());
+            let raw = true_heading_rms(&samples, &r, probes, &|x| *x);
+            let mw = mag::windows::from_still(&r.windows, &r.accel.cal);
+            let plain = mag::fit(&samples, &mw, &MagSettings::default())
+                .map(|f| true_heading_rms(&samples, &r, probes, &*body_of(&f, q)));
+            match mag::fit_checked(&samples, &mw, &MagSettings::default(), &r.gyro.cal) {
+                Ok(f) => {
+                    let got = true_heading_rms(&samples, &r, probes, &*body_of(&f, q));
+                    let h = f.heading.as_ref();
+                    println!(
+                        "{name} seed {seed}: true heading rms {got:.3}° ({:?}), raw {raw:.3}°, ellipsoid alone {plain:.3?}; held out {:.3?}° vs raw {:.3?}°; gaps {:.1} %",
+                        f.shape,
+                        h.map(|h| h.held_out_deg),
+                        h.map(|h| h.raw_deg),
+                        f.motioncal.gaps_pct
+                    );
+                    assert!(got <= raw, "{name} seed {seed}: {got}° worse than raw {raw}°");
+                    if let Ok(p) = plain {
+                        assert!(
+                            got <= 1.1 * p + 0.05,
+                            "{name} seed {seed}: {got}° worse than the ellipsoid's {p}°"
+                        );
+                    }
+                }
+                Err(e) => {
+                    println!("{name} seed {seed}: declined: {e}; raw {raw:.3}°, ellipsoid alone {plain:.3?}");
+                    assert!(
+                        matches!(e, mag::MagError::WorseThanRaw { .. }),
+                        "{name} seed {seed}: {e}"
+                    );
+                }
+            }
+        }
+    }
 }

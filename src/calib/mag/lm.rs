@@ -20,6 +20,51 @@ use nalgebra::{DMatrix, DVector, Dyn, Matrix3, Vector3};
 /// `(row, column)` of the six numbers of a symmetric `W`, in parameter order.
 pub const SYM_CELLS: [(usize, usize); 6] = [(0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2)];
 
+/// What `W` may be: the fewer numbers, the less a thin cloud has to determine.
+#[derive(
+    Clone,
+    Copy,
+    Debug,
+    PartialEq,
+    Eq,
+    serde::Serialize,
+    serde::Deserialize,
+    schemars::JsonSchema,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum Shape {
+    /// `W = k I`: the hard iron alone (1 number).
+    Scalar,
+    /// `W` diagonal: the hard iron and each axis's gain (3).
+    Diagonal,
+    /// `W` symmetric (6): the ellipsoid.
+    Symmetric,
+    /// `W` general (9): the ellipsoid and its rotation into the accelerometer's frame.
+    General,
+}
+
+impl Shape {
+    /// How many numbers `W` has.
+    pub fn len(self) -> usize {
+        match self {
+            Shape::Scalar => 1,
+            Shape::Diagonal => 3,
+            Shape::Symmetric => 6,
+            Shape::General => 9,
+        }
+    }
+
+    /// Said to the operator.
+    pub fn name(self) -> &'static str {
+        match self {
+            Shape::Scalar => "hard iron alone",
+            Shape::Diagonal => "hard iron and the soft iron's diagonal",
+            Shape::Symmetric => "the ellipsoid (symmetric soft iron)",
+            Shape::General => "the ellipsoid aligned to the accelerometer",
+        }
+    }
+}
+
 /// One still window as the dip residual sees it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DipObs {
@@ -41,27 +86,25 @@ pub struct Problem<'a> {
     pub target: f64,
     /// The still windows (none: no dip parameter).
     pub dips: &'a [DipObs],
-    /// `W` general (9 numbers) rather than symmetric (6).
-    pub general: bool,
+    /// What `W` may be.
+    pub shape: Shape,
     /// The parameters: `W`'s, then `b`, then `s` when there are windows.
     pub p: DVector<f64>,
 }
 
 /// How many numbers `W` has.
-pub fn w_len(general: bool) -> usize {
-    if general {
-        9
-    } else {
-        6
-    }
+pub fn w_len(shape: Shape) -> usize {
+    shape.len()
 }
 
-/// The parameter vector of `W`, `b` and (with windows) `s`.
-pub fn pack(w: &Matrix3<f64>, b: &Vector3<f64>, s: Option<f64>, general: bool) -> DVector<f64> {
-    let mut v: Vec<f64> = if general {
-        (0..9).map(|k| w[(k / 3, k % 3)]).collect()
-    } else {
-        SYM_CELLS.iter().map(|&c| w[c]).collect()
+/// The parameter vector of `W`, `b` and (with windows) `s`: `W`'s numbers as `shape` has them
+/// (the mean of the diagonal for `Scalar`).
+pub fn pack(w: &Matrix3<f64>, b: &Vector3<f64>, s: Option<f64>, shape: Shape) -> DVector<f64> {
+    let mut v: Vec<f64> = match shape {
+        Shape::General => (0..9).map(|k| w[(k / 3, k % 3)]).collect(),
+        Shape::Symmetric => SYM_CELLS.iter().map(|&c| w[c]).collect(),
+        Shape::Diagonal => (0..3).map(|k| w[(k, k)]).collect(),
+        Shape::Scalar => vec![w.trace() / 3.0],
     };
     v.extend(b.iter());
     v.extend(s);
@@ -69,38 +112,57 @@ pub fn pack(w: &Matrix3<f64>, b: &Vector3<f64>, s: Option<f64>, general: bool) -
 }
 
 /// `W`, `b` and `s` (NaN without windows) of a parameter vector.
-pub fn unpack(p: &DVector<f64>, general: bool) -> (Matrix3<f64>, Vector3<f64>, f64) {
+pub fn unpack(p: &DVector<f64>, shape: Shape) -> (Matrix3<f64>, Vector3<f64>, f64) {
     let mut w = Matrix3::zeros();
-    if general {
-        for k in 0..9 {
-            w[(k / 3, k % 3)] = p[k];
+    match shape {
+        Shape::General => {
+            for k in 0..9 {
+                w[(k / 3, k % 3)] = p[k];
+            }
         }
-    } else {
-        for (k, &(i, j)) in SYM_CELLS.iter().enumerate() {
-            w[(i, j)] = p[k];
-            w[(j, i)] = p[k];
+        Shape::Symmetric => {
+            for (k, &(i, j)) in SYM_CELLS.iter().enumerate() {
+                w[(i, j)] = p[k];
+                w[(j, i)] = p[k];
+            }
         }
+        Shape::Diagonal => {
+            for k in 0..3 {
+                w[(k, k)] = p[k];
+            }
+        }
+        Shape::Scalar => w = Matrix3::identity() * p[0],
     }
-    let n = w_len(general);
+    let n = w_len(shape);
     let b = Vector3::new(p[n], p[n + 1], p[n + 2]);
     let s = if p.len() > n + 3 { p[n + 3] } else { f64::NAN };
     (w, b, s)
 }
 
-/// The derivative by `W`'s parameters of a function whose derivative by each cell of `W` is `g`.
-fn w_grad(g: &Matrix3<f64>, general: bool, row: &mut [f64]) {
-    if general {
-        for k in 0..9 {
-            row[k] = g[(k / 3, k % 3)];
+/// The derivative by `W`'s parameters (as `shape` has them) of a function whose derivative by
+/// each cell of `W` is `g`.
+pub fn w_grad(g: &Matrix3<f64>, shape: Shape, row: &mut [f64]) {
+    match shape {
+        Shape::General => {
+            for k in 0..9 {
+                row[k] = g[(k / 3, k % 3)];
+            }
         }
-    } else {
-        for (k, &(i, j)) in SYM_CELLS.iter().enumerate() {
-            row[k] = if i == j {
-                g[(i, i)]
-            } else {
-                g[(i, j)] + g[(j, i)]
-            };
+        Shape::Symmetric => {
+            for (k, &(i, j)) in SYM_CELLS.iter().enumerate() {
+                row[k] = if i == j {
+                    g[(i, i)]
+                } else {
+                    g[(i, j)] + g[(j, i)]
+                };
+            }
         }
+        Shape::Diagonal => {
+            for k in 0..3 {
+                row[k] = g[(k, k)];
+            }
+        }
+        Shape::Scalar => row[0] = g.trace(),
     }
 }
 
@@ -111,7 +173,7 @@ impl Problem<'_> {
 
     /// The residuals, unweighted: the norm's in µT, then the dip's cosines.
     pub fn raw_residuals(&self) -> (Vec<f64>, Vec<f64>) {
-        let (w, b, s) = unpack(&self.p, self.general);
+        let (w, b, s) = unpack(&self.p, self.shape);
         let norms = self
             .points
             .iter()
@@ -152,15 +214,15 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
     }
 
     fn jacobian(&self) -> Option<DMatrix<f64>> {
-        let (w, b, _) = unpack(&self.p, self.general);
-        let nw = w_len(self.general);
+        let (w, b, _) = unpack(&self.p, self.shape);
+        let nw = w_len(self.shape);
         let mut j = DMatrix::zeros(self.rows(), self.p.len());
         let mut row = vec![0.0; self.p.len()];
         for (k, x) in self.points.iter().enumerate() {
             // n = |W y|, y = x − b: ∂n/∂W_jk = u_j y_k, ∂n/∂b = −Wᵀ u (u = W y / n).
             let y = x - b;
             let u = (w * y).normalize();
-            w_grad(&(u * y.transpose()), self.general, &mut row[..nw]);
+            w_grad(&(u * y.transpose()), self.shape, &mut row[..nw]);
             let db = -(w.transpose() * u);
             row[nw..nw + 3].copy_from_slice(db.as_slice());
             for (c, v) in row.iter().enumerate() {
@@ -173,7 +235,7 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
             let v = w * y;
             let m = v.normalize();
             let p = (d.up - m * m.dot(&d.up)) / v.norm();
-            w_grad(&(p * y.transpose()), self.general, &mut row[..nw]);
+            w_grad(&(p * y.transpose()), self.shape, &mut row[..nw]);
             let db = -(w.transpose() * p);
             row[nw..nw + 3].copy_from_slice(db.as_slice());
             row[nw + 3] = -1.0;
@@ -186,13 +248,31 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
     }
 }
 
-/// Minimise `problem` from its parameters; the problem at the minimum, or why it stopped.
+/// Restarts from where the minimiser ran out of evaluations, at most.
+const RESTARTS: usize = 3;
+
+/// Minimise `problem` from its parameters; the problem at the minimum, or why it stopped. A run
+/// that uses up its evaluations (a long, flat valley: a field that is not one ellipsoid, or a
+/// cloud that leaves a direction loose) is restarted from where it got to, with a fresh trust
+/// region, a few times before it is given up.
 pub fn minimise(problem: Problem<'_>) -> Result<Problem<'_>, String> {
-    let (problem, report) = LevenbergMarquardt::new().minimize(problem);
-    if !report.termination.was_successful() {
-        return Err(format!("{:?}", report.termination));
+    let mut problem = problem;
+    for _ in 0..=RESTARTS {
+        let (next, report) = LevenbergMarquardt::new()
+            .with_patience(400)
+            .minimize(problem);
+        problem = next;
+        if report.termination.was_successful() {
+            return Ok(problem);
+        }
+        if !matches!(
+            report.termination,
+            levenberg_marquardt::TerminationReason::LostPatience
+        ) {
+            return Err(format!("{:?}", report.termination));
+        }
     }
-    Ok(problem)
+    Err("no minimum after repeated restarts".into())
 }
 
 /// `(JᵀJ)⁻¹` of the weighted Jacobian at the problem's parameters: the covariance of the
@@ -217,20 +297,21 @@ mod tests {
             up: Vector3::new(0.3, 0.4, 0.866).normalize(),
             sigma: 1e-3,
         }];
-        for general in [false, true] {
+        for shape in [Shape::Scalar, Shape::Diagonal, Shape::Symmetric, Shape::General] {
+            let general = shape == Shape::General;
             let w = Matrix3::new(1.05, 0.02, 0.01, 0.03, 0.97, -0.02, 0.0, 0.01, 1.01);
             let w = if general {
                 w
             } else {
                 (w + w.transpose()) / 2.0
             };
-            let p = pack(&w, &Vector3::new(3.0, -2.0, 1.0), Some(-0.8), general);
+            let p = pack(&w, &Vector3::new(3.0, -2.0, 1.0), Some(-0.8), shape);
             let mut prob = Problem {
                 points: &points,
                 sigma: 0.15,
                 target: 48.0,
                 dips: &dips,
-                general,
+                shape,
                 p: p.clone(),
             };
             let j = prob.jacobian().unwrap();
@@ -247,7 +328,7 @@ mod tests {
                 let num = (up - down) / (2.0 * h);
                 for r in 0..num.len() {
                     let tol = 1e-5 * (1.0 + num[r].abs());
-                    assert!((num[r] - j[(r, c)]).abs() < tol, "{general} ({r},{c})");
+                    assert!((num[r] - j[(r, c)]).abs() < tol, "{shape:?} ({r},{c})");
                 }
             }
         }

@@ -15,18 +15,25 @@
 //!    `ĝᵀ M v = s` over the windows (`M = αR`, the one solution up to scale), turned into the
 //!    nearest rotation.
 //!
-//! Scale: with a given field (`--field-ut`) the corrected norm is that field; without, `W` is
-//! scaled to `det W = 1` (the sensor's own mean scale) and the field it reads is reported.
+//! Scale: `|W (x − b)| = F` holds for `k W` and `k F` alike, so the data do not determine the
+//! field's magnitude. With a given field (`--field-ut`) the corrected norm is that field; without,
+//! `W` is scaled to `det W = 1` (the sensor's own mean scale) and the field it then reads is
+//! reported, without a 1σ: it is the convention's number, not the site's field. `W`'s 1σ are
+//! those under the convention (the scale direction projected out).
 
+pub mod clip;
 pub mod ellipsoid;
 pub mod figures;
+pub mod heading;
 pub mod lm;
 pub mod robust;
 mod solve;
 pub mod verify;
 pub mod windows;
 
-pub use solve::{fit, polar_rotation, rotation_angle_deg};
+pub use heading::fit_checked;
+pub use lm::Shape;
+pub use solve::{fit, fit_shape, polar_rotation, rotation_angle_deg};
 
 use self::figures::MotionCalFigures;
 use nalgebra::{DMatrix, Matrix3, Vector3};
@@ -118,11 +125,80 @@ pub enum MagError {
     #[error("magnetometer: the field readings do not span an ellipsoid (turned about one axis only?): turn the unit through as many attitudes as possible")]
     NoEllipsoid,
     /// Levenberg–Marquardt stopped without converging.
-    #[error("magnetometer: the fit did not converge ({0})")]
+    #[error("magnetometer: the fit did not settle on one ellipsoid ({0}): the field changed during the session (a magnet or iron nearby, the unit carried through a field that is not the same everywhere) or the attitudes leave it loose. Turn the unit in place, away from iron and magnets, through every face")]
     NotConverged(String),
     /// The readings do not determine every parameter.
     #[error("magnetometer: the attitudes do not determine every parameter (singular fit): turn the unit through more attitudes")]
     Singular,
+    /// Checked on moves it was not fitted on, the calibration turns the heading more than the
+    /// raw readings do.
+    #[error("magnetometer: not calibrated: on the moves between still windows it was not fitted on, its best fit ({shape}) turns the heading {held_out_deg:.2}° rms against the gyroscope's turns, the raw readings {raw_deg:.2}° (over {moves} moves); it would make the heading worse. Turn the unit through every face slowly, in place and away from iron and magnets, and record again")]
+    WorseThanRaw {
+        /// The held-out heading error of the shape kept, degrees.
+        held_out_deg: f64,
+        /// The raw readings', degrees.
+        raw_deg: f64,
+        /// Moves it is over.
+        moves: usize,
+        /// The shape, said.
+        shape: &'static str,
+    },
+    /// The chip sits at its full scale and what is left does not determine the correction.
+    #[error("magnetometer: {} of {samples} samples at the chip's full scale ({}); {why}: not calibrated. Lower the chip's gain (a wider range) or keep iron and magnets away, and record again", .clipped, clip_list(.levels))]
+    Clipped {
+        /// The levels found.
+        levels: Vec<clip::ClipLevel>,
+        /// Samples at them (left out).
+        clipped: usize,
+        /// Samples with a field.
+        samples: usize,
+        /// Why what is left does not do.
+        why: ClipWhy,
+    },
+}
+
+/// Why a clipped magnetometer is refused.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum ClipWhy {
+    /// Too few samples are left.
+    #[error("only {left} samples are left, at least {needed} are needed")]
+    TooFewLeft {
+        /// Samples not at a level.
+        left: usize,
+        /// [`MIN_SAMPLES`].
+        needed: usize,
+    },
+    /// The fit of what is left does not reach a level the chip sat at: it contradicts them.
+    #[error("the fit of the rest reaches {reach:.1} on {axis}, short of the level {level:.1} the chip sat at")]
+    NotReached {
+        /// The axis.
+        axis: char,
+        /// The level.
+        level: f64,
+        /// How far the fitted ellipsoid reaches on that side.
+        reach: f64,
+    },
+    /// The fit of the rest fails.
+    #[error("the rest does not fit ({0})")]
+    NoFit(Box<MagError>),
+    /// The rest leaves the hard iron loose.
+    #[error("the rest leaves the hard iron's {axis} loose (1σ {std_ut:.2} µT, over {limit_ut:.2} µT)")]
+    Undetermined {
+        /// The axis.
+        axis: char,
+        /// Its 1σ, µT.
+        std_ut: f64,
+        /// The most a clipped fit may leave, µT.
+        limit_ut: f64,
+    },
+}
+
+fn clip_list(levels: &[clip::ClipLevel]) -> String {
+    levels
+        .iter()
+        .map(|c| format!("{} at {:+.1}", c.axis_name(), c.level))
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// The magnetometer's calibration and everything said about it.
@@ -132,7 +208,9 @@ pub struct MagFit {
     pub soft_iron: Matrix3<f64>,
     /// `b`, µT.
     pub hard_iron: Vector3<f64>,
-    /// The corrected norm, µT: the given field, or the one the sensor's own scale reads.
+    /// The corrected norm, µT: the given field, or the one the sensor's own scale reads
+    /// (`det W = 1`). The data do not determine the field's magnitude (`k W` and `k F` fit
+    /// alike): it is the convention's number, not a measurement of the site's field.
     pub field_ut: f64,
     /// Whether `field_ut` was given (else fitted).
     pub field_given: bool,
@@ -144,8 +222,9 @@ pub struct MagFit {
     pub soft_iron_std: Matrix3<f64>,
     /// 1σ of `b`, µT.
     pub hard_iron_std: Vector3<f64>,
-    /// 1σ of `field_ut` (0 when given).
-    pub field_std: f64,
+    /// 1σ of `field_ut`: none, since the data do not determine it (given, or fixed by the
+    /// convention `det W = 1`); kept so that a fit that could measure it says so.
+    pub field_std: Option<f64>,
     /// 1σ of the inclination, degrees.
     pub inclination_std: Option<f64>,
     /// The covariance of the parameters in [`lm`]'s order (`W`, `b`, then `s`).
@@ -173,6 +252,14 @@ pub struct MagFit {
     pub dip_chi2_dof: f64,
     /// The spans left out.
     pub outliers: Vec<OutlierSpan>,
+    /// What `W` was fitted as.
+    pub shape: Shape,
+    /// The heading check on moves the fit did not see ([`heading`]), when made.
+    pub heading: Option<heading::HeadingCheck>,
+    /// The full-scale levels the chip sat at (their samples left out).
+    pub clip_levels: Vec<clip::ClipLevel>,
+    /// Samples at them.
+    pub clipped: usize,
     /// Said with the result.
     pub warnings: Vec<String>,
 }

@@ -2,7 +2,7 @@
 //! still windows, the 1σ figures and what is said.
 
 use super::ellipsoid::{self, sqrt_spd, Ellipsoid};
-use super::lm::{self, DipObs, Problem};
+use super::lm::{self, DipObs, Problem, Shape};
 use super::robust::{outlier_runs, robust_sigma};
 use super::*;
 use crate::calib::core::samples::Sample;
@@ -18,6 +18,19 @@ struct Points {
     index: Vec<usize>,
     t_s: Vec<f64>,
     raw: Vec<Vector3<f64>>,
+}
+
+impl Points {
+    /// The points without those `out` marks.
+    fn without(self, out: &[bool]) -> Points {
+        let keep = |k: &usize| !out[*k];
+        let idx: Vec<usize> = (0..self.raw.len()).filter(keep).collect();
+        Points {
+            index: idx.iter().map(|&k| self.index[k]).collect(),
+            t_s: idx.iter().map(|&k| self.t_s[k]).collect(),
+            raw: idx.iter().map(|&k| self.raw[k]).collect(),
+        }
+    }
 }
 
 fn points_of(samples: &[Sample]) -> Points {
@@ -49,7 +62,12 @@ fn norm_residuals(w: &Matrix3<f64>, b: &Vector3<f64>, pts: &[Vector3<f64>], f: f
     pts.iter().map(|x| (w * (x - b)).norm() - f).collect()
 }
 
-fn robust_norm_fit(pts: &Points, start: &Ellipsoid, target: f64) -> Result<NormFit, MagError> {
+fn robust_norm_fit(
+    pts: &Points,
+    start: &Ellipsoid,
+    target: f64,
+    shape: Shape,
+) -> Result<NormFit, MagError> {
     let (mut w, mut b) = (start.w * target, start.b);
     let mut inlier = vec![true; pts.raw.len()];
     let mut runs = Vec::new();
@@ -61,11 +79,11 @@ fn robust_norm_fit(pts: &Points, start: &Ellipsoid, target: f64) -> Result<NormF
             sigma,
             target,
             dips: &[],
-            general: false,
-            p: lm::pack(&w, &b, None, false),
+            shape,
+            p: lm::pack(&w, &b, None, shape),
         };
         let solved = lm::minimise(problem).map_err(MagError::NotConverged)?;
-        (w, b, _) = lm::unpack(&solved.p, false);
+        (w, b, _) = lm::unpack(&solved.p, shape);
         let r = norm_residuals(&w, &b, &pts.raw, target);
         let kept: Vec<f64> = r
             .iter()
@@ -187,7 +205,7 @@ fn aligned_fit<'a>(
         .sum::<f64>()
         / dips.len() as f64;
     let noise: Vec<f64> = dips.iter().map(|d| d.sigma).collect();
-    let mut p = lm::pack(&w, &start.1, Some(s0), true);
+    let mut p = lm::pack(&w, &start.1, Some(s0), Shape::General);
     let dof = dips.len().saturating_sub(4).max(1) as f64;
     let mut chi2_noise = f64::NAN;
     for round in 0..MISFIT_ROUNDS {
@@ -196,7 +214,7 @@ fn aligned_fit<'a>(
             sigma,
             target,
             dips,
-            general: true,
+            shape: Shape::General,
             p: p.clone(),
         };
         let solved = lm::minimise(problem).map_err(MagError::NotConverged)?;
@@ -240,19 +258,103 @@ pub fn fit(
     windows: &[MagWindow],
     settings: &MagSettings,
 ) -> Result<MagFit, MagError> {
+    fit_shape(samples, windows, settings, Shape::Symmetric)
+}
+
+/// The sphere through `points` by linear least squares (`|x|² = 2 x·c + d`): the start of a
+/// reduced fit where the cloud is too thin for an ellipsoid.
+fn sphere_start(points: &[Vector3<f64>]) -> Option<Ellipsoid> {
+    let mut a = nalgebra::Matrix4::zeros();
+    let mut y = nalgebra::Vector4::zeros();
+    for x in points {
+        let row = nalgebra::Vector4::new(2.0 * x.x, 2.0 * x.y, 2.0 * x.z, 1.0);
+        a += row * row.transpose();
+        y += row * x.norm_squared();
+    }
+    let v = a.try_inverse()? * y;
+    let c = Vector3::new(v[0], v[1], v[2]);
+    let r2 = v[3] + c.norm_squared();
+    (r2 > 0.0).then(|| Ellipsoid {
+        w: Matrix3::identity() / r2.sqrt(),
+        b: c,
+    })
+}
+
+/// [`fit`] with `W` of `shape`: `Symmetric` is the ellipsoid (aligned, and so general, with the
+/// windows), `Diagonal` and `Scalar` fit fewer numbers on the magnetometer's own axes, for a
+/// cloud too thin to determine the ellipsoid.
+pub fn fit_shape(
+    samples: &[Sample],
+    windows: &[MagWindow],
+    settings: &MagSettings,
+    shape: Shape,
+) -> Result<MagFit, MagError> {
     let pts = points_of(samples);
+    let levels = clip::levels(&pts.raw);
+    let at_level = clip::mask(&pts.raw, &levels);
+    let clipped = at_level.iter().filter(|&&v| v).count();
+    let all = pts.raw.len();
+    match fit_points((pts, &levels, &at_level), samples, windows, settings, shape) {
+        Err(e) if clipped > 0 && !matches!(e, MagError::Clipped { .. }) => Err(MagError::Clipped {
+            levels,
+            clipped,
+            samples: all,
+            why: ClipWhy::NoFit(Box::new(e)),
+        }),
+        r => r,
+    }
+}
+
+/// [`fit_shape`] of the points with a field, the full-scale levels and the samples at them.
+fn fit_points(
+    (pts, levels, at_level): (Points, &[clip::ClipLevel], &[bool]),
+    samples: &[Sample],
+    windows: &[MagWindow],
+    settings: &MagSettings,
+    shape: Shape,
+) -> Result<MagFit, MagError> {
     if pts.raw.len() < MIN_SAMPLES {
         return Err(MagError::TooFew {
             found: pts.raw.len(),
             needed: MIN_SAMPLES,
         });
     }
-    let start = ellipsoid::fit(&pts.raw).ok_or(MagError::NoEllipsoid)?;
+    // The chip's full scale: its samples are not the field.
+    let clipped = at_level.iter().filter(|&&v| v).count();
+    let all = pts.raw.len();
+    let pts = pts.without(at_level);
+    let refuse = |why: ClipWhy| MagError::Clipped {
+        levels: levels.to_vec(),
+        clipped,
+        samples: all,
+        why,
+    };
+    if clipped > 0 && pts.raw.len() < MIN_SAMPLES {
+        return Err(refuse(ClipWhy::TooFewLeft {
+            left: pts.raw.len(),
+            needed: MIN_SAMPLES,
+        }));
+    }
+    let reduced = matches!(shape, Shape::Scalar | Shape::Diagonal);
+    let start = match ellipsoid::fit(&pts.raw) {
+        Some(e) => e,
+        None if reduced => sphere_start(&pts.raw).ok_or(MagError::NoEllipsoid)?,
+        None => return Err(MagError::NoEllipsoid),
+    };
+    let start = if reduced {
+        // The ellipsoid's own shape is not to be trusted here: its mean scale and centre only.
+        Ellipsoid {
+            w: Matrix3::identity() * start.w.determinant().cbrt(),
+            b: start.b,
+        }
+    } else {
+        start
+    };
     // Without a given field, `det W = 1`: the sensor's own mean scale.
     let target = settings
         .field_ut
         .unwrap_or_else(|| start.w.determinant().cbrt().recip());
-    let norm = robust_norm_fit(&pts, &start, target)?;
+    let norm = robust_norm_fit(&pts, &start, target, shape)?;
     let mut mask: Vec<Option<bool>> = vec![None; samples.len()];
     for (k, &i) in pts.index.iter().enumerate() {
         mask[i] = Some(norm.inlier[k]);
@@ -261,7 +363,7 @@ pub fn fit(
     // The inclination's cosine² for the windows' noise, from gravity and the field as fitted.
     let mut dips = Vec::new();
     let mut kept = Vec::new();
-    if windows.len() >= MIN_DIP_WINDOWS {
+    if windows.len() >= MIN_DIP_WINDOWS && !reduced {
         let pre = dip_observations(windows, samples, &mask, norm.sigma, target, 1.0);
         let s = pre
             .iter()
@@ -276,12 +378,17 @@ pub fn fit(
     let (p, dip_chi2) = if aligned {
         aligned_fit(&used, &mut dips, (norm.w, norm.b), norm.sigma, target)?
     } else {
-        (lm::pack(&norm.w, &norm.b, None, false), f64::NAN)
+        (lm::pack(&norm.w, &norm.b, None, shape), f64::NAN)
     };
+    let shape = if aligned { Shape::General } else { shape };
     let dips = if aligned { dips } else { Vec::new() };
     let _ = kept;
     let ctx = Finish {
         pts: &pts,
+        all,
+        levels,
+        clipped,
+        shape,
         samples,
         norm: &norm,
         used: &used,
@@ -290,12 +397,63 @@ pub fn fit(
         settings,
         start: &start,
     };
-    ctx.finish(p, dip_chi2)
+    let fit = ctx.finish(p, dip_chi2)?;
+    match clip_check(&fit) {
+        Some(why) => Err(refuse(why)),
+        None => Ok(fit),
+    }
+}
+
+/// The largest 1σ of the hard iron a clipped magnetometer's fit may leave, as a fraction of the
+/// field: beyond it the rest of the cloud does not determine the centre.
+pub const CLIPPED_IRON_STD_MAX: f64 = 0.01;
+
+/// Whether the fit of a clipped magnetometer's rest holds: it reaches past every level the chip
+/// sat at (within its noise), and it leaves the hard iron determined.
+fn clip_check(fit: &MagFit) -> Option<ClipWhy> {
+    if fit.clip_levels.is_empty() {
+        return None;
+    }
+    let inv = fit.soft_iron.try_inverse()?;
+    for c in &fit.clip_levels {
+        // The raw axis over the ellipsoid `|W (x − b)| = F`: b ± F |row of W⁻¹|.
+        let half = fit.field_ut * inv.row(c.axis).norm();
+        let reach = if c.high {
+            fit.hard_iron[c.axis] + half
+        } else {
+            fit.hard_iron[c.axis] - half
+        };
+        let margin = 3.0 * fit.norm_rms_ut;
+        let short = if c.high {
+            reach < c.level - margin
+        } else {
+            reach > c.level + margin
+        };
+        if short {
+            return Some(ClipWhy::NotReached {
+                axis: c.axis_name(),
+                level: c.level,
+                reach,
+            });
+        }
+    }
+    let limit = CLIPPED_IRON_STD_MAX * fit.field_ut;
+    (0..3)
+        .find(|&k| !(fit.hard_iron_std[k] <= limit))
+        .map(|k| ClipWhy::Undetermined {
+            axis: ['x', 'y', 'z'][k],
+            std_ut: fit.hard_iron_std[k],
+            limit_ut: limit,
+        })
 }
 
 /// What the result is made from.
 struct Finish<'a> {
     pts: &'a Points,
+    all: usize,
+    levels: &'a [clip::ClipLevel],
+    clipped: usize,
+    shape: Shape,
     samples: &'a [Sample],
     norm: &'a NormFit,
     used: &'a [Vector3<f64>],
@@ -312,14 +470,15 @@ fn rms(v: impl Iterator<Item = f64>) -> f64 {
 
 impl Finish<'_> {
     fn finish(&self, p: DVector<f64>, dip_chi2: f64) -> Result<MagFit, MagError> {
-        let general = !self.dips.is_empty();
-        let (w0, b, s) = lm::unpack(&p, general);
+        let shape = self.shape;
+        let general = shape == Shape::General;
+        let (w0, b, s) = lm::unpack(&p, shape);
         let problem = Problem {
             points: self.used,
             sigma: self.norm.sigma,
             target: self.target,
             dips: self.dips,
-            general,
+            shape,
             p: p.clone(),
         };
         let (norms, dip_res) = problem.raw_residuals();
@@ -330,24 +489,31 @@ impl Finish<'_> {
         if cov.iter().any(|v| !v.is_finite()) {
             return Err(MagError::Singular);
         }
-        // Without a given field: W to det 1, the field it reads reported.
-        let k = if self.settings.field_ut.is_some() {
+        // Without a given field: W to det 1 (the convention that fixes the scale the data
+        // leave free), the field it reads reported without a 1σ. `W = k(W₀) W₀` with
+        // `k = det W₀^(−1/3)`: `dW = k (dW₀ − W₀ (∂ ln det W₀ · dW₀) / 3)`, the direction of
+        // scale projected out.
+        let given = self.settings.field_ut.is_some();
+        let k = if given {
             1.0
         } else {
             w0.determinant().cbrt().recip()
         };
-        let nw = lm::w_len(general);
+        let nw = lm::w_len(shape);
         let mut jac = DMatrix::identity(p.len(), p.len());
+        let g = ln_det_grad(&w0, p.len(), shape);
         for i in 0..nw {
-            jac[(i, i)] = k;
+            for j in 0..nw {
+                let scale = if given { 0.0 } else { p[i] * g[j] / 3.0 };
+                jac[(i, j)] = k * (f64::from(u8::from(i == j)) - scale);
+            }
         }
-        let field_std = self.field_std(&w0, &cov, general) * self.target * k;
         cov = &jac * cov * jac.transpose();
         let w = w0 * k;
         let field = self.target * k;
         let std = cov.diagonal().map(|v| v.max(0.0).sqrt());
         let (soft_iron_std, hard_iron_std, s_std) = {
-            let (ws, bs, ss) = lm::unpack(&std, general);
+            let (ws, bs, ss) = lm::unpack(&std, shape);
             (ws, bs, ss)
         };
         let rotation = polar_rotation(&w);
@@ -377,16 +543,12 @@ impl Finish<'_> {
             },
             soft_iron_std,
             hard_iron_std,
-            field_std: if self.settings.field_ut.is_some() {
-                0.0
-            } else {
-                field_std
-            },
+            field_std: None,
             inclination_std: incl_std,
             covariance: cov,
             rotation_deg: rotation_angle_deg(&rotation),
             rotation,
-            samples: self.pts.raw.len(),
+            samples: self.all,
             used: self.used.len(),
             norm_rms_ut: sigma * k,
             algebraic_norm_rms_ut: algebraic,
@@ -395,35 +557,14 @@ impl Finish<'_> {
             dip_rms_deg: dip_rms,
             dip_chi2_dof: dip_chi2,
             outliers,
+            shape,
+            heading: None,
+            clip_levels: self.levels.to_vec(),
+            clipped: self.clipped,
             warnings: Vec::new(),
         };
         fit.warnings = warnings(&fit, self.start);
         Ok(fit)
-    }
-
-    /// 1σ of `ln det W / 3`, the relative 1σ of the field the sensor's own scale reads:
-    /// `∂ ln det W / ∂W = W⁻ᵀ`.
-    fn field_std(&self, w: &Matrix3<f64>, cov: &DMatrix<f64>, general: bool) -> f64 {
-        let Some(inv) = w.try_inverse() else {
-            return f64::NAN;
-        };
-        let g = lm::pack(&inv.transpose(), &Vector3::zeros(), None, general);
-        let mut g = DVector::from_iterator(
-            cov.nrows(),
-            g.iter()
-                .copied()
-                .chain(std::iter::repeat(0.0))
-                .take(cov.nrows()),
-        );
-        if !general {
-            // The symmetric parameters' off-diagonal numbers are two cells each.
-            for (k, &(i, j)) in lm::SYM_CELLS.iter().enumerate() {
-                if i != j {
-                    g[k] = inv[(i, j)] + inv[(j, i)];
-                }
-            }
-        }
-        ((g.transpose() * cov * &g)[0].max(0.0)).sqrt() / 3.0
     }
 
     /// The Li & Griffiths fit of the samples used, its norm rms at the field `field`.
@@ -453,6 +594,16 @@ impl Finish<'_> {
     }
 }
 
+/// `∂ ln det W / ∂p` over the parameters `p` (`n` of them, `W`'s first): `W⁻ᵀ` cell by cell,
+/// through the numbers `shape` gives `W`. Zero where `W` is singular.
+fn ln_det_grad(w: &Matrix3<f64>, n: usize, shape: Shape) -> DVector<f64> {
+    let mut g = DVector::zeros(n);
+    if let Some(inv) = w.try_inverse() {
+        lm::w_grad(&inv.transpose(), shape, &mut g.as_mut_slice()[..shape.len()]);
+    }
+    g
+}
+
 /// The rotation of `W`'s polar decomposition `W = R P` (`P` symmetric positive definite).
 pub fn polar_rotation(w: &Matrix3<f64>) -> Matrix3<f64> {
     match sqrt_spd(&(w.transpose() * w)).and_then(|p| p.try_inverse()) {
@@ -471,6 +622,14 @@ pub fn rotation_angle_deg(r: &Matrix3<f64>) -> f64 {
 
 fn warnings(fit: &MagFit, start: &Ellipsoid) -> Vec<String> {
     let mut out: Vec<String> = fit.outliers.iter().map(|o| o.to_string()).collect();
+    for c in &fit.clip_levels {
+        out.push(format!(
+            "magnetometer {} sits at {:+.1} (its full scale) in {} samples: left out; the rest determines the correction",
+            c.axis_name(),
+            c.level,
+            c.samples
+        ));
+    }
     let (lo, hi) = FIELD_RANGE_UT;
     if !fit.field_given && !(lo..=hi).contains(&fit.field_ut) {
         out.push(format!(

@@ -122,3 +122,21 @@ impl MagSim {
         self.distortion * body + self.hard_iron + noise * self.noise_ut
     }
 }
+
+/// Clip every magnetometer reading of `samples` to the chip's full scale `±full_scale_ut` per
+/// axis (a field or a hard iron stronger than the range reads its end); returns how many
+/// samples had an axis clipped.
+pub fn clip_readings(samples: &mut [crate::calib::core::samples::Sample], full_scale_ut: f64) -> usize {
+    use crate::calib::core::samples::Mag;
+    let mut clipped = 0;
+    for s in samples.iter_mut() {
+        if let Some(m) = s.mag.get() {
+            let c = m.map(|v| v.clamp(-full_scale_ut, full_scale_ut));
+            if c != m {
+                clipped += 1;
+            }
+            s.mag = Mag::new(c);
+        }
+    }
+    clipped
+}

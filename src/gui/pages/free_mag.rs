@@ -133,18 +133,10 @@ fn numbers(ui: &mut egui::Ui, f: &MagFit) {
         let how = if f.field_given {
             "given by the plan"
         } else {
-            "read by the sensor's own scale"
+            "not measured: the scale is fixed by det W = 1 (the sensor's mean gain); give the site's field in the plan"
         };
         ui.label("field");
-        let d = if f.field_given {
-            1
-        } else {
-            digits(f.field_std)
-        };
-        ui.monospace(format!(
-            "{:.d$} ± {:.d$} µT ({how})",
-            f.field_ut, f.field_std
-        ));
+        ui.monospace(format!("{:.2} µT ({how})", f.field_ut));
         ui.end_row();
         if let (Some(i), Some(s)) = (f.inclination_deg, f.inclination_std) {
             ui.label("inclination (dip)");

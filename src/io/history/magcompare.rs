@@ -70,13 +70,11 @@ pub fn changes(before: &CalibrationFile, after: &CalibrationFile) -> Option<Vec<
             }
         }
     }
-    if !a.field_given && !b.field_given {
-        out.push(change(
-            "field".into(),
-            (a.field_ut, a.std.field_ut),
-            (b.field_ut, b.std.field_ut),
-            "µT",
-        ));
+    // The field has a 1σ only where a file says one (older files, under det W = 1).
+    if let (false, false, Some(sa), Some(sb)) =
+        (a.field_given, b.field_given, a.std.field_ut, b.std.field_ut)
+    {
+        out.push(change("field".into(), (a.field_ut, sa), (b.field_ut, sb), "µT"));
     }
     Some(out)
 }

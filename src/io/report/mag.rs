@@ -71,11 +71,12 @@ pub fn section(h: &mut String, b: &MagBlock) {
         "<tr><th>b</th><td class=\"num\">{} µT</td></tr>",
         iron.join(" &nbsp; ")
     );
-    let given = if b.field_given { " (given)" } else { "" };
+    let sd = b.std.field_ut.map_or(String::new(), |s| format!(" ± {s:.3}"));
     let _ = write!(
         h,
-        "<tr><th>field</th><td class=\"num\">{:.3} ± {:.3} µT{given}</td></tr>",
-        b.field_ut, b.std.field_ut
+        "<tr><th>field</th><td class=\"num\">{:.3}{sd} µT ({})</td></tr>",
+        b.field_ut,
+        b.scale.note()
     );
     if let (Some(i), Some(s)) = (b.inclination_deg, b.std.inclination_deg) {
         let _ = write!(
