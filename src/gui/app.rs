@@ -7,6 +7,8 @@ use crate::gui::state::settings::Settings;
 use crate::gui::state::wizard::{self, Action, Effect, Step};
 use std::time::Duration;
 
+mod keep;
+
 /// Each page's own state that is not kept between runs.
 #[derive(Default)]
 pub struct Forms {
@@ -42,6 +44,8 @@ pub struct App {
     asking_disconnect: bool,
     /// Cancel was pressed: really drop the captures?
     asking_cancel: bool,
+    /// The capture's recording on disk, the close question and the offer at the start.
+    keep: keep::Keeping,
 }
 
 /// Repaint period of a live page while a unit streams: 12 frames a second. Live plots need
@@ -64,6 +68,7 @@ impl App {
             autopilot: None,
             asking_disconnect: false,
             asking_cancel: false,
+            keep: keep::Keeping::default(),
         }
     }
 
@@ -80,6 +85,15 @@ impl App {
 
     /// Carry out `action`, then go where [`wizard::next`] says.
     pub fn apply(&mut self, action: Action) {
+        let discards = match action {
+            Action::Cancel => self.step != Step::Connect || self.session.capture_started,
+            Action::Disconnect { keep } => !keep,
+            _ => false,
+        };
+        if discards {
+            self.discarding();
+        }
+        self.take_up(&action);
         self.effect(&action);
         let t = wizard::next(self.step, &self.session, &action);
         self.step = t.to;
@@ -130,6 +144,16 @@ impl App {
                 s.exported.clear();
                 s.restart_capture((**plan).clone());
                 s.error = None;
+                held_before_capture(s, &self.settings);
+            }
+            Action::OnTop => s.calibrate_on_top(),
+            Action::ResetUnit => {
+                let serial = crate::gui::pages::export::sanitize(&self.settings.unit_serial);
+                let cal =
+                    std::path::Path::new(&self.settings.export_dir).join(format!("{serial}.json"));
+                let backup =
+                    crate::io::device::backup_path(&cal, crate::io::device::Firmware::Memscal, 0);
+                s.reset_unit(&backup);
             }
             Action::Place(p) => s.command(crate::calib::sim::Command::Pose(*p)),
             Action::Redo(k) => s.redo(*k),
@@ -145,14 +169,11 @@ impl App {
             Action::NextPlateau => s.next_plateau(),
             Action::TurnFree { clip_gyro } => crate::gui::pages::free_step::turn(s, *clip_gyro),
             Action::Write => write(s, &self.settings),
-            Action::Certificate(cal) => {
-                if cal.is_none() {
-                    write(s, &self.settings);
-                }
-                if let Some(c) = cal.clone().or_else(|| s.exported.first().cloned()) {
-                    crate::gui::pages::records::certificate(s, &self.settings, &c);
-                }
+            Action::Certificate(Some(c)) => {
+                crate::gui::pages::records::certificate(s, &self.settings, c)
             }
+            // Before Export, a look at the certificate: nothing exported, nothing recorded.
+            Action::Certificate(None) => certificate_preview(s, &self.settings),
             Action::ExportAndVerify => {
                 write(s, &self.settings);
                 if let Some(cal) = s.exported.first().cloned() {
@@ -168,10 +189,22 @@ impl App {
                 calibration,
                 tolerance,
                 poses_only,
-            } => start_verify(s, calibration, tolerance, *poses_only),
+            } => {
+                start_verify(s, calibration, tolerance, *poses_only);
+                if let Some(why) = copy_in_unit(s, &self.settings, calibration) {
+                    on_unit(s);
+                    s.say(format!(
+                        "{calibration} is in the unit already ({why}): its own output is \
+                         checked, the file is not applied a second time"
+                    ));
+                }
+            }
             Action::NextUnit => next_unit(s, &mut self.settings),
             Action::DevicePreview => s.device_preview(),
-            Action::DeviceWrite => s.device_write(),
+            Action::DeviceWrite => {
+                s.device_write();
+                crate::gui::pages::records::record_device_write(s, &self.settings);
+            }
             Action::DeviceCancel => s.device = None,
             Action::VerifyOnUnit => {
                 if let Some(cal) = s.exported.first().cloned() {
@@ -191,6 +224,8 @@ impl App {
                 s.noise = Some(n.clone());
             }
             Action::GoTo(_)
+            | Action::Resume
+            | Action::KeepUnfinished
             | Action::Back
             | Action::Continue
             | Action::PosesDone
@@ -213,12 +248,15 @@ impl App {
     /// the autopilot. Asks for the next pass only when something is under way.
     pub fn background(&mut self, ctx: &egui::Context) {
         // A free plan has no poses for the segment tracker: its page follows the windows.
-        let capturing =
-            matches!(self.step, Step::Poses | Step::Rates) && !self.session.plan.is_free();
+        // Nor while the capture waits for the word on what the unit holds.
+        let capturing = matches!(self.step, Step::Poses | Step::Rates)
+            && !self.session.plan.is_free()
+            && !self.session.held_pending();
         self.session.background(capturing);
         if self.step == Step::Dynamic {
             self.session.dynamic_background();
         }
+        self.keep_recording();
         if let Some(mut pilot) = self.autopilot.take() {
             if let Some(a) = pilot.drive(self.step, &self.session, &self.settings) {
                 self.apply(a);
@@ -244,6 +282,7 @@ impl App {
 
     /// The whole window's content (also what the UI tests drive).
     pub fn show(&mut self, ui: &mut egui::Ui) {
+        self.on_close_request(ui.ctx());
         let mut actions = Vec::new();
         // The panels leave their fill to the frame's clear ([`App::clear_color`]): under
         // software OpenGL a fill is a pass of the rasteriser over the whole window, every frame.
@@ -277,9 +316,13 @@ impl App {
         let central = egui::Frame::central_panel(&style).fill(egui::Color32::TRANSPARENT);
         egui::CentralPanel::default().frame(central).show(ui, |ui| {
             egui::ScrollArea::vertical().show(ui, |ui| {
+                if self.step == Step::Connect {
+                    actions.extend(self.resume_offer(ui));
+                }
                 actions.extend(self.page(ui));
             });
         });
+        self.close_question(&ui.ctx().clone());
         for a in actions {
             self.apply(a);
         }
@@ -323,7 +366,9 @@ impl App {
                     Step::Poses if s.plan.is_free() => {
                         crate::gui::pages::free_step::TAB.to_string()
                     }
-                    Step::Poses | Step::Rates | Step::Dynamic if s.verifying() => {
+                    Step::Poses | Step::Rates | Step::Dynamic
+                        if s.verifying() && s.source.is_some() =>
+                    {
                         format!("{} (verification)", step.title())
                     }
                     _ => step.title().to_string(),
@@ -437,17 +482,71 @@ pub fn cancel_question(s: &Session) -> String {
     }
 }
 
-/// Write the files and keep their names, or the error.
+/// Before a calibration capture: what the unit holds (read from it), or what the history says
+/// was written into this serial when the unit cannot be read here.
+fn held_before_capture(s: &mut Session, settings: &Settings) {
+    if s.verifying() || s.read_unit_held() {
+        return;
+    }
+    if let Some((when, sha256)) =
+        crate::gui::pages::records::last_device_write(settings, &settings.unit_serial)
+    {
+        s.held = Some(crate::gui::state::held::Held {
+            correction: None,
+            source: crate::gui::state::held::HeldSource::History { when, sha256 },
+        });
+    }
+}
+
+/// The certificate of the fit as it would be exported, written into a temporary folder with
+/// the calibration's JSON alone: a view, until Export writes the files and the record.
+fn certificate_preview(s: &mut Session, settings: &Settings) {
+    let dir = std::env::temp_dir().join("memscal-certificate-preview");
+    let page = crate::gui::pages::export::preview_file(s, settings, &dir)
+        .map_err(|e| e.to_string())
+        .and_then(|cal| {
+            crate::gui::pages::records::write_certificate(
+                &cal.display().to_string(),
+                &settings.tolerance_path,
+            )
+            .map_err(|e| e.to_string())
+        });
+    match page {
+        Ok((p, _)) => {
+            s.say(format!(
+                "certificate to look at: {} (nothing exported or recorded yet: 6 Export writes \
+                 the files and the record)",
+                p.display()
+            ));
+            s.error = None;
+        }
+        Err(e) => s.error = Some(format!("no certificate: {e}")),
+    }
+}
+
+/// Write the files and keep their names, or the error. One fit is one record: the fit just
+/// exported is not written again (its files and record stand).
 fn write(s: &mut Session, settings: &Settings) {
+    let this = (s.fit_count, settings.unit_serial.clone(), settings.method);
+    if !s.exported.is_empty() && s.exported_fit.as_ref() == Some(&this) {
+        s.export_error = Some(format!(
+            "nothing written: this fit is exported already as {} (one fit, one record); \
+             capture again for a new calibration",
+            s.exported[0]
+        ));
+        return;
+    }
     match crate::gui::pages::export::write_files(s, settings) {
         Ok(files) => {
             s.say(format!("written: {}", files.join(", ")));
             s.exported = files;
+            s.exported_fit = Some(this);
             s.device = None;
             s.error = None;
+            s.export_error = None;
             crate::gui::pages::records::record_export(s, settings);
         }
-        Err(e) => s.error = Some(e.to_string()),
+        Err(e) => s.export_error = Some(e.to_string()),
     }
 }
 
@@ -527,6 +626,26 @@ fn start_verify(s: &mut Session, calibration: &str, tolerance: &str, poses_only:
     }
 }
 
+/// Whether the unit applies the calibration in `cal` already, and how that is known: the values
+/// read from the unit are the file's, or (a unit the wizard cannot read) the history's last
+/// write into this serial is this file. `None` when it does not, or nothing says so.
+fn copy_in_unit(s: &mut Session, settings: &Settings, cal: &str) -> Option<String> {
+    if !s.verify.as_ref().is_some_and(|v| !v.on_unit) {
+        return None;
+    }
+    if let Some(read) = s.unit_correction() {
+        let held = read.ok()?;
+        let file = crate::io::formats::load::from_file(std::path::Path::new(cal)).ok()?;
+        let same = (held.accel.params() - file.correction.accel.params()).amax() < 1e-9
+            && (held.gyro.params() - file.correction.gyro.params()).amax() < 1e-9;
+        return same.then(|| "the unit holds its values".to_string());
+    }
+    let (when, sha) =
+        crate::gui::pages::records::last_device_write(settings, &settings.unit_serial)?;
+    let this = crate::io::sha::of_file(std::path::Path::new(cal)).ok()?;
+    (sha == this).then(|| format!("the history says it was written into this unit on {when} UTC"))
+}
+
 /// The verification just started judges the unit's own output: the unit applies the
 /// calibration written into it, so nothing more is applied.
 fn on_unit(s: &mut Session) {
@@ -565,6 +684,7 @@ fn next_unit(s: &mut Session, settings: &mut Settings) {
     // Another unit: its files and history must not be filed under the last one's
     // serial, so the field is emptied and Export asks for it.
     let last = std::mem::take(&mut settings.unit_serial);
+    held_before_capture(s, settings);
     s.say(format!(
         "next unit: same plan, same connection; type its serial number on Export (the last unit \
          was {})",

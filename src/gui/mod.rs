@@ -50,6 +50,20 @@ pub fn run(speed: f64, autopilot: bool, plan: Option<(String, Plan)>) -> eframe:
                     .tessellation_options_mut(|o| o.feathering = false);
             }
             let mut app = App::new(settings, speed);
+            // Every calibration capture is recorded from its first sample (the demonstration's
+            // out of the way, with its files).
+            let root = if autopilot {
+                Some(
+                    std::env::temp_dir()
+                        .join("memscal-autopilot")
+                        .join("captures"),
+                )
+            } else {
+                state::recovery::default_root()
+            };
+            if let Some(root) = root {
+                app = app.with_recovery(root);
+            }
             if let Some((spec, plan)) = &plan {
                 // As the Plan page's Load does; a preset's name is not a path to show there.
                 if !pages::plan_step::is_preset(spec) {

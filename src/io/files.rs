@@ -48,6 +48,46 @@ pub fn write_all_or_none(files: &[(&Path, &[u8])]) -> io::Result<()> {
     Ok(())
 }
 
+/// Write `path` whole, atomically as [`write_with`], but never over a file that is there: a name
+/// already taken (before the write or while it ran) is refused with
+/// [`io::ErrorKind::AlreadyExists`] and nothing is written (a calibration's files, which other
+/// files point at).
+pub fn write_new_with<F>(path: &Path, fill: F) -> io::Result<()>
+where
+    F: FnOnce(&mut dyn Write) -> io::Result<()>,
+{
+    if std::fs::symlink_metadata(path).is_ok() {
+        return Err(taken(path));
+    }
+    let staged = stage(path, fill)?;
+    staged
+        .tmp
+        .persist_noclobber(&staged.path)
+        .map_err(|e| match e.error.kind() {
+            io::ErrorKind::AlreadyExists => taken(path),
+            _ => e.error,
+        })?;
+    if let Ok(d) = File::open(parent_dir(path)) {
+        let _ = d.sync_all();
+    }
+    Ok(())
+}
+
+/// Write `path` whole from `bytes`, never over a file that is there (see [`write_new_with`]).
+pub fn write_new_bytes(path: &Path, bytes: &[u8]) -> io::Result<()> {
+    write_new_with(path, |w| w.write_all(bytes))
+}
+
+fn taken(path: &Path) -> io::Error {
+    io::Error::new(
+        io::ErrorKind::AlreadyExists,
+        format!(
+            "{} exists already and is never replaced: nothing written",
+            path.display()
+        ),
+    )
+}
+
 /// Where a write to `path` really goes.
 enum Target {
     /// A regular file, existing or not (after following links): written beside and renamed.

@@ -39,24 +39,72 @@ pub struct Paths {
     pub imucal: PathBuf,
 }
 
-/// Where the files of an export with these settings go.
+/// Where the files of an export with these settings go: the name typed on the page, else the
+/// serial and the date, with the time (then a counter) when an earlier calibration of the day
+/// holds that name, so that no export ever lands on another's files.
 pub fn paths(st: &Settings) -> Paths {
-    let stem = format!(
-        "{}_{}",
-        sanitize(&st.unit_serial),
-        chrono::Utc::now().format("%Y%m%d")
-    );
     let dir = PathBuf::from(&st.export_dir);
-    Paths {
-        cal: dir.join(format!("{stem}.json")),
-        rec: dir.join(format!("{stem}_raw.csv")),
-        header: dir.join(format!("{stem}.h")),
-        imucal: dir.join(format!("{stem}.imucal.json")),
+    let typed = st.export_name.trim();
+    if !typed.is_empty() {
+        return Paths::of(&dir, &sanitize(typed.trim_end_matches(".json")));
+    }
+    let now = chrono::Utc::now();
+    let day = format!("{}_{}", sanitize(&st.unit_serial), now.format("%Y%m%d"));
+    let time = format!("{day}_{}", now.format("%H%M%S"));
+    let stems = [day.clone(), time.clone()]
+        .into_iter()
+        .chain((2..1000).map(|k| format!("{time}_{k}")));
+    for stem in stems {
+        let p = Paths::of(&dir, &stem);
+        if p.taken().is_none() {
+            return p;
+        }
+    }
+    Paths::of(&dir, &format!("{time}_{}", std::process::id()))
+}
+
+impl Paths {
+    fn of(dir: &Path, stem: &str) -> Paths {
+        Paths {
+            cal: dir.join(format!("{stem}.json")),
+            rec: dir.join(format!("{stem}_raw.csv")),
+            header: dir.join(format!("{stem}.h")),
+            imucal: dir.join(format!("{stem}.imucal.json")),
+        }
+    }
+
+    /// The first of the files (or the certificate, the verification, the noise beside them)
+    /// that is there already: an earlier calibration's.
+    pub fn taken(&self) -> Option<PathBuf> {
+        let stem = self.cal.with_extension("").display().to_string();
+        let beside = [".certificate.html", ".verify.json", "_noise.json"]
+            .map(|end| PathBuf::from(format!("{stem}{end}")));
+        let found = [&self.cal, &self.rec, &self.header, &self.imucal]
+            .into_iter()
+            .chain(beside.iter())
+            .find(|p| std::fs::symlink_metadata(p).is_ok())
+            .cloned();
+        found
     }
 }
 
-/// The notes written into the file: the technician's, and that the unit was simulated.
+/// The notes written into the file: the technician's, that the unit was simulated, and that it
+/// was calibrated on top of a correction it held.
 fn notes(s: &Session, st: &Settings) -> String {
+    let base = base_notes(s, st);
+    if s.on_top().is_none() {
+        return base;
+    }
+    let on_top = "Calibrated on top of the correction the unit held (its output was corrected \
+                  already): written into the unit, the two are combined.";
+    if base.is_empty() {
+        on_top.into()
+    } else {
+        format!("{base} {on_top}")
+    }
+}
+
+fn base_notes(s: &Session, st: &Settings) -> String {
     match (s.is_sim(), st.notes.trim().is_empty()) {
         (true, true) => "Simulated unit (memscal's built-in simulator)".into(),
         (true, false) => format!(
@@ -78,8 +126,10 @@ pub enum ExportError {
         "nothing written: the unit serial number is empty (type the serial printed on this unit)"
     )]
     NoSerial,
-    /// The export folder could not be made.
-    #[error("{dir}: {source}")]
+    /// The export folder could not be made, or takes no new file.
+    #[error(
+        "nothing written: {source}; choose another folder (Choose…) or make this one writable"
+    )]
     Folder {
         /// The folder, as typed.
         dir: String,
@@ -97,6 +147,13 @@ pub enum ExportError {
     /// A file's content could not be made (the calibration's JSON, the imucal file).
     #[error("{0}")]
     Content(String),
+    /// The name typed is an earlier calibration's: its files are never replaced.
+    #[error(
+        "nothing written: {} exists already (an earlier calibration, which its certificate, \
+         verification and backups point at); empty the file name for a new one, or type another",
+        .0.display()
+    )]
+    Taken(PathBuf),
 }
 
 /// Write the calibration (JSON, C header, imucal) and the raw recording, creating the folder.
@@ -109,30 +166,73 @@ pub fn write_files(s: &Session, st: &Settings) -> Result<Vec<String>, ExportErro
         return Err(ExportError::NoSerial);
     }
     let p = paths(st);
+    if let Some(there) = p.taken() {
+        return Err(ExportError::Taken(there));
+    }
     std::fs::create_dir_all(&st.export_dir).map_err(|source| ExportError::Folder {
         dir: st.export_dir.clone(),
         source,
     })?;
-    // A free fit's recording is what it was fitted on (the stream went on after).
-    let samples = match s.fit.free().and_then(|f| f.fitted_samples()) {
-        Some(n) => &s.samples[..n.min(s.samples.len())],
-        None => &s.samples[..],
-    };
+    // A folder that takes no file (read-only, no permission) is said before anything starts.
+    crate::io::files::check_destination(&p.cal).map_err(|e| ExportError::Folder {
+        dir: st.export_dir.clone(),
+        source: e,
+    })?;
     // The recording first: the calibration names its hash.
+    let samples = fitted_samples(s);
     let table = s.table_column().map(|t| &t[..samples.len()]);
     write_recording(&p.rec, samples, table).map_err(|e| ExportError::Write {
         path: p.rec.clone(),
         reason: e.to_string(),
     })?;
+    let file = calibration_file(s, st, &p.rec, crate::io::sha::of_file(&p.rec).ok())?;
+    let json = file
+        .to_json()
+        .map_err(|e| ExportError::Content(e.to_string()))?;
+    write(&p.cal, json.as_bytes())?;
+    write(
+        &p.imucal,
+        crate::io::formats::imucal::write(&file)
+            .map_err(|e| ExportError::Content(e.to_string()))?
+            .as_bytes(),
+    )?;
+    write(
+        &p.header,
+        crate::io::formats::cheader::write(&file).as_bytes(),
+    )?;
+    Ok([&p.cal, &p.rec, &p.header, &p.imucal]
+        .iter()
+        .map(|x| x.display().to_string())
+        .collect())
+}
+
+/// The samples the fit rests on: a free fit's recording is what it was fitted on (the stream
+/// went on after).
+fn fitted_samples(s: &Session) -> &[crate::calib::core::samples::Sample] {
+    match s.fit.free().and_then(|f| f.fitted_samples()) {
+        Some(n) => &s.samples[..n.min(s.samples.len())],
+        None => &s.samples[..],
+    }
+}
+
+/// The calibration file of the accepted fit, naming its recording `rec` (and its hash when
+/// written).
+fn calibration_file(
+    s: &Session,
+    st: &Settings,
+    rec: &Path,
+    recording_sha256: Option<String>,
+) -> Result<CalibrationFile, ExportError> {
+    let samples = fitted_samples(s);
     let metadata = Metadata {
         unit_serial: st.unit_serial.clone(),
         operator: st.operator.clone(),
         notes: notes(s, st),
-        recording: p.rec.display().to_string(),
+        recording: rec.display().to_string(),
         temperature_c: None,
         site: st.site.clone(),
         bench: st.bench.clone(),
-        recording_sha256: crate::io::sha::of_file(&p.rec).ok(),
+        recording_sha256,
         simulated: s.is_sim(),
     };
     let mut file = match &s.fit {
@@ -162,28 +262,33 @@ pub fn write_files(s: &Session, st: &Settings) -> Result<Vec<String>, ExportErro
     if let Some(d) = &s.dynamic {
         file.attach_dynamic(d);
     }
-    let json = file
+    Ok(file)
+}
+
+/// The calibration's JSON alone, for a look at its certificate before anything is exported:
+/// written into `dir` (a temporary folder), never into the export folder or the history.
+pub fn preview_file(s: &Session, st: &Settings, dir: &Path) -> Result<PathBuf, ExportError> {
+    if !s.fit_accepted() {
+        return Err(ExportError::NoFit);
+    }
+    std::fs::create_dir_all(dir).map_err(|source| ExportError::Folder {
+        dir: dir.display().to_string(),
+        source,
+    })?;
+    let mut at = st.clone();
+    at.export_dir = dir.display().to_string();
+    at.export_name.clear();
+    let p = paths(&at);
+    let rec = PathBuf::from("(not exported yet)");
+    let json = calibration_file(s, st, &rec, None)?
         .to_json()
         .map_err(|e| ExportError::Content(e.to_string()))?;
     write(&p.cal, json.as_bytes())?;
-    write(
-        &p.imucal,
-        crate::io::formats::imucal::write(&file)
-            .map_err(|e| ExportError::Content(e.to_string()))?
-            .as_bytes(),
-    )?;
-    write(
-        &p.header,
-        crate::io::formats::cheader::write(&file).as_bytes(),
-    )?;
-    Ok([&p.cal, &p.rec, &p.header, &p.imucal]
-        .iter()
-        .map(|x| x.display().to_string())
-        .collect())
+    Ok(p.cal)
 }
 
 fn write(path: &Path, bytes: &[u8]) -> Result<(), ExportError> {
-    crate::io::files::write_bytes(path, bytes).map_err(|e| ExportError::Write {
+    crate::io::files::write_new_bytes(path, bytes).map_err(|e| ExportError::Write {
         path: path.to_path_buf(),
         reason: e.to_string(),
     })
@@ -239,8 +344,13 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
     }
     fields(ui, st, form, s.mode() == Mode::Free);
     let p = paths(st);
+    let verb = if s.exported.is_empty() {
+        "files"
+    } else {
+        "next write"
+    };
     ui.label(format!(
-        "files: {}  and  {}",
+        "{verb}: {}  and  {}",
         p.cal.display(),
         p.rec.display()
     ));
@@ -249,6 +359,17 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
         p.header.display(),
         p.imucal.display()
     ));
+    if !st.export_name.trim().is_empty() {
+        if let Some(there) = p.taken() {
+            ui.colored_label(
+                crate::gui::widgets::palette::REJECTED,
+                format!(
+                    "{} exists already: an earlier calibration's files are never replaced (empty the file name, or type another)",
+                    there.display()
+                ),
+            );
+        }
+    }
     let mut out = None;
     let named = !st.unit_serial.trim().is_empty();
     if ui
@@ -266,8 +387,16 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
             "Unit serial number is empty: type the serial printed on this unit.",
         );
     }
+    if let Some(e) = &s.export_error {
+        ui.colored_label(crate::gui::widgets::palette::REJECTED, crate::gui::plain(e));
+    }
+    let done = if s.export_error.is_some() {
+        "written before"
+    } else {
+        "written"
+    };
     for f in &s.exported {
-        ui.label(format!("written: {f}"));
+        ui.label(format!("{done}: {f}"));
     }
     ui.horizontal(|ui| {
         if let Some(cal) = s.exported.first() {
@@ -337,6 +466,12 @@ fn fields(ui: &mut egui::Ui, st: &mut Settings, form: &mut Form, free: bool) {
     labelled(ui, "Unit serial number", |ui| {
         ui.text_edit_singleline(&mut st.unit_serial)
     });
+    labelled(ui, "File name (empty: serial and date)", |ui| {
+        ui.add(
+            egui::TextEdit::singleline(&mut st.export_name)
+                .hint_text("automatic: never an earlier calibration's name"),
+        )
+    });
     labelled(ui, "Operator", |ui| {
         ui.text_edit_singleline(&mut st.operator)
     });
@@ -344,7 +479,8 @@ fn fields(ui: &mut egui::Ui, st: &mut Settings, form: &mut Form, free: bool) {
     crate::gui::pages::records::fields(ui, st);
 }
 
-fn sanitize(s: &str) -> String {
+/// A serial number as it can stand in a file name.
+pub fn sanitize(s: &str) -> String {
     let t: String = s
         .chars()
         .map(|c| {
@@ -368,7 +504,7 @@ fn write_recording(
     samples: &[crate::calib::core::samples::Sample],
     table: Option<&[f64]>,
 ) -> std::io::Result<()> {
-    crate::io::files::write_with(path, |w| {
+    crate::io::files::write_new_with(path, |w| {
         let temperature = samples.iter().any(|s| s.temp_c.is_finite());
         let Some(table) = table else {
             // With `mx,my,mz` when the unit has a magnetometer (issue 25), as `simulate --mag`.

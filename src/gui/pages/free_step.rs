@@ -322,6 +322,9 @@ fn way_on(ui: &mut egui::Ui, live: &Live, plan: &Plan) -> Option<Action> {
 
 /// The page.
 pub fn ui(ui: &mut egui::Ui, s: &Session, form: &mut Form) -> Option<Action> {
+    if s.held_pending() {
+        return crate::gui::pages::held::ui(ui, s);
+    }
     ui.heading("Orientations by hand (no fixture)");
     form.feed(s);
     if let Some(e) = &form.error {

@@ -8,6 +8,7 @@ pub mod export;
 pub mod free_mag;
 pub mod free_results;
 pub mod free_step;
+pub mod held;
 pub mod noise_step;
 pub mod plan_step;
 pub mod poses;

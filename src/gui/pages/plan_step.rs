@@ -25,6 +25,8 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
         };
         if radio.clicked() {
             st.choose_preset(preset);
+            // A file's error is about that file, not the plan chosen now.
+            form.error = None;
         }
     }
     if st.preset == Preset::Custom {
@@ -32,8 +34,8 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
     }
     if st.preset == Preset::Free {
         crate::gui::pages::free_step::plan_fields(ui, st);
-    } else {
-        holds(ui, st);
+    } else if holds(ui, st) {
+        form.error = None;
     }
     gravity(ui, st);
     ui.separator();
@@ -77,10 +79,22 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
             "{n} {what} on the current plan: starting the poses again discards them."
         ));
     }
+    let mut go_on = false;
     let (start, noise) = ui
         .horizontal(|ui| {
+            if go_on_offered(s) {
+                go_on = ui
+                    .button("Go on with the captures")
+                    .on_hover_text("back to the poses, nothing discarded")
+                    .clicked();
+            }
+            let words = if go_on_offered(s) {
+                "Start again (discards the captures)"
+            } else {
+                "Start the poses"
+            };
             let start = ui
-                .add_enabled(plan.is_ok(), egui::Button::new("Start the poses"))
+                .add_enabled(plan.is_ok(), egui::Button::new(words))
                 .on_disabled_hover_text(match &plan {
                     Err(e) => format!("the plan cannot be used: {e}"),
                     Ok(_) => String::new(),
@@ -96,12 +110,20 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
     if noise {
         return Some(Action::GoTo(crate::gui::state::wizard::Step::Noise));
     }
+    if go_on {
+        return Some(Action::GoTo(crate::gui::state::wizard::Step::Poses));
+    }
     plan.ok()
         .filter(|_| start)
         .map(|p| Action::StartPoses(Box::new(p)))
 }
 
-fn holds(ui: &mut egui::Ui, st: &mut Settings) {
+/// Whether the current plan has captures to go on with.
+fn go_on_offered(s: &Session) -> bool {
+    s.capture_started && !s.tracker.captured.is_empty()
+}
+
+fn holds(ui: &mut egui::Ui, st: &mut Settings) -> bool {
     let before = (st.pose_hold_s, st.rate_hold_s, st.rates_dps.clone());
     labelled(ui, "Hold per pose, s", |ui| {
         ui.add(egui::DragValue::new(&mut st.pose_hold_s).range(1.0..=3600.0))
@@ -115,13 +137,21 @@ fn holds(ui: &mut egui::Ui, st: &mut Settings) {
         ui.text_edit_singleline(&mut st.rates_dps)
             .on_hover_text("table rates in degrees per second, separated by spaces; each is done with x, y and z up")
     });
+    labelled(ui, "Gyroscope full scale, °/s", |ui| {
+        ui.add(egui::DragValue::new(&mut st.gyro_full_scale_dps).range(1.0..=100_000.0))
+            .on_hover_text(
+                "the unit's gyroscope range (its datasheet): every rate step must stay within it",
+            )
+    });
     labelled(ui, "Chamber plateaus, °C", |ui| {
         ui.text_edit_singleline(&mut st.plateaus_c)
             .on_hover_text("temperature-chamber plateaus, separated by spaces (empty: no chamber); the poses and rate steps are held at each")
     });
-    if before != (st.pose_hold_s, st.rate_hold_s, st.rates_dps.clone()) {
+    let changed = before != (st.pose_hold_s, st.rate_hold_s, st.rates_dps.clone());
+    if changed {
         st.preset = Preset::Custom;
     }
+    changed
 }
 
 fn gravity(ui: &mut egui::Ui, st: &mut Settings) {

@@ -137,6 +137,9 @@ fn tile(ui: &mut egui::Ui, s: &Session, k: usize, pose: SignedAxis) -> Option<Ac
 
 /// The Accelerometer page.
 pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) -> Option<Action> {
+    if s.held_pending() {
+        return crate::gui::pages::held::ui(ui, s);
+    }
     let mut out = None;
     if let Some(v) = &s.verify {
         ui.colored_label(

@@ -100,6 +100,66 @@ pub fn record_export(s: &mut Session, st: &Settings) {
     }
 }
 
+/// The last write into the unit `serial` the history holds that went through: when, and the
+/// SHA-256 of the calibration file written (none when the history is off or holds none).
+pub fn last_device_write(st: &Settings, serial: &str) -> Option<(String, String)> {
+    let serial = serial.trim();
+    if serial.is_empty() {
+        return None;
+    }
+    let mut store = open(st)?.ok()?;
+    let writes = store.device_writes(serial).ok()?;
+    let last = writes.last()?;
+    (last.entry.outcome == "written").then(|| {
+        (
+            last.recorded_utc.clone(),
+            last.entry.calibration_sha256.clone(),
+        )
+    })
+}
+
+/// After a write into the unit: the history holds what was written into this serial, so that a
+/// later calibration or verification of the unit knows its output is corrected.
+pub fn record_device_write(s: &mut Session, st: &Settings) {
+    let Some(crate::gui::state::device::DeviceStage::Written(w)) = &s.device else {
+        return;
+    };
+    let Some(cal) = s.exported.first().cloned() else {
+        return;
+    };
+    let values: Vec<serde_json::Value> = w
+        .rows
+        .iter()
+        .map(|r| {
+            serde_json::json!({"name": r.name, "before": r.before, "asked": r.asked,
+                "state": format!("{:?}", r.state).to_lowercase()})
+        })
+        .collect();
+    let entry = crate::io::history::devices::DeviceWriteEntry {
+        serial: st.unit_serial.trim().to_string(),
+        firmware: "memscal".into(),
+        instance: 0,
+        slots: "both triads, 12 parameters each".into(),
+        device: s.connection.clone(),
+        ids_json: "{}".into(),
+        values_json: serde_json::Value::Array(values).to_string(),
+        outcome: "written".into(),
+        calibration_sha256: crate::io::sha::of_file(Path::new(&cal)).unwrap_or_default(),
+        backup_path: w.backup.display().to_string(),
+    };
+    let Some(store) = open(st) else { return };
+    match store.and_then(|mut store| Ok(store.add_device_write(&entry)?)) {
+        Ok(id) => s.say(format!(
+            "the write into the unit is recorded in the history (#{id})"
+        )),
+        Err(e) => {
+            s.error = Some(format!(
+                "written into the unit, but not recorded in the history: {e}"
+            ))
+        }
+    }
+}
+
 /// After a verification: record its checks with the calibration they tested.
 pub fn record_verification(s: &mut Session, st: &Settings) {
     let Some((result, path)) = s

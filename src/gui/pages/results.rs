@@ -281,7 +281,7 @@ fn verdict(
                 }
                 if ui
                     .add_enabled(breaks.is_empty(), egui::Button::new("Certificate"))
-                    .on_hover_text("writes the files, then the unit's certificate (HTML, print to A4) beside them")
+                    .on_hover_text("the unit's certificate as it would be exported, to look at (HTML): nothing is exported or recorded until 6 Export")
                     .on_disabled_hover_text(BROKEN)
                     .clicked()
                 {

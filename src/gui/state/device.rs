@@ -75,11 +75,14 @@ pub enum PreviewError {
 }
 
 /// The preview of writing the calibration file `cal` into `dev`: its mapping for the firmware,
-/// the values the unit holds now and those to be written, and any value it would refuse.
+/// the values the unit holds now and those to be written, and any value it would refuse. With
+/// `on_top` (the correction the unit applied while it was calibrated) the values written are
+/// the two combined, so the unit's earlier correction is kept, not undone.
 pub fn preview(
     dev: &mut dyn ParamDevice,
     firmware: Firmware,
     cal: &Path,
+    on_top: Option<&crate::calib::core::correction::Correction>,
 ) -> Result<Preview, PreviewError> {
     let loaded = crate::io::formats::load::from_file(cal)?;
     let file = loaded
@@ -94,6 +97,10 @@ pub fn preview(
         // memscal's command set (v1) has no magnetometer.
         mag: None,
     };
+    let target = match on_top {
+        Some(held) => session::compose(&target, held),
+        None => target,
+    };
     let opts = options(firmware);
     let plan = session::plan(dev, &opts, &target)?;
     let before = engine::read_backup(dev, &plan, &mut |_| {})?;
@@ -103,10 +110,18 @@ pub fn preview(
         .zip(&before.params)
         .map(|(w, h)| (w.name.clone(), h.value, w.value))
         .collect();
+    let mut lines = mapping_lines(&m, firmware, file.magnetometer.is_some());
+    if on_top.is_some() {
+        lines.push(
+            "calibrated on top of the correction the unit held: the values written are the two \
+             combined, so what the unit corrected before stays corrected"
+                .into(),
+        );
+    }
     Ok(Preview {
         calibration: cal.to_path_buf(),
         firmware,
-        lines: mapping_lines(&m, firmware, file.magnetometer.is_some()),
+        lines,
         values,
         refused: engine::refusals(&plan),
         target,
@@ -150,7 +165,8 @@ fn failed(e: &DeviceError) -> DeviceStage {
     })
 }
 
-fn options(firmware: Firmware) -> session::Options {
+/// The unit's storage options for the wizard: the first IMU, no device IDs asked.
+pub fn options(firmware: Firmware) -> session::Options {
     session::Options {
         firmware,
         instance: 0,

@@ -9,6 +9,18 @@ pub enum PlanFormError {
     /// A rate step as typed is not a number.
     #[error("rates: '{0}' is not a number")]
     Rate(String),
+    /// A rate step at or beyond the gyroscope's full scale: the reading would clip.
+    #[error(
+        "rates: {rate} °/s is beyond the gyroscope's full scale ({full_scale} °/s, set on this \
+         page): its reading would clip and the step never be captured; use rates within \
+         ±{full_scale} °/s"
+    )]
+    OverRange {
+        /// The rate step, °/s.
+        rate: f64,
+        /// The gyroscope's full scale, °/s.
+        full_scale: f64,
+    },
     /// A chamber plateau as typed is not a number.
     #[error("plateaus: '{0}' is not a number")]
     Plateau(String),

@@ -6,6 +6,8 @@ pub mod errors;
 pub mod free;
 pub mod free_live;
 pub mod free_mag;
+pub mod held;
+pub mod recovery;
 pub mod session;
 pub mod settings;
 pub mod source;

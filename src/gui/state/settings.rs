@@ -254,6 +254,10 @@ pub struct Settings {
     pub plan_path: String,
     /// Where Export writes the files.
     pub export_dir: String,
+    /// The files' name typed on Export (empty: the serial, the date and, when that is taken,
+    /// the time). Not kept between runs: a name is for one export.
+    #[serde(skip)]
+    pub export_name: String,
     #[serde(deserialize_with = "lenient")]
     /// The estimator whose result is exported (LS, RLS or FT).
     pub method: Method,
@@ -310,7 +314,8 @@ impl Default for Settings {
             height_m: 0.0,
             earth_rate: false,
             plan_path: "plan.toml".into(),
-            export_dir: ".".into(),
+            export_dir: default_export_dir(),
+            export_name: String::new(),
             method: Method::Ls,
             tolerance_path: String::new(),
             verify_path: String::new(),
@@ -327,6 +332,15 @@ impl Default for Settings {
             dynamic: None,
         }
     }
+}
+
+/// Where Export writes until the technician chooses a folder (kept in the settings then): a
+/// `memscal` folder in the user's documents, never wherever the program was started.
+pub fn default_export_dir() -> String {
+    dirs::document_dir()
+        .or_else(dirs::home_dir)
+        .map(|d| d.join("memscal").display().to_string())
+        .unwrap_or_else(|| ".".into())
 }
 
 impl Settings {
@@ -429,6 +443,17 @@ impl Settings {
         }
         plan.dynamic = self.dynamic.clone();
         plan.validate()?;
+        let fs = self.gyro_full_scale_dps;
+        let rates = plan
+            .gyroscope
+            .as_ref()
+            .map_or(&[][..], |g| &g.rates_dps[..]);
+        if let Some(r) = rates.iter().find(|r| fs > 0.0 && r.abs() >= fs) {
+            return Err(PlanFormError::OverRange {
+                rate: *r,
+                full_scale: fs,
+            });
+        }
         Ok(plan)
     }
 }
@@ -498,6 +523,25 @@ mod tests {
         assert_eq!(s.preset, Preset::Free);
         let free = s.plan().unwrap().free.unwrap();
         assert_eq!((free.init_s, free.poses, free.hold_s), (45.0, 40, 3.0));
+    }
+
+    #[test]
+    fn a_rate_beyond_the_gyroscope_s_full_scale_is_refused_on_the_plan() {
+        let mut s = Settings {
+            rates_dps: "-300 30025 300".into(),
+            ..Settings::default()
+        };
+        let e = s.plan().unwrap_err();
+        assert!(
+            matches!(e, PlanFormError::OverRange { rate, full_scale } if rate == 30025.0 && full_scale == 2000.0),
+            "{e}"
+        );
+        assert!(e.to_string().contains("30025 °/s is beyond"), "{e}");
+        s.rates_dps = "-300 1999 300".into();
+        assert!(s.plan().is_ok());
+        // A smaller gyroscope: the same plan is refused.
+        s.gyro_full_scale_dps = 250.0;
+        assert!(matches!(s.plan(), Err(PlanFormError::OverRange { rate, .. }) if rate == -300.0));
     }
 
     #[test]

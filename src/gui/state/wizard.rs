@@ -153,6 +153,14 @@ pub enum Action {
     RunOscillations,
     /// The oscillations are done (or skipped): on to the fit.
     DynamicDone,
+    /// Before the capture: calibrate on top of the correction the unit holds.
+    OnTop,
+    /// Before the capture: reset the unit's correction first.
+    ResetUnit,
+    /// Take up the calibration an earlier run left unfinished: its plan and its captures.
+    Resume,
+    /// Keep the unfinished calibration's recording in the export folder, nothing resumed.
+    KeepUnfinished,
 }
 
 /// Whether `target` is a step the technician has already reached and may go back to.
@@ -223,6 +231,11 @@ fn previous(step: Step, s: &Session) -> Step {
         }
         Step::Verify => Step::Export,
     }
+}
+
+/// Whether a calibration capture with captures is kept: connecting again leads back to it.
+fn resumable(s: &Session) -> bool {
+    s.capture_started && !s.verifying() && !s.tracker.captured.is_empty()
 }
 
 /// Where the capture leads once it is complete (the checks of a verification, or the fit), and
@@ -302,6 +315,14 @@ fn move_to(step: Step, s: &Session, action: &Action) -> Transition {
                 Step::Connect
             }
         }
+        // A capture kept (a disconnection, a resumed calibration) goes on where it stands.
+        Action::Open | Action::Continue if s.source.is_some() && resumable(s) => {
+            if step == Step::Connect && (s.is_sim() || s.decoding()) {
+                Step::Poses
+            } else {
+                step
+            }
+        }
         Action::Open if s.source.as_ref().is_some_and(|x| x.is_sim()) => Step::Plan,
         Action::Open => step,
         Action::Continue if step == Step::Connect && s.decoding() => Step::Plan,
@@ -348,6 +369,10 @@ fn move_to(step: Step, s: &Session, action: &Action) -> Transition {
         | Action::Write
         | Action::Certificate(_)
         | Action::SetChamber(_)
+        | Action::Resume
+        | Action::KeepUnfinished
+        | Action::OnTop
+        | Action::ResetUnit
         | Action::TurnFree { .. } => step,
         // The next plateau starts with its poses again.
         Action::NextPlateau => Step::Poses,

@@ -24,7 +24,11 @@ pub(super) fn harness_with(settings: Settings, speed: f64) -> Harness<'static, A
 
 /// [`harness_with`] a window `height` points tall.
 pub(super) fn harness_sized(settings: Settings, speed: f64, height: f32) -> Harness<'static, App> {
-    let mut app = App::new(settings, speed);
+    harness_of(App::new(settings, speed), speed, height)
+}
+
+/// The harness on `app` (made with `speed`), a window `height` points tall.
+pub(super) fn harness_of(mut app: App, speed: f64, height: f32) -> Harness<'static, App> {
     app.session.pacing = Pacing::PerPoll(speed / FPS);
     Harness::builder()
         .with_size([1280.0, height])
@@ -176,7 +180,7 @@ fn export_and_check_the_truth(h: &mut Harness<'static, App>, dir: &std::path::Pa
     h.state_mut().apply(Action::Write);
     assert!(h.state().session.exported.is_empty());
     assert!(!out.exists(), "a folder made for files never written");
-    let said = h.state().session.error.clone().unwrap_or_default();
+    let said = h.state().session.export_error.clone().unwrap_or_default();
     assert!(said.contains("serial number is empty"), "{said}");
     h.state_mut().settings.unit_serial = "SN 7/A".into();
     h.step();
@@ -966,10 +970,13 @@ fn a_poses_only_result_says_the_gyro_scale_and_misalignment_were_not_estimated()
     assert_eq!(again.accel.ls.cal, fitted);
 }
 
+mod closing;
 mod device;
 mod dynamic;
 mod dynstep;
+mod export;
 mod free;
+mod held;
 mod mag;
 mod noise;
 mod records;

@@ -5,6 +5,7 @@
 mod device;
 mod dynamic;
 mod free;
+mod resume;
 #[cfg(test)]
 mod settle;
 #[cfg(test)]
@@ -177,6 +178,9 @@ pub struct Session {
     pub fit: FitState,
     /// Whether a capture has started on the current plan.
     pub capture_started: bool,
+    /// Which capture this is: a new number at every [`Session::restart_capture`] (its
+    /// recording on disk follows it).
+    pub capture_id: u64,
     /// Whether the fit was asked for on the current captures.
     pub fit_started: bool,
     /// A calibration under verification: the capture steps then lead to Verify.
@@ -185,8 +189,18 @@ pub struct Session {
     pub calibrated: Option<Box<Calibrated>>,
     /// The files the last export wrote.
     pub exported: Vec<String>,
+    /// Why the last "Write the files" wrote nothing, shown beside its button.
+    pub export_error: Option<String>,
+    /// Which fit (its [`Session::fit_count`]), serial and method the last export wrote.
+    pub exported_fit: Option<(u64, String, crate::calib::estimate::fit::Method)>,
+    /// How many fits were started in this session: a fit's number.
+    pub fit_count: u64,
     /// Export's write of the calibration into the unit, once asked for.
     pub device: Option<crate::gui::state::device::DeviceStage>,
+    /// A correction the unit applied when the capture started (read from it, or the history's).
+    pub held: Option<crate::gui::state::held::Held>,
+    /// What the technician chose about it.
+    pub held_choice: Option<crate::gui::state::held::HeldChoice>,
     /// What happened, in sentences (at most 200).
     pub log: Vec<String>,
     /// The captures the last Redo threw away, for an undo.
@@ -244,11 +258,17 @@ impl Session {
             interrupted: None,
             fit: FitState::Idle,
             capture_started: false,
+            capture_id: 0,
             fit_started: false,
             verify: None,
             calibrated: None,
             exported: Vec::new(),
+            exported_fit: None,
+            export_error: None,
+            fit_count: 0,
             device: None,
+            held: None,
+            held_choice: None,
             log,
             undo: None,
             undo_fit: None,
@@ -398,6 +418,13 @@ impl Session {
                 return Err(OpenError::NoPort);
             }
             let protocol = settings.protocol()?;
+            // One sentence on what the path is, before a reader starts on it.
+            if let Some(reason) = not_a_port(port) {
+                return Err(OpenError::Port {
+                    port: port.to_string(),
+                    reason,
+                });
+            }
             self.connection = format!(
                 "{port} at {} baud, {}",
                 settings.baud,
@@ -440,11 +467,16 @@ impl Session {
                 self.tracker.captured.len()
             ));
         } else {
+            let had = self.tracker.captured.len();
             let plan = self.plan.clone();
             self.restart_capture(plan);
             self.capture_started = false;
             self.noise = None;
-            self.say("disconnected: the captures were discarded".into());
+            self.say(if had == 0 {
+                "disconnected".into()
+            } else {
+                "disconnected: the captures were discarded".into()
+            });
         }
         self.connection = "not connected".into();
     }
@@ -504,6 +536,8 @@ impl Session {
 
     /// Start a new capture on `plan`: no samples, nothing captured, no fit.
     pub fn restart_capture(&mut self, plan: Plan) {
+        self.capture_id += 1;
+        self.export_error = None;
         self.samples.clear();
         self.tracker = tracker_for(&plan);
         if let Some(w) = &mut self.tracking {
@@ -629,6 +663,7 @@ impl Session {
 
     /// Start the fit in the background on what is captured.
     pub fn start_fit(&mut self) {
+        self.fit_count += 1;
         if self.mode() == Mode::Free {
             return self.start_free_fit();
         }
@@ -844,6 +879,14 @@ impl Session {
                 });
             }
             ProgressEvent::Captured { kind, .. } => {
+                // Captured again: what the last Redo threw away of it is not to be brought back.
+                if self
+                    .undo
+                    .as_ref()
+                    .is_some_and(|u| u.iter().any(|s| s.kind == *kind))
+                {
+                    self.undo = None;
+                }
                 self.holding = None;
                 self.interrupted = None;
                 self.held_again = None;
@@ -861,6 +904,30 @@ impl Session {
                 self.held_again = Some(*kind);
             }
         }
+    }
+}
+
+/// Why `port` cannot be a serial port, in words with what to do (`None`: it may be one).
+fn not_a_port(port: &str) -> Option<String> {
+    use std::os::unix::fs::FileTypeExt;
+    match std::fs::metadata(port) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Some(
+            "no such device: plug the unit in (it appears as /dev/ttyUSB0 or /dev/ttyACM0), or \
+             type the path the system gave it"
+                .into(),
+        ),
+        Err(e) => Some(format!(
+            "cannot be opened ({e}): check its permissions (the dialout group)"
+        )),
+        Ok(m) if m.file_type().is_char_device() => None,
+        Ok(m) if m.is_dir() => Some("is a folder, not a serial port: type the port's path".into()),
+        Ok(m) if m.is_file() => Some(
+            "is a file, not a serial port: a recording is fitted with memscal fit, or read on \
+             the Noise page; type the unit's port here"
+                .into(),
+        ),
+        // A FIFO or socket (a test's pseudo-device): let the reader try.
+        Ok(_) => None,
     }
 }
 
@@ -956,6 +1023,35 @@ mod tests {
         s.rejection = Some(too_short("+z"));
         s.restart_capture(Plan::quick());
         assert_eq!(s.rejection, None);
+    }
+
+    #[test]
+    fn a_path_that_is_no_port_is_said_in_one_sentence_before_any_reader_starts() {
+        let dir = tempfile::tempdir().unwrap();
+        let file = dir.path().join("rec.csv");
+        std::fs::write(&file, "t,ax\n").unwrap();
+        let mut s = Session::new(1.0);
+        let st = Settings {
+            use_sim: false,
+            port: file.display().to_string(),
+            ..Settings::default()
+        };
+        let e = s.open(&st).unwrap_err().to_string();
+        assert!(e.contains("is a file, not a serial port"), "{e}");
+        assert!(s.source.is_none() && s.log.is_empty(), "{:?}", s.log);
+        let st = Settings {
+            port: dir.path().join("ttyUSB9").display().to_string(),
+            ..st
+        };
+        let e = s.open(&st).unwrap_err().to_string();
+        assert!(
+            e.contains("ttyUSB9: no such device: plug the unit in"),
+            "{e}"
+        );
+        assert!(s.source.is_none());
+        // Nothing was captured: a disconnection does not speak of discarded captures.
+        s.close(false);
+        assert_eq!(s.log.last().map(String::as_str), Some("disconnected"));
     }
 
     #[test]
