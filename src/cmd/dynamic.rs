@@ -148,6 +148,9 @@ pub fn run(
 pub fn report(r: &DynamicResult, samples: &[Sample]) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "\noscillating table: {}", r.reference_note());
+    for line in r.offset_disagreements(samples) {
+        let _ = writeln!(s, "  warning: {line}");
+    }
     for x in &r.detection.rejected {
         let _ = writeln!(
             s,

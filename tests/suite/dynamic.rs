@@ -5,7 +5,9 @@
 
 use memscal::calib::dynamic::{estimate, DynamicInput, DynamicResult};
 use memscal::calib::plan::{AccelPlan, DynamicPlan, Plan};
-use memscal::calib::sim::dynamic::{simulate_plan_dynamic, DynamicRecord, GyroDynamics};
+use memscal::calib::sim::dynamic::{
+    simulate_plan_dynamic, simulate_plan_dynamic_timed, DynamicRecord, DynamicTiming, GyroDynamics,
+};
 use memscal::calib::sim::{SimConfig, Truth};
 use std::f64::consts::PI;
 
@@ -384,6 +386,108 @@ fn a_gyro_only_session_fits_with_the_offsets_from_the_oscillations_too() {
         assert_eq!(r.offset_parts.iter().filter(|p| !p.still).count(), 24);
         assert!(r.offset_parts.iter().any(|p| p.still));
     }
+}
+
+/// A gyro-only session as a real table runs it: one second still after each mounting, then its
+/// eight oscillations (8 s each) back to back with no rest between, the table's rate recorded:
+/// 1.5 % of the session is still. Through the library: the result and the truth.
+fn short_stills(seed: u64, table: bool) -> (DynamicResult, Truth, DynamicRecord) {
+    let mut plan = gyro_only_plan();
+    if let Some(d) = plan.dynamic.as_mut() {
+        d.hold_s = 8.0;
+    }
+    let truth = Truth::random(seed);
+    let dynamics = GyroDynamics::random(seed);
+    let timing = DynamicTiming {
+        still_before_s: 1.0,
+        rest_between_s: 0.0,
+    };
+    let rec = simulate_plan_dynamic_timed(&plan, &config(), truth, &dynamics, timing, seed);
+    let input = DynamicInput {
+        samples: &rec.samples,
+        table_dps: table.then_some(&rec.table_dps[..]),
+        rate_hz: RATE_HZ,
+    };
+    (estimate(&input, &plan).unwrap(), truth, rec)
+}
+
+/// Stillness does not depend on how much of the session is still: with 1.5 % of it still,
+/// the crests of the slow sines are not taken for still parts (they pulled the offsets by
+/// 0.03 rad/s), the offsets come within 2e-3 rad/s of the truth, and the
+/// oscillations' levels agree with the still runs' (no disagreement reported).
+#[test]
+fn short_stills_among_back_to_back_oscillations_give_the_offsets() {
+    for (seed, table) in [(61u64, true), (62, true), (63, false)] {
+        let (r, truth, rec) = short_stills(seed, table);
+        let still_s: f64 = rec.samples.len() as f64 / RATE_HZ;
+        let cal = r.calibration.expect("all three axes driven");
+        let c_err = cal.offset - truth.gyro.offset;
+        eprintln!(
+            "seed {seed} table {table}: offsets off {:.2e} {:.2e} {:.2e} rad/s (1σ {:.1e} {:.1e} {:.1e}), {} still samples of {still_s:.0} s, agreement z {:?}",
+            c_err[0], c_err[1], c_err[2], r.std[9], r.std[10], r.std[11], r.still_samples,
+            r.offset_agreement.map(|a| a.map(|a| a.z))
+        );
+        assert_eq!(r.detection.segments.len(), 24, "{:?}", r.detection.rejected);
+        assert!(c_err.amax() < 2e-3, "seed {seed}: offsets off by {c_err}");
+        // Only the stills are still: the lead, the second after each mounting, the rests after each
+        // mounting's last oscillation.
+        assert!(
+            r.still_samples > 0 && r.still_samples <= 5 * 1000,
+            "{}",
+            r.still_samples
+        );
+        for p in r.offset_parts.iter().filter(|p| p.still) {
+            let inside = rec
+                .oscillations
+                .iter()
+                .any(|o| p.start < o.end && o.start < p.end);
+            assert!(
+                !inside,
+                "seed {seed}: a still run {}..{} inside an oscillation",
+                p.start, p.end
+            );
+        }
+        assert!(
+            r.offset_disagreements(&rec.samples).is_empty(),
+            "{:?}",
+            r.offset_disagreements(&rec.samples)
+        );
+    }
+}
+
+/// A still run that is not still (a slow drift of the gyro's level there, 0.01 rad/s over
+/// it, as a unit nudged during its rest would read) is named: the stills and the oscillations
+/// disagree, and the sentence says which part lies farthest off.
+#[test]
+fn stills_that_disagree_with_the_oscillations_are_named() {
+    let (r, _, rec) = short_stills(64, true);
+    assert!(r.offset_disagreements(&rec.samples).is_empty());
+    let mut plan = gyro_only_plan();
+    if let Some(d) = plan.dynamic.as_mut() {
+        d.hold_s = 8.0;
+    }
+    let mut samples = rec.samples.clone();
+    // Every still run reads the x channel 0.01 rad/s high: their offsets then disagree with the
+    // oscillations' levels by far more than either's 1σ.
+    for p in r.offset_parts.iter().filter(|p| p.still) {
+        for s in &mut samples[p.start..p.end] {
+            s.gyro.x += 0.01;
+        }
+    }
+    let input = DynamicInput {
+        samples: &samples,
+        table_dps: Some(&rec.table_dps),
+        rate_hz: RATE_HZ,
+    };
+    let shifted = estimate(&input, &plan).unwrap();
+    let said = shifted.offset_disagreements(&samples);
+    assert_eq!(said.len(), 1, "{said:?}");
+    assert!(
+        said[0].starts_with("gyro offset x: the still runs read"),
+        "{}",
+        said[0]
+    );
+    assert!(said[0].contains("the still run at"), "{}", said[0]);
 }
 
 /// The offsets' 1σ is a promise: over held-out units (white noise and quantisation, the

@@ -69,9 +69,11 @@ fn cycle_runs(
     runs
 }
 
-/// The gyro's still level per axis: the median of the quiet blocks' means (rad/s).
-fn still_level(samples: &[Sample], rate_hz: f64) -> Vector3<f64> {
-    let blocks = still_blocks(samples, rate_hz);
+/// The gyro's still level per axis: the median of the still blocks' means (rad/s), their
+/// white noise not yet known from the oscillations (the quietest tenth of the blocks stands in:
+/// the level needs to be good only to the crossings' hysteresis).
+fn still_level(input: &DynamicInput, amplitude_dps: f64) -> Vector3<f64> {
+    let blocks = super::still::still_blocks(input, &[], amplitude_dps);
     Vector3::from_fn(|i, _| {
         let mut v: Vec<f64> = blocks.iter().map(|b| b.1[i]).collect();
         v.sort_by(f64::total_cmp);
@@ -107,7 +109,11 @@ pub fn detect_oscillations(
     }
     let t: Vec<f64> = samples.iter().map(|s| s.t_s).collect();
     let h = HYSTERESIS * dy.amplitude_dps;
-    let level = still_level(samples, input.rate_hz);
+    let level = if input.table_dps.is_some() {
+        Vector3::zeros()
+    } else {
+        still_level(input, dy.amplitude_dps)
+    };
     // The reference for the crossings: the table, else each gyro axis about its still level.
     let signals: Vec<Vec<f64>> = match input.table_dps {
         Some(tab) => vec![tab

@@ -58,6 +58,13 @@ pub fn sine_fit_level(t_s: &[f64], x: &[f64], freq_hz: f64) -> Result<(f64, f64)
     Ok((p[2], (var * inv[(2, 2)]).sqrt()))
 }
 
+/// The residual variance of the sine fit of [`sine_fit_level`] (level, trend and the sine at
+/// `freq_hz`): what is left of `x` beside the excitation, per sample.
+pub fn sine_fit_residual_var(t_s: &[f64], x: &[f64], freq_hz: f64) -> Result<f64, FreqRespError> {
+    let (_, _, rss, n) = sine_fit_solve(t_s, x, freq_hz)?;
+    Ok(rss / (n - 4) as f64)
+}
+
 /// The least-squares fit of `x ≈ a cos ωt + b sin ωt + level + trend (t − t_mid)`: the
 /// coefficients, the inverse normal matrix, the residual sum of squares and the count.
 fn sine_fit_solve(

@@ -18,6 +18,7 @@
 
 mod detect;
 pub mod freqresp;
+mod still;
 pub use detect::detect_oscillations;
 
 use crate::calib::core::axis::{SignedAxis, AXIS_NAMES};
@@ -261,50 +262,6 @@ pub struct OscillationDetection {
     pub rejected: Vec<RejectedOscillation>,
 }
 
-/// Quiet blocks of about 0.1 s: `(start, gyro mean, up axis)`, where the gyro's spread stays
-/// under six times the quietest tenth's.
-fn still_blocks(
-    samples: &[Sample],
-    rate_hz: f64,
-) -> Vec<(usize, Vector3<f64>, Option<SignedAxis>)> {
-    let len = ((rate_hz * 0.1) as usize).max(4);
-    let stats: Vec<(usize, Vector3<f64>, f64, Vector3<f64>)> = samples
-        .chunks(len)
-        .enumerate()
-        .filter(|(_, c)| c.len() == len)
-        .map(|(b, c)| {
-            let n = c.len() as f64;
-            let mean: Vector3<f64> = c.iter().map(|s| s.gyro).sum::<Vector3<f64>>() / n;
-            let var: f64 = c
-                .iter()
-                .map(|s| (s.gyro - mean).norm_squared())
-                .sum::<f64>()
-                / n;
-            let acc: Vector3<f64> = c.iter().map(|s| s.accel).sum::<Vector3<f64>>() / n;
-            (b * len, mean, var, acc)
-        })
-        .collect();
-    let mut vars: Vec<f64> = stats.iter().map(|s| s.2).collect();
-    vars.sort_by(f64::total_cmp);
-    let floor = vars.get(vars.len() / 10).copied().unwrap_or(0.0);
-    let quiet: Vec<_> = stats
-        .into_iter()
-        .filter(|s| s.2 <= 6.0 * floor + 1e-14)
-        .collect();
-    // A steady rate step is quiet too: keep the blocks near the median level, the stills.
-    let med = Vector3::from_fn(|i, _| {
-        let mut v: Vec<f64> = quiet.iter().map(|b| b.1[i]).collect();
-        v.sort_by(f64::total_cmp);
-        v.get(v.len() / 2).copied().unwrap_or(0.0)
-    });
-    let near = 0.5f64.to_radians() + 10.0 * floor.sqrt();
-    quiet
-        .into_iter()
-        .filter(|b| (b.1 - med).amax() <= near)
-        .map(|b| (b.0, b.1, SignedAxis::nearest(&b.3).map(|a| a.0)))
-        .collect()
-}
-
 /// One frequency of one driven axis.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ResponseSample {
@@ -357,6 +314,86 @@ pub struct DynamicResult {
     /// Each still run's and oscillation's reading of the offsets, which `calibration`'s
     /// offsets combine.
     pub offset_parts: Vec<OffsetPart>,
+    /// Per axis, the still runs' offset against the oscillations' ([`OffsetAgreement`]); `None`
+    /// for an axis that lacks either.
+    pub offset_agreement: [Option<OffsetAgreement>; 3],
+}
+
+/// Beyond this many σ apart, the stills' and the oscillations' offsets disagree.
+pub const OFFSET_AGREEMENT_SIGMA: f64 = 3.0;
+
+/// One axis's offset read by the still runs alone and by the oscillations' levels alone (each
+/// combined as [`combine`] does), and how far apart they are.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OffsetAgreement {
+    /// The still runs' offset and its 1σ, rad/s.
+    pub still: (f64, f64),
+    /// The oscillations' offset and its 1σ, rad/s.
+    pub oscillations: (f64, f64),
+    /// `(still − oscillations) / √(σ_still² + σ_osc²)`.
+    pub z: f64,
+    /// The part whose reading lies farthest from the combined offset, in its own σ:
+    /// an index into [`DynamicResult::offset_parts`], and that distance.
+    pub farthest: (usize, f64),
+}
+
+impl DynamicResult {
+    /// One line per axis whose stills and oscillations disagree beyond
+    /// [`OFFSET_AGREEMENT_SIGMA`], saying by how much and which part lies farthest off.
+    pub fn offset_disagreements(&self, samples: &[Sample]) -> Vec<String> {
+        let time = |k: usize| samples.get(k).map_or(f64::NAN, |s| s.t_s);
+        (0..3)
+            .filter_map(|i| {
+                let a = self.offset_agreement[i]?;
+                if a.z.abs() <= OFFSET_AGREEMENT_SIGMA {
+                    return None;
+                }
+                let p = self.offset_parts.get(a.farthest.0)?;
+                let what = if p.still { "the still run" } else { "the oscillation" };
+                Some(format!(
+                    "gyro offset {}: the still runs read {:.5} ± {:.5} rad/s, the oscillations' levels {:.5} ± {:.5} rad/s ({:.1}σ apart); {what} at {:.1}–{:.1} s lies farthest off ({:.1}σ): check that the unit stood still there and that the table's rate averages zero over its cycles",
+                    AXIS_NAMES[i],
+                    a.still.0,
+                    a.still.1,
+                    a.oscillations.0,
+                    a.oscillations.1,
+                    a.z,
+                    time(p.start),
+                    time(p.end.saturating_sub(1)),
+                    a.farthest.1
+                ))
+            })
+            .collect()
+    }
+}
+
+/// Per axis, the stills' offset against the oscillations' over `parts`.
+fn agreement(parts: &[OffsetPart]) -> [Option<OffsetAgreement>; 3] {
+    std::array::from_fn(|i| {
+        let group = |still: bool| {
+            let v: Vec<(f64, f64)> = parts
+                .iter()
+                .filter(|p| p.still == still)
+                .map(|p| (p.offset[i], p.var[i]))
+                .collect();
+            combine(&v)
+        };
+        let (s, o) = (group(true)?, group(false)?);
+        let all: Vec<(f64, f64)> = parts.iter().map(|p| (p.offset[i], p.var[i])).collect();
+        let (mean, _) = combine(&all)?;
+        let farthest = parts
+            .iter()
+            .enumerate()
+            .map(|(k, p)| (k, (p.offset[i] - mean).abs() / p.var[i].sqrt()))
+            .filter(|(_, d)| d.is_finite())
+            .max_by(|a, b| a.1.total_cmp(&b.1))?;
+        Some(OffsetAgreement {
+            still: (s.0, s.1.sqrt()),
+            oscillations: (o.0, o.1.sqrt()),
+            z: (s.0 - o.0) / (s.1 + o.1).sqrt(),
+            farthest,
+        })
+    })
 }
 
 impl DynamicResult {
@@ -472,6 +509,7 @@ pub fn estimate_detected(
         std,
         still_samples: est.still_samples,
         still_residual_rms: est.still_rms,
+        offset_agreement: agreement(&est.parts),
         offset_parts: est.parts,
     })
 }
@@ -616,7 +654,7 @@ fn offsets(
     segments: &[OscillationSegment],
     t: &Matrix3<f64>,
 ) -> OffsetEstimate {
-    let mut parts = still_parts(input, plan, t);
+    let mut parts = still_parts(input, plan, segments, t);
     let still_samples: usize = parts.iter().map(|p| p.end - p.start).sum();
     let rms = still_rms(input, plan, t, &parts);
     parts.extend(
@@ -657,11 +695,17 @@ fn still_reference(plan: &Plan, up: Option<SignedAxis>) -> Vector3<f64> {
     up.map_or(Vector3::zeros(), |a| a.unit() * plan.earth_rate_vertical())
 }
 
-/// The still runs: consecutive quiet blocks of [`still_blocks`], each run one part with the
+/// The still runs: consecutive still blocks of [`still::still_blocks`], each run one part with the
 /// white-noise variance of its mean (the drift between parts is the variance component's).
-fn still_parts(input: &DynamicInput, plan: &Plan, t: &Matrix3<f64>) -> Vec<OffsetPart> {
-    let len = ((input.rate_hz * 0.1) as usize).max(4);
-    let blocks = still_blocks(input.samples, input.rate_hz);
+fn still_parts(
+    input: &DynamicInput,
+    plan: &Plan,
+    segments: &[OscillationSegment],
+    t: &Matrix3<f64>,
+) -> Vec<OffsetPart> {
+    let len = still::block_len(input.rate_hz);
+    let amplitude = plan.dynamic.as_ref().map_or(0.0, |d| d.amplitude_dps);
+    let blocks = still::still_blocks(input, segments, amplitude);
     let mut runs: Vec<(usize, usize, Option<SignedAxis>)> = Vec::new();
     for b in &blocks {
         match runs.last_mut() {

@@ -46,48 +46,96 @@ pub struct DynamicRecord {
 /// Still time before the first and after every oscillation, seconds.
 pub const STILL_S: f64 = 1.5;
 
+/// How long the simulated table rests around its oscillations.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DynamicTiming {
+    /// Still time after each mounting, before its first oscillation, s.
+    pub still_before_s: f64,
+    /// Rest after each oscillation, s (0: the next frequency starts as this one ends, the
+    /// gyro's ringing from the stop running on into it).
+    pub rest_between_s: f64,
+}
+
+impl Default for DynamicTiming {
+    /// [`STILL_S`] before each mounting's oscillations and after each one.
+    fn default() -> Self {
+        DynamicTiming {
+            still_before_s: STILL_S,
+            rest_between_s: STILL_S,
+        }
+    }
+}
+
+/// How long an oscillation's ringing after its stop is still computed, s.
+const TAIL_S: f64 = 1.5;
+/// The shortest rest after a mounting's last oscillation, s.
+const MIN_END_REST_S: f64 = 0.2;
+
 /// Run the `[dynamic]` part on `imu`: mount each axis, rest, then oscillate at each frequency in
-/// turn (a whole number of cycles, at least one), resting between.
+/// turn (a whole number of cycles, at least one), resting between ([`DynamicTiming::default`]).
 pub fn run_dynamic(
     imu: &mut SimImu,
     plan: &DynamicPlan,
     dynamics: &GyroDynamics,
     out: &mut DynamicRecord,
 ) {
+    run_dynamic_timed(imu, plan, dynamics, DynamicTiming::default(), out);
+}
+
+/// [`run_dynamic`] with the rests of `timing`.
+pub fn run_dynamic_timed(
+    imu: &mut SimImu,
+    plan: &DynamicPlan,
+    dynamics: &GyroDynamics,
+    timing: DynamicTiming,
+    out: &mut DynamicRecord,
+) {
     let rate = imu.config.rate_hz;
+    let amp = plan.amplitude_dps.to_radians();
     for &mounting in &plan.mountings {
         imu.command(Command::Mount(mounting));
         while !imu.settled() {
             push(imu, out, Vector3::zeros(), 0.0);
         }
-        rest(imu, out, STILL_S);
+        rest(imu, out, timing.still_before_s);
+        // The raw channels' share of the table rate: `T⁻¹` times the body's spin axis.
+        let share = imu
+            .truth
+            .gyro
+            .raw_from_true()
+            .map_or(imu.spin_axis_body(), |g| g * imu.spin_axis_body());
+        // Each oscillation of this mounting, `(f, t0, t1)`: its response, ringing included, is
+        // added while it lasts and for [`TAIL_S`] after its stop.
+        let mut active: Vec<(f64, f64, f64)> = Vec::new();
+        let response = |active: &[(f64, f64, f64)], t: f64| {
+            Vector3::from_fn(|j, _| {
+                let m = &dynamics.axes[j];
+                let y: f64 = active
+                    .iter()
+                    .map(|&(f, t0, t1)| {
+                        switched_sine(m, f, t - t0 - m.delay_s)
+                            - switched_sine(m, f, t - t1 - m.delay_s)
+                    })
+                    .sum();
+                share[j] * amp * y
+            })
+        };
         for &f in &plan.frequencies_hz {
             let cycles = (plan.hold_s * f).round().max(1.0);
             let t0 = imu.time_s();
             let t1 = t0 + cycles / f;
             let start = out.samples.len();
-            // The raw channels' share of the table rate: `T⁻¹` times the body's spin axis.
-            let share = imu
-                .truth
-                .gyro
-                .raw_from_true()
-                .map_or(imu.spin_axis_body(), |g| g * imu.spin_axis_body());
-            let amp = plan.amplitude_dps.to_radians();
+            active.retain(|a| a.2 + TAIL_S > t0);
+            active.push((f, t0, t1));
             let n = ((t1 - t0) * rate).ceil() as usize;
             for _ in 0..n {
                 let t = imu.time_s();
-                let extra = Vector3::from_fn(|j, _| {
-                    let m = &dynamics.axes[j];
-                    let y = switched_sine(m, f, t - t0 - m.delay_s)
-                        - switched_sine(m, f, t - t1 - m.delay_s);
-                    share[j] * amp * y
-                });
                 let table = if t < t1 {
                     plan.amplitude_dps * (2.0 * PI * f * (t - t0)).sin()
                 } else {
                     0.0
                 };
-                push(imu, out, extra, table);
+                push(imu, out, response(&active, t), table);
             }
             out.oscillations.push(Oscillation {
                 mounting,
@@ -97,17 +145,18 @@ pub fn run_dynamic(
                 end: out.samples.len(),
             });
             // The rest lets the gyro's ringing after the stop die away; it is simulated too.
-            let t_rest = imu.time_s() + STILL_S;
+            let t_rest = imu.time_s() + timing.rest_between_s;
             while imu.time_s() < t_rest {
                 let t = imu.time_s();
-                let extra = Vector3::from_fn(|j, _| {
-                    let m = &dynamics.axes[j];
-                    let y = switched_sine(m, f, t - t0 - m.delay_s)
-                        - switched_sine(m, f, t - t1 - m.delay_s);
-                    share[j] * amp * y
-                });
-                push(imu, out, extra, 0.0);
+                push(imu, out, response(&active, t), 0.0);
             }
+        }
+        // The table stands at least [`MIN_END_REST_S`] after a mounting's last oscillation
+        // before the unit is lifted, its ringing simulated.
+        let t_end = imu.time_s() + (MIN_END_REST_S - timing.rest_between_s).max(0.0);
+        while imu.time_s() < t_end {
+            let t = imu.time_s();
+            push(imu, out, response(&active, t), 0.0);
         }
     }
 }
@@ -133,6 +182,25 @@ pub fn simulate_plan_dynamic(
     dynamics: &GyroDynamics,
     seed: u64,
 ) -> DynamicRecord {
+    simulate_plan_dynamic_timed(
+        plan,
+        config,
+        truth,
+        dynamics,
+        DynamicTiming::default(),
+        seed,
+    )
+}
+
+/// [`simulate_plan_dynamic`] with the oscillations' rests of `timing`.
+pub fn simulate_plan_dynamic_timed(
+    plan: &Plan,
+    config: &SimConfig,
+    truth: Truth,
+    dynamics: &GyroDynamics,
+    timing: DynamicTiming,
+    seed: u64,
+) -> DynamicRecord {
     let mut config = config.clone();
     config.gravity = plan.gravity();
     let mut session = Session::new(SimImu::new(config, truth, seed), plan_script(plan, None));
@@ -142,7 +210,7 @@ pub fn simulate_plan_dynamic(
         out.table_dps.push(session.imu().table_rate_dps());
     }
     if let Some(d) = &plan.dynamic {
-        run_dynamic(session.imu_mut(), d, dynamics, &mut out);
+        run_dynamic_timed(session.imu_mut(), d, dynamics, timing, &mut out);
     }
     out
 }
