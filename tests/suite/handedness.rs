@@ -2,7 +2,7 @@
 //! accelerometer over every move, and one axis mirrored in the data is named.
 
 use memscal::calib::core::samples::Sample;
-use memscal::calib::estimate::handedness::{check, Window};
+use memscal::calib::estimate::handedness::{check, Window, MIN_DECIDING_MOVES};
 use nalgebra::Vector3;
 
 const DATA: &str = "../shared/data";
@@ -154,18 +154,20 @@ fn imucal_session_poses_agree_and_a_mirrored_axis_is_named() {
     assert_eq!(h.moves.len(), 5, "{:#?}", h.moves);
     assert!(h.reversed().is_empty(), "{:?}", h.votes);
     // x_p→x_a, y_p→y_a and z_p→z_a are half turns, which every sign predicts alike; the two
-    // quarter turns between them decide one axis each.
+    // quarter turns between them decide one axis each, too few for a verdict on either.
     let decided: usize = h.votes.iter().map(|v| v.of).sum();
     assert!(decided >= 2, "{:?}", h.votes);
     for k in 0..3 {
         let h2 = check(&mirrored(&samples, k), &windows, 102.4);
         let named: Vec<char> = h2.reversed().iter().map(|r| r.axis).collect();
-        if h.votes[k].of > 0 {
+        // One move is no verdict: an axis is named only where two moves decide it.
+        if h.votes[k].of >= MIN_DECIDING_MOVES {
             assert_eq!(named, [['x', 'y', 'z'][k]], "axis {k}: {:?}", h2.votes);
         } else {
             assert!(
                 named.is_empty(),
-                "axis {k} is decided by no move: {:?}",
+                "axis {k} is decided by {} move(s): {:?}",
+                h.votes[k].of,
                 h2.votes
             );
         }

@@ -491,3 +491,63 @@ fn the_1_sigma_of_the_coefficients_covers_the_truth() {
     assert!((0.5..=0.85).contains(&within(1.0)), "{}", within(1.0));
     assert!(within(3.0) >= 0.97, "{}", within(3.0));
 }
+
+/// A chamber session as some chambers run it: after each plateau's last rate step the table
+/// stops dead (within one sample) and the chamber ramps to the next plateau with the unit as it
+/// is, on the table, for a ramp as long as a real chamber's (here 150 s of soak after it). The
+/// stop is no move (a turn about the vertical, gravity turned only by the accelerometer's drift
+/// over the ramp): no axis may be called reversed on it. The session is fitted and meets the
+/// criterion at 0 and 50 °C on a held-out session of the same unit.
+#[test]
+fn a_dead_table_stop_before_the_ramp_is_no_move_and_the_session_fits() {
+    use memscal::calib::sim::thermal::{
+        chamber_script, CHAMBER_ACCEL_WALK, CHAMBER_GYRO_WALK, ROOM_C,
+    };
+    let train = Plan::from_toml(&format!("{PLAN}{TRAIN_C}")).unwrap();
+    let held = Plan::from_toml(&format!("{PLAN}{HELD_OUT_C}")).unwrap();
+    let rate = 50.0;
+    let session = |plan: &Plan, unit: u64, seed: u64, dead_stop: bool, soak_s: f64| {
+        let mut config = SimConfig {
+            rate_hz: rate,
+            tilt_deg: 0.2,
+            ..SimConfig::default()
+        };
+        config.accel.bias_walk = CHAMBER_ACCEL_WALK;
+        config.gyro.bias_walk = CHAMBER_GYRO_WALK;
+        if dead_stop {
+            config.table_accel_dps2 = 1e9;
+        }
+        let imu = SimImu::new(config, Truth::random(unit), seed).with_thermal(
+            Chamber::new(ChamberSpec::default(), ROOM_C),
+            ThermalTruth::random(unit),
+        );
+        let temps = plan.thermal.as_ref().unwrap().temperatures_c.clone();
+        let steps = chamber_script(plan, &temps, soak_s, Some(seed));
+        Session::new(imu, steps).collect::<Vec<Sample>>()
+    };
+    for unit in [7u64, 21, 42] {
+        let samples = session(&train, unit, unit, true, 150.0);
+        let det = detect(&samples, rate, &train);
+        let report = calibrate(
+            &samples,
+            rate,
+            &det.segments,
+            &train,
+            train.thermal.as_ref().unwrap(),
+            &FitSettings::default(),
+        )
+        .unwrap_or_else(|e| panic!("unit {unit}: {e}"));
+        assert!(
+            report.reference.handedness.reversed().is_empty(),
+            "unit {unit}: {}",
+            report.reference.handedness
+        );
+        let test = session(&held, unit, 1000 + unit, false, 2.0);
+        let corrected: Vec<Sample> = test.iter().map(|s| report.model.apply(s)).collect();
+        let (acc, gyr, poses, rates) = errors(&test, &corrected, &held);
+        eprintln!("unit {unit}: worst pose {acc:.5} m/s², worst rate step {gyr:.4} °/s");
+        assert_eq!((poses, rates), (12, 24), "unit {unit}");
+        assert!(acc <= 0.005, "unit {unit}: a pose misses g by {acc} m/s²");
+        assert!(gyr <= 0.05, "unit {unit}: a rate step misses by {gyr} °/s");
+    }
+}

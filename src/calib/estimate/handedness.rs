@@ -19,6 +19,9 @@ pub const MAX_MOVE_S: f64 = 15.0;
 const MIN_TURN_DEG: f64 = 20.0;
 /// The other sign of an axis must predict worse by this much before the move votes on it.
 const DISCRIMINATES_DEG: f64 = 20.0;
+/// The fewest moves that must decide an axis before it can be called reversed: one move alone
+/// is undecided, whatever it says.
+pub const MIN_DECIDING_MOVES: usize = 2;
 
 /// What one move between two still segments says.
 #[derive(Clone, Debug, PartialEq)]
@@ -74,17 +77,19 @@ pub struct Reversed {
 }
 
 impl Handedness {
-    /// The axes read reversed: four in five of the moves that decide them (at least one; a move
-    /// decides only with a margin of tens of degrees, which no scale error explains).
+    /// The axes read reversed: four in five of the moves that decide them, and at least
+    /// [`MIN_DECIDING_MOVES`] of them (a move decides only with a margin of tens of degrees,
+    /// which no scale error explains). An axis fewer moves decide is undecided, never refused.
     pub fn reversed(&self) -> Vec<Reversed> {
         (0..3)
             .filter_map(|k| {
                 let v = self.votes[k];
-                (v.reversed >= 1 && 5 * v.reversed >= 4 * v.of).then_some(Reversed {
-                    axis: ['x', 'y', 'z'][k],
-                    reversed: v.reversed,
-                    of: v.of,
-                })
+                (v.of >= MIN_DECIDING_MOVES && v.reversed >= 1 && 5 * v.reversed >= 4 * v.of)
+                    .then_some(Reversed {
+                        axis: ['x', 'y', 'z'][k],
+                        reversed: v.reversed,
+                        of: v.of,
+                    })
             })
             .collect()
     }
@@ -263,6 +268,18 @@ fn check_move(
         rate_hz,
     );
     let best = (0..8).min_by(|&i, &j| e[i].total_cmp(&e[j]))?;
+    // The gyroscope must see the move too: gravity turned through it by at least as much. A
+    // stretch where the accelerometer's reading wanders (its offset drifting on a chamber's
+    // ramp) but the unit does not turn is no move, and says nothing about any axis's sign.
+    let q = integrate(
+        &samples[a.end - 1..b.start],
+        offset,
+        &Vector3::from_fn(|k, _| if best & (1 << k) != 0 { -1.0 } else { 1.0 }),
+        rate_hz,
+    );
+    if (q.inverse() * before).angle(&before).to_degrees() < MIN_TURN_DEG {
+        return None;
+    }
     // Gravity's direction has two degrees of freedom and a turn three, so two sign patterns can
     // predict a move equally well: an axis is decided only if every pattern with its other sign
     // predicts worse.
@@ -298,6 +315,10 @@ impl std::fmt::Display for Handedness {
             .zip(&self.votes)
             .map(|(a, v)| match (v.of, v.reversed) {
                 (0, _) => format!("{a} undecided"),
+                (n, r) if n < MIN_DECIDING_MOVES => format!(
+                    "{a} undecided (only {n} move decides it, {r} of them reversed; \
+                     {MIN_DECIDING_MOVES} needed)"
+                ),
                 (n, 0) => format!("{a} as wired ({n} of {n})"),
                 (n, r) => format!("{a} reversed in {r} of {n}"),
             })
@@ -353,25 +374,120 @@ mod tests {
 
     #[test]
     fn each_reversed_axis_is_named() {
+        let mut named = 0;
         for k in 0..3 {
             for seed in [10, 11, 12] {
                 let h = session(seed + 7 * k as u64, &[k]);
                 let r = h.reversed();
+                if h.votes[k].of < MIN_DECIDING_MOVES {
+                    // One move alone is no verdict, whatever it says.
+                    assert!(r.is_empty(), "axis {k} seed {seed}: {:?}", h.votes);
+                    assert!(h.to_string().contains("undecided"), "{h}");
+                    continue;
+                }
                 assert_eq!(r.len(), 1, "axis {k} seed {seed}: {:?}", h.votes);
                 assert_eq!(r[0].axis, ['x', 'y', 'z'][k]);
                 assert_eq!(r[0].reversed, r[0].of, "{:#?}", h.moves);
                 assert!(r[0].to_string().contains("reads reversed"), "{}", r[0]);
+                named += 1;
             }
+        }
+        // The quick plan's moves decide most axes twice or more.
+        assert!(named >= 5, "{named} of 9 named");
+    }
+
+    /// Samples at 100 Hz: still with `accel` for `still` samples, then `turn` samples turning at
+    /// `rate` (rad/s, raw gyro), the accelerometer's reading during the turn unused.
+    fn stretch(
+        out: &mut Vec<Sample>,
+        accel: Vector3<f64>,
+        still: usize,
+        turn: usize,
+        rate: Vector3<f64>,
+    ) {
+        for k in 0..still + turn {
+            let t_s = out.len() as f64 / 100.0;
+            let gyro = if k < still { Vector3::zeros() } else { rate };
+            out.push(Sample {
+                t_s,
+                accel,
+                gyro,
+                temp_c: f32::NAN,
+                mag: crate::calib::core::samples::Mag::NONE,
+            });
         }
     }
 
     #[test]
+    fn one_move_is_no_verdict_and_a_turn_the_gyro_does_not_see_is_no_move() {
+        let g = 9.8;
+        let quarter = std::f64::consts::FRAC_PI_2;
+        // z up, a quarter turn about x in 1 s (gravity to +y in the body), back again, with the
+        // gyroscope's x wired reversed.
+        let mut s = Vec::new();
+        stretch(
+            &mut s,
+            Vector3::new(0.0, 0.0, g),
+            100,
+            100,
+            Vector3::new(-quarter, 0.0, 0.0),
+        );
+        stretch(
+            &mut s,
+            Vector3::new(0.0, g, 0.0),
+            100,
+            100,
+            Vector3::new(quarter, 0.0, 0.0),
+        );
+        stretch(&mut s, Vector3::new(0.0, 0.0, g), 100, 0, Vector3::zeros());
+        let w = |start: usize| Window {
+            start,
+            end: start + 100,
+            still: true,
+        };
+        let one = check(&s, &[w(0), w(200)], 100.0);
+        assert_eq!(one.votes[0], Votes { reversed: 1, of: 1 }, "{one:?}");
+        assert!(one.reversed().is_empty(), "one move: undecided");
+        assert!(
+            one.to_string().contains("x undecided (only 1 move"),
+            "{one}"
+        );
+        let two = check(&s, &[w(0), w(200), w(400)], 100.0);
+        let named: Vec<char> = two.reversed().iter().map(|r| r.axis).collect();
+        assert_eq!(named, ['x'], "{:?}", two.votes);
+        // The accelerometer's reading wanders by 25° (its offset drifting on a chamber's ramp)
+        // while the gyroscope sees the unit turn about the vertical only: no move.
+        let mut s = Vec::new();
+        let drifted = Vector3::new(
+            g * 25f64.to_radians().sin(),
+            0.0,
+            g * 25f64.to_radians().cos(),
+        );
+        stretch(
+            &mut s,
+            Vector3::new(0.0, 0.0, g),
+            100,
+            50,
+            Vector3::new(0.0, 0.0, 5.0),
+        );
+        stretch(&mut s, drifted, 100, 0, Vector3::zeros());
+        let h = check(&s, &[w(0), w(150)], 100.0);
+        assert!(h.moves.is_empty(), "{h:?}");
+    }
+
+    #[test]
     fn a_mirrored_triad_names_every_axis() {
-        let h = session(5, &[0, 1, 2]);
-        let axes: Vec<char> = h.reversed().iter().map(|r| r.axis).collect();
-        assert_eq!(axes, ['x', 'y', 'z'], "{:?}", h.votes);
-        let h = session(6, &[0, 2]);
-        let axes: Vec<char> = h.reversed().iter().map(|r| r.axis).collect();
-        assert_eq!(axes, ['x', 'z'], "{:?}", h.votes);
+        for (seed, reversed) in [(5u64, vec![0usize, 1, 2]), (6, vec![0, 2])] {
+            let h = session(seed, &reversed);
+            let axes: Vec<char> = h.reversed().iter().map(|r| r.axis).collect();
+            // Every reversed axis that two moves decide, and no other.
+            let want: Vec<char> = reversed
+                .iter()
+                .filter(|&&k| h.votes[k].of >= MIN_DECIDING_MOVES)
+                .map(|&k| ['x', 'y', 'z'][k])
+                .collect();
+            assert!(want.len() >= 2, "{:?}", h.votes);
+            assert_eq!(axes, want, "{:?}", h.votes);
+        }
     }
 }
