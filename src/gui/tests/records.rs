@@ -1,5 +1,5 @@
-//! The wizard's records (issue 14), driven like a technician would on the simulated IMU: the
-//! Results page's Certificate button writes the files, the certificate and the history record;
+//! The wizard's records, driven like a technician would on the simulated IMU: Export writes
+//! the files and the history record, its Certificate button the certificate beside them;
 //! the previous calibration of the same serial is shown beside the new one, a parameter moved
 //! by more than 3σ marked.
 
@@ -60,9 +60,15 @@ fn certificate_from_results_and_the_previous_calibration_with_a_moved_parameter(
     let mut h = harness(settings);
     to_results(&mut h);
     h.get_by_label_contains("No earlier calibration of SN-REC-1");
+    // Results' Certificate is a look at it: Export writes the files, the record and the
+    // certificate beside them.
+    click(&mut h, "Next: export");
+    click(&mut h, "Write the files");
     click(&mut h, "Certificate");
     let s = &h.state().session;
     assert_eq!(s.exported.len(), 4, "{:?}", s.error);
+    click(&mut h, "5 Results");
+    assert_eq!(h.state().step(), Step::Results);
     // Results looks the history up again (as it does after "Verify this unit"): the record
     // just written is this calibration itself, never an earlier one to compare with.
     h.state_mut().forms.results = Default::default();
