@@ -95,7 +95,15 @@ fn dispatch(cli: Cli, gui: Gui) -> Result<(), Failure> {
         Some(Command::Report(r)) => super::report::run(&r.args()),
         Some(Command::History(h)) => super::history::run(&h.args()?, stdout),
         Some(Command::Device(d)) => d.run(stdout),
+        Some(Command::Ports(p)) => super::ports::run(&p, stdout),
+        Some(Command::Manpage { dir }) => super::package::manpages(command(), &dir),
+        Some(Command::Completions { shell }) => super::package::completions(command(), shell),
     }
+}
+
+/// The whole command line as clap sees it (for the man pages and completions).
+pub fn command() -> clap::Command {
+    <Cli as clap::CommandFactory>::command()
 }
 
 #[derive(Parser)]
@@ -135,6 +143,22 @@ enum Command {
     History(HistoryCmd),
     /// The calibration held in the unit itself: read it, write one into it (issue 24).
     Device(Box<super::device_args::DeviceCmd>),
+    /// Every serial port (USB ids, serial number, driver, /dev/serial/by-id/ name) and what
+    /// stands in the way: the group to join, a program holding it, brltty, an FTDI latency.
+    /// Exit 1 when a port cannot be used as it is.
+    Ports(super::ports::PortsArgs),
+    /// Write the man pages into DIR (for packaging).
+    #[command(hide = true)]
+    Manpage {
+        /// The folder.
+        dir: PathBuf,
+    },
+    /// Print the completion script for SHELL (bash, zsh, fish, elvish, powershell).
+    #[command(hide = true)]
+    Completions {
+        /// The shell.
+        shell: clap_complete::Shell,
+    },
 }
 
 /// Where `fit`, `calibrate` and `verify` record what they write.

@@ -15,6 +15,7 @@ pub mod magcols;
 pub mod magrec;
 pub mod magverify;
 pub mod noisefile;
+pub mod ports;
 pub mod protocol;
 pub mod reader;
 pub mod recorder;

@@ -211,11 +211,26 @@ pub enum OpenError {
         /// What it is: `regular file`, `folder`, or a special file that is no character device.
         kind: &'static str,
     },
-    /// The device exists but this user may not open it.
-    #[error("{path}: permission denied (add the user to the `dialout` group and log in again)")]
+    /// The device exists but this user may not open it (the port doctor says why).
+    #[error("{path}: permission denied")]
     Permission {
         /// The port's path, as given.
         path: String,
+    },
+    /// Another program holds the port exclusively.
+    #[error("{path}: in use by another program")]
+    Busy {
+        /// The port's path, as given.
+        path: String,
+    },
+    /// Any of the above with what the port doctor (`io::ports`) found: the group to join, the
+    /// program holding the port, brltty holding an adapter.
+    #[error("{error}{findings}")]
+    Diagnosed {
+        /// What the checks found.
+        error: Box<OpenError>,
+        /// Why, and the commands that mend it.
+        findings: crate::io::ports::Findings,
     },
     /// A device that is not a terminal (`/dev/null`), or one the OS refuses to configure.
     #[error("{path}: not a serial port ({reason})")]
@@ -248,8 +263,42 @@ pub enum LinkError {
     Read(#[source] std::io::Error),
 }
 
-/// Open `path` once as a serial port, or say why it cannot be one.
+/// Open `path` once as a serial port, or say why it cannot be one, with what the port doctor
+/// finds; a port that opens while another program reads it too (or an FTDI adapter batching
+/// for 16 ms) is said on standard error.
 pub fn preflight(path: &str, baud: u32) -> Result<OpenPort, OpenError> {
+    use crate::io::ports::{self, Trouble};
+    match checked_open(path, baud) {
+        Ok(port) => {
+            for f in ports::on_open(path).0 {
+                eprintln!("memscal: warning: {f}");
+                if let Some(c) = f.command() {
+                    eprintln!("      {c}");
+                }
+            }
+            Ok(port)
+        }
+        Err(error) => {
+            let trouble = match error {
+                OpenError::Missing { .. } => Trouble::Missing,
+                OpenError::Permission { .. } => Trouble::Permission,
+                OpenError::Busy { .. } => Trouble::Busy,
+                _ => Trouble::Other,
+            };
+            let findings = ports::on_open_error(path, trouble);
+            Err(match findings.0.is_empty() {
+                true => error,
+                false => OpenError::Diagnosed {
+                    error: Box::new(error),
+                    findings,
+                },
+            })
+        }
+    }
+}
+
+/// The checks of [`preflight`] and the opening itself.
+fn checked_open(path: &str, baud: u32) -> Result<OpenPort, OpenError> {
     use std::os::unix::fs::FileTypeExt;
     let p = path.to_string();
     let meta = match std::fs::metadata(path) {
@@ -276,6 +325,7 @@ pub fn preflight(path: &str, baud: u32) -> Result<OpenPort, OpenError> {
     // typewriter", which means nothing to a technician and differs between C libraries).
     if !is_terminal(path).map_err(|e| match e.kind() {
         ErrorKind::PermissionDenied => OpenError::Permission { path: p.clone() },
+        ErrorKind::ResourceBusy => OpenError::Busy { path: p.clone() },
         _ => OpenError::NotSerial {
             path: p.clone(),
             reason: e.to_string(),
@@ -294,6 +344,8 @@ pub fn preflight(path: &str, baud: u32) -> Result<OpenPort, OpenError> {
             serialport::ErrorKind::Io(ErrorKind::PermissionDenied) => {
                 OpenError::Permission { path: p }
             }
+            // serialport's word for TIOCEXCL or its lock held by another program.
+            serialport::ErrorKind::NoDevice => OpenError::Busy { path: p },
             _ => OpenError::NotSerial {
                 path: p,
                 reason: e.description,
