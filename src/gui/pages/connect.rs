@@ -27,6 +27,7 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
             serial_fields(ui, st, form);
         }
     });
+    crate::gui::widgets::port_doctor::show(ui, s, st);
     ui.separator();
     labelled(ui, "Unit serial number", |ui| {
         ui.text_edit_singleline(&mut st.unit_serial)

@@ -6,3 +6,4 @@ pub mod globe;
 pub mod numbers;
 pub mod palette;
 pub mod plots;
+pub mod port_doctor;
