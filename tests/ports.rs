@@ -19,7 +19,9 @@ fn root_or_skip(what: &str) -> bool {
             std::env::var("CI").map_or(true, |v| v != "true"),
             "{what}: needs root (chown of a terminal, running as another user), and CI runs as root"
         );
-        eprintln!("SKIPPED {what}: not root (it chowns a terminal and runs memscal as another user)");
+        eprintln!(
+            "SKIPPED {what}: not root (it chowns a terminal and runs memscal as another user)"
+        );
     }
     root
 }
@@ -64,8 +66,16 @@ fn a_dialout_terminal_refuses_an_unprivileged_user_naming_the_group_and_usermod(
     let out = as_nobody(
         dir.path(),
         &[
-            "calibrate", "--port", &pts, "--plan", "quick", "--out", cal.to_str().unwrap(),
-            "--no-history", "--timeout-s", "5",
+            "calibrate",
+            "--port",
+            &pts,
+            "--plan",
+            "quick",
+            "--out",
+            cal.to_str().unwrap(),
+            "--no-history",
+            "--timeout-s",
+            "5",
         ],
     );
     let err = String::from_utf8_lossy(&out.stderr);
@@ -112,8 +122,16 @@ fn a_port_held_by_modem_manager_names_it_and_its_pid_when_memscal_connects() {
     let cal = dir.path().join("cal.json");
     let out = Command::new(bin())
         .args([
-            "calibrate", "--port", &pts, "--plan", "quick", "--out", cal.to_str().unwrap(),
-            "--no-history", "--timeout-s", "1",
+            "calibrate",
+            "--port",
+            &pts,
+            "--plan",
+            "quick",
+            "--out",
+            cal.to_str().unwrap(),
+            "--no-history",
+            "--timeout-s",
+            "1",
         ])
         .stdin(Stdio::null())
         .output()
@@ -129,9 +147,16 @@ fn a_port_held_by_modem_manager_names_it_and_its_pid_when_memscal_connects() {
     assert!(err.contains("sudo systemctl stop ModemManager"), "{err}");
     // Only the rival: not this test, which holds the terminal's master (the unit's side).
     assert_eq!(err.matches("(pid ").count(), 1, "{err}");
-    assert_eq!(out.status.code(), Some(3), "no unit answered: timed out\n{err}");
+    assert_eq!(
+        out.status.code(),
+        Some(3),
+        "no unit answered: timed out\n{err}"
+    );
     let said = String::from_utf8_lossy(&ports.stderr);
-    assert!(said.contains(&format!("ModemManager (pid {pid})")), "{said}");
+    assert!(
+        said.contains(&format!("ModemManager (pid {pid})")),
+        "{said}"
+    );
     assert_eq!(ports.status.code(), Some(0), "{said}");
 }
 
@@ -153,16 +178,27 @@ fn the_udev_rule_keeps_modem_manager_off_every_adapter_the_doctor_knows() {
         };
         for pid in pids {
             let known = memscal::io::ports::sysfs::known_adapter(vid, pid);
-            assert!(known.is_some(), "{vid:04x}:{pid:04x} in the rule, unknown to the doctor");
+            assert!(
+                known.is_some(),
+                "{vid:04x}:{pid:04x} in the rule, unknown to the doctor"
+            );
             ids += 1;
         }
     }
     // FTDI ×5, CP210x ×3, CH340 ×3, PL2303 ×2, STM32, ArduPilot ×2, and three vendors whole.
     assert_eq!(ids, 5 + 3 + 3 + 2 + 1 + 2 + 3 * 2);
-    for (vid, pid) in [(0x0403, 0x6001), (0x10c4, 0xea60), (0x1a86, 0x7523), (0x067b, 0x2303)] {
+    for (vid, pid) in [
+        (0x0403, 0x6001),
+        (0x10c4, 0xea60),
+        (0x1a86, 0x7523),
+        (0x067b, 0x2303),
+    ] {
         let v = format!("ATTRS{{idVendor}}==\"{vid:04x}\"");
         let line = rule.lines().find(|l| l.contains(&v)).unwrap_or_default();
-        assert!(line.contains(&format!("{pid:04x}")), "{vid:04x}:{pid:04x} not in the rule");
+        assert!(
+            line.contains(&format!("{pid:04x}")),
+            "{vid:04x}:{pid:04x} not in the rule"
+        );
     }
 }
 
@@ -174,18 +210,37 @@ fn the_man_pages_and_completions_come_from_the_command_line() {
         .args(["manpage", man.to_str().unwrap()])
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let page = std::fs::read_to_string(man.join("memscal.1")).unwrap();
     assert!(page.starts_with(".ie"), "{}", &page[..80.min(page.len())]);
     assert!(page.contains(".TH memscal 1"), "roff title");
     for sub in ["calibrate", "fit", "ports", "device"] {
         let p = std::fs::read_to_string(man.join(format!("memscal-{sub}.1"))).unwrap();
-        assert!(p.contains(&format!(".TH memscal-{sub} 1")), "memscal-{sub}.1");
+        assert!(
+            p.contains(&format!(".TH memscal-{sub} 1")),
+            "memscal-{sub}.1"
+        );
     }
-    assert!(!man.join("memscal-manpage.1").exists(), "the hidden generator has no page");
-    let bash = Command::new(bin()).args(["completions", "bash"]).output().unwrap();
+    assert!(
+        !man.join("memscal-manpage.1").exists(),
+        "the hidden generator has no page"
+    );
+    let bash = Command::new(bin())
+        .args(["completions", "bash"])
+        .output()
+        .unwrap();
     let bash = String::from_utf8_lossy(&bash.stdout);
-    assert!(bash.contains("complete -F") && bash.contains("calibrate"), "{bash}");
-    let bad = Command::new(bin()).args(["completions", "tcsh"]).output().unwrap();
+    assert!(
+        bash.contains("complete -F") && bash.contains("calibrate"),
+        "{bash}"
+    );
+    let bad = Command::new(bin())
+        .args(["completions", "tcsh"])
+        .output()
+        .unwrap();
     assert_eq!(bad.status.code(), Some(1));
 }

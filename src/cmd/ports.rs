@@ -30,7 +30,10 @@ pub fn run(args: &PortsArgs, out: &mut dyn Write) -> Result<(), Failure> {
 fn all(out: &mut dyn Write) -> Result<(), Failure> {
     let (ports, general) = crate::io::ports::examine_all();
     if ports.is_empty() {
-        say(out, "no serial port found (is the unit plugged in? `lsusb` lists USB devices)");
+        say(
+            out,
+            "no serial port found (is the unit plugged in? `lsusb` lists USB devices)",
+        );
     }
     for e in &ports {
         show_port(out, e);
@@ -76,7 +79,11 @@ fn describe(p: &PortInfo) -> String {
         if let Some(k) = crate::io::ports::sysfs::known_adapter(u.vid, u.pid) {
             s.push_str(&format!(" ({k})"));
         }
-        for (label, v) in [("", &u.manufacturer), ("", &u.product), ("serial ", &u.serial)] {
+        for (label, v) in [
+            ("", &u.manufacturer),
+            ("", &u.product),
+            ("serial ", &u.serial),
+        ] {
             if let Some(v) = v {
                 s.push_str(&format!("  {label}{v:?}"));
             }

@@ -80,7 +80,11 @@ pub fn finding(ui: &mut egui::Ui, f: &Finding) {
                         .font(egui::TextStyle::Monospace)
                         .desired_width(420.0),
                 );
-                if ui.button("Copy").on_hover_text("copy the command").clicked() {
+                if ui
+                    .button("Copy")
+                    .on_hover_text("copy the command")
+                    .clicked()
+                {
                     ui.ctx().copy_text(cmd.clone());
                 }
             });

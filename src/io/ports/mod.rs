@@ -46,13 +46,15 @@ pub fn on_open_error_in(root: &Root, path: &str, trouble: Trouble, me: u32) -> F
     let dev = device_of(path);
     let found = match trouble {
         Trouble::Missing => brltty(root),
-        Trouble::Permission => vec![access::port_access(root, path).unwrap_or_else(|| {
-            Finding::NotInGroup {
-                port: path.to_string(),
-                group: "dialout".into(),
-                mode: 0o660,
-            }
-        })],
+        Trouble::Permission => {
+            vec![
+                access::port_access(root, path).unwrap_or_else(|| Finding::NotInGroup {
+                    port: path.to_string(),
+                    group: "dialout".into(),
+                    mode: 0o660,
+                }),
+            ]
+        }
         Trouble::Busy | Trouble::Other => {
             let held = held_by(root, path, &dev, me);
             if held.is_empty() && trouble == Trouble::Busy {
@@ -160,7 +162,10 @@ pub fn examine_all_in(
         .map(|port| {
             let ok = may_open(&port.path);
             let mut findings = on_open_in(root, &port.path, me);
-            if let Some(why) = (!ok).then(|| access::port_access(root, &port.path)).flatten() {
+            if let Some(why) = (!ok)
+                .then(|| access::port_access(root, &port.path))
+                .flatten()
+            {
                 findings.0.insert(0, why);
             }
             Examined {

@@ -21,7 +21,9 @@ impl Root {
 
     /// A small text file's contents, trimmed; none when it cannot be read.
     pub fn text(&self, p: &Path) -> Option<String> {
-        std::fs::read_to_string(p).ok().map(|s| s.trim().to_string())
+        std::fs::read_to_string(p)
+            .ok()
+            .map(|s| s.trim().to_string())
     }
 }
 

@@ -34,24 +34,54 @@ fn machine(brltty: bool) -> tempfile::TempDir {
     let r = d.path();
     let abs = |rel: &str| r.join(rel).to_string_lossy().into_owned();
     let bus = "sys/devices/pci0000:00/0000:00:14.0/usb1";
-    usb(r, &format!("{bus}/1-1"), "0403", "6001", "FT232R USB UART", "A10K5XYZ");
+    usb(
+        r,
+        &format!("{bus}/1-1"),
+        "0403",
+        "6001",
+        "FT232R USB UART",
+        "A10K5XYZ",
+    );
     let ftdi = format!("{bus}/1-1/1-1:1.0/ttyUSB0");
     write(r, &format!("{ftdi}/latency_timer"), "16\n");
-    link(r, &format!("{ftdi}/driver"), "../../../../../../../bus/usb-serial/drivers/ftdi_sio");
+    link(
+        r,
+        &format!("{ftdi}/driver"),
+        "../../../../../../../bus/usb-serial/drivers/ftdi_sio",
+    );
     link(r, "sys/class/tty/ttyUSB0/device", &abs(&ftdi));
-    usb(r, &format!("{bus}/1-2"), "1209", "5741", "CubeOrange", "3E0032");
+    usb(
+        r,
+        &format!("{bus}/1-2"),
+        "1209",
+        "5741",
+        "CubeOrange",
+        "3E0032",
+    );
     let acm = format!("{bus}/1-2/1-2:1.0");
     std::fs::create_dir_all(r.join(&acm).join("tty/ttyACM0")).unwrap();
-    link(r, &format!("{acm}/driver"), "../../../../../../bus/usb/drivers/cdc_acm");
+    link(
+        r,
+        &format!("{acm}/driver"),
+        "../../../../../../bus/usb/drivers/cdc_acm",
+    );
     link(r, "sys/class/tty/ttyACM0/device", &abs(&acm));
     usb(r, &format!("{bus}/1-3"), "1a86", "7523", "USB Serial", "");
     std::fs::create_dir_all(r.join(format!("{bus}/1-3/1-3:1.0"))).unwrap();
     for u in ["1-1", "1-2", "1-3"] {
-        link(r, &format!("sys/bus/usb/devices/{u}"), &abs(&format!("{bus}/{u}")));
+        link(
+            r,
+            &format!("sys/bus/usb/devices/{u}"),
+            &abs(&format!("{bus}/{u}")),
+        );
     }
     write(r, "sys/class/tty/ttyS0/type", "0\n");
     std::fs::create_dir_all(r.join("sys/class/tty/tty0")).unwrap();
-    link(r, "dev/serial/by-id/usb-FTDI_FT232R_USB_UART_A10K5XYZ-if00-port0", "../../ttyUSB0");
+    link(
+        r,
+        "dev/serial/by-id/usb-FTDI_FT232R_USB_UART_A10K5XYZ-if00-port0",
+        "../../ttyUSB0",
+    );
     // ModemManager probing the flight controller; a second memscal on a pseudo-terminal; the
     // simulated unit holding that terminal's master and its slave; this process (pid 300).
     write(r, "proc/100/comm", "ModemManager\n");
@@ -60,7 +90,11 @@ fn machine(brltty: bool) -> tempfile::TempDir {
     link(r, "proc/200/fd/3", "/dev/pts/5");
     write(r, "proc/201/comm", "memscal\n");
     link(r, "proc/201/fd/3", "/dev/ptmx");
-    write(r, "proc/201/fdinfo/3", "pos:\t0\nflags:\t02\ntty-index:\t5\n");
+    write(
+        r,
+        "proc/201/fdinfo/3",
+        "pos:\t0\nflags:\t02\ntty-index:\t5\n",
+    );
     link(r, "proc/201/fd/4", "/dev/pts/5");
     write(r, "proc/300/comm", "memscal\n");
     link(r, "proc/300/fd/3", "/dev/ttyACM0");
@@ -75,7 +109,11 @@ fn every_serial_port_with_its_usb_ids_driver_and_stable_name() {
     let d = machine(false);
     let ports = sysfs::list(&Root(d.path().to_path_buf()));
     let names: Vec<&str> = ports.iter().map(|p| p.tty.as_str()).collect();
-    assert_eq!(names, ["ttyACM0", "ttyUSB0"], "tty0 and a ttyS0 with no UART left out");
+    assert_eq!(
+        names,
+        ["ttyACM0", "ttyUSB0"],
+        "tty0 and a ttyS0 with no UART left out"
+    );
     let (acm, ftdi) = (&ports[0], &ports[1]);
     assert_eq!(ftdi.driver.as_deref(), Some("ftdi_sio"));
     let u = ftdi.usb.as_ref().unwrap();
@@ -116,14 +154,13 @@ fn a_program_holding_the_port_is_named_with_its_pid_but_not_this_one_nor_the_pty
     // On the pseudo-terminal: process 200 is a second memscal; 201 holds the master (the
     // simulated unit's side) and is no rival.
     let f = on_open_in(&root, "/dev/pts/5", 300);
-    let pids: Vec<u32> = f
-        .0
-        .iter()
-        .filter_map(|x| match x {
-            Finding::HeldBy { holder, .. } => Some(holder.pid),
-            _ => None,
-        })
-        .collect();
+    let pids: Vec<u32> =
+        f.0.iter()
+            .filter_map(|x| match x {
+                Finding::HeldBy { holder, .. } => Some(holder.pid),
+                _ => None,
+            })
+            .collect();
     assert_eq!(pids, [200]);
     assert!(f.to_string().contains("a second memscal (pid 200)"), "{f}");
     assert!(f.to_string().contains("kill 200"), "{f}");
@@ -227,7 +264,13 @@ fn permission_names_the_owning_group_and_usermod() {
     assert!(f.to_string().contains("log out and in again"), "{f}");
     // Another distribution's group is named as it is.
     let uucp = "uucp:x:14:\n";
-    let f = why_refused("/dev/ttyUSB0", Owned { gid: 14, ..owned }, &ann(&[1000]), uucp, PASSWD);
+    let f = why_refused(
+        "/dev/ttyUSB0",
+        Owned { gid: 14, ..owned },
+        &ann(&[1000]),
+        uucp,
+        PASSWD,
+    );
     assert_eq!(f.command().as_deref(), Some("sudo usermod -aG uucp $USER"));
 }
 
@@ -254,7 +297,10 @@ fn added_to_the_group_but_not_logged_in_again_says_so() {
 fn the_rate_is_short_only_by_more_than_five_percent_over_enough_seconds() {
     let f = rate_check("/dev/ttyUSB0", 6_250, 10.0, 1000.0, 5.0).unwrap();
     let words = f.to_string();
-    assert!(words.contains("625.0 samples/s") && words.contains("38 % short"), "{words}");
+    assert!(
+        words.contains("625.0 samples/s") && words.contains("38 % short"),
+        "{words}"
+    );
     assert!(rate_check("/dev/ttyUSB0", 9_600, 10.0, 1000.0, 5.0).is_none());
     assert!(rate_check("/dev/ttyUSB0", 100, 3.0, 1000.0, 5.0).is_none());
 }
