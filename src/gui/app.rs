@@ -147,14 +147,7 @@ impl App {
                 held_before_capture(s, &self.settings);
             }
             Action::OnTop => s.calibrate_on_top(),
-            Action::ResetUnit => {
-                let serial = crate::gui::pages::export::sanitize(&self.settings.unit_serial);
-                let cal =
-                    std::path::Path::new(&self.settings.export_dir).join(format!("{serial}.json"));
-                let backup =
-                    crate::io::device::backup_path(&cal, crate::io::device::Firmware::Memscal, 0);
-                s.reset_unit(&backup);
-            }
+            Action::ResetUnit => reset_unit(s, &self.settings),
             Action::Place(p) => s.command(crate::calib::sim::Command::Pose(*p)),
             Action::Redo(k) => s.redo(*k),
             Action::UndoRedo => s.undo_redo(),
@@ -189,16 +182,7 @@ impl App {
                 calibration,
                 tolerance,
                 poses_only,
-            } => {
-                start_verify(s, calibration, tolerance, *poses_only);
-                if let Some(why) = copy_in_unit(s, &self.settings, calibration) {
-                    on_unit(s);
-                    s.say(format!(
-                        "{calibration} is in the unit already ({why}): its own output is \
-                         checked, the file is not applied a second time"
-                    ));
-                }
-            }
+            } => verify_file(s, &self.settings, calibration, tolerance, *poses_only),
             Action::NextUnit => next_unit(s, &mut self.settings),
             Action::DevicePreview => s.device_preview(),
             Action::DeviceWrite => {
@@ -213,16 +197,7 @@ impl App {
                     on_unit(s);
                 }
             }
-            Action::UseNoise(n) => {
-                if s.noise.is_none() {
-                    s.say(format!(
-                        "noise: the calibration's 1σ will read each segment mean's noise from \
-                         the curves of {} (kept for this unit)",
-                        n.recording
-                    ));
-                }
-                s.noise = Some(n.clone());
-            }
+            Action::UseNoise(n) => use_noise(s, n),
             Action::GoTo(_)
             | Action::Resume
             | Action::KeepUnfinished
@@ -626,11 +601,49 @@ fn start_verify(s: &mut Session, calibration: &str, tolerance: &str, poses_only:
     }
 }
 
+/// Start verifying `calibration`; a copy the unit holds already is checked on its own output.
+fn verify_file(
+    s: &mut Session,
+    st: &Settings,
+    calibration: &str,
+    tolerance: &str,
+    poses_only: bool,
+) {
+    start_verify(s, calibration, tolerance, poses_only);
+    if let Some(why) = copy_in_unit(s, st, calibration) {
+        on_unit(s);
+        s.say(format!(
+            "{calibration} is in the unit already ({why}): its own output is checked, the file \
+             is not applied a second time"
+        ));
+    }
+}
+
+/// The Noise step's curves for this unit's calibration.
+fn use_noise(s: &mut Session, n: &crate::io::noisefile::NoiseFile) {
+    if s.noise.is_none() {
+        s.say(format!(
+            "noise: the calibration's 1σ will read each segment mean's noise from the curves of \
+             {} (kept for this unit)",
+            n.recording
+        ));
+    }
+    s.noise = Some(Box::new(n.clone()));
+}
+
+/// Reset the unit's correction before the capture, its values saved in the export folder.
+fn reset_unit(s: &mut Session, st: &Settings) {
+    let serial = crate::gui::pages::export::sanitize(&st.unit_serial);
+    let cal = std::path::Path::new(&st.export_dir).join(format!("{serial}.json"));
+    let backup = crate::io::device::backup_path(&cal, crate::io::device::Firmware::Memscal, 0);
+    s.reset_unit(&backup);
+}
+
 /// Whether the unit applies the calibration in `cal` already, and how that is known: the values
 /// read from the unit are the file's, or (a unit the wizard cannot read) the history's last
 /// write into this serial is this file. `None` when it does not, or nothing says so.
 fn copy_in_unit(s: &mut Session, settings: &Settings, cal: &str) -> Option<String> {
-    if !s.verify.as_ref().is_some_and(|v| !v.on_unit) {
+    if s.verify.as_ref().is_none_or(|v| v.on_unit) {
         return None;
     }
     if let Some(read) = s.unit_correction() {

@@ -359,17 +359,7 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
         p.header.display(),
         p.imucal.display()
     ));
-    if !st.export_name.trim().is_empty() {
-        if let Some(there) = p.taken() {
-            ui.colored_label(
-                crate::gui::widgets::palette::REJECTED,
-                format!(
-                    "{} exists already: an earlier calibration's files are never replaced (empty the file name, or type another)",
-                    there.display()
-                ),
-            );
-        }
-    }
+    taken_warning(ui, st, &p);
     let mut out = None;
     let named = !st.unit_serial.trim().is_empty();
     if ui
@@ -430,6 +420,23 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
         out = Some(a);
     }
     out
+}
+
+/// A name typed by hand that an earlier calibration holds: said before the write refuses it.
+fn taken_warning(ui: &mut egui::Ui, st: &Settings, p: &Paths) {
+    if st.export_name.trim().is_empty() {
+        return;
+    }
+    if let Some(there) = p.taken() {
+        ui.colored_label(
+            crate::gui::widgets::palette::REJECTED,
+            format!(
+                "{} exists already: an earlier calibration's files are never replaced (empty the \
+                 file name, or type another)",
+                there.display()
+            ),
+        );
+    }
 }
 
 /// Method, folder, serial number, operator and notes.

@@ -79,6 +79,24 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
             "{n} {what} on the current plan: starting the poses again discards them."
         ));
     }
+    let (go_on, start, noise) = buttons(ui, s, &plan);
+    if noise {
+        return Some(Action::GoTo(crate::gui::state::wizard::Step::Noise));
+    }
+    if go_on {
+        return Some(Action::GoTo(crate::gui::state::wizard::Step::Poses));
+    }
+    plan.ok()
+        .filter(|_| start)
+        .map(|p| Action::StartPoses(Box::new(p)))
+}
+
+/// The way on: go on with the captures, start (again), or the noise first.
+fn buttons(
+    ui: &mut egui::Ui,
+    s: &Session,
+    plan: &Result<Plan, PlanFormError>,
+) -> (bool, bool, bool) {
     let mut go_on = false;
     let (start, noise) = ui
         .horizontal(|ui| {
@@ -95,7 +113,7 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
             };
             let start = ui
                 .add_enabled(plan.is_ok(), egui::Button::new(words))
-                .on_disabled_hover_text(match &plan {
+                .on_disabled_hover_text(match plan {
                     Err(e) => format!("the plan cannot be used: {e}"),
                     Ok(_) => String::new(),
                 })
@@ -107,15 +125,7 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
             (start, noise)
         })
         .inner;
-    if noise {
-        return Some(Action::GoTo(crate::gui::state::wizard::Step::Noise));
-    }
-    if go_on {
-        return Some(Action::GoTo(crate::gui::state::wizard::Step::Poses));
-    }
-    plan.ok()
-        .filter(|_| start)
-        .map(|p| Action::StartPoses(Box::new(p)))
+    (go_on, start, noise)
 }
 
 /// Whether the current plan has captures to go on with.
