@@ -95,6 +95,7 @@ fn dispatch(cli: Cli, gui: Gui) -> Result<(), Failure> {
         Some(Command::Report(r)) => super::report::run(&r.args()),
         Some(Command::History(h)) => super::history::run(&h.args()?, stdout),
         Some(Command::Device(d)) => d.run(stdout),
+        Some(Command::Import(i)) => super::import::run(&i, stdout),
     }
 }
 
@@ -135,6 +136,9 @@ enum Command {
     History(HistoryCmd),
     /// The calibration held in the unit itself: read it, write one into it (issue 24).
     Device(Box<super::device_args::DeviceCmd>),
+    /// A flight log or a robot bag (PX4 ULog, ROS 2 MCAP or SQLite) as memscal's CSV, or
+    /// `--list` what in it holds IMU or magnetometer data.
+    Import(Box<super::import::ImportCmd>),
 }
 
 /// Where `fit`, `calibrate` and `verify` record what they write.
@@ -620,6 +624,8 @@ struct InputOpts {
     /// imu_tk: gyroscope counts per rad/s, x,y,z.
     #[arg(long)]
     gyro_scale: Option<String>,
+    #[command(flatten)]
+    log: super::import::LogOpts,
 }
 
 impl InputOpts {
@@ -657,6 +663,7 @@ impl InputOpts {
                 .unwrap_or("uT")
                 .parse()
                 .map_err(|e: ConfigError| bad(e.to_string()))?,
+            log: self.log.choice(),
         })
     }
 }

@@ -85,6 +85,9 @@ pub struct Input {
     pub gyro_scale_from_moves: bool,
     /// The unit of a memscal recording's `mx,my,mz` (`--mag-unit`; µT by default, issue 25).
     pub mag_unit: crate::io::decode::units::MagUnit,
+    /// What to read when the recording is a flight log or a bag (`--topic`, `--mag-topic`,
+    /// `--instance`, `--log-format`; docs/logs.md).
+    pub log: crate::io::logs::Choice,
 }
 
 impl Default for Input {
@@ -103,6 +106,7 @@ impl Default for Input {
             gravity: crate::calib::plan::STANDARD_GRAVITY,
             gyro_scale_from_moves: false,
             mag_unit: crate::io::decode::units::MagUnit::MicroTesla,
+            log: crate::io::logs::Choice::default(),
         }
     }
 }
@@ -238,6 +242,16 @@ pub fn load(input: &Input) -> Result<Loaded, Failure> {
     match input.format {
         RecordingFormat::Memscal => {
             let path = need(&input.recording, "the recording")?;
+            // A flight log or a bag, known by its first bytes (docs/logs.md).
+            if let Some((recording, notes)) = super::import::read_log(path, &input.log)? {
+                let name = path.display().to_string();
+                return Ok(Loaded {
+                    recording,
+                    sections: Vec::new(),
+                    name,
+                    notes,
+                });
+            }
             // A mag-only recording (issue 25): `t_s,mx,my,mz`, no accelerometer or gyroscope.
             // A pipe (or /dev/stdin) can be read once only: its first line is looked at in
             // the reader's buffer, not by opening it a second time.

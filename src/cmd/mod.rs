@@ -11,6 +11,7 @@ pub mod export;
 pub mod fit;
 pub mod free;
 pub mod history;
+pub mod import;
 pub mod input;
 pub mod job;
 pub mod mag;

@@ -10,6 +10,7 @@ pub mod freecal;
 pub mod history;
 pub mod limits;
 pub mod livesim;
+pub mod logs;
 pub mod magblock;
 pub mod magcols;
 pub mod magrec;

@@ -16,6 +16,8 @@ mod free;
 mod fuzz;
 mod handedness;
 mod handheld;
+mod logs;
+mod logs_fuzz;
 mod mag;
 mod noise;
 mod records;
