@@ -98,6 +98,7 @@ fn dispatch(cli: Cli, gui: Gui) -> Result<(), Failure> {
         Some(Command::Ports(p)) => super::ports::run(&p, stdout),
         Some(Command::Manpage { dir }) => super::package::manpages(command(), &dir),
         Some(Command::Completions { shell }) => super::package::completions(command(), shell),
+        Some(Command::Import(i)) => super::import::run(&i, stdout),
     }
 }
 
@@ -159,6 +160,9 @@ enum Command {
         /// The shell.
         shell: clap_complete::Shell,
     },
+    /// A flight log or a robot bag (PX4 ULog, ROS 2 MCAP or SQLite) as memscal's CSV, or
+    /// `--list` what in it holds IMU or magnetometer data.
+    Import(Box<super::import::ImportCmd>),
 }
 
 /// Where `fit`, `calibrate` and `verify` record what they write.
@@ -644,6 +648,8 @@ struct InputOpts {
     /// imu_tk: gyroscope counts per rad/s, x,y,z.
     #[arg(long)]
     gyro_scale: Option<String>,
+    #[command(flatten)]
+    log: super::import::LogOpts,
 }
 
 impl InputOpts {
@@ -681,6 +687,7 @@ impl InputOpts {
                 .unwrap_or("uT")
                 .parse()
                 .map_err(|e: ConfigError| bad(e.to_string()))?,
+            log: self.log.choice(),
         })
     }
 }
