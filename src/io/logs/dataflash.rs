@@ -123,7 +123,12 @@ pub fn scan<R: Read>(src: R, on: &mut dyn FnMut(&Fmt, &[u8], u64)) -> std::io::R
     let mut lost: Option<u64> = None;
     loop {
         let at = w.position();
-        let Some(h) = w.peek(3)? else { break };
+        let Some(h) = w.peek(3)? else {
+            if w.rest() > 0 {
+                out.truncated = Some(at);
+            }
+            break;
+        };
         let (ok, ty) = (h[..2] == HEAD, h[2]);
         let len = if !ok {
             None

@@ -152,6 +152,10 @@ pub fn join(mut s: Streams, topic: &str) -> Result<(Recording, i64, Vec<String>)
     Ok((rec, t0, notes))
 }
 
+/// A time further from the clock's zero than this (73 years, ns) is a corrupt field: left out,
+/// so that no difference of two times overflows.
+const MAX_CLOCK_NS: i64 = 1 << 61;
+
 /// Whether any axis is not finite or beyond `max`.
 fn beyond(v: &[f64; 3], max: f64) -> bool {
     v.iter().any(|x| !x.is_finite() || x.abs() > max)
@@ -163,21 +167,25 @@ fn drop_out_of_range(s: &mut Streams, notes: &mut Vec<String>) {
     use crate::io::recording::{MAX_ACCEL_MPS2, MAX_GYRO_RADS};
     let max_mag = crate::io::magcols::MAX_MAG_UT;
     let bad_row = |r: &Row| {
-        beyond(&r.accel, MAX_ACCEL_MPS2) || r.gyro.is_some_and(|g| beyond(&g, MAX_GYRO_RADS))
+        beyond(&r.accel, MAX_ACCEL_MPS2)
+            || r.gyro.is_some_and(|g| beyond(&g, MAX_GYRO_RADS))
+            || r.t_ns.abs() > MAX_CLOCK_NS
     };
     let first = s.rows.iter().find(|r| bad_row(r)).map(|r| r.at);
     let before = s.rows.len();
     s.rows.retain(|r| !bad_row(r));
     if let Some(at) = first {
         notes.push(format!(
-            "warning: {} message(s) with a value not finite or beyond any sensor's range (|a| ≤ {MAX_ACCEL_MPS2:e} m/s², |ω| ≤ {MAX_GYRO_RADS:e} rad/s) left out, the first at {} {at}",
+            "warning: {} message(s) with a value not finite or beyond any sensor's range (|a| ≤ {MAX_ACCEL_MPS2:e} m/s², |ω| ≤ {MAX_GYRO_RADS:e} rad/s), or a time beyond any clock, left out, the first at {} {at}",
             before - s.rows.len(),
             s.at_word
         ));
     }
     let (g, m) = (s.gyro.len(), s.mag.len());
-    s.gyro.retain(|p| !beyond(&p.v, MAX_GYRO_RADS));
-    s.mag.retain(|p| !beyond(&p.v, max_mag));
+    s.gyro
+        .retain(|p| !beyond(&p.v, MAX_GYRO_RADS) && p.t_ns.abs() <= MAX_CLOCK_NS);
+    s.mag
+        .retain(|p| !beyond(&p.v, max_mag) && p.t_ns.abs() <= MAX_CLOCK_NS);
     let dropped = g - s.gyro.len() + m - s.mag.len();
     if dropped > 0 {
         notes.push(format!("warning: {dropped} gyroscope or magnetometer reading(s) not finite or beyond any sensor's range left out"));
@@ -193,7 +201,7 @@ fn pair_gyro(s: &mut Streams, period: i64, notes: &mut Vec<String>) {
         g.sort_by_key(|p| p.t_ns);
     }
     let gperiod = median_step(&g.iter().map(|p| p.t_ns).collect::<Vec<_>>());
-    let tol = 2 * period.max(gperiod);
+    let tol = period.max(gperiod).saturating_mul(2);
     for r in &mut s.rows {
         r.gyro = nearest(&g, |p| p.t_ns, r.t_ns)
             .filter(|&k| (g[k].t_ns - r.t_ns).abs() <= tol)
