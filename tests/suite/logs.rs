@@ -207,7 +207,11 @@ fn a_log_cut_short_is_read_to_the_cut_and_the_cut_is_named() {
     // field reading the cut log has no later sample for).
     let n = part.samples.len() - 2;
     for (a, b) in part.samples[..n].iter().zip(&whole.samples) {
-        assert_eq!(a, b);
+        // (No temperature: NaN, which equals nothing, so the fields one by one.)
+        assert_eq!(
+            (a.t_s, a.accel, a.gyro, a.mag),
+            (b.t_s, b.accel, b.gyro, b.mag)
+        );
     }
 }
 
