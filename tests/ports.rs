@@ -3,6 +3,7 @@
 //! Debian package carries (the udev rule, the man pages, the completions).
 
 use serialport::{SerialPort, TTYPort};
+use std::os::fd::AsRawFd;
 use std::os::unix::fs::{OpenOptionsExt, PermissionsExt};
 use std::process::{Command, Stdio};
 
@@ -112,7 +113,11 @@ fn fake_modem_manager(dir: &std::path::Path, pts: &str) -> std::process::Child {
 
 #[test]
 fn a_port_held_by_modem_manager_names_it_and_its_pid_when_memscal_connects() {
-    let (_master, slave) = TTYPort::pair().unwrap();
+    let (master, slave) = TTYPort::pair().unwrap();
+    // The master is opened without close-on-exec: without this the fake ModemManager would
+    // inherit it and be taken for the terminal's other end (the unit's side), as it then is.
+    // SAFETY: fcntl on a descriptor this test owns.
+    unsafe { libc::fcntl(master.as_raw_fd(), libc::F_SETFD, libc::FD_CLOEXEC) };
     let pts = slave.name().unwrap();
     let dir = tempfile::tempdir().unwrap();
     let mut mm = fake_modem_manager(dir.path(), &pts);
