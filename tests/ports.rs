@@ -17,7 +17,7 @@ fn root_or_skip(what: &str) -> bool {
     let root = unsafe { libc::geteuid() } == 0;
     if !root {
         assert!(
-            std::env::var("CI").map_or(true, |v| v != "true"),
+            std::env::var("CI").as_deref() != Ok("true"),
             "{what}: needs root (chown of a terminal, running as another user), and CI runs as root"
         );
         eprintln!(

@@ -104,7 +104,7 @@ pub fn this_asker(root: &Root) -> Asker {
     // SAFETY: getuid, getgid and getgroups only read this process's credentials into the buffer
     // given with its length.
     let (uid, gid) = unsafe { (libc::getuid(), libc::getgid()) };
-    let mut gids = vec![0 as libc::gid_t; 256];
+    let mut gids = vec![libc::gid_t::default(); 256];
     // SAFETY: as above: the buffer holds 256 ids and says so.
     let n = unsafe { libc::getgroups(gids.len() as libc::c_int, gids.as_mut_ptr()) };
     gids.truncate(n.max(0) as usize);
