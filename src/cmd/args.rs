@@ -330,6 +330,13 @@ struct SimulateCmd {
     /// With --pty: stay silent this long after printing the path (time to connect), seconds.
     #[arg(long, default_value_t = 0.0, value_parser = wait_s)]
     start_after_s: f64,
+    /// With --pty: also a simulated rate table on a second pseudo-terminal (its path on the
+    /// second line), speaking Ideal Aerosmith's ASCII set and turning the unit.
+    #[arg(long)]
+    table: bool,
+    /// With --pty: a symlink to the table's terminal (implies --table).
+    #[arg(long)]
+    table_link: Option<PathBuf>,
 }
 
 impl SimulateCmd {
@@ -345,6 +352,8 @@ impl SimulateCmd {
             duration_s: self.duration_s,
             start_after_s: self.start_after_s,
             truth: self.truth.clone(),
+            table: self.table,
+            table_link: self.table_link.clone(),
         }
     }
 
@@ -400,6 +409,8 @@ struct CalibrateCmd {
     about: AboutFlags,
     #[command(flatten)]
     history: HistoryFlags,
+    #[command(flatten)]
+    table: super::calibrate::TableFlags,
 }
 
 /// Where and with what a unit was calibrated (the certificate shows them).
@@ -435,6 +446,7 @@ impl CalibrateCmd {
                 ..Default::default()
             },
             history: self.history.recording(),
+            table: self.table,
         }
     }
 }

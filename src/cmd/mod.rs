@@ -48,6 +48,10 @@ pub enum Exit {
     /// otherwise, a command refused); what had been changed was put back where it could be, and
     /// the message says each parameter's state.
     DeviceFailed = 6,
+    /// `calibrate --table`: the rate table failed or fell silent mid-run (no answer within its
+    /// bound), or is no table at all; the table was told to stop, the recording is kept, no
+    /// calibration is written.
+    TableFailed = 7,
     /// Stopped by SIGINT (Ctrl-C), SIGTERM or SIGHUP, whenever it comes: nothing half-written
     /// is left, the old file stays, a `calibrate` recording is kept whole (128 + SIGINT, as a
     /// shell reports it, for all three).

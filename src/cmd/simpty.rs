@@ -10,6 +10,11 @@
 //! free plan's: the still start, then one face after another). Lines beginning `MC` are memscal's
 //! firmware command set (`io::device::memscal_cmd`, docs/device.md): the unit answers them and
 //! streams its readings corrected by the calibration written to it (none at first: raw).
+//!
+//! With `--table` a second pseudo-terminal is the simulated rate table (its path printed on
+//! the second line, `--table-link` a stable name for it): it speaks Ideal Aerosmith's ASCII set
+//! (`io::table::sim`, docs/table.md) and turns the simulated unit — `JOG`, `STO`, `SGO` there are
+//! `RATE` and the oscillation here.
 
 use super::{load_plan, Failure};
 use crate::calib::core::axis::SignedAxis;
@@ -45,6 +50,10 @@ pub struct PtyArgs {
     pub start_after_s: f64,
     /// Also write the true error model (JSON) here, to check a calibration against.
     pub truth: Option<PathBuf>,
+    /// Also open the simulated rate table on a pseudo-terminal of its own (`--table`).
+    pub table: bool,
+    /// A symlink to the table's terminal (`--table-link`).
+    pub table_link: Option<PathBuf>,
 }
 
 /// Why a line from the terminal is no command (printed, and the line ignored).
@@ -126,6 +135,7 @@ pub fn run(args: &PtyArgs) -> Result<(), Failure> {
     let mut outs = Vec::new();
     outs.extend(args.truth.as_deref().map(|p| ("--truth", p)));
     outs.extend(args.link.as_deref().map(|p| ("--link", p)));
+    outs.extend(args.table_link.as_deref().map(|p| ("--table-link", p)));
     crate::io::files::check_distinct(&ins, &outs)?;
     let plan = load_plan(&args.plan)?;
     let protocol =
@@ -142,11 +152,25 @@ pub fn run(args: &PtyArgs) -> Result<(), Failure> {
     // SIGINT/SIGTERM/SIGHUP end the stream, not the process, so the link is removed: held
     // before the link is made, and a second signal waits for the removal too.
     let _signals = crate::io::files::Interruptible::unforced();
+    let mut table = if args.table || args.table_link.is_some() {
+        let (m, s) = TTYPort::pair()
+            .map_err(|e| Failure::error(format!("creating the table's pseudo-terminal: {e}")))?;
+        Some(TablePty::new(m, s)?)
+    } else {
+        None
+    };
+    let _table_link = match (&args.table_link, &table) {
+        (Some(link), Some(t)) => Some(PtyLink::make(link, &t.path)?),
+        _ => None,
+    };
     let _link = match &args.link {
         Some(link) => Some(PtyLink::make(link, &path)?),
         None => None,
     };
     println!("{path}");
+    if let Some(t) = &table {
+        println!("{}", t.path);
+    }
     let _ = std::io::stdout().flush();
     master
         .set_timeout(Duration::from_millis(1))
@@ -167,9 +191,58 @@ pub fn run(args: &PtyArgs) -> Result<(), Failure> {
         Source::Manual(Box::new(imu))
     };
     wait_before_sending(args.start_after_s);
-    stream(&mut master, &mut source, &protocol, &plan, args)?;
+    stream(
+        &mut master,
+        &mut source,
+        &protocol,
+        &plan,
+        args,
+        table.as_mut(),
+    )?;
     drop(slave);
     Ok(())
+}
+
+/// The simulated rate table's terminal and its state.
+struct TablePty {
+    master: TTYPort,
+    _slave: TTYPort,
+    path: String,
+    table: crate::io::table::sim::SimTable,
+    line: Vec<u8>,
+}
+
+impl TablePty {
+    fn new(mut master: TTYPort, slave: TTYPort) -> Result<TablePty, Failure> {
+        master
+            .set_timeout(Duration::from_millis(1))
+            .map_err(|e| Failure::error(e.to_string()))?;
+        Ok(TablePty {
+            path: slave.name().unwrap_or_default(),
+            master,
+            _slave: slave,
+            table: Default::default(),
+            line: Vec::new(),
+        })
+    }
+
+    /// Answer every whole command line the table's terminal holds, turning the unit.
+    fn serve(&mut self, imu: &mut SimImu) {
+        self.table.advance(imu);
+        let mut buf = [0u8; 256];
+        if let Ok(n) = self.master.read(&mut buf) {
+            self.line.extend_from_slice(&buf[..n]);
+        }
+        while let Some(i) = self.line.iter().position(|&b| b == b'\n' || b == b'\r') {
+            let text = String::from_utf8_lossy(&self.line[..i]).into_owned();
+            self.line.drain(..=i);
+            if text.trim().is_empty() {
+                continue;
+            }
+            let reply = self.table.handle(&text, imu);
+            let _ = self.master.write_all(reply.as_bytes());
+        }
+    }
 }
 
 fn script(imu: SimImu, plan: &Plan) -> Source {
@@ -186,6 +259,7 @@ fn stream(
     protocol: &Protocol,
     plan: &Plan,
     args: &PtyArgs,
+    mut table: Option<&mut TablePty>,
 ) -> Result<(), Failure> {
     let start = Instant::now();
     let mut unit = crate::io::device::memscal_cmd::Unit::new(&format!("SIM-{}", args.seed));
@@ -206,6 +280,9 @@ fn stream(
         }
         // Nobody reading: the terminal's buffer fills and the bytes are dropped, as a device would.
         let _ = master.write_all(&out);
+        if let Some(t) = table.as_deref_mut() {
+            t.serve(source.imu());
+        }
         if let Ok(n) = master.read(&mut buf) {
             line.extend_from_slice(&buf[..n]);
         }

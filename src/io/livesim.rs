@@ -1,11 +1,14 @@
 //! The simulated unit as a live source: paced in real time (or faster), following commands,
 //! handing batches over a bounded channel exactly as the serial reader does. With no unit
 //! attached, the wizard runs on it. It speaks memscal's firmware command set
-//! ([`LiveSim::firmware`]) and streams its readings corrected by what was written to it.
+//! ([`LiveSim::firmware`]) and streams its readings corrected by what was written to it. Its
+//! rate table is a [`Table`](super::table::Table) too ([`LiveSim::table`]): the simulated table
+//! of `io::table::sim`, spoken to in the Aerosmith set as a real one is over its port.
 
 use super::device::memscal_cmd::Unit;
 use super::device::memscal_fw::UnitLink;
 use super::reader::Batch;
+use super::table::sim::SimTable;
 use crate::calib::sim::{Command, SimImu};
 use crossbeam_channel::{bounded, Receiver, Sender, TrySendError};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -40,6 +43,80 @@ pub struct LiveSim {
     stepped: Option<Box<Stepped>>,
     /// The unit's firmware: the calibration written to it, applied to what it streams.
     unit: Arc<Mutex<Unit>>,
+    /// Command lines for the simulated table, each with where its answer goes.
+    table: Sender<TableLine>,
+}
+
+/// A command line for the simulated table and where its answer goes.
+type TableLine = (String, Sender<String>);
+
+/// The simulated table's side of the unit's loop: its state and its command lines.
+struct TableSide {
+    table: SimTable,
+    lines: Receiver<TableLine>,
+}
+
+impl TableSide {
+    fn new() -> (Sender<TableLine>, TableSide) {
+        let (tx, rx) = bounded(64);
+        (
+            tx,
+            TableSide {
+                table: SimTable::default(),
+                lines: rx,
+            },
+        )
+    }
+
+    /// Answer the lines waiting, on the unit.
+    fn serve(&mut self, imu: &mut SimImu) {
+        self.table.advance(imu);
+        while let Ok((line, reply)) = self.lines.try_recv() {
+            let _ = reply.send(self.table.handle(&line, imu));
+        }
+    }
+}
+
+/// The in-process conversation with the simulated table ([`LiveSim::table`]).
+struct SimLines {
+    tx: Sender<TableLine>,
+}
+
+/// The simulated table's name in messages.
+const SIM_TABLE: &str = "the simulated table";
+
+impl super::table::line::Lines for SimLines {
+    fn ask(
+        &mut self,
+        command: &str,
+        _protocol: &'static str,
+        _done: &dyn Fn(&[String]) -> bool,
+        _grace: Duration,
+    ) -> Result<Vec<String>, super::table::TableError> {
+        let (rtx, rrx) = bounded(1);
+        let silent = || super::table::TableError::Silent {
+            port: SIM_TABLE.into(),
+            command: command.to_string(),
+            waited_ms: self.bound().as_millis() as u64,
+        };
+        self.tx
+            .send_timeout((command.to_string(), rtx), self.bound())
+            .map_err(|_| silent())?;
+        let answer = rrx.recv_timeout(self.bound()).map_err(|_| silent())?;
+        Ok(answer.lines().map(str::to_string).collect())
+    }
+
+    fn send_raw(&mut self, _bytes: &[u8]) -> Result<(), super::table::TableError> {
+        Ok(())
+    }
+
+    fn name(&self) -> &str {
+        SIM_TABLE
+    }
+
+    fn bound(&self) -> Duration {
+        Duration::from_secs(2)
+    }
 }
 
 /// How the simulated unit's time goes on.
@@ -62,6 +139,7 @@ struct Stepped {
     polls: u64,
     tx: Sender<Batch>,
     rx: Receiver<Command>,
+    table: TableSide,
 }
 
 const TICK: Duration = Duration::from_millis(10);
@@ -77,9 +155,10 @@ impl LiveSim {
         let (s2, f2) = (state.clone(), stop.clone());
         let unit = new_unit();
         let u2 = unit.clone();
+        let (table, side) = TableSide::new();
         let handle = std::thread::Builder::new()
             .name("simulated imu".into())
-            .spawn(move || run(imu, speed, btx, crx, (s2, f2, u2)))?;
+            .spawn(move || run(imu, speed, btx, crx, (s2, f2, u2), side))?;
         Ok(LiveSim {
             batches: brx,
             commands: ctx,
@@ -88,6 +167,7 @@ impl LiveSim {
             handle: Some(handle),
             stepped: None,
             unit,
+            table,
         })
     }
 
@@ -104,6 +184,7 @@ impl LiveSim {
     pub fn stepped(imu: SimImu, per_poll_s: f64) -> LiveSim {
         let (btx, brx) = bounded(1000);
         let (ctx, crx) = bounded(64);
+        let (table, side) = TableSide::new();
         LiveSim {
             batches: brx,
             commands: ctx,
@@ -118,8 +199,10 @@ impl LiveSim {
                 polls: 0,
                 tx: btx,
                 rx: crx,
+                table: side,
             })),
             unit: new_unit(),
+            table,
         }
     }
 
@@ -132,6 +215,7 @@ impl LiveSim {
         st.polls += 1;
         // Counted from the start, as the thread does, so that rounding never drifts.
         let due = (st.polls as f64 * st.per_poll_s * st.imu.config.rate_hz) as u64;
+        st.table.serve(&mut st.imu);
         tick(
             &mut st.imu,
             &st.rx,
@@ -162,6 +246,20 @@ impl LiveSim {
         self.commands.try_send(c).is_ok()
     }
 
+    /// The simulated rate table, as a [`Table`](super::table::Table) speaking the Aerosmith set
+    /// (`io::table::sim`): its `JOG`, `STO` and `SGO` turn this unit. A stepped unit answers it
+    /// at each [`LiveSim::poll`], so it is to be driven from another thread
+    /// ([`super::table::worker::TableWorker`]).
+    pub fn table(&self) -> Box<dyn super::table::Table> {
+        let lines = SimLines {
+            tx: self.table.clone(),
+        };
+        Box::new(super::table::aerosmith::Aerosmith::new(
+            Box::new(lines),
+            Some(super::table::sim::MAX_RATE_DPS),
+        ))
+    }
+
     /// What the unit is doing, as of its last tick (10 ms).
     pub fn state(&self) -> LiveState {
         self.state.lock().map(|s| s.clone()).unwrap_or_default()
@@ -188,6 +286,7 @@ fn run(
     batches: Sender<Batch>,
     commands: Receiver<Command>,
     (state, stop, unit): (Arc<Mutex<LiveState>>, Arc<AtomicBool>, Arc<Mutex<Unit>>),
+    mut table: TableSide,
 ) {
     let start = Instant::now();
     let rate = imu.config.rate_hz * speed.max(1e-3);
@@ -195,6 +294,7 @@ fn run(
     let mut dropped = 0u64;
     while !stop.load(Ordering::Relaxed) {
         let due = (start.elapsed().as_secs_f64() * rate) as u64;
+        table.serve(&mut imu);
         tick(
             &mut imu,
             &commands,
@@ -271,6 +371,23 @@ mod tests {
         assert!(last.accel.y < -9.0, "{:?}", last.accel);
         assert_eq!(sim.state().up, "-y");
         assert!(sim.state().settled);
+    }
+
+    #[test]
+    fn its_table_turns_it() {
+        let imu = SimImu::new(SimConfig::noise_free(200.0), Truth::random(1), 1);
+        let sim = LiveSim::spawn(imu, 20.0).unwrap();
+        let mut table = sim.table();
+        assert!(table.identify().is_ok());
+        table.set_rate(100.0, 500.0).unwrap();
+        let t0 = Instant::now();
+        while !table.settled(1.0).unwrap() && t0.elapsed() < Duration::from_secs(3) {
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        assert_eq!(table.read().unwrap().rate_dps, 100.0);
+        assert_eq!(sim.state().table_rate_dps, 100.0);
+        table.stop().unwrap();
+        assert!(table.set_rate(5000.0, 100.0).is_err());
     }
 
     #[test]

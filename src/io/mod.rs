@@ -22,5 +22,6 @@ pub mod recording;
 pub mod report;
 pub mod segfile;
 pub mod sha;
+pub mod table;
 pub mod thermalblock;
 pub mod timestamps;

@@ -53,6 +53,17 @@ impl Recorder {
     /// Start a new recording at `path`; an existing file is refused, never truncated (it may be
     /// the only copy of an earlier unit's data).
     pub fn create(path: &Path) -> std::io::Result<Recorder> {
+        Recorder::create_as(path, None)
+    }
+
+    /// Start a new recording of a run driven by a rate table: the batches' `table_dps` is written
+    /// after `device_t_s`, marked `table_commanded` when `commanded` (a table that reports no
+    /// measured rate). An existing file is refused, as by [`Recorder::create`].
+    pub fn create_with_table(path: &Path, commanded: bool) -> std::io::Result<Recorder> {
+        Recorder::create_as(path, Some(commanded))
+    }
+
+    fn create_as(path: &Path, table: Option<bool>) -> std::io::Result<Recorder> {
         let file = super::files::create_new(path).map_err(|e| {
             if e.kind() == std::io::ErrorKind::AlreadyExists {
                 std::io::Error::new(
@@ -63,7 +74,11 @@ impl Recorder {
                 e
             }
         })?;
-        let writer = CsvWriter::with_device_time(Vec::with_capacity(1 << 16), true)?;
+        let buf = Vec::with_capacity(1 << 16);
+        let writer = match table {
+            Some(commanded) => CsvWriter::live_with_table(buf, true, commanded)?,
+            None => CsvWriter::with_device_time(buf, true)?,
+        };
         // 6000 batches of 10 ms: a minute of slack for a slow disk.
         let (tx, rx) = bounded(6000);
         let written = Arc::new(Mutex::new(Written {
@@ -185,8 +200,9 @@ fn fill(
     loop {
         let open = match rx.recv_timeout(SYNC_EVERY) {
             Ok(batch) => {
-                for (s, d) in batch.samples.iter().zip(&batch.device_time_s) {
-                    w.write_with_device_time(s, *d)?;
+                for (k, (s, d)) in batch.samples.iter().zip(&batch.device_time_s).enumerate() {
+                    let table = batch.table_dps.get(k).copied().unwrap_or(f64::NAN);
+                    w.write_live(s, *d, table)?;
                 }
                 sink.append(w.get_mut())?;
                 w.get_mut().clear();

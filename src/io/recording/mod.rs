@@ -669,6 +669,9 @@ pub struct CsvWriter<W: Write> {
     table: bool,
     /// `mx,my,mz` after `temp_c` (issue 25).
     mag: bool,
+    /// A live recording with the table's rate after `device_t_s` ([`CsvWriter::live_with_table`]),
+    /// and whether that rate is the commanded one (a `table_commanded` column of 1s).
+    live_table: Option<bool>,
     line: Vec<u8>,
 }
 
@@ -687,6 +690,7 @@ impl<W: Write> CsvWriter<W> {
             device_time: false,
             table: false,
             mag: false,
+            live_table: None,
             line: Vec::with_capacity(256),
         })
     }
@@ -705,6 +709,7 @@ impl<W: Write> CsvWriter<W> {
             device_time: false,
             table: false,
             mag: true,
+            live_table: None,
             line: Vec::with_capacity(256),
         })
     }
@@ -723,8 +728,65 @@ impl<W: Write> CsvWriter<W> {
             device_time: true,
             table: false,
             mag: false,
+            live_table: None,
             line: Vec::with_capacity(256),
         })
+    }
+
+    /// A live recording driven by a rate table: `temp_c`, `device_t_s`, then `table_dps` (the
+    /// table's rate at each sample, empty where none) and, when `commanded` (a table that reports
+    /// no measured rate), `table_commanded` (1: `table_dps` is the rate commanded, not measured).
+    pub fn live_with_table(
+        mut out: W,
+        temperature: bool,
+        commanded: bool,
+    ) -> std::io::Result<Self> {
+        let mut header = String::from("t_s,ax,ay,az,gx,gy,gz");
+        if temperature {
+            header.push_str(",temp_c");
+        }
+        header.push_str(",device_t_s,table_dps");
+        if commanded {
+            header.push_str(",table_commanded");
+        }
+        header.push('\n');
+        out.write_all(header.as_bytes())?;
+        Ok(CsvWriter {
+            out,
+            temperature,
+            device_time: true,
+            table: false,
+            mag: false,
+            live_table: Some(commanded),
+            line: Vec::with_capacity(256),
+        })
+    }
+
+    /// One live sample: its device time and the table's rate (written only by a writer made by
+    /// [`CsvWriter::live_with_table`]; any other writes as [`CsvWriter::write_with_device_time`]).
+    pub fn write_live(
+        &mut self,
+        s: &Sample,
+        device_t_s: f64,
+        table_dps: f64,
+    ) -> std::io::Result<()> {
+        self.fill_line(s, device_t_s);
+        if let Some(commanded) = self.live_table {
+            // The table's columns go before the line's end.
+            self.line.pop();
+            let mut fmt = ryu::Buffer::new();
+            self.line.push(b',');
+            if table_dps.is_finite() {
+                self.line
+                    .extend_from_slice(fmt.format(table_dps).as_bytes());
+            }
+            if commanded {
+                let flag: &[u8] = if table_dps.is_finite() { b",1" } else { b"," };
+                self.line.extend_from_slice(flag);
+            }
+            self.line.push(b'\n');
+        }
+        self.out.write_all(&self.line)
     }
 
     /// One sample as a line (a writer with a last column, device time or table rate, leaves it
@@ -746,6 +808,7 @@ impl<W: Write> CsvWriter<W> {
             device_time: false,
             table: true,
             mag: false,
+            live_table: None,
             line: Vec::with_capacity(256),
         })
     }
@@ -758,6 +821,12 @@ impl<W: Write> CsvWriter<W> {
     /// One sample and the last column's value, `device_t_s` (s) or `table_dps` (°/s) as the writer
     /// was made; empty where not finite, and nothing for a writer with neither column.
     pub fn write_with_device_time(&mut self, s: &Sample, device_t_s: f64) -> std::io::Result<()> {
+        self.fill_line(s, device_t_s);
+        self.out.write_all(&self.line)
+    }
+
+    /// The line of one sample in `self.line`, ending in '\n'.
+    fn fill_line(&mut self, s: &Sample, device_t_s: f64) {
         let mut fmt = ryu::Buffer::new();
         self.line.clear();
         let values = [
@@ -795,7 +864,6 @@ impl<W: Write> CsvWriter<W> {
             optional(&mut self.line, &mut fmt, device_t_s, device_t_s.is_finite());
         }
         self.line.push(b'\n');
-        self.out.write_all(&self.line)
     }
 
     /// Flush the underlying writer (the file's durability is its owner's: [`crate::io::files`]).

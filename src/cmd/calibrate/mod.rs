@@ -1,7 +1,12 @@
 //! `memscal calibrate`: a whole calibration over a serial port, headless. It waits for each
 //! planned pose and rate step in any order, prints a line per event, fits when the plan is
-//! complete and writes the calibration file. Exit codes: 0 written, 1 bad arguments, 2 refused,
-//! 3 timed out, 4 port lost; the recording is kept in every case.
+//! complete and writes the calibration file. With `--table` it drives the rate table through
+//! the plan's rate steps and oscillations itself ([`bench`]). Exit codes: 0 written, 1 bad
+//! arguments, 2 refused, 3 timed out, 4 port lost, 7 the table failed; the recording is kept in
+//! every case.
+
+mod bench;
+pub use bench::TableFlags;
 
 use super::fit::{fit_and_write, FitJob};
 use super::input::Units;
@@ -67,6 +72,8 @@ pub struct CalibrateArgs {
     pub metadata: Metadata,
     /// Whether and where the calibration is recorded in the history.
     pub history: super::history::Recording,
+    /// The rate table to drive, if any (`--table …`).
+    pub table: TableFlags,
 }
 
 fn protocol_of(link: &Link, units: &Units) -> Result<Protocol, Failure> {
@@ -101,12 +108,26 @@ pub fn run(args: &CalibrateArgs, out: &mut dyn Write) -> Result<(), Failure> {
     if let Some(r) = &args.link.record {
         paths.new_file("--record", r);
     }
+    if let Some(t) = &args.table.table {
+        paths.input("--table", t);
+    }
     let ready = paths.history(&args.history)?.check()?;
     let kept = |f: Failure| kept_recording(f, args);
     if plan.is_free() {
+        if args.table.table.is_some() {
+            return Err(Failure::error(
+                "--table with a free plan: a free plan is turned by hand, with no table",
+            ));
+        }
         return calibrate_free(args, &plan, out).map_err(kept);
     }
-    let captured = capture(&args.port, &args.link, &args.units, &plan, out).map_err(kept)?;
+    let table = args
+        .table
+        .table
+        .as_ref()
+        .map(|t| (&args.table, t.as_path()));
+    let captured =
+        capture_on(&args.port, &args.link, &args.units, &plan, table, out).map_err(kept)?;
     let mut metadata = with_recording(args);
     metadata.recording_sha256 = args
         .link
@@ -186,13 +207,26 @@ pub(super) fn open_link(
     args: &Link,
     units: &Units,
 ) -> Result<(Reader, Option<Recorder>), Failure> {
+    open_link_as(port, args, units, None)
+}
+
+/// [`open_link`], the recording with the table's columns when `table` (`Some(commanded)`).
+fn open_link_as(
+    port: &str,
+    args: &Link,
+    units: &Units,
+    table: Option<bool>,
+) -> Result<(Reader, Option<Recorder>), Failure> {
     let protocol = protocol_of(args, units)?;
     let opened =
         crate::io::reader::preflight(port, args.baud).map_err(|e| Failure::error(e.to_string()))?;
     let recorder = match &args.record {
         Some(p) => Some(
-            Recorder::create(p)
-                .map_err(|e| Failure::error(format!("--record {}: {e}", p.display())))?,
+            match table {
+                Some(commanded) => Recorder::create_with_table(p, commanded),
+                None => Recorder::create(p),
+            }
+            .map_err(|e| Failure::error(format!("--record {}: {e}", p.display())))?,
         ),
         None => None,
     };
@@ -211,10 +245,31 @@ pub fn capture(
     plan: &Plan,
     out: &mut dyn Write,
 ) -> Result<Captured, Failure> {
-    let (reader, mut recorder) = open_link(port, args, units)?;
-    // A stop signal ends the capture, not the process: the recording is finished whole.
+    capture_on(port, args, units, plan, None, out)
+}
+
+/// [`capture`], the rate table (its flags and port) driven through the plan when given: it is
+/// opened and checked against the plan before the unit's port, and stopped on every way out.
+fn capture_on(
+    port: &str,
+    args: &Link,
+    units: &Units,
+    plan: &Plan,
+    table: Option<(&TableFlags, &Path)>,
+    out: &mut dyn Write,
+) -> Result<Captured, Failure> {
+    // A stop signal ends the capture, not the process: the recording is finished whole and
+    // the table stopped.
     let _signals = crate::io::files::Interruptible::new();
     let mut live = Live::new(plan, out);
+    let mut bench = match table {
+        Some((flags, path)) => Some(bench::Bench::open(flags, path, plan, port, &mut |s| {
+            live.say(s)
+        })?),
+        None => None,
+    };
+    let commanded = bench.as_ref().map(|b| b.commanded);
+    let (reader, mut recorder) = open_link_as(port, args, units, commanded)?;
     live.say(format!(
         "waiting on {} for {} planned pose(s) and rate step(s), plan '{}'",
         port,
@@ -222,8 +277,15 @@ pub fn capture(
         plan.name
     ));
     let outcome = loop {
-        live.take_events(&reader);
-        while let Ok(batch) = reader.batches.try_recv() {
+        if live.take_events(&reader) {
+            if let Some(b) = &mut bench {
+                b.pause(&mut live);
+            }
+        }
+        while let Ok(mut batch) = reader.batches.try_recv() {
+            if let Some(b) = &bench {
+                b.stamp(&mut batch, live.rate_hz);
+            }
             if let Some(r) = &mut recorder {
                 r.record(&batch);
             }
@@ -244,11 +306,21 @@ pub fn capture(
             let why = "stopped by a signal during the capture";
             break Err(Failure::new(Exit::Interrupted, why));
         }
-        if let Some(end) = live.check(port, args) {
+        if let Some(b) = &mut bench {
+            if let Some(f) = b.turn(&mut live) {
+                break Err(f);
+            }
+        }
+        let table_done = bench.as_ref().is_none_or(|b| b.done());
+        if let Some(end) = live.check(port, args, table_done) {
             break end;
         }
         std::thread::sleep(Duration::from_millis(20));
     };
+    // The table first: it is stopped before anything else is done.
+    if let Some(b) = bench.take() {
+        b.finish(&mut live);
+    }
     reader.stop();
     if let (Some(r), Some(path)) = (recorder, &args.record) {
         let held = r.written();
@@ -311,6 +383,8 @@ struct Live<'a> {
     start: Instant,
     lost_since: Option<Instant>,
     last_check: Instant,
+    /// The sample rate of the capture so far, Hz (once there are samples to tell it).
+    rate_hz: Option<f64>,
 }
 
 impl<'a> Live<'a> {
@@ -322,6 +396,7 @@ impl<'a> Live<'a> {
             start: Instant::now(),
             lost_since: None,
             last_check: Instant::now(),
+            rate_hz: None,
         }
     }
 
@@ -334,7 +409,9 @@ impl<'a> Live<'a> {
         let _ = self.out.flush();
     }
 
-    fn take_events(&mut self, reader: &Reader) {
+    /// Take the reader's events; `true` when the port was lost among them.
+    fn take_events(&mut self, reader: &Reader) -> bool {
+        let mut lost = false;
         while let Ok(ev) = reader.events.try_recv() {
             match ev {
                 Event::Connected { path } => {
@@ -342,6 +419,7 @@ impl<'a> Live<'a> {
                     self.say(format!("connected to {path}"));
                 }
                 Event::Disconnected { error } => {
+                    lost = true;
                     self.lost_since.get_or_insert_with(Instant::now);
                     let n = self.samples.len();
                     self.say(format!(
@@ -358,16 +436,20 @@ impl<'a> Live<'a> {
                 _ => {}
             }
         }
+        lost
     }
 
-    /// `Some` when the capture ends: the plan complete, the port gone too long, or the time up.
-    fn check(&mut self, port: &str, args: &Link) -> Option<Result<(), Failure>> {
+    /// `Some` when the capture ends: the plan complete (and the table's steps done, `table_done`),
+    /// the port gone too long, or the time up.
+    fn check(&mut self, port: &str, args: &Link, table_done: bool) -> Option<Result<(), Failure>> {
         if self.last_check.elapsed() >= Duration::from_millis(300) {
             self.last_check = Instant::now();
+            let tail = &self.samples[self.samples.len().saturating_sub(20_000)..];
+            self.rate_hz = rate_from_time(tail).or(self.rate_hz);
             for e in self.tracker.update(&self.samples) {
                 self.say(e.to_string());
             }
-            if self.tracker.complete() {
+            if self.tracker.complete() && table_done {
                 return Some(Ok(()));
             }
         }

@@ -1,0 +1,282 @@
+//! `calibrate --table`: the rate table driven through the plan's rate steps, mountings and
+//! oscillations (io::table::steps), its rate stamped on every sample (the recording's
+//! `table_dps`), and stopped on every way out (docs/table.md).
+
+use super::Live;
+use crate::calib::core::axis::SignedAxis;
+use crate::calib::core::samples::Sample;
+use crate::calib::plan::segments::SegmentKind;
+use crate::calib::plan::Plan;
+use crate::cmd::{Exit, Failure};
+use crate::io::reader::Batch;
+use crate::io::table::steps::{check, Action, Observation, Sequencer};
+use crate::io::table::worker::TableWorker;
+use crate::io::table::{Options, Protocol};
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+/// The rate table of a `calibrate` run (`--table …`).
+#[derive(Clone, Debug, clap::Args)]
+pub struct TableFlags {
+    /// The rate table's serial port: memscal commands the plan's rate steps and oscillations
+    /// and records the table's rate as `table_dps` (docs/table.md).
+    #[arg(long)]
+    pub table: Option<PathBuf>,
+    /// What the table speaks: aerosmith (Ideal Aerosmith's ASCII set) or gcode (Klipper,
+    /// Marlin, GRBL).
+    #[arg(long, default_value = "aerosmith", value_parser = protocol)]
+    pub table_protocol: Protocol,
+    /// The table port's baud rate.
+    #[arg(long, default_value_t = 9600)]
+    pub table_baud: u32,
+    /// The acceleration of every rate change, °/s².
+    #[arg(long, default_value_t = 100.0, value_parser = accel)]
+    pub table_accel: f64,
+    /// The table's fastest rate, °/s, from its specification [default: aerosmith 1000, gcode 360].
+    #[arg(long, value_parser = max_rate)]
+    pub table_max_rate: Option<f64>,
+    /// G-code: the rotary axis letter, or Klipper's manual stepper's name.
+    #[arg(long, default_value = "A")]
+    pub table_axis: String,
+    /// The longest wait for the table's answer before it counts as silent, seconds.
+    #[arg(long, default_value_t = 2.0, value_parser = reply_s)]
+    pub table_reply_s: f64,
+}
+
+fn protocol(s: &str) -> Result<Protocol, String> {
+    s.parse()
+}
+
+fn accel(s: &str) -> Result<f64, crate::cmd::ValueError> {
+    crate::cmd::parse::number_in(s, 0.01, 100_000.0, "°/s²")
+}
+
+fn max_rate(s: &str) -> Result<f64, crate::cmd::ValueError> {
+    crate::cmd::parse::number_in(s, 0.01, 100_000.0, "°/s")
+}
+
+fn reply_s(s: &str) -> Result<f64, crate::cmd::ValueError> {
+    crate::cmd::parse::number_in(s, 0.05, 60.0, "seconds")
+}
+
+/// The table's share of a capture: its worker, the plan's steps, what was last said of it.
+pub(super) struct Bench {
+    worker: TableWorker,
+    steps: Sequencer,
+    port: String,
+    /// The table reports only its commanded rate.
+    pub(super) commanded: bool,
+    last_turn: Instant,
+    pose_tolerance_deg: f64,
+}
+
+/// How often the steps are looked at.
+const TURN: Duration = Duration::from_millis(100);
+/// Settled: within this of the commanded rate, °/s.
+const SETTLED_DPS: f64 = 1.0;
+
+impl Bench {
+    /// Open the table, make sure it is one, check the plan against it: all before any motion.
+    pub(super) fn open(
+        flags: &TableFlags,
+        table: &std::path::Path,
+        plan: &Plan,
+        unit_port: &str,
+        say: &mut dyn FnMut(String),
+    ) -> Result<Bench, Failure> {
+        let port = table.display().to_string();
+        let same = |a: &str, b: &str| {
+            a == b
+                || std::fs::canonicalize(a)
+                    .ok()
+                    .zip(std::fs::canonicalize(b).ok())
+                    .is_some_and(|(x, y)| x == y)
+        };
+        if same(&port, unit_port) {
+            return Err(Failure::error(format!(
+                "--table {port} is the unit's --port: the table needs a port of its own"
+            )));
+        }
+        let options = Options {
+            port: port.clone(),
+            baud: flags.table_baud,
+            protocol: flags.table_protocol,
+            reply_bound: Duration::from_secs_f64(flags.table_reply_s),
+            max_rate_dps: flags.table_max_rate,
+            axis: flags.table_axis.clone(),
+        };
+        let (table, id) = crate::io::table::open(&options).map_err(|e| match e {
+            crate::io::table::OpenError::Port(p) => Failure::error(p.to_string()),
+            crate::io::table::OpenError::Table(t) => {
+                Failure::new(Exit::TableFailed, format!("{t}; nothing was moved"))
+            }
+        })?;
+        let caps = table.capabilities();
+        check(plan, &caps, flags.table_accel)
+            .map_err(|e| Failure::error(format!("table on {port}: {e}; nothing was moved")))?;
+        say(format!(
+            "table on {port}: {} ({}), up to {} °/s, {}",
+            id.protocol,
+            id.about,
+            caps.max_rate_dps,
+            if caps.measured_rate {
+                "its measured rate recorded as table_dps"
+            } else {
+                "no measured rate: table_dps is the commanded rate (marked table_commanded)"
+            }
+        ));
+        let worker = TableWorker::spawn(table, SETTLED_DPS)
+            .map_err(|e| Failure::error(format!("starting the table's thread: {e}")))?;
+        Ok(Bench {
+            worker,
+            steps: Sequencer::new(plan, flags.table_accel),
+            port,
+            commanded: !caps.measured_rate,
+            last_turn: Instant::now(),
+            pose_tolerance_deg: plan.detection.pose_tolerance_deg,
+        })
+    }
+
+    /// Stamp each sample of a batch just taken with the table's rate at its (host) time: the
+    /// last sample arrived about now, the others `1/rate` apart before it.
+    pub(super) fn stamp(&self, batch: &mut Batch, rate_hz: Option<f64>) {
+        let now = Instant::now();
+        let n = batch.samples.len();
+        let dt = rate_hz.filter(|r| *r > 0.0).map_or(0.0, |r| 1.0 / r);
+        batch.table_dps = (0..n)
+            .map(|i| {
+                let back = Duration::from_secs_f64(dt * (n - 1 - i) as f64);
+                now.checked_sub(back)
+                    .and_then(|t| self.worker.rate_at(t))
+                    .unwrap_or(f64::NAN)
+            })
+            .collect();
+    }
+
+    /// The unit's data stopped: the table is stopped at once.
+    pub(super) fn pause(&mut self, live: &mut Live) {
+        for a in self.steps.pause() {
+            self.act(a, live);
+        }
+    }
+
+    /// Whether every step is done and the table stopped.
+    pub(super) fn done(&self) -> bool {
+        self.steps.done()
+    }
+
+    fn act(&mut self, a: Action, live: &mut Live) -> Option<Failure> {
+        match a {
+            Action::Say(s) => live.say(s),
+            Action::Order(o) => self.worker.order(o),
+            Action::Fail(why) => return Some(Failure::new(Exit::TableFailed, why)),
+        }
+        None
+    }
+
+    /// One turn of the steps; `Some` when the run must end (the table failed or fell silent, a
+    /// step never settled).
+    pub(super) fn turn(&mut self, live: &mut Live) -> Option<Failure> {
+        if let Some(f) = self.worker.failure() {
+            let why = if f.is_silent() {
+                format!("{f}: the run is stopped, the table told to stop (STO)")
+            } else {
+                format!("{f}: the run is stopped and the table told to stop")
+            };
+            return Some(Failure::new(Exit::TableFailed, why));
+        }
+        if self.last_turn.elapsed() < TURN {
+            return None;
+        }
+        self.last_turn = Instant::now();
+        let state = self.worker.state();
+        let rate = crate::calib::core::samples::rate_from_time(
+            &live.samples[live.samples.len().saturating_sub(4000)..],
+        );
+        let (up, gyro) = rate.map_or((None, None), |r| {
+            observe(&live.samples, r, self.pose_tolerance_deg)
+        });
+        let plan_poses = live.tracker.planned();
+        let captured = &live.tracker.captured;
+        let poses_done = plan_poses
+            .iter()
+            .filter(|k| matches!(k, SegmentKind::Pose { .. }))
+            .all(|k| captured.iter().any(|c| c.kind == *k));
+        let is_captured = |k: SegmentKind| captured.iter().any(|c| c.kind == k);
+        let o = Observation {
+            now: Instant::now(),
+            poses_done,
+            up,
+            gyro_dps: gyro,
+            captured: &is_captured,
+            orders_done: state.done,
+            settled: state.settled,
+        };
+        let actions = self.steps.next(&o);
+        for a in actions {
+            if let Some(f) = self.act(a, live) {
+                return Some(f);
+            }
+        }
+        None
+    }
+
+    /// Stop the table and end its thread; say that it stands still (or that the stop could
+    /// not be confirmed).
+    pub(super) fn finish(self, live: &mut Live) {
+        let port = self.port.clone();
+        let st = self.worker.finish();
+        if st.failure.as_ref().is_some_and(|f| f.is_silent()) {
+            live.say(format!(
+                "table on {port}: STO sent, unconfirmed (the table is silent): make sure it stands still"
+            ));
+        } else if st.stopped {
+            live.say(format!("table on {port}: stopped"));
+        } else {
+            live.say(format!(
+                "table on {port}: the stop was not confirmed: make sure it stands still"
+            ));
+        }
+    }
+}
+
+/// The last second of the unit: which axis is up when it holds still (the mounting's gravity),
+/// and its gyro's mean over the last half second, °/s.
+fn observe(
+    samples: &[Sample],
+    rate_hz: f64,
+    tol_deg: f64,
+) -> (Option<SignedAxis>, Option<[f64; 3]>) {
+    let n = (rate_hz.max(1.0)) as usize;
+    if samples.len() < n.max(8) {
+        return (None, None);
+    }
+    let last = &samples[samples.len() - n..];
+    let half = &last[n / 2..];
+    let mean = |s: &[Sample], f: &dyn Fn(&Sample) -> [f64; 3]| {
+        let mut m = [0.0; 3];
+        for x in s {
+            let v = f(x);
+            (0..3).for_each(|i| m[i] += v[i] / s.len() as f64);
+        }
+        m
+    };
+    let g = mean(half, &|x| [x.gyro.x, x.gyro.y, x.gyro.z]).map(f64::to_degrees);
+    let a = mean(last, &|x| [x.accel.x, x.accel.y, x.accel.z]);
+    let norm = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+    let spread = last
+        .iter()
+        .map(|x| {
+            let d = [x.accel.x - a[0], x.accel.y - a[1], x.accel.z - a[2]];
+            (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
+        })
+        .fold(0.0, f64::max);
+    let turning = g.iter().map(|v| v * v).sum::<f64>().sqrt();
+    let still = norm > 1.0 && spread < 0.05 * norm && turning < 3.0;
+    let up = still
+        .then(|| SignedAxis::nearest(&nalgebra::Vector3::new(a[0], a[1], a[2])))
+        .flatten()
+        .filter(|(_, angle)| angle.to_degrees() <= tol_deg)
+        .map(|(axis, _)| axis);
+    (up, Some(g))
+}

@@ -1,0 +1,478 @@
+//! The order of a plan on the table: after the fixture's poses, each mounting in turn — the unit
+//! put on the table with that axis up (its gravity waited for), every planned rate commanded and
+//! held until the tracker captures it, the `[dynamic]` oscillations run as sines, then the table
+//! stopped and the technician asked to remount. [`Sequencer::next`] is pure: it is told what the
+//! unit and the table show and returns what to say and what to order, so the headless capture
+//! and the wizard run the same steps.
+
+use super::worker::Order;
+use super::{Capabilities, Travel};
+use crate::calib::core::axis::SignedAxis;
+use crate::calib::plan::segments::SegmentKind;
+use crate::calib::plan::Plan;
+use std::time::{Duration, Instant};
+
+/// One thing the table does at a mounting.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Step {
+    /// A planned rate step, °/s.
+    Rate(f64),
+    /// An oscillation of the `[dynamic]` section.
+    Sine {
+        /// Its frequency, Hz.
+        freq_hz: f64,
+        /// Its amplitude, °/s.
+        amplitude_dps: f64,
+        /// Whole cycles, covering the planned hold.
+        cycles: u32,
+    },
+}
+
+/// A mounting and what the table does at it, in order.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Stage {
+    /// The axis up along the spin axis.
+    pub mounting: SignedAxis,
+    /// The rate steps, then the oscillations.
+    pub steps: Vec<Step>,
+}
+
+/// The plan's mountings in order, each with its rate steps and then its oscillations (a
+/// `[dynamic]` mounting that is also a `[gyroscope]` one is the same stage).
+pub fn schedule(plan: &Plan) -> Vec<Stage> {
+    let mut stages: Vec<Stage> = Vec::new();
+    if let Some(g) = &plan.gyroscope {
+        for &m in &g.mountings {
+            stages.push(Stage {
+                mounting: m,
+                steps: g.rates_dps.iter().map(|&r| Step::Rate(r)).collect(),
+            });
+        }
+    }
+    if let Some(d) = &plan.dynamic {
+        for &m in &d.mountings {
+            let sines = d.frequencies_hz.iter().map(|&f| Step::Sine {
+                freq_hz: f,
+                amplitude_dps: d.amplitude_dps,
+                cycles: ((d.hold_s * f).ceil() as u32).max(1),
+            });
+            match stages.iter_mut().find(|s| s.mounting == m) {
+                Some(s) => s.steps.extend(sines),
+                None => stages.push(Stage {
+                    mounting: m,
+                    steps: sines.collect(),
+                }),
+            }
+        }
+    }
+    stages
+}
+
+/// Why the plan cannot run on the table: found before the first command.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum LimitError {
+    /// A planned rate beyond the table's fastest.
+    #[error("the plan's rate {rate_dps:+} °/s (mounting {mounting}) is beyond the table's fastest, {max_dps} °/s: lower gyroscope.rates_dps, or give the table's own limit with --table-max-rate")]
+    Rate {
+        /// The mounting.
+        mounting: SignedAxis,
+        /// The rate, °/s.
+        rate_dps: f64,
+        /// The table's fastest, °/s.
+        max_dps: f64,
+    },
+    /// An oscillation whose peak is beyond the table's fastest rate.
+    #[error("the plan's oscillation of ±{amplitude_dps} °/s is beyond the table's fastest, {max_dps} °/s: lower dynamic.amplitude_dps")]
+    Amplitude {
+        /// The amplitude, °/s.
+        amplitude_dps: f64,
+        /// The table's fastest, °/s.
+        max_dps: f64,
+    },
+    /// `--table-accel` beyond what the table takes, or not positive.
+    #[error(
+        "--table-accel {accel_dps2} °/s²: the table takes more than 0 and at most {max_dps2} °/s²"
+    )]
+    Accel {
+        /// Asked, °/s².
+        accel_dps2: f64,
+        /// The table's largest, °/s².
+        max_dps2: f64,
+    },
+    /// Oscillations planned on a table that runs no sinusoid.
+    #[error("the plan has a [dynamic] section, and this table runs no sinusoid (a G-code table): run the oscillations on an Aerosmith table, or drop the section")]
+    NoSine,
+    /// A rate held longer than a limited travel allows.
+    #[error("the plan's rate {rate_dps:+} °/s held {hold_s} s turns the table {turn_deg:.0}°, and its travel is ±{max_deg}°: shorten gyroscope.hold_s or lower the rate")]
+    Travel {
+        /// The rate, °/s.
+        rate_dps: f64,
+        /// The planned hold, s.
+        hold_s: f64,
+        /// The turn it needs, degrees.
+        turn_deg: f64,
+        /// The table's travel, degrees either way.
+        max_deg: f64,
+    },
+}
+
+/// Check every step of the plan against what the table can do, before it is asked anything.
+pub fn check(plan: &Plan, caps: &Capabilities, accel_dps2: f64) -> Result<(), LimitError> {
+    if !(accel_dps2 > 0.0 && accel_dps2 <= caps.max_accel_dps2) {
+        return Err(LimitError::Accel {
+            accel_dps2,
+            max_dps2: caps.max_accel_dps2,
+        });
+    }
+    let hold_s = plan.gyroscope.as_ref().map_or(0.0, |g| g.hold_s);
+    for stage in schedule(plan) {
+        for step in &stage.steps {
+            match *step {
+                Step::Rate(r) if r.abs() > caps.max_rate_dps => {
+                    return Err(LimitError::Rate {
+                        mounting: stage.mounting,
+                        rate_dps: r,
+                        max_dps: caps.max_rate_dps,
+                    })
+                }
+                Step::Rate(r) => {
+                    if let Travel::Limited { max_deg } = caps.travel {
+                        // The ramp up and down, and the hold itself (three times over, as a
+                        // hold may be captured late).
+                        let turn_deg = r.abs() * (3.0 * hold_s) + r * r / accel_dps2;
+                        if turn_deg > max_deg {
+                            return Err(LimitError::Travel {
+                                rate_dps: r,
+                                hold_s,
+                                turn_deg,
+                                max_deg,
+                            });
+                        }
+                    }
+                }
+                Step::Sine { .. } if !caps.sinusoid => return Err(LimitError::NoSine),
+                Step::Sine { amplitude_dps, .. } if amplitude_dps > caps.max_rate_dps => {
+                    return Err(LimitError::Amplitude {
+                        amplitude_dps,
+                        max_dps: caps.max_rate_dps,
+                    })
+                }
+                Step::Sine { .. } => {}
+            }
+        }
+    }
+    Ok(())
+}
+
+/// What the sequencer is told at each turn.
+#[derive(Clone, Copy)]
+pub struct Observation<'a> {
+    /// Now, on the host's clock.
+    pub now: Instant,
+    /// Every planned fixture pose is captured.
+    pub poses_done: bool,
+    /// The unit holds still with this axis up (within the plan's pose tolerance), if it does.
+    pub up: Option<SignedAxis>,
+    /// The gyro's mean over the last half second, body axes, °/s.
+    pub gyro_dps: Option<[f64; 3]>,
+    /// Whether the tracker has captured a kind.
+    pub captured: &'a dyn Fn(SegmentKind) -> bool,
+    /// Orders the table has carried out so far.
+    pub orders_done: u64,
+    /// The table said it is settled since its last order.
+    pub settled: bool,
+}
+
+/// What to do now.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Action {
+    /// Tell the technician.
+    Say(String),
+    /// Order the table.
+    Order(Order),
+    /// The run cannot go on: why.
+    Fail(String),
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Phase {
+    Poses,
+    Mount {
+        k: usize,
+        since: Option<Instant>,
+    },
+    Turning {
+        k: usize,
+        i: usize,
+        since: Instant,
+        settled: bool,
+    },
+    Stopping {
+        k: usize,
+    },
+    Done,
+}
+
+/// How long the unit must hold the mounting's gravity before the table turns.
+pub const MOUNT_HOLD: Duration = Duration::from_millis(1500);
+
+/// A plan's steps on the table, one turn at a time.
+#[derive(Clone, Debug)]
+pub struct Sequencer {
+    stages: Vec<Stage>,
+    phase: Phase,
+    accel_dps2: f64,
+    rate_tolerance: f64,
+    hold_s: f64,
+    sent: u64,
+    sines_done: Vec<(usize, usize)>,
+}
+
+impl Sequencer {
+    /// The steps of `plan` at `accel_dps2` (°/s²).
+    pub fn new(plan: &Plan, accel_dps2: f64) -> Sequencer {
+        Sequencer {
+            stages: schedule(plan),
+            phase: Phase::Poses,
+            accel_dps2,
+            rate_tolerance: plan.detection.rate_tolerance,
+            hold_s: plan.gyroscope.as_ref().map_or(0.0, |g| g.hold_s),
+            sent: 0,
+            sines_done: Vec::new(),
+        }
+    }
+
+    /// The stages, in order.
+    pub fn stages(&self) -> &[Stage] {
+        &self.stages
+    }
+
+    /// Every stage done and the table stopped.
+    pub fn done(&self) -> bool {
+        self.phase == Phase::Done
+    }
+
+    /// The mounting under way, if any.
+    pub fn mounting(&self) -> Option<SignedAxis> {
+        match self.phase {
+            Phase::Mount { k, .. } | Phase::Turning { k, .. } | Phase::Stopping { k } => {
+                Some(self.stages[k].mounting)
+            }
+            _ => None,
+        }
+    }
+
+    fn order(&mut self, o: Order) -> Action {
+        self.sent += 1;
+        Action::Order(o)
+    }
+
+    /// The unit's data stopped (its port lost): the table is stopped and the mounting waited
+    /// for again once the data comes back (what was captured stays).
+    pub fn pause(&mut self) -> Vec<Action> {
+        match self.phase {
+            Phase::Turning { k, .. } | Phase::Stopping { k } => {
+                self.phase = Phase::Mount { k, since: None };
+                vec![
+                    self.order(Order::Stop),
+                    Action::Say("the unit's data stopped: the table is stopped".into()),
+                ]
+            }
+            _ => Vec::new(),
+        }
+    }
+
+    /// The first step at stage `k` not done yet.
+    fn first_open(&self, k: usize, from: usize, o: &Observation) -> Option<usize> {
+        let m = self.stages[k].mounting;
+        (from..self.stages[k].steps.len()).find(|&i| match self.stages[k].steps[i] {
+            Step::Rate(r) => !(o.captured)(SegmentKind::Rate {
+                mounting: m,
+                rate_dps: r,
+            }),
+            Step::Sine { .. } => !self.sines_done.contains(&(k, i)),
+        })
+    }
+
+    fn start(&mut self, k: usize, i: usize, now: Instant) -> Vec<Action> {
+        let m = self.stages[k].mounting;
+        self.phase = Phase::Turning {
+            k,
+            i,
+            since: now,
+            settled: false,
+        };
+        match self.stages[k].steps[i] {
+            Step::Rate(r) => vec![
+                Action::Say(format!("mounting {m}: table to {r:+} °/s")),
+                self.order(Order::Rate {
+                    rate_dps: r,
+                    accel_dps2: self.accel_dps2,
+                }),
+            ],
+            Step::Sine {
+                freq_hz,
+                amplitude_dps,
+                cycles,
+            } => vec![
+                Action::Say(format!(
+                    "mounting {m}: oscillating ±{amplitude_dps} °/s at {freq_hz} Hz, {cycles} cycle(s)"
+                )),
+                self.order(Order::Sine {
+                    amplitude_dps,
+                    freq_hz,
+                    cycles,
+                }),
+            ],
+        }
+    }
+
+    /// Go on from stage `k` after step `i` (or from its first step when `i` is none).
+    fn after(&mut self, k: usize, from: usize, o: &Observation) -> Vec<Action> {
+        match self.first_open(k, from, o) {
+            Some(i) => self.start(k, i, o.now),
+            None => {
+                self.phase = Phase::Stopping { k };
+                vec![self.order(Order::Stop)]
+            }
+        }
+    }
+
+    /// One turn: what the unit and the table show now, and what to do about it.
+    pub fn next(&mut self, o: &Observation) -> Vec<Action> {
+        let table_settled = o.settled && o.orders_done >= self.sent;
+        match self.phase {
+            Phase::Poses if o.poses_done => match self.stages.first() {
+                None => {
+                    self.phase = Phase::Done;
+                    Vec::new()
+                }
+                Some(s) => {
+                    let m = s.mounting;
+                    self.phase = Phase::Mount { k: 0, since: None };
+                    vec![Action::Say(format!(
+                        "poses done: mount the unit on the table with {m} up along the spin axis; the table turns once it holds still there"
+                    ))]
+                }
+            },
+            Phase::Poses | Phase::Done => Vec::new(),
+            Phase::Mount { k, since } => {
+                let m = self.stages[k].mounting;
+                if o.up != Some(m) {
+                    self.phase = Phase::Mount { k, since: None };
+                    return Vec::new();
+                }
+                let since = since.unwrap_or(o.now);
+                if o.now.duration_since(since) < MOUNT_HOLD {
+                    self.phase = Phase::Mount {
+                        k,
+                        since: Some(since),
+                    };
+                    return Vec::new();
+                }
+                let mut out = vec![Action::Say(format!("mounting {m} held still"))];
+                out.extend(self.after(k, 0, o));
+                out
+            }
+            Phase::Turning {
+                k,
+                i,
+                since,
+                settled,
+            } => self.turning(o, (k, i, since, settled), table_settled),
+            Phase::Stopping { k } if table_settled => {
+                let next = k + 1;
+                if next >= self.stages.len() {
+                    self.phase = Phase::Done;
+                    return vec![Action::Say(
+                        "the table's steps are done; the table is stopped".into(),
+                    )];
+                }
+                let m = self.stages[next].mounting;
+                self.phase = Phase::Mount {
+                    k: next,
+                    since: None,
+                };
+                vec![Action::Say(format!(
+                    "the table stands still: remount the unit with {m} up along the spin axis"
+                ))]
+            }
+            Phase::Stopping { .. } => Vec::new(),
+        }
+    }
+
+    fn turning(
+        &mut self,
+        o: &Observation,
+        (k, i, since, settled): (usize, usize, Instant, bool),
+        table_settled: bool,
+    ) -> Vec<Action> {
+        let m = self.stages[k].mounting;
+        let waited = o.now.duration_since(since).as_secs_f64();
+        match self.stages[k].steps[i] {
+            Step::Rate(r) => {
+                let kind = SegmentKind::Rate {
+                    mounting: m,
+                    rate_dps: r,
+                };
+                if (o.captured)(kind) {
+                    return self.after(k, i + 1, o);
+                }
+                let gyro = o.gyro_dps.map(|g| {
+                    let v = g[m.index];
+                    if m.positive {
+                        v
+                    } else {
+                        -v
+                    }
+                });
+                let agrees =
+                    gyro.is_some_and(|g| (g - r).abs() <= self.rate_tolerance * r.abs() + 0.5);
+                if !settled && table_settled && agrees {
+                    self.phase = Phase::Turning {
+                        k,
+                        i,
+                        since,
+                        settled: true,
+                    };
+                    return vec![Action::Say(format!(
+                        "{}: the table is settled and the gyro agrees ({:+.2} °/s): holding",
+                        kind.label(),
+                        gyro.unwrap_or(f64::NAN)
+                    ))];
+                }
+                let limit = r.abs() / self.accel_dps2 + 3.0 * self.hold_s + 60.0;
+                if waited > limit {
+                    let seen = gyro.map_or("no still data".into(), |g| format!("{g:+.2} °/s"));
+                    let why = if settled {
+                        "was not captured"
+                    } else if table_settled {
+                        "the gyro does not agree with the table"
+                    } else {
+                        "the table did not settle"
+                    };
+                    return vec![Action::Fail(format!(
+                        "{}: {why} after {waited:.0} s (the gyro reads {seen} about {m}): check the mounting and the table",
+                        kind.label()
+                    ))];
+                }
+                Vec::new()
+            }
+            Step::Sine {
+                freq_hz, cycles, ..
+            } => {
+                let run_s = f64::from(cycles) / freq_hz + 1.0;
+                if waited >= run_s && table_settled {
+                    self.sines_done.push((k, i));
+                    return self.after(k, i + 1, o);
+                }
+                if waited > 3.0 * run_s + 60.0 {
+                    return vec![Action::Fail(format!(
+                        "mounting {m}: the oscillation at {freq_hz} Hz did not end after {waited:.0} s"
+                    ))];
+                }
+                Vec::new()
+            }
+        }
+    }
+}

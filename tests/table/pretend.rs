@@ -1,0 +1,177 @@
+//! A pretend rate table on a pseudo-terminal, written from Ideal Aerosmith's public ASCII
+//! command set (docs/table.md), not from memscal's driver: each command a line ending CR LF,
+//! answered by a response line and a prompt line. Its rate ramps in wall time at the `ACL`
+//! acceleration; every `JOG`/`STO` is passed on to the simulated unit as `RATE`, so the unit
+//! turns with it. Every command is logged with its time.
+
+use serialport::{SerialPort, TTYPort};
+use std::io::{Read, Write};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Duration, Instant};
+
+/// How the pretend table behaves.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Mode {
+    /// As the command set says.
+    Normal,
+    /// Answers until its first `JOG`, then never again (unplugged, crashed).
+    SilentAfterJog,
+    /// Answers `?` to every command.
+    Refuses,
+    /// Never answers.
+    Mute,
+    /// Answers every command with bytes that are no line.
+    Garbage,
+}
+
+/// What the table went through, shared with the test.
+#[derive(Debug, Default)]
+pub struct Log {
+    /// Every command line, with when it came.
+    pub commands: Vec<(Instant, String)>,
+    pub target: f64,
+    pub rate: f64,
+    pub accel: f64,
+    pub last: Option<Instant>,
+}
+
+impl Log {
+    fn step(&mut self) {
+        let now = Instant::now();
+        let dt = self.last.map_or(0.0, |t| (now - t).as_secs_f64());
+        self.last = Some(now);
+        let d = self.target - self.rate;
+        let max = self.accel.max(1.0) * dt;
+        self.rate += d.clamp(-max, max);
+    }
+
+    /// Standing still: no rate commanded and none left.
+    pub fn still(&mut self) -> bool {
+        self.step();
+        self.target == 0.0 && self.rate == 0.0
+    }
+
+    pub fn jogs(&self) -> Vec<f64> {
+        self.commands
+            .iter()
+            .filter_map(|(_, c)| c.strip_prefix("JOG").and_then(|r| r.parse().ok()))
+            .collect()
+    }
+}
+
+/// A pretend table: its terminal's path and what it logged.
+pub struct Pretend {
+    pub path: String,
+    pub log: Arc<Mutex<Log>>,
+    stop: Arc<AtomicBool>,
+    handle: Option<std::thread::JoinHandle<()>>,
+}
+
+impl Drop for Pretend {
+    fn drop(&mut self) {
+        self.stop.store(true, Ordering::SeqCst);
+        if let Some(h) = self.handle.take() {
+            let _ = h.join();
+        }
+    }
+}
+
+/// Start a pretend table; `unit` (the simulated unit's command terminal) is told each rate.
+pub fn start(mode: Mode, unit: Option<std::fs::File>) -> Pretend {
+    let (mut master, slave) = TTYPort::pair().unwrap();
+    master.set_timeout(Duration::from_millis(2)).unwrap();
+    let path = slave.name().unwrap();
+    let log = Arc::new(Mutex::new(Log {
+        accel: 100.0,
+        ..Log::default()
+    }));
+    let stop = Arc::new(AtomicBool::new(false));
+    let (l2, s2) = (log.clone(), stop.clone());
+    let handle = std::thread::spawn(move || {
+        let _slave = slave;
+        let mut unit = unit;
+        let mut buf = Vec::new();
+        let mut silent = false;
+        while !s2.load(Ordering::SeqCst) {
+            let mut b = [0u8; 256];
+            if let Ok(n) = master.read(&mut b) {
+                buf.extend_from_slice(&b[..n]);
+            }
+            while let Some(i) = buf.windows(2).position(|w| w == b"\r\n") {
+                let line = String::from_utf8_lossy(&buf[..i]).trim().to_string();
+                buf.drain(..i + 2);
+                let mut log = l2.lock().unwrap();
+                log.step();
+                log.commands.push((Instant::now(), line.clone()));
+                if silent || mode == Mode::Mute {
+                    continue;
+                }
+                let reply = match mode {
+                    Mode::Refuses => "?\r\n>\r\n".to_string(),
+                    Mode::Garbage => "\u{1}\u{7f}\u{2}xx\u{3}".repeat(40),
+                    _ => answer(&line, &mut log, unit.as_mut()),
+                };
+                drop(log);
+                if mode == Mode::SilentAfterJog && line.starts_with("JOG") {
+                    silent = true;
+                    continue;
+                }
+                let _ = master.write_all(reply.as_bytes());
+            }
+            std::thread::sleep(Duration::from_millis(1));
+        }
+    });
+    Pretend {
+        path,
+        log,
+        stop,
+        handle: Some(handle),
+    }
+}
+
+fn number(s: &str) -> Option<f64> {
+    s.trim().parse().ok()
+}
+
+/// The command set's answers: a response line, then the prompt.
+fn answer(line: &str, log: &mut Log, unit: Option<&mut std::fs::File>) -> String {
+    let verb: String = line
+        .chars()
+        .take_while(|c| c.is_ascii_alphabetic())
+        .collect();
+    let arg = number(&line[verb.len()..]);
+    let tell = |r: f64| {
+        if let Some(u) = unit {
+            let _ = u.write_all(format!("RATE {r}\n").as_bytes());
+        }
+    };
+    let response = match (verb.as_str(), arg) {
+        ("ACL", Some(a)) if a > 0.0 => {
+            log.accel = a;
+            "OK".to_string()
+        }
+        ("JOG", Some(r)) if r.abs() <= 1000.0 => {
+            log.target = r;
+            tell(r);
+            "OK".to_string()
+        }
+        ("STO", None) => {
+            log.target = 0.0;
+            tell(0.0);
+            "OK".to_string()
+        }
+        ("PVE", None) => format!("{:.4}", log.rate),
+        ("PPO", None) => "0.0000".to_string(),
+        ("MCO", Some(tol)) => {
+            if (log.rate - log.target).abs() <= tol {
+                "1".into()
+            } else {
+                "0".into()
+            }
+        }
+        ("STA", None) => format!("PRETEND TABLE RATE {:.3}", log.target),
+        _ => "?".to_string(),
+    };
+    format!("{response}\r\n>\r\n")
+}
