@@ -358,3 +358,66 @@ fn a_port_that_is_no_table_or_a_plan_beyond_the_table_is_refused_before_motion()
         );
     }
 }
+
+/// `simulate --pty --table`: the simulated table answers the Aerosmith set on its own terminal
+/// and turns the simulated unit, whose gyro then reads the table's rate.
+#[test]
+fn the_simulated_table_turns_the_simulated_unit() {
+    use memscal::io::reader::{Reader, ReaderConfig};
+    use memscal::io::table::{Options, Protocol};
+    let _one = BENCH.lock().unwrap_or_else(|p| p.into_inner());
+    let dir = tempfile::tempdir().unwrap();
+    let (link, tlink) = (dir.path().join("imu"), dir.path().join("table"));
+    let mut sim = Command::new(bin())
+        .args(["simulate", "--pty", "--plan", "quick", "--speed", "10"])
+        .args(["--link", link.to_str().unwrap()])
+        .args(["--table-link", tlink.to_str().unwrap()])
+        .stdout(Stdio::null())
+        .spawn()
+        .unwrap();
+    let deadline = Instant::now() + Duration::from_secs(5);
+    while !(link.exists() && tlink.exists()) && Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let options = Options {
+        port: tlink.to_str().unwrap().into(),
+        baud: 9600,
+        protocol: Protocol::Aerosmith,
+        reply_bound: Duration::from_secs(2),
+        max_rate_dps: None,
+        axis: "A".into(),
+    };
+    let (mut table, id) = memscal::io::table::open(&options).unwrap();
+    assert!(id.about.contains("SIMULATED RATE TABLE"), "{id:?}");
+    let p = memscal::io::protocol::Protocol::from_name("text").unwrap();
+    let reader = Reader::spawn(ReaderConfig::new(link.to_str().unwrap(), 115_200, p)).unwrap();
+    table.set_rate(120.0, 500.0).unwrap();
+    let end = Instant::now() + Duration::from_secs(5);
+    while !table.settled(1.0).unwrap() && Instant::now() < end {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert_eq!(table.read().unwrap().rate_dps, 120.0);
+    std::thread::sleep(Duration::from_millis(300));
+    while reader.batches.try_recv().is_ok() {}
+    std::thread::sleep(Duration::from_millis(300));
+    let mut gz = Vec::new();
+    while let Ok(b) = reader.batches.try_recv() {
+        gz.extend(b.samples.iter().map(|s| s.gyro.z.to_degrees()));
+    }
+    let mean = gz.iter().sum::<f64>() / gz.len().max(1) as f64;
+    // The unit lies +z up: its gyro z reads the table's 120 °/s, give or take its scale error.
+    assert!(
+        gz.len() > 50 && (mean - 120.0).abs() < 6.0,
+        "{} samples, {mean}",
+        gz.len()
+    );
+    table.stop().unwrap();
+    let end = Instant::now() + Duration::from_secs(5);
+    while !table.settled(0.01).unwrap() && Instant::now() < end {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert_eq!(table.read().unwrap().rate_dps, 0.0);
+    reader.stop();
+    let _ = sim.kill();
+    let _ = sim.wait();
+}
