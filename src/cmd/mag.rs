@@ -97,12 +97,7 @@ pub fn report_text(f: &MagFit) -> String {
     } else {
         crate::io::magblock::MagScale::UnitDeterminant
     };
-    let _ = writeln!(
-        s,
-        "  field      {:.3} µT ({})",
-        f.field_ut,
-        scale.note()
-    );
+    let _ = writeln!(s, "  field      {:.3} µT ({})", f.field_ut, scale.note());
     if let (Some(i), Some(is)) = (f.inclination_deg, f.inclination_std) {
         let _ = writeln!(
             s,

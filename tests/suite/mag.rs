@@ -2,13 +2,13 @@
 //! the command line (`simulate --plan free --mag`, `fit --plan free --segments auto`), a
 //! mag-only recording with `--plan mag`, and the 1σ of every parameter tested for coverage.
 
+use memscal::calib::core::samples::Sample;
 use memscal::calib::estimate::quality::Limits;
 use memscal::calib::free::sim::{simulate_free, FreeSim};
 use memscal::calib::free::still::still_windows;
 use memscal::calib::free::{self, FreeReport};
 use memscal::calib::mag::{self, MagFit, MagSettings};
 use memscal::calib::plan::Detection;
-use memscal::calib::core::samples::Sample;
 use memscal::calib::sim::mag::{clip_readings, MagSim};
 use memscal::calib::sim::Truth;
 use nalgebra::Matrix3;
@@ -62,7 +62,14 @@ fn session(seed: u64, rate_hz: f64) -> (MagSim, Truth, FreeReport, MagFit) {
 #[test]
 fn a_clipped_magnetometer_is_refused_or_right_within_three_sigma() {
     let (mut refused, mut fitted) = (0, 0);
-    for (seed, full_scale) in [(41u64, 30.0), (42, 30.0), (43, 30.0), (44, 55.0), (45, 55.0), (46, 55.0)] {
+    for (seed, full_scale) in [
+        (41u64, 30.0),
+        (42, 30.0),
+        (43, 30.0),
+        (44, 55.0),
+        (45, 55.0),
+        (46, 55.0),
+    ] {
         let (m, _, mut samples, r) = hand_session(seed, 50.0, |_, _| ());
         let n = clip_readings(&mut samples, full_scale);
         assert!(n > samples.len() / 20, "seed {seed}: only {n} clipped");
@@ -90,7 +97,10 @@ fn a_clipped_magnetometer_is_refused_or_right_within_three_sigma() {
         }
     }
     println!("clipped: {refused} refused, {fitted} fitted");
-    assert!(fitted > 0, "every clipped session refused: the fitting branch is not tested");
+    assert!(
+        fitted > 0,
+        "every clipped session refused: the fitting branch is not tested"
+    );
 }
 
 /// The truth of `W` in the fit's accelerometer frame (`T_a = Q R`: the fit's frame is `Qᵀ` of
@@ -366,11 +376,11 @@ fn true_heading_rms(
     (errs.iter().map(|x| (x - m).powi(2)).sum::<f64>() / errs.len() as f64).sqrt()
 }
 
+/// A correction of a raw reading.
+type Correction<'a> = dyn Fn(&nalgebra::Vector3<f64>) -> nalgebra::Vector3<f64> + 'a;
+
 /// A fit's correction into the body: its accelerometer frame is the truth's turned by `Qᵀ`.
-fn body_of(
-    f: &MagFit,
-    q: nalgebra::Matrix3<f64>,
-) -> Box<dyn Fn(&nalgebra::Vector3<f64>) -> nalgebra::Vector3<f64> + '_> {
+fn body_of(f: &MagFit, q: nalgebra::Matrix3<f64>) -> Box<Correction<'_>> {
     match f.frame {
         mag::MagFrame::Accelerometer => Box::new(move |x| q * f.apply(x)),
         mag::MagFrame::Magnetometer => Box::new(move |x| f.apply(x)),
@@ -398,7 +408,7 @@ fn a_magnetometer_calibration_never_makes_the_heading_worse() {
     use memscal::calib::sim::mag::Magnet;
     use nalgebra::{Matrix3, Vector3};
     type Shape = fn(&mut FreeSim, &mut MagSim);
-    let kinds: [(&str, Shape); 5] = [
+    let kinds: [(&str, Shape); 6] = [
         ("gaps (12 faces)", |f, _| f.poses = 12),
         ("fast moves", |f, _| {
             f.poses = 14;
@@ -423,7 +433,22 @@ fn a_magnetometer_calibration_never_makes_the_heading_worse() {
             }
         }),
         ("judged", |_, _| ()),
+        ("factory calibrated in place, a magnet near", |f, m| {
+            f.poses = 12;
+            m.hard_iron = Vector3::new(0.2, -0.1, 0.1);
+            m.distortion = Matrix3::identity();
+            for k in 0..12 {
+                let t = 20.0 + 6.0 * k as f64;
+                let s = if k % 2 == 0 { 1.0 } else { -1.0 };
+                m.magnets.push(Magnet {
+                    start_s: t,
+                    duration_s: 9.0,
+                    peak_ut: Vector3::new(4.0 * s, -3.0, 2.5 * s),
+                });
+            }
+        }),
     ];
+    let mut declined = 0;
     for (name, shape) in kinds {
         for seed in [61u64, 62] {
             let (_, truth, samples, r) = hand_session(seed, 50.0, shape);
@@ -454,7 +479,10 @@ fn a_magnetometer_calibration_never_makes_the_heading_worse() {
                         h.map(|h| h.raw_deg),
                         f.motioncal.gaps_pct
                     );
-                    assert!(got <= raw, "{name} seed {seed}: {got}° worse than raw {raw}°");
+                    assert!(
+                        got <= raw,
+                        "{name} seed {seed}: {got}° worse than raw {raw}°"
+                    );
                     if let Ok(p) = plain {
                         assert!(
                             got <= 1.1 * p + 0.05,
@@ -468,8 +496,12 @@ fn a_magnetometer_calibration_never_makes_the_heading_worse() {
                         matches!(e, mag::MagError::WorseThanRaw { .. }),
                         "{name} seed {seed}: {e}"
                     );
+                    declined += 1;
                 }
             }
         }
     }
+    // A factory-calibrated chip with a magnet near: the ellipsoid alone is worse than the raw
+    // readings (8.8° against 6.6° on seed 61), and the check declines.
+    assert!(declined >= 1, "no session declined");
 }

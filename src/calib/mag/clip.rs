@@ -45,9 +45,10 @@ impl ClipLevel {
 }
 
 fn span(raw: &[Vector3<f64>], axis: usize) -> (f64, f64) {
-    raw.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| {
-        (l.min(x[axis]), h.max(x[axis]))
-    })
+    raw.iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| {
+            (l.min(x[axis]), h.max(x[axis]))
+        })
 }
 
 /// The full-scale levels of `raw` (readings in time order): flat tops of the cloud.
@@ -78,9 +79,11 @@ pub fn levels(raw: &[Vector3<f64>]) -> Vec<ClipLevel> {
             }
             // A flat top: the other axes move over a good part of their own span.
             let spread = (0..3).filter(|&o| o != axis).any(|o| {
-                let (l, h) = at.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| {
-                    (l.min(x[o]), h.max(x[o]))
-                });
+                let (l, h) = at
+                    .iter()
+                    .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| {
+                        (l.min(x[o]), h.max(x[o]))
+                    });
                 h - l >= MIN_SPREAD * (spans[o].1 - spans[o].0)
             });
             if spread {
@@ -119,8 +122,9 @@ mod tests {
         (0..n)
             .map(|_| {
                 let v = Vector3::from_fn(|_, _| rng.sample::<f64, _>(rand_distr::StandardNormal));
-                let noise =
-                    Vector3::from_fn(|_, _| 0.15 * rng.sample::<f64, _>(rand_distr::StandardNormal));
+                let noise = Vector3::from_fn(|_, _| {
+                    0.15 * rng.sample::<f64, _>(rand_distr::StandardNormal)
+                });
                 centre + v.normalize() * r + noise
             })
             .collect()
@@ -134,15 +138,35 @@ mod tests {
         let mut held = whole.clone();
         held.extend(std::iter::repeat_n(Vector3::new(58.5, -5.0, 2.0), 300));
         assert!(levels(&held).is_empty(), "{:?}", levels(&held));
-        let clipped: Vec<Vector3<f64>> = whole.iter().map(|x| x.map(|v| v.clamp(-30.0, 30.0))).collect();
+        let clipped: Vec<Vector3<f64>> = whole
+            .iter()
+            .map(|x| x.map(|v| v.clamp(-30.0, 30.0)))
+            .collect();
         let found = levels(&clipped);
         let names: Vec<(usize, bool)> = found.iter().map(|c| (c.axis, c.high)).collect();
         // x spans −38…58, y −53…43, z −46…50: every axis passes ±30 on both sides.
-        for want in [(0, true), (0, false), (1, true), (1, false), (2, true), (2, false)] {
+        for want in [
+            (0, true),
+            (0, false),
+            (1, true),
+            (1, false),
+            (2, true),
+            (2, false),
+        ] {
             assert!(names.contains(&want), "{want:?} not in {found:?}");
         }
         let m = mask(&clipped, &found);
-        let truth = whole.iter().filter(|x| x.amax() >= 30.0).count();
-        assert_eq!(m.iter().filter(|&&v| v).count(), truth);
+        // Every clamped sample is at a level; besides them only those within the band of one.
+        let truth: Vec<bool> = whole.iter().map(|x| x.amax() >= 30.0).collect();
+        assert!(truth.iter().zip(&m).all(|(t, got)| !t || *got));
+        let extra = truth
+            .iter()
+            .zip(&m)
+            .filter(|(t, got)| !**t && **got)
+            .count();
+        assert!(
+            extra < whole.len() / 100,
+            "{extra} samples off the levels marked"
+        );
     }
 }

@@ -19,8 +19,9 @@ use crate::calib::core::model::TriadCalibration;
 use crate::calib::core::samples::{Mag, Sample};
 use nalgebra::UnitQuaternion;
 
-/// The parts the moves are held out in, one after another.
-pub const FOLDS: usize = 4;
+/// The parts the moves are held out in, one after another: enough that what is left of a
+/// session of a dozen faces keeps the windows its alignment needs ([`MIN_DIP_WINDOWS`]).
+pub const FOLDS: usize = 8;
 /// The fewest moves between still windows the check needs.
 pub const MIN_TURNS: usize = 8;
 /// A move longer than this, s, is not integrated (the gyroscope's drift).
@@ -104,7 +105,8 @@ fn window_means(samples: &[Sample], windows: &[MagWindow]) -> Vec<Option<Vector3
     windows
         .iter()
         .map(|w| {
-            let xs: Vec<Vector3<f64>> = samples[w.start.min(samples.len())..w.end.min(samples.len())]
+            let xs: Vec<Vector3<f64>> = samples
+                [w.start.min(samples.len())..w.end.min(samples.len())]
                 .iter()
                 .filter_map(|s| s.mag.get())
                 .collect();
@@ -170,7 +172,10 @@ fn held_out(
     let per = turns.len().div_ceil(FOLDS);
     for part in turns.chunks(per.max(1)) {
         let (first, last) = (part[0], part[part.len() - 1]);
-        let range = (windows[first.from].start, windows[last.to].end.min(samples.len()));
+        let range = (
+            windows[first.from].start,
+            windows[last.to].end.min(samples.len()),
+        );
         let (train, train_windows) = without(samples, windows, range);
         for (k, &shape) in SHAPES.iter().enumerate() {
             let Some(errs) = scores[k].as_mut() else {
@@ -234,7 +239,7 @@ pub fn fit_checked(
         shape: kept.shape,
         scores: scores.clone(),
     };
-    if !(check.held_out_deg < check.raw_deg) {
+    if check.held_out_deg.partial_cmp(&check.raw_deg) != Some(std::cmp::Ordering::Less) {
         return Err(MagError::WorseThanRaw {
             held_out_deg: check.held_out_deg,
             raw_deg: check.raw_deg,

@@ -22,14 +22,7 @@ pub const SYM_CELLS: [(usize, usize); 6] = [(0, 0), (0, 1), (0, 2), (1, 1), (1, 
 
 /// What `W` may be: the fewer numbers, the less a thin cloud has to determine.
 #[derive(
-    Clone,
-    Copy,
-    Debug,
-    PartialEq,
-    Eq,
-    serde::Serialize,
-    serde::Deserialize,
-    schemars::JsonSchema,
+    Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize, schemars::JsonSchema,
 )]
 #[serde(rename_all = "snake_case")]
 pub enum Shape {
@@ -45,7 +38,7 @@ pub enum Shape {
 
 impl Shape {
     /// How many numbers `W` has.
-    pub fn len(self) -> usize {
+    pub fn params(self) -> usize {
         match self {
             Shape::Scalar => 1,
             Shape::Diagonal => 3,
@@ -94,7 +87,7 @@ pub struct Problem<'a> {
 
 /// How many numbers `W` has.
 pub fn w_len(shape: Shape) -> usize {
-    shape.len()
+    shape.params()
 }
 
 /// The parameter vector of `W`, `b` and (with windows) `s`: `W`'s numbers as `shape` has them
@@ -297,7 +290,12 @@ mod tests {
             up: Vector3::new(0.3, 0.4, 0.866).normalize(),
             sigma: 1e-3,
         }];
-        for shape in [Shape::Scalar, Shape::Diagonal, Shape::Symmetric, Shape::General] {
+        for shape in [
+            Shape::Scalar,
+            Shape::Diagonal,
+            Shape::Symmetric,
+            Shape::General,
+        ] {
             let general = shape == Shape::General;
             let w = Matrix3::new(1.05, 0.02, 0.01, 0.03, 0.97, -0.02, 0.0, 0.01, 1.01);
             let w = if general {

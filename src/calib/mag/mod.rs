@@ -182,7 +182,9 @@ pub enum ClipWhy {
     #[error("the rest does not fit ({0})")]
     NoFit(Box<MagError>),
     /// The rest leaves the hard iron loose.
-    #[error("the rest leaves the hard iron's {axis} loose (1σ {std_ut:.2} µT, over {limit_ut:.2} µT)")]
+    #[error(
+        "the rest leaves the hard iron's {axis} loose (1σ {std_ut:.2} µT, over {limit_ut:.2} µT)"
+    )]
     Undetermined {
         /// The axis.
         axis: char,

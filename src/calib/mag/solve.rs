@@ -439,7 +439,7 @@ fn clip_check(fit: &MagFit) -> Option<ClipWhy> {
     }
     let limit = CLIPPED_IRON_STD_MAX * fit.field_ut;
     (0..3)
-        .find(|&k| !(fit.hard_iron_std[k] <= limit))
+        .find(|&k| fit.hard_iron_std[k].is_nan() || fit.hard_iron_std[k] > limit)
         .map(|k| ClipWhy::Undetermined {
             axis: ['x', 'y', 'z'][k],
             std_ut: fit.hard_iron_std[k],
@@ -599,7 +599,11 @@ impl Finish<'_> {
 fn ln_det_grad(w: &Matrix3<f64>, n: usize, shape: Shape) -> DVector<f64> {
     let mut g = DVector::zeros(n);
     if let Some(inv) = w.try_inverse() {
-        lm::w_grad(&inv.transpose(), shape, &mut g.as_mut_slice()[..shape.len()]);
+        lm::w_grad(
+            &inv.transpose(),
+            shape,
+            &mut g.as_mut_slice()[..shape.params()],
+        );
     }
     g
 }

@@ -126,7 +126,10 @@ impl MagSim {
 /// Clip every magnetometer reading of `samples` to the chip's full scale `±full_scale_ut` per
 /// axis (a field or a hard iron stronger than the range reads its end); returns how many
 /// samples had an axis clipped.
-pub fn clip_readings(samples: &mut [crate::calib::core::samples::Sample], full_scale_ut: f64) -> usize {
+pub fn clip_readings(
+    samples: &mut [crate::calib::core::samples::Sample],
+    full_scale_ut: f64,
+) -> usize {
     use crate::calib::core::samples::Mag;
     let mut clipped = 0;
     for s in samples.iter_mut() {

@@ -74,7 +74,12 @@ pub fn changes(before: &CalibrationFile, after: &CalibrationFile) -> Option<Vec<
     if let (false, false, Some(sa), Some(sb)) =
         (a.field_given, b.field_given, a.std.field_ut, b.std.field_ut)
     {
-        out.push(change("field".into(), (a.field_ut, sa), (b.field_ut, sb), "µT"));
+        out.push(change(
+            "field".into(),
+            (a.field_ut, sa),
+            (b.field_ut, sb),
+            "µT",
+        ));
     }
     Some(out)
 }

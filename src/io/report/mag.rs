@@ -71,7 +71,10 @@ pub fn section(h: &mut String, b: &MagBlock) {
         "<tr><th>b</th><td class=\"num\">{} µT</td></tr>",
         iron.join(" &nbsp; ")
     );
-    let sd = b.std.field_ut.map_or(String::new(), |s| format!(" ± {s:.3}"));
+    let sd = b
+        .std
+        .field_ut
+        .map_or(String::new(), |s| format!(" ± {s:.3}"));
     let _ = write!(
         h,
         "<tr><th>field</th><td class=\"num\">{:.3}{sd} µT ({})</td></tr>",
