@@ -212,7 +212,9 @@ pub fn fit_mag(samples: &[Sample], report: &FreeReport, plan: &Plan) -> Option<M
         return None;
     }
     let windows = mag::windows::from_still(&report.windows, &report.accel.cal);
-    let fit = mag::fit(samples, &windows, &settings(plan));
+    // Checked on heading as `memscal fit --plan free` is: declined when it turns the field
+    // worse than the raw readings (docs/estimators.md).
+    let fit = mag::fit_checked(samples, &windows, &settings(plan), &report.gyro.cal);
     let cloud = evenly(samples, CLOUD_POINTS);
     let raw: Vec<Vector3<f64>> = cloud.iter().filter_map(|s| s.mag.get()).collect();
     let (corrected, residual) = match &fit {
