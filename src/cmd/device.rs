@@ -6,9 +6,9 @@
 //! The procedure is `io::device::session`'s (the wizard calls the same); this is its command
 //! line face. docs/device.md.
 
+use super::device_guard as guard;
 use super::history::Recording;
 use super::paths::Paths;
-use super::device_guard as guard;
 use super::{Exit, Failure};
 use crate::calib::core::model::Triad;
 use crate::calib::device::{map_parts, Mapping, Pair, Poses, Source};
@@ -240,8 +240,8 @@ pub fn write(args: &WriteArgs, out: &mut dyn Write) -> Result<(), Failure> {
     if !refused.is_empty() {
         return Err(Failure::refused(refused.join("\n")));
     }
-    let before = engine::read_backup(dev.as_mut(), &plan, &mut |_| {})
-        .map_err(|e| device_failure(&e))?;
+    let before =
+        engine::read_backup(dev.as_mut(), &plan, &mut |_| {}).map_err(|e| device_failure(&e))?;
     if args.dry_run {
         say_values(&plan, Some(&before), out);
         let _ = writeln!(out, "--dry-run: nothing written");
@@ -251,7 +251,8 @@ pub fn write(args: &WriteArgs, out: &mut dyn Write) -> Result<(), Failure> {
     let mut store = ready.history;
     let ids = guard::ids_json(&before);
     let serial = &file.metadata.unit_serial;
-    guard::check_composed_once(store.as_mut(), args, serial, &sha, &ids, out)?;
+    let how = (args.on_top, args.unit.firmware, args.unit.imu);
+    guard::check_composed_once(store.as_mut(), how, serial, &sha, &ids, out)?;
     if !args.on_top && guard::holds_already(dev.as_ref(), &plan, &before) {
         say_values(&plan, Some(&before), out);
         let _ = writeln!(
@@ -266,7 +267,15 @@ pub fn write(args: &WriteArgs, out: &mut dyn Write) -> Result<(), Failure> {
         backup_path: &backup_path,
         forced: unit.forced.as_deref(),
     };
-    write_and_record(dev.as_mut(), args, &plan, before, &done, store.as_mut(), out)
+    write_and_record(
+        dev.as_mut(),
+        args,
+        &plan,
+        before,
+        &done,
+        store.as_mut(),
+        out,
+    )
 }
 
 /// The calibration file read and mapped onto the firmware, the mapping said: the file, what
@@ -344,14 +353,17 @@ fn write_and_record(
                 if let Ok(b) = serde_json::from_str::<Backup>(&text) {
                     let o = outcome(&format!("failed: {}", f.cause));
                     let e = entry(d.serial, &b, &f.rows, &o, d.sha, d.backup_path);
-                    let _ = record(store.as_deref_mut(), &e, out);
+                    let _ = record(store, &e, out);
                 }
             }
             let mut failure = session_failure(SessionError::Write(f));
             failure.message += &format!(
                 "\nthe values found before are in the backup {}; to put them back: {}",
                 d.backup_path.display(),
-                guard::restore_command(args, d.backup_path)
+                guard::restore_command(
+                    (args.unit.firmware, args.unit.port.as_deref(), args.unit.imu),
+                    d.backup_path
+                )
             );
             Err(failure)
         }

@@ -4,10 +4,10 @@
 //! the file did not calibrate is left alone, and that a restore is a write like any other
 //! (`io::device::restore`). docs/device.md, section 3.
 
-use super::device::WriteArgs;
 use super::{Exit, Failure};
 use crate::io::device::engine::{self, Backup, WritePlan};
 use crate::io::device::restore::{part_of, Part};
+use crate::io::device::Firmware;
 use crate::io::device::ParamDevice;
 use crate::io::history::Store;
 use std::io::Write;
@@ -81,13 +81,13 @@ pub fn check_unit(
 /// twice. Without a history it cannot be known, and is said.
 pub fn check_composed_once(
     store: Option<&mut Store>,
-    args: &WriteArgs,
+    (on_top, firmware, imu): (bool, Firmware, u8),
     serial: &str,
     sha: &str,
     ids_json: &str,
     out: &mut dyn Write,
 ) -> Result<(), Failure> {
-    if !args.on_top {
+    if !on_top {
         return Ok(());
     }
     let Some(store) = store else {
@@ -100,13 +100,13 @@ pub fn check_composed_once(
     let rows = store
         .device_writes(serial)
         .map_err(super::history::history_failure)?;
-    let fw = args.unit.firmware.name();
+    let fw = firmware.name();
     let earlier = rows.iter().find(|r| {
         let e = &r.entry;
         e.calibration_sha256 == sha
             && e.outcome.starts_with("written")
             && e.firmware == fw
-            && e.instance == args.unit.imu as i64
+            && e.instance == imu as i64
             && e.ids_json == ids_json
     });
     match earlier {
@@ -158,24 +158,30 @@ pub fn holds_already(dev: &dyn ParamDevice, plan: &WritePlan, before: &Backup) -
 }
 
 /// The exact command that puts `backup` back, for a message after a failed write.
-pub fn restore_command(args: &WriteArgs, backup: &std::path::Path) -> String {
+pub fn restore_command(
+    (firmware, port, imu): (Firmware, Option<&str>, u8),
+    backup: &std::path::Path,
+) -> String {
     let mut c = format!(
         "memscal device write --restore '{}' --firmware {}",
         backup.display(),
-        args.unit.firmware.name()
+        firmware.name()
     );
-    if let Some(p) = &args.unit.port {
+    if let Some(p) = port {
         c += &format!(" --port '{p}'");
     }
-    if args.unit.imu != 0 {
-        c += &format!(" --imu {}", args.unit.imu);
+    if imu != 0 {
+        c += &format!(" --imu {imu}");
     }
     c
 }
 
 /// A backup refused before the unit is asked anything: exit 2 when only values are out of
 /// range, else exit 1 (not a backup a write makes).
-pub fn backup_refused(path: &std::path::Path, e: crate::io::device::restore::BackupRefused) -> Failure {
+pub fn backup_refused(
+    path: &std::path::Path,
+    e: crate::io::device::restore::BackupRefused,
+) -> Failure {
     let code = if e.only_ranges {
         Exit::Refused
     } else {

@@ -188,7 +188,11 @@ pub fn run(args: &VerifyArgs, out: &mut dyn Write) -> Result<Verification, Failu
         let _ = writeln!(out, "  {c}");
     }
     let in_sample = recording_sha.is_some()
-        && recording_sha.as_ref() == cal.memscal.as_ref().and_then(|f| f.metadata.recording_sha256.as_ref());
+        && recording_sha.as_ref()
+            == cal
+                .memscal
+                .as_ref()
+                .and_then(|f| f.metadata.recording_sha256.as_ref());
     if in_sample {
         let _ = writeln!(
             out,

@@ -25,16 +25,28 @@ fn a_verification_of_the_calibrations_own_recording_is_in_sample() {
     let dir = tempfile::tempdir().unwrap();
     let (rec, cal, db) = session(&dir);
     let v = p(&dir, "v.json");
-    let o = memscal(&["verify", &cal, &rec, "--plan", "quick", "--out", &v, "--db", &db]);
+    let o = memscal(&[
+        "verify", &cal, &rec, "--plan", "quick", "--out", &v, "--db", &db,
+    ]);
     assert!(o.status.success(), "{}", text(&o));
-    assert!(text(&o).contains("the verification is in-sample"), "{}", text(&o));
+    assert!(
+        text(&o).contains("the verification is in-sample"),
+        "{}",
+        text(&o)
+    );
     let j = json(&v);
-    assert_eq!(j["recording_sha256"], json(&cal)["metadata"]["recording_sha256"]);
+    assert_eq!(
+        j["recording_sha256"],
+        json(&cal)["metadata"]["recording_sha256"]
+    );
     let html = p(&dir, "c.html");
     let o = memscal(&["report", &cal, "--verify", &v, "--out", &html]);
     let t = text(&o);
     assert!(o.status.success(), "{t}");
-    assert!(t.contains("c.html: the certificate of") && t.contains("in-sample"), "{t}");
+    assert!(
+        t.contains("c.html: the certificate of") && t.contains("in-sample"),
+        "{t}"
+    );
     let page = std::fs::read_to_string(&html).unwrap();
     assert!(!page.contains("fresh capture"), "called fresh: {page}");
     assert!(page.contains("in-sample"), "{page}");
@@ -43,8 +55,24 @@ fn a_verification_of_the_calibrations_own_recording_is_in_sample() {
     let o = memscal(&["simulate", "--rate-hz", "50", "--seed", "2", "--out", &rec2]);
     assert!(o.status.success(), "{}", text(&o));
     let v2 = p(&dir, "v2.json");
-    let _ = memscal(&["verify", &cal, &rec2, "--plan", "quick", "--out", &v2, "--no-history"]);
-    let o = memscal(&["report", &cal, "--verify", &v2, "--out", &p(&dir, "c2.html")]);
+    let _ = memscal(&[
+        "verify",
+        &cal,
+        &rec2,
+        "--plan",
+        "quick",
+        "--out",
+        &v2,
+        "--no-history",
+    ]);
+    let o = memscal(&[
+        "report",
+        &cal,
+        "--verify",
+        &v2,
+        "--out",
+        &p(&dir, "c2.html"),
+    ]);
     assert!(o.status.success(), "{}", text(&o));
     let page = std::fs::read_to_string(p(&dir, "c2.html")).unwrap();
     assert!(page.contains("fresh capture"), "{page}");
@@ -55,19 +83,27 @@ fn an_edited_verification_is_not_believed() {
     let dir = tempfile::tempdir().unwrap();
     let (rec, cal, db) = session(&dir);
     let v = p(&dir, "v.json");
-    let o = memscal(&["verify", &cal, &rec, "--plan", "quick", "--out", &v, "--db", &db]);
+    let o = memscal(&[
+        "verify", &cal, &rec, "--plan", "quick", "--out", &v, "--db", &db,
+    ]);
     assert!(o.status.success(), "{}", text(&o));
     let html = p(&dir, "c.html");
     // As verify wrote it: believed, and said so.
     let o = memscal(&["report", &cal, "--verify", &v, "--db", &db, "--out", &html]);
     assert!(o.status.success(), "{}", text(&o));
     let page = std::fs::read_to_string(&html).unwrap();
-    assert!(page.contains("as memscal verify recorded it in the history"), "{page}");
+    assert!(
+        page.contains("as memscal verify recorded it in the history"),
+        "{page}"
+    );
     // Without the history: as the file states.
     let o = memscal(&["report", &cal, "--verify", &v, "--out", &html]);
     assert!(o.status.success(), "{}", text(&o));
     let page = std::fs::read_to_string(&html).unwrap();
-    assert!(page.contains("checks as the file states, not recomputed"), "{page}");
+    assert!(
+        page.contains("checks as the file states, not recomputed"),
+        "{page}"
+    );
     // A check's value and limit edited, its pass flag kept consistent.
     let mut j = json(&v);
     let k = j["checks"]
@@ -80,14 +116,25 @@ fn an_edited_verification_is_not_believed() {
     j["checks"][k]["limit"] = serde_json::json!(10.0);
     let edited = p(&dir, "edited.json");
     std::fs::write(&edited, serde_json::to_string_pretty(&j).unwrap()).unwrap();
-    let o = memscal(&["report", &cal, "--verify", &edited, "--db", &db, "--out", &html]);
+    let o = memscal(&[
+        "report", &cal, "--verify", &edited, "--db", &db, "--out", &html,
+    ]);
     let t = text(&o);
     assert_eq!(o.status.code(), Some(1), "{t}");
     assert!(t.contains("is not a verification the history"), "{t}");
     // With a tolerance file, the limit is recomputed from it: the edited check fails.
     let tol = p(&dir, "tol.toml");
     std::fs::write(&tol, "").unwrap();
-    let o = memscal(&["report", &cal, "--verify", &edited, "--tolerance", &tol, "--out", &html]);
+    let o = memscal(&[
+        "report",
+        &cal,
+        "--verify",
+        &edited,
+        "--tolerance",
+        &tol,
+        "--out",
+        &html,
+    ]);
     assert!(o.status.success(), "{}", text(&o));
     let page = std::fs::read_to_string(&html).unwrap();
     assert!(page.contains("limits recomputed from"), "{page}");
@@ -120,7 +167,15 @@ fn two_quick_signals_during_a_long_write_leave_no_temporary_file() {
     let out = p(&dir, "big.csv");
     for round in 0..3 {
         let mut child = Command::new(EXE)
-            .args(["simulate", "--plan", "poses", "--rate-hz", "2000", "--out", &out])
+            .args([
+                "simulate",
+                "--plan",
+                "poses",
+                "--rate-hz",
+                "2000",
+                "--out",
+                &out,
+            ])
             .stdout(Stdio::null())
             .stderr(Stdio::piped())
             .spawn()
@@ -154,10 +209,22 @@ fn two_quick_signals_during_a_long_write_leave_no_temporary_file() {
 fn an_input_fifo_nobody_writes_is_given_up_with_a_message() {
     let dir = tempfile::tempdir().unwrap();
     let fifo = p(&dir, "f.csv");
-    assert!(Command::new("mkfifo").arg(&fifo).status().unwrap().success());
+    assert!(Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
     let start = Instant::now();
     let mut child = Command::new(EXE)
-        .args(["fit", &fifo, "--plan", "quick", "--out", &p(&dir, "c.json"), "--no-history"])
+        .args([
+            "fit",
+            &fifo,
+            "--plan",
+            "quick",
+            "--out",
+            &p(&dir, "c.json"),
+            "--no-history",
+        ])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
@@ -178,5 +245,8 @@ fn an_input_fifo_nobody_writes_is_given_up_with_a_message() {
     assert!(done.is_some(), "still waiting after 10 s");
     let t = text(&o);
     assert_eq!(o.status.code(), Some(1), "{t}");
-    assert!(t.contains("f.csv is a FIFO (named pipe) that no program writes"), "{t}");
+    assert!(
+        t.contains("f.csv is a FIFO (named pipe) that no program writes"),
+        "{t}"
+    );
 }

@@ -81,7 +81,11 @@ pub fn map_parts(
         let windows: Vec<_> = recording
             .map(|r| r.0.iter().map(|p| p.reference).collect())
             .unwrap_or_default();
-        poses = if windows.is_empty() { Poses::Nominal } else { Poses::Windows };
+        poses = if windows.is_empty() {
+            Poses::Nominal
+        } else {
+            Poses::Windows
+        };
         refs.accel = if windows.is_empty() {
             let g = plan.gravity();
             (0..6)
@@ -131,7 +135,13 @@ pub fn map_parts(
         Holds::Full => none,
         _ => cost(cal, red, &r),
     };
-    let accel_cost = cost_of(holds.0, &full.accel, &accel, refs.accel.clone(), calibrated.0);
+    let accel_cost = cost_of(
+        holds.0,
+        &full.accel,
+        &accel,
+        refs.accel.clone(),
+        calibrated.0,
+    );
     let gyro_cost = cost_of(
         holds.1,
         &full.gyro,
@@ -190,19 +200,40 @@ mod tests {
         assert!((m.accel.offset - t.accel.bias().unwrap()).amax() < 1e-12);
         // Windows in tilted attitudes: the pairs a recording gives, read through the full model.
         let g = plan.gravity();
-        let dirs = [[0.3, 0.2, 0.93], [-0.7, 0.1, 0.7], [0.1, -0.9, 0.4], [0.5, 0.6, -0.6], [-0.2, -0.3, -0.93], [0.9, -0.3, 0.3]];
+        let dirs = [
+            [0.3, 0.2, 0.93],
+            [-0.7, 0.1, 0.7],
+            [0.1, -0.9, 0.4],
+            [0.5, 0.6, -0.6],
+            [-0.2, -0.3, -0.93],
+            [0.9, -0.3, 0.3],
+        ];
         let pairs: Vec<Pair> = dirs
             .iter()
             .map(|d| {
                 let r = nalgebra::Vector3::from(*d).normalize() * g;
-                Pair { raw: t.accel.invert(&r).unwrap(), reference: r, weight: 100.0, still: true }
+                Pair {
+                    raw: t.accel.invert(&r).unwrap(),
+                    reference: r,
+                    weight: 100.0,
+                    still: true,
+                }
             })
             .collect();
-        let gp = [Pair { raw: t.gyro.bias().unwrap(), reference: nalgebra::Vector3::zeros(), weight: 100.0, still: true }];
+        let gp = [Pair {
+            raw: t.gyro.bias().unwrap(),
+            reference: nalgebra::Vector3::zeros(),
+            weight: 100.0,
+            still: true,
+        }];
         let m = map(&full, &plan, holds, Some((&pairs, &gp))).unwrap();
         assert_eq!((m.poses, m.source), (Poses::Windows, Source::Recording));
         assert!((m.gyro.offset - t.gyro.bias().unwrap()).amax() < 1e-12);
-        assert!(m.accel_cost.worst > 0.0 && m.accel_cost.worst < 0.2, "{:?}", m.accel_cost);
+        assert!(
+            m.accel_cost.worst > 0.0 && m.accel_cost.worst < 0.2,
+            "{:?}",
+            m.accel_cost
+        );
         // A triad the file did not calibrate is the identity, at no cost.
         let m = map_parts(&full, &plan, holds, None, (false, true)).unwrap();
         assert_eq!((m.accel, m.accel_cost.worst), (Reduced::identity(), 0.0));

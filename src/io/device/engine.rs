@@ -179,7 +179,7 @@ pub fn refusals(plan: &WritePlan) -> Vec<String> {
     plan.writes
         .iter()
         .filter(|s| {
-            let whole = super::restore::whole_only(&s.name) && s.value.fract() != 0.0;
+            let whole = super::whole_only(&s.name) && s.value.fract() != 0.0;
             !(s.value.is_finite() && s.value >= s.lo && s.value <= s.hi) || whole
         })
         .map(|s| {

@@ -98,14 +98,17 @@ fn parse(f: &[u8]) -> Option<Received> {
 /// spoken to in another protocol): ArduPilot, PX4, or `None` when no heartbeat came.
 pub fn heartbeat_in(bytes: &[u8]) -> Option<super::Firmware> {
     use mavlink::dialects::common::MavAutopilot;
-    Framer::new().feed(bytes).into_iter().find_map(|r| match r.msg {
-        MavMessage::HEARTBEAT(h) => match h.autopilot {
-            MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA => Some(super::Firmware::Ardupilot),
-            MavAutopilot::MAV_AUTOPILOT_PX4 => Some(super::Firmware::Px4),
+    Framer::new()
+        .feed(bytes)
+        .into_iter()
+        .find_map(|r| match r.msg {
+            MavMessage::HEARTBEAT(h) => match h.autopilot {
+                MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA => Some(super::Firmware::Ardupilot),
+                MavAutopilot::MAV_AUTOPILOT_PX4 => Some(super::Firmware::Px4),
+                _ => None,
+            },
             _ => None,
-        },
-        _ => None,
-    })
+        })
 }
 
 /// The bytes of `msg` from `(system, component)` with sequence `seq`.

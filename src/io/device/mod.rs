@@ -35,6 +35,15 @@ pub enum Firmware {
     Memscal,
 }
 
+/// Whether a parameter takes whole numbers only: ArduPilot's `INS_GYR_CAL` switch, WitMotion's
+/// offset registers (counts).
+pub fn whole_only(name: &str) -> bool {
+    matches!(
+        name,
+        "INS_GYR_CAL" | "AXOFFSET" | "AYOFFSET" | "AZOFFSET" | "GXOFFSET" | "GYOFFSET" | "GZOFFSET"
+    )
+}
+
 /// The instances a firmware names, in words.
 fn instances(last: u8) -> String {
     match last {
@@ -220,9 +229,7 @@ pub enum DeviceError {
         found: String,
     },
     /// The board says it is another firmware than `--firmware`.
-    #[error(
-        "the board's HEARTBEAT says it runs {found}, not {expected}: give --firmware {found}"
-    )]
+    #[error("the board's HEARTBEAT says it runs {found}, not {expected}: give --firmware {found}")]
     WrongFirmware {
         /// What `--firmware` said.
         expected: String,

@@ -7,9 +7,9 @@
 
 use super::compass::{self, MagTarget};
 use super::engine::{Backup, ParamSpec, WritePlan};
-use super::flightstack::{self, AP_GYR_CAL, PX4_SLOTS};
+use super::flightstack::{self, PX4_SLOTS};
 use super::session::{memscal_plan, witmotion_plan};
-use super::witmotion::OFFSET_REGISTERS;
+use super::whole_only;
 use super::Firmware;
 use crate::calib::core::correction::Correction;
 use crate::calib::core::model::TriadCalibration;
@@ -45,11 +45,6 @@ pub fn part_of(name: &str) -> Part {
     } else {
         Part::Other
     }
-}
-
-/// Whether the parameter takes whole numbers only (a switch, a register's counts).
-pub fn whole_only(name: &str) -> bool {
-    name == AP_GYR_CAL || OFFSET_REGISTERS.iter().any(|(n, _)| *n == name)
 }
 
 /// Why a backup is not restored; nothing has been sent.
@@ -107,9 +102,11 @@ fn allowed(b: &Backup, problems: &mut Vec<String>) -> (Vec<ParamSpec>, Vec<Strin
             let mut writes = p.writes;
             let mut ids = p.ids.clone();
             let mut required = p.ids;
-            let compasses = names().filter(|n| n.starts_with("COMPASS_")).filter_map(|n| {
-                (0..3).find(|&c| compass::ardupilot(c, &mag).0.iter().any(|s| s.name == n))
-            });
+            let compasses = names()
+                .filter(|n| n.starts_with("COMPASS_"))
+                .filter_map(|n| {
+                    (0..3).find(|&c| compass::ardupilot(c, &mag).0.iter().any(|s| s.name == n))
+                });
             let chosen = one_of(compasses, "compasses", problems);
             for c in 0..3 {
                 let (w, dev_id) = compass::ardupilot(c, &mag);
@@ -212,10 +209,7 @@ pub fn checked_plan(backup: &Backup) -> Result<WritePlan, BackupRefused> {
     }
     for h in &backup.ids {
         if !id_names.contains(&h.name) {
-            problems.push(format!(
-                "{}: not a device ID a write of {of} reads",
-                h.name
-            ));
+            problems.push(format!("{}: not a device ID a write of {of} reads", h.name));
         }
     }
     let missing: Vec<&String> = required
@@ -281,13 +275,48 @@ mod tests {
         let p = checked_plan(&good).unwrap();
         assert_eq!(p.writes[0].hi, 3.5);
         for (params, ids, said, ranges) in [
-            (vec![("INS_ACCOFFS_X", 1e30)], IDS.to_vec(), "outside -3.5 … 3.5", true),
-            (vec![("INS_ACCSCAL_X", 5.0)], IDS.to_vec(), "outside 0.8 … 1.2", true),
-            (vec![("INS_GYR_CAL", 7.0)], IDS.to_vec(), "INS_GYR_CAL = 7", true),
-            (vec![("INS_GYR_CAL", 0.5)], IDS.to_vec(), "a whole number", true),
-            (vec![("SYSID_THISMAV", 42.0)], IDS.to_vec(), "SYSID_THISMAV: not a parameter", false),
-            (vec![("INS_ACC2OFFS_X", 0.1)], IDS.to_vec(), "INS_ACC2OFFS_X: not a parameter a write of ardupilot IMU 0", false),
-            (vec![("INS_ACCOFFS_X", 0.1)], vec![], "\"ids\" is empty", false),
+            (
+                vec![("INS_ACCOFFS_X", 1e30)],
+                IDS.to_vec(),
+                "outside -3.5 … 3.5",
+                true,
+            ),
+            (
+                vec![("INS_ACCSCAL_X", 5.0)],
+                IDS.to_vec(),
+                "outside 0.8 … 1.2",
+                true,
+            ),
+            (
+                vec![("INS_GYR_CAL", 7.0)],
+                IDS.to_vec(),
+                "INS_GYR_CAL = 7",
+                true,
+            ),
+            (
+                vec![("INS_GYR_CAL", 0.5)],
+                IDS.to_vec(),
+                "a whole number",
+                true,
+            ),
+            (
+                vec![("SYSID_THISMAV", 42.0)],
+                IDS.to_vec(),
+                "SYSID_THISMAV: not a parameter",
+                false,
+            ),
+            (
+                vec![("INS_ACC2OFFS_X", 0.1)],
+                IDS.to_vec(),
+                "INS_ACC2OFFS_X: not a parameter a write of ardupilot IMU 0",
+                false,
+            ),
+            (
+                vec![("INS_ACCOFFS_X", 0.1)],
+                vec![],
+                "\"ids\" is empty",
+                false,
+            ),
         ] {
             let e = checked_plan(&backup(&params, &ids)).unwrap_err();
             let text = e.problems.join("; ");

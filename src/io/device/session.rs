@@ -465,7 +465,11 @@ mod tests {
         assert!(
             (unit.lock().unwrap().correction().gyro.params() - full.gyro.params()).amax() < 1e-15
         );
-        let rp = crate::io::device::restore::checked_plan(&w.backup).unwrap();
+        // The write's own plan with the backup's values: what a restore writes.
+        let mut rp = p.clone();
+        for (spec, held) in rp.writes.iter_mut().zip(&w.backup.params) {
+            spec.value = held.value;
+        }
         restore(dev.as_mut(), &rp, &w.backup, &mut |_| {}).unwrap();
         assert_eq!(
             unit.lock().unwrap().correction().accel,

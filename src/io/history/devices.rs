@@ -182,7 +182,10 @@ mod tests {
     fn a_write_is_kept_and_listed_by_serial() {
         let dir = tempfile::tempdir().unwrap();
         let mut s = Store::open(&Target::Sqlite(dir.path().join("h.sqlite"))).unwrap();
-        assert_eq!(s.schema_version().unwrap(), super::super::migrations::LATEST);
+        assert_eq!(
+            s.schema_version().unwrap(),
+            super::super::migrations::LATEST
+        );
         let e = DeviceWriteEntry {
             serial: "SN1".into(),
             firmware: "px4".into(),

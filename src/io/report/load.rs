@@ -53,19 +53,8 @@ pub enum ReportError {
         target: String,
     },
     /// The verification holds fewer checks than its plan has poses or rate steps.
-    #[error("{path}: {found} {what} checks (made or not captured), the plan '{plan}' has {planned}: checks were deleted from the file; verify again")]
-    Count {
-        /// The verification file, as given.
-        path: String,
-        /// Pose or rate-step.
-        what: String,
-        /// How many the file holds.
-        found: usize,
-        /// How many the plan has.
-        planned: usize,
-        /// The plan's name.
-        plan: String,
-    },
+    #[error(transparent)]
+    Count(#[from] super::trust::Deleted),
 }
 
 /// What the history holds for a certificate (`report --db`): the writes into a unit and the
@@ -145,10 +134,7 @@ pub fn page_with(
                 None => None,
             };
             super::trust::check_count(&v, &cal, &vpath)?;
-            let tol_note = match tolerance {
-                Some(t) => Some(super::trust::rejudge(&mut v, &tolerances, t)),
-                None => None,
-            };
+            let tol_note = tolerance.map(|t| super::trust::rejudge(&mut v, &tolerances, t));
             let in_sample = v.sources.recording_sha256.is_some()
                 && v.sources.recording_sha256 == cal.metadata.recording_sha256;
             let notes = super::trust::Notes {
@@ -165,7 +151,9 @@ pub fn page_with(
         cal: &cal,
         calibration_path: shown,
         calibration_sha256: sha.clone(),
-        verification: verification.as_ref().map(|(p, v, _)| (p.clone(), v.clone())),
+        verification: verification
+            .as_ref()
+            .map(|(p, v, _)| (p.clone(), v.clone())),
         verification_notes: verification.map(|(_, _, n)| n).unwrap_or_default(),
         tolerances,
         noise: super::noise_of(&raw),

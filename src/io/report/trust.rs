@@ -4,7 +4,6 @@
 //! holds a check for every pose and rate step of its plan, and the limits recomputed from the
 //! tolerance file when one is given.
 
-use super::load::ReportError;
 use super::verification::VerifyFile;
 use crate::calib::plan::Plan;
 use crate::calib::verify::{CheckKind, CheckUnit, Outcome, Planned, Tolerances};
@@ -51,9 +50,25 @@ fn named_plan(v: &VerifyFile, cal: &CalibrationFile) -> Option<Plan> {
     Plan::preset(name)
 }
 
+/// A verification holding fewer checks than its plan has poses or rate steps.
+#[derive(Debug, thiserror::Error)]
+#[error("{path}: {found} {what} checks (made or not captured), the plan '{plan}' has {planned}: checks were deleted from the file; verify again")]
+pub struct Deleted {
+    /// The verification file, as given.
+    pub path: String,
+    /// Pose or rate-step.
+    pub what: String,
+    /// How many the file holds.
+    pub found: usize,
+    /// How many the plan has.
+    pub planned: usize,
+    /// The plan's name.
+    pub plan: String,
+}
+
 /// Every pose and rate step of the plan the verification names has its check (made, or "not
 /// captured"): a file with checks deleted is refused. A thermal or free plan is not counted.
-pub fn check_count(v: &VerifyFile, cal: &CalibrationFile, path: &str) -> Result<(), ReportError> {
+pub fn check_count(v: &VerifyFile, cal: &CalibrationFile, path: &str) -> Result<(), Deleted> {
     let Some(plan) = named_plan(v, cal) else {
         return Ok(());
     };
@@ -69,10 +84,7 @@ pub fn check_count(v: &VerifyFile, cal: &CalibrationFile, path: &str) -> Result<
     let found_poses = count(&|k| {
         matches!(
             k,
-            CheckKind::GravityNorm
-                | CheckKind::Missing {
-                    of: Planned::Pose
-                }
+            CheckKind::GravityNorm | CheckKind::Missing { of: Planned::Pose }
         )
     });
     let found_steps = count(&|k| {
@@ -91,7 +103,7 @@ pub fn check_count(v: &VerifyFile, cal: &CalibrationFile, path: &str) -> Result<
         ("rate-step", found_steps, steps),
     ] {
         if found < planned {
-            return Err(ReportError::Count {
+            return Err(Deleted {
                 path: path.to_string(),
                 what: what.into(),
                 found,
