@@ -137,7 +137,7 @@ pub(super) fn still_blocks(
                     == SignedAxis::nearest(&b.accel).map(|a| a.0)
                 && (0..3).all(|j| (b.mean[j] - p.mean[j]).abs() <= mean_limit[j])
         });
-        if !(joins && continues) && !current.is_empty() {
+        if !current.is_empty() && (!joins || !continues) {
             runs.push(std::mem::take(&mut current));
         }
         if joins {
