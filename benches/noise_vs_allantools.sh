@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Item 6 of issue 12: the whole `memscal noise` process (parsing the CSV included) on three hours
+# The whole `memscal noise` process (parsing the CSV included) on three hours
 # at 200 Hz (2.16 M samples × 6 channels, ~220 MB), against allantools' `oadev` on the same six
 # arrays already in memory, at the same cluster times (the ones memscal chose).
 # Usage: bash .ci/imucal-venv && bash benches/noise_vs_allantools.sh   (GNU time: apt-get install time)

@@ -5,7 +5,7 @@
 
 // Numerics index rows and columns by axis number; iterator chains would hide which is which.
 #![allow(clippy::needless_range_loop)]
-// Every public item says what it is for (issue 23); clippy -D warnings makes a missing one an
+// Every public item says what it is for; clippy -D warnings makes a missing one an
 // error in CI.
 #![warn(missing_docs)]
 

@@ -47,7 +47,7 @@ pub fn run(
         }
         corrected
     });
-    // The magnetometer (issue 25): corrected `mx,my,mz` when the file has its block and the
+    // The magnetometer: corrected `mx,my,mz` when the file has its block and the
     // recording its columns; raw readings pass through when the file has no block (said).
     let mag = loaded
         .memscal

@@ -1,4 +1,4 @@
-//! The oscillating-table part of `memscal fit` and `memscal simulate` (issue 15): the dynamic
+//! The oscillating-table part of `memscal fit` and `memscal simulate`: the dynamic
 //! estimate and its printout (its block in the calibration file:
 //! [`crate::io::calfile::CalibrationFile::attach_dynamic`]).
 

@@ -25,7 +25,7 @@ pub struct FreeJob<'a> {
     /// The gyroscope was read in raw counts without a scale (imu_tk without `--gyro-scale`):
     /// its scale is found from the moves and the readings rescaled before the final fit.
     pub gyro_in_counts: bool,
-    /// The local field, µT, for the magnetometer when the recording has one (issue 25).
+    /// The local field, µT, for the magnetometer when the recording has one.
     pub field_ut: Option<f64>,
 }
 

@@ -340,7 +340,7 @@ fn write_table(
     Ok(())
 }
 
-/// The magnetometer's changes (issue 25), the moved ones marked.
+/// The magnetometer's changes, the moved ones marked.
 fn write_mag_changes(
     changes: &[crate::io::history::magcompare::MagChange],
     out: &mut dyn Write,

@@ -35,7 +35,7 @@ pub struct FitArgs {
     pub noise: Option<PathBuf>,
     /// Whether and where the calibration is recorded in the history.
     pub history: super::history::Recording,
-    /// The local field, µT (`--field-ut`): the magnetometer's corrected norm (issue 25).
+    /// The local field, µT (`--field-ut`): the magnetometer's corrected norm.
     pub field_ut: Option<f64>,
 }
 

@@ -1,4 +1,4 @@
-//! The magnetometer in `fit` (issue 25): a mag-only plan (`--plan mag`) fits it alone; a free
+//! The magnetometer in `fit`: a mag-only plan (`--plan mag`) fits it alone; a free
 //! plan fits it beside the accelerometer and gyroscope whenever the recording has `mx,my,mz`,
 //! aligned to the accelerometer's frame by the still windows.
 

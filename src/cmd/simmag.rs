@@ -1,4 +1,4 @@
-//! `memscal simulate` with a magnetometer (issue 25): `--mag` gives a free session `mx,my,mz`,
+//! `memscal simulate` with a magnetometer: `--mag` gives a free session `mx,my,mz`,
 //! `--plan mag` writes a mag-only recording (`t_s,mx,my,mz`) of the unit turned by hand through
 //! random attitudes, `--magnet` passes a magnet by once; the truth file names the correction.
 

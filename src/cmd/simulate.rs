@@ -38,7 +38,7 @@ pub struct SimulateArgs {
     pub thermal: bool,
     /// The unit's parameters from this seed (default `seed`): the same unit in a new session.
     pub unit_seed: Option<u64>,
-    /// Add a magnetometer ([`crate::calib::sim::mag::MagSim::random`], issue 25).
+    /// Add a magnetometer ([`crate::calib::sim::mag::MagSim::random`]).
     pub mag: bool,
     /// A magnet passes the unit once.
     pub magnet: bool,

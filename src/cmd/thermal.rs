@@ -1,4 +1,4 @@
-//! The thermal parts of `fit`, `apply` and `verify` (issue 13): a chamber session fitted into a
+//! The thermal parts of `fit`, `apply` and `verify`: a chamber session fitted into a
 //! calibration file with a `thermal` block, and every sample corrected at its own temperature.
 
 use super::job::FitJob;

@@ -361,7 +361,7 @@ pub struct CalibrationFile {
     pub segments: Vec<SegmentRecord>,
     /// Residuals, method agreement and the fit's warnings.
     pub quality: Quality,
-    /// The correction as a function of temperature (a chamber session, issue 13).
+    /// The correction as a function of temperature (a chamber session).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub thermal: Option<crate::io::thermalblock::ThermalBlock>,
     /// The unit's noise, when the fit had it (`fit --noise noise.json`, or a long still hold of
@@ -373,7 +373,7 @@ pub struct CalibrationFile {
     /// plane). Files before it are `fixture`.
     #[serde(default)]
     pub frame: Frame,
-    /// The magnetometer (issue 25): hard and soft iron, the field and its inclination, when the
+    /// The magnetometer: hard and soft iron, the field and its inclination, when the
     /// session had one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub magnetometer: Option<crate::io::magblock::MagBlock>,
@@ -708,7 +708,7 @@ impl TriadBlock {
     }
 }
 
-/// The gyro's frequency response on an oscillating table (issue 15). Per axis `i` (the axis
+/// The gyro's frequency response on an oscillating table. Per axis `i` (the axis
 /// driven about), `gain` is `|H_i|` and `phase_deg` its phase, where `H_i` is the raw channel's
 /// response to the table's rate over its static gain (so 1 and 0° at low frequency); lists run
 /// over `frequency_hz`, `null` where the axis has no segment at that frequency.

@@ -1,4 +1,4 @@
-//! The `magnetometer` block of a calibration file (issue 25): `corrected = soft_iron (raw −
+//! The `magnetometer` block of a calibration file: `corrected = soft_iron (raw −
 //! hard_iron)` in µT, the frame it is in, the field and its inclination, each parameter's 1σ
 //! and the figures the fit was judged by (docs/formats.md, "The magnetometer block").
 

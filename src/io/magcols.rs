@@ -1,4 +1,4 @@
-//! The magnetometer's `mx,my,mz` columns of a recording's line (issue 25): where they are and
+//! The magnetometer's `mx,my,mz` columns of a recording's line: where they are and
 //! their values, for the recording reader and the mag-only reader alike.
 
 use nalgebra::Vector3;

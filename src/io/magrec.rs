@@ -1,4 +1,4 @@
-//! The magnetometer's columns of a recording (issue 25): `mx,my,mz` in µT beside the six
+//! The magnetometer's columns of a recording: `mx,my,mz` in µT beside the six
 //! channels (optional, like `temp_c`: an empty field is a sample without a field), and the
 //! mag-only recording, `t_s,mx,my,mz` with no accelerometer or gyroscope column, that a
 //! magnetometer plan (`--plan mag`) reads.

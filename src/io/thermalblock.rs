@@ -1,4 +1,4 @@
-//! The `thermal` block of a calibration file (issue 13): the reference temperature, the
+//! The `thermal` block of a calibration file: the reference temperature, the
 //! calibrated range and, per triad, the polynomial coefficients of every parameter in ascending
 //! powers of `ΔT = T − reference_c` (°C), each with its 1σ, and the residual per plateau.
 

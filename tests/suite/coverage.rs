@@ -281,7 +281,7 @@ fn check(r: &Ratios, what: &str) -> Vec<String> {
 }
 
 /// Per triad (its three classes together): the fractions within 1σ and 2σ and the worst
-/// ratio, printed; each triad's failures of issue 21's bar (at least 62 % and 93 %, none beyond
+/// ratio, printed; each triad's failures of the bar (at least 62 % and 93 %, none beyond
 /// `worst_max` σ) named.
 fn check_triads(r: &Ratios, what: &str, worst_max: f64) -> Vec<String> {
     let mut bad = Vec::new();

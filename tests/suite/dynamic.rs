@@ -1,4 +1,4 @@
-//! The oscillating table (issue 15) against the simulator's known truth: a gyro with a delay
+//! The oscillating table against the simulator's known truth: a gyro with a delay
 //! of a few ms and a low-pass of 50–90 Hz on a table oscillating at 0.5–80 Hz about each axis,
 //! with noise, quantisation and bias drift on. The truth's response is written out here by hand
 //! (`truth_gain`, `truth_phase_deg`), not taken from the estimator's model type.
@@ -343,7 +343,7 @@ fn table_rate_reads_from_the_recording_and_the_text_protocol() {
     assert_eq!(out[0].table_dps, None);
 }
 
-/// The issue's gyro-only session (issue 21): `[dynamic]` and nothing else, each axis up in turn
+/// The issue's gyro-only session: `[dynamic]` and nothing else, each axis up in turn
 /// with a one-second still before its oscillations at 0.5–80 Hz.
 fn gyro_only_plan() -> Plan {
     Plan::from_toml(

@@ -1,4 +1,4 @@
-//! Six poses held by hand: the reference error model (issue 11, item 5). Judged by imucal
+//! Six poses held by hand: the reference error model (item 5). Judged by imucal
 //! itself applying our export to imucal's own hand-held session, and by simulated units whose
 //! poses are tilted (and, on an exact fixture, by the plain LS result being kept).
 

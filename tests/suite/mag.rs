@@ -1,4 +1,4 @@
-//! The magnetometer (issue 25) against the simulator's truth: judged 9-axis hand sessions from
+//! The magnetometer against the simulator's truth: judged 9-axis hand sessions from
 //! the command line (`simulate --plan free --mag`, `fit --plan free --segments auto`), a
 //! mag-only recording with `--plan mag`, and the 1σ of every parameter tested for coverage.
 

@@ -346,7 +346,7 @@ fn the_noise_schema_in_docs_is_the_one_the_types_give() {
     );
 }
 
-/// A session for issue 21 item 5: still for three hours, a random walk that only the last
+/// A session for the long-hold case: still for three hours, a random walk that only the last
 /// cluster times show, and a Gauss–Markov bias (τc 60 s) that bends the curve in between.
 fn walk_session_config(rate_hz: f64, seed: u64) -> (SimConfig, [f64; 6]) {
     let mut c = SimConfig {

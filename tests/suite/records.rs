@@ -1,4 +1,4 @@
-//! Calibration records (issue 14): the history on SQLite and on a real PostgreSQL server (the
+//! Calibration records: the history on SQLite and on a real PostgreSQL server (the
 //! same tests on both), two writers at once, and the certificate rendered by headless Chromium
 //! and read back from its PDF.
 //!

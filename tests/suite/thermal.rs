@@ -1,4 +1,4 @@
-//! Thermal calibration (issue 13) through the binary: a simulated unit calibrated in a chamber
+//! Thermal calibration through the binary: a simulated unit calibrated in a chamber
 //! at −10, 10, 25, 40, 60 °C, then a separate session of the same unit at 0 and 50 °C corrected
 //! by `memscal apply` from its temp_c column, judged against the truth of the simulation
 //! (g along each pose's axis, the table's rate along each mounting). Noise, quantisation, bias

@@ -1,4 +1,4 @@
-//! A thermal coefficient's 1σ is a promise (issue 13): over 200 simulated chamber units with
+//! A thermal coefficient's 1σ is a promise: over 200 simulated chamber units with
 //! white noise, quantisation, bias random walk, tilt of every placement and mounting, and
 //! saturation in the moves, `|error| / 1σ` of each coefficient class must be ≤ 1 for 60–76 %
 //! and ≤ 2 for 93–97 % (the bands of `coverage.rs`).

@@ -19,14 +19,14 @@ pub struct Sample {
     /// [`Mag`] it keeps a sample at 72 bytes, which is most of a long fit's memory.
     pub temp_c: f32,
     /// The magnetic field in µT on the magnetometer's own axes, none when the device has
-    /// none (issue 25; µT rather than tesla, as every magnetometer tool gives it).
+    /// none (µT rather than tesla, as every magnetometer tool gives it).
     pub mag: Mag,
 }
 
 /// A magnetometer reading in µT, or none, in 12 bytes: three `f32`, NaN for none.
 ///
 /// Why not `Option<Vector3<f64>>`: that made every sample 96 bytes, magnetometer or not, and
-/// a 1 kHz seed session 466 MiB instead of 350 (issue 21). Single precision holds any
+/// a 1 kHz seed session 466 MiB instead of 350. Single precision holds any
 /// magnetometer's reading (their finest step, 0.006 µT, is 4 000 times f32's at 100 µT).
 #[derive(Clone, Copy, Debug)]
 pub struct Mag([f32; 3]);
@@ -82,7 +82,7 @@ impl PartialEq for Mag {
 }
 
 // A long session's memory is mostly its samples: 72 bytes each, so that a 1 kHz seed session
-// (5.09 M samples) is 350 MiB of them (issue 21; 96 bytes with the field an `Option` of f64).
+// (5.09 M samples) is 350 MiB of them (96 bytes with the field an `Option` of f64).
 const _: () = assert!(std::mem::size_of::<Sample>() == 72);
 
 impl Sample {

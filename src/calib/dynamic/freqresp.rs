@@ -1,6 +1,6 @@
 //! Frequency response of a gyro axis: the complex amplitude of a sinusoid at one exact frequency,
 //! the ratio of two such amplitudes, and the model `K e^{−sτ} ωn² / (s² + 2ζωn s + ωn²)` fitted
-//! to the ratios over frequency (issue 15).
+//! to the ratios over frequency.
 //!
 //! The complex amplitude comes from a least-squares sine fit at the exact frequency,
 //! `x(t) ≈ a cos ωt + b sin ωt + c₀ + c₁ (t − t̄)`: on a whole number of cycles it is the DFT

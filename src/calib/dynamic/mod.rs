@@ -1,4 +1,4 @@
-//! The FT method on an oscillating table (issue 15): each oscillation found in a recording, the
+//! The FT method on an oscillating table: each oscillation found in a recording, the
 //! complex response of every gyro channel at the excitation frequency over the table's own
 //! (encoder) rate, and from those the 12 gyro parameters, each axis's frequency response, a
 //! fitted delay-plus-low-pass model, the −3 dB bandwidth and the low-frequency group delay.

@@ -223,7 +223,7 @@ pub enum Refusal {
     },
     /// A gyroscope axis turns the other way from what the accelerometer saw.
     GyroReversed(Reversed),
-    /// A chamber session's plateaus cannot give a thermal model (issue 13).
+    /// A chamber session's plateaus cannot give a thermal model.
     Thermal(crate::calib::plan::thermal::ThermalError),
     /// A rate segment's gyro reads a rate about its mounting axis far from its label.
     RateMismatch {

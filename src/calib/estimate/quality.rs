@@ -42,7 +42,7 @@ impl Default for Limits {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 pub struct SegmentResidual {
     /// The segment's index in the fit's list (from 0).
-    // `schemars(description = "")`: the docs added for issue 23 stay out of the calibration
+    // `schemars(description = "")`: the docs added for the schema stay out of the calibration
     // file's schema (see the note on `Plan`).
     #[schemars(description = "")]
     pub segment: usize,

@@ -1,4 +1,4 @@
-//! The magnetometer (issue 25): hard iron `b` and soft iron `W`, `corrected = W (raw − b)` in µT,
+//! The magnetometer: hard iron `b` and soft iron `W`, `corrected = W (raw − b)` in µT,
 //! aligned to the accelerometer's frame where the session has still windows, with each
 //! parameter's 1σ, MotionCal's four figures and the outliers a passing magnet makes.
 //!

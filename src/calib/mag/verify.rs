@@ -1,4 +1,4 @@
-//! The magnetometer's checks on a fresh capture (`memscal verify`, issue 25): the corrected
+//! The magnetometer's checks on a fresh capture (`memscal verify`): the corrected
 //! norm against the file's field over every sample with a field (a passing magnet's span left
 //! out, as the fit leaves it out, and said), and, for a magnetometer aligned to the
 //! accelerometer, each still window's inclination against the file's.

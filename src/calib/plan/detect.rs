@@ -318,7 +318,7 @@ fn steady_runs(samples: &[Sample], rate_hz: f64, plan: &Plan) -> (Vec<(usize, us
 /// a sample's noise at the steady threshold (`thr`, a variance summed over the three axes) on
 /// either triad — hundreds of times the noise of a block mean. A rate step that ends in a dead
 /// stop on a block boundary leaves every block quiet and a steady window on each side, so the
-/// window test alone would make the step and the still after it one hold (issue 21).
+/// window test alone would make the step and the still after it one hold.
 fn jumps(a: &Moments, b: &Moments, thr_a: f64, thr_g: f64) -> bool {
     let d2 = |from: usize| {
         (from..from + 3)

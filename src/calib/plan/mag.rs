@@ -1,4 +1,4 @@
-//! The `[magnetometer]` section of a plan (issue 25): the preset `mag` turns the unit through as
+//! The `[magnetometer]` section of a plan: the preset `mag` turns the unit through as
 //! many attitudes as possible, as MotionCal asks, and fits the magnetometer alone (a mag-only
 //! recording, or the magnetometer of a 9-axis one). The free plan needs no section: it fits the
 //! magnetometer whenever the recording has one.

@@ -21,7 +21,7 @@ pub const EARTH_RATE: f64 = 7.292115e-5;
 /// ([`Plan::from_toml`]) or a preset ([`Plan::preset`]), checked by [`Plan::validate`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
-// `schemars(description = "")` on an item documented for issue 23 keeps its doc out of the
+// `schemars(description = "")` on an item documented keeps its doc out of the
 // calibration file's JSON Schema (docs/calibration.schema.json, tested against these types): the
 // schema stays as it was.
 #[schemars(description = "")]
@@ -57,7 +57,7 @@ pub struct Plan {
     #[schemars(description = "")]
     #[serde(default)]
     pub detection: Detection,
-    /// Chamber plateaus: the poses and rate steps are repeated at each (issue 13).
+    /// Chamber plateaus: the poses and rate steps are repeated at each.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub thermal: Option<Box<thermal::ThermalPlan>>,
     /// Sinusoidal rate-table excitation for the gyro's frequency response (optional).
@@ -67,12 +67,12 @@ pub struct Plan {
     /// from the moves between them. Absent for the six-pose plans.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub free: Option<Box<FreePlan>>,
-    /// The magnetometer alone (the preset `mag`, issue 25): turned through every attitude.
+    /// The magnetometer alone (the preset `mag`): turned through every attitude.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub magnetometer: Option<Box<mag::MagPlan>>,
 }
 
-/// The oscillating table (issue 15): about each mounting's (vertical) axis the table turns at
+/// The oscillating table: about each mounting's (vertical) axis the table turns at
 /// `ω(t) = A sin(2π f t)`, at each frequency in turn, for `hold_s` each.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
@@ -286,7 +286,7 @@ impl Plan {
     }
 
     /// Whether the plan calibrates the gyroscope alone, on the oscillating table: a `[dynamic]`
-    /// section and no `[accelerometer]` poses, rate steps or `[free]` session (issue 21). Its
+    /// section and no `[accelerometer]` poses, rate steps or `[free]` session. Its
     /// calibration file marks the accelerometer block `not_calibrated`.
     pub fn is_dynamic_only(&self) -> bool {
         self.dynamic.is_some()
@@ -295,7 +295,7 @@ impl Plan {
             && self.free.is_none()
     }
 
-    /// The magnetometer alone, turned through every attitude (preset `mag`, issue 25): a
+    /// The magnetometer alone, turned through every attitude (preset `mag`): a
     /// `[magnetometer]` section and no poses, rate steps, `[free]` or `[dynamic]` session.
     pub fn mag() -> Plan {
         let mut plan = Plan::with_holds("mag", FreePlan::default().hold_s, 0.0);
@@ -557,11 +557,11 @@ impl Plan {
     }
 }
 
-/// A fixture plan without `[accelerometer]` poses: only the oscillating table's (issue 21), which
+/// A fixture plan without `[accelerometer]` poses: only the oscillating table's, which
 /// calibrates the gyroscope alone (its 12 parameters and frequency response from `[dynamic]`).
 /// Rate steps or chamber plateaus need the poses: the gyro offsets and the plateaus' soaks are
 /// read there.
-/// The `[magnetometer]` section's values (issue 25).
+/// The `[magnetometer]` section's values.
 fn validate_mag(plan: &Plan) -> Result<(), PlanError> {
     match plan.magnetometer.as_ref().and_then(|m| m.invalid()) {
         Some((key, value, why)) => Err(PlanError::Invalid { key, value, why }),

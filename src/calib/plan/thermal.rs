@@ -1,4 +1,4 @@
-//! The `[thermal]` section of a plan (issue 13) and why its plateaus may not give a model: here,
+//! The `[thermal]` section of a plan and why its plateaus may not give a model: here,
 //! below both the plan and the estimators, so that neither depends on the thermal fit.
 
 use crate::calib::core::axis::AXIS_NAMES;

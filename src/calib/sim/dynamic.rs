@@ -1,4 +1,4 @@
-//! The simulated oscillating table (issue 15): the table turns at `ω(t) = A sin(2π f t)` about
+//! The simulated oscillating table: the table turns at `ω(t) = A sin(2π f t)` about
 //! the mounting's vertical axis, and each raw gyro channel sees its share of that rate through a
 //! pure delay and a second-order low-pass.
 //!

@@ -1,4 +1,4 @@
-//! The simulated magnetometer (issue 25): the Earth's field of a chosen magnitude and dip, seen
+//! The simulated magnetometer: the Earth's field of a chosen magnitude and dip, seen
 //! in the body (the accelerometer's true frame) and read through a chip turned against it, soft
 //! iron, hard iron and white noise, with a magnet passing by now and then.
 //!

@@ -68,14 +68,14 @@ pub struct SimImu {
     /// The bias each triad's last sample carried beyond the true offset (random walk,
     /// Gauss–Markov, temperature), in reading units: the test oracle of a drifting bias.
     last_drift: [Vector3<f64>; 2],
-    /// The temperature chamber and the drift with temperature (issue 13), when on.
+    /// The temperature chamber and the drift with temperature, when on.
     thermal: Option<(Chamber, ThermalTruth)>,
     /// The legs still to go of a [`Command::FreeMove`], and the transition time to restore
     /// after them.
     free_legs: Option<(VecDeque<Leg>, f64)>,
-    /// The oscillating table (issue 15).
+    /// The oscillating table.
     live_table: LiveTable,
-    /// The magnetometer's own noise stream (issue 25): turning it on changes no other reading.
+    /// The magnetometer's own noise stream: turning it on changes no other reading.
     mag_rng: Pcg64Mcg,
 }
 

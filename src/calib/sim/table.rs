@@ -1,4 +1,4 @@
-//! The oscillating table's share of the gyro reading, exact (issue 15), and the live unit's table.
+//! The oscillating table's share of the gyro reading, exact, and the live unit's table.
 //!
 //! The gyro's response is computed exactly, not by stepping a filter: the oscillation at one
 //! frequency lasts a whole number of cycles from `t₀` to `t₁`, so the table rate is

@@ -76,7 +76,7 @@ pub struct SimConfig {
     pub latitude_deg: f64,
     /// Send a temperature channel (a slow warm-up from 25 °C).
     pub temperature: bool,
-    /// A magnetometer and the field it reads (issue 25); none when `None`.
+    /// A magnetometer and the field it reads; none when `None`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mag: Option<super::mag::MagSim>,
 }
@@ -208,7 +208,7 @@ pub struct ThermalTruth {
 impl ThermalTruth {
     /// A random but realistic drift: the accelerometer offset moves by up to about 1 m/s² and
     /// the gyroscope's by about 1 °/s over 35 °C, scales by up to 150 ppm/°C, misalignments
-    /// by up to 5 ppm/°C (the magnitudes of issue 13's user report).
+    /// by up to 5 ppm/°C (the magnitudes a user reported).
     pub fn random(seed: u64) -> ThermalTruth {
         let mut rng = Pcg64Mcg::seed_from_u64(seed ^ 0x0074_6865_726d_616c);
         let mut triad = |c: [f64; 3]| {
@@ -289,7 +289,7 @@ pub enum Command {
         clip_gyro: bool,
     },
     /// Oscillate the table about its spin axis, `ω(t) = A sin(2π f t)` °/s, for a whole number
-    /// of cycles after a short rest (issue 15); a rate step or a move ends it sooner, a rate
+    /// of cycles after a short rest; a rate step or a move ends it sooner, a rate
     /// step at the end of the cycle under way. The gyro sees it through
     /// [`SimImu::with_dynamics`](super::SimImu::with_dynamics)'s delay and low-pass.
     Oscillate {

@@ -1,4 +1,4 @@
-//! Thermal calibration (method.md §6 "Temperature", issue 13): the plan repeated at chamber
+//! Thermal calibration (method.md §6 "Temperature"): the plan repeated at chamber
 //! plateaus, and one least-squares solve over every plateau's segment means for a correction
 //! that follows the temperature,
 //!

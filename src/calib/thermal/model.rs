@@ -21,7 +21,7 @@ pub struct PlateauResidual {
     /// RMS over its segments of the mean residual `r − (T(ΔT) ū + c(ΔT))`, per axis, SI.
     pub accelerometer_rms: [f64; 3],
     /// The same for the gyroscope, rad/s.
-    // `schemars(description = "")`: the docs added for issue 23 stay out of the calibration
+    // `schemars(description = "")`: the docs added for the schema stay out of the calibration
     // file's schema (see the note on `Plan`).
     #[schemars(description = "")]
     pub gyroscope_rms: [f64; 3],

@@ -1,4 +1,4 @@
-//! What the thermal fit's segment means are worth beyond their white noise (issue 13), so that
+//! What the thermal fit's segment means are worth beyond their white noise, so that
 //! each coefficient's 1σ is honest on a chamber session:
 //!
 //! - **bias drift** (random walk, instability): the means of segments far apart in time differ

@@ -1,4 +1,4 @@
-//! `verify` on a chamber session (issue 13): the checks of each plateau of the plan's
+//! `verify` on a chamber session: the checks of each plateau of the plan's
 //! `[thermal]` section on their own — each pose and rate step named with the plateau it lies on,
 //! the residual biases from that plateau's poses, what is missing there — and a segment on no
 //! plateau checked alone, named with its measured temperature.

@@ -32,7 +32,7 @@ pub struct Tolerances {
     /// A free calibration: largest RMS over its moves of the angle between gravity after the
     /// move and where the corrected gyroscope carried it, degrees.
     pub free_move_rms_deg: f64,
-    /// The magnetometer (issue 25): largest rms of `|W (raw − b)| − F` over the capture, µT.
+    /// The magnetometer: largest rms of `|W (raw − b)| − F` over the capture, µT.
     pub mag_norm_rms_ut: f64,
     /// The magnetometer aligned to the accelerometer: largest rms over the still windows of
     /// each window's inclination about the file's, degrees.
@@ -121,9 +121,9 @@ pub enum CheckKind {
     FreeNormRms,
     /// A free calibration's RMS gravity-direction error over its moves.
     FreeMoveRms,
-    /// The magnetometer's rms norm error over the capture (issue 25).
+    /// The magnetometer's rms norm error over the capture.
     MagNormRms,
-    /// The rms of the still windows' inclination about the file's (issue 25).
+    /// The rms of the still windows' inclination about the file's.
     MagDipRms,
     /// A planned pose or step absent from the capture: not measured, never a failure.
     Missing {

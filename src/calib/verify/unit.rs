@@ -15,7 +15,7 @@ pub enum CheckUnit {
     /// Degrees: an angle (a free calibration's gravity-direction error).
     #[serde(rename = "°")]
     Deg,
-    /// µT: the magnetometer's norm (issue 25).
+    /// µT: the magnetometer's norm.
     #[serde(rename = "µT")]
     Ut,
     /// No unit: a planned segment that was not captured, so nothing was measured.

@@ -85,7 +85,7 @@ fn protocol_of(link: &Link, units: &Units) -> Result<Protocol, Failure> {
         link.imu,
     )
     .map_err(|e| Failure::error(e.to_string()))?;
-    // The magnetometer's unit (issue 25): the text protocol's mx,my,mz columns.
+    // The magnetometer's unit: the text protocol's mx,my,mz columns.
     if let (Protocol::Text(c), Some(u)) = (&mut p, units.mag_unit.as_deref()) {
         c.mag = u
             .parse()

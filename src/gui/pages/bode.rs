@@ -1,4 +1,4 @@
-//! The Bode plot of the oscillating table's result (issue 15): per gyro axis, the measured gain
+//! The Bode plot of the oscillating table's result: per gyro axis, the measured gain
 //! (dB) and phase (°) against log frequency, with the fitted delay-plus-low-pass model.
 
 use crate::calib::core::axis::AXIS_NAMES;

@@ -1,4 +1,4 @@
-//! Export's "Write to the unit" (issue 24): the mapping and what it leaves out, the values the
+//! Export's "Write to the unit": the mapping and what it leaves out, the values the
 //! unit holds beside those to be written, a confirmation, the read-back, then the check of what
 //! the unit itself now outputs.
 

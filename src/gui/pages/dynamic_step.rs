@@ -1,4 +1,4 @@
-//! Step 4b: the oscillating table (issue 15), for plans with `[dynamic]`. One instruction at a
+//! Step 4b: the oscillating table, for plans with `[dynamic]`. One instruction at a
 //! time per mounting and frequency, a live view of the gyro and the table's own rate over the
 //! last cycles, each oscillation captured from the live stream (whole cycles after the
 //! settling, found by [`crate::calib::dynamic::detect_oscillations`] on the stream since the last rest), and the

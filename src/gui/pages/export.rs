@@ -514,7 +514,7 @@ fn write_recording(
     crate::io::files::write_new_with(path, |w| {
         let temperature = samples.iter().any(|s| s.temp_c.is_finite());
         let Some(table) = table else {
-            // With `mx,my,mz` when the unit has a magnetometer (issue 25), as `simulate --mag`.
+            // With `mx,my,mz` when the unit has a magnetometer, as `simulate --mag`.
             let mut csv = if crate::gui::state::free_mag::has_mag(samples) {
                 CsvWriter::with_mag(w, temperature)?
             } else {

@@ -1,4 +1,4 @@
-//! The magnetometer's part of the free pages (issue 25): on the capture page, MotionCal's
+//! The magnetometer's part of the free pages: on the capture page, MotionCal's
 //! coverage sphere filling as the unit turns and its four figures live against their
 //! thresholds; on Results, the fit (field, inclination, hard and soft iron with 1σ), the raw and
 //! corrected clouds in two projections with the fitted field's circle, the norm residual over

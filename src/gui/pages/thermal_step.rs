@@ -1,4 +1,4 @@
-//! The wizard's thermal parts (issue 13): the chamber panel of the capture pages — the live
+//! The wizard's thermal parts: the chamber panel of the capture pages — the live
 //! temperature, the plateaus as columns of tiles (the current one highlighted), whether the
 //! chamber has settled — and, on Results, each offset and scale against temperature with the
 //! fitted curve and each plateau's own fit as a point.

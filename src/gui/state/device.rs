@@ -1,4 +1,4 @@
-//! The Export step's write of the calibration into the unit (issue 24), with no egui: what the
+//! The Export step's write of the calibration into the unit, with no egui: what the
 //! unit can hold of the calibration and what leaving the rest out costs, the values it holds
 //! now beside those to be written, and the write's outcome parameter by parameter. The write
 //! itself is `io::device::session`'s, the one `memscal device write` goes through.

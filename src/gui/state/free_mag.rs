@@ -1,4 +1,4 @@
-//! The magnetometer of a free session (issue 25), no egui: the simulated unit's magnetometer,
+//! The magnetometer of a free session, no egui: the simulated unit's magnetometer,
 //! the live coverage and MotionCal's four figures while the unit is turned ([`live`], on the
 //! free capture's worker), and the fit of the session as `memscal fit --plan free` runs it
 //! ([`fit_mag`]), with the clouds and the norm residual the Results page draws.

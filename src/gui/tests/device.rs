@@ -1,4 +1,4 @@
-//! Export's "Write to the unit" on the simulated unit (issue 24): the calibration goes into its
+//! Export's "Write to the unit" on the simulated unit: the calibration goes into its
 //! firmware (memscal's command set), reads back, and the unit's own output then passes the six
 //! poses against g with nothing applied by memscal.
 

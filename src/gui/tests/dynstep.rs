@@ -234,7 +234,7 @@ fn a_plan_faster_than_the_unit_samples_is_refused_on_the_plan_page() {
         Step::Plan,
         "a refused plan starts nothing"
     );
-    // The tab follows the plan chosen on the Plan page (issue 22 item 7), refused or not;
+    // The tab follows the plan chosen on the Plan page, refused or not;
     // dropping the table drops it.
     assert!(h.query_by_label("4b Dynamic (oscillating table)").is_some());
     click(&mut h, "Drop the oscillating table");

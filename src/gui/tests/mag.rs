@@ -1,4 +1,4 @@
-//! The magnetometer in the wizard (issue 25), driven like a technician on the wizard's own
+//! The magnetometer in the wizard, driven like a technician on the wizard's own
 //! simulated unit (the one Connect opens, with [`sim_mag`]'s magnetometer): the coverage
 //! sphere and MotionCal's figures on the hand-held page moving toward passing as the unit
 //! turns, the fit on Results, and the exported file's `magnetometer` block against the

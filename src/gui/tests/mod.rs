@@ -236,7 +236,7 @@ fn verify_quick_check_and_next_unit(h: &mut Harness<'static, App>, exported: &[S
     assert!(matches!(h.state().session.fit, FitState::Idle));
     // A tab click right after a page change is now and then lost in the harness (seen once in
     // CI, as with Back after a capture): settle the frame first, and ask at most three times.
-    // During a verification the capture tabs say so (issue 22 item 7).
+    // During a verification the capture tabs say so.
     for _ in 0..3 {
         h.step();
         click(h, "3 Accelerometer poses (verification)");

@@ -24,7 +24,7 @@ fn the_noise_step_reads_the_simulated_units_white_noise_and_writes_both_files() 
             c.samples as f64 / c.rate_hz > 170.0 && c.channels.iter().all(|r| r.is_ok())
         })
     });
-    // The hold ends by itself at its set length (issue 22 item 8): no Stop is needed.
+    // The hold ends by itself at its set length: no Stop is needed.
     until(&mut h, 60.0, "the hold to end at its length", |a| {
         !a.forms.noise.is_holding()
     });
@@ -53,8 +53,8 @@ fn the_noise_step_reads_the_simulated_units_white_noise_and_writes_both_files() 
     let written = written.unwrap_or_else(|| panic!("{:?}", h.state().forms.noise.error));
     let kalibr = written.kalibr.clone().expect("Kalibr's file");
     // The simulated unit has no bias random walk: in 3 min the curves never rise as τ^½, so
-    // Kalibr's file takes each triad's 95 % upper bound in place of K and says so (issue 21
-    // item 5: never nothing).
+    // Kalibr's file takes each triad's 95 % upper bound in place of K and says so (never
+    // nothing).
     assert!(
         kalibr.to_string_lossy().ends_with("imu.yaml"),
         "{written:?}"

@@ -14,7 +14,7 @@ pub enum ConfigError {
     /// A gyroscope unit that is none of the known ones.
     #[error("gyroscope unit '{0}': expected rads, mrads, dps, mdps or counts:<counts per deg/s>")]
     UnknownGyroUnit(String),
-    /// A magnetometer unit that is none of the known ones (issue 25).
+    /// A magnetometer unit that is none of the known ones.
     #[error("magnetometer unit '{0}': expected uT, mG, G or nT")]
     UnknownMagUnit(String),
     /// `counts:N` whose N is not a number.

@@ -296,7 +296,7 @@ mod tests {
             time_boot_ms: 1500,
             zacc: 1000,
             xgyro: -500,
-            // Milligauss (issue 25): 0.1 µT each.
+            // Milligauss: 0.1 µT each.
             xmag: 200,
             zmag: -450,
             ..Default::default()

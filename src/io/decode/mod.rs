@@ -23,7 +23,7 @@ pub struct DeviceSample {
     /// The rate table's own rate about its spin axis, °/s (the text protocol's `table`
     /// column), when the stream carries it.
     pub table_dps: Option<f64>,
-    /// The magnetic field, µT, in the magnetometer's axes, when the stream carries it (issue 25).
+    /// The magnetic field, µT, in the magnetometer's axes, when the stream carries it.
     pub mag: Option<Vector3<f64>>,
 }
 

@@ -32,7 +32,7 @@ pub enum Column {
     Temp,
     /// The rate table's rate about its spin axis, °/s (`table`, `table_dps`).
     Table,
-    /// Magnetometer x (`mx`, `mag_x`, `xmag`), in the configured unit (issue 25).
+    /// Magnetometer x (`mx`, `mag_x`, `xmag`), in the configured unit.
     Mx,
     /// Magnetometer y.
     My,
@@ -389,7 +389,7 @@ mod tests {
         };
         let (out, _) = decode(cfg, &[b"7,90,0,-90,1000,0,-500,2.5,extra\n"]);
         assert_eq!(out[0].mag, None);
-        // The magnetometer's columns (issue 25), in milligauss: 0.1 µT each.
+        // The magnetometer's columns, in milligauss: 0.1 µT each.
         let cfg = TextConfig {
             columns: Some(Column::parse_map("t,ax,ay,az,gx,gy,gz,mx,my,mz").unwrap()),
             mag: "mG".parse().unwrap(),

@@ -74,7 +74,7 @@ impl GyroUnit {
     }
 }
 
-/// Magnetometer unit (issue 25): `uT`, `mG` (milligauss, 0.1 µT), `G` (gauss, 100 µT) or `nT`.
+/// Magnetometer unit: `uT`, `mG` (milligauss, 0.1 µT), `G` (gauss, 100 µT) or `nT`.
 /// memscal's magnetometer readings are in µT.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum MagUnit {

@@ -1,7 +1,7 @@
 //! WitMotion binary: 11-byte frames `0x55, type, 8 data bytes, checksum` (the low byte of the sum
 //! of the first ten). `0x51` acceleration (±16 g full scale, then temperature in 0.01 °C),
 //! `0x52` angular rate (±2000 °/s), `0x50` time of day, `0x54` the magnetic field (three signed
-//! 16-bit readings in the unit's counts, [`WitConfig::mag_ut_per_count`] µT each; issue 25);
+//! 16-bit readings in the unit's counts, [`WitConfig::mag_ut_per_count`] µT each);
 //! other types are valid and ignored. A sample is emitted on each angular-rate frame that
 //! follows an acceleration frame, with the last field read (the unit sends `0x54` after `0x52`:
 //! the field is one frame set behind, which a calibration turning by hand does not see).

@@ -111,7 +111,7 @@ pub fn write(file: &CalibrationFile) -> String {
     out
 }
 
-/// The magnetometer (issue 25): `corrected = soft_iron * (raw - hard_iron)` in µT, the field and
+/// The magnetometer: `corrected = soft_iron * (raw - hard_iron)` in µT, the field and
 /// its inclination.
 fn magnetometer(out: &mut String, m: &crate::io::magblock::MagBlock) {
     let frame = match m.frame {

@@ -1,4 +1,4 @@
-//! The thermal part of the C header (issue 13): each triad's `T₀`, `T₁` and offset polynomial
+//! The thermal part of the C header: each triad's `T₀`, `T₁` and offset polynomial
 //! as `static const float`, and inline functions that correct a raw reading at a temperature
 //! exactly as `memscal apply` does (the same clamping to the calibrated range ± 5 °C, the
 //! reference temperature for a NaN).

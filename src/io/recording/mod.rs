@@ -68,7 +68,7 @@ pub struct Recording {
     pub table_dps: Option<Vec<f64>>,
     /// The SHA-256 of the file's bytes, hex, when the same read that parsed it computed it.
     pub sha256: Option<String>,
-    /// Whether the file had the magnetometer's `mx,my,mz` columns (issue 25).
+    /// Whether the file had the magnetometer's `mx,my,mz` columns.
     pub has_mag: bool,
     /// Whether it had them alone, without accelerometer or gyroscope columns (a mag-only
     /// recording: their readings are zero).
@@ -301,7 +301,7 @@ struct Columns {
     gyro: [usize; 3],
     temp: Option<usize>,
     table: Option<usize>,
-    /// `mx,my,mz` (µT), when all three are there (issue 25).
+    /// `mx,my,mz` (µT), when all three are there.
     mag: Option<[usize; 3]>,
     count: usize,
     separator: u8,
@@ -667,7 +667,7 @@ pub struct CsvWriter<W: Write> {
     temperature: bool,
     device_time: bool,
     table: bool,
-    /// `mx,my,mz` after `temp_c` (issue 25).
+    /// `mx,my,mz` after `temp_c`.
     mag: bool,
     /// A live recording with the table's rate after `device_t_s` ([`CsvWriter::live_with_table`]),
     /// and whether that rate is the commanded one (a `table_commanded` column of 1s).

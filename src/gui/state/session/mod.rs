@@ -395,7 +395,7 @@ impl Session {
     pub fn open(&mut self, settings: &Settings) -> Result<(), OpenError> {
         let (source, name) = if settings.use_sim {
             let rate_hz = crate::gui::state::dynamic::sim_rate_hz(settings);
-            // With a magnetometer (issue 25): the free plan fits it; the others leave it.
+            // With a magnetometer: the free plan fits it; the others leave it.
             let config = SimConfig {
                 rate_hz,
                 mag: Some(crate::gui::state::free_mag::sim_mag()),
