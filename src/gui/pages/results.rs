@@ -170,8 +170,11 @@ fn done(
         );
     }
     let h = &report.handedness;
-    // Green only for what was shown: an axis no move decided is not "as wired".
-    let decided = !h.moves.is_empty() && h.votes.iter().all(|v| v.of > 0);
+    // Green only for what was shown: an axis too few moves decided is not "as wired".
+    let decided = !h.moves.is_empty()
+        && h.votes
+            .iter()
+            .all(|v| v.of >= crate::calib::estimate::handedness::MIN_DECIDING_MOVES);
     let colour = match (h.reversed().is_empty(), decided) {
         (false, _) => REJECTED,
         (true, true) => DONE,
