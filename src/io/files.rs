@@ -59,14 +59,15 @@ where
     if std::fs::symlink_metadata(path).is_ok() {
         return Err(taken(path));
     }
-    let staged = stage(path, fill)?;
-    staged
-        .tmp
-        .persist_noclobber(&staged.path)
-        .map_err(|e| match e.error.kind() {
-            io::ErrorKind::AlreadyExists => taken(path),
-            _ => e.error,
-        })?;
+    let mut staged = stage(path, fill)?;
+    if let Some(tmp) = staged.tmp.take() {
+        // Persisted, or removed when the name is taken; the drop of `staged` clears its slot.
+        tmp.persist_noclobber(&staged.path)
+            .map_err(|e| match e.error.kind() {
+                io::ErrorKind::AlreadyExists => taken(path),
+                _ => e.error,
+            })?;
+    }
     if let Ok(d) = File::open(parent_dir(path)) {
         let _ = d.sync_all();
     }

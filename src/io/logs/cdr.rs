@@ -149,7 +149,7 @@ mod tests {
         b.extend(4u32.to_le_bytes());
         b.extend(b"imu\0");
         // 16 bytes in: aligned to 8 for the doubles.
-        let mut d = vec![0.0, 0.0, 0.0, 1.0];
+        let mut d: Vec<f64> = vec![0.0, 0.0, 0.0, 1.0];
         d.extend([0.0; 9]);
         d.extend([0.1, 0.2, 0.3]);
         d.extend([0.0; 9]);
@@ -177,7 +177,7 @@ mod tests {
         b.extend(b"m\0");
         // 4 + 12 + 2 = 18 from the start, 14 from the header's end: 2 bytes of padding.
         b.extend([0xAA, 0xAA]);
-        for v in [1e-5, -2e-5, 4e-5] {
+        for v in [1e-5f64, -2e-5, 4e-5] {
             b.extend(v.to_le_bytes());
         }
         assert_eq!(magnetic_field(&b).unwrap().v, [[1e-5, -2e-5, 4e-5]]);
