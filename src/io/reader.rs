@@ -278,6 +278,8 @@ pub fn preflight(path: &str, baud: u32) -> Result<OpenPort, OpenError> {
             }
             Ok(port)
         }
+        // Not a serial device at all (/dev/null, a file): who holds it says nothing of a port.
+        Err(error @ (OpenError::NotSerial { .. } | OpenError::NotADevice { .. })) => Err(error),
         Err(error) => {
             let trouble = match error {
                 OpenError::Missing { .. } => Trouble::Missing,

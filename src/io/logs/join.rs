@@ -297,7 +297,8 @@ mod tests {
     fn row(t_ns: i64, gyro: Option<[f64; 3]>) -> Row {
         Row {
             t_ns,
-            accel: [t_ns as f64, 0.0, 9.8],
+            // A reading a sensor can give (the reader leaves out values beyond any range).
+            accel: [(t_ns / 1_000_000) as f64 * 1e-3, 0.0, 9.8],
             gyro,
             temp_c: f32::NAN,
             at: t_ns as u64,
@@ -354,7 +355,8 @@ mod tests {
         let (_, _, notes) = join(s, "imu").unwrap();
         assert!(
             notes.iter().any(|n| n
-                .contains("1 backward step(s) (sample 22 at 0.020000 s after 0.021000 s (byte 20")),
+                // The swap is one step back; the jump at 40 makes its successor a second.
+                .contains("2 backward step(s) (sample 22 at 0.020000 s after 0.021000 s (byte 20")),
             "{notes:?}"
         );
         assert!(
