@@ -43,6 +43,9 @@ _memscal() {
             memscal,history)
                 cmd="memscal__subcmd__history"
                 ;;
+            memscal,import)
+                cmd="memscal__subcmd__import"
+                ;;
             memscal,manpage)
                 cmd="memscal__subcmd__manpage"
                 ;;
@@ -106,6 +109,9 @@ _memscal() {
             memscal__subcmd__help,history)
                 cmd="memscal__subcmd__help__subcmd__history"
                 ;;
+            memscal__subcmd__help,import)
+                cmd="memscal__subcmd__help__subcmd__import"
+                ;;
             memscal__subcmd__help,manpage)
                 cmd="memscal__subcmd__help__subcmd__manpage"
                 ;;
@@ -137,7 +143,7 @@ _memscal() {
 
     case "${cmd}" in
         memscal)
-            opts="-h -V --help --version gui simulate calibrate fit export apply verify noise report history device ports manpage completions help"
+            opts="-h -V --help --version gui simulate calibrate fit export apply verify noise report history device ports manpage completions import help"
             if [[ ${cur} == -* || ${COMP_CWORD} -eq 1 ]] ; then
                 COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
                 return 0
@@ -151,7 +157,7 @@ _memscal() {
             return 0
             ;;
         memscal__subcmd__apply)
-            opts="-h --format --accel --gyro --rate-hz --accel-unit --gyro-unit --mag-unit --turn-deg --accel-scale --gyro-scale --out --help"
+            opts="-h --format --accel --gyro --rate-hz --accel-unit --gyro-unit --mag-unit --turn-deg --accel-scale --gyro-scale --topic --mag-topic --instance --log-format --out --help"
             if [[ ${cur} == -* || ${COMP_CWORD} -eq 2 ]] ; then
                 COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
                 return 0
@@ -197,6 +203,22 @@ _memscal() {
                     COMPREPLY=($(compgen -f "${cur}"))
                     return 0
                     ;;
+                --topic)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                --mag-topic)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                --instance)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                --log-format)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
                 --out)
                     COMPREPLY=($(compgen -f "${cur}"))
                     return 0
@@ -209,7 +231,7 @@ _memscal() {
             return 0
             ;;
         memscal__subcmd__calibrate)
-            opts="-h --port --baud --protocol --columns --imu --record --timeout-s --reconnect-s --accel-unit --gyro-unit --mag-unit --plan --out --method --allow-partial --serial --operator --site --bench --simulated --no-history --db --help"
+            opts="-h --port --baud --protocol --columns --imu --record --timeout-s --reconnect-s --accel-unit --gyro-unit --mag-unit --plan --out --method --allow-partial --serial --operator --site --bench --simulated --no-history --db --table --table-protocol --table-baud --table-accel --table-max-rate --table-axis --table-reply-s --help"
             if [[ ${cur} == -* || ${COMP_CWORD} -eq 2 ]] ; then
                 COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
                 return 0
@@ -288,6 +310,34 @@ _memscal() {
                     return 0
                     ;;
                 --db)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                --table)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                --table-protocol)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                --table-baud)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                --table-accel)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                --table-max-rate)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                --table-axis)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                --table-reply-s)
                     COMPREPLY=($(compgen -f "${cur}"))
                     return 0
                     ;;
@@ -437,7 +487,7 @@ _memscal() {
             return 0
             ;;
         memscal__subcmd__device__subcmd__write)
-            opts="-h --port --firmware --imu --compass --accel-id --gyro-id --baud --reply-ms --tries --dry-run --recording --restore --backup --on-top --no-history --db --help"
+            opts="-h --port --firmware --imu --compass --accel-id --gyro-id --baud --reply-ms --tries --dry-run --recording --restore --backup --on-top --force-unit --no-history --db --help"
             if [[ ${cur} == -* || ${COMP_CWORD} -eq 3 ]] ; then
                 COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
                 return 0
@@ -525,7 +575,7 @@ _memscal() {
             return 0
             ;;
         memscal__subcmd__fit)
-            opts="-h --format --accel --gyro --rate-hz --accel-unit --gyro-unit --mag-unit --turn-deg --accel-scale --gyro-scale --plan --segments --method --gravity --allow-partial --out --save-segments --noise --field-ut --serial --operator --notes --site --bench --simulated --no-history --db --help"
+            opts="-h --format --accel --gyro --rate-hz --accel-unit --gyro-unit --mag-unit --turn-deg --accel-scale --gyro-scale --topic --mag-topic --instance --log-format --plan --segments --method --gravity --allow-partial --out --save-segments --noise --field-ut --serial --operator --notes --site --bench --simulated --no-history --db --help"
             if [[ ${cur} == -* || ${COMP_CWORD} -eq 2 ]] ; then
                 COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
                 return 0
@@ -568,6 +618,22 @@ _memscal() {
                     return 0
                     ;;
                 --gyro-scale)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                --topic)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                --mag-topic)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                --instance)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                --log-format)
                     COMPREPLY=($(compgen -f "${cur}"))
                     return 0
                     ;;
@@ -657,7 +723,7 @@ _memscal() {
             return 0
             ;;
         memscal__subcmd__help)
-            opts="gui simulate calibrate fit export apply verify noise report history device ports manpage completions help"
+            opts="gui simulate calibrate fit export apply verify noise report history device ports manpage completions import help"
             if [[ ${cur} == -* || ${COMP_CWORD} -eq 2 ]] ; then
                 COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
                 return 0
@@ -824,6 +890,20 @@ _memscal() {
             COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
             return 0
             ;;
+        memscal__subcmd__help__subcmd__import)
+            opts=""
+            if [[ ${cur} == -* || ${COMP_CWORD} -eq 3 ]] ; then
+                COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
+                return 0
+            fi
+            case "${prev}" in
+                *)
+                    COMPREPLY=()
+                    ;;
+            esac
+            COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
+            return 0
+            ;;
         memscal__subcmd__help__subcmd__manpage)
             opts=""
             if [[ ${cur} == -* || ${COMP_CWORD} -eq 3 ]] ; then
@@ -930,6 +1010,40 @@ _memscal() {
             COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
             return 0
             ;;
+        memscal__subcmd__import)
+            opts="-h --topic --mag-topic --instance --format --list --out --help"
+            if [[ ${cur} == -* || ${COMP_CWORD} -eq 2 ]] ; then
+                COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
+                return 0
+            fi
+            case "${prev}" in
+                --topic)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                --mag-topic)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                --instance)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                --format)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                --out)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                *)
+                    COMPREPLY=()
+                    ;;
+            esac
+            COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
+            return 0
+            ;;
         memscal__subcmd__manpage)
             opts="-h --help"
             if [[ ${cur} == -* || ${COMP_CWORD} -eq 2 ]] ; then
@@ -945,7 +1059,7 @@ _memscal() {
             return 0
             ;;
         memscal__subcmd__noise)
-            opts="-h --format --accel --gyro --rate-hz --accel-unit --gyro-unit --mag-unit --turn-deg --accel-scale --gyro-scale --out --kalibr --rostopic --help"
+            opts="-h --format --accel --gyro --rate-hz --accel-unit --gyro-unit --mag-unit --turn-deg --accel-scale --gyro-scale --topic --mag-topic --instance --log-format --out --kalibr --rostopic --help"
             if [[ ${cur} == -* || ${COMP_CWORD} -eq 2 ]] ; then
                 COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
                 return 0
@@ -988,6 +1102,22 @@ _memscal() {
                     return 0
                     ;;
                 --gyro-scale)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                --topic)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                --mag-topic)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                --instance)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                --log-format)
                     COMPREPLY=($(compgen -f "${cur}"))
                     return 0
                     ;;
@@ -1059,7 +1189,7 @@ _memscal() {
             return 0
             ;;
         memscal__subcmd__simulate)
-            opts="-h --plan --rate-hz --seed --out --truth --shuffle --noise-free --tilt-deg --temperature --earth-rate --thermal --unit-seed --mag --magnet --pty --protocol --speed --auto --link --duration-s --start-after-s --help"
+            opts="-h --plan --rate-hz --seed --out --truth --shuffle --noise-free --tilt-deg --temperature --earth-rate --thermal --unit-seed --mag --magnet --pty --protocol --speed --auto --link --duration-s --start-after-s --table --table-link --help"
             if [[ ${cur} == -* || ${COMP_CWORD} -eq 2 ]] ; then
                 COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
                 return 0
@@ -1113,6 +1243,10 @@ _memscal() {
                     COMPREPLY=($(compgen -f "${cur}"))
                     return 0
                     ;;
+                --table-link)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
                 *)
                     COMPREPLY=()
                     ;;
@@ -1121,7 +1255,7 @@ _memscal() {
             return 0
             ;;
         memscal__subcmd__verify)
-            opts="-h --format --accel --gyro --rate-hz --accel-unit --gyro-unit --mag-unit --turn-deg --accel-scale --gyro-scale --port --baud --protocol --columns --imu --record --timeout-s --reconnect-s --plan --segments --gravity --tolerance --out --no-history --db --help"
+            opts="-h --format --accel --gyro --rate-hz --accel-unit --gyro-unit --mag-unit --turn-deg --accel-scale --gyro-scale --topic --mag-topic --instance --log-format --port --baud --protocol --columns --imu --record --timeout-s --reconnect-s --plan --segments --gravity --tolerance --out --no-history --db --help"
             if [[ ${cur} == -* || ${COMP_CWORD} -eq 2 ]] ; then
                 COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
                 return 0
@@ -1164,6 +1298,22 @@ _memscal() {
                     return 0
                     ;;
                 --gyro-scale)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                --topic)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                --mag-topic)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                --instance)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                --log-format)
                     COMPREPLY=($(compgen -f "${cur}"))
                     return 0
                     ;;

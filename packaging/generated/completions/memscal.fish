@@ -36,10 +36,11 @@ complete -c memscal -n "__fish_memscal_needs_command" -f -a "verify" -d 'Check a
 complete -c memscal -n "__fish_memscal_needs_command" -f -a "noise" -d 'Noise figures of a long still recording: Allan deviation, white noise N, bias instability B, random walk K per axis; noise.json and Kalibr\'s imu.yaml'
 complete -c memscal -n "__fish_memscal_needs_command" -f -a "report" -d 'A unit\'s calibration certificate: one self-contained HTML page, printable on A4'
 complete -c memscal -n "__fish_memscal_needs_command" -f -a "history" -d 'A unit\'s calibrations from the history and what changed between them (or CSV)'
-complete -c memscal -n "__fish_memscal_needs_command" -f -a "device" -d 'The calibration held in the unit itself: read it, write one into it (issue 24)'
+complete -c memscal -n "__fish_memscal_needs_command" -f -a "device" -d 'The calibration held in the unit itself: read it, write one into it'
 complete -c memscal -n "__fish_memscal_needs_command" -f -a "ports" -d 'Every serial port (USB ids, serial number, driver, /dev/serial/by-id/ name) and what stands in the way: the group to join, a program holding it, brltty, an FTDI latency. Exit 1 when a port cannot be used as it is'
 complete -c memscal -n "__fish_memscal_needs_command" -f -a "manpage" -d 'Write the man pages into DIR (for packaging)'
 complete -c memscal -n "__fish_memscal_needs_command" -f -a "completions" -d 'Print the completion script for SHELL (bash, zsh, fish, elvish, powershell)'
+complete -c memscal -n "__fish_memscal_needs_command" -f -a "import" -d 'A flight log or a robot bag (PX4 ULog, ROS 2 MCAP or SQLite) as memscal\'s CSV, or `--list` what in it holds IMU or magnetometer data'
 complete -c memscal -n "__fish_memscal_needs_command" -f -a "help" -d 'Print this message or the help of the given subcommand(s)'
 complete -c memscal -n "__fish_memscal_using_subcommand gui" -l speed -d 'Run the simulated unit this many times faster than real time' -r
 complete -c memscal -n "__fish_memscal_using_subcommand gui" -l plan -d 'A preset (seed, quick, poses, free) or a plan TOML file on the Plan page from the start (the autopilot runs it)' -r
@@ -57,6 +58,7 @@ complete -c memscal -n "__fish_memscal_using_subcommand simulate" -l speed -d 'W
 complete -c memscal -n "__fish_memscal_using_subcommand simulate" -l link -d 'With --pty: also make this symlink to the terminal (an existing file is never replaced; the link is removed when the simulator ends)' -r -F
 complete -c memscal -n "__fish_memscal_using_subcommand simulate" -l duration-s -d 'With --pty: stop after this much simulated time, seconds' -r
 complete -c memscal -n "__fish_memscal_using_subcommand simulate" -l start-after-s -d 'With --pty: stay silent this long after printing the path (time to connect), seconds' -r
+complete -c memscal -n "__fish_memscal_using_subcommand simulate" -l table-link -d 'With --pty: a symlink to the table\'s terminal (implies --table)' -r -F
 complete -c memscal -n "__fish_memscal_using_subcommand simulate" -l shuffle -d 'Take the poses in a random order'
 complete -c memscal -n "__fish_memscal_using_subcommand simulate" -l noise-free -d 'No noise and no quantisation'
 complete -c memscal -n "__fish_memscal_using_subcommand simulate" -l temperature -d 'Add a temperature column'
@@ -66,6 +68,7 @@ complete -c memscal -n "__fish_memscal_using_subcommand simulate" -l mag -d 'Add
 complete -c memscal -n "__fish_memscal_using_subcommand simulate" -l magnet -d 'With a magnetometer: a magnet passes the unit once during the session'
 complete -c memscal -n "__fish_memscal_using_subcommand simulate" -l pty -d 'Stream live on a new pseudo-terminal instead (prints its path; commands POSE, MOUNT, RATE, FACE, FLIP, SCRIPT, QUIT on the same line)'
 complete -c memscal -n "__fish_memscal_using_subcommand simulate" -l auto -d 'With --pty: run the plan by itself from the start'
+complete -c memscal -n "__fish_memscal_using_subcommand simulate" -l table -d 'With --pty: also a simulated rate table on a second pseudo-terminal (its path on the second line), speaking Ideal Aerosmith\'s ASCII set and turning the unit'
 complete -c memscal -n "__fish_memscal_using_subcommand simulate" -s h -l help -d 'Print help'
 complete -c memscal -n "__fish_memscal_using_subcommand calibrate" -l port -d 'The port: /dev/ttyUSB0, /dev/serial/by-id/…, a pseudo-terminal' -r
 complete -c memscal -n "__fish_memscal_using_subcommand calibrate" -l baud -d 'Baud rate of the serial port (a pseudo-terminal ignores it)' -r
@@ -88,6 +91,13 @@ complete -c memscal -n "__fish_memscal_using_subcommand calibrate" -l operator -
 complete -c memscal -n "__fish_memscal_using_subcommand calibrate" -l site -d 'Where the unit was calibrated: the lab, the line' -r
 complete -c memscal -n "__fish_memscal_using_subcommand calibrate" -l bench -d 'The bench: fixture, rate table, the equipment used' -r
 complete -c memscal -n "__fish_memscal_using_subcommand calibrate" -l db -d 'The history database: a SQLite file, or postgres://user@host:port/dbname [default: $MEMSCAL_DB, else history.sqlite in the user\'s data folder]' -r
+complete -c memscal -n "__fish_memscal_using_subcommand calibrate" -l table -d 'The rate table\'s serial port: memscal commands the plan\'s rate steps and oscillations and records the table\'s rate as `table_dps` (docs/table.md)' -r -F
+complete -c memscal -n "__fish_memscal_using_subcommand calibrate" -l table-protocol -d 'What the table speaks: aerosmith (Ideal Aerosmith\'s ASCII set) or gcode (Klipper, Marlin, GRBL)' -r
+complete -c memscal -n "__fish_memscal_using_subcommand calibrate" -l table-baud -d 'The table port\'s baud rate' -r
+complete -c memscal -n "__fish_memscal_using_subcommand calibrate" -l table-accel -d 'The acceleration of every rate change, °/s²' -r
+complete -c memscal -n "__fish_memscal_using_subcommand calibrate" -l table-max-rate -d 'The table\'s fastest rate, °/s, from its specification [default: aerosmith 1000, gcode 360]' -r
+complete -c memscal -n "__fish_memscal_using_subcommand calibrate" -l table-axis -d 'G-code: the rotary axis letter, or Klipper\'s manual stepper\'s name' -r
+complete -c memscal -n "__fish_memscal_using_subcommand calibrate" -l table-reply-s -d 'The longest wait for the table\'s answer before it counts as silent, seconds' -r
 complete -c memscal -n "__fish_memscal_using_subcommand calibrate" -l allow-partial -d 'Accept an axis seen on one side only (its parameters then have no residual check)'
 complete -c memscal -n "__fish_memscal_using_subcommand calibrate" -l simulated -d 'The unit is memscal\'s simulator (`memscal simulate`): the certificate says so'
 complete -c memscal -n "__fish_memscal_using_subcommand calibrate" -l no-history -d 'Do not record this in the calibration history'
@@ -104,6 +114,10 @@ complete -c memscal -n "__fish_memscal_using_subcommand fit" -l mag-unit -d 'Mag
 complete -c memscal -n "__fish_memscal_using_subcommand fit" -l turn-deg -d 'imucal: the angle of each x_rot/y_rot/z_rot turn, degrees (imucal expects −360)' -r
 complete -c memscal -n "__fish_memscal_using_subcommand fit" -l accel-scale -d 'imu_tk: accelerometer counts per m/s², x,y,z (fitted from the still poses when absent)' -r
 complete -c memscal -n "__fish_memscal_using_subcommand fit" -l gyro-scale -d 'imu_tk: gyroscope counts per rad/s, x,y,z' -r
+complete -c memscal -n "__fish_memscal_using_subcommand fit" -l topic -d 'A log\'s IMU topic: a ROS topic (/imu/data), or a PX4 topic (sensor_combined, sensor_accel; NAME:N for instance N) [default: the only one; PX4: the most samples]' -r
+complete -c memscal -n "__fish_memscal_using_subcommand fit" -l mag-topic -d 'A log\'s magnetometer topic (sensor_msgs/msg/MagneticField; PX4: sensor_mag[:N])' -r
+complete -c memscal -n "__fish_memscal_using_subcommand fit" -l instance -d 'A PX4 topic\'s instance (multi_id) [default: the topic\'s, else 0]' -r
+complete -c memscal -n "__fish_memscal_using_subcommand fit" -l log-format -d 'The log\'s format, when it is not to be told from its first bytes: ulog, dataflash, rosbag2 or mcap' -r
 complete -c memscal -n "__fish_memscal_using_subcommand fit" -l plan -d 'A preset (seed, quick, poses, free, mag) or a plan TOML file [default: seed; imucal: poses, and with a section list the six poses and a turn about each axis]' -r
 complete -c memscal -n "__fish_memscal_using_subcommand fit" -l segments -d '`auto` to detect the segments, `parts` for the sections a pre-cut imucal file names, or a JSON file: memscal segments or imucal\'s section list' -r
 complete -c memscal -n "__fish_memscal_using_subcommand fit" -l method -d 'The method whose result fills the file\'s top-level blocks' -r -f -a "ls\t''
@@ -113,7 +127,7 @@ complete -c memscal -n "__fish_memscal_using_subcommand fit" -l gravity -d 'Loca
 complete -c memscal -n "__fish_memscal_using_subcommand fit" -l out -d 'The calibration file to write (JSON)' -r -F
 complete -c memscal -n "__fish_memscal_using_subcommand fit" -l save-segments -d 'Also write the segments used (JSON, readable by --segments)' -r -F
 complete -c memscal -n "__fish_memscal_using_subcommand fit" -l noise -d 'A noise.json from `memscal noise` on a long still record of this unit: each segment mean\'s 1σ from its Allan curves (a drifting bias), and its figures copied into the file' -r -F
-complete -c memscal -n "__fish_memscal_using_subcommand fit" -l field-ut -d 'The local field in µT (the World Magnetic Model\'s, 1 to 1000): the corrected magnetometer norm is then this; without it the sensor\'s own mean scale is kept and the field it reads is reported (issue 25)' -r
+complete -c memscal -n "__fish_memscal_using_subcommand fit" -l field-ut -d 'The local field in µT (the World Magnetic Model\'s, 1 to 1000): the corrected magnetometer norm is then this; without it the sensor\'s own mean scale is kept and the field it reads is reported' -r
 complete -c memscal -n "__fish_memscal_using_subcommand fit" -l serial -r
 complete -c memscal -n "__fish_memscal_using_subcommand fit" -l operator -r
 complete -c memscal -n "__fish_memscal_using_subcommand fit" -l notes -r
@@ -141,6 +155,10 @@ complete -c memscal -n "__fish_memscal_using_subcommand apply" -l mag-unit -d 'M
 complete -c memscal -n "__fish_memscal_using_subcommand apply" -l turn-deg -d 'imucal: the angle of each x_rot/y_rot/z_rot turn, degrees (imucal expects −360)' -r
 complete -c memscal -n "__fish_memscal_using_subcommand apply" -l accel-scale -d 'imu_tk: accelerometer counts per m/s², x,y,z (fitted from the still poses when absent)' -r
 complete -c memscal -n "__fish_memscal_using_subcommand apply" -l gyro-scale -d 'imu_tk: gyroscope counts per rad/s, x,y,z' -r
+complete -c memscal -n "__fish_memscal_using_subcommand apply" -l topic -d 'A log\'s IMU topic: a ROS topic (/imu/data), or a PX4 topic (sensor_combined, sensor_accel; NAME:N for instance N) [default: the only one; PX4: the most samples]' -r
+complete -c memscal -n "__fish_memscal_using_subcommand apply" -l mag-topic -d 'A log\'s magnetometer topic (sensor_msgs/msg/MagneticField; PX4: sensor_mag[:N])' -r
+complete -c memscal -n "__fish_memscal_using_subcommand apply" -l instance -d 'A PX4 topic\'s instance (multi_id) [default: the topic\'s, else 0]' -r
+complete -c memscal -n "__fish_memscal_using_subcommand apply" -l log-format -d 'The log\'s format, when it is not to be told from its first bytes: ulog, dataflash, rosbag2 or mcap' -r
 complete -c memscal -n "__fish_memscal_using_subcommand apply" -l out -r -F
 complete -c memscal -n "__fish_memscal_using_subcommand apply" -s h -l help -d 'Print help (see more with \'--help\')'
 complete -c memscal -n "__fish_memscal_using_subcommand verify" -l format -d 'The recording\'s format' -r -f -a "memscal\t'memscal\'s CSV: `t_s,ax,ay,az,gx,gy,gz[,temp_c]`, SI units'
@@ -155,6 +173,10 @@ complete -c memscal -n "__fish_memscal_using_subcommand verify" -l mag-unit -d '
 complete -c memscal -n "__fish_memscal_using_subcommand verify" -l turn-deg -d 'imucal: the angle of each x_rot/y_rot/z_rot turn, degrees (imucal expects −360)' -r
 complete -c memscal -n "__fish_memscal_using_subcommand verify" -l accel-scale -d 'imu_tk: accelerometer counts per m/s², x,y,z (fitted from the still poses when absent)' -r
 complete -c memscal -n "__fish_memscal_using_subcommand verify" -l gyro-scale -d 'imu_tk: gyroscope counts per rad/s, x,y,z' -r
+complete -c memscal -n "__fish_memscal_using_subcommand verify" -l topic -d 'A log\'s IMU topic: a ROS topic (/imu/data), or a PX4 topic (sensor_combined, sensor_accel; NAME:N for instance N) [default: the only one; PX4: the most samples]' -r
+complete -c memscal -n "__fish_memscal_using_subcommand verify" -l mag-topic -d 'A log\'s magnetometer topic (sensor_msgs/msg/MagneticField; PX4: sensor_mag[:N])' -r
+complete -c memscal -n "__fish_memscal_using_subcommand verify" -l instance -d 'A PX4 topic\'s instance (multi_id) [default: the topic\'s, else 0]' -r
+complete -c memscal -n "__fish_memscal_using_subcommand verify" -l log-format -d 'The log\'s format, when it is not to be told from its first bytes: ulog, dataflash, rosbag2 or mcap' -r
 complete -c memscal -n "__fish_memscal_using_subcommand verify" -l port -d 'Capture live from this port instead of reading a recording' -r
 complete -c memscal -n "__fish_memscal_using_subcommand verify" -l baud -d 'Baud rate of the serial port (a pseudo-terminal ignores it)' -r
 complete -c memscal -n "__fish_memscal_using_subcommand verify" -l protocol -d 'text, mavlink or witmotion' -r
@@ -183,6 +205,10 @@ complete -c memscal -n "__fish_memscal_using_subcommand noise" -l mag-unit -d 'M
 complete -c memscal -n "__fish_memscal_using_subcommand noise" -l turn-deg -d 'imucal: the angle of each x_rot/y_rot/z_rot turn, degrees (imucal expects −360)' -r
 complete -c memscal -n "__fish_memscal_using_subcommand noise" -l accel-scale -d 'imu_tk: accelerometer counts per m/s², x,y,z (fitted from the still poses when absent)' -r
 complete -c memscal -n "__fish_memscal_using_subcommand noise" -l gyro-scale -d 'imu_tk: gyroscope counts per rad/s, x,y,z' -r
+complete -c memscal -n "__fish_memscal_using_subcommand noise" -l topic -d 'A log\'s IMU topic: a ROS topic (/imu/data), or a PX4 topic (sensor_combined, sensor_accel; NAME:N for instance N) [default: the only one; PX4: the most samples]' -r
+complete -c memscal -n "__fish_memscal_using_subcommand noise" -l mag-topic -d 'A log\'s magnetometer topic (sensor_msgs/msg/MagneticField; PX4: sensor_mag[:N])' -r
+complete -c memscal -n "__fish_memscal_using_subcommand noise" -l instance -d 'A PX4 topic\'s instance (multi_id) [default: the topic\'s, else 0]' -r
+complete -c memscal -n "__fish_memscal_using_subcommand noise" -l log-format -d 'The log\'s format, when it is not to be told from its first bytes: ulog, dataflash, rosbag2 or mcap' -r
 complete -c memscal -n "__fish_memscal_using_subcommand noise" -l out -d 'Write every figure, its 95 % interval and the curves here (JSON, docs/noise.schema.json)' -r -F
 complete -c memscal -n "__fish_memscal_using_subcommand noise" -l kalibr -d 'Write Kalibr\'s imu.yaml here (each triad\'s largest axis)' -r -F
 complete -c memscal -n "__fish_memscal_using_subcommand noise" -l rostopic -d 'The IMU topic the Kalibr file names' -r
@@ -202,7 +228,7 @@ complete -c memscal -n "__fish_memscal_using_subcommand device; and not __fish_s
 complete -c memscal -n "__fish_memscal_using_subcommand device; and not __fish_seen_subcommand_from read write help" -f -a "help" -d 'Print this message or the help of the given subcommand(s)'
 complete -c memscal -n "__fish_memscal_using_subcommand device; and __fish_seen_subcommand_from read" -l port -d 'The unit\'s port: /dev/ttyACM0, /dev/serial/by-id/…, a pseudo-terminal' -r
 complete -c memscal -n "__fish_memscal_using_subcommand device; and __fish_seen_subcommand_from read" -l firmware -d 'ardupilot, px4, witmotion or memscal' -r
-complete -c memscal -n "__fish_memscal_using_subcommand device; and __fish_seen_subcommand_from read" -l imu -d 'The IMU: ArduPilot\'s instance (INS_ACC2* for 1), PX4\'s Nth sensor' -r
+complete -c memscal -n "__fish_memscal_using_subcommand device; and __fish_seen_subcommand_from read" -l imu -d 'The IMU: ArduPilot\'s instance (INS_ACC2* for 1), PX4\'s Nth sensor [default: 0; a restore: the backup\'s]' -r
 complete -c memscal -n "__fish_memscal_using_subcommand device; and __fish_seen_subcommand_from read" -l compass -d 'The compass a calibration\'s magnetometer goes into: ArduPilot\'s COMPASS_OFS{N+1}, PX4\'s Nth sensor (CAL_MAGk_ID)' -r
 complete -c memscal -n "__fish_memscal_using_subcommand device; and __fish_seen_subcommand_from read" -l accel-id -d 'PX4: the accelerometer\'s device ID (the slot whose CAL_ACCk_ID holds it is written)' -r
 complete -c memscal -n "__fish_memscal_using_subcommand device; and __fish_seen_subcommand_from read" -l gyro-id -d 'PX4: the gyroscope\'s device ID (CAL_GYROk_ID)' -r
@@ -213,7 +239,7 @@ complete -c memscal -n "__fish_memscal_using_subcommand device; and __fish_seen_
 complete -c memscal -n "__fish_memscal_using_subcommand device; and __fish_seen_subcommand_from read" -s h -l help -d 'Print help'
 complete -c memscal -n "__fish_memscal_using_subcommand device; and __fish_seen_subcommand_from write" -l port -d 'The unit\'s port: /dev/ttyACM0, /dev/serial/by-id/…, a pseudo-terminal' -r
 complete -c memscal -n "__fish_memscal_using_subcommand device; and __fish_seen_subcommand_from write" -l firmware -d 'ardupilot, px4, witmotion or memscal' -r
-complete -c memscal -n "__fish_memscal_using_subcommand device; and __fish_seen_subcommand_from write" -l imu -d 'The IMU: ArduPilot\'s instance (INS_ACC2* for 1), PX4\'s Nth sensor' -r
+complete -c memscal -n "__fish_memscal_using_subcommand device; and __fish_seen_subcommand_from write" -l imu -d 'The IMU: ArduPilot\'s instance (INS_ACC2* for 1), PX4\'s Nth sensor [default: 0; a restore: the backup\'s]' -r
 complete -c memscal -n "__fish_memscal_using_subcommand device; and __fish_seen_subcommand_from write" -l compass -d 'The compass a calibration\'s magnetometer goes into: ArduPilot\'s COMPASS_OFS{N+1}, PX4\'s Nth sensor (CAL_MAGk_ID)' -r
 complete -c memscal -n "__fish_memscal_using_subcommand device; and __fish_seen_subcommand_from write" -l accel-id -d 'PX4: the accelerometer\'s device ID (the slot whose CAL_ACCk_ID holds it is written)' -r
 complete -c memscal -n "__fish_memscal_using_subcommand device; and __fish_seen_subcommand_from write" -l gyro-id -d 'PX4: the gyroscope\'s device ID (CAL_GYROk_ID)' -r
@@ -226,6 +252,7 @@ complete -c memscal -n "__fish_memscal_using_subcommand device; and __fish_seen_
 complete -c memscal -n "__fish_memscal_using_subcommand device; and __fish_seen_subcommand_from write" -l db -d 'The history database: a SQLite file, or postgres://user@host:port/dbname' -r
 complete -c memscal -n "__fish_memscal_using_subcommand device; and __fish_seen_subcommand_from write" -l dry-run -d 'Say what would be written (and, with --port, what the unit holds now); write nothing'
 complete -c memscal -n "__fish_memscal_using_subcommand device; and __fish_seen_subcommand_from write" -l on-top -d 'The calibration was fitted on this unit\'s corrected output (a flight controller\'s SCALED_IMU, a module\'s output): compose it with what the unit holds'
+complete -c memscal -n "__fish_memscal_using_subcommand device; and __fish_seen_subcommand_from write" -l force-unit -d 'Write although the unit says it is another than the calibration\'s unit_serial (its memscal firmware serial, its board UID): on purpose, and recorded so in the history'
 complete -c memscal -n "__fish_memscal_using_subcommand device; and __fish_seen_subcommand_from write" -l no-history -d 'Do not record the write in the calibration history'
 complete -c memscal -n "__fish_memscal_using_subcommand device; and __fish_seen_subcommand_from write" -s h -l help -d 'Print help'
 complete -c memscal -n "__fish_memscal_using_subcommand device; and __fish_seen_subcommand_from help" -f -a "read" -d 'The calibration the unit holds now (its parameters or registers, in the file\'s units)'
@@ -235,20 +262,28 @@ complete -c memscal -n "__fish_memscal_using_subcommand ports" -l baud -d 'The b
 complete -c memscal -n "__fish_memscal_using_subcommand ports" -s h -l help -d 'Print help'
 complete -c memscal -n "__fish_memscal_using_subcommand manpage" -s h -l help -d 'Print help'
 complete -c memscal -n "__fish_memscal_using_subcommand completions" -s h -l help -d 'Print help'
-complete -c memscal -n "__fish_memscal_using_subcommand help; and not __fish_seen_subcommand_from gui simulate calibrate fit export apply verify noise report history device ports manpage completions help" -f -a "gui" -d 'Open the wizard (the default with no subcommand)'
-complete -c memscal -n "__fish_memscal_using_subcommand help; and not __fish_seen_subcommand_from gui simulate calibrate fit export apply verify noise report history device ports manpage completions help" -f -a "simulate" -d 'Record a whole plan from the simulated IMU (a random unit, deterministic for a seed)'
-complete -c memscal -n "__fish_memscal_using_subcommand help; and not __fish_seen_subcommand_from gui simulate calibrate fit export apply verify noise report history device ports manpage completions help" -f -a "calibrate" -d 'Calibrate a unit over a serial port: wait for every planned pose and rate step, fit, write'
-complete -c memscal -n "__fish_memscal_using_subcommand help; and not __fish_seen_subcommand_from gui simulate calibrate fit export apply verify noise report history device ports manpage completions help" -f -a "fit" -d 'Fit a recording and write a calibration file'
-complete -c memscal -n "__fish_memscal_using_subcommand help; and not __fish_seen_subcommand_from gui simulate calibrate fit export apply verify noise report history device ports manpage completions help" -f -a "export" -d 'Write a memscal calibration file in another format (C header, imucal JSON) or again'
-complete -c memscal -n "__fish_memscal_using_subcommand help; and not __fish_seen_subcommand_from gui simulate calibrate fit export apply verify noise report history device ports manpage completions help" -f -a "apply" -d 'Apply a calibration (memscal or imucal JSON) to a recording: a corrected CSV, SI units'
-complete -c memscal -n "__fish_memscal_using_subcommand help; and not __fish_seen_subcommand_from gui simulate calibrate fit export apply verify noise report history device ports manpage completions help" -f -a "verify" -d 'Check a calibration on a fresh capture of the plan (a recording, or live with --port). Exit 0 when every check passes, 5 when one fails'
-complete -c memscal -n "__fish_memscal_using_subcommand help; and not __fish_seen_subcommand_from gui simulate calibrate fit export apply verify noise report history device ports manpage completions help" -f -a "noise" -d 'Noise figures of a long still recording: Allan deviation, white noise N, bias instability B, random walk K per axis; noise.json and Kalibr\'s imu.yaml'
-complete -c memscal -n "__fish_memscal_using_subcommand help; and not __fish_seen_subcommand_from gui simulate calibrate fit export apply verify noise report history device ports manpage completions help" -f -a "report" -d 'A unit\'s calibration certificate: one self-contained HTML page, printable on A4'
-complete -c memscal -n "__fish_memscal_using_subcommand help; and not __fish_seen_subcommand_from gui simulate calibrate fit export apply verify noise report history device ports manpage completions help" -f -a "history" -d 'A unit\'s calibrations from the history and what changed between them (or CSV)'
-complete -c memscal -n "__fish_memscal_using_subcommand help; and not __fish_seen_subcommand_from gui simulate calibrate fit export apply verify noise report history device ports manpage completions help" -f -a "device" -d 'The calibration held in the unit itself: read it, write one into it (issue 24)'
-complete -c memscal -n "__fish_memscal_using_subcommand help; and not __fish_seen_subcommand_from gui simulate calibrate fit export apply verify noise report history device ports manpage completions help" -f -a "ports" -d 'Every serial port (USB ids, serial number, driver, /dev/serial/by-id/ name) and what stands in the way: the group to join, a program holding it, brltty, an FTDI latency. Exit 1 when a port cannot be used as it is'
-complete -c memscal -n "__fish_memscal_using_subcommand help; and not __fish_seen_subcommand_from gui simulate calibrate fit export apply verify noise report history device ports manpage completions help" -f -a "manpage" -d 'Write the man pages into DIR (for packaging)'
-complete -c memscal -n "__fish_memscal_using_subcommand help; and not __fish_seen_subcommand_from gui simulate calibrate fit export apply verify noise report history device ports manpage completions help" -f -a "completions" -d 'Print the completion script for SHELL (bash, zsh, fish, elvish, powershell)'
-complete -c memscal -n "__fish_memscal_using_subcommand help; and not __fish_seen_subcommand_from gui simulate calibrate fit export apply verify noise report history device ports manpage completions help" -f -a "help" -d 'Print this message or the help of the given subcommand(s)'
+complete -c memscal -n "__fish_memscal_using_subcommand import" -l topic -d 'The IMU topic (see `--list`) [default: the only one; PX4: the most samples]' -r
+complete -c memscal -n "__fish_memscal_using_subcommand import" -l mag-topic -d 'The magnetometer\'s topic [default: the only one; PX4: sensor_mag of the same instance]' -r
+complete -c memscal -n "__fish_memscal_using_subcommand import" -l instance -d 'A PX4 topic\'s instance (multi_id)' -r
+complete -c memscal -n "__fish_memscal_using_subcommand import" -l format -d 'The format, instead of the one the file\'s first bytes say: ulog, dataflash, rosbag2 or mcap (ROS 1 bags are not read yet)' -r
+complete -c memscal -n "__fish_memscal_using_subcommand import" -l out -d 'The recording to write (memscal\'s CSV, times from the first sample)' -r -F
+complete -c memscal -n "__fish_memscal_using_subcommand import" -l list -d 'List the topics with IMU or magnetometer data (rates, counts, instances, time span)'
+complete -c memscal -n "__fish_memscal_using_subcommand import" -s h -l help -d 'Print help'
+complete -c memscal -n "__fish_memscal_using_subcommand help; and not __fish_seen_subcommand_from gui simulate calibrate fit export apply verify noise report history device ports manpage completions import help" -f -a "gui" -d 'Open the wizard (the default with no subcommand)'
+complete -c memscal -n "__fish_memscal_using_subcommand help; and not __fish_seen_subcommand_from gui simulate calibrate fit export apply verify noise report history device ports manpage completions import help" -f -a "simulate" -d 'Record a whole plan from the simulated IMU (a random unit, deterministic for a seed)'
+complete -c memscal -n "__fish_memscal_using_subcommand help; and not __fish_seen_subcommand_from gui simulate calibrate fit export apply verify noise report history device ports manpage completions import help" -f -a "calibrate" -d 'Calibrate a unit over a serial port: wait for every planned pose and rate step, fit, write'
+complete -c memscal -n "__fish_memscal_using_subcommand help; and not __fish_seen_subcommand_from gui simulate calibrate fit export apply verify noise report history device ports manpage completions import help" -f -a "fit" -d 'Fit a recording and write a calibration file'
+complete -c memscal -n "__fish_memscal_using_subcommand help; and not __fish_seen_subcommand_from gui simulate calibrate fit export apply verify noise report history device ports manpage completions import help" -f -a "export" -d 'Write a memscal calibration file in another format (C header, imucal JSON) or again'
+complete -c memscal -n "__fish_memscal_using_subcommand help; and not __fish_seen_subcommand_from gui simulate calibrate fit export apply verify noise report history device ports manpage completions import help" -f -a "apply" -d 'Apply a calibration (memscal or imucal JSON) to a recording: a corrected CSV, SI units'
+complete -c memscal -n "__fish_memscal_using_subcommand help; and not __fish_seen_subcommand_from gui simulate calibrate fit export apply verify noise report history device ports manpage completions import help" -f -a "verify" -d 'Check a calibration on a fresh capture of the plan (a recording, or live with --port). Exit 0 when every check passes, 5 when one fails'
+complete -c memscal -n "__fish_memscal_using_subcommand help; and not __fish_seen_subcommand_from gui simulate calibrate fit export apply verify noise report history device ports manpage completions import help" -f -a "noise" -d 'Noise figures of a long still recording: Allan deviation, white noise N, bias instability B, random walk K per axis; noise.json and Kalibr\'s imu.yaml'
+complete -c memscal -n "__fish_memscal_using_subcommand help; and not __fish_seen_subcommand_from gui simulate calibrate fit export apply verify noise report history device ports manpage completions import help" -f -a "report" -d 'A unit\'s calibration certificate: one self-contained HTML page, printable on A4'
+complete -c memscal -n "__fish_memscal_using_subcommand help; and not __fish_seen_subcommand_from gui simulate calibrate fit export apply verify noise report history device ports manpage completions import help" -f -a "history" -d 'A unit\'s calibrations from the history and what changed between them (or CSV)'
+complete -c memscal -n "__fish_memscal_using_subcommand help; and not __fish_seen_subcommand_from gui simulate calibrate fit export apply verify noise report history device ports manpage completions import help" -f -a "device" -d 'The calibration held in the unit itself: read it, write one into it'
+complete -c memscal -n "__fish_memscal_using_subcommand help; and not __fish_seen_subcommand_from gui simulate calibrate fit export apply verify noise report history device ports manpage completions import help" -f -a "ports" -d 'Every serial port (USB ids, serial number, driver, /dev/serial/by-id/ name) and what stands in the way: the group to join, a program holding it, brltty, an FTDI latency. Exit 1 when a port cannot be used as it is'
+complete -c memscal -n "__fish_memscal_using_subcommand help; and not __fish_seen_subcommand_from gui simulate calibrate fit export apply verify noise report history device ports manpage completions import help" -f -a "manpage" -d 'Write the man pages into DIR (for packaging)'
+complete -c memscal -n "__fish_memscal_using_subcommand help; and not __fish_seen_subcommand_from gui simulate calibrate fit export apply verify noise report history device ports manpage completions import help" -f -a "completions" -d 'Print the completion script for SHELL (bash, zsh, fish, elvish, powershell)'
+complete -c memscal -n "__fish_memscal_using_subcommand help; and not __fish_seen_subcommand_from gui simulate calibrate fit export apply verify noise report history device ports manpage completions import help" -f -a "import" -d 'A flight log or a robot bag (PX4 ULog, ROS 2 MCAP or SQLite) as memscal\'s CSV, or `--list` what in it holds IMU or magnetometer data'
+complete -c memscal -n "__fish_memscal_using_subcommand help; and not __fish_seen_subcommand_from gui simulate calibrate fit export apply verify noise report history device ports manpage completions import help" -f -a "help" -d 'Print this message or the help of the given subcommand(s)'
 complete -c memscal -n "__fish_memscal_using_subcommand help; and __fish_seen_subcommand_from device" -f -a "read" -d 'The calibration the unit holds now (its parameters or registers, in the file\'s units)'
 complete -c memscal -n "__fish_memscal_using_subcommand help; and __fish_seen_subcommand_from device" -f -a "write" -d 'Write a calibration into the unit: what it cannot hold said first, the values found saved to a backup, each write echoed, everything read back (--restore BACKUP puts a backup back)'
