@@ -55,7 +55,11 @@ fn a_dialout_terminal_refuses_an_unprivileged_user_naming_the_group_and_usermod(
     if !root_or_skip("the dialout refusal") {
         return;
     }
-    let (_master, slave) = TTYPort::pair().unwrap();
+    let (master, slave) = TTYPort::pair().unwrap();
+    // Neither end inherited by what another test starts meanwhile.
+    // SAFETY: fcntl on descriptors this test owns.
+    unsafe { libc::fcntl(master.as_raw_fd(), libc::F_SETFD, libc::FD_CLOEXEC) };
+    unsafe { libc::fcntl(slave.as_raw_fd(), libc::F_SETFD, libc::FD_CLOEXEC) };
     let pts = slave.name().unwrap();
     std::os::unix::fs::chown(&pts, Some(0), Some(gid_of("dialout"))).unwrap();
     std::fs::set_permissions(&pts, std::fs::Permissions::from_mode(0o660)).unwrap();
@@ -118,6 +122,10 @@ fn a_port_held_by_modem_manager_names_it_and_its_pid_when_memscal_connects() {
     // inherit it and be taken for the terminal's other end (the unit's side), as it then is.
     // SAFETY: fcntl on a descriptor this test owns.
     unsafe { libc::fcntl(master.as_raw_fd(), libc::F_SETFD, libc::FD_CLOEXEC) };
+    // The same for this end: a memscal that another test starts meanwhile would inherit it and
+    // be named as a second reader of the port.
+    // SAFETY: as above.
+    unsafe { libc::fcntl(slave.as_raw_fd(), libc::F_SETFD, libc::FD_CLOEXEC) };
     let pts = slave.name().unwrap();
     let dir = tempfile::tempdir().unwrap();
     let mut mm = fake_modem_manager(dir.path(), &pts);
