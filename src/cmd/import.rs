@@ -16,7 +16,7 @@ pub struct LogOpts {
     /// sensor_accel; NAME:N for instance N) [default: the only one; PX4: the most samples].
     #[arg(long)]
     pub topic: Option<String>,
-    /// A log's magnetometer topic (sensor_msgs/msg/MagneticField; PX4: sensor_mag[:N]).
+    /// A log's magnetometer topic (sensor_msgs/msg/MagneticField; PX4: `sensor_mag[:N]`).
     #[arg(long)]
     pub mag_topic: Option<String>,
     /// A PX4 topic's instance (multi_id) [default: the topic's, else 0].
