@@ -115,7 +115,7 @@ complete -c memscal -n "__fish_memscal_using_subcommand fit" -l turn-deg -d 'imu
 complete -c memscal -n "__fish_memscal_using_subcommand fit" -l accel-scale -d 'imu_tk: accelerometer counts per m/s², x,y,z (fitted from the still poses when absent)' -r
 complete -c memscal -n "__fish_memscal_using_subcommand fit" -l gyro-scale -d 'imu_tk: gyroscope counts per rad/s, x,y,z' -r
 complete -c memscal -n "__fish_memscal_using_subcommand fit" -l topic -d 'A log\'s IMU topic: a ROS topic (/imu/data), or a PX4 topic (sensor_combined, sensor_accel; NAME:N for instance N) [default: the only one; PX4: the most samples]' -r
-complete -c memscal -n "__fish_memscal_using_subcommand fit" -l mag-topic -d 'A log\'s magnetometer topic (sensor_msgs/msg/MagneticField; PX4: sensor_mag[:N])' -r
+complete -c memscal -n "__fish_memscal_using_subcommand fit" -l mag-topic -d 'A log\'s magnetometer topic (sensor_msgs/msg/MagneticField; PX4: `sensor_mag[:N]`)' -r
 complete -c memscal -n "__fish_memscal_using_subcommand fit" -l instance -d 'A PX4 topic\'s instance (multi_id) [default: the topic\'s, else 0]' -r
 complete -c memscal -n "__fish_memscal_using_subcommand fit" -l log-format -d 'The log\'s format, when it is not to be told from its first bytes: ulog, dataflash, rosbag2 or mcap' -r
 complete -c memscal -n "__fish_memscal_using_subcommand fit" -l plan -d 'A preset (seed, quick, poses, free, mag) or a plan TOML file [default: seed; imucal: poses, and with a section list the six poses and a turn about each axis]' -r
@@ -156,7 +156,7 @@ complete -c memscal -n "__fish_memscal_using_subcommand apply" -l turn-deg -d 'i
 complete -c memscal -n "__fish_memscal_using_subcommand apply" -l accel-scale -d 'imu_tk: accelerometer counts per m/s², x,y,z (fitted from the still poses when absent)' -r
 complete -c memscal -n "__fish_memscal_using_subcommand apply" -l gyro-scale -d 'imu_tk: gyroscope counts per rad/s, x,y,z' -r
 complete -c memscal -n "__fish_memscal_using_subcommand apply" -l topic -d 'A log\'s IMU topic: a ROS topic (/imu/data), or a PX4 topic (sensor_combined, sensor_accel; NAME:N for instance N) [default: the only one; PX4: the most samples]' -r
-complete -c memscal -n "__fish_memscal_using_subcommand apply" -l mag-topic -d 'A log\'s magnetometer topic (sensor_msgs/msg/MagneticField; PX4: sensor_mag[:N])' -r
+complete -c memscal -n "__fish_memscal_using_subcommand apply" -l mag-topic -d 'A log\'s magnetometer topic (sensor_msgs/msg/MagneticField; PX4: `sensor_mag[:N]`)' -r
 complete -c memscal -n "__fish_memscal_using_subcommand apply" -l instance -d 'A PX4 topic\'s instance (multi_id) [default: the topic\'s, else 0]' -r
 complete -c memscal -n "__fish_memscal_using_subcommand apply" -l log-format -d 'The log\'s format, when it is not to be told from its first bytes: ulog, dataflash, rosbag2 or mcap' -r
 complete -c memscal -n "__fish_memscal_using_subcommand apply" -l out -r -F
@@ -174,7 +174,7 @@ complete -c memscal -n "__fish_memscal_using_subcommand verify" -l turn-deg -d '
 complete -c memscal -n "__fish_memscal_using_subcommand verify" -l accel-scale -d 'imu_tk: accelerometer counts per m/s², x,y,z (fitted from the still poses when absent)' -r
 complete -c memscal -n "__fish_memscal_using_subcommand verify" -l gyro-scale -d 'imu_tk: gyroscope counts per rad/s, x,y,z' -r
 complete -c memscal -n "__fish_memscal_using_subcommand verify" -l topic -d 'A log\'s IMU topic: a ROS topic (/imu/data), or a PX4 topic (sensor_combined, sensor_accel; NAME:N for instance N) [default: the only one; PX4: the most samples]' -r
-complete -c memscal -n "__fish_memscal_using_subcommand verify" -l mag-topic -d 'A log\'s magnetometer topic (sensor_msgs/msg/MagneticField; PX4: sensor_mag[:N])' -r
+complete -c memscal -n "__fish_memscal_using_subcommand verify" -l mag-topic -d 'A log\'s magnetometer topic (sensor_msgs/msg/MagneticField; PX4: `sensor_mag[:N]`)' -r
 complete -c memscal -n "__fish_memscal_using_subcommand verify" -l instance -d 'A PX4 topic\'s instance (multi_id) [default: the topic\'s, else 0]' -r
 complete -c memscal -n "__fish_memscal_using_subcommand verify" -l log-format -d 'The log\'s format, when it is not to be told from its first bytes: ulog, dataflash, rosbag2 or mcap' -r
 complete -c memscal -n "__fish_memscal_using_subcommand verify" -l port -d 'Capture live from this port instead of reading a recording' -r
@@ -206,7 +206,7 @@ complete -c memscal -n "__fish_memscal_using_subcommand noise" -l turn-deg -d 'i
 complete -c memscal -n "__fish_memscal_using_subcommand noise" -l accel-scale -d 'imu_tk: accelerometer counts per m/s², x,y,z (fitted from the still poses when absent)' -r
 complete -c memscal -n "__fish_memscal_using_subcommand noise" -l gyro-scale -d 'imu_tk: gyroscope counts per rad/s, x,y,z' -r
 complete -c memscal -n "__fish_memscal_using_subcommand noise" -l topic -d 'A log\'s IMU topic: a ROS topic (/imu/data), or a PX4 topic (sensor_combined, sensor_accel; NAME:N for instance N) [default: the only one; PX4: the most samples]' -r
-complete -c memscal -n "__fish_memscal_using_subcommand noise" -l mag-topic -d 'A log\'s magnetometer topic (sensor_msgs/msg/MagneticField; PX4: sensor_mag[:N])' -r
+complete -c memscal -n "__fish_memscal_using_subcommand noise" -l mag-topic -d 'A log\'s magnetometer topic (sensor_msgs/msg/MagneticField; PX4: `sensor_mag[:N]`)' -r
 complete -c memscal -n "__fish_memscal_using_subcommand noise" -l instance -d 'A PX4 topic\'s instance (multi_id) [default: the topic\'s, else 0]' -r
 complete -c memscal -n "__fish_memscal_using_subcommand noise" -l log-format -d 'The log\'s format, when it is not to be told from its first bytes: ulog, dataflash, rosbag2 or mcap' -r
 complete -c memscal -n "__fish_memscal_using_subcommand noise" -l out -d 'Write every figure, its 95 % interval and the curves here (JSON, docs/noise.schema.json)' -r -F
