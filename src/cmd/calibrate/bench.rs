@@ -43,7 +43,7 @@ pub struct TableFlags {
     pub table_reply_s: f64,
 }
 
-fn protocol(s: &str) -> Result<Protocol, String> {
+fn protocol(s: &str) -> Result<Protocol, crate::io::table::UnknownProtocol> {
     s.parse()
 }
 

@@ -167,13 +167,18 @@ pub enum Protocol {
     Gcode,
 }
 
+/// A `--table-protocol` that names no command set memscal speaks.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("'{0}' is no table protocol (aerosmith or gcode)")]
+pub struct UnknownProtocol(pub String);
+
 impl std::str::FromStr for Protocol {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Protocol, String> {
+    type Err = UnknownProtocol;
+    fn from_str(s: &str) -> Result<Protocol, UnknownProtocol> {
         match s.to_ascii_lowercase().as_str() {
             "aerosmith" => Ok(Protocol::Aerosmith),
             "gcode" | "g-code" => Ok(Protocol::Gcode),
-            _ => Err(format!("'{s}' is no table protocol (aerosmith or gcode)")),
+            _ => Err(UnknownProtocol(s.to_string())),
         }
     }
 }
