@@ -23,8 +23,9 @@ fn run_env(cwd: &Path, env: &[(&str, &str)], args: &[&str]) -> Output {
         .unwrap()
 }
 
-/// A quick-plan recording at 50 Hz and a history with one calibration in it.
-fn session(dir: &tempfile::TempDir) -> (String, String, String) {
+/// A quick-plan recording at 50 Hz and a history with one calibration in it (unit `A`):
+/// the recording, the calibration and the history's paths.
+pub(crate) fn session(dir: &tempfile::TempDir) -> (String, String, String) {
     let (rec, cal, db) = (p(dir, "rec.csv"), p(dir, "cal.json"), p(dir, "h.sqlite"));
     let o = memscal(&["simulate", "--rate-hz", "50", "--out", &rec]);
     assert!(o.status.success(), "{}", text(&o));

@@ -4,21 +4,9 @@
 //! behind and no process waiting for ever.
 
 use super::bin::{json, memscal, p, text};
+use super::records::session;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
-
-/// A quick-plan session of a simulated unit recorded in the history `h.sqlite`: the
-/// recording, the calibration and the history.
-fn session(dir: &tempfile::TempDir) -> (String, String, String) {
-    let (rec, cal, db) = (p(dir, "rec.csv"), p(dir, "cal.json"), p(dir, "h.sqlite"));
-    let o = memscal(&["simulate", "--rate-hz", "50", "--out", &rec]);
-    assert!(o.status.success(), "{}", text(&o));
-    let o = memscal(&[
-        "fit", &rec, "--plan", "quick", "--serial", "A", "--out", &cal, "--db", &db,
-    ]);
-    assert!(o.status.success(), "{}", text(&o));
-    (rec, cal, db)
-}
 
 #[test]
 fn a_verification_of_the_calibrations_own_recording_is_in_sample() {
