@@ -100,6 +100,7 @@ impl App {
         for e in t.effects {
             self.carry_out(e);
         }
+        self.session.table_left_for(self.step);
     }
 
     /// The work a step change carries (decided by [`wizard::next`], so its guard is there).
@@ -125,7 +126,17 @@ impl App {
                     s.close(false);
                 }
                 s.error = s.open(&self.settings).err().map(|e| e.to_string());
+                let table = &self.forms.connect.table;
+                if table.enabled && s.error.is_none() {
+                    s.error = s.open_table(table).err().map(|e| e.to_string());
+                }
             }
+            Action::OpenTable(c) => s.error = s.open_table(c).err().map(|e| e.to_string()),
+            Action::CloseTable => s.close_table("closed on 1 Connect"),
+            Action::RunTableSteps(kind) => s.run_table_steps(*kind),
+            Action::PauseTableSteps => s.pause_table_steps(),
+            Action::SkipTableStep => s.skip_table_step(),
+            Action::StopTableNow => s.stop_table_now("the Stop button"),
             Action::Disconnect { keep } => s.close(*keep),
             Action::Cancel => {
                 if self.step == Step::Connect {
@@ -257,6 +268,9 @@ impl App {
 
     /// The whole window's content (also what the UI tests drive).
     pub fn show(&mut self, ui: &mut egui::Ui) {
+        if ui.ctx().input(|i| i.viewport().close_requested()) {
+            self.session.stop_table_now("the window is closing");
+        }
         self.on_close_request(ui.ctx());
         let mut actions = Vec::new();
         // The panels leave their fill to the frame's clear ([`App::clear_color`]): under
@@ -266,6 +280,7 @@ impl App {
         egui::Panel::top("steps").frame(bare).show(ui, |ui| {
             actions.extend(self.tabs(ui));
             actions.extend(self.disconnect_bar(ui));
+            actions.extend(crate::gui::widgets::table_bar::show(ui, &self.session));
             // Always one row, empty or not, so the page below does not jump under the mouse.
             let error = self.session.error.clone().unwrap_or_default();
             ui.horizontal(|ui| {

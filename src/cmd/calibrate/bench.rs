@@ -3,13 +3,11 @@
 //! `table_dps`), and stopped on every way out (docs/table.md).
 
 use super::Live;
-use crate::calib::core::axis::SignedAxis;
-use crate::calib::core::samples::Sample;
 use crate::calib::plan::segments::SegmentKind;
 use crate::calib::plan::Plan;
 use crate::cmd::{Exit, Failure};
 use crate::io::reader::Batch;
-use crate::io::table::steps::{check, Action, Observation, Sequencer};
+use crate::io::table::steps::{check, observe, Action, Observation, Sequencer};
 use crate::io::table::worker::TableWorker;
 use crate::io::table::{Options, Protocol};
 use std::path::PathBuf;
@@ -238,45 +236,4 @@ impl Bench {
             ));
         }
     }
-}
-
-/// The last second of the unit: which axis is up when it holds still (the mounting's gravity),
-/// and its gyro's mean over the last half second, °/s.
-fn observe(
-    samples: &[Sample],
-    rate_hz: f64,
-    tol_deg: f64,
-) -> (Option<SignedAxis>, Option<[f64; 3]>) {
-    let n = (rate_hz.max(1.0)) as usize;
-    if samples.len() < n.max(8) {
-        return (None, None);
-    }
-    let last = &samples[samples.len() - n..];
-    let half = &last[n / 2..];
-    let mean = |s: &[Sample], f: &dyn Fn(&Sample) -> [f64; 3]| {
-        let mut m = [0.0; 3];
-        for x in s {
-            let v = f(x);
-            (0..3).for_each(|i| m[i] += v[i] / s.len() as f64);
-        }
-        m
-    };
-    let g = mean(half, &|x| [x.gyro.x, x.gyro.y, x.gyro.z]).map(f64::to_degrees);
-    let a = mean(last, &|x| [x.accel.x, x.accel.y, x.accel.z]);
-    let norm = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
-    let spread = last
-        .iter()
-        .map(|x| {
-            let d = [x.accel.x - a[0], x.accel.y - a[1], x.accel.z - a[2]];
-            (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
-        })
-        .fold(0.0, f64::max);
-    let turning = g.iter().map(|v| v * v).sum::<f64>().sqrt();
-    let still = norm > 1.0 && spread < 0.05 * norm && turning < 3.0;
-    let up = still
-        .then(|| SignedAxis::nearest(&nalgebra::Vector3::new(a[0], a[1], a[2])))
-        .flatten()
-        .filter(|(_, angle)| angle.to_degrees() <= tol_deg)
-        .map(|(axis, _)| axis);
-    (up, Some(g))
 }

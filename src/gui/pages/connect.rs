@@ -11,6 +11,8 @@ use crate::io::reader::list_ports;
 pub struct Form {
     /// Serial ports as last listed: (path, what the OS says of it).
     pub ports: Option<Vec<(String, String)>>,
+    /// The rate table to connect with the unit.
+    pub table: crate::gui::state::table::TableChoice,
 }
 
 /// The Connect page.
@@ -28,6 +30,10 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
         }
     });
     crate::gui::widgets::port_doctor::show(ui, s, st);
+    let table = crate::gui::widgets::table_form::fields(ui, s, &mut form.table, st.use_sim);
+    if table.is_some() {
+        return table;
+    }
     ui.separator();
     labelled(ui, "Unit serial number", |ui| {
         ui.text_edit_singleline(&mut st.unit_serial)

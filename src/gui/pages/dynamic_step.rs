@@ -146,6 +146,14 @@ fn instruction(ui: &mut egui::Ui, s: &Session, d: &DynamicPlan) -> Option<Action
         [ui.available_width(), 28.0],
         egui::Label::new(egui::RichText::new(text).size(18.0)),
     );
+    if s.rate_table.connected() || s.rate_table.note.is_some() {
+        // The connected table runs them: "Run the oscillations", and the red stop above.
+        return crate::gui::widgets::table_bar::run_panel(
+            ui,
+            s,
+            crate::gui::state::table::RunKind::Oscillations,
+        );
+    }
     let mut out = None;
     // The row is there for a real unit too, empty, so the rows below stay put.
     ui.horizontal(|ui| {

@@ -5,6 +5,7 @@ use crate::calib::plan::segments::SegmentKind;
 use crate::gui::pages::poses::{live_attitude, progress_row, Form};
 use crate::gui::state::session::Session;
 use crate::gui::state::settings::{duration_text, Settings};
+use crate::gui::state::table::RunKind;
 use crate::gui::state::wizard::Action;
 use crate::gui::widgets::palette::{DONE, HOLDING, REJECTED, ROW, TODO};
 use crate::gui::widgets::plots;
@@ -93,6 +94,9 @@ fn grid(
 /// What to do for the next step, and the simulated table's buttons.
 fn instruction(ui: &mut egui::Ui, s: &Session, next: Option<SegmentKind>) -> Option<Action> {
     let mut out = None;
+    if s.rate_table.connected() || s.rate_table.note.is_some() {
+        return table_instruction(ui, s, next);
+    }
     let text = match next {
         Some(SegmentKind::Rate { mounting, rate_dps }) => format!(
             "Mount the unit with {mounting} up on the table, then set the table to {} °/s.",
@@ -125,6 +129,23 @@ fn instruction(ui: &mut egui::Ui, s: &Session, next: Option<SegmentKind>) -> Opt
         }
     });
     out
+}
+
+/// With a rate table connected: the table runs the steps ("Run the steps"), the page shows
+/// which, and the red stop is on the bar above every page.
+fn table_instruction(ui: &mut egui::Ui, s: &Session, next: Option<SegmentKind>) -> Option<Action> {
+    let text = match next {
+        Some(_) if s.rate_table.running(RunKind::Rates) => {
+            "The table runs the rate steps: each hold starts once it is settled and the gyro agrees."
+        }
+        Some(_) => "Run the steps: the table turns through every step still missing, by itself.",
+        None => "All rate steps captured.",
+    };
+    ui.add_sized(
+        [ui.available_width(), 28.0],
+        egui::Label::new(egui::RichText::new(text).size(18.0)),
+    );
+    crate::gui::widgets::table_bar::run_panel(ui, s, RunKind::Rates)
 }
 
 /// Leaving the step: the table must be stopped first.
@@ -167,7 +188,7 @@ fn leave_row(ui: &mut egui::Ui, s: &Session, complete: bool) -> Option<Action> {
             } else {
                 ui.label(text);
             }
-            if s.is_sim() && ui.button("Stop the table").clicked() {
+            if s.is_sim() && !s.rate_table.connected() && ui.button("Stop the table").clicked() {
                 out = Some(Action::StopTable);
             }
         }

@@ -11,6 +11,7 @@ pub mod recovery;
 pub mod session;
 pub mod settings;
 pub mod source;
+pub mod table;
 pub mod thermal;
 pub mod tracking;
 pub mod verify;

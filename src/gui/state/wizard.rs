@@ -161,6 +161,18 @@ pub enum Action {
     Resume,
     /// Keep the unfinished calibration's recording in the export folder, nothing resumed.
     KeepUnfinished,
+    /// Connect the rate table described (the unit is connected already).
+    OpenTable(Box<crate::gui::state::table::TableChoice>),
+    /// Stop the rate table and close it.
+    CloseTable,
+    /// Run the plan's rate steps, or its oscillations, on the connected table.
+    RunTableSteps(crate::gui::state::table::RunKind),
+    /// Pause the run (the table stopped), or resume it.
+    PauseTableSteps,
+    /// Leave the table's step under way undone and go on to the next.
+    SkipTableStep,
+    /// Stop the rate table now (the red button, Esc).
+    StopTableNow,
 }
 
 /// Whether `target` is a step the technician has already reached and may go back to.
@@ -373,7 +385,13 @@ fn move_to(step: Step, s: &Session, action: &Action) -> Transition {
         | Action::KeepUnfinished
         | Action::OnTop
         | Action::ResetUnit
-        | Action::TurnFree { .. } => step,
+        | Action::TurnFree { .. }
+        | Action::OpenTable(_)
+        | Action::CloseTable
+        | Action::RunTableSteps(_)
+        | Action::PauseTableSteps
+        | Action::SkipTableStep
+        | Action::StopTableNow => step,
         // The next plateau starts with its poses again.
         Action::NextPlateau => Step::Poses,
     };

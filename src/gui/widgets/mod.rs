@@ -7,3 +7,5 @@ pub mod numbers;
 pub mod palette;
 pub mod plots;
 pub mod port_doctor;
+pub mod table_bar;
+pub mod table_form;

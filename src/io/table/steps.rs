@@ -8,6 +8,7 @@
 use super::worker::Order;
 use super::{Capabilities, Travel};
 use crate::calib::core::axis::SignedAxis;
+use crate::calib::core::samples::Sample;
 use crate::calib::plan::segments::SegmentKind;
 use crate::calib::plan::Plan;
 use std::time::{Duration, Instant};
@@ -54,7 +55,7 @@ pub fn schedule(plan: &Plan) -> Vec<Stage> {
             let sines = d.frequencies_hz.iter().map(|&f| Step::Sine {
                 freq_hz: f,
                 amplitude_dps: d.amplitude_dps,
-                cycles: ((d.hold_s * f).ceil() as u32).max(1),
+                cycles: sine_cycles(d.hold_s, plan.detection.trim_s, f),
             });
             match stages.iter_mut().find(|s| s.mounting == m) {
                 Some(s) => s.steps.extend(sines),
@@ -68,11 +69,18 @@ pub fn schedule(plan: &Plan) -> Vec<Stage> {
     stages
 }
 
+/// Whole cycles of an oscillation at `freq_hz`: the planned hold and the detector's trim at
+/// each end (what it cuts off a run before it measures), at least three, and one more so that
+/// a run cut at an up-crossing still holds them.
+pub fn sine_cycles(hold_s: f64, trim_s: f64, freq_hz: f64) -> u32 {
+    ((hold_s + 2.0 * trim_s) * freq_hz).ceil().max(3.0) as u32 + 1
+}
+
 /// Why the plan cannot run on the table: found before the first command.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum LimitError {
     /// A planned rate beyond the table's fastest.
-    #[error("the plan's rate {rate_dps:+} °/s (mounting {mounting}) is beyond the table's fastest, {max_dps} °/s: lower gyroscope.rates_dps, or give the table's own limit with --table-max-rate")]
+    #[error("the plan's rate {rate_dps:+} °/s (mounting {mounting}) is beyond the table's fastest, {max_dps} °/s, by {:.1} °/s: lower gyroscope.rates_dps, or give the table's own limit with --table-max-rate", .rate_dps.abs() - .max_dps)]
     Rate {
         /// The mounting.
         mounting: SignedAxis,
@@ -82,7 +90,7 @@ pub enum LimitError {
         max_dps: f64,
     },
     /// An oscillation whose peak is beyond the table's fastest rate.
-    #[error("the plan's oscillation of ±{amplitude_dps} °/s is beyond the table's fastest, {max_dps} °/s: lower dynamic.amplitude_dps")]
+    #[error("the plan's oscillation of ±{amplitude_dps} °/s is beyond the table's fastest, {max_dps} °/s, by {:.1} °/s: lower dynamic.amplitude_dps", .amplitude_dps - .max_dps)]
     Amplitude {
         /// The amplitude, °/s.
         amplitude_dps: f64,
@@ -226,6 +234,7 @@ pub struct Sequencer {
     hold_s: f64,
     sent: u64,
     sines_done: Vec<(usize, usize)>,
+    skipped: Vec<(usize, usize)>,
 }
 
 impl Sequencer {
@@ -239,6 +248,7 @@ impl Sequencer {
             hold_s: plan.gyroscope.as_ref().map_or(0.0, |g| g.hold_s),
             sent: 0,
             sines_done: Vec::new(),
+            skipped: Vec::new(),
         }
     }
 
@@ -260,6 +270,57 @@ impl Sequencer {
             }
             _ => None,
         }
+    }
+
+    /// The step under way: its stage and its place in the stage (none between steps, before
+    /// the first mounting and after the last).
+    pub fn step_index(&self) -> Option<(usize, usize)> {
+        match self.phase {
+            Phase::Turning { k, i, .. } => Some((k, i)),
+            _ => None,
+        }
+    }
+
+    /// The step under way, if any.
+    pub fn step(&self) -> Option<Step> {
+        self.step_index().map(|(k, i)| self.stages[k].steps[i])
+    }
+
+    /// The step under way counted over every stage from 1, and how many steps there are.
+    pub fn step_of(&self) -> (Option<usize>, usize) {
+        let total = self.stages.iter().map(|s| s.steps.len()).sum();
+        let at = self.step_index().map(|(k, i)| {
+            self.stages[..k]
+                .iter()
+                .map(|s| s.steps.len())
+                .sum::<usize>()
+                + i
+                + 1
+        });
+        (at, total)
+    }
+
+    /// The mounting the unit is waited for on (the table at rest), if it is.
+    pub fn waiting_for_mount(&self) -> Option<SignedAxis> {
+        match self.phase {
+            Phase::Mount { k, .. } => Some(self.stages[k].mounting),
+            _ => None,
+        }
+    }
+
+    /// Whether the table was told to stop after a stage and that stop is not yet confirmed.
+    pub fn stopping(&self) -> bool {
+        matches!(self.phase, Phase::Stopping { .. })
+    }
+
+    /// Leave the step under way undone: the next turn goes on to the following one (a rate
+    /// step skipped is not captured, and the fit goes without it).
+    pub fn skip(&mut self) -> Option<Step> {
+        let (k, i) = self.step_index()?;
+        if !self.skipped.contains(&(k, i)) {
+            self.skipped.push((k, i));
+        }
+        Some(self.stages[k].steps[i])
     }
 
     fn order(&mut self, o: Order) -> Action {
@@ -285,13 +346,18 @@ impl Sequencer {
     /// The first step at stage `k` not done yet.
     fn first_open(&self, k: usize, from: usize, o: &Observation) -> Option<usize> {
         let m = self.stages[k].mounting;
-        (from..self.stages[k].steps.len()).find(|&i| match self.stages[k].steps[i] {
+        (from..self.stages[k].steps.len())
+            .find(|&i| !self.skipped.contains(&(k, i)) && self.open_step(k, i, m, o))
+    }
+
+    fn open_step(&self, k: usize, i: usize, m: SignedAxis, o: &Observation) -> bool {
+        match self.stages[k].steps[i] {
             Step::Rate(r) => !(o.captured)(SegmentKind::Rate {
                 mounting: m,
                 rate_dps: r,
             }),
             Step::Sine { .. } => !self.sines_done.contains(&(k, i)),
-        })
+        }
     }
 
     fn start(&mut self, k: usize, i: usize, now: Instant) -> Vec<Action> {
@@ -408,6 +474,9 @@ impl Sequencer {
         table_settled: bool,
     ) -> Vec<Action> {
         let m = self.stages[k].mounting;
+        if self.skipped.contains(&(k, i)) {
+            return self.after(k, i + 1, o);
+        }
         let waited = o.now.duration_since(since).as_secs_f64();
         match self.stages[k].steps[i] {
             Step::Rate(r) => {
@@ -475,4 +544,45 @@ impl Sequencer {
             }
         }
     }
+}
+
+/// The last second of the unit: which axis is up when it holds still (the mounting's gravity),
+/// and its gyro's mean over the last half second, °/s.
+pub fn observe(
+    samples: &[Sample],
+    rate_hz: f64,
+    tol_deg: f64,
+) -> (Option<SignedAxis>, Option<[f64; 3]>) {
+    let n = (rate_hz.max(1.0)) as usize;
+    if samples.len() < n.max(8) {
+        return (None, None);
+    }
+    let last = &samples[samples.len() - n..];
+    let half = &last[n / 2..];
+    let mean = |s: &[Sample], f: &dyn Fn(&Sample) -> [f64; 3]| {
+        let mut m = [0.0; 3];
+        for x in s {
+            let v = f(x);
+            (0..3).for_each(|i| m[i] += v[i] / s.len() as f64);
+        }
+        m
+    };
+    let g = mean(half, &|x| [x.gyro.x, x.gyro.y, x.gyro.z]).map(f64::to_degrees);
+    let a = mean(last, &|x| [x.accel.x, x.accel.y, x.accel.z]);
+    let norm = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+    let spread = last
+        .iter()
+        .map(|x| {
+            let d = [x.accel.x - a[0], x.accel.y - a[1], x.accel.z - a[2]];
+            (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt()
+        })
+        .fold(0.0, f64::max);
+    let turning = g.iter().map(|v| v * v).sum::<f64>().sqrt();
+    let still = norm > 1.0 && spread < 0.05 * norm && turning < 3.0;
+    let up = still
+        .then(|| SignedAxis::nearest(&nalgebra::Vector3::new(a[0], a[1], a[2])))
+        .flatten()
+        .filter(|(_, angle)| angle.to_degrees() <= tol_deg)
+        .map(|(axis, _)| axis);
+    (up, Some(g))
 }

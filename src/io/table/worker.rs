@@ -59,6 +59,7 @@ pub struct TableState {
 /// The table's thread.
 pub struct TableWorker {
     orders: Option<Sender<Order>>,
+    ordered: std::sync::atomic::AtomicU64,
     state: Arc<Mutex<TableState>>,
     readings: Arc<Mutex<VecDeque<Reading>>>,
     quit: Arc<AtomicBool>,
@@ -108,6 +109,7 @@ impl TableWorker {
         })?;
         Ok(TableWorker {
             orders: Some(tx),
+            ordered: std::sync::atomic::AtomicU64::new(0),
             state,
             readings,
             quit,
@@ -118,8 +120,22 @@ impl TableWorker {
     /// Queue an order (carried out in turn on the worker's thread).
     pub fn order(&self, order: Order) {
         if let Some(tx) = &self.orders {
-            let _ = tx.send(order);
+            if tx.send(order).is_ok() {
+                self.ordered.fetch_add(1, Ordering::SeqCst);
+            }
         }
+    }
+
+    /// How many orders were queued so far (carried out or not): a run that starts now counts
+    /// the orders it sends from here ([`TableState::done`] minus this).
+    pub fn ordered(&self) -> u64 {
+        self.ordered.load(Ordering::SeqCst)
+    }
+
+    /// Whether the worker's thread still runs: false once it ended on a failure, or unwound
+    /// from a panic (the table then told to stop by its guard).
+    pub fn alive(&self) -> bool {
+        self.handle.as_ref().is_some_and(|h| !h.is_finished())
     }
 
     /// What the worker knows now.

@@ -229,6 +229,8 @@ pub struct Session {
     pub noise: Option<Box<crate::io::noisefile::NoiseFile>>,
     /// The oscillating table's live capture (a plan with `[dynamic]`) and the table column.
     pub dynstep: crate::gui::state::dynamic::DynamicRun,
+    /// The rate table driven by the wizard, when one is connected (`session/table.rs`).
+    pub rate_table: crate::gui::state::table::RateTable,
 }
 
 impl Session {
@@ -282,6 +284,7 @@ impl Session {
             dynamic: None,
             noise: None,
             dynstep: Default::default(),
+            rate_table: Default::default(),
         }
     }
 
@@ -458,6 +461,7 @@ impl Session {
         }
         self.link = None;
         self.table_auto = false;
+        self.close_table("the unit disconnected");
         if keep {
             // The next source's samples must not be glued onto a hold of this one.
             self.interrupt();
@@ -761,6 +765,7 @@ impl Session {
             self.take_snapshot(snap);
         }
         self.run_table();
+        self.drive_table();
         self.thermal.poll();
         // While the chamber moves nothing is captured: the tracker starts after the ramp.
         if self.plan.thermal.is_some() && capturing && !self.chamber_settled() {
@@ -814,6 +819,7 @@ impl Session {
                 return;
             }
             Event::Disconnected { error } => {
+                self.table_unit_lost();
                 let broken = self.interrupt();
                 format!(
                     "port lost ({error}): {} samples kept;{broken} plug the unit back in, it reconnects by itself",
