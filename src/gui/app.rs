@@ -126,17 +126,14 @@ impl App {
                     s.close(false);
                 }
                 s.error = s.open(&self.settings).err().map(|e| e.to_string());
-                let table = &self.forms.connect.table;
-                if table.enabled && s.error.is_none() {
-                    s.error = s.open_table(table).err().map(|e| e.to_string());
-                }
+                open_chosen_table(s, &self.forms.connect.table);
             }
-            Action::OpenTable(c) => s.error = s.open_table(c).err().map(|e| e.to_string()),
-            Action::CloseTable => s.close_table("closed on 1 Connect"),
-            Action::RunTableSteps(kind) => s.run_table_steps(*kind),
-            Action::PauseTableSteps => s.pause_table_steps(),
-            Action::SkipTableStep => s.skip_table_step(),
-            Action::StopTableNow => s.stop_table_now("the Stop button"),
+            Action::OpenTable(_)
+            | Action::CloseTable
+            | Action::RunTableSteps(_)
+            | Action::PauseTableSteps
+            | Action::SkipTableStep
+            | Action::StopTableNow => table_effect(s, action),
             Action::Disconnect { keep } => s.close(*keep),
             Action::Cancel => {
                 if self.step == Step::Connect {
@@ -458,6 +455,26 @@ impl App {
             }
         });
         out
+    }
+}
+
+/// With the unit just opened, the rate table chosen on Connect, if one is.
+fn open_chosen_table(s: &mut Session, table: &crate::gui::state::table::TableChoice) {
+    if table.enabled && s.error.is_none() {
+        table_effect(s, &Action::OpenTable(Box::new(table.clone())));
+    }
+}
+
+/// The rate table's actions, carried out on the session (docs/table.md, "The wizard").
+fn table_effect(s: &mut Session, action: &Action) {
+    match action {
+        Action::OpenTable(c) => s.error = s.open_table(c).err().map(|e| e.to_string()),
+        Action::CloseTable => s.close_table("closed on 1 Connect"),
+        Action::RunTableSteps(kind) => s.run_table_steps(*kind),
+        Action::PauseTableSteps => s.pause_table_steps(),
+        Action::SkipTableStep => s.skip_table_step(),
+        Action::StopTableNow => s.stop_table_now("Stop the table, or Esc"),
+        _ => {}
     }
 }
 

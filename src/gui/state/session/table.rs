@@ -139,7 +139,7 @@ impl Session {
             let Some(Source::Sim(live)) = &self.source else {
                 return Err(TableOpenError::SimNeedsSimUnit);
             };
-            let about = "the simulated table (Aerosmith set), turning the simulated unit".into();
+            let about = "Aerosmith set, turning the simulated unit".into();
             (live.table(), "the simulated table".to_string(), about)
         } else {
             let port = c.port.trim().to_string();
