@@ -126,7 +126,10 @@ impl App {
                 }
                 s.error = s.open(&self.settings).err().map(|e| e.to_string());
             }
-            Action::Disconnect { keep } => s.close(*keep),
+            Action::Disconnect { keep } => {
+                self.forms.noise.disconnected(*keep, s.samples.len());
+                s.close(*keep);
+            }
             Action::Cancel => {
                 if self.step == Step::Connect {
                     s.close(false);
@@ -388,7 +391,19 @@ impl App {
             } else {
                 "the calibration capture"
             };
-            ui.label(format!("Disconnect: keep or discard {whose} ({what})?"));
+            let noise = self
+                .forms
+                .noise
+                .unsaved_hold_s()
+                .map_or(String::new(), |h| {
+                    format!(
+                        " and the noise hold ({}, its files not written)",
+                        crate::gui::pages::noise_step::minutes(h)
+                    )
+                });
+            ui.label(format!(
+                "Disconnect: keep or discard {whose} ({what}){noise}?"
+            ));
             if ui.button("Keep and disconnect").clicked() {
                 out = Some(Action::Disconnect { keep: true });
             }

@@ -43,10 +43,14 @@ pub struct Computed {
 
 /// Where the samples come from.
 enum Run {
-    /// The connected unit, from this sample index on.
+    /// The connected unit, from this sample index on, of the session's capture `capture`
+    /// (another capture starting clears the samples: the hold then stops where it was).
     Live {
         start: usize,
         stopped: Option<usize>,
+        capture: u64,
+        /// The hold's length so far, seconds (kept when its samples are gone).
+        span_s: f64,
     },
     /// A recording loaded from a file.
     Recording { name: String, samples: Vec<Sample> },
@@ -135,19 +139,64 @@ impl Form {
     pub(crate) fn is_holding(&self) -> bool {
         matches!(self.run, Some(Run::Live { stopped: None, .. }))
     }
+
+    /// The length, seconds, of a live hold whose files are not written (what a Disconnect
+    /// would lose).
+    pub fn unsaved_hold_s(&self) -> Option<f64> {
+        match &self.run {
+            Some(Run::Live { span_s, .. }) if *span_s > 0.0 && self.written.is_none() => {
+                Some(*span_s)
+            }
+            _ => None,
+        }
+    }
+
+    /// The unit is disconnected: a hold kept stops where it is (the next unit's samples are
+    /// not glued onto it); a hold discarded goes with its curves.
+    pub fn disconnected(&mut self, keep: bool, samples: usize) {
+        if keep {
+            if let Some(Run::Live { stopped, .. }) = &mut self.run {
+                stopped.get_or_insert(samples);
+            }
+        } else if matches!(self.run, Some(Run::Live { .. })) {
+            self.run = None;
+            self.worker = None;
+            self.result = None;
+            self.written = None;
+            self.computed_at = 0;
+        }
+    }
 }
 
 /// A live hold ends by itself at its set length: its curves and files are of that hold, not
-/// of however long the page was left open.
+/// of however long the page was left open. It also ends where it was when its samples went
+/// (another capture started, or the unit was disconnected and its captures discarded).
 fn stop_at_length(s: &Session, form: &mut Form) {
     let target_s = form.target_min * 60.0;
-    let Some(Run::Live { start, stopped }) = &mut form.run else {
+    let Some(Run::Live {
+        start,
+        stopped,
+        capture,
+        span_s,
+    }) = &mut form.run
+    else {
         return;
     };
+    if *capture != s.capture_id {
+        if stopped.is_none() {
+            *stopped = Some(*start);
+            form.last = None;
+        }
+        return;
+    }
     let (Some(first), Some(last)) = (s.samples.get(*start), s.samples.last()) else {
         return;
     };
     let end_t = first.t_s + target_s;
+    let end = stopped.unwrap_or(s.samples.len()).min(s.samples.len());
+    if let Some(l) = end.checked_sub(1).and_then(|i| s.samples.get(i)) {
+        *span_s = (l.t_s - first.t_s).min(target_s).max(0.0);
+    }
     if stopped.is_none() && last.t_s >= end_t {
         let after = s.samples[*start..].partition_point(|x| x.t_s <= end_t);
         *stopped = Some(*start + after);
@@ -194,6 +243,8 @@ fn controls(ui: &mut egui::Ui, s: &Session, form: &mut Form) -> Option<Action> {
                 form.run = Some(Run::Live {
                     start: s.samples.len(),
                     stopped: None,
+                    capture: s.capture_id,
+                    span_s: 0.0,
                 });
                 form.result = None;
                 form.error = None;
@@ -241,7 +292,8 @@ fn load_recording(form: &mut Form) {
 /// The hold's samples so far (or the recording's), and what to call them.
 fn samples_of<'a>(s: &'a Session, run: &'a Run) -> (&'a [Sample], String) {
     match run {
-        Run::Live { start, stopped } => {
+        Run::Live { capture, .. } if *capture != s.capture_id => (&[], String::new()),
+        Run::Live { start, stopped, .. } => {
             let end = stopped.unwrap_or(s.samples.len()).min(s.samples.len());
             let start = (*start).min(end);
             (&s.samples[start..end], "the still hold".to_string())
@@ -326,8 +378,9 @@ fn progress(ui: &mut egui::Ui, s: &Session, form: &Form) {
         return;
     };
     let (samples, name) = samples_of(s, run);
-    let span = match (samples.first(), samples.last()) {
-        (Some(a), Some(b)) => b.t_s - a.t_s,
+    let span = match (run, samples.first(), samples.last()) {
+        (Run::Live { span_s, .. }, _, _) => *span_s,
+        (_, Some(a), Some(b)) => b.t_s - a.t_s,
         _ => 0.0,
     };
     let target = form.target_min * 60.0;
@@ -366,7 +419,7 @@ fn progress(ui: &mut egui::Ui, s: &Session, form: &Form) {
 }
 
 /// A duration as "1 h 05 min", "12 min 30 s" or "40 s".
-fn minutes(secs: f64) -> String {
+pub(crate) fn minutes(secs: f64) -> String {
     let s = secs.max(0.0).round() as u64;
     match (s / 3600, s % 3600 / 60, s % 60) {
         (0, 0, sec) => format!("{sec} s"),

@@ -17,8 +17,19 @@ pub struct Form {
 /// The Plan page.
 pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) -> Option<Action> {
     ui.heading("Test plan");
+    // A preset is its own plan: none has an oscillating table, so none is offered while the
+    // plan has one (it would look chosen while the plan is not that preset's).
+    let oscillating = st.dynamic.is_some();
     for preset in Preset::OFFERED {
-        let radio = ui.radio(st.preset == preset, preset.label());
+        let radio = ui
+            .add_enabled(
+                !oscillating,
+                egui::RadioButton::new(st.preset == preset && !oscillating, preset.label()),
+            )
+            .on_disabled_hover_text(
+                "the plan has an oscillating table, which no preset has: \"Drop the oscillating \
+                 table\" below first, or load another plan",
+            );
         let radio = match preset {
             Preset::Free => radio.on_hover_text(crate::gui::pages::free_step::PRESET_TIP),
             _ => radio,

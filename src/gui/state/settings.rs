@@ -156,6 +156,8 @@ impl Preset {
     /// The preset a plan's name says, or custom.
     pub fn of(plan: &Plan) -> Preset {
         match plan.name.as_str() {
+            // No preset has an oscillating table, whatever the file calls itself.
+            _ if plan.dynamic.is_some() => Self::Custom,
             "seed" => Self::Full,
             "quick" => Self::Quick,
             "poses" => Self::Poses,

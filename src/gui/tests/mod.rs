@@ -980,5 +980,6 @@ mod held;
 mod mag;
 mod noise;
 mod records;
+mod stale;
 mod thermal;
 mod walk;
