@@ -282,9 +282,12 @@ pub fn results(ui: &mut egui::Ui, m: &MagOutcome) {
         Err(e) => {
             ui.colored_label(
                 REJECTED,
-                format!("Calibration refused: {}", crate::gui::plain(&e.to_string())),
+                format!(
+                    "Not calibrated, left out of the file: {}",
+                    crate::gui::plain(&e.to_string())
+                ),
             );
-            ui.label("Back to the orientations: turn the unit through more attitudes (every face, and about each face's vertical), then fit again.");
+            ui.label("The accelerometer and gyroscope above are calibrated without it. To include it: back to the orientations, turn the unit through more attitudes (every face, and about each face's vertical), then fit again.");
             return;
         }
     };

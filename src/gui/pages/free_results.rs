@@ -12,7 +12,7 @@ use crate::gui::state::free::{figures, FreeFit, FreeLimits};
 use crate::gui::state::free_mag::MagOutcome;
 use crate::gui::state::session::ResultsView;
 use crate::gui::state::wizard::{Action, Step};
-use crate::gui::widgets::palette::{DONE, REJECTED};
+use crate::gui::widgets::palette::{DONE, HOLDING, REJECTED};
 use egui_plot::{Bar, BarChart};
 
 /// The Results page of a free session.
@@ -73,8 +73,8 @@ fn done(
     r: &FreeReport,
     mag: Option<&MagOutcome>,
 ) -> Option<Action> {
-    let mag_refused = mag.and_then(|m| m.fit.as_ref().err());
-    let out = card(ui, r, &FreeLimits::default(), mag_refused);
+    let mag_left_out = mag.and_then(|m| m.fit.as_ref().err());
+    let out = card(ui, r, &FreeLimits::default(), mag_left_out);
     if let Some(Ok(f)) = mag.map(|m| &m.fit) {
         crate::gui::pages::free_mag::summary(ui, f);
     }
@@ -100,25 +100,21 @@ fn done(
     out
 }
 
+/// The card's words for a magnetometer that could not be calibrated (its reason follows).
+pub const MAG_LEFT_OUT: &str = "The magnetometer is left out of this calibration: the accelerometer and gyroscope are calibrated and exported without it (the file says why). To include it, go back to the orientations, turn the unit through every face slowly, in place and away from iron and magnets, and fit again.";
+
 /// PASS or FAIL first, in large type, as the fixture's Results: the two judged figures against
-/// their limits (or the sanity limit broken, or the magnetometer refused), what they rest on,
-/// and the way on.
+/// their limits (or the sanity limit broken), what they rest on, a magnetometer left out of
+/// the calibration and why, and the way on.
 fn card(
     ui: &mut egui::Ui,
     r: &FreeReport,
     limits: &FreeLimits,
-    mag_refused: Option<&MagError>,
+    mag_left_out: Option<&MagError>,
 ) -> Option<Action> {
     let figs = figures(r, limits);
     let failing = figs.iter().filter(|f| !f.pass()).count();
-    let (title, colour, lines): (String, egui::Color32, Vec<String>) = if let Some(e) = mag_refused
-    {
-        (
-            "FAIL: the magnetometer could not be calibrated".into(),
-            REJECTED,
-            vec![crate::gui::plain(&e.to_string())],
-        )
-    } else if !r.rejections.is_empty() {
+    let (title, colour, lines): (String, egui::Color32, Vec<String>) = if !r.rejections.is_empty() {
         (
             "FAIL: the result breaks a sanity limit".into(),
             REJECTED,
@@ -149,6 +145,10 @@ fn card(
             for l in &lines {
                 ui.label(l);
             }
+            if let Some(e) = mag_left_out {
+                ui.colored_label(HOLDING, MAG_LEFT_OUT);
+                ui.label(crate::gui::plain(&e.to_string()));
+            }
             egui::Grid::new("free card").striped(true).show(ui, |ui| {
                 for f in &figs {
                     ui.label(&f.title);
@@ -175,7 +175,7 @@ fn card(
                 r.dropped.len()
             ));
             ui.label("In-sample: both figures come from the session the calibration was fitted to. A second session by hand, fitted with this calibration applied, is the independent check.");
-            out = back_buttons(ui, r.rejections.is_empty() && mag_refused.is_none());
+            out = back_buttons(ui, r.rejections.is_empty());
         });
     out
 }

@@ -68,16 +68,13 @@ impl FreeFit {
         }
     }
 
-    /// The report of a finished fit that breaks no sanity limit and whose magnetometer, if it
-    /// has one, was fitted (its refusal refuses the calibration, as `memscal fit` does).
+    /// The report of a finished fit that breaks no sanity limit. A magnetometer that could not
+    /// be calibrated is left out of it, as `memscal fit --plan free` leaves it out: the
+    /// accelerometer and gyroscope are calibrated without it ([`FreeOutcome::mag_left_out`]).
     fn accepted_report(&self) -> Option<(&FreeOutcome, &FreeReport)> {
         match self {
             FreeFit::Done(o) => match &o.result {
-                Ok(r)
-                    if r.rejections.is_empty() && o.mag.as_ref().is_none_or(|m| m.fit.is_ok()) =>
-                {
-                    Some((o, r))
-                }
+                Ok(r) if r.rejections.is_empty() => Some((o, r)),
                 _ => None,
             },
             FreeFit::Running(_) => None,
@@ -107,13 +104,31 @@ impl FreeFit {
     ) -> Option<CalibrationFile> {
         let (outcome, report) = self.accepted_report()?;
         let mut file = CalibrationFile::new_free(report, plan, outcome.rate_hz, samples, metadata);
-        // The magnetometer as `memscal fit --plan free` adds it: its warnings, its block.
-        if let Some(Ok(fit)) = outcome.mag.as_ref().map(|m| &m.fit) {
-            file.quality.warnings.extend(fit.warnings.iter().cloned());
-            file.magnetometer = Some(MagBlock::of(fit));
+        // The magnetometer as `memscal fit --plan free` adds it: its warnings, its block; or,
+        // when it could not be calibrated, why, in the file's warnings.
+        match outcome.mag.as_ref().map(|m| &m.fit) {
+            Some(Ok(fit)) => {
+                file.quality.warnings.extend(fit.warnings.iter().cloned());
+                file.magnetometer = Some(MagBlock::of(fit));
+            }
+            Some(Err(e)) => file.quality.warnings.push(left_out_words(e)),
+            None => {}
         }
         Some(file)
     }
+}
+
+impl FreeOutcome {
+    /// Why the magnetometer is left out of the calibration, when the samples have a field and
+    /// it could not be calibrated.
+    pub fn mag_left_out(&self) -> Option<&crate::calib::mag::MagError> {
+        self.mag.as_ref().and_then(|m| m.fit.as_ref().err())
+    }
+}
+
+/// The file's warning for a magnetometer left out, as `memscal fit --plan free` words it.
+pub fn left_out_words(e: &crate::calib::mag::MagError) -> String {
+    format!("{e} (the accelerometer and gyroscope are calibrated without it)")
 }
 
 /// The limits of the two figures a free calibration is judged by. The one place they are set

@@ -978,6 +978,7 @@ mod export;
 mod free;
 mod held;
 mod mag;
+mod mag_left;
 mod noise;
 mod records;
 mod stale;
