@@ -2,12 +2,11 @@
 //! then its parameters in the units technicians use; the three methods, both forms and the
 //! estimators' plots under "Details".
 
-use crate::calib::core::correction::Correction;
 use crate::calib::core::model::{Triad, PARAM_NAMES};
 use crate::calib::estimate::fit::{FitReport, TriadFit};
 use crate::calib::estimate::ls::ModelScope;
 use crate::calib::estimate::quality::agreement;
-use crate::calib::verify::{verify, Check, Verification};
+use crate::calib::verify::{Check, Verification};
 use crate::gui::state::errors::VerifyLoadError;
 use crate::gui::state::session::{FitState, ResultsView, Session};
 use crate::gui::state::settings::Settings;
@@ -94,7 +93,9 @@ fn refused(
     out
 }
 
-/// The checks Verify makes, on the calibration's own data.
+/// The in-sample checks of the calibration file the fit gives: the certificate's own list
+/// ([`crate::io::report::in_sample_checks`]), so that the card and the certificate count and
+/// round the same checks.
 fn in_sample(
     s: &ResultsView,
     st: &Settings,
@@ -107,30 +108,18 @@ fn in_sample(
                 path: t.into(),
                 reason: e.to_string(),
             })?;
-    let correction = Correction::new(
-        report.accel.estimate(st.method).cal,
-        report.gyro.estimate(st.method).cal,
-    );
-    // A chamber session's card is the reference plateau's fit on that plateau's own segments:
-    // checked as a plan without plateaus (the thermal model shows its residual per plateau).
-    let flat;
-    let plan = match &s.plan.thermal {
-        Some(_) => {
-            flat = crate::calib::plan::Plan {
-                thermal: None,
-                ..s.plan.clone()
-            };
-            &flat
-        }
-        None => s.plan,
-    };
-    Ok(verify(
+    let file = crate::io::calfile::CalibrationFile::new(
+        report,
+        s.plan,
+        st.method,
+        s.rate_hz(),
         s.samples,
-        &report.segments,
-        plan,
-        &correction,
-        &tolerances,
-    ))
+        Default::default(),
+    );
+    let rows = crate::io::report::in_sample_checks(&file, &tolerances);
+    Ok(Verification {
+        checks: rows.iter().map(|r| r.check()).collect(),
+    })
 }
 
 fn done(

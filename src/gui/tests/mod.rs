@@ -331,16 +331,21 @@ fn the_card_gives_the_worst_of_each_check_and_rate_errors_in_ppm_of_full_scale()
     let FitState::Done(report) = &h.state().session.fit else {
         panic!("no fit")
     };
-    // The worst rate check by hand, from the same checks Verify makes.
-    let correction =
-        crate::calib::core::correction::Correction::new(report.accel.ls.cal, report.gyro.ls.cal);
-    let v = crate::calib::verify::verify(
-        &h.state().session.samples,
-        &report.segments,
-        &h.state().session.plan,
-        &correction,
-        &crate::calib::verify::Tolerances::default(),
+    // The worst rate check by hand, from the certificate's list (the file the fit gives).
+    let s = &h.state().session;
+    let file = crate::io::calfile::CalibrationFile::new(
+        report,
+        &s.plan,
+        h.state().settings.method,
+        s.rate_hz(),
+        &s.samples,
+        Default::default(),
     );
+    let rows =
+        crate::io::report::in_sample_checks(&file, &crate::calib::verify::Tolerances::default());
+    let v = crate::calib::verify::Verification {
+        checks: rows.iter().map(|r| r.check()).collect(),
+    };
     let worst = v
         .checks
         .iter()
@@ -970,6 +975,7 @@ fn a_poses_only_result_says_the_gyro_scale_and_misalignment_were_not_estimated()
     assert_eq!(again.accel.ls.cal, fitted);
 }
 
+mod card;
 mod closing;
 mod device;
 mod dynamic;

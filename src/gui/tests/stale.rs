@@ -61,19 +61,24 @@ fn a_noise_hold_keeps_its_length_and_curves_when_the_poses_start() {
     click(&mut h, "2 Plan");
     click(&mut h, "Start the poses");
     assert_eq!(h.state().step(), Step::Poses);
-    let start = h.state().session.samples.len();
-    until(&mut h, 60.0, "more pose samples than the hold had", |a| {
-        a.session.samples.len() > start + held + 1000
-    });
+    // Fewer samples than where the hold began, then more: the page tells the hold's length
+    // throughout, and never takes the poses' samples for the hold's.
     click(&mut h, "Noise (optional)");
     assert_eq!(h.state().step(), Step::Noise);
-    for _ in 0..20 {
-        frame(&mut h);
-    }
     h.get_by_label_contains("hold complete: 1 min 00 s");
     assert!(h
         .query_by_label_contains("hold stopped after 0 s")
         .is_none());
+    until(
+        &mut h,
+        60.0,
+        "the poses' samples past where the hold began",
+        |a| a.session.samples.len() > held * 3 / 2,
+    );
+    for _ in 0..20 {
+        frame(&mut h);
+    }
+    h.get_by_label_contains("hold complete: 1 min 00 s");
     // The curves are still the hold's, never recomputed from the poses' samples.
     assert_eq!(h.state().forms.noise.result.as_ref().unwrap().samples, held);
 }

@@ -3,6 +3,7 @@
 //! text out; `cmd::report` gathers the inputs and writes the file.
 
 pub mod device;
+pub mod figures;
 pub mod load;
 pub mod mag;
 pub mod svg;
@@ -405,13 +406,13 @@ fn check_table(h: &mut String, rows: &[CheckRow]) {
         let outcome = c.outcome();
         let value = match (outcome, v.filter(|v| v.is_finite())) {
             (Outcome::NotMeasured, _) => "not measured".to_string(),
-            (_, Some(v)) => format!("{v:+.4} {unit}"),
+            (_, Some(v)) => format!("{} {unit}", figures::signed_against(v, l)),
             (_, None) => "not a number".to_string(),
         };
         // A check not made has no tolerance to show (its limit is no limit).
         let tolerance = match outcome {
             Outcome::NotMeasured => "—".to_string(),
-            _ => format!("± {l:.4} {unit}"),
+            _ => format!("± {} {unit}", figures::to_two(l)),
         };
         let class = match outcome {
             Outcome::Pass => "pass",

@@ -144,6 +144,20 @@ pub struct CheckRow {
 }
 
 impl CheckRow {
+    /// The row as the checks of `calib::verify` hold it (not measured: NaN), so that Results'
+    /// card shows the certificate's own list.
+    pub fn check(&self) -> crate::calib::verify::Check {
+        crate::calib::verify::Check {
+            kind: self.kind,
+            name: self.name.clone(),
+            value: self.value.unwrap_or(f64::NAN),
+            limit: self.limit,
+            unit: self.unit,
+            pass: self.outcome() == Outcome::Pass,
+            at: None,
+        }
+    }
+
     /// Pass, fail or not measured, from the value and the limit alone.
     pub fn outcome(&self) -> Outcome {
         match self.kind {
