@@ -76,8 +76,12 @@ fn offer(ui: &mut egui::Ui) -> Option<Action> {
 }
 
 fn preview(ui: &mut egui::Ui, p: &Preview) -> Option<Action> {
-    for l in &p.lines {
-        ui.label(l);
+    for (k, l) in p.lines.iter().enumerate() {
+        let line = ui.label(l);
+        if k == 0 {
+            // The firmware's own formula, for whoever wants it.
+            line.on_hover_text(p.firmware.mapping_words());
+        }
     }
     for r in &p.refused {
         ui.colored_label(REJECTED, format!("refused: {r}"));
@@ -96,9 +100,10 @@ fn preview(ui: &mut egui::Ui, p: &Preview) -> Option<Action> {
             ui.end_row();
             for row in two_columns(&p.values) {
                 for (name, now, new) in row {
-                    ui.monospace(name);
-                    ui.monospace(format!("{now:+.6}"));
-                    ui.monospace(format!("{new:+.6}"));
+                    let (words, _) = technician(name, *now);
+                    ui.label(words).on_hover_text(name);
+                    ui.monospace(technician(name, *now).1);
+                    ui.monospace(technician(name, *new).1);
                 }
                 ui.end_row();
             }
@@ -129,8 +134,9 @@ fn rows(ui: &mut egui::Ui, rows: &[Row]) {
     egui::Grid::new("device rows").striped(true).show(ui, |ui| {
         for row in two_columns(rows) {
             for r in row {
-                ui.monospace(&r.name);
-                ui.monospace(format!("{:+.6} → {:+.6}", r.before, r.asked));
+                let (words, before) = technician(&r.name, r.before);
+                ui.label(words).on_hover_text(&r.name);
+                ui.monospace(format!("{before} → {}", technician(&r.name, r.asked).1));
                 let (colour, words) = match &r.state {
                     State::Written => (DONE, "written, read back".to_string()),
                     State::Untouched => (ui.visuals().text_color(), "untouched".to_string()),
@@ -155,4 +161,43 @@ fn verify_button(ui: &mut egui::Ui) -> Option<Action> {
 fn two_columns<T>(items: &[T]) -> impl Iterator<Item = impl Iterator<Item = &T>> {
     let half = items.len().div_ceil(2);
     (0..half).map(move |k| [items.get(k), items.get(k + half)].into_iter().flatten())
+}
+
+/// A unit's parameter as Results says it: memscal's `A.k_x` is "accelerometer x scale error" in
+/// ppm, `A.m_xy` "accelerometer misalignment x–y" in mrad, `G.c_z` "gyroscope z offset" in °/s
+/// (the internal name stays behind a hover). Another firmware's parameter keeps its name and
+/// value as the firmware holds it.
+pub fn technician(name: &str, value: f64) -> (String, String) {
+    use crate::calib::core::model::{Triad, PARAM_NAMES};
+    let parsed = name.split_once('.').and_then(|(t, p)| {
+        let triad = match t {
+            "A" => Triad::Accelerometer,
+            "G" => Triad::Gyroscope,
+            _ => return None,
+        };
+        PARAM_NAMES
+            .iter()
+            .position(|n| *n == p)
+            .map(|k| (triad, k, p))
+    });
+    let Some((triad, k, p)) = parsed else {
+        return (name.to_string(), format!("{value:+.6}"));
+    };
+    let sensor = match triad {
+        Triad::Accelerometer => "accelerometer",
+        Triad::Gyroscope => "gyroscope",
+    };
+    let axes = &p[2..];
+    let words = match k {
+        0..=2 => format!("{sensor} {axes} scale error"),
+        3..=8 => format!("{sensor} misalignment {}–{}", &axes[..1], &axes[1..]),
+        _ => format!("{sensor} {axes} offset"),
+    };
+    let (v, _, unit) = crate::gui::widgets::numbers::technician(triad, k, value, 0.0);
+    let d = match unit {
+        "ppm" => 1,
+        "°/s" => 4,
+        _ => 3,
+    };
+    (words, format!("{v:+.d$} {unit}"))
 }

@@ -198,11 +198,14 @@ fn triad_lines(m: &Mapping, firmware: Firmware) -> Vec<String> {
     let (ha, hg) = m.holds;
     if (ha, hg) == (Holds::Full, Holds::Full) {
         return vec![
-            format!("{title} holds the whole model: {words}"),
+            format!(
+                "{title} holds the whole model: every scale, misalignment and offset of both \
+                 sensors"
+            ),
             "nothing left out: the unit corrects as the file does".into(),
         ];
     }
-    let formula = format!("{title} holds {words}");
+    let formula = format!("{title} holds part of the model: {words}");
     vec![
         formula,
         format!(
