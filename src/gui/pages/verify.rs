@@ -76,6 +76,9 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings) -> Option<Action> {
         return out;
     };
     verdict(ui, result);
+    if v.on_unit {
+        not_checked(ui, result);
+    }
     if ui
         .button("Certificate")
         .on_hover_text("the unit's certificate with this verification (HTML, print to A4)")
@@ -114,6 +117,24 @@ fn verdict(ui: &mut egui::Ui, result: &Verification) {
             .color(colour),
     );
 }
+
+/// What a check of the unit's own output on the poses alone leaves out, said under its verdict:
+/// the gyroscope's scales and misalignments written into the unit show only when it turns.
+fn not_checked(ui: &mut egui::Ui, result: &Verification) {
+    use crate::calib::verify::CheckKind;
+    let rates = result.checks.iter().any(|c| {
+        matches!(c.kind, CheckKind::RateError { .. }) && c.outcome() != Outcome::NotMeasured
+    });
+    if !rates {
+        ui.colored_label(
+            crate::gui::widgets::palette::INTERRUPTED,
+            NOT_CHECKED_ON_UNIT,
+        );
+    }
+}
+
+/// The words under the verdict of the unit's own output checked on the six poses.
+pub const NOT_CHECKED_ON_UNIT: &str = "Not checked: the gyroscope's scales and misalignments written into the unit. The six poses hold the unit still, so they check the accelerometer and the gyroscope's bias at rest only; the gyroscope's scales and misalignments show only on the rate table's steps.";
 
 /// Every check, in a scrolled table whose bar is always shown.
 fn table(ui: &mut egui::Ui, result: &Verification) {
