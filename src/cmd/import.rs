@@ -23,7 +23,7 @@ pub struct LogOpts {
     #[arg(long)]
     pub instance: Option<u32>,
     /// The log's format, when it is not to be told from its first bytes: ulog, dataflash,
-    /// rosbag2 or mcap.
+    /// rosbag2, rosbag1 or mcap.
     #[arg(long, value_parser = log_format)]
     pub log_format: Option<LogFormat>,
 }
@@ -43,7 +43,8 @@ impl LogOpts {
 /// `memscal import`'s arguments.
 #[derive(clap::Args, Debug)]
 pub struct ImportCmd {
-    /// The log: a PX4 .ulg, a ROS 2 bag (its folder, or one .mcap or .db3 file).
+    /// The log: a PX4 .ulg, an ArduPilot .bin, a ROS 2 bag (its folder, or one .mcap or .db3
+    /// file), a ROS 1 .bag.
     pub log: PathBuf,
     /// The IMU topic (see `--list`) [default: the only one; PX4: the most samples].
     #[arg(long)]
@@ -54,8 +55,8 @@ pub struct ImportCmd {
     /// A PX4 topic's instance (multi_id).
     #[arg(long)]
     pub instance: Option<u32>,
-    /// The format, instead of the one the file's first bytes say: ulog, dataflash, rosbag2 or
-    /// mcap (ROS 1 bags are not read yet).
+    /// The format, instead of the one the file's first bytes say: ulog, dataflash, rosbag2,
+    /// rosbag1 or mcap.
     #[arg(long, value_parser = log_format)]
     pub format: Option<LogFormat>,
     /// List the topics with IMU or magnetometer data (rates, counts, instances, time span).

@@ -353,6 +353,125 @@ fn a_free_fit_of_a_ros2_bag_is_the_sessions_csv_fit_in_mcap_and_sqlite() {
     }
 }
 
+/// `TᵀT` of the accelerometer and `T_a⁻¹ T_g` of a calibration file: what a free plan fixes
+/// whatever its frame.
+fn frame_free(v: &serde_json::Value) -> (nalgebra::Matrix3<f64>, nalgebra::Matrix3<f64>) {
+    let mat = |v: &serde_json::Value| {
+        nalgebra::Matrix3::from_fn(|i, j| v[i][j].as_f64().expect("a number"))
+    };
+    let ta = mat(&v["accelerometer"]["correction_matrix"]);
+    let tg = mat(&v["gyroscope"]["correction_matrix"]);
+    let inv = ta
+        .try_inverse()
+        .expect("an invertible accelerometer matrix");
+    (ta.transpose() * ta, inv * tg)
+}
+
+#[test]
+fn a_ros1_bag_from_rosbags_fits_as_its_session_and_its_truth_plain_bz2_and_lz4() {
+    let Some(py) = python_with("rosbags") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let (csv, truth) = (p(&dir, "hand.csv"), p(&dir, "truth.json"));
+    let o = memscal(&[
+        "simulate", "--plan", "free", "--mag", "--seed", "11", "--out", &csv, "--truth", &truth,
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let truth = crate::bin::json(&truth);
+    let fit = |rec: &str, out: &str| {
+        let o = memscal(&["fit", rec, "--plan", "free", "--no-history", "--out", out]);
+        assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+        (crate::bin::json(out), text(&o))
+    };
+    let (want, _) = fit(&csv, &p(&dir, "csv.json"));
+    for kind in ["rosbag1", "rosbag1-bz2", "rosbag1-lz4"] {
+        let bag = p(&dir, &format!("{kind}.bag"));
+        write_bag(&py, &csv, &bag, kind, false);
+        let (got, said) = fit(&bag, &p(&dir, &format!("{kind}.json")));
+        assert!(
+            said.contains("rosbag1 log: read /imu/data + /imu/mag"),
+            "{kind}: {said}"
+        );
+        assert!(
+            got["magnetometer"].is_object(),
+            "{kind}: the field was read"
+        );
+        same_numbers(&got, &want, kind, 1e-6);
+        // And the simulated unit's own parameters, as far as a free plan fixes them.
+        let ((a, g), (ta, tg)) = (frame_free(&got), frame_free(&truth));
+        assert!(
+            (a - ta).amax() < 5e-4,
+            "{kind}: TᵀT {a} vs the truth's {ta}"
+        );
+        assert!(
+            (g - tg).amax() < 3e-3,
+            "{kind}: Ta⁻¹Tg {g} vs the truth's {tg}"
+        );
+    }
+    // Listed as what it is, the types as ROS 1 names them.
+    let bag = p(&dir, "rosbag1-lz4.bag");
+    let o = memscal(&["import", &bag, "--list"]);
+    let t = text(&o);
+    assert!(
+        t.contains("/imu/data [sensor_msgs/Imu] accelerometer + gyroscope")
+            && t.contains("/imu/mag [sensor_msgs/MagneticField] magnetometer"),
+        "{t}"
+    );
+    // Every sample and field reading is the session's (tesla back to µT).
+    let rec = import(&bag, &[], &dir, "lz4.csv");
+    let session = read_csv_file(Path::new(&csv), None).unwrap();
+    assert_eq!(rec.samples.len(), session.samples.len());
+    for (a, b) in rec.samples.iter().zip(&session.samples) {
+        assert!((a.t_s - b.t_s).abs() < 1e-9 && a.accel == b.accel && a.gyro == b.gyro);
+        match (a.mag.axes(), b.mag.axes()) {
+            (Some(x), Some(y)) => {
+                for (u, v) in x.iter().zip(&y) {
+                    assert!((u - v).abs() <= 1e-6 * v.abs(), "field {x:?} vs {y:?}");
+                }
+            }
+            (x, y) => assert_eq!(x.is_some(), y.is_some()),
+        }
+    }
+}
+
+#[test]
+fn a_ros1_bag_cut_short_reads_to_the_cut_and_names_its_byte() {
+    let Some(py) = python_with("rosbags") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let csv = p(&dir, "short.csv");
+    let o = memscal(&["simulate", "--plan", "quick", "--out", &csv]);
+    assert_eq!(o.status.code(), Some(0), "{}", text(&o));
+    let session = read_csv_file(Path::new(&csv), None).unwrap();
+    for kind in ["rosbag1", "rosbag1-bz2"] {
+        let bag = p(&dir, &format!("{kind}.bag"));
+        write_bag(&py, &csv, &bag, kind, false);
+        let bytes = std::fs::read(&bag).unwrap();
+        let cut = p(&dir, &format!("{kind}-cut.bag"));
+        std::fs::write(&cut, &bytes[..bytes.len() * 2 / 3]).unwrap();
+        let out = p(&dir, &format!("{kind}-cut.csv"));
+        let o = memscal(&["import", &cut, "--out", &out]);
+        assert_eq!(o.status.code(), Some(0), "{kind}: {}", text(&o));
+        assert!(
+            text(&o).contains("(a bag cut short): what came before is read"),
+            "{kind}: {}",
+            text(&o)
+        );
+        let part = read_csv_file(Path::new(&out), None).unwrap();
+        assert!(
+            !part.samples.is_empty() && part.samples.len() < session.samples.len(),
+            "{kind}: {} of {}",
+            part.samples.len(),
+            session.samples.len()
+        );
+        for (a, b) in part.samples.iter().zip(&session.samples) {
+            assert!((a.t_s - b.t_s).abs() < 1e-9 && a.accel == b.accel && a.gyro == b.gyro);
+        }
+    }
+}
+
 #[test]
 fn bags_name_a_wrong_type_a_missing_topic_and_several_imus() {
     let Some(py) = python_with("rosbags") else {

@@ -1,4 +1,5 @@
-//! Flight logs and robot bags in: PX4's ULog, ArduPilot's DataFlash, ROS 2 bags (MCAP or SQLite), read into the same
+//! Flight logs and robot bags in: PX4's ULog, ArduPilot's DataFlash, ROS 2 bags (MCAP or SQLite)
+//! and ROS 1 bags, read into the same
 //! [`Recording`] the CSV reader gives (docs/logs.md).
 //!
 //! Each format's reader is a file here, pure over bytes where the format allows (ULog, MCAP
@@ -9,8 +10,10 @@
 pub mod bytes;
 pub mod cdr;
 pub mod dataflash;
+pub mod declared;
 pub mod join;
 pub mod px4;
+pub mod ros1;
 pub mod ros2;
 pub mod ulog;
 
@@ -28,18 +31,21 @@ pub enum LogFormat {
     Rosbag2,
     /// One MCAP file (a ROS 2 bag's storage, or Foxglove's).
     Mcap,
+    /// A ROS 1 bag (`.bag`, format 2.0).
+    Rosbag1,
 }
 
 impl LogFormat {
     /// Every one, in the order `--format` lists them.
-    pub const ALL: [LogFormat; 4] = [
+    pub const ALL: [LogFormat; 5] = [
         LogFormat::Ulog,
         LogFormat::Dataflash,
         LogFormat::Rosbag2,
+        LogFormat::Rosbag1,
         LogFormat::Mcap,
     ];
 
-    /// The format named `s` (`ulog`, `dataflash`, `rosbag2`, `mcap`).
+    /// The format named `s` (`ulog`, `dataflash`, `rosbag2`, `rosbag1`, `mcap`).
     pub fn from_name(s: &str) -> Option<LogFormat> {
         LogFormat::ALL.into_iter().find(|f| f.name() == s)
     }
@@ -51,6 +57,7 @@ impl LogFormat {
             LogFormat::Dataflash => "dataflash",
             LogFormat::Rosbag2 => "rosbag2",
             LogFormat::Mcap => "mcap",
+            LogFormat::Rosbag1 => "rosbag1",
         }
     }
 }
@@ -197,8 +204,11 @@ pub enum LogError {
     /// A ROS 2 bag that could not be opened.
     #[error("{0}")]
     Ros2(#[from] ros2::Ros2Error),
+    /// A ROS 1 bag that could not be opened.
+    #[error("{0}")]
+    Ros1(#[from] ros1::Ros1Error),
     /// The first bytes are no format memscal reads as a log.
-    #[error("not a log memscal reads (PX4 ULog, ArduPilot DataFlash, ROS 2 bag in MCAP or SQLite): give --format if it is one")]
+    #[error("not a log memscal reads (PX4 ULog, ArduPilot DataFlash, ROS 2 bag in MCAP or SQLite, ROS 1 bag): give --format if it is one")]
     Unknown,
     /// The log has no topic with IMU data.
     #[error("the log holds no IMU data memscal reads ({})", topic_list(.found))]
@@ -292,6 +302,9 @@ pub fn detect_bytes(head: &[u8]) -> Option<LogFormat> {
         Some(LogFormat::Mcap)
     } else if head.starts_with(&[0xA3, 0x95, 0x80]) {
         Some(LogFormat::Dataflash)
+    } else if head.starts_with(b"#ROSBAG V") || head.starts_with(b"#ROSRECORD V") {
+        // Format 2.0 is read; an older one is refused in words by the ROS 1 reader.
+        Some(LogFormat::Rosbag1)
     } else if head.starts_with(b"SQLite format 3\0") {
         Some(LogFormat::Rosbag2)
     } else {
@@ -314,7 +327,7 @@ pub fn list(path: &Path, choice: &Choice) -> Result<(LogFormat, Vec<Topic>), Log
         LogFormat::Dataflash => {
             dataflash::list(std::io::BufReader::new(std::fs::File::open(path)?))?
         }
-        LogFormat::Rosbag2 | LogFormat::Mcap => ros2::list(path, format)?.0,
+        LogFormat::Rosbag2 | LogFormat::Mcap | LogFormat::Rosbag1 => ros2::list(path, format)?.0,
     };
     Ok((format, topics))
 }
@@ -325,7 +338,9 @@ pub fn read(path: &Path, choice: &Choice) -> Result<LogRecording, LogError> {
     match format {
         LogFormat::Ulog => px4::read(path, choice),
         LogFormat::Dataflash => dataflash::read(path, choice),
-        LogFormat::Rosbag2 | LogFormat::Mcap => ros2::read(path, format, choice),
+        LogFormat::Rosbag2 | LogFormat::Mcap | LogFormat::Rosbag1 => {
+            ros2::read(path, format, choice)
+        }
     }
 }
 

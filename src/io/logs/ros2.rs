@@ -3,9 +3,11 @@
 //! `topics` and `messages` tables, a row at a time). `sensor_msgs/msg/Imu` and
 //! `sensor_msgs/msg/MagneticField` are decoded from CDR ([`super::cdr`]); times are the
 //! messages' `header.stamp` (the bag's receive time where a driver leaves the stamp zero); the
-//! field's tesla become µT.
+//! field's tesla become µT. A ROS 1 bag (`.bag`) is read through the same topics, choices and
+//! joins, its records by [`super::ros1`] and its messages in ROS 1 serialization.
 
 use super::cdr;
+pub use super::declared::{Declared, OnMessage};
 use super::join::{Point, Row, Streams};
 use super::{Carries, Choice, LogError, LogFormat, LogRecording, Topic};
 use std::collections::BTreeMap;
@@ -42,33 +44,32 @@ pub enum Ros2Error {
     },
 }
 
-/// A topic as a bag declares it.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Declared {
-    /// Its name.
-    pub name: String,
-    /// Its type (`sensor_msgs/msg/Imu`).
-    pub type_name: String,
-    /// Its encoding (`cdr`).
-    pub encoding: String,
-}
-
-impl Declared {
-    /// What it carries, when it is a message memscal reads.
-    pub fn carries(&self) -> Option<Carries> {
-        if self.encoding != "cdr" {
-            return None;
-        }
-        match self.type_name.as_str() {
-            "sensor_msgs/msg/Imu" | "sensor_msgs/Imu" => Some(Carries::Imu),
-            "sensor_msgs/msg/MagneticField" | "sensor_msgs/MagneticField" => Some(Carries::Mag),
-            _ => None,
-        }
+/// `sensor_msgs/Imu` of either serialization, as `d` declares.
+fn decode_imu(d: &Declared, b: &[u8]) -> Result<cdr::Stamped<2>, cdr::CdrError> {
+    if d.encoding == super::declared::ROS1_ENCODING {
+        super::ros1::imu(b)
+    } else {
+        cdr::imu(b)
     }
 }
 
-/// One message handed to a visitor: its topic, its receive time (ns), its bytes, its number.
-pub type OnMessage<'a> = dyn FnMut(&Declared, i64, &[u8], u64) + 'a;
+/// `sensor_msgs/MagneticField` of either serialization, as `d` declares.
+fn decode_mag(d: &Declared, b: &[u8]) -> Result<cdr::Stamped<1>, cdr::CdrError> {
+    if d.encoding == super::declared::ROS1_ENCODING {
+        super::ros1::magnetic_field(b)
+    } else {
+        cdr::magnetic_field(b)
+    }
+}
+
+/// A message's header stamp of either serialization, ns.
+fn decode_stamp(d: &Declared, b: &[u8]) -> Result<i64, cdr::CdrError> {
+    if d.encoding == super::declared::ROS1_ENCODING {
+        super::ros1::stamp(b)
+    } else {
+        cdr::stamp(b)
+    }
+}
 
 /// The storage files of a bag: the file itself, or a folder's (as `metadata.yaml` lists them,
 /// else every `.mcap` and `.db3` in it, by name).
@@ -296,11 +297,23 @@ fn visit(
     }
     let (mut declared, mut stopped) = (Vec::new(), Vec::new());
     for f in &files {
-        let mut head = [0u8; 8];
-        let is_mcap = std::fs::File::open(f)
-            .and_then(|mut h| h.read_exact(&mut head))
-            .is_ok_and(|_| &head == MCAP_MAGIC);
-        let (d, s) = if is_mcap {
+        let mut head = [0u8; 13];
+        let n = std::fs::File::open(f)
+            .and_then(|mut h| h.read(&mut head))
+            .unwrap_or(0);
+        let is_mcap = head[..n].starts_with(MCAP_MAGIC);
+        let (d, s) = if head[..n].starts_with(b"#ROS") {
+            let file = std::io::BufReader::with_capacity(1 << 20, std::fs::File::open(f)?);
+            let mut only = |d: &Declared, t: i64, b: &[u8], n: u64| {
+                if want(d) {
+                    on(d, t, b, n)
+                }
+            };
+            let (d, notes) = super::ros1::visit(file, f, &mut only)?;
+            let file = f.display();
+            stopped.extend(notes.into_iter().map(|s| format!("{file}: {s}")));
+            (d, None)
+        } else if is_mcap {
             let file = std::io::BufReader::with_capacity(1 << 20, std::fs::File::open(f)?);
             let mut only = |d: &Declared, t: i64, b: &[u8], n: u64| {
                 if want(d) {
@@ -344,7 +357,10 @@ pub fn list(path: &Path, _format: LogFormat) -> Result<(Vec<Topic>, Vec<Declared
             has_temperature: false,
         });
         t.count += 1;
-        let ns = cdr::stamp(b).ok().filter(|&s| s != 0).unwrap_or(log_ns);
+        let ns = decode_stamp(d, b)
+            .ok()
+            .filter(|&s| s != 0)
+            .unwrap_or(log_ns);
         t.span_ns = Some(t.span_ns.map_or((ns, ns), |(a, z)| (a.min(ns), z.max(ns))));
     };
     let (declared, _) = visit(path, &want, &mut on)?;
@@ -377,8 +393,11 @@ fn described(declared: &[Declared], pred: impl Fn(&Declared) -> bool) -> Vec<Str
 /// The topic `spec` names, checked to carry `c`.
 fn chosen(declared: &[Declared], spec: &str, c: Carries) -> Result<Declared, LogError> {
     let (what, wanted) = match c {
-        Carries::Mag => ("magnetometer", "a sensor_msgs/msg/MagneticField (CDR)"),
-        _ => ("IMU", "a sensor_msgs/msg/Imu (CDR)"),
+        Carries::Mag => (
+            "magnetometer",
+            "a sensor_msgs/msg/MagneticField (CDR or ROS 1)",
+        ),
+        _ => ("IMU", "a sensor_msgs/msg/Imu (CDR or ROS 1)"),
     };
     let fit = |d: &Declared| d.carries() == Some(c);
     match declared.iter().find(|d| d.name == spec) {
@@ -459,7 +478,7 @@ pub fn read(path: &Path, format: LogFormat, choice: &Choice) -> Result<LogRecord
             }
         };
         if d.name == imu.name {
-            match cdr::imu(b) {
+            match decode_imu(d, b) {
                 Ok(m) => s.rows.push(Row {
                     t_ns: stamp(m.stamp_ns),
                     accel: m.v[1],
@@ -470,7 +489,7 @@ pub fn read(path: &Path, format: LogFormat, choice: &Choice) -> Result<LogRecord
                 Err(e) => s.skip(format!("message {n}: {e}")),
             }
         } else {
-            match cdr::magnetic_field(b) {
+            match decode_mag(d, b) {
                 Ok(m) => s.mag.push(Point {
                     t_ns: stamp(m.stamp_ns),
                     v: m.v[0].map(|t| t * 1e6),
