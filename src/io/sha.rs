@@ -1,5 +1,10 @@
 //! SHA-256 of the files a calibration names (the recording) and of the calibration itself, as
 //! lower-case hex: what a certificate and the history quote.
+//!
+//! At the hardware's speed: the `sha2` crate (0.11) asks the CPU at run time (`cpufeatures`) and
+//! uses the x86 SHA extensions (`sha_ni` in `/proc/cpuinfo`) or ARMv8's SHA2 instructions where
+//! present, its portable code elsewhere. A recording is hashed on the thread that reads it while
+//! its blocks are parsed on the others (`io::recording`'s parallel reader).
 
 use sha2::{Digest, Sha256};
 use std::io::{BufRead, Read};
