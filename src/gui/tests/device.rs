@@ -42,16 +42,7 @@ fn the_calibration_goes_into_the_simulated_unit_and_its_own_output_then_passes()
     for (k, (name, now, _)) in p.values.iter().enumerate() {
         assert_eq!(*now, identity[k % 12], "{name}");
     }
-    // In Results' words and units, the internal names behind a hover.
-    h.get_by_label("accelerometer x scale error");
-    h.get_by_label("gyroscope misalignment y–z");
-    h.get_by_label("gyroscope z offset");
-    assert!(h.query_by_label("A.k_x").is_none());
-    assert!(h.query_by_label_contains("T · raw").is_none());
-    // The unit as it left the factory holds no scale error: 3 scales × 2 sensors.
-    assert_eq!(h.query_all_by_label("+0.0 ppm").count(), 6);
-    assert!(h.query_all_by_label_contains(" mg").count() >= 3);
-    assert!(h.query_all_by_label_contains(" °/s").count() >= 3);
+    preview_in_results_words(&h);
     click(&mut h, "Write these values into the unit");
     let Some(DeviceStage::Written(w)) = &h.state().session.device else {
         panic!("not written: {:?}", h.state().session.device);
@@ -113,4 +104,17 @@ fn the_calibration_goes_into_the_simulated_unit_and_its_own_output_then_passes()
     assert!(saved.exists(), "{}", saved.display());
     // The file's own check, NAME.verify.json, is not this one.
     assert!(!crate::gui::state::verify::result_path(std::path::Path::new(&cal)).exists());
+}
+
+/// The preview's values in Results' words and units, the internal names behind a hover.
+fn preview_in_results_words(h: &egui_kittest::Harness<'static, crate::gui::app::App>) {
+    h.get_by_label("accelerometer x scale error");
+    h.get_by_label("gyroscope misalignment y–z");
+    h.get_by_label("gyroscope z offset");
+    assert!(h.query_by_label("A.k_x").is_none());
+    assert!(h.query_by_label_contains("T · raw").is_none());
+    // The unit as it left the factory holds no scale error: 3 scales × 2 sensors.
+    assert_eq!(h.query_all_by_label("+0.0 ppm").count(), 6);
+    assert!(h.query_all_by_label_contains(" mg").count() >= 3);
+    assert!(h.query_all_by_label_contains(" °/s").count() >= 3);
 }
