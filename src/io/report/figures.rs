@@ -44,7 +44,7 @@ mod tests {
         assert_eq!(to_two(2.0394), "2.0");
         assert_eq!(to_two(17.45), "17");
         assert_eq!(signed_against(0.0123, 2.0394), "+0.012");
-        assert_eq!(signed_against(-0.00001, 2.0), "+0.0");
+        assert_eq!(signed_against(-1e-9, 2.0), "+0.000000");
         assert_eq!(against(1.5, 2.0394, "mg"), "1.5 mg");
     }
 }
