@@ -145,11 +145,13 @@ enum Noise {
 /// The first pose's hold in [`Noise::LongFirstHold`] sessions, s.
 const LONG_HOLD_S: f64 = 300.0;
 
-/// One unit's ratios, on a fixture whose every placement is tilted by `tilt_deg` (1σ; 0 exact).
-fn unit_tilted(index: u64, noise: Noise, tilt_deg: f64, out: &mut Ratios) {
+/// One unit's ratios, on a fixture whose every placement is tilted by `tilt_deg` (1σ; 0 exact),
+/// the unit `lever_arm_m` off the rate table's axis.
+fn unit_tilted(index: u64, noise: Noise, (tilt_deg, lever_arm_m): (f64, f64), out: &mut Ratios) {
     let mut rng = Pcg64Mcg::seed_from_u64(0xC0FE ^ index);
     let mut cfg = config(&mut rng);
     cfg.tilt_deg = tilt_deg;
+    cfg.lever_arm_m = lever_arm_m;
     let truth = Truth::random(1000 + index);
     let plan = plan();
     let mut script = plan_script(&plan, Some(2000 + index));
@@ -207,18 +209,18 @@ fn unit_tilted(index: u64, noise: Noise, tilt_deg: f64, out: &mut Ratios) {
 
 /// Every unit, on two threads.
 fn run(units: u64, noise: Noise) -> Ratios {
-    run_tilted(units, noise, 0.0)
+    run_fixture(units, noise, 0.0, 0.0)
 }
 
-/// [`run`] on a tilting fixture.
-fn run_tilted(units: u64, noise: Noise, tilt_deg: f64) -> Ratios {
+/// [`run`] on a tilting fixture, the units `lever_arm_m` off the table's axis.
+fn run_fixture(units: u64, noise: Noise, tilt_deg: f64, lever_arm_m: f64) -> Ratios {
     let halves: Vec<Ratios> = std::thread::scope(|s| {
         let jobs: Vec<_> = (0..2u64)
             .map(|h| {
                 s.spawn(move || {
                     let mut r: Ratios = Default::default();
                     for i in (h..units).step_by(2) {
-                        unit_tilted(i, noise, tilt_deg, &mut r);
+                        unit_tilted(i, noise, (tilt_deg, lever_arm_m), &mut r);
                     }
                     r
                 })
@@ -315,21 +317,40 @@ fn check_triads(r: &Ratios, what: &str, worst_max: f64) -> Vec<String> {
     bad
 }
 
-/// Issue 21 item 8: a fixture whose poses tilt by 0.02° (1σ, a good one) or 0.2° (a worn one):
-/// the tilt is in the accelerometer's error model at every level, so its 1σ cover as on an
-/// exact fixture, over 40 units each. At 0.2° (the hand-held model) one misalignment of 480
-/// lies at 5.0σ: the bar there is 5.5σ until the hand-held tail is mended (docs/estimators.md).
+/// A fixture whose poses and mountings tilt by 0.02° (1σ, a good one) or 0.2° (a worn one), the
+/// unit 3 cm off the rate table's axis (its accelerometer reads each step's centripetal term):
+/// the tilt is in the accelerometer's error model at every level and the table's axis is read
+/// at rest, so the 1σ cover as on an exact fixture, over 40 units each: each triad's 12
+/// parameters together and each of the gyroscope's classes at least 62 % within 1σ and 93 %
+/// within 2σ, none beyond 4.5σ.
 #[test]
 fn ls_one_sigma_covers_on_a_tilting_fixture() {
     let mut bad = Vec::new();
-    for (tilt, worst_max) in [(0.02, 4.5), (0.2, 4.5)] {
-        bad.extend(check_triads(
-            &run_tilted(40, Noise::Record, tilt),
-            &format!("tilt {tilt}°"),
-            worst_max,
-        ));
+    for tilt in [0.02, 0.2] {
+        let r = run_fixture(40, Noise::Record, tilt, 0.03);
+        let what = format!("tilt {tilt}°");
+        bad.extend(check_triads(&r, &what, 4.5));
+        bad.extend(check_gyro_classes(&r, &what, 4.5));
     }
     assert!(bad.is_empty(), "{bad:#?}");
+}
+
+/// Each gyroscope class on its own (scale, misalignment, offset): at least 62 % within 1σ and
+/// 93 % within 2σ, none beyond `worst_max` σ.
+fn check_gyro_classes(r: &Ratios, what: &str, worst_max: f64) -> Vec<String> {
+    let mut bad = Vec::new();
+    for (v, class) in r[3..].iter().zip(&CLASSES[3..]) {
+        let f = |k: f64| v.iter().filter(|x| **x <= k).count() as f64 / v.len() as f64;
+        let worst = v.iter().copied().fold(0.0, f64::max);
+        if f(1.0) < 0.62 || f(2.0) < 0.93 || worst > worst_max {
+            bad.push(format!(
+                "{what}: {class}: {:.1} % within 1σ, {:.1} % within 2σ, worst {worst:.1}σ",
+                100.0 * f(1.0),
+                100.0 * f(2.0)
+            ));
+        }
+    }
+    bad
 }
 
 #[test]

@@ -916,8 +916,8 @@ fn method_warnings(
 
 /// Set each axis's `MountingAxis::mean_var` from the accelerometer's noise model, as its fit
 /// reads it (`record`, or a long hold among `poses`, or the segments' own scatter): the white
-/// part of the step's mean, and the drift between it and the poses' mean
-/// (`Var(ε_m − ε̄) = Σ_p D_mp / P − Σ_pq D_pq / 2P²` from the variogram `D`).
+/// part of its steps' weighted mean (`Σ c_k² V_k`), and the drift between it and the poses' mean
+/// (`−½ Σ a_i a_j D_ij` from the variogram `D`, `a` the steps' weights and `−1/P` on each pose).
 fn with_mean_errors(
     mut mountings: crate::calib::estimate::mounting::Mountings,
     samples: &[Sample],
@@ -931,13 +931,18 @@ fn with_mean_errors(
         return mountings;
     }
     let mut items = poses.to_vec();
+    let mut rows: Vec<Vec<(usize, f64)>> = Vec::new();
     for m in &mountings.axes {
-        let s = m.segment;
-        items.push((
-            usize::MAX,
-            s,
-            SegmentStats::of(&samples[s.start..s.end], Triad::Accelerometer),
-        ));
+        let mut row = Vec::new();
+        for (s, c) in &m.weights {
+            row.push((items.len(), *c));
+            items.push((
+                usize::MAX,
+                *s,
+                SegmentStats::of(&samples[s.start..s.end], Triad::Accelerometer),
+            ));
+        }
+        rows.push(row);
     }
     let (errors, variogram, _) = crate::calib::estimate::uncertainty::segment_errors(
         samples,
@@ -947,19 +952,25 @@ fn with_mean_errors(
         record,
         holds,
     );
-    for (k, m) in mountings.axes.iter_mut().enumerate() {
-        let row = p + k;
+    for (m, row) in mountings.axes.iter_mut().zip(&rows) {
+        let mut a = vec![-1.0 / p as f64; p];
+        a.resize(items.len(), 0.0);
+        for &(i, c) in row {
+            a[i] = c;
+        }
         m.mean_var = nalgebra::Vector3::from_fn(|j, _| {
-            let white = errors.get(row).map_or(0.0, |e| e.reading_var[j]);
+            let white: f64 = row
+                .iter()
+                .map(|&(i, c)| c * c * errors.get(i).map_or(0.0, |e| e.reading_var[j]))
+                .sum();
             let drift = variogram.as_ref().map_or(0.0, |v| {
                 let d = &v[j];
-                let to_poses: f64 = (0..p).map(|q| d[(row, q)]).sum::<f64>() / p as f64;
-                let among: f64 = (0..p)
-                    .flat_map(|a| (0..p).map(move |b| (a, b)))
-                    .map(|(a, b)| d[(a, b)])
-                    .sum::<f64>()
-                    / (2.0 * (p * p) as f64);
-                (to_poses - among).max(0.0)
+                let s: f64 = (0..a.len())
+                    .flat_map(|x| (0..a.len()).map(move |y| (x, y)))
+                    .filter(|&(x, y)| a[x] != 0.0 && a[y] != 0.0)
+                    .map(|(x, y)| a[x] * a[y] * d[(x, y)])
+                    .sum();
+                (-0.5 * s).max(0.0)
             });
             white + drift
         });

@@ -4,8 +4,8 @@
 //! on a good fixture. The gyroscope cannot see it (one mounting per axis: the tilt goes whole
 //! into that axis's misalignments), but the accelerometer can. On a table whose axis is
 //! vertical, gravity lies along the spin axis in the unit's frame whatever the table's angle,
-//! so the corrected accelerometer mean over a mounting's slowest step is the axis the table
-//! turned about, in the accelerometer's frame. The gyroscope's references then use that axis,
+//! so the corrected accelerometer mean over a mounting's steps, extrapolated to rest (a lever
+//! arm's centripetal term grows as `ω²`), is the axis the table turned about, in the accelerometer's frame. The gyroscope's references then use that axis,
 //! and its misalignments are relative to the accelerometer's frame (which is what a user of both
 //! needs); their 1σ carry the accelerometer's own (see [`shared_errors`]).
 
@@ -26,14 +26,17 @@ const MAX_OFF_DEG: f64 = 2.0;
 const MAGNITUDE_TOLERANCE: f64 = 0.02;
 
 /// One mounting's axis as the accelerometer read it.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct MountingAxis {
     /// The mounting (the axis the plan puts up).
     pub mounting: SignedAxis,
     /// The up direction in the accelerometer's corrected frame (unit vector).
     pub axis: Vector3<f64>,
-    /// The samples averaged.
+    /// The slowest step.
     pub segment: Segment,
+    /// The steps read and the weight of each one's mean in the axis (they sum to 1; one step
+    /// of weight 1 when the mounting turned at one speed).
+    pub weights: Vec<(Segment, f64)>,
     /// Variance of the corrected mean's error on each axis beside the calibration's (m/s²)²:
     /// its noise, and how far a drifting bias moved between the poses and this step. Zero until
     /// the fit sets it (`calib::estimate::fit`, from the accelerometer's noise model).
@@ -63,8 +66,12 @@ impl Mountings {
     }
 }
 
-/// Read each mounting's axis from the accelerometer samples of its slowest rate step (the least
-/// centripetal term), corrected by `accel` (`corrected = T raw + c`), against `gravity` (m/s²).
+/// Read each mounting's axis from the accelerometer means of its rate steps, corrected by
+/// `accel` (`corrected = T raw + c`), against `gravity` (m/s²). A unit off the table's axis reads
+/// the centripetal `ω² r` on top of gravity, the same in its frame at `+ω` and `−ω`: where the
+/// steps turn at two or more speeds, each axis component is fitted as `g u + ω² v` over them
+/// (weighted by their samples) and the axis is the fit at `ω = 0`; with one speed, the slowest
+/// step's mean is taken as it is.
 pub fn read(
     samples: &[Sample],
     segments: &[Segment],
@@ -81,21 +88,38 @@ pub fn read(
         }
     }
     for mounting in mountings {
-        let slowest = segments
+        let steps: Vec<Segment> = segments
             .iter()
             .filter(|s| matches!(s.kind, SegmentKind::Rate { mounting: m, .. } if m == mounting))
             .filter(|s| !s.is_empty() && s.end <= samples.len())
-            .min_by(|a, b| rate_of(a).abs().total_cmp(&rate_of(b).abs()));
-        let Some(seg) = slowest else { continue };
-        let stats = SegmentStats::of(&samples[seg.start..seg.end], Triad::Accelerometer);
-        let corrected = accel.corrected_from_raw * stats.mean + accel.offset;
+            .copied()
+            .collect();
+        let Some(slowest) = steps
+            .iter()
+            .min_by(|a, b| rate_of(a).abs().total_cmp(&rate_of(b).abs()))
+            .copied()
+        else {
+            continue;
+        };
+        let weights = at_rest_weights(&steps).unwrap_or_else(|| vec![(slowest, 1.0)]);
+        let raw: Vector3<f64> = weights
+            .iter()
+            .map(|(s, c)| {
+                SegmentStats::of(&samples[s.start..s.end], Triad::Accelerometer).mean * *c
+            })
+            .sum();
+        let corrected = accel.corrected_from_raw * raw + accel.offset;
         let norm = corrected.norm();
+        let at = if weights.len() > 1 {
+            "at rest (extrapolated from its steps)".to_string()
+        } else {
+            format!("at {} °/s", rate_of(&slowest))
+        };
         if !norm.is_finite() || (norm / gravity - 1.0).abs() > MAGNITUDE_TOLERANCE {
             out.warnings.push(format!(
-                "gyroscope: mounting {mounting}: the accelerometer reads {norm:.3} m/s² at {} \
-                 °/s, not gravity's {gravity:.3}: the table's axis is taken as nominal (is it \
-                 vertical?)",
-                rate_of(seg)
+                "gyroscope: mounting {mounting}: the accelerometer reads {norm:.3} m/s² {at}, \
+                 not gravity's {gravity:.3}: the table's axis is taken as nominal (is it \
+                 vertical?)"
             ));
             continue;
         }
@@ -116,12 +140,35 @@ pub fn read(
         out.axes.push(MountingAxis {
             mounting,
             axis,
-            segment: *seg,
+            segment: slowest,
+            weights,
             mean_var: Vector3::zeros(),
             off_deg,
         });
     }
     out
+}
+
+/// The coefficients `c_k` (summing to 1, `Σ c_k ω_k² = 0`) that make `Σ c_k mean_k` the
+/// sample-weighted straight-line fit of the steps' means against `ω²`, read at `ω = 0`; `None`
+/// unless the steps turn at two speeds or more.
+fn at_rest_weights(steps: &[Segment]) -> Option<Vec<(Segment, f64)>> {
+    let x = |s: &Segment| rate_of(s).to_radians().powi(2);
+    let w = |s: &Segment| (s.end - s.start) as f64;
+    let (sw, sx, sxx) = steps.iter().fold((0.0, 0.0, 0.0), |(a, b, c), s| {
+        (a + w(s), b + w(s) * x(s), c + w(s) * x(s) * x(s))
+    });
+    let det = sw * sxx - sx * sx;
+    // Two speeds at least, apart by more than rounding (the relative spread of ω²).
+    if !(det > 1e-9 * sw * sxx) {
+        return None;
+    }
+    Some(
+        steps
+            .iter()
+            .map(|s| (*s, w(s) * (sxx - x(s) * sx) / det))
+            .collect(),
+    )
 }
 
 fn rate_of(s: &Segment) -> f64 {
@@ -161,7 +208,7 @@ pub fn shared_errors(
 ) -> SharedErrors {
     let mut sources = Vec::new();
     let mounting_of = |k: usize| match kinds.get(k) {
-        Some(SegmentKind::Rate { mounting, .. }) => mountings.axis(*mounting).copied(),
+        Some(SegmentKind::Rate { mounting, .. }) => mountings.axis(*mounting),
         _ => None,
     };
     for a in 0..3 {

@@ -346,6 +346,16 @@ impl SimImu {
         self.table_angle = (self.table_angle + self.table_rate * dt) % (2.0 * PI);
     }
 
+    /// The acceleration of a unit [`SimConfig::lever_arm_m`] off the table's axis, in the world
+    /// frame: centripetal `−ω² p` and tangential `α ẑ × p`, `p` its position about the axis
+    /// (along the table top's x at angle 0).
+    fn lever_arm_accel(&self, rate_before: f64, dt: f64) -> Vector3<f64> {
+        let r = self.config.lever_arm_m;
+        let p = Vector3::new(r * self.table_angle.cos(), r * self.table_angle.sin(), 0.0);
+        let alpha = (self.table_rate - rate_before) / dt;
+        -self.table_rate.powi(2) * p + alpha * Vector3::z().cross(&p)
+    }
+
     fn temperature(&self) -> f64 {
         if let Some(c) = self.chamber() {
             return c.temp_c;
@@ -370,6 +380,7 @@ impl SimImu {
         let dt = 1.0 / self.config.rate_hz;
         let t_s = self.time_s();
         let gyro_raw_extra = gyro_raw_extra + self.table_oscillation(t_s);
+        let rate_before = self.table_rate;
         self.advance(dt);
         if let Some((c, _)) = &mut self.thermal {
             c.advance(dt);
@@ -385,6 +396,9 @@ impl SimImu {
             let x = m.elapsed / self.config.transition_s;
             force += world_to_body
                 * Vector3::new(1.5 * (2.0 * PI * x).sin(), 0.8 * (4.0 * PI * x).sin(), 0.0);
+        }
+        if self.config.lever_arm_m > 0.0 {
+            force += world_to_body * self.lever_arm_accel(rate_before, dt);
         }
         if self.config.earth_rate {
             let lat = self.config.latitude_deg.to_radians();

@@ -70,6 +70,11 @@ pub struct SimConfig {
     pub transition_s: f64,
     /// Table angular acceleration during spin-up, °/s².
     pub table_accel_dps2: f64,
+    /// How far the unit sits from the rate table's spin axis, metres (0: on the axis). Its
+    /// accelerometer then reads the centripetal `ω² r` of each step and the tangential `α r` of
+    /// each spin-up and stop, as a unit on a real table's face does.
+    #[serde(default)]
+    pub lever_arm_m: f64,
     /// Add the full Earth rate (the fit references only its vertical part).
     pub earth_rate: bool,
     /// Latitude, degrees north: the Earth rate's direction (used only with `earth_rate`).
@@ -105,6 +110,7 @@ impl Default for SimConfig {
             tilt_deg: 0.0,
             transition_s: 3.0,
             table_accel_dps2: 200.0,
+            lever_arm_m: 0.0,
             earth_rate: false,
             latitude_deg: 45.0,
             temperature: false,
