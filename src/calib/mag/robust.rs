@@ -109,3 +109,65 @@ mod tests {
         );
     }
 }
+
+/// How many samples' worth of noise one sample of `r` (in time order) carries: the integrated
+/// autocorrelation `1 + 2 Σ ρ_k`, summed until the first lag whose correlation is no longer
+/// positive (at most a quarter of the samples). 1 for white residuals; a slow hand move along
+/// which the norm's misfit changes little makes neighbours agree, and `n` samples then hold only
+/// `n / τ` independent ones.
+pub fn integrated_autocorrelation(r: &[f64]) -> f64 {
+    let n = r.len();
+    if n < 8 {
+        return 1.0;
+    }
+    let mean = r.iter().sum::<f64>() / n as f64;
+    let d: Vec<f64> = r.iter().map(|v| v - mean).collect();
+    let var = d.iter().map(|v| v * v).sum::<f64>();
+    if !(var > 0.0) {
+        return 1.0;
+    }
+    let mut tau = 1.0;
+    for lag in 1..n / 4 {
+        let rho = d[..n - lag]
+            .iter()
+            .zip(&d[lag..])
+            .map(|(a, b)| a * b)
+            .sum::<f64>()
+            / var;
+        if rho <= 0.0 {
+            break;
+        }
+        tau += 2.0 * rho;
+    }
+    tau.clamp(1.0, n as f64)
+}
+
+#[cfg(test)]
+mod autocorrelation_tests {
+    use super::integrated_autocorrelation;
+
+    #[test]
+    fn white_residuals_count_once_and_a_slow_walk_many_times() {
+        // An AR(1) with coefficient a has τ = (1 + a) / (1 − a): 1 for a = 0, 19 for a = 0.9.
+        let mut x: u64 = 0x9E37_79B9;
+        let mut uniform = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let white: Vec<f64> = (0..20000).map(|_| uniform()).collect();
+        let t = integrated_autocorrelation(&white);
+        assert!((0.9..1.2).contains(&t), "{t}");
+        let mut v = 0.0;
+        let slow: Vec<f64> = white
+            .iter()
+            .map(|e| {
+                v = 0.9 * v + e;
+                v
+            })
+            .collect();
+        let t = integrated_autocorrelation(&slow);
+        assert!((15.0..23.0).contains(&t), "{t}");
+    }
+}

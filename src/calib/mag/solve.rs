@@ -3,7 +3,7 @@
 
 use super::ellipsoid::{self, sqrt_spd, Ellipsoid};
 use super::lm::{self, DipObs, Problem, Shape};
-use super::robust::{outlier_runs, robust_sigma};
+use super::robust::{integrated_autocorrelation, outlier_runs, robust_sigma};
 use super::*;
 use crate::calib::core::samples::Sample;
 use nalgebra::DVector;
@@ -360,17 +360,21 @@ fn fit_points(
         mask[i] = Some(norm.inlier[k]);
     }
     let used = used_points(&pts.raw, &norm.inlier);
+    // The norm's misfit along slow hand moves is correlated: `n` samples hold `n / τ`
+    // independent ones, for every 1σ the norm gives (the estimate is the same).
+    let tau = integrated_autocorrelation(&norm_residuals(&norm.w, &norm.b, &used, target));
+    let noise_sigma = norm.sigma * tau.sqrt();
     // The inclination's cosine² for the windows' noise, from gravity and the field as fitted.
     let mut dips = Vec::new();
     let mut kept = Vec::new();
     if windows.len() >= MIN_DIP_WINDOWS && !reduced {
-        let pre = dip_observations(windows, samples, &mask, norm.sigma, target, 1.0);
+        let pre = dip_observations(windows, samples, &mask, noise_sigma, target, 1.0);
         let s = pre
             .iter()
             .map(|(_, d)| d.up.dot(&(norm.w * (d.mean - norm.b)).normalize()))
             .sum::<f64>()
             / pre.len().max(1) as f64;
-        let obs = dip_observations(windows, samples, &mask, norm.sigma, target, 1.0 - s * s);
+        let obs = dip_observations(windows, samples, &mask, noise_sigma, target, 1.0 - s * s);
         kept = obs.iter().map(|(k, _)| *k).collect();
         dips = obs.into_iter().map(|(_, d)| d).collect();
     }
@@ -396,6 +400,7 @@ fn fit_points(
         target,
         settings,
         start: &start,
+        tau,
     };
     let fit = ctx.finish(p, dip_chi2)?;
     match clip_check(&fit) {
@@ -461,6 +466,8 @@ struct Finish<'a> {
     target: f64,
     settings: &'a MagSettings,
     start: &'a Ellipsoid,
+    /// The norm residuals' integrated autocorrelation: each 1σ the norm gives is `√τ` wider.
+    tau: f64,
 }
 
 fn rms(v: impl Iterator<Item = f64>) -> f64 {
@@ -484,7 +491,10 @@ impl Finish<'_> {
         let (norms, dip_res) = problem.raw_residuals();
         // The norm's 1σ as the residuals say it: the covariance then has χ² = its dof.
         let sigma = rms(norms.iter().copied());
-        let problem = Problem { sigma, ..problem };
+        let problem = Problem {
+            sigma: sigma * self.tau.sqrt(),
+            ..problem
+        };
         let mut cov = lm::covariance(&problem).ok_or(MagError::Singular)?;
         if cov.iter().any(|v| !v.is_finite()) {
             return Err(MagError::Singular);
