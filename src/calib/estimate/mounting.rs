@@ -160,7 +160,7 @@ fn at_rest_weights(steps: &[Segment]) -> Option<Vec<(Segment, f64)>> {
     });
     let det = sw * sxx - sx * sx;
     // Two speeds at least, apart by more than rounding (the relative spread of ω²).
-    if !(det > 1e-9 * sw * sxx) {
+    if det.is_nan() || det <= 1e-9 * sw * sxx {
         return None;
     }
     Some(

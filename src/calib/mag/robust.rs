@@ -123,7 +123,7 @@ pub fn integrated_autocorrelation(r: &[f64]) -> f64 {
     let mean = r.iter().sum::<f64>() / n as f64;
     let d: Vec<f64> = r.iter().map(|v| v - mean).collect();
     let var = d.iter().map(|v| v * v).sum::<f64>();
-    if !(var > 0.0) {
+    if var.is_nan() || var <= 0.0 {
         return 1.0;
     }
     let mut tau = 1.0;
