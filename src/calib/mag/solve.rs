@@ -366,7 +366,6 @@ fn fit_points(
     let noise_sigma = norm.sigma * tau.sqrt();
     // The inclination's cosine² for the windows' noise, from gravity and the field as fitted.
     let mut dips = Vec::new();
-    let mut kept = Vec::new();
     if windows.len() >= MIN_DIP_WINDOWS && !reduced {
         let pre = dip_observations(windows, samples, &mask, noise_sigma, target, 1.0);
         let s = pre
@@ -375,7 +374,6 @@ fn fit_points(
             .sum::<f64>()
             / pre.len().max(1) as f64;
         let obs = dip_observations(windows, samples, &mask, noise_sigma, target, 1.0 - s * s);
-        kept = obs.iter().map(|(k, _)| *k).collect();
         dips = obs.into_iter().map(|(_, d)| d).collect();
     }
     let aligned = dips.len() >= MIN_DIP_WINDOWS;
@@ -386,7 +384,6 @@ fn fit_points(
     };
     let shape = if aligned { Shape::General } else { shape };
     let dips = if aligned { dips } else { Vec::new() };
-    let _ = kept;
     let ctx = Finish {
         pts: &pts,
         all,
