@@ -90,7 +90,7 @@ fn dispatch(cli: Cli, gui: Gui) -> Result<(), Failure> {
             super::apply::run(&a.calibration, &input, &a.out, stdout).map(|_| ())
         }
         Some(Command::Verify(v)) => super::verify::run(&v.args()?, stdout).map(|_| ()),
-        Some(Command::Calibrate(c)) => super::calibrate::run(&c.args(), stdout),
+        Some(Command::Calibrate(c)) => c.run(stdout),
         Some(Command::Noise(n)) => super::noise::run(&n.args()?, stdout).map(|_| ()),
         Some(Command::Report(r)) => super::report::run(&r.args(), stdout),
         Some(Command::History(h)) => super::history::run(&h.args()?, stdout),
@@ -365,6 +365,15 @@ struct SimulateCmd {
     /// With --pty: a symlink to the table's terminal (implies --table).
     #[arg(long)]
     table_link: Option<PathBuf>,
+    /// With --pty: this many units on one fixture, each on its own terminal (paths printed in
+    /// order) with the seed --seed + k - 1; POSE, MOUNT, RATE, FACE on any act on all. With
+    /// several, --link P makes P1, P2, … and --truth T.json writes T1.json, T2.json, ….
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..=64))]
+    units: u16,
+    /// With --pty: unit UNIT fails at AT_S simulated seconds: UNIT:KIND:AT_S, KIND unplug (its
+    /// terminal and link vanish), silent or garbage (e.g. 5:unplug:20). Repeatable, one per unit.
+    #[arg(long)]
+    fault: Vec<super::simpty::Fault>,
 }
 
 impl SimulateCmd {
@@ -382,6 +391,8 @@ impl SimulateCmd {
             truth: self.truth.clone(),
             table: self.table,
             table_link: self.table_link.clone(),
+            units: self.units as usize,
+            faults: self.fault.clone(),
         }
     }
 
@@ -411,9 +422,10 @@ impl SimulateCmd {
 
 #[derive(clap::Args)]
 struct CalibrateCmd {
-    /// The port: /dev/ttyUSB0, /dev/serial/by-id/…, a pseudo-terminal.
-    #[arg(long)]
-    port: String,
+    /// The port: /dev/ttyUSB0, /dev/serial/by-id/…, a pseudo-terminal. Repeat it for a batch of
+    /// units on one fixture (each read on its own, written as <serial>.json in --out-dir).
+    #[arg(long, required = true)]
+    port: Vec<String>,
     #[command(flatten)]
     link: Link,
     #[command(flatten)]
@@ -421,16 +433,29 @@ struct CalibrateCmd {
     /// A preset (seed, quick, poses, free) or a plan TOML file.
     #[arg(long, default_value = "seed")]
     plan: String,
-    /// The calibration file to write (JSON).
+    /// The calibration file to write (JSON); one --port only.
+    #[arg(long, required_unless_present = "out_dir", conflicts_with = "out_dir")]
+    out: Option<PathBuf>,
+    /// A batch's folder: each unit's calibration as <serial>.json (an existing one is never
+    /// replaced: the batch is refused before it starts).
     #[arg(long)]
-    out: PathBuf,
+    out_dir: Option<PathBuf>,
+    /// A batch's recordings, each unit's as <serial>.csv [default: --out-dir].
+    #[arg(long, requires = "out_dir", conflicts_with = "record")]
+    record_dir: Option<PathBuf>,
+    /// A batch: a unit still missing part of the plan this long after the last other unit
+    /// ended is given up (named at the end, exit 8), seconds.
+    #[arg(long, default_value_t = 60.0, value_parser = wait_s)]
+    straggler_s: f64,
     #[arg(long, default_value = "ls")]
     method: Method,
     /// Accept an axis seen on one side only (its parameters then have no residual check).
     #[arg(long)]
     allow_partial: bool,
-    #[arg(long, default_value = "")]
-    serial: String,
+    /// The unit's serial. With several --port: once per port, in the order of the ports (a
+    /// port without one: the unit's own from memscal firmware's MC INFO, else the port's name).
+    #[arg(long)]
+    serial: Vec<String>,
     #[arg(long, default_value = "")]
     operator: String,
     #[command(flatten)]
@@ -456,26 +481,65 @@ struct AboutFlags {
 }
 
 impl CalibrateCmd {
-    fn args(self) -> CalibrateArgs {
-        CalibrateArgs {
-            port: self.port,
+    /// One unit with `--out`, or a batch with `--out-dir`.
+    fn run(self, out: &mut dyn std::io::Write) -> Result<(), Failure> {
+        let metadata = Metadata {
+            operator: self.operator.clone(),
+            site: self.about.site.clone(),
+            bench: self.about.bench.clone(),
+            simulated: self.about.simulated,
+            ..Default::default()
+        };
+        let Some(out_dir) = self.out_dir else {
+            if self.port.len() > 1 || self.serial.len() > 1 {
+                return Err(Failure::error(format!(
+                    "{} --port with --out: one file is one unit's; give --out-dir DIR to write each unit's DIR/<serial>.json",
+                    self.port.len()
+                )));
+            }
+            self.link.check_ports(1)?;
+            let args = CalibrateArgs {
+                port: self.port.into_iter().next().unwrap_or_default(),
+                link: self.link,
+                units: self.units,
+                plan: self.plan,
+                out: self.out.unwrap_or_default(),
+                method: self.method,
+                allow_partial: self.allow_partial,
+                metadata: Metadata {
+                    unit_serial: self.serial.into_iter().next().unwrap_or_default(),
+                    ..metadata
+                },
+                history: self.history.recording(),
+                table: self.table,
+            };
+            return super::calibrate::run(&args, out);
+        };
+        if self.table.table.is_some() {
+            return Err(Failure::error(
+                "--table with --out-dir: the rate table is driven for one unit at a time; turn the batch's table by hand (or by its own program) and run the plan's rate steps as holds",
+            ));
+        }
+        if self.link.record.is_some() {
+            return Err(Failure::error(
+                "--record with --out-dir: each unit's recording goes to --record-dir (default: --out-dir) as <serial>.csv",
+            ));
+        }
+        let args = super::calibrate::BatchArgs {
+            ports: self.port,
+            serials: self.serial,
             link: self.link,
             units: self.units,
             plan: self.plan,
-            out: self.out,
+            out_dir,
+            record_dir: self.record_dir,
             method: self.method,
             allow_partial: self.allow_partial,
-            metadata: Metadata {
-                unit_serial: self.serial,
-                operator: self.operator,
-                site: self.about.site,
-                bench: self.about.bench,
-                simulated: self.about.simulated,
-                ..Default::default()
-            },
+            metadata,
             history: self.history.recording(),
-            table: self.table,
-        }
+            straggler_s: self.straggler_s,
+        };
+        super::calibrate::run_batch(&args, out)
     }
 }
 

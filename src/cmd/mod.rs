@@ -56,6 +56,10 @@ pub enum Exit {
     /// bound), or is no table at all; the table was told to stop, the recording is kept, no
     /// calibration is written.
     TableFailed = 7,
+    /// `calibrate` with several units: at least one unit was not calibrated (unplugged,
+    /// silent, garbage, the plan not complete, its fit refused); the others were written, and
+    /// the message names each one left out, what happened and its recording (kept).
+    BatchNotWhole = 8,
     /// Stopped by SIGINT (Ctrl-C), SIGTERM or SIGHUP, whenever it comes: nothing half-written
     /// is left, the old file stays, a `calibrate` recording is kept whole (128 + SIGINT, as a
     /// shell reports it, for all three).

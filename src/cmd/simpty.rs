@@ -11,8 +11,14 @@
 //! firmware command set (`io::device::memscal_cmd`, docs/device.md): the unit answers them and
 //! streams its readings corrected by the calibration written to it (none at first: raw).
 //!
-//! With `--table` a second pseudo-terminal is the simulated rate table (its path printed on
-//! the second line, `--table-link` a stable name for it): it speaks Ideal Aerosmith's ASCII set
+//! With `--units N` the fixture holds N units, each on a pseudo-terminal of its own (one path
+//! per line, in order; `--link P` makes `P1` … `PN`): unit k has the seed `--seed + k − 1`, so its
+//! own error model, noise and serial (`MC INFO` answers `SIM-<seed>`). A command on any of the
+//! terminals acts on all of them, as one cube carries every unit bolted to it. `--fault` makes
+//! one unit fail half-way (unplugged, silent, or streaming garbage), for the tests of a batch.
+//!
+//! With `--table` a further pseudo-terminal is the simulated rate table (its path printed on
+//! the line after the units', `--table-link` a stable name for it): it speaks Ideal Aerosmith's ASCII set
 //! (`io::table::sim`, docs/table.md) and turns the simulated unit — `JOG`, `STO`, `SGO` there are
 //! `RATE` and the oscillation here.
 
@@ -54,6 +60,10 @@ pub struct PtyArgs {
     pub table: bool,
     /// A symlink to the table's terminal (`--table-link`).
     pub table_link: Option<PathBuf>,
+    /// How many units on the fixture (`--units`), each on its own terminal.
+    pub units: usize,
+    /// What goes wrong with which unit, and when (`--fault`).
+    pub faults: Vec<Fault>,
 }
 
 /// Why a line from the terminal is no command (printed, and the line ignored).
@@ -128,13 +138,18 @@ impl Source {
     }
 }
 
-/// Stream the simulated unit on a new pseudo-terminal until `QUIT`, `--duration-s`, or a
-/// SIGINT/SIGTERM/SIGHUP; the `--link` made for it is removed in every one of those cases.
+/// Stream the simulated unit (or `--units` of them on one fixture) on new pseudo-terminals until
+/// `QUIT`, `--duration-s`, or a SIGINT/SIGTERM/SIGHUP; every `--link` made is removed in every one
+/// of those cases.
 pub fn run(args: &PtyArgs) -> Result<(), Failure> {
     let ins: Vec<_> = super::plan_path(&args.plan).into_iter().collect();
+    let (links, truths) = (
+        numbered(&args.link, args.units),
+        numbered(&args.truth, args.units),
+    );
     let mut outs = Vec::new();
-    outs.extend(args.truth.as_deref().map(|p| ("--truth", p)));
-    outs.extend(args.link.as_deref().map(|p| ("--link", p)));
+    outs.extend(truths.iter().map(|p| ("--truth", p.as_path())));
+    outs.extend(links.iter().map(|p| ("--link", p.as_path())));
     outs.extend(args.table_link.as_deref().map(|p| ("--table-link", p)));
     crate::io::files::check_distinct(&ins, &outs)?;
     let plan = load_plan(&args.plan)?;
@@ -146,12 +161,14 @@ pub fn run(args: &PtyArgs) -> Result<(), Failure> {
             args.speed
         )));
     }
-    let (mut master, slave) =
-        TTYPort::pair().map_err(|e| Failure::error(format!("creating a pseudo-terminal: {e}")))?;
-    let path = slave.name().unwrap_or_default();
-    // SIGINT/SIGTERM/SIGHUP end the stream, not the process, so the link is removed: held
-    // before the link is made, and a second signal waits for the removal too.
+    check_faults(args)?;
+    // SIGINT/SIGTERM/SIGHUP end the stream, not the process, so the links are removed: held
+    // before a link is made, and a second signal waits for the removal too.
     let _signals = crate::io::files::Interruptible::unforced();
+    let mut units = Vec::with_capacity(args.units);
+    for k in 0..args.units {
+        units.push(SimUnit::open(args, &plan, k, links.get(k), truths.get(k))?);
+    }
     let mut table = if args.table || args.table_link.is_some() {
         let (m, s) = TTYPort::pair()
             .map_err(|e| Failure::error(format!("creating the table's pseudo-terminal: {e}")))?;
@@ -163,44 +180,270 @@ pub fn run(args: &PtyArgs) -> Result<(), Failure> {
         (Some(link), Some(t)) => Some(PtyLink::make(link, &t.path)?),
         _ => None,
     };
-    let _link = match &args.link {
-        Some(link) => Some(PtyLink::make(link, &path)?),
-        None => None,
-    };
-    println!("{path}");
+    for u in &units {
+        println!("{}", u.path);
+    }
     if let Some(t) = &table {
         println!("{}", t.path);
     }
     let _ = std::io::stdout().flush();
-    master
-        .set_timeout(Duration::from_millis(1))
-        .map_err(|e| Failure::error(e.to_string()))?;
-    let mut config = SimConfig {
-        rate_hz: args.rate_hz,
-        ..SimConfig::default()
-    };
-    config.gravity = plan.gravity();
-    let truth = Truth::random(args.seed);
-    if let Some(p) = &args.truth {
-        super::simulate::write_truth(p, args.seed, &truth, &config, None)?;
-    }
-    let imu = SimImu::new(config, truth, args.seed);
-    let mut source = if args.auto {
-        script(imu, &plan)
-    } else {
-        Source::Manual(Box::new(imu))
-    };
     wait_before_sending(args.start_after_s);
-    stream(
-        &mut master,
-        &mut source,
-        &protocol,
-        &plan,
-        args,
-        table.as_mut(),
-    )?;
-    drop(slave);
+    stream(&mut units, &protocol, &plan, args, table.as_mut());
     Ok(())
+}
+
+/// `path` itself for one unit; for several, one per unit with its number (from 1) before the
+/// extension: `imu` → `imu1`, `imu2`; `truth.json` → `truth1.json`, `truth2.json`.
+pub fn numbered(path: &Option<PathBuf>, units: usize) -> Vec<PathBuf> {
+    let Some(p) = path else {
+        return Vec::new();
+    };
+    if units <= 1 {
+        return vec![p.clone()];
+    }
+    (1..=units)
+        .map(|k| {
+            let stem = p
+                .file_stem()
+                .map(|s| s.to_string_lossy())
+                .unwrap_or_default();
+            let name = match p.extension() {
+                Some(e) => format!("{stem}{k}.{}", e.to_string_lossy()),
+                None => format!("{stem}{k}"),
+            };
+            p.with_file_name(name)
+        })
+        .collect()
+}
+
+/// Every `--fault` names a unit of the fixture, at most one fault each.
+fn check_faults(args: &PtyArgs) -> Result<(), Failure> {
+    if args.units == 0 {
+        return Err(Failure::error("--units 0: at least one unit"));
+    }
+    for (i, f) in args.faults.iter().enumerate() {
+        if f.unit == 0 || f.unit > args.units {
+            return Err(Failure::error(format!(
+                "--fault {f}: the fixture has units 1 to {}",
+                args.units
+            )));
+        }
+        if args.faults[..i].iter().any(|g| g.unit == f.unit) {
+            return Err(Failure::error(format!(
+                "--fault {f}: unit {} has a fault already (one each)",
+                f.unit
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// What goes wrong with one unit of the fixture, for tests: `UNIT:KIND:AT_S` (`--fault`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Fault {
+    /// The unit, from 1, in the order of the terminals printed.
+    pub unit: usize,
+    /// What happens to it.
+    pub kind: FaultKind,
+    /// When, in simulated seconds from the start of the stream.
+    pub at_s: f64,
+}
+
+/// How a unit of the fixture fails ([`Fault`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FaultKind {
+    /// Unplugged: its terminal and its `--link` vanish (a USB unit pulled out).
+    Unplug,
+    /// Falls silent: the terminal stays, nothing more comes (a hung unit).
+    Silent,
+    /// Streams bytes that decode to nothing (a wrong baud rate, a broken wire).
+    Garbage,
+}
+
+impl std::fmt::Display for Fault {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let kind = match self.kind {
+            FaultKind::Unplug => "unplug",
+            FaultKind::Silent => "silent",
+            FaultKind::Garbage => "garbage",
+        };
+        write!(f, "{}:{kind}:{}", self.unit, self.at_s)
+    }
+}
+
+impl std::str::FromStr for Fault {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Fault, String> {
+        let bad = || {
+            format!(
+                "'{s}': expected UNIT:KIND:AT_S, KIND unplug, silent or garbage (e.g. 5:unplug:20)"
+            )
+        };
+        let mut w = s.split(':');
+        let (Some(u), Some(k), Some(t), None) = (w.next(), w.next(), w.next(), w.next()) else {
+            return Err(bad());
+        };
+        let kind = match k.to_ascii_lowercase().as_str() {
+            "unplug" => FaultKind::Unplug,
+            "silent" => FaultKind::Silent,
+            "garbage" => FaultKind::Garbage,
+            _ => return Err(bad()),
+        };
+        let unit = u.parse().map_err(|_| bad())?;
+        let at_s: f64 = t.parse().map_err(|_| bad())?;
+        if !(at_s.is_finite() && at_s >= 0.0) {
+            return Err(bad());
+        }
+        Ok(Fault { unit, kind, at_s })
+    }
+}
+
+/// One unit of the fixture: its terminal, its own error model and noise, its firmware.
+struct SimUnit {
+    /// `None` once unplugged.
+    master: Option<TTYPort>,
+    slave: Option<TTYPort>,
+    path: String,
+    source: Source,
+    firmware: crate::io::device::memscal_cmd::Unit,
+    sent: u64,
+    line: Vec<u8>,
+    fault: Option<Fault>,
+    /// The fault has struck.
+    struck: bool,
+    link: Option<PtyLink>,
+    garbage: u64,
+}
+
+impl SimUnit {
+    /// Unit `k` (from 0): seed `--seed + k`, its own terminal, link and truth.
+    fn open(
+        args: &PtyArgs,
+        plan: &Plan,
+        k: usize,
+        link: Option<&PathBuf>,
+        truth: Option<&PathBuf>,
+    ) -> Result<SimUnit, Failure> {
+        let (mut master, slave) = TTYPort::pair()
+            .map_err(|e| Failure::error(format!("creating a pseudo-terminal: {e}")))?;
+        let path = slave.name().unwrap_or_default();
+        let link = match link {
+            Some(l) => Some(PtyLink::make(l, &path)?),
+            None => None,
+        };
+        master
+            .set_timeout(Duration::from_millis(1))
+            .map_err(|e| Failure::error(e.to_string()))?;
+        let seed = args.seed.wrapping_add(k as u64);
+        let mut config = SimConfig {
+            rate_hz: args.rate_hz,
+            ..SimConfig::default()
+        };
+        config.gravity = plan.gravity();
+        let truth_model = Truth::random(seed);
+        if let Some(p) = truth {
+            super::simulate::write_truth(p, seed, &truth_model, &config, None)?;
+        }
+        let imu = SimImu::new(config, truth_model, seed);
+        let source = if args.auto {
+            script(imu, plan)
+        } else {
+            Source::Manual(Box::new(imu))
+        };
+        Ok(SimUnit {
+            master: Some(master),
+            slave: Some(slave),
+            path,
+            source,
+            firmware: crate::io::device::memscal_cmd::Unit::new(&format!("SIM-{seed}")),
+            sent: 0,
+            line: Vec::new(),
+            fault: args.faults.iter().find(|f| f.unit == k + 1).copied(),
+            struck: false,
+            link,
+            garbage: seed,
+        })
+    }
+
+    /// Send the samples up to the `due`-th; `true` once `--duration-s` is reached.
+    fn send(&mut self, due: u64, protocol: &Protocol, duration_s: Option<f64>) -> bool {
+        let mut out = Vec::new();
+        while self.sent < due {
+            let s = self.source.next();
+            if duration_s.is_some_and(|d| s.t_s >= d) {
+                return true;
+            }
+            if let Some(f) = self.fault.filter(|f| !self.struck && s.t_s >= f.at_s) {
+                self.strike(f.kind);
+            }
+            let bytes = encode(protocol, self.sent, &self.firmware.output(&s));
+            match (self.struck, self.fault.map(|f| f.kind)) {
+                (false, _) => out.extend(bytes),
+                (true, Some(FaultKind::Garbage)) => out.extend(self.noise(bytes.len())),
+                _ => {}
+            }
+            self.sent += 1;
+        }
+        // Nobody reading: the terminal's buffer fills and the bytes are dropped, as a device would.
+        if let Some(m) = &mut self.master {
+            let _ = m.write_all(&out);
+        }
+        false
+    }
+
+    /// The fault strikes: an unplugged unit's terminal and link are gone.
+    fn strike(&mut self, kind: FaultKind) {
+        self.struck = true;
+        if kind == FaultKind::Unplug {
+            self.link.take();
+            self.master.take();
+            self.slave.take();
+        }
+    }
+
+    /// `n` bytes with no line end and no frame start in them (a pseudo-random stream).
+    fn noise(&mut self, n: usize) -> Vec<u8> {
+        (0..n)
+            .map(|_| {
+                self.garbage = self
+                    .garbage
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1);
+                let b = (self.garbage >> 56) as u8;
+                if matches!(b, b'\n' | b'\r' | 0x55 | 0xfd | 0xfe) {
+                    b'#'
+                } else {
+                    b
+                }
+            })
+            .collect()
+    }
+
+    /// The whole lines its terminal holds: the firmware's answered here, the fixture's returned.
+    fn commands(&mut self, controls: &mut Vec<Control>) {
+        let Some(master) = self.master.as_mut() else {
+            return;
+        };
+        let mut buf = [0u8; 256];
+        if let Ok(n) = master.read(&mut buf) {
+            self.line.extend_from_slice(&buf[..n]);
+        }
+        while let Some(i) = self.line.iter().position(|&b| b == b'\n' || b == b'\r') {
+            let text = String::from_utf8_lossy(&self.line[..i]).into_owned();
+            self.line.drain(..=i);
+            if let Some(reply) = self.firmware.handle(text.trim()) {
+                if !self.struck {
+                    let _ = master.write_all(format!("{reply}\n").as_bytes());
+                }
+                continue;
+            }
+            match parse_command(&text) {
+                Ok(Some(c)) => controls.push(c),
+                Ok(None) => {}
+                Err(e) => eprintln!("memscal simulate: {}: {e}", self.path),
+            }
+        }
+    }
 }
 
 /// The simulated rate table's terminal and its state.
@@ -226,9 +469,13 @@ impl TablePty {
         })
     }
 
-    /// Answer every whole command line the table's terminal holds, turning the unit.
-    fn serve(&mut self, imu: &mut SimImu) {
-        self.table.advance(imu);
+    /// Answer every whole command line the table's terminal holds, turning every unit on it
+    /// (the first one's answer is the table's).
+    fn serve(&mut self, units: &mut [SimUnit]) {
+        let Some((first, others)) = units.split_first_mut() else {
+            return;
+        };
+        self.table.advance(first.source.imu());
         let mut buf = [0u8; 256];
         if let Ok(n) = self.master.read(&mut buf) {
             self.line.extend_from_slice(&buf[..n]);
@@ -239,7 +486,11 @@ impl TablePty {
             if text.trim().is_empty() {
                 continue;
             }
-            let reply = self.table.handle(&text, imu);
+            for u in others.iter_mut() {
+                // The same command on the same table: each unit's own state follows it.
+                let _ = self.table.clone().handle(&text, u.source.imu());
+            }
+            let reply = self.table.handle(&text, first.source.imu());
             let _ = self.master.write_all(reply.as_bytes());
         }
     }
@@ -253,60 +504,43 @@ fn script(imu: SimImu, plan: &Plan) -> Source {
     Source::Script(Box::new(Session::new(imu, steps)))
 }
 
+/// The fixture's loop: every unit's samples in real time (× `--speed`), the table served, and
+/// a command from any terminal carried out on every unit (one fixture moves them all).
 fn stream(
-    master: &mut TTYPort,
-    source: &mut Source,
+    units: &mut [SimUnit],
     protocol: &Protocol,
     plan: &Plan,
     args: &PtyArgs,
     mut table: Option<&mut TablePty>,
-) -> Result<(), Failure> {
+) {
     let start = Instant::now();
-    let mut unit = crate::io::device::memscal_cmd::Unit::new(&format!("SIM-{}", args.seed));
-    let mut sent: u64 = 0;
-    let mut line = Vec::new();
-    let mut buf = [0u8; 256];
     let rate = args.rate_hz * args.speed;
+    let mut controls = Vec::new();
     while !crate::io::files::interrupted() {
         let due = (start.elapsed().as_secs_f64() * rate) as u64;
-        let mut out = Vec::new();
-        while sent < due {
-            let s = source.next();
-            if args.duration_s.is_some_and(|d| s.t_s >= d) {
-                return Ok(());
+        for u in units.iter_mut() {
+            if u.send(due, protocol, args.duration_s) {
+                return;
             }
-            out.extend(encode(protocol, sent, &unit.output(&s)));
-            sent += 1;
         }
-        // Nobody reading: the terminal's buffer fills and the bytes are dropped, as a device would.
-        let _ = master.write_all(&out);
         if let Some(t) = table.as_deref_mut() {
-            t.serve(source.imu());
+            t.serve(units);
         }
-        if let Ok(n) = master.read(&mut buf) {
-            line.extend_from_slice(&buf[..n]);
+        for u in units.iter_mut() {
+            u.commands(&mut controls);
         }
-        while let Some(i) = line.iter().position(|&b| b == b'\n' || b == b'\r') {
-            let text = String::from_utf8_lossy(&line[..i]).into_owned();
-            line.drain(..=i);
-            if let Some(reply) = unit.handle(text.trim()) {
-                let _ = master.write_all(format!("{reply}\n").as_bytes());
-                continue;
-            }
-            match parse_command(&text) {
-                Ok(Some(Control::Sim(c))) => source.imu().command(c),
-                Ok(Some(Control::Script)) => {
-                    let imu = source.imu().clone();
-                    *source = script(imu, plan);
-                }
-                Ok(Some(Control::Quit)) => return Ok(()),
-                Ok(None) => {}
-                Err(e) => eprintln!("memscal simulate: {e}"),
+        for c in controls.drain(..) {
+            match c {
+                Control::Sim(c) => units.iter_mut().for_each(|u| u.source.imu().command(c)),
+                Control::Script => units.iter_mut().for_each(|u| {
+                    let imu = u.source.imu().clone();
+                    u.source = script(imu, plan);
+                }),
+                Control::Quit => return,
             }
         }
         std::thread::sleep(Duration::from_millis(2));
     }
-    Ok(())
 }
 
 /// `--start-after-s`: silent this long after the path is printed (a unit still booting), so a

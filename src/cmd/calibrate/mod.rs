@@ -5,7 +5,11 @@
 //! arguments, 2 refused, 3 timed out, 4 port lost, 7 the table failed; the recording is kept in
 //! every case.
 
+mod batch;
 mod bench;
+mod serials;
+mod session;
+pub use batch::{run_batch, BatchArgs};
 pub use bench::TableFlags;
 
 use super::fit::{fit_and_write, FitJob};
@@ -24,31 +28,83 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 /// How to read a unit live and how long to wait for it: shared by `calibrate` and
-/// `verify --port` (the binary flattens it into both, with [`Units`]).
+/// `verify --port` (the binary flattens it into both, with [`Units`]). With several `--port`,
+/// `--baud`, `--protocol`, `--columns` and `--imu` given once apply to every port, given once
+/// per port apply in the order of the ports ([`Link::port`]).
 #[derive(Clone, Debug, clap::Args)]
 pub struct Link {
-    /// Baud rate of the serial port (a pseudo-terminal ignores it).
-    #[arg(long, default_value_t = 115_200)]
-    pub baud: u32,
-    /// text, mavlink or witmotion.
+    /// Baud rate of the serial port (a pseudo-terminal ignores it). With several --port: once
+    /// for all, or once per port in the order of the ports.
+    #[arg(long, default_value = "115200")]
+    pub baud: Vec<u32>,
+    /// text, mavlink or witmotion. With several --port: once for all, or once per port in order.
     #[arg(long, default_value = "text")]
-    pub protocol: String,
-    /// Text: the column map, e.g. gx,gy,gz,ax,ay,az,t (`_` skips a column).
+    pub protocol: Vec<String>,
+    /// Text: the column map, e.g. gx,gy,gz,ax,ay,az,t (`_` skips a column). With several
+    /// --port: once for all, or once per port in order.
     #[arg(long)]
-    pub columns: Option<String>,
-    /// MAVLink: which IMU (0, 1, 2).
-    #[arg(long, default_value_t = 0)]
-    pub imu: u8,
+    pub columns: Vec<String>,
+    /// MAVLink: which IMU (0, 1, 2). With several --port: once for all, or once per port in order.
+    #[arg(long, default_value = "0")]
+    pub imu: Vec<u8>,
     /// Keep everything received in this recording (a new CSV, synced every second; an
-    /// existing file is never replaced).
+    /// existing file is never replaced). With several --port: --record-dir instead.
     #[arg(long)]
     pub record: Option<PathBuf>,
     /// Give up when the plan is not complete after this long, seconds.
     #[arg(long, default_value_t = 3600.0, value_parser = timeout_s)]
     pub timeout_s: f64,
-    /// How long a lost port may stay away, seconds.
+    /// How long a lost port may stay away, seconds (with several --port, also how long a unit
+    /// may be silent or stream nothing readable before it is given up).
     #[arg(long, default_value_t = 30.0, value_parser = timeout_s)]
     pub reconnect_s: f64,
+}
+
+/// How one port is read: its share of the [`Link`]'s options.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PortLink {
+    /// Its baud rate.
+    pub baud: u32,
+    /// What it speaks.
+    pub protocol: String,
+    /// The text protocol's column map.
+    pub columns: Option<String>,
+    /// MAVLink: which IMU.
+    pub imu: u8,
+}
+
+impl Link {
+    /// Port `k`'s (from 0) options: an option given once is every port's, one given once per
+    /// port is port `k`'s.
+    pub fn port(&self, k: usize) -> PortLink {
+        fn pick<T: Clone>(v: &[T], k: usize) -> Option<T> {
+            v.get(k).or_else(|| v.first()).cloned()
+        }
+        PortLink {
+            baud: pick(&self.baud, k).unwrap_or(115_200),
+            protocol: pick(&self.protocol, k).unwrap_or_else(|| "text".into()),
+            columns: pick(&self.columns, k),
+            imu: pick(&self.imu, k).unwrap_or(0),
+        }
+    }
+
+    /// Each per-port option given once, or once per port (`ports` of them).
+    pub fn check_ports(&self, ports: usize) -> Result<(), Failure> {
+        let counts = [
+            ("--baud", self.baud.len()),
+            ("--protocol", self.protocol.len()),
+            ("--columns", self.columns.len()),
+            ("--imu", self.imu.len()),
+        ];
+        for (name, n) in counts {
+            if n > 1 && n != ports {
+                return Err(Failure::error(format!(
+                    "{name} given {n} times for {ports} port(s): give it once (every port) or once per --port, in the same order"
+                )));
+            }
+        }
+        Ok(())
+    }
 }
 
 /// `memscal calibrate`'s arguments.
@@ -76,7 +132,7 @@ pub struct CalibrateArgs {
     pub table: TableFlags,
 }
 
-fn protocol_of(link: &Link, units: &Units) -> Result<Protocol, Failure> {
+fn protocol_of(link: &PortLink, units: &Units) -> Result<Protocol, Failure> {
     let mut p = Protocol::with_units(
         &link.protocol,
         link.columns.as_deref(),
@@ -178,6 +234,7 @@ pub fn check_paths(
     inputs: &[(&str, &Path)],
     out: Option<&Path>,
 ) -> Result<(), Failure> {
+    link.check_ports(1)?;
     let mut ins: Vec<(&str, &Path)> = vec![("--port", Path::new(port))];
     if crate::calib::plan::Plan::preset(plan).is_none() {
         ins.push(("--plan", Path::new(plan)));
@@ -217,10 +274,21 @@ fn open_link_as(
     units: &Units,
     table: Option<bool>,
 ) -> Result<(Reader, Option<Recorder>), Failure> {
-    let protocol = protocol_of(args, units)?;
+    open_port(port, &args.port(0), args.record.as_deref(), units, table)
+}
+
+/// Port `port` read as `link` says, recorded at `record` (a new file only).
+fn open_port(
+    port: &str,
+    link: &PortLink,
+    record: Option<&Path>,
+    units: &Units,
+    table: Option<bool>,
+) -> Result<(Reader, Option<Recorder>), Failure> {
+    let protocol = protocol_of(link, units)?;
     let opened =
-        crate::io::reader::preflight(port, args.baud).map_err(|e| Failure::error(e.to_string()))?;
-    let recorder = match &args.record {
+        crate::io::reader::preflight(port, link.baud).map_err(|e| Failure::error(e.to_string()))?;
+    let recorder = match record {
         Some(p) => Some(
             match table {
                 Some(commanded) => Recorder::create_with_table(p, commanded),
@@ -230,7 +298,7 @@ fn open_link_as(
         ),
         None => None,
     };
-    let mut cfg = ReaderConfig::new(port, args.baud, protocol);
+    let mut cfg = ReaderConfig::new(port, link.baud, protocol);
     cfg.reconnect = true;
     let reader = Reader::spawn_open(cfg, opened)
         .map_err(|e| Failure::error(format!("starting the reader: {e}")))?;
