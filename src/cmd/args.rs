@@ -374,6 +374,9 @@ struct SimulateCmd {
     /// terminal and link vanish), silent or garbage (e.g. 5:unplug:20). Repeatable, one per unit.
     #[arg(long)]
     fault: Vec<super::simpty::Fault>,
+    /// With --pty --auto: start the plan's script again each time it ends (a soak or a bench).
+    #[arg(long, requires = "auto")]
+    repeat: bool,
 }
 
 impl SimulateCmd {
@@ -393,6 +396,7 @@ impl SimulateCmd {
             table_link: self.table_link.clone(),
             units: self.units as usize,
             faults: self.fault.clone(),
+            repeat: self.repeat,
         }
     }
 

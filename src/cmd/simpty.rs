@@ -64,6 +64,8 @@ pub struct PtyArgs {
     pub units: usize,
     /// What goes wrong with which unit, and when (`--fault`).
     pub faults: Vec<Fault>,
+    /// With `--auto`: the plan's script again each time it ends (`--repeat`), for long benches.
+    pub repeat: bool,
 }
 
 /// Why a line from the terminal is no command (printed, and the line ignored).
@@ -128,6 +130,20 @@ impl Source {
                 None => s.imu_mut().next_sample(),
             },
         }
+    }
+
+    /// [`Source::next`], the plan's script started again when it has ended and `again` names it.
+    fn next_again(&mut self, again: Option<&Plan>) -> crate::calib::core::samples::Sample {
+        if let (Source::Script(s), Some(plan)) = (&mut *self, again) {
+            match s.next() {
+                Some(x) => return x,
+                None => {
+                    let imu = s.imu_mut().clone();
+                    *self = script(imu, plan);
+                }
+            }
+        }
+        self.next()
     }
 
     fn imu(&mut self) -> &mut SimImu {
@@ -214,6 +230,27 @@ pub fn numbered(path: &Option<PathBuf>, units: usize) -> Vec<PathBuf> {
             p.with_file_name(name)
         })
         .collect()
+}
+
+/// The terminal's writes never wait: a unit nobody reads any more (given up by a batch) would
+/// otherwise hold the whole fixture up once its buffer is full; its bytes are dropped instead,
+/// as a device's are.
+fn never_block(master: &TTYPort) -> Result<(), Failure> {
+    use std::os::fd::AsRawFd;
+    let fd = master.as_raw_fd();
+    // SAFETY: fcntl on a descriptor this process owns, open for the lifetime of `master`.
+    let ok = unsafe {
+        let flags = libc::fcntl(fd, libc::F_GETFL);
+        flags >= 0 && libc::fcntl(fd, libc::F_SETFL, flags | libc::O_NONBLOCK) >= 0
+    };
+    if ok {
+        Ok(())
+    } else {
+        let e = std::io::Error::last_os_error();
+        Err(Failure::error(format!(
+            "setting a pseudo-terminal non-blocking: {e}"
+        )))
+    }
 }
 
 /// Every `--fault` names a unit of the fixture, at most one fault each.
@@ -313,6 +350,8 @@ struct SimUnit {
     struck: bool,
     link: Option<PtyLink>,
     garbage: u64,
+    /// The plan whose script starts again when it ends (`--repeat`).
+    again: Option<Plan>,
 }
 
 impl SimUnit {
@@ -334,6 +373,7 @@ impl SimUnit {
         master
             .set_timeout(Duration::from_millis(1))
             .map_err(|e| Failure::error(e.to_string()))?;
+        never_block(&master)?;
         let seed = args.seed.wrapping_add(k as u64);
         let mut config = SimConfig {
             rate_hz: args.rate_hz,
@@ -362,6 +402,7 @@ impl SimUnit {
             struck: false,
             link,
             garbage: seed,
+            again: (args.auto && args.repeat).then(|| plan.clone()),
         })
     }
 
@@ -369,7 +410,7 @@ impl SimUnit {
     fn send(&mut self, due: u64, protocol: &Protocol, duration_s: Option<f64>) -> bool {
         let mut out = Vec::new();
         while self.sent < due {
-            let s = self.source.next();
+            let s = self.source.next_again(self.again.as_ref());
             if duration_s.is_some_and(|d| s.t_s >= d) {
                 return true;
             }

@@ -178,6 +178,33 @@ impl Tracker {
         broken
     }
 
+    /// The first sample [`Tracker::update`] still looks at: a capture that keeps its samples
+    /// elsewhere (a recording) may drop those before it ([`Tracker::forget`]).
+    pub fn needed_from(&self) -> usize {
+        self.scan_from
+    }
+
+    /// The capture dropped its first `n` samples (at most [`Tracker::needed_from`]): every
+    /// index the tracker holds moves down by `n`, so [`Tracker::update`] is then given the
+    /// shortened capture. [`Tracker::captured`] moves too (indices of dropped samples become
+    /// 0): a caller that forgets keeps its own copy of the segments first.
+    pub fn forget(&mut self, n: usize) {
+        let n = n.min(self.scan_from);
+        self.scan_from -= n;
+        self.continuation = self.continuation.map(|c| c.saturating_sub(n));
+        self.reported = self
+            .reported
+            .iter()
+            .filter(|&&r| r >= n)
+            .map(|r| r - n)
+            .collect();
+        self.last_holding = self.last_holding.map(|(s, b)| (s.saturating_sub(n), b));
+        for c in &mut self.captured {
+            c.start = c.start.saturating_sub(n);
+            c.end = c.end.saturating_sub(n);
+        }
+    }
+
     /// Whether every planned pose and rate step is captured.
     pub fn complete(&self) -> bool {
         self.missing().is_empty()
@@ -500,5 +527,55 @@ mod held_again {
         t.allow_again(kind);
         hold(&mut imu, &mut t, &mut samples, 5);
         assert_eq!(count(&t), 2);
+    }
+}
+
+#[cfg(test)]
+mod forgetting {
+    use super::*;
+    use crate::calib::sim::{Command, SimConfig, SimImu, Truth};
+
+    /// A tracker that forgets what it no longer looks at sees the same holds at the same
+    /// samples as one given the whole capture, while holding a bounded part of it.
+    #[test]
+    fn forgetting_the_samples_behind_changes_nothing_it_finds() {
+        let plan = Plan::quick();
+        let mut imu = SimImu::new(SimConfig::default(), Truth::random(6), 6);
+        let (mut whole, mut short) = (Tracker::new(&plan), Tracker::new(&plan));
+        let (mut all, mut kept): (Vec<Sample>, Vec<Sample>) = (Vec::new(), Vec::new());
+        let (mut base, mut found, mut known) = (0usize, Vec::new(), 0usize);
+        let (mut ev_whole, mut ev_short, mut most) = (Vec::new(), Vec::new(), 0usize);
+        for (k, up) in ["+x", "-x", "+y", "-y", "+z"].iter().enumerate() {
+            imu.command(Command::Pose(up.parse().unwrap()));
+            // Each pose held for 25 s (its 20 s hold) or, for the third, 100 s.
+            let secs = if k == 2 { 100 } else { 25 };
+            for _ in 0..(secs * 4) {
+                let chunk: Vec<Sample> = (0..50).map(|_| imu.next_sample()).collect();
+                all.extend_from_slice(&chunk);
+                kept.extend_from_slice(&chunk);
+                ev_whole.extend(whole.update(&all));
+                ev_short.extend(short.update(&kept));
+                for s in &short.captured[known..] {
+                    found.push((s.kind, s.start + base, s.end + base));
+                }
+                known = short.captured.len();
+                let drop = short.needed_from();
+                kept.drain(..drop);
+                short.forget(drop);
+                base += drop;
+                most = most.max(kept.len());
+            }
+        }
+        let want: Vec<_> = whole
+            .captured
+            .iter()
+            .map(|s| (s.kind, s.start, s.end))
+            .collect();
+        assert_eq!(found, want);
+        assert_eq!(ev_short, ev_whole);
+        assert!(want.len() >= 5, "{want:?}");
+        // Never more than the longest hold and the move after it (125 s at 200 Hz), not the
+        // whole capture (200 s).
+        assert!(most <= 125 * 200, "kept {most} of {}", all.len());
     }
 }

@@ -283,34 +283,33 @@ fn fit_one(
         record: spec.record.clone(),
         recorded,
     };
-    let (segments, rate) = match outcome {
+    let segments = match outcome {
         Ok(c) => c,
         Err(t) => {
             say_at(out, start, &spec.serial, &format!("given up: {t}"));
             return Some(failed(t));
         }
     };
-    say_at(
-        out,
-        start,
-        &spec.serial,
-        &format!(
-            "plan complete: {} segments, {recorded} samples at {rate:.1} Hz; fitting from {}",
-            segments.len(),
-            spec.record.display()
-        ),
-    );
-    // The samples come back from the recording: a unit's capture holds none in memory
-    // after it is done.
+    // The samples come back from the recording: a unit's capture holds only what its tracker
+    // still looks at.
     let rec = match crate::io::recording::read_csv_file(&spec.record, None) {
         Ok(r) => r,
         Err(e) => {
-            return Some(failed(Trouble::Fit(format!(
-                "reading back {}: {e}",
-                spec.record.display()
-            ))))
+            let why = format!("reading back {}: {e}", spec.record.display());
+            return Some(failed(Trouble::Fit(why)));
         }
     };
+    let Some(rate) = crate::calib::core::samples::rate_from_time(&rec.samples) else {
+        return Some(failed(Trouble::Fit(
+            "too few samples to tell the rate".into(),
+        )));
+    };
+    let text = format!(
+        "plan complete: {} segments, {recorded} samples at {rate:.1} Hz; fitting from {}",
+        segments.len(),
+        spec.record.display()
+    );
+    say_at(out, start, &spec.serial, &text);
     let mut metadata = args.metadata.clone();
     metadata.unit_serial = spec.serial.clone();
     metadata.recording = spec.record.display().to_string();

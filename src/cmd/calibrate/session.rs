@@ -4,7 +4,7 @@
 //! each run on a thread of its own ([`UnitSession::run`]); nothing in one looks at another.
 
 use super::{open_port, PortLink};
-use crate::calib::core::samples::{rate_from_time, Sample};
+use crate::calib::core::samples::Sample;
 use crate::calib::plan::progress::Tracker;
 use crate::calib::plan::segments::Segment;
 use crate::calib::plan::Plan;
@@ -137,13 +137,12 @@ pub struct Limits {
     pub reconnect_s: f64,
 }
 
-/// A unit's capture, ended: its segments (indices into its recording) and its rate, or what
-/// went wrong.
+/// A unit's capture, ended: its segments (indices into its recording), or what went wrong.
 pub struct Ended {
     /// The unit.
     pub spec: UnitSpec,
-    /// The capture's segments and rate, or its trouble.
-    pub outcome: Result<(Vec<Segment>, f64), Trouble>,
+    /// The capture's segments, or its trouble.
+    pub outcome: Result<Vec<Segment>, Trouble>,
     /// Samples in its recording.
     pub recorded: u64,
 }
@@ -164,7 +163,12 @@ pub struct UnitSession {
     reader: Reader,
     recorder: Recorder,
     tracker: Tracker,
+    /// The samples the tracker still looks at: from the `base`-th received on (the rest are
+    /// in the recording only, so a unit's memory does not grow with the session's length).
     samples: Vec<Sample>,
+    base: usize,
+    /// The captured segments, indices into everything received (= into the recording).
+    segments: Vec<Segment>,
     start: Instant,
     lost: Option<(Instant, f64, String)>,
     last_sample: Instant,
@@ -194,6 +198,8 @@ impl UnitSession {
             recorder,
             tracker: Tracker::new(plan),
             samples: Vec::new(),
+            base: 0,
+            segments: Vec::new(),
             start,
             lost: None,
             last_sample: Instant::now(),
@@ -230,12 +236,12 @@ impl UnitSession {
             }
             std::thread::sleep(Duration::from_millis(20));
         };
+        let received = self.base + self.samples.len();
         let UnitSession {
             spec,
             reader,
             recorder,
-            tracker,
-            samples,
+            segments,
             ..
         } = self;
         reader.stop();
@@ -244,15 +250,12 @@ impl UnitSession {
         let recorded = *finished.as_ref().unwrap_or(&0);
         let outcome = outcome.and_then(|()| {
             let n = finished.map_err(|e| Trouble::Recording(e.to_string()))?;
-            if dropped > 0 || n != samples.len() as u64 {
+            if dropped > 0 || n != received as u64 {
                 return Err(Trouble::Recording(format!(
-                    "it holds {n} of the {} samples received ({dropped} batches not written in time)",
-                    samples.len()
+                    "it holds {n} of the {received} samples received ({dropped} batches not written in time)"
                 )));
             }
-            let rate = rate_from_time(&samples)
-                .ok_or_else(|| Trouble::Fit("too few samples to tell the rate".into()))?;
-            Ok((tracker.captured.clone(), rate))
+            Ok(segments)
         });
         Ended {
             spec,
@@ -276,13 +279,33 @@ impl UnitSession {
         }
         if self.last_check.elapsed() >= Duration::from_millis(300) {
             self.last_check = Instant::now();
+            let known = self.tracker.captured.len();
             for e in self.tracker.update(&self.samples) {
                 let text = e.to_string();
                 self.last_said = text.clone();
                 self.say(text);
             }
+            let base = self.base;
+            let new = self.tracker.captured[known..].iter().map(|s| Segment {
+                start: s.start + base,
+                end: s.end + base,
+                ..*s
+            });
+            self.segments.extend(new);
+            self.forget();
         }
         self.trouble(limits)
+    }
+
+    /// Drop the samples the tracker no longer looks at (they are in the recording).
+    fn forget(&mut self) {
+        let n = self.tracker.needed_from().min(self.samples.len());
+        // In chunks, so the vector is not shifted at every check.
+        if n >= 4096 {
+            self.samples.drain(..n);
+            self.tracker.forget(n);
+            self.base += n;
+        }
     }
 
     fn events(&mut self) {
@@ -292,13 +315,14 @@ impl UnitSession {
                     if self.lost.take().is_some() {
                         self.say(format!("{path} is back"));
                         self.tracker.interrupt(self.samples.len());
+                        self.forget();
                     }
                     self.last_sample = Instant::now();
                 }
                 Event::Disconnected { error } => {
                     if self.lost.is_none() {
                         let at = self.start.elapsed().as_secs_f64();
-                        let n = self.samples.len();
+                        let n = self.base + self.samples.len();
                         self.say(format!(
                             "port lost ({error}); {n} samples kept, waiting for it"
                         ));

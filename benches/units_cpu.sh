@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# A batch of simulated units at 1 kHz each streamed through `memscal calibrate` (headless) for
+# a given time: calibrate's CPU (all its threads, % of one core) and its resident memory,
+# sampled every 10 s to show that it does not grow with the session's length.
+#
+#   benches/units_cpu.sh [SECONDS=180] [UNITS=8] [RATE_HZ=1000]
+#
+# The fixture runs the quick plan's script again and again (`simulate --pty --units N --auto
+# --repeat`); calibrate waits for the seed plan, whose 600 s holds the script's 20 s holds
+# never meet, so the capture goes on for the whole time and ends timed out (exit 8, as meant):
+# what is measured is the capture itself. MEMSCAL names the binary (default target/debug, the
+# dev profile is optimised).
+set -euo pipefail
+secs=${1:-180}
+n=${2:-8}
+rate=${3:-1000}
+bin=${MEMSCAL:-target/debug/memscal}
+[ -x "$bin" ] || { echo "no $bin: cargo build first (or set MEMSCAL)" >&2; exit 1; }
+dir=$(mktemp -d)
+sim=""
+cleanup() { [ -n "$sim" ] && kill "$sim" 2>/dev/null; wait 2>/dev/null; rm -rf "$dir"; }
+trap cleanup EXIT
+"$bin" simulate --pty --plan quick --auto --repeat --units "$n" --rate-hz "$rate" --seed 100 \
+  --link "$dir/imu" >"$dir/sim.out" 2>"$dir/sim.err" &
+sim=$!
+for _ in $(seq 100); do [ -e "$dir/imu$n" ] && break; sleep 0.1; done
+ports=()
+for k in $(seq 1 "$n"); do ports+=(--port "$dir/imu$k"); done
+/usr/bin/time -f "%e %U %S %M" -o "$dir/time" "$bin" calibrate "${ports[@]}" --plan seed \
+  --out-dir "$dir/out" --no-history --timeout-s "$secs" --straggler-s 5 >"$dir/cal.out" 2>&1 &
+timer=$!
+sleep 1
+cal=$(pgrep -P "$timer" || true)
+echo "elapsed_s rss_mb   (calibrate, $n units at $rate Hz, $secs s)"
+while kill -0 "$timer" 2>/dev/null; do
+  if [ -n "$cal" ] && [ -r "/proc/$cal/status" ]; then
+    rss=$(awk '/VmRSS/ {print $2}' "/proc/$cal/status" 2>/dev/null || echo 0)
+    up=$(ps -o etimes= -p "$cal" 2>/dev/null || echo 0)
+    [ -n "$rss" ] && printf "%9s %6.1f\n" "$up" "$(echo "$rss / 1024" | bc -l)"
+  fi
+  sleep 10
+done
+wait "$timer" || true
+read -r e u s m <"$dir/time"
+samples=$(tail -n +2 -q "$dir"/out/*.csv | wc -l)
+echo "wall ${e} s, user ${u} s, system ${s} s: CPU $(echo "($u + $s) * 100 / $e" | bc -l | xargs printf %.1f) % of one core; peak RSS $(echo "$m / 1024" | bc -l | xargs printf %.1f) MB; $samples samples recorded"
+grep -c "given up: timed out" "$dir/cal.out" | xargs printf "units timed out as planned: %s of $n\n"
