@@ -41,7 +41,7 @@ while kill -0 "$timer" 2>/dev/null; do
   sleep 10
 done
 wait "$timer" || true
-read -r e u s m <"$dir/time"
+read -r e u s m < <(tail -n 1 "$dir/time")
 samples=$(tail -n +2 -q "$dir"/out/*.csv | wc -l)
 echo "wall ${e} s, user ${u} s, system ${s} s: CPU $(echo "($u + $s) * 100 / $e" | bc -l | xargs printf %.1f) % of one core; peak RSS $(echo "$m / 1024" | bc -l | xargs printf %.1f) MB; $samples samples recorded"
 grep -c "given up: timed out" "$dir/cal.out" | xargs printf "units timed out as planned: %s of $n\n"

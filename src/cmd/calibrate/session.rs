@@ -147,6 +147,12 @@ pub struct Ended {
     pub recorded: u64,
 }
 
+/// The plan's longest hold, s (a pose's or a rate step's).
+fn longest_hold(plan: &Plan) -> f64 {
+    let gyro = plan.gyroscope.as_ref().map_or(0.0, |g| g.hold_s);
+    plan.accelerometer.hold_s.max(gyro)
+}
+
 /// What the reader has counted, from its status events.
 #[derive(Default)]
 struct Counts {
@@ -169,6 +175,8 @@ pub struct UnitSession {
     base: usize,
     /// The captured segments, indices into everything received (= into the recording).
     segments: Vec<Segment>,
+    /// The longest stretch the tracker is given, s: twice the plan's longest hold and a minute.
+    longest_s: f64,
     start: Instant,
     lost: Option<(Instant, f64, String)>,
     last_sample: Instant,
@@ -200,6 +208,7 @@ impl UnitSession {
             samples: Vec::new(),
             base: 0,
             segments: Vec::new(),
+            longest_s: 2.0 * longest_hold(plan) + 60.0,
             start,
             lost: None,
             last_sample: Instant::now(),
@@ -297,14 +306,27 @@ impl UnitSession {
         self.trouble(limits)
     }
 
-    /// Drop the samples the tracker no longer looks at (they are in the recording).
+    /// Drop the samples the tracker no longer looks at (they are in the recording). A stretch
+    /// it cannot close — a hold going on long after its capture, a rate the plan does not ask
+    /// for — is started afresh past [`UnitSession::longest_s`] (a hold that goes on is then
+    /// captured again, both kept), so a unit's memory is bounded by its plan, not its session.
     fn forget(&mut self) {
+        if let (Some(a), Some(b)) = (self.samples.first(), self.samples.last()) {
+            if b.t_s - a.t_s > self.longest_s {
+                self.tracker.interrupt(self.samples.len());
+            }
+        }
         let n = self.tracker.needed_from().min(self.samples.len());
         // In chunks, so the vector is not shifted at every check.
         if n >= 4096 {
             self.samples.drain(..n);
             self.tracker.forget(n);
             self.base += n;
+            // The room a long stretch took is given back.
+            let len = self.samples.len();
+            if self.samples.capacity() > 4 * len + (1 << 16) {
+                self.samples.shrink_to(2 * len);
+            }
         }
     }
 
@@ -319,15 +341,13 @@ impl UnitSession {
                     }
                     self.last_sample = Instant::now();
                 }
-                Event::Disconnected { error } => {
-                    if self.lost.is_none() {
-                        let at = self.start.elapsed().as_secs_f64();
-                        let n = self.base + self.samples.len();
-                        self.say(format!(
-                            "port lost ({error}); {n} samples kept, waiting for it"
-                        ));
-                        self.lost = Some((Instant::now(), at, error));
-                    }
+                Event::Disconnected { error } if self.lost.is_none() => {
+                    let at = self.start.elapsed().as_secs_f64();
+                    let n = self.base + self.samples.len();
+                    self.say(format!(
+                        "port lost ({error}); {n} samples kept, waiting for it"
+                    ));
+                    self.lost = Some((Instant::now(), at, error));
                 }
                 Event::Status(st) => {
                     let c = &mut self.counts;
