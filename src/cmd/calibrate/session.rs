@@ -147,12 +147,6 @@ pub struct Ended {
     pub recorded: u64,
 }
 
-/// The plan's longest hold, s (a pose's or a rate step's).
-fn longest_hold(plan: &Plan) -> f64 {
-    let gyro = plan.gyroscope.as_ref().map_or(0.0, |g| g.hold_s);
-    plan.accelerometer.hold_s.max(gyro)
-}
-
 /// What the reader has counted, from its status events.
 #[derive(Default)]
 struct Counts {
@@ -175,8 +169,6 @@ pub struct UnitSession {
     base: usize,
     /// The captured segments, indices into everything received (= into the recording).
     segments: Vec<Segment>,
-    /// The longest stretch the tracker is given, s: twice the plan's longest hold and a minute.
-    longest_s: f64,
     start: Instant,
     lost: Option<(Instant, f64, String)>,
     last_sample: Instant,
@@ -208,7 +200,6 @@ impl UnitSession {
             samples: Vec::new(),
             base: 0,
             segments: Vec::new(),
-            longest_s: 2.0 * longest_hold(plan) + 60.0,
             start,
             lost: None,
             last_sample: Instant::now(),
@@ -306,16 +297,9 @@ impl UnitSession {
         self.trouble(limits)
     }
 
-    /// Drop the samples the tracker no longer looks at (they are in the recording). A stretch
-    /// it cannot close — a hold going on long after its capture, a rate the plan does not ask
-    /// for — is started afresh past [`UnitSession::longest_s`] (a hold that goes on is then
-    /// captured again, both kept), so a unit's memory is bounded by its plan, not its session.
+    /// Drop the samples the tracker no longer looks at (they are in the recording): a unit
+    /// holds the stretch since its tracker's last closed hold or move, not its whole session.
     fn forget(&mut self) {
-        if let (Some(a), Some(b)) = (self.samples.first(), self.samples.last()) {
-            if b.t_s - a.t_s > self.longest_s {
-                self.tracker.interrupt(self.samples.len());
-            }
-        }
         let n = self.tracker.needed_from().min(self.samples.len());
         // In chunks, so the vector is not shifted at every check.
         if n >= 4096 {
