@@ -16,9 +16,12 @@ batch() {
   "$bin" simulate --pty --plan quick --auto --speed 40 --start-after-s 1.5 --units "$units" \
     --seed 21 --link "$d/imu" >/dev/null 2>&1 &
   local sim=$!
-  for _ in $(seq 100); do [ -e "$d/imu$units" ] && break; sleep 0.1; done
+  # One unit's link is the name itself; several are numbered from 1.
   local ports=()
-  for k in $(seq 1 "$units"); do ports+=(--port "$d/imu$k"); done
+  if [ "$units" = 1 ]; then ports=(--port "$d/imu"); else
+    for k in $(seq 1 "$units"); do ports+=(--port "$d/imu$k"); done
+  fi
+  for _ in $(seq 100); do [ -e "${ports[-1]}" ] && break; sleep 0.1; done
   local t0 t1
   t0=$(date +%s.%N)
   "$bin" calibrate "${ports[@]}" --plan quick --out-dir "$d/out" --no-history --timeout-s 120 \
