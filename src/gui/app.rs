@@ -138,17 +138,7 @@ impl App {
                 self.forms.noise.disconnected(*keep, s.samples.len());
                 s.close(*keep);
             }
-            Action::Cancel => {
-                if self.step == Step::Connect {
-                    s.close(false);
-                } else {
-                    s.verify = None;
-                    s.calibrated = None;
-                    s.restart_capture(s.plan.clone());
-                    s.capture_started = false;
-                    s.say("cancelled: the captures were discarded".into());
-                }
-            }
+            Action::Cancel => cancel(s, self.step),
             Action::StartPoses(plan) => {
                 s.verify = None;
                 s.calibrated = None;
@@ -474,6 +464,19 @@ impl App {
 }
 
 /// With the unit just opened, the rate table chosen on Connect, if one is.
+/// Cancel: on Connect the port is closed; elsewhere the captures are discarded.
+fn cancel(s: &mut Session, step: Step) {
+    if step == Step::Connect {
+        s.close(false);
+    } else {
+        s.verify = None;
+        s.calibrated = None;
+        s.restart_capture(s.plan.clone());
+        s.capture_started = false;
+        s.say("cancelled: the captures were discarded".into());
+    }
+}
+
 fn open_chosen_table(s: &mut Session, table: &crate::gui::state::table::TableChoice) {
     if table.enabled && s.error.is_none() {
         table_effect(s, &Action::OpenTable(Box::new(table.clone())));
