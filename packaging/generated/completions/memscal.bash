@@ -231,7 +231,7 @@ _memscal() {
             return 0
             ;;
         memscal__subcmd__calibrate)
-            opts="-h --port --baud --protocol --columns --imu --record --timeout-s --reconnect-s --accel-unit --gyro-unit --mag-unit --plan --out --method --allow-partial --serial --operator --site --bench --simulated --no-history --db --table --table-protocol --table-baud --table-accel --table-max-rate --table-axis --table-reply-s --help"
+            opts="-h --port --baud --protocol --columns --imu --record --timeout-s --reconnect-s --accel-unit --gyro-unit --mag-unit --plan --out --out-dir --record-dir --straggler-s --method --allow-partial --serial --operator --site --bench --simulated --no-history --db --table --table-protocol --table-baud --table-accel --table-max-rate --table-axis --table-reply-s --help"
             if [[ ${cur} == -* || ${COMP_CWORD} -eq 2 ]] ; then
                 COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
                 return 0
@@ -286,6 +286,18 @@ _memscal() {
                     return 0
                     ;;
                 --out)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                --out-dir)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                --record-dir)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                --straggler-s)
                     COMPREPLY=($(compgen -f "${cur}"))
                     return 0
                     ;;
@@ -1189,7 +1201,7 @@ _memscal() {
             return 0
             ;;
         memscal__subcmd__simulate)
-            opts="-h --plan --rate-hz --seed --out --truth --shuffle --noise-free --tilt-deg --temperature --earth-rate --thermal --unit-seed --mag --magnet --pty --protocol --speed --auto --link --duration-s --start-after-s --table --table-link --help"
+            opts="-h --plan --rate-hz --seed --out --truth --shuffle --noise-free --tilt-deg --temperature --earth-rate --thermal --unit-seed --mag --magnet --pty --protocol --speed --auto --link --duration-s --start-after-s --table --table-link --units --fault --repeat --help"
             if [[ ${cur} == -* || ${COMP_CWORD} -eq 2 ]] ; then
                 COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
                 return 0
@@ -1244,6 +1256,14 @@ _memscal() {
                     return 0
                     ;;
                 --table-link)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                --units)
+                    COMPREPLY=($(compgen -f "${cur}"))
+                    return 0
+                    ;;
+                --fault)
                     COMPREPLY=($(compgen -f "${cur}"))
                     return 0
                     ;;

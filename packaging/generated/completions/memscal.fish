@@ -59,6 +59,8 @@ complete -c memscal -n "__fish_memscal_using_subcommand simulate" -l link -d 'Wi
 complete -c memscal -n "__fish_memscal_using_subcommand simulate" -l duration-s -d 'With --pty: stop after this much simulated time, seconds' -r
 complete -c memscal -n "__fish_memscal_using_subcommand simulate" -l start-after-s -d 'With --pty: stay silent this long after printing the path (time to connect), seconds' -r
 complete -c memscal -n "__fish_memscal_using_subcommand simulate" -l table-link -d 'With --pty: a symlink to the table\'s terminal (implies --table)' -r -F
+complete -c memscal -n "__fish_memscal_using_subcommand simulate" -l units -d 'With --pty: this many units on one fixture, each on its own terminal (paths printed in order) with the seed --seed + k - 1; POSE, MOUNT, RATE, FACE on any act on all. With several, --link P makes P1, P2, … and --truth T.json writes T1.json, T2.json, …' -r
+complete -c memscal -n "__fish_memscal_using_subcommand simulate" -l fault -d 'With --pty: unit UNIT fails at AT_S simulated seconds: UNIT:KIND:AT_S, KIND unplug (its terminal and link vanish), silent or garbage (e.g. 5:unplug:20). Repeatable, one per unit' -r
 complete -c memscal -n "__fish_memscal_using_subcommand simulate" -l shuffle -d 'Take the poses in a random order'
 complete -c memscal -n "__fish_memscal_using_subcommand simulate" -l noise-free -d 'No noise and no quantisation'
 complete -c memscal -n "__fish_memscal_using_subcommand simulate" -l temperature -d 'Add a temperature column'
@@ -69,24 +71,28 @@ complete -c memscal -n "__fish_memscal_using_subcommand simulate" -l magnet -d '
 complete -c memscal -n "__fish_memscal_using_subcommand simulate" -l pty -d 'Stream live on a new pseudo-terminal instead (prints its path; commands POSE, MOUNT, RATE, FACE, FLIP, SCRIPT, QUIT on the same line)'
 complete -c memscal -n "__fish_memscal_using_subcommand simulate" -l auto -d 'With --pty: run the plan by itself from the start'
 complete -c memscal -n "__fish_memscal_using_subcommand simulate" -l table -d 'With --pty: also a simulated rate table on a second pseudo-terminal (its path on the second line), speaking Ideal Aerosmith\'s ASCII set and turning the unit'
+complete -c memscal -n "__fish_memscal_using_subcommand simulate" -l repeat -d 'With --pty --auto: start the plan\'s script again each time it ends (a soak or a bench)'
 complete -c memscal -n "__fish_memscal_using_subcommand simulate" -s h -l help -d 'Print help'
-complete -c memscal -n "__fish_memscal_using_subcommand calibrate" -l port -d 'The port: /dev/ttyUSB0, /dev/serial/by-id/…, a pseudo-terminal' -r
-complete -c memscal -n "__fish_memscal_using_subcommand calibrate" -l baud -d 'Baud rate of the serial port (a pseudo-terminal ignores it)' -r
-complete -c memscal -n "__fish_memscal_using_subcommand calibrate" -l protocol -d 'text, mavlink or witmotion' -r
-complete -c memscal -n "__fish_memscal_using_subcommand calibrate" -l columns -d 'Text: the column map, e.g. gx,gy,gz,ax,ay,az,t (`_` skips a column)' -r
-complete -c memscal -n "__fish_memscal_using_subcommand calibrate" -l imu -d 'MAVLink: which IMU (0, 1, 2)' -r
-complete -c memscal -n "__fish_memscal_using_subcommand calibrate" -l record -d 'Keep everything received in this recording (a new CSV, synced every second; an existing file is never replaced)' -r -F
+complete -c memscal -n "__fish_memscal_using_subcommand calibrate" -l port -d 'The port: /dev/ttyUSB0, /dev/serial/by-id/…, a pseudo-terminal. Repeat it for a batch of units on one fixture (each read on its own, written as <serial>.json in --out-dir)' -r
+complete -c memscal -n "__fish_memscal_using_subcommand calibrate" -l baud -d 'Baud rate of the serial port (a pseudo-terminal ignores it). With several --port: once for all, or once per port in the order of the ports' -r
+complete -c memscal -n "__fish_memscal_using_subcommand calibrate" -l protocol -d 'text, mavlink or witmotion. With several --port: once for all, or once per port in order' -r
+complete -c memscal -n "__fish_memscal_using_subcommand calibrate" -l columns -d 'Text: the column map, e.g. gx,gy,gz,ax,ay,az,t (`_` skips a column). With several --port: once for all, or once per port in order' -r
+complete -c memscal -n "__fish_memscal_using_subcommand calibrate" -l imu -d 'MAVLink: which IMU (0, 1, 2). With several --port: once for all, or once per port in order' -r
+complete -c memscal -n "__fish_memscal_using_subcommand calibrate" -l record -d 'Keep everything received in this recording (a new CSV, synced every second; an existing file is never replaced). With several --port: --record-dir instead' -r -F
 complete -c memscal -n "__fish_memscal_using_subcommand calibrate" -l timeout-s -d 'Give up when the plan is not complete after this long, seconds' -r
-complete -c memscal -n "__fish_memscal_using_subcommand calibrate" -l reconnect-s -d 'How long a lost port may stay away, seconds' -r
+complete -c memscal -n "__fish_memscal_using_subcommand calibrate" -l reconnect-s -d 'How long a lost port may stay away, seconds (with several --port, also how long a unit may be silent or stream nothing readable before it is given up)' -r
 complete -c memscal -n "__fish_memscal_using_subcommand calibrate" -l accel-unit -d 'Accelerometer: mps2, g, mg or `counts:<counts per g>` [default: mps2; MAVLink RAW_IMU: mg]' -r
 complete -c memscal -n "__fish_memscal_using_subcommand calibrate" -l gyro-unit -d 'Gyroscope: rads, mrads, dps, mdps or counts:<counts per deg/s> [default: rads on a port (MAVLink RAW_IMU: mrads), dps in an imucal session]' -r
 complete -c memscal -n "__fish_memscal_using_subcommand calibrate" -l mag-unit -d 'Magnetometer (the text protocol\'s mx,my,mz columns): uT, mG, G or nT [default: uT]' -r
 complete -c memscal -n "__fish_memscal_using_subcommand calibrate" -l plan -d 'A preset (seed, quick, poses, free) or a plan TOML file' -r
-complete -c memscal -n "__fish_memscal_using_subcommand calibrate" -l out -d 'The calibration file to write (JSON)' -r -F
+complete -c memscal -n "__fish_memscal_using_subcommand calibrate" -l out -d 'The calibration file to write (JSON); one --port only' -r -F
+complete -c memscal -n "__fish_memscal_using_subcommand calibrate" -l out-dir -d 'A batch\'s folder: each unit\'s calibration as <serial>.json (an existing one is never replaced: the batch is refused before it starts)' -r -F
+complete -c memscal -n "__fish_memscal_using_subcommand calibrate" -l record-dir -d 'A batch\'s recordings, each unit\'s as <serial>.csv [default: --out-dir]' -r -F
+complete -c memscal -n "__fish_memscal_using_subcommand calibrate" -l straggler-s -d 'A batch: a unit still missing part of the plan this long after the last other unit ended is given up (named at the end, exit 8), seconds' -r
 complete -c memscal -n "__fish_memscal_using_subcommand calibrate" -l method -r -f -a "ls\t''
 rls\t''
 ft\t''"
-complete -c memscal -n "__fish_memscal_using_subcommand calibrate" -l serial -r
+complete -c memscal -n "__fish_memscal_using_subcommand calibrate" -l serial -d 'The unit\'s serial. With several --port: once per port, in the order of the ports (a port without one: the unit\'s own from memscal firmware\'s MC INFO, else the port\'s name)' -r
 complete -c memscal -n "__fish_memscal_using_subcommand calibrate" -l operator -r
 complete -c memscal -n "__fish_memscal_using_subcommand calibrate" -l site -d 'Where the unit was calibrated: the lab, the line' -r
 complete -c memscal -n "__fish_memscal_using_subcommand calibrate" -l bench -d 'The bench: fixture, rate table, the equipment used' -r
@@ -117,7 +123,7 @@ complete -c memscal -n "__fish_memscal_using_subcommand fit" -l gyro-scale -d 'i
 complete -c memscal -n "__fish_memscal_using_subcommand fit" -l topic -d 'A log\'s IMU topic: a ROS topic (/imu/data), or a PX4 topic (sensor_combined, sensor_accel; NAME:N for instance N) [default: the only one; PX4: the most samples]' -r
 complete -c memscal -n "__fish_memscal_using_subcommand fit" -l mag-topic -d 'A log\'s magnetometer topic (sensor_msgs/msg/MagneticField; PX4: `sensor_mag[:N]`)' -r
 complete -c memscal -n "__fish_memscal_using_subcommand fit" -l instance -d 'A PX4 topic\'s instance (multi_id) [default: the topic\'s, else 0]' -r
-complete -c memscal -n "__fish_memscal_using_subcommand fit" -l log-format -d 'The log\'s format, when it is not to be told from its first bytes: ulog, dataflash, rosbag2 or mcap' -r
+complete -c memscal -n "__fish_memscal_using_subcommand fit" -l log-format -d 'The log\'s format, when it is not to be told from its first bytes: ulog, dataflash, rosbag2, rosbag1 or mcap' -r
 complete -c memscal -n "__fish_memscal_using_subcommand fit" -l plan -d 'A preset (seed, quick, poses, free, mag) or a plan TOML file [default: seed; imucal: poses, and with a section list the six poses and a turn about each axis]' -r
 complete -c memscal -n "__fish_memscal_using_subcommand fit" -l segments -d '`auto` to detect the segments, `parts` for the sections a pre-cut imucal file names, or a JSON file: memscal segments or imucal\'s section list' -r
 complete -c memscal -n "__fish_memscal_using_subcommand fit" -l method -d 'The method whose result fills the file\'s top-level blocks' -r -f -a "ls\t''
@@ -158,7 +164,7 @@ complete -c memscal -n "__fish_memscal_using_subcommand apply" -l gyro-scale -d 
 complete -c memscal -n "__fish_memscal_using_subcommand apply" -l topic -d 'A log\'s IMU topic: a ROS topic (/imu/data), or a PX4 topic (sensor_combined, sensor_accel; NAME:N for instance N) [default: the only one; PX4: the most samples]' -r
 complete -c memscal -n "__fish_memscal_using_subcommand apply" -l mag-topic -d 'A log\'s magnetometer topic (sensor_msgs/msg/MagneticField; PX4: `sensor_mag[:N]`)' -r
 complete -c memscal -n "__fish_memscal_using_subcommand apply" -l instance -d 'A PX4 topic\'s instance (multi_id) [default: the topic\'s, else 0]' -r
-complete -c memscal -n "__fish_memscal_using_subcommand apply" -l log-format -d 'The log\'s format, when it is not to be told from its first bytes: ulog, dataflash, rosbag2 or mcap' -r
+complete -c memscal -n "__fish_memscal_using_subcommand apply" -l log-format -d 'The log\'s format, when it is not to be told from its first bytes: ulog, dataflash, rosbag2, rosbag1 or mcap' -r
 complete -c memscal -n "__fish_memscal_using_subcommand apply" -l out -r -F
 complete -c memscal -n "__fish_memscal_using_subcommand apply" -s h -l help -d 'Print help (see more with \'--help\')'
 complete -c memscal -n "__fish_memscal_using_subcommand verify" -l format -d 'The recording\'s format' -r -f -a "memscal\t'memscal\'s CSV: `t_s,ax,ay,az,gx,gy,gz[,temp_c]`, SI units'
@@ -176,15 +182,15 @@ complete -c memscal -n "__fish_memscal_using_subcommand verify" -l gyro-scale -d
 complete -c memscal -n "__fish_memscal_using_subcommand verify" -l topic -d 'A log\'s IMU topic: a ROS topic (/imu/data), or a PX4 topic (sensor_combined, sensor_accel; NAME:N for instance N) [default: the only one; PX4: the most samples]' -r
 complete -c memscal -n "__fish_memscal_using_subcommand verify" -l mag-topic -d 'A log\'s magnetometer topic (sensor_msgs/msg/MagneticField; PX4: `sensor_mag[:N]`)' -r
 complete -c memscal -n "__fish_memscal_using_subcommand verify" -l instance -d 'A PX4 topic\'s instance (multi_id) [default: the topic\'s, else 0]' -r
-complete -c memscal -n "__fish_memscal_using_subcommand verify" -l log-format -d 'The log\'s format, when it is not to be told from its first bytes: ulog, dataflash, rosbag2 or mcap' -r
+complete -c memscal -n "__fish_memscal_using_subcommand verify" -l log-format -d 'The log\'s format, when it is not to be told from its first bytes: ulog, dataflash, rosbag2, rosbag1 or mcap' -r
 complete -c memscal -n "__fish_memscal_using_subcommand verify" -l port -d 'Capture live from this port instead of reading a recording' -r
-complete -c memscal -n "__fish_memscal_using_subcommand verify" -l baud -d 'Baud rate of the serial port (a pseudo-terminal ignores it)' -r
-complete -c memscal -n "__fish_memscal_using_subcommand verify" -l protocol -d 'text, mavlink or witmotion' -r
-complete -c memscal -n "__fish_memscal_using_subcommand verify" -l columns -d 'Text: the column map, e.g. gx,gy,gz,ax,ay,az,t (`_` skips a column)' -r
-complete -c memscal -n "__fish_memscal_using_subcommand verify" -l imu -d 'MAVLink: which IMU (0, 1, 2)' -r
-complete -c memscal -n "__fish_memscal_using_subcommand verify" -l record -d 'Keep everything received in this recording (a new CSV, synced every second; an existing file is never replaced)' -r -F
+complete -c memscal -n "__fish_memscal_using_subcommand verify" -l baud -d 'Baud rate of the serial port (a pseudo-terminal ignores it). With several --port: once for all, or once per port in the order of the ports' -r
+complete -c memscal -n "__fish_memscal_using_subcommand verify" -l protocol -d 'text, mavlink or witmotion. With several --port: once for all, or once per port in order' -r
+complete -c memscal -n "__fish_memscal_using_subcommand verify" -l columns -d 'Text: the column map, e.g. gx,gy,gz,ax,ay,az,t (`_` skips a column). With several --port: once for all, or once per port in order' -r
+complete -c memscal -n "__fish_memscal_using_subcommand verify" -l imu -d 'MAVLink: which IMU (0, 1, 2). With several --port: once for all, or once per port in order' -r
+complete -c memscal -n "__fish_memscal_using_subcommand verify" -l record -d 'Keep everything received in this recording (a new CSV, synced every second; an existing file is never replaced). With several --port: --record-dir instead' -r -F
 complete -c memscal -n "__fish_memscal_using_subcommand verify" -l timeout-s -d 'Give up when the plan is not complete after this long, seconds' -r
-complete -c memscal -n "__fish_memscal_using_subcommand verify" -l reconnect-s -d 'How long a lost port may stay away, seconds' -r
+complete -c memscal -n "__fish_memscal_using_subcommand verify" -l reconnect-s -d 'How long a lost port may stay away, seconds (with several --port, also how long a unit may be silent or stream nothing readable before it is given up)' -r
 complete -c memscal -n "__fish_memscal_using_subcommand verify" -l plan -d 'A preset (seed, quick, poses) or a plan TOML file' -r
 complete -c memscal -n "__fish_memscal_using_subcommand verify" -l segments -d 'With a recording: `auto`, `parts` or a segments JSON file' -r
 complete -c memscal -n "__fish_memscal_using_subcommand verify" -l gravity -d 'Local gravity in m/s² (9.7 to 9.9), overriding the plan\'s' -r
@@ -208,7 +214,7 @@ complete -c memscal -n "__fish_memscal_using_subcommand noise" -l gyro-scale -d 
 complete -c memscal -n "__fish_memscal_using_subcommand noise" -l topic -d 'A log\'s IMU topic: a ROS topic (/imu/data), or a PX4 topic (sensor_combined, sensor_accel; NAME:N for instance N) [default: the only one; PX4: the most samples]' -r
 complete -c memscal -n "__fish_memscal_using_subcommand noise" -l mag-topic -d 'A log\'s magnetometer topic (sensor_msgs/msg/MagneticField; PX4: `sensor_mag[:N]`)' -r
 complete -c memscal -n "__fish_memscal_using_subcommand noise" -l instance -d 'A PX4 topic\'s instance (multi_id) [default: the topic\'s, else 0]' -r
-complete -c memscal -n "__fish_memscal_using_subcommand noise" -l log-format -d 'The log\'s format, when it is not to be told from its first bytes: ulog, dataflash, rosbag2 or mcap' -r
+complete -c memscal -n "__fish_memscal_using_subcommand noise" -l log-format -d 'The log\'s format, when it is not to be told from its first bytes: ulog, dataflash, rosbag2, rosbag1 or mcap' -r
 complete -c memscal -n "__fish_memscal_using_subcommand noise" -l out -d 'Write every figure, its 95 % interval and the curves here (JSON, docs/noise.schema.json)' -r -F
 complete -c memscal -n "__fish_memscal_using_subcommand noise" -l kalibr -d 'Write Kalibr\'s imu.yaml here (each triad\'s largest axis)' -r -F
 complete -c memscal -n "__fish_memscal_using_subcommand noise" -l rostopic -d 'The IMU topic the Kalibr file names' -r
@@ -265,7 +271,7 @@ complete -c memscal -n "__fish_memscal_using_subcommand completions" -s h -l hel
 complete -c memscal -n "__fish_memscal_using_subcommand import" -l topic -d 'The IMU topic (see `--list`) [default: the only one; PX4: the most samples]' -r
 complete -c memscal -n "__fish_memscal_using_subcommand import" -l mag-topic -d 'The magnetometer\'s topic [default: the only one; PX4: sensor_mag of the same instance]' -r
 complete -c memscal -n "__fish_memscal_using_subcommand import" -l instance -d 'A PX4 topic\'s instance (multi_id)' -r
-complete -c memscal -n "__fish_memscal_using_subcommand import" -l format -d 'The format, instead of the one the file\'s first bytes say: ulog, dataflash, rosbag2 or mcap (ROS 1 bags are not read yet)' -r
+complete -c memscal -n "__fish_memscal_using_subcommand import" -l format -d 'The format, instead of the one the file\'s first bytes say: ulog, dataflash, rosbag2, rosbag1 or mcap' -r
 complete -c memscal -n "__fish_memscal_using_subcommand import" -l out -d 'The recording to write (memscal\'s CSV, times from the first sample)' -r -F
 complete -c memscal -n "__fish_memscal_using_subcommand import" -l list -d 'List the topics with IMU or magnetometer data (rates, counts, instances, time span)'
 complete -c memscal -n "__fish_memscal_using_subcommand import" -s h -l help -d 'Print help'
