@@ -446,9 +446,7 @@ fn parse_fast(line: &[u8], cols: &Columns, fields: &mut [f64; 12]) -> Option<()>
         if optional && rest.first().is_none_or(|&b| b == sep) {
             continue;
         }
-        // The shape memscal and devices write, else the general parser.
-        let (v, n) = number::parse_prefix(rest)
-            .or_else(|| fast_float2::parse_partial::<f64, _>(rest).ok())?;
+        let (v, n) = fast_float2::parse_partial::<f64, _>(rest).ok()?;
         pos += n;
         if line.get(pos).is_some_and(|&b| b != sep) {
             return None;
@@ -884,7 +882,6 @@ impl<W: Write> CsvWriter<W> {
     }
 }
 
-mod number;
 mod parallel;
 
 #[cfg(test)]
