@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 # The import circles among src/ files: each strongly connected set of files that name each other
 # through crate:: or super:: paths (Tarjan). `python3 .ci/import_circles.py` prints what is left;
-# it exits 1 when there is one (CI runs it: issue 23 asks for none).
+# it exits 1 when there is one (CI runs it: the house has none).
 import os,re,sys
 root=sys.argv[1] if len(sys.argv)>1 else 'src'
 mods={}  # module path tuple -> file

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-# The size limits (issue 23): no source file over 1,000 lines and no function over 100.
+# The size limits: no source file over 1,000 lines and no function over 100.
 # `python3 .ci/sizes.py` prints each one over and exits 1 if there is any.
 import os, re, sys
 

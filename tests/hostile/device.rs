@@ -1,4 +1,4 @@
-//! Issue 24 under a hostile user: `device` given what is not a port, an option that needs the
+//! Writing into the unit under a hostile user: `device` given what is not a port, an option that needs the
 //! unit without one, a certificate over the history: each refused before anything is written
 //! or sent, naming what is wrong, exit 1.
 

@@ -1,4 +1,4 @@
-//! Issue 20: the history database is an input and an output of every recording command, every
+//! The history database is an input and an output of every recording command, every
 //! destination is checked before the first sample, a full disk stops a recording capture at
 //! once, PostgreSQL never hangs, signals end in 130, and the messages name what to do.
 

@@ -136,7 +136,7 @@ fn a_tilted_still_interval_is_rejected_with_its_angle() {
     );
 }
 
-/// Issue 21: a chamber session whose table stops dead (within one sample) after the last rate
+/// A chamber session whose table stops dead (within one sample) after the last rate
 /// step of a plateau, the stop on a stillness window's block boundary, then 150 s still while
 /// the chamber moves on. The step and the still are two holds, and the session is fitted.
 #[test]

@@ -367,7 +367,7 @@ fn gyro_only(seed: u64, config: &SimConfig) -> (DynamicResult, Truth) {
     (estimate(&input, &plan).unwrap(), truth)
 }
 
-/// Issue 21 items 1 and 2: the gyro-only plan fits, T and the offsets against the truth (the
+/// The gyro-only plan fits, T and the offsets against the truth (the
 /// offsets within 2e-3 rad/s, from the still parts and the oscillations together).
 #[test]
 fn a_gyro_only_session_fits_with_the_offsets_from_the_oscillations_too() {
@@ -522,7 +522,7 @@ fn the_gyro_only_offsets_1_sigma_covers_the_truth() {
     assert!(worst < 4.5, "{worst}");
 }
 
-/// Issue 21 item 1 at the binary level: `simulate` and `fit` of the gyro-only plan; the file's
+/// At the binary level: `simulate` and `fit` of the gyro-only plan; the file's
 /// gyroscope against the truth, its accelerometer marked not calibrated; `apply`, `export`,
 /// `report`, `verify` and `history` cope with it.
 #[test]

@@ -284,7 +284,7 @@ fn imu_tk_session_fits_with_plan_free() {
     assert!((rc.figures.move_rms_deg - r.figures.move_rms_deg).abs() < 1e-6);
 }
 
-/// Issue 21 item 3: on imu_tk's real session the windows' norms scatter far more than their
+/// On imu_tk's real session the windows' norms scatter far more than their
 /// noise explains, so the misfit, not each window's noise, sets the weights: the norm rms over
 /// the windows is no worse than the unweighted fit of the same windows (which minimises
 /// exactly that figure), on memscal's windows and on the independent detector's.

@@ -402,7 +402,7 @@ fn k_on_a_session(rate_hz: f64, seed: u64) -> Vec<Option<(f64, bool)>> {
         .collect()
 }
 
-/// Issue 21 item 5, as judged: K within 35 % with its interval holding the truth on at least
+/// K within 35 % with its interval holding the truth on at least
 /// five of the six channels of every session.
 fn assert_k_holds(rate_hz: f64, seeds: &[u64]) {
     for &seed in seeds {

@@ -144,7 +144,7 @@ fn held_out_session(plan: &Plan, plateaus: &[f64]) -> (Vec<Sample>, Vec<Segment>
     (samples, segments)
 }
 
-/// Issue 13's criterion on the wizard's own export: the whole chamber session on the live
+/// The chamber's criterion on the wizard's own export: the whole chamber session on the live
 /// simulated unit (plateaus as tiles, each plateau captured, Results with the curves, Export),
 /// then a separate session of the same unit at 0 and 50 °C corrected by the exported file
 /// through `memscal apply`: every pose within 0.005 m/s² of g along its axis, every rate step

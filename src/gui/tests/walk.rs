@@ -1,4 +1,4 @@
-//! Issue 22, the wizard walked by a new technician: the wheel over a plot, the free Results card,
+//! The wizard walked by a new technician: the wheel over a plot, the free Results card,
 //! the signs and words, and every disabled control saying why (egui_kittest: the harness steps
 //! frames; nothing here waits on wall time but the simulated unit's samples).
 
