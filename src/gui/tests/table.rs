@@ -215,6 +215,28 @@ fn a_plan_rate_beyond_the_tables_max_is_named_before_it_turns() {
     stays_still(&mut h, 5);
 }
 
+/// The plan page says what of the plan the connected table cannot turn, before the poses start
+/// (the quick plan's ±300 °/s on a table that turns at most 150 °/s), and not with a table fast
+/// enough.
+#[test]
+fn the_plan_page_names_a_rate_the_connected_table_cannot_turn() {
+    let mut h = harness(60.0);
+    click(&mut h, "Connect a rate table");
+    h.state_mut().forms.connect.table.max_rate_dps = 150.0;
+    click(&mut h, "Connect");
+    frame(&mut h);
+    assert!(h
+        .query_by_label_contains("is beyond the table's fastest, 150 °/s, by 150.0 °/s")
+        .is_some());
+    let mut h = harness(60.0);
+    click(&mut h, "Connect a rate table");
+    click(&mut h, "Connect");
+    frame(&mut h);
+    assert!(h
+        .query_by_label_contains("beyond the table's fastest")
+        .is_none());
+}
+
 /// The simulated table, until it is told to fall silent: then nothing it is asked is answered.
 struct Muting {
     inner: Box<dyn Table>,
