@@ -7,26 +7,8 @@ use egui_kittest::kittest::Queryable;
 
 #[test]
 fn the_card_and_the_certificate_count_and_round_the_same_checks() {
-    let mut h = harness(60.0);
-    connect_and_plan(&mut h);
-    capture_plan(&mut h);
-    click(&mut h, "Next: results");
-    fit(&mut h);
-    let FitState::Done(report) = &h.state().session.fit else {
-        panic!("no fit")
-    };
     // The list by hand: the certificate's own, from the file the fit gives.
-    let s = &h.state().session;
-    let file = crate::io::calfile::CalibrationFile::new(
-        report,
-        &s.plan,
-        h.state().settings.method,
-        s.rate_hz(),
-        &s.samples,
-        Default::default(),
-    );
-    let rows =
-        crate::io::report::in_sample_checks(&file, &crate::calib::verify::Tolerances::default());
+    let (mut h, rows) = fitted_with_checks();
     let n = rows.len();
     assert_eq!(n, 6 + 24, "six poses and 24 rate steps");
     h.get_by_label(&format!("PASS: all {n} checks within tolerance"));
@@ -53,4 +35,29 @@ fn the_card_and_the_certificate_count_and_round_the_same_checks() {
     );
     assert!(page.contains("± 2.0 mg"), "{said}");
     assert!(!page.contains("2.0394"), "{said}");
+}
+
+/// The quick plan captured and fitted, with the certificate's own list of checks on the file
+/// the fit gives (what the card must agree with).
+pub(super) fn fitted_with_checks() -> (Harness<'static, App>, Vec<crate::io::report::CheckRow>) {
+    let mut h = harness(60.0);
+    connect_and_plan(&mut h);
+    capture_plan(&mut h);
+    click(&mut h, "Next: results");
+    fit(&mut h);
+    let FitState::Done(report) = &h.state().session.fit else {
+        panic!("no fit")
+    };
+    let s = &h.state().session;
+    let file = crate::io::calfile::CalibrationFile::new(
+        report,
+        &s.plan,
+        h.state().settings.method,
+        s.rate_hz(),
+        &s.samples,
+        Default::default(),
+    );
+    let rows =
+        crate::io::report::in_sample_checks(&file, &crate::calib::verify::Tolerances::default());
+    (h, rows)
 }

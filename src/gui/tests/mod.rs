@@ -323,26 +323,8 @@ fn the_card_says_fail_when_the_unit_misses_its_tolerance() {
 
 #[test]
 fn the_card_gives_the_worst_of_each_check_and_rate_errors_in_ppm_of_full_scale() {
-    let mut h = harness(60.0);
-    connect_and_plan(&mut h);
-    capture_plan(&mut h);
-    click(&mut h, "Next: results");
-    fit(&mut h);
-    let FitState::Done(report) = &h.state().session.fit else {
-        panic!("no fit")
-    };
     // The worst rate check by hand, from the certificate's list (the file the fit gives).
-    let s = &h.state().session;
-    let file = crate::io::calfile::CalibrationFile::new(
-        report,
-        &s.plan,
-        h.state().settings.method,
-        s.rate_hz(),
-        &s.samples,
-        Default::default(),
-    );
-    let rows =
-        crate::io::report::in_sample_checks(&file, &crate::calib::verify::Tolerances::default());
+    let (mut h, rows) = card::fitted_with_checks();
     let v = crate::calib::verify::Verification {
         checks: rows.iter().map(|r| r.check()).collect(),
     };
