@@ -72,8 +72,11 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
             );
         }
         (Ok(p), None) => {
-            if let Some(why) = beyond_the_table(s, p) {
-                ui.colored_label(crate::gui::widgets::palette::REJECTED, why);
+            if let Some(why) = s.beyond_the_table(p) {
+                ui.colored_label(
+                    crate::gui::widgets::palette::REJECTED,
+                    format!("{why}. \"Run the steps\" will refuse it: change the plan here, or turn those steps by hand."),
+                );
             }
             ui.label(
                 crate::gui::state::thermal::hold_time_text(p).unwrap_or_else(|| {
@@ -103,17 +106,6 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
     plan.ok()
         .filter(|_| start)
         .map(|p| Action::StartPoses(Box::new(p)))
-}
-
-/// What of the plan the connected rate table cannot do (a rate or an oscillation beyond its
-/// fastest, a turn beyond its travel), said before the poses start; none without a table.
-fn beyond_the_table(s: &Session, plan: &Plan) -> Option<String> {
-    let link = s.rate_table.link.as_ref()?;
-    let e = crate::io::table::steps::check(plan, &link.caps, link.accel_dps2).err()?;
-    Some(format!(
-        "{}: {e}. \"Run the steps\" will refuse it; change the plan here (or turn those steps by hand).",
-        link.name
-    ))
 }
 
 /// The way on: go on with the captures, start (again), or the noise first.

@@ -242,6 +242,19 @@ impl Session {
         plan
     }
 
+    /// What of `plan` the connected table cannot do (a rate or an oscillation beyond its
+    /// fastest, an acceleration or a turn beyond it), in the wizard's words; none without a
+    /// table or when it can do it all.
+    pub fn beyond_the_table(&self, plan: &Plan) -> Option<String> {
+        let link = self.rate_table.link.as_ref()?;
+        let e = check(plan, &link.caps, link.accel_dps2).err()?;
+        Some(
+            format!("{}: {e}", link.name)
+                .replace("--table-max-rate", "the table's max rate on 1 Connect")
+                .replace("--table-accel", "the table's acceleration"),
+        )
+    }
+
     /// Start running the plan's steps of `kind` on the table, once every planned rate and
     /// amplitude is checked against it (a step beyond it is named, and nothing moves).
     pub fn run_table_steps(&mut self, kind: RunKind) {
@@ -250,10 +263,8 @@ impl Session {
             self.error = Some("no rate table is connected: connect one on 1 Connect".into());
             return;
         };
-        if let Err(e) = check(&plan, &link.caps, link.accel_dps2) {
-            let words = format!("{}: {e}; nothing was moved", link.name)
-                .replace("--table-max-rate", "the table's max rate on 1 Connect")
-                .replace("--table-accel", "the table's acceleration");
+        if let Some(why) = self.beyond_the_table(&plan) {
+            let words = format!("{why}; nothing was moved");
             self.rate_table.note = Some((words.clone(), true));
             self.say(words);
             return;
