@@ -251,7 +251,8 @@ impl Session {
         Some(
             format!("{}: {e}", link.name)
                 .replace("--table-max-rate", "the table's max rate on 1 Connect")
-                .replace("--table-accel", "the table's acceleration"),
+                .replace("--table-accel", "the table's acceleration")
+                .replace("gyroscope.rates_dps", "the rates (Rates, °/s on 2 Plan)"),
         )
     }
 
