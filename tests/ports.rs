@@ -112,7 +112,22 @@ fn fake_modem_manager(dir: &std::path::Path, pts: &str) -> std::process::Child {
         .custom_flags(libc::O_NOCTTY)
         .open(pts)
         .unwrap();
-    Command::new(&mm).arg("60").stdin(held).spawn().unwrap()
+    // Another test's child forked while the copy was still open for writing holds that write
+    // descriptor until it execs, and exec of a file open for writing fails with ETXTBSY: wait
+    // for that brief window to pass and try again (the well-known fork/exec race).
+    for _ in 0..50 {
+        match Command::new(&mm)
+            .arg("60")
+            .stdin(held.try_clone().unwrap())
+            .spawn()
+        {
+            Err(e) if e.raw_os_error() == Some(libc::ETXTBSY) => {
+                std::thread::sleep(std::time::Duration::from_millis(20))
+            }
+            spawned => return spawned.unwrap(),
+        }
+    }
+    panic!("{} stayed busy (ETXTBSY) for a second", mm.display())
 }
 
 #[test]
