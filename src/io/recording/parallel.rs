@@ -14,9 +14,11 @@ use crate::io::sha::HashingReader;
 use nalgebra::Vector3;
 use std::io::Read;
 
-/// Bytes a block is read in: large enough that the hand-over costs nothing per line, small
-/// enough that the buffers in flight are a few MiB.
-pub const BLOCK_BYTES: usize = 4 << 20;
+/// Bytes a block is read in: large enough that the hand-over costs nothing per line (a few
+/// hundred blocks for a 600 MB recording), small enough that what is in flight beside the
+/// samples is a few MiB: at 4 MiB the block buffers and the blocks' own sample vectors were
+/// 30 MiB of the peak, at 1 MiB they are under 8.
+pub const BLOCK_BYTES: usize = 1 << 20;
 
 /// Buffers in flight for each parsing thread (one being parsed, one read meanwhile).
 const BUFFERS_PER_THREAD: usize = 2;
