@@ -61,9 +61,10 @@ impl HoldCurves {
         };
         cell.get_or_init(|| {
             let hold = samples.get(start..end)?;
+            // Each axis read where it lies: a copy of it was a third of a curve's memory.
             let curve = |j: usize| {
-                let y: Vec<f64> = hold.iter().map(|s| s.reading(triad)[j]).collect();
-                allan::allan_deviation(&y, rate_hz).ok()
+                let y = hold.iter().map(|s| s.reading(triad)[j]);
+                allan::allan_deviation_of(y, rate_hz).ok()
             };
             match (curve(0), curve(1), curve(2)) {
                 (Some(x), Some(y), Some(z)) => Some([x, y, z]),

@@ -110,19 +110,46 @@ pub fn allan_deviation(y: &[f64], rate_hz: f64) -> Result<Vec<AllanPoint>, Allan
     allan_deviation_at(y, rate_hz, &cluster_sizes(y.len(), 10))
 }
 
+/// [`allan_deviation`] of a record read from `y` where it lies (a hold's axis read straight
+/// from the samples), not from a copy: for a long hold the copy beside the phase was a third of
+/// a curve's memory (4.6 MiB of 13.8 for the seed plan's ten-minute hold at 1 kHz, two curves
+/// at once on two threads). The same curve, bit for bit, as [`allan_deviation`] of the copy.
+pub fn allan_deviation_of<I>(y: I, rate_hz: f64) -> Result<Vec<AllanPoint>, AllanError>
+where
+    I: ExactSizeIterator<Item = f64> + Clone,
+{
+    let n = y.len();
+    if n < MIN_SAMPLES {
+        return Err(AllanError::TooShort {
+            samples: n,
+            needed: MIN_SAMPLES,
+        });
+    }
+    curve_at(y, n, rate_hz, &cluster_sizes(n, 10))
+}
+
 /// The curve at the given cluster sizes (each needs `2m ≤ n`).
 pub fn allan_deviation_at(
     y: &[f64],
     rate_hz: f64,
     ms: &[usize],
 ) -> Result<Vec<AllanPoint>, AllanError> {
+    curve_at(y.iter().copied(), y.len(), rate_hz, ms)
+}
+
+/// [`allan_deviation_at`] of the `n` values `y` gives (read twice: checked, then summed).
+fn curve_at(
+    y: impl Iterator<Item = f64> + Clone,
+    n: usize,
+    rate_hz: f64,
+    ms: &[usize],
+) -> Result<Vec<AllanPoint>, AllanError> {
     if !(rate_hz.is_finite() && rate_hz > 0.0) {
         return Err(AllanError::BadRate(rate_hz));
     }
-    if let Some((index, &value)) = y.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+    if let Some((index, value)) = y.clone().enumerate().find(|(_, v)| !v.is_finite()) {
         return Err(AllanError::NotFinite { index, value });
     }
-    let n = y.len();
     if let Some(&m) = ms.iter().find(|&&m| m == 0 || 2 * m > n) {
         return Err(AllanError::ClusterTooLong {
             m,
@@ -130,7 +157,7 @@ pub fn allan_deviation_at(
             max: n / 2,
         });
     }
-    let phase = Phase::new(y);
+    let phase = Phase::new(y, n);
     let adev: Vec<f64> = ms.iter().map(|&m| phase.adev(m)).collect();
     let taus: Vec<f64> = ms.iter().map(|&m| m as f64 / rate_hz).collect();
     Ok((0..ms.len())
@@ -175,14 +202,15 @@ fn two_sum(a: f64, b: f64) -> (f64, f64) {
 }
 
 impl Phase {
-    fn new(y: &[f64]) -> Phase {
-        let offset = y.first().copied().unwrap_or(0.0);
-        let mut hi = Vec::with_capacity(y.len() + 1);
-        let mut lo = Vec::with_capacity(y.len() + 1);
+    /// The prefix sums of the `n` values `y` gives.
+    fn new(y: impl Iterator<Item = f64> + Clone, n: usize) -> Phase {
+        let offset = y.clone().next().unwrap_or(0.0);
+        let mut hi = Vec::with_capacity(n + 1);
+        let mut lo = Vec::with_capacity(n + 1);
         let (mut s, mut c) = (0.0, 0.0);
         hi.push(0.0);
         lo.push(0.0);
-        for &v in y {
+        for v in y {
             let (t, e) = two_sum(s, v - offset);
             s = t;
             c += e;
