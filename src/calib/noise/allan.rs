@@ -446,6 +446,35 @@ mod tests {
     }
 
     #[test]
+    fn a_curve_read_where_the_values_lie_is_the_curve_of_a_copy() {
+        // Ten values: one cluster size (m = 1), the first differences 2 −1 3 −1 −3 2 −1 3 −1,
+        // σ² = 39 / (2·9) by hand.
+        let y = [1.0, 3.0, 2.0, 5.0, 4.0, 1.0, 3.0, 2.0, 5.0, 4.0];
+        let c = allan_deviation_of(y.iter().copied(), 1.0).unwrap();
+        assert_eq!(c.len(), 1);
+        assert!((c[0].adev - (39.0f64 / 18.0).sqrt()).abs() < 1e-15);
+        // Bit for bit the curve of the copy, on a record long enough for many cluster sizes.
+        let mut rng = rand_pcg::Pcg64Mcg::seed_from_u64(7);
+        let long: Vec<f64> = (0..5_000)
+            .map(|_| 9.8 + 1e-3 * Distribution::<f64>::sample(&StandardNormal, &mut rng))
+            .collect();
+        let pairs: Vec<(f64, u8)> = long.iter().map(|&v| (v, 0)).collect();
+        let read = allan_deviation_of(pairs.iter().map(|p| p.0), 200.0).unwrap();
+        assert_eq!(read, allan_deviation(&long, 200.0).unwrap());
+        // The same refusals, the bad value found by its place.
+        let mut bad = long.clone();
+        bad[1234] = f64::NAN;
+        match allan_deviation_of(bad.iter().copied(), 200.0) {
+            Err(AllanError::NotFinite { index: 1234, .. }) => {}
+            other => panic!("{other:?}"),
+        }
+        assert!(matches!(
+            allan_deviation_of(y[..9].iter().copied(), 1.0),
+            Err(AllanError::TooShort { samples: 9, .. })
+        ));
+    }
+
+    #[test]
     fn cluster_sizes_are_log_spaced_whole_and_distinct() {
         let ms = cluster_sizes(100_000, 10);
         assert_eq!(&ms[..8], &[1, 2, 3, 4, 5, 6, 8, 10]);
