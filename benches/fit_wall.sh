@@ -20,7 +20,8 @@ for run in 1 2 3; do
   /usr/bin/time -o "$dir/time.txt" -f '%e %U %S %M' \
     ./target/release/memscal fit "$dir/seed.csv" --plan seed --out "$dir/cal.json" --no-history > "$dir/fit.txt"
   read -r wall user sys rss < "$dir/time.txt"
-  echo "fit run $run: $wall s wall, $user s user, $sys s system, $rss kB peak RSS"
+  # The machine's load beside each figure: on a shared machine a busy minute doubles the wall.
+  echo "fit run $run: $wall s wall, $user s user, $sys s system, $rss kB peak RSS (load $(cut -d' ' -f1 /proc/loadavg))"
   echo "$wall $rss" >> "$dir/fit_runs.txt"
   "$py" - "$dir/seed.csv" >> "$dir/polars_runs.txt" <<'PY'
 import sys, time
@@ -30,7 +31,7 @@ df = pl.read_csv(sys.argv[1])
 arrays = [df[c].to_numpy() for c in df.columns]
 print(f"{time.perf_counter() - t:.3f}")
 PY
-  echo "polars read_csv run $run: $(tail -n 1 "$dir/polars_runs.txt") s"
+  echo "polars read_csv run $run: $(tail -n 1 "$dir/polars_runs.txt") s (load $(cut -d' ' -f1 /proc/loadavg))"
 done
 tail -n 1 "$dir/fit.txt"
 "$py" - "$dir/fit_runs.txt" "$dir/polars_runs.txt" "$lines" <<'PY'
@@ -43,4 +44,7 @@ peak_mib = max(r for _, r in fit) / 1024
 floor_mib = n * 7 * 8 / 2**20 + 64
 print(f"best of 3: memscal fit {best_fit:.2f} s, polars read_csv {best_pol:.2f} s: ratio {best_fit / best_pol:.2f} (the goal: at most 0.5)")
 print(f"peak RSS {peak_mib:.0f} MiB; the samples in float64 + 64 MiB: {floor_mib:.0f} MiB ({'within' if peak_mib <= floor_mib else 'over'})")
+# What sets the floor: a sample in memory is 72 bytes (time and six channels in f64, the
+# temperature and the magnetometer's field in f32), whatever columns the file has.
+print(f"the samples alone as the fit holds them (72 bytes each): {n * 72 / 2**20:.0f} MiB")
 PY
