@@ -20,6 +20,7 @@ mod logs;
 mod logs_fuzz;
 mod mag;
 mod noise;
+mod openaxes;
 mod records;
 mod recovery;
 mod refusal;

@@ -4,6 +4,7 @@
 //! (norm residual over the windows, gravity-direction error after each move) come with them.
 
 pub mod accel;
+pub mod drift;
 pub mod gyro;
 pub mod live;
 pub mod sim;
@@ -81,6 +82,10 @@ pub struct FreeReport {
     pub orientations: usize,
     /// The accelerometer's 9 parameters.
     pub accel: AccelFit,
+    /// The accelerometer offset's drift during the session, where the windows show one
+    /// ([`drift`]): `accel`'s offset is then the session's mean and its figures are with the
+    /// drift.
+    pub accel_drift: Option<drift::OffsetDrift>,
     /// The gyroscope's 12.
     pub gyro: GyroFit,
     /// Both, as estimates in the 12-parameter layout (`T`'s lower triangle of the accelerometer
@@ -231,10 +236,17 @@ pub fn fit(
         r.push(FreeRefusal::Accel(e));
         r
     })?;
-    let directions: Vec<Vector3<f64>> = windows
+    let times: Vec<f64> = windows
         .iter()
-        .map(|w| accel.cal.apply(&w.accel.mean).normalize())
+        .map(|w| 0.5 * (samples[w.start].t_s + samples[w.end.max(w.start + 1) - 1].t_s))
         .collect();
+    let counts: Vec<usize> = windows.iter().map(|w| w.accel.n).collect();
+    let (accel, accel_drift) = match drift::fit(&accel, &means, &times, &counts, g) {
+        Some((fit, d)) => (fit, Some(d)),
+        None => (accel, None),
+    };
+    let raw_means: Vec<Vector3<f64>> = means.iter().map(|m| m.mean).collect();
+    let directions = drift::directions(&accel.cal, accel_drift.as_ref(), &raw_means, &times);
     let (moves, dropped) = gyro::moves(samples, windows, &directions, free.max_move_s);
     let input = GyroInput {
         samples,
@@ -265,7 +277,7 @@ pub fn fit(
         rate_hz,
         windows,
         orientations,
-        accel,
+        (accel, accel_drift),
         gyro,
         dropped,
         handedness,
@@ -301,14 +313,14 @@ fn finish(
     rate_hz: f64,
     windows: &[StillWindow],
     orientations: usize,
-    accel: AccelFit,
+    (accel, accel_drift): (AccelFit, Option<drift::OffsetDrift>),
     gyro: GyroFit,
     dropped: Vec<Dropped>,
     handedness: Handedness,
     g: f64,
     limits: &Limits,
 ) -> FreeReport {
-    let figures = figures(
+    let mut figures = figures(
         samples,
         rate_hz,
         windows,
@@ -317,6 +329,11 @@ fn finish(
         &gyro.cal,
         g,
     );
+    if accel_drift.is_some() {
+        // The session's own figures: each window and move with the offset at its time.
+        figures.norm_rms_mps2 = rms(accel.norm_errors.iter().copied());
+        figures.move_rms_deg = rms(gyro.move_errors_deg.iter().copied());
+    }
     let accel_estimate = accel_estimate(&accel, windows);
     let gyro_estimate = gyro_estimate(&gyro, windows);
     let mut rejections = quality::check_limits(&accel_estimate, Triad::Accelerometer, limits, g);
@@ -337,10 +354,14 @@ fn finish(
             accel.chi2_dof, accel.misfit_mps2, accel.widened
         ));
     }
+    if let Some(d) = &accel_drift {
+        warnings.push(drift_warning(d, &figures));
+    }
     FreeReport {
         windows: windows.to_vec(),
         orientations,
         accel,
+        accel_drift,
         gyro,
         accel_estimate,
         gyro_estimate,
@@ -350,6 +371,27 @@ fn finish(
         warnings,
         rejections,
     }
+}
+
+/// What the drift is, how much it explains, and what to do.
+fn drift_warning(d: &drift::OffsetDrift, figures: &Figures) -> String {
+    let c = d.change();
+    format!(
+        "accelerometer: the offset drifts during the session by ({:+.4}, {:+.4}, {:+.4}) m/s² \
+         over {:.0}–{:.0} s (F = {:.0} for its three terms; a unit warming up): fitted as a \
+         linear drift in time, the norm residual {:.5} m/s² against {:.5} with one offset; the \
+         file's offset is the session's mean (at {:.0} s). Let the unit warm up before the \
+         session, or calibrate it over temperature",
+        c[0],
+        c[1],
+        c[2],
+        d.span_s.0,
+        d.span_s.1,
+        d.f_stat,
+        figures.norm_rms_mps2,
+        d.norm_rms_constant,
+        d.t_mid_s
+    )
 }
 
 #[cfg(test)]
