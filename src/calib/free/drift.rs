@@ -197,7 +197,7 @@ pub fn fit(
     let r12 = residuals_of(means, &dt, &p, g);
     let (chi12, chi9) = (chi2(&r12, &v, s2), chi2(&base.norm_errors, &v, s2));
     let f_stat = ((chi9 - chi12) / 3.0) / (chi12 / dof as f64).max(f64::MIN_POSITIVE);
-    if !(f_stat > F_KEEP) {
+    if f_stat.is_nan() || f_stat <= F_KEEP {
         return None;
     }
     let problem = DriftProblem {
