@@ -56,9 +56,17 @@ impl Bench {
 
 /// The simulated unit (seed 8, 40× real time, waiting for commands) and its command terminal.
 fn bench() -> Bench {
+    bench_with(PLAN, &[])
+}
+
+/// The simulated unit's time over the wall's.
+const SPEED: f64 = 40.0;
+
+/// [`bench`] with another plan and more of `simulate`'s options.
+fn bench_with(plan_text: &str, extra: &[&str]) -> Bench {
     let dir = tempfile::tempdir().unwrap();
     let plan = dir.path().join("plan.toml");
-    std::fs::write(&plan, PLAN).unwrap();
+    std::fs::write(&plan, plan_text).unwrap();
     let link = dir.path().join("imu");
     let truth = dir.path().join("truth.json");
     let sim = Command::new(bin())
@@ -66,6 +74,7 @@ fn bench() -> Bench {
         .args(["--speed", "40", "--seed", "8", "--start-after-s", "1"])
         .args(["--link", link.to_str().unwrap()])
         .args(["--truth", truth.to_str().unwrap()])
+        .args(extra)
         .stdout(Stdio::null())
         .spawn()
         .unwrap();
@@ -95,7 +104,11 @@ fn calibrate(b: &Bench, table: &str, extra: &[&str]) -> (Child, Arc<Mutex<String
         .args(["--table-accel", "500", "--plan", b.plan.to_str().unwrap()])
         .args(["--out", b.path("cal.json").to_str().unwrap()])
         .args(["--record", b.path("rec.csv").to_str().unwrap()])
-        .args(["--timeout-s", "150"])
+        .args(if extra.contains(&"--timeout-s") {
+            &[][..]
+        } else {
+            &["--timeout-s", "150"][..]
+        })
         .args(extra)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -233,6 +246,64 @@ fn every_planned_rate_at_every_mounting_calibrates_as_by_hand() {
         assert!(at.len() > 100, "{r}: {} samples", at.len());
     }
     assert!(column.iter().all(|(v, _)| v.abs() <= 300.0 + 1e-9));
+}
+
+/// The oscillating table driven by `calibrate --table`: the unit (with a known delay and
+/// low-pass per axis, its stream carrying the table's rate as an acquisition would) on the
+/// pretend table through docs/plans/dynamic.toml. Every planned oscillation is run from rest
+/// at every mounting; the gyro's response in the calibration is the truth's within the
+/// tolerances of `simulate` + `fit` (tests/suite/dynamic.rs), and the same as `memscal fit`
+/// of the session's recording gives.
+#[test]
+fn the_oscillations_on_the_table_give_the_response_that_fit_gives() {
+    let _one = BENCH.lock().unwrap_or_else(|p| p.into_inner());
+    let plan = std::fs::read_to_string("docs/plans/dynamic.toml").unwrap();
+    let mut b = bench_with(&plan, &["--gyro-dynamics", "--table-column"]);
+    let table = pretend::start_at(Mode::Normal, Some(b.unit.try_clone().unwrap()), SPEED);
+    let columns = ["--columns", "t,ax,ay,az,gx,gy,gz,table", "--timeout-s", "400"];
+    let (mut child, text) = calibrate(&b, &table.path, &columns);
+    technician(&mut b, &table, Instant::now() + Duration::from_secs(300));
+    let status = wait(&mut child, 120.0);
+    let text = text.lock().unwrap().clone();
+    assert!(status.is_some_and(|s| s.success()), "{status:?}\n{text}");
+    // Each mounting's oscillations, whole cycles covering the hold and the trims.
+    let sines = table.log.lock().unwrap().sines();
+    let freqs: Vec<f64> = sines.iter().map(|s| s.1).collect();
+    assert_eq!(freqs, [1.0, 5.0, 20.0].repeat(3), "{text}");
+    assert!(sines.iter().all(|s| s.0 == 100.0 && f64::from(s.2) >= 4.0 * s.1));
+    let (t, c) = (json(&b.path("truth.json")), json(&b.path("cal.json")));
+    let fr = &c["gyroscope"]["frequency_response"];
+    assert_eq!(fr["reference"], "table_dps", "{text}");
+    for i in 0..3 {
+        let d = &t["gyroscope_dynamics"]["axes"][i];
+        let (tau, fn_hz, zeta) = (
+            d["delay_s"].as_f64().unwrap(),
+            d["natural_hz"].as_f64().unwrap(),
+            d["damping"].as_f64().unwrap(),
+        );
+        for (k, f) in [1.0, 5.0, 20.0].iter().enumerate() {
+            let phase = fr["phase_deg"][i][k].as_f64().unwrap();
+            let want = truth_phase_deg(tau, fn_hz, zeta, *f);
+            assert!((phase - want).abs() < 0.5, "axis {i} at {f} Hz: {phase}° vs {want}°");
+        }
+    }
+    // `memscal fit` of the recording finds the same response.
+    let refit = b.path("refit.json");
+    let o = Command::new(bin())
+        .args(["fit", b.path("rec.csv").to_str().unwrap(), "--plan"])
+        .args([b.plan.to_str().unwrap(), "--out", refit.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let again = &json(&refit)["gyroscope"]["frequency_response"];
+    assert_eq!(again, fr);
+}
+
+/// The phase of a delay and a second-order low-pass at `f`, degrees (negative: lagging).
+fn truth_phase_deg(tau: f64, fn_hz: f64, zeta: f64, f: f64) -> f64 {
+    let r = f / fn_hz;
+    let lowpass = (2.0 * zeta * r).atan2(1.0 - r * r);
+    -(2.0 * std::f64::consts::PI * f * tau + lowpass).to_degrees()
 }
 
 #[test]

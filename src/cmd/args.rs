@@ -377,6 +377,14 @@ struct SimulateCmd {
     /// With --pty --auto: start the plan's script again each time it ends (a soak or a bench).
     #[arg(long, requires = "auto")]
     repeat: bool,
+    /// With --pty: the gyro has a delay and a low-pass per axis (seen by an oscillation; in
+    /// --truth as gyroscope_dynamics).
+    #[arg(long)]
+    gyro_dynamics: bool,
+    /// With --pty, text: a last column `table`, the table's rate at each sample's time (a
+    /// bench's acquisition sampling the table with the unit); --columns …,table reads it.
+    #[arg(long)]
+    table_column: bool,
 }
 
 impl SimulateCmd {
@@ -397,6 +405,8 @@ impl SimulateCmd {
             units: self.units as usize,
             faults: self.fault.clone(),
             repeat: self.repeat,
+            gyro_dynamics: self.gyro_dynamics,
+            table_column: self.table_column,
         }
     }
 

@@ -126,7 +126,24 @@ pub fn run(
         table_dps,
         rate_hz,
     };
-    match estimate(&input, plan) {
+    let mut result = estimate(&input, plan);
+    // A table column empty during the oscillations (a table whose rate is polled, read too
+    // seldom to follow a sinusoid: `calibrate --table`) is no phase reference: the gains
+    // come from the planned amplitude, as without the column.
+    if matches!(result, Err(crate::calib::dynamic::DynamicError::NoOscillation))
+        && table_dps.is_some_and(|t| t.iter().any(|v| !v.is_finite()))
+    {
+        let _ = writeln!(
+            out,
+            "note: oscillating table: table_dps is empty during the oscillations; gain only, from the planned amplitude_dps"
+        );
+        let without = DynamicInput {
+            table_dps: None,
+            ..input
+        };
+        result = estimate(&without, plan);
+    }
+    match result {
         Ok(r) => {
             let _ = writeln!(out, "{}", report(&r, samples));
             if plan.gyroscope.is_none() && r.calibration.is_some() {

@@ -66,6 +66,12 @@ pub struct PtyArgs {
     pub faults: Vec<Fault>,
     /// With `--auto`: the plan's script again each time it ends (`--repeat`), for long benches.
     pub repeat: bool,
+    /// The gyro's dynamics (a delay and a low-pass per axis, seen by an oscillation; in the
+    /// truth file): `--gyro-dynamics`.
+    pub gyro_dynamics: bool,
+    /// The text stream's last column `table`: the table's rate at each sample's time, as a
+    /// bench's acquisition samples the table's encoder with the unit (`--table-column`).
+    pub table_column: bool,
 }
 
 /// Why a line from the terminal is no command (printed, and the line ignored).
@@ -77,8 +83,11 @@ pub enum CommandError {
     /// `RATE` with no number of °/s after it.
     #[error("RATE needs a rate in °/s, not '{0}'")]
     Rate(String),
+    /// `OSC` without its frequency (Hz), amplitude (°/s) and whole cycles.
+    #[error("OSC needs a frequency in Hz, an amplitude in °/s and whole cycles, e.g. OSC 5 100 30, not '{0}'")]
+    Oscillate(String),
     /// A verb that is none of the commands.
-    #[error("unknown command '{0}' (POSE, MOUNT, RATE, FACE, FLIP, SCRIPT, QUIT)")]
+    #[error("unknown command '{0}' (POSE, MOUNT, RATE, OSC, FACE, FLIP, SCRIPT, QUIT)")]
     Unknown(String),
 }
 
@@ -97,12 +106,33 @@ pub fn parse_command(line: &str) -> Result<Option<Control>, CommandError> {
             arg.parse()
                 .map_err(|_| CommandError::Rate(arg.to_string()))?,
         )),
+        "OSC" => Control::Sim(oscillate(line)?),
         "FACE" => Control::Sim(Command::FreeMove { clip_gyro: false }),
         "FLIP" => Control::Sim(Command::FreeMove { clip_gyro: true }),
         "SCRIPT" => Control::Script,
         "QUIT" => Control::Quit,
         _ => return Err(CommandError::Unknown(verb.to_string())),
     }))
+}
+
+/// `OSC <Hz> <°/s> <cycles>`: the table oscillates the unit (what the simulated table's `SGO`
+/// does, for a pretend table outside this process).
+fn oscillate(line: &str) -> Result<Command, CommandError> {
+    let bad = || CommandError::Oscillate(line.trim().to_string());
+    let w: Vec<&str> = line.split_whitespace().skip(1).collect();
+    let [f, a, n] = w.as_slice() else {
+        return Err(bad());
+    };
+    let (f, a): (f64, f64) = (f.parse().map_err(|_| bad())?, a.parse().map_err(|_| bad())?);
+    let n: u32 = n.parse().map_err(|_| bad())?;
+    if !(f > 0.0 && f.is_finite() && a > 0.0 && a.is_finite()) {
+        return Err(bad());
+    }
+    Ok(Command::Oscillate {
+        freq_hz: f,
+        amplitude_dps: a,
+        cycles: n,
+    })
 }
 
 /// What a line from the terminal asks.
@@ -352,6 +382,8 @@ struct SimUnit {
     garbage: u64,
     /// The plan whose script starts again when it ends (`--repeat`).
     again: Option<Plan>,
+    /// Stream the table's rate as the text's last column (`--table-column`).
+    table_column: bool,
 }
 
 impl SimUnit {
@@ -381,10 +413,16 @@ impl SimUnit {
         };
         config.gravity = plan.gravity();
         let truth_model = Truth::random(seed);
+        let dynamics = args
+            .gyro_dynamics
+            .then(|| crate::calib::sim::dynamic::GyroDynamics::random(seed));
         if let Some(p) = truth {
-            super::simulate::write_truth(p, seed, &truth_model, &config, None)?;
+            super::simulate::write_truth_with(p, seed, &truth_model, &config, None, dynamics.as_ref())?;
         }
-        let imu = SimImu::new(config, truth_model, seed);
+        let mut imu = SimImu::new(config, truth_model, seed);
+        if let Some(d) = dynamics {
+            imu = imu.with_dynamics(d);
+        }
         let source = if args.auto {
             script(imu, plan)
         } else {
@@ -403,6 +441,7 @@ impl SimUnit {
             link,
             garbage: seed,
             again: (args.auto && args.repeat).then(|| plan.clone()),
+            table_column: args.table_column && matches!(args.protocol.as_str(), "text"),
         })
     }
 
@@ -417,7 +456,13 @@ impl SimUnit {
             if let Some(f) = self.fault.filter(|f| !self.struck && s.t_s >= f.at_s) {
                 self.strike(f.kind);
             }
-            let bytes = encode(protocol, self.sent, &self.firmware.output(&s));
+            let mut bytes = encode(protocol, self.sent, &self.firmware.output(&s));
+            if self.table_column && bytes.last() == Some(&b'\n') {
+                // The table's rate at the sample's time, as the line's last column.
+                bytes.pop();
+                let table = self.source.imu().table_dps_at(s.t_s);
+                bytes.extend(format!(",{}\n", ryu::Buffer::new().format(table)).as_bytes());
+            }
             match (self.struck, self.fault.map(|f| f.kind)) {
                 (false, _) => out.extend(bytes),
                 (true, Some(FaultKind::Garbage)) => out.extend(self.noise(bytes.len())),

@@ -206,7 +206,7 @@ pub fn write_truth(
 }
 
 /// The truth file, with the gyro's dynamics when the recording has an oscillating table.
-fn write_truth_with(
+pub(super) fn write_truth_with(
     path: &std::path::Path,
     seed: u64,
     truth: &Truth,

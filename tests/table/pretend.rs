@@ -34,6 +34,11 @@ pub struct Log {
     pub rate: f64,
     pub accel: f64,
     pub last: Option<Instant>,
+    /// The simulated unit's time over the wall's (its sines last cycles / f / speed here).
+    pub speed: f64,
+    /// The sinusoid set up (`AMP`, `FRQ`, `CYC`), and until when one runs (`SGO`).
+    pub sine: (f64, f64, u32),
+    pub sine_until: Option<Instant>,
 }
 
 impl Log {
@@ -46,10 +51,33 @@ impl Log {
         self.rate += d.clamp(-max, max);
     }
 
-    /// Standing still: no rate commanded and none left.
+    /// Standing still: no rate commanded and none left, no sinusoid under way.
     pub fn still(&mut self) -> bool {
         self.step();
-        self.target == 0.0 && self.rate == 0.0
+        self.target == 0.0 && self.rate == 0.0 && !self.oscillating()
+    }
+
+    fn oscillating(&self) -> bool {
+        self.sine_until.is_some_and(|t| Instant::now() < t)
+    }
+
+    /// The sinusoids run (`SGO`), with the `AMP`, `FRQ` and `CYC` set before each.
+    pub fn sines(&self) -> Vec<(f64, f64, u32)> {
+        let mut set = (0.0, 0.0, 0);
+        let mut out = Vec::new();
+        for (_, c) in &self.commands {
+            let n = |p: &str| c.strip_prefix(p).and_then(|r| r.parse::<f64>().ok());
+            if let Some(a) = n("AMP") {
+                set.0 = a;
+            } else if let Some(f) = n("FRQ") {
+                set.1 = f;
+            } else if let Some(k) = n("CYC") {
+                set.2 = k as u32;
+            } else if c == "SGO" {
+                out.push(set);
+            }
+        }
+        out
     }
 
     pub fn jogs(&self) -> Vec<f64> {
@@ -79,11 +107,19 @@ impl Drop for Pretend {
 
 /// Start a pretend table; `unit` (the simulated unit's command terminal) is told each rate.
 pub fn start(mode: Mode, unit: Option<std::fs::File>) -> Pretend {
+    start_at(mode, unit, 1.0)
+}
+
+/// [`start`] for a unit simulated at `speed` times real time: a sinusoid of `n` cycles at `f`
+/// lasts `n / f / speed` here.
+pub fn start_at(mode: Mode, unit: Option<std::fs::File>, speed: f64) -> Pretend {
     let (mut master, slave) = TTYPort::pair().unwrap();
     master.set_timeout(Duration::from_millis(2)).unwrap();
     let path = slave.name().unwrap();
     let log = Arc::new(Mutex::new(Log {
         accel: 100.0,
+        speed,
+        sine: (0.0, 1.0, 1),
         ..Log::default()
     }));
     let stop = Arc::new(AtomicBool::new(false));
@@ -141,9 +177,10 @@ fn answer(line: &str, log: &mut Log, unit: Option<&mut std::fs::File>) -> String
         .take_while(|c| c.is_ascii_alphabetic())
         .collect();
     let arg = number(&line[verb.len()..]);
-    let tell = |r: f64| {
-        if let Some(u) = unit {
-            let _ = u.write_all(format!("RATE {r}\n").as_bytes());
+    let mut unit = unit;
+    let mut tell = |line: String| {
+        if let Some(u) = unit.as_mut() {
+            let _ = u.write_all(line.as_bytes());
         }
     };
     let response = match (verb.as_str(), arg) {
@@ -153,18 +190,37 @@ fn answer(line: &str, log: &mut Log, unit: Option<&mut std::fs::File>) -> String
         }
         ("JOG", Some(r)) if r.abs() <= 1000.0 => {
             log.target = r;
-            tell(r);
+            tell(format!("RATE {r}\n"));
             "OK".to_string()
         }
         ("STO", None) => {
             log.target = 0.0;
-            tell(0.0);
+            tell("RATE 0\n".into());
             "OK".to_string()
         }
         ("PVE", None) => format!("{:.4}", log.rate),
         ("PPO", None) => "0.0000".to_string(),
+        ("AMP", Some(a)) if a > 0.0 && a <= 1000.0 => {
+            log.sine.0 = a;
+            "OK".to_string()
+        }
+        ("FRQ", Some(f)) if f > 0.0 => {
+            log.sine.1 = f;
+            "OK".to_string()
+        }
+        ("CYC", Some(n)) if n >= 1.0 && n.fract() == 0.0 => {
+            log.sine.2 = n as u32;
+            "OK".to_string()
+        }
+        ("SGO", None) if log.rate == 0.0 && log.target == 0.0 => {
+            let (a, f, n) = log.sine;
+            let wall = f64::from(n) / f / log.speed.max(1e-9);
+            log.sine_until = Some(Instant::now() + Duration::from_secs_f64(wall));
+            tell(format!("OSC {f} {a} {n}\n"));
+            "OK".to_string()
+        }
         ("MCO", Some(tol)) => {
-            if (log.rate - log.target).abs() <= tol {
+            if !log.oscillating() && (log.rate - log.target).abs() <= tol {
                 "1".into()
             } else {
                 "0".into()

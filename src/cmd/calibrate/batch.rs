@@ -314,6 +314,7 @@ fn fit_one(
     metadata.unit_serial = spec.serial.clone();
     metadata.recording = spec.record.display().to_string();
     metadata.recording_sha256 = rec.sha256.clone();
+    let dynamic = crate::cmd::dynamic::run(&rec.samples, rec.table_dps.as_deref(), rate, plan, out);
     let job = FitJob {
         plan,
         method: args.method,
@@ -322,7 +323,7 @@ fn fit_one(
         metadata,
         also: None,
         history: std::cell::RefCell::new(history.take()),
-        dynamic: None,
+        dynamic,
         pending_sha: std::cell::RefCell::new(None),
         hand_turns: false,
     };

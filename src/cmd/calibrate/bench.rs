@@ -7,10 +7,12 @@ use crate::calib::plan::segments::SegmentKind;
 use crate::calib::plan::Plan;
 use crate::cmd::{Exit, Failure};
 use crate::io::reader::Batch;
-use crate::io::table::steps::{check, observe, Action, Observation, Sequencer};
+use crate::io::table::steps::{check, observe, Action, Observation, Sequencer, Step};
 use crate::io::table::worker::TableWorker;
 use crate::io::table::{Options, Protocol};
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 /// The rate table of a `calibrate` run (`--table …`).
@@ -66,6 +68,58 @@ pub(super) struct Bench {
     pub(super) commanded: bool,
     last_turn: Instant,
     pose_tolerance_deg: f64,
+    stamper: Stamper,
+}
+
+/// Stamps a unit's samples with the table's rate: shared by every unit on the table.
+#[derive(Clone)]
+pub(super) struct Stamper {
+    rates: crate::io::table::worker::Rates,
+    /// A sinusoid is under way.
+    sine: Arc<AtomicBool>,
+}
+
+impl Stamper {
+    /// Stamp each sample of a batch just taken with the table's rate at its (host) time: the
+    /// last sample arrived about now, the others `1/rate` apart before it. A rate the unit's
+    /// own stream carries (its `table` column: an acquisition sampling the table with the
+    /// unit) is kept as it is: it is the table's rate at the sample's own instant. During a
+    /// sinusoid the polled rate is no reference (a reading every 50 ms of an oscillation of
+    /// up to tens of Hz): it is left empty, and the oscillations' gains come from the planned
+    /// amplitude ([`crate::cmd::dynamic::run`]).
+    pub(super) fn stamp(&self, batch: &mut Batch, rate_hz: Option<f64>) {
+        let now = Instant::now();
+        let n = batch.samples.len();
+        let dt = rate_hz.filter(|r| *r > 0.0).map_or(0.0, |r| 1.0 / r);
+        let streamed = std::mem::take(&mut batch.table_dps);
+        let sine = self.sine.load(Ordering::Relaxed);
+        batch.table_dps = (0..n)
+            .map(|i| {
+                if let Some(v) = streamed.get(i).copied().filter(|v| v.is_finite()) {
+                    return v;
+                }
+                if sine {
+                    return f64::NAN;
+                }
+                let back = Duration::from_secs_f64(dt * (n - 1 - i) as f64);
+                now.checked_sub(back)
+                    .and_then(|t| self.rates.rate_at(t))
+                    .unwrap_or(f64::NAN)
+            })
+            .collect();
+    }
+}
+
+/// What the units on the table show, for one turn of the steps.
+pub(super) struct Shown<'a> {
+    /// Every planned fixture pose is captured (by every unit).
+    pub poses_done: bool,
+    /// The axis up (the same for every unit), if held still.
+    pub up: Option<crate::calib::core::axis::SignedAxis>,
+    /// The gyro's mean, °/s (the unit farthest from the step's rate).
+    pub gyro_dps: Option<[f64; 3]>,
+    /// Whether a kind is captured (by every unit).
+    pub captured: &'a dyn Fn(SegmentKind) -> bool,
 }
 
 /// How often the steps are looked at.
@@ -79,7 +133,7 @@ impl Bench {
         flags: &TableFlags,
         table: &std::path::Path,
         plan: &Plan,
-        unit_port: &str,
+        unit_ports: &[&str],
         say: &mut dyn FnMut(String),
     ) -> Result<Bench, Failure> {
         let port = table.display().to_string();
@@ -90,7 +144,7 @@ impl Bench {
                     .zip(std::fs::canonicalize(b).ok())
                     .is_some_and(|(x, y)| x == y)
         };
-        if same(&port, unit_port) {
+        if unit_ports.iter().any(|p| same(&port, p)) {
             return Err(Failure::error(format!(
                 "--table {port} is the unit's --port: the table needs a port of its own"
             )));
@@ -125,7 +179,12 @@ impl Bench {
         ));
         let worker = TableWorker::spawn(table, SETTLED_DPS)
             .map_err(|e| Failure::error(format!("starting the table's thread: {e}")))?;
+        let stamper = Stamper {
+            rates: worker.rates(),
+            sine: Arc::new(AtomicBool::new(false)),
+        };
         Ok(Bench {
+            stamper,
             worker,
             steps: Sequencer::new(plan, flags.table_accel),
             port,
@@ -135,26 +194,20 @@ impl Bench {
         })
     }
 
-    /// Stamp each sample of a batch just taken with the table's rate at its (host) time: the
-    /// last sample arrived about now, the others `1/rate` apart before it.
+    /// Stamp each sample of a batch just taken with the table's rate ([`Stamper::stamp`]).
     pub(super) fn stamp(&self, batch: &mut Batch, rate_hz: Option<f64>) {
-        let now = Instant::now();
-        let n = batch.samples.len();
-        let dt = rate_hz.filter(|r| *r > 0.0).map_or(0.0, |r| 1.0 / r);
-        batch.table_dps = (0..n)
-            .map(|i| {
-                let back = Duration::from_secs_f64(dt * (n - 1 - i) as f64);
-                now.checked_sub(back)
-                    .and_then(|t| self.worker.rate_at(t))
-                    .unwrap_or(f64::NAN)
-            })
-            .collect();
+        self.stamper.stamp(batch, rate_hz);
+    }
+
+    /// What stamps a unit's samples with the table's rate, for a unit on another thread.
+    pub(super) fn stamper(&self) -> Stamper {
+        self.stamper.clone()
     }
 
     /// The unit's data stopped: the table is stopped at once.
     pub(super) fn pause(&mut self, live: &mut Live) {
         for a in self.steps.pause() {
-            self.act(a, live);
+            self.act(a, &mut |s| live.say(s));
         }
     }
 
@@ -163,31 +216,80 @@ impl Bench {
         self.steps.done()
     }
 
-    fn act(&mut self, a: Action, live: &mut Live) -> Option<Failure> {
+    fn act(&mut self, a: Action, say: &mut dyn FnMut(String)) -> Option<Failure> {
         match a {
-            Action::Say(s) => live.say(s),
+            Action::Say(s) => say(s),
             Action::Order(o) => self.worker.order(o),
             Action::Fail(why) => return Some(Failure::new(Exit::TableFailed, why)),
         }
         None
     }
 
+    /// The table failed or fell silent: why, as the run's end.
+    pub(super) fn failed(&self) -> Option<Failure> {
+        let f = self.worker.failure()?;
+        let why = if f.is_silent() {
+            format!("{f}: the run is stopped, the table told to stop (STO)")
+        } else {
+            format!("{f}: the run is stopped and the table told to stop")
+        };
+        Some(Failure::new(Exit::TableFailed, why))
+    }
+
+    /// Whether it is time for the next turn of the steps (every [`TURN`]).
+    pub(super) fn due(&mut self) -> bool {
+        if self.last_turn.elapsed() < TURN {
+            return false;
+        }
+        self.last_turn = Instant::now();
+        true
+    }
+
+    /// The step under way, if any, with its mounting.
+    pub(super) fn step(&self) -> Option<(crate::calib::core::axis::SignedAxis, Step)> {
+        self.steps.mounting().zip(self.steps.step())
+    }
+
+    /// The plan's pose tolerance (for [`observe`]).
+    pub(super) fn pose_tolerance_deg(&self) -> f64 {
+        self.pose_tolerance_deg
+    }
+
+    /// One turn of the steps on what the units show; `Some` when the run must end (a step
+    /// never settled or was never captured).
+    pub(super) fn drive(&mut self, shown: &Shown, say: &mut dyn FnMut(String)) -> Option<Failure> {
+        let state = self.worker.state();
+        let o = Observation {
+            now: Instant::now(),
+            poses_done: shown.poses_done,
+            up: shown.up,
+            gyro_dps: shown.gyro_dps,
+            captured: shown.captured,
+            orders_done: state.done,
+            settled: state.settled,
+        };
+        let actions = self.steps.next(&o);
+        let mut failure = None;
+        for a in actions {
+            if let Some(f) = self.act(a, say) {
+                failure = Some(f);
+                break;
+            }
+        }
+        let sine = matches!(self.steps.step(), Some(Step::Sine { .. }));
+        self.stamper.sine.store(sine, Ordering::Relaxed);
+        failure
+    }
+
     /// One turn of the steps; `Some` when the run must end (the table failed or fell silent, a
     /// step never settled).
     pub(super) fn turn(&mut self, live: &mut Live) -> Option<Failure> {
-        if let Some(f) = self.worker.failure() {
-            let why = if f.is_silent() {
-                format!("{f}: the run is stopped, the table told to stop (STO)")
-            } else {
-                format!("{f}: the run is stopped and the table told to stop")
-            };
-            return Some(Failure::new(Exit::TableFailed, why));
+        if let Some(f) = self.failed() {
+            return Some(f);
         }
-        if self.last_turn.elapsed() < TURN {
+        if !self.due() {
             return None;
         }
-        self.last_turn = Instant::now();
-        let state = self.worker.state();
         let rate = crate::calib::core::samples::rate_from_time(
             &live.samples[live.samples.len().saturating_sub(4000)..],
         );
@@ -195,43 +297,34 @@ impl Bench {
             observe(&live.samples, r, self.pose_tolerance_deg)
         });
         let plan_poses = live.tracker.planned();
-        let captured = &live.tracker.captured;
+        let captured = live.tracker.captured.clone();
         let poses_done = plan_poses
             .iter()
             .filter(|k| matches!(k, SegmentKind::Pose { .. }))
             .all(|k| captured.iter().any(|c| c.kind == *k));
         let is_captured = |k: SegmentKind| captured.iter().any(|c| c.kind == k);
-        let o = Observation {
-            now: Instant::now(),
+        let shown = Shown {
             poses_done,
             up,
             gyro_dps: gyro,
             captured: &is_captured,
-            orders_done: state.done,
-            settled: state.settled,
         };
-        let actions = self.steps.next(&o);
-        for a in actions {
-            if let Some(f) = self.act(a, live) {
-                return Some(f);
-            }
-        }
-        None
+        self.drive(&shown, &mut |s| live.say(s))
     }
 
     /// Stop the table and end its thread; say that it stands still (or that the stop could
     /// not be confirmed).
-    pub(super) fn finish(self, live: &mut Live) {
+    pub(super) fn finish(self, say: &mut dyn FnMut(String)) {
         let port = self.port.clone();
         let st = self.worker.finish();
         if st.failure.as_ref().is_some_and(|f| f.is_silent()) {
-            live.say(format!(
+            say(format!(
                 "table on {port}: STO sent, unconfirmed (the table is silent): make sure it stands still"
             ));
         } else if st.stopped {
-            live.say(format!("table on {port}: stopped"));
+            say(format!("table on {port}: stopped"));
         } else {
-            live.say(format!(
+            say(format!(
                 "table on {port}: the stop was not confirmed: make sure it stands still"
             ));
         }

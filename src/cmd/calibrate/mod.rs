@@ -190,6 +190,9 @@ pub fn run(args: &CalibrateArgs, out: &mut dyn Write) -> Result<(), Failure> {
         .record
         .as_deref()
         .and_then(|p| crate::io::sha::of_file(p).ok());
+    let (samples, segments, rate) = (&captured.samples, &captured.segments, captured.rate_hz);
+    // The oscillations, as `memscal fit` finds them in the same recording.
+    let dynamic = super::dynamic::run(samples, captured.table_dps.as_deref(), rate, &plan, out);
     let job = FitJob {
         plan: &plan,
         method: args.method,
@@ -198,11 +201,10 @@ pub fn run(args: &CalibrateArgs, out: &mut dyn Write) -> Result<(), Failure> {
         metadata,
         also: None,
         history: std::cell::RefCell::new(ready.history),
-        dynamic: None,
+        dynamic,
         pending_sha: std::cell::RefCell::new(None),
         hand_turns: false,
     };
-    let (samples, segments, rate) = (&captured.samples, &captured.segments, captured.rate_hz);
     fit_and_write(samples, rate, segments, &job, out)
         .map(|_| ())
         .map_err(kept)
@@ -255,6 +257,8 @@ pub struct Captured {
     pub segments: Vec<crate::calib::plan::segments::Segment>,
     /// The sample rate from the time stamps, Hz.
     pub rate_hz: f64,
+    /// The table's rate at each sample, °/s (NaN where none), when a table was driven.
+    pub table_dps: Option<Vec<f64>>,
 }
 
 /// The port checked and its reader started, then the recording created (a new file only): a
@@ -331,7 +335,7 @@ fn capture_on(
     let _signals = crate::io::files::Interruptible::new();
     let mut live = Live::new(plan, out);
     let mut bench = match table {
-        Some((flags, path)) => Some(bench::Bench::open(flags, path, plan, port, &mut |s| {
+        Some((flags, path)) => Some(bench::Bench::open(flags, path, plan, &[port], &mut |s| {
             live.say(s)
         })?),
         None => None,
@@ -358,6 +362,10 @@ fn capture_on(
                 r.record(&batch);
             }
             live.samples.extend_from_slice(&batch.samples);
+            if bench.is_some() {
+                live.table_dps.extend_from_slice(&batch.table_dps);
+                live.table_dps.resize(live.samples.len(), f64::NAN);
+            }
         }
         if let (Some(r), Some(path)) = (&recorder, &args.record) {
             if let Some(why) = r.failure() {
@@ -387,7 +395,7 @@ fn capture_on(
     };
     // The table first: it is stopped before anything else is done.
     if let Some(b) = bench.take() {
-        b.finish(&mut live);
+        b.finish(&mut |s| live.say(s));
     }
     reader.stop();
     if let (Some(r), Some(path)) = (recorder, &args.record) {
@@ -448,6 +456,8 @@ struct Live<'a> {
     out: &'a mut dyn Write,
     tracker: Tracker,
     samples: Vec<Sample>,
+    /// The table's rate at each sample, when a table is driven (else empty).
+    table_dps: Vec<f64>,
     start: Instant,
     lost_since: Option<Instant>,
     last_check: Instant,
@@ -461,6 +471,7 @@ impl<'a> Live<'a> {
             out,
             tracker: Tracker::new(plan),
             samples: Vec::new(),
+            table_dps: Vec::new(),
             start: Instant::now(),
             lost_since: None,
             last_check: Instant::now(),
@@ -548,10 +559,12 @@ impl<'a> Live<'a> {
             self.tracker.captured.len(),
             self.samples.len()
         ));
+        let table_dps = (!self.table_dps.is_empty()).then_some(self.table_dps);
         Ok(Captured {
             segments: self.tracker.captured.clone(),
             samples: self.samples,
             rate_hz: rate,
+            table_dps,
         })
     }
 }

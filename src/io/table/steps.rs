@@ -1,6 +1,6 @@
 //! The order of a plan on the table: after the fixture's poses, each mounting in turn — the unit
-//! put on the table with that axis up (its gravity waited for), every planned rate commanded and
-//! held until the tracker captures it, the `[dynamic]` oscillations run as sines, then the table
+//! put on the table with that axis up (its gravity waited for), the `[dynamic]` oscillations run
+//! as sines from rest, every planned rate commanded and held until the tracker captures it, then the table
 //! stopped and the technician asked to remount. [`Sequencer::next`] is pure: it is told what the
 //! unit and the table show and returns what to say and what to order, so the headless capture
 //! and the wizard run the same steps.
@@ -34,11 +34,11 @@ pub enum Step {
 pub struct Stage {
     /// The axis up along the spin axis.
     pub mounting: SignedAxis,
-    /// The rate steps, then the oscillations.
+    /// The oscillations (each from rest), then the rate steps.
     pub steps: Vec<Step>,
 }
 
-/// The plan's mountings in order, each with its rate steps and then its oscillations (a
+/// The plan's mountings in order, each with its oscillations and then its rate steps (a
 /// `[dynamic]` mounting that is also a `[gyroscope]` one is the same stage).
 pub fn schedule(plan: &Plan) -> Vec<Stage> {
     let mut stages: Vec<Stage> = Vec::new();
@@ -58,7 +58,12 @@ pub fn schedule(plan: &Plan) -> Vec<Stage> {
                 cycles: sine_cycles(d.hold_s, plan.detection.trim_s, f),
             });
             match stages.iter_mut().find(|s| s.mounting == m) {
-                Some(s) => s.steps.extend(sines),
+                // The oscillations first: each starts from rest, as the table stands after the
+                // mounting, and the stage then needs no stop until its last rate step.
+                Some(s) => {
+                    let rates = std::mem::take(&mut s.steps);
+                    s.steps = sines.chain(rates).collect();
+                }
                 None => stages.push(Stage {
                     mounting: m,
                     steps: sines.collect(),

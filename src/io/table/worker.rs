@@ -148,25 +148,16 @@ impl TableWorker {
         lock(&self.state).failure.clone()
     }
 
-    /// The table's rate at host time `at`, °/s: interpolated between the readings either side,
-    /// the nearest one within [`POLL`] × 4 of the ends, else none.
+    /// The table's rate at host time `at`, °/s: see [`Rates::rate_at`].
     pub fn rate_at(&self, at: Instant) -> Option<f64> {
-        let r = lock(&self.readings);
-        let near = POLL * 4;
-        let after = r.iter().position(|x| x.at >= at);
-        match after {
-            Some(0) => r.front().filter(|x| x.at - at <= near).map(|x| x.rate_dps),
-            Some(k) => {
-                let (a, b) = (r[k - 1], r[k]);
-                let span = (b.at - a.at).as_secs_f64();
-                let f = if span > 0.0 {
-                    (at - a.at).as_secs_f64() / span
-                } else {
-                    1.0
-                };
-                Some(a.rate_dps + f * (b.rate_dps - a.rate_dps))
-            }
-            None => r.back().filter(|x| at - x.at <= near).map(|x| x.rate_dps),
+        self.rates().rate_at(at)
+    }
+
+    /// The table's recent readings, to be read from other threads (each unit of a batch on
+    /// one table stamps its own samples).
+    pub fn rates(&self) -> Rates {
+        Rates {
+            readings: self.readings.clone(),
         }
     }
 
@@ -188,6 +179,36 @@ impl TableWorker {
 impl Drop for TableWorker {
     fn drop(&mut self) {
         self.shut();
+    }
+}
+
+/// The table's last readings, shared with the worker ([`TableWorker::rates`]).
+#[derive(Clone)]
+pub struct Rates {
+    readings: Arc<Mutex<VecDeque<Reading>>>,
+}
+
+impl Rates {
+    /// The table's rate at host time `at`, °/s: interpolated between the readings either side,
+    /// the nearest one within [`POLL`] × 4 of the ends, else none.
+    pub fn rate_at(&self, at: Instant) -> Option<f64> {
+        let r = lock(&self.readings);
+        let near = POLL * 4;
+        let after = r.iter().position(|x| x.at >= at);
+        match after {
+            Some(0) => r.front().filter(|x| x.at - at <= near).map(|x| x.rate_dps),
+            Some(k) => {
+                let (a, b) = (r[k - 1], r[k]);
+                let span = (b.at - a.at).as_secs_f64();
+                let f = if span > 0.0 {
+                    (at - a.at).as_secs_f64() / span
+                } else {
+                    1.0
+                };
+                Some(a.rate_dps + f * (b.rate_dps - a.rate_dps))
+            }
+            None => r.back().filter(|x| at - x.at <= near).map(|x| x.rate_dps),
+        }
     }
 }
 
