@@ -261,3 +261,130 @@ fn a_batch_refuses_one_out_file_equal_serials_and_an_existing_calibration() {
     );
     assert!(!out_dir.join("B1.csv").exists());
 }
+
+/// Three units bolted to one simulated table (`simulate --pty --units 3 --table`), the third
+/// unplugged during the rate steps: the table's steps commanded once for all, each unit's holds
+/// its own; the technician remounts when the console asks (once every unit holds the new
+/// mounting's gravity the table turns again); the two others calibrated against their own
+/// truths, the third named with its recording kept, the table stopped at the end, exit 8.
+#[test]
+fn three_units_on_one_table_and_one_that_dies_is_its_own_trouble() {
+    use std::io::{BufRead, BufReader, Write};
+    use std::os::unix::fs::OpenOptionsExt;
+    use std::sync::{Arc, Mutex};
+    let dir = tempfile::tempdir().unwrap();
+    let plan = dir.path().join("plan.toml");
+    std::fs::write(
+        &plan,
+        "name = 'table'\n[accelerometer]\nposes = ['+x','-x','+y','-y','+z','-z']\nhold_s = 20.0\n\
+         [gyroscope]\nmountings = ['+x','+y','+z']\nrates_dps = [-300.0, -100.0, 100.0, 300.0]\nhold_s = 10.0\n",
+    )
+    .unwrap();
+    let (link, truth, tlink) = (
+        dir.path().join("imu"),
+        dir.path().join("truth.json"),
+        dir.path().join("table"),
+    );
+    // The third unit unplugged at 420 s of its time: after the poses, during the rate steps.
+    let mut sim = Command::new(bin())
+        .args(["simulate", "--pty", "--plan", plan.to_str().unwrap()])
+        .args(["--speed", "40", "--seed", "31", "--units", "3", "--start-after-s", "1.5"])
+        .args(["--link", link.to_str().unwrap(), "--truth", truth.to_str().unwrap()])
+        .args(["--table-link", tlink.to_str().unwrap(), "--fault", "3:unplug:420"])
+        .stdout(Stdio::null())
+        .spawn()
+        .unwrap();
+    let links: Vec<PathBuf> = (1..=3).map(|k| dir.path().join(format!("imu{k}"))).collect();
+    let deadline = Instant::now() + Duration::from_secs(10);
+    while !(links.iter().all(|l| l.exists()) && tlink.exists()) && Instant::now() < deadline {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    let mut hands = std::fs::OpenOptions::new()
+        .write(true)
+        .custom_flags(libc::O_NOCTTY)
+        .open(&links[0])
+        .unwrap();
+    let out_dir = dir.path().join("cals");
+    let mut c = Command::new(bin());
+    c.args(["calibrate", "--plan", plan.to_str().unwrap(), "--timeout-s", "200"]);
+    for l in &links {
+        c.args(["--port", l.to_str().unwrap()]);
+    }
+    let mut child = c
+        .args(["--table", tlink.to_str().unwrap(), "--table-accel", "500"])
+        .args(["--out-dir", out_dir.to_str().unwrap(), "--no-history"])
+        .args(["--reconnect-s", "4"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let said = Arc::new(Mutex::new(String::new()));
+    for pipe in [
+        Box::new(child.stdout.take().unwrap()) as Box<dyn std::io::Read + Send>,
+        Box::new(child.stderr.take().unwrap()),
+    ] {
+        let t = said.clone();
+        std::thread::spawn(move || {
+            for line in BufReader::new(pipe).lines().map_while(Result::ok) {
+                let mut t = t.lock().unwrap();
+                t.push_str(&line);
+                t.push('\n');
+            }
+        });
+    }
+    let heard = |words: &str| said.lock().unwrap().contains(words);
+    let wait_for = |words: &str, secs: u64| {
+        let end = Instant::now() + Duration::from_secs(secs);
+        while !heard(words) && Instant::now() < end {
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    };
+    // The technician: the six poses (52 s of the units' time each), then each mounting when
+    // the console asks for it.
+    wait_for("waiting on 3 units", 20);
+    for p in ["+x", "-x", "+y", "-y", "+z", "-z"] {
+        writeln!(hands, "POSE {p}").unwrap();
+        std::thread::sleep(Duration::from_millis(1300));
+    }
+    for (m, words) in [
+        ("+x", "mount the unit on the table with +x up"),
+        ("+y", "remount the unit with +y up"),
+        ("+z", "remount the unit with +z up"),
+    ] {
+        wait_for(words, 90);
+        writeln!(hands, "MOUNT {m}").unwrap();
+    }
+    let end = Instant::now() + Duration::from_secs(120);
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break Some(s);
+        }
+        if Instant::now() > end {
+            let _ = child.kill();
+            break None;
+        }
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    std::thread::sleep(Duration::from_millis(200));
+    let _ = sim.kill();
+    let _ = sim.wait();
+    let said = said.lock().unwrap().clone();
+    assert_eq!(status.and_then(|s| s.code()), Some(8), "{said}");
+    // The table's steps once, for all: one command per rate and mounting.
+    let commanded = said.matches("table: mounting +y: table to +100 °/s").count();
+    assert_eq!(commanded, 1, "{said}");
+    for k in 1..=2 {
+        let serial = format!("SIM-{}", 30 + k);
+        let cal = out_dir.join(format!("{serial}.json"));
+        let truth = dir.path().join(format!("truth{k}.json"));
+        matches_truth(&cal, &truth).unwrap_or_else(|e| panic!("{serial}: {e}\n{said}"));
+        let rec = out_dir.join(format!("{serial}.csv"));
+        let header = std::fs::read_to_string(&rec).unwrap();
+        assert!(header.lines().next().unwrap().ends_with(",table_dps"), "{serial}");
+    }
+    assert!(!out_dir.join("SIM-33.json").exists(), "{said}");
+    assert!(out_dir.join("SIM-33.csv").exists(), "{said}");
+    assert!(said.contains("unit SIM-33 on"), "{said}");
+    assert!(said.contains("unplugged"), "{said}");
+    assert!(said.contains(": stopped"), "{said}");
+}

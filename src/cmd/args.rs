@@ -529,11 +529,6 @@ impl CalibrateCmd {
             };
             return super::calibrate::run(&args, out);
         };
-        if self.table.table.is_some() {
-            return Err(Failure::error(
-                "--table with --out-dir: the rate table is driven for one unit at a time; turn the batch's table by hand (or by its own program) and run the plan's rate steps as holds",
-            ));
-        }
         if self.link.record.is_some() {
             return Err(Failure::error(
                 "--record with --out-dir: each unit's recording goes to --record-dir (default: --out-dir) as <serial>.csv",
@@ -552,6 +547,7 @@ impl CalibrateCmd {
             metadata,
             history: self.history.recording(),
             straggler_s: self.straggler_s,
+            table: self.table,
         };
         super::calibrate::run_batch(&args, out)
     }

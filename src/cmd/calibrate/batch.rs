@@ -5,7 +5,9 @@
 //! One unit's trouble is that unit's: the others go on, and the end names it (exit 8).
 
 use super::serials::{file_name, serials};
-use super::session::{Ended, Limits, Said, Trouble, UnitSession, UnitSpec};
+use super::bench::Bench;
+use super::on_table::{Fixture, OnTable};
+use super::session::{Ended, Limits, Said, TableSeat, Trouble, UnitSession, UnitSpec};
 use super::Link;
 use crate::calib::estimate::fit::Method;
 use crate::calib::plan::Plan;
@@ -48,6 +50,8 @@ pub struct BatchArgs {
     /// A unit still missing part of the plan this long after every other unit is done is
     /// given up, s.
     pub straggler_s: f64,
+    /// The rate table every unit is bolted to, driven for all of them (`--table …`).
+    pub table: super::TableFlags,
 }
 
 /// A unit given up or refused, with what happened.
@@ -94,6 +98,21 @@ pub fn run_batch(args: &BatchArgs, out: &mut dyn Write) -> Result<(), Failure> {
         .collect();
     let ready = check_paths(args, &specs)?;
     let start = Instant::now();
+    // The table before any unit's port: it is checked against the plan before any motion.
+    let fixture = match &args.table.table {
+        Some(t) => {
+            let ports: Vec<&str> = specs.iter().map(|s| s.port.as_str()).collect();
+            let bench = Bench::open(&args.table, t, &plan, &ports, &mut |s| {
+                say_at(out, start, "table", &s)
+            })?;
+            let units = specs
+                .iter()
+                .map(|s| (s.serial.clone(), OnTable::default()))
+                .collect();
+            Some(Fixture::new(bench, units))
+        }
+        None => None,
+    };
     for (spec, (_, source)) in specs.iter().zip(&found) {
         say_at(
             out,
@@ -110,8 +129,8 @@ pub fn run_batch(args: &BatchArgs, out: &mut dyn Write) -> Result<(), Failure> {
     }
     let _signals = crate::io::files::Interruptible::new();
     let mut history = ready.history;
-    let failed = capture_and_fit(args, &plan, specs, start, &mut history, out)?;
-    finish(&failed, n, out)
+    let (failed, table) = capture_and_fit(args, &plan, specs, fixture, start, &mut history, out)?;
+    finish(&failed, n, table, out)
 }
 
 /// Every unit's files before the first sample: none may exist (a calibration in the batch's
@@ -139,10 +158,12 @@ fn capture_and_fit(
     args: &BatchArgs,
     plan: &Plan,
     specs: Vec<UnitSpec>,
+    mut fixture: Option<Fixture>,
     start: Instant,
     history: &mut Option<crate::io::history::Store>,
     out: &mut dyn Write,
-) -> Result<Vec<Failed>, Failure> {
+) -> Result<(Vec<Failed>, Option<Failure>), Failure> {
+    let mut table_failure = None;
     let limits = Limits {
         timeout_s: args.link.timeout_s,
         reconnect_s: args.link.reconnect_s,
@@ -162,13 +183,22 @@ fn capture_and_fit(
             plan.name
         ),
     );
+    let seats: Vec<Option<TableSeat>> = (0..n)
+        .map(|k| {
+            fixture.as_ref().map(|f| TableSeat {
+                stamper: f.bench.stamper(),
+                on: f.units[k].1.clone(),
+                commanded: f.bench.commanded,
+            })
+        })
+        .collect();
     std::thread::scope(|scope| {
-        for (spec, stop) in specs.into_iter().zip(&stops) {
+        for ((spec, stop), seat) in specs.into_iter().zip(&stops).zip(seats) {
             let (say, end, units) = (say_tx.clone(), end_tx.clone(), &args.units);
             let stop = stop.clone();
             let name = format!("unit {}", spec.serial);
             let run = move || {
-                let ended = match UnitSession::open(spec.clone(), units, plan, start, say) {
+                let ended = match UnitSession::open(spec.clone(), units, plan, start, say, seat) {
                     Ok(s) => s.run(limits, &stop),
                     Err(trouble) => Ended {
                         spec,
@@ -194,6 +224,25 @@ fn capture_and_fit(
         let mut waiting = Waiting::new(n);
         loop {
             print_said(&say_rx, out);
+            let stop_table = match &mut fixture {
+                Some(f) => {
+                    let failure =
+                        f.turn(args.straggler_s, &mut |who, t| say_at(out, start, who, &t));
+                    let end = failure.is_some()
+                        || waiting.left == 0
+                        || f.bench.done()
+                        || crate::io::files::interrupted();
+                    table_failure = table_failure.take().or(failure);
+                    end
+                }
+                None => false,
+            };
+            if stop_table {
+                // The table first: stopped before anything else is done.
+                if let Some(f) = fixture.take() {
+                    f.bench.finish(&mut |t| say_at(out, start, "table", &t));
+                }
+            }
             match end_rx.recv_timeout(Duration::from_millis(50)) {
                 Ok(ended) => {
                     print_said(&say_rx, out);
@@ -211,7 +260,10 @@ fn capture_and_fit(
         }
         print_said(&say_rx, out);
     });
-    Ok(failed)
+    if let Some(f) = fixture.take() {
+        f.bench.finish(&mut |t| say_at(out, start, "table", &t));
+    }
+    Ok((failed, table_failure))
 }
 
 /// When the units still capturing are given up: every other is done, the last for
@@ -345,8 +397,13 @@ fn fit_one(
 
 /// The batch's last lines: every unit calibrated, or each one that was not named with what
 /// happened and its recording (exit 8).
-fn finish(failed: &[Failed], n: usize, out: &mut dyn Write) -> Result<(), Failure> {
-    if failed.is_empty() {
+fn finish(
+    failed: &[Failed],
+    n: usize,
+    table: Option<Failure>,
+    out: &mut dyn Write,
+) -> Result<(), Failure> {
+    if failed.is_empty() && table.is_none() {
         let _ = writeln!(out, "batch whole: {n} of {n} units calibrated");
         return Ok(());
     }
@@ -374,12 +431,17 @@ fn finish(failed: &[Failed], n: usize, out: &mut dyn Write) -> Result<(), Failur
             )
         })
         .collect();
-    Err(Failure::new(
-        Exit::BatchNotWhole,
-        format!(
-            "batch not whole: {} of {n} units calibrated\n  {}",
-            n - failed.len(),
-            lines.join("\n  ")
-        ),
-    ))
+    let whole = format!(
+        "batch not whole: {} of {n} units calibrated\n  {}",
+        n - failed.len(),
+        lines.join("\n  ")
+    );
+    match table {
+        // The table failed: its own exit, the units' lines after it.
+        Some(t) => Err(Failure::new(
+            Exit::TableFailed,
+            format!("{}\n{whole}", t.message),
+        )),
+        None => Err(Failure::new(Exit::BatchNotWhole, whole)),
+    }
 }

@@ -250,9 +250,9 @@ impl Bench {
         self.steps.mounting().zip(self.steps.step())
     }
 
-    /// The plan's pose tolerance (for [`observe`]).
-    pub(super) fn pose_tolerance_deg(&self) -> f64 {
-        self.pose_tolerance_deg
+    /// The mounting the units are waited for on (the table at rest), if they are.
+    pub(super) fn waiting_for_mount(&self) -> Option<crate::calib::core::axis::SignedAxis> {
+        self.steps.waiting_for_mount()
     }
 
     /// One turn of the steps on what the units show; `Some` when the run must end (a step

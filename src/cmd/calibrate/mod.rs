@@ -7,6 +7,7 @@
 
 mod batch;
 mod bench;
+mod on_table;
 mod serials;
 mod session;
 pub use batch::{run_batch, BatchArgs};

@@ -3,6 +3,8 @@
 //! when it holds a pose, its limits, and what went wrong with it. A batch is a `Vec` of these,
 //! each run on a thread of its own ([`UnitSession::run`]); nothing in one looks at another.
 
+use super::bench::Stamper;
+use super::on_table::{OnTable, UnitView};
 use super::{open_port, PortLink};
 use crate::calib::core::samples::Sample;
 use crate::calib::plan::progress::Tracker;
@@ -178,6 +180,22 @@ pub struct UnitSession {
     last_check: Instant,
     last_said: String,
     say: Sender<Said>,
+    /// On a rate table driven for the batch: what stamps its samples with the table's rate,
+    /// and its share of the table (what it shows, whether it is given up).
+    table: Option<(Stamper, OnTable)>,
+    /// Its sample rate so far, Hz.
+    rate_hz: Option<f64>,
+    pose_tolerance_deg: f64,
+}
+
+/// A unit's place on the batch's rate table.
+pub struct TableSeat {
+    /// Stamps its samples with the table's rate.
+    pub stamper: Stamper,
+    /// Its share of the table.
+    pub on: OnTable,
+    /// The table reports only its commanded rate (the recording says so).
+    pub commanded: bool,
 }
 
 impl UnitSession {
@@ -188,9 +206,12 @@ impl UnitSession {
         plan: &Plan,
         start: Instant,
         say: Sender<Said>,
+        seat: Option<TableSeat>,
     ) -> Result<UnitSession, Trouble> {
-        let (reader, recorder) = open_port(&spec.port, &spec.link, Some(&spec.record), units, None)
-            .map_err(|f: Failure| Trouble::Open(f.message))?;
+        let commanded = seat.as_ref().map(|s| s.commanded);
+        let (reader, recorder) =
+            open_port(&spec.port, &spec.link, Some(&spec.record), units, commanded)
+                .map_err(|f: Failure| Trouble::Open(f.message))?;
         let recorder = recorder.ok_or_else(|| Trouble::Open("no recording".into()))?;
         Ok(UnitSession {
             spec,
@@ -207,6 +228,9 @@ impl UnitSession {
             last_check: Instant::now(),
             last_said: String::new(),
             say,
+            table: seat.map(|s| (s.stamper, s.on)),
+            rate_hz: None,
+            pose_tolerance_deg: plan.detection.pose_tolerance_deg,
         })
     }
 
@@ -234,8 +258,17 @@ impl UnitSession {
             if stop.load(Ordering::Relaxed) {
                 break Err(self.incomplete("the other units were done long before".into()));
             }
+            if let Some(why) = self.table.as_ref().and_then(|(_, on)| on.given_up()) {
+                break Err(self.incomplete(why));
+            }
             std::thread::sleep(Duration::from_millis(20));
         };
+        if let Some((_, on)) = &self.table {
+            on.show(UnitView {
+                ended: true,
+                ..UnitView::default()
+            });
+        }
         let received = self.base + self.samples.len();
         let UnitSession {
             spec,
@@ -267,7 +300,10 @@ impl UnitSession {
     /// Take what the reader sent, record it, follow the plan: `Some` when the unit is in trouble.
     fn step(&mut self, limits: Limits) -> Option<Trouble> {
         self.events();
-        while let Ok(batch) = self.reader.batches.try_recv() {
+        while let Ok(mut batch) = self.reader.batches.try_recv() {
+            if let Some((stamper, _)) = &self.table {
+                stamper.stamp(&mut batch, self.rate_hz);
+            }
             self.recorder.record(&batch);
             if !batch.samples.is_empty() {
                 self.last_sample = Instant::now();
@@ -292,15 +328,48 @@ impl UnitSession {
                 ..*s
             });
             self.segments.extend(new);
+            self.show();
             self.forget();
         }
         self.trouble(limits)
     }
 
+    /// On a table: publish what the unit shows now (its gravity, its gyro, what it captured).
+    fn show(&mut self) {
+        let tail = &self.samples[self.samples.len().saturating_sub(4000)..];
+        self.rate_hz = crate::calib::core::samples::rate_from_time(tail).or(self.rate_hz);
+        let Some((_, on)) = &self.table else {
+            return;
+        };
+        let (up, gyro_dps) = self.rate_hz.map_or((None, None), |r| {
+            crate::io::table::steps::observe(&self.samples, r, self.pose_tolerance_deg)
+        });
+        let captured: Vec<_> = self.segments.iter().map(|s| s.kind).collect();
+        let poses_done = self
+            .tracker
+            .planned()
+            .iter()
+            .filter(|k| k.is_pose())
+            .all(|k| captured.contains(k));
+        on.show(UnitView {
+            up,
+            gyro_dps,
+            poses_done,
+            captured,
+            lost: self.lost.is_some(),
+            ended: false,
+        });
+    }
+
     /// Drop the samples the tracker no longer looks at (they are in the recording): a unit
     /// holds the stretch since its tracker's last closed hold or move, not its whole session.
     fn forget(&mut self) {
-        let n = self.tracker.needed_from().min(self.samples.len());
+        // The last two seconds stay for what the unit shows the table (its gravity, its gyro).
+        let keep = self.rate_hz.map_or(0, |r| (2.0 * r) as usize);
+        let n = self
+            .tracker
+            .needed_from()
+            .min(self.samples.len().saturating_sub(keep));
         // In chunks, so the vector is not shifted at every check.
         if n >= 4096 {
             self.samples.drain(..n);
