@@ -388,3 +388,37 @@ fn three_units_on_one_table_and_one_that_dies_is_its_own_trouble() {
     assert!(said.contains("unplugged"), "{said}");
     assert!(said.contains(": stopped"), "{said}");
 }
+
+/// A pose held for ten minutes after its capture: the tracker looks at a bounded window (not
+/// the ten minutes), captures it once, and the next pose after it as usual — what keeps a
+/// batch's long holds out of memory (the samples are in each unit's recording).
+#[test]
+fn a_long_hold_keeps_a_bounded_window_and_the_next_pose_is_captured() {
+    use memscal::calib::plan::progress::Tracker;
+    use memscal::calib::plan::Plan;
+    use memscal::calib::sim::{Command, SimConfig, SimImu, Truth};
+    let plan = Plan::quick();
+    let mut imu = SimImu::new(SimConfig::default(), Truth::random(9), 9);
+    let mut t = Tracker::new(&plan);
+    let (mut kept, mut base, mut most, mut found) = (Vec::new(), 0usize, 0usize, Vec::new());
+    for (up, secs) in [("+x", 600), ("-y", 40)] {
+        imu.command(Command::Pose(up.parse().unwrap()));
+        for _ in 0..(secs * 4) {
+            kept.extend((0..50).map(|_| imu.next_sample()));
+            let known = t.captured.len();
+            t.update(&kept);
+            found.extend(t.captured[known..].iter().map(|s| (s.kind.label(), s.start + base)));
+            let drop = t.needed_from();
+            kept.drain(..drop);
+            t.forget(drop);
+            base += drop;
+            most = most.max(kept.len());
+        }
+    }
+    let kinds: Vec<&str> = found.iter().map(|(k, _)| k.as_str()).collect();
+    assert_eq!(kinds, ["pose +x", "pose -y"], "{found:?}");
+    // The -y hold starts after the ten minutes of +x (200 Hz).
+    assert!(found[1].1 > 600 * 200, "{found:?}");
+    // Never much more than the window looked at, a hold and the move (not ten minutes).
+    assert!(most <= 70 * 200, "kept {most} samples");
+}

@@ -92,6 +92,10 @@ impl std::fmt::Display for ProgressEvent {
     }
 }
 
+/// How much of a run that has nothing more to give is still looked at, s
+/// ([`Tracker::update`]).
+const LOOKED_AT_S: f64 = 20.0;
+
 /// Follows a live capture against a plan: fed the growing recording ([`Tracker::update`]), it
 /// reports holds, captures and rejections; what it captured is the fit's segments.
 #[derive(Clone, Debug)]
@@ -102,8 +106,9 @@ pub struct Tracker {
     scan_from: usize,
     reported: BTreeSet<usize>,
     last_holding: Option<(usize, u32)>,
-    /// A hold was captured while still under way at this sample: the still run that goes on
-    /// from there is the same hold, not a second one.
+    /// A hold was captured (or a run found unusable) while still under way, and looked at
+    /// from this sample on: the still run that goes on from there is the same one, not a
+    /// second one.
     continuation: Option<usize>,
     /// The detector's stillness limits at the last update: variance summed over the axes,
     /// accelerometer (m/s²)² and gyroscope (rad/s)² (for a meter against them).
@@ -272,7 +277,30 @@ impl Tracker {
             }
         }
         self.scan_from = next_scan;
+        if let Some(open) = &det.open {
+            self.look_at_the_end_only(open, continues(open.start), guard, rate, samples.len());
+        }
         events
+    }
+
+    /// A still run that goes on after its capture, or a steady run the plan cannot use (said
+    /// once), has nothing more to give until it ends: only its last stretch is looked at again,
+    /// the run taken up as the same one ([`Tracker::continuation`]), so an hour's hold keeps a
+    /// bounded window, not the hour ([`Tracker::needed_from`]).
+    fn look_at_the_end_only(
+        &mut self,
+        open: &OpenHold,
+        continued: bool,
+        guard: usize,
+        rate: f64,
+        len: usize,
+    ) {
+        let tail = guard.max((LOOKED_AT_S * rate) as usize);
+        if (continued || open.kind.is_err()) && open.held_s > 2.0 * LOOKED_AT_S {
+            let from = len.saturating_sub(tail).max(self.scan_from);
+            self.scan_from = from;
+            self.continuation = Some(from);
+        }
     }
 
     /// The run still under way at the end of the data (`len` samples so far, the window from
