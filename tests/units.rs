@@ -305,6 +305,9 @@ fn three_units_on_one_table_and_one_that_dies_is_its_own_trouble() {
         .open(&links[0])
         .unwrap();
     let out_dir = dir.path().join("cals");
+    // An earlier batch's summary in the folder: kept as it is.
+    std::fs::create_dir_all(&out_dir).unwrap();
+    std::fs::write(out_dir.join("batch.csv"), "an earlier batch\n").unwrap();
     let mut c = Command::new(bin());
     c.args(["calibrate", "--plan", plan.to_str().unwrap(), "--timeout-s", "200"]);
     for l in &links {
@@ -387,6 +390,61 @@ fn three_units_on_one_table_and_one_that_dies_is_its_own_trouble() {
     assert!(said.contains("unit SIM-33 on"), "{said}");
     assert!(said.contains("unplugged"), "{said}");
     assert!(said.contains(": stopped"), "{said}");
+    // The summary: one row per unit, the earlier one kept.
+    let old = std::fs::read_to_string(out_dir.join("batch.csv")).unwrap();
+    assert_eq!(old, "an earlier batch\n");
+    let summary = std::fs::read_to_string(out_dir.join("batch-2.csv")).unwrap();
+    let rows: Vec<Vec<String>> = summary.lines().skip(1).map(split_csv).collect();
+    assert_eq!(rows.len(), 3, "{summary}");
+    for k in 1..=3 {
+        let serial = format!("SIM-{}", 30 + k);
+        let row = rows.iter().find(|r| r[0] == serial).unwrap_or_else(|| panic!("{summary}"));
+        if k == 3 {
+            assert_eq!(row[2], "failed", "{summary}");
+            assert!(row[3].contains("unplugged"), "{summary}");
+            continue;
+        }
+        assert_eq!(row[2], "PASS", "{summary}");
+        // The worst parameter against its limit, from the unit's own truth (method.md §5's
+        // limits: k within 0.8–1.2, |m| under 0.1, biases under 0.5 g and 30 °/s).
+        let t = json(&dir.path().join(format!("truth{k}.json")));
+        let mut most: f64 = 0.0;
+        for (triad, bias_max) in [("accelerometer", 0.5 * 9.80665), ("gyroscope", 30f64.to_radians())] {
+            let tt = &t[triad]["correction_matrix"];
+            for i in 0..3 {
+                for j in 0..3 {
+                    let v = tt[i][j].as_f64().unwrap();
+                    most = most.max(if i == j { (v - 1.0).abs() / 0.2 } else { v.abs() / 0.1 });
+                }
+                let c = json(&out_dir.join(format!("{serial}.json")))[triad]["bias"][i]
+                    .as_f64()
+                    .unwrap();
+                most = most.max(c.abs() / bias_max);
+            }
+        }
+        let got: f64 = row[5].parse().unwrap();
+        assert!((got - most).abs() < 5e-3, "{serial}: {got} vs {most}: {summary}");
+        assert!(row[8].ends_with(&format!("{serial}.json")) && row[9].ends_with(".csv"));
+    }
+}
+
+/// A line of a CSV file, its quoted fields unquoted.
+fn split_csv(line: &str) -> Vec<String> {
+    let (mut out, mut cur, mut quoted) = (Vec::new(), String::new(), false);
+    let mut chars = line.chars().peekable();
+    while let Some(c) = chars.next() {
+        match c {
+            '"' if quoted && chars.peek() == Some(&'"') => {
+                cur.push('"');
+                chars.next();
+            }
+            '"' => quoted = !quoted,
+            ',' if !quoted => out.push(std::mem::take(&mut cur)),
+            _ => cur.push(c),
+        }
+    }
+    out.push(cur);
+    out
 }
 
 /// A pose held for ten minutes after its capture: the tracker looks at a bounded window (not

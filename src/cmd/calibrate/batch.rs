@@ -7,6 +7,7 @@
 use super::serials::{file_name, serials};
 use super::bench::Bench;
 use super::on_table::{Fixture, OnTable};
+use super::summary::{self, Row};
 use super::session::{Ended, Limits, Said, TableSeat, Trouble, UnitSession, UnitSpec};
 use super::Link;
 use crate::calib::estimate::fit::Method;
@@ -129,8 +130,43 @@ pub fn run_batch(args: &BatchArgs, out: &mut dyn Write) -> Result<(), Failure> {
     }
     let _signals = crate::io::files::Interruptible::new();
     let mut history = ready.history;
-    let (failed, table) = capture_and_fit(args, &plan, specs, fixture, start, &mut history, out)?;
+    let (failed, passed, table) =
+        capture_and_fit(args, &plan, specs, fixture, start, &mut history, out)?;
+    // The bench's record of the batch, whatever its end.
+    let rows: Vec<Row> = passed
+        .into_iter()
+        .chain(failed.iter().map(Failed::row))
+        .collect();
+    match summary::write(&args.out_dir, &rows) {
+        Ok(p) => say_at(out, start, "batch", &format!("summary: {}", p.display())),
+        Err(e) => say_at(
+            out,
+            start,
+            "batch",
+            &format!("the summary batch.csv in {} was not written: {e}", args.out_dir.display()),
+        ),
+    }
     finish(&failed, n, table, out)
+}
+
+impl Failed {
+    /// Its row in the batch's summary: `FAIL` when the fit broke a sanity limit, `refused` when
+    /// it could not be made, `failed` when the capture did not end whole.
+    fn row(&self) -> Row {
+        let status = match &self.trouble {
+            Trouble::Fit(m) if m.contains("calibration rejected") => "FAIL",
+            Trouble::Fit(_) => "refused",
+            _ => "failed",
+        };
+        Row {
+            serial: self.serial.clone(),
+            port: self.port.clone(),
+            status,
+            why: self.trouble.to_string(),
+            files: (None, self.record.clone()),
+            ..Row::default()
+        }
+    }
 }
 
 /// Every unit's files before the first sample: none may exist (a calibration in the batch's
@@ -162,8 +198,9 @@ fn capture_and_fit(
     start: Instant,
     history: &mut Option<crate::io::history::Store>,
     out: &mut dyn Write,
-) -> Result<(Vec<Failed>, Option<Failure>), Failure> {
+) -> Result<(Vec<Failed>, Vec<Row>, Option<Failure>), Failure> {
     let mut table_failure = None;
+    let mut passed = Vec::new();
     let limits = Limits {
         timeout_s: args.link.timeout_s,
         reconnect_s: args.link.reconnect_s,
@@ -247,7 +284,7 @@ fn capture_and_fit(
                 Ok(ended) => {
                     print_said(&say_rx, out);
                     waiting.ended(ended.outcome.is_ok());
-                    if let Some(f) = fit_one(args, plan, ended, start, history, out) {
+                    if let Some(f) = fit_one(args, plan, ended, start, history, &mut passed, out) {
                         failed.push(f);
                     }
                 }
@@ -263,7 +300,7 @@ fn capture_and_fit(
     if let Some(f) = fixture.take() {
         f.bench.finish(&mut |t| say_at(out, start, "table", &t));
     }
-    Ok((failed, table_failure))
+    Ok((failed, passed, table_failure))
 }
 
 /// When the units still capturing are given up: every other is done, the last for
@@ -321,6 +358,7 @@ fn fit_one(
     ended: Ended,
     start: Instant,
     history: &mut Option<crate::io::history::Store>,
+    passed: &mut Vec<Row>,
     out: &mut dyn Write,
 ) -> Option<Failed> {
     let Ended {
@@ -382,7 +420,11 @@ fn fit_one(
     let result = fit_and_write(&rec.samples, rate, &segments, &job, out);
     *history = job.history.into_inner();
     match result {
-        Ok(_) => None,
+        Ok(file) => {
+            let row = Row::passed(&spec.serial, &spec.port, &file, &spec.out, &spec.record);
+            passed.push(row);
+            None
+        }
         Err(f) => {
             say_at(
                 out,

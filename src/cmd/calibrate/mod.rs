@@ -10,6 +10,7 @@ mod bench;
 mod on_table;
 mod serials;
 mod session;
+mod summary;
 pub use batch::{run_batch, BatchArgs};
 pub use bench::TableFlags;
 
