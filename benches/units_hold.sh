@@ -46,4 +46,4 @@ read -r e u s m < <(tail -n 1 "$dir/time")
 samples=$(tail -n +2 -q "$dir"/out/*.csv | wc -l)
 held=$(echo "$samples / $n / $rate" | bc -l | xargs printf %.0f)
 echo "wall ${e} s; peak RSS $(echo "$m / 1024" | bc -l | xargs printf %.1f) MB; $samples samples recorded (${held} s of hold per unit)"
-grep -c "pose +z captured" "$dir/cal.out" | xargs printf "units that captured their hold: %s of $n\n"
+grep -c "pose +z captured" "$dir/cal.out" | xargs printf "captures of the hold (a unit may capture it again, both kept): %s, $n units\n"
