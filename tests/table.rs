@@ -198,7 +198,9 @@ fn table_column(rec: &Path) -> Vec<(f64, [f64; 3])> {
 fn every_planned_rate_at_every_mounting_calibrates_as_by_hand() {
     let _one = BENCH.lock().unwrap_or_else(|p| p.into_inner());
     let mut b = bench();
-    let table = pretend::start(Mode::Normal, Some(b.unit.try_clone().unwrap()));
+    // The table ramps in the unit's time: at 40× a ramp in wall time would still be on its
+    // way when a burst of the unit's samples (a loaded machine) had the hold captured.
+    let table = pretend::start_at(Mode::Normal, Some(b.unit.try_clone().unwrap()), SPEED);
     let (mut child, text) = calibrate(&b, &table.path, &[]);
     technician(&mut b, &table, Instant::now() + Duration::from_secs(120));
     let status = wait(&mut child, 60.0);
@@ -260,7 +262,12 @@ fn the_oscillations_on_the_table_give_the_response_that_fit_gives() {
     let plan = std::fs::read_to_string("docs/plans/dynamic.toml").unwrap();
     let mut b = bench_with(&plan, &["--gyro-dynamics", "--table-column"]);
     let table = pretend::start_at(Mode::Normal, Some(b.unit.try_clone().unwrap()), SPEED);
-    let columns = ["--columns", "t,ax,ay,az,gx,gy,gz,table", "--timeout-s", "400"];
+    let columns = [
+        "--columns",
+        "t,ax,ay,az,gx,gy,gz,table",
+        "--timeout-s",
+        "400",
+    ];
     let (mut child, text) = calibrate(&b, &table.path, &columns);
     technician(&mut b, &table, Instant::now() + Duration::from_secs(300));
     let status = wait(&mut child, 120.0);
@@ -270,7 +277,9 @@ fn the_oscillations_on_the_table_give_the_response_that_fit_gives() {
     let sines = table.log.lock().unwrap().sines();
     let freqs: Vec<f64> = sines.iter().map(|s| s.1).collect();
     assert_eq!(freqs, [1.0, 5.0, 20.0].repeat(3), "{text}");
-    assert!(sines.iter().all(|s| s.0 == 100.0 && f64::from(s.2) >= 4.0 * s.1));
+    assert!(sines
+        .iter()
+        .all(|s| s.0 == 100.0 && f64::from(s.2) >= 4.0 * s.1));
     let (t, c) = (json(&b.path("truth.json")), json(&b.path("cal.json")));
     let fr = &c["gyroscope"]["frequency_response"];
     assert_eq!(fr["reference"], "table_dps", "{text}");
@@ -284,7 +293,10 @@ fn the_oscillations_on_the_table_give_the_response_that_fit_gives() {
         for (k, f) in [1.0, 5.0, 20.0].iter().enumerate() {
             let phase = fr["phase_deg"][i][k].as_f64().unwrap();
             let want = truth_phase_deg(tau, fn_hz, zeta, *f);
-            assert!((phase - want).abs() < 0.5, "axis {i} at {f} Hz: {phase}° vs {want}°");
+            assert!(
+                (phase - want).abs() < 0.5,
+                "axis {i} at {f} Hz: {phase}° vs {want}°"
+            );
         }
     }
     // `memscal fit` of the recording finds the same response.

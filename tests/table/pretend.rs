@@ -1,8 +1,9 @@
 //! A pretend rate table on a pseudo-terminal, written from Ideal Aerosmith's public ASCII
 //! command set (docs/table.md), not from memscal's driver: each command a line ending CR LF,
-//! answered by a response line and a prompt line. Its rate ramps in wall time at the `ACL`
-//! acceleration; every `JOG`/`STO` is passed on to the simulated unit as `RATE`, so the unit
-//! turns with it. Every command is logged with its time.
+//! answered by a response line and a prompt line. Its rate ramps at the `ACL` acceleration in
+//! the simulated unit's time (`start_at`'s speed); every `JOG`/`STO` is passed on to the
+//! simulated unit as `RATE`, so the unit turns with it (`SGO` as `OSC`). Every command is
+//! logged with its time.
 
 use serialport::{SerialPort, TTYPort};
 use std::io::{Read, Write};
@@ -47,7 +48,8 @@ impl Log {
         let dt = self.last.map_or(0.0, |t| (now - t).as_secs_f64());
         self.last = Some(now);
         let d = self.target - self.rate;
-        let max = self.accel.max(1.0) * dt;
+        // Its ramp in the unit's time: a table and the unit it turns reach a rate together.
+        let max = self.accel.max(1.0) * self.speed.max(1.0) * dt;
         self.rate += d.clamp(-max, max);
     }
 
