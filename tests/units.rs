@@ -288,13 +288,34 @@ fn three_units_on_one_table_and_one_that_dies_is_its_own_trouble() {
     // The third unit unplugged at 420 s of its time: after the poses, during the rate steps.
     let mut sim = Command::new(bin())
         .args(["simulate", "--pty", "--plan", plan.to_str().unwrap()])
-        .args(["--speed", "40", "--seed", "31", "--units", "3", "--start-after-s", "1.5"])
-        .args(["--link", link.to_str().unwrap(), "--truth", truth.to_str().unwrap()])
-        .args(["--table-link", tlink.to_str().unwrap(), "--fault", "3:unplug:420"])
+        .args([
+            "--speed",
+            "40",
+            "--seed",
+            "31",
+            "--units",
+            "3",
+            "--start-after-s",
+            "1.5",
+        ])
+        .args([
+            "--link",
+            link.to_str().unwrap(),
+            "--truth",
+            truth.to_str().unwrap(),
+        ])
+        .args([
+            "--table-link",
+            tlink.to_str().unwrap(),
+            "--fault",
+            "3:unplug:420",
+        ])
         .stdout(Stdio::null())
         .spawn()
         .unwrap();
-    let links: Vec<PathBuf> = (1..=3).map(|k| dir.path().join(format!("imu{k}"))).collect();
+    let links: Vec<PathBuf> = (1..=3)
+        .map(|k| dir.path().join(format!("imu{k}")))
+        .collect();
     let deadline = Instant::now() + Duration::from_secs(10);
     while !(links.iter().all(|l| l.exists()) && tlink.exists()) && Instant::now() < deadline {
         std::thread::sleep(Duration::from_millis(20));
@@ -309,7 +330,13 @@ fn three_units_on_one_table_and_one_that_dies_is_its_own_trouble() {
     std::fs::create_dir_all(&out_dir).unwrap();
     std::fs::write(out_dir.join("batch.csv"), "an earlier batch\n").unwrap();
     let mut c = Command::new(bin());
-    c.args(["calibrate", "--plan", plan.to_str().unwrap(), "--timeout-s", "200"]);
+    c.args([
+        "calibrate",
+        "--plan",
+        plan.to_str().unwrap(),
+        "--timeout-s",
+        "200",
+    ]);
     for l in &links {
         c.args(["--port", l.to_str().unwrap()]);
     }
@@ -374,7 +401,9 @@ fn three_units_on_one_table_and_one_that_dies_is_its_own_trouble() {
     let said = said.lock().unwrap().clone();
     assert_eq!(status.and_then(|s| s.code()), Some(8), "{said}");
     // The table's steps once, for all: one command per rate and mounting.
-    let commanded = said.matches("table: mounting +y: table to +100 °/s").count();
+    let commanded = said
+        .matches("table: mounting +y: table to +100 °/s")
+        .count();
     assert_eq!(commanded, 1, "{said}");
     for k in 1..=2 {
         let serial = format!("SIM-{}", 30 + k);
@@ -383,7 +412,10 @@ fn three_units_on_one_table_and_one_that_dies_is_its_own_trouble() {
         matches_truth(&cal, &truth).unwrap_or_else(|e| panic!("{serial}: {e}\n{said}"));
         let rec = out_dir.join(format!("{serial}.csv"));
         let header = std::fs::read_to_string(&rec).unwrap();
-        assert!(header.lines().next().unwrap().ends_with(",table_dps"), "{serial}");
+        assert!(
+            header.lines().next().unwrap().ends_with(",table_dps"),
+            "{serial}"
+        );
     }
     assert!(!out_dir.join("SIM-33.json").exists(), "{said}");
     assert!(out_dir.join("SIM-33.csv").exists(), "{said}");
@@ -398,7 +430,10 @@ fn three_units_on_one_table_and_one_that_dies_is_its_own_trouble() {
     assert_eq!(rows.len(), 3, "{summary}");
     for k in 1..=3 {
         let serial = format!("SIM-{}", 30 + k);
-        let row = rows.iter().find(|r| r[0] == serial).unwrap_or_else(|| panic!("{summary}"));
+        let row = rows
+            .iter()
+            .find(|r| r[0] == serial)
+            .unwrap_or_else(|| panic!("{summary}"));
         if k == 3 {
             assert_eq!(row[2], "failed", "{summary}");
             assert!(row[3].contains("unplugged"), "{summary}");
@@ -409,12 +444,19 @@ fn three_units_on_one_table_and_one_that_dies_is_its_own_trouble() {
         // limits: k within 0.8–1.2, |m| under 0.1, biases under 0.5 g and 30 °/s).
         let t = json(&dir.path().join(format!("truth{k}.json")));
         let mut most: f64 = 0.0;
-        for (triad, bias_max) in [("accelerometer", 0.5 * 9.80665), ("gyroscope", 30f64.to_radians())] {
+        for (triad, bias_max) in [
+            ("accelerometer", 0.5 * 9.80665),
+            ("gyroscope", 30f64.to_radians()),
+        ] {
             let tt = &t[triad]["correction_matrix"];
             for i in 0..3 {
                 for j in 0..3 {
                     let v = tt[i][j].as_f64().unwrap();
-                    most = most.max(if i == j { (v - 1.0).abs() / 0.2 } else { v.abs() / 0.1 });
+                    most = most.max(if i == j {
+                        (v - 1.0).abs() / 0.2
+                    } else {
+                        v.abs() / 0.1
+                    });
                 }
                 let c = json(&out_dir.join(format!("{serial}.json")))[triad]["bias"][i]
                     .as_f64()
@@ -423,7 +465,10 @@ fn three_units_on_one_table_and_one_that_dies_is_its_own_trouble() {
             }
         }
         let got: f64 = row[5].parse().unwrap();
-        assert!((got - most).abs() < 5e-3, "{serial}: {got} vs {most}: {summary}");
+        assert!(
+            (got - most).abs() < 5e-3,
+            "{serial}: {got} vs {most}: {summary}"
+        );
         assert!(row[8].ends_with(&format!("{serial}.json")) && row[9].ends_with(".csv"));
     }
 }
@@ -465,7 +510,11 @@ fn a_long_hold_keeps_a_bounded_window_and_the_next_pose_is_captured() {
             kept.extend((0..50).map(|_| imu.next_sample()));
             let known = t.captured.len();
             t.update(&kept);
-            found.extend(t.captured[known..].iter().map(|s| (s.kind.label(), s.start + base)));
+            found.extend(
+                t.captured[known..]
+                    .iter()
+                    .map(|s| (s.kind.label(), s.start + base)),
+            );
             let drop = t.needed_from();
             kept.drain(..drop);
             t.forget(drop);

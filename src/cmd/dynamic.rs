@@ -130,8 +130,10 @@ pub fn run(
     // A table column empty during the oscillations (a table whose rate is polled, read too
     // seldom to follow a sinusoid: `calibrate --table`) is no phase reference: the gains
     // come from the planned amplitude, as without the column.
-    if matches!(result, Err(crate::calib::dynamic::DynamicError::NoOscillation))
-        && table_dps.is_some_and(|t| t.iter().any(|v| !v.is_finite()))
+    if matches!(
+        result,
+        Err(crate::calib::dynamic::DynamicError::NoOscillation)
+    ) && table_dps.is_some_and(|t| t.iter().any(|v| !v.is_finite()))
     {
         let _ = writeln!(
             out,

@@ -417,7 +417,14 @@ impl SimUnit {
             .gyro_dynamics
             .then(|| crate::calib::sim::dynamic::GyroDynamics::random(seed));
         if let Some(p) = truth {
-            super::simulate::write_truth_with(p, seed, &truth_model, &config, None, dynamics.as_ref())?;
+            super::simulate::write_truth_with(
+                p,
+                seed,
+                &truth_model,
+                &config,
+                None,
+                dynamics.as_ref(),
+            )?;
         }
         let mut imu = SimImu::new(config, truth_model, seed);
         if let Some(d) = dynamics {

@@ -4,11 +4,11 @@
 //! as its plan is complete (read back from its recording) and written as `DIR/<serial>.json`.
 //! One unit's trouble is that unit's: the others go on, and the end names it (exit 8).
 
-use super::serials::{file_name, serials};
 use super::bench::Bench;
 use super::on_table::{Fixture, OnTable};
-use super::summary::{self, Row};
+use super::serials::{file_name, serials};
 use super::session::{Ended, Limits, Said, TableSeat, Trouble, UnitSession, UnitSpec};
+use super::summary::{self, Row};
 use super::Link;
 use crate::calib::estimate::fit::Method;
 use crate::calib::plan::Plan;
@@ -54,6 +54,10 @@ pub struct BatchArgs {
     /// The rate table every unit is bolted to, driven for all of them (`--table …`).
     pub table: super::TableFlags,
 }
+
+/// What the batch's capture and fits come to: the units not calibrated, the rows of those
+/// that were, and the table's failure, if it failed.
+type Outcome = (Vec<Failed>, Vec<Row>, Option<Failure>);
 
 /// A unit given up or refused, with what happened.
 struct Failed {
@@ -143,7 +147,10 @@ pub fn run_batch(args: &BatchArgs, out: &mut dyn Write) -> Result<(), Failure> {
             out,
             start,
             "batch",
-            &format!("the summary batch.csv in {} was not written: {e}", args.out_dir.display()),
+            &format!(
+                "the summary batch.csv in {} was not written: {e}",
+                args.out_dir.display()
+            ),
         ),
     }
     finish(&failed, n, table, out)
@@ -198,7 +205,7 @@ fn capture_and_fit(
     start: Instant,
     history: &mut Option<crate::io::history::Store>,
     out: &mut dyn Write,
-) -> Result<(Vec<Failed>, Vec<Row>, Option<Failure>), Failure> {
+) -> Result<Outcome, Failure> {
     let mut table_failure = None;
     let mut passed = Vec::new();
     let limits = Limits {
@@ -261,24 +268,8 @@ fn capture_and_fit(
         let mut waiting = Waiting::new(n);
         loop {
             print_said(&say_rx, out);
-            let stop_table = match &mut fixture {
-                Some(f) => {
-                    let failure =
-                        f.turn(args.straggler_s, &mut |who, t| say_at(out, start, who, &t));
-                    let end = failure.is_some()
-                        || waiting.left == 0
-                        || f.bench.done()
-                        || crate::io::files::interrupted();
-                    table_failure = table_failure.take().or(failure);
-                    end
-                }
-                None => false,
-            };
-            if stop_table {
-                // The table first: stopped before anything else is done.
-                if let Some(f) = fixture.take() {
-                    f.bench.finish(&mut |t| say_at(out, start, "table", &t));
-                }
+            if let Some(f) = turn_table(&mut fixture, args.straggler_s, waiting.left, start, out) {
+                table_failure = table_failure.take().or(Some(f));
             }
             match end_rx.recv_timeout(Duration::from_millis(50)) {
                 Ok(ended) => {
@@ -301,6 +292,28 @@ fn capture_and_fit(
         f.bench.finish(&mut |t| say_at(out, start, "table", &t));
     }
     Ok((failed, passed, table_failure))
+}
+
+/// One turn of the batch's table, if it has one; the table stopped (and let go) when its
+/// steps are done, every unit has ended (`left` is none), on a signal, or when it failed (the
+/// failure returned).
+fn turn_table(
+    fixture: &mut Option<Fixture>,
+    straggler_s: f64,
+    left: usize,
+    start: Instant,
+    out: &mut dyn Write,
+) -> Option<Failure> {
+    let f = fixture.as_mut()?;
+    let failure = f.turn(straggler_s, &mut |who, t| say_at(out, start, who, &t));
+    let end = failure.is_some() || left == 0 || f.bench.done() || crate::io::files::interrupted();
+    if end {
+        // The table first: stopped before anything else is done.
+        if let Some(f) = fixture.take() {
+            f.bench.finish(&mut |t| say_at(out, start, "table", &t));
+        }
+    }
+    failure
 }
 
 /// When the units still capturing are given up: every other is done, the last for

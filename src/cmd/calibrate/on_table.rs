@@ -182,9 +182,7 @@ impl Fixture {
             None => "its fixture poses were not all held".to_string(),
         };
         for k in not {
-            let why = format!(
-                "{what} {straggler_s} s after every other unit on the table did"
-            );
+            let why = format!("{what} {straggler_s} s after every other unit on the table did");
             say(&self.units[k].0, format!("given up: {why}"));
             self.units[k].1.give_up(why);
         }

@@ -55,7 +55,11 @@ fn worst(file: &CalibrationFile) -> (String, f64) {
     let mut all: Vec<(String, f64)> = Vec::new();
     for (name, b, bias_max) in [
         ("accelerometer", &file.accelerometer, l.accel_bias_max_g * g),
-        ("gyroscope", &file.gyroscope, l.gyro_bias_max_dps.to_radians()),
+        (
+            "gyroscope",
+            &file.gyroscope,
+            l.gyro_bias_max_dps.to_radians(),
+        ),
     ] {
         if b.scope == "not_calibrated" {
             continue;
@@ -65,7 +69,10 @@ fn worst(file: &CalibrationFile) -> (String, f64) {
         for (i, axis) in ["x", "y", "z"].iter().enumerate() {
             let k = b.scale_factors[i];
             all.push((
-                format!("{name} k_{axis} {k:.5} (limits {}–{})", l.scale_min, l.scale_max),
+                format!(
+                    "{name} k_{axis} {k:.5} (limits {}–{})",
+                    l.scale_min, l.scale_max
+                ),
                 (k - mid).abs() / half,
             ));
             let c = b.bias[i];
@@ -119,7 +126,12 @@ pub fn to_csv(rows: &[Row]) -> String {
             num(r.of_limit),
             num(r.residual.map(|r| r.0)),
             num(r.residual.map(|r| r.1)),
-            field(&r.files.0.as_ref().map_or(String::new(), |p| p.display().to_string())),
+            field(
+                &r.files
+                    .0
+                    .as_ref()
+                    .map_or(String::new(), |p| p.display().to_string()),
+            ),
             field(&r.files.1.display().to_string()),
         ];
         s.push_str(&line.join(","));
