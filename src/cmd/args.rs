@@ -377,6 +377,14 @@ struct SimulateCmd {
     /// With --pty --auto: start the plan's script again each time it ends (a soak or a bench).
     #[arg(long, requires = "auto")]
     repeat: bool,
+    /// With --pty: the gyro has a delay and a low-pass per axis (seen by an oscillation; in
+    /// --truth as gyroscope_dynamics).
+    #[arg(long)]
+    gyro_dynamics: bool,
+    /// With --pty, text: a last column `table`, the table's rate at each sample's time (a
+    /// bench's acquisition sampling the table with the unit); --columns …,table reads it.
+    #[arg(long)]
+    table_column: bool,
 }
 
 impl SimulateCmd {
@@ -397,6 +405,8 @@ impl SimulateCmd {
             units: self.units as usize,
             faults: self.fault.clone(),
             repeat: self.repeat,
+            gyro_dynamics: self.gyro_dynamics,
+            table_column: self.table_column,
         }
     }
 
@@ -519,11 +529,6 @@ impl CalibrateCmd {
             };
             return super::calibrate::run(&args, out);
         };
-        if self.table.table.is_some() {
-            return Err(Failure::error(
-                "--table with --out-dir: the rate table is driven for one unit at a time; turn the batch's table by hand (or by its own program) and run the plan's rate steps as holds",
-            ));
-        }
         if self.link.record.is_some() {
             return Err(Failure::error(
                 "--record with --out-dir: each unit's recording goes to --record-dir (default: --out-dir) as <serial>.csv",
@@ -542,6 +547,7 @@ impl CalibrateCmd {
             metadata,
             history: self.history.recording(),
             straggler_s: self.straggler_s,
+            table: self.table,
         };
         super::calibrate::run_batch(&args, out)
     }

@@ -4,8 +4,11 @@
 //! as its plan is complete (read back from its recording) and written as `DIR/<serial>.json`.
 //! One unit's trouble is that unit's: the others go on, and the end names it (exit 8).
 
+use super::bench::Bench;
+use super::on_table::{Fixture, OnTable};
 use super::serials::{file_name, serials};
-use super::session::{Ended, Limits, Said, Trouble, UnitSession, UnitSpec};
+use super::session::{Ended, Limits, Said, TableSeat, Trouble, UnitSession, UnitSpec};
+use super::summary::{self, Row};
 use super::Link;
 use crate::calib::estimate::fit::Method;
 use crate::calib::plan::Plan;
@@ -48,7 +51,13 @@ pub struct BatchArgs {
     /// A unit still missing part of the plan this long after every other unit is done is
     /// given up, s.
     pub straggler_s: f64,
+    /// The rate table every unit is bolted to, driven for all of them (`--table …`).
+    pub table: super::TableFlags,
 }
+
+/// What the batch's capture and fits come to: the units not calibrated, the rows of those
+/// that were, and the table's failure, if it failed.
+type Outcome = (Vec<Failed>, Vec<Row>, Option<Failure>);
 
 /// A unit given up or refused, with what happened.
 struct Failed {
@@ -94,6 +103,21 @@ pub fn run_batch(args: &BatchArgs, out: &mut dyn Write) -> Result<(), Failure> {
         .collect();
     let ready = check_paths(args, &specs)?;
     let start = Instant::now();
+    // The table before any unit's port: it is checked against the plan before any motion.
+    let fixture = match &args.table.table {
+        Some(t) => {
+            let ports: Vec<&str> = specs.iter().map(|s| s.port.as_str()).collect();
+            let bench = Bench::open(&args.table, t, &plan, &ports, &mut |s| {
+                say_at(out, start, "table", &s)
+            })?;
+            let units = specs
+                .iter()
+                .map(|s| (s.serial.clone(), OnTable::default()))
+                .collect();
+            Some(Fixture::new(bench, units))
+        }
+        None => None,
+    };
     for (spec, (_, source)) in specs.iter().zip(&found) {
         say_at(
             out,
@@ -110,8 +134,46 @@ pub fn run_batch(args: &BatchArgs, out: &mut dyn Write) -> Result<(), Failure> {
     }
     let _signals = crate::io::files::Interruptible::new();
     let mut history = ready.history;
-    let failed = capture_and_fit(args, &plan, specs, start, &mut history, out)?;
-    finish(&failed, n, out)
+    let (failed, passed, table) =
+        capture_and_fit(args, &plan, specs, fixture, start, &mut history, out)?;
+    // The bench's record of the batch, whatever its end.
+    let rows: Vec<Row> = passed
+        .into_iter()
+        .chain(failed.iter().map(Failed::row))
+        .collect();
+    match summary::write(&args.out_dir, &rows) {
+        Ok(p) => say_at(out, start, "batch", &format!("summary: {}", p.display())),
+        Err(e) => say_at(
+            out,
+            start,
+            "batch",
+            &format!(
+                "the summary batch.csv in {} was not written: {e}",
+                args.out_dir.display()
+            ),
+        ),
+    }
+    finish(&failed, n, table, out)
+}
+
+impl Failed {
+    /// Its row in the batch's summary: `FAIL` when the fit broke a sanity limit, `refused` when
+    /// it could not be made, `failed` when the capture did not end whole.
+    fn row(&self) -> Row {
+        let status = match &self.trouble {
+            Trouble::Fit(m) if m.contains("calibration rejected") => "FAIL",
+            Trouble::Fit(_) => "refused",
+            _ => "failed",
+        };
+        Row {
+            serial: self.serial.clone(),
+            port: self.port.clone(),
+            status,
+            why: self.trouble.to_string(),
+            files: (None, self.record.clone()),
+            ..Row::default()
+        }
+    }
 }
 
 /// Every unit's files before the first sample: none may exist (a calibration in the batch's
@@ -139,10 +201,13 @@ fn capture_and_fit(
     args: &BatchArgs,
     plan: &Plan,
     specs: Vec<UnitSpec>,
+    mut fixture: Option<Fixture>,
     start: Instant,
     history: &mut Option<crate::io::history::Store>,
     out: &mut dyn Write,
-) -> Result<Vec<Failed>, Failure> {
+) -> Result<Outcome, Failure> {
+    let mut table_failure = None;
+    let mut passed = Vec::new();
     let limits = Limits {
         timeout_s: args.link.timeout_s,
         reconnect_s: args.link.reconnect_s,
@@ -162,13 +227,22 @@ fn capture_and_fit(
             plan.name
         ),
     );
+    let seats: Vec<Option<TableSeat>> = (0..n)
+        .map(|k| {
+            fixture.as_ref().map(|f| TableSeat {
+                stamper: f.bench.stamper(),
+                on: f.units[k].1.clone(),
+                commanded: f.bench.commanded,
+            })
+        })
+        .collect();
     std::thread::scope(|scope| {
-        for (spec, stop) in specs.into_iter().zip(&stops) {
+        for ((spec, stop), seat) in specs.into_iter().zip(&stops).zip(seats) {
             let (say, end, units) = (say_tx.clone(), end_tx.clone(), &args.units);
             let stop = stop.clone();
             let name = format!("unit {}", spec.serial);
             let run = move || {
-                let ended = match UnitSession::open(spec.clone(), units, plan, start, say) {
+                let ended = match UnitSession::open(spec.clone(), units, plan, start, say, seat) {
                     Ok(s) => s.run(limits, &stop),
                     Err(trouble) => Ended {
                         spec,
@@ -194,11 +268,14 @@ fn capture_and_fit(
         let mut waiting = Waiting::new(n);
         loop {
             print_said(&say_rx, out);
+            if let Some(f) = turn_table(&mut fixture, args.straggler_s, waiting.left, start, out) {
+                table_failure = table_failure.take().or(Some(f));
+            }
             match end_rx.recv_timeout(Duration::from_millis(50)) {
                 Ok(ended) => {
                     print_said(&say_rx, out);
                     waiting.ended(ended.outcome.is_ok());
-                    if let Some(f) = fit_one(args, plan, ended, start, history, out) {
+                    if let Some(f) = fit_one(args, plan, ended, start, history, &mut passed, out) {
                         failed.push(f);
                     }
                 }
@@ -211,7 +288,32 @@ fn capture_and_fit(
         }
         print_said(&say_rx, out);
     });
-    Ok(failed)
+    if let Some(f) = fixture.take() {
+        f.bench.finish(&mut |t| say_at(out, start, "table", &t));
+    }
+    Ok((failed, passed, table_failure))
+}
+
+/// One turn of the batch's table, if it has one; the table stopped (and let go) when its
+/// steps are done, every unit has ended (`left` is none), on a signal, or when it failed (the
+/// failure returned).
+fn turn_table(
+    fixture: &mut Option<Fixture>,
+    straggler_s: f64,
+    left: usize,
+    start: Instant,
+    out: &mut dyn Write,
+) -> Option<Failure> {
+    let f = fixture.as_mut()?;
+    let failure = f.turn(straggler_s, &mut |who, t| say_at(out, start, who, &t));
+    let end = failure.is_some() || left == 0 || f.bench.done() || crate::io::files::interrupted();
+    if end {
+        // The table first: stopped before anything else is done.
+        if let Some(f) = fixture.take() {
+            f.bench.finish(&mut |t| say_at(out, start, "table", &t));
+        }
+    }
+    failure
 }
 
 /// When the units still capturing are given up: every other is done, the last for
@@ -269,6 +371,7 @@ fn fit_one(
     ended: Ended,
     start: Instant,
     history: &mut Option<crate::io::history::Store>,
+    passed: &mut Vec<Row>,
     out: &mut dyn Write,
 ) -> Option<Failed> {
     let Ended {
@@ -314,6 +417,7 @@ fn fit_one(
     metadata.unit_serial = spec.serial.clone();
     metadata.recording = spec.record.display().to_string();
     metadata.recording_sha256 = rec.sha256.clone();
+    let dynamic = crate::cmd::dynamic::run(&rec.samples, rec.table_dps.as_deref(), rate, plan, out);
     let job = FitJob {
         plan,
         method: args.method,
@@ -322,14 +426,18 @@ fn fit_one(
         metadata,
         also: None,
         history: std::cell::RefCell::new(history.take()),
-        dynamic: None,
+        dynamic,
         pending_sha: std::cell::RefCell::new(None),
         hand_turns: false,
     };
     let result = fit_and_write(&rec.samples, rate, &segments, &job, out);
     *history = job.history.into_inner();
     match result {
-        Ok(_) => None,
+        Ok(file) => {
+            let row = Row::passed(&spec.serial, &spec.port, &file, &spec.out, &spec.record);
+            passed.push(row);
+            None
+        }
         Err(f) => {
             say_at(
                 out,
@@ -344,8 +452,13 @@ fn fit_one(
 
 /// The batch's last lines: every unit calibrated, or each one that was not named with what
 /// happened and its recording (exit 8).
-fn finish(failed: &[Failed], n: usize, out: &mut dyn Write) -> Result<(), Failure> {
-    if failed.is_empty() {
+fn finish(
+    failed: &[Failed],
+    n: usize,
+    table: Option<Failure>,
+    out: &mut dyn Write,
+) -> Result<(), Failure> {
+    if failed.is_empty() && table.is_none() {
         let _ = writeln!(out, "batch whole: {n} of {n} units calibrated");
         return Ok(());
     }
@@ -373,12 +486,17 @@ fn finish(failed: &[Failed], n: usize, out: &mut dyn Write) -> Result<(), Failur
             )
         })
         .collect();
-    Err(Failure::new(
-        Exit::BatchNotWhole,
-        format!(
-            "batch not whole: {} of {n} units calibrated\n  {}",
-            n - failed.len(),
-            lines.join("\n  ")
-        ),
-    ))
+    let whole = format!(
+        "batch not whole: {} of {n} units calibrated\n  {}",
+        n - failed.len(),
+        lines.join("\n  ")
+    );
+    match table {
+        // The table failed: its own exit, the units' lines after it.
+        Some(t) => Err(Failure::new(
+            Exit::TableFailed,
+            format!("{}\n{whole}", t.message),
+        )),
+        None => Err(Failure::new(Exit::BatchNotWhole, whole)),
+    }
 }
