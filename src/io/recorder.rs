@@ -49,6 +49,37 @@ pub struct Recorder {
 
 const SYNC_EVERY: Duration = Duration::from_millis(500);
 
+/// The columns of a recording.
+enum Layout {
+    /// `temp_c`, `device_t_s`.
+    DeviceTime,
+    /// `temp_c`, `device_t_s`, the table's rate (and whether it is the one commanded).
+    Table(bool),
+    /// `temp_c`, `mx,my,mz`.
+    Mag,
+}
+
+/// What a recording's file holds, seen from another thread than its writer's.
+#[derive(Clone)]
+pub struct Watch {
+    written: Arc<Mutex<Written>>,
+}
+
+impl Watch {
+    /// Wait until the file holds `n` samples, at most `timeout`: what it holds then (its
+    /// `failure` says why it stopped short, when it did).
+    pub fn wait_for(&self, n: u64, timeout: Duration) -> Written {
+        let until = Instant::now() + timeout;
+        loop {
+            let now = self.written.lock().map(|w| w.clone()).unwrap_or_default();
+            if now.samples >= n || now.failure.is_some() || Instant::now() >= until {
+                return now;
+            }
+            std::thread::sleep(Duration::from_millis(2));
+        }
+    }
+}
+
 impl Recorder {
     /// Start a new recording at `path`; an existing file is refused, never truncated (it may be
     /// the only copy of an earlier unit's data).
@@ -63,7 +94,25 @@ impl Recorder {
         Recorder::create_as(path, Some(commanded))
     }
 
+    /// Start a new recording that keeps every channel of a sample: `temp_c` and the
+    /// magnetometer's `mx,my,mz` (empty where the unit sends none), with no device time. What
+    /// the wizard records, and reads back for its fits: every number reads back as it was.
+    /// An existing file is refused, as by [`Recorder::create`].
+    pub fn create_with_mag(path: &Path) -> std::io::Result<Recorder> {
+        Recorder::create_in(path, Layout::Mag)
+    }
+
     fn create_as(path: &Path, table: Option<bool>) -> std::io::Result<Recorder> {
+        Recorder::create_in(
+            path,
+            match table {
+                Some(commanded) => Layout::Table(commanded),
+                None => Layout::DeviceTime,
+            },
+        )
+    }
+
+    fn create_in(path: &Path, layout: Layout) -> std::io::Result<Recorder> {
         let file = super::files::create_new(path).map_err(|e| {
             if e.kind() == std::io::ErrorKind::AlreadyExists {
                 std::io::Error::new(
@@ -75,9 +124,10 @@ impl Recorder {
             }
         })?;
         let buf = Vec::with_capacity(1 << 16);
-        let writer = match table {
-            Some(commanded) => CsvWriter::live_with_table(buf, true, commanded)?,
-            None => CsvWriter::with_device_time(buf, true)?,
+        let writer = match layout {
+            Layout::Table(commanded) => CsvWriter::live_with_table(buf, true, commanded)?,
+            Layout::DeviceTime => CsvWriter::with_device_time(buf, true)?,
+            Layout::Mag => CsvWriter::with_mag(buf, true)?,
         };
         // 6000 batches of 10 ms: a minute of slack for a slow disk.
         let (tx, rx) = bounded(6000);
@@ -120,6 +170,14 @@ impl Recorder {
     /// What the file holds now.
     pub fn written(&self) -> Written {
         self.written.lock().map(|w| w.clone()).unwrap_or_default()
+    }
+
+    /// A handle on what the file holds, for another thread that reads the file back
+    /// ([`Watch::wait_for`]).
+    pub fn watch(&self) -> Watch {
+        Watch {
+            written: self.written.clone(),
+        }
     }
 
     /// Why the recording stopped, once a write has failed: the capture must stop too.

@@ -90,6 +90,8 @@ impl App {
         if !self.session.exported.is_empty() && self.keep.saved != Some(id) {
             self.keep.saved = Some(id);
             if let Some(r) = self.keep.recovery.take() {
+                // The recording's samples come back into memory before its file goes.
+                self.session.samples.stop_recording();
                 r.remove();
             }
         }
@@ -97,8 +99,9 @@ impl App {
             self.close_recording();
         }
         let s = &self.session;
-        let wanted = s.capture_started
-            && !s.verifying()
+        // A calibration, a verification or a noise hold: every sample to disk, the latest in
+        // memory.
+        let wanted = (s.capture_started || self.forms.noise.is_holding())
             && !s.samples.is_empty()
             && self.keep.saved != Some(id)
             && self.keep.failed != Some(id);
@@ -109,11 +112,10 @@ impl App {
         let Some(r) = &mut self.keep.recovery else {
             return;
         };
-        r.feed(&self.session.samples);
         let noted = r.captured(words);
-        let failure = r.failure.clone();
+        let failure = self.session.samples.failure().map(str::to_string);
         if let Some((dir, n)) = &self.keep.resumed_from {
-            if r.written() >= *n {
+            if self.session.samples.written() >= *n {
                 let _ = std::fs::remove_dir_all(dir);
                 self.keep.resumed_from = None;
             }
@@ -121,6 +123,7 @@ impl App {
         if let Some(why) = failure.or(noted.err().map(|e| e.to_string())) {
             self.keep.failed = Some(id);
             if let Some(r) = self.keep.recovery.take() {
+                self.session.samples.finish_recording();
                 let dir = r.keep();
                 self.session.error = Some(format!(
                     "the capture's recording in {} stopped ({why}): what it holds stays; export \
@@ -139,8 +142,20 @@ impl App {
             plan: s.plan.clone(),
             captured: Vec::new(),
             simulated: s.is_sim(),
+            verification: s.verifying(),
         };
-        match Recovery::start(root, s.capture_id, note) {
+        let started = Recovery::start(root, s.capture_id, note).and_then(|r| {
+            let path = r.recording();
+            match self.session.samples.record_to(&path) {
+                Ok(()) => Ok(r),
+                Err(source) => {
+                    r.remove();
+                    Err(recovery::RecoveryError::Io { path, source })
+                }
+            }
+        });
+        let s = &self.session;
+        match started {
             Ok(r) => {
                 let line = format!(
                     "recording the capture to {}: closing the window or a crash keeps it",
@@ -165,6 +180,7 @@ impl App {
             return;
         };
         let exported = !self.session.exported.is_empty();
+        // The session's capture changed: its recording was closed with it.
         if self.keep.discard == Some(r.capture) || r.captures() == 0 || exported {
             r.remove();
         } else {
@@ -184,6 +200,7 @@ impl App {
         }
         if self.keep.closing || self.unsaved() == 0 {
             // Leaving: the recording's last lines go to disk first.
+            self.session.samples.finish_recording();
             if let Some(r) = self.keep.recovery.take() {
                 if r.captures() == 0 {
                     r.remove();
@@ -239,6 +256,7 @@ impl App {
         let Some(keep) = answer else { return };
         self.keep.asking_close = false;
         self.keep.closing = true;
+        self.session.samples.finish_recording();
         if let Some(r) = self.keep.recovery.take() {
             if keep {
                 r.keep();
@@ -265,12 +283,14 @@ impl App {
                 ));
             }
             ui.horizontal(|ui| {
-                if ui
-                    .button("Resume this calibration")
-                    .on_hover_text(
-                        "its plan and its captures come back; connect the unit and go on",
-                    )
-                    .clicked()
+                // A verification is checked again from its start, not resumed.
+                if !u.note.verification
+                    && ui
+                        .button("Resume this calibration")
+                        .on_hover_text(
+                            "its plan and its captures come back; connect the unit and go on",
+                        )
+                        .clicked()
                 {
                     out = Some(Action::Resume);
                 }

@@ -212,9 +212,8 @@ fn live_plot(ui: &mut egui::Ui, s: &Session, d: &DynamicPlan) {
         .or(d.frequencies_hz.first().copied())
         .unwrap_or(1.0);
     let span = (LIVE_CYCLES / freq).clamp(0.1, LIVE_MAX_S);
-    let n = ((span * s.rate_hz()) as usize).min(s.samples.len());
-    let from = s.samples.len() - n;
-    let recent = &s.samples[from..];
+    let recent = s.samples.tail((span * s.rate_hz()) as usize);
+    let (n, from) = (recent.len(), s.samples.len() - recent.len());
     let reset = crate::gui::widgets::plots::reset_row(ui, "gyro and table over the last cycles");
     crate::gui::widgets::plots::plot("dynamic live", 220.0, reset)
         .x_axis_label("time, s")

@@ -209,9 +209,10 @@ pub fn write_files(s: &Session, st: &Settings) -> Result<Vec<String>, ExportErro
 /// The samples the fit rests on: a free fit's recording is what it was fitted on (the stream
 /// went on after).
 fn fitted_samples(s: &Session) -> &[crate::calib::core::samples::Sample] {
+    let all = s.fitted_samples();
     match s.fit.free().and_then(|f| f.fitted_samples()) {
-        Some(n) => &s.samples[..n.min(s.samples.len())],
-        None => &s.samples[..],
+        Some(n) => &all[..n.min(all.len())],
+        None => all,
     }
 }
 
@@ -241,7 +242,7 @@ fn calibration_file(
             &s.plan,
             st.method,
             s.rate_hz(),
-            &s.samples,
+            s.fitted_samples(),
             metadata,
         ),
         // As `memscal fit --plan free` writes it (frame: accelerometer).

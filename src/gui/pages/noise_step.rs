@@ -51,6 +51,8 @@ enum Run {
         capture: u64,
         /// The hold's length so far, seconds (kept when its samples are gone).
         span_s: f64,
+        /// The time of its first sample, s (NaN until seen: memory may let it go after).
+        t0_s: f64,
     },
     /// A recording loaded from a file.
     Recording { name: String, samples: Vec<Sample> },
@@ -178,6 +180,7 @@ fn stop_at_length(s: &Session, form: &mut Form) {
         stopped,
         capture,
         span_s,
+        t0_s,
     }) = &mut form.run
     else {
         return;
@@ -189,17 +192,22 @@ fn stop_at_length(s: &Session, form: &mut Form) {
         }
         return;
     }
-    let (Some(first), Some(last)) = (s.samples.get(*start), s.samples.last()) else {
+    if t0_s.is_nan() {
+        *t0_s = s.samples.get(*start).map_or(f64::NAN, |x| x.t_s);
+    }
+    let (false, Some(last)) = (t0_s.is_nan(), s.samples.last()) else {
         return;
     };
-    let end_t = first.t_s + target_s;
+    let end_t = *t0_s + target_s;
     let end = stopped.unwrap_or(s.samples.len()).min(s.samples.len());
     if let Some(l) = end.checked_sub(1).and_then(|i| s.samples.get(i)) {
-        *span_s = (l.t_s - first.t_s).min(target_s).max(0.0);
+        *span_s = (l.t_s - *t0_s).min(target_s).max(0.0);
     }
     if stopped.is_none() && last.t_s >= end_t {
-        let after = s.samples[*start..].partition_point(|x| x.t_s <= end_t);
-        *stopped = Some(*start + after);
+        // Only the latest samples are in memory: the end is among them.
+        let base = (*start).max(s.samples.held_from());
+        let after = s.samples.since(base).partition_point(|x| x.t_s <= end_t);
+        *stopped = Some(base + after);
         form.last = None;
     }
 }
@@ -245,6 +253,7 @@ fn controls(ui: &mut egui::Ui, s: &Session, form: &mut Form) -> Option<Action> {
                     stopped: None,
                     capture: s.capture_id,
                     span_s: 0.0,
+                    t0_s: f64::NAN,
                 });
                 form.result = None;
                 form.error = None;
@@ -294,11 +303,27 @@ fn samples_of<'a>(s: &'a Session, run: &'a Run) -> (&'a [Sample], String) {
     match run {
         Run::Live { capture, .. } if *capture != s.capture_id => (&[], String::new()),
         Run::Live { start, stopped, .. } => {
+            // A hold longer than memory: its latest part live, the whole read back at its end
+            // ([`whole_hold`]).
             let end = stopped.unwrap_or(s.samples.len()).min(s.samples.len());
-            let start = (*start).min(end);
-            (&s.samples[start..end], "the still hold".to_string())
+            let start = (*start).max(s.samples.held_from()).min(end);
+            let part = s.samples.held_range(start, end).unwrap_or_default();
+            (part, "the still hold".to_string())
         }
         Run::Recording { name, samples } => (samples, name.clone()),
+    }
+}
+
+/// A stopped live hold that memory no longer holds whole: its samples, to read back.
+fn whole_hold(s: &Session, run: &Run) -> Option<std::ops::Range<usize>> {
+    match run {
+        Run::Live {
+            start,
+            stopped: Some(end),
+            capture,
+            ..
+        } if *capture == s.capture_id && *start < s.samples.held_from() => Some(*start..*end),
+        _ => None,
     }
 }
 
@@ -309,18 +334,25 @@ fn schedule(s: &Session, form: &mut Form) {
         return;
     }
     let (samples, name) = samples_of(s, run);
-    if samples.len() == form.computed_at || samples.len() < 100 {
+    let whole = whole_hold(s, run);
+    // A whole hold read back once is not read again.
+    if samples.len() == form.computed_at
+        || samples.len() < 100
+        || (whole.is_some() && form.computed_at == usize::MAX)
+    {
         return;
     }
     let Some(rate) = rate_from_time(samples) else {
         form.error = Some("cannot tell the sample rate from the timestamps".into());
         return;
     };
-    let copy = samples.to_vec();
+    let copy = crate::gui::state::samples::HoldCopy::of(&s.samples, whole.clone(), samples);
     let (tx, rx) = crossbeam_channel::bounded(1);
     let spawned = std::thread::Builder::new()
         .name("allan deviation".into())
         .spawn(move || {
+            let copy = copy.load();
+            let rate = rate_from_time(&copy).unwrap_or(rate);
             let channels = (0..6).map(|ch| channel(&copy, rate, ch)).collect();
             let _ = tx.send(Computed {
                 name,
@@ -332,7 +364,11 @@ fn schedule(s: &Session, form: &mut Form) {
     match spawned {
         Ok(_) => {
             form.worker = Some(rx);
-            form.computed_at = samples.len();
+            form.computed_at = if whole.is_some() {
+                usize::MAX
+            } else {
+                samples.len()
+            };
             form.last = Some(Instant::now());
         }
         Err(e) => form.error = Some(format!("the Allan deviation could not start: {e}")),

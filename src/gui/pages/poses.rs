@@ -177,8 +177,14 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
     {
         out = Some(Action::PosesDone);
     }
-    plots::time_series(ui, &s.samples, &mut st.plots, &mut form.frozen_end);
-    plots::spectrum(ui, &s.samples, s.rate_hz(), &mut form.spectra, &st.plots);
+    plots::time_series(ui, s.samples.held(), &mut st.plots, &mut form.frozen_end);
+    plots::spectrum(
+        ui,
+        s.samples.held(),
+        s.rate_hz(),
+        &mut form.spectra,
+        &st.plots,
+    );
     out
 }
 

@@ -49,7 +49,7 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
     }
     live_attitude(ui, s);
     out = leave_row(ui, s, missing.is_empty()).or(out);
-    plots::time_series(ui, &s.samples, &mut st.plots, &mut form.frozen_end);
+    plots::time_series(ui, s.samples.held(), &mut st.plots, &mut form.frozen_end);
     out
 }
 

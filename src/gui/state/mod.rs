@@ -8,6 +8,7 @@ pub mod free_live;
 pub mod free_mag;
 pub mod held;
 pub mod recovery;
+pub mod samples;
 pub mod session;
 pub mod settings;
 pub mod source;

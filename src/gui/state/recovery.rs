@@ -7,8 +7,6 @@
 use crate::calib::core::samples::{rate_from_time, Sample};
 use crate::calib::plan::segments::Segment;
 use crate::calib::plan::Plan;
-use crate::io::reader::Batch;
-use crate::io::recorder::Recorder;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -16,8 +14,6 @@ use std::path::{Path, PathBuf};
 pub const RECORDING: &str = "recording.csv";
 /// The note's name in a capture's folder.
 pub const NOTE: &str = "session.json";
-/// At most this many samples go to the recorder in one batch.
-const BATCH: usize = 2000;
 
 /// What the folder says of its capture besides the samples.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -32,6 +28,10 @@ pub struct Note {
     pub captured: Vec<String>,
     /// Whether the unit was the built-in simulator.
     pub simulated: bool,
+    /// Whether the capture checked an exported calibration (a verification): its recording
+    /// is offered to keep, not to resume.
+    #[serde(default)]
+    pub verification: bool,
 }
 
 /// Why a capture's recording could not be kept, read or copied.
@@ -63,22 +63,19 @@ fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> RecoveryError + '_ {
     }
 }
 
-/// The capture under way, written as it comes.
+/// The capture under way's folder and note; its samples go to the recording in it through
+/// the session's [`crate::gui::state::samples::Samples::record_to`].
 pub struct Recovery {
     /// Its folder.
     pub dir: PathBuf,
     /// The session's capture it records (`Session::capture_id`).
     pub capture: u64,
-    recorder: Recorder,
-    queued: usize,
     note: Note,
-    /// Why the recording stopped (a full disk), once it has.
-    pub failure: Option<String>,
 }
 
 impl Recovery {
-    /// A new folder under `root` for a capture of `note.plan`, with its recording open and its
-    /// note written.
+    /// A new folder under `root` for a capture of `note.plan`, with its note written (the
+    /// recording, [`Recovery::recording`], is the session's to open).
     pub fn start(root: &Path, capture: u64, note: Note) -> Result<Recovery, RecoveryError> {
         std::fs::create_dir_all(root).map_err(io_error(root))?;
         let stamp = chrono::Utc::now().format("%Y%m%dT%H%M%SZ").to_string();
@@ -97,18 +94,14 @@ impl Recovery {
             k += 1;
             dir = root.join(format!("{stamp}-{serial}-{k}"));
         }
-        let rec = dir.join(RECORDING);
-        let recorder = Recorder::create(&rec).map_err(io_error(&rec))?;
-        let r = Recovery {
-            dir,
-            capture,
-            recorder,
-            queued: 0,
-            note,
-            failure: None,
-        };
+        let r = Recovery { dir, capture, note };
         r.write_note()?;
         Ok(r)
+    }
+
+    /// Where its recording goes.
+    pub fn recording(&self) -> PathBuf {
+        self.dir.join(RECORDING)
     }
 
     fn write_note(&self) -> Result<(), RecoveryError> {
@@ -116,36 +109,6 @@ impl Recovery {
         let json = serde_json::to_string_pretty(&self.note)
             .map_err(|e| io_error(&path)(std::io::Error::other(e)))?;
         crate::io::files::write_bytes(&path, json.as_bytes()).map_err(io_error(&path))
-    }
-
-    /// Queue the samples not yet in the recording (`samples` is the whole capture so far).
-    pub fn feed(&mut self, samples: &[Sample]) {
-        while self.queued < samples.len() && self.failure.is_none() {
-            let end = samples.len().min(self.queued + BATCH);
-            let chunk = &samples[self.queued..end];
-            let batch = Batch {
-                samples: chunk.to_vec(),
-                device_time_s: vec![f64::NAN; chunk.len()],
-                table_dps: Vec::new(),
-            };
-            if !self.recorder.record(&batch) {
-                self.failure = Some(
-                    self.recorder
-                        .failure()
-                        .unwrap_or_else(|| "the disk does not keep up".into()),
-                );
-                return;
-            }
-            self.queued = end;
-        }
-        if self.failure.is_none() {
-            self.failure = self.recorder.failure();
-        }
-    }
-
-    /// Samples in the file, synced or about to be.
-    pub fn written(&self) -> u64 {
-        self.recorder.written().samples
     }
 
     /// What is captured changed: the note says so (written only when it changed).
@@ -162,19 +125,15 @@ impl Recovery {
         self.note.captured.len()
     }
 
-    /// Close the recording and leave the folder for the next start.
+    /// Leave the folder for the next start (the session has closed its recording).
     pub fn keep(self) -> PathBuf {
-        let dir = self.dir.clone();
-        let _ = self.recorder.finish();
-        dir
+        self.dir
     }
 
-    /// Close the recording and remove the folder (the captures were exported, or discarded by
-    /// the technician's word).
+    /// Remove the folder (the captures were exported, or discarded by the technician's word;
+    /// the session has closed its recording).
     pub fn remove(self) {
-        let dir = self.dir.clone();
-        let _ = self.recorder.finish();
-        let _ = std::fs::remove_dir_all(dir);
+        let _ = std::fs::remove_dir_all(self.dir);
     }
 }
 
@@ -209,8 +168,13 @@ impl Unfinished {
                 self.note.captured[n - 1]
             ),
         };
+        let what_kind = if self.note.verification {
+            "verification"
+        } else {
+            "calibration"
+        };
         format!(
-            "An unfinished calibration of {serial}, started {} UTC on the plan \"{}\": {what}. \
+            "An unfinished {what_kind} of {serial}, started {} UTC on the plan \"{}\": {what}. \
              Its recording is kept in {}.",
             self.note.started_utc,
             self.note.plan.name,
@@ -304,10 +268,14 @@ mod tests {
             plan: plan.clone(),
             captured: vec!["pose +x".into()],
             simulated: true,
+            verification: false,
         };
-        let mut r = Recovery::start(root.path(), 1, note.clone()).unwrap();
-        r.feed(&samples[..samples.len() / 2]);
-        r.feed(&samples);
+        let r = Recovery::start(root.path(), 1, note.clone()).unwrap();
+        let mut held = crate::gui::state::samples::Samples::new();
+        held.extend_from_slice(&samples[..samples.len() / 2]);
+        held.record_to(&r.recording()).unwrap();
+        held.extend_from_slice(&samples[samples.len() / 2..]);
+        held.finish_recording();
         let dir = r.keep();
         let found = unfinished(root.path());
         assert_eq!(found.len(), 1);

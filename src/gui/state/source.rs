@@ -1,7 +1,7 @@
 //! Where samples come from: the simulated unit or a serial port, behind one face.
 
-use crate::calib::core::samples::Sample;
 use crate::calib::sim::Command;
+use crate::gui::state::samples::Samples;
 use crate::io::livesim::LiveSim;
 use crate::io::reader::{Event, Reader};
 
@@ -47,7 +47,7 @@ impl Source {
     }
 
     /// Move every waiting batch into `samples`.
-    pub fn drain(&mut self, samples: &mut Vec<Sample>) -> Drained {
+    pub fn drain(&mut self, samples: &mut Samples) -> Drained {
         let mut out = Drained::default();
         let batches = match self {
             Source::Sim(s) => {

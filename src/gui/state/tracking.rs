@@ -132,9 +132,73 @@ fn asking(plan: &Plan) -> Tracker {
     t
 }
 
+/// The worker's copy of the capture: its latest samples (the first `dropped` forgotten once the
+/// tracker no longer looks at them; the capture's recording keeps them), and the captures with
+/// the capture's own indices, in the tracker's order.
+struct Copy {
+    samples: Vec<Sample>,
+    dropped: usize,
+    captured: Vec<crate::calib::plan::segments::Segment>,
+    /// At least this many samples stay (twice as many between two trims).
+    keep: usize,
+}
+
+impl Default for Copy {
+    fn default() -> Self {
+        Copy {
+            samples: Vec::new(),
+            dropped: 0,
+            captured: Vec::new(),
+            keep: KEEP,
+        }
+    }
+}
+
+/// At least this many samples stay in the worker's copy (twice as many between two trims).
+const KEEP: usize = crate::gui::state::samples::HELD;
+
+impl Copy {
+    /// The capture's index `at` in the copy.
+    fn local(&self, at: usize) -> usize {
+        at.saturating_sub(self.dropped).min(self.samples.len())
+    }
+
+    /// After an update: the new captures, in the capture's indices; then the samples the
+    /// tracker no longer looks at go.
+    fn follow(&mut self, tracker: &mut Tracker) {
+        let shift = |mut seg: crate::calib::plan::segments::Segment, by: usize| {
+            seg.start += by;
+            seg.end += by;
+            seg
+        };
+        let new: Vec<_> = tracker.captured[self.captured.len().min(tracker.captured.len())..]
+            .iter()
+            .map(|s| shift(*s, self.dropped))
+            .collect();
+        self.captured.extend(new);
+        if self.samples.len() < 2 * self.keep {
+            return;
+        }
+        let n = tracker.needed_from().min(self.samples.len() - self.keep);
+        if n == 0 {
+            return;
+        }
+        tracker.forget(n);
+        self.samples.drain(..n);
+        self.dropped += n;
+    }
+
+    /// The tracker as the app sees it: the captures in the capture's own indices.
+    fn snapshot(&self, tracker: &Tracker) -> Tracker {
+        let mut t = tracker.clone();
+        t.captured = self.captured.clone();
+        t
+    }
+}
+
 fn run(plan: Plan, rx: Receiver<(u64, Message)>, tx: Sender<Snapshot>) {
     let mut tracker = asking(&plan);
-    let mut samples: Vec<Sample> = Vec::new();
+    let mut samples = Copy::default();
     let mut active = false;
     let mut edits = 0;
     let mut changed = false;
@@ -158,9 +222,10 @@ fn run(plan: Plan, rx: Receiver<(u64, Message)>, tx: Sender<Snapshot>) {
             last = Instant::now();
             if active && changed {
                 changed = false;
-                let events = tracker.update(&samples);
+                let events = tracker.update(&samples.samples);
+                samples.follow(&mut tracker);
                 let snap = Snapshot {
-                    tracker: tracker.clone(),
+                    tracker: samples.snapshot(&tracker),
                     events,
                     edits,
                 };
@@ -176,25 +241,37 @@ fn run(plan: Plan, rx: Receiver<(u64, Message)>, tx: Sender<Snapshot>) {
 }
 
 /// One message from the app, carried out on the worker's copy.
-fn apply(tracker: &mut Tracker, samples: &mut Vec<Sample>, active: &mut bool, m: Message) {
+fn apply(tracker: &mut Tracker, samples: &mut Copy, active: &mut bool, m: Message) {
     match m {
-        Message::Samples(s) => samples.extend_from_slice(&s),
+        Message::Samples(s) => samples.samples.extend_from_slice(&s),
         Message::Reset(p) => {
             *tracker = asking(&p);
-            samples.clear();
+            *samples = Copy::default();
         }
         Message::Interrupt(at) => {
-            tracker.interrupt(at.min(samples.len()));
+            tracker.interrupt(samples.local(at));
         }
-        Message::Redo(kind) => tracker.captured.retain(|s| s.kind != kind),
-        Message::Restore(segs) => tracker.captured.extend(segs),
+        Message::Redo(kind) => {
+            tracker.captured.retain(|s| s.kind != kind);
+            samples.captured.retain(|s| s.kind != kind);
+        }
+        Message::Restore(segs) => {
+            let local = segs.iter().map(|s| {
+                let mut l = *s;
+                l.start = samples.local(s.start);
+                l.end = samples.local(s.end);
+                l
+            });
+            tracker.captured.extend(local);
+            samples.captured.extend(segs);
+        }
         Message::AllowAgain(kind) => tracker.allow_again(kind),
         Message::Active(on) => {
             // Back on a capture step: a hold starts now, not while the technician was on
             // another page (a pose left lying during the Plan step must not be captured the
             // moment the poses open).
             if on && !*active {
-                tracker.interrupt(samples.len());
+                tracker.interrupt(samples.samples.len());
             }
             *active = on;
         }
@@ -246,5 +323,31 @@ mod tests {
         w.samples(&samples[..1]); // something new, so the worker looks again
         let s = wait(&w, |s| s.edits == w.edits());
         assert!(!s.tracker.captured.iter().any(|c| c.kind == kind));
+    }
+
+    #[test]
+    fn the_workers_copy_forgets_old_samples_and_keeps_the_captures_indices() {
+        let plan = Plan::quick();
+        let samples = simulate_plan(&plan, &SimConfig::default(), Truth::random(4), 4, None);
+        // The tracker on the whole capture, as the worker was before it forgot.
+        let mut whole = asking(&plan);
+        let mut copy = Copy {
+            keep: 2000,
+            ..Copy::default()
+        };
+        let mut t = asking(&plan);
+        let mut most = 0;
+        for k in (997..samples.len() + 997).step_by(997) {
+            let k = k.min(samples.len());
+            whole.update(&samples[..k]);
+            copy.samples
+                .extend_from_slice(&samples[copy.dropped + copy.samples.len()..k]);
+            t.update(&copy.samples);
+            copy.follow(&mut t);
+            most = most.max(copy.samples.len());
+        }
+        assert!(copy.dropped > 0 && most < samples.len() / 4, "{most} kept");
+        assert!(!whole.captured.is_empty());
+        assert_eq!(copy.snapshot(&t).captured, whole.captured);
     }
 }

@@ -36,7 +36,7 @@ fn a_magnetometer_that_cannot_be_calibrated_is_left_out_and_the_rest_is_calibrat
     plan.free = Some(Box::new(sim.plan()));
     let mut app = App::new(Settings::default(), 1.0);
     app.session.plan = plan.clone();
-    app.session.samples = samples.clone();
+    app.session.samples = samples.clone().into();
     app.session.capture_started = true;
     app.session.start_free_fit();
     app.show_page(Step::Results);

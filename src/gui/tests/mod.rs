@@ -972,4 +972,5 @@ mod records;
 mod stale;
 mod table;
 mod thermal;
+mod units_memory;
 mod walk;

@@ -36,7 +36,7 @@ pub fn show(ui: &mut egui::Ui, s: &Session, st: &Settings) {
 /// samples lost on the way.
 fn rate(s: &Session) -> Option<Finding> {
     let link = s.link.as_ref()?;
-    let got = &s.samples[link.start.min(s.samples.len())..];
+    let got = s.samples.since(link.start);
     let seconds = got.last()?.t_s - got.first()?.t_s;
     let expected = crate::calib::core::samples::rate_from_time(got)?;
     let intervals = got.len() - 1;

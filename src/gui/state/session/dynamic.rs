@@ -55,10 +55,11 @@ impl Session {
         if self.dynstep.captured.is_empty() {
             return None;
         }
+        let samples = self.fitted_samples();
         let input = DynamicInput {
-            samples: &self.samples,
-            table_dps: self.table_column(),
-            rate_hz: rate_from_time(&self.samples)?,
+            samples,
+            table_dps: self.table_column().filter(|t| t.len() == samples.len()),
+            rate_hz: rate_from_time(samples)?,
         };
         let detection = OscillationDetection {
             segments: self.dynstep.captured.clone(),
@@ -150,7 +151,8 @@ impl Session {
         let from = run
             .scan_from
             .max(n.saturating_sub((SCAN_MAX_S * rate) as usize));
-        let part = &self.samples[from..n];
+        let from = from.max(self.samples.held_from());
+        let part = self.samples.since(from);
         let table = run
             .table_dps
             .get(from..n)

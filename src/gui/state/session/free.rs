@@ -7,7 +7,17 @@ use crate::gui::state::session::{FitState, Session};
 impl Session {
     /// Start the fit of the session's free capture in the background.
     pub fn start_free_fit(&mut self) {
-        let samples = self.samples.clone();
+        // A hand-held capture is minutes long: read back here when it outgrew memory.
+        let samples = match self.samples.all() {
+            Ok(all) => all.into_owned(),
+            Err(e) => {
+                self.fit =
+                    FitState::Failed(format!("the fit could not read the capture back: {e}"));
+                return;
+            }
+        };
+        // What Results and Export show of the fit, when memory no longer holds it.
+        self.keep_fitted(self.samples.whole().is_none().then(|| samples.clone()));
         let plan = self.plan.clone();
         let (tx, rx) = crossbeam_channel::bounded(1);
         let spawned = std::thread::Builder::new()

@@ -4,6 +4,7 @@
 
 mod device;
 mod dynamic;
+mod fits;
 mod free;
 mod resume;
 #[cfg(test)]
@@ -24,6 +25,7 @@ use crate::calib::plan::Plan;
 use crate::calib::sim::thermal::{Chamber, ChamberSpec, ThermalTruth};
 use crate::calib::sim::{Command, SimConfig, SimImu, Truth};
 use crate::gui::state::errors::OpenError;
+use crate::gui::state::samples::{Samples, SamplesError, Whole};
 use crate::gui::state::settings::Settings;
 use crate::gui::state::source::Source;
 use crate::gui::state::tracking::{Snapshot, TrackerWorker};
@@ -41,7 +43,7 @@ pub enum FitState {
     /// Not started (or thrown away after the captures changed).
     Idle,
     /// On its own thread.
-    Running(Receiver<Result<Box<FitReport>, Vec<Refusal>>>),
+    Running(Receiver<Result<Fitted, SamplesError>>),
     /// Finished with a result (which may still break a sanity limit).
     Done(Box<FitReport>),
     /// The segments cannot give a calibration; each reason names what is missing.
@@ -62,6 +64,15 @@ impl FitState {
     }
 }
 
+/// What a fit's thread answers: the fit, and the samples it read back from the capture's
+/// recording (none when they were all in memory).
+pub struct Fitted {
+    /// The fit, or why the segments cannot give one.
+    pub result: Result<Box<FitReport>, Vec<Refusal>>,
+    /// The samples read back.
+    pub read_back: Option<Vec<Sample>>,
+}
+
 /// What the capture on the current plan is for: asked by name wherever a page or a transition
 /// depends on it, decided here alone. The plan's optional parts (a chamber's plateaus, an
 /// oscillating table) are features of the plan, not modes: [`Plan::thermal`], [`Plan::dynamic`].
@@ -80,7 +91,7 @@ pub enum Mode {
 pub struct Calibrated {
     /// The plan the calibration was captured on.
     pub plan: Plan,
-    /// The calibration capture.
+    /// The calibration capture (the samples of its fit).
     pub samples: Vec<Sample>,
     /// Its fit.
     pub fit: FitState,
@@ -151,8 +162,12 @@ pub struct Link {
 pub struct Session {
     /// The plan being captured.
     pub plan: Plan,
-    /// Every sample since the capture began.
-    pub samples: Vec<Sample>,
+    /// Every sample since the capture began: the latest in memory, all in the capture's
+    /// recording when there is one ([`Samples`]).
+    pub samples: Samples,
+    /// The samples the fit shown read back from the recording (none when they are all in
+    /// memory): what Results and Export show of it.
+    fitted: Option<Vec<Sample>>,
     /// The latest snapshot of the live tracker.
     pub tracker: Tracker,
     tracking: Option<TrackerWorker>,
@@ -207,7 +222,7 @@ pub struct Session {
     pub undo: Option<Vec<Segment>>,
     /// The fit the last Redo set aside (and whether it had started), brought back by the undo
     /// when nothing else was captured in between.
-    undo_fit: Option<(FitState, bool)>,
+    undo_fit: Option<(FitState, bool, Option<Vec<Sample>>)>,
     /// The simulated table runs the remaining rate steps by itself.
     pub table_auto: bool,
     table_sent: Option<SegmentKind>,
@@ -247,7 +262,8 @@ impl Session {
         Session {
             tracker: tracker_for(&plan),
             plan,
-            samples: Vec::new(),
+            samples: Samples::new(),
+            fitted: None,
             tracking: tracking.ok(),
             tracking_active: false,
             source: None,
@@ -331,8 +347,21 @@ impl Session {
 
     /// The sample rate over the last samples (200 Hz before there are any).
     pub fn rate_hz(&self) -> f64 {
-        let n = self.samples.len().min(4000);
-        rate_from_time(&self.samples[self.samples.len() - n..]).unwrap_or(200.0)
+        rate_from_time(self.samples.tail(4000)).unwrap_or(200.0)
+    }
+
+    /// The samples of the fit shown: every sample, from memory or as the fit read them back.
+    /// Empty when neither holds them (a fit still to come on a capture longer than memory).
+    pub fn fitted_samples(&self) -> &[Sample] {
+        self.samples
+            .whole()
+            .or(self.fitted.as_deref())
+            .unwrap_or_default()
+    }
+
+    /// Keep (or forget) the samples a fit read back: what Results and Export show of it.
+    pub(crate) fn keep_fitted(&mut self, samples: Option<Vec<Sample>>) {
+        self.fitted = samples;
     }
 
     /// Whether every planned pose is captured.
@@ -353,14 +382,9 @@ impl Session {
 
     /// Mean specific force of the last `n` samples (at most), or `None` with too few.
     pub fn recent_mean(&self, n: usize) -> Option<nalgebra::Vector3<f64>> {
-        let n = self.samples.len().min(n);
-        (n >= 10).then(|| {
-            self.samples[self.samples.len() - n..]
-                .iter()
-                .map(|s| s.accel)
-                .sum::<nalgebra::Vector3<f64>>()
-                / n as f64
-        })
+        let tail = self.samples.tail(n);
+        let n = tail.len();
+        (n >= 10).then(|| tail.iter().map(|s| s.accel).sum::<nalgebra::Vector3<f64>>() / n as f64)
     }
 
     /// Motion over the detector's window against the detector's own limits. On a rate step
@@ -372,9 +396,11 @@ impl Session {
         if thr_a <= 2e-12 || thr_g <= 2e-14 {
             return None;
         }
-        let n =
-            ((self.plan.detection.window_s * self.rate_hz()) as usize).clamp(8, self.samples.len());
-        let tail = self.samples.get(self.samples.len().checked_sub(n)?..)?;
+        let n = ((self.plan.detection.window_s * self.rate_hz()) as usize).max(8);
+        let tail = self.samples.tail(n);
+        if tail.len() < 8.min(n) || tail.is_empty() {
+            return None;
+        }
         let (a, mean_a) = variance(tail, |s| s.accel);
         let (g, mean_g) = variance(tail, |s| s.gyro);
         let (ra, rg) = (a / thr_a, g / thr_g);
@@ -489,9 +515,18 @@ impl Session {
     /// (an earlier one stays kept when there is no new fit).
     pub fn keep_calibration(&mut self) {
         if matches!(self.fit, FitState::Done(_)) {
+            let samples = match self.fitted.take() {
+                Some(v) => v,
+                None => self
+                    .samples
+                    .whole()
+                    .map(<[Sample]>::to_vec)
+                    .unwrap_or_default(),
+            };
+            self.samples.clear();
             self.calibrated = Some(Box::new(Calibrated {
                 plan: self.plan.clone(),
-                samples: std::mem::take(&mut self.samples),
+                samples,
                 fit: std::mem::replace(&mut self.fit, FitState::Idle),
             }));
         }
@@ -530,7 +565,7 @@ impl Session {
             },
             _ => ResultsView {
                 fit: &self.fit,
-                samples: &self.samples,
+                samples: self.fitted_samples(),
                 plan: &self.plan,
                 kept: false,
                 dynamic: self.dynamic.as_ref(),
@@ -543,6 +578,7 @@ impl Session {
         self.capture_id += 1;
         self.export_error = None;
         self.samples.clear();
+        self.fitted = None;
         self.tracker = tracker_for(&plan);
         if let Some(w) = &mut self.tracking {
             w.reset(&plan);
@@ -615,6 +651,7 @@ impl Session {
         let fit = (
             std::mem::replace(&mut self.fit, FitState::Idle),
             self.fit_started,
+            self.fitted.take(),
         );
         self.captures_changed();
         self.undo_fit = Some(fit);
@@ -636,9 +673,10 @@ impl Session {
         self.captures_changed();
         // The captures are as they were when that fit was made: it stands again (and with it
         // the Results tab it opened).
-        if let Some((fit, started)) = fit {
+        if let Some((fit, started, fitted)) = fit {
             self.fit = fit;
             self.fit_started = started;
+            self.fitted = fitted;
         }
     }
 
@@ -654,6 +692,7 @@ impl Session {
 
     fn captures_changed(&mut self) {
         self.fit = FitState::Idle;
+        self.fitted = None;
         self.fit_started = false;
         self.undo_fit = None;
     }
@@ -663,88 +702,6 @@ impl Session {
         if let Some(s) = &self.source {
             s.command(c);
         }
-    }
-
-    /// Start the fit in the background on what is captured.
-    pub fn start_fit(&mut self) {
-        self.fit_count += 1;
-        if self.mode() == Mode::Free {
-            return self.start_free_fit();
-        }
-        if self.plan.thermal.is_some() {
-            return self.start_thermal_fit();
-        }
-        let samples = self.samples.clone();
-        let segments = self.tracker.captured.clone();
-        let plan = self.plan.clone();
-        let rate = rate_from_time(&samples).unwrap_or(200.0);
-        let settings = FitSettings {
-            noise: self.noise.as_ref().map(|n| n.record()),
-            ..FitSettings::default()
-        };
-        let (tx, rx) = crossbeam_channel::bounded(1);
-        let spawned = std::thread::Builder::new()
-            .name("fit".into())
-            .spawn(move || {
-                let r =
-                    crate::calib::estimate::fit::fit(&samples, rate, &segments, &plan, &settings)
-                        .map(Box::new)
-                        .map_err(|crate::calib::estimate::fit::FitError::Refused(why)| why);
-                let _ = tx.send(r);
-            });
-        self.fit_started = true;
-        self.fit = match spawned {
-            Ok(_) => FitState::Running(rx),
-            Err(e) => FitState::Failed(format!("could not start the fit: {e}")),
-        };
-    }
-
-    /// The fit of a chamber session: every plateau's captures, the thermal model beside the
-    /// ordinary fit of the reference plateau.
-    fn start_thermal_fit(&mut self) {
-        let samples = self.samples.clone();
-        let segments = self.thermal.all_segments(&self.tracker.captured);
-        let plan = self.plan.clone();
-        let rate = rate_from_time(&samples).unwrap_or(200.0);
-        let (tx, rx) = crossbeam_channel::bounded(1);
-        let (ttx, trx) = crossbeam_channel::bounded(1);
-        let spawned = std::thread::Builder::new()
-            .name("thermal fit".into())
-            .spawn(move || {
-                use crate::calib::thermal::{self, ThermalRefusal};
-                let Some(tp) = plan.thermal.as_deref() else {
-                    return;
-                };
-                let r = thermal::calibrate(
-                    &samples,
-                    rate,
-                    &segments,
-                    &plan,
-                    tp,
-                    &FitSettings::default(),
-                );
-                let r = match r {
-                    Ok(report) => {
-                        let points = thermal::plateau_points(&samples, &report.assignment, &plan);
-                        let _ = ttx.send((report.model, points));
-                        Ok(Box::new(report.reference))
-                    }
-                    Err(ThermalRefusal::Thermal(e)) => {
-                        Err(e.into_iter().map(Refusal::Thermal).collect())
-                    }
-                    Err(ThermalRefusal::Fit(crate::calib::estimate::fit::FitError::Refused(r))) => {
-                        Err(r)
-                    }
-                };
-                let _ = tx.send(r);
-            });
-        self.fit_started = true;
-        self.thermal.model = None;
-        self.thermal.pending = Some(trx);
-        self.fit = match spawned {
-            Ok(_) => FitState::Running(rx),
-            Err(e) => FitState::Failed(format!("could not start the fit: {e}")),
-        };
     }
 
     /// The work of every pass, shown or not: pull samples, follow the plan, run the simulated
@@ -782,8 +739,17 @@ impl Session {
         if let FitState::Running(rx) = &self.fit {
             if let Ok(r) = rx.try_recv() {
                 self.fit = match r {
-                    Ok(report) => FitState::Done(report),
-                    Err(why) => FitState::Refused(why),
+                    Ok(Fitted { result, read_back }) => {
+                        self.fitted = read_back;
+                        match result {
+                            Ok(report) => FitState::Done(report),
+                            Err(why) => FitState::Refused(why),
+                        }
+                    }
+                    Err(e) => FitState::Failed(format!(
+                        "the fit could not read the capture back: {e}; export its recording \
+                         from the folder named and fit it with memscal fit"
+                    )),
                 };
                 self.dynamic = self.dynamic_estimate();
             }
@@ -800,7 +766,7 @@ impl Session {
         self.dynstep
             .sync_table(before, &drained.table_dps, self.samples.len());
         if let Some(w) = &mut self.tracking {
-            w.samples(&self.samples[before..]);
+            w.samples(self.samples.since(before));
         }
         for e in drained.events {
             self.on_event(e);
@@ -964,5 +930,7 @@ fn variance(
     (var, mean)
 }
 
+#[cfg(test)]
+mod memory;
 #[cfg(test)]
 mod tests;

@@ -381,7 +381,7 @@ impl Session {
     fn table_turn(&mut self) {
         let rate = self.rate_hz();
         let tol = self.plan.detection.pose_tolerance_deg;
-        let (up, gyro) = observe(&self.samples, rate, tol);
+        let (up, gyro) = observe(self.samples.held(), rate, tol);
         let sim = self.is_sim();
         let captured = &self.tracker.captured;
         let is_captured = |k: SegmentKind| captured.iter().any(|c| c.kind == k);

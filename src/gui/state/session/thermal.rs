@@ -8,7 +8,7 @@ impl Session {
     pub fn chamber_settled(&self) -> bool {
         let (Some(target), Some((t, rate))) = (
             self.thermal.plateau_c(&self.plan),
-            chamber_reading(&self.samples),
+            chamber_reading(self.samples.held()),
         ) else {
             return false;
         };
@@ -17,7 +17,7 @@ impl Session {
 
     /// The chamber line: where it is and whether it has settled.
     pub fn thermal_status(&self) -> String {
-        let Some((t, rate)) = chamber_reading(&self.samples) else {
+        let Some((t, rate)) = chamber_reading(self.samples.held()) else {
             return "no temperature from the unit (the temp_c channel): a chamber plan needs it"
                 .into();
         };

@@ -9,7 +9,15 @@ use crate::io::report::verification::{self};
 impl Session {
     /// The capture is complete: run the checks and save them beside the calibration.
     pub fn finish_verify(&mut self) {
-        let (samples, segments, plan) = (&self.samples, &self.tracker.captured, &self.plan);
+        // A verification capture is minutes long: read back here when it outgrew memory.
+        let all = match self.samples.all() {
+            Ok(all) => all.into_owned(),
+            Err(e) => {
+                self.error = Some(format!("the verification could not read its capture: {e}"));
+                return;
+            }
+        };
+        let (samples, segments, plan) = (&all[..], &self.tracker.captured, &self.plan);
         let Some(v) = &mut self.verify else { return };
         let mut result = verify(samples, segments, plan, &v.correction, &v.tolerances);
         // The magnetometer's block, as `memscal verify` checks it; not on the unit's own output,
