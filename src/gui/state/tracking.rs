@@ -188,6 +188,15 @@ impl Copy {
         self.dropped += n;
     }
 
+    /// No capture step is shown: nothing is held until one is (a hold starts there anew), so
+    /// the samples beyond the latest go.
+    fn idle(&mut self, tracker: &mut Tracker) {
+        if self.samples.len() >= 2 * self.keep {
+            tracker.interrupt(self.samples.len() - self.keep);
+            self.follow(tracker);
+        }
+    }
+
     /// The tracker as the app sees it: the captures in the capture's own indices.
     fn snapshot(&self, tracker: &Tracker) -> Tracker {
         let mut t = tracker.clone();
@@ -214,6 +223,9 @@ fn run(plan: Plan, rx: Receiver<(u64, Message)>, tx: Sender<Snapshot>) {
                 edits = n;
                 changed = true;
                 apply(&mut tracker, &mut samples, &mut active, m);
+                if !active {
+                    samples.idle(&mut tracker);
+                }
             }
             Err(RecvTimeoutError::Timeout) => {}
             Err(RecvTimeoutError::Disconnected) => return,
@@ -349,5 +361,13 @@ mod tests {
         assert!(copy.dropped > 0 && most < samples.len() / 4, "{most} kept");
         assert!(!whole.captured.is_empty());
         assert_eq!(copy.snapshot(&t).captured, whole.captured);
+        // Off the capture steps (the Noise page's long hold) the copy stays bounded too.
+        let before = copy.captured.clone();
+        for chunk in samples.chunks(997) {
+            copy.samples.extend_from_slice(chunk);
+            copy.idle(&mut t);
+            assert!(copy.samples.len() < 2 * 2000 + 997);
+        }
+        assert_eq!(copy.snapshot(&t).captured, before);
     }
 }
