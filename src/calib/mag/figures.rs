@@ -128,6 +128,20 @@ pub fn centre(k: usize) -> Vector3<f64> {
     }
 }
 
+/// MotionCal's gaps figure of the samples counted in each region (`count[k]` in region `k`),
+/// %: 1 for a region with no sample, 0.2 with one, 0.01 with two, nothing with three or more.
+pub fn gaps_pct(count: &[usize]) -> f64 {
+    count
+        .iter()
+        .map(|&c| match c {
+            0 => 1.0,
+            1 => 0.2,
+            2 => 0.01,
+            _ => 0.0,
+        })
+        .sum()
+}
+
 /// The four figures of corrected samples against the fitted field `field` (µT).
 pub fn figures(corrected: &[Vector3<f64>], field: f64) -> MotionCalFigures {
     if corrected.is_empty() {
@@ -146,15 +160,7 @@ pub fn figures(corrected: &[Vector3<f64>], field: f64) -> MotionCalFigures {
         count[k] += 1;
         sum[k] += v;
     }
-    let gaps: f64 = count
-        .iter()
-        .map(|&c| match c {
-            0 => 1.0,
-            1 => 0.2,
-            2 => 0.01,
-            _ => 0.0,
-        })
-        .sum();
+    let gaps = gaps_pct(&count);
     let norms: Vec<f64> = corrected.iter().map(|v| v.norm()).collect();
     let mean = norms.iter().sum::<f64>() / n;
     let var = norms.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n;

@@ -4,7 +4,7 @@
 //! corrected clouds in two projections with the fitted field's circle, the norm residual over
 //! the session, the dip of each still window and what the fit warns of.
 
-use crate::calib::mag::figures::{centre, REGIONS};
+use crate::calib::mag::figures::{centre, gaps_pct, GAPS_MAX_PCT, REGIONS};
 use crate::calib::mag::{MagFit, MagFrame};
 use crate::gui::state::free_mag::{judged, Judged, MagLive, MagOutcome};
 use crate::gui::widgets::globe::{self, Dot};
@@ -67,22 +67,72 @@ fn coverage_dots(live: &MagLive) -> Vec<Dot> {
     dots
 }
 
+/// How much of the sphere the field has covered, by MotionCal's one rule (its gaps figure of
+/// the regions' counts against its limit): the sphere's colour, its count and the verdict all
+/// say this.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Coverage {
+    /// Regions with [`COVERED`] samples or more.
+    pub full: usize,
+    /// Regions with one sample or two (they count in part).
+    pub partial: usize,
+    /// MotionCal's gaps figure, % of the sphere not covered.
+    pub gaps_pct: f64,
+}
+
+impl Coverage {
+    /// Of the regions' sample counts.
+    pub fn of(regions: &[usize]) -> Self {
+        Self {
+            full: regions.iter().filter(|&&n| n >= COVERED).count(),
+            partial: regions
+                .iter()
+                .filter(|&&n| (1..COVERED).contains(&n))
+                .count(),
+            gaps_pct: gaps_pct(regions),
+        }
+    }
+
+    /// Covered enough: the gaps figure below MotionCal's limit.
+    pub fn enough(&self) -> bool {
+        self.gaps_pct < GAPS_MAX_PCT
+    }
+
+    /// The count and the verdict in one sentence.
+    pub fn said(&self) -> String {
+        let verdict = if self.enough() {
+            "covered enough"
+        } else {
+            "not yet: turn the unit so the field points into the grey regions"
+        };
+        format!(
+            "Sphere {:.0} % covered ({} of {REGIONS} regions with {COVERED} samples or more, {} with one or two; MotionCal asks for {:.0} % or more): {verdict}",
+            (100.0 - self.gaps_pct).max(0.0),
+            self.full,
+            self.partial,
+            100.0 - GAPS_MAX_PCT
+        )
+    }
+}
+
 /// The capture page's magnetometer panel: the coverage sphere and the live figures.
 pub fn live_panel(ui: &mut egui::Ui, live: &MagLive) {
-    ui.strong("Magnetometer: turn the unit through every attitude until the sphere is green");
-    let covered = live.regions.iter().filter(|&&n| n >= COVERED).count();
+    ui.strong(format!(
+        "Magnetometer: turn the unit through every attitude until the sphere turns green ({:.0} % of it covered)",
+        100.0 - GAPS_MAX_PCT
+    ));
+    let cover = Coverage::of(&live.regions);
     let how = if live.corrected {
         "corrected by the live fit"
     } else {
         "raw, before a live fit"
     };
-    globe::ui(ui, 75.0, &coverage_dots(live)).on_hover_text(format!(
-        "MotionCal's 100 regions of the sphere by the field's direction ({how}): green with {COVERED} samples or more, amber with one or two, grey none; the ring where the field points now"
+    let tint = cover.enough().then_some(DONE);
+    globe::tinted(ui, 75.0, &coverage_dots(live), tint).on_hover_text(format!(
+        "MotionCal's 100 regions of the sphere by the field's direction ({how}): green with {COVERED} samples or more, amber with one or two, grey none; the ring where the field points now. MotionCal's gaps figure counts a region with no sample 1 %, with one 0.2 %, with two 0.01 %; the sphere turns green when the gaps are under {GAPS_MAX_PCT} %."
     ));
-    ui.label(format!(
-        "{covered} of {REGIONS} regions covered; {} samples with a field",
-        live.samples
-    ));
+    ui.colored_label(if cover.enough() { DONE } else { HOLDING }, cover.said());
+    ui.label(format!("{} samples with a field", live.samples));
     let Some(f) = &live.figures else {
         ui.colored_label(
             TODO,

@@ -967,6 +967,7 @@ mod free;
 mod held;
 mod mag;
 mod mag_left;
+mod mag_sphere;
 mod noise;
 mod records;
 mod stale;

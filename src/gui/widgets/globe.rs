@@ -26,9 +26,25 @@ pub fn place(d: &Vector3<f64>) -> (usize, Vec2) {
     }
 }
 
-fn disc(p: &egui::Painter, c: Pos2, r: f32, title: &str, down: &str, ink: Color32) {
-    p.circle_filled(c, r, ink.gamma_multiply(0.08));
-    p.circle_stroke(c, r, Stroke::new(1.5, ink.gamma_multiply(0.6)));
+fn disc(
+    p: &egui::Painter,
+    c: Pos2,
+    r: f32,
+    labels: [&str; 2],
+    ink: Color32,
+    tint: Option<Color32>,
+) {
+    let [title, down] = labels;
+    match tint {
+        Some(t) => {
+            p.circle_filled(c, r, t.gamma_multiply(0.3));
+            p.circle_stroke(c, r, Stroke::new(3.0, t));
+        }
+        None => {
+            p.circle_filled(c, r, ink.gamma_multiply(0.08));
+            p.circle_stroke(c, r, Stroke::new(1.5, ink.gamma_multiply(0.6)));
+        }
+    }
     // 45° from the pole, seen from outside (orthographic: sin 45°).
     p.circle_stroke(
         c,
@@ -64,6 +80,16 @@ fn disc(p: &egui::Painter, c: Pos2, r: f32, title: &str, down: &str, ink: Color3
 
 /// Draw both hemispheres, `radius` points each, with `dots` on them.
 pub fn ui(ui: &mut egui::Ui, radius: f32, dots: &[Dot]) -> egui::Response {
+    tinted(ui, radius, dots, None)
+}
+
+/// [`ui`] with both hemispheres filled and ringed in `tint` (the sphere as a whole done).
+pub fn tinted(
+    ui: &mut egui::Ui,
+    radius: f32,
+    dots: &[Dot],
+    tint: Option<Color32>,
+) -> egui::Response {
     let size = egui::vec2(4.0 * radius + 90.0, 2.0 * radius + 50.0);
     let (rect, response) = ui.allocate_exact_size(size, egui::Sense::hover());
     let p = ui.painter_at(rect);
@@ -76,17 +102,17 @@ pub fn ui(ui: &mut egui::Ui, radius: f32, dots: &[Dot]) -> egui::Response {
         &p,
         centres[0],
         radius,
-        "upper: +z, seen from above",
-        "y",
+        ["upper: +z, seen from above", "y"],
         ink,
+        tint,
     );
     disc(
         &p,
         centres[1],
         radius,
-        "lower: −z, seen from below",
-        "−y",
+        ["lower: −z, seen from below", "−y"],
         ink,
+        tint,
     );
     for d in dots {
         let (k, xy) = place(&d.direction);
