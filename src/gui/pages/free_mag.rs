@@ -156,7 +156,7 @@ pub fn live_panel(ui: &mut egui::Ui, live: &MagLive) {
     figures_grid(ui, "mag live figures", &rows);
     if let Some(field) = live.field_ut {
         ui.label(format!(
-            "Field so far: {field:.1} µT (the sensor's own scale; the still windows align it on Results)"
+            "Field so far: {field:.1} µT (the sensor's own scale; the holds align it on Results)"
         ));
     }
 }
@@ -173,9 +173,9 @@ fn vec3(v: &Vector3<f64>, sd: &Vector3<f64>) -> String {
 /// The fitted numbers with their 1σ.
 fn numbers(ui: &mut egui::Ui, f: &MagFit) {
     let frame = match f.frame {
-        MagFrame::Accelerometer => "the accelerometer's frame (aligned by the still windows)",
+        MagFrame::Accelerometer => "the accelerometer's frame (aligned by the holds)",
         MagFrame::Magnetometer => {
-            "the magnetometer's own axes (symmetric soft iron: too few still windows to align it)"
+            "the magnetometer's own axes (symmetric soft iron: too few holds to align it)"
         }
     };
     ui.label(format!("corrected = W (raw − b), µT, in {frame}"));
@@ -207,11 +207,12 @@ fn numbers(ui: &mut egui::Ui, f: &MagFit) {
             ui.monospace(vec3(&row, &sd));
             ui.end_row();
         }
-        ui.label("norm residual");
+        ui.label("field strength residual");
         ui.monospace(format!(
-            "{:.3} µT rms over {} of {} samples (Li & Griffiths alone: {:.3} µT)",
+            "{:.3} µT rms over {} of {} samples (the first, direct ellipsoid fit: {:.3} µT)",
             f.norm_rms_ut, f.used, f.samples, f.algebraic_norm_rms_ut
-        ));
+        ))
+        .on_hover_text("the rms of |W (raw − b)| − field, the corrected reading's strength against the fitted field; the first fit is Li & Griffiths' least-squares ellipsoid, which the final fit refines on the strength itself");
         ui.end_row();
     });
 }
@@ -266,7 +267,9 @@ fn residuals(ui: &mut egui::Ui, m: &MagOutcome, f: &MagFit) {
     ui.columns(2, |cols| {
         let reset = crate::gui::widgets::plots::reset_row(
             &mut cols[0],
-            "Norm residual |W (raw − b)| − field over the session, µT",
+            egui::RichText::new(
+                "Corrected field strength against the fitted field, over the session, µT",
+            ),
         );
         crate::gui::widgets::plots::plot("mag norm residual", 160.0, reset)
             .x_axis_label("time, s")
@@ -278,12 +281,12 @@ fn residuals(ui: &mut egui::Ui, m: &MagOutcome, f: &MagFit) {
                 );
             });
         let Some(incl) = f.inclination_deg else {
-            cols[1].label("No dip per still window: the fit is not aligned by them.");
+            cols[1].label("No dip per hold: the fit is not aligned by the holds.");
             return;
         };
         let reset = crate::gui::widgets::plots::reset_row(
             &mut cols[1],
-            format!("Dip per still window about the fitted {incl:.2}°, °"),
+            format!("Dip per hold about the fitted {incl:.2}°, °"),
         );
         let bars: Vec<Bar> = f
             .window_dips_deg
@@ -296,7 +299,7 @@ fn residuals(ui: &mut egui::Ui, m: &MagOutcome, f: &MagFit) {
             })
             .collect();
         crate::gui::widgets::plots::plot("mag window dips", 160.0, reset)
-            .x_axis_label("window")
+            .x_axis_label("hold")
             .show(&mut cols[1], |p| {
                 p.bar_chart(BarChart::new("°", bars));
             });
@@ -321,6 +324,20 @@ pub fn summary(ui: &mut egui::Ui, f: &MagFit) {
             f.field_ut
         ),
     );
+}
+
+/// The dip's scatter over the holds in words: how far, and whether the noise explains it (its
+/// χ² per degree of freedom under 2).
+pub fn dip_words(holds: usize, rms_deg: f64, chi2_dof: f64) -> String {
+    let why = if chi2_dof < 2.0 {
+        "as the readings' noise alone scatters it".to_string()
+    } else {
+        format!(
+            "{:.1}× what the readings' noise explains: iron nearby, or a field that changed during the session",
+            chi2_dof.sqrt()
+        )
+    };
+    format!("The field's dip over the {holds} holds: {rms_deg:.3}° rms about the fitted dip, {why}")
 }
 
 /// The Results page's magnetometer section.
@@ -357,12 +374,11 @@ pub fn results(ui: &mut egui::Ui, m: &MagOutcome) {
     // Full width, one after the other: a column too narrow for a row would widen the page.
     figures_grid(ui, "mag results figures", &rows);
     if !f.window_dips_deg.is_empty() {
-        ui.label(format!(
-            "dip over {} still windows: rms {:.3}° about the fit (χ²/dof {:.2})",
-            f.window_dips_deg.len(),
-            f.dip_rms_deg,
-            f.dip_chi2_dof
-        ));
+        ui.label(dip_words(f.window_dips_deg.len(), f.dip_rms_deg, f.dip_chi2_dof))
+            .on_hover_text(format!(
+                "the dip of each hold about the fitted inclination: χ²/dof {:.2} (1 when the scatter is the readings' noise alone)",
+                f.dip_chi2_dof
+            ));
     }
     numbers(ui, f);
     for w in &f.warnings {

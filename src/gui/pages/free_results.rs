@@ -43,7 +43,7 @@ fn refused(ui: &mut egui::Ui, why: &[FreeRefusal], windows: usize) -> Option<Act
     ui.colored_label(
         REJECTED,
         format!(
-            "Calibration refused ({windows} still windows found):\n{}",
+            "Calibration refused ({windows} holds found):\n{}",
             lines.join("\n")
         ),
     );
@@ -81,9 +81,16 @@ fn done(
     let wired = r.handedness.reversed().is_empty();
     ui.colored_label(
         if wired { DONE } else { REJECTED },
-        crate::gui::plain(&r.handedness.to_string()),
-    );
-    for w in &r.warnings {
+        crate::gui::widgets::words::handedness(&r.handedness),
+    )
+    .on_hover_text(crate::gui::widgets::words::handedness_detail(&r.handedness));
+    // A move left out in words, the estimator's line behind a hover; the other warnings as said.
+    let dropped: Vec<String> = r.dropped.iter().map(|d| d.to_string()).collect();
+    for d in &r.dropped {
+        ui.colored_label(HOLDING, crate::gui::widgets::words::dropped(d))
+            .on_hover_text(crate::gui::plain(&d.to_string()));
+    }
+    for w in r.warnings.iter().filter(|w| !dropped.contains(w)) {
         ui.label(crate::gui::plain(&format!("warning: {w}")));
     }
     ui.separator();
@@ -168,7 +175,7 @@ fn card(
                 }
             });
             ui.label(format!(
-                "{} still windows, {} distinct orientations; {} moves used for the gyroscope, {} dropped.",
+                "{} holds, {} distinct orientations; {} moves between them used for the gyroscope, {} left out.",
                 r.windows.len(),
                 r.orientations,
                 r.gyro.moves.len(),
@@ -222,12 +229,12 @@ fn residual_plots(ui: &mut egui::Ui, r: &FreeReport) {
         // In mg, as the fixture's residuals (the 1-2-5 grid labels hundredths of one).
         let reset = crate::gui::widgets::plots::reset_row(
             &mut cols[0],
-            "Residual per still window, |T a + c| - g, mg",
+            "Residual per hold: the corrected gravity's strength against g, mg",
         );
         let mg = 1e3 / crate::calib::plan::STANDARD_GRAVITY;
         let mm: Vec<f64> = r.accel.norm_errors.iter().map(|v| v * mg).collect();
         crate::gui::widgets::plots::plot("free window residuals", 150.0, reset)
-            .x_axis_label("window")
+            .x_axis_label("hold")
             .show(&mut cols[0], |p| {
                 p.bar_chart(BarChart::new("mg", bars(&mm)));
             });
@@ -252,36 +259,38 @@ fn residual_plots(ui: &mut egui::Ui, r: &FreeReport) {
 /// Every window and every move, in numbers.
 fn tables(ui: &mut egui::Ui, samples: &[Sample], r: &FreeReport) {
     let time = |i: usize| samples.get(i).map_or(f64::NAN, |s| s.t_s);
-    egui::CollapsingHeader::new(format!("Each still window ({})", r.windows.len())).show(
-        ui,
-        |ui| {
-            egui::Grid::new("free windows")
-                .striped(true)
-                .show(ui, |ui| {
-                    for h in [
-                        "window",
-                        "time",
-                        "gravity's direction (corrected)",
-                        "|g| error",
-                    ] {
-                        ui.strong(h);
-                    }
+    egui::CollapsingHeader::new(format!("Each hold ({})", r.windows.len())).show(ui, |ui| {
+        egui::Grid::new("free windows")
+            .striped(true)
+            .show(ui, |ui| {
+                for h in [
+                    "hold",
+                    "time",
+                    "gravity's direction (corrected)",
+                    "|g| error",
+                ] {
+                    ui.strong(h);
+                }
+                ui.end_row();
+                for (k, (w, e)) in r.windows.iter().zip(&r.accel.norm_errors).enumerate() {
+                    let d = r.accel.cal.apply(&w.accel.mean).normalize();
+                    ui.label(format!("{}", k + 1));
+                    ui.label(format!("{:.1}–{:.1} s", time(w.start), time(w.end - 1)));
+                    ui.monospace(format!("({:+.3} {:+.3} {:+.3})", d.x, d.y, d.z));
+                    let mg = e * 1e3 / crate::calib::plan::STANDARD_GRAVITY;
+                    ui.monospace(format!("{mg:+.3} mg"));
                     ui.end_row();
-                    for (k, (w, e)) in r.windows.iter().zip(&r.accel.norm_errors).enumerate() {
-                        let d = r.accel.cal.apply(&w.accel.mean).normalize();
-                        ui.label(format!("{}", k + 1));
-                        ui.label(format!("{:.1}–{:.1} s", time(w.start), time(w.end - 1)));
-                        ui.monospace(format!("({:+.3} {:+.3} {:+.3})", d.x, d.y, d.z));
-                        let mg = e * 1e3 / crate::calib::plan::STANDARD_GRAVITY;
-                        ui.monospace(format!("{mg:+.3} mg"));
-                        ui.end_row();
-                    }
-                });
-        },
-    );
+                }
+            });
+    });
     egui::CollapsingHeader::new(format!("Each move ({})", r.gyro.moves.len())).show(ui, |ui| {
         egui::Grid::new("free moves").striped(true).show(ui, |ui| {
-            for h in ["windows", "time", "turn", "gyro against gravity's turn"] {
+            for h in [
+                "between holds",
+                "time",
+                "turn",
+                "gyro against gravity's turn",
+            ] {
                 ui.strong(h);
             }
             ui.end_row();

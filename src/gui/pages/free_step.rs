@@ -132,7 +132,7 @@ fn prompt(live: &Live, free: &FreePlan) -> (String, egui::Color32) {
     match live.hold {
         Some(h) if h.same_as.is_some() => (
             format!(
-                "This face was held before (window {}): turn it to a new face, then hold still",
+                "This face was held already (hold {}): turn it to a new face, then hold still",
                 h.same_as.unwrap_or(0)
             ),
             REJECTED,
@@ -157,7 +157,7 @@ fn prompt(live: &Live, free: &FreePlan) -> (String, egui::Color32) {
 /// Distinct orientations (the still start among them), against what the plan wants.
 fn count_line(live: &Live, free: &FreePlan) -> String {
     format!(
-        "Distinct orientations: {} of {} wanted (the still start and {} faces); at least {MIN_FREE_POSES} for a fit. {} still window{}.",
+        "Distinct orientations: {} of {} wanted (the still start and {} faces); at least {MIN_FREE_POSES} for a fit. {} hold{} so far.",
         live.status.orientations,
         free.poses + 1,
         free.poses,

@@ -492,11 +492,12 @@ fn plots(ui: &mut egui::Ui, c: &Computed) {
 /// The figures of each axis in datasheet units, with their 95 % intervals.
 fn figures(ui: &mut egui::Ui, c: &Computed) {
     ui.label(format!(
-        "{} samples at {:.1} Hz ({}). N: white noise (the −½ line at τ = 1 s); B: bias instability (the flat minimum / 0.664); K: random walk (the +½ line at τ = 3 s). 95 % intervals in brackets.",
+        "{} samples at {:.1} Hz ({}). N: white noise; B: bias instability (the curve's flat floor); K: random walk (the rise at long times). 95 % intervals in brackets.",
         c.samples,
         c.rate_hz,
         minutes(c.samples as f64 / c.rate_hz)
-    ));
+    ))
+    .on_hover_text("N is the −½ line's value at τ = 1 s; B the flat minimum of the curve / 0.664; K the +½ line's value at τ = 3 s (IEEE Std 952)");
     egui::Grid::new("noise figures").striped(true).show(ui, |ui| {
         ui.strong("axis");
         ui.strong("N");

@@ -66,10 +66,7 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
     let plan = st.plan().and_then(|p| s.check_dynamic_rate(p));
     match (&plan, &form.error) {
         (_, Some(e)) | (Err(e), None) => {
-            ui.colored_label(
-                crate::gui::widgets::palette::REJECTED,
-                crate::gui::plain(&e.to_string()),
-            );
+            ui.label(error_text(e));
         }
         (Ok(p), None) => {
             if let Some(why) = s.beyond_the_table(p) {
@@ -215,6 +212,14 @@ fn gravity(ui: &mut egui::Ui, st: &mut Settings) {
     });
     ui.checkbox(&mut st.earth_rate, "Include the Earth's rotation in the rate references")
         .on_hover_text("adds the vertical part of the Earth's rate (15 °/h × sin latitude) to each rate step's reference; matters only for very good gyroscopes");
+}
+
+/// A plan's error as the page shows it, in red and in monospace: a TOML error quotes the line
+/// with a caret under the column, which only a font of equal widths keeps under it.
+pub fn error_text(e: &PlanFormError) -> egui::RichText {
+    egui::RichText::new(crate::gui::plain(&e.to_string()))
+        .monospace()
+        .color(crate::gui::widgets::palette::REJECTED)
 }
 
 /// Whether a `--plan` spec names a preset rather than a file.

@@ -169,8 +169,8 @@ fn done(
         (true, true) => DONE,
         (true, false) => ui.visuals().weak_text_color(),
     };
-    ui.colored_label(colour, crate::gui::plain(&h.to_string()))
-    .on_hover_text("each move between two still poses, integrated by the gyroscope, against the turn of gravity the accelerometer saw: an axis wired reversed turns the wrong way");
+    ui.colored_label(colour, crate::gui::widgets::words::handedness(h))
+        .on_hover_text(crate::gui::widgets::words::handedness_detail(h));
     ui.separator();
     ui.strong(format!("Parameters ({}, ± 1σ)", method_words(st.method)));
     parameters(ui, &report.accel, st.method);

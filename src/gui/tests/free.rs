@@ -180,18 +180,18 @@ fn the_free_flow_on_the_simulated_unit_exports_the_truth() {
     // The verdict is shown and never calls this unit's (correctly wired) gyro reversed; an axis
     // the live moves happened to turn little about may be undecided (the moves follow wall time).
     let verdict: Vec<String> = h
-        .get_all_by_label_contains("handedness:")
+        .get_all_by_label_contains("Axis signs")
         .filter_map(|n| n.accesskit_node().value())
         .collect();
     assert!(
-        !verdict.is_empty() && verdict.iter().all(|v| !v.contains("reversed")),
+        !verdict.is_empty() && verdict.iter().all(|v| !v.contains("wrong way")),
         "{verdict:?}"
     );
     h.get_by_label_contains("Parameters (± 1σ, in the accelerometer's frame)");
     // This unit has no magnetometer: nothing of one is shown.
     assert!(h.query_by_label_contains("Magnetometer").is_none());
     // The clipped flip is dropped and named.
-    h.get_by_label_contains("clips (sits at its full-scale value");
+    h.get_by_label_contains("was too fast: gyroscope");
     click(&mut h, "Next: export");
     assert_eq!(h.state().step(), Step::Export);
     h.state_mut().settings.export_dir = dir.path().display().to_string();

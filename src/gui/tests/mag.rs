@@ -173,7 +173,7 @@ fn the_magnetometer_fills_its_sphere_passes_and_exports_the_truth() {
     );
     h.get_by_label_contains("Magnetometer: MotionCal's four figures within their limits");
     h.get_by_label_contains("inclination (dip)");
-    h.get_by_label_contains("Dip per still window about the fitted");
+    h.get_by_label_contains("Dip per hold about the fitted");
     click(&mut h, "Next: export");
     h.state_mut().settings.export_dir = dir.path().display().to_string();
     h.step();

@@ -350,8 +350,12 @@ fn the_card_gives_the_worst_of_each_check_and_rate_errors_in_ppm_of_full_scale()
     let FitState::Done(report) = &h.state().session.fit else {
         panic!("no fit")
     };
-    let words = report.handedness.to_string();
-    assert!(words.contains("gyroscope x as wired"), "{words}");
+    let words = crate::gui::widgets::words::handedness(&report.handedness);
+    assert!(
+        words.contains("every gyroscope axis turns the way")
+            || words.contains("Axis signs: gyroscope x"),
+        "{words}"
+    );
     h.get_by_label(&words);
 }
 
@@ -974,3 +978,4 @@ mod stale;
 mod table;
 mod thermal;
 mod walk;
+mod words;

@@ -9,3 +9,4 @@ pub mod plots;
 pub mod port_doctor;
 pub mod table_bar;
 pub mod table_form;
+pub mod words;
