@@ -137,8 +137,9 @@ fn instruction(ui: &mut egui::Ui, s: &Session, d: &DynamicPlan) -> Option<Action
     let next = s.next_oscillation();
     let text = match next {
         Some((m, f)) => format!(
-            "Mount the unit with {m} up, oscillate at {f} Hz, ±{} °/s, for {} s, then stop.",
-            d.amplitude_dps, d.hold_s
+            "Mount the unit with {m} up, oscillate at {f} Hz, ±{} °/s, for {}, then stop.",
+            d.amplitude_dps,
+            crate::gui::state::dynamic::oscillation_length(&s.plan, d, f)
         ),
         None => "All oscillations captured.".to_string(),
     };

@@ -539,9 +539,9 @@ fn figure(sensor: Sensor, q: Quantity, f: &Result<Figure, NoFigure>) -> String {
             let (v, unit) = sensor.datasheet(q, f.value);
             let (lo, _) = sensor.datasheet(q, f.ci95[0]);
             let (hi, _) = sensor.datasheet(q, f.ci95[1]);
-            // As many decimals as the interval's half-width supports (two of its digits): N =
-            // 107 [64, 150], not 106.998 [63.8, 150.3].
-            let d = crate::gui::widgets::numbers::digits((hi - lo).abs() / 2.0);
+            // As many decimals as the interval's half-width supports (its first digit), as the
+            // capture pages' live N: 107 [64, 150], 108.0 [107.0, 109.0].
+            let d = crate::gui::widgets::numbers::interval_digits(lo, hi);
             format!("{v:.d$} {unit} [{lo:.d$}, {hi:.d$}]")
         }
         Err(NoFigure::TooShortForRandomWalk { .. }) => "not yet: hold longer".into(),
@@ -720,9 +720,11 @@ mod tests {
             };
             figure(Sensor::Accelerometer, Quantity::NoiseDensity, &Ok(f))
         };
-        // ±40 %: whole µg/√Hz (the half-width's two digits).
+        // ±40 %: whole µg/√Hz (the half-width's first digit is in the tens).
         assert_eq!(at(106.998, 63.8, 150.3), "107 µg/√Hz [64, 150]");
-        // ±1 %: a decimal more than three figures would give.
-        assert_eq!(at(106.998, 105.9, 108.1), "107.0 µg/√Hz [105.9, 108.1]");
+        // ±1 %: still whole µg/√Hz (a half-width of 1.1).
+        assert_eq!(at(106.998, 105.9, 108.1), "107 µg/√Hz [106, 108]");
+        // A half-width of 0.97: one decimal, not two.
+        assert_eq!(at(108.0, 107.04, 108.98), "108.0 µg/√Hz [107.0, 109.0]");
     }
 }

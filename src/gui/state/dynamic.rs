@@ -81,8 +81,9 @@ pub fn sim_dynamics() -> GyroDynamics {
     GyroDynamics::random(1)
 }
 
-/// Cycles the simulated table runs for one oscillation: the hold and both trims, whole.
-pub(in crate::gui::state) fn cycles_for(plan: &Plan, d: &DynamicPlan, freq_hz: f64) -> u32 {
+/// Cycles the table is to run for one oscillation (the simulated one runs them): the hold and
+/// both trims, whole. The page, the log and the capture say this one number.
+pub fn cycles_for(plan: &Plan, d: &DynamicPlan, freq_hz: f64) -> u32 {
     let seconds = d.hold_s + 2.0 * plan.detection.trim_s;
     (seconds * freq_hz).ceil().max(3.0) as u32 + 1
 }
@@ -104,6 +105,17 @@ pub(in crate::gui::state) fn tail_quiet(input: &DynamicInput, d: &DynamicPlan) -
     }
 }
 
+/// How long one oscillation is to run, in cycles and seconds, and what of it is kept: "6 cycles
+/// (4.8 s; 4 s of whole cycles kept after the settling)".
+pub fn oscillation_length(plan: &Plan, d: &DynamicPlan, freq_hz: f64) -> String {
+    let n = cycles_for(plan, d, freq_hz);
+    format!(
+        "{n} cycles ({:.1} s; {} s of whole cycles kept after the settling)",
+        f64::from(n) / freq_hz,
+        d.hold_s
+    )
+}
+
 /// The whole sequence, one line per mounting and frequency.
 pub fn instructions(plan: &Plan) -> Vec<String> {
     let Some(d) = &plan.dynamic else {
@@ -117,8 +129,9 @@ pub fn instructions(plan: &Plan) -> Vec<String> {
         ));
         for f in &d.frequencies_hz {
             out.push(format!(
-                "    oscillate ±{} °/s at {f} Hz for {} s, then stop and rest",
-                d.amplitude_dps, d.hold_s
+                "    oscillate ±{} °/s at {f} Hz for {}, then stop and rest",
+                d.amplitude_dps,
+                oscillation_length(plan, d, *f)
             ));
         }
     }

@@ -65,6 +65,6 @@ fn dynamic_step_lists_every_frequency_per_mounting() {
         }
     });
     h.run();
-    let at_30 = h.query_all_by_label_contains("oscillate ±100 °/s at 30 Hz for 3 s");
+    let at_30 = h.query_all_by_label_contains("oscillate ±100 °/s at 30 Hz for ");
     assert_eq!(at_30.count(), 3, "once per mounting");
 }

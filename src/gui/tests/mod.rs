@@ -964,6 +964,7 @@ fn a_poses_only_result_says_the_gyro_scale_and_misalignment_were_not_estimated()
 mod card;
 mod closing;
 mod device;
+mod digits;
 mod dynamic;
 mod dynstep;
 mod export;

@@ -16,6 +16,23 @@ pub fn technician(triad: Triad, k: usize, value: f64, sigma: f64) -> (f64, f64, 
 // One rounding for the card and the certificate: the certificate's (`io::report`).
 pub use crate::io::report::figures::{against, digits, signed_against, to_two};
 
+/// Decimals for a figure whose 95 % interval is `lo..hi`: the last digit shown is the first
+/// digit of the interval's half-width (108.0 [107.0, 109.0], not 108.00 [107.05, 108.98]; 107
+/// [64, 150]). The one rounding of a noise figure, live or final.
+pub fn interval_digits(lo: f64, hi: f64) -> usize {
+    let half = (hi - lo).abs() / 2.0;
+    if !(half.is_finite() && half > 0.0) {
+        return 1;
+    }
+    (-half.log10().floor()).clamp(0.0, 6.0) as usize
+}
+
+/// A figure with its 95 % interval, both to [`interval_digits`]: "108.0 [107.0, 109.0]".
+pub fn within(v: f64, lo: f64, hi: f64) -> String {
+    let d = interval_digits(lo, hi);
+    format!("{v:.d$} [{lo:.d$}, {hi:.d$}]")
+}
+
 /// A check's value and limit in screen units: mg for the accelerometer, °/s for the gyroscope.
 pub fn display_units(c: &crate::calib::verify::Check) -> (f64, f64, &'static str) {
     let (value, unit) = c.unit.shown(c.value);

@@ -276,16 +276,6 @@ fn nice_step(x: f64) -> f64 {
         .unwrap_or(10.0 * p)
 }
 
-/// Three significant figures: a floor read off 20 s of samples supports no more ("107", not
-/// "106.998").
-pub fn three(v: f64) -> String {
-    if v == 0.0 || !v.is_finite() {
-        return format!("{v}");
-    }
-    let d = (2 - v.abs().log10().floor() as i32).clamp(0, 8) as usize;
-    format!("{v:.d$}")
-}
-
 /// The marks of a log10 axis over `lo..hi` (in decades) as `(log10 value, step, labelled)`,
 /// `step` being the distance to the next labelled mark in decades (egui paints a label only
 /// where that leaves room). Over three decades or more only the decades are labelled; over one
@@ -392,6 +382,20 @@ struct Computed {
     lines: Vec<(usize, Vec<[f64; 2]>)>,
     /// Per channel, the noise floor in the plot's unit.
     floors: Vec<(usize, f64)>,
+    /// The floors' 95 % half-width, a fraction of each ([`floor_rel95`]).
+    rel95: f64,
+}
+
+/// The 95 % half-width of a Welch noise floor, a fraction of it, over `n` samples in segments of
+/// `segment` overlapping by half: each bin's density averages K segments (a relative spread of
+/// 1/(2√K) on the amplitude), and the floor, the median of the upper half's M bins, has
+/// 1.2533/√M of that; 1.96 of it either side. It sets the live N's digits by the Noise page's one
+/// rounding ([`crate::gui::widgets::numbers::interval_digits`]).
+pub fn floor_rel95(n: usize, segment: usize) -> f64 {
+    let half = (segment / 2).max(1);
+    let k = (n.saturating_sub(segment) / half + 1) as f64;
+    let m = ((segment / 2 + 1) - (segment / 2 + 1) / 2).max(1) as f64;
+    1.96 * 1.2533 / (2.0 * (k * m).sqrt())
 }
 
 impl Default for Spectra {
@@ -465,6 +469,7 @@ fn compute(
         rate_hz,
         lines,
         floors,
+        rel95: floor_rel95(n, welch.len()),
     }
 }
 
@@ -486,7 +491,13 @@ pub fn spectrum(
             .on_hover_text("the continuous-time noise density: the one-sided spectral density over √2. A random walk in the gyroscope's angle, °/√h, is the same figure as its rate density, 60 × °/s/√Hz");
         for (k, f) in floors {
             let unit = if *k < 3 { "µg/√Hz" } else { "°/√h" };
-            ui.colored_label(colour(*k), format!("{} {} {unit}", CHANNELS[*k], three(*f)));
+            let (lo, hi) = (f * (1.0 - c.rel95), f * (1.0 + c.rel95));
+            let d = crate::gui::widgets::numbers::interval_digits(lo, hi);
+            ui.colored_label(colour(*k), format!("{} {f:.d$} {unit}", CHANNELS[*k]))
+                .on_hover_text(format!(
+                    "over the last 20 s: {} {unit} (95 %), to the digits that interval supports, as the Noise page rounds its N",
+                    crate::gui::widgets::numbers::within(*f, lo, hi)
+                ));
         }
         if lines.is_empty() {
             ui.label(format!("(needs {needs} samples)"));

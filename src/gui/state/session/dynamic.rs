@@ -92,7 +92,12 @@ impl Session {
         }
         self.dynstep.sent = Some((m, f, self.samples.len()));
         let words: Vec<String> = commands.iter().map(Command::to_string).collect();
-        self.say(format!("simulated table: {}", words.join(", then ")));
+        let n = cycles_for(&self.plan, &d, f);
+        self.say(format!(
+            "simulated table: {} ({:.1} s)",
+            words.join(", then "),
+            f64::from(n) / f
+        ));
     }
 
     /// The work of every pass on the Dynamic page: scan the stream, run the simulated table.
@@ -187,11 +192,11 @@ impl Session {
                 || (quiet && held_s >= d.hold_s * self.plan.detection.min_hold_fraction)
             {
                 // The table's measured frequency to four significant figures ("20.00 Hz"): the
-                // fourth already reads the table's own drift, not the estimate'self.
+                // fourth already reads the table's own drift, not the estimate's.
                 let d =
                     (3.0 - seg.freq_hz.abs().max(1e-3).log10().floor()).clamp(0.0, 6.0) as usize;
                 said.push(format!(
-                    "captured: {} Hz with {} up, {} whole cycles ({held_s:.1} self) at {:.d$} Hz, ±{:.1} °/s",
+                    "captured: {} Hz with {} up, {} whole cycles ({held_s:.1} s) kept after the settling, at {:.d$} Hz, ±{:.1} °/s",
                     seg.planned_hz, seg.mounting, seg.cycles, seg.freq_hz, seg.amplitude_dps
                 ));
                 run.captured.push(seg);
