@@ -48,6 +48,9 @@ pub struct App {
     keep: keep::Keeping,
 }
 
+/// The status log's height, in lines.
+pub const LOG_LINES: f32 = 4.0;
+
 /// Repaint period of a live page while a unit streams: 12 frames a second. Live plots need
 /// 10–15 redraws a second to read as moving; at 30 the window cost a whole core under software
 /// OpenGL (a lab PC without a GPU, a remote desktop), most of it the rasteriser's.
@@ -284,8 +287,10 @@ impl App {
         egui::Panel::bottom("log").frame(bare).show(ui, |ui| {
             actions.extend(self.nav_bar(ui));
             ui.separator();
+            // Whole lines: the log's height is four of its rows, so the top one is never cut.
+            let row = ui.text_style_height(&egui::TextStyle::Body) + ui.spacing().item_spacing.y;
             egui::ScrollArea::vertical()
-                .max_height(90.0)
+                .max_height(LOG_LINES * row - ui.spacing().item_spacing.y)
                 .stick_to_bottom(true)
                 .show(ui, |ui| {
                     for l in &self.session.log {

@@ -24,7 +24,9 @@ pub fn plain(s: &str) -> String {
 pub fn run(speed: f64, autopilot: bool, plan: Option<(String, Plan)>) -> eframe::Result {
     let options = eframe::NativeOptions {
         viewport: egui::ViewportBuilder::default()
-            .with_inner_size([1280.0, 860.0])
+            // Within a 1280×800 screen with a title bar and a task bar: the status log at the
+            // bottom stays on it.
+            .with_inner_size([1280.0, 740.0])
             .with_title("memscal"),
         // Dithering costs the fragment shader a noise function per pixel, which under software
         // OpenGL (a lab PC without a GPU, a remote desktop) is most of a streaming page's cost;

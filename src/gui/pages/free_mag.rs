@@ -298,7 +298,7 @@ fn residuals(ui: &mut egui::Ui, m: &MagOutcome, f: &MagFit) {
                     .fill(egui::Color32::LIGHT_BLUE)
             })
             .collect();
-        crate::gui::widgets::plots::plot("mag window dips", 160.0, reset)
+        crate::gui::widgets::plots::keyless("mag window dips", 160.0, reset)
             .x_axis_label("hold")
             .show(&mut cols[1], |p| {
                 p.bar_chart(BarChart::new("°", bars));

@@ -233,7 +233,7 @@ fn residual_plots(ui: &mut egui::Ui, r: &FreeReport) {
         );
         let mg = 1e3 / crate::calib::plan::STANDARD_GRAVITY;
         let mm: Vec<f64> = r.accel.norm_errors.iter().map(|v| v * mg).collect();
-        crate::gui::widgets::plots::plot("free window residuals", 150.0, reset)
+        crate::gui::widgets::plots::keyless("free window residuals", 150.0, reset)
             .x_axis_label("hold")
             .show(&mut cols[0], |p| {
                 p.bar_chart(BarChart::new("mg", bars(&mm)));
@@ -248,7 +248,7 @@ fn residual_plots(ui: &mut egui::Ui, r: &FreeReport) {
             .iter()
             .map(|v| v.to_radians() * 1e3)
             .collect();
-        crate::gui::widgets::plots::plot("free move residuals", 150.0, reset)
+        crate::gui::widgets::plots::keyless("free move residuals", 150.0, reset)
             .x_axis_label("move")
             .show(&mut cols[1], |p| {
                 p.bar_chart(BarChart::new("mrad", bars(&mrad)));

@@ -68,6 +68,19 @@ pub fn words(r: &Unusable, plan: &Plan) -> String {
     }
 }
 
+/// A reason short enough for a tile's two lines: a tilt by how much and what to do.
+pub fn tile_words(r: &Unusable, plan: &Plan) -> String {
+    match *r {
+        Unusable::Tilted {
+            angle_deg,
+            tolerance_deg,
+            ..
+        } => format!("tilted {angle_deg:.0}°, over the {tolerance_deg:.0}° allowed: square it up"),
+        Unusable::TooShort { held_s, .. } => format!("held {held_s:.1} s only: hold it longer"),
+        _ => words(r, plan),
+    }
+}
+
 /// The state of one pose's tile: its colour and its one line of status.
 fn tile_state(s: &Session, pose: SignedAxis) -> (Color32, String) {
     let kind = SegmentKind::Pose { pose };
@@ -96,7 +109,7 @@ fn tile_state(s: &Session, pose: SignedAxis) -> (Color32, String) {
     } else if s.interrupted == Some(kind) {
         (INTERRUPTED, "interrupted (port lost): hold it again".into())
     } else if let Some(r) = rejected {
-        (REJECTED, format!("rejected: {}", words(&r, &s.plan)))
+        (REJECTED, format!("rejected: {}", tile_words(&r, &s.plan)))
     } else {
         (TODO, "to do".into())
     }
@@ -111,8 +124,9 @@ fn tile(ui: &mut egui::Ui, s: &Session, k: usize, pose: SignedAxis) -> Option<Ac
     ui.vertical(|ui| {
         ui.set_width(168.0);
         picture(ui, pose, fill);
-        // One line, cut short if need be: a long reason must not push the buttons down.
-        ui.add_sized([168.0, ROW], egui::Label::new(status.clone()).truncate())
+        // Two lines always, the reason wrapped in them: the buttons stay where they are, and
+        // the tile's short words fit (the whole reason is under the tiles).
+        ui.add_sized([168.0, 2.0 * ROW], egui::Label::new(status.clone()).wrap())
             .on_hover_text(status);
         // Fixed ids: the tiles' contents change, which would renumber their buttons.
         ui.push_id(("buttons", k), |ui| {
@@ -150,6 +164,28 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
     out = crate::gui::pages::thermal_step::panel(ui, s).or(out);
     ui.heading("Accelerometer: hold the unit still in each pose");
     ui.label("Any order. A pose counts once the unit has been still long enough; move it to the next one when its tile turns green.");
+    // The tiles and the way on at the left, the live plots beside them: at 1280×800 the page
+    // fits its window, nothing below the fold.
+    ui.horizontal_top(|ui| {
+        ui.vertical(|ui| {
+            ui.set_width(TILES_WIDTH);
+            out = left_column(ui, s).or(out.take());
+        });
+        ui.separator();
+        ui.vertical(|ui| {
+            plots::time_series(ui, &s.samples, &mut st.plots, &mut form.frozen_end);
+            plots::spectrum(ui, &s.samples, s.rate_hz(), &mut form.spectra, &st.plots);
+        });
+    });
+    out
+}
+
+/// The width of the tiles' column: three tiles and their spacing.
+const TILES_WIDTH: f32 = 3.0 * 168.0 + 2.0 * 8.0 + 6.0;
+
+/// The tiles, the hold under way, the unit's attitude, what to do and the way on.
+fn left_column(ui: &mut egui::Ui, s: &Session) -> Option<Action> {
+    let mut out = None;
     let poses = s.plan.accelerometer.poses.clone();
     egui::Grid::new("pose tiles").show(ui, |ui| {
         for (k, pose) in poses.iter().enumerate() {
@@ -177,8 +213,6 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
     {
         out = Some(Action::PosesDone);
     }
-    plots::time_series(ui, &s.samples, &mut st.plots, &mut form.frozen_end);
-    plots::spectrum(ui, &s.samples, s.rate_hz(), &mut form.spectra, &st.plots);
     out
 }
 

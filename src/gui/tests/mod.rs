@@ -970,6 +970,7 @@ mod dynstep;
 mod export;
 mod free;
 mod held;
+mod layout;
 mod mag;
 mod mag_left;
 mod mag_sphere;

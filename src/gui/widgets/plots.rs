@@ -87,9 +87,14 @@ pub fn colour(k: usize) -> egui::Color32 {
 /// [`reset_row`]) brings back the automatic view, and `reset` does so now. Boxed zoom is off: a
 /// right-drag that changed the view without a word was one more way to lose a curve.
 pub fn plot<'a>(id: impl egui::AsIdSalt, height: f32, reset: bool) -> Plot<'a> {
+    keyless(id, height, reset).legend(Legend::default())
+}
+
+/// [`plot`] without a legend over the data: for one series (a bar chart named by its caption)
+/// or curves whose colours a row above the plot names.
+pub fn keyless<'a>(id: impl egui::AsIdSalt, height: f32, reset: bool) -> Plot<'a> {
     let p = Plot::new(id)
         .height(height)
-        .legend(Legend::default())
         .allow_scroll(false)
         .allow_zoom(true)
         .allow_boxed_zoom(false)
@@ -487,7 +492,7 @@ pub fn spectrum(
     let c = spectra.update(samples, rate_hz, settings.show);
     let (lines, floors) = (&c.lines, &c.floors);
     ui.horizontal_wrapped(|ui| {
-        ui.label("white noise N (the floor; as the Noise page and Kalibr define it):")
+        ui.label("white noise N (the dashed floor; as the Noise page and Kalibr define it), each axis in its plot's colour:")
             .on_hover_text("the continuous-time noise density: the one-sided spectral density over √2. A random walk in the gyroscope's angle, °/√h, is the same figure as its rate density, 60 × °/s/√Hz");
         for (k, f) in floors {
             let unit = if *k < 3 { "µg/√Hz" } else { "°/√h" };
@@ -511,7 +516,7 @@ pub fn spectrum(
             ("gyro spectrum", 3..6, "N, °/√h"),
         ]) {
             let reset = reset_row(col, title);
-            log_axis(plot(title, 170.0, reset), true)
+            log_axis(keyless(title, 170.0, reset), true)
                 .x_axis_label("frequency, Hz")
                 .y_axis_label(unit)
                 .show(col, |p| {

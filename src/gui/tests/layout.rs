@@ -1,0 +1,71 @@
+//! The pages at 1280×800, the window the wizard opens in on a lab PC: a tile's reason wraps in
+//! the tile instead of being cut, and Noise's way on (its figures and "Write noise.json…") is on
+//! the first screen, above the curves.
+
+use crate::calib::plan::detect::Unusable;
+use crate::calib::sim::{SimConfig, SimImu, Truth};
+use crate::gui::state::settings::Settings;
+use crate::gui::state::wizard::Step;
+use crate::gui::tests::{click, connect_and_plan, frame, harness_sized, until};
+use crate::gui::widgets::palette::ROW;
+use egui_kittest::kittest::Queryable;
+
+const HEIGHT: f32 = 800.0;
+
+#[test]
+fn a_tilted_poses_reason_wraps_in_its_tile_whole() {
+    let mut h = harness_sized(Settings::default(), 20.0, HEIGHT);
+    connect_and_plan(&mut h);
+    let up = "+z"
+        .parse()
+        .unwrap_or(crate::calib::core::axis::SignedAxis::ALL[0]);
+    h.state_mut().session.rejection = Some(Unusable::Tilted {
+        up,
+        angle_deg: 42.3,
+        tolerance_deg: 10.0,
+    });
+    frame(&mut h);
+    frame(&mut h);
+    // Said whole on the tile, in the tile's width, over two lines rather than one cut short.
+    let tile = h.get_by_label("rejected: tilted 42°, over the 10° allowed: square it up");
+    let r = tile.rect();
+    assert!(r.width() <= 168.5, "{r:?}");
+    assert!(r.height() > 1.5 * ROW, "one line only: {r:?}");
+}
+
+#[test]
+fn noises_write_button_is_on_the_first_screen() {
+    let dir = tempfile::tempdir().expect("a temporary folder");
+    let c = SimConfig {
+        rate_hz: 100.0,
+        ..SimConfig::default()
+    };
+    let samples = SimImu::new(c, Truth::random(6), 6).still(300.0);
+    let rec = dir.path().join("still.csv");
+    crate::io::files::write_with(&rec, |f| {
+        let mut w = crate::io::recording::CsvWriter::new(f, false)?;
+        for s in &samples {
+            w.write(s)?;
+        }
+        w.flush()
+    })
+    .expect("the recording written");
+    let mut h = harness_sized(Settings::default(), 1.0, HEIGHT);
+    click(&mut h, "Noise (optional)");
+    assert_eq!(h.state().step(), Step::Noise);
+    h.state_mut().forms.noise.recording_path = rec.display().to_string();
+    click(&mut h, "Characterise it");
+    until(&mut h, 60.0, "the recording's curves", |a| {
+        a.forms.noise.result.is_some()
+    });
+    frame(&mut h);
+    frame(&mut h);
+    let write = h
+        .get_by_label("Write noise.json and Kalibr's imu.yaml")
+        .rect();
+    // Above the bottom panel (the way on and four lines of log, about 150 points).
+    assert!(
+        write.bottom() < HEIGHT - 150.0,
+        "the write button at {write:?} in a window {HEIGHT} tall"
+    );
+}
