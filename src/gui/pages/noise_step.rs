@@ -60,8 +60,13 @@ enum Run {
 pub struct Form {
     /// How long the hold should last, minutes.
     pub target_min: f64,
-    /// The recording to characterise instead of a live hold.
+    /// The recording to characterise instead of a live hold: memscal's CSV, or a flight log or
+    /// a bag.
     pub recording_path: String,
+    /// The log's topics and the one chosen.
+    pub opener: crate::gui::widgets::open_log::Opener,
+    /// What was read from a log and what its reader noted, as the command line says it.
+    pub told: Vec<String>,
     run: Option<Run>,
     worker: Option<Receiver<Computed>>,
     last: Option<Instant>,
@@ -79,6 +84,8 @@ impl Default for Form {
         Form {
             target_min: 60.0,
             recording_path: String::new(),
+            opener: Default::default(),
+            told: Vec::new(),
             run: None,
             worker: None,
             last: None,
@@ -118,10 +125,16 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
     if let Some(e) = &form.error {
         ui.colored_label(REJECTED, crate::gui::plain(e));
     }
+    // The figures and the way on first, the curves below them: at 1280×800 the write button
+    // stays on the first screen.
+    if let Some(c) = &form.result {
+        figures(ui, c);
+    }
+    if form.result.is_some() {
+        write_row(ui, s, st, form);
+    }
     if let Some(c) = &form.result {
         plots(ui, c);
-        figures(ui, c);
-        write_row(ui, s, st, form);
     }
     if let Some(n) = &s.noise {
         ui.label(format!(
@@ -261,23 +274,30 @@ fn controls(ui: &mut egui::Ui, s: &Session, form: &mut Form) -> Option<Action> {
     ui.horizontal(|ui| {
         labelled(ui, "or a recording", |ui| {
             ui.add(egui::TextEdit::singleline(&mut form.recording_path).desired_width(380.0))
-                .on_hover_text("a memscal recording CSV of the unit lying still (t_s, ax…gz)")
+                .on_hover_text("a recording of the unit lying still: memscal's CSV (t_s, ax…gz), a PX4 ULog, an ArduPilot DataFlash .bin, a ROS 2 bag (its folder, .mcap or .db3) or a ROS 1 .bag")
         });
         if ui.button("Characterise it").clicked() {
             load_recording(form);
         }
     });
+    let typed = form.recording_path.clone();
+    form.opener.chooser(ui, &typed);
+    for l in &form.told {
+        ui.label(crate::gui::plain(l));
+    }
     out
 }
 
 /// Read the recording named on the page and start its curves.
 fn load_recording(form: &mut Form) {
-    let path = PathBuf::from(form.recording_path.trim());
-    match crate::io::recording::read_csv_file(&path, None) {
-        Ok(rec) => {
+    use crate::gui::widgets::open_log::Outcome;
+    form.told.clear();
+    match form.opener.open(&form.recording_path) {
+        Ok(Outcome::Opened(o)) => {
+            form.told = o.lines;
             form.run = Some(Run::Recording {
-                name: path.display().to_string(),
-                samples: rec.samples,
+                name: o.name,
+                samples: o.recording.samples,
             });
             form.result = None;
             form.error = None;
@@ -285,7 +305,13 @@ fn load_recording(form: &mut Form) {
             form.computed_at = 0;
             form.last = None;
         }
-        Err(e) => form.error = Some(format!("{}: {e}", path.display())),
+        Ok(Outcome::Choose) => {
+            form.error = None;
+            form.told = vec![
+                "This log has more than one IMU topic (or magnetometer): choose below, then \"Characterise it\" again.".into(),
+            ];
+        }
+        Err(e) => form.error = Some(e.to_string()),
     }
 }
 

@@ -975,6 +975,7 @@ mod mag;
 mod mag_left;
 mod mag_sphere;
 mod noise;
+mod open_log;
 mod records;
 mod stale;
 mod table;

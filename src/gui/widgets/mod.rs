@@ -4,6 +4,7 @@ pub mod assets;
 pub mod form;
 pub mod globe;
 pub mod numbers;
+pub mod open_log;
 pub mod palette;
 pub mod plots;
 pub mod port_doctor;
