@@ -399,7 +399,7 @@ struct Computed {
 pub fn floor_rel95(n: usize, segment: usize) -> f64 {
     let half = (segment / 2).max(1);
     let k = (n.saturating_sub(segment) / half + 1) as f64;
-    let m = ((segment / 2 + 1) - (segment / 2 + 1) / 2).max(1) as f64;
+    let m = (segment / 2 + 1).div_ceil(2).max(1) as f64;
     1.96 * 1.2533 / (2.0 * (k * m).sqrt())
 }
 
