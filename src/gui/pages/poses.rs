@@ -164,24 +164,11 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
     out = crate::gui::pages::thermal_step::panel(ui, s).or(out);
     ui.heading("Accelerometer: hold the unit still in each pose");
     ui.label("Any order. A pose counts once the unit has been still long enough; move it to the next one when its tile turns green.");
-    // The tiles and the way on at the left, the live plots beside them: at 1280×800 the page
-    // fits its window, nothing below the fold.
-    ui.horizontal_top(|ui| {
-        ui.vertical(|ui| {
-            ui.set_width(TILES_WIDTH);
-            out = left_column(ui, s).or(out.take());
-        });
-        ui.separator();
-        ui.vertical(|ui| {
-            plots::time_series(ui, &s.samples, &mut st.plots, &mut form.frozen_end);
-            plots::spectrum(ui, &s.samples, s.rate_hz(), &mut form.spectra, &st.plots);
-        });
-    });
+    out = left_column(ui, s).or(out);
+    plots::time_series(ui, &s.samples, &mut st.plots, &mut form.frozen_end);
+    plots::spectrum(ui, &s.samples, s.rate_hz(), &mut form.spectra, &st.plots);
     out
 }
-
-/// The width of the tiles' column: three tiles and their spacing.
-const TILES_WIDTH: f32 = 3.0 * 168.0 + 2.0 * 8.0 + 6.0;
 
 /// The tiles, the hold under way, the unit's attitude, what to do and the way on.
 fn left_column(ui: &mut egui::Ui, s: &Session) -> Option<Action> {
