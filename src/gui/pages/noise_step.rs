@@ -308,7 +308,7 @@ fn load_recording(form: &mut Form) {
         Ok(Outcome::Choose) => {
             form.error = None;
             form.told = vec![
-                "This log has more than one IMU topic (or magnetometer): choose below, then \"Characterise it\" again.".into(),
+                "This log has more than one IMU topic (or magnetometer): choose the IMU topic (and the magnetometer's) above, then \"Characterise it\" again.".into(),
             ];
         }
         Err(e) => form.error = Some(e.to_string()),
