@@ -4,7 +4,7 @@
 //! corrected clouds in two projections with the fitted field's circle, the norm residual over
 //! the session, the dip of each still window and what the fit warns of.
 
-use crate::calib::mag::figures::{centre, REGIONS};
+use crate::calib::mag::figures::{centre, gaps_pct, GAPS_MAX_PCT, REGIONS};
 use crate::calib::mag::{MagFit, MagFrame};
 use crate::gui::state::free_mag::{judged, Judged, MagLive, MagOutcome};
 use crate::gui::widgets::globe::{self, Dot};
@@ -67,22 +67,72 @@ fn coverage_dots(live: &MagLive) -> Vec<Dot> {
     dots
 }
 
+/// How much of the sphere the field has covered, by MotionCal's one rule (its gaps figure of
+/// the regions' counts against its limit): the sphere's colour, its count and the verdict all
+/// say this.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Coverage {
+    /// Regions with [`COVERED`] samples or more.
+    pub full: usize,
+    /// Regions with one sample or two (they count in part).
+    pub partial: usize,
+    /// MotionCal's gaps figure, % of the sphere not covered.
+    pub gaps_pct: f64,
+}
+
+impl Coverage {
+    /// Of the regions' sample counts.
+    pub fn of(regions: &[usize]) -> Self {
+        Self {
+            full: regions.iter().filter(|&&n| n >= COVERED).count(),
+            partial: regions
+                .iter()
+                .filter(|&&n| (1..COVERED).contains(&n))
+                .count(),
+            gaps_pct: gaps_pct(regions),
+        }
+    }
+
+    /// Covered enough: the gaps figure below MotionCal's limit.
+    pub fn enough(&self) -> bool {
+        self.gaps_pct < GAPS_MAX_PCT
+    }
+
+    /// The count and the verdict in one sentence.
+    pub fn said(&self) -> String {
+        let verdict = if self.enough() {
+            "covered enough"
+        } else {
+            "not yet: turn the unit so the field points into the grey regions"
+        };
+        format!(
+            "Sphere {:.0} % covered ({} of {REGIONS} regions with {COVERED} samples or more, {} with one or two; MotionCal asks for {:.0} % or more): {verdict}",
+            (100.0 - self.gaps_pct).max(0.0),
+            self.full,
+            self.partial,
+            100.0 - GAPS_MAX_PCT
+        )
+    }
+}
+
 /// The capture page's magnetometer panel: the coverage sphere and the live figures.
 pub fn live_panel(ui: &mut egui::Ui, live: &MagLive) {
-    ui.strong("Magnetometer: turn the unit through every attitude until the sphere is green");
-    let covered = live.regions.iter().filter(|&&n| n >= COVERED).count();
+    ui.strong(format!(
+        "Magnetometer: turn the unit through every attitude until the sphere turns green ({:.0} % of it covered)",
+        100.0 - GAPS_MAX_PCT
+    ));
+    let cover = Coverage::of(&live.regions);
     let how = if live.corrected {
         "corrected by the live fit"
     } else {
         "raw, before a live fit"
     };
-    globe::ui(ui, 75.0, &coverage_dots(live)).on_hover_text(format!(
-        "MotionCal's 100 regions of the sphere by the field's direction ({how}): green with {COVERED} samples or more, amber with one or two, grey none; the ring where the field points now"
+    let tint = cover.enough().then_some(DONE);
+    globe::tinted(ui, 75.0, &coverage_dots(live), tint).on_hover_text(format!(
+        "MotionCal's 100 regions of the sphere by the field's direction ({how}): green with {COVERED} samples or more, amber with one or two, grey none; the ring where the field points now. MotionCal's gaps figure counts a region with no sample 1 %, with one 0.2 %, with two 0.01 %; the sphere turns green when the gaps are under {GAPS_MAX_PCT} %."
     ));
-    ui.label(format!(
-        "{covered} of {REGIONS} regions covered; {} samples with a field",
-        live.samples
-    ));
+    ui.colored_label(if cover.enough() { DONE } else { HOLDING }, cover.said());
+    ui.label(format!("{} samples with a field", live.samples));
     let Some(f) = &live.figures else {
         ui.colored_label(
             TODO,
@@ -106,7 +156,7 @@ pub fn live_panel(ui: &mut egui::Ui, live: &MagLive) {
     figures_grid(ui, "mag live figures", &rows);
     if let Some(field) = live.field_ut {
         ui.label(format!(
-            "Field so far: {field:.1} µT (the sensor's own scale; the still windows align it on Results)"
+            "Field so far: {field:.1} µT (the sensor's own scale; the holds align it on Results)"
         ));
     }
 }
@@ -123,9 +173,9 @@ fn vec3(v: &Vector3<f64>, sd: &Vector3<f64>) -> String {
 /// The fitted numbers with their 1σ.
 fn numbers(ui: &mut egui::Ui, f: &MagFit) {
     let frame = match f.frame {
-        MagFrame::Accelerometer => "the accelerometer's frame (aligned by the still windows)",
+        MagFrame::Accelerometer => "the accelerometer's frame (aligned by the holds)",
         MagFrame::Magnetometer => {
-            "the magnetometer's own axes (symmetric soft iron: too few still windows to align it)"
+            "the magnetometer's own axes (symmetric soft iron: too few holds to align it)"
         }
     };
     ui.label(format!("corrected = W (raw − b), µT, in {frame}"));
@@ -157,11 +207,12 @@ fn numbers(ui: &mut egui::Ui, f: &MagFit) {
             ui.monospace(vec3(&row, &sd));
             ui.end_row();
         }
-        ui.label("norm residual");
+        ui.label("field strength residual");
         ui.monospace(format!(
-            "{:.3} µT rms over {} of {} samples (Li & Griffiths alone: {:.3} µT)",
+            "{:.3} µT rms over {} of {} samples (the first, direct ellipsoid fit: {:.3} µT)",
             f.norm_rms_ut, f.used, f.samples, f.algebraic_norm_rms_ut
-        ));
+        ))
+        .on_hover_text("the rms of |W (raw − b)| − field, the corrected reading's strength against the fitted field; the first fit is Li & Griffiths' least-squares ellipsoid, which the final fit refines on the strength itself");
         ui.end_row();
     });
 }
@@ -216,7 +267,9 @@ fn residuals(ui: &mut egui::Ui, m: &MagOutcome, f: &MagFit) {
     ui.columns(2, |cols| {
         let reset = crate::gui::widgets::plots::reset_row(
             &mut cols[0],
-            "Norm residual |W (raw − b)| − field over the session, µT",
+            egui::RichText::new(
+                "Corrected field strength against the fitted field, over the session, µT",
+            ),
         );
         crate::gui::widgets::plots::plot("mag norm residual", 160.0, reset)
             .x_axis_label("time, s")
@@ -228,12 +281,12 @@ fn residuals(ui: &mut egui::Ui, m: &MagOutcome, f: &MagFit) {
                 );
             });
         let Some(incl) = f.inclination_deg else {
-            cols[1].label("No dip per still window: the fit is not aligned by them.");
+            cols[1].label("No dip per hold: the fit is not aligned by the holds.");
             return;
         };
         let reset = crate::gui::widgets::plots::reset_row(
             &mut cols[1],
-            format!("Dip per still window about the fitted {incl:.2}°, °"),
+            format!("Dip per hold about the fitted {incl:.2}°, °"),
         );
         let bars: Vec<Bar> = f
             .window_dips_deg
@@ -245,8 +298,8 @@ fn residuals(ui: &mut egui::Ui, m: &MagOutcome, f: &MagFit) {
                     .fill(egui::Color32::LIGHT_BLUE)
             })
             .collect();
-        crate::gui::widgets::plots::plot("mag window dips", 160.0, reset)
-            .x_axis_label("window")
+        crate::gui::widgets::plots::keyless("mag window dips", 160.0, reset)
+            .x_axis_label("hold")
             .show(&mut cols[1], |p| {
                 p.bar_chart(BarChart::new("°", bars));
             });
@@ -271,6 +324,20 @@ pub fn summary(ui: &mut egui::Ui, f: &MagFit) {
             f.field_ut
         ),
     );
+}
+
+/// The dip's scatter over the holds in words: how far, and whether the noise explains it (its
+/// χ² per degree of freedom under 2).
+pub fn dip_words(holds: usize, rms_deg: f64, chi2_dof: f64) -> String {
+    let why = if chi2_dof < 2.0 {
+        "as the readings' noise alone scatters it".to_string()
+    } else {
+        format!(
+            "{:.1}× what the readings' noise explains: iron nearby, or a field that changed during the session",
+            chi2_dof.sqrt()
+        )
+    };
+    format!("The field's dip over the {holds} holds: {rms_deg:.3}° rms about the fitted dip, {why}")
 }
 
 /// The Results page's magnetometer section.
@@ -307,12 +374,11 @@ pub fn results(ui: &mut egui::Ui, m: &MagOutcome) {
     // Full width, one after the other: a column too narrow for a row would widen the page.
     figures_grid(ui, "mag results figures", &rows);
     if !f.window_dips_deg.is_empty() {
-        ui.label(format!(
-            "dip over {} still windows: rms {:.3}° about the fit (χ²/dof {:.2})",
-            f.window_dips_deg.len(),
-            f.dip_rms_deg,
-            f.dip_chi2_dof
-        ));
+        ui.label(dip_words(f.window_dips_deg.len(), f.dip_rms_deg, f.dip_chi2_dof))
+            .on_hover_text(format!(
+                "the dip of each hold about the fitted inclination: χ²/dof {:.2} (1 when the scatter is the readings' noise alone)",
+                f.dip_chi2_dof
+            ));
     }
     numbers(ui, f);
     for w in &f.warnings {

@@ -62,8 +62,13 @@ enum Run {
 pub struct Form {
     /// How long the hold should last, minutes.
     pub target_min: f64,
-    /// The recording to characterise instead of a live hold.
+    /// The recording to characterise instead of a live hold: memscal's CSV, or a flight log or
+    /// a bag.
     pub recording_path: String,
+    /// The log's topics and the one chosen.
+    pub opener: crate::gui::widgets::open_log::Opener,
+    /// What was read from a log and what its reader noted, as the command line says it.
+    pub told: Vec<String>,
     run: Option<Run>,
     worker: Option<Receiver<Computed>>,
     last: Option<Instant>,
@@ -81,6 +86,8 @@ impl Default for Form {
         Form {
             target_min: 60.0,
             recording_path: String::new(),
+            opener: Default::default(),
+            told: Vec::new(),
             run: None,
             worker: None,
             last: None,
@@ -120,10 +127,16 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
     if let Some(e) = &form.error {
         ui.colored_label(REJECTED, crate::gui::plain(e));
     }
+    // The figures and the way on first, the curves below them: at 1280×800 the write button
+    // stays on the first screen.
+    if let Some(c) = &form.result {
+        figures(ui, c);
+    }
+    if form.result.is_some() {
+        write_row(ui, s, st, form);
+    }
     if let Some(c) = &form.result {
         plots(ui, c);
-        figures(ui, c);
-        write_row(ui, s, st, form);
     }
     if let Some(n) = &s.noise {
         ui.label(format!(
@@ -270,23 +283,30 @@ fn controls(ui: &mut egui::Ui, s: &Session, form: &mut Form) -> Option<Action> {
     ui.horizontal(|ui| {
         labelled(ui, "or a recording", |ui| {
             ui.add(egui::TextEdit::singleline(&mut form.recording_path).desired_width(380.0))
-                .on_hover_text("a memscal recording CSV of the unit lying still (t_s, ax…gz)")
+                .on_hover_text("a recording of the unit lying still: memscal's CSV (t_s, ax…gz), a PX4 ULog, an ArduPilot DataFlash .bin, a ROS 2 bag (its folder, .mcap or .db3) or a ROS 1 .bag")
         });
         if ui.button("Characterise it").clicked() {
             load_recording(form);
         }
     });
+    let typed = form.recording_path.clone();
+    form.opener.chooser(ui, &typed);
+    for l in &form.told {
+        ui.label(crate::gui::plain(l));
+    }
     out
 }
 
 /// Read the recording named on the page and start its curves.
 fn load_recording(form: &mut Form) {
-    let path = PathBuf::from(form.recording_path.trim());
-    match crate::io::recording::read_csv_file(&path, None) {
-        Ok(rec) => {
+    use crate::gui::widgets::open_log::Outcome;
+    form.told.clear();
+    match form.opener.open(&form.recording_path) {
+        Ok(Outcome::Opened(o)) => {
+            form.told = o.lines;
             form.run = Some(Run::Recording {
-                name: path.display().to_string(),
-                samples: rec.samples,
+                name: o.name,
+                samples: o.recording.samples,
             });
             form.result = None;
             form.error = None;
@@ -294,7 +314,13 @@ fn load_recording(form: &mut Form) {
             form.computed_at = 0;
             form.last = None;
         }
-        Err(e) => form.error = Some(format!("{}: {e}", path.display())),
+        Ok(Outcome::Choose) => {
+            form.error = None;
+            form.told = vec![
+                "This log has more than one IMU topic (or magnetometer): choose the IMU topic (and the magnetometer's) above, then \"Characterise it\" again.".into(),
+            ];
+        }
+        Err(e) => form.error = Some(e.to_string()),
     }
 }
 
@@ -528,11 +554,12 @@ fn plots(ui: &mut egui::Ui, c: &Computed) {
 /// The figures of each axis in datasheet units, with their 95 % intervals.
 fn figures(ui: &mut egui::Ui, c: &Computed) {
     ui.label(format!(
-        "{} samples at {:.1} Hz ({}). N: white noise (the −½ line at τ = 1 s); B: bias instability (the flat minimum / 0.664); K: random walk (the +½ line at τ = 3 s). 95 % intervals in brackets.",
+        "{} samples at {:.1} Hz ({}). N: white noise; B: bias instability (the curve's flat floor); K: random walk (the rise at long times). 95 % intervals in brackets.",
         c.samples,
         c.rate_hz,
         minutes(c.samples as f64 / c.rate_hz)
-    ));
+    ))
+    .on_hover_text("N is the −½ line's value at τ = 1 s; B the flat minimum of the curve / 0.664; K the +½ line's value at τ = 3 s (IEEE Std 952)");
     egui::Grid::new("noise figures").striped(true).show(ui, |ui| {
         ui.strong("axis");
         ui.strong("N");
@@ -574,9 +601,9 @@ fn figure(sensor: Sensor, q: Quantity, f: &Result<Figure, NoFigure>) -> String {
             let (v, unit) = sensor.datasheet(q, f.value);
             let (lo, _) = sensor.datasheet(q, f.ci95[0]);
             let (hi, _) = sensor.datasheet(q, f.ci95[1]);
-            // As many decimals as the interval's half-width supports (two of its digits): N =
-            // 107 [64, 150], not 106.998 [63.8, 150.3].
-            let d = crate::gui::widgets::numbers::digits((hi - lo).abs() / 2.0);
+            // As many decimals as the interval's half-width supports (its first digit), as the
+            // capture pages' live N: 107 [64, 150], 108.0 [107.0, 109.0].
+            let d = crate::gui::widgets::numbers::interval_digits(lo, hi);
             format!("{v:.d$} {unit} [{lo:.d$}, {hi:.d$}]")
         }
         Err(NoFigure::TooShortForRandomWalk { .. }) => "not yet: hold longer".into(),
@@ -755,9 +782,11 @@ mod tests {
             };
             figure(Sensor::Accelerometer, Quantity::NoiseDensity, &Ok(f))
         };
-        // ±40 %: whole µg/√Hz (the half-width's two digits).
+        // ±40 %: whole µg/√Hz (the half-width's first digit is in the tens).
         assert_eq!(at(106.998, 63.8, 150.3), "107 µg/√Hz [64, 150]");
-        // ±1 %: a decimal more than three figures would give.
-        assert_eq!(at(106.998, 105.9, 108.1), "107.0 µg/√Hz [105.9, 108.1]");
+        // ±1 %: still whole µg/√Hz (a half-width of 1.1).
+        assert_eq!(at(106.998, 105.9, 108.1), "107 µg/√Hz [106, 108]");
+        // A half-width of 0.97: one decimal, not two.
+        assert_eq!(at(108.0, 107.04, 108.98), "108.0 µg/√Hz [107.0, 109.0]");
     }
 }
