@@ -34,7 +34,7 @@ fn free_results() -> Harness<'static, App> {
     plan.free = Some(Box::new(sim.plan()));
     let mut app = App::new(Settings::default(), 1.0);
     app.session.plan = plan;
-    app.session.samples = samples;
+    app.session.samples = samples.into();
     app.session.capture_started = true;
     app.session.start_free_fit();
     app.show_page(Step::Results);
