@@ -1201,7 +1201,7 @@ _memscal() {
             return 0
             ;;
         memscal__subcmd__simulate)
-            opts="-h --plan --rate-hz --seed --out --truth --shuffle --noise-free --tilt-deg --temperature --earth-rate --thermal --unit-seed --mag --magnet --pty --protocol --speed --auto --link --duration-s --start-after-s --table --table-link --units --fault --repeat --help"
+            opts="-h --plan --rate-hz --seed --out --truth --shuffle --noise-free --tilt-deg --temperature --earth-rate --thermal --unit-seed --mag --magnet --pty --protocol --speed --auto --link --duration-s --start-after-s --table --table-link --units --fault --repeat --gyro-dynamics --table-column --help"
             if [[ ${cur} == -* || ${COMP_CWORD} -eq 2 ]] ; then
                 COMPREPLY=( $(compgen -W "${opts}" -- "${cur}") )
                 return 0

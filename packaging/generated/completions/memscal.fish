@@ -72,6 +72,8 @@ complete -c memscal -n "__fish_memscal_using_subcommand simulate" -l pty -d 'Str
 complete -c memscal -n "__fish_memscal_using_subcommand simulate" -l auto -d 'With --pty: run the plan by itself from the start'
 complete -c memscal -n "__fish_memscal_using_subcommand simulate" -l table -d 'With --pty: also a simulated rate table on a second pseudo-terminal (its path on the second line), speaking Ideal Aerosmith\'s ASCII set and turning the unit'
 complete -c memscal -n "__fish_memscal_using_subcommand simulate" -l repeat -d 'With --pty --auto: start the plan\'s script again each time it ends (a soak or a bench)'
+complete -c memscal -n "__fish_memscal_using_subcommand simulate" -l gyro-dynamics -d 'With --pty: the gyro has a delay and a low-pass per axis (seen by an oscillation; in --truth as gyroscope_dynamics)'
+complete -c memscal -n "__fish_memscal_using_subcommand simulate" -l table-column -d 'With --pty, text: a last column `table`, the table\'s rate at each sample\'s time (a bench\'s acquisition sampling the table with the unit); --columns …,table reads it'
 complete -c memscal -n "__fish_memscal_using_subcommand simulate" -s h -l help -d 'Print help'
 complete -c memscal -n "__fish_memscal_using_subcommand calibrate" -l port -d 'The port: /dev/ttyUSB0, /dev/serial/by-id/…, a pseudo-terminal. Repeat it for a batch of units on one fixture (each read on its own, written as <serial>.json in --out-dir)' -r
 complete -c memscal -n "__fish_memscal_using_subcommand calibrate" -l baud -d 'Baud rate of the serial port (a pseudo-terminal ignores it). With several --port: once for all, or once per port in the order of the ports' -r
