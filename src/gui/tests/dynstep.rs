@@ -89,7 +89,8 @@ fn the_oscillating_table_on_the_live_unit_exports_the_simulated_response() {
     to_the_table(&mut h);
     h.get_by_label("4b Dynamic (oscillating table)");
     h.get_by_label_contains("0 of 12 oscillations captured");
-    h.get_by_label_contains("Mount the unit with +x up, oscillate at 2 Hz, ±100 °/s, for 4 s");
+    h.get_by_label_contains("Mount the unit with +x up, oscillate at 2 Hz, ±100 °/s, for ");
+    h.get_by_label_contains("4 s of whole cycles kept after the settling");
     // Each oscillation by the page's button, one at a time, in the plan's order.
     let mut saw_under_way = false;
     for k in 1..=12 {
