@@ -101,7 +101,7 @@ fn the_rate_steps_run_by_themselves_on_the_simulated_table_and_it_is_left_stoppe
     });
     let s = &h.state().session;
     let note = s.rate_table.note.clone().unwrap_or_default().0;
-    assert!(note.contains("every step run"), "{note}");
+    assert!(note.contains("every rate step run"), "{note}");
     // Each planned step captured at its rate: the unit's gyro about its mounting and the
     // table's own column over the capture both read the planned rate.
     let g = s.plan.gyroscope.clone().unwrap();
@@ -331,4 +331,48 @@ fn a_table_that_falls_silent_mid_step_is_named_and_the_run_stopped() {
             >= 2,
         "not on the page"
     );
+}
+
+#[test]
+fn the_oscillations_run_by_themselves_and_their_end_is_said_as_theirs() {
+    let mut h = harness(60.0);
+    connect_with_table(&mut h);
+    let mut plan = short_plan();
+    plan.dynamic = Some(Box::new(crate::calib::plan::DynamicPlan {
+        mountings: vec![pose("+z")],
+        frequencies_hz: vec![5.0],
+        amplitude_dps: 100.0,
+        hold_s: 2.0,
+        ..crate::calib::plan::DynamicPlan::example()
+    }));
+    h.state_mut().apply(Action::StartPoses(Box::new(plan)));
+    h.state_mut().show_page(Step::Dynamic);
+    frame(&mut h);
+    frame(&mut h);
+    click(&mut h, "Run the oscillations");
+    assert!(h
+        .state()
+        .session
+        .rate_table
+        .running(crate::gui::state::table::RunKind::Oscillations));
+    until(&mut h, 600.0, "the oscillation captured", |a| {
+        a.session.oscillation_captured(pose("+z"), 5.0)
+    });
+    until(&mut h, 60.0, "the run's end", |a| {
+        a.session.rate_table.run.is_none()
+    });
+    // The end is said as the oscillations' own: this page's run, not the rate steps'.
+    let note = h
+        .state()
+        .session
+        .rate_table
+        .note
+        .clone()
+        .unwrap_or_default()
+        .0;
+    assert!(note.contains("every oscillation run"), "{note}");
+    frame(&mut h);
+    h.get_by_label_contains("every oscillation run; the table is stopped");
+    assert!(h.query_by_label_contains("every rate step run").is_none());
+    stays_still(&mut h, 5);
 }

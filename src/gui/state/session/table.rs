@@ -434,8 +434,13 @@ impl Session {
             self.rate_table.note = Some((words.clone(), true));
             self.say(words);
         } else if done {
+            // Said of the run that ended, so that the other page does not read it as its own.
+            let what = match self.rate_table.run.as_ref().map(|r| r.kind) {
+                Some(RunKind::Oscillations) => "every oscillation run",
+                _ => "every rate step run",
+            };
             self.rate_table.run = None;
-            let words = "every step run; the table is stopped".to_string();
+            let words = format!("{what}; the table is stopped");
             self.rate_table.note = Some((words, false));
         }
     }
