@@ -343,7 +343,6 @@ fn the_oscillations_run_by_themselves_and_their_end_is_said_as_theirs() {
         frequencies_hz: vec![5.0],
         amplitude_dps: 100.0,
         hold_s: 2.0,
-        ..crate::calib::plan::DynamicPlan::example()
     }));
     h.state_mut().apply(Action::StartPoses(Box::new(plan)));
     h.state_mut().show_page(Step::Dynamic);
