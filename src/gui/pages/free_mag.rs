@@ -72,7 +72,7 @@ fn coverage_dots(live: &MagLive) -> Vec<Dot> {
 /// say this.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Coverage {
-    /// Regions with [`COVERED`] samples or more.
+    /// Regions with `COVERED` (3) samples or more.
     pub full: usize,
     /// Regions with one sample or two (they count in part).
     pub partial: usize,
