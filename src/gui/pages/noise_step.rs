@@ -282,7 +282,11 @@ fn controls(ui: &mut egui::Ui, s: &Session, form: &mut Form) -> Option<Action> {
     });
     ui.horizontal(|ui| {
         labelled(ui, "or a recording", |ui| {
-            ui.add(egui::TextEdit::singleline(&mut form.recording_path).desired_width(380.0))
+            ui.add(
+                egui::TextEdit::singleline(&mut form.recording_path)
+                    .hint_text("a memscal CSV, a PX4 .ulg, an ArduPilot .bin or a ROS bag")
+                    .desired_width(380.0),
+            )
                 .on_hover_text("a recording of the unit lying still: memscal's CSV (t_s, ax…gz), a PX4 ULog, an ArduPilot DataFlash .bin, a ROS 2 bag (its folder, .mcap or .db3) or a ROS 1 .bag")
         });
         if ui.button("Characterise it").clicked() {
