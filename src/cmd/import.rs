@@ -160,25 +160,9 @@ fn write_csv<W: Write>(w: W, rec: &Recording) -> std::io::Result<()> {
 
 /// What was read, and what was found on the way, to the operator.
 fn tell(log: &LogRecording, name: &str, out: &mut dyn Write) {
-    for n in lines(log) {
+    for n in log.told() {
         let _ = writeln!(out, "{name}: {n}");
     }
-}
-
-/// The lines a command tells of a log it read: what was read and every note.
-fn lines(log: &LogRecording) -> Vec<String> {
-    let mut v = vec![format!(
-        "{} log: read {} ({} samples)",
-        log.format.name(),
-        log.topics
-            .iter()
-            .map(|t| t.id())
-            .collect::<Vec<_>>()
-            .join(" + "),
-        log.recording.samples.len()
-    )];
-    v.extend(log.notes.iter().cloned());
-    v
 }
 
 /// A log where a command takes a recording: `None` when `path` is no log (nor `--log-format`
@@ -189,6 +173,6 @@ pub fn read_log(path: &Path, choice: &Choice) -> Result<Option<(Recording, Vec<S
         return Ok(None);
     }
     let log = logs::read(path, choice).map_err(|e| failure(path, e))?;
-    let lines = lines(&log);
+    let lines = log.told();
     Ok(Some((log.recording, lines)))
 }

@@ -141,17 +141,7 @@ impl Opener {
             ..Choice::default()
         };
         let log = logs::read(&path, &choice).map_err(log_error)?;
-        let mut lines = vec![format!(
-            "{} log: read {} ({} samples)",
-            log.format.name(),
-            log.topics
-                .iter()
-                .map(|t| t.id())
-                .collect::<Vec<_>>()
-                .join(" + "),
-            log.recording.samples.len()
-        )];
-        lines.extend(log.notes.iter().cloned());
+        let lines = log.told();
         Ok(Outcome::Opened(Box::new(Opened {
             name,
             recording: log.recording,

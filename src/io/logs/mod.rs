@@ -192,6 +192,22 @@ pub struct LogRecording {
     pub notes: Vec<String>,
 }
 
+impl LogRecording {
+    /// The lines to tell of this log once read: what was read (format, topics, samples), then
+    /// every note — the same on the command line and in the wizard.
+    pub fn told(&self) -> Vec<String> {
+        let topics: Vec<String> = self.topics.iter().map(|t| t.id()).collect();
+        let mut v = vec![format!(
+            "{} log: read {} ({} samples)",
+            self.format.name(),
+            topics.join(" + "),
+            self.recording.samples.len()
+        )];
+        v.extend(self.notes.iter().cloned());
+        v
+    }
+}
+
 /// Why a log could not be read.
 #[derive(Debug, thiserror::Error)]
 pub enum LogError {
