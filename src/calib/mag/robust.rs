@@ -126,20 +126,52 @@ pub fn integrated_autocorrelation(r: &[f64]) -> f64 {
     if var.is_nan() || var <= 0.0 {
         return 1.0;
     }
-    let mut tau = 1.0;
-    for lag in 1..n / 4 {
-        let rho = d[..n - lag]
-            .iter()
-            .zip(&d[lag..])
-            .map(|(a, b)| a * b)
-            .sum::<f64>()
-            / var;
-        if rho <= 0.0 {
-            break;
+    let mut tau = 1.0f64;
+    let mut lag = 1;
+    while lag < n / 4 {
+        let lags = LAGS_AT_ONCE.min(n / 4 - lag);
+        for sum in lagged_sums(&d, lag, lags).iter().take(lags) {
+            let rho = sum / var;
+            if rho <= 0.0 {
+                return tau.clamp(1.0, n as f64);
+            }
+            tau += 2.0 * rho;
         }
-        tau += 2.0 * rho;
+        lag += lags;
     }
     tau.clamp(1.0, n as f64)
+}
+
+/// Lags summed in one pass over the residuals.
+const LAGS_AT_ONCE: usize = 16;
+
+/// `Σ_i d[i]·d[i + lag]` for the `lags` (at most [`LAGS_AT_ONCE`]) lags from `first`, each summed
+/// in index order from -0.0 as `Iterator::sum` does, so bit for bit the sum one lag at a time
+/// gives. Why together: one lag's sum waits on each addition before the next (a long hand-held
+/// session's slow residuals run to thousands of lags, most of a free fit's time); sixteen
+/// independent sums share the loads and keep the adders busy.
+fn lagged_sums(d: &[f64], first: usize, lags: usize) -> [f64; LAGS_AT_ONCE] {
+    let n = d.len();
+    let mut acc = [-0.0f64; LAGS_AT_ONCE];
+    // Every lag of the group has the indices below `common`.
+    let common = n.saturating_sub(first + LAGS_AT_ONCE - 1);
+    if lags == LAGS_AT_ONCE {
+        let ahead = &d[first..];
+        for (i, &a) in d[..common].iter().enumerate() {
+            let w = &ahead[i..i + LAGS_AT_ONCE];
+            for (s, &b) in acc.iter_mut().zip(w) {
+                *s += a * b;
+            }
+        }
+    }
+    let from = if lags == LAGS_AT_ONCE { common } else { 0 };
+    for (j, s) in acc.iter_mut().enumerate().take(lags) {
+        let lag = first + j;
+        for i in from..n - lag {
+            *s += d[i] * d[i + lag];
+        }
+    }
+    acc
 }
 
 #[cfg(test)]
@@ -169,5 +201,57 @@ mod autocorrelation_tests {
             .collect();
         let t = integrated_autocorrelation(&slow);
         assert!((15.0..23.0).contains(&t), "{t}");
+    }
+
+    /// The definition, one lag at a time: `1 + 2 Σ ρ_k` to the first lag not positive.
+    fn one_lag_at_a_time(r: &[f64]) -> f64 {
+        let n = r.len();
+        let mean = r.iter().sum::<f64>() / n as f64;
+        let d: Vec<f64> = r.iter().map(|v| v - mean).collect();
+        let var = d.iter().map(|v| v * v).sum::<f64>();
+        let mut tau = 1.0;
+        for lag in 1..n / 4 {
+            let rho = d[..n - lag]
+                .iter()
+                .zip(&d[lag..])
+                .map(|(a, b)| a * b)
+                .sum::<f64>()
+                / var;
+            if rho <= 0.0 {
+                break;
+            }
+            tau += 2.0 * rho;
+        }
+        tau.clamp(1.0, n as f64)
+    }
+
+    #[test]
+    fn lags_summed_together_are_the_definition_bit_for_bit() {
+        let mut x: u64 = 0x2545_F491_4F6C_DD1D;
+        let mut uniform = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        // Lengths about the groups' edges, from white to slow enough that the sum runs past
+        // a quarter of the samples (its end, a group cut short).
+        for n in [8, 9, 31, 32, 33, 40, 41, 47, 100, 257, 1000, 4099] {
+            for a in [0.0, 0.5, 0.9, 0.99, 0.9999] {
+                let mut v = 0.0;
+                let r: Vec<f64> = (0..n)
+                    .map(|_| {
+                        v = a * v + uniform();
+                        v + 3.0
+                    })
+                    .collect();
+                let (got, want) = (integrated_autocorrelation(&r), one_lag_at_a_time(&r));
+                assert_eq!(
+                    got.to_bits(),
+                    want.to_bits(),
+                    "n {n}, a {a}: {got} against {want}"
+                );
+            }
+        }
     }
 }
