@@ -174,7 +174,10 @@ fn magnetometer_one_sigma_covers_the_truth() {
         let f2 = zs.iter().filter(|v| v.abs() <= 2.0).count() as f64 / n;
         let worst = zs.iter().fold(0.0f64, |m, v| m.max(v.abs()));
         println!("{name}: within 1σ {f1:.3}, within 2σ {f2:.3} of {n}, worst {worst:.2}σ");
-        assert!((0.58..=0.80).contains(&f1), "{name}: within 1σ {f1:.3}");
+        // The windows' correlation in time widens the inclination's 1σ where none is (τ read
+        // from two dozen residuals): conservative there.
+        let high = if *name == "inclination" { 0.90 } else { 0.80 };
+        assert!((0.58..=high).contains(&f1), "{name}: within 1σ {f1:.3}");
         assert!((0.91..=1.0).contains(&f2), "{name}: within 2σ {f2:.3}");
     }
 }
@@ -504,4 +507,59 @@ fn a_magnetometer_calibration_never_makes_the_heading_worse() {
     // A factory-calibrated chip with a magnet near: the ellipsoid alone is worse than the raw
     // readings (8.8° against 6.6° on seed 61), and the check declines.
     assert!(declined >= 1, "no session declined");
+}
+
+/// A hand that goes on from the face it holds (each face 35–70° from the last, in 4–6 s moves)
+/// at 25 Hz, with 0.25 µT of noise correlated over 0.1 s (a chip's own filter) and a hard iron
+/// that moves by 1.5 µT as the chip warms (300 s): neighbouring still windows see near attitudes
+/// and near errors, so their dip residuals agree. The inclination's 1σ still covers (at least
+/// 62 % within 1σ, 93 % within 2σ, none beyond 4.5σ over 60 units): without the windows'
+/// correlation in time 55.9 % and 88.1 %.
+#[test]
+fn the_inclinations_one_sigma_covers_on_slow_correlated_hand_sessions() {
+    let mut z = Vec::new();
+    let mut iron = Vec::new();
+    for seed in 300..360u64 {
+        let (m, _, samples, r) = hand_session(seed, 25.0, |s, m| {
+            s.move_s = 5.0;
+            s.turn_deg = 70.0;
+            m.noise_ut = 0.25;
+            m.drift.noise_corr_s = 0.1;
+            let dir = nalgebra::Vector3::new((seed as f64).sin(), (seed as f64 * 1.7).cos(), 0.5);
+            m.drift.iron_drift_ut = dir.normalize() * 1.5;
+        });
+        let mw = mag::windows::from_still(&r.windows, &r.accel.cal);
+        let Ok(fit) = mag::fit(&samples, &mw, &MagSettings::default()) else {
+            continue;
+        };
+        let (Some(i), Some(s)) = (fit.inclination_deg, fit.inclination_std) else {
+            continue;
+        };
+        z.push((i - m.dip_deg) / s);
+        // The hard iron the session averages: its drift's mean over the samples.
+        let mean = samples
+            .iter()
+            .map(|s| m.hard_iron_at(s.t_s))
+            .sum::<nalgebra::Vector3<f64>>()
+            / samples.len() as f64;
+        iron.extend((0..3).map(|k| (fit.hard_iron[k] - mean[k]) / fit.hard_iron_std[k]));
+        assert_eq!(fit.field_std, None, "seed {seed}: a 1σ for the field");
+    }
+    let frac =
+        |v: &[f64], t: f64| v.iter().filter(|x| x.abs() <= t).count() as f64 / v.len() as f64;
+    let worst = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    println!(
+        "inclination: within 1σ {:.3}, within 2σ {:.3} of {}, worst {:.2}σ; hard iron (not asserted): {:.3}, {:.3}, worst {:.2}σ",
+        frac(&z, 1.0),
+        frac(&z, 2.0),
+        z.len(),
+        worst(&z),
+        frac(&iron, 1.0),
+        frac(&iron, 2.0),
+        worst(&iron)
+    );
+    assert!(z.len() >= 55, "only {} units fitted", z.len());
+    assert!(frac(&z, 1.0) >= 0.62, "within 1σ {:.3}", frac(&z, 1.0));
+    assert!(frac(&z, 2.0) >= 0.93, "within 2σ {:.3}", frac(&z, 2.0));
+    assert!(worst(&z) <= 4.5, "worst {:.2}σ", worst(&z));
 }

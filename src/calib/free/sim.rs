@@ -25,6 +25,9 @@ pub struct FreeSim {
     pub move_s: f64,
     /// Amplitude of the hand's shake on the way, degrees.
     pub shake_deg: f64,
+    /// Each face a turn of 0.5–1× this from the last, degrees (a hand going on from where it
+    /// is); 0: each face a uniformly random attitude.
+    pub turn_deg: f64,
     /// Make this move (0 = into the first orientation) a fast flip that saturates the gyroscope
     /// when its full scale is a few hundred °/s.
     pub fast_move: Option<usize>,
@@ -47,6 +50,7 @@ impl Default for FreeSim {
             hold_s: 2.0,
             move_s: 3.0,
             shake_deg: 3.0,
+            turn_deg: 0.0,
             fast_move: None,
         }
     }
@@ -139,6 +143,12 @@ pub fn simulate_free(sim: &FreeSim, truth: Truth, seed: u64) -> FreeSession {
         let how = if sim.fast_move == Some(k) {
             MoveKind::Flip {
                 shake_deg: sim.shake_deg,
+            }
+        } else if sim.turn_deg > 0.0 {
+            MoveKind::Near {
+                move_s: sim.move_s,
+                shake_deg: sim.shake_deg,
+                turn_deg: sim.turn_deg,
             }
         } else {
             MoveKind::Hand {

@@ -488,8 +488,21 @@ impl Finish<'_> {
         let (norms, dip_res) = problem.raw_residuals();
         // The norm's 1σ as the residuals say it: the covariance then has χ² = its dof.
         let sigma = rms(norms.iter().copied());
+        // The windows in time order: where a hand goes on from the face it holds, neighbouring
+        // windows' attitudes are near and an error that moves slowly (the chip warming) leaves
+        // them the same residual; `N` windows then hold `N / τ` independent ones.
+        let dip_tau = self.dip_tau(&dip_res);
+        let widened: Vec<DipObs> = self
+            .dips
+            .iter()
+            .map(|d| DipObs {
+                sigma: d.sigma * dip_tau.sqrt(),
+                ..*d
+            })
+            .collect();
         let problem = Problem {
             sigma: sigma * self.tau.sqrt(),
+            dips: &widened,
             ..problem
         };
         let mut cov = lm::covariance(&problem).ok_or(MagError::Singular)?;
@@ -572,6 +585,17 @@ impl Finish<'_> {
         };
         fit.warnings = warnings(&fit, self.start);
         Ok(fit)
+    }
+
+    /// The windows' dip residuals' integrated autocorrelation in time order, each over its own
+    /// 1σ (1 when they are white, or too few to tell).
+    fn dip_tau(&self, dip_res: &[f64]) -> f64 {
+        let z: Vec<f64> = dip_res
+            .iter()
+            .zip(self.dips)
+            .map(|(r, d)| r / d.sigma)
+            .collect();
+        integrated_autocorrelation(&z)
     }
 
     /// The Li & Griffiths fit of the samples used, its norm rms at the field `field`.

@@ -50,6 +50,16 @@ pub enum MoveKind {
         /// Amplitude of the shake, degrees.
         shake_deg: f64,
     },
+    /// To an attitude turned 0.5–1× `turn_deg` from the last about a random axis, as a hand
+    /// goes on from the face it holds rather than to any face at all.
+    Near {
+        /// The move's typical duration, seconds (0.7–1.3× this).
+        move_s: f64,
+        /// Amplitude of the shake, degrees.
+        shake_deg: f64,
+        /// The largest turn from the last face, degrees.
+        turn_deg: f64,
+    },
     /// A fast 170° flip in half a second (it clips a gyroscope of a few hundred °/s).
     Flip {
         /// Amplitude of the shake, degrees.
@@ -67,6 +77,14 @@ pub enum MoveKind {
 pub fn plan_move(rng: &mut Pcg64Mcg, from: UnitQuaternion<f64>, how: MoveKind) -> Vec<Leg> {
     let (to, move_s, shake_deg) = match how {
         MoveKind::Hand { move_s, shake_deg } => (random_attitude(rng), Some(move_s), shake_deg),
+        MoveKind::Near {
+            move_s,
+            shake_deg,
+            turn_deg,
+        } => {
+            let turn = turn_deg * rng.random_range(0.5..1.0);
+            (jolt(rng, turn) * from, Some(move_s), shake_deg)
+        }
         MoveKind::Flip { shake_deg } => (jolt(rng, 170.0) * from, None, shake_deg),
         MoveKind::Clip { full_scale } => return vec![clip_flip(rng, from, full_scale)],
     };

@@ -40,6 +40,41 @@ pub struct MagSim {
     /// Magnets passing by.
     #[serde(default)]
     pub magnets: Vec<Magnet>,
+    /// How the chip's errors move during the session (none: white noise, a fixed hard iron).
+    #[serde(default)]
+    pub drift: MagDrift,
+}
+
+/// A magnetometer's errors that move during a session, as a real chip's do: noise correlated
+/// over the chip's own filter or output rate, and a hard iron that moves as the hand warms the
+/// chip. Both make neighbouring residuals agree along a slow hand move.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MagDrift {
+    /// Correlation time of the noise, s: a first-order Gauss–Markov noise of 1σ `noise_ut` per
+    /// axis (0: white).
+    pub noise_corr_s: f64,
+    /// How far the hard iron moves as the chip warms, µT: `b(t) = b + d (1 − e^(−t/τ))`.
+    pub iron_drift_ut: Vector3<f64>,
+    /// The warm-up's time constant `τ`, s.
+    pub iron_drift_s: f64,
+}
+
+impl Default for MagDrift {
+    /// White noise, a fixed hard iron.
+    fn default() -> Self {
+        MagDrift {
+            noise_corr_s: 0.0,
+            iron_drift_ut: Vector3::zeros(),
+            iron_drift_s: 300.0,
+        }
+    }
+}
+
+/// The state of a [`MagDrift`]: the correlated noise so far (per unit of `noise_ut`).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MagState {
+    noise: Vector3<f64>,
+    started: bool,
 }
 
 impl Default for MagSim {
@@ -52,6 +87,7 @@ impl Default for MagSim {
             distortion: Matrix3::identity(),
             hard_iron: Vector3::zeros(),
             magnets: Vec::new(),
+            drift: MagDrift::default(),
         }
     }
 }
@@ -120,6 +156,38 @@ impl MagSim {
         let body = attitude.inverse() * (self.world_field() + self.magnets_at(t_s));
         let noise: Vector3<f64> = Vector3::from_fn(|_, _| rng.sample(StandardNormal));
         self.distortion * body + self.hard_iron + noise * self.noise_ut
+    }
+
+    /// The hard iron at `t_s`, µT: `b`, and its drift as the chip warms.
+    pub fn hard_iron_at(&self, t_s: f64) -> Vector3<f64> {
+        let d = &self.drift;
+        self.hard_iron + d.iron_drift_ut * (1.0 - (-t_s / d.iron_drift_s.max(1e-9)).exp())
+    }
+
+    /// [`reading`](Self::reading) `dt` after the last one, with the noise of [`MagSim::drift`]
+    /// moved on in `state` and the hard iron at `t_s` (white noise and a fixed iron when it is
+    /// off: then the same draws as `reading`).
+    pub fn reading_after(
+        &self,
+        attitude: &UnitQuaternion<f64>,
+        (t_s, dt): (f64, f64),
+        state: &mut MagState,
+        rng: &mut impl Rng,
+    ) -> Vector3<f64> {
+        let d = self.drift;
+        if d == MagDrift::default() {
+            return self.reading(attitude, t_s, rng);
+        }
+        let white = Vector3::<f64>::from_fn(|_, _| rng.sample(StandardNormal));
+        state.noise = if d.noise_corr_s > 0.0 && state.started {
+            let a = (-dt / d.noise_corr_s).exp();
+            state.noise * a + white * (1.0 - a * a).sqrt()
+        } else {
+            white
+        };
+        state.started = true;
+        let body = attitude.inverse() * (self.world_field() + self.magnets_at(t_s));
+        self.distortion * body + self.hard_iron_at(t_s) + state.noise * self.noise_ut
     }
 }
 

@@ -77,6 +77,8 @@ pub struct SimImu {
     live_table: LiveTable,
     /// The magnetometer's own noise stream: turning it on changes no other reading.
     mag_rng: Pcg64Mcg,
+    /// The magnetometer's moving errors so far.
+    mag_state: mag::MagState,
 }
 
 /// Attitude (body to world) that puts `up` along world up, turned by `heading` about it.
@@ -131,6 +133,7 @@ impl SimImu {
             free_legs: None,
             live_table: Default::default(),
             mag_rng: Pcg64Mcg::seed_from_u64(seed ^ 0x6d61_6731),
+            mag_state: mag::MagState::default(),
         }
     }
 
@@ -435,7 +438,7 @@ impl SimImu {
         let mag = cfg
             .mag
             .as_ref()
-            .map(|m| m.reading(&att, t_s, &mut self.mag_rng));
+            .map(|m| m.reading_after(&att, (t_s, dt), &mut self.mag_state, &mut self.mag_rng));
         Sample {
             t_s,
             accel,

@@ -45,7 +45,7 @@ pub fn sim_mag() -> MagSim {
         noise_ut: 0.15,
         distortion: soft * turn.to_rotation_matrix().into_inner(),
         hard_iron: Vector3::new(18.0, -22.0, 14.0),
-        magnets: Vec::new(),
+        ..MagSim::default()
     }
 }
 
