@@ -491,15 +491,7 @@ impl Finish<'_> {
         // The windows in time order: where a hand goes on from the face it holds, neighbouring
         // windows' attitudes are near and an error that moves slowly (the chip warming) leaves
         // them the same residual; `N` windows then hold `N / τ` independent ones.
-        let dip_tau = self.dip_tau(&dip_res);
-        let widened: Vec<DipObs> = self
-            .dips
-            .iter()
-            .map(|d| DipObs {
-                sigma: d.sigma * dip_tau.sqrt(),
-                ..*d
-            })
-            .collect();
+        let widened = self.widened_dips(&dip_res);
         let problem = Problem {
             sigma: sigma * self.tau.sqrt(),
             dips: &widened,
@@ -519,15 +511,7 @@ impl Finish<'_> {
         } else {
             w0.determinant().cbrt().recip()
         };
-        let nw = lm::w_len(shape);
-        let mut jac = DMatrix::identity(p.len(), p.len());
-        let g = ln_det_grad(&w0, p.len(), shape);
-        for i in 0..nw {
-            for j in 0..nw {
-                let scale = if given { 0.0 } else { p[i] * g[j] / 3.0 };
-                jac[(i, j)] = k * (f64::from(u8::from(i == j)) - scale);
-            }
-        }
+        let jac = scale_jacobian(&p, &w0, k, given, shape);
         cov = &jac * cov * jac.transpose();
         let w = w0 * k;
         let field = self.target * k;
@@ -587,6 +571,18 @@ impl Finish<'_> {
         Ok(fit)
     }
 
+    /// The windows with their σ widened by `√τ_w`, [`Self::dip_tau`] of their residuals.
+    fn widened_dips(&self, dip_res: &[f64]) -> Vec<DipObs> {
+        let tau = self.dip_tau(dip_res);
+        self.dips
+            .iter()
+            .map(|d| DipObs {
+                sigma: d.sigma * tau.sqrt(),
+                ..*d
+            })
+            .collect()
+    }
+
     /// The windows' dip residuals' integrated autocorrelation in time order, each over its own
     /// 1σ (1 when they are white, or too few to tell).
     fn dip_tau(&self, dip_res: &[f64]) -> f64 {
@@ -623,6 +619,27 @@ impl Finish<'_> {
             })
             .collect()
     }
+}
+
+/// The Jacobian of the parameters after `W = k W₀` (`k` fixed when the field is `given`, else
+/// `det W₀^(−1/3)`, the direction of scale projected out) against those before.
+fn scale_jacobian(
+    p: &DVector<f64>,
+    w0: &Matrix3<f64>,
+    k: f64,
+    given: bool,
+    shape: Shape,
+) -> DMatrix<f64> {
+    let nw = lm::w_len(shape);
+    let mut jac = DMatrix::identity(p.len(), p.len());
+    let g = ln_det_grad(w0, p.len(), shape);
+    for i in 0..nw {
+        for j in 0..nw {
+            let scale = if given { 0.0 } else { p[i] * g[j] / 3.0 };
+            jac[(i, j)] = k * (f64::from(u8::from(i == j)) - scale);
+        }
+    }
+    jac
 }
 
 /// `∂ ln det W / ∂p` over the parameters `p` (`n` of them, `W`'s first): `W⁻ᵀ` cell by cell,
