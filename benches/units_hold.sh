@@ -5,7 +5,9 @@
 # time: calibrate's resident memory sampled every 10 s, to show that it stays flat with the
 # hold's length (each unit's samples go to its recording, the tracker looks at a bounded
 # window of a hold it has captured). The plan asks for more than one pose, so the capture goes
-# on until --timeout-s and ends timed out (exit 8, as meant).
+# on until --timeout-s and ends timed out (exit 8, as meant). With UNITS=1 the unit goes
+# through the single-port path (`--port P --out FILE`, no --record: its temporary recording
+# beside FILE, kept as the run times out, exit 3).
 #
 #   benches/units_hold.sh [SECONDS=300] [UNITS=8] [RATE_HZ=1000] [SPEED=4]
 #
@@ -24,11 +26,21 @@ trap cleanup EXIT
 "$bin" simulate --pty --plan quick --units "$n" --rate-hz "$rate" --speed "$speed" --seed 100 \
   --link "$dir/imu" >"$dir/sim.out" 2>"$dir/sim.err" &
 sim=$!
-for _ in $(seq 100); do [ -e "$dir/imu$n" ] && break; sleep 0.1; done
+# One unit's link is PREFIX itself, several units' PREFIX1 … PREFIXN.
+last="$dir/imu$n"; [ "$n" -eq 1 ] && last="$dir/imu"
+for _ in $(seq 100); do [ -e "$last" ] && break; sleep 0.1; done
 ports=()
-for k in $(seq 1 "$n"); do ports+=(--port "$dir/imu$k"); done
+if [ "$n" -eq 1 ]; then ports=(--port "$dir/imu"); else
+  for k in $(seq 1 "$n"); do ports+=(--port "$dir/imu$k"); done
+fi
+if [ "$n" -eq 1 ]; then
+  mkdir -p "$dir/out"
+  where=(--out "$dir/out/cal.json")
+else
+  where=(--out-dir "$dir/out" --straggler-s 5)
+fi
 /usr/bin/time -f "%e %U %S %M" -o "$dir/time" "$bin" calibrate "${ports[@]}" --plan quick \
-  --out-dir "$dir/out" --no-history --timeout-s "$secs" --straggler-s 5 >"$dir/cal.out" 2>&1 &
+  "${where[@]}" --no-history --timeout-s "$secs" >"$dir/cal.out" 2>&1 &
 timer=$!
 sleep 1
 cal=$(pgrep -P "$timer" || true)

@@ -88,25 +88,12 @@ impl Stamper {
     /// up to tens of Hz): it is left empty, and the oscillations' gains come from the planned
     /// amplitude ([`crate::cmd::dynamic::run`]).
     pub(super) fn stamp(&self, batch: &mut Batch, rate_hz: Option<f64>) {
-        let now = Instant::now();
-        let n = batch.samples.len();
-        let dt = rate_hz.filter(|r| *r > 0.0).map_or(0.0, |r| 1.0 / r);
         let streamed = std::mem::take(&mut batch.table_dps);
         let sine = self.sine.load(Ordering::Relaxed);
-        batch.table_dps = (0..n)
-            .map(|i| {
-                if let Some(v) = streamed.get(i).copied().filter(|v| v.is_finite()) {
-                    return v;
-                }
-                if sine {
-                    return f64::NAN;
-                }
-                let back = Duration::from_secs_f64(dt * (n - 1 - i) as f64);
-                now.checked_sub(back)
-                    .and_then(|t| self.rates.rate_at(t))
-                    .unwrap_or(f64::NAN)
-            })
-            .collect();
+        let n = batch.samples.len();
+        batch.table_dps = self
+            .rates
+            .stamp(n, rate_hz, Instant::now(), &streamed, sine);
     }
 }
 
@@ -290,11 +277,9 @@ impl Bench {
         if !self.due() {
             return None;
         }
-        let rate = crate::calib::core::samples::rate_from_time(
-            &live.samples[live.samples.len().saturating_sub(4000)..],
-        );
+        let rate = crate::calib::core::samples::rate_from_time(live.window.tail(4000));
         let (up, gyro) = rate.map_or((None, None), |r| {
-            observe(&live.samples, r, self.pose_tolerance_deg)
+            observe(&live.window.samples, r, self.pose_tolerance_deg)
         });
         let plan_poses = live.tracker.planned();
         let captured = live.tracker.captured.clone();

@@ -11,6 +11,7 @@ mod on_table;
 mod serials;
 mod session;
 mod summary;
+mod window;
 pub use batch::{run_batch, BatchArgs};
 pub use bench::TableFlags;
 
@@ -170,8 +171,11 @@ pub fn run(args: &CalibrateArgs, out: &mut dyn Write) -> Result<(), Failure> {
         paths.input("--table", t);
     }
     let ready = paths.history(&args.history)?.check()?;
-    let kept = |f: Failure| kept_recording(f, args);
     if plan.is_free() {
+        let kept = |f: Failure| match &args.link.record {
+            Some(r) => kept_recording(f, args, r),
+            None => f,
+        };
         if args.table.table.is_some() {
             return Err(Failure::error(
                 "--table with a free plan: a free plan is turned by hand, with no table",
@@ -184,17 +188,29 @@ pub fn run(args: &CalibrateArgs, out: &mut dyn Write) -> Result<(), Failure> {
         .table
         .as_ref()
         .map(|t| (&args.table, t.as_path()));
+    // The samples go to a recording, and the fit reads them back: `--record`, or a temporary
+    // one beside the calibration, removed once it is written (kept when the session fails).
+    let record = match &args.link.record {
+        Some(r) => Recording::Given(r.clone()),
+        None => Recording::Temporary(temporary_recording(&args.out)?),
+    };
+    let kept = |f: Failure| kept_recording(f, args, record.path());
+    let how = Keeping {
+        record: Some(record.path()),
+        keep_all: false,
+        table,
+    };
     let captured =
-        capture_on(&args.port, &args.link, &args.units, &plan, table, out).map_err(kept)?;
+        capture_on(&args.port, &args.link, &args.units, &plan, &how, out).map_err(kept)?;
+    let rec = read_back(record.path(), &captured).map_err(kept)?;
+    let rate = rate_from_time(&rec.samples)
+        .ok_or_else(|| Failure::error("too few samples to tell the rate"))
+        .map_err(kept)?;
     let mut metadata = with_recording(args);
-    metadata.recording_sha256 = args
-        .link
-        .record
-        .as_deref()
-        .and_then(|p| crate::io::sha::of_file(p).ok());
-    let (samples, segments, rate) = (&captured.samples, &captured.segments, captured.rate_hz);
+    metadata.recording_sha256 = args.link.record.as_ref().and(rec.sha256.clone());
+    let (samples, segments) = (&rec.samples, &captured.segments);
     // The oscillations, as `memscal fit` finds them in the same recording.
-    let dynamic = super::dynamic::run(samples, captured.table_dps.as_deref(), rate, &plan, out);
+    let dynamic = super::dynamic::run(samples, rec.table_dps.as_deref(), rate, &plan, out);
     let job = FitJob {
         plan: &plan,
         method: args.method,
@@ -207,16 +223,71 @@ pub fn run(args: &CalibrateArgs, out: &mut dyn Write) -> Result<(), Failure> {
         pending_sha: std::cell::RefCell::new(None),
         hand_turns: false,
     };
-    fit_and_write(samples, rate, segments, &job, out)
-        .map(|_| ())
-        .map_err(kept)
+    fit_and_write(samples, rate, segments, &job, out).map_err(kept)?;
+    if let Recording::Temporary(p) = &record {
+        if std::fs::remove_file(p).is_ok() {
+            let _ = writeln!(out, "the temporary recording {} is removed", p.display());
+        }
+    }
+    Ok(())
+}
+
+/// Where a single unit's samples are recorded.
+enum Recording {
+    /// `--record`: kept.
+    Given(PathBuf),
+    /// None given: a new file beside the calibration, removed once the calibration is written.
+    Temporary(PathBuf),
+}
+
+impl Recording {
+    fn path(&self) -> &Path {
+        match self {
+            Recording::Given(p) | Recording::Temporary(p) => p,
+        }
+    }
+}
+
+/// A new file beside `out` for a session given no `--record`: `<name>.recording.csv`, else
+/// `<name>.recording-2.csv`, … (never an existing file).
+fn temporary_recording(out: &Path) -> Result<PathBuf, Failure> {
+    let dir = out.parent().filter(|d| !d.as_os_str().is_empty());
+    let dir = dir.unwrap_or(Path::new("."));
+    let stem = out
+        .file_stem()
+        .map_or("calibration".into(), |s| s.to_string_lossy().into_owned());
+    (1..1000)
+        .map(|k| match k {
+            1 => dir.join(format!("{stem}.recording.csv")),
+            _ => dir.join(format!("{stem}.recording-{k}.csv")),
+        })
+        .find(|p| !p.exists())
+        .ok_or_else(|| {
+            Failure::error(format!(
+                "no free name for the session's recording beside {}: give --record NEW.csv",
+                out.display()
+            ))
+        })
+}
+
+/// The capture's recording read back whole: every sample received, in order (the segments
+/// index it).
+fn read_back(path: &Path, captured: &Captured) -> Result<crate::io::recording::Recording, Failure> {
+    let rec = crate::io::recording::read_csv_file(path, None)
+        .map_err(|e| Failure::error(format!("reading back {}: {e}", path.display())))?;
+    if rec.samples.len() != captured.received {
+        return Err(Failure::error(format!(
+            "the recording {} holds {} of the {} samples received: its segments would not match it",
+            path.display(),
+            rec.samples.len(),
+            captured.received
+        )));
+    }
+    Ok(rec)
 }
 
 /// A session that ended without a calibration: the recording is kept, and how to fit it again.
-fn kept_recording(mut f: Failure, args: &CalibrateArgs) -> Failure {
-    let Some(rec) = &args.link.record else {
-        return f;
-    };
+fn kept_recording(mut f: Failure, args: &CalibrateArgs, rec: &Path) -> Failure {
     if f.tells_recording || !rec.exists() {
         return f;
     }
@@ -253,14 +324,24 @@ pub fn check_paths(
 
 /// What a live capture of a whole plan gives.
 pub struct Captured {
-    /// Every sample received, in order (the host's time stamps, or the device's).
+    /// Every sample received, in order (the host's time stamps, or the device's), when the
+    /// capture kept them all ([`capture`]); else empty: they are in the recording.
     pub samples: Vec<Sample>,
-    /// The plan's segments as the live tracker captured them, indices into `samples`.
+    /// The plan's segments as the live tracker captured them, indices into everything received
+    /// (into the recording, and into `samples` when they are kept).
     pub segments: Vec<crate::calib::plan::segments::Segment>,
-    /// The sample rate from the time stamps, Hz.
-    pub rate_hz: f64,
-    /// The table's rate at each sample, °/s (NaN where none), when a table was driven.
-    pub table_dps: Option<Vec<f64>>,
+    /// How many samples were received.
+    pub received: usize,
+}
+
+/// How a capture keeps what it receives, and the table it drives.
+struct Keeping<'a> {
+    /// The recording, if any.
+    record: Option<&'a Path>,
+    /// Keep every sample in memory (no recording may be there to read back).
+    keep_all: bool,
+    /// The rate table's flags and port, when one is driven.
+    table: Option<(&'a TableFlags, &'a Path)>,
 }
 
 /// The port checked and its reader started, then the recording created (a new file only): a
@@ -270,17 +351,19 @@ pub(super) fn open_link(
     args: &Link,
     units: &Units,
 ) -> Result<(Reader, Option<Recorder>), Failure> {
-    open_link_as(port, args, units, None)
+    open_link_as(port, args, units, args.record.as_deref(), None)
 }
 
-/// [`open_link`], the recording with the table's columns when `table` (`Some(commanded)`).
+/// [`open_link`], the recording at `record` and with the table's columns when `table`
+/// (`Some(commanded)`).
 fn open_link_as(
     port: &str,
     args: &Link,
     units: &Units,
+    record: Option<&Path>,
     table: Option<bool>,
 ) -> Result<(Reader, Option<Recorder>), Failure> {
-    open_port(port, &args.port(0), args.record.as_deref(), units, table)
+    open_port(port, &args.port(0), record, units, table)
 }
 
 /// Port `port` read as `link` says, recorded at `record` (a new file only).
@@ -311,7 +394,8 @@ fn open_port(
     Ok((reader, recorder))
 }
 
-/// Read the port until every planned pose and rate step is held (shared with `verify --port`).
+/// Read the port until every planned pose and rate step is held, every sample kept in memory
+/// (`verify --port`, whose recording is optional).
 pub fn capture(
     port: &str,
     args: &Link,
@@ -319,31 +403,49 @@ pub fn capture(
     plan: &Plan,
     out: &mut dyn Write,
 ) -> Result<Captured, Failure> {
-    capture_on(port, args, units, plan, None, out)
+    let how = Keeping {
+        record: args.record.as_deref(),
+        keep_all: true,
+        table: None,
+    };
+    capture_on(port, args, units, plan, &how, out)
 }
 
-/// [`capture`], the rate table (its flags and port) driven through the plan when given: it is
-/// opened and checked against the plan before the unit's port, and stopped on every way out.
+/// [`capture`], kept as `how` says: with a recording to read back, only what the tracker still
+/// looks at is held ([`window::Window`]). The rate table (its flags and port) is driven through
+/// the plan when given: it is opened and checked against the plan before the unit's port, and
+/// stopped on every way out.
 fn capture_on(
     port: &str,
     args: &Link,
     units: &Units,
     plan: &Plan,
-    table: Option<(&TableFlags, &Path)>,
+    how: &Keeping,
     out: &mut dyn Write,
 ) -> Result<Captured, Failure> {
     // A stop signal ends the capture, not the process: the recording is finished whole and
     // the table stopped.
     let _signals = crate::io::files::Interruptible::new();
-    let mut live = Live::new(plan, out);
-    let mut bench = match table {
+    let mut live = Live::new(plan, out, how.keep_all || how.record.is_none());
+    let mut bench = match how.table {
         Some((flags, path)) => Some(bench::Bench::open(flags, path, plan, &[port], &mut |s| {
             live.say(s)
         })?),
         None => None,
     };
     let commanded = bench.as_ref().map(|b| b.commanded);
-    let (reader, mut recorder) = open_link_as(port, args, units, commanded)?;
+    let (reader, mut recorder) = open_link_as(port, args, units, how.record, commanded)?;
+    if let (Some(r), false) = (how.record, how.keep_all) {
+        live.say(format!(
+            "recording to {}{}",
+            r.display(),
+            if args.record.is_none() {
+                " (no --record given: removed once the calibration is written, kept if the session fails)"
+            } else {
+                ""
+            }
+        ));
+    }
     live.say(format!(
         "waiting on {} for {} planned pose(s) and rate step(s), plan '{}'",
         port,
@@ -363,13 +465,9 @@ fn capture_on(
             if let Some(r) = &mut recorder {
                 r.record(&batch);
             }
-            live.samples.extend_from_slice(&batch.samples);
-            if bench.is_some() {
-                live.table_dps.extend_from_slice(&batch.table_dps);
-                live.table_dps.resize(live.samples.len(), f64::NAN);
-            }
+            live.window.push(&batch.samples);
         }
-        if let (Some(r), Some(path)) = (&recorder, &args.record) {
+        if let (Some(r), Some(path)) = (&recorder, how.record) {
             if let Some(why) = r.failure() {
                 break Err(Failure::recording_failed(recording_failed(
                     path,
@@ -400,7 +498,7 @@ fn capture_on(
         b.finish(&mut |s| live.say(s));
     }
     reader.stop();
-    if let (Some(r), Some(path)) = (recorder, &args.record) {
+    if let (Some(r), Some(path)) = (recorder, how.record) {
         let held = r.written();
         match r.finish() {
             Ok(n) => live.say(format!("recording {}: {n} samples written", path.display())),
@@ -425,12 +523,12 @@ fn recording_failed(
     live: &Live,
     plan: &Plan,
 ) -> String {
-    let last = held.last_t_s;
+    // The segments whose every sample reached the file.
     let poses: Vec<String> = live
-        .tracker
-        .captured
+        .window
+        .segments
         .iter()
-        .filter(|s| s.end > 0 && live.samples.get(s.end - 1).is_some_and(|x| x.t_s <= last))
+        .filter(|s| s.end > 0 && s.end as u64 <= held.samples)
         .map(|s| s.kind.label())
         .collect();
     let holds = if poses.is_empty() {
@@ -457,9 +555,8 @@ fn recording_failed(
 struct Live<'a> {
     out: &'a mut dyn Write,
     tracker: Tracker,
-    samples: Vec<Sample>,
-    /// The table's rate at each sample, when a table is driven (else empty).
-    table_dps: Vec<f64>,
+    /// What is held of the samples received, and the captured segments.
+    window: window::Window,
     start: Instant,
     lost_since: Option<Instant>,
     last_check: Instant,
@@ -468,12 +565,16 @@ struct Live<'a> {
 }
 
 impl<'a> Live<'a> {
-    fn new(plan: &Plan, out: &'a mut dyn Write) -> Live<'a> {
+    /// A capture of `plan` that keeps every sample when `keep_all`.
+    fn new(plan: &Plan, out: &'a mut dyn Write, keep_all: bool) -> Live<'a> {
         Live {
             out,
             tracker: Tracker::new(plan),
-            samples: Vec::new(),
-            table_dps: Vec::new(),
+            window: if keep_all {
+                window::Window::keeping_all()
+            } else {
+                window::Window::new()
+            },
             start: Instant::now(),
             lost_since: None,
             last_check: Instant::now(),
@@ -502,7 +603,7 @@ impl<'a> Live<'a> {
                 Event::Disconnected { error } => {
                     lost = true;
                     self.lost_since.get_or_insert_with(Instant::now);
-                    let n = self.samples.len();
+                    let n = self.window.received();
                     self.say(format!(
                         "port lost ({error}); {n} samples kept, waiting for it to come back"
                     ));
@@ -525,11 +626,11 @@ impl<'a> Live<'a> {
     fn check(&mut self, port: &str, args: &Link, table_done: bool) -> Option<Result<(), Failure>> {
         if self.last_check.elapsed() >= Duration::from_millis(300) {
             self.last_check = Instant::now();
-            let tail = &self.samples[self.samples.len().saturating_sub(20_000)..];
-            self.rate_hz = rate_from_time(tail).or(self.rate_hz);
-            for e in self.tracker.update(&self.samples) {
+            self.rate_hz = rate_from_time(self.window.tail(20_000)).or(self.rate_hz);
+            for e in self.window.update(&mut self.tracker) {
                 self.say(e.to_string());
             }
+            self.window.forget(&mut self.tracker, self.rate_hz);
             if self.tracker.complete() && table_done {
                 return Some(Ok(()));
             }
@@ -554,19 +655,20 @@ impl<'a> Live<'a> {
     }
 
     fn finish(mut self) -> Result<Captured, Failure> {
-        let rate = rate_from_time(&self.samples)
+        let rate = self
+            .rate_hz
+            .or_else(|| rate_from_time(&self.window.samples))
             .ok_or_else(|| Failure::error("too few samples to tell the rate"))?;
+        let received = self.window.received();
         self.say(format!(
-            "plan complete: {} segments, {} samples at {rate:.1} Hz",
-            self.tracker.captured.len(),
-            self.samples.len()
+            "plan complete: {} segments, {received} samples at {rate:.1} Hz",
+            self.window.segments.len(),
         ));
-        let table_dps = (!self.table_dps.is_empty()).then_some(self.table_dps);
+        let window = std::mem::take(&mut self.window);
         Ok(Captured {
-            segments: self.tracker.captured.clone(),
-            samples: self.samples,
-            rate_hz: rate,
-            table_dps,
+            segments: window.segments,
+            samples: window.samples,
+            received,
         })
     }
 }

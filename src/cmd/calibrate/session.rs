@@ -5,8 +5,8 @@
 
 use super::bench::Stamper;
 use super::on_table::{OnTable, UnitView};
+use super::window::Window;
 use super::{open_port, PortLink};
-use crate::calib::core::samples::Sample;
 use crate::calib::plan::progress::Tracker;
 use crate::calib::plan::segments::Segment;
 use crate::calib::plan::Plan;
@@ -165,12 +165,9 @@ pub struct UnitSession {
     reader: Reader,
     recorder: Recorder,
     tracker: Tracker,
-    /// The samples the tracker still looks at: from the `base`-th received on (the rest are
-    /// in the recording only, so a unit's memory does not grow with the session's length).
-    samples: Vec<Sample>,
-    base: usize,
-    /// The captured segments, indices into everything received (= into the recording).
-    segments: Vec<Segment>,
+    /// The samples the tracker still looks at (the rest are in the recording only, so a
+    /// unit's memory does not grow with the session's length) and the captured segments.
+    window: Window,
     start: Instant,
     lost: Option<(Instant, f64, String)>,
     last_sample: Instant,
@@ -218,9 +215,7 @@ impl UnitSession {
             reader,
             recorder,
             tracker: Tracker::new(plan),
-            samples: Vec::new(),
-            base: 0,
-            segments: Vec::new(),
+            window: Window::new(),
             start,
             lost: None,
             last_sample: Instant::now(),
@@ -269,14 +264,15 @@ impl UnitSession {
                 ..UnitView::default()
             });
         }
-        let received = self.base + self.samples.len();
+        let received = self.window.received();
         let UnitSession {
             spec,
             reader,
             recorder,
-            segments,
+            window,
             ..
         } = self;
+        let segments = window.segments;
         reader.stop();
         let dropped = recorder.dropped();
         let finished = recorder.finish();
@@ -308,43 +304,35 @@ impl UnitSession {
             if !batch.samples.is_empty() {
                 self.last_sample = Instant::now();
             }
-            self.samples.extend_from_slice(&batch.samples);
+            self.window.push(&batch.samples);
         }
         if let Some(why) = self.recorder.failure() {
             return Some(Trouble::Recording(why));
         }
         if self.last_check.elapsed() >= Duration::from_millis(300) {
             self.last_check = Instant::now();
-            let known = self.tracker.captured.len();
-            for e in self.tracker.update(&self.samples) {
+            for e in self.window.update(&mut self.tracker) {
                 let text = e.to_string();
                 self.last_said = text.clone();
                 self.say(text);
             }
-            let base = self.base;
-            let new = self.tracker.captured[known..].iter().map(|s| Segment {
-                start: s.start + base,
-                end: s.end + base,
-                ..*s
-            });
-            self.segments.extend(new);
             self.show();
-            self.forget();
+            self.window.forget(&mut self.tracker, self.rate_hz);
         }
         self.trouble(limits)
     }
 
     /// On a table: publish what the unit shows now (its gravity, its gyro, what it captured).
     fn show(&mut self) {
-        let tail = &self.samples[self.samples.len().saturating_sub(4000)..];
+        let tail = self.window.tail(4000);
         self.rate_hz = crate::calib::core::samples::rate_from_time(tail).or(self.rate_hz);
         let Some((_, on)) = &self.table else {
             return;
         };
         let (up, gyro_dps) = self.rate_hz.map_or((None, None), |r| {
-            crate::io::table::steps::observe(&self.samples, r, self.pose_tolerance_deg)
+            crate::io::table::steps::observe(&self.window.samples, r, self.pose_tolerance_deg)
         });
-        let captured: Vec<_> = self.segments.iter().map(|s| s.kind).collect();
+        let captured: Vec<_> = self.window.segments.iter().map(|s| s.kind).collect();
         let poses_done = self
             .tracker
             .planned()
@@ -361,42 +349,19 @@ impl UnitSession {
         });
     }
 
-    /// Drop the samples the tracker no longer looks at (they are in the recording): a unit
-    /// holds the stretch since its tracker's last closed hold or move, not its whole session.
-    fn forget(&mut self) {
-        // The last two seconds stay for what the unit shows the table (its gravity, its gyro).
-        let keep = self.rate_hz.map_or(0, |r| (2.0 * r) as usize);
-        let n = self
-            .tracker
-            .needed_from()
-            .min(self.samples.len().saturating_sub(keep));
-        // In chunks, so the vector is not shifted at every check.
-        if n >= 4096 {
-            self.samples.drain(..n);
-            self.tracker.forget(n);
-            self.base += n;
-            // The room a long stretch took is given back.
-            let len = self.samples.len();
-            if self.samples.capacity() > 4 * len + (1 << 16) {
-                self.samples.shrink_to(2 * len);
-            }
-        }
-    }
-
     fn events(&mut self) {
         while let Ok(ev) = self.reader.events.try_recv() {
             match ev {
                 Event::Connected { path } => {
                     if self.lost.take().is_some() {
                         self.say(format!("{path} is back"));
-                        self.tracker.interrupt(self.samples.len());
-                        self.forget();
+                        self.window.interrupt(&mut self.tracker, self.rate_hz);
                     }
                     self.last_sample = Instant::now();
                 }
                 Event::Disconnected { error } if self.lost.is_none() => {
                     let at = self.start.elapsed().as_secs_f64();
-                    let n = self.base + self.samples.len();
+                    let n = self.window.received();
                     self.say(format!(
                         "port lost ({error}); {n} samples kept, waiting for it"
                     ));

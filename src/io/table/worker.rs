@@ -210,6 +210,36 @@ impl Rates {
             None => r.back().filter(|x| at - x.at <= near).map(|x| x.rate_dps),
         }
     }
+
+    /// The table's rate for each of `n` samples just taken, the last of them at `now` and the
+    /// others `1/rate_hz` apart before it (host arrival times): a rate the unit's own stream
+    /// carries (`streamed`, finite) is kept as it is — the table's rate at the sample's own
+    /// instant. During a sinusoid (`sine`) the polled rate is no reference (a reading every
+    /// 50 ms of an oscillation of up to tens of Hz): NaN, as where no reading is near.
+    pub fn stamp(
+        &self,
+        n: usize,
+        rate_hz: Option<f64>,
+        now: Instant,
+        streamed: &[f64],
+        sine: bool,
+    ) -> Vec<f64> {
+        let dt = rate_hz.filter(|r| *r > 0.0).map_or(0.0, |r| 1.0 / r);
+        (0..n)
+            .map(|i| {
+                if let Some(v) = streamed.get(i).copied().filter(|v| v.is_finite()) {
+                    return v;
+                }
+                if sine {
+                    return f64::NAN;
+                }
+                let back = Duration::from_secs_f64(dt * (n - 1 - i) as f64);
+                now.checked_sub(back)
+                    .and_then(|t| self.rate_at(t))
+                    .unwrap_or(f64::NAN)
+            })
+            .collect()
+    }
 }
 
 fn run(
