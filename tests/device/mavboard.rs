@@ -37,6 +37,9 @@ pub struct Board {
     pub lost_replies: u32,
     /// AUTOPILOT_VERSION's `uid`, the board's unique ID (0: the board tells none).
     pub uid: u64,
+    /// AUTOPILOT_VERSION's `uid2`, which "supersedes the uid field" when not all zero
+    /// (MAVLink's message definition).
+    pub uid2: [u8; 18],
     rng: rand_pcg::Pcg64,
 }
 
@@ -59,6 +62,7 @@ impl Board {
             sets: Vec::new(),
             lost_replies: 0,
             uid: 0,
+            uid2: [0; 18],
             rng: rand_pcg::Pcg64::seed_from_u64(7),
         }
     }
@@ -195,6 +199,7 @@ impl Board {
                 vec![MavMessage::AUTOPILOT_VERSION(AUTOPILOT_VERSION_DATA {
                     capabilities: MavProtocolCapability::from_bits_truncate(bits),
                     uid: self.uid,
+                    uid2: self.uid2,
                     ..Default::default()
                 })]
             }
@@ -290,11 +295,53 @@ impl Drop for Served {
 }
 
 pub fn serve(board: Board) -> Served {
+    serve_on(board, None)
+}
+
+/// A board served as [`serve`] does, its IMU traffic the whole frames read from `imu` (a
+/// simulated unit's MAVLink stream, `memscal simulate --pty --protocol mavlink`) instead of the
+/// constant RAW_IMU: a flight controller streaming its IMU while it answers the link.
+#[allow(dead_code)]
+pub fn serve_streaming(board: Board, imu: &std::path::Path) -> Served {
+    let port = serialport::new(imu.to_str().unwrap(), 115_200)
+        .timeout(Duration::from_millis(1))
+        .open_native()
+        .unwrap();
+    serve_on(board, Some(port))
+}
+
+/// The bytes of the whole frames at the front of `buf` (by their lengths), taken out of it.
+fn whole_frames(buf: &mut Vec<u8>) -> Vec<u8> {
+    let mut i = 0;
+    let mut out = Vec::new();
+    while i < buf.len() {
+        let b = &buf[i..];
+        let len = match b[0] {
+            0xFE if b.len() >= 2 => 8 + b[1] as usize,
+            0xFD if b.len() >= 3 => 12 + b[1] as usize + if b[2] & 1 != 0 { 13 } else { 0 },
+            0xFE | 0xFD => break,
+            _ => {
+                i += 1;
+                continue;
+            }
+        };
+        if b.len() < len {
+            break;
+        }
+        out.extend_from_slice(&b[..len]);
+        i += len;
+    }
+    buf.drain(..i);
+    out
+}
+
+fn serve_on(board: Board, mut imu: Option<TTYPort>) -> Served {
     let dir = tempfile::tempdir().unwrap();
     let link = dir.path().join("fc");
     let (mut master, slave) = TTYPort::pair().unwrap();
     std::os::unix::fs::symlink(slave.name().unwrap(), &link).unwrap();
-    master.set_timeout(Duration::from_millis(5)).unwrap();
+    let wait = if imu.is_some() { 1 } else { 5 };
+    master.set_timeout(Duration::from_millis(wait)).unwrap();
     let board = Arc::new(Mutex::new(board));
     let stop = Arc::new(AtomicBool::new(false));
     let (b2, s2) = (board.clone(), stop.clone());
@@ -304,6 +351,8 @@ pub fn serve(board: Board) -> Served {
         let mut last_beat = Instant::now() - Duration::from_secs(1);
         let mut last_imu = Instant::now();
         let mut chunk = [0u8; 512];
+        let mut streamed = Vec::new();
+        let mut big = vec![0u8; 1 << 16];
         while !s2.load(Ordering::Relaxed) {
             let mut out = Vec::new();
             if let Ok(n) = master.read(&mut chunk) {
@@ -330,8 +379,14 @@ pub fn serve(board: Board) -> Served {
                 last_beat = Instant::now();
             }
             drop(b);
-            // Other traffic, as a board streams: RAW_IMU at 100 Hz.
-            if last_imu.elapsed() > Duration::from_millis(10) {
+            if let Some(port) = &mut imu {
+                // The unit's own stream, whole frames only between the board's.
+                if let Ok(n) = port.read(&mut big) {
+                    streamed.extend_from_slice(&big[..n]);
+                }
+                out.extend(whole_frames(&mut streamed));
+            } else if last_imu.elapsed() > Duration::from_millis(10) {
+                // Other traffic, as a board streams: RAW_IMU at 100 Hz.
                 let imu = MavMessage::RAW_IMU(RAW_IMU_DATA {
                     zacc: 1000,
                     ..Default::default()

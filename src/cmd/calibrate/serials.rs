@@ -1,5 +1,6 @@
 //! A batch's serials: `--serial` in the order of the ports, else the unit's own (memscal
-//! firmware's `MC INFO`), else the port's name; each made a file name, two equal refused.
+//! firmware's `MC INFO`, a flight controller's board UID from MAVLink's AUTOPILOT_VERSION),
+//! else the port's name; each made a file name, two equal refused.
 
 use super::PortLink;
 use crate::cmd::Failure;
@@ -12,6 +13,8 @@ pub enum Source {
     Given,
     /// The unit's own answer to `MC INFO`.
     Unit,
+    /// A flight controller's board UID (AUTOPILOT_VERSION `uid`, else `uid2`).
+    Board,
     /// The port's name (the unit told none).
     Port,
 }
@@ -22,6 +25,7 @@ impl Source {
         match self {
             Source::Given => "--serial",
             Source::Unit => "the unit's MC INFO",
+            Source::Board => "the flight controller's AUTOPILOT_VERSION uid",
             Source::Port => "the port's name (the unit told none: --serial names it)",
         }
     }
@@ -50,10 +54,8 @@ pub fn serials(
                 let link = &links[k];
                 scope.spawn(move || match given {
                     Some(s) => (s, Source::Given),
-                    None => match ask_unit(port, link) {
-                        Some(s) => (s, Source::Unit),
-                        None => (file_name(port_name(port)), Source::Port),
-                    },
+                    None => ask_unit(port, link)
+                        .unwrap_or_else(|| (file_name(port_name(port)), Source::Port)),
                 })
             })
             .collect();
@@ -76,22 +78,37 @@ pub fn serials(
     Ok(found)
 }
 
-/// memscal firmware's serial, when the unit on `port` speaks the text protocol and answers
-/// `MC INFO` within two seconds; `None` for any other unit.
-fn ask_unit(port: &str, link: &PortLink) -> Option<String> {
-    use crate::io::device::{link::open_serial, memscal_fw::MemscalFw, Patience};
-    if link.protocol != "text" {
-        return None;
-    }
+/// The unit's own serial and where it came from: memscal firmware's, when the unit on `port`
+/// speaks the text protocol and answers `MC INFO` within two seconds; a flight controller's
+/// board UID, when it speaks MAVLink, beats its HEARTBEAT within 1.5 s (a flight controller
+/// sends one a second) and answers AUTOPILOT_VERSION with a UID; `None` for any other unit.
+fn ask_unit(port: &str, link: &PortLink) -> Option<(String, Source)> {
+    use crate::io::device::Patience;
+    use crate::io::device::{link::open_serial, mavparam::MavParams, memscal_fw::MemscalFw};
     let l = open_serial(port, link.baud).ok()?;
-    let patience = Patience {
-        reply: Duration::from_millis(1000),
-        tries: 2,
-        ..Patience::default()
+    let (s, source) = match link.protocol.as_str() {
+        "text" => {
+            let patience = Patience {
+                reply: Duration::from_millis(1000),
+                tries: 2,
+                ..Patience::default()
+            };
+            let fw = MemscalFw::connect(Box::new(l), patience).ok()?;
+            (fw.serial, Source::Unit)
+        }
+        "mavlink" => {
+            let patience = Patience {
+                reply: Duration::from_millis(700),
+                tries: 2,
+                heartbeat: Duration::from_millis(1500),
+            };
+            let uid = MavParams::board_identity(Box::new(l), patience).ok()??;
+            (uid, Source::Board)
+        }
+        _ => return None,
     };
-    let fw = MemscalFw::connect(Box::new(l), patience).ok()?;
-    let s = fw.serial.trim().to_string();
-    (!s.is_empty()).then_some(s)
+    let s = s.trim().to_string();
+    (!s.is_empty()).then_some((s, source))
 }
 
 /// The last part of a port's path (`/dev/serial/by-id/usb-…-if00` → `usb-…-if00`).

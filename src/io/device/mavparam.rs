@@ -114,19 +114,18 @@ pub struct MavParams {
     patience: Patience,
     /// Requests sent again because their reply did not come.
     pub resent: u32,
-    /// The board's UID from AUTOPILOT_VERSION (`uid`, else `uid2`), hex, when it gave one.
+    /// The board's UID from AUTOPILOT_VERSION (`uid2`, else `uid`), hex, when it gave one.
     pub uid: Option<String>,
 }
 
-/// AUTOPILOT_VERSION's board identity in hex: `uid` (16 digits) when not zero, else `uid2`'s
-/// bytes when not all zero.
+/// AUTOPILOT_VERSION's board identity in hex: `uid2`'s 18 bytes when not all zero (MAVLink's
+/// message definition: it "supersedes the uid field. If this is non-zero, use this field,
+/// otherwise use uid"), else `uid` (16 digits) when not zero.
 pub fn board_uid(uid: u64, uid2: &[u8]) -> Option<String> {
-    if uid != 0 {
-        return Some(format!("{uid:016X}"));
+    if uid2.iter().any(|b| *b != 0) {
+        return Some(uid2.iter().map(|b| format!("{b:02X}")).collect());
     }
-    uid2.iter()
-        .any(|b| *b != 0)
-        .then(|| uid2.iter().map(|b| format!("{b:02X}")).collect())
+    (uid != 0).then(|| format!("{uid:016X}"))
 }
 
 impl MavParams {
@@ -138,11 +137,34 @@ impl MavParams {
         firmware: Firmware,
         patience: Patience,
     ) -> Result<MavParams, DeviceError> {
+        let mut p = MavParams::on(link, firmware, patience);
+        p.heartbeat()?;
+        p.learn_encoding(p.encoding)?;
+        Ok(p)
+    }
+
+    /// The board's UID (AUTOPILOT_VERSION `uid`, else `uid2`, in hex), whatever its autopilot:
+    /// `None` when no HEARTBEAT comes within `patience.heartbeat` (no flight controller on the
+    /// link) or when the board tells no UID.
+    pub fn board_identity(
+        link: Box<dyn Link>,
+        patience: Patience,
+    ) -> Result<Option<String>, DeviceError> {
+        let mut p = MavParams::on(link, Firmware::Ardupilot, patience);
+        if p.listen()?.is_none() {
+            return Ok(None);
+        }
+        p.learn_encoding(p.encoding)?;
+        Ok(p.uid)
+    }
+
+    /// A client on `link`, nothing sent or heard yet: the usual ids, `firmware`'s own encoding.
+    fn on(link: Box<dyn Link>, firmware: Firmware, patience: Patience) -> MavParams {
         let default = match firmware {
             Firmware::Px4 => IntEncoding::Bytewise,
             _ => IntEncoding::CCast,
         };
-        let mut p = MavParams {
+        MavParams {
             link,
             framer: Framer::new(),
             firmware,
@@ -155,10 +177,7 @@ impl MavParams {
             patience,
             resent: 0,
             uid: None,
-        };
-        p.heartbeat()?;
-        p.learn_encoding(default)?;
-        Ok(p)
+        }
     }
 
     /// The encoding in use.
@@ -166,18 +185,26 @@ impl MavParams {
         self.encoding
     }
 
-    fn heartbeat(&mut self) -> Result<(), DeviceError> {
+    /// Listen for the board's HEARTBEAT: its system, component and version taken, its message
+    /// returned (`None` when none came).
+    fn listen(&mut self) -> Result<Option<Received>, DeviceError> {
         let deadline = Instant::now() + self.patience.heartbeat;
         let got = self.pump(deadline, |r| match &r.msg {
             MavMessage::HEARTBEAT(h) => h.autopilot != MavAutopilot::MAV_AUTOPILOT_INVALID,
             _ => false,
         })?;
-        let Some(r) = got else {
+        if let Some(r) = &got {
+            self.target = (r.system, r.component);
+            self.version = r.version;
+        }
+        Ok(got)
+    }
+
+    fn heartbeat(&mut self) -> Result<(), DeviceError> {
+        let Some(r) = self.listen()? else {
             // No heartbeat: the usual ids, and the parameter replies decide.
             return Ok(());
         };
-        self.target = (r.system, r.component);
-        self.version = r.version;
         if let MavMessage::HEARTBEAT(h) = &r.msg {
             let found = match h.autopilot {
                 MavAutopilot::MAV_AUTOPILOT_ARDUPILOTMEGA => Some(Firmware::Ardupilot),

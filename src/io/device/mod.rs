@@ -272,7 +272,7 @@ pub trait ParamDevice {
         }
     }
     /// The unit's own identity when it tells one: memscal firmware's `MC INFO` serial, a flight
-    /// controller's board UID (AUTOPILOT_VERSION `uid`, else `uid2`). `None` when it tells none.
+    /// controller's board UID (AUTOPILOT_VERSION `uid2`, else `uid`). `None` when it tells none.
     fn identity(&self) -> Option<String> {
         None
     }
