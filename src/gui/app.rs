@@ -129,7 +129,7 @@ impl App {
                     s.close(false);
                 }
                 s.error = s.open(&self.settings).err().map(|e| e.to_string());
-                open_chosen_table(s, &self.forms.connect.table);
+                open_chosen_table(s, &self.settings.table);
             }
             Action::OpenTable(_)
             | Action::CloseTable

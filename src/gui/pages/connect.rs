@@ -11,8 +11,6 @@ use crate::io::reader::list_ports;
 pub struct Form {
     /// Serial ports as last listed: (path, what the OS says of it).
     pub ports: Option<Vec<(String, String)>>,
-    /// The rate table to connect with the unit.
-    pub table: crate::gui::state::table::TableChoice,
 }
 
 /// The Connect page.
@@ -30,7 +28,7 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
         }
     });
     crate::gui::widgets::port_doctor::show(ui, s, st);
-    let table = crate::gui::widgets::table_form::fields(ui, s, &mut form.table, st.use_sim);
+    let table = crate::gui::widgets::table_form::fields(ui, s, &mut st.table, st.use_sim);
     if table.is_some() {
         return table;
     }

@@ -61,7 +61,7 @@ fn grid(
     rates: &[f64],
 ) {
     let now = s.holding.map(|h| h.kind);
-    let next = s.next_rate_step();
+    let next = s.rate_step_shown_next();
     egui::Grid::new("rate grid").striped(true).show(ui, |ui| {
         ui.strong("mounting \\ °/s");
         for r in rates {

@@ -289,6 +289,9 @@ pub struct Settings {
     pub sim_rate_hz: f64,
     /// The oscillating table's part of the plan, as loaded (none: no oscillations).
     pub dynamic: Option<Box<crate::calib::plan::DynamicPlan>>,
+    #[serde(deserialize_with = "lenient")]
+    /// The rate table chosen on Connect: whether, which kind, its port, baud and limits.
+    pub table: crate::gui::state::table::TableChoice,
 }
 
 impl Default for Settings {
@@ -332,6 +335,7 @@ impl Default for Settings {
             free_poses: FreePlan::default().poses,
             sim_rate_hz: 200.0,
             dynamic: None,
+            table: Default::default(),
         }
     }
 }

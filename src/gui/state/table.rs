@@ -13,8 +13,10 @@ use std::time::Instant;
 /// Settled: within this of the commanded rate, °/s (as `calibrate --table`).
 pub const SETTLED_DPS: f64 = 1.0;
 
-/// The table the Connect page describes.
-#[derive(Clone, Debug, PartialEq)]
+/// The table the Connect page describes, kept between runs with the other settings (a value
+/// that no longer reads falls back to its default).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default)]
 pub struct TableChoice {
     /// Connect a rate table with the unit.
     pub enabled: bool,

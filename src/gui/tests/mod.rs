@@ -979,6 +979,7 @@ mod open_log;
 mod records;
 mod stale;
 mod table;
+mod table_leftovers;
 mod thermal;
 mod units_memory;
 mod walk;

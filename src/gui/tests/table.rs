@@ -12,9 +12,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 /// Connect the simulated unit with the simulated table, as the technician does on Connect.
-fn connect_with_table(h: &mut Harness<'static, App>) {
+pub(super) fn connect_with_table(h: &mut Harness<'static, App>) {
     click(h, "Connect a rate table");
-    assert!(h.state().forms.connect.table.enabled);
+    assert!(h.state().settings.table.enabled);
     click(h, "Connect");
     assert_eq!(h.state().step(), Step::Plan);
     assert!(
@@ -26,7 +26,7 @@ fn connect_with_table(h: &mut Harness<'static, App>) {
 }
 
 /// A short plan: one mounting, two rates.
-fn short_plan() -> Plan {
+pub(super) fn short_plan() -> Plan {
     let mut p = Plan::quick();
     if let Some(g) = &mut p.gyroscope {
         g.mountings = vec![pose("+z")];
@@ -37,7 +37,7 @@ fn short_plan() -> Plan {
 
 /// On the Gyroscope page with `plan`'s capture started (its poses are not needed to drive the
 /// table).
-fn on_rates(h: &mut Harness<'static, App>, plan: Plan) {
+pub(super) fn on_rates(h: &mut Harness<'static, App>, plan: Plan) {
     h.state_mut().apply(Action::StartPoses(Box::new(plan)));
     h.state_mut().show_page(Step::Rates);
     frame(h);
@@ -198,7 +198,7 @@ fn the_window_closed_mid_step_stops_the_table() {
 fn a_plan_rate_beyond_the_tables_max_is_named_before_it_turns() {
     let mut h = harness(60.0);
     click(&mut h, "Connect a rate table");
-    h.state_mut().forms.connect.table.max_rate_dps = 150.0;
+    h.state_mut().settings.table.max_rate_dps = 150.0;
     click(&mut h, "Connect");
     on_rates(&mut h, short_plan());
     click(&mut h, "Run the steps");
@@ -222,7 +222,7 @@ fn a_plan_rate_beyond_the_tables_max_is_named_before_it_turns() {
 fn the_plan_page_names_a_rate_the_connected_table_cannot_turn() {
     let mut h = harness(60.0);
     click(&mut h, "Connect a rate table");
-    h.state_mut().forms.connect.table.max_rate_dps = 150.0;
+    h.state_mut().settings.table.max_rate_dps = 150.0;
     click(&mut h, "Connect");
     frame(&mut h);
     assert!(h

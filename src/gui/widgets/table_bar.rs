@@ -2,6 +2,7 @@
 //! "Stop the table" (Esc does the same); and the rate and oscillation pages' run panel — which
 //! step of how many, the commanded and measured rate beside the gyro's, Pause and Skip.
 
+use crate::calib::plan::segments::SegmentKind;
 use crate::gui::state::session::Session;
 use crate::gui::state::table::RunKind;
 use crate::gui::state::wizard::Action;
@@ -88,18 +89,23 @@ fn steps(
         }
         Some(run) => {
             let (at, total) = run.steps.step_of();
-            let now = match (at, run.steps.step()) {
-                (Some(i), Some(crate::io::table::steps::Step::Rate(r))) => {
+            // The step under way, or, once it is captured, the one the run goes to next: the
+            // grid marks the same one.
+            let captured = |k: SegmentKind| s.tracker.captured.iter().any(|c| c.kind == k);
+            let upcoming = at.and(run.steps.upcoming(&captured));
+            let now = match upcoming {
+                Some((i, _, crate::io::table::steps::Step::Rate(r))) => {
                     format!("step {i} of {total}: {r:+} °/s")
                 }
-                (
-                    Some(i),
-                    Some(crate::io::table::steps::Step::Sine {
+                Some((
+                    i,
+                    _,
+                    crate::io::table::steps::Step::Sine {
                         freq_hz,
                         amplitude_dps,
                         ..
-                    }),
-                ) => {
+                    },
+                )) => {
                     format!("step {i} of {total}: ±{amplitude_dps} °/s at {freq_hz} Hz")
                 }
                 _ if run.steps.stopping() => format!("{total} steps: the table is stopping"),

@@ -159,7 +159,8 @@ pub trait Table: Send {
 }
 
 /// Which command set a table speaks (`--table-protocol`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Protocol {
     /// Ideal Aerosmith's ASCII set (the 1270VS family).
     Aerosmith,

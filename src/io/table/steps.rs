@@ -305,6 +305,45 @@ impl Sequencer {
         (at, total)
     }
 
+    /// The step the run is on, or goes to next when the one under way is done (captured, or
+    /// skipped): counted over every stage from 1, with its mounting; none once every step is
+    /// done or skipped. What the run's line and the grid's "next" both name.
+    pub fn upcoming(
+        &self,
+        captured: &dyn Fn(SegmentKind) -> bool,
+    ) -> Option<(usize, SignedAxis, Step)> {
+        let (k0, i0) = match self.phase {
+            Phase::Poses => (0, 0),
+            Phase::Mount { k, .. } => (k, 0),
+            Phase::Turning { k, i, .. } => (k, i),
+            Phase::Stopping { k } => (k + 1, 0),
+            Phase::Done => return None,
+        };
+        let open = |k: usize, i: usize| {
+            let m = self.stages[k].mounting;
+            !self.skipped.contains(&(k, i))
+                && match self.stages[k].steps[i] {
+                    Step::Rate(r) => !captured(SegmentKind::Rate {
+                        mounting: m,
+                        rate_dps: r,
+                    }),
+                    Step::Sine { .. } => !self.sines_done.contains(&(k, i)),
+                }
+        };
+        let mut counted: usize = self.stages[..k0.min(self.stages.len())]
+            .iter()
+            .map(|s| s.steps.len())
+            .sum();
+        for (k, stage) in self.stages.iter().enumerate().skip(k0) {
+            let from = if k == k0 { i0 } else { 0 };
+            if let Some(i) = (from..stage.steps.len()).find(|&i| open(k, i)) {
+                return Some((counted + i + 1, stage.mounting, stage.steps[i]));
+            }
+            counted += stage.steps.len();
+        }
+        None
+    }
+
     /// The mounting the unit is waited for on (the table at rest), if it is.
     pub fn waiting_for_mount(&self) -> Option<SignedAxis> {
         match self.phase {

@@ -763,8 +763,8 @@ impl Session {
         let Some(src) = &mut self.source else { return };
         let before = self.samples.len();
         let drained = src.drain(&mut self.samples);
-        self.dynstep
-            .sync_table(before, &drained.table_dps, self.samples.len());
+        let table = self.stamped_table(&drained.table_dps, self.samples.len() - before);
+        self.dynstep.sync_table(before, &table, self.samples.len());
         if let Some(w) = &mut self.tracking {
             w.samples(self.samples.since(before));
         }

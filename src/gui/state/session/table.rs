@@ -48,12 +48,54 @@ impl Session {
             .unwrap_or(12.5)
     }
 
+    /// The table's rate for the `n` samples a drain just brought, beside what their stream
+    /// carried (`streamed`): a serial unit beside a connected table gets the table's polled
+    /// rate at their arrival, as `calibrate --table` stamps it (none during a sinusoid, where a
+    /// 50 ms poll is no reference); a rate the stream carries is kept, and the simulated unit's
+    /// stream carries its own table's.
+    pub(super) fn stamped_table(&self, streamed: &[f64], n: usize) -> Vec<f64> {
+        let Some(link) = self.rate_table.link.as_ref().filter(|_| !self.is_sim()) else {
+            return streamed.to_vec();
+        };
+        let sine = self.rate_table.run.as_ref().is_some_and(|r| {
+            matches!(
+                r.steps.step(),
+                Some(crate::io::table::steps::Step::Sine { .. })
+            )
+        });
+        let rate = Some(self.rate_hz());
+        link.worker
+            .rates()
+            .stamp(n, rate, Instant::now(), streamed, sine)
+    }
+
     /// Set the simulated table for the first rate step still missing.
     pub fn table_step(&mut self) {
         let Some(kind) = self.next_rate_step() else {
             return;
         };
         self.send_table(kind, false);
+    }
+
+    /// The rate step the grid marks next: with the table running the rate steps, the one its
+    /// run is on or goes to next (what the run's line names, skipped steps passed over);
+    /// otherwise the first planned one not captured yet.
+    pub fn rate_step_shown_next(&self) -> Option<SegmentKind> {
+        let Some(run) = self
+            .rate_table
+            .run
+            .as_ref()
+            .filter(|r| r.kind == RunKind::Rates)
+        else {
+            return self.next_rate_step();
+        };
+        let captured = |k: SegmentKind| self.tracker.captured.iter().any(|c| c.kind == k);
+        match run.steps.upcoming(&captured)? {
+            (_, mounting, crate::io::table::steps::Step::Rate(rate_dps)) => {
+                Some(SegmentKind::Rate { mounting, rate_dps })
+            }
+            _ => None,
+        }
     }
 
     /// The first planned rate step not captured yet.
