@@ -3,15 +3,18 @@
 # a given time: calibrate's CPU (all its threads, % of one core) and its resident memory,
 # sampled every 10 s to show that it does not grow with the session's length.
 #
-#   benches/units_cpu.sh [SECONDS=180] [UNITS=8] [RATE_HZ=1000]
+#   benches/units_cpu.sh [SECONDS=1800] [UNITS=8] [RATE_HZ=1000]
+#
+# The default is the 30-minute run; a shorter one (300) shows the trend at a tenth of the cost.
 #
 # The fixture runs the quick plan's script again and again (`simulate --pty --units N --auto
-# --repeat`); calibrate waits for the seed plan, whose 600 s holds the script's 20 s holds
-# never meet, so the capture goes on for the whole time and ends timed out (exit 8, as meant):
-# what is measured is the capture itself. MEMSCAL names the binary (default target/debug, the
+# --repeat`); calibrate waits for the quick plan with one more rate, 500 °/s, that the script
+# never runs: every pose and step the script holds is captured (again each round), the plan is
+# never complete, so the capture goes on for the whole time and ends timed out (exit 8, as
+# meant): what is measured is the capture itself. MEMSCAL names the binary (default target/debug, the
 # dev profile is optimised).
 set -euo pipefail
-secs=${1:-180}
+secs=${1:-1800}
 n=${2:-8}
 rate=${3:-1000}
 bin=${MEMSCAL:-target/debug/memscal}
@@ -26,7 +29,18 @@ sim=$!
 for _ in $(seq 100); do [ -e "$dir/imu$n" ] && break; sleep 0.1; done
 ports=()
 for k in $(seq 1 "$n"); do ports+=(--port "$dir/imu$k"); done
-/usr/bin/time -f "%e %U %S %M" -o "$dir/time" "$bin" calibrate "${ports[@]}" --plan seed \
+cat >"$dir/plan.toml" <<'EOF'
+name = "quick and a rate never run"
+gravity_mps2 = 9.80665
+[accelerometer]
+poses = ["+x", "-x", "+y", "-y", "+z", "-z"]
+hold_s = 20.0
+[gyroscope]
+mountings = ["+x", "+y", "+z"]
+rates_dps = [-300.0, -200.0, -100.0, -50.0, 50.0, 100.0, 200.0, 300.0, 500.0]
+hold_s = 10.0
+EOF
+/usr/bin/time -f "%e %U %S %M" -o "$dir/time" "$bin" calibrate "${ports[@]}" --plan "$dir/plan.toml" \
   --out-dir "$dir/out" --no-history --timeout-s "$secs" --straggler-s 5 >"$dir/cal.out" 2>&1 &
 timer=$!
 sleep 1
