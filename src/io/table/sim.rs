@@ -24,6 +24,11 @@ pub struct SimTable {
     amplitude_dps: f64,
     freq_hz: f64,
     cycles: u32,
+    /// The unit's time the last [`SimTable::advance`] covered, s: a reading is taken somewhere
+    /// in it.
+    span_s: f64,
+    /// Readings answered so far (where in the span the next one falls).
+    readings: u64,
 }
 
 impl Default for SimTable {
@@ -36,6 +41,8 @@ impl Default for SimTable {
             amplitude_dps: 0.0,
             freq_hz: 1.0,
             cycles: 1,
+            span_s: 0.0,
+            readings: 0,
         }
     }
 }
@@ -64,6 +71,20 @@ impl SimTable {
         self.position_deg = (self.position_deg + turned).rem_euclid(360.0);
         self.last_t_s = t;
         self.last_rate_dps = rate;
+        if dt > 0.0 {
+            self.span_s = dt;
+        }
+    }
+
+    /// The rate a reading gives now: the table's at an instant within the unit's time since
+    /// the last advance (a real table is read at any instant; the simulated unit's time moves in
+    /// steps, and a reading always at a step's end would see an oscillation at one phase only —
+    /// at a whole number of cycles per step, always zero).
+    fn reading_dps(&mut self, imu: &SimImu) -> f64 {
+        // Spread over the span by the golden ratio's fraction: never the same phase twice.
+        let at = (self.readings as f64 * 0.618_033_988_749_895).fract();
+        self.readings += 1;
+        imu.table_dps_at(imu.time_s() - at * self.span_s)
     }
 
     /// Whether the table turns at its commanded rate now, within `tol` °/s, no oscillation on.
@@ -102,7 +123,7 @@ impl SimTable {
                 imu.command(Command::Rate(0.0));
                 ok()
             }
-            "PVE" => Some(format!("{:.4}", imu.table_dps_at(imu.time_s()))),
+            "PVE" => Some(format!("{:.4}", self.reading_dps(imu))),
             "PPO" => Some(format!("{:.4}", self.position_deg)),
             "MCO" => {
                 let tol = n.filter(|t| *t >= 0.0)?;
