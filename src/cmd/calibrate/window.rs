@@ -128,7 +128,8 @@ mod tests {
     /// everything received, as the recording holds them).
     #[test]
     fn a_long_hold_is_not_kept_whole_and_its_segment_indexes_the_recording() {
-        let plan = Plan::preset("seed").expect("the seed preset");
+        // The quick plan: a pose is captured once held 20 s.
+        let plan = Plan::quick();
         let mut tracker = Tracker::new(&plan);
         let mut w = Window::new();
         let g = plan.gravity();
