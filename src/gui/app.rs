@@ -8,6 +8,7 @@ use crate::gui::state::wizard::{self, Action, Effect, Step};
 use std::time::Duration;
 
 mod keep;
+mod units;
 
 /// Each page's own state that is not kept between runs.
 #[derive(Default)]
@@ -34,8 +35,10 @@ pub struct App {
     pub settings: Settings,
     /// The page shown: changed only by [`App::apply`], as [`wizard::next`] says.
     step: Step,
-    /// The unit being calibrated.
+    /// The unit being calibrated (the one selected, when several are).
     pub session: Session,
+    /// The units beside it on the fixture, when several are calibrated together.
+    pub units: crate::gui::state::units::Units,
     /// Each page's own form state, apart from the session.
     pub forms: Forms,
     /// Drives the wizard by itself (demonstrations, screenshots).
@@ -67,6 +70,7 @@ impl App {
             settings,
             step: Step::Connect,
             session: Session::new(speed),
+            units: Default::default(),
             forms: Forms::default(),
             autopilot: None,
             asking_disconnect: false,
@@ -97,28 +101,43 @@ impl App {
             self.discarding();
         }
         self.take_up(&action);
-        self.effect(&action);
-        let t = wizard::next(self.step, &self.session, &action);
+        let refused = self.refused_for_units(&action);
+        if !refused {
+            self.effect(&action);
+            self.others_effect(&action, self.step);
+        }
+        let t = wizard::next_units(self.step, &self.session, &self.others(), &action);
         self.step = t.to;
         for e in t.effects {
-            self.carry_out(e);
-        }
-        self.session.table_left_for(self.step);
-    }
-
-    /// The work a step change carries (decided by [`wizard::next`], so its guard is there).
-    fn carry_out(&mut self, effect: Effect) {
-        let s = &mut self.session;
-        match effect {
-            Effect::FinishCapture => finish_capture(s, &self.settings),
-            Effect::StopTableAuto => s.table_auto = false,
-            Effect::StopOscillationsAuto => s.dynstep.auto = false,
-            Effect::FitOnArrival => {
-                if !s.results_kept() && matches!(s.fit, FitState::Idle) {
-                    s.start_fit();
-                }
+            let settings = self.settings.clone();
+            for s in self.each_unit() {
+                carry_out(s, &settings, e);
             }
         }
+        let step = self.step;
+        for s in self.each_unit() {
+            s.table_left_for(step);
+        }
+    }
+
+    /// An action that several units refuse (a plan of one unit at a time), said as an error.
+    fn refused_for_units(&mut self, action: &Action) -> bool {
+        let Action::StartPoses(plan) = action else {
+            return false;
+        };
+        let Some(why) = self
+            .units
+            .several()
+            .then(|| crate::gui::state::units::not_offered(plan))
+            .flatten()
+        else {
+            return false;
+        };
+        self.session.error = Some(format!(
+            "not started: {why}; {}",
+            crate::gui::state::units::OFFERED
+        ));
+        true
     }
 
     fn effect(&mut self, action: &Action) {
@@ -165,6 +184,7 @@ impl App {
             Action::SetChamber(t) => s.command(crate::calib::sim::Command::Chamber(*t)),
             Action::NextPlateau => s.next_plateau(),
             Action::TurnFree { clip_gyro } => crate::gui::pages::free_step::turn(s, *clip_gyro),
+            Action::Write if self.units.several() => self.write_units(),
             Action::Write => write(s, &self.settings),
             Action::Certificate(Some(c)) => {
                 crate::gui::pages::records::certificate(s, &self.settings, c)
@@ -202,6 +222,8 @@ impl App {
                 }
             }
             Action::UseNoise(n) => use_noise(s, n),
+            Action::AddUnit(port) => self.add_unit(port.clone()),
+            Action::SelectUnit(k) => self.select_unit(*k),
             Action::GoTo(_)
             | Action::Resume
             | Action::KeepUnfinished
@@ -218,7 +240,9 @@ impl App {
     /// tests step frames with it, so their pace is the frame's and not the machine's.
     #[cfg(test)]
     pub(crate) fn settle(&mut self) {
-        self.session.settle();
+        for s in self.each_unit() {
+            s.settle();
+        }
         self.forms.free.settle();
         crate::gui::pages::noise_step::settle(&self.forms.noise);
     }
@@ -228,10 +252,12 @@ impl App {
     pub fn background(&mut self, ctx: &egui::Context) {
         // A free plan has no poses for the segment tracker: its page follows the windows.
         // Nor while the capture waits for the word on what the unit holds.
-        let capturing = matches!(self.step, Step::Poses | Step::Rates)
-            && !self.session.plan.is_free()
-            && !self.session.held_pending();
-        self.session.background(capturing);
+        let step = self.step;
+        for s in self.each_unit() {
+            let capturing =
+                matches!(step, Step::Poses | Step::Rates) && !s.plan.is_free() && !s.held_pending();
+            s.background(capturing);
+        }
         if self.step == Step::Dynamic {
             self.session.dynamic_background();
         }
@@ -314,19 +340,41 @@ impl App {
     }
 
     fn page(&mut self, ui: &mut egui::Ui) -> Option<Action> {
+        let all = self.units.all(&self.session);
         let (s, st, f) = (&self.session, &mut self.settings, &mut self.forms);
-        match self.step {
-            Step::Connect => crate::gui::pages::connect::ui(ui, s, st, &mut f.connect),
+        let mut strip = None;
+        if all.len() > 1 {
+            if matches!(self.step, Step::Poses | Step::Rates | Step::Dynamic) {
+                strip = crate::gui::widgets::units::strip(ui, &all, s.unit.index, &st.unit_serial);
+            }
+            if self.step == Step::Results {
+                let rows: Vec<_> = all
+                    .iter()
+                    .map(|u| crate::gui::state::units::result_row(u, st.method, &st.unit_serial))
+                    .collect();
+                strip = crate::gui::widgets::units::results_table(ui, &rows, s.unit.index);
+            }
+            if self.step == Step::Plan {
+                ui.colored_label(
+                    crate::gui::widgets::palette::HOLDING,
+                    format!("{} units: {}", all.len(), crate::gui::state::units::OFFERED),
+                );
+            }
+        }
+        let others: Vec<&Session> = self.units.others.iter().collect();
+        let page = match self.step {
+            Step::Connect => crate::gui::pages::connect::ui(ui, s, &all, st, &mut f.connect),
             Step::Plan => crate::gui::pages::plan_step::ui(ui, s, st, &mut f.plan),
             Step::Poses if s.plan.is_free() => crate::gui::pages::free_step::ui(ui, s, &mut f.free),
-            Step::Poses => crate::gui::pages::poses::ui(ui, s, st, &mut f.capture),
+            Step::Poses => crate::gui::pages::poses::ui(ui, s, &others, st, &mut f.capture),
             Step::Rates => crate::gui::pages::rates::ui(ui, s, st, &mut f.capture),
             Step::Dynamic => crate::gui::pages::dynamic_step::ui(ui, s),
             Step::Results => crate::gui::pages::results::ui(ui, s, st, &mut f.results),
             Step::Export => crate::gui::pages::export::ui(ui, s, st, &mut f.export),
             Step::Verify => crate::gui::pages::verify::ui(ui, s, st),
             Step::Noise => crate::gui::pages::noise_step::ui(ui, s, st, &mut f.noise),
-        }
+        };
+        strip.or(page)
     }
 
     /// One tab per step: those reached before go back to it; the others are greyed.
@@ -468,7 +516,21 @@ impl App {
     }
 }
 
-/// With the unit just opened, the rate table chosen on Connect, if one is.
+/// The work a step change carries on one unit (decided by [`wizard::next`], so its guard is
+/// there).
+fn carry_out(s: &mut Session, settings: &Settings, effect: Effect) {
+    match effect {
+        Effect::FinishCapture => finish_capture(s, settings),
+        Effect::StopTableAuto => s.table_auto = false,
+        Effect::StopOscillationsAuto => s.dynstep.auto = false,
+        Effect::FitOnArrival => {
+            if !s.results_kept() && matches!(s.fit, FitState::Idle) {
+                s.start_fit();
+            }
+        }
+    }
+}
+
 /// Cancel: on Connect the port is closed; elsewhere the captures are discarded.
 fn cancel(s: &mut Session, step: Step) {
     if step == Step::Connect {
@@ -482,6 +544,7 @@ fn cancel(s: &mut Session, step: Step) {
     }
 }
 
+/// With the unit just opened, the rate table chosen on Connect, if one is.
 fn open_chosen_table(s: &mut Session, table: &crate::gui::state::table::TableChoice) {
     if table.enabled && s.error.is_none() {
         table_effect(s, &Action::OpenTable(Box::new(table.clone())));

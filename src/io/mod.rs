@@ -1,5 +1,6 @@
 //! Bytes to samples and back: recordings, segment annotations, calibration files.
 
+pub mod batch;
 pub mod calcheck;
 pub mod calfile;
 pub mod decode;

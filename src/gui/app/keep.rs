@@ -1,31 +1,23 @@
 //! Nothing captured is thrown away by closing the window: the calibration capture is recorded
-//! to disk from its first sample ([`crate::gui::state::recovery`]), the window asks before it
-//! closes while captures are not exported, and the next start offers to resume what an earlier
-//! run left, or to keep its recording.
+//! to disk from its first sample ([`crate::gui::state::recovery`]), each unit's on its own when
+//! several are calibrated together, the window asks before it closes while captures are not
+//! exported, and the next start offers to resume what an earlier run left, or to keep its
+//! recording.
 
 use super::App;
 use crate::gui::state::recovery::{self, Note, Recovery, Unfinished};
+use crate::gui::state::session::Session;
 use crate::gui::state::wizard::Action;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
-/// The recording of the capture under way and what the next start found.
+/// Where captures are recorded and what the next start found (each unit's own recording is
+/// its session's, [`crate::gui::state::recovery::Kept`]).
 #[derive(Default)]
 pub struct Keeping {
     /// Where captures are recorded (`None`: not recorded, as in most UI tests).
     root: Option<PathBuf>,
-    /// The recording of the capture under way.
-    recovery: Option<Recovery>,
     /// What earlier runs left unfinished, newest first.
     pub unfinished: Vec<Unfinished>,
-    /// The capture the technician discarded (its recording goes with it).
-    discard: Option<u64>,
-    /// The capture whose files are exported (nothing more to keep of it).
-    saved: Option<u64>,
-    /// A capture whose recording could not start (said once).
-    failed: Option<u64>,
-    /// The folder a resumed capture came from, and its samples: removed once the new recording
-    /// holds them all.
-    resumed_from: Option<(PathBuf, u64)>,
     /// The window's close was asked with captures unsaved: the question is open.
     pub asking_close: bool,
     /// The technician answered: the window may close.
@@ -41,154 +33,51 @@ impl App {
         self
     }
 
-    /// The folder of the capture under way's recording, when it is recorded.
+    /// The folder of the selected unit's capture recording, when it is recorded.
     pub fn recording_dir(&self) -> Option<&std::path::Path> {
-        self.keep.recovery.as_ref().map(|r| r.dir.as_path())
+        self.session.kept.recovery.as_ref().map(|r| r.dir.as_path())
     }
 
     /// How many captures closing the window would lose: captured on a calibration and not
-    /// exported.
+    /// exported, over every unit.
     pub fn unsaved(&self) -> usize {
-        let s = &self.session;
-        if !s.capture_started || s.verifying() || !s.exported.is_empty() {
-            return 0;
-        }
-        s.tracker.captured.len()
-            + s.dynstep.captured.len()
-            + s.thermal.done.iter().map(|(_, c)| c.len()).sum::<usize>()
+        self.all_units().iter().map(|s| unsaved(s)).sum()
     }
 
-    /// What is captured, in words, for the recording's note.
-    fn captured_words(&self) -> Vec<String> {
-        let s = &self.session;
-        let mut out: Vec<String> = s
-            .thermal
-            .done
-            .iter()
-            .flat_map(|(t, c)| {
-                c.iter()
-                    .map(move |x| format!("{} at {t} °C", x.kind.label()))
-            })
-            .collect();
-        out.extend(s.tracker.captured.iter().map(|x| x.kind.label()));
-        out.extend((0..s.dynstep.captured.len()).map(|k| format!("oscillation {}", k + 1)));
-        out
-    }
-
-    /// Mark the capture under way as discarded by the technician: its recording goes too.
+    /// Mark the captures under way as discarded by the technician: their recordings go too.
     pub(super) fn discarding(&mut self) {
-        self.keep.discard = Some(self.session.capture_id);
+        for s in self.each_unit() {
+            s.kept.discard = Some(s.capture_id);
+        }
     }
 
-    /// Every pass: the recording follows the capture (started with its first sample, closed
-    /// when another capture starts, removed once its files are exported).
+    /// Every pass: each unit's recording follows its capture (started with its first sample,
+    /// closed when another capture starts, removed once its files are exported).
     pub(super) fn keep_recording(&mut self) {
         let Some(root) = self.keep.root.clone() else {
             return;
         };
-        let id = self.session.capture_id;
-        if !self.session.exported.is_empty() && self.keep.saved != Some(id) {
-            self.keep.saved = Some(id);
-            if let Some(r) = self.keep.recovery.take() {
-                // The recording's samples come back into memory before its file goes.
-                self.session.samples.stop_recording();
-                r.remove();
-            }
-        }
-        if self.keep.recovery.as_ref().is_some_and(|r| r.capture != id) {
-            self.close_recording();
-        }
-        let s = &self.session;
-        // A calibration, a verification or a noise hold: every sample to disk, the latest in
-        // memory.
-        let wanted = (s.capture_started || self.forms.noise.is_holding())
-            && !s.samples.is_empty()
-            && self.keep.saved != Some(id)
-            && self.keep.failed != Some(id);
-        if wanted && self.keep.recovery.is_none() {
-            self.open_recording(&root);
-        }
-        let words = self.captured_words();
-        let Some(r) = &mut self.keep.recovery else {
-            return;
-        };
-        let noted = r.captured(words);
-        let failure = self.session.samples.failure().map(str::to_string);
-        if let Some((dir, n)) = &self.keep.resumed_from {
-            if self.session.samples.written() >= *n {
-                let _ = std::fs::remove_dir_all(dir);
-                self.keep.resumed_from = None;
-            }
-        }
-        if let Some(why) = failure.or(noted.err().map(|e| e.to_string())) {
-            self.keep.failed = Some(id);
-            if let Some(r) = self.keep.recovery.take() {
-                self.session.samples.finish_recording();
-                let dir = r.keep();
-                self.session.error = Some(format!(
-                    "the capture's recording in {} stopped ({why}): what it holds stays; export \
-                     before closing the window",
-                    dir.display()
-                ));
-            }
+        // A noise hold is the selected unit's.
+        let holding = self.forms.noise.is_holding();
+        let first = self.settings.unit_serial.trim().to_string();
+        keep_unit(&root, &mut self.session, holding, &first);
+        for s in &mut self.units.others {
+            keep_unit(&root, s, false, &first);
         }
     }
 
-    fn open_recording(&mut self, root: &std::path::Path) {
-        let s = &self.session;
-        let note = Note {
-            started_utc: chrono::Utc::now().format("%Y-%m-%d %H:%M").to_string(),
-            serial: self.settings.unit_serial.trim().to_string(),
-            plan: s.plan.clone(),
-            captured: Vec::new(),
-            simulated: s.is_sim(),
-            verification: s.verifying(),
-        };
-        let started = Recovery::start(root, s.capture_id, note).and_then(|r| {
-            let path = r.recording();
-            match self.session.samples.record_to(&path) {
-                Ok(()) => Ok(r),
-                Err(source) => {
+    /// Every unit's recording closed and kept (captures in it) or removed, before the window
+    /// closes.
+    fn leave_recordings(&mut self, keep: bool) {
+        for s in self.each_unit() {
+            s.samples.finish_recording();
+            if let Some(r) = s.kept.recovery.take() {
+                if keep && r.captures() > 0 {
+                    r.keep();
+                } else {
                     r.remove();
-                    Err(recovery::RecoveryError::Io { path, source })
                 }
             }
-        });
-        let s = &self.session;
-        match started {
-            Ok(r) => {
-                let line = format!(
-                    "recording the capture to {}: closing the window or a crash keeps it",
-                    r.dir.join(recovery::RECORDING).display()
-                );
-                self.session.say(line);
-                self.keep.recovery = Some(r);
-            }
-            Err(e) => {
-                self.keep.failed = Some(s.capture_id);
-                self.session.error = Some(format!(
-                    "the capture is not recorded to disk ({e}): export before closing the window"
-                ));
-            }
-        }
-    }
-
-    /// The capture under way was replaced by another: its recording is removed when it was
-    /// discarded, exported or held nothing, else kept for the next start.
-    fn close_recording(&mut self) {
-        let Some(r) = self.keep.recovery.take() else {
-            return;
-        };
-        let exported = !self.session.exported.is_empty();
-        // The session's capture changed: its recording was closed with it.
-        if self.keep.discard == Some(r.capture) || r.captures() == 0 || exported {
-            r.remove();
-        } else {
-            let dir = r.keep();
-            self.session.say(format!(
-                "the capture before this one is kept in {}: the next start offers it",
-                dir.display()
-            ));
         }
     }
 
@@ -199,15 +88,8 @@ impl App {
             return;
         }
         if self.keep.closing || self.unsaved() == 0 {
-            // Leaving: the recording's last lines go to disk first.
-            self.session.samples.finish_recording();
-            if let Some(r) = self.keep.recovery.take() {
-                if r.captures() == 0 {
-                    r.remove();
-                } else {
-                    r.keep();
-                }
-            }
+            // Leaving: the recordings' last lines go to disk first.
+            self.leave_recordings(true);
             return;
         }
         ctx.send_viewport_cmd(egui::ViewportCommand::CancelClose);
@@ -224,7 +106,10 @@ impl App {
             "" => "this unit".to_string(),
             s => s.to_string(),
         };
-        let recorded = self.keep.recovery.as_ref().map(|r| r.dir.clone());
+        let recorded = self
+            .all_units()
+            .iter()
+            .find_map(|s| s.kept.recovery.as_ref().map(|r| r.dir.clone()));
         let mut answer = None;
         egui::Modal::new(egui::Id::unique("close question")).show(ctx, |ui| {
             ui.heading("Close memscal?");
@@ -256,14 +141,7 @@ impl App {
         let Some(keep) = answer else { return };
         self.keep.asking_close = false;
         self.keep.closing = true;
-        self.session.samples.finish_recording();
-        if let Some(r) = self.keep.recovery.take() {
-            if keep {
-                r.keep();
-            } else {
-                r.remove();
-            }
-        }
+        self.leave_recordings(keep);
         ctx.send_viewport_cmd(egui::ViewportCommand::Close);
     }
 
@@ -322,7 +200,7 @@ impl App {
                         self.settings.unit_serial = u.note.serial.clone();
                         self.settings.apply_plan(&u.note.plan);
                         self.session.resume(u.note.plan.clone(), &samples, segments);
-                        self.keep.resumed_from = Some((u.dir, samples.len() as u64));
+                        self.session.kept.resumed_from = Some((u.dir, samples.len() as u64));
                         self.session.error = None;
                     }
                     Err(e) => {
@@ -354,5 +232,135 @@ impl App {
             }
             _ => {}
         }
+    }
+}
+
+/// How many of `s`'s captures closing the window would lose.
+fn unsaved(s: &Session) -> usize {
+    if !s.capture_started || s.verifying() || !s.exported.is_empty() {
+        return 0;
+    }
+    s.tracker.captured.len()
+        + s.dynstep.captured.len()
+        + s.thermal.done.iter().map(|(_, c)| c.len()).sum::<usize>()
+}
+
+/// What `s` has captured, in words, for the recording's note.
+fn captured_words(s: &Session) -> Vec<String> {
+    let mut out: Vec<String> = s
+        .thermal
+        .done
+        .iter()
+        .flat_map(|(t, c)| {
+            c.iter()
+                .map(move |x| format!("{} at {t} °C", x.kind.label()))
+        })
+        .collect();
+    out.extend(s.tracker.captured.iter().map(|x| x.kind.label()));
+    out.extend((0..s.dynstep.captured.len()).map(|k| format!("oscillation {}", k + 1)));
+    out
+}
+
+/// One unit's recording follows its capture (`holding`: a noise hold of it is under way).
+fn keep_unit(root: &Path, s: &mut Session, holding: bool, first: &str) {
+    let id = s.capture_id;
+    if !s.exported.is_empty() && s.kept.saved != Some(id) {
+        s.kept.saved = Some(id);
+        if let Some(r) = s.kept.recovery.take() {
+            // The recording's samples come back into memory before its file goes.
+            s.samples.stop_recording();
+            r.remove();
+        }
+    }
+    if s.kept.recovery.as_ref().is_some_and(|r| r.capture != id) {
+        close_recording(s);
+    }
+    // A calibration, a verification or a noise hold: every sample to disk, the latest in
+    // memory.
+    let wanted = (s.capture_started || holding)
+        && !s.samples.is_empty()
+        && s.kept.saved != Some(id)
+        && s.kept.failed != Some(id);
+    if wanted && s.kept.recovery.is_none() {
+        open_recording(s, root, &crate::gui::state::units::name(s, first));
+    }
+    let words = captured_words(s);
+    let Some(r) = &mut s.kept.recovery else {
+        return;
+    };
+    let noted = r.captured(words);
+    let failure = s.samples.failure().map(str::to_string);
+    if let Some((dir, n)) = &s.kept.resumed_from {
+        if s.samples.written() >= *n {
+            let _ = std::fs::remove_dir_all(dir);
+            s.kept.resumed_from = None;
+        }
+    }
+    if let Some(why) = failure.or(noted.err().map(|e| e.to_string())) {
+        s.kept.failed = Some(id);
+        if let Some(r) = s.kept.recovery.take() {
+            s.samples.finish_recording();
+            let dir = r.keep();
+            s.error = Some(format!(
+                "the capture's recording in {} stopped ({why}): what it holds stays; export \
+                 before closing the window",
+                dir.display()
+            ));
+        }
+    }
+}
+
+/// Start `s`'s recording under `root`, its note naming the unit `serial`.
+fn open_recording(s: &mut Session, root: &Path, serial: &str) {
+    let note = Note {
+        started_utc: chrono::Utc::now().format("%Y-%m-%d %H:%M").to_string(),
+        serial: serial.to_string(),
+        plan: s.plan.clone(),
+        captured: Vec::new(),
+        simulated: s.is_sim(),
+        verification: s.verifying(),
+    };
+    let started = Recovery::start(root, s.capture_id, note).and_then(|r| {
+        let path = r.recording();
+        match s.samples.record_to(&path) {
+            Ok(()) => Ok(r),
+            Err(source) => {
+                r.remove();
+                Err(recovery::RecoveryError::Io { path, source })
+            }
+        }
+    });
+    match started {
+        Ok(r) => {
+            s.say(format!(
+                "recording the capture to {}: closing the window or a crash keeps it",
+                r.dir.join(recovery::RECORDING).display()
+            ));
+            s.kept.recovery = Some(r);
+        }
+        Err(e) => {
+            s.kept.failed = Some(s.capture_id);
+            s.error = Some(format!(
+                "the capture is not recorded to disk ({e}): export before closing the window"
+            ));
+        }
+    }
+}
+
+/// `s`'s capture under way was replaced by another: its recording is removed when it was
+/// discarded, exported or held nothing, else kept for the next start.
+fn close_recording(s: &mut Session) {
+    let Some(r) = s.kept.recovery.take() else {
+        return;
+    };
+    // The session's capture changed: its recording was closed with it.
+    if s.kept.discard == Some(r.capture) || r.captures() == 0 || !s.exported.is_empty() {
+        r.remove();
+    } else {
+        let dir = r.keep();
+        s.say(format!(
+            "the capture before this one is kept in {}: the next start offers it",
+            dir.display()
+        ));
     }
 }

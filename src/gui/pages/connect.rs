@@ -13,10 +13,18 @@ pub struct Form {
     pub ports: Option<Vec<(String, String)>>,
     /// The rate table to connect with the unit.
     pub table: crate::gui::state::table::TableChoice,
+    /// The serial port of the next unit to add beside those connected.
+    pub next_port: String,
 }
 
-/// The Connect page.
-pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) -> Option<Action> {
+/// The Connect page; `all` every unit connected (the selected one, `s`, among them).
+pub fn ui(
+    ui: &mut egui::Ui,
+    s: &Session,
+    all: &[&Session],
+    st: &mut Settings,
+    form: &mut Form,
+) -> Option<Action> {
     ui.heading("Connect the unit");
     let open = s.source.is_some();
     ui.add_enabled_ui(!open, |ui| {
@@ -49,6 +57,9 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
         };
         return ui.button(label).clicked().then_some(Action::Open);
     }
+    if let Some(add) = add_unit_row(ui, s, all, st, form) {
+        return Some(add);
+    }
     if s.is_sim() {
         return ui
             .button("Continue to the plan")
@@ -68,6 +79,57 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
         }
         if ui.button("Close and change the settings").clicked() {
             out = Some(Action::Disconnect { keep: false });
+        }
+    });
+    out
+}
+
+/// The units connected and "Add a unit": another port, or the simulated unit once more (each a
+/// different unit, on the same fixture).
+fn add_unit_row(
+    ui: &mut egui::Ui,
+    s: &Session,
+    all: &[&Session],
+    st: &Settings,
+    form: &mut Form,
+) -> Option<Action> {
+    let mut out = None;
+    ui.separator();
+    if all.len() > 1 {
+        let names: Vec<String> = all
+            .iter()
+            .map(|u| crate::gui::state::units::name(u, &st.unit_serial))
+            .collect();
+        ui.label(format!(
+            "{} units on the fixture: {} (each its own port, samples, recording, tracker and \
+             fit; placing the fixture moves them all)",
+            all.len(),
+            names.join(", ")
+        ));
+    }
+    ui.horizontal(|ui| {
+        if s.is_sim() {
+            if ui
+                .button("Add a unit")
+                .on_hover_text(
+                    "one more simulated unit on the same fixture: its own error model and noise",
+                )
+                .clicked()
+            {
+                out = Some(Action::AddUnit(None));
+            }
+            return;
+        }
+        ui.label("Next unit's port");
+        ui.text_edit_singleline(&mut form.next_port);
+        let port = form.next_port.trim().to_string();
+        if ui
+            .add_enabled(!port.is_empty(), egui::Button::new("Add a unit"))
+            .on_hover_text("open this port too, read with the same baud, protocol and units")
+            .on_disabled_hover_text("type the next unit's port")
+            .clicked()
+        {
+            out = Some(Action::AddUnit(Some(port)));
         }
     });
     out

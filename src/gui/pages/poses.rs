@@ -115,11 +115,49 @@ fn tile_state(s: &Session, pose: SignedAxis) -> (Color32, String) {
     }
 }
 
+/// The state of a pose's tile with several units: filled only when every unit holds it
+/// captured; while not, how many do and each unit that does not hold it, named with what it
+/// reads. One unit alone: its own state ([`tile_state`]).
+fn tile_over(s: &Session, others: &[&Session], pose: SignedAxis, first: &str) -> (Color32, String) {
+    let own = tile_state(s, pose);
+    if others.is_empty() {
+        return own;
+    }
+    let all: Vec<&Session> = std::iter::once(s).chain(others.iter().copied()).collect();
+    let over = crate::gui::state::units::pose_over(&all, pose, first);
+    if over.filled() {
+        return (DONE, format!("done by all {} units", over.of));
+    }
+    if over.done == 0 && over.holding == 0 {
+        return own;
+    }
+    let mut words = vec![format!("{} of {} done", over.done, over.of)];
+    if over.holding > 0 {
+        words.push(format!("{} holding", over.holding));
+    }
+    words.extend(over.off);
+    let fill = if own.0 == REJECTED || own.0 == INTERRUPTED {
+        own.0
+    } else {
+        HOLDING
+    };
+    (fill, words.join("; "))
+}
+
 /// One pose's tile: picture, status, and its buttons in a row that is always there.
-fn tile(ui: &mut egui::Ui, s: &Session, k: usize, pose: SignedAxis) -> Option<Action> {
+fn tile(
+    ui: &mut egui::Ui,
+    s: &Session,
+    others: &[&Session],
+    k: usize,
+    pose: SignedAxis,
+    first: &str,
+) -> Option<Action> {
     let kind = SegmentKind::Pose { pose };
-    let (fill, status) = tile_state(s, pose);
-    let done = s.tracker.captured.iter().any(|c| c.kind == kind);
+    let (fill, status) = tile_over(s, others, pose, first);
+    let done = std::iter::once(s)
+        .chain(others.iter().copied())
+        .any(|u| u.tracker.captured.iter().any(|c| c.kind == kind));
     let mut out = None;
     ui.vertical(|ui| {
         ui.set_width(168.0);
@@ -149,8 +187,14 @@ fn tile(ui: &mut egui::Ui, s: &Session, k: usize, pose: SignedAxis) -> Option<Ac
     out
 }
 
-/// The Accelerometer page.
-pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) -> Option<Action> {
+/// The Accelerometer page; `others` the units beside the selected one `s` on the fixture.
+pub fn ui(
+    ui: &mut egui::Ui,
+    s: &Session,
+    others: &[&Session],
+    st: &mut Settings,
+    form: &mut Form,
+) -> Option<Action> {
     if s.held_pending() {
         return crate::gui::pages::held::ui(ui, s);
     }
@@ -164,7 +208,7 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
     out = crate::gui::pages::thermal_step::panel(ui, s).or(out);
     ui.heading("Accelerometer: hold the unit still in each pose");
     ui.label("Any order. A pose counts once the unit has been still long enough; move it to the next one when its tile turns green.");
-    out = left_column(ui, s).or(out);
+    out = left_column(ui, s, others, &st.unit_serial).or(out);
     plots::time_series(ui, s.samples.held(), &mut st.plots, &mut form.frozen_end);
     plots::spectrum(
         ui,
@@ -177,12 +221,12 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
 }
 
 /// The tiles, the hold under way, the unit's attitude, what to do and the way on.
-fn left_column(ui: &mut egui::Ui, s: &Session) -> Option<Action> {
+fn left_column(ui: &mut egui::Ui, s: &Session, others: &[&Session], first: &str) -> Option<Action> {
     let mut out = None;
     let poses = s.plan.accelerometer.poses.clone();
     egui::Grid::new("pose tiles").show(ui, |ui| {
         for (k, pose) in poses.iter().enumerate() {
-            out = tile(ui, s, k, *pose).or(out.take());
+            out = tile(ui, s, others, k, *pose, first).or(out.take());
             if k % 3 == 2 {
                 ui.end_row();
             }
@@ -199,9 +243,10 @@ fn left_column(ui: &mut egui::Ui, s: &Session) -> Option<Action> {
     } else {
         "Next: results"
     };
+    let complete = s.poses_complete() && others.iter().all(|o| o.poses_complete());
     if ui
-        .add_enabled(s.poses_complete(), egui::Button::new(next))
-        .on_disabled_hover_text("every pose first")
+        .add_enabled(complete, egui::Button::new(next))
+        .on_disabled_hover_text("every pose first, by every unit")
         .clicked()
     {
         out = Some(Action::PosesDone);

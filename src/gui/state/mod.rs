@@ -15,5 +15,6 @@ pub mod source;
 pub mod table;
 pub mod thermal;
 pub mod tracking;
+pub mod units;
 pub mod verify;
 pub mod wizard;

@@ -137,6 +137,23 @@ impl Recovery {
     }
 }
 
+/// One unit's capture recording as the wizard follows it: each unit on the fixture has its own
+/// (the app's `keep.rs` opens, keeps and removes it).
+#[derive(Default)]
+pub struct Kept {
+    /// The recording of the capture under way.
+    pub recovery: Option<Recovery>,
+    /// The capture the technician discarded (its recording goes with it).
+    pub discard: Option<u64>,
+    /// The capture whose files are exported (nothing more to keep of it).
+    pub saved: Option<u64>,
+    /// A capture whose recording could not start (said once).
+    pub failed: Option<u64>,
+    /// The folder a resumed capture came from, and its samples: removed once the new recording
+    /// holds them all.
+    pub resumed_from: Option<(PathBuf, u64)>,
+}
+
 /// A capture left unfinished by an earlier run, found at the start.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Unfinished {

@@ -173,6 +173,11 @@ pub enum Action {
     SkipTableStep,
     /// Stop the rate table now (the red button, Esc).
     StopTableNow,
+    /// Connect: add one more unit beside those connected, calibrated with them on the one
+    /// fixture: the serial port given, or (`None`) one more simulated unit, a different one.
+    AddUnit(Option<String>),
+    /// Show the unit of this index (its card clicked): its plots and pages.
+    SelectUnit(usize),
 }
 
 /// Whether `target` is a step the technician has already reached and may go back to.
@@ -314,6 +319,27 @@ pub fn next(step: Step, s: &Session, action: &Action) -> Transition {
     t
 }
 
+/// [`next`] with several units on the fixture: `s` the selected one, `others` the rest. The
+/// poses lead on only once every unit holds each of them captured, the rate steps only once no
+/// unit's table turns, Export opens on any unit's accepted fit, and a plan that calibrates one
+/// unit at a time ([`crate::gui::state::units::not_offered`]) starts no capture. Pure, as
+/// [`next`] is; with no other unit it is [`next`].
+pub fn next_units(step: Step, s: &Session, others: &[&Session], action: &Action) -> Transition {
+    if others.is_empty() {
+        return next(step, s, action);
+    }
+    let stay = Transition::to(step);
+    match action {
+        Action::PosesDone if others.iter().any(|o| !o.poses_complete()) => stay,
+        Action::RatesDone if others.iter().any(|o| o.table_turning()) => stay,
+        Action::StartPoses(plan) if crate::gui::state::units::not_offered(plan).is_some() => stay,
+        Action::ToExport if !s.fit_accepted() && others.iter().any(|o| o.fit_accepted()) => {
+            Transition::to(Step::Export)
+        }
+        _ => next(step, s, action),
+    }
+}
+
 fn move_to(step: Step, s: &Session, action: &Action) -> Transition {
     let stay = Transition::to(step);
     let to = match action {
@@ -391,7 +417,9 @@ fn move_to(step: Step, s: &Session, action: &Action) -> Transition {
         | Action::RunTableSteps(_)
         | Action::PauseTableSteps
         | Action::SkipTableStep
-        | Action::StopTableNow => step,
+        | Action::StopTableNow
+        | Action::AddUnit(_)
+        | Action::SelectUnit(_) => step,
         // The next plateau starts with its poses again.
         Action::NextPlateau => Step::Poses,
     };

@@ -980,6 +980,7 @@ mod records;
 mod stale;
 mod table;
 mod thermal;
+mod units;
 mod units_memory;
 mod walk;
 mod words;

@@ -10,4 +10,5 @@ pub mod plots;
 pub mod port_doctor;
 pub mod table_bar;
 pub mod table_form;
+pub mod units;
 pub mod words;

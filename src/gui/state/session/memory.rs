@@ -3,6 +3,7 @@
 
 use super::*;
 use crate::calib::sim::simulate_plan;
+use crate::calib::sim::{SimConfig, Truth};
 use crate::gui::state::recovery::resegment;
 
 /// The quick plan's simulated capture and the captures the detection finds in it.

@@ -6,6 +6,8 @@ mod device;
 mod dynamic;
 mod fits;
 mod free;
+mod link;
+mod live;
 mod resume;
 #[cfg(test)]
 mod settle;
@@ -15,23 +17,20 @@ mod table;
 mod thermal;
 mod verify;
 
-use crate::calib::core::axis::SignedAxis;
 use crate::calib::core::samples::{rate_from_time, Sample};
 use crate::calib::estimate::fit::{FitReport, FitSettings, Refusal};
 use crate::calib::plan::detect::Unusable;
 use crate::calib::plan::progress::{ProgressEvent, Tracker};
 use crate::calib::plan::segments::{Segment, SegmentKind};
 use crate::calib::plan::Plan;
-use crate::calib::sim::thermal::{Chamber, ChamberSpec, ThermalTruth};
-use crate::calib::sim::{Command, SimConfig, SimImu, Truth};
-use crate::gui::state::errors::OpenError;
+use crate::calib::sim::Command;
 use crate::gui::state::samples::{Samples, SamplesError, Whole};
 use crate::gui::state::settings::Settings;
 use crate::gui::state::source::Source;
 use crate::gui::state::tracking::{Snapshot, TrackerWorker};
 use crate::gui::state::verify::VerifyState;
-use crate::io::livesim::{LiveSim, Pacing};
-use crate::io::reader::{Reader, ReaderConfig, Status};
+use crate::io::livesim::Pacing;
+use crate::io::reader::Status;
 use crossbeam_channel::Receiver;
 use std::time::{Duration, Instant};
 
@@ -246,6 +245,10 @@ pub struct Session {
     pub dynstep: crate::gui::state::dynamic::DynamicRun,
     /// The rate table driven by the wizard, when one is connected (`session/table.rs`).
     pub rate_table: crate::gui::state::table::RateTable,
+    /// Which unit this is when several are calibrated together (`gui/state/units.rs`).
+    pub unit: crate::gui::state::units::UnitTag,
+    /// This unit's capture recording (opened, kept and removed by the app).
+    pub kept: crate::gui::state::recovery::Kept,
 }
 
 impl Session {
@@ -301,6 +304,8 @@ impl Session {
             noise: None,
             dynstep: Default::default(),
             rate_table: Default::default(),
+            unit: Default::default(),
+            kept: Default::default(),
         }
     }
 
@@ -378,137 +383,6 @@ impl Session {
     pub fn fit_accepted(&self) -> bool {
         matches!(&self.fit, FitState::Done(r) if r.accepted())
             || self.fit.free().is_some_and(|f| f.accepted())
-    }
-
-    /// Mean specific force of the last `n` samples (at most), or `None` with too few.
-    pub fn recent_mean(&self, n: usize) -> Option<nalgebra::Vector3<f64>> {
-        let tail = self.samples.tail(n);
-        let n = tail.len();
-        (n >= 10).then(|| tail.iter().map(|s| s.accel).sum::<nalgebra::Vector3<f64>>() / n as f64)
-    }
-
-    /// Motion over the detector's window against the detector's own limits. On a rate step
-    /// the gyroscope is judged about its steady rate (its variance, not its mean), and the
-    /// rate is given.
-    pub fn stillness(&self) -> Option<Stillness> {
-        let (thr_a, thr_g) = self.tracker.thresholds?;
-        // Limits at the detector's tiny floors mean it has seen no noise yet: nothing to judge.
-        if thr_a <= 2e-12 || thr_g <= 2e-14 {
-            return None;
-        }
-        let n = ((self.plan.detection.window_s * self.rate_hz()) as usize).max(8);
-        let tail = self.samples.tail(n);
-        if tail.len() < 8.min(n) || tail.is_empty() {
-            return None;
-        }
-        let (a, mean_a) = variance(tail, |s| s.accel);
-        let (g, mean_g) = variance(tail, |s| s.gyro);
-        let (ra, rg) = (a / thr_a, g / thr_g);
-        let ratio = ra.max(rg);
-        let ratio = if ratio.is_finite() {
-            ratio.min(Stillness::MAX)
-        } else {
-            Stillness::MAX
-        };
-        let turning = SignedAxis::nearest(&mean_a)
-            .map(|(up, _)| mean_g.dot(&up.unit()).to_degrees())
-            .filter(|w| w.abs() > 0.4 * self.slowest_rate());
-        Some(Stillness {
-            ratio,
-            accelerometer: ra >= rg,
-            turning_dps: turning,
-        })
-    }
-
-    /// Open the source the settings describe. The simulated unit starts streaming at once.
-    pub fn open(&mut self, settings: &Settings) -> Result<(), OpenError> {
-        let (source, name) = if settings.use_sim {
-            let rate_hz = crate::gui::state::dynamic::sim_rate_hz(settings);
-            // With a magnetometer: the free plan fits it; the others leave it.
-            let config = SimConfig {
-                rate_hz,
-                mag: Some(crate::gui::state::free_mag::sim_mag()),
-                ..SimConfig::default()
-            };
-            // In a temperature chamber at room temperature: the same readings until it is set.
-            let spec = ChamberSpec {
-                sensor_noise_c: 0.0,
-                ..ChamberSpec::default()
-            };
-            let imu = SimImu::new(config, Truth::random(1), 1)
-                .with_thermal(Chamber::new(spec, 25.0), ThermalTruth::random(1))
-                .with_dynamics(crate::gui::state::dynamic::sim_dynamics());
-            let sim = LiveSim::start(imu, self.speed, self.pacing).map_err(OpenError::Simulator)?;
-            self.connection = format!("simulated IMU, {rate_hz} Hz");
-            (Source::Sim(sim), "simulated IMU".to_string())
-        } else {
-            let port = settings.port.trim();
-            if port.is_empty() {
-                return Err(OpenError::NoPort);
-            }
-            let protocol = settings.protocol()?;
-            // One sentence on what the path is, before a reader starts on it.
-            if let Some(reason) = not_a_port(port) {
-                return Err(OpenError::Port {
-                    port: port.to_string(),
-                    reason,
-                });
-            }
-            self.connection = format!(
-                "{port} at {} baud, {}",
-                settings.baud,
-                settings.protocol.name()
-            );
-            let reader =
-                Reader::spawn(ReaderConfig::new(port, settings.baud, protocol)).map_err(|e| {
-                    OpenError::Port {
-                        port: port.to_string(),
-                        reason: e.to_string(),
-                    }
-                })?;
-            (Source::Serial(reader), port.to_string())
-        };
-        self.source = Some(source);
-        self.link = Some(Link {
-            name,
-            opened: Instant::now(),
-            status: None,
-            start: self.samples.len(),
-        });
-        let connection = self.connection.clone();
-        self.say(format!("connected: {connection}"));
-        Ok(())
-    }
-
-    /// Close the source. Without `keep`, everything captured goes too.
-    pub fn close(&mut self, keep: bool) {
-        if let Some(Source::Serial(r)) = self.source.take() {
-            r.stop();
-        }
-        self.link = None;
-        self.table_auto = false;
-        self.close_table("the unit disconnected");
-        if keep {
-            // The next source's samples must not be glued onto a hold of this one.
-            self.interrupt();
-            self.say(format!(
-                "disconnected: {} samples and {} captures kept",
-                self.samples.len(),
-                self.tracker.captured.len()
-            ));
-        } else {
-            let had = self.tracker.captured.len();
-            let plan = self.plan.clone();
-            self.restart_capture(plan);
-            self.capture_started = false;
-            self.noise = None;
-            self.say(if had == 0 {
-                "disconnected".into()
-            } else {
-                "disconnected: the captures were discarded".into()
-            });
-        }
-        self.connection = "not connected".into();
     }
 
     /// Before a verification capture: keep this session's finished fit and its samples aside
@@ -879,30 +753,6 @@ impl Session {
     }
 }
 
-/// Why `port` cannot be a serial port, in words with what to do (`None`: it may be one).
-fn not_a_port(port: &str) -> Option<String> {
-    use std::os::unix::fs::FileTypeExt;
-    match std::fs::metadata(port) {
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Some(
-            "no such device: plug the unit in (it appears as /dev/ttyUSB0 or /dev/ttyACM0), or \
-             type the path the system gave it"
-                .into(),
-        ),
-        Err(e) => Some(format!(
-            "cannot be opened ({e}): check its permissions (the dialout group)"
-        )),
-        Ok(m) if m.file_type().is_char_device() => None,
-        Ok(m) if m.is_dir() => Some("is a folder, not a serial port: type the port's path".into()),
-        Ok(m) if m.is_file() => Some(
-            "is a file, not a serial port: a recording is fitted with memscal fit, or read on \
-             the Noise page; type the unit's port here"
-                .into(),
-        ),
-        // A FIFO or socket (a test's pseudo-device): let the reader try.
-        Ok(_) => None,
-    }
-}
-
 /// A tracker that asks before capturing a pose or step a second time.
 fn tracker_for(plan: &Plan) -> Tracker {
     let mut t = Tracker::new(plan);
@@ -913,21 +763,6 @@ fn tracker_for(plan: &Plan) -> Tracker {
 /// Whether a rejection speaks of the pose or step `kind` (the same kind, or its axis up).
 fn concerns(r: &Unusable, kind: SegmentKind) -> bool {
     r.kind() == Some(kind) || r.axis() == Some(kind.up())
-}
-
-/// Variance summed over the axes and the mean of one triad over `tail`.
-fn variance(
-    tail: &[Sample],
-    f: impl Fn(&Sample) -> nalgebra::Vector3<f64>,
-) -> (f64, nalgebra::Vector3<f64>) {
-    let n = tail.len().max(1) as f64;
-    let mean = tail.iter().map(&f).sum::<nalgebra::Vector3<f64>>() / n;
-    let var = tail
-        .iter()
-        .map(|s| (f(s) - mean).norm_squared())
-        .sum::<f64>()
-        / n;
-    (var, mean)
 }
 
 #[cfg(test)]
