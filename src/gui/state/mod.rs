@@ -15,6 +15,7 @@ pub mod source;
 pub mod table;
 pub mod thermal;
 pub mod tracking;
+pub mod unit_tag;
 pub mod units;
 pub mod verify;
 pub mod wizard;

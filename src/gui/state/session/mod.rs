@@ -25,6 +25,7 @@ use crate::calib::plan::segments::{Segment, SegmentKind};
 use crate::calib::plan::Plan;
 use crate::calib::sim::Command;
 use crate::gui::state::samples::{Samples, SamplesError, Whole};
+#[cfg(test)]
 use crate::gui::state::settings::Settings;
 use crate::gui::state::source::Source;
 use crate::gui::state::tracking::{Snapshot, TrackerWorker};
@@ -246,7 +247,7 @@ pub struct Session {
     /// The rate table driven by the wizard, when one is connected (`session/table.rs`).
     pub rate_table: crate::gui::state::table::RateTable,
     /// Which unit this is when several are calibrated together (`gui/state/units.rs`).
-    pub unit: crate::gui::state::units::UnitTag,
+    pub unit: crate::gui::state::unit_tag::UnitTag,
     /// This unit's capture recording (opened, kept and removed by the app).
     pub kept: crate::gui::state::recovery::Kept,
 }
