@@ -981,6 +981,7 @@ mod stale;
 mod table;
 mod table_leftovers;
 mod thermal;
+mod units;
 mod units_memory;
 mod walk;
 mod words;
