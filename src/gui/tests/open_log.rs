@@ -1,6 +1,6 @@
 //! The Noise page's "or a recording" takes a flight log as well as memscal's CSV: a real PX4
 //! ULog (pyulog's own test log, `tests/data/ulog/`) with several IMU topics and instances is
-//! listed as `memscal import --list` lists it, the technician picks `sensor_combined`, and its
+//! listed as `memscal import --list` lists it, the chooser stands on `sensor_combined`, and its
 //! samples (1298, the count pyulog reads) are characterised, with the reader's warning that it
 //! is the board's calibrated output said as the command line says it.
 
@@ -26,14 +26,13 @@ fn the_noise_page_opens_a_px4_log_with_a_topic_chooser() {
         "sensor_combined:0 [sensor_combined] accelerometer + gyroscope: 1298 messages",
     );
     h.get_by_label_contains("calibrated, rotated output");
-    // The IMU topic's list, on the reader's first choice; the technician picks the board's
-    // combined output in it.
+    // The IMU topic's list, on the busiest (the command line's own default), not on the first
+    // listed: sensor_accel:0's 6 messages would characterise nothing.
     assert!(h.query_all_by_label("IMU topic").count() >= 1);
     assert_eq!(
         h.state().forms.noise.opener.topic.as_deref(),
-        Some("sensor_accel:0")
+        Some("sensor_combined:0")
     );
-    h.state_mut().forms.noise.opener.topic = Some("sensor_combined:0".into());
     frame(&mut h);
     h.get_by_label_contains("sensor_combined:0");
     click(&mut h, "Characterise it");

@@ -16,7 +16,8 @@ use std::path::{Path, PathBuf};
 pub struct Opener {
     /// The topics of the log at `path`, once listed.
     pub listed: Option<Listed>,
-    /// The IMU topic chosen (`Topic::id`), `None` for the reader's own choice.
+    /// The IMU topic chosen (`Topic::id`): at first the command line's default, the busiest
+    /// (`io::logs::busiest`); `None` for the reader's own choice.
     pub topic: Option<String>,
     /// The magnetometer's topic chosen, `None` for the reader's own choice.
     pub mag_topic: Option<String>,
@@ -128,8 +129,16 @@ impl Opener {
                 topics,
             };
             let asks = listed.asks();
-            self.topic = listed.imu().first().map(|t| t.id());
-            self.mag_topic = listed.mag().first().map(|t| t.id());
+            // The command line's own default: the busiest IMU source, the magnetometer of its
+            // instance (else the first).
+            let imu = logs::busiest(&listed.topics, |_| true).or(listed.imu().first().copied());
+            self.topic = imu.map(|t| t.id());
+            let mags = listed.mag();
+            let mag = mags
+                .iter()
+                .find(|m| imu.is_some_and(|t| t.instance.is_some() && t.instance == m.instance))
+                .or(mags.first());
+            self.mag_topic = mag.map(|t| t.id());
             self.listed = Some(listed);
             if asks {
                 return Ok(Outcome::Choose);
@@ -174,6 +183,38 @@ impl Opener {
             }
         });
     }
+}
+
+/// What the recording field takes, before anything is typed.
+pub const HINT: &str = "a memscal CSV, a PX4 .ulg, an ArduPilot .bin or a ROS bag";
+
+/// The same, whole, on hover.
+pub const TAKES: &str = "memscal's CSV (t_s, ax…gz), a PX4 ULog, an ArduPilot DataFlash .bin, a ROS 2 bag (its folder, .mcap or .db3) or a ROS 1 .bag";
+
+/// The recording's field, labelled `label`, with its button `button` beside it: whether the
+/// button was pressed.
+pub fn field(ui: &mut egui::Ui, label: &str, path: &mut String, button: &str, what: &str) -> bool {
+    let mut pressed = false;
+    ui.horizontal(|ui| {
+        crate::gui::widgets::form::labelled(ui, label, |ui| {
+            ui.add(
+                egui::TextEdit::singleline(path)
+                    .hint_text(HINT)
+                    .desired_width(380.0),
+            )
+            .on_hover_text(format!("{what}: {TAKES}"))
+        });
+        pressed = ui.button(button).clicked();
+    });
+    pressed
+}
+
+/// What to do when a log asks for its topics first, `button` the page's.
+pub fn choose_line(button: &str) -> String {
+    format!(
+        "This log has more than one IMU topic (or magnetometer): choose the IMU topic (and the \
+         magnetometer's) above, then \"{button}\" again."
+    )
 }
 
 /// One combo box of topic ids.

@@ -270,8 +270,8 @@ fn names(topics: &[Topic], pred: impl Fn(&Topic) -> bool) -> Vec<String> {
         .collect()
 }
 
-/// The IMU (or ACC with GYR) instance asked for, else `IMU` of the lowest instance; the `MAG`
-/// asked for, else the first.
+/// The IMU (or ACC with GYR) instance asked for, else the busiest ([`super::busiest`]); the
+/// `MAG` asked for, else the first.
 fn pick(
     topics: &[Topic],
     choice: &Choice,
@@ -288,7 +288,14 @@ fn pick(
             let (n, i) = super::split_instance(spec);
             (n.to_ascii_uppercase(), i.or(choice.instance).unwrap_or(0))
         }
-        None => ("IMU".to_string(), choice.instance.unwrap_or(0)),
+        // The busiest IMU source (of the instance asked for), else `IMU:N` to name in the refusal.
+        None => {
+            let at = |t: &Topic| choice.instance.is_none_or(|i| t.instance == Some(i));
+            match super::busiest(topics, at) {
+                Some(t) => (t.name.clone(), t.instance.unwrap_or(0)),
+                None => ("IMU".to_string(), choice.instance.unwrap_or(0)),
+            }
+        }
     };
     let asked = choice
         .topic
@@ -487,6 +494,43 @@ mod tests {
         m.extend(pad(format, 16));
         m.extend(pad(cols, 64));
         m
+    }
+
+    /// IMU instance 0 with 3 messages, instance 1 with 6 over the same span (by hand).
+    fn two_imus() -> Vec<u8> {
+        let mut log = fmt(128, 89, "FMT", "BBnNZ", "Type,Length,Name,Format,Columns");
+        log.extend(fmt(
+            200,
+            3 + 8 + 1 + 24 + 4,
+            "IMU",
+            "QBfffffff",
+            "TimeUS,I,GyrX,GyrY,GyrZ,AccX,AccY,AccZ,T",
+        ));
+        for (inst, n, step) in [(0u8, 3u64, 5000u64), (1, 6, 2000)] {
+            for k in 0..n {
+                log.extend([0xA3, 0x95, 200]);
+                log.extend((1_000_000 + k * step).to_le_bytes());
+                log.push(inst);
+                for v in [0.01f32, 0.02, 0.03, 0.1, 0.2, -9.8, 31.5] {
+                    log.extend(v.to_le_bytes());
+                }
+            }
+        }
+        log
+    }
+
+    #[test]
+    fn without_a_topic_the_busiest_imu_instance_is_read() {
+        let log = two_imus();
+        let rec = read_bytes(&log, &Choice::default()).unwrap();
+        assert_eq!(rec.topics[0].id(), "IMU:1");
+        assert_eq!(rec.recording.samples.len(), 6);
+        // --instance still chooses.
+        let zero = Choice {
+            instance: Some(0),
+            ..Choice::default()
+        };
+        assert_eq!(read_bytes(&log, &zero).unwrap().recording.samples.len(), 3);
     }
 
     #[test]

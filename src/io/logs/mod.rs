@@ -160,6 +160,40 @@ impl Topic {
     }
 }
 
+/// The IMU source read when none is chosen: among the topics `keep` keeps that can be read
+/// (one message with both, or an accelerometer with a gyroscope topic of the same instance), the
+/// one with the most samples; on a tie the highest rate, then the sensor's own output over the
+/// board's corrected one, then one message over a pair, then the lowest instance. The command
+/// line and the wizard's topic chooser both take it.
+pub fn busiest<'a>(topics: &'a [Topic], keep: impl Fn(&Topic) -> bool) -> Option<&'a Topic> {
+    let paired = |t: &Topic| {
+        topics
+            .iter()
+            .any(|g| g.carries == Carries::Gyro && g.instance == t.instance)
+    };
+    let readable = |t: &&Topic| match t.carries {
+        Carries::Imu => keep(t),
+        Carries::Accel => keep(t) && paired(t),
+        Carries::Gyro | Carries::Mag => false,
+    };
+    let rate = |t: &Topic| t.rate_hz().unwrap_or(0.0);
+    topics.iter().filter(readable).reduce(|best, t| {
+        let better = t.count.cmp(&best.count).then_with(|| {
+            rate(t)
+                .partial_cmp(&rate(best))
+                .unwrap_or(std::cmp::Ordering::Equal)
+                .then((!t.corrected).cmp(&!best.corrected))
+                .then((t.carries == Carries::Imu).cmp(&(best.carries == Carries::Imu)))
+                .then(best.instance.cmp(&t.instance))
+        });
+        if better == std::cmp::Ordering::Greater {
+            t
+        } else {
+            best
+        }
+    })
+}
+
 /// What to read from a log: the topics (none to let the reader choose) and its format.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Choice {
@@ -368,5 +402,65 @@ pub fn split_instance(spec: &str) -> (&str, Option<u32>) {
             Err(_) => (spec, None),
         },
         _ => (spec, None),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn topic(name: &str, inst: u32, carries: Carries, count: u64, span_s: f64) -> Topic {
+        Topic {
+            name: name.into(),
+            instance: Some(inst),
+            type_name: name.into(),
+            carries,
+            count,
+            span_ns: Some((0, (span_s * 1e9) as i64)),
+            device_id: None,
+            corrected: name == "sensor_combined",
+            has_temperature: false,
+        }
+    }
+
+    #[test]
+    fn the_busiest_source_is_read_ties_to_the_higher_rate_then_the_sensors_own() {
+        use Carries::*;
+        let mut t = vec![
+            topic("sensor_accel", 0, Accel, 6, 1.0),
+            topic("sensor_gyro", 0, Gyro, 6, 1.0),
+            topic("sensor_accel", 1, Accel, 1000, 10.0),
+            topic("sensor_gyro", 1, Gyro, 1000, 10.0),
+            // As many samples in half the time: twice the rate.
+            topic("sensor_accel", 2, Accel, 1000, 5.0),
+            topic("sensor_gyro", 2, Gyro, 1000, 5.0),
+            // Most samples of all, but no gyroscope of its instance: not readable.
+            topic("sensor_accel", 3, Accel, 5000, 5.0),
+        ];
+        assert_eq!(
+            busiest(&t, |_| true).map(Topic::id).as_deref(),
+            Some("sensor_accel:2")
+        );
+        // The board's corrected output with as many samples at the same rate: the sensor's own.
+        t.push(topic("sensor_combined", 0, Imu, 1000, 5.0));
+        assert_eq!(
+            busiest(&t, |_| true).map(Topic::id).as_deref(),
+            Some("sensor_accel:2")
+        );
+        t.push(topic("sensor_combined", 1, Imu, 1001, 5.0));
+        assert_eq!(
+            busiest(&t, |_| true).map(Topic::id).as_deref(),
+            Some("sensor_combined:1")
+        );
+        // Restricted to an instance.
+        let at0 = |x: &Topic| x.instance == Some(0);
+        assert_eq!(
+            busiest(&t, at0).map(Topic::id).as_deref(),
+            Some("sensor_combined:0")
+        );
+        assert!(
+            busiest(&t[..1], |_| true).is_none(),
+            "an accelerometer alone is no IMU"
+        );
     }
 }

@@ -115,8 +115,8 @@ fn find<'a>(topics: &'a [Topic], name: &str, instance: u32) -> Option<&'a Topic>
         .find(|t| t.name == name && t.instance == Some(instance))
 }
 
-/// The topics `choice` names, or else the IMU source with the most samples (the board's own
-/// frame on a tie) and the first magnetometer.
+/// The topics `choice` names, or else the IMU source with the most samples ([`super::busiest`])
+/// and the magnetometer of its instance (else the first).
 fn pick(topics: &[Topic], choice: &Choice) -> Result<Picked, LogError> {
     let imu_like = |t: &Topic| matches!(t.carries, Carries::Imu | Carries::Accel);
     let mut notes = Vec::new();
@@ -150,34 +150,24 @@ fn pick(topics: &[Topic], choice: &Choice) -> Result<Picked, LogError> {
         }
         None => {
             let inst = choice.instance;
-            let candidates: Vec<&Topic> = topics
+            let at = |t: &Topic| inst.is_none_or(|i| t.instance == Some(i));
+            let best = super::busiest(topics, at).ok_or_else(|| LogError::NoImu {
+                found: names(topics, |_| true),
+            })?;
+            let others: Vec<String> = topics
                 .iter()
-                .filter(|t| imu_like(t) && inst.is_none_or(|i| t.instance == Some(i)))
-                .filter(|t| {
-                    t.carries == Carries::Imu
-                        || find(topics, "sensor_gyro", t.instance.unwrap_or(0)).is_some()
-                })
+                .filter(|t| imu_like(t) && at(t) && t.id() != best.id())
+                .filter(|t| super::busiest(topics, |u| u.id() == t.id()).is_some())
+                .map(|t| t.id())
                 .collect();
-            let best = candidates
-                .iter()
-                .max_by_key(|t| {
-                    (
-                        t.count,
-                        t.carries == Carries::Accel,
-                        std::cmp::Reverse(t.instance),
-                    )
-                })
-                .ok_or_else(|| LogError::NoImu {
-                    found: names(topics, |_| true),
-                })?;
-            if candidates.len() > 1 {
+            if !others.is_empty() {
                 notes.push(format!(
                     "{} chosen, the IMU source with the most samples (the log also has {}; --topic chooses)",
                     best.id(),
-                    candidates.iter().filter(|t| t.id() != best.id()).map(|t| t.id()).collect::<Vec<_>>().join(", ")
+                    others.join(", ")
                 ));
             }
-            ((*best).clone(), gyro_of(topics, best)?)
+            (best.clone(), gyro_of(topics, best)?)
         }
     };
     let mag = pick_mag(topics, choice, &imu)?;
