@@ -51,6 +51,15 @@ pub fn main(gui: Gui) -> i32 {
     }
 }
 
+/// The command line `args` (without the program's name) run in this process, as `main` runs
+/// it: the wizard's tests check what the wizard does against what the command line does.
+#[cfg(test)]
+pub(crate) fn run_in_process(args: &[&str]) -> Result<(), Failure> {
+    let all = std::iter::once("memscal").chain(args.iter().copied());
+    let cli = Cli::try_parse_from(all).map_err(|e| Failure::error(e.to_string()))?;
+    dispatch(cli, |_| Ok(()))
+}
+
 /// `--help` and `--version` are answers (exit 0); anything else clap rejects is a bad argument.
 fn usage_error(e: clap::Error) -> i32 {
     let _ = e.print();

@@ -26,6 +26,8 @@ pub struct Forms {
     pub noise: crate::gui::pages::noise_step::Form,
     /// The free plan's capture page: its worker and what it was fed.
     pub free: crate::gui::pages::free_step::Form,
+    /// The Verify page's recording and its check.
+    pub verify: crate::gui::pages::verify::Form,
 }
 
 /// The whole wizard.
@@ -47,9 +49,6 @@ pub struct App {
     /// The capture's recording on disk, the close question and the offer at the start.
     keep: keep::Keeping,
 }
-
-/// The status log's height, in lines.
-pub const LOG_LINES: f32 = 4.0;
 
 /// Repaint period of a live page while a unit streams: 12 frames a second. Live plots need
 /// 10–15 redraws a second to read as moving; at 30 the window cost a whole core under software
@@ -202,6 +201,7 @@ impl App {
                 }
             }
             Action::UseNoise(n) => use_noise(s, n),
+            Action::FitHandHeld(h) => s.fit_hand_held(h),
             Action::GoTo(_)
             | Action::Resume
             | Action::KeepUnfinished
@@ -287,16 +287,7 @@ impl App {
         egui::Panel::bottom("log").frame(bare).show(ui, |ui| {
             actions.extend(self.nav_bar(ui));
             ui.separator();
-            // Whole lines: the log's height is four of its rows, so the top one is never cut.
-            let row = ui.text_style_height(&egui::TextStyle::Body) + ui.spacing().item_spacing.y;
-            egui::ScrollArea::vertical()
-                .max_height(LOG_LINES * row - ui.spacing().item_spacing.y)
-                .stick_to_bottom(true)
-                .show(ui, |ui| {
-                    for l in &self.session.log {
-                        ui.label(l);
-                    }
-                });
+            crate::gui::widgets::status_log::show(ui, &self.session.log);
         });
         let central = egui::Frame::central_panel(&style).fill(egui::Color32::TRANSPARENT);
         egui::CentralPanel::default().frame(central).show(ui, |ui| {
@@ -324,7 +315,7 @@ impl App {
             Step::Dynamic => crate::gui::pages::dynamic_step::ui(ui, s),
             Step::Results => crate::gui::pages::results::ui(ui, s, st, &mut f.results),
             Step::Export => crate::gui::pages::export::ui(ui, s, st, &mut f.export),
-            Step::Verify => crate::gui::pages::verify::ui(ui, s, st),
+            Step::Verify => crate::gui::pages::verify::ui(ui, s, st, &mut f.verify),
             Step::Noise => crate::gui::pages::noise_step::ui(ui, s, st, &mut f.noise),
         }
     }

@@ -31,6 +31,32 @@ pub fn verify(
     }
 }
 
+/// What a check on `plan` cannot see of a calibration, in words for its verdict: without rate
+/// steps the unit is never turned, so the gyroscope's scales and misalignments are not checked
+/// (its bias at rest is). `None` when the plan turns the unit.
+pub fn not_checked(plan: &Plan) -> Option<&'static str> {
+    let turned = plan
+        .gyroscope
+        .as_ref()
+        .is_some_and(|g| !g.rates_dps.is_empty());
+    (!turned && plan.free.is_none()).then_some(
+        "the gyroscope's scales and misalignments (the poses hold the unit still; only the rate \
+         table's steps turn it)",
+    )
+}
+
+impl Verification {
+    /// [`Verification::verdict`], and what the plan checked on could not see
+    /// ([`not_checked`]): "PASS on 12 of 12 measured checks; not checked: the gyroscope's
+    /// scales and misalignments (…)".
+    pub fn verdict_on(&self, plan: &Plan) -> String {
+        match not_checked(plan) {
+            Some(what) => format!("{}; not checked: {what}", self.verdict()),
+            None => self.verdict(),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -114,6 +140,32 @@ mod tests {
             .unwrap();
         assert_eq!(gone["of"], "pose");
         assert!(gone["value"].is_null() && gone["pass"] == false);
+    }
+
+    #[test]
+    fn a_check_on_the_poses_alone_says_the_gyroscopes_scales_were_not_checked() {
+        let quick = Plan::quick();
+        let mut poses = quick.clone();
+        poses.gyroscope = None;
+        let (samples, segments) = six_poses(&poses);
+        let id = TriadCalibration::identity();
+        let v = verify(
+            &samples,
+            &segments,
+            &poses,
+            &Correction::new(id, id),
+            &Tolerances::default(),
+        );
+        // Every check made passes, none is missing: the verdict alone would read as whole.
+        assert_eq!(v.verdict(), "PASS: all 12 checks within tolerance");
+        assert_eq!(
+            v.verdict_on(&poses),
+            "PASS: all 12 checks within tolerance; not checked: the gyroscope's scales and \
+             misalignments (the poses hold the unit still; only the rate table's steps turn it)"
+        );
+        // A plan that turns the unit checks them (or says its steps were not measured).
+        assert_eq!(not_checked(&quick), None);
+        assert_eq!(v.verdict_on(&quick), v.verdict());
     }
 
     #[test]

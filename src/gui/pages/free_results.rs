@@ -113,6 +113,12 @@ pub const MAG_LEFT_OUT: &str = "The magnetometer is left out of this calibration
 /// PASS or FAIL first, in large type, as the fixture's Results: the two judged figures against
 /// their limits (or the sanity limit broken), what they rest on, a magnetometer left out of
 /// the calibration and why, and the way on.
+/// What the card's two figures are, behind a hover: the norm residual and the move residual.
+const FORMULAS: [&str; 2] = [
+    "norm residual: rms over the still holds of |T ū + c| − g, the corrected mean's length against local gravity",
+    "move residual: rms over the turns between holds of the angle between gravity's direction the gyroscope integrated and the one the accelerometer read at the turn's end",
+];
+
 fn card(
     ui: &mut egui::Ui,
     r: &FreeReport,
@@ -157,8 +163,8 @@ fn card(
                 ui.label(crate::gui::plain(&e.to_string()));
             }
             egui::Grid::new("free card").striped(true).show(ui, |ui| {
-                for f in &figs {
-                    ui.label(&f.title);
+                for (f, formula) in figs.iter().zip(FORMULAS) {
+                    ui.label(&f.title).on_hover_text(formula);
                     ui.monospace(format!(
                         "{} (limit {} {})",
                         crate::gui::widgets::numbers::against(f.value, f.limit, f.unit),

@@ -37,6 +37,8 @@ pub struct Form {
     pub live: Option<Live>,
     /// Why there is no worker.
     error: Option<String>,
+    /// A hand-held session's recording, fitted in place of this capture.
+    pub hand_held: crate::gui::widgets::hand_held_log::HandHeldLog,
 }
 
 impl Form {
@@ -271,11 +273,11 @@ fn status_lines(ui: &mut egui::Ui, live: &Live, free: &FreePlan) {
     ui.colored_label(colour, crate::gui::plain(&text));
     match live.status.norm_rms_mps2 {
         Some(r) => ui.label(format!(
-            "Norm residual so far: {:.3} mg rms over {} windows",
+            "Gravity in the holds so far: off 1 g by {:.3} mg rms over {} holds",
             r / crate::calib::plan::STANDARD_GRAVITY * 1e3,
             live.status.windows
         )),
-        None => ui.label("Norm residual: once the 9 parameters can be fitted"),
+        None => ui.label("Gravity in the holds: once the 9 parameters can be fitted"),
     };
     if live.duration_s >= free.init_s && live.start_held_s < START_KEPT * free.init_s {
         ui.colored_label(
@@ -334,7 +336,7 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, form: &mut Form) -> Option<Action> {
     let sim = if s.is_sim() { sim_buttons(ui) } else { None };
     let Some(live) = &form.live else {
         ui.label("Waiting for samples…");
-        return sim;
+        return form.hand_held.ui(ui, Some(&s.plan)).or(sim);
     };
     status_lines(ui, live, free);
     // The way on above the spheres: in view whatever their height.
@@ -349,7 +351,8 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, form: &mut Form) -> Option<Action> {
             ui.vertical(|ui| crate::gui::pages::free_mag::live_panel(ui, m));
         }
     });
-    on.or(sim)
+    let file = form.hand_held.ui(ui, Some(&s.plan));
+    on.or(file).or(sim)
 }
 
 #[cfg(test)]

@@ -15,6 +15,7 @@ use crate::gui::state::session::Session;
 use crate::gui::state::settings::Settings;
 use crate::gui::state::wizard::Action;
 use crate::gui::widgets::form::labelled;
+use crate::gui::widgets::open_log;
 use crate::gui::widgets::palette::{DONE, REJECTED};
 use crate::gui::widgets::plots::{colour, CHANNELS};
 use crate::io::noisefile::{kalibr_yaml, NoiseFile, TriadNoise};
@@ -280,19 +281,16 @@ fn controls(ui: &mut egui::Ui, s: &Session, form: &mut Form) -> Option<Action> {
             }
         }
     });
-    ui.horizontal(|ui| {
-        labelled(ui, "or a recording", |ui| {
-            ui.add(
-                egui::TextEdit::singleline(&mut form.recording_path)
-                    .hint_text("a memscal CSV, a PX4 .ulg, an ArduPilot .bin or a ROS bag")
-                    .desired_width(380.0),
-            )
-                .on_hover_text("a recording of the unit lying still: memscal's CSV (t_s, ax…gz), a PX4 ULog, an ArduPilot DataFlash .bin, a ROS 2 bag (its folder, .mcap or .db3) or a ROS 1 .bag")
-        });
-        if ui.button("Characterise it").clicked() {
-            load_recording(form);
-        }
-    });
+    let what = "a recording of the unit lying still";
+    if open_log::field(
+        ui,
+        "or a recording",
+        &mut form.recording_path,
+        "Characterise it",
+        what,
+    ) {
+        load_recording(form);
+    }
     let typed = form.recording_path.clone();
     form.opener.chooser(ui, &typed);
     for l in &form.told {
@@ -320,9 +318,7 @@ fn load_recording(form: &mut Form) {
         }
         Ok(Outcome::Choose) => {
             form.error = None;
-            form.told = vec![
-                "This log has more than one IMU topic (or magnetometer): choose the IMU topic (and the magnetometer's) above, then \"Characterise it\" again.".into(),
-            ];
+            form.told = vec![open_log::choose_line("Characterise it")];
         }
         Err(e) => form.error = Some(e.to_string()),
     }

@@ -12,6 +12,8 @@ use crate::gui::widgets::form::labelled;
 pub struct Form {
     /// What went wrong with the last load or save, until the next one.
     pub error: Option<PlanFormError>,
+    /// A hand-held session's recording, fitted in place of a capture (a free plan).
+    pub hand_held: crate::gui::widgets::hand_held_log::HandHeldLog,
 }
 
 /// The Plan page.
@@ -94,6 +96,13 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
         ));
     }
     let (go_on, start, noise) = buttons(ui, s, &plan);
+    let fit = match st.preset {
+        Preset::Free => form.hand_held.ui(ui, plan.as_ref().ok()),
+        _ => None,
+    };
+    if fit.is_some() {
+        return fit;
+    }
     if noise {
         return Some(Action::GoTo(crate::gui::state::wizard::Step::Noise));
     }

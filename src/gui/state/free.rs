@@ -179,7 +179,7 @@ pub fn figures(r: &FreeReport, limits: &FreeLimits) -> [Figure; 2] {
     [
         Figure {
             title: format!(
-                "norm residual (rms |g| error over {} still windows)",
+                "Gravity in the still holds, off 1 g by (rms over {} holds)",
                 f.windows
             ),
             value: f.norm_rms_mps2 * mg,
@@ -188,7 +188,7 @@ pub fn figures(r: &FreeReport, limits: &FreeLimits) -> [Figure; 2] {
         },
         Figure {
             title: format!(
-                "move residual (rms gravity-direction error over {} moves)",
+                "Turns between holds, off the way gravity turned by (rms over {} turns)",
                 f.moves
             ),
             value: f.move_rms_deg * mrad,

@@ -7,6 +7,7 @@ pub mod free;
 pub mod free_live;
 pub mod free_mag;
 pub mod held;
+pub mod open_recording;
 pub mod recovery;
 pub mod samples;
 pub mod session;

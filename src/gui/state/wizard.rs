@@ -135,6 +135,9 @@ pub enum Action {
     /// The Noise step's curves of this unit: the calibration's 1σ read each segment mean's
     /// noise from them, and its file carries them.
     UseNoise(Box<crate::io::noisefile::NoiseFile>),
+    /// Fit a hand-held session from a recording (a memscal CSV, a flight log or a bag) in place
+    /// of a capture, as `memscal fit LOG --plan free` fits it; on to Results.
+    FitHandHeld(Box<crate::gui::state::open_recording::HandHeld>),
     /// Write the certificate of this calibration file (`None`: write the files first).
     Certificate(Option<String>),
     /// Set the simulated temperature chamber, °C.
@@ -187,7 +190,8 @@ pub fn reachable(target: Step, s: &Session) -> bool {
         Step::Rates => connected && s.capture_started && has_gyro && s.poses_complete(),
         Step::Results => s.fit_started || s.results_kept(),
         Step::Export => s.fit_accepted(),
-        Step::Verify => s.verifying() || !s.exported.is_empty(),
+        // A calibration file can be checked on a recording without a unit.
+        Step::Verify => true,
         // A recording can be characterised without a unit.
         Step::Noise => true,
         Step::Dynamic => {
@@ -200,7 +204,7 @@ pub fn reachable(target: Step, s: &Session) -> bool {
 pub fn why_closed(target: Step, s: &Session) -> &'static str {
     let connected = s.decoding();
     match target {
-        Step::Connect | Step::Noise => "",
+        Step::Connect | Step::Noise | Step::Verify => "",
         Step::Plan if !connected => "connect a unit first (1 Connect)",
         Step::Plan => "",
         Step::Poses | Step::Rates | Step::Dynamic if !connected => {
@@ -218,7 +222,6 @@ pub fn why_closed(target: Step, s: &Session) -> &'static str {
         }
         Step::Export if s.fit_started => "an accepted calibration first (5 Results)",
         Step::Export => "capture and fit the plan first",
-        Step::Verify => "export a calibration first (6 Export)",
     }
 }
 
@@ -371,6 +374,7 @@ fn move_to(step: Step, s: &Session, action: &Action) -> Transition {
         Action::DevicePreview | Action::DeviceWrite | Action::DeviceCancel => step,
         Action::NextUnit => Step::Poses,
         Action::UseNoise(_) => step,
+        Action::FitHandHeld(_) => Step::Results,
         Action::Place(_)
         | Action::Redo(_)
         | Action::UndoRedo

@@ -97,7 +97,7 @@ fn the_calibration_goes_into_the_simulated_unit_and_its_own_output_then_passes()
         .unwrap();
     assert!(result.passed(), "{:#?}", result.failures());
     // The verdict says what the six poses did not check of what was written.
-    h.get_by_label(crate::gui::pages::verify::NOT_CHECKED_ON_UNIT);
+    h.get_by_label_contains("not checked: the gyroscope's scales and misalignments");
     // Checking the file on that output would correct it twice: the page says so.
     h.get_by_label_contains("applies it a second time");
     let saved = crate::gui::state::verify::on_unit_path(std::path::Path::new(&cal));

@@ -101,7 +101,7 @@ fn capture_faces(h: &mut Harness<'static, App>, clip: bool) {
     }
     h.get_by_label_contains("Every planned orientation is captured");
     h.get_by_label_contains("every parameter determined");
-    h.get_by_label_contains("Norm residual so far");
+    h.get_by_label_contains("Gravity in the holds so far: off 1 g by");
 }
 
 fn fit_done(a: &App) -> bool {
@@ -175,8 +175,8 @@ fn the_free_flow_on_the_simulated_unit_exports_the_truth() {
     );
     h.get_by_label_contains("PASS: both figures within their limits");
     h.get_by_label_contains("accelerometer's own frame");
-    h.get_by_label_contains("norm residual (rms |g| error over");
-    h.get_by_label_contains("move residual (rms gravity-direction error over");
+    h.get_by_label_contains("Gravity in the still holds, off 1 g by (rms over");
+    h.get_by_label_contains("Turns between holds, off the way gravity turned by (rms over");
     // The verdict is shown and never calls this unit's (correctly wired) gyro reversed; an axis
     // the live moves happened to turn little about may be undecided (the moves follow wall time).
     let verdict: Vec<String> = h

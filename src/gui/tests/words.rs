@@ -76,6 +76,8 @@ fn hand_held_results_speak_a_technicians_words() {
         "χ²/dof",
         "Li & Griffiths",
         "|W (raw − b)| − field",
+        "still windows",
+        "windows)",
     ] {
         let n = h.query_all_by_label_contains(internal).count();
         assert_eq!(n, 0, "{internal:?} on the page {n} time(s)");

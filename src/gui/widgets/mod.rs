@@ -3,11 +3,13 @@
 pub mod assets;
 pub mod form;
 pub mod globe;
+pub mod hand_held_log;
 pub mod numbers;
 pub mod open_log;
 pub mod palette;
 pub mod plots;
 pub mod port_doctor;
+pub mod status_log;
 pub mod table_bar;
 pub mod table_form;
 pub mod words;
