@@ -165,7 +165,7 @@ impl Topic {
 /// one with the most samples; on a tie the highest rate, then the sensor's own output over the
 /// board's corrected one, then one message over a pair, then the lowest instance. The command
 /// line and the wizard's topic chooser both take it.
-pub fn busiest<'a>(topics: &'a [Topic], keep: impl Fn(&Topic) -> bool) -> Option<&'a Topic> {
+pub fn busiest(topics: &[Topic], keep: impl Fn(&Topic) -> bool) -> Option<&Topic> {
     let paired = |t: &Topic| {
         topics
             .iter()
