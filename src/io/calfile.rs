@@ -438,7 +438,7 @@ fn triad_quality(f: &TriadFit) -> TriadQuality {
 fn mean_temperature(samples: &[Sample], segments: &[Segment]) -> Option<f64> {
     let (sum, n) = segments
         .iter()
-        .flat_map(|s| &samples[s.start..s.end])
+        .flat_map(|s| samples.get(s.start..s.end).unwrap_or_default())
         .filter(|s| s.temp_c.is_finite())
         .fold((0.0, 0usize), |(a, n), s| (a + f64::from(s.temp_c), n + 1));
     (n > 0).then(|| sum / n as f64)

@@ -1,6 +1,7 @@
 //! Step 6: the calibration file and the raw recording, named from the serial number and date,
 //! written atomically into a folder that is created if need be.
 
+use crate::calib::core::samples::Sample;
 use crate::calib::estimate::fit::Method;
 use crate::gui::state::session::{FitState, Mode, Session};
 use crate::gui::state::settings::Settings;
@@ -9,6 +10,7 @@ use crate::gui::widgets::form::labelled;
 use crate::io::calfile::{CalibrationFile, Metadata};
 use crate::io::recording::CsvWriter;
 use crossbeam_channel::Receiver;
+use std::borrow::Cow;
 use std::path::{Path, PathBuf};
 
 /// The Export page's own state.
@@ -179,13 +181,19 @@ pub fn write_files(s: &Session, st: &Settings) -> Result<Vec<String>, ExportErro
         source: e,
     })?;
     // The recording first: the calibration names its hash.
-    let samples = fitted_samples(s);
-    let table = s.table_column().map(|t| &t[..samples.len()]);
-    write_recording(&p.rec, samples, table).map_err(|e| ExportError::Write {
+    let samples = fitted_samples(s)?;
+    let table = s.table_column().map(|t| &t[..samples.len().min(t.len())]);
+    write_recording(&p.rec, &samples, table).map_err(|e| ExportError::Write {
         path: p.rec.clone(),
         reason: e.to_string(),
     })?;
-    let file = calibration_file(s, st, &p.rec, crate::io::sha::of_file(&p.rec).ok())?;
+    let file = calibration_file(
+        s,
+        st,
+        &samples,
+        &p.rec,
+        crate::io::sha::of_file(&p.rec).ok(),
+    )?;
     let json = file
         .to_json()
         .map_err(|e| ExportError::Content(e.to_string()))?;
@@ -207,13 +215,35 @@ pub fn write_files(s: &Session, st: &Settings) -> Result<Vec<String>, ExportErro
 }
 
 /// The samples the fit rests on: a free fit's recording is what it was fitted on (the stream
-/// went on after).
-fn fitted_samples(s: &Session) -> &[crate::calib::core::samples::Sample] {
-    let all = s.fitted_samples();
-    match s.fit.free().and_then(|f| f.fitted_samples()) {
-        Some(n) => &all[..n.min(all.len())],
-        None => all,
+/// went on after). When the fit's own copy is not at hand (a capture longer than memory whose
+/// read-back was not kept) the whole capture is read back from its recording; a capture whose
+/// samples cannot be had is said, never written short.
+fn fitted_samples(s: &Session) -> Result<Cow<'_, [Sample]>, ExportError> {
+    let shown = s.fitted_samples();
+    let all = if shown.is_empty() && !s.samples.is_empty() {
+        s.samples.all().map_err(|e| {
+            ExportError::Content(format!("nothing written: the capture's samples: {e}"))
+        })?
+    } else {
+        Cow::Borrowed(shown)
+    };
+    let all = match (s.fit.free().and_then(|f| f.fitted_samples()), all) {
+        (Some(n), Cow::Borrowed(a)) => Cow::Borrowed(&a[..n.min(a.len())]),
+        (Some(n), Cow::Owned(mut v)) => {
+            v.truncate(n);
+            Cow::Owned(v)
+        }
+        (None, a) => a,
+    };
+    let needed = s.tracker.captured.iter().map(|g| g.end).max().unwrap_or(0);
+    if s.mode() != Mode::Free && all.len() < needed {
+        return Err(ExportError::Content(format!(
+            "nothing written: the capture's samples end at {} of the {needed} its captures \
+             span; capture again",
+            all.len()
+        )));
     }
+    Ok(all)
 }
 
 /// The calibration file of the accepted fit, naming its recording `rec` (and its hash when
@@ -221,10 +251,10 @@ fn fitted_samples(s: &Session) -> &[crate::calib::core::samples::Sample] {
 fn calibration_file(
     s: &Session,
     st: &Settings,
+    samples: &[Sample],
     rec: &Path,
     recording_sha256: Option<String>,
 ) -> Result<CalibrationFile, ExportError> {
-    let samples = fitted_samples(s);
     let metadata = Metadata {
         unit_serial: st.unit_serial.clone(),
         operator: st.operator.clone(),
@@ -281,7 +311,7 @@ pub fn preview_file(s: &Session, st: &Settings, dir: &Path) -> Result<PathBuf, E
     at.export_name.clear();
     let p = paths(&at);
     let rec = PathBuf::from("(not exported yet)");
-    let json = calibration_file(s, st, &rec, None)?
+    let json = calibration_file(s, st, &fitted_samples(s)?, &rec, None)?
         .to_json()
         .map_err(|e| ExportError::Content(e.to_string()))?;
     write(&p.cal, json.as_bytes())?;
