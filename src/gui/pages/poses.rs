@@ -206,7 +206,10 @@ pub fn ui(
         );
     }
     out = crate::gui::pages::thermal_step::panel(ui, s).or(out);
-    ui.heading("Accelerometer: hold the unit still in each pose");
+    ui.horizontal(|ui| {
+        ui.heading("Accelerometer: hold the unit still in each pose");
+        out = next_button(ui, s, others).or(out.take());
+    });
     ui.label("Any order. A pose counts once the unit has been still long enough; move it to the next one when its tile turns green.");
     out = left_column(ui, s, others, &st.unit_serial).or(out);
     plots::time_series(ui, s.samples.held(), &mut st.plots, &mut form.frozen_end);
@@ -235,7 +238,12 @@ fn left_column(ui: &mut egui::Ui, s: &Session, others: &[&Session], first: &str)
     progress_row(ui, s, true);
     live_attitude(ui, s);
     out = message_row(ui, s).or(out);
-    out = undo_row(ui, s).or(out);
+    undo_row(ui, s).or(out)
+}
+
+/// The way on, beside the page's heading so that it is on the first screen at 1280×800 (the
+/// tiles, the unit cards and the plots below would push it under the fold).
+fn next_button(ui: &mut egui::Ui, s: &Session, others: &[&Session]) -> Option<Action> {
     let next = if s.plan.gyroscope.is_some() {
         "Next: gyroscope"
     } else if s.verifying() {
@@ -244,14 +252,10 @@ fn left_column(ui: &mut egui::Ui, s: &Session, others: &[&Session], first: &str)
         "Next: results"
     };
     let complete = s.poses_complete() && others.iter().all(|o| o.poses_complete());
-    if ui
-        .add_enabled(complete, egui::Button::new(next))
+    ui.add_enabled(complete, egui::Button::new(next))
         .on_disabled_hover_text("every pose first, by every unit")
         .clicked()
-    {
-        out = Some(Action::PosesDone);
-    }
-    out
+        .then_some(Action::PosesDone)
 }
 
 /// The hold under way as a bar, or an empty bar: the row is always there.

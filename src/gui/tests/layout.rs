@@ -1,6 +1,6 @@
 //! The pages at 1280×800, the window the wizard opens in on a lab PC: a tile's reason wraps in
 //! the tile instead of being cut, and Noise's way on (its figures and "Write noise.json…") is on
-//! the first screen, above the curves.
+//! the first screen, above the curves, and so is the poses page's way on.
 
 use crate::calib::plan::detect::Unusable;
 use crate::calib::sim::{SimConfig, SimImu, Truth};
@@ -67,5 +67,27 @@ fn noises_write_button_is_on_the_first_screen() {
     assert!(
         write.bottom() < HEIGHT - 150.0,
         "the write button at {write:?} in a window {HEIGHT} tall"
+    );
+}
+
+#[test]
+fn the_poses_way_on_is_on_the_first_screen() {
+    // Three units: their cards above the tiles as well.
+    let mut h = harness_sized(Settings::default(), 20.0, HEIGHT);
+    click(&mut h, "Connect");
+    click(&mut h, "Back");
+    click(&mut h, "Add a unit");
+    click(&mut h, "Add a unit");
+    assert_eq!(h.state().units.count(), 3, "{:?}", h.state().session.error);
+    click(&mut h, "Continue to the plan");
+    click(&mut h, "Start the poses");
+    assert_eq!(h.state().step(), Step::Poses);
+    frame(&mut h);
+    frame(&mut h);
+    // Beside the heading, above the tiles and the plots (the page scrolls below them).
+    let next = h.get_by_label("Next: gyroscope").rect();
+    assert!(
+        next.bottom() < HEIGHT - 150.0,
+        "the poses' way on at {next:?} in a window {HEIGHT} tall"
     );
 }
