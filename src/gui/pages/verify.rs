@@ -130,11 +130,14 @@ fn live_buttons(ui: &mut egui::Ui, s: &Session, st: &Settings, form: &mut Form) 
 /// The plan a recording is checked on: the session's (the one calibrated on) once a capture
 /// started, else the Plan page's; a hand-held plan has no poses of its own, so its recording is
 /// checked on the fixture's six (as the quick check is).
-fn recording_plan(s: &Session, st: &Settings) -> Result<crate::calib::plan::Plan, String> {
+fn recording_plan(
+    s: &Session,
+    st: &Settings,
+) -> Result<crate::calib::plan::Plan, crate::gui::state::errors::PlanFormError> {
     let plan = match s.verify.as_ref().and_then(|v| v.calibration_plan.clone()) {
         Some(p) => p,
         None if s.capture_started => s.plan.clone(),
-        None => st.plan().map_err(|e| e.to_string())?,
+        None => st.plan()?,
     };
     if !plan.is_free() {
         return Ok(plan);
