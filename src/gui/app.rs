@@ -317,7 +317,7 @@ impl App {
         });
         let central = egui::Frame::central_panel(&style).fill(egui::Color32::TRANSPARENT);
         egui::CentralPanel::default().frame(central).show(ui, |ui| {
-            egui::ScrollArea::vertical().show(ui, |ui| {
+            crate::gui::widgets::form::page_scroll(ui, self.step).show(ui, |ui| {
                 if self.step == Step::Connect {
                     actions.extend(self.resume_offer(ui));
                 }

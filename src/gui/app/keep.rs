@@ -72,7 +72,7 @@ impl App {
         for s in self.each_unit() {
             s.samples.finish_recording();
             if let Some(r) = s.kept.recovery.take() {
-                if keep && r.captures() > 0 {
+                if keep && r.captures() > 0 && !r.is_exported() {
                     r.keep();
                 } else {
                     r.remove();
@@ -266,10 +266,10 @@ fn keep_unit(root: &Path, s: &mut Session, holding: bool, first: &str) {
     let id = s.capture_id;
     if !s.exported.is_empty() && s.kept.saved != Some(id) {
         s.kept.saved = Some(id);
-        if let Some(r) = s.kept.recovery.take() {
-            // The recording's samples come back into memory before its file goes.
-            s.samples.stop_recording();
-            r.remove();
+        // Exported: the recording goes on (the unit streams on, memory holds its tail) until
+        // the capture closes, its note saying it is not to be offered again.
+        if let Some(r) = s.kept.recovery.as_mut().filter(|r| r.capture == id) {
+            let _ = r.exported();
         }
     }
     if s.kept.recovery.as_ref().is_some_and(|r| r.capture != id) {
@@ -319,6 +319,7 @@ fn open_recording(s: &mut Session, root: &Path, serial: &str) {
         captured: Vec::new(),
         simulated: s.is_sim(),
         verification: s.verifying(),
+        exported: false,
     };
     let started = Recovery::start(root, s.capture_id, note).and_then(|r| {
         let path = r.recording();
@@ -354,7 +355,11 @@ fn close_recording(s: &mut Session) {
         return;
     };
     // The session's capture changed: its recording was closed with it.
-    if s.kept.discard == Some(r.capture) || r.captures() == 0 || !s.exported.is_empty() {
+    if s.kept.discard == Some(r.capture)
+        || r.captures() == 0
+        || !s.exported.is_empty()
+        || r.is_exported()
+    {
         r.remove();
     } else {
         let dir = r.keep();

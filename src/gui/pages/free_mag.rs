@@ -320,10 +320,28 @@ pub fn summary(ui: &mut egui::Ui, f: &MagFit) {
     ui.colored_label(
         c,
         format!(
-            "Magnetometer fitted: field {:.2} µT{dip}; {verdict} (its section below, after the tables)",
-            f.field_ut
+            "Magnetometer fitted: {}{dip}; {verdict} (its section below, after the tables)",
+            field_words(f)
         ),
     );
+}
+
+/// The corrected field's strength in words: the data do not measure it (`k W` and `k F` fit
+/// alike), so it is the site's field the plan gives, or the number the normalisation
+/// (`det W = 1`, the sensor's mean gain) fixes, as `memscal fit` says it.
+pub fn field_words(f: &MagFit) -> String {
+    if f.field_given {
+        format!(
+            "field {:.2} µT (the site's field, as the plan gives it)",
+            f.field_ut
+        )
+    } else {
+        format!(
+            "field strength not measured ({:.2} µT is fixed by the normalisation det W = 1, the \
+             sensor's mean gain; give the site's field in the plan's [magnetometer] field_ut)",
+            f.field_ut
+        )
+    }
 }
 
 /// The dip's scatter over the holds in words: how far, and whether the noise explains it (its

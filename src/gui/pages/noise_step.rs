@@ -465,6 +465,9 @@ fn progress(ui: &mut egui::Ui, s: &Session, form: &Form) {
         Run::Recording { .. } => 1.0,
     };
     ui.add(egui::ProgressBar::new(fraction).text(text));
+    if let Some(words) = coverage(s, run, form.result.as_ref(), span) {
+        ui.label(words);
+    }
     if matches!(
         run,
         Run::Live {
@@ -478,6 +481,38 @@ fn progress(ui: &mut egui::Ui, s: &Session, form: &Form) {
             "The hold reached its set length and stopped: write the files.",
         );
     }
+}
+
+/// What the curves shown cover, when it is not the whole live hold: a hold longer than memory
+/// is drawn live from its latest part (memory holds a bounded tail; the whole is in the
+/// capture's recording) and computed over the whole hold once it ends.
+fn coverage(s: &Session, run: &Run, c: Option<&Computed>, span_s: f64) -> Option<String> {
+    let Run::Live {
+        start,
+        stopped,
+        capture,
+        ..
+    } = run
+    else {
+        return None;
+    };
+    let c = c?;
+    let shown_s = c.samples as f64 / c.rate_hz.max(1e-9);
+    if *capture != s.capture_id || shown_s >= span_s - 1.0 || *start >= s.samples.held_from() {
+        return None;
+    }
+    Some(match stopped {
+        None => format!(
+            "The curves and figures cover the latest {} of the {} hold (what memory keeps; every sample is in the recording): when the hold ends they are computed over the whole hold, read back from it.",
+            minutes(shown_s),
+            minutes(span_s)
+        ),
+        Some(_) => format!(
+            "The curves cover {} of the {} hold: the whole hold is being read back from its recording.",
+            minutes(shown_s),
+            minutes(span_s)
+        ),
+    })
 }
 
 /// A duration as "1 h 05 min", "12 min 30 s" or "40 s".

@@ -91,9 +91,15 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
     if s.capture_started && !s.tracker.captured.is_empty() {
         let n = s.tracker.captured.len();
         let what = if n == 1 { "capture" } else { "captures" };
-        ui.label(format!(
-            "{n} {what} on the current plan: starting the poses again discards them."
-        ));
+        // Exported, they are in their files: a new start is the next calibration, not a loss.
+        ui.label(if s.exported.is_empty() {
+            format!("{n} {what} on the current plan: starting the poses again discards them.")
+        } else {
+            format!(
+                "{n} {what} on the current plan, exported (their files are written): starting \
+                 the poses again begins a new calibration, whose files never replace them."
+            )
+        });
     }
     let (go_on, start, noise) = buttons(ui, s, &plan);
     let fit = match st.preset {
@@ -129,8 +135,10 @@ fn buttons(
                     .on_hover_text("back to the poses, nothing discarded")
                     .clicked();
             }
-            let words = if go_on_offered(s) {
+            let words = if go_on_offered(s) && s.exported.is_empty() {
                 "Start again (discards the captures)"
+            } else if go_on_offered(s) {
+                "Start a new calibration"
             } else {
                 "Start the poses"
             };

@@ -223,14 +223,24 @@ pub fn ui(
     out
 }
 
+/// The width a tile takes in its row, with the grid's spacing, points.
+const TILE_SPAN: f32 = 180.0;
+
 /// The tiles, the hold under way, the unit's attitude, what to do and the way on.
 fn left_column(ui: &mut egui::Ui, s: &Session, others: &[&Session], first: &str) -> Option<Action> {
     let mut out = None;
     let poses = s.plan.accelerometer.poses.clone();
+    // Six tiles in one row where the window is wide enough (1280 points): the live plots
+    // under them then start on the first screen at 1280×800.
+    let per_row = if ui.available_width() >= 6.0 * TILE_SPAN {
+        6
+    } else {
+        3
+    };
     egui::Grid::new("pose tiles").show(ui, |ui| {
         for (k, pose) in poses.iter().enumerate() {
             out = tile(ui, s, others, k, *pose, first).or(out.take());
-            if k % 3 == 2 {
+            if k % per_row == per_row - 1 {
                 ui.end_row();
             }
         }

@@ -60,8 +60,17 @@ fn grid(
     mountings: &[crate::calib::core::axis::SignedAxis],
     rates: &[f64],
 ) {
-    let now = s.holding.map(|h| h.kind);
     let next = s.rate_step_shown_next();
+    // With the table running the steps the grid marks the run's step alone: right after a
+    // Skip the unit still turns at the skipped rate for a moment, and that hold is not the
+    // step the run's line names.
+    let run = s
+        .rate_table
+        .running(crate::gui::state::table::RunKind::Rates);
+    let now = s
+        .holding
+        .map(|h| h.kind)
+        .filter(|k| !run || Some(*k) == next);
     egui::Grid::new("rate grid").striped(true).show(ui, |ui| {
         ui.strong("mounting \\ °/s");
         for r in rates {

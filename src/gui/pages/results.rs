@@ -42,6 +42,14 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
         );
     }
     let view = s.results();
+    if s.on_top().is_some() && !view.kept {
+        ui.colored_label(
+            SIMULATED,
+            "Calibrated on top of the correction the unit holds: the parameters below are what \
+             is left after it (near zero while that correction still holds), not the unit's \
+             whole calibration; Export's \"Write to the unit…\" writes the two combined.",
+        );
+    }
     if view.kept {
         ui.label("The calibration under verification, as it was fitted. The verification capture goes on: its tabs lead back to it.");
     }

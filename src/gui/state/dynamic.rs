@@ -36,8 +36,12 @@ pub struct UnderWay {
 /// oscillations captured so far, and where the next scan starts.
 #[derive(Clone, Debug, Default)]
 pub struct DynamicRun {
-    /// The table's rate per sample of the session, °/s (NaN where the stream had none).
+    /// The table's rate per sample of the session, °/s (NaN where the stream had none), from
+    /// sample [`DynamicRun::table_from`] on: the whole session on a plan with `[dynamic]` (its
+    /// estimate and its recording take the column whole), else the samples memory holds.
     pub table_dps: Vec<f64>,
+    /// The sample `table_dps[0]` is of: 0 on a plan with `[dynamic]`.
+    pub table_from: usize,
     /// The captured oscillations (indices into the session's samples), one per mounting and
     /// planned frequency.
     pub captured: Vec<OscillationSegment>,
@@ -61,9 +65,22 @@ impl DynamicRun {
     /// brought `new` table values (shorter than the drained samples where they had none), and
     /// there are `len` now.
     pub fn sync_table(&mut self, before: usize, new: &[f64], len: usize) {
-        self.table_dps.resize(before, f64::NAN);
-        self.table_dps.extend_from_slice(new);
-        self.table_dps.resize(len, f64::NAN);
+        let from = self.table_from;
+        let skip = from.saturating_sub(before).min(new.len());
+        self.table_dps.resize(before.saturating_sub(from), f64::NAN);
+        self.table_dps.extend_from_slice(&new[skip..]);
+        self.table_dps.resize(len.saturating_sub(from), f64::NAN);
+    }
+
+    /// Let the column's values before sample `held_from` go (the samples memory no longer
+    /// holds): a plan without `[dynamic]` never reads them, and a long session keeps no column
+    /// of its whole length.
+    pub fn follow(&mut self, held_from: usize) {
+        if held_from > self.table_from {
+            let cut = (held_from - self.table_from).min(self.table_dps.len());
+            self.table_dps.drain(..cut);
+            self.table_from += cut;
+        }
     }
 }
 

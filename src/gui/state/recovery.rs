@@ -32,6 +32,10 @@ pub struct Note {
     /// is offered to keep, not to resume.
     #[serde(default)]
     pub verification: bool,
+    /// The capture's files are exported: the recording goes on only to keep memory bounded
+    /// while the unit streams, and is neither offered nor kept at the next start.
+    #[serde(default)]
+    pub exported: bool,
 }
 
 /// Why a capture's recording could not be kept, read or copied.
@@ -118,6 +122,21 @@ impl Recovery {
         }
         self.note.captured = captured;
         self.write_note()
+    }
+
+    /// The capture's files are exported: the note says so, and the next start removes the
+    /// folder instead of offering it (the recording goes on until the capture closes).
+    pub fn exported(&mut self) -> Result<(), RecoveryError> {
+        if self.note.exported {
+            return Ok(());
+        }
+        self.note.exported = true;
+        self.write_note()
+    }
+
+    /// Whether the capture's files are exported.
+    pub fn is_exported(&self) -> bool {
+        self.note.exported
     }
 
     /// How many captures the note lists.
@@ -245,7 +264,7 @@ pub fn resegment(samples: &[Sample], plan: &Plan) -> Vec<Segment> {
 }
 
 /// The unfinished captures under `root`, newest first (a folder whose note does not read is
-/// left alone).
+/// left alone; one whose capture was exported, left by a crash after its export, is removed).
 pub fn unfinished(root: &Path) -> Vec<Unfinished> {
     let Ok(entries) = std::fs::read_dir(root) else {
         return Vec::new();
@@ -257,6 +276,10 @@ pub fn unfinished(root: &Path) -> Vec<Unfinished> {
         .filter_map(|dir| {
             let text = std::fs::read_to_string(dir.join(NOTE)).ok()?;
             let note: Note = serde_json::from_str(&text).ok()?;
+            if note.exported {
+                let _ = std::fs::remove_dir_all(&dir);
+                return None;
+            }
             Some(Unfinished { dir, note })
         })
         .collect();
@@ -285,6 +308,7 @@ mod tests {
             plan: plan.clone(),
             captured: vec!["pose +x".into()],
             simulated: true,
+            exported: false,
             verification: false,
         };
         let r = Recovery::start(root.path(), 1, note.clone()).unwrap();

@@ -325,9 +325,11 @@ impl Samples {
         self.extend_from_slice(std::slice::from_ref(&s));
     }
 
-    /// Every sample gone (a new capture); a recording under way is closed, its file left.
+    /// Every sample gone (a new capture); a recording under way is closed, its file left
+    /// (and not read back first: what it alone held is let go with the rest).
     pub fn clear(&mut self) {
-        self.stop_recording();
+        self.finish_recording();
+        self.spill = None;
         self.held.clear();
         self.from = 0;
         self.first = None;

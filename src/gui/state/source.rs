@@ -46,8 +46,18 @@ impl Source {
         }
     }
 
-    /// Move every waiting batch into `samples`.
-    pub fn drain(&mut self, samples: &mut Samples) -> Drained {
+    /// Let go of every batch waiting (a new capture is of what the unit sends from now on).
+    pub fn discard_queued(&mut self) {
+        let batches = match self {
+            Source::Sim(s) => &s.batches,
+            Source::Serial(r) => &r.batches,
+        };
+        while batches.try_recv().is_ok() {}
+    }
+
+    /// Move every waiting batch into `samples`, each sample's time shifted by `shift` (decided
+    /// at this source's first sample by [`continue_time`]; `None`: as they come).
+    pub fn drain(&mut self, samples: &mut Samples, mut shift: Option<&mut Option<f64>>) -> Drained {
         let mut out = Drained::default();
         let batches = match self {
             Source::Sim(s) => {
@@ -62,10 +72,18 @@ impl Source {
             }
         };
         let start = samples.len();
-        while let Ok(b) = batches.try_recv() {
+        while let Ok(mut b) = batches.try_recv() {
             if !b.table_dps.is_empty() {
                 out.table_dps.resize(samples.len() - start, f64::NAN);
                 out.table_dps.extend_from_slice(&b.table_dps);
+            }
+            if let Some(shift) = shift.as_deref_mut().filter(|_| !b.samples.is_empty()) {
+                let by = *shift.get_or_insert_with(|| continue_time(samples, &b.samples));
+                if by != 0.0 {
+                    for s in &mut b.samples {
+                        s.t_s += by;
+                    }
+                }
             }
             samples.extend_from_slice(&b.samples);
             out.device_time_s.extend_from_slice(&b.device_time_s);
@@ -79,4 +97,28 @@ impl Source {
             s.command(c);
         }
     }
+}
+
+/// What to add to a new source's times so that its first sample comes one sample period
+/// after the capture's last kept one, when its own clock starts at or before it (the simulated
+/// unit starts at 0 again; a unit's clock may have reset): the capture's time then goes on,
+/// as its plots, its recording and its fit read it. 0 when the capture is empty or the new
+/// times already come after.
+pub fn continue_time(kept: &Samples, new: &[crate::calib::core::samples::Sample]) -> f64 {
+    let (Some(last), Some(first)) = (kept.last(), new.first()) else {
+        return 0.0;
+    };
+    if first.t_s > last.t_s {
+        return 0.0;
+    }
+    let period = match new {
+        [a, b, ..] if b.t_s > a.t_s => b.t_s - a.t_s,
+        _ => kept
+            .tail(2)
+            .windows(2)
+            .map(|w| w[1].t_s - w[0].t_s)
+            .find(|d| *d > 0.0)
+            .unwrap_or(0.0),
+    };
+    last.t_s + period - first.t_s
 }

@@ -105,7 +105,8 @@ fn a_window_closed_mid_capture_asks_keeps_the_recording_and_the_next_start_resum
         h.state().session.error
     );
     frame(&mut h);
-    assert!(h.state().recording_dir().is_none());
+    // Its recording goes on while the unit streams (memory holds its tail), never offered.
+    assert!(crate::gui::state::recovery::unfinished(root.path()).is_empty());
     close_button(&mut h);
     assert!(!commands(&h).contains(&egui::ViewportCommand::CancelClose));
     assert_eq!(std::fs::read_dir(root.path()).unwrap().count(), 0);
@@ -148,4 +149,42 @@ fn an_unfinished_capture_s_recording_can_be_kept_and_a_discarded_one_goes() {
     assert!(h
         .query_by_label_contains("An unfinished calibration")
         .is_none());
+}
+
+/// A resumed capture's unit, connected again, streams on from the capture's time: the
+/// simulated unit's clock starts at 0 again, and the samples after the join come after the
+/// kept ones (the plots and the fit read them in time order).
+#[test]
+fn a_resumed_capture_goes_on_in_time_after_its_kept_samples() {
+    let (root, out) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let app = App::new(settings(out.path()), 40.0).with_recovery(root.path().to_path_buf());
+    let mut h = harness_of(app, 40.0, 900.0);
+    connect_and_plan(&mut h);
+    capture_poses(&mut h, &poses(&["+x", "-x"]));
+    close_button(&mut h);
+    h.step();
+    h.get_by_label("Keep the recording and close").click();
+    h.step();
+    drop(h);
+    let app = App::new(settings(out.path()), 40.0).with_recovery(root.path().to_path_buf());
+    let mut h = harness_of(app, 40.0, 900.0);
+    h.step();
+    click(&mut h, "Resume this calibration");
+    let kept = h.state().session.samples.len();
+    let last = h.state().session.samples.last().map(|s| s.t_s).unwrap();
+    click(&mut h, "Connect");
+    until(&mut h, 10.0, "samples after the join", |a| {
+        a.session.samples.len() > kept + 1000
+    });
+    let s = &h.state().session.samples;
+    let after = s.get(kept..kept + 1000).expect("the join in memory");
+    assert!(
+        after[0].t_s > last && after[0].t_s - last < 0.1,
+        "the first sample after the join at {} s, the kept ones end at {last} s",
+        after[0].t_s
+    );
+    assert!(
+        s.held().windows(2).all(|w| w[1].t_s > w[0].t_s),
+        "the capture's time goes back"
+    );
 }

@@ -20,6 +20,12 @@ fn settings(dir: &std::path::Path) -> Settings {
 /// Capture the six poses, fit, write the files and put the calibration into the unit; the
 /// correction the unit then holds.
 fn calibrate_and_write(h: &mut Harness<'static, App>) -> Correction {
+    capture_and_fit(h);
+    export_and_write(h)
+}
+
+/// Capture the six poses and fit them: on Results.
+fn capture_and_fit(h: &mut Harness<'static, App>) {
     capture_poses(h, &SignedAxis::ALL);
     click(h, "Next: results");
     fit(h);
@@ -28,6 +34,10 @@ fn calibrate_and_write(h: &mut Harness<'static, App>) -> Correction {
         "{:?}",
         h.state().session.log
     );
+}
+
+/// From Results: write the files and put the calibration into the unit; what it then holds.
+fn export_and_write(h: &mut Harness<'static, App>) -> Correction {
     click(h, "Next: export");
     click(h, "Write the files");
     assert_eq!(
@@ -95,7 +105,10 @@ fn a_unit_calibrated_after_a_write_is_asked_about_and_calibrated_on_top_keeps_it
     h.get_by_label_contains(&format!("scale errors x, y, z {kx},"));
     assert!(h.query_by_label("Place +x up").is_none());
     click(&mut h, "Calibrate on top of it");
-    let second = calibrate_and_write(&mut h);
+    capture_and_fit(&mut h);
+    // Results say what the near-zero parameters are: what is left after the unit's own.
+    h.get_by_label_contains("Calibrated on top of the correction the unit holds");
+    let second = export_and_write(&mut h);
     // The unit still corrects as the first calibration did: the new one, fitted on its
     // corrected output, only adds what is left (a few ppm and µg of noise), never undoes it.
     let d = (second.accel.params() - first.accel.params()).amax();
@@ -169,4 +182,54 @@ fn a_copy_of_the_calibration_in_the_unit_is_verified_on_its_own_output_not_appli
         .and_then(|v| v.result.clone())
         .unwrap();
     assert!(result.passed(), "{:#?}", result.failures());
+}
+
+/// Reset first, a hand-held session's still start is of the raw output whole: what the unit
+/// sent before the reset (corrected, still queued when the reset was asked) is not the start of
+/// the new capture, so the still start is not "cut short" by the step from corrected to raw.
+#[test]
+fn a_unit_reset_first_starts_its_hand_held_capture_on_the_raw_output_whole() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut h = harness_sized(settings(dir.path()), 40.0, 1600.0);
+    connect_and_plan(&mut h);
+    calibrate_and_write(&mut h);
+    click(&mut h, "Cancel");
+    click(&mut h, "Yes, discard");
+    h.state_mut().settings.choose_preset(Preset::Free);
+    frame(&mut h);
+    click(&mut h, "Start the poses");
+    h.get_by_label_contains("This unit already corrects its output");
+    // The unit streams on while the technician reads the question: batches of its corrected
+    // output wait to be drained when the reset is asked.
+    if let Some(crate::gui::state::source::Source::Sim(sim)) = &mut h.state_mut().session.source {
+        for _ in 0..3 {
+            sim.poll();
+        }
+    }
+    h.state_mut().apply(Action::ResetUnit);
+    let init = h
+        .state()
+        .session
+        .plan
+        .free
+        .as_ref()
+        .map_or(30.0, |f| f.init_s);
+    until(&mut h, 60.0, "the still start", |a| {
+        a.forms
+            .free
+            .live
+            .as_ref()
+            .is_some_and(|l| l.duration_s > init + 2.0)
+    });
+    let held = h
+        .state()
+        .forms
+        .free
+        .live
+        .as_ref()
+        .map_or(0.0, |l| l.start_held_s);
+    assert!(
+        held > 0.8 * init,
+        "the still start held {held:.1} s of {init:.0} s: the capture began on the corrected output"
+    );
 }

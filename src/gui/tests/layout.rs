@@ -91,3 +91,59 @@ fn the_poses_way_on_is_on_the_first_screen() {
         "the poses' way on at {next:?} in a window {HEIGHT} tall"
     );
 }
+
+#[test]
+fn a_new_page_opens_at_its_top_not_at_the_last_pages_offset() {
+    // A short window: the Plan page scrolls.
+    let mut h = harness_sized(Settings::default(), 20.0, 500.0);
+    click(&mut h, "Connect");
+    assert_eq!(h.state().step(), Step::Plan);
+    let heading = h.get_by_label("Test plan").rect().top();
+    // The wheel over the page, as a technician scrolls down to its way on.
+    h.hover_at(egui::pos2(640.0, 200.0));
+    h.step();
+    h.event(egui::Event::MouseWheel {
+        unit: egui::MouseWheelUnit::Point,
+        delta: egui::vec2(0.0, -400.0),
+        phase: egui::TouchPhase::Move,
+        source: egui::MouseWheelSource::Trackpad,
+        modifiers: egui::Modifiers::NONE,
+    });
+    for _ in 0..10 {
+        frame(&mut h);
+    }
+    let scrolled = h.get_by_label("Test plan").rect().top();
+    assert!(
+        scrolled < heading - 50.0,
+        "the Plan page did not scroll: {heading} then {scrolled}"
+    );
+    click(&mut h, "Start the poses");
+    assert_eq!(h.state().step(), Step::Poses);
+    frame(&mut h);
+    let top = h
+        .get_by_label("Accelerometer: hold the unit still in each pose")
+        .rect()
+        .top();
+    assert!(
+        (top - heading).abs() < 30.0,
+        "the poses page's heading at y {top}, the page's top at {heading}: it opened scrolled"
+    );
+}
+
+#[test]
+fn the_poses_live_plots_start_on_the_first_screen() {
+    // The window the wizard opens at on a 1280×800 screen.
+    const WINDOW: f32 = 740.0;
+    let mut h = harness_sized(Settings::default(), 20.0, WINDOW);
+    connect_and_plan(&mut h);
+    frame(&mut h);
+    frame(&mut h);
+    // The time series' own row (Pause, the channels, its window) and 100 points of the plot
+    // under it, above the bottom panel (the way on and four lines of log, about 150 points).
+    let row = h.get_by_label("Pause").rect();
+    assert!(
+        row.bottom() + 100.0 < WINDOW - 150.0,
+        "the poses' plots start at y {} in a window {WINDOW} tall",
+        row.bottom()
+    );
+}

@@ -172,6 +172,8 @@ fn the_magnetometer_fills_its_sphere_passes_and_exports_the_truth() {
         h.state().session.log
     );
     h.get_by_label_contains("Magnetometer: MotionCal's four figures within their limits");
+    // The field's strength is the normalisation's number, not a measurement, as `fit` says.
+    h.get_by_label_contains("Magnetometer fitted: field strength not measured");
     h.get_by_label_contains("inclination (dip)");
     h.get_by_label_contains("Dip per hold about the fitted");
     click(&mut h, "Next: export");

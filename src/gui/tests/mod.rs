@@ -974,6 +974,7 @@ mod layout;
 mod mag;
 mod mag_left;
 mod mag_sphere;
+mod memory;
 mod noise;
 mod open_log;
 mod open_recording;

@@ -12,7 +12,7 @@ use std::time::Instant;
 /// While the simulated table oscillates (±100 °/s at 1 Hz), the reading the table's row shows
 /// follows the sine: it is read from the table itself, not left at its last value at rest.
 #[test]
-#[ignore = "passes on its own branch, fails on the merged main (the reading stays 0.00): to be found"]
+
 fn the_tables_reading_follows_the_simulated_sine() {
     let mut h = harness(60.0);
     connect_with_table(&mut h);
@@ -63,7 +63,7 @@ fn cell_x(h: &Harness<'static, App>, text: &str) -> Option<f32> {
 /// -200 °/s") and the grid's marked cell are the same step: the marked cell is in the column
 /// headed by the line's rate.
 #[test]
-#[ignore = "not yet whole: right after a Skip the unit still holds the skipped rate, and the grid marks that hold 'now'"]
+
 fn the_runs_line_and_the_grid_mark_the_same_step() {
     let mut h = harness(60.0);
     connect_with_table(&mut h);

@@ -5,12 +5,16 @@
 /// The status log's height, in lines.
 pub const LINES: usize = 4;
 
+/// Where the log's window was drawn last (its visible rectangle, kept in the context's
+/// memory under this name): what the UI tests hold its lines to.
+pub const VIEW: &str = "status log view";
+
 /// The log's lines, scrolled to the latest.
 pub fn show(ui: &mut egui::Ui, log: &[String]) {
     let text = ui.text_style_height(&egui::TextStyle::Body);
     let gap = ui.spacing().item_spacing.y;
     let height = LINES as f32 * (text + gap) - gap;
-    egui::ScrollArea::vertical()
+    let out = egui::ScrollArea::vertical()
         .id_salt("status log")
         .max_height(height)
         .min_scrolled_height(height)
@@ -21,4 +25,6 @@ pub fn show(ui: &mut egui::Ui, log: &[String]) {
                 ui.add(egui::Label::new(l.as_str()).truncate());
             }
         });
+    ui.ctx()
+        .data_mut(|d| d.insert_temp(egui::Id::unique(VIEW), out.inner_rect));
 }

@@ -97,6 +97,18 @@ fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
 impl TableWorker {
     /// Start the worker on `table`; "settled" means within `tolerance_dps` of the rate commanded.
     pub fn spawn(table: Box<dyn Table>, tolerance_dps: f64) -> std::io::Result<TableWorker> {
+        TableWorker::spawn_every(table, tolerance_dps, POLL)
+    }
+
+    /// [`TableWorker::spawn`], the table read every `every` instead of every [`POLL`]: a table
+    /// whose answers come at its own pace (the simulated table of a unit stepped frame by frame,
+    /// which answers once a frame) is read as often as it answers, so that its readings follow
+    /// its time and not the wall clock's.
+    pub fn spawn_every(
+        table: Box<dyn Table>,
+        tolerance_dps: f64,
+        every: Duration,
+    ) -> std::io::Result<TableWorker> {
         let (tx, rx) = unbounded();
         let state = Arc::new(Mutex::new(TableState::default()));
         let readings = Arc::new(Mutex::new(VecDeque::with_capacity(KEPT)));
@@ -105,7 +117,7 @@ impl TableWorker {
         let name = format!("table {}", table.port());
         let handle = std::thread::Builder::new().name(name).spawn(move || {
             let mut guard = Guard { table, state: s2 };
-            run(&mut guard, &rx, &r2, &q2, tolerance_dps);
+            run(&mut guard, &rx, &r2, &q2, (tolerance_dps, every));
         })?;
         Ok(TableWorker {
             orders: Some(tx),
@@ -247,7 +259,7 @@ fn run(
     orders: &Receiver<Order>,
     readings: &Mutex<VecDeque<Reading>>,
     quit: &AtomicBool,
-    tolerance_dps: f64,
+    (tolerance_dps, every): (f64, Duration),
 ) {
     let mut next_poll = Instant::now();
     loop {
@@ -269,7 +281,7 @@ fn run(
             Err(crossbeam_channel::RecvTimeoutError::Disconnected) => return,
             Err(crossbeam_channel::RecvTimeoutError::Timeout) => {}
         }
-        next_poll = Instant::now() + POLL;
+        next_poll = Instant::now() + every;
         if let Err(e) = poll(g, readings, tolerance_dps) {
             lock(&g.state).failure = Some(e);
             return;

@@ -68,6 +68,7 @@ impl Session {
             opened: Instant::now(),
             status: None,
             start: self.samples.len(),
+            shift_s: None,
         });
         let connection = self.connection.clone();
         self.say(format!("connected: {connection}"));

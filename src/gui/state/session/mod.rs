@@ -156,6 +156,9 @@ pub struct Link {
     pub status: Option<Status>,
     /// How many samples there were when it opened (kept ones from an earlier connection).
     pub start: usize,
+    /// What is added to its samples' times so that they go on from the capture's kept ones
+    /// (a resumed capture, or a unit connected again): none until its first sample.
+    pub shift_s: Option<f64>,
 }
 
 /// One unit's calibration as the wizard holds it (see the module's text); no egui and no page in it.
@@ -453,6 +456,11 @@ impl Session {
         self.capture_id += 1;
         self.export_error = None;
         self.samples.clear();
+        // The new capture is of what the unit sends from now on: the batches queued before it
+        // (the output before its correction was reset, the last capture's) are let go.
+        if let Some(src) = &mut self.source {
+            src.discard_queued();
+        }
         self.fitted = None;
         self.tracker = tracker_for(&plan);
         if let Some(w) = &mut self.tracking {
@@ -637,9 +645,13 @@ impl Session {
     fn drain(&mut self) {
         let Some(src) = &mut self.source else { return };
         let before = self.samples.len();
-        let drained = src.drain(&mut self.samples);
+        let shift = self.link.as_mut().map(|l| &mut l.shift_s);
+        let drained = src.drain(&mut self.samples, shift);
         let table = self.stamped_table(&drained.table_dps, self.samples.len() - before);
         self.dynstep.sync_table(before, &table, self.samples.len());
+        if self.plan.dynamic.is_none() {
+            self.dynstep.follow(self.samples.held_from());
+        }
         if let Some(w) = &mut self.tracking {
             w.samples(self.samples.since(before));
         }

@@ -216,7 +216,15 @@ impl Session {
     ) -> Result<(), TableOpenError> {
         let mut caps = table.capabilities();
         caps.max_rate_dps = caps.max_rate_dps.min(c.max_rate_dps);
-        let worker = TableWorker::spawn(table, SETTLED_DPS).map_err(TableOpenError::Thread)?;
+        // The simulated table of a unit stepped frame by frame (the UI tests) answers once a
+        // frame: read as often as it answers, its readings follow the unit's time, not the
+        // wall clock's (at 50 ms an oscillation of a few frames could pass unread).
+        let every = match (&self.source, self.pacing) {
+            (Some(Source::Sim(_)), crate::io::livesim::Pacing::PerPoll(_)) => Duration::ZERO,
+            _ => crate::io::table::worker::POLL,
+        };
+        let worker =
+            TableWorker::spawn_every(table, SETTLED_DPS, every).map_err(TableOpenError::Thread)?;
         self.say(format!(
             "table connected: {name}, {about}; up to {} °/s at {} °/s²{}",
             caps.max_rate_dps,

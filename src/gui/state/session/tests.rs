@@ -103,6 +103,7 @@ fn a_silent_port_is_named_after_the_silence_only() {
         opened: Instant::now(),
         status: None,
         start: 0,
+        shift_s: None,
     });
     assert_eq!(s.silent(), None, "too soon to say");
     std::thread::sleep(Duration::from_millis(80));
