@@ -88,19 +88,7 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
         }
     }
     // Below the choices, so that it appearing does not move them under the pointer.
-    if s.capture_started && !s.tracker.captured.is_empty() {
-        let n = s.tracker.captured.len();
-        let what = if n == 1 { "capture" } else { "captures" };
-        // Exported, they are in their files: a new start is the next calibration, not a loss.
-        ui.label(if s.exported.is_empty() {
-            format!("{n} {what} on the current plan: starting the poses again discards them.")
-        } else {
-            format!(
-                "{n} {what} on the current plan, exported (their files are written): starting \
-                 the poses again begins a new calibration, whose files never replace them."
-            )
-        });
-    }
+    captures_line(ui, s);
     let (go_on, start, noise) = buttons(ui, s, &plan);
     let fit = match st.preset {
         Preset::Free => form.hand_held.ui(ui, plan.as_ref().ok()),
@@ -262,4 +250,22 @@ fn save(path: &str, plan: &Plan) -> Result<(), PlanFormError> {
             source,
         },
     )
+}
+
+/// What starting the poses again does to the captures on the current plan: discards them, or,
+/// exported (they are in their files), begins the next calibration.
+fn captures_line(ui: &mut egui::Ui, s: &Session) {
+    if !s.capture_started || s.tracker.captured.is_empty() {
+        return;
+    }
+    let n = s.tracker.captured.len();
+    let what = if n == 1 { "capture" } else { "captures" };
+    ui.label(if s.exported.is_empty() {
+        format!("{n} {what} on the current plan: starting the poses again discards them.")
+    } else {
+        format!(
+            "{n} {what} on the current plan, exported (their files are written): starting the \
+             poses again begins a new calibration, whose files never replace them."
+        )
+    });
 }
