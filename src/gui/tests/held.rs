@@ -183,4 +183,3 @@ fn a_copy_of_the_calibration_in_the_unit_is_verified_on_its_own_output_not_appli
         .unwrap();
     assert!(result.passed(), "{:#?}", result.failures());
 }
-
