@@ -10,6 +10,7 @@ use super::sha::HashingReader;
 use crate::calib::core::samples::{
     check_time, rate_from_time, Occurrences, Sample, TimeIssues, GAP_FACTOR,
 };
+use memo::Memo;
 use nalgebra::Vector3;
 use std::io::{BufRead, Write};
 
@@ -412,8 +413,14 @@ fn field(
 }
 
 /// Parse the fields the columns use; others are ignored. `temp_c` may be empty or NaN (none).
-fn parse_line(line: &[u8], cols: &Columns, fields: &mut [f64; 12]) -> Result<(), LineError> {
-    match parse_fast(line, cols, fields) {
+/// `memo` holds the fields this reader has seen (one per thread).
+fn parse_line(
+    line: &[u8],
+    cols: &Columns,
+    fields: &mut [f64; 12],
+    memo: &mut Memo,
+) -> Result<(), LineError> {
+    match parse_fast(line, cols, fields, memo) {
         Some(()) => Ok(()),
         None => parse_fields(line, cols, fields),
     }
@@ -423,8 +430,9 @@ fn parse_line(line: &[u8], cols: &Columns, fields: &mut [f64; 12]) -> Result<(),
 /// the second look at every byte were half of the reading time). `None` for anything else (a
 /// space, an empty or bad field, another field count, a value out of range): [`parse_fields`]
 /// then reads it or words why not. What it accepts, it reads to the same values, since
-/// `fast_float2::parse` is `parse_partial` that consumed the whole field.
-fn parse_fast(line: &[u8], cols: &Columns, fields: &mut [f64; 12]) -> Option<()> {
+/// `fast_float2::parse` is `parse_partial` that consumed the whole field, and `memo` gives what
+/// `parse_partial` gave on the same bytes.
+fn parse_fast(line: &[u8], cols: &Columns, fields: &mut [f64; 12], memo: &mut Memo) -> Option<()> {
     let roles = cols.roles.as_deref()?;
     let sep = cols.separator;
     let mut pos = 0;
@@ -446,7 +454,7 @@ fn parse_fast(line: &[u8], cols: &Columns, fields: &mut [f64; 12]) -> Option<()>
         if optional && rest.first().is_none_or(|&b| b == sep) {
             continue;
         }
-        let (v, n) = fast_float2::parse_partial::<f64, _>(rest).ok()?;
+        let (v, n) = memo.number(rest, k, sep)?;
         pos += n;
         if line.get(pos).is_some_and(|&b| b != sep) {
             return None;
@@ -591,6 +599,7 @@ fn read_rows<R: BufRead>(
     rec: &mut Recording,
 ) -> Result<(), RecordingError> {
     let mut fields = [0.0f64; 12];
+    let mut memo = Memo::new();
     while lines.position() < end {
         let Some((line_no, line)) = lines.next_line()? else {
             break;
@@ -605,7 +614,7 @@ fn read_rows<R: BufRead>(
         if line.is_empty() {
             continue;
         }
-        match parse_line(line, cols, &mut fields) {
+        match parse_line(line, cols, &mut fields, &mut memo) {
             Ok(()) => {
                 let k = rec.samples.len();
                 let t_s = if cols.time.is_some() {
@@ -882,6 +891,7 @@ impl<W: Write> CsvWriter<W> {
     }
 }
 
+mod memo;
 mod parallel;
 
 #[cfg(test)]

@@ -7,7 +7,7 @@
 //! parsers, so memory is the samples and those buffers, not the file.
 
 use super::{empty_like, finish, parse_line, period_of, read_header, BadLine, Columns, Recording};
-use super::{RecordingError, KEEP_BAD_LINES};
+use super::{Memo, RecordingError, KEEP_BAD_LINES};
 use crate::calib::core::samples::Sample;
 use crate::io::limits::{too_long, LineReader, MAX_LINE_BYTES, QUOTE_CHARS};
 use crate::io::sha::HashingReader;
@@ -71,11 +71,12 @@ pub(super) fn read(
                 let spare = spare_rx.clone();
                 let cols = &cols;
                 scope.spawn(move || {
+                    let mut memo = Memo::new();
                     for (i, job) in jobs {
                         let chunk = match job {
                             Job::Lines(buf, len) => {
                                 let into = spare.try_recv().unwrap_or_default();
-                                let chunk = parse_block(&buf[..len], cols, period, into);
+                                let chunk = parse_block(&buf[..len], cols, period, into, &mut memo);
                                 let _ = pool.send(buf);
                                 chunk
                             }
@@ -239,8 +240,14 @@ fn skip_long_line(
 }
 
 /// The rows of a block of whole lines (the last one may lack its newline at the file's end).
-/// The rows go into `into` (emptied, its room kept).
-fn parse_block(block: &[u8], cols: &Columns, period: f64, mut into: Vec<Sample>) -> Chunk {
+/// The rows go into `into` (emptied, its room kept); `memo` is the parsing thread's.
+fn parse_block(
+    block: &[u8],
+    cols: &Columns,
+    period: f64,
+    mut into: Vec<Sample>,
+    memo: &mut Memo,
+) -> Chunk {
     let mut rec = empty_like(cols);
     into.clear();
     // Room for the block's samples at 100 bytes a line: a vector doubled from nothing was
@@ -264,7 +271,7 @@ fn parse_block(block: &[u8], cols: &Columns, period: f64, mut into: Vec<Sample>)
         if line.is_empty() {
             continue;
         }
-        match parse_line(line, cols, &mut fields) {
+        match parse_line(line, cols, &mut fields, memo) {
             Ok(()) => {
                 let k = rec.samples.len();
                 rec.note_line(k, line_no);

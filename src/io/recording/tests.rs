@@ -297,7 +297,7 @@ proptest::proptest! {
         let mut fast = [0.0f64; 12];
         let mut full = [0.0f64; 12];
         let by_fields = parse_fields(line, &cols, &mut full);
-        if parse_fast(line, &cols, &mut fast).is_some() {
+        if parse_fast(line, &cols, &mut fast, &mut memo::Memo::new()).is_some() {
             proptest::prop_assert!(by_fields.is_ok(), "{:?}: {by_fields:?}", String::from_utf8_lossy(line));
             let bits = |f: &[f64; 12]| {
                 let mut b: Vec<u64> = f[..6].iter().map(|v| v.to_bits()).collect();
@@ -312,7 +312,7 @@ proptest::proptest! {
         }
         // Every fast-readable line is also read by `parse_line` to the same values.
         let mut via = [0.0f64; 12];
-        proptest::prop_assert_eq!(parse_line(line, &cols, &mut via).is_ok(), by_fields.is_ok());
+        proptest::prop_assert_eq!(parse_line(line, &cols, &mut via, &mut memo::Memo::new()).is_ok(), by_fields.is_ok());
     }
 
     /// Lines of numbers as the simulator writes them are all taken by the one-pass reading, to
@@ -323,7 +323,7 @@ proptest::proptest! {
         let text: Vec<String> = values.iter().map(|v| ryu::Buffer::new().format(*v).to_string()).collect();
         let line = text.join(",");
         let mut fast = [0.0f64; 12];
-        proptest::prop_assert!(parse_fast(line.as_bytes(), &cols, &mut fast).is_some(), "{line}");
+        proptest::prop_assert!(parse_fast(line.as_bytes(), &cols, &mut fast, &mut memo::Memo::new()).is_some(), "{line}");
         let want: Vec<f64> = text.iter().map(|t| t.parse::<f64>().unwrap()).collect();
         let got = [fast[6], fast[0], fast[1], fast[2], fast[3], fast[4], fast[5]];
         proptest::prop_assert_eq!(got.map(f64::to_bits).to_vec(), want.iter().map(|v| v.to_bits()).collect::<Vec<_>>());
