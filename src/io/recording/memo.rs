@@ -238,6 +238,16 @@ mod tests {
                 assert_eq!(got, general(f.as_bytes()), "{f} in round {round}");
             }
         }
+        // More fields alike in their first two words than a column has slots: some share one.
+        let alike: Vec<String> = (0..2000).map(|k| format!("1.50000000000000{k}")).collect();
+        for round in 0..2 {
+            for f in alike.iter().chain(alike.iter().rev()) {
+                let got = memo
+                    .number(f.as_bytes(), 1, b',')
+                    .map(|(v, n)| (v.to_bits(), n));
+                assert_eq!(got, general(f.as_bytes()), "{f} in round {round}");
+            }
+        }
     }
 
     #[test]
