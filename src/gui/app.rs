@@ -109,8 +109,11 @@ impl App {
         self.step = t.to;
         for e in t.effects {
             let settings = self.settings.clone();
+            let several = self.units.several();
             for s in self.each_unit() {
-                carry_out(s, &settings, e);
+                // Each unit's verification is recorded under its own serial.
+                let st = units::settings_for(&settings, s, several);
+                carry_out(s, &st, e);
             }
         }
         let step = self.step;
@@ -202,10 +205,22 @@ impl App {
                 }
             }
             Action::StartVerify {
+                tolerance,
+                poses_only,
+                ..
+            } if self.units.several() => self.units_verify(tolerance, *poses_only, false),
+            Action::StartVerify {
                 calibration,
                 tolerance,
                 poses_only,
             } => verify_file(s, &self.settings, calibration, tolerance, *poses_only),
+            Action::VerifyOnUnit if self.units.several() => {
+                let tolerance = self.settings.tolerance_path.clone();
+                self.units_verify(&tolerance, false, true)
+            }
+            Action::DevicePreview if self.units.several() => self.units_device_preview(),
+            Action::DeviceWrite if self.units.several() => self.units_device_write(),
+            Action::DeviceCancel if self.units.several() => self.units_device_cancel(),
             Action::NextUnit => next_unit(s, &mut self.settings),
             Action::DevicePreview => s.device_preview(),
             Action::DeviceWrite => {
@@ -216,7 +231,9 @@ impl App {
             Action::VerifyOnUnit => {
                 if let Some(cal) = s.exported.first().cloned() {
                     let tolerance = self.settings.tolerance_path.clone();
-                    start_verify(s, &cal, &tolerance, true);
+                    // The plan again, its rate steps with it: the gyroscope's scales and
+                    // misalignments written into the unit are checked too.
+                    start_verify(s, &cal, &tolerance, false);
                     on_unit(s);
                 }
             }
@@ -325,6 +342,7 @@ impl App {
             });
         });
         self.close_question(&ui.ctx().clone());
+        self.sync_serial();
         for a in actions {
             self.apply(a);
         }
@@ -345,6 +363,13 @@ impl App {
                     .collect();
                 strip = crate::gui::widgets::units::results_table(ui, &rows, s.unit.index);
             }
+            if self.step == Step::Verify {
+                let rows: Vec<_> = all
+                    .iter()
+                    .map(|u| crate::gui::state::units::verify_row(u, &st.unit_serial))
+                    .collect();
+                strip = crate::gui::widgets::units::verify_table(ui, &rows, s.unit.index);
+            }
             if self.step == Step::Plan {
                 ui.colored_label(
                     crate::gui::widgets::palette::HOLDING,
@@ -361,7 +386,7 @@ impl App {
             Step::Rates => crate::gui::pages::rates::ui(ui, s, st, &mut f.capture),
             Step::Dynamic => crate::gui::pages::dynamic_step::ui(ui, s),
             Step::Results => crate::gui::pages::results::ui(ui, s, st, &mut f.results),
-            Step::Export => crate::gui::pages::export::ui(ui, s, st, &mut f.export),
+            Step::Export => crate::gui::pages::export::ui(ui, s, &all, st, &mut f.export),
             Step::Verify => crate::gui::pages::verify::ui(ui, s, st, &mut f.verify),
             Step::Noise => crate::gui::pages::noise_step::ui(ui, s, st, &mut f.noise),
         };
@@ -771,6 +796,15 @@ fn copy_in_unit(s: &mut Session, settings: &Settings, cal: &str) -> Option<Strin
 /// The verification just started judges the unit's own output: the unit applies the
 /// calibration written into it, so nothing more is applied.
 fn on_unit(s: &mut Session) {
+    let what = match s
+        .plan
+        .gyroscope
+        .as_ref()
+        .is_some_and(|g| !g.rates_dps.is_empty())
+    {
+        true => "the poses and the rate steps",
+        false => "the poses",
+    };
     let Some(v) = &mut s.verify else { return };
     v.on_unit = true;
     v.correction = crate::calib::core::correction::Correction::new(
@@ -781,7 +815,7 @@ fn on_unit(s: &mut Session) {
         "the unit's own output after {} was written into it",
         v.source
     );
-    let line = format!("verification of {}: six poses", v.source);
+    let line = format!("verification of {}: {what}", v.source);
     s.say(line);
 }
 

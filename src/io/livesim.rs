@@ -237,7 +237,24 @@ impl LiveSim {
     /// the wizard's next unit is another unit.
     pub fn factory_reset(&self) {
         if let Ok(mut u) = self.unit.lock() {
-            *u = Unit::new("SIM");
+            *u = Unit::new(&u.serial);
+        }
+    }
+
+    /// Name the unit's firmware (`MC INFO`'s serial), as `memscal simulate --units` names each
+    /// unit of the fixture.
+    pub fn name_firmware(&self, serial: &str) {
+        if let Ok(mut u) = self.unit.lock() {
+            u.serial = serial.to_string();
+        }
+    }
+
+    /// Make the unit's firmware refuse every write of a triad with a reason (`MC ERR reason`):
+    /// a unit whose calibration storage is locked, for the tests of one unit's failed write;
+    /// `None` takes writes again.
+    pub fn refuse_writes(&self, refuse: Option<(crate::calib::core::model::Triad, &str)>) {
+        if let Ok(mut u) = self.unit.lock() {
+            u.refuses = refuse.map(|(t, why)| (t, why.to_string()));
         }
     }
 

@@ -5,6 +5,7 @@
 
 use super::App;
 use crate::calib::sim::Command;
+use crate::gui::state::device::DeviceStage;
 use crate::gui::state::session::Session;
 use crate::gui::state::units::{self, UnitTag};
 use crate::gui::state::wizard::{Action, Step};
@@ -86,8 +87,12 @@ impl App {
                 }
             };
         }
+        // One name for a unit everywhere: the serial field (Connect, Export) is the shown unit's.
+        self.settings.unit_serial = self.session.unit.serial.clone();
         match s.open(&settings) {
             Ok(()) => {
+                name_firmware(&s, &serial);
+                name_firmware(&self.session, &self.session.unit.serial.clone());
                 if self.session.capture_started {
                     s.restart_capture(self.session.plan.clone());
                 }
@@ -108,10 +113,21 @@ impl App {
             return;
         }
         if let Some(k) = self.units.others.iter().position(|s| s.unit.index == index) {
+            self.sync_serial();
             std::mem::swap(&mut self.session, &mut self.units.others[k]);
+            // The serial field is the shown unit's.
+            self.settings.unit_serial = self.session.unit.serial.clone();
             // The plots start again from the selected unit's stream.
             self.forms.capture = Default::default();
             self.forms.results = Default::default();
+        }
+    }
+
+    /// With several units, the serial field (Connect, Export) names the shown unit: what is
+    /// typed there is its serial, on its card, its files and its records.
+    pub(super) fn sync_serial(&mut self) {
+        if self.units.several() {
+            self.session.unit.serial = self.settings.unit_serial.trim().to_string();
         }
     }
 
@@ -280,5 +296,126 @@ fn batch_row(
         of_limit: r.of_limit,
         residual: r.residual,
         files: (None, rec),
+    }
+}
+
+/// A simulated unit's firmware told its serial (`MC INFO`), as the card names it.
+fn name_firmware(s: &Session, serial: &str) {
+    if let Some(crate::gui::state::source::Source::Sim(sim)) = &s.source {
+        sim.name_firmware(serial);
+    }
+}
+
+/// The settings one unit's work is filed under: with several units, its own serial (its files,
+/// its history records); one unit alone keeps the page's.
+pub(super) fn settings_for(
+    settings: &crate::gui::state::settings::Settings,
+    s: &Session,
+    several: bool,
+) -> crate::gui::state::settings::Settings {
+    let mut st = settings.clone();
+    if several {
+        st.unit_serial = units::name(s, &settings.unit_serial);
+        st.export_name.clear();
+    }
+    st
+}
+
+impl App {
+    /// "Write to the units…": each unit with a calibration exported and not yet written has its
+    /// own preview read from its own device (what it holds, what would be written).
+    pub(super) fn units_device_preview(&mut self) {
+        for s in self.each_unit() {
+            let done = matches!(s.device, Some(DeviceStage::Written(_)));
+            if done || s.exported.is_empty() || !s.can_write_device() {
+                continue;
+            }
+            s.device_preview();
+        }
+    }
+
+    /// Each previewed unit written into its own device (its backup first, every value read
+    /// back, what was changed put back on a failure), recorded under its own serial. One unit's
+    /// failure is that unit's: the others are written, and the log names it.
+    pub(super) fn units_device_write(&mut self) {
+        let settings = self.settings.clone();
+        let (mut written, mut failed) = (Vec::new(), Vec::new());
+        for s in self.each_unit() {
+            if !matches!(s.device, Some(DeviceStage::Preview(_))) {
+                continue;
+            }
+            let st = settings_for(&settings, s, true);
+            s.device_write();
+            crate::gui::pages::records::record_device_write(s, &st);
+            match &s.device {
+                Some(DeviceStage::Written(_)) => written.push(st.unit_serial),
+                Some(DeviceStage::Failed(f)) => failed.push(format!(
+                    "{} NOT written ({}): {}",
+                    st.unit_serial,
+                    f.cause,
+                    crate::gui::pages::device_write::what_to_do(&f.rows)
+                )),
+                _ => {}
+            }
+        }
+        written.sort();
+        let mut line = format!(
+            "written into {} of {} units ({})",
+            written.len(),
+            written.len() + failed.len(),
+            written.join(", ")
+        );
+        for f in &failed {
+            line.push_str("; ");
+            line.push_str(f);
+        }
+        self.session.say(line);
+        if !failed.is_empty() {
+            self.session.error = Some(failed.join("; "));
+        }
+    }
+
+    /// "Do not write": every preview set aside, the writes done stay done.
+    pub(super) fn units_device_cancel(&mut self) {
+        for s in self.each_unit() {
+            if matches!(s.device, Some(DeviceStage::Preview(_))) {
+                s.device = None;
+            }
+        }
+    }
+
+    /// Verify runs the batch again: every unit with a calibration exported captures the plan
+    /// again, each checked against its own file (`on_unit`: each unit written checked on its
+    /// own output, nothing applied, the rate steps with the poses). A unit with nothing to
+    /// verify is said and left as it is.
+    pub(super) fn units_verify(&mut self, tolerance: &str, poses_only: bool, on_unit: bool) {
+        let settings = self.settings.clone();
+        let mut left = Vec::new();
+        for s in self.each_unit() {
+            let st = settings_for(&settings, s, true);
+            let written = matches!(s.device, Some(DeviceStage::Written(_)));
+            let Some(cal) = s.exported.first().cloned().filter(|_| written || !on_unit) else {
+                left.push(st.unit_serial);
+                continue;
+            };
+            if on_unit {
+                super::start_verify(s, &cal, tolerance, poses_only);
+                super::on_unit(s);
+            } else {
+                super::verify_file(s, &st, &cal, tolerance, poses_only);
+            }
+        }
+        if !left.is_empty() {
+            left.sort();
+            let why = match on_unit {
+                true => "nothing was written into it",
+                false => "no calibration exported for it",
+            };
+            self.session.say(format!(
+                "not verified: {} ({why}); the others are each checked against their own \
+                 calibration",
+                left.join(", ")
+            ));
+        }
     }
 }

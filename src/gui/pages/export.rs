@@ -359,10 +359,19 @@ fn poll_folder(form: &mut Form, st: &mut Settings) {
     }
 }
 
-/// The Export page.
-pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) -> Option<Action> {
+/// The Export page; `all` every unit (the selected one, `s`, among them).
+pub fn ui(
+    ui: &mut egui::Ui,
+    s: &Session,
+    all: &[&Session],
+    st: &mut Settings,
+    form: &mut Form,
+) -> Option<Action> {
     ui.heading("Export");
     poll_folder(form, st);
+    if all.len() > 1 {
+        return units_page(ui, s, all, st, form);
+    }
     if !s.fit_accepted() {
         ui.label("Nothing to export yet.");
         return None;
@@ -451,6 +460,115 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
         out = Some(a);
     }
     out
+}
+
+/// Export with several units: the fields, each unit's files (named from its own serial, or why it
+/// has none), one write for all, then "Write to the units".
+fn units_page(
+    ui: &mut egui::Ui,
+    s: &Session,
+    all: &[&Session],
+    st: &mut Settings,
+    form: &mut Form,
+) -> Option<Action> {
+    if s.is_sim() {
+        ui.colored_label(
+            crate::gui::pages::results::SIMULATED,
+            "Simulated units: the files say so in their notes.",
+        );
+    }
+    fields(ui, st, form, false);
+    let first = st.unit_serial.clone();
+    let mut out = None;
+    ui.label(format!(
+        "{} units, each filed under its own serial in {} (a name typed above is not used: each          unit is named by its serial), then the batch's summary batch.csv beside them:",
+        all.len(),
+        st.export_dir
+    ));
+    egui::Grid::new("units files").striped(true).show(ui, |ui| {
+        for u in all {
+            let name = crate::gui::state::units::name(u, &first);
+            ui.strong(&name);
+            ui.label(unit_files(u, st, &name));
+            ui.end_row();
+        }
+    });
+    let any = all.iter().any(|u| u.fit_accepted());
+    if ui
+        .add_enabled(any, egui::Button::new("Write the files"))
+        .on_disabled_hover_text("no unit's fit is accepted: nothing to export")
+        .clicked()
+    {
+        out = Some(Action::Write);
+    }
+    if let Some(e) = &s.export_error {
+        ui.colored_label(crate::gui::widgets::palette::REJECTED, crate::gui::plain(e));
+    }
+    // Each unit checked against its own file; once written into a unit, its own output is
+    // checked instead (below), not the file applied a second time.
+    let exported = all.iter().any(|u| !u.exported.is_empty());
+    let written = all.iter().any(|u| {
+        matches!(
+            u.device,
+            Some(crate::gui::state::device::DeviceStage::Written(_))
+        )
+    });
+    if exported
+        && !written
+        && ui
+            .button("Verify the units")
+            .on_hover_text(
+                "captures the plan again on every unit exported, each checked against its own                  calibration file",
+            )
+            .clicked()
+    {
+        out = Some(Action::StartVerify {
+            calibration: s.exported.first().cloned().unwrap_or_default(),
+            tolerance: st.tolerance_path.clone(),
+            poses_only: false,
+        });
+    }
+    if let Some(a) = crate::gui::pages::device_write::units_ui(ui, all, &first) {
+        out = Some(a);
+    }
+    out
+}
+
+/// One unit's files in words: written, to be written (its names), or why none.
+fn unit_files(u: &Session, st: &Settings, name: &str) -> String {
+    if let Some(e) = &u.export_error {
+        return format!("not written: {}", crate::gui::plain(e));
+    }
+    if !u.exported.is_empty() {
+        let names: Vec<String> = u
+            .exported
+            .iter()
+            .map(|f| {
+                Path::new(f)
+                    .file_name()
+                    .map_or(f.clone(), |n| n.to_string_lossy().into_owned())
+            })
+            .collect();
+        return format!("written: {}", names.join(", "));
+    }
+    if !u.fit_accepted() {
+        return "no file: its fit is not accepted (see Results)".into();
+    }
+    let mut at = st.clone();
+    at.unit_serial = name.to_string();
+    at.export_name.clear();
+    let p = paths(&at);
+    let file = |p: &Path| {
+        p.file_name()
+            .map_or(String::new(), |n| n.to_string_lossy().into_owned())
+    };
+    format!(
+        "files: {}, {}, {}, {}",
+        file(&p.cal),
+        file(&p.rec),
+        file(&p.header),
+        file(&p.imucal)
+    )
 }
 
 /// A name typed by hand that an earlier calibration holds: said before the write refuses it.

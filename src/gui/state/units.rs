@@ -269,3 +269,49 @@ pub fn result_row(
     }
     row
 }
+
+/// One unit's row in Verify's table of the units: the batch verified again, each unit against
+/// its own calibration.
+#[derive(Clone, Debug, PartialEq)]
+pub struct VerifyRow {
+    /// The unit's index (its card's, its page's).
+    pub index: usize,
+    /// Its name.
+    pub serial: String,
+    /// `PASS`, `FAIL`, `capturing` or `not verified`.
+    pub status: &'static str,
+    /// The verdict whole ("PASS: all 36 checks within tolerance"), with what the plan checked
+    /// on cannot see; or why the unit is not verified.
+    pub verdict: String,
+    /// What was checked: the unit's own calibration file, or its own output after the write.
+    pub checked: String,
+}
+
+/// `s`'s row in Verify's table of the units.
+pub fn verify_row(s: &Session, first_serial: &str) -> VerifyRow {
+    let mut row = VerifyRow {
+        index: s.unit.index,
+        serial: name(s, first_serial),
+        status: "not verified",
+        verdict: "no verification under way for this unit".into(),
+        checked: String::new(),
+    };
+    let Some(v) = &s.verify else {
+        return row;
+    };
+    row.checked = match v.on_unit {
+        true => format!("its own output after {} was written", v.path.display()),
+        false => v.path.display().to_string(),
+    };
+    match &v.result {
+        None => {
+            row.status = "capturing";
+            row.verdict = "capturing the plan again".into();
+        }
+        Some(r) => {
+            row.status = if r.passed() { "PASS" } else { "FAIL" };
+            row.verdict = r.verdict_on(&s.plan);
+        }
+    }
+    row
+}

@@ -1,12 +1,12 @@
 //! Export's "Write to the unit" on the simulated unit: the calibration goes into its
-//! firmware (memscal's command set), reads back, and the unit's own output then passes the six
-//! poses against g with nothing applied by memscal.
+//! firmware (memscal's command set), reads back, and the unit's own output then passes the
+//! plan again (its poses against g, its rate steps against the table's rates) with nothing
+//! applied by memscal.
 
-use crate::calib::core::axis::SignedAxis;
 use crate::gui::state::device::{all_read_back, DeviceStage};
 use crate::gui::state::settings::Settings;
 use crate::gui::state::wizard::Step;
-use crate::gui::tests::{capture_plan, capture_poses, click, connect_and_plan, fit, harness_sized};
+use crate::gui::tests::{capture_plan, click, connect_and_plan, fit, harness_sized};
 use crate::io::device::{engine::Backup, session, Firmware, Patience};
 use egui_kittest::kittest::Queryable;
 
@@ -79,13 +79,14 @@ fn the_calibration_goes_into_the_simulated_unit_and_its_own_output_then_passes()
     let d = (held.correction.accel.params() - file.correction.accel.params()).amax();
     let dg = (held.correction.gyro.params() - file.correction.gyro.params()).amax();
     assert!(d < 1e-9 && dg < 1e-9, "{d} {dg}");
-    // The unit's own output, six poses, nothing applied: it passes against g.
+    // The unit's own output, the plan again (its poses and rate steps), nothing applied: it
+    // passes against g and the table's rates.
     click(&mut h, "Verify on the unit's own output");
     assert_eq!(h.state().step(), Step::Poses);
     let v = h.state().session.verify.as_ref().unwrap();
-    assert!(v.on_unit && h.state().session.plan.gyroscope.is_none());
+    assert!(v.on_unit && h.state().session.plan.gyroscope.is_some());
     assert_eq!(v.correction.accel.params(), identity);
-    capture_poses(&mut h, &SignedAxis::ALL);
+    capture_plan(&mut h);
     click(&mut h, "Next: verification");
     assert_eq!(h.state().step(), Step::Verify);
     let result = h
@@ -96,8 +97,17 @@ fn the_calibration_goes_into_the_simulated_unit_and_its_own_output_then_passes()
         .and_then(|v| v.result.clone())
         .unwrap();
     assert!(result.passed(), "{:#?}", result.failures());
-    // The verdict says what the six poses did not check of what was written.
-    h.get_by_label_contains("not checked: the gyroscope's scales and misalignments");
+    // The gyroscope's scales and misalignments written are checked on the rate steps.
+    let rates = result
+        .checks
+        .iter()
+        .filter(|c| matches!(c.kind, crate::calib::verify::CheckKind::RateError { .. }))
+        .filter(|c| c.outcome() == crate::calib::verify::Outcome::Pass)
+        .count();
+    assert!(rates > 0, "{:#?}", result.checks);
+    assert!(h
+        .query_by_label_contains("not checked: the gyroscope's scales")
+        .is_none());
     // Checking the file on that output would correct it twice: the page says so.
     h.get_by_label_contains("applies it a second time");
     let saved = crate::gui::state::verify::on_unit_path(std::path::Path::new(&cal));

@@ -984,6 +984,8 @@ mod table;
 mod table_leftovers;
 mod thermal;
 mod units;
+mod units_device;
 mod units_memory;
+mod units_verify;
 mod walk;
 mod words;

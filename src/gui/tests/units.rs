@@ -7,7 +7,7 @@ use crate::calib::plan::segments::SegmentKind;
 use crate::gui::state::session::Session;
 
 /// Connect the simulated unit, go back and add two more, then start the quick plan's poses.
-fn three_units(h: &mut Harness<'static, App>) {
+pub(super) fn three_units(h: &mut Harness<'static, App>) {
     click(h, "Connect");
     click(h, "Back");
     assert_eq!(h.state().step(), Step::Connect);
@@ -20,17 +20,17 @@ fn three_units(h: &mut Harness<'static, App>) {
     assert_eq!(h.state().step(), Step::Poses);
 }
 
-fn has(s: &Session, kind: SegmentKind) -> bool {
+pub(super) fn has(s: &Session, kind: SegmentKind) -> bool {
     s.tracker.captured.iter().any(|c| c.kind == kind)
 }
 
 /// Whether every unit holds `kind` captured.
-fn by_all(a: &App, kind: SegmentKind) -> bool {
+pub(super) fn by_all(a: &App, kind: SegmentKind) -> bool {
     a.all_units().iter().all(|s| has(s, kind))
 }
 
 /// The unit whose serial is `serial`.
-fn unit<'a>(a: &'a App, serial: &str) -> &'a Session {
+pub(super) fn unit<'a>(a: &'a App, serial: &str) -> &'a Session {
     a.all_units()
         .into_iter()
         .find(|s| s.unit.serial == serial)
@@ -38,7 +38,7 @@ fn unit<'a>(a: &'a App, serial: &str) -> &'a Session {
 }
 
 /// Each pose placed once on the fixture, until every unit holds it.
-fn capture_poses_by_all(h: &mut Harness<'static, App>) {
+pub(super) fn capture_poses_by_all(h: &mut Harness<'static, App>) {
     for p in SignedAxis::ALL {
         click(h, &format!("Place {p} up"));
         until(h, 20.0, &format!("pose {p} by every unit"), |a| {
@@ -47,9 +47,35 @@ fn capture_poses_by_all(h: &mut Harness<'static, App>) {
     }
 }
 
+/// Every unit's poses and rate steps (the simulated table turns them all), then to Results
+/// until every unit's fit is accepted.
+pub(super) fn capture_and_fit_all(h: &mut Harness<'static, App>) {
+    capture_poses_by_all(h);
+    rates_by_all(h);
+    click(h, "Next: results");
+    until(h, 90.0, "every unit's fit", |a| {
+        a.all_units().iter().all(|s| s.fit_accepted())
+    });
+    frame(h);
+}
+
+/// From the last pose: every rate step by every unit, the tables stopped.
+pub(super) fn rates_by_all(h: &mut Harness<'static, App>) {
+    click(h, "Next: gyroscope");
+    assert_eq!(h.state().step(), Step::Rates);
+    click(h, "Run the remaining steps");
+    until(h, 120.0, "every rate step by every unit", |a| {
+        a.all_units().iter().all(|s| s.rates_complete())
+    });
+    until(h, 20.0, "the tables stopped", |a| {
+        a.all_units().iter().all(|s| !s.table_turning())
+    });
+    h.step();
+}
+
 /// The calibration JSON `path` against the simulated unit of seed `seed` (the one-unit test's
 /// tolerances); whether it is as far from `other`'s truth (another unit's) as to tell them apart.
-fn check_truth(path: &str, seed: u64, other: u64) {
+pub(super) fn check_truth(path: &str, seed: u64, other: u64) {
     let cal: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
     let (truth, neighbour) = (Truth::random(seed), Truth::random(other));
@@ -96,22 +122,7 @@ fn three_units_are_each_calibrated_to_their_own_truth_and_exported_under_their_s
     frame(&mut h);
     frame(&mut h);
     assert_eq!(h.state().session.unit.serial, "SIM-2");
-    capture_poses_by_all(&mut h);
-    click(&mut h, "Next: gyroscope");
-    assert_eq!(h.state().step(), Step::Rates);
-    click(&mut h, "Run the remaining steps");
-    until(&mut h, 120.0, "every rate step by every unit", |a| {
-        a.all_units().iter().all(|s| s.rates_complete())
-    });
-    until(&mut h, 20.0, "the tables stopped", |a| {
-        a.all_units().iter().all(|s| !s.table_turning())
-    });
-    h.step();
-    click(&mut h, "Next: results");
-    until(&mut h, 90.0, "every unit's fit", |a| {
-        a.all_units().iter().all(|s| s.fit_accepted())
-    });
-    frame(&mut h);
+    capture_and_fit_all(&mut h);
     // The table of the units, each row opening its page.
     h.get_by_label("Open SIM-1").click();
     frame(&mut h);

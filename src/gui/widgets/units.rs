@@ -112,8 +112,9 @@ pub fn results_table(
                     _ => REJECTED,
                 };
                 ui.colored_label(colour, r.status);
-                ui.add(egui::Label::new(&r.worst).truncate())
-                    .on_hover_text(&r.worst);
+                // Whole, never truncated: a grid's column is as wide as its last frame's cells,
+                // so a truncated cell would keep its column (and itself) cut at 1280 points.
+                ui.add(egui::Label::new(&r.worst).extend());
                 ui.label(
                     r.of_limit
                         .map_or(String::new(), |f| format!("{:.0} %", f * 100.0)),
@@ -124,6 +125,49 @@ pub fn results_table(
                 if r.index == selected {
                     ui.label("shown below");
                 } else if ui.button(format!("Open {}", r.serial)).clicked() {
+                    out = Some(Action::SelectUnit(r.index));
+                }
+                ui.end_row();
+            }
+        });
+    ui.separator();
+    out
+}
+
+/// Verify's table of the units: each unit against its own calibration, its verdict whole; each
+/// row's button shows that unit's checks below.
+pub fn verify_table(
+    ui: &mut egui::Ui,
+    rows: &[units::VerifyRow],
+    selected: usize,
+) -> Option<Action> {
+    let mut out = None;
+    ui.heading(format!(
+        "{} units, each verified against its own calibration",
+        rows.len()
+    ));
+    egui::Grid::new("units verified")
+        .striped(true)
+        .num_columns(4)
+        .show(ui, |ui| {
+            for h in ["unit", "result", "verdict", ""] {
+                ui.strong(h);
+            }
+            ui.end_row();
+            for r in rows {
+                ui.label(&r.serial);
+                let colour = match r.status {
+                    "PASS" => DONE,
+                    "capturing" => HOLDING,
+                    "FAIL" => REJECTED,
+                    _ => ui.visuals().weak_text_color(),
+                };
+                ui.colored_label(colour, r.status);
+                ui.add(egui::Label::new(&r.verdict).extend())
+                    .on_hover_text(&r.checked);
+                if r.index == selected {
+                    ui.label("shown below");
+                } else if ui.button(format!("Show {}", r.serial)).clicked() {
                     out = Some(Action::SelectUnit(r.index));
                 }
                 ui.end_row();

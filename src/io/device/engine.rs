@@ -269,7 +269,14 @@ pub fn write(
                 held: echo,
                 tries: 1,
             }),
-            Err(e) => Some(e),
+            Err(e) => {
+                // A value the unit refused (its own answer, before taking it) was not applied:
+                // nothing to put back for it.
+                if matches!(e, DeviceError::Refused { .. }) {
+                    rows[k].state = State::Untouched;
+                }
+                Some(e)
+            }
         };
         if let Some(cause) = failure {
             return Err(roll_back(dev, rows, cause, progress));

@@ -170,6 +170,9 @@ pub struct Unit {
     pub held: [[f64; 12]; 2],
     /// What `MC SAVE` stored (what a restart comes back with).
     pub saved: [[f64; 12]; 2],
+    /// A triad whose `MC SET` the firmware refuses, with its reason (a unit whose calibration
+    /// storage for it is locked): the simulated fixture's unit that will not take a write.
+    pub refuses: Option<(Triad, String)>,
 }
 
 fn identity() -> [f64; 12] {
@@ -192,6 +195,7 @@ impl Unit {
             serial: serial.to_string(),
             held: [identity(); 2],
             saved: [identity(); 2],
+            refuses: None,
         }
     }
 
@@ -205,6 +209,14 @@ impl Unit {
                 serial: self.serial.clone(),
             },
             Ok(Some(Request::Get(t))) => Reply::Cal(t, self.held[index(t)]),
+            Ok(Some(Request::Set(t, _))) if self.refuses.as_ref().is_some_and(|r| r.0 == t) => {
+                Reply::Err(
+                    self.refuses
+                        .as_ref()
+                        .map(|r| r.1.clone())
+                        .unwrap_or_default(),
+                )
+            }
             Ok(Some(Request::Set(t, p))) => match out_of_range(&p) {
                 Some(i) => Reply::Err(format!("range {i}")),
                 None => {
