@@ -144,19 +144,31 @@ pub fn to_csv(rows: &[Row]) -> String {
     s
 }
 
-/// Write the summary as `dir/batch.csv`, or the first of `batch-2.csv`, `batch-3.csv`, … not
-/// there yet: an earlier one is never replaced. The path written.
+/// Write the summary as `dir/batch.csv` with its page `dir/batch.html` beside it (one row per
+/// unit, to print with the certificates), or the first pair `batch-2.*`, `batch-3.*`, … of
+/// which neither is there yet: an earlier one is never replaced. The CSV's path.
 pub fn write(dir: &Path, rows: &[Row]) -> std::io::Result<PathBuf> {
     let text = to_csv(rows);
+    let when = chrono::Utc::now().format("%Y-%m-%d %H:%M UTC").to_string();
+    let page = to_html(rows, &when);
     for k in 1..10_000 {
-        let name = if k == 1 {
-            "batch.csv".to_string()
+        let stem = if k == 1 {
+            "batch".to_string()
         } else {
-            format!("batch-{k}.csv")
+            format!("batch-{k}")
         };
-        let path = dir.join(name);
+        let (path, html) = (
+            dir.join(format!("{stem}.csv")),
+            dir.join(format!("{stem}.html")),
+        );
+        if std::fs::symlink_metadata(&html).is_ok() {
+            continue;
+        }
         match crate::io::files::write_new_bytes(&path, text.as_bytes()) {
-            Ok(()) => return Ok(path),
+            Ok(()) => {
+                crate::io::files::write_new_bytes(&html, page.as_bytes())?;
+                return Ok(path);
+            }
             Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
             Err(e) => return Err(e),
         }
@@ -164,4 +176,118 @@ pub fn write(dir: &Path, rows: &[Row]) -> std::io::Result<PathBuf> {
     Err(std::io::Error::other(
         "batch.csv … batch-9999.csv all exist: move the old summaries away",
     ))
+}
+
+/// Where a summary's page is: beside its CSV, `batch.html` for `batch.csv`.
+pub fn page_of(csv: &Path) -> PathBuf {
+    csv.with_extension("html")
+}
+
+/// The summary as a page of the certificate's kind (HTML, A4, to print): the batch's count and
+/// verdict, then one row per unit — serial, port, result and why, the parameter nearest its
+/// limit, the residuals, its calibration file.
+pub fn to_html(rows: &[Row], when: &str) -> String {
+    use crate::io::report::escape;
+    let passed = rows.iter().filter(|r| r.status == "PASS").count();
+    let whole = passed == rows.len();
+    let mut h = format!(
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>Batch \
+         summary {when}</title><style>{PAGE_STYLE}</style></head><body><h1>Batch summary</h1>\
+         <p>{when}: {} units on one fixture</p><div class=\"verdict {}\">{passed} of {} \
+         calibrated{}</div><table><tr><th>unit</th><th>port</th><th>result</th><th>nearest \
+         its limit</th><th>of the limit</th><th>residual RMS</th><th>calibration</th></tr>",
+        rows.len(),
+        if whole { "pass" } else { "fail" },
+        rows.len(),
+        if whole {
+            ""
+        } else {
+            ": the batch is not whole"
+        },
+    );
+    for r in rows {
+        let result = match r.why.is_empty() {
+            true => r.status.to_string(),
+            false => format!("{}: {}", r.status, r.why),
+        };
+        let class = if r.status == "PASS" { "pass" } else { "fail" };
+        let of = r
+            .of_limit
+            .map_or(String::new(), |f| format!("{:.0} %", f * 100.0));
+        let res = r.residual.map_or(String::new(), |(a, g)| {
+            format!("{:.2} mg, {:.3} °/s", a / 9.80665 * 1e3, g.to_degrees())
+        });
+        let cal = r
+            .files
+            .0
+            .as_ref()
+            .map_or("none written".to_string(), |p| p.display().to_string());
+        h.push_str(&format!(
+            "<tr><td><b>{}</b></td><td>{}</td><td class=\"{class}\">{}</td><td>{}</td>\
+             <td class=\"num\">{of}</td><td class=\"num\">{res}</td><td>{}</td></tr>",
+            escape(&r.serial),
+            escape(&r.port),
+            escape(&result),
+            escape(&r.worst),
+            escape(&cal)
+        ));
+    }
+    h.push_str(
+        "</table><p class=\"foot\">Each unit's own certificate is beside its calibration \
+         (memscal report). Written by memscal.</p></body></html>\n",
+    );
+    h
+}
+
+/// The page's style: the certificate's A4 portrait, one table.
+const PAGE_STYLE: &str = "@page { size: A4; margin: 15mm; } body { font-family: system-ui, \
+    'DejaVu Sans', Arial, sans-serif; font-size: 10pt; color: #111; max-width: 180mm; margin: 0 \
+    auto; } h1 { font-size: 18pt; } table { border-collapse: collapse; width: 100%; } th, td { \
+    border: 1px solid #bbb; padding: 2px 5px; text-align: left; vertical-align: top; } th { \
+    background: #f0f0f0; } tr { page-break-inside: avoid; } td.num { text-align: right; \
+    white-space: nowrap; } .pass { color: #1e8449; } .fail { color: #c0392b; } .verdict { \
+    border: 3px solid; padding: 6px 10px; margin: 6px 0 10px; font-size: 16pt; font-weight: \
+    bold; } .foot { font-size: 8pt; color: #555; }";
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_page_has_a_row_per_unit_says_a_batch_not_whole_and_escapes_a_serial() {
+        let rows = [
+            Row {
+                serial: "A<1>".into(),
+                port: "/dev/ttyUSB0".into(),
+                status: "PASS",
+                of_limit: Some(0.25),
+                residual: Some((9.80665e-3, 0.01f64.to_radians())),
+                files: (Some("cals/A1.json".into()), "recs/A1.csv".into()),
+                ..Row::default()
+            },
+            Row {
+                serial: "B2".into(),
+                port: "/dev/ttyUSB1".into(),
+                status: "failed",
+                why: "unplugged at 4.6 s".into(),
+                ..Row::default()
+            },
+        ];
+        let h = to_html(&rows, "2026-12-24 09:00 UTC");
+        assert_eq!(h.matches("<tr><td>").count(), 2, "{h}");
+        assert!(h.contains("1 of 2 calibrated: the batch is not whole"));
+        assert!(h.contains("<b>A&lt;1&gt;</b>") && !h.contains("A<1>"));
+        assert!(h.contains("failed: unplugged at 4.6 s") && h.contains("none written"));
+        assert!(
+            h.contains("25 %") && h.contains("1.00 mg, 0.010 °/s"),
+            "{h}"
+        );
+        // Beside the CSV, neither replaced: a second batch is batch-2.*.
+        let dir = tempfile::tempdir().unwrap();
+        let first = write(dir.path(), &rows).unwrap();
+        std::fs::remove_file(&first).unwrap();
+        let second = write(dir.path(), &rows).unwrap();
+        assert_eq!(second, dir.path().join("batch-2.csv"));
+        assert!(page_of(&second).exists() && page_of(&first).exists());
+    }
 }
