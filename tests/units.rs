@@ -2,21 +2,12 @@
 //! streams N different simulated units moved together, `calibrate` with one `--port` each
 //! captures, fits and writes each, and every file is held against its own unit's truth.
 
+mod units_common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
-
-fn bin() -> &'static str {
-    env!("CARGO_BIN_EXE_memscal")
-}
-
-fn json(path: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
-}
-
-fn text(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr)
-}
+use units_common::{bin, history_rows, json, matches_truth, text};
 
 /// The fixture: `n` simulated units from seed `seed` running the quick plan by themselves at
 /// 40×, their links `dir/imu1` … and truths `dir/truth1.json` …, waited for here.
@@ -52,44 +43,6 @@ fn calibrate(links: &[PathBuf], extra: &[&str]) -> (Output, f64) {
     let t0 = Instant::now();
     let out = c.args(extra).output().unwrap();
     (out, t0.elapsed().as_secs_f64())
-}
-
-/// The one-unit tolerances of `tests/serial.rs`: T within 2e-4, c within 2e-3.
-fn matches_truth(cal: &Path, truth: &Path) -> Result<(), String> {
-    if !cal.exists() {
-        return Err(format!("{}: not written", cal.display()));
-    }
-    let (c, t) = (json(cal), json(truth));
-    for triad in ["accelerometer", "gyroscope"] {
-        for i in 0..3 {
-            for j in 0..3 {
-                let got = c[triad]["correction_matrix"][i][j].as_f64().unwrap();
-                let want = t[triad]["correction_matrix"][i][j].as_f64().unwrap();
-                if (got - want).abs() >= 2e-4 {
-                    return Err(format!("{triad} T[{i}][{j}]: {got} vs {want}"));
-                }
-            }
-            let got = c[triad]["offset"][i].as_f64().unwrap();
-            let want = t[triad]["offset"][i].as_f64().unwrap();
-            if (got - want).abs() >= 2e-3 {
-                return Err(format!("{triad} c[{i}]: {got} vs {want}"));
-            }
-        }
-    }
-    Ok(())
-}
-
-fn history_rows(db: &Path, serial: &str) -> usize {
-    let o = Command::new(bin())
-        .args(["history", serial, "--csv", "--db", db.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", text(&o));
-    String::from_utf8_lossy(&o.stdout)
-        .lines()
-        .skip(1)
-        .filter(|l| l.contains(serial))
-        .count()
 }
 
 /// Four units with four error models under one schedule, and a fifth unplugged half-way: each

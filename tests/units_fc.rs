@@ -9,67 +9,19 @@
 #[allow(dead_code)]
 mod mavboard;
 
+mod units_common;
+
 use mavboard::Board;
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::path::PathBuf;
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
-
-fn bin() -> &'static str {
-    env!("CARGO_BIN_EXE_memscal")
-}
-
-fn json(path: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
-}
-
-fn text(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr)
-}
-
-/// The one-unit tolerances of `tests/serial.rs`: T within 2e-4, c within 2e-3.
-fn matches_truth(cal: &Path, truth: &Path) -> Result<(), String> {
-    if !cal.exists() {
-        return Err(format!("{}: not written", cal.display()));
-    }
-    let (c, t) = (json(cal), json(truth));
-    for triad in ["accelerometer", "gyroscope"] {
-        for i in 0..3 {
-            for j in 0..3 {
-                let got = c[triad]["correction_matrix"][i][j].as_f64().unwrap();
-                let want = t[triad]["correction_matrix"][i][j].as_f64().unwrap();
-                if (got - want).abs() >= 2e-4 {
-                    return Err(format!("{triad} T[{i}][{j}]: {got} vs {want}"));
-                }
-            }
-            let got = c[triad]["offset"][i].as_f64().unwrap();
-            let want = t[triad]["offset"][i].as_f64().unwrap();
-            if (got - want).abs() >= 2e-3 {
-                return Err(format!("{triad} c[{i}]: {got} vs {want}"));
-            }
-        }
-    }
-    Ok(())
-}
-
-fn history_rows(db: &Path, serial: &str) -> usize {
-    let o = Command::new(bin())
-        .args(["history", serial, "--csv", "--db", db.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", text(&o));
-    String::from_utf8_lossy(&o.stdout)
-        .lines()
-        .skip(1)
-        .filter(|l| l.contains(serial))
-        .count()
-}
+use units_common::{bin, history_rows, json, matches_truth, text};
 
 /// An ArduPilot board telling its `uid`, a PX4 board telling a `uid2` (which supersedes the
 /// `uid` it also sends), each streaming its own simulated unit: each calibration is written as
 /// `DIR/<UID>.json`, matching its own unit's truth, with its recording and its history record
 /// under the UID.
 #[test]
-#[ignore = "not yet whole: on this machine the test did not end (a pretend board's thread not joined after the batch); run with --ignored to work on it"]
 fn flight_controllers_are_named_by_their_board_uid() {
     let dir = tempfile::tempdir().unwrap();
     let link = dir.path().join("imu");

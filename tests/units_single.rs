@@ -2,21 +2,12 @@
 //! or a temporary one beside FILE) and the fit reads them back, as a batch's unit does. The
 //! truths: the simulated unit's own parameters, and `memscal fit` of the same recording.
 
+mod units_common;
+
 use std::path::Path;
 use std::process::{Command, Output, Stdio};
 use std::time::{Duration, Instant};
-
-fn bin() -> &'static str {
-    env!("CARGO_BIN_EXE_memscal")
-}
-
-fn json(path: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
-}
-
-fn text(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned() + &String::from_utf8_lossy(&o.stderr)
-}
+use units_common::{bin, json, text};
 
 /// The simulated unit `seed` on a new pseudo-terminal at `link`, with `args` (waited for).
 fn spawn_unit(link: &Path, seed: &str, args: &[&str]) -> std::process::Child {

@@ -335,6 +335,19 @@ fn whole_frames(buf: &mut Vec<u8>) -> Vec<u8> {
     out
 }
 
+/// Write `out` whole as the reader takes it (a full terminal waited for, as a blocking write
+/// would), but give up once `stop` is set or the terminal is gone.
+fn write_until_stopped(master: &mut TTYPort, mut out: &[u8], stop: &AtomicBool) {
+    while !out.is_empty() && !stop.load(Ordering::Relaxed) {
+        match master.write(out) {
+            Ok(0) => return,
+            Ok(n) => out = &out[n..],
+            Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => return,
+            Err(_) => std::thread::sleep(Duration::from_millis(1)),
+        }
+    }
+}
+
 fn serve_on(board: Board, mut imu: Option<TTYPort>) -> Served {
     let dir = tempfile::tempdir().unwrap();
     let link = dir.path().join("fc");
@@ -342,6 +355,17 @@ fn serve_on(board: Board, mut imu: Option<TTYPort>) -> Served {
     std::os::unix::fs::symlink(slave.name().unwrap(), &link).unwrap();
     let wait = if imu.is_some() { 1 } else { 5 };
     master.set_timeout(Duration::from_millis(wait)).unwrap();
+    // Never a blocking write: with nobody reading the other end (the command under test gone)
+    // a full pseudo-terminal would hold the board's thread in write(2) and Drop's join forever.
+    {
+        use std::os::fd::AsRawFd;
+        let fd = master.as_raw_fd();
+        // SAFETY: fcntl on a file descriptor this function owns, flags read then set.
+        unsafe {
+            let flags = libc::fcntl(fd, libc::F_GETFL);
+            libc::fcntl(fd, libc::F_SETFL, flags | libc::O_NONBLOCK);
+        }
+    }
     let board = Arc::new(Mutex::new(board));
     let stop = Arc::new(AtomicBool::new(false));
     let (b2, s2) = (board.clone(), stop.clone());
@@ -395,7 +419,7 @@ fn serve_on(board: Board, mut imu: Option<TTYPort>) -> Served {
                 seq = seq.wrapping_add(1);
                 last_imu = Instant::now();
             }
-            let _ = master.write_all(&out);
+            write_until_stopped(&mut master, &out, &s2);
         }
     });
     Served {
