@@ -143,6 +143,9 @@ impl App {
     }
 
     fn effect(&mut self, action: &Action) {
+        if self.units_effect(action) {
+            return;
+        }
         let s = &mut self.session;
         match action {
             Action::Open => {
@@ -186,7 +189,6 @@ impl App {
             Action::SetChamber(t) => s.command(crate::calib::sim::Command::Chamber(*t)),
             Action::NextPlateau => s.next_plateau(),
             Action::TurnFree { clip_gyro } => crate::gui::pages::free_step::turn(s, *clip_gyro),
-            Action::Write if self.units.several() => self.write_units(),
             Action::Write => write(s, &self.settings),
             Action::Certificate(Some(c)) => {
                 crate::gui::pages::records::certificate(s, &self.settings, c)
@@ -205,22 +207,10 @@ impl App {
                 }
             }
             Action::StartVerify {
-                tolerance,
-                poses_only,
-                ..
-            } if self.units.several() => self.units_verify(tolerance, *poses_only, false),
-            Action::StartVerify {
                 calibration,
                 tolerance,
                 poses_only,
             } => verify_file(s, &self.settings, calibration, tolerance, *poses_only),
-            Action::VerifyOnUnit if self.units.several() => {
-                let tolerance = self.settings.tolerance_path.clone();
-                self.units_verify(&tolerance, false, true)
-            }
-            Action::DevicePreview if self.units.several() => self.units_device_preview(),
-            Action::DeviceWrite if self.units.several() => self.units_device_write(),
-            Action::DeviceCancel if self.units.several() => self.units_device_cancel(),
             Action::NextUnit => next_unit(s, &mut self.settings),
             Action::DevicePreview => s.device_preview(),
             Action::DeviceWrite => {

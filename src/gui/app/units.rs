@@ -322,6 +322,31 @@ pub(super) fn settings_for(
 }
 
 impl App {
+    /// The actions that, with several units, are every unit's and not the shown one's alone:
+    /// the export, the writes into the units, Verify. Whether `action` was one.
+    pub(super) fn units_effect(&mut self, action: &Action) -> bool {
+        if !self.units.several() {
+            return false;
+        }
+        match action {
+            Action::Write => self.write_units(),
+            Action::StartVerify {
+                tolerance,
+                poses_only,
+                ..
+            } => self.units_verify(tolerance, *poses_only, false),
+            Action::VerifyOnUnit => {
+                let tolerance = self.settings.tolerance_path.clone();
+                self.units_verify(&tolerance, false, true)
+            }
+            Action::DevicePreview => self.units_device_preview(),
+            Action::DeviceWrite => self.units_device_write(),
+            Action::DeviceCancel => self.units_device_cancel(),
+            _ => return false,
+        }
+        true
+    }
+
     /// "Write to the units…": each unit with a calibration exported and not yet written has its
     /// own preview read from its own device (what it holds, what would be written).
     pub(super) fn units_device_preview(&mut self) {

@@ -256,6 +256,16 @@ pub fn units_ui(ui: &mut egui::Ui, all: &[&Session], first: &str) -> Option<Acti
             }
         }
     }
+    let out = units_buttons(ui, &writable);
+    for s in &writable {
+        unit_row(ui, s, first);
+    }
+    out
+}
+
+/// The write's buttons for every unit: confirm or set aside the previews, write those not
+/// written, verify those written on their own output.
+fn units_buttons(ui: &mut egui::Ui, writable: &[&Session]) -> Option<Action> {
     let count = |f: fn(&DeviceStage) -> bool| {
         writable
             .iter()
@@ -316,9 +326,6 @@ pub fn units_ui(ui: &mut egui::Ui, all: &[&Session], first: &str) -> Option<Acti
             out = Some(Action::VerifyOnUnit);
         }
     });
-    for s in &writable {
-        unit_row(ui, s, first);
-    }
     out
 }
 

@@ -376,12 +376,7 @@ pub fn ui(
         ui.label("Nothing to export yet.");
         return None;
     }
-    if s.is_sim() {
-        ui.colored_label(
-            crate::gui::pages::results::SIMULATED,
-            "Simulated unit: the files say so in their notes.",
-        );
-    }
+    simulated(ui, s, "Simulated unit: the files say so in their notes.");
     fields(ui, st, form, s.mode() == Mode::Free);
     let p = paths(st);
     let verb = if s.exported.is_empty() {
@@ -462,6 +457,13 @@ pub fn ui(
     out
 }
 
+/// A simulated unit's note, in its colour.
+fn simulated(ui: &mut egui::Ui, s: &Session, words: &str) {
+    if s.is_sim() {
+        ui.colored_label(crate::gui::pages::results::SIMULATED, words);
+    }
+}
+
 /// Export with several units: the fields, each unit's files (named from its own serial, or why it
 /// has none), one write for all, then "Write to the units".
 fn units_page(
@@ -471,12 +473,7 @@ fn units_page(
     st: &mut Settings,
     form: &mut Form,
 ) -> Option<Action> {
-    if s.is_sim() {
-        ui.colored_label(
-            crate::gui::pages::results::SIMULATED,
-            "Simulated units: the files say so in their notes.",
-        );
-    }
+    simulated(ui, s, "Simulated units: the files say so in their notes.");
     fields(ui, st, form, false);
     let first = st.unit_serial.clone();
     let mut out = None;

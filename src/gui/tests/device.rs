@@ -56,29 +56,7 @@ fn the_calibration_goes_into_the_simulated_unit_and_its_own_output_then_passes()
         .iter()
         .enumerate()
         .all(|(k, v)| v.value == identity[k % 12]));
-    // The unit holds the file's calibration, read back over its own link.
-    let link = h
-        .state()
-        .session
-        .source
-        .as_ref()
-        .unwrap()
-        .firmware()
-        .unwrap();
-    let mut dev = session::open(Firmware::Memscal, Box::new(link), Patience::default()).unwrap();
-    let opts = session::Options {
-        firmware: Firmware::Memscal,
-        instance: 0,
-        compass: 0,
-        accel_id: None,
-        gyro_id: None,
-        patience: Patience::default(),
-    };
-    let held = session::read_held(dev.as_mut(), &opts).unwrap();
-    let file = crate::io::formats::load::from_file(std::path::Path::new(&cal)).unwrap();
-    let d = (held.correction.accel.params() - file.correction.accel.params()).amax();
-    let dg = (held.correction.gyro.params() - file.correction.gyro.params()).amax();
-    assert!(d < 1e-9 && dg < 1e-9, "{d} {dg}");
+    holds_the_file(&h, &cal);
     // The unit's own output, the plan again (its poses and rate steps), nothing applied: it
     // passes against g and the table's rates.
     click(&mut h, "Verify on the unit's own output");
@@ -114,6 +92,32 @@ fn the_calibration_goes_into_the_simulated_unit_and_its_own_output_then_passes()
     assert!(saved.exists(), "{}", saved.display());
     // The file's own check, NAME.verify.json, is not this one.
     assert!(!crate::gui::state::verify::result_path(std::path::Path::new(&cal)).exists());
+}
+
+/// The unit holds the calibration file `cal`, read back over its own link.
+fn holds_the_file(h: &egui_kittest::Harness<'static, crate::gui::app::App>, cal: &str) {
+    let link = h
+        .state()
+        .session
+        .source
+        .as_ref()
+        .unwrap()
+        .firmware()
+        .unwrap();
+    let mut dev = session::open(Firmware::Memscal, Box::new(link), Patience::default()).unwrap();
+    let opts = session::Options {
+        firmware: Firmware::Memscal,
+        instance: 0,
+        compass: 0,
+        accel_id: None,
+        gyro_id: None,
+        patience: Patience::default(),
+    };
+    let held = session::read_held(dev.as_mut(), &opts).unwrap();
+    let file = crate::io::formats::load::from_file(std::path::Path::new(cal)).unwrap();
+    let d = (held.correction.accel.params() - file.correction.accel.params()).amax();
+    let dg = (held.correction.gyro.params() - file.correction.gyro.params()).amax();
+    assert!(d < 1e-9 && dg < 1e-9, "{d} {dg}");
 }
 
 /// The preview's values in Results' words and units, the internal names behind a hover.

@@ -138,14 +138,19 @@ fn each_unit_is_written_into_its_own_device_and_one_that_refuses_is_named() {
         "{said}\n{:?}",
         f.rows
     );
+    written_again_alone(&mut h);
+}
+
+/// SIM-2's storage unlocked: it alone is written, the two written are not written twice.
+fn written_again_alone(h: &mut Harness<'static, App>) {
     // Its storage unlocked, it alone is written: the two written are not written twice.
     sim_of(unit(h.state(), "SIM-2")).refuse_writes(None);
-    click(&mut h, "Write to the 1 unit not written…");
+    click(h, "Write to the 1 unit not written…");
     assert!(matches!(
         unit(h.state(), "SIM-1").device,
         Some(DeviceStage::Written(_))
     ));
-    click(&mut h, "Write these values into 1 unit");
+    click(h, "Write these values into 1 unit");
     let u = unit(h.state(), "SIM-2");
     assert!(
         matches!(&u.device, Some(DeviceStage::Written(w)) if all_read_back(&w.rows)),
