@@ -109,8 +109,11 @@ impl App {
         self.step = t.to;
         for e in t.effects {
             let settings = self.settings.clone();
+            let several = self.units.several();
             for s in self.each_unit() {
-                carry_out(s, &settings, e);
+                // Each unit's verification is recorded under its own serial.
+                let st = units::settings_for(&settings, s, several);
+                carry_out(s, &st, e);
             }
         }
         let step = self.step;
@@ -140,6 +143,9 @@ impl App {
     }
 
     fn effect(&mut self, action: &Action) {
+        if self.units_effect(action) {
+            return;
+        }
         let s = &mut self.session;
         match action {
             Action::Open => {
@@ -183,7 +189,6 @@ impl App {
             Action::SetChamber(t) => s.command(crate::calib::sim::Command::Chamber(*t)),
             Action::NextPlateau => s.next_plateau(),
             Action::TurnFree { clip_gyro } => crate::gui::pages::free_step::turn(s, *clip_gyro),
-            Action::Write if self.units.several() => self.write_units(),
             Action::Write => write(s, &self.settings),
             Action::Certificate(Some(c)) => {
                 crate::gui::pages::records::certificate(s, &self.settings, c)
@@ -216,7 +221,9 @@ impl App {
             Action::VerifyOnUnit => {
                 if let Some(cal) = s.exported.first().cloned() {
                     let tolerance = self.settings.tolerance_path.clone();
-                    start_verify(s, &cal, &tolerance, true);
+                    // The plan again, its rate steps with it: the gyroscope's scales and
+                    // misalignments written into the unit are checked too.
+                    start_verify(s, &cal, &tolerance, false);
                     on_unit(s);
                 }
             }
@@ -325,6 +332,7 @@ impl App {
             });
         });
         self.close_question(&ui.ctx().clone());
+        self.sync_serial();
         for a in actions {
             self.apply(a);
         }
@@ -345,6 +353,13 @@ impl App {
                     .collect();
                 strip = crate::gui::widgets::units::results_table(ui, &rows, s.unit.index);
             }
+            if self.step == Step::Verify {
+                let rows: Vec<_> = all
+                    .iter()
+                    .map(|u| crate::gui::state::units::verify_row(u, &st.unit_serial))
+                    .collect();
+                strip = crate::gui::widgets::units::verify_table(ui, &rows, s.unit.index);
+            }
             if self.step == Step::Plan {
                 ui.colored_label(
                     crate::gui::widgets::palette::HOLDING,
@@ -361,7 +376,7 @@ impl App {
             Step::Rates => crate::gui::pages::rates::ui(ui, s, st, &mut f.capture),
             Step::Dynamic => crate::gui::pages::dynamic_step::ui(ui, s),
             Step::Results => crate::gui::pages::results::ui(ui, s, st, &mut f.results),
-            Step::Export => crate::gui::pages::export::ui(ui, s, st, &mut f.export),
+            Step::Export => crate::gui::pages::export::ui(ui, s, &all, st, &mut f.export),
             Step::Verify => crate::gui::pages::verify::ui(ui, s, st, &mut f.verify),
             Step::Noise => crate::gui::pages::noise_step::ui(ui, s, st, &mut f.noise),
         };
@@ -771,6 +786,15 @@ fn copy_in_unit(s: &mut Session, settings: &Settings, cal: &str) -> Option<Strin
 /// The verification just started judges the unit's own output: the unit applies the
 /// calibration written into it, so nothing more is applied.
 fn on_unit(s: &mut Session) {
+    let what = match s
+        .plan
+        .gyroscope
+        .as_ref()
+        .is_some_and(|g| !g.rates_dps.is_empty())
+    {
+        true => "the poses and the rate steps",
+        false => "the poses",
+    };
     let Some(v) = &mut s.verify else { return };
     v.on_unit = true;
     v.correction = crate::calib::core::correction::Correction::new(
@@ -781,7 +805,7 @@ fn on_unit(s: &mut Session) {
         "the unit's own output after {} was written into it",
         v.source
     );
-    let line = format!("verification of {}: six poses", v.source);
+    let line = format!("verification of {}: {what}", v.source);
     s.say(line);
 }
 
