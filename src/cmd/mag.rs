@@ -111,11 +111,20 @@ pub fn report_text(f: &MagFit) -> String {
     if let Some(h) = &f.heading {
         let _ = writeln!(
             s,
-            "  heading against the gyroscope over {} moves between still windows, each fitted without its part: {:.3}° rms ({}), the raw readings {:.3}°",
+            "  heading against the gyroscope over {} moves, each fitted without its part: {:.3}° rms ({}), the raw readings {:.3}° ({})",
             h.moves,
             h.held_out_deg,
             h.shape.name(),
-            h.raw_deg
+            h.raw_deg,
+            h.scores
+                .iter()
+                .map(|c| format!(
+                    "{} {}",
+                    c.shape.name(),
+                    c.held_out_deg.map_or("did not fit".into(), |d| format!("{d:.3}°"))
+                ))
+                .collect::<Vec<_>>()
+                .join(", ")
         );
     }
     let m = &f.motioncal;
@@ -197,7 +206,7 @@ pub fn fit_recording(
     (path, metadata): (&Path, Metadata),
     out: &mut dyn Write,
 ) -> Result<CalibrationFile, Failure> {
-    let fit = mag::fit(samples, &[], &settings(plan, field_ut))
+    let fit = mag::fit_checked_moving(samples, &settings(plan, field_ut))
         .map_err(|e| Failure::refused(format!("calibration refused:\n  {e}")))?;
     let _ = writeln!(out, "{}", report_text(&fit));
     let file = mag_only_file(&fit, plan, rate_hz, metadata);

@@ -7,6 +7,7 @@
 #[allow(dead_code)]
 mod bin;
 
+mod broad;
 mod cli;
 mod coverage;
 mod detect;

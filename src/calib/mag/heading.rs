@@ -155,6 +155,28 @@ fn without(
     (s, w)
 }
 
+/// The most samples with a field each held-out fit is made on: a long session at a high rate is
+/// thinned evenly in time (neighbouring samples of a hand move hold little new), so that the
+/// parts' fits cost what a short session's does.
+pub const MAX_CHECK_POINTS: usize = 2000;
+
+/// `samples` with every `k`-th field kept, `k` the least that leaves at most
+/// [`MAX_CHECK_POINTS`].
+fn thin_out(samples: &mut [Sample]) {
+    let n = samples.iter().filter(|s| s.mag.is_some()).count();
+    let k = n.div_ceil(MAX_CHECK_POINTS).max(1);
+    if k == 1 {
+        return;
+    }
+    let mut seen = 0usize;
+    for s in samples.iter_mut().filter(|s| s.mag.is_some()) {
+        if seen % k != 0 {
+            s.mag = Mag::NONE;
+        }
+        seen += 1;
+    }
+}
+
 /// Each shape's held-out heading errors over `turns`, part by part (`None` where a part's fit
 /// failed), and the raw readings' over the same moves.
 fn held_out(
@@ -162,13 +184,14 @@ fn held_out(
     windows: &[MagWindow],
     settings: &MagSettings,
     turns: &[Turn],
-) -> (Vec<Option<Vec<f64>>>, Vec<f64>) {
+    aligned: bool,
+) -> (Vec<Option<Vec<(f64, f64)>>>, Vec<f64>) {
     let means = window_means(samples, windows);
     let raw: Vec<f64> = turns
         .iter()
         .filter_map(|t| turn_error_deg(t, windows, &means, &|x| *x))
         .collect();
-    let mut scores: Vec<Option<Vec<f64>>> = vec![Some(Vec::new()); SHAPES.len()];
+    let mut scores: Vec<Option<Vec<(f64, f64)>>> = vec![Some(Vec::new()); SHAPES.len()];
     let per = turns.len().div_ceil(FOLDS);
     for part in turns.chunks(per.max(1)) {
         let (first, last) = (part[0], part[part.len() - 1]);
@@ -176,16 +199,20 @@ fn held_out(
             windows[first.from].start,
             windows[last.to].end.min(samples.len()),
         );
-        let (train, train_windows) = without(samples, windows, range);
+        let (mut train, mut train_windows) = without(samples, windows, range);
+        thin_out(&mut train);
+        if !aligned {
+            train_windows.clear();
+        }
         for (k, &shape) in SHAPES.iter().enumerate() {
             let Some(errs) = scores[k].as_mut() else {
                 continue;
             };
             match fit_shape(&train, &train_windows, settings, shape) {
-                Ok(f) => errs.extend(
-                    part.iter()
-                        .filter_map(|t| turn_error_deg(t, windows, &means, &|x| f.apply(x))),
-                ),
+                Ok(f) => errs.extend(part.iter().filter_map(|t| {
+                    let fitted = turn_error_deg(t, windows, &means, &|x| f.apply(x))?;
+                    Some((turn_error_deg(t, windows, &means, &|x| *x)?, fitted))
+                })),
                 Err(_) => scores[k] = None,
             }
         }
@@ -212,13 +239,46 @@ pub fn fit_checked(
         ));
         return Ok(f);
     }
-    let (errs, raw) = held_out(samples, windows, settings, &turns);
+    checked(samples, (windows, true), settings, &turns)
+}
+
+/// How many standard errors the shape kept must gain on the raw readings, move by move.
+pub const BEATS_RAW_SIGMA: f64 = 2.0;
+
+/// Whether the fitted errors beat the raw ones on the same moves by more than chance: the mean
+/// of `raw² − fitted²` over the moves at least [`BEATS_RAW_SIGMA`] of its standard error. A
+/// chip its maker has calibrated reads within a few tenths of a degree of any fit, and a fit
+/// that gains that on the moves it was scored on can lose it on the rest.
+fn beats_raw(pairs: &[(f64, f64)]) -> bool {
+    let n = pairs.len();
+    if n < 2 {
+        return false;
+    }
+    let d: Vec<f64> = pairs.iter().map(|(r, f)| r * r - f * f).collect();
+    let mean = d.iter().sum::<f64>() / n as f64;
+    let var = d.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
+    mean > BEATS_RAW_SIGMA * (var / n as f64).sqrt()
+}
+
+/// The check itself over `turns` between `windows` (`aligned`: whether the fits use the windows
+/// as still ones), the shape kept fitted on the whole session, or why not.
+pub(super) fn checked(
+    samples: &[Sample],
+    (windows, aligned): (&[MagWindow], bool),
+    settings: &MagSettings,
+    turns: &[Turn],
+) -> Result<MagFit, MagError> {
+    let fit_windows: &[MagWindow] = if aligned { windows } else { &[] };
+    let (errs, raw) = held_out(samples, windows, settings, turns, aligned);
     let scores: Vec<ShapeScore> = SHAPES
         .iter()
         .zip(&errs)
         .map(|(&shape, e)| ShapeScore {
             shape,
-            held_out_deg: e.as_ref().filter(|v| !v.is_empty()).map(|v| rms(v)),
+            held_out_deg: e
+                .as_ref()
+                .filter(|v| !v.is_empty())
+                .map(|v| rms(&v.iter().map(|p| p.1).collect::<Vec<_>>())),
         })
         .collect();
     let best = scores
@@ -229,8 +289,9 @@ pub fn fit_checked(
         .iter()
         .find(|s| s.held_out_deg.is_some_and(|d| d <= SIMPLER_WITHIN * best))
     else {
-        // No shape fits every part: the whole session's fit says why.
-        return fit(samples, windows, settings);
+        // No shape fits every part: none is determined (the whole session's fit would run on
+        // into its minimiser's patience to say so).
+        return Err(MagError::NoShapeHolds);
     };
     let check = HeadingCheck {
         moves: raw.len(),
@@ -239,7 +300,14 @@ pub fn fit_checked(
         shape: kept.shape,
         scores: scores.clone(),
     };
-    if check.held_out_deg.partial_cmp(&check.raw_deg) != Some(std::cmp::Ordering::Less) {
+    let pairs = SHAPES
+        .iter()
+        .position(|&sh| sh == kept.shape)
+        .and_then(|k| errs[k].as_deref())
+        .unwrap_or(&[]);
+    if check.held_out_deg.partial_cmp(&check.raw_deg) != Some(std::cmp::Ordering::Less)
+        || !beats_raw(pairs)
+    {
         return Err(MagError::WorseThanRaw {
             held_out_deg: check.held_out_deg,
             raw_deg: check.raw_deg,
@@ -247,7 +315,7 @@ pub fn fit_checked(
             shape: kept.shape.name(),
         });
     }
-    let mut f = fit_shape(samples, windows, settings, kept.shape)?;
+    let mut f = fit_shape(samples, fit_windows, settings, kept.shape)?;
     if kept.shape != Shape::Symmetric {
         f.warnings.push(format!(
             "magnetometer: {} only: on moves it was not fitted on, the full ellipsoid turned the heading more ({}); the cloud is too thin or gappy to determine it",

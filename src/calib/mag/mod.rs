@@ -26,6 +26,7 @@ pub mod ellipsoid;
 pub mod figures;
 pub mod heading;
 pub mod lm;
+pub mod moving;
 pub mod robust;
 mod solve;
 pub mod verify;
@@ -33,6 +34,7 @@ pub mod windows;
 
 pub use heading::fit_checked;
 pub use lm::Shape;
+pub use moving::fit_checked_moving;
 pub use solve::{fit, fit_shape, polar_rotation, rotation_angle_deg};
 
 use self::figures::MotionCalFigures;
@@ -132,7 +134,7 @@ pub enum MagError {
     Singular,
     /// Checked on moves it was not fitted on, the calibration turns the heading more than the
     /// raw readings do.
-    #[error("magnetometer: not calibrated: on the moves between still windows it was not fitted on, its best fit ({shape}) turns the heading {held_out_deg:.2}° rms against the gyroscope's turns, the raw readings {raw_deg:.2}° (over {moves} moves); it would make the heading worse. Turn the unit through every face slowly, in place and away from iron and magnets, and record again")]
+    #[error("magnetometer: not calibrated: on the moves it was not fitted on, its best fit ({shape}) turns the heading {held_out_deg:.2}° rms against the gyroscope's turns, the raw readings {raw_deg:.2}° (over {moves} moves): it does not beat them by more than chance (2 standard errors, move by move), and would make the heading no better or worse. Turn the unit through every face slowly, in place and away from iron and magnets, and record again")]
     WorseThanRaw {
         /// The held-out heading error of the shape kept, degrees.
         held_out_deg: f64,
@@ -142,6 +144,21 @@ pub enum MagError {
         moves: usize,
         /// The shape, said.
         shape: &'static str,
+    },
+    /// Checked on heading, no shape of the correction fits the session without each part of
+    /// its moves.
+    #[error("magnetometer: not calibrated: no correction (the hard iron alone, with the soft iron's diagonal, the ellipsoid) fits the session without each part of its moves: the field is not one ellipsoid over the session (a magnet or iron near, the unit carried through a field that changes) or the attitudes leave it loose. Turn the unit through every face, in place and away from iron and magnets, and record again")]
+    NoShapeHolds,
+    /// A session with a gyroscope that turns the unit too little between its instants: the
+    /// attitudes then leave the correction loose, and nothing can check it on heading.
+    #[error("magnetometer: not calibrated: the gyroscope turns the unit by {min_deg}° or more between only {turns} of its calm instants a second or more apart ({needed} are needed to check a calibration on heading): the attitudes do not determine it. Turn the unit through every face, in place, and record again")]
+    TooFewTurns {
+        /// Moves found.
+        turns: usize,
+        /// [`heading::MIN_TURNS`].
+        needed: usize,
+        /// [`moving::MIN_TURN_DEG`].
+        min_deg: f64,
     },
     /// The chip sits at its full scale and what is left does not determine the correction.
     #[error("magnetometer: {} of {samples} samples at the chip's full scale ({}); {why}: not calibrated. Lower the chip's gain (a wider range) or keep iron and magnets away, and record again", .clipped, clip_list(.levels))]
