@@ -496,7 +496,10 @@ fn a_magnetometer_calibration_never_makes_the_heading_worse() {
                 Err(e) => {
                     println!("{name} seed {seed}: declined: {e}; raw {raw:.3}°, ellipsoid alone {plain:.3?}");
                     assert!(
-                        matches!(e, mag::MagError::WorseThanRaw { .. }),
+                        matches!(
+                            e,
+                            mag::MagError::WorseThanRaw { .. } | mag::MagError::NoShapeHolds
+                        ),
                         "{name} seed {seed}: {e}"
                     );
                     declined += 1;

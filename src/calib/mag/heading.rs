@@ -200,8 +200,10 @@ fn held_out(
             windows[last.to].end.min(samples.len()),
         );
         let (mut train, mut train_windows) = without(samples, windows, range);
-        thin_out(&mut train);
         if !aligned {
+            // A session without still windows is a long hand move: thinned (still windows'
+            // sessions are fitted whole, as their few faces need).
+            thin_out(&mut train);
             train_windows.clear();
         }
         for (k, &shape) in SHAPES.iter().enumerate() {
