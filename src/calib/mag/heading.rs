@@ -168,14 +168,15 @@ fn thin_out(samples: &mut [Sample]) {
     if k == 1 {
         return;
     }
-    let mut seen = 0usize;
-    for s in samples.iter_mut().filter(|s| s.mag.is_some()) {
-        if seen % k != 0 {
+    for (seen, s) in samples.iter_mut().filter(|s| s.mag.is_some()).enumerate() {
+        if !seen.is_multiple_of(k) {
             s.mag = Mag::NONE;
         }
-        seen += 1;
     }
 }
+
+/// Each held-out move's heading error, degrees: the raw readings' and the fit's.
+type Pairs = Vec<(f64, f64)>;
 
 /// Each shape's held-out heading errors over `turns`, part by part (`None` where a part's fit
 /// failed), and the raw readings' over the same moves.
@@ -185,13 +186,13 @@ fn held_out(
     settings: &MagSettings,
     turns: &[Turn],
     aligned: bool,
-) -> (Vec<Option<Vec<(f64, f64)>>>, Vec<f64>) {
+) -> (Vec<Option<Pairs>>, Vec<f64>) {
     let means = window_means(samples, windows);
     let raw: Vec<f64> = turns
         .iter()
         .filter_map(|t| turn_error_deg(t, windows, &means, &|x| *x))
         .collect();
-    let mut scores: Vec<Option<Vec<(f64, f64)>>> = vec![Some(Vec::new()); SHAPES.len()];
+    let mut scores: Vec<Option<Pairs>> = vec![Some(Vec::new()); SHAPES.len()];
     let per = turns.len().div_ceil(FOLDS);
     for part in turns.chunks(per.max(1)) {
         let (first, last) = (part[0], part[part.len() - 1]);
