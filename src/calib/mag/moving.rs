@@ -124,7 +124,7 @@ pub fn instants(samples: &[Sample], bias: &Vector3<f64>) -> (Vec<MagWindow>, Vec
 }
 
 /// The magnetometer of a session without still windows, checked on heading against the
-/// gyroscope between instants of its moves ([`heading::checked`], the fits unaligned: `W`
+/// gyroscope between instants of its moves (`heading::checked`, the fits unaligned: `W`
 /// symmetric or reduced); declined ([`MagError::WorseThanRaw`]) when no shape beats the raw
 /// readings. Without a gyroscope it is [`fit`], said unchecked; with one that turns the unit
 /// between fewer than [`MIN_TURNS`] instants it is declined ([`MagError::TooFewTurns`]).

@@ -400,7 +400,7 @@ pub fn ui(
     if ui
         .add_enabled(named, egui::Button::new("Write the files"))
         .on_disabled_hover_text(
-            "type the unit's serial number first: the files, the certificate and the history              are filed under it",
+            "type the unit's serial number first: the files, the certificate and the history are filed under it",
         )
         .clicked()
     {

@@ -149,8 +149,10 @@ fn stop_and_esc_mid_step_leave_the_table_stopped_and_back_does_too() {
     until_turning(&mut h);
     click(&mut h, STOP);
     assert!(h.state().session.rate_table.run.is_none());
-    assert_eq!(last_order(h.state()), Some(Order::Stop));
+    // The order reaches the table once its thread's read under way is answered (the frame-
+    // stepped unit answers once a frame): the unit standing still shows it, then the order.
     stays_still(&mut h, 20);
+    assert_eq!(last_order(h.state()), Some(Order::Stop));
     // Again, and Esc.
     click(&mut h, "Run the steps");
     until_turning(&mut h);
