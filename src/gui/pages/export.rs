@@ -478,7 +478,7 @@ fn units_page(
     let first = st.unit_serial.clone();
     let mut out = None;
     ui.label(format!(
-        "{} units, each filed under its own serial in {} (a name typed above is not used: each          unit is named by its serial), then the batch's summary batch.csv beside them:",
+        "{} units, each filed under its own serial in {} (a name typed above is not used: each unit is named by its serial), then the batch's summary batch.csv and batch.html beside them:",
         all.len(),
         st.export_dir
     ));
@@ -515,7 +515,7 @@ fn units_page(
         && ui
             .button("Verify the units")
             .on_hover_text(
-                "captures the plan again on every unit exported, each checked against its own                  calibration file",
+                "captures the plan again on every unit exported, each checked against its own calibration file",
             )
             .clicked()
     {

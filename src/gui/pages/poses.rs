@@ -126,7 +126,11 @@ fn tile_over(s: &Session, others: &[&Session], pose: SignedAxis, first: &str) ->
     let all: Vec<&Session> = std::iter::once(s).chain(others.iter().copied()).collect();
     let over = crate::gui::state::units::pose_over(&all, pose, first);
     if over.filled() {
-        return (DONE, format!("done by all {} units", over.of));
+        let by = match over.of {
+            2 => "both units".to_string(),
+            n => format!("all {n} units"),
+        };
+        return (DONE, format!("done by {by}"));
     }
     if over.done == 0 && over.holding == 0 {
         return own;
