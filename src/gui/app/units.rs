@@ -6,6 +6,7 @@
 use super::App;
 use crate::calib::sim::Command;
 use crate::gui::state::device::DeviceStage;
+use crate::gui::state::samples::{BESIDE, HELD};
 use crate::gui::state::session::Session;
 use crate::gui::state::units::{self, UnitTag};
 use crate::gui::state::wizard::{Action, Step};
@@ -68,6 +69,8 @@ impl App {
                 .map_or(p.clone(), |n| n.to_string_lossy().into_owned()),
         };
         let mut s = Session::new(self.session.speed);
+        // A unit beside the shown one keeps half a minute in memory, the shown one two.
+        s.samples.set_bound(BESIDE);
         s.pacing = self.session.pacing;
         s.silence = self.session.silence;
         s.unit = UnitTag {
@@ -115,6 +118,8 @@ impl App {
         if let Some(k) = self.units.others.iter().position(|s| s.unit.index == index) {
             self.sync_serial();
             std::mem::swap(&mut self.session, &mut self.units.others[k]);
+            self.units.others[k].samples.set_bound(BESIDE);
+            self.session.samples.set_bound(HELD);
             // The serial field is the shown unit's.
             self.settings.unit_serial = self.session.unit.serial.clone();
             // The plots start again from the selected unit's stream.

@@ -18,6 +18,12 @@ use std::time::Duration;
 /// twice as many are held between two trims.
 pub const HELD: usize = 1 << 17;
 
+/// The fewest kept in memory for each unit beside the shown one when several are calibrated
+/// together: 2^15, half a minute at 1 kHz (what its card and the pose tiles read, its last
+/// seconds, and the spectrum's 20 s were it shown). A unit clicked to be shown keeps [`HELD`]
+/// from then on: its plots fill from the half minute it has.
+pub const BESIDE: usize = 1 << 15;
+
 /// At most this many samples go to the recorder in one batch.
 const BATCH: usize = 2000;
 
@@ -207,6 +213,22 @@ impl Samples {
     pub fn with_bound(mut self, bound: usize) -> Samples {
         self.bound = bound.max(1);
         self
+    }
+
+    /// Keep at least `bound` samples in memory from now on (the shown unit [`HELD`], a unit
+    /// beside it [`BESIDE`]): a smaller bound lets the oldest go now, once recorded, and gives
+    /// their room back.
+    pub fn set_bound(&mut self, bound: usize) {
+        self.bound = bound.max(1);
+        self.trim();
+        if self.held.capacity() > 2 * self.held.len().max(self.bound) {
+            self.held.shrink_to(2 * self.held.len().max(self.bound));
+        }
+    }
+
+    /// The fewest samples kept in memory once recorded (see [`Samples::set_bound`]).
+    pub fn bound(&self) -> usize {
+        self.bound
     }
 
     /// How many samples the capture has (recorded ones too).
@@ -564,6 +586,31 @@ mod tests {
 
     fn b_has_mag(v: &[Sample]) -> bool {
         v.iter().any(|x| x.mag.is_some())
+    }
+
+    #[test]
+    fn a_lowered_bound_lets_the_oldest_go_now_and_gives_their_room_back() {
+        let dir = tempfile::tempdir().unwrap();
+        let all = capture();
+        let mut s = Samples::new().with_bound(4000);
+        s.record_to(&dir.path().join("r.csv")).unwrap();
+        s.extend_from_slice(&all[..7000]);
+        assert_eq!(s.held_len(), 7000, "under twice the bound: all held");
+        s.set_bound(1000);
+        assert_eq!((s.bound(), s.held_len()), (1000, 1000));
+        assert!(s.held.capacity() <= 2000, "{} kept", s.held.capacity());
+        assert!(same(s.held().iter(), all[6000..7000].iter()));
+        for chunk in all[7000..].chunks(37) {
+            s.extend_from_slice(chunk);
+            assert!(s.held_len() < 2000 + 37, "{} held", s.held_len());
+        }
+        // A raised bound keeps more from now on; nothing is lost either way.
+        s.set_bound(3000);
+        let before = s.held_len();
+        s.extend_from_slice(&all[..2500]);
+        assert_eq!(s.held_len(), before + 2500);
+        let back = s.all().unwrap();
+        assert!(same(back[..all.len()].iter(), all.iter()));
     }
 
     #[test]

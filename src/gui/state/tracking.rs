@@ -154,8 +154,12 @@ impl Default for Copy {
     }
 }
 
-/// At least this many samples stay in the worker's copy (twice as many between two trims).
-const KEEP: usize = crate::gui::state::samples::HELD;
+/// At least this many samples stay in the worker's copy (twice as many between two trims):
+/// 2^14, 16 s at 1 kHz. The tracker itself says what it still looks at
+/// ([`Tracker::needed_from`]: the hold or move under way, at most its last 20 s once it has
+/// been captured), and that stays whatever this floor; the plots and the fit read the
+/// session's own samples, not this copy.
+const KEEP: usize = 1 << 14;
 
 impl Copy {
     /// The capture's index `at` in the copy.
@@ -186,6 +190,11 @@ impl Copy {
         tracker.forget(n);
         self.samples.drain(..n);
         self.dropped += n;
+        // The room a long stretch took (a hold the tracker looked at whole) is given back.
+        let len = self.samples.len();
+        if self.samples.capacity() > 4 * len.max(self.keep) {
+            self.samples.shrink_to(2 * len.max(self.keep));
+        }
     }
 
     /// No capture step is shown: nothing is held until one is (a hold starts there anew), so

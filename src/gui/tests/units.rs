@@ -236,3 +236,28 @@ fn with_several_units_a_plan_of_one_unit_at_a_time_is_not_started() {
             >= 1
     );
 }
+
+/// Memory with several units: the shown unit keeps its two minutes, each unit beside it half a
+/// minute (what its card reads), and a unit selected (its card clicked) takes the long one.
+#[test]
+fn the_shown_unit_keeps_the_long_tail_and_a_selected_one_takes_it() {
+    use crate::gui::state::samples::{BESIDE, HELD};
+    let mut h = harness(60.0);
+    three_units(&mut h);
+    let bounds = |a: &App| {
+        let mut v: Vec<(usize, usize)> = a
+            .all_units()
+            .iter()
+            .map(|s| (s.unit.index, s.samples.bound()))
+            .collect();
+        v.sort();
+        v
+    };
+    assert_eq!(h.state().session.unit.index, 0);
+    assert_eq!(bounds(h.state()), vec![(0, HELD), (1, BESIDE), (2, BESIDE)]);
+    // The second unit's card clicked.
+    h.state_mut().apply(Action::SelectUnit(1));
+    frame(&mut h);
+    assert_eq!(h.state().session.unit.index, 1, "the card shows its unit");
+    assert_eq!(bounds(h.state()), vec![(0, BESIDE), (1, HELD), (2, BESIDE)]);
+}
