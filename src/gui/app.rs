@@ -377,7 +377,9 @@ impl App {
             Step::Dynamic => crate::gui::pages::dynamic_step::ui(ui, s),
             Step::Results => crate::gui::pages::results::ui(ui, s, st, &mut f.results),
             Step::Export => crate::gui::pages::export::ui(ui, s, &all, st, &mut f.export),
-            Step::Verify => crate::gui::pages::verify::ui(ui, s, st, &mut f.verify),
+            Step::Verify => {
+                crate::gui::pages::verify::ui(ui, s, !others.is_empty(), st, &mut f.verify)
+            }
             Step::Noise => crate::gui::pages::noise_step::ui(ui, s, st, &mut f.noise),
         };
         strip.or(page)

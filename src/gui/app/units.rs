@@ -120,8 +120,11 @@ impl App {
             std::mem::swap(&mut self.session, &mut self.units.others[k]);
             self.units.others[k].samples.set_bound(BESIDE);
             self.session.samples.set_bound(HELD);
-            // The serial field is the shown unit's.
+            // The serial field is the shown unit's, and so is Verify's calibration file.
             self.settings.unit_serial = self.session.unit.serial.clone();
+            if let Some(cal) = self.session.exported.first() {
+                self.settings.verify_path = cal.clone();
+            }
             // The plots start again from the selected unit's stream.
             self.forms.capture = Default::default();
             self.forms.results = Default::default();

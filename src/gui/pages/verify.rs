@@ -27,7 +27,15 @@ pub struct Form {
 }
 
 /// The Verify page.
-pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) -> Option<Action> {
+/// `several`: several units are calibrated together (the live checks then take each unit's own
+/// exported calibration, not the field).
+pub fn ui(
+    ui: &mut egui::Ui,
+    s: &Session,
+    several: bool,
+    st: &mut Settings,
+    form: &mut Form,
+) -> Option<Action> {
     ui.heading("Verify");
     ui.label("Apply a calibration to a fresh capture, or to a recording, and check each pose and step against its tolerance.");
     // Wide enough for a whole path.
@@ -41,6 +49,17 @@ pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) ->
         if let Some(cal) = s.exported.first() {
             st.verify_path = cal.clone();
         }
+    }
+    if several {
+        let own = s
+            .exported
+            .first()
+            .map_or("none exported yet".to_string(), |c| c.clone());
+        ui.label(format!(
+            "With several units the live checks below take each unit's own exported \
+             calibration (the shown unit's: {own}), not the file above; the file above is the \
+             one a recording is checked with."
+        ));
     }
     written_warning(ui, s);
     let out = live_buttons(ui, s, st, form);

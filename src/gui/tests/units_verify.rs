@@ -79,6 +79,18 @@ fn verify_runs_the_batch_again_each_unit_against_its_own_calibration() {
     h.get_by_label("3 units, each verified against its own calibration");
     assert_eq!(h.get_all_by_label("PASS").count(), 3);
     assert!(h.query_all_by_label_contains("PASS: all").count() >= 3);
+    // Another unit shown: Verify's file field names its own calibration, and the page says
+    // the live checks take each unit's own.
+    let other = h.state().units.others[0].unit.index;
+    h.state_mut().apply(Action::SelectUnit(other));
+    frame(&mut h);
+    let shown = h.state().session.exported[0].clone();
+    assert_eq!(h.state().settings.verify_path, shown);
+    assert_eq!(
+        h.query_all_by_label_contains("take each unit's own exported calibration")
+            .count(),
+        1
+    );
 }
 
 #[test]
