@@ -145,13 +145,22 @@ enum Noise {
 /// The first pose's hold in [`Noise::LongFirstHold`] sessions, s.
 const LONG_HOLD_S: f64 = 300.0;
 
-/// One unit's ratios, on a fixture whose every placement is tilted by `tilt_deg` (1σ; 0 exact),
-/// the unit `lever_arm_m` off the rate table's axis.
-fn unit_tilted(index: u64, noise: Noise, (tilt_deg, lever_arm_m): (f64, f64), out: &mut Ratios) {
+/// A tilting fixture: every placement tilted by `tilt_deg` (1σ; 0 exact), the unit
+/// `lever_arm_m` off the rate table's axis, the table's axis `table_tilt_deg` off the vertical.
+#[derive(Clone, Copy, Debug, Default)]
+struct Fixture {
+    tilt_deg: f64,
+    lever_arm_m: f64,
+    table_tilt_deg: f64,
+}
+
+/// One unit's ratios on `fixture`.
+fn unit_tilted(index: u64, noise: Noise, fixture: Fixture, out: &mut Ratios) {
     let mut rng = Pcg64Mcg::seed_from_u64(0xC0FE ^ index);
     let mut cfg = config(&mut rng);
-    cfg.tilt_deg = tilt_deg;
-    cfg.lever_arm_m = lever_arm_m;
+    cfg.tilt_deg = fixture.tilt_deg;
+    cfg.lever_arm_m = fixture.lever_arm_m;
+    cfg.table_tilt_deg = fixture.table_tilt_deg;
     let truth = Truth::random(1000 + index);
     let plan = plan();
     let mut script = plan_script(&plan, Some(2000 + index));
@@ -209,18 +218,18 @@ fn unit_tilted(index: u64, noise: Noise, (tilt_deg, lever_arm_m): (f64, f64), ou
 
 /// Every unit, on two threads.
 fn run(units: u64, noise: Noise) -> Ratios {
-    run_fixture(units, noise, 0.0, 0.0)
+    run_fixture(units, noise, Fixture::default())
 }
 
-/// [`run`] on a tilting fixture, the units `lever_arm_m` off the table's axis.
-fn run_fixture(units: u64, noise: Noise, tilt_deg: f64, lever_arm_m: f64) -> Ratios {
+/// [`run`] on a tilting fixture.
+fn run_fixture(units: u64, noise: Noise, fixture: Fixture) -> Ratios {
     let halves: Vec<Ratios> = std::thread::scope(|s| {
         let jobs: Vec<_> = (0..2u64)
             .map(|h| {
                 s.spawn(move || {
                     let mut r: Ratios = Default::default();
                     for i in (h..units).step_by(2) {
-                        unit_tilted(i, noise, (tilt_deg, lever_arm_m), &mut r);
+                        unit_tilted(i, noise, fixture, &mut r);
                     }
                     r
                 })
@@ -327,11 +336,35 @@ fn check_triads(r: &Ratios, what: &str, worst_max: f64) -> Vec<String> {
 fn ls_one_sigma_covers_on_a_tilting_fixture() {
     let mut bad = Vec::new();
     for tilt in [0.02, 0.2] {
-        let r = run_fixture(40, Noise::Record, tilt, 0.03);
+        let fixture = Fixture {
+            tilt_deg: tilt,
+            lever_arm_m: 0.03,
+            table_tilt_deg: 0.0,
+        };
+        let r = run_fixture(40, Noise::Record, fixture);
         let what = format!("tilt {tilt}°");
         bad.extend(check_triads(&r, &what, 4.5));
         bad.extend(check_gyro_classes(&r, &what, 4.5));
     }
+    assert!(bad.is_empty(), "{bad:#?}");
+}
+
+/// The tilting fixture on a rate table whose axis leans 0.05° from the vertical: gravity is off
+/// the spin axis and turns about it as the table turns, so the accelerometer's mean over a step
+/// of part of a turn is not the spin axis; the turn is fitted out of each step
+/// (`mounting::TableLean`) and the gyroscope's 1σ cover as on a level table.
+#[test]
+fn ls_one_sigma_covers_on_a_leaning_table() {
+    let fixture = Fixture {
+        tilt_deg: 0.02,
+        lever_arm_m: 0.03,
+        table_tilt_deg: 0.05,
+    };
+    let r = run_fixture(40, Noise::Record, fixture);
+    let what = "table leaning 0.05°";
+    check(&r, what);
+    let mut bad = check_triads(&r, what, 4.5);
+    bad.extend(check_gyro_classes(&r, what, 4.5));
     assert!(bad.is_empty(), "{bad:#?}");
 }
 

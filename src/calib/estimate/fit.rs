@@ -961,7 +961,8 @@ fn with_mean_errors(
         m.mean_var = nalgebra::Vector3::from_fn(|j, _| {
             let white: f64 = row
                 .iter()
-                .map(|&(i, c)| c * c * errors.get(i).map_or(0.0, |e| e.reading_var[j]))
+                .zip(&m.white)
+                .map(|(&(i, _), w)| w * errors.get(i).map_or(0.0, |e| e.reading_var[j]))
                 .sum();
             let drift = variogram.as_ref().map_or(0.0, |v| {
                 let d = &v[j];

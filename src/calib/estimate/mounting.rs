@@ -37,6 +37,12 @@ pub struct MountingAxis {
     /// The steps read and the weight of each one's mean in the axis (they sum to 1; one step
     /// of weight 1 when the mounting turned at one speed).
     pub weights: Vec<(Segment, f64)>,
+    /// Each step's share of the axis's white noise, in units of its mean's variance: the
+    /// weight squared for a plain mean; `n Σ h²` over its samples' weights `h` where gravity's
+    /// turn about a leaning table's axis is fitted (see [`TableLean`]).
+    pub white: Vec<f64>,
+    /// How the table's axis leans from the vertical, where the accelerometer shows it.
+    pub lean: Option<TableLean>,
     /// Variance of the corrected mean's error on each axis beside the calibration's (m/s²)²:
     /// its noise, and how far a drifting bias moved between the poses and this step. Zero until
     /// the fit sets it (`calib::estimate::fit`, from the accelerometer's noise model).
@@ -44,6 +50,24 @@ pub struct MountingAxis {
     /// Angle from the nominal axis, degrees.
     pub off_deg: f64,
 }
+
+/// A table whose axis leans from the vertical: gravity lies off the spin axis in the unit's
+/// frame and turns about it as the table turns, so a step's mean is not the axis unless it
+/// spans whole turns. Each step's samples are fitted as the axis's reading plus a vector turning
+/// at the step's rate (`α cos ωt + β sin ωt` on each component, two terms per step and
+/// component, beside the lever arm's `ω²` term), and the axis is the part that does not turn.
+/// Kept only when the turning part is well beyond the noise (F over [`LEAN_F`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TableLean {
+    /// The turning part's size against gravity, degrees (the lean of the table's axis).
+    pub lean_deg: f64,
+    /// The F statistic of the turning terms.
+    pub f_stat: f64,
+}
+
+/// The F statistic the turning terms must exceed (far beyond the 99.9th percentile of
+/// F(2K·3, ν) for any K ≥ 1 and large ν, which is under 7).
+pub const LEAN_F: f64 = 12.0;
 
 /// The mountings whose axes were read, and why others were not.
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -101,13 +125,24 @@ pub fn read(
         else {
             continue;
         };
-        let weights = at_rest_weights(&steps).unwrap_or_else(|| vec![(slowest, 1.0)]);
-        let raw: Vector3<f64> = weights
+        let plain = at_rest_weights(&steps);
+        let two_speeds = plain.is_some();
+        let weights = plain.unwrap_or_else(|| vec![(slowest, 1.0)]);
+        let mut white: Vec<f64> = weights.iter().map(|(_, c)| c * c).collect();
+        let mut raw: Vector3<f64> = weights
             .iter()
             .map(|(s, c)| {
                 SegmentStats::of(&samples[s.start..s.end], Triad::Accelerometer).mean * *c
             })
             .sum();
+        let mut weights = weights;
+        let mut lean = None;
+        if let Some(t) = turning_fit(samples, &steps, two_speeds, accel, gravity) {
+            raw = t.raw;
+            weights = t.weights;
+            white = t.white;
+            lean = Some(t.lean);
+        }
         let corrected = accel.corrected_from_raw * raw + accel.offset;
         let norm = corrected.norm();
         let at = if weights.len() > 1 {
@@ -142,11 +177,122 @@ pub fn read(
             axis,
             segment: slowest,
             weights,
+            white,
+            lean,
             mean_var: Vector3::zeros(),
             off_deg,
         });
     }
     out
+}
+
+/// The axis read with gravity's turn about a leaning table's axis fitted ([`TableLean`]): the
+/// raw reading at rest, each step's weight (the sum of its samples' weights) and white-noise
+/// share.
+struct Turning {
+    raw: Vector3<f64>,
+    weights: Vec<(Segment, f64)>,
+    white: Vec<f64>,
+    lean: TableLean,
+}
+
+/// Fit each step's samples as `a + ω² v + α_k cos ω_k t + β_k sin ω_k t` (per component, one
+/// design for all three), `a` the reading at rest; `None` when the turning terms are not
+/// beyond [`LEAN_F`], a step is too short, or the design is singular.
+fn turning_fit(
+    samples: &[Sample],
+    steps: &[Segment],
+    two_speeds: bool,
+    accel: &crate::calib::core::model::TriadCalibration,
+    gravity: f64,
+) -> Option<Turning> {
+    use nalgebra::{DMatrix, DVector};
+    let base = if two_speeds { 2 } else { 1 };
+    let p = base + 2 * steps.len();
+    let row = |k: usize, s: &Segment, i: usize| -> DVector<f64> {
+        let w = rate_of(s).to_radians();
+        let phase = w * (samples[i].t_s - samples[s.start].t_s);
+        let mut r = DVector::zeros(p);
+        r[0] = 1.0;
+        if two_speeds {
+            r[1] = w * w;
+        }
+        r[base + 2 * k] = phase.cos();
+        r[base + 2 * k + 1] = phase.sin();
+        r
+    };
+    let mut xtx = DMatrix::<f64>::zeros(p, p);
+    let mut xty = DMatrix::<f64>::zeros(p, 3);
+    let mut n = 0usize;
+    for (k, s) in steps.iter().enumerate() {
+        if s.end - s.start < 8 {
+            return None;
+        }
+        for i in s.start..s.end {
+            let r = row(k, s, i);
+            xtx += &r * r.transpose();
+            let y = samples[i].accel;
+            for j in 0..3 {
+                xty.column_mut(j).axpy(y[j], &r, 1.0);
+            }
+            n += 1;
+        }
+    }
+    let inv = xtx.clone().try_inverse()?;
+    let coef = &inv * &xty;
+    // Residual sums with and without the turning terms (the plain fit: `a` and `v` only).
+    let plain = xtx.view((0, 0), (base, base)).into_owned().try_inverse()?;
+    let plain_coef = &plain * xty.rows(0, base);
+    let (mut rss, mut rss0) = (0.0, 0.0);
+    for (k, s) in steps.iter().enumerate() {
+        for i in s.start..s.end {
+            let r = row(k, s, i);
+            let fit = coef.transpose() * &r;
+            let fit0 = plain_coef.transpose() * r.rows(0, base);
+            let y = samples[i].accel;
+            rss += (0..3).map(|j| (y[j] - fit[j]).powi(2)).sum::<f64>();
+            rss0 += (0..3).map(|j| (y[j] - fit0[j]).powi(2)).sum::<f64>();
+        }
+    }
+    let dof = (3 * n).checked_sub(3 * p)?.max(1) as f64;
+    let extra = (3 * 2 * steps.len()) as f64;
+    let f_stat = ((rss0 - rss) / extra) / (rss / dof);
+    if !f_stat.is_finite() || f_stat <= LEAN_F {
+        return None;
+    }
+    // Each sample's weight in `a`: the first row of (XᵀX)⁻¹ Xᵀ.
+    let (mut weights, mut white) = (Vec::new(), Vec::new());
+    for (k, s) in steps.iter().enumerate() {
+        let (mut c, mut c2) = (0.0, 0.0);
+        for i in s.start..s.end {
+            let h = inv.row(0).dot(&row(k, s, i).transpose());
+            c += h;
+            c2 += h * h;
+        }
+        weights.push((*s, c));
+        white.push((s.end - s.start) as f64 * c2);
+    }
+    let raw = Vector3::new(coef[(0, 0)], coef[(0, 1)], coef[(0, 2)]);
+    // The turning part's size (a vector of size A turning in a plane gives α and β of size A
+    // each), through the calibration's matrix, against gravity.
+    let amplitude = (0..steps.len())
+        .map(|k| {
+            let pick = |m: usize| Vector3::from_fn(|j, _| coef[(base + 2 * k + m, j)]);
+            let (a, b) = (pick(0), pick(1));
+            let t = &accel.corrected_from_raw;
+            ((t * a).norm_squared() + (t * b).norm_squared()).sqrt() / std::f64::consts::SQRT_2
+        })
+        .sum::<f64>()
+        / steps.len() as f64;
+    Some(Turning {
+        raw,
+        weights,
+        white,
+        lean: TableLean {
+            lean_deg: (amplitude / gravity).min(1.0).asin().to_degrees(),
+            f_stat,
+        },
+    })
 }
 
 /// The coefficients `c_k` (summing to 1, `Σ c_k ω_k² = 0`) that make `Σ c_k mean_k` the

@@ -324,7 +324,19 @@ impl SimImu {
     }
 
     fn attitude(&self) -> UnitQuaternion<f64> {
-        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), self.table_angle) * self.placement
+        let axis = nalgebra::Unit::new_unchecked(self.spin_axis_world());
+        UnitQuaternion::from_axis_angle(&axis, self.table_angle) * self.placement
+    }
+
+    /// The rate table's lean from the vertical ([`SimConfig::table_tilt_deg`]), a turn about
+    /// the world's y.
+    fn table_lean(&self) -> UnitQuaternion<f64> {
+        UnitQuaternion::from_axis_angle(&Vector3::y_axis(), self.config.table_tilt_deg.to_radians())
+    }
+
+    /// The table's spin axis in the world frame (the vertical on a level table).
+    fn spin_axis_world(&self) -> Vector3<f64> {
+        self.table_lean() * Vector3::z()
     }
 
     fn advance(&mut self, dt: f64) {
@@ -356,7 +368,7 @@ impl SimImu {
         let r = self.config.lever_arm_m;
         let p = Vector3::new(r * self.table_angle.cos(), r * self.table_angle.sin(), 0.0);
         let alpha = (self.table_rate - rate_before) / dt;
-        -self.table_rate.powi(2) * p + alpha * Vector3::z().cross(&p)
+        self.table_lean() * (-self.table_rate.powi(2) * p + alpha * Vector3::z().cross(&p))
     }
 
     fn temperature(&self) -> f64 {
@@ -371,9 +383,9 @@ impl SimImu {
         self.next_sample_with(Vector3::zeros())
     }
 
-    /// The unit's vertical (the table's spin axis) in the body frame.
+    /// The table's spin axis in the body frame (the unit's vertical on a level table).
     pub fn spin_axis_body(&self) -> Vector3<f64> {
-        self.attitude().inverse() * Vector3::z()
+        self.attitude().inverse() * self.spin_axis_world()
     }
 
     /// The next sample with `gyro_raw_extra` added to the ideal raw gyro reading before bias,

@@ -75,6 +75,12 @@ pub struct SimConfig {
     /// each spin-up and stop, as a unit on a real table's face does.
     #[serde(default)]
     pub lever_arm_m: f64,
+    /// How far the rate table's spin axis leans from the vertical, degrees, toward the world's
+    /// x (0: a level table). Gravity then lies off the spin axis in the unit's frame and turns
+    /// about it as the table turns, so the accelerometer no longer reads the spin axis as a
+    /// level table lets it.
+    #[serde(default)]
+    pub table_tilt_deg: f64,
     /// Add the full Earth rate (the fit references only its vertical part).
     pub earth_rate: bool,
     /// Latitude, degrees north: the Earth rate's direction (used only with `earth_rate`).
@@ -111,6 +117,7 @@ impl Default for SimConfig {
             transition_s: 3.0,
             table_accel_dps2: 200.0,
             lever_arm_m: 0.0,
+            table_tilt_deg: 0.0,
             earth_rate: false,
             latitude_deg: 45.0,
             temperature: false,
