@@ -80,7 +80,7 @@ fn capture(args: &VerifyArgs, plan: &Plan, out: &mut dyn Write) -> Result<Captur
             }
             let rate = loaded.rate_or_error(input);
             let sha = loaded.recording.sha256.clone();
-            let samples = loaded.recording.samples;
+            let samples = loaded.recording.samples.rows;
             use super::job::Segments;
             let segs = match segments {
                 Segments::Auto => {

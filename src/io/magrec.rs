@@ -6,7 +6,7 @@
 pub use super::magcols::{mag_columns, mag_of, parse_mag, MAX_MAG_UT};
 use super::recording::{Recording, RecordingError};
 use crate::calib::core::samples::Mag;
-use crate::calib::core::samples::Sample;
+use crate::calib::core::samples::{Reading, Sample};
 use nalgebra::Vector3;
 use std::io::{BufRead, Read};
 
@@ -116,7 +116,7 @@ pub fn read_mag_csv<R: BufRead>(
         };
         let k = rec.samples.len();
         rec.note_line(k, line_no);
-        rec.samples.push(Sample {
+        rec.samples.push(Reading {
             t_s,
             accel: Vector3::zeros(),
             gyro: Vector3::zeros(),

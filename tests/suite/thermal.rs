@@ -7,7 +7,7 @@
 
 use crate::bin::{json, memscal, p, text};
 use memscal::calib::core::model::{MISALIGNMENT_CELLS, PARAM_NAMES};
-use memscal::calib::core::samples::Sample;
+use memscal::calib::core::samples::{Sample, Samples};
 use memscal::calib::estimate::fit::FitSettings;
 use memscal::calib::plan::detect::detect;
 use memscal::calib::plan::segments::{Segment, SegmentKind};
@@ -70,7 +70,7 @@ fn simulate(dir: &TempDir, plan: &str, unit: u64, seed: u64, out: &str) -> Strin
     path
 }
 
-fn samples(path: &str) -> Vec<Sample> {
+fn samples(path: &str) -> Samples {
     read_csv_file(Path::new(path), None).unwrap().samples
 }
 

@@ -3,9 +3,10 @@
 use crate::calib::core::model::Triad;
 use nalgebra::Vector3;
 
-/// One reading of both triads at one instant, on the sensor's own axes in SI units: raw as a
-/// decoder gives it, or corrected by
-/// [`Correction::apply`](crate::calib::core::correction::Correction::apply).
+/// One instant of both triads, on the sensor's own axes in SI units: raw as a decoder gives
+/// it, or corrected by [`Correction::apply`](crate::calib::core::correction::Correction::apply).
+/// What the estimators read; the temperature and the field, when a source has them, are the
+/// columns of [`Samples`] beside it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Sample {
     /// Seconds since the start of the recording (device time when it has one).
@@ -14,13 +15,340 @@ pub struct Sample {
     pub accel: Vector3<f64>,
     /// Angular rate, rad/s.
     pub gyro: Vector3<f64>,
-    /// Temperature in °C, NaN when the device sends none. Single precision (a sensor's
-    /// thermometer resolves 1/256 °C at best, f32 a millionth of that at 100 °C): with
-    /// [`Mag`] it keeps a sample at 72 bytes, which is most of a long fit's memory.
+    /// Temperature in °C, NaN when the device sends none (leaving the row: see [`Samples`]).
+    pub temp_c: f32,
+    /// The magnetic field in µT, none when the device has none (leaving the row: see
+    /// [`Samples`]).
+    pub mag: Mag,
+}
+
+/// One reading as a stream gives it (a device, the live wizard, the simulator, a decoder): a
+/// [`Sample`] with the temperature and the field of that instant. A [`Samples`] keeps them.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Reading {
+    /// Seconds since the start of the recording (device time when it has one).
+    pub t_s: f64,
+    /// Specific force, m/s².
+    pub accel: Vector3<f64>,
+    /// Angular rate, rad/s.
+    pub gyro: Vector3<f64>,
+    /// Temperature in °C, NaN when the device sends none. Single precision: a sensor's
+    /// thermometer resolves 1/256 °C at best, f32 a millionth of that at 100 °C.
     pub temp_c: f32,
     /// The magnetic field in µT on the magnetometer's own axes, none when the device has
     /// none (µT rather than tesla, as every magnetometer tool gives it).
     pub mag: Mag,
+}
+
+impl Reading {
+    /// `s` with neither a temperature nor a field.
+    pub fn of(s: Sample) -> Reading {
+        Reading {
+            t_s: s.t_s,
+            accel: s.accel,
+            gyro: s.gyro,
+            temp_c: f32::NAN,
+            mag: Mag::NONE,
+        }
+    }
+
+    /// `s` with the temperature `temp_c` (°C, NaN for none) and the field `mag`.
+    pub fn with(s: Sample, temp_c: f32, mag: Mag) -> Reading {
+        Reading {
+            temp_c,
+            mag,
+            ..Reading::of(s)
+        }
+    }
+
+    /// The time and the two triads.
+    pub fn sample(&self) -> Sample {
+        Sample {
+            t_s: self.t_s,
+            accel: self.accel,
+            gyro: self.gyro,
+            temp_c: self.temp_c,
+            mag: self.mag,
+        }
+    }
+}
+
+/// The samples of a recording or a capture, in order: the rows (time and both triads, 56 bytes
+/// each) and, only when the source has them, the temperature and the field as columns of the
+/// same length. A column opens the first time a reading has a value for it, the rows before it
+/// filled with NaN / [`Mag::NONE`]; a source with neither costs nothing for them.
+///
+/// It reads as the slice of its rows (`&samples[a..b]`, `samples.iter()`, `samples.len()`),
+/// which is all the estimators need.
+#[derive(Clone, Debug, Default)]
+pub struct Samples {
+    /// Time and both triads, one per sample (a column, when present, has as many).
+    pub rows: Vec<Sample>,
+    /// The temperature of each row, °C (NaN where none), when any reading had one.
+    pub temp_c: Option<Vec<f32>>,
+    /// The field of each row, when any reading had one.
+    pub mag: Option<Vec<Mag>>,
+}
+
+impl Samples {
+    /// No samples.
+    pub fn new() -> Samples {
+        Samples::default()
+    }
+
+    /// No samples, with room for `n` rows.
+    pub fn with_capacity(n: usize) -> Samples {
+        Samples {
+            rows: Vec::with_capacity(n),
+            ..Samples::default()
+        }
+    }
+
+    /// Add a reading, opening its temperature's or field's column if it is the first to have
+    /// one.
+    pub fn push(&mut self, r: Reading) {
+        let k = self.rows.len();
+        push_column(&mut self.temp_c, k, r.temp_c, r.temp_c.is_finite(), f32::NAN);
+        push_column(&mut self.mag, k, r.mag, r.mag.is_some(), Mag::NONE);
+        self.rows.push(r.sample());
+    }
+
+    /// Add a sample with neither a temperature nor a field.
+    pub fn push_sample(&mut self, s: Sample) {
+        self.push(Reading::of(s));
+    }
+
+    /// The rows, as the estimators read them.
+    pub fn rows(&self) -> &[Sample] {
+        &self.rows
+    }
+
+    /// The temperature of sample `k`, °C, NaN when it has none.
+    pub fn temp(&self, k: usize) -> f32 {
+        self.temp_c
+            .as_ref()
+            .and_then(|c| c.get(k).copied())
+            .unwrap_or(f32::NAN)
+    }
+
+    /// The field of sample `k`, [`Mag::NONE`] when it has none.
+    pub fn mag(&self, k: usize) -> Mag {
+        self.mag
+            .as_ref()
+            .and_then(|c| c.get(k).copied())
+            .unwrap_or(Mag::NONE)
+    }
+
+    /// The temperatures of samples `r`, °C: NaN where none, all NaN without the column. Empty
+    /// where `r` reaches past the samples.
+    pub fn temps(&self, r: std::ops::Range<usize>) -> impl Iterator<Item = f32> + '_ {
+        let r = if r.end <= self.rows.len() { r } else { 0..0 };
+        r.map(|k| self.temp(k))
+    }
+
+    /// The fields of samples `r` ([`Mag::NONE`] where none). Empty where `r` reaches past the
+    /// samples.
+    pub fn mags(&self, r: std::ops::Range<usize>) -> impl Iterator<Item = Mag> + '_ {
+        let r = if r.end <= self.rows.len() { r } else { 0..0 };
+        r.map(|k| self.mag(k))
+    }
+
+    /// Sample `k` with its temperature and field.
+    pub fn reading(&self, k: usize) -> Reading {
+        Reading::with(self.rows[k], self.temp(k), self.mag(k))
+    }
+
+    /// Every sample with its temperature and field, in order.
+    pub fn readings(&self) -> impl DoubleEndedIterator<Item = Reading> + ExactSizeIterator + '_ {
+        (0..self.rows.len()).map(|k| self.reading(k))
+    }
+
+    /// Whether any sample has a temperature.
+    pub fn has_temp(&self) -> bool {
+        self.temp_c
+            .as_ref()
+            .is_some_and(|c| c.iter().any(|t| t.is_finite()))
+    }
+
+    /// Whether any sample has a field.
+    pub fn has_mag(&self) -> bool {
+        self.mag
+            .as_ref()
+            .is_some_and(|c| c.iter().any(Mag::is_some))
+    }
+
+    /// Set the field of sample `k` (opening the column when `m` is the first).
+    pub fn set_mag(&mut self, k: usize, m: Mag) {
+        let n = self.rows.len();
+        if m.is_some() || self.mag.is_some() {
+            self.mag.get_or_insert_with(|| vec![Mag::NONE; n])[k] = m;
+        }
+    }
+
+    /// Samples `a..b` with their columns, copied.
+    pub fn range(&self, r: std::ops::Range<usize>) -> Samples {
+        Samples {
+            rows: self.rows[r.clone()].to_vec(),
+            temp_c: self.temp_c.as_ref().map(|c| c[r.clone()].to_vec()),
+            mag: self.mag.as_ref().map(|c| c[r].to_vec()),
+        }
+    }
+
+    /// The samples at the indices `ks`, with their columns, copied.
+    pub fn pick(&self, ks: impl IntoIterator<Item = usize>) -> Samples {
+        ks.into_iter().map(|k| self.reading(k)).collect()
+    }
+
+    /// Move every sample of `other` to the end of these, columns and all.
+    pub fn append(&mut self, other: &mut Samples) {
+        let (n, m) = (self.rows.len(), other.rows.len());
+        append_column(&mut self.temp_c, &mut other.temp_c, n, m, f32::NAN);
+        append_column(&mut self.mag, &mut other.mag, n, m, Mag::NONE);
+        self.rows.append(&mut other.rows);
+    }
+
+    /// Copy every sample of `other` to the end of these, columns and all.
+    pub fn extend_from(&mut self, other: &Samples) {
+        self.append(&mut other.clone());
+    }
+
+    /// Keep the first `n` samples.
+    pub fn truncate(&mut self, n: usize) {
+        self.rows.truncate(n);
+        if let Some(c) = &mut self.temp_c {
+            c.truncate(n);
+        }
+        if let Some(c) = &mut self.mag {
+            c.truncate(n);
+        }
+    }
+
+    /// Drop the first `n` samples (all of them when there are fewer).
+    pub fn drop_front(&mut self, n: usize) {
+        let n = n.min(self.rows.len());
+        self.rows.drain(..n);
+        if let Some(c) = &mut self.temp_c {
+            c.drain(..n);
+        }
+        if let Some(c) = &mut self.mag {
+            c.drain(..n);
+        }
+    }
+
+    /// No samples, the rows' room kept.
+    pub fn clear(&mut self) {
+        self.rows.clear();
+        self.temp_c = None;
+        self.mag = None;
+    }
+
+    /// Room for `n` more rows.
+    pub fn reserve(&mut self, n: usize) {
+        self.rows.reserve(n);
+    }
+}
+
+/// Push `v` onto a column at row `k`, opening it (filled with `none`) when `has` and closed.
+fn push_column<T: Copy>(col: &mut Option<Vec<T>>, k: usize, v: T, has: bool, none: T) {
+    match col {
+        Some(c) => c.push(v),
+        None if has => {
+            let mut c = vec![none; k];
+            c.push(v);
+            *col = Some(c);
+        }
+        None => {}
+    }
+}
+
+/// `b`'s column (of `m` rows) after `a`'s (of `n`), either filled with `none` when absent.
+fn append_column<T: Copy>(
+    a: &mut Option<Vec<T>>,
+    b: &mut Option<Vec<T>>,
+    n: usize,
+    m: usize,
+    none: T,
+) {
+    match (a.as_mut(), b.take()) {
+        (Some(a), Some(mut b)) => a.append(&mut b),
+        (Some(a), None) => a.resize(n + m, none),
+        (None, Some(b)) => {
+            let mut c = vec![none; n];
+            c.extend(b);
+            *a = Some(c);
+        }
+        (None, None) => {}
+    }
+}
+
+impl PartialEq for Samples {
+    /// The same rows with the same temperatures and fields, a missing temperature equal to a
+    /// missing one (NaN) and an absent column equal to one of nothing but missing values.
+    fn eq(&self, other: &Samples) -> bool {
+        self.rows == other.rows
+            && (0..self.rows.len()).all(|k| {
+                let (a, b) = (self.temp(k), other.temp(k));
+                (a == b || (a.is_nan() && b.is_nan())) && self.mag(k) == other.mag(k)
+            })
+    }
+}
+
+impl std::ops::Deref for Samples {
+    type Target = [Sample];
+    fn deref(&self) -> &[Sample] {
+        &self.rows
+    }
+}
+
+impl std::ops::DerefMut for Samples {
+    fn deref_mut(&mut self) -> &mut [Sample] {
+        &mut self.rows
+    }
+}
+
+impl<'a> IntoIterator for &'a Samples {
+    type Item = &'a Sample;
+    type IntoIter = std::slice::Iter<'a, Sample>;
+    fn into_iter(self) -> Self::IntoIter {
+        self.rows.iter()
+    }
+}
+
+impl<'a> IntoIterator for &'a mut Samples {
+    type Item = &'a mut Sample;
+    type IntoIter = std::slice::IterMut<'a, Sample>;
+    fn into_iter(self) -> Self::IntoIter {
+        self.rows.iter_mut()
+    }
+}
+
+impl From<Vec<Sample>> for Samples {
+    /// Rows with neither a temperature nor a field.
+    fn from(rows: Vec<Sample>) -> Samples {
+        rows.into_iter().map(|s| Reading::with(s, s.temp_c, s.mag)).collect()
+    }
+}
+
+impl From<Vec<Reading>> for Samples {
+    fn from(v: Vec<Reading>) -> Samples {
+        v.into_iter().collect()
+    }
+}
+
+impl FromIterator<Reading> for Samples {
+    fn from_iter<I: IntoIterator<Item = Reading>>(iter: I) -> Samples {
+        let mut s = Samples::new();
+        s.extend(iter);
+        s
+    }
+}
+
+impl Extend<Reading> for Samples {
+    fn extend<I: IntoIterator<Item = Reading>>(&mut self, iter: I) {
+        let iter = iter.into_iter();
+        self.rows.reserve(iter.size_hint().0);
+        iter.for_each(|r| self.push(r));
+    }
 }
 
 /// A magnetometer reading in µT, or none, in 12 bytes: three `f32`, NaN for none.
@@ -84,6 +412,7 @@ impl PartialEq for Mag {
 // A long session's memory is mostly its samples: 72 bytes each, so that a 1 kHz seed session
 // (5.09 M samples) is 350 MiB of them (96 bytes with the field an `Option` of f64).
 const _: () = assert!(std::mem::size_of::<Sample>() == 72);
+const _: () = assert!(std::mem::size_of::<Reading>() == 72);
 
 impl Sample {
     /// This sample's reading of `triad`: [`Sample::accel`] (m/s²) or [`Sample::gyro`] (rad/s).

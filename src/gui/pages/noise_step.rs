@@ -308,7 +308,7 @@ fn load_recording(form: &mut Form) {
             form.told = o.lines;
             form.run = Some(Run::Recording {
                 name: o.name,
-                samples: o.recording.samples,
+                samples: o.recording.samples.rows,
             });
             form.result = None;
             form.error = None;

@@ -229,7 +229,7 @@ impl Unfinished {
             }
         })?;
         let segments = resegment(&rec.samples, &self.note.plan);
-        Ok((rec.samples, segments))
+        Ok((rec.samples.rows, segments))
     }
 
     /// Copy its recording into `folder` under a name of its own (never over a file), then

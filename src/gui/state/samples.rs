@@ -187,7 +187,7 @@ fn read_back(path: &Path, n: usize, watch: &Watch) -> Result<Vec<Sample>, Sample
         });
     }
     rec.samples.truncate(n);
-    Ok(rec.samples)
+    Ok(rec.samples.rows)
 }
 
 impl Samples {

@@ -6,7 +6,7 @@
 //! per rad/s cannot be read off a session without a known rate, so they must be given.
 
 use crate::calib::core::samples::Mag;
-use crate::calib::core::samples::Sample;
+use crate::calib::core::samples::{Sample, Samples};
 use crate::io::limits::{quote, strip_bom, too_long, Line, LineReader};
 use crate::io::recording::{BadLine, Recording};
 use nalgebra::{DMatrix, DVector, Vector3};
@@ -273,7 +273,7 @@ pub fn join(
     let mut bad_lines = acc.bad_lines.clone();
     bad_lines.extend(gyr.bad_lines.iter().cloned());
     let mut rec = Recording {
-        samples,
+        samples: Samples::from(samples),
         has_time: true,
         has_temperature: false,
         bad_lines,

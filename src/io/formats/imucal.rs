@@ -492,7 +492,7 @@ pub fn read_session<R: std::io::BufRead>(
             Ok(s) => {
                 let k = rec.samples.len();
                 rec.note_line(k, line);
-                rec.samples.push(s);
+                rec.samples.push_sample(s);
                 if let Some(p) = part {
                     labels.push(row[p].clone());
                 }

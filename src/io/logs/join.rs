@@ -3,7 +3,7 @@
 //! nearest in time, and each magnetometer reading on the sample nearest it. No value is
 //! interpolated: every number in the recording is one the log holds.
 
-use crate::calib::core::samples::{check_time, Mag, Occurrences, Sample};
+use crate::calib::core::samples::{check_time, Mag, Occurrences, Reading};
 use crate::io::recording::Recording;
 use nalgebra::Vector3;
 
@@ -137,10 +137,10 @@ pub fn join(mut s: Streams, topic: &str) -> Result<(Recording, i64, Vec<String>)
         has_mag: !s.mag.is_empty(),
         ..Default::default()
     };
-    rec.samples.reserve_exact(s.rows.len());
+    rec.samples.reserve(s.rows.len());
     for (r, m) in s.rows.iter().zip(&mags) {
         let g = r.gyro.unwrap_or([f64::NAN; 3]);
-        rec.samples.push(Sample {
+        rec.samples.push(Reading {
             t_s: (r.t_ns - t0) as f64 * 1e-9,
             accel: Vector3::from(r.accel),
             gyro: Vector3::from(g),

@@ -8,7 +8,7 @@
 use super::limits::{quote, quote_str, strip_bom, too_long, Line, LineReader};
 use super::sha::HashingReader;
 use crate::calib::core::samples::{
-    check_time, rate_from_time, Occurrences, Sample, TimeIssues, GAP_FACTOR,
+    check_time, rate_from_time, Occurrences, Reading, Sample, Samples, TimeIssues, GAP_FACTOR,
 };
 use memo::Memo;
 use nalgebra::Vector3;
@@ -51,8 +51,9 @@ pub struct BadLine {
 /// Samples read from a file, with what was skipped.
 #[derive(Clone, Debug, Default)]
 pub struct Recording {
-    /// The samples, in file order.
-    pub samples: Vec<Sample>,
+    /// The samples, in file order, with the temperature and the field as columns when the file
+    /// has them.
+    pub samples: Samples,
     /// Whether the file had a time column.
     pub has_time: bool,
     /// Whether the file had a temperature column.
@@ -623,15 +624,7 @@ fn read_rows<R: BufRead>(
                     k as f64 * period
                 };
                 rec.note_line(k, line_no);
-                rec.samples.push(Sample {
-                    t_s,
-                    accel: Vector3::new(fields[0], fields[1], fields[2]),
-                    gyro: Vector3::new(fields[3], fields[4], fields[5]),
-                    temp_c: fields[7] as f32,
-                    mag: crate::calib::core::samples::Mag::from(crate::io::magcols::mag_of(
-                        &fields[9..12],
-                    )),
-                });
+                rec.samples.push(reading(t_s, &fields));
                 if let Some(t) = &mut rec.table_dps {
                     t.push(fields[8]);
                 }
@@ -640,6 +633,17 @@ fn read_rows<R: BufRead>(
         }
     }
     Ok(())
+}
+
+/// The reading of a parsed line's `fields` at `t_s`.
+fn reading(t_s: f64, fields: &[f64; 12]) -> Reading {
+    Reading {
+        t_s,
+        accel: Vector3::new(fields[0], fields[1], fields[2]),
+        gyro: Vector3::new(fields[3], fields[4], fields[5]),
+        temp_c: fields[7] as f32,
+        mag: crate::calib::core::samples::Mag::from(crate::io::magcols::mag_of(&fields[9..12])),
+    }
 }
 
 /// Read a recording file (see [`read_csv`]). A large file is read once, in order, and hashed

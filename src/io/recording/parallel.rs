@@ -8,10 +8,9 @@
 
 use super::{empty_like, finish, parse_line, period_of, read_header, BadLine, Columns, Recording};
 use super::{Memo, RecordingError, KEEP_BAD_LINES};
-use crate::calib::core::samples::Sample;
+use crate::calib::core::samples::{Sample, Samples};
 use crate::io::limits::{too_long, LineReader, MAX_LINE_BYTES, QUOTE_CHARS};
 use crate::io::sha::HashingReader;
-use nalgebra::Vector3;
 use std::io::Read;
 
 /// Bytes a block is read in: large enough that the hand-over costs nothing per line (a few
@@ -253,7 +252,10 @@ fn parse_block(
     // Room for the block's samples at 100 bytes a line: a vector doubled from nothing was
     // copied a dozen times per block.
     into.reserve(block.len() / 100);
-    rec.samples = into;
+    rec.samples = Samples {
+        rows: into,
+        ..Samples::default()
+    };
     let mut fields = [0.0f64; 12];
     let mut from = 0;
     let mut line_no = 0;
@@ -275,19 +277,12 @@ fn parse_block(
             Ok(()) => {
                 let k = rec.samples.len();
                 rec.note_line(k, line_no);
-                rec.samples.push(Sample {
-                    t_s: if cols.time.is_some() {
-                        fields[6]
-                    } else {
-                        k as f64 * period
-                    },
-                    accel: Vector3::new(fields[0], fields[1], fields[2]),
-                    gyro: Vector3::new(fields[3], fields[4], fields[5]),
-                    temp_c: fields[7] as f32,
-                    mag: crate::calib::core::samples::Mag::from(crate::io::magcols::mag_of(
-                        &fields[9..12],
-                    )),
-                });
+                let t_s = if cols.time.is_some() {
+                    fields[6]
+                } else {
+                    k as f64 * period
+                };
+                rec.samples.push(super::reading(t_s, &fields));
                 if let Some(t) = &mut rec.table_dps {
                     t.push(fields[8]);
                 }
@@ -407,5 +402,5 @@ fn join(
         }
     }
     rec.skipped += chunk.skipped;
-    samples
+    samples.rows
 }

@@ -89,7 +89,7 @@ fn a_file_read_in_parallel_chunks_equals_one_pass() {
 }
 
 use super::*;
-use crate::calib::core::samples::Mag;
+use crate::calib::core::samples::{Mag, Samples};
 
 #[test]
 fn reads_any_column_order_and_skips_bad_lines() {
@@ -196,7 +196,7 @@ fn writes_and_reads_back_exactly() {
     w.write(&s).unwrap();
     let bytes = w.into_inner();
     let rec = read_csv(&bytes[..], None).unwrap();
-    assert_eq!(rec.samples, vec![s]);
+    assert_eq!(rec.samples, Samples::from(vec![s]));
     assert!(rec.has_temperature);
 }
 
@@ -218,7 +218,7 @@ fn the_temperature_and_the_field_read_back_exactly_in_their_own_digits() {
     let row = text.lines().nth(1).unwrap();
     assert!(row.ends_with(",36.6,23.45,-0.1,0.001"), "{row}");
     let rec = read_csv(&bytes[..], None).unwrap();
-    assert_eq!(rec.samples, vec![s]);
+    assert_eq!(rec.samples, Samples::from(vec![s]));
     assert_eq!(rec.samples[0].temp_c, 36.6f32);
     let m = rec.samples[0].mag.get().unwrap();
     assert!((m - Vector3::new(23.45, -0.1, 1e-3)).amax() < 1e-6, "{m}");
