@@ -1,7 +1,7 @@
 //! Decoder throughput and port-to-consumer latency: `cargo bench --bench decoders`.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use memscal::calib::core::samples::Sample;
+use memscal::calib::core::samples::Reading;
 use memscal::io::protocol::{encode, Protocol};
 use memscal::io::reader::{Reader, ReaderConfig};
 use serialport::{SerialPort, TTYPort};
@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 fn stream(p: &Protocol, n: usize) -> Vec<u8> {
     (0..n)
         .flat_map(|k| {
-            let s = Sample {
+            let s = Reading {
                 t_s: k as f64 * 0.001,
                 accel: nalgebra::Vector3::new(0.0123 * k as f64 % 3.0, -9.80665, 0.25),
                 gyro: nalgebra::Vector3::new(0.001, -0.0123 * k as f64 % 2.0, 5.1),

@@ -24,7 +24,7 @@ fn setup() -> (Plan, Vec<Sample>, Vec<Segment>) {
     let samples = simulate_plan(&plan, &config, Truth::random(1), 1, None);
     let segments = detect(&samples, RATE, &plan).segments;
     assert_eq!(segments.len(), 30);
-    (plan, samples, segments)
+    (plan, samples.rows, segments)
 }
 
 /// Both triads' observations: the one pass over the samples that LS needs.

@@ -44,7 +44,7 @@ peak_mib = max(r for _, r in fit) / 1024
 floor_mib = n * 7 * 8 / 2**20 + 64
 print(f"best of 3: memscal fit {best_fit:.2f} s, polars read_csv {best_pol:.2f} s: ratio {best_fit / best_pol:.2f} (the goal: at most 0.5)")
 print(f"peak RSS {peak_mib:.0f} MiB; the samples in float64 + 64 MiB: {floor_mib:.0f} MiB ({'within' if peak_mib <= floor_mib else 'over'})")
-# What sets the floor: a sample in memory is 72 bytes (time and six channels in f64, the
-# temperature and the magnetometer's field in f32), whatever columns the file has.
-print(f"the samples alone as the fit holds them (72 bytes each): {n * 72 / 2**20:.0f} MiB")
+# What sets the floor: a sample in memory is 56 bytes (time and six channels in f64); the
+# temperature and the magnetometer's field are columns beside them only when the file has them.
+print(f"the samples alone as the fit holds them (56 bytes each): {n * 56 / 2**20:.0f} MiB")
 PY

@@ -45,7 +45,7 @@ fn main() {
     let path = dir.path().join("capture.csv");
     memscal::io::files::write_with(&path, |w| {
         let mut csv = CsvWriter::new(w, true)?;
-        samples.iter().try_for_each(|s| csv.write(s))?;
+        samples.readings().try_for_each(|s| csv.write(&s))?;
         csv.flush()
     })
     .expect("the capture written");

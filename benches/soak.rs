@@ -2,7 +2,7 @@
 //! as the terminal carries it, printing the process's resident memory along the way:
 //! `cargo bench --bench soak`. Flat memory means nothing accumulates per sample.
 
-use memscal::calib::core::samples::Sample;
+use memscal::calib::core::samples::Reading;
 use memscal::io::protocol::{encode, Protocol};
 use memscal::io::reader::{Reader, ReaderConfig};
 use serialport::{SerialPort, TTYPort};
@@ -34,7 +34,7 @@ fn main() {
     let writer = std::thread::spawn(move || {
         let mut chunk = Vec::with_capacity(1 << 16);
         for k in 0..N {
-            let s = Sample {
+            let s = Reading {
                 t_s: k as f64 * 0.001,
                 accel: nalgebra::Vector3::new(0.01, -9.80665, 0.02),
                 gyro: nalgebra::Vector3::new(0.001, 0.002, (k % 1000) as f64 * 1e-3),

@@ -492,7 +492,7 @@ fn the_simulated_unit_takes_the_whole_calibration_and_streams_within_accuracy() 
         let mut gsum = nalgebra::Vector3::zeros();
         let mut n = 0.0;
         while let Ok(b) = sim.batches.try_recv() {
-            for s in b.samples {
+            for s in b.samples.rows {
                 sum += s.accel;
                 gsum += s.gyro;
                 n += 1.0;

@@ -27,7 +27,7 @@ fn a_port_closed_mid_capture_keeps_the_data_reports_and_reconnects() {
         std::thread::sleep(Duration::from_millis(200));
         for k in 0..100 {
             master
-                .write_all(&encode(&p, k, &sample(k as usize)))
+                .write_all(&encode(&p, k, &sample(k as usize).into()))
                 .unwrap();
         }
         let (first, _) = collect(&reader, 100, 3.0);
@@ -60,7 +60,7 @@ fn a_port_closed_mid_capture_keeps_the_data_reports_and_reconnects() {
         );
         for k in 100..150 {
             master
-                .write_all(&encode(&p, k, &sample(k as usize)))
+                .write_all(&encode(&p, k, &sample(k as usize).into()))
                 .unwrap();
         }
         let (second, _) = collect(&reader, 50, 3.0);

@@ -217,13 +217,13 @@ fn garbage_bad_checksums_and_bursts_over_a_pty_keep_device_time() {
         let reader = Reader::spawn(ReaderConfig::new(&path, 115_200, p.clone())).unwrap();
         let mut bytes = Vec::new();
         for k in 0..400 {
-            bytes.extend(encode(&p, k as u64, &sample(k)));
+            bytes.extend(encode(&p, k as u64, &sample(k).into()));
             if k % 50 == 7 {
                 bytes.extend_from_slice(b"\xff\x55\xfd\x00garbage\r\n,,1,2\n");
             }
             if k % 97 == 3 {
                 // A frame with a wrong checksum (or, for text, a truncated line).
-                let mut bad = encode(&p, k as u64, &sample(k));
+                let mut bad = encode(&p, k as u64, &sample(k).into());
                 let last = bad.len() - 2;
                 bad[last] ^= 0x40;
                 bytes.extend(

@@ -460,7 +460,7 @@ fn a_long_hold_keeps_a_bounded_window_and_the_next_pose_is_captured() {
     for (up, secs) in [("+x", 600), ("-y", 40)] {
         imu.command(Command::Pose(up.parse().unwrap()));
         for _ in 0..(secs * 4) {
-            kept.extend((0..50).map(|_| imu.next_sample()));
+            kept.extend((0..50).map(|_| imu.next_sample().sample()));
             let known = t.captured.len();
             t.update(&kept);
             found.extend(

@@ -61,7 +61,7 @@ pub fn run(
             cal.display()
         );
     }
-    let fix_mag = |mut s: crate::calib::core::samples::Sample| {
+    let fix_mag = |mut s: crate::calib::core::samples::Reading| {
         if let (Some(m), Some(b)) = (s.mag.get(), mag) {
             s.mag = Mag::new(b.apply(&m));
         }
@@ -70,7 +70,8 @@ pub fn run(
     crate::io::files::write_with(out_path, |f| {
         if rec.recording.mag_only {
             let mut w = std::io::BufWriter::new(f);
-            let fixed: Vec<_> = rec.recording.samples.iter().map(|s| fix_mag(*s)).collect();
+            let fixed: crate::calib::core::samples::Samples =
+                rec.recording.samples.readings().map(fix_mag).collect();
             crate::io::magrec::write_mag_csv(&mut w, &fixed)?;
             return w.flush();
         }
@@ -80,10 +81,12 @@ pub fn run(
             CsvWriter::new(f, has_temperature)?
         };
         match &thermal {
-            Some(corrected) => corrected.iter().try_for_each(|s| w.write(&fix_mag(*s)))?,
+            Some(corrected) => corrected
+                .readings()
+                .try_for_each(|s| w.write(&fix_mag(s)))?,
             None => {
-                for s in &rec.recording.samples {
-                    w.write(&fix_mag(loaded.correction.apply(s)))?;
+                for s in rec.recording.samples.readings() {
+                    w.write(&fix_mag(loaded.correction.apply_reading(&s)))?;
                 }
             }
         }

@@ -4,7 +4,7 @@ use super::input::{self, RecordingFormat};
 use super::{load_plan, table, Failure};
 use crate::calib::core::model::Triad;
 use crate::calib::core::samples::duration_s;
-use crate::calib::core::samples::Sample;
+use crate::calib::core::samples::{Sample, Samples};
 use crate::calib::estimate::fit::{fit_with, FitError, FitSettings, Join};
 use crate::calib::estimate::uncertainty::HoldCurves;
 use crate::calib::noise::{characterise, ChannelNoise};
@@ -343,7 +343,7 @@ fn noise_block(
 
 /// Fit, print the tables, and write the calibration file unless the result is refused.
 pub fn fit_and_write(
-    samples: &[Sample],
+    samples: &Samples,
     rate: f64,
     segments: &[Segment],
     job: &FitJob,
@@ -355,7 +355,7 @@ pub fn fit_and_write(
 /// [`fit_and_write`] with a noise record: the segment means' 1σ from its Allan curves, its
 /// blocks in the file.
 pub fn fit_and_write_with(
-    samples: &[Sample],
+    samples: &Samples,
     rate: f64,
     segments: &[Segment],
     job: &FitJob,

@@ -3,7 +3,7 @@
 
 use super::Failure;
 use crate::calib::core::model::{Triad, PARAM_NAMES};
-use crate::calib::core::samples::Sample;
+use crate::calib::core::samples::{Sample, Samples};
 use crate::calib::estimate::ls::Estimate;
 use crate::calib::estimate::quality::Limits;
 use crate::calib::free::still::{still_windows, StillWindow};
@@ -46,7 +46,7 @@ fn refused(r: Vec<FreeRefusal>, windows: usize) -> Failure {
 /// Fit a free session and write the file; `segments` must be `auto` (the windows are found in
 /// the data: there are no poses to label).
 pub fn fit_recording(
-    samples: &[Sample],
+    samples: &Samples,
     rate: f64,
     segments: &super::job::Segments,
     job: &FreeJob,
@@ -59,7 +59,7 @@ pub fn fit_recording(
     }
     let free = free_of(job.plan)?;
     let g = job.plan.gravity();
-    let mut samples = samples.to_vec();
+    let mut samples = samples.clone();
     let mut windows = still_windows(&samples, rate, free, &job.plan.detection);
     let limits = Limits::default();
     let mut report = free::fit(&samples, rate, &windows, free, g, &limits)

@@ -152,8 +152,8 @@ fn write_csv<W: Write>(w: W, rec: &Recording) -> std::io::Result<()> {
     } else {
         CsvWriter::new(w, rec.has_temperature)?
     };
-    for s in &rec.samples {
-        csv.write(s)?;
+    for s in rec.samples.readings() {
+        csv.write(&s)?;
     }
     csv.flush()
 }

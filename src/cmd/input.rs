@@ -274,8 +274,9 @@ pub fn load(input: &Input) -> Result<Loaded, Failure> {
             let k = input.mag_unit.to_ut();
             if k != 1.0 {
                 // `--mag-unit`: the file's mx,my,mz in another unit than µT.
-                for s in &mut recording.samples {
-                    s.mag = Mag::from(s.mag.get().map(|m| m * k));
+                for i in 0..recording.samples.len() {
+                    let m = recording.samples.mag(i).get().map(|m| m * k);
+                    recording.samples.set_mag(i, Mag::from(m));
                 }
             }
             check_time(&mut recording, input.rate_hz, &mut notes);

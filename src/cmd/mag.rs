@@ -4,7 +4,7 @@
 
 use super::Failure;
 use crate::calib::core::model::Triad;
-use crate::calib::core::samples::Sample;
+use crate::calib::core::samples::Samples;
 use crate::calib::free::FreeReport;
 use crate::calib::mag::{self, MagFit, MagSettings};
 use crate::calib::plan::Plan;
@@ -24,8 +24,8 @@ pub const SIX_POSE_NOTE: &str = "the recording has a magnetometer (mx,my,mz), wh
      Fit it with --plan free (the still windows align it to the accelerometer) or --plan mag";
 
 /// Whether any sample has a field.
-pub fn has_mag(samples: &[Sample]) -> bool {
-    samples.iter().any(|s| s.mag.is_some())
+pub fn has_mag(samples: &Samples) -> bool {
+    samples.has_mag()
 }
 
 /// The field the fit is told: `--field-ut`, else the plan's `[magnetometer] field_ut`.
@@ -39,7 +39,7 @@ pub fn settings(plan: &Plan, field_ut: Option<f64>) -> MagSettings {
 /// the gyroscope between them; printed. `Err` is why the magnetometer is not calibrated (the
 /// accelerometer and gyroscope still are), said already.
 pub fn fit_free(
-    samples: &[Sample],
+    samples: &Samples,
     report: &FreeReport,
     settings: &MagSettings,
     out: &mut dyn Write,
@@ -199,7 +199,7 @@ pub fn mag_only_file(
 
 /// Fit a mag-only plan's recording and write the file.
 pub fn fit_recording(
-    samples: &[Sample],
+    samples: &Samples,
     rate_hz: f64,
     plan: &Plan,
     field_ut: Option<f64>,
@@ -234,7 +234,7 @@ pub fn field_ut(s: &str) -> Result<f64, String> {
 /// The magnetometer's checks of `memscal verify` on a capture ([`crate::io::magverify`]),
 /// the spans left out said as warnings.
 pub fn verify_checks(
-    samples: &[Sample],
+    samples: &Samples,
     file: Option<&CalibrationFile>,
     plan: &Plan,
     tol: &crate::calib::verify::Tolerances,

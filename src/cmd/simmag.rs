@@ -105,11 +105,12 @@ pub fn simulate_mag_only(
     let mut sim = FreeSim::for_plan(&free, config);
     sim.move_s = 1.5;
     let session = simulate_free(&sim, truth, seed);
-    let samples: Vec<_> = session
+    let n = session
         .samples
-        .into_iter()
+        .iter()
         .take_while(|s| s.t_s < turn_s)
-        .collect();
+        .count();
+    let samples = session.samples.range(0..n);
     crate::io::files::write_with(out, |f| {
         let mut w = std::io::BufWriter::new(f);
         crate::io::magrec::write_mag_csv(&mut w, &samples)?;

@@ -152,7 +152,7 @@ enum Source {
 }
 
 impl Source {
-    fn next(&mut self) -> crate::calib::core::samples::Sample {
+    fn next(&mut self) -> crate::calib::core::samples::Reading {
         match self {
             Source::Manual(imu) => imu.next_sample(),
             Source::Script(s) => match s.next() {
@@ -163,7 +163,7 @@ impl Source {
     }
 
     /// [`Source::next`], the plan's script started again when it has ended and `again` names it.
-    fn next_again(&mut self, again: Option<&Plan>) -> crate::calib::core::samples::Sample {
+    fn next_again(&mut self, again: Option<&Plan>) -> crate::calib::core::samples::Reading {
         if let (Source::Script(s), Some(plan)) = (&mut *self, again) {
             match s.next() {
                 Some(x) => return x,
@@ -463,7 +463,7 @@ impl SimUnit {
             if let Some(f) = self.fault.filter(|f| !self.struck && s.t_s >= f.at_s) {
                 self.strike(f.kind);
             }
-            let mut bytes = encode(protocol, self.sent, &self.firmware.output(&s));
+            let mut bytes = encode(protocol, self.sent, &self.firmware.output_reading(&s));
             if self.table_column && bytes.last() == Some(&b'\n') {
                 // The table's rate at the sample's time, as the line's last column.
                 bytes.pop();

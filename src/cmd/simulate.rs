@@ -182,8 +182,8 @@ fn run_dynamic(
     let rec = simulate_plan_dynamic(plan, config, truth, &dynamics, args.seed);
     crate::io::files::write_with(&args.out, |f| {
         let mut w = CsvWriter::with_table(f, args.temperature)?;
-        for (s, t) in rec.samples.iter().zip(&rec.table_dps) {
-            w.write_with_table(s, *t)?;
+        for (s, t) in rec.samples.readings().zip(&rec.table_dps) {
+            w.write_with_table(&s, *t)?;
         }
         w.flush()
     })
@@ -292,8 +292,8 @@ pub(super) fn simulate_free(
         } else {
             crate::io::recording::CsvWriter::new(f, args.temperature)?
         };
-        for s in &session.samples {
-            w.write(s)?;
+        for s in session.samples.readings() {
+            w.write(&s)?;
         }
         w.flush()
     })

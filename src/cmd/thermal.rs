@@ -4,7 +4,7 @@
 use super::job::FitJob;
 use super::{table, Failure};
 use crate::calib::core::model::Triad;
-use crate::calib::core::samples::Sample;
+use crate::calib::core::samples::Samples;
 use crate::calib::estimate::fit::FitSettings;
 use crate::calib::plan::coverage::Coverage;
 use crate::calib::plan::segments::Segment;
@@ -19,7 +19,7 @@ use std::path::Path;
 
 /// Fit a chamber session, print the tables, write the calibration unless it is refused.
 pub fn fit_and_write(
-    samples: &[Sample],
+    samples: &Samples,
     rate: f64,
     segments: &[Segment],
     job: &FitJob,
@@ -147,14 +147,14 @@ pub fn model_of(file: Option<&CalibrationFile>) -> Result<Option<ThermalModel>, 
 /// calibrated range (the nearest valid temperature is used). `line_of` gives a sample's line.
 pub fn correct_all(
     m: &ThermalModel,
-    samples: &[Sample],
+    samples: &Samples,
     name: &str,
     line_of: impl Fn(usize) -> usize,
-) -> (Vec<Sample>, Vec<String>) {
+) -> (Samples, Vec<String>) {
     let mut missing = (0usize, None);
     let mut outside = (0usize, None, f64::INFINITY, f64::NEG_INFINITY);
     let corrected = samples
-        .iter()
+        .readings()
         .enumerate()
         .map(|(k, s)| {
             match m.valid_temperature(f64::from(s.temp_c)).1 {
@@ -170,7 +170,7 @@ pub fn correct_all(
                     outside.3 = outside.3.max(f64::from(s.temp_c));
                 }
             }
-            m.apply(s)
+            m.apply(&s)
         })
         .collect();
     let mut warnings = Vec::new();

@@ -6,7 +6,7 @@ use super::input::{self, Input, Units};
 use super::{load_plan, Failure};
 use crate::calib::core::correction::Correction;
 use crate::calib::core::model::TriadCalibration;
-use crate::calib::core::samples::Sample;
+use crate::calib::core::samples::Samples;
 use crate::calib::plan::detect::detect;
 use crate::calib::plan::segments::Segment;
 use crate::calib::plan::Plan;
@@ -55,7 +55,7 @@ pub struct VerifyArgs {
 
 /// The capture: its samples, its segments, and the SHA-256 of the recording it came from (a
 /// live capture's only when it was recorded).
-type Captured = (Vec<Sample>, Vec<Segment>, Option<String>);
+type Captured = (Samples, Vec<Segment>, Option<String>);
 
 fn capture(args: &VerifyArgs, plan: &Plan, out: &mut dyn Write) -> Result<Captured, Failure> {
     match &args.source {
@@ -80,7 +80,7 @@ fn capture(args: &VerifyArgs, plan: &Plan, out: &mut dyn Write) -> Result<Captur
             }
             let rate = loaded.rate_or_error(input);
             let sha = loaded.recording.sha256.clone();
-            let samples = loaded.recording.samples.rows;
+            let samples = loaded.recording.samples;
             use super::job::Segments;
             let segs = match segments {
                 Segments::Auto => {

@@ -5,7 +5,7 @@
 
 use crate::calib::core::correction::Correction;
 use crate::calib::core::model::{Triad, TriadCalibration, PARAM_NAMES};
-use crate::calib::core::samples::Sample;
+use crate::calib::core::samples::Samples;
 use crate::calib::core::text::{clip, quote_str};
 use crate::calib::dynamic::freqresp::ModelFit;
 use crate::calib::dynamic::{DynamicResult, ResponseSample};
@@ -435,12 +435,14 @@ fn triad_quality(f: &TriadFit) -> TriadQuality {
     }
 }
 
-fn mean_temperature(samples: &[Sample], segments: &[Segment]) -> Option<f64> {
+fn mean_temperature(samples: &Samples, segments: &[Segment]) -> Option<f64> {
+    samples.temp_c.as_ref()?;
     let (sum, n) = segments
         .iter()
-        .flat_map(|s| samples.get(s.start..s.end).unwrap_or_default())
-        .filter(|s| s.temp_c.is_finite())
-        .fold((0.0, 0usize), |(a, n), s| (a + f64::from(s.temp_c), n + 1));
+        .filter(|s| samples.get(s.start..s.end).is_some())
+        .flat_map(|s| samples.temps(s.start..s.end))
+        .filter(|t| t.is_finite())
+        .fold((0.0, 0usize), |(a, n), t| (a + f64::from(t), n + 1));
     (n > 0).then(|| sum / n as f64)
 }
 
@@ -452,7 +454,7 @@ impl CalibrationFile {
         plan: &Plan,
         method: Method,
         rate_hz: f64,
-        samples: &[Sample],
+        samples: &Samples,
         mut metadata: Metadata,
     ) -> Self {
         let pair = |m: Method| Pair {

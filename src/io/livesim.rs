@@ -343,7 +343,7 @@ fn tick(
     let correction = unit.lock().map(|u| u.correction()).ok();
     while *sent < due {
         let raw = imu.next_sample();
-        let s = correction.map_or(raw, |c| c.apply(&raw));
+        let s = correction.map_or(raw, |c| c.apply_reading(&raw));
         batch.device_time_s.push(s.t_s);
         batch.table_dps.push(imu.table_dps_at(s.t_s));
         batch.samples.push(s);
@@ -378,7 +378,7 @@ mod tests {
         let mut samples = Vec::new();
         while t0.elapsed() < Duration::from_millis(1500) {
             while let Ok(b) = sim.batches.try_recv() {
-                samples.extend(b.samples);
+                samples.extend(b.samples.rows);
             }
             std::thread::sleep(Duration::from_millis(10));
         }
@@ -416,7 +416,7 @@ mod tests {
         for _ in 0..40 {
             sim.poll();
             while let Ok(b) = sim.batches.try_recv() {
-                samples.extend(b.samples);
+                samples.extend(b.samples.rows);
             }
         }
         // 40 polls of a quarter second at 200 Hz: exactly 2000 samples, 10 s of the unit's time.

@@ -6,7 +6,7 @@
 pub use super::magcols::{mag_columns, mag_of, parse_mag, MAX_MAG_UT};
 use super::recording::{Recording, RecordingError};
 use crate::calib::core::samples::Mag;
-use crate::calib::core::samples::{Reading, Sample};
+use crate::calib::core::samples::{Reading, Samples};
 use nalgebra::Vector3;
 use std::io::{BufRead, Read};
 
@@ -134,10 +134,10 @@ pub fn read_mag_csv<R: BufRead>(
 }
 
 /// Write a mag-only recording's header and lines: `t_s,mx,my,mz`.
-pub fn write_mag_csv<W: std::io::Write>(out: &mut W, samples: &[Sample]) -> std::io::Result<()> {
+pub fn write_mag_csv<W: std::io::Write>(out: &mut W, samples: &Samples) -> std::io::Result<()> {
     out.write_all(b"t_s,mx,my,mz\n")?;
     let mut fmt = ryu::Buffer::new();
-    for s in samples {
+    for s in samples.readings() {
         let Some(m) = s.mag.axes() else { continue };
         let mut line = String::new();
         line.push_str(fmt.format(s.t_s));
@@ -164,7 +164,7 @@ mod tests {
         assert_eq!(rec.skipped, 1);
         assert_eq!(rec.bad_lines[0].line, 3);
         assert_eq!(
-            rec.samples[1].mag.get(),
+            rec.samples.mag(1).get(),
             Some(Vector3::new(12.0, 22.0, 32.0))
         );
         assert_eq!(rec.samples[1].t_s, 0.04);
@@ -173,7 +173,7 @@ mod tests {
         let back = read_mag_csv(&out[..], None).unwrap();
         let key = |r: &Recording| {
             r.samples
-                .iter()
+                .readings()
                 .map(|s| (s.t_s, s.mag.get()))
                 .collect::<Vec<_>>()
         };
@@ -187,18 +187,18 @@ mod tests {
         let rec = crate::io::recording::read_csv(text.as_bytes(), None).unwrap();
         assert!(rec.has_mag);
         assert_eq!(
-            rec.samples[0].mag.get(),
+            rec.samples.mag(0).get(),
             Some(Vector3::new(1.5, -2.0, 40.0))
         );
-        assert!(rec.samples[1].mag.is_none());
+        assert!(rec.samples.mag(1).is_none());
         let mut w = crate::io::recording::CsvWriter::with_mag(Vec::new(), false).unwrap();
-        for s in &rec.samples {
-            w.write(s).unwrap();
+        for s in rec.samples.readings() {
+            w.write(&s).unwrap();
         }
         let back = crate::io::recording::read_csv(&w.into_inner()[..], None).unwrap();
         let key = |r: &Recording| {
             r.samples
-                .iter()
+                .readings()
                 .map(|s| (s.t_s, s.mag.get()))
                 .collect::<Vec<_>>()
         };

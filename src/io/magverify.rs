@@ -2,7 +2,7 @@
 //! Verify step alike: the corrected field's norm, and the still windows' dip for a file aligned
 //! to the accelerometer.
 
-use crate::calib::core::samples::Sample;
+use crate::calib::core::samples::Samples;
 use crate::calib::mag;
 use crate::calib::plan::Plan;
 use crate::calib::verify::{Check, Tolerances};
@@ -12,7 +12,7 @@ use crate::io::calfile::CalibrationFile;
 /// or the capture no field), and the spans left out, as sentences. The dip's windows are found
 /// as a free plan finds them, gravity through the file's accelerometer.
 pub fn checks(
-    samples: &[Sample],
+    samples: &Samples,
     file: &CalibrationFile,
     plan: &Plan,
     tol: &Tolerances,

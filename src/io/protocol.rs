@@ -6,7 +6,7 @@ use super::decode::text::{TextConfig, TextDecoder};
 use super::decode::units::{AccelUnit, GyroUnit};
 use super::decode::witmotion::{self, WitConfig, WitDecoder};
 use super::decode::Decoder;
-use crate::calib::core::samples::Sample;
+use crate::calib::core::samples::Reading;
 
 /// What a connection's bytes are, with the settings of its decoder (`--protocol`).
 #[derive(Clone, Debug, PartialEq)]
@@ -114,7 +114,7 @@ impl Protocol {
 /// Bytes a device speaking `protocol` would send for one sample (with its own time).
 /// Text: `t,ax,ay,az,gx,gy,gz[,temp]` in SI; MAVLink: HIGHRES_IMU v2; WitMotion: a time frame,
 /// then acceleration and angular rate.
-pub fn encode(protocol: &Protocol, seq: u64, s: &Sample) -> Vec<u8> {
+pub fn encode(protocol: &Protocol, seq: u64, s: &Reading) -> Vec<u8> {
     match protocol {
         Protocol::Text(_) => {
             let mut b = ryu::Buffer::new();

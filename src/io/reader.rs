@@ -6,7 +6,7 @@ use super::decode::Decoder;
 use super::protocol::Protocol;
 use super::timestamps::Timestamper;
 use crate::calib::core::samples::Mag;
-use crate::calib::core::samples::Sample;
+use crate::calib::core::samples::{Reading, Samples};
 use crossbeam_channel::{bounded, Receiver, Sender, TrySendError};
 use std::io::{ErrorKind, Read, Write};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -19,7 +19,7 @@ use std::time::{Duration, Instant};
 pub struct Batch {
     /// The samples, stamped ([`Timestamper`]: the device's clock when it has one, else the host's,
     /// smoothed), SI units.
-    pub samples: Vec<Sample>,
+    pub samples: Samples,
     /// The device's own time of each sample as decoded, s; NaN where the stream carries none.
     pub device_time_s: Vec<f64>,
     /// The rate table's rate about its spin axis per sample, °/s (a `table` column; the
@@ -483,7 +483,7 @@ fn pump(
                 decoder.feed(&buf[..n], &mut decoded);
                 for d in decoded.drain(..) {
                     let t_s = stamps.stamp(d.device_time_s, host);
-                    pending.samples.push(Sample {
+                    pending.samples.push(Reading {
                         t_s,
                         accel: d.accel,
                         gyro: d.gyro,

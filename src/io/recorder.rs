@@ -258,9 +258,14 @@ fn fill(
     loop {
         let open = match rx.recv_timeout(SYNC_EVERY) {
             Ok(batch) => {
-                for (k, (s, d)) in batch.samples.iter().zip(&batch.device_time_s).enumerate() {
+                for (k, (s, d)) in batch
+                    .samples
+                    .readings()
+                    .zip(&batch.device_time_s)
+                    .enumerate()
+                {
                     let table = batch.table_dps.get(k).copied().unwrap_or(f64::NAN);
-                    w.write_live(s, *d, table)?;
+                    w.write_live(&s, *d, table)?;
                 }
                 sink.append(w.get_mut())?;
                 w.get_mut().clear();

@@ -176,7 +176,6 @@ pub fn to_json(segments: &[Segment], samples: &[Sample]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::calib::core::samples::Mag;
     use nalgebra::Vector3;
 
     fn samples(n: usize) -> Vec<Sample> {
@@ -185,8 +184,6 @@ mod tests {
                 t_s: i as f64 * 0.01,
                 accel: Vector3::zeros(),
                 gyro: Vector3::zeros(),
-                temp_c: f32::NAN,
-                mag: Mag::NONE,
             })
             .collect()
     }

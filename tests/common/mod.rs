@@ -10,8 +10,6 @@ pub fn sample(k: usize) -> Sample {
         t_s: k as f64 * 0.01,
         accel: nalgebra::Vector3::new(0.0, 0.0, 9.8),
         gyro: nalgebra::Vector3::new(0.01 * k as f64, 0.0, 0.0),
-        temp_c: f32::NAN,
-        mag: memscal::calib::core::samples::Mag::NONE,
     }
 }
 
@@ -22,7 +20,7 @@ pub fn collect(reader: &Reader, n: usize, secs: f64) -> (Vec<Sample>, Vec<Event>
     let end = Instant::now() + Duration::from_secs_f64(secs);
     while samples.len() < n && Instant::now() < end {
         while let Ok(b) = reader.batches.try_recv() {
-            samples.extend(b.samples);
+            samples.extend(b.samples.rows);
         }
         while let Ok(e) = reader.events.try_recv() {
             events.push(e);

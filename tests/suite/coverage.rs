@@ -9,7 +9,7 @@
 //! the fit used (what any calibration made then can know).
 
 use memscal::calib::core::model::{param_index, Triad, TriadCalibration};
-use memscal::calib::core::samples::Sample;
+use memscal::calib::core::samples::{Reading, Sample, Samples};
 use memscal::calib::estimate::fit::{fit, FitSettings};
 use memscal::calib::estimate::uncertainty::{AllanCurve, NoiseRecord, NoiseSource};
 use memscal::calib::noise::allan::allan_deviation;
@@ -86,7 +86,7 @@ fn session(
     cfg: &SimConfig,
     truth: Truth,
     seed: u64,
-) -> (Vec<Sample>, Vec<Segment>, Vec<Drift>) {
+) -> (Samples, Vec<Segment>, Vec<Drift>) {
     session_of(plan_script(plan, Some(seed)), cfg, truth, seed)
 }
 
@@ -96,9 +96,9 @@ fn session_of(
     cfg: &SimConfig,
     truth: Truth,
     seed: u64,
-) -> (Vec<Sample>, Vec<Segment>, Vec<Drift>) {
+) -> (Samples, Vec<Segment>, Vec<Drift>) {
     let mut s = Session::new(SimImu::new(cfg.clone(), truth, seed), script);
-    let mut samples = Vec::new();
+    let mut samples = Samples::new();
     let mut drift = Vec::new();
     while let Some(x) = s.next() {
         samples.push(x);
@@ -398,7 +398,7 @@ fn fit_with_a_noise_file_carries_its_blocks() {
         memscal::io::files::write_with(std::path::Path::new(&path), |f| {
             let mut w = CsvWriter::new(f, false)?;
             for s in samples {
-                w.write(s)?;
+                w.write(&Reading::of(*s))?;
             }
             w.flush()
         })
@@ -494,9 +494,9 @@ fn every_effect_is_on_in_the_coverage_units() {
     let mut cold = cfg.clone();
     cold.accel.bias_per_deg_c = 0.0;
     let (_, _, drift0) = session(&plan, &cold, Truth::random(1005), 2005);
-    let rise = samples[samples.len() - 1].temp_c - samples[0].temp_c;
+    let rise = samples.temp(samples.len() - 1) - samples.temp(0);
     assert!(rise > 0.3, "{rise}");
-    for ((d, d0), s) in drift.iter().zip(&drift0).zip(&samples) {
+    for ((d, d0), s) in drift.iter().zip(&drift0).zip(samples.readings()) {
         // The sample carries its temperature in single precision (within 4e-6 °C below
         // 100 °C); the drift was computed from the simulator's own.
         let want = cfg.accel.bias_per_deg_c * (f64::from(s.temp_c) - 25.0);

@@ -163,7 +163,7 @@ fn a_dead_stop_on_a_block_boundary_before_the_chamber_soak_keeps_the_step() {
         ThermalTruth::random(unit),
     );
     let steps = chamber_script(&plan, &tp.temperatures_c, 150.0, None);
-    let all: Vec<memscal::calib::core::samples::Sample> = Session::new(imu, steps).collect();
+    let all: memscal::calib::core::samples::Samples = Session::new(imu, steps).collect();
     // The stops: a sample still turning at 300 °/s, the next one still.
     let stops: Vec<usize> = (1..all.len())
         .filter(|&k| all[k - 1].gyro.norm().to_degrees() > 250.0 && all[k].gyro.norm() < 0.09)
@@ -178,7 +178,7 @@ fn a_dead_stop_on_a_block_boundary_before_the_chamber_soak_keeps_the_step() {
                 .is_some_and(|p| p.iter().all(|s| s.gyro.norm() < 0.09))
         })
         .expect("a stop before a soak");
-    let samples = &all[stop % block..];
+    let samples = &all.range(stop % block..all.len());
     assert_eq!((stop - stop % block) % block, 0);
     let det = detect(samples, rate, &plan);
     let rates = det

@@ -169,8 +169,6 @@ fn imu_tk() -> Vec<Sample> {
             t_s: a[0],
             accel: si(a, [415.0, 413.0, 415.0]),
             gyro: si(g, [4778.0, 4758.0, 4766.0]),
-            temp_c: f32::NAN,
-            mag: memscal::calib::core::samples::Mag::NONE,
         })
         .collect()
 }

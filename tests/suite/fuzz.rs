@@ -88,8 +88,6 @@ proptest! {
                     t_s: i as f64 * 0.01,
                     accel: nalgebra::Vector3::new(v[0], v[1], v[2]),
                     gyro: nalgebra::Vector3::new(v[3], v[4], v[5]) * 0.1,
-                    temp_c: f32::NAN,
-                    mag: memscal::calib::core::samples::Mag::NONE,
                 }
             })
             .collect();

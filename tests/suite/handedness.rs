@@ -27,8 +27,6 @@ fn imu_tk() -> Vec<Sample> {
             t_s: a[0],
             accel: si(a, [415.0, 413.0, 415.0]),
             gyro: si(g, [4778.0, 4758.0, 4766.0]),
-            temp_c: f32::NAN,
-            mag: memscal::calib::core::samples::Mag::NONE,
         })
         .collect()
 }
@@ -132,8 +130,6 @@ fn imucal_session_poses_agree_and_a_mirrored_axis_is_named() {
                 t_s: i as f64 / 102.4,
                 accel: Vector3::new(v[4], v[5], v[6]),
                 gyro: Vector3::new(v[1], v[2], v[3]).map(f64::to_radians),
-                temp_c: f32::NAN,
-                mag: memscal::calib::core::samples::Mag::NONE,
             }
         })
         .collect();

@@ -128,7 +128,7 @@ fn sensor_accel_and_gyro_of_each_instance_are_pyulogs_with_temperature_and_field
         assert_eq!(rec.samples.len(), accel.len(), "instance {inst}");
         same_times(&rec, &accel, "sensor_accel");
         assert!(rec.has_temperature);
-        for (k, (s, (t, v))) in rec.samples.iter().zip(&accel).enumerate() {
+        for (k, (s, (t, v))) in rec.samples.readings().zip(&accel).enumerate() {
             let g = nearest(&gyro, *t);
             for a in 0..3 {
                 assert!(
@@ -151,7 +151,11 @@ fn sensor_accel_and_gyro_of_each_instance_are_pyulogs_with_temperature_and_field
                 .iter()
                 .map(|(_, v)| [0, 1, 2].map(|a| (v[a] * 100.0) as f32))
                 .collect();
-            let got: Vec<[f32; 3]> = rec.samples.iter().filter_map(|s| s.mag.axes()).collect();
+            let got: Vec<[f32; 3]> = rec
+                .samples
+                .readings()
+                .filter_map(|s| s.mag.axes())
+                .collect();
             assert!(!got.is_empty());
             for m in &got {
                 assert!(
@@ -206,7 +210,12 @@ fn a_log_cut_short_is_read_to_the_cut_and_the_cut_is_named() {
     // What was read is what the whole log holds, sample for sample (the last few may take a
     // field reading the cut log has no later sample for).
     let n = part.samples.len() - 2;
-    for (a, b) in part.samples[..n].iter().zip(&whole.samples) {
+    for (a, b) in part
+        .samples
+        .readings()
+        .take(n)
+        .zip(whole.samples.readings())
+    {
         // (No temperature: NaN, which equals nothing, so the fields one by one.)
         assert_eq!(
             (a.t_s, a.accel, a.gyro, a.mag),
@@ -422,7 +431,7 @@ fn a_ros1_bag_from_rosbags_fits_as_its_session_and_its_truth_plain_bz2_and_lz4()
     let rec = import(&bag, &[], &dir, "lz4.csv");
     let session = read_csv_file(Path::new(&csv), None).unwrap();
     assert_eq!(rec.samples.len(), session.samples.len());
-    for (a, b) in rec.samples.iter().zip(&session.samples) {
+    for (a, b) in rec.samples.readings().zip(session.samples.readings()) {
         assert!((a.t_s - b.t_s).abs() < 1e-9 && a.accel == b.accel && a.gyro == b.gyro);
         match (a.mag.axes(), b.mag.axes()) {
             (Some(x), Some(y)) => {
@@ -537,7 +546,7 @@ fn noise_of_a_still_bag_is_the_csvs() {
     );
     let mut w = memscal::io::recording::CsvWriter::new(std::fs::File::create(&csv).unwrap(), false)
         .unwrap();
-    for s in imu.still(900.0) {
+    for s in imu.still(900.0).readings() {
         w.write(&s).unwrap();
     }
     w.flush().unwrap();
@@ -591,7 +600,12 @@ fn a_dataflash_log_from_the_documented_layout_is_its_session_sample_for_sample()
     let want = read_csv_file(Path::new(&csv), None).unwrap();
     assert_eq!(got.samples.len(), want.samples.len());
     let f32s = |v: nalgebra::Vector3<f64>| v.map(|x| x as f32 as f64);
-    for (k, (a, b)) in got.samples.iter().zip(&want.samples).enumerate() {
+    for (k, (a, b)) in got
+        .samples
+        .readings()
+        .zip(want.samples.readings())
+        .enumerate()
+    {
         assert!(
             (a.t_s - b.t_s).abs() <= 0.5e-6 + 1e-12,
             "sample {k}: t {} vs {}",

@@ -2,7 +2,7 @@
 //! the command line (`simulate --plan free --mag`, `fit --plan free --segments auto`), a
 //! mag-only recording with `--plan mag`, and the 1σ of every parameter tested for coverage.
 
-use memscal::calib::core::samples::Sample;
+use memscal::calib::core::samples::Samples;
 use memscal::calib::estimate::quality::Limits;
 use memscal::calib::free::sim::{simulate_free, FreeSim};
 use memscal::calib::free::still::still_windows;
@@ -24,7 +24,7 @@ pub fn hand_session(
     seed: u64,
     rate_hz: f64,
     shape: impl Fn(&mut FreeSim, &mut MagSim),
-) -> (MagSim, Truth, Vec<Sample>, FreeReport) {
+) -> (MagSim, Truth, Samples, FreeReport) {
     let (m, truth, samples, sim) = simulate(seed, rate_hz, shape);
     let plan = sim.plan();
     let w = still_windows(&samples, rate_hz, &plan, &Detection::default());
@@ -37,7 +37,7 @@ fn simulate(
     seed: u64,
     rate_hz: f64,
     shape: impl Fn(&mut FreeSim, &mut MagSim),
-) -> (MagSim, Truth, Vec<Sample>, FreeSim) {
+) -> (MagSim, Truth, Samples, FreeSim) {
     let mut sim = FreeSim::default();
     sim.config.rate_hz = rate_hz;
     let mut m = MagSim::random(seed, 2.0);
@@ -354,13 +354,13 @@ fn a_mag_only_recording_fits_with_plan_mag() {
 /// runs of the same session with a field pointing north, then down), its rms about the mean.
 /// `to_body` takes the corrected field into the body (the fit's frame is the truth's turned).
 fn true_heading_rms(
-    samples: &[Sample],
+    samples: &Samples,
     r: &FreeReport,
-    (north, down): (&[Sample], &[Sample]),
+    (north, down): (&Samples, &Samples),
     corr: &dyn Fn(&nalgebra::Vector3<f64>) -> nalgebra::Vector3<f64>,
 ) -> f64 {
-    let mean = |s: &[Sample], a: usize, b: usize| {
-        let xs: Vec<_> = s[a..b].iter().filter_map(|x| x.mag.get()).collect();
+    let mean = |s: &Samples, a: usize, b: usize| {
+        let xs: Vec<_> = s.mags(a..b).filter_map(|x| x.get()).collect();
         xs.iter().sum::<nalgebra::Vector3<f64>>() / xs.len().max(1) as f64
     };
     let errs: Vec<f64> = r
@@ -466,7 +466,7 @@ fn a_magnetometer_calibration_never_makes_the_heading_worse() {
             let qr = truth.accel.corrected_from_raw.qr();
             let signs = Matrix3::from_diagonal(&qr.r().diagonal().map(f64::signum));
             let q = qr.q() * signs;
-            let probes = (north.as_slice(), down.as_slice());
+            let probes = (&north, &down);
             let raw = true_heading_rms(&samples, &r, probes, &|x| *x);
             let mw = mag::windows::from_still(&r.windows, &r.accel.cal);
             let plain = mag::fit(&samples, &mw, &MagSettings::default())

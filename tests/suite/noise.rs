@@ -50,7 +50,8 @@ fn channel(samples: &[Sample], ch: usize) -> Vec<f64> {
 fn write_csv(path: &Path, samples: &[Sample]) {
     let mut w = CsvWriter::new(std::fs::File::create(path).unwrap(), false).unwrap();
     for s in samples {
-        w.write(s).unwrap();
+        w.write(&memscal::calib::core::samples::Reading::of(*s))
+            .unwrap();
     }
     w.flush().unwrap();
 }

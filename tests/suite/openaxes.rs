@@ -3,7 +3,7 @@
 //! the two figures against imu_tk's fit of the same session.
 
 use memscal::calib::core::model::TriadCalibration;
-use memscal::calib::core::samples::{Mag, Sample};
+use memscal::calib::core::samples::Sample;
 use memscal::calib::estimate::quality::Limits;
 use memscal::calib::free::{self, gyro, still::still_windows};
 use memscal::calib::plan::{Detection, FreePlan, STANDARD_GRAVITY};
@@ -38,8 +38,6 @@ fn bmi160() -> Vec<Sample> {
             t_s: (r[index] - first) * 0.01,
             accel: Vector3::new(r[acc], r[acc + 1], r[acc + 2]),
             gyro: Vector3::new(r[gyr], r[gyr + 1], r[gyr + 2]),
-            temp_c: f32::NAN,
-            mag: Mag::NONE,
         })
         .collect()
 }

@@ -1,7 +1,7 @@
 //! Every degenerate plan is refused, naming what is missing and what it leaves undetermined.
 
 use memscal::calib::core::axis::SignedAxis;
-use memscal::calib::core::samples::Sample;
+use memscal::calib::core::samples::{Sample, Samples};
 use memscal::calib::estimate::fit::{fit, FitError, FitReport, FitSettings};
 use memscal::calib::estimate::ls::ModelScope;
 use memscal::calib::plan::coverage::Coverage;
@@ -9,7 +9,7 @@ use memscal::calib::plan::detect::detect;
 use memscal::calib::plan::Plan;
 use memscal::calib::sim::{simulate_plan, SimConfig, Truth};
 
-fn session(plan: &Plan) -> Vec<Sample> {
+fn session(plan: &Plan) -> Samples {
     simulate_plan(plan, &SimConfig::default(), Truth::random(5), 5, None)
 }
 

@@ -7,7 +7,7 @@
 
 use crate::bin::{json, memscal, p, text};
 use memscal::calib::core::model::{MISALIGNMENT_CELLS, PARAM_NAMES};
-use memscal::calib::core::samples::{Sample, Samples};
+use memscal::calib::core::samples::{Mag, Reading, Sample, Samples};
 use memscal::calib::estimate::fit::FitSettings;
 use memscal::calib::plan::detect::detect;
 use memscal::calib::plan::segments::{Segment, SegmentKind};
@@ -235,7 +235,7 @@ fn coverage_is_checked_per_plateau_and_names_it() {
         .segments
         .into_iter()
         .filter(|s| {
-            let t = raw[(s.start + s.end) / 2].temp_c;
+            let t = raw.temp((s.start + s.end) / 2);
             !(s.kind
                 == SegmentKind::Pose {
                     pose: "-y".parse().unwrap(),
@@ -285,9 +285,9 @@ fn rewrite(src: &str, dst: &str, f: Option<&dyn Fn(usize, f64) -> f64>) {
     let s = samples(src);
     let file = std::fs::File::create(dst).unwrap();
     let mut w = CsvWriter::new(file, f.is_some()).unwrap();
-    for (k, x) in s.iter().enumerate() {
+    for (k, x) in s.readings().enumerate() {
         let temp_c = f.map_or(f32::NAN, |f| f(k, f64::from(x.temp_c)) as f32);
-        w.write(&Sample { temp_c, ..*x }).unwrap();
+        w.write(&Reading { temp_c, ..x }).unwrap();
     }
     w.flush().unwrap();
 }
@@ -327,10 +327,7 @@ fn a_missing_or_far_temperature_is_warned_and_the_nearest_valid_one_used() {
     );
     let got = samples(&out)[150];
     let top = m.range_c[1] + 5.0;
-    let want = m.correction_at(top).apply(&Sample {
-        temp_c: 90.0,
-        ..raw[150]
-    });
+    let want = m.correction_at(top).apply(&raw[150]);
     assert!(
         (got.accel - want.accel).norm() < 1e-9,
         "{} {}",
@@ -388,15 +385,10 @@ fn the_c_header_compiles_and_evaluates_as_memscal_does() {
         t_s: 0.0,
         accel: raw_a.into(),
         gyro: raw_g.into(),
-        temp_c: f32::NAN,
-        mag: memscal::calib::core::samples::Mag::NONE,
     };
     assert_eq!(lines.len(), temps.len());
     for (t, line) in temps.iter().zip(&lines) {
-        let want = m.apply(&Sample {
-            temp_c: *t as f32,
-            ..sample
-        });
+        let want = m.apply(&Reading::with(sample, *t as f32, Mag::NONE));
         for i in 0..3 {
             // A float keeps about 7 digits.
             assert!(
@@ -459,7 +451,7 @@ fn the_1_sigma_of_the_coefficients_covers_the_truth() {
         let imu = SimImu::new(config, truth, unit + 500)
             .with_thermal(Chamber::new(ChamberSpec::default(), 25.0), drift);
         let steps = chamber_script(&plan, &tp.temperatures_c, 2.0, None);
-        let samples: Vec<Sample> = Session::new(imu, steps).collect();
+        let samples: Samples = Session::new(imu, steps).collect();
         let segs = detect(&samples, 50.0, &plan).segments;
         let report = calibrate(&samples, 50.0, &segs, &plan, &tp, &FitSettings::default()).unwrap();
         for (accel, fitted) in [(true, &report.model.accel), (false, &report.model.gyro)] {
@@ -523,7 +515,7 @@ fn a_dead_table_stop_before_the_ramp_is_no_move_and_the_session_fits() {
         );
         let temps = plan.thermal.as_ref().unwrap().temperatures_c.clone();
         let steps = chamber_script(plan, &temps, soak_s, Some(seed));
-        Session::new(imu, steps).collect::<Vec<Sample>>()
+        Session::new(imu, steps).collect::<Samples>()
     };
     for unit in [7u64, 21, 42] {
         let samples = session(&train, unit, unit, true, 150.0);
@@ -543,7 +535,7 @@ fn a_dead_table_stop_before_the_ramp_is_no_move_and_the_session_fits() {
             report.reference.handedness
         );
         let test = session(&held, unit, 1000 + unit, false, 2.0);
-        let corrected: Vec<Sample> = test.iter().map(|s| report.model.apply(s)).collect();
+        let corrected: Samples = test.readings().map(|s| report.model.apply(&s)).collect();
         let (acc, gyr, poses, rates) = errors(&test, &corrected, &held);
         eprintln!("unit {unit}: worst pose {acc:.5} m/s², worst rate step {gyr:.4} °/s");
         assert_eq!((poses, rates), (12, 24), "unit {unit}");

@@ -12,7 +12,7 @@
 //! (`memscal noise`'s job); the chamber session is 20 Hz with short holds, to stay cheap.
 
 use memscal::calib::core::model::{Triad, MISALIGNMENT_CELLS};
-use memscal::calib::core::samples::Sample;
+use memscal::calib::core::samples::Samples;
 use memscal::calib::estimate::fit::FitSettings;
 use memscal::calib::estimate::uncertainty::{AllanCurve, NoiseRecord};
 use memscal::calib::noise::allan::allan_deviation;
@@ -66,7 +66,7 @@ fn session(plan: &Plan, truth: Truth, drift: ThermalTruth, seed: u64) -> Chamber
         imu,
         chamber_script(plan, &tp.temperatures_c, 2.0, Some(seed)),
     );
-    let mut samples = Vec::new();
+    let mut samples = Samples::new();
     let mut walk = Vec::new();
     while let Some(x) = s.next() {
         samples.push(x);
@@ -81,7 +81,7 @@ fn session(plan: &Plan, truth: Truth, drift: ThermalTruth, seed: u64) -> Chamber
 }
 
 struct ChamberRun {
-    samples: Vec<Sample>,
+    samples: Samples,
     segments: Vec<Segment>,
     /// Per sample, the accelerometer's and the gyroscope's bias walk (reading units).
     walk: Vec<(Vector3<f64>, Vector3<f64>)>,

@@ -6,7 +6,7 @@
 //! what imucal gives.
 
 use crate::calib::core::model::TriadCalibration;
-use crate::calib::core::samples::Sample;
+use crate::calib::core::samples::{Reading, Sample};
 use nalgebra::Matrix3;
 
 /// A whole unit's correction: both triads' affine corrections and the gyroscope's sensitivity
@@ -31,11 +31,16 @@ impl Correction {
         }
     }
 
-    /// The corrected sample; time and temperature pass through.
+    /// The corrected sample; time passes through.
     pub fn apply(&self, s: &Sample) -> Sample {
         let accel = self.accel.apply(&s.accel);
         let gyro = self.gyro.apply(&s.gyro) + self.gyro_from_accel * accel;
         Sample { accel, gyro, ..*s }
+    }
+
+    /// The corrected reading; time, temperature and field pass through.
+    pub fn apply_reading(&self, r: &Reading) -> Reading {
+        Reading::with(self.apply(&r.sample()), r.temp_c, r.mag)
     }
 
     /// Whether every number is finite (a file may decode to a singular or NaN matrix).
@@ -53,7 +58,6 @@ impl Correction {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::calib::core::samples::Mag;
     use nalgebra::Vector3;
 
     #[test]
@@ -64,14 +68,14 @@ mod tests {
         };
         let mut c = Correction::new(accel, TriadCalibration::identity());
         c.gyro_from_accel[(2, 0)] = 0.5;
-        let s = Sample {
+        let s = Reading {
             t_s: 3.0,
             accel: Vector3::new(1.0, 0.0, 0.0),
             gyro: Vector3::zeros(),
             temp_c: 20.0,
-            mag: Mag::NONE,
+            mag: crate::calib::core::samples::Mag::NONE,
         };
-        let out = c.apply(&s);
+        let out = c.apply_reading(&s);
         // a_x = 2·1 + 1 = 3, so ω_z = 0.5 · 3 by hand.
         assert_eq!(out.accel.x, 3.0);
         assert_eq!(out.gyro.z, 1.5);

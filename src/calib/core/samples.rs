@@ -15,11 +15,6 @@ pub struct Sample {
     pub accel: Vector3<f64>,
     /// Angular rate, rad/s.
     pub gyro: Vector3<f64>,
-    /// Temperature in °C, NaN when the device sends none (leaving the row: see [`Samples`]).
-    pub temp_c: f32,
-    /// The magnetic field in µT, none when the device has none (leaving the row: see
-    /// [`Samples`]).
-    pub mag: Mag,
 }
 
 /// One reading as a stream gives it (a device, the live wizard, the simulator, a decoder): a
@@ -67,8 +62,6 @@ impl Reading {
             t_s: self.t_s,
             accel: self.accel,
             gyro: self.gyro,
-            temp_c: self.temp_c,
-            mag: self.mag,
         }
     }
 }
@@ -92,8 +85,12 @@ pub struct Samples {
 
 impl Samples {
     /// No samples.
-    pub fn new() -> Samples {
-        Samples::default()
+    pub const fn new() -> Samples {
+        Samples {
+            rows: Vec::new(),
+            temp_c: None,
+            mag: None,
+        }
     }
 
     /// No samples, with room for `n` rows.
@@ -108,7 +105,13 @@ impl Samples {
     /// one.
     pub fn push(&mut self, r: Reading) {
         let k = self.rows.len();
-        push_column(&mut self.temp_c, k, r.temp_c, r.temp_c.is_finite(), f32::NAN);
+        push_column(
+            &mut self.temp_c,
+            k,
+            r.temp_c,
+            r.temp_c.is_finite(),
+            f32::NAN,
+        );
         push_column(&mut self.mag, k, r.mag, r.mag.is_some(), Mag::NONE);
         self.rows.push(r.sample());
     }
@@ -182,6 +185,15 @@ impl Samples {
         let n = self.rows.len();
         if m.is_some() || self.mag.is_some() {
             self.mag.get_or_insert_with(|| vec![Mag::NONE; n])[k] = m;
+        }
+    }
+
+    /// Each row through `f`, the columns kept (a correction of every sample).
+    pub fn map(&self, f: impl FnMut(&Sample) -> Sample) -> Samples {
+        Samples {
+            rows: self.rows.iter().map(f).collect(),
+            temp_c: self.temp_c.clone(),
+            mag: self.mag.clone(),
         }
     }
 
@@ -325,7 +337,10 @@ impl<'a> IntoIterator for &'a mut Samples {
 impl From<Vec<Sample>> for Samples {
     /// Rows with neither a temperature nor a field.
     fn from(rows: Vec<Sample>) -> Samples {
-        rows.into_iter().map(|s| Reading::with(s, s.temp_c, s.mag)).collect()
+        Samples {
+            rows,
+            ..Samples::default()
+        }
     }
 }
 
@@ -353,9 +368,8 @@ impl Extend<Reading> for Samples {
 
 /// A magnetometer reading in µT, or none, in 12 bytes: three `f32`, NaN for none.
 ///
-/// Why not `Option<Vector3<f64>>`: that made every sample 96 bytes, magnetometer or not, and
-/// a 1 kHz seed session 466 MiB instead of 350. Single precision holds any
-/// magnetometer's reading (their finest step, 0.006 µT, is 4 000 times f32's at 100 µT).
+/// Why not `Option<Vector3<f64>>`: 32 bytes a reading rather than 12 in a
+/// [`Samples`]' column and a [`Reading`]. Single precision holds any magnetometer's reading (their finest step, 0.006 µT, is 4 000 times f32's at 100 µT).
 #[derive(Clone, Copy, Debug)]
 pub struct Mag([f32; 3]);
 
@@ -409,10 +423,18 @@ impl PartialEq for Mag {
     }
 }
 
-// A long session's memory is mostly its samples: 72 bytes each, so that a 1 kHz seed session
-// (5.09 M samples) is 350 MiB of them (96 bytes with the field an `Option` of f64).
-const _: () = assert!(std::mem::size_of::<Sample>() == 72);
+// A long fit's memory is mostly its samples: 56 bytes each (time and six channels in f64), so
+// that a 1 kHz seed session (5.09 M samples) is 272 MiB of them; 72 with the temperature and
+// the field on every row, which is why they are columns of `Samples`.
+const _: () = assert!(std::mem::size_of::<Sample>() == 56);
 const _: () = assert!(std::mem::size_of::<Reading>() == 72);
+
+impl From<Sample> for Reading {
+    /// The sample with neither a temperature nor a field.
+    fn from(s: Sample) -> Reading {
+        Reading::of(s)
+    }
+}
 
 impl Sample {
     /// This sample's reading of `triad`: [`Sample::accel`] (m/s²) or [`Sample::gyro`] (rad/s).
@@ -560,8 +582,6 @@ mod tests {
                 t_s,
                 accel: Vector3::zeros(),
                 gyro: Vector3::zeros(),
-                temp_c: f32::NAN,
-                mag: Mag::NONE,
             })
             .collect()
     }

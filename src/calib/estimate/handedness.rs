@@ -408,13 +408,7 @@ mod tests {
         for k in 0..still + turn {
             let t_s = out.len() as f64 / 100.0;
             let gyro = if k < still { Vector3::zeros() } else { rate };
-            out.push(Sample {
-                t_s,
-                accel,
-                gyro,
-                temp_c: f32::NAN,
-                mag: crate::calib::core::samples::Mag::NONE,
-            });
+            out.push(Sample { t_s, accel, gyro });
         }
     }
 

@@ -93,7 +93,6 @@ impl HoldCurves {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::calib::core::samples::Mag;
     use nalgebra::Vector3;
 
     fn noisy(n: usize) -> Vec<Sample> {
@@ -106,8 +105,6 @@ mod tests {
                     t_s: k as f64 / 100.0,
                     accel: Vector3::new(x, y, 9.8 + x * y),
                     gyro: Vector3::new(y, x, x - y),
-                    temp_c: f32::NAN,
-                    mag: Mag::NONE,
                 }
             })
             .collect()

@@ -1,7 +1,7 @@
 //! A simulated free session: a still start, then random orientations held by hand, each reached
 //! through an intermediate attitude with the hand shaking on the way (the test oracle of the
 //! free fit, and `memscal simulate --plan free`).
-use crate::calib::core::samples::Sample;
+use crate::calib::core::samples::Samples;
 use crate::calib::plan::FreePlan;
 use crate::calib::sim::hand::{plan_move, MoveKind};
 use crate::calib::sim::truth::{Command, SimConfig, Step, Truth};
@@ -84,7 +84,7 @@ impl FreeSim {
 #[derive(Clone, Debug)]
 pub struct FreeSession {
     /// Every sample.
-    pub samples: Vec<Sample>,
+    pub samples: Samples,
     /// Each hold (the still start first) as samples `start..end`.
     pub holds: Vec<(usize, usize)>,
 }
@@ -109,7 +109,7 @@ pub fn free_script(free: &FreePlan) -> Vec<Step> {
 
 struct Run {
     imu: SimImu,
-    samples: Vec<Sample>,
+    samples: Samples,
 }
 
 impl Run {
@@ -135,7 +135,7 @@ pub fn simulate_free(sim: &FreeSim, truth: Truth, seed: u64) -> FreeSession {
     let mut rng = Pcg64Mcg::seed_from_u64(seed ^ 0x6672_6565);
     let mut run = Run {
         imu: SimImu::new(sim.config.clone(), truth, seed),
-        samples: Vec::new(),
+        samples: Samples::new(),
     };
     let mut holds = vec![run.hold(sim.init_s)];
     for k in 0..sim.poses {

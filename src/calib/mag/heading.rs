@@ -16,7 +16,7 @@
 use super::lm::Shape;
 use super::*;
 use crate::calib::core::model::TriadCalibration;
-use crate::calib::core::samples::{Mag, Sample};
+use crate::calib::core::samples::{Mag, Sample, Samples};
 use nalgebra::UnitQuaternion;
 
 /// The parts the moves are held out in, one after another: enough that what is left of a
@@ -101,14 +101,13 @@ pub fn turns(samples: &[Sample], windows: &[MagWindow], gyro: &TriadCalibration)
 }
 
 /// Each window's mean raw field over its samples with a field (none for a window without).
-fn window_means(samples: &[Sample], windows: &[MagWindow]) -> Vec<Option<Vector3<f64>>> {
+fn window_means(samples: &Samples, windows: &[MagWindow]) -> Vec<Option<Vector3<f64>>> {
     windows
         .iter()
         .map(|w| {
             let xs: Vec<Vector3<f64>> = samples
-                [w.start.min(samples.len())..w.end.min(samples.len())]
-                .iter()
-                .filter_map(|s| s.mag.get())
+                .mags(w.start.min(samples.len())..w.end.min(samples.len()))
+                .filter_map(|m| m.get())
                 .collect();
             (xs.len() >= 2).then(|| xs.iter().sum::<Vector3<f64>>() / xs.len() as f64)
         })
@@ -139,13 +138,13 @@ fn rms(v: &[f64]) -> f64 {
 
 /// The session without samples `lo..hi`' fields and without the windows that touch them.
 fn without(
-    samples: &[Sample],
+    samples: &Samples,
     windows: &[MagWindow],
     (lo, hi): (usize, usize),
-) -> (Vec<Sample>, Vec<MagWindow>) {
-    let mut s = samples.to_vec();
-    for x in &mut s[lo..hi] {
-        x.mag = Mag::NONE;
+) -> (Samples, Vec<MagWindow>) {
+    let mut s = samples.clone();
+    for k in lo..hi {
+        s.set_mag(k, Mag::NONE);
     }
     let w = windows
         .iter()
@@ -162,15 +161,17 @@ pub const MAX_CHECK_POINTS: usize = 2000;
 
 /// `samples` with every `k`-th field kept, `k` the least that leaves at most
 /// [`MAX_CHECK_POINTS`].
-fn thin_out(samples: &mut [Sample]) {
-    let n = samples.iter().filter(|s| s.mag.is_some()).count();
-    let k = n.div_ceil(MAX_CHECK_POINTS).max(1);
+fn thin_out(samples: &mut Samples) {
+    let with: Vec<usize> = (0..samples.len())
+        .filter(|&i| samples.mag(i).is_some())
+        .collect();
+    let k = with.len().div_ceil(MAX_CHECK_POINTS).max(1);
     if k == 1 {
         return;
     }
-    for (seen, s) in samples.iter_mut().filter(|s| s.mag.is_some()).enumerate() {
+    for (seen, &i) in with.iter().enumerate() {
         if !seen.is_multiple_of(k) {
-            s.mag = Mag::NONE;
+            samples.set_mag(i, Mag::NONE);
         }
     }
 }
@@ -181,7 +182,7 @@ type Pairs = Vec<(f64, f64)>;
 /// Each shape's held-out heading errors over `turns`, part by part (`None` where a part's fit
 /// failed), and the raw readings' over the same moves.
 fn held_out(
-    samples: &[Sample],
+    samples: &Samples,
     windows: &[MagWindow],
     settings: &MagSettings,
     turns: &[Turn],
@@ -228,7 +229,7 @@ fn held_out(
 /// fitted on the whole session; declined ([`MagError::WorseThanRaw`]) when it does not beat the
 /// raw readings. With fewer than [`MIN_TURNS`] moves it is [`fit`], said unchecked.
 pub fn fit_checked(
-    samples: &[Sample],
+    samples: &Samples,
     windows: &[MagWindow],
     settings: &MagSettings,
     gyro: &TriadCalibration,
@@ -266,7 +267,7 @@ fn beats_raw(pairs: &[(f64, f64)]) -> bool {
 /// The check itself over `turns` between `windows` (`aligned`: whether the fits use the windows
 /// as still ones), the shape kept fitted on the whole session, or why not.
 pub(super) fn checked(
-    samples: &[Sample],
+    samples: &Samples,
     (windows, aligned): (&[MagWindow], bool),
     settings: &MagSettings,
     turns: &[Turn],

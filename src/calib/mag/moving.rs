@@ -15,7 +15,7 @@
 
 use super::heading::{self, Turn, MIN_TURNS};
 use super::*;
-use crate::calib::core::samples::Sample;
+use crate::calib::core::samples::{Sample, Samples};
 use nalgebra::UnitQuaternion;
 
 /// Length of an instant the field and gravity are averaged over, s.
@@ -128,7 +128,7 @@ pub fn instants(samples: &[Sample], bias: &Vector3<f64>) -> (Vec<MagWindow>, Vec
 /// symmetric or reduced); declined ([`MagError::WorseThanRaw`]) when no shape beats the raw
 /// readings. Without a gyroscope it is [`fit`], said unchecked; with one that turns the unit
 /// between fewer than [`MIN_TURNS`] instants it is declined ([`MagError::TooFewTurns`]).
-pub fn fit_checked_moving(samples: &[Sample], settings: &MagSettings) -> Result<MagFit, MagError> {
+pub fn fit_checked_moving(samples: &Samples, settings: &MagSettings) -> Result<MagFit, MagError> {
     let Some(bias) = gyro_bias(samples) else {
         let mut f = fit(samples, &[], settings)?;
         f.warnings

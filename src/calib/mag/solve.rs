@@ -5,7 +5,7 @@ use super::ellipsoid::{self, sqrt_spd, Ellipsoid};
 use super::lm::{self, DipObs, Problem, Shape};
 use super::robust::{integrated_autocorrelation, outlier_runs, robust_sigma};
 use super::*;
-use crate::calib::core::samples::Sample;
+use crate::calib::core::samples::{Sample, Samples};
 use nalgebra::DVector;
 
 /// Rounds of outlier rejection and refitting, at most.
@@ -33,14 +33,18 @@ impl Points {
     }
 }
 
-fn points_of(samples: &[Sample]) -> Points {
+fn points_of(samples: &Samples) -> Points {
     let mut p = Points {
         index: Vec::new(),
         t_s: Vec::new(),
         raw: Vec::new(),
     };
     for (k, s) in samples.iter().enumerate() {
-        if let Some(m) = s.mag.get().filter(|m| m.iter().all(|v| v.is_finite())) {
+        if let Some(m) = samples
+            .mag(k)
+            .get()
+            .filter(|m| m.iter().all(|v| v.is_finite()))
+        {
             p.index.push(k);
             p.t_s.push(s.t_s);
             p.raw.push(m);
@@ -124,7 +128,7 @@ fn used_points(raw: &[Vector3<f64>], inlier: &[bool]) -> Vec<Vector3<f64>> {
 /// the components across the field and across gravity move the cosine).
 fn dip_observations(
     windows: &[MagWindow],
-    samples: &[Sample],
+    samples: &Samples,
     mask: &[Option<bool>],
     sigma: f64,
     f: f64,
@@ -136,7 +140,7 @@ fn dip_observations(
         .filter_map(|(k, w)| {
             let xs: Vec<Vector3<f64>> = (w.start..w.end.min(samples.len()))
                 .filter(|&i| mask[i] == Some(true))
-                .filter_map(|i| samples[i].mag.get())
+                .filter_map(|i| samples.mag(i).get())
                 .collect();
             if xs.len() < 2 || 2 * xs.len() < w.end - w.start {
                 return None;
@@ -254,7 +258,7 @@ fn aligned_fit<'a>(
 /// Fit the magnetometer of `samples` (those with `mag`), aligned to the accelerometer's frame
 /// when at least [`MIN_DIP_WINDOWS`] still `windows` keep enough samples.
 pub fn fit(
-    samples: &[Sample],
+    samples: &Samples,
     windows: &[MagWindow],
     settings: &MagSettings,
 ) -> Result<MagFit, MagError> {
@@ -284,7 +288,7 @@ fn sphere_start(points: &[Vector3<f64>]) -> Option<Ellipsoid> {
 /// windows), `Diagonal` and `Scalar` fit fewer numbers on the magnetometer's own axes, for a
 /// cloud too thin to determine the ellipsoid.
 pub fn fit_shape(
-    samples: &[Sample],
+    samples: &Samples,
     windows: &[MagWindow],
     settings: &MagSettings,
     shape: Shape,
@@ -308,7 +312,7 @@ pub fn fit_shape(
 /// [`fit_shape`] of the points with a field, the full-scale levels and the samples at them.
 fn fit_points(
     (pts, levels, at_level): (Points, &[clip::ClipLevel], &[bool]),
-    samples: &[Sample],
+    samples: &Samples,
     windows: &[MagWindow],
     settings: &MagSettings,
     shape: Shape,

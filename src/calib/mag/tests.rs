@@ -2,7 +2,7 @@
 
 use super::*;
 use crate::calib::core::samples::Mag;
-use crate::calib::core::samples::Sample;
+use crate::calib::core::samples::{Reading, Samples};
 use crate::calib::free::sim::{simulate_free, FreeSim};
 use crate::calib::free::still::still_windows;
 use crate::calib::plan::Detection;
@@ -13,7 +13,7 @@ use rand::{Rng, SeedableRng};
 use rand_pcg::Pcg64Mcg;
 
 /// A mag-only point cloud: `n` random attitudes of `mag`, one reading each at 50 Hz.
-pub(super) fn cloud(mag: &MagSim, n: usize, seed: u64) -> Vec<Sample> {
+pub(super) fn cloud(mag: &MagSim, n: usize, seed: u64) -> Samples {
     let mut rng = Pcg64Mcg::seed_from_u64(seed);
     (0..n)
         .map(|k| {
@@ -25,7 +25,7 @@ pub(super) fn cloud(mag: &MagSim, n: usize, seed: u64) -> Vec<Sample> {
             );
             let att = UnitQuaternion::from_quaternion(q);
             let t_s = k as f64 / 50.0;
-            Sample {
+            Reading {
                 t_s,
                 accel: Vector3::zeros(),
                 gyro: Vector3::zeros(),
@@ -187,9 +187,10 @@ fn an_ellipsoid_fit_alone_leaves_the_dip_scattered_by_the_chips_turn() {
         .iter()
         .map(|w| {
             let n = (w.end - w.start) as f64;
-            let m: Vector3<f64> = s.samples[w.start..w.end]
-                .iter()
-                .filter_map(|x| x.mag.get())
+            let m: Vector3<f64> = s
+                .samples
+                .mags(w.start..w.end)
+                .filter_map(|x| x.get())
                 .sum::<Vector3<f64>>()
                 / n;
             (-w.up.dot(&alone.apply(&m).normalize()))

@@ -5,7 +5,7 @@
 
 use super::robust::{outlier_runs, robust_sigma};
 use super::MagWindow;
-use crate::calib::core::samples::Sample;
+use crate::calib::core::samples::Samples;
 use crate::calib::verify::{check, Check, CheckKind, CheckUnit, Tolerances};
 use nalgebra::{Matrix3, Vector3};
 
@@ -24,18 +24,15 @@ pub struct MagCorrection {
 
 /// The checks, and the spans left out as sentences.
 pub fn checks(
-    samples: &[Sample],
+    samples: &Samples,
     c: &MagCorrection,
     windows: &[MagWindow],
     tol: &Tolerances,
 ) -> (Vec<Check>, Vec<String>) {
     let with: Vec<(f64, Vector3<f64>)> = samples
         .iter()
-        .filter_map(|s| {
-            s.mag
-                .get()
-                .map(|m| (s.t_s, c.soft_iron * (m - c.hard_iron)))
-        })
+        .zip(samples.mags(0..samples.len()))
+        .filter_map(|(s, m)| m.get().map(|m| (s.t_s, c.soft_iron * (m - c.hard_iron))))
         .collect();
     if with.is_empty() {
         return (Vec::new(), Vec::new());
@@ -76,9 +73,9 @@ pub fn checks(
         let dips: Vec<f64> = windows
             .iter()
             .filter_map(|w| {
-                let ms: Vec<Vector3<f64>> = samples[w.start..w.end.min(samples.len())]
-                    .iter()
-                    .filter_map(|s| s.mag.get())
+                let ms: Vec<Vector3<f64>> = samples
+                    .mags(w.start.min(samples.len())..w.end.min(samples.len()))
+                    .filter_map(|m| m.get())
                     .collect();
                 (!ms.is_empty()).then(|| {
                     let mean = ms.iter().sum::<Vector3<f64>>() / ms.len() as f64;

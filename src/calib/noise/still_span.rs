@@ -334,7 +334,9 @@ mod tests {
             rate_hz: 100.0,
             ..SimConfig::default()
         };
-        SimImu::new(config, Truth::random(seed), seed).still(seconds)
+        SimImu::new(config, Truth::random(seed), seed)
+            .still(seconds)
+            .rows
     }
 
     #[test]

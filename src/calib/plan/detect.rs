@@ -488,7 +488,6 @@ fn check_drift(seg: &[Sample], gyro_threshold: f64) -> Result<(), Unusable> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::calib::core::samples::Mag;
     use crate::calib::plan::{GyroPlan, Plan};
 
     /// A sample at `k` (100 Hz) on +z up turning at `rate_dps` about z, with a small
@@ -503,8 +502,6 @@ mod tests {
                 1e-3 * n(4),
                 rate_dps.to_radians() + 1e-3 * n(5),
             ),
-            temp_c: f32::NAN,
-            mag: Mag::NONE,
         }
     }
 

@@ -382,7 +382,7 @@ mod tests {
         imu.command(Command::Pose("+x".parse().unwrap()));
         // 60 s still in +x, in chunks of a quarter second.
         for _ in 0..(60 * 4) {
-            samples.extend((0..50).map(|_| imu.next_sample()));
+            samples.extend((0..50).map(|_| imu.next_sample().sample()));
             events.extend(t.update(&samples).into_iter().map(|e| e.to_string()));
         }
         let caps: Vec<&String> = events.iter().filter(|e| e.contains("captured")).collect();
@@ -391,7 +391,7 @@ mod tests {
         // Move on: the next pose is captured too, and +x is not taken again.
         imu.command(Command::Pose("-x".parse().unwrap()));
         for _ in 0..(30 * 4) {
-            samples.extend((0..50).map(|_| imu.next_sample()));
+            samples.extend((0..50).map(|_| imu.next_sample().sample()));
             events.extend(t.update(&samples).into_iter().map(|e| e.to_string()));
         }
         let caps: Vec<&String> = events.iter().filter(|e| e.contains("captured")).collect();
@@ -414,17 +414,17 @@ mod interrupted {
         let mut t = Tracker::new(&plan);
         let mut samples: Vec<Sample> = Vec::new();
         // 15 s of a 20 s hold, then the port is lost for 30 s (the device keeps its clock).
-        samples.extend((0..(18 * 200)).map(|_| imu.next_sample()));
+        samples.extend((0..(18 * 200)).map(|_| imu.next_sample().sample()));
         t.update(&samples);
         assert!(t.interrupt(samples.len()).is_some());
         for _ in 0..(30 * 200) {
-            imu.next_sample();
+            imu.next_sample().sample();
         }
         // Back: 10 s more of the same pose is not enough on its own.
-        samples.extend((0..(10 * 200)).map(|_| imu.next_sample()));
+        samples.extend((0..(10 * 200)).map(|_| imu.next_sample().sample()));
         let ev = t.update(&samples);
         assert!(t.captured.is_empty(), "{ev:?}");
-        samples.extend((0..(12 * 200)).map(|_| imu.next_sample()));
+        samples.extend((0..(12 * 200)).map(|_| imu.next_sample().sample()));
         t.update(&samples);
         assert_eq!(t.captured.len(), 1);
         assert!(
@@ -456,7 +456,7 @@ mod rate_steps {
             };
             let mut got = false;
             for _ in 0..(60 * 4) {
-                samples.extend((0..50).map(|_| imu.next_sample()));
+                samples.extend((0..50).map(|_| imu.next_sample().sample()));
                 for e in t.update(&samples) {
                     log.push(e.to_string());
                     if matches!(e, ProgressEvent::Captured { kind: k, .. } if k == kind) {
@@ -487,7 +487,7 @@ mod live_fit {
         let mut t = Tracker::new(&plan);
         let mut samples = Vec::new();
         // As the wizard at 25× real time: 50 s at rest first, updates every 6.25 s of data.
-        samples.extend((0..10_000).map(|_| imu.next_sample()));
+        samples.extend((0..10_000).map(|_| imu.next_sample().sample()));
         t.update(&samples);
         for pose in SignedAxis::ALL {
             let kind = SegmentKind::Pose { pose };
@@ -496,7 +496,7 @@ mod live_fit {
             }
             imu.command(Command::Pose(pose));
             for _ in 0..(60 * 8) {
-                samples.extend((0..1250).map(|_| imu.next_sample()));
+                samples.extend((0..1250).map(|_| imu.next_sample().sample()));
                 t.update(&samples);
                 if t.captured.iter().any(|s| s.kind == kind) {
                     break;
@@ -527,7 +527,7 @@ mod held_again {
     ) -> Vec<ProgressEvent> {
         let mut events = Vec::new();
         for _ in 0..(secs * 4) {
-            samples.extend((0..50).map(|_| imu.next_sample()));
+            samples.extend((0..50).map(|_| imu.next_sample().sample()));
             events.extend(t.update(samples));
         }
         events
@@ -578,7 +578,7 @@ mod forgetting {
             // Each pose held for 25 s (its 20 s hold) or, for the third, 100 s.
             let secs = if k == 2 { 100 } else { 25 };
             for _ in 0..(secs * 4) {
-                let chunk: Vec<Sample> = (0..50).map(|_| imu.next_sample()).collect();
+                let chunk: Vec<Sample> = (0..50).map(|_| imu.next_sample().sample()).collect();
                 all.extend_from_slice(&chunk);
                 kept.extend_from_slice(&chunk);
                 ev_whole.extend(whole.update(&all));

@@ -235,7 +235,6 @@ impl Sums {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::calib::core::samples::Mag;
 
     #[test]
     fn rate_labels_are_short_and_keep_their_sign() {
@@ -257,8 +256,6 @@ mod tests {
             t_s: 0.0,
             accel: Vector3::from(a),
             gyro: Vector3::zeros(),
-            temp_c: f32::NAN,
-            mag: Mag::NONE,
         }
     }
 

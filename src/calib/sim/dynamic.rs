@@ -9,7 +9,7 @@
 pub use crate::calib::sim::truth::GyroDynamics;
 
 use crate::calib::core::axis::SignedAxis;
-use crate::calib::core::samples::Sample;
+use crate::calib::core::samples::Samples;
 use crate::calib::plan::{DynamicPlan, Plan};
 use crate::calib::sim::table::switched_sine;
 use crate::calib::sim::truth::{plan_script, Command, SimConfig, Truth};
@@ -36,7 +36,7 @@ pub struct Oscillation {
 #[derive(Clone, Debug, Default)]
 pub struct DynamicRecord {
     /// Every sample, in order.
-    pub samples: Vec<Sample>,
+    pub samples: Samples,
     /// The table's rate at each sample, °/s (what an encoder column reads); as long as `samples`.
     pub table_dps: Vec<f64>,
     /// Where each oscillation lies, in order.

@@ -195,18 +195,18 @@ impl MagSim {
 /// axis (a field or a hard iron stronger than the range reads its end); returns how many
 /// samples had an axis clipped.
 pub fn clip_readings(
-    samples: &mut [crate::calib::core::samples::Sample],
+    samples: &mut crate::calib::core::samples::Samples,
     full_scale_ut: f64,
 ) -> usize {
     use crate::calib::core::samples::Mag;
     let mut clipped = 0;
-    for s in samples.iter_mut() {
-        if let Some(m) = s.mag.get() {
+    for k in 0..samples.len() {
+        if let Some(m) = samples.mag(k).get() {
             let c = m.map(|v| v.clamp(-full_scale_ut, full_scale_ut));
             if c != m {
                 clipped += 1;
             }
-            s.mag = Mag::new(c);
+            samples.set_mag(k, Mag::new(c));
         }
     }
     clipped

@@ -17,8 +17,7 @@ pub use truth::{plan_script, Command, GaussMarkov, SimConfig, Step, TriadSpec, T
 
 use crate::calib::core::axis::SignedAxis;
 use crate::calib::core::model::TriadCalibration;
-use crate::calib::core::samples::Mag;
-use crate::calib::core::samples::Sample;
+use crate::calib::core::samples::{Mag, Reading, Samples};
 use crate::calib::plan::{Plan, EARTH_RATE};
 use crate::calib::sim::hand::{plan_move, Leg, MoveKind};
 use crate::calib::sim::table::LiveTable;
@@ -367,7 +366,7 @@ impl SimImu {
     }
 
     /// The next sample.
-    pub fn next_sample(&mut self) -> Sample {
+    pub fn next_sample(&mut self) -> Reading {
         self.next_sample_with(Vector3::zeros())
     }
 
@@ -379,7 +378,7 @@ impl SimImu {
     /// The next sample with `gyro_raw_extra` added to the ideal raw gyro reading before bias,
     /// noise, quantisation and saturation: how `calib::dynsim` puts the filtered response to an
     /// oscillating table into the stream.
-    pub fn next_sample_with(&mut self, gyro_raw_extra: Vector3<f64>) -> Sample {
+    pub fn next_sample_with(&mut self, gyro_raw_extra: Vector3<f64>) -> Reading {
         let dt = 1.0 / self.config.rate_hz;
         let t_s = self.time_s();
         let gyro_raw_extra = gyro_raw_extra + self.table_oscillation(t_s);
@@ -439,7 +438,7 @@ impl SimImu {
             .mag
             .as_ref()
             .map(|m| m.reading_after(&att, (t_s, dt), &mut self.mag_state, &mut self.mag_rng));
-        Sample {
+        Reading {
             t_s,
             accel,
             gyro,
@@ -516,7 +515,7 @@ impl SimImu {
     }
 
     /// A still record: `seconds` of samples with the unit lying z up, the table stopped.
-    pub fn still(&mut self, seconds: f64) -> Vec<Sample> {
+    pub fn still(&mut self, seconds: f64) -> Samples {
         let n = (seconds * self.config.rate_hz).round() as usize;
         (0..n).map(|_| self.next_sample()).collect()
     }
@@ -618,8 +617,8 @@ impl Session {
 }
 
 impl Iterator for Session {
-    type Item = Sample;
-    fn next(&mut self) -> Option<Sample> {
+    type Item = Reading;
+    fn next(&mut self) -> Option<Reading> {
         loop {
             if self.waiting {
                 if self.imu.settled() {
@@ -665,7 +664,7 @@ pub fn simulate_plan(
     truth: Truth,
     seed: u64,
     order_seed: Option<u64>,
-) -> Vec<Sample> {
+) -> Samples {
     simulate_steps(plan, config, truth, seed, plan_script(plan, order_seed)).0
 }
 
@@ -676,10 +675,10 @@ pub fn simulate_steps(
     truth: Truth,
     seed: u64,
     steps: Vec<Step>,
-) -> (Vec<Sample>, Vec<Hold>) {
+) -> (Samples, Vec<Hold>) {
     let mut config = config.clone();
     config.gravity = plan.gravity();
     let mut session = Session::new(SimImu::new(config, truth, seed), steps);
-    let samples: Vec<Sample> = session.by_ref().collect();
+    let samples: Samples = session.by_ref().collect();
     (samples, session.holds)
 }

@@ -1,7 +1,7 @@
 //! Which segment belongs to which chamber plateau, and the still windows on the ramps between.
 
 use crate::calib::core::axis::SignedAxis;
-use crate::calib::core::samples::Sample;
+use crate::calib::core::samples::{Sample, Samples};
 use crate::calib::plan::segments::{Segment, SegmentKind};
 use crate::calib::plan::thermal::*;
 use crate::calib::plan::Plan;
@@ -40,16 +40,13 @@ pub(super) type PlateauParts = (Vec<(usize, Segment)>, Vec<Segment>);
 /// or tail, at least a window long, within [`PLATEAU_SPREAD_C`] and the tolerance of one
 /// plateau; with that plateau's index and the rest.
 pub(super) fn plateau_part(
-    samples: &[Sample],
+    samples: &Samples,
     seg: &Segment,
     tp: &ThermalPlan,
     window: usize,
 ) -> Option<PlateauParts> {
-    let temps: Vec<f64> = samples
-        .get(seg.start..seg.end)?
-        .iter()
-        .map(|s| f64::from(s.temp_c))
-        .collect();
+    samples.get(seg.start..seg.end)?;
+    let temps: Vec<f64> = samples.temps(seg.start..seg.end).map(f64::from).collect();
     let n = temps.len();
     // The longest run from one end within the spread (one pass: the spread only grows), and
     // the plateau its mean lies on.
@@ -90,23 +87,19 @@ pub(super) fn plateau_part(
     }
 }
 
-/// Mean, minimum and maximum of the finite temperatures of `samples`.
-pub(super) fn temperature_span(samples: &[Sample]) -> Option<(f64, f64, f64)> {
-    let (sum, n, lo, hi) = samples
-        .iter()
-        .map(|s| f64::from(s.temp_c))
-        .filter(|t| t.is_finite())
-        .fold(
-            (0.0, 0usize, f64::INFINITY, f64::NEG_INFINITY),
-            |(s, n, lo, hi), t| (s + t, n + 1, lo.min(t), hi.max(t)),
-        );
+/// Mean, minimum and maximum of the finite temperatures `temps`, °C.
+pub(super) fn temperature_span(temps: impl Iterator<Item = f32>) -> Option<(f64, f64, f64)> {
+    let (sum, n, lo, hi) = temps.map(f64::from).filter(|t| t.is_finite()).fold(
+        (0.0, 0usize, f64::INFINITY, f64::NEG_INFINITY),
+        |(s, n, lo, hi), t| (s + t, n + 1, lo.min(t), hi.max(t)),
+    );
     (n > 0).then(|| (sum / n as f64, lo, hi))
 }
 
 /// Sort `segments` by the plateau nearest their mean `temp_c`. A pose whose temperature spans
 /// more than [`PLATEAU_SPREAD_C`] or lies on no plateau is cut into ramp windows.
 pub fn assign(
-    samples: &[Sample],
+    samples: &Samples,
     segments: &[Segment],
     tp: &ThermalPlan,
     rate_hz: f64,
@@ -127,7 +120,9 @@ pub fn assign(
     };
     let window = window_len(rate_hz);
     for (k, seg) in segments.iter().enumerate() {
-        let Some((mean, lo, hi)) = samples.get(seg.start..seg.end).and_then(temperature_span)
+        let Some((mean, lo, hi)) = samples
+            .get(seg.start..seg.end)
+            .and_then(|_| temperature_span(samples.temps(seg.start..seg.end)))
         else {
             return Err(ThermalError::NoTemperature {
                 segment: k,
@@ -156,12 +151,11 @@ pub fn assign(
         }
     }
     for p in &mut out.plateaus {
-        let spans: Vec<Sample> = p
+        let spans = p
             .segments
             .iter()
-            .flat_map(|(_, s)| samples[s.start..s.end].iter().copied())
-            .collect();
-        p.measured_c = temperature_span(&spans).map(|t| t.0);
+            .flat_map(|(_, s)| samples.temps(s.start..s.end));
+        p.measured_c = temperature_span(spans).map(|t| t.0);
     }
     Ok(out)
 }

@@ -29,7 +29,7 @@ pub use model::*;
 pub use solve::*;
 
 use crate::calib::core::model::{Triad, TriadCalibration};
-use crate::calib::core::samples::Sample;
+use crate::calib::core::samples::Samples;
 use crate::calib::estimate::fit::{self, FitError, FitReport, FitSettings};
 use crate::calib::estimate::uncertainty::DriftModel;
 use crate::calib::plan::coverage::{self, Coverage};
@@ -55,22 +55,20 @@ fn plateau_coverage(
     tp: &ThermalPlan,
     plan: &Plan,
     mode: Coverage,
-    samples: &[Sample],
+    samples: &Samples,
 ) -> (Vec<ThermalError>, Vec<String>) {
     let mut errors = Vec::new();
     let mut warnings = Vec::new();
     for p in &a.plateaus {
         if p.segments.is_empty() {
-            let nearest_c = a
-                .off_plateau
-                .iter()
-                .map(|o| o.2)
-                .chain(
-                    a.ramp
-                        .iter()
-                        .filter_map(|s| temperature_span(&samples[s.start..s.end]).map(|t| t.0)),
-                )
-                .min_by(|x, y| (x - p.planned_c).abs().total_cmp(&(y - p.planned_c).abs()));
+            let nearest_c =
+                a.off_plateau
+                    .iter()
+                    .map(|o| o.2)
+                    .chain(a.ramp.iter().filter_map(|s| {
+                        temperature_span(samples.temps(s.start..s.end)).map(|t| t.0)
+                    }))
+                    .min_by(|x, y| (x - p.planned_c).abs().total_cmp(&(y - p.planned_c).abs()));
             errors.push(ThermalError::PlateauEmpty {
                 plateau_c: p.planned_c,
                 tolerance_c: tp.tolerance_c,
@@ -129,7 +127,7 @@ pub fn choose_orders(tp: &ThermalPlan, captured_c: &[f64]) -> Result<Orders, Vec
 
 /// The observations of one triad: every plateau segment the triad uses, and the ramp windows.
 fn observations(
-    samples: &[Sample],
+    samples: &Samples,
     a: &Assignment,
     plan: &Plan,
     triad: Triad,
@@ -148,7 +146,7 @@ fn observations(
             kind: s.kind,
             plateau,
             reference: s.reference(triad, plan),
-            ..ThermalObs::of(&samples[s.start..s.end], triad, t_ref)
+            ..ThermalObs::of(samples, s.start..s.end, triad, t_ref)
         })
         .collect()
 }
@@ -193,7 +191,7 @@ fn residual(
 /// Residuals per plateau and over the ramps.
 fn residuals(
     model: &ThermalModel,
-    samples: &[Sample],
+    samples: &Samples,
     a: &Assignment,
     plan: &Plan,
 ) -> Vec<PlateauResidual> {
@@ -202,12 +200,12 @@ fn residuals(
         let g = ThermalObs {
             kind: s.kind,
             reference: s.reference(Triad::Gyroscope, plan),
-            ..ThermalObs::of(&samples[s.start..s.end], Triad::Gyroscope, t_ref)
+            ..ThermalObs::of(samples, s.start..s.end, Triad::Gyroscope, t_ref)
         };
         let acc = ThermalObs {
             kind: s.kind,
             reference: s.reference(Triad::Accelerometer, plan),
-            ..ThermalObs::of(&samples[s.start..s.end], Triad::Accelerometer, t_ref)
+            ..ThermalObs::of(samples, s.start..s.end, Triad::Accelerometer, t_ref)
         };
         (acc, g)
     };
@@ -229,7 +227,7 @@ fn residuals(
 /// Calibrate a chamber session: plateaus, coverage per plateau, orders, the fit at the reference
 /// plateau, then one solve over every plateau and the ramps.
 pub fn calibrate(
-    samples: &[Sample],
+    samples: &Samples,
     rate_hz: f64,
     segments: &[Segment],
     plan: &Plan,
@@ -340,7 +338,7 @@ fn assignment_warnings(a: &Assignment, rate_hz: f64, t_ref: f64, ref_plateau: f6
 /// The ordinary fit of the plateau nearest `t_ref`: what a calibration without temperature
 /// would be, for the file's top-level blocks and every reader that knows no thermal block.
 fn reference_fit(
-    samples: &[Sample],
+    samples: &Samples,
     rate_hz: f64,
     a: &Assignment,
     plan: &Plan,
@@ -376,7 +374,7 @@ pub struct PlateauPoint {
 }
 
 /// Each plateau's own ordinary LS fit (where its segments determine one).
-pub fn plateau_points(samples: &[Sample], a: &Assignment, plan: &Plan) -> Vec<PlateauPoint> {
+pub fn plateau_points(samples: &Samples, a: &Assignment, plan: &Plan) -> Vec<PlateauPoint> {
     use crate::calib::estimate::ls::{self, LsSettings, ModelScope, Observation};
     use crate::calib::plan::segments::SegmentStats;
     let triad_fit = |segs: &[Segment], triad: Triad, scope: ModelScope| {

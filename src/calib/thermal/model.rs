@@ -4,7 +4,7 @@
 use super::assign::*;
 use super::solve::*;
 use crate::calib::core::correction::Correction;
-use crate::calib::core::samples::Sample;
+use crate::calib::core::samples::Reading;
 use crate::calib::estimate::fit::FitReport;
 use crate::calib::plan::thermal::*;
 use serde::{Deserialize, Serialize};
@@ -81,9 +81,10 @@ impl ThermalModel {
         Correction::new(self.accel.at(dt), self.gyro.at(dt))
     }
 
-    /// One sample corrected at its own temperature (time and temperature pass through).
-    pub fn apply(&self, s: &Sample) -> Sample {
-        self.correction_at(f64::from(s.temp_c)).apply(s)
+    /// One reading corrected at its own temperature (time, temperature and field pass
+    /// through).
+    pub fn apply(&self, r: &Reading) -> Reading {
+        self.correction_at(f64::from(r.temp_c)).apply_reading(r)
     }
 }
 

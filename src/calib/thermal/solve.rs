@@ -4,7 +4,7 @@
 use super::noise::{self, RowErrors};
 use crate::calib::core::axis::SignedAxis;
 use crate::calib::core::model::{Triad, TriadCalibration, PARAM_NAMES};
-use crate::calib::core::samples::Sample;
+use crate::calib::core::samples::{Sample, Samples};
 use crate::calib::estimate::uncertainty::DriftModel;
 use crate::calib::plan::segments::SegmentKind;
 use crate::calib::plan::thermal::*;
@@ -36,19 +36,22 @@ pub struct ThermalObs {
 }
 
 impl ThermalObs {
-    /// The means over `samples` (every one with a finite temperature; others take `t_ref`).
-    pub fn of(samples: &[Sample], triad: Triad, t_ref: f64) -> ThermalObs {
+    /// The means over samples `range` of `all` (every one with a finite temperature; others
+    /// take `t_ref`).
+    pub fn of(
+        all: &Samples,
+        range: std::ops::Range<usize>,
+        triad: Triad,
+        t_ref: f64,
+    ) -> ThermalObs {
+        let samples = &all[range.clone()];
         let n = samples.len().max(1) as f64;
         let mut u = Vector3::zeros();
         let mut u_dt = Vector3::zeros();
         let mut dt_pow = [0.0; 4];
         let mut temp = 0.0;
-        for s in samples {
-            let t = if s.temp_c.is_finite() {
-                f64::from(s.temp_c)
-            } else {
-                t_ref
-            };
+        for (s, t) in samples.iter().zip(all.temps(range)) {
+            let t = if t.is_finite() { f64::from(t) } else { t_ref };
             let dt = t - t_ref;
             let r = s.reading(triad);
             u += r;

@@ -2,7 +2,7 @@
 
 use super::*;
 use crate::calib::core::axis::SignedAxis;
-use crate::calib::core::samples::Mag;
+use crate::calib::core::samples::{Mag, Reading, Samples};
 use crate::calib::plan::segments::SegmentKind;
 use nalgebra::{Matrix3, Vector3};
 
@@ -178,8 +178,8 @@ fn a_pose_that_began_on_the_ramp_keeps_its_plateau_part() {
     let tp = ThermalPlan::new(vec![10.0, 25.0]);
     let rate = 50.0;
     // 10 s rising from 20 to 25 °C, then 20 s at 25 °C, in one pose.
-    let samples: Vec<Sample> = (0..1500)
-        .map(|k| Sample {
+    let samples: Samples = (0..1500)
+        .map(|k| Reading {
             t_s: k as f64 / rate,
             accel: Vector3::new(0.0, 0.0, 9.8),
             gyro: Vector3::zeros(),
@@ -202,10 +202,10 @@ fn a_pose_that_began_on_the_ramp_keeps_its_plateau_part() {
     assert!(a.ramp.iter().all(|w| w.end <= 400));
     assert_eq!(a.trimmed, [(0, seg.kind, 400)]);
     // Left lying from the 10 °C plateau through the ramp to 25 °C: one part to each.
-    let through: Vec<Sample> = (0..2500)
-        .map(|k| Sample {
+    let through: Samples = (0..2500)
+        .map(|k| Reading {
             temp_c: (10.0 + (k as f32 - 1000.0).max(0.0) / 33.3).min(25.0),
-            ..samples[0]
+            ..samples.reading(0)
         })
         .collect();
     let seg = Segment { end: 2500, ..seg };

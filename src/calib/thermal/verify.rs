@@ -4,25 +4,24 @@
 //! plateau checked alone, named with its measured temperature.
 
 use crate::calib::core::correction::Correction;
-use crate::calib::core::samples::Sample;
+use crate::calib::core::samples::Samples;
 use crate::calib::plan::segments::Segment;
 use crate::calib::plan::thermal::ThermalPlan;
 use crate::calib::plan::Plan;
 use crate::calib::verify::checks::{checks_at, segment_checks, At, Tolerances, Verification};
 
-/// Mean finite `temp_c` of a segment's samples.
-fn mean_temperature(samples: &[Sample]) -> Option<f64> {
-    let (sum, n) = samples
-        .iter()
-        .filter(|s| s.temp_c.is_finite())
-        .fold((0.0, 0usize), |(s, n), x| (s + f64::from(x.temp_c), n + 1));
+/// Mean finite temperature `temps` of a segment's samples.
+fn mean_temperature(temps: impl Iterator<Item = f32>) -> Option<f64> {
+    let (sum, n) = temps
+        .filter(|t| t.is_finite())
+        .fold((0.0, 0usize), |(s, n), t| (s + f64::from(t), n + 1));
     (n > 0).then(|| sum / n as f64)
 }
 
 /// The checks of every plateau in turn, then of the segments on none. A recording without
 /// temperatures cannot be placed: it is checked as one group, as without `[thermal]`.
 pub fn verify_plateaus(
-    samples: &[Sample],
+    samples: &Samples,
     segments: &[Segment],
     plan: &Plan,
     tp: &ThermalPlan,
@@ -31,7 +30,12 @@ pub fn verify_plateaus(
 ) -> Verification {
     let placed: Vec<(Segment, Option<f64>)> = segments
         .iter()
-        .map(|s| (*s, samples.get(s.start..s.end).and_then(mean_temperature)))
+        .map(|s| {
+            let temps = samples
+                .get(s.start..s.end)
+                .map(|_| samples.temps(s.start..s.end));
+            (*s, temps.and_then(mean_temperature))
+        })
         .collect();
     if placed.iter().all(|(_, t)| t.is_none()) {
         return Verification {

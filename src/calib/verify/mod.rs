@@ -10,14 +10,14 @@ pub use checks::*;
 pub use unit::CheckUnit;
 
 use crate::calib::core::correction::Correction;
-use crate::calib::core::samples::Sample;
+use crate::calib::core::samples::Samples;
 use crate::calib::plan::segments::Segment;
 use crate::calib::plan::Plan;
 
 /// What a calibrated unit must meet. Defaults suit a consumer MEMS unit on a fixture: about
 /// Verify `correction` on `segments` of `samples` (raw readings) against the plan.
 pub fn verify(
-    samples: &[Sample],
+    samples: &Samples,
     segments: &[Segment],
     plan: &Plan,
     c: &Correction,
@@ -62,25 +62,22 @@ mod tests {
     use super::*;
     use crate::calib::core::axis::SignedAxis;
     use crate::calib::core::model::TriadCalibration;
-    use crate::calib::core::samples::Mag;
-    use crate::calib::core::samples::Sample;
+    use crate::calib::core::samples::{Sample, Samples};
     use crate::calib::plan::segments::{planned, SegmentKind};
     use nalgebra::Vector3;
 
     /// The six poses of a perfect unit, each 50 samples of exactly g along its axis: every
     /// check of a pose passes by construction, and the quick plan's rate steps are absent.
-    fn six_poses(plan: &Plan) -> (Vec<Sample>, Vec<Segment>) {
-        let mut samples = Vec::new();
+    fn six_poses(plan: &Plan) -> (Samples, Vec<Segment>) {
+        let mut samples = Samples::new();
         let mut segments = Vec::new();
         for pose in SignedAxis::ALL {
             let start = samples.len();
             for k in 0..50 {
-                samples.push(Sample {
+                samples.push_sample(Sample {
                     t_s: (start + k) as f64 * 0.01,
                     accel: pose.unit() * plan.gravity(),
                     gyro: Vector3::zeros(),
-                    temp_c: f32::NAN,
-                    mag: Mag::NONE,
                 });
             }
             segments.push(Segment {

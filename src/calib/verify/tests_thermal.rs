@@ -4,8 +4,7 @@
 use crate::calib::core::axis::SignedAxis;
 use crate::calib::core::correction::Correction;
 use crate::calib::core::model::TriadCalibration;
-use crate::calib::core::samples::Mag;
-use crate::calib::core::samples::Sample;
+use crate::calib::core::samples::{Mag, Reading, Samples};
 use crate::calib::plan::segments::Segment;
 use crate::calib::plan::segments::SegmentKind;
 use crate::calib::plan::thermal::ThermalPlan;
@@ -23,12 +22,12 @@ fn each_check_names_its_plateau_and_what_is_missing_there() {
     plan.accelerometer.poses = vec![SignedAxis::new(2, true), SignedAxis::new(2, false)];
     plan.thermal = Some(Box::new(ThermalPlan::new(vec![0.0, 50.0])));
     let g = plan.gravity();
-    let mut samples = Vec::new();
+    let mut samples = Samples::new();
     let mut segments = Vec::new();
     for (up, temp_c) in [(true, 0.0), (false, 0.2), (true, 50.0), (true, 30.0)] {
         let pose = SignedAxis::new(2, up);
         let start = samples.len();
-        samples.extend((0..20).map(|k| Sample {
+        samples.extend((0..20).map(|k| Reading {
             t_s: (start + k) as f64 * 0.01,
             accel: pose.unit() * g,
             gyro: Vector3::zeros(),

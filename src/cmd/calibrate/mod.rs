@@ -18,7 +18,7 @@ pub use bench::TableFlags;
 use super::fit::{fit_and_write, FitJob};
 use super::input::Units;
 use super::{load_plan, Exit, Failure};
-use crate::calib::core::samples::{rate_from_time, Sample};
+use crate::calib::core::samples::{rate_from_time, Samples};
 use crate::calib::estimate::fit::Method;
 use crate::calib::plan::progress::Tracker;
 use crate::calib::plan::Plan;
@@ -326,7 +326,7 @@ pub fn check_paths(
 pub struct Captured {
     /// Every sample received, in order (the host's time stamps, or the device's), when the
     /// capture kept them all ([`capture`]); else empty: they are in the recording.
-    pub samples: Vec<Sample>,
+    pub samples: Samples,
     /// The plan's segments as the live tracker captured them, indices into everything received
     /// (into the recording, and into `samples` when they are kept).
     pub segments: Vec<crate::calib::plan::segments::Segment>,
@@ -681,7 +681,7 @@ fn timeout_s(s: &str) -> Result<f64, super::ValueError> {
 
 /// A free capture (`calibrate --plan free`) under way: the samples so far and what was last said about them.
 struct Capture {
-    samples: Vec<Sample>,
+    samples: Samples,
     said_windows: usize,
     lost_since: Option<std::time::Instant>,
 }
@@ -712,7 +712,7 @@ impl Capture {
             if let Some(r) = recorder {
                 r.record(&batch);
             }
-            self.samples.extend_from_slice(&batch.samples);
+            self.samples.extend_from(&batch.samples);
         }
     }
 
@@ -761,7 +761,7 @@ fn calibrate_free(args: &CalibrateArgs, plan: &Plan, out: &mut dyn Write) -> Res
         args.port, free.init_s, free.poses, free.hold_s
     );
     let mut cap = Capture {
-        samples: Vec::new(),
+        samples: Samples::new(),
         said_windows: 0,
         lost_since: None,
     };

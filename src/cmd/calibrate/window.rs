@@ -3,7 +3,7 @@
 //! capture's recording, and the fit reads it back from there: a capture's memory follows what
 //! the tracker looks at, not the session's length (an hour's hold is not an hour in memory).
 
-use crate::calib::core::samples::Sample;
+use crate::calib::core::samples::{Sample, Samples};
 use crate::calib::plan::progress::{ProgressEvent, Tracker};
 use crate::calib::plan::segments::Segment;
 
@@ -15,7 +15,7 @@ const CHUNK: usize = 4096;
 #[derive(Default)]
 pub struct Window {
     /// The samples held, the oldest first.
-    pub samples: Vec<Sample>,
+    pub samples: Samples,
     /// How many were received before the first held.
     base: usize,
     /// The captured segments, indices into everything received.
@@ -44,8 +44,8 @@ impl Window {
     }
 
     /// Take a batch of samples just received.
-    pub fn push(&mut self, samples: &[Sample]) {
-        self.samples.extend_from_slice(samples);
+    pub fn push(&mut self, samples: &Samples) {
+        self.samples.extend_from(samples);
     }
 
     /// The last `n` samples held (fewer when fewer are).
@@ -85,13 +85,13 @@ impl Window {
             .needed_from()
             .min(self.samples.len().saturating_sub(keep));
         if n >= CHUNK {
-            self.samples.drain(..n);
+            self.samples.drop_front(n);
             tracker.forget(n);
             self.base += n;
             // The room a long stretch took is given back.
             let len = self.samples.len();
-            if self.samples.capacity() > 4 * len + (1 << 16) {
-                self.samples.shrink_to(2 * len);
+            if self.samples.rows.capacity() > 4 * len + (1 << 16) {
+                self.samples.rows.shrink_to(2 * len);
             }
         }
     }
@@ -106,7 +106,7 @@ mod tests {
 
     /// A unit lying still with `up` (the gravity it reads, m/s²) from `t0` for `secs` at
     /// 1 kHz, a little noise so the detector sees a real hold.
-    fn still(t0: f64, secs: f64, up: [f64; 3]) -> Vec<Sample> {
+    fn still(t0: f64, secs: f64, up: [f64; 3]) -> Samples {
         let n = (secs * 1000.0) as usize;
         (0..n)
             .map(|i| {
@@ -115,11 +115,10 @@ mod tests {
                     t_s: t0 + i as f64 / 1000.0,
                     accel: Vector3::new(up[0] + wiggle, up[1] - wiggle, up[2] + wiggle),
                     gyro: Vector3::new(wiggle * 1e-2, -wiggle * 1e-2, wiggle * 1e-2),
-                    temp_c: f32::NAN,
-                    mag: crate::calib::core::samples::Mag::NONE,
                 }
             })
-            .collect()
+            .collect::<Vec<Sample>>()
+            .into()
     }
 
     /// A long hold's samples are not all held: after ten minutes lying still (one unbroken
@@ -133,11 +132,11 @@ mod tests {
         let mut tracker = Tracker::new(&plan);
         let mut w = Window::new();
         let g = plan.gravity();
-        let mut all = Vec::new();
+        let mut all = Samples::new();
         let mut most = 0;
         for k in 0..600 {
             let batch = still(k as f64, 1.0, [0.0, 0.0, g]);
-            all.extend_from_slice(&batch);
+            all.extend_from(&batch);
             w.push(&batch);
             if k % 3 == 0 {
                 w.update(&mut tracker);
@@ -163,7 +162,7 @@ mod tests {
         // Keeping all, nothing is forgotten.
         let mut t2 = Tracker::new(&plan);
         let mut keep = Window::keeping_all();
-        keep.push(&all[..20_000]);
+        keep.push(&all.range(0..20_000));
         keep.update(&mut t2);
         keep.forget(&mut t2, Some(1000.0));
         assert_eq!(keep.samples.len(), 20_000);

@@ -1,7 +1,7 @@
 //! Step 6: the calibration file and the raw recording, named from the serial number and date,
 //! written atomically into a folder that is created if need be.
 
-use crate::calib::core::samples::Sample;
+use crate::calib::core::samples::Samples;
 use crate::calib::estimate::fit::Method;
 use crate::gui::state::session::{FitState, Mode, Session};
 use crate::gui::state::settings::Settings;
@@ -218,7 +218,7 @@ pub fn write_files(s: &Session, st: &Settings) -> Result<Vec<String>, ExportErro
 /// went on after). When the fit's own copy is not at hand (a capture longer than memory whose
 /// read-back was not kept) the whole capture is read back from its recording; a capture whose
 /// samples cannot be had is said, never written short.
-fn fitted_samples(s: &Session) -> Result<Cow<'_, [Sample]>, ExportError> {
+fn fitted_samples(s: &Session) -> Result<Cow<'_, Samples>, ExportError> {
     let shown = s.fitted_samples();
     let all = if shown.is_empty() && !s.samples.is_empty() {
         s.samples.all().map_err(|e| {
@@ -228,12 +228,12 @@ fn fitted_samples(s: &Session) -> Result<Cow<'_, [Sample]>, ExportError> {
         Cow::Borrowed(shown)
     };
     let all = match (s.fit.free().and_then(|f| f.fitted_samples()), all) {
-        (Some(n), Cow::Borrowed(a)) => Cow::Borrowed(&a[..n.min(a.len())]),
-        (Some(n), Cow::Owned(mut v)) => {
+        (Some(n), a) if n < a.len() => {
+            let mut v = a.into_owned();
             v.truncate(n);
             Cow::Owned(v)
         }
-        (None, a) => a,
+        (_, a) => a,
     };
     let needed = s.tracker.captured.iter().map(|g| g.end).max().unwrap_or(0);
     if s.mode() != Mode::Free && all.len() < needed {
@@ -251,7 +251,7 @@ fn fitted_samples(s: &Session) -> Result<Cow<'_, [Sample]>, ExportError> {
 fn calibration_file(
     s: &Session,
     st: &Settings,
-    samples: &[Sample],
+    samples: &Samples,
     rec: &Path,
     recording_sha256: Option<String>,
 ) -> Result<CalibrationFile, ExportError> {
@@ -311,7 +311,7 @@ pub fn preview_file(s: &Session, st: &Settings, dir: &Path) -> Result<PathBuf, E
     at.export_name.clear();
     let p = paths(&at);
     let rec = PathBuf::from("(not exported yet)");
-    let json = calibration_file(s, st, &fitted_samples(s)?, &rec, None)?
+    let json = calibration_file(s, st, fitted_samples(s)?.as_ref(), &rec, None)?
         .to_json()
         .map_err(|e| ExportError::Content(e.to_string()))?;
     write(&p.cal, json.as_bytes())?;
@@ -654,11 +654,11 @@ pub fn sanitize(s: &str) -> String {
 /// The recording, with the table's column (`table_dps`) when the stream carried one.
 fn write_recording(
     path: &Path,
-    samples: &[crate::calib::core::samples::Sample],
+    samples: &crate::calib::core::samples::Samples,
     table: Option<&[f64]>,
 ) -> std::io::Result<()> {
     crate::io::files::write_new_with(path, |w| {
-        let temperature = samples.iter().any(|s| s.temp_c.is_finite());
+        let temperature = samples.has_temp();
         let Some(table) = table else {
             // With `mx,my,mz` when the unit has a magnetometer, as `simulate --mag`.
             let mut csv = if crate::gui::state::free_mag::has_mag(samples) {
@@ -666,14 +666,14 @@ fn write_recording(
             } else {
                 CsvWriter::new(w, temperature)?
             };
-            for s in samples {
-                csv.write(s)?;
+            for s in samples.readings() {
+                csv.write(&s)?;
             }
             return csv.flush();
         };
         let mut csv = CsvWriter::with_table(w, temperature)?;
-        for (s, t) in samples.iter().zip(table) {
-            csv.write_with_table(s, *t)?;
+        for (s, t) in samples.readings().zip(table) {
+            csv.write_with_table(&s, *t)?;
         }
         csv.flush()
     })

@@ -75,7 +75,7 @@ impl Form {
         }
         self.capture = Some((first, s.plan.clone()));
         let Some(w) = &self.worker else { return };
-        w.samples(s.samples.since(self.fed));
+        w.samples(s.samples.since_readings(self.fed));
         self.fed = s.samples.len();
         if let Some(live) = w.latest() {
             self.live = Some(live);

@@ -159,7 +159,7 @@ fn done(
         ui.label(crate::gui::plain(&format!("warning: {w}")));
     }
     // As `fit` says it: a magnetometer in the stream is not calibrated by this plan.
-    if s.samples.last().is_some_and(|x| x.mag.is_some()) {
+    if s.samples.mag(s.samples.len().saturating_sub(1)).is_some() {
         ui.label(
             "note: the unit has a magnetometer, which the six poses and rate steps do not \
              calibrate (a quarter-turn apart they leave its soft iron poorly determined, and a \

@@ -1,7 +1,7 @@
 //! The fit of a free plan (no fixture): its report, the limits its card judges and the file it
 //! writes. The page is [`crate::gui::pages::free_results`].
 
-use crate::calib::core::samples::{rate_from_time, Sample};
+use crate::calib::core::samples::{rate_from_time, Samples};
 use crate::calib::estimate::quality::Limits;
 use crate::calib::free::still::{still_windows, StillWindow};
 use crate::calib::free::{self, FreeRefusal, FreeReport};
@@ -35,7 +35,7 @@ pub enum FreeFit {
 
 /// Fit a free capture as `memscal fit --plan free` does: the still windows found in the
 /// samples, then the 9 + 12 parameter fit.
-pub fn fit_free(samples: &[Sample], plan: &Plan) -> Option<FreeOutcome> {
+pub fn fit_free(samples: &Samples, plan: &Plan) -> Option<FreeOutcome> {
     let free = plan.free.as_deref()?;
     let rate_hz = rate_from_time(samples)?;
     let windows = still_windows(samples, rate_hz, free, &plan.detection);
@@ -99,7 +99,7 @@ impl FreeFit {
     pub fn file(
         &self,
         plan: &Plan,
-        samples: &[Sample],
+        samples: &Samples,
         metadata: Metadata,
     ) -> Option<CalibrationFile> {
         let (outcome, report) = self.accepted_report()?;

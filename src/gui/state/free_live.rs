@@ -5,7 +5,7 @@
 //! keeps its own copy of the samples, fed with each frame's new ones, and answers with a
 //! [`Live`] at most five times a second.
 
-use crate::calib::core::samples::{duration_s, rate_from_time, Sample};
+use crate::calib::core::samples::{duration_s, rate_from_time, Sample, Samples};
 use crate::calib::free::gyro::clip_runs;
 use crate::calib::free::live::{status, LiveStatus};
 use crate::calib::free::still::still_windows;
@@ -159,7 +159,7 @@ fn clips(samples: &[Sample]) -> Vec<Clip> {
 
 /// The live state of a free capture of `plan` from `samples` (`None` for a plan that is not
 /// free, or too few samples to tell the rate), the magnetometer's included.
-pub fn analyse(samples: &[Sample], plan: &Plan) -> Option<Live> {
+pub fn analyse(samples: &Samples, plan: &Plan) -> Option<Live> {
     let mut live = analyse_motion(samples, plan)?;
     live.mag = crate::gui::state::free_mag::live(samples, plan);
     Some(live)
@@ -196,7 +196,7 @@ fn analyse_motion(samples: &[Sample], plan: &Plan) -> Option<Live> {
 }
 
 enum Message {
-    Samples(Vec<Sample>),
+    Samples(Samples),
     /// A new capture on this plan: the samples are cleared too.
     Reset(Box<Plan>),
     /// Analyse everything sent now, whatever the time since the last answer, then say so.
@@ -226,10 +226,10 @@ impl FreeWorker {
     }
 
     /// New samples of the capture.
-    pub fn samples(&self, new: &[Sample]) {
+    pub fn samples(&self, new: Samples) {
         if !new.is_empty() {
             // The worker only ends when this handle drops: a send cannot fail before.
-            let _ = self.tx.send(Message::Samples(new.to_vec()));
+            let _ = self.tx.send(Message::Samples(new));
         }
     }
 
@@ -253,7 +253,7 @@ impl FreeWorker {
 }
 
 fn run(mut plan: Plan, rx: Receiver<Message>, slot: Slot) {
-    let mut samples: Vec<Sample> = Vec::new();
+    let mut samples = Samples::new();
     let mut changed = false;
     let mut last = Instant::now();
     // The magnetometer's last answer and when it was made.
@@ -261,8 +261,8 @@ fn run(mut plan: Plan, rx: Receiver<Message>, slot: Slot) {
     loop {
         let mut sync = None;
         match rx.recv_timeout(PERIOD) {
-            Ok(Message::Samples(s)) => {
-                samples.extend(s);
+            Ok(Message::Samples(mut s)) => {
+                samples.append(&mut s);
                 changed = true;
             }
             Ok(Message::Reset(p)) => {
@@ -325,7 +325,7 @@ mod tests {
         // Cut in the middle of the sixth orientation's hold, 1.2 s into it.
         let (start, _) = s.holds[6];
         let cut = start + 120;
-        let live = analyse(&s.samples[..cut], &plan).unwrap();
+        let live = analyse(&s.samples.range(0..cut), &plan).unwrap();
         assert_eq!(live.windows.len(), 6, "{:?}", live.windows);
         assert_eq!(live.status.windows, 6);
         let hold = live.hold.expect("still now");
@@ -337,10 +337,10 @@ mod tests {
         assert!(live.clips.is_empty());
         // In the middle of a move: no hold.
         let (_, end) = s.holds[6];
-        let moving = analyse(&s.samples[..end + 100], &plan).unwrap();
+        let moving = analyse(&s.samples.range(0..end + 100), &plan).unwrap();
         assert!(moving.hold.is_none(), "{:?}", moving.hold);
         // The still start alone.
-        let first = analyse(&s.samples[..500], &plan).unwrap();
+        let first = analyse(&s.samples.range(0..500), &plan).unwrap();
         assert!(first.still_since_start && first.hold.is_some());
         // Its whole still start, less the trims.
         let held = live.start_held_s;

@@ -3,7 +3,7 @@
 //! free capture's worker), and the fit of the session as `memscal fit --plan free` runs it
 //! ([`fit_mag`]), with the clouds and the norm residual the Results page draws.
 
-use crate::calib::core::samples::Sample;
+use crate::calib::core::samples::Samples;
 use crate::calib::free::FreeReport;
 use crate::calib::mag::figures::{
     self, MotionCalFigures, FIT_ERROR_MAX_PCT, GAPS_MAX_PCT, VARIANCE_MAX_PCT, WOBBLE_MAX_PCT,
@@ -57,8 +57,8 @@ pub fn settings(plan: &Plan) -> MagSettings {
 }
 
 /// Whether any sample has a field.
-pub fn has_mag(samples: &[Sample]) -> bool {
-    samples.iter().any(|s| s.mag.is_some())
+pub fn has_mag(samples: &Samples) -> bool {
+    samples.has_mag()
 }
 
 /// One of MotionCal's figures against its threshold.
@@ -113,19 +113,21 @@ pub struct MagLive {
 }
 
 /// The finite fields of `samples`.
-fn fields(samples: &[Sample]) -> Vec<Vector3<f64>> {
+fn fields(samples: &Samples) -> Vec<Vector3<f64>> {
     samples
-        .iter()
-        .filter_map(|s| s.mag.get())
+        .mags(0..samples.len())
+        .filter_map(|m| m.get())
         .filter(|m| m.iter().all(|v| v.is_finite()))
         .collect()
 }
 
 /// Every `k`-th sample with a field, at most `n` of them.
-fn evenly(samples: &[Sample], n: usize) -> Vec<Sample> {
-    let with: Vec<&Sample> = samples.iter().filter(|s| s.mag.is_some()).collect();
+fn evenly(samples: &Samples, n: usize) -> Samples {
+    let with: Vec<usize> = (0..samples.len())
+        .filter(|&k| samples.mag(k).is_some())
+        .collect();
     let step = with.len().div_ceil(n.max(1)).max(1);
-    with.into_iter().step_by(step).cloned().collect()
+    samples.pick(with.into_iter().step_by(step))
 }
 
 /// The smallest standard deviation of the points across any direction, µT.
@@ -153,8 +155,11 @@ fn count_regions(directions: impl Iterator<Item = Vector3<f64>>) -> Vec<usize> {
 /// The live state of the magnetometer from the samples so far (`None` without a field). The
 /// fit runs on [`LIVE_POINTS`] samples at most, the regions and figures on
 /// [`LIVE_FIGURE_POINTS`]: bounded work, whatever the session's length.
-pub fn live(samples: &[Sample], plan: &Plan) -> Option<MagLive> {
-    let count = samples.iter().filter(|s| s.mag.is_some()).count();
+pub fn live(samples: &Samples, plan: &Plan) -> Option<MagLive> {
+    let count = samples
+        .mags(0..samples.len())
+        .filter(|m| m.is_some())
+        .count();
     if count == 0 {
         return None;
     }
@@ -207,7 +212,7 @@ pub struct MagOutcome {
 
 /// The magnetometer of a free session, when its samples have a field: the fit of `memscal fit
 /// --plan free` (the still windows of `report` through its accelerometer calibration).
-pub fn fit_mag(samples: &[Sample], report: &FreeReport, plan: &Plan) -> Option<MagOutcome> {
+pub fn fit_mag(samples: &Samples, report: &FreeReport, plan: &Plan) -> Option<MagOutcome> {
     if !has_mag(samples) {
         return None;
     }
@@ -216,12 +221,12 @@ pub fn fit_mag(samples: &[Sample], report: &FreeReport, plan: &Plan) -> Option<M
     // worse than the raw readings (docs/estimators.md).
     let fit = mag::fit_checked(samples, &windows, &settings(plan), &report.gyro.cal);
     let cloud = evenly(samples, CLOUD_POINTS);
-    let raw: Vec<Vector3<f64>> = cloud.iter().filter_map(|s| s.mag.get()).collect();
+    let raw: Vec<Vector3<f64>> = fields(&cloud);
     let (corrected, residual) = match &fit {
         Ok(f) => {
             let t0 = samples.first().map_or(0.0, |s| s.t_s);
             let residual = evenly(samples, TRACE_POINTS)
-                .iter()
+                .readings()
                 .filter_map(|s| {
                     s.mag
                         .get()
@@ -243,16 +248,15 @@ pub fn fit_mag(samples: &[Sample], report: &FreeReport, plan: &Plan) -> Option<M
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::calib::core::samples::Mag;
     use crate::calib::free::sim::{simulate_free, FreeSim};
     use crate::calib::free::still::still_windows;
     use crate::calib::sim::Truth;
 
-    fn session(poses: usize) -> (Vec<Sample>, Plan) {
+    fn session(poses: usize) -> (Samples, Plan) {
         session_with(poses, sim_mag())
     }
 
-    fn session_with(poses: usize, mag: MagSim) -> (Vec<Sample>, Plan) {
+    fn session_with(poses: usize, mag: MagSim) -> (Samples, Plan) {
         let mut sim = FreeSim {
             poses,
             ..FreeSim::default()
@@ -280,17 +284,11 @@ mod tests {
         let field = whole.field_ut.unwrap_or(f64::NAN);
         assert!((30.0..70.0).contains(&field), "{field}");
         // A sixth of the session covers less of the sphere.
-        let part = live(&samples[..samples.len() / 6], &plan).expect("a field");
+        let part = live(&samples.range(0..samples.len() / 6), &plan).expect("a field");
         let gaps = part.figures.map_or(100.0, |f| f.gaps_pct);
         assert!(gaps > f.gaps_pct + 10.0, "{gaps} vs {}", f.gaps_pct);
         // No field: nothing to say.
-        let bare: Vec<Sample> = samples
-            .iter()
-            .map(|s| Sample {
-                mag: Mag::NONE,
-                ..*s
-            })
-            .collect();
+        let bare = Samples::from(samples.rows.clone());
         assert!(live(&bare, &plan).is_none());
     }
 

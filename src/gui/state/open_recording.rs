@@ -3,7 +3,6 @@
 //! `memscal verify CAL --recording LOG` checks it and as a live capture is checked; or a
 //! hand-held session fitted from it, as `memscal fit LOG --plan free` fits it.
 
-use crate::calib::core::samples::Sample;
 use crate::calib::plan::detect::detect;
 use crate::calib::plan::Plan;
 use crate::calib::verify::{verify, Verification};
@@ -42,7 +41,7 @@ pub enum CheckError {
 /// magnetometer's block too, as `memscal verify` checks it), with what the magnetometer's check
 /// left out.
 pub fn judge(
-    samples: &[Sample],
+    samples: &crate::calib::core::samples::Samples,
     segments: &[crate::calib::plan::segments::Segment],
     plan: &Plan,
     v: &VerifyState,
@@ -101,7 +100,7 @@ pub struct HandHeld {
     /// The recording's name, as typed.
     pub name: String,
     /// Its samples.
-    pub samples: Vec<Sample>,
+    pub samples: crate::calib::core::samples::Samples,
     /// The free plan it is fitted on.
     pub plan: Plan,
     /// What the reader said of it (a log's topics, a board's corrections), said again in the

@@ -220,7 +220,9 @@ impl Unfinished {
 
     /// Read its recording back, and find its captures again in it (the same detection as
     /// `memscal fit --segments auto`, on the capture's own plan).
-    pub fn load(&self) -> Result<(Vec<Sample>, Vec<Segment>), RecoveryError> {
+    pub fn load(
+        &self,
+    ) -> Result<(crate::calib::core::samples::Samples, Vec<Segment>), RecoveryError> {
         let path = self.recording();
         let rec = crate::io::recording::read_csv_file(&path, None).map_err(|e| {
             RecoveryError::Unreadable {
@@ -229,7 +231,7 @@ impl Unfinished {
             }
         })?;
         let segments = resegment(&rec.samples, &self.note.plan);
-        Ok((rec.samples.rows, segments))
+        Ok((rec.samples, segments))
     }
 
     /// Copy its recording into `folder` under a name of its own (never over a file), then
@@ -313,9 +315,9 @@ mod tests {
         };
         let r = Recovery::start(root.path(), 1, note.clone()).unwrap();
         let mut held = crate::gui::state::samples::Samples::new();
-        held.extend_from_slice(&samples[..samples.len() / 2]);
+        held.extend_from_slice(&samples.range(0..samples.len() / 2));
         held.record_to(&r.recording()).unwrap();
-        held.extend_from_slice(&samples[samples.len() / 2..]);
+        held.extend_from_slice(&samples.range(samples.len() / 2..samples.len()));
         held.finish_recording();
         let dir = r.keep();
         let found = unfinished(root.path());

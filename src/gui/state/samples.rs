@@ -6,7 +6,7 @@
 //! live pages (plots, stillness, the tracker's feed) read the latest ([`Samples::held`]). With
 //! no recording (none asked for, as in most UI tests) every sample stays in memory. No egui.
 
-use crate::calib::core::samples::Sample;
+use crate::calib::core::samples::{self as core, Reading, Sample};
 use crate::io::reader::Batch;
 use crate::io::recorder::{Recorder, Watch};
 use std::borrow::Cow;
@@ -62,8 +62,9 @@ struct Spill {
 
 /// The capture's samples (see the module's text).
 pub struct Samples {
-    /// The latest samples; `held[0]` is the capture's sample `from`.
-    held: Vec<Sample>,
+    /// The latest samples, with their temperatures and fields; `held[0]` is the capture's
+    /// sample `from`.
+    held: core::Samples,
     from: usize,
     first: Option<Sample>,
     spill: Option<Spill>,
@@ -108,7 +109,7 @@ impl At for std::ops::RangeFrom<usize> {
 /// The whole capture, taken now and read on another thread ([`Whole::load`]).
 pub enum Whole {
     /// Every sample was in memory: a copy.
-    Memory(Vec<Sample>),
+    Memory(core::Samples),
     /// The first `n` samples of a recording, read back when loaded.
     Recording {
         /// The recording.
@@ -122,7 +123,7 @@ pub enum Whole {
 
 impl Whole {
     /// The samples: the copy, or the recording read back once its writer has written them.
-    pub fn load(self) -> Result<Vec<Sample>, SamplesError> {
+    pub fn load(self) -> Result<core::Samples, SamplesError> {
         match self {
             Whole::Memory(v) => Ok(v),
             Whole::Recording { path, n, watch } => read_back(&path, n, &watch),
@@ -153,15 +154,15 @@ impl HoldCopy {
         };
         match whole.load() {
             Ok(mut all) if r.end <= all.len() => {
-                all.truncate(r.end);
-                all.split_off(r.start)
+                all.rows.truncate(r.end);
+                all.rows.split_off(r.start)
             }
             _ => self.part,
         }
     }
 }
 
-fn read_back(path: &Path, n: usize, watch: &Watch) -> Result<Vec<Sample>, SamplesError> {
+fn read_back(path: &Path, n: usize, watch: &Watch) -> Result<core::Samples, SamplesError> {
     let w = watch.wait_for(n as u64, FLUSH);
     if w.samples < n as u64 {
         return Err(SamplesError::Short {
@@ -187,14 +188,14 @@ fn read_back(path: &Path, n: usize, watch: &Watch) -> Result<Vec<Sample>, Sample
         });
     }
     rec.samples.truncate(n);
-    Ok(rec.samples.rows)
+    Ok(rec.samples)
 }
 
 impl Samples {
     /// No samples, none recorded.
     pub fn new() -> Samples {
         Samples {
-            held: Vec::new(),
+            held: core::Samples::new(),
             from: 0,
             first: None,
             spill: None,
@@ -239,8 +240,9 @@ impl Samples {
         self.from
     }
 
-    /// The samples held in memory (the capture's latest, from [`Samples::held_from`]).
-    pub fn held(&self) -> &[Sample] {
+    /// The samples held in memory (the capture's latest, from [`Samples::held_from`]), with
+    /// their temperatures and fields.
+    pub fn held(&self) -> &core::Samples {
         &self.held
     }
 
@@ -252,6 +254,12 @@ impl Samples {
     /// The samples from `i` on that are in memory (all of them from `i` when `i` is held).
     pub fn since(&self, i: usize) -> &[Sample] {
         &self.held[i.saturating_sub(self.from).min(self.held.len())..]
+    }
+
+    /// [`Samples::since`] with the temperatures and fields, copied.
+    pub fn since_readings(&self, i: usize) -> core::Samples {
+        let a = i.saturating_sub(self.from).min(self.held.len());
+        self.held.range(a..self.held.len())
     }
 
     /// The latest `n` samples (fewer when fewer are held).
@@ -266,12 +274,12 @@ impl Samples {
     }
 
     /// Every sample, when all are in memory (no recording trimmed them yet).
-    pub fn whole(&self) -> Option<&[Sample]> {
-        (self.from == 0).then_some(&self.held[..])
+    pub fn whole(&self) -> Option<&core::Samples> {
+        (self.from == 0).then_some(&self.held)
     }
 
     /// Every sample: from memory, or read back from the recording.
-    pub fn all(&self) -> Result<Cow<'_, [Sample]>, SamplesError> {
+    pub fn all(&self) -> Result<Cow<'_, core::Samples>, SamplesError> {
         match self.whole() {
             Some(all) => Ok(Cow::Borrowed(all)),
             None => self.whole_later().load().map(Cow::Owned),
@@ -285,7 +293,7 @@ impl Samples {
         if let Some(part) = self.held_range(a, b) {
             return Ok(Cow::Borrowed(part));
         }
-        let mut all = self.whole_later().load()?;
+        let mut all = self.whole_later().load()?.rows;
         all.truncate(b);
         Ok(Cow::Owned(all.split_off(a)))
     }
@@ -305,24 +313,24 @@ impl Samples {
 
     /// Append samples: to memory, and to the recording when there is one (then the oldest
     /// beyond the bound leave memory).
-    pub fn extend_from_slice(&mut self, new: &[Sample]) {
+    pub fn extend_from_slice(&mut self, new: &core::Samples) {
         if self.first.is_none() {
             self.first = new.first().copied();
         }
-        self.held.extend_from_slice(new);
+        self.held.extend_from(new);
         self.feed();
         self.trim();
     }
 
-    /// Append samples (as [`Samples::extend_from_slice`]).
-    pub fn extend(&mut self, new: impl IntoIterator<Item = Sample>) {
-        let new: Vec<Sample> = new.into_iter().collect();
+    /// Append readings (as [`Samples::extend_from_slice`]).
+    pub fn extend(&mut self, new: impl IntoIterator<Item = Reading>) {
+        let new: core::Samples = new.into_iter().collect();
         self.extend_from_slice(&new);
     }
 
-    /// Append one sample (as [`Samples::extend_from_slice`]).
-    pub fn push(&mut self, s: Sample) {
-        self.extend_from_slice(std::slice::from_ref(&s));
+    /// Append one reading (as [`Samples::extend_from_slice`]).
+    pub fn push(&mut self, s: Reading) {
+        self.extend(std::iter::once(s));
     }
 
     /// Every sample gone (a new capture); a recording under way is closed, its file left
@@ -408,7 +416,7 @@ impl Samples {
             let at = s.queued - self.from;
             let chunk = &self.held[at..self.held.len().min(at + BATCH)];
             let batch = Batch {
-                samples: chunk.to_vec(),
+                samples: self.held.range(at..at + chunk.len()),
                 device_time_s: vec![f64::NAN; chunk.len()],
                 table_dps: Vec::new(),
             };
@@ -433,7 +441,7 @@ impl Samples {
             return;
         }
         let cut = (self.held.len() - self.bound).min(s.queued - self.from);
-        self.held.drain(..cut);
+        self.held.drop_front(cut);
         self.from += cut;
     }
 }
@@ -487,14 +495,21 @@ impl std::ops::Deref for Samples {
     }
 }
 
-impl From<Vec<Sample>> for Samples {
+impl From<core::Samples> for Samples {
     /// Samples held in memory, none recorded.
-    fn from(v: Vec<Sample>) -> Samples {
+    fn from(v: core::Samples) -> Samples {
         Samples {
             first: v.first().copied(),
             held: v,
             ..Samples::new()
         }
+    }
+}
+
+impl From<Vec<Sample>> for Samples {
+    /// Samples (with neither temperature nor field) held in memory, none recorded.
+    fn from(v: Vec<Sample>) -> Samples {
+        Samples::from(core::Samples::from(v))
     }
 }
 
@@ -504,7 +519,7 @@ mod tests {
     use crate::calib::plan::Plan;
     use crate::calib::sim::{simulate_plan, SimConfig, Truth};
 
-    fn capture() -> Vec<Sample> {
+    fn capture() -> core::Samples {
         let config = SimConfig {
             mag: Some(crate::gui::state::free_mag::sim_mag()),
             ..SimConfig::default()
@@ -517,37 +532,37 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let all = capture();
         let mut s = Samples::new().with_bound(1000);
-        s.extend_from_slice(&all[..500]);
+        s.extend_from_slice(&all.range(0..500));
         s.record_to(&dir.path().join("r.csv")).unwrap();
-        for chunk in all[500..].chunks(37) {
-            s.extend_from_slice(chunk);
+        for a in (500..all.len()).step_by(37) {
+            s.extend_from_slice(&all.range(a..(a + 37).min(all.len())));
             assert!(s.held_len() < 2000 + 37, "{} held", s.held_len());
         }
         assert_eq!(s.len(), all.len());
         assert!(s.whole().is_none(), "the oldest left memory");
-        assert!(same(s.last().into_iter(), all.last().into_iter()));
-        assert!(same(s.first().into_iter(), all.first().into_iter()));
-        assert!(same(s.tail(10).iter(), all[all.len() - 10..].iter()));
+        assert_eq!(s.last(), all.last());
+        assert_eq!(s.first(), all.first());
+        assert!(same(
+            s.held().readings().rev().take(10),
+            all.readings().rev().take(10)
+        ));
         // Read back: every number as it came, the magnetometer and the temperature too.
         let back = s.all().unwrap();
         assert_eq!(back.len(), all.len());
-        assert!(same(back.iter(), all.iter()));
+        assert!(same(back.readings(), all.readings()));
         assert!(b_has_mag(&back));
-        assert!(same(
-            s.range(100, 200).unwrap().iter(),
-            all[100..200].iter()
-        ));
+        assert!(s.range(100, 200).unwrap().iter().eq(all[100..200].iter()));
         // Closing the recording brings the capture back whole into memory.
         s.stop_recording();
-        assert_eq!(s.whole().map(<[Sample]>::len), Some(all.len()));
+        assert_eq!(s.whole().map(|w| w.len()), Some(all.len()));
     }
 
     /// The same samples, bit for bit (a NaN temperature is the same NaN).
-    fn same<'a>(
-        a: impl ExactSizeIterator<Item = &'a Sample>,
-        b: impl ExactSizeIterator<Item = &'a Sample>,
+    fn same(
+        a: impl ExactSizeIterator<Item = Reading>,
+        b: impl ExactSizeIterator<Item = Reading>,
     ) -> bool {
-        let bits = |s: &Sample| {
+        let bits = |s: &Reading| {
             let mut v: Vec<u64> = [
                 s.t_s, s.accel.x, s.accel.y, s.accel.z, s.gyro.x, s.gyro.y, s.gyro.z,
             ]
@@ -559,11 +574,11 @@ mod tests {
             v.extend(m.iter().map(|x| u64::from(x.to_bits())));
             v
         };
-        a.len() == b.len() && a.zip(b).all(|(x, y)| bits(x) == bits(y))
+        a.len() == b.len() && a.zip(b).all(|(x, y)| bits(&x) == bits(&y))
     }
 
-    fn b_has_mag(v: &[Sample]) -> bool {
-        v.iter().any(|x| x.mag.is_some())
+    fn b_has_mag(v: &core::Samples) -> bool {
+        v.has_mag()
     }
 
     #[test]
@@ -571,7 +586,7 @@ mod tests {
         let all = capture();
         let mut s = Samples::new().with_bound(100);
         s.extend_from_slice(&all);
-        assert!(same(s.whole().unwrap().iter(), all.iter()));
+        assert!(same(s.whole().unwrap().readings(), all.readings()));
         s.clear();
         assert!(s.is_empty() && s.first().is_none());
     }

@@ -1,7 +1,7 @@
 //! A chamber session's plateaus (a plan with `[thermal]`): the segments of the plateaus done,
 //! the chamber's reading. The page is [`crate::gui::pages::thermal_step`].
 
-use crate::calib::core::samples::Sample;
+use crate::calib::core::samples::Samples;
 use crate::calib::plan::segments::Segment;
 use crate::calib::plan::Plan;
 use crate::calib::thermal::{PlateauPoint, ThermalModel};
@@ -59,10 +59,11 @@ impl ThermalRun {
 }
 
 /// The newest temperature and its rate of change (°C/min), from the samples' temp_c.
-pub fn chamber_reading(samples: &[Sample]) -> Option<(f64, f64)> {
-    let last = samples.iter().rev().find(|s| s.temp_c.is_finite())?;
+pub fn chamber_reading(samples: &Samples) -> Option<(f64, f64)> {
+    samples.temp_c.as_ref()?;
+    let last = samples.readings().rev().find(|s| s.temp_c.is_finite())?;
     let from = samples
-        .iter()
+        .readings()
         .rev()
         .take_while(|s| last.t_s - s.t_s <= RATE_WINDOW_S)
         .filter(|s| s.temp_c.is_finite())

@@ -432,7 +432,6 @@ fn move_to(step: Step, s: &Session, action: &Action) -> Transition {
 
 #[cfg(test)]
 mod tests {
-    use crate::calib::core::samples::Mag;
     /// The step alone of [`super::next`]: most tests ask only where the wizard goes.
     fn next(step: Step, s: &Session, action: &Action) -> Step {
         super::next(step, s, action).to
@@ -470,14 +469,12 @@ mod tests {
                 t_s: t0 + k as f64 * 0.005,
                 accel: g,
                 gyro: w,
-                temp_c: f32::NAN,
-                mag: Mag::NONE,
             })
             .collect();
-        s.samples.extend(new);
+        s.samples.extend(new.into_iter().map(Reading::of));
     }
 
-    use crate::calib::core::samples::Sample;
+    use crate::calib::core::samples::{Reading, Sample};
 
     #[test]
     fn a_tab_goes_only_to_a_step_reached_before() {

@@ -54,7 +54,7 @@ pub(super) fn fitted_with_checks() -> (Harness<'static, App>, Vec<crate::io::rep
         &s.plan,
         h.state().settings.method,
         s.rate_hz(),
-        &s.samples,
+        s.samples.held(),
         Default::default(),
     );
     let rows =

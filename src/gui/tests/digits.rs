@@ -26,8 +26,8 @@ fn the_noise_pages_n_has_the_digits_its_interval_supports() {
     let rec = dir.path().join("still.csv");
     crate::io::files::write_with(&rec, |f| {
         let mut w = crate::io::recording::CsvWriter::new(f, false)?;
-        for s in &samples {
-            w.write(s)?;
+        for s in samples.readings() {
+            w.write(&s)?;
         }
         w.flush()
     })

@@ -322,7 +322,8 @@ fn feed(
 ) {
     let per_pass = (0.1 * imu.config.rate_hz) as usize;
     for _ in 0..(seconds / 0.1).round() as usize {
-        let samples: Vec<_> = (0..per_pass).map(|_| imu.next_sample()).collect();
+        let samples: crate::calib::core::samples::Samples =
+            (0..per_pass).map(|_| imu.next_sample()).collect();
         let column: Vec<f64> = samples.iter().map(|x| imu.table_dps_at(x.t_s)).collect();
         let before = s.samples.len();
         s.push_samples(&samples);

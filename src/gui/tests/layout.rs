@@ -44,8 +44,8 @@ fn noises_write_button_is_on_the_first_screen() {
     let rec = dir.path().join("still.csv");
     crate::io::files::write_with(&rec, |f| {
         let mut w = crate::io::recording::CsvWriter::new(f, false)?;
-        for s in &samples {
-            w.write(s)?;
+        for s in samples.readings() {
+            w.write(&s)?;
         }
         w.flush()
     })

@@ -188,7 +188,7 @@ fn the_magnetometer_fills_its_sphere_passes_and_exports_the_truth() {
     // The recording carries the field, and `memscal fit --plan free` of it gives the same block.
     let rec = crate::io::recording::read_csv_file(std::path::Path::new(&exported[1]), None)
         .expect("the exported recording");
-    assert!(rec.samples.iter().all(|s| s.mag.is_some()));
+    assert!(rec.samples.readings().all(|s| s.mag.is_some()));
     let plan = h.state().session.plan.clone();
     let refit = crate::gui::state::free::fit_free(&rec.samples, &plan).expect("a refit");
     let mag = refit.mag.expect("a magnetometer").fit.expect("its fit");

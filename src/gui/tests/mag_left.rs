@@ -2,7 +2,7 @@
 //! `memscal fit --plan free` does: Results passes on the two figures, says plainly that the
 //! magnetometer is left out and why, and the file carries the reason and no magnetometer block.
 
-use crate::calib::core::samples::Sample;
+use crate::calib::core::samples::{Reading, Samples};
 use crate::calib::free::sim::{simulate_free, FreeSim};
 use crate::calib::plan::Plan;
 use crate::calib::sim::Truth;
@@ -26,11 +26,11 @@ fn a_magnetometer_that_cannot_be_calibrated_is_left_out_and_the_rest_is_calibrat
     sim.config.mag = Some(sim_mag());
     let free = simulate_free(&sim, Truth::random(3), 3);
     // The magnetometer stuck on its first reading: no ellipsoid to fit, whatever the turns.
-    let stuck = free.samples[0].mag;
-    let samples: Vec<Sample> = free
+    let stuck = free.samples.mag(0);
+    let samples: Samples = free
         .samples
-        .iter()
-        .map(|x| Sample { mag: stuck, ..*x })
+        .readings()
+        .map(|x| Reading { mag: stuck, ..x })
         .collect();
     let mut plan = Plan::free();
     plan.free = Some(Box::new(sim.plan()));

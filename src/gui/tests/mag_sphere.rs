@@ -2,7 +2,6 @@
 //! verdict over MotionCal's figures come from the same rule (MotionCal's gaps figure against its
 //! 15 % limit), so a sphere whose figures all pass is not left saying "82 of 100 regions".
 
-use crate::calib::core::samples::Sample;
 use crate::calib::free::sim::{simulate_free, FreeSim};
 use crate::calib::mag::figures::MotionCalFigures;
 use crate::calib::plan::Plan;
@@ -82,7 +81,7 @@ fn the_spheres_count_is_the_live_figures_gaps_on_a_simulated_session() {
     let mut plan = Plan::free();
     plan.free = Some(Box::new(sim.plan()));
     for part in [s.samples.len() / 5, s.samples.len()] {
-        let samples: Vec<Sample> = s.samples[..part].to_vec();
+        let samples = s.samples.range(0..part);
         let Some(l) = live(&samples, &plan) else {
             panic!("a field in {part} samples");
         };

@@ -91,8 +91,8 @@ fn the_noise_step_characterises_a_recording_with_a_random_walk_for_kalibr() {
     let rec = dir.path().join("still.csv");
     crate::io::files::write_with(&rec, |f| {
         let mut w = crate::io::recording::CsvWriter::new(f, false)?;
-        for s in &samples {
-            w.write(s)?;
+        for s in samples.readings() {
+            w.write(&s)?;
         }
         w.flush()
     })

@@ -3,7 +3,7 @@
 //! the whole chamber session through Export, judged on a held-out session.
 
 use crate::calib::core::axis::SignedAxis;
-use crate::calib::core::samples::Sample;
+use crate::calib::core::samples::Samples;
 use crate::calib::plan::segments::{Segment, SegmentKind};
 use crate::calib::plan::Plan;
 use crate::calib::sim::thermal::{chamber_script, Chamber, ChamberSpec, ThermalTruth, SOAK_S};
@@ -60,7 +60,7 @@ fn the_chamber_panel_waits_for_the_plateau_and_drives_the_simulated_chamber() {
     // The simulated chamber set to the next plateau: it ramps, and nothing is captured meanwhile.
     h.state_mut().session.next_plateau();
     until(&mut h, 20.0, "the ramp", |a| {
-        crate::gui::state::thermal::chamber_reading(&a.session.samples)
+        crate::gui::state::thermal::chamber_reading(a.session.samples.held())
             .is_some_and(|(t, r)| t > 27.0 && r > 1.0)
     });
     h.step();
@@ -127,7 +127,7 @@ fn capture_plateau(h: &mut Harness<'static, App>, plateau_c: f64) {
 
 /// The simulated unit of the wizard (the same truth and drift), in a separate chamber session at
 /// `plateaus`: its samples and the simulator's own holds as segments.
-fn held_out_session(plan: &Plan, plateaus: &[f64]) -> (Vec<Sample>, Vec<Segment>) {
+fn held_out_session(plan: &Plan, plateaus: &[f64]) -> (Samples, Vec<Segment>) {
     let spec = ChamberSpec {
         sensor_noise_c: 0.0,
         ..ChamberSpec::default()
@@ -139,7 +139,7 @@ fn held_out_session(plan: &Plan, plateaus: &[f64]) -> (Vec<Sample>, Vec<Segment>
     let imu = SimImu::new(config, Truth::random(1), 77)
         .with_thermal(Chamber::new(spec, 25.0), ThermalTruth::random(1));
     let mut s = SimSession::new(imu, chamber_script(plan, plateaus, SOAK_S, None));
-    let samples: Vec<Sample> = s.by_ref().collect();
+    let samples: Samples = s.by_ref().collect();
     let segments = crate::calib::sim::hold_segments(s.holds());
     (samples, segments)
 }
@@ -167,7 +167,7 @@ fn a_chamber_session_through_export_corrects_a_held_out_session_at_0_and_50_c() 
     assert_eq!(h.get_all_by_label_contains("to come").count(), 4);
     click(&mut h, "Set the simulated chamber to -10 °C");
     until(&mut h, 30.0, "the chamber falling", |a| {
-        crate::gui::state::thermal::chamber_reading(&a.session.samples)
+        crate::gui::state::thermal::chamber_reading(a.session.samples.held())
             .is_some_and(|(t, _)| t < 24.0)
     });
     h.step();
@@ -233,7 +233,7 @@ fn held_out_at_0_and_50_c_is_corrected(cal: &std::path::Path, dir: &std::path::P
     let rec = dir.join("held_out.csv");
     crate::io::files::write_with(&rec, |f| {
         let mut w = CsvWriter::new(f, true)?;
-        raw.iter().try_for_each(|s| w.write(s))?;
+        raw.readings().try_for_each(|s| w.write(&s))?;
         w.flush()
     })
     .unwrap();
@@ -255,7 +255,7 @@ fn held_out_at_0_and_50_c_is_corrected(cal: &std::path::Path, dir: &std::path::P
         let n = part.len() as f64;
         let a = part.iter().map(|x| x.accel).sum::<Vector3<f64>>() / n;
         let w = part.iter().map(|x| x.gyro).sum::<Vector3<f64>>() / n;
-        let temp = part.iter().map(|x| f64::from(x.temp_c)).sum::<f64>() / n;
+        let temp = corrected.temps(s.start..s.end).map(f64::from).sum::<f64>() / n;
         match s.kind {
             SegmentKind::Pose { pose } => {
                 let e = a.dot(&pose.unit()) - g;
@@ -303,7 +303,7 @@ fn a_poses_only_chamber_session_is_fitted() {
     h.step();
     click(&mut h, "Set the simulated chamber to 10 °C");
     until(&mut h, 30.0, "the chamber falling", |a| {
-        crate::gui::state::thermal::chamber_reading(&a.session.samples)
+        crate::gui::state::thermal::chamber_reading(a.session.samples.held())
             .is_some_and(|(t, _)| t < 24.0)
     });
     for (k, &t) in plateaus.iter().enumerate() {

@@ -3,7 +3,6 @@
 //! b)| − field", "integrated against gravity … undecided"), the formulas behind a hover; and a
 //! plan file's TOML error with its caret under the column it names.
 
-use crate::calib::core::samples::Sample;
 use crate::calib::free::gyro::Dropped;
 use crate::calib::free::sim::{simulate_free, FreeSim};
 use crate::calib::plan::Plan;
@@ -29,7 +28,7 @@ fn free_results() -> Harness<'static, App> {
     sim.config.rate_hz = 100.0;
     sim.config.mag = Some(sim_mag());
     let free = simulate_free(&sim, Truth::random(5), 5);
-    let samples: Vec<Sample> = free.samples.clone();
+    let samples = free.samples.clone();
     let mut plan = Plan::free();
     plan.free = Some(Box::new(sim.plan()));
     let mut app = App::new(Settings::default(), 1.0);

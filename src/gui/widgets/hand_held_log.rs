@@ -49,7 +49,7 @@ impl HandHeldLog {
         match self.opener.open(&self.path) {
             Ok(Outcome::Opened(o)) => Some(Action::FitHandHeld(Box::new(HandHeld {
                 name: o.name,
-                samples: o.recording.samples.rows,
+                samples: o.recording.samples,
                 plan: plan.clone(),
                 told: o.lines,
             }))),

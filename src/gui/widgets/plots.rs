@@ -547,7 +547,6 @@ pub fn spectrum(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::calib::core::samples::Mag;
     use nalgebra::Vector3;
 
     fn at(t: f64, y: f64) -> Sample {
@@ -555,8 +554,6 @@ mod tests {
             t_s: t,
             accel: Vector3::new(y, 0.0, 0.0),
             gyro: Vector3::zeros(),
-            temp_c: f32::NAN,
-            mag: Mag::NONE,
         }
     }
 

@@ -16,7 +16,7 @@
 
 use crate::calib::core::correction::Correction;
 use crate::calib::core::model::{Params, Triad, TriadCalibration};
-use crate::calib::core::samples::Sample;
+use crate::calib::core::samples::{Reading, Sample};
 
 /// The protocol's version in `MC INFO`.
 pub const VERSION: u32 = 1;
@@ -246,6 +246,12 @@ impl Unit {
     /// A raw sample as the unit sends it: corrected by what it holds.
     pub fn output(&self, raw: &Sample) -> Sample {
         self.correction().apply(raw)
+    }
+
+    /// A raw reading as the unit sends it: corrected by what it holds, its temperature and
+    /// field as read.
+    pub fn output_reading(&self, raw: &Reading) -> Reading {
+        self.correction().apply_reading(raw)
     }
 }
 

@@ -5,7 +5,6 @@
 //! ellipsoid through their means gives each axis's zero and counts per m/s². A gyroscope's counts
 //! per rad/s cannot be read off a session without a known rate, so they must be given.
 
-use crate::calib::core::samples::Mag;
 use crate::calib::core::samples::{Sample, Samples};
 use crate::io::limits::{quote, strip_bom, too_long, Line, LineReader};
 use crate::io::recording::{BadLine, Recording};
@@ -265,8 +264,6 @@ pub fn join(
                 t_s: ta - acc.t_s[0],
                 accel: a.convert(&acc.counts[k]),
                 gyro: g.convert(&gyr.counts[k]),
-                temp_c: f32::NAN,
-                mag: Mag::NONE,
             })
         })
         .collect::<Result<_, ImuTkError>>()?;

@@ -9,7 +9,6 @@ use super::table;
 use crate::calib::core::axis::SignedAxis;
 use crate::calib::core::correction::Correction;
 use crate::calib::core::model::TriadCalibration;
-use crate::calib::core::samples::Mag;
 use crate::calib::core::samples::Sample;
 use crate::calib::core::text::{clip, quote_str};
 use crate::calib::plan::segments::{Segment, SegmentKind};
@@ -537,8 +536,6 @@ fn session_row(
         t_s: n / rate_hz,
         accel: Vector3::new(v[0], v[1], v[2]) * a,
         gyro: Vector3::new(v[3], v[4], v[5]) * g,
-        temp_c: f32::NAN,
-        mag: Mag::NONE,
     };
     in_range(&s, names, &v)?;
     Ok(s)

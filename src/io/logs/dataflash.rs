@@ -557,7 +557,7 @@ mod tests {
         let rec = read_bytes(&log, &Choice::default()).unwrap();
         // The message the garbage follows is not known whole: it goes with the garbage.
         assert_eq!(rec.recording.samples.len(), 2);
-        let s = rec.recording.samples[1];
+        let s = rec.recording.samples.reading(1);
         assert!((s.t_s - 0.0025).abs() < 1e-12);
         assert_eq!(
             (s.accel.z, s.gyro.x, s.temp_c),

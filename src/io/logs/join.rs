@@ -335,7 +335,7 @@ mod tests {
             assert_eq!(smp.gyro.x, k as f64, "sample {k}");
         }
         let with: Vec<usize> = (0..10)
-            .filter(|&k| rec.samples[k].mag.get().is_some())
+            .filter(|&k| rec.samples.mag(k).get().is_some())
             .collect();
         assert_eq!(with, vec![0, 2, 4, 6, 8]);
         assert!(notes.is_empty(), "{notes:?}");

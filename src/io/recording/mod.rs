@@ -8,7 +8,7 @@
 use super::limits::{quote, quote_str, strip_bom, too_long, Line, LineReader};
 use super::sha::HashingReader;
 use crate::calib::core::samples::{
-    check_time, rate_from_time, Occurrences, Reading, Sample, Samples, TimeIssues, GAP_FACTOR,
+    check_time, rate_from_time, Occurrences, Reading, Samples, TimeIssues, GAP_FACTOR,
 };
 use memo::Memo;
 use nalgebra::Vector3;
@@ -779,7 +779,7 @@ impl<W: Write> CsvWriter<W> {
     /// [`CsvWriter::live_with_table`]; any other writes as [`CsvWriter::write_with_device_time`]).
     pub fn write_live(
         &mut self,
-        s: &Sample,
+        s: &Reading,
         device_t_s: f64,
         table_dps: f64,
     ) -> std::io::Result<()> {
@@ -802,9 +802,9 @@ impl<W: Write> CsvWriter<W> {
         self.out.write_all(&self.line)
     }
 
-    /// One sample as a line (a writer with a last column, device time or table rate, leaves it
+    /// One reading as a line (a writer with a last column, device time or table rate, leaves it
     /// empty).
-    pub fn write(&mut self, s: &Sample) -> std::io::Result<()> {
+    pub fn write(&mut self, s: &Reading) -> std::io::Result<()> {
         self.write_with_device_time(s, f64::NAN)
     }
 
@@ -827,19 +827,19 @@ impl<W: Write> CsvWriter<W> {
     }
 
     /// One sample and the table's rate, °/s (a writer made by [`CsvWriter::with_table`]).
-    pub fn write_with_table(&mut self, s: &Sample, table_dps: f64) -> std::io::Result<()> {
+    pub fn write_with_table(&mut self, s: &Reading, table_dps: f64) -> std::io::Result<()> {
         self.write_with_device_time(s, table_dps)
     }
 
     /// One sample and the last column's value, `device_t_s` (s) or `table_dps` (°/s) as the writer
     /// was made; empty where not finite, and nothing for a writer with neither column.
-    pub fn write_with_device_time(&mut self, s: &Sample, device_t_s: f64) -> std::io::Result<()> {
+    pub fn write_with_device_time(&mut self, s: &Reading, device_t_s: f64) -> std::io::Result<()> {
         self.fill_line(s, device_t_s);
         self.out.write_all(&self.line)
     }
 
     /// The line of one sample in `self.line`, ending in '\n'.
-    fn fill_line(&mut self, s: &Sample, device_t_s: f64) {
+    fn fill_line(&mut self, s: &Reading, device_t_s: f64) {
         let mut fmt = ryu::Buffer::new();
         self.line.clear();
         let values = [

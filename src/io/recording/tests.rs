@@ -62,7 +62,7 @@ fn a_file_read_in_parallel_chunks_equals_one_pass() {
             let many = parallel::read(file, size, parts, block, rate).unwrap();
             assert_eq!(many.sha256, Some(crate::io::sha::of_file(&path).unwrap()));
             assert_eq!(many.samples.len(), one.samples.len(), "{parts} parts");
-            let bits = |s: &Sample| {
+            let bits = |s: &Reading| {
                 [
                     s.t_s,
                     s.accel.x,
@@ -75,8 +75,8 @@ fn a_file_read_in_parallel_chunks_equals_one_pass() {
                 ]
                 .map(f64::to_bits)
             };
-            let differ =
-                (0..one.samples.len()).find(|&k| bits(&many.samples[k]) != bits(&one.samples[k]));
+            let differ = (0..one.samples.len())
+                .find(|&k| bits(&many.samples.reading(k)) != bits(&one.samples.reading(k)));
             assert_eq!(differ, None, "first different sample, {parts} parts");
             assert_eq!(many.skipped, one.skipped);
             assert_eq!(many.table_dps, one.table_dps);
@@ -89,7 +89,7 @@ fn a_file_read_in_parallel_chunks_equals_one_pass() {
 }
 
 use super::*;
-use crate::calib::core::samples::{Mag, Samples};
+use crate::calib::core::samples::{Mag, Reading, Sample, Samples};
 
 #[test]
 fn reads_any_column_order_and_skips_bad_lines() {
@@ -185,7 +185,7 @@ fn header_errors_name_the_column() {
 
 #[test]
 fn writes_and_reads_back_exactly() {
-    let s = Sample {
+    let s = Reading {
         t_s: 0.005,
         accel: Vector3::new(9.80665, -1e-17, 0.1 + 0.2),
         gyro: Vector3::new(-3.0e-5, 1.0 / 3.0, 5.0),
@@ -204,7 +204,7 @@ fn writes_and_reads_back_exactly() {
 fn the_temperature_and_the_field_read_back_exactly_in_their_own_digits() {
     // Values no f32 holds exactly: each is written as the shortest decimal of its f32, not
     // of the f64 it widens to (23.45, not 23.450000762939453), and reads back to it.
-    let s = Sample {
+    let s = Reading {
         t_s: 0.01,
         accel: Vector3::new(0.0, 0.0, 9.80665),
         gyro: Vector3::zeros(),
@@ -219,8 +219,9 @@ fn the_temperature_and_the_field_read_back_exactly_in_their_own_digits() {
     assert!(row.ends_with(",36.6,23.45,-0.1,0.001"), "{row}");
     let rec = read_csv(&bytes[..], None).unwrap();
     assert_eq!(rec.samples, Samples::from(vec![s]));
-    assert_eq!(rec.samples[0].temp_c, 36.6f32);
-    let m = rec.samples[0].mag.get().unwrap();
+    assert_eq!(rec.samples.temp(0), 36.6f32);
+    assert!(rec.samples.mag.is_some() && rec.samples.temp_c.is_some());
+    let m = rec.samples.mag(0).get().unwrap();
     assert!((m - Vector3::new(23.45, -0.1, 1e-3)).amax() < 1e-6, "{m}");
 }
 
@@ -239,18 +240,16 @@ fn live_recordings_with_empty_optional_fields_read_back() {
         t_s: 1.0,
         accel: Vector3::new(1.0, 2.0, 3.0),
         gyro: Vector3::zeros(),
-        temp_c: f32::NAN,
-        mag: Mag::NONE,
     };
-    w.write_with_device_time(&s, f64::NAN).unwrap();
-    w.write_with_device_time(&Sample { temp_c: 20.5, ..s }, 123.25)
+    w.write_with_device_time(&Reading::of(s), f64::NAN).unwrap();
+    w.write_with_device_time(&Reading::with(s, 20.5, Mag::NONE), 123.25)
         .unwrap();
     let bytes = w.into_inner();
     assert!(String::from_utf8_lossy(&bytes).contains("1.0,1.0,2.0,3.0,0.0,0.0,0.0,,\n"));
     let rec = read_csv(&bytes[..], None).unwrap();
     assert_eq!(rec.samples.len(), 2);
-    assert!(rec.samples[0].temp_c.is_nan());
-    assert_eq!(rec.samples[1].temp_c, 20.5);
+    assert!(rec.samples.temp(0).is_nan());
+    assert_eq!(rec.samples.temp(1), 20.5);
 }
 
 /// A field as a recording may hold it: a number as the simulator or a person writes it, an

@@ -93,7 +93,7 @@ impl Session {
 /// Run `fit` on the whole capture, read on this (the fit's) thread.
 fn fit_on(
     whole: Whole,
-    fit: impl FnOnce(&[Sample]) -> Result<Box<FitReport>, Vec<Refusal>>,
+    fit: impl FnOnce(&core::Samples) -> Result<Box<FitReport>, Vec<Refusal>>,
 ) -> Result<Fitted, SamplesError> {
     let read = matches!(whole, Whole::Recording { .. });
     let samples = whole.load()?;

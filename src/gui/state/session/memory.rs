@@ -7,7 +7,7 @@ use crate::calib::sim::{SimConfig, Truth};
 use crate::gui::state::recovery::resegment;
 
 /// The quick plan's simulated capture and the captures the detection finds in it.
-fn capture() -> (Plan, Vec<Sample>, Vec<Segment>) {
+fn capture() -> (Plan, crate::calib::core::samples::Samples, Vec<Segment>) {
     let plan = Plan::quick();
     let samples = simulate_plan(&plan, &SimConfig::default(), Truth::random(7), 7, None);
     let segments = resegment(&samples, &plan);
@@ -23,8 +23,8 @@ fn fitted(recorded: Option<&std::path::Path>) -> (Box<FitReport>, usize, usize) 
         s.samples = Samples::new().with_bound(1000);
         s.samples.record_to(path).unwrap();
     }
-    for chunk in samples.chunks(500) {
-        s.push_samples(chunk);
+    for a in (0..samples.len()).step_by(500) {
+        s.push_samples(&samples.range(a..(a + 500).min(samples.len())));
     }
     let held = s.samples.held_len();
     s.tracker.captured = segments;

@@ -17,7 +17,7 @@ mod table;
 mod thermal;
 mod verify;
 
-use crate::calib::core::samples::{rate_from_time, Sample};
+use crate::calib::core::samples::{self as core, rate_from_time};
 use crate::calib::estimate::fit::{FitReport, FitSettings, Refusal};
 use crate::calib::plan::detect::Unusable;
 use crate::calib::plan::progress::{ProgressEvent, Tracker};
@@ -70,7 +70,7 @@ pub struct Fitted {
     /// The fit, or why the segments cannot give one.
     pub result: Result<Box<FitReport>, Vec<Refusal>>,
     /// The samples read back.
-    pub read_back: Option<Vec<Sample>>,
+    pub read_back: Option<core::Samples>,
 }
 
 /// What the capture on the current plan is for: asked by name wherever a page or a transition
@@ -92,7 +92,7 @@ pub struct Calibrated {
     /// The plan the calibration was captured on.
     pub plan: Plan,
     /// The calibration capture (the samples of its fit).
-    pub samples: Vec<Sample>,
+    pub samples: core::Samples,
     /// Its fit.
     pub fit: FitState,
 }
@@ -102,7 +102,7 @@ pub struct ResultsView<'a> {
     /// The fit.
     pub fit: &'a FitState,
     /// The samples its segments index.
-    pub samples: &'a [Sample],
+    pub samples: &'a core::Samples,
     /// The plan of those samples.
     pub plan: &'a Plan,
     /// Whether these are the calibration's, kept during a verification capture.
@@ -170,7 +170,7 @@ pub struct Session {
     pub samples: Samples,
     /// The samples the fit shown read back from the recording (none when they are all in
     /// memory): what Results and Export show of it.
-    fitted: Option<Vec<Sample>>,
+    fitted: Option<core::Samples>,
     /// The latest snapshot of the live tracker.
     pub tracker: Tracker,
     tracking: Option<TrackerWorker>,
@@ -225,7 +225,7 @@ pub struct Session {
     pub undo: Option<Vec<Segment>>,
     /// The fit the last Redo set aside (and whether it had started), brought back by the undo
     /// when nothing else was captured in between.
-    undo_fit: Option<(FitState, bool, Option<Vec<Sample>>)>,
+    undo_fit: Option<(FitState, bool, Option<core::Samples>)>,
     /// The simulated table runs the remaining rate steps by itself.
     pub table_auto: bool,
     table_sent: Option<SegmentKind>,
@@ -361,15 +361,16 @@ impl Session {
 
     /// The samples of the fit shown: every sample, from memory or as the fit read them back.
     /// Empty when neither holds them (a fit still to come on a capture longer than memory).
-    pub fn fitted_samples(&self) -> &[Sample] {
+    pub fn fitted_samples(&self) -> &core::Samples {
+        static NONE: core::Samples = core::Samples::new();
         self.samples
             .whole()
-            .or(self.fitted.as_deref())
-            .unwrap_or_default()
+            .or(self.fitted.as_ref())
+            .unwrap_or(&NONE)
     }
 
     /// Keep (or forget) the samples a fit read back: what Results and Export show of it.
-    pub(crate) fn keep_fitted(&mut self, samples: Option<Vec<Sample>>) {
+    pub(crate) fn keep_fitted(&mut self, samples: Option<core::Samples>) {
         self.fitted = samples;
     }
 
@@ -395,11 +396,7 @@ impl Session {
         if matches!(self.fit, FitState::Done(_)) {
             let samples = match self.fitted.take() {
                 Some(v) => v,
-                None => self
-                    .samples
-                    .whole()
-                    .map(<[Sample]>::to_vec)
-                    .unwrap_or_default(),
+                None => self.samples.whole().cloned().unwrap_or_default(),
             };
             self.samples.clear();
             self.calibrated = Some(Box::new(Calibrated {
@@ -509,7 +506,7 @@ impl Session {
 
     /// Append samples from elsewhere than the source (a loaded recording, a benchmark), and let
     /// the tracker see them too.
-    pub fn push_samples(&mut self, new: &[Sample]) {
+    pub fn push_samples(&mut self, new: &core::Samples) {
         self.samples.extend_from_slice(new);
         if let Some(w) = &mut self.tracking {
             w.samples(new);

@@ -1,6 +1,5 @@
 //! A capture an earlier run left unfinished, taken up again.
 
-use crate::calib::core::samples::Sample;
 use crate::calib::plan::segments::Segment;
 use crate::calib::plan::Plan;
 use crate::gui::state::session::Session;
@@ -9,7 +8,12 @@ impl Session {
     /// Take up a capture an earlier run left: its plan, its samples as recorded, and its
     /// captures as found again in them. The hold that was under way when it stopped starts
     /// again once the unit streams.
-    pub fn resume(&mut self, plan: Plan, samples: &[Sample], captured: Vec<Segment>) {
+    pub fn resume(
+        &mut self,
+        plan: Plan,
+        samples: &crate::calib::core::samples::Samples,
+        captured: Vec<Segment>,
+    ) {
         self.verify = None;
         self.calibrated = None;
         self.exported.clear();

@@ -17,7 +17,7 @@ impl Session {
                 return;
             }
         };
-        let (samples, segments, plan) = (&all[..], &self.tracker.captured, &self.plan);
+        let (samples, segments, plan) = (&all, &self.tracker.captured, &self.plan);
         let Some(v) = &mut self.verify else { return };
         let mut result = verify(samples, segments, plan, &v.correction, &v.tolerances);
         // The magnetometer's block, as `memscal verify` checks it; not on the unit's own output,
