@@ -258,6 +258,22 @@ impl Samples {
     pub fn reserve(&mut self, n: usize) {
         self.rows.reserve(n);
     }
+
+    /// How many rows there is room for without growing.
+    pub fn capacity(&self) -> usize {
+        self.rows.capacity()
+    }
+
+    /// Give back the room beyond `n` rows (the columns' too).
+    pub fn shrink_to(&mut self, n: usize) {
+        self.rows.shrink_to(n);
+        if let Some(c) = &mut self.temp_c {
+            c.shrink_to(n);
+        }
+        if let Some(c) = &mut self.mag {
+            c.shrink_to(n);
+        }
+    }
 }
 
 /// Push `v` onto a column at row `k`, opening it (filled with `none`) when `has` and closed.
