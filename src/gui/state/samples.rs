@@ -609,23 +609,23 @@ mod tests {
         let all = capture();
         let mut s = Samples::new().with_bound(4000);
         s.record_to(&dir.path().join("r.csv")).unwrap();
-        s.extend_from_slice(&all[..7000]);
+        s.extend_from_slice(&all.range(0..7000));
         assert_eq!(s.held_len(), 7000, "under twice the bound: all held");
         s.set_bound(1000);
         assert_eq!((s.bound(), s.held_len()), (1000, 1000));
         assert!(s.held.capacity() <= 2000, "{} kept", s.held.capacity());
-        assert!(same(s.held().iter(), all[6000..7000].iter()));
-        for chunk in all[7000..].chunks(37) {
-            s.extend_from_slice(chunk);
+        assert!(same(s.held().readings(), all.range(6000..7000).readings()));
+        for a in (7000..all.len()).step_by(37) {
+            s.extend_from_slice(&all.range(a..(a + 37).min(all.len())));
             assert!(s.held_len() < 2000 + 37, "{} held", s.held_len());
         }
         // A raised bound keeps more from now on; nothing is lost either way.
         s.set_bound(3000);
         let before = s.held_len();
-        s.extend_from_slice(&all[..2500]);
+        s.extend_from_slice(&all.range(0..2500));
         assert_eq!(s.held_len(), before + 2500);
         let back = s.all().unwrap();
-        assert!(same(back[..all.len()].iter(), all.iter()));
+        assert!(same(back.range(0..all.len()).readings(), all.readings()));
     }
 
     #[test]
