@@ -8,7 +8,7 @@
 use super::limits::{quote, quote_str, strip_bom, too_long, Line, LineReader};
 use super::sha::HashingReader;
 use crate::calib::core::samples::{
-    check_time, rate_from_time, Occurrences, Sample, TimeIssues, GAP_FACTOR,
+    check_time, rate_from_time, Occurrences, Reading, Samples, TimeIssues, GAP_FACTOR,
 };
 use memo::Memo;
 use nalgebra::Vector3;
@@ -51,8 +51,9 @@ pub struct BadLine {
 /// Samples read from a file, with what was skipped.
 #[derive(Clone, Debug, Default)]
 pub struct Recording {
-    /// The samples, in file order.
-    pub samples: Vec<Sample>,
+    /// The samples, in file order, with the temperature and the field as columns when the file
+    /// has them.
+    pub samples: Samples,
     /// Whether the file had a time column.
     pub has_time: bool,
     /// Whether the file had a temperature column.
@@ -623,15 +624,7 @@ fn read_rows<R: BufRead>(
                     k as f64 * period
                 };
                 rec.note_line(k, line_no);
-                rec.samples.push(Sample {
-                    t_s,
-                    accel: Vector3::new(fields[0], fields[1], fields[2]),
-                    gyro: Vector3::new(fields[3], fields[4], fields[5]),
-                    temp_c: fields[7] as f32,
-                    mag: crate::calib::core::samples::Mag::from(crate::io::magcols::mag_of(
-                        &fields[9..12],
-                    )),
-                });
+                rec.samples.push(reading(t_s, &fields));
                 if let Some(t) = &mut rec.table_dps {
                     t.push(fields[8]);
                 }
@@ -640,6 +633,17 @@ fn read_rows<R: BufRead>(
         }
     }
     Ok(())
+}
+
+/// The reading of a parsed line's `fields` at `t_s`.
+fn reading(t_s: f64, fields: &[f64; 12]) -> Reading {
+    Reading {
+        t_s,
+        accel: Vector3::new(fields[0], fields[1], fields[2]),
+        gyro: Vector3::new(fields[3], fields[4], fields[5]),
+        temp_c: fields[7] as f32,
+        mag: crate::calib::core::samples::Mag::from(crate::io::magcols::mag_of(&fields[9..12])),
+    }
 }
 
 /// Read a recording file (see [`read_csv`]). A large file is read once, in order, and hashed
@@ -775,7 +779,7 @@ impl<W: Write> CsvWriter<W> {
     /// [`CsvWriter::live_with_table`]; any other writes as [`CsvWriter::write_with_device_time`]).
     pub fn write_live(
         &mut self,
-        s: &Sample,
+        s: &Reading,
         device_t_s: f64,
         table_dps: f64,
     ) -> std::io::Result<()> {
@@ -798,9 +802,9 @@ impl<W: Write> CsvWriter<W> {
         self.out.write_all(&self.line)
     }
 
-    /// One sample as a line (a writer with a last column, device time or table rate, leaves it
+    /// One reading as a line (a writer with a last column, device time or table rate, leaves it
     /// empty).
-    pub fn write(&mut self, s: &Sample) -> std::io::Result<()> {
+    pub fn write(&mut self, s: &Reading) -> std::io::Result<()> {
         self.write_with_device_time(s, f64::NAN)
     }
 
@@ -823,19 +827,19 @@ impl<W: Write> CsvWriter<W> {
     }
 
     /// One sample and the table's rate, °/s (a writer made by [`CsvWriter::with_table`]).
-    pub fn write_with_table(&mut self, s: &Sample, table_dps: f64) -> std::io::Result<()> {
+    pub fn write_with_table(&mut self, s: &Reading, table_dps: f64) -> std::io::Result<()> {
         self.write_with_device_time(s, table_dps)
     }
 
     /// One sample and the last column's value, `device_t_s` (s) or `table_dps` (°/s) as the writer
     /// was made; empty where not finite, and nothing for a writer with neither column.
-    pub fn write_with_device_time(&mut self, s: &Sample, device_t_s: f64) -> std::io::Result<()> {
+    pub fn write_with_device_time(&mut self, s: &Reading, device_t_s: f64) -> std::io::Result<()> {
         self.fill_line(s, device_t_s);
         self.out.write_all(&self.line)
     }
 
     /// The line of one sample in `self.line`, ending in '\n'.
-    fn fill_line(&mut self, s: &Sample, device_t_s: f64) {
+    fn fill_line(&mut self, s: &Reading, device_t_s: f64) {
         let mut fmt = ryu::Buffer::new();
         self.line.clear();
         let values = [
