@@ -290,7 +290,8 @@ fn simulate_and_fit_a_nine_axis_session_from_the_command_line() {
 }
 
 /// A mag-only recording (`t_s,mx,my,mz`) with `--plan mag`: the magnetometer alone, symmetric
-/// soft iron, its norm rms no worse than the Li & Griffiths fit of the same points; with
+/// soft iron, its norm rms no worse than the Li & Griffiths fit of the same points (but for the
+/// noise's own share of the norm, which the adjusted least squares leaves in); with
 /// `--field-ut` the corrected norm is the field given.
 #[test]
 fn a_mag_only_recording_fits_with_plan_mag() {
@@ -341,7 +342,12 @@ fn a_mag_only_recording_fits_with_plan_mag() {
         m["quality"]["norm_rms_ut"].as_f64().unwrap(),
         m["quality"]["algebraic_norm_rms_ut"].as_f64().unwrap(),
     );
-    assert!(rms <= alg, "norm fit {rms} µT, Li & Griffiths {alg} µT");
+    // The adjusted least squares leaves the noisy readings' norm at `F + s²/F` on average (the
+    // noise's own share, 0.15²/48 µT here), where a plain norm fit would have pulled it to `F`.
+    assert!(
+        rms <= alg + 0.15 * 0.15 / 48.0,
+        "norm fit {rms} µT, Li & Griffiths {alg} µT"
+    );
     assert!(rms < 0.2, "{rms}");
     // A mag-only recording cannot feed a free plan: said, with what to do.
     let o = memscal(&["fit", &rec, "--plan", "free", "--out", &cal]);
@@ -512,24 +518,20 @@ fn a_magnetometer_calibration_never_makes_the_heading_worse() {
     assert!(declined >= 1, "no session declined");
 }
 
-/// A hand that goes on from the face it holds (each face 35–70° from the last, in 4–6 s moves)
-/// at 25 Hz, with 0.25 µT of noise correlated over 0.1 s (a chip's own filter) and a hard iron
-/// that moves by 1.5 µT as the chip warms (300 s): neighbouring still windows see near attitudes
-/// and near errors, so their dip residuals agree. The inclination's 1σ still covers (at least
-/// 62 % within 1σ, 93 % within 2σ, none beyond 4.5σ over 60 units): without the windows'
-/// correlation in time 55.9 % and 88.1 %.
-#[test]
-fn the_inclinations_one_sigma_covers_on_slow_correlated_hand_sessions() {
-    let mut z = Vec::new();
-    let mut iron = Vec::new();
-    for seed in 300..360u64 {
+/// `|error| / 1σ` of the inclination and of each axis of the hard iron (against the hard iron the
+/// session averages: its drift's mean over the samples) over the hand sessions of `seeds` at
+/// 25 Hz, a hand that goes on from the face it holds (each face 35–70° from the last, in 5 s
+/// moves), the magnetometer as `mag` makes it.
+fn near_face_coverage(
+    seeds: std::ops::Range<u64>,
+    mag: impl Fn(u64, &mut MagSim),
+) -> (Vec<f64>, Vec<f64>) {
+    let (mut z, mut iron) = (Vec::new(), Vec::new());
+    for seed in seeds {
         let (m, _, samples, r) = hand_session(seed, 25.0, |s, m| {
             s.move_s = 5.0;
             s.turn_deg = 70.0;
-            m.noise_ut = 0.25;
-            m.drift.noise_corr_s = 0.1;
-            let dir = nalgebra::Vector3::new((seed as f64).sin(), (seed as f64 * 1.7).cos(), 0.5);
-            m.drift.iron_drift_ut = dir.normalize() * 1.5;
+            mag(seed, m);
         });
         let mw = mag::windows::from_still(&r.windows, &r.accel.cal);
         let Ok(fit) = mag::fit(&samples, &mw, &MagSettings::default()) else {
@@ -539,7 +541,6 @@ fn the_inclinations_one_sigma_covers_on_slow_correlated_hand_sessions() {
             continue;
         };
         z.push((i - m.dip_deg) / s);
-        // The hard iron the session averages: its drift's mean over the samples.
         let mean = samples
             .iter()
             .map(|s| m.hard_iron_at(s.t_s))
@@ -548,21 +549,66 @@ fn the_inclinations_one_sigma_covers_on_slow_correlated_hand_sessions() {
         iron.extend((0..3).map(|k| (fit.hard_iron[k] - mean[k]) / fit.hard_iron_std[k]));
         assert_eq!(fit.field_std, None, "seed {seed}: a 1σ for the field");
     }
-    let frac =
-        |v: &[f64], t: f64| v.iter().filter(|x| x.abs() <= t).count() as f64 / v.len() as f64;
-    let worst = |v: &[f64]| v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    (z, iron)
+}
+
+/// Within 1σ, within 2σ and the worst `|z|` of `z`, said under `name`, and whether they cover: at
+/// least 62 % and 93 %, none beyond 4.5σ.
+fn covers(name: &str, z: &[f64]) -> bool {
+    let frac = |t: f64| z.iter().filter(|x| x.abs() <= t).count() as f64 / z.len() as f64;
+    let worst = z.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let (f1, f2) = (frac(1.0), frac(2.0));
     println!(
-        "inclination: within 1σ {:.3}, within 2σ {:.3} of {}, worst {:.2}σ; hard iron (not asserted): {:.3}, {:.3}, worst {:.2}σ",
-        frac(&z, 1.0),
-        frac(&z, 2.0),
-        z.len(),
-        worst(&z),
-        frac(&iron, 1.0),
-        frac(&iron, 2.0),
-        worst(&iron)
+        "{name}: within 1σ {f1:.3}, within 2σ {f2:.3} of {}, worst {worst:.2}σ",
+        z.len()
     );
+    f1 >= 0.62 && f2 >= 0.93 && worst <= 4.5
+}
+
+/// A hand that goes on from the face it holds (each face 35–70° from the last, in 5 s moves)
+/// at 25 Hz, with 0.25 µT of noise correlated over 0.1 s (a chip's own filter) and a hard iron
+/// that moves by 1.5 µT as the chip warms (300 s): neighbouring still windows see near attitudes
+/// and near errors, so their dip residuals agree, and the cloud has 35–60 % gaps. The
+/// inclination's 1σ covers (at least 62 % within 1σ, 93 % within 2σ, none beyond 4.5σ over 60
+/// units): without the windows' correlation in time 55.9 % and 88.1 %; with it, but the norm's
+/// correlation counted only as a number of independent samples (no blocks in time), 66.1 % and
+/// 89.8 %. The hard iron's is not yet (54 % / 80 %, worst 4.3σ: a hard iron that wanders over
+/// the session is a misfit shared by all of it), printed.
+#[test]
+fn the_inclinations_one_sigma_covers_on_slow_correlated_hand_sessions() {
+    let (z, iron) = near_face_coverage(300..360, |seed, m| {
+        m.noise_ut = 0.25;
+        m.drift.noise_corr_s = 0.1;
+        let dir = nalgebra::Vector3::new((seed as f64).sin(), (seed as f64 * 1.7).cos(), 0.5);
+        m.drift.iron_drift_ut = dir.normalize() * 1.5;
+    });
     assert!(z.len() >= 55, "only {} units fitted", z.len());
-    assert!(frac(&z, 1.0) >= 0.62, "within 1σ {:.3}", frac(&z, 1.0));
-    assert!(frac(&z, 2.0) >= 0.93, "within 2σ {:.3}", frac(&z, 2.0));
-    assert!(worst(&z) <= 4.5, "worst {:.2}σ", worst(&z));
+    covers("hard iron (not asserted: its drift)", &iron);
+    assert!(covers("inclination", &z));
+}
+
+/// The same near faces and correlated noise without the hard iron's drift: the hard iron's 1σ
+/// and the inclination's cover over 60 units.
+#[test]
+fn the_hard_irons_one_sigma_covers_on_correlated_near_face_sessions() {
+    let (z, iron) = near_face_coverage(300..360, |_, m| {
+        m.noise_ut = 0.25;
+        m.drift.noise_corr_s = 0.1;
+    });
+    let (a, b) = (
+        covers("inclination, correlated", &z),
+        covers("hard iron, correlated", &iron),
+    );
+    assert!(a && b, "the 1σ does not cover");
+}
+
+/// The same near faces with white noise of 0.5 µT, no drift: the norm fit's errors-in-variables
+/// bias grows as the noise's variance (the plain norm fit: 30 % within 1σ, 63 % within 2σ, 7σ),
+/// and the adjusted least squares ([`mag::debias`]) leaves none: the hard iron's 1σ covers over
+/// 40 units.
+#[test]
+fn the_hard_irons_one_sigma_covers_on_noisy_near_face_sessions() {
+    let (_, iron) = near_face_coverage(400..440, |_, m| m.noise_ut = 0.5);
+    assert!(iron.len() >= 110, "only {} units fitted", iron.len() / 3);
+    assert!(covers("hard iron, 0.5 µT white", &iron));
 }

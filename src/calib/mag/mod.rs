@@ -14,6 +14,10 @@
 //!    vertical), the rotation about gravity included; the start is the linear solution of
 //!    `ĝᵀ M v = s` over the windows (`M = αR`, the one solution up to scale), turned into the
 //!    nearest rotation.
+//! 4. The plain norm fit's errors-in-variables bias removed ([`debias`]): the adjusted least
+//!    squares of the squared norm, the noise's own share subtracted, from the plain minimum.
+//!    The 1σ: `(JᵀJ)⁻¹` with the residuals' correlation, or the sandwich of the session's
+//!    blocks in time where that is larger ([`blocks`]).
 //!
 //! Scale: `|W (x − b)| = F` holds for `k W` and `k F` alike, so the data do not determine the
 //! field's magnitude. With a given field (`--field-ut`) the corrected norm is that field; without,
@@ -21,7 +25,9 @@
 //! reported, without a 1σ: it is the convention's number, not the site's field. `W`'s 1σ are
 //! those under the convention (the scale direction projected out).
 
+pub mod blocks;
 pub mod clip;
+pub mod debias;
 pub mod ellipsoid;
 pub mod figures;
 pub mod heading;

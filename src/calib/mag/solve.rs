@@ -1,11 +1,14 @@
 //! The fit itself ([`fit`]): the algebraic start, the robust norm fit, the alignment from the
 //! still windows, the 1σ figures and what is said.
 
+use super::blocks;
+use super::debias;
 use super::ellipsoid::{self, sqrt_spd, Ellipsoid};
 use super::lm::{self, DipObs, Problem, Shape};
 use super::robust::{integrated_autocorrelation, outlier_runs, robust_sigma};
 use super::*;
 use crate::calib::core::samples::Sample;
+use levenberg_marquardt::LeastSquaresProblem;
 use nalgebra::DVector;
 
 /// Rounds of outlier rejection and refitting, at most.
@@ -364,18 +367,11 @@ fn fit_points(
     // independent ones, for every 1σ the norm gives (the estimate is the same).
     let tau = integrated_autocorrelation(&norm_residuals(&norm.w, &norm.b, &used, target));
     let noise_sigma = norm.sigma * tau.sqrt();
-    // The inclination's cosine² for the windows' noise, from gravity and the field as fitted.
-    let mut dips = Vec::new();
-    if windows.len() >= MIN_DIP_WINDOWS && !reduced {
-        let pre = dip_observations(windows, samples, &mask, noise_sigma, target, 1.0);
-        let s = pre
-            .iter()
-            .map(|(_, d)| d.up.dot(&(norm.w * (d.mean - norm.b)).normalize()))
-            .sum::<f64>()
-            / pre.len().max(1) as f64;
-        let obs = dip_observations(windows, samples, &mask, noise_sigma, target, 1.0 - s * s);
-        dips = obs.into_iter().map(|(_, d)| d).collect();
-    }
+    let (mut dips, dip_t) = if windows.len() >= MIN_DIP_WINDOWS && !reduced {
+        window_dips((windows, samples, &mask), &norm, noise_sigma, target)
+    } else {
+        (Vec::new(), Vec::new())
+    };
     let aligned = dips.len() >= MIN_DIP_WINDOWS;
     let (p, dip_chi2) = if aligned {
         aligned_fit(&used, &mut dips, (norm.w, norm.b), norm.sigma, target)?
@@ -384,6 +380,9 @@ fn fit_points(
     };
     let shape = if aligned { Shape::General } else { shape };
     let dips = if aligned { dips } else { Vec::new() };
+    let dip_t = if aligned { dip_t } else { Vec::new() };
+    // The plain norm fit's errors-in-variables bias removed (the noise's own share of the norm).
+    let p = debiased((&pts, &norm, &used), windows, (&dips, shape), p, target);
     let ctx = Finish {
         pts: &pts,
         all,
@@ -398,12 +397,61 @@ fn fit_points(
         settings,
         start: &start,
         tau,
+        dip_t: &dip_t,
     };
     let fit = ctx.finish(p, dip_chi2)?;
     match clip_check(&fit) {
         Some(why) => Err(refuse(why)),
         None => Ok(fit),
     }
+}
+
+/// The still windows' dip observations (the norm's noise `noise_sigma` at field `target`, the
+/// inclination's cosine² from gravity and the field as the norm fit has them) and each one's
+/// time, s (its first sample's).
+fn window_dips(
+    (windows, samples, mask): (&[MagWindow], &[Sample], &[Option<bool>]),
+    norm: &NormFit,
+    noise_sigma: f64,
+    target: f64,
+) -> (Vec<DipObs>, Vec<f64>) {
+    let pre = dip_observations(windows, samples, mask, noise_sigma, target, 1.0);
+    let s = pre
+        .iter()
+        .map(|(_, d)| d.up.dot(&(norm.w * (d.mean - norm.b)).normalize()))
+        .sum::<f64>()
+        / pre.len().max(1) as f64;
+    let obs = dip_observations(windows, samples, mask, noise_sigma, target, 1.0 - s * s);
+    let dip_t = obs
+        .iter()
+        .map(|(k, _)| samples[windows[*k].start].t_s)
+        .collect();
+    (obs.into_iter().map(|(_, d)| d).collect(), dip_t)
+}
+
+/// The parameters `p` of the plain fit (`shape`, with the windows' `dips` when aligned) moved to
+/// the adjusted least squares' minimum ([`debias`]), the readings' noise read from the corrected
+/// norm's scatter within each still window (their inlier samples), or from the norm's robust σ.
+fn debiased(
+    (pts, norm, used): (&Points, &NormFit, &[Vector3<f64>]),
+    windows: &[MagWindow],
+    (dips, shape): (&[DipObs], Shape),
+    p: DVector<f64>,
+    target: f64,
+) -> DVector<f64> {
+    let groups: Vec<Vec<Vector3<f64>>> = windows
+        .iter()
+        .map(|w| {
+            let a = pts.index.partition_point(|&i| i < w.start);
+            let e = pts.index.partition_point(|&i| i < w.end);
+            (a..e)
+                .filter(|&k| norm.inlier[k])
+                .map(|k| pts.raw[k])
+                .collect()
+        })
+        .collect();
+    let s2 = debias::noise_variance(&norm.w, &norm.b, &groups, used, norm.sigma);
+    debias::adjusted_minimum((used, dips), &p, shape, (target, norm.sigma), s2)
 }
 
 /// The largest 1σ of the hard iron a clipped magnetometer's fit may leave, as a fraction of the
@@ -465,6 +513,8 @@ struct Finish<'a> {
     start: &'a Ellipsoid,
     /// The norm residuals' integrated autocorrelation: each 1σ the norm gives is `√τ` wider.
     tau: f64,
+    /// Each still window's time (its first sample's), s, as `dips` has them.
+    dip_t: &'a [f64],
 }
 
 fn rms(v: impl Iterator<Item = f64>) -> f64 {
@@ -501,6 +551,7 @@ impl Finish<'_> {
         if cov.iter().any(|v| !v.is_finite()) {
             return Err(MagError::Singular);
         }
+        cov = self.with_blocks(cov, &problem);
         // Without a given field: W to det 1 (the convention that fixes the scale the data
         // leave free), the field it reads reported without a 1σ. `W = k(W₀) W₀` with
         // `k = det W₀^(−1/3)`: `dW = k (dW₀ − W₀ (∂ ln det W₀ · dW₀) / 3)`, the direction of
@@ -569,6 +620,28 @@ impl Finish<'_> {
         };
         fit.warnings = warnings(&fit, self.start);
         Ok(fit)
+    }
+
+    /// `cov`, or the sandwich of the session's blocks in time where that is larger
+    /// ([`blocks`]): a misfit that moves slowly over the session (a hard iron wandering as the
+    /// chip warms) shared by a whole stretch of its residuals.
+    fn with_blocks(&self, cov: DMatrix<f64>, problem: &Problem<'_>) -> DMatrix<f64> {
+        let t: Vec<f64> = self
+            .pts
+            .t_s
+            .iter()
+            .zip(&self.norm.inlier)
+            .filter(|(_, &i)| i)
+            .map(|(t, _)| *t)
+            .chain(self.dip_t.iter().copied())
+            .collect();
+        let (Some(j), Some(r)) = (problem.jacobian(), problem.residuals()) else {
+            return cov;
+        };
+        match blocks::block_covariance(&j, &r, &t) {
+            Some(b) if b.iter().all(|v| v.is_finite()) => blocks::larger(&cov, &b),
+            _ => cov,
+        }
     }
 
     /// The windows with their σ widened by `√τ_w`, [`Self::dip_tau`] of their residuals.
