@@ -206,20 +206,22 @@ fn turning_fit(
     accel: &crate::calib::core::model::TriadCalibration,
     gravity: f64,
 ) -> Option<Turning> {
-    use nalgebra::{DMatrix, DVector};
+    use nalgebra::DMatrix;
     let base = if two_speeds { 2 } else { 1 };
     let p = base + 2 * steps.len();
-    let row = |k: usize, s: &Segment, i: usize| -> DVector<f64> {
+    // A sample's row of the design has at most four entries that are not zero (the reading at
+    // rest, the lever arm's ω², the step's own cos and sin): kept as (column, value) pairs, so
+    // each pass over a long session costs a few multiplications a sample, not a p × p product.
+    let row = |k: usize, s: &Segment, i: usize| -> [(usize, f64); 4] {
         let w = rate_of(s).to_radians();
-        let phase = w * (samples[i].t_s - samples[s.start].t_s);
-        let mut r = DVector::zeros(p);
-        r[0] = 1.0;
-        if two_speeds {
-            r[1] = w * w;
-        }
-        r[base + 2 * k] = phase.cos();
-        r[base + 2 * k + 1] = phase.sin();
-        r
+        let (sin, cos) = (w * (samples[i].t_s - samples[s.start].t_s)).sin_cos();
+        let lever = if two_speeds { (1, w * w) } else { (0, 0.0) };
+        [
+            (0, 1.0),
+            lever,
+            (base + 2 * k, cos),
+            (base + 2 * k + 1, sin),
+        ]
     };
     let mut xtx = DMatrix::<f64>::zeros(p, p);
     let mut xty = DMatrix::<f64>::zeros(p, 3);
@@ -230,10 +232,14 @@ fn turning_fit(
         }
         for i in s.start..s.end {
             let r = row(k, s, i);
-            xtx += &r * r.transpose();
             let y = samples[i].accel;
-            for j in 0..3 {
-                xty.column_mut(j).axpy(y[j], &r, 1.0);
+            for &(a, va) in &r {
+                for &(b, vb) in &r {
+                    xtx[(a, b)] += va * vb;
+                }
+                for j in 0..3 {
+                    xty[(a, j)] += va * y[j];
+                }
             }
             n += 1;
         }
@@ -247,11 +253,15 @@ fn turning_fit(
     for (k, s) in steps.iter().enumerate() {
         for i in s.start..s.end {
             let r = row(k, s, i);
-            let fit = coef.transpose() * &r;
-            let fit0 = plain_coef.transpose() * r.rows(0, base);
             let y = samples[i].accel;
-            rss += (0..3).map(|j| (y[j] - fit[j]).powi(2)).sum::<f64>();
-            rss0 += (0..3).map(|j| (y[j] - fit0[j]).powi(2)).sum::<f64>();
+            for j in 0..3 {
+                let fit: f64 = r.iter().map(|&(a, v)| coef[(a, j)] * v).sum();
+                // The first two entries are the plain fit's columns (with one speed the
+                // second is column 0 times zero).
+                let fit0: f64 = r[..2].iter().map(|&(a, v)| plain_coef[(a, j)] * v).sum();
+                rss += (y[j] - fit).powi(2);
+                rss0 += (y[j] - fit0).powi(2);
+            }
         }
     }
     let dof = (3 * n).checked_sub(3 * p)?.max(1) as f64;
@@ -265,7 +275,7 @@ fn turning_fit(
     for (k, s) in steps.iter().enumerate() {
         let (mut c, mut c2) = (0.0, 0.0);
         for i in s.start..s.end {
-            let h = inv.row(0).dot(&row(k, s, i).transpose());
+            let h: f64 = row(k, s, i).iter().map(|&(a, v)| inv[(0, a)] * v).sum();
             c += h;
             c2 += h * h;
         }
