@@ -212,7 +212,7 @@ fn turning_fit(
     // A sample's row of the design has at most four entries that are not zero (the reading at
     // rest, the lever arm's ω², the step's own cos and sin): kept as (column, value) pairs, so
     // each pass over a long session costs a few multiplications a sample, not a p × p product.
-    let row = |k: usize, s: &Segment, i: usize| -> [(usize, f64); 4] {
+    let row = |k: usize, s: &Segment, i: usize| -> SparseRow {
         let w = rate_of(s).to_radians();
         let (sin, cos) = (w * (samples[i].t_s - samples[s.start].t_s)).sin_cos();
         let lever = if two_speeds { (1, w * w) } else { (0, 0.0) };
@@ -270,18 +270,7 @@ fn turning_fit(
     if !f_stat.is_finite() || f_stat <= LEAN_F {
         return None;
     }
-    // Each sample's weight in `a`: the first row of (XᵀX)⁻¹ Xᵀ.
-    let (mut weights, mut white) = (Vec::new(), Vec::new());
-    for (k, s) in steps.iter().enumerate() {
-        let (mut c, mut c2) = (0.0, 0.0);
-        for i in s.start..s.end {
-            let h: f64 = row(k, s, i).iter().map(|&(a, v)| inv[(0, a)] * v).sum();
-            c += h;
-            c2 += h * h;
-        }
-        weights.push((*s, c));
-        white.push((s.end - s.start) as f64 * c2);
-    }
+    let (weights, white) = rest_weights(steps, &row, &inv);
     let raw = Vector3::new(coef[(0, 0)], coef[(0, 1)], coef[(0, 2)]);
     // The turning part's size (a vector of size A turning in a plane gives α and β of size A
     // each), through the calibration's matrix, against gravity.
@@ -303,6 +292,30 @@ fn turning_fit(
             f_stat,
         },
     })
+}
+
+/// A row of the turning fit's design: its entries that are not zero, as (column, value).
+type SparseRow = [(usize, f64); 4];
+
+/// Each step's weight in the reading at rest `a` (the sum of its samples' weights, the first row
+/// of (XᵀX)⁻¹ Xᵀ) and its white-noise share (`n Σ h²`), from the design's sparse rows.
+fn rest_weights(
+    steps: &[Segment],
+    row: &dyn Fn(usize, &Segment, usize) -> SparseRow,
+    inv: &nalgebra::DMatrix<f64>,
+) -> (Vec<(Segment, f64)>, Vec<f64>) {
+    let (mut weights, mut white) = (Vec::new(), Vec::new());
+    for (k, s) in steps.iter().enumerate() {
+        let (mut c, mut c2) = (0.0, 0.0);
+        for i in s.start..s.end {
+            let h: f64 = row(k, s, i).iter().map(|&(a, v)| inv[(0, a)] * v).sum();
+            c += h;
+            c2 += h * h;
+        }
+        weights.push((*s, c));
+        white.push((s.end - s.start) as f64 * c2);
+    }
+    (weights, white)
 }
 
 /// The coefficients `c_k` (summing to 1, `Σ c_k ω_k² = 0`) that make `Σ c_k mean_k` the
