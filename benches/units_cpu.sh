@@ -60,4 +60,4 @@ samples=$(tail -n +2 -q "$dir"/out/*.csv | wc -l)
 echo "wall ${e} s, user ${u} s, system ${s} s: CPU $(echo "($u + $s) * 100 / $e" | bc -l | xargs printf %.1f) % of one core; peak RSS $(echo "$m / 1024" | bc -l | xargs printf %.1f) MB; $samples samples recorded"
 grep -c "given up: timed out" "$dir/cal.out" | xargs printf "units timed out as planned: %s of $n\n"
 # Any unit that ended otherwise, in calibrate's own words (the run's folder goes with the script).
-grep -i "given up\|unit .*:" "$dir/cal.out" | grep -v "given up: timed out" | head -20 || true
+grep -i "given up\|unit .*:" "$dir/cal.out" | grep -v "timed out" | head -20 || true
