@@ -213,15 +213,17 @@ impl Samples {
 
     /// Move every sample of `other` to the end of these, columns and all.
     pub fn append(&mut self, other: &mut Samples) {
-        let (n, m) = (self.rows.len(), other.rows.len());
-        append_column(&mut self.temp_c, &mut other.temp_c, n, m, f32::NAN);
-        append_column(&mut self.mag, &mut other.mag, n, m, Mag::NONE);
-        self.rows.append(&mut other.rows);
+        self.extend_from(other);
+        *other = Samples::default();
     }
 
-    /// Copy every sample of `other` to the end of these, columns and all.
+    /// Copy every sample of `other` to the end of these, columns and all (no copy of `other`
+    /// first: the live paths call it for every batch).
     pub fn extend_from(&mut self, other: &Samples) {
-        self.append(&mut other.clone());
+        let (n, m) = (self.rows.len(), other.rows.len());
+        extend_column(&mut self.temp_c, other.temp_c.as_deref(), n, m, f32::NAN);
+        extend_column(&mut self.mag, other.mag.as_deref(), n, m, Mag::NONE);
+        self.rows.extend_from_slice(&other.rows);
     }
 
     /// Keep the first `n` samples.
@@ -290,19 +292,13 @@ fn push_column<T: Copy>(col: &mut Option<Vec<T>>, k: usize, v: T, has: bool, non
 }
 
 /// `b`'s column (of `m` rows) after `a`'s (of `n`), either filled with `none` when absent.
-fn append_column<T: Copy>(
-    a: &mut Option<Vec<T>>,
-    b: &mut Option<Vec<T>>,
-    n: usize,
-    m: usize,
-    none: T,
-) {
-    match (a.as_mut(), b.take()) {
-        (Some(a), Some(mut b)) => a.append(&mut b),
+fn extend_column<T: Copy>(a: &mut Option<Vec<T>>, b: Option<&[T]>, n: usize, m: usize, none: T) {
+    match (a.as_mut(), b) {
+        (Some(a), Some(b)) => a.extend_from_slice(b),
         (Some(a), None) => a.resize(n + m, none),
         (None, Some(b)) => {
             let mut c = vec![none; n];
-            c.extend(b);
+            c.extend_from_slice(b);
             *a = Some(c);
         }
         (None, None) => {}
