@@ -202,5 +202,13 @@ pub fn report_text(r: &FreeReport) -> String {
         "figures: rms |corrected mean accel| − g over {} still windows: {:.5} m/s²; rms angle between gravity after each move and the gyro's prediction over {} moves: {:.3}°",
         f.windows, f.norm_rms_mps2, f.moves, f.move_rms_deg
     );
+    if let Some(d) = &r.accel_drift {
+        // The session's figures hold each window's offset at its time; the file holds one.
+        let _ = write!(
+            s,
+            " (with the offset's drift; the file as written, one offset: {:.5} m/s²)",
+            d.norm_rms_as_written
+        );
+    }
     s
 }

@@ -131,3 +131,123 @@ fn openaxes_bmi160_norm_beats_imu_tk_and_turn_holds() {
         "{theirs:?}"
     );
 }
+
+/// The BMI160's accelerometer on the same board as an ADXL355 (its own columns, no drift found
+/// in it): the direction of gravity each window gives is the same for both chips up to one fixed
+/// rotation between their frames. With the BMI160's drifting offset modelled, its windows'
+/// directions agree with the ADXL355's to 0.041° rms after the best rotation; with one offset
+/// for the session, to 0.074°: the drift is the chip's, not a fit of noise, and what it moves
+/// (the gravity each move of the gyroscope is judged against) moves towards an independent
+/// reading of it.
+#[test]
+fn the_bmi160s_drift_moves_its_gravity_towards_the_adxl355s() {
+    use memscal::calib::free::accel::{self, MeanReading};
+    use memscal::calib::free::drift;
+    use memscal::calib::free::still::StillWindow;
+    let samples = bmi160();
+    let text = std::fs::read_to_string(FILE).unwrap();
+    let mut lines = text.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(';').collect();
+    let adx = head.iter().position(|h| *h == "ACCEL_ADXL355_0").unwrap();
+    let adxl: Vec<Sample> = lines
+        .zip(&samples)
+        .map(|(l, s)| {
+            let r: Vec<f64> = l.split(';').map(|v| v.parse().unwrap()).collect();
+            Sample {
+                accel: Vector3::new(r[adx], r[adx + 1], r[adx + 2]),
+                ..*s
+            }
+        })
+        .collect();
+    let plan = FreePlan::default();
+    let g = STANDARD_GRAVITY;
+    let windows = still_windows(&samples, 100.0, &plan, &Detection::default());
+    let r = free::fit(&samples, 100.0, &windows, &plan, g, &Limits::default()).unwrap();
+    let w = &r.windows;
+    let times: Vec<f64> = w
+        .iter()
+        .map(|x| 0.5 * (samples[x.start].t_s + samples[x.end - 1].t_s))
+        .collect();
+    let counts: Vec<usize> = w.iter().map(|x| x.accel.n).collect();
+    // Each chip's windows over the same samples, fitted with one offset and with the drift.
+    let directions = |chip: &[Sample], with_drift: bool| {
+        let ws: Vec<StillWindow> = w
+            .iter()
+            .map(|x| StillWindow::of(chip, x.start, x.end))
+            .collect();
+        let means: Vec<MeanReading> = ws.iter().map(MeanReading::of).collect();
+        let raw: Vec<Vector3<f64>> = means.iter().map(|m| m.mean).collect();
+        let nine = accel::fit(&means, g).unwrap();
+        let found = drift::fit(&nine, &means, &times, &counts, g);
+        let dirs = match (&found, with_drift) {
+            (Some((fit, d)), true) => drift::directions(&fit.cal, Some(d), &raw, &times),
+            _ => drift::directions(&nine.cal, None, &raw, &times),
+        };
+        (dirs, found.map(|(_, d)| d))
+    };
+    let (adxl_dirs, adxl_drift) = directions(&adxl, false);
+    assert!(adxl_drift.is_none(), "the ADXL355 drifts: {adxl_drift:?}");
+    // The rms angle between two chips' directions after the best rotation between the frames.
+    let apart_deg = |a: &[Vector3<f64>], b: &[Vector3<f64>]| {
+        let h: Matrix3<f64> = a.iter().zip(b).map(|(x, y)| y * x.transpose()).sum();
+        let svd = h.svd(true, true);
+        let (u, vt) = (svd.u.unwrap(), svd.v_t.unwrap());
+        let mut d = Matrix3::identity();
+        d[(2, 2)] = (u * vt).determinant().signum();
+        let rot = u * d * vt;
+        let s: f64 = a
+            .iter()
+            .zip(b)
+            .map(|(x, y)| (rot * x).angle(y).to_degrees().powi(2))
+            .sum();
+        (s / a.len() as f64).sqrt()
+    };
+    let (one, _) = directions(&samples, false);
+    let (drifting, found) = directions(&samples, true);
+    assert!(found.is_some(), "the BMI160's drift is not found");
+    let (apart_one, apart_drift) = (
+        apart_deg(&one, &adxl_dirs),
+        apart_deg(&drifting, &adxl_dirs),
+    );
+    println!(
+        "BMI160 against ADXL355: one offset {apart_one:.4}°, with the drift {apart_drift:.4}°"
+    );
+    assert!(
+        apart_drift < 0.7 * apart_one,
+        "with the drift {apart_drift:.4}° against {apart_one:.4}° with one offset"
+    );
+}
+
+/// What the file holds for the BMI160 (the drift fit's `T` and the session's mean offset, one
+/// offset for every window) read as any reader applies it: the fit says the norm residual that
+/// gives on the session's windows, computed here independently through the figures' own code,
+/// and it is above the nine-parameter fit's (the session drifts, the file cannot say so).
+#[test]
+fn the_bmi160s_file_as_written_is_said_with_its_own_figure() {
+    let samples = bmi160();
+    let plan = FreePlan::default();
+    let g = STANDARD_GRAVITY;
+    let windows = still_windows(&samples, 100.0, &plan, &Detection::default());
+    let r = free::fit(&samples, 100.0, &windows, &plan, g, &Limits::default()).unwrap();
+    let d = r.accel_drift.expect("the BMI160's offset drift is found");
+    let as_written = free::figures(
+        &samples,
+        100.0,
+        &r.windows,
+        &r.gyro.moves,
+        &r.accel.cal,
+        &r.gyro.cal,
+        g,
+    );
+    assert!(
+        (d.norm_rms_as_written / as_written.norm_rms_mps2 - 1.0).abs() < 1e-9,
+        "{d:?} against {as_written:?}"
+    );
+    assert!(d.norm_rms_as_written > d.norm_rms_constant, "{d:?}");
+    let said = format!("{:.5} m/s² (the drift is in them", d.norm_rms_as_written);
+    assert!(
+        r.warnings.iter().any(|w| w.contains(&said)),
+        "{:?}",
+        r.warnings
+    );
+}

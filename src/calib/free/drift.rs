@@ -37,8 +37,14 @@ pub struct OffsetDrift {
     pub span_s: (f64, f64),
     /// The F statistic of the three drift terms.
     pub f_stat: f64,
-    /// RMS of the norm residuals with one offset for the session, m/s².
+    /// RMS of the norm residuals of the nine-parameter fit (one offset for the session, `T`
+    /// fitted with it), m/s².
     pub norm_rms_constant: f64,
+    /// RMS of the norm residuals of what the file holds, applied to this session's windows as
+    /// any reader of the file applies it: the drift fit's `T` and the mean offset `c`, one
+    /// offset for every window, m/s². Above [`norm_rms_constant`](Self::norm_rms_constant): the
+    /// session drifted and the file cannot say so; at use the unit is as warm as it is then.
+    pub norm_rms_as_written: f64,
 }
 
 impl OffsetDrift {
@@ -219,6 +225,7 @@ pub fn fit(
         span_s: (times[0], times[n - 1]),
         f_stat,
         norm_rms_constant: rms(&base.norm_errors),
+        norm_rms_as_written: rms(&residuals_of(means, &vec![0.0; n], &p, g)),
     };
     let covariance = SMatrix::<f64, 9, 9>::from_fn(|a, b| cov[(a, b)]);
     let fit = AccelFit {

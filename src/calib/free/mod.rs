@@ -380,8 +380,9 @@ fn drift_warning(d: &drift::OffsetDrift, figures: &Figures) -> String {
         "accelerometer: the offset drifts during the session by ({:+.4}, {:+.4}, {:+.4}) m/s² \
          over {:.0}–{:.0} s (F = {:.0} for its three terms; a unit warming up): fitted as a \
          linear drift in time, the norm residual {:.5} m/s² against {:.5} with one offset; the \
-         file's offset is the session's mean (at {:.0} s). Let the unit warm up before the \
-         session, or calibrate it over temperature",
+         file holds one offset, the session's mean (at {:.0} s), and read as written this \
+         session's windows give {:.5} m/s² (the drift is in them, not in the file). Let the unit \
+         warm up before the session, or calibrate it over temperature",
         c[0],
         c[1],
         c[2],
@@ -390,7 +391,8 @@ fn drift_warning(d: &drift::OffsetDrift, figures: &Figures) -> String {
         d.f_stat,
         figures.norm_rms_mps2,
         d.norm_rms_constant,
-        d.t_mid_s
+        d.t_mid_s,
+        d.norm_rms_as_written
     )
 }
 

@@ -178,10 +178,18 @@ pub fn figures(r: &FreeReport, limits: &FreeLimits) -> [Figure; 2] {
     let mrad = std::f64::consts::PI / 180.0 * 1e3;
     [
         Figure {
-            title: format!(
-                "Gravity in the still holds, off 1 g by (rms over {} holds)",
-                f.windows
-            ),
+            title: match &r.accel_drift {
+                None => format!(
+                    "Gravity in the still holds, off 1 g by (rms over {} holds)",
+                    f.windows
+                ),
+                Some(d) => format!(
+                    "Gravity in the still holds, off 1 g by (rms over {} holds, the offset's \
+                     drift followed; with the file's one offset {:.2} mg)",
+                    f.windows,
+                    d.norm_rms_as_written * mg
+                ),
+            },
             value: f.norm_rms_mps2 * mg,
             limit: limits.norm_rms_mps2 * mg,
             unit: "mg",
