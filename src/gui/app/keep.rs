@@ -317,7 +317,7 @@ fn open_recording(s: &mut Session, root: &Path, serial: &str) {
         serial: serial.to_string(),
         plan: s.plan.clone(),
         captured: Vec::new(),
-        simulated: s.is_sim(),
+        simulated: s.data_simulated(),
         verification: s.verifying(),
         exported: false,
     };

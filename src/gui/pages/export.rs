@@ -107,7 +107,7 @@ fn notes(s: &Session, st: &Settings) -> String {
 }
 
 fn base_notes(s: &Session, st: &Settings) -> String {
-    match (s.is_sim(), st.notes.trim().is_empty()) {
+    match (s.data_simulated(), st.notes.trim().is_empty()) {
         (true, true) => "Simulated unit (memscal's built-in simulator)".into(),
         (true, false) => format!(
             "Simulated unit (memscal's built-in simulator). {}",
@@ -264,7 +264,7 @@ fn calibration_file(
         site: st.site.clone(),
         bench: st.bench.clone(),
         recording_sha256,
-        simulated: s.is_sim(),
+        simulated: s.data_simulated(),
     };
     let mut file = match &s.fit {
         FitState::Done(report) => CalibrationFile::new(
@@ -459,7 +459,7 @@ pub fn ui(
 
 /// A simulated unit's note, in its colour.
 fn simulated(ui: &mut egui::Ui, s: &Session, words: &str) {
-    if s.is_sim() {
+    if s.data_simulated() {
         ui.colored_label(crate::gui::pages::results::SIMULATED, words);
     }
 }

@@ -35,7 +35,7 @@ pub const SIMULATED: Color32 = Color32::from_rgb(40, 110, 200);
 /// The Results page.
 pub fn ui(ui: &mut egui::Ui, s: &Session, st: &mut Settings, form: &mut Form) -> Option<Action> {
     ui.heading("Results");
-    if s.is_sim() {
+    if s.data_simulated() {
         ui.colored_label(
             SIMULATED,
             "Simulated unit: these figures are the built-in simulator's, not a real IMU's.",

@@ -126,6 +126,7 @@ impl Session {
     /// as it starts on a capture.
     pub fn fit_hand_held(&mut self, h: &HandHeld) {
         self.restart_capture(h.plan.clone());
+        self.opened = Some(h.name.clone());
         self.verify = None;
         self.push_samples(&h.samples);
         self.capture_started = true;

@@ -238,6 +238,12 @@ fn a_hand_held_session_from_a_log_fits_as_memscal_fit_plan_free() {
         "{:?}",
         h.state().session.log
     );
+    // The simulated unit is connected, but what is fitted is the log's: neither the page nor
+    // the file says the figures are the simulator's.
+    assert!(!h.state().session.data_simulated());
+    assert!(h
+        .query_by_label_contains("these figures are the built-in simulator's")
+        .is_none());
     let read = crate::io::logs::read(Path::new(&bin), &Default::default()).expect("read");
     let FitState::Free(fit) = &h.state().session.fit else {
         panic!("a free fit")

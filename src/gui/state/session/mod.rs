@@ -196,6 +196,9 @@ pub struct Session {
     pub fit: FitState,
     /// Whether a capture has started on the current plan.
     pub capture_started: bool,
+    /// The recording whose samples the current capture holds (a hand-held session opened from
+    /// a file, its name as typed): what is fitted is that file's, not the connected unit's.
+    pub opened: Option<String>,
     /// Which capture this is: a new number at every [`Session::restart_capture`] (its
     /// recording on disk follows it).
     pub capture_id: u64,
@@ -283,6 +286,7 @@ impl Session {
             interrupted: None,
             fit: FitState::Idle,
             capture_started: false,
+            opened: None,
             capture_id: 0,
             fit_started: false,
             verify: None,
@@ -324,6 +328,12 @@ impl Session {
     /// Whether the unit is the built-in simulator.
     pub fn is_sim(&self) -> bool {
         self.source.as_ref().is_some_and(|s| s.is_sim())
+    }
+
+    /// Whether the samples captured (and what is fitted of them) are the built-in simulator's:
+    /// not when they were read from a recording, whatever unit is connected.
+    pub fn data_simulated(&self) -> bool {
+        self.is_sim() && self.opened.is_none()
     }
 
     /// Whether samples decode from the source opened last (not only kept from an earlier one).
@@ -451,6 +461,7 @@ impl Session {
     /// Start a new capture on `plan`: no samples, nothing captured, no fit.
     pub fn restart_capture(&mut self, plan: Plan) {
         self.capture_id += 1;
+        self.opened = None;
         self.export_error = None;
         self.samples.clear();
         // The new capture is of what the unit sends from now on: the batches queued before it
