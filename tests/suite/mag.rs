@@ -518,15 +518,51 @@ fn a_magnetometer_calibration_never_makes_the_heading_worse() {
     assert!(declined >= 1, "no session declined");
 }
 
-/// `|error| / 1σ` of the inclination and of each axis of the hard iron (against the hard iron the
-/// session averages: its drift's mean over the samples) over the hand sessions of `seeds` at
-/// 25 Hz, a hand that goes on from the face it holds (each face 35–70° from the last, in 5 s
-/// moves), the magnetometer as `mag` makes it.
-fn near_face_coverage(
-    seeds: std::ops::Range<u64>,
-    mag: impl Fn(u64, &mut MagSim),
-) -> (Vec<f64>, Vec<f64>) {
-    let (mut z, mut iron) = (Vec::new(), Vec::new());
+/// What [`near_face_coverage`] gathers over its units.
+#[derive(Default)]
+struct Coverage {
+    /// `|error| / 1σ` of each unit's inclination.
+    incl: Vec<f64>,
+    /// Of each axis of each unit's hard iron (against the hard iron the session averages).
+    iron: Vec<f64>,
+    /// Of each axis of the hard iron's drift, against the truth's own linear trend over the
+    /// session's samples (the simulator's curve fitted by a line).
+    drift: Vec<f64>,
+    /// Units fitted.
+    units: usize,
+    /// Units whose fit models the drift.
+    modelled: usize,
+    /// Units whose drift is found (its F test passed) and said.
+    kept: usize,
+}
+
+/// The true hard iron's mean over `samples` and its least-squares slope in time, µT/s.
+fn true_iron_trend(
+    m: &MagSim,
+    samples: &Samples,
+) -> (nalgebra::Vector3<f64>, nalgebra::Vector3<f64>) {
+    let n = samples.len() as f64;
+    let t_mid = samples.iter().map(|s| s.t_s).sum::<f64>() / n;
+    let mean = samples
+        .iter()
+        .map(|s| m.hard_iron_at(s.t_s))
+        .sum::<nalgebra::Vector3<f64>>()
+        / n;
+    let (num, den) = samples
+        .iter()
+        .fold((nalgebra::Vector3::zeros(), 0.0), |(v, d), s| {
+            let dt = s.t_s - t_mid;
+            (v + (m.hard_iron_at(s.t_s) - mean) * dt, d + dt * dt)
+        });
+    (mean, num / den)
+}
+
+/// `|error| / 1σ` of the inclination, of each axis of the hard iron (against the hard iron the
+/// session averages: its drift's mean over the samples) and of the drift where kept, over the
+/// hand sessions of `seeds` at 25 Hz, a hand that goes on from the face it holds (each face
+/// 35–70° from the last, in 5 s moves), the magnetometer as `mag` makes it.
+fn near_face_coverage(seeds: std::ops::Range<u64>, mag: impl Fn(u64, &mut MagSim)) -> Coverage {
+    let mut c = Coverage::default();
     for seed in seeds {
         let (m, _, samples, r) = hand_session(seed, 25.0, |s, m| {
             s.move_s = 5.0;
@@ -540,16 +576,26 @@ fn near_face_coverage(
         let (Some(i), Some(s)) = (fit.inclination_deg, fit.inclination_std) else {
             continue;
         };
-        z.push((i - m.dip_deg) / s);
-        let mean = samples
-            .iter()
-            .map(|s| m.hard_iron_at(s.t_s))
-            .sum::<nalgebra::Vector3<f64>>()
-            / samples.len() as f64;
-        iron.extend((0..3).map(|k| (fit.hard_iron[k] - mean[k]) / fit.hard_iron_std[k]));
+        c.units += 1;
+        c.incl.push((i - m.dip_deg) / s);
+        let (mean, slope) = true_iron_trend(&m, &samples);
+        c.iron
+            .extend((0..3).map(|k| (fit.hard_iron[k] - mean[k]) / fit.hard_iron_std[k]));
+        if let Some(d) = fit.iron_drift {
+            c.modelled += 1;
+            c.kept += usize::from(d.found());
+            assert_eq!(
+                fit.warnings.iter().any(|w| w.contains("hard iron drifted")),
+                d.found(),
+                "seed {seed}: {:?}",
+                fit.warnings
+            );
+            c.drift
+                .extend((0..3).map(|k| (d.rate[k] - slope[k]) / d.rate_std[k]));
+        }
         assert_eq!(fit.field_std, None, "seed {seed}: a 1σ for the field");
     }
-    (z, iron)
+    c
 }
 
 /// Within 1σ, within 2σ and the worst `|z|` of `z`, said under `name`, and whether they cover: at
@@ -572,43 +618,69 @@ fn covers(name: &str, z: &[f64]) -> bool {
 /// inclination's 1σ covers (at least 62 % within 1σ, 93 % within 2σ, none beyond 4.5σ over 60
 /// units): without the windows' correlation in time 55.9 % and 88.1 %; with it, but the norm's
 /// correlation counted only as a number of independent samples (no blocks in time), 66.1 % and
-/// 89.8 %. The hard iron's is not yet (54 % / 80 %, worst 4.3σ: a hard iron that wanders over
-/// the session is a misfit shared by all of it), printed.
+/// 89.8 %. The hard iron's (against its mean over the session) covers with its drift in the
+/// model ([`mag::drift`]: 54 % / 80 %, worst 4.3σ with one hard iron for the session), the drift
+/// is kept on nearly every unit, and the drift found is the truth's linear trend within its 1σ.
 #[test]
 fn the_inclinations_one_sigma_covers_on_slow_correlated_hand_sessions() {
-    let (z, iron) = near_face_coverage(300..360, |seed, m| {
+    let c = near_face_coverage(300..360, |seed, m| {
         m.noise_ut = 0.25;
         m.drift.noise_corr_s = 0.1;
         let dir = nalgebra::Vector3::new((seed as f64).sin(), (seed as f64 * 1.7).cos(), 0.5);
         m.drift.iron_drift_ut = dir.normalize() * 1.5;
     });
-    assert!(z.len() >= 55, "only {} units fitted", z.len());
-    covers("hard iron (not asserted: its drift)", &iron);
-    assert!(covers("inclination", &z));
+    assert!(c.units >= 55, "only {} units fitted", c.units);
+    println!("drift found on {} of {} units", c.kept, c.units);
+    let iron = covers("hard iron, drifting", &c.iron);
+    let drift = covers("the drift against the truth's trend", &c.drift);
+    assert!(covers("inclination", &c.incl));
+    assert!(iron, "the hard iron's 1σ does not cover its drift");
+    assert_eq!(c.modelled, c.units, "the drift not modelled on every unit");
+    assert!(
+        4 * c.kept >= c.units,
+        "drift found on {} of {}",
+        c.kept,
+        c.units
+    );
+    assert!(drift, "the drift found is not the truth's");
 }
 
 /// The same near faces and correlated noise without the hard iron's drift: the hard iron's 1σ
-/// and the inclination's cover over 60 units.
+/// and the inclination's cover over 60 units, and no drift is found where there is none more
+/// often than its test's level (0.1 %) says: at most once in the 60.
 #[test]
 fn the_hard_irons_one_sigma_covers_on_correlated_near_face_sessions() {
-    let (z, iron) = near_face_coverage(300..360, |_, m| {
+    let c = near_face_coverage(300..360, |_, m| {
         m.noise_ut = 0.25;
         m.drift.noise_corr_s = 0.1;
     });
     let (a, b) = (
-        covers("inclination, correlated", &z),
-        covers("hard iron, correlated", &iron),
+        covers("inclination, correlated", &c.incl),
+        covers("hard iron, correlated", &c.iron),
     );
+    println!("drift kept on {} of {} units without one", c.kept, c.units);
     assert!(a && b, "the 1σ does not cover");
+    assert!(
+        c.kept <= 1,
+        "a drift found on {} of {} drift-free units",
+        c.kept,
+        c.units
+    );
 }
 
 /// The same near faces with white noise of 0.5 µT, no drift: the norm fit's errors-in-variables
 /// bias grows as the noise's variance (the plain norm fit: 30 % within 1σ, 63 % within 2σ, 7σ),
 /// and the adjusted least squares ([`mag::debias`]) leaves none: the hard iron's 1σ covers over
-/// 40 units.
+/// 40 units, and no drift is found.
 #[test]
 fn the_hard_irons_one_sigma_covers_on_noisy_near_face_sessions() {
-    let (_, iron) = near_face_coverage(400..440, |_, m| m.noise_ut = 0.5);
-    assert!(iron.len() >= 110, "only {} units fitted", iron.len() / 3);
-    assert!(covers("hard iron, 0.5 µT white", &iron));
+    let c = near_face_coverage(400..440, |_, m| m.noise_ut = 0.5);
+    assert!(c.iron.len() >= 110, "only {} units fitted", c.units);
+    assert!(covers("hard iron, 0.5 µT white", &c.iron));
+    assert!(
+        c.kept <= 1,
+        "a drift found on {} of {} drift-free units",
+        c.kept,
+        c.units
+    );
 }

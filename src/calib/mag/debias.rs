@@ -96,8 +96,9 @@ pub fn noise_variance(
 }
 
 /// The adjusted objective's pieces at `(W, b)` for readings `points`, field `f` and noise `s2`:
-/// the residuals `qᵢ` and their Jacobian rows (by `W`'s numbers as `shape` has them, then `b`),
-/// and the gradient of the correction `P = −4 s² Σ |A dᵢ|² + 2 N s⁴ tr A²`.
+/// the residuals `qᵢ` and their Jacobian rows (by `W`'s numbers as `shape` has them, then `b`,
+/// then the drift `d` when the hard iron drifts: `b`'s times `tᵢ − t̄`), and the gradient of the
+/// correction `P = −4 s² Σ |A dᵢ|² + 2 N s⁴ tr A²` (`dᵢ = xᵢ − b(tᵢ)`).
 struct Adjusted {
     q: Vec<f64>,
     rows: Vec<Vec<f64>>,
@@ -105,53 +106,76 @@ struct Adjusted {
 }
 
 fn adjusted(
-    w: &Matrix3<f64>,
-    b: &Vector3<f64>,
-    points: &[Vector3<f64>],
+    (w, p): (&Matrix3<f64>, &DVector<f64>),
+    (points, drift): (&[Vector3<f64>], Option<&[f64]>),
     (f, s2): (f64, f64),
     shape: Shape,
 ) -> Adjusted {
+    let (_, b, _) = lm::unpack(p, shape);
+    let rate = lm::drift_of(p, shape);
     let nw = lm::w_len(shape);
+    let width = nw + 3 + if drift.is_some() { 3 } else { 0 };
     let a = w.transpose() * w;
     let tr_c = s2 * a.trace();
     let (mut q, mut rows) = (
         Vec::with_capacity(points.len()),
         Vec::with_capacity(points.len()),
     );
-    let (mut scatter, mut sum) = (Matrix3::zeros(), Vector3::zeros());
-    for x in points {
-        let d = x - b;
+    let (mut scatter, mut sum, mut sum_t) = (Matrix3::zeros(), Vector3::zeros(), Vector3::zeros());
+    for (k, x) in points.iter().enumerate() {
+        let dt = drift.map_or(0.0, |t| t[k]);
+        let d = x - b - rate * dt;
         let y = w * d;
         q.push(y.norm_squared() - tr_c - f * f);
-        // ∂q/∂W = 2 y dᵀ − 2 s² W; ∂q/∂b = −2 A d.
-        let mut row = vec![0.0; nw + 3];
+        // ∂q/∂W = 2 y dᵀ − 2 s² W; ∂q/∂b = −2 A d; ∂q/∂d = ∂q/∂b (t − t̄).
+        let mut row = vec![0.0; width];
         lm::w_grad(
             &(2.0 * y * d.transpose() - 2.0 * s2 * w),
             shape,
             &mut row[..nw],
         );
-        row[nw..].copy_from_slice((-2.0 * a * d).as_slice());
+        let db = -2.0 * a * d;
+        row[nw..nw + 3].copy_from_slice(db.as_slice());
+        if drift.is_some() {
+            row[nw + 3..].copy_from_slice((db * dt).as_slice());
+        }
         rows.push(row);
         scatter += d * d.transpose();
         sum += d;
+        sum_t += d * dt;
     }
-    // ∂P/∂W = −8 s² W (A S + S A) + 8 N s⁴ W A, ∂P/∂b = 8 s² A² Σ d (S = Σ d dᵀ).
+    // ∂P/∂W = −8 s² W (A S + S A) + 8 N s⁴ W A, ∂P/∂b = 8 s² A² Σ d (S = Σ d dᵀ),
+    // ∂P/∂d = 8 s² A² Σ d (t − t̄).
     let n = points.len() as f64;
     let gw = -8.0 * s2 * w * (a * scatter + scatter * a) + 8.0 * n * s2 * s2 * w * a;
-    let mut grad_p = vec![0.0; nw + 3];
+    let mut grad_p = vec![0.0; width];
     lm::w_grad(&gw, shape, &mut grad_p[..nw]);
-    grad_p[nw..].copy_from_slice((8.0 * s2 * a * a * sum).as_slice());
+    grad_p[nw..nw + 3].copy_from_slice((8.0 * s2 * a * a * sum).as_slice());
+    if drift.is_some() {
+        grad_p[nw + 3..].copy_from_slice((8.0 * s2 * a * a * sum_t).as_slice());
+    }
     Adjusted { q, rows, grad_p }
 }
 
-/// The parameters `p` (`W`, `b` and, with `dips`, `s`, as [`lm::pack`] has them) moved from the
-/// plain norm fit's minimum to the adjusted one: Gauss–Newton on
-/// `J/(2Fσ)² + Σ (dip residual / σ_w)²`, the Hessian that of the residuals alone (the
-/// correction's own is `O(s²)` smaller and only slows the step, never moves the minimum). `p`
-/// unchanged when `s2` is 0, or when a step is singular or does not stay finite (the plain fit
-/// then stands).
+/// Where the adjusted objective's row `k` (of [`adjusted`]'s width) goes in the parameters (`W`,
+/// `b`, then `s` with windows, then `d` when the hard iron drifts): its `W` and `b` first, its
+/// drift last.
+fn column(k: usize, nw: usize, np: usize) -> usize {
+    if k < nw + 3 {
+        k
+    } else {
+        np - 3 + (k - nw - 3)
+    }
+}
+
+/// The parameters `p` (`W`, `b`, with `dips` `s`, and with `drift` the hard iron's drift, as
+/// [`lm::pack`] and [`lm::with_drift`] have them) moved from the plain norm fit's minimum to the
+/// adjusted one: Gauss–Newton on `J/(2Fσ)² + Σ (dip residual / σ_w)²`, the Hessian that of the
+/// residuals alone (the correction's own is `O(s²)` smaller and only slows the step, never moves
+/// the minimum). `p` unchanged when `s2` is 0, or when a step is singular or does not stay
+/// finite (the plain fit then stands).
 pub fn adjusted_minimum(
-    (points, dips): (&[Vector3<f64>], &[DipObs]),
+    (points, dips, drift): (&[Vector3<f64>], &[DipObs], Option<lm::DriftTimes<'_>>),
     p: &DVector<f64>,
     shape: Shape,
     (target, sigma): (f64, f64),
@@ -164,20 +188,26 @@ pub fn adjusted_minimum(
     let nw = lm::w_len(shape);
     let mut p = p.clone();
     for _ in 0..MAX_STEPS {
-        let (w, b, _) = lm::unpack(&p, shape);
-        let adj = adjusted(&w, &b, points, (target, s2), shape);
+        let (w, _, _) = lm::unpack(&p, shape);
+        let adj = adjusted(
+            (&w, &p),
+            (points, drift.map(|d| d.points)),
+            (target, s2),
+            shape,
+        );
         let np = p.len();
         let mut h = DMatrix::<f64>::zeros(np, np);
         let mut g = DVector::<f64>::zeros(np);
+        let mut full = DVector::zeros(np);
         for (row, q) in adj.rows.iter().zip(&adj.q) {
-            let r = DVector::from_column_slice(row) * weight;
-            let mut full = DVector::zeros(np);
-            full.rows_mut(0, nw + 3).copy_from(&r);
+            for (k, v) in row.iter().enumerate() {
+                full[column(k, nw, np)] = v * weight;
+            }
             h += &full * full.transpose();
-            g += full * (q * weight);
+            g += &full * (q * weight);
         }
         for (k, v) in adj.grad_p.iter().enumerate() {
-            g[k] += 0.5 * v * weight * weight;
+            g[column(k, nw, np)] += 0.5 * v * weight * weight;
         }
         if !dips.is_empty() {
             let dip_only = Problem {
@@ -187,6 +217,10 @@ pub fn adjusted_minimum(
                 dips,
                 shape,
                 p: p.clone(),
+                drift: drift.map(|d| lm::DriftTimes {
+                    points: &[],
+                    dips: d.dips,
+                }),
             };
             let (Some(jd), Some(rd)) = (dip_only.jacobian(), dip_only.residuals()) else {
                 return p;
@@ -222,23 +256,33 @@ mod tests {
             Vector3::new(12.0, -30.0, 25.0),
         ];
         let s2 = 0.3;
-        let p_of = |p: &DVector<f64>, shape: Shape| {
+        let dt = [-30.0, 5.0, 25.0];
+        let p_of = |p: &DVector<f64>, shape: Shape, drift: bool| {
             let (w, b, _) = lm::unpack(p, shape);
+            let d = if drift {
+                lm::drift_of(p, shape)
+            } else {
+                Vector3::zeros()
+            };
             let a = w.transpose() * w;
             let n = points.len() as f64;
             -4.0 * s2
                 * points
                     .iter()
-                    .map(|x| (a * (x - b)).norm_squared())
+                    .zip(&dt)
+                    .map(|(x, t)| (a * (x - b - d * *t)).norm_squared())
                     .sum::<f64>()
                 + 2.0 * n * s2 * s2 * (a * a).trace()
         };
-        for shape in [
+        let cases = [
             Shape::Scalar,
             Shape::Diagonal,
             Shape::Symmetric,
             Shape::General,
-        ] {
+        ]
+        .into_iter()
+        .flat_map(|s| [(s, false), (s, true)]);
+        for (shape, drift) in cases {
             let w = Matrix3::new(1.05, 0.02, 0.01, 0.03, 0.97, -0.02, 0.0, 0.01, 1.01);
             let w = if shape == Shape::General {
                 w
@@ -246,18 +290,24 @@ mod tests {
                 (w + w.transpose()) / 2.0
             };
             let p = lm::pack(&w, &Vector3::new(3.0, -2.0, 1.0), None, shape);
-            let (w, b, _) = lm::unpack(&p, shape);
-            let adj = adjusted(&w, &b, &points, (48.0, s2), shape);
+            let p = if drift {
+                lm::with_drift(&p, &Vector3::new(0.02, -0.01, 0.03))
+            } else {
+                p
+            };
+            let (w, _, _) = lm::unpack(&p, shape);
+            let times = drift.then_some(&dt[..]);
+            let adj = adjusted((&w, &p), (&points, times), (48.0, s2), shape);
             for c in 0..p.len() {
                 let h = 1e-5;
                 let (mut up, mut down) = (p.clone(), p.clone());
                 up[c] += h;
                 down[c] -= h;
-                let num = (p_of(&up, shape) - p_of(&down, shape)) / (2.0 * h);
+                let num = (p_of(&up, shape, drift) - p_of(&down, shape, drift)) / (2.0 * h);
                 let tol = 1e-6 * (1.0 + num.abs());
                 assert!(
                     (num - adj.grad_p[c]).abs() < tol,
-                    "{shape:?} {c}: {num} vs {}",
+                    "{shape:?} drift {drift} {c}: {num} vs {}",
                     adj.grad_p[c]
                 );
             }
@@ -306,11 +356,12 @@ mod tests {
                 dips: &[],
                 shape,
                 p: lm::pack(&w, &b, None, shape),
+                drift: None,
             };
             let solved = lm::minimise(problem).unwrap();
             let (_, b_plain, _) = lm::unpack(&solved.p, shape);
             let s2 = noise_variance(&w, &b, &[], &pts, s);
-            let q = adjusted_minimum((&pts, &[]), &solved.p, shape, (48.0, s), s2);
+            let q = adjusted_minimum((&pts, &[], None), &solved.p, shape, (48.0, s), s2);
             let (_, b_adj, _) = lm::unpack(&q, shape);
             plain.push(b_plain - b);
             adjusted.push(b_adj - b);

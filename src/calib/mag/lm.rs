@@ -69,6 +69,16 @@ pub struct DipObs {
     pub sigma: f64,
 }
 
+/// The times of the rows, s from the session's mean `t̄`, when the hard iron drifts in the
+/// model: `b(t) = b + d (t − t̄)`, the three numbers of `d` (µT/s) the parameters' last.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DriftTimes<'a> {
+    /// Each sample's, as `points` has them.
+    pub points: &'a [f64],
+    /// Each still window's (its samples' mean time), as `dips` has them.
+    pub dips: &'a [f64],
+}
+
 /// The problem at one parameter vector.
 pub struct Problem<'a> {
     /// The samples used (outliers left out), raw µT.
@@ -81,8 +91,11 @@ pub struct Problem<'a> {
     pub dips: &'a [DipObs],
     /// What `W` may be.
     pub shape: Shape,
-    /// The parameters: `W`'s, then `b`, then `s` when there are windows.
+    /// The parameters: `W`'s, then `b`, then `s` when there are windows, then `d` when the
+    /// hard iron drifts.
     pub p: DVector<f64>,
+    /// The rows' times when the hard iron drifts (none: a fixed hard iron).
+    pub drift: Option<DriftTimes<'a>>,
 }
 
 /// How many numbers `W` has.
@@ -128,8 +141,33 @@ pub fn unpack(p: &DVector<f64>, shape: Shape) -> (Matrix3<f64>, Vector3<f64>, f6
     }
     let n = w_len(shape);
     let b = Vector3::new(p[n], p[n + 1], p[n + 2]);
-    let s = if p.len() > n + 3 { p[n + 3] } else { f64::NAN };
+    // After `b`: `s` alone (1), `d` alone (3), or both (4).
+    let extra = p.len().saturating_sub(n + 3);
+    let s = if extra == 1 || extra == 4 {
+        p[n + 3]
+    } else {
+        f64::NAN
+    };
     (w, b, s)
+}
+
+/// The hard iron's drift `d` of a parameter vector, µT/s: its last three numbers when it has
+/// them ([`with_drift`]), else zero.
+pub fn drift_of(p: &DVector<f64>, shape: Shape) -> Vector3<f64> {
+    let extra = p.len().saturating_sub(w_len(shape) + 3);
+    if extra >= 3 {
+        let k = p.len() - 3;
+        Vector3::new(p[k], p[k + 1], p[k + 2])
+    } else {
+        Vector3::zeros()
+    }
+}
+
+/// `p` with the drift `d` (µT/s) appended: the parameters of a problem whose hard iron drifts.
+pub fn with_drift(p: &DVector<f64>, d: &Vector3<f64>) -> DVector<f64> {
+    let mut v: Vec<f64> = p.iter().copied().collect();
+    v.extend(d.iter());
+    DVector::from_vec(v)
 }
 
 /// The derivative by `W`'s parameters (as `shape` has them) of a function whose derivative by
@@ -166,18 +204,51 @@ impl Problem<'_> {
 
     /// The residuals, unweighted: the norm's in µT, then the dip's cosines.
     pub fn raw_residuals(&self) -> (Vec<f64>, Vec<f64>) {
-        let (w, b, s) = unpack(&self.p, self.shape);
-        let norms = self
-            .points
-            .iter()
-            .map(|x| (w * (x - b)).norm() - self.target)
+        let (w, _, s) = unpack(&self.p, self.shape);
+        let norms = (0..self.points.len())
+            .map(|k| (w * (self.points[k] - self.point_iron(k))).norm() - self.target)
             .collect();
         let dips = self
             .dips
             .iter()
-            .map(|d| d.up.dot(&(w * (d.mean - b)).normalize()) - s)
+            .enumerate()
+            .map(|(k, d)| d.up.dot(&(w * (d.mean - self.dip_iron(k))).normalize()) - s)
             .collect();
         (norms, dips)
+    }
+
+    /// Whether the hard iron drifts in this problem (its last three parameters `d`).
+    pub fn drifts(&self) -> bool {
+        self.drift.is_some()
+    }
+
+    /// The hard iron at time `dt` from the session's mean, µT.
+    fn iron_at(&self, dt: f64) -> Vector3<f64> {
+        let (_, b, _) = unpack(&self.p, self.shape);
+        if self.drifts() {
+            b + drift_of(&self.p, self.shape) * dt
+        } else {
+            b
+        }
+    }
+
+    /// Each sample's time from the session's mean (0 without a drift), s.
+    pub fn point_dt(&self, k: usize) -> f64 {
+        self.drift.map_or(0.0, |d| d.points[k])
+    }
+
+    fn dip_dt(&self, k: usize) -> f64 {
+        self.drift.map_or(0.0, |d| d.dips[k])
+    }
+
+    /// The hard iron at sample `k`'s time, µT.
+    pub fn point_iron(&self, k: usize) -> Vector3<f64> {
+        self.iron_at(self.point_dt(k))
+    }
+
+    /// The hard iron at still window `k`'s time, µT.
+    pub fn dip_iron(&self, k: usize) -> Vector3<f64> {
+        self.iron_at(self.dip_dt(k))
     }
 }
 
@@ -207,24 +278,29 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
     }
 
     fn jacobian(&self) -> Option<DMatrix<f64>> {
-        let (w, b, _) = unpack(&self.p, self.shape);
+        let (w, _, _) = unpack(&self.p, self.shape);
         let nw = w_len(self.shape);
-        let mut j = DMatrix::zeros(self.rows(), self.p.len());
-        let mut row = vec![0.0; self.p.len()];
+        let np = self.p.len();
+        let mut j = DMatrix::zeros(self.rows(), np);
+        let mut row = vec![0.0; np];
         for (k, x) in self.points.iter().enumerate() {
-            // n = |W y|, y = x − b: ∂n/∂W_jk = u_j y_k, ∂n/∂b = −Wᵀ u (u = W y / n).
-            let y = x - b;
+            // n = |W y|, y = x − b(t): ∂n/∂W_jk = u_j y_k, ∂n/∂b = −Wᵀ u (u = W y / n),
+            // ∂n/∂d = ∂n/∂b (t − t̄).
+            let y = x - self.point_iron(k);
             let u = (w * y).normalize();
             w_grad(&(u * y.transpose()), self.shape, &mut row[..nw]);
             let db = -(w.transpose() * u);
             row[nw..nw + 3].copy_from_slice(db.as_slice());
+            if self.drifts() {
+                row[np - 3..].copy_from_slice((db * self.point_dt(k)).as_slice());
+            }
             for (c, v) in row.iter().enumerate() {
                 j[(k, c)] = v / self.sigma;
             }
         }
         for (k, d) in self.dips.iter().enumerate() {
             // c = ĝ · v/|v|, v = W y: ∂c/∂v = p = (I − m̂ m̂ᵀ) ĝ / |v|.
-            let y = d.mean - b;
+            let y = d.mean - self.dip_iron(k);
             let v = w * y;
             let m = v.normalize();
             let p = (d.up - m * m.dot(&d.up)) / v.norm();
@@ -232,6 +308,9 @@ impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
             let db = -(w.transpose() * p);
             row[nw..nw + 3].copy_from_slice(db.as_slice());
             row[nw + 3] = -1.0;
+            if self.drifts() {
+                row[np - 3..].copy_from_slice((db * self.dip_dt(k)).as_slice());
+            }
             let r = self.points.len() + k;
             for (c, v) in row.iter().enumerate() {
                 j[(r, c)] = v / d.sigma;
@@ -290,12 +369,19 @@ mod tests {
             up: Vector3::new(0.3, 0.4, 0.866).normalize(),
             sigma: 1e-3,
         }];
-        for shape in [
+        let times = DriftTimes {
+            points: &[-40.0, 25.0],
+            dips: &[12.0],
+        };
+        let cases = [
             Shape::Scalar,
             Shape::Diagonal,
             Shape::Symmetric,
             Shape::General,
-        ] {
+        ]
+        .into_iter()
+        .flat_map(|s| [(s, None), (s, Some(times))]);
+        for (shape, drift) in cases {
             let general = shape == Shape::General;
             let w = Matrix3::new(1.05, 0.02, 0.01, 0.03, 0.97, -0.02, 0.0, 0.01, 1.01);
             let w = if general {
@@ -304,6 +390,10 @@ mod tests {
                 (w + w.transpose()) / 2.0
             };
             let p = pack(&w, &Vector3::new(3.0, -2.0, 1.0), Some(-0.8), shape);
+            let p = match drift {
+                Some(_) => with_drift(&p, &Vector3::new(0.01, -0.02, 0.015)),
+                None => p,
+            };
             let mut prob = Problem {
                 points: &points,
                 sigma: 0.15,
@@ -311,6 +401,7 @@ mod tests {
                 dips: &dips,
                 shape,
                 p: p.clone(),
+                drift,
             };
             let j = prob.jacobian().unwrap();
             for c in 0..p.len() {
@@ -326,7 +417,11 @@ mod tests {
                 let num = (up - down) / (2.0 * h);
                 for r in 0..num.len() {
                     let tol = 1e-5 * (1.0 + num[r].abs());
-                    assert!((num[r] - j[(r, c)]).abs() < tol, "{shape:?} ({r},{c})");
+                    assert!(
+                        (num[r] - j[(r, c)]).abs() < tol,
+                        "{shape:?} drift {} ({r},{c})",
+                        drift.is_some()
+                    );
                 }
             }
         }

@@ -28,6 +28,7 @@
 pub mod blocks;
 pub mod clip;
 pub mod debias;
+pub mod drift;
 pub mod ellipsoid;
 pub mod figures;
 pub mod heading;
@@ -252,7 +253,8 @@ pub struct MagFit {
     pub field_std: Option<f64>,
     /// 1σ of the inclination, degrees.
     pub inclination_std: Option<f64>,
-    /// The covariance of the parameters in [`lm`]'s order (`W`, `b`, then `s`).
+    /// The covariance of the parameters in [`lm`]'s order (`W`, `b`, then `s`, then the hard
+    /// iron's drift when it is kept).
     pub covariance: DMatrix<f64>,
     /// The rotation part of `W` (its polar factor) and its angle, degrees: how far the chip is
     /// turned against the accelerometer.
@@ -285,6 +287,9 @@ pub struct MagFit {
     pub clip_levels: Vec<clip::ClipLevel>,
     /// Samples at them.
     pub clipped: usize,
+    /// The hard iron's drift during the session, where the data show one ([`drift`]):
+    /// `hard_iron` is then its mean over the session.
+    pub iron_drift: Option<drift::IronDrift>,
     /// Said with the result.
     pub warnings: Vec<String>,
 }

@@ -3,6 +3,7 @@
 
 use super::blocks;
 use super::debias;
+use super::drift::{self, IronDrift, Times};
 use super::ellipsoid::{self, sqrt_spd, Ellipsoid};
 use super::lm::{self, DipObs, Problem, Shape};
 use super::robust::{integrated_autocorrelation, outlier_runs, robust_sigma};
@@ -88,6 +89,7 @@ fn robust_norm_fit(
             dips: &[],
             shape,
             p: lm::pack(&w, &b, None, shape),
+            drift: None,
         };
         let solved = lm::minimise(problem).map_err(MagError::NotConverged)?;
         (w, b, _) = lm::unpack(&solved.p, shape);
@@ -223,6 +225,7 @@ fn aligned_fit<'a>(
             dips,
             shape: Shape::General,
             p: p.clone(),
+            drift: None,
         };
         let solved = lm::minimise(problem).map_err(MagError::NotConverged)?;
         p = solved.p.clone();
@@ -371,10 +374,10 @@ fn fit_points(
     // independent ones, for every 1σ the norm gives (the estimate is the same).
     let tau = integrated_autocorrelation(&norm_residuals(&norm.w, &norm.b, &used, target));
     let noise_sigma = norm.sigma * tau.sqrt();
-    let (mut dips, dip_t) = if windows.len() >= MIN_DIP_WINDOWS && !reduced {
+    let (mut dips, dip_t, dip_mid) = if windows.len() >= MIN_DIP_WINDOWS && !reduced {
         window_dips((windows, samples, &mask), &norm, noise_sigma, target)
     } else {
-        (Vec::new(), Vec::new())
+        (Vec::new(), Vec::new(), Vec::new())
     };
     let aligned = dips.len() >= MIN_DIP_WINDOWS;
     let (p, dip_chi2) = if aligned {
@@ -384,9 +387,13 @@ fn fit_points(
     };
     let shape = if aligned { Shape::General } else { shape };
     let dips = if aligned { dips } else { Vec::new() };
-    let dip_t = if aligned { dip_t } else { Vec::new() };
-    // The plain norm fit's errors-in-variables bias removed (the noise's own share of the norm).
-    let p = debiased((&pts, &norm, &used), windows, (&dips, shape), p, target);
+    let (dip_t, dip_mid) = if aligned {
+        (dip_t, dip_mid)
+    } else {
+        (Vec::new(), Vec::new())
+    };
+    let used_t: Vec<f64> = used_points_t(&pts.t_s, &norm.inlier);
+    let times = (!reduced).then(|| Times::of(&used_t, &dip_mid)).flatten();
     let ctx = Finish {
         pts: &pts,
         all,
@@ -402,23 +409,33 @@ fn fit_points(
         start: &start,
         tau,
         dip_t: &dip_t,
+        drift: None,
     };
-    let fit = ctx.finish(p, dip_chi2)?;
+    let fit = ctx.conclude((windows, times.as_ref()), p, dip_chi2)?;
     match clip_check(&fit) {
         Some(why) => Err(refuse(why)),
         None => Ok(fit),
     }
 }
 
+/// The times of the inlier samples.
+fn used_points_t(t_s: &[f64], inlier: &[bool]) -> Vec<f64> {
+    t_s.iter()
+        .zip(inlier)
+        .filter(|(_, &i)| i)
+        .map(|(t, _)| *t)
+        .collect()
+}
+
 /// The still windows' dip observations (the norm's noise `noise_sigma` at field `target`, the
-/// inclination's cosine² from gravity and the field as the norm fit has them) and each one's
-/// time, s (its first sample's).
+/// inclination's cosine² from gravity and the field as the norm fit has them), each one's time,
+/// s (its first sample's), and its mid time.
 fn window_dips(
     (windows, samples, mask): (&[MagWindow], &Samples, &[Option<bool>]),
     norm: &NormFit,
     noise_sigma: f64,
     target: f64,
-) -> (Vec<DipObs>, Vec<f64>) {
+) -> (Vec<DipObs>, Vec<f64>, Vec<f64>) {
     let pre = dip_observations(windows, samples, mask, noise_sigma, target, 1.0);
     let s = pre
         .iter()
@@ -430,16 +447,25 @@ fn window_dips(
         .iter()
         .map(|(k, _)| samples[windows[*k].start].t_s)
         .collect();
-    (obs.into_iter().map(|(_, d)| d).collect(), dip_t)
+    let dip_mid = obs
+        .iter()
+        .map(|(k, _)| {
+            let w = &windows[*k];
+            let last = w.end.clamp(w.start + 1, samples.len()) - 1;
+            0.5 * (samples[w.start].t_s + samples[last].t_s)
+        })
+        .collect();
+    (obs.into_iter().map(|(_, d)| d).collect(), dip_t, dip_mid)
 }
 
-/// The parameters `p` of the plain fit (`shape`, with the windows' `dips` when aligned) moved to
-/// the adjusted least squares' minimum ([`debias`]), the readings' noise read from the corrected
-/// norm's scatter within each still window (their inlier samples), or from the norm's robust σ.
+/// The parameters `p` of the plain fit (`shape`, with the windows' `dips` when aligned, the hard
+/// iron drifting at `drift`'s times when given) moved to the adjusted least squares' minimum
+/// ([`debias`]), the readings' noise read from the corrected norm's scatter within each still
+/// window (their inlier samples), or from the norm's robust σ.
 fn debiased(
     (pts, norm, used): (&Points, &NormFit, &[Vector3<f64>]),
     windows: &[MagWindow],
-    (dips, shape): (&[DipObs], Shape),
+    (dips, shape, drift): (&[DipObs], Shape, Option<lm::DriftTimes<'_>>),
     p: DVector<f64>,
     target: f64,
 ) -> DVector<f64> {
@@ -455,7 +481,7 @@ fn debiased(
         })
         .collect();
     let s2 = debias::noise_variance(&norm.w, &norm.b, &groups, used, norm.sigma);
-    debias::adjusted_minimum((used, dips), &p, shape, (target, norm.sigma), s2)
+    debias::adjusted_minimum((used, dips, drift), &p, shape, (target, norm.sigma), s2)
 }
 
 /// The largest 1σ of the hard iron a clipped magnetometer's fit may leave, as a fraction of the
@@ -502,6 +528,7 @@ fn clip_check(fit: &MagFit) -> Option<ClipWhy> {
 }
 
 /// What the result is made from.
+#[derive(Clone, Copy)]
 struct Finish<'a> {
     pts: &'a Points,
     all: usize,
@@ -519,6 +546,8 @@ struct Finish<'a> {
     tau: f64,
     /// Each still window's time (its first sample's), s, as `dips` has them.
     dip_t: &'a [f64],
+    /// The rows' times when the hard iron drifts in the model.
+    drift: Option<&'a Times>,
 }
 
 fn rms(v: impl Iterator<Item = f64>) -> f64 {
@@ -526,19 +555,91 @@ fn rms(v: impl Iterator<Item = f64>) -> f64 {
     (s / n.max(1) as f64).sqrt()
 }
 
-impl Finish<'_> {
-    fn finish(&self, p: DVector<f64>, dip_chi2: f64) -> Result<MagFit, MagError> {
-        let shape = self.shape;
-        let general = shape == Shape::General;
-        let (w0, b, s) = lm::unpack(&p, shape);
+impl<'a> Finish<'a> {
+    /// The fit from the plain minimum `plain` (fixed hard iron): the adjusted least squares'
+    /// minimum, and with `times` the hard iron's drift fitted jointly and kept where its F
+    /// statistic passes [`drift::F_KEEP`] ([`drift`]); the result.
+    fn conclude(
+        &self,
+        (windows, times): (&[MagWindow], Option<&'a Times>),
+        plain: DVector<f64>,
+        dip_chi2: f64,
+    ) -> Result<MagFit, MagError> {
+        let data = (self.pts, self.norm, self.used);
+        let fixed = debiased(
+            data,
+            windows,
+            (self.dips, self.shape, None),
+            plain.clone(),
+            self.target,
+        );
+        if let Some(times) = times {
+            let with = Finish {
+                drift: Some(times),
+                ..*self
+            };
+            if let Some((p, f_stat, tau)) = with.drift_candidate(windows, &plain) {
+                return Finish { tau, ..with }.finish(p, dip_chi2, f_stat);
+            }
+        }
+        self.finish(fixed, dip_chi2, f64::NAN)
+    }
+
+    /// The joint fit with the drift (from `plain` and no drift), its F statistic and its norm
+    /// residuals' integrated autocorrelation (a drift left out of the model is a slow misfit
+    /// that correlates them: `τ` is the drift model's own), `None` where it does not converge or
+    /// its covariance is singular.
+    fn drift_candidate(
+        &self,
+        windows: &[MagWindow],
+        plain: &DVector<f64>,
+    ) -> Option<(DVector<f64>, f64, f64)> {
+        let times = self.drift?.view();
         let problem = Problem {
             points: self.used,
             sigma: self.norm.sigma,
             target: self.target,
             dips: self.dips,
-            shape,
-            p: p.clone(),
+            shape: self.shape,
+            p: lm::with_drift(plain, &Vector3::zeros()),
+            drift: Some(times),
         };
+        let solved = lm::minimise(problem).ok()?.p;
+        let data = (self.pts, self.norm, self.used);
+        let p = debiased(
+            data,
+            windows,
+            (self.dips, self.shape, Some(times)),
+            solved,
+            self.target,
+        );
+        let tau = integrated_autocorrelation(&self.problem(&p).raw_residuals().0);
+        let (cov, _, _) = Finish { tau, ..*self }.joint_covariance(&p).ok()?;
+        let f = drift::f_stat(&p, &cov);
+        f.is_finite().then_some((p, f, tau))
+    }
+
+    /// The problem at `p`, as the fit has it (the norm's weight its robust σ).
+    fn problem(&self, p: &DVector<f64>) -> Problem<'a> {
+        Problem {
+            points: self.used,
+            sigma: self.norm.sigma,
+            target: self.target,
+            dips: self.dips,
+            shape: self.shape,
+            p: p.clone(),
+            drift: self.drift.map(Times::view),
+        }
+    }
+
+    /// The covariance of the parameters `p` (before the scale's convention), the norm's rms
+    /// residual and the windows' dip residuals: `(JᵀJ)⁻¹` with the norm's σ as its residuals
+    /// say it and the residuals' correlation in time, or the blocks' sandwich where larger.
+    fn joint_covariance(
+        &self,
+        p: &DVector<f64>,
+    ) -> Result<(DMatrix<f64>, f64, Vec<f64>), MagError> {
+        let problem = self.problem(p);
         let (norms, dip_res) = problem.raw_residuals();
         // The norm's 1σ as the residuals say it: the covariance then has χ² = its dof.
         let sigma = rms(norms.iter().copied());
@@ -551,11 +652,18 @@ impl Finish<'_> {
             dips: &widened,
             ..problem
         };
-        let mut cov = lm::covariance(&problem).ok_or(MagError::Singular)?;
+        let cov = lm::covariance(&problem).ok_or(MagError::Singular)?;
         if cov.iter().any(|v| !v.is_finite()) {
             return Err(MagError::Singular);
         }
-        cov = self.with_blocks(cov, &problem);
+        Ok((self.with_blocks(cov, &problem), sigma, dip_res))
+    }
+
+    fn finish(&self, p: DVector<f64>, dip_chi2: f64, f_stat: f64) -> Result<MagFit, MagError> {
+        let shape = self.shape;
+        let general = shape == Shape::General;
+        let (w0, b, s) = lm::unpack(&p, shape);
+        let (mut cov, sigma, dip_res) = self.joint_covariance(&p)?;
         // Without a given field: W to det 1 (the convention that fixes the scale the data
         // leave free), the field it reads reported without a 1σ. `W = k(W₀) W₀` with
         // `k = det W₀^(−1/3)`: `dW = k (dW₀ − W₀ (∂ ln det W₀ · dW₀) / 3)`, the direction of
@@ -585,7 +693,22 @@ impl Finish<'_> {
             .map(|(_, r)| (-(r + s)).clamp(-1.0, 1.0).asin().to_degrees())
             .collect();
         let dip_rms = incl.map_or(f64::NAN, |i| rms(window_dips.iter().map(|d| d - i)));
-        let corrected: Vec<Vector3<f64>> = self.used.iter().map(|x| w * (x - b)).collect();
+        let iron_drift = self.drift.map(|t| IronDrift {
+            rate: lm::drift_of(&p, shape),
+            rate_std: lm::drift_of(&std, shape),
+            t_mid_s: t.t_mid_s,
+            span_s: t.span_s,
+            f_stat,
+        });
+        let corrected: Vec<Vector3<f64>> = self
+            .used
+            .iter()
+            .enumerate()
+            .map(|(i, x)| {
+                let dt = self.drift.map_or(0.0, |t| t.points[i]);
+                w * (x - b - iron_drift.map_or(Vector3::zeros(), |d| d.rate * dt))
+            })
+            .collect();
         let motioncal = figures::figures(&corrected, field);
         let algebraic = self.algebraic_rms(field);
         let outliers = self.spans(&w, &b, field);
@@ -620,6 +743,7 @@ impl Finish<'_> {
             heading: None,
             clip_levels: self.levels.to_vec(),
             clipped: self.clipped,
+            iron_drift,
             warnings: Vec::new(),
         };
         fit.warnings = warnings(&fit, self.start);
@@ -777,6 +901,7 @@ fn warnings(fit: &MagFit, start: &Ellipsoid) -> Vec<String> {
             ));
         }
     }
+    out.extend(fit.iron_drift.filter(|d| d.found()).map(|d| d.said()));
     if fit.dip_chi2_dof > DIP_SCATTER_MAX {
         out.push(format!(
             "magnetometer: the dip between gravity and the field scatters over the still windows {:.1}× beyond its noise (rms {:.3}°): a magnetised fixture, iron moving with the unit, or a window not still; the alignment's 1σ is widened for it",
