@@ -92,6 +92,27 @@ pub fn report_text(f: &MagFit) -> String {
         "  b          ({:+.3} {:+.3} {:+.3}) µT ±({:.3} {:.3} {:.3})",
         b.x, b.y, b.z, bs.x, bs.y, bs.z
     );
+    if let Some(d) = &f.iron_drift {
+        let (c, cs) = (d.change(), d.change_std());
+        let keep = mag::drift::F_KEEP;
+        let verdict = if d.found() {
+            format!("over {keep}: found, b is its mean over the session")
+        } else {
+            format!("not over {keep}: not beyond chance, modelled with its 1σ in b's")
+        };
+        let _ = writeln!(
+            s,
+            "  b's drift  ({:+.3} {:+.3} {:+.3}) µT ±({:.3} {:.3} {:.3}) over {:.0} s (F = {:.1}, {verdict})",
+            c.x,
+            c.y,
+            c.z,
+            cs.x,
+            cs.y,
+            cs.z,
+            d.span_s.1 - d.span_s.0,
+            d.f_stat
+        );
+    }
     let scale = if f.field_given {
         crate::io::magblock::MagScale::GivenField
     } else {

@@ -167,6 +167,9 @@ fn magnetometer_one_sigma_covers_the_truth() {
         let incl = fit.inclination_deg.unwrap() - m.dip_deg;
         z[2].push(incl / fit.inclination_std.unwrap());
         assert_eq!(fit.field_std, None, "seed {seed}: a 1σ for the field");
+        // No drift in these units: its test's level is 0.1 %.
+        let found = fit.iron_drift.is_some_and(|d| d.found());
+        assert!(!found, "seed {seed}: a drift found: {:?}", fit.iron_drift);
     }
     for (name, zs) in ["soft iron", "hard iron", "inclination"].iter().zip(&z) {
         let n = zs.len() as f64;

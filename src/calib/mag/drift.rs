@@ -2,14 +2,18 @@
 //!
 //! One hard iron for the whole session leaves a drifting one's error in `b`: the drift weighted
 //! by when each axis was seen, shared by the whole session, which neither the blocks in time nor
-//! a count of independent samples hold. Where the data show one, the hard iron's linear drift in
-//! time, `b(t) = b + d (t − t̄)` (`t̄` the used samples' mean time, so `b` stays the session's
-//! mean hard iron, the one the file holds), is fitted jointly with the rest (Levenberg–Marquardt
-//! from the fit without it, then the adjusted least squares, the same weights and windows), and
-//! kept only when its three terms are significant: the F statistic `dᵀ Σ_d⁻¹ d / 3` under the
-//! covariance the 1σ are reported with (the residuals' correlation counted, the blocks' sandwich
-//! where larger), above [`F_KEEP`]. `b`'s 1σ is then the joint fit's: it holds the drift's
-//! uncertainty.
+//! a count of independent samples hold. The ellipsoid's fit therefore always carries the hard
+//! iron's linear drift in time, `b(t) = b + d (t − t̄)` (`t̄` the used samples' mean time, so `b`
+//! stays the session's mean hard iron, the one the file holds), fitted jointly with the rest
+//! (Levenberg–Marquardt from the fit without it, then the adjusted least squares, the same
+//! weights and windows; the norm residuals' correlation `τ` read from the drift model's own
+//! residuals), and `b`'s 1σ is the joint fit's: it holds the drift's uncertainty. Modelled
+//! always rather than kept on a test: a drift kept only when significant leaves the drifts just
+//! short of the test in `b` unmodelled and uncounted, and the 1σ of a pre-tested estimate does
+//! not cover there; modelled, it costs a drift-free session a little of `b`'s precision. The
+//! drift is *said* (found) only when its three terms are significant: the F statistic
+//! `dᵀ Σ_d⁻¹ d / 3` under the covariance the 1σ are reported with (the residuals' correlation
+//! counted, the blocks' sandwich where larger) above [`F_KEEP`].
 //!
 //! A warming chip's drift is not a line (`b + D (1 − e^(−t/τ))`): over a session shorter than
 //! `τ` the line takes most of it, and what it leaves (the curve's curvature) is a misfit that
@@ -18,7 +22,7 @@
 use super::lm::DriftTimes;
 use nalgebra::{DMatrix, DVector, Vector3};
 
-/// The F statistic above which the drift is kept. Under the blocks' sandwich (16 blocks, 15
+/// The F statistic above which the drift is found (said). Under the blocks' sandwich (16 blocks, 15
 /// degrees of freedom) `dᵀ Σ_d⁻¹ d` is Hotelling's `T²`, `T²/3 ~ (15/13) F(3, 13)`, whose
 /// 99.9th percentile is 11.8 (under the count of independent samples alone, `χ²₃/3`: 5.4), so a
 /// session with no drift keeps it about once in a thousand at most.
@@ -67,7 +71,7 @@ impl IronDrift {
     pub fn said(&self) -> String {
         let (c, s) = (self.change(), self.change_std());
         format!(
-            "magnetometer: the hard iron drifted by ({:+.3} {:+.3} {:+.3}) µT ±({:.3} {:.3} {:.3}) over the session's {:.0} s (F = {:.1}, kept above {F_KEEP}): the chip warming, or iron near it that moved; b is the session's mean (at {:.1} s), and off it by up to half the drift at the session's ends. For a hard iron that holds, let the unit warm up before calibrating",
+            "magnetometer: the hard iron drifted by ({:+.3} {:+.3} {:+.3}) µT ±({:.3} {:.3} {:.3}) over the session's {:.0} s (F = {:.1}, over the {F_KEEP} it is said at): the chip warming, or iron near it that moved; b is the session's mean (at {:.1} s), and off it by up to half the drift at the session's ends. For a hard iron that holds, let the unit warm up before calibrating",
             c.x,
             c.y,
             c.z,

@@ -254,7 +254,7 @@ pub struct MagFit {
     /// 1σ of the inclination, degrees.
     pub inclination_std: Option<f64>,
     /// The covariance of the parameters in [`lm`]'s order (`W`, `b`, then `s`, then the hard
-    /// iron's drift when it is kept).
+    /// iron's drift when it is modelled).
     pub covariance: DMatrix<f64>,
     /// The rotation part of `W` (its polar factor) and its angle, degrees: how far the chip is
     /// turned against the accelerometer.
@@ -287,8 +287,9 @@ pub struct MagFit {
     pub clip_levels: Vec<clip::ClipLevel>,
     /// Samples at them.
     pub clipped: usize,
-    /// The hard iron's drift during the session, where the data show one ([`drift`]):
-    /// `hard_iron` is then its mean over the session.
+    /// The hard iron's linear drift during the session, modelled on the ellipsoid's fits
+    /// ([`drift`]; `found()` where the data show one): `hard_iron` is then its mean over the
+    /// session, its 1σ the joint fit's.
     pub iron_drift: Option<drift::IronDrift>,
     /// Said with the result.
     pub warnings: Vec<String>,

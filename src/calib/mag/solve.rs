@@ -386,14 +386,12 @@ fn fit_points(
         (lm::pack(&norm.w, &norm.b, None, shape), f64::NAN)
     };
     let shape = if aligned { Shape::General } else { shape };
-    let dips = if aligned { dips } else { Vec::new() };
-    let (dip_t, dip_mid) = if aligned {
-        (dip_t, dip_mid)
+    let (dips, dip_t, dip_mid) = if aligned {
+        (dips, dip_t, dip_mid)
     } else {
-        (Vec::new(), Vec::new())
+        Default::default()
     };
-    let used_t: Vec<f64> = used_points_t(&pts.t_s, &norm.inlier);
-    let times = (!reduced).then(|| Times::of(&used_t, &dip_mid)).flatten();
+    let times = drift_times(!reduced, &pts, &norm, &dip_mid);
     let ctx = Finish {
         pts: &pts,
         all,
@@ -418,13 +416,17 @@ fn fit_points(
     }
 }
 
-/// The times of the inlier samples.
-fn used_points_t(t_s: &[f64], inlier: &[bool]) -> Vec<f64> {
-    t_s.iter()
-        .zip(inlier)
+/// The rows' times for the hard iron's drift: the inlier samples' and the windows' `dip_mid`;
+/// none when the fit does not `model` it (the reduced shapes).
+fn drift_times(model: bool, pts: &Points, norm: &NormFit, dip_mid: &[f64]) -> Option<Times> {
+    if !model {
+        return None;
+    }
+    let t: Vec<f64> = (pts.t_s.iter().zip(&norm.inlier))
         .filter(|(_, &i)| i)
         .map(|(t, _)| *t)
-        .collect()
+        .collect();
+    Times::of(&t, dip_mid)
 }
 
 /// The still windows' dip observations (the norm's noise `noise_sigma` at field `target`, the
@@ -556,23 +558,15 @@ fn rms(v: impl Iterator<Item = f64>) -> f64 {
 }
 
 impl<'a> Finish<'a> {
-    /// The fit from the plain minimum `plain` (fixed hard iron): the adjusted least squares'
-    /// minimum, and with `times` the hard iron's drift fitted jointly and kept where its F
-    /// statistic passes [`drift::F_KEEP`] ([`drift`]); the result.
+    /// The fit from the plain minimum `plain` (fixed hard iron): with `times` the hard iron's
+    /// drift fitted jointly ([`drift`]), else (or where that fails) a fixed hard iron; the
+    /// adjusted least squares' minimum; the result.
     fn conclude(
         &self,
         (windows, times): (&[MagWindow], Option<&'a Times>),
         plain: DVector<f64>,
         dip_chi2: f64,
     ) -> Result<MagFit, MagError> {
-        let data = (self.pts, self.norm, self.used);
-        let fixed = debiased(
-            data,
-            windows,
-            (self.dips, self.shape, None),
-            plain.clone(),
-            self.target,
-        );
         if let Some(times) = times {
             let with = Finish {
                 drift: Some(times),
@@ -582,6 +576,14 @@ impl<'a> Finish<'a> {
                 return Finish { tau, ..with }.finish(p, dip_chi2, f_stat);
             }
         }
+        let data = (self.pts, self.norm, self.used);
+        let fixed = debiased(
+            data,
+            windows,
+            (self.dips, self.shape, None),
+            plain,
+            self.target,
+        );
         self.finish(fixed, dip_chi2, f64::NAN)
     }
 
