@@ -108,7 +108,7 @@ impl Times {
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &t| {
                 (a.min(t), b.max(t))
             });
-        if n == 0 || !(hi - lo >= MIN_SPAN_S) {
+        if n == 0 || (hi - lo).is_nan() || hi - lo < MIN_SPAN_S {
             return None;
         }
         let t_mid = t_s.iter().sum::<f64>() / n as f64;
