@@ -18,6 +18,9 @@
 //!    squares of the squared norm, the noise's own share subtracted, from the plain minimum.
 //!    The 1σ: `(JᵀJ)⁻¹` with the residuals' correlation, or the sandwich of the session's
 //!    blocks in time where that is larger ([`blocks`]).
+//! 5. The ellipsoid's hard iron drifts in the model ([`drift`]): `b(t) = b + d (t − t̄)`, fitted
+//!    jointly, `b` the session's mean and its 1σ the joint fit's; the drift said where its F
+//!    statistic shows it.
 //!
 //! Scale: `|W (x − b)| = F` holds for `k W` and `k F` alike, so the data do not determine the
 //! field's magnitude. With a given field (`--field-ut`) the corrected norm is that field; without,
