@@ -18,6 +18,9 @@
 //!    squares of the squared norm, the noise's own share subtracted, from the plain minimum.
 //!    The 1σ: `(JᵀJ)⁻¹` with the residuals' correlation, or the sandwich of the session's
 //!    blocks in time where that is larger ([`blocks`]).
+//! 5. The ellipsoid's hard iron drifts in the model ([`drift`]): `b(t) = b + d (t − t̄)`, fitted
+//!    jointly, `b` the session's mean and its 1σ the joint fit's; the drift said where its F
+//!    statistic shows it.
 //!
 //! Scale: `|W (x − b)| = F` holds for `k W` and `k F` alike, so the data do not determine the
 //! field's magnitude. With a given field (`--field-ut`) the corrected norm is that field; without,
@@ -28,6 +31,7 @@
 pub mod blocks;
 pub mod clip;
 pub mod debias;
+pub mod drift;
 pub mod ellipsoid;
 pub mod figures;
 pub mod heading;
@@ -252,7 +256,8 @@ pub struct MagFit {
     pub field_std: Option<f64>,
     /// 1σ of the inclination, degrees.
     pub inclination_std: Option<f64>,
-    /// The covariance of the parameters in [`lm`]'s order (`W`, `b`, then `s`).
+    /// The covariance of the parameters in [`lm`]'s order (`W`, `b`, then `s`, then the hard
+    /// iron's drift when it is modelled).
     pub covariance: DMatrix<f64>,
     /// The rotation part of `W` (its polar factor) and its angle, degrees: how far the chip is
     /// turned against the accelerometer.
@@ -285,6 +290,10 @@ pub struct MagFit {
     pub clip_levels: Vec<clip::ClipLevel>,
     /// Samples at them.
     pub clipped: usize,
+    /// The hard iron's linear drift during the session, modelled on the ellipsoid's fits
+    /// ([`drift`]; `found()` where the data show one): `hard_iron` is then its mean over the
+    /// session, its 1σ the joint fit's.
+    pub iron_drift: Option<drift::IronDrift>,
     /// Said with the result.
     pub warnings: Vec<String>,
 }
