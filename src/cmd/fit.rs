@@ -470,9 +470,10 @@ fn imucal_plan() -> Plan {
 
 /// The noise hold's Allan curves, both triads, on a thread of their own while the fit runs:
 /// the fit reads one or both of them (and waits for a curve under way rather than computing
-/// it twice), the noise block the rest. Each is a pass over the hold per cluster time, and the
-/// fit keeps the other core busy only while RLS runs. If no thread can be started, the fit
-/// and the noise block compute them as they need them.
+/// it twice), the noise block the rest. Each is a pass over the hold per cluster time. The
+/// accelerometer's first: the mountings' errors wait for it before the gyroscope's filter can
+/// start. If no thread can be started, the fit and the noise block compute them as they need
+/// them.
 fn curves_meanwhile<'s>(
     scope: &'s std::thread::Scope<'s, '_>,
     samples: &'s [Sample],
@@ -487,7 +488,7 @@ fn curves_meanwhile<'s>(
     let _ = std::thread::Builder::new()
         .name("memscal-allan".into())
         .spawn_scoped(scope, move || {
-            for t in [Triad::Gyroscope, Triad::Accelerometer] {
+            for t in [Triad::Accelerometer, Triad::Gyroscope] {
                 holds.get(samples, rate, t, span);
             }
         });

@@ -5,6 +5,7 @@ use crate::calib::core::model::Triad;
 use crate::calib::core::samples::Sample;
 use crate::calib::estimate::ft::{self, FtResult, FtSettings};
 use crate::calib::estimate::handedness::{self, Handedness, Reversed};
+pub use crate::calib::estimate::join::{InTurn, Join};
 use crate::calib::estimate::ls::{self, Estimate, LsError, LsSettings, ModelScope, Observation};
 use crate::calib::estimate::quality::{self, LimitBreak, Limits, SegmentResidual};
 use crate::calib::estimate::rls::{self, RlsNoise, RlsResult, RlsSettings, Span};
@@ -440,39 +441,6 @@ fn motion_checks(table: &Table, segments: &[Segment]) -> Vec<String> {
         .collect()
 }
 
-/// How [`fit_with`] runs its two independent halves, RLS on one side and LS with FT on the
-/// other. calib starts no thread: a caller with a core to spare passes a `Join` that does.
-pub trait Join {
-    /// Run `side` and `main` and return both results; `side` may run on another thread
-    /// while `main` runs on this one.
-    fn join<A: Send, B>(&self, side: impl FnOnce() -> A + Send, main: impl FnOnce() -> B)
-        -> (A, B);
-
-    /// Whether the halves really run side by side: a pass worth splitting in two for that is
-    /// otherwise done whole (one pass over the samples for both RLS filters is quicker than
-    /// two in turn).
-    fn side_by_side(&self) -> bool;
-}
-
-/// The halves one after the other, on the caller's thread.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct InTurn;
-
-impl Join for InTurn {
-    fn join<A: Send, B>(
-        &self,
-        side: impl FnOnce() -> A + Send,
-        main: impl FnOnce() -> B,
-    ) -> (A, B) {
-        let a = side();
-        (a, main())
-    }
-
-    fn side_by_side(&self) -> bool {
-        false
-    }
-}
-
 /// Calibrate both triads from `samples` (at `rate_hz`) cut into `segments` under `plan`: first
 /// every check (spans, labels, handedness, coverage), then LS, RLS and FT on the same segments,
 /// their 1σ and the quality figures. A refusal lists every problem the checks found.
@@ -515,23 +483,6 @@ pub fn fit_with(
         ModelScope::Full,
         None,
     );
-    // Read before the gyroscope's references are set: the plain fit of the poses is enough to
-    // point each mounting's axis (the full fit's 1σ are added to the gyroscope's below).
-    let mountings = (gyro_scope == ModelScope::Full && !settings.nominal_axes)
-        .then(|| read_mountings(samples, rate_hz, segments, plan, settings, &acc, holds))
-        .flatten();
-    if let Some(m) = &mountings {
-        warnings.extend(m.warnings.iter().cloned());
-    }
-    let gyr = Prepared::new(
-        &table,
-        segments,
-        plan,
-        Triad::Gyroscope,
-        gyro_scope,
-        mountings.as_ref(),
-    );
-    let jobs = [acc.job(&settings.rls), gyr.job(&settings.rls)];
     let cx = Context {
         samples,
         rate_hz,
@@ -539,37 +490,19 @@ pub fn fit_with(
         settings,
         holds,
     };
-    // Side by side, each triad's filter is a pass of its own: the same results as one pass for
-    // both (the filters share nothing), in half the time where cores are free.
-    let (filters, fits) = join.join(
-        || match join.side_by_side() {
-            true => {
-                let (acc, gyr) = join.join(
-                    || rls::run_many(samples, &jobs[..1], &settings.rls),
-                    || rls::run_many(samples, &jobs[1..], &settings.rls),
-                );
-                acc.into_iter().chain(gyr).collect::<Vec<_>>()
-            }
-            false => rls::run_many(samples, &jobs, &settings.rls),
-        },
-        || -> Result<_, FitError> {
-            let accel = fit_triad(&cx, acc, None)?;
-            let shared = mountings.as_ref().map(|m| {
-                let kinds: Vec<SegmentKind> = gyr.items.iter().map(|(_, s, _)| s.kind).collect();
-                crate::calib::estimate::mounting::shared_errors(
-                    &kinds,
-                    &gyr.obs,
-                    m,
-                    &accel.ls,
-                    plan.gravity(),
-                )
-            });
-            let read = mountings.as_ref().zip(shared.as_ref());
-            Ok((accel, fit_triad(&cx, gyr, read)?))
-        },
+    let acc_job = acc.job(&settings.rls);
+    let beside = join.side_by_side();
+    // The accelerometer's filter starts as soon as its spans are known, beside the rest; the
+    // gyroscope's references wait for the mountings' axes. Each filter is a pass of its own
+    // where cores are free, both in one pass otherwise (the filters share nothing: the same
+    // results either way).
+    let (acc_rls, rest) = join.join(
+        || beside.then(|| rls::run_many(samples, std::slice::from_ref(&acc_job), &settings.rls)),
+        || the_rest(&cx, &table, segments, gyro_scope, acc, &acc_job, join),
     );
-    let (accel, gyro) = fits?;
-    let mut filters = filters.into_iter();
+    let (mounting_warnings, filters, (accel, gyro)) = rest?;
+    warnings.extend(mounting_warnings);
+    let mut filters = acc_rls.into_iter().flatten().chain(filters);
     let (Some(acc_rls), Some(gyr_rls)) = (filters.next(), filters.next()) else {
         unreachable!("run_many returns one result per job")
     };
@@ -584,6 +517,61 @@ pub fn fit_with(
         warnings,
         handedness,
     })
+}
+
+/// What follows the accelerometer's spans: the mountings' axes (their warnings), the gyroscope's
+/// filter (both filters when the halves run in turn) beside both triads' LS and FT.
+fn the_rest(
+    cx: &Context,
+    table: &Table,
+    segments: &[Segment],
+    gyro_scope: ModelScope,
+    acc: Prepared,
+    acc_job: &rls::Job,
+    join: &(impl Join + Sync),
+) -> Result<(Vec<String>, Vec<RlsResult>, (LsFt, LsFt)), FitError> {
+    let (samples, plan, settings) = (cx.samples, cx.plan, cx.settings);
+    // Read before the gyroscope's references are set: the plain fit of the poses is enough to
+    // point each mounting's axis (the full fit's 1σ are added to the gyroscope's below).
+    let mountings = (gyro_scope == ModelScope::Full && !settings.nominal_axes)
+        .then(|| {
+            read_mountings(
+                samples, cx.rate_hz, segments, plan, settings, &acc, cx.holds,
+            )
+        })
+        .flatten();
+    let gyr = Prepared::new(
+        table,
+        segments,
+        plan,
+        Triad::Gyroscope,
+        gyro_scope,
+        mountings.as_ref(),
+    );
+    let gyr_job = gyr.job(&settings.rls);
+    let (filters, fits) = join.join(
+        || match join.side_by_side() {
+            true => rls::run_many(samples, std::slice::from_ref(&gyr_job), &settings.rls),
+            false => rls::run_many(samples, &[acc_job.clone(), gyr_job.clone()], &settings.rls),
+        },
+        || -> Result<_, FitError> {
+            let accel = fit_triad(cx, acc, None)?;
+            let shared = mountings.as_ref().map(|m| {
+                let kinds: Vec<SegmentKind> = gyr.items.iter().map(|(_, s, _)| s.kind).collect();
+                crate::calib::estimate::mounting::shared_errors(
+                    &kinds,
+                    &gyr.obs,
+                    m,
+                    &accel.ls,
+                    plan.gravity(),
+                )
+            });
+            let read = mountings.as_ref().zip(shared.as_ref());
+            Ok((accel, fit_triad(cx, gyr, read)?))
+        },
+    );
+    let warnings = mountings.iter().flat_map(|m| m.warnings.iter().cloned());
+    Ok((warnings.collect(), filters, fits?))
 }
 
 /// Every check before the fit: spans inside the recording, the poses' and rates' labels, the

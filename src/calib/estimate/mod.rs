@@ -4,6 +4,7 @@ pub mod fit;
 pub mod ft;
 pub mod handedness;
 pub mod holds;
+pub mod join;
 pub mod ls;
 pub mod mounting;
 pub mod quality;
