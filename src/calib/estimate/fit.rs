@@ -519,6 +519,10 @@ pub fn fit_with(
     })
 }
 
+/// The mountings' warnings, the filters still to join (the gyroscope's, or both in turn) and
+/// both triads' LS and FT.
+type Rest = (Vec<String>, Vec<RlsResult>, (LsFt, LsFt));
+
 /// What follows the accelerometer's spans: the mountings' axes (their warnings), the gyroscope's
 /// filter (both filters when the halves run in turn) beside both triads' LS and FT.
 fn the_rest(
@@ -529,7 +533,7 @@ fn the_rest(
     acc: Prepared,
     acc_job: &rls::Job,
     join: &(impl Join + Sync),
-) -> Result<(Vec<String>, Vec<RlsResult>, (LsFt, LsFt)), FitError> {
+) -> Result<Rest, FitError> {
     let (samples, plan, settings) = (cx.samples, cx.plan, cx.settings);
     // Read before the gyroscope's references are set: the plain fit of the poses is enough to
     // point each mounting's axis (the full fit's 1σ are added to the gyroscope's below).
