@@ -225,7 +225,10 @@ pub fn fit(
         span_s: (times[0], times[n - 1]),
         f_stat,
         norm_rms_constant: rms(&base.norm_errors),
-        norm_rms_as_written: rms(&residuals_of(means, &vec![0.0; n], &p, g)),
+        norm_rms_as_written: rms(&means
+            .iter()
+            .map(|m| cal.apply(&m.mean).norm() - g)
+            .collect::<Vec<_>>()),
     };
     let covariance = SMatrix::<f64, 9, 9>::from_fn(|a, b| cov[(a, b)]);
     let fit = AccelFit {
